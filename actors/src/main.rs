@@ -1,0 +1,2 @@
+//! The `skyrelay` command line. OWNER: mission helper.
+fn main() {}

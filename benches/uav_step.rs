@@ -1,0 +1,2 @@
+//! Benchmark of one physics + control + estimator step. OWNER: flight helper.
+fn main() {}

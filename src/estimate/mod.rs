@@ -1,0 +1,2 @@
+//! Online payload-mass estimators behind one interface.
+//! OWNER: flight helper.

@@ -1,0 +1,2 @@
+//! The relay mission's logic.
+//! OWNER: mission helper.

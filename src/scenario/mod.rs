@@ -1,0 +1,2 @@
+//! The scenario schema (TOML) and its validation.
+//! OWNER: trajectory/scenario helper.
