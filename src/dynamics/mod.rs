@@ -33,6 +33,28 @@ pub struct QuadrotorParams {
     pub motor_time_constant_s: f64,
 }
 
+impl Default for QuadrotorParams {
+    /// The report's vehicle (test 1): 0.3 kg, `I_b = diag(0.2416, 0.2416, 2·0.2416)`, g = 9.81.
+    ///
+    /// The report gives no rotor limits. `max_thrust_n = 10 N` is 3.4 times the bare weight
+    /// (2.94 N) and 2.3 times the weight with the heaviest payload of the report, 0.15 kg
+    /// (4.41 N): enough for the PD transient after a pickup and the references' vertical
+    /// accelerations, yet a real bound (a 10 m climb in under ~2 s saturates it).
+    /// `max_torque_nm = 2 N·m` per axis is about 8 rad/s² of roll/pitch acceleration with
+    /// this (large) inertia, several times what the attitude loop asks for in the report's
+    /// manoeuvres. The motor lag is off by default, as in the report.
+    fn default() -> Self {
+        Self {
+            mass_kg: 0.3,
+            inertia_kg_m2: [0.2416, 0.2416, 2.0 * 0.2416],
+            gravity_m_s2: 9.81,
+            max_thrust_n: 10.0,
+            max_torque_nm: [2.0, 2.0, 2.0],
+            motor_time_constant_s: 0.0,
+        }
+    }
+}
+
 /// The full state of one quadrotor.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct QuadState {
