@@ -4,7 +4,20 @@
 //! m p̈ = m g e3 − u_T R_b e3 + f_ext
 //! M(η) η̈ = −C(η, η̇) η̇ + Qᵀ(η) (τ_b + τ_ext)
 //! ```
-//! integrated with classical RK4 at a fixed step (1 kHz by default).
+//! integrated with classical RK4 at a fixed step ([`DEFAULT_PHYSICS_STEP_S`], 1 kHz).
+//!
+//! What is modelled: a rigid body with collective thrust along −z body and a body torque,
+//! both clamped to the rotor limits and optionally lagged by a first-order motor model; an
+//! external wrench; a flat floor at `z_ned = 0`. A held payload only adds its mass (a point
+//! mass at the centre of mass: the inertia tensor is unchanged), as the report's "mass
+//! switch" does. Not modelled: rotor speeds and allocation, aerodynamic drag, ground effect,
+//! sensor noise, a swinging payload.
+//!
+//! **Floor.** After each RK4 step a vehicle found at or below `z_ned = 0` is put back on the
+//! floor (`z = 0`) and, if it was moving down, its velocity is set to zero (an inelastic,
+//! no-slip contact). The check runs on the integrated position, whatever the speed, so there
+//! is no tunnelling; a vehicle on the floor whose thrust is below its weight stays at rest,
+//! and takes off as soon as the thrust exceeds it. The attitude is not constrained by the floor.
 //!
 //! OWNER: flight helper. Contract used by `control`, `estimate` and `mission`; keep the
 //! public names, add what you need.
@@ -14,6 +27,53 @@ pub mod rpy;
 
 use glam::DVec3;
 use serde::{Deserialize, Serialize};
+
+/// Default fixed physics step [s] (1 kHz).
+pub const DEFAULT_PHYSICS_STEP_S: f64 = 0.001;
+
+/// A configuration value that cannot be used, naming the field and the problem.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+#[error("{field}: {problem}")]
+pub struct ConfigError {
+    /// Dotted name of the field, relative to its section (`max_thrust_n`, `gains.position[2].kp`).
+    pub field: String,
+    /// What is wrong with the value.
+    pub problem: String,
+}
+
+impl ConfigError {
+    /// Builds an error for `field`.
+    pub fn new(field: impl Into<String>, problem: impl Into<String>) -> Self {
+        Self {
+            field: field.into(),
+            problem: problem.into(),
+        }
+    }
+}
+
+/// Checks `value` is finite and strictly positive.
+pub(crate) fn require_positive(field: &str, value: f64) -> Result<(), ConfigError> {
+    if value.is_finite() && value > 0.0 {
+        Ok(())
+    } else {
+        Err(ConfigError::new(
+            field,
+            format!("must be a finite number > 0, got {value}"),
+        ))
+    }
+}
+
+/// Checks `value` is finite and not negative.
+pub(crate) fn require_non_negative(field: &str, value: f64) -> Result<(), ConfigError> {
+    if value.is_finite() && value >= 0.0 {
+        Ok(())
+    } else {
+        Err(ConfigError::new(
+            field,
+            format!("must be a finite number >= 0, got {value}"),
+        ))
+    }
+}
 
 /// Physical parameters of one quadrotor. Defaults are the course report's values.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -33,6 +93,59 @@ pub struct QuadrotorParams {
     pub motor_time_constant_s: f64,
 }
 
+impl Default for QuadrotorParams {
+    /// The report's vehicle (test 1): 0.3 kg, `I_b = diag(0.2416, 0.2416, 2·0.2416)`, g = 9.81.
+    ///
+    /// The report gives no rotor limits. `max_thrust_n = 10 N` is 3.4 times the bare weight
+    /// (2.94 N) and 2.3 times the weight with the heaviest payload of the report, 0.15 kg
+    /// (4.41 N): enough for the PD transient after a pickup and the references' vertical
+    /// accelerations, yet a real bound (a 10 m climb in under ~2 s saturates it).
+    /// `max_torque_nm = 2 N·m` per axis is about 8 rad/s² of roll/pitch acceleration with
+    /// this (large) inertia, several times what the attitude loop asks for in the report's
+    /// manoeuvres. The motor lag is off by default, as in the report.
+    fn default() -> Self {
+        Self {
+            mass_kg: 0.3,
+            inertia_kg_m2: [0.2416, 0.2416, 2.0 * 0.2416],
+            gravity_m_s2: 9.81,
+            max_thrust_n: 10.0,
+            max_torque_nm: [2.0, 2.0, 2.0],
+            motor_time_constant_s: 0.0,
+        }
+    }
+}
+
+impl QuadrotorParams {
+    /// Checks every field; the error names the first bad one.
+    pub fn validate(&self) -> Result<(), ConfigError> {
+        require_positive("mass_kg", self.mass_kg)?;
+        for (i, v) in self.inertia_kg_m2.iter().enumerate() {
+            require_positive(&format!("inertia_kg_m2[{i}]"), *v)?;
+        }
+        require_positive("gravity_m_s2", self.gravity_m_s2)?;
+        require_positive("max_thrust_n", self.max_thrust_n)?;
+        for (i, v) in self.max_torque_nm.iter().enumerate() {
+            require_positive(&format!("max_torque_nm[{i}]"), *v)?;
+        }
+        require_non_negative("motor_time_constant_s", self.motor_time_constant_s)?;
+        Ok(())
+    }
+
+    /// Diagonal of `I_b` as a vector [kg·m²].
+    pub fn inertia(&self) -> DVec3 {
+        DVec3::from_array(self.inertia_kg_m2)
+    }
+
+    /// Clamps a command to the rotor limits: thrust to `[0, max_thrust_n]`, torque to `±max`.
+    pub fn clamp_command(&self, command: &ActuatorCommand) -> ActuatorCommand {
+        let max_tau = DVec3::from_array(self.max_torque_nm);
+        ActuatorCommand {
+            thrust_n: command.thrust_n.clamp(0.0, self.max_thrust_n),
+            torque_body_nm: command.torque_body_nm.clamp(-max_tau, max_tau),
+        }
+    }
+}
+
 /// The full state of one quadrotor.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct QuadState {
@@ -48,6 +161,29 @@ pub struct QuadState {
     pub thrust_n: f64,
     /// Body torque the rotors actually produce (after the motor lag) [N·m].
     pub torque_body_nm: DVec3,
+}
+
+impl QuadState {
+    /// At rest at `position_ned`, level, zero yaw, rotors off.
+    pub fn at_rest(position_ned: DVec3) -> Self {
+        Self {
+            position_ned,
+            velocity_ned: DVec3::ZERO,
+            attitude_rpy: DVec3::ZERO,
+            attitude_rate: DVec3::ZERO,
+            thrust_n: 0.0,
+            torque_body_nm: DVec3::ZERO,
+        }
+    }
+
+    /// Hovering at `position_ned`: at rest, level, rotors already giving the weight
+    /// `total_mass_kg · g` (so a motor lag starts in equilibrium).
+    pub fn hovering(position_ned: DVec3, total_mass_kg: f64, gravity_m_s2: f64) -> Self {
+        Self {
+            thrust_n: total_mass_kg * gravity_m_s2,
+            ..Self::at_rest(position_ned)
+        }
+    }
 }
 
 /// What the controller asks of the rotors.
@@ -66,4 +202,399 @@ pub struct Disturbance {
     pub force_ned_n: DVec3,
     /// External torque in the body frame [N·m].
     pub torque_body_nm: DVec3,
+}
+
+/// The integrated part of the state (position, velocity, η, η̇), for RK4.
+#[derive(Debug, Clone, Copy)]
+struct Kinematic {
+    p: DVec3,
+    v: DVec3,
+    eta: DVec3,
+    eta_dot: DVec3,
+}
+
+impl Kinematic {
+    fn plus(&self, d: &Kinematic, h: f64) -> Kinematic {
+        Kinematic {
+            p: self.p + d.p * h,
+            v: self.v + d.v * h,
+            eta: self.eta + d.eta * h,
+            eta_dot: self.eta_dot + d.eta_dot * h,
+        }
+    }
+}
+
+/// Right-hand side of the report's model for given rotor outputs.
+fn derivative(
+    params: &QuadrotorParams,
+    total_mass_kg: f64,
+    x: &Kinematic,
+    thrust_n: f64,
+    torque_body_nm: DVec3,
+    disturbance: &Disturbance,
+) -> Kinematic {
+    let g = params.gravity_m_s2;
+    // m p̈ = m g e3 − u_T R_b e3 + f_ext
+    let accel = DVec3::new(0.0, 0.0, g) - rpy::body_z_in_world(x.eta) * (thrust_n / total_mass_kg)
+        + disturbance.force_ned_n / total_mass_kg;
+    // M η̈ = −C η̇ + Qᵀ (τ_b + τ_ext)
+    let eta_ddot = rpy::euler_acceleration(
+        x.eta,
+        x.eta_dot,
+        params.inertia(),
+        torque_body_nm + disturbance.torque_body_nm,
+    );
+    Kinematic {
+        p: x.v,
+        v: accel,
+        eta: x.eta_dot,
+        eta_dot: eta_ddot,
+    }
+}
+
+/// Advances one quadrotor by `dt_s` with classical RK4 (four stages, fourth order: the
+/// attitude loop's fast filter makes a lower-order scheme visibly less accurate at 1 kHz).
+///
+/// `total_mass_kg` is the UAV plus whatever payload it holds. The command is clamped to the
+/// limits and held over the step (zero-order hold, like a digital controller). With a motor
+/// lag `T > 0` the rotor output follows `ẏ = (u − y)/T`, evaluated exactly at the RK4 stage
+/// times (`y(t) = u + (y₀ − u) e^{−t/T}`), so any `T`, however small, is stable. The floor
+/// contact of the module documentation is applied at the end.
+pub fn step(
+    params: &QuadrotorParams,
+    total_mass_kg: f64,
+    state: &QuadState,
+    command: &ActuatorCommand,
+    disturbance: &Disturbance,
+    dt_s: f64,
+) -> QuadState {
+    debug_assert!(total_mass_kg > 0.0 && total_mass_kg.is_finite());
+    debug_assert!(dt_s > 0.0 && dt_s.is_finite());
+    let cmd = params.clamp_command(command);
+    let tau_m = params.motor_time_constant_s;
+    // Rotor output at time t into the step.
+    let rotor = |t: f64| -> (f64, DVec3) {
+        if tau_m > 0.0 {
+            let decay = (-t / tau_m).exp();
+            (
+                cmd.thrust_n + (state.thrust_n - cmd.thrust_n) * decay,
+                cmd.torque_body_nm + (state.torque_body_nm - cmd.torque_body_nm) * decay,
+            )
+        } else {
+            (cmd.thrust_n, cmd.torque_body_nm)
+        }
+    };
+    let (f0, t0) = rotor(0.0);
+    let (fh, th) = rotor(0.5 * dt_s);
+    let (f1, t1) = rotor(dt_s);
+
+    let x0 = Kinematic {
+        p: state.position_ned,
+        v: state.velocity_ned,
+        eta: state.attitude_rpy,
+        eta_dot: state.attitude_rate,
+    };
+    let k1 = derivative(params, total_mass_kg, &x0, f0, t0, disturbance);
+    let k2 = derivative(
+        params,
+        total_mass_kg,
+        &x0.plus(&k1, 0.5 * dt_s),
+        fh,
+        th,
+        disturbance,
+    );
+    let k3 = derivative(
+        params,
+        total_mass_kg,
+        &x0.plus(&k2, 0.5 * dt_s),
+        fh,
+        th,
+        disturbance,
+    );
+    let k4 = derivative(
+        params,
+        total_mass_kg,
+        &x0.plus(&k3, dt_s),
+        f1,
+        t1,
+        disturbance,
+    );
+    let w = dt_s / 6.0;
+    let mut p = x0.p + (k1.p + (k2.p + k3.p) * 2.0 + k4.p) * w;
+    let mut v = x0.v + (k1.v + (k2.v + k3.v) * 2.0 + k4.v) * w;
+    let eta = x0.eta + (k1.eta + (k2.eta + k3.eta) * 2.0 + k4.eta) * w;
+    let eta_dot = x0.eta_dot + (k1.eta_dot + (k2.eta_dot + k3.eta_dot) * 2.0 + k4.eta_dot) * w;
+
+    // Floor at z_ned = 0: inelastic, no-slip contact (module docs).
+    if p.z >= 0.0 {
+        p.z = 0.0;
+        if v.z > 0.0 {
+            v = DVec3::ZERO;
+        }
+    }
+    QuadState {
+        position_ned: p,
+        velocity_ned: v,
+        attitude_rpy: eta,
+        attitude_rate: eta_dot,
+        thrust_n: f1,
+        torque_body_nm: t1,
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    const DT: f64 = DEFAULT_PHYSICS_STEP_S;
+
+    fn run(
+        params: &QuadrotorParams,
+        mass: f64,
+        mut s: QuadState,
+        cmd: ActuatorCommand,
+        n: usize,
+    ) -> QuadState {
+        for _ in 0..n {
+            s = step(params, mass, &s, &cmd, &Disturbance::default(), DT);
+        }
+        s
+    }
+
+    #[test]
+    fn defaults_are_the_reports_vehicle_and_validate() {
+        let p = QuadrotorParams::default();
+        assert_eq!(p.mass_kg, 0.3);
+        assert_eq!(p.inertia_kg_m2, [0.2416, 0.2416, 0.4832]);
+        assert_eq!(p.gravity_m_s2, 9.81);
+        assert!(p.validate().is_ok());
+        // Clear authority with the report's heaviest payload.
+        assert!(p.max_thrust_n > 2.0 * (0.3 + 0.15) * 9.81);
+    }
+
+    #[test]
+    fn validate_names_the_bad_field() {
+        let p = QuadrotorParams {
+            max_thrust_n: -1.0,
+            ..QuadrotorParams::default()
+        };
+        let e = p.validate().unwrap_err();
+        assert_eq!(e.field, "max_thrust_n");
+        let p = QuadrotorParams {
+            inertia_kg_m2: [0.1, f64::NAN, 0.2],
+            ..Default::default()
+        };
+        assert_eq!(p.validate().unwrap_err().field, "inertia_kg_m2[1]");
+    }
+
+    #[test]
+    fn hover_thrust_equals_weight() {
+        let p = QuadrotorParams::default();
+        let m = 0.4;
+        let start = QuadState::at_rest(DVec3::new(1.0, 2.0, -5.0));
+        let cmd = ActuatorCommand {
+            thrust_n: m * p.gravity_m_s2,
+            torque_body_nm: DVec3::ZERO,
+        };
+        let s = run(&p, m, start, cmd, 10_000);
+        assert!(
+            (s.position_ned - start.position_ned).length() < 1e-9,
+            "{:?}",
+            s.position_ned
+        );
+        assert!(s.velocity_ned.length() < 1e-12);
+        assert_eq!(s.attitude_rpy, DVec3::ZERO);
+    }
+
+    #[test]
+    fn free_fall_without_thrust_follows_half_g_t_squared() {
+        let p = QuadrotorParams::default();
+        let start = QuadState {
+            velocity_ned: DVec3::new(1.0, -0.5, -2.0),
+            ..QuadState::at_rest(DVec3::new(0.0, 0.0, -100.0))
+        };
+        let s = run(&p, 0.3, start, ActuatorCommand::default(), 2000);
+        let t = 2.0;
+        let expected = start.position_ned
+            + start.velocity_ned * t
+            + DVec3::new(0.0, 0.0, 0.5 * p.gravity_m_s2 * t * t);
+        assert!(
+            (s.position_ned - expected).length() < 1e-9,
+            "{}",
+            s.position_ned - expected
+        );
+        assert!((s.velocity_ned.z - (-2.0 + p.gravity_m_s2 * t)).abs() < 1e-9);
+    }
+
+    #[test]
+    fn pure_yaw_torque_spins_only_psi() {
+        let p = QuadrotorParams::default();
+        let m = 0.3;
+        let tau = 0.1;
+        let cmd = ActuatorCommand {
+            thrust_n: m * p.gravity_m_s2,
+            torque_body_nm: DVec3::Z * tau,
+        };
+        let start = QuadState::at_rest(DVec3::new(0.0, 0.0, -3.0));
+        let s = run(&p, m, start, cmd, 1000);
+        let alpha = tau / p.inertia_kg_m2[2];
+        assert!((s.attitude_rpy.z - 0.5 * alpha).abs() < 1e-12);
+        assert!((s.attitude_rate.z - alpha).abs() < 1e-12);
+        assert_eq!(s.attitude_rpy.x, 0.0);
+        assert_eq!(s.attitude_rpy.y, 0.0);
+        assert!((s.position_ned - start.position_ned).length() < 1e-9);
+    }
+
+    #[test]
+    fn tilted_thrust_accelerates_along_the_tilt_in_ned() {
+        // Pitch nose-down (θ < 0, FRD) with thrust cancelling gravity's vertical share
+        // accelerates north (+x NED) with g tan|θ|.
+        let p = QuadrotorParams::default();
+        let m = 0.3;
+        let theta: f64 = -0.1;
+        let s0 = QuadState {
+            attitude_rpy: DVec3::new(0.0, theta, 0.0),
+            ..QuadState::at_rest(DVec3::new(0.0, 0.0, -10.0))
+        };
+        let cmd = ActuatorCommand {
+            thrust_n: m * p.gravity_m_s2 / theta.cos(),
+            torque_body_nm: DVec3::ZERO,
+        };
+        let s = run(&p, m, s0, cmd, 1000);
+        let a = p.gravity_m_s2 * theta.abs().tan();
+        assert!((s.velocity_ned.x - a).abs() < 1e-9);
+        assert!(s.velocity_ned.z.abs() < 1e-9);
+    }
+
+    #[test]
+    fn commands_are_clamped_to_the_limits() {
+        let p = QuadrotorParams::default();
+        let c = p.clamp_command(&ActuatorCommand {
+            thrust_n: 100.0,
+            torque_body_nm: DVec3::new(-9.0, 0.5, 9.0),
+        });
+        assert_eq!(c.thrust_n, p.max_thrust_n);
+        assert_eq!(c.torque_body_nm, DVec3::new(-2.0, 0.5, 2.0));
+        assert_eq!(
+            p.clamp_command(&ActuatorCommand {
+                thrust_n: -1.0,
+                ..c
+            })
+            .thrust_n,
+            0.0
+        );
+    }
+
+    #[test]
+    fn motor_lag_is_first_order_and_off_by_default() {
+        let lagged = QuadrotorParams {
+            motor_time_constant_s: 0.05,
+            ..Default::default()
+        };
+        let cmd = ActuatorCommand {
+            thrust_n: 5.0,
+            torque_body_nm: DVec3::X * 0.2,
+        };
+        let s = run(
+            &lagged,
+            0.3,
+            QuadState::at_rest(DVec3::new(0.0, 0.0, -50.0)),
+            cmd,
+            50,
+        );
+        let expected = 1.0 - (-1.0f64).exp(); // one time constant
+        assert!((s.thrust_n - 5.0 * expected).abs() < 1e-12);
+        assert!((s.torque_body_nm.x - 0.2 * expected).abs() < 1e-12);
+        let plain = QuadrotorParams::default();
+        let s = run(
+            &plain,
+            0.3,
+            QuadState::at_rest(DVec3::new(0.0, 0.0, -50.0)),
+            cmd,
+            1,
+        );
+        assert_eq!(s.thrust_n, 5.0);
+    }
+
+    #[test]
+    fn a_vehicle_on_the_floor_below_weight_stays_at_rest() {
+        let p = QuadrotorParams::default();
+        let cmd = ActuatorCommand {
+            thrust_n: 0.5 * 0.3 * p.gravity_m_s2,
+            ..Default::default()
+        };
+        let s = run(
+            &p,
+            0.3,
+            QuadState::at_rest(DVec3::new(3.0, 4.0, 0.0)),
+            cmd,
+            3000,
+        );
+        assert_eq!(s.position_ned, DVec3::new(3.0, 4.0, 0.0));
+        assert_eq!(s.velocity_ned, DVec3::ZERO);
+    }
+
+    #[test]
+    fn a_fast_fall_does_not_tunnel_through_the_floor() {
+        let p = QuadrotorParams::default();
+        let s0 = QuadState {
+            velocity_ned: DVec3::new(2.0, 0.0, 500.0),
+            ..QuadState::at_rest(DVec3::new(0.0, 0.0, -0.1))
+        };
+        let s = step(
+            &p,
+            0.3,
+            &s0,
+            &ActuatorCommand::default(),
+            &Disturbance::default(),
+            0.01,
+        );
+        assert_eq!(s.position_ned.z, 0.0);
+        assert_eq!(s.velocity_ned, DVec3::ZERO);
+    }
+
+    #[test]
+    fn thrust_above_weight_lifts_off_the_floor() {
+        let p = QuadrotorParams::default();
+        let cmd = ActuatorCommand {
+            thrust_n: 1.5 * 0.3 * p.gravity_m_s2,
+            ..Default::default()
+        };
+        let s = run(&p, 0.3, QuadState::at_rest(DVec3::ZERO), cmd, 1000);
+        let a = 0.5 * p.gravity_m_s2; // net upward acceleration
+        assert!((s.position_ned.z + 0.5 * a).abs() < 1e-9);
+    }
+
+    #[test]
+    fn external_force_adds_to_the_translational_dynamics() {
+        let p = QuadrotorParams::default();
+        let m = 0.3;
+        let cmd = ActuatorCommand {
+            thrust_n: m * p.gravity_m_s2,
+            ..Default::default()
+        };
+        let gust = Disturbance {
+            force_ned_n: DVec3::new(0.0, 0.6, 0.0),
+            ..Default::default()
+        };
+        let mut s = QuadState::at_rest(DVec3::new(0.0, 0.0, -5.0));
+        for _ in 0..1000 {
+            s = step(&p, m, &s, &cmd, &gust, DT);
+        }
+        assert!((s.velocity_ned.y - 0.6 / m).abs() < 1e-9);
+    }
+
+    #[test]
+    fn step_is_bit_deterministic() {
+        let p = QuadrotorParams {
+            motor_time_constant_s: 0.02,
+            ..Default::default()
+        };
+        let cmd = ActuatorCommand {
+            thrust_n: 3.3,
+            torque_body_nm: DVec3::new(0.01, -0.02, 0.03),
+        };
+        let s0 = QuadState::at_rest(DVec3::new(0.0, 0.0, -2.0));
+        assert_eq!(run(&p, 0.35, s0, cmd, 777), run(&p, 0.35, s0, cmd, 777));
+    }
 }
