@@ -1,2 +1,659 @@
-//! Path planners: the paper's RRT, RRT-Connect, RRT*, shortcutting.
-//! OWNER: planning helper.
+//! Path planners: the paper's RRT, RRT-Connect, RRT* (informed), and path shortcutting.
+//!
+//! One entry point, [`plan`]: a [`PlannerConfig`], a [`World`], start and goal (NED) and a
+//! seeded RNG give a [`Plan`] or a typed [`PlanError`]. Every planner
+//! - checks its inputs first (config, bounds, start/goal clearance, the vertical descent),
+//! - plans to the *approach point* `approach_height_m` above the goal, because the report
+//!   lands vertically (section 2.1: the goal region is a sphere of radius `range_goal`
+//!   "displaced 5 meters higher from the goal"),
+//! - returns `start, …tree path…, approach point, goal`,
+//! - stops after at most `max_iterations` samples and then returns
+//!   [`PlanError::NoPath`] with the iterations spent (never loops forever, never panics).
+//!
+//! Collision model: a node is valid if [`World::is_point_free`] holds for the clearance
+//! sphere; an edge if [`World::is_segment_free`] (exact capsule, the default) or the report's
+//! `check_line` samples ([`World::is_segment_free_sampled`]) hold, see
+//! [`PlannerConfig::exact_segment_check`].
+
+mod rrt;
+mod rrt_connect;
+mod rrt_star;
+mod shortcut;
+mod tree;
+
+use std::fmt;
+use std::str::FromStr;
+
+use glam::DVec3;
+use rand_chacha::ChaCha8Rng;
+use serde::{Deserialize, Serialize};
+use thiserror::Error;
+
+use crate::frames::DOWN;
+use crate::world::World;
+
+pub use shortcut::shortcut_path;
+
+/// Which planner [`plan`] runs.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum PlannerKind {
+    /// The report's RRT (section 2.1): one tree from the start, stops at the first node in the
+    /// goal region.
+    #[default]
+    Rrt,
+    /// RRT-Connect (Kuffner & LaValle 2000): trees from start and approach point, greedy connect.
+    RrtConnect,
+    /// RRT* (Karaman & Frazzoli 2011) with informed sampling after the first solution
+    /// (Gammell et al. 2014), run for an iteration budget.
+    RrtStar,
+}
+
+impl PlannerKind {
+    /// Every kind, in a fixed order.
+    pub const ALL: [PlannerKind; 3] = [
+        PlannerKind::Rrt,
+        PlannerKind::RrtConnect,
+        PlannerKind::RrtStar,
+    ];
+
+    /// The name used in scenario files and on the command line.
+    pub fn name(self) -> &'static str {
+        match self {
+            PlannerKind::Rrt => "rrt",
+            PlannerKind::RrtConnect => "rrt-connect",
+            PlannerKind::RrtStar => "rrt-star",
+        }
+    }
+}
+
+impl fmt::Display for PlannerKind {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        f.write_str(self.name())
+    }
+}
+
+/// Unknown planner name.
+#[derive(Debug, Clone, PartialEq, Eq, Error)]
+#[error("unknown planner \"{0}\" (expected rrt, rrt-connect or rrt-star)")]
+pub struct UnknownPlanner(pub String);
+
+impl FromStr for PlannerKind {
+    type Err = UnknownPlanner;
+    fn from_str(s: &str) -> Result<Self, Self::Err> {
+        PlannerKind::ALL
+            .into_iter()
+            .find(|k| k.name() == s)
+            .ok_or_else(|| UnknownPlanner(s.to_owned()))
+    }
+}
+
+/// Planner settings (scenario section `[planner]`). Defaults are the report's test 1.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct PlannerConfig {
+    /// Which planner.
+    pub kind: PlannerKind,
+    /// Step `delta` [m]: a new node is at most this far from its tree neighbour (report: 5).
+    pub delta_m: f64,
+    /// Radius `range_goal` of the goal region around the approach point [m] (report: 3).
+    pub range_goal_m: f64,
+    /// `check_line`: number of spheres checked along an edge when
+    /// `exact_segment_check` is false (report: 5).
+    pub check_line: usize,
+    /// Maximum number of samples `a` before giving up (all planners).
+    pub max_iterations: usize,
+    /// Radius of the clearance sphere `dim` around the UAV [m] (report: 0.4).
+    pub clearance_m: f64,
+    /// Height of the approach point above the goal [m]; the last leg is a vertical descent
+    /// (report: 5).
+    pub approach_height_m: f64,
+    /// True: edges are checked with the exact swept sphere; false: the report's `check_line`
+    /// samples (which can cut through thin obstacles).
+    pub exact_segment_check: bool,
+    /// Shortcut the path after planning (not in the report).
+    pub shortcut: bool,
+    /// Random shortcut attempts when `shortcut` is on.
+    pub shortcut_iterations: usize,
+    /// RRT* iteration budget: RRT* samples this many times (more if no solution yet, up to
+    /// `max_iterations`) and returns the best path found.
+    pub star_iterations: usize,
+    /// RRT*: sample in the informed ellipsoid once a solution exists.
+    pub informed: bool,
+    /// RRT*: upper bound of the rewiring radius [m]; 0 means `delta_m`.
+    pub rewire_radius_m: f64,
+    /// Probability of sampling the approach point instead of a uniform point (RRT and RRT*;
+    /// 0 in the report, which samples uniformly).
+    pub goal_bias: f64,
+}
+
+impl Default for PlannerConfig {
+    fn default() -> Self {
+        PlannerConfig {
+            kind: PlannerKind::Rrt,
+            delta_m: 5.0,
+            range_goal_m: 3.0,
+            check_line: 5,
+            max_iterations: 20_000,
+            clearance_m: 0.4,
+            approach_height_m: 5.0,
+            exact_segment_check: true,
+            shortcut: false,
+            shortcut_iterations: 100,
+            star_iterations: 1500,
+            informed: true,
+            rewire_radius_m: 0.0,
+            goal_bias: 0.0,
+        }
+    }
+}
+
+/// A bad planner setting: which field and what is wrong.
+#[derive(Debug, Clone, PartialEq, Eq, Error)]
+#[error("planner.{field}: {problem}")]
+pub struct ConfigError {
+    /// Field name inside `[planner]`.
+    pub field: &'static str,
+    /// What is wrong with it.
+    pub problem: String,
+}
+
+impl PlannerConfig {
+    /// Checks every field.
+    pub fn validate(&self) -> Result<(), ConfigError> {
+        let err = |field, problem: String| Err(ConfigError { field, problem });
+        let positive = |field, v: f64| {
+            if v.is_finite() && v > 0.0 {
+                Ok(())
+            } else {
+                err(field, format!("must be a finite number > 0, got {v}"))
+            }
+        };
+        let non_negative = |field, v: f64| {
+            if v.is_finite() && v >= 0.0 {
+                Ok(())
+            } else {
+                err(field, format!("must be a finite number >= 0, got {v}"))
+            }
+        };
+        positive("delta_m", self.delta_m)?;
+        positive("range_goal_m", self.range_goal_m)?;
+        non_negative("clearance_m", self.clearance_m)?;
+        non_negative("approach_height_m", self.approach_height_m)?;
+        non_negative("rewire_radius_m", self.rewire_radius_m)?;
+        if self.check_line < 2 && !self.exact_segment_check {
+            return err(
+                "check_line",
+                format!(
+                    "must be >= 2 (both ends of an edge), got {}",
+                    self.check_line
+                ),
+            );
+        }
+        if self.max_iterations == 0 {
+            return err("max_iterations", "must be >= 1".into());
+        }
+        if self.kind == PlannerKind::RrtStar && self.star_iterations == 0 {
+            return err("star_iterations", "must be >= 1".into());
+        }
+        if !(0.0..=1.0).contains(&self.goal_bias) {
+            return err(
+                "goal_bias",
+                format!("must be in [0, 1], got {}", self.goal_bias),
+            );
+        }
+        Ok(())
+    }
+}
+
+/// A planned path.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Plan {
+    /// `start, …, approach point, goal`, NED [m]. The last two are the approach point and the
+    /// goal (a single point when `approach_height_m = 0`); consecutive points are distinct.
+    pub waypoints_ned: Vec<DVec3>,
+    /// Samples drawn (the report's iteration counter).
+    pub iterations: usize,
+    /// Nodes in the tree(s) when planning stopped.
+    pub nodes: usize,
+    /// Every tree edge (both trees for RRT-Connect), for drawing.
+    pub tree_edges: Vec<(DVec3, DVec3)>,
+}
+
+impl Plan {
+    /// Length of the polyline [m].
+    pub fn length_m(&self) -> f64 {
+        path_length(&self.waypoints_ned)
+    }
+}
+
+/// Length of a polyline [m].
+pub fn path_length(points: &[DVec3]) -> f64 {
+    points.windows(2).map(|w| w[0].distance(w[1])).sum()
+}
+
+/// Which end of a planning query.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Endpoint {
+    /// The start point.
+    Start,
+    /// The goal point.
+    Goal,
+    /// The approach point above the goal.
+    Approach,
+}
+
+impl fmt::Display for Endpoint {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        f.write_str(match self {
+            Endpoint::Start => "start",
+            Endpoint::Goal => "goal",
+            Endpoint::Approach => "approach point",
+        })
+    }
+}
+
+/// Why [`plan`] returned no path.
+#[derive(Debug, Clone, PartialEq, Error)]
+pub enum PlanError {
+    /// The clearance sphere at the start touches an obstacle or the ground.
+    #[error("start {start_ned} is in collision (clearance {clearance_m} m)")]
+    StartInCollision {
+        /// Start, NED [m].
+        start_ned: DVec3,
+        /// Clearance used [m].
+        clearance_m: f64,
+    },
+    /// The clearance sphere at the goal touches an obstacle or the ground.
+    #[error("goal {goal_ned} is in collision (clearance {clearance_m} m)")]
+    GoalInCollision {
+        /// Goal, NED [m].
+        goal_ned: DVec3,
+        /// Clearance used [m].
+        clearance_m: f64,
+    },
+    /// A point lies outside the world bounds.
+    #[error("{which} {point_ned} is outside the world bounds")]
+    OutOfBounds {
+        /// Which point.
+        which: Endpoint,
+        /// The point, NED [m].
+        point_ned: DVec3,
+    },
+    /// The approach point above the goal, or the vertical descent from it, is blocked.
+    #[error("the vertical approach from {approach_ned} down to the goal {goal_ned} is blocked")]
+    ApproachBlocked {
+        /// Approach point, NED [m].
+        approach_ned: DVec3,
+        /// Goal, NED [m].
+        goal_ned: DVec3,
+    },
+    /// No path within the iteration budget.
+    #[error("no path found within {iterations} iterations")]
+    NoPath {
+        /// Samples drawn before giving up (`<= max_iterations`).
+        iterations: usize,
+    },
+    /// A planner setting is invalid.
+    #[error("planner.{field}: {problem}")]
+    InvalidConfig {
+        /// Field name inside `[planner]`.
+        field: &'static str,
+        /// What is wrong with it.
+        problem: String,
+    },
+}
+
+impl From<ConfigError> for PlanError {
+    fn from(e: ConfigError) -> Self {
+        PlanError::InvalidConfig {
+            field: e.field,
+            problem: e.problem,
+        }
+    }
+}
+
+/// A planning problem after its inputs have been checked: what every planner needs.
+#[derive(Debug)]
+pub(crate) struct Problem<'a> {
+    pub config: &'a PlannerConfig,
+    pub world: &'a World,
+    pub start_ned: DVec3,
+    pub approach_ned: DVec3,
+}
+
+impl Problem<'_> {
+    /// Node test: the clearance sphere is free.
+    pub fn point_free(&self, p: DVec3) -> bool {
+        self.world.is_point_free(p, self.config.clearance_m)
+    }
+
+    /// Edge test (exact capsule or the report's `check_line` samples).
+    pub fn edge_free(&self, a: DVec3, b: DVec3) -> bool {
+        if self.config.exact_segment_check {
+            self.world.is_segment_free(a, b, self.config.clearance_m)
+        } else {
+            self.world.is_segment_free_sampled(
+                a,
+                b,
+                self.config.clearance_m,
+                self.config.check_line,
+            )
+        }
+    }
+
+    /// The report's steering: `q_rand` itself if it is within `delta` of `q_near`, else the
+    /// point `delta` from `q_near` towards it.
+    pub fn steer(&self, from: DVec3, towards: DVec3) -> DVec3 {
+        let d = from.distance(towards);
+        if d <= self.config.delta_m {
+            towards
+        } else {
+            from + (towards - from) * (self.config.delta_m / d)
+        }
+    }
+
+    /// True if `p` is in the goal region (sphere of `range_goal` around the approach point).
+    pub fn in_goal_region(&self, p: DVec3) -> bool {
+        p.distance(self.approach_ned) <= self.config.range_goal_m
+    }
+
+    /// Cell size of the nearest-neighbour grid.
+    pub fn grid_cell_m(&self) -> f64 {
+        self.config.delta_m * 0.5
+    }
+}
+
+/// What a planner returns before the approach descent is appended.
+#[derive(Debug)]
+pub(crate) struct RawPlan {
+    /// `start … approach point`.
+    pub path: Vec<DVec3>,
+    pub iterations: usize,
+    pub nodes: usize,
+    pub tree_edges: Vec<(DVec3, DVec3)>,
+}
+
+/// Plans a path from `start_ned` to `goal_ned` (NED [m]) with the planner in `config`.
+///
+/// The RNG is the only source of randomness: the same seed gives the same plan.
+pub fn plan(
+    config: &PlannerConfig,
+    world: &World,
+    start_ned: DVec3,
+    goal_ned: DVec3,
+    rng: &mut ChaCha8Rng,
+) -> Result<Plan, PlanError> {
+    config.validate()?;
+    let clearance_m = config.clearance_m;
+    if !world.in_bounds(start_ned) {
+        return Err(PlanError::OutOfBounds {
+            which: Endpoint::Start,
+            point_ned: start_ned,
+        });
+    }
+    if !world.in_bounds(goal_ned) {
+        return Err(PlanError::OutOfBounds {
+            which: Endpoint::Goal,
+            point_ned: goal_ned,
+        });
+    }
+    if !world.is_point_free(start_ned, clearance_m) {
+        return Err(PlanError::StartInCollision {
+            start_ned,
+            clearance_m,
+        });
+    }
+    if !world.is_point_free(goal_ned, clearance_m) {
+        return Err(PlanError::GoalInCollision {
+            goal_ned,
+            clearance_m,
+        });
+    }
+    // Up is -z in NED.
+    let approach_ned = goal_ned - DOWN * config.approach_height_m;
+    if !world.in_bounds(approach_ned) {
+        return Err(PlanError::OutOfBounds {
+            which: Endpoint::Approach,
+            point_ned: approach_ned,
+        });
+    }
+    let problem = Problem {
+        config,
+        world,
+        start_ned,
+        approach_ned,
+    };
+    if !problem.point_free(approach_ned) || !problem.edge_free(approach_ned, goal_ned) {
+        return Err(PlanError::ApproachBlocked {
+            approach_ned,
+            goal_ned,
+        });
+    }
+    let raw = match config.kind {
+        PlannerKind::Rrt => rrt::plan(&problem, rng)?,
+        PlannerKind::RrtConnect => rrt_connect::plan(&problem, rng)?,
+        PlannerKind::RrtStar => rrt_star::plan(&problem, rng)?,
+    };
+    debug_assert_eq!(raw.path.first(), Some(&start_ned));
+    debug_assert_eq!(raw.path.last(), Some(&approach_ned));
+    let mut path = raw.path;
+    if config.shortcut {
+        path = shortcut_path(&path, config.shortcut_iterations, rng, |a, b| {
+            problem.edge_free(a, b)
+        });
+    }
+    path.push(goal_ned);
+    path.dedup();
+    Ok(Plan {
+        waypoints_ned: path,
+        iterations: raw.iterations,
+        nodes: raw.nodes,
+        tree_edges: raw.tree_edges,
+    })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::world::{Bounds, Obstacle, PaperMission};
+    use rand::SeedableRng;
+
+    fn rng(seed: u64) -> ChaCha8Rng {
+        ChaCha8Rng::seed_from_u64(seed)
+    }
+
+    #[test]
+    fn planner_names_round_trip() {
+        for k in PlannerKind::ALL {
+            assert_eq!(k.name().parse::<PlannerKind>(), Ok(k));
+        }
+        assert!("rrt*".parse::<PlannerKind>().is_err());
+    }
+
+    #[test]
+    fn config_errors_name_the_field() {
+        let c = PlannerConfig {
+            delta_m: -1.0,
+            ..PlannerConfig::default()
+        };
+        let e = plan(
+            &c,
+            &World::default(),
+            DVec3::new(1.0, 1.0, -1.0),
+            DVec3::new(5.0, 5.0, -1.0),
+            &mut rng(0),
+        )
+        .expect_err("invalid");
+        assert!(
+            matches!(
+                e,
+                PlanError::InvalidConfig {
+                    field: "delta_m",
+                    ..
+                }
+            ),
+            "{e}"
+        );
+        let c = PlannerConfig {
+            goal_bias: 1.5,
+            ..PlannerConfig::default()
+        };
+        assert_eq!(c.validate().expect_err("bias").field, "goal_bias");
+    }
+
+    #[test]
+    fn bad_endpoints_are_typed_errors() {
+        let w = World::paper_scene();
+        let m = PaperMission::default();
+        let c = PlannerConfig::default();
+        let inside_block7 = m.take_ned + DOWN * 1.0;
+        assert!(matches!(
+            plan(&c, &w, inside_block7, m.put_ned, &mut rng(1)),
+            Err(PlanError::StartInCollision { .. })
+        ));
+        assert!(matches!(
+            plan(&c, &w, m.home1_ned, inside_block7, &mut rng(1)),
+            Err(PlanError::GoalInCollision { .. })
+        ));
+        assert!(matches!(
+            plan(&c, &w, DVec3::new(-3.0, 1.0, -2.0), m.put_ned, &mut rng(1)),
+            Err(PlanError::OutOfBounds {
+                which: Endpoint::Start,
+                ..
+            })
+        ));
+        // A goal under block 8: its approach point is inside the block.
+        let under8 = DVec3::new(15.0, 10.0, -8.0);
+        assert!(matches!(
+            plan(&c, &w, m.home1_ned, under8, &mut rng(1)),
+            Err(PlanError::ApproachBlocked { .. })
+        ));
+        // Goal 20 m up: the approach point would be above the ceiling.
+        assert!(matches!(
+            plan(
+                &c,
+                &w,
+                m.home1_ned,
+                DVec3::new(1.0, 1.0, -20.0),
+                &mut rng(1)
+            ),
+            Err(PlanError::OutOfBounds {
+                which: Endpoint::Approach,
+                ..
+            })
+        ));
+    }
+
+    fn check_path(w: &World, c: &PlannerConfig, p: &Plan, start: DVec3, goal: DVec3) {
+        assert_eq!(p.waypoints_ned.first(), Some(&start));
+        assert_eq!(p.waypoints_ned.last(), Some(&goal));
+        let n = p.waypoints_ned.len();
+        assert!(n >= 3);
+        assert_eq!(p.waypoints_ned[n - 2], goal - DOWN * c.approach_height_m);
+        for s in p.waypoints_ned.windows(2) {
+            assert!(
+                w.is_segment_free(s[0], s[1], c.clearance_m),
+                "{} -> {}",
+                s[0],
+                s[1]
+            );
+        }
+        assert!(p.iterations <= c.max_iterations);
+    }
+
+    #[test]
+    fn every_planner_solves_every_paper_leg() {
+        let w = World::paper_scene();
+        for kind in PlannerKind::ALL {
+            for shortcut in [false, true] {
+                let c = PlannerConfig {
+                    kind,
+                    shortcut,
+                    ..PlannerConfig::default()
+                };
+                for (i, leg) in PaperMission::default().legs().iter().enumerate() {
+                    let p = plan(&c, &w, leg.start_ned, leg.goal_ned, &mut rng(i as u64))
+                        .unwrap_or_else(|e| panic!("{kind} {} -> {}: {e}", leg.from, leg.to));
+                    check_path(&w, &c, &p, leg.start_ned, leg.goal_ned);
+                }
+            }
+        }
+    }
+
+    #[test]
+    fn same_seed_gives_the_same_plan() {
+        let w = World::paper_scene();
+        let m = PaperMission::default();
+        for kind in PlannerKind::ALL {
+            let c = PlannerConfig {
+                kind,
+                shortcut: true,
+                ..PlannerConfig::default()
+            };
+            let a = plan(&c, &w, m.home1_ned, m.take_ned, &mut rng(42)).expect("path");
+            let b = plan(&c, &w, m.home1_ned, m.take_ned, &mut rng(42)).expect("path");
+            assert_eq!(a, b, "{kind}");
+        }
+    }
+
+    #[test]
+    fn enclosed_goal_gives_no_path_within_the_budget() {
+        // A closed box of four walls plus a roof around the goal (the approach point is inside).
+        let goal = DVec3::new(11.0, 11.0, -1.0);
+        let wall = |name: &str, a: (f64, f64), b: (f64, f64)| {
+            Obstacle::wall(
+                name,
+                DVec3::new(a.0, a.1, 0.0),
+                DVec3::new(b.0, b.1, 0.0),
+                8.0,
+                0.3,
+            )
+            .expect("wall")
+        };
+        let roof = Obstacle::aabb(
+            "roof",
+            DVec3::new(7.0, 7.0, -8.3),
+            DVec3::new(15.0, 15.0, -8.0),
+        );
+        let obstacles = vec![
+            wall("s", (7.0, 7.0), (15.0, 7.0)),
+            wall("n", (7.0, 15.0), (15.0, 15.0)),
+            wall("w", (7.0, 7.0), (7.0, 15.0)),
+            wall("e", (15.0, 7.0), (15.0, 15.0)),
+            roof,
+        ];
+        let w = World::new(Bounds::default(), obstacles, vec![]).expect("world");
+        for kind in PlannerKind::ALL {
+            let c = PlannerConfig {
+                kind,
+                max_iterations: 3000,
+                star_iterations: 500,
+                ..PlannerConfig::default()
+            };
+            match plan(&c, &w, DVec3::new(2.0, 2.0, -1.0), goal, &mut rng(3)) {
+                Err(PlanError::NoPath { iterations }) => assert_eq!(iterations, 3000, "{kind}"),
+                other => panic!("{kind}: expected NoPath, got {other:?}"),
+            }
+        }
+    }
+
+    #[test]
+    fn start_in_the_goal_region_needs_no_sampling() {
+        let w = World::default();
+        let c = PlannerConfig::default();
+        let goal = DVec3::new(5.0, 5.0, -1.0);
+        let start = DVec3::new(6.0, 5.0, -5.0);
+        for kind in PlannerKind::ALL {
+            let c = PlannerConfig { kind, ..c.clone() };
+            let p = plan(&c, &w, start, goal, &mut rng(0)).expect("path");
+            if kind != PlannerKind::RrtStar {
+                assert_eq!(p.iterations, 0, "{kind}");
+                assert_eq!(
+                    p.waypoints_ned,
+                    vec![start, DVec3::new(5.0, 5.0, -6.0), goal]
+                );
+            }
+        }
+    }
+}
