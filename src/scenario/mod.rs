@@ -1,2 +1,393 @@
 //! The scenario schema (TOML) and its validation.
-//! OWNER: trajectory/scenario helper.
+//!
+//! OWNER: trajectory/scenario helper. `scenarios/README.md` documents every key (unit,
+//! default, frame).
+//!
+//! Two stages, as in ripgrep's `LowArgs` → `HiArgs`:
+//! 1. **Parse** ([`raw`]): serde structs with `deny_unknown_fields`, straight from the text so
+//!    that a syntax error, a misspelt key or a wrong type is reported with its line and column
+//!    ([`ScenarioError::Parse`]).
+//! 2. **Validate** ([`validate`]): values checked and converted into a [`Scenario`], with every
+//!    position converted **once** from the file's ENU (as the report prints its points) to the
+//!    core's NED with [`crate::frames::enu_to_ned`]; a bad value is a
+//!    [`ScenarioError::Field`] naming the dotted path and the problem, e.g.
+//!    `uav[1].home: inside obstacle "block7" (clearance 0.4 m)`.
+//!
+//! Command-line overrides (`--set planner.delta_m=3`) are applied to the parsed document
+//! ([`overrides`]) and go through the same two stages.
+//!
+//! An empty file is the paper's mission: UAV1 home [0,0,0.5] → take [17,10,14.5] → put
+//! [10,15,16.5] → home; UAV2 home [0,20,0.5] → [10,15,16.5] → [10,3,12.5] → home (ENU).
+
+mod overrides;
+mod raw;
+mod validate;
+
+use std::path::Path;
+
+use glam::DVec3;
+use serde::{Deserialize, Serialize};
+
+use crate::dynamics::QuadrotorParams;
+use crate::plan::PlannerConfig;
+use crate::trajectory::TrajectoryConfig;
+use crate::world::World;
+
+/// Why a scenario could not be loaded.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum ScenarioError {
+    /// The text is not valid TOML, or a key or type does not fit the schema.
+    #[error("{file}:{line}:{column}: {message}")]
+    Parse {
+        /// File name (or origin name given by the caller).
+        file: String,
+        /// 1-based line of the offending text (0 when the parser gave no position).
+        line: usize,
+        /// 1-based column, in characters (0 when unknown).
+        column: usize,
+        /// The parser's message.
+        message: String,
+    },
+    /// A value is out of range or inconsistent with another.
+    #[error("{path}: {problem}")]
+    Field {
+        /// Dotted path of the field, e.g. `planner.delta_m` or `uav[1].home`.
+        path: String,
+        /// What is wrong.
+        problem: String,
+    },
+    /// The file could not be read.
+    #[error("{file}: {message}")]
+    Io {
+        /// The path given.
+        file: String,
+        /// The operating system's message.
+        message: String,
+    },
+}
+
+impl ScenarioError {
+    pub(crate) fn field(path: impl Into<String>, problem: impl Into<String>) -> Self {
+        Self::Field {
+            path: path.into(),
+            problem: problem.into(),
+        }
+    }
+}
+
+/// `[sim]`: the simulated clock.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct SimConfig {
+    /// The mission fails if it has not completed by this simulated time [s].
+    pub time_limit_s: f64,
+    /// Physics (RK4) rate [Hz]; the simulation step is its inverse.
+    pub physics_rate_hz: u32,
+    /// Controller rate [Hz]; divides `physics_rate_hz`.
+    pub control_rate_hz: u32,
+    /// Recording rate [Hz]; divides `physics_rate_hz`.
+    pub record_rate_hz: u32,
+}
+
+impl SimConfig {
+    /// Physics step [s].
+    pub fn physics_step_s(&self) -> f64 {
+        1.0 / f64::from(self.physics_rate_hz)
+    }
+
+    /// Physics steps per controller update.
+    pub fn control_every_steps(&self) -> u32 {
+        self.physics_rate_hz / self.control_rate_hz
+    }
+
+    /// Physics steps per recorded sample.
+    pub fn record_every_steps(&self) -> u32 {
+        self.physics_rate_hz / self.record_rate_hz
+    }
+
+    /// Physics steps per `period_s` (validated to be a whole number for the estimator's
+    /// sample time), rounded to the nearest integer.
+    pub fn steps_per(&self, period_s: f64) -> u64 {
+        (period_s * f64::from(self.physics_rate_hz)).round() as u64
+    }
+}
+
+/// `[payload]`, validated (NED).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct PayloadConfig {
+    /// True payload mass [kg] (the estimators do not know it).
+    pub mass_kg: f64,
+    /// Where the first UAV takes the payload: its position when attached, NED [m]
+    /// (the report's take point, 0.5 m above the platform).
+    pub pickup_ned: DVec3,
+    /// Where the last UAV puts it down, NED [m].
+    pub drop_ned: DVec3,
+    /// The report's mass switch: the payload attaches (or is released) when the UAV centre is
+    /// within this distance of the pickup (drop) point [m].
+    pub attach_radius_m: f64,
+}
+
+/// One UAV of the relay, validated (NED), with its resolved per-UAV sections.
+#[derive(Debug, Clone, PartialEq)]
+pub struct UavConfig {
+    /// Name used in messages, recordings and `[[comms.link]]`.
+    pub name: String,
+    /// Takeoff and landing point, NED [m].
+    pub home_ned: DVec3,
+    /// Where this UAV takes the payload: the first pickup, or the previous handover point, NED [m].
+    pub pickup_ned: DVec3,
+    /// Where it gives the payload: the next handover point, or the final drop, NED [m].
+    pub drop_ned: DVec3,
+    /// Its physical parameters (`[vehicle]` with `[uav.vehicle]` merged over it).
+    pub vehicle: QuadrotorParams,
+}
+
+/// How the payload passes from one UAV to the next.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum HandoverMode {
+    /// The report: the giver puts the payload on the platform, the receiver picks it up.
+    #[default]
+    Relay,
+    /// The article: the two UAVs meet in the air and the payload passes within `dsync_m`.
+    MidAir,
+}
+
+/// When the giver lets go.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum HandoverProtocol {
+    /// The giver releases only after the receiver's attach confirmation arrives by radio.
+    #[default]
+    TwoPhase,
+    /// The article's rule: release as soon as the coordinator sees the UAVs within `dsync_m`.
+    DistanceTrigger,
+}
+
+/// When the receiver departs.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum HandoverSync {
+    /// The coordinator times the receiver's departure so that both arrive together.
+    #[default]
+    ArriveTogether,
+    /// The report's rule: the receiver starts when the giver puts the payload down.
+    OnPutDown,
+}
+
+/// `[handover]`, validated (NED).
+#[derive(Debug, Clone, PartialEq)]
+pub struct HandoverConfig {
+    /// One point per consecutive pair of UAVs: the giver's drop and the receiver's pickup, NED [m].
+    pub points_ned: Vec<DVec3>,
+    /// Relay (platform) or mid-air.
+    pub mode: HandoverMode,
+    /// Two-phase or distance-trigger.
+    pub protocol: HandoverProtocol,
+    /// Distance between the UAVs that triggers a mid-air transfer [m].
+    pub dsync_m: f64,
+    /// How the receiver's departure is timed.
+    pub sync: HandoverSync,
+    /// The receiver's estimator starts from the giver's final estimate.
+    pub inherit_mass: bool,
+}
+
+/// Radio link parameters.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct LinkParams {
+    /// One-way delay [s].
+    pub latency_s: f64,
+    /// Spread of the delay [s]: each message is delayed by `latency ± jitter`
+    /// (uniform, never below 0; the link model decides the exact law).
+    pub jitter_s: f64,
+    /// Probability that a message is lost, in [0, 1].
+    pub loss: f64,
+}
+
+/// A window in which one UAV's radio is silent.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Outage {
+    /// Index of the UAV in [`Scenario::uavs`].
+    pub uav: usize,
+    /// Start of the outage [s].
+    pub from_s: f64,
+    /// End of the outage [s] (exclusive).
+    pub to_s: f64,
+}
+
+/// `[comms]`, validated: one link per UAV (the UAV ↔ coordinator radio), in UAV order.
+#[derive(Debug, Clone, PartialEq)]
+pub struct CommsConfig {
+    /// The `[comms]` values, used for every UAV without a `[[comms.link]]` entry.
+    pub default_link: LinkParams,
+    /// Resolved link of each UAV, same index as [`Scenario::uavs`].
+    pub links: Vec<LinkParams>,
+    /// Radio outages.
+    pub outages: Vec<Outage>,
+}
+
+/// A validated scenario: everything a mission run needs, positions in NED.
+#[derive(Debug, Clone)]
+pub struct Scenario {
+    /// `name` from the file, else the origin name (file stem).
+    pub name: String,
+    /// `description` from the file.
+    pub description: String,
+    /// Seed of every random choice of the run (planner, radio loss, jitter).
+    pub seed: u64,
+    /// Simulated clock.
+    pub sim: SimConfig,
+    /// Bounds and obstacles.
+    pub world: World,
+    /// `[planner]`.
+    pub planner: PlannerConfig,
+    /// `[trajectory]`.
+    pub trajectory: TrajectoryConfig,
+    /// `[vehicle]` (each UAV's resolved copy is in [`UavConfig::vehicle`]).
+    pub vehicle: QuadrotorParams,
+    /// `[payload]`.
+    pub payload: PayloadConfig,
+    /// The UAVs, in relay order.
+    pub uavs: Vec<UavConfig>,
+    /// `[handover]`.
+    pub handover: HandoverConfig,
+    /// `[comms]`.
+    pub comms: CommsConfig,
+}
+
+impl Scenario {
+    /// Parses and validates `text`; `origin_name` names it in errors and is the default name.
+    pub fn from_toml_str(text: &str, origin_name: &str) -> Result<Scenario, ScenarioError> {
+        Self::from_toml_with_overrides(text, origin_name, &[])
+    }
+
+    /// Reads, parses and validates the file at `path`.
+    pub fn load(path: impl AsRef<Path>) -> Result<Scenario, ScenarioError> {
+        let path = path.as_ref();
+        let file = path.display().to_string();
+        let text = std::fs::read_to_string(path).map_err(|e| ScenarioError::Io {
+            file: file.clone(),
+            message: e.to_string(),
+        })?;
+        let stem = path
+            .file_stem()
+            .map_or(file.clone(), |s| s.to_string_lossy().into_owned());
+        Self::parse(&text, &file, &stem, &[])
+    }
+
+    /// As [`Scenario::load`], with `--set key=value` overrides.
+    pub fn load_with_overrides(
+        path: impl AsRef<Path>,
+        overrides: &[(&str, &str)],
+    ) -> Result<Scenario, ScenarioError> {
+        let path = path.as_ref();
+        let file = path.display().to_string();
+        let text = std::fs::read_to_string(path).map_err(|e| ScenarioError::Io {
+            file: file.clone(),
+            message: e.to_string(),
+        })?;
+        let stem = path
+            .file_stem()
+            .map_or(file.clone(), |s| s.to_string_lossy().into_owned());
+        Self::parse(&text, &file, &stem, overrides)
+    }
+
+    /// Parses `text`, applies `overrides` (dotted key, TOML literal or bare string; array
+    /// elements by index, `uav.1.home`), then validates. An override of an unknown key is an
+    /// error naming the key.
+    pub fn from_toml_with_overrides(
+        text: &str,
+        name: &str,
+        overrides: &[(&str, &str)],
+    ) -> Result<Scenario, ScenarioError> {
+        Self::parse(text, name, name, overrides)
+    }
+
+    fn parse(
+        text: &str,
+        file: &str,
+        default_name: &str,
+        overrides: &[(&str, &str)],
+    ) -> Result<Scenario, ScenarioError> {
+        // Stage 1 on the text itself, so errors carry line and column.
+        let raw: raw::RawScenario =
+            toml::from_str(text).map_err(|e| parse_error(text, file, &e))?;
+        let mut doc: toml::Table = toml::from_str(text).map_err(|e| parse_error(text, file, &e))?;
+        let raw = if overrides.is_empty() {
+            raw
+        } else {
+            overrides::apply_all(&mut doc, overrides)?
+        };
+        validate::validate(raw, &doc, default_name)
+    }
+
+    /// The steady z error [m] of a UAV carrying the payload while its controller believes it
+    /// carries nothing (no estimator): `Δm g / (m kp_z)` — the PD position loop's force
+    /// deficit divided by its stiffness. With the defaults 0.1·9.81/(0.3·3) ≈ 1.09 m, larger
+    /// than `attach_radius_m` (0.3), which is why the report's test 5 never releases.
+    pub fn no_estimator_sag_m(&self, kp_z: f64) -> f64 {
+        self.payload.mass_kg * self.vehicle.gravity_m_s2 / (self.vehicle.mass_kg * kp_z)
+    }
+}
+
+/// Converts a toml error to [`ScenarioError::Parse`] with 1-based line and column.
+fn parse_error(text: &str, file: &str, e: &toml::de::Error) -> ScenarioError {
+    let (line, column) = match e.span() {
+        Some(span) => line_column(text, span.start),
+        None => (0, 0),
+    };
+    ScenarioError::Parse {
+        file: file.to_owned(),
+        line,
+        column,
+        message: e.message().trim().to_owned(),
+    }
+}
+
+/// 1-based line and column (in characters) of byte `offset` in `text`.
+fn line_column(text: &str, offset: usize) -> (usize, usize) {
+    let offset = offset.min(text.len());
+    let before = text.get(..offset).unwrap_or(text);
+    let line = before.matches('\n').count() + 1;
+    let line_start = before.rfind('\n').map_or(0, |i| i + 1);
+    let column = before.get(line_start..).map_or(0, |s| s.chars().count()) + 1;
+    (line, column)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn line_and_column_are_one_based() {
+        let text = "a = 1\nbb = ?\n";
+        assert_eq!(line_column(text, 0), (1, 1));
+        assert_eq!(line_column(text, 6), (2, 1));
+        assert_eq!(line_column(text, 11), (2, 6));
+    }
+
+    #[test]
+    fn empty_file_is_the_paper_mission() {
+        let s = Scenario::from_toml_str("", "empty").expect("defaults are valid");
+        assert_eq!(s.name, "empty");
+        assert_eq!(s.uavs.len(), 2);
+        let enu = |x, y, z| crate::frames::enu_to_ned(DVec3::new(x, y, z));
+        assert_eq!(s.uavs[0].home_ned, enu(0.0, 0.0, 0.5));
+        assert_eq!(s.uavs[0].pickup_ned, enu(17.0, 10.0, 14.5));
+        assert_eq!(s.uavs[0].drop_ned, enu(10.0, 15.0, 16.5));
+        assert_eq!(s.uavs[1].home_ned, enu(0.0, 20.0, 0.5));
+        assert_eq!(s.uavs[1].pickup_ned, enu(10.0, 15.0, 16.5));
+        assert_eq!(s.uavs[1].drop_ned, enu(10.0, 3.0, 12.5));
+        assert_eq!(s.world.obstacles().len(), 9);
+        assert_eq!(s.trajectory.total_time_s, 180.0);
+        assert_eq!(s.planner.delta_m, 5.0);
+        assert_eq!(s.payload.mass_kg, 0.1);
+    }
+
+    #[test]
+    fn attach_radius_is_below_the_no_estimator_sag() {
+        let s = Scenario::from_toml_str("", "defaults").expect("valid");
+        let sag = s.no_estimator_sag_m(3.0);
+        assert!((sag - 1.09).abs() < 0.01, "sag {sag}");
+        assert!(s.payload.attach_radius_m < sag);
+    }
+}

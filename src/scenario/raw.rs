@@ -1,0 +1,251 @@
+//! Raw scenario file structures, as written in TOML (ENU, degrees), before validation.
+//!
+//! Stage one of two (as in ripgrep's `LowArgs` → `HiArgs`): serde only checks names and
+//! types here (`deny_unknown_fields` everywhere, so a misspelt key is an error with its line
+//! and column); [`super::validate`] turns this into a [`super::Scenario`] and checks values.
+//! The embedded `[planner]`, `[trajectory]`, `[vehicle]`, … sections are the owning modules'
+//! config types directly.
+
+use serde::Deserialize;
+
+use crate::dynamics::QuadrotorParams;
+use crate::plan::PlannerConfig;
+use crate::trajectory::TrajectoryConfig;
+
+/// The whole file.
+#[derive(Debug, Clone, Default, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub(crate) struct RawScenario {
+    pub seed: Option<u64>,
+    pub name: Option<String>,
+    pub description: String,
+    pub sim: RawSim,
+    pub world: RawWorld,
+    pub planner: PlannerConfig,
+    pub trajectory: TrajectoryConfig,
+    pub vehicle: QuadrotorParams,
+    pub payload: RawPayload,
+    pub uav: Option<Vec<RawUav>>,
+    pub handover: RawHandover,
+    pub comms: RawComms,
+}
+
+/// `[sim]`.
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub(crate) struct RawSim {
+    pub time_limit_s: f64,
+    pub physics_rate_hz: u32,
+    pub control_rate_hz: u32,
+    pub record_rate_hz: u32,
+}
+
+impl Default for RawSim {
+    fn default() -> Self {
+        Self {
+            time_limit_s: 400.0,
+            physics_rate_hz: 1000,
+            control_rate_hz: 1000,
+            record_rate_hz: 50,
+        }
+    }
+}
+
+/// `world.preset`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub(crate) enum WorldPreset {
+    /// The reconstruction of the report's nine blocks (`World::paper_scene`).
+    #[default]
+    Paper,
+    /// No obstacles.
+    Empty,
+}
+
+/// `[world]`.
+#[derive(Debug, Clone, Default, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub(crate) struct RawWorld {
+    pub preset: WorldPreset,
+    pub bounds_min: Option<[f64; 3]>,
+    pub bounds_max: Option<[f64; 3]>,
+    pub boxes: Vec<RawBox>,
+    pub cylinders: Vec<RawCylinder>,
+    pub walls: Vec<RawWall>,
+    pub moving: Vec<RawMoving>,
+}
+
+/// `[[world.boxes]]`: a box, possibly turned about the vertical.
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub(crate) struct RawBox {
+    pub name: Option<String>,
+    pub center: [f64; 3],
+    pub half_extents: [f64; 3],
+    #[serde(default)]
+    pub yaw_deg: f64,
+}
+
+/// `[[world.cylinders]]`: a vertical cylinder.
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub(crate) struct RawCylinder {
+    pub name: Option<String>,
+    pub center: [f64; 3],
+    pub radius: f64,
+    pub height: f64,
+}
+
+/// `[[world.walls]]`: a thin vertical wall between two ground points.
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub(crate) struct RawWall {
+    pub name: Option<String>,
+    pub from: [f64; 2],
+    pub to: [f64; 2],
+    #[serde(default)]
+    pub base_z: f64,
+    pub height: f64,
+    pub thickness: f64,
+}
+
+/// `shape` of a mover.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub(crate) enum RawMovingShape {
+    Cylinder,
+    Box,
+}
+
+/// `motion` of a mover.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub(crate) enum RawMotionKind {
+    Linear,
+    Waypoints,
+    Circular,
+}
+
+/// `mode` of a waypoint mover.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub(crate) enum RawWaypointMode {
+    #[default]
+    Loop,
+    PingPong,
+    Stop,
+}
+
+/// `[[world.moving]]`: a box or cylinder on a linear, waypoint or circular motion. Flat
+/// fields; which ones are required depends on `shape` and `motion` (checked in validation).
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub(crate) struct RawMoving {
+    pub name: Option<String>,
+    pub shape: RawMovingShape,
+    pub radius: Option<f64>,
+    pub height: Option<f64>,
+    pub half_extents: Option<[f64; 3]>,
+    #[serde(default)]
+    pub yaw_deg: f64,
+    pub motion: RawMotionKind,
+    pub start: Option<[f64; 3]>,
+    pub velocity: Option<[f64; 3]>,
+    pub points: Option<Vec<[f64; 3]>>,
+    pub speed: Option<f64>,
+    pub mode: Option<RawWaypointMode>,
+    pub orbit_center: Option<[f64; 3]>,
+    pub orbit_radius: Option<f64>,
+    pub angular_speed_deg_s: Option<f64>,
+    pub phase_deg: Option<f64>,
+}
+
+/// `[payload]`.
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub(crate) struct RawPayload {
+    pub mass_kg: f64,
+    pub pickup: [f64; 3],
+    pub drop: [f64; 3],
+    pub attach_radius_m: f64,
+}
+
+impl Default for RawPayload {
+    fn default() -> Self {
+        Self {
+            mass_kg: 0.1,
+            pickup: [17.0, 10.0, 14.5],
+            drop: [10.0, 3.0, 12.5],
+            attach_radius_m: 0.3,
+        }
+    }
+}
+
+/// `[[uav]]`. The per-UAV sections are parsed here only to check their keys and types; the
+/// values are merged key by key over the global sections in validation.
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub(crate) struct RawUav {
+    pub name: Option<String>,
+    pub home: [f64; 3],
+    /// Read only to check keys and types with their line and column; the value used is the
+    /// key-by-key merge done in validation.
+    #[serde(default)]
+    #[allow(dead_code)]
+    pub vehicle: Option<QuadrotorParams>,
+}
+
+/// `[handover]`.
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub(crate) struct RawHandover {
+    pub points: Option<Vec<[f64; 3]>>,
+    pub mode: super::HandoverMode,
+    pub protocol: super::HandoverProtocol,
+    pub dsync_m: f64,
+    pub sync: super::HandoverSync,
+    pub inherit_mass: bool,
+}
+
+impl Default for RawHandover {
+    fn default() -> Self {
+        Self {
+            points: None,
+            mode: super::HandoverMode::default(),
+            protocol: super::HandoverProtocol::default(),
+            dsync_m: 0.5,
+            sync: super::HandoverSync::default(),
+            inherit_mass: true,
+        }
+    }
+}
+
+/// `[comms]`.
+#[derive(Debug, Clone, Default, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub(crate) struct RawComms {
+    pub latency_s: f64,
+    pub jitter_s: f64,
+    pub loss: f64,
+    pub link: Vec<RawLink>,
+    pub outage: Vec<RawOutage>,
+}
+
+/// `[[comms.link]]`: one UAV's radio, overriding the `[comms]` values it names.
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub(crate) struct RawLink {
+    pub uav: String,
+    pub latency_s: Option<f64>,
+    pub jitter_s: Option<f64>,
+    pub loss: Option<f64>,
+}
+
+/// `[[comms.outage]]`: a UAV's radio is silent (every message lost) in `[from_s, to_s)`.
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub(crate) struct RawOutage {
+    pub uav: String,
+    pub from_s: f64,
+    pub to_s: f64,
+}

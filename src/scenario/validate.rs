@@ -1,0 +1,695 @@
+//! Stage two: raw (ENU, degrees) → validated [`Scenario`] (NED, radians), value checks.
+
+use glam::DVec3;
+
+use super::raw::{
+    RawMotionKind, RawMoving, RawMovingShape, RawScenario, RawWaypointMode, WorldPreset,
+};
+use super::{
+    CommsConfig, HandoverConfig, LinkParams, Outage, PayloadConfig, Scenario, ScenarioError,
+    SimConfig, UavConfig,
+};
+use crate::frames::enu_to_ned;
+use crate::world::{Bounds, Motion, MovingObstacle, Obstacle, Shape, WaypointMode, World};
+
+type Result<T> = std::result::Result<T, ScenarioError>;
+
+fn field<T>(path: impl Into<String>, problem: impl Into<String>) -> Result<T> {
+    Err(ScenarioError::field(path, problem))
+}
+
+fn positive(path: &str, v: f64) -> Result<()> {
+    if v.is_finite() && v > 0.0 {
+        Ok(())
+    } else {
+        field(path, format!("must be > 0, got {v}"))
+    }
+}
+
+fn non_negative(path: &str, v: f64) -> Result<()> {
+    if v.is_finite() && v >= 0.0 {
+        Ok(())
+    } else {
+        field(path, format!("must be >= 0, got {v}"))
+    }
+}
+
+fn probability(path: &str, v: f64) -> Result<()> {
+    if (0.0..=1.0).contains(&v) {
+        Ok(())
+    } else {
+        field(
+            path,
+            format!("is a probability and must be in [0, 1], got {v}"),
+        )
+    }
+}
+
+fn finite3(path: &str, v: [f64; 3]) -> Result<DVec3> {
+    let p = DVec3::from_array(v);
+    if p.is_finite() {
+        Ok(p)
+    } else {
+        field(path, format!("must be finite, got {v:?}"))
+    }
+}
+
+/// An ENU point from the file, converted to NED.
+fn point(path: &str, v: [f64; 3]) -> Result<DVec3> {
+    finite3(path, v).map(enu_to_ned)
+}
+
+/// Default name `kind[i]` for an unnamed obstacle.
+fn name_or(name: &Option<String>, kind: &str, i: usize) -> String {
+    name.clone().unwrap_or_else(|| format!("{kind}{}", i + 1))
+}
+
+/// Checks that a point (NED) is a place a UAV centre can be: in bounds, above the ground by
+/// the clearance, and the clearance sphere free of every static obstacle.
+fn check_free(world: &World, path: &str, p_ned: DVec3, clearance_m: f64) -> Result<()> {
+    if world.is_point_free(p_ned, clearance_m) {
+        return Ok(());
+    }
+    let enu = crate::frames::ned_to_enu(p_ned);
+    if !world.in_bounds(p_ned) {
+        let b = world.bounds();
+        return field(
+            path,
+            format!(
+                "{enu:?} (ENU) is out of bounds {:?}..{:?} (ENU)",
+                crate::frames::ned_to_enu(b.min_ned).min(crate::frames::ned_to_enu(b.max_ned)),
+                crate::frames::ned_to_enu(b.min_ned).max(crate::frames::ned_to_enu(b.max_ned)),
+            ),
+        );
+    }
+    if -p_ned.z <= clearance_m {
+        return field(
+            path,
+            format!(
+                "altitude {} m is not above the clearance {clearance_m} m (planner.clearance_m)",
+                -p_ned.z
+            ),
+        );
+    }
+    // Name the obstacle: test each one alone.
+    for o in world.obstacles() {
+        let alone = World::new(*world.bounds(), vec![o.clone()], Vec::new());
+        if let Ok(alone) = alone
+            && !alone.is_point_free(p_ned, clearance_m)
+        {
+            return field(
+                path,
+                format!("inside obstacle \"{}\" (clearance {clearance_m} m)", o.name),
+            );
+        }
+    }
+    field(
+        path,
+        format!("{enu:?} (ENU) is not free (clearance {clearance_m} m)"),
+    )
+}
+
+fn sim(raw: &super::raw::RawSim) -> Result<SimConfig> {
+    positive("sim.time_limit_s", raw.time_limit_s)?;
+    if raw.physics_rate_hz == 0 {
+        return field("sim.physics_rate_hz", "must be > 0, got 0");
+    }
+    for (path, rate) in [
+        ("sim.control_rate_hz", raw.control_rate_hz),
+        ("sim.record_rate_hz", raw.record_rate_hz),
+    ] {
+        if rate == 0 {
+            return field(path, "must be > 0, got 0");
+        }
+        if !raw.physics_rate_hz.is_multiple_of(rate) {
+            return field(
+                path,
+                format!(
+                    "{rate} Hz must divide sim.physics_rate_hz = {} Hz",
+                    raw.physics_rate_hz
+                ),
+            );
+        }
+    }
+    Ok(SimConfig {
+        time_limit_s: raw.time_limit_s,
+        physics_rate_hz: raw.physics_rate_hz,
+        control_rate_hz: raw.control_rate_hz,
+        record_rate_hz: raw.record_rate_hz,
+    })
+}
+
+fn moving(m: &RawMoving, i: usize) -> Result<MovingObstacle> {
+    let base = format!("world.moving[{i}]");
+    let name = name_or(&m.name, "mover", i);
+    let p = |k: &str| format!("{base}.{k}");
+    let need = |k: &str, v: Option<f64>| -> Result<f64> {
+        v.ok_or_else(|| {
+            ScenarioError::field(
+                p(k),
+                format!("is required for this shape/motion of mover \"{name}\""),
+            )
+        })
+    };
+    let refuse = |k: &str, present: bool, why: &str| -> Result<()> {
+        if present {
+            field(p(k), format!("does not apply {why}"))
+        } else {
+            Ok(())
+        }
+    };
+    let shape = match m.shape {
+        RawMovingShape::Cylinder => {
+            refuse(
+                "half_extents",
+                m.half_extents.is_some(),
+                "to a cylinder (use radius and height)",
+            )?;
+            let radius_m = need("radius", m.radius)?;
+            let height = need("height", m.height)?;
+            positive(&p("radius"), radius_m)?;
+            positive(&p("height"), height)?;
+            Shape::Cylinder {
+                radius_m,
+                half_height_m: 0.5 * height,
+            }
+        }
+        RawMovingShape::Box => {
+            refuse("radius", m.radius.is_some(), "to a box (use half_extents)")?;
+            refuse("height", m.height.is_some(), "to a box (use half_extents)")?;
+            let h = m
+                .half_extents
+                .ok_or_else(|| ScenarioError::field(p("half_extents"), "is required for a box"))?;
+            for v in h {
+                positive(&p("half_extents"), v)?;
+            }
+            // ENU extents (east, north, up) → NED (north, east, down).
+            Shape::Cuboid {
+                half_extents: DVec3::new(h[1], h[0], h[2]),
+            }
+        }
+    };
+    let linear = m.start.is_some() || m.velocity.is_some();
+    let waypoints = m.points.is_some() || m.speed.is_some() || m.mode.is_some();
+    let circular = m.orbit_center.is_some()
+        || m.orbit_radius.is_some()
+        || m.angular_speed_deg_s.is_some()
+        || m.phase_deg.is_some();
+    let motion = match m.motion {
+        RawMotionKind::Linear => {
+            refuse("points", waypoints, "to a linear motion (start, velocity)")?;
+            refuse(
+                "orbit_center",
+                circular,
+                "to a linear motion (start, velocity)",
+            )?;
+            let start = m.start.ok_or_else(|| {
+                ScenarioError::field(p("start"), "is required for a linear motion")
+            })?;
+            let velocity = m.velocity.ok_or_else(|| {
+                ScenarioError::field(p("velocity"), "is required for a linear motion")
+            })?;
+            Motion::Linear {
+                start_ned: point(&p("start"), start)?,
+                velocity_ned: point(&p("velocity"), velocity)?,
+            }
+        }
+        RawMotionKind::Waypoints => {
+            refuse(
+                "start",
+                linear,
+                "to a waypoint motion (points, speed, mode)",
+            )?;
+            refuse(
+                "orbit_center",
+                circular,
+                "to a waypoint motion (points, speed, mode)",
+            )?;
+            let points = m.points.as_ref().ok_or_else(|| {
+                ScenarioError::field(p("points"), "is required for a waypoint motion")
+            })?;
+            if points.len() < 2 {
+                return field(
+                    p("points"),
+                    format!("needs at least 2 points, got {}", points.len()),
+                );
+            }
+            let points_ned = points
+                .iter()
+                .enumerate()
+                .map(|(k, q)| point(&format!("{base}.points[{k}]"), *q))
+                .collect::<Result<Vec<_>>>()?;
+            let speed_m_s = need("speed", m.speed)?;
+            positive(&p("speed"), speed_m_s)?;
+            let mode = match m.mode.unwrap_or_default() {
+                RawWaypointMode::Loop => WaypointMode::Loop,
+                RawWaypointMode::PingPong => WaypointMode::PingPong,
+                RawWaypointMode::Stop => WaypointMode::Stop,
+            };
+            Motion::Waypoints {
+                points_ned,
+                speed_m_s,
+                mode,
+            }
+        }
+        RawMotionKind::Circular => {
+            refuse(
+                "start",
+                linear,
+                "to a circular motion (orbit_center, orbit_radius, angular_speed_deg_s, phase_deg)",
+            )?;
+            refuse(
+                "points",
+                waypoints,
+                "to a circular motion (orbit_center, orbit_radius, angular_speed_deg_s, phase_deg)",
+            )?;
+            let center = m.orbit_center.ok_or_else(|| {
+                ScenarioError::field(p("orbit_center"), "is required for a circular motion")
+            })?;
+            let radius_m = need("orbit_radius", m.orbit_radius)?;
+            positive(&p("orbit_radius"), radius_m)?;
+            let omega_enu = need("angular_speed_deg_s", m.angular_speed_deg_s)?.to_radians();
+            let phase_enu = m.phase_deg.unwrap_or(0.0).to_radians();
+            if !omega_enu.is_finite() || !phase_enu.is_finite() {
+                return field(p("angular_speed_deg_s"), "must be finite");
+            }
+            // ENU angles run from east towards north; NED ones from north towards east:
+            // φ_ned = 90° − φ_enu, so the angular speed changes sign.
+            Motion::Circular {
+                center_ned: point(&p("orbit_center"), center)?,
+                radius_m,
+                angular_speed_rad_s: -omega_enu,
+                phase_rad: std::f64::consts::FRAC_PI_2 - phase_enu,
+            }
+        }
+    };
+    Ok(MovingObstacle {
+        name,
+        shape,
+        motion,
+        yaw_rad: -m.yaw_deg.to_radians(),
+    })
+}
+
+fn world(raw: &super::raw::RawWorld) -> Result<World> {
+    let preset = match raw.preset {
+        WorldPreset::Paper => World::paper_scene(),
+        WorldPreset::Empty => World::default(),
+    };
+    let preset_bounds = *preset.bounds();
+    let bounds = match (raw.bounds_min, raw.bounds_max) {
+        (None, None) => preset_bounds,
+        (lo, hi) => {
+            let lo_enu = match lo {
+                Some(v) => finite3("world.bounds_min", v)?,
+                None => crate::frames::ned_to_enu(preset_bounds.min_ned)
+                    .min(crate::frames::ned_to_enu(preset_bounds.max_ned)),
+            };
+            let hi_enu = match hi {
+                Some(v) => finite3("world.bounds_max", v)?,
+                None => crate::frames::ned_to_enu(preset_bounds.min_ned)
+                    .max(crate::frames::ned_to_enu(preset_bounds.max_ned)),
+            };
+            if !(lo_enu.cmplt(hi_enu).all()) {
+                return field(
+                    "world.bounds_max",
+                    format!(
+                        "must exceed world.bounds_min on every axis: {:?} vs {:?}",
+                        hi_enu.to_array(),
+                        lo_enu.to_array()
+                    ),
+                );
+            }
+            let a = enu_to_ned(lo_enu);
+            let b = enu_to_ned(hi_enu);
+            Bounds::new(a.min(b), a.max(b))
+                .map_err(|e| ScenarioError::field("world.bounds_min", e.to_string()))?
+        }
+    };
+    let mut obstacles: Vec<Obstacle> = preset.obstacles().to_vec();
+    for (i, b) in raw.boxes.iter().enumerate() {
+        let path = format!("world.boxes[{i}]");
+        let center = point(&format!("{path}.center"), b.center)?;
+        for v in b.half_extents {
+            positive(&format!("{path}.half_extents"), v)?;
+        }
+        if !b.yaw_deg.is_finite() {
+            return field(format!("{path}.yaw_deg"), "must be finite");
+        }
+        let h = b.half_extents;
+        // ENU yaw turns east towards north; with the extents swapped into NED order the NED
+        // yaw (north towards east) is its negative.
+        obstacles.push(Obstacle::cuboid(
+            name_or(&b.name, "box", i),
+            center,
+            DVec3::new(h[1], h[0], h[2]),
+            -b.yaw_deg.to_radians(),
+        ));
+    }
+    for (i, c) in raw.cylinders.iter().enumerate() {
+        let path = format!("world.cylinders[{i}]");
+        let center = point(&format!("{path}.center"), c.center)?;
+        positive(&format!("{path}.radius"), c.radius)?;
+        positive(&format!("{path}.height"), c.height)?;
+        obstacles.push(Obstacle {
+            name: name_or(&c.name, "cylinder", i),
+            shape: Shape::Cylinder {
+                radius_m: c.radius,
+                half_height_m: 0.5 * c.height,
+            },
+            center_ned: center,
+            yaw_rad: 0.0,
+        });
+    }
+    for (i, w) in raw.walls.iter().enumerate() {
+        let path = format!("world.walls[{i}]");
+        let from = finite3(&format!("{path}.from"), [w.from[0], w.from[1], 0.0])?;
+        let to = finite3(&format!("{path}.to"), [w.to[0], w.to[1], 0.0])?;
+        let length = from.distance(to);
+        if length <= 0.0 {
+            return field(
+                format!("{path}.to"),
+                "must differ from `from` (a wall needs a length)",
+            );
+        }
+        positive(&format!("{path}.height"), w.height)?;
+        positive(&format!("{path}.thickness"), w.thickness)?;
+        if !w.base_z.is_finite() {
+            return field(format!("{path}.base_z"), "must be finite");
+        }
+        let mid_enu = DVec3::new(
+            0.5 * (from.x + to.x),
+            0.5 * (from.y + to.y),
+            w.base_z + 0.5 * w.height,
+        );
+        let dir_ned = enu_to_ned(to - from);
+        obstacles.push(Obstacle::cuboid(
+            name_or(&w.name, "wall", i),
+            enu_to_ned(mid_enu),
+            DVec3::new(0.5 * length, 0.5 * w.thickness, 0.5 * w.height),
+            dir_ned.y.atan2(dir_ned.x),
+        ));
+    }
+    let mut names: Vec<&str> = obstacles.iter().map(|o| o.name.as_str()).collect();
+    let movers = raw
+        .moving
+        .iter()
+        .enumerate()
+        .map(|(i, m)| moving(m, i))
+        .collect::<Result<Vec<_>>>()?;
+    names.extend(movers.iter().map(|m| m.name.as_str()));
+    let mut sorted = names.clone();
+    sorted.sort_unstable();
+    if let Some(w) = sorted.windows(2).find(|w| w[0] == w[1]) {
+        return field(
+            "world",
+            format!(
+                "two obstacles are named \"{}\" (names must be unique)",
+                w[0]
+            ),
+        );
+    }
+    World::new(bounds, obstacles, movers).map_err(|e| ScenarioError::field("world", e.to_string()))
+}
+
+/// Deep-merges `over` into `base` (tables recursively, other values replaced).
+fn merge(base: &mut toml::Table, over: &toml::Table) {
+    for (k, v) in over {
+        match (base.get_mut(k), v) {
+            (Some(toml::Value::Table(b)), toml::Value::Table(o)) => merge(b, o),
+            _ => {
+                base.insert(k.clone(), v.clone());
+            }
+        }
+    }
+}
+
+/// The `section` of UAV `i`: the global section with `[uav.section]` merged over it.
+fn per_uav_section<T: serde::de::DeserializeOwned>(
+    doc: &toml::Table,
+    i: usize,
+    section: &str,
+) -> Result<T> {
+    let mut merged = doc
+        .get(section)
+        .and_then(toml::Value::as_table)
+        .cloned()
+        .unwrap_or_default();
+    let over = doc
+        .get("uav")
+        .and_then(toml::Value::as_array)
+        .and_then(|a| a.get(i))
+        .and_then(|u| u.get(section))
+        .and_then(toml::Value::as_table);
+    if let Some(over) = over {
+        merge(&mut merged, over);
+    }
+    toml::Value::Table(merged)
+        .try_into()
+        .map_err(|e: toml::de::Error| {
+            ScenarioError::field(format!("uav[{i}].{section}"), e.message().trim().to_owned())
+        })
+}
+
+/// Default UAVs: the report's two (`takeoff`, `takeoff2`).
+fn default_uavs() -> Vec<super::raw::RawUav> {
+    vec![
+        super::raw::RawUav {
+            name: Some("uav1".into()),
+            home: [0.0, 0.0, 0.5],
+            vehicle: None,
+        },
+        super::raw::RawUav {
+            name: Some("uav2".into()),
+            home: [0.0, 20.0, 0.5],
+            vehicle: None,
+        },
+    ]
+}
+
+pub(super) fn validate(
+    raw: RawScenario,
+    doc: &toml::Table,
+    default_name: &str,
+) -> Result<Scenario> {
+    let sim = sim(&raw.sim)?;
+    let planner = raw.planner;
+    planner
+        .validate()
+        .map_err(|e| ScenarioError::field(format!("planner.{}", e.field), e.problem.clone()))?;
+    let trajectory = raw.trajectory;
+    trajectory.validate().map_err(|e| match e {
+        crate::trajectory::TrajectoryError::InvalidConfig { field, problem } => {
+            ScenarioError::field(format!("trajectory.{field}"), problem)
+        }
+        other => ScenarioError::field("trajectory", other.to_string()),
+    })?;
+    let vehicle = raw.vehicle;
+    vehicle
+        .validate()
+        .map_err(|e| ScenarioError::field(format!("vehicle.{}", e.field), e.problem.clone()))?;
+    let world = world(&raw.world)?;
+    let clearance = planner.clearance_m;
+
+    // Payload.
+    let p = &raw.payload;
+    positive("payload.mass_kg", p.mass_kg)?;
+    positive("payload.attach_radius_m", p.attach_radius_m)?;
+    let payload = PayloadConfig {
+        mass_kg: p.mass_kg,
+        pickup_ned: point("payload.pickup", p.pickup)?,
+        drop_ned: point("payload.drop", p.drop)?,
+        attach_radius_m: p.attach_radius_m,
+    };
+    check_free(&world, "payload.pickup", payload.pickup_ned, clearance)?;
+    check_free(&world, "payload.drop", payload.drop_ned, clearance)?;
+
+    // UAVs.
+    let raw_uavs = raw.uav.clone().unwrap_or_else(default_uavs);
+    if raw_uavs.len() < 2 {
+        return field(
+            "uav",
+            format!(
+                "a relay needs at least 2 UAVs ([[uav]] entries), got {}",
+                raw_uavs.len()
+            ),
+        );
+    }
+    let names: Vec<String> = raw_uavs
+        .iter()
+        .enumerate()
+        .map(|(i, u)| name_or(&u.name, "uav", i))
+        .collect();
+    for (i, n) in names.iter().enumerate() {
+        if n.trim().is_empty() {
+            return field(format!("uav[{i}].name"), "must not be empty");
+        }
+        if let Some(j) = names[..i].iter().position(|m| m == n) {
+            return field(
+                format!("uav[{i}].name"),
+                format!("\"{n}\" is already the name of uav[{j}]"),
+            );
+        }
+    }
+
+    // Handover points: one per consecutive pair.
+    let h = &raw.handover;
+    let default_points = h.points.is_none();
+    let raw_points = h.points.clone().unwrap_or_else(|| vec![[10.0, 15.0, 16.5]]);
+    if raw_points.len() != raw_uavs.len() - 1 {
+        return field(
+            "handover.points",
+            format!(
+                "{} UAVs need {} handover points (one per consecutive pair), got {}{}",
+                raw_uavs.len(),
+                raw_uavs.len() - 1,
+                raw_points.len(),
+                if default_points { " (the default)" } else { "" }
+            ),
+        );
+    }
+    let points_ned = raw_points
+        .iter()
+        .enumerate()
+        .map(|(i, q)| {
+            let path = format!("handover.points[{i}]");
+            let p = point(&path, *q)?;
+            check_free(&world, &path, p, clearance)?;
+            Ok(p)
+        })
+        .collect::<Result<Vec<_>>>()?;
+    positive("handover.dsync_m", h.dsync_m)?;
+
+    let mut uavs = Vec::with_capacity(raw_uavs.len());
+    for (i, u) in raw_uavs.iter().enumerate() {
+        let path = format!("uav[{i}].home");
+        let home_ned = point(&path, u.home)?;
+        check_free(&world, &path, home_ned, clearance)?;
+        for (j, other) in uavs.iter().enumerate() {
+            let other: &UavConfig = other;
+            let d = other.home_ned.distance(home_ned);
+            if d < 2.0 * clearance {
+                return field(
+                    &path,
+                    format!(
+                        "{d:.2} m from uav[{j}].home: homes must be at least 2 × planner.clearance_m = {} m apart",
+                        2.0 * clearance
+                    ),
+                );
+            }
+        }
+        let vehicle_i: crate::dynamics::QuadrotorParams = if raw.uav.is_some() {
+            per_uav_section(doc, i, "vehicle")?
+        } else {
+            vehicle.clone()
+        };
+        vehicle_i.validate().map_err(|e| {
+            ScenarioError::field(format!("uav[{i}].vehicle.{}", e.field), e.problem.clone())
+        })?;
+        let pickup_ned = if i == 0 {
+            payload.pickup_ned
+        } else {
+            points_ned[i - 1]
+        };
+        let drop_ned = if i + 1 == raw_uavs.len() {
+            payload.drop_ned
+        } else {
+            points_ned[i]
+        };
+        uavs.push(UavConfig {
+            name: names[i].clone(),
+            home_ned,
+            pickup_ned,
+            drop_ned,
+            vehicle: vehicle_i,
+        });
+    }
+    let handover = HandoverConfig {
+        points_ned,
+        mode: h.mode,
+        protocol: h.protocol,
+        dsync_m: h.dsync_m,
+        sync: h.sync,
+        inherit_mass: h.inherit_mass,
+    };
+
+    // Comms.
+    let c = &raw.comms;
+    non_negative("comms.latency_s", c.latency_s)?;
+    non_negative("comms.jitter_s", c.jitter_s)?;
+    probability("comms.loss", c.loss)?;
+    let default_link = LinkParams {
+        latency_s: c.latency_s,
+        jitter_s: c.jitter_s,
+        loss: c.loss,
+    };
+    let mut links = vec![default_link; uavs.len()];
+    let mut seen = vec![None; uavs.len()];
+    let uav_index = |path: &str, name: &str| -> Result<usize> {
+        names.iter().position(|n| n == name).ok_or_else(|| {
+            ScenarioError::field(
+                path,
+                format!("no UAV is named \"{name}\" (UAVs: {})", names.join(", ")),
+            )
+        })
+    };
+    for (k, l) in c.link.iter().enumerate() {
+        let path = format!("comms.link[{k}]");
+        let i = uav_index(&format!("{path}.uav"), &l.uav)?;
+        if let Some(first) = seen[i] {
+            return field(
+                format!("{path}.uav"),
+                format!("\"{}\" already has a link in comms.link[{first}]", l.uav),
+            );
+        }
+        seen[i] = Some(k);
+        let link = LinkParams {
+            latency_s: l.latency_s.unwrap_or(default_link.latency_s),
+            jitter_s: l.jitter_s.unwrap_or(default_link.jitter_s),
+            loss: l.loss.unwrap_or(default_link.loss),
+        };
+        non_negative(&format!("{path}.latency_s"), link.latency_s)?;
+        non_negative(&format!("{path}.jitter_s"), link.jitter_s)?;
+        probability(&format!("{path}.loss"), link.loss)?;
+        links[i] = link;
+    }
+    let mut outages = Vec::with_capacity(c.outage.len());
+    for (k, o) in c.outage.iter().enumerate() {
+        let path = format!("comms.outage[{k}]");
+        let uav = uav_index(&format!("{path}.uav"), &o.uav)?;
+        non_negative(&format!("{path}.from_s"), o.from_s)?;
+        if !(o.to_s.is_finite() && o.to_s > o.from_s) {
+            return field(
+                format!("{path}.to_s"),
+                format!(
+                    "must be finite and after from_s = {}, got {}",
+                    o.from_s, o.to_s
+                ),
+            );
+        }
+        outages.push(Outage {
+            uav,
+            from_s: o.from_s,
+            to_s: o.to_s,
+        });
+    }
+
+    Ok(Scenario {
+        name: raw.name.clone().unwrap_or_else(|| default_name.to_owned()),
+        description: raw.description.clone(),
+        seed: raw.seed.unwrap_or(1),
+        sim,
+        world,
+        planner,
+        trajectory,
+        vehicle,
+        payload,
+        uavs,
+        handover,
+        comms: CommsConfig {
+            default_link,
+            links,
+            outages,
+        },
+    })
+}
