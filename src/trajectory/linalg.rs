@@ -5,14 +5,28 @@
 
 /// Solves `A X = B` in place for `m` right-hand sides. `a` is `n × n` row-major, `b` is
 /// `n × m` row-major and receives the solution. Returns `None` when a pivot is below
-/// `1e-12` times the largest entry of `A` (singular for our purposes).
+/// `1e-12` after row equilibration (singular for our purposes).
 pub(crate) fn solve_in_place(n: usize, a: &mut [f64], b: &mut [f64], m: usize) -> Option<()> {
     debug_assert_eq!(a.len(), n * n);
     debug_assert_eq!(b.len(), n * m);
-    let scale = a.iter().fold(0.0_f64, |acc, v| acc.max(v.abs()));
-    if scale.is_nan() || scale <= 0.0 {
-        return None;
+    // Row equilibration: every row scaled to a largest entry of 1, so that the pivot test
+    // below is relative to the row's own size (the minimum-snap continuity rows carry powers
+    // of duration ratios and can differ by many orders of magnitude).
+    for row in 0..n {
+        let max = a[row * n..(row + 1) * n]
+            .iter()
+            .fold(0.0_f64, |acc, v| acc.max(v.abs()));
+        if max.is_nan() || max <= 0.0 {
+            return None;
+        }
+        for v in &mut a[row * n..(row + 1) * n] {
+            *v /= max;
+        }
+        for v in &mut b[row * m..(row + 1) * m] {
+            *v /= max;
+        }
     }
+    let scale = 1.0;
     for col in 0..n {
         // Partial pivoting: the row with the largest entry in this column.
         let mut pivot_row = col;

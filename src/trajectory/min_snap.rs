@@ -14,16 +14,23 @@
 //! the limits, so a leg can last longer than asked.
 //!
 //! Unlike the septic law the curve leaves the straight segments, so it is sampled densely and
-//! every pair of consecutive samples is checked with `is_segment_free`; where it collides,
-//! the midpoints of the offending segments are inserted (which pulls the curve towards the
-//! checked polyline) and the problem solved again, at most `max_refinements` times. After
-//! that [`Trajectory::minimum_snap_with`] returns [`TrajectoryError::MinimumSnapCollision`];
-//! [`Trajectory::build`] then falls back to the septic law if configured to.
+//! every pair of consecutive samples is checked with `is_segment_free` (piece ends are the
+//! exact waypoints). Where it collides:
+//! 1. the midpoints of the offending segments are inserted (which pulls the curve towards the
+//!    checked polyline) and the problem solved again, at most `max_refinements` times;
+//! 2. segments that still collide are then flown **straight with the septic law** (rest at
+//!    both ends, exactly on the planner's segment), and the smooth runs between them are
+//!    re-solved with rest at their ends; repeated until nothing collides. This is needed for
+//!    waypoints on the bounds (the paper's homes sit on the 0 m faces of the cube): a curve
+//!    through a corner always overshoots it a little, and refining only shrinks the overshoot.
+//!
+//! The result is an error ([`TrajectoryError::MinimumSnapCollision`]) only when the planner's
+//! polyline itself is not free, i.e. when the septic law would collide as well.
 
 use glam::DVec3;
 
 use super::linalg::solve_in_place;
-use super::timing::{MotionLimits, peaks, split_durations};
+use super::timing::{MotionLimits, peaks, split_durations, stretch_septic_durations};
 use super::{Piece, TimeLaw, TimeSplit, Trajectory, TrajectoryError, check_waypoints};
 
 /// Samples per piece used to find the peak speed and acceleration.
@@ -137,14 +144,27 @@ fn pieces_from(coeffs: &[[DVec3; 8]], durations_s: &[f64], start_time_s: f64) ->
         .collect()
 }
 
-/// Index of the first segment whose sampled curve is not free, with the sample where it failed.
+/// Segments whose sampled curve is not free, each with the sample where the check failed.
+/// Piece ends are taken as the exact waypoints (the polynomial's value there differs by
+/// rounding, which matters for a waypoint on the bounds). Straight (septic) segments are the
+/// planner's own segments and are checked once, whole.
 fn colliding_segments(
     pieces: &[Piece],
+    points: &[DVec3],
+    straight: &[bool],
     spacing_m: f64,
     is_segment_free: &dyn Fn(DVec3, DVec3) -> bool,
 ) -> Vec<(usize, DVec3)> {
+    debug_assert_eq!(pieces.len(), straight.len());
     let mut bad = Vec::new();
     for (index, piece) in pieces.iter().enumerate() {
+        let (from, to) = (points[index], points[index + 1]);
+        if straight[index] {
+            if !is_segment_free(from, to) {
+                bad.push((index, from));
+            }
+            continue;
+        }
         // Arc length from a coarse sampling decides how dense the check must be.
         let coarse = 32;
         let arc: f64 = (0..coarse)
@@ -155,9 +175,13 @@ fn colliding_segments(
             })
             .sum();
         let samples = ((arc / spacing_m).ceil() as usize).clamp(8, 100_000);
-        let mut previous = piece.eval_tau(0.0)[0];
+        let mut previous = from;
         for i in 1..=samples {
-            let current = piece.eval_tau(i as f64 / samples as f64)[0];
+            let current = if i == samples {
+                to
+            } else {
+                piece.eval_tau(i as f64 / samples as f64)[0]
+            };
             if !is_segment_free(previous, current) {
                 bad.push((index, current));
                 break;
@@ -233,44 +257,126 @@ impl Trajectory {
             t.law = TimeLaw::MinimumSnap;
             return Ok(t);
         }
-        for round in 0..=options.max_refinements {
-            let mut durations = split_durations(&points, total_duration_s, TimeSplit::ByLength)?;
-            let coeffs = solve_coefficients(&points, &durations)?;
-            let pieces = pieces_from(&coeffs, &durations, start_time_s);
-            let (vmax, amax) = peaks(&pieces, PEAK_SAMPLES_PER_PIECE);
-            let scale =
-                (vmax / limits.max_speed_m_s).max((amax / limits.max_acceleration_m_s2).sqrt());
-            let pieces = if scale > 1.0 {
-                for d in &mut durations {
-                    *d *= scale * PEAK_MARGIN;
-                }
-                pieces_from(&coeffs, &durations, start_time_s)
-            } else {
-                pieces
-            };
-            let bad =
-                colliding_segments(&pieces, options.collision_sample_spacing_m, is_segment_free);
+        // Stage 1: midpoint refinement of the colliding segments.
+        let mut straight = vec![false; points.len() - 1];
+        let mut rounds = 0;
+        loop {
+            let pieces =
+                hybrid_pieces(&points, &straight, total_duration_s, start_time_s, &limits)?;
+            let bad = colliding_segments(
+                &pieces,
+                &points,
+                &straight,
+                options.collision_sample_spacing_m,
+                is_segment_free,
+            );
             if bad.is_empty() {
-                let mut t =
-                    Trajectory::from_pieces(pieces, points, start_time_s, TimeLaw::MinimumSnap);
-                t.refinements = round;
-                return Ok(t);
+                return Ok(finish(pieces, points, start_time_s, rounds, &straight));
             }
-            if round == options.max_refinements {
-                return Err(TrajectoryError::MinimumSnapCollision {
-                    near: bad[0].1,
-                    refinements: round,
-                    waypoints: points.len(),
-                });
+            if rounds == options.max_refinements {
+                break;
             }
+            rounds += 1;
             // Insert the midpoint of every offending segment (from the back, so indices hold).
             for &(segment, _) in bad.iter().rev() {
                 let mid = 0.5 * (points[segment] + points[segment + 1]);
                 points.insert(segment + 1, mid);
+                straight.insert(segment + 1, false);
             }
         }
-        unreachable!("the loop returns in its last round")
+        // Stage 2: segments that still collide are flown straight, rest to rest (septic), and
+        // the smooth runs between them are solved again with rest at their ends. Each pass
+        // straightens at least one more segment, so this ends; all straight is the septic law,
+        // which only fails if the polyline itself collides.
+        loop {
+            let pieces =
+                hybrid_pieces(&points, &straight, total_duration_s, start_time_s, &limits)?;
+            let bad = colliding_segments(
+                &pieces,
+                &points,
+                &straight,
+                options.collision_sample_spacing_m,
+                is_segment_free,
+            );
+            if bad.is_empty() {
+                return Ok(finish(pieces, points, start_time_s, rounds, &straight));
+            }
+            let mut changed = false;
+            for &(segment, _) in &bad {
+                changed |= !straight[segment];
+                straight[segment] = true;
+            }
+            if !changed {
+                return Err(TrajectoryError::MinimumSnapCollision {
+                    near: bad[0].1,
+                    refinements: rounds,
+                    waypoints: points.len(),
+                });
+            }
+        }
     }
+}
+
+fn finish(
+    pieces: Vec<Piece>,
+    points: Vec<DVec3>,
+    start_time_s: f64,
+    rounds: usize,
+    straight: &[bool],
+) -> Trajectory {
+    let mut t = Trajectory::from_pieces(pieces, points, start_time_s, TimeLaw::MinimumSnap);
+    t.refinements = rounds;
+    t.straight_segments = straight.iter().filter(|s| **s).count();
+    t
+}
+
+/// Pieces for `points` where segments flagged `straight` use the septic law and every
+/// maximal run of other segments is one minimum-snap curve at rest at both of its ends.
+/// Time: `total_s` split by length, then each run (or straight segment) slowed down as a
+/// whole to respect the limits.
+fn hybrid_pieces(
+    points: &[DVec3],
+    straight: &[bool],
+    total_s: f64,
+    start_time_s: f64,
+    limits: &MotionLimits,
+) -> Result<Vec<Piece>, TrajectoryError> {
+    let durations = split_durations(points, total_s, TimeSplit::ByLength)?;
+    let mut pieces = Vec::with_capacity(straight.len());
+    let mut t = start_time_s;
+    let mut i = 0;
+    while i < straight.len() {
+        if straight[i] {
+            let d = stretch_septic_durations(&points[i..i + 2], &durations[i..i + 1], limits);
+            let leg = Trajectory::septic(&points[i..i + 2], &d, t)?;
+            t = leg.end_time_s();
+            pieces.extend_from_slice(leg.pieces());
+            i += 1;
+            continue;
+        }
+        let mut j = i;
+        while j < straight.len() && !straight[j] {
+            j += 1;
+        }
+        let run_points = &points[i..=j];
+        let mut run_durations = durations[i..j].to_vec();
+        let coeffs = solve_coefficients(run_points, &run_durations)?;
+        let run = pieces_from(&coeffs, &run_durations, t);
+        let (vmax, amax) = peaks(&run, PEAK_SAMPLES_PER_PIECE);
+        let scale = (vmax / limits.max_speed_m_s).max((amax / limits.max_acceleration_m_s2).sqrt());
+        let run = if scale > 1.0 {
+            for d in &mut run_durations {
+                *d *= scale * PEAK_MARGIN;
+            }
+            pieces_from(&coeffs, &run_durations, t)
+        } else {
+            run
+        };
+        t = run.last().map_or(t, Piece::end_time_s);
+        pieces.extend(run);
+        i = j;
+    }
+    Ok(pieces)
 }
 
 #[cfg(test)]
@@ -417,7 +523,7 @@ mod tests {
     }
 
     #[test]
-    fn minimum_snap_gives_up_after_the_allowed_refinements_and_build_falls_back_to_septic() {
+    fn without_refinements_the_colliding_segment_is_flown_straight() {
         let w = [
             DVec3::ZERO,
             DVec3::new(10.0, 0.0, 0.0),
@@ -427,27 +533,52 @@ mod tests {
             max_refinements: 0,
             ..MinimumSnapOptions::default()
         };
-        let err = Trajectory::minimum_snap_with(&w, 30.0, 0.0, &options, &pillar_free);
+        let t =
+            Trajectory::minimum_snap_with(&w, 30.0, 0.0, &options, &pillar_free).expect("hybrid");
+        assert_eq!(t.refinements(), 0);
+        assert_eq!(t.straight_segments(), 1);
+        let line = t.sample_polyline(20_000);
+        assert!(line.windows(2).all(|s| pillar_free(s[0], s[1])));
+        // The straight segment stops at the corner.
+        let corner = t.pieces()[0].end_time_s();
+        assert!(t.at(corner).velocity_ned.length() < 1e-9);
+    }
+
+    #[test]
+    fn a_colliding_polyline_is_an_error() {
+        let w = [DVec3::new(6.0, -4.0, 0.0), DVec3::new(6.0, 2.0, 0.0)];
+        let err = Trajectory::minimum_snap(&w, 10.0, 0.0, &MotionLimits::default(), &pillar_free);
         assert!(
-            matches!(
-                err,
-                Err(TrajectoryError::MinimumSnapCollision { refinements: 0, .. })
-            ),
+            matches!(err, Err(TrajectoryError::MinimumSnapCollision { .. })),
             "{err:?}"
         );
-        let config = super::super::TrajectoryConfig {
-            law: TimeLaw::MinimumSnap,
-            max_refinements: 0,
-            ..Default::default()
-        };
-        let t = Trajectory::build(&config, &w, 30.0, 0.0, &pillar_free).expect("fallback");
-        assert!(t.fell_back_to_septic());
-        assert_eq!(t.law(), TimeLaw::Septic);
-        let strict = super::super::TrajectoryConfig {
-            fallback_to_septic: false,
-            ..config
-        };
-        assert!(Trajectory::build(&strict, &w, 30.0, 0.0, &pillar_free).is_err());
+        let config = super::super::TrajectoryConfig::default();
+        assert!(matches!(
+            Trajectory::build(&config, &w, 10.0, 0.0, &pillar_free),
+            Err(TrajectoryError::SegmentInCollision { segment: 0, .. })
+        ));
+    }
+
+    #[test]
+    fn a_waypoint_on_the_boundary_is_reached_without_leaving_the_bounds() {
+        // Bounds y >= 0; the path runs to the face y = 0 and then along it.
+        let inside = |a: DVec3, b: DVec3| a.y >= 0.0 && b.y >= 0.0;
+        let w = [
+            DVec3::new(0.0, 5.0, 0.0),
+            DVec3::new(5.0, 5.0, 0.0),
+            DVec3::new(8.0, 0.0, 0.0),
+            DVec3::new(8.0, 0.0, 5.0),
+        ];
+        let t = Trajectory::minimum_snap(&w, 30.0, 0.0, &MotionLimits::default(), &inside)
+            .expect("hybrid");
+        // The check is sampled (consecutive samples 5 cm apart), so an excursion between two
+        // samples near a rest point can escape it; it is bounded here at 1 µm.
+        let min_y = t
+            .sample_polyline(200_000)
+            .iter()
+            .fold(f64::INFINITY, |m, p| m.min(p.y));
+        assert!(min_y >= -1e-6, "min y {min_y}");
+        assert!(t.straight_segments() >= 1);
     }
 
     #[test]

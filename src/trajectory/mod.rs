@@ -12,7 +12,8 @@
 //!   planner's straight, collision-checked segments exactly. See [`septic`].
 //! * [`TimeLaw::MinimumSnap`] — one degree-7 polynomial per segment, C⁶ at interior waypoints
 //!   and at rest at both ends, so it does not stop at every RRT node; it cuts corners, which
-//!   is why it is checked against the world and refined. See [`min_snap`].
+//!   is why it is checked against the world, refined with midpoints, and where that is not
+//!   enough flown straight (septic) on the offending segments. See [`min_snap`].
 //!
 //! Derivatives are analytic (Horner on the coefficients), never finite differences.
 //! Yaw is always 0 here; the control module adds its own yaw law.
@@ -103,9 +104,6 @@ pub struct TrajectoryConfig {
     /// Minimum snap only: spacing of the samples whose consecutive pairs are checked for
     /// collisions [m].
     pub collision_sample_spacing_m: f64,
-    /// Minimum snap only: when refinement fails, fall back to the septic law on the original
-    /// waypoints (whose straight segments the planner has checked) instead of failing.
-    pub fallback_to_septic: bool,
 }
 
 impl Default for TrajectoryConfig {
@@ -119,7 +117,6 @@ impl Default for TrajectoryConfig {
             max_acceleration_m_s2: 2.0,
             max_refinements: 6,
             collision_sample_spacing_m: 0.05,
-            fallback_to_septic: true,
         }
     }
 }
@@ -215,7 +212,7 @@ pub enum TrajectoryError {
         /// What is wrong.
         problem: &'static str,
     },
-    /// A straight segment between waypoints is not free (septic law, or the septic fallback).
+    /// A straight segment between waypoints is not free (septic law).
     #[error("segment {segment} from {from:?} to {to:?} is not collision-free")]
     SegmentInCollision {
         /// Segment index.
@@ -225,7 +222,8 @@ pub enum TrajectoryError {
         /// End of the segment (NED) [m].
         to: DVec3,
     },
-    /// The minimum-snap curve still collides after the allowed refinements.
+    /// The minimum-snap curve still collides with every offending segment flown straight:
+    /// the waypoints' polyline itself is not free.
     #[error(
         "minimum-snap curve still collides near {near:?} after {refinements} refinements ({waypoints} waypoints)"
     )]
@@ -324,7 +322,7 @@ pub struct Trajectory {
     end_point: DVec3,
     law: TimeLaw,
     refinements: usize,
-    fell_back: bool,
+    straight_segments: usize,
 }
 
 impl Trajectory {
@@ -351,7 +349,7 @@ impl Trajectory {
             end_point,
             law,
             refinements: 0,
-            fell_back: false,
+            straight_segments: 0,
         }
     }
 
@@ -436,9 +434,10 @@ impl Trajectory {
         self.refinements
     }
 
-    /// True when minimum snap was asked for and the septic fallback was used.
-    pub fn fell_back_to_septic(&self) -> bool {
-        self.fell_back
+    /// Minimum snap: segments that still collided after the refinements and are flown
+    /// straight, rest to rest, with the septic law (0 for a fully smooth curve).
+    pub fn straight_segments(&self) -> usize {
+        self.straight_segments
     }
 
     /// `n` (≥ 2) positions evenly spaced in time from start to end, for drawing.
@@ -487,7 +486,7 @@ impl Trajectory {
         self.waypoints.extend(next.waypoints.into_iter().skip(1));
         self.end_point = next.end_point;
         self.refinements += next.refinements;
-        self.fell_back |= next.fell_back;
+        self.straight_segments += next.straight_segments;
         if next.law == TimeLaw::MinimumSnap {
             self.law = TimeLaw::MinimumSnap;
         }
@@ -500,9 +499,8 @@ impl Trajectory {
     /// * Septic: every straight segment is checked with `is_segment_free` (error if not);
     ///   segments too fast for the limits are slowed down, so the leg can last longer than
     ///   `leg_duration_s`.
-    /// * Minimum snap: see [`Trajectory::minimum_snap_with`]; if it fails and
-    ///   `fallback_to_septic` is set, the septic law on the original waypoints is returned
-    ///   ([`Trajectory::fell_back_to_septic`] tells); otherwise the error.
+    /// * Minimum snap: see [`Trajectory::minimum_snap_with`]: refined where it would collide,
+    ///   and segments that still collide are flown straight with the septic law.
     pub fn build(
         config: &TrajectoryConfig,
         waypoints: &[DVec3],
@@ -511,40 +509,21 @@ impl Trajectory {
         is_segment_free: &dyn Fn(DVec3, DVec3) -> bool,
     ) -> Result<Trajectory, TrajectoryError> {
         config.validate()?;
-        let septic_leg = || {
-            septic::check_segments(waypoints, is_segment_free)?;
-            let durations = split_durations(waypoints, leg_duration_s, config.split)?;
-            let durations =
-                timing::stretch_septic_durations(waypoints, &durations, &config.limits());
-            Trajectory::septic(waypoints, &durations, start_time_s)
-        };
         match config.law {
-            TimeLaw::Septic => septic_leg(),
-            TimeLaw::MinimumSnap => {
-                let options = config.minimum_snap_options();
-                match Trajectory::minimum_snap_with(
-                    waypoints,
-                    leg_duration_s,
-                    start_time_s,
-                    &options,
-                    is_segment_free,
-                ) {
-                    Ok(t) => Ok(t),
-                    Err(
-                        e @ (TrajectoryError::MinimumSnapCollision { .. }
-                        | TrajectoryError::Singular { .. }),
-                    ) => {
-                        if config.fallback_to_septic {
-                            let mut t = septic_leg()?;
-                            t.fell_back = true;
-                            Ok(t)
-                        } else {
-                            Err(e)
-                        }
-                    }
-                    Err(e) => Err(e),
-                }
+            TimeLaw::Septic => {
+                septic::check_segments(waypoints, is_segment_free)?;
+                let durations = split_durations(waypoints, leg_duration_s, config.split)?;
+                let durations =
+                    timing::stretch_septic_durations(waypoints, &durations, &config.limits());
+                Trajectory::septic(waypoints, &durations, start_time_s)
             }
+            TimeLaw::MinimumSnap => Trajectory::minimum_snap_with(
+                waypoints,
+                leg_duration_s,
+                start_time_s,
+                &config.minimum_snap_options(),
+                is_segment_free,
+            ),
         }
     }
 
@@ -772,5 +751,96 @@ mod tests {
         assert_eq!(line[0], w[0]);
         assert_eq!(line[10], w[2]);
         assert_eq!(line[5], w[1]);
+    }
+}
+
+/// Both laws on the report's real routes: the paper scene, RRT paths, 180 s per route.
+#[cfg(test)]
+mod paper_routes {
+    use rand::SeedableRng;
+    use rand_chacha::ChaCha8Rng;
+
+    use super::*;
+    use crate::plan::{PlannerConfig, plan};
+    use crate::world::{PaperMission, World};
+
+    fn legs_for(seed: u64, world: &World, config: &PlannerConfig) -> Vec<Vec<Vec<DVec3>>> {
+        let mut rng = ChaCha8Rng::seed_from_u64(seed);
+        let m = PaperMission::default();
+        let routes = [
+            [m.home1_ned, m.take_ned, m.put_ned, m.home1_ned],
+            [m.home2_ned, m.put_ned, m.put2_ned, m.home2_ned],
+        ];
+        routes
+            .iter()
+            .map(|r| {
+                r.windows(2)
+                    .map(|w| {
+                        plan(config, world, w[0], w[1], &mut rng)
+                            .expect("paper legs are solvable")
+                            .waypoints_ned
+                    })
+                    .collect()
+            })
+            .collect()
+    }
+
+    #[test]
+    fn both_laws_fly_the_paper_routes_collision_free_within_the_limits() {
+        let world = World::paper_scene();
+        let planner = PlannerConfig::default();
+        let clearance = planner.clearance_m;
+        let free = |a: DVec3, b: DVec3| world.is_segment_free(a, b, clearance);
+        let mut refinements = 0;
+        let mut straight = 0;
+        let mut segments = 0;
+        for seed in 0..6 {
+            for legs in legs_for(seed, &world, &planner) {
+                for law in [TimeLaw::Septic, TimeLaw::MinimumSnap] {
+                    let config = TrajectoryConfig {
+                        law,
+                        ..TrajectoryConfig::default()
+                    };
+                    let route = Trajectory::build_route(&config, &legs, 0.0, &free).expect("route");
+                    let t = &route.trajectory;
+                    assert!(t.duration_s() >= 180.0 - 1e-9);
+                    let (v, a) = t.peak_speed_and_acceleration(400);
+                    assert!(
+                        v <= config.max_speed_m_s * 1.001
+                            && a <= config.max_acceleration_m_s2 * 1.001,
+                        "{v} {a}"
+                    );
+                    // Dense re-check, with 1 µm of tolerance on the bounds and the clearance:
+                    // the build's check is sampled (5 cm), and near a rest point on the cube's
+                    // face (the homes) the curve can leave the bounds by nanometres between samples.
+                    let b = world.bounds();
+                    let nudge = |p: DVec3| p.clamp(b.min_ned, b.max_ned);
+                    let dense_free = |a: DVec3, c: DVec3| {
+                        a.distance(nudge(a)) < 1e-6
+                            && c.distance(nudge(c)) < 1e-6
+                            && world.is_segment_free(nudge(a), nudge(c), clearance - 1e-6)
+                    };
+                    let line = t.sample_polyline(20_000);
+                    if let Some(s) = line.windows(2).find(|s| !dense_free(s[0], s[1])) {
+                        panic!(
+                            "seed {seed} {law:?}: collides between {} and {} (nearest obstacle {:.4} m)",
+                            s[0],
+                            s[1],
+                            world.distance_to_nearest(s[1])
+                        );
+                    }
+                    refinements += t.refinements();
+                    if law == TimeLaw::MinimumSnap {
+                        straight += t.straight_segments();
+                        segments += t.waypoints().len() - 1;
+                    }
+                }
+            }
+        }
+        // Printed for the report (cargo test -- --nocapture).
+        println!(
+            "paper routes, 6 seeds x 2 UAVs x 3 legs: {refinements} refinement rounds, \
+             {straight} of {segments} minimum-snap segments flown straight"
+        );
     }
 }
