@@ -1,2 +1,567 @@
-//! The hierarchical controller of the course report (section 3.1).
+//! The hierarchical controller of the course report (section 3.1), in NED.
+//!
+//! ```text
+//! outer loop   μ_d = −K_p [e_p; ė_p] + p̈_d                       (position PD, e_p = p − p_d)
+//!              u_T = m̂ √(μx² + μy² + (μz − g)²)
+//!              φ_d = asin( m̂/u_T (μy cψ_d − μx sψ_d) )
+//!              θ_d = atan( (μx cψ_d + μy sψ_d) / (μz − g) )
+//! filter       (φ_d, θ_d) → 2nd-order low-pass (ω_n = 800 rad/s, ζ = 0.7) → η_d, η̇_d, η̈_d
+//! inner loop   τ̃ = −K_e [e_η; ė_η] + η̈_d                         (attitude PD, e_η = η − η_d)
+//!              τ_b = I_b Q τ̃ + Q⁻ᵀ C η̇                           (feedback linearization)
+//! ```
+//!
+//! **Signs, derived for NED.** The model is `p̈ = g e3 − (u_T/m) R_b e3`. Asking `p̈ = μ` gives
+//! `R_b e3 = m (g e3 − μ) / u_T`, hence `u_T` above. Rotating by `Rz(−ψ_d)`, the third column
+//! of `Ry(θ) Rx(φ)` is `(cφ sθ, −sφ, cφ cθ)`; equating components gives exactly the report's
+//! `φ_d` and `θ_d` (its printed `μz g` and `μz − q` are `μz − g`). Check: to accelerate north
+//! (`μx > 0`) at hover, `θ_d = atan(μx/(−g)) < 0`, nose down in FRD, thrust tilted north.
+//!
+//! **Linearization, checked against the model.** With `M η̈ = −C η̇ + Qᵀ τ_b` and
+//! `τ_b = I_b Q τ̃ + Q⁻ᵀ C η̇`: `Qᵀ τ_b = Qᵀ I_b Q τ̃ + C η̇ = M τ̃ + C η̇`, so `η̈ = τ̃`
+//! (a unit test integrates the model to confirm it).
+//!
+//! **Saturations (not in the report).** A downward demand `μz` above `0.9 g` cannot be
+//! produced by a thrust that only pushes up, so `μz` is capped there; roll and pitch
+//! set-points are limited to `±max_tilt_rad`, and when that limit acts the thrust is
+//! recomputed to keep the vertical acceleration `μz`. The mass estimate is floored at 10 % of
+//! the nominal UAV mass so a wild estimate cannot produce a zero or negative thrust.
+//!
+//! **Yaw.** `ψ_d = reference.yaw_rad + yaw.sample(t)`, where `t` is the time since the last
+//! [`HierarchicalController::reset`]; ψ's rate and acceleration come analytically from the
+//! reference and the [`YawReference`] (the report imposes "the equation of the derivative of
+//! the angular reference"), only `φ_d, θ_d` go through the filter.
+//!
 //! OWNER: flight helper.
+
+pub mod discrete;
+pub mod filter;
+
+use glam::DVec3;
+use serde::{Deserialize, Serialize};
+
+use crate::dynamics::{
+    ActuatorCommand, ConfigError, DEFAULT_PHYSICS_STEP_S, QuadState, QuadrotorParams,
+    require_positive, rpy,
+};
+use crate::trajectory::ReferenceSample;
+use filter::SecondOrderFilter;
+
+/// Proportional and derivative gain of one axis.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct AxisGains {
+    /// Proportional gain [1/s²] (position loop: (m/s²)/m; attitude loop: (rad/s²)/rad).
+    pub kp: f64,
+    /// Derivative gain [1/s].
+    pub kd: f64,
+}
+
+/// Gains of both loops, per axis (x, y, z) and (φ, θ, ψ).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct ControlGains {
+    /// Position loop `K_p`, axes x, y, z (NED).
+    pub position: [AxisGains; 3],
+    /// Attitude loop `K_e`, axes φ, θ, ψ.
+    pub attitude: [AxisGains; 3],
+}
+
+impl Default for ControlGains {
+    /// Test 1 of the report: `K_p = K_e = [5 0 0 2 0 0; 0 4 0 0 3 0; 0 0 3 0 0 4]`, i.e.
+    /// (kp, kd) = (5, 2), (4, 3), (3, 4) on the three axes of both loops.
+    fn default() -> Self {
+        let axes = [
+            AxisGains { kp: 5.0, kd: 2.0 },
+            AxisGains { kp: 4.0, kd: 3.0 },
+            AxisGains { kp: 3.0, kd: 4.0 },
+        ];
+        Self {
+            position: axes,
+            attitude: axes,
+        }
+    }
+}
+
+/// The yaw set-point added on top of the reference's yaw.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize, Default)]
+#[serde(tag = "kind", rename_all = "kebab-case", deny_unknown_fields)]
+pub enum YawReference {
+    /// No extra yaw (default).
+    #[default]
+    Zero,
+    /// `ψ = A sin(ω t)`.
+    Sine {
+        /// Amplitude `A` [rad].
+        amplitude_rad: f64,
+        /// Angular frequency `ω` [rad/s].
+        angular_freq_rad_s: f64,
+    },
+}
+
+impl YawReference {
+    /// The report's yaw reference: "a sinusoidal signal of amplitude 0.4 and frequency 1/2π".
+    /// Read as a frequency of `1/(2π)` Hz, i.e. `ω = 1 rad/s` (period 6.28 s), which is also
+    /// the Simulink Sine Wave block's default; the other reading, `ω = 1/(2π) rad/s`, would
+    /// give a 39.5 s period, barely a yaw motion over the report's 180 s legs.
+    pub fn report_sine() -> Self {
+        Self::Sine {
+            amplitude_rad: 0.4,
+            angular_freq_rad_s: 1.0,
+        }
+    }
+
+    /// `(ψ, ψ̇, ψ̈)` at time `t_s` [rad, rad/s, rad/s²].
+    pub fn sample(&self, t_s: f64) -> (f64, f64, f64) {
+        match *self {
+            Self::Zero => (0.0, 0.0, 0.0),
+            Self::Sine {
+                amplitude_rad: a,
+                angular_freq_rad_s: w,
+            } => {
+                let (s, c) = (w * t_s).sin_cos();
+                (a * s, a * w * c, -a * w * w * s)
+            }
+        }
+    }
+}
+
+/// Configuration of the hierarchical controller (scenario section `[control]`).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct ControllerConfig {
+    /// Gains of both loops.
+    pub gains: ControlGains,
+    /// Natural frequency of the attitude-reference filter [rad/s].
+    pub filter_natural_freq_rad_s: f64,
+    /// Damping ratio of the attitude-reference filter [-].
+    pub filter_damping: f64,
+    /// Extra yaw set-point.
+    pub yaw: YawReference,
+    /// Largest roll/pitch set-point [rad].
+    pub max_tilt_rad: f64,
+}
+
+impl Default for ControllerConfig {
+    fn default() -> Self {
+        Self {
+            gains: ControlGains::default(),
+            filter_natural_freq_rad_s: 800.0,
+            filter_damping: 0.7,
+            yaw: YawReference::Zero,
+            max_tilt_rad: 0.6,
+        }
+    }
+}
+
+impl ControllerConfig {
+    /// Checks every field; the error names the first bad one.
+    pub fn validate(&self) -> Result<(), ConfigError> {
+        for (loop_name, axes) in [
+            ("position", &self.gains.position),
+            ("attitude", &self.gains.attitude),
+        ] {
+            for (i, g) in axes.iter().enumerate() {
+                require_positive(&format!("gains.{loop_name}[{i}].kp"), g.kp)?;
+                require_positive(&format!("gains.{loop_name}[{i}].kd"), g.kd)?;
+            }
+        }
+        require_positive("filter_natural_freq_rad_s", self.filter_natural_freq_rad_s)?;
+        require_positive("filter_damping", self.filter_damping)?;
+        if let YawReference::Sine {
+            amplitude_rad,
+            angular_freq_rad_s,
+        } = self.yaw
+        {
+            if !amplitude_rad.is_finite() {
+                return Err(ConfigError::new("yaw.amplitude_rad", "must be finite"));
+            }
+            if !angular_freq_rad_s.is_finite() {
+                return Err(ConfigError::new("yaw.angular_freq_rad_s", "must be finite"));
+            }
+        }
+        if !(self.max_tilt_rad.is_finite()
+            && self.max_tilt_rad > 0.0
+            && self.max_tilt_rad < std::f64::consts::FRAC_PI_2)
+        {
+            return Err(ConfigError::new(
+                "max_tilt_rad",
+                format!("must be in (0, π/2), got {}", self.max_tilt_rad),
+            ));
+        }
+        Ok(())
+    }
+}
+
+/// What the controller computed at its last update, for plots and checks.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct ControllerTelemetry {
+    /// Attitude set-point from the outer loop, before the filter (ψ: the reference) [rad].
+    pub eta_setpoint: DVec3,
+    /// Filtered attitude set-point `η_d` [rad].
+    pub eta_d: DVec3,
+    /// `η̇_d` [rad/s].
+    pub eta_dot_d: DVec3,
+    /// `η̈_d` [rad/s²].
+    pub eta_ddot_d: DVec3,
+    /// Position error `e_p = p − p_d`, NED [m].
+    pub position_error_ned: DVec3,
+    /// Velocity error `ė_p = v − v_d`, NED [m/s].
+    pub velocity_error_ned: DVec3,
+    /// Attitude error `e_η = η − η_d` (yaw wrapped to (−π, π]) [rad].
+    pub attitude_error: DVec3,
+    /// Attitude-rate error `ė_η` [rad/s].
+    pub attitude_rate_error: DVec3,
+    /// Desired acceleration `μ_d`, NED [m/s²].
+    pub desired_acceleration_ned: DVec3,
+    /// Mass the thrust was computed with [kg].
+    pub mass_used_kg: f64,
+    /// The command returned (before the plant clamps it).
+    pub command: ActuatorCommand,
+}
+
+/// Wraps an angle to (−π, π].
+fn wrap_angle(a: f64) -> f64 {
+    use std::f64::consts::{PI, TAU};
+    let w = (a + PI).rem_euclid(TAU) - PI;
+    if w == -PI { PI } else { w }
+}
+
+/// The report's hierarchical controller for one UAV.
+#[derive(Debug, Clone)]
+pub struct HierarchicalController {
+    kp_pos: DVec3,
+    kd_pos: DVec3,
+    kp_att: DVec3,
+    kd_att: DVec3,
+    yaw: YawReference,
+    max_tilt_rad: f64,
+    inertia: DVec3,
+    gravity: f64,
+    min_mass_kg: f64,
+    roll_filter: SecondOrderFilter,
+    pitch_filter: SecondOrderFilter,
+    elapsed_s: f64,
+    telemetry: ControllerTelemetry,
+}
+
+impl HierarchicalController {
+    /// Builds the controller; its filters start at rest, level.
+    pub fn new(config: &ControllerConfig, params: &QuadrotorParams) -> Result<Self, ConfigError> {
+        config.validate()?;
+        params.validate()?;
+        let g = &config.gains;
+        let axes = |gs: &[AxisGains; 3], f: fn(&AxisGains) -> f64| {
+            DVec3::new(f(&gs[0]), f(&gs[1]), f(&gs[2]))
+        };
+        let filter = SecondOrderFilter::new(
+            config.filter_natural_freq_rad_s,
+            config.filter_damping,
+            DEFAULT_PHYSICS_STEP_S,
+        );
+        Ok(Self {
+            kp_pos: axes(&g.position, |a| a.kp),
+            kd_pos: axes(&g.position, |a| a.kd),
+            kp_att: axes(&g.attitude, |a| a.kp),
+            kd_att: axes(&g.attitude, |a| a.kd),
+            yaw: config.yaw,
+            max_tilt_rad: config.max_tilt_rad,
+            inertia: params.inertia(),
+            gravity: params.gravity_m_s2,
+            min_mass_kg: 0.1 * params.mass_kg,
+            roll_filter: filter,
+            pitch_filter: filter,
+            elapsed_s: 0.0,
+            telemetry: ControllerTelemetry::default(),
+        })
+    }
+
+    /// Starts the attitude filters at the vehicle's current roll/pitch and rates (no
+    /// transient when the controller takes over a flying vehicle) and restarts the yaw clock.
+    pub fn reset(&mut self, state: &QuadState) {
+        self.roll_filter
+            .reset(state.attitude_rpy.x, state.attitude_rate.x);
+        self.pitch_filter
+            .reset(state.attitude_rpy.y, state.attitude_rate.y);
+        self.elapsed_s = 0.0;
+        self.telemetry = ControllerTelemetry::default();
+    }
+
+    /// What the last update computed.
+    pub fn telemetry(&self) -> &ControllerTelemetry {
+        &self.telemetry
+    }
+
+    /// One control step: the command to hold over the next `dt_s`.
+    ///
+    /// `mass_estimate_kg` is the total mass the controller believes in (nominal UAV plus the
+    /// estimated payload); the plant's true mass never enters here.
+    pub fn update(
+        &mut self,
+        reference: &ReferenceSample,
+        state: &QuadState,
+        mass_estimate_kg: f64,
+        dt_s: f64,
+    ) -> ActuatorCommand {
+        debug_assert!(mass_estimate_kg.is_finite() && dt_s > 0.0);
+        let g = self.gravity;
+        let m_hat = mass_estimate_kg.max(self.min_mass_kg);
+
+        // Outer loop: position PD with acceleration feed-forward.
+        let e_p = state.position_ned - reference.position_ned;
+        let e_v = state.velocity_ned - reference.velocity_ned;
+        let mut mu = -self.kp_pos * e_p - self.kd_pos * e_v + reference.acceleration_ned;
+        mu.z = mu.z.min(0.9 * g);
+
+        let (yaw_extra, yaw_rate_extra, yaw_accel_extra) = self.yaw.sample(self.elapsed_s);
+        let psi_d = reference.yaw_rad + yaw_extra;
+        let psi_dot_d = reference.yaw_rate_rad_s + yaw_rate_extra;
+        let psi_ddot_d = reference.yaw_accel_rad_s2 + yaw_accel_extra;
+
+        // Thrust and attitude (module docs for the derivation of the signs).
+        let vertical = mu.z - g; // < 0
+        let mut thrust = m_hat * (mu.x * mu.x + mu.y * mu.y + vertical * vertical).sqrt();
+        let (sp, cp) = psi_d.sin_cos();
+        let roll_arg = (m_hat / thrust * (mu.y * cp - mu.x * sp)).clamp(-1.0, 1.0);
+        let mut phi_d = roll_arg.asin();
+        let mut theta_d = ((mu.x * cp + mu.y * sp) / vertical).atan();
+        if phi_d.abs() > self.max_tilt_rad || theta_d.abs() > self.max_tilt_rad {
+            phi_d = phi_d.clamp(-self.max_tilt_rad, self.max_tilt_rad);
+            theta_d = theta_d.clamp(-self.max_tilt_rad, self.max_tilt_rad);
+            // Keep the vertical acceleration: u_T cφ cθ = m̂ (g − μz).
+            thrust = m_hat * (-vertical) / (phi_d.cos() * theta_d.cos());
+        }
+
+        // Filter and derivatives.
+        let (phi_f, phi_dot_f, phi_ddot_f) = self.roll_filter.update(phi_d, dt_s);
+        let (theta_f, theta_dot_f, theta_ddot_f) = self.pitch_filter.update(theta_d, dt_s);
+        let eta_d = DVec3::new(phi_f, theta_f, psi_d);
+        let eta_dot_d = DVec3::new(phi_dot_f, theta_dot_f, psi_dot_d);
+        let eta_ddot_d = DVec3::new(phi_ddot_f, theta_ddot_f, psi_ddot_d);
+
+        // Inner loop: attitude PD with feed-forward.
+        let eta = state.attitude_rpy;
+        let eta_dot = state.attitude_rate;
+        let mut e_eta = eta - eta_d;
+        e_eta.z = wrap_angle(e_eta.z);
+        let e_eta_dot = eta_dot - eta_dot_d;
+        let tau_tilde = -self.kp_att * e_eta - self.kd_att * e_eta_dot + eta_ddot_d;
+
+        let torque = feedback_linearization(eta, eta_dot, self.inertia, tau_tilde);
+        let command = ActuatorCommand {
+            thrust_n: thrust,
+            torque_body_nm: torque,
+        };
+
+        self.elapsed_s += dt_s;
+        self.telemetry = ControllerTelemetry {
+            eta_setpoint: DVec3::new(phi_d, theta_d, psi_d),
+            eta_d,
+            eta_dot_d,
+            eta_ddot_d,
+            position_error_ned: e_p,
+            velocity_error_ned: e_v,
+            attitude_error: e_eta,
+            attitude_rate_error: e_eta_dot,
+            desired_acceleration_ned: mu,
+            mass_used_kg: m_hat,
+            command,
+        };
+        command
+    }
+}
+
+/// `τ_b = I_b Q τ̃ + Q⁻ᵀ C η̇`, evaluated as `I_b (Q τ̃ + Q̇ η̇) + ω × I_b ω` (the same
+/// expression: `Q⁻ᵀ C η̇ = S(ω) I_b ω + I_b Q̇ η̇` for the report's `C`), so that the model
+/// gives `η̈ = τ̃`.
+pub fn feedback_linearization(
+    eta: DVec3,
+    eta_dot: DVec3,
+    inertia_kg_m2: DVec3,
+    tau_tilde: DVec3,
+) -> DVec3 {
+    let q = rpy::q_matrix(eta);
+    let w = q * eta_dot;
+    inertia_kg_m2 * (q * tau_tilde + rpy::q_matrix_dot(eta, eta_dot) * eta_dot)
+        + w.cross(inertia_kg_m2 * w)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::dynamics::{Disturbance, step};
+
+    #[test]
+    fn default_gains_are_test_1() {
+        let g = ControlGains::default();
+        for gs in [g.position, g.attitude] {
+            assert_eq!((gs[0].kp, gs[0].kd), (5.0, 2.0));
+            assert_eq!((gs[1].kp, gs[1].kd), (4.0, 3.0));
+            assert_eq!((gs[2].kp, gs[2].kd), (3.0, 4.0));
+        }
+        let c = ControllerConfig::default();
+        assert_eq!(
+            (c.filter_natural_freq_rad_s, c.filter_damping),
+            (800.0, 0.7)
+        );
+        assert_eq!(c.yaw, YawReference::Zero);
+        assert!(c.validate().is_ok());
+    }
+
+    #[test]
+    fn validate_names_the_bad_gain() {
+        let mut c = ControllerConfig::default();
+        c.gains.attitude[1].kd = 0.0;
+        assert_eq!(c.validate().unwrap_err().field, "gains.attitude[1].kd");
+        let c = ControllerConfig {
+            max_tilt_rad: 2.0,
+            ..Default::default()
+        };
+        assert_eq!(c.validate().unwrap_err().field, "max_tilt_rad");
+        assert!(HierarchicalController::new(&c, &QuadrotorParams::default()).is_err());
+    }
+
+    #[test]
+    fn feedback_linearization_gives_eta_ddot_equal_to_tau_tilde() {
+        let ib = DVec3::new(0.2416, 0.2416, 0.4832);
+        for (eta, rate) in [
+            (DVec3::new(0.3, -0.2, 1.0), DVec3::new(0.5, -1.0, 2.0)),
+            (DVec3::new(-0.6, 0.5, -2.5), DVec3::new(-1.5, 0.2, 0.7)),
+        ] {
+            let tau_tilde = DVec3::new(0.7, -0.4, 1.3);
+            let tau = feedback_linearization(eta, rate, ib, tau_tilde);
+            // The literal report form agrees.
+            let q = rpy::q_matrix(eta);
+            let literal = DMat3Ext::diag(ib) * q * tau_tilde
+                + q.transpose().inverse() * (rpy::coriolis(eta, rate, ib) * rate);
+            assert!((tau - literal).length() < 1e-12);
+            // And the model (the report's M/C form) then gives η̈ = τ̃.
+            let m = rpy::mass_matrix(eta, ib);
+            let eta_ddot =
+                m.inverse() * (-(rpy::coriolis(eta, rate, ib) * rate) + q.transpose() * tau);
+            assert!((eta_ddot - tau_tilde).length() < 1e-12);
+            assert!((rpy::euler_acceleration(eta, rate, ib, tau) - tau_tilde).length() < 1e-12);
+        }
+    }
+
+    struct DMat3Ext;
+    impl DMat3Ext {
+        fn diag(v: DVec3) -> glam::DMat3 {
+            glam::DMat3::from_diagonal(v)
+        }
+    }
+
+    #[test]
+    fn hover_at_the_reference_asks_for_the_weight_and_no_torque() {
+        let params = QuadrotorParams::default();
+        let mut c = HierarchicalController::new(&ControllerConfig::default(), &params).unwrap();
+        let p = DVec3::new(1.0, 2.0, -3.0);
+        let s = QuadState::at_rest(p);
+        c.reset(&s);
+        let cmd = c.update(&ReferenceSample::hold(p), &s, 0.37, 0.001);
+        assert!((cmd.thrust_n - 0.37 * params.gravity_m_s2).abs() < 1e-12);
+        assert_eq!(cmd.torque_body_nm, DVec3::ZERO);
+        assert_eq!(c.telemetry().mass_used_kg, 0.37);
+    }
+
+    #[test]
+    fn attitude_set_points_tilt_thrust_towards_the_demanded_acceleration() {
+        // Position error south-west-below of the reference ⇒ accelerate north, east, up.
+        let params = QuadrotorParams::default();
+        for psi in [0.0, 0.8, -2.0] {
+            let mut c = HierarchicalController::new(&ControllerConfig::default(), &params).unwrap();
+            let s = QuadState {
+                attitude_rpy: DVec3::new(0.0, 0.0, psi),
+                ..QuadState::at_rest(DVec3::ZERO)
+            };
+            c.reset(&s);
+            let reference = ReferenceSample {
+                yaw_rad: psi,
+                ..ReferenceSample::hold(DVec3::new(0.05, 0.03, -0.02))
+            };
+            // Take the unfiltered set-points through a long settle of the filter.
+            let mut cmd = ActuatorCommand::default();
+            for _ in 0..50 {
+                cmd = c.update(&reference, &s, 0.3, 0.001);
+            }
+            let mu = c.telemetry().desired_acceleration_ned;
+            let eta_d = c.telemetry().eta_d;
+            // The specific force the set-points produce: g e3 − u_T/m R_b(η_d) e3 = μ.
+            let accel = DVec3::new(0.0, 0.0, params.gravity_m_s2)
+                - rpy::body_z_in_world(eta_d) * (cmd.thrust_n / 0.3);
+            assert!((accel - mu).length() < 1e-6, "ψ={psi}: {accel} vs {mu}");
+            assert!(mu.x > 0.0 && mu.y > 0.0 && mu.z < 0.0);
+        }
+    }
+
+    #[test]
+    fn tilt_is_limited_and_vertical_acceleration_kept() {
+        let params = QuadrotorParams::default();
+        let config = ControllerConfig {
+            max_tilt_rad: 0.2,
+            ..Default::default()
+        };
+        let mut c = HierarchicalController::new(&config, &params).unwrap();
+        let s = QuadState::at_rest(DVec3::ZERO);
+        c.reset(&s);
+        let reference = ReferenceSample::hold(DVec3::new(50.0, 0.0, 0.0));
+        let mut cmd = ActuatorCommand::default();
+        for _ in 0..50 {
+            cmd = c.update(&reference, &s, 0.3, 0.001);
+        }
+        let eta_d = c.telemetry().eta_d;
+        assert!((eta_d.y + 0.2).abs() < 1e-6, "{eta_d}");
+        let vertical = cmd.thrust_n * eta_d.x.cos() * eta_d.y.cos();
+        assert!((vertical - 0.3 * params.gravity_m_s2).abs() < 1e-5);
+    }
+
+    #[test]
+    fn yaw_sine_and_its_derivatives_are_consistent() {
+        let y = YawReference::report_sine();
+        let (h, t) = (1e-5, 0.7);
+        let (a, b, c) = y.sample(t);
+        assert!((a - 0.4 * 0.7f64.sin()).abs() < 1e-15);
+        assert!(((y.sample(t + h).0 - y.sample(t - h).0) / (2.0 * h) - b).abs() < 1e-8);
+        assert!(((y.sample(t + h).1 - y.sample(t - h).1) / (2.0 * h) - c).abs() < 1e-8);
+        assert_eq!(YawReference::Zero.sample(3.0), (0.0, 0.0, 0.0));
+    }
+
+    #[test]
+    fn wrap_angle_maps_into_minus_pi_pi() {
+        use std::f64::consts::PI;
+        assert!((wrap_angle(3.0 * PI / 2.0) + PI / 2.0).abs() < 1e-12);
+        assert_eq!(wrap_angle(PI), PI);
+        assert!((wrap_angle(-PI) - PI).abs() < 1e-12);
+        assert!((wrap_angle(0.1) - 0.1).abs() < 1e-15);
+    }
+
+    /// Closed loop with the plant: a 1 m step in each axis settles with the report's gains,
+    /// and the sine yaw is tracked.
+    #[test]
+    fn closed_loop_settles_on_a_position_step_and_tracks_the_yaw_sine() {
+        let params = QuadrotorParams::default();
+        let config = ControllerConfig {
+            yaw: YawReference::report_sine(),
+            ..Default::default()
+        };
+        let mut c = HierarchicalController::new(&config, &params).unwrap();
+        let mut s = QuadState::hovering(DVec3::new(0.0, 0.0, -5.0), 0.3, params.gravity_m_s2);
+        c.reset(&s);
+        let target = DVec3::new(1.0, -1.0, -6.0);
+        let reference = ReferenceSample::hold(target);
+        let mut worst_yaw_error_late: f64 = 0.0;
+        for k in 0..20_000 {
+            let cmd = c.update(&reference, &s, 0.3, 0.001);
+            s = step(&params, 0.3, &s, &cmd, &Disturbance::default(), 0.001);
+            if k > 15_000 {
+                worst_yaw_error_late =
+                    worst_yaw_error_late.max(c.telemetry().attitude_error.z.abs());
+            }
+        }
+        assert!(
+            (s.position_ned - target).length() < 1e-3,
+            "{}",
+            s.position_ned
+        );
+        assert!(worst_yaw_error_late < 0.05, "{worst_yaw_error_late}");
+    }
+}
