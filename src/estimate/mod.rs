@@ -1,2 +1,374 @@
 //! Online payload-mass estimators behind one interface.
+//!
+//! Three choices ([`EstimatorKind`]): the report's momentum-based external-wrench observer
+//! (order 1 or 3, section 3.3), an EKF with the payload mass in its state (the article's
+//! choice), and `none` (the controller keeps the nominal mass: the report's test 5). All see
+//! the same [`EstimatorInput`] at the estimator's sample time (`Ts = 0.05 s` by default: the
+//! caller runs [`MassEstimator::update`] every `Ts`, e.g. every 50th step at 1 kHz) and give
+//! the payload mass `Δm̂`; the controller uses `m̂ = m_nominal + Δm̂`.
+//!
 //! OWNER: flight helper.
+
+pub mod ekf;
+pub mod momentum;
+
+use glam::DVec3;
+use serde::{Deserialize, Serialize};
+
+use crate::dynamics::{
+    ConfigError, QuadState, QuadrotorParams, require_non_negative, require_positive,
+};
+pub use ekf::{EkfTuning, MassEkf};
+pub use momentum::{MomentumGains, MomentumObserver};
+
+/// What the UAV measures and commands at a sample instant.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct EstimatorInput {
+    /// Velocity in the world NED frame [m/s].
+    pub velocity_ned: DVec3,
+    /// Roll, pitch, yaw `η` [rad].
+    pub attitude_rpy: DVec3,
+    /// Euler-angle rates `η̇` [rad/s].
+    pub attitude_rate: DVec3,
+    /// Collective thrust `u_T` [N].
+    pub thrust_n: f64,
+    /// Body torque `τ_b` [N·m].
+    pub torque_body_nm: DVec3,
+}
+
+impl EstimatorInput {
+    /// The input from a plant state, with the rotor outputs it holds.
+    pub fn from_state(state: &QuadState) -> Self {
+        Self {
+            velocity_ned: state.velocity_ned,
+            attitude_rpy: state.attitude_rpy,
+            attitude_rate: state.attitude_rate,
+            thrust_n: state.thrust_n,
+            torque_body_nm: state.torque_body_nm,
+        }
+    }
+}
+
+/// The common interface of the estimators.
+pub trait MassEstimator {
+    /// Takes one sample (call every sample time) and returns the payload-mass estimate [kg].
+    fn update(&mut self, input: &EstimatorInput) -> f64;
+    /// The current payload-mass estimate [kg].
+    fn payload_mass_kg(&self) -> f64;
+    /// Restarts at `payload_mass_kg` as if it had been estimated for a long time: the internal
+    /// states are set to the equilibrium for that payload and `input` becomes the previous
+    /// sample, so a correct value produces no transient (mass inheritance relies on it).
+    fn reset(&mut self, payload_mass_kg: f64, input: &EstimatorInput);
+}
+
+/// Which estimator runs.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, Default)]
+#[serde(rename_all = "lowercase")]
+pub enum EstimatorKind {
+    /// The report's momentum-based wrench observer (order from [`EstimatorConfig::order`]).
+    #[default]
+    Momentum,
+    /// EKF with state `[v_ned; Δm]`.
+    Ekf,
+    /// No estimation: the estimate stays at its initial value.
+    None,
+}
+
+/// Configuration of the mass estimator (scenario section `[estimator]`).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct EstimatorConfig {
+    /// `"momentum"`, `"ekf"` or `"none"`.
+    pub kind: EstimatorKind,
+    /// Order of the momentum observer: 1 or 3.
+    pub order: u8,
+    /// Sample time of the digital estimator [s] (the report's `Ts`).
+    pub sample_time_s: f64,
+    /// Cut-off of the first-order low-pass on the momentum observer's mass [rad/s].
+    pub lowpass_rad_s: f64,
+    /// Payload mass the estimate starts from [kg].
+    pub initial_payload_kg: f64,
+    /// Gains of the momentum observer.
+    pub momentum: MomentumGains,
+    /// Tuning of the EKF.
+    pub ekf: EkfTuning,
+}
+
+impl Default for EstimatorConfig {
+    /// Test 1 of the report: first-order momentum observer, `K1 = 15`, `Ts = 0.05 s`,
+    /// low-pass at 1 rad/s.
+    fn default() -> Self {
+        Self {
+            kind: EstimatorKind::Momentum,
+            order: 1,
+            sample_time_s: 0.05,
+            lowpass_rad_s: 1.0,
+            initial_payload_kg: 0.0,
+            momentum: MomentumGains::default(),
+            ekf: EkfTuning::default(),
+        }
+    }
+}
+
+impl EstimatorConfig {
+    /// Checks every field; the error names the first bad one.
+    pub fn validate(&self) -> Result<(), ConfigError> {
+        if !matches!(self.order, 1 | 3) {
+            return Err(ConfigError::new(
+                "order",
+                format!("must be 1 or 3, got {}", self.order),
+            ));
+        }
+        require_positive("sample_time_s", self.sample_time_s)?;
+        require_positive("lowpass_rad_s", self.lowpass_rad_s)?;
+        require_non_negative("initial_payload_kg", self.initial_payload_kg)?;
+        self.momentum.validate()?;
+        self.ekf.validate()?;
+        Ok(())
+    }
+}
+
+/// The estimate stays where it was set: the report's test 5.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct NoEstimate {
+    payload_mass_kg: f64,
+}
+
+impl NoEstimate {
+    /// Always answers `payload_mass_kg`.
+    pub fn new(payload_mass_kg: f64) -> Self {
+        Self { payload_mass_kg }
+    }
+}
+
+impl MassEstimator for NoEstimate {
+    fn update(&mut self, _input: &EstimatorInput) -> f64 {
+        self.payload_mass_kg
+    }
+    fn payload_mass_kg(&self) -> f64 {
+        self.payload_mass_kg
+    }
+    fn reset(&mut self, payload_mass_kg: f64, _input: &EstimatorInput) {
+        self.payload_mass_kg = payload_mass_kg;
+    }
+}
+
+/// One of the estimators, chosen by configuration.
+#[derive(Debug, Clone)]
+pub enum Estimator {
+    /// Momentum-based wrench observer.
+    Momentum(MomentumObserver),
+    /// EKF on `[v_ned; Δm]`.
+    Ekf(MassEkf),
+    /// No estimation.
+    None(NoEstimate),
+}
+
+impl Estimator {
+    /// Builds the configured estimator for a vehicle; it starts at `initial_payload_kg` and
+    /// takes its first sample as the reference for the next.
+    pub fn new(config: &EstimatorConfig, params: &QuadrotorParams) -> Result<Self, ConfigError> {
+        config.validate()?;
+        params.validate()?;
+        Ok(match config.kind {
+            EstimatorKind::Momentum => Self::Momentum(MomentumObserver::new(config, params)),
+            EstimatorKind::Ekf => Self::Ekf(MassEkf::new(config, params)),
+            EstimatorKind::None => Self::None(NoEstimate::new(config.initial_payload_kg)),
+        })
+    }
+
+    /// Which kind this is.
+    pub fn kind(&self) -> EstimatorKind {
+        match self {
+            Self::Momentum(_) => EstimatorKind::Momentum,
+            Self::Ekf(_) => EstimatorKind::Ekf,
+            Self::None(_) => EstimatorKind::None,
+        }
+    }
+
+    fn inner(&self) -> &dyn MassEstimator {
+        match self {
+            Self::Momentum(e) => e,
+            Self::Ekf(e) => e,
+            Self::None(e) => e,
+        }
+    }
+
+    fn inner_mut(&mut self) -> &mut dyn MassEstimator {
+        match self {
+            Self::Momentum(e) => e,
+            Self::Ekf(e) => e,
+            Self::None(e) => e,
+        }
+    }
+}
+
+impl MassEstimator for Estimator {
+    fn update(&mut self, input: &EstimatorInput) -> f64 {
+        self.inner_mut().update(input)
+    }
+    fn payload_mass_kg(&self) -> f64 {
+        self.inner().payload_mass_kg()
+    }
+    fn reset(&mut self, payload_mass_kg: f64, input: &EstimatorInput) {
+        self.inner_mut().reset(payload_mass_kg, input);
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::dynamics::{ActuatorCommand, Disturbance, step};
+
+    #[test]
+    fn defaults_are_test_1_and_validate() {
+        let c = EstimatorConfig::default();
+        assert_eq!(
+            (c.kind, c.order, c.sample_time_s, c.lowpass_rad_s),
+            (EstimatorKind::Momentum, 1, 0.05, 1.0)
+        );
+        assert_eq!(c.momentum.k1_order1, 15.0);
+        assert!(c.validate().is_ok());
+    }
+
+    #[test]
+    fn validate_names_the_bad_field() {
+        let c = EstimatorConfig {
+            order: 2,
+            ..Default::default()
+        };
+        assert_eq!(c.validate().unwrap_err().field, "order");
+        let c = EstimatorConfig {
+            sample_time_s: 0.0,
+            ..Default::default()
+        };
+        assert_eq!(c.validate().unwrap_err().field, "sample_time_s");
+        assert!(Estimator::new(&c, &QuadrotorParams::default()).is_err());
+    }
+
+    #[test]
+    fn none_keeps_its_value_whatever_it_sees() {
+        let config = EstimatorConfig {
+            kind: EstimatorKind::None,
+            initial_payload_kg: 0.07,
+            ..Default::default()
+        };
+        let mut e = Estimator::new(&config, &QuadrotorParams::default()).unwrap();
+        let input = EstimatorInput {
+            thrust_n: 9.0,
+            ..Default::default()
+        };
+        assert_eq!(e.update(&input), 0.07);
+        e.reset(0.02, &input);
+        assert_eq!(e.update(&input), 0.02);
+        assert_eq!(e.kind(), EstimatorKind::None);
+    }
+
+    /// Open-loop plant with constant thrust `(m + share·Δm) g`, level, yawing slowly, and
+    /// the estimator sampled every 50 steps.
+    fn estimate_in_open_loop(
+        config: &EstimatorConfig,
+        payload_kg: f64,
+        share: f64,
+        seconds: f64,
+    ) -> f64 {
+        let params = QuadrotorParams::default();
+        let total = params.mass_kg + payload_kg;
+        let mut e = Estimator::new(config, &params).unwrap();
+        let cmd = ActuatorCommand {
+            thrust_n: (params.mass_kg + share * payload_kg) * params.gravity_m_s2,
+            torque_body_nm: DVec3::new(0.0, 0.0, 0.002),
+        };
+        let mut s = QuadState::at_rest(DVec3::new(0.0, 0.0, -1000.0));
+        let steps = (seconds / 0.001) as usize;
+        let mut est = 0.0;
+        for k in 0..steps {
+            s = step(&params, total, &s, &cmd, &Disturbance::default(), 0.001);
+            if k % 50 == 49 {
+                est = e.update(&EstimatorInput::from_state(&s));
+            }
+        }
+        est
+    }
+
+    const ALL: [(EstimatorKind, u8); 3] = [
+        (EstimatorKind::Momentum, 1),
+        (EstimatorKind::Momentum, 3),
+        (EstimatorKind::Ekf, 1),
+    ];
+
+    #[test]
+    fn every_estimator_finds_a_held_payload() {
+        for (kind, order) in ALL {
+            let config = EstimatorConfig {
+                kind,
+                order,
+                ..Default::default()
+            };
+            let est = estimate_in_open_loop(&config, 0.12, 1.0, 12.0);
+            assert!((est - 0.12).abs() < 1e-4, "{kind:?} order {order}: {est}");
+        }
+    }
+
+    #[test]
+    fn while_accelerating_the_momentum_mass_is_force_over_g_and_the_ekf_mass_is_exact() {
+        // Thrust holds 60 % of the payload: the vehicle accelerates down with
+        // a = 0.4 Δm g / (m + Δm). The wrench observer sees f_z = Δm (g − a), and the report's
+        // Δm = f_z / g reads low by the factor (1 − a/g); the EKF models the acceleration.
+        let (m, dm, g) = (0.3, 0.12, 9.81);
+        let a = 0.4 * dm * g / (m + dm);
+        for (kind, order) in ALL {
+            let config = EstimatorConfig {
+                kind,
+                order,
+                ..Default::default()
+            };
+            let est = estimate_in_open_loop(&config, dm, 0.6, 12.0);
+            let expected = if kind == EstimatorKind::Ekf {
+                dm
+            } else {
+                dm * (1.0 - a / g)
+            };
+            assert!(
+                (est - expected).abs() < 1e-3,
+                "{kind:?} order {order}: {est} vs {expected}"
+            );
+        }
+    }
+
+    #[test]
+    fn reset_to_the_true_payload_starts_without_a_transient() {
+        let params = QuadrotorParams::default();
+        for kind in [EstimatorKind::Momentum, EstimatorKind::Ekf] {
+            for order in [1, 3] {
+                let config = EstimatorConfig {
+                    kind,
+                    order,
+                    ..Default::default()
+                };
+                let mut e = Estimator::new(&config, &params).unwrap();
+                let payload = 0.1;
+                let total = params.mass_kg + payload;
+                // Hover with the right thrust, yawing slowly, tilted a little.
+                let mut s = QuadState {
+                    attitude_rpy: DVec3::new(0.0, 0.0, 0.3),
+                    ..QuadState::hovering(DVec3::new(0.0, 0.0, -10.0), total, params.gravity_m_s2)
+                };
+                e.reset(payload, &EstimatorInput::from_state(&s));
+                let cmd = ActuatorCommand {
+                    thrust_n: total * params.gravity_m_s2,
+                    ..Default::default()
+                };
+                let mut worst: f64 = 0.0;
+                for k in 0..5000 {
+                    s = step(&params, total, &s, &cmd, &Disturbance::default(), 0.001);
+                    if k % 50 == 49 {
+                        worst =
+                            worst.max((e.update(&EstimatorInput::from_state(&s)) - payload).abs());
+                    }
+                }
+                assert!(worst < 1e-9, "{kind:?} order {order}: {worst}");
+            }
+        }
+    }
+}

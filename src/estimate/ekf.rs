@@ -1,0 +1,229 @@
+//! EKF with the payload mass in its state (the article's choice).
+//!
+//! State `x = [v_ned; Δm]`, model (the same RPY translational model, true mass `m + Δm`):
+//! ```text
+//! v[k+1] = v[k] + Ts (g e3 − T̄ / (m + Δm)),   Δm[k+1] = Δm[k]   (+ random walks)
+//! ```
+//! with `T̄` the thrust vector `u_T R_b e3` averaged over the interval (trapezoid of the two
+//! samples), and the measured velocity as the observation. Unlike the momentum observer's
+//! `Δm = f_z / g`, this accounts for the vehicle's acceleration; like it, it only sees the
+//! mass through the thrust, so it learns nothing with the rotors off.
+
+use glam::{DMat3, DVec3};
+use serde::{Deserialize, Serialize};
+
+use super::{EstimatorConfig, EstimatorInput, MassEstimator};
+use crate::dynamics::{ConfigError, QuadrotorParams, require_positive, rpy};
+
+/// Noise model of the EKF (its tuning knobs).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct EkfTuning {
+    /// Process noise on the acceleration (unmodelled forces, thrust changes within a sample)
+    /// [m/s²/√Hz].
+    pub acceleration_noise_m_s2: f64,
+    /// Random walk of the payload mass [kg/√s]: how fast the filter believes it may change.
+    pub mass_random_walk_kg: f64,
+    /// Standard deviation of the velocity measurement [m/s].
+    pub velocity_noise_m_s: f64,
+    /// Standard deviation of the initial (and reset) mass estimate [kg].
+    pub initial_mass_std_kg: f64,
+}
+
+impl Default for EkfTuning {
+    /// Tuned on the report's pickups (0.1 and 0.15 kg on a 0.3 kg vehicle): settles in a few
+    /// seconds without visible noise.
+    fn default() -> Self {
+        Self {
+            acceleration_noise_m_s2: 0.05,
+            mass_random_walk_kg: 0.02,
+            velocity_noise_m_s: 0.01,
+            initial_mass_std_kg: 0.1,
+        }
+    }
+}
+
+impl EkfTuning {
+    /// Checks every field.
+    pub fn validate(&self) -> Result<(), ConfigError> {
+        require_positive("ekf.acceleration_noise_m_s2", self.acceleration_noise_m_s2)?;
+        require_positive("ekf.mass_random_walk_kg", self.mass_random_walk_kg)?;
+        require_positive("ekf.velocity_noise_m_s", self.velocity_noise_m_s)?;
+        require_positive("ekf.initial_mass_std_kg", self.initial_mass_std_kg)
+    }
+}
+
+type Mat4 = [[f64; 4]; 4];
+
+/// The mass EKF.
+#[derive(Debug, Clone)]
+pub struct MassEkf {
+    nominal_mass_kg: f64,
+    gravity_m_s2: f64,
+    sample_time_s: f64,
+    tuning: EkfTuning,
+    velocity_ned: DVec3,
+    payload_mass_kg: f64,
+    covariance: Mat4,
+    /// Thrust vector `u_T R_b e3` of the previous sample [N], `None` before the first.
+    previous_thrust_ned: Option<DVec3>,
+}
+
+fn thrust_vector(x: &EstimatorInput) -> DVec3 {
+    rpy::body_z_in_world(x.attitude_rpy) * x.thrust_n
+}
+
+impl MassEkf {
+    /// Builds the filter from a validated configuration.
+    pub fn new(config: &EstimatorConfig, params: &QuadrotorParams) -> Self {
+        let mut ekf = Self {
+            nominal_mass_kg: params.mass_kg,
+            gravity_m_s2: params.gravity_m_s2,
+            sample_time_s: config.sample_time_s,
+            tuning: config.ekf,
+            velocity_ned: DVec3::ZERO,
+            payload_mass_kg: config.initial_payload_kg,
+            covariance: [[0.0; 4]; 4],
+            previous_thrust_ned: None,
+        };
+        ekf.reset_covariance();
+        ekf
+    }
+
+    fn reset_covariance(&mut self) {
+        let r = self.tuning.velocity_noise_m_s.powi(2);
+        let pm = self.tuning.initial_mass_std_kg.powi(2);
+        self.covariance = [
+            [r, 0.0, 0.0, 0.0],
+            [0.0, r, 0.0, 0.0],
+            [0.0, 0.0, r, 0.0],
+            [0.0, 0.0, 0.0, pm],
+        ];
+    }
+
+    /// Standard deviation of the mass estimate the filter believes in [kg].
+    pub fn mass_std_kg(&self) -> f64 {
+        self.covariance[3][3].max(0.0).sqrt()
+    }
+}
+
+impl MassEstimator for MassEkf {
+    fn update(&mut self, input: &EstimatorInput) -> f64 {
+        let thrust_now = thrust_vector(input);
+        let Some(thrust_prev) = self.previous_thrust_ned.replace(thrust_now) else {
+            self.velocity_ned = input.velocity_ned;
+            return self.payload_mass_kg;
+        };
+        let ts = self.sample_time_s;
+        let t_mean = (thrust_prev + thrust_now) * 0.5;
+        // The total mass cannot drop below a tenth of the vehicle's (keeps the model finite).
+        let m_tot = (self.nominal_mass_kg + self.payload_mass_kg).max(0.1 * self.nominal_mass_kg);
+
+        // Predict.
+        let v_pred =
+            self.velocity_ned + (DVec3::new(0.0, 0.0, self.gravity_m_s2) - t_mean / m_tot) * ts;
+        let dv_dm = t_mean * (ts / (m_tot * m_tot)); // ∂v[k+1]/∂Δm
+        let f: Mat4 = [
+            [1.0, 0.0, 0.0, dv_dm.x],
+            [0.0, 1.0, 0.0, dv_dm.y],
+            [0.0, 0.0, 1.0, dv_dm.z],
+            [0.0, 0.0, 0.0, 1.0],
+        ];
+        let p = &self.covariance;
+        let mut fp = [[0.0; 4]; 4];
+        for i in 0..4 {
+            for j in 0..4 {
+                fp[i][j] = (0..4).map(|l| f[i][l] * p[l][j]).sum();
+            }
+        }
+        let mut pp = [[0.0; 4]; 4];
+        for i in 0..4 {
+            for j in 0..4 {
+                pp[i][j] = (0..4).map(|l| fp[i][l] * f[j][l]).sum();
+            }
+        }
+        let qa = self.tuning.acceleration_noise_m_s2.powi(2) * ts;
+        for (i, row) in pp.iter_mut().enumerate().take(3) {
+            row[i] += qa;
+        }
+        pp[3][3] += self.tuning.mass_random_walk_kg.powi(2) * ts;
+
+        // Update with the measured velocity (H = [I 0]).
+        let r = self.tuning.velocity_noise_m_s.powi(2);
+        let s = DMat3::from_cols(
+            DVec3::new(pp[0][0] + r, pp[1][0], pp[2][0]),
+            DVec3::new(pp[0][1], pp[1][1] + r, pp[2][1]),
+            DVec3::new(pp[0][2], pp[1][2], pp[2][2] + r),
+        );
+        let s_inv = s.inverse();
+        // K = P Hᵀ S⁻¹: rows of P's first three columns times S⁻¹.
+        let mut k = [[0.0; 3]; 4];
+        for (i, row) in k.iter_mut().enumerate() {
+            let ph = DVec3::new(pp[i][0], pp[i][1], pp[i][2]);
+            let kr = s_inv.transpose() * ph; // (ph^T S⁻¹)^T
+            *row = [kr.x, kr.y, kr.z];
+        }
+        let innovation = input.velocity_ned - v_pred;
+        let inn = [innovation.x, innovation.y, innovation.z];
+        let correction: [f64; 4] = std::array::from_fn(|i| (0..3).map(|j| k[i][j] * inn[j]).sum());
+        self.velocity_ned = v_pred + DVec3::new(correction[0], correction[1], correction[2]);
+        self.payload_mass_kg += correction[3];
+        // P = (I − K H) P⁻, then symmetrised.
+        let mut pn = [[0.0; 4]; 4];
+        for i in 0..4 {
+            for j in 0..4 {
+                pn[i][j] = pp[i][j] - (0..3).map(|l| k[i][l] * pp[l][j]).sum::<f64>();
+            }
+        }
+        for i in 0..4 {
+            for j in 0..i {
+                let avg = 0.5 * (pn[i][j] + pn[j][i]);
+                pn[i][j] = avg;
+                pn[j][i] = avg;
+            }
+        }
+        self.covariance = pn;
+        self.payload_mass_kg
+    }
+
+    fn payload_mass_kg(&self) -> f64 {
+        self.payload_mass_kg
+    }
+
+    fn reset(&mut self, payload_mass_kg: f64, input: &EstimatorInput) {
+        self.payload_mass_kg = payload_mass_kg;
+        self.velocity_ned = input.velocity_ned;
+        self.previous_thrust_ned = Some(thrust_vector(input));
+        self.reset_covariance();
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn covariance_stays_symmetric_positive_and_shrinks_with_information() {
+        let params = QuadrotorParams::default();
+        let config = EstimatorConfig {
+            kind: super::super::EstimatorKind::Ekf,
+            ..Default::default()
+        };
+        let mut ekf = MassEkf::new(&config, &params);
+        let input = EstimatorInput {
+            thrust_n: 0.3 * 9.81,
+            ..Default::default()
+        };
+        let before = ekf.mass_std_kg();
+        for _ in 0..100 {
+            ekf.update(&input);
+        }
+        assert!(ekf.mass_std_kg() < before);
+        for i in 0..4 {
+            assert!(ekf.covariance[i][i] > 0.0);
+            for j in 0..4 {
+                assert_eq!(ekf.covariance[i][j], ekf.covariance[j][i]);
+            }
+        }
+    }
+}
