@@ -4,6 +4,7 @@
 use std::path::PathBuf;
 
 use skyrelay::DVec3;
+use skyrelay::estimate::EstimatorKind;
 use skyrelay::frames::enu_to_ned;
 use skyrelay::scenario::{HandoverMode, HandoverProtocol, Scenario, ScenarioError};
 
@@ -53,10 +54,10 @@ fn every_shipped_scenario_loads_and_validates() {
         .collect();
     for required in [
         "paper-test1",
-        // paper-test2 (estimator order 3) and paper-test5 (no estimator) need the
-        // `[estimator]` section, which arrives with the flight branch's EstimatorConfig.
+        "paper-test2",
         "paper-test3",
         "paper-test4",
+        "paper-test5",
         "paper-delta3",
         "mid-air",
         "delay-500ms",
@@ -111,6 +112,8 @@ fn every_scenario_is_documented_in_the_readme() {
 #[test]
 fn paper_tests_differ_from_test1_only_where_the_report_says() {
     let t1 = load("paper-test1");
+    let t2 = load("paper-test2");
+    let t5 = load("paper-test5");
     let t3 = load("paper-test3");
     let t4 = load("paper-test4");
     let d3 = load("paper-delta3");
@@ -120,12 +123,27 @@ fn paper_tests_differ_from_test1_only_where_the_report_says() {
     assert_eq!(t3.payload.mass_kg, 0.15);
     assert_eq!(t1.trajectory.total_time_s, 180.0);
     assert_eq!(t4.trajectory.total_time_s, 120.0);
-    for other in [&t3, &t4, &d3] {
+    assert_eq!(t1.estimator.kind, EstimatorKind::Momentum);
+    assert_eq!(t1.estimator.order, 1);
+    assert_eq!(t2.estimator.order, 3);
+    assert_eq!(t5.estimator.kind, EstimatorKind::None);
+    assert_eq!(t1.control, t2.control);
+    assert!(t1.payload.attach_radius_m < t5.no_estimator_sag_m());
+    for other in [&t2, &t3, &t4, &t5, &d3] {
         assert_eq!(other.seed, t1.seed);
-        assert_eq!(other.uavs, t1.uavs);
+        let places = |s: &Scenario| -> Vec<(String, DVec3, DVec3, DVec3)> {
+            s.uavs
+                .iter()
+                .map(|u| (u.name.clone(), u.home_ned, u.pickup_ned, u.drop_ned))
+                .collect()
+        };
+        assert_eq!(places(other), places(&t1));
+        assert_eq!(other.vehicle, t1.vehicle);
         assert_eq!(other.handover, t1.handover);
     }
     assert_eq!(t3.trajectory, t1.trajectory);
+    assert_eq!(t5.planner, t1.planner);
+    assert_eq!(t2.payload, t1.payload);
     assert_eq!(t4.planner, t1.planner);
 }
 
@@ -617,4 +635,38 @@ fn an_unknown_override_key_is_an_error_naming_it() {
         }
         other => panic!("{other:?}"),
     }
+}
+
+#[test]
+fn estimator_values_are_checked_and_its_sample_time_fits_the_physics_step() {
+    assert_field("[estimator]\norder = 2\n", "estimator.order", "1 or 3");
+    assert_field(
+        "[estimator]\nsample_time_s = 0.0505\n",
+        "estimator.sample_time_s",
+        "whole number",
+    );
+    let s = Scenario::from_toml_str("[estimator]\nsample_time_s = 0.02\n", "t").expect("valid");
+    assert_eq!(s.sim.steps_per(s.estimator.sample_time_s), 20);
+}
+
+#[test]
+fn control_gains_are_checked() {
+    assert_field(
+        "[control.gains]\nposition = [{ kp = 5, kd = 2 }, { kp = 4, kd = 3 }, { kp = -3, kd = 4 }]\n",
+        "control.gains.position[2].kp",
+        "",
+    );
+}
+
+#[test]
+fn per_uav_estimator_override_turns_one_estimator_off() {
+    let text = "[[uav]]\nhome = [0, 0, 0.5]\n[[uav]]\nhome = [0, 20, 0.5]\n[uav.estimator]\nkind = \"none\"\n";
+    let s = Scenario::from_toml_str(text, "t").expect("valid");
+    assert_eq!(s.uavs[0].estimator.kind, EstimatorKind::Momentum);
+    assert_eq!(s.uavs[1].estimator.kind, EstimatorKind::None);
+    assert_field(
+        "[[uav]]\nhome = [0, 0, 0.5]\n[uav.estimator]\norder = 5\n[[uav]]\nhome = [0, 20, 0.5]\n",
+        "uav[0].estimator.order",
+        "1 or 3",
+    );
 }

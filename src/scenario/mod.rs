@@ -28,7 +28,9 @@ use std::path::Path;
 use glam::DVec3;
 use serde::{Deserialize, Serialize};
 
+use crate::control::ControllerConfig;
 use crate::dynamics::QuadrotorParams;
+use crate::estimate::EstimatorConfig;
 use crate::plan::PlannerConfig;
 use crate::trajectory::TrajectoryConfig;
 use crate::world::World;
@@ -139,6 +141,10 @@ pub struct UavConfig {
     pub drop_ned: DVec3,
     /// Its physical parameters (`[vehicle]` with `[uav.vehicle]` merged over it).
     pub vehicle: QuadrotorParams,
+    /// Its controller (`[control]` with `[uav.control]` merged over it).
+    pub control: ControllerConfig,
+    /// Its mass estimator (`[estimator]` with `[uav.estimator]` merged over it).
+    pub estimator: EstimatorConfig,
 }
 
 /// How the payload passes from one UAV to the next.
@@ -244,6 +250,10 @@ pub struct Scenario {
     pub trajectory: TrajectoryConfig,
     /// `[vehicle]` (each UAV's resolved copy is in [`UavConfig::vehicle`]).
     pub vehicle: QuadrotorParams,
+    /// `[control]` (each UAV's resolved copy is in [`UavConfig::control`]).
+    pub control: ControllerConfig,
+    /// `[estimator]` (each UAV's resolved copy is in [`UavConfig::estimator`]).
+    pub estimator: EstimatorConfig,
     /// `[payload]`.
     pub payload: PayloadConfig,
     /// The UAVs, in relay order.
@@ -321,10 +331,12 @@ impl Scenario {
     }
 
     /// The steady z error [m] of a UAV carrying the payload while its controller believes it
-    /// carries nothing (no estimator): `Δm g / (m kp_z)` — the PD position loop's force
-    /// deficit divided by its stiffness. With the defaults 0.1·9.81/(0.3·3) ≈ 1.09 m, larger
-    /// than `attach_radius_m` (0.3), which is why the report's test 5 never releases.
-    pub fn no_estimator_sag_m(&self, kp_z: f64) -> f64 {
+    /// carries nothing (no estimator): `Δm g / (m kp_z)`: the PD position loop's force
+    /// deficit divided by its stiffness (the controller's thrust is `m (g + kp e + …)`). With
+    /// the defaults 0.1·9.81/(0.3·3) ≈ 1.09 m, larger than `attach_radius_m` (0.3), which is
+    /// why the report's test 5 never releases.
+    pub fn no_estimator_sag_m(&self) -> f64 {
+        let kp_z = self.control.gains.position[2].kp;
         self.payload.mass_kg * self.vehicle.gravity_m_s2 / (self.vehicle.mass_kg * kp_z)
     }
 }
@@ -386,7 +398,7 @@ mod tests {
     #[test]
     fn attach_radius_is_below_the_no_estimator_sag() {
         let s = Scenario::from_toml_str("", "defaults").expect("valid");
-        let sag = s.no_estimator_sag_m(3.0);
+        let sag = s.no_estimator_sag_m();
         assert!((sag - 1.09).abs() < 0.01, "sag {sag}");
         assert!(s.payload.attach_radius_m < sag);
     }

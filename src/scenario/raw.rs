@@ -8,7 +8,9 @@
 
 use serde::Deserialize;
 
+use crate::control::ControllerConfig;
 use crate::dynamics::QuadrotorParams;
+use crate::estimate::EstimatorConfig;
 use crate::plan::PlannerConfig;
 use crate::trajectory::TrajectoryConfig;
 
@@ -24,6 +26,8 @@ pub(crate) struct RawScenario {
     pub planner: PlannerConfig,
     pub trajectory: TrajectoryConfig,
     pub vehicle: QuadrotorParams,
+    pub control: ControllerConfig,
+    pub estimator: EstimatorConfig,
     pub payload: RawPayload,
     pub uav: Option<Vec<RawUav>>,
     pub handover: RawHandover,
@@ -193,6 +197,14 @@ pub(crate) struct RawUav {
     #[serde(default)]
     #[allow(dead_code)]
     pub vehicle: Option<QuadrotorParams>,
+    /// As `vehicle`, for `[control]`.
+    #[serde(default)]
+    #[allow(dead_code)]
+    pub control: Option<ControllerConfig>,
+    /// As `vehicle`, for `[estimator]` (e.g. one UAV without estimator).
+    #[serde(default)]
+    #[allow(dead_code)]
+    pub estimator: Option<EstimatorConfig>,
 }
 
 /// `[handover]`.

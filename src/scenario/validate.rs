@@ -109,6 +109,30 @@ fn check_free(world: &World, path: &str, p_ned: DVec3, clearance_m: f64) -> Resu
     )
 }
 
+/// The estimator's own checks, and its sample time a whole number of physics steps.
+fn check_estimator(
+    e: &crate::estimate::EstimatorConfig,
+    sim: &SimConfig,
+    section: &str,
+) -> Result<()> {
+    e.validate().map_err(|err| {
+        ScenarioError::field(format!("{section}.{}", err.field), err.problem.clone())
+    })?;
+    let steps = e.sample_time_s * f64::from(sim.physics_rate_hz);
+    if (steps - steps.round()).abs() > 1e-6 || steps.round() < 1.0 {
+        return field(
+            format!("{section}.sample_time_s"),
+            format!(
+                "{} s must be a whole number (>= 1) of physics steps of {} s (sim.physics_rate_hz = {})",
+                e.sample_time_s,
+                sim.physics_step_s(),
+                sim.physics_rate_hz
+            ),
+        );
+    }
+    Ok(())
+}
+
 fn sim(raw: &super::raw::RawSim) -> Result<SimConfig> {
     positive("sim.time_limit_s", raw.time_limit_s)?;
     if raw.physics_rate_hz == 0 {
@@ -458,11 +482,15 @@ fn default_uavs() -> Vec<super::raw::RawUav> {
             name: Some("uav1".into()),
             home: [0.0, 0.0, 0.5],
             vehicle: None,
+            control: None,
+            estimator: None,
         },
         super::raw::RawUav {
             name: Some("uav2".into()),
             home: [0.0, 20.0, 0.5],
             vehicle: None,
+            control: None,
+            estimator: None,
         },
     ]
 }
@@ -488,6 +516,12 @@ pub(super) fn validate(
     vehicle
         .validate()
         .map_err(|e| ScenarioError::field(format!("vehicle.{}", e.field), e.problem.clone()))?;
+    let control = raw.control;
+    control
+        .validate()
+        .map_err(|e| ScenarioError::field(format!("control.{}", e.field), e.problem.clone()))?;
+    let estimator = raw.estimator;
+    check_estimator(&estimator, &sim, "estimator")?;
     let world = world(&raw.world)?;
     let clearance = planner.clearance_m;
 
@@ -586,6 +620,20 @@ pub(super) fn validate(
         vehicle_i.validate().map_err(|e| {
             ScenarioError::field(format!("uav[{i}].vehicle.{}", e.field), e.problem.clone())
         })?;
+        let control_i: crate::control::ControllerConfig = if raw.uav.is_some() {
+            per_uav_section(doc, i, "control")?
+        } else {
+            control
+        };
+        control_i.validate().map_err(|e| {
+            ScenarioError::field(format!("uav[{i}].control.{}", e.field), e.problem.clone())
+        })?;
+        let estimator_i: crate::estimate::EstimatorConfig = if raw.uav.is_some() {
+            per_uav_section(doc, i, "estimator")?
+        } else {
+            estimator
+        };
+        check_estimator(&estimator_i, &sim, &format!("uav[{i}].estimator"))?;
         let pickup_ned = if i == 0 {
             payload.pickup_ned
         } else {
@@ -602,6 +650,8 @@ pub(super) fn validate(
             pickup_ned,
             drop_ned,
             vehicle: vehicle_i,
+            control: control_i,
+            estimator: estimator_i,
         });
     }
     let handover = HandoverConfig {
@@ -683,6 +733,8 @@ pub(super) fn validate(
         planner,
         trajectory,
         vehicle,
+        control,
+        estimator,
         payload,
         uavs,
         handover,
