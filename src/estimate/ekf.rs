@@ -108,6 +108,8 @@ impl MassEkf {
 }
 
 impl MassEstimator for MassEkf {
+    // Small fixed-size matrix algebra reads best with explicit indices.
+    #[allow(clippy::needless_range_loop)]
     fn update(&mut self, input: &EstimatorInput) -> f64 {
         let thrust_now = thrust_vector(input);
         let Some(thrust_prev) = self.previous_thrust_ned.replace(thrust_now) else {

@@ -244,6 +244,7 @@ mod tests {
     }
 
     #[test]
+    #[allow(clippy::needless_range_loop)]
     fn observer_dc_gain_is_one() {
         // Constant wrench ⇒ every γᵢ settles at it: (I − Φ)⁻¹ Γ = 1 on each state.
         let params = QuadrotorParams::default();
