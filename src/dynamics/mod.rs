@@ -234,12 +234,13 @@ fn derivative(
     disturbance: &Disturbance,
 ) -> Kinematic {
     let g = params.gravity_m_s2;
+    let trig = rpy::Trig::new(x.eta); // once per evaluation: the model's main cost
     // m p̈ = m g e3 − u_T R_b e3 + f_ext
-    let accel = DVec3::new(0.0, 0.0, g) - rpy::body_z_in_world(x.eta) * (thrust_n / total_mass_kg)
+    let accel = DVec3::new(0.0, 0.0, g) - trig.body_z_in_world() * (thrust_n / total_mass_kg)
         + disturbance.force_ned_n / total_mass_kg;
     // M η̈ = −C η̇ + Qᵀ (τ_b + τ_ext)
-    let eta_ddot = rpy::euler_acceleration(
-        x.eta,
+    let eta_ddot = rpy::euler_acceleration_with(
+        &trig,
         x.eta_dot,
         params.inertia(),
         torque_body_nm + disturbance.torque_body_nm,

@@ -103,8 +103,57 @@ pub fn euler_acceleration(
     inertia_kg_m2: DVec3,
     torque_body_nm: DVec3,
 ) -> DVec3 {
-    let (sf, cf) = eta.x.sin_cos();
-    let (st, ct) = eta.y.sin_cos();
+    euler_acceleration_with(&Trig::new(eta), eta_dot, inertia_kg_m2, torque_body_nm)
+}
+
+/// Sines and cosines of `η`, computed once per model evaluation.
+#[derive(Debug, Clone, Copy)]
+pub(crate) struct Trig {
+    sf: f64,
+    cf: f64,
+    st: f64,
+    ct: f64,
+    sp: f64,
+    cp: f64,
+}
+
+impl Trig {
+    pub(crate) fn new(eta: DVec3) -> Self {
+        let (sf, cf) = eta.x.sin_cos();
+        let (st, ct) = eta.y.sin_cos();
+        let (sp, cp) = eta.z.sin_cos();
+        Self {
+            sf,
+            cf,
+            st,
+            ct,
+            sp,
+            cp,
+        }
+    }
+
+    /// `R_b e3`.
+    pub(crate) fn body_z_in_world(&self) -> DVec3 {
+        let Self {
+            sf,
+            cf,
+            st,
+            ct,
+            sp,
+            cp,
+        } = *self;
+        DVec3::new(cf * st * cp + sf * sp, cf * st * sp - sf * cp, cf * ct)
+    }
+}
+
+/// [`euler_acceleration`] with the trigonometry already done.
+pub(crate) fn euler_acceleration_with(
+    trig: &Trig,
+    eta_dot: DVec3,
+    inertia_kg_m2: DVec3,
+    torque_body_nm: DVec3,
+) -> DVec3 {
+    let Trig { sf, cf, st, ct, .. } = *trig;
     debug_assert!(ct.abs() > 1e-9, "gimbal lock: θ = ±π/2");
     let (df, dt, dp) = (eta_dot.x, eta_dot.y, eta_dot.z);
     // ω = Q η̇

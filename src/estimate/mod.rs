@@ -154,6 +154,8 @@ impl MassEstimator for NoEstimate {
 }
 
 /// One of the estimators, chosen by configuration.
+// One per UAV, stepped in the hot loop: kept inline rather than boxed.
+#[allow(clippy::large_enum_variant)]
 #[derive(Debug, Clone)]
 pub enum Estimator {
     /// Momentum-based wrench observer.

@@ -106,6 +106,9 @@ fn momentum_and_model(params: &QuadrotorParams, x: &EstimatorInput) -> ([DVec3; 
     ([q_lin, q_ang], [model_lin, model_ang])
 }
 
+/// Largest observer order supported.
+const MAX_ORDER: usize = 3;
+
 /// The momentum-based wrench observer with the report's mass read-out.
 #[derive(Debug, Clone)]
 pub struct MomentumObserver {
@@ -113,10 +116,12 @@ pub struct MomentumObserver {
     sample_time_s: f64,
     order: usize,
     phi: discrete::Matrix,
-    gamma: Vec<f64>,
+    /// `Φ` and `Γ` copied into fixed arrays (order ≤ 3) so that `update` does not allocate.
+    phi_fixed: [[f64; MAX_ORDER]; MAX_ORDER],
+    gamma: [f64; MAX_ORDER],
     lowpass_alpha: f64,
     /// Observer states `γᵢ` per wrench component: `states[i][j]`, j = 0..6 (force xyz, torque).
-    states: Vec<[f64; 6]>,
+    states: [[f64; 6]; MAX_ORDER],
     previous: Option<([DVec3; 2], [DVec3; 2])>,
     payload_mass_kg: f64,
 }
@@ -126,15 +131,23 @@ impl MomentumObserver {
     pub fn new(config: &EstimatorConfig, params: &QuadrotorParams) -> Self {
         let k = config.momentum.chain(config.order);
         let (a, b) = observer_matrices(&k);
-        let (phi, gamma) = discrete::zoh(&a, &b, config.sample_time_s);
+        let (phi, gamma_vec) = discrete::zoh(&a, &b, config.sample_time_s);
+        debug_assert!(k.len() <= MAX_ORDER);
+        let mut phi_fixed = [[0.0; MAX_ORDER]; MAX_ORDER];
+        let mut gamma = [0.0; MAX_ORDER];
+        for i in 0..k.len() {
+            phi_fixed[i][..k.len()].copy_from_slice(&phi[i]);
+            gamma[i] = gamma_vec[i];
+        }
         let mut observer = Self {
             params: params.clone(),
             sample_time_s: config.sample_time_s,
             order: k.len(),
             phi,
+            phi_fixed,
             gamma,
             lowpass_alpha: (-config.lowpass_rad_s * config.sample_time_s).exp(),
-            states: vec![[0.0; 6]; k.len()],
+            states: [[0.0; 6]; MAX_ORDER],
             previous: None,
             payload_mass_kg: 0.0,
         };
@@ -146,7 +159,10 @@ impl MomentumObserver {
         // At equilibrium every γᵢ equals the wrench: here a pure extra weight.
         let mut w = [0.0; 6];
         w[2] = payload_mass_kg * self.params.gravity_m_s2;
-        self.states = vec![w; self.order];
+        self.states = [[0.0; 6]; MAX_ORDER];
+        for row in self.states.iter_mut().take(self.order) {
+            *row = w;
+        }
         self.payload_mass_kg = payload_mass_kg;
     }
 
@@ -178,12 +194,13 @@ impl MassEstimator for MomentumObserver {
             w_mean[3 * part + 1] = w.y;
             w_mean[3 * part + 2] = w.z;
         }
-        let old = self.states.clone();
-        for (i, row) in self.states.iter_mut().enumerate() {
+        let old = self.states;
+        let r = self.order;
+        for (i, row) in self.states.iter_mut().enumerate().take(r) {
             for (j, value) in row.iter_mut().enumerate() {
                 let mut next = self.gamma[i] * w_mean[j];
-                for (l, old_row) in old.iter().enumerate() {
-                    next += self.phi[i][l] * old_row[j];
+                for (l, old_row) in old.iter().enumerate().take(r) {
+                    next += self.phi_fixed[i][l] * old_row[j];
                 }
                 *value = next;
             }
