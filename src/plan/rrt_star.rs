@@ -10,7 +10,8 @@
 //!
 //! The radius is `min(γ (ln n / n)^(1/3), r_max)` with `γ = 2 (1 + 1/3)^(1/3) (V / ζ₃)^(1/3)`
 //! (`V` the bounds' volume, an upper bound of the free volume; `ζ₃` the unit ball's volume):
-//! the asymptotic-optimality radius of the paper, capped at `r_max` (`delta` by default).
+//! the asymptotic-optimality radius of the paper, capped at `r_max` (`delta` by default), and
+//! of the nodes inside it only the `2e ln n` nearest are used (the paper's k-nearest variant).
 
 use glam::DVec3;
 use rand::Rng;
@@ -19,6 +20,9 @@ use rand_chacha::ChaCha8Rng;
 use super::tree::{ROOT, Tree};
 use super::{PlanError, Problem, RawPlan};
 use crate::world::Bounds;
+
+/// `k_RRT = 2e` of k-nearest RRT* (Karaman & Frazzoli 2011, > e (1 + 1/d)).
+const K_RRT: f64 = 2.0 * std::f64::consts::E;
 
 pub(crate) fn plan(problem: &Problem<'_>, rng: &mut ChaCha8Rng) -> Result<RawPlan, PlanError> {
     let config = problem.config;
@@ -64,6 +68,14 @@ pub(crate) fn plan(problem: &Problem<'_>, rng: &mut ChaCha8Rng) -> Result<RawPla
         let n = tree.len() as f64 + 1.0;
         let radius = (gamma * (n.ln() / n).cbrt()).min(r_max);
         tree.within(q_new, radius, &mut neighbours);
+        // Keep the k nearest (k-nearest RRT*, k = 2e ln n): informed sampling packs nodes into
+        // a thin ellipsoid, where the radius alone would give thousands of neighbours.
+        let k = (K_RRT * n.ln()).ceil() as usize;
+        if neighbours.len() > k {
+            let d2 = |i: &u32| tree.position(*i).distance_squared(q_new);
+            neighbours.select_nth_unstable_by(k - 1, |a, b| d2(a).total_cmp(&d2(b)).then(a.cmp(b)));
+            neighbours.truncate(k);
+        }
         if !neighbours.contains(&near) {
             neighbours.push(near);
         }

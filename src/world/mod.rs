@@ -30,10 +30,10 @@ pub use paper::{PAPER_BLOCK_CENTERS_ENU, PAPER_BLOCK_WIDTH_M, PaperLeg, PaperMis
 pub use shape::{Obstacle, Shape};
 
 use glam::DVec3;
-use parry3d_f64::bounding_volume::Aabb;
+use parry3d_f64::bounding_volume::{Aabb, BoundingVolume};
 use parry3d_f64::math::Pose;
 use parry3d_f64::partitioning::{Bvh, BvhBuildStrategy};
-use parry3d_f64::query::{self, Ray, ShapeCastOptions};
+use parry3d_f64::query::{self, Ray, RayCast, ShapeCastOptions};
 use parry3d_f64::shape::{Ball, Capsule};
 use rand::Rng;
 use serde::{Deserialize, Serialize};
@@ -147,7 +147,9 @@ pub struct World {
     moving: Vec<MovingObstacle>,
     /// Parry pose and shape of each static obstacle, same index as `obstacles`.
     parts: Vec<(Pose, ParryShape)>,
-    /// BVH over `parts`' bounding boxes (leaf data = index in `parts`).
+    /// Bounding box of each part, same index as `parts`.
+    aabbs: Vec<Aabb>,
+    /// BVH over `aabbs` (leaf data = index in `parts`).
     bvh: Bvh,
     /// Parry pose (at the origin) and shape of each mover, same index as `moving`.
     movers: Vec<ParryShape>,
@@ -161,6 +163,7 @@ impl Default for World {
             obstacles: Vec::new(),
             moving: Vec::new(),
             parts: Vec::new(),
+            aabbs: Vec::new(),
             bvh: Bvh::new(),
             movers: Vec::new(),
         }
@@ -198,6 +201,7 @@ impl World {
             obstacles,
             moving,
             parts,
+            aabbs,
             bvh,
             movers,
         })
@@ -262,7 +266,16 @@ impl World {
         let capsule = Capsule::new(a_ned, b_ned, clearance_m);
         let r = DVec3::splat(clearance_m);
         let aabb = Aabb::new(a_ned.min(b_ned) - r, a_ned.max(b_ned) + r);
+        let ray = Ray::new(a_ned, b_ned - a_ned);
         self.candidates(&aabb).all(|i| {
+            // Cheap exact pre-test: if the segment misses the obstacle's box grown by the
+            // clearance, the capsule misses the obstacle (most candidates of a long segment).
+            if !self.aabbs[i]
+                .loosened(clearance_m)
+                .intersects_local_ray(&ray, 1.0)
+            {
+                return true;
+            }
             let (pose, s) = &self.parts[i];
             // An unsupported pair would be a bug; treat it as a collision (conservative).
             query::intersection_test(&Pose::IDENTITY, &capsule, pose, s.as_dyn())
