@@ -1,0 +1,202 @@
+//! The radio: per-UAV latency, jitter, loss and outages, on the lockstep tick grid.
+//!
+//! A message handed over at the end of tick `k` (simulated time `(k + 1)·tick`) travels for
+//! `max(0, latency + jitter)` seconds, jitter uniform in `[−jitter_s, +jitter_s]`, and is
+//! delivered at the start of tick `k + 1 + round(delay / tick)`: never inside the tick that
+//! sent it, so a reply always costs at least one tick, as on a real link. Loss and outages
+//! drop it. The queue is a `BTreeMap` keyed by `(due_tick, seq)` and `seq` grows with every
+//! send, so delivery order is canonical and never depends on who ran first. Random draws come
+//! from one seeded `ChaCha8Rng`, two per message (loss, jitter) in send order, drawn even when
+//! loss and jitter are zero so that changing one link's settings does not shift the others'.
+
+use std::collections::BTreeMap;
+
+use rand::Rng;
+use rand_chacha::ChaCha8Rng;
+use serde::Serialize;
+
+use super::protocol::RadioMessage;
+
+/// The radio characteristics of one UAV's link (both directions, and its estimator's).
+#[derive(Debug, Clone, PartialEq, Default)]
+pub struct LinkProfile {
+    /// One-way latency [s].
+    pub latency_s: f64,
+    /// Half-width of the uniform jitter added to the latency [s].
+    pub jitter_s: f64,
+    /// Probability that a message is lost, in `[0, 1]`.
+    pub loss: f64,
+    /// Intervals `[start_s, end_s)` during which nothing sent on this link arrives.
+    pub outages_s: Vec<(f64, f64)>,
+}
+
+/// Counters of what the radio did.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize)]
+pub struct LinkStats {
+    /// Messages handed to the link.
+    pub sent: u64,
+    /// Messages delivered so far.
+    pub delivered: u64,
+    /// Messages dropped by random loss.
+    pub lost: u64,
+    /// Messages dropped because their link was in an outage.
+    pub blacked_out: u64,
+}
+
+/// The radio between the ground coordinator and every UAV (and its estimator).
+#[derive(Debug, Clone)]
+pub struct RadioLink {
+    tick_s: f64,
+    profiles: Vec<LinkProfile>,
+    rng: ChaCha8Rng,
+    next_seq: u64,
+    queue: BTreeMap<(u64, u64), RadioMessage>,
+    stats: LinkStats,
+}
+
+impl RadioLink {
+    /// A link with one profile per UAV (index = relay order), ticking every `tick_s` seconds.
+    pub fn new(tick_s: f64, profiles: Vec<LinkProfile>, rng: ChaCha8Rng) -> Self {
+        debug_assert!(tick_s > 0.0);
+        Self { tick_s, profiles, rng, next_seq: 0, queue: BTreeMap::new(), stats: LinkStats::default() }
+    }
+
+    /// Hands `message`, sent at the end of tick `k`, to the radio.
+    pub fn send(&mut self, k: u64, message: RadioMessage) {
+        // Always draw both numbers, in send order (see the module docs).
+        let loss_draw: f64 = self.rng.random::<f64>();
+        let jitter_draw: f64 = self.rng.random::<f64>();
+        self.stats.sent += 1;
+        let seq = self.next_seq;
+        self.next_seq += 1;
+        let link = message.to.uav_index().or(message.from.uav_index());
+        debug_assert!(link.is_some(), "the coordinator does not radio itself");
+        let Some(profile) = link.and_then(|i| self.profiles.get(i)) else {
+            // A message for a UAV that does not exist cannot be delivered.
+            self.stats.lost += 1;
+            return;
+        };
+        let sent_time_s = (k + 1) as f64 * self.tick_s;
+        if profile.outages_s.iter().any(|&(a, b)| sent_time_s >= a && sent_time_s < b) {
+            self.stats.blacked_out += 1;
+            return;
+        }
+        if loss_draw < profile.loss {
+            self.stats.lost += 1;
+            return;
+        }
+        let jitter = profile.jitter_s * (2.0 * jitter_draw - 1.0);
+        let delay_s = (profile.latency_s + jitter).max(0.0);
+        let due = k + 1 + (delay_s / self.tick_s).round() as u64;
+        self.queue.insert((due, seq), message);
+    }
+
+    /// Hands every message of `messages`, in order, to the radio.
+    pub fn send_all(&mut self, k: u64, messages: impl IntoIterator<Item = RadioMessage>) {
+        for m in messages {
+            self.send(k, m);
+        }
+    }
+
+    /// Removes and returns every message due at or before tick `k`, sorted by
+    /// `(due_tick, seq)`.
+    pub fn deliver(&mut self, k: u64) -> Vec<RadioMessage> {
+        let later = self.queue.split_off(&(k + 1, 0));
+        let due = std::mem::replace(&mut self.queue, later);
+        self.stats.delivered += due.len() as u64;
+        due.into_values().collect()
+    }
+
+    /// Messages still travelling.
+    pub fn in_flight(&self) -> usize {
+        self.queue.len()
+    }
+
+    /// What the radio has done so far.
+    pub fn stats(&self) -> LinkStats {
+        self.stats
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::mission::protocol::{Command, Endpoint, RadioBody};
+    use rand::SeedableRng;
+
+    fn release_to(uav: usize, k: u64) -> RadioMessage {
+        RadioMessage {
+            from: Endpoint::Coordinator,
+            to: Endpoint::Uav(uav),
+            sent_tick: k,
+            body: RadioBody::Command(Command::Release),
+        }
+    }
+
+    fn link(profiles: Vec<LinkProfile>) -> RadioLink {
+        RadioLink::new(0.01, profiles, ChaCha8Rng::seed_from_u64(7))
+    }
+
+    #[test]
+    fn a_message_arrives_after_its_latency_and_never_in_the_sending_tick() {
+        let mut l = link(vec![
+            LinkProfile { latency_s: 0.0, ..Default::default() },
+            LinkProfile { latency_s: 1.0, ..Default::default() },
+        ]);
+        l.send(5, release_to(0, 5));
+        l.send(5, release_to(1, 5));
+        assert!(l.deliver(5).is_empty());
+        assert_eq!(l.deliver(6).len(), 1);
+        assert!(l.deliver(105).is_empty());
+        let late = l.deliver(106);
+        assert_eq!(late.len(), 1);
+        assert_eq!(late[0].to, Endpoint::Uav(1));
+        assert_eq!(l.in_flight(), 0);
+    }
+
+    #[test]
+    fn messages_due_together_keep_their_send_order() {
+        let mut l = link(vec![LinkProfile { latency_s: 0.05, ..Default::default() }; 3]);
+        for u in [2, 0, 1] {
+            l.send(0, release_to(u, 0));
+        }
+        let got: Vec<_> = l.deliver(100).into_iter().map(|m| m.to).collect();
+        assert_eq!(got, vec![Endpoint::Uav(2), Endpoint::Uav(0), Endpoint::Uav(1)]);
+    }
+
+    #[test]
+    fn loss_one_drops_everything_and_an_outage_drops_its_interval() {
+        let mut l = link(vec![
+            LinkProfile { loss: 1.0, ..Default::default() },
+            LinkProfile { outages_s: vec![(0.5, 1.0)], ..Default::default() },
+        ]);
+        for k in 0..200 {
+            l.send(k, release_to(0, k));
+            l.send(k, release_to(1, k));
+        }
+        let got = l.deliver(1000);
+        assert!(got.iter().all(|m| m.to == Endpoint::Uav(1)));
+        // Sends at (k+1)·0.01 s in [0.5, 1.0): k = 49..=98, 50 messages.
+        assert_eq!(got.len(), 150);
+        assert_eq!(l.stats().lost, 200);
+        assert_eq!(l.stats().blacked_out, 50);
+    }
+
+    #[test]
+    fn the_same_seed_gives_the_same_jittered_schedule() {
+        let profile = LinkProfile { latency_s: 0.2, jitter_s: 0.1, loss: 0.3, ..Default::default() };
+        let run = || {
+            let mut l = link(vec![profile.clone()]);
+            let mut out = Vec::new();
+            for k in 0..300 {
+                l.send(k, release_to(0, k));
+                out.extend(l.deliver(k).into_iter().map(|m| (k, m.sent_tick)));
+            }
+            out
+        };
+        let a = run();
+        assert_eq!(a, run());
+        assert!(a.iter().all(|&(k, sent)| k > sent && k - sent <= 31));
+        assert!(a.len() > 150 && a.len() < 260);
+    }
+}

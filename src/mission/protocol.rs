@@ -1,0 +1,202 @@
+//! Every message of the mission, on one page.
+//!
+//! Two kinds of traffic exist:
+//! * **radio** ([`RadioMessage`]): UAV ↔ coordinator and coordinator → estimator. It always
+//!   goes through [`super::link::RadioLink`], which delays, jitters and drops it. The
+//!   coordinator's *decisions* only ever use radio traffic, so it sees the world late.
+//! * **on-board / ground truth**: a UAV's tick input and report ([`super::uav::UavTickInput`],
+//!   [`super::uav::UavTickReport`]) and the estimator sample. These are not radio: the
+//!   estimator sits on the UAV, and the report's ground-truth state is what the referee
+//!   (payload physics, safety monitor, metrics) measures.
+
+use glam::DVec3;
+use serde::Serialize;
+
+/// Who sends or receives a radio message. Ordered, so mailboxes sort canonically.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord, Hash, Serialize)]
+#[serde(rename_all = "kebab-case", tag = "kind", content = "index")]
+pub enum Endpoint {
+    /// The ground station's mission coordinator.
+    Coordinator,
+    /// UAV number `i` in relay order (0-based).
+    Uav(usize),
+    /// The mass estimator on board UAV `i`.
+    Estimator(usize),
+}
+
+impl Endpoint {
+    /// The UAV whose radio link carries a message between this endpoint and the coordinator
+    /// (`None` for the coordinator itself).
+    pub fn uav_index(self) -> Option<usize> {
+        match self {
+            Endpoint::Coordinator => None,
+            Endpoint::Uav(i) | Endpoint::Estimator(i) => Some(i),
+        }
+    }
+}
+
+/// One radio message.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct RadioMessage {
+    /// Sender.
+    pub from: Endpoint,
+    /// Receiver.
+    pub to: Endpoint,
+    /// Tick at whose end the message was sent.
+    pub sent_tick: u64,
+    /// What it says.
+    pub body: RadioBody,
+}
+
+/// The content of a radio message.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+#[serde(rename_all = "kebab-case", tag = "type")]
+pub enum RadioBody {
+    /// UAV → coordinator, every tick.
+    Telemetry(Telemetry),
+    /// UAV → coordinator, when something happens.
+    Event(UavEvent),
+    /// Coordinator → UAV.
+    Command(Command),
+    /// Coordinator → estimator: start from this payload mass when the UAV attaches (the
+    /// article's mass inheritance, `m_est_uav2 = m_est_uav1`). Duplicates (resends) of the
+    /// same handover are ignored.
+    InheritMass {
+        /// Which handover (0 = between UAV 0 and UAV 1).
+        handover: usize,
+        /// The giver's last payload-mass estimate [kg].
+        payload_mass_kg: f64,
+    },
+}
+
+/// What a UAV tells the ground about itself (a MAVLink-like position report).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct Telemetry {
+    /// Simulated time of the measurement [s].
+    pub time_s: f64,
+    /// Measured position, world NED [m].
+    pub position_ned: DVec3,
+    /// Measured velocity, world NED [m/s].
+    pub velocity_ned: DVec3,
+    /// Mission phase.
+    pub phase: Phase,
+    /// The gripper holds the payload (alone or shared).
+    pub attached: bool,
+    /// The payload-mass estimate the controller currently uses [kg].
+    pub payload_estimate_kg: f64,
+}
+
+/// Something a UAV reports once.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+#[serde(rename_all = "kebab-case", tag = "event")]
+pub enum UavEvent {
+    /// The UAV entered `phase` at `time_s`.
+    PhaseChanged {
+        /// New phase.
+        phase: Phase,
+        /// When [s].
+        time_s: f64,
+    },
+    /// The UAV started leg `leg` (0: home → pickup, 1: pickup → drop, 2: drop → home) at
+    /// `time_s`; the leg's planned duration lets the coordinator predict arrivals.
+    LegStarted {
+        /// Leg index.
+        leg: usize,
+        /// Start time [s].
+        time_s: f64,
+        /// Planned duration of the leg, without holds [s].
+        duration_s: f64,
+    },
+    /// The gripper closed on the payload.
+    Attached {
+        /// When [s].
+        time_s: f64,
+        /// Where the UAV was, world NED [m].
+        position_ned: DVec3,
+    },
+    /// The gripper opened.
+    Released {
+        /// When [s].
+        time_s: f64,
+        /// Where the UAV was, world NED [m].
+        position_ned: DVec3,
+        /// The payload-mass estimate just before release [kg].
+        payload_estimate_kg: f64,
+    },
+    /// The UAV stopped its reference because a moving obstacle will cross its path.
+    HoldStarted {
+        /// When [s].
+        time_s: f64,
+    },
+    /// The reference runs again.
+    HoldEnded {
+        /// When [s].
+        time_s: f64,
+    },
+}
+
+/// What the coordinator asks of a UAV. Commands are idempotent: the coordinator resends
+/// them until telemetry shows their effect (the radio may lose them).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+#[serde(rename_all = "kebab-case", tag = "command")]
+pub enum Command {
+    /// Start leg 0 (home → pickup) at `start_time_s`, or at once if that time has passed.
+    Depart {
+        /// Requested start [s].
+        start_time_s: f64,
+    },
+    /// Relay: the platform is free; descend from the standby point and pick the payload up.
+    PickupClear,
+    /// Close the gripper when the payload is within reach (distance-trigger protocol; under
+    /// two-phase the receiver arms itself on arrival).
+    Grip,
+    /// Open the gripper now.
+    Release,
+}
+
+/// Mission phase of one UAV (the article's stages).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord, Hash, Serialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum Phase {
+    /// Hovering at home, waiting for `Depart`.
+    Idle,
+    /// First segment of leg 0.
+    Takeoff,
+    /// Rest of leg 0 up to the final approach (relay receivers wait at its end: the standby point).
+    ToPickup,
+    /// Final approach to the pickup point, attach, pause.
+    Pickup,
+    /// Leg 1 up to the final approach of the drop (or handover) point.
+    Transport,
+    /// Final approach to the drop/handover point, release (or mid-air transfer), pause.
+    Handover,
+    /// Leg 2 up to its final approach.
+    Return,
+    /// Final descent to home.
+    Land,
+    /// Landed at home; nothing more to do.
+    Done,
+}
+
+impl Phase {
+    /// Lower-case name as people read it ("to-pickup").
+    pub fn name(self) -> &'static str {
+        match self {
+            Phase::Idle => "idle",
+            Phase::Takeoff => "takeoff",
+            Phase::ToPickup => "to-pickup",
+            Phase::Pickup => "pickup",
+            Phase::Transport => "transport",
+            Phase::Handover => "handover",
+            Phase::Return => "return",
+            Phase::Land => "land",
+            Phase::Done => "done",
+        }
+    }
+}
+
+impl std::fmt::Display for Phase {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(self.name())
+    }
+}

@@ -1,0 +1,185 @@
+//! The mission's result: outcome and figures, as the `--json` output of issue 4.
+//!
+//! Positions shown to people are **ENU**, like the scenario files. Wall-clock fields
+//! (`wall_time_s`, `planning.total_ms`, `planning.max_ms`) are filled by the caller, who owns
+//! a clock; [`MissionSummary::deterministic_eq`] ignores them.
+
+use serde::Serialize;
+
+/// How the mission ended.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum OutcomeKind {
+    /// Payload delivered to the final drop point and every UAV landed.
+    Completed,
+    /// Anything else; `reason` says why.
+    Failed,
+}
+
+/// Outcome with a reason a person understands.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct Outcome {
+    /// Completed or failed.
+    pub kind: OutcomeKind,
+    /// One sentence: what happened (which UAV, which phase, how far off).
+    pub reason: String,
+    /// Simulated time at which the mission ended [s].
+    pub time_s: f64,
+}
+
+/// The whole summary (JSON field names of issue 4).
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct MissionSummary {
+    /// Scenario name.
+    pub scenario: String,
+    /// Scenario seed.
+    pub seed: u64,
+    /// `completed` or `failed`.
+    pub outcome: OutcomeKind,
+    /// Why.
+    pub reason: String,
+    /// Simulated time when the mission ended [s].
+    pub sim_time_s: f64,
+    /// Wall time of the run, filled by the caller [s].
+    pub wall_time_s: Option<f64>,
+    /// Per UAV, in relay order.
+    pub uavs: Vec<UavSummary>,
+    /// Per handover, in relay order.
+    pub handovers: Vec<HandoverSummary>,
+    /// Planning figures.
+    pub planning: PlanningSummary,
+    /// Where the payload ended.
+    pub payload: PayloadSummary,
+    /// Separation and collisions.
+    pub safety: SafetySummary,
+    /// Radio counters.
+    pub radio: RadioSummary,
+}
+
+/// Figures of one UAV.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct UavSummary {
+    /// The UAV's name from the scenario.
+    pub id: String,
+    /// RMS of ‖reference − position‖ while flying (not idle, not landed) [m].
+    pub rms_position_error_m: f64,
+    /// Largest ‖reference − position‖ while flying [m].
+    pub max_position_error_m: f64,
+    /// Largest vertical error (position below the reference, positive down) while flying [m].
+    pub max_z_sag_m: f64,
+    /// Largest ‖reference − position‖ in the first 5 s after the UAV attached the payload [m].
+    pub peak_error_after_pickup_m: Option<f64>,
+    /// Largest vertical sag in the first 5 s after the UAV attached the payload [m].
+    pub peak_z_sag_after_pickup_m: Option<f64>,
+    /// True payload mass this UAV carried (null if it never carried) [kg].
+    pub mass_true_kg: Option<f64>,
+    /// The payload-mass estimate when it let go (or at the end if it never did) [kg].
+    pub mass_estimate_kg: Option<f64>,
+    /// Time after pickup until the estimate stays within 5 % of the true payload mass for the
+    /// rest of the carry (null if never) [s].
+    pub mass_convergence_s: Option<f64>,
+    /// Times the UAV held its reference for a moving obstacle.
+    pub holds: u32,
+    /// Phase at the end.
+    pub final_phase: String,
+}
+
+/// One handover between consecutive UAVs.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct HandoverSummary {
+    /// Giver's id.
+    pub from: String,
+    /// Receiver's id.
+    pub to: String,
+    /// `relay` or `mid-air`.
+    pub mode: String,
+    /// Protocol, `two-phase` or `distance-trigger`.
+    pub protocol: String,
+    /// Distance between where the payload was when the receiver took it and the planned
+    /// handover point [m].
+    pub position_error_m: Option<f64>,
+    /// First of the pair entering the handover zone → receiver attached [s].
+    pub sync_time_s: Option<f64>,
+    /// Both UAVs held the payload for this long (two-phase mid-air) [s].
+    pub shared_hold_s: Option<f64>,
+    /// Mass the receiver's estimator started from (null if inheritance was off or never sent) [kg].
+    pub inherited_mass_kg: Option<f64>,
+    /// The receiver took the payload.
+    pub completed: bool,
+}
+
+/// Planning figures. `total_ms`/`max_ms` are wall time, measured by the caller.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct PlanningSummary {
+    /// Legs planned.
+    pub legs: usize,
+    /// Total planning wall time [ms] (caller's clock).
+    pub total_ms: Option<f64>,
+    /// Longest single leg [ms] (caller's clock).
+    pub max_ms: Option<f64>,
+    /// Total planner iterations (deterministic stand-in for time).
+    pub iterations: usize,
+    /// Sum of all planned path lengths [m].
+    pub path_length_m: f64,
+}
+
+/// Where the payload ended.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct PayloadSummary {
+    /// Resting at the final drop point, released by the last UAV.
+    pub delivered: bool,
+    /// It fell (released or lost unsupported in mid-air).
+    pub dropped: bool,
+    /// Final position, ENU [m].
+    pub final_position: [f64; 3],
+    /// `resting`, `held by <id>`, `shared` or `falling`.
+    pub state: String,
+}
+
+/// Separation and collisions (ground truth).
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct SafetySummary {
+    /// Smallest distance between two UAV centres while both were flying [m] (null for one UAV).
+    pub min_separation_m: Option<f64>,
+    /// Collision episodes (UAV sphere vs obstacle, moving obstacle or another UAV).
+    pub collisions: Vec<CollisionSummary>,
+}
+
+/// One collision episode (first contact).
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct CollisionSummary {
+    /// When contact began [s].
+    pub time_s: f64,
+    /// The UAV.
+    pub uav: String,
+    /// What it hit: an obstacle name, "moving obstacle <name>" or another UAV's id.
+    pub with: String,
+}
+
+/// Radio counters.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct RadioSummary {
+    /// Messages sent.
+    pub sent: u64,
+    /// Messages delivered.
+    pub delivered: u64,
+    /// Messages lost (random loss and outages).
+    pub lost: u64,
+}
+
+impl MissionSummary {
+    /// Equal in every deterministic field (ignores `wall_time_s`, `planning.total_ms`,
+    /// `planning.max_ms`).
+    pub fn deterministic_eq(&self, other: &MissionSummary) -> bool {
+        self.without_wall_times() == other.without_wall_times()
+    }
+
+    /// A copy with the wall-clock fields cleared.
+    pub fn without_wall_times(&self) -> MissionSummary {
+        let mut s = self.clone();
+        s.wall_time_s = None;
+        s.planning.total_ms = None;
+        s.planning.max_ms = None;
+        s
+    }
+}
