@@ -88,6 +88,14 @@ pub struct SimConfig {
     pub control_rate_hz: u32,
     /// Recording rate [Hz]; divides `physics_rate_hz`.
     pub record_rate_hz: u32,
+    /// Lockstep tick at which the actors exchange messages [s]; a whole number of physics
+    /// steps. Default 0.01 s (10 physics steps at 1 kHz).
+    pub lockstep_s: f64,
+    /// Radius of the sphere that stands for a UAV in collision and separation checks [m].
+    /// Default 0.2 m.
+    pub uav_radius_m: f64,
+    /// How far ahead a UAV checks its path against moving obstacles [s]. Default 3 s.
+    pub mover_horizon_s: f64,
 }
 
 impl SimConfig {
@@ -195,6 +203,10 @@ pub struct HandoverConfig {
     pub sync: HandoverSync,
     /// The receiver's estimator starts from the giver's final estimate.
     pub inherit_mass: bool,
+    /// Mid-air: horizontal distance of the receiver's meeting point from the handover point
+    /// [m], below `dsync_m`. Default (`None`): halfway between touching (`2 · sim.uav_radius_m`)
+    /// and `dsync_m`.
+    pub meet_offset_m: Option<f64>,
 }
 
 /// Radio link parameters.

@@ -42,6 +42,9 @@ pub(crate) struct RawSim {
     pub physics_rate_hz: u32,
     pub control_rate_hz: u32,
     pub record_rate_hz: u32,
+    pub lockstep_s: f64,
+    pub uav_radius_m: f64,
+    pub mover_horizon_s: f64,
 }
 
 impl Default for RawSim {
@@ -51,6 +54,9 @@ impl Default for RawSim {
             physics_rate_hz: 1000,
             control_rate_hz: 1000,
             record_rate_hz: 50,
+            lockstep_s: 0.01,
+            uav_radius_m: 0.2,
+            mover_horizon_s: 3.0,
         }
     }
 }
@@ -217,6 +223,7 @@ pub(crate) struct RawHandover {
     pub dsync_m: f64,
     pub sync: super::HandoverSync,
     pub inherit_mass: bool,
+    pub meet_offset_m: Option<f64>,
 }
 
 impl Default for RawHandover {
@@ -228,6 +235,7 @@ impl Default for RawHandover {
             dsync_m: 0.5,
             sync: super::HandoverSync::default(),
             inherit_mass: true,
+            meet_offset_m: None,
         }
     }
 }

@@ -155,11 +155,27 @@ fn sim(raw: &super::raw::RawSim) -> Result<SimConfig> {
             );
         }
     }
+    positive("sim.lockstep_s", raw.lockstep_s)?;
+    let steps = raw.lockstep_s * f64::from(raw.physics_rate_hz);
+    if (steps - steps.round()).abs() > 1e-6 || steps.round() < 1.0 {
+        return field(
+            "sim.lockstep_s",
+            format!(
+                "{} s must be a whole number (>= 1) of physics steps (sim.physics_rate_hz = {})",
+                raw.lockstep_s, raw.physics_rate_hz
+            ),
+        );
+    }
+    positive("sim.uav_radius_m", raw.uav_radius_m)?;
+    non_negative("sim.mover_horizon_s", raw.mover_horizon_s)?;
     Ok(SimConfig {
         time_limit_s: raw.time_limit_s,
         physics_rate_hz: raw.physics_rate_hz,
         control_rate_hz: raw.control_rate_hz,
         record_rate_hz: raw.record_rate_hz,
+        lockstep_s: raw.lockstep_s,
+        uav_radius_m: raw.uav_radius_m,
+        mover_horizon_s: raw.mover_horizon_s,
     })
 }
 
@@ -593,6 +609,18 @@ pub(super) fn validate(
         })
         .collect::<Result<Vec<_>>>()?;
     positive("handover.dsync_m", h.dsync_m)?;
+    if let Some(offset) = h.meet_offset_m {
+        non_negative("handover.meet_offset_m", offset)?;
+        if offset >= h.dsync_m {
+            return field(
+                "handover.meet_offset_m",
+                format!(
+                    "{offset} m must be below handover.dsync_m = {} m, or the UAVs can never be within reach",
+                    h.dsync_m
+                ),
+            );
+        }
+    }
 
     let mut uavs = Vec::with_capacity(raw_uavs.len());
     for (i, u) in raw_uavs.iter().enumerate() {
@@ -661,6 +689,7 @@ pub(super) fn validate(
         dsync_m: h.dsync_m,
         sync: h.sync,
         inherit_mass: h.inherit_mass,
+        meet_offset_m: h.meet_offset_m,
     };
 
     // Comms.
