@@ -35,7 +35,9 @@ fn ratio(field: &'static str, big: f64, small: f64) -> Result<u64, MissionError>
     if !(r.is_finite() && n >= 1.0 && (r - n).abs() < 1e-6 * n) {
         return Err(MissionError::InvalidConfig {
             field,
-            problem: format!("must divide evenly into the tick grid ({big} / {small} = {r} is not a whole number ≥ 1)"),
+            problem: format!(
+                "must divide evenly into the tick grid ({big} / {small} = {r} is not a whole number ≥ 1)"
+            ),
         });
     }
     Ok(n as u64)
@@ -55,7 +57,10 @@ impl TickClock {
             if v.is_finite() && v > 0.0 {
                 Ok(())
             } else {
-                Err(MissionError::InvalidConfig { field, problem: format!("must be finite and > 0, got {v}") })
+                Err(MissionError::InvalidConfig {
+                    field,
+                    problem: format!("must be finite and > 0, got {v}"),
+                })
             }
         };
         positive("sim.lockstep_s", tick_s)?;
@@ -67,7 +72,9 @@ impl TickClock {
         let physics_dt_s = 1.0 / physics_rate_hz;
         let physics_steps_per_tick = ratio("sim.physics_rate_hz", tick_s, physics_dt_s)?;
         let control_every_steps = ratio("sim.control_rate_hz", physics_rate_hz, control_rate_hz)?;
-        if control_every_steps > physics_steps_per_tick || physics_steps_per_tick % control_every_steps != 0 {
+        if control_every_steps > physics_steps_per_tick
+            || physics_steps_per_tick % control_every_steps != 0
+        {
             return Err(MissionError::InvalidConfig {
                 field: "sim.control_rate_hz",
                 problem: format!(
@@ -101,7 +108,11 @@ impl TickClock {
 
     /// The first tick starting at or after `t_s`.
     pub fn tick_at_or_after(&self, t_s: f64) -> u64 {
-        if t_s <= 0.0 { 0 } else { (t_s / self.tick_s - 1e-9).ceil() as u64 }
+        if t_s <= 0.0 {
+            0
+        } else {
+            (t_s / self.tick_s - 1e-9).ceil() as u64
+        }
     }
 }
 
@@ -124,7 +135,8 @@ mod tests {
 
     #[test]
     fn a_rate_off_the_grid_is_refused_with_its_key() {
-        let e = TickClock::new(0.01, 1000.0, 300.0, 0.05, 50.0, 10.0).expect_err("300 Hz is off the grid");
+        let e = TickClock::new(0.01, 1000.0, 300.0, 0.05, 50.0, 10.0)
+            .expect_err("300 Hz is off the grid");
         assert!(e.to_string().contains("sim.control_rate_hz"), "{e}");
         let e = TickClock::new(0.01, 1000.0, 1000.0, 0.055, 50.0, 10.0).expect_err("off the grid");
         assert!(e.to_string().contains("estimator.sample_time_s"), "{e}");

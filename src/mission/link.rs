@@ -58,7 +58,14 @@ impl RadioLink {
     /// A link with one profile per UAV (index = relay order), ticking every `tick_s` seconds.
     pub fn new(tick_s: f64, profiles: Vec<LinkProfile>, rng: ChaCha8Rng) -> Self {
         debug_assert!(tick_s > 0.0);
-        Self { tick_s, profiles, rng, next_seq: 0, queue: BTreeMap::new(), stats: LinkStats::default() }
+        Self {
+            tick_s,
+            profiles,
+            rng,
+            next_seq: 0,
+            queue: BTreeMap::new(),
+            stats: LinkStats::default(),
+        }
     }
 
     /// Hands `message`, sent at the end of tick `k`, to the radio.
@@ -77,7 +84,11 @@ impl RadioLink {
             return;
         };
         let sent_time_s = (k + 1) as f64 * self.tick_s;
-        if profile.outages_s.iter().any(|&(a, b)| sent_time_s >= a && sent_time_s < b) {
+        if profile
+            .outages_s
+            .iter()
+            .any(|&(a, b)| sent_time_s >= a && sent_time_s < b)
+        {
             self.stats.blacked_out += 1;
             return;
         }
@@ -140,8 +151,14 @@ mod tests {
     #[test]
     fn a_message_arrives_after_its_latency_and_never_in_the_sending_tick() {
         let mut l = link(vec![
-            LinkProfile { latency_s: 0.0, ..Default::default() },
-            LinkProfile { latency_s: 1.0, ..Default::default() },
+            LinkProfile {
+                latency_s: 0.0,
+                ..Default::default()
+            },
+            LinkProfile {
+                latency_s: 1.0,
+                ..Default::default()
+            },
         ]);
         l.send(5, release_to(0, 5));
         l.send(5, release_to(1, 5));
@@ -156,19 +173,34 @@ mod tests {
 
     #[test]
     fn messages_due_together_keep_their_send_order() {
-        let mut l = link(vec![LinkProfile { latency_s: 0.05, ..Default::default() }; 3]);
+        let mut l = link(vec![
+            LinkProfile {
+                latency_s: 0.05,
+                ..Default::default()
+            };
+            3
+        ]);
         for u in [2, 0, 1] {
             l.send(0, release_to(u, 0));
         }
         let got: Vec<_> = l.deliver(100).into_iter().map(|m| m.to).collect();
-        assert_eq!(got, vec![Endpoint::Uav(2), Endpoint::Uav(0), Endpoint::Uav(1)]);
+        assert_eq!(
+            got,
+            vec![Endpoint::Uav(2), Endpoint::Uav(0), Endpoint::Uav(1)]
+        );
     }
 
     #[test]
     fn loss_one_drops_everything_and_an_outage_drops_its_interval() {
         let mut l = link(vec![
-            LinkProfile { loss: 1.0, ..Default::default() },
-            LinkProfile { outages_s: vec![(0.5, 1.0)], ..Default::default() },
+            LinkProfile {
+                loss: 1.0,
+                ..Default::default()
+            },
+            LinkProfile {
+                outages_s: vec![(0.5, 1.0)],
+                ..Default::default()
+            },
         ]);
         for k in 0..200 {
             l.send(k, release_to(0, k));
@@ -184,7 +216,12 @@ mod tests {
 
     #[test]
     fn the_same_seed_gives_the_same_jittered_schedule() {
-        let profile = LinkProfile { latency_s: 0.2, jitter_s: 0.1, loss: 0.3, ..Default::default() };
+        let profile = LinkProfile {
+            latency_s: 0.2,
+            jitter_s: 0.1,
+            loss: 0.3,
+            ..Default::default()
+        };
         let run = || {
             let mut l = link(vec![profile.clone()]);
             let mut out = Vec::new();

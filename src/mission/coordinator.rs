@@ -1,0 +1,480 @@
+//! The ground station: departure synchronization, the handover protocol, mass inheritance.
+//!
+//! Its decisions use **only radio traffic** (telemetry and events delivered by the link),
+//! so it acts on a delayed, possibly lossy picture of the world, as a real ground station
+//! does. Commands are idempotent and resent every `resend_ticks` until telemetry shows their
+//! effect. The coordinator actor also owns the [`Referee`] (ground truth), fed with the UAVs'
+//! true reports, which never influences a decision.
+//!
+//! Per handover `h` (giver `h`, receiver `h + 1`, point `H`):
+//! * departure — `arrive-together`: once the giver reports the start of its transport leg,
+//!   the receiver is told to depart at `t_giver_arrival − t_receiver_to_zone` (relay: to its
+//!   standby point above `H`; mid-air: to its meeting point); `on-put-down` (the report): the
+//!   receiver departs when the giver's release is heard (mid-air: when the giver is seen
+//!   within `dsync_m` of `H`).
+//! * relay, two-phase: the giver puts the payload down by itself (mass switch); when its
+//!   release is heard and it is seen `CLEAR_M` away from `H`, the receiver gets `PickupClear`.
+//! * relay, distance-trigger: when the giver is seen within `dsync_m` of `H`: `Release` to
+//!   the giver and `PickupClear` to the receiver at once.
+//! * mid-air, two-phase: the receiver grips by itself when within reach; when its `Attached`
+//!   is heard, the giver gets `Release`.
+//! * mid-air, distance-trigger (the article): when the giver is seen in the handover zone
+//!   and the pair within `dsync_m` of each other:
+//!   `Release` to the giver and `Grip` to the receiver at once.
+//! * inheritance: the giver's estimate (at release for relay; when it was first seen in the
+//!   zone for mid-air) goes to the receiver's estimator.
+
+use glam::DVec3;
+use serde::Serialize;
+
+use super::clock::TickClock;
+use super::link::LinkStats;
+use super::planner::{MissionPlan, PlanningReport};
+use super::protocol::{Command, Endpoint, Phase, RadioBody, RadioMessage, Telemetry, UavEvent};
+use super::referee::{PayloadSnapshot, Referee, zone_radius};
+use super::setup::{HandoverMode, HandoverProtocol, MissionSetup, SyncRule};
+use super::summary::{MissionSummary, Outcome, OutcomeKind, PlanningSummary, RadioSummary};
+use super::uav::{PayloadContact, UavTickReport};
+
+/// A relay giver must be seen this far from the handover point before the receiver descends [m].
+const CLEAR_M: f64 = 2.0;
+/// Smallest resend period [s].
+const MIN_RESEND_S: f64 = 0.5;
+
+/// What the coordinator hands back at the end of a tick.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct CoordinatorOutput {
+    /// Radio messages to send, in order.
+    pub outgoing: Vec<RadioMessage>,
+    /// Ground-truth contacts for the next tick, per UAV.
+    pub contacts: Vec<PayloadContact>,
+    /// Where the payload is.
+    pub payload: PayloadSnapshot,
+    /// Set when the mission ended at this tick.
+    pub finished: Option<Outcome>,
+}
+
+#[derive(Debug, Clone, Default)]
+struct UavView {
+    telemetry: Option<Telemetry>,
+    telemetry_tick: u64,
+    mission_start_s: Option<f64>,
+    transport_start_s: Option<f64>,
+    released: Option<f64>,
+    attached_heard: bool,
+}
+
+#[derive(Debug, Clone, Default)]
+struct HandoverCtl {
+    depart_sent: bool,
+    triggered: bool,
+    inherit_sent: bool,
+    giver_zone_estimate: Option<f64>,
+}
+
+#[derive(Debug, Clone, Copy, PartialEq)]
+enum Until {
+    Departed(usize),
+    Attached(usize),
+    Released(usize),
+}
+
+#[derive(Debug, Clone)]
+struct Outstanding {
+    to: Endpoint,
+    body: RadioBody,
+    next_tick: u64,
+    until: Until,
+}
+
+/// The mission coordinator.
+#[derive(Debug, Clone)]
+pub struct Coordinator {
+    name: String,
+    seed: u64,
+    clock: TickClock,
+    mode: HandoverMode,
+    protocol: HandoverProtocol,
+    sync: SyncRule,
+    inherit: bool,
+    dsync: f64,
+    zone_radius: f64,
+    points: Vec<DVec3>,
+    meets: Vec<DVec3>,
+    leg_durations: Vec<[f64; 3]>,
+    standby_times: Vec<f64>,
+    resend_ticks: u64,
+    pause_s: f64,
+    views: Vec<UavView>,
+    handovers: Vec<HandoverCtl>,
+    outstanding: Vec<Outstanding>,
+    referee: Referee,
+    finished: Option<Outcome>,
+}
+
+impl Coordinator {
+    /// The coordinator of `setup` flying `plan`.
+    pub fn new(setup: &MissionSetup, plan: &MissionPlan, clock: TickClock) -> Coordinator {
+        let n = setup.uavs.len();
+        let worst_rtt_s = setup
+            .links
+            .iter()
+            .map(|l| 2.0 * (l.latency_s + l.jitter_s))
+            .fold(0.0, f64::max);
+        let resend_ticks = ((worst_rtt_s.max(MIN_RESEND_S)) / clock.tick_s).ceil() as u64 + 1;
+        Coordinator {
+            name: setup.name.clone(),
+            seed: setup.seed,
+            clock,
+            mode: setup.handover.mode,
+            protocol: setup.handover.protocol,
+            sync: setup.handover.sync,
+            inherit: setup.handover.inherit_mass,
+            dsync: setup.handover.dsync_m,
+            zone_radius: zone_radius(setup),
+            points: setup.handover.points_ned.clone(),
+            meets: plan.meeting_points_ned.clone(),
+            leg_durations: plan
+                .legs
+                .iter()
+                .map(|l| [l[0].duration_s(), l[1].duration_s(), l[2].duration_s()])
+                .collect(),
+            standby_times: plan
+                .legs
+                .iter()
+                .map(|l| l[0].final_approach_start_s())
+                .collect(),
+            resend_ticks,
+            pause_s: setup.trajectory.pause_s,
+            views: vec![UavView::default(); n],
+            handovers: vec![HandoverCtl::default(); n - 1],
+            outstanding: Vec::new(),
+            referee: Referee::new(setup, clock.tick_s, clock.max_ticks),
+            finished: None,
+        }
+    }
+
+    /// Ground-truth contacts before the first tick.
+    pub fn initial_contacts(&self) -> Vec<PayloadContact> {
+        self.referee.initial_contacts()
+    }
+
+    /// The referee (ground truth).
+    pub fn referee(&self) -> &Referee {
+        &self.referee
+    }
+
+    /// The mid-air meeting points (handover points in relay mode), world NED [m].
+    pub fn meeting_points_ned(&self) -> &[DVec3] {
+        &self.meets
+    }
+
+    /// End of tick `k`: ground truth from `reports` (sorted by UAV), decisions from `delivered`
+    /// (radio messages for the coordinator, in delivery order).
+    pub fn end_of_tick(
+        &mut self,
+        k: u64,
+        reports: &[UavTickReport],
+        delivered: &[RadioMessage],
+    ) -> CoordinatorOutput {
+        debug_assert!(reports.windows(2).all(|w| w[0].uav < w[1].uav));
+        let contacts = self.referee.step(k, reports);
+        for m in delivered {
+            self.ingest(m);
+        }
+        let mut outgoing = Vec::new();
+        if self.finished.is_none() {
+            for h in 0..self.handovers.len() {
+                self.decide(k, h);
+            }
+            self.resend(k, &mut outgoing);
+        }
+        if self.finished.is_none() {
+            self.finished = self.referee.outcome().cloned();
+        }
+        CoordinatorOutput {
+            outgoing,
+            contacts,
+            payload: self.referee.payload_snapshot(),
+            finished: self.finished.clone(),
+        }
+    }
+
+    fn ingest(&mut self, m: &RadioMessage) {
+        let Endpoint::Uav(i) = m.from else { return };
+        let Some(view) = self.views.get_mut(i) else {
+            return;
+        };
+        match m.body {
+            RadioBody::Telemetry(t) => {
+                // Jitter may reorder: keep the newest.
+                if view.telemetry.is_none() || m.sent_tick >= view.telemetry_tick {
+                    view.telemetry = Some(t);
+                    view.telemetry_tick = m.sent_tick;
+                }
+            }
+            RadioBody::Event(UavEvent::LegStarted { leg: 0, time_s, .. }) => {
+                view.mission_start_s = Some(time_s)
+            }
+            RadioBody::Event(UavEvent::LegStarted { leg: 1, time_s, .. }) => {
+                view.transport_start_s = Some(time_s)
+            }
+            RadioBody::Event(UavEvent::Released {
+                time_s,
+                payload_estimate_kg,
+                ..
+            }) => {
+                view.released = Some(time_s);
+                if let Some(ctl) = self.handovers.get_mut(i)
+                    && self.mode == HandoverMode::Relay
+                {
+                    ctl.giver_zone_estimate = Some(payload_estimate_kg);
+                }
+            }
+            RadioBody::Event(UavEvent::Attached { .. }) => view.attached_heard = true,
+            _ => {}
+        }
+    }
+
+    fn satisfied(&self, until: Until) -> bool {
+        match until {
+            Until::Departed(i) => self.views[i]
+                .telemetry
+                .is_some_and(|t| t.phase != Phase::Idle),
+            Until::Attached(i) => {
+                self.views[i].attached_heard || self.views[i].telemetry.is_some_and(|t| t.attached)
+            }
+            Until::Released(i) => self.views[i].released.is_some(),
+        }
+    }
+
+    fn command(&mut self, k: u64, to: Endpoint, body: RadioBody, until: Until) {
+        self.outstanding.push(Outstanding {
+            to,
+            body,
+            next_tick: k,
+            until,
+        });
+    }
+
+    fn send_inherit(&mut self, k: u64, h: usize, kg: f64) {
+        if !self.inherit || self.handovers[h].inherit_sent {
+            return;
+        }
+        self.handovers[h].inherit_sent = true;
+        self.referee.note_inherited(h, kg);
+        self.command(
+            k,
+            Endpoint::Estimator(h + 1),
+            RadioBody::InheritMass {
+                handover: h,
+                payload_mass_kg: kg,
+            },
+            Until::Attached(h + 1),
+        );
+    }
+
+    fn decide(&mut self, k: u64, h: usize) {
+        let (g, r) = (h, h + 1);
+        let now = self.clock.time_s(k + 1);
+        let point = self.points[h];
+        let giver = self.views[g].telemetry;
+        let receiver = self.views[r].telemetry;
+        let giver_dist = giver.map(|t| t.position_ned.distance(point));
+        if self.mode == HandoverMode::MidAir
+            && self.handovers[h].giver_zone_estimate.is_none()
+            && let Some(t) = giver
+            && t.attached
+            && t.position_ned.distance(point) <= self.zone_radius
+        {
+            self.handovers[h].giver_zone_estimate = Some(t.payload_estimate_kg);
+        }
+
+        // Departure of the receiver.
+        if !self.handovers[h].depart_sent {
+            let start = match (self.sync, self.mode) {
+                (SyncRule::ArriveTogether, _) => self.predicted_arrival_s(g).map(|giver_arrival| {
+                    let to_zone = match self.mode {
+                        HandoverMode::Relay => self.standby_times[r],
+                        HandoverMode::MidAir => self.leg_durations[r][0],
+                    };
+                    giver_arrival - to_zone
+                }),
+                (SyncRule::OnPutDown, HandoverMode::Relay) => self.views[g].released.map(|_| now),
+                (SyncRule::OnPutDown, HandoverMode::MidAir) => {
+                    giver_dist.filter(|&d| d <= self.dsync).map(|_| now)
+                }
+            };
+            if let Some(start_time_s) = start {
+                self.handovers[h].depart_sent = true;
+                self.command(
+                    k,
+                    Endpoint::Uav(r),
+                    RadioBody::Command(Command::Depart { start_time_s }),
+                    Until::Departed(r),
+                );
+            }
+        }
+
+        if self.mode == HandoverMode::MidAir
+            && let Some(kg) = self.handovers[h].giver_zone_estimate
+            && receiver.is_some_and(|t| t.position_ned.distance(point) <= self.zone_radius)
+        {
+            self.send_inherit(k, h, kg);
+        }
+        if self.handovers[h].triggered {
+            return;
+        }
+        match (self.mode, self.protocol) {
+            (HandoverMode::Relay, HandoverProtocol::TwoPhase) => {
+                if self.views[g].released.is_some() && giver_dist.is_some_and(|d| d > CLEAR_M) {
+                    self.handovers[h].triggered = true;
+                    self.command(
+                        k,
+                        Endpoint::Uav(r),
+                        RadioBody::Command(Command::PickupClear),
+                        Until::Attached(r),
+                    );
+                    if let Some(kg) = self.handovers[h].giver_zone_estimate {
+                        self.send_inherit(k, h, kg);
+                    }
+                }
+            }
+            (HandoverMode::Relay, HandoverProtocol::DistanceTrigger) => {
+                if let (Some(t), Some(d)) = (giver, giver_dist)
+                    && t.attached
+                    && d <= self.dsync
+                {
+                    self.handovers[h].triggered = true;
+                    self.command(
+                        k,
+                        Endpoint::Uav(g),
+                        RadioBody::Command(Command::Release),
+                        Until::Released(g),
+                    );
+                    self.command(
+                        k,
+                        Endpoint::Uav(r),
+                        RadioBody::Command(Command::PickupClear),
+                        Until::Attached(r),
+                    );
+                    self.send_inherit(k, h, t.payload_estimate_kg);
+                }
+            }
+            (HandoverMode::MidAir, HandoverProtocol::TwoPhase) => {
+                if self.satisfied(Until::Attached(r)) {
+                    self.handovers[h].triggered = true;
+                    self.command(
+                        k,
+                        Endpoint::Uav(g),
+                        RadioBody::Command(Command::Release),
+                        Until::Released(g),
+                    );
+                }
+            }
+            (HandoverMode::MidAir, HandoverProtocol::DistanceTrigger) => {
+                if let (Some(tg), Some(tr)) = (giver, receiver)
+                    && tg.attached
+                    && tg.position_ned.distance(point) <= self.zone_radius
+                    && tg.position_ned.distance(tr.position_ned) <= self.dsync
+                {
+                    self.handovers[h].triggered = true;
+                    self.command(
+                        k,
+                        Endpoint::Uav(g),
+                        RadioBody::Command(Command::Release),
+                        Until::Released(g),
+                    );
+                    self.command(
+                        k,
+                        Endpoint::Uav(r),
+                        RadioBody::Command(Command::Grip),
+                        Until::Attached(r),
+                    );
+                    let kg = self.handovers[h]
+                        .giver_zone_estimate
+                        .unwrap_or(tg.payload_estimate_kg);
+                    self.send_inherit(k, h, kg);
+                }
+            }
+        }
+    }
+
+    /// When the giver `g` should reach its handover point, from what has been heard: its
+    /// transport start, or else its mission start plus the planned leg 0, pause and leg 1.
+    /// An early departure costs the receiver a wait at its standby or meeting point; a late
+    /// one costs the giver a wait holding the payload, so the earliest news is used.
+    fn predicted_arrival_s(&self, g: usize) -> Option<f64> {
+        let d = self.leg_durations[g];
+        let v = &self.views[g];
+        v.transport_start_s
+            .map(|t| t + d[1])
+            .or_else(|| v.mission_start_s.map(|t| t + d[0] + self.pause_s + d[1]))
+    }
+
+    fn resend(&mut self, k: u64, outgoing: &mut Vec<RadioMessage>) {
+        let satisfied: Vec<bool> = self
+            .outstanding
+            .iter()
+            .map(|o| self.satisfied(o.until))
+            .collect();
+        let mut keep = Vec::with_capacity(self.outstanding.len());
+        for (mut o, done) in std::mem::take(&mut self.outstanding)
+            .into_iter()
+            .zip(satisfied)
+        {
+            if done {
+                continue;
+            }
+            if k >= o.next_tick {
+                outgoing.push(RadioMessage {
+                    from: Endpoint::Coordinator,
+                    to: o.to,
+                    sent_tick: k,
+                    body: o.body.clone(),
+                });
+                o.next_tick = k + self.resend_ticks;
+            }
+            keep.push(o);
+        }
+        self.outstanding = keep;
+    }
+
+    /// The mission summary (wall-time fields `None`; the caller fills them).
+    pub fn summary(&self, planning: &PlanningReport, radio: LinkStats) -> MissionSummary {
+        let (outcome, reason, sim_time_s) = match &self.finished {
+            Some(o) => (o.kind, o.reason.clone(), o.time_s),
+            None => (
+                OutcomeKind::Failed,
+                "the run was stopped before the mission ended".into(),
+                f64::NAN,
+            ),
+        };
+        MissionSummary {
+            scenario: self.name.clone(),
+            seed: self.seed,
+            outcome,
+            reason,
+            sim_time_s,
+            wall_time_s: None,
+            uavs: self.referee.uav_summaries(),
+            handovers: self
+                .referee
+                .handover_summaries(super::setup::protocol_name(self.protocol)),
+            planning: PlanningSummary {
+                legs: planning.legs,
+                total_ms: planning.total_ms,
+                max_ms: planning.max_ms,
+                iterations: planning.iterations,
+                path_length_m: planning.path_length_m,
+            },
+            payload: self.referee.payload_summary(),
+            safety: self.referee.safety_summary(),
+            radio: RadioSummary {
+                sent: radio.sent,
+                delivered: radio.delivered,
+                lost: radio.lost + radio.blacked_out,
+            },
+        }
+    }
+}

@@ -1,0 +1,133 @@
+//! The mass estimator on board one UAV (wraps [`crate::estimate::Estimator`]).
+//!
+//! It samples every `estimator_every_ticks` ticks (the report's Ts = 0.05 s) and hands the
+//! payload estimate to the UAV's next tick. Mass inheritance (the article's
+//! `m_est_uav2 = m_est_uav1`) arrives by radio as [`RadioBody::InheritMass`]; it is kept
+//! pending and applied, by resetting the estimator, at the sample where the UAV is first seen
+//! attached, or at once if the UAV is already attached when it arrives.
+
+use std::collections::BTreeSet;
+
+use serde::Serialize;
+
+use crate::dynamics::QuadrotorParams;
+use crate::estimate::{Estimator, EstimatorConfig, EstimatorInput, MassEstimator};
+
+use super::MissionError;
+use super::protocol::{RadioBody, RadioMessage};
+
+/// What the UAV hands its estimator at a sample instant.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct EstimatorSample {
+    /// Tick whose end is the sample instant.
+    pub k: u64,
+    /// Sample time [s].
+    pub time_s: f64,
+    /// The gripper holds the payload.
+    pub attached: bool,
+    /// Measured state and commanded wrench.
+    #[serde(skip)]
+    pub input: EstimatorInput,
+}
+
+/// One UAV's estimator.
+#[derive(Debug, Clone)]
+pub struct EstimatorUnit {
+    uav: usize,
+    estimator: Estimator,
+    pending: Option<(usize, f64)>,
+    applied: BTreeSet<usize>,
+    attached: bool,
+    last_input: Option<EstimatorInput>,
+    inherited_kg: Option<f64>,
+}
+
+impl EstimatorUnit {
+    /// The estimator of UAV `uav`.
+    pub fn new(
+        uav: usize,
+        config: &EstimatorConfig,
+        params: &QuadrotorParams,
+    ) -> Result<EstimatorUnit, MissionError> {
+        let estimator =
+            Estimator::new(config, params).map_err(|e| MissionError::InvalidConfig {
+                field: "estimator",
+                problem: e.to_string(),
+            })?;
+        Ok(EstimatorUnit {
+            uav,
+            estimator,
+            pending: None,
+            applied: BTreeSet::new(),
+            attached: false,
+            last_input: None,
+            inherited_kg: None,
+        })
+    }
+
+    /// UAV index.
+    pub fn uav(&self) -> usize {
+        self.uav
+    }
+
+    /// Current payload estimate [kg].
+    pub fn payload_mass_kg(&self) -> f64 {
+        self.estimator.payload_mass_kg()
+    }
+
+    /// The last mass this estimator inherited [kg].
+    pub fn inherited_kg(&self) -> Option<f64> {
+        self.inherited_kg
+    }
+
+    /// Queues an inherited mass for `handover` (ignored if that handover's was already applied).
+    pub fn inherit(&mut self, handover: usize, payload_mass_kg: f64) {
+        if self.applied.contains(&handover) || self.pending.is_some() {
+            return;
+        }
+        self.pending = Some((handover, payload_mass_kg));
+        if self.attached
+            && let Some(input) = self.last_input
+        {
+            self.apply_pending(&input);
+        }
+    }
+
+    fn apply_pending(&mut self, input: &EstimatorInput) {
+        if let Some((handover, kg)) = self.pending.take() {
+            self.estimator.reset(kg, input);
+            self.applied.insert(handover);
+            self.inherited_kg = Some(kg);
+        }
+    }
+
+    /// Runs the estimator on one sample; returns the payload estimate [kg].
+    pub fn sample(&mut self, sample: &EstimatorSample) -> f64 {
+        let attach_edge = sample.attached && !self.attached;
+        self.attached = sample.attached;
+        self.last_input = Some(sample.input);
+        if attach_edge && self.pending.is_some() {
+            self.apply_pending(&sample.input);
+            return self.estimator.payload_mass_kg();
+        }
+        self.estimator.update(&sample.input)
+    }
+
+    /// One lockstep step: radio messages first (in delivery order), then the sample if due.
+    /// Returns the estimate for the UAV's next tick [kg].
+    pub fn step(&mut self, inbox: &[RadioMessage], sample: Option<&EstimatorSample>) -> f64 {
+        for m in inbox {
+            if let RadioBody::InheritMass {
+                handover,
+                payload_mass_kg,
+            } = m.body
+            {
+                self.inherit(handover, payload_mass_kg);
+            }
+        }
+        match sample {
+            Some(s) => self.sample(s),
+            None => self.estimator.payload_mass_kg(),
+        }
+    }
+}

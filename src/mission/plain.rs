@@ -1,0 +1,104 @@
+//! The plain loop: the same objects as the actor run, stepped by function calls in the
+//! same order (CONTRACT.md, "The tick"). The benchmark's baseline and the bit-exactness
+//! reference of the actor runtime.
+
+use crate::scenario::Scenario;
+
+use super::planner::{MissionPlanner, PlanningReport};
+use super::setup::MissionSetup;
+use super::summary::MissionSummary;
+use super::uav::{UavTickInput, UavTickReport};
+use super::{MissionError, MissionParts, split_inbox};
+
+/// Plans, assembles and runs `scenario` without a clock (wall-time fields `None`).
+pub fn run_plain(scenario: &Scenario) -> Result<MissionSummary, MissionError> {
+    run_setup(&MissionSetup::from_scenario(scenario))
+}
+
+/// As [`run_plain`], timing each planned leg and the whole run with the caller's clock.
+pub fn run_plain_timed(
+    scenario: &Scenario,
+    now_s: &mut dyn FnMut() -> f64,
+) -> Result<MissionSummary, MissionError> {
+    run_setup_timed(&MissionSetup::from_scenario(scenario), now_s)
+}
+
+/// Plans, assembles and runs the mission of `setup` without a clock (wall-time fields `None`).
+pub fn run_setup(setup: &MissionSetup) -> Result<MissionSummary, MissionError> {
+    run_setup_timed(setup, &mut || 0.0).map(|mut s| {
+        s.wall_time_s = None;
+        s.planning.total_ms = None;
+        s.planning.max_ms = None;
+        s
+    })
+}
+
+/// As [`run_setup`], timing each planned leg and the whole run with the caller's clock
+/// `now_s` (seconds, any origin).
+pub fn run_setup_timed(
+    setup: &MissionSetup,
+    now_s: &mut dyn FnMut() -> f64,
+) -> Result<MissionSummary, MissionError> {
+    let t_start = now_s();
+    let planner = MissionPlanner::new(setup)?;
+    let mut plans = Vec::new();
+    let mut leg_ms = Vec::new();
+    for id in planner.legs() {
+        let t0 = now_s();
+        plans.push(planner.plan_leg(id)?);
+        leg_ms.push((now_s() - t0) * 1e3);
+    }
+    let plan = planner.finish(plans)?;
+    let planning = PlanningReport::new(&plan, &leg_ms);
+    let mut parts = MissionParts::new(setup, plan)?;
+    parts.run_to_end(&mut |_, _| {});
+    let mut summary = parts.coordinator.summary(&planning, parts.link.stats());
+    summary.wall_time_s = Some(now_s() - t_start);
+    Ok(summary)
+}
+
+impl MissionParts {
+    /// Runs ticks until the mission ends or the time limit; `observe(k, reports)` sees every
+    /// tick's reports (for a recorder). Returns the number of ticks run.
+    pub fn run_to_end(&mut self, observe: &mut dyn FnMut(u64, &[UavTickReport])) -> u64 {
+        let n = self.uavs.len();
+        let mut estimates: Vec<f64> = self
+            .estimators
+            .iter()
+            .map(|e| e.payload_mass_kg())
+            .collect();
+        let mut contacts = self.initial_contacts.clone();
+        let mut reports: Vec<UavTickReport> = Vec::with_capacity(n);
+        for k in 0..self.clock.max_ticks {
+            let delivered = self.link.deliver(k);
+            let inbox = split_inbox(delivered, n);
+            reports.clear();
+            for (i, (uav, uav_inbox)) in self.uavs.iter_mut().zip(inbox.uav).enumerate() {
+                reports.push(uav.tick(&UavTickInput {
+                    k,
+                    inbox: uav_inbox,
+                    payload_estimate_kg: estimates[i],
+                    contact: contacts[i],
+                }));
+            }
+            for (i, (est, est_inbox)) in
+                self.estimators.iter_mut().zip(&inbox.estimator).enumerate()
+            {
+                estimates[i] = est.step(est_inbox, reports[i].estimator_sample.as_ref());
+            }
+            let out = self
+                .coordinator
+                .end_of_tick(k, &reports, &inbox.coordinator);
+            observe(k, &reports);
+            for r in reports.iter_mut() {
+                self.link.send_all(k, r.outgoing.drain(..));
+            }
+            self.link.send_all(k, out.outgoing);
+            contacts = out.contacts;
+            if out.finished.is_some() {
+                return k + 1;
+            }
+        }
+        self.clock.max_ticks
+    }
+}

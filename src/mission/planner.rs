@@ -1,0 +1,304 @@
+//! Planning every leg of every UAV and timing them (the planner actor wraps this).
+//!
+//! Each UAV flies three legs: 0 home → pickup, 1 pickup → drop, 2 drop → home (the report's
+//! `travel` matrix). Every leg is planned with [`crate::plan::plan`] on its own random stream
+//! (`ChaCha8Rng::seed_from_u64(seed)` with stream `1000 + 3·uav + leg`), so a leg's path does
+//! not depend on the order or the thread the legs are planned in. Timing follows the report:
+//! one UAV's whole route takes `trajectory.total_time_s`, shared over its legs by
+//! `trajectory.split`, with `trajectory.pause_s` at take and put.
+//!
+//! The core never reads a clock: the caller times each [`MissionPlanner::plan_leg`] call and
+//! passes the figures in a [`PlanningReport`].
+
+use glam::DVec3;
+use rand::SeedableRng;
+use rand_chacha::ChaCha8Rng;
+
+use crate::trajectory::Trajectory;
+
+use super::MissionError;
+use super::setup::{HandoverMode, MissionSetup};
+
+/// One leg of one UAV.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord, Hash)]
+pub struct LegId {
+    /// UAV index in relay order.
+    pub uav: usize,
+    /// 0 home → pickup, 1 pickup → drop, 2 drop → home.
+    pub leg: usize,
+}
+
+/// The planned path of one leg.
+#[derive(Debug, Clone, PartialEq)]
+pub struct LegPlan {
+    /// Which leg.
+    pub id: LegId,
+    /// Waypoints from start to goal, world NED [m] (the last two: approach point and goal).
+    pub waypoints_ned: Vec<DVec3>,
+    /// Planner iterations used.
+    pub iterations: usize,
+    /// Path length [m].
+    pub length_m: f64,
+}
+
+/// One leg, ready to fly: a trajectory in leg-local time (starting at 0).
+#[derive(Debug, Clone)]
+pub struct LegTrajectory {
+    /// The planned path.
+    pub plan: LegPlan,
+    /// Reference in leg-local time `[0, duration]`.
+    pub trajectory: Trajectory,
+}
+
+impl LegTrajectory {
+    /// Planned duration [s].
+    pub fn duration_s(&self) -> f64 {
+        self.trajectory.duration_s()
+    }
+
+    /// Leg-local time at which the first segment ends (take-off done) [s].
+    pub fn first_segment_end_s(&self) -> f64 {
+        self.trajectory
+            .pieces()
+            .first()
+            .map_or(0.0, |p| p.end_time_s())
+            - self.trajectory.start_time_s()
+    }
+
+    /// Leg-local time at which the final approach (approach point → goal) starts [s].
+    pub fn final_approach_start_s(&self) -> f64 {
+        self.trajectory
+            .pieces()
+            .last()
+            .map_or(0.0, |p| p.start_time_s)
+            - self.trajectory.start_time_s()
+    }
+}
+
+/// All legs of all UAVs.
+#[derive(Debug, Clone)]
+pub struct MissionPlan {
+    /// `legs[uav][leg]`.
+    pub legs: Vec<[LegTrajectory; 3]>,
+    /// Mid-air meeting point of each handover's receiver (equal to the handover point in
+    /// relay mode), world NED [m].
+    pub meeting_points_ned: Vec<DVec3>,
+}
+
+/// Planning figures; the wall-time fields come from the caller's clock.
+#[derive(Debug, Clone, PartialEq, Default)]
+pub struct PlanningReport {
+    /// Legs planned.
+    pub legs: usize,
+    /// Total planner iterations.
+    pub iterations: usize,
+    /// Total path length [m].
+    pub path_length_m: f64,
+    /// Total planning wall time [ms], if the caller timed it.
+    pub total_ms: Option<f64>,
+    /// Longest leg [ms], if the caller timed it.
+    pub max_ms: Option<f64>,
+}
+
+impl PlanningReport {
+    /// Figures from the plans, with the caller's per-leg wall times in ms (empty: untimed).
+    pub fn new(plan: &MissionPlan, leg_ms: &[f64]) -> PlanningReport {
+        let plans = plan.legs.iter().flat_map(|l| l.iter().map(|t| &t.plan));
+        let (mut legs, mut iterations, mut path_length_m) = (0, 0, 0.0);
+        for p in plans {
+            legs += 1;
+            iterations += p.iterations;
+            path_length_m += p.length_m;
+        }
+        let timed = !leg_ms.is_empty();
+        PlanningReport {
+            legs,
+            iterations,
+            path_length_m,
+            total_ms: timed.then(|| leg_ms.iter().sum()),
+            max_ms: timed.then(|| leg_ms.iter().copied().fold(0.0, f64::max)),
+        }
+    }
+}
+
+/// Plans the legs of a mission.
+#[derive(Debug, Clone)]
+pub struct MissionPlanner {
+    setup: MissionSetup,
+    meeting_points_ned: Vec<DVec3>,
+}
+
+impl MissionPlanner {
+    /// Checks the setup and works out the mid-air meeting points.
+    pub fn new(setup: &MissionSetup) -> Result<MissionPlanner, MissionError> {
+        setup.validate()?;
+        let mut meeting_points_ned = Vec::with_capacity(setup.handover.points_ned.len());
+        for (h, &point) in setup.handover.points_ned.iter().enumerate() {
+            meeting_points_ned.push(match setup.handover.mode {
+                HandoverMode::Relay => point,
+                HandoverMode::MidAir => meeting_point(setup, h, point)?,
+            });
+        }
+        Ok(MissionPlanner {
+            setup: setup.clone(),
+            meeting_points_ned,
+        })
+    }
+
+    /// Every leg, in canonical order (by UAV, then leg).
+    pub fn legs(&self) -> Vec<LegId> {
+        (0..self.setup.uavs.len())
+            .flat_map(|uav| (0..3).map(move |leg| LegId { uav, leg }))
+            .collect()
+    }
+
+    /// Start and goal of a leg, world NED [m].
+    pub fn endpoints(&self, id: LegId) -> (DVec3, DVec3) {
+        let home = self.setup.uavs[id.uav].home_ned;
+        let pickup = if id.uav == 0 {
+            self.setup.pickup_ned
+        } else {
+            self.meeting_points_ned[id.uav - 1]
+        };
+        let drop = self.setup.drop_of(id.uav);
+        match id.leg {
+            0 => (home, pickup),
+            1 => (pickup, drop),
+            _ => (drop, home),
+        }
+    }
+
+    /// Plans one leg on its own random stream.
+    pub fn plan_leg(&self, id: LegId) -> Result<LegPlan, MissionError> {
+        let (start, goal) = self.endpoints(id);
+        let mut rng = ChaCha8Rng::seed_from_u64(self.setup.seed);
+        rng.set_stream(1000 + 3 * id.uav as u64 + id.leg as u64);
+        let plan = crate::plan::plan(
+            &self.setup.planner,
+            &self.setup.world,
+            start,
+            goal,
+            &mut rng,
+        )
+        .map_err(|e| MissionError::Planning {
+            uav: self.setup.uavs[id.uav].name.clone(),
+            leg: id.leg,
+            message: e.to_string(),
+        })?;
+        Ok(LegPlan {
+            id,
+            length_m: plan.length_m(),
+            iterations: plan.iterations,
+            waypoints_ned: plan.waypoints_ned,
+        })
+    }
+
+    /// Times the planned legs (the report's route time split, pauses at take and put) and
+    /// builds their trajectories. `plans` may come in any order.
+    pub fn finish(&self, mut plans: Vec<LegPlan>) -> Result<MissionPlan, MissionError> {
+        plans.sort_by_key(|p| p.id);
+        let n = self.setup.uavs.len();
+        if plans.len() != 3 * n
+            || plans.iter().enumerate().any(|(i, p)| {
+                p.id != LegId {
+                    uav: i / 3,
+                    leg: i % 3,
+                }
+            })
+        {
+            return Err(MissionError::InvalidConfig {
+                field: "planning",
+                problem: format!(
+                    "expected the 3 legs of each of the {n} UAVs exactly once, got {} plans",
+                    plans.len()
+                ),
+            });
+        }
+        let world = &self.setup.world;
+        // A hair under the planner's clearance, so a segment the planner accepted at exactly
+        // its clearance is not refused by rounding.
+        let clearance = self.setup.planner.clearance_m * 0.99;
+        let free = |a: DVec3, b: DVec3| world.is_segment_free(a, b, clearance);
+        let cfg = &self.setup.trajectory;
+        let traj_err = |uav: usize, leg: usize| {
+            let name = self.setup.uavs[uav].name.clone();
+            move |e: crate::trajectory::TrajectoryError| MissionError::Trajectory {
+                uav: name,
+                leg,
+                message: e.to_string(),
+            }
+        };
+        let mut legs = Vec::with_capacity(n);
+        let mut it = plans.into_iter();
+        for uav in 0..n {
+            let mut three: Vec<LegPlan> = (0..3).filter_map(|_| it.next()).collect();
+            let paths: Vec<Vec<DVec3>> = three.iter().map(|p| p.waypoints_ned.clone()).collect();
+            let route =
+                Trajectory::build_route(cfg, &paths, 0.0, &free).map_err(traj_err(uav, 0))?;
+            let mut built = Vec::with_capacity(3);
+            for (leg, plan) in three.drain(..).enumerate() {
+                let timing = route.legs[leg];
+                let duration = timing.arrival_time_s - timing.start_time_s;
+                let trajectory = Trajectory::build(cfg, &plan.waypoints_ned, duration, 0.0, &free)
+                    .map_err(traj_err(uav, leg))?;
+                built.push(LegTrajectory { plan, trajectory });
+            }
+            let [a, b, c]: [LegTrajectory; 3] =
+                built.try_into().map_err(|_| MissionError::InvalidConfig {
+                    field: "planning",
+                    problem: "a UAV needs exactly three legs".into(),
+                })?;
+            legs.push([a, b, c]);
+        }
+        Ok(MissionPlan {
+            legs,
+            meeting_points_ned: self.meeting_points_ned.clone(),
+        })
+    }
+
+    /// Plans every leg in canonical order and finishes (no timing).
+    pub fn plan_all(&self) -> Result<MissionPlan, MissionError> {
+        let plans = self
+            .legs()
+            .into_iter()
+            .map(|id| self.plan_leg(id))
+            .collect::<Result<Vec<_>, _>>()?;
+        self.finish(plans)
+    }
+}
+
+/// The receiver's mid-air meeting point: `meet_offset_m` from the handover point, level,
+/// towards the receiver's home if that spot is free, else the first free of seven more
+/// directions 45° apart.
+fn meeting_point(setup: &MissionSetup, h: usize, point: DVec3) -> Result<DVec3, MissionError> {
+    let home = setup.uavs[h + 1].home_ned;
+    let towards = DVec3::new(home.x - point.x, home.y - point.y, 0.0);
+    let base = if towards.length() > 1e-9 {
+        towards.normalize()
+    } else {
+        DVec3::X
+    };
+    let clearance = setup.planner.clearance_m;
+    for j in 0..8 {
+        let a = j as f64 * std::f64::consts::FRAC_PI_4;
+        let dir = DVec3::new(
+            base.x * a.cos() - base.y * a.sin(),
+            base.x * a.sin() + base.y * a.cos(),
+            0.0,
+        );
+        let m = point + dir * setup.handover.meet_offset_m;
+        if setup.world.is_point_free(m, clearance)
+            && setup.world.is_segment_free(point, m, clearance)
+        {
+            return Ok(m);
+        }
+    }
+    Err(MissionError::InvalidConfig {
+        field: "handover.meet_offset_m",
+        problem: format!(
+            "no free meeting point {} m around handover point {}",
+            setup.handover.meet_offset_m,
+            h + 1
+        ),
+    })
+}

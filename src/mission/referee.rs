@@ -1,0 +1,673 @@
+//! Ground truth: where the payload is, who holds it, separation, collisions, figures, outcome.
+//!
+//! The referee is not a participant: it reads the UAVs' true states from their tick reports
+//! and decides what physically happens to the payload (the report's mass switch: a closed
+//! gripper within `attach_radius_m` of a resting payload takes it; in mid-air mode, within
+//! `dsync_m` of a payload another UAV holds, the two share it). A payload let go within
+//! `attach_radius_m` of a put point (a relay handover point or the final drop) is put down
+//! there; anywhere else it falls under gravity until it lands on the surface below it, and
+//! the mission has failed. The coordinator actor owns the referee, so that the actor run and
+//! the plain run decide the same things in the same order.
+
+use std::collections::BTreeSet;
+
+use glam::DVec3;
+use serde::Serialize;
+
+use crate::dynamics::payload::{Payload, PayloadState};
+use crate::frames::ned_to_enu;
+use crate::world::World;
+
+use super::protocol::Phase;
+use super::setup::{HandoverMode, MissionSetup};
+use super::summary::{
+    CollisionSummary, HandoverSummary, Outcome, OutcomeKind, PayloadSummary, SafetySummary,
+    UavSummary,
+};
+use super::uav::{PayloadContact, UavTickReport};
+
+/// Window after an attach in which the pickup transient is measured [s].
+const PICKUP_WINDOW_S: f64 = 5.0;
+/// Mass-convergence band: ±5 % of the true payload mass (issue 4).
+const CONVERGENCE_BAND: f64 = 0.05;
+
+/// Where the payload is, as the recorder sees it.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct PayloadSnapshot {
+    /// Position, world NED [m].
+    pub position_ned: DVec3,
+    /// State.
+    pub state: PayloadPhase,
+}
+
+/// Payload state with shared holds.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
+#[serde(rename_all = "kebab-case", tag = "state", content = "uav")]
+pub enum PayloadPhase {
+    /// On a surface.
+    Resting,
+    /// Held by one UAV.
+    HeldBy(usize),
+    /// Held by two UAVs (giver, receiver) during a two-phase mid-air handover.
+    Shared(usize, usize),
+    /// Falling.
+    Falling,
+}
+
+#[derive(Debug, Clone, Default)]
+struct UavMetrics {
+    err_sq_sum: f64,
+    samples: u64,
+    max_err: f64,
+    max_sag: f64,
+    attach_t: Option<f64>,
+    peak_err_after: Option<f64>,
+    peak_sag_after: Option<f64>,
+    carried: bool,
+    carry_done: bool,
+    mass_estimate: Option<f64>,
+    band_since: Option<f64>,
+    convergence: Option<f64>,
+    holds: u32,
+    holding: bool,
+    phase: Option<Phase>,
+}
+
+#[derive(Debug, Clone, Default)]
+struct HandoverMetrics {
+    giver_in_zone: Option<f64>,
+    receiver_in_zone: Option<f64>,
+    attach_t: Option<f64>,
+    position_error: Option<f64>,
+    shared_from: Option<f64>,
+    shared_s: Option<f64>,
+    completed: bool,
+}
+
+#[derive(Debug, Clone)]
+struct DropInfo {
+    time_s: f64,
+    uav: usize,
+    from_ned: DVec3,
+}
+
+/// The ground-truth referee.
+#[derive(Debug, Clone)]
+pub struct Referee {
+    names: Vec<String>,
+    world: World,
+    gravity: f64,
+    tick_s: f64,
+    max_ticks: u64,
+    uav_radius: f64,
+    attach_radius: f64,
+    dsync: f64,
+    zone_radius: f64,
+    mode: HandoverMode,
+    points: Vec<DVec3>,
+    drop_ned: DVec3,
+    drops_of: Vec<DVec3>,
+    estimator_off: Vec<bool>,
+    payload: Payload,
+    holders: Vec<usize>,
+    last_holder: Option<usize>,
+    delivered: bool,
+    drop: Option<DropInfo>,
+    landed_after_drop: bool,
+    uavs: Vec<UavMetrics>,
+    handovers: Vec<HandoverMetrics>,
+    min_sep: Option<f64>,
+    collisions: Vec<CollisionSummary>,
+    in_contact: BTreeSet<(usize, String)>,
+    outcome: Option<Outcome>,
+    inherited: Vec<Option<f64>>,
+}
+
+impl Referee {
+    /// The referee of `setup`, with `max_ticks` ticks of `tick_s` seconds.
+    pub fn new(setup: &MissionSetup, tick_s: f64, max_ticks: u64) -> Referee {
+        let n = setup.uavs.len();
+        Referee {
+            names: setup.uavs.iter().map(|u| u.name.clone()).collect(),
+            world: setup.world.clone(),
+            gravity: setup.uavs[0].vehicle.gravity_m_s2,
+            tick_s,
+            max_ticks,
+            uav_radius: setup.uav_radius_m,
+            attach_radius: setup.attach_radius_m,
+            dsync: setup.handover.dsync_m,
+            zone_radius: zone_radius(setup),
+            mode: setup.handover.mode,
+            points: setup.handover.points_ned.clone(),
+            drop_ned: setup.drop_ned,
+            drops_of: (0..n).map(|i| setup.drop_of(i)).collect(),
+            estimator_off: (0..n).map(|i| setup.estimator_is_off(i)).collect(),
+            payload: Payload::resting(setup.payload_mass_kg, setup.pickup_ned),
+            holders: Vec::new(),
+            last_holder: None,
+            delivered: false,
+            drop: None,
+            landed_after_drop: false,
+            uavs: vec![UavMetrics::default(); n],
+            handovers: vec![HandoverMetrics::default(); n - 1],
+            min_sep: None,
+            collisions: Vec::new(),
+            in_contact: BTreeSet::new(),
+            outcome: None,
+            inherited: vec![None; n - 1],
+        }
+    }
+
+    /// Ground-truth contacts before the first tick (nobody holds the payload).
+    pub fn initial_contacts(&self) -> Vec<PayloadContact> {
+        vec![PayloadContact::default(); self.names.len()]
+    }
+
+    /// Records the mass the coordinator sent for inheritance at `handover`.
+    pub fn note_inherited(&mut self, handover: usize, kg: f64) {
+        if let Some(slot) = self.inherited.get_mut(handover)
+            && slot.is_none()
+        {
+            *slot = Some(kg);
+        }
+    }
+
+    /// Where the payload is.
+    pub fn payload_snapshot(&self) -> PayloadSnapshot {
+        let state = match (self.payload.state, self.holders.as_slice()) {
+            (_, [a, b, ..]) => PayloadPhase::Shared(*a, *b),
+            (_, [a]) => PayloadPhase::HeldBy(*a),
+            (PayloadState::Falling, _) => PayloadPhase::Falling,
+            _ => PayloadPhase::Resting,
+        };
+        PayloadSnapshot {
+            position_ned: self.payload.position_ned,
+            state,
+        }
+    }
+
+    /// The outcome, once decided.
+    pub fn outcome(&self) -> Option<&Outcome> {
+        self.outcome.as_ref()
+    }
+
+    /// Applies tick `k`'s reports (sorted by UAV): payload physics, metrics, safety, outcome.
+    /// Returns the contacts for tick `k + 1`.
+    pub fn step(&mut self, k: u64, reports: &[UavTickReport]) -> Vec<PayloadContact> {
+        let t = (k + 1) as f64 * self.tick_s;
+        self.payload_physics(t, reports);
+        self.metrics(t, reports);
+        self.safety(t, reports);
+        if self.outcome.is_none() {
+            self.decide_outcome(k, t, reports);
+        }
+        let share = self.payload.mass_kg / self.holders.len().max(1) as f64;
+        (0..self.names.len())
+            .map(|i| {
+                let attached = self.holders.contains(&i);
+                PayloadContact {
+                    attached,
+                    carried_kg: if attached { share } else { 0.0 },
+                }
+            })
+            .collect()
+    }
+
+    fn put_point_near(&self, p: DVec3) -> Option<DVec3> {
+        let relay_points = if self.mode == HandoverMode::Relay {
+            self.points.as_slice()
+        } else {
+            &[]
+        };
+        relay_points
+            .iter()
+            .chain(std::iter::once(&self.drop_ned))
+            .copied()
+            .find(|q| q.distance(p) <= self.attach_radius)
+    }
+
+    fn payload_physics(&mut self, t: f64, reports: &[UavTickReport]) {
+        // Attaches first, in UAV order, so that a receiver closing its gripper in the very
+        // tick the giver opens its own takes the payload over (a clean hand-to-hand transfer).
+        for r in reports {
+            if !r.gripper_closed || self.holders.contains(&r.uav) || self.delivered {
+                continue;
+            }
+            let p = r.state.position_ned;
+            let reach = match (self.payload.state, self.holders.len()) {
+                (PayloadState::Resting, 0) => self.attach_radius,
+                (_, 1) if self.mode == HandoverMode::MidAir => self.dsync,
+                _ => continue,
+            };
+            if p.distance(self.payload.position_ned) > reach {
+                continue;
+            }
+            if r.uav > 0 {
+                let h = r.uav - 1;
+                let point = self.points[h];
+                let hm = &mut self.handovers[h];
+                if !hm.completed {
+                    hm.completed = true;
+                    hm.attach_t = Some(t);
+                    hm.position_error = Some(self.payload.position_ned.distance(point));
+                }
+            }
+            let first = self.holders.is_empty();
+            self.holders.push(r.uav);
+            if first {
+                self.payload.attach(r.uav, p, r.state.velocity_ned);
+            } else {
+                // Shared hold; the payload stays with the giver.
+                self.handovers
+                    .get_mut(r.uav.wrapping_sub(1))
+                    .into_iter()
+                    .for_each(|h| h.shared_from = Some(t));
+            }
+            let m = &mut self.uavs[r.uav];
+            if m.attach_t.is_none() {
+                m.attach_t = Some(t);
+                m.carried = true;
+            }
+        }
+        // Then releases: a gripper that opened lets go.
+        for r in reports {
+            if !r.gripper_closed && self.holders.contains(&r.uav) {
+                self.holders.retain(|&h| h != r.uav);
+                self.last_holder = Some(r.uav);
+                if let Some(&other) = self.holders.first() {
+                    // The other holder now carries it alone.
+                    let p = reports
+                        .get(other)
+                        .map_or(self.payload.position_ned, |o| o.state.position_ned);
+                    let v = reports
+                        .get(other)
+                        .map_or(DVec3::ZERO, |o| o.state.velocity_ned);
+                    self.payload.attach(other, p, v);
+                    self.close_shared(t, r.uav);
+                } else {
+                    self.payload.position_ned = r.state.position_ned;
+                    self.payload.velocity_ned = r.state.velocity_ned;
+                    match self.put_point_near(r.state.position_ned) {
+                        Some(q) => {
+                            self.payload.put_down(r.state.position_ned);
+                            if q == self.drop_ned && r.uav + 1 == self.names.len() {
+                                self.delivered = true;
+                            }
+                        }
+                        None => {
+                            self.payload.drop_here();
+                            if self.drop.is_none() {
+                                self.drop = Some(DropInfo {
+                                    time_s: t,
+                                    uav: r.uav,
+                                    from_ned: r.state.position_ned,
+                                });
+                            }
+                        }
+                    }
+                }
+                let m = &mut self.uavs[r.uav];
+                m.carry_done = true;
+            }
+        }
+        // Kinematics.
+        if let Some(&h) = self.holders.first() {
+            if let Some(r) = reports.get(h) {
+                self.payload
+                    .carry(r.state.position_ned, r.state.velocity_ned);
+            }
+        } else if self.payload.state == PayloadState::Falling {
+            let world = &self.world;
+            self.payload
+                .step_free(self.tick_s, self.gravity, |p| world.support_height_below(p));
+            if self.payload.state == PayloadState::Resting {
+                self.landed_after_drop = true;
+            }
+        }
+    }
+
+    fn close_shared(&mut self, t: f64, giver: usize) {
+        if let Some(h) = self.handovers.get_mut(giver)
+            && let Some(from) = h.shared_from
+            && h.shared_s.is_none()
+        {
+            h.shared_s = Some(t - from);
+        }
+    }
+
+    fn metrics(&mut self, t: f64, reports: &[UavTickReport]) {
+        let true_mass = self.payload.mass_kg;
+        for r in reports {
+            let m = &mut self.uavs[r.uav];
+            m.phase = Some(r.phase);
+            if r.holding && !m.holding {
+                m.holds += 1;
+            }
+            m.holding = r.holding;
+            let flying = !matches!(r.phase, Phase::Idle | Phase::Done);
+            let sag = r.state.position_ned.z - r.reference.position_ned.z;
+            if flying {
+                m.err_sq_sum += r.position_error_m * r.position_error_m;
+                m.samples += 1;
+                m.max_err = m.max_err.max(r.position_error_m);
+                m.max_sag = m.max_sag.max(sag);
+            }
+            if let Some(ta) = m.attach_t
+                && t - ta <= PICKUP_WINDOW_S
+            {
+                m.peak_err_after = Some(m.peak_err_after.unwrap_or(0.0).max(r.position_error_m));
+                m.peak_sag_after = Some(m.peak_sag_after.unwrap_or(0.0).max(sag));
+            }
+            let sole = self.holders.as_slice() == [r.uav];
+            if self.holders.len() > 1 && self.holders.first() == Some(&r.uav) {
+                // The giver shares the load now: its own carry (and estimate) is over.
+                m.carry_done = true;
+            }
+            if r.attached && sole && !m.carry_done {
+                m.mass_estimate = Some(r.payload_estimate_kg);
+                let in_band =
+                    (r.payload_estimate_kg - true_mass).abs() <= CONVERGENCE_BAND * true_mass;
+                m.band_since = match (in_band, m.band_since) {
+                    (true, None) => Some(t),
+                    (true, s) => s,
+                    (false, _) => None,
+                };
+                m.convergence = m.band_since.zip(m.attach_t).map(|(s, a)| (s - a).max(0.0));
+            }
+        }
+        for (h, hm) in self.handovers.iter_mut().enumerate() {
+            let point = self.points[h];
+            for (who, slot) in [
+                (h, &mut hm.giver_in_zone),
+                (h + 1, &mut hm.receiver_in_zone),
+            ] {
+                if slot.is_none()
+                    && let Some(r) = reports.get(who)
+                    && r.state.position_ned.distance(point) <= self.zone_radius
+                {
+                    *slot = Some(t);
+                }
+            }
+        }
+    }
+
+    fn safety(&mut self, t: f64, reports: &[UavTickReport]) {
+        let flying = |r: &UavTickReport| !matches!(r.phase, Phase::Idle | Phase::Done);
+        let mut contacts_now: BTreeSet<(usize, String)> = BTreeSet::new();
+        for (a, ra) in reports.iter().enumerate() {
+            if !flying(ra) {
+                continue;
+            }
+            for rb in reports.iter().skip(a + 1) {
+                if !flying(rb) {
+                    continue;
+                }
+                let d = ra.state.position_ned.distance(rb.state.position_ned);
+                self.min_sep = Some(self.min_sep.map_or(d, |m| m.min(d)));
+                if d < 2.0 * self.uav_radius {
+                    contacts_now.insert((ra.uav, self.names[rb.uav].clone()));
+                }
+            }
+            let p = ra.state.position_ned;
+            if !self.world.is_point_free(p, self.uav_radius) && self.world.in_bounds(p) {
+                contacts_now.insert((ra.uav, "an obstacle".into()));
+            } else if !self.world.moving().is_empty()
+                && !self.world.is_point_free_at(p, self.uav_radius, t)
+            {
+                contacts_now.insert((ra.uav, "a moving obstacle".into()));
+            }
+        }
+        for c in &contacts_now {
+            if !self.in_contact.contains(c) {
+                self.collisions.push(CollisionSummary {
+                    time_s: t,
+                    uav: self.names[c.0].clone(),
+                    with: c.1.clone(),
+                });
+            }
+        }
+        self.in_contact = contacts_now;
+    }
+
+    fn decide_outcome(&mut self, k: u64, t: f64, reports: &[UavTickReport]) {
+        if self.landed_after_drop {
+            let reason = self.drop_reason();
+            self.outcome = Some(Outcome {
+                kind: OutcomeKind::Failed,
+                reason,
+                time_s: t,
+            });
+            return;
+        }
+        let all_done = reports.iter().all(|r| r.phase == Phase::Done);
+        if self.delivered && all_done {
+            self.outcome = Some(Outcome {
+                kind: OutcomeKind::Completed,
+                reason: format!(
+                    "payload delivered to the drop point and all {} UAVs landed",
+                    self.names.len()
+                ),
+                time_s: t,
+            });
+            return;
+        }
+        if k + 1 >= self.max_ticks {
+            let reason = self.time_limit_reason(t, reports);
+            self.outcome = Some(Outcome {
+                kind: OutcomeKind::Failed,
+                reason,
+                time_s: t,
+            });
+        }
+    }
+
+    fn drop_reason(&self) -> String {
+        let Some(d) = &self.drop else {
+            return "the payload fell".into();
+        };
+        let giver = &self.names[d.uav];
+        let fall = self.payload.position_ned.z - d.from_ned.z;
+        let landed = ned_to_enu(self.payload.position_ned);
+        let receiver = if d.uav + 1 < self.names.len() {
+            format!(" while {} had not gripped it", self.names[d.uav + 1])
+        } else {
+            String::new()
+        };
+        let target = self.drops_of[d.uav];
+        format!(
+            "the payload fell: {giver} let go of it at t = {:.2} s, {:.2} m from its put point{receiver}; it fell {:.2} m and landed at ENU [{:.2}, {:.2}, {:.2}]",
+            d.time_s,
+            d.from_ned.distance(target),
+            fall,
+            landed.x,
+            landed.y,
+            landed.z
+        )
+    }
+
+    fn estimator_note(&self, uav: usize, estimate_kg: f64) -> String {
+        if self.estimator_off[uav] {
+            "; the estimator is off, so the controller does not know the payload's weight".into()
+        } else {
+            format!(
+                "; its payload estimate was {estimate_kg:.3} kg for a true {:.3} kg",
+                self.payload.mass_kg
+            )
+        }
+    }
+
+    fn time_limit_reason(&self, t: f64, reports: &[UavTickReport]) -> String {
+        let n = self.names.len();
+        let limit = format!("time limit ({t:.0} s) reached: ");
+        let point_name = |i: usize| {
+            if i + 1 == n {
+                "the drop point"
+            } else {
+                "the handover point"
+            }
+        };
+        if let Some(&i) = self.holders.first()
+            && let Some(r) = reports.get(i)
+        {
+            let target = self.drops_of[i];
+            let off = describe_offset(r.state.position_ned - target);
+            let note = self.estimator_note(i, r.payload_estimate_kg);
+            return match r.phase {
+                Phase::Handover => format!(
+                    "{limit}{} never released the payload at {}: it hovered {off} the put point{note}",
+                    self.names[i],
+                    point_name(i)
+                ),
+                Phase::Pickup => format!(
+                    "{limit}{} held the payload but never left the pickup (phase pickup), {off} its reference{note}",
+                    self.names[i],
+                    off = describe_offset(r.state.position_ned - r.reference.position_ned)
+                ),
+                p => format!(
+                    "{limit}{} was still carrying the payload towards {} (phase {p}), {off} it{note}",
+                    self.names[i],
+                    point_name(i)
+                ),
+            };
+        }
+        if !self.delivered {
+            let next = self.last_holder.map_or(0, |g| g + 1).min(n - 1);
+            let target = if next == 0 {
+                self.payload.position_ned
+            } else {
+                self.points[next - 1]
+            };
+            if let Some(r) = reports.get(next) {
+                let off = describe_offset(r.state.position_ned - target);
+                let what = if next == 0 {
+                    "the payload's platform".to_string()
+                } else {
+                    "the handover point".to_string()
+                };
+                let why = match r.phase {
+                    Phase::Idle => "it never departed".to_string(),
+                    Phase::Pickup if r.gripper_closed => {
+                        format!("its gripper was closed {off} {what}")
+                    }
+                    Phase::Pickup => {
+                        format!("it waited {off} {what} for clearance or a grip command")
+                    }
+                    p => format!("it was in phase {p}, {off} {what}"),
+                };
+                return format!(
+                    "{limit}{} never picked up the payload at {what}: {why}",
+                    self.names[next]
+                );
+            }
+        }
+        for r in reports {
+            if r.phase != Phase::Done {
+                let home_off = describe_offset(r.state.position_ned - r.reference.position_ned);
+                return format!(
+                    "{limit}{} never landed: it was in phase {}, {home_off} its reference",
+                    self.names[r.uav], r.phase
+                );
+            }
+        }
+        format!("{limit}the mission did not finish")
+    }
+
+    /// Figures per UAV.
+    pub fn uav_summaries(&self) -> Vec<UavSummary> {
+        self.uavs
+            .iter()
+            .enumerate()
+            .map(|(i, m)| UavSummary {
+                id: self.names[i].clone(),
+                rms_position_error_m: if m.samples > 0 {
+                    (m.err_sq_sum / m.samples as f64).sqrt()
+                } else {
+                    0.0
+                },
+                max_position_error_m: m.max_err,
+                max_z_sag_m: m.max_sag,
+                peak_error_after_pickup_m: m.peak_err_after,
+                peak_z_sag_after_pickup_m: m.peak_sag_after,
+                mass_true_kg: m.carried.then_some(self.payload.mass_kg),
+                mass_estimate_kg: m.mass_estimate,
+                mass_convergence_s: m.convergence,
+                holds: m.holds,
+                final_phase: m.phase.map_or("idle", Phase::name).to_string(),
+            })
+            .collect()
+    }
+
+    /// Figures per handover.
+    pub fn handover_summaries(&self, protocol: &str) -> Vec<HandoverSummary> {
+        self.handovers
+            .iter()
+            .enumerate()
+            .map(|(h, m)| {
+                let first_in = match (m.giver_in_zone, m.receiver_in_zone) {
+                    (Some(a), Some(b)) => Some(a.min(b)),
+                    (a, b) => a.or(b),
+                };
+                HandoverSummary {
+                    from: self.names[h].clone(),
+                    to: self.names[h + 1].clone(),
+                    mode: super::setup::mode_name(self.mode).into(),
+                    protocol: protocol.into(),
+                    position_error_m: m.position_error,
+                    sync_time_s: m.attach_t.zip(first_in).map(|(a, f)| a - f),
+                    shared_hold_s: m.shared_s,
+                    inherited_mass_kg: self.inherited[h],
+                    completed: m.completed,
+                }
+            })
+            .collect()
+    }
+
+    /// Where the payload ended.
+    pub fn payload_summary(&self) -> PayloadSummary {
+        let p = ned_to_enu(self.payload.position_ned);
+        let state = match self.payload_snapshot().state {
+            PayloadPhase::Resting => "resting".to_string(),
+            PayloadPhase::HeldBy(i) => format!("held by {}", self.names[i]),
+            PayloadPhase::Shared(a, b) => {
+                format!("shared by {} and {}", self.names[a], self.names[b])
+            }
+            PayloadPhase::Falling => "falling".to_string(),
+        };
+        PayloadSummary {
+            delivered: self.delivered,
+            dropped: self.drop.is_some(),
+            final_position: [p.x, p.y, p.z],
+            state,
+        }
+    }
+
+    /// Separation and collisions.
+    pub fn safety_summary(&self) -> SafetySummary {
+        SafetySummary {
+            min_separation_m: self.min_sep,
+            collisions: self.collisions.clone(),
+        }
+    }
+}
+
+/// The handover zone: a sphere around the handover point that holds both mid-air meeting
+/// positions (giver at the point, receiver `meet_offset_m` away) with `attach_radius_m` to
+/// spare, and at least `dsync_m` [m].
+pub fn zone_radius(setup: &MissionSetup) -> f64 {
+    let mut r = setup.handover.dsync_m;
+    if setup.handover.mode == HandoverMode::MidAir {
+        r = r.max(setup.handover.meet_offset_m + setup.attach_radius_m);
+    }
+    r
+}
+
+/// "1.09 m below", "0.40 m above" or "2.31 m from" (NED offset of a UAV from a point).
+pub fn describe_offset(d_ned: DVec3) -> String {
+    let len = d_ned.length();
+    if d_ned.z.abs() >= 0.7 * len && len > 0.0 {
+        let dir = if d_ned.z > 0.0 { "below" } else { "above" };
+        format!("{:.2} m {dir}", d_ned.z.abs())
+    } else {
+        format!("{len:.2} m from")
+    }
+}

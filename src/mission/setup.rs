@@ -1,0 +1,338 @@
+//! Everything a mission needs, gathered from a scenario in one validated struct.
+//!
+//! [`MissionSetup::from_scenario`] is the only place that reads [`Scenario`]; the rest of the
+//! mission reads this struct, so the mission can also be set up directly in code (tests,
+//! examples) with [`MissionSetup::paper`].
+
+use glam::DVec3;
+
+use crate::control::ControllerConfig;
+use crate::dynamics::QuadrotorParams;
+use crate::estimate::{EstimatorConfig, EstimatorKind};
+use crate::frames::enu_to_ned;
+use crate::plan::PlannerConfig;
+use crate::scenario::Scenario;
+use crate::trajectory::TrajectoryConfig;
+use crate::world::World;
+
+use super::MissionError;
+use super::link::LinkProfile;
+
+pub use crate::scenario::{HandoverMode, HandoverProtocol, HandoverSync as SyncRule};
+
+/// Scenario spelling of a handover mode.
+pub fn mode_name(mode: HandoverMode) -> &'static str {
+    match mode {
+        HandoverMode::Relay => "relay",
+        HandoverMode::MidAir => "mid-air",
+    }
+}
+
+/// Scenario spelling of a handover protocol.
+pub fn protocol_name(protocol: HandoverProtocol) -> &'static str {
+    match protocol {
+        HandoverProtocol::TwoPhase => "two-phase",
+        HandoverProtocol::DistanceTrigger => "distance-trigger",
+    }
+}
+
+/// One UAV of the relay.
+#[derive(Debug, Clone, PartialEq)]
+pub struct UavSetup {
+    /// Name ("uav1").
+    pub name: String,
+    /// Home (take-off and landing point), world NED [m].
+    pub home_ned: DVec3,
+    /// Its vehicle parameters.
+    pub vehicle: QuadrotorParams,
+    /// Its controller.
+    pub control: ControllerConfig,
+    /// Its mass estimator.
+    pub estimator: EstimatorConfig,
+}
+
+/// Handover settings.
+#[derive(Debug, Clone, PartialEq)]
+pub struct HandoverSetup {
+    /// Handover points, world NED [m]; point `i` is UAV `i`'s drop and UAV `i+1`'s pickup.
+    pub points_ned: Vec<DVec3>,
+    /// Relay or mid-air.
+    pub mode: HandoverMode,
+    /// Two-phase or distance-trigger.
+    pub protocol: HandoverProtocol,
+    /// Mid-air transfer distance between the UAVs (and the distance-trigger threshold) [m].
+    pub dsync_m: f64,
+    /// Departure rule.
+    pub sync: SyncRule,
+    /// The receiver's estimator starts from the giver's estimate.
+    pub inherit_mass: bool,
+    /// Mid-air: horizontal distance of the receiver's meeting point from the handover point [m].
+    pub meet_offset_m: f64,
+}
+
+/// The validated inputs of one mission.
+#[derive(Debug, Clone)]
+pub struct MissionSetup {
+    /// Scenario name.
+    pub name: String,
+    /// Seed of every random stream of the mission.
+    pub seed: u64,
+    /// Lockstep tick [s].
+    pub lockstep_s: f64,
+    /// Physics rate [Hz].
+    pub physics_rate_hz: f64,
+    /// Controller rate [Hz].
+    pub control_rate_hz: f64,
+    /// Recording rate [Hz].
+    pub record_rate_hz: f64,
+    /// Simulated-time limit [s].
+    pub time_limit_s: f64,
+    /// Radius of the sphere that stands for a UAV in collision and separation checks [m].
+    pub uav_radius_m: f64,
+    /// Look-ahead for moving obstacles [s].
+    pub mover_horizon_s: f64,
+    /// Obstacles and bounds.
+    pub world: World,
+    /// Planner settings.
+    pub planner: PlannerConfig,
+    /// Trajectory settings (total route time, pauses, law).
+    pub trajectory: TrajectoryConfig,
+    /// True payload mass [kg].
+    pub payload_mass_kg: f64,
+    /// Where the payload starts, world NED [m].
+    pub pickup_ned: DVec3,
+    /// Final drop point, world NED [m].
+    pub drop_ned: DVec3,
+    /// Attach/release distance of the report's mass switch [m].
+    pub attach_radius_m: f64,
+    /// The UAVs, in relay order.
+    pub uavs: Vec<UavSetup>,
+    /// Handover settings.
+    pub handover: HandoverSetup,
+    /// Radio profile per UAV.
+    pub links: Vec<LinkProfile>,
+}
+
+impl UavSetup {
+    /// A UAV with the core's default vehicle, controller and estimator.
+    pub fn new(name: &str, home_ned: DVec3) -> UavSetup {
+        UavSetup {
+            name: name.into(),
+            home_ned,
+            vehicle: QuadrotorParams::default(),
+            control: ControllerConfig::default(),
+            estimator: EstimatorConfig::default(),
+        }
+    }
+}
+
+impl MissionSetup {
+    /// The report's mission (test 1) in the reconstructed paper scene, with the core's
+    /// default configurations.
+    pub fn paper() -> MissionSetup {
+        let enu = |x: f64, y: f64, z: f64| enu_to_ned(DVec3::new(x, y, z));
+        MissionSetup {
+            name: "paper-test1".into(),
+            seed: 1,
+            lockstep_s: 0.01,
+            physics_rate_hz: 1000.0,
+            control_rate_hz: 1000.0,
+            record_rate_hz: 50.0,
+            time_limit_s: 400.0,
+            uav_radius_m: 0.2,
+            mover_horizon_s: 3.0,
+            world: World::paper_scene(),
+            planner: PlannerConfig::default(),
+            trajectory: TrajectoryConfig::default(),
+            payload_mass_kg: 0.1,
+            pickup_ned: enu(17.0, 10.0, 14.5),
+            drop_ned: enu(10.0, 3.0, 12.5),
+            attach_radius_m: 0.3,
+            uavs: vec![
+                UavSetup::new("uav1", enu(0.0, 0.0, 0.5)),
+                UavSetup::new("uav2", enu(0.0, 20.0, 0.5)),
+            ],
+            handover: HandoverSetup {
+                points_ned: vec![enu(10.0, 15.0, 16.5)],
+                mode: HandoverMode::Relay,
+                protocol: HandoverProtocol::TwoPhase,
+                dsync_m: 0.5,
+                sync: SyncRule::ArriveTogether,
+                inherit_mass: true,
+                meet_offset_m: 0.45,
+            },
+            links: vec![
+                LinkProfile {
+                    latency_s: 0.05,
+                    ..LinkProfile::default()
+                };
+                2
+            ],
+        }
+    }
+
+    /// Whether UAV `i`'s estimator is switched off (its controller never learns the payload).
+    pub fn estimator_is_off(&self, i: usize) -> bool {
+        self.uavs[i].estimator.kind == EstimatorKind::None
+    }
+
+    /// The mission of a validated scenario.
+    pub fn from_scenario(scenario: &Scenario) -> MissionSetup {
+        let sim = &scenario.sim;
+        let dsync = scenario.handover.dsync_m;
+        let meet_offset_m = scenario
+            .handover
+            .meet_offset_m
+            .unwrap_or(0.5 * (2.0 * sim.uav_radius_m + dsync));
+        let mut links: Vec<LinkProfile> = scenario
+            .comms
+            .links
+            .iter()
+            .map(|l| LinkProfile {
+                latency_s: l.latency_s,
+                jitter_s: l.jitter_s,
+                loss: l.loss,
+                outages_s: Vec::new(),
+            })
+            .collect();
+        for o in &scenario.comms.outages {
+            if let Some(l) = links.get_mut(o.uav) {
+                l.outages_s.push((o.from_s, o.to_s));
+            }
+        }
+        MissionSetup {
+            name: scenario.name.clone(),
+            seed: scenario.seed,
+            lockstep_s: sim.lockstep_s,
+            physics_rate_hz: f64::from(sim.physics_rate_hz),
+            control_rate_hz: f64::from(sim.control_rate_hz),
+            record_rate_hz: f64::from(sim.record_rate_hz),
+            time_limit_s: sim.time_limit_s,
+            uav_radius_m: sim.uav_radius_m,
+            mover_horizon_s: sim.mover_horizon_s,
+            world: scenario.world.clone(),
+            planner: scenario.planner.clone(),
+            trajectory: scenario.trajectory.clone(),
+            payload_mass_kg: scenario.payload.mass_kg,
+            pickup_ned: scenario.payload.pickup_ned,
+            drop_ned: scenario.payload.drop_ned,
+            attach_radius_m: scenario.payload.attach_radius_m,
+            uavs: scenario
+                .uavs
+                .iter()
+                .map(|u| UavSetup {
+                    name: u.name.clone(),
+                    home_ned: u.home_ned,
+                    vehicle: u.vehicle.clone(),
+                    control: u.control,
+                    estimator: u.estimator,
+                })
+                .collect(),
+            handover: HandoverSetup {
+                points_ned: scenario.handover.points_ned.clone(),
+                mode: scenario.handover.mode,
+                protocol: scenario.handover.protocol,
+                dsync_m: dsync,
+                sync: scenario.handover.sync,
+                inherit_mass: scenario.handover.inherit_mass,
+                meet_offset_m,
+            },
+            links,
+        }
+    }
+
+    /// Pickup point of UAV `i` (the payload's start, or the previous handover point).
+    pub fn pickup_of(&self, i: usize) -> DVec3 {
+        if i == 0 {
+            self.pickup_ned
+        } else {
+            self.handover.points_ned[i - 1]
+        }
+    }
+
+    /// Drop point of UAV `i` (its handover point, or the final drop for the last UAV).
+    pub fn drop_of(&self, i: usize) -> DVec3 {
+        if i + 1 == self.uavs.len() {
+            self.drop_ned
+        } else {
+            self.handover.points_ned[i]
+        }
+    }
+
+    /// Checks what the mission itself relies on; the error names the scenario key.
+    pub fn validate(&self) -> Result<(), MissionError> {
+        let bad = |field: &'static str, problem: String| {
+            Err(MissionError::InvalidConfig { field, problem })
+        };
+        if self.uavs.len() < 2 {
+            return bad(
+                "uav",
+                format!("a relay needs at least 2 UAVs, got {}", self.uavs.len()),
+            );
+        }
+        if self.handover.points_ned.len() + 1 != self.uavs.len() {
+            return bad(
+                "handover.points",
+                format!(
+                    "{} UAVs need {} handover points, got {}",
+                    self.uavs.len(),
+                    self.uavs.len() - 1,
+                    self.handover.points_ned.len()
+                ),
+            );
+        }
+        if self.links.len() != self.uavs.len() {
+            return bad(
+                "comms.link",
+                format!(
+                    "expected one radio profile per UAV, got {}",
+                    self.links.len()
+                ),
+            );
+        }
+        for (field, v) in [
+            ("payload.mass_kg", self.payload_mass_kg),
+            ("payload.attach_radius_m", self.attach_radius_m),
+            ("handover.dsync_m", self.handover.dsync_m),
+            ("sim.uav_radius_m", self.uav_radius_m),
+        ] {
+            if !(v.is_finite() && v > 0.0) {
+                return bad(field, format!("must be finite and > 0, got {v}"));
+            }
+        }
+        if !(self.handover.meet_offset_m.is_finite() && self.handover.meet_offset_m >= 0.0) {
+            return bad(
+                "handover.meet_offset_m",
+                format!(
+                    "must be finite and >= 0, got {}",
+                    self.handover.meet_offset_m
+                ),
+            );
+        }
+        if self.handover.mode == HandoverMode::MidAir
+            && self.handover.meet_offset_m >= self.handover.dsync_m
+        {
+            return bad(
+                "handover.meet_offset_m",
+                format!(
+                    "the mid-air meeting offset ({} m) must be below dsync_m ({} m), or the UAVs can never be within reach",
+                    self.handover.meet_offset_m, self.handover.dsync_m
+                ),
+            );
+        }
+        let ts = self.uavs[0].estimator.sample_time_s;
+        if self.uavs.iter().any(|u| u.estimator.sample_time_s != ts) {
+            return bad(
+                "estimator.sample_time_s",
+                "every UAV's estimator must sample at the same rate".into(),
+            );
+        }
+        if !(self.mover_horizon_s.is_finite() && self.mover_horizon_s >= 0.0) {
+            return bad(
+                "sim.mover_horizon_s",
+                format!("must be finite and >= 0, got {}", self.mover_horizon_s),
+            );
+        }
+        Ok(())
+    }
+}

@@ -1,0 +1,528 @@
+//! One UAV: plant, controller, trajectory follower, gripper, phases, on-board obstacle hold.
+//!
+//! Inside one lockstep tick the plant is integrated `physics_steps_per_tick` times with
+//! [`crate::dynamics::step`] (RK4, 1 kHz) and the controller runs every
+//! `control_every_steps` steps on the reference of that instant (zero-order hold in
+//! between, like a digital controller). Decisions (start a leg, close or open the gripper,
+//! finish) are taken once per tick, at its start, from the previous tick's information.
+//!
+//! Each leg's trajectory is in leg-local time. The UAV advances a *leg clock* by
+//! `speed · tick` per tick, where the speed factor `s ∈ [0, 1]` ramps down when a moving
+//! obstacle will cross the path within the horizon (a hold) and back up when it is clear;
+//! the reference is then `p(τ)`, `s·ṗ(τ)`, `s²·p̈(τ)`, `s³·p⃛(τ)` (the time-scaling
+//! derivative terms in `ṡ` are neglected: the ramp is slow). The leg clock also stops at a
+//! *gate*: a relay receiver waits at its standby point (the approach point above the
+//! handover point, where the septic law is at rest) until the coordinator clears it.
+
+use glam::DVec3;
+use serde::Serialize;
+
+use crate::control::HierarchicalController;
+use crate::dynamics::{self, ActuatorCommand, Disturbance, QuadState, QuadrotorParams};
+use crate::estimate::EstimatorInput;
+use crate::trajectory::ReferenceSample;
+use crate::world::World;
+
+use super::MissionError;
+use super::clock::TickClock;
+use super::estimator_unit::EstimatorSample;
+use super::planner::LegTrajectory;
+use super::protocol::{Command, Endpoint, Phase, RadioBody, RadioMessage, Telemetry, UavEvent};
+use super::setup::{HandoverMode, HandoverProtocol, MissionSetup};
+
+/// What the ground truth says about this UAV and the payload (from the coordinator's
+/// referee, decided at the end of the previous tick).
+#[derive(Debug, Clone, Copy, PartialEq, Default, Serialize)]
+pub struct PayloadContact {
+    /// The gripper holds the payload (alone or shared).
+    pub attached: bool,
+    /// Payload mass the plant carries this tick (half of it while two UAVs hold) [kg].
+    pub carried_kg: f64,
+}
+
+/// Input of one tick.
+#[derive(Debug, Clone, PartialEq, Default)]
+pub struct UavTickInput {
+    /// Tick index.
+    pub k: u64,
+    /// Radio messages for this UAV delivered at the start of the tick, in delivery order.
+    pub inbox: Vec<RadioMessage>,
+    /// Payload-mass estimate from the on-board estimator (its last step) [kg].
+    pub payload_estimate_kg: f64,
+    /// Ground-truth payload contact for this tick.
+    pub contact: PayloadContact,
+}
+
+/// Output of one tick.
+#[derive(Debug, Clone, PartialEq)]
+pub struct UavTickReport {
+    /// UAV index.
+    pub uav: usize,
+    /// Tick index.
+    pub k: u64,
+    /// Time at the end of the tick [s].
+    pub time_s: f64,
+    /// True state at the end of the tick.
+    pub state: QuadState,
+    /// Reference at the end of the tick.
+    pub reference: ReferenceSample,
+    /// Phase at the end of the tick.
+    pub phase: Phase,
+    /// The gripper is closed (wants to hold the payload).
+    pub gripper_closed: bool,
+    /// The payload was attached during this tick.
+    pub attached: bool,
+    /// Estimate the controller used [kg].
+    pub payload_estimate_kg: f64,
+    /// ‖reference − position‖ at the end of the tick [m].
+    pub position_error_m: f64,
+    /// The UAV is waiting for a moving obstacle.
+    pub holding: bool,
+    /// Radio messages to send (telemetry first, then events), in order.
+    pub outgoing: Vec<RadioMessage>,
+    /// Events of this tick (also in `outgoing`), for the recorder.
+    pub events: Vec<UavEvent>,
+    /// The estimator's input, when a sample is due at the end of this tick.
+    pub estimator_sample: Option<EstimatorSample>,
+    /// The recorder samples this report.
+    pub record: bool,
+}
+
+/// How this UAV takes part in the relay.
+#[derive(Debug, Clone, Copy, PartialEq)]
+struct Role {
+    home_ned: DVec3,
+    drop_ned: DVec3,
+    /// How it receives the payload (`None`: the first UAV, payload on its platform).
+    receive: Option<(HandoverMode, HandoverProtocol)>,
+    /// How it gives it (`None`: the last UAV, puts it down at the final drop).
+    give: Option<(HandoverMode, HandoverProtocol)>,
+    pause_s: f64,
+    attach_radius_m: f64,
+}
+
+/// Distance to home under which a finished UAV counts as landed [m].
+const LANDED_DISTANCE_M: f64 = 0.3;
+/// Speed under which a finished UAV counts as landed [m/s].
+const LANDED_SPEED_M_S: f64 = 0.3;
+/// Time for the hold speed factor to go from 1 to 0 or back [s].
+const HOLD_RAMP_S: f64 = 1.0;
+/// Spacing of the look-ahead samples of the moving-obstacle check [s].
+const LOOKAHEAD_STEP_S: f64 = 0.25;
+/// Ticks between two moving-obstacle checks.
+const MOVER_CHECK_EVERY_TICKS: u64 = 10;
+
+/// One UAV.
+#[derive(Debug, Clone)]
+pub struct UavUnit {
+    index: usize,
+    clock: TickClock,
+    params: QuadrotorParams,
+    controller: HierarchicalController,
+    state: QuadState,
+    command: ActuatorCommand,
+    legs: [LegTrajectory; 3],
+    role: Role,
+    gated: bool,
+    movers: Option<World>,
+    uav_radius_m: f64,
+    mover_horizon_s: f64,
+
+    phase: Phase,
+    leg: Option<usize>,
+    leg_clock_s: f64,
+    speed: f64,
+    holding: bool,
+    holds: u32,
+    depart_at_s: Option<f64>,
+    gate_open: bool,
+    grip_commanded: bool,
+    release_commanded: bool,
+    gripper_closed: bool,
+    attached: bool,
+    released: bool,
+    pause_until_s: f64,
+    carried_kg: f64,
+}
+
+impl UavUnit {
+    /// UAV `index` of `setup`, flying `legs`, hovering at home at time 0.
+    pub fn new(
+        setup: &MissionSetup,
+        index: usize,
+        legs: [LegTrajectory; 3],
+        clock: TickClock,
+    ) -> Result<UavUnit, MissionError> {
+        let n = setup.uavs.len();
+        let handover = (setup.handover.mode, setup.handover.protocol);
+        let role = Role {
+            home_ned: setup.uavs[index].home_ned,
+            drop_ned: setup.drop_of(index),
+            receive: (index > 0).then_some(handover),
+            give: (index + 1 < n).then_some(handover),
+            pause_s: setup.trajectory.pause_s,
+            attach_radius_m: setup.attach_radius_m,
+        };
+        let gated = index > 0 && setup.handover.mode == HandoverMode::Relay;
+        let u = &setup.uavs[index];
+        let state = QuadState::hovering(role.home_ned, u.vehicle.mass_kg, u.vehicle.gravity_m_s2);
+        let mut controller = HierarchicalController::new(&u.control, &u.vehicle).map_err(|e| {
+            MissionError::InvalidConfig {
+                field: "control",
+                problem: format!("{}: {e}", u.name),
+            }
+        })?;
+        controller.reset(&state);
+        Ok(UavUnit {
+            index,
+            clock,
+            params: u.vehicle.clone(),
+            controller,
+            state,
+            command: ActuatorCommand {
+                thrust_n: state.thrust_n,
+                torque_body_nm: DVec3::ZERO,
+            },
+            legs,
+            role,
+            gated,
+            movers: (!setup.world.moving().is_empty()).then(|| setup.world.clone()),
+            uav_radius_m: setup.uav_radius_m,
+            mover_horizon_s: setup.mover_horizon_s,
+            phase: Phase::Idle,
+            leg: None,
+            leg_clock_s: 0.0,
+            speed: 1.0,
+            holding: false,
+            holds: 0,
+            // The first UAV starts the mission; the others wait for the coordinator.
+            depart_at_s: (index == 0).then_some(0.0),
+            gate_open: false,
+            grip_commanded: false,
+            release_commanded: false,
+            gripper_closed: false,
+            attached: false,
+            released: false,
+            pause_until_s: 0.0,
+            carried_kg: 0.0,
+        })
+    }
+
+    /// UAV index in relay order.
+    pub fn index(&self) -> usize {
+        self.index
+    }
+
+    /// Current true state.
+    pub fn state(&self) -> &QuadState {
+        &self.state
+    }
+
+    /// Current phase.
+    pub fn phase(&self) -> Phase {
+        self.phase
+    }
+
+    /// Times this UAV held for a moving obstacle.
+    pub fn holds(&self) -> u32 {
+        self.holds
+    }
+
+    /// The three legs this UAV flies.
+    pub fn legs(&self) -> &[LegTrajectory; 3] {
+        &self.legs
+    }
+
+    /// Runs one lockstep tick.
+    pub fn tick(&mut self, input: &UavTickInput) -> UavTickReport {
+        let k = input.k;
+        let t0 = self.clock.time_s(k);
+        let mut events = Vec::new();
+        for m in &input.inbox {
+            if let RadioBody::Command(c) = m.body {
+                match c {
+                    Command::Depart { start_time_s } => {
+                        if self.phase == Phase::Idle && self.depart_at_s.is_none() {
+                            self.depart_at_s = Some(start_time_s);
+                        }
+                    }
+                    Command::PickupClear => self.gate_open = true,
+                    Command::Grip => self.grip_commanded = true,
+                    Command::Release => self.release_commanded = true,
+                }
+            }
+        }
+        if input.contact.attached && !self.attached {
+            events.push(UavEvent::Attached {
+                time_s: t0,
+                position_ned: self.state.position_ned,
+            });
+            self.pause_until_s = t0 + self.role.pause_s;
+        }
+        self.attached = input.contact.attached;
+        self.carried_kg = input.contact.carried_kg;
+
+        self.decide(t0, input.payload_estimate_kg, &mut events);
+        if self.movers.is_some() && self.leg.is_some() && k % MOVER_CHECK_EVERY_TICKS == 0 {
+            self.check_movers(t0, &mut events);
+        }
+        self.fly(k, input.payload_estimate_kg);
+        let t1 = self.clock.time_s(k + 1);
+        self.update_phase(t1, &mut events);
+
+        let reference = self.reference_now();
+        let position_error_m = reference.position_ned.distance(self.state.position_ned);
+        let me = Endpoint::Uav(self.index);
+        let telemetry = Telemetry {
+            time_s: t1,
+            position_ned: self.state.position_ned,
+            velocity_ned: self.state.velocity_ned,
+            phase: self.phase,
+            attached: self.attached,
+            payload_estimate_kg: input.payload_estimate_kg,
+        };
+        let mut outgoing = Vec::with_capacity(1 + events.len());
+        outgoing.push(RadioMessage {
+            from: me,
+            to: Endpoint::Coordinator,
+            sent_tick: k,
+            body: RadioBody::Telemetry(telemetry),
+        });
+        outgoing.extend(events.iter().map(|&e| RadioMessage {
+            from: me,
+            to: Endpoint::Coordinator,
+            sent_tick: k,
+            body: RadioBody::Event(e),
+        }));
+        let estimator_sample =
+            ((k + 1) % self.clock.estimator_every_ticks == 0).then(|| EstimatorSample {
+                k,
+                time_s: t1,
+                attached: self.attached,
+                input: EstimatorInput::from_state(&self.state),
+            });
+        UavTickReport {
+            uav: self.index,
+            k,
+            time_s: t1,
+            state: self.state,
+            reference,
+            phase: self.phase,
+            gripper_closed: self.gripper_closed,
+            attached: self.attached,
+            payload_estimate_kg: input.payload_estimate_kg,
+            position_error_m,
+            holding: self.holding,
+            outgoing,
+            events,
+            estimator_sample,
+            record: k % self.clock.record_every_ticks == 0,
+        }
+    }
+
+    fn start_leg(&mut self, leg: usize, t_s: f64, events: &mut Vec<UavEvent>) {
+        if leg == 0 {
+            // The yaw law's clock starts at take-off (the report: yaw 0 while not in flight).
+            self.controller.reset(&self.state);
+        }
+        self.leg = Some(leg);
+        self.leg_clock_s = 0.0;
+        events.push(UavEvent::LegStarted {
+            leg,
+            time_s: t_s,
+            duration_s: self.legs[leg].duration_s(),
+        });
+        let phase = [Phase::Takeoff, Phase::Transport, Phase::Return][leg];
+        self.set_phase(phase, t_s, events);
+    }
+
+    fn set_phase(&mut self, phase: Phase, t_s: f64, events: &mut Vec<UavEvent>) {
+        if phase > self.phase {
+            self.phase = phase;
+            events.push(UavEvent::PhaseChanged { phase, time_s: t_s });
+        }
+    }
+
+    fn arrived(&self, leg: usize) -> bool {
+        self.leg == Some(leg) && self.leg_clock_s >= self.legs[leg].duration_s() - 1e-9
+    }
+
+    /// Start-of-tick decisions from last tick's information.
+    fn decide(&mut self, t0: f64, payload_estimate_kg: f64, events: &mut Vec<UavEvent>) {
+        match self.leg {
+            None => {
+                if self.phase == Phase::Idle && self.depart_at_s.is_some_and(|s| t0 >= s - 1e-9) {
+                    self.start_leg(0, t0, events);
+                }
+            }
+            Some(0) => {
+                // Mid-air, the receiver reaches out only once at its meeting point: it must not
+                // snatch the payload from a giver still on its way to the handover point.
+                let may_grip = match self.role.receive {
+                    Some((HandoverMode::MidAir, HandoverProtocol::DistanceTrigger)) => {
+                        self.grip_commanded
+                    }
+                    Some((HandoverMode::MidAir, HandoverProtocol::TwoPhase)) => self.arrived(0),
+                    _ => true,
+                };
+                if self.phase == Phase::Pickup && may_grip {
+                    self.gripper_closed = true;
+                }
+                if self.attached && self.arrived(0) && t0 >= self.pause_until_s - 1e-9 {
+                    self.start_leg(1, t0, events);
+                }
+            }
+            Some(1) => {
+                if self.attached && !self.released {
+                    let near_drop = self.state.position_ned.distance(self.role.drop_ned)
+                        <= self.role.attach_radius_m;
+                    let may_release = match self.role.give {
+                        None | Some((HandoverMode::Relay, HandoverProtocol::TwoPhase)) => {
+                            self.arrived(1) && near_drop
+                        }
+                        Some(_) => self.release_commanded,
+                    };
+                    if may_release {
+                        self.gripper_closed = false;
+                        self.released = true;
+                        self.pause_until_s = t0 + self.role.pause_s;
+                        events.push(UavEvent::Released {
+                            time_s: t0,
+                            position_ned: self.state.position_ned,
+                            payload_estimate_kg,
+                        });
+                    }
+                }
+                if self.released
+                    && !self.attached
+                    && self.arrived(1)
+                    && t0 >= self.pause_until_s - 1e-9
+                {
+                    self.start_leg(2, t0, events);
+                }
+            }
+            Some(_) => {
+                if self.phase != Phase::Done
+                    && self.arrived(2)
+                    && self.state.position_ned.distance(self.role.home_ned) <= LANDED_DISTANCE_M
+                    && self.state.velocity_ned.length() <= LANDED_SPEED_M_S
+                {
+                    self.set_phase(Phase::Done, t0, events);
+                }
+            }
+        }
+    }
+
+    /// Holds when a moving obstacle will cross the next `mover_horizon_s` of the path.
+    fn check_movers(&mut self, t0: f64, events: &mut Vec<UavEvent>) {
+        let (Some(world), Some(leg)) = (&self.movers, self.leg) else {
+            return;
+        };
+        if self.phase == Phase::Done {
+            return;
+        }
+        let traj = &self.legs[leg].trajectory;
+        let steps = (self.mover_horizon_s / LOOKAHEAD_STEP_S).ceil() as usize;
+        let mut clear = true;
+        let mut a = traj.at(self.leg_clock_s).position_ned;
+        for j in 1..=steps {
+            let b = traj
+                .at(self.leg_clock_s + j as f64 * LOOKAHEAD_STEP_S)
+                .position_ned;
+            let (ta, tb) = (
+                t0 + (j - 1) as f64 * LOOKAHEAD_STEP_S,
+                t0 + j as f64 * LOOKAHEAD_STEP_S,
+            );
+            if !world.is_timed_segment_free(a, ta, b, tb, self.uav_radius_m) {
+                clear = false;
+                break;
+            }
+            a = b;
+        }
+        if !clear && !self.holding {
+            self.holding = true;
+            self.holds += 1;
+            events.push(UavEvent::HoldStarted { time_s: t0 });
+        } else if clear && self.holding {
+            self.holding = false;
+            events.push(UavEvent::HoldEnded { time_s: t0 });
+        }
+    }
+
+    /// Where the leg clock may not pass (end of leg, or the standby gate).
+    fn clock_limit_s(&self, leg: usize) -> f64 {
+        if leg == 0 && self.gated && !self.gate_open {
+            self.legs[0].final_approach_start_s()
+        } else {
+            self.legs[leg].duration_s()
+        }
+    }
+
+    fn reference_at(&self, leg_clock_s: f64) -> ReferenceSample {
+        match self.leg {
+            None => ReferenceSample::hold(self.role.home_ned),
+            Some(_) if self.phase == Phase::Done => ReferenceSample::hold(self.role.home_ned),
+            Some(leg) => {
+                let mut r = self.legs[leg].trajectory.at(leg_clock_s);
+                let s = self.speed;
+                r.velocity_ned *= s;
+                r.acceleration_ned *= s * s;
+                r.jerk_ned *= s * s * s;
+                r
+            }
+        }
+    }
+
+    fn reference_now(&self) -> ReferenceSample {
+        self.reference_at(self.leg_clock_s)
+    }
+
+    /// Integrates the plant over one tick with the controller in the loop.
+    fn fly(&mut self, k: u64, payload_estimate_kg: f64) {
+        let dt = self.clock.physics_dt_s;
+        let control_dt = dt * self.clock.control_every_steps as f64;
+        let limit = self.leg.map_or(0.0, |l| self.clock_limit_s(l));
+        let mass_estimate_kg = self.params.mass_kg + payload_estimate_kg;
+        let plant_mass_kg = self.params.mass_kg + self.carried_kg;
+        for i in 0..self.clock.physics_steps_per_tick {
+            if i % self.clock.control_every_steps == 0 {
+                let tau = (self.leg_clock_s + i as f64 * dt * self.speed).min(limit);
+                let reference = self.reference_at(tau);
+                self.command =
+                    self.controller
+                        .update(&reference, &self.state, mass_estimate_kg, control_dt);
+            }
+            self.state = dynamics::step(
+                &self.params,
+                plant_mass_kg,
+                &self.state,
+                &self.command,
+                &Disturbance::default(),
+                dt,
+            );
+        }
+        debug_assert!(self.clock.time_s(k + 1) > self.clock.time_s(k));
+        if self.leg.is_some() && self.phase != Phase::Done {
+            self.leg_clock_s = (self.leg_clock_s + self.clock.tick_s * self.speed).min(limit);
+        }
+        let target = if self.holding { 0.0 } else { 1.0 };
+        let step = self.clock.tick_s / HOLD_RAMP_S;
+        self.speed = (self.speed + (target - self.speed).clamp(-step, step)).clamp(0.0, 1.0);
+    }
+
+    fn update_phase(&mut self, t1: f64, events: &mut Vec<UavEvent>) {
+        let Some(leg) = self.leg else { return };
+        let l = &self.legs[leg];
+        let c = self.leg_clock_s;
+        let phase = match leg {
+            0 if c < l.first_segment_end_s() && l.trajectory.pieces().len() > 1 => Phase::Takeoff,
+            0 if c < l.final_approach_start_s() => Phase::ToPickup,
+            0 => Phase::Pickup,
+            1 if c < l.final_approach_start_s() => Phase::Transport,
+            1 => Phase::Handover,
+            _ if c < l.final_approach_start_s() => Phase::Return,
+            _ => Phase::Land,
+        };
+        self.set_phase(phase, t1, events);
+    }
+}
