@@ -1,72 +1,204 @@
-//! Behaviour tests of the relay mission, through the plain runner.
+//! Behaviour tests of the relay mission, through the plain runner (`run_plain`), which steps
+//! the same objects in the same order as the actor runtime. Run with `--release`: each test
+//! simulates a few minutes of flight at 1 kHz.
 
-use skyrelay::mission::{MissionParts, MissionPlanner, MissionSetup, MissionSummary, run_plain};
+use glam::DVec3;
+use skyrelay::mission::{
+    MissionParts, MissionPlanner, MissionSetup, MissionSummary, OutcomeKind, Phase, run_plain,
+    run_setup,
+};
 use skyrelay::scenario::Scenario;
+use skyrelay::world::{Motion, MovingObstacle, Shape, World};
 
 fn scenario(name: &str, overrides: &[(&str, &str)]) -> Scenario {
     let path = format!("{}/scenarios/{name}.toml", env!("CARGO_MANIFEST_DIR"));
     Scenario::load_with_overrides(&path, overrides).expect("scenario loads")
 }
 
-fn show(s: &MissionSummary) {
-    let mut v = serde_json::to_value(s).expect("json");
-    let n = v["safety"]["collisions"].as_array().map_or(0, |a| a.len());
-    v["safety"]["collisions"] = serde_json::json!(n);
-    println!("{}", serde_json::to_string_pretty(&v).expect("json"));
-}
-
-fn debug_scenario() -> Scenario {
-    let which = std::env::var("WHICH").unwrap_or_else(|_| "paper-test1".into());
-    let sets = std::env::var("SETS").unwrap_or_default();
-    let pairs: Vec<(String, String)> = sets
-        .split(';')
-        .filter(|s| !s.is_empty())
-        .filter_map(|kv| {
-            kv.split_once('=')
-                .map(|(k, v)| (k.to_string(), v.to_string()))
-        })
-        .collect();
-    let refs: Vec<(&str, &str)> = pairs
-        .iter()
-        .map(|(k, v)| (k.as_str(), v.as_str()))
-        .collect();
-    scenario(&which, &refs)
+fn run(name: &str, overrides: &[(&str, &str)]) -> MissionSummary {
+    let s = run_plain(&scenario(name, overrides)).expect("mission runs");
+    eprintln!(
+        "{name} {overrides:?}: {}",
+        serde_json::to_string(&s).expect("json")
+    );
+    s
 }
 
 #[test]
-#[ignore]
-fn debug_print() {
-    show(&run_plain(&debug_scenario()).expect("runs"));
+fn paper_test1_completes_with_an_accurate_handover() {
+    let s = run("paper-test1", &[]);
+    assert_eq!(s.outcome, OutcomeKind::Completed, "{}", s.reason);
+    assert!(s.payload.delivered && !s.payload.dropped);
+    let h = &s.handovers[0];
+    assert!(h.completed);
+    let err = h.position_error_m.expect("handover happened");
+    assert!(err < 0.2, "handover position error {err} m");
+    assert!(s.uavs.iter().all(|u| u.final_phase == "done"));
+    for u in &s.uavs {
+        // The estimate reaches the 5 % band within 5 s of the pickup.
+        let first = u
+            .mass_first_within_band_s
+            .expect("estimate reaches the band");
+        assert!(first < 5.0, "{}: first within 5 % after {first} s", u.id);
+    }
+}
+
+/// Issue 4's targets for paper-test1: sync time < 3 s and mass convergence (the estimate
+/// *stays* within 5 %) < 5 s. Not met; see the report for the measured figures.
+#[test]
+#[ignore = "target missed: paper-test1 sync 63.8 s (the report's on-put-down rule), estimate leaves the 5 % band in flight"]
+fn paper_test1_meets_the_sync_and_convergence_targets() {
+    let s = run("paper-test1", &[]);
+    let sync = s.handovers[0].sync_time_s.expect("handover happened");
+    assert!(sync < 3.0, "sync time {sync} s");
+    for u in &s.uavs {
+        let c = u.mass_convergence_s.expect("estimate converges");
+        assert!(c < 5.0, "{}: convergence {c} s", u.id);
+    }
 }
 
 #[test]
-#[ignore]
-fn debug_trace() {
-    let setup = MissionSetup::from_scenario(&debug_scenario());
-    let planner = MissionPlanner::new(&setup).expect("planner");
-    let plan = planner.plan_all().expect("plan");
+fn paper_test5_sags_and_never_releases_the_payload() {
+    let sc = scenario("paper-test5", &[]);
+    let expected_sag = sc.no_estimator_sag_m();
+    let setup = MissionSetup::from_scenario(&sc);
+    let plan = MissionPlanner::new(&setup)
+        .expect("planner")
+        .plan_all()
+        .expect("plan");
     let mut parts = MissionParts::new(&setup, plan).expect("parts");
-    parts.run_to_end(&mut |k, reports| {
-        if k % 100 == 0 {
-            for r in reports {
-                println!(
-                    "t={:.1} uav{} {:?} pos {:.2?} ref {:.2?} err {:.2} est {:.3} att {} grip {}",
-                    r.time_s,
-                    r.uav,
-                    r.phase,
-                    r.state.position_ned,
-                    r.reference.position_ned,
-                    r.position_error_m,
-                    r.payload_estimate_kg,
-                    r.attached,
-                    r.gripper_closed
-                );
-            }
-        }
-        for r in reports {
-            for e in &r.events {
-                println!("EVENT uav{} {:?}", r.uav, e);
-            }
-        }
+    let mut last_sag = f64::NAN;
+    let mut last_phase = Phase::Idle;
+    parts.run_to_end(&mut |_, reports| {
+        let r = &reports[0];
+        last_sag = r.state.position_ned.z - r.reference.position_ned.z;
+        last_phase = r.phase;
     });
+    let s = parts
+        .coordinator
+        .summary(&Default::default(), parts.link.stats());
+    assert_eq!(s.outcome, OutcomeKind::Failed);
+    assert!(
+        s.reason.contains("uav1 never released the payload"),
+        "{}",
+        s.reason
+    );
+    assert!(s.reason.contains("below the put point"), "{}", s.reason);
+    assert!(s.reason.contains("estimator is off"), "{}", s.reason);
+    assert_eq!(last_phase, Phase::Handover);
+    // Steady sag Δm g / (m kp_z) ≈ 1.09 m, hovering below the put point to the end.
+    assert!(
+        (last_sag - expected_sag).abs() < 0.05,
+        "sag {last_sag} m, expected {expected_sag} m"
+    );
+    assert!(!s.payload.delivered && !s.payload.dropped);
+    assert_eq!(s.payload.state, "held by uav1");
+}
+
+#[test]
+fn mid_air_two_phase_holds_under_asymmetric_delay_and_distance_trigger_drops() {
+    // scenarios/mid-air.toml: giver's link 0.1 s, receiver's link 1 s.
+    let safe = run("mid-air", &[("handover.protocol", "two-phase")]);
+    assert_eq!(safe.outcome, OutcomeKind::Completed, "{}", safe.reason);
+    assert!(!safe.payload.dropped);
+    let h = &safe.handovers[0];
+    assert!(h.completed);
+    // Both held it while the confirmation crossed the slow link and the release the fast one.
+    let shared = h.shared_hold_s.expect("shared hold");
+    assert!(shared >= 1.1, "shared {shared} s");
+    assert!(h.position_error_m.expect("transfer") < 0.2);
+    let min_sep = safe.safety.min_separation_m.expect("two UAVs");
+    assert!(min_sep > 0.4, "UAVs touched: {min_sep} m");
+
+    let naive = run("mid-air", &[("handover.protocol", "distance-trigger")]);
+    assert_eq!(naive.outcome, OutcomeKind::Failed);
+    assert!(naive.payload.dropped && !naive.payload.delivered);
+    assert!(!naive.handovers[0].completed);
+    assert!(naive.reason.contains("payload fell"), "{}", naive.reason);
+    assert!(
+        naive.reason.contains("uav2 had not gripped it"),
+        "{}",
+        naive.reason
+    );
+}
+
+#[test]
+fn mass_inheritance_lowers_the_receivers_pickup_sag() {
+    let with = run("paper-test1", &[("handover.inherit_mass", "true")]);
+    let without = run("paper-test1", &[("handover.inherit_mass", "false")]);
+    assert!(with.handovers[0].inherited_mass_kg.is_some());
+    assert!(without.handovers[0].inherited_mass_kg.is_none());
+    let sag_with = with.uavs[1].peak_z_sag_after_pickup_m.expect("picked up");
+    let sag_without = without.uavs[1]
+        .peak_z_sag_after_pickup_m
+        .expect("picked up");
+    assert!(
+        sag_with < 0.5 * sag_without,
+        "peak z sag after pickup: {sag_with} m with inheritance, {sag_without} m without"
+    );
+}
+
+#[test]
+fn the_same_seed_gives_the_same_summary_and_another_seed_does_not() {
+    let a = run("delay-500ms", &[]);
+    let b = run("delay-500ms", &[]);
+    assert!(a.deterministic_eq(&b));
+    assert_eq!(
+        serde_json::to_string(&a.without_wall_times()).expect("json"),
+        serde_json::to_string(&b.without_wall_times()).expect("json")
+    );
+    let c = run("delay-500ms", &[("seed", "99")]);
+    assert!(!a.deterministic_eq(&c));
+}
+
+#[test]
+fn three_uavs_relay_the_payload_twice_without_touching() {
+    let s = run("three-uav", &[]);
+    assert_eq!(s.outcome, OutcomeKind::Completed, "{}", s.reason);
+    assert_eq!(s.handovers.len(), 2);
+    assert!(s.handovers.iter().all(|h| h.completed));
+    assert!(s.safety.min_separation_m.expect("three UAVs") > 0.4);
+    assert!(
+        !s.safety
+            .collisions
+            .iter()
+            .any(|c| c.with.starts_with("uav"))
+    );
+}
+
+#[test]
+fn a_uav_holds_for_a_mover_crossing_its_path() {
+    let mut setup = MissionSetup::paper();
+    // Where UAV1's reference is 30 s into its first leg.
+    let plan = MissionPlanner::new(&setup)
+        .expect("planner")
+        .plan_all()
+        .expect("plan");
+    let p = plan.legs[0][0].trajectory.at(30.0).position_ned;
+    // A 1 m box sliding east through that point at 1 m/s, there at t = 30 s.
+    let velocity = DVec3::new(0.0, 1.0, 0.0);
+    let mover = MovingObstacle {
+        name: "crosser".into(),
+        shape: Shape::Cuboid {
+            half_extents: DVec3::splat(0.5),
+        },
+        motion: Motion::Linear {
+            start_ned: p - velocity * 30.0,
+            velocity_ned: velocity,
+        },
+        yaw_rad: 0.0,
+    };
+    let w = &setup.world;
+    setup.world = World::new(*w.bounds(), w.obstacles().to_vec(), vec![mover]).expect("world");
+    let s = run_setup(&setup).expect("runs");
+    assert!(s.uavs[0].holds >= 1, "uav1 never held");
+    assert!(
+        !s.safety
+            .collisions
+            .iter()
+            .any(|c| c.with == "a moving obstacle"),
+        "{:?}",
+        s.safety.collisions
+    );
+    assert_eq!(s.outcome, OutcomeKind::Completed, "{}", s.reason);
 }

@@ -9,7 +9,7 @@
 //! Per handover `h` (giver `h`, receiver `h + 1`, point `H`):
 //! * departure — `arrive-together`: once the giver reports the start of its transport leg,
 //!   the receiver is told to depart at `t_giver_arrival − t_receiver_to_zone` (relay: to its
-//!   standby point above `H`; mid-air: to its meeting point); `on-put-down` (the report): the
+//!   standoff point beside `H`; mid-air: to its meeting point); `on-put-down` (the report): the
 //!   receiver departs when the giver's release is heard (mid-air: when the giver is seen
 //!   within `dsync_m` of `H`).
 //! * relay, two-phase: the giver puts the payload down by itself (mass switch); when its
@@ -206,12 +206,12 @@ impl Coordinator {
             return;
         };
         match m.body {
-            RadioBody::Telemetry(t) => {
-                // Jitter may reorder: keep the newest.
-                if view.telemetry.is_none() || m.sent_tick >= view.telemetry_tick {
-                    view.telemetry = Some(t);
-                    view.telemetry_tick = m.sent_tick;
-                }
+            // Jitter may reorder: keep the newest.
+            RadioBody::Telemetry(t)
+                if view.telemetry.is_none() || m.sent_tick >= view.telemetry_tick =>
+            {
+                view.telemetry = Some(t);
+                view.telemetry_tick = m.sent_tick;
             }
             RadioBody::Event(UavEvent::LegStarted { leg: 0, time_s, .. }) => {
                 view.mission_start_s = Some(time_s)
@@ -402,7 +402,7 @@ impl Coordinator {
 
     /// When the giver `g` should reach its handover point, from what has been heard: its
     /// transport start, or else its mission start plus the planned leg 0, pause and leg 1.
-    /// An early departure costs the receiver a wait at its standby or meeting point; a late
+    /// An early departure costs the receiver a wait at its standoff or meeting point; a late
     /// one costs the giver a wait holding the payload, so the earliest news is used.
     fn predicted_arrival_s(&self, g: usize) -> Option<f64> {
         let d = self.leg_durations[g];

@@ -15,6 +15,7 @@ use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 
 use crate::trajectory::Trajectory;
+use crate::world::{Obstacle, World};
 
 use super::MissionError;
 use super::setup::{HandoverMode, MissionSetup};
@@ -126,22 +127,32 @@ impl PlanningReport {
 pub struct MissionPlanner {
     setup: MissionSetup,
     meeting_points_ned: Vec<DVec3>,
+    /// The point level with the handover point, `MEET_STANDOFF_M` out, where the receiver's
+    /// planned leg 0 ends before it moves in sideways to its pickup (relay: the handover point,
+    /// once the giver has left; mid-air: its meeting point), so its vertical approach never
+    /// shares the giver's.
+    standoffs_ned: Vec<Option<DVec3>>,
 }
+
+/// Horizontal distance from the handover point at which a mid-air receiver ends its planned
+/// approach before moving in to its meeting point [m].
+const MEET_STANDOFF_M: f64 = 3.0;
 
 impl MissionPlanner {
     /// Checks the setup and works out the mid-air meeting points.
     pub fn new(setup: &MissionSetup) -> Result<MissionPlanner, MissionError> {
         setup.validate()?;
         let mut meeting_points_ned = Vec::with_capacity(setup.handover.points_ned.len());
+        let mut standoffs_ned = Vec::with_capacity(setup.handover.points_ned.len());
         for (h, &point) in setup.handover.points_ned.iter().enumerate() {
-            meeting_points_ned.push(match setup.handover.mode {
-                HandoverMode::Relay => point,
-                HandoverMode::MidAir => meeting_point(setup, h, point)?,
-            });
+            let (m, w) = meeting_point(setup, h, point)?;
+            meeting_points_ned.push(m);
+            standoffs_ned.push(Some(w));
         }
         Ok(MissionPlanner {
             setup: setup.clone(),
             meeting_points_ned,
+            standoffs_ned,
         })
     }
 
@@ -161,11 +172,32 @@ impl MissionPlanner {
             self.meeting_points_ned[id.uav - 1]
         };
         let drop = self.setup.drop_of(id.uav);
+        let standoff = (id.uav > 0)
+            .then(|| self.standoffs_ned[id.uav - 1])
+            .flatten();
         match id.leg {
-            0 => (home, pickup),
+            0 => (home, standoff.unwrap_or(pickup)),
             1 => (pickup, drop),
             _ => (drop, home),
         }
+    }
+
+    /// A relay giver's return leg is planned around the receiver's standoff point (where the
+    /// receiver waits, level with the handover point, for the giver to leave):
+    /// the world with a keep-out box there, or `None` when no such box is needed.
+    fn giver_keep_out(&self, id: LegId) -> Option<World> {
+        let n = self.setup.uavs.len();
+        if id.leg != 2 || id.uav + 1 >= n || self.setup.handover.mode != HandoverMode::Relay {
+            return None;
+        }
+        let standby = self.standoffs_ned[id.uav]?;
+        // Half-size: the UAV radius twice over, so the giver's path (planned with the
+        // planner's clearance around it) passes the waiting receiver with room to spare.
+        let half = DVec3::splat(2.0 * self.setup.uav_radius_m);
+        let w = &self.setup.world;
+        let mut obstacles = w.obstacles().to_vec();
+        obstacles.push(Obstacle::cuboid("receiver standoff", standby, half, 0.0));
+        World::new(*w.bounds(), obstacles, w.moving().to_vec()).ok()
     }
 
     /// Plans one leg on its own random stream.
@@ -173,23 +205,35 @@ impl MissionPlanner {
         let (start, goal) = self.endpoints(id);
         let mut rng = ChaCha8Rng::seed_from_u64(self.setup.seed);
         rng.set_stream(1000 + 3 * id.uav as u64 + id.leg as u64);
-        let plan = crate::plan::plan(
-            &self.setup.planner,
-            &self.setup.world,
-            start,
-            goal,
-            &mut rng,
-        )
-        .map_err(|e| MissionError::Planning {
-            uav: self.setup.uavs[id.uav].name.clone(),
-            leg: id.leg,
-            message: e.to_string(),
-        })?;
+        let keep_out = self.giver_keep_out(id);
+        let world = match &keep_out {
+            Some(w) => w,
+            None => &self.setup.world,
+        };
+        let plan =
+            crate::plan::plan(&self.setup.planner, world, start, goal, &mut rng).map_err(|e| {
+                MissionError::Planning {
+                    uav: self.setup.uavs[id.uav].name.clone(),
+                    leg: id.leg,
+                    message: e.to_string(),
+                }
+            })?;
+        let mut length_m = plan.length_m();
+        let mut waypoints_ned = plan.waypoints_ned;
+        if id.leg == 0
+            && id.uav > 0
+            && let Some(w) = self.standoffs_ned[id.uav - 1]
+        {
+            // Receiver: move in sideways from the standoff to its pickup point.
+            let m = self.meeting_points_ned[id.uav - 1];
+            waypoints_ned.push(m);
+            length_m += w.distance(m);
+        }
         Ok(LegPlan {
             id,
-            length_m: plan.length_m(),
+            length_m,
             iterations: plan.iterations,
-            waypoints_ned: plan.waypoints_ned,
+            waypoints_ned,
         })
     }
 
@@ -267,10 +311,17 @@ impl MissionPlanner {
     }
 }
 
-/// The receiver's mid-air meeting point: `meet_offset_m` from the handover point, level,
-/// towards the receiver's home if that spot is free, else the first free of seven more
-/// directions 45° apart.
-fn meeting_point(setup: &MissionSetup, h: usize, point: DVec3) -> Result<DVec3, MissionError> {
+/// The receiver's pickup point (relay: the handover point; mid-air: its meeting point,
+/// `meet_offset_m` from the handover point) and its
+/// standoff, `MEET_STANDOFF_M` out on the same level line: towards the receiver's home if
+/// both are free, joined by a free segment, and the planner's vertical approach down to the
+/// standoff is free, else the first such of seven more directions
+/// 45° apart.
+fn meeting_point(
+    setup: &MissionSetup,
+    h: usize,
+    point: DVec3,
+) -> Result<(DVec3, DVec3), MissionError> {
     let home = setup.uavs[h + 1].home_ned;
     let towards = DVec3::new(home.x - point.x, home.y - point.y, 0.0);
     let base = if towards.length() > 1e-9 {
@@ -286,17 +337,28 @@ fn meeting_point(setup: &MissionSetup, h: usize, point: DVec3) -> Result<DVec3, 
             base.x * a.sin() + base.y * a.cos(),
             0.0,
         );
-        let m = point + dir * setup.handover.meet_offset_m;
+        let offset = match setup.handover.mode {
+            HandoverMode::Relay => 0.0,
+            HandoverMode::MidAir => setup.handover.meet_offset_m,
+        };
+        let m = point + dir * offset;
+        let w = point + dir * MEET_STANDOFF_M;
         if setup.world.is_point_free(m, clearance)
-            && setup.world.is_segment_free(point, m, clearance)
+            && setup.world.is_point_free(w, clearance)
+            && setup.world.is_segment_free(w, m, clearance)
+            && setup.world.is_segment_free(
+                w,
+                w - DVec3::Z * setup.planner.approach_height_m,
+                clearance,
+            )
         {
-            return Ok(m);
+            return Ok((m, w));
         }
     }
     Err(MissionError::InvalidConfig {
         field: "handover.meet_offset_m",
         problem: format!(
-            "no free meeting point {} m around handover point {}",
+            "no free meeting point {} m (with a free standoff {MEET_STANDOFF_M} m) around handover point {}",
             setup.handover.meet_offset_m,
             h + 1
         ),

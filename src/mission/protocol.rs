@@ -145,7 +145,7 @@ pub enum Command {
         /// Requested start [s].
         start_time_s: f64,
     },
-    /// Relay: the platform is free; descend from the standby point and pick the payload up.
+    /// Relay: the platform is free; move in from the standoff point and pick the payload up.
     PickupClear,
     /// Close the gripper when the payload is within reach (distance-trigger protocol; under
     /// two-phase the receiver arms itself on arrival).
@@ -162,7 +162,7 @@ pub enum Phase {
     Idle,
     /// First segment of leg 0.
     Takeoff,
-    /// Rest of leg 0 up to the final approach (relay receivers wait at its end: the standby point).
+    /// Rest of leg 0 up to the final approach (receivers end it at their standoff point beside the handover point).
     ToPickup,
     /// Final approach to the pickup point, attach, pause.
     Pickup,

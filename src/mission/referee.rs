@@ -67,6 +67,7 @@ struct UavMetrics {
     carry_done: bool,
     mass_estimate: Option<f64>,
     band_since: Option<f64>,
+    first_in_band: Option<f64>,
     convergence: Option<f64>,
     holds: u32,
     holding: bool,
@@ -208,6 +209,7 @@ impl Referee {
                 PayloadContact {
                     attached,
                     carried_kg: if attached { share } else { 0.0 },
+                    shared: attached && self.holders.len() > 1,
                 }
             })
             .collect()
@@ -373,6 +375,9 @@ impl Referee {
                     (false, _) => None,
                 };
                 m.convergence = m.band_since.zip(m.attach_t).map(|(s, a)| (s - a).max(0.0));
+                if in_band && m.first_in_band.is_none() {
+                    m.first_in_band = m.attach_t.map(|a| (t - a).max(0.0));
+                }
             }
         }
         for (h, hm) in self.handovers.iter_mut().enumerate() {
@@ -409,12 +414,22 @@ impl Referee {
                 }
             }
             let p = ra.state.position_ned;
-            if !self.world.is_point_free(p, self.uav_radius) && self.world.in_bounds(p) {
+            let r = self.uav_radius;
+            // Static obstacles by distance (the ground and the bounds are not obstacles: a UAV
+            // may hover at a home on the boundary).
+            let altitude = -p.z;
+            if altitude > r && self.world.distance_to_nearest(p) < r {
                 contacts_now.insert((ra.uav, "an obstacle".into()));
-            } else if !self.world.moving().is_empty()
-                && !self.world.is_point_free_at(p, self.uav_radius, t)
-            {
-                contacts_now.insert((ra.uav, "a moving obstacle".into()));
+            } else if !self.world.moving().is_empty() {
+                // Movers: test a point nudged into the bounds and off the ground, so only a
+                // mover can make it unfree.
+                let b = self.world.bounds();
+                let q = p
+                    .clamp(b.min_ned, b.max_ned)
+                    .with_z(p.z.min(-(r + 1e-6)).max(b.min_ned.z));
+                if self.world.is_point_free(q, r) && !self.world.is_point_free_at(q, r, t) {
+                    contacts_now.insert((ra.uav, "a moving obstacle".into()));
+                }
             }
         }
         for c in &contacts_now {
@@ -591,6 +606,7 @@ impl Referee {
                 mass_true_kg: m.carried.then_some(self.payload.mass_kg),
                 mass_estimate_kg: m.mass_estimate,
                 mass_convergence_s: m.convergence,
+                mass_first_within_band_s: m.first_in_band,
                 holds: m.holds,
                 final_phase: m.phase.map_or("idle", Phase::name).to_string(),
             })

@@ -78,6 +78,9 @@ pub struct UavSummary {
     /// Time after pickup until the estimate stays within 5 % of the true payload mass for the
     /// rest of the carry (null if never) [s].
     pub mass_convergence_s: Option<f64>,
+    /// Time after pickup until the estimate is first within 5 % of the true payload mass
+    /// (it may leave the band again, e.g. while the UAV accelerates) [s].
+    pub mass_first_within_band_s: Option<f64>,
     /// Times the UAV held its reference for a moving obstacle.
     pub holds: u32,
     /// Phase at the end.

@@ -11,8 +11,9 @@
 //! obstacle will cross the path within the horizon (a hold) and back up when it is clear;
 //! the reference is then `p(τ)`, `s·ṗ(τ)`, `s²·p̈(τ)`, `s³·p⃛(τ)` (the time-scaling
 //! derivative terms in `ṡ` are neglected: the ramp is slow). The leg clock also stops at a
-//! *gate*: a relay receiver waits at its standby point (the approach point above the
-//! handover point, where the septic law is at rest) until the coordinator clears it.
+//! *gate*: a relay receiver waits at its standoff point (level with the handover point, a
+//! few metres out, where its planned leg ends and the septic law is at rest) until the
+//! coordinator clears it to move in.
 
 use glam::DVec3;
 use serde::Serialize;
@@ -38,6 +39,8 @@ pub struct PayloadContact {
     pub attached: bool,
     /// Payload mass the plant carries this tick (half of it while two UAVs hold) [kg].
     pub carried_kg: f64,
+    /// Another UAV holds the payload too (mid-air two-phase transfer in progress).
+    pub shared: bool,
 }
 
 /// Input of one tick.
@@ -257,13 +260,20 @@ impl UavUnit {
                 time_s: t0,
                 position_ned: self.state.position_ned,
             });
+        }
+        if input.contact.attached && input.contact.shared {
+            // The take pause counts from when this UAV carries alone: a mid-air receiver
+            // stays at its meeting point until the giver has let go.
+            self.pause_until_s = f64::INFINITY;
+        } else if input.contact.attached && (!self.attached || self.pause_until_s.is_infinite()) {
             self.pause_until_s = t0 + self.role.pause_s;
         }
         self.attached = input.contact.attached;
         self.carried_kg = input.contact.carried_kg;
 
         self.decide(t0, input.payload_estimate_kg, &mut events);
-        if self.movers.is_some() && self.leg.is_some() && k % MOVER_CHECK_EVERY_TICKS == 0 {
+        if self.movers.is_some() && self.leg.is_some() && k.is_multiple_of(MOVER_CHECK_EVERY_TICKS)
+        {
             self.check_movers(t0, &mut events);
         }
         self.fly(k, input.payload_estimate_kg);
@@ -294,8 +304,9 @@ impl UavUnit {
             sent_tick: k,
             body: RadioBody::Event(e),
         }));
-        let estimator_sample =
-            ((k + 1) % self.clock.estimator_every_ticks == 0).then(|| EstimatorSample {
+        let estimator_sample = (k + 1)
+            .is_multiple_of(self.clock.estimator_every_ticks)
+            .then(|| EstimatorSample {
                 k,
                 time_s: t1,
                 attached: self.attached,
@@ -316,7 +327,7 @@ impl UavUnit {
             outgoing,
             events,
             estimator_sample,
-            record: k % self.clock.record_every_ticks == 0,
+            record: k.is_multiple_of(self.clock.record_every_ticks),
         }
     }
 
@@ -385,7 +396,10 @@ impl UavUnit {
                     if may_release {
                         self.gripper_closed = false;
                         self.released = true;
-                        self.pause_until_s = t0 + self.role.pause_s;
+                        // Mid-air, the giver leaves at once (the receiver pauses at its meeting
+                        // point instead, so the two do not set off side by side).
+                        let mid_air = matches!(self.role.give, Some((HandoverMode::MidAir, _)));
+                        self.pause_until_s = if mid_air { t0 } else { t0 + self.role.pause_s };
                         events.push(UavEvent::Released {
                             time_s: t0,
                             position_ned: self.state.position_ned,
@@ -449,7 +463,7 @@ impl UavUnit {
         }
     }
 
-    /// Where the leg clock may not pass (end of leg, or the standby gate).
+    /// Where the leg clock may not pass (end of leg, or the standoff gate).
     fn clock_limit_s(&self, leg: usize) -> f64 {
         if leg == 0 && self.gated && !self.gate_open {
             self.legs[0].final_approach_start_s()
