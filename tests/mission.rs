@@ -43,18 +43,26 @@ fn paper_test1_completes_with_an_accurate_handover() {
     }
 }
 
-/// Issue 4's targets for paper-test1: sync time < 3 s and mass convergence (the estimate
-/// *stays* within 5 %) < 5 s. Not met; see the report for the measured figures.
 #[test]
-#[ignore = "target missed: paper-test1 sync 63.8 s (the report's on-put-down rule), estimate leaves the 5 % band in flight"]
-fn paper_test1_meets_the_sync_and_convergence_targets() {
+fn paper_test1_mass_estimates_converge_within_five_seconds_of_pickup() {
+    // Issue 4's target: the payload-mass estimate *stays* within 5 % of the true mass from
+    // less than 5 s after the pickup (uav2 starts from the inherited estimate).
     let s = run("paper-test1", &[]);
-    let sync = s.handovers[0].sync_time_s.expect("handover happened");
-    assert!(sync < 3.0, "sync time {sync} s");
     for u in &s.uavs {
         let c = u.mass_convergence_s.expect("estimate converges");
         assert!(c < 5.0, "{}: convergence {c} s", u.id);
     }
+}
+
+/// Issue 4's sync-time target for paper-test1 (< 3 s from the first of the pair entering the
+/// handover zone to the receiver's attach). Not met in relay mode: the receiver cannot enter
+/// the platform before the giver has put the payload down, paused and left.
+#[test]
+#[ignore = "target missed: paper-test1 relay sync time 63.8 s with the report's on-put-down rule (12.6 s with arrive-together); mid-air meets it (2.99 s)"]
+fn paper_test1_meets_the_sync_target() {
+    let s = run("paper-test1", &[]);
+    let sync = s.handovers[0].sync_time_s.expect("handover happened");
+    assert!(sync < 3.0, "sync time {sync} s");
 }
 
 #[test]

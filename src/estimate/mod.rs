@@ -19,7 +19,7 @@ use crate::dynamics::{
     ConfigError, QuadState, QuadrotorParams, require_non_negative, require_positive,
 };
 pub use ekf::{EkfTuning, MassEkf};
-pub use momentum::{MomentumGains, MomentumObserver};
+pub use momentum::{MassReadout, MomentumGains, MomentumObserver};
 
 /// What the UAV measures and commands at a sample instant.
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
@@ -313,28 +313,34 @@ mod tests {
     }
 
     #[test]
-    fn while_accelerating_the_momentum_mass_is_force_over_g_and_the_ekf_mass_is_exact() {
+    fn while_accelerating_the_compensated_readout_and_the_ekf_are_exact_and_the_reports_reads_low()
+    {
         // Thrust holds 60 % of the payload: the vehicle accelerates down with
-        // a = 0.4 Δm g / (m + Δm). The wrench observer sees f_z = Δm (g − a), and the report's
-        // Δm = f_z / g reads low by the factor (1 − a/g); the EKF models the acceleration.
+        // a = 0.4 Δm g / (m + Δm). The wrench observer sees f_z = Δm (g − a): the report's
+        // Δm = f_z / g reads low by the factor (1 − a/g); the acceleration-compensated read-out
+        // and the EKF (which models the acceleration) find Δm.
         let (m, dm, g) = (0.3, 0.12, 9.81);
         let a = 0.4 * dm * g / (m + dm);
         for (kind, order) in ALL {
-            let config = EstimatorConfig {
-                kind,
-                order,
-                ..Default::default()
-            };
-            let est = estimate_in_open_loop(&config, dm, 0.6, 12.0);
-            let expected = if kind == EstimatorKind::Ekf {
-                dm
-            } else {
-                dm * (1.0 - a / g)
-            };
-            assert!(
-                (est - expected).abs() < 1e-3,
-                "{kind:?} order {order}: {est} vs {expected}"
-            );
+            for readout in [MassReadout::AccelerationCompensated, MassReadout::Weight] {
+                let mut config = EstimatorConfig {
+                    kind,
+                    order,
+                    ..Default::default()
+                };
+                config.momentum.readout = readout;
+                let est = estimate_in_open_loop(&config, dm, 0.6, 12.0);
+                let expected = if kind == EstimatorKind::Momentum && readout == MassReadout::Weight
+                {
+                    dm * (1.0 - a / g)
+                } else {
+                    dm
+                };
+                assert!(
+                    (est - expected).abs() < 1e-3,
+                    "{kind:?} order {order} {readout:?}: {est} vs {expected}"
+                );
+            }
         }
     }
 

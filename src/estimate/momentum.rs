@@ -20,7 +20,14 @@
 //! modulus 0.96 at `Ts = 0.05 s` (stable, but barely damped) and unstable above
 //! `Ts ≈ 0.075 s`.
 //!
-//! The payload is `Δm = ŵ_z / g` (the extra weight seen by the nominal model) through a
+//! **Mass read-out.** A held point mass `Δm` exerts `w_z = Δm (g − p̈_z)` on the vehicle (its
+//! weight minus its inertia). The report reads `Δm = ŵ_z / g` ([`MassReadout::Weight`]),
+//! which is exact only while the vehicle does not accelerate vertically: on a climbing or
+//! descending leg it is off by `p̈_z / g` (5–8 % on the paper's legs). The default,
+//! [`MassReadout::AccelerationCompensated`], passes the measured vertical acceleration (the
+//! mean over each sample interval, from the momentum increment) through the *same* observer
+//! chain and reads `Δm = ŵ_z / (g − â_z)`: numerator and denominator carry the same lag, so a
+//! constant `Δm` is recovered exactly on any trajectory. Either read-out then goes through a
 //! first-order low-pass, discretised exactly (`α = e^{−ω_c Ts}`).
 
 use glam::DVec3;
@@ -38,6 +45,8 @@ pub struct MomentumGains {
     pub k1_order1: f64,
     /// Natural frequency of the third-order observer's ITAE polynomial [rad/s] (report: 13).
     pub itae_natural_freq_rad_s: f64,
+    /// Mass read-out: `"acceleration-compensated"` (default) or the report's `"weight"`.
+    pub readout: MassReadout,
 }
 
 impl Default for MomentumGains {
@@ -45,6 +54,7 @@ impl Default for MomentumGains {
         Self {
             k1_order1: 15.0,
             itae_natural_freq_rad_s: 13.0,
+            readout: MassReadout::default(),
         }
     }
 }
@@ -109,6 +119,26 @@ fn momentum_and_model(params: &QuadrotorParams, x: &EstimatorInput) -> ([DVec3; 
 /// Largest observer order supported.
 const MAX_ORDER: usize = 3;
 
+/// How the observer turns the estimated z force into a payload mass.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, Default)]
+#[serde(rename_all = "kebab-case")]
+pub enum MassReadout {
+    /// `Δm = ŵ_z / (g − â_z)`, with the vertical acceleration filtered like the force.
+    #[default]
+    AccelerationCompensated,
+    /// The report's `Δm = ŵ_z / g`.
+    Weight,
+}
+
+/// Observer channels: force xyz, generalized torque xyz, and the vertical acceleration that
+/// the acceleration-compensated read-out filters alongside the force.
+const CHANNELS: usize = 7;
+/// Index of the vertical-acceleration channel.
+const ACCEL_Z: usize = 6;
+/// Below this effective gravity `g − â_z` [m/s²] (near free fall) the mass is unobservable and
+/// the read-out holds its last value.
+const MIN_EFFECTIVE_GRAVITY_M_S2: f64 = 1.0;
+
 /// The momentum-based wrench observer with the report's mass read-out.
 #[derive(Debug, Clone)]
 pub struct MomentumObserver {
@@ -120,8 +150,10 @@ pub struct MomentumObserver {
     phi_fixed: [[f64; MAX_ORDER]; MAX_ORDER],
     gamma: [f64; MAX_ORDER],
     lowpass_alpha: f64,
-    /// Observer states `γᵢ` per wrench component: `states[i][j]`, j = 0..6 (force xyz, torque).
-    states: [[f64; 6]; MAX_ORDER],
+    readout: MassReadout,
+    /// Observer states `γᵢ` per channel: `states[i][j]`, j = 0..7 (force xyz, torque xyz,
+    /// vertical acceleration).
+    states: [[f64; CHANNELS]; MAX_ORDER],
     previous: Option<([DVec3; 2], [DVec3; 2])>,
     payload_mass_kg: f64,
 }
@@ -147,7 +179,8 @@ impl MomentumObserver {
             phi_fixed,
             gamma,
             lowpass_alpha: (-config.lowpass_rad_s * config.sample_time_s).exp(),
-            states: [[0.0; 6]; MAX_ORDER],
+            readout: config.momentum.readout,
+            states: [[0.0; CHANNELS]; MAX_ORDER],
             previous: None,
             payload_mass_kg: 0.0,
         };
@@ -156,10 +189,10 @@ impl MomentumObserver {
     }
 
     fn set_equilibrium(&mut self, payload_mass_kg: f64) {
-        // At equilibrium every γᵢ equals the wrench: here a pure extra weight.
-        let mut w = [0.0; 6];
+        // At equilibrium every γᵢ equals the wrench: here a pure extra weight, at rest.
+        let mut w = [0.0; CHANNELS];
         w[2] = payload_mass_kg * self.params.gravity_m_s2;
-        self.states = [[0.0; 6]; MAX_ORDER];
+        self.states = [[0.0; CHANNELS]; MAX_ORDER];
         for row in self.states.iter_mut().take(self.order) {
             *row = w;
         }
@@ -187,13 +220,15 @@ impl MassEstimator for MomentumObserver {
         };
         let (q, model) = now;
         let ts = self.sample_time_s;
-        let mut w_mean = [0.0; 6];
+        let mut w_mean = [0.0; CHANNELS];
         for part in 0..2 {
             let w = (q[part] - q_prev[part]) / ts - (model[part] + model_prev[part]) * 0.5;
             w_mean[3 * part] = w.x;
             w_mean[3 * part + 1] = w.y;
             w_mean[3 * part + 2] = w.z;
         }
+        // Mean vertical acceleration over the interval: the linear momentum increment over m.
+        w_mean[ACCEL_Z] = (q[0].z - q_prev[0].z) / (ts * self.params.mass_kg);
         let old = self.states;
         let r = self.order;
         for (i, row) in self.states.iter_mut().enumerate().take(r) {
@@ -205,7 +240,16 @@ impl MassEstimator for MomentumObserver {
                 *value = next;
             }
         }
-        let raw = self.states[self.order - 1][2] / self.params.gravity_m_s2;
+        let w_hat = self.states[self.order - 1];
+        let g = self.params.gravity_m_s2;
+        let effective_gravity = match self.readout {
+            MassReadout::Weight => g,
+            MassReadout::AccelerationCompensated => g - w_hat[ACCEL_Z],
+        };
+        if effective_gravity < MIN_EFFECTIVE_GRAVITY_M_S2 {
+            return self.payload_mass_kg;
+        }
+        let raw = w_hat[2] / effective_gravity;
         self.payload_mass_kg =
             self.lowpass_alpha * self.payload_mass_kg + (1.0 - self.lowpass_alpha) * raw;
         self.payload_mass_kg
@@ -325,6 +369,60 @@ mod tests {
                 obs.gamma[i] + (0..3).map(|l| obs.phi[i][l] * old[l]).sum::<f64>()
             });
             assert!((xd[2] - xc[2]).abs() < 1e-9, "{} vs {}", xd[2], xc[2]);
+        }
+    }
+
+    /// Level flight with a sinusoidal vertical velocity, carrying `payload` kg: the input an
+    /// ideal plant gives (thrust = total mass × (g − a_z)).
+    fn vertical_oscillation(t: f64, payload: f64, params: &QuadrotorParams) -> EstimatorInput {
+        let (amplitude, omega) = (1.0, 0.8); // 1 m/s, a_z up to 0.8 m/s² (8 % of g)
+        let a_z = amplitude * omega * (omega * t).cos();
+        EstimatorInput {
+            velocity_ned: DVec3::new(0.0, 0.0, amplitude * (omega * t).sin()),
+            attitude_rpy: DVec3::ZERO,
+            attitude_rate: DVec3::ZERO,
+            thrust_n: (params.mass_kg + payload) * (params.gravity_m_s2 - a_z),
+            torque_body_nm: DVec3::ZERO,
+        }
+    }
+
+    fn worst_error_while_accelerating(readout: MassReadout, order: u8) -> f64 {
+        let params = QuadrotorParams::default();
+        let mut config = EstimatorConfig {
+            order,
+            ..EstimatorConfig::default()
+        };
+        config.momentum.readout = readout;
+        let mut observer = MomentumObserver::new(&config, &params);
+        let payload = 0.1;
+        observer.reset(payload, &vertical_oscillation(0.0, payload, &params));
+        let mut worst: f64 = 0.0;
+        for k in 1..=800 {
+            let t = k as f64 * config.sample_time_s;
+            let estimate = observer.update(&vertical_oscillation(t, payload, &params));
+            if t > 10.0 {
+                worst = worst.max((estimate - payload).abs() / payload);
+            }
+        }
+        worst
+    }
+
+    #[test]
+    fn acceleration_compensated_readout_recovers_the_mass_on_a_vertically_accelerating_leg() {
+        for order in [1, 3] {
+            let compensated =
+                worst_error_while_accelerating(MassReadout::AccelerationCompensated, order);
+            let weight = worst_error_while_accelerating(MassReadout::Weight, order);
+            // The report's read-out is off by about a_z/g (filtered by the 1 rad/s low-pass);
+            // the compensated one by the sampling of a_z only.
+            assert!(
+                weight > 0.03,
+                "order {order}: weight read-out error {weight}"
+            );
+            assert!(
+                compensated < 0.005,
+                "order {order}: compensated error {compensated}"
+            );
         }
     }
 }
