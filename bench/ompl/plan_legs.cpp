@@ -342,10 +342,11 @@ int main(int argc, char **argv) {
   if (planner != "rrt" && planner != "rrt-connect" && planner != "rrt-star") { std::cerr << usage; return 2; }
   ompl::msg::setLogLevel(ompl::msg::LOG_NONE);
 
-  for (int seed = 0; seed < seeds; ++seed) {
+  // Seed -1 is a warm-up pass (caches, lazy initialisation), not printed, as in plan_bench.
+  for (int seed = -1; seed < seeds; ++seed) {
     // Re-seeds OMPL's seed generator: RNGs created after this call (one per planner and
     // sampler) draw a sequence fixed by `seed` (OMPL logs an error that we silence).
-    ompl::RNG::setSeed(static_cast<std::uint_fast32_t>(seed + 1));
+    ompl::RNG::setSeed(static_cast<std::uint_fast32_t>(seed + 2));
     double total_ms = 0.0, total_len = 0.0;
     int solved = 0;
     for (const auto &[start, goal] : scene.legs) {
@@ -405,6 +406,7 @@ int main(int argc, char **argv) {
         ++solved;
       }
     }
+    if (seed < 0) continue;
     std::cout << "seed " << seed << " total_ms " << total_ms << " length_m " << total_len << " solved " << solved
               << "/" << scene.legs.size() << "\n";
   }
