@@ -39,6 +39,10 @@ pub struct LegPlan {
     pub iterations: usize,
     /// Path length [m].
     pub length_m: f64,
+    /// Nodes in the planner's tree(s) when it stopped (`skyrelay plan`).
+    pub nodes: usize,
+    /// The planner's tree edges, world NED [m] (for `--record-tree`).
+    pub tree_edges: Vec<(DVec3, DVec3)>,
 }
 
 /// One leg, ready to fly: a trajectory in leg-local time (starting at 0).
@@ -189,6 +193,8 @@ impl MissionPlanner {
             id,
             length_m: plan.length_m(),
             iterations: plan.iterations,
+            nodes: plan.nodes,
+            tree_edges: plan.tree_edges,
             waypoints_ned: plan.waypoints_ned,
         })
     }
@@ -301,4 +307,24 @@ fn meeting_point(setup: &MissionSetup, h: usize, point: DVec3) -> Result<DVec3, 
             h + 1
         ),
     })
+}
+
+#[cfg(test)]
+mod leg_plan_tests {
+    use super::*;
+
+    #[test]
+    fn a_leg_plan_carries_the_planners_node_count_and_tree() {
+        let setup = MissionSetup::paper();
+        let planner = MissionPlanner::new(&setup).expect("paper setup is valid");
+        let id = LegId { uav: 0, leg: 0 };
+        let leg = planner.plan_leg(id).expect("paper leg plans");
+        let (start, goal) = planner.endpoints(id);
+        let mut rng = ChaCha8Rng::seed_from_u64(setup.seed);
+        rng.set_stream(1000);
+        let direct =
+            crate::plan::plan(&setup.planner, &setup.world, start, goal, &mut rng).expect("plans");
+        assert_eq!(leg.nodes, direct.nodes);
+        assert_eq!(leg.tree_edges, direct.tree_edges);
+    }
 }
