@@ -1,0 +1,241 @@
+//! The `skyrelay` command line: raw arguments (clap) → validated options → commands.
+//!
+//! Configuration is parsed in two stages (as ripgrep does): [`Cli`] is what clap reads; the
+//! commands turn it into scenarios (through the core's validation, so `--set` overrides get
+//! the same checks and messages as the file) and run options. Exit codes: 0 mission completed
+//! (or check/plan succeeded), 1 mission failed (or a leg could not be planned), 2 bad input or
+//! any other error; clap's own usage errors also exit with 2.
+
+use std::path::PathBuf;
+use std::process::ExitCode;
+
+use clap::{Args, Parser, Subcommand, ValueEnum};
+use skyrelay::plan::PlannerKind;
+
+/// Cooperative multi-UAV payload transport: plan, fly and relay a payload of unknown mass.
+#[derive(Debug, Parser)]
+#[command(name = "skyrelay", version, about, propagate_version = true)]
+pub struct Cli {
+    /// What to do.
+    #[command(subcommand)]
+    pub command: Command,
+}
+
+/// The subcommands.
+#[derive(Debug, Subcommand)]
+pub enum Command {
+    /// Run one or more missions through the actor runtime and print their summaries.
+    Run(RunArgs),
+    /// Validate scenario files without running them.
+    Check(CheckArgs),
+    /// Plan every leg of a scenario's mission and print the planner's figures.
+    Plan(PlanArgs),
+}
+
+/// `skyrelay run`.
+#[derive(Debug, Args)]
+pub struct RunArgs {
+    /// Scenario files (TOML); with several, a comparison table is printed.
+    #[arg(required = true, value_name = "SCENARIO.toml")]
+    pub scenarios: Vec<PathBuf>,
+    /// Override the scenario's seed.
+    #[arg(long, value_name = "N")]
+    pub seed: Option<u64>,
+    /// Override a scenario key, e.g. `--set estimator.order=3` (repeatable).
+    #[arg(long = "set", value_name = "KEY=VALUE", value_parser = parse_key_value)]
+    pub overrides: Vec<(String, String)>,
+    /// Write the summary as JSON to PATH (`-` for stdout); several scenarios give an array.
+    #[arg(long, value_name = "PATH|-")]
+    pub json: Option<String>,
+    /// Pace the run against the wall clock: FACTOR simulated seconds per wall second (1 if
+    /// no value is given). Without it the run goes as fast as possible.
+    #[arg(long, value_name = "FACTOR", num_args = 0..=1, require_equals = true)]
+    pub realtime: Option<Option<f64>>,
+    /// Tokio runtime flavour (the results are identical; current-thread is faster).
+    #[arg(long, value_enum, default_value_t = RuntimeFlavor::CurrentThread)]
+    pub runtime: RuntimeFlavor,
+    /// Recording and logging.
+    #[command(flatten)]
+    pub recording: RecordingArgs,
+}
+
+/// Recording (Rerun) and logging flags; with none of the recording flags nothing is recorded.
+#[derive(Debug, Args, Clone, Default)]
+pub struct RecordingArgs {
+    /// Save a Rerun recording to this `.rrd` file.
+    #[arg(long, value_name = "out.rrd")]
+    pub save: Option<PathBuf>,
+    /// Start a Rerun viewer (the `rerun` binary on PATH) and stream to it.
+    #[arg(long)]
+    pub spawn: bool,
+    /// Stream to a running Rerun viewer (default URL if none is given).
+    #[arg(long, value_name = "URL", num_args = 0..=1, require_equals = true)]
+    pub connect: Option<Option<String>>,
+    /// Also record each planner's search tree.
+    #[arg(long)]
+    pub record_tree: bool,
+    /// Log format on stderr (filter with RUST_LOG, e.g. `RUST_LOG=debug`).
+    #[arg(long, value_enum, default_value_t = LogFormatArg::Text)]
+    pub log_format: LogFormatArg,
+}
+
+impl RecordingArgs {
+    /// Whether any recording flag was given.
+    pub fn records(&self) -> bool {
+        self.save.is_some() || self.spawn || self.connect.is_some()
+    }
+}
+
+/// `--log-format`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, ValueEnum)]
+pub enum LogFormatArg {
+    /// Human-readable lines.
+    #[default]
+    Text,
+    /// One JSON object per line.
+    Json,
+}
+
+/// `--runtime`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, ValueEnum)]
+pub enum RuntimeFlavor {
+    /// One thread, tokio time paused (virtual): the default.
+    #[default]
+    CurrentThread,
+    /// tokio's work-stealing pool (time cannot be paused there).
+    MultiThread,
+}
+
+/// `skyrelay check`.
+#[derive(Debug, Args)]
+pub struct CheckArgs {
+    /// Scenario files (TOML).
+    #[arg(required = true, value_name = "SCENARIO.toml")]
+    pub scenarios: Vec<PathBuf>,
+    /// Override a scenario key before validating (repeatable).
+    #[arg(long = "set", value_name = "KEY=VALUE", value_parser = parse_key_value)]
+    pub overrides: Vec<(String, String)>,
+}
+
+/// `skyrelay plan`.
+#[derive(Debug, Args)]
+pub struct PlanArgs {
+    /// Scenario file (TOML).
+    #[arg(value_name = "SCENARIO.toml")]
+    pub scenario: PathBuf,
+    /// Planner (default: the scenario's `planner.kind`).
+    #[arg(long, value_parser = parse_planner)]
+    pub planner: Option<PlannerKind>,
+    /// Override the scenario's seed (the first seed with `--repeat`).
+    #[arg(long, value_name = "N")]
+    pub seed: Option<u64>,
+    /// Print JSON instead of tables.
+    #[arg(long)]
+    pub json: bool,
+    /// Plan N times with seeds seed..seed+N-1 and report median/min/max.
+    #[arg(long, value_name = "N", default_value_t = 1, value_parser = clap::value_parser!(u32).range(1..))]
+    pub repeat: u32,
+    /// Override a scenario key (repeatable).
+    #[arg(long = "set", value_name = "KEY=VALUE", value_parser = parse_key_value)]
+    pub overrides: Vec<(String, String)>,
+}
+
+/// Parses the command line and runs the command.
+pub fn run() -> anyhow::Result<ExitCode> {
+    let cli = Cli::parse();
+    match &cli.command {
+        Command::Run(args) => {
+            init_logging(args.recording.log_format)?;
+            crate::commands::run(args)
+        }
+        Command::Check(args) => crate::commands::check(args),
+        Command::Plan(args) => crate::commands::plan(args),
+    }
+}
+
+/// Logs to stderr, `info` by default (the story of the mission), `RUST_LOG` to change it.
+fn init_logging(format: LogFormatArg) -> anyhow::Result<()> {
+    use tracing_subscriber::EnvFilter;
+    let filter = EnvFilter::builder()
+        .parse(std::env::var("RUST_LOG").unwrap_or_else(|_| "info,kameo=warn".to_owned()))
+        .map_err(|e| anyhow::anyhow!("RUST_LOG: {e}"))?;
+    let builder = tracing_subscriber::fmt()
+        .with_env_filter(filter)
+        .with_writer(std::io::stderr)
+        .without_time();
+    let result = match format {
+        LogFormatArg::Text => builder.try_init(),
+        LogFormatArg::Json => builder.json().try_init(),
+    };
+    result.map_err(|e| anyhow::anyhow!("logging: {e}"))
+}
+
+/// Parses `key=value` (the key is a dotted scenario path; the value is TOML).
+pub fn parse_key_value(s: &str) -> Result<(String, String), String> {
+    let (key, value) = s
+        .split_once('=')
+        .ok_or_else(|| format!("expected KEY=VALUE, got \"{s}\""))?;
+    let key = key.trim();
+    if key.is_empty() {
+        return Err(format!("empty key in \"{s}\""));
+    }
+    Ok((key.to_owned(), value.trim().to_owned()))
+}
+
+fn parse_planner(s: &str) -> Result<PlannerKind, String> {
+    s.parse::<PlannerKind>().map_err(|e| e.to_string())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn key_value_pairs_split_at_the_first_equals_sign() {
+        assert_eq!(parse_key_value("a.b=1"), Ok(("a.b".into(), "1".into())));
+        assert_eq!(
+            parse_key_value("name=\"x=y\""),
+            Ok(("name".into(), "\"x=y\"".into()))
+        );
+        assert!(parse_key_value("nokey").is_err());
+        assert!(parse_key_value("=3").is_err());
+    }
+
+    #[test]
+    fn realtime_takes_an_optional_factor() {
+        let c = Cli::try_parse_from(["skyrelay", "run", "a.toml", "--realtime"]).expect("parses");
+        let Command::Run(r) = c.command else {
+            panic!("run")
+        };
+        assert_eq!(r.realtime, Some(None));
+        let c = Cli::try_parse_from(["skyrelay", "run", "a.toml", "--realtime=4", "b.toml"])
+            .expect("parses");
+        let Command::Run(r) = c.command else {
+            panic!("run")
+        };
+        assert_eq!(r.realtime, Some(Some(4.0)));
+        assert_eq!(r.scenarios.len(), 2);
+        assert!(!r.recording.records());
+    }
+
+    #[test]
+    fn plan_accepts_the_three_planners_and_refuses_others() {
+        let c = Cli::try_parse_from([
+            "skyrelay",
+            "plan",
+            "a.toml",
+            "--planner",
+            "rrt-star",
+            "--repeat",
+            "5",
+        ])
+        .expect("parses");
+        let Command::Plan(p) = c.command else {
+            panic!("plan")
+        };
+        assert_eq!(p.planner, Some(PlannerKind::RrtStar));
+        assert_eq!(p.repeat, 5);
+        assert!(Cli::try_parse_from(["skyrelay", "plan", "a.toml", "--planner", "prm"]).is_err());
+        assert!(Cli::try_parse_from(["skyrelay", "plan", "a.toml", "--repeat", "0"]).is_err());
+    }
+}

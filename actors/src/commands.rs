@@ -1,0 +1,293 @@
+//! The commands behind the [`cli`](crate::cli) arguments: `run`, `check`, `plan`.
+
+use std::io::Write as _;
+use std::path::Path;
+use std::process::ExitCode;
+use std::time::Instant;
+
+use anyhow::Context as _;
+use skyrelay::frames::ned_to_enu;
+use skyrelay::mission::{
+    LegId, MissionPlanner, MissionSetup, MissionSummary, OutcomeKind, TickClock,
+};
+use skyrelay::scenario::Scenario;
+
+use crate::cli::{CheckArgs, PlanArgs, RunArgs, RuntimeFlavor};
+use crate::clock::Pacing;
+use crate::driver::{ActorRun, RunOptions, run_mission};
+use crate::report::{self, PlanLegRow, PlanPass};
+
+/// Exit code: the mission completed (or the check/plan succeeded).
+pub const EXIT_OK: u8 = 0;
+/// Exit code: a mission failed (or a leg could not be planned).
+pub const EXIT_FAILED: u8 = 1;
+/// Exit code: bad input or any other error.
+pub const EXIT_ERROR: u8 = 2;
+
+/// Loads and validates one scenario into a mission setup; the error names the file, and
+/// for a parse error the line and column, the field and the problem.
+pub fn load_setup(
+    path: &Path,
+    seed: Option<u64>,
+    overrides: &[(String, String)],
+) -> anyhow::Result<MissionSetup> {
+    let seed_text = seed.map(|s| s.to_string());
+    let mut pairs: Vec<(&str, &str)> = overrides
+        .iter()
+        .map(|(k, v)| (k.as_str(), v.as_str()))
+        .collect();
+    if let Some(s) = &seed_text {
+        pairs.push(("seed", s.as_str()));
+    }
+    let scenario = Scenario::load_with_overrides(path, &pairs)?;
+    let setup = MissionSetup::from_scenario(&scenario);
+    setup
+        .validate()
+        .with_context(|| path.display().to_string())?;
+    // The tick grid is part of validation: a rate off the grid is bad input, not a crash later.
+    let sample_time_s = setup
+        .uavs
+        .first()
+        .map_or(0.0, |u| u.estimator.sample_time_s);
+    TickClock::new(
+        setup.lockstep_s,
+        setup.physics_rate_hz,
+        setup.control_rate_hz,
+        sample_time_s,
+        setup.record_rate_hz,
+        setup.time_limit_s,
+    )
+    .with_context(|| path.display().to_string())?;
+    Ok(setup)
+}
+
+/// Builds the tokio runtime of a run: current-thread with paused (virtual) time by default.
+pub fn runtime(flavor: RuntimeFlavor) -> anyhow::Result<tokio::runtime::Runtime> {
+    let rt = match flavor {
+        RuntimeFlavor::CurrentThread => tokio::runtime::Builder::new_current_thread()
+            .enable_time()
+            .start_paused(true)
+            .build(),
+        RuntimeFlavor::MultiThread => tokio::runtime::Builder::new_multi_thread()
+            .enable_time()
+            .build(),
+    };
+    rt.context("building the tokio runtime")
+}
+
+/// Runs `setup` through the actors on a fresh runtime and fills the wall-time field.
+pub fn run_blocking(
+    setup: &MissionSetup,
+    flavor: RuntimeFlavor,
+    options: &RunOptions,
+) -> anyhow::Result<ActorRun> {
+    let rt = runtime(flavor)?;
+    let t0 = Instant::now();
+    let mut run = rt.block_on(run_mission(setup, options))?;
+    run.summary.wall_time_s = Some(t0.elapsed().as_secs_f64());
+    Ok(run)
+}
+
+/// `skyrelay run`.
+pub fn run(args: &RunArgs) -> anyhow::Result<ExitCode> {
+    let pacing = match args.realtime {
+        None => Pacing::AsFastAsPossible,
+        Some(factor) => Pacing::realtime(factor).map_err(anyhow::Error::msg)?,
+    };
+    // Validate every file first: a typo in the fifth file should not cost four runs.
+    let mut setups = Vec::with_capacity(args.scenarios.len());
+    for path in &args.scenarios {
+        setups.push(load_setup(path, args.seed, &args.overrides)?);
+    }
+    let json_to_stdout = args.json.as_deref() == Some("-");
+    // With `--json -`, stdout is only JSON; the tables go to stderr.
+    let mut out: Box<dyn std::io::Write> = if json_to_stdout {
+        Box::new(std::io::stderr())
+    } else {
+        Box::new(std::io::stdout())
+    };
+    let options = RunOptions {
+        pacing,
+        record_frames: false,
+        sim_time_us: None,
+    };
+    let mut summaries: Vec<MissionSummary> = Vec::with_capacity(setups.len());
+    for setup in &setups {
+        writeln!(out, "scenario {}: seed {}", setup.name, setup.seed)?;
+        let run = run_blocking(setup, args.runtime, &options)
+            .with_context(|| format!("running {}", setup.name))?;
+        if setups.len() == 1 {
+            report::print_summary(&mut out, &run.summary)?;
+        } else {
+            writeln!(
+                out,
+                "  {}: {}",
+                report::outcome_name(run.summary.outcome),
+                run.summary.reason
+            )?;
+        }
+        summaries.push(run.summary);
+    }
+    if summaries.len() > 1 {
+        writeln!(out)?;
+        report::print_comparison(&mut out, &summaries)?;
+    }
+    if let Some(target) = &args.json {
+        let text = if summaries.len() == 1 {
+            serde_json::to_string_pretty(&summaries[0])?
+        } else {
+            serde_json::to_string_pretty(&summaries)?
+        };
+        write_json(target, &text)?;
+    }
+    let all_completed = summaries
+        .iter()
+        .all(|s| s.outcome == OutcomeKind::Completed);
+    Ok(ExitCode::from(if all_completed {
+        EXIT_OK
+    } else {
+        EXIT_FAILED
+    }))
+}
+
+fn write_json(target: &str, text: &str) -> anyhow::Result<()> {
+    if target == "-" {
+        println!("{text}");
+    } else {
+        std::fs::write(target, format!("{text}\n")).with_context(|| format!("writing {target}"))?;
+    }
+    Ok(())
+}
+
+/// `skyrelay check`.
+pub fn check(args: &CheckArgs) -> anyhow::Result<ExitCode> {
+    let mut bad = 0usize;
+    for path in &args.scenarios {
+        match load_setup(path, None, &args.overrides).and_then(|s| {
+            MissionPlanner::new(&s).with_context(|| path.display().to_string())?;
+            Ok(s)
+        }) {
+            Ok(s) => println!(
+                "ok      {}  ({}, seed {}, {} UAVs, {:?} handover, {:?})",
+                path.display(),
+                s.name,
+                s.seed,
+                s.uavs.len(),
+                s.handover.mode,
+                s.handover.protocol
+            ),
+            Err(e) => {
+                bad += 1;
+                println!("invalid {e:#}");
+            }
+        }
+    }
+    Ok(ExitCode::from(if bad == 0 { EXIT_OK } else { EXIT_ERROR }))
+}
+
+fn point_names(setup: &MissionSetup, id: LegId) -> (String, String) {
+    let n = setup.uavs.len();
+    let pickup = if id.uav == 0 {
+        "pickup".to_owned()
+    } else {
+        format!("handover{}", id.uav)
+    };
+    let drop = if id.uav + 1 == n {
+        "drop".to_owned()
+    } else {
+        format!("handover{}", id.uav + 1)
+    };
+    match id.leg {
+        0 => ("home".into(), pickup),
+        1 => (pickup, drop),
+        _ => (drop, "home".into()),
+    }
+}
+
+fn plan_pass(setup: &MissionSetup) -> anyhow::Result<PlanPass> {
+    let planner = MissionPlanner::new(setup)?;
+    let mut legs = Vec::new();
+    let mut plans = Vec::new();
+    let t_all = Instant::now();
+    for id in planner.legs() {
+        let (from_p, to_p) = planner.endpoints(id);
+        let (from, to) = point_names(setup, id);
+        let t0 = Instant::now();
+        let result = planner.plan_leg(id);
+        let time_ms = t0.elapsed().as_secs_f64() * 1e3;
+        let mut row = PlanLegRow {
+            uav: setup.uavs[id.uav].name.clone(),
+            leg: id.leg,
+            from,
+            to,
+            from_enu: ned_to_enu(from_p).to_array(),
+            to_enu: ned_to_enu(to_p).to_array(),
+            ok: result.is_ok(),
+            error: None,
+            iterations: None,
+            nodes: None,
+            time_ms,
+            length_m: None,
+            duration_s: None,
+        };
+        match result {
+            Ok(p) => {
+                row.iterations = Some(p.iterations);
+                row.nodes = Some(p.nodes);
+                row.length_m = Some(p.length_m);
+                plans.push(p);
+            }
+            Err(e) => row.error = Some(e.to_string()),
+        }
+        legs.push(row);
+    }
+    let total_ms = t_all.elapsed().as_secs_f64() * 1e3;
+    if plans.len() == legs.len() {
+        // Trajectory durations need every leg (the route's time is split over all three).
+        if let Ok(mission) = planner.finish(plans) {
+            for (row, lt) in legs.iter_mut().zip(mission.legs.iter().flatten()) {
+                row.duration_s = Some(lt.duration_s());
+            }
+        }
+    }
+    Ok(PlanPass {
+        seed: setup.seed,
+        legs,
+        total_ms,
+    })
+}
+
+/// `skyrelay plan`.
+pub fn plan(args: &PlanArgs) -> anyhow::Result<ExitCode> {
+    let mut setup = load_setup(&args.scenario, args.seed, &args.overrides)?;
+    if let Some(kind) = args.planner {
+        setup.planner.kind = kind;
+    }
+    let first_seed = setup.seed;
+    let mut passes = Vec::with_capacity(args.repeat as usize);
+    for r in 0..u64::from(args.repeat) {
+        setup.seed = first_seed.wrapping_add(r);
+        passes.push(plan_pass(&setup)?);
+    }
+    let all_ok = passes.iter().all(|p| p.legs.iter().all(|l| l.ok));
+    if args.json {
+        println!(
+            "{}",
+            serde_json::to_string_pretty(&report::plan_json(
+                &setup.name,
+                first_seed,
+                setup.planner.kind,
+                &passes
+            ))?
+        );
+    } else {
+        let mut out = std::io::stdout();
+        writeln!(
+            out,
+            "scenario {}: seed {}, planner {}",
+            setup.name, first_seed, setup.planner.kind
+        )?;
+        report::print_plan(&mut out, setup.planner.kind, &passes)?;
+    }
+    Ok(ExitCode::from(if all_ok { EXIT_OK } else { EXIT_FAILED }))
+}

@@ -1,0 +1,366 @@
+//! The lockstep driver: a plain async fn (not an actor: nobody asks it) that owns the step
+//! counter and moves the mission forward one tick at a time, exactly in the order of the
+//! core's plain loop (`MissionParts::run_to_end`, CONTRACT.md "The tick"):
+//!
+//! ```text
+//! delivered = link: Deliver { k: 0 }
+//! for k in 0..max_ticks:
+//!     split delivered by receiver (order kept)
+//!     enqueue Tick to every UAV, then await all           ← barrier
+//!     enqueue EstimatorStep where a sample or a message is due; enqueue EndOfTick; await all
+//!     tell the recorder: events (if any), frame (every record tick, if frames are on)
+//!     delivered = link: Exchange { k, sent: uav 0..n outgoing + coordinator outgoing, deliver_tick: k + 1 }
+//!     pace against the wall clock (--realtime only); stop if finished
+//! ```
+//!
+//! Every reply is a value that comes back to the driver, and the driver sorts nothing that
+//! could depend on scheduling: replies are awaited in relay order, messages go to the link in
+//! a fixed order, and the link's queue is keyed by `(due_tick, seq)`. The run is therefore the
+//! same on a current-thread and on a multi-thread runtime.
+
+use std::sync::Arc;
+use std::sync::atomic::{AtomicU64, Ordering};
+
+use anyhow::Context as _;
+use kameo::actor::{ActorRef, Spawn};
+use kameo::mailbox;
+use skyrelay::mission::{
+    MissionParts, MissionPlanner, MissionSetup, MissionSummary, PayloadContact, PlanningReport,
+    TickClock, UavTickInput, UavTickReport, split_inbox,
+};
+
+use crate::clock::{Pacer, Pacing};
+use crate::coordinator::CoordinatorActor;
+use crate::estimator::EstimatorActor;
+use crate::link::LinkActor;
+use crate::planner::PlannerActor;
+use crate::protocol::{
+    Deliver, EndOfTick, EndOfTickReply, EstimatorStep, Exchange, FinishPlan, FinishRecording,
+    LinkStatsRequest, PlanLeg, RecordEvents, RecordFrame, RecordOutcome, Summarize, Tick,
+};
+use crate::recorder_actor::{RecorderActor, RecorderLog};
+use crate::uav::UavActor;
+
+/// How to run a mission through the actors.
+#[derive(Debug, Clone, Default)]
+pub struct RunOptions {
+    /// As fast as possible (default) or paced against the wall clock.
+    pub pacing: Pacing,
+    /// Send every recorded frame to the recorder actor (off: only events go there).
+    pub record_frames: bool,
+    /// Simulated time in microseconds, written at the start of every tick (for log timestamps).
+    pub sim_time_us: Option<Arc<AtomicU64>>,
+}
+
+/// What a mission run through the actors produced.
+#[derive(Debug, Clone)]
+pub struct ActorRun {
+    /// The summary (planning ms filled by the planner actor; `wall_time_s` by the caller).
+    pub summary: MissionSummary,
+    /// Ticks run.
+    pub ticks: u64,
+    /// The recorder's event log (and frames, if enabled).
+    pub log: RecorderLog,
+}
+
+/// The actors of one mission, as the driver sees them.
+#[derive(Debug)]
+pub struct MissionActors {
+    /// One per UAV, in relay order.
+    pub uavs: Vec<ActorRef<UavActor>>,
+    /// One per UAV, in relay order.
+    pub estimators: Vec<ActorRef<EstimatorActor>>,
+    /// The ground station.
+    pub coordinator: ActorRef<CoordinatorActor>,
+    /// The radio.
+    pub link: ActorRef<LinkActor>,
+    /// The sink.
+    pub recorder: ActorRef<RecorderActor>,
+}
+
+impl MissionActors {
+    /// Spawns one actor per core object of `parts` (unbounded mailboxes: a tell never waits).
+    pub fn spawn(parts: MissionParts, names: &[String]) -> MissionActors {
+        let MissionParts {
+            uavs,
+            estimators,
+            coordinator,
+            link,
+            ..
+        } = parts;
+        let name = |i: usize| names.get(i).map_or("?", String::as_str);
+        MissionActors {
+            uavs: uavs
+                .into_iter()
+                .enumerate()
+                .map(|(i, u)| {
+                    UavActor::spawn_with_mailbox(UavActor::new(u, name(i)), mailbox::unbounded())
+                })
+                .collect(),
+            estimators: estimators
+                .into_iter()
+                .enumerate()
+                .map(|(i, e)| {
+                    EstimatorActor::spawn_with_mailbox(
+                        EstimatorActor::new(e, name(i)),
+                        mailbox::unbounded(),
+                    )
+                })
+                .collect(),
+            coordinator: CoordinatorActor::spawn_with_mailbox(
+                CoordinatorActor::new(coordinator, names.to_vec()),
+                mailbox::unbounded(),
+            ),
+            link: LinkActor::spawn_with_mailbox(LinkActor::new(link), mailbox::unbounded()),
+            recorder: RecorderActor::spawn_with_mailbox(RecorderActor::new(), mailbox::unbounded()),
+        }
+    }
+
+    /// Stops every actor after it has handled what is queued, and waits for it.
+    pub async fn shutdown(self) {
+        macro_rules! stop {
+            ($a:expr) => {{
+                // An actor that already stopped is what we want; nothing to report.
+                let _ = $a.stop_gracefully().await;
+                $a.wait_for_shutdown().await;
+            }};
+        }
+        for a in &self.uavs {
+            stop!(a);
+        }
+        for a in &self.estimators {
+            stop!(a);
+        }
+        stop!(self.coordinator);
+        stop!(self.link);
+        stop!(self.recorder);
+    }
+}
+
+/// Plans every leg through a planner actor (canonical leg order), then times the legs.
+/// Returns the plan and the planning report with wall-clock milliseconds filled in.
+pub async fn plan_mission(
+    setup: &MissionSetup,
+) -> anyhow::Result<(skyrelay::mission::MissionPlan, PlanningReport)> {
+    let planner = MissionPlanner::new(setup)?;
+    let legs = planner.legs();
+    let names: Vec<String> = setup.uavs.iter().map(|u| u.name.clone()).collect();
+    let actor =
+        PlannerActor::spawn_with_mailbox(PlannerActor::new(planner, names), mailbox::unbounded());
+    let result = async {
+        let mut plans = Vec::with_capacity(legs.len());
+        let mut leg_ms = Vec::with_capacity(legs.len());
+        for id in legs {
+            let timed = actor.ask(PlanLeg(id)).await.map_err(flatten)?;
+            plans.push(timed.plan);
+            leg_ms.push(timed.wall_ms);
+        }
+        let plan = *actor.ask(FinishPlan(plans)).await.map_err(flatten)?;
+        let report = PlanningReport::new(&plan, &leg_ms);
+        anyhow::Ok((plan, report))
+    }
+    .await;
+    let _ = actor.stop_gracefully().await;
+    actor.wait_for_shutdown().await;
+    result
+}
+
+/// Plans, assembles and runs the mission of `setup` through the actors, on the current tokio
+/// runtime. `summary.wall_time_s` is left `None` (the caller times the run).
+pub async fn run_mission(setup: &MissionSetup, options: &RunOptions) -> anyhow::Result<ActorRun> {
+    let (plan, planning) = plan_mission(setup).await?;
+    let parts = MissionParts::new(setup, plan)?;
+    let clock = parts.clock;
+    let estimates: Vec<f64> = parts
+        .estimators
+        .iter()
+        .map(|e| e.payload_mass_kg())
+        .collect();
+    let contacts = parts.initial_contacts.clone();
+    let names: Vec<String> = setup.uavs.iter().map(|u| u.name.clone()).collect();
+    let actors = MissionActors::spawn(parts, &names);
+    let result = async {
+        let ticks = drive(&actors, clock, estimates, contacts, options).await?;
+        let radio = actors
+            .link
+            .ask(LinkStatsRequest)
+            .await
+            .context("link actor")?
+            .stats;
+        let summary = *actors
+            .coordinator
+            .ask(Summarize { planning, radio })
+            .await
+            .context("coordinator actor")?;
+        let log = actors
+            .recorder
+            .ask(FinishRecording)
+            .await
+            .context("recorder actor")?;
+        anyhow::Ok(ActorRun {
+            summary,
+            ticks,
+            log,
+        })
+    }
+    .await;
+    actors.shutdown().await;
+    result
+}
+
+/// Runs ticks until the coordinator reports an outcome or the time limit; returns the number
+/// of ticks run. See the [module docs](self) for the order of operations.
+pub async fn drive(
+    actors: &MissionActors,
+    clock: TickClock,
+    mut estimates: Vec<f64>,
+    mut contacts: Vec<PayloadContact>,
+    options: &RunOptions,
+) -> anyhow::Result<u64> {
+    let n = actors.uavs.len();
+    anyhow::ensure!(
+        actors.estimators.len() == n && estimates.len() == n && contacts.len() == n,
+        "one estimator and contact per UAV"
+    );
+    let mut pacer = Pacer::new(options.pacing);
+    let mut delivered = actors
+        .link
+        .ask(Deliver { k: 0 })
+        .await
+        .context("link actor")?;
+    let mut pending_uav = Vec::with_capacity(n);
+    let mut pending_est = Vec::with_capacity(n);
+    let mut reports: Vec<UavTickReport> = Vec::with_capacity(n);
+    for k in 0..clock.max_ticks {
+        if let Some(t) = &options.sim_time_us {
+            t.store((clock.time_s(k) * 1e6).round() as u64, Ordering::Relaxed);
+        }
+        let inbox = split_inbox(std::mem::take(&mut delivered), n);
+
+        // Barrier: post every UAV's tick first, then wait for all of them.
+        for (i, (uav, uav_inbox)) in actors.uavs.iter().zip(inbox.uav).enumerate() {
+            let input = UavTickInput {
+                k,
+                inbox: uav_inbox,
+                payload_estimate_kg: estimates[i],
+                contact: contacts[i],
+            };
+            pending_uav.push(uav.ask(Tick(input)).enqueue().await.context("uav actor")?);
+        }
+        reports.clear();
+        for p in pending_uav.drain(..) {
+            reports.push(*p.await.context("uav actor")?);
+        }
+
+        // Estimators (only when they have something to do; see estimator.rs) and the
+        // coordinator are independent of each other: post all, then wait.
+        for (i, est_inbox) in inbox.estimator.into_iter().enumerate() {
+            let sample = reports[i].estimator_sample;
+            if est_inbox.is_empty() && sample.is_none() {
+                continue;
+            }
+            let step = EstimatorStep {
+                inbox: est_inbox,
+                sample,
+            };
+            pending_est.push((
+                i,
+                actors.estimators[i]
+                    .ask(step)
+                    .enqueue()
+                    .await
+                    .context("estimator actor")?,
+            ));
+        }
+        let record = reports.first().is_some_and(|r| r.record);
+        let events: Vec<_> = reports
+            .iter()
+            .flat_map(|r| r.events.iter().map(move |e| (r.uav, *e)))
+            .collect();
+        let end = EndOfTick {
+            k,
+            reports: std::mem::take(&mut reports),
+            delivered: inbox.coordinator,
+        };
+        let coordinator = actors
+            .coordinator
+            .ask(end)
+            .enqueue()
+            .await
+            .context("coordinator actor")?;
+        for (i, p) in pending_est.drain(..) {
+            estimates[i] = p.await.context("estimator actor")?;
+        }
+        let EndOfTickReply {
+            output,
+            reports: mut returned,
+        } = coordinator.await.context("coordinator actor")?;
+
+        // Radio traffic of this tick, in canonical order: UAV 0..n, then the coordinator.
+        let mut sent = Vec::new();
+        for r in &mut returned {
+            sent.append(&mut r.outgoing);
+        }
+        sent.extend(output.outgoing);
+        let finished = output.finished.is_some() || k + 1 == clock.max_ticks;
+        let exchange = Exchange {
+            k,
+            sent,
+            deliver_tick: (!finished).then_some(k + 1),
+        };
+        let next = actors
+            .link
+            .ask(exchange)
+            .enqueue()
+            .await
+            .context("link actor")?;
+
+        if !events.is_empty() {
+            actors
+                .recorder
+                .tell(RecordEvents { k, events })
+                .await
+                .context("recorder actor")?;
+        }
+        if options.record_frames && record {
+            let time_s = returned.first().map_or(clock.time_s(k + 1), |r| r.time_s);
+            let frame = RecordFrame {
+                k,
+                time_s,
+                reports: returned,
+                payload: output.payload,
+            };
+            actors
+                .recorder
+                .tell(frame)
+                .await
+                .context("recorder actor")?;
+        } else {
+            reports = returned; // reuse the allocation
+        }
+        delivered = next.await.context("link actor")?;
+        contacts = output.contacts;
+        pacer.pace(clock.time_s(k + 1));
+        if let Some(outcome) = output.finished {
+            actors
+                .recorder
+                .tell(RecordOutcome(outcome))
+                .await
+                .context("recorder actor")?;
+            return Ok(k + 1);
+        }
+    }
+    Ok(clock.max_ticks)
+}
+
+/// Keeps a planner's own error (a [`skyrelay::mission::MissionError`]) as the error, so the
+/// caller can tell bad input from a broken actor.
+fn flatten<M, E>(e: kameo::error::SendError<M, E>) -> anyhow::Error
+where
+    E: std::error::Error + Send + Sync + 'static,
+{
+    match e {
+        kameo::error::SendError::HandlerError(e) => anyhow::Error::new(e),
+        other => anyhow::anyhow!("planner actor: {other}"),
+    }
+}

@@ -1,0 +1,69 @@
+//! One estimator actor per UAV: the core's [`EstimatorUnit`] (online payload-mass estimate,
+//! mass inheritance) behind an [`EstimatorStep`] message.
+//!
+//! The driver only asks it when it has something to do (a sample is due or a radio message
+//! arrived); `EstimatorUnit::step(&[], None)` returns the current estimate and changes
+//! nothing, so skipping those asks gives the same numbers as the plain loop, which steps every
+//! tick (the determinism tests compare the two bit for bit).
+
+use kameo::prelude::*;
+use skyrelay::mission::{EstimatorUnit, RadioBody};
+
+use crate::protocol::EstimatorStep;
+
+/// An estimator, as an actor.
+#[derive(Debug)]
+pub struct EstimatorActor {
+    unit: EstimatorUnit,
+    /// Handovers whose inherited mass was already logged (the coordinator resends it).
+    logged_handovers: Vec<usize>,
+    span: tracing::Span,
+}
+
+impl EstimatorActor {
+    /// Wraps `unit`; `name` is its UAV's scenario name.
+    pub fn new(unit: EstimatorUnit, name: &str) -> Self {
+        let span = tracing::info_span!("estimator", uav = name);
+        Self {
+            unit,
+            logged_handovers: Vec::new(),
+            span,
+        }
+    }
+}
+
+impl Actor for EstimatorActor {
+    type Args = Self;
+    type Error = kameo::error::Infallible;
+
+    async fn on_start(args: Self::Args, _me: ActorRef<Self>) -> Result<Self, Self::Error> {
+        Ok(args)
+    }
+}
+
+impl Message<EstimatorStep> for EstimatorActor {
+    type Reply = f64;
+
+    async fn handle(
+        &mut self,
+        msg: EstimatorStep,
+        _ctx: &mut Context<Self, Self::Reply>,
+    ) -> Self::Reply {
+        for m in &msg.inbox {
+            if let RadioBody::InheritMass {
+                handover,
+                payload_mass_kg,
+            } = m.body
+            {
+                if self.logged_handovers.contains(&handover) {
+                    tracing::debug!(parent: &self.span, handover, "inherited mass received again");
+                } else {
+                    self.logged_handovers.push(handover);
+                    let sent_tick = m.sent_tick;
+                    tracing::info!(parent: &self.span, handover, sent_tick, payload_mass_kg = format_args!("{payload_mass_kg:.4}"), "inherits the giver's estimate");
+                }
+            }
+        }
+        self.unit.step(&msg.inbox, msg.sample.as_ref())
+    }
+}

@@ -1,0 +1,106 @@
+//! The link actor: the radio between the ground and every UAV.
+//!
+//! A thin wrapper around [`skyrelay::mission::RadioLink`] (per-UAV latency, jitter, loss and
+//! outages, seeded). Every radio message of the mission (UAV ↔ coordinator, coordinator →
+//! estimator) is handed to it at the end of a tick and comes back out at the start of the tick
+//! it is due in, sorted by `(due_tick, seq)`. The driver talks to it with one [`Exchange`] per
+//! tick: "here is what was sent at the end of tick k; give me what is due at tick k + 1", which
+//! performs exactly the calls of the plain loop (`send_all(k, ..)`, then `deliver(k + 1)`).
+
+use kameo::prelude::*;
+use skyrelay::mission::{LinkStats, RadioLink, RadioMessage};
+
+use crate::protocol::{Deliver, Exchange, LinkStatsRequest};
+
+/// The radio, as an actor.
+#[derive(Debug)]
+pub struct LinkActor {
+    link: RadioLink,
+    span: tracing::Span,
+}
+
+impl LinkActor {
+    /// Wraps `link`.
+    pub fn new(link: RadioLink) -> Self {
+        Self {
+            link,
+            span: tracing::info_span!("link"),
+        }
+    }
+
+    fn log_delivered(&self, k: u64, delivered: &[RadioMessage]) {
+        if tracing::enabled!(tracing::Level::DEBUG) {
+            for m in delivered {
+                tracing::debug!(parent: &self.span, k, from = ?m.from, to = ?m.to, sent_tick = m.sent_tick, body = ?m.body, "delivered");
+            }
+        }
+    }
+}
+
+impl Actor for LinkActor {
+    type Args = Self;
+    type Error = kameo::error::Infallible;
+
+    async fn on_start(args: Self::Args, _me: ActorRef<Self>) -> Result<Self, Self::Error> {
+        Ok(args)
+    }
+}
+
+impl Message<Deliver> for LinkActor {
+    type Reply = Vec<RadioMessage>;
+
+    async fn handle(&mut self, msg: Deliver, _ctx: &mut Context<Self, Self::Reply>) -> Self::Reply {
+        let delivered = self.link.deliver(msg.k);
+        self.log_delivered(msg.k, &delivered);
+        delivered
+    }
+}
+
+impl Message<Exchange> for LinkActor {
+    type Reply = Vec<RadioMessage>;
+
+    async fn handle(
+        &mut self,
+        msg: Exchange,
+        _ctx: &mut Context<Self, Self::Reply>,
+    ) -> Self::Reply {
+        if tracing::enabled!(tracing::Level::DEBUG) {
+            for m in &msg.sent {
+                tracing::debug!(parent: &self.span, k = msg.k, from = ?m.from, to = ?m.to, body = ?m.body, "sent");
+            }
+        }
+        self.link.send_all(msg.k, msg.sent);
+        match msg.deliver_tick {
+            Some(next) => {
+                let delivered = self.link.deliver(next);
+                self.log_delivered(next, &delivered);
+                delivered
+            }
+            None => Vec::new(),
+        }
+    }
+}
+
+impl Message<LinkStatsRequest> for LinkActor {
+    type Reply = LinkStatsReply;
+
+    async fn handle(
+        &mut self,
+        _msg: LinkStatsRequest,
+        _ctx: &mut Context<Self, Self::Reply>,
+    ) -> Self::Reply {
+        LinkStatsReply {
+            stats: self.link.stats(),
+            in_flight: self.link.in_flight(),
+        }
+    }
+}
+
+/// What the radio did, and what is still travelling.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Reply)]
+pub struct LinkStatsReply {
+    /// Counters.
+    pub stats: LinkStats,
+    /// Messages not yet delivered.
+    pub in_flight: usize,
+}

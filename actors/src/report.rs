@@ -1,0 +1,526 @@
+//! Tables for people and JSON for scripts: the output of `run` and `plan`.
+
+use std::io::{self, Write};
+
+use serde::Serialize;
+use skyrelay::mission::{MissionSummary, OutcomeKind};
+use skyrelay::plan::PlannerKind;
+
+/// A plain text table: a header and rows, columns padded to their widest cell.
+#[derive(Debug, Default)]
+pub struct Table {
+    header: Vec<String>,
+    rows: Vec<Vec<String>>,
+}
+
+impl Table {
+    /// A table with these column names.
+    pub fn new<S: Into<String>>(header: impl IntoIterator<Item = S>) -> Self {
+        Self {
+            header: header.into_iter().map(Into::into).collect(),
+            rows: Vec::new(),
+        }
+    }
+
+    /// Appends a row (missing cells are empty).
+    pub fn row<S: Into<String>>(&mut self, cells: impl IntoIterator<Item = S>) {
+        self.rows.push(cells.into_iter().map(Into::into).collect());
+    }
+
+    /// Writes the table, two spaces between columns, a rule under the header.
+    pub fn write(&self, out: &mut dyn Write) -> io::Result<()> {
+        let ncols = self
+            .header
+            .len()
+            .max(self.rows.iter().map(Vec::len).max().unwrap_or(0));
+        let mut widths = vec![0usize; ncols];
+        for line in std::iter::once(&self.header).chain(&self.rows) {
+            for (w, cell) in widths.iter_mut().zip(line) {
+                *w = (*w).max(cell.chars().count());
+            }
+        }
+        let write_line = |out: &mut dyn Write, cells: &[String]| -> io::Result<()> {
+            let mut line = String::new();
+            for (i, w) in widths.iter().enumerate() {
+                let cell = cells.get(i).map_or("", String::as_str);
+                if i > 0 {
+                    line.push_str("  ");
+                }
+                line.push_str(cell);
+                line.extend(std::iter::repeat_n(' ', w - cell.chars().count()));
+            }
+            writeln!(out, "{}", line.trim_end())
+        };
+        write_line(out, &self.header)?;
+        let rule: Vec<String> = widths.iter().map(|w| "-".repeat(*w)).collect();
+        write_line(out, &rule)?;
+        for r in &self.rows {
+            write_line(out, r)?;
+        }
+        Ok(())
+    }
+}
+
+/// `completed` or `failed`.
+pub fn outcome_name(kind: OutcomeKind) -> &'static str {
+    match kind {
+        OutcomeKind::Completed => "completed",
+        OutcomeKind::Failed => "failed",
+    }
+}
+
+fn opt(v: Option<f64>, digits: usize) -> String {
+    v.map_or_else(|| "-".to_owned(), |x| format!("{x:.digits$}"))
+}
+
+/// The outcome and the summary of one run.
+pub fn print_summary(out: &mut dyn Write, s: &MissionSummary) -> io::Result<()> {
+    writeln!(
+        out,
+        "outcome: {} at t = {:.2} s: {}",
+        outcome_name(s.outcome),
+        s.sim_time_s,
+        s.reason
+    )?;
+    if let Some(w) = s.wall_time_s {
+        let speed = if w > 0.0 {
+            format!(" ({:.0}× real time)", s.sim_time_s / w)
+        } else {
+            String::new()
+        };
+        writeln!(
+            out,
+            "simulated {:.2} s in {:.3} s of wall time{speed}",
+            s.sim_time_s, w
+        )?;
+    }
+    writeln!(out)?;
+    let mut t = Table::new([
+        "uav",
+        "rms err [m]",
+        "max err [m]",
+        "max z sag [m]",
+        "pickup peak err [m]",
+        "mass true [kg]",
+        "mass est [kg]",
+        "convergence [s]",
+        "holds",
+        "final phase",
+    ]);
+    for u in &s.uavs {
+        t.row([
+            u.id.clone(),
+            format!("{:.3}", u.rms_position_error_m),
+            format!("{:.3}", u.max_position_error_m),
+            format!("{:.3}", u.max_z_sag_m),
+            opt(u.peak_error_after_pickup_m, 3),
+            opt(u.mass_true_kg, 3),
+            opt(u.mass_estimate_kg, 4),
+            opt(u.mass_convergence_s, 2),
+            u.holds.to_string(),
+            u.final_phase.clone(),
+        ]);
+    }
+    t.write(out)?;
+    if !s.handovers.is_empty() {
+        writeln!(out)?;
+        let mut t = Table::new([
+            "handover",
+            "mode",
+            "protocol",
+            "position err [m]",
+            "sync [s]",
+            "shared hold [s]",
+            "inherited [kg]",
+            "completed",
+        ]);
+        for h in &s.handovers {
+            t.row([
+                format!("{} → {}", h.from, h.to),
+                h.mode.clone(),
+                h.protocol.clone(),
+                opt(h.position_error_m, 3),
+                opt(h.sync_time_s, 2),
+                opt(h.shared_hold_s, 2),
+                opt(h.inherited_mass_kg, 4),
+                if h.completed { "yes" } else { "no" }.to_owned(),
+            ]);
+        }
+        t.write(out)?;
+    }
+    writeln!(out)?;
+    let p = &s.payload;
+    writeln!(
+        out,
+        "payload:  {}{}, {} at ENU [{:.2}, {:.2}, {:.2}] m",
+        if p.delivered {
+            "delivered"
+        } else {
+            "not delivered"
+        },
+        if p.dropped { ", DROPPED" } else { "" },
+        p.state,
+        p.final_position[0],
+        p.final_position[1],
+        p.final_position[2]
+    )?;
+    let collisions = if s.safety.collisions.is_empty() {
+        "none".to_owned()
+    } else {
+        s.safety
+            .collisions
+            .iter()
+            .map(|c| format!("{} with {} at {:.2} s", c.uav, c.with, c.time_s))
+            .collect::<Vec<_>>()
+            .join("; ")
+    };
+    writeln!(
+        out,
+        "safety:   min separation {} m, collisions: {collisions}",
+        opt(s.safety.min_separation_m, 2)
+    )?;
+    let pl = &s.planning;
+    writeln!(
+        out,
+        "planning: {} legs, {} iterations, path length {:.1} m, {} ms total (max {} ms per leg)",
+        pl.legs,
+        pl.iterations,
+        pl.path_length_m,
+        opt(pl.total_ms, 2),
+        opt(pl.max_ms, 2)
+    )?;
+    writeln!(
+        out,
+        "radio:    {} sent, {} delivered, {} lost",
+        s.radio.sent, s.radio.delivered, s.radio.lost
+    )?;
+    Ok(())
+}
+
+fn per_uav(
+    s: &MissionSummary,
+    f: impl Fn(&skyrelay::mission::summary::UavSummary) -> String,
+) -> String {
+    s.uavs.iter().map(f).collect::<Vec<_>>().join(" / ")
+}
+
+/// One row per scenario (for `skyrelay run scenarios/paper-test*.toml`).
+pub fn print_comparison(out: &mut dyn Write, summaries: &[MissionSummary]) -> io::Result<()> {
+    let mut t = Table::new([
+        "scenario",
+        "seed",
+        "outcome",
+        "t [s]",
+        "path [m]",
+        "rms err [m]",
+        "max z sag [m]",
+        "mass est [kg]",
+        "convergence [s]",
+        "handover err [m]",
+        "sync [s]",
+        "delivered",
+        "wall [s]",
+    ]);
+    for s in summaries {
+        t.row([
+            s.scenario.clone(),
+            s.seed.to_string(),
+            outcome_name(s.outcome).to_owned(),
+            format!("{:.1}", s.sim_time_s),
+            format!("{:.1}", s.planning.path_length_m),
+            per_uav(s, |u| format!("{:.3}", u.rms_position_error_m)),
+            per_uav(s, |u| format!("{:.3}", u.max_z_sag_m)),
+            per_uav(s, |u| opt(u.mass_estimate_kg, 3)),
+            per_uav(s, |u| opt(u.mass_convergence_s, 2)),
+            s.handovers
+                .iter()
+                .map(|h| opt(h.position_error_m, 3))
+                .collect::<Vec<_>>()
+                .join(" / "),
+            s.handovers
+                .iter()
+                .map(|h| opt(h.sync_time_s, 2))
+                .collect::<Vec<_>>()
+                .join(" / "),
+            if s.payload.delivered { "yes" } else { "no" }.to_owned(),
+            opt(s.wall_time_s, 2),
+        ]);
+    }
+    t.write(out)?;
+    for s in summaries
+        .iter()
+        .filter(|s| s.outcome == OutcomeKind::Failed)
+    {
+        writeln!(out, "{}: {}", s.scenario, s.reason)?;
+    }
+    Ok(())
+}
+
+/// One leg of one planning pass (`skyrelay plan`).
+#[derive(Debug, Clone, Serialize)]
+pub struct PlanLegRow {
+    /// UAV name.
+    pub uav: String,
+    /// Leg index (0 home → pickup, 1 pickup → drop, 2 drop → home).
+    pub leg: usize,
+    /// Start point's name.
+    pub from: String,
+    /// Goal point's name.
+    pub to: String,
+    /// Start, ENU [m].
+    pub from_enu: [f64; 3],
+    /// Goal, ENU [m].
+    pub to_enu: [f64; 3],
+    /// A path was found.
+    pub ok: bool,
+    /// The planner's error, if not.
+    pub error: Option<String>,
+    /// Planner iterations.
+    pub iterations: Option<usize>,
+    /// Tree nodes.
+    pub nodes: Option<usize>,
+    /// Planning wall time [ms].
+    pub time_ms: f64,
+    /// Path length [m].
+    pub length_m: Option<f64>,
+    /// Duration of the leg's trajectory [s] (needs every leg of the UAV to be planned).
+    pub duration_s: Option<f64>,
+}
+
+/// Every leg of one planning pass.
+#[derive(Debug, Clone, Serialize)]
+pub struct PlanPass {
+    /// Seed of this pass.
+    pub seed: u64,
+    /// One row per leg, canonical order.
+    pub legs: Vec<PlanLegRow>,
+    /// Planning wall time of all legs [ms].
+    pub total_ms: f64,
+}
+
+/// Median, min, max.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct Spread {
+    /// Median (mean of the two middle values for an even count).
+    pub median: f64,
+    /// Smallest.
+    pub min: f64,
+    /// Largest.
+    pub max: f64,
+}
+
+impl Spread {
+    /// The spread of `values` (`None` if empty).
+    pub fn of(mut values: Vec<f64>) -> Option<Spread> {
+        if values.is_empty() {
+            return None;
+        }
+        values.sort_by(f64::total_cmp);
+        let n = values.len();
+        let median = if n % 2 == 1 {
+            values[n / 2]
+        } else {
+            0.5 * (values[n / 2 - 1] + values[n / 2])
+        };
+        Some(Spread {
+            median,
+            min: values[0],
+            max: values[n - 1],
+        })
+    }
+
+    fn show(s: Option<Spread>, digits: usize) -> String {
+        s.map_or_else(
+            || "-".to_owned(),
+            |s| {
+                format!(
+                    "{:.d$} [{:.d$}, {:.d$}]",
+                    s.median,
+                    s.min,
+                    s.max,
+                    d = digits
+                )
+            },
+        )
+    }
+}
+
+fn leg_spread(
+    passes: &[PlanPass],
+    i: usize,
+    f: impl Fn(&PlanLegRow) -> Option<f64>,
+) -> Option<Spread> {
+    Spread::of(
+        passes
+            .iter()
+            .filter_map(|p| p.legs.get(i))
+            .filter_map(f)
+            .collect(),
+    )
+}
+
+/// The leg table of `skyrelay plan` (with `--repeat`: median [min, max] over the passes).
+pub fn print_plan(out: &mut dyn Write, kind: PlannerKind, passes: &[PlanPass]) -> io::Result<()> {
+    let Some(first) = passes.first() else {
+        return Ok(());
+    };
+    let repeat = passes.len() > 1;
+    if repeat {
+        writeln!(
+            out,
+            "{} passes (seeds {}..{}): median [min, max]",
+            passes.len(),
+            first.seed,
+            first.seed + passes.len() as u64 - 1
+        )?;
+    }
+    let mut t = Table::new([
+        "uav",
+        "leg",
+        "planner",
+        "ok",
+        "iterations",
+        "time [ms]",
+        "nodes",
+        "path length [m]",
+        "duration [s]",
+    ]);
+    for (i, leg) in first.legs.iter().enumerate() {
+        let ok = passes
+            .iter()
+            .filter(|p| p.legs.get(i).is_some_and(|l| l.ok))
+            .count();
+        t.row([
+            leg.uav.clone(),
+            format!("{} → {}", leg.from, leg.to),
+            kind.name().to_owned(),
+            if repeat {
+                format!("{ok}/{}", passes.len())
+            } else if leg.ok {
+                "yes".into()
+            } else {
+                "NO".into()
+            },
+            Spread::show(leg_spread(passes, i, |l| l.iterations.map(|v| v as f64)), 0),
+            Spread::show(leg_spread(passes, i, |l| Some(l.time_ms)), 3),
+            Spread::show(leg_spread(passes, i, |l| l.nodes.map(|v| v as f64)), 0),
+            Spread::show(leg_spread(passes, i, |l| l.length_m), 2),
+            Spread::show(leg_spread(passes, i, |l| l.duration_s), 2),
+        ]);
+    }
+    t.write(out)?;
+    writeln!(
+        out,
+        "total [ms]: {}",
+        Spread::show(Spread::of(passes.iter().map(|p| p.total_ms).collect()), 3)
+    )?;
+    for p in passes {
+        for l in p.legs.iter().filter(|l| !l.ok) {
+            writeln!(
+                out,
+                "seed {}: {} leg {} ({} → {}): {}",
+                p.seed,
+                l.uav,
+                l.leg,
+                l.from,
+                l.to,
+                l.error.as_deref().unwrap_or("?")
+            )?;
+        }
+    }
+    Ok(())
+}
+
+/// The JSON of `skyrelay plan --json`: issue 3's fields for one pass; with `--repeat` the
+/// same shape from the first pass plus `repeat`, per-leg `*_spread` and `passes`.
+pub fn plan_json(
+    scenario: &str,
+    seed: u64,
+    kind: PlannerKind,
+    passes: &[PlanPass],
+) -> serde_json::Value {
+    let Some(first) = passes.first() else {
+        return serde_json::Value::Null;
+    };
+    let mut legs = Vec::with_capacity(first.legs.len());
+    for (i, leg) in first.legs.iter().enumerate() {
+        let mut v = serde_json::to_value(leg).unwrap_or(serde_json::Value::Null);
+        if passes.len() > 1 {
+            if let Some(obj) = v.as_object_mut() {
+                let spread = |f: &dyn Fn(&PlanLegRow) -> Option<f64>| {
+                    serde_json::to_value(leg_spread(passes, i, f)).unwrap_or_default()
+                };
+                obj.insert("time_ms_spread".into(), spread(&|l| Some(l.time_ms)));
+                obj.insert("length_m_spread".into(), spread(&|l| l.length_m));
+                obj.insert(
+                    "iterations_spread".into(),
+                    spread(&|l| l.iterations.map(|x| x as f64)),
+                );
+                obj.insert(
+                    "nodes_spread".into(),
+                    spread(&|l| l.nodes.map(|x| x as f64)),
+                );
+                obj.insert(
+                    "ok_count".into(),
+                    passes
+                        .iter()
+                        .filter(|p| p.legs.get(i).is_some_and(|l| l.ok))
+                        .count()
+                        .into(),
+                );
+            }
+        }
+        legs.push(v);
+    }
+    let mut root = serde_json::json!({
+        "scenario": scenario,
+        "seed": seed,
+        "planner": kind.name(),
+        "legs": legs,
+        "total_ms": first.total_ms,
+    });
+    if passes.len() > 1 {
+        if let Some(obj) = root.as_object_mut() {
+            obj.insert("repeat".into(), passes.len().into());
+            obj.insert(
+                "total_ms_spread".into(),
+                serde_json::to_value(Spread::of(passes.iter().map(|p| p.total_ms).collect()))
+                    .unwrap_or_default(),
+            );
+            obj.insert(
+                "passes".into(),
+                serde_json::to_value(passes).unwrap_or_default(),
+            );
+        }
+    }
+    root
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn median_of_an_even_count_is_the_mean_of_the_middle_two() {
+        let s = Spread::of(vec![4.0, 1.0, 3.0, 2.0]).expect("non-empty");
+        assert_eq!(
+            s,
+            Spread {
+                median: 2.5,
+                min: 1.0,
+                max: 4.0
+            }
+        );
+        assert_eq!(Spread::of(vec![]), None);
+    }
+
+    #[test]
+    fn table_columns_are_padded_to_the_widest_cell() {
+        let mut t = Table::new(["a", "bb"]);
+        t.row(["long", "x"]);
+        let mut buf = Vec::new();
+        t.write(&mut buf).expect("write");
+        let text = String::from_utf8(buf).expect("utf8");
+        assert_eq!(text, "a     bb\n----  --\nlong  x\n");
+    }
+}

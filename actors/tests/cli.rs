@@ -1,0 +1,161 @@
+//! The `skyrelay` binary: exit codes (0 completed, 1 mission failed, 2 bad input), error
+//! messages that name file, line, column and field, and the JSON outputs.
+
+use std::path::{Path, PathBuf};
+use std::process::{Command, Output};
+
+fn skyrelay(args: &[&str]) -> Output {
+    Command::new(env!("CARGO_BIN_EXE_skyrelay"))
+        .args(args)
+        .env("RUST_LOG", "warn")
+        .output()
+        .expect("the skyrelay binary runs")
+}
+
+fn scenario(name: &str) -> String {
+    Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("../scenarios")
+        .join(name)
+        .display()
+        .to_string()
+}
+
+fn temp_file(name: &str, text: &str) -> PathBuf {
+    let path = Path::new(env!("CARGO_TARGET_TMPDIR")).join(name);
+    std::fs::write(&path, text).expect("write temp scenario");
+    path
+}
+
+fn code(o: &Output) -> i32 {
+    o.status.code().expect("exited normally, not by a signal")
+}
+
+fn stderr(o: &Output) -> String {
+    String::from_utf8_lossy(&o.stderr).into_owned()
+}
+
+#[test]
+fn a_completed_mission_exits_with_0_and_prints_seed_outcome_and_json() {
+    let o = skyrelay(&["run", &scenario("paper-test1.toml"), "--json", "-"]);
+    assert_eq!(code(&o), 0, "{}", stderr(&o));
+    let json: serde_json::Value =
+        serde_json::from_slice(&o.stdout).expect("stdout is only JSON with --json -");
+    assert_eq!(json["outcome"], "completed");
+    assert!(
+        json["wall_time_s"].as_f64().is_some_and(|w| w > 0.0),
+        "wall time filled: {json}"
+    );
+    assert!(
+        json["planning"]["total_ms"].as_f64().is_some(),
+        "planning ms filled: {json}"
+    );
+    let err = stderr(&o);
+    assert!(err.contains("seed"), "the seed is printed at start: {err}");
+    assert!(err.contains("outcome: completed"), "{err}");
+}
+
+#[test]
+fn a_failed_mission_exits_with_1() {
+    let o = skyrelay(&["run", &scenario("paper-test5.toml")]);
+    assert_eq!(code(&o), 1, "{}", stderr(&o));
+    assert!(String::from_utf8_lossy(&o.stdout).contains("outcome: failed"));
+}
+
+#[test]
+fn a_misspelt_key_exits_with_2_naming_file_line_and_column() {
+    let path = temp_file("misspelt.toml", "seed = 3\n\n[planner]\ndleta_m = 3.0\n");
+    for cmd in ["run", "check"] {
+        let o = skyrelay(&[cmd, &path.display().to_string()]);
+        assert_eq!(code(&o), 2, "{cmd}: {}", stderr(&o));
+        let text = format!("{}{}", stderr(&o), String::from_utf8_lossy(&o.stdout));
+        assert!(
+            text.contains("misspelt.toml:4:"),
+            "{cmd}: file and line: {text}"
+        );
+        assert!(text.contains("dleta_m"), "{cmd}: names the field: {text}");
+        assert!(!text.contains("panicked"), "{cmd}: {text}");
+    }
+}
+
+#[test]
+fn a_bad_value_and_a_bad_override_exit_with_2() {
+    let o = skyrelay(&[
+        "check",
+        &scenario("paper-test1.toml"),
+        "--set",
+        "payload.mass_kg=-1",
+    ]);
+    assert_eq!(code(&o), 2, "{}", stderr(&o));
+    assert!(String::from_utf8_lossy(&o.stdout).contains("payload.mass_kg"));
+    let o = skyrelay(&[
+        "run",
+        &scenario("paper-test1.toml"),
+        "--set",
+        "no.such.key=1",
+    ]);
+    assert_eq!(code(&o), 2, "{}", stderr(&o));
+    let o = skyrelay(&["run", "/no/such/file.toml"]);
+    assert_eq!(code(&o), 2, "{}", stderr(&o));
+    let o = skyrelay(&["run"]);
+    assert_eq!(code(&o), 2, "clap usage error");
+}
+
+#[test]
+fn check_accepts_every_shipped_scenario() {
+    let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("../scenarios");
+    let mut files: Vec<String> = std::fs::read_dir(&dir)
+        .expect("scenarios/")
+        .filter_map(|e| e.ok())
+        .map(|e| e.path().display().to_string())
+        .filter(|p| p.ends_with(".toml"))
+        .collect();
+    files.sort();
+    assert!(!files.is_empty());
+    let mut args = vec!["check"];
+    args.extend(files.iter().map(String::as_str));
+    let o = skyrelay(&args);
+    assert_eq!(
+        code(&o),
+        0,
+        "{}{}",
+        String::from_utf8_lossy(&o.stdout),
+        stderr(&o)
+    );
+}
+
+#[test]
+fn plan_json_has_issue_3_fields_for_every_leg() {
+    let o = skyrelay(&[
+        "plan",
+        &scenario("paper-test1.toml"),
+        "--planner",
+        "rrt-connect",
+        "--json",
+        "--repeat",
+        "3",
+    ]);
+    assert_eq!(code(&o), 0, "{}", stderr(&o));
+    let json: serde_json::Value = serde_json::from_slice(&o.stdout).expect("JSON");
+    assert_eq!(json["planner"], "rrt-connect");
+    let legs = json["legs"].as_array().expect("legs");
+    assert_eq!(legs.len(), 6, "three legs per UAV");
+    for leg in legs {
+        for key in [
+            "uav",
+            "from",
+            "to",
+            "ok",
+            "error",
+            "iterations",
+            "nodes",
+            "time_ms",
+            "length_m",
+            "duration_s",
+        ] {
+            assert!(leg.get(key).is_some(), "leg lacks {key}: {leg}");
+        }
+        assert_eq!(leg["ok"], true, "{leg}");
+    }
+    assert!(json["total_ms"].as_f64().is_some());
+    assert_eq!(json["passes"].as_array().map(Vec::len), Some(3));
+}
