@@ -90,6 +90,14 @@ pub fn run_blocking(
 
 /// `skyrelay run`.
 pub fn run(args: &RunArgs) -> anyhow::Result<ExitCode> {
+    if args.recording.records() || args.recording.record_tree {
+        // The Rerun recorder (crate::recorder, branch `rerun`) is not merged yet: refuse
+        // rather than silently record nothing.
+        anyhow::bail!(
+            "--save/--spawn/--connect/--record-tree: Rerun recording is not available in this build yet \
+             (the recorder module has not been merged); run without them"
+        );
+    }
     let pacing = match args.realtime {
         None => Pacing::AsFastAsPossible,
         Some(factor) => Pacing::realtime(factor).map_err(anyhow::Error::msg)?,
@@ -159,6 +167,14 @@ fn write_json(target: &str, text: &str) -> anyhow::Result<()> {
     Ok(())
 }
 
+/// How a scenario file spells an enum value (its serde name, e.g. `mid-air`).
+fn spelling(value: &impl serde::Serialize) -> String {
+    match serde_json::to_value(value) {
+        Ok(serde_json::Value::String(s)) => s,
+        other => format!("{other:?}"),
+    }
+}
+
 /// `skyrelay check`.
 pub fn check(args: &CheckArgs) -> anyhow::Result<ExitCode> {
     let mut bad = 0usize;
@@ -168,13 +184,13 @@ pub fn check(args: &CheckArgs) -> anyhow::Result<ExitCode> {
             Ok(s)
         }) {
             Ok(s) => println!(
-                "ok      {}  ({}, seed {}, {} UAVs, {:?} handover, {:?})",
+                "ok      {}  ({}, seed {}, {} UAVs, {} handover, {})",
                 path.display(),
                 s.name,
                 s.seed,
                 s.uavs.len(),
-                s.handover.mode,
-                s.handover.protocol
+                spelling(&s.handover.mode),
+                spelling(&s.handover.protocol)
             ),
             Err(e) => {
                 bad += 1;

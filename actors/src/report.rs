@@ -445,30 +445,30 @@ pub fn plan_json(
     let mut legs = Vec::with_capacity(first.legs.len());
     for (i, leg) in first.legs.iter().enumerate() {
         let mut v = serde_json::to_value(leg).unwrap_or(serde_json::Value::Null);
-        if passes.len() > 1 {
-            if let Some(obj) = v.as_object_mut() {
-                let spread = |f: &dyn Fn(&PlanLegRow) -> Option<f64>| {
-                    serde_json::to_value(leg_spread(passes, i, f)).unwrap_or_default()
-                };
-                obj.insert("time_ms_spread".into(), spread(&|l| Some(l.time_ms)));
-                obj.insert("length_m_spread".into(), spread(&|l| l.length_m));
-                obj.insert(
-                    "iterations_spread".into(),
-                    spread(&|l| l.iterations.map(|x| x as f64)),
-                );
-                obj.insert(
-                    "nodes_spread".into(),
-                    spread(&|l| l.nodes.map(|x| x as f64)),
-                );
-                obj.insert(
-                    "ok_count".into(),
-                    passes
-                        .iter()
-                        .filter(|p| p.legs.get(i).is_some_and(|l| l.ok))
-                        .count()
-                        .into(),
-                );
-            }
+        if passes.len() > 1
+            && let Some(obj) = v.as_object_mut()
+        {
+            let spread = |f: &dyn Fn(&PlanLegRow) -> Option<f64>| {
+                serde_json::to_value(leg_spread(passes, i, f)).unwrap_or_default()
+            };
+            obj.insert("time_ms_spread".into(), spread(&|l| Some(l.time_ms)));
+            obj.insert("length_m_spread".into(), spread(&|l| l.length_m));
+            obj.insert(
+                "iterations_spread".into(),
+                spread(&|l| l.iterations.map(|x| x as f64)),
+            );
+            obj.insert(
+                "nodes_spread".into(),
+                spread(&|l| l.nodes.map(|x| x as f64)),
+            );
+            obj.insert(
+                "ok_count".into(),
+                passes
+                    .iter()
+                    .filter(|p| p.legs.get(i).is_some_and(|l| l.ok))
+                    .count()
+                    .into(),
+            );
         }
         legs.push(v);
     }
@@ -479,19 +479,19 @@ pub fn plan_json(
         "legs": legs,
         "total_ms": first.total_ms,
     });
-    if passes.len() > 1 {
-        if let Some(obj) = root.as_object_mut() {
-            obj.insert("repeat".into(), passes.len().into());
-            obj.insert(
-                "total_ms_spread".into(),
-                serde_json::to_value(Spread::of(passes.iter().map(|p| p.total_ms).collect()))
-                    .unwrap_or_default(),
-            );
-            obj.insert(
-                "passes".into(),
-                serde_json::to_value(passes).unwrap_or_default(),
-            );
-        }
+    if passes.len() > 1
+        && let Some(obj) = root.as_object_mut()
+    {
+        obj.insert("repeat".into(), passes.len().into());
+        obj.insert(
+            "total_ms_spread".into(),
+            serde_json::to_value(Spread::of(passes.iter().map(|p| p.total_ms).collect()))
+                .unwrap_or_default(),
+        );
+        obj.insert(
+            "passes".into(),
+            serde_json::to_value(passes).unwrap_or_default(),
+        );
     }
     root
 }

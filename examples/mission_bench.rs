@@ -1,0 +1,72 @@
+//! Example: the cost of the actor runtime.
+//!
+//! Runs `scenarios/paper-test1.toml` end to end without recording, first through the actors
+//! (kameo on a current-thread tokio runtime with paused time, the `skyrelay run` default) and
+//! then through the core's plain loop (`mission::run_setup`: the same objects, function
+//! calls instead of messages), and prints simulated seconds per wall second for both and the
+//! ratio. Targets (issue 4): ≥ 1000× real time, actor overhead ≤ 1.5×.
+//!
+//! ```text
+//! cargo run --release --example mission_bench [-- SCENARIO.toml [REPEATS]]
+//! ```
+
+use std::path::PathBuf;
+use std::time::Instant;
+
+use skyrelay_actors::cli::RuntimeFlavor;
+use skyrelay_actors::commands::{load_setup, runtime};
+use skyrelay_actors::{RunOptions, run_mission};
+
+fn main() -> anyhow::Result<()> {
+    // Assembly.
+    let mut args = std::env::args().skip(1);
+    let path = args.next().map(PathBuf::from).unwrap_or_else(|| {
+        PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("scenarios/paper-test1.toml")
+    });
+    let repeats: usize = args.next().map(|s| s.parse()).transpose()?.unwrap_or(3);
+    let setup = load_setup(&path, None, &[])?;
+    let options = RunOptions::default();
+
+    // Simulation: best of `repeats` runs each, alternating, so both see the same machine load.
+    let mut best_actor = f64::INFINITY;
+    let mut best_plain = f64::INFINITY;
+    let mut sim_time_s = 0.0;
+    for _ in 0..repeats {
+        let rt = runtime(RuntimeFlavor::CurrentThread)?;
+        let t0 = Instant::now();
+        let run = rt.block_on(run_mission(&setup, &options))?;
+        best_actor = best_actor.min(t0.elapsed().as_secs_f64());
+
+        let t0 = Instant::now();
+        let plain = skyrelay::mission::run_setup(&setup)?;
+        best_plain = best_plain.min(t0.elapsed().as_secs_f64());
+
+        anyhow::ensure!(
+            run.summary.deterministic_eq(&plain),
+            "the actor run and the plain loop disagree"
+        );
+        sim_time_s = plain.sim_time_s;
+    }
+
+    let actor_speed = sim_time_s / best_actor;
+    let plain_speed = sim_time_s / best_plain;
+    println!(
+        "scenario            {} ({:.1} s simulated, best of {repeats})",
+        setup.name, sim_time_s
+    );
+    println!("actors (kameo)      {best_actor:8.3} s wall  {actor_speed:8.0}× real time");
+    println!("plain loop          {best_plain:8.3} s wall  {plain_speed:8.0}× real time");
+    println!(
+        "actor overhead      {:8.3}× (target ≤ 1.5×)",
+        best_actor / best_plain
+    );
+    println!(
+        "real-time target    {}",
+        if actor_speed >= 1000.0 {
+            "met (≥ 1000×)"
+        } else {
+            "NOT met (< 1000×)"
+        }
+    );
+    Ok(())
+}

@@ -1,0 +1,141 @@
+//! The mission through the actor runtime: every shipped scenario's outcome, determinism
+//! across runtimes and against the core's plain loop, and no deadlock.
+//!
+//! Every run is wrapped in `tokio::time::timeout`, so a deadlocked barrier fails the test
+//! instead of hanging it (under paused time the timeout fires at once in wall time). Run them
+//! in release mode (`cargo test --release --test actors`): a full mission is 10⁴–10⁵ ticks.
+
+use std::path::{Path, PathBuf};
+use std::time::Duration;
+
+use skyrelay::mission::{MissionSetup, MissionSummary, OutcomeKind};
+use skyrelay_actors::cli::RuntimeFlavor;
+use skyrelay_actors::commands::{load_setup, runtime};
+use skyrelay_actors::{RunOptions, run_mission};
+
+/// Far more than any shipped mission needs, in wall time on the multi-thread runtime and in
+/// (virtual) time on the paused one.
+const TIMEOUT: Duration = Duration::from_secs(600);
+
+fn scenario_path(name: &str) -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("scenarios")
+        .join(name)
+}
+
+fn setup(name: &str) -> MissionSetup {
+    load_setup(&scenario_path(name), None, &[]).unwrap_or_else(|e| panic!("{name}: {e:#}"))
+}
+
+/// Runs `setup` through the actors on a fresh runtime of `flavor`, failing on a deadlock.
+fn run_actors(setup: &MissionSetup, flavor: RuntimeFlavor) -> MissionSummary {
+    let rt = runtime(flavor).expect("runtime");
+    let run = rt
+        .block_on(async {
+            tokio::time::timeout(TIMEOUT, run_mission(setup, &RunOptions::default())).await
+        })
+        .unwrap_or_else(|_| panic!("{}: the actor run did not finish (deadlock?)", setup.name))
+        .unwrap_or_else(|e| panic!("{}: {e:#}", setup.name));
+    run.summary
+}
+
+fn assert_same(a: &MissionSummary, b: &MissionSummary, what: &str) {
+    assert!(
+        a.deterministic_eq(b),
+        "{what}: summaries differ\n--- a ---\n{}\n--- b ---\n{}",
+        serde_json::to_string_pretty(&a.without_wall_times()).unwrap_or_default(),
+        serde_json::to_string_pretty(&b.without_wall_times()).unwrap_or_default()
+    );
+}
+
+mod determinism {
+    use super::*;
+
+    #[test]
+    fn actor_run_equals_the_plain_loop_bit_for_bit() {
+        let s = setup("paper-test1.toml");
+        let plain = skyrelay::mission::run_setup(&s).expect("plain run");
+        let actors = run_actors(&s, RuntimeFlavor::CurrentThread);
+        assert_same(&plain, &actors, "plain vs actors (current-thread)");
+    }
+
+    #[test]
+    fn current_thread_and_multi_thread_runtimes_agree_run_after_run() {
+        let s = setup("paper-test1.toml");
+        let first = run_actors(&s, RuntimeFlavor::CurrentThread);
+        let second = run_actors(&s, RuntimeFlavor::CurrentThread);
+        assert_same(&first, &second, "two current-thread runs");
+        let multi = run_actors(&s, RuntimeFlavor::MultiThread);
+        assert_same(&first, &multi, "current-thread vs multi-thread");
+        let multi_again = run_actors(&s, RuntimeFlavor::MultiThread);
+        assert_same(&multi, &multi_again, "two multi-thread runs");
+    }
+
+    #[test]
+    fn a_lossy_jittery_link_is_still_deterministic_and_equal_to_the_plain_loop() {
+        let s = load_setup(
+            &scenario_path("paper-test1.toml"),
+            Some(7),
+            &[
+                ("comms.loss".into(), "0.2".into()),
+                ("comms.jitter_s".into(), "0.05".into()),
+            ],
+        )
+        .expect("overrides are valid");
+        let plain = skyrelay::mission::run_setup(&s).expect("plain run");
+        let multi = run_actors(&s, RuntimeFlavor::MultiThread);
+        assert_same(&plain, &multi, "plain vs actors (multi-thread), lossy link");
+    }
+}
+
+mod scenarios {
+    use super::*;
+
+    /// The outcome each shipped scenario must give. A scenario file without an entry here
+    /// fails `every_shipped_scenario_has_an_expected_outcome`.
+    const EXPECTED: &[(&str, OutcomeKind)] = &[
+        ("paper-test1.toml", OutcomeKind::Completed),
+        ("paper-test2.toml", OutcomeKind::Completed),
+        ("paper-test3.toml", OutcomeKind::Completed),
+        ("paper-test4.toml", OutcomeKind::Completed),
+        ("paper-test5.toml", OutcomeKind::Failed),
+        ("paper-delta3.toml", OutcomeKind::Completed),
+        ("mid-air.toml", OutcomeKind::Completed),
+        ("delay-500ms.toml", OutcomeKind::Completed),
+        ("three-uav.toml", OutcomeKind::Completed),
+        ("moving-obstacle.toml", OutcomeKind::Completed),
+    ];
+
+    fn shipped() -> Vec<String> {
+        let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("scenarios");
+        let mut names: Vec<String> = std::fs::read_dir(&dir)
+            .unwrap_or_else(|e| panic!("{}: {e}", dir.display()))
+            .filter_map(|e| e.ok())
+            .map(|e| e.file_name().to_string_lossy().into_owned())
+            .filter(|n| n.ends_with(".toml"))
+            .collect();
+        names.sort();
+        names
+    }
+
+    #[test]
+    fn every_shipped_scenario_has_an_expected_outcome() {
+        for name in shipped() {
+            assert!(
+                EXPECTED.iter().any(|(n, _)| *n == name),
+                "{name} has no expected outcome in tests/actors.rs"
+            );
+        }
+    }
+
+    #[test]
+    fn every_shipped_scenario_gives_its_expected_outcome_through_the_actors() {
+        for name in shipped() {
+            let Some(&(_, expected)) = EXPECTED.iter().find(|(n, _)| *n == name) else {
+                continue;
+            };
+            let summary = run_actors(&setup(&name), RuntimeFlavor::CurrentThread);
+            assert_eq!(summary.outcome, expected, "{name}: {}", summary.reason);
+        }
+    }
+}
