@@ -1,0 +1,181 @@
+//! Entity paths, shared by the recorder and the blueprint so the two cannot drift apart.
+//!
+//! ```text
+//! world/                      ViewCoordinates (ENU, z up)
+//!   bounds                    Boxes3D (wireframe)
+//!   obstacles/<name>          Boxes3D | Cylinders3D
+//!   movers/<name>             Transform3D (moving) + shape/ (static)
+//!   points/<name>             Points3D with label (pickup, handover, drop, homes)
+//!   handover_zones/<name>     Ellipsoids3D (radius dsync)
+//!   uavs/<uav>                Transform3D (pose) + body/, rotors/, heading/, label/
+//!   trails/<uav>/NNNN, live   LineStrips3D (trail in closed segments + the open one)
+//!   payload                   Transform3D + shape/ (label = holder)
+//!   plans/<uav>/legK/         path, waypoints, trajectory, tree
+//! plots/<uav>/                position, position_error, velocity_error, attitude,
+//!                             attitude_error, mass, thrust, torque
+//! plots/distance/<a>-<b>      UAV separation
+//! plots/links/<link>/         latency, dropped
+//! events/<source>             TextLog
+//! ```
+
+use std::collections::BTreeSet;
+
+use super::records::SceneRecord;
+
+/// Root of the 3D scene.
+pub const WORLD: &str = "world";
+/// Root of the time series.
+pub const PLOTS: &str = "plots";
+/// Root of the text-log events.
+pub const EVENTS: &str = "events";
+/// Event source used when an event has none.
+pub const MISSION_SOURCE: &str = "mission";
+
+/// Makes `name` a safe single entity-path part: keeps ASCII letters, digits, `_`, `-`;
+/// replaces anything else by `_`.
+pub fn sanitize(name: &str) -> String {
+    let cleaned: String = name
+        .chars()
+        .map(|c| {
+            if c.is_ascii_alphanumeric() || c == '_' || c == '-' {
+                c
+            } else {
+                '_'
+            }
+        })
+        .collect();
+    if cleaned.is_empty() {
+        "_".to_owned()
+    } else {
+        cleaned
+    }
+}
+
+/// Sanitised names, made unique by a numeric suffix where two collide.
+fn unique_parts<'a>(names: impl IntoIterator<Item = &'a str>) -> Vec<String> {
+    let mut seen = BTreeSet::new();
+    names
+        .into_iter()
+        .map(|name| {
+            let base = sanitize(name);
+            let mut part = base.clone();
+            let mut k = 2;
+            while !seen.insert(part.clone()) {
+                part = format!("{base}_{k}");
+                k += 1;
+            }
+            part
+        })
+        .collect()
+}
+
+/// All entity-path parts of a scene.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct Layout {
+    /// One part per UAV, in scene order.
+    pub uavs: Vec<String>,
+    /// One part per moving obstacle.
+    pub movers: Vec<String>,
+    /// One part per static obstacle.
+    pub obstacles: Vec<String>,
+    /// One part per named point.
+    pub points: Vec<String>,
+    /// One part per handover zone.
+    pub zones: Vec<String>,
+    /// One part per radio link.
+    pub links: Vec<String>,
+    /// UAV index pairs `(a, b)`, `a < b`, whose distance is plotted.
+    pub pairs: Vec<(usize, usize)>,
+}
+
+impl Layout {
+    /// Entity names for `scene`.
+    pub fn new(scene: &SceneRecord) -> Self {
+        let n = scene.uavs.len();
+        let pairs = (0..n)
+            .flat_map(|a| (a + 1..n).map(move |b| (a, b)))
+            .collect();
+        Self {
+            uavs: unique_parts(scene.uavs.iter().map(|u| u.name.as_str())),
+            movers: unique_parts(scene.moving_obstacles.iter().map(|m| m.name.as_str())),
+            obstacles: unique_parts(scene.obstacles.iter().map(|o| o.name.as_str())),
+            points: unique_parts(scene.points.iter().map(|p| p.name.as_str())),
+            zones: unique_parts(scene.handover_zones.iter().map(|z| z.name.as_str())),
+            links: unique_parts(scene.links.iter().map(|l| l.name.as_str())),
+            pairs,
+        }
+    }
+
+    /// `world/uavs/<uav>`.
+    pub fn uav(&self, i: usize) -> String {
+        format!("{WORLD}/uavs/{}", self.uavs[i])
+    }
+
+    /// `world/trails/<uav>`.
+    pub fn trail(&self, i: usize) -> String {
+        format!("{WORLD}/trails/{}", self.uavs[i])
+    }
+
+    /// `world/movers/<name>`.
+    pub fn mover(&self, i: usize) -> String {
+        format!("{WORLD}/movers/{}", self.movers[i])
+    }
+
+    /// `world/plans/<uav>/leg<k>`.
+    pub fn plan(&self, uav: usize, leg: usize) -> String {
+        format!("{WORLD}/plans/{}/leg{leg}", self.uavs[uav])
+    }
+
+    /// `plots/<uav>/<what>`.
+    pub fn uav_plot(&self, i: usize, what: &str) -> String {
+        format!("{PLOTS}/{}/{what}", self.uavs[i])
+    }
+
+    /// `plots/distance/<a>-<b>`.
+    pub fn distance(&self, a: usize, b: usize) -> String {
+        format!("{PLOTS}/distance/{}-{}", self.uavs[a], self.uavs[b])
+    }
+
+    /// `plots/links/<link>/<what>`.
+    pub fn link_plot(&self, i: usize, what: &str) -> String {
+        format!("{PLOTS}/links/{}/{what}", self.links[i])
+    }
+
+    /// `events/<source>`.
+    pub fn events(source: Option<&str>) -> String {
+        format!("{EVENTS}/{}", sanitize(source.unwrap_or(MISSION_SOURCE)))
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::recorder::records::UavInfo;
+
+    #[test]
+    fn sanitize_replaces_path_separators_and_spaces() {
+        assert_eq!(sanitize("uav1->coordinator"), "uav1-_coordinator");
+        assert_eq!(sanitize("a b/c"), "a_b_c");
+        assert_eq!(sanitize(""), "_");
+    }
+
+    #[test]
+    fn colliding_names_get_unique_parts() {
+        let scene = SceneRecord {
+            uavs: vec![
+                UavInfo {
+                    name: "uav 1".into(),
+                    arm_length_m: 0.2,
+                },
+                UavInfo {
+                    name: "uav/1".into(),
+                    arm_length_m: 0.2,
+                },
+            ],
+            ..SceneRecord::default()
+        };
+        let layout = Layout::new(&scene);
+        assert_eq!(layout.uavs, vec!["uav_1", "uav_1_2"]);
+        assert_eq!(layout.pairs, vec![(0, 1)]);
+    }
+}

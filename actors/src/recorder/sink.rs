@@ -1,0 +1,211 @@
+//! Where a recording goes: nowhere, a `.rrd` file, a spawned viewer, or a running viewer.
+
+use std::path::{Path, PathBuf};
+
+use rerun::{RecordingStream, RecordingStreamBuilder, RecordingStreamError};
+
+/// Version of the `rerun` crate this recorder is built against; the viewer must match it.
+pub const RERUN_VERSION: &str = "0.36.3";
+
+/// The command that installs a matching viewer (it puts `rerun` on `PATH`).
+pub const VIEWER_INSTALL_COMMAND: &str = "pip install rerun-sdk==0.36.3";
+
+/// Default address of a running viewer, as `rerun` prints it on start.
+pub const DEFAULT_CONNECT_URL: &str = "rerun+http://127.0.0.1:9876/proxy";
+
+/// Application id of every skyrelay recording (the viewer groups recordings by it).
+pub const APPLICATION_ID: &str = "skyrelay";
+
+/// Destination of a recording, as chosen on the command line.
+#[derive(Debug, Clone, PartialEq, Eq, Default)]
+pub enum RecordSink {
+    /// Record nothing. The recorder does no work at all (`--save`/`--spawn`/`--connect` absent).
+    #[default]
+    None,
+    /// Write a `.rrd` file (`--save PATH`).
+    Save(PathBuf),
+    /// Start a viewer (the `rerun` binary on `PATH`) and stream to it (`--spawn`).
+    Spawn,
+    /// Stream to a viewer that is already running (`--connect [URL]`), e.g.
+    /// [`DEFAULT_CONNECT_URL`].
+    Connect(String),
+}
+
+impl RecordSink {
+    /// `--connect` without a URL.
+    pub fn connect_default() -> Self {
+        Self::Connect(DEFAULT_CONNECT_URL.to_owned())
+    }
+
+    /// Whether anything is recorded.
+    pub fn is_enabled(&self) -> bool {
+        !matches!(self, Self::None)
+    }
+}
+
+/// Why a recording could not be started or written.
+#[derive(Debug, thiserror::Error)]
+pub enum RecorderError {
+    /// `--spawn` but no `rerun` executable on `PATH`.
+    #[error(
+        "cannot spawn the Rerun viewer: no `rerun` executable on PATH. Install the viewer that \
+         matches this build with `{VIEWER_INSTALL_COMMAND}` (or record with --save FILE.rrd and \
+         open it later)"
+    )]
+    ViewerNotFound,
+    /// The `.rrd` file could not be created.
+    #[error("cannot write the recording to {path}: {source}")]
+    Save {
+        /// The requested file.
+        path: PathBuf,
+        /// What went wrong.
+        #[source]
+        source: RecordingStreamError,
+    },
+    /// The connect URL is not a Rerun proxy URL.
+    #[error(
+        "cannot connect to the Rerun viewer at {url:?}: {source} (expected something like \
+         {DEFAULT_CONNECT_URL})"
+    )]
+    Connect {
+        /// The URL given.
+        url: String,
+        /// What went wrong.
+        #[source]
+        source: RecordingStreamError,
+    },
+    /// Spawning the viewer failed for another reason.
+    #[error("cannot spawn the Rerun viewer: {0}")]
+    Spawn(#[source] RecordingStreamError),
+    /// The input records do not match the scene (wrong number of UAVs, links, …).
+    #[error("recorder input: {field}: {problem}")]
+    Input {
+        /// Which field of the input is wrong, e.g. `frame.uavs`.
+        field: &'static str,
+        /// What is wrong with it.
+        problem: String,
+    },
+    /// Rerun refused to serialise or send data.
+    #[error("rerun: {0}")]
+    Rerun(#[from] RecordingStreamError),
+    /// Rerun could not serialise a component batch.
+    #[error("rerun serialisation: {0}")]
+    Serialization(#[from] rerun::SerializationError),
+    /// Flushing the sink at the end failed.
+    #[error("flushing the recording: {0}")]
+    Flush(#[from] rerun::sink::SinkFlushError),
+}
+
+/// The recording id of a run: the same scenario and seed give the same id, so two runs of the
+/// same seed land in the same viewer slot and compare equal with `rerun rrd compare`.
+pub fn recording_id(scenario: &str, seed: u64) -> String {
+    format!("{scenario}-seed{seed}")
+}
+
+/// Looks for an executable called `name` in `PATH`.
+fn find_on_path(name: &str) -> Option<PathBuf> {
+    let path = std::env::var_os("PATH")?;
+    std::env::split_paths(&path)
+        .map(|dir| dir.join(name))
+        .find(|candidate| is_executable(candidate))
+}
+
+#[cfg(unix)]
+fn is_executable(path: &Path) -> bool {
+    use std::os::unix::fs::PermissionsExt as _;
+    path.metadata()
+        .map(|m| m.is_file() && m.permissions().mode() & 0o111 != 0)
+        .unwrap_or(false)
+}
+
+#[cfg(not(unix))]
+fn is_executable(path: &Path) -> bool {
+    path.is_file() || path.with_extension("exe").is_file()
+}
+
+/// Opens the stream for `sink`; `None` for [`RecordSink::None`].
+///
+/// The builder is `enabled(true)` so that a stray `RERUN=off` in the environment cannot turn an
+/// explicit `--save` into a silent no-op. The wall-clock `log_time` timeline is switched off
+/// before anything is logged.
+pub(crate) fn open_stream(
+    sink: &RecordSink,
+    scenario: &str,
+    seed: u64,
+) -> Result<Option<RecordingStream>, RecorderError> {
+    let id = recording_id(scenario, seed);
+    let builder = || {
+        RecordingStreamBuilder::new(APPLICATION_ID)
+            .recording_id(id.clone())
+            .enabled(true)
+    };
+    let stream = match sink {
+        RecordSink::None => return Ok(None),
+        RecordSink::Save(path) => builder().save(path).map_err(|source| RecorderError::Save {
+            path: path.clone(),
+            source,
+        })?,
+        RecordSink::Spawn => {
+            if find_on_path("rerun").is_none() {
+                return Err(RecorderError::ViewerNotFound);
+            }
+            builder().spawn().map_err(|err| match err {
+                RecordingStreamError::SpawnViewer(
+                    rerun::SpawnError::ExecutableNotFoundInPath { .. },
+                ) => RecorderError::ViewerNotFound,
+                other => RecorderError::Spawn(other),
+            })?
+        }
+        RecordSink::Connect(url) => {
+            builder()
+                .connect_grpc_opts(url.clone())
+                .map_err(|source| RecorderError::Connect {
+                    url: url.clone(),
+                    source,
+                })?
+        }
+    };
+    stream.set_log_time_enabled(false);
+    stream.set_log_tick_enabled(false);
+    // The builder does not send its `RecordingInfo` once an id is set (it would carry the wall
+    // clock start time); the name alone is deterministic.
+    stream.send_recording_name(id)?;
+    Ok(Some(stream))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn recording_id_depends_on_scenario_and_seed_only() {
+        assert_eq!(recording_id("paper-test1", 42), "paper-test1-seed42");
+        assert_ne!(
+            recording_id("paper-test1", 42),
+            recording_id("paper-test1", 43)
+        );
+    }
+
+    #[test]
+    fn viewer_not_found_error_names_the_install_command() {
+        let text = RecorderError::ViewerNotFound.to_string();
+        assert!(text.contains("pip install rerun-sdk==0.36.3"), "{text}");
+    }
+
+    #[test]
+    fn install_command_matches_the_crate_version() {
+        assert!(VIEWER_INSTALL_COMMAND.ends_with(RERUN_VERSION));
+    }
+
+    #[test]
+    fn none_sink_opens_no_stream() {
+        let stream = open_stream(&RecordSink::None, "x", 1);
+        assert!(matches!(stream, Ok(None)));
+    }
+
+    #[test]
+    fn a_bad_connect_url_is_a_connect_error() {
+        let err = open_stream(&RecordSink::Connect("not a url".into()), "x", 1);
+        assert!(matches!(err, Err(RecorderError::Connect { .. })), "{err:?}");
+    }
+}

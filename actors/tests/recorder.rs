@@ -1,0 +1,377 @@
+//! Behaviour tests of the Rerun recorder: a synthetic recording is written to a `.rrd` file and
+//! read back with rerun's own decoder (`re_log_encoding::DecoderApp`, reached through
+//! `rerun::external` with the `sdk` feature).
+
+use std::collections::{BTreeMap, BTreeSet};
+use std::fs::File;
+use std::io::BufReader;
+use std::path::{Path, PathBuf};
+
+use rerun::external::arrow::array::{Array as _, AsArray as _};
+use rerun::external::re_log_encoding::DecoderApp;
+use rerun::log::{Chunk, LogMsg};
+use rerun::{StoreKind, TimelineName};
+use skyrelay_actors::recorder::synthetic::SyntheticMission;
+use skyrelay_actors::recorder::{
+    RecordSink, Recorder, RecorderError, RecorderOptions, SIM_TIME, STEP, recording_id,
+};
+
+/// A fresh path in the system temp directory (removed by [`TempFile`]'s drop).
+struct TempFile(PathBuf);
+
+impl TempFile {
+    fn new(tag: &str) -> Self {
+        let name = format!("skyrelay-recorder-{tag}-{}.rrd", std::process::id());
+        let path = std::env::temp_dir().join(name);
+        let _ = std::fs::remove_file(&path);
+        Self(path)
+    }
+}
+
+impl Drop for TempFile {
+    fn drop(&mut self) {
+        let _ = std::fs::remove_file(&self.0);
+    }
+}
+
+/// Records the synthetic mission (`duration_s` at 50 Hz) into `path`.
+fn record(path: &Path, duration_s: f64, options: RecorderOptions) -> SyntheticMission {
+    let mission = SyntheticMission::new(duration_s, 50.0);
+    let mut recorder = Recorder::start(&RecordSink::Save(path.to_owned()), &mission.scene, options)
+        .expect("start recorder");
+    assert!(recorder.is_enabled());
+    for plan in &mission.plans {
+        recorder.record_plan(plan).expect("plan");
+    }
+    let events = mission.events();
+    let mut next = 0;
+    for k in 0..mission.frame_count() {
+        let frame = mission.frame(k);
+        while next < events.len() && events[next].step <= frame.step {
+            recorder.record_event(&events[next]).expect("event");
+            next += 1;
+        }
+        recorder.record_frame(&frame).expect("frame");
+    }
+    for event in &events[next..] {
+        recorder.record_event(event).expect("event");
+    }
+    recorder.finish().expect("finish");
+    mission
+}
+
+/// What a decoded file holds.
+struct Decoded {
+    recording_ids: BTreeSet<String>,
+    blueprint_ids: BTreeSet<String>,
+    chunks: Vec<Chunk>,
+}
+
+fn decode(path: &Path) -> Decoded {
+    let reader = BufReader::new(File::open(path).expect("open rrd"));
+    let mut out = Decoded {
+        recording_ids: BTreeSet::new(),
+        blueprint_ids: BTreeSet::new(),
+        chunks: Vec::new(),
+    };
+    for msg in DecoderApp::decode_lazy(reader) {
+        match msg.expect("decode message") {
+            LogMsg::SetStoreInfo(info) => match info.info.store_id.kind() {
+                StoreKind::Recording => {
+                    out.recording_ids
+                        .insert(info.info.store_id.recording_id().to_string());
+                }
+                StoreKind::Blueprint => {
+                    out.blueprint_ids
+                        .insert(info.info.store_id.recording_id().to_string());
+                }
+            },
+            LogMsg::ArrowMsg(store_id, arrow_msg) => {
+                if store_id.kind() == StoreKind::Recording {
+                    out.chunks
+                        .push(Chunk::from_arrow_msg(&arrow_msg).expect("chunk from arrow"));
+                }
+            }
+            LogMsg::BlueprintActivationCommand(_) => {}
+        }
+    }
+    out
+}
+
+fn entities(chunks: &[Chunk]) -> BTreeSet<String> {
+    chunks
+        .iter()
+        .map(|c| {
+            c.entity_path()
+                .to_string()
+                .trim_start_matches('/')
+                .to_owned()
+        })
+        .collect()
+}
+
+/// All texts of the `TextLog` rows under `events/`, per entity.
+fn event_texts(chunks: &[Chunk]) -> BTreeMap<String, Vec<String>> {
+    let text = rerun::TextLog::descriptor_text().component;
+    let mut out: BTreeMap<String, Vec<String>> = BTreeMap::new();
+    for chunk in chunks {
+        let Some(column) = chunk.components().get(text) else {
+            continue;
+        };
+        let strings = column.list_array.values().as_string::<i32>();
+        let entry = out
+            .entry(
+                chunk
+                    .entity_path()
+                    .to_string()
+                    .trim_start_matches('/')
+                    .to_owned(),
+            )
+            .or_default();
+        for i in 0..strings.len() {
+            entry.push(strings.value(i).to_owned());
+        }
+    }
+    out
+}
+
+/// A description of every row, independent of chunk boundaries, chunk ids and row ids: entity,
+/// static or not, each timeline's value, and each component's cell.
+fn canonical_rows(chunks: &[Chunk]) -> Vec<String> {
+    let mut rows = Vec::new();
+    for chunk in chunks {
+        let timelines: BTreeMap<String, Vec<i64>> = chunk
+            .timelines()
+            .iter()
+            .map(|(name, col)| (name.to_string(), col.times_raw().to_vec()))
+            .collect();
+        let components: BTreeMap<String, _> = chunk
+            .components()
+            .iter()
+            .map(|(id, col)| (id.to_string(), col.list_array.clone()))
+            .collect();
+        for i in 0..chunk.num_rows() {
+            let mut row = format!("{} static={}", chunk.entity_path(), chunk.is_static());
+            for (name, times) in &timelines {
+                row.push_str(&format!(" {name}={}", times[i]));
+            }
+            for (id, array) in &components {
+                if array.is_valid(i) {
+                    row.push_str(&format!(" {id}={:?}", array.value(i)));
+                }
+            }
+            rows.push(row);
+        }
+    }
+    rows.sort();
+    rows
+}
+
+#[test]
+fn a_saved_recording_holds_the_scene_the_series_and_the_events() {
+    let file = TempFile::new("content");
+    let options = RecorderOptions {
+        record_tree: true,
+        flush_every_frames: 300,
+        ..RecorderOptions::default()
+    };
+    let mission = record(&file.0, 60.0, options);
+    let decoded = decode(&file.0);
+
+    assert_eq!(
+        decoded.recording_ids,
+        BTreeSet::from([recording_id("synthetic", 0)])
+    );
+    assert_eq!(
+        decoded.blueprint_ids.len(),
+        1,
+        "the default blueprint is in the file"
+    );
+
+    let found = entities(&decoded.chunks);
+    for expected in [
+        "world",
+        "world/bounds",
+        "world/obstacles/block1",
+        "world/obstacles/tower",
+        "world/obstacles/wall",
+        "world/movers/mover1",
+        "world/movers/mover1/shape",
+        "world/points/pickup",
+        "world/points/handover",
+        "world/points/drop",
+        "world/points/home_uav1",
+        "world/handover_zones/handover",
+        "world/uavs/uav1",
+        "world/uavs/uav1/body",
+        "world/uavs/uav2/rotors",
+        "world/trails/uav1/0000",
+        "world/trails/uav2/live",
+        "world/payload",
+        "world/payload/shape",
+        "world/plans/uav1/leg0/path",
+        "world/plans/uav1/leg0/trajectory",
+        "world/plans/uav1/leg0/tree",
+        "plots/uav1/position",
+        "plots/uav2/position_error",
+        "plots/uav1/velocity_error",
+        "plots/uav1/attitude_error",
+        "plots/uav2/mass",
+        "plots/uav1/thrust",
+        "plots/uav1/torque",
+        "plots/distance/uav1-uav2",
+        "plots/links/uav1-_coordinator/latency",
+        "plots/links/coordinator-_uav2/dropped",
+        "events/mission",
+        "events/coordinator",
+        "events/uav1",
+    ] {
+        assert!(
+            found.contains(expected),
+            "missing entity {expected}; found {found:#?}"
+        );
+    }
+
+    // Both timelines, and no wall clock anywhere.
+    let temporal: Vec<&Chunk> = decoded.chunks.iter().filter(|c| !c.is_static()).collect();
+    assert!(!temporal.is_empty());
+    for chunk in &temporal {
+        let names: BTreeSet<String> = chunk.timelines().keys().map(|n| n.to_string()).collect();
+        assert_eq!(
+            names,
+            BTreeSet::from([SIM_TIME.to_owned(), STEP.to_owned()]),
+            "{}",
+            chunk.entity_path()
+        );
+    }
+    for chunk in &decoded.chunks {
+        assert!(!chunk.timelines().contains_key(&TimelineName::log_time()));
+        assert!(!chunk.timelines().contains_key(&TimelineName::log_tick()));
+    }
+
+    // One position row per frame, at the frame's simulated time.
+    let position: Vec<&&Chunk> = temporal
+        .iter()
+        .filter(|c| c.entity_path().to_string() == "/plots/uav1/position")
+        .collect();
+    let rows: usize = position.iter().map(|c| c.num_rows()).sum();
+    assert_eq!(rows as u64, mission.frame_count());
+    let mut sim_ns: Vec<i64> = position
+        .iter()
+        .flat_map(|c| {
+            c.timelines()[&TimelineName::from_static_str(SIM_TIME)]
+                .times_raw()
+                .to_vec()
+        })
+        .collect();
+    sim_ns.sort_unstable();
+    assert_eq!(sim_ns.first(), Some(&0));
+    assert_eq!(sim_ns.last(), Some(&60_000_000_000));
+
+    // The events, with the recorder's own phase-change events.
+    let texts = event_texts(&decoded.chunks);
+    let coordinator = &texts["events/coordinator"];
+    assert!(
+        coordinator
+            .iter()
+            .any(|t| t == "handover granted: uav2 within dsync")
+    );
+    assert!(coordinator.iter().any(|t| t == "handover confirmed"));
+    assert!(
+        texts["events/mission"]
+            .iter()
+            .any(|t| t.starts_with("outcome:"))
+    );
+    assert!(
+        texts["events/uav1"]
+            .iter()
+            .any(|t| t == "phase idle -> to_pickup"),
+        "{:?}",
+        texts["events/uav1"]
+    );
+    assert!(
+        texts["events/uav1"]
+            .iter()
+            .any(|t| t == "attached payload (0.50 kg)")
+    );
+}
+
+#[test]
+fn two_recordings_of_the_same_input_have_the_same_content() {
+    let (a, b) = (TempFile::new("same-a"), TempFile::new("same-b"));
+    record(&a.0, 20.0, RecorderOptions::default());
+    record(&b.0, 20.0, RecorderOptions::default());
+    let (rows_a, rows_b) = (
+        canonical_rows(&decode(&a.0).chunks),
+        canonical_rows(&decode(&b.0).chunks),
+    );
+    assert!(rows_a.len() > 1000, "only {} rows", rows_a.len());
+    assert_eq!(rows_a.len(), rows_b.len());
+    for (x, y) in rows_a.iter().zip(&rows_b) {
+        assert_eq!(x, y);
+    }
+}
+
+#[test]
+fn a_different_input_gives_a_different_content() {
+    // Guards the comparison above against comparing nothing.
+    let (a, b) = (TempFile::new("diff-a"), TempFile::new("diff-b"));
+    record(&a.0, 20.0, RecorderOptions::default());
+    record(&b.0, 21.0, RecorderOptions::default());
+    assert_ne!(
+        canonical_rows(&decode(&a.0).chunks),
+        canonical_rows(&decode(&b.0).chunks)
+    );
+}
+
+#[test]
+fn the_tree_is_recorded_only_on_request() {
+    let file = TempFile::new("no-tree");
+    record(&file.0, 10.0, RecorderOptions::default());
+    let found = entities(&decode(&file.0).chunks);
+    assert!(found.contains("world/plans/uav1/leg0/trajectory"));
+    assert!(!found.iter().any(|e| e.ends_with("/tree")), "{found:#?}");
+}
+
+#[test]
+fn no_sink_records_nothing_and_writes_no_file() {
+    let file = TempFile::new("none");
+    let mission = SyntheticMission::new(5.0, 50.0);
+    let mut recorder = Recorder::start(
+        &RecordSink::None,
+        &mission.scene,
+        RecorderOptions::default(),
+    )
+    .expect("start");
+    assert!(!recorder.is_enabled());
+    assert!(recorder.stream().is_none());
+    recorder.record_frame(&mission.frame(0)).expect("no-op");
+    recorder.finish().expect("no-op");
+    assert!(!file.0.exists());
+}
+
+#[test]
+fn a_frame_with_the_wrong_number_of_uavs_is_rejected_by_name() {
+    let file = TempFile::new("bad-frame");
+    let mission = SyntheticMission::new(5.0, 50.0);
+    let mut recorder = Recorder::start(
+        &RecordSink::Save(file.0.clone()),
+        &mission.scene,
+        RecorderOptions::default(),
+    )
+    .expect("start");
+    let mut frame = mission.frame(0);
+    frame.uavs.pop();
+    let err = recorder.record_frame(&frame).expect_err("one UAV missing");
+    assert!(
+        matches!(
+            err,
+            RecorderError::Input {
+                field: "frame.uavs",
+                ..
+            }
+        ),
+        "{err}"
+    );
+    assert!(err.to_string().contains("scene has 2 UAVs"), "{err}");
+}
