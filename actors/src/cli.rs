@@ -75,8 +75,8 @@ pub struct RecordingArgs {
     #[arg(long)]
     pub record_tree: bool,
     /// Log format on stderr (filter with RUST_LOG, e.g. `RUST_LOG=debug`).
-    #[arg(long, value_enum, default_value_t = LogFormatArg::Text)]
-    pub log_format: LogFormatArg,
+    #[arg(long, value_enum, default_value_t = crate::logging::LogFormat::Text)]
+    pub log_format: crate::logging::LogFormat,
 }
 
 impl RecordingArgs {
@@ -84,16 +84,6 @@ impl RecordingArgs {
     pub fn records(&self) -> bool {
         self.save.is_some() || self.spawn || self.connect.is_some()
     }
-}
-
-/// `--log-format`.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, ValueEnum)]
-pub enum LogFormatArg {
-    /// Human-readable lines.
-    #[default]
-    Text,
-    /// One JSON object per line.
-    Json,
 }
 
 /// `--runtime`.
@@ -145,29 +135,13 @@ pub fn run() -> anyhow::Result<ExitCode> {
     let cli = Cli::parse();
     match &cli.command {
         Command::Run(args) => {
-            init_logging(args.recording.log_format)?;
-            crate::commands::run(args)
+            let clock = crate::logging::SimClock::new();
+            crate::logging::init_logging(args.recording.log_format, clock.clone())?;
+            crate::commands::run(args, Some(clock))
         }
         Command::Check(args) => crate::commands::check(args),
         Command::Plan(args) => crate::commands::plan(args),
     }
-}
-
-/// Logs to stderr, `info` by default (the story of the mission), `RUST_LOG` to change it.
-fn init_logging(format: LogFormatArg) -> anyhow::Result<()> {
-    use tracing_subscriber::EnvFilter;
-    let filter = EnvFilter::builder()
-        .parse(std::env::var("RUST_LOG").unwrap_or_else(|_| "info,kameo=warn".to_owned()))
-        .map_err(|e| anyhow::anyhow!("RUST_LOG: {e}"))?;
-    let builder = tracing_subscriber::fmt()
-        .with_env_filter(filter)
-        .with_writer(std::io::stderr)
-        .without_time();
-    let result = match format {
-        LogFormatArg::Text => builder.try_init(),
-        LogFormatArg::Json => builder.json().try_init(),
-    };
-    result.map_err(|e| anyhow::anyhow!("logging: {e}"))
 }
 
 /// Parses `key=value` (the key is a dotted scenario path; the value is TOML).

@@ -15,6 +15,7 @@ use skyrelay::scenario::Scenario;
 use crate::cli::{CheckArgs, PlanArgs, RunArgs, RuntimeFlavor};
 use crate::clock::Pacing;
 use crate::driver::{ActorRun, RunOptions, run_mission};
+use crate::logging::SimClock;
 use crate::report::{self, PlanLegRow, PlanPass};
 
 /// Exit code: the mission completed (or the check/plan succeeded).
@@ -89,7 +90,7 @@ pub fn run_blocking(
 }
 
 /// `skyrelay run`.
-pub fn run(args: &RunArgs) -> anyhow::Result<ExitCode> {
+pub fn run(args: &RunArgs, sim_clock: Option<SimClock>) -> anyhow::Result<ExitCode> {
     if args.recording.records() || args.recording.record_tree {
         // The Rerun recorder (crate::recorder, branch `rerun`) is not merged yet: refuse
         // rather than silently record nothing.
@@ -117,7 +118,7 @@ pub fn run(args: &RunArgs) -> anyhow::Result<ExitCode> {
     let options = RunOptions {
         pacing,
         record_frames: false,
-        sim_time_us: None,
+        sim_clock,
     };
     let mut summaries: Vec<MissionSummary> = Vec::with_capacity(setups.len());
     for setup in &setups {

@@ -18,9 +18,6 @@
 //! a fixed order, and the link's queue is keyed by `(due_tick, seq)`. The run is therefore the
 //! same on a current-thread and on a multi-thread runtime.
 
-use std::sync::Arc;
-use std::sync::atomic::{AtomicU64, Ordering};
-
 use anyhow::Context as _;
 use kameo::actor::{ActorRef, Spawn};
 use kameo::mailbox;
@@ -33,6 +30,7 @@ use crate::clock::{Pacer, Pacing};
 use crate::coordinator::CoordinatorActor;
 use crate::estimator::EstimatorActor;
 use crate::link::LinkActor;
+use crate::logging::SimClock;
 use crate::planner::PlannerActor;
 use crate::protocol::{
     Deliver, EndOfTick, EndOfTickReply, EstimatorStep, Exchange, FinishPlan, FinishRecording,
@@ -48,8 +46,8 @@ pub struct RunOptions {
     pub pacing: Pacing,
     /// Send every recorded frame to the recorder actor (off: only events go there).
     pub record_frames: bool,
-    /// Simulated time in microseconds, written at the start of every tick (for log timestamps).
-    pub sim_time_us: Option<Arc<AtomicU64>>,
+    /// Simulated time, written at the start of every tick (log timestamps, see `logging`).
+    pub sim_clock: Option<SimClock>,
 }
 
 /// What a mission run through the actors produced.
@@ -232,8 +230,8 @@ pub async fn drive(
     let mut pending_est = Vec::with_capacity(n);
     let mut reports: Vec<UavTickReport> = Vec::with_capacity(n);
     for k in 0..clock.max_ticks {
-        if let Some(t) = &options.sim_time_us {
-            t.store((clock.time_s(k) * 1e6).round() as u64, Ordering::Relaxed);
+        if let Some(t) = &options.sim_clock {
+            t.set_seconds(clock.time_s(k));
         }
         let inbox = split_inbox(std::mem::take(&mut delivered), n);
 

@@ -24,6 +24,8 @@
 //! * [`uav`], [`estimator`], [`coordinator`], [`planner`], [`link`], [`recorder_actor`]: the
 //!   actors, each a thin wrapper around one core object of [`skyrelay::mission`].
 //! * [`cli`], [`commands`], [`report`]: the `skyrelay` binary's arguments, commands and tables.
+//! * [`recorder`] (Rerun encoding) and [`logging`] (tracing on the simulated clock): the rerun
+//!   engineer's modules.
 
 pub mod cli;
 pub mod clock;
@@ -32,8 +34,10 @@ pub mod coordinator;
 pub mod driver;
 pub mod estimator;
 pub mod link;
+pub mod logging;
 pub mod planner;
 pub mod protocol;
+pub mod recorder;
 pub mod recorder_actor;
 pub mod report;
 pub mod uav;
