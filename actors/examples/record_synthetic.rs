@@ -9,8 +9,14 @@
 //! of a real run (issue 5: at most 1.5× the run without recording, and below 20 MB).
 //!
 //! ```text
-//! cargo run --release -p skyrelay-actors --example record_synthetic -- [OUT.rrd] [DURATION_S] [RATE_HZ] [--tree]
+//! cargo run --release -p skyrelay-actors --example record_synthetic -- \
+//!     [OUT.rrd] [DURATION_S] [RATE_HZ] [--tree] [--baseline scenarios/paper-test1.toml]
 //! ```
+//!
+//! With `--baseline`, it also times the plain (actor-free) run of that scenario with
+//! `skyrelay::mission::run_plain` and prints the projected ratio (run + recording at 50 Hz for
+//! the run's simulated duration) / run. That is an estimate until the runtime feeds the recorder
+//! itself: the actor run costs more than the plain loop, so the real ratio is lower.
 
 use std::time::Instant;
 
@@ -21,11 +27,13 @@ use skyrelay_actors::recorder::{RecordSink, Recorder, RecorderOptions};
 fn main() -> anyhow::Result<()> {
     let mut positional = Vec::new();
     let mut record_tree = false;
-    for arg in std::env::args().skip(1) {
-        if arg == "--tree" {
-            record_tree = true;
-        } else {
-            positional.push(arg);
+    let mut baseline = None;
+    let mut args = std::env::args().skip(1);
+    while let Some(arg) = args.next() {
+        match arg.as_str() {
+            "--tree" => record_tree = true,
+            "--baseline" => baseline = Some(args.next().context("--baseline needs a scenario")?),
+            _ => positional.push(arg),
         }
     }
     let out = positional
@@ -101,5 +109,30 @@ fn main() -> anyhow::Result<()> {
         bytes as f64 / 1e6,
         bytes as f64 / n
     );
+
+    if let Some(path) = baseline {
+        let scenario = skyrelay::scenario::Scenario::load(&path)?;
+        let mut best = f64::INFINITY;
+        let mut sim_time_s = 0.0;
+        for _ in 0..3 {
+            let started = Instant::now();
+            let summary = skyrelay::mission::run_plain(&scenario)?;
+            best = best.min(started.elapsed().as_secs_f64());
+            sim_time_s = summary.sim_time_s;
+        }
+        // Recorder cost scales with frames and, roughly, with the number of UAVs.
+        let uav_factor = scenario.uavs.len() as f64 / mission.scene.uavs.len() as f64;
+        let record_s = total.as_secs_f64() / n * (sim_time_s * rate_hz + 1.0) * uav_factor;
+        println!(
+            "baseline      {path}: run_plain {:.1} ms for {sim_time_s:.1} s simulated ({} UAVs)",
+            best * 1e3,
+            scenario.uavs.len()
+        );
+        println!(
+            "projected     recording at {rate_hz} Hz adds {:.1} ms: ratio {:.2} (target <= 1.5)",
+            record_s * 1e3,
+            (best + record_s) / best
+        );
+    }
     Ok(())
 }

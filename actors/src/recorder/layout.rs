@@ -11,10 +11,13 @@
 //!   trails/<uav>/NNNN, live   LineStrips3D (trail in closed segments + the open one)
 //!   payload                   Transform3D + shape/ (label = holder)
 //!   plans/<uav>/legK/         path, waypoints, trajectory, tree
-//! plots/<uav>/                position, position_error, velocity_error, attitude,
-//!                             attitude_error, mass, thrust, torque
-//! plots/distance/<a>-<b>      UAV separation
-//! plots/links/<link>/         latency, dropped
+//! plots/<uav>/position       desired and actual x, y, z (ENU)           6 series
+//! plots/<uav>/errors         e_p xyz, e_v xyz (ENU), e_η roll-pitch-yaw  9 series
+//! plots/<uav>/mass           true and estimated total mass              2 series
+//! plots/<uav>/inputs         u_T, τ_b x y z                             4 series
+//! plots/distance             one series per UAV pair
+//! plots/links/latency        one series per link [ms]
+//! plots/links/dropped        one series per link
 //! events/<source>             TextLog
 //! ```
 
@@ -82,8 +85,6 @@ pub struct Layout {
     pub points: Vec<String>,
     /// One part per handover zone.
     pub zones: Vec<String>,
-    /// One part per radio link.
-    pub links: Vec<String>,
     /// UAV index pairs `(a, b)`, `a < b`, whose distance is plotted.
     pub pairs: Vec<(usize, usize)>,
 }
@@ -101,7 +102,6 @@ impl Layout {
             obstacles: unique_parts(scene.obstacles.iter().map(|o| o.name.as_str())),
             points: unique_parts(scene.points.iter().map(|p| p.name.as_str())),
             zones: unique_parts(scene.handover_zones.iter().map(|z| z.name.as_str())),
-            links: unique_parts(scene.links.iter().map(|l| l.name.as_str())),
             pairs,
         }
     }
@@ -131,14 +131,14 @@ impl Layout {
         format!("{PLOTS}/{}/{what}", self.uavs[i])
     }
 
-    /// `plots/distance/<a>-<b>`.
-    pub fn distance(&self, a: usize, b: usize) -> String {
-        format!("{PLOTS}/distance/{}-{}", self.uavs[a], self.uavs[b])
+    /// `plots/distance`: one series per UAV pair.
+    pub fn distance(&self) -> String {
+        format!("{PLOTS}/distance")
     }
 
-    /// `plots/links/<link>/<what>`.
-    pub fn link_plot(&self, i: usize, what: &str) -> String {
-        format!("{PLOTS}/links/{}/{what}", self.links[i])
+    /// `plots/links/<what>`: one series per link.
+    pub fn link_plot(&self, what: &str) -> String {
+        format!("{PLOTS}/links/{what}")
     }
 
     /// `events/<source>`.

@@ -82,7 +82,7 @@ impl Default for RecorderOptions {
     fn default() -> Self {
         Self {
             record_tree: false,
-            flush_every_frames: 500,
+            flush_every_frames: 1000,
             trail_sample_period_s: 0.2,
             trail_segment_points: 25,
             uav_draw_scale: 3.0,
@@ -502,25 +502,18 @@ struct UavChannels {
     pose_path: String,
     translations: Vec<[f32; 3]>,
     rotations: Vec<rerun::Quaternion>,
+    /// Desired and actual x, y, z (ENU) [m].
     position: Series,
-    position_error: Series,
-    velocity_error: Series,
-    attitude: Series,
-    attitude_error: Series,
+    /// Position [m], velocity [m/s] (ENU) and attitude [rad] errors.
+    errors: Series,
+    /// True and estimated total mass [kg].
     mass: Series,
-    thrust: Series,
-    torque: Series,
+    /// Thrust u_T [N] and body torques τ_b [N m].
+    inputs: Series,
     trail: Trail,
     phase: Option<String>,
     holds_payload: Option<bool>,
     labels: TimedRows<String>,
-}
-
-/// Per-link buffers.
-#[derive(Debug)]
-struct LinkChannels {
-    latency: Series,
-    dropped: Series,
 }
 
 /// The payload's buffers.
@@ -546,8 +539,12 @@ struct Active {
     times: Vec<f64>,
     uavs: Vec<UavChannels>,
     movers: Vec<Vec<[f32; 3]>>,
-    links: Vec<LinkChannels>,
-    distances: Vec<Series>,
+    /// Latency of every link [ms], one series per link.
+    latency: Option<Series>,
+    /// Dropped messages of every link, one series per link.
+    dropped: Option<Series>,
+    /// Distance of every UAV pair [m], one series per pair.
+    distance: Option<Series>,
     payload: Option<PayloadChannels>,
     events: BTreeMap<String, EventBuffer>,
     /// Index of the first frame's UAV count check failure reported already.
@@ -571,13 +568,9 @@ impl Active {
                 translations: Vec::new(),
                 rotations: Vec::new(),
                 position: Series::new(layout.uav_plot(i, "position"), 6),
-                position_error: Series::new(layout.uav_plot(i, "position_error"), 3),
-                velocity_error: Series::new(layout.uav_plot(i, "velocity_error"), 3),
-                attitude: Series::new(layout.uav_plot(i, "attitude"), 3),
-                attitude_error: Series::new(layout.uav_plot(i, "attitude_error"), 3),
+                errors: Series::new(layout.uav_plot(i, "errors"), 9),
                 mass: Series::new(layout.uav_plot(i, "mass"), 2),
-                thrust: Series::new(layout.uav_plot(i, "thrust"), 1),
-                torque: Series::new(layout.uav_plot(i, "torque"), 3),
+                inputs: Series::new(layout.uav_plot(i, "inputs"), 4),
                 trail: Trail::new(layout.trail(i), uav_color(i)),
                 phase: None,
                 holds_payload: None,
@@ -587,39 +580,43 @@ impl Active {
             uavs.push(ch);
         }
 
-        let mut distances = Vec::with_capacity(layout.pairs.len());
-        for &(a, b) in &layout.pairs {
-            let s = Series::new(layout.distance(a, b), 1);
-            s.style(
-                &rec,
-                &[format!("{}–{} [m]", scene.uavs[a].name, scene.uavs[b].name)],
-                &[uav_color(a)],
-                &[1.5],
-            )?;
-            distances.push(s);
-        }
+        let distance = if layout.pairs.is_empty() {
+            None
+        } else {
+            let series = Series::new(layout.distance(), layout.pairs.len());
+            let names: Vec<String> = layout
+                .pairs
+                .iter()
+                .map(|&(a, b)| format!("{}–{} [m]", scene.uavs[a].name, scene.uavs[b].name))
+                .collect();
+            let colors: Vec<Color> = (0..layout.pairs.len()).map(uav_color).collect();
+            series.style(&rec, &names, &colors, &vec![1.5; names.len()])?;
+            Some(series)
+        };
 
-        let mut links = Vec::with_capacity(scene.links.len());
-        for (i, link) in scene.links.iter().enumerate() {
-            let color = rgb(UAV_COLORS[(i + 3) % UAV_COLORS.len()]);
-            let ch = LinkChannels {
-                latency: Series::new(layout.link_plot(i, "latency"), 1),
-                dropped: Series::new(layout.link_plot(i, "dropped"), 1),
-            };
-            ch.latency.style(
-                &rec,
-                &[format!("{} latency [ms]", link.name)],
-                &[color],
-                &[1.5],
-            )?;
-            ch.dropped.style(
-                &rec,
-                &[format!("{} dropped [-]", link.name)],
-                &[color],
-                &[1.5],
-            )?;
-            links.push(ch);
-        }
+        let (latency, dropped) = if scene.links.is_empty() {
+            (None, None)
+        } else {
+            let n = scene.links.len();
+            let colors: Vec<Color> = (0..n)
+                .map(|i| rgb(UAV_COLORS[(i + 2) % UAV_COLORS.len()]))
+                .collect();
+            let latency = Series::new(layout.link_plot("latency"), n);
+            let names: Vec<String> = scene
+                .links
+                .iter()
+                .map(|l| format!("{} latency [ms]", l.name))
+                .collect();
+            latency.style(&rec, &names, &colors, &vec![1.5; n])?;
+            let dropped = Series::new(layout.link_plot("dropped"), n);
+            let names: Vec<String> = scene
+                .links
+                .iter()
+                .map(|l| format!("{} dropped [-]", l.name))
+                .collect();
+            dropped.style(&rec, &names, &colors, &vec![1.5; n])?;
+            (Some(latency), Some(dropped))
+        };
 
         let payload = scene.payload_half_extents_m.map(|_| PayloadChannels {
             translations: Vec::new(),
@@ -634,8 +631,9 @@ impl Active {
             times: Vec::new(),
             uavs,
             movers: vec![Vec::new(); scene.moving_obstacles.len()],
-            links,
-            distances,
+            latency,
+            dropped,
+            distance,
             payload,
             events: BTreeMap::new(),
             frames: 0,
@@ -697,7 +695,9 @@ impl Active {
                 &LineStrips3D::new([pts])
                     .with_colors([color])
                     .with_radii([rerun::Radius::new_ui_points(1.5)])
-                    .with_labels([label]),
+                    // Shown on hover, not drawn: several legs would clutter the scene.
+                    .with_labels([label])
+                    .with_show_labels(false),
             )?;
         }
         if self.options.record_tree && !plan.tree_edges_ned.is_empty() {
@@ -740,8 +740,9 @@ impl Active {
                 "moving obstacles",
             );
         }
-        if frame.links.len() != self.links.len() {
-            return mismatch("frame.links", frame.links.len(), self.links.len(), "links");
+        let links = self.latency.as_ref().map_or(0, |s| s.width);
+        if frame.links.len() != links {
+            return mismatch("frame.links", frame.links.len(), links, "links");
         }
         if frame.payload.is_some() != self.payload.is_some() {
             return Err(RecorderError::Input {
@@ -784,13 +785,13 @@ impl Active {
             let [x, y, z] = enu_f64(s.position_ned);
             let [xd, yd, zd] = enu_f64(s.desired_position_ned);
             ch.position.push(&[xd, x, yd, y, zd, z]);
-            ch.position_error.push(&enu_f64(s.position_error_ned));
-            ch.velocity_error.push(&enu_f64(s.velocity_error_ned));
-            ch.attitude.push(&s.attitude_rpy_rad.to_array());
-            ch.attitude_error.push(&s.attitude_error_rpy_rad.to_array());
+            let [epx, epy, epz] = enu_f64(s.position_error_ned);
+            let [evx, evy, evz] = enu_f64(s.velocity_error_ned);
+            let [er, ep, ey] = s.attitude_error_rpy_rad.to_array();
+            ch.errors.push(&[epx, epy, epz, evx, evy, evz, er, ep, ey]);
             ch.mass.push(&[s.true_mass_kg, s.estimated_mass_kg]);
-            ch.thrust.push(&[s.thrust_n]);
-            ch.torque.push(&s.torque_body_nm.to_array());
+            let [tx, ty, tz] = s.torque_body_nm.to_array();
+            ch.inputs.push(&[s.thrust_n, tx, ty, tz]);
             ch.trail.sample(step, t, p, &self.options);
 
             if ch.holds_payload != Some(s.holds_payload) {
@@ -818,18 +819,22 @@ impl Active {
             }
         }
 
-        for (series, &(a, b)) in self.distances.iter_mut().zip(&self.layout.pairs) {
-            let d = frame.uavs[a]
-                .position_ned
-                .distance(frame.uavs[b].position_ned);
-            series.push(&[d]);
+        if let Some(series) = self.distance.as_mut() {
+            for &(a, b) in &self.layout.pairs {
+                let d = frame.uavs[a]
+                    .position_ned
+                    .distance(frame.uavs[b].position_ned);
+                series.values.push(d);
+            }
         }
         for (buf, &p) in self.movers.iter_mut().zip(&frame.moving_obstacles_ned) {
             buf.push(enu(p));
         }
-        for (ch, l) in self.links.iter_mut().zip(&frame.links) {
-            ch.latency.push(&[l.latency_s * 1e3]);
-            ch.dropped.push(&[l.dropped_total as f64]);
+        if let (Some(latency), Some(dropped)) = (self.latency.as_mut(), self.dropped.as_mut()) {
+            for l in &frame.links {
+                latency.values.push(l.latency_s * 1e3);
+                dropped.values.push(l.dropped_total as f64);
+            }
         }
         if let (Some(ch), Some(p)) = (self.payload.as_mut(), frame.payload) {
             ch.translations.push(enu(p.position_ned));
@@ -887,13 +892,9 @@ impl Active {
             }
             for series in [
                 &mut ch.position,
-                &mut ch.position_error,
-                &mut ch.velocity_error,
-                &mut ch.attitude,
-                &mut ch.attitude_error,
+                &mut ch.errors,
                 &mut ch.mass,
-                &mut ch.thrust,
-                &mut ch.torque,
+                &mut ch.inputs,
             ] {
                 series.send(rec, &times, rows)?;
             }
@@ -906,12 +907,11 @@ impl Active {
                 rec.send_columns(format!("{}/label", ch.pose_path), label_times, columns)?;
             }
         }
-        for series in &mut self.distances {
+        for series in [&mut self.distance, &mut self.latency, &mut self.dropped]
+            .into_iter()
+            .flatten()
+        {
             series.send(rec, &times, rows)?;
-        }
-        for ch in &mut self.links {
-            ch.latency.send(rec, &times, rows)?;
-            ch.dropped.send(rec, &times, rows)?;
         }
         for (i, buf) in self.movers.iter_mut().enumerate() {
             if rows > 0 {
@@ -974,27 +974,18 @@ fn style_uav_series(
     }
     ch.position.style(rec, &names, &colors, &widths)?;
 
-    let xyz = |what: &str, unit: &str| -> Vec<String> {
-        ["x", "y", "z"]
-            .iter()
-            .map(|a| format!("{n} {what} {a} [{unit}]"))
-            .collect()
-    };
-    let rpy = |what: &str| -> Vec<String> {
-        ["roll", "pitch", "yaw"]
-            .iter()
-            .map(|a| format!("{n} {what}{a} [rad]"))
-            .collect()
-    };
+    let mut names = Vec::new();
+    for (what, unit) in [("e_p", "m"), ("e_v", "m/s")] {
+        for axis in ["x", "y", "z"] {
+            names.push(format!("{n} {what} {axis} [{unit}]"));
+        }
+    }
+    for angle in ["roll", "pitch", "yaw"] {
+        names.push(format!("{n} e_{angle} [rad]"));
+    }
     let axis_colors: Vec<Color> = AXIS.iter().map(|&c| rgb(c)).collect();
-    let thin = [1.5_f32; 3];
-    ch.position_error
-        .style(rec, &xyz("e_p", "m"), &axis_colors, &thin)?;
-    ch.velocity_error
-        .style(rec, &xyz("e_v", "m/s"), &axis_colors, &thin)?;
-    ch.attitude.style(rec, &rpy(""), &axis_colors, &thin)?;
-    ch.attitude_error
-        .style(rec, &rpy("e_"), &axis_colors, &thin)?;
+    let colors: Vec<Color> = axis_colors.iter().cycle().take(9).copied().collect();
+    ch.errors.style(rec, &names, &colors, &[1.5; 9])?;
     ch.mass.style(
         rec,
         &[
@@ -1004,14 +995,11 @@ fn style_uav_series(
         &[uav_color_light(i), uav_color(i)],
         &[3.0, 1.5],
     )?;
-    ch.thrust
-        .style(rec, &[format!("{n} u_T [N]")], &[uav_color(i)], &[1.5])?;
-    ch.torque.style(
-        rec,
-        &["x", "y", "z"].map(|a| format!("{n} τ_b {a} [N m]")),
-        &axis_colors,
-        &thin,
-    )?;
+    let mut names = vec![format!("{n} u_T [N]")];
+    names.extend(["x", "y", "z"].map(|a| format!("{n} τ_b {a} [N m]")));
+    let mut colors = vec![uav_color(i)];
+    colors.extend(axis_colors.iter().copied());
+    ch.inputs.style(rec, &names, &colors, &[1.5; 4])?;
     Ok(())
 }
 
@@ -1064,8 +1052,7 @@ fn log_static_scene(
             &Ellipsoids3D::from_centers_and_radii([enu(z.center_ned)], [z.radius_m as f32])
                 .with_colors([Color::from_unmultiplied_rgba(210, 40, 200, 90)])
                 .with_line_radii([rerun::Radius::new_ui_points(0.5)])
-                .with_fill_mode(FillMode::MajorWireframe)
-                .with_labels([format!("{} (dsync {:.2} m)", z.name, z.radius_m)]),
+                .with_fill_mode(FillMode::MajorWireframe),
         )?;
     }
 

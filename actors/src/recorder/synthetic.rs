@@ -349,7 +349,7 @@ impl SyntheticMission {
             } else {
                 PAYLOAD_MASS_KG * (-since(self.release_s[u])).exp()
             };
-            let noise = 0.01 * (5.3 * t + 1.7 * u as f64).sin();
+            let noise = 0.004 * (0.9 * t + 1.7 * u as f64).sin();
             // Small-angle attitude that produces the ENU acceleration (NED: pitch forward = north).
             let acc_ned = enu_to_ned(acc);
             let roll = (acc_ned.y / GRAVITY).clamp(-0.5, 0.5);
