@@ -104,8 +104,12 @@ pub fn recording_id(scenario: &str, seed: u64) -> String {
 
 /// Looks for an executable called `name` in `PATH`.
 fn find_on_path(name: &str) -> Option<PathBuf> {
-    let path = std::env::var_os("PATH")?;
-    std::env::split_paths(&path)
+    find_in(&std::env::var_os("PATH")?, name)
+}
+
+/// Looks for an executable called `name` in the directories of the `PATH`-style list `dirs`.
+fn find_in(dirs: &std::ffi::OsStr, name: &str) -> Option<PathBuf> {
+    std::env::split_paths(dirs)
         .map(|dir| dir.join(name))
         .find(|candidate| is_executable(candidate))
 }
@@ -195,6 +199,23 @@ mod tests {
     #[test]
     fn install_command_matches_the_crate_version() {
         assert!(VIEWER_INSTALL_COMMAND.ends_with(RERUN_VERSION));
+    }
+
+    #[cfg(unix)]
+    #[test]
+    fn the_viewer_is_found_only_as_an_executable_file_on_the_path() {
+        use std::os::unix::fs::PermissionsExt as _;
+        let dir = std::env::temp_dir().join(format!("skyrelay-path-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).expect("temp dir");
+        let exe = dir.join("rerun");
+        std::fs::write(&exe, "#!/bin/sh\n").expect("write");
+        let list = std::env::join_paths([Path::new("/nonexistent"), &dir]).expect("join");
+        std::fs::set_permissions(&exe, std::fs::Permissions::from_mode(0o644)).expect("chmod");
+        assert_eq!(find_in(&list, "rerun"), None, "not executable");
+        std::fs::set_permissions(&exe, std::fs::Permissions::from_mode(0o755)).expect("chmod");
+        assert_eq!(find_in(&list, "rerun"), Some(exe));
+        assert_eq!(find_in(&list, "rerun-other"), None);
+        let _ = std::fs::remove_dir_all(&dir);
     }
 
     #[test]
