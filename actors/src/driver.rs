@@ -1,6 +1,6 @@
 //! The lockstep driver: a plain async fn (not an actor: nobody asks it) that owns the step
 //! counter and moves the mission forward one tick at a time, exactly in the order of the
-//! core's plain loop (`MissionParts::run_to_end`, CONTRACT.md "The tick"):
+//! core's plain loop (`MissionParts::run_to_end`, MODULES.md "The tick"):
 //!
 //! ```text
 //! delivered = link: Deliver { k: 0 }

@@ -30,8 +30,6 @@
 //! [`HierarchicalController::reset`]; ψ's rate and acceleration come analytically from the
 //! reference and the [`YawReference`] (the report imposes "the equation of the derivative of
 //! the angular reference"), only `φ_d, θ_d` go through the filter.
-//!
-//! OWNER: flight helper.
 
 pub mod discrete;
 pub mod filter;

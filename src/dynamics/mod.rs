@@ -19,8 +19,7 @@
 //! is no tunnelling; a vehicle on the floor whose thrust is below its weight stays at rest,
 //! and takes off as soon as the thrust exceeds it. The attitude is not constrained by the floor.
 //!
-//! OWNER: flight helper. Contract used by `control`, `estimate` and `mission`; keep the
-//! public names, add what you need.
+//! Used by `control`, `estimate` and `mission` (see MODULES.md for the public API).
 
 pub mod payload;
 pub mod rpy;

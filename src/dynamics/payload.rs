@@ -5,7 +5,7 @@
 //! payload is an object with its own position, so it can also be dropped and fall. While held
 //! it is a point mass at the UAV's centre of mass (the UAV's inertia tensor is unchanged).
 //!
-//! OWNER: flight helper (the attach/"mass switch" geometry); the mission uses it.
+//! The mission's referee uses it for the report's distance-based "mass switch".
 
 use glam::DVec3;
 

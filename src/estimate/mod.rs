@@ -6,8 +6,6 @@
 //! the same [`EstimatorInput`] at the estimator's sample time (`Ts = 0.05 s` by default: the
 //! caller runs [`MassEstimator::update`] every `Ts`, e.g. every 50th step at 1 kHz) and give
 //! the payload mass `Δm̂`; the controller uses `m̂ = m_nominal + Δm̂`.
-//!
-//! OWNER: flight helper.
 
 pub mod ekf;
 pub mod momentum;

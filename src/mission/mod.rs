@@ -1,8 +1,8 @@
 //! The relay mission's logic, as plain synchronous objects stepped on a lockstep tick.
 //!
-//! OWNER: mission helper. The actors in `skyrelay-actors` wrap these objects one to one;
+//! The actors in `skyrelay-actors` wrap these objects one to one;
 //! [`plain`] steps the same objects in a plain loop, in the same order (the benchmark's
-//! baseline and the bit-exactness reference). CONTRACT.md, section "mission", gives the tick.
+//! baseline and the bit-exactness reference). MODULES.md, section "mission", gives the tick.
 //!
 //! ```text
 //!            radio (RadioLink: latency, jitter, loss)

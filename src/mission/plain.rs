@@ -1,5 +1,5 @@
 //! The plain loop: the same objects as the actor run, stepped by function calls in the
-//! same order (CONTRACT.md, "The tick"). The benchmark's baseline and the bit-exactness
+//! same order (MODULES.md, "The tick"). The benchmark's baseline and the bit-exactness
 //! reference of the actor runtime.
 
 use crate::scenario::Scenario;

@@ -1,6 +1,6 @@
 //! The scenario schema (TOML) and its validation.
 //!
-//! OWNER: trajectory/scenario helper. `scenarios/README.md` documents every key (unit,
+//! `scenarios/README.md` documents every key (unit,
 //! default, frame).
 //!
 //! Two stages, as in ripgrep's `LowArgs` → `HiArgs`:

@@ -1,6 +1,6 @@
 //! Time laws that turn a geometric path into position/velocity/acceleration/jerk references.
 //!
-//! OWNER: trajectory helper. [`ReferenceSample`] is the contract with `control`.
+//! [`ReferenceSample`] is what `control` consumes.
 //!
 //! Every trajectory is a chain of [`Piece`]s, each a seventh-order polynomial in the
 //! normalised time `τ = (t − t₀)/T ∈ [0, 1]` with vector coefficients in the world NED frame.
