@@ -12,7 +12,8 @@ use skyrelay::mission::{
 };
 use skyrelay::scenario::Scenario;
 
-use crate::cli::{CheckArgs, PlanArgs, RunArgs, RuntimeFlavor};
+use crate::cli::{CheckArgs, PlanArgs, RecordingArgs, RunArgs, RuntimeFlavor};
+use crate::recorder::RecordSink;
 use crate::clock::Pacing;
 use crate::driver::{ActorRun, RunOptions, run_mission};
 use crate::logging::SimClock;
@@ -91,12 +92,11 @@ pub fn run_blocking(
 
 /// `skyrelay run`.
 pub fn run(args: &RunArgs, sim_clock: Option<SimClock>) -> anyhow::Result<ExitCode> {
-    if args.recording.records() || args.recording.record_tree {
-        // The Rerun recorder (crate::recorder, branch `rerun`) is not merged yet: refuse
-        // rather than silently record nothing.
+    let sink = record_sink(&args.recording)?;
+    if sink.is_enabled() && args.scenarios.len() > 1 {
         anyhow::bail!(
-            "--save/--spawn/--connect/--record-tree: Rerun recording is not available in this build yet \
-             (the recorder module has not been merged); run without them"
+            "--save/--spawn/--connect record one scenario; {} were given",
+            args.scenarios.len()
         );
     }
     let pacing = match args.realtime {
@@ -119,6 +119,8 @@ pub fn run(args: &RunArgs, sim_clock: Option<SimClock>) -> anyhow::Result<ExitCo
         pacing,
         record_frames: false,
         sim_clock,
+        sink,
+        record_tree: args.recording.record_tree,
     };
     let mut summaries: Vec<MissionSummary> = Vec::with_capacity(setups.len());
     for setup in &setups {
@@ -157,6 +159,27 @@ pub fn run(args: &RunArgs, sim_clock: Option<SimClock>) -> anyhow::Result<ExitCo
     } else {
         EXIT_FAILED
     }))
+}
+
+/// The recording destination of the flags; at most one of `--save`, `--spawn`, `--connect`.
+pub fn record_sink(args: &RecordingArgs) -> anyhow::Result<RecordSink> {
+    let given = usize::from(args.save.is_some())
+        + usize::from(args.spawn)
+        + usize::from(args.connect.is_some());
+    if given > 1 {
+        anyhow::bail!("give only one of --save, --spawn, --connect");
+    }
+    let sink = match (&args.save, args.spawn, &args.connect) {
+        (Some(path), _, _) => RecordSink::Save(path.clone()),
+        (None, true, _) => RecordSink::Spawn,
+        (None, false, Some(Some(url))) => RecordSink::Connect(url.clone()),
+        (None, false, Some(None)) => RecordSink::connect_default(),
+        (None, false, None) => RecordSink::None,
+    };
+    if args.record_tree && !sink.is_enabled() {
+        anyhow::bail!("--record-tree needs a recording: add --save FILE.rrd, --spawn or --connect");
+    }
+    Ok(sink)
 }
 
 fn write_json(target: &str, text: &str) -> anyhow::Result<()> {

@@ -36,7 +36,9 @@ use crate::protocol::{
     Deliver, EndOfTick, EndOfTickReply, EstimatorStep, Exchange, FinishPlan, FinishRecording,
     LinkStatsRequest, PlanLeg, RecordEvents, RecordFrame, RecordOutcome, Summarize, Tick,
 };
-use crate::recorder_actor::{RecorderActor, RecorderLog};
+use crate::recorder::{LinkSample, RecordSink, Recorder, RecorderOptions};
+use crate::recorder_actor::{RecorderActor, RecorderLog, RerunSink};
+use crate::recording;
 use crate::uav::UavActor;
 
 /// How to run a mission through the actors.
@@ -48,6 +50,10 @@ pub struct RunOptions {
     pub record_frames: bool,
     /// Simulated time, written at the start of every tick (log timestamps, see `logging`).
     pub sim_clock: Option<SimClock>,
+    /// Where the Rerun recording goes ([`RecordSink::None`]: no recording, no cost).
+    pub sink: RecordSink,
+    /// Also draw every planner's search tree in the recording.
+    pub record_tree: bool,
 }
 
 /// What a mission run through the actors produced.
@@ -79,6 +85,15 @@ pub struct MissionActors {
 impl MissionActors {
     /// Spawns one actor per core object of `parts` (unbounded mailboxes: a tell never waits).
     pub fn spawn(parts: MissionParts, names: &[String]) -> MissionActors {
+        Self::spawn_with_recorder(parts, names, RecorderActor::new())
+    }
+
+    /// As [`MissionActors::spawn`], with the given recorder sink.
+    pub fn spawn_with_recorder(
+        parts: MissionParts,
+        names: &[String],
+        recorder: RecorderActor,
+    ) -> MissionActors {
         let MissionParts {
             uavs,
             estimators,
@@ -110,7 +125,7 @@ impl MissionActors {
                 mailbox::unbounded(),
             ),
             link: LinkActor::spawn_with_mailbox(LinkActor::new(link), mailbox::unbounded()),
-            recorder: RecorderActor::spawn_with_mailbox(RecorderActor::new(), mailbox::unbounded()),
+            recorder: RecorderActor::spawn_with_mailbox(recorder, mailbox::unbounded()),
         }
     }
 
@@ -167,6 +182,30 @@ pub async fn plan_mission(
 /// runtime. `summary.wall_time_s` is left `None` (the caller times the run).
 pub async fn run_mission(setup: &MissionSetup, options: &RunOptions) -> anyhow::Result<ActorRun> {
     let (plan, planning) = plan_mission(setup).await?;
+    let names: Vec<String> = setup.uavs.iter().map(|u| u.name.clone()).collect();
+    // Open the recording before the first tick: a missing viewer is an error at once, and the
+    // plans are logged while the plan is still at hand.
+    let recorder_actor = if options.sink.is_enabled() {
+        let scene = recording::scene_record(setup);
+        let mut recorder = Recorder::start(
+            &options.sink,
+            &scene,
+            RecorderOptions {
+                record_tree: options.record_tree,
+                ..RecorderOptions::default()
+            },
+        )?;
+        for p in recording::plan_records(setup, &plan) {
+            recorder.record_plan(&p)?;
+        }
+        RecorderActor::with_rerun(RerunSink {
+            recorder,
+            context: recording::FrameContext::new(setup),
+            uav_names: names.clone(),
+        })
+    } else {
+        RecorderActor::new()
+    };
     let parts = MissionParts::new(setup, plan)?;
     let clock = parts.clock;
     let estimates: Vec<f64> = parts
@@ -175,8 +214,7 @@ pub async fn run_mission(setup: &MissionSetup, options: &RunOptions) -> anyhow::
         .map(|e| e.payload_mass_kg())
         .collect();
     let contacts = parts.initial_contacts.clone();
-    let names: Vec<String> = setup.uavs.iter().map(|u| u.name.clone()).collect();
-    let actors = MissionActors::spawn(parts, &names);
+    let actors = MissionActors::spawn_with_recorder(parts, &names, recorder_actor);
     let result = async {
         let ticks = drive(&actors, clock, estimates, contacts, options).await?;
         let radio = actors
@@ -195,6 +233,9 @@ pub async fn run_mission(setup: &MissionSetup, options: &RunOptions) -> anyhow::
             .ask(FinishRecording)
             .await
             .context("recorder actor")?;
+        if let Some(e) = &log.recording_error {
+            anyhow::bail!("Rerun recording: {e}");
+        }
         anyhow::Ok(ActorRun {
             summary,
             ticks,
@@ -229,9 +270,23 @@ pub async fn drive(
     let mut pending_uav = Vec::with_capacity(n);
     let mut pending_est = Vec::with_capacity(n);
     let mut reports: Vec<UavTickReport> = Vec::with_capacity(n);
+    let rerun = options.sink.is_enabled();
+    let send_frames = options.record_frames || rerun;
+    // Latency of the last message delivered on each UAV's link [s] (NaN until the first).
+    let mut latency_s = vec![f64::NAN; n];
     for k in 0..clock.max_ticks {
         if let Some(t) = &options.sim_clock {
             t.set_seconds(clock.time_s(k));
+        }
+        if rerun {
+            // Sent at the end of `sent_tick`, delivered at the start of `k`.
+            for m in &delivered {
+                if let Some(i) = m.to.uav_index().or(m.from.uav_index())
+                    && let Some(l) = latency_s.get_mut(i)
+                {
+                    *l = clock.time_s(k) - clock.time_s(m.sent_tick + 1);
+                }
+            }
         }
         let inbox = split_inbox(std::mem::take(&mut delivered), n);
 
@@ -320,13 +375,31 @@ pub async fn drive(
                 .await
                 .context("recorder actor")?;
         }
-        if options.record_frames && record {
+        if send_frames && record {
             let time_s = returned.first().map_or(clock.time_s(k + 1), |r| r.time_s);
+            let links = if rerun {
+                // Queued behind this tick's exchange, so it counts this tick's drops.
+                let dropped = actors
+                    .link
+                    .ask(LinkStatsRequest)
+                    .await
+                    .context("link actor")?
+                    .dropped_per_uav;
+                (0..n)
+                    .map(|i| LinkSample {
+                        latency_s: latency_s[i],
+                        dropped_total: dropped.get(i).copied().unwrap_or(0),
+                    })
+                    .collect()
+            } else {
+                Vec::new()
+            };
             let frame = RecordFrame {
                 k,
                 time_s,
                 reports: returned,
                 payload: output.payload,
+                links,
             };
             actors
                 .recorder

@@ -39,6 +39,7 @@ pub mod planner;
 pub mod protocol;
 pub mod recorder;
 pub mod recorder_actor;
+pub mod recording;
 pub mod report;
 pub mod uav;
 

@@ -17,6 +17,8 @@ use crate::protocol::{Deliver, Exchange, LinkStatsRequest};
 pub struct LinkActor {
     link: RadioLink,
     span: tracing::Span,
+    /// Messages dropped (lost or blacked out) per UAV link, for the recording's link series.
+    dropped_per_uav: Vec<u64>,
 }
 
 impl LinkActor {
@@ -25,6 +27,7 @@ impl LinkActor {
         Self {
             link,
             span: tracing::info_span!("link"),
+            dropped_per_uav: Vec::new(),
         }
     }
 
@@ -69,7 +72,20 @@ impl Message<Exchange> for LinkActor {
                 tracing::debug!(parent: &self.span, k = msg.k, from = ?m.from, to = ?m.to, body = ?m.body, "sent");
             }
         }
-        self.link.send_all(msg.k, msg.sent);
+        // Same calls as `send_all`, one message at a time, to attribute drops to their link.
+        for m in msg.sent {
+            let before = dropped(self.link.stats());
+            let uav = m.to.uav_index().or(m.from.uav_index());
+            self.link.send(msg.k, m);
+            if dropped(self.link.stats()) > before
+                && let Some(i) = uav
+            {
+                if self.dropped_per_uav.len() <= i {
+                    self.dropped_per_uav.resize(i + 1, 0);
+                }
+                self.dropped_per_uav[i] += 1;
+            }
+        }
         match msg.deliver_tick {
             Some(next) => {
                 let delivered = self.link.deliver(next);
@@ -92,15 +108,23 @@ impl Message<LinkStatsRequest> for LinkActor {
         LinkStatsReply {
             stats: self.link.stats(),
             in_flight: self.link.in_flight(),
+            dropped_per_uav: self.dropped_per_uav.clone(),
         }
     }
 }
 
 /// What the radio did, and what is still travelling.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Reply)]
+#[derive(Debug, Clone, PartialEq, Eq, Reply)]
 pub struct LinkStatsReply {
     /// Counters.
     pub stats: LinkStats,
     /// Messages not yet delivered.
     pub in_flight: usize,
+    /// Messages dropped (lost or blacked out) so far, per UAV link (index = UAV; a UAV whose
+    /// link never dropped anything may be missing at the end).
+    pub dropped_per_uav: Vec<u64>,
+}
+
+fn dropped(s: LinkStats) -> u64 {
+    s.lost + s.blacked_out
 }

@@ -140,6 +140,8 @@ pub struct RecordFrame {
     pub reports: Vec<UavTickReport>,
     /// Where the payload is.
     pub payload: PayloadSnapshot,
+    /// One sample per radio link (UAV order); empty unless a Rerun recording is on.
+    pub links: Vec<crate::recorder::LinkSample>,
 }
 
 /// Events of one tick: `(uav index, event)` in relay order.

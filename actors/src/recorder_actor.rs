@@ -3,14 +3,17 @@
 //!
 //! It keeps an in-memory event log (every UAV event and the outcome, with tick and simulated
 //! time: cheap, always on) and, when frames are enabled, a compact trace of every recorded
-//! frame. The Rerun encoding (`crate::recorder`, the rerun engineer's module) is fed from
-//! here when a recording flag is given.
+//! frame. When a recording flag is given it also owns a Rerun [`Recorder`] and feeds it every
+//! frame, event and the outcome (converted by [`crate::recording`]); without one it owns no
+//! recorder and does no Rerun work.
 
 use kameo::prelude::*;
 use skyrelay::DVec3;
 use skyrelay::mission::{Outcome, UavEvent};
 
 use crate::protocol::{FinishRecording, RecordEvents, RecordFrame, RecordOutcome};
+use crate::recorder::Recorder;
+use crate::recording::{self, FrameContext};
 
 /// One UAV event, as logged.
 #[derive(Debug, Clone, PartialEq)]
@@ -47,18 +50,51 @@ pub struct RecorderLog {
     pub frames: Vec<FrameSample>,
     /// How the mission ended, if it did before the recorder was finished.
     pub outcome: Option<Outcome>,
+    /// The first error of the Rerun recording, if any (the run goes on; the caller reports it).
+    pub recording_error: Option<String>,
+}
+
+/// The Rerun side of the sink.
+#[derive(Debug)]
+pub struct RerunSink {
+    /// The started recorder (scene and plans already logged).
+    pub recorder: Recorder,
+    /// What the frame conversion needs.
+    pub context: FrameContext,
+    /// UAV names, in relay order (event sources).
+    pub uav_names: Vec<String>,
 }
 
 /// The recorder sink.
 #[derive(Debug, Default)]
 pub struct RecorderActor {
     log: RecorderLog,
+    rerun: Option<RerunSink>,
+    /// Tick of the last frame or event (the outcome's step).
+    last_k: u64,
 }
 
 impl RecorderActor {
     /// An empty in-memory sink.
     pub fn new() -> Self {
         Self::default()
+    }
+
+    /// An in-memory sink that also writes to Rerun.
+    pub fn with_rerun(rerun: RerunSink) -> Self {
+        Self {
+            rerun: Some(rerun),
+            ..Self::default()
+        }
+    }
+
+    fn keep_error(&mut self, result: Result<(), crate::recorder::RecorderError>) {
+        if let Err(e) = result
+            && self.log.recording_error.is_none()
+        {
+            tracing::error!(error = %e, "rerun recording");
+            self.log.recording_error = Some(e.to_string());
+        }
     }
 }
 
@@ -79,6 +115,19 @@ impl Message<RecordFrame> for RecorderActor {
         msg: RecordFrame,
         _ctx: &mut Context<Self, Self::Reply>,
     ) -> Self::Reply {
+        self.last_k = msg.k;
+        if let Some(rr) = self.rerun.as_mut() {
+            let frame = recording::frame_record(
+                &rr.context,
+                msg.k,
+                msg.time_s,
+                &msg.reports,
+                &msg.payload,
+                msg.links.clone(),
+            );
+            let result = rr.recorder.record_frame(&frame);
+            self.keep_error(result);
+        }
         self.log.frames.push(FrameSample {
             k: msg.k,
             time_s: msg.time_s,
@@ -97,6 +146,18 @@ impl Message<RecordEvents> for RecorderActor {
         msg: RecordEvents,
         _ctx: &mut Context<Self, Self::Reply>,
     ) -> Self::Reply {
+        self.last_k = msg.k;
+        if let Some(rr) = self.rerun.as_mut() {
+            let mut result = Ok(());
+            for (uav, event) in &msg.events {
+                let name = rr.uav_names.get(*uav).map_or("?", String::as_str);
+                result = result.and(
+                    rr.recorder
+                        .record_event(&recording::event_record(msg.k, name, event)),
+                );
+            }
+            self.keep_error(result);
+        }
         self.log
             .events
             .extend(msg.events.into_iter().map(|(uav, event)| LoggedEvent {
@@ -115,6 +176,12 @@ impl Message<RecordOutcome> for RecorderActor {
         msg: RecordOutcome,
         _ctx: &mut Context<Self, Self::Reply>,
     ) -> Self::Reply {
+        if let Some(rr) = self.rerun.as_mut() {
+            let result = rr
+                .recorder
+                .record_event(&recording::outcome_record(self.last_k, &msg.0));
+            self.keep_error(result);
+        }
         self.log.outcome = Some(msg.0);
     }
 }
@@ -127,6 +194,11 @@ impl Message<FinishRecording> for RecorderActor {
         _msg: FinishRecording,
         _ctx: &mut Context<Self, Self::Reply>,
     ) -> Self::Reply {
+        // Finish before replying, so the `.rrd` is complete when the run returns.
+        if let Some(rr) = self.rerun.take() {
+            let result = rr.recorder.finish();
+            self.keep_error(result);
+        }
         std::mem::take(&mut self.log)
     }
 }

@@ -1,0 +1,380 @@
+//! Conversion from the simulator's own types (core `skyrelay::mission`, `skyrelay::world`) to
+//! the plain input records of the Rerun [`recorder`](crate::recorder).
+//!
+//! Every value comes from the run's data. Where the data has no source for a record field the
+//! closest honest value is used and the choice is documented on the function:
+//! * roll and pitch of the attitude error are `NaN` (gaps in the plot): the tick report carries
+//!   only the desired yaw, not the controller's desired roll and pitch;
+//! * the drawn UAV size is the collision-sphere radius (`uav_radius_m`): the vehicle model has
+//!   no arm length;
+//! * the payload is a point mass in the simulator; it is drawn as a cube of
+//!   [`PAYLOAD_DRAW_HALF_EXTENT_M`] (display only, no physical meaning).
+
+use std::borrow::Cow;
+
+use skyrelay::DVec3;
+use skyrelay::mission::{
+    MissionPlan, MissionSetup, Outcome, OutcomeKind, PayloadPhase, PayloadSnapshot, UavEvent,
+    UavTickReport,
+};
+use skyrelay::world::{MovingObstacle, Shape};
+
+use crate::recorder::{
+    EventLevel, EventRecord, FrameRecord, HandoverZoneRecord, LinkInfo, LinkSample,
+    MovingObstacleRecord, NamedPoint, ObstacleRecord, PayloadSample, PlanRecord, PointKind,
+    SceneRecord, ShapeRecord, UavInfo, UavSample,
+};
+
+/// Half size of the cube that draws the (point-mass) payload [m]; display only.
+pub const PAYLOAD_DRAW_HALF_EXTENT_M: f64 = 0.15;
+
+/// Samples per drawn trajectory polyline.
+const TRAJECTORY_SAMPLES: usize = 200;
+
+fn shape(s: &Shape) -> ShapeRecord {
+    match *s {
+        Shape::Cuboid { half_extents } => ShapeRecord::Cuboid {
+            half_extents_m: half_extents,
+        },
+        Shape::Cylinder {
+            radius_m,
+            half_height_m,
+        } => ShapeRecord::Cylinder {
+            radius_m,
+            half_height_m,
+        },
+    }
+}
+
+/// Name of the radio link of UAV `name` (one link per UAV, to the ground coordinator).
+pub fn link_name(uav_name: &str) -> String {
+    format!("{uav_name}<->ground")
+}
+
+/// Name of handover point `i` (0-based): `handover1`, …
+fn handover_name(i: usize) -> String {
+    format!("handover{}", i + 1)
+}
+
+/// The static scene of `setup`: bounds, obstacles, movers, mission points, handover zones
+/// (radius `dsync`), the UAVs and their links.
+pub fn scene_record(setup: &MissionSetup) -> SceneRecord {
+    let world = &setup.world;
+    let bounds = world.bounds();
+    let mut points: Vec<NamedPoint> = setup
+        .uavs
+        .iter()
+        .map(|u| NamedPoint {
+            name: format!("{} home", u.name),
+            kind: PointKind::Home,
+            position_ned: u.home_ned,
+        })
+        .collect();
+    points.push(NamedPoint {
+        name: "pickup".into(),
+        kind: PointKind::Pickup,
+        position_ned: setup.pickup_ned,
+    });
+    points.extend(
+        setup
+            .handover
+            .points_ned
+            .iter()
+            .enumerate()
+            .map(|(i, &p)| NamedPoint {
+                name: handover_name(i),
+                kind: PointKind::Handover,
+                position_ned: p,
+            }),
+    );
+    points.push(NamedPoint {
+        name: "drop".into(),
+        kind: PointKind::Drop,
+        position_ned: setup.drop_ned,
+    });
+    SceneRecord {
+        scenario: setup.name.clone(),
+        seed: setup.seed,
+        bounds_ned: Some((bounds.min_ned, bounds.max_ned)),
+        obstacles: world
+            .obstacles()
+            .iter()
+            .map(|o| ObstacleRecord {
+                name: o.name.clone(),
+                shape: shape(&o.shape),
+                center_ned: o.center_ned,
+                yaw_rad: o.yaw_rad,
+            })
+            .collect(),
+        moving_obstacles: world
+            .moving()
+            .iter()
+            .map(|m| MovingObstacleRecord {
+                name: m.name.clone(),
+                shape: shape(&m.shape),
+            })
+            .collect(),
+        points,
+        handover_zones: setup
+            .handover
+            .points_ned
+            .iter()
+            .enumerate()
+            .map(|(i, &p)| HandoverZoneRecord {
+                name: handover_name(i),
+                center_ned: p,
+                radius_m: setup.handover.dsync_m,
+            })
+            .collect(),
+        uavs: setup
+            .uavs
+            .iter()
+            .map(|u| UavInfo {
+                name: u.name.clone(),
+                // No arm length in the vehicle model: the collision sphere sets the size.
+                arm_length_m: setup.uav_radius_m,
+            })
+            .collect(),
+        payload_half_extents_m: Some(DVec3::splat(PAYLOAD_DRAW_HALF_EXTENT_M)),
+        links: setup
+            .uavs
+            .iter()
+            .map(|u| LinkInfo {
+                name: link_name(&u.name),
+            })
+            .collect(),
+    }
+}
+
+/// Short description of a leg: `home -> pickup`, `pickup -> handover1`, …
+fn leg_label(setup: &MissionSetup, uav: usize, leg: usize) -> String {
+    let n = setup.uavs.len();
+    let pickup = if uav == 0 {
+        "pickup".to_owned()
+    } else {
+        handover_name(uav - 1)
+    };
+    let drop = if uav + 1 == n {
+        "drop".to_owned()
+    } else {
+        handover_name(uav)
+    };
+    match leg {
+        0 => format!("home -> {pickup}"),
+        1 => format!("{pickup} -> {drop}"),
+        _ => format!("{drop} -> home"),
+    }
+}
+
+/// One record per UAV and leg: waypoints, the smoothed trajectory and the RRT tree. Every leg
+/// is planned before the first tick, so every plan is known at step 0, time 0.
+pub fn plan_records(setup: &MissionSetup, plan: &MissionPlan) -> Vec<PlanRecord> {
+    plan.legs
+        .iter()
+        .enumerate()
+        .flat_map(|(uav, legs)| {
+            legs.iter().enumerate().map(move |(leg, lt)| PlanRecord {
+                uav,
+                leg,
+                label: leg_label(setup, uav, leg),
+                step: 0,
+                time_s: 0.0,
+                waypoints_ned: lt.plan.waypoints_ned.clone(),
+                trajectory_ned: lt.trajectory.sample_polyline(TRAJECTORY_SAMPLES),
+                tree_edges_ned: lt.plan.tree_edges.clone(),
+            })
+        })
+        .collect()
+}
+
+/// What the frame conversion needs from the setup (kept by the recorder actor).
+#[derive(Debug, Clone)]
+pub struct FrameContext {
+    /// Vehicle mass of each UAV, without payload [kg].
+    pub vehicle_mass_kg: Vec<f64>,
+    /// True payload mass [kg].
+    pub payload_mass_kg: f64,
+    /// Moving obstacles, in scene order.
+    pub movers: Vec<MovingObstacle>,
+}
+
+impl FrameContext {
+    /// From the setup.
+    pub fn new(setup: &MissionSetup) -> FrameContext {
+        FrameContext {
+            vehicle_mass_kg: setup.uavs.iter().map(|u| u.vehicle.mass_kg).collect(),
+            payload_mass_kg: setup.payload_mass_kg,
+            movers: setup.world.moving().to_vec(),
+        }
+    }
+}
+
+fn holds(payload: &PayloadSnapshot, uav: usize) -> bool {
+    match payload.state {
+        PayloadPhase::HeldBy(i) => i == uav,
+        PayloadPhase::Shared(a, b) => a == uav || b == uav,
+        PayloadPhase::Resting | PayloadPhase::Falling => false,
+    }
+}
+
+/// Wraps an angle to `(-π, π]` [rad].
+fn wrap_angle(a: f64) -> f64 {
+    let two_pi = std::f64::consts::TAU;
+    let w = a.rem_euclid(two_pi);
+    if w > std::f64::consts::PI {
+        w - two_pi
+    } else {
+        w
+    }
+}
+
+/// The frame of tick `k` at `time_s`. Errors are desired minus actual (the report's
+/// `e = p_d − p`); the attitude error has only its yaw component (see the module docs).
+/// True mass is vehicle plus payload when the UAV holds it (alone or shared); estimated mass
+/// is vehicle plus the estimate the controller used.
+pub fn frame_record(
+    ctx: &FrameContext,
+    k: u64,
+    time_s: f64,
+    reports: &[UavTickReport],
+    payload: &PayloadSnapshot,
+    links: Vec<LinkSample>,
+) -> FrameRecord {
+    let uavs = reports
+        .iter()
+        .map(|r| {
+            let vehicle = ctx.vehicle_mass_kg.get(r.uav).copied().unwrap_or(f64::NAN);
+            let held = holds(payload, r.uav);
+            let s = &r.state;
+            let reference = &r.reference;
+            UavSample {
+                position_ned: s.position_ned,
+                attitude_rpy_rad: s.attitude_rpy,
+                desired_position_ned: reference.position_ned,
+                position_error_ned: reference.position_ned - s.position_ned,
+                velocity_error_ned: reference.velocity_ned - s.velocity_ned,
+                attitude_error_rpy_rad: DVec3::new(
+                    f64::NAN,
+                    f64::NAN,
+                    wrap_angle(reference.yaw_rad - s.attitude_rpy.z),
+                ),
+                true_mass_kg: vehicle + if held { ctx.payload_mass_kg } else { 0.0 },
+                estimated_mass_kg: vehicle + r.payload_estimate_kg,
+                thrust_n: s.thrust_n,
+                torque_body_nm: s.torque_body_nm,
+                phase: Cow::Borrowed(r.phase.name()),
+                holds_payload: held,
+            }
+        })
+        .collect();
+    let holder = match payload.state {
+        PayloadPhase::HeldBy(i) => Some(i),
+        // Two-phase mid-air handover: the giver still carries it until it releases.
+        PayloadPhase::Shared(giver, _) => Some(giver),
+        PayloadPhase::Resting | PayloadPhase::Falling => None,
+    };
+    FrameRecord {
+        step: k,
+        time_s,
+        uavs,
+        payload: Some(PayloadSample {
+            position_ned: payload.position_ned,
+            holder,
+        }),
+        moving_obstacles_ned: ctx.movers.iter().map(|m| m.center_at(time_s)).collect(),
+        links,
+    }
+}
+
+/// The text-log record of one UAV event.
+pub fn event_record(k: u64, uav_name: &str, event: &UavEvent) -> EventRecord {
+    let (time_s, level, text) = match *event {
+        UavEvent::PhaseChanged { phase, time_s } => {
+            (time_s, EventLevel::Info, format!("phase -> {phase}"))
+        }
+        UavEvent::LegStarted {
+            leg,
+            time_s,
+            duration_s,
+        } => (
+            time_s,
+            EventLevel::Info,
+            format!("leg {leg} started (planned {duration_s:.2} s)"),
+        ),
+        UavEvent::Attached {
+            time_s,
+            position_ned,
+        } => (
+            time_s,
+            EventLevel::Info,
+            format!(
+                "attached the payload at NED ({:.2}, {:.2}, {:.2}) m",
+                position_ned.x, position_ned.y, position_ned.z
+            ),
+        ),
+        UavEvent::Released {
+            time_s,
+            position_ned,
+            payload_estimate_kg,
+        } => (
+            time_s,
+            EventLevel::Info,
+            format!(
+                "released the payload at NED ({:.2}, {:.2}, {:.2}) m, estimate {payload_estimate_kg:.3} kg",
+                position_ned.x, position_ned.y, position_ned.z
+            ),
+        ),
+        UavEvent::HoldStarted { time_s } => (
+            time_s,
+            EventLevel::Warn,
+            "holding for a moving obstacle".to_owned(),
+        ),
+        UavEvent::HoldEnded { time_s } => (time_s, EventLevel::Info, "hold ended".to_owned()),
+    };
+    EventRecord {
+        step: k,
+        time_s,
+        level,
+        source: Some(uav_name.to_owned()),
+        text,
+    }
+}
+
+/// The text-log record of the outcome (`Info` when completed, `Error` when failed).
+pub fn outcome_record(k: u64, outcome: &Outcome) -> EventRecord {
+    let (level, word) = match outcome.kind {
+        OutcomeKind::Completed => (EventLevel::Info, "completed"),
+        OutcomeKind::Failed => (EventLevel::Error, "failed"),
+    };
+    EventRecord {
+        step: k,
+        time_s: outcome.time_s,
+        level,
+        source: None,
+        text: format!("mission {word}: {}", outcome.reason),
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn wrap_angle_maps_into_minus_pi_to_pi() {
+        assert!((wrap_angle(3.0 * std::f64::consts::PI / 2.0) + std::f64::consts::PI / 2.0).abs() < 1e-12);
+        assert!((wrap_angle(-0.1) + 0.1).abs() < 1e-12);
+    }
+
+    #[test]
+    fn the_paper_scene_has_both_uavs_their_links_and_the_mission_points() {
+        let setup = MissionSetup::paper();
+        let scene = scene_record(&setup);
+        assert_eq!(scene.uavs.len(), setup.uavs.len());
+        assert_eq!(scene.links.len(), setup.uavs.len());
+        assert_eq!(scene.obstacles.len(), setup.world.obstacles().len());
+        for name in ["pickup", "drop", "handover1"] {
+            assert!(scene.points.iter().any(|p| p.name == name), "{name}");
+        }
+        assert_eq!(leg_label(&setup, 1, 1), "handover1 -> drop");
+    }
+}
