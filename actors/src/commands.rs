@@ -13,10 +13,10 @@ use skyrelay::mission::{
 use skyrelay::scenario::Scenario;
 
 use crate::cli::{CheckArgs, PlanArgs, RecordingArgs, RunArgs, RuntimeFlavor};
-use crate::recorder::RecordSink;
 use crate::clock::Pacing;
 use crate::driver::{ActorRun, RunOptions, run_mission};
 use crate::logging::SimClock;
+use crate::recorder::RecordSink;
 use crate::report::{self, PlanLegRow, PlanPass};
 
 /// Exit code: the mission completed (or the check/plan succeeded).

@@ -151,10 +151,9 @@ impl Message<RecordEvents> for RecorderActor {
             let mut result = Ok(());
             for (uav, event) in &msg.events {
                 let name = rr.uav_names.get(*uav).map_or("?", String::as_str);
-                result = result.and(
-                    rr.recorder
-                        .record_event(&recording::event_record(msg.k, name, event)),
-                );
+                if let Some(record) = recording::event_record(msg.k, name, event) {
+                    result = result.and(rr.recorder.record_event(&record));
+                }
             }
             self.keep_error(result);
         }

@@ -286,12 +286,11 @@ pub fn frame_record(
     }
 }
 
-/// The text-log record of one UAV event.
-pub fn event_record(k: u64, uav_name: &str, event: &UavEvent) -> EventRecord {
+/// The text-log record of one UAV event; `None` for a phase change, which the recorder logs
+/// itself from the frames' phases (`phase a -> b`).
+pub fn event_record(k: u64, uav_name: &str, event: &UavEvent) -> Option<EventRecord> {
     let (time_s, level, text) = match *event {
-        UavEvent::PhaseChanged { phase, time_s } => {
-            (time_s, EventLevel::Info, format!("phase -> {phase}"))
-        }
+        UavEvent::PhaseChanged { .. } => return None,
         UavEvent::LegStarted {
             leg,
             time_s,
@@ -331,13 +330,13 @@ pub fn event_record(k: u64, uav_name: &str, event: &UavEvent) -> EventRecord {
         ),
         UavEvent::HoldEnded { time_s } => (time_s, EventLevel::Info, "hold ended".to_owned()),
     };
-    EventRecord {
+    Some(EventRecord {
         step: k,
         time_s,
         level,
         source: Some(uav_name.to_owned()),
         text,
-    }
+    })
 }
 
 /// The text-log record of the outcome (`Info` when completed, `Error` when failed).
@@ -361,7 +360,10 @@ mod tests {
 
     #[test]
     fn wrap_angle_maps_into_minus_pi_to_pi() {
-        assert!((wrap_angle(3.0 * std::f64::consts::PI / 2.0) + std::f64::consts::PI / 2.0).abs() < 1e-12);
+        assert!(
+            (wrap_angle(3.0 * std::f64::consts::PI / 2.0) + std::f64::consts::PI / 2.0).abs()
+                < 1e-12
+        );
         assert!((wrap_angle(-0.1) + 0.1).abs() < 1e-12);
     }
 

@@ -373,3 +373,137 @@ fn a_frame_with_the_wrong_number_of_uavs_is_rejected_by_name() {
     );
     assert!(err.to_string().contains("scene has 2 UAVs"), "{err}");
 }
+
+// ---- `skyrelay run --save`: the real simulator's recording --------------------------------
+
+fn skyrelay(args: &[&str], path_env: Option<&str>) -> std::process::Output {
+    let mut cmd = std::process::Command::new(env!("CARGO_BIN_EXE_skyrelay"));
+    cmd.args(args).env("RUST_LOG", "warn");
+    if let Some(p) = path_env {
+        cmd.env("PATH", p);
+    }
+    cmd.output().expect("the skyrelay binary runs")
+}
+
+fn paper_test1() -> String {
+    Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("../scenarios/paper-test1.toml")
+        .display()
+        .to_string()
+}
+
+fn save_run(file: &TempFile) {
+    let path = file.0.display().to_string();
+    let o = skyrelay(&["run", &paper_test1(), "--save", &path], None);
+    assert_eq!(
+        o.status.code(),
+        Some(0),
+        "{}",
+        String::from_utf8_lossy(&o.stderr)
+    );
+}
+
+#[test]
+fn run_save_writes_a_recording_of_both_uavs_with_timelines_and_events() {
+    let file = TempFile::new("run-save");
+    save_run(&file);
+    let decoded = decode(&file.0);
+    assert_eq!(decoded.recording_ids.len(), 1);
+    let found = entities(&decoded.chunks);
+    for expected in [
+        "world/bounds",
+        "world/points/pickup",
+        "world/points/drop",
+        "world/handover_zones/handover1",
+        "world/uavs/uav1",
+        "world/uavs/uav2",
+        "world/trails/uav1/live",
+        "world/trails/uav2/live",
+        "world/payload",
+        "world/plans/uav1/leg0/trajectory",
+        "world/plans/uav2/leg2/path",
+        "plots/uav1/position",
+        "plots/uav2/mass",
+        "plots/links/latency",
+        "plots/links/dropped",
+        "events/mission",
+        "events/uav1",
+        "events/uav2",
+    ] {
+        assert!(
+            found.contains(expected),
+            "missing entity {expected}; found {found:#?}"
+        );
+    }
+    // No tree without --record-tree.
+    assert!(!found.iter().any(|e| e.ends_with("/tree")));
+    let temporal: Vec<&Chunk> = decoded.chunks.iter().filter(|c| !c.is_static()).collect();
+    assert!(!temporal.is_empty());
+    for chunk in &temporal {
+        let names: BTreeSet<String> = chunk.timelines().keys().map(|n| n.to_string()).collect();
+        assert_eq!(
+            names,
+            BTreeSet::from([SIM_TIME.to_owned(), STEP.to_owned()]),
+            "{}",
+            chunk.entity_path()
+        );
+    }
+    let texts = event_texts(&decoded.chunks);
+    assert!(
+        texts["events/mission"]
+            .iter()
+            .any(|t| t.starts_with("mission completed:")),
+        "{:?}",
+        texts["events/mission"]
+    );
+    for uav in ["events/uav1", "events/uav2"] {
+        assert!(
+            texts[uav]
+                .iter()
+                .any(|t| t.starts_with("attached the payload")),
+            "{uav}: {:?}",
+            texts[uav]
+        );
+        assert!(
+            texts[uav]
+                .iter()
+                .any(|t| t.starts_with("released the payload")),
+            "{uav}: {:?}",
+            texts[uav]
+        );
+    }
+}
+
+#[test]
+fn two_saved_runs_of_the_same_seed_have_the_same_content() {
+    let (a, b) = (TempFile::new("run-same-a"), TempFile::new("run-same-b"));
+    save_run(&a);
+    save_run(&b);
+    let (ra, rb) = (
+        canonical_rows(&decode(&a.0).chunks),
+        canonical_rows(&decode(&b.0).chunks),
+    );
+    assert!(ra.len() > 1000, "{} rows", ra.len());
+    assert!(ra == rb, "the two recordings differ");
+}
+
+#[test]
+fn run_spawn_without_a_viewer_on_path_exits_2_and_says_how_to_install_it() {
+    let empty = Path::new(env!("CARGO_TARGET_TMPDIR")).join("no-rerun-here");
+    std::fs::create_dir_all(&empty).expect("mkdir");
+    let o = skyrelay(
+        &["run", &paper_test1(), "--spawn"],
+        Some(&empty.display().to_string()),
+    );
+    assert_eq!(o.status.code(), Some(2));
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(err.contains("no `rerun` executable on PATH"), "{err}");
+    assert!(err.contains("pip install rerun-sdk==0.36.3"), "{err}");
+}
+
+#[test]
+fn record_tree_without_a_recording_is_refused() {
+    let o = skyrelay(&["run", &paper_test1(), "--record-tree"], None);
+    assert_eq!(o.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&o.stderr).contains("--record-tree needs a recording"));
+}
