@@ -3,8 +3,6 @@
 //!
 //! Every value comes from the run's data. Where the data has no source for a record field the
 //! closest honest value is used and the choice is documented on the function:
-//! * roll and pitch of the attitude error are `NaN` (gaps in the plot): the tick report carries
-//!   only the desired yaw, not the controller's desired roll and pitch;
 //! * the drawn UAV size is the collision-sphere radius (`uav_radius_m`): the vehicle model has
 //!   no arm length;
 //! * the payload is a point mass in the simulator; it is drawn as a cube of
@@ -217,19 +215,8 @@ fn holds(payload: &PayloadSnapshot, uav: usize) -> bool {
     }
 }
 
-/// Wraps an angle to `(-π, π]` [rad].
-fn wrap_angle(a: f64) -> f64 {
-    let two_pi = std::f64::consts::TAU;
-    let w = a.rem_euclid(two_pi);
-    if w > std::f64::consts::PI {
-        w - two_pi
-    } else {
-        w
-    }
-}
-
 /// The frame of tick `k` at `time_s`. Errors are desired minus actual (the report's
-/// `e = p_d − p`); the attitude error has only its yaw component (see the module docs).
+/// `e = p_d − p`); the attitude error is the controller's `η_d − η`.
 /// True mass is vehicle plus payload when the UAV holds it (alone or shared); estimated mass
 /// is vehicle plus the estimate the controller used.
 pub fn frame_record(
@@ -253,11 +240,7 @@ pub fn frame_record(
                 desired_position_ned: reference.position_ned,
                 position_error_ned: reference.position_ned - s.position_ned,
                 velocity_error_ned: reference.velocity_ned - s.velocity_ned,
-                attitude_error_rpy_rad: DVec3::new(
-                    f64::NAN,
-                    f64::NAN,
-                    wrap_angle(reference.yaw_rad - s.attitude_rpy.z),
-                ),
+                attitude_error_rpy_rad: r.attitude_error_rpy,
                 true_mass_kg: vehicle + if held { ctx.payload_mass_kg } else { 0.0 },
                 estimated_mass_kg: vehicle + r.payload_estimate_kg,
                 thrust_n: s.thrust_n,
@@ -357,15 +340,6 @@ pub fn outcome_record(k: u64, outcome: &Outcome) -> EventRecord {
 #[cfg(test)]
 mod tests {
     use super::*;
-
-    #[test]
-    fn wrap_angle_maps_into_minus_pi_to_pi() {
-        assert!(
-            (wrap_angle(3.0 * std::f64::consts::PI / 2.0) + std::f64::consts::PI / 2.0).abs()
-                < 1e-12
-        );
-        assert!((wrap_angle(-0.1) + 0.1).abs() < 1e-12);
-    }
 
     #[test]
     fn the_paper_scene_has_both_uavs_their_links_and_the_mission_points() {

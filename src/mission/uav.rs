@@ -79,6 +79,9 @@ pub struct UavTickReport {
     pub payload_estimate_kg: f64,
     /// ‖reference − position‖ at the end of the tick [m].
     pub position_error_m: f64,
+    /// The controller's attitude error `η_d − η` (filtered set-point minus attitude) at its
+    /// last update in the tick, roll, pitch, yaw [rad].
+    pub attitude_error_rpy: DVec3,
     /// The UAV is waiting for a moving obstacle.
     pub holding: bool,
     /// Radio messages to send (telemetry first, then events), in order.
@@ -323,6 +326,7 @@ impl UavUnit {
             attached: self.attached,
             payload_estimate_kg: input.payload_estimate_kg,
             position_error_m,
+            attitude_error_rpy: -self.controller.telemetry().attitude_error,
             holding: self.holding,
             outgoing,
             events,
