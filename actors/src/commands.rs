@@ -10,7 +10,7 @@ use skyrelay::frames::ned_to_enu;
 use skyrelay::mission::{
     LegId, MissionPlanner, MissionSetup, MissionSummary, OutcomeKind, TickClock,
 };
-use skyrelay::scenario::Scenario;
+use skyrelay::scenario::{Scenario, ScenarioError};
 
 use crate::cli::{CheckArgs, PlanArgs, RecordingArgs, RunArgs, RuntimeFlavor};
 use crate::clock::Pacing;
@@ -41,7 +41,14 @@ pub fn load_setup(
     if let Some(s) = &seed_text {
         pairs.push(("seed", s.as_str()));
     }
-    let scenario = Scenario::load_with_overrides(path, &pairs)?;
+    let scenario = match Scenario::load_with_overrides(path, &pairs) {
+        Ok(scenario) => scenario,
+        // A parse error names the file already; a field error names only the field.
+        Err(e @ ScenarioError::Field { .. }) => {
+            return Err(anyhow::Error::new(e).context(path.display().to_string()));
+        }
+        Err(e) => return Err(e.into()),
+    };
     let setup = MissionSetup::from_scenario(&scenario);
     setup
         .validate()

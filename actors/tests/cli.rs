@@ -86,7 +86,10 @@ fn a_bad_value_and_a_bad_override_exit_with_2() {
         "payload.mass_kg=-1",
     ]);
     assert_eq!(code(&o), 2, "{}", stderr(&o));
-    assert!(String::from_utf8_lossy(&o.stdout).contains("payload.mass_kg"));
+    let out = String::from_utf8_lossy(&o.stdout);
+    assert!(out.contains("payload.mass_kg"), "{out}");
+    // A field error names the file it came from, too.
+    assert!(out.contains("paper-test1.toml: payload.mass_kg"), "{out}");
     let o = skyrelay(&[
         "run",
         &scenario("paper-test1.toml"),
