@@ -257,19 +257,23 @@ impl Trajectory {
             t.law = TimeLaw::MinimumSnap;
             return Ok(t);
         }
+        // Solves the hybrid trajectory through `points` and lists its colliding segments.
+        let solve_and_check = |points: &[DVec3], straight: &[bool]| {
+            let pieces = hybrid_pieces(points, straight, total_duration_s, start_time_s, &limits)?;
+            let bad = colliding_segments(
+                &pieces,
+                points,
+                straight,
+                options.collision_sample_spacing_m,
+                is_segment_free,
+            );
+            Ok::<_, TrajectoryError>((pieces, bad))
+        };
         // Stage 1: midpoint refinement of the colliding segments.
         let mut straight = vec![false; points.len() - 1];
         let mut rounds = 0;
         loop {
-            let pieces =
-                hybrid_pieces(&points, &straight, total_duration_s, start_time_s, &limits)?;
-            let bad = colliding_segments(
-                &pieces,
-                &points,
-                &straight,
-                options.collision_sample_spacing_m,
-                is_segment_free,
-            );
+            let (pieces, bad) = solve_and_check(&points, &straight)?;
             if bad.is_empty() {
                 return Ok(finish(pieces, points, start_time_s, rounds, &straight));
             }
@@ -289,15 +293,7 @@ impl Trajectory {
         // straightens at least one more segment, so this ends; all straight is the septic law,
         // which only fails if the polyline itself collides.
         loop {
-            let pieces =
-                hybrid_pieces(&points, &straight, total_duration_s, start_time_s, &limits)?;
-            let bad = colliding_segments(
-                &pieces,
-                &points,
-                &straight,
-                options.collision_sample_spacing_m,
-                is_segment_free,
-            );
+            let (pieces, bad) = solve_and_check(&points, &straight)?;
             if bad.is_empty() {
                 return Ok(finish(pieces, points, start_time_s, rounds, &straight));
             }
