@@ -106,16 +106,6 @@ mod scenarios {
         ("moving-obstacle.toml", OutcomeKind::Completed),
     ];
 
-    /// Scenarios whose expected outcome is not reached yet because of a known bug. They stay
-    /// in `EXPECTED` with the outcome they must give, are left out of the main test, and are
-    /// checked by the ignored `known_bugs_...` test (run it with `-- --ignored`).
-    ///
-    /// moving-obstacle: after uav2 holds for the patrolling box during its climb (t ≈ 47 s),
-    /// its roll and pitch grow to the tilt limit within a second although the position error
-    /// is small, and it never recovers (rms error ≈ 290 m). Under investigation: the hold's
-    /// time scaling of the reference, or the attitude loop's response to it.
-    const KNOWN_BUGS: &[&str] = &["moving-obstacle.toml"];
-
     fn shipped() -> Vec<String> {
         let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("scenarios");
         let mut names: Vec<String> = std::fs::read_dir(&dir)
@@ -141,27 +131,11 @@ mod scenarios {
     #[test]
     fn every_shipped_scenario_gives_its_expected_outcome_through_the_actors() {
         for name in shipped() {
-            if KNOWN_BUGS.contains(&name.as_str()) {
-                continue;
-            }
             let Some(&(_, expected)) = EXPECTED.iter().find(|(n, _)| *n == name) else {
                 continue;
             };
             let summary = run_actors(&setup(&name), RuntimeFlavor::CurrentThread);
             assert_eq!(summary.outcome, expected, "{name}: {}", summary.reason);
-        }
-    }
-
-    #[test]
-    #[ignore = "known bug: uav2 diverges after a moving-obstacle hold in moving-obstacle.toml"]
-    fn known_bugs_scenarios_give_their_expected_outcome() {
-        for name in KNOWN_BUGS {
-            let (_, expected) = EXPECTED
-                .iter()
-                .find(|(n, _)| n == name)
-                .expect("a known-bug scenario has an expected outcome");
-            let summary = run_actors(&setup(name), RuntimeFlavor::CurrentThread);
-            assert_eq!(summary.outcome, *expected, "{name}: {}", summary.reason);
         }
     }
 }

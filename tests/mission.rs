@@ -210,3 +210,67 @@ fn a_uav_holds_for_a_mover_crossing_its_path() {
     );
     assert_eq!(s.outcome, OutcomeKind::Completed, "{}", s.reason);
 }
+
+/// The moving-obstacle scenario: uav2 holds for the patrolling box during its climb. The hold
+/// slows the leg clock smoothly (with the chain-rule terms of the time scaling), so the UAV
+/// stays on its path while it brakes, waits and speeds up again; and its minimum-snap first
+/// leg rests at the relay gate, so waiting there is not a tracking error either. Before both
+/// fixes uav2 ran away to the tilt limit within a second of the hold (rms error 290 m), and
+/// waiting at the gate cost 1.6 m of error.
+#[test]
+fn a_mover_hold_keeps_the_uav_on_its_path() {
+    let s = scenario("moving-obstacle", &[]);
+    let setup = MissionSetup::from_scenario(&s);
+    let plan = MissionPlanner::new(&setup)
+        .expect("planner")
+        .plan_all()
+        .expect("plan");
+    let mut parts = MissionParts::new(&setup, plan).expect("parts");
+    let (mut held_ticks, mut max_err_holding, mut max_tilt_holding) = (0, 0.0f64, 0.0f64);
+    parts.run_to_end(&mut |_, reports| {
+        for r in reports.iter().filter(|r| r.holding) {
+            held_ticks += 1;
+            max_err_holding = max_err_holding.max(r.position_error_m);
+            let tilt = r
+                .state
+                .attitude_rpy
+                .x
+                .abs()
+                .max(r.state.attitude_rpy.y.abs());
+            max_tilt_holding = max_tilt_holding.max(tilt);
+        }
+    });
+    assert!(held_ticks > 0, "nobody held");
+    assert!(
+        max_err_holding < 0.05,
+        "error while holding {max_err_holding} m"
+    );
+    assert!(
+        max_tilt_holding < 0.1,
+        "tilt while holding {max_tilt_holding} rad"
+    );
+
+    let summary = run_plain(&s).expect("runs");
+    assert_eq!(
+        summary.outcome,
+        OutcomeKind::Completed,
+        "{}",
+        summary.reason
+    );
+    let uav2 = &summary.uavs[1];
+    assert!(uav2.holds >= 1);
+    assert!(
+        uav2.max_position_error_m < 0.5,
+        "{} m",
+        uav2.max_position_error_m
+    );
+    assert!(
+        !summary
+            .safety
+            .collisions
+            .iter()
+            .any(|c| c.with == "a moving obstacle"),
+        "{:?}",
+        summary.safety.collisions
+    );
+}

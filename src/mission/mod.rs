@@ -22,6 +22,7 @@ pub mod protocol;
 pub mod referee;
 pub mod setup;
 pub mod summary;
+pub mod time_scaling;
 pub mod uav;
 
 use rand::SeedableRng;

@@ -14,7 +14,8 @@ use glam::DVec3;
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 
-use crate::trajectory::Trajectory;
+use crate::trajectory::timing::split_durations;
+use crate::trajectory::{TimeLaw, Trajectory, TrajectoryConfig, TrajectoryError};
 use crate::world::{Obstacle, World};
 
 use super::MissionError;
@@ -289,8 +290,13 @@ impl MissionPlanner {
             for (leg, plan) in three.drain(..).enumerate() {
                 let timing = route.legs[leg];
                 let duration = timing.arrival_time_s - timing.start_time_s;
-                let trajectory = Trajectory::build(cfg, &plan.waypoints_ned, duration, 0.0, &free)
-                    .map_err(traj_err(uav, leg))?;
+                let gated = leg == 0 && uav > 0 && self.standoffs_ned[uav - 1].is_some();
+                let trajectory = if gated && cfg.law != TimeLaw::Septic {
+                    build_to_rest_at_gate(cfg, &plan.waypoints_ned, duration, &free)
+                } else {
+                    Trajectory::build(cfg, &plan.waypoints_ned, duration, 0.0, &free)
+                }
+                .map_err(traj_err(uav, leg))?;
                 built.push(LegTrajectory { plan, trajectory });
             }
             let [a, b, c]: [LegTrajectory; 3] =
@@ -315,6 +321,39 @@ impl MissionPlanner {
             .collect::<Result<Vec<_>, _>>()?;
         self.finish(plans)
     }
+}
+
+/// A relay receiver's first leg for a law that does not stop at waypoints: the route to the
+/// standoff (its gate, where it may wait for the coordinator's clearance) ends at rest, and
+/// the sideways move in is a septic segment. Without the rest, a UAV stopped at the gate
+/// would be told to stand still at a point of the path where the reference says "move at
+/// full speed". The last segment gets its configured share of the leg's time.
+fn build_to_rest_at_gate(
+    cfg: &TrajectoryConfig,
+    waypoints: &[DVec3],
+    duration_s: f64,
+    free: &dyn Fn(DVec3, DVec3) -> bool,
+) -> Result<Trajectory, TrajectoryError> {
+    let n = waypoints.len();
+    if n < 3 {
+        return Trajectory::build(cfg, waypoints, duration_s, 0.0, free);
+    }
+    let shares = split_durations(waypoints, duration_s, cfg.split)?;
+    let last_s = shares[n - 2];
+    let mut trajectory =
+        Trajectory::build(cfg, &waypoints[..n - 1], duration_s - last_s, 0.0, free)?;
+    let septic = TrajectoryConfig {
+        law: TimeLaw::Septic,
+        ..cfg.clone()
+    };
+    trajectory.append(Trajectory::build(
+        &septic,
+        &waypoints[n - 2..],
+        last_s,
+        0.0,
+        free,
+    )?)?;
+    Ok(trajectory)
 }
 
 /// The receiver's pickup point (relay: the handover point; mid-air: its meeting point,

@@ -6,11 +6,11 @@
 //! between, like a digital controller). Decisions (start a leg, close or open the gripper,
 //! finish) are taken once per tick, at its start, from the previous tick's information.
 //!
-//! Each leg's trajectory is in leg-local time. The UAV advances a *leg clock* by
-//! `speed · tick` per tick, where the speed factor `s ∈ [0, 1]` ramps down when a moving
+//! Each leg's trajectory is in leg-local time. The UAV advances a *leg clock* `τ` at the
+//! rate of a speed factor `s ∈ [0, 1]` (`τ̇ = s`), which ramps smoothly down when a moving
 //! obstacle will cross the path within the horizon (a hold) and back up when it is clear;
-//! the reference is then `p(τ)`, `s·ṗ(τ)`, `s²·p̈(τ)`, `s³·p⃛(τ)` (the time-scaling
-//! derivative terms in `ṡ` are neglected: the ramp is slow). The leg clock also stops at a
+//! the reference then follows the chain rule, evaluated at every controller update
+//! ([`super::time_scaling`] says why both matter). The leg clock also stops at a
 //! *gate*: a relay receiver waits at its standoff point (level with the handover point, a
 //! few metres out, where its planned leg ends and the septic law is at rest) until the
 //! coordinator clears it to move in.
@@ -30,6 +30,7 @@ use super::estimator_unit::EstimatorSample;
 use super::planner::LegTrajectory;
 use super::protocol::{Command, Endpoint, Phase, RadioBody, RadioMessage, Telemetry, UavEvent};
 use super::setup::{HandoverMode, HandoverProtocol, MissionSetup};
+use super::time_scaling::{SpeedProfile, scale_reference};
 
 /// What the ground truth says about this UAV and the payload (from the coordinator's
 /// referee, decided at the end of the previous tick).
@@ -111,8 +112,9 @@ struct Role {
 const LANDED_DISTANCE_M: f64 = 0.3;
 /// Speed under which a finished UAV counts as landed [m/s].
 const LANDED_SPEED_M_S: f64 = 0.3;
-/// Time for the hold speed factor to go from 1 to 0 or back [s].
-const HOLD_RAMP_S: f64 = 1.0;
+/// Time for the hold speed factor to go from 1 to 0 or back [s]. The ramp adds `ṡ·ṗ` (up to
+/// `1.875/T · |ṗ|`) to the reference acceleration: 1.25 |ṗ| m/s² at 1.5 s.
+const HOLD_RAMP_S: f64 = 1.5;
 /// Spacing of the look-ahead samples of the moving-obstacle check [s].
 const LOOKAHEAD_STEP_S: f64 = 0.25;
 /// Ticks between two moving-obstacle checks.
@@ -137,7 +139,7 @@ pub struct UavUnit {
     phase: Phase,
     leg: Option<usize>,
     leg_clock_s: f64,
-    speed: f64,
+    speed: SpeedProfile,
     holding: bool,
     holds: u32,
     depart_at_s: Option<f64>,
@@ -198,7 +200,7 @@ impl UavUnit {
             phase: Phase::Idle,
             leg: None,
             leg_clock_s: 0.0,
-            speed: 1.0,
+            speed: SpeedProfile::constant(1.0),
             holding: false,
             holds: 0,
             // The first UAV starts the mission; the others wait for the coordinator.
@@ -283,7 +285,7 @@ impl UavUnit {
         let t1 = self.clock.time_s(k + 1);
         self.update_phase(t1, &mut events);
 
-        let reference = self.reference_now();
+        let reference = self.reference_at(self.leg_clock_s, t1);
         let position_error_m = reference.position_ned.distance(self.state.position_ned);
         let me = Endpoint::Uav(self.index);
         let telemetry = Telemetry {
@@ -460,9 +462,11 @@ impl UavUnit {
         if !clear && !self.holding {
             self.holding = true;
             self.holds += 1;
+            self.speed.retarget(t0, 0.0, HOLD_RAMP_S);
             events.push(UavEvent::HoldStarted { time_s: t0 });
         } else if clear && self.holding {
             self.holding = false;
+            self.speed.retarget(t0, 1.0, HOLD_RAMP_S);
             events.push(UavEvent::HoldEnded { time_s: t0 });
         }
     }
@@ -476,23 +480,16 @@ impl UavUnit {
         }
     }
 
-    fn reference_at(&self, leg_clock_s: f64) -> ReferenceSample {
+    /// The reference at leg-clock reading `leg_clock_s` and time `t_s` (for the speed factor).
+    fn reference_at(&self, leg_clock_s: f64, t_s: f64) -> ReferenceSample {
         match self.leg {
             None => ReferenceSample::hold(self.role.home_ned),
             Some(_) if self.phase == Phase::Done => ReferenceSample::hold(self.role.home_ned),
             Some(leg) => {
-                let mut r = self.legs[leg].trajectory.at(leg_clock_s);
-                let s = self.speed;
-                r.velocity_ned *= s;
-                r.acceleration_ned *= s * s;
-                r.jerk_ned *= s * s * s;
-                r
+                let sample = self.legs[leg].trajectory.at(leg_clock_s);
+                scale_reference(&sample, self.speed.sample(t_s))
             }
         }
-    }
-
-    fn reference_now(&self) -> ReferenceSample {
-        self.reference_at(self.leg_clock_s)
     }
 
     /// Integrates the plant over one tick with the controller in the loop.
@@ -502,10 +499,12 @@ impl UavUnit {
         let limit = self.leg.map_or(0.0, |l| self.clock_limit_s(l));
         let mass_estimate_kg = self.params.mass_kg + payload_estimate_kg;
         let plant_mass_kg = self.params.mass_kg + self.carried_kg;
+        let t0 = self.clock.time_s(k);
         for i in 0..self.clock.physics_steps_per_tick {
             if i % self.clock.control_every_steps == 0 {
-                let tau = (self.leg_clock_s + i as f64 * dt * self.speed).min(limit);
-                let reference = self.reference_at(tau);
+                let elapsed_s = i as f64 * dt;
+                let tau = (self.leg_clock_s + self.speed.advance(t0, elapsed_s)).min(limit);
+                let reference = self.reference_at(tau, t0 + elapsed_s);
                 self.command =
                     self.controller
                         .update(&reference, &self.state, mass_estimate_kg, control_dt);
@@ -521,11 +520,10 @@ impl UavUnit {
         }
         debug_assert!(self.clock.time_s(k + 1) > self.clock.time_s(k));
         if self.leg.is_some() && self.phase != Phase::Done {
-            self.leg_clock_s = (self.leg_clock_s + self.clock.tick_s * self.speed).min(limit);
+            self.leg_clock_s =
+                (self.leg_clock_s + self.speed.advance(t0, self.clock.tick_s)).min(limit);
         }
-        let target = if self.holding { 0.0 } else { 1.0 };
-        let step = self.clock.tick_s / HOLD_RAMP_S;
-        self.speed = (self.speed + (target - self.speed).clamp(-step, step)).clamp(0.0, 1.0);
+        self.speed.settle(self.clock.time_s(k + 1));
     }
 
     fn update_phase(&mut self, t1: f64, events: &mut Vec<UavEvent>) {
