@@ -7,8 +7,12 @@
 //! ratio. Targets (issue 4): ≥ 1000× real time, actor overhead ≤ 1.5×.
 //!
 //! ```text
-//! cargo run --release --example mission_bench [-- SCENARIO.toml [REPEATS]]
+//! cargo run --release --example mission_bench [-- SCENARIO.toml [REPEATS [KEY=VALUE...]]]
 //! ```
+//!
+//! `KEY=VALUE` pairs override scenario keys as `skyrelay run --set` does, e.g.
+//! `sim.lockstep_s=0.05 sim.record_rate_hz=20` measures a coarser lockstep (fewer message
+//! rounds per simulated second).
 
 use std::path::PathBuf;
 use std::time::Instant;
@@ -24,21 +28,46 @@ fn main() -> anyhow::Result<()> {
         PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("scenarios/paper-test1.toml")
     });
     let repeats: usize = args.next().map(|s| s.parse()).transpose()?.unwrap_or(3);
-    let setup = load_setup(&path, None, &[])?;
-    let options = RunOptions::default();
+    let overrides = args
+        .map(|kv| {
+            kv.split_once('=')
+                .map(|(k, v)| (k.to_string(), v.to_string()))
+                .ok_or_else(|| anyhow::anyhow!("expected KEY=VALUE, got {kv:?}"))
+        })
+        .collect::<anyhow::Result<Vec<_>>>()?;
+    // Without overrides, the default lockstep (10 ms) and the coarser 50 ms one (the
+    // estimator's period; recording then at most 20 Hz) side by side.
+    let configs: Vec<Vec<(String, String)>> = if overrides.is_empty() {
+        let kv = |k: &str, v: &str| (k.to_string(), v.to_string());
+        vec![
+            Vec::new(),
+            vec![kv("sim.lockstep_s", "0.05"), kv("sim.record_rate_hz", "20")],
+        ]
+    } else {
+        vec![overrides]
+    };
+    for config in &configs {
+        let setup = load_setup(&path, None, config)?;
+        measure(&setup, repeats)?;
+    }
+    Ok(())
+}
 
-    // Simulation: best of `repeats` runs each, alternating, so both see the same machine load.
+/// Best of `repeats` runs through the actors and through the plain loop, alternating so that
+/// both see the same machine load; prints the figures.
+fn measure(setup: &skyrelay::mission::MissionSetup, repeats: usize) -> anyhow::Result<()> {
+    let options = RunOptions::default();
     let mut best_actor = f64::INFINITY;
     let mut best_plain = f64::INFINITY;
     let mut sim_time_s = 0.0;
     for _ in 0..repeats {
         let rt = runtime(RuntimeFlavor::CurrentThread)?;
         let t0 = Instant::now();
-        let run = rt.block_on(run_mission(&setup, &options))?;
+        let run = rt.block_on(run_mission(setup, &options))?;
         best_actor = best_actor.min(t0.elapsed().as_secs_f64());
 
         let t0 = Instant::now();
-        let plain = skyrelay::mission::run_setup(&setup)?;
+        let plain = skyrelay::mission::run_setup(setup)?;
         best_plain = best_plain.min(t0.elapsed().as_secs_f64());
 
         anyhow::ensure!(
@@ -51,8 +80,10 @@ fn main() -> anyhow::Result<()> {
     let actor_speed = sim_time_s / best_actor;
     let plain_speed = sim_time_s / best_plain;
     println!(
-        "scenario            {} ({:.1} s simulated, best of {repeats})",
-        setup.name, sim_time_s
+        "scenario            {} ({:.1} s simulated, best of {repeats}, lockstep {} ms)",
+        setup.name,
+        sim_time_s,
+        setup.lockstep_s * 1e3
     );
     println!("actors (kameo)      {best_actor:8.3} s wall  {actor_speed:8.0}× real time");
     println!("plain loop          {best_plain:8.3} s wall  {plain_speed:8.0}× real time");
@@ -61,7 +92,7 @@ fn main() -> anyhow::Result<()> {
         best_actor / best_plain
     );
     println!(
-        "real-time target    {}",
+        "real-time target    {}\n",
         if actor_speed >= 1000.0 {
             "met (≥ 1000×)"
         } else {

@@ -274,3 +274,40 @@ fn a_mover_hold_keeps_the_uav_on_its_path() {
         summary.safety.collisions
     );
 }
+
+/// A UAV waiting for its departure is not integrated (it stays exactly in its initial hover),
+/// and a landed UAV parks once at rest on its pad: its state no longer changes.
+#[test]
+fn idle_and_landed_uavs_are_parked() {
+    let s = scenario("paper-test1", &[]);
+    let setup = MissionSetup::from_scenario(&s);
+    let plan = MissionPlanner::new(&setup)
+        .expect("planner")
+        .plan_all()
+        .expect("plan");
+    let mut parts = MissionParts::new(&setup, plan).expect("parts");
+    let initial = *parts.uavs[1].state();
+    let mut idle_ticks = 0;
+    let mut last_done = vec![None; 2];
+    let mut frozen_done_ticks = 0;
+    parts.run_to_end(&mut |_, reports| {
+        for r in reports {
+            if r.uav == 1 && r.phase == Phase::Idle {
+                idle_ticks += 1;
+                assert_eq!(r.state, initial, "idle uav2 moved at {} s", r.time_s);
+            }
+            if r.phase == Phase::Done {
+                if last_done[r.uav] == Some(r.state) {
+                    frozen_done_ticks += 1;
+                }
+                last_done[r.uav] = Some(r.state);
+            }
+        }
+    });
+    assert!(idle_ticks > 1000, "uav2 idled {idle_ticks} ticks");
+    assert!(frozen_done_ticks > 1000, "{frozen_done_ticks} parked ticks");
+    let home = setup.uavs[0].home_ned;
+    let parked = last_done[0].expect("uav1 landed");
+    assert!(parked.position_ned.distance(home) <= 1e-3);
+    assert_eq!(parked.velocity_ned, DVec3::ZERO);
+}

@@ -13,7 +13,9 @@ use crate::protocol::{EndOfTick, EndOfTickReply, Summarize};
 /// The coordinator, as an actor.
 #[derive(Debug)]
 pub struct CoordinatorActor {
-    coordinator: Coordinator,
+    /// Boxed: kameo moves the actor value around inside its task's future, and the core
+    /// objects are large (legs, world, referee); a pointer keeps those moves cheap.
+    coordinator: Box<Coordinator>,
     names: Vec<String>,
     /// Kinds of command already logged at info, per receiver (resends go to debug).
     logged: Vec<(Endpoint, String)>,
@@ -24,7 +26,7 @@ impl CoordinatorActor {
     /// Wraps `coordinator`; `names` are the UAVs' scenario names, in relay order (for logs).
     pub fn new(coordinator: Coordinator, names: Vec<String>) -> Self {
         Self {
-            coordinator,
+            coordinator: Box::new(coordinator),
             names,
             logged: Vec::new(),
             span: tracing::info_span!("coordinator"),

@@ -14,7 +14,9 @@ use crate::protocol::EstimatorStep;
 /// An estimator, as an actor.
 #[derive(Debug)]
 pub struct EstimatorActor {
-    unit: EstimatorUnit,
+    /// Boxed: kameo moves the actor value around inside its task's future, and the core
+    /// objects are large (legs, world, referee); a pointer keeps those moves cheap.
+    unit: Box<EstimatorUnit>,
     /// Handovers whose inherited mass was already logged (the coordinator resends it).
     logged_handovers: Vec<usize>,
     span: tracing::Span,
@@ -25,7 +27,7 @@ impl EstimatorActor {
     pub fn new(unit: EstimatorUnit, name: &str) -> Self {
         let span = tracing::info_span!("estimator", uav = name);
         Self {
-            unit,
+            unit: Box::new(unit),
             logged_handovers: Vec::new(),
             span,
         }

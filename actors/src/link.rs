@@ -15,7 +15,9 @@ use crate::protocol::{Deliver, Exchange, LinkStatsRequest};
 /// The radio, as an actor.
 #[derive(Debug)]
 pub struct LinkActor {
-    link: RadioLink,
+    /// Boxed: kameo moves the actor value around inside its task's future, and the core
+    /// objects are large (legs, world, referee); a pointer keeps those moves cheap.
+    link: Box<RadioLink>,
     span: tracing::Span,
     /// Messages dropped (lost or blacked out) per UAV link, for the recording's link series.
     dropped_per_uav: Vec<u64>,
@@ -25,7 +27,7 @@ impl LinkActor {
     /// Wraps `link`.
     pub fn new(link: RadioLink) -> Self {
         Self {
-            link,
+            link: Box::new(link),
             span: tracing::info_span!("link"),
             dropped_per_uav: Vec::new(),
         }

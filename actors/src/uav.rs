@@ -10,7 +10,9 @@ use crate::protocol::Tick;
 /// A UAV, as an actor.
 #[derive(Debug)]
 pub struct UavActor {
-    unit: UavUnit,
+    /// Boxed: kameo moves the actor value around inside its task's future, and the core
+    /// objects are large (legs, world, referee); a pointer keeps those moves cheap.
+    unit: Box<UavUnit>,
     span: tracing::Span,
 }
 
@@ -18,7 +20,10 @@ impl UavActor {
     /// Wraps `unit`; `name` is the UAV's scenario name (for the tracing span).
     pub fn new(unit: UavUnit, name: &str) -> Self {
         let span = tracing::info_span!("uav", uav = name);
-        Self { unit, span }
+        Self {
+            unit: Box::new(unit),
+            span,
+        }
     }
 }
 

@@ -39,7 +39,7 @@ use serde::{Deserialize, Serialize};
 
 use crate::dynamics::{
     ActuatorCommand, ConfigError, DEFAULT_PHYSICS_STEP_S, QuadState, QuadrotorParams,
-    require_positive, rpy,
+    require_positive,
 };
 use crate::trajectory::ReferenceSample;
 use filter::SecondOrderFilter;
@@ -377,16 +377,30 @@ pub fn feedback_linearization(
     inertia_kg_m2: DVec3,
     tau_tilde: DVec3,
 ) -> DVec3 {
-    let q = rpy::q_matrix(eta);
-    let w = q * eta_dot;
-    inertia_kg_m2 * (q * tau_tilde + rpy::q_matrix_dot(eta, eta_dot) * eta_dot)
-        + w.cross(inertia_kg_m2 * w)
+    // Q and Q̇ η̇ written out from one pair of sin_cos calls (this runs at the control rate).
+    let (sf, cf) = eta.x.sin_cos();
+    let (st, ct) = eta.y.sin_cos();
+    let q_times = |v: DVec3| {
+        DVec3::new(
+            v.x - st * v.z,
+            cf * v.y + ct * sf * v.z,
+            -sf * v.y + ct * cf * v.z,
+        )
+    };
+    let (df, dt, dp) = (eta_dot.x, eta_dot.y, eta_dot.z);
+    let qdot_eta_dot = DVec3::new(
+        -ct * dt * dp,
+        -sf * df * dt + (-st * dt * sf + ct * cf * df) * dp,
+        -cf * df * dt + (-st * dt * cf - ct * sf * df) * dp,
+    );
+    let w = q_times(eta_dot);
+    inertia_kg_m2 * (q_times(tau_tilde) + qdot_eta_dot) + w.cross(inertia_kg_m2 * w)
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::dynamics::{Disturbance, step};
+    use crate::dynamics::{Disturbance, rpy, step};
 
     #[test]
     fn default_gains_are_test_1() {

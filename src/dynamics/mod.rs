@@ -224,22 +224,24 @@ impl Kinematic {
 }
 
 /// Right-hand side of the report's model for given rotor outputs.
+/// `trig` holds the sines and cosines of `x.eta` (the model's main cost: computed once per
+/// step and carried to the other stages by [`rpy::Trig::shifted`]).
 fn derivative(
     params: &QuadrotorParams,
     total_mass_kg: f64,
     x: &Kinematic,
+    trig: &rpy::Trig,
     thrust_n: f64,
     torque_body_nm: DVec3,
     disturbance: &Disturbance,
 ) -> Kinematic {
     let g = params.gravity_m_s2;
-    let trig = rpy::Trig::new(x.eta); // once per evaluation: the model's main cost
     // m p̈ = m g e3 − u_T R_b e3 + f_ext
     let accel = DVec3::new(0.0, 0.0, g) - trig.body_z_in_world() * (thrust_n / total_mass_kg)
         + disturbance.force_ned_n / total_mass_kg;
     // M η̈ = −C η̇ + Qᵀ (τ_b + τ_ext)
     let eta_ddot = rpy::euler_acceleration_with(
-        &trig,
+        trig,
         x.eta_dot,
         params.inertia(),
         torque_body_nm + disturbance.torque_body_nm,
@@ -294,31 +296,24 @@ pub fn step(
         eta: state.attitude_rpy,
         eta_dot: state.attitude_rate,
     };
-    let k1 = derivative(params, total_mass_kg, &x0, f0, t0, disturbance);
-    let k2 = derivative(
-        params,
-        total_mass_kg,
-        &x0.plus(&k1, 0.5 * dt_s),
-        fh,
-        th,
-        disturbance,
-    );
-    let k3 = derivative(
-        params,
-        total_mass_kg,
-        &x0.plus(&k2, 0.5 * dt_s),
-        fh,
-        th,
-        disturbance,
-    );
-    let k4 = derivative(
-        params,
-        total_mass_kg,
-        &x0.plus(&k3, dt_s),
-        f1,
-        t1,
-        disturbance,
-    );
+    let trig0 = rpy::Trig::new(x0.eta);
+    let stage = |k: &Kinematic, h: f64, thrust_n: f64, torque_nm: DVec3| {
+        let x = x0.plus(k, h);
+        let trig = trig0.shifted(x0.eta, k.eta * h);
+        derivative(
+            params,
+            total_mass_kg,
+            &x,
+            &trig,
+            thrust_n,
+            torque_nm,
+            disturbance,
+        )
+    };
+    let k1 = derivative(params, total_mass_kg, &x0, &trig0, f0, t0, disturbance);
+    let k2 = stage(&k1, 0.5 * dt_s, fh, th);
+    let k3 = stage(&k2, 0.5 * dt_s, fh, th);
+    let k4 = stage(&k3, dt_s, f1, t1);
     let w = dt_s / 6.0;
     let mut p = x0.p + (k1.p + (k2.p + k3.p) * 2.0 + k4.p) * w;
     let mut v = x0.v + (k1.v + (k2.v + k3.v) * 2.0 + k4.v) * w;

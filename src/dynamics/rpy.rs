@@ -132,6 +132,46 @@ impl Trig {
         }
     }
 
+    /// The sines and cosines of `η + δ` from those of `η`, by the angle-addition formulas
+    /// with Taylor series for the small `δ` of an RK4 stage (`η̇ · dt/2` ≈ 10⁻³ rad): a few
+    /// multiplications instead of three `sin_cos` calls. For `|δ| ≤ 0.05` the series' error
+    /// (`δ⁹/9!` ≈ 5·10⁻¹⁸) is below the rounding of the result; larger `δ` take `sin_cos`.
+    pub(crate) fn shifted(&self, eta: DVec3, delta: DVec3) -> Self {
+        const SERIES_LIMIT: f64 = 0.05;
+        if delta.abs().max_element() > SERIES_LIMIT {
+            return Self::new(eta + delta);
+        }
+        fn small_sin_cos(d: f64) -> (f64, f64) {
+            let d2 = d * d;
+            // Horner with constant coefficients (no divisions: this runs 9 times per step).
+            const S3: f64 = -1.0 / 6.0;
+            const S5: f64 = 1.0 / 120.0;
+            const S7: f64 = -1.0 / 5040.0;
+            const C2: f64 = -1.0 / 2.0;
+            const C4: f64 = 1.0 / 24.0;
+            const C6: f64 = -1.0 / 720.0;
+            const C8: f64 = 1.0 / 40320.0;
+            let s = d * (1.0 + d2 * (S3 + d2 * (S5 + d2 * S7)));
+            let c = 1.0 + d2 * (C2 + d2 * (C4 + d2 * (C6 + d2 * C8)));
+            (s, c)
+        }
+        let add = |s: f64, c: f64, d: f64| {
+            let (sd, cd) = small_sin_cos(d);
+            (s * cd + c * sd, c * cd - s * sd)
+        };
+        let (sf, cf) = add(self.sf, self.cf, delta.x);
+        let (st, ct) = add(self.st, self.ct, delta.y);
+        let (sp, cp) = add(self.sp, self.cp, delta.z);
+        Self {
+            sf,
+            cf,
+            st,
+            ct,
+            sp,
+            cp,
+        }
+    }
+
     /// `R_b e3`.
     pub(crate) fn body_z_in_world(&self) -> DVec3 {
         let Self {
@@ -214,6 +254,30 @@ mod tests {
         [1.2, 1.0, 0.4],
         [0.05, -1.3, 3.0],
     ];
+
+    #[test]
+    fn shifted_trigonometry_matches_sin_cos_to_rounding() {
+        let eta = DVec3::new(0.3, -0.7, 2.9);
+        let base = Trig::new(eta);
+        for delta in [
+            DVec3::new(1e-3, -2e-3, 5e-4),
+            DVec3::new(0.05, -0.05, 0.049),
+            DVec3::new(0.2, 0.0, -1.0), // beyond the series: falls back to sin_cos
+        ] {
+            let got = base.shifted(eta, delta);
+            let want = Trig::new(eta + delta);
+            for (g, w) in [
+                (got.sf, want.sf),
+                (got.cf, want.cf),
+                (got.st, want.st),
+                (got.ct, want.ct),
+                (got.sp, want.sp),
+                (got.cp, want.cp),
+            ] {
+                assert!((g - w).abs() < 4e-16, "{delta}: {g} vs {w}");
+            }
+        }
+    }
 
     #[test]
     fn rotation_is_orthonormal_and_equals_zyx_composition() {

@@ -112,13 +112,19 @@ struct Role {
 const LANDED_DISTANCE_M: f64 = 0.3;
 /// Speed under which a finished UAV counts as landed [m/s].
 const LANDED_SPEED_M_S: f64 = 0.3;
+/// A landed UAV parks (is no longer integrated) within this distance of home [m]...
+const PARK_DISTANCE_M: f64 = 1e-3;
+/// ... slower than this [m/s] ...
+const PARK_SPEED_M_S: f64 = 1e-3;
+/// ... and turning slower than this [rad/s].
+const PARK_RATE_RAD_S: f64 = 1e-3;
 /// Time for the hold speed factor to go from 1 to 0 or back [s]. The ramp adds `ṡ·ṗ` (up to
 /// `1.875/T · |ṗ|`) to the reference acceleration: 1.25 |ṗ| m/s² at 1.5 s.
 const HOLD_RAMP_S: f64 = 1.5;
 /// Spacing of the look-ahead samples of the moving-obstacle check [s].
 const LOOKAHEAD_STEP_S: f64 = 0.25;
-/// Ticks between two moving-obstacle checks.
-const MOVER_CHECK_EVERY_TICKS: u64 = 10;
+/// Time between two moving-obstacle checks (rounded to whole ticks, at least one) [s].
+const MOVER_CHECK_PERIOD_S: f64 = 0.1;
 
 /// One UAV.
 #[derive(Debug, Clone)]
@@ -142,6 +148,7 @@ pub struct UavUnit {
     speed: SpeedProfile,
     holding: bool,
     holds: u32,
+    parked_after_landing: bool,
     depart_at_s: Option<f64>,
     gate_open: bool,
     grip_commanded: bool,
@@ -203,6 +210,7 @@ impl UavUnit {
             speed: SpeedProfile::constant(1.0),
             holding: false,
             holds: 0,
+            parked_after_landing: false,
             // The first UAV starts the mission; the others wait for the coordinator.
             depart_at_s: (index == 0).then_some(0.0),
             gate_open: false,
@@ -277,8 +285,8 @@ impl UavUnit {
         self.carried_kg = input.contact.carried_kg;
 
         self.decide(t0, input.payload_estimate_kg, &mut events);
-        if self.movers.is_some() && self.leg.is_some() && k.is_multiple_of(MOVER_CHECK_EVERY_TICKS)
-        {
+        let mover_check_every = ((MOVER_CHECK_PERIOD_S / self.clock.tick_s).round() as u64).max(1);
+        if self.movers.is_some() && self.leg.is_some() && k.is_multiple_of(mover_check_every) {
             self.check_movers(t0, &mut events);
         }
         self.fly(k, input.payload_estimate_kg);
@@ -492,8 +500,36 @@ impl UavUnit {
         }
     }
 
+    /// The UAV stands on its pad with the motors off and is not integrated: before it
+    /// departs (its state is then exactly the initial hover at home, and its controller is
+    /// reset at take-off, so skipping the idle ticks changes nothing) and once it has landed
+    /// and come to rest (within [`PARK_DISTANCE_M`] of home, slower than [`PARK_SPEED_M_S`]).
+    /// An idle UAV costs nothing then: in paper-test1 UAVs wait or stand landed for about a
+    /// third of the run.
+    fn parked(&mut self) -> bool {
+        if self.leg.is_none() && self.phase == Phase::Idle {
+            return true;
+        }
+        if self.phase == Phase::Done && !self.parked_after_landing {
+            let s = &self.state;
+            let settled = s.position_ned.distance(self.role.home_ned) <= PARK_DISTANCE_M
+                && s.velocity_ned.length() <= PARK_SPEED_M_S
+                && s.attitude_rate.length() <= PARK_RATE_RAD_S;
+            if settled {
+                // Motors off on the pad: the residual sub-mm/s motion stops.
+                self.state.velocity_ned = DVec3::ZERO;
+                self.state.attitude_rate = DVec3::ZERO;
+                self.parked_after_landing = true;
+            }
+        }
+        self.parked_after_landing
+    }
+
     /// Integrates the plant over one tick with the controller in the loop.
     fn fly(&mut self, k: u64, payload_estimate_kg: f64) {
+        if self.parked() {
+            return;
+        }
         let dt = self.clock.physics_dt_s;
         let control_dt = dt * self.clock.control_every_steps as f64;
         let limit = self.leg.map_or(0.0, |l| self.clock_limit_s(l));
