@@ -60,6 +60,15 @@ mod determinism {
     }
 
     #[test]
+    fn a_replan_through_the_planner_actor_equals_the_plain_loop() {
+        let s = setup("mover-parks.toml");
+        let plain = skyrelay::mission::run_setup(&s).expect("plain run");
+        assert!(plain.uavs[0].replans >= 1, "no replan in mover-parks");
+        let multi = run_actors(&s, RuntimeFlavor::MultiThread);
+        assert_same(&plain, &multi, "plain vs actors (multi-thread), replan");
+    }
+
+    #[test]
     fn current_thread_and_multi_thread_runtimes_agree_run_after_run() {
         let s = setup("paper-test1.toml");
         let first = run_actors(&s, RuntimeFlavor::CurrentThread);
@@ -104,6 +113,7 @@ mod scenarios {
         ("delay-500ms.toml", OutcomeKind::Completed),
         ("three-uav.toml", OutcomeKind::Completed),
         ("moving-obstacle.toml", OutcomeKind::Completed),
+        ("mover-parks.toml", OutcomeKind::Completed),
     ];
 
     fn shipped() -> Vec<String> {

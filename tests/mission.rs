@@ -8,7 +8,7 @@ use skyrelay::mission::{
     run_setup,
 };
 use skyrelay::scenario::Scenario;
-use skyrelay::world::{Motion, MovingObstacle, Shape, World};
+use skyrelay::world::{Motion, MovingObstacle, Shape, WaypointMode, World};
 
 fn scenario(name: &str, overrides: &[(&str, &str)]) -> Scenario {
     let path = format!("{}/scenarios/{name}.toml", env!("CARGO_MANIFEST_DIR"));
@@ -310,4 +310,66 @@ fn idle_and_landed_uavs_are_parked() {
     let parked = last_done[0].expect("uav1 landed");
     assert!(parked.position_ned.distance(home) <= 1e-3);
     assert_eq!(parked.velocity_ned, DVec3::ZERO);
+}
+
+/// A box that flies onto UAV1's first leg and stays there: holding alone never ends (the
+/// mission fails at its time limit), while with replanning the UAV asks the planner for a new
+/// path after `replan_after_s` of holding and completes the relay around it.
+#[test]
+fn a_uav_replans_around_a_mover_that_parks_on_its_path() {
+    let setup_with = |replan_after_s: f64| {
+        let mut setup = MissionSetup::paper();
+        setup.replan_after_s = replan_after_s;
+        let plan = MissionPlanner::new(&setup)
+            .expect("planner")
+            .plan_all()
+            .expect("plan");
+        // Where UAV1's reference is 30 s into its first leg.
+        let p = plan.legs[0][0].trajectory.at(30.0).position_ned;
+        let mover = MovingObstacle {
+            name: "parker".into(),
+            shape: Shape::Cuboid {
+                half_extents: DVec3::splat(0.5),
+            },
+            motion: Motion::Waypoints {
+                points_ned: vec![p + DVec3::new(0.0, 20.0, 0.0), p],
+                speed_m_s: 1.0,
+                mode: WaypointMode::Stop,
+            },
+            yaw_rad: 0.0,
+        };
+        let w = &setup.world;
+        setup.world = World::new(*w.bounds(), w.obstacles().to_vec(), vec![mover]).expect("world");
+        setup.time_limit_s = 300.0;
+        setup
+    };
+
+    let hold_only = run_setup(&setup_with(0.0)).expect("runs");
+    assert_eq!(
+        hold_only.outcome,
+        OutcomeKind::Failed,
+        "{}",
+        hold_only.reason
+    );
+    assert_eq!(hold_only.uavs[0].replans, 0);
+
+    let s = run_setup(&setup_with(5.0)).expect("runs");
+    eprintln!(
+        "hold only: {}; with replanning: {} (uav1 holds {}, replans {})",
+        hold_only.reason, s.reason, s.uavs[0].holds, s.uavs[0].replans
+    );
+    assert_eq!(s.outcome, OutcomeKind::Completed, "{}", s.reason);
+    assert!(
+        s.uavs[0].holds >= 1 && s.uavs[0].replans >= 1,
+        "{:?}",
+        s.uavs[0]
+    );
+    assert!(
+        !s.safety
+            .collisions
+            .iter()
+            .any(|c| c.with == "a moving obstacle"),
+        "{:?}",
+        s.safety.collisions
+    );
 }

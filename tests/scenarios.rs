@@ -63,6 +63,7 @@ fn every_shipped_scenario_loads_and_validates() {
         "delay-500ms",
         "three-uav",
         "moving-obstacle",
+        "mover-parks",
     ] {
         assert!(
             names.iter().any(|n| n == required),
@@ -167,7 +168,12 @@ fn shipped_scenarios_set_what_their_names_say() {
 
 #[test]
 fn moving_obstacles_stay_clear_of_blocks_homes_and_platform_points() {
-    let s = load("moving-obstacle");
+    for name in ["moving-obstacle", "mover-parks"] {
+        movers_stay_clear(&load(name));
+    }
+}
+
+fn movers_stay_clear(s: &Scenario) {
     // Static-only world with the same blocks, to test the movers' bounding spheres against.
     let statics =
         skyrelay::world::World::new(*s.world.bounds(), s.world.obstacles().to_vec(), Vec::new())

@@ -7,6 +7,7 @@
 //! for k in 0..max_ticks:
 //!     split delivered by receiver (order kept)
 //!     enqueue Tick to every UAV, then await all           ← barrier
+//!     ask the planner: Replan, for each UAV that asked (answer goes into its next Tick)
 //!     enqueue EstimatorStep where a sample or a message is due; enqueue EndOfTick; await all
 //!     tell the recorder: events (if any), frame (every record tick, if frames are on)
 //!     delivered = link: Exchange { k, sent: uav 0..n outgoing + coordinator outgoing, deliver_tick: k + 1 }
@@ -23,7 +24,7 @@ use kameo::actor::{ActorRef, Spawn};
 use kameo::mailbox;
 use skyrelay::mission::{
     MissionParts, MissionPlanner, MissionSetup, MissionSummary, PayloadContact, PlanningReport,
-    TickClock, UavTickInput, UavTickReport, split_inbox,
+    ReplanReply, TickClock, UavTickInput, UavTickReport, split_inbox,
 };
 
 use crate::clock::{Pacer, Pacing};
@@ -34,7 +35,7 @@ use crate::logging::SimClock;
 use crate::planner::PlannerActor;
 use crate::protocol::{
     Deliver, EndOfTick, EndOfTickReply, EstimatorStep, Exchange, FinishPlan, FinishRecording,
-    LinkStatsRequest, PlanLeg, RecordEvents, RecordFrame, RecordOutcome, Summarize, Tick,
+    LinkStatsRequest, PlanLeg, RecordEvents, RecordFrame, RecordOutcome, Replan, Summarize, Tick,
 };
 use crate::recorder::{LinkSample, RecordSink, Recorder, RecorderOptions};
 use crate::recorder_actor::{RecorderActor, RecorderLog, RerunSink};
@@ -80,19 +81,24 @@ pub struct MissionActors {
     pub link: ActorRef<LinkActor>,
     /// The sink.
     pub recorder: ActorRef<RecorderActor>,
+    /// Plans the legs before the run and serves replan requests during it.
+    pub planner: ActorRef<PlannerActor>,
 }
 
 impl MissionActors {
     /// Spawns one actor per core object of `parts` (unbounded mailboxes: a tell never waits).
     pub fn spawn(parts: MissionParts, names: &[String]) -> MissionActors {
-        Self::spawn_with_recorder(parts, names, RecorderActor::new())
+        let planner = spawn_planner(parts.planner.clone(), names);
+        Self::spawn_with(parts, names, RecorderActor::new(), planner)
     }
 
-    /// As [`MissionActors::spawn`], with the given recorder sink.
-    pub fn spawn_with_recorder(
+    /// As [`MissionActors::spawn`], with the given recorder sink and the planner actor that
+    /// planned the legs.
+    pub fn spawn_with(
         parts: MissionParts,
         names: &[String],
         recorder: RecorderActor,
+        planner: ActorRef<PlannerActor>,
     ) -> MissionActors {
         let MissionParts {
             uavs,
@@ -126,6 +132,7 @@ impl MissionActors {
             ),
             link: LinkActor::spawn_with_mailbox(LinkActor::new(link), mailbox::unbounded()),
             recorder: RecorderActor::spawn_with_mailbox(recorder, mailbox::unbounded()),
+            planner,
         }
     }
 
@@ -147,7 +154,15 @@ impl MissionActors {
         stop!(self.coordinator);
         stop!(self.link);
         stop!(self.recorder);
+        stop!(self.planner);
     }
+}
+
+fn spawn_planner(planner: MissionPlanner, names: &[String]) -> ActorRef<PlannerActor> {
+    PlannerActor::spawn_with_mailbox(
+        PlannerActor::new(planner, names.to_vec()),
+        mailbox::unbounded(),
+    )
 }
 
 /// Plans every leg through a planner actor (canonical leg order), then times the legs.
@@ -155,12 +170,21 @@ impl MissionActors {
 pub async fn plan_mission(
     setup: &MissionSetup,
 ) -> anyhow::Result<(skyrelay::mission::MissionPlan, PlanningReport)> {
-    let planner = MissionPlanner::new(setup)?;
-    let legs = planner.legs();
     let names: Vec<String> = setup.uavs.iter().map(|u| u.name.clone()).collect();
-    let actor =
-        PlannerActor::spawn_with_mailbox(PlannerActor::new(planner, names), mailbox::unbounded());
-    let result = async {
+    let actor = spawn_planner(MissionPlanner::new(setup)?, &names);
+    let result = plan_with(&actor, setup).await;
+    let _ = actor.stop_gracefully().await;
+    actor.wait_for_shutdown().await;
+    result
+}
+
+/// Plans every leg of `setup` through `actor` (canonical leg order), then times the legs.
+async fn plan_with(
+    actor: &ActorRef<PlannerActor>,
+    setup: &MissionSetup,
+) -> anyhow::Result<(skyrelay::mission::MissionPlan, PlanningReport)> {
+    let legs = MissionPlanner::new(setup)?.legs();
+    async {
         let mut plans = Vec::with_capacity(legs.len());
         let mut leg_ms = Vec::with_capacity(legs.len());
         for id in legs {
@@ -172,17 +196,22 @@ pub async fn plan_mission(
         let report = PlanningReport::new(&plan, &leg_ms);
         anyhow::Ok((plan, report))
     }
-    .await;
-    let _ = actor.stop_gracefully().await;
-    actor.wait_for_shutdown().await;
-    result
+    .await
 }
 
 /// Plans, assembles and runs the mission of `setup` through the actors, on the current tokio
 /// runtime. `summary.wall_time_s` is left `None` (the caller times the run).
 pub async fn run_mission(setup: &MissionSetup, options: &RunOptions) -> anyhow::Result<ActorRun> {
-    let (plan, planning) = plan_mission(setup).await?;
     let names: Vec<String> = setup.uavs.iter().map(|u| u.name.clone()).collect();
+    let planner = spawn_planner(MissionPlanner::new(setup)?, &names);
+    let (plan, planning) = match plan_with(&planner, setup).await {
+        Ok(p) => p,
+        Err(e) => {
+            let _ = planner.stop_gracefully().await;
+            planner.wait_for_shutdown().await;
+            return Err(e);
+        }
+    };
     // Open the recording before the first tick: a missing viewer is an error at once, and the
     // plans are logged while the plan is still at hand.
     let recorder_actor = if options.sink.is_enabled() {
@@ -214,7 +243,7 @@ pub async fn run_mission(setup: &MissionSetup, options: &RunOptions) -> anyhow::
         .map(|e| e.payload_mass_kg())
         .collect();
     let contacts = parts.initial_contacts.clone();
-    let actors = MissionActors::spawn_with_recorder(parts, &names, recorder_actor);
+    let actors = MissionActors::spawn_with(parts, &names, recorder_actor, planner);
     let result = async {
         let ticks = drive(&actors, clock, estimates, contacts, options).await?;
         let radio = actors
@@ -270,6 +299,7 @@ pub async fn drive(
     let mut pending_uav = Vec::with_capacity(n);
     let mut pending_est = Vec::with_capacity(n);
     let mut reports: Vec<UavTickReport> = Vec::with_capacity(n);
+    let mut replans: Vec<Option<ReplanReply>> = vec![None; n];
     let rerun = options.sink.is_enabled();
     let send_frames = options.record_frames || rerun;
     // Latency of the last message delivered on each UAV's link [s] (NaN until the first).
@@ -297,12 +327,24 @@ pub async fn drive(
                 inbox: uav_inbox,
                 payload_estimate_kg: estimates[i],
                 contact: contacts[i],
+                replan: replans[i].take(),
             };
             pending_uav.push(uav.ask(Tick(input)).enqueue().await.context("uav actor")?);
         }
         reports.clear();
         for p in pending_uav.drain(..) {
             reports.push(*p.await.context("uav actor")?);
+        }
+        // Replan requests (rare): answered now, flown from the next tick.
+        for r in &reports {
+            if let Some(request) = &r.replan_request {
+                let reply = actors
+                    .planner
+                    .ask(Replan(Box::new(request.clone())))
+                    .await
+                    .context("planner actor")?;
+                replans[r.uav] = Some(*reply);
+            }
         }
 
         // Estimators (only when they have something to do; see estimator.rs) and the

@@ -6,9 +6,9 @@
 use std::time::Instant;
 
 use kameo::prelude::*;
-use skyrelay::mission::{MissionError, MissionPlan, MissionPlanner};
+use skyrelay::mission::{MissionError, MissionPlan, MissionPlanner, ReplanReply};
 
-use crate::protocol::{FinishPlan, PlanLeg, TimedLegPlan};
+use crate::protocol::{FinishPlan, PlanLeg, Replan, TimedLegPlan};
 
 /// The planner, as an actor.
 #[derive(Debug)]
@@ -84,5 +84,34 @@ impl Message<FinishPlan> for PlannerActor {
             }
         }
         plan
+    }
+}
+
+impl Message<Replan> for PlannerActor {
+    type Reply = Box<ReplanReply>;
+
+    async fn handle(&mut self, msg: Replan, _ctx: &mut Context<Self, Self::Reply>) -> Self::Reply {
+        let request = &msg.0;
+        let t0 = Instant::now();
+        let reply = self.planner.replan_reply(request);
+        let wall_ms = t0.elapsed().as_secs_f64() * 1e3;
+        let uav = self.names.get(request.leg.uav).map_or("?", String::as_str);
+        let t_s = format_args!("{:.2}", request.time_s);
+        match &reply {
+            ReplanReply::NewLeg(leg) => tracing::info!(
+                parent: &self.span,
+                t_s,
+                uav,
+                leg = request.leg.leg,
+                length_m = format_args!("{:.2}", leg.plan.length_m),
+                duration_s = format_args!("{:.2}", leg.duration_s()),
+                wall_ms = format_args!("{wall_ms:.3}"),
+                "replanned around the moving obstacles"
+            ),
+            ReplanReply::Failed(e) => {
+                tracing::warn!(parent: &self.span, t_s, uav, leg = request.leg.leg, "replan failed: {e}")
+            }
+        }
+        Box::new(reply)
     }
 }

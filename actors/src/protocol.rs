@@ -9,6 +9,7 @@
 //!   CoordinatorActor ◀── EndOfTick { k, reports, delivered } → EndOfTickReply                      │
 //!   RecorderActor ◀── RecordFrame / RecordEvents / RecordOutcome (tell; never replies in the loop) │
 //!   PlannerActor ◀── PlanLeg(LegId) → TimedLegPlan, FinishPlan(plans) → Box<MissionPlan> (before) │
+//!   PlannerActor ◀── Replan(request) → Box<ReplanReply>   (after the UAVs, when one asks)       │
 //!                    └──────────────────────────────────────────────────────────────────────────┘
 //! ```
 //!
@@ -25,7 +26,7 @@
 use kameo::Reply;
 use skyrelay::mission::{
     CoordinatorOutput, EstimatorSample, LegId, LegPlan, LinkStats, Outcome, PayloadSnapshot,
-    PlanningReport, RadioMessage, UavEvent, UavTickInput, UavTickReport,
+    PlanningReport, RadioMessage, ReplanRequest, UavEvent, UavTickInput, UavTickReport,
 };
 
 // ---- UAV --------------------------------------------------------------------------------
@@ -126,6 +127,11 @@ pub struct TimedLegPlan {
 /// Time the planned legs and build their trajectories. Reply: `Result<Box<MissionPlan>, MissionError>`.
 #[derive(Debug, Clone)]
 pub struct FinishPlan(pub Vec<LegPlan>);
+
+/// A new path for the rest of a leg, around the moving obstacles a holding UAV reports.
+/// Reply: `Box<ReplanReply>` (a failure is an answer, not an error: the UAV holds on).
+#[derive(Debug, Clone)]
+pub struct Replan(pub Box<ReplanRequest>);
 
 // ---- Recorder ---------------------------------------------------------------------------
 

@@ -312,6 +312,23 @@ pub fn event_record(k: u64, uav_name: &str, event: &UavEvent) -> Option<EventRec
             "holding for a moving obstacle".to_owned(),
         ),
         UavEvent::HoldEnded { time_s } => (time_s, EventLevel::Info, "hold ended".to_owned()),
+        UavEvent::Replanned {
+            time_s,
+            leg,
+            length_m,
+            duration_s,
+        } => (
+            time_s,
+            EventLevel::Info,
+            format!(
+                "new path for leg {leg} around the moving obstacles: {length_m:.1} m in {duration_s:.1} s"
+            ),
+        ),
+        UavEvent::ReplanFailed { time_s, leg } => (
+            time_s,
+            EventLevel::Warn,
+            format!("no path around the moving obstacles for leg {leg}: holds on"),
+        ),
     };
     Some(EventRecord {
         step: k,

@@ -105,6 +105,7 @@ pub fn print_summary(out: &mut dyn Write, s: &MissionSummary) -> io::Result<()> 
         "mass est [kg]",
         "convergence [s]",
         "holds",
+        "replans",
         "final phase",
     ]);
     for u in &s.uavs {
@@ -118,6 +119,7 @@ pub fn print_summary(out: &mut dyn Write, s: &MissionSummary) -> io::Result<()> 
             opt(u.mass_estimate_kg, 4),
             opt(u.mass_convergence_s, 2),
             u.holds.to_string(),
+            u.replans.to_string(),
             u.final_phase.clone(),
         ]);
     }

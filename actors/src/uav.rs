@@ -94,6 +94,23 @@ fn log_event(event: &UavEvent) {
         UavEvent::HoldEnded { time_s } => {
             tracing::info!(t_s = format_args!("{time_s:.2}"), "hold ended")
         }
+        UavEvent::Replanned {
+            time_s,
+            leg,
+            length_m,
+            duration_s,
+        } => tracing::info!(
+            t_s = format_args!("{time_s:.2}"),
+            leg,
+            length_m = format_args!("{length_m:.2}"),
+            duration_s = format_args!("{duration_s:.2}"),
+            "flies a new path around the moving obstacles"
+        ),
+        UavEvent::ReplanFailed { time_s, leg } => tracing::warn!(
+            t_s = format_args!("{time_s:.2}"),
+            leg,
+            "no path around the moving obstacles: holds on"
+        ),
     }
 }
 

@@ -33,7 +33,10 @@ pub use coordinator::{Coordinator, CoordinatorOutput};
 pub use estimator_unit::{EstimatorSample, EstimatorUnit};
 pub use link::{LinkProfile, LinkStats, RadioLink};
 pub use plain::{run_plain, run_plain_timed, run_setup, run_setup_timed};
-pub use planner::{LegId, LegPlan, LegTrajectory, MissionPlan, MissionPlanner, PlanningReport};
+pub use planner::{
+    LegId, LegPlan, LegTrajectory, MissionPlan, MissionPlanner, PlanningReport, ReplanReply,
+    ReplanRequest,
+};
 pub use protocol::{Command, Endpoint, Phase, RadioBody, RadioMessage, Telemetry, UavEvent};
 pub use referee::{PayloadPhase, PayloadSnapshot, Referee};
 pub use setup::{
@@ -92,6 +95,8 @@ pub struct MissionParts {
     pub coordinator: Coordinator,
     /// The radio.
     pub link: RadioLink,
+    /// Serves replan requests during the run.
+    pub planner: MissionPlanner,
     /// Payload contacts for tick 0.
     pub initial_contacts: Vec<PayloadContact>,
 }
@@ -131,6 +136,7 @@ impl MissionParts {
             estimators,
             coordinator,
             link,
+            planner: MissionPlanner::new(setup)?,
             initial_contacts,
         })
     }

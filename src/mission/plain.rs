@@ -4,7 +4,7 @@
 
 use crate::scenario::Scenario;
 
-use super::planner::{MissionPlanner, PlanningReport};
+use super::planner::{MissionPlanner, PlanningReport, ReplanReply};
 use super::setup::MissionSetup;
 use super::summary::MissionSummary;
 use super::uav::{UavTickInput, UavTickReport};
@@ -68,6 +68,7 @@ impl MissionParts {
             .map(|e| e.payload_mass_kg())
             .collect();
         let mut contacts = self.initial_contacts.clone();
+        let mut replans: Vec<Option<ReplanReply>> = vec![None; n];
         let mut reports: Vec<UavTickReport> = Vec::with_capacity(n);
         for k in 0..self.clock.max_ticks {
             let delivered = self.link.deliver(k);
@@ -79,7 +80,15 @@ impl MissionParts {
                     inbox: uav_inbox,
                     payload_estimate_kg: estimates[i],
                     contact: contacts[i],
+                    replan: replans[i].take(),
                 }));
+            }
+            // Replans are answered at the end of the tick and flown from the next one (as
+            // the actors do).
+            for r in &reports {
+                if let Some(request) = &r.replan_request {
+                    replans[r.uav] = Some(self.planner.replan_reply(request));
+                }
             }
             for (i, (est, est_inbox)) in
                 self.estimators.iter_mut().zip(&inbox.estimator).enumerate()

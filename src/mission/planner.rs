@@ -48,7 +48,7 @@ pub struct LegPlan {
 }
 
 /// One leg, ready to fly: a trajectory in leg-local time (starting at 0).
-#[derive(Debug, Clone)]
+#[derive(Debug, Clone, PartialEq)]
 pub struct LegTrajectory {
     /// The planned path.
     pub plan: LegPlan,
@@ -139,6 +139,35 @@ pub struct MissionPlanner {
     standoffs_ned: Vec<Option<DVec3>>,
 }
 
+/// First random stream of replans (first plans use 1000 + 3·uav + leg).
+const REPLAN_STREAM: u64 = 100_000;
+
+/// A UAV's request for a new path around moving obstacles.
+#[derive(Debug, Clone, PartialEq)]
+pub struct ReplanRequest {
+    /// The leg to replace.
+    pub leg: LegId,
+    /// Where the UAV stands still, world NED [m].
+    pub from_ned: DVec3,
+    /// When it asked [s].
+    pub time_s: f64,
+    /// Replans of this UAV before this one.
+    pub attempt: u32,
+    /// Where the movers will be: their shapes at sampled times over the horizon.
+    pub avoid: Vec<Obstacle>,
+    /// Planned length over duration of the leg being replaced [m/s].
+    pub average_speed_m_s: f64,
+}
+
+/// What the planner answers a [`ReplanRequest`] with.
+#[derive(Debug, Clone, PartialEq)]
+pub enum ReplanReply {
+    /// Fly this instead of the rest of the leg (leg-local time from 0).
+    NewLeg(Box<LegTrajectory>),
+    /// No path: hold on and ask again later.
+    Failed(String),
+}
+
 /// Horizontal distance from the handover point at which a mid-air receiver ends its planned
 /// approach before moving in to its meeting point [m].
 const MEET_STANDOFF_M: f64 = 3.0;
@@ -223,25 +252,84 @@ impl MissionPlanner {
                     message: e.to_string(),
                 }
             })?;
+        Ok(self.with_move_in(id, plan))
+    }
+
+    /// The leg plan of `plan`; a relay receiver's first leg gets its sideways move in from
+    /// the standoff to its pickup point.
+    fn with_move_in(&self, id: LegId, plan: crate::plan::Plan) -> LegPlan {
         let mut length_m = plan.length_m();
         let mut waypoints_ned = plan.waypoints_ned;
         if id.leg == 0
             && id.uav > 0
             && let Some(w) = self.standoffs_ned[id.uav - 1]
         {
-            // Receiver: move in sideways from the standoff to its pickup point.
             let m = self.meeting_points_ned[id.uav - 1];
             waypoints_ned.push(m);
             length_m += w.distance(m);
         }
-        Ok(LegPlan {
+        LegPlan {
             id,
             length_m,
             iterations: plan.iterations,
             nodes: plan.nodes,
             tree_edges: plan.tree_edges,
             waypoints_ned,
-        })
+        }
+    }
+
+    /// [`MissionPlanner::replan`] as the reply a UAV takes.
+    pub fn replan_reply(&self, request: &ReplanRequest) -> ReplanReply {
+        match self.replan(request) {
+            Ok(leg) => ReplanReply::NewLeg(Box::new(leg)),
+            Err(e) => ReplanReply::Failed(e.to_string()),
+        }
+    }
+
+    /// A new path for the rest of a leg, from where the UAV stands still (`request`), around
+    /// the static world and the obstacles the request names (where the movers will be),
+    /// flown from rest at the average speed of the leg it replaces. The random stream depends
+    /// on the UAV, the leg and the attempt, so a replan is as reproducible as the first plan.
+    pub fn replan(&self, request: &ReplanRequest) -> Result<LegTrajectory, MissionError> {
+        let id = request.leg;
+        let err = |message: String| MissionError::Planning {
+            uav: self.setup.uavs[id.uav].name.clone(),
+            leg: id.leg,
+            message: format!("replan {}: {message}", request.attempt + 1),
+        };
+        let (_, goal) = self.endpoints(id);
+        let base = self
+            .giver_keep_out(id)
+            .unwrap_or_else(|| self.setup.world.clone());
+        let mut obstacles = base.obstacles().to_vec();
+        obstacles.extend(request.avoid.iter().cloned());
+        let world =
+            World::new(*base.bounds(), obstacles, Vec::new()).map_err(|e| err(e.to_string()))?;
+        let mut rng = ChaCha8Rng::seed_from_u64(self.setup.seed);
+        rng.set_stream(
+            REPLAN_STREAM + 1000 * u64::from(request.attempt) + 3 * id.uav as u64 + id.leg as u64,
+        );
+        let plan = crate::plan::plan(
+            &self.setup.planner,
+            &world,
+            request.from_ned,
+            goal,
+            &mut rng,
+        )
+        .map_err(|e| err(e.to_string()))?;
+        let plan = self.with_move_in(id, plan);
+        let duration_s = (plan.length_m / request.average_speed_m_s.max(0.1)).max(1.0);
+        let clearance = self.setup.planner.clearance_m * 0.99;
+        let free = |a: DVec3, b: DVec3| world.is_segment_free(a, b, clearance);
+        let cfg = &self.setup.trajectory;
+        let gated = id.leg == 0 && id.uav > 0 && self.standoffs_ned[id.uav - 1].is_some();
+        let trajectory = if gated && cfg.law != TimeLaw::Septic {
+            build_to_rest_at_gate(cfg, &plan.waypoints_ned, duration_s, &free)
+        } else {
+            Trajectory::build(cfg, &plan.waypoints_ned, duration_s, 0.0, &free)
+        }
+        .map_err(|e| err(e.to_string()))?;
+        Ok(LegTrajectory { plan, trajectory })
     }
 
     /// Times the planned legs (the report's route time split, pauses at take and put) and

@@ -133,6 +133,24 @@ pub enum UavEvent {
         /// When [s].
         time_s: f64,
     },
+    /// After a long hold the UAV flies a new path for the rest of leg `leg`.
+    Replanned {
+        /// When [s].
+        time_s: f64,
+        /// Leg index.
+        leg: usize,
+        /// Length of the new path [m].
+        length_m: f64,
+        /// Its duration [s].
+        duration_s: f64,
+    },
+    /// The planner found no path around the movers; the UAV holds on.
+    ReplanFailed {
+        /// When [s].
+        time_s: f64,
+        /// Leg index.
+        leg: usize,
+    },
 }
 
 /// What the coordinator asks of a UAV. Commands are idempotent: the coordinator resends

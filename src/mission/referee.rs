@@ -18,7 +18,7 @@ use crate::dynamics::payload::{Payload, PayloadState};
 use crate::frames::ned_to_enu;
 use crate::world::World;
 
-use super::protocol::Phase;
+use super::protocol::{Phase, UavEvent};
 use super::setup::{HandoverMode, MissionSetup};
 use super::summary::{
     CollisionSummary, HandoverSummary, Outcome, OutcomeKind, PayloadSummary, SafetySummary,
@@ -70,6 +70,7 @@ struct UavMetrics {
     first_in_band: Option<f64>,
     convergence: Option<f64>,
     holds: u32,
+    replans: u32,
     holding: bool,
     phase: Option<Phase>,
 }
@@ -346,6 +347,11 @@ impl Referee {
                 m.holds += 1;
             }
             m.holding = r.holding;
+            m.replans += r
+                .events
+                .iter()
+                .filter(|e| matches!(e, UavEvent::Replanned { .. }))
+                .count() as u32;
             let flying = !matches!(r.phase, Phase::Idle | Phase::Done);
             let sag = r.state.position_ned.z - r.reference.position_ned.z;
             if flying {
@@ -608,6 +614,7 @@ impl Referee {
                 mass_convergence_s: m.convergence,
                 mass_first_within_band_s: m.first_in_band,
                 holds: m.holds,
+                replans: m.replans,
                 final_phase: m.phase.map_or("idle", Phase::name).to_string(),
             })
             .collect()

@@ -91,6 +91,8 @@ pub struct MissionSetup {
     pub uav_radius_m: f64,
     /// Look-ahead for moving obstacles [s].
     pub mover_horizon_s: f64,
+    /// Hold time after which a UAV asks for a new plan around the mover (0: never) [s].
+    pub replan_after_s: f64,
     /// Obstacles and bounds.
     pub world: World,
     /// Planner settings.
@@ -141,6 +143,7 @@ impl MissionSetup {
             time_limit_s: 400.0,
             uav_radius_m: 0.2,
             mover_horizon_s: 3.0,
+            replan_after_s: 5.0,
             world: World::paper_scene(),
             planner: PlannerConfig::default(),
             trajectory: TrajectoryConfig::default(),
@@ -210,6 +213,7 @@ impl MissionSetup {
             time_limit_s: sim.time_limit_s,
             uav_radius_m: sim.uav_radius_m,
             mover_horizon_s: sim.mover_horizon_s,
+            replan_after_s: sim.replan_after_s,
             world: scenario.world.clone(),
             planner: scenario.planner.clone(),
             trajectory: scenario.trajectory.clone(),
@@ -331,6 +335,12 @@ impl MissionSetup {
             return bad(
                 "sim.mover_horizon_s",
                 format!("must be finite and >= 0, got {}", self.mover_horizon_s),
+            );
+        }
+        if !(self.replan_after_s.is_finite() && self.replan_after_s >= 0.0) {
+            return bad(
+                "sim.replan_after_s",
+                format!("must be finite and >= 0, got {}", self.replan_after_s),
             );
         }
         Ok(())

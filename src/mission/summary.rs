@@ -83,6 +83,8 @@ pub struct UavSummary {
     pub mass_first_within_band_s: Option<f64>,
     /// Times the UAV held its reference for a moving obstacle.
     pub holds: u32,
+    /// Times the UAV flew a new path around a moving obstacle after a long hold.
+    pub replans: u32,
     /// Phase at the end.
     pub final_phase: String,
 }

@@ -27,7 +27,7 @@ use crate::world::World;
 use super::MissionError;
 use super::clock::TickClock;
 use super::estimator_unit::EstimatorSample;
-use super::planner::LegTrajectory;
+use super::planner::{LegId, LegTrajectory, ReplanReply, ReplanRequest};
 use super::protocol::{Command, Endpoint, Phase, RadioBody, RadioMessage, Telemetry, UavEvent};
 use super::setup::{HandoverMode, HandoverProtocol, MissionSetup};
 use super::time_scaling::{SpeedProfile, scale_reference};
@@ -55,6 +55,8 @@ pub struct UavTickInput {
     pub payload_estimate_kg: f64,
     /// Ground-truth payload contact for this tick.
     pub contact: PayloadContact,
+    /// The planner's answer to this UAV's last replan request, if it came in.
+    pub replan: Option<ReplanReply>,
 }
 
 /// Output of one tick.
@@ -91,6 +93,8 @@ pub struct UavTickReport {
     pub events: Vec<UavEvent>,
     /// The estimator's input, when a sample is due at the end of this tick.
     pub estimator_sample: Option<EstimatorSample>,
+    /// A request for a new path, after a long hold (for the planner; answered next tick).
+    pub replan_request: Option<ReplanRequest>,
     /// The recorder samples this report.
     pub record: bool,
 }
@@ -148,6 +152,10 @@ pub struct UavUnit {
     speed: SpeedProfile,
     holding: bool,
     holds: u32,
+    hold_since_s: Option<f64>,
+    replan_after_s: f64,
+    replan_pending: bool,
+    replans: u32,
     parked_after_landing: bool,
     depart_at_s: Option<f64>,
     gate_open: bool,
@@ -210,6 +218,10 @@ impl UavUnit {
             speed: SpeedProfile::constant(1.0),
             holding: false,
             holds: 0,
+            hold_since_s: None,
+            replan_after_s: setup.replan_after_s,
+            replan_pending: false,
+            replans: 0,
             parked_after_landing: false,
             // The first UAV starts the mission; the others wait for the coordinator.
             depart_at_s: (index == 0).then_some(0.0),
@@ -283,11 +295,16 @@ impl UavUnit {
         }
         self.attached = input.contact.attached;
         self.carried_kg = input.contact.carried_kg;
+        if let Some(reply) = &input.replan {
+            self.take_replan(reply, t0, &mut events);
+        }
 
         self.decide(t0, input.payload_estimate_kg, &mut events);
         let mover_check_every = ((MOVER_CHECK_PERIOD_S / self.clock.tick_s).round() as u64).max(1);
+        let mut replan_request = None;
         if self.movers.is_some() && self.leg.is_some() && k.is_multiple_of(mover_check_every) {
             self.check_movers(t0, &mut events);
+            replan_request = self.replan_request(t0);
         }
         self.fly(k, input.payload_estimate_kg);
         let t1 = self.clock.time_s(k + 1);
@@ -341,7 +358,89 @@ impl UavUnit {
             outgoing,
             events,
             estimator_sample,
+            replan_request,
             record: k.is_multiple_of(self.clock.record_every_ticks),
+        }
+    }
+
+    /// Times this UAV flew a new path around a moving obstacle.
+    pub fn replans(&self) -> u32 {
+        self.replans
+    }
+
+    /// After `replan_after_s` of holding, standing still on its path, the UAV asks for a
+    /// new path to its leg's goal around where the movers will be over the horizon.
+    fn replan_request(&mut self, t0: f64) -> Option<ReplanRequest> {
+        let (Some(world), Some(leg), Some(since)) = (&self.movers, self.leg, self.hold_since_s)
+        else {
+            return None;
+        };
+        let stopped = self.speed.sample(t0).s == 0.0;
+        if self.replan_after_s <= 0.0
+            || self.replan_pending
+            || !stopped
+            || t0 - since < self.replan_after_s - 1e-9
+            // Not on a final approach: the descent to a platform is the plan's fixed end.
+            || matches!(self.phase, Phase::Pickup | Phase::Handover | Phase::Land)
+        {
+            return None;
+        }
+        let steps = (self.mover_horizon_s / LOOKAHEAD_STEP_S).ceil() as usize;
+        let avoid = world
+            .moving()
+            .iter()
+            .flat_map(|m| {
+                (0..=steps).map(move |j| {
+                    let mut o = m.obstacle_at(t0 + j as f64 * LOOKAHEAD_STEP_S);
+                    o.name = format!("{} (in {:.2} s)", m.name, j as f64 * LOOKAHEAD_STEP_S);
+                    o
+                })
+            })
+            .collect();
+        let l = &self.legs[leg];
+        self.replan_pending = true;
+        Some(ReplanRequest {
+            leg: LegId {
+                uav: self.index,
+                leg,
+            },
+            from_ned: l.trajectory.at(self.leg_clock_s).position_ned,
+            time_s: t0,
+            attempt: self.replans,
+            avoid,
+            average_speed_m_s: l.plan.length_m / l.duration_s().max(1e-9),
+        })
+    }
+
+    /// Switches to a new path (the UAV stands still where it starts), or holds on.
+    fn take_replan(&mut self, reply: &ReplanReply, t0: f64, events: &mut Vec<UavEvent>) {
+        self.replan_pending = false;
+        let Some(leg) = self.leg else { return };
+        match reply {
+            ReplanReply::NewLeg(new) if self.holding => {
+                events.push(UavEvent::Replanned {
+                    time_s: t0,
+                    leg,
+                    length_m: new.plan.length_m,
+                    duration_s: new.duration_s(),
+                });
+                self.legs[leg] = (**new).clone();
+                self.leg_clock_s = 0.0;
+                // The new path starts at rest where the UAV stands: full speed at once is
+                // continuous.
+                self.speed = SpeedProfile::constant(1.0);
+                self.holding = false;
+                self.hold_since_s = None;
+                self.replans += 1;
+                events.push(UavEvent::HoldEnded { time_s: t0 });
+            }
+            // The way cleared while the planner worked: keep the old path.
+            ReplanReply::NewLeg(_) => {}
+            ReplanReply::Failed(_) => {
+                events.push(UavEvent::ReplanFailed { time_s: t0, leg });
+                // Ask again after another full wait.
+                self.hold_since_s = Some(t0);
+            }
         }
     }
 
@@ -471,10 +570,12 @@ impl UavUnit {
             self.holding = true;
             self.holds += 1;
             self.speed.retarget(t0, 0.0, HOLD_RAMP_S);
+            self.hold_since_s = Some(t0);
             events.push(UavEvent::HoldStarted { time_s: t0 });
         } else if clear && self.holding {
             self.holding = false;
             self.speed.retarget(t0, 1.0, HOLD_RAMP_S);
+            self.hold_since_s = None;
             events.push(UavEvent::HoldEnded { time_s: t0 });
         }
     }

@@ -96,6 +96,9 @@ pub struct SimConfig {
     pub uav_radius_m: f64,
     /// How far ahead a UAV checks its path against moving obstacles [s]. Default 3 s.
     pub mover_horizon_s: f64,
+    /// A UAV that has held for a moving obstacle this long asks the planner for a new path
+    /// (0: never, hold only) [s]. Default 5 s.
+    pub replan_after_s: f64,
 }
 
 impl SimConfig {

@@ -45,6 +45,7 @@ pub(crate) struct RawSim {
     pub lockstep_s: f64,
     pub uav_radius_m: f64,
     pub mover_horizon_s: f64,
+    pub replan_after_s: f64,
 }
 
 impl Default for RawSim {
@@ -57,6 +58,7 @@ impl Default for RawSim {
             lockstep_s: 0.01,
             uav_radius_m: 0.2,
             mover_horizon_s: 3.0,
+            replan_after_s: 5.0,
         }
     }
 }

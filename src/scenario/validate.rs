@@ -168,6 +168,7 @@ fn sim(raw: &super::raw::RawSim) -> Result<SimConfig> {
     }
     positive("sim.uav_radius_m", raw.uav_radius_m)?;
     non_negative("sim.mover_horizon_s", raw.mover_horizon_s)?;
+    non_negative("sim.replan_after_s", raw.replan_after_s)?;
     Ok(SimConfig {
         time_limit_s: raw.time_limit_s,
         physics_rate_hz: raw.physics_rate_hz,
@@ -176,6 +177,7 @@ fn sim(raw: &super::raw::RawSim) -> Result<SimConfig> {
         lockstep_s: raw.lockstep_s,
         uav_radius_m: raw.uav_radius_m,
         mover_horizon_s: raw.mover_horizon_s,
+        replan_after_s: raw.replan_after_s,
     })
 }
 

@@ -372,6 +372,16 @@ impl MovingObstacle {
         self.motion.center_at(t_s)
     }
 
+    /// The obstacle as a static one, where it is at time `t_s`.
+    pub fn obstacle_at(&self, t_s: f64) -> super::Obstacle {
+        super::Obstacle {
+            name: self.name.clone(),
+            shape: self.shape,
+            center_ned: self.center_at(t_s),
+            yaw_rad: self.yaw_rad,
+        }
+    }
+
     /// Checks shape, motion and yaw; `field` prefixes the error path.
     pub fn validate(&self, field: &str) -> Result<(), WorldError> {
         self.shape.validate(&format!("{field}.shape"))?;
