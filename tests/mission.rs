@@ -4,8 +4,9 @@
 
 use glam::DVec3;
 use skyrelay::mission::{
-    MissionParts, MissionPlanner, MissionSetup, MissionSummary, OutcomeKind, Phase, run_plain,
-    run_setup,
+    Command, CoordinatorEvent, Endpoint, LinkEvent, MissionParts, MissionPlanner, MissionSetup,
+    MissionSummary, OutcomeKind, Phase, PlanningReport, RadioBody, RadioMessage, UavEvent,
+    UavTickInput, run_plain, run_setup, split_inbox,
 };
 use skyrelay::scenario::Scenario;
 use skyrelay::world::{Motion, MovingObstacle, Shape, World};
@@ -273,4 +274,255 @@ fn a_mover_hold_keeps_the_uav_on_its_path() {
         "{:?}",
         summary.safety.collisions
     );
+}
+
+// ---- The coordinator's and the radio's events (for logs and recordings) -----------------
+
+/// What one run produced, tick by tick, besides its summary.
+struct EventRun {
+    summary: MissionSummary,
+    coordinator: Vec<(u64, CoordinatorEvent)>,
+    link: Vec<(u64, LinkEvent)>,
+    /// The coordinator's radio messages, per tick.
+    sent: Vec<(u64, RadioMessage)>,
+}
+
+/// MODULES.md's tick, by hand, keeping every event and the coordinator's sends.
+fn run_with_events(name: &str, overrides: &[(&str, &str)]) -> EventRun {
+    let setup = MissionSetup::from_scenario(&scenario(name, overrides));
+    let planner = MissionPlanner::new(&setup).expect("planner");
+    let plans = planner
+        .legs()
+        .into_iter()
+        .map(|id| planner.plan_leg(id).expect("leg"))
+        .collect();
+    let plan = planner.finish(plans).expect("plan");
+    let report = PlanningReport::new(&plan, &[]);
+    let mut p = MissionParts::new(&setup, plan).expect("parts");
+    let n = p.uavs.len();
+    let mut estimates: Vec<f64> = p.estimators.iter().map(|e| e.payload_mass_kg()).collect();
+    let mut contacts = p.initial_contacts.clone();
+    let (mut coordinator, mut link, mut sent) = (Vec::new(), Vec::new(), Vec::new());
+    for k in 0..p.clock.max_ticks {
+        let inbox = split_inbox(p.link.deliver(k), n);
+        let mut reports = Vec::with_capacity(n);
+        for (i, (uav, uav_inbox)) in p.uavs.iter_mut().zip(inbox.uav).enumerate() {
+            reports.push(uav.tick(&UavTickInput {
+                k,
+                inbox: uav_inbox,
+                payload_estimate_kg: estimates[i],
+                contact: contacts[i],
+            }));
+        }
+        for (i, (est, est_inbox)) in p.estimators.iter_mut().zip(&inbox.estimator).enumerate() {
+            estimates[i] = est.step(est_inbox, reports[i].estimator_sample.as_ref());
+        }
+        let out = p.coordinator.end_of_tick(k, &reports, &inbox.coordinator);
+        coordinator.extend(out.events.iter().cloned().map(|e| (k, e)));
+        link.extend(p.link.outage_events(k).into_iter().map(|e| (k, e)));
+        for r in &mut reports {
+            for m in r.outgoing.drain(..) {
+                link.extend(p.link.send(k, m).map(|e| (k, e)));
+            }
+        }
+        for m in out.outgoing {
+            sent.push((k, m.clone()));
+            link.extend(p.link.send(k, m).map(|e| (k, e)));
+        }
+        contacts = out.contacts;
+        if out.finished.is_some() {
+            break;
+        }
+    }
+    EventRun {
+        summary: p.coordinator.summary(&report, p.link.stats()),
+        coordinator,
+        link,
+        sent,
+    }
+}
+
+fn position(events: &[(u64, CoordinatorEvent)], f: impl Fn(&CoordinatorEvent) -> bool) -> usize {
+    events
+        .iter()
+        .position(|(_, e)| f(e))
+        .expect("the event is in the run")
+}
+
+#[test]
+fn the_coordinators_events_are_its_sends_and_tell_the_mid_air_handover_in_order() {
+    let run = run_with_events("mid-air", &[]);
+    assert_eq!(
+        run.summary.outcome,
+        OutcomeKind::Completed,
+        "{}",
+        run.summary.reason
+    );
+    // Collecting events changes nothing.
+    let plain = run_plain(&scenario("mid-air", &[])).expect("runs");
+    assert!(run.summary.deterministic_eq(&plain));
+
+    // Every send is an Issued or a Resent event of that tick, in order, and no other.
+    let sends: Vec<(u64, Endpoint, RadioBody)> = run
+        .sent
+        .iter()
+        .map(|(k, m)| (*k, m.to, m.body.clone()))
+        .collect();
+    let told: Vec<(u64, Endpoint, RadioBody)> =
+        run.coordinator
+            .iter()
+            .filter_map(|(k, e)| match e {
+                CoordinatorEvent::Issued { to, body }
+                | CoordinatorEvent::Resent { to, body, .. } => Some((*k, *to, body.clone())),
+                _ => None,
+            })
+            .collect();
+    assert_eq!(sends, told);
+
+    // Two-phase mid-air: depart, the receiver's attach is heard, then Release to the giver,
+    // its release is heard, and the Release is confirmed.
+    let e = &run.coordinator;
+    let release = RadioBody::Command(Command::Release);
+    let depart = position(e, |e| {
+        matches!(
+            e,
+            CoordinatorEvent::Issued {
+                to: Endpoint::Uav(1),
+                body: RadioBody::Command(Command::Depart { .. })
+            }
+        )
+    });
+    let attached = position(e, |e| {
+        matches!(
+            e,
+            CoordinatorEvent::Heard {
+                uav: 1,
+                event: UavEvent::Attached { .. }
+            }
+        )
+    });
+    let issued = position(e, |e| {
+        *e == CoordinatorEvent::Issued {
+            to: Endpoint::Uav(0),
+            body: release.clone(),
+        }
+    });
+    let released = position(e, |e| {
+        matches!(
+            e,
+            CoordinatorEvent::Heard {
+                uav: 0,
+                event: UavEvent::Released { .. }
+            }
+        )
+    });
+    let confirmed = position(
+        e,
+        |e| matches!(e, CoordinatorEvent::Confirmed { to: Endpoint::Uav(0), body, sends } if *body == release && *sends >= 1),
+    );
+    assert!(depart < attached && attached < issued && issued < released && released < confirmed);
+    assert!(e.iter().any(|(_, e)| matches!(
+        e,
+        CoordinatorEvent::Issued {
+            to: Endpoint::Estimator(1),
+            body: RadioBody::InheritMass { handover: 0, .. }
+        }
+    )));
+    // A resend counts its sends: 2, 3, … for the same message.
+    for (i, (_, ev)) in e.iter().enumerate() {
+        if let CoordinatorEvent::Resent { to, body, sends } = ev {
+            assert!(*sends >= 2);
+            let before = e[..i].iter().filter(|(_, x)| match x {
+                CoordinatorEvent::Issued { to: t, body: b } => t == to && b == body,
+                CoordinatorEvent::Resent { to: t, body: b, .. } => t == to && b == body,
+                _ => false,
+            });
+            assert_eq!(before.count() as u32 + 1, *sends, "{ev:?}");
+        }
+    }
+}
+
+#[test]
+fn a_distance_trigger_mid_air_handover_issues_grip_and_release_in_one_tick() {
+    let run = run_with_events("mid-air", &[("handover.protocol", "distance-trigger")]);
+    let tick_of = |to: usize, c: Command| {
+        run.coordinator
+            .iter()
+            .find(|(_, e)| {
+                *e == CoordinatorEvent::Issued {
+                    to: Endpoint::Uav(to),
+                    body: RadioBody::Command(c),
+                }
+            })
+            .map(|(k, _)| *k)
+    };
+    let grip = tick_of(1, Command::Grip).expect("Grip issued");
+    assert_eq!(tick_of(0, Command::Release), Some(grip));
+}
+
+#[test]
+fn the_radios_events_count_every_drop_and_each_outage_once() {
+    let run = run_with_events(
+        "delay-500ms",
+        &[(
+            "comms.outage",
+            r#"[{ uav = "uav1", from_s = 30.0, to_s = 31.5 }]"#,
+        )],
+    );
+    let count = |f: &dyn Fn(&LinkEvent) -> bool| run.link.iter().filter(|(_, e)| f(e)).count();
+    let lost = count(&|e| matches!(e, LinkEvent::Lost { .. }));
+    let blacked = count(&|e| matches!(e, LinkEvent::BlackedOut { link: 0, .. }));
+    let radio = &run.summary.radio;
+    assert_eq!((lost + blacked) as u64, radio.lost);
+    assert!(lost > 100, "1 % of ~50 000 messages: {lost}");
+    // uav1 sends telemetry every tick: 150 ticks of it vanish (and whatever the coordinator sent).
+    assert!(blacked >= 150, "{blacked}");
+    assert_eq!(
+        run.link
+            .iter()
+            .filter(|(_, e)| matches!(
+                e,
+                LinkEvent::OutageStarted { .. } | LinkEvent::OutageEnded { .. }
+            ))
+            .map(|(k, e)| (*k, e.clone()))
+            .collect::<Vec<_>>(),
+        vec![
+            (
+                2999,
+                LinkEvent::OutageStarted {
+                    link: 0,
+                    start_s: 30.0,
+                    end_s: 31.5
+                }
+            ),
+            (
+                3149,
+                LinkEvent::OutageEnded {
+                    link: 0,
+                    end_s: 31.5
+                }
+            ),
+        ]
+    );
+    // Jitter ±50 ms around 500 ms, on a 10 ms grid: a message takes a tick longer or more
+    // (0.51 to 0.55 s) when its jitter is 5 ms or more, 45 % of the time.
+    let delayed: Vec<f64> = run
+        .link
+        .iter()
+        .filter_map(|(_, e)| match e {
+            LinkEvent::Delayed {
+                delay_s, nominal_s, ..
+            } => {
+                assert!((nominal_s - 0.5).abs() < 1e-9);
+                Some(*delay_s)
+            }
+            _ => None,
+        })
+        .collect();
+    assert!(
+        delayed.iter().all(|&d| d > 0.505 && d < 0.555),
+        "{delayed:?}"
+    );
+    let share = delayed.len() as f64 / radio.sent as f64;
+    assert!(share > 0.3 && share < 0.5, "{share}");
 }

@@ -3,20 +3,23 @@
 //! truth) behind [`EndOfTick`] and [`Summarize`].
 //!
 //! Its decisions come only from the radio messages in [`EndOfTick::delivered`]; the reports
-//! feed the referee (payload physics, separation, metrics), never a decision.
+//! feed the referee (payload physics, separation, metrics), never a decision. What it decided
+//! and heard ([`skyrelay::mission::CoordinatorEvent`]) goes to the tracing log in the words and
+//! at the levels of the recording ([`recording::describe_coordinator_event`]): first sends and
+//! confirmations heard at info, resends and commands taking effect at debug.
 
 use kameo::prelude::*;
-use skyrelay::mission::{Coordinator, Endpoint, MissionSummary, RadioBody, RadioMessage};
+use skyrelay::mission::{Coordinator, MissionSummary};
 
+use crate::logging::{story_enabled, story_event};
 use crate::protocol::{EndOfTick, EndOfTickReply, Summarize};
+use crate::recording;
 
 /// The coordinator, as an actor.
 #[derive(Debug)]
 pub struct CoordinatorActor {
     coordinator: Coordinator,
     names: Vec<String>,
-    /// Kinds of command already logged at info, per receiver (resends go to debug).
-    logged: Vec<(Endpoint, String)>,
     span: tracing::Span,
 }
 
@@ -26,55 +29,7 @@ impl CoordinatorActor {
         Self {
             coordinator,
             names,
-            logged: Vec::new(),
             span: tracing::info_span!("coordinator"),
-        }
-    }
-
-    fn name(&self, to: Endpoint) -> String {
-        match to {
-            Endpoint::Coordinator => "coordinator".into(),
-            Endpoint::Uav(i) => self
-                .names
-                .get(i)
-                .cloned()
-                .unwrap_or_else(|| format!("uav#{i}")),
-            Endpoint::Estimator(i) => format!(
-                "{}'s estimator",
-                self.names.get(i).map_or("?", String::as_str)
-            ),
-        }
-    }
-
-    /// Commands are resent until their effect shows; log each kind once per receiver at info
-    /// and every send at debug.
-    fn log_outgoing(&mut self, k: u64, time_s: f64, outgoing: &[RadioMessage]) {
-        for m in outgoing {
-            let what = match &m.body {
-                RadioBody::Command(c) => format!("{c:?}"),
-                RadioBody::InheritMass {
-                    handover,
-                    payload_mass_kg,
-                } => {
-                    format!(
-                        "InheritMass {{ handover: {handover}, payload_mass_kg: {payload_mass_kg:.4} }}"
-                    )
-                }
-                RadioBody::Telemetry(_) | RadioBody::Event(_) => continue,
-            };
-            let key = (
-                m.to,
-                what.split_whitespace()
-                    .next()
-                    .unwrap_or_default()
-                    .to_owned(),
-            );
-            if self.logged.contains(&key) {
-                tracing::debug!(parent: &self.span, k, t_s = format_args!("{time_s:.2}"), to = %self.name(m.to), "resend {what}");
-            } else {
-                tracing::info!(parent: &self.span, t_s = format_args!("{time_s:.2}"), to = %self.name(m.to), "sends {what}");
-                self.logged.push(key);
-            }
         }
     }
 }
@@ -99,12 +54,19 @@ impl Message<EndOfTick> for CoordinatorActor {
         let output = self
             .coordinator
             .end_of_tick(msg.k, &msg.reports, &msg.delivered);
-        if tracing::enabled!(tracing::Level::INFO) && !output.outgoing.is_empty() {
+        if !output.events.is_empty() && tracing::enabled!(tracing::Level::INFO) {
             let time_s = msg.reports.first().map_or(0.0, |r| r.time_s);
-            self.log_outgoing(msg.k, time_s, &output.outgoing);
+            for event in &output.events {
+                let (level, text) = recording::describe_coordinator_event(&self.names, event);
+                if story_enabled!(level) {
+                    story_event!(level, parent: &self.span, k = msg.k, t_s = format_args!("{time_s:.2}"), "{text}");
+                }
+            }
         }
         if let Some(outcome) = &output.finished {
-            tracing::info!(parent: &self.span, t_s = format_args!("{:.2}", outcome.time_s), outcome = ?outcome.kind, "{}", outcome.reason);
+            // Info when completed, error when failed: the recording's level.
+            let level = recording::outcome_record(msg.k, outcome).level;
+            story_event!(level, parent: &self.span, t_s = format_args!("{:.2}", outcome.time_s), outcome = ?outcome.kind, "{}", outcome.reason);
         }
         EndOfTickReply {
             output,

@@ -8,7 +8,8 @@
 //!     split delivered by receiver (order kept)
 //!     enqueue Tick to every UAV, then await all           ← barrier
 //!     enqueue EstimatorStep where a sample or a message is due; enqueue EndOfTick; await all
-//!     tell the recorder: events (if any), frame (every record tick, if frames are on)
+//!     tell the recorder: UAV and coordinator events (if any), frame (every record tick, if
+//!       frames are on), link events (collected by the link, fetched with its counters)
 //!     delivered = link: Exchange { k, sent: uav 0..n outgoing + coordinator outgoing, deliver_tick: k + 1 }
 //!     pace against the wall clock (--realtime only); stop if finished
 //! ```
@@ -34,7 +35,8 @@ use crate::logging::SimClock;
 use crate::planner::PlannerActor;
 use crate::protocol::{
     Deliver, EndOfTick, EndOfTickReply, EstimatorStep, Exchange, FinishPlan, FinishRecording,
-    LinkStatsRequest, PlanLeg, RecordEvents, RecordFrame, RecordOutcome, Summarize, Tick,
+    LinkStatsRequest, PlanLeg, RecordEvents, RecordFrame, RecordLinkEvents, RecordOutcome,
+    Summarize, Tick,
 };
 use crate::recorder::{LinkSample, RecordSink, Recorder, RecorderOptions};
 use crate::recorder_actor::{RecorderActor, RecorderLog, RerunSink};
@@ -124,7 +126,12 @@ impl MissionActors {
                 CoordinatorActor::new(coordinator, names.to_vec()),
                 mailbox::unbounded(),
             ),
-            link: LinkActor::spawn_with_mailbox(LinkActor::new(link), mailbox::unbounded()),
+            link: LinkActor::spawn_with_mailbox(
+                LinkActor::new(link)
+                    .with_names(names.to_vec())
+                    .collecting_events(recorder.is_recording()),
+                mailbox::unbounded(),
+            ),
             recorder: RecorderActor::spawn_with_mailbox(recorder, mailbox::unbounded()),
         }
     }
@@ -198,6 +205,9 @@ pub async fn run_mission(setup: &MissionSetup, options: &RunOptions) -> anyhow::
         for p in recording::plan_records(setup, &plan) {
             recorder.record_plan(&p)?;
         }
+        for e in recording::start_event_records(setup, &plan) {
+            recorder.record_event(&e)?;
+        }
         RecorderActor::with_rerun(RerunSink {
             recorder,
             context: recording::FrameContext::new(setup),
@@ -217,12 +227,19 @@ pub async fn run_mission(setup: &MissionSetup, options: &RunOptions) -> anyhow::
     let actors = MissionActors::spawn_with_recorder(parts, &names, recorder_actor);
     let result = async {
         let ticks = drive(&actors, clock, estimates, contacts, options).await?;
-        let radio = actors
+        let link = actors
             .link
             .ask(LinkStatsRequest)
             .await
-            .context("link actor")?
-            .stats;
+            .context("link actor")?;
+        if !link.events.is_empty() {
+            actors
+                .recorder
+                .tell(RecordLinkEvents(link.events))
+                .await
+                .context("recorder actor")?;
+        }
+        let radio = link.stats;
         let summary = *actors
             .coordinator
             .ask(Summarize { planning, radio })
@@ -345,9 +362,10 @@ pub async fn drive(
             estimates[i] = p.await.context("estimator actor")?;
         }
         let EndOfTickReply {
-            output,
+            mut output,
             reports: mut returned,
         } = coordinator.await.context("coordinator actor")?;
+        let coordinator_events = std::mem::take(&mut output.events);
 
         // Radio traffic of this tick, in canonical order: UAV 0..n, then the coordinator.
         let mut sent = Vec::new();
@@ -368,10 +386,15 @@ pub async fn drive(
             .await
             .context("link actor")?;
 
-        if !events.is_empty() {
+        if !events.is_empty() || !coordinator_events.is_empty() {
             actors
                 .recorder
-                .tell(RecordEvents { k, events })
+                .tell(RecordEvents {
+                    k,
+                    events,
+                    coordinator: coordinator_events,
+                    time_s: clock.time_s(k + 1),
+                })
                 .await
                 .context("recorder actor")?;
         }
@@ -379,12 +402,19 @@ pub async fn drive(
             let time_s = returned.first().map_or(clock.time_s(k + 1), |r| r.time_s);
             let links = if rerun {
                 // Queued behind this tick's exchange, so it counts this tick's drops.
-                let dropped = actors
+                let link = actors
                     .link
                     .ask(LinkStatsRequest)
                     .await
-                    .context("link actor")?
-                    .dropped_per_uav;
+                    .context("link actor")?;
+                if !link.events.is_empty() {
+                    actors
+                        .recorder
+                        .tell(RecordLinkEvents(link.events))
+                        .await
+                        .context("recorder actor")?;
+                }
+                let dropped = link.dropped_per_uav;
                 (0..n)
                     .map(|i| LinkSample {
                         latency_s: latency_s[i],

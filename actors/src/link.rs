@@ -6,11 +6,17 @@
 //! it is due in, sorted by `(due_tick, seq)`. The driver talks to it with one [`Exchange`] per
 //! tick: "here is what was sent at the end of tick k; give me what is due at tick k + 1", which
 //! performs exactly the calls of the plain loop (`send_all(k, ..)`, then `deliver(k + 1)`).
+//!
+//! What the core reports about messages that do not arrive on time and about scheduled outages
+//! ([`LinkEvent`]) goes to the tracing log (the wording of [`crate::recording`]) and, when a
+//! recording is on, is collected for the recorder and handed out with [`LinkStatsRequest`].
 
 use kameo::prelude::*;
-use skyrelay::mission::{LinkStats, RadioLink, RadioMessage};
+use skyrelay::mission::{LinkEvent, LinkStats, RadioLink, RadioMessage};
 
+use crate::logging::{story_enabled, story_event};
 use crate::protocol::{Deliver, Exchange, LinkStatsRequest};
+use crate::recording;
 
 /// The radio, as an actor.
 #[derive(Debug)]
@@ -19,6 +25,12 @@ pub struct LinkActor {
     span: tracing::Span,
     /// Messages dropped (lost or blacked out) per UAV link, for the recording's link series.
     dropped_per_uav: Vec<u64>,
+    /// UAV names in relay order (log texts).
+    names: Vec<String>,
+    /// Keep link events for the recorder.
+    collect_events: bool,
+    /// Link events since the last [`LinkStatsRequest`], with their send tick.
+    events: Vec<(u64, LinkEvent)>,
 }
 
 impl LinkActor {
@@ -28,6 +40,32 @@ impl LinkActor {
             link,
             span: tracing::info_span!("link"),
             dropped_per_uav: Vec::new(),
+            names: Vec::new(),
+            collect_events: false,
+            events: Vec::new(),
+        }
+    }
+
+    /// UAV names in relay order, for the log texts.
+    pub fn with_names(mut self, names: Vec<String>) -> Self {
+        self.names = names;
+        self
+    }
+
+    /// Collect link events for the recorder (handed out by [`LinkStatsRequest`]); off by
+    /// default, so that a run without a recording keeps nothing.
+    pub fn collecting_events(mut self, on: bool) -> Self {
+        self.collect_events = on;
+        self
+    }
+
+    fn note(&mut self, k: u64, event: LinkEvent) {
+        if story_enabled!(recording::link_event_level(&event)) {
+            let (source, level, text) = recording::describe_link_event(&self.names, &event);
+            story_event!(level, parent: &self.span, k, link = %source, "{text}");
+        }
+        if self.collect_events && recording::link_event_is_recorded(&event) {
+            self.events.push((k, event));
         }
     }
 
@@ -72,11 +110,16 @@ impl Message<Exchange> for LinkActor {
                 tracing::debug!(parent: &self.span, k = msg.k, from = ?m.from, to = ?m.to, body = ?m.body, "sent");
             }
         }
+        for event in self.link.outage_events(msg.k) {
+            self.note(msg.k, event);
+        }
         // Same calls as `send_all`, one message at a time, to attribute drops to their link.
         for m in msg.sent {
             let before = dropped(self.link.stats());
             let uav = m.to.uav_index().or(m.from.uav_index());
-            self.link.send(msg.k, m);
+            if let Some(event) = self.link.send(msg.k, m) {
+                self.note(msg.k, event);
+            }
             if dropped(self.link.stats()) > before
                 && let Some(i) = uav
             {
@@ -109,12 +152,13 @@ impl Message<LinkStatsRequest> for LinkActor {
             stats: self.link.stats(),
             in_flight: self.link.in_flight(),
             dropped_per_uav: self.dropped_per_uav.clone(),
+            events: std::mem::take(&mut self.events),
         }
     }
 }
 
 /// What the radio did, and what is still travelling.
-#[derive(Debug, Clone, PartialEq, Eq, Reply)]
+#[derive(Debug, Clone, PartialEq, Reply)]
 pub struct LinkStatsReply {
     /// Counters.
     pub stats: LinkStats,
@@ -123,6 +167,9 @@ pub struct LinkStatsReply {
     /// Messages dropped (lost or blacked out) so far, per UAV link (index = UAV; a UAV whose
     /// link never dropped anything may be missing at the end).
     pub dropped_per_uav: Vec<u64>,
+    /// Link events since the previous request, with the tick at whose end each message was
+    /// sent (empty unless the actor collects them, see [`LinkActor::collecting_events`]).
+    pub events: Vec<(u64, LinkEvent)>,
 }
 
 fn dropped(s: LinkStats) -> u64 {

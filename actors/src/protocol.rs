@@ -7,7 +7,7 @@
 //!   UavActor[i]  ◀── Tick(UavTickInput)                    → Box<UavTickReport>   (all i, barrier) │
 //!   EstimatorActor[i] ◀── EstimatorStep { inbox, sample }  → f64 payload estimate (when due)      │
 //!   CoordinatorActor ◀── EndOfTick { k, reports, delivered } → EndOfTickReply                      │
-//!   RecorderActor ◀── RecordFrame / RecordEvents / RecordOutcome (tell; never replies in the loop) │
+//!   RecorderActor ◀── RecordFrame / RecordEvents / RecordLinkEvents / RecordOutcome (tell)       │
 //!   PlannerActor ◀── PlanLeg(LegId) → TimedLegPlan, FinishPlan(plans) → Box<MissionPlan> (before) │
 //!                    └──────────────────────────────────────────────────────────────────────────┘
 //! ```
@@ -24,8 +24,8 @@
 
 use kameo::Reply;
 use skyrelay::mission::{
-    CoordinatorOutput, EstimatorSample, LegId, LegPlan, LinkStats, Outcome, PayloadSnapshot,
-    PlanningReport, RadioMessage, UavEvent, UavTickInput, UavTickReport,
+    CoordinatorEvent, CoordinatorOutput, EstimatorSample, LegId, LegPlan, LinkEvent, LinkStats,
+    Outcome, PayloadSnapshot, PlanningReport, RadioMessage, UavEvent, UavTickInput, UavTickReport,
 };
 
 // ---- UAV --------------------------------------------------------------------------------
@@ -103,7 +103,8 @@ pub struct Exchange {
     pub deliver_tick: Option<u64>,
 }
 
-/// Ask the link for its counters. Reply: [`crate::link::LinkStatsReply`].
+/// Ask the link for its counters and the link events collected since the last request.
+/// Reply: [`crate::link::LinkStatsReply`].
 #[derive(Debug, Clone, Copy)]
 pub struct LinkStatsRequest;
 
@@ -144,14 +145,25 @@ pub struct RecordFrame {
     pub links: Vec<crate::recorder::LinkSample>,
 }
 
-/// Events of one tick: `(uav index, event)` in relay order.
+/// Events of one tick: `(uav index, event)` in relay order, then the coordinator's.
 #[derive(Debug, Clone)]
 pub struct RecordEvents {
     /// Tick.
     pub k: u64,
     /// The UAVs' events of this tick.
     pub events: Vec<(usize, UavEvent)>,
+    /// The coordinator's decisions and what it heard at the end of this tick
+    /// ([`CoordinatorOutput::events`]).
+    pub coordinator: Vec<CoordinatorEvent>,
+    /// End of the tick [s] (when the coordinator decided).
+    pub time_s: f64,
 }
+
+/// Link events (drops, delays, outages) collected by the link actor, each with the tick at
+/// whose end its message was sent (for an outage: the tick whose messages it first or last
+/// affects). They come in batches, a little after their time.
+#[derive(Debug, Clone)]
+pub struct RecordLinkEvents(pub Vec<(u64, LinkEvent)>);
 
 /// The mission ended.
 #[derive(Debug, Clone)]

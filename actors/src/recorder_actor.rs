@@ -1,17 +1,19 @@
 //! The recorder actor: a sink for frames and events. It never replies inside the tick loop
 //! (the driver only `tell`s it), so a slow sink cannot stall the barrier's message order.
 //!
-//! It keeps an in-memory event log (every UAV event and the outcome, with tick and simulated
-//! time: cheap, always on) and, when frames are enabled, a compact trace of every recorded
+//! It keeps an in-memory event log (every UAV and coordinator event and the outcome, with tick
+//! and simulated time: cheap, always on; link events when the link actor collects them) and, when frames are enabled, a compact trace of every recorded
 //! frame. When a recording flag is given it also owns a Rerun [`Recorder`] and feeds it every
 //! frame, event and the outcome (converted by [`crate::recording`]); without one it owns no
 //! recorder and does no Rerun work.
 
 use kameo::prelude::*;
 use skyrelay::DVec3;
-use skyrelay::mission::{Outcome, UavEvent};
+use skyrelay::mission::{CoordinatorEvent, LinkEvent, Outcome, UavEvent};
 
-use crate::protocol::{FinishRecording, RecordEvents, RecordFrame, RecordOutcome};
+use crate::protocol::{
+    FinishRecording, RecordEvents, RecordFrame, RecordLinkEvents, RecordOutcome,
+};
 use crate::recorder::Recorder;
 use crate::recording::{self, FrameContext};
 
@@ -24,6 +26,15 @@ pub struct LoggedEvent {
     pub uav: usize,
     /// What happened.
     pub event: UavEvent,
+}
+
+/// One coordinator event, as logged.
+#[derive(Debug, Clone, PartialEq)]
+pub struct LoggedCoordinatorEvent {
+    /// Tick at whose end the coordinator decided or heard it.
+    pub k: u64,
+    /// What it decided or heard.
+    pub event: CoordinatorEvent,
 }
 
 /// One recorded frame, compact.
@@ -46,6 +57,11 @@ pub struct FrameSample {
 pub struct RecorderLog {
     /// UAV events in the order they happened (tick, then relay order).
     pub events: Vec<LoggedEvent>,
+    /// Coordinator events in the order they happened.
+    pub coordinator_events: Vec<LoggedCoordinatorEvent>,
+    /// Link events with the tick their message was sent at (only while a recording is on: the
+    /// link actor collects them for it), in the order they arrived.
+    pub link_events: Vec<(u64, LinkEvent)>,
     /// Recorded frames (empty unless frames were enabled).
     pub frames: Vec<FrameSample>,
     /// How the mission ended, if it did before the recorder was finished.
@@ -86,6 +102,11 @@ impl RecorderActor {
             rerun: Some(rerun),
             ..Self::default()
         }
+    }
+
+    /// Whether a Rerun recording is attached (the link actor then collects its events).
+    pub fn is_recording(&self) -> bool {
+        self.rerun.is_some()
     }
 
     fn keep_error(&mut self, result: Result<(), crate::recorder::RecorderError>) {
@@ -155,8 +176,18 @@ impl Message<RecordEvents> for RecorderActor {
                     result = result.and(rr.recorder.record_event(&record));
                 }
             }
+            for event in &msg.coordinator {
+                let record =
+                    recording::coordinator_event_record(msg.k, msg.time_s, &rr.uav_names, event);
+                result = result.and(rr.recorder.record_event(&record));
+            }
             self.keep_error(result);
         }
+        self.log.coordinator_events.extend(
+            msg.coordinator
+                .into_iter()
+                .map(|event| LoggedCoordinatorEvent { k: msg.k, event }),
+        );
         self.log
             .events
             .extend(msg.events.into_iter().map(|(uav, event)| LoggedEvent {
@@ -164,6 +195,27 @@ impl Message<RecordEvents> for RecorderActor {
                 uav,
                 event,
             }));
+    }
+}
+
+impl Message<RecordLinkEvents> for RecorderActor {
+    type Reply = ();
+
+    async fn handle(
+        &mut self,
+        msg: RecordLinkEvents,
+        _ctx: &mut Context<Self, Self::Reply>,
+    ) -> Self::Reply {
+        if let Some(rr) = self.rerun.as_mut() {
+            let mut result = Ok(());
+            for (k, event) in &msg.0 {
+                let record =
+                    recording::link_event_record(*k, rr.context.tick_s, &rr.uav_names, event);
+                result = result.and(rr.recorder.record_event(&record));
+            }
+            self.keep_error(result);
+        }
+        self.log.link_events.extend(msg.0);
     }
 }
 

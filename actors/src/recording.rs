@@ -9,11 +9,12 @@
 //!   [`PAYLOAD_DRAW_HALF_EXTENT_M`] (display only, no physical meaning).
 
 use std::borrow::Cow;
+use std::fmt::Write as _;
 
 use skyrelay::DVec3;
 use skyrelay::mission::{
-    MissionPlan, MissionSetup, Outcome, OutcomeKind, PayloadPhase, PayloadSnapshot, UavEvent,
-    UavTickReport,
+    Command, CoordinatorEvent, Endpoint, LinkEvent, MissionPlan, MissionSetup, Outcome,
+    OutcomeKind, PayloadPhase, PayloadSnapshot, RadioBody, RadioMessage, UavEvent, UavTickReport,
 };
 use skyrelay::world::{MovingObstacle, Shape};
 
@@ -194,6 +195,8 @@ pub struct FrameContext {
     pub payload_mass_kg: f64,
     /// Moving obstacles, in scene order.
     pub movers: Vec<MovingObstacle>,
+    /// Lockstep tick [s] (times of link events).
+    pub tick_s: f64,
 }
 
 impl FrameContext {
@@ -203,6 +206,7 @@ impl FrameContext {
             vehicle_mass_kg: setup.uavs.iter().map(|u| u.vehicle.mass_kg).collect(),
             payload_mass_kg: setup.payload_mass_kg,
             movers: setup.world.moving().to_vec(),
+            tick_s: setup.lockstep_s,
         }
     }
 }
@@ -320,6 +324,283 @@ pub fn event_record(k: u64, uav_name: &str, event: &UavEvent) -> Option<EventRec
         source: Some(uav_name.to_owned()),
         text,
     })
+}
+
+// ---- Text events: plans, links, coordinator -----------------------------------------------
+//
+// One wording for the recording's text log and the tracing log (the actors call the same
+// `describe_*` functions), so the two tell the same story.
+
+/// Event source of the coordinator (`events/coordinator`).
+pub const COORDINATOR_SOURCE: &str = "coordinator";
+
+/// Event source of UAV `name`'s radio link (`events/<uav>-link`).
+pub fn link_source(uav_name: &str) -> String {
+    format!("{uav_name}-link")
+}
+
+fn name_of(names: &[String], i: usize) -> &str {
+    names.get(i).map_or("?", String::as_str)
+}
+
+/// `uav1`, `uav1's estimator`, `coordinator`.
+pub fn endpoint_name(names: &[String], endpoint: Endpoint) -> String {
+    match endpoint {
+        Endpoint::Coordinator => COORDINATOR_SOURCE.to_owned(),
+        Endpoint::Uav(i) => name_of(names, i).to_owned(),
+        Endpoint::Estimator(i) => format!("{}'s estimator", name_of(names, i)),
+    }
+}
+
+/// A message body as people read it: `Release`, `Depart (start at t = 12.30 s)`,
+/// `InheritMass (handover 1, 0.1000 kg)`, `telemetry`, `attached event`.
+pub fn body_text(body: &RadioBody) -> String {
+    match body {
+        RadioBody::Command(Command::Depart { start_time_s }) => {
+            format!("Depart (start at t = {start_time_s:.2} s)")
+        }
+        RadioBody::Command(c) => format!("{c:?}"),
+        RadioBody::InheritMass {
+            handover,
+            payload_mass_kg,
+        } => format!(
+            "InheritMass (handover {}, {payload_mass_kg:.4} kg)",
+            handover + 1
+        ),
+        RadioBody::Telemetry(_) => "telemetry".to_owned(),
+        RadioBody::Event(e) => format!("{} event", uav_event_name(e)),
+    }
+}
+
+fn uav_event_name(e: &UavEvent) -> &'static str {
+    match e {
+        UavEvent::PhaseChanged { .. } => "phase-changed",
+        UavEvent::LegStarted { .. } => "leg-started",
+        UavEvent::Attached { .. } => "attached",
+        UavEvent::Released { .. } => "released",
+        UavEvent::HoldStarted { .. } => "hold-started",
+        UavEvent::HoldEnded { .. } => "hold-ended",
+    }
+}
+
+fn message_text(names: &[String], m: &RadioMessage) -> String {
+    format!(
+        "{} {} -> {}",
+        body_text(&m.body),
+        endpoint_name(names, m.from),
+        endpoint_name(names, m.to)
+    )
+}
+
+/// Level and text of a coordinator event: decisions and what it heard `Info`, resends and
+/// confirmations `Debug` (a planned `Depart` is resent until the receiver leaves, so a resend
+/// alone is no warning sign).
+pub fn describe_coordinator_event(
+    names: &[String],
+    event: &CoordinatorEvent,
+) -> (EventLevel, String) {
+    match event {
+        CoordinatorEvent::Issued { to, body } => (
+            EventLevel::Info,
+            format!("sends {} to {}", body_text(body), endpoint_name(names, *to)),
+        ),
+        CoordinatorEvent::Resent { to, body, sends } => (
+            EventLevel::Debug,
+            format!(
+                "resends {} to {} (send {sends}: no effect seen yet)",
+                body_text(body),
+                endpoint_name(names, *to)
+            ),
+        ),
+        CoordinatorEvent::Heard { uav, event } => {
+            let who = name_of(names, *uav);
+            let text = match *event {
+                UavEvent::Attached { time_s, .. } => {
+                    format!("heard {who} attached (on board at t = {time_s:.2} s)")
+                }
+                UavEvent::Released {
+                    time_s,
+                    payload_estimate_kg,
+                    ..
+                } => format!(
+                    "heard {who} released (on board at t = {time_s:.2} s, estimate {payload_estimate_kg:.4} kg)"
+                ),
+                other => format!("heard {who}: {}", uav_event_name(&other)),
+            };
+            (EventLevel::Info, text)
+        }
+        CoordinatorEvent::Confirmed { to, body, sends } => (
+            EventLevel::Debug,
+            format!(
+                "{} to {} took effect (sent {sends}x)",
+                body_text(body),
+                endpoint_name(names, *to)
+            ),
+        ),
+    }
+}
+
+/// Level of a link event (see [`describe_link_event`]); cheap, to skip formatting.
+pub fn link_event_level(event: &LinkEvent) -> EventLevel {
+    match event {
+        LinkEvent::Lost { message, .. } | LinkEvent::BlackedOut { message, .. } => {
+            match message.body {
+                RadioBody::Telemetry(_) => EventLevel::Debug,
+                _ => EventLevel::Warn,
+            }
+        }
+        LinkEvent::Delayed { .. } => EventLevel::Debug,
+        LinkEvent::OutageStarted { .. } => EventLevel::Warn,
+        LinkEvent::OutageEnded { .. } => EventLevel::Info,
+    }
+}
+
+/// Source, level and text of a link event. A dropped command, event or mass inheritance is
+/// `Warn`; dropped telemetry (sent every tick, the next one follows) and delays are `Debug`;
+/// an outage starting is `Warn`, ending `Info`.
+pub fn describe_link_event(names: &[String], event: &LinkEvent) -> (String, EventLevel, String) {
+    let level = link_event_level(event);
+    match event {
+        LinkEvent::Lost { link, message } => (
+            link_source(name_of(names, *link)),
+            level,
+            format!("lost: {}", message_text(names, message)),
+        ),
+        LinkEvent::BlackedOut { link, message } => (
+            link_source(name_of(names, *link)),
+            level,
+            format!("dropped in an outage: {}", message_text(names, message)),
+        ),
+        LinkEvent::Delayed {
+            link,
+            message,
+            delay_s,
+            nominal_s,
+        } => (
+            link_source(name_of(names, *link)),
+            level,
+            format!(
+                "delayed: {} takes {delay_s:.2} s (nominal {nominal_s:.2} s)",
+                message_text(names, message)
+            ),
+        ),
+        LinkEvent::OutageStarted {
+            link,
+            start_s,
+            end_s,
+        } => (
+            link_source(name_of(names, *link)),
+            level,
+            format!("outage: the link drops every message from t = {start_s:.2} s to {end_s:.2} s"),
+        ),
+        LinkEvent::OutageEnded { link, end_s } => (
+            link_source(name_of(names, *link)),
+            level,
+            format!("outage over: the link carries messages again from t = {end_s:.2} s"),
+        ),
+    }
+}
+
+/// Whether a link event goes to the recording: every drop and fault, and the delays of
+/// everything but telemetry (telemetry leaves every tick; its delays are the latency plot).
+pub fn link_event_is_recorded(event: &LinkEvent) -> bool {
+    !matches!(
+        event,
+        LinkEvent::Delayed {
+            message: RadioMessage {
+                body: RadioBody::Telemetry(_),
+                ..
+            },
+            ..
+        }
+    )
+}
+
+/// Simulated time a link event refers to [s]: when its message left (end of tick `k`), or the
+/// outage boundary.
+fn link_event_time_s(k: u64, tick_s: f64, event: &LinkEvent) -> f64 {
+    match *event {
+        LinkEvent::OutageStarted { start_s, .. } => start_s,
+        LinkEvent::OutageEnded { end_s, .. } => end_s,
+        _ => (k + 1) as f64 * tick_s,
+    }
+}
+
+/// The text-log record of a coordinator event of tick `k`, decided at `time_s` (end of tick).
+pub fn coordinator_event_record(
+    k: u64,
+    time_s: f64,
+    names: &[String],
+    event: &CoordinatorEvent,
+) -> EventRecord {
+    let (level, text) = describe_coordinator_event(names, event);
+    EventRecord {
+        step: k,
+        time_s,
+        level,
+        source: Some(COORDINATOR_SOURCE.to_owned()),
+        text,
+    }
+}
+
+/// The text-log record of a link event of tick `k` (the tick at whose end the message was
+/// sent), with the lockstep tick `tick_s` [s].
+pub fn link_event_record(k: u64, tick_s: f64, names: &[String], event: &LinkEvent) -> EventRecord {
+    let (source, level, text) = describe_link_event(names, event);
+    EventRecord {
+        step: k,
+        time_s: link_event_time_s(k, tick_s, event),
+        level,
+        source: Some(source),
+        text,
+    }
+}
+
+/// Text events at step 0: one per planned leg (planner, samples, tree nodes, waypoints, path
+/// length, trajectory duration) and one per radio link (its settings). Planning wall time is
+/// left out: it differs between runs, and a recording of one seed must not.
+pub fn start_event_records(setup: &MissionSetup, plan: &MissionPlan) -> Vec<EventRecord> {
+    let planner = setup.planner.kind.name();
+    let mut out = Vec::new();
+    for (uav, legs) in plan.legs.iter().enumerate() {
+        let name = setup.uavs.get(uav).map_or("?", |u| u.name.as_str());
+        for (leg, lt) in legs.iter().enumerate() {
+            out.push(EventRecord {
+                step: 0,
+                time_s: 0.0,
+                level: EventLevel::Info,
+                source: Some(name.to_owned()),
+                text: format!(
+                    "plan leg {leg} ({}): {planner}, {} samples, {} nodes, {} waypoints, path {:.2} m, trajectory {:.2} s",
+                    leg_label(setup, uav, leg),
+                    lt.plan.iterations,
+                    lt.plan.nodes,
+                    lt.plan.waypoints_ned.len(),
+                    lt.plan.length_m,
+                    lt.duration_s(),
+                ),
+            });
+        }
+    }
+    for (u, l) in setup.uavs.iter().zip(&setup.links) {
+        let mut text = format!(
+            "radio: latency {:.0} ms, jitter ±{:.0} ms, loss {:.1} %",
+            l.latency_s * 1e3,
+            l.jitter_s * 1e3,
+            l.loss * 100.0
+        );
+        for (a, b) in &l.outages_s {
+            let _ = write!(text, ", outage {a:.2}-{b:.2} s");
+        }
+        out.push(EventRecord {
+            step: 0,
+            time_s: 0.0,
+            level: EventLevel::Info,
+            source: Some(link_source(&u.name)),
+            text,
+        });
+    }
+    out
 }
 
 /// The text-log record of the outcome (`Info` when completed, `Error` when failed).

@@ -135,6 +135,36 @@ fn event_texts(chunks: &[Chunk]) -> BTreeMap<String, Vec<String>> {
     out
 }
 
+/// `(level, text)` of every `TextLog` row under `events/`, per entity.
+fn event_rows(chunks: &[Chunk]) -> BTreeMap<String, Vec<(String, String)>> {
+    let text = rerun::TextLog::descriptor_text().component;
+    let level = rerun::TextLog::descriptor_level().component;
+    let mut out: BTreeMap<String, Vec<(String, String)>> = BTreeMap::new();
+    for chunk in chunks {
+        let (Some(texts), Some(levels)) =
+            (chunk.components().get(text), chunk.components().get(level))
+        else {
+            continue;
+        };
+        let texts = texts.list_array.values().as_string::<i32>();
+        let levels = levels.list_array.values().as_string::<i32>();
+        assert_eq!(texts.len(), levels.len(), "one level per text");
+        let entry = out
+            .entry(
+                chunk
+                    .entity_path()
+                    .to_string()
+                    .trim_start_matches('/')
+                    .to_owned(),
+            )
+            .or_default();
+        for i in 0..texts.len() {
+            entry.push((levels.value(i).to_owned(), texts.value(i).to_owned()));
+        }
+    }
+    out
+}
+
 /// A description of every row, independent of chunk boundaries, chunk ids and row ids: entity,
 /// static or not, each timeline's value, and each component's cell.
 fn canonical_rows(chunks: &[Chunk]) -> Vec<String> {
@@ -485,6 +515,125 @@ fn two_saved_runs_of_the_same_seed_have_the_same_content() {
     );
     assert!(ra.len() > 1000, "{} rows", ra.len());
     assert!(ra == rb, "the two recordings differ");
+}
+
+/// The rows of `entity` whose text starts with `prefix`, as `(level, text)`.
+fn rows_starting<'a>(
+    rows: &'a BTreeMap<String, Vec<(String, String)>>,
+    entity: &str,
+    prefix: &str,
+) -> Vec<&'a (String, String)> {
+    rows.get(entity)
+        .map(|r| r.iter().filter(|(_, t)| t.starts_with(prefix)).collect())
+        .unwrap_or_default()
+}
+
+#[test]
+fn a_slow_lossy_relay_with_an_outage_records_plans_decisions_drops_delays_and_the_fault() {
+    let file = TempFile::new("run-events");
+    let path = file.0.display().to_string();
+    let scenario = Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("../scenarios/delay-500ms.toml")
+        .display()
+        .to_string();
+    // delay-500ms: 0.5 s ± 0.05 s, 1 % loss, two-phase relay; plus an outage of uav1's radio.
+    let o = skyrelay(
+        &[
+            "run",
+            &scenario,
+            "--set",
+            r#"comms.outage=[{ uav = "uav1", from_s = 30.0, to_s = 31.5 }]"#,
+            "--save",
+            &path,
+        ],
+        None,
+    );
+    assert_eq!(
+        o.status.code(),
+        Some(0),
+        "{}",
+        String::from_utf8_lossy(&o.stderr)
+    );
+    let rows = event_rows(&decode(&file.0).chunks);
+    let has = |entity: &str, level: &str, prefix: &str| {
+        let found = rows_starting(&rows, entity, prefix);
+        assert!(
+            found.iter().any(|(l, _)| l == level),
+            "{entity}: no {level} row starting {prefix:?} in {:#?}",
+            rows.get(entity)
+        );
+    };
+
+    // Plan results and the radio's settings, at the start.
+    has("events/uav1", "INFO", "plan leg 0 (home -> pickup): rrt, ");
+    has("events/uav2", "INFO", "plan leg 2 (drop -> home): rrt, ");
+    has(
+        "events/uav1-link",
+        "INFO",
+        "radio: latency 500 ms, jitter ±50 ms, loss 1.0 %, outage 30.00-31.50 s",
+    );
+
+    // The handover protocol: request, grant, confirm.
+    has("events/coordinator", "INFO", "sends Depart (start at t = ");
+    has(
+        "events/coordinator",
+        "DEBUG",
+        "resends Depart (start at t = ",
+    );
+    has("events/coordinator", "INFO", "heard uav1 attached");
+    has("events/coordinator", "INFO", "heard uav1 released");
+    has("events/coordinator", "INFO", "sends PickupClear to uav2");
+    has(
+        "events/coordinator",
+        "INFO",
+        "sends InheritMass (handover 1, ",
+    );
+    has("events/coordinator", "INFO", "heard uav2 attached");
+    has(
+        "events/coordinator",
+        "DEBUG",
+        "PickupClear to uav2 took effect",
+    );
+
+    // The radio: random loss, the outage and its drops, delays beyond the nominal latency.
+    has(
+        "events/uav1-link",
+        "DEBUG",
+        "lost: telemetry uav1 -> coordinator",
+    );
+    has(
+        "events/uav2-link",
+        "DEBUG",
+        "lost: telemetry uav2 -> coordinator",
+    );
+    has(
+        "events/uav1-link",
+        "WARN",
+        "outage: the link drops every message from t = 30.00 s to 31.50 s",
+    );
+    has(
+        "events/uav1-link",
+        "INFO",
+        "outage over: the link carries messages again from t = 31.50 s",
+    );
+    let blacked = rows_starting(
+        &rows,
+        "events/uav1-link",
+        "dropped in an outage: telemetry uav1",
+    );
+    assert_eq!(blacked.len(), 150, "every tick of the 1.5 s outage");
+    let delayed = rows_starting(&rows, "events/uav2-link", "delayed: ");
+    assert!(
+        delayed
+            .iter()
+            .all(|(l, t)| l == "DEBUG" && !t.contains("telemetry")),
+        "{delayed:?}"
+    );
+    assert!(
+        !delayed.is_empty(),
+        "the Depart resends cross the jittered link"
+    );
+    has("events/mission", "INFO", "mission completed:");
 }
 
 #[test]

@@ -30,7 +30,9 @@ use serde::Serialize;
 use super::clock::TickClock;
 use super::link::LinkStats;
 use super::planner::{MissionPlan, PlanningReport};
-use super::protocol::{Command, Endpoint, Phase, RadioBody, RadioMessage, Telemetry, UavEvent};
+use super::protocol::{
+    Command, CoordinatorEvent, Endpoint, Phase, RadioBody, RadioMessage, Telemetry, UavEvent,
+};
 use super::referee::{PayloadSnapshot, Referee, zone_radius};
 use super::setup::{HandoverMode, HandoverProtocol, MissionSetup, SyncRule};
 use super::summary::{MissionSummary, Outcome, OutcomeKind, PlanningSummary, RadioSummary};
@@ -52,6 +54,9 @@ pub struct CoordinatorOutput {
     pub payload: PayloadSnapshot,
     /// Set when the mission ended at this tick.
     pub finished: Option<Outcome>,
+    /// What the coordinator decided and heard at this tick, in order (for logs and the
+    /// recording; nothing in the mission reads it).
+    pub events: Vec<CoordinatorEvent>,
 }
 
 #[derive(Debug, Clone, Default)]
@@ -85,6 +90,8 @@ struct Outstanding {
     body: RadioBody,
     next_tick: u64,
     until: Until,
+    /// Times sent so far.
+    sends: u32,
 }
 
 /// The mission coordinator.
@@ -110,6 +117,8 @@ pub struct Coordinator {
     outstanding: Vec<Outstanding>,
     referee: Referee,
     finished: Option<Outcome>,
+    /// Events of the current tick, handed out by `end_of_tick`.
+    events: Vec<CoordinatorEvent>,
 }
 
 impl Coordinator {
@@ -151,6 +160,7 @@ impl Coordinator {
             outstanding: Vec::new(),
             referee: Referee::new(setup, clock.tick_s, clock.max_ticks),
             finished: None,
+            events: Vec::new(),
         }
     }
 
@@ -197,6 +207,7 @@ impl Coordinator {
             contacts,
             payload: self.referee.payload_snapshot(),
             finished: self.finished.clone(),
+            events: std::mem::take(&mut self.events),
         }
     }
 
@@ -205,6 +216,11 @@ impl Coordinator {
         let Some(view) = self.views.get_mut(i) else {
             return;
         };
+        if let RadioBody::Event(event @ (UavEvent::Attached { .. } | UavEvent::Released { .. })) =
+            m.body
+        {
+            self.events.push(CoordinatorEvent::Heard { uav: i, event });
+        }
         match m.body {
             // Jitter may reorder: keep the newest.
             RadioBody::Telemetry(t)
@@ -254,6 +270,7 @@ impl Coordinator {
             body,
             next_tick: k,
             until,
+            sends: 0,
         });
     }
 
@@ -424,6 +441,11 @@ impl Coordinator {
             .zip(satisfied)
         {
             if done {
+                self.events.push(CoordinatorEvent::Confirmed {
+                    to: o.to,
+                    body: o.body,
+                    sends: o.sends,
+                });
                 continue;
             }
             if k >= o.next_tick {
@@ -434,6 +456,19 @@ impl Coordinator {
                     body: o.body.clone(),
                 });
                 o.next_tick = k + self.resend_ticks;
+                o.sends += 1;
+                self.events.push(if o.sends == 1 {
+                    CoordinatorEvent::Issued {
+                        to: o.to,
+                        body: o.body.clone(),
+                    }
+                } else {
+                    CoordinatorEvent::Resent {
+                        to: o.to,
+                        body: o.body.clone(),
+                        sends: o.sends,
+                    }
+                });
             }
             keep.push(o);
         }

@@ -8,6 +8,11 @@
 //! send, so delivery order is canonical and never depends on who ran first. Random draws come
 //! from one seeded `ChaCha8Rng`, two per message (loss, jitter) in send order, drawn even when
 //! loss and jitter are zero so that changing one link's settings does not shift the others'.
+//!
+//! For the logs and the recording, [`RadioLink::send`] returns what happened to a message
+//! that did not simply arrive on time ([`LinkEvent`]: lost, blacked out, or delayed beyond
+//! its link's nominal latency), and [`RadioLink::outage_events`] tells when a scheduled
+//! outage (a fault of `[[comms.outage]]`) starts and ends. Nothing in the mission reads them.
 
 use std::collections::BTreeMap;
 
@@ -43,6 +48,54 @@ pub struct LinkStats {
     pub blacked_out: u64,
 }
 
+/// What happened to a radio message that did not arrive on time, or a fault of a link.
+/// Times are on the tick grid: a message sent at the end of tick `k` leaves at `(k + 1)·tick`.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+#[serde(rename_all = "kebab-case", tag = "kind")]
+pub enum LinkEvent {
+    /// Dropped by random loss (`loss`), or addressed to a UAV without a link.
+    Lost {
+        /// The UAV whose link carried it (`usize::MAX` if it names no UAV with a link).
+        link: usize,
+        /// The message.
+        message: RadioMessage,
+    },
+    /// Dropped because its link was in an outage.
+    BlackedOut {
+        /// The UAV whose link carried it.
+        link: usize,
+        /// The message.
+        message: RadioMessage,
+    },
+    /// Will arrive later than its link's nominal latency allows (jitter), by at least one tick.
+    Delayed {
+        /// The UAV whose link carries it.
+        link: usize,
+        /// The message.
+        message: RadioMessage,
+        /// Its delay on the tick grid: from leaving to delivery [s].
+        delay_s: f64,
+        /// The link's latency on the tick grid [s].
+        nominal_s: f64,
+    },
+    /// A scheduled outage starts: messages leaving in `[start_s, end_s)` are dropped.
+    OutageStarted {
+        /// The UAV whose link fails.
+        link: usize,
+        /// Start [s].
+        start_s: f64,
+        /// End, exclusive [s].
+        end_s: f64,
+    },
+    /// A scheduled outage is over: messages leaving from `end_s` on get through again.
+    OutageEnded {
+        /// The UAV whose link recovers.
+        link: usize,
+        /// End [s].
+        end_s: f64,
+    },
+}
+
 /// The radio between the ground coordinator and every UAV (and its estimator).
 #[derive(Debug, Clone)]
 pub struct RadioLink {
@@ -68,8 +121,9 @@ impl RadioLink {
         }
     }
 
-    /// Hands `message`, sent at the end of tick `k`, to the radio.
-    pub fn send(&mut self, k: u64, message: RadioMessage) {
+    /// Hands `message`, sent at the end of tick `k`, to the radio. Returns what happened to it
+    /// if it will not arrive on time (for logs; the mission ignores it).
+    pub fn send(&mut self, k: u64, message: RadioMessage) -> Option<LinkEvent> {
         // Always draw both numbers, in send order (see the module docs).
         let loss_draw: f64 = self.rng.random::<f64>();
         let jitter_draw: f64 = self.rng.random::<f64>();
@@ -78,10 +132,13 @@ impl RadioLink {
         self.next_seq += 1;
         let link = message.to.uav_index().or(message.from.uav_index());
         debug_assert!(link.is_some(), "the coordinator does not radio itself");
-        let Some(profile) = link.and_then(|i| self.profiles.get(i)) else {
+        let Some((i, profile)) = link.and_then(|i| self.profiles.get(i).map(|p| (i, p))) else {
             // A message for a UAV that does not exist cannot be delivered.
             self.stats.lost += 1;
-            return;
+            return Some(LinkEvent::Lost {
+                link: link.unwrap_or(usize::MAX),
+                message,
+            });
         };
         let sent_time_s = (k + 1) as f64 * self.tick_s;
         if profile
@@ -90,22 +147,56 @@ impl RadioLink {
             .any(|&(a, b)| sent_time_s >= a && sent_time_s < b)
         {
             self.stats.blacked_out += 1;
-            return;
+            return Some(LinkEvent::BlackedOut { link: i, message });
         }
         if loss_draw < profile.loss {
             self.stats.lost += 1;
-            return;
+            return Some(LinkEvent::Lost { link: i, message });
         }
         let jitter = profile.jitter_s * (2.0 * jitter_draw - 1.0);
         let delay_s = (profile.latency_s + jitter).max(0.0);
-        let due = k + 1 + (delay_s / self.tick_s).round() as u64;
-        self.queue.insert((due, seq), message);
+        let delay_ticks = (delay_s / self.tick_s).round() as u64;
+        let nominal_ticks = (profile.latency_s / self.tick_s).round() as u64;
+        let event = (delay_ticks > nominal_ticks).then(|| LinkEvent::Delayed {
+            link: i,
+            message: message.clone(),
+            delay_s: delay_ticks as f64 * self.tick_s,
+            nominal_s: nominal_ticks as f64 * self.tick_s,
+        });
+        self.queue.insert((k + 1 + delay_ticks, seq), message);
+        event
+    }
+
+    /// The scheduled outages that start or end for messages sent at the end of tick `k`
+    /// (leaving at `(k + 1)·tick`), in link order. Pure: ask once per tick.
+    pub fn outage_events(&self, k: u64) -> Vec<LinkEvent> {
+        // Messages leaving at t = (k + 1)·tick are the first affected by a boundary b when
+        // k·tick < b <= (k + 1)·tick (or b <= tick for k = 0).
+        let (before, now) = (k as f64 * self.tick_s, (k + 1) as f64 * self.tick_s);
+        let crosses = |b: f64| b <= now && (k == 0 || b > before);
+        let mut events = Vec::new();
+        for (link, profile) in self.profiles.iter().enumerate() {
+            for &(start_s, end_s) in &profile.outages_s {
+                if crosses(start_s) {
+                    events.push(LinkEvent::OutageStarted {
+                        link,
+                        start_s,
+                        end_s,
+                    });
+                }
+                if crosses(end_s) {
+                    events.push(LinkEvent::OutageEnded { link, end_s });
+                }
+            }
+        }
+        events
     }
 
     /// Hands every message of `messages`, in order, to the radio.
     pub fn send_all(&mut self, k: u64, messages: impl IntoIterator<Item = RadioMessage>) {
         for m in messages {
-            self.send(k, m);
+            // The plain loop does not log.
+            let _ = self.send(k, m);
         }
     }
 
@@ -212,6 +303,121 @@ mod tests {
         assert_eq!(got.len(), 150);
         assert_eq!(l.stats().lost, 200);
         assert_eq!(l.stats().blacked_out, 50);
+    }
+
+    #[test]
+    fn a_dropped_message_is_reported_as_lost_or_blacked_out_with_its_link() {
+        let mut l = link(vec![
+            LinkProfile {
+                loss: 1.0,
+                ..Default::default()
+            },
+            LinkProfile {
+                outages_s: vec![(0.5, 1.0)],
+                ..Default::default()
+            },
+        ]);
+        assert_eq!(
+            l.send(3, release_to(0, 3)),
+            Some(LinkEvent::Lost {
+                link: 0,
+                message: release_to(0, 3)
+            })
+        );
+        // Leaves at 0.50 s: inside the outage.
+        assert_eq!(
+            l.send(49, release_to(1, 49)),
+            Some(LinkEvent::BlackedOut {
+                link: 1,
+                message: release_to(1, 49)
+            })
+        );
+        // Leaves at 0.49 s and at 1.00 s: on time.
+        assert_eq!(l.send(48, release_to(1, 48)), None);
+        assert_eq!(l.send(99, release_to(1, 99)), None);
+    }
+
+    #[test]
+    fn an_outage_starts_and_ends_at_the_ticks_whose_messages_it_first_and_last_drops() {
+        let l = link(vec![
+            LinkProfile::default(),
+            LinkProfile {
+                outages_s: vec![(0.5, 1.0)],
+                ..Default::default()
+            },
+        ]);
+        let events: Vec<(u64, LinkEvent)> = (0..200)
+            .flat_map(|k| l.outage_events(k).into_iter().map(move |e| (k, e)))
+            .collect();
+        assert_eq!(
+            events,
+            vec![
+                (
+                    49,
+                    LinkEvent::OutageStarted {
+                        link: 1,
+                        start_s: 0.5,
+                        end_s: 1.0
+                    }
+                ),
+                (
+                    99,
+                    LinkEvent::OutageEnded {
+                        link: 1,
+                        end_s: 1.0
+                    }
+                ),
+            ]
+        );
+        // The first dropped and the first delivered message agree with those ticks.
+        let mut l = l;
+        assert!(matches!(
+            l.send(49, release_to(1, 49)),
+            Some(LinkEvent::BlackedOut { .. })
+        ));
+        assert!(matches!(
+            l.send(98, release_to(1, 98)),
+            Some(LinkEvent::BlackedOut { .. })
+        ));
+        assert_eq!(l.send(99, release_to(1, 99)), None);
+    }
+
+    #[test]
+    fn a_message_is_reported_delayed_exactly_when_it_arrives_after_the_nominal_latency() {
+        let mut l = link(vec![LinkProfile {
+            latency_s: 0.2,
+            jitter_s: 0.1,
+            ..Default::default()
+        }]);
+        let mut delayed = 0;
+        for k in 0..300 {
+            match l.send(k, release_to(0, k)) {
+                Some(LinkEvent::Delayed {
+                    link,
+                    delay_s,
+                    nominal_s,
+                    message,
+                }) => {
+                    assert_eq!((link, message.sent_tick), (0, k));
+                    assert!(delay_s > nominal_s && delay_s <= 0.3 + 1e-9, "{delay_s}");
+                    assert!((nominal_s - 0.2).abs() < 1e-9);
+                    delayed += 1;
+                }
+                None => {}
+                other => panic!("unexpected {other:?}"),
+            }
+        }
+        // Every delivery later than k + 1 + 20 ticks was reported, and no other.
+        let mut late = 0;
+        for k in 0..400 {
+            late += l
+                .deliver(k)
+                .iter()
+                .filter(|m| k > m.sent_tick + 1 + 20)
+                .count();
+        }
+        assert_eq!(delayed, late);
+        assert!(delayed > 100 && delayed < 200, "{delayed}");
     }
 
     #[test]

@@ -31,10 +31,12 @@ use rand_chacha::ChaCha8Rng;
 pub use clock::TickClock;
 pub use coordinator::{Coordinator, CoordinatorOutput};
 pub use estimator_unit::{EstimatorSample, EstimatorUnit};
-pub use link::{LinkProfile, LinkStats, RadioLink};
+pub use link::{LinkEvent, LinkProfile, LinkStats, RadioLink};
 pub use plain::{run_plain, run_plain_timed, run_setup, run_setup_timed};
 pub use planner::{LegId, LegPlan, LegTrajectory, MissionPlan, MissionPlanner, PlanningReport};
-pub use protocol::{Command, Endpoint, Phase, RadioBody, RadioMessage, Telemetry, UavEvent};
+pub use protocol::{
+    Command, CoordinatorEvent, Endpoint, Phase, RadioBody, RadioMessage, Telemetry, UavEvent,
+};
 pub use referee::{PayloadPhase, PayloadSnapshot, Referee};
 pub use setup::{
     HandoverMode, HandoverProtocol, HandoverSetup, MissionSetup, SyncRule, UavSetup, mode_name,

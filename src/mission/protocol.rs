@@ -135,6 +135,49 @@ pub enum UavEvent {
     },
 }
 
+/// What the coordinator decided or heard at the end of one tick, for the logs and the
+/// recording: the handover protocol's story (request, grant, confirm). The mission never reads
+/// these; they are returned in [`super::CoordinatorOutput::events`] and the plain loop ignores
+/// them.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+#[serde(rename_all = "kebab-case", tag = "kind")]
+pub enum CoordinatorEvent {
+    /// A command (or a mass inheritance) sent for the first time: a decision of this tick.
+    Issued {
+        /// Receiver.
+        to: Endpoint,
+        /// A [`RadioBody::Command`] or [`RadioBody::InheritMass`].
+        body: RadioBody,
+    },
+    /// A command sent again because its effect has not been seen yet (the radio may have lost
+    /// it or its confirmation).
+    Resent {
+        /// Receiver.
+        to: Endpoint,
+        /// What is sent again.
+        body: RadioBody,
+        /// Sends so far, this one included (2 for the first resend).
+        sends: u32,
+    },
+    /// A UAV event the handover protocol waits for, as the radio delivered it: a receiver's
+    /// [`UavEvent::Attached`] or a giver's [`UavEvent::Released`].
+    Heard {
+        /// The UAV that sent it.
+        uav: usize,
+        /// What it reported (its `time_s` is when it happened on board).
+        event: UavEvent,
+    },
+    /// A command's effect was seen (telemetry or event): it is no longer resent.
+    Confirmed {
+        /// Receiver of the command.
+        to: Endpoint,
+        /// The command.
+        body: RadioBody,
+        /// How many times it was sent.
+        sends: u32,
+    },
+}
+
 /// What the coordinator asks of a UAV. Commands are idempotent: the coordinator resends
 /// them until telemetry shows their effect (the radio may lose them).
 #[derive(Debug, Clone, Copy, PartialEq, Serialize)]
