@@ -65,6 +65,8 @@ struct Decoded {
     recording_ids: BTreeSet<String>,
     blueprint_ids: BTreeSet<String>,
     chunks: Vec<Chunk>,
+    blueprint_chunks: Vec<Chunk>,
+    activations: usize,
 }
 
 fn decode(path: &Path) -> Decoded {
@@ -73,6 +75,8 @@ fn decode(path: &Path) -> Decoded {
         recording_ids: BTreeSet::new(),
         blueprint_ids: BTreeSet::new(),
         chunks: Vec::new(),
+        blueprint_chunks: Vec::new(),
+        activations: 0,
     };
     for msg in DecoderApp::decode_lazy(reader) {
         match msg.expect("decode message") {
@@ -87,12 +91,13 @@ fn decode(path: &Path) -> Decoded {
                 }
             },
             LogMsg::ArrowMsg(store_id, arrow_msg) => {
-                if store_id.kind() == StoreKind::Recording {
-                    out.chunks
-                        .push(Chunk::from_arrow_msg(&arrow_msg).expect("chunk from arrow"));
+                let chunk = Chunk::from_arrow_msg(&arrow_msg).expect("chunk from arrow");
+                match store_id.kind() {
+                    StoreKind::Recording => out.chunks.push(chunk),
+                    StoreKind::Blueprint => out.blueprint_chunks.push(chunk),
                 }
             }
-            LogMsg::BlueprintActivationCommand(_) => {}
+            LogMsg::BlueprintActivationCommand(_) => out.activations += 1,
         }
     }
     out
@@ -322,6 +327,87 @@ fn a_saved_recording_holds_the_scene_the_series_and_the_events() {
             .iter()
             .any(|t| t == "attached payload (0.50 kg)")
     );
+}
+
+/// The cells of component `component` per entity of `chunks`, each as the list array's value.
+fn cells(
+    chunks: &[Chunk],
+    component: rerun::ComponentIdentifier,
+) -> BTreeMap<String, Vec<std::sync::Arc<dyn rerun::external::arrow::array::Array>>> {
+    let mut out: BTreeMap<String, Vec<_>> = BTreeMap::new();
+    for chunk in chunks {
+        if let Some(column) = chunk.components().get(component) {
+            for i in 0..column.list_array.len() {
+                if column.list_array.is_valid(i) {
+                    out.entry(chunk.entity_path().to_string())
+                        .or_default()
+                        .push(column.list_array.value(i));
+                }
+            }
+        }
+    }
+    out
+}
+
+#[test]
+fn every_plot_of_the_blueprint_spans_the_whole_run() {
+    use rerun::Loggable as _;
+    use rerun::external::re_sdk_types::blueprint::archetypes::{TimeAxis, ViewBlueprint};
+    use rerun::external::re_sdk_types::blueprint::components::{TimeRange, ViewClass};
+
+    let file = TempFile::new("blueprint");
+    record(&file.0, 5.0, RecorderOptions::default());
+    let decoded = decode(&file.0);
+    assert_eq!(decoded.blueprint_ids.len(), 1);
+    assert_eq!(
+        decoded.activations, 1,
+        "activated once, after the properties"
+    );
+
+    // The time-series views, by their class.
+    let classes = cells(
+        &decoded.blueprint_chunks,
+        ViewBlueprint::descriptor_class_identifier().component,
+    );
+    let plots: BTreeSet<String> = classes
+        .iter()
+        .filter(|(_, cells)| {
+            cells.iter().any(|c| {
+                ViewClass::from_arrow(c.as_ref())
+                    .expect("view class")
+                    .iter()
+                    .any(|v| v.as_str() == "TimeSeries")
+            })
+        })
+        .map(|(path, _)| path.clone())
+        .collect();
+    // Overview (2 tracking, mass, distance), Errors (3 × 2), Thrust & torques (2 × 2), Links (3).
+    assert_eq!(plots.len(), 4 + 6 + 4 + 3, "{classes:#?}");
+
+    // Each has a TimeAxis property whose view range is the whole timeline.
+    let ranges = cells(
+        &decoded.blueprint_chunks,
+        TimeAxis::descriptor_view_range().component,
+    );
+    let with_range: BTreeSet<String> = ranges
+        .keys()
+        .map(|p| {
+            p.strip_suffix("/TimeAxis")
+                .unwrap_or_else(|| panic!("a view range outside a TimeAxis property: {p}"))
+                .to_owned()
+        })
+        .collect();
+    assert_eq!(with_range, plots);
+    for (path, cells) in &ranges {
+        for c in cells {
+            let r = TimeRange::from_arrow(c.as_ref()).expect("time range");
+            assert_eq!(
+                r,
+                vec![TimeRange(skyrelay_actors::recorder::whole_run())],
+                "{path}"
+            );
+        }
+    }
 }
 
 #[test]

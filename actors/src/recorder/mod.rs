@@ -42,7 +42,9 @@ use rerun::{
 };
 use skyrelay::frames::ned_to_enu;
 
-pub use blueprint::default_blueprint;
+pub use blueprint::{
+    default_blueprint, default_blueprint_and_plots, send_default_blueprint, whole_run,
+};
 pub use layout::Layout;
 pub use records::{
     EventLevel, EventRecord, FrameRecord, HandoverZoneRecord, LinkInfo, LinkSample,
@@ -115,13 +117,7 @@ impl Recorder {
             return Ok(Self::disabled());
         };
         let layout = Layout::new(scene);
-        default_blueprint(scene).send(
-            &rec,
-            rerun::blueprint::BlueprintActivation {
-                make_active: true,
-                make_default: true,
-            },
-        )?;
+        send_default_blueprint(scene, &rec)?;
         let active = Active::new(rec, scene, layout, options)?;
         Ok(Self {
             active: Some(Box::new(active)),
