@@ -737,6 +737,21 @@ fn run_spawn_without_a_viewer_on_path_exits_2_and_says_how_to_install_it() {
 }
 
 #[test]
+fn run_connect_with_no_viewer_listening_exits_2_at_once_and_says_so() {
+    // A port that was free a moment ago.
+    let port = std::net::TcpListener::bind("127.0.0.1:0")
+        .and_then(|l| l.local_addr())
+        .expect("a free port")
+        .port();
+    let url = format!("--connect=rerun+http://127.0.0.1:{port}/proxy");
+    let o = skyrelay(&["run", &paper_test1(), &url], None);
+    assert_eq!(o.status.code(), Some(2));
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(err.contains("nothing listens there"), "{err}");
+    assert!(err.contains(&format!("127.0.0.1:{port}")), "{err}");
+}
+
+#[test]
 fn record_tree_without_a_recording_is_refused() {
     let o = skyrelay(&["run", &paper_test1(), "--record-tree"], None);
     assert_eq!(o.status.code(), Some(2));

@@ -74,6 +74,16 @@ pub enum RecorderError {
         #[source]
         source: RecordingStreamError,
     },
+    /// Nothing accepts connections at the `--connect` address. (rerun's gRPC sink would wait
+    /// for a viewer forever once its queue is full, so this is checked before the run.)
+    #[error(
+        "cannot connect to the Rerun viewer at {url:?}: nothing listens there. Start a viewer \
+         with `rerun` (from `{VIEWER_INSTALL_COMMAND}`), or record with --save FILE.rrd"
+    )]
+    NoViewer {
+        /// The URL given.
+        url: String,
+    },
     /// Spawning the viewer failed for another reason.
     #[error("cannot spawn the Rerun viewer: {0}")]
     Spawn(#[source] RecordingStreamError),
@@ -127,11 +137,33 @@ fn is_executable(path: &Path) -> bool {
     path.is_file() || path.with_extension("exe").is_file()
 }
 
+/// Runs `f` on a short-lived thread of its own, outside any tokio runtime.
+///
+/// rerun 0.36's gRPC sink (`--spawn`, `--connect`) hands its first message over with tokio's
+/// `blocking_send` on the thread that creates the stream, and that panics on a thread that
+/// drives a tokio runtime (as `skyrelay run` does: "Cannot block the current thread from within
+/// a runtime", then an abort). Later messages go through the stream's own sink thread.
+fn outside_runtime<T: Send>(f: impl FnOnce() -> T + Send) -> T {
+    std::thread::scope(|scope| match scope.spawn(f).join() {
+        Ok(value) => value,
+        Err(panic) => std::panic::resume_unwind(panic),
+    })
+}
+
+/// Whether something accepts TCP connections at `host:port` (within 2 s).
+fn accepts_connections(host: &str, port: u16) -> bool {
+    use std::net::{TcpStream, ToSocketAddrs as _};
+    (host, port).to_socket_addrs().is_ok_and(|mut addrs| {
+        addrs.any(|a| TcpStream::connect_timeout(&a, std::time::Duration::from_secs(2)).is_ok())
+    })
+}
+
 /// Opens the stream for `sink`; `None` for [`RecordSink::None`].
 ///
 /// The builder is `enabled(true)` so that a stray `RERUN=off` in the environment cannot turn an
 /// explicit `--save` into a silent no-op. The wall-clock `log_time` timeline is switched off
-/// before anything is logged.
+/// before anything is logged. A gRPC stream is created off the caller's thread
+/// ([`outside_runtime`]), so this can be called from async code.
 pub(crate) fn open_stream(
     sink: &RecordSink,
     scenario: &str,
@@ -153,7 +185,7 @@ pub(crate) fn open_stream(
             if find_on_path("rerun").is_none() {
                 return Err(RecorderError::ViewerNotFound);
             }
-            builder().spawn().map_err(|err| match err {
+            outside_runtime(|| builder().spawn()).map_err(|err| match err {
                 RecordingStreamError::SpawnViewer(
                     rerun::SpawnError::ExecutableNotFoundInPath { .. },
                 ) => RecorderError::ViewerNotFound,
@@ -161,12 +193,19 @@ pub(crate) fn open_stream(
             })?
         }
         RecordSink::Connect(url) => {
-            builder()
-                .connect_grpc_opts(url.clone())
-                .map_err(|source| RecorderError::Connect {
+            if let Ok(uri) = url.parse::<rerun::external::re_uri::ProxyUri>() {
+                let host = uri.origin.host.to_string();
+                let host = host.trim_start_matches('[').trim_end_matches(']');
+                if !accepts_connections(host, uri.origin.port) {
+                    return Err(RecorderError::NoViewer { url: url.clone() });
+                }
+            }
+            outside_runtime(|| builder().connect_grpc_opts(url.clone())).map_err(|source| {
+                RecorderError::Connect {
                     url: url.clone(),
                     source,
-                })?
+                }
+            })?
         }
     };
     stream.set_log_time_enabled(false);
@@ -180,6 +219,19 @@ pub(crate) fn open_stream(
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn a_blocking_send_inside_a_runtime_works_through_outside_runtime() {
+        // What rerun's gRPC sink does when a stream is created (it would panic in place).
+        let rt = tokio::runtime::Builder::new_current_thread()
+            .build()
+            .expect("runtime");
+        rt.block_on(async {
+            let (tx, mut rx) = tokio::sync::mpsc::channel(1);
+            outside_runtime(|| tx.blocking_send(7)).expect("sent");
+            assert_eq!(rx.recv().await, Some(7));
+        });
+    }
 
     #[test]
     fn recording_id_depends_on_scenario_and_seed_only() {
