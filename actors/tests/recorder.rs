@@ -65,6 +65,8 @@ struct Decoded {
     recording_ids: BTreeSet<String>,
     blueprint_ids: BTreeSet<String>,
     chunks: Vec<Chunk>,
+    blueprint_chunks: Vec<Chunk>,
+    activations: usize,
 }
 
 fn decode(path: &Path) -> Decoded {
@@ -73,6 +75,8 @@ fn decode(path: &Path) -> Decoded {
         recording_ids: BTreeSet::new(),
         blueprint_ids: BTreeSet::new(),
         chunks: Vec::new(),
+        blueprint_chunks: Vec::new(),
+        activations: 0,
     };
     for msg in DecoderApp::decode_lazy(reader) {
         match msg.expect("decode message") {
@@ -87,12 +91,13 @@ fn decode(path: &Path) -> Decoded {
                 }
             },
             LogMsg::ArrowMsg(store_id, arrow_msg) => {
-                if store_id.kind() == StoreKind::Recording {
-                    out.chunks
-                        .push(Chunk::from_arrow_msg(&arrow_msg).expect("chunk from arrow"));
+                let chunk = Chunk::from_arrow_msg(&arrow_msg).expect("chunk from arrow");
+                match store_id.kind() {
+                    StoreKind::Recording => out.chunks.push(chunk),
+                    StoreKind::Blueprint => out.blueprint_chunks.push(chunk),
                 }
             }
-            LogMsg::BlueprintActivationCommand(_) => {}
+            LogMsg::BlueprintActivationCommand(_) => out.activations += 1,
         }
     }
     out
@@ -130,6 +135,36 @@ fn event_texts(chunks: &[Chunk]) -> BTreeMap<String, Vec<String>> {
             .or_default();
         for i in 0..strings.len() {
             entry.push(strings.value(i).to_owned());
+        }
+    }
+    out
+}
+
+/// `(level, text)` of every `TextLog` row under `events/`, per entity.
+fn event_rows(chunks: &[Chunk]) -> BTreeMap<String, Vec<(String, String)>> {
+    let text = rerun::TextLog::descriptor_text().component;
+    let level = rerun::TextLog::descriptor_level().component;
+    let mut out: BTreeMap<String, Vec<(String, String)>> = BTreeMap::new();
+    for chunk in chunks {
+        let (Some(texts), Some(levels)) =
+            (chunk.components().get(text), chunk.components().get(level))
+        else {
+            continue;
+        };
+        let texts = texts.list_array.values().as_string::<i32>();
+        let levels = levels.list_array.values().as_string::<i32>();
+        assert_eq!(texts.len(), levels.len(), "one level per text");
+        let entry = out
+            .entry(
+                chunk
+                    .entity_path()
+                    .to_string()
+                    .trim_start_matches('/')
+                    .to_owned(),
+            )
+            .or_default();
+        for i in 0..texts.len() {
+            entry.push((levels.value(i).to_owned(), texts.value(i).to_owned()));
         }
     }
     out
@@ -292,6 +327,87 @@ fn a_saved_recording_holds_the_scene_the_series_and_the_events() {
             .iter()
             .any(|t| t == "attached payload (0.50 kg)")
     );
+}
+
+/// The cells of component `component` per entity of `chunks`, each as the list array's value.
+fn cells(
+    chunks: &[Chunk],
+    component: rerun::ComponentIdentifier,
+) -> BTreeMap<String, Vec<std::sync::Arc<dyn rerun::external::arrow::array::Array>>> {
+    let mut out: BTreeMap<String, Vec<_>> = BTreeMap::new();
+    for chunk in chunks {
+        if let Some(column) = chunk.components().get(component) {
+            for i in 0..column.list_array.len() {
+                if column.list_array.is_valid(i) {
+                    out.entry(chunk.entity_path().to_string())
+                        .or_default()
+                        .push(column.list_array.value(i));
+                }
+            }
+        }
+    }
+    out
+}
+
+#[test]
+fn every_plot_of_the_blueprint_spans_the_whole_run() {
+    use rerun::Loggable as _;
+    use rerun::external::re_sdk_types::blueprint::archetypes::{TimeAxis, ViewBlueprint};
+    use rerun::external::re_sdk_types::blueprint::components::{TimeRange, ViewClass};
+
+    let file = TempFile::new("blueprint");
+    record(&file.0, 5.0, RecorderOptions::default());
+    let decoded = decode(&file.0);
+    assert_eq!(decoded.blueprint_ids.len(), 1);
+    assert_eq!(
+        decoded.activations, 1,
+        "activated once, after the properties"
+    );
+
+    // The time-series views, by their class.
+    let classes = cells(
+        &decoded.blueprint_chunks,
+        ViewBlueprint::descriptor_class_identifier().component,
+    );
+    let plots: BTreeSet<String> = classes
+        .iter()
+        .filter(|(_, cells)| {
+            cells.iter().any(|c| {
+                ViewClass::from_arrow(c.as_ref())
+                    .expect("view class")
+                    .iter()
+                    .any(|v| v.as_str() == "TimeSeries")
+            })
+        })
+        .map(|(path, _)| path.clone())
+        .collect();
+    // Overview (2 tracking, mass, distance), Errors (3 × 2), Thrust & torques (2 × 2), Links (3).
+    assert_eq!(plots.len(), 4 + 6 + 4 + 3, "{classes:#?}");
+
+    // Each has a TimeAxis property whose view range is the whole timeline.
+    let ranges = cells(
+        &decoded.blueprint_chunks,
+        TimeAxis::descriptor_view_range().component,
+    );
+    let with_range: BTreeSet<String> = ranges
+        .keys()
+        .map(|p| {
+            p.strip_suffix("/TimeAxis")
+                .unwrap_or_else(|| panic!("a view range outside a TimeAxis property: {p}"))
+                .to_owned()
+        })
+        .collect();
+    assert_eq!(with_range, plots);
+    for (path, cells) in &ranges {
+        for c in cells {
+            let r = TimeRange::from_arrow(c.as_ref()).expect("time range");
+            assert_eq!(
+                r,
+                vec![TimeRange(skyrelay_actors::recorder::whole_run())],
+                "{path}"
+            );
+        }
+    }
 }
 
 #[test]
@@ -487,6 +603,125 @@ fn two_saved_runs_of_the_same_seed_have_the_same_content() {
     assert!(ra == rb, "the two recordings differ");
 }
 
+/// The rows of `entity` whose text starts with `prefix`, as `(level, text)`.
+fn rows_starting<'a>(
+    rows: &'a BTreeMap<String, Vec<(String, String)>>,
+    entity: &str,
+    prefix: &str,
+) -> Vec<&'a (String, String)> {
+    rows.get(entity)
+        .map(|r| r.iter().filter(|(_, t)| t.starts_with(prefix)).collect())
+        .unwrap_or_default()
+}
+
+#[test]
+fn a_slow_lossy_relay_with_an_outage_records_plans_decisions_drops_delays_and_the_fault() {
+    let file = TempFile::new("run-events");
+    let path = file.0.display().to_string();
+    let scenario = Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("../scenarios/delay-500ms.toml")
+        .display()
+        .to_string();
+    // delay-500ms: 0.5 s ± 0.05 s, 1 % loss, two-phase relay; plus an outage of uav1's radio.
+    let o = skyrelay(
+        &[
+            "run",
+            &scenario,
+            "--set",
+            r#"comms.outage=[{ uav = "uav1", from_s = 30.0, to_s = 31.5 }]"#,
+            "--save",
+            &path,
+        ],
+        None,
+    );
+    assert_eq!(
+        o.status.code(),
+        Some(0),
+        "{}",
+        String::from_utf8_lossy(&o.stderr)
+    );
+    let rows = event_rows(&decode(&file.0).chunks);
+    let has = |entity: &str, level: &str, prefix: &str| {
+        let found = rows_starting(&rows, entity, prefix);
+        assert!(
+            found.iter().any(|(l, _)| l == level),
+            "{entity}: no {level} row starting {prefix:?} in {:#?}",
+            rows.get(entity)
+        );
+    };
+
+    // Plan results and the radio's settings, at the start.
+    has("events/uav1", "INFO", "plan leg 0 (home -> pickup): rrt, ");
+    has("events/uav2", "INFO", "plan leg 2 (drop -> home): rrt, ");
+    has(
+        "events/uav1-link",
+        "INFO",
+        "radio: latency 500 ms, jitter ±50 ms, loss 1.0 %, outage 30.00-31.50 s",
+    );
+
+    // The handover protocol: request, grant, confirm.
+    has("events/coordinator", "INFO", "sends Depart (start at t = ");
+    has(
+        "events/coordinator",
+        "DEBUG",
+        "resends Depart (start at t = ",
+    );
+    has("events/coordinator", "INFO", "heard uav1 attached");
+    has("events/coordinator", "INFO", "heard uav1 released");
+    has("events/coordinator", "INFO", "sends PickupClear to uav2");
+    has(
+        "events/coordinator",
+        "INFO",
+        "sends InheritMass (handover 1, ",
+    );
+    has("events/coordinator", "INFO", "heard uav2 attached");
+    has(
+        "events/coordinator",
+        "DEBUG",
+        "PickupClear to uav2 took effect",
+    );
+
+    // The radio: random loss, the outage and its drops, delays beyond the nominal latency.
+    has(
+        "events/uav1-link",
+        "DEBUG",
+        "lost: telemetry uav1 -> coordinator",
+    );
+    has(
+        "events/uav2-link",
+        "DEBUG",
+        "lost: telemetry uav2 -> coordinator",
+    );
+    has(
+        "events/uav1-link",
+        "WARN",
+        "outage: the link drops every message from t = 30.00 s to 31.50 s",
+    );
+    has(
+        "events/uav1-link",
+        "INFO",
+        "outage over: the link carries messages again from t = 31.50 s",
+    );
+    let blacked = rows_starting(
+        &rows,
+        "events/uav1-link",
+        "dropped in an outage: telemetry uav1",
+    );
+    assert_eq!(blacked.len(), 150, "every tick of the 1.5 s outage");
+    let delayed = rows_starting(&rows, "events/uav2-link", "delayed: ");
+    assert!(
+        delayed
+            .iter()
+            .all(|(l, t)| l == "DEBUG" && !t.contains("telemetry")),
+        "{delayed:?}"
+    );
+    assert!(
+        !delayed.is_empty(),
+        "the Depart resends cross the jittered link"
+    );
+    has("events/mission", "INFO", "mission completed:");
+}
+
 #[test]
 fn run_spawn_without_a_viewer_on_path_exits_2_and_says_how_to_install_it() {
     let empty = Path::new(env!("CARGO_TARGET_TMPDIR")).join("no-rerun-here");
@@ -499,6 +734,21 @@ fn run_spawn_without_a_viewer_on_path_exits_2_and_says_how_to_install_it() {
     let err = String::from_utf8_lossy(&o.stderr);
     assert!(err.contains("no `rerun` executable on PATH"), "{err}");
     assert!(err.contains("pip install rerun-sdk==0.36.3"), "{err}");
+}
+
+#[test]
+fn run_connect_with_no_viewer_listening_exits_2_at_once_and_says_so() {
+    // A port that was free a moment ago.
+    let port = std::net::TcpListener::bind("127.0.0.1:0")
+        .and_then(|l| l.local_addr())
+        .expect("a free port")
+        .port();
+    let url = format!("--connect=rerun+http://127.0.0.1:{port}/proxy");
+    let o = skyrelay(&["run", &paper_test1(), &url], None);
+    assert_eq!(o.status.code(), Some(2));
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(err.contains("nothing listens there"), "{err}");
+    assert!(err.contains(&format!("127.0.0.1:{port}")), "{err}");
 }
 
 #[test]
