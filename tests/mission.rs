@@ -6,7 +6,7 @@ use glam::DVec3;
 use skyrelay::mission::{
     Command, CoordinatorEvent, Endpoint, LinkEvent, MissionParts, MissionPlanner, MissionSetup,
     MissionSummary, OutcomeKind, Phase, PlanningReport, RadioBody, RadioMessage, UavEvent,
-    UavTickInput, run_plain, run_setup, split_inbox,
+    run_plain, run_setup,
 };
 use skyrelay::scenario::Scenario;
 use skyrelay::world::{Motion, MovingObstacle, Shape, WaypointMode, World};
@@ -23,6 +23,49 @@ fn run(name: &str, overrides: &[(&str, &str)]) -> MissionSummary {
         serde_json::to_string(&s).expect("json")
     );
     s
+}
+
+/// The mission of `setup`, planned and assembled, before its first tick.
+fn assembled(setup: &MissionSetup) -> MissionParts {
+    let plan = MissionPlanner::new(setup)
+        .expect("planner")
+        .plan_all()
+        .expect("plan");
+    MissionParts::new(setup, plan).expect("parts")
+}
+
+/// Where UAV1's planned reference is `t_s` into its first leg, NED [m].
+fn uav1_reference_at(setup: &MissionSetup, t_s: f64) -> DVec3 {
+    let plan = MissionPlanner::new(setup)
+        .expect("planner")
+        .plan_all()
+        .expect("plan");
+    plan.legs[0][0].trajectory.at(t_s).position_ned
+}
+
+/// Adds a 1 m box moving as `motion` to `setup`'s world.
+fn add_box_mover(setup: &mut MissionSetup, name: &str, motion: Motion) {
+    let mover = MovingObstacle {
+        name: name.into(),
+        shape: Shape::Cuboid {
+            half_extents: DVec3::splat(0.5),
+        },
+        motion,
+        yaw_rad: 0.0,
+    };
+    let w = &setup.world;
+    setup.world = World::new(*w.bounds(), w.obstacles().to_vec(), vec![mover]).expect("world");
+}
+
+fn assert_no_mover_collision(s: &MissionSummary) {
+    assert!(
+        !s.safety
+            .collisions
+            .iter()
+            .any(|c| c.with == "a moving obstacle"),
+        "{:?}",
+        s.safety.collisions
+    );
 }
 
 #[test]
@@ -71,15 +114,11 @@ fn paper_test5_sags_and_never_releases_the_payload() {
     let sc = scenario("paper-test5", &[]);
     let expected_sag = sc.no_estimator_sag_m();
     let setup = MissionSetup::from_scenario(&sc);
-    let plan = MissionPlanner::new(&setup)
-        .expect("planner")
-        .plan_all()
-        .expect("plan");
-    let mut parts = MissionParts::new(&setup, plan).expect("parts");
+    let mut parts = assembled(&setup);
     let mut last_sag = f64::NAN;
     let mut last_phase = Phase::Idle;
-    parts.run_to_end(&mut |_, reports| {
-        let r = &reports[0];
+    parts.run_to_end(&mut |tick| {
+        let r = &tick.reports[0];
         last_sag = r.state.position_ned.z - r.reference.position_ned.z;
         last_phase = r.phase;
     });
@@ -178,37 +217,17 @@ fn three_uavs_relay_the_payload_twice_without_touching() {
 #[test]
 fn a_uav_holds_for_a_mover_crossing_its_path() {
     let mut setup = MissionSetup::paper();
-    // Where UAV1's reference is 30 s into its first leg.
-    let plan = MissionPlanner::new(&setup)
-        .expect("planner")
-        .plan_all()
-        .expect("plan");
-    let p = plan.legs[0][0].trajectory.at(30.0).position_ned;
+    let p = uav1_reference_at(&setup, 30.0);
     // A 1 m box sliding east through that point at 1 m/s, there at t = 30 s.
     let velocity = DVec3::new(0.0, 1.0, 0.0);
-    let mover = MovingObstacle {
-        name: "crosser".into(),
-        shape: Shape::Cuboid {
-            half_extents: DVec3::splat(0.5),
-        },
-        motion: Motion::Linear {
-            start_ned: p - velocity * 30.0,
-            velocity_ned: velocity,
-        },
-        yaw_rad: 0.0,
+    let motion = Motion::Linear {
+        start_ned: p - velocity * 30.0,
+        velocity_ned: velocity,
     };
-    let w = &setup.world;
-    setup.world = World::new(*w.bounds(), w.obstacles().to_vec(), vec![mover]).expect("world");
+    add_box_mover(&mut setup, "crosser", motion);
     let s = run_setup(&setup).expect("runs");
     assert!(s.uavs[0].holds >= 1, "uav1 never held");
-    assert!(
-        !s.safety
-            .collisions
-            .iter()
-            .any(|c| c.with == "a moving obstacle"),
-        "{:?}",
-        s.safety.collisions
-    );
+    assert_no_mover_collision(&s);
     assert_eq!(s.outcome, OutcomeKind::Completed, "{}", s.reason);
 }
 
@@ -222,14 +241,10 @@ fn a_uav_holds_for_a_mover_crossing_its_path() {
 fn a_mover_hold_keeps_the_uav_on_its_path() {
     let s = scenario("moving-obstacle", &[]);
     let setup = MissionSetup::from_scenario(&s);
-    let plan = MissionPlanner::new(&setup)
-        .expect("planner")
-        .plan_all()
-        .expect("plan");
-    let mut parts = MissionParts::new(&setup, plan).expect("parts");
+    let mut parts = assembled(&setup);
     let (mut held_ticks, mut max_err_holding, mut max_tilt_holding) = (0, 0.0f64, 0.0f64);
-    parts.run_to_end(&mut |_, reports| {
-        for r in reports.iter().filter(|r| r.holding) {
+    parts.run_to_end(&mut |tick| {
+        for r in tick.reports.iter().filter(|r| r.holding) {
             held_ticks += 1;
             max_err_holding = max_err_holding.max(r.position_error_m);
             let tilt = r
@@ -265,15 +280,7 @@ fn a_mover_hold_keeps_the_uav_on_its_path() {
         "{} m",
         uav2.max_position_error_m
     );
-    assert!(
-        !summary
-            .safety
-            .collisions
-            .iter()
-            .any(|c| c.with == "a moving obstacle"),
-        "{:?}",
-        summary.safety.collisions
-    );
+    assert_no_mover_collision(&summary);
 }
 
 /// A UAV waiting for its departure is not integrated (it stays exactly in its initial hover),
@@ -282,17 +289,13 @@ fn a_mover_hold_keeps_the_uav_on_its_path() {
 fn idle_and_landed_uavs_are_parked() {
     let s = scenario("paper-test1", &[]);
     let setup = MissionSetup::from_scenario(&s);
-    let plan = MissionPlanner::new(&setup)
-        .expect("planner")
-        .plan_all()
-        .expect("plan");
-    let mut parts = MissionParts::new(&setup, plan).expect("parts");
+    let mut parts = assembled(&setup);
     let initial = *parts.uavs[1].state();
     let mut idle_ticks = 0;
     let mut last_done = vec![None; 2];
     let mut frozen_done_ticks = 0;
-    parts.run_to_end(&mut |_, reports| {
-        for r in reports {
+    parts.run_to_end(&mut |tick| {
+        for r in tick.reports {
             if r.uav == 1 && r.phase == Phase::Idle {
                 idle_ticks += 1;
                 assert_eq!(r.state, initial, "idle uav2 moved at {} s", r.time_s);
@@ -321,26 +324,13 @@ fn a_uav_replans_around_a_mover_that_parks_on_its_path() {
     let setup_with = |replan_after_s: f64| {
         let mut setup = MissionSetup::paper();
         setup.replan_after_s = replan_after_s;
-        let plan = MissionPlanner::new(&setup)
-            .expect("planner")
-            .plan_all()
-            .expect("plan");
-        // Where UAV1's reference is 30 s into its first leg.
-        let p = plan.legs[0][0].trajectory.at(30.0).position_ned;
-        let mover = MovingObstacle {
-            name: "parker".into(),
-            shape: Shape::Cuboid {
-                half_extents: DVec3::splat(0.5),
-            },
-            motion: Motion::Waypoints {
-                points_ned: vec![p + DVec3::new(0.0, 20.0, 0.0), p],
-                speed_m_s: 1.0,
-                mode: WaypointMode::Stop,
-            },
-            yaw_rad: 0.0,
+        let p = uav1_reference_at(&setup, 30.0);
+        let motion = Motion::Waypoints {
+            points_ned: vec![p + DVec3::new(0.0, 20.0, 0.0), p],
+            speed_m_s: 1.0,
+            mode: WaypointMode::Stop,
         };
-        let w = &setup.world;
-        setup.world = World::new(*w.bounds(), w.obstacles().to_vec(), vec![mover]).expect("world");
+        add_box_mover(&mut setup, "parker", motion);
         setup.time_limit_s = 300.0;
         setup
     };
@@ -365,14 +355,7 @@ fn a_uav_replans_around_a_mover_that_parks_on_its_path() {
         "{:?}",
         s.uavs[0]
     );
-    assert!(
-        !s.safety
-            .collisions
-            .iter()
-            .any(|c| c.with == "a moving obstacle"),
-        "{:?}",
-        s.safety.collisions
-    );
+    assert_no_mover_collision(&s);
 }
 
 // ---- The coordinator's and the radio's events (for logs and recordings) -----------------
@@ -386,56 +369,22 @@ struct EventRun {
     sent: Vec<(u64, RadioMessage)>,
 }
 
-/// MODULES.md's tick, by hand, keeping every event and the coordinator's sends.
+/// A run through the plain loop, keeping every event and the coordinator's sends.
 fn run_with_events(name: &str, overrides: &[(&str, &str)]) -> EventRun {
     let setup = MissionSetup::from_scenario(&scenario(name, overrides));
-    let planner = MissionPlanner::new(&setup).expect("planner");
-    let plans = planner
-        .legs()
-        .into_iter()
-        .map(|id| planner.plan_leg(id).expect("leg"))
-        .collect();
-    let plan = planner.finish(plans).expect("plan");
+    let plan = MissionPlanner::new(&setup)
+        .expect("planner")
+        .plan_all()
+        .expect("plan");
     let report = PlanningReport::new(&plan, &[]);
     let mut p = MissionParts::new(&setup, plan).expect("parts");
-    let n = p.uavs.len();
-    let mut estimates: Vec<f64> = p.estimators.iter().map(|e| e.payload_mass_kg()).collect();
-    let mut contacts = p.initial_contacts.clone();
     let (mut coordinator, mut link, mut sent) = (Vec::new(), Vec::new(), Vec::new());
-    for k in 0..p.clock.max_ticks {
-        let inbox = split_inbox(p.link.deliver(k), n);
-        let mut reports = Vec::with_capacity(n);
-        for (i, (uav, uav_inbox)) in p.uavs.iter_mut().zip(inbox.uav).enumerate() {
-            reports.push(uav.tick(&UavTickInput {
-                k,
-                inbox: uav_inbox,
-                payload_estimate_kg: estimates[i],
-                contact: contacts[i],
-                // These scenarios have no moving obstacles, so nobody asks for a replan.
-                replan: None,
-            }));
-        }
-        assert!(reports.iter().all(|r| r.replan_request.is_none()));
-        for (i, (est, est_inbox)) in p.estimators.iter_mut().zip(&inbox.estimator).enumerate() {
-            estimates[i] = est.step(est_inbox, reports[i].estimator_sample.as_ref());
-        }
-        let out = p.coordinator.end_of_tick(k, &reports, &inbox.coordinator);
-        coordinator.extend(out.events.iter().cloned().map(|e| (k, e)));
-        link.extend(p.link.outage_events(k).into_iter().map(|e| (k, e)));
-        for r in &mut reports {
-            for m in r.outgoing.drain(..) {
-                link.extend(p.link.send(k, m).map(|e| (k, e)));
-            }
-        }
-        for m in out.outgoing {
-            sent.push((k, m.clone()));
-            link.extend(p.link.send(k, m).map(|e| (k, e)));
-        }
-        contacts = out.contacts;
-        if out.finished.is_some() {
-            break;
-        }
-    }
+    p.run_to_end(&mut |tick| {
+        let k = tick.k;
+        coordinator.extend(tick.coordinator.events.iter().cloned().map(|e| (k, e)));
+        link.extend(tick.link_events.iter().cloned().map(|e| (k, e)));
+        sent.extend(tick.coordinator.outgoing.iter().cloned().map(|m| (k, m)));
+    });
     EventRun {
         summary: p.coordinator.summary(&report, p.link.stats()),
         coordinator,

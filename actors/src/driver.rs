@@ -31,7 +31,7 @@ use skyrelay::mission::{
 use crate::clock::{Pacer, Pacing};
 use crate::coordinator::CoordinatorActor;
 use crate::estimator::EstimatorActor;
-use crate::link::LinkActor;
+use crate::link::{LinkActor, LinkStatsReply};
 use crate::logging::SimClock;
 use crate::planner::PlannerActor;
 use crate::protocol::{
@@ -190,7 +190,7 @@ async fn plan_with(
     actor: &ActorRef<PlannerActor>,
     setup: &MissionSetup,
 ) -> anyhow::Result<(skyrelay::mission::MissionPlan, PlanningReport)> {
-    let legs = MissionPlanner::new(setup)?.legs();
+    let legs = MissionPlanner::legs_of(setup.uavs.len());
     async {
         let mut plans = Vec::with_capacity(legs.len());
         let mut leg_ms = Vec::with_capacity(legs.len());
@@ -256,19 +256,7 @@ pub async fn run_mission(setup: &MissionSetup, options: &RunOptions) -> anyhow::
     let actors = MissionActors::spawn_with(parts, &names, recorder_actor, planner);
     let result = async {
         let ticks = drive(&actors, clock, estimates, contacts, options).await?;
-        let link = actors
-            .link
-            .ask(LinkStatsRequest)
-            .await
-            .context("link actor")?;
-        if !link.events.is_empty() {
-            actors
-                .recorder
-                .tell(RecordLinkEvents(link.events))
-                .await
-                .context("recorder actor")?;
-        }
-        let radio = link.stats;
+        let radio = link_stats(&actors).await?.stats;
         let summary = *actors
             .coordinator
             .ask(Summarize { planning, radio })
@@ -444,19 +432,7 @@ pub async fn drive(
             let time_s = returned.first().map_or(clock.time_s(k + 1), |r| r.time_s);
             let links = if rerun {
                 // Queued behind this tick's exchange, so it counts this tick's drops.
-                let link = actors
-                    .link
-                    .ask(LinkStatsRequest)
-                    .await
-                    .context("link actor")?;
-                if !link.events.is_empty() {
-                    actors
-                        .recorder
-                        .tell(RecordLinkEvents(link.events))
-                        .await
-                        .context("recorder actor")?;
-                }
-                let dropped = link.dropped_per_uav;
+                let dropped = link_stats(actors).await?.dropped_per_uav;
                 (0..n)
                     .map(|i| LinkSample {
                         latency_s: latency_s[i],
@@ -494,6 +470,24 @@ pub async fn drive(
         }
     }
     Ok(clock.max_ticks)
+}
+
+/// The link's counters; the radio events it kept since the last call go to the recorder.
+async fn link_stats(actors: &MissionActors) -> anyhow::Result<LinkStatsReply> {
+    let mut link = actors
+        .link
+        .ask(LinkStatsRequest)
+        .await
+        .context("link actor")?;
+    let events = std::mem::take(&mut link.events);
+    if !events.is_empty() {
+        actors
+            .recorder
+            .tell(RecordLinkEvents(events))
+            .await
+            .context("recorder actor")?;
+    }
+    Ok(link)
 }
 
 /// Keeps a planner's own error (a [`skyrelay::mission::MissionError`]) as the error, so the

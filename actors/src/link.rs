@@ -5,7 +5,8 @@
 //! estimator) is handed to it at the end of a tick and comes back out at the start of the tick
 //! it is due in, sorted by `(due_tick, seq)`. The driver talks to it with one [`Exchange`] per
 //! tick: "here is what was sent at the end of tick k; give me what is due at tick k + 1", which
-//! performs exactly the calls of the plain loop (`send_all(k, ..)`, then `deliver(k + 1)`).
+//! performs exactly the calls of the plain loop (`outage_events(k)`, `send(k, ..)` per message,
+//! then `deliver(k + 1)`).
 //!
 //! What the core reports about messages that do not arrive on time and about scheduled outages
 //! ([`LinkEvent`]) goes to the tracing log (the wording of [`crate::recording`]) and, when a
@@ -115,7 +116,8 @@ impl Message<Exchange> for LinkActor {
         for event in self.link.outage_events(msg.k) {
             self.note(msg.k, event);
         }
-        // Same calls as `send_all`, one message at a time, to attribute drops to their link.
+        // The plain loop's calls (`outage_events(k)`, then `send` per message), counting each
+        // drop against its UAV's link.
         for m in msg.sent {
             let before = dropped(self.link.stats());
             let uav = m.to.uav_index().or(m.from.uav_index());

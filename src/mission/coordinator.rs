@@ -362,20 +362,7 @@ impl Coordinator {
                     && t.attached
                     && d <= self.dsync
                 {
-                    self.handovers[h].triggered = true;
-                    self.command(
-                        k,
-                        Endpoint::Uav(g),
-                        RadioBody::Command(Command::Release),
-                        Until::Released(g),
-                    );
-                    self.command(
-                        k,
-                        Endpoint::Uav(r),
-                        RadioBody::Command(Command::PickupClear),
-                        Until::Attached(r),
-                    );
-                    self.send_inherit(k, h, t.payload_estimate_kg);
+                    self.trigger(k, h, Command::PickupClear, t.payload_estimate_kg);
                 }
             }
             (HandoverMode::MidAir, HandoverProtocol::TwoPhase) => {
@@ -395,26 +382,34 @@ impl Coordinator {
                     && tg.position_ned.distance(point) <= self.zone_radius
                     && tg.position_ned.distance(tr.position_ned) <= self.dsync
                 {
-                    self.handovers[h].triggered = true;
-                    self.command(
-                        k,
-                        Endpoint::Uav(g),
-                        RadioBody::Command(Command::Release),
-                        Until::Released(g),
-                    );
-                    self.command(
-                        k,
-                        Endpoint::Uav(r),
-                        RadioBody::Command(Command::Grip),
-                        Until::Attached(r),
-                    );
                     let kg = self.handovers[h]
                         .giver_zone_estimate
                         .unwrap_or(tg.payload_estimate_kg);
-                    self.send_inherit(k, h, kg);
+                    self.trigger(k, h, Command::Grip, kg);
                 }
             }
         }
+    }
+
+    /// The distance trigger of handover `h` (the article's rule): `Release` to the giver and
+    /// `to_receiver` (`PickupClear` on a platform, `Grip` mid-air) to the receiver at once,
+    /// and the giver's estimate `kg` to the receiver's estimator.
+    fn trigger(&mut self, k: u64, h: usize, to_receiver: Command, kg: f64) {
+        let (g, r) = (h, h + 1);
+        self.handovers[h].triggered = true;
+        self.command(
+            k,
+            Endpoint::Uav(g),
+            RadioBody::Command(Command::Release),
+            Until::Released(g),
+        );
+        self.command(
+            k,
+            Endpoint::Uav(r),
+            RadioBody::Command(to_receiver),
+            Until::Attached(r),
+        );
+        self.send_inherit(k, h, kg);
     }
 
     /// When the giver `g` should reach its handover point, from what has been heard: its

@@ -192,14 +192,6 @@ impl RadioLink {
         events
     }
 
-    /// Hands every message of `messages`, in order, to the radio.
-    pub fn send_all(&mut self, k: u64, messages: impl IntoIterator<Item = RadioMessage>) {
-        for m in messages {
-            // The plain loop does not log.
-            let _ = self.send(k, m);
-        }
-    }
-
     /// Removes and returns every message due at or before tick `k`, sorted by
     /// `(due_tick, seq)`.
     pub fn deliver(&mut self, k: u64) -> Vec<RadioMessage> {
@@ -237,6 +229,20 @@ mod tests {
 
     fn link(profiles: Vec<LinkProfile>) -> RadioLink {
         RadioLink::new(0.01, profiles, ChaCha8Rng::seed_from_u64(7))
+    }
+
+    /// Link 0 loses everything; link 1 is out from 0.5 s to 1.0 s.
+    fn lossy_and_blacked_out() -> RadioLink {
+        link(vec![
+            LinkProfile {
+                loss: 1.0,
+                ..Default::default()
+            },
+            LinkProfile {
+                outages_s: vec![(0.5, 1.0)],
+                ..Default::default()
+            },
+        ])
     }
 
     #[test]
@@ -283,16 +289,7 @@ mod tests {
 
     #[test]
     fn loss_one_drops_everything_and_an_outage_drops_its_interval() {
-        let mut l = link(vec![
-            LinkProfile {
-                loss: 1.0,
-                ..Default::default()
-            },
-            LinkProfile {
-                outages_s: vec![(0.5, 1.0)],
-                ..Default::default()
-            },
-        ]);
+        let mut l = lossy_and_blacked_out();
         for k in 0..200 {
             l.send(k, release_to(0, k));
             l.send(k, release_to(1, k));
@@ -307,16 +304,7 @@ mod tests {
 
     #[test]
     fn a_dropped_message_is_reported_as_lost_or_blacked_out_with_its_link() {
-        let mut l = link(vec![
-            LinkProfile {
-                loss: 1.0,
-                ..Default::default()
-            },
-            LinkProfile {
-                outages_s: vec![(0.5, 1.0)],
-                ..Default::default()
-            },
-        ]);
+        let mut l = lossy_and_blacked_out();
         assert_eq!(
             l.send(3, release_to(0, 3)),
             Some(LinkEvent::Lost {

@@ -32,7 +32,7 @@ pub use clock::TickClock;
 pub use coordinator::{Coordinator, CoordinatorOutput};
 pub use estimator_unit::{EstimatorSample, EstimatorUnit};
 pub use link::{LinkEvent, LinkProfile, LinkStats, RadioLink};
-pub use plain::{run_plain, run_plain_timed, run_setup, run_setup_timed};
+pub use plain::{TickView, run_plain, run_plain_timed, run_setup, run_setup_timed};
 pub use planner::{
     LegId, LegPlan, LegTrajectory, MissionPlan, MissionPlanner, PlanningReport, ReplanReply,
     ReplanRequest,

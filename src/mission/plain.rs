@@ -4,11 +4,27 @@
 
 use crate::scenario::Scenario;
 
+use super::coordinator::CoordinatorOutput;
+use super::link::LinkEvent;
 use super::planner::{MissionPlanner, PlanningReport, ReplanReply};
 use super::setup::MissionSetup;
 use super::summary::MissionSummary;
 use super::uav::{UavTickInput, UavTickReport};
 use super::{MissionError, MissionParts, split_inbox};
+
+/// What the plain loop shows its observer at the end of each tick.
+#[derive(Debug, Clone, Copy)]
+pub struct TickView<'a> {
+    /// Tick index.
+    pub k: u64,
+    /// Every UAV's report, by UAV (their radio messages already handed to the link).
+    pub reports: &'a [UavTickReport],
+    /// The coordinator's output: its radio messages, contacts, events, outcome.
+    pub coordinator: &'a CoordinatorOutput,
+    /// What the radio reported while taking this tick's messages: outage boundaries first,
+    /// then drops and delays in send order (UAVs by index, then the coordinator).
+    pub link_events: &'a [LinkEvent],
+}
 
 /// Plans, assembles and runs `scenario` without a clock (wall-time fields `None`).
 pub fn run_plain(scenario: &Scenario) -> Result<MissionSummary, MissionError> {
@@ -51,16 +67,16 @@ pub fn run_setup_timed(
     let plan = planner.finish(plans)?;
     let planning = PlanningReport::new(&plan, &leg_ms);
     let mut parts = MissionParts::new(setup, plan)?;
-    parts.run_to_end(&mut |_, _| {});
+    parts.run_to_end(&mut |_| {});
     let mut summary = parts.coordinator.summary(&planning, parts.link.stats());
     summary.wall_time_s = Some(now_s() - t_start);
     Ok(summary)
 }
 
 impl MissionParts {
-    /// Runs ticks until the mission ends or the time limit; `observe(k, reports)` sees every
-    /// tick's reports (for a recorder). Returns the number of ticks run.
-    pub fn run_to_end(&mut self, observe: &mut dyn FnMut(u64, &[UavTickReport])) -> u64 {
+    /// Runs ticks until the mission ends or the time limit; `observe` sees every tick (for a
+    /// recorder or a test). Returns the number of ticks run.
+    pub fn run_to_end(&mut self, observe: &mut dyn FnMut(&TickView)) -> u64 {
         let n = self.uavs.len();
         let mut estimates: Vec<f64> = self
             .estimators
@@ -70,6 +86,7 @@ impl MissionParts {
         let mut contacts = self.initial_contacts.clone();
         let mut replans: Vec<Option<ReplanReply>> = vec![None; n];
         let mut reports: Vec<UavTickReport> = Vec::with_capacity(n);
+        let mut link_events: Vec<LinkEvent> = Vec::new();
         for k in 0..self.clock.max_ticks {
             let delivered = self.link.deliver(k);
             let inbox = split_inbox(delivered, n);
@@ -98,11 +115,23 @@ impl MissionParts {
             let out = self
                 .coordinator
                 .end_of_tick(k, &reports, &inbox.coordinator);
-            observe(k, &reports);
+            // Radio traffic of this tick, in canonical order: UAV 0..n, then the coordinator.
+            link_events.clear();
+            link_events.extend(self.link.outage_events(k));
             for r in reports.iter_mut() {
-                self.link.send_all(k, r.outgoing.drain(..));
+                for m in r.outgoing.drain(..) {
+                    link_events.extend(self.link.send(k, m));
+                }
             }
-            self.link.send_all(k, out.outgoing);
+            for m in &out.outgoing {
+                link_events.extend(self.link.send(k, m.clone()));
+            }
+            observe(&TickView {
+                k,
+                reports: &reports,
+                coordinator: &out,
+                link_events: &link_events,
+            });
             contacts = out.contacts;
             if out.finished.is_some() {
                 return k + 1;

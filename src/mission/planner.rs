@@ -192,7 +192,12 @@ impl MissionPlanner {
 
     /// Every leg, in canonical order (by UAV, then leg).
     pub fn legs(&self) -> Vec<LegId> {
-        (0..self.setup.uavs.len())
+        Self::legs_of(self.setup.uavs.len())
+    }
+
+    /// Every leg of a mission of `n_uavs` UAVs, in canonical order (by UAV, then leg).
+    pub fn legs_of(n_uavs: usize) -> Vec<LegId> {
+        (0..n_uavs)
             .flat_map(|uav| (0..3).map(move |leg| LegId { uav, leg }))
             .collect()
     }

@@ -144,7 +144,10 @@ pub struct UavUnit {
     gated: bool,
     movers: Option<World>,
     uav_radius_m: f64,
-    mover_horizon_s: f64,
+    /// Look-ahead samples over `sim.mover_horizon_s`, `LOOKAHEAD_STEP_S` apart.
+    lookahead_steps: usize,
+    /// Ticks between two moving-obstacle checks.
+    mover_check_every_ticks: u64,
 
     phase: Phase,
     leg: Option<usize>,
@@ -211,7 +214,8 @@ impl UavUnit {
             gated,
             movers: (!setup.world.moving().is_empty()).then(|| setup.world.clone()),
             uav_radius_m: setup.uav_radius_m,
-            mover_horizon_s: setup.mover_horizon_s,
+            lookahead_steps: (setup.mover_horizon_s / LOOKAHEAD_STEP_S).ceil() as usize,
+            mover_check_every_ticks: ((MOVER_CHECK_PERIOD_S / clock.tick_s).round() as u64).max(1),
             phase: Phase::Idle,
             leg: None,
             leg_clock_s: 0.0,
@@ -300,9 +304,11 @@ impl UavUnit {
         }
 
         self.decide(t0, input.payload_estimate_kg, &mut events);
-        let mover_check_every = ((MOVER_CHECK_PERIOD_S / self.clock.tick_s).round() as u64).max(1);
         let mut replan_request = None;
-        if self.movers.is_some() && self.leg.is_some() && k.is_multiple_of(mover_check_every) {
+        if self.movers.is_some()
+            && self.leg.is_some()
+            && k.is_multiple_of(self.mover_check_every_ticks)
+        {
             self.check_movers(t0, &mut events);
             replan_request = self.replan_request(t0);
         }
@@ -385,7 +391,7 @@ impl UavUnit {
         {
             return None;
         }
-        let steps = (self.mover_horizon_s / LOOKAHEAD_STEP_S).ceil() as usize;
+        let steps = self.lookahead_steps;
         let avoid = world
             .moving()
             .iter()
@@ -540,7 +546,7 @@ impl UavUnit {
         }
     }
 
-    /// Holds when a moving obstacle will cross the next `mover_horizon_s` of the path.
+    /// Holds when a moving obstacle will cross the next `sim.mover_horizon_s` of the path.
     fn check_movers(&mut self, t0: f64, events: &mut Vec<UavEvent>) {
         let (Some(world), Some(leg)) = (&self.movers, self.leg) else {
             return;
@@ -549,7 +555,7 @@ impl UavUnit {
             return;
         }
         let traj = &self.legs[leg].trajectory;
-        let steps = (self.mover_horizon_s / LOOKAHEAD_STEP_S).ceil() as usize;
+        let steps = self.lookahead_steps;
         let mut clear = true;
         let mut a = traj.at(self.leg_clock_s).position_ned;
         for j in 1..=steps {
@@ -601,13 +607,14 @@ impl UavUnit {
         }
     }
 
-    /// The UAV stands on its pad with the motors off and is not integrated: before it
+    /// Whether the UAV is parked this tick (parking it once it has landed and settled).
+    /// A parked UAV stands on its pad with the motors off and is not integrated: before it
     /// departs (its state is then exactly the initial hover at home, and its controller is
     /// reset at take-off, so skipping the idle ticks changes nothing) and once it has landed
     /// and come to rest (within [`PARK_DISTANCE_M`] of home, slower than [`PARK_SPEED_M_S`]).
     /// An idle UAV costs nothing then: in paper-test1 UAVs wait or stand landed for about a
     /// third of the run.
-    fn parked(&mut self) -> bool {
+    fn update_parking(&mut self) -> bool {
         if self.leg.is_none() && self.phase == Phase::Idle {
             return true;
         }
@@ -628,7 +635,7 @@ impl UavUnit {
 
     /// Integrates the plant over one tick with the controller in the loop.
     fn fly(&mut self, k: u64, payload_estimate_kg: f64) {
-        if self.parked() {
+        if self.update_parking() {
             return;
         }
         let dt = self.clock.physics_dt_s;
