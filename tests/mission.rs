@@ -513,12 +513,18 @@ fn a_distance_trigger_mid_air_handover_issues_grip_and_release_in_one_tick() {
 
 #[test]
 fn the_radios_events_count_every_drop_and_each_outage_once() {
+    // On a 10 ms grid (not the default 25 ms), so that the tick arithmetic below is exact and
+    // the jitter's rounding is finer than its spread.
     let run = run_with_events(
         "delay-500ms",
-        &[(
-            "comms.outage",
-            r#"[{ uav = "uav1", from_s = 30.0, to_s = 31.5 }]"#,
-        )],
+        &[
+            (
+                "comms.outage",
+                r#"[{ uav = "uav1", from_s = 30.0, to_s = 31.5 }]"#,
+            ),
+            ("sim.lockstep_s", "0.01"),
+            ("sim.record_rate_hz", "50"),
+        ],
     );
     let count = |f: &dyn Fn(&LinkEvent) -> bool| run.link.iter().filter(|(_, e)| f(e)).count();
     let lost = count(&|e| matches!(e, LinkEvent::Lost { .. }));

@@ -4,8 +4,9 @@
 //! uses, asked in the three ways a lockstep driver can: `ask(..).await` one at a time,
 //! `ask(..).enqueue()` to two actors then await both (what `driver.rs` does), and `tell` with
 //! the replies sent back through one shared channel. Prints nanoseconds per message. The
-//! mission's lockstep tick sends about 4.4 messages, so this times 4.4 is the least a tick of
-//! actor traffic can cost (ARCHITECTURE.md, "Why a lockstep tick coarser than the physics step").
+//! mission's lockstep tick sends about 4.4 messages (at 10 ms), so this times 4.4 is the least
+//! a tick of actor traffic can cost (ARCHITECTURE.md, "Why a lockstep tick coarser than the
+//! physics step").
 //!
 //! ```text
 //! cargo run --release --example ask_cost
