@@ -99,14 +99,37 @@ fn paper_test1_mass_estimates_converge_within_five_seconds_of_pickup() {
 }
 
 /// Issue 4's sync-time target for paper-test1 (< 3 s from the first of the pair entering the
-/// handover zone to the receiver's attach). Not met in relay mode: the receiver cannot enter
-/// the platform before the giver has put the payload down, paused and left.
+/// handover zone to the receiver's attach), and the platform changing hands without the two
+/// UAVs coming close: the giver moves out on one side while the receiver moves in from the
+/// other, 1 m apart.
 #[test]
-#[ignore = "target missed: paper-test1 relay sync time 63.8 s with the report's on-put-down rule (12.6 s with arrive-together); mid-air meets it (2.99 s)"]
 fn paper_test1_meets_the_sync_target() {
     let s = run("paper-test1", &[]);
     let sync = s.handovers[0].sync_time_s.expect("handover happened");
     assert!(sync < 3.0, "sync time {sync} s");
+    let sep = s.safety.min_separation_m.expect("both flew");
+    assert!(sep > 0.9, "min separation {sep} m");
+    assert!(
+        !s.safety
+            .collisions
+            .iter()
+            .any(|c| s.uavs.iter().any(|u| u.id == c.with)),
+        "{:?}",
+        s.safety.collisions
+    );
+}
+
+/// The report's rule: the receiver departs only when the giver's put-down is heard, so the
+/// relay still completes, and the receiver's whole first leg counts as synchronization time.
+#[test]
+fn the_reports_on_put_down_rule_starts_the_receiver_after_the_put_down() {
+    let s = run("paper-test1", &[("handover.sync", "on-put-down")]);
+    assert_eq!(s.outcome, OutcomeKind::Completed, "{}", s.reason);
+    let sync = s.handovers[0].sync_time_s.expect("handover happened");
+    assert!(
+        sync > 30.0,
+        "the receiver flies its first leg after the put-down: {sync} s"
+    );
 }
 
 #[test]

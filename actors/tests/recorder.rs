@@ -707,7 +707,17 @@ fn a_slow_lossy_relay_with_an_outage_records_plans_decisions_drops_delays_and_th
         "events/uav1-link",
         "dropped in an outage: telemetry uav1",
     );
-    assert_eq!(blacked.len(), 150, "every tick of the 1.5 s outage");
+    // uav1 sends telemetry every lockstep tick: one drop per tick of the outage.
+    let tick_s = skyrelay::scenario::Scenario::load(&scenario)
+        .expect("scenario loads")
+        .sim
+        .lockstep_s;
+    let outage_ticks = (1.5 / tick_s).round() as usize;
+    assert_eq!(
+        blacked.len(),
+        outage_ticks,
+        "every tick of the 1.5 s outage"
+    );
     let delayed = rows_starting(&rows, "events/uav2-link", "delayed: ");
     assert!(
         delayed

@@ -12,8 +12,11 @@
 //!   standoff point beside `H`; mid-air: to its meeting point); `on-put-down` (the report): the
 //!   receiver departs when the giver's release is heard (mid-air: when the giver is seen
 //!   within `dsync_m` of `H`).
-//! * relay, two-phase: the giver puts the payload down by itself (mass switch); when its
-//!   release is heard and it is seen `CLEAR_M` away from `H`, the receiver gets `PickupClear`.
+//! * relay, two-phase: the giver puts the payload down by itself (mass switch) and moves out,
+//!   level, away from the receiver's standoff; when its release is heard and it is seen on its
+//!   way out (phase `return`), the receiver gets `PickupClear` and moves in. Both level moves
+//!   are the same septic over the standoff distance and the giver's starts first, so the two
+//!   stay at least that far apart (the planner's `RELAY_STANDOFF_M`).
 //! * relay, distance-trigger: when the giver is seen within `dsync_m` of `H`: `Release` to
 //!   the giver and `PickupClear` to the receiver at once.
 //! * mid-air, two-phase: the receiver grips by itself when within reach; when its `Attached`
@@ -38,8 +41,6 @@ use super::setup::{HandoverMode, HandoverProtocol, MissionSetup, SyncRule};
 use super::summary::{MissionSummary, Outcome, OutcomeKind, PlanningSummary, RadioSummary};
 use super::uav::{PayloadContact, UavTickReport};
 
-/// A relay giver must be seen this far from the handover point before the receiver descends [m].
-const CLEAR_M: f64 = 2.0;
 /// Smallest resend period [s].
 const MIN_RESEND_S: f64 = 0.5;
 
@@ -109,6 +110,9 @@ pub struct Coordinator {
     points: Vec<DVec3>,
     meets: Vec<DVec3>,
     leg_durations: Vec<[f64; 3]>,
+    /// Per UAV: leg-local time of leg 0 at which the payload attaches (the reference within
+    /// the attach radius of the pickup), where its take pause starts [s].
+    attach_times: Vec<f64>,
     standby_times: Vec<f64>,
     resend_ticks: u64,
     pause_s: f64,
@@ -147,6 +151,11 @@ impl Coordinator {
                 .legs
                 .iter()
                 .map(|l| [l[0].duration_s(), l[1].duration_s(), l[2].duration_s()])
+                .collect(),
+            attach_times: plan
+                .legs
+                .iter()
+                .map(|l| l[0].within_of_end_s(setup.attach_radius_m))
                 .collect(),
             standby_times: plan
                 .legs
@@ -344,7 +353,8 @@ impl Coordinator {
         }
         match (self.mode, self.protocol) {
             (HandoverMode::Relay, HandoverProtocol::TwoPhase) => {
-                if self.views[g].released.is_some() && giver_dist.is_some_and(|d| d > CLEAR_M) {
+                let leaving = giver.is_some_and(|t| t.phase >= Phase::Return);
+                if self.views[g].released.is_some() && leaving {
                     self.handovers[h].triggered = true;
                     self.command(
                         k,
@@ -413,15 +423,17 @@ impl Coordinator {
     }
 
     /// When the giver `g` should reach its handover point, from what has been heard: its
-    /// transport start, or else its mission start plus the planned leg 0, pause and leg 1.
+    /// transport start, or else its mission start plus the planned time to attach at the
+    /// pickup (the take pause starts there, before leg 0 ends), the pause and leg 1.
     /// An early departure costs the receiver a wait at its standoff or meeting point; a late
     /// one costs the giver a wait holding the payload, so the earliest news is used.
     fn predicted_arrival_s(&self, g: usize) -> Option<f64> {
         let d = self.leg_durations[g];
         let v = &self.views[g];
-        v.transport_start_s
-            .map(|t| t + d[1])
-            .or_else(|| v.mission_start_s.map(|t| t + d[0] + self.pause_s + d[1]))
+        v.transport_start_s.map(|t| t + d[1]).or_else(|| {
+            v.mission_start_s
+                .map(|t| t + self.attach_times[g] + self.pause_s + d[1])
+        })
     }
 
     fn resend(&mut self, k: u64, outgoing: &mut Vec<RadioMessage>) {

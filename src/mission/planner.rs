@@ -71,6 +71,25 @@ impl LegTrajectory {
             - self.trajectory.start_time_s()
     }
 
+    /// Leg-local time from which the reference stays within `radius_m` of the leg's end (for a
+    /// pickup: when the mass switch attaches, if the UAV tracks its reference) [s]. Sampled
+    /// backwards from the end every millisecond (the physics step).
+    pub fn within_of_end_s(&self, radius_m: f64) -> f64 {
+        const STEP_S: f64 = 1e-3;
+        let end = self.trajectory.end_point();
+        let duration = self.duration_s();
+        let t0 = self.trajectory.start_time_s();
+        let mut t = duration;
+        while t > 0.0 {
+            let next = (t - STEP_S).max(0.0);
+            if self.trajectory.at(t0 + next).position_ned.distance(end) > radius_m {
+                break;
+            }
+            t = next;
+        }
+        t
+    }
+
     /// Leg-local time at which the final approach (approach point → goal) starts [s].
     pub fn final_approach_start_s(&self) -> f64 {
         self.trajectory
@@ -132,11 +151,15 @@ impl PlanningReport {
 pub struct MissionPlanner {
     setup: MissionSetup,
     meeting_points_ned: Vec<DVec3>,
-    /// The point level with the handover point, `MEET_STANDOFF_M` out, where the receiver's
-    /// planned leg 0 ends before it moves in sideways to its pickup (relay: the handover point,
-    /// once the giver has left; mid-air: its meeting point), so its vertical approach never
-    /// shares the giver's.
+    /// The point level with the handover point where the receiver's planned leg 0 ends before
+    /// it moves in sideways to its pickup (relay: the handover point, once the giver has left,
+    /// `RELAY_STANDOFF_M` out; mid-air: its meeting point, `MEET_STANDOFF_M` out), so its
+    /// vertical approach never shares the giver's.
     standoffs_ned: Vec<Option<DVec3>>,
+    /// Relay only: where the giver moves out to, level with the handover point on the far
+    /// side from the standoff, `RELAY_STANDOFF_M` out, before its return path (`None`
+    /// mid-air, where the giver flies on from the meeting).
+    exits_ned: Vec<Option<DVec3>>,
 }
 
 /// First random stream of replans (first plans use 1000 + 3·uav + leg).
@@ -172,21 +195,31 @@ pub enum ReplanReply {
 /// approach before moving in to its meeting point [m].
 const MEET_STANDOFF_M: f64 = 3.0;
 
+/// Relay: how far out (level) the receiver waits beside the platform, and how far out on the
+/// other side the giver moves before its return path [m]. The two moves are the same
+/// septic at the vehicle's limits ([`MissionPlanner::dock_time_s`]) and the giver starts first,
+/// so the two stay at least this far apart while the platform changes hands (five UAV radii
+/// at the default 0.2 m).
+const RELAY_STANDOFF_M: f64 = 1.0;
+
 impl MissionPlanner {
     /// Checks the setup and works out the mid-air meeting points.
     pub fn new(setup: &MissionSetup) -> Result<MissionPlanner, MissionError> {
         setup.validate()?;
         let mut meeting_points_ned = Vec::with_capacity(setup.handover.points_ned.len());
         let mut standoffs_ned = Vec::with_capacity(setup.handover.points_ned.len());
+        let mut exits_ned = Vec::with_capacity(setup.handover.points_ned.len());
         for (h, &point) in setup.handover.points_ned.iter().enumerate() {
-            let (m, w) = meeting_point(setup, h, point)?;
+            let (m, w, e) = meeting_point(setup, h, point)?;
             meeting_points_ned.push(m);
             standoffs_ned.push(Some(w));
+            exits_ned.push(e);
         }
         Ok(MissionPlanner {
             setup: setup.clone(),
             meeting_points_ned,
             standoffs_ned,
+            exits_ned,
         })
     }
 
@@ -217,7 +250,84 @@ impl MissionPlanner {
         match id.leg {
             0 => (home, standoff.unwrap_or(pickup)),
             1 => (pickup, drop),
-            _ => (drop, home),
+            _ => (self.exit_of(id.uav).unwrap_or(drop), home),
+        }
+    }
+
+    /// Where a relay giver moves out to after putting the payload down (`None`: not a relay
+    /// giver).
+    fn exit_of(&self, uav: usize) -> Option<DVec3> {
+        self.exits_ned.get(uav).copied().flatten()
+    }
+
+    /// Duration of a relay's level move (the receiver's move in, the giver's move out): the
+    /// shortest septic over `RELAY_STANDOFF_M` within the trajectory's speed and acceleration
+    /// limits [s]. Not a share of the route's time split: the report's route has no such moves.
+    pub fn dock_time_s(&self) -> f64 {
+        let ends = [DVec3::ZERO, DVec3::X * RELAY_STANDOFF_M];
+        crate::trajectory::timing::stretch_septic_durations(
+            &ends,
+            &[0.0],
+            &self.setup.trajectory.limits(),
+        )[0]
+    }
+
+    /// Whether leg 0 of `uav` ends with a relay receiver's move in from its standoff.
+    fn is_relay_receiver_leg(&self, id: LegId) -> bool {
+        id.leg == 0 && id.uav > 0 && self.setup.handover.mode == HandoverMode::Relay
+    }
+
+    /// Whether leg 2 of `uav` starts with a relay giver's move out.
+    fn is_relay_giver_leg(&self, id: LegId) -> bool {
+        id.leg == 2 && self.exit_of(id.uav).is_some()
+    }
+
+    /// The trajectory of leg `id` along `waypoints` in `duration_s`: the configured law and
+    /// split, except that a relay's level moves take [`MissionPlanner::dock_time_s`] and end at
+    /// rest, and a mid-air receiver's route to its standoff ends at rest
+    /// ([`build_to_rest_at_gate`]).
+    fn build_leg(
+        &self,
+        id: LegId,
+        waypoints: &[DVec3],
+        duration_s: f64,
+        free: &dyn Fn(DVec3, DVec3) -> bool,
+    ) -> Result<Trajectory, TrajectoryError> {
+        let cfg = &self.setup.trajectory;
+        let septic = TrajectoryConfig {
+            law: TimeLaw::Septic,
+            ..cfg.clone()
+        };
+        let n = waypoints.len();
+        if self.is_relay_receiver_leg(id) && n >= 3 {
+            let dock = self.dock_time_s().min(0.5 * duration_s);
+            let mut t = Trajectory::build(cfg, &waypoints[..n - 1], duration_s - dock, 0.0, free)?;
+            t.append(Trajectory::build(
+                &septic,
+                &waypoints[n - 2..],
+                dock,
+                0.0,
+                free,
+            )?)?;
+            return Ok(t);
+        }
+        if self.is_relay_giver_leg(id) && n >= 3 {
+            let dock = self.dock_time_s().min(0.5 * duration_s);
+            let mut t = Trajectory::build(&septic, &waypoints[..2], dock, 0.0, free)?;
+            t.append(Trajectory::build(
+                cfg,
+                &waypoints[1..],
+                duration_s - dock,
+                0.0,
+                free,
+            )?)?;
+            return Ok(t);
+        }
+        let gated = id.leg == 0 && id.uav > 0 && self.standoffs_ned[id.uav - 1].is_some();
+        if gated && cfg.law != TimeLaw::Septic {
+            build_to_rest_at_gate(cfg, waypoints, duration_s, free)
+        } else {
+            Trajectory::build(cfg, waypoints, duration_s, 0.0, free)
         }
     }
 
@@ -257,7 +367,20 @@ impl MissionPlanner {
                     message: e.to_string(),
                 }
             })?;
-        Ok(self.with_move_in(id, plan))
+        Ok(self.with_move_out(id, self.with_move_in(id, plan)))
+    }
+
+    /// A relay giver's return leg starts with the level move out from the handover point to
+    /// its exit (the planned path starts at the exit).
+    fn with_move_out(&self, id: LegId, mut plan: LegPlan) -> LegPlan {
+        if id.leg == 2
+            && let Some(e) = self.exit_of(id.uav)
+        {
+            let h = self.setup.drop_of(id.uav);
+            plan.waypoints_ned.insert(0, h);
+            plan.length_m += h.distance(e);
+        }
+        plan
     }
 
     /// The leg plan of `plan`; a relay receiver's first leg gets its sideways move in from
@@ -326,12 +449,17 @@ impl MissionPlanner {
         let duration_s = (plan.length_m / request.average_speed_m_s.max(0.1)).max(1.0);
         let clearance = self.setup.planner.clearance_m * 0.99;
         let free = |a: DVec3, b: DVec3| world.is_segment_free(a, b, clearance);
-        let cfg = &self.setup.trajectory;
-        let gated = id.leg == 0 && id.uav > 0 && self.standoffs_ned[id.uav - 1].is_some();
-        let trajectory = if gated && cfg.law != TimeLaw::Septic {
-            build_to_rest_at_gate(cfg, &plan.waypoints_ned, duration_s, &free)
+        // A replan starts where the UAV stands, past any move out.
+        let trajectory = if self.is_relay_giver_leg(id) {
+            Trajectory::build(
+                &self.setup.trajectory,
+                &plan.waypoints_ned,
+                duration_s,
+                0.0,
+                &free,
+            )
         } else {
-            Trajectory::build(cfg, &plan.waypoints_ned, duration_s, 0.0, &free)
+            self.build_leg(id, &plan.waypoints_ned, duration_s, &free)
         }
         .map_err(|e| err(e.to_string()))?;
         Ok(LegTrajectory { plan, trajectory })
@@ -383,13 +511,9 @@ impl MissionPlanner {
             for (leg, plan) in three.drain(..).enumerate() {
                 let timing = route.legs[leg];
                 let duration = timing.arrival_time_s - timing.start_time_s;
-                let gated = leg == 0 && uav > 0 && self.standoffs_ned[uav - 1].is_some();
-                let trajectory = if gated && cfg.law != TimeLaw::Septic {
-                    build_to_rest_at_gate(cfg, &plan.waypoints_ned, duration, &free)
-                } else {
-                    Trajectory::build(cfg, &plan.waypoints_ned, duration, 0.0, &free)
-                }
-                .map_err(traj_err(uav, leg))?;
+                let trajectory = self
+                    .build_leg(LegId { uav, leg }, &plan.waypoints_ned, duration, &free)
+                    .map_err(traj_err(uav, leg))?;
                 built.push(LegTrajectory { plan, trajectory });
             }
             let [a, b, c]: [LegTrajectory; 3] =
@@ -416,7 +540,7 @@ impl MissionPlanner {
     }
 }
 
-/// A relay receiver's first leg for a law that does not stop at waypoints: the route to the
+/// A mid-air receiver's first leg for a law that does not stop at waypoints: the route to the
 /// standoff (its gate, where it may wait for the coordinator's clearance) ends at rest, and
 /// the sideways move in is a septic segment. Without the rest, a UAV stopped at the gate
 /// would be told to stand still at a point of the path where the reference says "move at
@@ -450,16 +574,16 @@ fn build_to_rest_at_gate(
 }
 
 /// The receiver's pickup point (relay: the handover point; mid-air: its meeting point,
-/// `meet_offset_m` from the handover point) and its
-/// standoff, `MEET_STANDOFF_M` out on the same level line: towards the receiver's home if
-/// both are free, joined by a free segment, and the planner's vertical approach down to the
-/// standoff is free, else the first such of seven more directions
-/// 45° apart.
+/// `meet_offset_m` from the handover point), its standoff on the same level line (relay:
+/// `RELAY_STANDOFF_M` out; mid-air: `MEET_STANDOFF_M`), and, relay only, the giver's exit as far
+/// out on the opposite side. The line points towards the receiver's home if every point is
+/// free, the level moves are free and the planner's vertical approach down to the standoff is
+/// free; else the first such of seven more directions 45° apart.
 fn meeting_point(
     setup: &MissionSetup,
     h: usize,
     point: DVec3,
-) -> Result<(DVec3, DVec3), MissionError> {
+) -> Result<(DVec3, DVec3, Option<DVec3>), MissionError> {
     let home = setup.uavs[h + 1].home_ned;
     let towards = DVec3::new(home.x - point.x, home.y - point.y, 0.0);
     let base = if towards.length() > 1e-9 {
@@ -468,6 +592,13 @@ fn meeting_point(
         DVec3::X
     };
     let clearance = setup.planner.clearance_m;
+    let world = &setup.world;
+    let relay = setup.handover.mode == HandoverMode::Relay;
+    let (offset, standoff) = if relay {
+        (0.0, RELAY_STANDOFF_M)
+    } else {
+        (setup.handover.meet_offset_m, MEET_STANDOFF_M)
+    };
     for j in 0..8 {
         let a = j as f64 * std::f64::consts::FRAC_PI_4;
         let dir = DVec3::new(
@@ -475,31 +606,40 @@ fn meeting_point(
             base.x * a.sin() + base.y * a.cos(),
             0.0,
         );
-        let offset = match setup.handover.mode {
-            HandoverMode::Relay => 0.0,
-            HandoverMode::MidAir => setup.handover.meet_offset_m,
-        };
         let m = point + dir * offset;
-        let w = point + dir * MEET_STANDOFF_M;
-        if setup.world.is_point_free(m, clearance)
-            && setup.world.is_point_free(w, clearance)
-            && setup.world.is_segment_free(w, m, clearance)
-            && setup.world.is_segment_free(
-                w,
-                w - DVec3::Z * setup.planner.approach_height_m,
-                clearance,
-            )
+        let w = point + dir * standoff;
+        let exit = relay.then(|| point - dir * RELAY_STANDOFF_M);
+        let exit_free = exit.is_none_or(|e| {
+            world.is_point_free(e, clearance) && world.is_segment_free(point, e, clearance)
+        });
+        if world.is_point_free(m, clearance)
+            && world.is_point_free(w, clearance)
+            && world.is_segment_free(w, m, clearance)
+            && world.is_segment_free(w, w - DVec3::Z * setup.planner.approach_height_m, clearance)
+            && exit_free
         {
-            return Ok((m, w));
+            return Ok((m, w, exit));
         }
     }
-    Err(MissionError::InvalidConfig {
-        field: "handover.meet_offset_m",
-        problem: format!(
+    let problem = if relay {
+        format!(
+            "no free standoff and exit {RELAY_STANDOFF_M} m out on either side (level) of relay handover point {}",
+            h + 1
+        )
+    } else {
+        format!(
             "no free meeting point {} m (with a free standoff {MEET_STANDOFF_M} m) around handover point {}",
             setup.handover.meet_offset_m,
             h + 1
-        ),
+        )
+    };
+    Err(MissionError::InvalidConfig {
+        field: if relay {
+            "handover.points"
+        } else {
+            "handover.meet_offset_m"
+        },
+        problem,
     })
 }
 

@@ -11,8 +11,8 @@
 //! obstacle will cross the path within the horizon (a hold) and back up when it is clear;
 //! the reference then follows the chain rule, evaluated at every controller update
 //! ([`super::time_scaling`] says why both matter). The leg clock also stops at a
-//! *gate*: a relay receiver waits at its standoff point (level with the handover point, a
-//! few metres out, where its planned leg ends and the septic law is at rest) until the
+//! *gate*: a relay receiver waits at its standoff point (level with the handover point, 1 m
+//! out, where its planned leg ends and the septic law is at rest) until the
 //! coordinator clears it to move in.
 
 use glam::DVec3;
@@ -515,10 +515,12 @@ impl UavUnit {
                     if may_release {
                         self.gripper_closed = false;
                         self.released = true;
-                        // Mid-air, the giver leaves at once (the receiver pauses at its meeting
-                        // point instead, so the two do not set off side by side).
-                        let mid_air = matches!(self.role.give, Some((HandoverMode::MidAir, _)));
-                        self.pause_until_s = if mid_air { t0 } else { t0 + self.role.pause_s };
+                        // At a handover the giver leaves at once: mid-air, the receiver pauses
+                        // at its meeting point instead, so the two do not set off side by side;
+                        // on a platform, the receiver is waiting beside it for the giver to move
+                        // out. Only the final drop keeps the report's pause at put.
+                        let handover = self.role.give.is_some();
+                        self.pause_until_s = if handover { t0 } else { t0 + self.role.pause_s };
                         events.push(UavEvent::Released {
                             time_s: t0,
                             position_ned: self.state.position_ned,
