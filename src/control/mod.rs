@@ -39,7 +39,7 @@ use serde::{Deserialize, Serialize};
 
 use crate::dynamics::{
     ActuatorCommand, ConfigError, DEFAULT_PHYSICS_STEP_S, QuadState, QuadrotorParams,
-    require_positive,
+    require_positive, rpy,
 };
 use crate::trajectory::ReferenceSample;
 use filter::SecondOrderFilter;
@@ -300,6 +300,20 @@ impl HierarchicalController {
         mass_estimate_kg: f64,
         dt_s: f64,
     ) -> ActuatorCommand {
+        let trig = rpy::Trig::new(state.attitude_rpy);
+        self.update_with_trig(reference, state, &trig, mass_estimate_kg, dt_s)
+    }
+
+    /// [`HierarchicalController::update`] with the sines and cosines of `state.attitude_rpy`
+    /// already at hand (a UAV carries them along with its physics step).
+    pub(crate) fn update_with_trig(
+        &mut self,
+        reference: &ReferenceSample,
+        state: &QuadState,
+        trig: &rpy::Trig,
+        mass_estimate_kg: f64,
+        dt_s: f64,
+    ) -> ActuatorCommand {
         debug_assert!(mass_estimate_kg.is_finite() && dt_s > 0.0);
         let g = self.gravity;
         let m_hat = mass_estimate_kg.max(self.min_mass_kg);
@@ -344,7 +358,7 @@ impl HierarchicalController {
         let e_eta_dot = eta_dot - eta_dot_d;
         let tau_tilde = -self.kp_att * e_eta - self.kd_att * e_eta_dot + eta_ddot_d;
 
-        let torque = feedback_linearization(eta, eta_dot, self.inertia, tau_tilde);
+        let torque = feedback_linearization_with(trig, eta_dot, self.inertia, tau_tilde);
         let command = ActuatorCommand {
             thrust_n: thrust,
             torque_body_nm: torque,
@@ -377,9 +391,18 @@ pub fn feedback_linearization(
     inertia_kg_m2: DVec3,
     tau_tilde: DVec3,
 ) -> DVec3 {
-    // Q and Q̇ η̇ written out from one pair of sin_cos calls (this runs at the control rate).
-    let (sf, cf) = eta.x.sin_cos();
-    let (st, ct) = eta.y.sin_cos();
+    feedback_linearization_with(&rpy::Trig::new(eta), eta_dot, inertia_kg_m2, tau_tilde)
+}
+
+/// [`feedback_linearization`] with the sines and cosines of `η` already at hand.
+fn feedback_linearization_with(
+    trig: &rpy::Trig,
+    eta_dot: DVec3,
+    inertia_kg_m2: DVec3,
+    tau_tilde: DVec3,
+) -> DVec3 {
+    // Q and Q̇ η̇ written out from sin and cos of φ and θ (this runs at the control rate).
+    let (sf, cf, st, ct) = trig.roll_pitch();
     let q_times = |v: DVec3| {
         DVec3::new(
             v.x - st * v.z,

@@ -226,24 +226,35 @@ impl Kinematic {
 /// Right-hand side of the report's model for given rotor outputs.
 /// `trig` holds the sines and cosines of `x.eta` (the model's main cost: computed once per
 /// step and carried to the other stages by [`rpy::Trig::shifted`]).
+/// What a model evaluation needs that is the same for the four stages of a step.
+struct StepConstants {
+    gravity_m_s2: f64,
+    /// `1 / (m + payload)` [1/kg].
+    inverse_mass: f64,
+    /// `I_b` [kg·m²].
+    inertia_kg_m2: DVec3,
+    /// `1 / I_b`, element-wise [1/(kg·m²)].
+    inverse_inertia: DVec3,
+}
+
 fn derivative(
-    params: &QuadrotorParams,
-    total_mass_kg: f64,
+    c: &StepConstants,
     x: &Kinematic,
     trig: &rpy::Trig,
     thrust_n: f64,
     torque_body_nm: DVec3,
     disturbance: &Disturbance,
 ) -> Kinematic {
-    let g = params.gravity_m_s2;
     // m p̈ = m g e3 − u_T R_b e3 + f_ext
-    let accel = DVec3::new(0.0, 0.0, g) - trig.body_z_in_world() * (thrust_n / total_mass_kg)
-        + disturbance.force_ned_n / total_mass_kg;
+    let accel = DVec3::new(0.0, 0.0, c.gravity_m_s2)
+        - trig.body_z_in_world() * (thrust_n * c.inverse_mass)
+        + disturbance.force_ned_n * c.inverse_mass;
     // M η̈ = −C η̇ + Qᵀ (τ_b + τ_ext)
     let eta_ddot = rpy::euler_acceleration_with(
         trig,
         x.eta_dot,
-        params.inertia(),
+        c.inertia_kg_m2,
+        c.inverse_inertia,
         torque_body_nm + disturbance.torque_body_nm,
     );
     Kinematic {
@@ -270,6 +281,33 @@ pub fn step(
     disturbance: &Disturbance,
     dt_s: f64,
 ) -> QuadState {
+    let trig = rpy::Trig::new(state.attitude_rpy);
+    step_carrying_trig(
+        params,
+        total_mass_kg,
+        state,
+        &trig,
+        command,
+        disturbance,
+        dt_s,
+    )
+    .0
+}
+
+/// [`step`] for a caller that keeps the attitude's sines and cosines from one step to the next:
+/// `trig` must be those of `state.attitude_rpy`, and the second result is those of the new
+/// state's attitude, by angle addition from `trig` ([`rpy::Trig::shifted`]) rather than three
+/// `sin_cos` calls. A caller re-anchors with [`rpy::Trig::new`] now and then (a UAV does at
+/// every lockstep tick) so that rounding cannot build up.
+pub(crate) fn step_carrying_trig(
+    params: &QuadrotorParams,
+    total_mass_kg: f64,
+    state: &QuadState,
+    trig: &rpy::Trig,
+    command: &ActuatorCommand,
+    disturbance: &Disturbance,
+    dt_s: f64,
+) -> (QuadState, rpy::Trig) {
     debug_assert!(total_mass_kg > 0.0 && total_mass_kg.is_finite());
     debug_assert!(dt_s > 0.0 && dt_s.is_finite());
     let cmd = params.clamp_command(command);
@@ -296,21 +334,20 @@ pub fn step(
         eta: state.attitude_rpy,
         eta_dot: state.attitude_rate,
     };
-    let trig0 = rpy::Trig::new(x0.eta);
+    let trig0 = *trig;
+    let inertia_kg_m2 = params.inertia();
+    let constants = StepConstants {
+        gravity_m_s2: params.gravity_m_s2,
+        inverse_mass: 1.0 / total_mass_kg,
+        inertia_kg_m2,
+        inverse_inertia: inertia_kg_m2.recip(),
+    };
     let stage = |k: &Kinematic, h: f64, thrust_n: f64, torque_nm: DVec3| {
         let x = x0.plus(k, h);
         let trig = trig0.shifted(x0.eta, k.eta * h);
-        derivative(
-            params,
-            total_mass_kg,
-            &x,
-            &trig,
-            thrust_n,
-            torque_nm,
-            disturbance,
-        )
+        derivative(&constants, &x, &trig, thrust_n, torque_nm, disturbance)
     };
-    let k1 = derivative(params, total_mass_kg, &x0, &trig0, f0, t0, disturbance);
+    let k1 = derivative(&constants, &x0, &trig0, f0, t0, disturbance);
     let k2 = stage(&k1, 0.5 * dt_s, fh, th);
     let k3 = stage(&k2, 0.5 * dt_s, fh, th);
     let k4 = stage(&k3, dt_s, f1, t1);
@@ -327,14 +364,15 @@ pub fn step(
             v = DVec3::ZERO;
         }
     }
-    QuadState {
+    let state = QuadState {
         position_ned: p,
         velocity_ned: v,
         attitude_rpy: eta,
         attitude_rate: eta_dot,
         thrust_n: f1,
         torque_body_nm: t1,
-    }
+    };
+    (state, trig0.shifted(x0.eta, eta - x0.eta))
 }
 
 #[cfg(test)]

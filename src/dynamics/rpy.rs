@@ -103,7 +103,13 @@ pub fn euler_acceleration(
     inertia_kg_m2: DVec3,
     torque_body_nm: DVec3,
 ) -> DVec3 {
-    euler_acceleration_with(&Trig::new(eta), eta_dot, inertia_kg_m2, torque_body_nm)
+    euler_acceleration_with(
+        &Trig::new(eta),
+        eta_dot,
+        inertia_kg_m2,
+        inertia_kg_m2.recip(),
+        torque_body_nm,
+    )
 }
 
 /// Sines and cosines of `η`, computed once per model evaluation.
@@ -136,11 +142,13 @@ impl Trig {
     /// with Taylor series for the small `δ` of an RK4 stage (`η̇ · dt/2` ≈ 10⁻³ rad): a few
     /// multiplications instead of three `sin_cos` calls. For `|δ| ≤ 0.05` the series' error
     /// (`δ⁹/9!` ≈ 5·10⁻¹⁸) is below the rounding of the result; larger `δ` take `sin_cos`.
+    #[inline]
     pub(crate) fn shifted(&self, eta: DVec3, delta: DVec3) -> Self {
         const SERIES_LIMIT: f64 = 0.05;
         if delta.abs().max_element() > SERIES_LIMIT {
             return Self::new(eta + delta);
         }
+        #[inline(always)]
         fn small_sin_cos(d: f64) -> (f64, f64) {
             let d2 = d * d;
             // Horner with constant coefficients (no divisions: this runs 9 times per step).
@@ -172,6 +180,11 @@ impl Trig {
         }
     }
 
+    /// `(sin φ, cos φ, sin θ, cos θ)`.
+    pub(crate) fn roll_pitch(&self) -> (f64, f64, f64, f64) {
+        (self.sf, self.cf, self.st, self.ct)
+    }
+
     /// `R_b e3`.
     pub(crate) fn body_z_in_world(&self) -> DVec3 {
         let Self {
@@ -186,11 +199,13 @@ impl Trig {
     }
 }
 
-/// [`euler_acceleration`] with the trigonometry already done.
+/// [`euler_acceleration`] with the trigonometry and the inertia's reciprocal (`1 / I_b`,
+/// element-wise) already done: this runs four times per RK4 step.
 pub(crate) fn euler_acceleration_with(
     trig: &Trig,
     eta_dot: DVec3,
     inertia_kg_m2: DVec3,
+    inverse_inertia: DVec3,
     torque_body_nm: DVec3,
 ) -> DVec3 {
     let Trig { sf, cf, st, ct, .. } = *trig;
@@ -203,7 +218,7 @@ pub(crate) fn euler_acceleration_with(
         -sf * dt + ct * cf * dp,
     );
     let iw = inertia_kg_m2 * w;
-    let wdot_body = (torque_body_nm - w.cross(iw)) / inertia_kg_m2;
+    let wdot_body = (torque_body_nm - w.cross(iw)) * inverse_inertia;
     // Q̇ η̇ (first column of Q̇ is zero).
     let qdot_etadot = DVec3::new(
         -ct * dt * dp,
@@ -212,11 +227,12 @@ pub(crate) fn euler_acceleration_with(
     );
     let r = wdot_body - qdot_etadot;
     // Q⁻¹ r in closed form.
-    let tt = st / ct;
+    let inv_ct = 1.0 / ct;
+    let tt = st * inv_ct;
     DVec3::new(
         r.x + sf * tt * r.y + cf * tt * r.z,
         cf * r.y - sf * r.z,
-        (sf * r.y + cf * r.z) / ct,
+        (sf * r.y + cf * r.z) * inv_ct,
     )
 }
 

@@ -646,19 +646,27 @@ impl UavUnit {
         let mass_estimate_kg = self.params.mass_kg + payload_estimate_kg;
         let plant_mass_kg = self.params.mass_kg + self.carried_kg;
         let t0 = self.clock.time_s(k);
+        // The attitude's sines and cosines, carried from step to step by angle addition and
+        // shared with the controller; computed afresh once per tick.
+        let mut trig = dynamics::rpy::Trig::new(self.state.attitude_rpy);
         for i in 0..self.clock.physics_steps_per_tick {
             if i % self.clock.control_every_steps == 0 {
                 let elapsed_s = i as f64 * dt;
                 let tau = (self.leg_clock_s + self.speed.advance(t0, elapsed_s)).min(limit);
                 let reference = self.reference_at(tau, t0 + elapsed_s);
-                self.command =
-                    self.controller
-                        .update(&reference, &self.state, mass_estimate_kg, control_dt);
+                self.command = self.controller.update_with_trig(
+                    &reference,
+                    &self.state,
+                    &trig,
+                    mass_estimate_kg,
+                    control_dt,
+                );
             }
-            self.state = dynamics::step(
+            (self.state, trig) = dynamics::step_carrying_trig(
                 &self.params,
                 plant_mass_kg,
                 &self.state,
+                &trig,
                 &self.command,
                 &Disturbance::default(),
                 dt,
