@@ -12,8 +12,8 @@
 //!
 //! `KEY=VALUE` pairs override scenario keys as `skyrelay run --set` does, e.g.
 //! `sim.lockstep_s=0.05 sim.record_rate_hz=20` measures a coarser lockstep (fewer message
-//! rounds per simulated second). Without them it measures the default 25 ms, then 10 ms and
-//! 50 ms.
+//! rounds per simulated second). Without them it measures the default 50 ms, then 25 ms and
+//! 10 ms.
 
 use std::path::PathBuf;
 use std::time::Instant;
@@ -36,15 +36,17 @@ fn main() -> anyhow::Result<()> {
                 .ok_or_else(|| anyhow::anyhow!("expected KEY=VALUE, got {kv:?}"))
         })
         .collect::<anyhow::Result<Vec<_>>>()?;
-    // Without overrides, the default lockstep (25 ms) between a finer 10 ms one (more
-    // message rounds per simulated second) and the estimator's period, 50 ms (recording at
-    // most 20 Hz there, one sample per tick).
+    // Without overrides, the default lockstep (50 ms, the estimator's period) and two finer
+    // ones (more message rounds per simulated second, finer radio timing).
     let configs: Vec<Vec<(String, String)>> = if overrides.is_empty() {
         let kv = |k: &str, v: &str| (k.to_string(), v.to_string());
         vec![
             Vec::new(),
+            vec![
+                kv("sim.lockstep_s", "0.025"),
+                kv("sim.record_rate_hz", "40"),
+            ],
             vec![kv("sim.lockstep_s", "0.01"), kv("sim.record_rate_hz", "50")],
-            vec![kv("sim.lockstep_s", "0.05"), kv("sim.record_rate_hz", "20")],
         ]
     } else {
         vec![overrides]

@@ -331,8 +331,13 @@ fn idle_and_landed_uavs_are_parked() {
             }
         }
     });
-    assert!(idle_ticks > 1000, "uav2 idled {idle_ticks} ticks");
-    assert!(frozen_done_ticks > 1000, "{frozen_done_ticks} parked ticks");
+    // At least 10 s of each (uav2 departs at about 41 s; uav1 lands about 50 s before the end).
+    let seconds = |ticks: u32| f64::from(ticks) * setup.lockstep_s;
+    assert!(seconds(idle_ticks) > 10.0, "uav2 idled {idle_ticks} ticks");
+    assert!(
+        seconds(frozen_done_ticks) > 10.0,
+        "{frozen_done_ticks} parked ticks"
+    );
     let home = setup.uavs[0].home_ned;
     let parked = last_done[0].expect("uav1 landed");
     assert!(parked.position_ned.distance(home) <= 1e-3);

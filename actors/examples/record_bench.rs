@@ -6,7 +6,8 @@
 //! ```
 //!
 //! Runs `scenarios/paper-test1.toml` through the actor runtime (as `skyrelay run` does: planning,
-//! the tick loop at 50 Hz recording, the recorder's final flush) without a recording and with
+//! the tick loop, the recorder's final flush; at the default 20 Hz recording, then at 50 Hz on
+//! a 10 ms lockstep) without a recording and with
 //! one saved to a temporary `.rrd` file, alternating, best of `REPEATS` each; prints both wall
 //! times, their ratio and the file size, then removes the file. Issue 5's targets: at most
 //! 1.5× the run without recording, file below 20 MB. The two runs must give the same summary.
@@ -41,7 +42,22 @@ fn main() -> anyhow::Result<()> {
     });
     let repeats: usize = args.next().map(|s| s.parse()).transpose()?.unwrap_or(3);
     anyhow::ensure!(repeats >= 1, "REPEATS must be at least 1");
-    let setup = load_setup(&path, None, &[])?;
+    // The default (one sample per 50 ms tick, 20 Hz) and a 50 Hz recording on a 10 ms tick,
+    // which sends two and a half times the frames per simulated second.
+    let kv = |k: &str, v: &str| (k.to_string(), v.to_string());
+    let configs = [
+        Vec::new(),
+        vec![kv("sim.lockstep_s", "0.01"), kv("sim.record_rate_hz", "50")],
+    ];
+    for config in &configs {
+        let setup = load_setup(&path, None, config)?;
+        measure(&setup, repeats)?;
+    }
+    Ok(())
+}
+
+/// Best of `repeats` runs without and with a saved recording, alternating; prints the figures.
+fn measure(setup: &skyrelay::mission::MissionSetup, repeats: usize) -> anyhow::Result<()> {
     let file = TempFile(
         std::env::temp_dir().join(format!("skyrelay-record-bench-{}.rrd", std::process::id())),
     );
@@ -60,7 +76,7 @@ fn main() -> anyhow::Result<()> {
         for (i, options) in [&plain, &recorded].into_iter().enumerate() {
             let rt = runtime(RuntimeFlavor::CurrentThread)?;
             let t0 = Instant::now();
-            let run = rt.block_on(run_mission(&setup, options))?;
+            let run = rt.block_on(run_mission(setup, options))?;
             best[i] = best[i].min(t0.elapsed().as_secs_f64());
             summaries.push(run.summary);
         }
@@ -78,8 +94,10 @@ fn main() -> anyhow::Result<()> {
     let ratio = with / without;
     let mb = bytes as f64 / 1e6;
     println!(
-        "scenario            {} ({sim_time_s:.1} s simulated, recorded at {} Hz, best of {repeats})",
-        setup.name, setup.record_rate_hz
+        "scenario            {} ({sim_time_s:.1} s simulated, recorded at {} Hz, lockstep {} ms, best of {repeats})",
+        setup.name,
+        setup.record_rate_hz,
+        setup.lockstep_s * 1e3
     );
     println!("without recording   {without:8.3} s wall");
     println!("with --save         {with:8.3} s wall");
@@ -91,5 +109,6 @@ fn main() -> anyhow::Result<()> {
         "file size           {mb:8.2} MB ({}: target < 20 MB)",
         if mb < 20.0 { "met" } else { "NOT met" }
     );
+    println!();
     Ok(())
 }

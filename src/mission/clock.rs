@@ -21,7 +21,7 @@ pub struct TickClock {
     pub physics_steps_per_tick: u32,
     /// Physics steps per controller update.
     pub control_every_steps: u32,
-    /// Ticks per estimator sample (the report's Ts = 0.05 s is 2 ticks of 25 ms).
+    /// Ticks per estimator sample (the report's Ts = 0.05 s is one tick at the default 50 ms).
     pub estimator_every_ticks: u64,
     /// Ticks per recorded sample.
     pub record_every_ticks: u64,

@@ -136,10 +136,10 @@ impl MissionSetup {
         MissionSetup {
             name: "paper-test1".into(),
             seed: 1,
-            lockstep_s: 0.025,
+            lockstep_s: 0.05,
             physics_rate_hz: 1000.0,
             control_rate_hz: 1000.0,
-            record_rate_hz: 40.0,
+            record_rate_hz: 20.0,
             time_limit_s: 400.0,
             uav_radius_m: 0.2,
             mover_horizon_s: 3.0,

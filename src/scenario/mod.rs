@@ -89,7 +89,7 @@ pub struct SimConfig {
     /// Recording rate [Hz]; divides `physics_rate_hz`.
     pub record_rate_hz: u32,
     /// Lockstep tick at which the actors exchange messages [s]; a whole number of physics
-    /// steps. Default 0.025 s (25 physics steps at 1 kHz; ARCHITECTURE.md says why).
+    /// steps. Default 0.05 s, the report's Ts (50 physics steps at 1 kHz; ARCHITECTURE.md says why).
     pub lockstep_s: f64,
     /// Radius of the sphere that stands for a UAV in collision and separation checks [m].
     /// Default 0.2 m.

@@ -63,7 +63,7 @@ pub const SIM_TIME: &str = "sim_time";
 /// Name of the step-counter timeline (a sequence).
 pub const STEP: &str = "step";
 
-/// How the recorder behaves; [`Default`] suits the default 40 Hz recording.
+/// How the recorder behaves; [`Default`] suits a 20–50 Hz recording.
 #[derive(Debug, Clone, PartialEq)]
 pub struct RecorderOptions {
     /// Draw the RRT tree edges of each plan (`--record-tree`).
