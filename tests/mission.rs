@@ -388,6 +388,33 @@ fn a_uav_replans_around_a_mover_that_parks_on_its_path() {
 
 // ---- The coordinator's and the radio's events (for logs and recordings) -----------------
 
+/// mover-parks: UAV1's new path around the parked box is shorter than its plan, so it will
+/// reach the platform about 10 s early. The coordinator hears the replan while UAV2 still waits
+/// on its pad and sends it a new, earlier departure time (withdrawing the first), so the
+/// handover keeps near the relay's 2.8 s instead of the 13.2 s of a receiver timed by the
+/// first plan.
+#[test]
+fn a_givers_new_path_re_times_the_receivers_departure() {
+    let run = run_with_events("mover-parks", &[]);
+    let departs: Vec<f64> = run
+        .coordinator
+        .iter()
+        .filter_map(|(_, e)| match e {
+            CoordinatorEvent::Issued {
+                to: Endpoint::Uav(1),
+                body: RadioBody::Command(Command::Depart { start_time_s }),
+            } => Some(*start_time_s),
+            _ => None,
+        })
+        .collect();
+    assert_eq!(departs.len(), 2, "{departs:?}");
+    assert!(departs[1] < departs[0] - 5.0, "{departs:?}");
+    let sync = run.summary.handovers[0]
+        .sync_time_s
+        .expect("handover happened");
+    assert!(sync < 4.0, "sync time {sync} s");
+}
+
 /// What one run produced, tick by tick, besides its summary.
 struct EventRun {
     summary: MissionSummary,

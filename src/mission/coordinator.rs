@@ -7,11 +7,13 @@
 //! true reports, which never influences a decision.
 //!
 //! Per handover `h` (giver `h`, receiver `h + 1`, point `H`):
-//! * departure — `arrive-together`: once the giver reports the start of its transport leg,
-//!   the receiver is told to depart at `t_giver_arrival − t_receiver_to_zone` (relay: to its
-//!   standoff point beside `H`; mid-air: to its meeting point); `on-put-down` (the report): the
-//!   receiver departs when the giver's release is heard (mid-air: when the giver is seen
-//!   within `dsync_m` of `H`).
+//! * departure — `arrive-together`: once the giver reports its start, the receiver is told to
+//!   depart at `t_giver_arrival − t_receiver_to_zone` (relay: to its standoff point beside
+//!   `H`; mid-air: to its meeting point), the giver's arrival predicted from its plan and what
+//!   it reports (start, new paths, transport start); while the receiver still waits on its pad
+//!   it is told again whenever that prediction moves by more than a tick. `on-put-down` (the
+//!   report): the receiver departs when the giver's release is heard (mid-air: when the giver
+//!   is seen within `dsync_m` of `H`).
 //! * relay, two-phase: the giver puts the payload down by itself (mass switch) and moves out,
 //!   level, away from the receiver's standoff; when its release is heard and it is seen on its
 //!   way out (phase `return`), the receiver gets `PickupClear` and moves in. Both level moves
@@ -65,6 +67,8 @@ struct UavView {
     telemetry: Option<Telemetry>,
     telemetry_tick: u64,
     mission_start_s: Option<f64>,
+    /// Its last new path for leg 0 (time it started flying it, planned duration) [s].
+    leg0_replanned: Option<(f64, f64)>,
     transport_start_s: Option<f64>,
     released: Option<f64>,
     attached_heard: bool,
@@ -72,7 +76,8 @@ struct UavView {
 
 #[derive(Debug, Clone, Default)]
 struct HandoverCtl {
-    depart_sent: bool,
+    /// Start time of the last `Depart` sent to the receiver [s].
+    depart_start_s: Option<f64>,
     triggered: bool,
     inherit_sent: bool,
     giver_zone_estimate: Option<f64>,
@@ -244,6 +249,12 @@ impl Coordinator {
             RadioBody::Event(UavEvent::LegStarted { leg: 1, time_s, .. }) => {
                 view.transport_start_s = Some(time_s)
             }
+            RadioBody::Event(UavEvent::Replanned {
+                leg: 0,
+                time_s,
+                duration_s,
+                ..
+            }) => view.leg0_replanned = Some((time_s, duration_s)),
             RadioBody::Event(UavEvent::Released {
                 time_s,
                 payload_estimate_kg,
@@ -316,8 +327,13 @@ impl Coordinator {
             self.handovers[h].giver_zone_estimate = Some(t.payload_estimate_kg);
         }
 
-        // Departure of the receiver.
-        if !self.handovers[h].depart_sent {
+        // Departure of the receiver: sent once the giver's timing is known, and sent again
+        // (the earlier command withdrawn) while the receiver still waits on its pad if news of
+        // the giver, a new path or its transport start, moves the predicted arrival by more
+        // than a tick.
+        let last = self.handovers[h].depart_start_s;
+        let waiting = !self.satisfied(Until::Departed(r));
+        if last.is_none() || (waiting && self.sync == SyncRule::ArriveTogether) {
             let start = match (self.sync, self.mode) {
                 (SyncRule::ArriveTogether, _) => self.predicted_arrival_s(g).map(|giver_arrival| {
                     let to_zone = match self.mode {
@@ -331,11 +347,17 @@ impl Coordinator {
                     giver_dist.filter(|&d| d <= self.dsync).map(|_| now)
                 }
             };
-            if let Some(start_time_s) = start {
-                self.handovers[h].depart_sent = true;
+            if let Some(start_time_s) = start
+                && last.is_none_or(|s| (s - start_time_s).abs() > self.clock.tick_s)
+            {
+                let to = Endpoint::Uav(r);
+                self.outstanding.retain(|o| {
+                    !(o.to == to && matches!(o.body, RadioBody::Command(Command::Depart { .. })))
+                });
+                self.handovers[h].depart_start_s = Some(start_time_s);
                 self.command(
                     k,
-                    Endpoint::Uav(r),
+                    to,
                     RadioBody::Command(Command::Depart { start_time_s }),
                     Until::Departed(r),
                 );
@@ -423,17 +445,23 @@ impl Coordinator {
     }
 
     /// When the giver `g` should reach its handover point, from what has been heard: its
-    /// transport start, or else its mission start plus the planned time to attach at the
-    /// pickup (the take pause starts there, before leg 0 ends), the pause and leg 1.
+    /// transport start, or else its mission start (or its last new path for leg 0) plus the
+    /// time to attach at the pickup (the take pause starts there, before leg 0 ends), the
+    /// pause and leg 1.
     /// An early departure costs the receiver a wait at its standoff or meeting point; a late
     /// one costs the giver a wait holding the payload, so the earliest news is used.
     fn predicted_arrival_s(&self, g: usize) -> Option<f64> {
         let d = self.leg_durations[g];
         let v = &self.views[g];
-        v.transport_start_s.map(|t| t + d[1]).or_else(|| {
-            v.mission_start_s
-                .map(|t| t + self.attach_times[g] + self.pause_s + d[1])
-        })
+        // Attach time on leg 0: planned, or, after a new path, as far before its end as the
+        // planned attach was before the planned end (a replan keeps the final approach).
+        let attach_s = match v.leg0_replanned {
+            Some((t, duration_s)) => Some(t + duration_s - (d[0] - self.attach_times[g])),
+            None => v.mission_start_s.map(|t| t + self.attach_times[g]),
+        };
+        v.transport_start_s
+            .map(|t| t + d[1])
+            .or_else(|| attach_s.map(|t| t + self.pause_s + d[1]))
     }
 
     fn resend(&mut self, k: u64, outgoing: &mut Vec<RadioMessage>) {

@@ -161,6 +161,9 @@ pub struct UavUnit {
     replans: u32,
     parked_after_landing: bool,
     depart_at_s: Option<f64>,
+    /// Send tick of the `Depart` command taken (a newer one re-times the departure; an older
+    /// copy that the radio's jitter delivers late is ignored).
+    depart_sent_tick: Option<u64>,
     gate_open: bool,
     grip_commanded: bool,
     release_commanded: bool,
@@ -229,6 +232,7 @@ impl UavUnit {
             parked_after_landing: false,
             // The first UAV starts the mission; the others wait for the coordinator.
             depart_at_s: (index == 0).then_some(0.0),
+            depart_sent_tick: None,
             gate_open: false,
             grip_commanded: false,
             release_commanded: false,
@@ -274,8 +278,10 @@ impl UavUnit {
             if let RadioBody::Command(c) = m.body {
                 match c {
                     Command::Depart { start_time_s } => {
-                        if self.phase == Phase::Idle && self.depart_at_s.is_none() {
+                        let newer = self.depart_sent_tick.is_none_or(|k| m.sent_tick >= k);
+                        if self.phase == Phase::Idle && self.leg.is_none() && newer {
                             self.depart_at_s = Some(start_time_s);
+                            self.depart_sent_tick = Some(m.sent_tick);
                         }
                     }
                     Command::PickupClear => self.gate_open = true,
