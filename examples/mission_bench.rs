@@ -11,8 +11,8 @@
 //! ```
 //!
 //! `KEY=VALUE` pairs override scenario keys as `skyrelay run --set` does, e.g.
-//! `sim.lockstep_s=0.05 sim.record_rate_hz=20` measures a coarser lockstep (fewer message
-//! rounds per simulated second). Without them it measures the default 50 ms, then 25 ms and
+//! `sim.lockstep_s=0.025` measures a finer lockstep (more message rounds per simulated
+//! second, finer radio timing). Without them it measures the default 50 ms, then 25 ms and
 //! 10 ms.
 
 use std::path::PathBuf;
@@ -42,11 +42,8 @@ fn main() -> anyhow::Result<()> {
         let kv = |k: &str, v: &str| (k.to_string(), v.to_string());
         vec![
             Vec::new(),
-            vec![
-                kv("sim.lockstep_s", "0.025"),
-                kv("sim.record_rate_hz", "40"),
-            ],
-            vec![kv("sim.lockstep_s", "0.01"), kv("sim.record_rate_hz", "50")],
+            vec![kv("sim.lockstep_s", "0.025")],
+            vec![kv("sim.lockstep_s", "0.01")],
         ]
     } else {
         vec![overrides]

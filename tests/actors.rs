@@ -149,3 +149,54 @@ mod scenarios {
         }
     }
 }
+
+mod recording_rate {
+    use super::*;
+
+    /// The recording has its own rate: at the default 50 Hz on the default 50 ms lockstep
+    /// every UAV samples two or three times per tick, every 20 ms of simulated time, and
+    /// collecting the samples changes nothing in the run.
+    #[test]
+    fn frames_come_at_the_recording_rate_not_the_tick_rate() {
+        let s = setup("paper-test1.toml");
+        let period_s = 1.0 / s.record_rate_hz;
+        assert!(
+            s.lockstep_s > period_s,
+            "the default tick is coarser than the recording"
+        );
+        let rt = runtime(RuntimeFlavor::CurrentThread).expect("runtime");
+        let options = RunOptions {
+            record_frames: true,
+            ..RunOptions::default()
+        };
+        let run = rt
+            .block_on(async { tokio::time::timeout(TIMEOUT, run_mission(&s, &options)).await })
+            .expect("no deadlock")
+            .expect("runs");
+        let frames = &run.log.frames;
+        let expected = (run.summary.sim_time_s / period_s).round() as usize;
+        assert!(
+            frames.len().abs_diff(expected) <= 1,
+            "{} frames for {} s",
+            frames.len(),
+            run.summary.sim_time_s
+        );
+        for (j, f) in frames.iter().enumerate() {
+            let t = (j + 1) as f64 * period_s;
+            assert!(
+                (f.time_s - t).abs() < 1e-9,
+                "frame {j} at {} s, not {t} s",
+                f.time_s
+            );
+            assert_eq!(f.positions_ned.len(), 2);
+        }
+        // Between samples the UAVs move: consecutive frames of one tick differ.
+        let same_tick = frames
+            .windows(2)
+            .find(|w| w[0].k == w[1].k)
+            .expect("two in a tick");
+        assert_ne!(same_tick[0].positions_ned[0], same_tick[1].positions_ned[0]);
+        let plain = skyrelay::mission::run_setup(&s).expect("plain run");
+        assert_same(&plain, &run.summary, "recording vs plain loop");
+    }
+}

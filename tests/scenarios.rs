@@ -220,7 +220,7 @@ fn an_empty_file_is_the_paper_mission_in_ned() {
     assert_eq!(s.uavs[1].drop_ned, DVec3::new(3.0, 10.0, -12.5));
     assert_eq!(s.sim.physics_rate_hz, 1000);
     assert_eq!(s.sim.control_every_steps(), 1);
-    assert_eq!(s.sim.record_every_steps(), 50);
+    assert_eq!(s.sim.record_every_steps(), 20);
 }
 
 #[test]

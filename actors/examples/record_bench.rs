@@ -6,8 +6,8 @@
 //! ```
 //!
 //! Runs `scenarios/paper-test1.toml` through the actor runtime (as `skyrelay run` does: planning,
-//! the tick loop, the recorder's final flush; at the default 20 Hz recording, then at 50 Hz on
-//! a 10 ms lockstep) without a recording and with
+//! the tick loop, the recorder's final flush; the default 50 Hz recording on the default
+//! 50 ms lockstep, then on a 10 ms one) without a recording and with
 //! one saved to a temporary `.rrd` file, alternating, best of `REPEATS` each; prints both wall
 //! times, their ratio and the file size, then removes the file. Issue 5's targets: at most
 //! 1.5× the run without recording, file below 20 MB. The two runs must give the same summary.
@@ -42,12 +42,11 @@ fn main() -> anyhow::Result<()> {
     });
     let repeats: usize = args.next().map(|s| s.parse()).transpose()?.unwrap_or(3);
     anyhow::ensure!(repeats >= 1, "REPEATS must be at least 1");
-    // The default (one sample per 50 ms tick, 20 Hz) and a 50 Hz recording on a 10 ms tick,
-    // which sends two and a half times the frames per simulated second.
-    let kv = |k: &str, v: &str| (k.to_string(), v.to_string());
+    // The default (50 Hz: two or three samples per 50 ms tick, sent in one message) and the
+    // same recording on a 10 ms tick (a frame message every other tick).
     let configs = [
         Vec::new(),
-        vec![kv("sim.lockstep_s", "0.01"), kv("sim.record_rate_hz", "50")],
+        vec![("sim.lockstep_s".to_string(), "0.01".to_string())],
     ];
     for config in &configs {
         let setup = load_setup(&path, None, config)?;

@@ -245,7 +245,12 @@ pub async fn run_mission(setup: &MissionSetup, options: &RunOptions) -> anyhow::
     } else {
         RecorderActor::new()
     };
-    let parts = MissionParts::new(setup, plan)?;
+    let mut parts = MissionParts::new(setup, plan)?;
+    if options.record_frames || options.sink.is_enabled() {
+        for u in &mut parts.uavs {
+            u.set_recording(true);
+        }
+    }
     let clock = parts.clock;
     let estimates: Vec<f64> = parts
         .estimators
@@ -372,7 +377,7 @@ pub async fn drive(
                     .context("estimator actor")?,
             ));
         }
-        let record = reports.first().is_some_and(|r| r.record);
+        let record = reports.iter().any(|r| !r.record_samples.is_empty());
         let events: Vec<_> = reports
             .iter()
             .flat_map(|r| r.events.iter().map(move |e| (r.uav, *e)))

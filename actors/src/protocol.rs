@@ -137,7 +137,8 @@ pub struct Replan(pub Box<ReplanRequest>);
 
 // ---- Recorder ---------------------------------------------------------------------------
 
-/// A recorded sample (every `record_every_ticks`): every UAV's report and the payload.
+/// The recorder's samples of one tick (a tick holds one or more at a recording rate finer than
+/// the tick's, or none): every UAV's report with its `record_samples`, and the payload.
 #[derive(Debug, Clone)]
 pub struct RecordFrame {
     /// Tick.

@@ -42,7 +42,7 @@ pub struct LoggedCoordinatorEvent {
 pub struct FrameSample {
     /// Tick.
     pub k: u64,
-    /// Simulated time at the end of the tick [s].
+    /// Simulated time of the sample [s].
     pub time_s: f64,
     /// Every UAV's true position, world NED [m].
     pub positions_ned: Vec<DVec3>,
@@ -137,25 +137,39 @@ impl Message<RecordFrame> for RecorderActor {
         _ctx: &mut Context<Self, Self::Reply>,
     ) -> Self::Reply {
         self.last_k = msg.k;
-        if let Some(rr) = self.rerun.as_mut() {
-            let frame = recording::frame_record(
-                &rr.context,
-                msg.k,
-                msg.time_s,
-                &msg.reports,
-                &msg.payload,
-                msg.links.clone(),
-            );
-            let result = rr.recorder.record_frame(&frame);
-            self.keep_error(result);
+        // Every UAV samples at the same instants (one clock), so sample j of each report
+        // makes frame j of this tick.
+        let per_tick = msg
+            .reports
+            .iter()
+            .map(|r| r.record_samples.len())
+            .min()
+            .unwrap_or(0);
+        for j in 0..per_tick {
+            let samples: Vec<_> = msg
+                .reports
+                .iter()
+                .map(|r| (r.uav, &r.record_samples[j]))
+                .collect();
+            if let Some(rr) = self.rerun.as_mut() {
+                let frame = recording::frame_record(
+                    &rr.context,
+                    msg.k,
+                    &samples,
+                    &msg.payload,
+                    msg.links.clone(),
+                );
+                let result = rr.recorder.record_frame(&frame);
+                self.keep_error(result);
+            }
+            self.log.frames.push(FrameSample {
+                k: msg.k,
+                time_s: samples.first().map_or(msg.time_s, |(_, s)| s.time_s),
+                positions_ned: samples.iter().map(|(_, s)| s.state.position_ned).collect(),
+                payload_estimates_kg: samples.iter().map(|(_, s)| s.payload_estimate_kg).collect(),
+                payload_ned: msg.payload.position_ned,
+            });
         }
-        self.log.frames.push(FrameSample {
-            k: msg.k,
-            time_s: msg.time_s,
-            positions_ned: msg.reports.iter().map(|r| r.state.position_ned).collect(),
-            payload_estimates_kg: msg.reports.iter().map(|r| r.payload_estimate_kg).collect(),
-            payload_ned: msg.payload.position_ned,
-        });
     }
 }
 

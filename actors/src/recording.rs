@@ -14,7 +14,7 @@ use std::fmt::Write as _;
 use skyrelay::DVec3;
 use skyrelay::mission::{
     Command, CoordinatorEvent, Endpoint, LinkEvent, MissionPlan, MissionSetup, Outcome,
-    OutcomeKind, PayloadPhase, PayloadSnapshot, RadioBody, RadioMessage, UavEvent, UavTickReport,
+    OutcomeKind, PayloadPhase, PayloadSnapshot, RadioBody, RadioMessage, RecordSample, UavEvent,
 };
 use skyrelay::world::{MovingObstacle, Shape};
 
@@ -211,31 +211,25 @@ impl FrameContext {
     }
 }
 
-fn holds(payload: &PayloadSnapshot, uav: usize) -> bool {
-    match payload.state {
-        PayloadPhase::HeldBy(i) => i == uav,
-        PayloadPhase::Shared(a, b) => a == uav || b == uav,
-        PayloadPhase::Resting | PayloadPhase::Falling => false,
-    }
-}
-
-/// The frame of tick `k` at `time_s`. Errors are desired minus actual (the report's
-/// `e = p_d − p`); the attitude error is the controller's `η_d − η`.
-/// True mass is vehicle plus payload when the UAV holds it (alone or shared); estimated mass
-/// is vehicle plus the estimate the controller used.
+/// The frame of one recorded instant of tick `k`: one sample per UAV (`(uav index, sample)`,
+/// relay order), all taken at the same time. Errors are desired minus actual (the report's
+/// `e = p_d − p`); the attitude error is the controller's `η_d − η`. True mass is vehicle plus
+/// the payload mass the plant carried (half of it each during a shared hold); estimated mass
+/// is vehicle plus the estimate the controller used. The payload follows its holder's sample
+/// (the referee puts it at the holder's position); otherwise it is where the referee left it
+/// at the end of the tick.
 pub fn frame_record(
     ctx: &FrameContext,
     k: u64,
-    time_s: f64,
-    reports: &[UavTickReport],
+    samples: &[(usize, &RecordSample)],
     payload: &PayloadSnapshot,
     links: Vec<LinkSample>,
 ) -> FrameRecord {
-    let uavs = reports
+    let time_s = samples.first().map_or(f64::NAN, |(_, s)| s.time_s);
+    let uavs = samples
         .iter()
-        .map(|r| {
-            let vehicle = ctx.vehicle_mass_kg.get(r.uav).copied().unwrap_or(f64::NAN);
-            let held = holds(payload, r.uav);
+        .map(|&(uav, r)| {
+            let vehicle = ctx.vehicle_mass_kg.get(uav).copied().unwrap_or(f64::NAN);
             let s = &r.state;
             let reference = &r.reference;
             UavSample {
@@ -245,12 +239,12 @@ pub fn frame_record(
                 position_error_ned: reference.position_ned - s.position_ned,
                 velocity_error_ned: reference.velocity_ned - s.velocity_ned,
                 attitude_error_rpy_rad: r.attitude_error_rpy,
-                true_mass_kg: vehicle + if held { ctx.payload_mass_kg } else { 0.0 },
+                true_mass_kg: vehicle + r.carried_kg,
                 estimated_mass_kg: vehicle + r.payload_estimate_kg,
                 thrust_n: s.thrust_n,
                 torque_body_nm: s.torque_body_nm,
                 phase: Cow::Borrowed(r.phase.name()),
-                holds_payload: held,
+                holds_payload: r.carried_kg > 0.0,
             }
         })
         .collect();
@@ -260,12 +254,15 @@ pub fn frame_record(
         PayloadPhase::Shared(giver, _) => Some(giver),
         PayloadPhase::Resting | PayloadPhase::Falling => None,
     };
+    let payload_ned = holder
+        .and_then(|h| samples.iter().find(|(uav, _)| *uav == h))
+        .map_or(payload.position_ned, |(_, s)| s.state.position_ned);
     FrameRecord {
         step: k,
         time_s,
         uavs,
         payload: Some(PayloadSample {
-            position_ned: payload.position_ned,
+            position_ned: payload_ned,
             holder,
         }),
         moving_obstacles_ned: ctx.movers.iter().map(|m| m.center_at(time_s)).collect(),

@@ -3,7 +3,9 @@
 //! Simulated time is `k · tick_s` and is always computed from integers, never accumulated,
 //! so it does not drift. Inside one tick a UAV integrates its physics `physics_steps_per_tick`
 //! times and runs its controller every `control_every_steps` physics steps; the estimator
-//! samples every `estimator_every_ticks` ticks and the recorder every `record_every_ticks`.
+//! samples every `estimator_every_ticks` ticks and the recorder every `record_every_steps`
+//! physics steps (so a recording may be finer than the tick: a UAV collects the samples that
+//! fall inside its tick).
 //! Every rate must divide evenly into the grid (checked), so no rate is silently rounded.
 
 use serde::Serialize;
@@ -23,8 +25,8 @@ pub struct TickClock {
     pub control_every_steps: u32,
     /// Ticks per estimator sample (the report's Ts = 0.05 s is one tick at the default 50 ms).
     pub estimator_every_ticks: u64,
-    /// Ticks per recorded sample.
-    pub record_every_ticks: u64,
+    /// Physics steps per recorded sample.
+    pub record_every_steps: u64,
     /// Ticks before the time limit ends the mission.
     pub max_ticks: u64,
 }
@@ -83,7 +85,7 @@ impl TickClock {
             });
         }
         let estimator_every_ticks = ratio("estimator.sample_time_s", estimator_sample_s, tick_s)?;
-        let record_every_ticks = ratio("sim.record_rate_hz", 1.0 / record_rate_hz, tick_s)?;
+        let record_every_steps = ratio("sim.record_rate_hz", 1.0 / record_rate_hz, physics_dt_s)?;
         let max_ticks = (time_limit_s / tick_s).ceil() as u64;
         Ok(Self {
             tick_s,
@@ -91,7 +93,7 @@ impl TickClock {
             physics_steps_per_tick: physics_steps_per_tick as u32,
             control_every_steps: control_every_steps as u32,
             estimator_every_ticks,
-            record_every_ticks,
+            record_every_steps,
             max_ticks,
         })
     }
@@ -104,6 +106,13 @@ impl TickClock {
     /// Simulated time of physics step `i` (0-based) inside tick `k` [s].
     pub fn physics_time_s(&self, k: u64, i: u32) -> f64 {
         (k * self.physics_steps_per_tick as u64 + i as u64) as f64 * self.physics_dt_s
+    }
+
+    /// The physics steps (1-based within tick `k`) at whose end a recorded sample falls.
+    pub fn record_steps_in_tick(&self, k: u64) -> impl Iterator<Item = u32> + '_ {
+        let first = k * u64::from(self.physics_steps_per_tick);
+        (1..=self.physics_steps_per_tick)
+            .filter(move |&i| (first + u64::from(i)).is_multiple_of(self.record_every_steps))
     }
 
     /// The first tick starting at or after `t_s`.
@@ -126,7 +135,7 @@ mod tests {
         assert_eq!(c.physics_steps_per_tick, 10);
         assert_eq!(c.control_every_steps, 1);
         assert_eq!(c.estimator_every_ticks, 5);
-        assert_eq!(c.record_every_ticks, 2);
+        assert_eq!(c.record_every_steps, 20);
         assert_eq!(c.max_ticks, 18_000);
         assert_eq!(c.time_s(18_000), 180.0);
         assert_eq!(c.tick_at_or_after(1.0), 100);

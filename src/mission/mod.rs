@@ -46,7 +46,7 @@ pub use setup::{
     protocol_name,
 };
 pub use summary::{MissionSummary, Outcome, OutcomeKind};
-pub use uav::{PayloadContact, UavTickInput, UavTickReport, UavUnit};
+pub use uav::{PayloadContact, RecordSample, UavTickInput, UavTickReport, UavUnit};
 
 /// Why a mission could not be set up.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]

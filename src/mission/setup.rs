@@ -139,7 +139,7 @@ impl MissionSetup {
             lockstep_s: 0.05,
             physics_rate_hz: 1000.0,
             control_rate_hz: 1000.0,
-            record_rate_hz: 20.0,
+            record_rate_hz: 50.0,
             time_limit_s: 400.0,
             uav_radius_m: 0.2,
             mover_horizon_s: 3.0,

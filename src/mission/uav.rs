@@ -59,6 +59,26 @@ pub struct UavTickInput {
     pub replan: Option<ReplanReply>,
 }
 
+/// One recorded sample of a UAV, taken inside a tick at the recording rate
+/// (`sim.record_rate_hz`), which need not be a multiple of the tick's.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct RecordSample {
+    /// Simulated time [s].
+    pub time_s: f64,
+    /// True state.
+    pub state: QuadState,
+    /// Reference at that time.
+    pub reference: ReferenceSample,
+    /// The controller's attitude error `η_d − η` at its last update, roll, pitch, yaw [rad].
+    pub attitude_error_rpy: DVec3,
+    /// Payload-mass estimate the controller used [kg].
+    pub payload_estimate_kg: f64,
+    /// Payload mass the plant carried (half of it while two UAVs hold) [kg].
+    pub carried_kg: f64,
+    /// Phase (the one at the end of the tick for a sample at the tick's end).
+    pub phase: Phase,
+}
+
 /// Output of one tick.
 #[derive(Debug, Clone, PartialEq)]
 pub struct UavTickReport {
@@ -95,8 +115,9 @@ pub struct UavTickReport {
     pub estimator_sample: Option<EstimatorSample>,
     /// A request for a new path, after a long hold (for the planner; answered next tick).
     pub replan_request: Option<ReplanRequest>,
-    /// The recorder samples this report.
-    pub record: bool,
+    /// The recorder's samples that fall in this tick, in time order (empty unless recording
+    /// is on, [`UavUnit::set_recording`]).
+    pub record_samples: Vec<RecordSample>,
 }
 
 /// How this UAV takes part in the relay.
@@ -160,6 +181,8 @@ pub struct UavUnit {
     replan_pending: bool,
     replans: u32,
     parked_after_landing: bool,
+    /// Collect [`RecordSample`]s.
+    recording: bool,
     depart_at_s: Option<f64>,
     /// Send tick of the `Depart` command taken (a newer one re-times the departure; an older
     /// copy that the radio's jitter delivers late is ignored).
@@ -230,6 +253,7 @@ impl UavUnit {
             replan_pending: false,
             replans: 0,
             parked_after_landing: false,
+            recording: false,
             // The first UAV starts the mission; the others wait for the coordinator.
             depart_at_s: (index == 0).then_some(0.0),
             depart_sent_tick: None,
@@ -247,6 +271,12 @@ impl UavUnit {
     /// UAV index in relay order.
     pub fn index(&self) -> usize {
         self.index
+    }
+
+    /// Collect [`RecordSample`]s at the recording rate into each tick's report (off by
+    /// default: a run without a recording keeps nothing). Changes no other output.
+    pub fn set_recording(&mut self, on: bool) {
+        self.recording = on;
     }
 
     /// Current true state.
@@ -318,9 +348,15 @@ impl UavUnit {
             self.check_movers(t0, &mut events);
             replan_request = self.replan_request(t0);
         }
-        self.fly(k, input.payload_estimate_kg);
+        let mut record_samples = Vec::new();
+        self.fly(k, input.payload_estimate_kg, &mut record_samples);
         let t1 = self.clock.time_s(k + 1);
         self.update_phase(t1, &mut events);
+        if let Some(last) = record_samples.last_mut()
+            && (last.time_s - t1).abs() < 0.5 * self.clock.physics_dt_s
+        {
+            last.phase = self.phase;
+        }
 
         let reference = self.reference_at(self.leg_clock_s, t1);
         let position_error_m = reference.position_ned.distance(self.state.position_ned);
@@ -371,7 +407,7 @@ impl UavUnit {
             events,
             estimator_sample,
             replan_request,
-            record: k.is_multiple_of(self.clock.record_every_ticks),
+            record_samples,
         }
     }
 
@@ -641,17 +677,25 @@ impl UavUnit {
         self.parked_after_landing
     }
 
-    /// Integrates the plant over one tick with the controller in the loop.
-    fn fly(&mut self, k: u64, payload_estimate_kg: f64) {
+    /// Integrates the plant over one tick with the controller in the loop, and takes the
+    /// recorder's samples that fall inside it (when recording).
+    fn fly(&mut self, k: u64, payload_estimate_kg: f64, samples: &mut Vec<RecordSample>) {
+        let dt = self.clock.physics_dt_s;
+        let t0 = self.clock.time_s(k);
+        let limit = self.leg.map_or(0.0, |l| self.clock_limit_s(l));
         if self.update_parking() {
+            if self.recording {
+                for i in self.clock.record_steps_in_tick(k) {
+                    let elapsed_s = f64::from(i) * dt;
+                    samples.push(self.record_sample(t0, elapsed_s, limit, payload_estimate_kg));
+                }
+            }
             return;
         }
-        let dt = self.clock.physics_dt_s;
         let control_dt = dt * self.clock.control_every_steps as f64;
-        let limit = self.leg.map_or(0.0, |l| self.clock_limit_s(l));
         let mass_estimate_kg = self.params.mass_kg + payload_estimate_kg;
         let plant_mass_kg = self.params.mass_kg + self.carried_kg;
-        let t0 = self.clock.time_s(k);
+        let first_step = k * u64::from(self.clock.physics_steps_per_tick);
         // The attitude's sines and cosines, carried from step to step by angle addition and
         // shared with the controller; computed afresh once per tick.
         let mut trig = dynamics::rpy::Trig::new(self.state.attitude_rpy);
@@ -677,6 +721,12 @@ impl UavUnit {
                 &Disturbance::default(),
                 dt,
             );
+            if self.recording
+                && (first_step + u64::from(i) + 1).is_multiple_of(self.clock.record_every_steps)
+            {
+                let elapsed_s = f64::from(i + 1) * dt;
+                samples.push(self.record_sample(t0, elapsed_s, limit, payload_estimate_kg));
+            }
         }
         debug_assert!(self.clock.time_s(k + 1) > self.clock.time_s(k));
         if self.leg.is_some() && self.phase != Phase::Done {
@@ -684,6 +734,31 @@ impl UavUnit {
                 (self.leg_clock_s + self.speed.advance(t0, self.clock.tick_s)).min(limit);
         }
         self.speed.settle(self.clock.time_s(k + 1));
+    }
+
+    /// The recorder's sample at `elapsed_s` into the tick that started at `t0`.
+    fn record_sample(
+        &self,
+        t0: f64,
+        elapsed_s: f64,
+        limit: f64,
+        payload_estimate_kg: f64,
+    ) -> RecordSample {
+        let moving = self.leg.is_some() && self.phase != Phase::Done;
+        let tau = if moving {
+            (self.leg_clock_s + self.speed.advance(t0, elapsed_s)).min(limit)
+        } else {
+            self.leg_clock_s
+        };
+        RecordSample {
+            time_s: t0 + elapsed_s,
+            state: self.state,
+            reference: self.reference_at(tau, t0 + elapsed_s),
+            attitude_error_rpy: -self.controller.telemetry().attitude_error,
+            payload_estimate_kg,
+            carried_kg: self.carried_kg,
+            phase: self.phase,
+        }
     }
 
     fn update_phase(&mut self, t1: f64, events: &mut Vec<UavEvent>) {

@@ -54,7 +54,7 @@ impl Default for RawSim {
             time_limit_s: 400.0,
             physics_rate_hz: 1000,
             control_rate_hz: 1000,
-            record_rate_hz: 20,
+            record_rate_hz: 50,
             lockstep_s: 0.05,
             uav_radius_m: 0.2,
             mover_horizon_s: 3.0,
