@@ -223,9 +223,6 @@ impl Kinematic {
     }
 }
 
-/// Right-hand side of the report's model for given rotor outputs.
-/// `trig` holds the sines and cosines of `x.eta` (the model's main cost: computed once per
-/// step and carried to the other stages by [`rpy::Trig::shifted`]).
 /// What a model evaluation needs that is the same for the four stages of a step.
 struct StepConstants {
     gravity_m_s2: f64,
@@ -237,6 +234,9 @@ struct StepConstants {
     inverse_inertia: DVec3,
 }
 
+/// Right-hand side of the report's model for given rotor outputs.
+/// `trig` holds the sines and cosines of `x.eta` (the model's main cost: computed once per
+/// step and carried to the other stages by [`rpy::Trig::shifted`]).
 fn derivative(
     c: &StepConstants,
     x: &Kinematic,

@@ -108,11 +108,10 @@ impl TickClock {
         (k * self.physics_steps_per_tick as u64 + i as u64) as f64 * self.physics_dt_s
     }
 
-    /// The physics steps (1-based within tick `k`) at whose end a recorded sample falls.
-    pub fn record_steps_in_tick(&self, k: u64) -> impl Iterator<Item = u32> + '_ {
-        let first = k * u64::from(self.physics_steps_per_tick);
-        (1..=self.physics_steps_per_tick)
-            .filter(move |&i| (first + u64::from(i)).is_multiple_of(self.record_every_steps))
+    /// Whether a recorded sample falls at the end of physics step `step` (1-based) of tick `k`.
+    pub fn records_after_step(&self, k: u64, step: u32) -> bool {
+        (k * u64::from(self.physics_steps_per_tick) + u64::from(step))
+            .is_multiple_of(self.record_every_steps)
     }
 
     /// The first tick starting at or after `t_s`.

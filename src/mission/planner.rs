@@ -294,26 +294,14 @@ impl MissionPlanner {
         free: &dyn Fn(DVec3, DVec3) -> bool,
     ) -> Result<Trajectory, TrajectoryError> {
         let cfg = &self.setup.trajectory;
-        let septic = TrajectoryConfig {
-            law: TimeLaw::Septic,
-            ..cfg.clone()
-        };
         let n = waypoints.len();
         if self.is_relay_receiver_leg(id) && n >= 3 {
             let dock = self.dock_time_s().min(0.5 * duration_s);
-            let mut t = Trajectory::build(cfg, &waypoints[..n - 1], duration_s - dock, 0.0, free)?;
-            t.append(Trajectory::build(
-                &septic,
-                &waypoints[n - 2..],
-                dock,
-                0.0,
-                free,
-            )?)?;
-            return Ok(t);
+            return route_then_septic(cfg, waypoints, duration_s, dock, free);
         }
         if self.is_relay_giver_leg(id) && n >= 3 {
             let dock = self.dock_time_s().min(0.5 * duration_s);
-            let mut t = Trajectory::build(&septic, &waypoints[..2], dock, 0.0, free)?;
+            let mut t = Trajectory::build(&septic_law(cfg), &waypoints[..2], dock, 0.0, free)?;
             t.append(Trajectory::build(
                 cfg,
                 &waypoints[1..],
@@ -556,15 +544,31 @@ fn build_to_rest_at_gate(
         return Trajectory::build(cfg, waypoints, duration_s, 0.0, free);
     }
     let shares = split_durations(waypoints, duration_s, cfg.split)?;
-    let last_s = shares[n - 2];
-    let mut trajectory =
-        Trajectory::build(cfg, &waypoints[..n - 1], duration_s - last_s, 0.0, free)?;
-    let septic = TrajectoryConfig {
+    route_then_septic(cfg, waypoints, duration_s, shares[n - 2], free)
+}
+
+/// `cfg` with the septic law (stops at every waypoint).
+fn septic_law(cfg: &TrajectoryConfig) -> TrajectoryConfig {
+    TrajectoryConfig {
         law: TimeLaw::Septic,
         ..cfg.clone()
-    };
+    }
+}
+
+/// The route to the second-to-last waypoint with `cfg`, ending at rest, then the last segment
+/// as a septic of `last_s` seconds; `duration_s` in all. Needs at least three waypoints.
+fn route_then_septic(
+    cfg: &TrajectoryConfig,
+    waypoints: &[DVec3],
+    duration_s: f64,
+    last_s: f64,
+    free: &dyn Fn(DVec3, DVec3) -> bool,
+) -> Result<Trajectory, TrajectoryError> {
+    let n = waypoints.len();
+    let mut trajectory =
+        Trajectory::build(cfg, &waypoints[..n - 1], duration_s - last_s, 0.0, free)?;
     trajectory.append(Trajectory::build(
-        &septic,
+        &septic_law(cfg),
         &waypoints[n - 2..],
         last_s,
         0.0,

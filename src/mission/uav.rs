@@ -685,9 +685,11 @@ impl UavUnit {
         let limit = self.leg.map_or(0.0, |l| self.clock_limit_s(l));
         if self.update_parking() {
             if self.recording {
-                for i in self.clock.record_steps_in_tick(k) {
-                    let elapsed_s = f64::from(i) * dt;
-                    samples.push(self.record_sample(t0, elapsed_s, limit, payload_estimate_kg));
+                for step in 1..=self.clock.physics_steps_per_tick {
+                    if self.clock.records_after_step(k, step) {
+                        let elapsed_s = f64::from(step) * dt;
+                        samples.push(self.record_sample(t0, elapsed_s, limit, payload_estimate_kg));
+                    }
                 }
             }
             return;
@@ -695,7 +697,6 @@ impl UavUnit {
         let control_dt = dt * self.clock.control_every_steps as f64;
         let mass_estimate_kg = self.params.mass_kg + payload_estimate_kg;
         let plant_mass_kg = self.params.mass_kg + self.carried_kg;
-        let first_step = k * u64::from(self.clock.physics_steps_per_tick);
         // The attitude's sines and cosines, carried from step to step by angle addition and
         // shared with the controller; computed afresh once per tick.
         let mut trig = dynamics::rpy::Trig::new(self.state.attitude_rpy);
@@ -721,9 +722,7 @@ impl UavUnit {
                 &Disturbance::default(),
                 dt,
             );
-            if self.recording
-                && (first_step + u64::from(i) + 1).is_multiple_of(self.clock.record_every_steps)
-            {
+            if self.recording && self.clock.records_after_step(k, i + 1) {
                 let elapsed_s = f64::from(i + 1) * dt;
                 samples.push(self.record_sample(t0, elapsed_s, limit, payload_estimate_kg));
             }
@@ -744,12 +743,8 @@ impl UavUnit {
         limit: f64,
         payload_estimate_kg: f64,
     ) -> RecordSample {
-        let moving = self.leg.is_some() && self.phase != Phase::Done;
-        let tau = if moving {
-            (self.leg_clock_s + self.speed.advance(t0, elapsed_s)).min(limit)
-        } else {
-            self.leg_clock_s
-        };
+        // As the controller's reference (a parked UAV's is its hold, whatever the leg clock).
+        let tau = (self.leg_clock_s + self.speed.advance(t0, elapsed_s)).min(limit);
         RecordSample {
             time_s: t0 + elapsed_s,
             state: self.state,
