@@ -39,12 +39,20 @@ fn run_actors(setup: &MissionSetup, flavor: RuntimeFlavor) -> MissionSummary {
     run.summary
 }
 
+/// The summary's JSON without its `wall` object (the only wall-clock figures).
+fn json_without_wall(s: &MissionSummary) -> String {
+    let mut v = serde_json::to_value(s).expect("json");
+    let wall = v.as_object_mut().and_then(|o| o.remove("wall"));
+    assert!(wall.is_some(), "the summary has a wall object");
+    serde_json::to_string_pretty(&v).expect("json")
+}
+
+/// Equal in every deterministic field, and byte for byte in the JSON outside `wall`.
 fn assert_same(a: &MissionSummary, b: &MissionSummary, what: &str) {
+    let (ja, jb) = (json_without_wall(a), json_without_wall(b));
     assert!(
-        a.deterministic_eq(b),
-        "{what}: summaries differ\n--- a ---\n{}\n--- b ---\n{}",
-        serde_json::to_string_pretty(&a.without_wall_times()).unwrap_or_default(),
-        serde_json::to_string_pretty(&b.without_wall_times()).unwrap_or_default()
+        a.deterministic_eq(b) && ja == jb,
+        "{what}: summaries differ\n--- a ---\n{ja}\n--- b ---\n{jb}"
     );
 }
 
@@ -57,6 +65,8 @@ mod determinism {
         let plain = skyrelay::mission::run_setup(&s).expect("plain run");
         let actors = run_actors(&s, RuntimeFlavor::CurrentThread);
         assert_same(&plain, &actors, "plain vs actors (current-thread)");
+        // The wall object holds what the caller timed; nothing else may differ.
+        assert!(plain.wall.run_s.is_none() && actors.wall.planning_total_ms.is_some());
     }
 
     #[test]
@@ -114,6 +124,7 @@ mod scenarios {
         ("three-uav.toml", OutcomeKind::Completed),
         ("moving-obstacle.toml", OutcomeKind::Completed),
         ("mover-parks.toml", OutcomeKind::Completed),
+        ("relay.toml", OutcomeKind::Completed),
     ];
 
     fn shipped() -> Vec<String> {

@@ -60,22 +60,22 @@ fn add_box_mover(setup: &mut MissionSetup, name: &str, motion: Motion) {
 fn assert_no_mover_collision(s: &MissionSummary) {
     assert!(
         !s.safety
-            .collisions
+            .contacts
             .iter()
-            .any(|c| c.with == "a moving obstacle"),
+            .any(|c| c.kind == "moving-obstacle"),
         "{:?}",
-        s.safety.collisions
+        s.safety.contacts
     );
 }
 
 #[test]
-fn paper_test1_completes_with_an_accurate_handover() {
-    let s = run("paper-test1", &[]);
+fn the_relay_completes_with_an_accurate_handover() {
+    let s = run("relay", &[]);
     assert_eq!(s.outcome, OutcomeKind::Completed, "{}", s.reason);
     assert!(s.payload.delivered && !s.payload.dropped);
     let h = &s.handovers[0];
     assert!(h.completed);
-    let err = h.position_error_m.expect("handover happened");
+    let err = h.grip_error_m.expect("handover happened");
     assert!(err < 0.2, "handover position error {err} m");
     assert!(s.uavs.iter().all(|u| u.final_phase == "done"));
     for u in &s.uavs {
@@ -88,34 +88,33 @@ fn paper_test1_completes_with_an_accurate_handover() {
 }
 
 #[test]
-fn paper_test1_mass_estimates_converge_within_five_seconds_of_pickup() {
+fn the_relays_mass_estimates_converge_within_five_seconds_of_the_lift_off() {
     // Issue 4's target: the payload-mass estimate *stays* within 5 % of the true mass from
-    // less than 5 s after the pickup (uav2 starts from the inherited estimate).
-    let s = run("paper-test1", &[]);
+    // less than 5 s after the lift-off (uav2 starts from the inherited estimate).
+    let s = run("relay", &[]);
     for u in &s.uavs {
         let c = u.mass_convergence_s.expect("estimate converges");
         assert!(c < 5.0, "{}: convergence {c} s", u.id);
     }
 }
 
-/// Issue 4's sync-time target for paper-test1 (< 3 s from the first of the pair entering the
-/// handover zone to the receiver's attach), and the platform changing hands without the two
-/// UAVs coming close: the giver moves out on one side while the receiver moves in from the
-/// other, 1 m apart.
+/// The sync-time target (< 3 s from the giver holding the payload at the handover point to
+/// the receiver's grip), and the platform changing hands without the two UAVs coming close:
+/// the giver moves out on one side while the receiver moves in from the other, 1 m apart.
 #[test]
-fn paper_test1_meets_the_sync_target() {
-    let s = run("paper-test1", &[]);
+fn the_relay_meets_the_sync_target() {
+    let s = run("relay", &[]);
     let sync = s.handovers[0].sync_time_s.expect("handover happened");
     assert!(sync < 3.0, "sync time {sync} s");
     let sep = s.safety.min_separation_m.expect("both flew");
     assert!(sep > 0.9, "min separation {sep} m");
     assert!(
         !s.safety
-            .collisions
+            .contacts
             .iter()
             .any(|c| s.uavs.iter().any(|u| u.id == c.with)),
         "{:?}",
-        s.safety.collisions
+        s.safety.contacts
     );
 }
 
@@ -123,7 +122,8 @@ fn paper_test1_meets_the_sync_target() {
 /// relay still completes, and the receiver's whole first leg counts as synchronization time.
 #[test]
 fn the_reports_on_put_down_rule_starts_the_receiver_after_the_put_down() {
-    let s = run("paper-test1", &[("handover.sync", "on-put-down")]);
+    // paper-test1 is the report's mission as written: UAV2 departs at the put-down.
+    let s = run("paper-test1", &[]);
     assert_eq!(s.outcome, OutcomeKind::Completed, "{}", s.reason);
     let sync = s.handovers[0].sync_time_s.expect("handover happened");
     assert!(
@@ -177,7 +177,7 @@ fn mid_air_two_phase_holds_under_asymmetric_delay_and_distance_trigger_drops() {
     // Both held it while the confirmation crossed the slow link and the release the fast one.
     let shared = h.shared_hold_s.expect("shared hold");
     assert!(shared >= 1.1, "shared {shared} s");
-    assert!(h.position_error_m.expect("transfer") < 0.2);
+    assert!(h.grip_error_m.expect("transfer") < 0.2);
     let min_sep = safe.safety.min_separation_m.expect("two UAVs");
     assert!(min_sep > 0.4, "UAVs touched: {min_sep} m");
 
@@ -195,8 +195,8 @@ fn mid_air_two_phase_holds_under_asymmetric_delay_and_distance_trigger_drops() {
 
 #[test]
 fn mass_inheritance_lowers_the_receivers_pickup_sag() {
-    let with = run("paper-test1", &[("handover.inherit_mass", "true")]);
-    let without = run("paper-test1", &[("handover.inherit_mass", "false")]);
+    let with = run("relay", &[("handover.inherit_mass", "true")]);
+    let without = run("relay", &[("handover.inherit_mass", "false")]);
     assert!(with.handovers[0].inherited_mass_kg.is_some());
     assert!(without.handovers[0].inherited_mass_kg.is_none());
     let sag_with = with.uavs[1].peak_z_sag_after_pickup_m.expect("picked up");
@@ -229,12 +229,7 @@ fn three_uavs_relay_the_payload_twice_without_touching() {
     assert_eq!(s.handovers.len(), 2);
     assert!(s.handovers.iter().all(|h| h.completed));
     assert!(s.safety.min_separation_m.expect("three UAVs") > 0.4);
-    assert!(
-        !s.safety
-            .collisions
-            .iter()
-            .any(|c| c.with.starts_with("uav"))
-    );
+    assert!(!s.safety.contacts.iter().any(|c| c.with.starts_with("uav")));
 }
 
 #[test]

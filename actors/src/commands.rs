@@ -93,7 +93,7 @@ pub fn run_blocking(
     let rt = runtime(flavor)?;
     let t0 = Instant::now();
     let mut run = rt.block_on(run_mission(setup, options))?;
-    run.summary.wall_time_s = Some(t0.elapsed().as_secs_f64());
+    run.summary.wall.run_s = Some(t0.elapsed().as_secs_f64());
     Ok(run)
 }
 

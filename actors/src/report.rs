@@ -82,7 +82,7 @@ pub fn print_summary(out: &mut dyn Write, s: &MissionSummary) -> io::Result<()> 
         s.sim_time_s,
         s.reason
     )?;
-    if let Some(w) = s.wall_time_s {
+    if let Some(w) = s.wall.run_s {
         let speed = if w > 0.0 {
             format!(" ({:.0}× real time)", s.sim_time_s / w)
         } else {
@@ -130,7 +130,8 @@ pub fn print_summary(out: &mut dyn Write, s: &MissionSummary) -> io::Result<()> 
             "handover",
             "mode",
             "protocol",
-            "position err [m]",
+            "grip err [m]",
+            "put err [m]",
             "sync [s]",
             "shared hold [s]",
             "inherited [kg]",
@@ -141,7 +142,8 @@ pub fn print_summary(out: &mut dyn Write, s: &MissionSummary) -> io::Result<()> 
                 format!("{} → {}", h.from, h.to),
                 h.mode.clone(),
                 h.protocol.clone(),
-                opt(h.position_error_m, 3),
+                opt(h.grip_error_m, 3),
+                opt(h.put_error_m, 3),
                 opt(h.sync_time_s, 2),
                 opt(h.shared_hold_s, 2),
                 opt(h.inherited_mass_kg, 4),
@@ -166,21 +168,36 @@ pub fn print_summary(out: &mut dyn Write, s: &MissionSummary) -> io::Result<()> 
         p.final_position[1],
         p.final_position[2]
     )?;
-    let collisions = if s.safety.collisions.is_empty() {
-        "none".to_owned()
-    } else {
-        s.safety
-            .collisions
-            .iter()
-            .map(|c| format!("{} with {} at {:.2} s", c.uav, c.with, c.time_s))
-            .collect::<Vec<_>>()
-            .join("; ")
-    };
     writeln!(
         out,
-        "safety:   min separation {} m, collisions: {collisions}",
-        opt(s.safety.min_separation_m, 2)
+        "safety:   min separation {} m, {}",
+        opt(s.safety.min_separation_m, 3),
+        match s.safety.contacts.len() {
+            0 => "no contacts".to_owned(),
+            1 => "1 contact:".to_owned(),
+            n => format!("{n} contacts:"),
+        }
     )?;
+    for c in &s.safety.contacts {
+        writeln!(
+            out,
+            "          {} {} {} from {:.3} s to {:.3} s ({:.3} s), {:.1} cm deep at ENU [{:.2}, {:.2}, {:.2}]",
+            c.uav,
+            if c.kind == "uav" { "and" } else { "with" },
+            if c.kind == "moving-obstacle" {
+                format!("moving obstacle {}", c.with)
+            } else {
+                c.with.clone()
+            },
+            c.start_s,
+            c.end_s,
+            c.duration_s,
+            c.max_depth_m * 100.0,
+            c.at_enu[0],
+            c.at_enu[1],
+            c.at_enu[2]
+        )?;
+    }
     let pl = &s.planning;
     writeln!(
         out,
@@ -188,8 +205,8 @@ pub fn print_summary(out: &mut dyn Write, s: &MissionSummary) -> io::Result<()> 
         pl.legs,
         pl.iterations,
         pl.path_length_m,
-        opt(pl.total_ms, 2),
-        opt(pl.max_ms, 2)
+        opt(s.wall.planning_total_ms, 2),
+        opt(s.wall.planning_max_ms, 2)
     )?;
     writeln!(
         out,
@@ -218,8 +235,9 @@ pub fn print_comparison(out: &mut dyn Write, summaries: &[MissionSummary]) -> io
         "max z sag [m]",
         "mass est [kg]",
         "convergence [s]",
-        "handover err [m]",
+        "grip err [m]",
         "sync [s]",
+        "contacts",
         "delivered",
         "wall [s]",
     ]);
@@ -236,7 +254,7 @@ pub fn print_comparison(out: &mut dyn Write, summaries: &[MissionSummary]) -> io
             per_uav(s, |u| opt(u.mass_convergence_s, 2)),
             s.handovers
                 .iter()
-                .map(|h| opt(h.position_error_m, 3))
+                .map(|h| opt(h.grip_error_m, 3))
                 .collect::<Vec<_>>()
                 .join(" / "),
             s.handovers
@@ -244,8 +262,9 @@ pub fn print_comparison(out: &mut dyn Write, summaries: &[MissionSummary]) -> io
                 .map(|h| opt(h.sync_time_s, 2))
                 .collect::<Vec<_>>()
                 .join(" / "),
+            s.safety.contacts.len().to_string(),
             if s.payload.delivered { "yes" } else { "no" }.to_owned(),
-            opt(s.wall_time_s, 2),
+            opt(s.wall.run_s, 2),
         ]);
     }
     t.write(out)?;

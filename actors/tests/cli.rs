@@ -42,11 +42,11 @@ fn a_completed_mission_exits_with_0_and_prints_seed_outcome_and_json() {
         serde_json::from_slice(&o.stdout).expect("stdout is only JSON with --json -");
     assert_eq!(json["outcome"], "completed");
     assert!(
-        json["wall_time_s"].as_f64().is_some_and(|w| w > 0.0),
+        json["wall"]["run_s"].as_f64().is_some_and(|w| w > 0.0),
         "wall time filled: {json}"
     );
     assert!(
-        json["planning"]["total_ms"].as_f64().is_some(),
+        json["wall"]["planning_total_ms"].as_f64().is_some(),
         "planning ms filled: {json}"
     );
     let err = stderr(&o);

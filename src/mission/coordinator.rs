@@ -40,7 +40,9 @@ use super::protocol::{
 };
 use super::referee::{PayloadSnapshot, Referee, zone_radius};
 use super::setup::{HandoverMode, HandoverProtocol, MissionSetup, SyncRule};
-use super::summary::{MissionSummary, Outcome, OutcomeKind, PlanningSummary, RadioSummary};
+use super::summary::{
+    MissionSummary, Outcome, OutcomeKind, PlanningSummary, RadioSummary, WallTimes,
+};
 use super::uav::{PayloadContact, UavTickReport};
 
 /// Smallest resend period [s].
@@ -172,7 +174,7 @@ impl Coordinator {
             views: vec![UavView::default(); n],
             handovers: vec![HandoverCtl::default(); n - 1],
             outstanding: Vec::new(),
-            referee: Referee::new(setup, clock.tick_s, clock.max_ticks),
+            referee: Referee::new(setup, plan, &clock),
             finished: None,
             events: Vec::new(),
         }
@@ -526,15 +528,12 @@ impl Coordinator {
             outcome,
             reason,
             sim_time_s,
-            wall_time_s: None,
             uavs: self.referee.uav_summaries(),
             handovers: self
                 .referee
                 .handover_summaries(super::setup::protocol_name(self.protocol)),
             planning: PlanningSummary {
                 legs: planning.legs,
-                total_ms: planning.total_ms,
-                max_ms: planning.max_ms,
                 iterations: planning.iterations,
                 path_length_m: planning.path_length_m,
             },
@@ -544,6 +543,11 @@ impl Coordinator {
                 sent: radio.sent,
                 delivered: radio.delivered,
                 lost: radio.lost + radio.blacked_out,
+            },
+            wall: WallTimes {
+                run_s: None,
+                planning_total_ms: planning.total_ms,
+                planning_max_ms: planning.max_ms,
             },
         }
     }

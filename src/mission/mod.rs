@@ -20,6 +20,7 @@ pub mod plain;
 pub mod planner;
 pub mod protocol;
 pub mod referee;
+pub mod safety;
 pub mod setup;
 pub mod summary;
 pub mod time_scaling;
@@ -41,11 +42,12 @@ pub use protocol::{
     Command, CoordinatorEvent, Endpoint, Phase, RadioBody, RadioMessage, Telemetry, UavEvent,
 };
 pub use referee::{PayloadPhase, PayloadSnapshot, Referee};
+pub use safety::{ContactSummary, ContactWith, SafetyMonitor, TickPath};
 pub use setup::{
     HandoverMode, HandoverProtocol, HandoverSetup, MissionSetup, SyncRule, UavSetup, mode_name,
     protocol_name,
 };
-pub use summary::{MissionSummary, Outcome, OutcomeKind};
+pub use summary::{MissionSummary, Outcome, OutcomeKind, WallTimes};
 pub use uav::{PayloadContact, RecordSample, UavTickInput, UavTickReport, UavUnit};
 
 /// Why a mission could not be set up.

@@ -41,12 +41,7 @@ pub fn run_plain_timed(
 
 /// Plans, assembles and runs the mission of `setup` without a clock (wall-time fields `None`).
 pub fn run_setup(setup: &MissionSetup) -> Result<MissionSummary, MissionError> {
-    run_setup_timed(setup, &mut || 0.0).map(|mut s| {
-        s.wall_time_s = None;
-        s.planning.total_ms = None;
-        s.planning.max_ms = None;
-        s
-    })
+    run_setup_timed(setup, &mut || 0.0).map(|s| s.without_wall_times())
 }
 
 /// As [`run_setup`], timing each planned leg and the whole run with the caller's clock
@@ -69,7 +64,7 @@ pub fn run_setup_timed(
     let mut parts = MissionParts::new(setup, plan)?;
     parts.run_to_end(&mut |_| {});
     let mut summary = parts.coordinator.summary(&planning, parts.link.stats());
-    summary.wall_time_s = Some(now_s() - t_start);
+    summary.wall.run_s = Some(now_s() - t_start);
     Ok(summary)
 }
 

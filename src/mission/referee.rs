@@ -8,8 +8,27 @@
 //! there; anywhere else it falls under gravity until it lands on the surface below it, and
 //! the mission has failed. The coordinator actor owns the referee, so that the actor run and
 //! the plain run decide the same things in the same order.
-
-use std::collections::BTreeSet;
+//!
+//! A payload resting on a platform stays supported there after a UAV grips it, until that UAV
+//! has climbed `payload.lift_m` above its grip altitude: the UAV's plant takes the weight on in
+//! proportion to the climb ([`super::uav::PayloadContact::support_z_ned`]) and reports the lift-off.
+//! The payload leaves the platform then, never before, so a UAV that sags after the grip sags
+//! onto an unloaded grip, not into the platform.
+//!
+//! Safety ([`super::safety`]) is part of the outcome: any contact with an obstacle, the ground,
+//! the bounds or another UAV fails the mission, whatever else happened.
+//!
+//! The headline figures and how they are defined (each moves when the thing it names moves):
+//! * **grip error** of a handover: the distance from where the receiver's centre is when it
+//!   grips to where it should grip: the payload (relay), or the payload plus the planned
+//!   meeting offset (mid-air: the receiver meets the giver `meet_offset_m` away);
+//! * **put error** (relay): where the giver put the payload against the planned point;
+//! * **sync time**: from the giver holding the payload at the handover point (holding it
+//!   alone, its reference arrived at the point, within `attach_radius_m` of it) to the
+//!   receiver's grip (two-phase mid-air: the moment both hold);
+//! * **mass convergence**: from the moment the UAV carries the payload's whole weight alone
+//!   (lift-off from a platform, or the giver letting go mid-air) until its estimate enters and
+//!   then stays within 5 % of the payload's mass for the rest of its carry.
 
 use glam::DVec3;
 use serde::Serialize;
@@ -18,16 +37,23 @@ use crate::dynamics::payload::{Payload, PayloadState};
 use crate::frames::ned_to_enu;
 use crate::world::World;
 
+use super::clock::TickClock;
+use super::planner::MissionPlan;
 use super::protocol::{Phase, UavEvent};
+use super::safety::{SafetyMonitor, TickPath, describe_contact};
 use super::setup::{HandoverMode, MissionSetup};
 use super::summary::{
-    CollisionSummary, HandoverSummary, Outcome, OutcomeKind, PayloadSummary, SafetySummary,
-    UavSummary,
+    HandoverSummary, Outcome, OutcomeKind, PayloadSummary, SafetySummary, UavSummary,
 };
 use super::uav::{PayloadContact, UavTickReport};
 
 /// Window after an attach in which the pickup transient is measured [s].
 const PICKUP_WINDOW_S: f64 = 5.0;
+/// Fastest relative motion between a gripper and the payload at which the gripper can close
+/// on it [m/s].
+const GRIP_MAX_RELATIVE_SPEED_M_S: f64 = 0.1;
+/// A reference this close to the handover point has arrived there [m].
+const ARRIVED_M: f64 = 1e-3;
 /// Mass-convergence band: ±5 % of the true payload mass (issue 4).
 const CONVERGENCE_BAND: f64 = 0.05;
 
@@ -61,6 +87,8 @@ struct UavMetrics {
     max_err: f64,
     max_sag: f64,
     attach_t: Option<f64>,
+    /// When it first carried the payload's whole weight alone [s].
+    loaded_t: Option<f64>,
     peak_err_after: Option<f64>,
     peak_sag_after: Option<f64>,
     carried: bool,
@@ -77,10 +105,11 @@ struct UavMetrics {
 
 #[derive(Debug, Clone, Default)]
 struct HandoverMetrics {
-    giver_in_zone: Option<f64>,
-    receiver_in_zone: Option<f64>,
+    /// The giver, holding alone, first within `attach_radius_m` of the point [s].
+    giver_at_point: Option<f64>,
     attach_t: Option<f64>,
-    position_error: Option<f64>,
+    grip_error: Option<f64>,
+    put_error: Option<f64>,
     shared_from: Option<f64>,
     shared_s: Option<f64>,
     completed: bool,
@@ -101,10 +130,8 @@ pub struct Referee {
     gravity: f64,
     tick_s: f64,
     max_ticks: u64,
-    uav_radius: f64,
     attach_radius: f64,
     dsync: f64,
-    zone_radius: f64,
     mode: HandoverMode,
     points: Vec<DVec3>,
     drop_ned: DVec3,
@@ -118,27 +145,56 @@ pub struct Referee {
     landed_after_drop: bool,
     uavs: Vec<UavMetrics>,
     handovers: Vec<HandoverMetrics>,
-    min_sep: Option<f64>,
-    collisions: Vec<CollisionSummary>,
-    in_contact: BTreeSet<(usize, String)>,
+    /// Per handover: where the receiver should grip relative to the payload, NED [m]
+    /// (mid-air: the planned meeting offset; relay: zero).
+    grip_offsets: Vec<DVec3>,
+    lift_m: f64,
+    /// The payload rests on its platform although gripped (not yet lifted off); the
+    /// holder's grip altitude, z NED [m].
+    support_z: Option<f64>,
+    /// Every UAV's position at the end of the last tick, NED [m].
+    last_positions: Vec<DVec3>,
+    monitor: SafetyMonitor,
     outcome: Option<Outcome>,
     inherited: Vec<Option<f64>>,
 }
 
 impl Referee {
-    /// The referee of `setup`, with `max_ticks` ticks of `tick_s` seconds.
-    pub fn new(setup: &MissionSetup, tick_s: f64, max_ticks: u64) -> Referee {
+    /// The referee of `setup` flying `plan`, on `clock`.
+    pub fn new(setup: &MissionSetup, plan: &MissionPlan, clock: &TickClock) -> Referee {
         let n = setup.uavs.len();
+        let (tick_s, max_ticks) = (clock.tick_s, clock.max_ticks);
+        let zone = zone_radius(setup);
+        let mid_air = setup.handover.mode == HandoverMode::MidAir;
+        let meeting: Vec<(usize, DVec3, f64)> = if mid_air {
+            setup
+                .handover
+                .points_ned
+                .iter()
+                .enumerate()
+                .map(|(h, &p)| (h, p, zone))
+                .collect()
+        } else {
+            Vec::new()
+        };
+        let names: Vec<String> = setup.uavs.iter().map(|u| u.name.clone()).collect();
+        let monitor = SafetyMonitor::new(
+            names,
+            setup.world.clone(),
+            setup.uav_radius_m,
+            clock.physics_dt_s,
+            clock.physics_steps_per_tick as usize,
+            &meeting,
+            setup.handover.min_separation_m,
+        );
         Referee {
             names: setup.uavs.iter().map(|u| u.name.clone()).collect(),
             world: setup.world.clone(),
             gravity: setup.uavs[0].vehicle.gravity_m_s2,
             tick_s,
             max_ticks,
-            uav_radius: setup.uav_radius_m,
             attach_radius: setup.attach_radius_m,
             dsync: setup.handover.dsync_m,
-            zone_radius: zone_radius(setup),
             mode: setup.handover.mode,
             points: setup.handover.points_ned.clone(),
             drop_ned: setup.drop_ned,
@@ -152,9 +208,17 @@ impl Referee {
             landed_after_drop: false,
             uavs: vec![UavMetrics::default(); n],
             handovers: vec![HandoverMetrics::default(); n - 1],
-            min_sep: None,
-            collisions: Vec::new(),
-            in_contact: BTreeSet::new(),
+            grip_offsets: setup
+                .handover
+                .points_ned
+                .iter()
+                .zip(&plan.meeting_points_ned)
+                .map(|(&p, &m)| if mid_air { m - p } else { DVec3::ZERO })
+                .collect(),
+            lift_m: setup.lift_m,
+            support_z: None,
+            last_positions: setup.uavs.iter().map(|u| u.home_ned).collect(),
+            monitor,
             outcome: None,
             inherited: vec![None; n - 1],
         }
@@ -199,7 +263,7 @@ impl Referee {
         let t = (k + 1) as f64 * self.tick_s;
         self.payload_physics(t, reports);
         self.metrics(t, reports);
-        self.safety(t, reports);
+        self.safety(k, t, reports);
         if self.outcome.is_none() {
             self.decide_outcome(k, t, reports);
         }
@@ -211,6 +275,7 @@ impl Referee {
                     attached,
                     carried_kg: if attached { share } else { 0.0 },
                     shared: attached && self.holders.len() > 1,
+                    support_z_ned: if attached { self.support_z } else { None },
                 }
             })
             .collect()
@@ -245,20 +310,35 @@ impl Referee {
             if p.distance(self.payload.position_ned) > reach {
                 continue;
             }
+            // A gripper closes on a payload that is nearly still relative to it: a giver
+            // still gliding into the handover point is not caught on the move.
+            let payload_v = if self.holders.is_empty() {
+                DVec3::ZERO
+            } else {
+                self.payload.velocity_ned
+            };
+            if (r.state.velocity_ned - payload_v).length() > GRIP_MAX_RELATIVE_SPEED_M_S {
+                continue;
+            }
             if r.uav > 0 {
                 let h = r.uav - 1;
-                let point = self.points[h];
+                let should_grip = self.payload.position_ned + self.grip_offsets[h];
                 let hm = &mut self.handovers[h];
                 if !hm.completed {
                     hm.completed = true;
                     hm.attach_t = Some(t);
-                    hm.position_error = Some(self.payload.position_ned.distance(point));
+                    hm.grip_error = Some(p.distance(should_grip));
                 }
             }
             let first = self.holders.is_empty();
             self.holders.push(r.uav);
             if first {
-                self.payload.attach(r.uav, p, r.state.velocity_ned);
+                // Gripped on its platform: the platform keeps the weight until the lift-off.
+                if self.payload.state == PayloadState::Resting && self.lift_m > 0.0 {
+                    self.support_z = Some(p.z);
+                } else {
+                    self.payload.attach(r.uav, p, r.state.velocity_ned);
+                }
             } else {
                 // Shared hold; the payload stays with the giver.
                 self.handovers
@@ -271,6 +351,17 @@ impl Referee {
                 m.attach_t = Some(t);
                 m.carried = true;
             }
+        }
+        // Lift-off: the holder has taken the whole weight off the platform.
+        if self.support_z.is_some()
+            && let Some(&h) = self.holders.first()
+            && let Some(r) = reports.get(h)
+            && r.lifted_off_at_s.is_some()
+            && r.gripper_closed
+        {
+            self.support_z = None;
+            self.payload
+                .attach(h, r.state.position_ned, r.state.velocity_ned);
         }
         // Then releases: a gripper that opened lets go.
         for r in reports {
@@ -287,6 +378,8 @@ impl Referee {
                         .map_or(DVec3::ZERO, |o| o.state.velocity_ned);
                     self.payload.attach(other, p, v);
                     self.close_shared(t, r.uav);
+                } else if self.support_z.take().is_some() {
+                    // Let go before the lift-off: the payload never left its platform.
                 } else {
                     self.payload.position_ned = r.state.position_ned;
                     self.payload.velocity_ned = r.state.velocity_ned;
@@ -295,6 +388,12 @@ impl Referee {
                             self.payload.put_down(r.state.position_ned);
                             if q == self.drop_ned && r.uav + 1 == self.names.len() {
                                 self.delivered = true;
+                            }
+                            if let Some(h) = self.points.iter().position(|&p| p == q)
+                                && h == r.uav
+                            {
+                                let hm = &mut self.handovers[h];
+                                hm.put_error.get_or_insert(r.state.position_ned.distance(q));
                             }
                         }
                         None => {
@@ -314,7 +413,9 @@ impl Referee {
             }
         }
         // Kinematics.
-        if let Some(&h) = self.holders.first() {
+        if self.support_z.is_some() {
+            // Still on its platform.
+        } else if let Some(&h) = self.holders.first() {
             if let Some(r) = reports.get(h) {
                 self.payload
                     .carry(r.state.position_ned, r.state.velocity_ned);
@@ -340,6 +441,7 @@ impl Referee {
 
     fn metrics(&mut self, t: f64, reports: &[UavTickReport]) {
         let true_mass = self.payload.mass_kg;
+        let lifted = self.support_z.is_none();
         for r in reports {
             let m = &mut self.uavs[r.uav];
             m.phase = Some(r.phase);
@@ -360,18 +462,23 @@ impl Referee {
                 m.max_err = m.max_err.max(r.position_error_m);
                 m.max_sag = m.max_sag.max(sag);
             }
-            if let Some(ta) = m.attach_t
-                && t - ta <= PICKUP_WINDOW_S
+            let sole = self.holders.as_slice() == [r.uav];
+            if sole && lifted && m.loaded_t.is_none() && !m.carry_done {
+                // It carries the whole weight alone from now on: at the lift-off inside this
+                // tick, or at the end of the tick that made it the sole holder.
+                m.loaded_t = Some(r.lifted_off_at_s.unwrap_or(t).min(t));
+            }
+            if let Some(tl) = m.loaded_t
+                && t - tl <= PICKUP_WINDOW_S
             {
                 m.peak_err_after = Some(m.peak_err_after.unwrap_or(0.0).max(r.position_error_m));
                 m.peak_sag_after = Some(m.peak_sag_after.unwrap_or(0.0).max(sag));
             }
-            let sole = self.holders.as_slice() == [r.uav];
             if self.holders.len() > 1 && self.holders.first() == Some(&r.uav) {
                 // The giver shares the load now: its own carry (and estimate) is over.
                 m.carry_done = true;
             }
-            if r.attached && sole && !m.carry_done {
+            if r.attached && sole && lifted && !m.carry_done {
                 m.mass_estimate = Some(r.payload_estimate_kg);
                 let in_band =
                     (r.payload_estimate_kg - true_mass).abs() <= CONVERGENCE_BAND * true_mass;
@@ -380,106 +487,89 @@ impl Referee {
                     (true, s) => s,
                     (false, _) => None,
                 };
-                m.convergence = m.band_since.zip(m.attach_t).map(|(s, a)| (s - a).max(0.0));
+                m.convergence = m.band_since.zip(m.loaded_t).map(|(s, a)| (s - a).max(0.0));
                 if in_band && m.first_in_band.is_none() {
-                    m.first_in_band = m.attach_t.map(|a| (t - a).max(0.0));
+                    m.first_in_band = m.loaded_t.map(|a| (t - a).max(0.0));
                 }
             }
         }
-        for (h, hm) in self.handovers.iter_mut().enumerate() {
+        // The giver at its handover point with the payload: the first tick end at which it
+        // holds the payload alone, its reference has arrived at the point (its leg is over)
+        // and it is within the attach radius of it.
+        for h in 0..self.handovers.len() {
             let point = self.points[h];
-            for (who, slot) in [
-                (h, &mut hm.giver_in_zone),
-                (h + 1, &mut hm.receiver_in_zone),
-            ] {
-                if slot.is_none()
-                    && let Some(r) = reports.get(who)
-                    && r.state.position_ned.distance(point) <= self.zone_radius
-                {
-                    *slot = Some(t);
-                }
+            if self.handovers[h].giver_at_point.is_none()
+                && !self.handovers[h].completed
+                && self.holders.first() == Some(&h)
+                && lifted
+                && let Some(r) = reports.get(h)
+                && r.reference.position_ned.distance(point) <= ARRIVED_M
+                && r.state.position_ned.distance(point) <= self.attach_radius
+            {
+                self.handovers[h].giver_at_point = Some(t);
             }
         }
     }
 
-    fn safety(&mut self, t: f64, reports: &[UavTickReport]) {
-        let flying = |r: &UavTickReport| !matches!(r.phase, Phase::Idle | Phase::Done);
-        let mut contacts_now: BTreeSet<(usize, String)> = BTreeSet::new();
-        for (a, ra) in reports.iter().enumerate() {
-            if !flying(ra) {
-                continue;
-            }
-            for rb in reports.iter().skip(a + 1) {
-                if !flying(rb) {
-                    continue;
-                }
-                let d = ra.state.position_ned.distance(rb.state.position_ned);
-                self.min_sep = Some(self.min_sep.map_or(d, |m| m.min(d)));
-                if d < 2.0 * self.uav_radius {
-                    contacts_now.insert((ra.uav, self.names[rb.uav].clone()));
-                }
-            }
-            let p = ra.state.position_ned;
-            let r = self.uav_radius;
-            // Static obstacles by distance (the ground and the bounds are not obstacles: a UAV
-            // may hover at a home on the boundary).
-            let altitude = -p.z;
-            if altitude > r && self.world.distance_to_nearest(p) < r {
-                contacts_now.insert((ra.uav, "an obstacle".into()));
-            } else if !self.world.moving().is_empty() {
-                // Movers: test a point nudged into the bounds and off the ground, so only a
-                // mover can make it unfree.
-                let b = self.world.bounds();
-                let q = p
-                    .clamp(b.min_ned, b.max_ned)
-                    .with_z(p.z.min(-(r + 1e-6)).max(b.min_ned.z));
-                if self.world.is_point_free(q, r) && !self.world.is_point_free_at(q, r, t) {
-                    contacts_now.insert((ra.uav, "a moving obstacle".into()));
-                }
-            }
+    fn safety(&mut self, k: u64, t: f64, reports: &[UavTickReport]) {
+        let paths: Vec<TickPath<'_>> = reports
+            .iter()
+            .map(|r| TickPath {
+                start_ned: self.last_positions[r.uav],
+                steps_ned: &r.path_ned,
+            })
+            .collect();
+        self.monitor.check_tick(k, t, &paths);
+        for r in reports {
+            self.last_positions[r.uav] = r.state.position_ned;
         }
-        for c in &contacts_now {
-            if !self.in_contact.contains(c) {
-                self.collisions.push(CollisionSummary {
-                    time_s: t,
-                    uav: self.names[c.0].clone(),
-                    with: c.1.clone(),
-                });
-            }
-        }
-        self.in_contact = contacts_now;
     }
 
+    /// The mission ends when the payload has landed after a drop, when it is delivered and
+    /// every UAV has landed, or at the time limit. Any contact on the way fails it: the reason
+    /// then names the first contact, and the rest of the story follows.
     fn decide_outcome(&mut self, k: u64, t: f64, reports: &[UavTickReport]) {
-        if self.landed_after_drop {
-            let reason = self.drop_reason();
-            self.outcome = Some(Outcome {
-                kind: OutcomeKind::Failed,
-                reason,
-                time_s: t,
-            });
-            return;
-        }
         let all_done = reports.iter().all(|r| r.phase == Phase::Done);
-        if self.delivered && all_done {
-            self.outcome = Some(Outcome {
-                kind: OutcomeKind::Completed,
-                reason: format!(
+        let (kind, reason) = if self.landed_after_drop {
+            (OutcomeKind::Failed, self.drop_reason())
+        } else if self.delivered && all_done {
+            (
+                OutcomeKind::Completed,
+                format!(
                     "payload delivered to the drop point and all {} UAVs landed",
                     self.names.len()
                 ),
-                time_s: t,
-            });
+            )
+        } else if k + 1 >= self.max_ticks {
+            (OutcomeKind::Failed, self.time_limit_reason(t, reports))
+        } else {
             return;
-        }
-        if k + 1 >= self.max_ticks {
-            let reason = self.time_limit_reason(t, reports);
-            self.outcome = Some(Outcome {
-                kind: OutcomeKind::Failed,
+        };
+        let contacts = self.monitor.contacts();
+        let outcome = match contacts.first() {
+            None => Outcome {
+                kind,
                 reason,
                 time_s: t,
-            });
-        }
+            },
+            Some(first) => {
+                let more = match contacts.len() {
+                    1 => String::new(),
+                    n => format!(" and {} more contacts (summary: safety.contacts)", n - 1),
+                };
+                let rest = if kind == OutcomeKind::Completed {
+                    format!("otherwise the {reason}")
+                } else {
+                    reason
+                };
+                Outcome {
+                    kind: OutcomeKind::Failed,
+                    reason: format!("{}{more}; {rest}", describe_contact(first)),
+                    time_s: t,
+                }
+            }
+        };
+        self.outcome = Some(outcome);
     }
 
     fn drop_reason(&self) -> String {
@@ -625,22 +715,20 @@ impl Referee {
         self.handovers
             .iter()
             .enumerate()
-            .map(|(h, m)| {
-                let first_in = match (m.giver_in_zone, m.receiver_in_zone) {
-                    (Some(a), Some(b)) => Some(a.min(b)),
-                    (a, b) => a.or(b),
-                };
-                HandoverSummary {
-                    from: self.names[h].clone(),
-                    to: self.names[h + 1].clone(),
-                    mode: super::setup::mode_name(self.mode).into(),
-                    protocol: protocol.into(),
-                    position_error_m: m.position_error,
-                    sync_time_s: m.attach_t.zip(first_in).map(|(a, f)| a - f),
-                    shared_hold_s: m.shared_s,
-                    inherited_mass_kg: self.inherited[h],
-                    completed: m.completed,
-                }
+            .map(|(h, m)| HandoverSummary {
+                from: self.names[h].clone(),
+                to: self.names[h + 1].clone(),
+                mode: super::setup::mode_name(self.mode).into(),
+                protocol: protocol.into(),
+                grip_error_m: m.grip_error,
+                put_error_m: m.put_error,
+                // A receiver that gripped before the giver had arrived waited 0 s.
+                sync_time_s: m
+                    .attach_t
+                    .map(|a| m.giver_at_point.map_or(0.0, |g| (a - g).max(0.0))),
+                shared_hold_s: m.shared_s,
+                inherited_mass_kg: self.inherited[h],
+                completed: m.completed,
             })
             .collect()
     }
@@ -664,11 +752,11 @@ impl Referee {
         }
     }
 
-    /// Separation and collisions.
+    /// Separation and contacts.
     pub fn safety_summary(&self) -> SafetySummary {
         SafetySummary {
-            min_separation_m: self.min_sep,
-            collisions: self.collisions.clone(),
+            min_separation_m: self.monitor.min_separation_m(),
+            contacts: self.monitor.contacts(),
         }
     }
 }

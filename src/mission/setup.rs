@@ -68,6 +68,8 @@ pub struct HandoverSetup {
     pub inherit_mass: bool,
     /// Mid-air: horizontal distance of the receiver's meeting point from the handover point [m].
     pub meet_offset_m: f64,
+    /// Mid-air: the closest giver and receiver may come while both are in the handover zone [m].
+    pub min_separation_m: f64,
 }
 
 /// The validated inputs of one mission.
@@ -107,6 +109,9 @@ pub struct MissionSetup {
     pub drop_ned: DVec3,
     /// Attach/release distance of the report's mass switch [m].
     pub attach_radius_m: f64,
+    /// Climb above the grip altitude over which a platform's payload's weight comes onto the
+    /// UAV (0: at once, the report's mass switch) [m].
+    pub lift_m: f64,
     /// The UAVs, in relay order.
     pub uavs: Vec<UavSetup>,
     /// Handover settings.
@@ -151,6 +156,7 @@ impl MissionSetup {
             pickup_ned: enu(17.0, 10.0, 14.5),
             drop_ned: enu(10.0, 3.0, 12.5),
             attach_radius_m: 0.3,
+            lift_m: 0.05,
             uavs: vec![
                 UavSetup::new("uav1", enu(0.0, 0.0, 0.5)),
                 UavSetup::new("uav2", enu(0.0, 20.0, 0.5)),
@@ -163,6 +169,7 @@ impl MissionSetup {
                 sync: SyncRule::ArriveTogether,
                 inherit_mass: true,
                 meet_offset_m: 0.45,
+                min_separation_m: 0.3,
             },
             links: vec![
                 LinkProfile {
@@ -221,6 +228,7 @@ impl MissionSetup {
             pickup_ned: scenario.payload.pickup_ned,
             drop_ned: scenario.payload.drop_ned,
             attach_radius_m: scenario.payload.attach_radius_m,
+            lift_m: scenario.payload.lift_m,
             uavs: scenario
                 .uavs
                 .iter()
@@ -240,6 +248,7 @@ impl MissionSetup {
                 sync: scenario.handover.sync,
                 inherit_mass: scenario.handover.inherit_mass,
                 meet_offset_m,
+                min_separation_m: scenario.handover.min_separation_m,
             },
             links,
         }
@@ -309,6 +318,28 @@ impl MissionSetup {
                 "handover.meet_offset_m",
                 format!(
                     "must be finite and >= 0, got {}",
+                    self.handover.meet_offset_m
+                ),
+            );
+        }
+        let min_sep = self.handover.min_separation_m;
+        if !(min_sep.is_finite() && min_sep > 0.0) {
+            return bad(
+                "handover.min_separation_m",
+                format!("must be finite and > 0, got {min_sep}"),
+            );
+        }
+        if !(self.lift_m.is_finite() && self.lift_m >= 0.0) {
+            return bad(
+                "payload.lift_m",
+                format!("must be finite and >= 0, got {}", self.lift_m),
+            );
+        }
+        if self.handover.mode == HandoverMode::MidAir && min_sep >= self.handover.meet_offset_m {
+            return bad(
+                "handover.min_separation_m",
+                format!(
+                    "the mid-air minimum separation ({min_sep} m) must be below the meeting offset ({} m), or every mid-air handover is a contact",
                     self.handover.meet_offset_m
                 ),
             );

@@ -1,10 +1,13 @@
 //! The mission's result: outcome and figures, as the `--json` output of issue 4.
 //!
-//! Positions shown to people are **ENU**, like the scenario files. Wall-clock fields
-//! (`wall_time_s`, `planning.total_ms`, `planning.max_ms`) are filled by the caller, who owns
-//! a clock; [`MissionSummary::deterministic_eq`] ignores them.
+//! Positions shown to people are **ENU**, like the scenario files. Every wall-clock figure is
+//! in the one `wall` object ([`WallTimes`]), filled by the caller, who owns a clock; everything
+//! else is a pure function of the scenario and seed, byte for byte in its JSON, on every
+//! runtime. [`MissionSummary::deterministic_eq`] ignores `wall`.
 
 use serde::Serialize;
+
+pub use super::safety::ContactSummary;
 
 /// How the mission ended.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
@@ -40,8 +43,6 @@ pub struct MissionSummary {
     pub reason: String,
     /// Simulated time when the mission ended [s].
     pub sim_time_s: f64,
-    /// Wall time of the run, filled by the caller [s].
-    pub wall_time_s: Option<f64>,
     /// Per UAV, in relay order.
     pub uavs: Vec<UavSummary>,
     /// Per handover, in relay order.
@@ -54,6 +55,19 @@ pub struct MissionSummary {
     pub safety: SafetySummary,
     /// Radio counters.
     pub radio: RadioSummary,
+    /// Wall-clock figures (the only fields that differ between two runs of one seed).
+    pub wall: WallTimes,
+}
+
+/// Wall-clock figures, measured by the caller (the core never reads a clock).
+#[derive(Debug, Clone, Copy, PartialEq, Default, Serialize)]
+pub struct WallTimes {
+    /// The whole run, planning included [s].
+    pub run_s: Option<f64>,
+    /// Planning of all legs [ms].
+    pub planning_total_ms: Option<f64>,
+    /// The longest single leg's planning [ms].
+    pub planning_max_ms: Option<f64>,
 }
 
 /// Figures of one UAV.
@@ -67,18 +81,20 @@ pub struct UavSummary {
     pub max_position_error_m: f64,
     /// Largest vertical error (position below the reference, positive down) while flying [m].
     pub max_z_sag_m: f64,
-    /// Largest ‖reference − position‖ in the first 5 s after the UAV attached the payload [m].
+    /// Largest ‖reference − position‖ in the first 5 s after the UAV took the payload's whole
+    /// weight (its lift-off from a platform, or the giver letting go mid-air) [m].
     pub peak_error_after_pickup_m: Option<f64>,
-    /// Largest vertical sag in the first 5 s after the UAV attached the payload [m].
+    /// Largest vertical sag in the same 5 s [m].
     pub peak_z_sag_after_pickup_m: Option<f64>,
     /// True payload mass this UAV carried (null if it never carried) [kg].
     pub mass_true_kg: Option<f64>,
     /// The payload-mass estimate when it let go (or at the end if it never did) [kg].
     pub mass_estimate_kg: Option<f64>,
-    /// Time after pickup until the estimate stays within 5 % of the true payload mass for the
-    /// rest of the carry (null if never) [s].
+    /// Mass convergence: from the moment the UAV carried the payload's whole weight alone (its
+    /// lift-off, or the giver letting go) until its estimate entered and then stayed within
+    /// 5 % of the true payload mass for the rest of its carry (null if never) [s].
     pub mass_convergence_s: Option<f64>,
-    /// Time after pickup until the estimate is first within 5 % of the true payload mass
+    /// From the same moment until the estimate was first within 5 % of the true payload mass
     /// (it may leave the band again, e.g. while the UAV accelerates) [s].
     pub mass_first_within_band_s: Option<f64>,
     /// Times the UAV held its reference for a moving obstacle.
@@ -100,10 +116,16 @@ pub struct HandoverSummary {
     pub mode: String,
     /// Protocol, `two-phase` or `distance-trigger`.
     pub protocol: String,
-    /// Distance between where the payload was when the receiver took it and the planned
-    /// handover point [m].
-    pub position_error_m: Option<f64>,
-    /// First of the pair entering the handover zone → receiver attached [s].
+    /// Grip error: distance from the receiver's centre when it gripped to where it should
+    /// have gripped (relay: the payload; mid-air: the payload plus the planned meeting offset)
+    /// [m]. The handover position error of the article's < 0.5 m.
+    pub grip_error_m: Option<f64>,
+    /// Relay: distance from where the giver put the payload to the planned handover point [m].
+    pub put_error_m: Option<f64>,
+    /// Sync time: from the giver holding the payload at the handover point (the first tick
+    /// end at which it holds it alone, its reference has arrived at the point and it is within
+    /// `payload.attach_radius_m` of it) to the receiver's grip (two-phase mid-air: the moment
+    /// both held); 0 if the receiver gripped first [s].
     pub sync_time_s: Option<f64>,
     /// Both UAVs held the payload for this long (two-phase mid-air) [s].
     pub shared_hold_s: Option<f64>,
@@ -113,15 +135,11 @@ pub struct HandoverSummary {
     pub completed: bool,
 }
 
-/// Planning figures. `total_ms`/`max_ms` are wall time, measured by the caller.
+/// Planning figures (their wall times are in [`WallTimes`]).
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct PlanningSummary {
     /// Legs planned.
     pub legs: usize,
-    /// Total planning wall time [ms] (caller's clock).
-    pub total_ms: Option<f64>,
-    /// Longest single leg [ms] (caller's clock).
-    pub max_ms: Option<f64>,
     /// Total planner iterations (deterministic stand-in for time).
     pub iterations: usize,
     /// Sum of all planned path lengths [m].
@@ -141,24 +159,13 @@ pub struct PayloadSummary {
     pub state: String,
 }
 
-/// Separation and collisions (ground truth).
+/// Separation and contacts (ground truth, at physics-step resolution: [`super::safety`]).
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct SafetySummary {
-    /// Smallest distance between two UAV centres while both were flying [m] (null for one UAV).
+    /// Smallest distance between two UAV centres at any time, on the pads or flying [m].
     pub min_separation_m: Option<f64>,
-    /// Collision episodes (UAV sphere vs obstacle, moving obstacle or another UAV).
-    pub collisions: Vec<CollisionSummary>,
-}
-
-/// One collision episode (first contact).
-#[derive(Debug, Clone, PartialEq, Serialize)]
-pub struct CollisionSummary {
-    /// When contact began [s].
-    pub time_s: f64,
-    /// The UAV.
-    pub uav: String,
-    /// What it hit: an obstacle name, "moving obstacle <name>" or another UAV's id.
-    pub with: String,
+    /// Every contact episode, in order of its start; any contact fails the mission.
+    pub contacts: Vec<ContactSummary>,
 }
 
 /// Radio counters.
@@ -173,18 +180,16 @@ pub struct RadioSummary {
 }
 
 impl MissionSummary {
-    /// Equal in every deterministic field (ignores `wall_time_s`, `planning.total_ms`,
-    /// `planning.max_ms`).
+    /// Equal in every deterministic field (ignores `wall`).
     pub fn deterministic_eq(&self, other: &MissionSummary) -> bool {
         self.without_wall_times() == other.without_wall_times()
     }
 
     /// A copy with the wall-clock fields cleared.
     pub fn without_wall_times(&self) -> MissionSummary {
-        let mut s = self.clone();
-        s.wall_time_s = None;
-        s.planning.total_ms = None;
-        s.planning.max_ms = None;
-        s
+        MissionSummary {
+            wall: WallTimes::default(),
+            ..self.clone()
+        }
     }
 }

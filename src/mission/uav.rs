@@ -42,6 +42,11 @@ pub struct PayloadContact {
     pub carried_kg: f64,
     /// Another UAV holds the payload too (mid-air two-phase transfer in progress).
     pub shared: bool,
+    /// Gripped but still resting on its platform: the UAV's grip altitude, z NED [m]. The
+    /// plant carries `carried_kg · clamp(climb / lift_m, 0, 1)`, the climb measured above
+    /// this altitude, until the fraction reaches 1 (the lift-off, reported in
+    /// [`UavTickReport::lifted_off_at_s`]); from then on the whole `carried_kg`.
+    pub support_z_ned: Option<f64>,
 }
 
 /// Input of one tick.
@@ -118,6 +123,13 @@ pub struct UavTickReport {
     /// The recorder's samples that fall in this tick, in time order (empty unless recording
     /// is on, [`UavUnit::set_recording`]).
     pub record_samples: Vec<RecordSample>,
+    /// Position after each physics step of the tick, in order, world NED [m] (the last one is
+    /// `state.position_ned`); empty when the UAV was parked and stood still. The referee's
+    /// safety monitor checks every one.
+    pub path_ned: Vec<DVec3>,
+    /// The payload left its platform during this tick, at this time [s] (the climb above
+    /// the grip reached `payload.lift_m`).
+    pub lifted_off_at_s: Option<f64>,
 }
 
 /// How this UAV takes part in the relay.
@@ -165,6 +177,8 @@ pub struct UavUnit {
     gated: bool,
     movers: Option<World>,
     uav_radius_m: f64,
+    /// Climb above the grip over which a platform's payload comes onto the UAV [m].
+    lift_m: f64,
     /// Look-ahead samples over `sim.mover_horizon_s`, `LOOKAHEAD_STEP_S` apart.
     lookahead_steps: usize,
     /// Ticks between two moving-obstacle checks.
@@ -195,6 +209,10 @@ pub struct UavUnit {
     released: bool,
     pause_until_s: f64,
     carried_kg: f64,
+    /// Grip altitude while the payload still rests on its platform, z NED [m].
+    support_z_ned: Option<f64>,
+    /// Payload mass the plant carried at the last physics step [kg].
+    plant_payload_kg: f64,
 }
 
 impl UavUnit {
@@ -240,6 +258,7 @@ impl UavUnit {
             gated,
             movers: (!setup.world.moving().is_empty()).then(|| setup.world.clone()),
             uav_radius_m: setup.uav_radius_m,
+            lift_m: setup.lift_m,
             lookahead_steps: (setup.mover_horizon_s / LOOKAHEAD_STEP_S).ceil() as usize,
             mover_check_every_ticks: ((MOVER_CHECK_PERIOD_S / clock.tick_s).round() as u64).max(1),
             phase: Phase::Idle,
@@ -265,6 +284,8 @@ impl UavUnit {
             released: false,
             pause_until_s: 0.0,
             carried_kg: 0.0,
+            support_z_ned: None,
+            plant_payload_kg: 0.0,
         })
     }
 
@@ -335,6 +356,7 @@ impl UavUnit {
         }
         self.attached = input.contact.attached;
         self.carried_kg = input.contact.carried_kg;
+        self.support_z_ned = input.contact.support_z_ned;
         if let Some(reply) = &input.replan {
             self.take_replan(reply, t0, &mut events);
         }
@@ -349,7 +371,13 @@ impl UavUnit {
             replan_request = self.replan_request(t0);
         }
         let mut record_samples = Vec::new();
-        self.fly(k, input.payload_estimate_kg, &mut record_samples);
+        let mut path_ned = Vec::new();
+        let lifted_off_at_s = self.fly(
+            k,
+            input.payload_estimate_kg,
+            &mut record_samples,
+            &mut path_ned,
+        );
         let t1 = self.clock.time_s(k + 1);
         self.update_phase(t1, &mut events);
         if let Some(last) = record_samples.last_mut()
@@ -408,6 +436,8 @@ impl UavUnit {
             estimator_sample,
             replan_request,
             record_samples,
+            path_ned,
+            lifted_off_at_s,
         }
     }
 
@@ -528,14 +558,16 @@ impl UavUnit {
                 }
             }
             Some(0) => {
-                // Mid-air, the receiver reaches out only once at its meeting point: it must not
-                // snatch the payload from a giver still on its way to the handover point.
+                // The gripper closes once the UAV has arrived where it takes the payload (the
+                // end of its leg, where the reference is at rest), not on the way in: a grip
+                // on the move would take the payload wherever the UAV happens to be within
+                // the attach radius. Mid-air with the distance trigger, the coordinator says
+                // when.
                 let may_grip = match self.role.receive {
                     Some((HandoverMode::MidAir, HandoverProtocol::DistanceTrigger)) => {
                         self.grip_commanded
                     }
-                    Some((HandoverMode::MidAir, HandoverProtocol::TwoPhase)) => self.arrived(0),
-                    _ => true,
+                    _ => self.arrived(0),
                 };
                 if self.phase == Phase::Pickup && may_grip {
                     self.gripper_closed = true;
@@ -677,12 +709,20 @@ impl UavUnit {
         self.parked_after_landing
     }
 
-    /// Integrates the plant over one tick with the controller in the loop, and takes the
-    /// recorder's samples that fall inside it (when recording).
-    fn fly(&mut self, k: u64, payload_estimate_kg: f64, samples: &mut Vec<RecordSample>) {
+    /// Integrates the plant over one tick with the controller in the loop, keeps the position
+    /// after every physics step in `path`, and takes the recorder's samples that fall inside
+    /// it (when recording). Returns the lift-off time if the payload left its platform.
+    fn fly(
+        &mut self,
+        k: u64,
+        payload_estimate_kg: f64,
+        samples: &mut Vec<RecordSample>,
+        path: &mut Vec<DVec3>,
+    ) -> Option<f64> {
         let dt = self.clock.physics_dt_s;
         let t0 = self.clock.time_s(k);
         let limit = self.leg.map_or(0.0, |l| self.clock_limit_s(l));
+        self.plant_payload_kg = self.carried_kg;
         if self.update_parking() {
             if self.recording {
                 for step in 1..=self.clock.physics_steps_per_tick {
@@ -692,11 +732,12 @@ impl UavUnit {
                     }
                 }
             }
-            return;
+            return None;
         }
         let control_dt = dt * self.clock.control_every_steps as f64;
         let mass_estimate_kg = self.params.mass_kg + payload_estimate_kg;
-        let plant_mass_kg = self.params.mass_kg + self.carried_kg;
+        let mut lifted_off_at_s = None;
+        path.reserve(self.clock.physics_steps_per_tick as usize);
         // The attitude's sines and cosines, carried from step to step by angle addition and
         // shared with the controller; computed afresh once per tick.
         let mut trig = dynamics::rpy::Trig::new(self.state.attitude_rpy);
@@ -713,6 +754,20 @@ impl UavUnit {
                     control_dt,
                 );
             }
+            // The payload's weight comes on as the UAV climbs off its grip altitude.
+            if let Some(z_grip) = self.support_z_ned {
+                let fraction = if self.lift_m > 0.0 {
+                    ((z_grip - self.state.position_ned.z) / self.lift_m).clamp(0.0, 1.0)
+                } else {
+                    1.0
+                };
+                self.plant_payload_kg = self.carried_kg * fraction;
+                if fraction >= 1.0 {
+                    self.support_z_ned = None;
+                    lifted_off_at_s = Some(t0 + i as f64 * dt);
+                }
+            }
+            let plant_mass_kg = self.params.mass_kg + self.plant_payload_kg;
             (self.state, trig) = dynamics::step_carrying_trig(
                 &self.params,
                 plant_mass_kg,
@@ -722,6 +777,7 @@ impl UavUnit {
                 &Disturbance::default(),
                 dt,
             );
+            path.push(self.state.position_ned);
             if self.recording && self.clock.records_after_step(k, i + 1) {
                 let elapsed_s = f64::from(i + 1) * dt;
                 samples.push(self.record_sample(t0, elapsed_s, limit, payload_estimate_kg));
@@ -733,6 +789,7 @@ impl UavUnit {
                 (self.leg_clock_s + self.speed.advance(t0, self.clock.tick_s)).min(limit);
         }
         self.speed.settle(self.clock.time_s(k + 1));
+        lifted_off_at_s
     }
 
     /// The recorder's sample at `elapsed_s` into the tick that started at `t0`.
@@ -751,7 +808,7 @@ impl UavUnit {
             reference: self.reference_at(tau, t0 + elapsed_s),
             attitude_error_rpy: -self.controller.telemetry().attitude_error,
             payload_estimate_kg,
-            carried_kg: self.carried_kg,
+            carried_kg: self.plant_payload_kg,
             phase: self.phase,
         }
     }

@@ -137,6 +137,11 @@ pub struct PayloadConfig {
     /// The report's mass switch: the payload attaches (or is released) when the UAV centre is
     /// within this distance of the pickup (drop) point [m].
     pub attach_radius_m: f64,
+    /// A payload resting on a platform carries its weight there until the UAV that gripped it
+    /// has climbed this far above its grip altitude; in between the weight comes onto the UAV
+    /// in proportion to the climb (a stiff grip) [m]. `0`: the report's instantaneous mass
+    /// switch at the grip.
+    pub lift_m: f64,
 }
 
 /// One UAV of the relay, validated (NED), with its resolved per-UAV sections.
@@ -210,6 +215,9 @@ pub struct HandoverConfig {
     /// [m], below `dsync_m`. Default (`None`): halfway between touching (`2 · sim.uav_radius_m`)
     /// and `dsync_m`.
     pub meet_offset_m: Option<f64>,
+    /// Mid-air: the closest the giver and the receiver may come while both are in the handover
+    /// zone (elsewhere two UAVs touch when their spheres overlap) [m].
+    pub min_separation_m: f64,
 }
 
 /// Radio link parameters.

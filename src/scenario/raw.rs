@@ -180,6 +180,7 @@ pub(crate) struct RawPayload {
     pub pickup: [f64; 3],
     pub drop: [f64; 3],
     pub attach_radius_m: f64,
+    pub lift_m: f64,
 }
 
 impl Default for RawPayload {
@@ -189,6 +190,7 @@ impl Default for RawPayload {
             pickup: [17.0, 10.0, 14.5],
             drop: [10.0, 3.0, 12.5],
             attach_radius_m: 0.3,
+            lift_m: 0.05,
         }
     }
 }
@@ -226,6 +228,7 @@ pub(crate) struct RawHandover {
     pub sync: super::HandoverSync,
     pub inherit_mass: bool,
     pub meet_offset_m: Option<f64>,
+    pub min_separation_m: f64,
 }
 
 impl Default for RawHandover {
@@ -238,6 +241,7 @@ impl Default for RawHandover {
             sync: super::HandoverSync::default(),
             inherit_mass: true,
             meet_offset_m: None,
+            min_separation_m: 0.3,
         }
     }
 }

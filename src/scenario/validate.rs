@@ -547,11 +547,22 @@ pub(super) fn validate(
     let p = &raw.payload;
     positive("payload.mass_kg", p.mass_kg)?;
     positive("payload.attach_radius_m", p.attach_radius_m)?;
+    non_negative("payload.lift_m", p.lift_m)?;
+    if p.lift_m > 1.0 {
+        return field(
+            "payload.lift_m",
+            format!(
+                "must be at most 1 m (a grip, not a sling), got {}",
+                p.lift_m
+            ),
+        );
+    }
     let payload = PayloadConfig {
         mass_kg: p.mass_kg,
         pickup_ned: point("payload.pickup", p.pickup)?,
         drop_ned: point("payload.drop", p.drop)?,
         attach_radius_m: p.attach_radius_m,
+        lift_m: p.lift_m,
     };
     check_free(&world, "payload.pickup", payload.pickup_ned, clearance)?;
     check_free(&world, "payload.drop", payload.drop_ned, clearance)?;
@@ -611,6 +622,7 @@ pub(super) fn validate(
         })
         .collect::<Result<Vec<_>>>()?;
     positive("handover.dsync_m", h.dsync_m)?;
+    positive("handover.min_separation_m", h.min_separation_m)?;
     if let Some(offset) = h.meet_offset_m {
         non_negative("handover.meet_offset_m", offset)?;
         if offset >= h.dsync_m {
@@ -692,6 +704,7 @@ pub(super) fn validate(
         sync: h.sync,
         inherit_mass: h.inherit_mass,
         meet_offset_m: h.meet_offset_m,
+        min_separation_m: h.min_separation_m,
     };
 
     // Comms.

@@ -312,6 +312,30 @@ impl World {
         nearest.map_or(ground, |(_, (d, _))| d.min(ground))
     }
 
+    /// The static obstacle nearest to `p_ned` and the distance to its surface [m] (0 inside
+    /// it); `None` without static obstacles. The ground is not an obstacle here.
+    pub fn nearest_obstacle(&self, p_ned: DVec3) -> Option<(usize, f64)> {
+        if self.parts.is_empty() {
+            return None;
+        }
+        self.bvh
+            .project_point(p_ned, f64::MAX, |i, _| {
+                let (pose, s) = &self.parts[i as usize];
+                Some(s.as_dyn().project_point(pose, p_ned, true))
+            })
+            .map(|(i, (d, _))| (i as usize, d))
+    }
+
+    /// Distance [m] from `p_ned` to the surface of moving obstacle `index` at time `t_s`
+    /// (0 inside it).
+    pub fn distance_to_mover_at(&self, index: usize, p_ned: DVec3, t_s: f64) -> f64 {
+        let m = &self.moving[index];
+        let pose = m.shape.pose(m.center_at(t_s), m.yaw_rad);
+        self.movers[index]
+            .as_dyn()
+            .distance_to_point(&pose, p_ned, true)
+    }
+
     /// Like [`World::is_point_free`], and also clear of every moving obstacle at time `t_s`.
     pub fn is_point_free_at(&self, p_ned: DVec3, clearance_m: f64, t_s: f64) -> bool {
         self.is_point_free(p_ned, clearance_m)

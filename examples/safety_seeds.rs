@@ -1,0 +1,124 @@
+//! Example: are the shipped missions safe on every seed, not only on their own?
+//!
+//! Runs each scenario given (default: every `scenarios/*.toml` meant to complete) on seeds
+//! 1..=N through the core's plain loop (the same objects and order as `skyrelay run`), on
+//! every core of the machine, and prints per scenario: runs completed, runs with a contact
+//! (any UAV–obstacle, UAV–UAV, ground or bounds contact, which fails the run), the deepest
+//! contact, the smallest UAV separation, and the seeds that failed with their reasons.
+//!
+//! ```text
+//! cargo run --release --example safety_seeds [-- [--seeds N] [SCENARIO.toml ...]]
+//! ```
+//!
+//! CI runs it with the default 2 seeds per scenario; issue 10's evidence is `--seeds 300`
+//! (README, "Safety on every seed").
+
+use std::path::PathBuf;
+use std::sync::Mutex;
+
+use skyrelay::mission::{MissionSummary, OutcomeKind, run_plain};
+use skyrelay::scenario::Scenario;
+
+/// Scenarios that are meant to fail (and why), left out of the default list.
+const MEANT_TO_FAIL: &[&str] = &["paper-test5"];
+
+fn main() -> anyhow::Result<()> {
+    // Assembly.
+    let mut seeds: u64 = 2;
+    let mut files: Vec<PathBuf> = Vec::new();
+    let mut args = std::env::args().skip(1);
+    while let Some(a) = args.next() {
+        match a.as_str() {
+            "--seeds" => {
+                seeds = args
+                    .next()
+                    .ok_or_else(|| anyhow::anyhow!("--seeds needs a number"))?
+                    .parse()?
+            }
+            _ => files.push(PathBuf::from(a)),
+        }
+    }
+    if files.is_empty() {
+        let dir = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("scenarios");
+        let mut all: Vec<PathBuf> = std::fs::read_dir(&dir)?
+            .filter_map(|e| e.ok().map(|e| e.path()))
+            .filter(|p| p.extension().is_some_and(|x| x == "toml"))
+            .filter(|p| {
+                p.file_stem()
+                    .is_some_and(|s| !MEANT_TO_FAIL.iter().any(|m| s == *m))
+            })
+            .collect();
+        all.sort();
+        files = all;
+    }
+    let jobs = std::thread::available_parallelism().map_or(1, |n| n.get());
+
+    // Simulation.
+    println!(
+        "{:<16} {:>5} {:>9} {:>13} {:>15} {:>16}  failed seeds",
+        "scenario", "runs", "completed", "with contact", "deepest [cm]", "min sep [m]"
+    );
+    for file in &files {
+        let base = Scenario::load(file)?;
+        let tasks: Mutex<Vec<u64>> = Mutex::new((1..=seeds).rev().collect());
+        let results: Mutex<Vec<(u64, MissionSummary)>> = Mutex::new(Vec::new());
+        std::thread::scope(|s| {
+            for _ in 0..jobs {
+                s.spawn(|| {
+                    loop {
+                        let Some(seed) = tasks.lock().expect("tasks").pop() else {
+                            return;
+                        };
+                        let mut sc = base.clone();
+                        sc.seed = seed;
+                        match run_plain(&sc) {
+                            Ok(summary) => results.lock().expect("results").push((seed, summary)),
+                            Err(e) => eprintln!("{} seed {seed}: {e}", base.name),
+                        }
+                    }
+                });
+            }
+        });
+        let mut results = results.into_inner().expect("results");
+        results.sort_by_key(|(seed, _)| *seed);
+        let completed = results
+            .iter()
+            .filter(|(_, s)| s.outcome == OutcomeKind::Completed)
+            .count();
+        let with_contact = results
+            .iter()
+            .filter(|(_, s)| !s.safety.contacts.is_empty())
+            .count();
+        let deepest = results
+            .iter()
+            .flat_map(|(_, s)| s.safety.contacts.iter().map(|c| c.max_depth_m))
+            .fold(0.0_f64, f64::max);
+        let min_sep = results
+            .iter()
+            .filter_map(|(_, s)| s.safety.min_separation_m)
+            .fold(f64::INFINITY, f64::min);
+        let failed: Vec<String> = results
+            .iter()
+            .filter(|(_, s)| s.outcome != OutcomeKind::Completed)
+            .map(|(seed, _)| seed.to_string())
+            .collect();
+        println!(
+            "{:<16} {:>5} {:>9} {:>13} {:>15.1} {:>16.3}  {}",
+            base.name,
+            results.len(),
+            completed,
+            with_contact,
+            deepest * 100.0,
+            min_sep,
+            failed.join(",")
+        );
+        for (seed, s) in results
+            .iter()
+            .filter(|(_, s)| s.outcome != OutcomeKind::Completed)
+            .take(3)
+        {
+            println!("    seed {seed}: {}", s.reason);
+        }
+    }
+    Ok(())
+}
