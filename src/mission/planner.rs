@@ -337,6 +337,19 @@ impl MissionPlanner {
         World::new(*w.bounds(), obstacles, w.moving().to_vec()).ok()
     }
 
+    /// The planning query of leg `id` exactly as [`MissionPlanner::plan_leg`] poses it to
+    /// [`crate::plan::plan`]: the world it plans in (a relay giver's return leg adds the
+    /// receiver's keep-out box), start and goal, world NED [m]. For benchmarks that plan the
+    /// mission's legs with another planner; the standoff move in and the exit move out are
+    /// not planned and so not part of it.
+    pub fn leg_query(&self, id: LegId) -> (World, DVec3, DVec3) {
+        let (start, goal) = self.endpoints(id);
+        let world = self
+            .giver_keep_out(id)
+            .unwrap_or_else(|| self.setup.world.clone());
+        (world, start, goal)
+    }
+
     /// Plans one leg on its own random stream.
     pub fn plan_leg(&self, id: LegId) -> Result<LegPlan, MissionError> {
         let (start, goal) = self.endpoints(id);

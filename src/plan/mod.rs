@@ -88,6 +88,20 @@ impl FromStr for PlannerKind {
     }
 }
 
+/// The nearest-neighbour index of the planners' trees. Both are exact (the nearest node, of
+/// equally near ones the lowest index; the same neighbour sets), so the choice changes the
+/// time a plan takes, never the plan.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum NeighbourIndex {
+    /// Uniform grid, cells sized to the tree's density, searched in shells outward from the
+    /// query.
+    #[default]
+    Grid,
+    /// A scan of every node (the reference).
+    BruteForce,
+}
+
 /// Planner settings (scenario section `[planner]`). Defaults are the report's test 1.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
@@ -125,6 +139,8 @@ pub struct PlannerConfig {
     /// Probability of sampling the approach point instead of a uniform point (RRT and RRT*;
     /// 0 in the report, which samples uniformly).
     pub goal_bias: f64,
+    /// Nearest-neighbour index of the trees (changes speed, not plans).
+    pub neighbours: NeighbourIndex,
 }
 
 impl Default for PlannerConfig {
@@ -144,6 +160,7 @@ impl Default for PlannerConfig {
             informed: true,
             rewire_radius_m: 0.0,
             goal_bias: 0.0,
+            neighbours: NeighbourIndex::Grid,
         }
     }
 }
@@ -358,9 +375,9 @@ impl Problem<'_> {
         p.distance(self.approach_ned) <= self.config.range_goal_m
     }
 
-    /// Cell size of the nearest-neighbour grid.
+    /// Smallest cell of the nearest-neighbour grid [m] (RRT*'s radius queries reach `delta`).
     pub fn grid_cell_m(&self) -> f64 {
-        self.config.delta_m * 0.5
+        self.config.delta_m * 0.25
     }
 }
 
@@ -383,6 +400,39 @@ pub fn plan(
     start_ned: DVec3,
     goal_ned: DVec3,
     rng: &mut ChaCha8Rng,
+) -> Result<Plan, PlanError> {
+    plan_with_stop(config, world, start_ned, goal_ned, rng, None)
+}
+
+/// [`plan`], except that RRT* stops as soon as its path (start → approach point → goal,
+/// before shortcutting) is at most `target_length_m` long [m], or at `max_iterations`,
+/// instead of after `star_iterations`: for measuring the time RRT* takes to reach a length.
+/// The other planners ignore the target.
+pub fn plan_to_length(
+    config: &PlannerConfig,
+    world: &World,
+    start_ned: DVec3,
+    goal_ned: DVec3,
+    target_length_m: f64,
+    rng: &mut ChaCha8Rng,
+) -> Result<Plan, PlanError> {
+    plan_with_stop(
+        config,
+        world,
+        start_ned,
+        goal_ned,
+        rng,
+        Some(target_length_m),
+    )
+}
+
+fn plan_with_stop(
+    config: &PlannerConfig,
+    world: &World,
+    start_ned: DVec3,
+    goal_ned: DVec3,
+    rng: &mut ChaCha8Rng,
+    stop_at_m: Option<f64>,
 ) -> Result<Plan, PlanError> {
     config.validate()?;
     let clearance_m = config.clearance_m;
@@ -433,7 +483,7 @@ pub fn plan(
     let raw = match config.kind {
         PlannerKind::Rrt => rrt::plan(&problem, rng)?,
         PlannerKind::RrtConnect => rrt_connect::plan(&problem, rng)?,
-        PlannerKind::RrtStar => rrt_star::plan(&problem, rng)?,
+        PlannerKind::RrtStar => rrt_star::plan(&problem, rng, stop_at_m)?,
     };
     debug_assert_eq!(raw.path.first(), Some(&start_ned));
     debug_assert_eq!(raw.path.last(), Some(&approach_ned));

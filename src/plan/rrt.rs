@@ -16,7 +16,12 @@ use super::{PlanError, Problem, RawPlan};
 pub(crate) fn plan(problem: &Problem<'_>, rng: &mut ChaCha8Rng) -> Result<RawPlan, PlanError> {
     let config = problem.config;
     let bounds = problem.world.bounds();
-    let mut tree = Tree::new(problem.start_ned, bounds, problem.grid_cell_m());
+    let mut tree = Tree::new(
+        problem.start_ned,
+        bounds,
+        problem.grid_cell_m(),
+        config.neighbours,
+    );
     let finish = |tree: &Tree, last: u32, iterations: usize| {
         let mut path = tree.path_to(last);
         if path.last() != Some(&problem.approach_ned) {

@@ -13,8 +13,8 @@ pub(crate) fn plan(problem: &Problem<'_>, rng: &mut ChaCha8Rng) -> Result<RawPla
     let config = problem.config;
     let bounds = problem.world.bounds();
     let cell = problem.grid_cell_m();
-    let mut from_start = Tree::new(problem.start_ned, bounds, cell);
-    let mut from_goal = Tree::new(problem.approach_ned, bounds, cell);
+    let mut from_start = Tree::new(problem.start_ned, bounds, cell, config.neighbours);
+    let mut from_goal = Tree::new(problem.approach_ned, bounds, cell, config.neighbours);
     if problem.in_goal_region(problem.start_ned)
         && problem.edge_free(problem.start_ned, problem.approach_ned)
     {

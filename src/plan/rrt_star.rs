@@ -24,12 +24,18 @@ use crate::world::Bounds;
 /// `k_RRT = 2e` of k-nearest RRT* (Karaman & Frazzoli 2011, > e (1 + 1/d)).
 const K_RRT: f64 = 2.0 * std::f64::consts::E;
 
-pub(crate) fn plan(problem: &Problem<'_>, rng: &mut ChaCha8Rng) -> Result<RawPlan, PlanError> {
+/// Runs for `star_iterations` (more until a first solution), or with `stop_at_m`, until the
+/// path start → approach point → goal is at most that long [m]; never past `max_iterations`.
+pub(crate) fn plan(
+    problem: &Problem<'_>,
+    rng: &mut ChaCha8Rng,
+    stop_at_m: Option<f64>,
+) -> Result<RawPlan, PlanError> {
     let config = problem.config;
     let bounds = problem.world.bounds();
     let start = problem.start_ned;
     let approach = problem.approach_ned;
-    let mut tree = Tree::new(start, bounds, problem.grid_cell_m());
+    let mut tree = Tree::new(start, bounds, problem.grid_cell_m(), config.neighbours);
     let mut children: Vec<Vec<u32>> = vec![Vec::new()];
     let mut goal_candidates: Vec<u32> = Vec::new();
     if problem.in_goal_region(start) && problem.edge_free(start, approach) {
@@ -50,9 +56,14 @@ pub(crate) fn plan(problem: &Problem<'_>, rng: &mut ChaCha8Rng) -> Result<RawPla
     let mut ranked: Vec<(f64, u32, Edge)> = Vec::new();
     let mut iterations = 0;
     let mut best = best_candidate(&tree, &goal_candidates, approach);
-    while iterations < config.max_iterations
-        && (iterations < config.star_iterations || best.is_none())
-    {
+    let go_on = |iterations: usize, best: Option<(u32, f64)>| {
+        iterations < config.max_iterations
+            && match stop_at_m {
+                None => iterations < config.star_iterations || best.is_none(),
+                Some(target) => best.is_none_or(|(_, c)| c + config.approach_height_m > target),
+            }
+    };
+    while go_on(iterations, best) {
         iterations += 1;
         let q_rand = match best {
             Some((_, c_best)) if config.informed => informed.sample(c_best, bounds, rng),
