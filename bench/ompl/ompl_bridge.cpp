@@ -169,7 +169,7 @@ extern "C" int ompl_bridge_plan(const OmplLeg *leg, const OmplRequest *req, cons
   if (optimal) {
     auto goal = std::make_shared<ob::GoalState>(si);
     goal->setState(g);
-    goal->setThreshold(0.0);
+    goal->setThreshold(1e-9);  // GoalRegion::isSatisfied is strict (d < threshold)
     ss.setGoal(goal);
     auto objective = std::make_shared<ob::PathLengthOptimizationObjective>(si);
     objective->setCostThreshold(ob::Cost(req->target_cost));

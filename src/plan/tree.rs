@@ -218,10 +218,8 @@ impl Grid {
 
     fn insert(&mut self, p: DVec3, id: u32) {
         let c = self.coords(p);
-        for k in 0..3 {
-            self.occupied_lo[k] = self.occupied_lo[k].min(c[k]);
-            self.occupied_hi[k] = self.occupied_hi[k].max(c[k]);
-        }
+        self.occupied_lo = [0, 1, 2].map(|k| self.occupied_lo[k].min(c[k]));
+        self.occupied_hi = [0, 1, 2].map(|k| self.occupied_hi[k].max(c[k]));
         let i = self.index(c);
         self.cells[i].push(Entry {
             position_ned: p,

@@ -12,8 +12,6 @@ use skyrelay::world::{Bounds, Obstacle, World};
 
 /// One planning query of a mission.
 pub struct Leg {
-    /// `uav/leg`, e.g. `0/1`.
-    pub name: String,
     pub world: World,
     pub start_ned: DVec3,
     pub goal_ned: DVec3,
@@ -36,7 +34,6 @@ fn legs_of(setup: &MissionSetup) -> Result<Vec<Leg>, String> {
         .map(|id| {
             let (world, start_ned, goal_ned) = planner.leg_query(id);
             Leg {
-                name: format!("{}/{}", id.uav, id.leg),
                 world,
                 start_ned,
                 goal_ned,
@@ -130,11 +127,7 @@ pub fn passage(window_m: f64) -> Result<Scene, String> {
     let (a0, a1) = (10.0 - 0.5 * window_m, 10.0 + 0.5 * window_m);
     let part = |name: &str, n0: f64, n1: f64, alt0: f64, alt1: f64| {
         // ENU (x, y, alt) -> NED (north = y, east = x, down = -alt).
-        Obstacle::aabb(
-            name,
-            DVec3::new(n0, t0, -alt1),
-            DVec3::new(n1, t1, -alt0),
-        )
+        Obstacle::aabb(name, DVec3::new(n0, t0, -alt1), DVec3::new(n1, t1, -alt0))
     };
     let obstacles = vec![
         part("wall-below", 0.0, 30.0, 0.0, a0),
