@@ -33,6 +33,8 @@
 
 pub mod discrete;
 pub mod filter;
+#[cfg(test)]
+mod reference_tests;
 
 use glam::DVec3;
 use serde::{Deserialize, Serialize};

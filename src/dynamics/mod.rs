@@ -22,6 +22,8 @@
 //! Used by `control`, `estimate` and `mission` (see MODULES.md for the public API).
 
 pub mod payload;
+#[cfg(test)]
+mod reference_tests;
 pub mod rpy;
 
 use glam::DVec3;

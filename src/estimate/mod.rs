@@ -9,6 +9,8 @@
 
 pub mod ekf;
 pub mod momentum;
+#[cfg(test)]
+mod reference_tests;
 
 use glam::DVec3;
 use serde::{Deserialize, Serialize};
@@ -17,7 +19,7 @@ use crate::dynamics::{
     ConfigError, QuadState, QuadrotorParams, require_non_negative, require_positive,
 };
 pub use ekf::{EkfTuning, MassEkf};
-pub use momentum::{MassReadout, MomentumGains, MomentumObserver};
+pub use momentum::{Discretisation, MassReadout, MomentumGains, MomentumObserver};
 
 /// What the UAV measures and commands at a sample instant.
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
@@ -120,7 +122,8 @@ impl EstimatorConfig {
         require_positive("sample_time_s", self.sample_time_s)?;
         require_positive("lowpass_rad_s", self.lowpass_rad_s)?;
         require_non_negative("initial_payload_kg", self.initial_payload_kg)?;
-        self.momentum.validate()?;
+        self.momentum
+            .validate_at(self.order, self.sample_time_s, self.lowpass_rad_s)?;
         self.ekf.validate()?;
         Ok(())
     }

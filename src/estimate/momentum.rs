@@ -12,13 +12,24 @@
 //! with `+`), and the angular term is `(Ṁ − C) η̇` (printed `Cᵀ`, which is wrong for the
 //! report's `C`; see [`crate::dynamics::rpy::momentum_rate_unforced`]).
 //!
-//! **Discretisation at `Ts`.** Between two samples the momentum increment is measured, so
-//! `w̄ = (q[k] − q[k−1]) / Ts − (model[k] + model[k−1]) / 2` is the wrench averaged over the
-//! interval (the model term by the trapezoid rule); it drives the observer chain discretised
-//! exactly (zero-order hold, `Φ = e^{A Ts}`). The discrete poles are `e^{λ Ts}`, inside the
-//! unit circle for any `Ts`. Forward Euler would put order 3's poles at `1 + λ Ts`, with
-//! modulus 0.96 at `Ts = 0.05 s` (stable, but barely damped) and unstable above
-//! `Ts ≈ 0.075 s`.
+//! **Discretisation at `Ts`** ([`Discretisation`], key `momentum.discretisation`).
+//! - `"exact-zoh"` (default): between two samples the momentum increment is measured, so
+//!   `w̄ = (q[k] − q[k−1]) / Ts − (model[k] + model[k−1]) / 2` is the wrench averaged over the
+//!   interval (the model term by the trapezoid rule); it drives the observer chain discretised
+//!   exactly (zero-order hold, `Φ = e^{A Ts}`, `Γ = ∫ e^{Aτ} dτ B`), and the mass low-pass is
+//!   `y[k] = α y[k−1] + (1 − α) u[k]` with `α = e^{−ω_c Ts}`. The discrete poles are
+//!   `e^{λ Ts}`, inside the unit circle for any `Ts`.
+//! - `"forward-euler"`: the report's Simulink digital component (`Ts = 0.05 s`), whose
+//!   Discrete-Time Integrators default to forward Euler, `y[k] = y[k−1] + Ts u[k−1]`. Every
+//!   integral of the chain above then integrates its input at the left end of the interval,
+//!   which gives exactly `x[k] = (I + A Ts) x[k−1] + B Ts w_e[k]` with
+//!   `w_e[k] = (q[k] − q[k−1]) / Ts − model[k−1]`; the mass low-pass is forward Euler too,
+//!   `y[k] = (1 − ω_c Ts) y[k−1] + ω_c Ts u[k−1]` (one sample of delay). The poles are
+//!   `1 + λ Ts`: order 1 at `1 − K₁ Ts = 0.25` (K₁ = 15); order 3 (ω_n = 13) has a real pole
+//!   at 0.540 and a complex pair of modulus 0.959 at `Ts = 0.05 s`, stable but with an
+//!   equivalent damping of 0.052 instead of the continuous ITAE pair's 0.438 (it rings at
+//!   16.2 rad/s for about a second after a step), and unstable for `Ts > 0.0568 s` (order 1:
+//!   for `K₁ Ts > 2`). [`MomentumGains::validate_at`] rejects an unstable choice.
 //!
 //! **Mass read-out.** A held point mass `Δm` exerts `w_z = Δm (g − p̈_z)` on the vehicle (its
 //! weight minus its inertia). The report reads `Δm = ŵ_z / g` ([`MassReadout::Weight`]),
@@ -28,7 +39,7 @@
 //! mean over each sample interval, from the momentum increment) through the *same* observer
 //! chain and reads `Δm = ŵ_z / (g − â_z)`: numerator and denominator carry the same lag, so a
 //! constant `Δm` is recovered exactly on any trajectory. Either read-out then goes through a
-//! first-order low-pass, discretised exactly (`α = e^{−ω_c Ts}`).
+//! first-order low-pass at `ω_c` (discretised as above).
 
 use glam::DVec3;
 use serde::{Deserialize, Serialize};
@@ -47,6 +58,23 @@ pub struct MomentumGains {
     pub itae_natural_freq_rad_s: f64,
     /// Mass read-out: `"acceleration-compensated"` (default) or the report's `"weight"`.
     pub readout: MassReadout,
+    /// Discretisation at the sample time: `"exact-zoh"` (default) or the report's
+    /// `"forward-euler"`.
+    pub discretisation: Discretisation,
+}
+
+/// How the observer chain and the mass low-pass are discretised at the sample time (module
+/// documentation).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, Default)]
+#[serde(rename_all = "kebab-case")]
+pub enum Discretisation {
+    /// Zero-order hold on the interval-mean wrench, `Φ = e^{A Ts}`: the continuous observer's
+    /// response at every sample, stable for any `Ts`.
+    #[default]
+    ExactZoh,
+    /// The report's Simulink blocks: forward Euler, `Φ = I + A Ts`, stable only for a small
+    /// enough `Ts`.
+    ForwardEuler,
 }
 
 impl Default for MomentumGains {
@@ -55,6 +83,7 @@ impl Default for MomentumGains {
             k1_order1: 15.0,
             itae_natural_freq_rad_s: 13.0,
             readout: MassReadout::default(),
+            discretisation: Discretisation::default(),
         }
     }
 }
@@ -67,6 +96,43 @@ impl MomentumGains {
             "momentum.itae_natural_freq_rad_s",
             self.itae_natural_freq_rad_s,
         )
+    }
+
+    /// [`MomentumGains::validate`], and with forward Euler the discrete observer and low-pass
+    /// stable at `sample_time_s` for `order` (the exact discretisation always is). Expects a
+    /// valid order, sample time and cut-off (checked first by `EstimatorConfig::validate`).
+    pub fn validate_at(
+        &self,
+        order: u8,
+        sample_time_s: f64,
+        lowpass_rad_s: f64,
+    ) -> Result<(), ConfigError> {
+        self.validate()?;
+        if self.discretisation == Discretisation::ForwardEuler {
+            let (phi, _) = discretise(self.discretisation, &self.chain(order), sample_time_s);
+            if !discrete::is_schur_stable(&phi) {
+                return Err(ConfigError::new(
+                    "momentum.discretisation",
+                    format!(
+                        "forward Euler makes the order-{order} observer unstable at \
+                         sample_time_s = {sample_time_s} s (a pole of I + A·Ts on or outside \
+                         the unit circle): use a smaller sample time, smaller gains or \
+                         \"exact-zoh\""
+                    ),
+                ));
+            }
+            if lowpass_rad_s * sample_time_s >= 2.0 {
+                return Err(ConfigError::new(
+                    "momentum.discretisation",
+                    format!(
+                        "forward Euler makes the mass low-pass unstable: lowpass_rad_s × \
+                         sample_time_s = {} must be < 2",
+                        lowpass_rad_s * sample_time_s
+                    ),
+                ));
+            }
+        }
+        Ok(())
     }
 
     /// `[K1, …, K_r]` for order 1 or 3. Order 3 is the report's ITAE choice:
@@ -99,6 +165,27 @@ fn observer_matrices(k: &[f64]) -> (discrete::Matrix, Vec<f64>) {
         a[i][r - 1] -= k[i];
     }
     (a, b)
+}
+
+/// `(Φ, Γ)` of the chain `k` at sample time `ts` (module documentation).
+fn discretise(how: Discretisation, k: &[f64], ts: f64) -> (discrete::Matrix, Vec<f64>) {
+    let (a, b) = observer_matrices(k);
+    match how {
+        Discretisation::ExactZoh => discrete::zoh(&a, &b, ts),
+        Discretisation::ForwardEuler => {
+            let phi = a
+                .iter()
+                .enumerate()
+                .map(|(i, row)| {
+                    row.iter()
+                        .enumerate()
+                        .map(|(j, v)| if i == j { 1.0 + v * ts } else { v * ts })
+                        .collect()
+                })
+                .collect();
+            (phi, b.iter().map(|v| v * ts).collect())
+        }
+    }
 }
 
 /// The generalized momentum and its unforced model rate for one sample (6-vectors as two
@@ -151,6 +238,9 @@ pub struct MomentumObserver {
     gamma: [f64; MAX_ORDER],
     lowpass_alpha: f64,
     readout: MassReadout,
+    discretisation: Discretisation,
+    /// The read-out's raw mass at the previous sample [kg] (forward Euler's low-pass input).
+    previous_raw_kg: f64,
     /// Observer states `γᵢ` per channel: `states[i][j]`, j = 0..7 (force xyz, torque xyz,
     /// vertical acceleration).
     states: [[f64; CHANNELS]; MAX_ORDER],
@@ -162,8 +252,8 @@ impl MomentumObserver {
     /// Builds the observer from a validated configuration (order 1 or 3).
     pub fn new(config: &EstimatorConfig, params: &QuadrotorParams) -> Self {
         let k = config.momentum.chain(config.order);
-        let (a, b) = observer_matrices(&k);
-        let (phi, gamma_vec) = discrete::zoh(&a, &b, config.sample_time_s);
+        let discretisation = config.momentum.discretisation;
+        let (phi, gamma_vec) = discretise(discretisation, &k, config.sample_time_s);
         debug_assert!(k.len() <= MAX_ORDER);
         let mut phi_fixed = [[0.0; MAX_ORDER]; MAX_ORDER];
         let mut gamma = [0.0; MAX_ORDER];
@@ -178,8 +268,13 @@ impl MomentumObserver {
             phi,
             phi_fixed,
             gamma,
-            lowpass_alpha: (-config.lowpass_rad_s * config.sample_time_s).exp(),
+            lowpass_alpha: match discretisation {
+                Discretisation::ExactZoh => (-config.lowpass_rad_s * config.sample_time_s).exp(),
+                Discretisation::ForwardEuler => 1.0 - config.lowpass_rad_s * config.sample_time_s,
+            },
             readout: config.momentum.readout,
+            discretisation,
+            previous_raw_kg: 0.0,
             states: [[0.0; CHANNELS]; MAX_ORDER],
             previous: None,
             payload_mass_kg: 0.0,
@@ -197,6 +292,7 @@ impl MomentumObserver {
             *row = w;
         }
         self.payload_mass_kg = payload_mass_kg;
+        self.previous_raw_kg = payload_mass_kg;
     }
 
     /// The estimated external wrench `ŵ`: force in NED [N] and generalized torque `Qᵀ τ_ext`
@@ -222,7 +318,12 @@ impl MassEstimator for MomentumObserver {
         let ts = self.sample_time_s;
         let mut w_mean = [0.0; CHANNELS];
         for part in 0..2 {
-            let w = (q[part] - q_prev[part]) / ts - (model[part] + model_prev[part]) * 0.5;
+            // The model's integral over the interval: trapezoid, or forward Euler's left end.
+            let model_mean = match self.discretisation {
+                Discretisation::ExactZoh => (model[part] + model_prev[part]) * 0.5,
+                Discretisation::ForwardEuler => model_prev[part],
+            };
+            let w = (q[part] - q_prev[part]) / ts - model_mean;
             w_mean[3 * part] = w.x;
             w_mean[3 * part + 1] = w.y;
             w_mean[3 * part + 2] = w.z;
@@ -250,8 +351,12 @@ impl MassEstimator for MomentumObserver {
             return self.payload_mass_kg;
         }
         let raw = w_hat[2] / effective_gravity;
+        let lowpass_input = match self.discretisation {
+            Discretisation::ExactZoh => raw,
+            Discretisation::ForwardEuler => std::mem::replace(&mut self.previous_raw_kg, raw),
+        };
         self.payload_mass_kg =
-            self.lowpass_alpha * self.payload_mass_kg + (1.0 - self.lowpass_alpha) * raw;
+            self.lowpass_alpha * self.payload_mass_kg + (1.0 - self.lowpass_alpha) * lowpass_input;
         self.payload_mass_kg
     }
 
