@@ -455,6 +455,44 @@ mod tests {
         };
         assert_eq!(c.validate().unwrap_err().field, "max_tilt_rad");
         assert!(HierarchicalController::new(&c, &QuadrotorParams::default()).is_err());
+        // Every other field, at its first bad value (the tilt limit's open ends included).
+        let bad = |f: fn(&mut ControllerConfig)| {
+            let mut c = ControllerConfig::default();
+            f(&mut c);
+            c.validate().unwrap_err().field
+        };
+        assert_eq!(
+            bad(|c| c.gains.position[2].kp = -1.0),
+            "gains.position[2].kp"
+        );
+        assert_eq!(
+            bad(|c| c.filter_natural_freq_rad_s = 0.0),
+            "filter_natural_freq_rad_s"
+        );
+        assert_eq!(bad(|c| c.filter_damping = f64::NAN), "filter_damping");
+        assert_eq!(
+            bad(|c| c.max_tilt_rad = std::f64::consts::FRAC_PI_2),
+            "max_tilt_rad"
+        );
+        assert_eq!(bad(|c| c.max_tilt_rad = 0.0), "max_tilt_rad");
+        assert_eq!(bad(|c| c.max_tilt_rad = f64::NAN), "max_tilt_rad");
+        fn sine(a: f64, w: f64) -> YawReference {
+            YawReference::Sine {
+                amplitude_rad: a,
+                angular_freq_rad_s: w,
+            }
+        }
+        assert_eq!(bad(|c| c.yaw = sine(f64::NAN, 1.0)), "yaw.amplitude_rad");
+        assert_eq!(
+            bad(|c| c.yaw = sine(0.4, f64::INFINITY)),
+            "yaw.angular_freq_rad_s"
+        );
+        let c = ControllerConfig {
+            yaw: sine(0.4, 1.0),
+            max_tilt_rad: 1.5,
+            ..Default::default()
+        };
+        assert!(c.validate().is_ok());
     }
 
     #[test]

@@ -420,6 +420,27 @@ mod tests {
             ..Default::default()
         };
         assert_eq!(p.validate().unwrap_err().field, "inertia_kg_m2[1]");
+        let bad = |f: fn(&mut QuadrotorParams)| {
+            let mut p = QuadrotorParams::default();
+            f(&mut p);
+            p.validate().unwrap_err().field
+        };
+        assert_eq!(bad(|p| p.mass_kg = 0.0), "mass_kg");
+        assert_eq!(bad(|p| p.gravity_m_s2 = f64::INFINITY), "gravity_m_s2");
+        assert_eq!(bad(|p| p.max_torque_nm[2] = 0.0), "max_torque_nm[2]");
+        assert_eq!(
+            bad(|p| p.motor_time_constant_s = -0.01),
+            "motor_time_constant_s"
+        );
+        assert_eq!(
+            bad(|p| p.motor_time_constant_s = f64::NAN),
+            "motor_time_constant_s"
+        );
+        let lagged = QuadrotorParams {
+            motor_time_constant_s: 0.0,
+            ..Default::default()
+        };
+        assert!(lagged.validate().is_ok());
     }
 
     #[test]

@@ -278,3 +278,31 @@ fn held_attitude_thrust_accelerates_along_minus_the_body_z_axis() {
     assert!((s.position_ned - s0.position_ned - accel * 0.5).length() < 1e-11);
     assert_eq!(s.attitude_rpy, eta);
 }
+
+#[test]
+fn the_carried_trigonometry_is_that_of_the_new_attitude() {
+    let params = asymmetric();
+    let s0 = tumbling_start();
+    let cmd = ActuatorCommand {
+        thrust_n: 3.0,
+        torque_body_nm: DVec3::new(0.1, -0.2, 0.3),
+    };
+    let mut s = s0;
+    let mut trig = rpy::Trig::new(s.attitude_rpy);
+    for _ in 0..200 {
+        let (next, next_trig) =
+            step_carrying_trig(&params, 0.3, &s, &trig, &cmd, &Disturbance::default(), DT);
+        // The state is the plain step's (to rounding: the carried sines differ in the last bit).
+        let plain = step(&params, 0.3, &s, &cmd, &Disturbance::default(), DT);
+        assert!((next.velocity_ned - plain.velocity_ned).length() < 1e-12);
+        assert!((next.attitude_rate - plain.attitude_rate).length() < 1e-12);
+        let fresh = rpy::Trig::new(next.attitude_rpy);
+        let (a, b) = (next_trig.roll_pitch(), fresh.roll_pitch());
+        assert!(
+            (a.0 - b.0).abs() + (a.1 - b.1).abs() + (a.2 - b.2).abs() + (a.3 - b.3).abs() < 1e-13
+        );
+        assert!((next_trig.body_z_in_world() - fresh.body_z_in_world()).length() < 1e-13);
+        (s, trig) = (next, next_trig);
+    }
+    assert!((s.attitude_rpy - s0.attitude_rpy).length() > 0.1);
+}

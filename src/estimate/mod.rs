@@ -247,6 +247,82 @@ mod tests {
         };
         assert_eq!(c.validate().unwrap_err().field, "sample_time_s");
         assert!(Estimator::new(&c, &QuadrotorParams::default()).is_err());
+        let bad = |f: fn(&mut EstimatorConfig)| {
+            let mut c = EstimatorConfig::default();
+            f(&mut c);
+            c.validate().unwrap_err().field
+        };
+        assert_eq!(bad(|c| c.lowpass_rad_s = 0.0), "lowpass_rad_s");
+        assert_eq!(bad(|c| c.initial_payload_kg = -0.1), "initial_payload_kg");
+        assert_eq!(bad(|c| c.momentum.k1_order1 = 0.0), "momentum.k1_order1");
+        assert_eq!(
+            bad(|c| c.momentum.itae_natural_freq_rad_s = -13.0),
+            "momentum.itae_natural_freq_rad_s"
+        );
+        assert_eq!(
+            bad(|c| c.ekf.acceleration_noise_m_s2 = 0.0),
+            "ekf.acceleration_noise_m_s2"
+        );
+        assert_eq!(
+            bad(|c| c.ekf.mass_random_walk_kg = 0.0),
+            "ekf.mass_random_walk_kg"
+        );
+        assert_eq!(
+            bad(|c| c.ekf.velocity_noise_m_s = 0.0),
+            "ekf.velocity_noise_m_s"
+        );
+        assert_eq!(
+            bad(|c| c.ekf.initial_mass_std_kg = 0.0),
+            "ekf.initial_mass_std_kg"
+        );
+        let mut c = EstimatorConfig {
+            initial_payload_kg: 0.0,
+            order: 3,
+            ..Default::default()
+        };
+        assert!(c.validate().is_ok());
+        c.order = 0;
+        assert_eq!(c.validate().unwrap_err().field, "order");
+        // A bad vehicle is refused by the estimator too.
+        let params = QuadrotorParams {
+            mass_kg: 0.0,
+            ..Default::default()
+        };
+        assert!(Estimator::new(&EstimatorConfig::default(), &params).is_err());
+    }
+
+    #[test]
+    fn the_estimate_read_back_is_the_last_update() {
+        // payload_mass_kg() is what update() returned, for each kind, behind the enum too.
+        let params = QuadrotorParams::default();
+        for kind in [EstimatorKind::Momentum, EstimatorKind::Ekf] {
+            let config = EstimatorConfig {
+                kind,
+                ..Default::default()
+            };
+            let mut e = Estimator::new(&config, &params).unwrap();
+            assert_eq!(e.kind(), kind);
+            let mut s = QuadState::hovering(DVec3::new(0.0, 0.0, -100.0), 0.3, 9.81);
+            e.reset(0.0, &EstimatorInput::from_state(&s));
+            let cmd = ActuatorCommand {
+                thrust_n: 0.3 * 9.81,
+                ..Default::default()
+            };
+            for _ in 0..20 {
+                for _ in 0..50 {
+                    s = step(&params, 0.4, &s, &cmd, &Disturbance::default(), 0.001);
+                }
+                let value = e.update(&EstimatorInput::from_state(&s));
+                assert!(value > 0.0, "{kind:?}: {value}");
+                assert_eq!(e.payload_mass_kg(), value);
+                let inner = match &e {
+                    Estimator::Momentum(m) => m.payload_mass_kg(),
+                    Estimator::Ekf(k) => k.payload_mass_kg(),
+                    Estimator::None(n) => n.payload_mass_kg(),
+                };
+                assert_eq!(inner, value);
+            }
+        }
     }
 
     #[test]

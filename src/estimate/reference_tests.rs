@@ -48,7 +48,11 @@ fn pickup(config: &EstimatorConfig, samples: usize) -> Vec<(f64, f64)> {
                 s = step(&params, M + DM, &s, &cmd, &Disturbance::default(), 0.001);
             }
             let mass = observer.update(&EstimatorInput::from_state(&s));
-            (observer.wrench_estimate().0.z, mass)
+            assert_eq!(observer.payload_mass_kg(), mass);
+            // No torque, no lateral force: those channels stay at zero.
+            let (force, torque) = observer.wrench_estimate();
+            assert!(force.truncate().length() + torque.length() < 1e-12);
+            (force.z, mass)
         })
         .collect()
 }

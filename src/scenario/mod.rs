@@ -417,4 +417,30 @@ mod tests {
         assert!((sag - 1.09).abs() < 0.01, "sag {sag}");
         assert!(s.payload.attach_radius_m < sag);
     }
+
+    #[test]
+    fn the_reports_forward_euler_observer_is_a_key_and_an_unstable_one_is_refused() {
+        use crate::estimate::Discretisation;
+        let key = "estimator.momentum.discretisation";
+        let s = Scenario::from_toml_with_overrides("", "fe", &[(key, "forward-euler")]).unwrap();
+        assert_eq!(
+            s.uavs[1].estimator.momentum.discretisation,
+            Discretisation::ForwardEuler
+        );
+        let default = Scenario::from_toml_str("", "default").unwrap();
+        assert_eq!(
+            default.estimator.momentum.discretisation,
+            Discretisation::ExactZoh
+        );
+        // Order 3 with forward Euler is unstable above Ts = 0.0568 s (0.06 s = 60 steps).
+        let unstable = [
+            (key, "forward-euler"),
+            ("estimator.order", "3"),
+            ("estimator.sample_time_s", "0.06"),
+        ];
+        match Scenario::from_toml_with_overrides("", "fe", &unstable) {
+            Err(ScenarioError::Field { path, .. }) => assert_eq!(path, key),
+            other => panic!("{other:?}"),
+        }
+    }
 }
