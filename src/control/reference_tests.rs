@@ -214,3 +214,53 @@ fn attitude_errors_decay_as_the_closed_form_pd_responses_whatever_the_set_point_
     // tolerance above.
     assert!(moved > 0.005, "{moved}");
 }
+
+#[test]
+fn reset_takes_over_a_tilted_rotating_vehicle_without_a_transient() {
+    // After reset the filtered set-point starts at the vehicle's roll and pitch and their
+    // rates, and the yaw sine's clock at zero.
+    let config = ControllerConfig {
+        yaw: YawReference::report_sine(),
+        ..Default::default()
+    };
+    let mut c = controller(&config);
+    let p = DVec3::new(0.0, 0.0, -20.0);
+    let hover = QuadState::hovering(p, 0.3, G);
+    for _ in 0..500 {
+        c.update(&ReferenceSample::hold(p), &hover, 0.3, 0.001);
+    }
+    let s = QuadState {
+        attitude_rpy: DVec3::new(0.2, -0.1, 0.0),
+        attitude_rate: DVec3::new(0.5, -0.3, 0.0),
+        ..hover
+    };
+    c.reset(&s);
+    assert_eq!(*c.telemetry(), ControllerTelemetry::default());
+    c.update(&ReferenceSample::hold(p), &s, 0.3, 0.001);
+    let t = c.telemetry();
+    assert_eq!(t.eta_d.truncate(), s.attitude_rpy.truncate());
+    assert_eq!(t.eta_dot_d.truncate(), s.attitude_rate.truncate());
+    // ψ_d = 0.4 sin(0) = 0, ψ̇_d = 0.4 · 1 · cos(0).
+    assert_eq!(t.eta_d.z, 0.0);
+    assert!((t.eta_dot_d.z - 0.4).abs() < 1e-15);
+}
+
+#[test]
+fn a_dive_is_capped_at_nine_tenths_of_g_and_the_mass_estimate_is_floored() {
+    let mut c = controller(&ControllerConfig::default());
+    let s = QuadState::hovering(DVec3::new(0.0, 0.0, -50.0), 0.3, G);
+    c.reset(&s);
+    // 40 m below (NED z = −10): μz = 3 · 40 = 120 m/s² asked, 0.9 g given, so the thrust is
+    // m̂ (g − 0.9 g).
+    let below = ReferenceSample::hold(DVec3::new(0.0, 0.0, -10.0));
+    let cmd = c.update(&below, &s, 0.3, 0.001);
+    assert!((c.telemetry().desired_acceleration_ned.z - 0.9 * G).abs() < 1e-12);
+    assert!((cmd.thrust_n - 0.3 * 0.1 * G).abs() < 1e-12);
+    // A wild (negative) estimate is floored at 10 % of the nominal mass.
+    let here = ReferenceSample::hold(s.position_ned);
+    let cmd = c.update(&here, &s, -1.0, 0.001);
+    assert_eq!(c.telemetry().mass_used_kg, 0.1 * 0.3);
+    assert!((cmd.thrust_n - 0.03 * G).abs() < 1e-12);
+    let cmd = c.update(&here, &s, 0.031, 0.001);
+    assert!((cmd.thrust_n - 0.031 * G).abs() < 1e-12);
+}

@@ -363,3 +363,30 @@ fn ekf_matches_an_independent_matrix_implementation_on_a_tilted_pickup() {
         ekf.payload_mass_kg()
     );
 }
+
+#[test]
+fn near_free_fall_the_compensated_readout_holds_its_estimate() {
+    // The estimate starts at 0.05 kg (the truth is 0.1 kg) and the rotors drop to 0.05 N:
+    // the vehicle nearly falls freely, g − â_z settles at 0.05 / 0.4 = 0.125 m/s², below the
+    // 1 m/s² where the mass is deemed unobservable, so the estimate holds from then on
+    // instead of converging on ŵ_z / (g − â_z) (which would reach 0.1 kg).
+    let params = QuadrotorParams::default();
+    let mut observer = MomentumObserver::new(&EstimatorConfig::default(), &params);
+    let mut s = QuadState::hovering(DVec3::new(0.0, 0.0, -1000.0), M + DM, G);
+    observer.reset(0.05, &EstimatorInput::from_state(&s));
+    let cmd = ActuatorCommand {
+        thrust_n: 0.05,
+        torque_body_nm: DVec3::ZERO,
+    };
+    let mut estimates = Vec::new();
+    for _ in 0..60 {
+        for _ in 0..50 {
+            s = step(&params, M + DM, &s, &cmd, &Disturbance::default(), 0.001);
+        }
+        estimates.push(observer.update(&EstimatorInput::from_state(&s)));
+    }
+    let held = estimates[20];
+    assert!(estimates[20..].iter().all(|e| *e == held), "{estimates:?}");
+    // Held where g − â_z crossed 1 m/s², between the start and the truth.
+    assert!(held > 0.05 && held < 0.09, "{held}");
+}
