@@ -306,3 +306,24 @@ fn the_carried_trigonometry_is_that_of_the_new_attitude() {
     }
     assert!((s.attitude_rpy - s0.attitude_rpy).length() > 0.1);
 }
+
+#[test]
+fn a_vehicle_skimming_the_floor_keeps_its_horizontal_velocity() {
+    // On the floor with no vertical speed and thrust exactly equal to the weight (values
+    // chosen so that g − u_T/m is exactly zero): no contact impulse, it slides on.
+    let params = QuadrotorParams {
+        gravity_m_s2: 8.0,
+        ..Default::default()
+    };
+    let s0 = QuadState {
+        velocity_ned: DVec3::new(1.0, -0.5, 0.0),
+        ..QuadState::at_rest(DVec3::new(0.0, 0.0, 0.0))
+    };
+    let cmd = ActuatorCommand {
+        thrust_n: 4.0,
+        torque_body_nm: DVec3::ZERO,
+    };
+    let s = run_with(&params, 0.5, s0, &cmd, &Disturbance::default(), DT, 0.1);
+    assert_eq!(s.velocity_ned, s0.velocity_ned);
+    assert!((s.position_ned - DVec3::new(0.1, -0.05, 0.0)).length() < 1e-12);
+}

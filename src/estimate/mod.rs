@@ -295,15 +295,21 @@ mod tests {
     fn the_estimate_read_back_is_the_last_update() {
         // payload_mass_kg() is what update() returned, for each kind, behind the enum too.
         let params = QuadrotorParams::default();
-        for kind in [EstimatorKind::Momentum, EstimatorKind::Ekf] {
+        for kind in [
+            EstimatorKind::Momentum,
+            EstimatorKind::Ekf,
+            EstimatorKind::None,
+        ] {
             let config = EstimatorConfig {
                 kind,
+                initial_payload_kg: 0.02,
                 ..Default::default()
             };
             let mut e = Estimator::new(&config, &params).unwrap();
             assert_eq!(e.kind(), kind);
+            assert_eq!(e.payload_mass_kg(), 0.02);
             let mut s = QuadState::hovering(DVec3::new(0.0, 0.0, -100.0), 0.3, 9.81);
-            e.reset(0.0, &EstimatorInput::from_state(&s));
+            e.reset(0.02, &EstimatorInput::from_state(&s));
             let cmd = ActuatorCommand {
                 thrust_n: 0.3 * 9.81,
                 ..Default::default()

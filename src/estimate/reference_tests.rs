@@ -390,3 +390,53 @@ fn near_free_fall_the_compensated_readout_holds_its_estimate() {
     // Held where g − â_z crossed 1 m/s², between the start and the truth.
     assert!(held > 0.05 && held < 0.09, "{held}");
 }
+
+#[test]
+fn every_channel_of_the_wrench_converges_to_the_external_force_and_generalized_torque() {
+    // A constant external force (NED) and body torque on a hovering vehicle that then drifts
+    // and turns: ŵ settles on the force and on Qᵀ(η) τ_ext, channel by channel.
+    let params = QuadrotorParams::default();
+    let force = DVec3::new(0.1, -0.2, 0.05);
+    let torque = DVec3::new(0.01, -0.02, 0.015);
+    let disturbance = Disturbance {
+        force_ned_n: force,
+        torque_body_nm: torque,
+    };
+    for order in [1, 3] {
+        for discretisation in [Discretisation::ExactZoh, Discretisation::ForwardEuler] {
+            let mut observer = MomentumObserver::new(&config(order, discretisation), &params);
+            let mut s = QuadState::hovering(DVec3::new(0.0, 0.0, -1000.0), M, G);
+            observer.reset(0.0, &EstimatorInput::from_state(&s));
+            // The rotors' own torque is part of the model, not of the estimate.
+            let cmd = ActuatorCommand {
+                thrust_n: M * G,
+                torque_body_nm: DVec3::new(0.005, 0.004, -0.003),
+            };
+            for _ in 0..60 {
+                for _ in 0..50 {
+                    s = step(&params, M, &s, &cmd, &disturbance, 0.001);
+                }
+                observer.update(&EstimatorInput::from_state(&s));
+            }
+            let (f_hat, tau_hat) = observer.wrench_estimate();
+            let generalized = crate::dynamics::rpy::q_matrix(s.attitude_rpy).transpose() * torque;
+            let label = format!("order {order} {discretisation:?}");
+            // Forward Euler takes the model (the turning thrust vector) at the start of each
+            // interval: biased by about half its change over a sample (measured up to 14 %
+            // here), where the trapezoid of the exact discretisation is within 0.1 %. The
+            // generalized torque turns with the vehicle: the observer's lag costs up to 2 %.
+            let tolerance = match discretisation {
+                Discretisation::ExactZoh => 1e-3,
+                Discretisation::ForwardEuler => 0.2,
+            };
+            assert!(
+                (f_hat - force).length() < tolerance * force.length(),
+                "{label}: {f_hat}"
+            );
+            assert!(
+                (tau_hat - generalized).length() < tolerance.max(5e-2) * torque.length(),
+                "{label}: {tau_hat} vs {generalized}"
+            );
+        }
+    }
+}
