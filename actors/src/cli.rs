@@ -62,7 +62,7 @@ pub struct RunArgs {
 /// Recording (Rerun) and logging flags; with none of the recording flags nothing is recorded.
 #[derive(Debug, Args, Clone, Default)]
 pub struct RecordingArgs {
-    /// Save a Rerun recording to this `.rrd` file.
+    /// Save a Rerun recording to this `.rrd` file (also together with --spawn or --connect).
     #[arg(long, value_name = "out.rrd")]
     pub save: Option<PathBuf>,
     /// Start a Rerun viewer (the `rerun` binary on PATH) and stream to it.
@@ -74,6 +74,10 @@ pub struct RecordingArgs {
     /// Also record each planner's search tree.
     #[arg(long)]
     pub record_tree: bool,
+    /// The tab the recording opens on: overview, pickup or handover<N> (the camera then
+    /// starts close to that point).
+    #[arg(long, value_name = "TAB", default_value = "overview")]
+    pub open_on: crate::recorder::OpenOn,
     /// Log format on stderr (filter with RUST_LOG, e.g. `RUST_LOG=debug`).
     #[arg(long, value_enum, default_value_t = crate::logging::LogFormat::Text)]
     pub log_format: crate::logging::LogFormat,

@@ -128,12 +128,14 @@ pub fn run(args: &RunArgs, sim_clock: Option<SimClock>) -> anyhow::Result<ExitCo
         sim_clock,
         sink,
         record_tree: args.recording.record_tree,
+        open_on: args.recording.open_on,
     };
     let mut summaries: Vec<MissionSummary> = Vec::with_capacity(setups.len());
     for setup in &setups {
         writeln!(out, "scenario {}: seed {}", setup.name, setup.seed)?;
         let run = run_blocking(setup, args.runtime, &options)
             .with_context(|| format!("running {}", setup.name))?;
+        warn_about_recording(&options.sink, &run.log);
         if setups.len() == 1 {
             report::print_summary(&mut out, &run.summary)?;
         } else {
@@ -168,25 +170,47 @@ pub fn run(args: &RunArgs, sim_clock: Option<SimClock>) -> anyhow::Result<ExitCo
     }))
 }
 
-/// The recording destination of the flags; at most one of `--save`, `--spawn`, `--connect`.
+/// The recording destination of the flags: `--save`, a live viewer (`--spawn` or
+/// `--connect`, not both), or a live viewer and a file.
 pub fn record_sink(args: &RecordingArgs) -> anyhow::Result<RecordSink> {
-    let given = usize::from(args.save.is_some())
-        + usize::from(args.spawn)
-        + usize::from(args.connect.is_some());
-    if given > 1 {
-        anyhow::bail!("give only one of --save, --spawn, --connect");
+    if args.spawn && args.connect.is_some() {
+        anyhow::bail!("give only one of --spawn, --connect (either may go with --save)");
     }
-    let sink = match (&args.save, args.spawn, &args.connect) {
-        (Some(path), _, _) => RecordSink::Save(path.clone()),
-        (None, true, _) => RecordSink::Spawn,
-        (None, false, Some(Some(url))) => RecordSink::Connect(url.clone()),
-        (None, false, Some(None)) => RecordSink::connect_default(),
-        (None, false, None) => RecordSink::None,
+    let save = args.save.clone();
+    let sink = match (args.spawn, &args.connect) {
+        (true, _) => RecordSink::Spawn { save },
+        (false, Some(url)) => RecordSink::Connect {
+            url: url
+                .clone()
+                .unwrap_or_else(|| crate::recorder::DEFAULT_CONNECT_URL.to_owned()),
+            save,
+        },
+        (false, None) => match save {
+            Some(path) => RecordSink::Save(path),
+            None => RecordSink::None,
+        },
     };
     if args.record_tree && !sink.is_enabled() {
         anyhow::bail!("--record-tree needs a recording: add --save FILE.rrd, --spawn or --connect");
     }
     Ok(sink)
+}
+
+/// Warns (stderr) about what a run's recording lost: never an error, the summary stands.
+pub fn warn_about_recording(sink: &RecordSink, log: &crate::recorder_actor::RecorderLog) {
+    let file = sink
+        .file()
+        .map(|p| format!("; {} is complete", p.display()));
+    if let Some(t) = log.viewer_lost_after_s {
+        eprintln!(
+            "warning: the Rerun viewer went away during the run: the live view has no data after \
+             about t = {t:.1} s{} (the summary below is complete)",
+            file.clone().unwrap_or_default()
+        );
+    }
+    if let Some(e) = &log.recording_error {
+        eprintln!("warning: the Rerun recording is incomplete ({e}); the summary is not affected");
+    }
 }
 
 fn write_json(target: &str, text: &str) -> anyhow::Result<()> {

@@ -40,7 +40,7 @@ use crate::protocol::{
     Summarize, Tick,
 };
 use crate::recorder::{LinkSample, RecordSink, Recorder, RecorderOptions};
-use crate::recorder_actor::{RecorderActor, RecorderLog, RerunSink};
+use crate::recorder_actor::{RecordSummary, RecorderActor, RecorderLog, RerunSink};
 use crate::recording;
 use crate::uav::UavActor;
 
@@ -57,6 +57,8 @@ pub struct RunOptions {
     pub sink: RecordSink,
     /// Also draw every planner's search tree in the recording.
     pub record_tree: bool,
+    /// The tab the recording opens on.
+    pub open_on: crate::recorder::OpenOn,
 }
 
 /// What a mission run through the actors produced.
@@ -228,6 +230,7 @@ pub async fn run_mission(setup: &MissionSetup, options: &RunOptions) -> anyhow::
             &scene,
             RecorderOptions {
                 record_tree: options.record_tree,
+                open_on: options.open_on,
                 ..RecorderOptions::default()
             },
         )?;
@@ -267,14 +270,20 @@ pub async fn run_mission(setup: &MissionSetup, options: &RunOptions) -> anyhow::
             .ask(Summarize { planning, radio })
             .await
             .context("coordinator actor")?;
+        if options.sink.is_enabled() {
+            actors
+                .recorder
+                .ask(RecordSummary(Box::new(summary.clone())))
+                .await
+                .context("recorder actor")?;
+        }
+        // A recording error is reported by the caller (`log.recording_error`): it never costs
+        // the summary or the exit code.
         let log = actors
             .recorder
             .ask(FinishRecording)
             .await
             .context("recorder actor")?;
-        if let Some(e) = &log.recording_error {
-            anyhow::bail!("Rerun recording: {e}");
-        }
         anyhow::Ok(ActorRun {
             summary,
             ticks,

@@ -9,7 +9,7 @@
 
 use kameo::prelude::*;
 use skyrelay::DVec3;
-use skyrelay::mission::{CoordinatorEvent, LinkEvent, Outcome, UavEvent};
+use skyrelay::mission::{CoordinatorEvent, LinkEvent, MissionSummary, Outcome, UavEvent};
 
 use crate::protocol::{
     FinishRecording, RecordEvents, RecordFrame, RecordLinkEvents, RecordOutcome,
@@ -66,9 +66,18 @@ pub struct RecorderLog {
     pub frames: Vec<FrameSample>,
     /// How the mission ended, if it did before the recorder was finished.
     pub outcome: Option<Outcome>,
-    /// The first error of the Rerun recording, if any (the run goes on; the caller reports it).
+    /// The first error of the Rerun recording, if any (the run goes on; the caller reports it
+    /// as a warning: a recording never costs the summary or the exit code).
     pub recording_error: Option<String>,
+    /// The live viewer went away; its view lacks the data after about this time [s].
+    pub viewer_lost_after_s: Option<f64>,
 }
+
+/// The mission's summary, for the end of the recording: its safety contacts become markers and
+/// events, its table the last event. Sent after the coordinator summarised, before
+/// [`FinishRecording`].
+#[derive(Debug, Clone)]
+pub struct RecordSummary(pub Box<MissionSummary>);
 
 /// The Rerun side of the sink.
 #[derive(Debug)]
@@ -113,7 +122,7 @@ impl RecorderActor {
         if let Err(e) = result
             && self.log.recording_error.is_none()
         {
-            tracing::error!(error = %e, "rerun recording");
+            tracing::warn!(error = %e, "rerun recording: the run goes on without it");
             self.log.recording_error = Some(e.to_string());
         }
     }
@@ -186,7 +195,7 @@ impl Message<RecordEvents> for RecorderActor {
             let mut result = Ok(());
             for (uav, event) in &msg.events {
                 let name = rr.uav_names.get(*uav).map_or("?", String::as_str);
-                if let Some(record) = recording::event_record(msg.k, name, event) {
+                if let Some(record) = recording::event_record(msg.k, *uav, name, event) {
                     result = result.and(rr.recorder.record_event(&record));
                 }
             }
@@ -251,6 +260,38 @@ impl Message<RecordOutcome> for RecorderActor {
     }
 }
 
+impl Message<RecordSummary> for RecorderActor {
+    type Reply = ();
+
+    async fn handle(
+        &mut self,
+        msg: RecordSummary,
+        _ctx: &mut Context<Self, Self::Reply>,
+    ) -> Self::Reply {
+        let Some(rr) = self.rerun.as_mut() else {
+            return;
+        };
+        let frames: Vec<(f64, Vec<DVec3>)> = self
+            .log
+            .frames
+            .iter()
+            .map(|f| (f.time_s, f.positions_ned.clone()))
+            .collect();
+        let contacts =
+            recording::contact_records(&msg.0, &rr.uav_names, rr.context.tick_s, &frames);
+        let mut result = Ok(());
+        for c in &contacts {
+            let event = recording::contact_event_record(&rr.uav_names, c);
+            result = result.and(rr.recorder.record_contact(c, &event));
+        }
+        result = result.and(
+            rr.recorder
+                .record_event(&recording::summary_event_record(self.last_k, &msg.0)),
+        );
+        self.keep_error(result);
+    }
+}
+
 impl Message<FinishRecording> for RecorderActor {
     type Reply = RecorderLog;
 
@@ -261,8 +302,10 @@ impl Message<FinishRecording> for RecorderActor {
     ) -> Self::Reply {
         // Finish before replying, so the `.rrd` is complete when the run returns.
         if let Some(rr) = self.rerun.take() {
-            let result = rr.recorder.finish();
-            self.keep_error(result);
+            match rr.recorder.finish() {
+                Ok(report) => self.log.viewer_lost_after_s = report.viewer_lost_after_s,
+                Err(e) => self.keep_error(Err(e)),
+            }
         }
         std::mem::take(&mut self.log)
     }

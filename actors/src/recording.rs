@@ -4,7 +4,8 @@
 //! Every value comes from the run's data. Where the data has no source for a record field the
 //! closest honest value is used and the choice is documented on the function:
 //! * the drawn UAV size is the collision-sphere radius (`uav_radius_m`): the vehicle model has
-//!   no arm length;
+//!   no arm length, so the body is drawn with its rotor tips on that sphere (true scale), and
+//!   the sphere itself is the clearance wireframe;
 //! * the payload is a point mass in the simulator; it is drawn as a cube of
 //!   [`PAYLOAD_DRAW_HALF_EXTENT_M`] (display only, no physical meaning).
 
@@ -13,15 +14,16 @@ use std::fmt::Write as _;
 
 use skyrelay::DVec3;
 use skyrelay::mission::{
-    Command, CoordinatorEvent, Endpoint, LinkEvent, MissionPlan, MissionSetup, Outcome,
-    OutcomeKind, PayloadPhase, PayloadSnapshot, RadioBody, RadioMessage, RecordSample, UavEvent,
+    Command, CoordinatorEvent, Endpoint, LinkEvent, MissionPlan, MissionSetup, MissionSummary,
+    Outcome, OutcomeKind, PayloadPhase, PayloadSnapshot, RadioBody, RadioMessage, RecordSample,
+    UavEvent,
 };
 use skyrelay::world::{MovingObstacle, Shape};
 
 use crate::recorder::{
-    EventLevel, EventRecord, FrameRecord, HandoverZoneRecord, LinkInfo, LinkSample,
-    MovingObstacleRecord, NamedPoint, ObstacleRecord, PayloadSample, PlanRecord, PointKind,
-    SceneRecord, ShapeRecord, UavInfo, UavSample,
+    ContactRecord, EventKind, EventLevel, EventRecord, FrameRecord, HandoverZoneRecord, LinkInfo,
+    LinkSample, MovingObstacleRecord, NamedPoint, ObstacleRecord, PayloadSample, PlanRecord,
+    PointKind, SceneRecord, ShapeRecord, UavInfo, UavSample,
 };
 
 /// Half size of the cube that draws the (point-mass) payload [m]; display only.
@@ -48,6 +50,20 @@ fn shape(s: &Shape) -> ShapeRecord {
 /// Name of the radio link of UAV `name` (one link per UAV, to the ground coordinator).
 pub fn link_name(uav_name: &str) -> String {
     format!("{uav_name}<->ground")
+}
+
+/// Fingerprint of the effective input of a run: FNV-1a of the validated setup's `Debug` text
+/// (every field of the scenario after `--set` overrides and `--seed`, floats printed exactly,
+/// no maps with a random order), so it changes whenever any input changes and not otherwise.
+/// Part of the recording id.
+pub fn input_fingerprint(setup: &MissionSetup) -> u64 {
+    crate::recorder::fnv1a64(format!("{setup:?}").as_bytes())
+}
+
+/// `(e, n, u)` of a NED point, for texts: positions in the event log are in the viewer's ENU.
+fn fmt_enu(p_ned: DVec3) -> String {
+    let p = skyrelay::frames::ned_to_enu(p_ned);
+    format!("ENU ({:.2}, {:.2}, {:.2}) m", p.x, p.y, p.z)
 }
 
 /// Name of handover point `i` (0-based): `handover1`, …
@@ -94,6 +110,7 @@ pub fn scene_record(setup: &MissionSetup) -> SceneRecord {
     SceneRecord {
         scenario: setup.name.clone(),
         seed: setup.seed,
+        input_fingerprint: input_fingerprint(setup),
         bounds_ned: Some((bounds.min_ned, bounds.max_ned)),
         obstacles: world
             .obstacles()
@@ -132,6 +149,7 @@ pub fn scene_record(setup: &MissionSetup) -> SceneRecord {
                 name: u.name.clone(),
                 // No arm length in the vehicle model: the collision sphere sets the size.
                 arm_length_m: setup.uav_radius_m,
+                clearance_radius_m: setup.uav_radius_m,
             })
             .collect(),
         payload_half_extents_m: Some(DVec3::splat(PAYLOAD_DRAW_HALF_EXTENT_M)),
@@ -238,6 +256,11 @@ pub fn frame_record(
                 desired_position_ned: reference.position_ned,
                 position_error_ned: reference.position_ned - s.position_ned,
                 velocity_error_ned: reference.velocity_ned - s.velocity_ned,
+                velocity_ned: s.velocity_ned,
+                desired_velocity_ned: reference.velocity_ned,
+                desired_acceleration_ned: reference.acceleration_ned,
+                yaw_reference: r.yaw_reference,
+                yaw_and_rate: [s.attitude_rpy.z, s.attitude_rate.z],
                 attitude_error_rpy_rad: r.attitude_error_rpy,
                 true_mass_kg: vehicle + r.carried_kg,
                 estimated_mass_kg: vehicle + r.payload_estimate_kg,
@@ -272,7 +295,14 @@ pub fn frame_record(
 
 /// The text-log record of one UAV event; `None` for a phase change, which the recorder logs
 /// itself from the frames' phases (`phase a -> b`).
-pub fn event_record(k: u64, uav_name: &str, event: &UavEvent) -> Option<EventRecord> {
+pub fn event_record(k: u64, uav: usize, uav_name: &str, event: &UavEvent) -> Option<EventRecord> {
+    let kind = match event {
+        UavEvent::Attached { .. } => EventKind::Attach,
+        UavEvent::Released { .. } => EventKind::Release,
+        UavEvent::HoldStarted { .. } | UavEvent::HoldEnded { .. } => EventKind::Hold,
+        UavEvent::ReplanFailed { .. } => EventKind::Fault,
+        _ => EventKind::Other,
+    };
     let (time_s, level, text) = match *event {
         UavEvent::PhaseChanged { .. } => return None,
         UavEvent::LegStarted {
@@ -290,10 +320,7 @@ pub fn event_record(k: u64, uav_name: &str, event: &UavEvent) -> Option<EventRec
         } => (
             time_s,
             EventLevel::Info,
-            format!(
-                "attached the payload at NED ({:.2}, {:.2}, {:.2}) m",
-                position_ned.x, position_ned.y, position_ned.z
-            ),
+            format!("attached the payload at {}", fmt_enu(position_ned)),
         ),
         UavEvent::Released {
             time_s,
@@ -303,8 +330,8 @@ pub fn event_record(k: u64, uav_name: &str, event: &UavEvent) -> Option<EventRec
             time_s,
             EventLevel::Info,
             format!(
-                "released the payload at NED ({:.2}, {:.2}, {:.2}) m, estimate {payload_estimate_kg:.3} kg",
-                position_ned.x, position_ned.y, position_ned.z
+                "released the payload at {}, estimate {payload_estimate_kg:.3} kg",
+                fmt_enu(position_ned)
             ),
         ),
         UavEvent::HoldStarted { time_s } => (
@@ -337,6 +364,8 @@ pub fn event_record(k: u64, uav_name: &str, event: &UavEvent) -> Option<EventRec
         level,
         source: Some(uav_name.to_owned()),
         text,
+        kind,
+        uav: Some(uav),
     })
 }
 
@@ -556,6 +585,8 @@ pub fn coordinator_event_record(
         level,
         source: Some(COORDINATOR_SOURCE.to_owned()),
         text,
+        kind: EventKind::Other,
+        uav: None,
     }
 }
 
@@ -563,12 +594,24 @@ pub fn coordinator_event_record(
 /// sent), with the lockstep tick `tick_s` [s].
 pub fn link_event_record(k: u64, tick_s: f64, names: &[String], event: &LinkEvent) -> EventRecord {
     let (source, level, text) = describe_link_event(names, event);
+    let (kind, uav) = match *event {
+        LinkEvent::Lost { link, .. }
+        | LinkEvent::BlackedOut { link, .. }
+        | LinkEvent::OutageStarted { link, .. }
+            if level >= EventLevel::Warn =>
+        {
+            (EventKind::Fault, Some(link))
+        }
+        _ => (EventKind::Other, None),
+    };
     EventRecord {
         step: k,
         time_s: link_event_time_s(k, tick_s, event),
         level,
         source: Some(source),
         text,
+        kind,
+        uav,
     }
 }
 
@@ -582,6 +625,8 @@ pub fn start_event_records(setup: &MissionSetup, plan: &MissionPlan) -> Vec<Even
         let name = setup.uavs.get(uav).map_or("?", |u| u.name.as_str());
         for (leg, lt) in legs.iter().enumerate() {
             out.push(EventRecord {
+                kind: EventKind::Other,
+                uav: Some(uav),
                 step: 0,
                 time_s: 0.0,
                 level: EventLevel::Info,
@@ -614,6 +659,8 @@ pub fn start_event_records(setup: &MissionSetup, plan: &MissionPlan) -> Vec<Even
             level: EventLevel::Info,
             source: Some(link_source(&u.name)),
             text,
+            kind: EventKind::Other,
+            uav: None,
         });
     }
     out
@@ -621,9 +668,9 @@ pub fn start_event_records(setup: &MissionSetup, plan: &MissionPlan) -> Vec<Even
 
 /// The text-log record of the outcome (`Info` when completed, `Error` when failed).
 pub fn outcome_record(k: u64, outcome: &Outcome) -> EventRecord {
-    let (level, word) = match outcome.kind {
-        OutcomeKind::Completed => (EventLevel::Info, "completed"),
-        OutcomeKind::Failed => (EventLevel::Error, "failed"),
+    let (level, word, kind) = match outcome.kind {
+        OutcomeKind::Completed => (EventLevel::Info, "completed", EventKind::Other),
+        OutcomeKind::Failed => (EventLevel::Error, "failed", EventKind::Fault),
     };
     EventRecord {
         step: k,
@@ -631,6 +678,82 @@ pub fn outcome_record(k: u64, outcome: &Outcome) -> EventRecord {
         level,
         source: None,
         text: format!("mission {word}: {}", outcome.reason),
+        kind,
+        uav: None,
+    }
+}
+
+/// The safety contacts of `summary` (first contact of each episode), each placed where its UAV
+/// was in the frame nearest the contact time (`frames`: time [s] and every UAV's NED position,
+/// in time order; the position is unknown and left at the origin only without frames).
+pub fn contact_records(
+    summary: &MissionSummary,
+    names: &[String],
+    tick_s: f64,
+    frames: &[(f64, Vec<DVec3>)],
+) -> Vec<ContactRecord> {
+    summary
+        .safety
+        .collisions
+        .iter()
+        .filter_map(|c| {
+            let uav = names.iter().position(|n| *n == c.uav)?;
+            let nearest = frames
+                .iter()
+                .min_by(|a, b| (a.0 - c.time_s).abs().total_cmp(&(b.0 - c.time_s).abs()));
+            let position_ned = nearest
+                .and_then(|(_, p)| p.get(uav).copied())
+                .unwrap_or(DVec3::ZERO);
+            let step = if tick_s > 0.0 {
+                (c.time_s / tick_s).floor().max(0.0) as u64
+            } else {
+                0
+            };
+            Some(ContactRecord {
+                step,
+                time_s: c.time_s,
+                uav,
+                with: c.with.clone(),
+                position_ned,
+            })
+        })
+        .collect()
+}
+
+/// The event of a contact: a warning of its UAV, `contact with <what> at ENU (…) m`.
+pub fn contact_event_record(names: &[String], c: &ContactRecord) -> EventRecord {
+    EventRecord {
+        step: c.step,
+        time_s: c.time_s,
+        level: EventLevel::Warn,
+        source: Some(name_of(names, c.uav).to_owned()),
+        text: format!("contact with {} at {}", c.with, fmt_enu(c.position_ned)),
+        kind: EventKind::Contact,
+        uav: Some(c.uav),
+    }
+}
+
+/// The summary table at the end of the log (the text `skyrelay run` prints, without the wall
+/// times, which differ between runs of one seed), one event of the mission at the outcome's
+/// time.
+pub fn summary_event_record(k: u64, summary: &MissionSummary) -> EventRecord {
+    let mut summary = summary.clone();
+    summary.wall_time_s = None;
+    summary.planning.total_ms = None;
+    summary.planning.max_ms = None;
+    let mut table = Vec::new();
+    let text = match crate::report::print_summary(&mut table, &summary) {
+        Ok(()) => String::from_utf8_lossy(&table).trim_end().to_owned(),
+        Err(e) => format!("(summary table unavailable: {e})"),
+    };
+    EventRecord {
+        step: k,
+        time_s: summary.sim_time_s,
+        level: EventLevel::Info,
+        source: None,
+        text: format!("summary\n{text}"),
+        kind: EventKind::Other,
+        uav: None,
     }
 }
 

@@ -115,7 +115,21 @@ fn entities(chunks: &[Chunk]) -> BTreeSet<String> {
         .collect()
 }
 
-/// All texts of the `TextLog` rows under `events/`, per entity.
+/// `text` without the `"<source>: "` the recorder puts in front (the source is the entity's last
+/// path part); panics if it is missing.
+fn without_source(entity: &str, text: &str) -> String {
+    let part = entity.rsplit('/').next().unwrap_or(entity);
+    match text.split_once(": ") {
+        Some((source, rest))
+            if skyrelay_actors::recorder::layout::sanitize(source) == part =>
+        {
+            rest.to_owned()
+        }
+        _ => panic!("{entity}: {text:?} does not start with its source"),
+    }
+}
+
+/// All texts of the `TextLog` rows, per entity, without the source in front.
 fn event_texts(chunks: &[Chunk]) -> BTreeMap<String, Vec<String>> {
     let text = rerun::TextLog::descriptor_text().component;
     let mut out: BTreeMap<String, Vec<String>> = BTreeMap::new();
@@ -134,13 +148,16 @@ fn event_texts(chunks: &[Chunk]) -> BTreeMap<String, Vec<String>> {
             )
             .or_default();
         for i in 0..strings.len() {
-            entry.push(strings.value(i).to_owned());
+            entry.push(without_source(
+                chunk.entity_path().to_string().as_str(),
+                strings.value(i),
+            ));
         }
     }
     out
 }
 
-/// `(level, text)` of every `TextLog` row under `events/`, per entity.
+/// `(level, text)` of every `TextLog` row, per entity, without the source in front.
 fn event_rows(chunks: &[Chunk]) -> BTreeMap<String, Vec<(String, String)>> {
     let text = rerun::TextLog::descriptor_text().component;
     let level = rerun::TextLog::descriptor_level().component;
@@ -164,7 +181,10 @@ fn event_rows(chunks: &[Chunk]) -> BTreeMap<String, Vec<(String, String)>> {
             )
             .or_default();
         for i in 0..texts.len() {
-            entry.push((levels.value(i).to_owned(), texts.value(i).to_owned()));
+            entry.push((
+                levels.value(i).to_owned(),
+                without_source(chunk.entity_path().to_string().as_str(), texts.value(i)),
+            ));
         }
     }
     out
@@ -215,7 +235,7 @@ fn a_saved_recording_holds_the_scene_the_series_and_the_events() {
 
     assert_eq!(
         decoded.recording_ids,
-        BTreeSet::from([recording_id("synthetic", 0)])
+        BTreeSet::from([recording_id("synthetic", 0, 0)])
     );
     assert_eq!(
         decoded.blueprint_ids.len(),
@@ -255,6 +275,14 @@ fn a_saved_recording_holds_the_scene_the_series_and_the_events() {
         "plots/distance",
         "plots/links/latency",
         "plots/links/dropped",
+        "plots/uav1/velocity",
+        "plots/uav2/acceleration",
+        "plots/uav1/yaw",
+        "plots/uav1/marks/position/attach",
+        "plots/uav1/marks/mass/attach",
+        "plots/uav2/marks/inputs/release",
+        "world/uavs/uav1/clearance",
+        "world/payload_trail/0000",
         "events/mission",
         "events/coordinator",
         "events/uav1",
@@ -350,10 +378,13 @@ fn cells(
 }
 
 #[test]
-fn every_plot_of_the_blueprint_spans_the_whole_run() {
+fn every_plot_spans_the_whole_run_or_its_event_window_with_the_legend_off_the_start() {
     use rerun::Loggable as _;
-    use rerun::external::re_sdk_types::blueprint::archetypes::{TimeAxis, ViewBlueprint};
+    use rerun::external::re_sdk_types::blueprint::archetypes::{
+        PlotLegend, TimeAxis, ViewBlueprint,
+    };
     use rerun::external::re_sdk_types::blueprint::components::{TimeRange, ViewClass};
+    use rerun::external::re_sdk_types::datatypes::TimeRangeBoundary;
 
     let file = TempFile::new("blueprint");
     record(&file.0, 5.0, RecorderOptions::default());
@@ -361,7 +392,7 @@ fn every_plot_of_the_blueprint_spans_the_whole_run() {
     assert_eq!(decoded.blueprint_ids.len(), 1);
     assert_eq!(
         decoded.activations, 1,
-        "activated once, after the properties"
+        "a file alone gets the blueprint once, at the end, after the properties"
     );
 
     // The time-series views, by their class.
@@ -381,10 +412,14 @@ fn every_plot_of_the_blueprint_spans_the_whole_run() {
         })
         .map(|(path, _)| path.clone())
         .collect();
-    // Overview (2 tracking, mass, distance), Errors (3 × 2), Thrust & torques (2 × 2), Links (3).
-    assert_eq!(plots.len(), 4 + 6 + 4 + 3, "{classes:#?}");
+    // Overview (2 tracking, mass, distance), Errors (3 × 2), Thrust & torques (2 × 2),
+    // Reference (3 × 2), Yaw (4 × 2), Links (3): 31 over the whole run; the pickup tab (its
+    // UAV's position, error, thrust, the mass, the distance: 5) and the handover tab (2 UAVs:
+    // 2 + 2 + 1 + 2 + 1 = 8) on their windows.
+    let (whole, windows) = (4 + 6 + 4 + 6 + 8 + 3, 5 + 8);
+    assert_eq!(plots.len(), whole + windows, "{classes:#?}");
 
-    // Each has a TimeAxis property whose view range is the whole timeline.
+    // Each has a TimeAxis property: the whole timeline, or a window around its event.
     let ranges = cells(
         &decoded.blueprint_chunks,
         TimeAxis::descriptor_view_range().component,
@@ -398,16 +433,35 @@ fn every_plot_of_the_blueprint_spans_the_whole_run() {
         })
         .collect();
     assert_eq!(with_range, plots);
+    let (mut n_whole, mut n_windows) = (0, 0);
     for (path, cells) in &ranges {
         for c in cells {
             let r = TimeRange::from_arrow(c.as_ref()).expect("time range");
-            assert_eq!(
-                r,
-                vec![TimeRange(skyrelay_actors::recorder::whole_run())],
-                "{path}"
-            );
+            let r = &r[0].0;
+            if *r == skyrelay_actors::recorder::whole_run() {
+                n_whole += 1;
+            } else if let (TimeRangeBoundary::Absolute(a), TimeRangeBoundary::Absolute(b)) =
+                (&r.start, &r.end)
+            {
+                assert!(a.0 < b.0 && b.0 - a.0 <= 30_000_000_000, "{path}: {r:?}");
+                n_windows += 1;
+            } else {
+                panic!("{path}: {r:?}");
+            }
         }
     }
+    assert_eq!((n_whole, n_windows), (whole, windows));
+
+    // And a legend corner away from the start of the run.
+    let corners = cells(
+        &decoded.blueprint_chunks,
+        PlotLegend::descriptor_corner().component,
+    );
+    let with_legend: BTreeSet<String> = corners
+        .keys()
+        .filter_map(|p| p.strip_suffix("/PlotLegend").map(str::to_owned))
+        .collect();
+    assert_eq!(with_legend, plots);
 }
 
 #[test]
@@ -603,6 +657,291 @@ fn two_saved_runs_of_the_same_seed_have_the_same_content() {
     assert!(ra == rb, "the two recordings differ");
 }
 
+/// The `rerun` CLI on PATH, if it is the pinned version (`pip install rerun-sdk==0.36.3`).
+fn rerun_cli() -> Option<std::process::Command> {
+    let out = std::process::Command::new("rerun")
+        .arg("--version")
+        .output()
+        .ok()?;
+    let version = String::from_utf8_lossy(&out.stdout).into_owned();
+    if !version.contains(skyrelay_actors::recorder::RERUN_VERSION) {
+        eprintln!(
+            "SKIPPED: `rerun --version` says {version:?}, not {}",
+            skyrelay_actors::recorder::RERUN_VERSION
+        );
+        return None;
+    }
+    Some(std::process::Command::new("rerun"))
+}
+
+/// `rerun rrd compare A B`: its exit status and output.
+fn rrd_compare(a: &Path, b: &Path) -> Option<std::process::Output> {
+    let mut cmd = rerun_cli()?;
+    Some(
+        cmd.args(["rrd", "compare"])
+            .arg(a)
+            .arg(b)
+            .output()
+            .expect("rerun rrd compare runs"),
+    )
+}
+
+#[test]
+fn rerun_rrd_compare_accepts_two_runs_of_one_seed_and_rejects_another_seed() {
+    if rerun_cli().is_none() {
+        eprintln!(
+            "SKIPPED: no `rerun` {} CLI on PATH (install it with `{}`)",
+            skyrelay_actors::recorder::RERUN_VERSION,
+            skyrelay_actors::recorder::VIEWER_INSTALL_COMMAND
+        );
+        return;
+    }
+    let (a, b, c) = (
+        TempFile::new("cmp-a"),
+        TempFile::new("cmp-b"),
+        TempFile::new("cmp-c"),
+    );
+    save_run(&a);
+    save_run(&b);
+    let path = c.0.display().to_string();
+    let o = skyrelay(
+        &["run", &paper_test1(), "--seed", "2", "--save", &path],
+        None,
+    );
+    assert!(
+        o.status.code().is_some_and(|c| c <= 1),
+        "{}",
+        String::from_utf8_lossy(&o.stderr)
+    );
+
+    let same = rrd_compare(&a.0, &b.0).expect("rerun CLI");
+    assert!(
+        same.status.success(),
+        "same seed: rerun rrd compare says\n{}{}",
+        String::from_utf8_lossy(&same.stdout),
+        String::from_utf8_lossy(&same.stderr)
+    );
+    let other = rrd_compare(&a.0, &c.0).expect("rerun CLI");
+    assert!(
+        !other.status.success(),
+        "seed 1 vs seed 2 must differ for rerun rrd compare"
+    );
+}
+
+#[test]
+fn the_recording_id_follows_the_effective_input() {
+    use skyrelay_actors::commands::load_setup;
+    use skyrelay_actors::recording::input_fingerprint;
+    let path = PathBuf::from(paper_test1());
+    let id = |seed: Option<u64>, set: &[(&str, &str)]| {
+        let overrides: Vec<(String, String)> = set
+            .iter()
+            .map(|(k, v)| ((*k).to_owned(), (*v).to_owned()))
+            .collect();
+        let setup = load_setup(&path, seed, &overrides).expect("paper-test1 loads");
+        recording_id(&setup.name, setup.seed, input_fingerprint(&setup))
+    };
+    let base = id(None, &[]);
+    assert_eq!(base, id(None, &[]), "same input, same id");
+    assert_eq!(base, id(Some(1), &[]), "paper-test1's own seed is 1");
+    assert_ne!(base, id(Some(2), &[]), "another seed");
+    assert_ne!(base, id(None, &[("sim.lockstep_s", "0.01")]), "a --set");
+    assert!(base.starts_with("paper-test1-seed1-"), "{base}");
+}
+
+#[test]
+fn no_scalar_in_a_real_recording_is_nan() {
+    let file = TempFile::new("run-finite");
+    save_run(&file);
+    let scalars = rerun::Scalars::descriptor_scalars().component;
+    let mut n = 0usize;
+    for chunk in &decode(&file.0).chunks {
+        let Some(column) = chunk.components().get(scalars) else {
+            continue;
+        };
+        let values = column
+            .list_array
+            .values()
+            .as_primitive::<rerun::external::arrow::datatypes::Float64Type>();
+        for i in 0..values.len() {
+            n += 1;
+            assert!(
+                values.value(i).is_finite(),
+                "{}: row value {i} is {}",
+                chunk.entity_path(),
+                values.value(i)
+            );
+        }
+    }
+    assert!(n > 100_000, "only {n} scalars");
+}
+
+#[test]
+fn run_spawn_without_a_display_fails_at_once_and_says_so() {
+    // A `rerun` on PATH that would never open a window (and never exit on its own).
+    let dir = Path::new(env!("CARGO_TARGET_TMPDIR")).join("fake-rerun");
+    std::fs::create_dir_all(&dir).expect("mkdir");
+    let exe = dir.join("rerun");
+    std::fs::write(&exe, "#!/bin/sh\nsleep 600\n").expect("write");
+    #[cfg(unix)]
+    {
+        use std::os::unix::fs::PermissionsExt as _;
+        std::fs::set_permissions(&exe, std::fs::Permissions::from_mode(0o755)).expect("chmod");
+    }
+    let t0 = std::time::Instant::now();
+    let o = std::process::Command::new(env!("CARGO_BIN_EXE_skyrelay"))
+        .args(["run", &paper_test1(), "--spawn"])
+        .env("RUST_LOG", "warn")
+        .env("PATH", format!("{}:/usr/bin:/bin", dir.display()))
+        .env_remove("DISPLAY")
+        .env_remove("WAYLAND_DISPLAY")
+        .output()
+        .expect("skyrelay runs");
+    assert_eq!(o.status.code(), Some(2));
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(err.contains("no display"), "{err}");
+    assert!(t0.elapsed().as_secs() < 30, "took {:?}", t0.elapsed());
+}
+
+#[test]
+fn save_goes_with_connect_or_spawn_but_spawn_not_with_connect() {
+    use clap::Parser as _;
+    use skyrelay_actors::cli::{Cli, Command};
+    use skyrelay_actors::commands::record_sink;
+    let sink = |args: &[&str]| {
+        let mut all = vec!["skyrelay", "run", "x.toml"];
+        all.extend_from_slice(args);
+        let cli = Cli::try_parse_from(all).expect("flags parse");
+        let Command::Run(run) = cli.command else {
+            panic!("run")
+        };
+        record_sink(&run.recording)
+    };
+    assert_eq!(
+        sink(&["--connect", "--save", "a.rrd"]).expect("ok"),
+        RecordSink::Connect {
+            url: skyrelay_actors::recorder::DEFAULT_CONNECT_URL.to_owned(),
+            save: Some("a.rrd".into())
+        }
+    );
+    assert_eq!(
+        sink(&["--spawn", "--save", "a.rrd"]).expect("ok"),
+        RecordSink::Spawn {
+            save: Some("a.rrd".into())
+        }
+    );
+    assert_eq!(
+        sink(&["--save", "a.rrd"]).expect("ok"),
+        RecordSink::Save("a.rrd".into())
+    );
+    let err = sink(&["--spawn", "--connect"]).expect_err("two viewers");
+    assert!(
+        err.to_string().contains("only one of --spawn, --connect"),
+        "{err}"
+    );
+}
+
+/// A headless Rerun gRPC server on a free port, killed on drop.
+struct GrpcServer {
+    child: std::process::Child,
+    port: u16,
+}
+
+impl GrpcServer {
+    fn start() -> Option<Self> {
+        let port = std::net::TcpListener::bind("127.0.0.1:0")
+            .and_then(|l| l.local_addr())
+            .ok()?
+            .port();
+        let mut cmd = rerun_cli()?;
+        // Its own process group: `rerun` from pip is a wrapper that starts the server as a
+        // child, and both must go.
+        #[cfg(unix)]
+        std::os::unix::process::CommandExt::process_group(&mut cmd, 0);
+        let child = cmd
+            .args(["--serve-grpc", "--port", &port.to_string()])
+            .stdout(std::process::Stdio::null())
+            .stderr(std::process::Stdio::null())
+            .spawn()
+            .ok()?;
+        let server = Self { child, port };
+        for _ in 0..100 {
+            if std::net::TcpStream::connect(("127.0.0.1", port)).is_ok() {
+                return Some(server);
+            }
+            std::thread::sleep(std::time::Duration::from_millis(100));
+        }
+        None
+    }
+}
+
+impl GrpcServer {
+    /// Kills the server's process group (the wrapper and the server it started).
+    fn kill(&mut self) {
+        let _ = std::process::Command::new("kill")
+            .args(["-9", "--", &format!("-{}", self.child.id())])
+            .stderr(std::process::Stdio::null())
+            .status();
+        let _ = self.child.kill();
+        let _ = self.child.wait();
+    }
+}
+
+impl Drop for GrpcServer {
+    fn drop(&mut self) {
+        self.kill();
+    }
+}
+
+#[test]
+fn a_viewer_that_goes_away_mid_run_costs_the_live_view_only() {
+    let Some(mut server) = GrpcServer::start() else {
+        eprintln!(
+            "SKIPPED: no `rerun` {} CLI to serve gRPC",
+            skyrelay_actors::recorder::RERUN_VERSION
+        );
+        return;
+    };
+    let file = TempFile::new("run-viewer-gone");
+    let path = file.0.display().to_string();
+    let url = format!("--connect=rerun+http://127.0.0.1:{}/proxy", server.port);
+    // Paced at 40× real time (about 5.5 s for the 220 s mission); the viewer dies after 2 s.
+    let run = std::process::Command::new(env!("CARGO_BIN_EXE_skyrelay"))
+        .args([
+            "run",
+            &paper_test1(),
+            &url,
+            "--save",
+            &path,
+            "--realtime=40",
+        ])
+        .env("RUST_LOG", "warn")
+        .stdout(std::process::Stdio::piped())
+        .stderr(std::process::Stdio::piped())
+        .spawn()
+        .expect("skyrelay runs");
+    std::thread::sleep(std::time::Duration::from_secs(2));
+    server.kill();
+    let o = run.wait_with_output().expect("skyrelay finishes");
+    let (out, err) = (
+        String::from_utf8_lossy(&o.stdout),
+        String::from_utf8_lossy(&o.stderr),
+    );
+    assert_eq!(o.status.code(), Some(0), "{out}\n{err}");
+    assert!(out.contains("completed"), "the summary is there: {out}");
+    assert!(err.contains("the Rerun viewer went away"), "{err}");
+    assert!(err.contains("is complete"), "{err}");
+    // The file has the whole run.
+    let texts = event_texts(&decode(&file.0).chunks);
+    assert!(
+        texts["events/mission"]
+            .iter()
+            .any(|t| t.starts_with("mission completed:")),
+        "{:?}",
+        texts["events/mission"]
+    );
+}
+
 /// The rows of `entity` whose text starts with `prefix`, as `(level, text)`.
 fn rows_starting<'a>(
     rows: &'a BTreeMap<String, Vec<(String, String)>>,
@@ -662,7 +1001,7 @@ fn a_slow_lossy_relay_with_an_outage_records_plans_decisions_drops_delays_and_th
     // The handover protocol: request, grant, confirm.
     has("events/coordinator", "INFO", "sends Depart (start at t = ");
     has(
-        "events/coordinator",
+        "details/coordinator",
         "DEBUG",
         "resends Depart (start at t = ",
     );
@@ -676,19 +1015,19 @@ fn a_slow_lossy_relay_with_an_outage_records_plans_decisions_drops_delays_and_th
     );
     has("events/coordinator", "INFO", "heard uav2 attached");
     has(
-        "events/coordinator",
+        "details/coordinator",
         "DEBUG",
         "PickupClear to uav2 took effect",
     );
 
     // The radio: random loss, the outage and its drops, delays beyond the nominal latency.
     has(
-        "events/uav1-link",
+        "details/uav1-link",
         "DEBUG",
         "lost: telemetry uav1 -> coordinator",
     );
     has(
-        "events/uav2-link",
+        "details/uav2-link",
         "DEBUG",
         "lost: telemetry uav2 -> coordinator",
     );
@@ -704,7 +1043,7 @@ fn a_slow_lossy_relay_with_an_outage_records_plans_decisions_drops_delays_and_th
     );
     let blacked = rows_starting(
         &rows,
-        "events/uav1-link",
+        "details/uav1-link",
         "dropped in an outage: telemetry uav1",
     );
     // uav1 sends telemetry every lockstep tick: one drop per tick of the outage.
@@ -718,7 +1057,7 @@ fn a_slow_lossy_relay_with_an_outage_records_plans_decisions_drops_delays_and_th
         outage_ticks,
         "every tick of the 1.5 s outage"
     );
-    let delayed = rows_starting(&rows, "events/uav2-link", "delayed: ");
+    let delayed = rows_starting(&rows, "details/uav2-link", "delayed: ");
     assert!(
         delayed
             .iter()
@@ -730,6 +1069,19 @@ fn a_slow_lossy_relay_with_an_outage_records_plans_decisions_drops_delays_and_th
         "the Depart resends cross the jittered link"
     );
     has("events/mission", "INFO", "mission completed:");
+    has("events/mission", "INFO", "summary\n");
+    // The story stays readable: nothing below info under events/, nothing above debug in
+    // details/.
+    for (entity, entity_rows) in &rows {
+        for (level, text) in entity_rows {
+            let debug = level == "DEBUG" || level == "TRACE";
+            assert_eq!(
+                entity.starts_with("details/"),
+                debug,
+                "{entity}: {level} {text}"
+            );
+        }
+    }
 }
 
 #[test]

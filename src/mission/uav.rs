@@ -71,6 +71,9 @@ pub struct RecordSample {
     pub reference: ReferenceSample,
     /// The controller's attitude error `η_d − η` at its last update, roll, pitch, yaw [rad].
     pub attitude_error_rpy: DVec3,
+    /// The controller's yaw reference at its last update (the trajectory's plus any test yaw
+    /// profile): `ψ_d` [rad], `ψ̇_d` [rad/s], `ψ̈_d` [rad/s²].
+    pub yaw_reference: DVec3,
     /// Payload-mass estimate the controller used [kg].
     pub payload_estimate_kg: f64,
     /// Payload mass the plant carried (half of it while two UAVs hold) [kg].
@@ -750,6 +753,10 @@ impl UavUnit {
             state: self.state,
             reference: self.reference_at(tau, t0 + elapsed_s),
             attitude_error_rpy: -self.controller.telemetry().attitude_error,
+            yaw_reference: {
+                let t = self.controller.telemetry();
+                DVec3::new(t.eta_d.z, t.eta_dot_d.z, t.eta_ddot_d.z)
+            },
             payload_estimate_kg,
             carried_kg: self.carried_kg,
             phase: self.phase,

@@ -1,33 +1,32 @@
 //! The default viewer layout: the 3D scene and the event log on the left, the report's time
-//! series on the right; every plot's time axis spans the whole run.
+//! series on the right, one tab per pickup and per handover zoomed to it.
 //!
 //! The Rust blueprint API of rerun 0.36 builds containers and views but has no setter for a
-//! time-series view's properties (`TimeSeriesView::axis_x`, the `TimeAxis` archetype; its
-//! `View::add_property` is crate-private). The viewer reads a view's property `P` from the
-//! blueprint entity `view/<view id>/P`, so [`send_default_blueprint`] captures the blueprint's
-//! messages, appends a `TimeAxis` with `view_range = [−∞, +∞]` ("as far as the recording goes")
-//! for each time-series view, in the same blueprint store, and sends them all before the
-//! activation command. Without it the 0.36 viewer opens a plot on a window of about 50 s around
-//! the time cursor.
+//! time-series, 3D or text-log view's properties (`TimeAxis`, `PlotLegend`, `EyeControls3D`,
+//! `TextLogColumns`; `View::add_property` is crate-private). The viewer reads a view's property
+//! `P` from the blueprint entity `view/<view id>/P`, so [`send_blueprint`] captures the
+//! blueprint's messages, appends the properties in the same blueprint store, and sends them all
+//! before the activation command. Without a `TimeAxis` the 0.36 viewer opens a plot on a window
+//! of about 50 s around the time cursor; the event tabs set theirs to a window around the event.
 
-use rerun::SeriesLines;
-use rerun::blueprint::components::{PanelState, PlayState};
+use rerun::blueprint::components::{Corner2D, Eye3DKind, PanelState, PlayState};
 use rerun::blueprint::{
     Blueprint, BlueprintActivation, BlueprintPanel, ContainerLike, Horizontal, SelectionPanel,
     Spatial3DView, Tabs, TextLogView, TimePanel, TimeSeriesView, Vertical,
 };
-use rerun::datatypes::{TimeRange, TimeRangeBoundary};
-use rerun::external::re_sdk_types::blueprint::archetypes::TimeAxis;
+use rerun::datatypes::{TimeInt, TimeRange, TimeRangeBoundary};
+use rerun::external::re_sdk_types::blueprint::archetypes::{
+    EyeControls3D, PlotLegend, TextLogColumns, TimeAxis,
+};
+use rerun::external::re_sdk_types::blueprint::datatypes::{TextLogColumn, TextLogColumnKind};
 use rerun::log::LogMsg;
-use rerun::{RecordingStream, RecordingStreamBuilder, StoreKind};
+use rerun::{AsComponents, RecordingStream, RecordingStreamBuilder, SeriesLines, StoreKind};
 
 use super::SIM_TIME;
-use super::layout::{EVENTS, Layout, WORLD};
+use super::display::enu;
+use super::layout::{DETAILS, EVENTS, Layout, WORLD};
 use super::records::SceneRecord;
 use super::sink::{APPLICATION_ID, RecorderError};
-
-/// Name of the property entity of a time-series view's x axis (`view/<id>/TimeAxis`).
-const TIME_AXIS_PROPERTY: &str = "TimeAxis";
 
 /// The x-axis range of every plot: the whole timeline, however long the run.
 pub fn whole_run() -> TimeRange {
@@ -37,20 +36,65 @@ pub fn whole_run() -> TimeRange {
     }
 }
 
-/// Makes the time-series views and keeps their blueprint paths (`view/<id>`).
-#[derive(Debug, Default)]
-struct Plots(Vec<String>);
+/// The x-axis range `[start_s, end_s]` of simulated time.
+pub fn window(start_s: f64, end_s: f64) -> TimeRange {
+    let ns = |s: f64| TimeInt((s * 1e9).round() as i64);
+    TimeRange {
+        start: TimeRangeBoundary::Absolute(ns(start_s)),
+        end: TimeRangeBoundary::Absolute(ns(end_s)),
+    }
+}
 
-impl Plots {
+/// A tab zoomed on one event: which UAVs it involves and the time window [s].
+#[derive(Debug, Clone, PartialEq)]
+pub struct EventTab {
+    /// Tab title, e.g. `Pickup (uav1, 12.3 s)`.
+    pub name: String,
+    /// UAV indices whose plots the tab shows.
+    pub uavs: Vec<usize>,
+    /// Start of the window [s].
+    pub start_s: f64,
+    /// End of the window [s].
+    pub end_s: f64,
+    /// Where the event happens, world NED [m] (the camera's target when the tab opens).
+    pub focus_ned: Option<skyrelay::DVec3>,
+    /// The viewer opens on this tab, the 3D camera close to `focus_ned`.
+    pub opens: bool,
+}
+
+/// A view property to send: `view/<id>/<name>` and its archetype.
+type Property = (String, Box<dyn AsComponents>);
+
+/// Makes the views and keeps the properties each needs.
+#[derive(Default)]
+struct Views {
+    /// Blueprint paths of the time-series views and their x-axis range.
+    plots: Vec<(String, TimeRange)>,
+    properties: Vec<Property>,
+    /// x-axis range of the plots made now.
+    range: Option<TimeRange>,
+}
+
+impl Views {
     fn keep(&mut self, view: TimeSeriesView) -> ContainerLike {
         let view: ContainerLike = view.into();
-        if let ContainerLike::View(v) = &view {
-            self.0.push(v.blueprint_path().to_string());
+        if let Some(path) = path_of(&view) {
+            let range = self.range.clone().unwrap_or_else(whole_run);
+            self.properties.push((
+                format!("{path}/TimeAxis"),
+                Box::new(TimeAxis::new().with_view_range(range.clone())),
+            ));
+            // Bottom right: the runs end level and quiet, the interesting part is on the left.
+            self.properties.push((
+                format!("{path}/PlotLegend"),
+                Box::new(PlotLegend::new().with_corner(Corner2D::RightBottom)),
+            ));
+            self.plots.push((path, range));
         }
         view
     }
 
-    /// A time-series view of whole entities.
+    /// A time-series view of whole entities (and their event markers under `marks`).
     fn series(
         &mut self,
         name: impl Into<String>,
@@ -63,11 +107,19 @@ impl Plots {
 
     /// A time-series view of the series `visible` of the entity `path` (the others are hidden
     /// in this view only; several series share one entity so that each frame writes fewer
-    /// chunks).
-    fn subset(&mut self, name: impl Into<String>, path: &str, visible: &[bool]) -> ContainerLike {
+    /// chunks), plus the entities `extra` (markers).
+    fn subset(
+        &mut self,
+        name: impl Into<String>,
+        path: &str,
+        visible: &[bool],
+        extra: impl IntoIterator<Item = String>,
+    ) -> ContainerLike {
+        let mut contents = vec![format!("/{path}")];
+        contents.extend(extra.into_iter().map(|p| format!("/{p}")));
         self.keep(
             TimeSeriesView::new(name)
-                .with_contents([format!("/{path}")])
+                .with_contents(contents)
                 .with_override(
                     format!("/{path}"),
                     &SeriesLines::update_fields().with_visible_series(visible.iter().copied()),
@@ -76,40 +128,39 @@ impl Plots {
     }
 }
 
-/// The layout for `scene` (it names one panel per UAV, so it depends on the scene).
+/// The layout for `scene` and `tabs` (it names one panel per UAV and one tab per event).
 ///
 /// ```text
-/// ┌───────────────────────┬─────────────────────────────────────────────┐
-/// │                       │ [Overview] Errors  Thrust & torques  Links  │
-/// │     3D: world         │   uav1 desired vs actual x, y, z            │
-/// │                       │   uav2 desired vs actual x, y, z            │
-/// │                       │   mass: true vs estimated (all UAVs)        │
-/// ├───────────────────────┤   distance between UAVs                     │
-/// │   events (text log)   │                                             │
-/// └───────────────────────┴─────────────────────────────────────────────┘
+/// ┌───────────────────────┬──────────────────────────────────────────────────────────────┐
+/// │                       │ [Overview] Errors Thrust & torques Reference Yaw Links       │
+/// │     3D: world         │            Pickup (uav1, 12.3 s)  Handover 1 (…)              │
+/// │                       │   uav1 desired vs actual x, y, z [m]                          │
+/// │                       │   uav2 desired vs actual x, y, z [m]                          │
+/// ├───────────────────────┤   mass: true vs estimated [kg]                                │
+/// │ [Events] Details      │   distance between UAVs [m]                                   │
+/// └───────────────────────┴──────────────────────────────────────────────────────────────┘
 /// ```
-///
-/// Errors: one column per UAV with position, velocity and attitude errors; Thrust & torques:
-/// one column per UAV; Links: distance, latency and dropped messages.
-pub fn default_blueprint(scene: &SceneRecord) -> Blueprint {
-    default_blueprint_and_plots(scene).0
+pub fn default_blueprint(scene: &SceneRecord, tabs: &[EventTab]) -> Blueprint {
+    build(scene, tabs, &mut Views::default())
 }
 
-/// The layout of [`default_blueprint`] and the blueprint paths (`view/<id>`) of its
-/// time-series views.
-pub fn default_blueprint_and_plots(scene: &SceneRecord) -> (Blueprint, Vec<String>) {
-    let mut plots = Plots::default();
-    let blueprint = build(scene, &mut plots);
-    (blueprint, plots.0)
+/// The blueprint paths (`view/<id>`) of [`default_blueprint`]'s time-series views with their
+/// x-axis ranges.
+pub fn blueprint_plots(scene: &SceneRecord, tabs: &[EventTab]) -> Vec<(String, TimeRange)> {
+    let mut views = Views::default();
+    build(scene, tabs, &mut views);
+    views.plots
 }
 
-/// Sends [`default_blueprint`] to `rec` (active and default), with every time-series view's
-/// time axis set to [`whole_run`] (see the module docs for why this goes around the API).
-pub fn send_default_blueprint(
+/// Sends [`default_blueprint`] to `rec` (active and default), with every view's properties
+/// (see the module docs for why this goes around the API).
+pub fn send_blueprint(
     scene: &SceneRecord,
+    tabs: &[EventTab],
     rec: &RecordingStream,
 ) -> Result<(), RecorderError> {
-    let (blueprint, plots) = default_blueprint_and_plots(scene);
+    let mut views = Views::default();
+    let blueprint = build(scene, tabs, &mut views);
     // The blueprint's own messages, through a throw-away in-memory recording.
     let (capture, storage) = RecordingStreamBuilder::new(APPLICATION_ID).memory()?;
     blueprint.send(
@@ -134,15 +185,14 @@ pub fn send_default_blueprint(
             problem: "rerun produced no blueprint activation".to_owned(),
         });
     };
-    // The time-axis properties, in the same blueprint store.
+    // The view properties, in the same blueprint store.
     let (props, prop_storage) = RecordingStreamBuilder::new(APPLICATION_ID)
         .recording_id(activation.blueprint_id.recording_id().clone())
         .blueprint()
         .memory()?;
     props.set_time_sequence("blueprint", 0);
-    let axis = TimeAxis::new().with_view_range(whole_run());
-    for view in &plots {
-        props.log(format!("{view}/{TIME_AXIS_PROPERTY}"), &axis)?;
+    for (path, property) in &views.properties {
+        props.log(path.as_str(), property.as_ref())?;
     }
     messages.extend(
         prop_storage
@@ -154,95 +204,291 @@ pub fn send_default_blueprint(
     Ok(())
 }
 
-fn build(scene: &SceneRecord, plots: &mut Plots) -> Blueprint {
+/// A camera 7 m from `target` (ENU), from south-west and above.
+fn close_eye(target: [f32; 3]) -> EyeControls3D {
+    let c = target;
+    EyeControls3D::new()
+        .with_kind(Eye3DKind::Orbital)
+        .with_position([c[0] - 3.5, c[1] - 5.0, c[2] + 3.5])
+        .with_look_target(c)
+        .with_eye_up([0.0, 0.0, 1.0])
+}
+
+/// Where the 3D view's camera starts: looking at the centre of the flight volume (or of the
+/// mission points) from south-west and above, far enough to see all of it.
+fn eye(scene: &SceneRecord) -> Option<EyeControls3D> {
+    let (lo, hi) = match scene.bounds_ned {
+        Some((a, b)) => (enu(a), enu(b)),
+        None => {
+            let pts: Vec<[f32; 3]> = scene.points.iter().map(|p| enu(p.position_ned)).collect();
+            let first = *pts.first()?;
+            pts.iter().fold((first, first), |(lo, hi), p| {
+                (
+                    [lo[0].min(p[0]), lo[1].min(p[1]), lo[2].min(p[2])],
+                    [hi[0].max(p[0]), hi[1].max(p[1]), hi[2].max(p[2])],
+                )
+            })
+        }
+    };
+    let c = [
+        0.5 * (lo[0] + hi[0]),
+        0.5 * (lo[1] + hi[1]),
+        0.5 * (lo[2] + hi[2]),
+    ];
+    let size = (0..3).map(|i| hi[i] - lo[i]).fold(1.0_f32, f32::max);
+    let d = 1.1 * size;
+    Some(
+        EyeControls3D::new()
+            .with_kind(Eye3DKind::Orbital)
+            .with_position([c[0] - 0.8 * d, c[1] - 1.1 * d, c[2] + 0.9 * d])
+            .with_look_target(c)
+            .with_eye_up([0.0, 0.0, 1.0]),
+    )
+}
+
+fn text_log(name: &str, origin: &str, views: &mut Views) -> ContainerLike {
+    let view: ContainerLike = TextLogView::new(name)
+        .with_origin(format!("/{origin}"))
+        .into();
+    let Some(path) = path_of(&view) else {
+        return view;
+    };
+    // The source is the first word of each text; the entity column would be cut anyway.
+    views.properties.push((
+        format!("{path}/TextLogColumns"),
+        Box::new(TextLogColumns::new().with_text_log_columns([
+            TextLogColumn {
+                visible: true.into(),
+                kind: TextLogColumnKind::LogLevel,
+            },
+            TextLogColumn {
+                visible: true.into(),
+                kind: TextLogColumnKind::Body,
+            },
+            TextLogColumn {
+                visible: false.into(),
+                kind: TextLogColumnKind::EntityPath,
+            },
+        ])),
+    ));
+    view
+}
+
+/// The blueprint path (`view/<id>`) of a view.
+fn path_of(view: &ContainerLike) -> Option<String> {
+    match view {
+        ContainerLike::View(v) => Some(v.blueprint_path().to_string()),
+        _ => None,
+    }
+}
+
+fn build(scene: &SceneRecord, tabs: &[EventTab], views: &mut Views) -> Blueprint {
     let layout = Layout::new(scene);
     let n = layout.uavs.len();
-    let per_uav =
-        |what: &str| -> Vec<String> { (0..n).map(|i| layout.uav_plot(i, what)).collect() };
+    let name = |i: usize| scene.uavs[i].name.clone();
+    let marks = |i: usize, plot: &str| format!("{}/**", layout.marks(i, plot));
 
-    let tracking: Vec<ContainerLike> = (0..n)
-        .map(|i| {
-            plots.series(
-                format!("{}: desired vs actual position (ENU)", scene.uavs[i].name),
-                [layout.uav_plot(i, "position")],
-            )
-        })
-        .collect();
+    let tracking = |views: &mut Views, i: usize| {
+        views.series(
+            format!("{}: desired vs actual position (ENU) [m]", name(i)),
+            [layout.uav_plot(i, "position"), marks(i, "position")],
+        )
+    };
+    let mass = |views: &mut Views, uavs: &[usize]| {
+        views.series(
+            "Mass: true vs estimated [kg]",
+            uavs.iter()
+                .flat_map(|&i| [layout.uav_plot(i, "mass"), marks(i, "mass")]),
+        )
+    };
+    // `errors` holds e_p (3), e_v (3), e_η (3).
+    let pick = |k: usize, of: usize, width: usize| -> Vec<bool> {
+        (0..width).map(|j| j / of == k).collect()
+    };
+    let error = |views: &mut Views, i: usize, k: usize| {
+        let (what, unit) = [
+            ("position error (ENU)", "m"),
+            ("velocity error (ENU)", "m/s"),
+            ("attitude error", "rad"),
+        ][k];
+        let extra = (k == 0).then(|| marks(i, "errors"));
+        views.subset(
+            format!("{}: {what} [{unit}]", name(i)),
+            &layout.uav_plot(i, "errors"),
+            &pick(k, 3, 9),
+            extra,
+        )
+    };
+    let thrust = |views: &mut Views, i: usize| {
+        views.subset(
+            format!("{}: thrust u_T [N]", name(i)),
+            &layout.uav_plot(i, "inputs"),
+            &[true, false, false, false],
+            [marks(i, "inputs")],
+        )
+    };
+    let distance =
+        |views: &mut Views| views.series("Distance between UAVs [m]", [layout.distance()]);
 
-    // `errors` holds e_p (3), e_v (3), e_η (3); one column per UAV, tall enough for the legend
-    // (it lists the series hidden in a panel too, greyed out).
-    let pick = |k: usize| -> Vec<bool> { (0..9).map(|j| j / 3 == k).collect() };
+    let mut overview: Vec<ContainerLike> = (0..n).map(|i| tracking(views, i)).collect();
+    overview.push(mass(views, &(0..n).collect::<Vec<_>>()));
+    overview.push(distance(views));
+
     let errors: Vec<ContainerLike> = (0..n)
-        .map(|i| {
-            let name = &scene.uavs[i].name;
-            let path = layout.uav_plot(i, "errors");
-            Vertical::new([
-                plots.subset(format!("{name}: position error (ENU)"), &path, &pick(0)),
-                plots.subset(format!("{name}: velocity error (ENU)"), &path, &pick(1)),
-                plots.subset(format!("{name}: attitude error"), &path, &pick(2)),
-            ])
-            .into()
-        })
+        .map(|i| Vertical::new((0..3).map(|k| error(views, i, k)).collect::<Vec<_>>()).into())
         .collect();
 
-    // `inputs` holds u_T then τ_b (3).
     let inputs: Vec<ContainerLike> = (0..n)
         .map(|i| {
-            let name = &scene.uavs[i].name;
-            let path = layout.uav_plot(i, "inputs");
             Vertical::new([
-                plots.subset(
-                    format!("{name}: thrust u_T"),
-                    &path,
-                    &[true, false, false, false],
-                ),
-                plots.subset(
-                    format!("{name}: torques τ_b"),
-                    &path,
+                thrust(views, i),
+                views.subset(
+                    format!("{}: torques τ_b [N m]", name(i)),
+                    &layout.uav_plot(i, "inputs"),
                     &[false, true, true, true],
+                    None::<String>,
                 ),
             ])
             .into()
         })
         .collect();
 
-    let mut overview = tracking;
-    overview.push(plots.series("Mass: true vs estimated", per_uav("mass")));
-    overview.push(plots.series("Distance between UAVs", [layout.distance()]));
+    // The report's reference figures: v_d and a_d (7-10), the acceleration error (24).
+    let reference: Vec<ContainerLike> = (0..n)
+        .map(|i| {
+            let v = layout.uav_plot(i, "velocity");
+            let a = layout.uav_plot(i, "acceleration");
+            Vertical::new([
+                views.subset(
+                    format!("{}: desired vs actual velocity (ENU) [m/s]", name(i)),
+                    &v,
+                    &[true; 6],
+                    None::<String>,
+                ),
+                views.subset(
+                    format!("{}: desired vs actual acceleration (ENU) [m/s²]", name(i)),
+                    &a,
+                    &pick(0, 6, 9),
+                    None::<String>,
+                ),
+                views.subset(
+                    format!("{}: acceleration error a_d − a (ENU) [m/s²]", name(i)),
+                    &a,
+                    &pick(2, 3, 9),
+                    None::<String>,
+                ),
+            ])
+            .into()
+        })
+        .collect();
+
+    // Yaw (25-27): ψ_d vs ψ, yaw-rate and yaw-acceleration errors, and the yaw torque they
+    // explain.
+    let yaw: Vec<ContainerLike> = (0..n)
+        .map(|i| {
+            let y = layout.uav_plot(i, "yaw");
+            Vertical::new([
+                views.subset(
+                    format!("{}: yaw reference ψ_d vs ψ [rad]", name(i)),
+                    &y,
+                    &[true, true, false, false],
+                    None::<String>,
+                ),
+                views.subset(
+                    format!("{}: yaw-rate error ψ̇_d − ψ̇ [rad/s]", name(i)),
+                    &y,
+                    &[false, false, true, false],
+                    None::<String>,
+                ),
+                views.subset(
+                    format!("{}: yaw-acceleration error ψ̈_d − ψ̈ [rad/s²]", name(i)),
+                    &y,
+                    &[false, false, false, true],
+                    None::<String>,
+                ),
+                views.subset(
+                    format!("{}: yaw torque τ_b z [N m]", name(i)),
+                    &layout.uav_plot(i, "inputs"),
+                    &[false, false, false, true],
+                    None::<String>,
+                ),
+            ])
+            .into()
+        })
+        .collect();
 
     let links: Vec<ContainerLike> = vec![
-        plots.series("Distance between UAVs", [layout.distance()]),
-        plots.series("Link latency", [layout.link_plot("latency")]),
-        plots.series("Dropped messages", [layout.link_plot("dropped")]),
+        distance(views),
+        views.series("Link latency [ms]", [layout.link_plot("latency")]),
+        views.series("Dropped messages [-]", [layout.link_plot("dropped")]),
     ];
 
-    let right = Tabs::new([
+    let mut right: Vec<ContainerLike> = vec![
         Vertical::new(overview).with_name("Overview").into(),
         Horizontal::new(errors).with_name("Errors").into(),
         Horizontal::new(inputs).with_name("Thrust & torques").into(),
+        Horizontal::new(reference).with_name("Reference").into(),
+        Horizontal::new(yaw).with_name("Yaw").into(),
         Vertical::new(links).with_name("Links").into(),
+    ];
+    for tab in tabs {
+        views.range = Some(window(tab.start_s, tab.end_s));
+        let uavs: Vec<usize> = tab.uavs.iter().copied().filter(|&i| i < n).collect();
+        let row = |views: &mut Views, f: &dyn Fn(&mut Views, usize) -> ContainerLike| {
+            ContainerLike::from(Horizontal::new(
+                uavs.iter().map(|&i| f(views, i)).collect::<Vec<_>>(),
+            ))
+        };
+        let mut rows = vec![
+            row(views, &|v, i| tracking(v, i)),
+            row(views, &|v, i| error(v, i, 0)),
+            mass(views, &uavs),
+            row(views, &|v, i| thrust(v, i)),
+        ];
+        if n > 1 {
+            rows.push(distance(views));
+        }
+        let tab_view: ContainerLike = Vertical::new(rows).with_name(tab.name.clone()).into();
+        if tab.opens {
+            // The viewer opens on the first tab.
+            right.insert(0, tab_view);
+        } else {
+            right.push(tab_view);
+        }
+        views.range = None;
+    }
+
+    let mission: ContainerLike = Spatial3DView::new("Mission")
+        .with_origin(format!("/{WORLD}"))
+        .into();
+    let focus = tabs
+        .iter()
+        .find(|t| t.opens)
+        .and_then(|t| t.focus_ned)
+        .map(|p| close_eye(enu(p)));
+    if let (Some(eye), Some(path)) = (focus.or_else(|| eye(scene)), path_of(&mission)) {
+        views
+            .properties
+            .push((format!("{path}/EyeControls3D"), Box::new(eye)));
+    }
+    let logs = Tabs::new([
+        text_log("Events", EVENTS, views),
+        text_log("Details (debug)", DETAILS, views),
     ]);
+    let left = Vertical::new([mission, logs.into()]).with_row_shares([3.0, 1.2]);
 
-    let left = Vertical::new([
-        Spatial3DView::new("Mission")
-            .with_origin(format!("/{WORLD}"))
-            .into(),
-        TextLogView::new("Events")
-            .with_origin(format!("/{EVENTS}"))
-            .into(),
-    ])
-    .with_row_shares([3.0, 1.0]);
-
-    Blueprint::new(Horizontal::new([left.into(), right.into()]).with_column_shares([1.2, 1.0]))
-        .with_auto_views(false)
-        // Room for the views; both panels are one click away.
-        .with_blueprint_panel(BlueprintPanel::new().with_state(PanelState::Collapsed))
-        .with_selection_panel(SelectionPanel::new().with_state(PanelState::Collapsed))
-        // Follow the newest data: a live viewer tracks the run, a file opens at its end.
-        .with_time_panel(
-            TimePanel::new()
-                .with_timeline(SIM_TIME)
-                .with_state(PanelState::Collapsed)
-                .with_play_state(PlayState::Following),
-        )
+    Blueprint::new(
+        Horizontal::new([left.into(), Tabs::new(right).into()]).with_column_shares([1.2, 1.0]),
+    )
+    .with_auto_views(false)
+    // Room for the views; both panels are one click away.
+    .with_blueprint_panel(BlueprintPanel::new().with_state(PanelState::Collapsed))
+    .with_selection_panel(SelectionPanel::new().with_state(PanelState::Collapsed))
+    // Follow the newest data: a live viewer tracks the run, a file opens at its end.
+    .with_time_panel(
+        TimePanel::new()
+            .with_timeline(SIM_TIME)
+            .with_state(PanelState::Collapsed)
+            .with_play_state(PlayState::Following),
+    )
 }

@@ -7,18 +7,27 @@
 //!   movers/<name>             Transform3D (moving) + shape/ (static)
 //!   points/<name>             Points3D with label (pickup, handover, drop, homes)
 //!   handover_zones/<name>     Ellipsoids3D (radius dsync)
-//!   uavs/<uav>                Transform3D (pose) + body/, rotors/, heading/, label/
-//!   trails/<uav>/NNNN, live   LineStrips3D (trail in closed segments + the open one)
+//!   uavs/<uav>                Transform3D (pose) + TransformAxes3D (body axes) + body/,
+//!                             rotors/, heading/, label/, clearance/ (sphere, wireframe)
+//!   trails/<uav>/NNNN, live   LineStrips3D (flown trail in closed segments + the open one)
+//!   payload_trail/…           the payload's trail, same layout
 //!   payload                   Transform3D + shape/ (label = holder)
-//!   plans/<uav>/legK/         path, waypoints, trajectory, tree
-//! plots/<uav>/position       desired and actual x, y, z (ENU)           6 series
+//!   plans/<uav>/legK/         path, waypoints, trajectory, tree (planned: thin, light)
+//!   contacts/NNN              Points3D (a safety contact, labelled)
+//! plots/<uav>/position       desired and actual x, y, z (ENU) [m]        6 series
 //! plots/<uav>/errors         e_p xyz, e_v xyz (ENU), e_η roll-pitch-yaw  9 series
-//! plots/<uav>/mass           true and estimated total mass              2 series
-//! plots/<uav>/inputs         u_T, τ_b x y z                             4 series
-//! plots/distance             one series per UAV pair
-//! plots/links/latency        one series per link [ms]
+//! plots/<uav>/mass           true and estimated total mass [kg]         2 series
+//! plots/<uav>/inputs         u_T [N], τ_b x y z [N m]                   4 series
+//! plots/<uav>/velocity       v_d xyz, v xyz (ENU) [m/s]                 6 series
+//! plots/<uav>/acceleration   a_d xyz, a xyz, e_a xyz (ENU) [m/s²]       9 series, from frame 2
+//! plots/<uav>/yaw            ψ_d, ψ [rad], e_ψ̇ [rad/s], e_ψ̈ [rad/s²]    4 series, from frame 2
+//! plots/<uav>/marks/<plot>/<kind>  SeriesPoints on that plot at attach, release, hold,
+//!                             fault, contact (plot: position, errors, mass, inputs)
+//! plots/distance             one series per UAV pair [m]
+//! plots/links/latency        one series per link [ms], from the first message on every link
 //! plots/links/dropped        one series per link
-//! events/<source>             TextLog
+//! events/<source>             TextLog: the story (info and above)
+//! details/<source>            TextLog: resends, delays, lost telemetry (debug, trace)
 //! ```
 
 use std::collections::BTreeSet;
@@ -31,6 +40,10 @@ pub const WORLD: &str = "world";
 pub const PLOTS: &str = "plots";
 /// Root of the text-log events.
 pub const EVENTS: &str = "events";
+/// Root of the debug-level text log (kept apart so the story stays readable).
+pub const DETAILS: &str = "details";
+/// The plots that carry event markers, and the value each marker sits at.
+pub const MARK_PLOTS: [&str; 4] = ["position", "errors", "mass", "inputs"];
 /// Event source used when an event has none.
 pub const MISSION_SOURCE: &str = "mission";
 
@@ -145,6 +158,21 @@ impl Layout {
     pub fn events(source: Option<&str>) -> String {
         format!("{EVENTS}/{}", sanitize(source.unwrap_or(MISSION_SOURCE)))
     }
+
+    /// `details/<source>` (debug-level events).
+    pub fn details(source: Option<&str>) -> String {
+        format!("{DETAILS}/{}", sanitize(source.unwrap_or(MISSION_SOURCE)))
+    }
+
+    /// `plots/<uav>/marks/<plot>`: the event markers shown on that plot.
+    pub fn marks(&self, i: usize, plot: &str) -> String {
+        format!("{PLOTS}/{}/marks/{plot}", self.uavs[i])
+    }
+
+    /// `world/payload_trail`.
+    pub fn payload_trail(&self) -> String {
+        format!("{WORLD}/payload_trail")
+    }
 }
 
 #[cfg(test)]
@@ -166,10 +194,12 @@ mod tests {
                 UavInfo {
                     name: "uav 1".into(),
                     arm_length_m: 0.2,
+                    clearance_radius_m: 0.2,
                 },
                 UavInfo {
                     name: "uav/1".into(),
                     arm_length_m: 0.2,
+                    clearance_radius_m: 0.2,
                 },
             ],
             ..SceneRecord::default()

@@ -13,50 +13,61 @@
 //!   [`Recorder::is_enabled`] is false.
 //! * **Timelines**: `sim_time` (a duration) and `step` (a sequence), both taken from the
 //!   records. The wall-clock `log_time` timeline is switched off, so two runs with the same
-//!   seed give the same recording content. The recording id is `<scenario>-seed<seed>`.
+//!   seed give the same recording content. The recording id is
+//!   `<scenario>-seed<seed>-<input fingerprint>` ([`recording_id`]): any change of the input
+//!   gives a recording of its own in a running viewer. Static data goes out as chunks too
+//!   (never as batched rows), so two runs send the same chunks in the same order
+//!   (`rerun rrd compare` agrees).
+//! * **A viewer that goes away** costs the live view only: its sink stops sending, the run, the
+//!   summary and a `--save` file go on, and [`Recorder::finish`] says from when the view lacks
+//!   data ([`RecordingReport`]).
 //! * **Columns, not rows**: everything temporal goes through `send_columns`, which ignores
 //!   Rerun's per-thread time (see `tech-facts` §5.3) and costs one chunk per entity per batch
 //!   instead of one `log` call per scalar per frame.
 //! * **Display frame**: ENU (x east, y north, z up), as the scenario files and the report's
 //!   figures; positions, velocities and their errors are plotted in ENU too (`x` = east). Attitude
 //!   angles and torques stay as the core computes them (roll-pitch-yaw of the NED/FRD model,
-//!   torques about body FRD axes). UAV bodies are drawn [`RecorderOptions::uav_draw_scale`]
-//!   times their true size so that they can be seen in a 20 m scene.
+//!   torques about body FRD axes). UAV bodies are drawn at true size (rotor tips on the
+//!   clearance sphere; [`RecorderOptions::uav_draw_scale`] can enlarge them).
+//! * **Event tabs**: [`Recorder::finish`] sends the blueprint again with one tab per pickup and
+//!   per handover, zoomed on a window around it (a `--save`-only file gets it once, at the end).
 //! * **Derived data**: the distance between every pair of UAVs is computed here from the frame
 //!   positions; phase changes in [`UavSample::phase`] become `INFO` events from that UAV.
 //!
 //! The entity tree is documented in [`layout`].
 
 mod blueprint;
+mod buffers;
 mod display;
 pub mod layout;
 pub mod records;
+mod scene;
 mod sink;
 pub mod synthetic;
 
 use std::collections::BTreeMap;
+use std::sync::Arc;
+use std::sync::atomic::{AtomicBool, Ordering};
 
-use rerun::{
-    AsComponents, Boxes3D, Color, Cylinders3D, Ellipsoids3D, FillMode, LineStrips3D, Points3D,
-    RecordingStream, Scalars, SeriesLines, TextLog, TimeColumn, Transform3D,
-};
-use skyrelay::frames::ned_to_enu;
+use rerun::{Boxes3D, Color, LineStrips3D, Points3D, RecordingStream, Scalars, TextLog, Transform3D};
 
 pub use blueprint::{
-    default_blueprint, default_blueprint_and_plots, send_default_blueprint, whole_run,
+    EventTab, blueprint_plots, default_blueprint, send_blueprint, whole_run, window,
 };
 pub use layout::Layout;
 pub use records::{
-    EventLevel, EventRecord, FrameRecord, HandoverZoneRecord, LinkInfo, LinkSample,
-    MovingObstacleRecord, NamedPoint, ObstacleRecord, PayloadSample, PlanRecord, PointKind,
-    SceneRecord, ShapeRecord, UavInfo, UavSample,
+    ContactRecord, EventKind, EventLevel, EventRecord, FrameRecord, HandoverZoneRecord, LinkInfo,
+    LinkSample, MovingObstacleRecord, NamedPoint, ObstacleRecord, PayloadSample, PlanRecord,
+    PointKind, SceneRecord, ShapeRecord, UavInfo, UavSample,
 };
 pub use sink::{
     APPLICATION_ID, DEFAULT_CONNECT_URL, RERUN_VERSION, RecordSink, RecorderError,
-    VIEWER_INSTALL_COMMAND, recording_id,
+    VIEWER_INSTALL_COMMAND, fnv1a64, recording_id,
 };
 
-use display::{attitude_quaternion, enu, enu_f64, half_extents, yaw_quaternion};
+use scene::log_static_scene;
+use buffers::{Series, TimedRows, Trail, send_row, send_static, step_i64, time_columns};
+use display::{attitude_quaternion, enu, enu_f64};
 
 /// Name of the simulated-time timeline (a duration).
 pub const SIM_TIME: &str = "sim_time";
@@ -78,6 +89,36 @@ pub struct RecorderOptions {
     pub trail_segment_points: usize,
     /// UAV bodies are drawn this many times their true size [-].
     pub uav_draw_scale: f64,
+    /// Which tab the viewer opens on, and where its 3D camera looks (`--open-on`).
+    pub open_on: OpenOn,
+}
+
+/// The tab a recording opens on (`--open-on overview|pickup|handoverN`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum OpenOn {
+    /// The overview, the camera on the whole mission.
+    #[default]
+    Overview,
+    /// The first pickup's tab, the camera close to the pickup point.
+    Pickup,
+    /// Handover `n` (1-based)'s tab, the camera close to its handover point.
+    Handover(usize),
+}
+
+impl std::str::FromStr for OpenOn {
+    type Err = String;
+
+    fn from_str(s: &str) -> Result<Self, Self::Err> {
+        let bad = || format!("expected overview, pickup or handover<N> (N = 1, 2, …), got {s:?}");
+        match s {
+            "overview" => Ok(Self::Overview),
+            "pickup" => Ok(Self::Pickup),
+            _ => match s.strip_prefix("handover").map(str::parse::<usize>) {
+                Some(Ok(n)) if n >= 1 => Ok(Self::Handover(n)),
+                _ => Err(bad()),
+            },
+        }
+    }
 }
 
 impl Default for RecorderOptions {
@@ -87,9 +128,19 @@ impl Default for RecorderOptions {
             flush_every_frames: 1000,
             trail_sample_period_s: 0.2,
             trail_segment_points: 25,
-            uav_draw_scale: 3.0,
+            uav_draw_scale: 1.0,
+            open_on: OpenOn::Overview,
         }
     }
+}
+
+/// What [`Recorder::finish`] has to report beyond success.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct RecordingReport {
+    /// The live viewer went away; the live view lacks the data after about this simulated time
+    /// [s] (the last frame sent before the loss was noticed). `None`: no live viewer, or it
+    /// stayed to the end.
+    pub viewer_lost_after_s: Option<f64>,
 }
 
 /// Writes a run to Rerun; see the [module docs](self).
@@ -113,12 +164,17 @@ impl Recorder {
         options: RecorderOptions,
     ) -> Result<Self, RecorderError> {
         validate_scene(scene, &options)?;
-        let Some(rec) = sink::open_stream(sink, &scene.scenario, scene.seed)? else {
+        let id = recording_id(&scene.scenario, scene.seed, scene.input_fingerprint);
+        let Some(open) = sink::open_stream(sink, &id)? else {
             return Ok(Self::disabled());
         };
         let layout = Layout::new(scene);
-        send_default_blueprint(scene, &rec)?;
-        let active = Active::new(rec, scene, layout, options)?;
+        if sink.is_live() {
+            // A live viewer lays the run out from the start; the event tabs come at the end.
+            send_blueprint(scene, &[], &open.rec)?;
+        }
+        let mut active = Active::new(open.rec, scene, layout, options)?;
+        active.viewer_lost = open.viewer_lost;
         Ok(Self {
             active: Some(Box::new(active)),
         })
@@ -152,18 +208,28 @@ impl Recorder {
     }
 
     /// Buffers one event for the text log.
+    ///
+    /// Info and above go to `events/<source>` (the story), debug and trace to
+    /// `details/<source>`; the text starts with the source. An event of a UAV with a
+    /// [`EventKind`] other than `Other` also puts a marker on that UAV's plots.
     pub fn record_event(&mut self, event: &EventRecord) -> Result<(), RecorderError> {
         match self.active.as_mut() {
             Some(active) => {
-                active.push_event(
-                    &Layout::events(event.source.as_deref()),
-                    event.step,
-                    event.time_s,
-                    event.level,
-                    event.text.clone(),
-                );
+                active.record_event(event);
                 Ok(())
             }
+            None => Ok(()),
+        }
+    }
+
+    /// Draws a contact marker in the scene and logs the contact as an event (with markers).
+    pub fn record_contact(
+        &mut self,
+        contact: &ContactRecord,
+        event: &EventRecord,
+    ) -> Result<(), RecorderError> {
+        match self.active.as_mut() {
+            Some(active) => active.record_contact(contact, event),
             None => Ok(()),
         }
     }
@@ -176,16 +242,23 @@ impl Recorder {
         }
     }
 
-    /// Sends what is left, closes the trails and waits until the sink has written everything.
-    pub fn finish(mut self) -> Result<(), RecorderError> {
+    /// Sends what is left, closes the trails, sends the blueprint with the event tabs and
+    /// waits until the sinks have written everything. A live viewer that went away is not an
+    /// error: the report says from when its view lacks data.
+    pub fn finish(mut self) -> Result<RecordingReport, RecorderError> {
         match self.active.take() {
             Some(mut active) => {
                 active.close_trails();
                 active.flush()?;
+                let tabs = active.opened_on(active.event_tabs());
+                send_blueprint(&active.scene, &tabs, &active.rec)?;
                 active.rec.flush_blocking()?;
-                Ok(())
+                active.note_viewer_loss();
+                Ok(RecordingReport {
+                    viewer_lost_after_s: active.viewer_lost_at,
+                })
             }
-            None => Ok(()),
+            None => Ok(RecordingReport::default()),
         }
     }
 }
@@ -256,6 +329,11 @@ fn uav_color(i: usize) -> Color {
     Color::from_rgb(r, g, b)
 }
 
+fn with_alpha(c: Color, alpha: u8) -> Color {
+    let [r, g, b, _] = c.to_array();
+    Color::from_unmultiplied_rgba(r, g, b, alpha)
+}
+
 fn uav_color_light(i: usize) -> Color {
     let [r, g, b] = UAV_COLORS[i % UAV_COLORS.len()];
     let lighten = |c: u8| (u16::from(c) + (255 - u16::from(c)) / 2) as u8;
@@ -291,206 +369,6 @@ fn text_log_level(level: EventLevel) -> rerun::TextLogLevel {
     })
 }
 
-// ---------------------------------------------------------------------------------------------
-// Buffers.
-
-/// One entity of `width` scalars per frame; rows share the batch's time columns.
-#[derive(Debug)]
-struct Series {
-    path: String,
-    width: usize,
-    values: Vec<f64>,
-}
-
-impl Series {
-    fn new(path: String, width: usize) -> Self {
-        Self {
-            path,
-            width,
-            values: Vec::new(),
-        }
-    }
-
-    fn push(&mut self, row: &[f64]) {
-        debug_assert_eq!(row.len(), self.width);
-        self.values.extend_from_slice(row);
-    }
-
-    /// Logs the static `SeriesLines` style (names, colours, widths).
-    fn style(
-        &self,
-        rec: &RecordingStream,
-        names: &[String],
-        colors: &[Color],
-        widths: &[f32],
-    ) -> Result<(), RecorderError> {
-        debug_assert_eq!(names.len(), self.width);
-        rec.log_static(
-            self.path.as_str(),
-            &SeriesLines::new()
-                .with_names(names.iter().map(String::as_str))
-                .with_colors(colors.iter().copied())
-                .with_widths(widths.iter().copied()),
-        )?;
-        Ok(())
-    }
-
-    fn send(
-        &mut self,
-        rec: &RecordingStream,
-        times: &[TimeColumn; 2],
-        rows: usize,
-    ) -> Result<(), RecorderError> {
-        if rows == 0 {
-            return Ok(());
-        }
-        debug_assert_eq!(self.values.len(), rows * self.width);
-        let columns =
-            Scalars::new(self.values.drain(..)).columns(std::iter::repeat_n(self.width, rows))?;
-        rec.send_columns(self.path.as_str(), times.clone(), columns)?;
-        Ok(())
-    }
-}
-
-/// Rows at their own times (events, labels, trail pieces), sent as one chunk per batch.
-#[derive(Debug, Default)]
-struct TimedRows<T> {
-    steps: Vec<i64>,
-    times: Vec<f64>,
-    values: Vec<T>,
-}
-
-impl<T> TimedRows<T> {
-    fn push(&mut self, step: u64, time_s: f64, value: T) {
-        self.steps.push(step_i64(step));
-        self.times.push(time_s);
-        self.values.push(value);
-    }
-
-    fn take(&mut self) -> Option<([TimeColumn; 2], Vec<T>)> {
-        if self.values.is_empty() {
-            return None;
-        }
-        let times = time_columns(&self.steps, &self.times);
-        self.steps.clear();
-        self.times.clear();
-        Some((times, std::mem::take(&mut self.values)))
-    }
-}
-
-fn step_i64(step: u64) -> i64 {
-    i64::try_from(step).unwrap_or(i64::MAX)
-}
-
-fn time_columns(steps: &[i64], times_s: &[f64]) -> [TimeColumn; 2] {
-    [
-        TimeColumn::new_sequence(STEP, steps.iter().copied()),
-        TimeColumn::new_duration_secs(SIM_TIME, times_s.iter().copied()),
-    ]
-}
-
-/// Sends one archetype as a single row at `(step, time_s)` without touching per-thread time.
-fn send_row(
-    rec: &RecordingStream,
-    path: &str,
-    step: u64,
-    time_s: f64,
-    archetype: &dyn AsComponents,
-) -> Result<(), RecorderError> {
-    let columns = archetype
-        .as_serialized_batches()
-        .into_iter()
-        .map(|batch| {
-            let n = batch.array.len();
-            batch.partitioned([n])
-        })
-        .collect::<Result<Vec<_>, _>>()?;
-    rec.send_columns(path, time_columns(&[step_i64(step)], &[time_s]), columns)?;
-    Ok(())
-}
-
-/// A UAV's trail: closed segments (one entity each) and the open one (`live`).
-#[derive(Debug)]
-struct Trail {
-    root: String,
-    color: Color,
-    open: Vec<[f32; 3]>,
-    next_sample_s: f64,
-    closed_count: usize,
-    closed: Vec<(String, u64, f64, Vec<[f32; 3]>)>,
-    live: TimedRows<Vec<[f32; 3]>>,
-    last: Option<(u64, f64)>,
-}
-
-impl Trail {
-    fn new(root: String, color: Color) -> Self {
-        Self {
-            root,
-            color,
-            open: Vec::new(),
-            next_sample_s: f64::NEG_INFINITY,
-            closed_count: 0,
-            closed: Vec::new(),
-            live: TimedRows::default(),
-            last: None,
-        }
-    }
-
-    fn sample(&mut self, step: u64, time_s: f64, p: [f32; 3], options: &RecorderOptions) {
-        self.last = Some((step, time_s));
-        if time_s < self.next_sample_s {
-            return;
-        }
-        self.next_sample_s = time_s + options.trail_sample_period_s;
-        self.open.push(p);
-        if self.open.len() >= options.trail_segment_points {
-            self.close_segment(step, time_s);
-        } else if self.open.len() >= 2 {
-            self.live.push(step, time_s, self.open.clone());
-        }
-    }
-
-    /// Turns the open piece into a closed segment; the next piece starts at its last point.
-    fn close_segment(&mut self, step: u64, time_s: f64) {
-        if self.open.len() < 2 {
-            return;
-        }
-        let last = self.open[self.open.len() - 1];
-        let points = std::mem::replace(&mut self.open, vec![last]);
-        let path = format!("{}/{:04}", self.root, self.closed_count);
-        self.closed_count += 1;
-        self.closed.push((path, step, time_s, points));
-        // The open piece is now a single point: clear the live strip.
-        self.live.push(step, time_s, Vec::new());
-    }
-
-    fn close(&mut self) {
-        if let Some((step, time_s)) = self.last {
-            self.close_segment(step, time_s);
-        }
-    }
-
-    fn send(&mut self, rec: &RecordingStream) -> Result<(), RecorderError> {
-        for (path, step, time_s, points) in self.closed.drain(..) {
-            send_row(
-                rec,
-                &path,
-                step,
-                time_s,
-                &LineStrips3D::new([points])
-                    .with_colors([self.color])
-                    .with_radii([rerun::Radius::new_ui_points(1.5)]),
-            )?;
-        }
-        if let Some((times, strips)) = self.live.take() {
-            let n = strips.len();
-            let columns = LineStrips3D::new(strips).columns(std::iter::repeat_n(1, n))?;
-            rec.send_columns(format!("{}/live", self.root), times, columns)?;
-        }
-        Ok(())
-    }
-}
-
 /// Per-UAV buffers.
 #[derive(Debug)]
 struct UavChannels {
@@ -506,6 +384,18 @@ struct UavChannels {
     mass: Series,
     /// Thrust u_T [N] and body torques τ_b [N m].
     inputs: Series,
+    /// Desired and actual velocity (ENU) [m/s].
+    velocity: Series,
+    /// Desired and actual acceleration and their difference (ENU) [m/s²]; sparse (the actual
+    /// acceleration is the backward difference of the velocity between two frames).
+    acceleration: Series,
+    /// ψ_d, ψ [rad], yaw-rate error [rad/s], yaw-acceleration error [rad/s²]; sparse (ψ̈ is the
+    /// backward difference of ψ̇ between two frames).
+    yaw: Series,
+    /// Time [s], velocity (ENU) [m/s] and yaw rate [rad/s] of the previous frame.
+    previous: Option<(f64, [f64; 3], f64)>,
+    /// The value each marked plot shows now: z up [m], e_p z [m], estimated mass [kg], u_T [N].
+    mark_values: [f64; 4],
     trail: Trail,
     phase: Option<String>,
     holds_payload: Option<bool>,
@@ -516,6 +406,7 @@ struct UavChannels {
 #[derive(Debug)]
 struct PayloadChannels {
     translations: Vec<[f32; 3]>,
+    trail: Trail,
     holder: Option<Option<usize>>,
     labels: TimedRows<String>,
 }
@@ -525,10 +416,41 @@ struct EventBuffer {
     rows: TimedRows<(rerun::TextLogLevel, String)>,
 }
 
+/// The markers of one kind on one plot of one UAV.
+#[derive(Debug, Default)]
+struct MarkBuffer {
+    styled: bool,
+    kind: EventKind,
+    rows: TimedRows<f64>,
+}
+
+fn mark_style(kind: EventKind) -> (rerun::components::MarkerShape, Color) {
+    use rerun::components::MarkerShape;
+    match kind {
+        EventKind::Attach => (MarkerShape::Up, Color::from_rgb(40, 170, 80)),
+        EventKind::Release => (MarkerShape::Down, Color::from_rgb(230, 140, 20)),
+        EventKind::Hold => (MarkerShape::Square, Color::from_rgb(120, 120, 120)),
+        EventKind::Fault => (MarkerShape::Cross, Color::from_rgb(200, 0, 0)),
+        EventKind::Contact => (MarkerShape::Asterisk, Color::from_rgb(255, 0, 160)),
+        EventKind::Other => (MarkerShape::Circle, Color::from_rgb(200, 200, 200)),
+    }
+}
+
 /// The recorder's state while recording.
 #[derive(Debug)]
 struct Active {
     rec: RecordingStream,
+    scene: SceneRecord,
+    /// Raised by the live viewer's sink when the viewer went away.
+    viewer_lost: Option<Arc<AtomicBool>>,
+    /// Time of the last frame sent before the loss was noticed [s].
+    viewer_lost_at: Option<f64>,
+    /// Markers per entity path.
+    marks: BTreeMap<String, MarkBuffer>,
+    /// Attach and release times of each UAV [s], for the event tabs.
+    attaches: Vec<Vec<f64>>,
+    releases: Vec<Vec<f64>>,
+    contacts: usize,
     options: RecorderOptions,
     layout: Layout,
     steps: Vec<i64>,
@@ -543,8 +465,12 @@ struct Active {
     distance: Option<Series>,
     payload: Option<PayloadChannels>,
     events: BTreeMap<String, EventBuffer>,
-    /// Index of the first frame's UAV count check failure reported already.
+    /// Frames recorded so far.
     frames: u64,
+    /// Time of the newest frame [s].
+    last_time_s: f64,
+    /// Time of the newest frame sent to the sinks [s].
+    flushed_until_s: f64,
 }
 
 impl Active {
@@ -567,7 +493,12 @@ impl Active {
                 errors: Series::new(layout.uav_plot(i, "errors"), 9),
                 mass: Series::new(layout.uav_plot(i, "mass"), 2),
                 inputs: Series::new(layout.uav_plot(i, "inputs"), 4),
-                trail: Trail::new(layout.trail(i), uav_color(i)),
+                velocity: Series::new(layout.uav_plot(i, "velocity"), 6),
+                acceleration: Series::sparse(layout.uav_plot(i, "acceleration"), 9),
+                yaw: Series::sparse(layout.uav_plot(i, "yaw"), 4),
+                previous: None,
+                mark_values: [0.0; 4],
+                trail: Trail::new(layout.trail(i), uav_color(i), 2.5),
                 phase: None,
                 holds_payload: None,
                 labels: TimedRows::default(),
@@ -597,7 +528,7 @@ impl Active {
             let colors: Vec<Color> = (0..n)
                 .map(|i| rgb(UAV_COLORS[(i + 2) % UAV_COLORS.len()]))
                 .collect();
-            let latency = Series::new(layout.link_plot("latency"), n);
+            let latency = Series::sparse(layout.link_plot("latency"), n);
             let names: Vec<String> = scene
                 .links
                 .iter()
@@ -616,12 +547,21 @@ impl Active {
 
         let payload = scene.payload_half_extents_m.map(|_| PayloadChannels {
             translations: Vec::new(),
+            trail: Trail::new(layout.payload_trail(), Color::from_rgb(240, 150, 30), 1.5),
             holder: None,
             labels: TimedRows::default(),
         });
 
+        let n = scene.uavs.len();
         Ok(Self {
             rec,
+            scene: scene.clone(),
+            viewer_lost: None,
+            viewer_lost_at: None,
+            marks: BTreeMap::new(),
+            attaches: vec![Vec::new(); n],
+            releases: vec![Vec::new(); n],
+            contacts: 0,
             layout,
             steps: Vec::new(),
             times: Vec::new(),
@@ -633,6 +573,8 @@ impl Active {
             payload,
             events: BTreeMap::new(),
             frames: 0,
+            last_time_s: 0.0,
+            flushed_until_s: 0.0,
             options,
         })
     }
@@ -650,7 +592,6 @@ impl Active {
         }
         let root = self.layout.plan(plan.uav, plan.leg);
         let (step, t) = (plan.step, plan.time_s);
-        let color = uav_color(plan.uav);
         let light = uav_color_light(plan.uav);
         let label = if plan.label.is_empty() {
             format!("{} leg {}", self.uavs[plan.uav].name, plan.leg)
@@ -668,8 +609,8 @@ impl Active {
                 step,
                 t,
                 &LineStrips3D::new([pts.clone()])
-                    .with_colors([light])
-                    .with_radii([rerun::Radius::new_ui_points(1.0)]),
+                    .with_colors([with_alpha(light, 110)])
+                    .with_radii([rerun::Radius::new_ui_points(0.75)]),
             )?;
             send_row(
                 &self.rec,
@@ -688,9 +629,10 @@ impl Active {
                 &format!("{root}/trajectory"),
                 step,
                 t,
+                // Planned: thin and light; the flown trail is thick and full colour.
                 &LineStrips3D::new([pts])
-                    .with_colors([color])
-                    .with_radii([rerun::Radius::new_ui_points(1.5)])
+                    .with_colors([with_alpha(light, 200)])
+                    .with_radii([rerun::Radius::new_ui_points(1.0)])
                     // Shown on hover, not drawn: several legs would clutter the scene.
                     .with_labels([label])
                     .with_show_labels(false),
@@ -788,6 +730,32 @@ impl Active {
             ch.mass.push(&[s.true_mass_kg, s.estimated_mass_kg]);
             let [tx, ty, tz] = s.torque_body_nm.to_array();
             ch.inputs.push(&[s.thrust_n, tx, ty, tz]);
+            let v = enu_f64(s.velocity_ned);
+            let vd = enu_f64(s.desired_velocity_ned);
+            ch.velocity.push(&[vd[0], vd[1], vd[2], v[0], v[1], v[2]]);
+            let [psi_d, psi_dot_d, psi_ddot_d] = s.yaw_reference.to_array();
+            let [psi, psi_dot] = s.yaw_and_rate;
+            if let Some((t_prev, v_prev, psi_dot_prev)) = ch.previous
+                && t > t_prev
+            {
+                let dt = t - t_prev;
+                let ad = enu_f64(s.desired_acceleration_ned);
+                let a: [f64; 3] = std::array::from_fn(|k| (v[k] - v_prev[k]) / dt);
+                let ea: [f64; 3] = std::array::from_fn(|k| ad[k] - a[k]);
+                ch.acceleration.push_at(
+                    step,
+                    t,
+                    &[ad[0], ad[1], ad[2], a[0], a[1], a[2], ea[0], ea[1], ea[2]],
+                );
+                let psi_ddot = (psi_dot - psi_dot_prev) / dt;
+                ch.yaw.push_at(
+                    step,
+                    t,
+                    &[psi_d, psi, psi_dot_d - psi_dot, psi_ddot_d - psi_ddot],
+                );
+            }
+            ch.previous = Some((t, v, psi_dot));
+            ch.mark_values = [z, epz, s.estimated_mass_kg, s.thrust_n];
             ch.trail.sample(step, t, p, &self.options);
 
             if ch.holds_payload != Some(s.holds_payload) {
@@ -810,8 +778,16 @@ impl Active {
                     None => format!("phase {phase}"),
                 };
                 self.uavs[i].phase = Some(phase.to_string());
-                let path = Layout::events(Some(&self.layout.uavs[i]));
-                self.push_event(&path, step, t, EventLevel::Info, text);
+                let event = EventRecord {
+                    step,
+                    time_s: t,
+                    level: EventLevel::Info,
+                    source: Some(self.uavs[i].name.clone()),
+                    text,
+                    kind: EventKind::Other,
+                    uav: Some(i),
+                };
+                self.record_event(&event);
             }
         }
 
@@ -827,13 +803,18 @@ impl Active {
             buf.push(enu(p));
         }
         if let (Some(latency), Some(dropped)) = (self.latency.as_mut(), self.dropped.as_mut()) {
+            // A latency exists once a link has carried a message; rows start when all have.
+            if frame.links.iter().all(|l| l.latency_s.is_finite()) {
+                let row: Vec<f64> = frame.links.iter().map(|l| l.latency_s * 1e3).collect();
+                latency.push_at(step, t, &row);
+            }
             for l in &frame.links {
-                latency.values.push(l.latency_s * 1e3);
                 dropped.values.push(l.dropped_total as f64);
             }
         }
         if let (Some(ch), Some(p)) = (self.payload.as_mut(), frame.payload) {
             ch.translations.push(enu(p.position_ned));
+            ch.trail.sample(step, t, enu(p.position_ned), &self.options);
             if ch.holder != Some(p.holder) {
                 ch.holder = Some(p.holder);
                 let label = match p.holder {
@@ -848,6 +829,7 @@ impl Active {
         }
 
         self.frames += 1;
+        self.last_time_s = t;
         if self.steps.len() >= self.options.flush_every_frames {
             self.flush()?;
         }
@@ -868,10 +850,161 @@ impl Active {
         for ch in &mut self.uavs {
             ch.trail.close();
         }
+        if let Some(ch) = self.payload.as_mut() {
+            ch.trail.close();
+        }
+    }
+
+    fn record_event(&mut self, event: &EventRecord) {
+        let source = event.source.as_deref();
+        let path = if event.level >= EventLevel::Info {
+            Layout::events(source)
+        } else {
+            Layout::details(source)
+        };
+        let who = source.unwrap_or(layout::MISSION_SOURCE);
+        let text = format!("{who}: {}", event.text);
+        self.push_event(&path, event.step, event.time_s, event.level, text);
+        let (Some(uav), Some(name)) = (event.uav, event.kind.marker_name()) else {
+            return;
+        };
+        let Some(ch) = self.uavs.get(uav) else {
+            return;
+        };
+        match event.kind {
+            EventKind::Attach => self.attaches[uav].push(event.time_s),
+            EventKind::Release => self.releases[uav].push(event.time_s),
+            _ => {}
+        }
+        let values = ch.mark_values;
+        for (plot, value) in layout::MARK_PLOTS.iter().zip(values) {
+            let path = format!("{}/{name}", self.layout.marks(uav, plot));
+            let buf = self.marks.entry(path).or_default();
+            buf.kind = event.kind;
+            buf.rows.push(event.step, event.time_s, value);
+        }
+    }
+
+    fn record_contact(
+        &mut self,
+        contact: &ContactRecord,
+        event: &EventRecord,
+    ) -> Result<(), RecorderError> {
+        let path = format!("{}/contacts/{:03}", layout::WORLD, self.contacts);
+        self.contacts += 1;
+        let label = format!(
+            "{}: contact with {}",
+            self.uavs.get(contact.uav).map_or("?", |u| u.name.as_str()),
+            contact.with
+        );
+        send_row(
+            &self.rec,
+            &path,
+            contact.step,
+            contact.time_s,
+            &Points3D::new([enu(contact.position_ned)])
+                .with_colors([mark_style(EventKind::Contact).1])
+                .with_radii([rerun::Radius::new_ui_points(8.0)])
+                .with_labels([label])
+                .with_show_labels(true),
+        )?;
+        self.record_event(event);
+        Ok(())
+    }
+
+    /// One tab per pickup (the first UAV's attaches) and per handover (UAV i's release and
+    /// UAV i+1's attach), zoomed from 3 s before the first of its events to 10 s after the
+    /// last (the pickup sag, the convergence, a shared hold).
+    fn event_tabs(&self) -> Vec<EventTab> {
+        let mut tabs = Vec::new();
+        let name = |i: usize| self.uavs[i].name.as_str();
+        for (j, &t) in self.attaches.first().into_iter().flatten().enumerate() {
+            let suffix = if j == 0 {
+                String::new()
+            } else {
+                format!(" {}", j + 1)
+            };
+            tabs.push(EventTab {
+                name: format!("Pickup{suffix} ({}, {t:.1} s)", name(0)),
+                uavs: vec![0],
+                start_s: (t - 3.0).max(0.0),
+                end_s: t + 10.0,
+                focus_ned: self
+                    .scene
+                    .points
+                    .iter()
+                    .find(|p| p.kind == PointKind::Pickup)
+                    .map(|p| p.position_ned),
+                opens: false,
+            });
+        }
+        for giver in 0..self.uavs.len().saturating_sub(1) {
+            let receiver = giver + 1;
+            let Some(&attach) = self.attaches[receiver].first() else {
+                continue;
+            };
+            // The giver's release nearest the receiver's attach.
+            let release = self.releases[giver]
+                .iter()
+                .copied()
+                .min_by(|a, b| (a - attach).abs().total_cmp(&(b - attach).abs()));
+            let (first, last) = match release {
+                Some(r) => (r.min(attach), r.max(attach)),
+                None => (attach, attach),
+            };
+            tabs.push(EventTab {
+                name: format!(
+                    "Handover {} ({} -> {}, {first:.1} s)",
+                    giver + 1,
+                    name(giver),
+                    name(receiver)
+                ),
+                uavs: vec![giver, receiver],
+                start_s: (first - 3.0).max(0.0),
+                end_s: last + 10.0,
+                focus_ned: self.scene.handover_zones.get(giver).map(|z| z.center_ned),
+                opens: false,
+            });
+        }
+        tabs
+    }
+
+    /// `tabs` with the one [`RecorderOptions::open_on`] names first (the viewer opens on the
+    /// first tab), marked to get the camera.
+    fn opened_on(&self, mut tabs: Vec<EventTab>) -> Vec<EventTab> {
+        let wanted = match self.options.open_on {
+            OpenOn::Overview => return tabs,
+            OpenOn::Pickup => tabs.iter().position(|t| t.name.starts_with("Pickup")),
+            OpenOn::Handover(n) => {
+                let prefix = format!("Handover {n} ");
+                tabs.iter().position(|t| t.name.starts_with(&prefix))
+            }
+        };
+        if let Some(i) = wanted {
+            let mut tab = tabs.remove(i);
+            tab.opens = true;
+            tabs.insert(0, tab);
+        } else {
+            tracing::warn!(open_on = ?self.options.open_on, "no such event in this run: the recording opens on the overview");
+        }
+        tabs
+    }
+
+    /// Notes when the live viewer went away (the time of the last frame sent so far).
+    fn note_viewer_loss(&mut self) {
+        if self.viewer_lost_at.is_none()
+            && self
+                .viewer_lost
+                .as_ref()
+                .is_some_and(|l| l.load(Ordering::Relaxed))
+        {
+            self.viewer_lost_at = Some(self.flushed_until_s);
+        }
     }
 
     /// Sends every buffer as columns.
     fn flush(&mut self) -> Result<(), RecorderError> {
+        self.note_viewer_loss();
         let rec = &self.rec;
         let rows = self.steps.len();
         let times = time_columns(&self.steps, &self.times);
@@ -891,6 +1024,9 @@ impl Active {
                 &mut ch.errors,
                 &mut ch.mass,
                 &mut ch.inputs,
+                &mut ch.velocity,
+                &mut ch.acceleration,
+                &mut ch.yaw,
             ] {
                 series.send(rec, &times, rows)?;
             }
@@ -918,6 +1054,7 @@ impl Active {
             }
         }
         if let Some(ch) = self.payload.as_mut() {
+            ch.trail.send(rec)?;
             if rows > 0 {
                 let columns = Transform3D::update_fields()
                     .with_many_translation(ch.translations.drain(..))
@@ -936,6 +1073,25 @@ impl Active {
                 )?;
             }
         }
+        for (path, buf) in &mut self.marks {
+            if !buf.styled {
+                buf.styled = true;
+                let (shape, color) = mark_style(buf.kind);
+                send_static(rec, 
+                    path.as_str(),
+                    &rerun::SeriesPoints::new()
+                        .with_names([buf.kind.marker_name().unwrap_or("event")])
+                        .with_markers([shape])
+                        .with_colors([color])
+                        .with_marker_sizes([6.0]),
+                )?;
+            }
+            if let Some((times, values)) = buf.rows.take() {
+                let n = values.len();
+                let columns = Scalars::new(values).columns(std::iter::repeat_n(1, n))?;
+                rec.send_columns(path.as_str(), times, columns)?;
+            }
+        }
         for (path, buf) in &mut self.events {
             if let Some((event_times, rows)) = buf.rows.take() {
                 let (levels, texts): (Vec<_>, Vec<_>) = rows.into_iter().unzip();
@@ -946,6 +1102,7 @@ impl Active {
                 rec.send_columns(path.as_str(), event_times, columns)?;
             }
         }
+        self.flushed_until_s = self.last_time_s;
         Ok(())
     }
 }
@@ -961,14 +1118,49 @@ fn style_uav_series(
     let mut colors = Vec::new();
     let mut widths = Vec::new();
     for (k, axis) in axes.iter().enumerate() {
-        names.push(format!("{n} {axis} desired"));
+        names.push(format!("{n} {axis} desired [m]"));
         colors.push(rgb(AXIS_LIGHT[k]));
         widths.push(3.0);
-        names.push(format!("{n} {axis}"));
+        names.push(format!("{n} {axis} [m]"));
         colors.push(rgb(AXIS[k]));
         widths.push(1.5);
     }
     ch.position.style(rec, &names, &colors, &widths)?;
+
+    let light: Vec<Color> = AXIS_LIGHT.iter().map(|&c| rgb(c)).collect();
+    let dark: Vec<Color> = AXIS.iter().map(|&c| rgb(c)).collect();
+    let xyz = ["x", "y", "z"];
+    let named = |what: &str, unit: &str| -> Vec<String> {
+        xyz.iter()
+            .map(|a| format!("{n} {what} {a} [{unit}]"))
+            .collect()
+    };
+    let mut names = named("v_d", "m/s");
+    names.extend(named("v", "m/s"));
+    let colors: Vec<Color> = light.iter().chain(&dark).copied().collect();
+    ch.velocity
+        .style(rec, &names, &colors, &[3.0, 3.0, 3.0, 1.5, 1.5, 1.5])?;
+    let mut names = named("a_d", "m/s²");
+    names.extend(named("a", "m/s²"));
+    names.extend(named("e_a", "m/s²"));
+    let colors: Vec<Color> = light.iter().chain(&dark).chain(&dark).copied().collect();
+    ch.acceleration.style(
+        rec,
+        &names,
+        &colors,
+        &[3.0, 3.0, 3.0, 1.5, 1.5, 1.5, 1.5, 1.5, 1.5],
+    )?;
+    ch.yaw.style(
+        rec,
+        &[
+            format!("{n} ψ_d [rad]"),
+            format!("{n} ψ [rad]"),
+            format!("{n} e_ψ̇ = ψ̇_d − ψ̇ [rad/s]"),
+            format!("{n} e_ψ̈ = ψ̈_d − ψ̈ [rad/s²]"),
+        ],
+        &[light[2], dark[2], uav_color(i), uav_color(i)],
+        &[3.0, 1.5, 1.5, 1.5],
+    )?;
 
     let mut names = Vec::new();
     for (what, unit) in [("e_p", "m"), ("e_v", "m/s")] {
@@ -996,139 +1188,5 @@ fn style_uav_series(
     let mut colors = vec![uav_color(i)];
     colors.extend(axis_colors.iter().copied());
     ch.inputs.style(rec, &names, &colors, &[1.5; 4])?;
-    Ok(())
-}
-
-/// Logs everything that never changes, once, as static data.
-fn log_static_scene(
-    rec: &RecordingStream,
-    scene: &SceneRecord,
-    layout: &Layout,
-    options: &RecorderOptions,
-) -> Result<(), RecorderError> {
-    use self::layout::WORLD;
-    rec.log_static(WORLD, &rerun::ViewCoordinates::RIGHT_HAND_Z_UP())?;
-
-    if let Some((min_ned, max_ned)) = scene.bounds_ned {
-        let (a, b) = (ned_to_enu(min_ned), ned_to_enu(max_ned));
-        let center = ((a + b) * 0.5).as_vec3().to_array();
-        let half = ((b - a).abs() * 0.5).as_vec3().to_array();
-        rec.log_static(
-            format!("{WORLD}/bounds"),
-            &Boxes3D::from_centers_and_half_sizes([center], [half])
-                .with_colors([Color::from_unmultiplied_rgba(160, 160, 160, 120)])
-                .with_radii([rerun::Radius::new_ui_points(0.75)]),
-        )?;
-    }
-
-    let solid = Color::from_rgb(150, 140, 130);
-    for (o, part) in scene.obstacles.iter().zip(&layout.obstacles) {
-        let path = format!("{WORLD}/obstacles/{part}");
-        log_shape(rec, &path, &o.shape, enu(o.center_ned), o.yaw_rad, solid)?;
-    }
-    let mover_color = Color::from_unmultiplied_rgba(230, 80, 60, 200);
-    for (i, m) in scene.moving_obstacles.iter().enumerate() {
-        let path = format!("{}/shape", layout.mover(i));
-        log_shape(rec, &path, &m.shape, [0.0; 3], 0.0, mover_color)?;
-    }
-
-    for (p, part) in scene.points.iter().zip(&layout.points) {
-        rec.log_static(
-            format!("{WORLD}/points/{part}"),
-            &Points3D::new([enu(p.position_ned)])
-                .with_colors([point_color(p.kind)])
-                .with_radii([0.3_f32])
-                .with_labels([p.name.as_str()])
-                .with_show_labels(true),
-        )?;
-    }
-    for (z, part) in scene.handover_zones.iter().zip(&layout.zones) {
-        rec.log_static(
-            format!("{WORLD}/handover_zones/{part}"),
-            &Ellipsoids3D::from_centers_and_radii([enu(z.center_ned)], [z.radius_m as f32])
-                .with_colors([Color::from_unmultiplied_rgba(210, 40, 200, 90)])
-                .with_line_radii([rerun::Radius::new_ui_points(0.5)])
-                .with_fill_mode(FillMode::MajorWireframe),
-        )?;
-    }
-
-    for (i, uav) in scene.uavs.iter().enumerate() {
-        let root = layout.uav(i);
-        let arm = (uav.arm_length_m * options.uav_draw_scale) as f32;
-        let color = uav_color(i);
-        // X-frame: two crossed arms, four rotor discs and a heading arrow (body FLU axes).
-        let diag = std::f32::consts::FRAC_1_SQRT_2;
-        let quarter = rerun::Quaternion::from_xyzw([0.0, 0.0, 0.382_683_43, 0.923_879_5]);
-        let minus_quarter = rerun::Quaternion::from_xyzw([0.0, 0.0, -0.382_683_43, 0.923_879_5]);
-        rec.log_static(
-            format!("{root}/body"),
-            &Boxes3D::from_half_sizes([[arm, 0.06 * arm, 0.04 * arm]; 2])
-                .with_quaternions([quarter, minus_quarter])
-                .with_colors([color])
-                .with_fill_mode(FillMode::Solid),
-        )?;
-        let rotor_centers = [[1.0, 1.0], [1.0, -1.0], [-1.0, 1.0], [-1.0, -1.0]]
-            .map(|[sx, sy]| [sx * arm * diag, sy * arm * diag, 0.05 * arm]);
-        rec.log_static(
-            format!("{root}/rotors"),
-            &Cylinders3D::from_lengths_and_radii([0.04 * arm], [0.45 * arm])
-                .with_centers(rotor_centers)
-                .with_colors([Color::from_unmultiplied_rgba(40, 40, 40, 160)])
-                .with_fill_mode(FillMode::Solid),
-        )?;
-        rec.log_static(
-            format!("{root}/heading"),
-            &rerun::Arrows3D::from_vectors([[1.3 * arm, 0.0, 0.0]])
-                .with_colors([color])
-                .with_radii([0.04 * arm]),
-        )?;
-        rec.log_static(
-            format!("{root}/label"),
-            &Points3D::new([[0.0_f32, 0.0, 0.6 * arm]])
-                .with_radii([0.0_f32])
-                .with_colors([color])
-                .with_show_labels(true),
-        )?;
-    }
-
-    if let Some(h) = scene.payload_half_extents_m {
-        rec.log_static(
-            format!("{WORLD}/payload/shape"),
-            &Boxes3D::from_half_sizes([half_extents(h)])
-                .with_colors([Color::from_rgb(240, 150, 30)])
-                .with_fill_mode(FillMode::Solid)
-                .with_show_labels(true),
-        )?;
-    }
-    Ok(())
-}
-
-fn log_shape(
-    rec: &RecordingStream,
-    path: &str,
-    shape: &ShapeRecord,
-    center: [f32; 3],
-    yaw_rad: f64,
-    color: Color,
-) -> Result<(), RecorderError> {
-    match *shape {
-        ShapeRecord::Cuboid { half_extents_m } => rec.log_static(
-            path,
-            &Boxes3D::from_centers_and_half_sizes([center], [half_extents(half_extents_m)])
-                .with_quaternions([yaw_quaternion(yaw_rad)])
-                .with_colors([color])
-                .with_fill_mode(FillMode::Solid),
-        )?,
-        ShapeRecord::Cylinder {
-            radius_m,
-            half_height_m,
-        } => rec.log_static(
-            path,
-            &Cylinders3D::from_lengths_and_radii([2.0 * half_height_m as f32], [radius_m as f32])
-                .with_centers([center])
-                .with_colors([color])
-                .with_fill_mode(FillMode::Solid),
-        )?,
-    }
     Ok(())
 }

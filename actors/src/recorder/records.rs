@@ -92,8 +92,11 @@ pub struct HandoverZoneRecord {
 pub struct UavInfo {
     /// Name (`uav1`, …), used in entity paths and series names.
     pub name: String,
-    /// Rotor arm length, centre to rotor [m]; sets the size of the drawn body.
+    /// Body radius, centre to rotor tip [m]; the body is drawn at this true size.
     pub arm_length_m: f64,
+    /// Radius of the UAV's clearance sphere (the referee's collision sphere) [m]; drawn as a
+    /// wireframe that can be hidden on its own (`world/uavs/<uav>/clearance`).
+    pub clearance_radius_m: f64,
 }
 
 /// A radio link whose latency and losses are plotted.
@@ -110,6 +113,9 @@ pub struct SceneRecord {
     pub scenario: String,
     /// Seed of the run (part of the recording id).
     pub seed: u64,
+    /// Fingerprint of the whole effective input (part of the recording id, see
+    /// [`recording_id`](super::recording_id)); 0 when the caller has none.
+    pub input_fingerprint: u64,
     /// Flight volume: `(min_ned, max_ned)` corners [m], if bounded.
     pub bounds_ned: Option<(DVec3, DVec3)>,
     /// Static obstacles.
@@ -162,6 +168,16 @@ pub struct UavSample {
     pub position_error_ned: DVec3,
     /// Velocity error `v_d - v`, world NED [m/s].
     pub velocity_error_ned: DVec3,
+    /// Velocity `v`, world NED [m/s].
+    pub velocity_ned: DVec3,
+    /// Desired velocity `v_d`, world NED [m/s].
+    pub desired_velocity_ned: DVec3,
+    /// Desired (feed-forward) acceleration `a_d`, world NED [m/s²].
+    pub desired_acceleration_ned: DVec3,
+    /// The controller's yaw reference `ψ_d` [rad], `ψ̇_d` [rad/s], `ψ̈_d` [rad/s²].
+    pub yaw_reference: DVec3,
+    /// Yaw `ψ` [rad] and yaw rate `ψ̇` [rad/s] (Euler-angle rate).
+    pub yaw_and_rate: [f64; 2],
     /// Attitude error `η_d - η` (roll, pitch, yaw) [rad].
     pub attitude_error_rpy_rad: DVec3,
     /// True total mass, UAV plus held payload [kg].
@@ -217,6 +233,53 @@ pub struct FrameRecord {
     pub links: Vec<LinkSample>,
 }
 
+/// A safety contact (UAV sphere against an obstacle, a mover, another UAV or the bounds).
+#[derive(Debug, Clone, PartialEq)]
+pub struct ContactRecord {
+    /// Step at which contact began.
+    pub step: u64,
+    /// When contact began [s].
+    pub time_s: f64,
+    /// Index of the UAV in [`SceneRecord::uavs`].
+    pub uav: usize,
+    /// What it touched, as the referee names it.
+    pub with: String,
+    /// Where the UAV was, world NED [m].
+    pub position_ned: DVec3,
+}
+
+/// What an event is, for the markers on the plots and the per-event tabs.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord, Hash, Default)]
+pub enum EventKind {
+    /// Anything else (plans, phases, radio).
+    #[default]
+    Other,
+    /// A UAV attached the payload (a pickup or the receiving side of a handover).
+    Attach,
+    /// A UAV released the payload.
+    Release,
+    /// A UAV holds for a moving obstacle (or resumes).
+    Hold,
+    /// A fault: a lost command, an outage, a failed replan, a failed mission.
+    Fault,
+    /// A safety contact.
+    Contact,
+}
+
+impl EventKind {
+    /// Entity-path part and series name of the marker (`attach`, …); `None` for `Other`.
+    pub fn marker_name(self) -> Option<&'static str> {
+        match self {
+            Self::Other => None,
+            Self::Attach => Some("attach"),
+            Self::Release => Some("release"),
+            Self::Hold => Some("hold"),
+            Self::Fault => Some("fault"),
+            Self::Contact => Some("contact"),
+        }
+    }
+}
+
 /// Severity of an [`EventRecord`]; maps onto Rerun's text-log levels.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord, Hash)]
 pub enum EventLevel {
@@ -249,4 +312,8 @@ pub struct EventRecord {
     pub source: Option<String>,
     /// Human-readable text.
     pub text: String,
+    /// What kind of event (markers on the plots of the source UAV, see [`EventKind`]).
+    pub kind: EventKind,
+    /// The source UAV's index, for markers on its plots.
+    pub uav: Option<usize>,
 }

@@ -13,7 +13,7 @@ use skyrelay::DVec3;
 use skyrelay::frames::enu_to_ned;
 
 use super::records::{
-    EventLevel, EventRecord, FrameRecord, HandoverZoneRecord, LinkInfo, LinkSample,
+    EventKind, EventLevel, EventRecord, FrameRecord, HandoverZoneRecord, LinkInfo, LinkSample,
     MovingObstacleRecord, NamedPoint, ObstacleRecord, PayloadSample, PlanRecord, PointKind,
     SceneRecord, ShapeRecord, UavInfo, UavSample,
 };
@@ -222,6 +222,7 @@ impl SyntheticMission {
         let scene = SceneRecord {
             scenario: "synthetic".into(),
             seed: 0,
+            input_fingerprint: 0,
             bounds_ned: Some((
                 enu_to_ned(p(0.0, 0.0, 0.0)),
                 enu_to_ned(p(22.0, 22.0, 22.0)),
@@ -269,10 +270,12 @@ impl SyntheticMission {
                 UavInfo {
                     name: "uav1".into(),
                     arm_length_m: 0.25,
+                    clearance_radius_m: 0.25,
                 },
                 UavInfo {
                     name: "uav2".into(),
                     arm_length_m: 0.25,
+                    clearance_radius_m: 0.25,
                 },
             ],
             payload_half_extents_m: Some(p(0.15, 0.15, 0.1)),
@@ -362,6 +365,11 @@ impl SyntheticMission {
                 desired_position_ned: enu_to_ned(pos + err_enu),
                 position_error_ned: enu_to_ned(err_enu),
                 velocity_error_ned: enu_to_ned(acc * 0.05 + DVec3::splat(wobble * 0.5)),
+                velocity_ned: enu_to_ned(vel),
+                desired_velocity_ned: enu_to_ned(vel + acc * 0.05),
+                desired_acceleration_ned: acc_ned,
+                yaw_reference: p(yaw + 0.01 * wobble, 0.01 * (0.05 * t).cos(), 0.0),
+                yaw_and_rate: [yaw, 0.01 * (0.05 * t).cos() + 0.1 * wobble],
                 attitude_error_rpy_rad: p(0.01 * wobble, -0.01 * wobble, 0.002 * (t * 0.3).cos()),
                 true_mass_kg: true_mass,
                 estimated_mass_kg: UAV_MASS_KG + est_payload + noise,
@@ -408,6 +416,19 @@ impl SyntheticMission {
             level,
             source: source.map(str::to_owned),
             text: text.to_owned(),
+            // Markers for the attach and release events of a UAV.
+            kind: if text.starts_with("attached") {
+                EventKind::Attach
+            } else if text.starts_with("released") {
+                EventKind::Release
+            } else {
+                EventKind::Other
+            },
+            uav: match source {
+                Some("uav1") => Some(0),
+                Some("uav2") => Some(1),
+                _ => None,
+            },
         };
         use EventLevel::{Info, Warn};
         vec![

@@ -1,0 +1,267 @@
+//! The recorder's buffers: series of scalars (dense, one row per frame, or sparse, with their
+//! own times), rows at their own times, and trails cut into closed segments. Everything is sent
+//! with `send_columns`, never with Rerun's per-thread time.
+
+use rerun::{AsComponents, Color, LineStrips3D, RecordingStream, Scalars, SeriesLines, TimeColumn};
+
+use super::{RecorderError, RecorderOptions, SIM_TIME, STEP};
+
+/// One entity of `width` scalars per row. A dense series has a row every frame and shares the
+/// batch's time columns; a sparse one ([`Series::sparse`]) keeps the times of its own rows
+/// (a quantity that is not defined at every frame gets no row rather than a NaN placeholder).
+#[derive(Debug)]
+pub(super) struct Series {
+    pub(super) path: String,
+    pub(super) width: usize,
+    pub(super) values: Vec<f64>,
+    /// Own row times (sparse series only).
+    own: Option<TimedRows<()>>,
+}
+
+impl Series {
+    pub(super) fn new(path: String, width: usize) -> Self {
+        Self {
+            path,
+            width,
+            values: Vec::new(),
+            own: None,
+        }
+    }
+
+    pub(super) fn sparse(path: String, width: usize) -> Self {
+        Self {
+            own: Some(TimedRows::default()),
+            ..Self::new(path, width)
+        }
+    }
+
+    pub(super) fn push(&mut self, row: &[f64]) {
+        debug_assert_eq!(row.len(), self.width);
+        debug_assert!(self.own.is_none(), "a sparse series takes push_at");
+        self.values.extend_from_slice(row);
+    }
+
+    /// A row of a sparse series at `(step, time_s)`.
+    pub(super) fn push_at(&mut self, step: u64, time_s: f64, row: &[f64]) {
+        debug_assert_eq!(row.len(), self.width);
+        if let Some(own) = self.own.as_mut() {
+            own.push(step, time_s, ());
+            self.values.extend_from_slice(row);
+        }
+    }
+
+    /// Logs the static `SeriesLines` style (names, colours, widths).
+    pub(super) fn style(
+        &self,
+        rec: &RecordingStream,
+        names: &[String],
+        colors: &[Color],
+        widths: &[f32],
+    ) -> Result<(), RecorderError> {
+        debug_assert_eq!(names.len(), self.width);
+        send_static(rec, 
+            self.path.as_str(),
+            &SeriesLines::new()
+                .with_names(names.iter().map(String::as_str))
+                .with_colors(colors.iter().copied())
+                .with_widths(widths.iter().copied()),
+        )?;
+        Ok(())
+    }
+
+    pub(super) fn send(
+        &mut self,
+        rec: &RecordingStream,
+        times: &[TimeColumn; 2],
+        rows: usize,
+    ) -> Result<(), RecorderError> {
+        let own = self.own.as_mut().and_then(TimedRows::take);
+        let (times, rows) = match (&self.own, &own) {
+            (Some(_), Some((t, r))) => (t, r.len()),
+            (Some(_), None) => return Ok(()),
+            (None, _) => (times, rows),
+        };
+        if rows == 0 {
+            return Ok(());
+        }
+        debug_assert_eq!(self.values.len(), rows * self.width);
+        let columns =
+            Scalars::new(self.values.drain(..)).columns(std::iter::repeat_n(self.width, rows))?;
+        rec.send_columns(self.path.as_str(), times.clone(), columns)?;
+        Ok(())
+    }
+}
+
+/// Rows at their own times (events, labels, trail pieces), sent as one chunk per batch.
+#[derive(Debug, Default)]
+pub(super) struct TimedRows<T> {
+    steps: Vec<i64>,
+    times: Vec<f64>,
+    values: Vec<T>,
+}
+
+impl<T> TimedRows<T> {
+    pub(super) fn push(&mut self, step: u64, time_s: f64, value: T) {
+        self.steps.push(step_i64(step));
+        self.times.push(time_s);
+        self.values.push(value);
+    }
+
+    pub(super) fn take(&mut self) -> Option<([TimeColumn; 2], Vec<T>)> {
+        if self.values.is_empty() {
+            return None;
+        }
+        let times = time_columns(&self.steps, &self.times);
+        self.steps.clear();
+        self.times.clear();
+        Some((times, std::mem::take(&mut self.values)))
+    }
+}
+
+pub(super) fn step_i64(step: u64) -> i64 {
+    i64::try_from(step).unwrap_or(i64::MAX)
+}
+
+pub(super) fn time_columns(steps: &[i64], times_s: &[f64]) -> [TimeColumn; 2] {
+    [
+        TimeColumn::new_sequence(STEP, steps.iter().copied()),
+        TimeColumn::new_duration_secs(SIM_TIME, times_s.iter().copied()),
+    ]
+}
+
+/// Sends one archetype as static data: a chunk without timelines, handed to the sink in call
+/// order (a `log_static` row would wait in the batcher for a wall-clock tick, and two runs
+/// would then write their chunks in different orders).
+pub(super) fn send_static(
+    rec: &RecordingStream,
+    path: impl Into<rerun::EntityPath>,
+    archetype: &dyn AsComponents,
+) -> Result<(), RecorderError> {
+    let columns = archetype
+        .as_serialized_batches()
+        .into_iter()
+        .map(|batch| {
+            let n = batch.array.len();
+            batch.partitioned([n])
+        })
+        .collect::<Result<Vec<_>, _>>()?;
+    rec.send_columns(path, std::iter::empty::<TimeColumn>(), columns)?;
+    Ok(())
+}
+
+/// Sends one archetype as a single row at `(step, time_s)` without touching per-thread time.
+pub(super) fn send_row(
+    rec: &RecordingStream,
+    path: &str,
+    step: u64,
+    time_s: f64,
+    archetype: &dyn AsComponents,
+) -> Result<(), RecorderError> {
+    let columns = archetype
+        .as_serialized_batches()
+        .into_iter()
+        .map(|batch| {
+            let n = batch.array.len();
+            batch.partitioned([n])
+        })
+        .collect::<Result<Vec<_>, _>>()?;
+    rec.send_columns(path, time_columns(&[step_i64(step)], &[time_s]), columns)?;
+    Ok(())
+}
+
+/// A UAV's trail: closed segments (one entity each) and the open one (`live`).
+#[derive(Debug)]
+pub(super) struct Trail {
+    root: String,
+    color: Color,
+    /// Line width [ui points].
+    width: f32,
+    open: Vec<[f32; 3]>,
+    next_sample_s: f64,
+    closed_count: usize,
+    closed: Vec<(String, u64, f64, Vec<[f32; 3]>)>,
+    live: TimedRows<Vec<[f32; 3]>>,
+    last: Option<(u64, f64)>,
+}
+
+impl Trail {
+    pub(super) fn new(root: String, color: Color, width: f32) -> Self {
+        Self {
+            root,
+            color,
+            width,
+            open: Vec::new(),
+            next_sample_s: f64::NEG_INFINITY,
+            closed_count: 0,
+            closed: Vec::new(),
+            live: TimedRows::default(),
+            last: None,
+        }
+    }
+
+    pub(super) fn sample(
+        &mut self,
+        step: u64,
+        time_s: f64,
+        p: [f32; 3],
+        options: &RecorderOptions,
+    ) {
+        self.last = Some((step, time_s));
+        if time_s < self.next_sample_s {
+            return;
+        }
+        self.next_sample_s = time_s + options.trail_sample_period_s;
+        self.open.push(p);
+        if self.open.len() >= options.trail_segment_points {
+            self.close_segment(step, time_s);
+        } else if self.open.len() >= 2 {
+            self.live.push(step, time_s, self.open.clone());
+        }
+    }
+
+    /// Turns the open piece into a closed segment; the next piece starts at its last point.
+    pub(super) fn close_segment(&mut self, step: u64, time_s: f64) {
+        if self.open.len() < 2 {
+            return;
+        }
+        let last = self.open[self.open.len() - 1];
+        let points = std::mem::replace(&mut self.open, vec![last]);
+        let path = format!("{}/{:04}", self.root, self.closed_count);
+        self.closed_count += 1;
+        self.closed.push((path, step, time_s, points));
+        // The open piece is now a single point: clear the live strip.
+        self.live.push(step, time_s, Vec::new());
+    }
+
+    pub(super) fn close(&mut self) {
+        if let Some((step, time_s)) = self.last {
+            self.close_segment(step, time_s);
+        }
+    }
+
+    pub(super) fn send(&mut self, rec: &RecordingStream) -> Result<(), RecorderError> {
+        for (path, step, time_s, points) in self.closed.drain(..) {
+            send_row(
+                rec,
+                &path,
+                step,
+                time_s,
+                &LineStrips3D::new([points])
+                    .with_colors([self.color])
+                    .with_radii([rerun::Radius::new_ui_points(self.width)]),
+            )?;
+        }
+        if let Some((times, strips)) = self.live.take() {
+            let n = strips.len();
+            let columns = LineStrips3D::new(strips)
+                .with_colors(std::iter::repeat_n(self.color, n))
+                .with_radii(std::iter::repeat_n(
+                    rerun::Radius::new_ui_points(self.width),
+                    n,
+                ))
+                .columns(std::iter::repeat_n(1, n))?;
+            rec.send_columns(format!("{}/live", self.root), times, columns)?;
+        }
+        Ok(())
+    }
+}

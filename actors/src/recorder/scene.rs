@@ -1,0 +1,160 @@
+//! The static scene: bounds, obstacles, movers' shapes, mission points, handover zones, the
+//! UAV bodies at true scale (arms, rotors, heading, body axes, clearance sphere) and the
+//! payload's shape, logged once as static data.
+
+use rerun::{Boxes3D, Color, Cylinders3D, Ellipsoids3D, FillMode, Points3D, RecordingStream};
+use skyrelay::frames::ned_to_enu;
+
+use super::buffers::send_static;
+use super::display::{enu, half_extents, yaw_quaternion};
+use super::layout::Layout;
+use super::records::{SceneRecord, ShapeRecord};
+use super::{RecorderError, RecorderOptions, point_color, uav_color, with_alpha};
+
+/// Logs everything that never changes, once, as static data.
+pub(super) fn log_static_scene(
+    rec: &RecordingStream,
+    scene: &SceneRecord,
+    layout: &Layout,
+    options: &RecorderOptions,
+) -> Result<(), RecorderError> {
+    use super::layout::WORLD;
+    send_static(rec, WORLD, &rerun::ViewCoordinates::RIGHT_HAND_Z_UP())?;
+
+    if let Some((min_ned, max_ned)) = scene.bounds_ned {
+        let (a, b) = (ned_to_enu(min_ned), ned_to_enu(max_ned));
+        let center = ((a + b) * 0.5).as_vec3().to_array();
+        let half = ((b - a).abs() * 0.5).as_vec3().to_array();
+        send_static(rec, 
+            format!("{WORLD}/bounds"),
+            &Boxes3D::from_centers_and_half_sizes([center], [half])
+                .with_colors([Color::from_unmultiplied_rgba(160, 160, 160, 120)])
+                .with_radii([rerun::Radius::new_ui_points(0.75)]),
+        )?;
+    }
+
+    let solid = Color::from_rgb(150, 140, 130);
+    for (o, part) in scene.obstacles.iter().zip(&layout.obstacles) {
+        let path = format!("{WORLD}/obstacles/{part}");
+        log_shape(rec, &path, &o.shape, enu(o.center_ned), o.yaw_rad, solid)?;
+    }
+    let mover_color = Color::from_unmultiplied_rgba(230, 80, 60, 200);
+    for (i, m) in scene.moving_obstacles.iter().enumerate() {
+        let path = format!("{}/shape", layout.mover(i));
+        log_shape(rec, &path, &m.shape, [0.0; 3], 0.0, mover_color)?;
+    }
+
+    for (p, part) in scene.points.iter().zip(&layout.points) {
+        send_static(rec, 
+            format!("{WORLD}/points/{part}"),
+            &Points3D::new([enu(p.position_ned)])
+                .with_colors([point_color(p.kind)])
+                // Small, in screen units: the sync sphere around a handover point stays visible.
+                .with_radii([rerun::Radius::new_ui_points(5.0)])
+                .with_labels([p.name.as_str()])
+                .with_show_labels(true),
+        )?;
+    }
+    for (z, part) in scene.handover_zones.iter().zip(&layout.zones) {
+        send_static(rec, 
+            format!("{WORLD}/handover_zones/{part}"),
+            &Ellipsoids3D::from_centers_and_radii([enu(z.center_ned)], [z.radius_m as f32])
+                .with_colors([Color::from_unmultiplied_rgba(210, 40, 200, 70)])
+                .with_line_radii([rerun::Radius::new_ui_points(0.75)])
+                .with_fill_mode(FillMode::Solid)
+                .with_labels([format!("{}: dsync {:.2} m", z.name, z.radius_m)]),
+        )?;
+    }
+
+    for (i, uav) in scene.uavs.iter().enumerate() {
+        let root = layout.uav(i);
+        // Rotor tips on the body radius: arm to the rotor centre 0.7 r, rotor radius 0.3 r.
+        let radius = (uav.arm_length_m * options.uav_draw_scale) as f32;
+        let arm = 0.7 * radius;
+        let color = uav_color(i);
+        // X-frame: two crossed arms, four rotor discs and a heading arrow (body FLU axes).
+        let diag = std::f32::consts::FRAC_1_SQRT_2;
+        let quarter = rerun::Quaternion::from_xyzw([0.0, 0.0, 0.382_683_43, 0.923_879_5]);
+        let minus_quarter = rerun::Quaternion::from_xyzw([0.0, 0.0, -0.382_683_43, 0.923_879_5]);
+        send_static(rec, 
+            format!("{root}/body"),
+            &Boxes3D::from_half_sizes([[arm, 0.06 * arm, 0.04 * arm]; 2])
+                .with_quaternions([quarter, minus_quarter])
+                .with_colors([color])
+                .with_fill_mode(FillMode::Solid),
+        )?;
+        let rotor_centers = [[1.0, 1.0], [1.0, -1.0], [-1.0, 1.0], [-1.0, -1.0]]
+            .map(|[sx, sy]| [sx * arm * diag, sy * arm * diag, 0.05 * arm]);
+        send_static(rec, 
+            format!("{root}/rotors"),
+            &Cylinders3D::from_lengths_and_radii([0.04 * arm], [0.3 * radius])
+                .with_centers(rotor_centers)
+                .with_colors([Color::from_unmultiplied_rgba(40, 40, 40, 160)])
+                .with_fill_mode(FillMode::Solid),
+        )?;
+        send_static(rec, 
+            format!("{root}/heading"),
+            &rerun::Arrows3D::from_vectors([[1.3 * arm, 0.0, 0.0]])
+                .with_colors([color])
+                .with_radii([0.04 * arm]),
+        )?;
+        // Body axes (forward-left-up, drawn red-green-blue) at the pose.
+        send_static(rec, root.as_str(), &rerun::TransformAxes3D::new(1.5 * radius))?;
+        // The clearance sphere: a faint wireframe, its own entity so it can be hidden.
+        send_static(rec, 
+            format!("{root}/clearance"),
+            &Ellipsoids3D::from_radii([uav.clearance_radius_m as f32])
+                .with_colors([with_alpha(color, 70)])
+                .with_line_radii([rerun::Radius::new_ui_points(0.5)])
+                .with_fill_mode(FillMode::MajorWireframe),
+        )?;
+        send_static(rec, 
+            format!("{root}/label"),
+            &Points3D::new([[0.0_f32, 0.0, 0.6 * arm]])
+                .with_radii([0.0_f32])
+                .with_colors([color])
+                .with_show_labels(true),
+        )?;
+    }
+
+    if let Some(h) = scene.payload_half_extents_m {
+        send_static(rec, 
+            format!("{WORLD}/payload/shape"),
+            &Boxes3D::from_half_sizes([half_extents(h)])
+                .with_colors([Color::from_rgb(240, 150, 30)])
+                .with_fill_mode(FillMode::Solid)
+                .with_show_labels(true),
+        )?;
+    }
+    Ok(())
+}
+
+fn log_shape(
+    rec: &RecordingStream,
+    path: &str,
+    shape: &ShapeRecord,
+    center: [f32; 3],
+    yaw_rad: f64,
+    color: Color,
+) -> Result<(), RecorderError> {
+    match *shape {
+        ShapeRecord::Cuboid { half_extents_m } => send_static(rec, 
+            path,
+            &Boxes3D::from_centers_and_half_sizes([center], [half_extents(half_extents_m)])
+                .with_quaternions([yaw_quaternion(yaw_rad)])
+                .with_colors([color])
+                .with_fill_mode(FillMode::Solid),
+        )?,
+        ShapeRecord::Cylinder {
+            radius_m,
+            half_height_m,
+        } => send_static(rec, 
+            path,
+            &Cylinders3D::from_lengths_and_radii([2.0 * half_height_m as f32], [radius_m as f32])
+                .with_centers([center])
+                .with_colors([color])
+                .with_fill_mode(FillMode::Solid),
+        )?,
+    }
+    Ok(())
+}
