@@ -120,9 +120,7 @@ fn entities(chunks: &[Chunk]) -> BTreeSet<String> {
 fn without_source(entity: &str, text: &str) -> String {
     let part = entity.rsplit('/').next().unwrap_or(entity);
     match text.split_once(": ") {
-        Some((source, rest))
-            if skyrelay_actors::recorder::layout::sanitize(source) == part =>
-        {
+        Some((source, rest)) if skyrelay_actors::recorder::layout::sanitize(source) == part => {
             rest.to_owned()
         }
         _ => panic!("{entity}: {text:?} does not start with its source"),

@@ -59,7 +59,8 @@ impl Series {
         widths: &[f32],
     ) -> Result<(), RecorderError> {
         debug_assert_eq!(names.len(), self.width);
-        send_static(rec, 
+        send_static(
+            rec,
             self.path.as_str(),
             &SeriesLines::new()
                 .with_names(names.iter().map(String::as_str))

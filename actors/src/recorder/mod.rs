@@ -49,7 +49,9 @@ use std::collections::BTreeMap;
 use std::sync::Arc;
 use std::sync::atomic::{AtomicBool, Ordering};
 
-use rerun::{Boxes3D, Color, LineStrips3D, Points3D, RecordingStream, Scalars, TextLog, Transform3D};
+use rerun::{
+    Boxes3D, Color, LineStrips3D, Points3D, RecordingStream, Scalars, TextLog, Transform3D,
+};
 
 pub use blueprint::{
     EventTab, blueprint_plots, default_blueprint, send_blueprint, whole_run, window,
@@ -65,9 +67,9 @@ pub use sink::{
     VIEWER_INSTALL_COMMAND, fnv1a64, recording_id,
 };
 
-use scene::log_static_scene;
 use buffers::{Series, TimedRows, Trail, send_row, send_static, step_i64, time_columns};
 use display::{attitude_quaternion, enu, enu_f64};
+use scene::log_static_scene;
 
 /// Name of the simulated-time timeline (a duration).
 pub const SIM_TIME: &str = "sim_time";
@@ -1077,7 +1079,8 @@ impl Active {
             if !buf.styled {
                 buf.styled = true;
                 let (shape, color) = mark_style(buf.kind);
-                send_static(rec, 
+                send_static(
+                    rec,
                     path.as_str(),
                     &rerun::SeriesPoints::new()
                         .with_names([buf.kind.marker_name().unwrap_or("event")])

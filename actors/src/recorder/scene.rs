@@ -25,7 +25,8 @@ pub(super) fn log_static_scene(
         let (a, b) = (ned_to_enu(min_ned), ned_to_enu(max_ned));
         let center = ((a + b) * 0.5).as_vec3().to_array();
         let half = ((b - a).abs() * 0.5).as_vec3().to_array();
-        send_static(rec, 
+        send_static(
+            rec,
             format!("{WORLD}/bounds"),
             &Boxes3D::from_centers_and_half_sizes([center], [half])
                 .with_colors([Color::from_unmultiplied_rgba(160, 160, 160, 120)])
@@ -45,7 +46,8 @@ pub(super) fn log_static_scene(
     }
 
     for (p, part) in scene.points.iter().zip(&layout.points) {
-        send_static(rec, 
+        send_static(
+            rec,
             format!("{WORLD}/points/{part}"),
             &Points3D::new([enu(p.position_ned)])
                 .with_colors([point_color(p.kind)])
@@ -56,7 +58,8 @@ pub(super) fn log_static_scene(
         )?;
     }
     for (z, part) in scene.handover_zones.iter().zip(&layout.zones) {
-        send_static(rec, 
+        send_static(
+            rec,
             format!("{WORLD}/handover_zones/{part}"),
             &Ellipsoids3D::from_centers_and_radii([enu(z.center_ned)], [z.radius_m as f32])
                 .with_colors([Color::from_unmultiplied_rgba(210, 40, 200, 70)])
@@ -76,7 +79,8 @@ pub(super) fn log_static_scene(
         let diag = std::f32::consts::FRAC_1_SQRT_2;
         let quarter = rerun::Quaternion::from_xyzw([0.0, 0.0, 0.382_683_43, 0.923_879_5]);
         let minus_quarter = rerun::Quaternion::from_xyzw([0.0, 0.0, -0.382_683_43, 0.923_879_5]);
-        send_static(rec, 
+        send_static(
+            rec,
             format!("{root}/body"),
             &Boxes3D::from_half_sizes([[arm, 0.06 * arm, 0.04 * arm]; 2])
                 .with_quaternions([quarter, minus_quarter])
@@ -85,30 +89,38 @@ pub(super) fn log_static_scene(
         )?;
         let rotor_centers = [[1.0, 1.0], [1.0, -1.0], [-1.0, 1.0], [-1.0, -1.0]]
             .map(|[sx, sy]| [sx * arm * diag, sy * arm * diag, 0.05 * arm]);
-        send_static(rec, 
+        send_static(
+            rec,
             format!("{root}/rotors"),
             &Cylinders3D::from_lengths_and_radii([0.04 * arm], [0.3 * radius])
                 .with_centers(rotor_centers)
                 .with_colors([Color::from_unmultiplied_rgba(40, 40, 40, 160)])
                 .with_fill_mode(FillMode::Solid),
         )?;
-        send_static(rec, 
+        send_static(
+            rec,
             format!("{root}/heading"),
             &rerun::Arrows3D::from_vectors([[1.3 * arm, 0.0, 0.0]])
                 .with_colors([color])
                 .with_radii([0.04 * arm]),
         )?;
         // Body axes (forward-left-up, drawn red-green-blue) at the pose.
-        send_static(rec, root.as_str(), &rerun::TransformAxes3D::new(1.5 * radius))?;
+        send_static(
+            rec,
+            root.as_str(),
+            &rerun::TransformAxes3D::new(1.5 * radius),
+        )?;
         // The clearance sphere: a faint wireframe, its own entity so it can be hidden.
-        send_static(rec, 
+        send_static(
+            rec,
             format!("{root}/clearance"),
             &Ellipsoids3D::from_radii([uav.clearance_radius_m as f32])
                 .with_colors([with_alpha(color, 70)])
                 .with_line_radii([rerun::Radius::new_ui_points(0.5)])
                 .with_fill_mode(FillMode::MajorWireframe),
         )?;
-        send_static(rec, 
+        send_static(
+            rec,
             format!("{root}/label"),
             &Points3D::new([[0.0_f32, 0.0, 0.6 * arm]])
                 .with_radii([0.0_f32])
@@ -118,7 +130,8 @@ pub(super) fn log_static_scene(
     }
 
     if let Some(h) = scene.payload_half_extents_m {
-        send_static(rec, 
+        send_static(
+            rec,
             format!("{WORLD}/payload/shape"),
             &Boxes3D::from_half_sizes([half_extents(h)])
                 .with_colors([Color::from_rgb(240, 150, 30)])
@@ -138,7 +151,8 @@ fn log_shape(
     color: Color,
 ) -> Result<(), RecorderError> {
     match *shape {
-        ShapeRecord::Cuboid { half_extents_m } => send_static(rec, 
+        ShapeRecord::Cuboid { half_extents_m } => send_static(
+            rec,
             path,
             &Boxes3D::from_centers_and_half_sizes([center], [half_extents(half_extents_m)])
                 .with_quaternions([yaw_quaternion(yaw_rad)])
@@ -148,7 +162,8 @@ fn log_shape(
         ShapeRecord::Cylinder {
             radius_m,
             half_height_m,
-        } => send_static(rec, 
+        } => send_static(
+            rec,
             path,
             &Cylinders3D::from_lengths_and_radii([2.0 * half_height_m as f32], [radius_m as f32])
                 .with_centers([center])
