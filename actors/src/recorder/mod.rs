@@ -171,10 +171,9 @@ impl Recorder {
             return Ok(Self::disabled());
         };
         let layout = Layout::new(scene);
-        if sink.is_live() {
-            // A live viewer lays the run out from the start; the event tabs come at the end.
-            send_blueprint(scene, &[], &open.rec)?;
-        }
+        // The layout from the start (a live viewer, a recording cut short); the event tabs
+        // come at the end.
+        send_blueprint(scene, &[], &open.rec)?;
         let mut active = Active::new(open.rec, scene, layout, options)?;
         active.viewer_lost = open.viewer_lost;
         Ok(Self {
