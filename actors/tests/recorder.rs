@@ -86,8 +86,13 @@ fn decode(path: &Path) -> Decoded {
                         .insert(info.info.store_id.recording_id().to_string());
                 }
                 StoreKind::Blueprint => {
-                    out.blueprint_ids
-                        .insert(info.info.store_id.recording_id().to_string());
+                    // Only the newest blueprint counts (the end's, with the event tabs).
+                    if out
+                        .blueprint_ids
+                        .insert(info.info.store_id.recording_id().to_string())
+                    {
+                        out.blueprint_chunks.clear();
+                    }
                 }
             },
             LogMsg::ArrowMsg(store_id, arrow_msg) => {
@@ -237,8 +242,8 @@ fn a_saved_recording_holds_the_scene_the_series_and_the_events() {
     );
     assert_eq!(
         decoded.blueprint_ids.len(),
-        1,
-        "the default blueprint is in the file"
+        2,
+        "the default blueprint is in the file, at the start and with the event tabs at the end"
     );
 
     let found = entities(&decoded.chunks);
@@ -387,10 +392,10 @@ fn every_plot_spans_the_whole_run_or_its_event_window_with_the_legend_off_the_st
     let file = TempFile::new("blueprint");
     record(&file.0, 5.0, RecorderOptions::default());
     let decoded = decode(&file.0);
-    assert_eq!(decoded.blueprint_ids.len(), 1);
+    assert_eq!(decoded.blueprint_ids.len(), 2);
     assert_eq!(
-        decoded.activations, 1,
-        "a file alone gets the blueprint once, at the end, after the properties"
+        decoded.activations, 2,
+        "the blueprint at the start and with the event tabs at the end, each after its properties"
     );
 
     // The time-series views, by their class.
