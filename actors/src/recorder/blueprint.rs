@@ -79,10 +79,10 @@ impl Views {
     fn keep(&mut self, view: TimeSeriesView) -> ContainerLike {
         let view: ContainerLike = view.into();
         if let Some(path) = path_of(&view) {
-            let range = self.range.clone().unwrap_or_else(whole_run);
+            let range = self.range.unwrap_or_else(whole_run);
             self.properties.push((
                 format!("{path}/TimeAxis"),
-                Box::new(TimeAxis::new().with_view_range(range.clone())),
+                Box::new(TimeAxis::new().with_view_range(range)),
             ));
             // Bottom right: the runs end level and quiet, the interesting part is on the left.
             self.properties.push((
