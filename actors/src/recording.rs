@@ -683,37 +683,41 @@ pub fn outcome_record(k: u64, outcome: &Outcome) -> EventRecord {
     }
 }
 
-/// The safety contacts of `summary` (first contact of each episode), each placed where its UAV
-/// was in the frame nearest the contact time (`frames`: time [s] and every UAV's NED position,
-/// in time order; the position is unknown and left at the origin only without frames).
+/// The safety contacts of `summary` (one per episode), each at its start time and placed
+/// where its UAV was at the deepest point of the episode (the referee's physics-step check).
+/// `_frames` is kept for the caller's signature: the contact carries its own position.
 pub fn contact_records(
     summary: &MissionSummary,
     names: &[String],
     tick_s: f64,
-    frames: &[(f64, Vec<DVec3>)],
+    _frames: &[(f64, Vec<DVec3>)],
 ) -> Vec<ContactRecord> {
     summary
         .safety
-        .collisions
+        .contacts
         .iter()
         .filter_map(|c| {
             let uav = names.iter().position(|n| *n == c.uav)?;
-            let nearest = frames
-                .iter()
-                .min_by(|a, b| (a.0 - c.time_s).abs().total_cmp(&(b.0 - c.time_s).abs()));
-            let position_ned = nearest
-                .and_then(|(_, p)| p.get(uav).copied())
-                .unwrap_or(DVec3::ZERO);
+            let position_ned = skyrelay::frames::enu_to_ned(DVec3::from_array(c.at_enu));
             let step = if tick_s > 0.0 {
-                (c.time_s / tick_s).floor().max(0.0) as u64
+                (c.start_s / tick_s).floor().max(0.0) as u64
             } else {
                 0
             };
+            let what = match c.kind {
+                "moving-obstacle" => format!("moving obstacle {}", c.with),
+                "uav" => format!("{} (closer than allowed)", c.with),
+                _ => c.with.clone(),
+            };
             Some(ContactRecord {
                 step,
-                time_s: c.time_s,
+                time_s: c.start_s,
                 uav,
-                with: c.with.clone(),
+                with: format!(
+                    "{what}, {:.1} cm deep for {:.3} s",
+                    c.max_depth_m * 100.0,
+                    c.duration_s
+                ),
                 position_ned,
             })
         })
@@ -737,10 +741,7 @@ pub fn contact_event_record(names: &[String], c: &ContactRecord) -> EventRecord 
 /// times, which differ between runs of one seed), one event of the mission at the outcome's
 /// time.
 pub fn summary_event_record(k: u64, summary: &MissionSummary) -> EventRecord {
-    let mut summary = summary.clone();
-    summary.wall_time_s = None;
-    summary.planning.total_ms = None;
-    summary.planning.max_ms = None;
+    let summary = summary.without_wall_times();
     let mut table = Vec::new();
     let text = match crate::report::print_summary(&mut table, &summary) {
         Ok(()) => String::from_utf8_lossy(&table).trim_end().to_owned(),
