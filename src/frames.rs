@@ -22,6 +22,13 @@ pub fn ned_to_enu(v_ned: DVec3) -> DVec3 {
     DVec3::new(v_ned.y, v_ned.x, -v_ned.z)
 }
 
+/// A NED point written for a person, in the scenario files' frame: `ENU [x, y, z]` with
+/// centimetre precision (errors and reports never show NED coordinates).
+pub fn enu_text(p_ned: DVec3) -> String {
+    let e = ned_to_enu(p_ned);
+    format!("ENU [{:.2}, {:.2}, {:.2}]", e.x, e.y, e.z)
+}
+
 /// Altitude above the ground plane `z_ned = 0` [m] (positive up).
 pub fn altitude_m(p_ned: DVec3) -> f64 {
     -p_ned.z

@@ -38,8 +38,8 @@ pub struct RunArgs {
     /// Scenario files (TOML); with several, a comparison table is printed.
     #[arg(required = true, value_name = "SCENARIO.toml")]
     pub scenarios: Vec<PathBuf>,
-    /// Override the scenario's seed.
-    #[arg(long, value_name = "N")]
+    /// Override the scenario's seed (0 to 2^63 − 1, as a seed in the file).
+    #[arg(long, value_name = "N", value_parser = seed_parser())]
     pub seed: Option<u64>,
     /// Override a scenario key, e.g. `--set estimator.order=3` (repeatable).
     #[arg(long = "set", value_name = "KEY=VALUE", value_parser = parse_key_value)]
@@ -116,8 +116,8 @@ pub struct PlanArgs {
     /// Planner (default: the scenario's `planner.kind`).
     #[arg(long, value_parser = parse_planner)]
     pub planner: Option<PlannerKind>,
-    /// Override the scenario's seed (the first seed with `--repeat`).
-    #[arg(long, value_name = "N")]
+    /// Override the scenario's seed (the first seed with `--repeat`; 0 to 2^63 − 1).
+    #[arg(long, value_name = "N", value_parser = seed_parser())]
     pub seed: Option<u64>,
     /// Print JSON instead of tables.
     #[arg(long)]
@@ -154,6 +154,11 @@ pub fn parse_key_value(s: &str) -> Result<(String, String), String> {
         return Err(format!("empty key in \"{s}\""));
     }
     Ok((key.to_owned(), value.trim().to_owned()))
+}
+
+/// Seeds a scenario file can hold (a TOML integer is an `i64`).
+fn seed_parser() -> clap::builder::RangedU64ValueParser<u64> {
+    clap::value_parser!(u64).range(..=i64::MAX as u64)
 }
 
 fn parse_planner(s: &str) -> Result<PlannerKind, String> {

@@ -8,7 +8,7 @@ use std::time::Instant;
 use anyhow::Context as _;
 use skyrelay::frames::ned_to_enu;
 use skyrelay::mission::{
-    LegId, MissionPlanner, MissionSetup, MissionSummary, OutcomeKind, TickClock,
+    LegId, MissionError, MissionPlanner, MissionSetup, MissionSummary, OutcomeKind,
 };
 use skyrelay::scenario::{Scenario, ScenarioError};
 
@@ -49,25 +49,28 @@ pub fn load_setup(
         }
         Err(e) => return Err(e.into()),
     };
-    let setup = MissionSetup::from_scenario(&scenario);
-    setup
-        .validate()
-        .with_context(|| path.display().to_string())?;
-    // The tick grid is part of validation: a rate off the grid is bad input, not a crash later.
-    let sample_time_s = setup
-        .uavs
-        .first()
-        .map_or(0.0, |u| u.estimator.sample_time_s);
-    TickClock::new(
-        setup.lockstep_s,
-        setup.physics_rate_hz,
-        setup.control_rate_hz,
-        sample_time_s,
-        setup.record_rate_hz,
-        setup.time_limit_s,
-    )
-    .with_context(|| path.display().to_string())?;
-    Ok(setup)
+    // The scenario's validation includes everything the mission checks when it is assembled
+    // (tick grid, handover geometry), so what `run` would refuse, `check` refuses too.
+    Ok(MissionSetup::from_scenario(&scenario))
+}
+
+/// Whether `e` is a legal mission that could not be planned or flown (a leg without a path,
+/// a trajectory that cannot be built): exit code 1, not 2.
+pub fn is_mission_failure(e: &anyhow::Error) -> bool {
+    e.chain().any(|c| {
+        matches!(
+            c.downcast_ref::<MissionError>(),
+            Some(MissionError::Planning { .. } | MissionError::Trajectory { .. })
+        )
+    })
+}
+
+/// Whether `e` comes from writing to a closed pipe (`skyrelay plan … | head`).
+pub fn is_broken_pipe(e: &anyhow::Error) -> bool {
+    e.chain().any(|c| {
+        c.downcast_ref::<std::io::Error>()
+            .is_some_and(|io| io.kind() == std::io::ErrorKind::BrokenPipe)
+    })
 }
 
 /// Builds the tokio runtime of a run: current-thread with paused (virtual) time by default.
@@ -130,10 +133,21 @@ pub fn run(args: &RunArgs, sim_clock: Option<SimClock>) -> anyhow::Result<ExitCo
         record_tree: args.recording.record_tree,
     };
     let mut summaries: Vec<MissionSummary> = Vec::with_capacity(setups.len());
+    // Missions that could not be planned or flown (exit code 1; no summary to show).
+    let mut unflown = 0usize;
     for setup in &setups {
         writeln!(out, "scenario {}: seed {}", setup.name, setup.seed)?;
-        let run = run_blocking(setup, args.runtime, &options)
-            .with_context(|| format!("running {}", setup.name))?;
+        let run = match run_blocking(setup, args.runtime, &options)
+            .with_context(|| format!("running {}", setup.name))
+        {
+            Ok(run) => run,
+            Err(e) if is_mission_failure(&e) => {
+                unflown += 1;
+                writeln!(out, "  outcome: failed: {e:#}")?;
+                continue;
+            }
+            Err(e) => return Err(e),
+        };
         if setups.len() == 1 {
             report::print_summary(&mut out, &run.summary)?;
         } else {
@@ -151,16 +165,17 @@ pub fn run(args: &RunArgs, sim_clock: Option<SimClock>) -> anyhow::Result<ExitCo
         report::print_comparison(&mut out, &summaries)?;
     }
     if let Some(target) = &args.json {
-        let text = if summaries.len() == 1 {
+        let text = if summaries.len() == 1 && setups.len() == 1 {
             serde_json::to_string_pretty(&summaries[0])?
         } else {
             serde_json::to_string_pretty(&summaries)?
         };
         write_json(target, &text)?;
     }
-    let all_completed = summaries
-        .iter()
-        .all(|s| s.outcome == OutcomeKind::Completed);
+    let all_completed = unflown == 0
+        && summaries
+            .iter()
+            .all(|s| s.outcome == OutcomeKind::Completed);
     Ok(ExitCode::from(if all_completed {
         EXIT_OK
     } else {
@@ -191,7 +206,7 @@ pub fn record_sink(args: &RecordingArgs) -> anyhow::Result<RecordSink> {
 
 fn write_json(target: &str, text: &str) -> anyhow::Result<()> {
     if target == "-" {
-        println!("{text}");
+        writeln!(std::io::stdout(), "{text}")?;
     } else {
         std::fs::write(target, format!("{text}\n")).with_context(|| format!("writing {target}"))?;
     }
@@ -210,11 +225,10 @@ fn spelling(value: &impl serde::Serialize) -> String {
 pub fn check(args: &CheckArgs) -> anyhow::Result<ExitCode> {
     let mut bad = 0usize;
     for path in &args.scenarios {
-        match load_setup(path, None, &args.overrides).and_then(|s| {
-            MissionPlanner::new(&s).with_context(|| path.display().to_string())?;
-            Ok(s)
-        }) {
-            Ok(s) => println!(
+        let mut out = std::io::stdout();
+        match load_setup(path, None, &args.overrides) {
+            Ok(s) => writeln!(
+                out,
                 "ok      {}  ({}, seed {}, {} UAVs, {} handover, {})",
                 path.display(),
                 s.name,
@@ -222,10 +236,10 @@ pub fn check(args: &CheckArgs) -> anyhow::Result<ExitCode> {
                 s.uavs.len(),
                 spelling(&s.handover.mode),
                 spelling(&s.handover.protocol)
-            ),
+            )?,
             Err(e) => {
                 bad += 1;
-                println!("invalid {e:#}");
+                writeln!(out, "invalid {e:#}")?;
             }
         }
     }
@@ -251,7 +265,9 @@ fn point_names(setup: &MissionSetup, id: LegId) -> (String, String) {
     }
 }
 
-fn plan_pass(setup: &MissionSetup) -> anyhow::Result<PlanPass> {
+/// One planning pass; the second value is why the legs' trajectories could not be built
+/// (every leg planned, but the mission still cannot be flown).
+fn plan_pass(setup: &MissionSetup) -> anyhow::Result<(PlanPass, Option<String>)> {
     let planner = MissionPlanner::new(setup)?;
     let mut legs = Vec::new();
     let mut plans = Vec::new();
@@ -289,19 +305,24 @@ fn plan_pass(setup: &MissionSetup) -> anyhow::Result<PlanPass> {
         legs.push(row);
     }
     let total_ms = t_all.elapsed().as_secs_f64() * 1e3;
+    let mut unflyable = None;
     if plans.len() == legs.len() {
         // Trajectory durations need every leg (the route's time is split over all three).
-        if let Ok(mission) = planner.finish(plans) {
-            for (row, lt) in legs.iter_mut().zip(mission.legs.iter().flatten()) {
-                row.duration_s = Some(lt.duration_s());
+        match planner.finish(plans) {
+            Ok(mission) => {
+                for (row, lt) in legs.iter_mut().zip(mission.legs.iter().flatten()) {
+                    row.duration_s = Some(lt.duration_s());
+                }
             }
+            Err(e) => unflyable = Some(e.to_string()),
         }
     }
-    Ok(PlanPass {
+    let pass = PlanPass {
         seed: setup.seed,
         legs,
         total_ms,
-    })
+    };
+    Ok((pass, unflyable))
 }
 
 /// `skyrelay plan`.
@@ -312,13 +333,22 @@ pub fn plan(args: &PlanArgs) -> anyhow::Result<ExitCode> {
     }
     let first_seed = setup.seed;
     let mut passes = Vec::with_capacity(args.repeat as usize);
+    let mut unflyable = Vec::new();
     for r in 0..u64::from(args.repeat) {
         setup.seed = first_seed.wrapping_add(r);
-        passes.push(plan_pass(&setup)?);
+        let (pass, why) = plan_pass(&setup)?;
+        if let Some(why) = why {
+            unflyable.push(format!("seed {}: {why}", pass.seed));
+        }
+        passes.push(pass);
     }
-    let all_ok = passes.iter().all(|p| p.legs.iter().all(|l| l.ok));
+    let all_ok = unflyable.is_empty() && passes.iter().all(|p| p.legs.iter().all(|l| l.ok));
+    for why in &unflyable {
+        eprintln!("cannot be flown: {why}");
+    }
     if args.json {
-        println!(
+        writeln!(
+            std::io::stdout(),
             "{}",
             serde_json::to_string_pretty(&report::plan_json(
                 &setup.name,
@@ -326,7 +356,7 @@ pub fn plan(args: &PlanArgs) -> anyhow::Result<ExitCode> {
                 setup.planner.kind,
                 &passes
             ))?
-        );
+        )?;
     } else {
         let mut out = std::io::stdout();
         writeln!(

@@ -162,3 +162,106 @@ fn plan_json_has_issue_3_fields_for_every_leg() {
     assert!(json["total_ms"].as_f64().is_some());
     assert_eq!(json["passes"].as_array().map(Vec::len), Some(3));
 }
+
+// ------------------------------------------------------------------ issue 14: bad input
+
+fn corpus(expect: &str) -> Vec<(String, String)> {
+    let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("../tests/bad-scenarios");
+    let mut files: Vec<(String, String)> = std::fs::read_dir(&dir)
+        .expect("tests/bad-scenarios")
+        .filter_map(|e| e.ok())
+        .map(|e| e.path())
+        .filter(|p| p.extension().is_some_and(|x| x == "toml"))
+        .filter_map(|p| {
+            let text = std::fs::read_to_string(&p).ok()?;
+            let has = text.lines().any(|l| l == format!("# expect: {expect}"));
+            let message = text
+                .lines()
+                .find_map(|l| l.strip_prefix("# message: "))?
+                .to_owned();
+            has.then(|| (p.display().to_string(), message))
+        })
+        .collect();
+    files.sort();
+    files
+}
+
+#[test]
+fn check_refuses_every_bad_corpus_file_naming_the_file_and_the_field() {
+    let files = corpus("2");
+    assert!(files.len() >= 100, "{} files", files.len());
+    let mut args = vec!["check"];
+    args.extend(files.iter().map(|(p, _)| p.as_str()));
+    let o = skyrelay(&args);
+    assert_eq!(code(&o), 2, "{}", stderr(&o));
+    let out = String::from_utf8_lossy(&o.stdout);
+    assert!(!out.contains("panicked") && !stderr(&o).contains("panicked"));
+    for (path, message) in &files {
+        let line = out
+            .lines()
+            .find(|l| l.starts_with(&format!("invalid {path}")))
+            .unwrap_or_else(|| panic!("no `invalid {path}` line in\n{out}"));
+        assert!(line.contains(message.as_str()), "{line:?} lacks {message:?}");
+    }
+}
+
+#[test]
+fn a_legal_mission_that_cannot_be_planned_exits_with_1_in_run_and_plan() {
+    let files = corpus("1");
+    let (caged, message) = files
+        .iter()
+        .find(|(p, _)| p.contains("unplannable"))
+        .expect("an unplannable corpus file");
+    let o = skyrelay(&["check", caged]);
+    assert_eq!(code(&o), 0, "legal: {}", String::from_utf8_lossy(&o.stdout));
+    for cmd in ["run", "plan"] {
+        let o = skyrelay(&[cmd, caged]);
+        assert_eq!(code(&o), 1, "{cmd}: {}", stderr(&o));
+        let text = format!("{}{}", String::from_utf8_lossy(&o.stdout), stderr(&o));
+        assert!(text.contains(message.as_str()), "{cmd}: {text}");
+        assert!(!text.contains("panicked"), "{cmd}: {text}");
+    }
+}
+
+#[test]
+fn a_diverging_mission_exits_with_1_and_says_when() {
+    let files = corpus("1");
+    let (path, _) = files
+        .iter()
+        .find(|(p, _)| p.contains("diverges"))
+        .expect("a diverging corpus file");
+    let o = skyrelay(&["run", path, "--json", "-"]);
+    assert_eq!(code(&o), 1, "{}", stderr(&o));
+    let stdout = String::from_utf8_lossy(&o.stdout);
+    let json: serde_json::Value = serde_json::from_str(&stdout).expect("JSON");
+    let reason = json["reason"].as_str().expect("reason");
+    assert!(reason.contains("uav1's state diverged at t = "), "{reason}");
+    assert!(!stdout.contains("NaN") && !stderr(&o).contains("NaN"), "{stdout}");
+}
+
+#[test]
+fn a_seed_beyond_what_a_file_can_hold_is_refused_by_the_parser() {
+    let p = scenario("paper-test1.toml");
+    for cmd in ["run", "plan"] {
+        let o = skyrelay(&[cmd, &p, "--seed", "9223372036854775808"]);
+        assert_eq!(code(&o), 2, "{cmd}");
+        assert!(stderr(&o).contains("--seed"), "{cmd}: {}", stderr(&o));
+    }
+}
+
+#[test]
+fn a_closed_stdout_is_not_a_panic() {
+    let mut child = Command::new(env!("CARGO_BIN_EXE_skyrelay"))
+        .args(["plan", &scenario("paper-test1.toml"), "--repeat", "3"])
+        .env("RUST_LOG", "warn")
+        .stdout(std::process::Stdio::piped())
+        .stderr(std::process::Stdio::piped())
+        .spawn()
+        .expect("spawn");
+    // Close the reading end before anything is written (`skyrelay plan … | head -0`).
+    drop(child.stdout.take());
+    let o = child.wait_with_output().expect("wait");
+    let err = stderr(&o);
+    assert!(!err.contains("panicked"), "{err}");
+    assert_eq!(code(&o), 0, "{err}");
+}

@@ -197,11 +197,25 @@ impl Referee {
     /// Returns the contacts for tick `k + 1`.
     pub fn step(&mut self, k: u64, reports: &[UavTickReport]) -> Vec<PayloadContact> {
         let t = (k + 1) as f64 * self.tick_s;
-        self.payload_physics(t, reports);
-        self.metrics(t, reports);
-        self.safety(t, reports);
-        if self.outcome.is_none() {
-            self.decide_outcome(k, t, reports);
+        // A diverged state fails the mission and never reaches a metric (no NaN in a report).
+        let diverged = reports
+            .iter()
+            .find_map(|r| r.divergence(&self.names[r.uav]));
+        if let Some(reason) = diverged {
+            if self.outcome.is_none() {
+                self.outcome = Some(Outcome {
+                    kind: OutcomeKind::Failed,
+                    reason,
+                    time_s: t,
+                });
+            }
+        } else {
+            self.payload_physics(t, reports);
+            self.metrics(t, reports);
+            self.safety(t, reports);
+            if self.outcome.is_none() {
+                self.decide_outcome(k, t, reports);
+            }
         }
         let share = self.payload.mass_kg / self.holders.len().max(1) as f64;
         (0..self.names.len())

@@ -120,6 +120,48 @@ pub struct UavTickReport {
     pub record_samples: Vec<RecordSample>,
 }
 
+/// Farthest a UAV may be from the world's origin before its state counts as runaway [m]
+/// (ten times the largest world a scenario may have).
+pub const RUNAWAY_DISTANCE_M: f64 = 1e5;
+/// Fastest a UAV may move before its state counts as runaway [m/s].
+pub const RUNAWAY_SPEED_M_S: f64 = 1e3;
+/// Fastest a UAV may turn before its state counts as runaway [rad/s].
+pub const RUNAWAY_RATE_RAD_S: f64 = 1e4;
+
+impl UavTickReport {
+    /// Why this UAV's state has diverged (a non-finite number, or a runaway position, speed or
+    /// turn rate), or `None`. `name` is the UAV's name. Checked before the state reaches any
+    /// metric, so no NaN reaches a report.
+    pub fn divergence(&self, name: &str) -> Option<String> {
+        let s = &self.state;
+        let finite = s.position_ned.is_finite()
+            && s.velocity_ned.is_finite()
+            && s.attitude_rpy.is_finite()
+            && s.attitude_rate.is_finite()
+            && s.thrust_n.is_finite()
+            && s.torque_body_nm.is_finite()
+            && self.payload_estimate_kg.is_finite();
+        let what = if !finite {
+            "a value is no longer a finite number".to_owned()
+        } else if s.position_ned.length() > RUNAWAY_DISTANCE_M {
+            format!(
+                "it is {:.3e} m from the origin",
+                s.position_ned.length()
+            )
+        } else if s.velocity_ned.length() > RUNAWAY_SPEED_M_S {
+            format!("it moves at {:.3e} m/s", s.velocity_ned.length())
+        } else if s.attitude_rate.length() > RUNAWAY_RATE_RAD_S {
+            format!("it turns at {:.3e} rad/s", s.attitude_rate.length())
+        } else {
+            return None;
+        };
+        Some(format!(
+            "{name}'s state diverged at t = {:.2} s ({what}); the simulation cannot go on",
+            self.time_s
+        ))
+    }
+}
+
 /// How this UAV takes part in the relay.
 #[derive(Debug, Clone, Copy, PartialEq)]
 struct Role {

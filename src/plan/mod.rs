@@ -257,7 +257,7 @@ impl fmt::Display for Endpoint {
 #[derive(Debug, Clone, PartialEq, Error)]
 pub enum PlanError {
     /// The clearance sphere at the start touches an obstacle or the ground.
-    #[error("start {start_ned} is in collision (clearance {clearance_m} m)")]
+    #[error("start {} is in collision (clearance {clearance_m} m)", crate::frames::enu_text(*start_ned))]
     StartInCollision {
         /// Start, NED [m].
         start_ned: DVec3,
@@ -265,7 +265,7 @@ pub enum PlanError {
         clearance_m: f64,
     },
     /// The clearance sphere at the goal touches an obstacle or the ground.
-    #[error("goal {goal_ned} is in collision (clearance {clearance_m} m)")]
+    #[error("goal {} is in collision (clearance {clearance_m} m)", crate::frames::enu_text(*goal_ned))]
     GoalInCollision {
         /// Goal, NED [m].
         goal_ned: DVec3,
@@ -273,7 +273,7 @@ pub enum PlanError {
         clearance_m: f64,
     },
     /// A point lies outside the world bounds.
-    #[error("{which} {point_ned} is outside the world bounds")]
+    #[error("{which} {} is outside the world bounds", crate::frames::enu_text(*point_ned))]
     OutOfBounds {
         /// Which point.
         which: Endpoint,
@@ -281,7 +281,11 @@ pub enum PlanError {
         point_ned: DVec3,
     },
     /// The approach point above the goal, or the vertical descent from it, is blocked.
-    #[error("the vertical approach from {approach_ned} down to the goal {goal_ned} is blocked")]
+    #[error(
+        "the vertical approach from {} down to the goal {} is blocked",
+        crate::frames::enu_text(*approach_ned),
+        crate::frames::enu_text(*goal_ned)
+    )]
     ApproachBlocked {
         /// Approach point, NED [m].
         approach_ned: DVec3,

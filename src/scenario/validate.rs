@@ -2,6 +2,7 @@
 
 use glam::DVec3;
 
+use super::limits;
 use super::raw::{
     RawMotionKind, RawMoving, RawMovingShape, RawScenario, RawWaypointMode, WorldPreset,
 };
@@ -518,11 +519,14 @@ pub(super) fn validate(
     doc: &toml::Table,
     default_name: &str,
 ) -> Result<Scenario> {
+    limits::array_lengths(doc)?;
     let sim = sim(&raw.sim)?;
+    limits::sim(&raw.sim)?;
     let planner = raw.planner;
     planner
         .validate()
         .map_err(|e| ScenarioError::field(format!("planner.{}", e.field), e.problem.clone()))?;
+    limits::planner(&planner)?;
     let trajectory = raw.trajectory;
     trajectory.validate().map_err(|e| match e {
         crate::trajectory::TrajectoryError::InvalidConfig { field, problem } => {
@@ -530,17 +534,22 @@ pub(super) fn validate(
         }
         other => ScenarioError::field("trajectory", other.to_string()),
     })?;
+    limits::trajectory(&trajectory)?;
     let vehicle = raw.vehicle;
     vehicle
         .validate()
         .map_err(|e| ScenarioError::field(format!("vehicle.{}", e.field), e.problem.clone()))?;
+    limits::vehicle("vehicle", &vehicle)?;
     let control = raw.control;
     control
         .validate()
         .map_err(|e| ScenarioError::field(format!("control.{}", e.field), e.problem.clone()))?;
+    limits::control("control", &control)?;
     let estimator = raw.estimator;
     check_estimator(&estimator, &sim, "estimator")?;
+    limits::estimator("estimator", &estimator)?;
     let world = world(&raw.world)?;
+    limits::world(&raw.world)?;
     let clearance = planner.clearance_m;
 
     // Payload.
@@ -650,6 +659,7 @@ pub(super) fn validate(
         vehicle_i.validate().map_err(|e| {
             ScenarioError::field(format!("uav[{i}].vehicle.{}", e.field), e.problem.clone())
         })?;
+        limits::vehicle(&format!("uav[{i}].vehicle"), &vehicle_i)?;
         let control_i: crate::control::ControllerConfig = if raw.uav.is_some() {
             per_uav_section(doc, i, "control")?
         } else {
@@ -658,12 +668,14 @@ pub(super) fn validate(
         control_i.validate().map_err(|e| {
             ScenarioError::field(format!("uav[{i}].control.{}", e.field), e.problem.clone())
         })?;
+        limits::control(&format!("uav[{i}].control"), &control_i)?;
         let estimator_i: crate::estimate::EstimatorConfig = if raw.uav.is_some() {
             per_uav_section(doc, i, "estimator")?
         } else {
             estimator
         };
         check_estimator(&estimator_i, &sim, &format!("uav[{i}].estimator"))?;
+        limits::estimator(&format!("uav[{i}].estimator"), &estimator_i)?;
         let pickup_ned = if i == 0 {
             payload.pickup_ned
         } else {
@@ -754,8 +766,9 @@ pub(super) fn validate(
             to_s: o.to_s,
         });
     }
+    limits::mission_keys(&raw, uavs.len())?;
 
-    Ok(Scenario {
+    let scenario = Scenario {
         name: raw.name.clone().unwrap_or_else(|| default_name.to_owned()),
         description: raw.description.clone(),
         seed: raw.seed.unwrap_or(1),
@@ -774,5 +787,7 @@ pub(super) fn validate(
             links,
             outages,
         },
-    })
+    };
+    limits::mission(&scenario)?;
+    Ok(scenario)
 }

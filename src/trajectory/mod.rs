@@ -213,7 +213,11 @@ pub enum TrajectoryError {
         problem: &'static str,
     },
     /// A straight segment between waypoints is not free (septic law).
-    #[error("segment {segment} from {from:?} to {to:?} is not collision-free")]
+    #[error(
+        "segment {segment} from {} to {} is not collision-free",
+        crate::frames::enu_text(*from),
+        crate::frames::enu_text(*to)
+    )]
     SegmentInCollision {
         /// Segment index.
         segment: usize,
@@ -225,7 +229,8 @@ pub enum TrajectoryError {
     /// The minimum-snap curve still collides with every offending segment flown straight:
     /// the waypoints' polyline itself is not free.
     #[error(
-        "minimum-snap curve still collides near {near:?} after {refinements} refinements ({waypoints} waypoints)"
+        "minimum-snap curve still collides near {} after {refinements} refinements ({waypoints} waypoints)",
+        crate::frames::enu_text(*near)
     )]
     MinimumSnapCollision {
         /// A sample of the curve where the check failed (NED) [m].

@@ -183,6 +183,11 @@ impl Motion {
     /// waypoint arrival times and have zero error. A circle is cut into arcs of angle `θ`
     /// with `r θ² / 8 ≤ chord_tolerance_m`, the interpolation-error bound of a curve whose
     /// acceleration is `r ω²` (so the bound is rigorous, not an estimate).
+    ///
+    /// Work bound: an interval that would need more than [`MAX_MOVER_PIECES`] pieces (a fast
+    /// mover over a long, slow segment) is one piece whose error is the diameter of
+    /// everywhere the centre can be (the orbit's, or the waypoints' extent), still rigorous:
+    /// the check becomes conservative, never unbounded.
     pub(crate) fn linear_pieces(
         &self,
         t0_s: f64,
@@ -198,6 +203,11 @@ impl Motion {
                 mode,
             } => {
                 let path = Polyline::new(points_ned, *mode);
+                if path.kinks_between(speed_m_s * t0_s, speed_m_s * t1_s) > MAX_MOVER_PIECES as f64 {
+                    let lo = points_ned.iter().fold(DVec3::INFINITY, |a, p| a.min(*p));
+                    let hi = points_ned.iter().fold(DVec3::NEG_INFINITY, |a, p| a.max(*p));
+                    return vec![(t0_s, t1_s, lo.distance(hi))];
+                }
                 let mut cuts = path.kink_arcs_between(speed_m_s * t0_s, speed_m_s * t1_s);
                 cuts.iter_mut().for_each(|s| *s /= speed_m_s);
                 let mut pieces = Vec::with_capacity(cuts.len() + 1);
@@ -222,7 +232,11 @@ impl Motion {
                     return vec![(t0_s, t1_s, 0.0)];
                 }
                 let max_angle = (8.0 * chord_tolerance_m / radius_m).sqrt().min(0.5);
-                let n = (sweep / max_angle).ceil().max(1.0) as usize;
+                let pieces = (sweep / max_angle).ceil().max(1.0);
+                if !pieces.is_finite() || pieces > MAX_MOVER_PIECES as f64 {
+                    return vec![(t0_s, t1_s, 2.0 * radius_m)];
+                }
+                let n = pieces as usize;
                 let dt = (t1_s - t0_s) / n as f64;
                 let theta = omega * dt;
                 let err = radius_m * theta * theta / 8.0;
@@ -237,6 +251,9 @@ impl Motion {
         }
     }
 }
+
+/// Most pieces [`Motion::linear_pieces`] cuts one interval into (each is a shape cast).
+pub const MAX_MOVER_PIECES: usize = 4096;
 
 /// Arc-length parametrisation of a waypoint polyline.
 struct Polyline<'a> {
@@ -313,6 +330,19 @@ impl<'a> Polyline<'a> {
             0.0
         };
         a.lerp(b, f)
+    }
+
+    /// An upper bound on the number of [`Polyline::kink_arcs_between`] `d0` and `d1`,
+    /// computed without listing them.
+    fn kinks_between(&self, d0: f64, d1: f64) -> f64 {
+        match self.period() {
+            None => self.cumulative.len() as f64,
+            Some(period) if period > 0.0 => {
+                let periods = ((d1 - d0) / period).abs() + 2.0;
+                periods * 2.0 * self.cumulative.len() as f64
+            }
+            Some(_) => 0.0,
+        }
     }
 
     /// Travelled distances in `(d0, d1)` at which the motion changes direction (a vertex).
