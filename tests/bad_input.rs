@@ -102,10 +102,7 @@ fn every_legal_but_hopeless_file_loads_and_then_fails_with_its_message() {
             Err(e @ (MissionError::Planning { .. } | MissionError::Trajectory { .. })) => {
                 e.to_string()
             }
-            Err(e) => panic!(
-                "{}: a bad-input error after loading: {e}",
-                c.path.display()
-            ),
+            Err(e) => panic!("{}: a bad-input error after loading: {e}", c.path.display()),
         };
         assert!(
             text.contains(&c.message),
@@ -119,8 +116,11 @@ fn every_legal_but_hopeless_file_loads_and_then_fails_with_its_message() {
 
 #[test]
 fn a_diverged_state_fails_the_mission_and_no_nan_reaches_the_summary() {
-    let path = corpus_dir().join("176-diverges-stiff-attitude-loop.toml");
-    let s = Scenario::load(&path).expect("legal");
+    let case = corpus()
+        .into_iter()
+        .find(|c| c.path.display().to_string().contains("diverges"))
+        .expect("a diverging corpus file");
+    let s = Scenario::load(&case.path).expect("legal");
     let summary = run_plain(&s).expect("plans");
     assert_eq!(summary.outcome, OutcomeKind::Failed);
     assert!(summary.reason.contains("diverged"), "{}", summary.reason);
@@ -133,8 +133,9 @@ fn the_same_value_is_refused_in_the_file_and_through_set() {
     let base = "";
     let file = Scenario::from_toml_str("[payload]\npickup = [17, 10, 14.5, 999]\n", "f")
         .expect_err("refused in the file");
-    let set = Scenario::from_toml_with_overrides(base, "f", &[("payload.pickup", "[17, 10, 14.5, 999]")])
-        .expect_err("refused through --set");
+    let set =
+        Scenario::from_toml_with_overrides(base, "f", &[("payload.pickup", "[17, 10, 14.5, 999]")])
+            .expect_err("refused through --set");
     assert!(file.to_string().contains("payload.pickup"), "{file}");
     assert!(set.to_string().contains("payload.pickup"), "{set}");
     for (key, value) in [
@@ -235,7 +236,7 @@ fn mutation() -> impl Strategy<Value = Mutation> {
 fn visit(v: &mut toml::Value, f: &mut dyn FnMut(&mut toml::Value)) {
     f(v);
     match v {
-        toml::Value::Table(t) => t.values_mut().for_each(|e| visit(e, f)),
+        toml::Value::Table(t) => t.iter_mut().for_each(|(_, e)| visit(e, f)),
         toml::Value::Array(a) => a.iter_mut().for_each(|e| visit(e, f)),
         _ => {}
     }
@@ -248,7 +249,12 @@ fn count(doc: &mut toml::Value, pred: fn(&toml::Value) -> bool) -> usize {
 }
 
 /// Applies `f` to the `n % count`-th value matching `pred`.
-fn nth(doc: &mut toml::Value, pred: fn(&toml::Value) -> bool, n: usize, f: &mut dyn FnMut(&mut toml::Value)) {
+fn nth(
+    doc: &mut toml::Value,
+    pred: fn(&toml::Value) -> bool,
+    n: usize,
+    f: &mut dyn FnMut(&mut toml::Value),
+) {
     let total = count(doc, pred);
     if total == 0 {
         return;
@@ -316,7 +322,9 @@ fn bundled() -> Vec<(String, String)> {
         .filter(|p| p.extension().is_some_and(|x| x == "toml"))
         .map(|p| {
             (
-                p.file_stem().map(|s| s.to_string_lossy().into_owned()).unwrap_or_default(),
+                p.file_stem()
+                    .map(|s| s.to_string_lossy().into_owned())
+                    .unwrap_or_default(),
                 std::fs::read_to_string(&p).expect("read"),
             )
         })

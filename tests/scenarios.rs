@@ -651,8 +651,15 @@ fn estimator_values_are_checked_and_its_sample_time_fits_the_physics_step() {
         "estimator.sample_time_s",
         "whole number",
     );
-    let s = Scenario::from_toml_str("[estimator]\nsample_time_s = 0.02\n", "t").expect("valid");
-    assert_eq!(s.sim.steps_per(s.estimator.sample_time_s), 20);
+    let s = Scenario::from_toml_str("[estimator]\nsample_time_s = 0.1\n", "t").expect("valid");
+    assert_eq!(s.sim.steps_per(s.estimator.sample_time_s), 100);
+    // A whole number of physics steps but not of 50 ms ticks: `run` cannot schedule it, so
+    // loading refuses it too (issue 14: one validation).
+    assert_field(
+        "[estimator]\nsample_time_s = 0.02\n",
+        "estimator.sample_time_s",
+        "tick grid",
+    );
 }
 
 #[test]

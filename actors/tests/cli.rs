@@ -201,7 +201,10 @@ fn check_refuses_every_bad_corpus_file_naming_the_file_and_the_field() {
             .lines()
             .find(|l| l.starts_with(&format!("invalid {path}")))
             .unwrap_or_else(|| panic!("no `invalid {path}` line in\n{out}"));
-        assert!(line.contains(message.as_str()), "{line:?} lacks {message:?}");
+        assert!(
+            line.contains(message.as_str()),
+            "{line:?} lacks {message:?}"
+        );
     }
 }
 
@@ -236,7 +239,10 @@ fn a_diverging_mission_exits_with_1_and_says_when() {
     let json: serde_json::Value = serde_json::from_str(&stdout).expect("JSON");
     let reason = json["reason"].as_str().expect("reason");
     assert!(reason.contains("uav1's state diverged at t = "), "{reason}");
-    assert!(!stdout.contains("NaN") && !stderr(&o).contains("NaN"), "{stdout}");
+    assert!(
+        !stdout.contains("NaN") && !stderr(&o).contains("NaN"),
+        "{stdout}"
+    );
 }
 
 #[test]

@@ -144,10 +144,7 @@ impl UavTickReport {
         let what = if !finite {
             "a value is no longer a finite number".to_owned()
         } else if s.position_ned.length() > RUNAWAY_DISTANCE_M {
-            format!(
-                "it is {:.3e} m from the origin",
-                s.position_ned.length()
-            )
+            format!("it is {:.3e} m from the origin", s.position_ned.length())
         } else if s.velocity_ned.length() > RUNAWAY_SPEED_M_S {
             format!("it moves at {:.3e} m/s", s.velocity_ned.length())
         } else if s.attitude_rate.length() > RUNAWAY_RATE_RAD_S {

@@ -9,7 +9,7 @@
 //! stepped. `scenarios/README.md` lists the same ranges beside each key; the constants below
 //! are the single source.
 
-use super::raw::{RawMotionKind, RawScenario, RawWorld};
+use super::raw::{RawMotionKind, RawWorld};
 use super::{Scenario, ScenarioError};
 use crate::control::{ControllerConfig, YawReference};
 use crate::dynamics::QuadrotorParams;
@@ -76,7 +76,10 @@ fn count(path: &str, n: usize, lo: usize, hi: usize, why: &str) -> Result<()> {
     if (lo..=hi).contains(&n) {
         Ok(())
     } else {
-        bad(path, format!("must be >= {lo} and <= {hi} ({why}), got {n}"))
+        bad(
+            path,
+            format!("must be >= {lo} and <= {hi} ({why}), got {n}"),
+        )
     }
 }
 
@@ -255,7 +258,14 @@ pub(super) fn sim(raw: &super::raw::RawSim) -> Result<()> {
 
 pub(super) fn planner(p: &PlannerConfig) -> Result<()> {
     let m = " m";
-    closed("planner.delta_m", p.delta_m, 0.01, 1000.0, m, "the RRT step")?;
+    closed(
+        "planner.delta_m",
+        p.delta_m,
+        0.01,
+        1000.0,
+        m,
+        "the RRT step",
+    )?;
     closed(
         "planner.range_goal_m",
         p.range_goal_m,
@@ -343,6 +353,16 @@ pub(super) fn trajectory(t: &TrajectoryConfig) -> Result<()> {
         " s",
         "a stop at a point; ten minutes of hovering is no longer a pause",
     )?;
+    // A route is three legs with a pause at each of the two junctions (take and put).
+    if t.total_time_s <= 2.0 * t.pause_s {
+        return bad(
+            "trajectory.pause_s",
+            format!(
+                "two pauses of {} s (take and put) leave no time for motion in trajectory.total_time_s = {} s",
+                t.pause_s, t.total_time_s
+            ),
+        );
+    }
     closed(
         "trajectory.max_speed_m_s",
         t.max_speed_m_s,
@@ -542,7 +562,10 @@ pub(super) fn estimator(section: &str, e: &EstimatorConfig) -> Result<()> {
 
 /// `[world]` after its own checks: coordinates, sizes, mover speeds and counts.
 pub(super) fn world(w: &RawWorld) -> Result<()> {
-    for (path, v) in [("world.bounds_min", w.bounds_min), ("world.bounds_max", w.bounds_max)] {
+    for (path, v) in [
+        ("world.bounds_min", w.bounds_min),
+        ("world.bounds_max", w.bounds_max),
+    ] {
         if let Some(v) = v {
             coordinates(path, &v)?;
         }
@@ -609,7 +632,14 @@ fn mover(m: &super::raw::RawMoving, i: usize) -> Result<()> {
             size(&p("half_extents"), v)?;
         }
     }
-    closed(&p("yaw_deg"), m.yaw_deg, -360.0, 360.0, "°", "one turn either way")?;
+    closed(
+        &p("yaw_deg"),
+        m.yaw_deg,
+        -360.0,
+        360.0,
+        "°",
+        "one turn either way",
+    )?;
     match m.motion {
         RawMotionKind::Linear => {
             if let Some(s) = m.start {
@@ -617,7 +647,14 @@ fn mover(m: &super::raw::RawMoving, i: usize) -> Result<()> {
             }
             if let Some(v) = m.velocity {
                 let speed = glam::DVec3::from_array(v).length();
-                closed(&p("velocity"), speed, 0.0, MAX_MOVER_SPEED_M_S, " m/s (its length)", speed_why)?;
+                closed(
+                    &p("velocity"),
+                    speed,
+                    0.0,
+                    MAX_MOVER_SPEED_M_S,
+                    " m/s (its length)",
+                    speed_why,
+                )?;
             }
         }
         RawMotionKind::Waypoints => {
@@ -670,7 +707,14 @@ fn mover(m: &super::raw::RawMoving, i: usize) -> Result<()> {
                 }
             }
             if let Some(ph) = m.phase_deg {
-                closed(&p("phase_deg"), ph, -360.0, 360.0, "°", "one turn either way")?;
+                closed(
+                    &p("phase_deg"),
+                    ph,
+                    -360.0,
+                    360.0,
+                    "°",
+                    "one turn either way",
+                )?;
             }
         }
     }
@@ -678,9 +722,14 @@ fn mover(m: &super::raw::RawMoving, i: usize) -> Result<()> {
 }
 
 /// `[payload]`, `[handover]`, `[comms]` and the UAV count, once the sim is known.
-pub(super) fn mission_keys(raw: &RawScenario, n_uavs: usize) -> Result<()> {
+pub(super) fn mission_keys(
+    raw_sim: &super::raw::RawSim,
+    pl: &super::raw::RawPayload,
+    h: &super::raw::RawHandover,
+    c: &super::raw::RawComms,
+    n_uavs: usize,
+) -> Result<()> {
     count("uav", n_uavs, 2, MAX_UAVS, "UAVs in the relay")?;
-    let pl = &raw.payload;
     closed(
         "payload.mass_kg",
         pl.mass_kg,
@@ -697,8 +746,7 @@ pub(super) fn mission_keys(raw: &RawScenario, n_uavs: usize) -> Result<()> {
         " m",
         "the mass switch's reach",
     )?;
-    let h = &raw.handover;
-    let touch = 2.0 * raw.sim.uav_radius_m;
+    let touch = 2.0 * raw_sim.uav_radius_m;
     if !(h.dsync_m > touch && h.dsync_m <= 10.0) {
         return bad(
             "handover.dsync_m",
@@ -719,22 +767,49 @@ pub(super) fn mission_keys(raw: &RawScenario, n_uavs: usize) -> Result<()> {
             ),
         );
     }
-    let c = &raw.comms;
     let radio_why = "a one-way radio delay of a minute has lost the link";
     closed("comms.latency_s", c.latency_s, 0.0, 60.0, " s", radio_why)?;
     closed("comms.jitter_s", c.jitter_s, 0.0, 60.0, " s", radio_why)?;
     for (k, l) in c.link.iter().enumerate() {
         if let Some(v) = l.latency_s {
-            closed(&format!("comms.link[{k}].latency_s"), v, 0.0, 60.0, " s", radio_why)?;
+            closed(
+                &format!("comms.link[{k}].latency_s"),
+                v,
+                0.0,
+                60.0,
+                " s",
+                radio_why,
+            )?;
         }
         if let Some(v) = l.jitter_s {
-            closed(&format!("comms.link[{k}].jitter_s"), v, 0.0, 60.0, " s", radio_why)?;
+            closed(
+                &format!("comms.link[{k}].jitter_s"),
+                v,
+                0.0,
+                60.0,
+                " s",
+                radio_why,
+            )?;
         }
     }
     count("comms.outage", c.outage.len(), 0, MAX_OUTAGES, "outages")?;
     for (k, o) in c.outage.iter().enumerate() {
-        closed(&format!("comms.outage[{k}].from_s"), o.from_s, 0.0, MAX_TIME_S, " s", TIME_WHY)?;
-        closed(&format!("comms.outage[{k}].to_s"), o.to_s, 0.0, MAX_TIME_S, " s", TIME_WHY)?;
+        closed(
+            &format!("comms.outage[{k}].from_s"),
+            o.from_s,
+            0.0,
+            MAX_TIME_S,
+            " s",
+            TIME_WHY,
+        )?;
+        closed(
+            &format!("comms.outage[{k}].to_s"),
+            o.to_s,
+            0.0,
+            MAX_TIME_S,
+            " s",
+            TIME_WHY,
+        )?;
     }
     Ok(())
 }

@@ -363,12 +363,47 @@ fn parse_error(text: &str, file: &str, e: &toml::de::Error) -> ScenarioError {
         Some(span) => line_column(text, span.start),
         None => (0, 0),
     };
+    let message = e.message().trim();
+    // A type error ("invalid type: string, expected u32") does not say whose value it is.
+    let message = match e.span().and_then(|span| key_at(text, span.start)) {
+        Some(key) if !message.contains(&key) => format!("{key}: {message}"),
+        _ => message.to_owned(),
+    };
     ScenarioError::Parse {
         file: file.to_owned(),
         line,
         column,
-        message: e.message().trim().to_owned(),
+        message,
     }
+}
+
+/// The dotted key whose value starts on the line of byte `offset` (`key = value` under the
+/// latest `[section]` header), if that line is a plain assignment.
+fn key_at(text: &str, offset: usize) -> Option<String> {
+    let before = text.get(..offset.min(text.len()))?;
+    let line_start = before.rfind('\n').map_or(0, |i| i + 1);
+    let line = text.get(line_start..)?.lines().next()?;
+    let (key, _) = line.split_once('=')?;
+    let key = key.trim();
+    let bare = |k: &str| {
+        !k.is_empty()
+            && k.chars()
+                .all(|c| c.is_ascii_alphanumeric() || c == '_' || c == '-' || c == '.')
+    };
+    if !bare(key) {
+        return None;
+    }
+    let section = before
+        .get(..line_start)?
+        .lines()
+        .rev()
+        .map(str::trim)
+        .find(|l| l.starts_with('['))
+        .map(|l| l.trim_matches(|c| c == '[' || c == ']').trim().to_owned());
+    Some(match section {
+        Some(sec) if bare(&sec) => format!("{sec}.{key}"),
+        _ => key.to_owned(),
+    })
 }
 
 /// 1-based line and column (in characters) of byte `offset` in `text`.
@@ -391,6 +426,17 @@ mod tests {
         assert_eq!(line_column(text, 0), (1, 1));
         assert_eq!(line_column(text, 6), (2, 1));
         assert_eq!(line_column(text, 11), (2, 6));
+    }
+
+    #[test]
+    fn a_type_error_names_its_key() {
+        let e = Scenario::from_toml_str("seed = 3\n[sim]\nphysics_rate_hz = \"fast\"\n", "t")
+            .expect_err("a string rate");
+        assert!(
+            e.to_string()
+                .contains("t:3:19: sim.physics_rate_hz: invalid type"),
+            "{e}"
+        );
     }
 
     #[test]

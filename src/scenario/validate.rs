@@ -766,7 +766,13 @@ pub(super) fn validate(
             to_s: o.to_s,
         });
     }
-    limits::mission_keys(&raw, uavs.len())?;
+    limits::mission_keys(
+        &raw.sim,
+        &raw.payload,
+        &raw.handover,
+        &raw.comms,
+        uavs.len(),
+    )?;
 
     let scenario = Scenario {
         name: raw.name.clone().unwrap_or_else(|| default_name.to_owned()),

@@ -203,9 +203,12 @@ impl Motion {
                 mode,
             } => {
                 let path = Polyline::new(points_ned, *mode);
-                if path.kinks_between(speed_m_s * t0_s, speed_m_s * t1_s) > MAX_MOVER_PIECES as f64 {
+                if path.kinks_between(speed_m_s * t0_s, speed_m_s * t1_s) > MAX_MOVER_PIECES as f64
+                {
                     let lo = points_ned.iter().fold(DVec3::INFINITY, |a, p| a.min(*p));
-                    let hi = points_ned.iter().fold(DVec3::NEG_INFINITY, |a, p| a.max(*p));
+                    let hi = points_ned
+                        .iter()
+                        .fold(DVec3::NEG_INFINITY, |a, p| a.max(*p));
                     return vec![(t0_s, t1_s, lo.distance(hi))];
                 }
                 let mut cuts = path.kink_arcs_between(speed_m_s * t0_s, speed_m_s * t1_s);
