@@ -500,6 +500,38 @@ mod tests {
     }
 
     #[test]
+    fn a_long_interval_is_one_conservative_piece_not_millions() {
+        let circle = Motion::Circular {
+            center_ned: DVec3::ZERO,
+            radius_m: 2.0,
+            angular_speed_rad_s: 60.0,
+            phase_rad: 0.0,
+        };
+        let p = circle.linear_pieces(0.0, 36_000.0, 0.01);
+        assert_eq!(p.len(), 1);
+        assert_eq!(p[0].2, 4.0, "the orbit's diameter bounds the chord error");
+        assert!(
+            circle.linear_pieces(0.0, 1.0, 0.01).len() > 1,
+            "short: cut finely"
+        );
+        let shuttle = Motion::Waypoints {
+            points_ned: vec![DVec3::ZERO, DVec3::X * 0.01],
+            speed_m_s: 100.0,
+            mode: WaypointMode::PingPong,
+        };
+        let p = shuttle.linear_pieces(0.0, 36_000.0, 0.01);
+        assert_eq!(p.len(), 1);
+        assert!(
+            (p[0].2 - 0.01).abs() < 1e-12,
+            "the waypoints' extent: {}",
+            p[0].2
+        );
+        let short = shuttle.linear_pieces(0.0, 0.001, 0.01);
+        assert!(short.len() > 1 && short.iter().all(|q| q.2 == 0.0));
+        assert!(short.len() <= MAX_MOVER_PIECES);
+    }
+
+    #[test]
     fn invalid_motion_names_the_field() {
         let m = Motion::Waypoints {
             points_ned: vec![DVec3::ZERO],
