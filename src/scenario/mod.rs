@@ -23,6 +23,7 @@ mod limits;
 mod overrides;
 mod raw;
 mod validate;
+mod world_limits;
 
 use std::path::Path;
 

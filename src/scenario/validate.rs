@@ -549,7 +549,7 @@ pub(super) fn validate(
     check_estimator(&estimator, &sim, "estimator")?;
     limits::estimator("estimator", &estimator)?;
     let world = world(&raw.world)?;
-    limits::world(&raw.world)?;
+    super::world_limits::world(&raw.world)?;
     let clearance = planner.clearance_m;
 
     // Payload.
