@@ -155,8 +155,12 @@ fn a_completed_mission_has_no_contact_and_a_contact_fails_a_delivered_one() {
     let s = run("relay", &[]);
     assert_eq!(s.outcome, OutcomeKind::Completed, "{}", s.reason);
     assert!(s.safety.contacts.is_empty(), "{:?}", s.safety.contacts);
-    // A 0.6 m UAV sphere: the relay's 1 m spacing at the platform is now a contact.
-    let fat = run("relay", &[("sim.uav_radius_m", "0.6")]);
+    // A 0.55 m UAV sphere: the relay's 1 m spacing at the platform is now a contact (the
+    // mid-air distance dsync must exceed two radii, so it grows too).
+    let fat = run(
+        "relay",
+        &[("sim.uav_radius_m", "0.55"), ("handover.dsync_m", "1.5")],
+    );
     assert_eq!(fat.outcome, OutcomeKind::Failed, "{}", fat.reason);
     assert!(
         fat.safety.contacts.iter().any(|c| c.kind == "uav"),

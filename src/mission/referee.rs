@@ -11,7 +11,7 @@
 //!
 //! A payload resting on a platform stays supported there after a UAV grips it, until that UAV
 //! has climbed `payload.lift_m` above its grip altitude: the UAV's plant takes the weight on in
-//! proportion to the climb ([`super::uav::PayloadContact::support_z_ned`]) and reports the lift-off.
+//! proportion to the climb ([`super::uav::PayloadContact::support_grip_ned`]) and reports the lift-off.
 //! The payload leaves the platform then, never before, so a UAV that sags after the grip sags
 //! onto an unloaded grip, not into the platform.
 //!
@@ -149,9 +149,9 @@ pub struct Referee {
     /// (mid-air: the planned meeting offset; relay: zero).
     grip_offsets: Vec<DVec3>,
     lift_m: f64,
-    /// The payload rests on its platform although gripped (not yet lifted off); the
-    /// holder's grip altitude, z NED [m].
-    support_z: Option<f64>,
+    /// The payload rests on its platform although gripped (not yet lifted off); where the
+    /// holder gripped it, NED [m].
+    support_grip: Option<DVec3>,
     /// Every UAV's position at the end of the last tick, NED [m].
     last_positions: Vec<DVec3>,
     monitor: SafetyMonitor,
@@ -216,7 +216,7 @@ impl Referee {
                 .map(|(&p, &m)| if mid_air { m - p } else { DVec3::ZERO })
                 .collect(),
             lift_m: setup.lift_m,
-            support_z: None,
+            support_grip: None,
             last_positions: setup.uavs.iter().map(|u| u.home_ned).collect(),
             monitor,
             outcome: None,
@@ -289,7 +289,7 @@ impl Referee {
                     attached,
                     carried_kg: if attached { share } else { 0.0 },
                     shared: attached && self.holders.len() > 1,
-                    support_z_ned: if attached { self.support_z } else { None },
+                    support_grip_ned: if attached { self.support_grip } else { None },
                 }
             })
             .collect()
@@ -349,7 +349,7 @@ impl Referee {
             if first {
                 // Gripped on its platform: the platform keeps the weight until the lift-off.
                 if self.payload.state == PayloadState::Resting && self.lift_m > 0.0 {
-                    self.support_z = Some(p.z);
+                    self.support_grip = Some(p);
                 } else {
                     self.payload.attach(r.uav, p, r.state.velocity_ned);
                 }
@@ -367,13 +367,13 @@ impl Referee {
             }
         }
         // Lift-off: the holder has taken the whole weight off the platform.
-        if self.support_z.is_some()
+        if self.support_grip.is_some()
             && let Some(&h) = self.holders.first()
             && let Some(r) = reports.get(h)
             && r.lifted_off_at_s.is_some()
             && r.gripper_closed
         {
-            self.support_z = None;
+            self.support_grip = None;
             self.payload
                 .attach(h, r.state.position_ned, r.state.velocity_ned);
         }
@@ -392,7 +392,7 @@ impl Referee {
                         .map_or(DVec3::ZERO, |o| o.state.velocity_ned);
                     self.payload.attach(other, p, v);
                     self.close_shared(t, r.uav);
-                } else if self.support_z.take().is_some() {
+                } else if self.support_grip.take().is_some() {
                     // Let go before the lift-off: the payload never left its platform.
                 } else {
                     self.payload.position_ned = r.state.position_ned;
@@ -427,7 +427,7 @@ impl Referee {
             }
         }
         // Kinematics.
-        if self.support_z.is_some() {
+        if self.support_grip.is_some() {
             // Still on its platform.
         } else if let Some(&h) = self.holders.first() {
             if let Some(r) = reports.get(h) {
@@ -455,7 +455,7 @@ impl Referee {
 
     fn metrics(&mut self, t: f64, reports: &[UavTickReport]) {
         let true_mass = self.payload.mass_kg;
-        let lifted = self.support_z.is_none();
+        let lifted = self.support_grip.is_none();
         for r in reports {
             let m = &mut self.uavs[r.uav];
             m.phase = Some(r.phase);

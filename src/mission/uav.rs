@@ -42,11 +42,12 @@ pub struct PayloadContact {
     pub carried_kg: f64,
     /// Another UAV holds the payload too (mid-air two-phase transfer in progress).
     pub shared: bool,
-    /// Gripped but still resting on its platform: the UAV's grip altitude, z NED [m]. The
-    /// plant carries `carried_kg · clamp(climb / lift_m, 0, 1)`, the climb measured above
-    /// this altitude, until the fraction reaches 1 (the lift-off, reported in
+    /// Gripped but still resting on its platform: where the UAV gripped it, NED [m]. The
+    /// plant carries `carried_kg · clamp(climb / lift_m, 0, 1)`, the climb measured above the
+    /// grip point (all of it once the UAV has moved `attach_radius_m` sideways: it dragged the
+    /// payload off its platform), until the fraction reaches 1 (the lift-off, reported in
     /// [`UavTickReport::lifted_off_at_s`]); from then on the whole `carried_kg`.
-    pub support_z_ned: Option<f64>,
+    pub support_grip_ned: Option<DVec3>,
 }
 
 /// Input of one tick.
@@ -252,7 +253,7 @@ pub struct UavUnit {
     pause_until_s: f64,
     carried_kg: f64,
     /// Grip altitude while the payload still rests on its platform, z NED [m].
-    support_z_ned: Option<f64>,
+    support_grip_ned: Option<DVec3>,
     /// Payload mass the plant carried at the last physics step [kg].
     plant_payload_kg: f64,
 }
@@ -326,7 +327,7 @@ impl UavUnit {
             released: false,
             pause_until_s: 0.0,
             carried_kg: 0.0,
-            support_z_ned: None,
+            support_grip_ned: None,
             plant_payload_kg: 0.0,
         })
     }
@@ -398,7 +399,7 @@ impl UavUnit {
         }
         self.attached = input.contact.attached;
         self.carried_kg = input.contact.carried_kg;
-        self.support_z_ned = input.contact.support_z_ned;
+        self.support_grip_ned = input.contact.support_grip_ned;
         if let Some(reply) = &input.replan {
             self.take_replan(reply, t0, &mut events);
         }
@@ -796,16 +797,20 @@ impl UavUnit {
                     control_dt,
                 );
             }
-            // The payload's weight comes on as the UAV climbs off its grip altitude.
-            if let Some(z_grip) = self.support_z_ned {
-                let fraction = if self.lift_m > 0.0 {
-                    ((z_grip - self.state.position_ned.z) / self.lift_m).clamp(0.0, 1.0)
+            // The payload's weight comes on as the UAV climbs off its grip point, or at once
+            // if it drags the payload sideways off its platform.
+            if let Some(grip) = self.support_grip_ned {
+                let p = self.state.position_ned;
+                let climb = grip.z - p.z;
+                let dragged_off = (p - grip).truncate().length() >= self.role.attach_radius_m;
+                let fraction = if self.lift_m > 0.0 && !dragged_off {
+                    (climb / self.lift_m).clamp(0.0, 1.0)
                 } else {
                     1.0
                 };
                 self.plant_payload_kg = self.carried_kg * fraction;
                 if fraction >= 1.0 {
-                    self.support_z_ned = None;
+                    self.support_grip_ned = None;
                     lifted_off_at_s = Some(t0 + i as f64 * dt);
                 }
             }
