@@ -44,8 +44,8 @@ pub struct PayloadContact {
     pub shared: bool,
     /// Gripped but still resting on its platform: where the UAV gripped it, NED [m]. The
     /// plant carries `carried_kg · clamp(climb / lift_m, 0, 1)`, the climb measured above the
-    /// grip point (all of it once the UAV has moved `attach_radius_m` sideways: it dragged the
-    /// payload off its platform), until the fraction reaches 1 (the lift-off, reported in
+    /// grip point (all of it once the UAV has dragged the payload level off the edge of its
+    /// platform), until the fraction reaches 1 (the lift-off, reported in
     /// [`UavTickReport::lifted_off_at_s`]); from then on the whole `carried_kg`.
     pub support_grip_ned: Option<DVec3>,
 }
@@ -219,6 +219,8 @@ pub struct UavUnit {
     role: Role,
     gated: bool,
     movers: Option<World>,
+    /// The static world, for the platform under a gripped payload.
+    platforms: World,
     uav_radius_m: f64,
     /// Climb above the grip over which a platform's payload comes onto the UAV [m].
     lift_m: f64,
@@ -300,6 +302,7 @@ impl UavUnit {
             role,
             gated,
             movers: (!setup.world.moving().is_empty()).then(|| setup.world.clone()),
+            platforms: setup.world.clone(),
             uav_radius_m: setup.uav_radius_m,
             lift_m: setup.lift_m,
             lookahead_steps: (setup.mover_horizon_s / LOOKAHEAD_STEP_S).ceil() as usize,
@@ -798,11 +801,11 @@ impl UavUnit {
                 );
             }
             // The payload's weight comes on as the UAV climbs off its grip point, or at once
-            // if it drags the payload sideways off its platform.
+            // if it drags the payload sideways off the edge of its platform.
             if let Some(grip) = self.support_grip_ned {
                 let p = self.state.position_ned;
                 let climb = grip.z - p.z;
-                let dragged_off = (p - grip).truncate().length() >= self.role.attach_radius_m;
+                let dragged_off = !self.same_platform(grip, p);
                 let fraction = if self.lift_m > 0.0 && !dragged_off {
                     (climb / self.lift_m).clamp(0.0, 1.0)
                 } else {
@@ -837,6 +840,20 @@ impl UavUnit {
         }
         self.speed.settle(self.clock.time_s(k + 1));
         lifted_off_at_s
+    }
+
+    /// Whether a payload gripped at `grip_ned` and dragged level to below `p_ned` still rests
+    /// on the surface it was gripped on (the top under it is as high as the one under the
+    /// grip, within 1 cm).
+    fn same_platform(&self, grip_ned: DVec3, p_ned: DVec3) -> bool {
+        let dragged = DVec3::new(p_ned.x, p_ned.y, grip_ned.z);
+        match (
+            self.platforms.support_height_below(grip_ned),
+            self.platforms.support_height_below(dragged),
+        ) {
+            (Some(a), Some(b)) => (a - b).abs() < 0.01,
+            _ => false,
+        }
     }
 
     /// The recorder's sample at `elapsed_s` into the tick that started at `t0`.

@@ -140,7 +140,7 @@ pub struct PayloadConfig {
     /// within this distance of the pickup (drop) point [m].
     pub attach_radius_m: f64,
     /// A payload resting on a platform carries its weight there until the UAV that gripped it
-    /// has climbed this far above its grip point (or, at once, moved `attach_radius_m` sideways);
+    /// has climbed this far above its grip point (or, at once, dragged it off the platform's edge);
     /// in between the weight comes onto the UAV
     /// in proportion to the climb (a stiff grip) [m]. `0`: the report's instantaneous mass
     /// switch at the grip.
