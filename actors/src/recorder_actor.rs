@@ -271,14 +271,7 @@ impl Message<RecordSummary> for RecorderActor {
         let Some(rr) = self.rerun.as_mut() else {
             return;
         };
-        let frames: Vec<(f64, Vec<DVec3>)> = self
-            .log
-            .frames
-            .iter()
-            .map(|f| (f.time_s, f.positions_ned.clone()))
-            .collect();
-        let contacts =
-            recording::contact_records(&msg.0, &rr.uav_names, rr.context.tick_s, &frames);
+        let contacts = recording::contact_records(&msg.0, &rr.uav_names, rr.context.tick_s);
         let mut result = Ok(());
         for c in &contacts {
             let event = recording::contact_event_record(&rr.uav_names, c);

@@ -685,12 +685,10 @@ pub fn outcome_record(k: u64, outcome: &Outcome) -> EventRecord {
 
 /// The safety contacts of `summary` (one per episode), each at its start time and placed
 /// where its UAV was at the deepest point of the episode (the referee's physics-step check).
-/// `_frames` is kept for the caller's signature: the contact carries its own position.
 pub fn contact_records(
     summary: &MissionSummary,
     names: &[String],
     tick_s: f64,
-    _frames: &[(f64, Vec<DVec3>)],
 ) -> Vec<ContactRecord> {
     summary
         .safety

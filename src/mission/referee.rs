@@ -10,8 +10,8 @@
 //! the plain run decide the same things in the same order.
 //!
 //! A payload resting on a platform stays supported there after a UAV grips it, until that UAV
-//! has climbed `payload.lift_m` above its grip altitude: the UAV's plant takes the weight on in
-//! proportion to the climb ([`super::uav::PayloadContact::support_grip_ned`]) and reports the lift-off.
+//! has climbed `payload.lift_m` above its grip altitude (or dragged it off the platform's
+//! edge): the UAV's plant takes the weight on in proportion to the climb ([`super::uav::PayloadContact::support_grip_ned`]) and reports the lift-off.
 //! The payload leaves the platform then, never before, so a UAV that sags after the grip sags
 //! onto an unloaded grip, not into the platform.
 //!
@@ -105,7 +105,8 @@ struct UavMetrics {
 
 #[derive(Debug, Clone, Default)]
 struct HandoverMetrics {
-    /// The giver, holding alone, first within `attach_radius_m` of the point [s].
+    /// The giver holding the payload at the point: its reference arrived there and it within
+    /// `attach_radius_m` of it [s].
     giver_at_point: Option<f64>,
     attach_t: Option<f64>,
     grip_error: Option<f64>,
@@ -179,7 +180,7 @@ impl Referee {
         };
         let names: Vec<String> = setup.uavs.iter().map(|u| u.name.clone()).collect();
         let monitor = SafetyMonitor::new(
-            names,
+            names.clone(),
             setup.world.clone(),
             setup.uav_radius_m,
             clock.physics_dt_s,
@@ -188,7 +189,7 @@ impl Referee {
             setup.handover.min_separation_m,
         );
         Referee {
-            names: setup.uavs.iter().map(|u| u.name.clone()).collect(),
+            names,
             world: setup.world.clone(),
             gravity: setup.uavs[0].vehicle.gravity_m_s2,
             tick_s,

@@ -218,9 +218,8 @@ pub struct UavUnit {
     legs: [LegTrajectory; 3],
     role: Role,
     gated: bool,
-    movers: Option<World>,
-    /// The static world, for the platform under a gripped payload.
-    platforms: World,
+    /// The world: its movers for the hold, its platforms under a gripped payload.
+    world: World,
     uav_radius_m: f64,
     /// Climb above the grip over which a platform's payload comes onto the UAV [m].
     lift_m: f64,
@@ -301,8 +300,7 @@ impl UavUnit {
             legs,
             role,
             gated,
-            movers: (!setup.world.moving().is_empty()).then(|| setup.world.clone()),
-            platforms: setup.world.clone(),
+            world: setup.world.clone(),
             uav_radius_m: setup.uav_radius_m,
             lift_m: setup.lift_m,
             lookahead_steps: (setup.mover_horizon_s / LOOKAHEAD_STEP_S).ceil() as usize,
@@ -409,7 +407,7 @@ impl UavUnit {
 
         self.decide(t0, input.payload_estimate_kg, &mut events);
         let mut replan_request = None;
-        if self.movers.is_some()
+        if !self.world.moving().is_empty()
             && self.leg.is_some()
             && k.is_multiple_of(self.mover_check_every_ticks)
         {
@@ -495,8 +493,7 @@ impl UavUnit {
     /// After `replan_after_s` of holding, standing still on its path, the UAV asks for a
     /// new path to its leg's goal around where the movers will be over the horizon.
     fn replan_request(&mut self, t0: f64) -> Option<ReplanRequest> {
-        let (Some(world), Some(leg), Some(since)) = (&self.movers, self.leg, self.hold_since_s)
-        else {
+        let (world, Some(leg), Some(since)) = (&self.world, self.leg, self.hold_since_s) else {
             return None;
         };
         let stopped = self.speed.sample(t0).s == 0.0;
@@ -670,7 +667,7 @@ impl UavUnit {
 
     /// Holds when a moving obstacle will cross the next `sim.mover_horizon_s` of the path.
     fn check_movers(&mut self, t0: f64, events: &mut Vec<UavEvent>) {
-        let (Some(world), Some(leg)) = (&self.movers, self.leg) else {
+        let (world, Some(leg)) = (&self.world, self.leg) else {
             return;
         };
         if self.phase == Phase::Done {
@@ -848,8 +845,8 @@ impl UavUnit {
     fn same_platform(&self, grip_ned: DVec3, p_ned: DVec3) -> bool {
         let dragged = DVec3::new(p_ned.x, p_ned.y, grip_ned.z);
         match (
-            self.platforms.support_height_below(grip_ned),
-            self.platforms.support_height_below(dragged),
+            self.world.support_height_below(grip_ned),
+            self.world.support_height_below(dragged),
         ) {
             (Some(a), Some(b)) => (a - b).abs() < 0.01,
             _ => false,

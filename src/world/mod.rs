@@ -302,14 +302,8 @@ impl World {
     /// Distance [m] from `p_ned` to the nearest static obstacle or the ground (0 inside one).
     pub fn distance_to_nearest(&self, p_ned: DVec3) -> f64 {
         let ground = (-p_ned.z).max(0.0);
-        if self.parts.is_empty() {
-            return ground;
-        }
-        let nearest = self.bvh.project_point(p_ned, ground, |i, _| {
-            let (pose, s) = &self.parts[i as usize];
-            Some(s.as_dyn().project_point(pose, p_ned, true))
-        });
-        nearest.map_or(ground, |(_, (d, _))| d.min(ground))
+        self.nearest_obstacle(p_ned)
+            .map_or(ground, |(_, d)| d.min(ground))
     }
 
     /// The static obstacle nearest to `p_ned` and the distance to its surface [m] (0 inside
@@ -339,10 +333,8 @@ impl World {
     /// Like [`World::is_point_free`], and also clear of every moving obstacle at time `t_s`.
     pub fn is_point_free_at(&self, p_ned: DVec3, clearance_m: f64, t_s: f64) -> bool {
         self.is_point_free(p_ned, clearance_m)
-            && self.moving.iter().zip(&self.movers).all(|(m, s)| {
-                let pose = m.shape.pose(m.center_at(t_s), m.yaw_rad);
-                s.as_dyn().distance_to_point(&pose, p_ned, true) > clearance_m
-            })
+            && (0..self.moving.len())
+                .all(|i| self.distance_to_mover_at(i, p_ned, t_s) > clearance_m)
     }
 
     /// Timed segment test: the UAV sphere moves at constant velocity from `a_ned` at `t0_s` to

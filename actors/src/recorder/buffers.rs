@@ -138,16 +138,26 @@ pub(super) fn send_static(
     path: impl Into<rerun::EntityPath>,
     archetype: &dyn AsComponents,
 ) -> Result<(), RecorderError> {
-    let columns = archetype
+    rec.send_columns(
+        path,
+        std::iter::empty::<TimeColumn>(),
+        one_row_columns(archetype)?,
+    )?;
+    Ok(())
+}
+
+/// `archetype`'s components as columns of one row each.
+fn one_row_columns(
+    archetype: &dyn AsComponents,
+) -> Result<Vec<rerun::SerializedComponentColumn>, RecorderError> {
+    Ok(archetype
         .as_serialized_batches()
         .into_iter()
         .map(|batch| {
             let n = batch.array.len();
             batch.partitioned([n])
         })
-        .collect::<Result<Vec<_>, _>>()?;
-    rec.send_columns(path, std::iter::empty::<TimeColumn>(), columns)?;
-    Ok(())
+        .collect::<Result<Vec<_>, _>>()?)
 }
 
 /// Sends one archetype as a single row at `(step, time_s)` without touching per-thread time.
@@ -158,15 +168,11 @@ pub(super) fn send_row(
     time_s: f64,
     archetype: &dyn AsComponents,
 ) -> Result<(), RecorderError> {
-    let columns = archetype
-        .as_serialized_batches()
-        .into_iter()
-        .map(|batch| {
-            let n = batch.array.len();
-            batch.partitioned([n])
-        })
-        .collect::<Result<Vec<_>, _>>()?;
-    rec.send_columns(path, time_columns(&[step_i64(step)], &[time_s]), columns)?;
+    rec.send_columns(
+        path,
+        time_columns(&[step_i64(step)], &[time_s]),
+        one_row_columns(archetype)?,
+    )?;
     Ok(())
 }
 
