@@ -7,8 +7,12 @@
 //! contact, the smallest UAV separation, and the seeds that failed with their reasons.
 //!
 //! ```text
-//! cargo run --release --example safety_seeds [-- [--seeds N] [SCENARIO.toml ...]]
+//! cargo run --release --example safety_seeds [-- [--seeds N] [--all] [--set KEY=VALUE]... [SCENARIO.toml ...]]
 //! ```
+//!
+//! `--set` overrides a scenario key as `skyrelay run --set` does (for example
+//! `--set sim.deconflict=false` shows the UAV–UAV contacts that deconfliction prevents);
+//! `--all` prints every failed seed's reason, not only the first three.
 //!
 //! CI runs it with the default 2 seeds per scenario; issue 10's evidence is `--seeds 300`
 //! (README, "Safety on every seed").
@@ -26,6 +30,8 @@ fn main() -> anyhow::Result<()> {
     // Assembly.
     let mut seeds: u64 = 2;
     let mut files: Vec<PathBuf> = Vec::new();
+    let mut overrides: Vec<(String, String)> = Vec::new();
+    let mut show_all = false;
     let mut args = std::env::args().skip(1);
     while let Some(a) = args.next() {
         match a.as_str() {
@@ -35,6 +41,16 @@ fn main() -> anyhow::Result<()> {
                     .ok_or_else(|| anyhow::anyhow!("--seeds needs a number"))?
                     .parse()?
             }
+            "--set" => {
+                let kv = args
+                    .next()
+                    .ok_or_else(|| anyhow::anyhow!("--set needs KEY=VALUE"))?;
+                let (k, v) = kv
+                    .split_once('=')
+                    .ok_or_else(|| anyhow::anyhow!("--set {kv}: expected KEY=VALUE"))?;
+                overrides.push((k.to_owned(), v.to_owned()));
+            }
+            "--all" => show_all = true,
             _ => files.push(PathBuf::from(a)),
         }
     }
@@ -59,7 +75,11 @@ fn main() -> anyhow::Result<()> {
         "scenario", "runs", "completed", "with contact", "deepest [cm]", "min sep [m]"
     );
     for file in &files {
-        let base = Scenario::load(file)?;
+        let pairs: Vec<(&str, &str)> = overrides
+            .iter()
+            .map(|(k, v)| (k.as_str(), v.as_str()))
+            .collect();
+        let base = Scenario::load_with_overrides(file, &pairs)?;
         let tasks: Mutex<Vec<u64>> = Mutex::new((1..=seeds).rev().collect());
         let results: Mutex<Vec<(u64, MissionSummary)>> = Mutex::new(Vec::new());
         std::thread::scope(|s| {
@@ -115,7 +135,7 @@ fn main() -> anyhow::Result<()> {
         for (seed, s) in results
             .iter()
             .filter(|(_, s)| s.outcome != OutcomeKind::Completed)
-            .take(3)
+            .take(if show_all { usize::MAX } else { 3 })
         {
             println!("    seed {seed}: {}", s.reason);
         }

@@ -25,7 +25,7 @@ use kameo::actor::{ActorRef, Spawn};
 use kameo::mailbox;
 use skyrelay::mission::{
     MissionParts, MissionPlanner, MissionSetup, MissionSummary, PayloadContact, PlanningReport,
-    ReplanReply, TickClock, UavTickInput, UavTickReport, split_inbox,
+    ReplanReply, TickClock, TrafficSignal, UavTickInput, UavTickReport, split_inbox,
 };
 
 use crate::clock::{Pacer, Pacing};
@@ -323,6 +323,8 @@ pub async fn drive(
     let send_frames = options.record_frames || rerun;
     // Latency of the last message delivered on each UAV's link [s] (NaN until the first).
     let mut latency_s = vec![f64::NAN; n];
+    // The UAVs' traffic broadcasts of the last tick (they reach each other at the next).
+    let mut traffic: Vec<TrafficSignal> = Vec::with_capacity(n);
     for k in 0..clock.max_ticks {
         if let Some(t) = &options.sim_clock {
             t.set_seconds(clock.time_s(k));
@@ -347,6 +349,7 @@ pub async fn drive(
                 payload_estimate_kg: estimates[i],
                 contact: contacts[i],
                 replan: replans[i].take(),
+                traffic: traffic.clone(),
             };
             pending_uav.push(uav.ask(Tick(input)).enqueue().await.context("uav actor")?);
         }
@@ -354,6 +357,8 @@ pub async fn drive(
         for p in pending_uav.drain(..) {
             reports.push(*p.await.context("uav actor")?);
         }
+        traffic.clear();
+        traffic.extend(reports.iter().map(|r| r.traffic.clone()));
         // Replan requests (rare): answered now, flown from the next tick.
         for r in &reports {
             if let Some(request) = &r.replan_request {

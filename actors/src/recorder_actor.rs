@@ -194,8 +194,7 @@ impl Message<RecordEvents> for RecorderActor {
         if let Some(rr) = self.rerun.as_mut() {
             let mut result = Ok(());
             for (uav, event) in &msg.events {
-                let name = rr.uav_names.get(*uav).map_or("?", String::as_str);
-                if let Some(record) = recording::event_record(msg.k, *uav, name, event) {
+                if let Some(record) = recording::event_record(msg.k, *uav, &rr.uav_names, event) {
                     result = result.and(rr.recorder.record_event(&record));
                 }
             }

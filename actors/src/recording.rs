@@ -14,7 +14,7 @@ use std::fmt::Write as _;
 
 use skyrelay::DVec3;
 use skyrelay::mission::{
-    Command, CoordinatorEvent, Endpoint, LinkEvent, MissionPlan, MissionSetup, MissionSummary,
+    Command, CoordinatorEvent, Endpoint, HoldCause, LinkEvent, MissionPlan, MissionSetup, MissionSummary,
     Outcome, OutcomeKind, PayloadPhase, PayloadSnapshot, RadioBody, RadioMessage, RecordSample,
     UavEvent,
 };
@@ -295,7 +295,8 @@ pub fn frame_record(
 
 /// The text-log record of one UAV event; `None` for a phase change, which the recorder logs
 /// itself from the frames' phases (`phase a -> b`).
-pub fn event_record(k: u64, uav: usize, uav_name: &str, event: &UavEvent) -> Option<EventRecord> {
+pub fn event_record(k: u64, uav: usize, names: &[String], event: &UavEvent) -> Option<EventRecord> {
+    let uav_name = name_of(names, uav);
     let kind = match event {
         UavEvent::Attached { .. } => EventKind::Attach,
         UavEvent::Released { .. } => EventKind::Release,
@@ -334,10 +335,13 @@ pub fn event_record(k: u64, uav: usize, uav_name: &str, event: &UavEvent) -> Opt
                 fmt_enu(position_ned)
             ),
         ),
-        UavEvent::HoldStarted { time_s } => (
+        UavEvent::HoldStarted { time_s, cause } => (
             time_s,
             EventLevel::Warn,
-            "holding for a moving obstacle".to_owned(),
+            match cause {
+                HoldCause::Mover => "holding for a moving obstacle".to_owned(),
+                HoldCause::Uav(j) => format!("holding: gives way to {}", name_of(names, j)),
+            },
         ),
         UavEvent::HoldEnded { time_s } => (time_s, EventLevel::Info, "hold ended".to_owned()),
         UavEvent::Replanned {

@@ -104,7 +104,7 @@ pub fn print_summary(out: &mut dyn Write, s: &MissionSummary) -> io::Result<()> 
         "mass true [kg]",
         "mass est [kg]",
         "convergence [s]",
-        "holds",
+        "holds (gave way)",
         "replans",
         "final phase",
     ]);
@@ -118,7 +118,7 @@ pub fn print_summary(out: &mut dyn Write, s: &MissionSummary) -> io::Result<()> 
             opt(u.mass_true_kg, 3),
             opt(u.mass_estimate_kg, 4),
             opt(u.mass_convergence_s, 2),
-            u.holds.to_string(),
+            format!("{} ({})", u.holds, u.gave_way),
             u.replans.to_string(),
             u.final_phase.clone(),
         ]);

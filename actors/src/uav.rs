@@ -3,7 +3,7 @@
 
 use kameo::prelude::*;
 use skyrelay::DVec3;
-use skyrelay::mission::{UavEvent, UavTickReport, UavUnit};
+use skyrelay::mission::{HoldCause, UavEvent, UavTickReport, UavUnit};
 
 use crate::protocol::Tick;
 
@@ -87,9 +87,20 @@ fn log_event(event: &UavEvent) {
         } => {
             tracing::info!(t_s = format_args!("{time_s:.2}"), position_ned = %fmt_ned(position_ned), payload_estimate_kg = format_args!("{payload_estimate_kg:.4}"), "payload released")
         }
-        UavEvent::HoldStarted { time_s } => tracing::info!(
+        UavEvent::HoldStarted {
+            time_s,
+            cause: HoldCause::Mover,
+        } => tracing::info!(
             t_s = format_args!("{time_s:.2}"),
             "holding for a moving obstacle"
+        ),
+        UavEvent::HoldStarted {
+            time_s,
+            cause: HoldCause::Uav(other),
+        } => tracing::info!(
+            t_s = format_args!("{time_s:.2}"),
+            gives_way_to = other,
+            "holding for another UAV"
         ),
         UavEvent::HoldEnded { time_s } => {
             tracing::info!(t_s = format_args!("{time_s:.2}"), "hold ended")

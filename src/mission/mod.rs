@@ -24,6 +24,7 @@ pub mod safety;
 pub mod setup;
 pub mod summary;
 pub mod time_scaling;
+pub mod traffic;
 pub mod uav;
 
 use rand::SeedableRng;
@@ -39,7 +40,8 @@ pub use planner::{
     ReplanRequest,
 };
 pub use protocol::{
-    Command, CoordinatorEvent, Endpoint, Phase, RadioBody, RadioMessage, Telemetry, UavEvent,
+    Command, CoordinatorEvent, Endpoint, HoldCause, Phase, RadioBody, RadioMessage, Telemetry,
+    UavEvent,
 };
 pub use referee::{PayloadPhase, PayloadSnapshot, Referee};
 pub use safety::{ContactSummary, ContactWith, SafetyMonitor, TickPath};
@@ -48,6 +50,7 @@ pub use setup::{
     protocol_name,
 };
 pub use summary::{MissionSummary, Outcome, OutcomeKind, WallTimes};
+pub use traffic::{TrafficRules, TrafficSignal};
 pub use uav::{PayloadContact, RecordSample, UavTickInput, UavTickReport, UavUnit};
 
 /// Why a mission could not be set up.

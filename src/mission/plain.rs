@@ -8,6 +8,7 @@ use super::coordinator::CoordinatorOutput;
 use super::link::LinkEvent;
 use super::planner::{MissionPlanner, PlanningReport, ReplanReply};
 use super::setup::MissionSetup;
+use super::traffic::TrafficSignal;
 use super::summary::MissionSummary;
 use super::uav::{UavTickInput, UavTickReport};
 use super::{MissionError, MissionParts, split_inbox};
@@ -82,6 +83,7 @@ impl MissionParts {
         let mut replans: Vec<Option<ReplanReply>> = vec![None; n];
         let mut reports: Vec<UavTickReport> = Vec::with_capacity(n);
         let mut link_events: Vec<LinkEvent> = Vec::new();
+        let mut traffic: Vec<TrafficSignal> = Vec::new();
         for k in 0..self.clock.max_ticks {
             let delivered = self.link.deliver(k);
             let inbox = split_inbox(delivered, n);
@@ -93,8 +95,12 @@ impl MissionParts {
                     payload_estimate_kg: estimates[i],
                     contact: contacts[i],
                     replan: replans[i].take(),
+                    traffic: traffic.clone(),
                 }));
             }
+            // The UAVs' broadcasts reach each other at the next tick.
+            traffic.clear();
+            traffic.extend(reports.iter().map(|r| r.traffic.clone()));
             // Replans are answered at the end of the tick and flown from the next one (as
             // the actors do).
             for r in &reports {

@@ -319,33 +319,58 @@ impl MissionPlanner {
         }
     }
 
-    /// A relay giver's return leg is planned around the receiver's standoff point (where the
-    /// receiver waits, level with the handover point, for the giver to leave):
-    /// the world with a keep-out box there, or `None` when no such box is needed.
-    fn giver_keep_out(&self, id: LegId) -> Option<World> {
+    /// Legs that share a handover's airspace are planned around the other UAV's fixed part of
+    /// it, so that two independently planned paths do not cross where the handover timing
+    /// puts both UAVs at once: the world with keep-out boxes (each the UAV radius twice over
+    /// around the segment, on top of the planner's clearance), or `None` when none is needed.
+    /// * the receiver's first leg, around the giver's final approach (the vertical from its
+    ///   approach point down to the handover point);
+    /// * the giver's transport leg, around the receiver's final approach (down to its
+    ///   standoff; its level move in ends at the giver's goal, so it cannot be kept out);
+    /// * a relay giver's return leg, around where the receiver will be while the giver leaves:
+    ///   its standoff, its move in, and its climb from the handover point.
+    fn keep_out(&self, id: LegId) -> Option<World> {
         let n = self.setup.uavs.len();
-        if id.leg != 2 || id.uav + 1 >= n || self.setup.handover.mode != HandoverMode::Relay {
+        let up = DVec3::Z * self.setup.planner.approach_height_m;
+        let mut boxes: Vec<(&str, DVec3, DVec3)> = Vec::new();
+        if id.leg == 0 && id.uav > 0 {
+            let point = self.setup.handover.points_ned[id.uav - 1];
+            boxes.push(("giver's final approach", point - up, point));
+        }
+        if id.leg == 1
+            && id.uav + 1 < n
+            && let Some(w) = self.standoffs_ned[id.uav]
+        {
+            boxes.push(("receiver's final approach", w - up, w));
+        }
+        if id.leg == 2 && id.uav + 1 < n && self.setup.handover.mode == HandoverMode::Relay {
+            let point = self.setup.handover.points_ned[id.uav];
+            if let Some(w) = self.standoffs_ned[id.uav] {
+                boxes.push(("receiver's standoff and move in", w, point));
+            }
+            boxes.push(("receiver's climb", point - up, point));
+        }
+        if boxes.is_empty() {
             return None;
         }
-        let standby = self.standoffs_ned[id.uav]?;
-        // Half-size: the UAV radius twice over, so the giver's path (planned with the
-        // planner's clearance around it) passes the waiting receiver with room to spare.
-        let half = DVec3::splat(2.0 * self.setup.uav_radius_m);
+        let r = DVec3::splat(2.0 * self.setup.uav_radius_m);
         let w = &self.setup.world;
         let mut obstacles = w.obstacles().to_vec();
-        obstacles.push(Obstacle::cuboid("receiver standoff", standby, half, 0.0));
+        for (name, a, b) in boxes {
+            obstacles.push(Obstacle::aabb(name, a.min(b) - r, a.max(b) + r));
+        }
         World::new(*w.bounds(), obstacles, w.moving().to_vec()).ok()
     }
 
     /// The planning query of leg `id` exactly as [`MissionPlanner::plan_leg`] poses it to
-    /// [`crate::plan::plan`]: the world it plans in (a relay giver's return leg adds the
-    /// receiver's keep-out box), start and goal, world NED [m]. For benchmarks that plan the
+    /// [`crate::plan::plan`]: the world it plans in (with the keep-out boxes of legs that
+    /// share a handover's airspace, [`MissionPlanner::keep_out`]), start and goal, world NED [m]. For benchmarks that plan the
     /// mission's legs with another planner; the standoff move in and the exit move out are
     /// not planned and so not part of it.
     pub fn leg_query(&self, id: LegId) -> (World, DVec3, DVec3) {
         let (start, goal) = self.endpoints(id);
         let world = self
-            .giver_keep_out(id)
+            .keep_out(id)
             .unwrap_or_else(|| self.setup.world.clone());
         (world, start, goal)
     }
@@ -355,7 +380,7 @@ impl MissionPlanner {
         let (start, goal) = self.endpoints(id);
         let mut rng = ChaCha8Rng::seed_from_u64(self.setup.seed);
         rng.set_stream(1000 + 3 * id.uav as u64 + id.leg as u64);
-        let keep_out = self.giver_keep_out(id);
+        let keep_out = self.keep_out(id);
         let world = match &keep_out {
             Some(w) => w,
             None => &self.setup.world,
@@ -428,7 +453,7 @@ impl MissionPlanner {
         };
         let (_, goal) = self.endpoints(id);
         let base = self
-            .giver_keep_out(id)
+            .keep_out(id)
             .unwrap_or_else(|| self.setup.world.clone());
         let mut obstacles = base.obstacles().to_vec();
         obstacles.extend(request.avoid.iter().cloned());
@@ -588,6 +613,15 @@ fn route_then_septic(
         free,
     )?)?;
     Ok(trajectory)
+}
+
+/// How far out (level) from its handover point the receiver's planned leg 0 ends, where it
+/// waits or from where it moves in (relay: `RELAY_STANDOFF_M`; mid-air: `MEET_STANDOFF_M`) [m].
+pub fn standoff_distance_m(mode: HandoverMode) -> f64 {
+    match mode {
+        HandoverMode::Relay => RELAY_STANDOFF_M,
+        HandoverMode::MidAir => MEET_STANDOFF_M,
+    }
 }
 
 /// The receiver's pickup point (relay: the handover point; mid-air: its meeting point,

@@ -123,10 +123,13 @@ pub enum UavEvent {
         /// The payload-mass estimate just before release [kg].
         payload_estimate_kg: f64,
     },
-    /// The UAV stopped its reference because a moving obstacle will cross its path.
+    /// The UAV stopped its reference: a moving obstacle will cross its path, or it gives way
+    /// to another UAV.
     HoldStarted {
         /// When [s].
         time_s: f64,
+        /// What it holds for.
+        cause: HoldCause,
     },
     /// The reference runs again.
     HoldEnded {
@@ -213,6 +216,16 @@ pub enum Command {
     Grip,
     /// Open the gripper now.
     Release,
+}
+
+/// What a UAV holds for.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum HoldCause {
+    /// A moving obstacle will cross its path within the horizon.
+    Mover,
+    /// It gives way to this UAV (index in relay order), whose intent meets its path.
+    Uav(usize),
 }
 
 /// Mission phase of one UAV (the article's stages).

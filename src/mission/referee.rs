@@ -39,7 +39,7 @@ use crate::world::World;
 
 use super::clock::TickClock;
 use super::planner::MissionPlan;
-use super::protocol::{Phase, UavEvent};
+use super::protocol::{HoldCause, Phase, UavEvent};
 use super::safety::{SafetyMonitor, TickPath, describe_contact};
 use super::setup::{HandoverMode, MissionSetup};
 use super::summary::{
@@ -98,6 +98,7 @@ struct UavMetrics {
     first_in_band: Option<f64>,
     convergence: Option<f64>,
     holds: u32,
+    gave_way: u32,
     replans: u32,
     holding: bool,
     phase: Option<Phase>,
@@ -464,6 +465,19 @@ impl Referee {
                 m.holds += 1;
             }
             m.holding = r.holding;
+            m.gave_way += r
+                .events
+                .iter()
+                .filter(|e| {
+                    matches!(
+                        e,
+                        UavEvent::HoldStarted {
+                            cause: HoldCause::Uav(_),
+                            ..
+                        }
+                    )
+                })
+                .count() as u32;
             m.replans += r
                 .events
                 .iter()
@@ -719,6 +733,7 @@ impl Referee {
                 mass_convergence_s: m.convergence,
                 mass_first_within_band_s: m.first_in_band,
                 holds: m.holds,
+                gave_way: m.gave_way,
                 replans: m.replans,
                 final_phase: m.phase.map_or("idle", Phase::name).to_string(),
             })

@@ -95,6 +95,8 @@ pub struct MissionSetup {
     pub mover_horizon_s: f64,
     /// Hold time after which a UAV asks for a new plan around the mover (0: never) [s].
     pub replan_after_s: f64,
+    /// The UAVs give way to each other on board ([`super::traffic`]).
+    pub deconflict: bool,
     /// Obstacles and bounds.
     pub world: World,
     /// Planner settings.
@@ -149,6 +151,7 @@ impl MissionSetup {
             uav_radius_m: 0.2,
             mover_horizon_s: 3.0,
             replan_after_s: 5.0,
+            deconflict: true,
             world: World::paper_scene(),
             planner: PlannerConfig::default(),
             trajectory: TrajectoryConfig::default(),
@@ -221,6 +224,7 @@ impl MissionSetup {
             uav_radius_m: sim.uav_radius_m,
             mover_horizon_s: sim.mover_horizon_s,
             replan_after_s: sim.replan_after_s,
+            deconflict: sim.deconflict,
             world: scenario.world.clone(),
             planner: scenario.planner.clone(),
             trajectory: scenario.trajectory.clone(),

@@ -97,9 +97,11 @@ pub struct UavSummary {
     /// From the same moment until the estimate was first within 5 % of the true payload mass
     /// (it may leave the band again, e.g. while the UAV accelerates) [s].
     pub mass_first_within_band_s: Option<f64>,
-    /// Times the UAV held its reference for a moving obstacle.
+    /// Times the UAV held its reference (for a moving obstacle, or to give way to another UAV).
     pub holds: u32,
-    /// Times the UAV flew a new path around a moving obstacle after a long hold.
+    /// Of those, times it gave way to another UAV ([`super::traffic`]).
+    pub gave_way: u32,
+    /// Times the UAV flew a new path around moving obstacles or UAVs after a long hold.
     pub replans: u32,
     /// Phase at the end.
     pub final_phase: String,

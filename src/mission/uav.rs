@@ -22,15 +22,18 @@ use crate::control::HierarchicalController;
 use crate::dynamics::{self, ActuatorCommand, Disturbance, QuadState, QuadrotorParams};
 use crate::estimate::EstimatorInput;
 use crate::trajectory::ReferenceSample;
-use crate::world::World;
+use crate::world::{Obstacle, World};
 
 use super::MissionError;
 use super::clock::TickClock;
 use super::estimator_unit::EstimatorSample;
 use super::planner::{LegId, LegTrajectory, ReplanReply, ReplanRequest};
-use super::protocol::{Command, Endpoint, Phase, RadioBody, RadioMessage, Telemetry, UavEvent};
+use super::protocol::{
+    Command, Endpoint, HoldCause, Phase, RadioBody, RadioMessage, Telemetry, UavEvent,
+};
 use super::setup::{HandoverMode, HandoverProtocol, MissionSetup};
 use super::time_scaling::{SpeedProfile, scale_reference};
+use super::traffic::{TrafficRules, TrafficSignal};
 
 /// What the ground truth says about this UAV and the payload (from the coordinator's
 /// referee, decided at the end of the previous tick).
@@ -63,6 +66,9 @@ pub struct UavTickInput {
     pub contact: PayloadContact,
     /// The planner's answer to this UAV's last replan request, if it came in.
     pub replan: Option<ReplanReply>,
+    /// Every UAV's traffic signal from the end of the previous tick, by UAV (empty at the
+    /// first tick); this UAV's own is skipped.
+    pub traffic: Vec<TrafficSignal>,
 }
 
 /// One recorded sample of a UAV, taken inside a tick at the recording rate
@@ -114,8 +120,10 @@ pub struct UavTickReport {
     /// The controller's attitude error `η_d − η` (filtered set-point minus attitude) at its
     /// last update in the tick, roll, pitch, yaw [rad].
     pub attitude_error_rpy: DVec3,
-    /// The UAV is waiting for a moving obstacle.
+    /// The UAV is holding (for a moving obstacle or another UAV).
     pub holding: bool,
+    /// What it broadcasts to the other UAVs for deconfliction ([`super::traffic`]).
+    pub traffic: TrafficSignal,
     /// Radio messages to send (telemetry first, then events), in order.
     pub outgoing: Vec<RadioMessage>,
     /// Events of this tick (also in `outgoing`), for the recorder.
@@ -225,6 +233,8 @@ pub struct UavUnit {
     lift_m: f64,
     /// Look-ahead samples over `sim.mover_horizon_s`, `LOOKAHEAD_STEP_S` apart.
     lookahead_steps: usize,
+    /// Who gives way to whom among the UAVs; `None` without deconfliction.
+    traffic_rules: Option<TrafficRules>,
     /// Ticks between two moving-obstacle checks.
     mover_check_every_ticks: u64,
 
@@ -233,6 +243,8 @@ pub struct UavUnit {
     leg_clock_s: f64,
     speed: SpeedProfile,
     holding: bool,
+    /// The UAV this one holds for (its hold gives way to it).
+    giving_way_to: Option<usize>,
     holds: u32,
     hold_since_s: Option<f64>,
     replan_after_s: f64,
@@ -304,12 +316,14 @@ impl UavUnit {
             uav_radius_m: setup.uav_radius_m,
             lift_m: setup.lift_m,
             lookahead_steps: (setup.mover_horizon_s / LOOKAHEAD_STEP_S).ceil() as usize,
+            traffic_rules: setup.deconflict.then(|| TrafficRules::for_setup(setup)),
             mover_check_every_ticks: ((MOVER_CHECK_PERIOD_S / clock.tick_s).round() as u64).max(1),
             phase: Phase::Idle,
             leg: None,
             leg_clock_s: 0.0,
             speed: SpeedProfile::constant(1.0),
             holding: false,
+            giving_way_to: None,
             holds: 0,
             hold_since_s: None,
             replan_after_s: setup.replan_after_s,
@@ -407,12 +421,13 @@ impl UavUnit {
 
         self.decide(t0, input.payload_estimate_kg, &mut events);
         let mut replan_request = None;
-        if !self.world.moving().is_empty()
+        let deconflicting = self.traffic_rules.is_some() && input.traffic.len() > 1;
+        if (!self.world.moving().is_empty() || deconflicting)
             && self.leg.is_some()
             && k.is_multiple_of(self.mover_check_every_ticks)
         {
-            self.check_movers(t0, &mut events);
-            replan_request = self.replan_request(t0);
+            self.check_way(t0, &input.traffic, &mut events);
+            replan_request = self.replan_request(t0, &input.traffic);
         }
         let mut record_samples = Vec::new();
         let mut path_ned = Vec::new();
@@ -475,6 +490,7 @@ impl UavUnit {
             position_error_m,
             attitude_error_rpy: -self.controller.telemetry().attitude_error,
             holding: self.holding,
+            traffic: self.traffic_signal(t1),
             outgoing,
             events,
             estimator_sample,
@@ -492,7 +508,7 @@ impl UavUnit {
 
     /// After `replan_after_s` of holding, standing still on its path, the UAV asks for a
     /// new path to its leg's goal around where the movers will be over the horizon.
-    fn replan_request(&mut self, t0: f64) -> Option<ReplanRequest> {
+    fn replan_request(&mut self, t0: f64, traffic: &[TrafficSignal]) -> Option<ReplanRequest> {
         let (world, Some(leg), Some(since)) = (&self.world, self.leg, self.hold_since_s) else {
             return None;
         };
@@ -507,17 +523,30 @@ impl UavUnit {
             return None;
         }
         let steps = self.lookahead_steps;
-        let avoid = world
-            .moving()
-            .iter()
-            .flat_map(|m| {
-                (0..=steps).map(move |j| {
-                    let mut o = m.obstacle_at(t0 + j as f64 * LOOKAHEAD_STEP_S);
-                    o.name = format!("{} (in {:.2} s)", m.name, j as f64 * LOOKAHEAD_STEP_S);
-                    o
-                })
+        let movers = world.moving().iter().flat_map(|m| {
+            (0..=steps).map(move |j| {
+                let mut o = m.obstacle_at(t0 + j as f64 * LOOKAHEAD_STEP_S);
+                o.name = format!("{} (in {:.2} s)", m.name, j as f64 * LOOKAHEAD_STEP_S);
+                o
             })
-            .collect();
+        });
+        // The other UAVs where they will be, as boxes their sphere wide (the planner keeps its
+        // clearance around them too): a UAV standing close by does not put the start inside.
+        let half = DVec3::splat(self.uav_radius_m);
+        let deconflict = self.traffic_rules.is_some();
+        let uavs = traffic
+            .iter()
+            .filter(|o| deconflict && o.uav != self.index)
+            .flat_map(|o| {
+                o.intent_ned.iter().enumerate().map(move |(j, &p)| {
+                    Obstacle::aabb(
+                        format!("uav {} (in {:.2} s)", o.uav, j as f64 * LOOKAHEAD_STEP_S),
+                        p - half,
+                        p + half,
+                    )
+                })
+            });
+        let avoid = movers.chain(uavs).collect();
         let l = &self.legs[leg];
         self.replan_pending = true;
         Some(ReplanRequest {
@@ -551,6 +580,7 @@ impl UavUnit {
                 // continuous.
                 self.speed = SpeedProfile::constant(1.0);
                 self.holding = false;
+                self.giving_way_to = None;
                 self.hold_since_s = None;
                 self.replans += 1;
                 events.push(UavEvent::HoldEnded { time_s: t0 });
@@ -665,44 +695,104 @@ impl UavUnit {
         }
     }
 
-    /// Holds when a moving obstacle will cross the next `sim.mover_horizon_s` of the path.
-    fn check_movers(&mut self, t0: f64, events: &mut Vec<UavEvent>) {
+    /// Holds when a moving obstacle will cross the next `sim.mover_horizon_s` of the path, or
+    /// when the path meets the intent of another UAV this one must give way to
+    /// ([`super::traffic`]); flies on when both are clear.
+    fn check_way(&mut self, t0: f64, traffic: &[TrafficSignal], events: &mut Vec<UavEvent>) {
         let (world, Some(leg)) = (&self.world, self.leg) else {
             return;
         };
         if self.phase == Phase::Done {
             return;
         }
+        // The path ahead at full speed, shifted by the tracking error (where the UAV will be
+        // if it flies on), sampled at the times of the other UAVs' intents.
         let traj = &self.legs[leg].trajectory;
-        let steps = self.lookahead_steps;
-        let mut clear = true;
-        let mut a = traj.at(self.leg_clock_s).position_ned;
-        for j in 1..=steps {
-            let b = traj
-                .at(self.leg_clock_s + j as f64 * LOOKAHEAD_STEP_S)
-                .position_ned;
-            let (ta, tb) = (
-                t0 + (j - 1) as f64 * LOOKAHEAD_STEP_S,
-                t0 + j as f64 * LOOKAHEAD_STEP_S,
-            );
-            if !world.is_timed_segment_free(a, ta, b, tb, self.uav_radius_m) {
-                clear = false;
-                break;
+        let offset = self.state.position_ned - traj.at(self.leg_clock_s).position_ned;
+        let limit = self.clock_limit_s(leg).max(self.leg_clock_s);
+        let ahead: Vec<DVec3> = (0..=self.lookahead_steps)
+            .map(|j| {
+                let tau = (self.leg_clock_s + j as f64 * LOOKAHEAD_STEP_S).min(limit);
+                traj.at(tau).position_ned
+            })
+            .collect();
+        let mover_clear = world.moving().is_empty()
+            || ahead.windows(2).enumerate().all(|(j, w)| {
+                let ta = t0 + j as f64 * LOOKAHEAD_STEP_S;
+                world.is_timed_segment_free(w[0], ta, w[1], ta + LOOKAHEAD_STEP_S, self.uav_radius_m)
+            });
+        let give_way_to = match &self.traffic_rules {
+            Some(rules) if traffic.len() > 1 => {
+                let me = self.signal_with(ahead.iter().map(|&p| p + offset).collect());
+                rules.give_way_to(&me, &me.intent_ned, traffic)
             }
-            a = b;
-        }
+            _ => None,
+        };
+        let clear = mover_clear && give_way_to.is_none();
+        self.giving_way_to = give_way_to;
         if !clear && !self.holding {
             self.holding = true;
             self.holds += 1;
             self.speed.retarget(t0, 0.0, HOLD_RAMP_S);
             self.hold_since_s = Some(t0);
-            events.push(UavEvent::HoldStarted { time_s: t0 });
+            let cause = give_way_to.map_or(HoldCause::Mover, HoldCause::Uav);
+            events.push(UavEvent::HoldStarted { time_s: t0, cause });
         } else if clear && self.holding {
             self.holding = false;
             self.speed.retarget(t0, 1.0, HOLD_RAMP_S);
             self.hold_since_s = None;
             events.push(UavEvent::HoldEnded { time_s: t0 });
         }
+    }
+
+    /// This UAV's traffic signal with the positions `intent_ned`.
+    fn signal_with(&self, intent_ned: Vec<DVec3>) -> TrafficSignal {
+        TrafficSignal {
+            uav: self.index,
+            phase: self.phase,
+            carrying: self.attached,
+            holding: self.holding,
+            giving_way_to: self.giving_way_to,
+            intent_ned,
+        }
+    }
+
+    /// What this UAV broadcasts at the end of its tick (time `t1_s`): where its reference will
+    /// be at `t1_s + j · LOOKAHEAD_STEP_S` as its leg clock will really advance (the speed
+    /// factor's ramp, the gate, the end of the leg, a departure within the horizon), shifted
+    /// by the current tracking error.
+    fn traffic_signal(&self, t1_s: f64) -> TrafficSignal {
+        let steps = self.lookahead_steps;
+        let p = self.state.position_ned;
+        let intent = match self.leg {
+            _ if self.phase == Phase::Done => vec![p; steps + 1],
+            None => {
+                let leg0 = &self.legs[0].trajectory;
+                let home_offset = p - leg0.at(0.0).position_ned;
+                (0..=steps)
+                    .map(|j| {
+                        let t = t1_s + j as f64 * LOOKAHEAD_STEP_S;
+                        match self.depart_at_s {
+                            Some(d) if t > d => leg0.at(t - d).position_ned + home_offset,
+                            _ => p,
+                        }
+                    })
+                    .collect()
+            }
+            Some(leg) => {
+                let traj = &self.legs[leg].trajectory;
+                let offset = p - traj.at(self.leg_clock_s).position_ned;
+                let limit = self.clock_limit_s(leg);
+                (0..=steps)
+                    .map(|j| {
+                        let advance = self.speed.advance(t1_s, j as f64 * LOOKAHEAD_STEP_S);
+                        let tau = (self.leg_clock_s + advance).min(limit.max(self.leg_clock_s));
+                        traj.at(tau).position_ned + offset
+                    })
+                    .collect()
+            }
+        };
+        self.signal_with(intent)
     }
 
     /// Where the leg clock may not pass (end of leg, or the standoff gate).

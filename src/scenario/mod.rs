@@ -101,6 +101,9 @@ pub struct SimConfig {
     /// A UAV that has held for a moving obstacle this long asks the planner for a new path
     /// (0: never, hold only) [s]. Default 5 s.
     pub replan_after_s: f64,
+    /// The UAVs give way to each other on board (`src/mission/traffic.rs`). Default true;
+    /// false shows what independently planned paths do without it.
+    pub deconflict: bool,
 }
 
 impl SimConfig {

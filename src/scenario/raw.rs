@@ -46,6 +46,7 @@ pub(crate) struct RawSim {
     pub uav_radius_m: f64,
     pub mover_horizon_s: f64,
     pub replan_after_s: f64,
+    pub deconflict: bool,
 }
 
 impl Default for RawSim {
@@ -59,6 +60,7 @@ impl Default for RawSim {
             uav_radius_m: 0.2,
             mover_horizon_s: 3.0,
             replan_after_s: 5.0,
+            deconflict: true,
         }
     }
 }

@@ -179,6 +179,7 @@ fn sim(raw: &super::raw::RawSim) -> Result<SimConfig> {
         uav_radius_m: raw.uav_radius_m,
         mover_horizon_s: raw.mover_horizon_s,
         replan_after_s: raw.replan_after_s,
+        deconflict: raw.deconflict,
     })
 }
 

@@ -1,0 +1,330 @@
+//! UAV–UAV deconfliction: who holds for whom when two planned paths meet in time.
+//!
+//! Every leg is planned on its own, around the static world, so two UAVs' paths may cross,
+//! and whether they meet depends on when each flies its part (the coordinator's departure
+//! times, holds for movers, waits at a gate). The UAVs resolve this on board, the way they
+//! resolve movers: each one broadcasts its **intent** (where its reference will be over the
+//! next `sim.mover_horizon_s`, at the speed it will really fly: holds, gates and the end of
+//! its leg included) and, before flying on, checks its own path at full speed against the
+//! others' intents. A UAV **holds** (the same speed-factor ramp as for a mover) when the two
+//! would come closer than [`TRAFFIC_SEPARATION_MARGIN_M`] plus both spheres, and the other
+//! one has the right of way: it carries the payload, or is not returning home while this
+//! one is, or comes earlier in the relay; or it cannot give way any more (its intent stands
+//! still: waiting at a gate, pausing, parked, stopped by a hold). The order is strict, so of
+//! two moving UAVs exactly one gives way.
+//!
+//! The broadcast stands for an ideal vehicle-to-vehicle link (an ADS-B–like intent message):
+//! one tick old, not subject to the coordinator's radio latency, loss or outages. The pair of
+//! a handover does not deconflict from each other in the handover area until the transfer is
+//! done: there the protocol keeps them apart (the relay's standoff and exit, the mid-air
+//! meeting point) and the safety monitor checks `handover.min_separation_m`.
+//!
+//! A UAV that would come closer only while the two move apart is not stopped (two UAVs side
+//! by side after a mid-air handover leave each other). Two UAVs standing in each other's way
+//! are resolved as a mover that parks is: after `sim.replan_after_s` of holding the UAV asks
+//! for a new path around the other UAVs (their intents as boxes).
+
+use glam::DVec3;
+
+use super::planner::standoff_distance_m;
+use super::protocol::Phase;
+use super::setup::MissionSetup;
+
+/// Margin kept between two UAVs' spheres by the deconfliction check [m]: it absorbs the
+/// tracking error (the pickup transient sags about 0.4 m) and the one-tick age of the intent.
+pub const TRAFFIC_SEPARATION_MARGIN_M: f64 = 0.5;
+
+/// Margin kept when passing a UAV that stands still giving way [m].
+pub const PASSING_MARGIN_M: f64 = 0.2;
+
+/// Displacement over the horizon under which an intent counts as standing still [m].
+const STANDING_STILL_M: f64 = 0.05;
+
+/// What one UAV broadcasts about itself at the end of a tick.
+#[derive(Debug, Clone, PartialEq)]
+pub struct TrafficSignal {
+    /// UAV index in relay order.
+    pub uav: usize,
+    /// Its phase.
+    pub phase: Phase,
+    /// It carries the payload (alone or shared).
+    pub carrying: bool,
+    /// It is holding (for a mover or another UAV).
+    pub holding: bool,
+    /// It holds to give way to this UAV.
+    pub giving_way_to: Option<usize>,
+    /// Where it will be, world NED [m]: sample `j` at the end of its tick plus
+    /// `j · LOOKAHEAD_STEP_S`, the reference as it will really advance, shifted by the
+    /// current tracking error.
+    pub intent_ned: Vec<DVec3>,
+}
+
+impl TrafficSignal {
+    /// It will not move over the horizon (waiting at a gate, pausing, parked, stopped).
+    pub fn standing_still(&self) -> bool {
+        let Some(&first) = self.intent_ned.first() else {
+            return true;
+        };
+        self.intent_ned
+            .iter()
+            .all(|p| p.distance(first) <= STANDING_STILL_M)
+    }
+
+    /// Right of way over `other`: carrying the payload first, then not returning home, then
+    /// the earlier UAV in the relay. A strict order: of two UAVs exactly one has it.
+    pub fn has_right_of_way_over(&self, other: &TrafficSignal) -> bool {
+        let key = |s: &TrafficSignal| (!s.carrying, s.phase >= Phase::Return, s.uav);
+        key(self) < key(other)
+    }
+}
+
+/// Which UAV must give way to which, and when the pair of a handover is left to its protocol.
+#[derive(Debug, Clone, PartialEq)]
+pub struct TrafficRules {
+    /// Handover points, world NED [m]: handover `h` is between UAVs `h` and `h + 1`.
+    pub handover_points_ned: Vec<DVec3>,
+    /// Radius of the handover area around each point [m]: the pair of a handover both inside
+    /// it and the transfer not done are not deconflicted from each other.
+    pub handover_area_m: f64,
+    /// Closest two UAVs' centres may be predicted to come [m] (both spheres plus the margin).
+    pub separation_m: f64,
+    /// Closest a UAV passes one that stands still giving way to it [m] (both spheres plus
+    /// [`PASSING_MARGIN_M`]): the one that gives way waits for it to go by.
+    pub passing_m: f64,
+}
+
+impl TrafficRules {
+    /// The rules of `setup`'s mission: its handover points, an area reaching
+    /// [`TRAFFIC_SEPARATION_MARGIN_M`] past the receiver's standoff (where its move-in starts),
+    /// and its UAVs' spheres plus the margin.
+    pub fn for_setup(setup: &MissionSetup) -> TrafficRules {
+        TrafficRules {
+            handover_points_ned: setup.handover.points_ned.clone(),
+            handover_area_m: standoff_distance_m(setup.handover.mode)
+                + TRAFFIC_SEPARATION_MARGIN_M,
+            separation_m: 2.0 * setup.uav_radius_m + TRAFFIC_SEPARATION_MARGIN_M,
+            passing_m: 2.0 * setup.uav_radius_m + PASSING_MARGIN_M,
+        }
+    }
+
+    /// Whether `a` and `b` are the pair of a handover in progress, both in its area or
+    /// reaching it within the horizon (the protocol keeps them apart there).
+    pub fn left_to_handover(&self, a: &TrafficSignal, b: &TrafficSignal) -> bool {
+        let (g, r) = if a.uav < b.uav { (a, b) } else { (b, a) };
+        if r.uav != g.uav + 1 {
+            return false;
+        }
+        let Some(&point) = self.handover_points_ned.get(g.uav) else {
+            return false;
+        };
+        let done = r.carrying && !g.carrying;
+        // In the area now or within the horizon (a giver descending onto the point and a
+        // receiver waiting beside it).
+        let inside = |s: &TrafficSignal| {
+            s.intent_ned
+                .iter()
+                .any(|p| p.distance(point) <= self.handover_area_m)
+        };
+        !done && inside(g) && inside(r)
+    }
+
+    /// The first UAV among `others` that `me`, flying on along `path_ned` (its positions at
+    /// full speed, at the times of the intents' samples), must give way to: one with the right
+    /// of way that the path closes in on below `separation_m`, or one that stands still, below
+    /// `separation_m`, or below `passing_m` if it stands still to give way to `me` (so the
+    /// two do not wait for each other).
+    pub fn give_way_to(
+        &self,
+        me: &TrafficSignal,
+        path_ned: &[DVec3],
+        others: &[TrafficSignal],
+    ) -> Option<usize> {
+        others
+            .iter()
+            .filter(|o| o.uav != me.uav && !self.left_to_handover(me, o))
+            .find(|o| {
+                let keep = if o.has_right_of_way_over(me) {
+                    self.separation_m
+                } else if !o.standing_still() {
+                    return false;
+                } else if o.giving_way_to == Some(me.uav) {
+                    self.passing_m
+                } else {
+                    self.separation_m
+                };
+                closing_below(path_ned, &o.intent_ned, keep)
+            })
+            .map(|o| o.uav)
+    }
+}
+
+/// Whether two point tracks sampled at the same instants (straight between samples) come
+/// closer than `separation_m` while closing in: the smallest distance over the common span is
+/// below the separation and below the distance at the first sample (two tracks that start
+/// too close and move apart are not a conflict).
+pub fn closing_below(a_ned: &[DVec3], b_ned: &[DVec3], separation_m: f64) -> bool {
+    let n = a_ned.len().min(b_ned.len());
+    if n == 0 {
+        return false;
+    }
+    let d0 = a_ned[0].distance(b_ned[0]);
+    let mut closest = d0;
+    for j in 1..n {
+        closest = closest.min(closest_approach(
+            a_ned[j - 1] - b_ned[j - 1],
+            a_ned[j] - b_ned[j],
+        ));
+    }
+    closest < separation_m && closest < d0 - CLOSING_M
+}
+
+/// How much closer than at the first sample two tracks must come to count as closing in [m]
+/// (a UAV settling on its point does not close in on a neighbour by its last millimetres).
+const CLOSING_M: f64 = 0.02;
+
+/// Smallest `|r0 + u (r1 − r0)|` for `u ∈ [0, 1]`: the closest approach of two points moving
+/// straight between two common instants, `r0` and `r1` their offsets at the two ends [m].
+fn closest_approach(r0: DVec3, r1: DVec3) -> f64 {
+    let dr = r1 - r0;
+    let len2 = dr.length_squared();
+    let u = if len2 > 0.0 {
+        (-r0.dot(dr) / len2).clamp(0.0, 1.0)
+    } else {
+        0.0
+    };
+    (r0 + u * dr).length()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn signal(uav: usize, carrying: bool, phase: Phase, intent: Vec<DVec3>) -> TrafficSignal {
+        TrafficSignal {
+            uav,
+            phase,
+            carrying,
+            holding: false,
+            giving_way_to: None,
+            intent_ned: intent,
+        }
+    }
+
+    fn line(from: DVec3, velocity: DVec3, n: usize, dt: f64) -> Vec<DVec3> {
+        (0..n).map(|j| from + velocity * (j as f64 * dt)).collect()
+    }
+
+    #[test]
+    fn closest_approach_is_found_between_samples() {
+        // Two UAVs cross at right angles; at the samples they are 1 m apart, halfway between
+        // two samples they meet.
+        let a = vec![DVec3::new(-0.5, 0.0, 0.0), DVec3::new(0.5, 0.0, 0.0)];
+        let b = vec![DVec3::new(0.0, -0.5, 0.0), DVec3::new(0.0, 0.5, 0.0)];
+        assert!(a[0].distance(b[0]) > 0.7 && a[1].distance(b[1]) > 0.7);
+        assert!(closing_below(&a, &b, 0.1));
+        assert!((closest_approach(a[0] - b[0], a[1] - b[1])).abs() < 1e-12);
+    }
+
+    #[test]
+    fn tracks_that_move_apart_or_stay_far_are_no_conflict() {
+        let a = line(DVec3::ZERO, DVec3::X, 13, 0.25);
+        // Starts 0.5 m away and moves off: never closer than at the start.
+        let b = line(DVec3::new(0.0, 0.5, 0.0), DVec3::Y, 13, 0.25);
+        assert!(!closing_below(&a, &b, 0.9));
+        // Parallel, 2 m apart.
+        let c = line(DVec3::new(0.0, 2.0, 0.0), DVec3::X, 13, 0.25);
+        assert!(!closing_below(&a, &c, 0.9));
+        // Head-on from 3 m: they would meet at 1 s.
+        let d = line(DVec3::new(3.0, 0.0, 0.0), -2.0 * DVec3::X, 13, 0.25);
+        assert!(closing_below(&a, &d, 0.9));
+        // The threshold is what decides: the closest approach of a pass 0.8 m to the side.
+        let e = line(DVec3::new(3.0, 0.8, 0.0), -2.0 * DVec3::X, 13, 0.25);
+        assert!(closing_below(&a, &e, 0.81));
+        assert!(!closing_below(&a, &e, 0.79));
+    }
+
+    #[test]
+    fn right_of_way_is_a_strict_order() {
+        let p = vec![DVec3::ZERO];
+        let carrier = signal(1, true, Phase::Transport, p.clone());
+        let first = signal(0, false, Phase::ToPickup, p.clone());
+        let returning = signal(0, false, Phase::Return, p.clone());
+        let later = signal(2, false, Phase::ToPickup, p);
+        assert!(carrier.has_right_of_way_over(&first));
+        assert!(!first.has_right_of_way_over(&carrier));
+        assert!(first.has_right_of_way_over(&later));
+        assert!(later.has_right_of_way_over(&returning));
+        assert!(!returning.has_right_of_way_over(&later));
+        for (a, b) in [(&carrier, &first), (&first, &later), (&later, &returning)] {
+            assert_ne!(a.has_right_of_way_over(b), b.has_right_of_way_over(a));
+        }
+    }
+
+    fn rules() -> TrafficRules {
+        TrafficRules {
+            handover_points_ned: vec![DVec3::new(10.0, 0.0, 0.0)],
+            handover_area_m: 2.0,
+            separation_m: 0.9,
+            passing_m: 0.6,
+        }
+    }
+
+    #[test]
+    fn the_uav_without_right_of_way_gives_way_and_the_other_flies_on() {
+        let rules = rules();
+        let a_path = line(DVec3::ZERO, DVec3::X, 13, 0.25);
+        let b_path = line(DVec3::new(3.0, 0.0, 0.0), -DVec3::X, 13, 0.25);
+        let a = signal(0, false, Phase::ToPickup, a_path.clone());
+        let b = signal(1, false, Phase::ToPickup, b_path.clone());
+        assert_eq!(rules.give_way_to(&b, &b_path, std::slice::from_ref(&a)), Some(0));
+        assert_eq!(rules.give_way_to(&a, &a_path, std::slice::from_ref(&b)), None);
+        // Once b holds (its intent stops short), a still flies on; had b stopped in a's way,
+        // a would give way to it too.
+        let mut b_held = signal(1, false, Phase::ToPickup, vec![DVec3::new(2.9, 0.0, 0.0); 13]);
+        b_held.holding = true;
+        assert_eq!(rules.give_way_to(&a, &a_path, std::slice::from_ref(&b_held)), Some(1));
+        let mut b_aside = b_held.clone();
+        b_aside.intent_ned = vec![DVec3::new(2.0, 3.0, 0.0); 13];
+        assert_eq!(rules.give_way_to(&a, &a_path, &[b_aside]), None);
+    }
+
+    #[test]
+    fn a_uav_passes_one_that_waits_for_it_closer_than_the_separation_but_not_through_it() {
+        let rules = rules();
+        let a_path = line(DVec3::ZERO, DVec3::X, 13, 0.25);
+        let a = signal(0, false, Phase::ToPickup, a_path.clone());
+        // b stands 0.75 m beside a's path: inside the separation, outside the passing margin.
+        let mut b = signal(1, false, Phase::ToPickup, vec![DVec3::new(2.0, 0.75, 0.0); 13]);
+        b.holding = true;
+        assert_eq!(rules.give_way_to(&a, &a_path, std::slice::from_ref(&b)), Some(1));
+        b.giving_way_to = Some(0);
+        assert_eq!(rules.give_way_to(&a, &a_path, std::slice::from_ref(&b)), None);
+        // Standing in a's way, it still stops a (the two then replan).
+        b.intent_ned = vec![DVec3::new(2.0, 0.3, 0.0); 13];
+        assert_eq!(rules.give_way_to(&a, &a_path, std::slice::from_ref(&b)), Some(1));
+    }
+
+    #[test]
+    fn a_handover_pair_is_left_to_its_protocol_until_the_transfer_is_done() {
+        let rules = rules();
+        let h = DVec3::new(10.0, 0.0, 0.0);
+        let giver = signal(0, true, Phase::Handover, vec![h; 13]);
+        let receiver_path = line(h + DVec3::new(1.0, 0.0, 0.0), -DVec3::X, 13, 0.25);
+        let receiver = signal(1, false, Phase::Pickup, receiver_path.clone());
+        assert!(rules.left_to_handover(&giver, &receiver));
+        assert_eq!(
+            rules.give_way_to(&receiver, &receiver_path, std::slice::from_ref(&giver)),
+            None
+        );
+        // Transfer done: the receiver carries, the giver no longer; they are traffic again.
+        let giver_after = signal(0, false, Phase::Return, vec![h; 13]);
+        let receiver_after = signal(1, true, Phase::Pickup, receiver_path.clone());
+        assert!(!rules.left_to_handover(&giver_after, &receiver_after));
+        // Outside the area they are traffic even before the transfer.
+        let far = signal(1, false, Phase::ToPickup, vec![h + DVec3::new(5.0, 0.0, 0.0); 13]);
+        assert!(!rules.left_to_handover(&giver, &far));
+        // A pair that is not of one handover (0 and 2) is always traffic.
+        let third = signal(2, false, Phase::Pickup, vec![h; 13]);
+        assert!(!rules.left_to_handover(&giver, &third));
+    }
+}
