@@ -211,6 +211,12 @@ const PARK_RATE_RAD_S: f64 = 1e-3;
 const HOLD_RAMP_S: f64 = 1.5;
 /// Spacing of the look-ahead samples of the moving-obstacle check [s].
 const LOOKAHEAD_STEP_S: f64 = 0.25;
+/// Clearance a UAV's predicted path keeps from moving obstacles beyond its sphere [m] (the
+/// tracking error while it brakes or backs up, and the 0.25 s between look-ahead samples).
+const MOVER_MARGIN_M: f64 = 0.15;
+/// How long the point where a hold stops must stay clear of moving obstacles after the
+/// horizon [s].
+const STAND_CHECK_S: f64 = 10.0;
 /// Time between two moving-obstacle checks (rounded to whole ticks, at least one) [s].
 const MOVER_CHECK_PERIOD_S: f64 = 0.1;
 
@@ -695,51 +701,103 @@ impl UavUnit {
         }
     }
 
-    /// Holds when a moving obstacle will cross the next `sim.mover_horizon_s` of the path, or
-    /// when the path meets the intent of another UAV this one must give way to
-    /// ([`super::traffic`]); flies on when both are clear.
+    /// Decides, every `MOVER_CHECK_PERIOD_S`, how the leg clock runs over the next
+    /// `sim.mover_horizon_s`: on at full speed, held (a hold), or backing up along the path
+    /// the UAV came by (a hold that retreats), the first of the three whose predicted path
+    /// (the speed factor's ramp to it, shifted by the tracking error) keeps
+    /// [`MOVER_MARGIN_M`] clear of every moving obstacle and does not meet the intent of a
+    /// UAV this one must give way to ([`super::traffic`]). Backing up is for a UAV that would
+    /// be swept where it stands (a mover coming from the side); if none is clear, it holds.
     fn check_way(&mut self, t0: f64, traffic: &[TrafficSignal], events: &mut Vec<UavEvent>) {
-        let (world, Some(leg)) = (&self.world, self.leg) else {
+        let Some(leg) = self.leg else {
             return;
         };
         if self.phase == Phase::Done {
             return;
         }
-        // The path ahead at full speed, shifted by the tracking error (where the UAV will be
-        // if it flies on), sampled at the times of the other UAVs' intents.
         let traj = &self.legs[leg].trajectory;
         let offset = self.state.position_ned - traj.at(self.leg_clock_s).position_ned;
         let limit = self.clock_limit_s(leg).max(self.leg_clock_s);
-        let ahead: Vec<DVec3> = (0..=self.lookahead_steps)
-            .map(|j| {
-                let tau = (self.leg_clock_s + j as f64 * LOOKAHEAD_STEP_S).min(limit);
-                traj.at(tau).position_ned
-            })
-            .collect();
-        let mover_clear = world.moving().is_empty()
-            || ahead.windows(2).enumerate().all(|(j, w)| {
-                let ta = t0 + j as f64 * LOOKAHEAD_STEP_S;
-                world.is_timed_segment_free(w[0], ta, w[1], ta + LOOKAHEAD_STEP_S, self.uav_radius_m)
-            });
-        let give_way_to = match &self.traffic_rules {
-            Some(rules) if traffic.len() > 1 => {
-                let me = self.signal_with(ahead.iter().map(|&p| p + offset).collect());
-                rules.give_way_to(&me, &me.intent_ned, traffic)
+        let clearance = self.uav_radius_m + MOVER_MARGIN_M;
+        let mut first_cause = None;
+        let mut chosen = None;
+        // With nothing clear: the candidate that stays clear longest (segments ahead).
+        let mut best = (0.0, 0usize);
+        for target in [1.0, 0.0, -1.0] {
+            let mut trial = self.speed;
+            if trial.target() != target {
+                trial.retarget(t0, target, HOLD_RAMP_S);
             }
+            let path: Vec<DVec3> = (0..=self.lookahead_steps)
+                .map(|j| {
+                    let advance = trial.advance(t0, j as f64 * LOOKAHEAD_STEP_S);
+                    let tau = (self.leg_clock_s + advance).clamp(0.0, limit);
+                    traj.at(tau).position_ned + offset
+                })
+                .collect();
+            let clear_segments = if self.world.moving().is_empty() {
+                path.len()
+            } else {
+                let moving = path.windows(2).enumerate().take_while(|(j, w)| {
+                    let ta = t0 + *j as f64 * LOOKAHEAD_STEP_S;
+                    self.world.is_timed_segment_free(
+                        w[0],
+                        ta,
+                        w[1],
+                        ta + LOOKAHEAD_STEP_S,
+                        clearance,
+                    )
+                });
+                let n = moving.count();
+                // A hold stands where it stops for a while: that point must stay clear for
+                // longer than the horizon (a patrol that turns back sweeps it later).
+                let t_end = t0 + self.lookahead_steps as f64 * LOOKAHEAD_STEP_S;
+                let stand_clear = target != 0.0
+                    || path.last().is_some_and(|&p| {
+                        self.world
+                            .is_timed_segment_free(p, t_end, p, t_end + STAND_CHECK_S, clearance)
+                    });
+                if n + 1 == path.len() && stand_clear {
+                    path.len()
+                } else {
+                    n
+                }
+            };
+            let mover_clear = clear_segments == path.len();
+            if clear_segments > best.1 {
+                best = (target, clear_segments);
+            }
+            let give_way_to = match &self.traffic_rules {
+                Some(rules) if mover_clear && traffic.len() > 1 => {
+                    rules.give_way_to(&self.signal_with(path.clone()), &path, traffic)
+                }
+                _ => None,
+            };
+            if mover_clear && give_way_to.is_none() {
+                chosen = Some(target);
+                break;
+            }
+            if first_cause.is_none() {
+                first_cause = Some(give_way_to.map_or(HoldCause::Mover, HoldCause::Uav));
+            }
+        }
+        // A retreat only where standing still is not clear.
+        let target = chosen.unwrap_or(best.0);
+        self.giving_way_to = match first_cause {
+            Some(HoldCause::Uav(j)) if target < 1.0 => Some(j),
             _ => None,
         };
-        let clear = mover_clear && give_way_to.is_none();
-        self.giving_way_to = give_way_to;
-        if !clear && !self.holding {
+        if target != self.speed.target() {
+            self.speed.retarget(t0, target, HOLD_RAMP_S);
+        }
+        if target < 1.0 && !self.holding {
             self.holding = true;
             self.holds += 1;
-            self.speed.retarget(t0, 0.0, HOLD_RAMP_S);
             self.hold_since_s = Some(t0);
-            let cause = give_way_to.map_or(HoldCause::Mover, HoldCause::Uav);
+            let cause = first_cause.unwrap_or(HoldCause::Mover);
             events.push(UavEvent::HoldStarted { time_s: t0, cause });
-        } else if clear && self.holding {
+        } else if target == 1.0 && self.holding {
             self.holding = false;
-            self.speed.retarget(t0, 1.0, HOLD_RAMP_S);
             self.hold_since_s = None;
             events.push(UavEvent::HoldEnded { time_s: t0 });
         }
@@ -786,7 +844,7 @@ impl UavUnit {
                 (0..=steps)
                     .map(|j| {
                         let advance = self.speed.advance(t1_s, j as f64 * LOOKAHEAD_STEP_S);
-                        let tau = (self.leg_clock_s + advance).min(limit.max(self.leg_clock_s));
+                        let tau = (self.leg_clock_s + advance).clamp(0.0, limit.max(self.leg_clock_s));
                         traj.at(tau).position_ned + offset
                     })
                     .collect()
@@ -877,7 +935,7 @@ impl UavUnit {
         for i in 0..self.clock.physics_steps_per_tick {
             if i % self.clock.control_every_steps == 0 {
                 let elapsed_s = i as f64 * dt;
-                let tau = (self.leg_clock_s + self.speed.advance(t0, elapsed_s)).min(limit);
+                let tau = (self.leg_clock_s + self.speed.advance(t0, elapsed_s)).clamp(0.0, limit);
                 let reference = self.reference_at(tau, t0 + elapsed_s);
                 self.command = self.controller.update_with_trig(
                     &reference,
@@ -922,8 +980,8 @@ impl UavUnit {
         }
         debug_assert!(self.clock.time_s(k + 1) > self.clock.time_s(k));
         if self.leg.is_some() && self.phase != Phase::Done {
-            self.leg_clock_s =
-                (self.leg_clock_s + self.speed.advance(t0, self.clock.tick_s)).min(limit);
+            self.leg_clock_s = (self.leg_clock_s + self.speed.advance(t0, self.clock.tick_s))
+                .clamp(0.0, limit.max(0.0));
         }
         self.speed.settle(self.clock.time_s(k + 1));
         lifted_off_at_s
@@ -952,7 +1010,7 @@ impl UavUnit {
         payload_estimate_kg: f64,
     ) -> RecordSample {
         // As the controller's reference (a parked UAV's is its hold, whatever the leg clock).
-        let tau = (self.leg_clock_s + self.speed.advance(t0, elapsed_s)).min(limit);
+        let tau = (self.leg_clock_s + self.speed.advance(t0, elapsed_s)).clamp(0.0, limit);
         RecordSample {
             time_s: t0 + elapsed_s,
             state: self.state,
