@@ -155,16 +155,20 @@ fn a_completed_mission_has_no_contact_and_a_contact_fails_a_delivered_one() {
     let s = run("relay", &[]);
     assert_eq!(s.outcome, OutcomeKind::Completed, "{}", s.reason);
     assert!(s.safety.contacts.is_empty(), "{:?}", s.safety.contacts);
-    // A 0.55 m UAV sphere: the relay's 1 m spacing at the platform is now a contact (the
-    // mid-air distance dsync must exceed two radii, so it grows too).
-    let fat = run(
-        "relay",
-        &[("sim.uav_radius_m", "0.55"), ("handover.dsync_m", "1.5")],
-    );
-    assert_eq!(fat.outcome, OutcomeKind::Failed, "{}", fat.reason);
+    // Seed 89 without deconfliction: UAV2's path meets UAV1's in the air, and the mission
+    // that delivers the payload fails with that contact as its reason (with deconfliction
+    // the same seed completes: tests/traffic.rs).
+    let crossing = run("relay", &[("seed", "89"), ("sim.deconflict", "false")]);
+    assert_eq!(crossing.outcome, OutcomeKind::Failed, "{}", crossing.reason);
     assert!(
-        fat.safety.contacts.iter().any(|c| c.kind == "uav"),
+        crossing.reason.starts_with("uav1 came too close to uav2")
+            && crossing.reason.contains("otherwise the payload delivered"),
+        "{}",
+        crossing.reason
+    );
+    assert!(
+        crossing.safety.contacts.iter().any(|c| c.kind == "uav"),
         "{:?}",
-        fat.safety.contacts
+        crossing.safety.contacts
     );
 }

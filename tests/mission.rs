@@ -254,13 +254,17 @@ fn a_uav_holds_for_a_mover_crossing_its_path() {
 /// stays on its path while it brakes, waits and speeds up again; and its minimum-snap first
 /// leg rests at the relay gate, so waiting there is not a tracking error either. Before both
 /// fixes uav2 ran away to the tilt limit within a second of the hold (rms error 290 m), and
-/// waiting at the gate cost 1.6 m of error.
+/// waiting at the gate cost 1.6 m of error. The tilt is measured against the tilt the held
+/// reference itself asks for (a hold that starts on a turning stretch of path inherits that
+/// stretch's tilt, about 0.11 rad for uav1's return here), and on its own once the hold has
+/// brought the reference to rest.
 #[test]
 fn a_mover_hold_keeps_the_uav_on_its_path() {
     let s = scenario("moving-obstacle", &[]);
     let setup = MissionSetup::from_scenario(&s);
     let mut parts = assembled(&setup);
-    let (mut held_ticks, mut max_err_holding, mut max_tilt_holding) = (0, 0.0f64, 0.0f64);
+    let (mut held_ticks, mut max_err_holding) = (0, 0.0f64);
+    let (mut max_excess_tilt, mut max_tilt_at_rest, mut rest_ticks) = (0.0f64, 0.0f64, 0);
     parts.run_to_end(&mut |tick| {
         for r in tick.reports.iter().filter(|r| r.holding) {
             held_ticks += 1;
@@ -271,17 +275,27 @@ fn a_mover_hold_keeps_the_uav_on_its_path() {
                 .x
                 .abs()
                 .max(r.state.attitude_rpy.y.abs());
-            max_tilt_holding = max_tilt_holding.max(tilt);
+            let a = r.reference.acceleration_ned;
+            let asked = a.truncate().length().atan2(9.81 - a.z);
+            max_excess_tilt = max_excess_tilt.max(tilt - asked);
+            if r.reference.velocity_ned.length() < 1e-6 && a.length() < 1e-3 {
+                rest_ticks += 1;
+                max_tilt_at_rest = max_tilt_at_rest.max(tilt);
+            }
         }
     });
-    assert!(held_ticks > 0, "nobody held");
+    assert!(held_ticks > 0 && rest_ticks > 0, "nobody held to rest");
     assert!(
         max_err_holding < 0.05,
         "error while holding {max_err_holding} m"
     );
     assert!(
-        max_tilt_holding < 0.1,
-        "tilt while holding {max_tilt_holding} rad"
+        max_excess_tilt < 0.02,
+        "tilt beyond the reference's while holding {max_excess_tilt} rad"
+    );
+    assert!(
+        max_tilt_at_rest < 0.1,
+        "tilt while holding at rest {max_tilt_at_rest} rad"
     );
 
     let summary = run_plain(&s).expect("runs");

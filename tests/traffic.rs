@@ -24,10 +24,10 @@ fn uav_contacts(s: &MissionSummary) -> usize {
     s.safety.contacts.iter().filter(|c| c.kind == "uav").count()
 }
 
-/// Seeds of the shipped missions on which two UAVs touched before deconfliction landed
+/// Seeds of the shipped missions on which two UAVs touch without deconfliction
 /// (`cargo run --release --example safety_seeds -- --seeds 300 --set sim.deconflict=false`
 /// lists them).
-const CROSSINGS: &[(&str, u64)] = &[("relay", 12), ("relay", 18), ("three-uav", 4)];
+const CROSSINGS: &[(&str, u64)] = &[("relay", 89), ("three-uav", 12), ("three-uav", 33)];
 
 #[test]
 fn without_deconfliction_crossing_paths_touch_and_fail_the_run() {

@@ -321,8 +321,9 @@ impl MissionPlanner {
 
     /// Legs that share a handover's airspace are planned around the other UAV's fixed part of
     /// it, so that two independently planned paths do not cross where the handover timing
-    /// puts both UAVs at once: the world with keep-out boxes (each the UAV radius twice over
-    /// around the segment, on top of the planner's clearance), or `None` when none is needed.
+    /// puts both UAVs at once: the world with keep-out boxes (each the other UAV's sphere,
+    /// `sim.uav_radius_m`, around the segment; the planner's clearance keeps the planning
+    /// UAV's own sphere off it), or `None` when none is needed.
     /// * the receiver's first leg, around the giver's final approach (the vertical from its
     ///   approach point down to the handover point);
     /// * the giver's transport leg, around the receiver's final approach (down to its
@@ -353,11 +354,20 @@ impl MissionPlanner {
         if boxes.is_empty() {
             return None;
         }
-        let r = DVec3::splat(2.0 * self.setup.uav_radius_m);
+        let r = DVec3::splat(self.setup.uav_radius_m);
         let w = &self.setup.world;
+        let (start, goal) = self.endpoints(id);
+        let clearance = self.setup.planner.clearance_m;
         let mut obstacles = w.obstacles().to_vec();
         for (name, a, b) in boxes {
-            obstacles.push(Obstacle::aabb(name, a.min(b) - r, a.max(b) + r));
+            let keep_out = Obstacle::aabb(name, a.min(b) - r, a.max(b) + r);
+            // A box that would cover the leg's own start or goal (spheres too large for the
+            // handover's spacing) is left out: the plan stays possible, and the safety
+            // monitor judges the flight.
+            let alone = World::new(*w.bounds(), vec![keep_out.clone()], Vec::new()).ok()?;
+            if alone.is_point_free(start, clearance) && alone.is_point_free(goal, clearance) {
+                obstacles.push(keep_out);
+            }
         }
         World::new(*w.bounds(), obstacles, w.moving().to_vec()).ok()
     }

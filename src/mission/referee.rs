@@ -101,6 +101,8 @@ struct UavMetrics {
     gave_way: u32,
     replans: u32,
     holding: bool,
+    /// When its current hold started (end of that tick) [s].
+    hold_from: Option<f64>,
     phase: Option<Phase>,
 }
 
@@ -463,6 +465,10 @@ impl Referee {
             m.phase = Some(r.phase);
             if r.holding && !m.holding {
                 m.holds += 1;
+                m.hold_from = Some(r.time_s);
+            }
+            if !r.holding {
+                m.hold_from = None;
             }
             m.holding = r.holding;
             m.gave_way += r
@@ -654,19 +660,22 @@ impl Referee {
             let note = self.estimator_note(i, r.payload_estimate_kg);
             return match r.phase {
                 Phase::Handover => format!(
-                    "{limit}{} never released the payload at {}: it hovered {off} the put point{note}",
+                    "{limit}{} never released the payload at {}: it hovered {off} the put point{note}{}",
                     self.names[i],
-                    point_name(i)
+                    point_name(i),
+                    self.hold_note(r)
                 ),
                 Phase::Pickup => format!(
-                    "{limit}{} held the payload but never left the pickup (phase pickup), {off} its reference{note}",
+                    "{limit}{} held the payload but never left the pickup (phase pickup), {off} its reference{note}{}",
                     self.names[i],
-                    off = describe_offset(r.state.position_ned - r.reference.position_ned)
+                    self.hold_note(r),
+                    off = describe_offset(r.state.position_ned - r.reference.position_ned),
                 ),
                 p => format!(
-                    "{limit}{} was still carrying the payload towards {} (phase {p}), {off} it{note}",
+                    "{limit}{} was still carrying the payload towards {} (phase {p}), {off} it{note}{}",
                     self.names[i],
-                    point_name(i)
+                    point_name(i),
+                    self.hold_note(r)
                 ),
             };
         }
@@ -695,8 +704,9 @@ impl Referee {
                     p => format!("it was in phase {p}, {off} {what}"),
                 };
                 return format!(
-                    "{limit}{} never picked up the payload at {what}: {why}",
-                    self.names[next]
+                    "{limit}{} never picked up the payload at {what}: {why}{}",
+                    self.names[next],
+                    self.hold_note(r)
                 );
             }
         }
@@ -704,12 +714,30 @@ impl Referee {
             if r.phase != Phase::Done {
                 let home_off = describe_offset(r.state.position_ned - r.reference.position_ned);
                 return format!(
-                    "{limit}{} never landed: it was in phase {}, {home_off} its reference",
-                    self.names[r.uav], r.phase
+                    "{limit}{} never landed: it was in phase {}, {home_off} its reference{}",
+                    self.names[r.uav],
+                    r.phase,
+                    self.hold_note(r)
                 );
             }
         }
         format!("{limit}the mission did not finish")
+    }
+
+    /// "; it had held since t = … s, giving way to uav2" (or "for a moving obstacle"), when the
+    /// UAV of `r` is holding at the end; empty otherwise.
+    fn hold_note(&self, r: &UavTickReport) -> String {
+        let Some(since) = self.uavs[r.uav].hold_from.filter(|_| r.holding) else {
+            return String::new();
+        };
+        let what = match r.traffic.giving_way_to {
+            Some(j) => format!(
+                "giving way to {}",
+                self.names.get(j).map_or("another UAV", String::as_str)
+            ),
+            None => "for a moving obstacle".to_owned(),
+        };
+        format!("; it had held since t = {since:.2} s, {what}")
     }
 
     /// Figures per UAV.

@@ -7,8 +7,10 @@
 //! finish) are taken once per tick, at its start, from the previous tick's information.
 //!
 //! Each leg's trajectory is in leg-local time. The UAV advances a *leg clock* `τ` at the
-//! rate of a speed factor `s ∈ [0, 1]` (`τ̇ = s`), which ramps smoothly down when a moving
-//! obstacle will cross the path within the horizon (a hold) and back up when it is clear;
+//! rate of a speed factor `s ∈ [−1, 1]` (`τ̇ = s`), which ramps smoothly down when a moving
+//! obstacle will cross the path within the horizon or another UAV has the right of way
+//! ([`super::traffic`]) (a hold; to −1, backing up along the path, where a mover would sweep
+//! the UAV standing still) and back up to 1 when the way is clear;
 //! the reference then follows the chain rule, evaluated at every controller update
 //! ([`super::time_scaling`] says why both matter). The leg clock also stops at a
 //! *gate*: a relay receiver waits at its standoff point (level with the handover point, 1 m
@@ -214,6 +216,8 @@ const LOOKAHEAD_STEP_S: f64 = 0.25;
 /// Clearance a UAV's predicted path keeps from moving obstacles beyond its sphere [m] (the
 /// tracking error while it brakes or backs up, and the 0.25 s between look-ahead samples).
 const MOVER_MARGIN_M: f64 = 0.15;
+/// Speed factor under which a holding UAV may back up along its path.
+const BACK_UP_BELOW_SPEED: f64 = 0.2;
 /// How long the point where a hold stops must stay clear of moving obstacles after the
 /// horizon [s].
 const STAND_CHECK_S: f64 = 10.0;
@@ -704,7 +708,8 @@ impl UavUnit {
     /// Decides, every `MOVER_CHECK_PERIOD_S`, how the leg clock runs over the next
     /// `sim.mover_horizon_s`: on at full speed, held (a hold), or backing up along the path
     /// the UAV came by (a hold that retreats), the first of the three whose predicted path
-    /// (the speed factor's ramp to it, shifted by the tracking error) keeps
+    /// (at full speed; for the other two, the speed factor's ramp to them; shifted by the
+    /// tracking error) keeps
     /// [`MOVER_MARGIN_M`] clear of every moving obstacle and does not meet the intent of a
     /// UAV this one must give way to ([`super::traffic`]). Backing up is for a UAV that would
     /// be swept where it stands (a mover coming from the side); if none is clear, it holds.
@@ -719,14 +724,28 @@ impl UavUnit {
         let offset = self.state.position_ned - traj.at(self.leg_clock_s).position_ned;
         let limit = self.clock_limit_s(leg).max(self.leg_clock_s);
         let clearance = self.uav_radius_m + MOVER_MARGIN_M;
+        // The ramp to a new speed factor: a stop's `HOLD_RAMP_S`, longer for a larger change
+        // (from backing up to full speed: twice as long, at the same peak of `ṡ`).
+        let ramp_s = |from: f64, to: f64| HOLD_RAMP_S * (to - from).abs().max(1.0);
         let mut first_cause = None;
         let mut chosen = None;
         // With nothing clear: the candidate that stays clear longest (segments ahead).
         let mut best = (0.0, 0usize);
+        // Backing up only from (nearly) standing still: a reversal from speed would throw the
+        // UAV off its path.
+        let may_back_up = self.speed.sample(t0).s <= BACK_UP_BELOW_SPEED;
         for target in [1.0, 0.0, -1.0] {
+            if target < 0.0 && !may_back_up {
+                continue;
+            }
+            // Flying on is judged at full speed (where the UAV will be once it is back up to
+            // speed, so a hold does not end just to begin again); holding and backing up by
+            // the ramp they would really fly.
             let mut trial = self.speed;
-            if trial.target() != target {
-                trial.retarget(t0, target, HOLD_RAMP_S);
+            if target == 1.0 {
+                trial = SpeedProfile::constant(1.0);
+            } else if trial.target() != target {
+                trial.retarget(t0, target, ramp_s(trial.sample(t0).s, target));
             }
             let path: Vec<DVec3> = (0..=self.lookahead_steps)
                 .map(|j| {
@@ -788,7 +807,8 @@ impl UavUnit {
             _ => None,
         };
         if target != self.speed.target() {
-            self.speed.retarget(t0, target, HOLD_RAMP_S);
+            let duration = ramp_s(self.speed.sample(t0).s, target);
+            self.speed.retarget(t0, target, duration);
         }
         if target < 1.0 && !self.holding {
             self.holding = true;
