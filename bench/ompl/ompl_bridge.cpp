@@ -21,6 +21,7 @@
 #include <ompl/base/goals/GoalState.h>
 #include <ompl/base/objectives/PathLengthOptimizationObjective.h>
 #include <ompl/base/spaces/RealVectorStateSpace.h>
+#include <ompl/geometric/PathSimplifier.h>
 #include <ompl/geometric/SimpleSetup.h>
 #include <ompl/geometric/planners/informedtrees/ABITstar.h>
 #include <ompl/geometric/planners/informedtrees/BITstar.h>
@@ -59,6 +60,7 @@ struct OmplRequest {
   uint64_t max_iterations; // RRT, RRT-Connect: termination-condition evaluations
   double target_cost;      // RRT*, BIT*, ABIT*: stop once the path start..approach is this short [m]
   double time_cap_s;       // RRT*, BIT*, ABIT*: give up after this long [s]
+  int simplify;            // 1: SimpleSetup::simplifySolution() on the path start..approach, inside the timing
 };
 
 struct OmplResult {
@@ -71,6 +73,13 @@ struct OmplResult {
 
 int ompl_bridge_plan(const OmplLeg *leg, const OmplRequest *req, const void *ctx, sky_point_free_fn point_free,
                      sky_segment_free_fn segment_free, OmplResult *out, double *path, int path_capacity);
+
+// Simplifies a given path (start .. approach) with OMPL's PathSimplifier::simplifyMax, the
+// procedure SimpleSetup::simplifySolution() runs; for comparing the two simplifiers on the same
+// input paths. Returns the number of points written to `out_path`; `*ms` the time it took.
+int ompl_bridge_simplify(const OmplLeg *leg, uint32_t seed, const void *ctx, sky_point_free_fn point_free,
+                         sky_segment_free_fn segment_free, const double *in_path, int in_points, double *out_path,
+                         int out_capacity, double *ms);
 }
 
 namespace {
@@ -242,6 +251,10 @@ extern "C" int ompl_bridge_plan(const OmplLeg *leg, const OmplRequest *req, cons
     to_xyz(p.getState(p.getStateCount() - 1), last);
     // RRT / RRT-Connect end in the goal region: complete with the (checked) motion to the approach point.
     if (last[0] != leg->approach[0] || last[1] != leg->approach[1] || last[2] != leg->approach[2]) p.append(g.get());
+    // OMPL's default simplification (simplifyMax: vertex reduction, partial shortcuts, a
+    // better-goal search, B-spline smoothing, repeated until the vertex reduction stops
+    // gaining), on the whole path start .. approach point, as skyrelay shortcuts it.
+    if (req->simplify == 1) ss.simplifySolution();
     cost = p.length();
     for (std::size_t i = 0; i < p.getStateCount() && points < path_capacity; ++i, ++points)
       to_xyz(p.getState(i), path + 3 * points);
@@ -253,4 +266,47 @@ extern "C" int ompl_bridge_plan(const OmplLeg *leg, const OmplRequest *req, cons
   out->ptc_calls = calls;
   out->points = points;
   return 0;
+}
+
+extern "C" int ompl_bridge_simplify(const OmplLeg *leg, uint32_t seed, const void *ctx, sky_point_free_fn point_free,
+                                    sky_segment_free_fn segment_free, const double *in_path, int in_points,
+                                    double *out_path, int out_capacity, double *ms) {
+  ompl::msg::setLogLevel(ompl::msg::LOG_NONE);
+  ompl::RNG::setSeed(seed);
+  auto space = std::make_shared<ob::RealVectorStateSpace>(3);
+  ob::RealVectorBounds b(3);
+  for (int i = 0; i < 3; ++i) {
+    b.setLow(i, leg->lo[i]);
+    b.setHigh(i, leg->hi[i]);
+  }
+  space->setBounds(b);
+  auto si = std::make_shared<ob::SpaceInformation>(space);
+  si->setStateValidityChecker([ctx, point_free](const ob::State *s) {
+    double p[3];
+    to_xyz(s, p);
+    return point_free(ctx, p) != 0;
+  });
+  si->setMotionValidator(std::make_shared<CallbackMotionValidator>(si, ctx, segment_free));
+  si->setup();
+  auto goal = std::make_shared<ob::GoalState>(si);
+  ob::ScopedState<> g(space);
+  for (int i = 0; i < 3; ++i) g[i] = in_path[3 * (in_points - 1) + i];
+  goal->setState(g);
+  goal->setThreshold(1e-9);
+  og::PathGeometric path(si);
+  ob::ScopedState<> s(space);
+  for (int k = 0; k < in_points; ++k) {
+    for (int i = 0; i < 3; ++i) s[i] = in_path[3 * k + i];
+    path.append(s.get());
+  }
+  using Clock = std::chrono::steady_clock;
+  const auto t0 = Clock::now();
+  og::PathSimplifier simplifier(si, goal);
+  simplifier.simplifyMax(path);
+  const auto t1 = Clock::now();
+  *ms = std::chrono::duration<double, std::milli>(t1 - t0).count();
+  int points = 0;
+  for (std::size_t i = 0; i < path.getStateCount() && points < out_capacity; ++i, ++points)
+    to_xyz(path.getState(i), out_path + 3 * points);
+  return points;
 }

@@ -102,7 +102,8 @@ pub enum NeighbourIndex {
     BruteForce,
 }
 
-/// Planner settings (scenario section `[planner]`). Defaults are the report's test 1.
+/// Planner settings (scenario section `[planner]`). Defaults are the report's test 1, except
+/// that the path is shortened after planning (`shortcut`; the report's RRT does not).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct PlannerConfig {
@@ -125,9 +126,12 @@ pub struct PlannerConfig {
     /// True: edges are checked with the exact swept sphere; false: the report's `check_line`
     /// samples (which can cut through thin obstacles).
     pub exact_segment_check: bool,
-    /// Shortcut the path after planning (not in the report).
+    /// Shorten the path after planning, the same way for every planner (not in the report,
+    /// whose paper-test scenarios set it to false): vertex reduction, random partial
+    /// shortcuts, corner cutting ([`shortcut_path`]).
     pub shortcut: bool,
-    /// Random shortcut attempts when `shortcut` is on.
+    /// Random partial shortcut attempts when `shortcut` is on (the deterministic vertex
+    /// reduction and corner cutting run besides them).
     pub shortcut_iterations: usize,
     /// RRT* iteration budget: RRT* samples this many times (more if no solution yet, up to
     /// `max_iterations`) and returns the best path found.
@@ -154,8 +158,8 @@ impl Default for PlannerConfig {
             clearance_m: 0.4,
             approach_height_m: 5.0,
             exact_segment_check: true,
-            shortcut: false,
-            shortcut_iterations: 100,
+            shortcut: true,
+            shortcut_iterations: 20,
             star_iterations: 1500,
             informed: true,
             rewire_radius_m: 0.0,

@@ -1,6 +1,16 @@
-//! Path shortcutting (seeded): random "partial" shortcuts between two points anywhere on the
-//! path (Geraerts & Overmars 2007), then one greedy pass that drops every vertex the path can
-//! skip. Both ends stay where they are.
+//! Path shortcutting (seeded), in four steps; both ends stay where they are and every step
+//! keeps the path collision-free and never makes it longer:
+//!
+//! 1. **vertex reduction**: from each kept vertex, jump to the farthest later vertex it sees
+//!    (found by doubling the step, then bisecting: O(log n) edge checks per kept vertex);
+//! 2. **random partial shortcuts** (Geraerts & Overmars 2007): `iterations` attempts to join
+//!    two random points of the path, anywhere on its segments, by a straight piece;
+//! 3. **corner cutting**: at every corner, the largest cut `v + t (a − v) → v + t (c − v)`
+//!    (the same fraction `t` of both neighbouring segments, found by bisection) that is free
+//!    replaces the corner; repeated over the path, this pulls it tight around the obstacles it
+//!    bends at, the way a string pulled at both ends would lie (cuts that would gain less than
+//!    [`MIN_CORNER_GAIN_M`] are not tried);
+//! 4. vertex reduction again (cutting leaves vertices that now see past their neighbours).
 //!
 //! Why points on segments and not only vertices: an RRT path zig-zags by up to `delta`
 //! around the straight line; joining two interior points of segments removes the corner
@@ -12,8 +22,19 @@ use glam::DVec3;
 use rand::Rng;
 use rand_chacha::ChaCha8Rng;
 
-/// Shortens `path` (at least its two ends are kept) with `iterations` random shortcut attempts
-/// and a final greedy pass; `edge_free(a, b)` decides whether a straight piece may be used.
+/// Corner cutting stops at corners whose removal would gain less than this [m].
+pub const MIN_CORNER_GAIN_M: f64 = 0.005;
+/// Vertex subsequence: at most this many vertices are skipped by one jump.
+const SUBSEQUENCE_WINDOW: usize = 64;
+/// Rounds of corner cutting over the whole path (each round stops early once nothing changed).
+const CORNER_ROUNDS: usize = 4;
+/// Bisection steps for a corner's cut: the fraction is found to within 2^-steps.
+const CORNER_BISECTIONS: usize = 4;
+
+/// Shortens `path` (at least its two ends are kept) with vertex reduction, `iterations` random
+/// partial shortcuts, corner cutting and a last vertex reduction; `edge_free(a, b)` decides
+/// whether a straight piece may be used. Deterministic: the same path, RNG state and checker
+/// give the same result.
 pub fn shortcut_path(
     path: &[DVec3],
     iterations: usize,
@@ -22,6 +43,109 @@ pub fn shortcut_path(
 ) -> Vec<DVec3> {
     let mut p = path.to_vec();
     p.dedup();
+    if p.len() < 3 {
+        return p;
+    }
+    shortest_vertex_subsequence(&mut p, &mut edge_free);
+    partial_shortcuts(&mut p, iterations, rng, &mut edge_free);
+    cut_corners(&mut p, &mut edge_free);
+    reduce_vertices(&mut p, &mut edge_free);
+    p
+}
+
+/// The shortest path through a subsequence of the vertices (both ends kept), where a jump
+/// from `p[i]` to a later `p[j]` needs a free straight piece and at most
+/// [`SUBSEQUENCE_WINDOW`] vertices are skipped. Dynamic programming over the vertices in
+/// order; for each vertex the candidate predecessors are checked cheapest first (their
+/// length so far plus the jump), and the first free one is the best, so most jumps are
+/// never checked: the step from `p[j - 1]` (a path segment, free) bounds the candidates.
+fn shortest_vertex_subsequence(
+    p: &mut Vec<DVec3>,
+    edge_free: &mut impl FnMut(DVec3, DVec3) -> bool,
+) {
+    let n = p.len();
+    if n < 3 {
+        return;
+    }
+    let mut best = vec![0.0; n];
+    let mut from = vec![0usize; n];
+    let mut candidates: Vec<(f64, usize)> = Vec::with_capacity(SUBSEQUENCE_WINDOW);
+    for j in 1..n {
+        let via_previous = best[j - 1] + p[j - 1].distance(p[j]);
+        best[j] = via_previous;
+        from[j] = j - 1;
+        candidates.clear();
+        candidates.extend(
+            (j.saturating_sub(SUBSEQUENCE_WINDOW + 1)..j - 1)
+                .map(|i| (best[i] + p[i].distance(p[j]), i))
+                .filter(|&(cost, _)| cost < via_previous),
+        );
+        candidates.sort_by(|a, b| a.0.total_cmp(&b.0).then(a.1.cmp(&b.1)));
+        if let Some(&(cost, i)) = candidates.iter().find(|&&(_, i)| edge_free(p[i], p[j])) {
+            best[j] = cost;
+            from[j] = i;
+        }
+    }
+    let mut out = vec![p[n - 1]];
+    let mut k = n - 1;
+    while k > 0 {
+        k = from[k];
+        out.push(p[k]);
+    }
+    out.reverse();
+    *p = out;
+}
+
+/// Greedy vertex reduction: from each kept vertex to the farthest later vertex it sees, found
+/// by checking the last vertex, then steps of 2, 4, 8 … vertices until one is blocked, then
+/// bisecting between the last free and the first blocked step.
+fn reduce_vertices(p: &mut Vec<DVec3>, edge_free: &mut impl FnMut(DVec3, DVec3) -> bool) {
+    let n = p.len();
+    if n < 3 {
+        return;
+    }
+    let mut out = Vec::with_capacity(n);
+    out.push(p[0]);
+    let mut i = 0;
+    let last = n - 1;
+    while i < last {
+        let j = if i + 1 == last || edge_free(p[i], p[last]) {
+            last
+        } else {
+            // p[i + 1] is always seen (a path segment); p[last] is not.
+            let (mut seen, mut blocked) = (i + 1, last);
+            let mut step = 2;
+            while i + step < blocked {
+                if edge_free(p[i], p[i + step]) {
+                    seen = i + step;
+                    step *= 2;
+                } else {
+                    blocked = i + step;
+                }
+            }
+            while blocked - seen > 1 {
+                let mid = seen + (blocked - seen) / 2;
+                if edge_free(p[i], p[mid]) {
+                    seen = mid;
+                } else {
+                    blocked = mid;
+                }
+            }
+            seen
+        };
+        out.push(p[j]);
+        i = j;
+    }
+    *p = out;
+}
+
+/// Random partial shortcuts between two points anywhere on the path.
+fn partial_shortcuts(
+    p: &mut Vec<DVec3>,
+    iterations: usize,
+    rng: &mut ChaCha8Rng,
+    edge_free: &mut impl FnMut(DVec3, DVec3) -> bool,
+) {
     let mut cumulative = Vec::with_capacity(p.len());
     for _ in 0..iterations {
         if p.len() < 3 {
@@ -38,8 +162,8 @@ pub fn shortcut_path(
         if s1 > s2 {
             std::mem::swap(&mut s1, &mut s2);
         }
-        let (i, a) = locate(&p, &cumulative, s1);
-        let (j, b) = locate(&p, &cumulative, s2);
+        let (i, a) = locate(p, &cumulative, s1);
+        let (j, b) = locate(p, &cumulative, s2);
         // Same segment: nothing to gain; and only worth a collision check if it is shorter.
         if i >= j || a.distance(b) >= (s2 - s1) - 1e-9 {
             continue;
@@ -53,21 +177,56 @@ pub fn shortcut_path(
         next.push(b);
         next.extend_from_slice(&p[j + 1..]);
         next.dedup();
-        p = next;
+        *p = next;
     }
-    // Greedy pass: from each kept vertex jump to the farthest vertex it sees.
-    let mut out = Vec::with_capacity(p.len());
-    let mut i = 0;
-    out.push(p[0]);
-    while i + 1 < p.len() {
-        let mut j = p.len() - 1;
-        while j > i + 1 && !edge_free(p[i], p[j]) {
-            j -= 1;
+}
+
+/// Corner cutting, [`CORNER_ROUNDS`] rounds over the path (fewer once a round changes nothing).
+fn cut_corners(p: &mut Vec<DVec3>, edge_free: &mut impl FnMut(DVec3, DVec3) -> bool) {
+    for _ in 0..CORNER_ROUNDS {
+        if p.len() < 3 {
+            return;
         }
-        out.push(p[j]);
-        i = j;
+        let mut out = Vec::with_capacity(2 * p.len());
+        out.push(p[0]);
+        let mut changed = false;
+        for i in 1..p.len() - 1 {
+            // `a` is the previous corner's second cut point (on the segment into `v`) or the
+            // previous vertex: either way `a → v` is a piece of an already-checked segment.
+            let a = out.last().copied().unwrap_or(p[0]);
+            let (v, c) = (p[i], p[i + 1]);
+            if a.distance(v) + v.distance(c) - a.distance(c) < MIN_CORNER_GAIN_M {
+                out.push(v);
+                continue;
+            }
+            if edge_free(a, c) {
+                changed = true;
+                continue;
+            }
+            let (mut free_t, mut blocked_t) = (0.0, 1.0);
+            for _ in 0..CORNER_BISECTIONS {
+                let t = 0.5 * (free_t + blocked_t);
+                if edge_free(v.lerp(a, t), v.lerp(c, t)) {
+                    free_t = t;
+                } else {
+                    blocked_t = t;
+                }
+            }
+            if free_t > 0.0 {
+                out.push(v.lerp(a, free_t));
+                out.push(v.lerp(c, free_t));
+                changed = true;
+            } else {
+                out.push(v);
+            }
+        }
+        out.push(p[p.len() - 1]);
+        out.dedup();
+        *p = out;
+        if !changed {
+            return;
+        }
     }
-    out
 }
 
 /// Segment index and point at arc length `s` along `p`.
@@ -129,3 +288,4 @@ mod tests {
         }
     }
 }
+

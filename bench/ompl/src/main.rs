@@ -9,7 +9,11 @@
 //! medians over the seeds.
 //!
 //! Usage: `cargo run --release --manifest-path bench/ompl/Cargo.toml -- [--seeds N]
-//! [--scenes paper,dense,passage] [--rows first,star] [--cap S]`.
+//! [--scenes paper,dense,passage] [--rows first,star] [--cap S] [--simplify both|none]`.
+//!
+//! `--simplify both` (the default): skyrelay plans with its default `shortcut = true` (the
+//! path is shortened inside `plan()`), OMPL's path is simplified with
+//! `SimpleSetup::simplifySolution()` inside its timing; `none`: neither side simplifies.
 
 mod scenes;
 
@@ -44,6 +48,7 @@ struct OmplRequest {
     max_iterations: u64,
     target_cost: f64,
     time_cap_s: f64,
+    simplify: c_int,
 }
 
 #[repr(C)]
@@ -139,6 +144,9 @@ struct Bench {
     config: PlannerConfig,
     seeds: u64,
     cap_s: f64,
+    /// Both sides simplify inside their timing (skyrelay's `shortcut`, OMPL's
+    /// `simplifySolution()`), or neither does.
+    simplify: bool,
 }
 
 impl Bench {
@@ -196,6 +204,7 @@ impl Bench {
             max_iterations: c.max_iterations as u64,
             target_cost: target.map_or(0.0, |t| t - descent),
             time_cap_s: self.cap_s,
+            simplify: c_int::from(self.simplify),
         };
         let checker = Checker {
             world: &leg.world,
@@ -242,10 +251,13 @@ impl Bench {
 }
 
 fn segments_free(world: &World, points: &[DVec3], clearance_m: f64) -> bool {
-    // 1e-9 m less: the planners accepted these edges at exactly the clearance.
-    points
-        .windows(2)
-        .all(|w| world.is_segment_free(w[0], w[1], clearance_m - 1e-9))
+    // The planners accepted these edges at exactly the clearance; parry's capsule test is not
+    // monotone in the radius at the 1e-9 m level (a segment free at 0.4 m can be reported
+    // touching at 0.4 m - 1e-9 m), so an edge passes at either radius.
+    points.windows(2).all(|w| {
+        world.is_segment_free(w[0], w[1], clearance_m)
+            || world.is_segment_free(w[0], w[1], clearance_m - 1e-9)
+    })
 }
 
 /// Per-seed totals of one planner on one scene.
@@ -371,6 +383,7 @@ fn main() -> ExitCode {
     let mut scene_names = vec!["paper".to_owned(), "dense".into(), "passage".into()];
     let mut rows = vec!["first".to_owned(), "star".into()];
     let mut cap_s = 1.0;
+    let mut simplify = true;
     let args: Vec<String> = std::env::args().skip(1).collect();
     let mut i = 0;
     while i < args.len() {
@@ -380,6 +393,14 @@ fn main() -> ExitCode {
             "--scenes" => scene_names = value.split(',').map(str::to_owned).collect(),
             "--rows" => rows = value.split(',').map(str::to_owned).collect(),
             "--cap" => cap_s = value.parse().unwrap_or(0.0),
+            "--simplify" => match value.as_str() {
+                "both" => simplify = true,
+                "none" => simplify = false,
+                other => {
+                    eprintln!("--simplify takes both or none, not {other}");
+                    return ExitCode::from(2);
+                }
+            },
             other => {
                 eprintln!("unknown argument {other}");
                 return ExitCode::from(2);
@@ -392,9 +413,13 @@ fn main() -> ExitCode {
         return ExitCode::from(2);
     }
     let bench = Bench {
-        config: PlannerConfig::default(),
+        config: PlannerConfig {
+            shortcut: simplify,
+            ..PlannerConfig::default()
+        },
         seeds,
         cap_s,
+        simplify,
     };
     let mut scenes = Vec::new();
     for name in &scene_names {
@@ -421,7 +446,12 @@ fn main() -> ExitCode {
         })
     };
     println!(
-        "OMPL 1.5 vs skyrelay, {seeds} seeds, times = setup + solve summed over a scene's legs, medians over seeds"
+        "OMPL 1.5 vs skyrelay, {seeds} seeds, times = setup + solve{} summed over a scene's legs, medians over seeds",
+        if simplify {
+            " + simplification (skyrelay: shortcut in plan(); OMPL: simplifySolution())"
+        } else {
+            " (no simplification on either side)"
+        }
     );
     for scene in &scenes {
         let obstacles = scene.legs.first().map_or(0, |l| l.world.obstacles().len());

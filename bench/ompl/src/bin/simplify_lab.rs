@@ -1,0 +1,192 @@
+//! skyrelay's shortcutting against OMPL's PathSimplifier::simplifyMax on the same raw paths
+//! (skyrelay's RRT / RRT-Connect paths without shortcutting, start .. approach point, on the
+//! bench's three scenes): total length over a scene's legs and the time, medians over seeds.
+//! `cargo run --release --manifest-path bench/ompl/Cargo.toml --bin simplify_lab -- [seeds]`.
+#[path = "../scenes.rs"]
+mod scenes;
+
+use std::cell::Cell;
+use std::ffi::{c_int, c_void};
+use std::time::Instant;
+
+use glam::DVec3;
+use rand::SeedableRng;
+use rand_chacha::ChaCha8Rng;
+use skyrelay::frames::DOWN;
+use skyrelay::plan::{PlannerConfig, PlannerKind, path_length, plan, shortcut_path};
+use skyrelay::world::World;
+
+#[repr(C)]
+struct OmplLeg {
+    lo: [f64; 3],
+    hi: [f64; 3],
+    start: [f64; 3],
+    approach: [f64; 3],
+    range_goal: f64,
+    delta: f64,
+}
+
+type PointFree = extern "C" fn(*const c_void, *const f64) -> c_int;
+type SegmentFree = extern "C" fn(*const c_void, *const f64, *const f64) -> c_int;
+
+unsafe extern "C" {
+    fn ompl_bridge_simplify(
+        leg: *const OmplLeg,
+        seed: u32,
+        ctx: *const c_void,
+        point_free: PointFree,
+        segment_free: SegmentFree,
+        in_path: *const f64,
+        in_points: c_int,
+        out_path: *mut f64,
+        out_capacity: c_int,
+        ms: *mut f64,
+    ) -> c_int;
+}
+
+struct Checker<'a> {
+    world: &'a World,
+    clearance_m: f64,
+    calls: Cell<u64>,
+}
+
+fn v3(p: *const f64) -> DVec3 {
+    // SAFETY: the bridge passes pointers to three doubles.
+    unsafe { DVec3::new(*p, *p.add(1), *p.add(2)) }
+}
+
+extern "C" fn point_free(ctx: *const c_void, p: *const f64) -> c_int {
+    // SAFETY: ctx is the `Checker` passed to the bridge, alive for the call.
+    let c = unsafe { &*(ctx as *const Checker<'_>) };
+    c_int::from(c.world.is_point_free(v3(p), c.clearance_m))
+}
+
+extern "C" fn segment_free(ctx: *const c_void, a: *const f64, b: *const f64) -> c_int {
+    // SAFETY: as in `point_free`.
+    let c = unsafe { &*(ctx as *const Checker<'_>) };
+    c.calls.set(c.calls.get() + 1);
+    c_int::from(c.world.is_segment_free(v3(a), v3(b), c.clearance_m))
+}
+
+fn median(v: &mut [f64]) -> f64 {
+    v.sort_by(f64::total_cmp);
+    let n = v.len();
+    if n % 2 == 1 { v[n / 2] } else { 0.5 * (v[n / 2 - 1] + v[n / 2]) }
+}
+
+fn main() {
+    let seeds: u64 = std::env::args().nth(1).and_then(|s| s.parse().ok()).unwrap_or(20);
+    let iterations: usize = std::env::args().nth(2).and_then(|s| s.parse().ok()).unwrap_or(100);
+    let base = PlannerConfig::default();
+    let scenes = [scenes::paper(), scenes::dense(120, 7), scenes::passage(2.5)];
+    println!("raw / skyrelay / OMPL simplifyMax: six-leg length [m] and time [ms], medians of {seeds} seeds; checks per seed");
+    for scene in scenes {
+        let scene = scene.expect("scene");
+        for (label, kind, bias) in [
+            ("RRT 0", PlannerKind::Rrt, 0.0),
+            ("RRT 0.05", PlannerKind::Rrt, 0.05),
+            ("RRT-Connect", PlannerKind::RrtConnect, 0.0),
+        ] {
+            let c = PlannerConfig { kind, goal_bias: bias, shortcut: false, ..base.clone() };
+            let (mut raw_l, mut sky_l, mut om_l, mut sky_ms, mut om_ms, mut sky_n, mut om_n) =
+                (vec![], vec![], vec![], vec![], vec![], vec![], vec![]);
+            let mut worse = 0;
+            let mut invalid = 0;
+            for seed in 1..=seeds {
+                let (mut rl, mut sl, mut ol, mut st, mut ot, mut sn, mut on) = (0.0, 0.0, 0.0, 0.0, 0.0, 0u64, 0u64);
+                let mut all = true;
+                for (l, leg) in scene.legs.iter().enumerate() {
+                    let mut rng = ChaCha8Rng::seed_from_u64(1000 * seed + l as u64);
+                    let Ok(p) = plan(&c, &leg.world, leg.start_ned, leg.goal_ned, &mut rng) else {
+                        all = false;
+                        continue;
+                    };
+                    let approach = leg.goal_ned - DOWN * c.approach_height_m;
+                    let descent = approach.distance(leg.goal_ned);
+                    let raw: Vec<DVec3> = p.waypoints_ned[..p.waypoints_ned.len() - 1].to_vec();
+                    assert_eq!(raw.last(), Some(&approach));
+                    rl += path_length(&raw) + descent;
+                    let checker = Checker { world: &leg.world, clearance_m: c.clearance_m, calls: Cell::new(0) };
+                    let t0 = Instant::now();
+                    let s = shortcut_path(&raw, iterations, &mut rng, |a, b| {
+                        checker.calls.set(checker.calls.get() + 1);
+                        leg.world.is_segment_free(a, b, c.clearance_m)
+                    });
+                    st += t0.elapsed().as_secs_f64() * 1e3;
+                    sn += checker.calls.get();
+                    checker.calls.set(0);
+                    let sky_len = path_length(&s);
+                    sl += sky_len + descent;
+                    if !s.windows(2).all(|w| leg.world.is_segment_free(w[0], w[1], c.clearance_m - 1e-9)) {
+                        invalid += 1;
+                        for w in s.windows(2) {
+                            if !leg.world.is_segment_free(w[0], w[1], c.clearance_m - 1e-9) {
+                                let ok = |e: f64| leg.world.is_segment_free(w[0], w[1], c.clearance_m - e);
+                                eprintln!("invalid {} -> {} ({} m) free at -1e-9 {} -1e-6 {} -1e-3 {} at +0 {} raw {:?}", w[0], w[1], w[0].distance(w[1]), ok(1e-9), ok(1e-6), ok(1e-3), ok(0.0), raw);
+                            }
+                        }
+                    }
+                    let b = leg.world.bounds();
+                    let ol_leg = OmplLeg {
+                        lo: b.min_ned.to_array(),
+                        hi: b.max_ned.to_array(),
+                        start: leg.start_ned.to_array(),
+                        approach: approach.to_array(),
+                        range_goal: c.range_goal_m,
+                        delta: c.delta_m,
+                    };
+                    let flat: Vec<f64> = raw.iter().flat_map(|p| p.to_array()).collect();
+                    let mut out = vec![0.0f64; 3 * 8192];
+                    let mut ms = 0.0;
+                    // SAFETY: valid pointers for the call; the bridge writes at most 8192 points.
+                    let n = unsafe {
+                        ompl_bridge_simplify(
+                            &ol_leg,
+                            (1000 * seed + l as u64) as u32,
+                            (&checker as *const Checker<'_>).cast(),
+                            point_free,
+                            segment_free,
+                            flat.as_ptr(),
+                            raw.len() as c_int,
+                            out.as_mut_ptr(),
+                            8192,
+                            &mut ms,
+                        )
+                    };
+                    let pts: Vec<DVec3> = out[..3 * n as usize].chunks(3).map(|q| DVec3::new(q[0], q[1], q[2])).collect();
+                    let om_len = path_length(&pts);
+                    if std::env::var("LAB_DUMP").is_ok() {
+                        eprintln!("LEG {} {} {l} {seed} {:.3} {:.3}", scene.name.split(' ').next().unwrap_or(""), label.replace(' ', "_"), sky_len + descent, om_len + descent);
+                    }
+                    if sky_len > om_len + 1e-9 {
+                        worse += 1;
+                    }
+                    ol += om_len + descent;
+                    ot += ms;
+                    on += checker.calls.get();
+                }
+                if all {
+                    raw_l.push(rl);
+                    sky_l.push(sl);
+                    om_l.push(ol);
+                }
+                sky_ms.push(st);
+                om_ms.push(ot);
+                sky_n.push(sn as f64);
+                om_n.push(on as f64);
+            }
+            println!(
+                "{:<12} {:<12} raw {:>7.1}  sky {:>7.1} m {:>7.3} ms {:>5.0} checks | OMPL {:>7.1} m {:>7.3} ms {:>5.0} checks | legs sky longer {worse}, invalid {invalid}",
+                scene.name.split(' ').next().unwrap_or(""),
+                label,
+                median(&mut raw_l),
+                median(&mut sky_l),
+                median(&mut sky_ms),
+                median(&mut sky_n),
+                median(&mut om_l),
+                median(&mut om_ms),
+                median(&mut om_n),
+            );
+        }
+    }
+}
