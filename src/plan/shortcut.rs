@@ -23,7 +23,7 @@ use rand::Rng;
 use rand_chacha::ChaCha8Rng;
 
 /// Corner cutting stops at corners whose removal would gain less than this [m].
-pub const MIN_CORNER_GAIN_M: f64 = 0.005;
+pub const MIN_CORNER_GAIN_M: f64 = 0.02;
 /// Vertex subsequence: at most this many vertices are skipped by one jump.
 const SUBSEQUENCE_WINDOW: usize = 64;
 /// Rounds of corner cutting over the whole path (each round stops early once nothing changed).
@@ -287,5 +287,121 @@ mod tests {
             assert!(!blocked(w[0], w[1]), "{} {}", w[0], w[1]);
         }
     }
-}
 
+    use crate::plan::{PlannerConfig, PlannerKind, plan};
+    use crate::world::{Bounds, Obstacle, PaperMission, World};
+
+    /// Raw (unshortened) RRT and RRT-Connect paths of the paper legs, start .. approach point.
+    fn raw_paper_paths() -> Vec<Vec<DVec3>> {
+        let world = World::paper_scene();
+        let mut paths = Vec::new();
+        for kind in [PlannerKind::Rrt, PlannerKind::RrtConnect] {
+            let c = PlannerConfig {
+                kind,
+                shortcut: false,
+                ..PlannerConfig::default()
+            };
+            for seed in 0..8u64 {
+                for leg in PaperMission::default().legs() {
+                    let mut rng = ChaCha8Rng::seed_from_u64(seed);
+                    let p = plan(&c, &world, leg.start_ned, leg.goal_ned, &mut rng).expect("path");
+                    let n = p.waypoints_ned.len();
+                    paths.push(p.waypoints_ned[..n - 1].to_vec());
+                }
+            }
+        }
+        paths
+    }
+
+    fn assert_free(world: &World, path: &[DVec3], what: &str) {
+        for w in path.windows(2) {
+            assert!(
+                world.is_segment_free(w[0], w[1], 0.4),
+                "{what}: {} -> {} is blocked",
+                w[0],
+                w[1]
+            );
+        }
+    }
+
+    /// Every step on its own, and the whole pass, on the paper legs' raw paths: the ends stay,
+    /// every piece is free by `World::is_segment_free`, and no step makes the path longer.
+    #[test]
+    fn every_step_keeps_the_ends_stays_free_and_never_lengthens_on_the_paper_legs() {
+        let world = World::paper_scene();
+        let mut free = |a: DVec3, b: DVec3| world.is_segment_free(a, b, 0.4);
+        let (mut before, mut after) = (0.0, 0.0);
+        for (k, raw) in raw_paper_paths().into_iter().enumerate() {
+            let mut rng = ChaCha8Rng::seed_from_u64(k as u64);
+            let mut p = raw.clone();
+            let mut length = path_length(&p);
+            for name in ["subsequence", "partial", "corners", "reduction"] {
+                match name {
+                    "subsequence" => shortest_vertex_subsequence(&mut p, &mut free),
+                    "partial" => partial_shortcuts(&mut p, 20, &mut rng, &mut free),
+                    "corners" => cut_corners(&mut p, &mut free),
+                    _ => reduce_vertices(&mut p, &mut free),
+                }
+                assert_eq!(p.first(), raw.first(), "{name}");
+                assert_eq!(p.last(), raw.last(), "{name}");
+                assert_free(&world, &p, name);
+                let l = path_length(&p);
+                assert!(l <= length + 1e-9, "{name} lengthened {length} -> {l}");
+                length = l;
+            }
+            let whole = shortcut_path(&raw, 20, &mut ChaCha8Rng::seed_from_u64(k as u64), |a, b| {
+                world.is_segment_free(a, b, 0.4)
+            });
+            assert_eq!(whole, p, "shortcut_path is the four steps in order");
+            before += path_length(&raw);
+            after += path_length(&whole);
+        }
+        // The raw RRT paths are far from tight (about 40 % longer here).
+        assert!(after < 0.8 * before, "{before} -> {after}");
+    }
+
+    #[test]
+    fn the_same_path_and_seed_give_the_same_result() {
+        let world = World::paper_scene();
+        for raw in raw_paper_paths().iter().step_by(7) {
+            let run = |seed| {
+                shortcut_path(raw, 20, &mut ChaCha8Rng::seed_from_u64(seed), |a, b| {
+                    world.is_segment_free(a, b, 0.4)
+                })
+            };
+            assert_eq!(run(3), run(3));
+        }
+    }
+
+    /// Around one tall box, from one side to the other: the shortest path bends at the box's
+    /// vertical edges, grown by the clearance; the pass gets within 1 % of it from a detour.
+    #[test]
+    fn corner_cutting_pulls_a_detour_tight_around_a_box() {
+        let bounds = Bounds {
+            min_ned: DVec3::new(0.0, 0.0, -20.0),
+            max_ned: DVec3::new(20.0, 20.0, 0.0),
+        };
+        let block = Obstacle::aabb("block", DVec3::new(8.0, 6.0, -20.0), DVec3::new(12.0, 14.0, 0.0));
+        let world = World::new(bounds, vec![block], vec![]).expect("world");
+        let (start, goal) = (DVec3::new(2.0, 10.0, -5.0), DVec3::new(18.0, 10.0, -5.0));
+        // A wide detour round the +y side.
+        let detour = vec![
+            start,
+            DVec3::new(4.0, 17.0, -5.0),
+            DVec3::new(10.0, 19.0, -5.0),
+            DVec3::new(16.0, 17.0, -5.0),
+            goal,
+        ];
+        assert_free(&world, &detour, "detour");
+        let out = shortcut_path(&detour, 20, &mut ChaCha8Rng::seed_from_u64(1), |a, b| {
+            world.is_segment_free(a, b, 0.4)
+        });
+        assert_free(&world, &out, "shortened");
+        // Tight: start -> (8, 14.4) -> (12, 14.4) -> goal, the corners rounded by 0.4 m.
+        let corner = DVec3::new(8.0, 14.4, -5.0);
+        let optimum = 2.0 * start.distance(corner) + 4.0;
+        let l = path_length(&out);
+        assert!(l >= optimum - 0.05, "{l} shorter than the optimum {optimum}?");
+        assert!(l <= 1.01 * optimum, "{l} vs optimum {optimum}");
+    }
+}

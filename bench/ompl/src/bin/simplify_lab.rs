@@ -116,6 +116,11 @@ fn main() {
                     sn += checker.calls.get();
                     checker.calls.set(0);
                     let sky_len = path_length(&s);
+                    if std::env::var("LAB_WP").is_ok() {
+                        let shortest = s.windows(2).map(|w| w[0].distance(w[1])).fold(f64::INFINITY, f64::min);
+                        let short = s.windows(2).filter(|w| w[0].distance(w[1]) < 0.5).count();
+                        eprintln!("WP {} {} raw {} out {} shortest {:.3} under0.5 {}", scene.name.split(' ').next().unwrap_or(""), label.replace(' ', "_"), raw.len(), s.len(), shortest, short);
+                    }
                     sl += sky_len + descent;
                     if !s.windows(2).all(|w| leg.world.is_segment_free(w[0], w[1], c.clearance_m - 1e-9)) {
                         invalid += 1;
