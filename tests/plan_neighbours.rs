@@ -1,7 +1,7 @@
 //! The nearest-neighbour index changes how fast a plan is found, never the plan: the grid's
 //! plans equal those of a scan of every node (`neighbours = "brute-force"`), and the paper
 //! legs' plans equal those of the planner before the shell-searching grid (digests recorded
-//! from that version, commit 187fa8c).
+//! from that version, commit 187fa8c; those with shortcutting from the current shortcut pass).
 
 use glam::DVec3;
 use rand::SeedableRng;
@@ -54,14 +54,17 @@ fn paper_digest(c: &PlannerConfig, seeds: u64) -> u64 {
 
 #[test]
 fn paper_plans_are_those_of_the_planner_before_the_shell_grid() {
-    // Recorded at commit 187fa8c (old grid), 40 seeds, by the same digest.
+    // Without shortcutting: recorded at commit 187fa8c (old grid), 40 seeds, by the same
+    // digest. With shortcutting: recorded when the shortcut pass became the vertex
+    // subsequence + partial shortcuts + corner cutting of `src/plan/shortcut.rs` (the trees,
+    // hence the paths it starts from, are those pinned by the rows without it).
     let expected = [
         (PlannerKind::Rrt, false, 0x70a4e45efdf6dc39u64),
-        (PlannerKind::Rrt, true, 0x93553974f109a19eu64),
+        (PlannerKind::Rrt, true, 0x0cd41b6cea768c44u64),
         (PlannerKind::RrtConnect, false, 0xcd7b9933e3192a34u64),
-        (PlannerKind::RrtConnect, true, 0x845616b09e478c8eu64),
+        (PlannerKind::RrtConnect, true, 0x92e217368baa7c25u64),
         (PlannerKind::RrtStar, false, 0x7b8387813ebf126au64),
-        (PlannerKind::RrtStar, true, 0xf62067e5035eb421u64),
+        (PlannerKind::RrtStar, true, 0x928a9617dbe7c211u64),
     ];
     for (kind, shortcut, digest) in expected {
         let seeds = if kind == PlannerKind::RrtStar { 4 } else { 40 };

@@ -102,8 +102,7 @@ pub enum NeighbourIndex {
     BruteForce,
 }
 
-/// Planner settings (scenario section `[planner]`). Defaults are the report's test 1, except
-/// that the path is shortened after planning (`shortcut`; the report's RRT does not).
+/// Planner settings (scenario section `[planner]`). Defaults are the report's test 1.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct PlannerConfig {
@@ -126,9 +125,11 @@ pub struct PlannerConfig {
     /// True: edges are checked with the exact swept sphere; false: the report's `check_line`
     /// samples (which can cut through thin obstacles).
     pub exact_segment_check: bool,
-    /// Shorten the path after planning, the same way for every planner (not in the report,
-    /// whose paper-test scenarios set it to false): vertex reduction, random partial
-    /// shortcuts, corner cutting ([`shortcut_path`]).
+    /// Shorten the path after planning, the same way for every planner (not in the report):
+    /// the shortest free vertex subsequence, random partial shortcuts, corner cutting, vertex
+    /// reduction ([`shortcut_path`]). Off by default: a shortened path runs at the clearance
+    /// wherever it bends, and the bundled missions then see more contacts (README, "Planning
+    /// against OMPL").
     pub shortcut: bool,
     /// Random partial shortcut attempts when `shortcut` is on (the deterministic vertex
     /// reduction and corner cutting run besides them).
@@ -158,7 +159,7 @@ impl Default for PlannerConfig {
             clearance_m: 0.4,
             approach_height_m: 5.0,
             exact_segment_check: true,
-            shortcut: true,
+            shortcut: false,
             shortcut_iterations: 20,
             star_iterations: 1500,
             informed: true,

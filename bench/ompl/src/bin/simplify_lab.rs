@@ -71,15 +71,27 @@ extern "C" fn segment_free(ctx: *const c_void, a: *const f64, b: *const f64) -> 
 fn median(v: &mut [f64]) -> f64 {
     v.sort_by(f64::total_cmp);
     let n = v.len();
-    if n % 2 == 1 { v[n / 2] } else { 0.5 * (v[n / 2 - 1] + v[n / 2]) }
+    if n % 2 == 1 {
+        v[n / 2]
+    } else {
+        0.5 * (v[n / 2 - 1] + v[n / 2])
+    }
 }
 
 fn main() {
-    let seeds: u64 = std::env::args().nth(1).and_then(|s| s.parse().ok()).unwrap_or(20);
-    let iterations: usize = std::env::args().nth(2).and_then(|s| s.parse().ok()).unwrap_or(100);
+    let seeds: u64 = std::env::args()
+        .nth(1)
+        .and_then(|s| s.parse().ok())
+        .unwrap_or(20);
+    let iterations: usize = std::env::args()
+        .nth(2)
+        .and_then(|s| s.parse().ok())
+        .unwrap_or(100);
     let base = PlannerConfig::default();
     let scenes = [scenes::paper(), scenes::dense(120, 7), scenes::passage(2.5)];
-    println!("raw / skyrelay / OMPL simplifyMax: six-leg length [m] and time [ms], medians of {seeds} seeds; checks per seed");
+    println!(
+        "raw / skyrelay / OMPL simplifyMax: six-leg length [m] and time [ms], medians of {seeds} seeds; checks per seed"
+    );
     for scene in scenes {
         let scene = scene.expect("scene");
         for (label, kind, bias) in [
@@ -87,13 +99,19 @@ fn main() {
             ("RRT 0.05", PlannerKind::Rrt, 0.05),
             ("RRT-Connect", PlannerKind::RrtConnect, 0.0),
         ] {
-            let c = PlannerConfig { kind, goal_bias: bias, shortcut: false, ..base.clone() };
+            let c = PlannerConfig {
+                kind,
+                goal_bias: bias,
+                shortcut: false,
+                ..base.clone()
+            };
             let (mut raw_l, mut sky_l, mut om_l, mut sky_ms, mut om_ms, mut sky_n, mut om_n) =
                 (vec![], vec![], vec![], vec![], vec![], vec![], vec![]);
             let mut worse = 0;
             let mut invalid = 0;
             for seed in 1..=seeds {
-                let (mut rl, mut sl, mut ol, mut st, mut ot, mut sn, mut on) = (0.0, 0.0, 0.0, 0.0, 0.0, 0u64, 0u64);
+                let (mut rl, mut sl, mut ol, mut st, mut ot, mut sn, mut on) =
+                    (0.0, 0.0, 0.0, 0.0, 0.0, 0u64, 0u64);
                 let mut all = true;
                 for (l, leg) in scene.legs.iter().enumerate() {
                     let mut rng = ChaCha8Rng::seed_from_u64(1000 * seed + l as u64);
@@ -106,7 +124,11 @@ fn main() {
                     let raw: Vec<DVec3> = p.waypoints_ned[..p.waypoints_ned.len() - 1].to_vec();
                     assert_eq!(raw.last(), Some(&approach));
                     rl += path_length(&raw) + descent;
-                    let checker = Checker { world: &leg.world, clearance_m: c.clearance_m, calls: Cell::new(0) };
+                    let checker = Checker {
+                        world: &leg.world,
+                        clearance_m: c.clearance_m,
+                        calls: Cell::new(0),
+                    };
                     let t0 = Instant::now();
                     let s = shortcut_path(&raw, iterations, &mut rng, |a, b| {
                         checker.calls.set(checker.calls.get() + 1);
@@ -116,20 +138,14 @@ fn main() {
                     sn += checker.calls.get();
                     checker.calls.set(0);
                     let sky_len = path_length(&s);
-                    if std::env::var("LAB_WP").is_ok() {
-                        let shortest = s.windows(2).map(|w| w[0].distance(w[1])).fold(f64::INFINITY, f64::min);
-                        let short = s.windows(2).filter(|w| w[0].distance(w[1]) < 0.5).count();
-                        eprintln!("WP {} {} raw {} out {} shortest {:.3} under0.5 {}", scene.name.split(' ').next().unwrap_or(""), label.replace(' ', "_"), raw.len(), s.len(), shortest, short);
-                    }
                     sl += sky_len + descent;
-                    if !s.windows(2).all(|w| leg.world.is_segment_free(w[0], w[1], c.clearance_m - 1e-9)) {
+                    // As in the main bench: free at the clearance or 1e-9 m less (parry's
+                    // capsule test is not monotone in the radius at that level).
+                    if !s.windows(2).all(|w| {
+                        leg.world.is_segment_free(w[0], w[1], c.clearance_m)
+                            || leg.world.is_segment_free(w[0], w[1], c.clearance_m - 1e-9)
+                    }) {
                         invalid += 1;
-                        for w in s.windows(2) {
-                            if !leg.world.is_segment_free(w[0], w[1], c.clearance_m - 1e-9) {
-                                let ok = |e: f64| leg.world.is_segment_free(w[0], w[1], c.clearance_m - e);
-                                eprintln!("invalid {} -> {} ({} m) free at -1e-9 {} -1e-6 {} -1e-3 {} at +0 {} raw {:?}", w[0], w[1], w[0].distance(w[1]), ok(1e-9), ok(1e-6), ok(1e-3), ok(0.0), raw);
-                            }
-                        }
                     }
                     let b = leg.world.bounds();
                     let ol_leg = OmplLeg {
@@ -158,11 +174,11 @@ fn main() {
                             &mut ms,
                         )
                     };
-                    let pts: Vec<DVec3> = out[..3 * n as usize].chunks(3).map(|q| DVec3::new(q[0], q[1], q[2])).collect();
+                    let pts: Vec<DVec3> = out[..3 * n as usize]
+                        .chunks(3)
+                        .map(|q| DVec3::new(q[0], q[1], q[2]))
+                        .collect();
                     let om_len = path_length(&pts);
-                    if std::env::var("LAB_DUMP").is_ok() {
-                        eprintln!("LEG {} {} {l} {seed} {:.3} {:.3}", scene.name.split(' ').next().unwrap_or(""), label.replace(' ', "_"), sky_len + descent, om_len + descent);
-                    }
                     if sky_len > om_len + 1e-9 {
                         worse += 1;
                     }
