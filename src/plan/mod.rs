@@ -125,9 +125,14 @@ pub struct PlannerConfig {
     /// True: edges are checked with the exact swept sphere; false: the report's `check_line`
     /// samples (which can cut through thin obstacles).
     pub exact_segment_check: bool,
-    /// Shortcut the path after planning (not in the report).
+    /// Shorten the path after planning, the same way for every planner (not in the report):
+    /// the shortest free vertex subsequence, random partial shortcuts, corner cutting, vertex
+    /// reduction ([`shortcut_path`]). Off by default: a shortened path runs at the clearance
+    /// wherever it bends, and the bundled missions then see more contacts (README, "Planning
+    /// against OMPL").
     pub shortcut: bool,
-    /// Random shortcut attempts when `shortcut` is on.
+    /// Random partial shortcut attempts when `shortcut` is on (the deterministic vertex
+    /// reduction and corner cutting run besides them).
     pub shortcut_iterations: usize,
     /// RRT* iteration budget: RRT* samples this many times (more if no solution yet, up to
     /// `max_iterations`) and returns the best path found.
@@ -155,7 +160,7 @@ impl Default for PlannerConfig {
             approach_height_m: 5.0,
             exact_segment_check: true,
             shortcut: false,
-            shortcut_iterations: 100,
+            shortcut_iterations: 20,
             star_iterations: 1500,
             informed: true,
             rewire_radius_m: 0.0,
