@@ -2,8 +2,8 @@
 //! paths meet in time, the UAVs touch without it (and the run fails), and with it one gives
 //! way and the mission completes with no contact. Run with `--release`.
 
-use skyrelay::mission::{MissionSummary, OutcomeKind, run_setup};
 use skyrelay::mission::MissionSetup;
+use skyrelay::mission::{MissionSummary, OutcomeKind, run_setup};
 use skyrelay::scenario::Scenario;
 
 fn run(name: &str, seed: u64, deconflict: bool) -> MissionSummary {
@@ -43,7 +43,12 @@ fn without_deconfliction_crossing_paths_touch_and_fail_the_run() {
 fn with_deconfliction_one_uav_gives_way_and_the_mission_completes() {
     for &(name, seed) in CROSSINGS {
         let s = run(name, seed, true);
-        assert_eq!(s.outcome, OutcomeKind::Completed, "{name} seed {seed}: {}", s.reason);
+        assert_eq!(
+            s.outcome,
+            OutcomeKind::Completed,
+            "{name} seed {seed}: {}",
+            s.reason
+        );
         assert!(s.safety.contacts.is_empty(), "{:?}", s.safety.contacts);
         let gave_way: u32 = s.uavs.iter().map(|u| u.gave_way).sum();
         assert!(gave_way >= 1, "{name} seed {seed}: nobody gave way");

@@ -14,9 +14,9 @@ use std::fmt::Write as _;
 
 use skyrelay::DVec3;
 use skyrelay::mission::{
-    Command, CoordinatorEvent, Endpoint, HoldCause, LinkEvent, MissionPlan, MissionSetup, MissionSummary,
-    Outcome, OutcomeKind, PayloadPhase, PayloadSnapshot, RadioBody, RadioMessage, RecordSample,
-    UavEvent,
+    Command, CoordinatorEvent, Endpoint, HoldCause, LinkEvent, MissionPlan, MissionSetup,
+    MissionSummary, Outcome, OutcomeKind, PayloadPhase, PayloadSnapshot, RadioBody, RadioMessage,
+    RecordSample, UavEvent,
 };
 use skyrelay::world::{MovingObstacle, Shape};
 

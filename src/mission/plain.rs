@@ -8,8 +8,8 @@ use super::coordinator::CoordinatorOutput;
 use super::link::LinkEvent;
 use super::planner::{MissionPlanner, PlanningReport, ReplanReply};
 use super::setup::MissionSetup;
-use super::traffic::TrafficSignal;
 use super::summary::MissionSummary;
+use super::traffic::TrafficSignal;
 use super::uav::{UavTickInput, UavTickReport};
 use super::{MissionError, MissionParts, split_inbox};
 

@@ -321,9 +321,10 @@ impl MissionPlanner {
 
     /// Legs that share a handover's airspace are planned around the other UAV's fixed part of
     /// it, so that two independently planned paths do not cross where the handover timing
-    /// puts both UAVs at once: the world with keep-out boxes (each the other UAV's sphere,
-    /// `sim.uav_radius_m`, around the segment; the planner's clearance keeps the planning
-    /// UAV's own sphere off it), or `None` when none is needed.
+    /// puts both UAVs at once: the world with keep-out boxes (each the UAV radius twice over
+    /// around the segment, so that the path, planned with the planner's clearance, passes the
+    /// other UAV with room for both spheres and their tracking errors), or `None` when none
+    /// is needed.
     /// * the receiver's first leg, around the giver's final approach (the vertical from its
     ///   approach point down to the handover point);
     /// * the giver's transport leg, around the receiver's final approach (down to its
@@ -354,7 +355,7 @@ impl MissionPlanner {
         if boxes.is_empty() {
             return None;
         }
-        let r = DVec3::splat(self.setup.uav_radius_m);
+        let r = DVec3::splat(2.0 * self.setup.uav_radius_m);
         let w = &self.setup.world;
         let (start, goal) = self.endpoints(id);
         let clearance = self.setup.planner.clearance_m;

@@ -100,8 +100,7 @@ impl TrafficRules {
     pub fn for_setup(setup: &MissionSetup) -> TrafficRules {
         TrafficRules {
             handover_points_ned: setup.handover.points_ned.clone(),
-            handover_area_m: standoff_distance_m(setup.handover.mode)
-                + TRAFFIC_SEPARATION_MARGIN_M,
+            handover_area_m: standoff_distance_m(setup.handover.mode) + TRAFFIC_SEPARATION_MARGIN_M,
             separation_m: 2.0 * setup.uav_radius_m + TRAFFIC_SEPARATION_MARGIN_M,
             passing_m: 2.0 * setup.uav_radius_m + PASSING_MARGIN_M,
         }
@@ -276,13 +275,27 @@ mod tests {
         let b_path = line(DVec3::new(3.0, 0.0, 0.0), -DVec3::X, 13, 0.25);
         let a = signal(0, false, Phase::ToPickup, a_path.clone());
         let b = signal(1, false, Phase::ToPickup, b_path.clone());
-        assert_eq!(rules.give_way_to(&b, &b_path, std::slice::from_ref(&a)), Some(0));
-        assert_eq!(rules.give_way_to(&a, &a_path, std::slice::from_ref(&b)), None);
+        assert_eq!(
+            rules.give_way_to(&b, &b_path, std::slice::from_ref(&a)),
+            Some(0)
+        );
+        assert_eq!(
+            rules.give_way_to(&a, &a_path, std::slice::from_ref(&b)),
+            None
+        );
         // Once b holds (its intent stops short), a still flies on; had b stopped in a's way,
         // a would give way to it too.
-        let mut b_held = signal(1, false, Phase::ToPickup, vec![DVec3::new(2.9, 0.0, 0.0); 13]);
+        let mut b_held = signal(
+            1,
+            false,
+            Phase::ToPickup,
+            vec![DVec3::new(2.9, 0.0, 0.0); 13],
+        );
         b_held.holding = true;
-        assert_eq!(rules.give_way_to(&a, &a_path, std::slice::from_ref(&b_held)), Some(1));
+        assert_eq!(
+            rules.give_way_to(&a, &a_path, std::slice::from_ref(&b_held)),
+            Some(1)
+        );
         let mut b_aside = b_held.clone();
         b_aside.intent_ned = vec![DVec3::new(2.0, 3.0, 0.0); 13];
         assert_eq!(rules.give_way_to(&a, &a_path, &[b_aside]), None);
@@ -294,14 +307,28 @@ mod tests {
         let a_path = line(DVec3::ZERO, DVec3::X, 13, 0.25);
         let a = signal(0, false, Phase::ToPickup, a_path.clone());
         // b stands 0.75 m beside a's path: inside the separation, outside the passing margin.
-        let mut b = signal(1, false, Phase::ToPickup, vec![DVec3::new(2.0, 0.75, 0.0); 13]);
+        let mut b = signal(
+            1,
+            false,
+            Phase::ToPickup,
+            vec![DVec3::new(2.0, 0.75, 0.0); 13],
+        );
         b.holding = true;
-        assert_eq!(rules.give_way_to(&a, &a_path, std::slice::from_ref(&b)), Some(1));
+        assert_eq!(
+            rules.give_way_to(&a, &a_path, std::slice::from_ref(&b)),
+            Some(1)
+        );
         b.giving_way_to = Some(0);
-        assert_eq!(rules.give_way_to(&a, &a_path, std::slice::from_ref(&b)), None);
+        assert_eq!(
+            rules.give_way_to(&a, &a_path, std::slice::from_ref(&b)),
+            None
+        );
         // Standing in a's way, it still stops a (the two then replan).
         b.intent_ned = vec![DVec3::new(2.0, 0.3, 0.0); 13];
-        assert_eq!(rules.give_way_to(&a, &a_path, std::slice::from_ref(&b)), Some(1));
+        assert_eq!(
+            rules.give_way_to(&a, &a_path, std::slice::from_ref(&b)),
+            Some(1)
+        );
     }
 
     #[test]
@@ -321,7 +348,12 @@ mod tests {
         let receiver_after = signal(1, true, Phase::Pickup, receiver_path.clone());
         assert!(!rules.left_to_handover(&giver_after, &receiver_after));
         // Outside the area they are traffic even before the transfer.
-        let far = signal(1, false, Phase::ToPickup, vec![h + DVec3::new(5.0, 0.0, 0.0); 13]);
+        let far = signal(
+            1,
+            false,
+            Phase::ToPickup,
+            vec![h + DVec3::new(5.0, 0.0, 0.0); 13],
+        );
         assert!(!rules.left_to_handover(&giver, &far));
         // A pair that is not of one handover (0 and 2) is always traffic.
         let third = signal(2, false, Phase::Pickup, vec![h; 13]);

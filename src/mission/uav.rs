@@ -729,7 +729,8 @@ impl UavUnit {
         let ramp_s = |from: f64, to: f64| HOLD_RAMP_S * (to - from).abs().max(1.0);
         let mut first_cause = None;
         let mut chosen = None;
-        // With nothing clear: the candidate that stays clear longest (segments ahead).
+        // With nothing clear: of the ways that give way, the one that stays clear of the
+        // movers longest (segments ahead); a hold if none gives way.
         let mut best = (0.0, 0usize);
         // Backing up only from (nearly) standing still: a reversal from speed would throw the
         // UAV off its path.
@@ -773,8 +774,13 @@ impl UavUnit {
                 let t_end = t0 + self.lookahead_steps as f64 * LOOKAHEAD_STEP_S;
                 let stand_clear = target != 0.0
                     || path.last().is_some_and(|&p| {
-                        self.world
-                            .is_timed_segment_free(p, t_end, p, t_end + STAND_CHECK_S, clearance)
+                        self.world.is_timed_segment_free(
+                            p,
+                            t_end,
+                            p,
+                            t_end + STAND_CHECK_S,
+                            clearance,
+                        )
                     });
                 if n + 1 == path.len() && stand_clear {
                     path.len()
@@ -783,11 +789,8 @@ impl UavUnit {
                 }
             };
             let mover_clear = clear_segments == path.len();
-            if clear_segments > best.1 {
-                best = (target, clear_segments);
-            }
             let give_way_to = match &self.traffic_rules {
-                Some(rules) if mover_clear && traffic.len() > 1 => {
+                Some(rules) if traffic.len() > 1 => {
                     rules.give_way_to(&self.signal_with(path.clone()), &path, traffic)
                 }
                 _ => None,
@@ -795,6 +798,10 @@ impl UavUnit {
             if mover_clear && give_way_to.is_none() {
                 chosen = Some(target);
                 break;
+            }
+            // Only a way that gives way may stand in when no way is clear of the movers.
+            if give_way_to.is_none() && clear_segments > best.1 {
+                best = (target, clear_segments);
             }
             if first_cause.is_none() {
                 first_cause = Some(give_way_to.map_or(HoldCause::Mover, HoldCause::Uav));
@@ -864,7 +871,8 @@ impl UavUnit {
                 (0..=steps)
                     .map(|j| {
                         let advance = self.speed.advance(t1_s, j as f64 * LOOKAHEAD_STEP_S);
-                        let tau = (self.leg_clock_s + advance).clamp(0.0, limit.max(self.leg_clock_s));
+                        let tau =
+                            (self.leg_clock_s + advance).clamp(0.0, limit.max(self.leg_clock_s));
                         traj.at(tau).position_ned + offset
                     })
                     .collect()
