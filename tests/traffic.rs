@@ -27,7 +27,12 @@ fn uav_contacts(s: &MissionSummary) -> usize {
 /// Seeds of the shipped missions on which two UAVs touch without deconfliction
 /// (`cargo run --release --example safety_seeds -- --seeds 300 --set sim.deconflict=false`
 /// lists them).
-const CROSSINGS: &[(&str, u64)] = &[("relay", 89), ("three-uav", 12), ("three-uav", 33)];
+const CROSSINGS: &[(&str, u64)] = &[
+    ("relay", 121),
+    ("relay", 217),
+    ("three-uav", 201),
+    ("mid-air", 62),
+];
 
 #[test]
 fn without_deconfliction_crossing_paths_touch_and_fail_the_run() {
