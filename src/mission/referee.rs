@@ -100,8 +100,7 @@ struct UavMetrics {
     holds: u32,
     gave_way: u32,
     replans: u32,
-    holding: bool,
-    /// When its current hold started (end of that tick) [s].
+    /// When its current hold started (end of that tick) [s]; `None` while not holding.
     hold_from: Option<f64>,
     phase: Option<Phase>,
 }
@@ -463,14 +462,14 @@ impl Referee {
         for r in reports {
             let m = &mut self.uavs[r.uav];
             m.phase = Some(r.phase);
-            if r.holding && !m.holding {
-                m.holds += 1;
-                m.hold_from = Some(r.time_s);
+            match (r.holding, m.hold_from) {
+                (true, None) => {
+                    m.holds += 1;
+                    m.hold_from = Some(r.time_s);
+                }
+                (false, Some(_)) => m.hold_from = None,
+                _ => {}
             }
-            if !r.holding {
-                m.hold_from = None;
-            }
-            m.holding = r.holding;
             m.gave_way += r
                 .events
                 .iter()

@@ -49,8 +49,6 @@ pub struct TrafficSignal {
     pub phase: Phase,
     /// It carries the payload (alone or shared).
     pub carrying: bool,
-    /// It is holding (for a mover or another UAV).
-    pub holding: bool,
     /// It holds to give way to this UAV.
     pub giving_way_to: Option<usize>,
     /// Where it will be, world NED [m]: sample `j` at the end of its tick plus
@@ -203,7 +201,6 @@ mod tests {
             uav,
             phase,
             carrying,
-            holding: false,
             giving_way_to: None,
             intent_ned: intent,
         }
@@ -285,13 +282,12 @@ mod tests {
         );
         // Once b holds (its intent stops short), a still flies on; had b stopped in a's way,
         // a would give way to it too.
-        let mut b_held = signal(
+        let b_held = signal(
             1,
             false,
             Phase::ToPickup,
             vec![DVec3::new(2.9, 0.0, 0.0); 13],
         );
-        b_held.holding = true;
         assert_eq!(
             rules.give_way_to(&a, &a_path, std::slice::from_ref(&b_held)),
             Some(1)
@@ -313,7 +309,6 @@ mod tests {
             Phase::ToPickup,
             vec![DVec3::new(2.0, 0.75, 0.0); 13],
         );
-        b.holding = true;
         assert_eq!(
             rules.give_way_to(&a, &a_path, std::slice::from_ref(&b)),
             Some(1)

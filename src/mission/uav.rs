@@ -720,10 +720,8 @@ impl UavUnit {
         if self.phase == Phase::Done {
             return;
         }
-        let traj = &self.legs[leg].trajectory;
-        let offset = self.state.position_ned - traj.at(self.leg_clock_s).position_ned;
-        let limit = self.clock_limit_s(leg).max(self.leg_clock_s);
         let clearance = self.uav_radius_m + MOVER_MARGIN_M;
+        let t_end = t0 + self.lookahead_steps as f64 * LOOKAHEAD_STEP_S;
         // The ramp to a new speed factor: a stop's `HOLD_RAMP_S`, longer for a larger change
         // (from backing up to full speed: twice as long, at the same peak of `ṡ`).
         let ramp_s = |from: f64, to: f64| HOLD_RAMP_S * (to - from).abs().max(1.0);
@@ -748,13 +746,7 @@ impl UavUnit {
             } else if trial.target() != target {
                 trial.retarget(t0, target, ramp_s(trial.sample(t0).s, target));
             }
-            let path: Vec<DVec3> = (0..=self.lookahead_steps)
-                .map(|j| {
-                    let advance = trial.advance(t0, j as f64 * LOOKAHEAD_STEP_S);
-                    let tau = (self.leg_clock_s + advance).clamp(0.0, limit);
-                    traj.at(tau).position_ned + offset
-                })
-                .collect();
+            let path = self.predicted_path(leg, &trial, t0);
             let clear_segments = if self.world.moving().is_empty() {
                 path.len()
             } else {
@@ -771,7 +763,6 @@ impl UavUnit {
                 let n = moving.count();
                 // A hold stands where it stops for a while: that point must stay clear for
                 // longer than the horizon (a patrol that turns back sweeps it later).
-                let t_end = t0 + self.lookahead_steps as f64 * LOOKAHEAD_STEP_S;
                 let stand_clear = target != 0.0
                     || path.last().is_some_and(|&p| {
                         self.world.is_timed_segment_free(
@@ -836,7 +827,6 @@ impl UavUnit {
             uav: self.index,
             phase: self.phase,
             carrying: self.attached,
-            holding: self.holding,
             giving_way_to: self.giving_way_to,
             intent_ned,
         }
@@ -864,21 +854,25 @@ impl UavUnit {
                     })
                     .collect()
             }
-            Some(leg) => {
-                let traj = &self.legs[leg].trajectory;
-                let offset = p - traj.at(self.leg_clock_s).position_ned;
-                let limit = self.clock_limit_s(leg);
-                (0..=steps)
-                    .map(|j| {
-                        let advance = self.speed.advance(t1_s, j as f64 * LOOKAHEAD_STEP_S);
-                        let tau =
-                            (self.leg_clock_s + advance).clamp(0.0, limit.max(self.leg_clock_s));
-                        traj.at(tau).position_ned + offset
-                    })
-                    .collect()
-            }
+            Some(leg) => self.predicted_path(leg, &self.speed, t1_s),
         };
         self.signal_with(intent)
+    }
+
+    /// Where the UAV will be on leg `leg` at `t_s + j · LOOKAHEAD_STEP_S`, `j = 0..=steps`,
+    /// if its leg clock advances by `speed` from `t_s` (held within the leg and the gate): the
+    /// reference there, shifted by the current tracking error, world NED [m].
+    fn predicted_path(&self, leg: usize, speed: &SpeedProfile, t_s: f64) -> Vec<DVec3> {
+        let traj = &self.legs[leg].trajectory;
+        let offset = self.state.position_ned - traj.at(self.leg_clock_s).position_ned;
+        let limit = self.clock_limit_s(leg).max(self.leg_clock_s);
+        (0..=self.lookahead_steps)
+            .map(|j| {
+                let advance = speed.advance(t_s, j as f64 * LOOKAHEAD_STEP_S);
+                let tau = (self.leg_clock_s + advance).clamp(0.0, limit);
+                traj.at(tau).position_ned + offset
+            })
+            .collect()
     }
 
     /// Where the leg clock may not pass (end of leg, or the standoff gate).
