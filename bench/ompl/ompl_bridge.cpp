@@ -84,6 +84,18 @@ int ompl_bridge_simplify(const OmplLeg *leg, uint32_t seed, const void *ctx, sky
 
 namespace {
 
+// The state space of a leg: the centre's position, within the leg's bounds.
+std::shared_ptr<ob::RealVectorStateSpace> bounded_space(const OmplLeg *leg) {
+  auto space = std::make_shared<ob::RealVectorStateSpace>(3);
+  ob::RealVectorBounds b(3);
+  for (int i = 0; i < 3; ++i) {
+    b.setLow(i, leg->lo[i]);
+    b.setHigh(i, leg->hi[i]);
+  }
+  space->setBounds(b);
+  return space;
+}
+
 void to_xyz(const ob::State *s, double *p) {
   const auto *r = s->as<ob::RealVectorStateSpace::StateType>();
   p[0] = r->values[0];
@@ -154,13 +166,7 @@ extern "C" int ompl_bridge_plan(const OmplLeg *leg, const OmplRequest *req, cons
   using Clock = std::chrono::steady_clock;
   const auto t0 = Clock::now();
 
-  auto space = std::make_shared<ob::RealVectorStateSpace>(3);
-  ob::RealVectorBounds b(3);
-  for (int i = 0; i < 3; ++i) {
-    b.setLow(i, leg->lo[i]);
-    b.setHigh(i, leg->hi[i]);
-  }
-  space->setBounds(b);
+  auto space = bounded_space(leg);
   og::SimpleSetup ss(space);
   auto si = ss.getSpaceInformation();
   ss.setStateValidityChecker([ctx, point_free](const ob::State *s) {
@@ -273,13 +279,7 @@ extern "C" int ompl_bridge_simplify(const OmplLeg *leg, uint32_t seed, const voi
                                     double *out_path, int out_capacity, double *ms) {
   ompl::msg::setLogLevel(ompl::msg::LOG_NONE);
   ompl::RNG::setSeed(seed);
-  auto space = std::make_shared<ob::RealVectorStateSpace>(3);
-  ob::RealVectorBounds b(3);
-  for (int i = 0; i < 3; ++i) {
-    b.setLow(i, leg->lo[i]);
-    b.setHigh(i, leg->hi[i]);
-  }
-  space->setBounds(b);
+  auto space = bounded_space(leg);
   auto si = std::make_shared<ob::SpaceInformation>(space);
   si->setStateValidityChecker([ctx, point_free](const ob::State *s) {
     double p[3];

@@ -15,6 +15,7 @@
 //! path is shortened inside `plan()`), OMPL's path is simplified with
 //! `SimpleSetup::simplifySolution()` inside its timing; `none`: neither side simplifies.
 
+mod bridge;
 mod scenes;
 
 use std::ffi::{c_int, c_void};
@@ -28,17 +29,8 @@ use skyrelay::frames::DOWN;
 use skyrelay::plan::{PlannerConfig, PlannerKind, path_length, plan, plan_to_length};
 use skyrelay::world::World;
 
+use bridge::{Checker, OmplLeg, PointFree, SegmentFree, point_free, segment_free};
 use scenes::{Leg, Scene};
-
-#[repr(C)]
-struct OmplLeg {
-    lo: [f64; 3],
-    hi: [f64; 3],
-    start: [f64; 3],
-    approach: [f64; 3],
-    range_goal: f64,
-    delta: f64,
-}
 
 #[repr(C)]
 struct OmplRequest {
@@ -61,9 +53,6 @@ struct OmplResult {
     points: c_int,
 }
 
-type PointFree = extern "C" fn(*const c_void, *const f64) -> c_int;
-type SegmentFree = extern "C" fn(*const c_void, *const f64, *const f64) -> c_int;
-
 unsafe extern "C" {
     fn ompl_bridge_plan(
         leg: *const OmplLeg,
@@ -75,29 +64,6 @@ unsafe extern "C" {
         path: *mut f64,
         path_capacity: c_int,
     ) -> c_int;
-}
-
-/// What OMPL's callbacks check against.
-struct Checker<'a> {
-    world: &'a World,
-    clearance_m: f64,
-}
-
-fn v3(p: *const f64) -> DVec3 {
-    // SAFETY: the bridge passes pointers to three doubles.
-    unsafe { DVec3::new(*p, *p.add(1), *p.add(2)) }
-}
-
-extern "C" fn point_free(ctx: *const c_void, p: *const f64) -> c_int {
-    // SAFETY: ctx is the `Checker` passed to `ompl_bridge_plan`, alive for the call.
-    let c = unsafe { &*(ctx as *const Checker<'_>) };
-    c_int::from(c.world.is_point_free(v3(p), c.clearance_m))
-}
-
-extern "C" fn segment_free(ctx: *const c_void, a: *const f64, b: *const f64) -> c_int {
-    // SAFETY: as in `point_free`.
-    let c = unsafe { &*(ctx as *const Checker<'_>) };
-    c_int::from(c.world.is_segment_free(v3(a), v3(b), c.clearance_m))
 }
 
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -206,10 +172,7 @@ impl Bench {
             time_cap_s: self.cap_s,
             simplify: c_int::from(self.simplify),
         };
-        let checker = Checker {
-            world: &leg.world,
-            clearance_m: c.clearance_m,
-        };
+        let checker = Checker::new(&leg.world, c.clearance_m);
         let mut out = OmplResult::default();
         const CAPACITY: usize = 4096;
         let mut path = vec![0.0f64; 3 * CAPACITY];
@@ -218,7 +181,7 @@ impl Bench {
             ompl_bridge_plan(
                 &ompl_leg,
                 &request,
-                (&checker as *const Checker<'_>).cast(),
+                checker.as_ctx(),
                 point_free,
                 segment_free,
                 &mut out,

@@ -2,10 +2,11 @@
 //! (skyrelay's RRT / RRT-Connect paths without shortcutting, start .. approach point, on the
 //! bench's three scenes): total length over a scene's legs and the time, medians over seeds.
 //! `cargo run --release --manifest-path bench/ompl/Cargo.toml --bin simplify_lab -- [seeds]`.
+#[path = "../bridge.rs"]
+mod bridge;
 #[path = "../scenes.rs"]
 mod scenes;
 
-use std::cell::Cell;
 use std::ffi::{c_int, c_void};
 use std::time::Instant;
 
@@ -14,20 +15,8 @@ use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 use skyrelay::frames::DOWN;
 use skyrelay::plan::{PlannerConfig, PlannerKind, path_length, plan, shortcut_path};
-use skyrelay::world::World;
 
-#[repr(C)]
-struct OmplLeg {
-    lo: [f64; 3],
-    hi: [f64; 3],
-    start: [f64; 3],
-    approach: [f64; 3],
-    range_goal: f64,
-    delta: f64,
-}
-
-type PointFree = extern "C" fn(*const c_void, *const f64) -> c_int;
-type SegmentFree = extern "C" fn(*const c_void, *const f64, *const f64) -> c_int;
+use bridge::{Checker, OmplLeg, PointFree, SegmentFree, point_free, segment_free};
 
 unsafe extern "C" {
     fn ompl_bridge_simplify(
@@ -42,30 +31,6 @@ unsafe extern "C" {
         out_capacity: c_int,
         ms: *mut f64,
     ) -> c_int;
-}
-
-struct Checker<'a> {
-    world: &'a World,
-    clearance_m: f64,
-    calls: Cell<u64>,
-}
-
-fn v3(p: *const f64) -> DVec3 {
-    // SAFETY: the bridge passes pointers to three doubles.
-    unsafe { DVec3::new(*p, *p.add(1), *p.add(2)) }
-}
-
-extern "C" fn point_free(ctx: *const c_void, p: *const f64) -> c_int {
-    // SAFETY: ctx is the `Checker` passed to the bridge, alive for the call.
-    let c = unsafe { &*(ctx as *const Checker<'_>) };
-    c_int::from(c.world.is_point_free(v3(p), c.clearance_m))
-}
-
-extern "C" fn segment_free(ctx: *const c_void, a: *const f64, b: *const f64) -> c_int {
-    // SAFETY: as in `point_free`.
-    let c = unsafe { &*(ctx as *const Checker<'_>) };
-    c.calls.set(c.calls.get() + 1);
-    c_int::from(c.world.is_segment_free(v3(a), v3(b), c.clearance_m))
 }
 
 fn median(v: &mut [f64]) -> f64 {
@@ -124,11 +89,7 @@ fn main() {
                     let raw: Vec<DVec3> = p.waypoints_ned[..p.waypoints_ned.len() - 1].to_vec();
                     assert_eq!(raw.last(), Some(&approach));
                     rl += path_length(&raw) + descent;
-                    let checker = Checker {
-                        world: &leg.world,
-                        clearance_m: c.clearance_m,
-                        calls: Cell::new(0),
-                    };
+                    let checker = Checker::new(&leg.world, c.clearance_m);
                     let t0 = Instant::now();
                     let s = shortcut_path(&raw, iterations, &mut rng, |a, b| {
                         checker.calls.set(checker.calls.get() + 1);
@@ -164,7 +125,7 @@ fn main() {
                         ompl_bridge_simplify(
                             &ol_leg,
                             (1000 * seed + l as u64) as u32,
-                            (&checker as *const Checker<'_>).cast(),
+                            checker.as_ctx(),
                             point_free,
                             segment_free,
                             flat.as_ptr(),
