@@ -65,3 +65,18 @@ fn with_deconfliction_one_uav_gives_way_and_the_mission_completes() {
         );
     }
 }
+
+/// A run that ends at the time limit while a UAV gives way says so: mid-air seed 27 (one of
+/// the seeds where the two UAVs stand in each other's way after the transfer and the replan
+/// fails; README, "Safety on every seed").
+#[test]
+fn a_time_limit_reason_names_the_hold_in_progress() {
+    let s = run("mid-air", 27, true);
+    assert_eq!(s.outcome, OutcomeKind::Failed);
+    assert!(
+        s.reason.contains("; it had held since t = ") && s.reason.contains("giving way to uav1"),
+        "{}",
+        s.reason
+    );
+    assert!(s.safety.contacts.is_empty(), "{:?}", s.safety.contacts);
+}

@@ -130,7 +130,8 @@ pub struct TimedLegPlan {
 #[derive(Debug, Clone)]
 pub struct FinishPlan(pub Vec<LegPlan>);
 
-/// A new path for the rest of a leg, around the moving obstacles a holding UAV reports.
+/// A new path for the rest of a leg, around the moving obstacles and other UAVs a holding UAV
+/// reports.
 /// Reply: `Box<ReplanReply>` (a failure is an answer, not an error: the UAV holds on).
 #[derive(Debug, Clone)]
 pub struct Replan(pub Box<ReplanRequest>);

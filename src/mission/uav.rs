@@ -517,7 +517,8 @@ impl UavUnit {
     }
 
     /// After `replan_after_s` of holding, standing still on its path, the UAV asks for a
-    /// new path to its leg's goal around where the movers will be over the horizon.
+    /// new path to its leg's goal around where the movers and (deconflicting) the other UAVs
+    /// will be over the horizon.
     fn replan_request(&mut self, t0: f64, traffic: &[TrafficSignal]) -> Option<ReplanRequest> {
         let (world, Some(leg), Some(since)) = (&self.world, self.leg, self.hold_since_s) else {
             return None;
