@@ -38,9 +38,7 @@ fn run_with_receiver_offset(setup: &MissionSetup, offset_ned: DVec3) -> MissionS
     plan.legs[1][0] = biased.legs[1][0].clone();
     let mut parts = MissionParts::new(setup, plan).expect("parts");
     parts.run_to_end(&mut |_| {});
-    parts
-        .coordinator
-        .summary(&Default::default(), parts.link.stats())
+    parts.schedule.summary(&Default::default())
 }
 
 #[test]

@@ -145,9 +145,7 @@ fn paper_test5_sags_and_never_releases_the_payload() {
         last_sag = r.state.position_ned.z - r.reference.position_ned.z;
         last_phase = r.phase;
     });
-    let s = parts
-        .coordinator
-        .summary(&Default::default(), parts.link.stats());
+    let s = parts.schedule.summary(&Default::default());
     assert_eq!(s.outcome, OutcomeKind::Failed);
     assert!(
         s.reason.contains("uav1 never released the payload"),
@@ -446,11 +444,11 @@ fn run_with_events(name: &str, overrides: &[(&str, &str)]) -> EventRun {
     p.run_to_end(&mut |tick| {
         let k = tick.k;
         coordinator.extend(tick.coordinator.events.iter().cloned().map(|e| (k, e)));
-        link.extend(tick.link_events.iter().cloned().map(|e| (k, e)));
+        link.extend(tick.end.link_events.iter().cloned().map(|e| (k, e)));
         sent.extend(tick.coordinator.outgoing.iter().cloned().map(|m| (k, m)));
     });
     EventRun {
-        summary: p.coordinator.summary(&report, p.link.stats()),
+        summary: p.schedule.summary(&report),
         coordinator,
         link,
         sent,

@@ -1,43 +1,38 @@
-//! The lockstep driver: a plain async fn (not an actor: nobody asks it) that owns the step
-//! counter and moves the mission forward one tick at a time, exactly in the order of the
-//! core's plain loop (`MissionParts::run_to_end`, MODULES.md "The tick"):
+//! The lockstep driver: a plain async fn (not an actor: nobody asks it) that dispatches the
+//! core's one schedule ([`skyrelay::mission::Lockstep`], which owns the clock, the radio and
+//! the referee) to the actors:
 //!
 //! ```text
-//! delivered = link: Deliver { k: 0 }
-//! for k in 0..max_ticks:
-//!     split delivered by receiver (order kept)
-//!     enqueue Tick to every UAV, then await all           ← barrier
-//!     ask the planner: Replan, for each UAV that asked (answer goes into its next Tick)
-//!     enqueue EstimatorStep where a sample or a message is due; enqueue EndOfTick; await all
-//!     tell the recorder: UAV and coordinator events (if any), frame (every record tick, if
-//!       frames are on), link events (collected by the link, fetched with its counters)
-//!     delivered = link: Exchange { k, sent: uav 0..n outgoing + coordinator outgoing, deliver_tick: k + 1 }
-//!     pace against the wall clock (--realtime only); stop if finished
+//! while let Some(inputs) = schedule.begin_tick():
+//!     enqueue Tick(inputs[i]) to every UAV, then await all            ← barrier
+//!     work = schedule.uavs_done(reports)
+//!     ask the planner: Replan, for each request (rare)
+//!     enqueue EstimatorStep for each estimator work, EndOfTick to the coordinator; await all
+//!     end = schedule.agents_done(reports, answers)                    (referee, radio)
+//!     log the link events; tell the recorder: events, link events, frame (every record tick)
+//!     pace against the wall clock (--realtime only)
 //! ```
 //!
-//! Every reply is a value that comes back to the driver, and the driver sorts nothing that
-//! could depend on scheduling: replies are awaited in relay order, messages go to the link in
-//! a fixed order, and the link's queue is keyed by `(due_tick, seq)`. The run is therefore the
+//! The order is the schedule's, not the driver's: every reply comes back to the driver and is
+//! handed to the schedule in relay order, so the run is the same as the plain loop's and the
 //! same on a current-thread and on a multi-thread runtime.
 
 use anyhow::Context as _;
 use kameo::actor::{ActorRef, Spawn};
 use kameo::mailbox;
 use skyrelay::mission::{
-    MissionParts, MissionPlanner, MissionSetup, MissionSummary, PayloadContact, PlanningReport,
-    ReplanReply, TickClock, TrafficSignal, UavTickInput, UavTickReport, split_inbox,
+    AgentAnswers, LinkEvent, Lockstep, MissionParts, MissionPlanner, MissionSetup, MissionSummary,
+    PlanningReport, UavTickReport,
 };
 
 use crate::clock::{Pacer, Pacing};
 use crate::coordinator::CoordinatorActor;
 use crate::estimator::EstimatorActor;
-use crate::link::{LinkActor, LinkStatsReply};
-use crate::logging::SimClock;
+use crate::logging::{SimClock, story_enabled, story_event};
 use crate::planner::PlannerActor;
 use crate::protocol::{
-    Deliver, EndOfTick, EndOfTickReply, EstimatorStep, Exchange, FinishPlan, FinishRecording,
-    LinkStatsRequest, PlanLeg, RecordEvents, RecordFrame, RecordLinkEvents, RecordOutcome, Replan,
-    Summarize, Tick,
+    EndOfTick, EstimatorStep, FinishPlan, FinishRecording, PlanLeg, RecordEvents, RecordFrame,
+    RecordLinkEvents, RecordOutcome, Replan, Tick,
 };
 use crate::recorder::{LinkSample, RecordSink, Recorder, RecorderOptions};
 use crate::recorder_actor::{RecordSummary, RecorderActor, RecorderLog, RerunSink};
@@ -59,6 +54,8 @@ pub struct RunOptions {
     pub record_tree: bool,
     /// The tab the recording opens on.
     pub open_on: crate::recorder::OpenOn,
+    /// Keep a digest of every tick ([`ActorRun::tick_digests`]).
+    pub tick_digests: bool,
 }
 
 /// What a mission run through the actors produced.
@@ -70,6 +67,9 @@ pub struct ActorRun {
     pub ticks: u64,
     /// The recorder's event log (and frames, if enabled).
     pub log: RecorderLog,
+    /// One digest per tick, if [`RunOptions::tick_digests`] was set (for the equivalence
+    /// with the plain loop, [`skyrelay::mission::Lockstep::digests`]).
+    pub tick_digests: Option<Vec<u64>>,
 }
 
 /// The actors of one mission, as the driver sees them.
@@ -81,8 +81,6 @@ pub struct MissionActors {
     pub estimators: Vec<ActorRef<EstimatorActor>>,
     /// The ground station.
     pub coordinator: ActorRef<CoordinatorActor>,
-    /// The radio.
-    pub link: ActorRef<LinkActor>,
     /// The sink.
     pub recorder: ActorRef<RecorderActor>,
     /// Plans the legs before the run and serves replan requests during it.
@@ -90,8 +88,9 @@ pub struct MissionActors {
 }
 
 impl MissionActors {
-    /// Spawns one actor per core object of `parts` (unbounded mailboxes: a tell never waits).
-    pub fn spawn(parts: MissionParts, names: &[String]) -> MissionActors {
+    /// Spawns one actor per agent of `parts` (unbounded mailboxes: a tell never waits);
+    /// returns them and the schedule, which stays with the driver.
+    pub fn spawn(parts: MissionParts, names: &[String]) -> (MissionActors, Lockstep) {
         let planner = spawn_planner(parts.planner.clone(), names);
         Self::spawn_with(parts, names, RecorderActor::new(), planner)
     }
@@ -103,16 +102,16 @@ impl MissionActors {
         names: &[String],
         recorder: RecorderActor,
         planner: ActorRef<PlannerActor>,
-    ) -> MissionActors {
+    ) -> (MissionActors, Lockstep) {
         let MissionParts {
             uavs,
             estimators,
             coordinator,
-            link,
+            schedule,
             ..
         } = parts;
         let name = |i: usize| names.get(i).map_or("?", String::as_str);
-        MissionActors {
+        let actors = MissionActors {
             uavs: uavs
                 .into_iter()
                 .enumerate()
@@ -134,15 +133,10 @@ impl MissionActors {
                 CoordinatorActor::new(coordinator, names.to_vec()),
                 mailbox::unbounded(),
             ),
-            link: LinkActor::spawn_with_mailbox(
-                LinkActor::new(link)
-                    .with_names(names.to_vec())
-                    .collecting_events(recorder.is_recording()),
-                mailbox::unbounded(),
-            ),
             recorder: RecorderActor::spawn_with_mailbox(recorder, mailbox::unbounded()),
             planner,
-        }
+        };
+        (actors, schedule)
     }
 
     /// Stops every actor after it has handled what is queued, and waits for it.
@@ -161,7 +155,6 @@ impl MissionActors {
             stop!(a);
         }
         stop!(self.coordinator);
-        stop!(self.link);
         stop!(self.recorder);
         stop!(self.planner);
     }
@@ -254,22 +247,13 @@ pub async fn run_mission(setup: &MissionSetup, options: &RunOptions) -> anyhow::
             u.set_recording(true);
         }
     }
-    let clock = parts.clock;
-    let estimates: Vec<f64> = parts
-        .estimators
-        .iter()
-        .map(|e| e.payload_mass_kg())
-        .collect();
-    let contacts = parts.initial_contacts.clone();
-    let actors = MissionActors::spawn_with(parts, &names, recorder_actor, planner);
+    if options.tick_digests {
+        parts.schedule.keep_digests();
+    }
+    let (actors, mut schedule) = MissionActors::spawn_with(parts, &names, recorder_actor, planner);
     let result = async {
-        let ticks = drive(&actors, clock, estimates, contacts, options).await?;
-        let radio = link_stats(&actors).await?.stats;
-        let summary = *actors
-            .coordinator
-            .ask(Summarize { planning, radio })
-            .await
-            .context("coordinator actor")?;
+        let ticks = drive(&actors, &mut schedule, &names, options).await?;
+        let summary = schedule.summary(&planning);
         if options.sink.is_enabled() {
             actors
                 .recorder
@@ -288,6 +272,7 @@ pub async fn run_mission(setup: &MissionSetup, options: &RunOptions) -> anyhow::
             summary,
             ticks,
             log,
+            tick_digests: schedule.digests().map(<[u64]>::to_vec),
         })
     }
     .await;
@@ -295,146 +280,115 @@ pub async fn run_mission(setup: &MissionSetup, options: &RunOptions) -> anyhow::
     result
 }
 
-/// Runs ticks until the coordinator reports an outcome or the time limit; returns the number
-/// of ticks run. See the [module docs](self) for the order of operations.
+/// Dispatches `schedule` to the actors until the mission ends or the time limit; returns the
+/// number of ticks run. See the [module docs](self) for the order of operations.
 pub async fn drive(
     actors: &MissionActors,
-    clock: TickClock,
-    mut estimates: Vec<f64>,
-    mut contacts: Vec<PayloadContact>,
+    schedule: &mut Lockstep,
+    names: &[String],
     options: &RunOptions,
 ) -> anyhow::Result<u64> {
     let n = actors.uavs.len();
-    anyhow::ensure!(
-        actors.estimators.len() == n && estimates.len() == n && contacts.len() == n,
-        "one estimator and contact per UAV"
-    );
+    anyhow::ensure!(actors.estimators.len() == n, "one estimator per UAV");
+    let clock = schedule.clock();
     let mut pacer = Pacer::new(options.pacing);
-    let mut delivered = actors
-        .link
-        .ask(Deliver { k: 0 })
-        .await
-        .context("link actor")?;
+    let rerun = options.sink.is_enabled();
+    let send_frames = options.record_frames || rerun;
+    let radio_span = tracing::info_span!("radio");
     let mut pending_uav = Vec::with_capacity(n);
     let mut pending_est = Vec::with_capacity(n);
     let mut reports: Vec<UavTickReport> = Vec::with_capacity(n);
-    let mut replans: Vec<Option<ReplanReply>> = vec![None; n];
-    let rerun = options.sink.is_enabled();
-    let send_frames = options.record_frames || rerun;
-    // Latency of the last message delivered on each UAV's link [s] (NaN until the first).
-    let mut latency_s = vec![f64::NAN; n];
-    // The UAVs' traffic broadcasts of the last tick (they reach each other at the next).
-    let mut traffic: Vec<TrafficSignal> = Vec::with_capacity(n);
-    for k in 0..clock.max_ticks {
+    while let Some(inputs) = schedule.begin_tick() {
+        let k = inputs.first().map_or(0, |i| i.k);
         if let Some(t) = &options.sim_clock {
             t.set_seconds(clock.time_s(k));
         }
-        if rerun {
-            // Sent at the end of `sent_tick`, delivered at the start of `k`.
-            for m in &delivered {
-                if let Some(i) = m.to.uav_index().or(m.from.uav_index())
-                    && let Some(l) = latency_s.get_mut(i)
-                {
-                    *l = clock.time_s(k) - clock.time_s(m.sent_tick + 1);
-                }
+        if tracing::enabled!(tracing::Level::DEBUG) {
+            for m in inputs.iter().flat_map(|i| &i.inbox) {
+                tracing::debug!(parent: &radio_span, k, from = ?m.from, to = ?m.to, sent_tick = m.sent_tick, body = ?m.body, "delivered");
             }
         }
-        let inbox = split_inbox(std::mem::take(&mut delivered), n);
 
         // Barrier: post every UAV's tick first, then wait for all of them.
-        for (i, (uav, uav_inbox)) in actors.uavs.iter().zip(inbox.uav).enumerate() {
-            let input = UavTickInput {
-                k,
-                inbox: uav_inbox,
-                payload_estimate_kg: estimates[i],
-                contact: contacts[i],
-                replan: replans[i].take(),
-                traffic: traffic.clone(),
-            };
+        for (uav, input) in actors.uavs.iter().zip(inputs) {
             pending_uav.push(uav.ask(Tick(input)).enqueue().await.context("uav actor")?);
         }
         reports.clear();
         for p in pending_uav.drain(..) {
             reports.push(*p.await.context("uav actor")?);
         }
-        traffic.clear();
-        traffic.extend(reports.iter().map(|r| r.traffic.clone()));
-        // Replan requests (rare): answered now, flown from the next tick.
-        for r in &reports {
-            if let Some(request) = &r.replan_request {
-                let reply = actors
-                    .planner
-                    .ask(Replan(Box::new(request.clone())))
-                    .await
-                    .context("planner actor")?;
-                replans[r.uav] = Some(*reply);
-            }
-        }
+        let work = schedule.uavs_done(&reports);
 
-        // Estimators (only when they have something to do; see estimator.rs) and the
-        // coordinator are independent of each other: post all, then wait.
-        for (i, est_inbox) in inbox.estimator.into_iter().enumerate() {
-            let sample = reports[i].estimator_sample;
-            if est_inbox.is_empty() && sample.is_none() {
-                continue;
-            }
+        // Replans (rare), then the estimators and the coordinator, which are independent of
+        // each other: post all, then wait.
+        let mut replans = Vec::with_capacity(work.replans.len());
+        for request in work.replans {
+            let reply = actors
+                .planner
+                .ask(Replan(Box::new(request)))
+                .await
+                .context("planner actor")?;
+            replans.push(*reply);
+        }
+        for w in work.estimators {
             let step = EstimatorStep {
-                inbox: est_inbox,
-                sample,
+                inbox: w.inbox,
+                sample: w.sample,
             };
-            pending_est.push((
-                i,
-                actors.estimators[i]
+            pending_est.push(
+                actors.estimators[w.uav]
                     .ask(step)
                     .enqueue()
                     .await
                     .context("estimator actor")?,
-            ));
+            );
         }
-        let record = reports.iter().any(|r| !r.record_samples.is_empty());
+        let coordinator = actors
+            .coordinator
+            .ask(EndOfTick {
+                k,
+                time_s: clock.time_s(k + 1),
+                delivered: work.coordinator_inbox,
+            })
+            .enqueue()
+            .await
+            .context("coordinator actor")?;
+        let mut estimates = Vec::with_capacity(pending_est.len());
+        for p in pending_est.drain(..) {
+            estimates.push(p.await.context("estimator actor")?);
+        }
+        let output = *coordinator.await.context("coordinator actor")?;
+        // Kept in the output too: the schedule's tick digest reads them.
+        let coordinator_events = output.events.clone();
+        if tracing::enabled!(tracing::Level::DEBUG) {
+            let sent = reports
+                .iter()
+                .flat_map(|r| &r.outgoing)
+                .chain(&output.outgoing);
+            for m in sent {
+                tracing::debug!(parent: &radio_span, k, from = ?m.from, to = ?m.to, body = ?m.body, "sent");
+            }
+        }
         let events: Vec<_> = reports
             .iter()
             .flat_map(|r| r.events.iter().map(move |e| (r.uav, *e)))
             .collect();
-        let end = EndOfTick {
-            k,
-            reports: std::mem::take(&mut reports),
-            delivered: inbox.coordinator,
-        };
-        let coordinator = actors
-            .coordinator
-            .ask(end)
-            .enqueue()
-            .await
-            .context("coordinator actor")?;
-        for (i, p) in pending_est.drain(..) {
-            estimates[i] = p.await.context("estimator actor")?;
-        }
-        let EndOfTickReply {
-            mut output,
-            reports: mut returned,
-        } = coordinator.await.context("coordinator actor")?;
-        let coordinator_events = std::mem::take(&mut output.events);
+        let end = schedule.agents_done(
+            &mut reports,
+            AgentAnswers {
+                replans,
+                estimates,
+                coordinator: output,
+            },
+        );
 
-        // Radio traffic of this tick, in canonical order: UAV 0..n, then the coordinator.
-        let mut sent = Vec::new();
-        for r in &mut returned {
-            sent.append(&mut r.outgoing);
+        let mut recorded_link_events = Vec::new();
+        for event in end.link_events {
+            log_link_event(&radio_span, names, k, &event);
+            if rerun && recording::link_event_is_recorded(&event) {
+                recorded_link_events.push((k, event));
+            }
         }
-        sent.extend(output.outgoing);
-        let finished = output.finished.is_some() || k + 1 == clock.max_ticks;
-        let exchange = Exchange {
-            k,
-            sent,
-            deliver_tick: (!finished).then_some(k + 1),
-        };
-        let next = actors
-            .link
-            .ask(exchange)
-            .enqueue()
-            .await
-            .context("link actor")?;
-
         if !events.is_empty() || !coordinator_events.is_empty() {
             actors
                 .recorder
@@ -447,15 +401,22 @@ pub async fn drive(
                 .await
                 .context("recorder actor")?;
         }
-        if send_frames && record {
-            let time_s = returned.first().map_or(clock.time_s(k + 1), |r| r.time_s);
+        if !recorded_link_events.is_empty() {
+            actors
+                .recorder
+                .tell(RecordLinkEvents(recorded_link_events))
+                .await
+                .context("recorder actor")?;
+        }
+        if send_frames && reports.iter().any(|r| !r.record_samples.is_empty()) {
+            let time_s = reports.first().map_or(clock.time_s(k + 1), |r| r.time_s);
             let links = if rerun {
-                // Queued behind this tick's exchange, so it counts this tick's drops.
-                let dropped = link_stats(actors).await?.dropped_per_uav;
-                (0..n)
-                    .map(|i| LinkSample {
-                        latency_s: latency_s[i],
-                        dropped_total: dropped.get(i).copied().unwrap_or(0),
+                schedule
+                    .link_health()
+                    .iter()
+                    .map(|l| LinkSample {
+                        latency_s: l.last_latency_s,
+                        dropped_total: l.dropped_total,
                     })
                     .collect()
             } else {
@@ -464,8 +425,8 @@ pub async fn drive(
             let frame = RecordFrame {
                 k,
                 time_s,
-                reports: returned,
-                payload: output.payload,
+                reports: std::mem::replace(&mut reports, Vec::with_capacity(n)),
+                payload: end.payload,
                 links,
             };
             actors
@@ -473,40 +434,29 @@ pub async fn drive(
                 .tell(frame)
                 .await
                 .context("recorder actor")?;
-        } else {
-            reports = returned; // reuse the allocation
         }
-        delivered = next.await.context("link actor")?;
-        contacts = output.contacts;
         pacer.pace(clock.time_s(k + 1));
-        if let Some(outcome) = output.finished {
+        if let Some(outcome) = end.finished {
+            // Info when completed, error when failed: the recording's level.
+            let level = recording::outcome_record(k, &outcome).level;
+            story_event!(level, t_s = format_args!("{:.2}", outcome.time_s), outcome = ?outcome.kind, "{}", outcome.reason);
             actors
                 .recorder
                 .tell(RecordOutcome(outcome))
                 .await
                 .context("recorder actor")?;
-            return Ok(k + 1);
         }
     }
-    Ok(clock.max_ticks)
+    Ok(schedule.ticks_run())
 }
 
-/// The link's counters; the radio events it kept since the last call go to the recorder.
-async fn link_stats(actors: &MissionActors) -> anyhow::Result<LinkStatsReply> {
-    let mut link = actors
-        .link
-        .ask(LinkStatsRequest)
-        .await
-        .context("link actor")?;
-    let events = std::mem::take(&mut link.events);
-    if !events.is_empty() {
-        actors
-            .recorder
-            .tell(RecordLinkEvents(events))
-            .await
-            .context("recorder actor")?;
+/// The radio's story: what happened to a message that did not simply arrive on time, and the
+/// outages, in the recording's words and levels.
+fn log_link_event(span: &tracing::Span, names: &[String], k: u64, event: &LinkEvent) {
+    if story_enabled!(recording::link_event_level(event)) {
+        let (source, level, text) = recording::describe_link_event(names, event);
+        story_event!(level, parent: span, k, link = %source, "{text}");
     }
-    Ok(link)
 }
 
 /// Keeps a planner's own error (a [`skyrelay::mission::MissionError`]) as the error, so the

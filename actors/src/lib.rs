@@ -4,25 +4,24 @@
 //! deterministic lockstep clock, plus the `skyrelay` command line.
 //!
 //! ```text
-//!                          ┌────────────────────── driver (async fn, owns k) ───────────────────────┐
-//!                          │   asks ↓, every reply comes back ↑; no actor asks another actor       │
-//!                          └──┬───────────┬──────────────┬────────────────┬───────────────┬────────┘
-//!                  Tick(input)│  EstimatorStep│   EndOfTick  │   Exchange     │ RecordFrame/Events (tell)
-//!                             ▼             ▼              ▼                ▼               ▼
-//!                     UavActor[i]   EstimatorActor[i]  CoordinatorActor   LinkActor      RecorderActor
-//!                     (UavUnit)     (EstimatorUnit)    (Coordinator +     (RadioLink:    (event log,
-//!                                                       Referee)           delay, loss)   Rerun)
-//!    radio traffic:  UAV outgoing ─┐                  coordinator outgoing ─┐
-//!                                  └──────────── Exchange ──────────────────┴──▶ LinkActor ──▶ next tick's
-//!                                                                                 inboxes (UAV, estimator, coordinator)
-//!    PlannerActor (MissionPlanner): PlanLeg / FinishPlan, asked before the first tick.
+//!               ┌──────── driver (async fn): dispatches the core's schedule ────────┐
+//!               │  Lockstep (clock; environment: radio + referee; tick order)        │
+//!               │  asks ↓, every reply comes back ↑; no actor asks another actor     │
+//!               └──┬─────────────┬───────────────┬──────────────┬──────────┬────────┘
+//!       Tick(input)│ EstimatorStep│      EndOfTick│        Replan│   RecordFrame/Events (tell)
+//!                  ▼              ▼               ▼              ▼          ▼
+//!          UavActor[i]   EstimatorActor[i]  CoordinatorActor  PlannerActor  RecorderActor
+//!          (UavUnit)     (EstimatorUnit)    (Coordinator)     (MissionPlanner) (event log, Rerun)
+//!   radio traffic travels inside these messages and through the schedule's radio.
+//!   PlannerActor also answers PlanLeg / FinishPlan before the first tick.
 //! ```
 //!
 //! * [`protocol`]: every message, on one page.
-//! * [`driver`]: the lockstep tick loop ([`driver::run_mission`] is the entry point).
+//! * [`driver`]: dispatches the core's schedule to the actors ([`driver::run_mission`] is the
+//!   entry point).
 //! * [`clock`]: `--realtime` pacing against the wall clock (outside the simulated results).
-//! * [`uav`], [`estimator`], [`coordinator`], [`planner`], [`link`], [`recorder_actor`]: the
-//!   actors, each a thin wrapper around one core object of [`skyrelay::mission`].
+//! * [`uav`], [`estimator`], [`coordinator`], [`planner`], [`recorder_actor`]: the actors, each
+//!   a thin wrapper around one core object of [`skyrelay::mission`].
 //! * [`cli`], [`commands`], [`report`]: the `skyrelay` binary's arguments, commands and tables.
 //! * [`recorder`] (Rerun encoding) and [`logging`] (tracing on the simulated clock): the rerun
 //!   engineer's modules.
@@ -33,7 +32,6 @@ pub mod commands;
 pub mod coordinator;
 pub mod driver;
 pub mod estimator;
-pub mod link;
 pub mod logging;
 pub mod planner;
 pub mod protocol;

@@ -1,16 +1,14 @@
 //! Every message of the actor runtime, on one page.
 //!
 //! ```text
-//!                    ┌──────────── driver (plain async fn; owns the step counter k) ─────────────┐
-//!                    │ asks, in this order, every tick:                                           │
-//!   LinkActor    ◀── Deliver { k: 0 } (once), then Exchange { k, sent, deliver_tick: k+1 }         │
-//!   UavActor[i]  ◀── Tick(UavTickInput)                    → Box<UavTickReport>   (all i, barrier) │
-//!   EstimatorActor[i] ◀── EstimatorStep { inbox, sample }  → f64 payload estimate (when due)      │
-//!   CoordinatorActor ◀── EndOfTick { k, reports, delivered } → EndOfTickReply                      │
-//!   RecorderActor ◀── RecordFrame / RecordEvents / RecordLinkEvents / RecordOutcome (tell)       │
-//!   PlannerActor ◀── PlanLeg(LegId) → TimedLegPlan, FinishPlan(plans) → Box<MissionPlan> (before) │
-//!   PlannerActor ◀── Replan(request) → Box<ReplanReply>   (after the UAVs, when one asks)       │
-//!                    └──────────────────────────────────────────────────────────────────────────┘
+//!   driver (plain async fn) dispatches the core's schedule (skyrelay::mission::Lockstep),
+//!   asking, every tick:
+//!   UavActor[i]  ◀── Tick(UavTickInput)                    → Box<UavTickReport>   (all i, barrier)
+//!   PlannerActor ◀── Replan(request) → Box<ReplanReply>    (when a UAV asked)           ┐ independent:
+//!   EstimatorActor[i] ◀── EstimatorStep { inbox, sample }  → f64 estimate (when due)   │ posted together,
+//!   CoordinatorActor ◀── EndOfTick { k, delivered }        → CoordinatorOutput          ┘ then awaited
+//!   RecorderActor ◀── RecordFrame / RecordEvents / RecordLinkEvents / RecordOutcome (tell)
+//!   PlannerActor ◀── PlanLeg(LegId) → TimedLegPlan, FinishPlan(plans) → Box<MissionPlan> (before)
 //! ```
 //!
 //! Replies flow one way: only the driver asks, the actors reply (or, for the recorder, just
@@ -19,15 +17,14 @@
 //!
 //! Radio traffic (UAV ↔ coordinator, coordinator → estimator) is not a kameo message between
 //! those actors: it travels inside these messages as [`RadioMessage`]s and always passes
-//! through the [`LinkActor`](crate::link::LinkActor), which applies the scenario's latency,
+//! through the radio of the schedule's environment, which applies the scenario's latency,
 //! jitter, loss and outages. The actors only wrap the pure core objects of
 //! [`skyrelay::mission`]: a handler unpacks the message, calls the core and packs the reply.
 
 use kameo::Reply;
 use skyrelay::mission::{
-    CoordinatorEvent, CoordinatorOutput, EstimatorSample, LegId, LegPlan, LinkEvent, LinkStats,
-    Outcome, PayloadSnapshot, PlanningReport, RadioMessage, ReplanRequest, UavEvent, UavTickInput,
-    UavTickReport,
+    CoordinatorEvent, EstimatorSample, LegId, LegPlan, LinkEvent, Outcome, PayloadSnapshot,
+    RadioMessage, ReplanRequest, UavEvent, UavTickInput, UavTickReport,
 };
 
 // ---- UAV --------------------------------------------------------------------------------
@@ -51,64 +48,17 @@ pub struct EstimatorStep {
 
 // ---- Coordinator ------------------------------------------------------------------------
 
-/// End of tick `k`: the UAVs' reports (sorted by UAV) and the radio messages delivered to the
-/// coordinator at the start of the tick. Reply: [`EndOfTickReply`].
+/// End of tick `k`: the radio messages delivered to the coordinator at the start of the
+/// tick. Reply: [`skyrelay::mission::CoordinatorOutput`].
 #[derive(Debug, Clone)]
 pub struct EndOfTick {
     /// Tick.
     pub k: u64,
-    /// One report per UAV, in relay order (moved in and handed back in the reply).
-    pub reports: Vec<UavTickReport>,
+    /// End of the tick [s] (log timestamps).
+    pub time_s: f64,
     /// Radio messages to `Endpoint::Coordinator`, in delivery order.
     pub delivered: Vec<RadioMessage>,
 }
-
-/// The coordinator's decisions of one tick, and the reports it was given, handed back so
-/// that the driver can pass their radio traffic to the link and their samples to the
-/// recorder without a copy.
-#[derive(Debug, Clone, Reply)]
-pub struct EndOfTickReply {
-    /// Commands, payload contacts, payload snapshot, outcome.
-    pub output: CoordinatorOutput,
-    /// The reports of [`EndOfTick::reports`], unchanged.
-    pub reports: Vec<UavTickReport>,
-}
-
-/// After the last tick: the mission's summary (wall-time fields left `None`).
-/// Reply: `Box<MissionSummary>`.
-#[derive(Debug, Clone)]
-pub struct Summarize {
-    /// Planning figures (wall times measured by the planner actor).
-    pub planning: PlanningReport,
-    /// What the radio did.
-    pub radio: LinkStats,
-}
-
-// ---- Link -------------------------------------------------------------------------------
-
-/// Messages due at or before tick `k` (used once, for tick 0). Reply: `Vec<RadioMessage>`.
-#[derive(Debug, Clone, Copy)]
-pub struct Deliver {
-    /// Tick.
-    pub k: u64,
-}
-
-/// Hand the radio traffic sent at the end of tick `k` to the link, then (unless the mission
-/// has ended) take out what is due at `deliver_tick`. Reply: `Vec<RadioMessage>`.
-#[derive(Debug, Clone)]
-pub struct Exchange {
-    /// Tick at whose end `sent` was sent.
-    pub k: u64,
-    /// UAV 0's outgoing, …, UAV n−1's outgoing, then the coordinator's (canonical order).
-    pub sent: Vec<RadioMessage>,
-    /// Tick whose deliveries to return (`None`: the mission is over).
-    pub deliver_tick: Option<u64>,
-}
-
-/// Ask the link for its counters and the link events collected since the last request.
-/// Reply: [`crate::link::LinkStatsReply`].
-#[derive(Debug, Clone, Copy)]
-pub struct LinkStatsRequest;
 
 // ---- Planner ----------------------------------------------------------------------------
 
@@ -168,9 +118,8 @@ pub struct RecordEvents {
     pub time_s: f64,
 }
 
-/// Link events (drops, delays, outages) collected by the link actor, each with the tick at
-/// whose end its message was sent (for an outage: the tick whose messages it first or last
-/// affects). They come in batches, a little after their time.
+/// Link events (drops, delays, outages) of one tick, each with the tick at whose end its
+/// message was sent (for an outage: the tick whose messages it first or last affects).
 #[derive(Debug, Clone)]
 pub struct RecordLinkEvents(pub Vec<(u64, LinkEvent)>);
 

@@ -3,8 +3,8 @@
 //! Its decisions use **only radio traffic** (telemetry and events delivered by the link),
 //! so it acts on a delayed, possibly lossy picture of the world, as a real ground station
 //! does. Commands are idempotent and resent every `resend_ticks` until telemetry shows their
-//! effect. The coordinator actor also owns the [`Referee`] (ground truth), fed with the UAVs'
-//! true reports, which never influences a decision.
+//! effect. Ground truth (the [`super::Referee`]) is not the coordinator's: it belongs to the
+//! environment ([`super::lockstep::Environment`]) and never influences a decision.
 //!
 //! Per handover `h` (giver `h`, receiver `h + 1`, point `H`):
 //! * departure — `arrive-together`: once the giver reports its start, the receiver is told to
@@ -33,17 +33,12 @@ use glam::DVec3;
 use serde::Serialize;
 
 use super::clock::TickClock;
-use super::link::LinkStats;
-use super::planner::{MissionPlan, PlanningReport};
+use super::planner::MissionPlan;
 use super::protocol::{
     Command, CoordinatorEvent, Endpoint, Phase, RadioBody, RadioMessage, Telemetry, UavEvent,
 };
-use super::referee::{PayloadSnapshot, Referee, zone_radius};
+use super::referee::zone_radius;
 use super::setup::{HandoverMode, HandoverProtocol, MissionSetup, SyncRule};
-use super::summary::{
-    MissionSummary, Outcome, OutcomeKind, PlanningSummary, RadioSummary, WallTimes,
-};
-use super::uav::{PayloadContact, UavTickReport};
 
 /// Smallest resend period [s].
 const MIN_RESEND_S: f64 = 0.5;
@@ -53,12 +48,6 @@ const MIN_RESEND_S: f64 = 0.5;
 pub struct CoordinatorOutput {
     /// Radio messages to send, in order.
     pub outgoing: Vec<RadioMessage>,
-    /// Ground-truth contacts for the next tick, per UAV.
-    pub contacts: Vec<PayloadContact>,
-    /// Where the payload is.
-    pub payload: PayloadSnapshot,
-    /// Set when the mission ended at this tick.
-    pub finished: Option<Outcome>,
     /// What the coordinator decided and heard at this tick, in order (for logs and the
     /// recording; nothing in the mission reads it).
     pub events: Vec<CoordinatorEvent>,
@@ -105,8 +94,6 @@ struct Outstanding {
 /// The mission coordinator.
 #[derive(Debug, Clone)]
 pub struct Coordinator {
-    name: String,
-    seed: u64,
     clock: TickClock,
     mode: HandoverMode,
     protocol: HandoverProtocol,
@@ -126,8 +113,6 @@ pub struct Coordinator {
     views: Vec<UavView>,
     handovers: Vec<HandoverCtl>,
     outstanding: Vec<Outstanding>,
-    referee: Referee,
-    finished: Option<Outcome>,
     /// Events of the current tick, handed out by `end_of_tick`.
     events: Vec<CoordinatorEvent>,
 }
@@ -143,8 +128,6 @@ impl Coordinator {
             .fold(0.0, f64::max);
         let resend_ticks = ((worst_rtt_s.max(MIN_RESEND_S)) / clock.tick_s).ceil() as u64 + 1;
         Coordinator {
-            name: setup.name.clone(),
-            seed: setup.seed,
             clock,
             mode: setup.handover.mode,
             protocol: setup.handover.protocol,
@@ -174,20 +157,8 @@ impl Coordinator {
             views: vec![UavView::default(); n],
             handovers: vec![HandoverCtl::default(); n - 1],
             outstanding: Vec::new(),
-            referee: Referee::new(setup, plan, &clock),
-            finished: None,
             events: Vec::new(),
         }
-    }
-
-    /// Ground-truth contacts before the first tick.
-    pub fn initial_contacts(&self) -> Vec<PayloadContact> {
-        self.referee.initial_contacts()
-    }
-
-    /// The referee (ground truth).
-    pub fn referee(&self) -> &Referee {
-        &self.referee
     }
 
     /// The mid-air meeting points (handover points in relay mode), world NED [m].
@@ -195,34 +166,19 @@ impl Coordinator {
         &self.meets
     }
 
-    /// End of tick `k`: ground truth from `reports` (sorted by UAV), decisions from `delivered`
-    /// (radio messages for the coordinator, in delivery order).
-    pub fn end_of_tick(
-        &mut self,
-        k: u64,
-        reports: &[UavTickReport],
-        delivered: &[RadioMessage],
-    ) -> CoordinatorOutput {
-        debug_assert!(reports.windows(2).all(|w| w[0].uav < w[1].uav));
-        let contacts = self.referee.step(k, reports);
+    /// End of tick `k`: decisions from `delivered` (radio messages for the coordinator, in
+    /// delivery order).
+    pub fn end_of_tick(&mut self, k: u64, delivered: &[RadioMessage]) -> CoordinatorOutput {
         for m in delivered {
             self.ingest(m);
         }
         let mut outgoing = Vec::new();
-        if self.finished.is_none() {
-            for h in 0..self.handovers.len() {
-                self.decide(k, h);
-            }
-            self.resend(k, &mut outgoing);
+        for h in 0..self.handovers.len() {
+            self.decide(k, h);
         }
-        if self.finished.is_none() {
-            self.finished = self.referee.outcome().cloned();
-        }
+        self.resend(k, &mut outgoing);
         CoordinatorOutput {
             outgoing,
-            contacts,
-            payload: self.referee.payload_snapshot(),
-            finished: self.finished.clone(),
             events: std::mem::take(&mut self.events),
         }
     }
@@ -301,7 +257,6 @@ impl Coordinator {
             return;
         }
         self.handovers[h].inherit_sent = true;
-        self.referee.note_inherited(h, kg);
         self.command(
             k,
             Endpoint::Estimator(h + 1),
@@ -510,45 +465,5 @@ impl Coordinator {
             keep.push(o);
         }
         self.outstanding = keep;
-    }
-
-    /// The mission summary (wall-time fields `None`; the caller fills them).
-    pub fn summary(&self, planning: &PlanningReport, radio: LinkStats) -> MissionSummary {
-        let (outcome, reason, sim_time_s) = match &self.finished {
-            Some(o) => (o.kind, o.reason.clone(), o.time_s),
-            None => (
-                OutcomeKind::Failed,
-                "the run was stopped before the mission ended".into(),
-                f64::NAN,
-            ),
-        };
-        MissionSummary {
-            scenario: self.name.clone(),
-            seed: self.seed,
-            outcome,
-            reason,
-            sim_time_s,
-            uavs: self.referee.uav_summaries(),
-            handovers: self
-                .referee
-                .handover_summaries(super::setup::protocol_name(self.protocol)),
-            planning: PlanningSummary {
-                legs: planning.legs,
-                iterations: planning.iterations,
-                path_length_m: planning.path_length_m,
-            },
-            payload: self.referee.payload_summary(),
-            safety: self.referee.safety_summary(),
-            radio: RadioSummary {
-                sent: radio.sent,
-                delivered: radio.delivered,
-                lost: radio.lost + radio.blacked_out,
-            },
-            wall: WallTimes {
-                run_s: None,
-                planning_total_ms: planning.total_ms,
-                planning_max_ms: planning.max_ms,
-            },
-        }
     }
 }

@@ -1,21 +1,24 @@
 //! The relay mission's logic, as plain synchronous objects stepped on a lockstep tick.
 //!
-//! The actors in `skyrelay-actors` wrap these objects one to one;
-//! [`plain`] steps the same objects in a plain loop, in the same order (the benchmark's
-//! baseline and the bit-exactness reference). MODULES.md, section "mission", gives the tick.
+//! The agents (each UAV, its estimator, the coordinator, the planner) are the objects the
+//! actors in `skyrelay-actors` wrap one to one. The environment (the radio and the referee)
+//! and the order of a tick live in one place, the sans-IO schedule [`lockstep::Lockstep`];
+//! [`plain`] dispatches it by function calls (the benchmark's baseline and the bit-exactness
+//! reference), the actor driver by messages.
 //!
 //! ```text
-//!            radio (RadioLink: latency, jitter, loss)
+//!                       environment: radio (RadioLink: latency, jitter, loss)
 //!   UavUnit ───telemetry/events──▶ Coordinator ──commands──▶ UavUnit
 //!      │  ▲                         │   └─InheritMass──▶ EstimatorUnit
 //!      │  └── estimate ◀── EstimatorUnit ◀── sample ──┘ (on board, no radio)
-//!      └── true state ──▶ Coordinator's Referee (payload, safety, figures, outcome)
+//!      └── true state ──▶ environment: Referee (payload, safety, figures, outcome)
 //! ```
 
 pub mod clock;
 pub mod coordinator;
 pub mod estimator_unit;
 pub mod link;
+pub mod lockstep;
 pub mod plain;
 pub mod planner;
 pub mod protocol;
@@ -34,6 +37,9 @@ pub use clock::TickClock;
 pub use coordinator::{Coordinator, CoordinatorOutput};
 pub use estimator_unit::{EstimatorSample, EstimatorUnit};
 pub use link::{LinkEvent, LinkProfile, LinkStats, RadioLink};
+pub use lockstep::{
+    AgentAnswers, AgentWork, Environment, EstimatorWork, LinkHealth, Lockstep, TickEnd,
+};
 pub use plain::{TickView, run_plain, run_plain_timed, run_setup, run_setup_timed};
 pub use planner::{
     LegId, LegPlan, LegTrajectory, MissionPlan, MissionPlanner, PlanningReport, ReplanReply,
@@ -89,23 +95,20 @@ pub enum MissionError {
 /// Stream of the radio's random numbers (planning uses 1000 + 3·uav + leg).
 const RADIO_STREAM: u64 = 1;
 
-/// Every object of one mission, ready to step (the actors take them apart).
+/// Every object of one mission, ready to step: the agents, and the schedule that owns the
+/// environment (the actors take the agents apart).
 #[derive(Debug, Clone)]
 pub struct MissionParts {
-    /// The tick grid.
-    pub clock: TickClock,
     /// One per UAV, in relay order.
     pub uavs: Vec<UavUnit>,
     /// One per UAV, in relay order.
     pub estimators: Vec<EstimatorUnit>,
-    /// The ground station (and the referee).
+    /// The ground station.
     pub coordinator: Coordinator,
-    /// The radio.
-    pub link: RadioLink,
     /// Serves replan requests during the run.
     pub planner: MissionPlanner,
-    /// Payload contacts for tick 0.
-    pub initial_contacts: Vec<PayloadContact>,
+    /// The clock, the environment (radio, referee) and the order of a tick.
+    pub schedule: Lockstep,
 }
 
 impl MissionParts {
@@ -121,6 +124,7 @@ impl MissionParts {
             setup.time_limit_s,
         )?;
         let coordinator = Coordinator::new(setup, &plan, clock);
+        let referee = Referee::new(setup, &plan, &clock);
         let uavs = plan
             .legs
             .into_iter()
@@ -135,16 +139,21 @@ impl MissionParts {
             .collect::<Result<Vec<_>, _>>()?;
         let mut rng = ChaCha8Rng::seed_from_u64(setup.seed);
         rng.set_stream(RADIO_STREAM);
-        let link = RadioLink::new(clock.tick_s, setup.links.clone(), rng);
-        let initial_contacts = coordinator.initial_contacts();
-        Ok(MissionParts {
+        let radio = RadioLink::new(clock.tick_s, setup.links.clone(), rng);
+        let schedule = Lockstep::new(
             clock,
+            Environment { radio, referee },
+            estimators.iter().map(|e| e.payload_mass_kg()).collect(),
+            setup.name.clone(),
+            setup.seed,
+            protocol_name(setup.handover.protocol),
+        );
+        Ok(MissionParts {
             uavs,
             estimators,
             coordinator,
-            link,
             planner: MissionPlanner::new(setup)?,
-            initial_contacts,
+            schedule,
         })
     }
 }

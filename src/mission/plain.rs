@@ -1,30 +1,28 @@
-//! The plain loop: the same objects as the actor run, stepped by function calls in the
-//! same order (MODULES.md, "The tick"). The benchmark's baseline and the bit-exactness
-//! reference of the actor runtime.
+//! The plain loop: the schedule ([`super::lockstep`]) dispatched by function calls, on the
+//! same objects as the actor run. The benchmark's baseline and the bit-exactness reference
+//! of the actor runtime.
 
 use crate::scenario::Scenario;
 
 use super::coordinator::CoordinatorOutput;
-use super::link::LinkEvent;
-use super::planner::{MissionPlanner, PlanningReport, ReplanReply};
+use super::lockstep::{AgentAnswers, TickEnd};
+use super::planner::{MissionPlanner, PlanningReport};
 use super::setup::MissionSetup;
 use super::summary::MissionSummary;
-use super::traffic::TrafficSignal;
-use super::uav::{UavTickInput, UavTickReport};
-use super::{MissionError, MissionParts, split_inbox};
+use super::uav::UavTickReport;
+use super::{MissionError, MissionParts};
 
 /// What the plain loop shows its observer at the end of each tick.
 #[derive(Debug, Clone, Copy)]
 pub struct TickView<'a> {
     /// Tick index.
     pub k: u64,
-    /// Every UAV's report, by UAV (their radio messages already handed to the link).
+    /// Every UAV's report, by UAV (their radio messages already handed to the radio).
     pub reports: &'a [UavTickReport],
-    /// The coordinator's output: its radio messages, contacts, events, outcome.
+    /// The coordinator's output: its radio messages and events.
     pub coordinator: &'a CoordinatorOutput,
-    /// What the radio reported while taking this tick's messages: outage boundaries first,
-    /// then drops and delays in send order (UAVs by index, then the coordinator).
-    pub link_events: &'a [LinkEvent],
+    /// What the environment did: link events, the payload, the outcome.
+    pub end: &'a TickEnd,
 }
 
 /// Plans, assembles and runs `scenario` without a clock (wall-time fields `None`).
@@ -64,80 +62,44 @@ pub fn run_setup_timed(
     let planning = PlanningReport::new(&plan, &leg_ms);
     let mut parts = MissionParts::new(setup, plan)?;
     parts.run_to_end(&mut |_| {});
-    let mut summary = parts.coordinator.summary(&planning, parts.link.stats());
+    let mut summary = parts.schedule.summary(&planning);
     summary.wall.run_s = Some(now_s() - t_start);
     Ok(summary)
 }
 
 impl MissionParts {
-    /// Runs ticks until the mission ends or the time limit; `observe` sees every tick (for a
-    /// recorder or a test). Returns the number of ticks run.
+    /// Dispatches the schedule by function calls until the mission ends or the time limit;
+    /// `observe` sees every tick (for a recorder or a test). Returns the number of ticks run.
     pub fn run_to_end(&mut self, observe: &mut dyn FnMut(&TickView)) -> u64 {
-        let n = self.uavs.len();
-        let mut estimates: Vec<f64> = self
-            .estimators
-            .iter()
-            .map(|e| e.payload_mass_kg())
-            .collect();
-        let mut contacts = self.initial_contacts.clone();
-        let mut replans: Vec<Option<ReplanReply>> = vec![None; n];
-        let mut reports: Vec<UavTickReport> = Vec::with_capacity(n);
-        let mut link_events: Vec<LinkEvent> = Vec::new();
-        let mut traffic: Vec<TrafficSignal> = Vec::new();
-        for k in 0..self.clock.max_ticks {
-            let delivered = self.link.deliver(k);
-            let inbox = split_inbox(delivered, n);
+        let mut reports: Vec<UavTickReport> = Vec::with_capacity(self.uavs.len());
+        while let Some(inputs) = self.schedule.begin_tick() {
             reports.clear();
-            for (i, (uav, uav_inbox)) in self.uavs.iter_mut().zip(inbox.uav).enumerate() {
-                reports.push(uav.tick(&UavTickInput {
-                    k,
-                    inbox: uav_inbox,
-                    payload_estimate_kg: estimates[i],
-                    contact: contacts[i],
-                    replan: replans[i].take(),
-                    traffic: traffic.clone(),
-                }));
-            }
-            // The UAVs' broadcasts reach each other at the next tick.
-            traffic.clear();
-            traffic.extend(reports.iter().map(|r| r.traffic.clone()));
-            // Replans are answered at the end of the tick and flown from the next one (as
-            // the actors do).
-            for r in &reports {
-                if let Some(request) = &r.replan_request {
-                    replans[r.uav] = Some(self.planner.replan_reply(request));
-                }
-            }
-            for (i, (est, est_inbox)) in
-                self.estimators.iter_mut().zip(&inbox.estimator).enumerate()
-            {
-                estimates[i] = est.step(est_inbox, reports[i].estimator_sample.as_ref());
-            }
-            let out = self
-                .coordinator
-                .end_of_tick(k, &reports, &inbox.coordinator);
-            // Radio traffic of this tick, in canonical order: UAV 0..n, then the coordinator.
-            link_events.clear();
-            link_events.extend(self.link.outage_events(k));
-            for r in reports.iter_mut() {
-                for m in r.outgoing.drain(..) {
-                    link_events.extend(self.link.send(k, m));
-                }
-            }
-            for m in &out.outgoing {
-                link_events.extend(self.link.send(k, m.clone()));
-            }
+            reports.extend(self.uavs.iter_mut().zip(&inputs).map(|(u, i)| u.tick(i)));
+            let work = self.schedule.uavs_done(&reports);
+            let answers = AgentAnswers {
+                replans: work
+                    .replans
+                    .iter()
+                    .map(|r| self.planner.replan_reply(r))
+                    .collect(),
+                estimates: work
+                    .estimators
+                    .iter()
+                    .map(|w| self.estimators[w.uav].step(&w.inbox, w.sample.as_ref()))
+                    .collect(),
+                coordinator: self
+                    .coordinator
+                    .end_of_tick(work.k, &work.coordinator_inbox),
+            };
+            let coordinator = answers.coordinator.clone();
+            let end = self.schedule.agents_done(&mut reports, answers);
             observe(&TickView {
-                k,
+                k: end.k,
                 reports: &reports,
-                coordinator: &out,
-                link_events: &link_events,
+                coordinator: &coordinator,
+                end: &end,
             });
-            contacts = out.contacts;
-            if out.finished.is_some() {
-                return k + 1;
-            }
         }
-        self.clock.max_ticks
+        self.schedule.ticks_run()
     }
 }

@@ -19,7 +19,7 @@ const TIMEOUT: Duration = Duration::from_secs(600);
 
 fn scenario_path(name: &str) -> PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR"))
-        .join("scenarios")
+        .join("../scenarios")
         .join(name)
 }
 
@@ -58,6 +58,73 @@ fn assert_same(a: &MissionSummary, b: &MissionSummary, what: &str) {
 
 mod determinism {
     use super::*;
+    use skyrelay::mission::{MissionParts, MissionPlanner};
+
+    /// Every tick's digest through the plain loop.
+    fn plain_digests(s: &MissionSetup) -> Vec<u64> {
+        let plan = MissionPlanner::new(s)
+            .expect("planner")
+            .plan_all()
+            .expect("plan");
+        let mut parts = MissionParts::new(s, plan).expect("parts");
+        parts.schedule.keep_digests();
+        parts.run_to_end(&mut |_| {});
+        parts.schedule.digests().expect("kept").to_vec()
+    }
+
+    /// Every tick's digest through the actors.
+    fn actor_digests(s: &MissionSetup, flavor: RuntimeFlavor) -> Vec<u64> {
+        let rt = runtime(flavor).expect("runtime");
+        let options = RunOptions {
+            tick_digests: true,
+            ..RunOptions::default()
+        };
+        let run = rt
+            .block_on(async { tokio::time::timeout(TIMEOUT, run_mission(s, &options)).await })
+            .expect("no deadlock")
+            .expect("runs");
+        run.tick_digests.expect("kept")
+    }
+
+    /// The first tick at which two digest streams differ, if any.
+    fn first_difference(a: &[u64], b: &[u64]) -> Option<usize> {
+        (0..a.len().max(b.len())).find(|&i| a.get(i) != b.get(i))
+    }
+
+    /// The two dispatchers of the one schedule agree at every tick, not only in the summary:
+    /// on a replan (mover-parks) and on a lossy, jittery link; a different seed moves the
+    /// digests (they can fail).
+    #[test]
+    fn every_tick_of_the_actor_run_equals_the_plain_loop() {
+        for (name, seed, overrides) in [
+            ("mover-parks.toml", None, vec![]),
+            (
+                "paper-test1.toml",
+                Some(7),
+                vec![
+                    ("comms.loss".to_string(), "0.2".to_string()),
+                    ("comms.jitter_s".to_string(), "0.05".to_string()),
+                ],
+            ),
+        ] {
+            let s = load_setup(&scenario_path(name), seed, &overrides).expect("loads");
+            let plain = plain_digests(&s);
+            let actors = actor_digests(&s, RuntimeFlavor::MultiThread);
+            assert!(plain.len() > 1000, "{name}: {} ticks", plain.len());
+            assert_eq!(
+                first_difference(&plain, &actors),
+                None,
+                "{name}: plain and actor runs differ at that tick (of {} and {})",
+                plain.len(),
+                actors.len()
+            );
+        }
+        let base = setup("relay.toml");
+        let mut other = base.clone();
+        other.seed += 1;
+        let first = first_difference(&plain_digests(&base), &plain_digests(&other));
+        assert!(first.is_some(), "another seed gives the same ticks");
+    }
 
     #[test]
     fn actor_run_equals_the_plain_loop_bit_for_bit() {
@@ -128,7 +195,7 @@ mod scenarios {
     ];
 
     fn shipped() -> Vec<String> {
-        let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("scenarios");
+        let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("../scenarios");
         let mut names: Vec<String> = std::fs::read_dir(&dir)
             .unwrap_or_else(|e| panic!("{}: {e}", dir.display()))
             .filter_map(|e| e.ok())

@@ -26,7 +26,7 @@ fn main() -> anyhow::Result<()> {
     // Assembly.
     let mut args = std::env::args().skip(1);
     let path = args.next().map(PathBuf::from).unwrap_or_else(|| {
-        PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("scenarios/paper-test1.toml")
+        PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../scenarios/paper-test1.toml")
     });
     let repeats: usize = args.next().map(|s| s.parse()).transpose()?.unwrap_or(3);
     let overrides = args

@@ -1,0 +1,437 @@
+//! The mission's one schedule: who steps in a tick, in which order, with which inputs.
+//!
+//! [`Lockstep`] is sans-IO: it owns the clock, the [`Environment`] (the radio and the
+//! referee, which no agent owns) and what one tick hands to the next (estimates, payload
+//! contacts, replan answers, the UAVs' traffic broadcasts). It never calls an agent. It says
+//! what the agents must do, and it takes their answers. The plain loop
+//! ([`super::MissionParts::run_to_end`]) answers by function calls. The actor driver in
+//! `skyrelay-actors` answers by messages. A new participant or step changes this file and
+//! the two dispatchers' one line each, never the order.
+//!
+//! One tick `k` (from `k·tick` to `(k + 1)·tick`):
+//!
+//! ```text
+//! begin_tick()       radio: deliver what is due at k; split it by receiver
+//!                    → one UavTickInput per UAV (inbox, estimate, contact, replan, traffic)
+//! [UAVs]             every UavUnit::tick, independent of each other
+//! uavs_done(reports) → AgentWork: replan requests, estimator steps that have work,
+//!                      the coordinator's inbox (three independent kinds of work)
+//! [agents]           planner.replan_reply, EstimatorUnit::step, Coordinator::end_of_tick
+//! agents_done(..)    referee: ground truth from the reports → contacts, outcome;
+//!                    radio: outage events, then send UAV 0..n's messages, then the
+//!                    coordinator's → TickEnd (link events, payload, outcome)
+//! ```
+//!
+//! An estimator with an empty inbox and no sample due is not asked:
+//! `EstimatorUnit::step(&[], None)` changes nothing and returns the current estimate, so
+//! both dispatchers skip it alike.
+
+use std::hash::{DefaultHasher, Hash, Hasher};
+
+use super::coordinator::CoordinatorOutput;
+use super::estimator_unit::EstimatorSample;
+use super::link::{LinkEvent, RadioLink};
+use super::planner::{PlanningReport, ReplanReply, ReplanRequest};
+use super::protocol::{Endpoint, RadioBody, RadioMessage};
+use super::referee::{PayloadSnapshot, Referee};
+use super::summary::{
+    MissionSummary, Outcome, OutcomeKind, PlanningSummary, RadioSummary, WallTimes,
+};
+use super::traffic::TrafficSignal;
+use super::uav::{PayloadContact, UavTickInput, UavTickReport};
+use super::{TickClock, split_inbox};
+
+/// What no agent owns: the radio between the ground station and the UAVs, and the referee
+/// (ground truth: payload custody, contacts, figures, outcome). Agents see the world only
+/// through their own sensors and the radio; nothing here is an agent's decision.
+#[derive(Debug, Clone)]
+pub struct Environment {
+    /// The radio: latency, jitter, loss, outages.
+    pub radio: RadioLink,
+    /// Ground truth.
+    pub referee: Referee,
+}
+
+/// One estimator's work in a tick.
+#[derive(Debug, Clone, PartialEq)]
+pub struct EstimatorWork {
+    /// Whose estimator.
+    pub uav: usize,
+    /// Radio messages for it (inheritance), in delivery order.
+    pub inbox: Vec<RadioMessage>,
+    /// The sample due at the end of this tick, if any.
+    pub sample: Option<EstimatorSample>,
+}
+
+/// What the agents other than the UAVs do in tick `k`, once every UAV has reported. The three
+/// kinds are independent of each other: a dispatcher may run them in any order or at once.
+#[derive(Debug, Clone, PartialEq)]
+pub struct AgentWork {
+    /// Tick index.
+    pub k: u64,
+    /// Replan requests, by UAV (answered now, flown from the next tick).
+    pub replans: Vec<ReplanRequest>,
+    /// The estimators that have something to do, by UAV.
+    pub estimators: Vec<EstimatorWork>,
+    /// Radio messages for the coordinator, in delivery order.
+    pub coordinator_inbox: Vec<RadioMessage>,
+}
+
+/// The agents' answers to an [`AgentWork`], in its order.
+#[derive(Debug, Clone, PartialEq)]
+pub struct AgentAnswers {
+    /// One per [`AgentWork::replans`], same order.
+    pub replans: Vec<ReplanReply>,
+    /// One estimate per [`AgentWork::estimators`], same order [kg].
+    pub estimates: Vec<f64>,
+    /// The coordinator's decisions.
+    pub coordinator: CoordinatorOutput,
+}
+
+/// What the environment did at the end of a tick.
+#[derive(Debug, Clone, PartialEq)]
+pub struct TickEnd {
+    /// Tick index.
+    pub k: u64,
+    /// What the radio reported while taking this tick's messages: outage boundaries first,
+    /// then drops and delays in send order (UAVs by index, then the coordinator).
+    pub link_events: Vec<LinkEvent>,
+    /// Where the payload is, by the referee.
+    pub payload: PayloadSnapshot,
+    /// Set when the mission ended at this tick.
+    pub finished: Option<Outcome>,
+}
+
+/// How one UAV's radio link is doing, for the recording.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct LinkHealth {
+    /// Latency of the last message delivered on this link, from leaving to delivery [s]
+    /// (NaN until the first).
+    pub last_latency_s: f64,
+    /// Messages dropped on this link so far (lost or blacked out).
+    pub dropped_total: u64,
+}
+
+/// Where the schedule is inside a tick.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+enum Stage {
+    /// Between ticks: `begin_tick` is next.
+    Idle,
+    /// The UAVs are stepping: `uavs_done` is next.
+    Uavs,
+    /// The other agents are stepping: `agents_done` is next.
+    Agents,
+    /// The mission ended (outcome or time limit).
+    Over,
+}
+
+/// The sans-IO schedule of one mission (see the [module docs](self)).
+#[derive(Debug, Clone)]
+pub struct Lockstep {
+    clock: TickClock,
+    env: Environment,
+    n: usize,
+    k: u64,
+    stage: Stage,
+    scenario: String,
+    seed: u64,
+    protocol: &'static str,
+    estimates: Vec<f64>,
+    contacts: Vec<PayloadContact>,
+    replans: Vec<Option<ReplanReply>>,
+    /// Which UAV asked each replan of the current tick's work.
+    replan_uavs: Vec<usize>,
+    /// Which UAV's estimator each estimator work of the current tick is.
+    estimator_uavs: Vec<usize>,
+    /// The UAVs' broadcasts of the last tick (they reach each other at the next).
+    traffic: Vec<TrafficSignal>,
+    /// This tick's estimator inboxes, held from `begin_tick` to `uavs_done`.
+    estimator_inbox: Vec<Vec<RadioMessage>>,
+    coordinator_inbox: Vec<RadioMessage>,
+    links: Vec<LinkHealth>,
+    finished: Option<Outcome>,
+    ticks_run: u64,
+    digests: Option<Vec<u64>>,
+}
+
+impl Lockstep {
+    /// The schedule of `n` UAVs on `clock` in `env`, starting from the estimators' initial
+    /// estimates [kg]. `scenario`, `seed` and `protocol` only label the summary.
+    pub fn new(
+        clock: TickClock,
+        env: Environment,
+        initial_estimates_kg: Vec<f64>,
+        scenario: String,
+        seed: u64,
+        protocol: &'static str,
+    ) -> Lockstep {
+        let n = initial_estimates_kg.len();
+        Lockstep {
+            clock,
+            contacts: env.referee.initial_contacts(),
+            env,
+            n,
+            k: 0,
+            stage: Stage::Idle,
+            scenario,
+            seed,
+            protocol,
+            estimates: initial_estimates_kg,
+            replans: vec![None; n],
+            replan_uavs: Vec::new(),
+            estimator_uavs: Vec::new(),
+            traffic: Vec::with_capacity(n),
+            estimator_inbox: Vec::new(),
+            coordinator_inbox: Vec::new(),
+            links: vec![
+                LinkHealth {
+                    last_latency_s: f64::NAN,
+                    dropped_total: 0,
+                };
+                n
+            ],
+            finished: None,
+            ticks_run: 0,
+            digests: None,
+        }
+    }
+
+    /// Keep a digest of every tick (the agents' reports and answers, and what the
+    /// environment did), for the equivalence of dispatchers ([`Lockstep::digests`]).
+    pub fn keep_digests(&mut self) {
+        self.digests = Some(Vec::new());
+    }
+
+    /// One digest per tick run, if [`Lockstep::keep_digests`] was called.
+    pub fn digests(&self) -> Option<&[u64]> {
+        self.digests.as_deref()
+    }
+
+    /// The tick grid.
+    pub fn clock(&self) -> TickClock {
+        self.clock
+    }
+
+    /// The environment (radio and referee).
+    pub fn environment(&self) -> &Environment {
+        &self.env
+    }
+
+    /// Ticks run so far.
+    pub fn ticks_run(&self) -> u64 {
+        self.ticks_run
+    }
+
+    /// The outcome, once the mission has ended.
+    pub fn outcome(&self) -> Option<&Outcome> {
+        self.finished.as_ref()
+    }
+
+    /// Every UAV's radio link, by UAV.
+    pub fn link_health(&self) -> &[LinkHealth] {
+        &self.links
+    }
+
+    /// Starts the next tick: the radio delivers what is due, and every UAV gets its input,
+    /// by UAV. `None` once the mission has ended or the time limit is reached.
+    pub fn begin_tick(&mut self) -> Option<Vec<UavTickInput>> {
+        assert_eq!(self.stage, Stage::Idle, "begin_tick out of order");
+        if self.finished.is_some() || self.k >= self.clock.max_ticks {
+            self.stage = Stage::Over;
+            return None;
+        }
+        let k = self.k;
+        let delivered = self.env.radio.deliver(k);
+        for m in &delivered {
+            if let Some(i) = m.to.uav_index().or(m.from.uav_index())
+                && let Some(link) = self.links.get_mut(i)
+            {
+                // Sent at the end of `sent_tick`, delivered at the start of `k`.
+                link.last_latency_s = self.clock.time_s(k) - self.clock.time_s(m.sent_tick + 1);
+            }
+        }
+        let inbox = split_inbox(delivered, self.n);
+        self.estimator_inbox = inbox.estimator;
+        self.coordinator_inbox = inbox.coordinator;
+        let inputs = inbox
+            .uav
+            .into_iter()
+            .enumerate()
+            .map(|(i, uav_inbox)| UavTickInput {
+                k,
+                inbox: uav_inbox,
+                payload_estimate_kg: self.estimates[i],
+                contact: self.contacts[i],
+                replan: self.replans[i].take(),
+                traffic: self.traffic.clone(),
+            })
+            .collect();
+        self.stage = Stage::Uavs;
+        Some(inputs)
+    }
+
+    /// Every UAV has reported (`reports` by UAV): what the other agents must do now.
+    pub fn uavs_done(&mut self, reports: &[UavTickReport]) -> AgentWork {
+        assert_eq!(self.stage, Stage::Uavs, "uavs_done out of order");
+        assert_eq!(reports.len(), self.n, "one report per UAV");
+        debug_assert!(reports.iter().enumerate().all(|(i, r)| r.uav == i));
+        self.traffic.clear();
+        self.traffic
+            .extend(reports.iter().map(|r| r.traffic.clone()));
+        let replans: Vec<ReplanRequest> = reports
+            .iter()
+            .filter_map(|r| r.replan_request.clone())
+            .collect();
+        self.replan_uavs = replans.iter().map(|r| r.leg.uav).collect();
+        let mut estimators = Vec::new();
+        for (i, inbox) in std::mem::take(&mut self.estimator_inbox)
+            .into_iter()
+            .enumerate()
+        {
+            let sample = reports[i].estimator_sample;
+            if !inbox.is_empty() || sample.is_some() {
+                estimators.push(EstimatorWork {
+                    uav: i,
+                    inbox,
+                    sample,
+                });
+            }
+        }
+        self.estimator_uavs = estimators.iter().map(|w| w.uav).collect();
+        self.stage = Stage::Agents;
+        AgentWork {
+            k: self.k,
+            replans,
+            estimators,
+            coordinator_inbox: std::mem::take(&mut self.coordinator_inbox),
+        }
+    }
+
+    /// The agents have answered: the referee judges the tick from `reports`, and the radio
+    /// takes the UAVs' messages (drained from `reports`) and the coordinator's.
+    pub fn agents_done(&mut self, reports: &mut [UavTickReport], answers: AgentAnswers) -> TickEnd {
+        assert_eq!(self.stage, Stage::Agents, "agents_done out of order");
+        assert_eq!(
+            answers.replans.len(),
+            self.replan_uavs.len(),
+            "one reply per replan"
+        );
+        assert_eq!(
+            answers.estimates.len(),
+            self.estimator_uavs.len(),
+            "one estimate per estimator step"
+        );
+        let k = self.k;
+        for (&i, reply) in self.replan_uavs.iter().zip(answers.replans) {
+            self.replans[i] = Some(reply);
+        }
+        for (&i, kg) in self.estimator_uavs.iter().zip(&answers.estimates) {
+            self.estimates[i] = *kg;
+        }
+        let coordinator = answers.coordinator;
+        if let Some(d) = self.digests.as_mut() {
+            d.push(digest(k, reports, &coordinator, &self.estimates));
+        }
+
+        // Ground truth.
+        self.contacts = self.env.referee.step(k, reports);
+        for m in &coordinator.outgoing {
+            if let (
+                Endpoint::Estimator(_),
+                RadioBody::InheritMass {
+                    handover,
+                    payload_mass_kg,
+                },
+            ) = (m.to, &m.body)
+            {
+                self.env.referee.note_inherited(*handover, *payload_mass_kg);
+            }
+        }
+        // The radio, in canonical order: UAV 0..n, then the coordinator.
+        let mut link_events = self.env.radio.outage_events(k);
+        for r in reports.iter_mut() {
+            for m in r.outgoing.drain(..) {
+                self.send(k, m, &mut link_events);
+            }
+        }
+        for m in coordinator.outgoing {
+            self.send(k, m, &mut link_events);
+        }
+        self.finished = self.env.referee.outcome().cloned();
+        self.k += 1;
+        self.ticks_run = self.k;
+        self.stage = Stage::Idle;
+        TickEnd {
+            k,
+            link_events,
+            payload: self.env.referee.payload_snapshot(),
+            finished: self.finished.clone(),
+        }
+    }
+
+    fn send(&mut self, k: u64, m: RadioMessage, events: &mut Vec<LinkEvent>) {
+        let link = m.to.uav_index().or(m.from.uav_index());
+        let before = self.env.radio.stats();
+        if let Some(e) = self.env.radio.send(k, m) {
+            events.push(e);
+        }
+        let after = self.env.radio.stats();
+        let dropped = (after.lost + after.blacked_out) > (before.lost + before.blacked_out);
+        if dropped && let Some(l) = link.and_then(|i| self.links.get_mut(i)) {
+            l.dropped_total += 1;
+        }
+    }
+
+    /// The mission summary (wall-time fields `None`, planning figures from `planning`).
+    pub fn summary(&self, planning: &PlanningReport) -> MissionSummary {
+        let referee = &self.env.referee;
+        let (outcome, reason, sim_time_s) = match &self.finished {
+            Some(o) => (o.kind, o.reason.clone(), o.time_s),
+            None => (
+                OutcomeKind::Failed,
+                "the run was stopped before the mission ended".into(),
+                f64::NAN,
+            ),
+        };
+        let radio = self.env.radio.stats();
+        MissionSummary {
+            scenario: self.scenario.clone(),
+            seed: self.seed,
+            outcome,
+            reason,
+            sim_time_s,
+            uavs: referee.uav_summaries(),
+            handovers: referee.handover_summaries(self.protocol),
+            planning: PlanningSummary {
+                legs: planning.legs.clone(),
+                iterations: planning.iterations,
+                path_length_m: planning.path_length_m,
+            },
+            payload: referee.payload_summary(),
+            safety: referee.safety_summary(),
+            radio: RadioSummary {
+                sent: radio.sent,
+                delivered: radio.delivered,
+                lost: radio.lost + radio.blacked_out,
+            },
+            wall: WallTimes {
+                run_s: None,
+                planning_total_ms: planning.total_ms,
+                planning_max_ms: planning.max_ms,
+            },
+        }
+    }
+}
+
+/// A digest of one tick: every report (states bit for bit, through `Debug`'s round-trip
+/// float printing), the coordinator's output and the estimates after the tick.
+fn digest(k: u64, reports: &[UavTickReport], c: &CoordinatorOutput, estimates: &[f64]) -> u64 {
+    let mut h = DefaultHasher::new();
+    k.hash(&mut h);
+    format!("{reports:?}").hash(&mut h);
+    format!("{c:?}").hash(&mut h);
+    for e in estimates {
+        e.to_bits().hash(&mut h);
+    }
+    h.finish()
+}
