@@ -623,8 +623,8 @@ fn the_radios_events_count_every_drop_and_each_outage_once() {
             ),
         ]
     );
-    // Jitter ±50 ms around 500 ms, on a 10 ms grid: a message takes a tick longer or more
-    // (0.51 to 0.55 s) when its jitter is 5 ms or more, 45 % of the time.
+    // Jitter ±50 ms around 500 ms, on the 1 ms physics-step grid: a message takes a step
+    // longer or more (0.501 to 0.550 s) when its jitter is 0.5 ms or more, 49 % of the time.
     let delayed: Vec<f64> = run
         .link
         .iter()
@@ -639,9 +639,56 @@ fn the_radios_events_count_every_drop_and_each_outage_once() {
         })
         .collect();
     assert!(
-        delayed.iter().all(|&d| d > 0.505 && d < 0.555),
-        "{delayed:?}"
+        delayed.iter().all(|&d| d > 0.5005 && d < 0.5505),
+        "{} delays outside (0.5005, 0.5505) s",
+        delayed
+            .iter()
+            .filter(|&&d| !(d > 0.5005 && d < 0.5505))
+            .count()
     );
     let share = delayed.len() as f64 / radio.sent as f64;
-    assert!(share > 0.3 && share < 0.5, "{share}");
+    assert!(share > 0.44 && share < 0.54, "{share}");
+}
+
+/// The radio delivers inside the tick: over a 130 ms link, which is not a whole number of
+/// 50 ms ticks, the giver lets go 130 ms ± 1 ms (one physics step) after the coordinator's
+/// `Release` leaves, not at the next tick start (150 ms). With a 150 ms link it is 150 ms, so
+/// the figure follows the latency.
+#[test]
+fn a_command_is_applied_at_the_physics_step_its_latency_says() {
+    for (latency, expected_s) in [("0.13", 0.130), ("0.15", 0.150)] {
+        let s = scenario(
+            "mid-air",
+            &[
+                ("handover.protocol", "distance-trigger"),
+                ("comms.link.0.latency_s", latency),
+            ],
+        );
+        let setup = MissionSetup::from_scenario(&s);
+        let tick_s = setup.lockstep_s;
+        let mut parts = assembled(&setup);
+        let (mut release_left_s, mut released_s) = (None, None);
+        parts.run_to_end(&mut |tick| {
+            let release = tick.coordinator.outgoing.iter().any(|m| {
+                m.to == Endpoint::Uav(0) && m.body == RadioBody::Command(Command::Release)
+            });
+            if release && release_left_s.is_none() {
+                release_left_s = Some((tick.k + 1) as f64 * tick_s);
+            }
+            for e in &tick.reports[0].events {
+                if let UavEvent::Released { time_s, .. } = e {
+                    released_s.get_or_insert(*time_s);
+                }
+            }
+        });
+        let (left, let_go) = (
+            release_left_s.expect("release sent"),
+            released_s.expect("released"),
+        );
+        let delay = let_go - left;
+        assert!(
+            (delay - expected_s).abs() <= 0.001 + 1e-9,
+            "latency {latency}: let go {delay} s after the release left"
+        );
+    }
 }

@@ -303,11 +303,6 @@ pub async fn drive(
         if let Some(t) = &options.sim_clock {
             t.set_seconds(clock.time_s(k));
         }
-        if tracing::enabled!(tracing::Level::DEBUG) {
-            for m in inputs.iter().flat_map(|i| &i.inbox) {
-                tracing::debug!(parent: &radio_span, k, from = ?m.from, to = ?m.to, sent_tick = m.sent_tick, body = ?m.body, "delivered");
-            }
-        }
 
         // Barrier: post every UAV's tick first, then wait for all of them.
         for (uav, input) in actors.uavs.iter().zip(inputs) {
@@ -318,6 +313,12 @@ pub async fn drive(
             reports.push(*p.await.context("uav actor")?);
         }
         let work = schedule.uavs_done(&reports);
+        if tracing::enabled!(tracing::Level::DEBUG) {
+            let to_ground = work.estimators.iter().flat_map(|w| &w.inbox);
+            for m in to_ground.chain(&work.coordinator_inbox) {
+                tracing::debug!(parent: &radio_span, k, from = ?m.from, to = ?m.to, sent_tick = m.sent_tick, body = ?m.body, "delivered");
+            }
+        }
 
         // Replans (rare), then the estimators and the coordinator, which are independent of
         // each other: post all, then wait.

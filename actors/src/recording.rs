@@ -529,7 +529,7 @@ pub fn describe_link_event(names: &[String], event: &LinkEvent) -> (String, Even
             link_source(name_of(names, *link)),
             level,
             format!(
-                "delayed: {} takes {delay_s:.2} s (nominal {nominal_s:.2} s)",
+                "delayed: {} takes {delay_s:.3} s (nominal {nominal_s:.3} s)",
                 message_text(names, message)
             ),
         ),

@@ -48,8 +48,9 @@ impl Message<Tick> for UavActor {
             }
         }
         if tracing::enabled!(tracing::Level::DEBUG) {
-            for m in &msg.0.inbox {
-                tracing::debug!(parent: &self.span, k = msg.0.k, from = ?m.from, body = ?m.body, "received");
+            for d in &msg.0.inbox {
+                let m = &d.message;
+                tracing::debug!(parent: &self.span, k = msg.0.k, at_step = d.at_step, from = ?m.from, body = ?m.body, "received");
             }
         }
         Box::new(report)

@@ -1,11 +1,16 @@
-//! The radio: per-UAV latency, jitter, loss and outages, on the lockstep tick grid.
+//! The radio: per-UAV latency, jitter, loss and outages, at physics-step resolution.
 //!
-//! A message handed over at the end of tick `k` (simulated time `(k + 1)·tick`) travels for
-//! `max(0, latency + jitter)` seconds, jitter uniform in `[−jitter_s, +jitter_s]`, and is
-//! delivered at the start of tick `k + 1 + round(delay / tick)`: never inside the tick that
-//! sent it, so a reply always costs at least one tick, as on a real link. Loss and outages
-//! drop it. The queue is a `BTreeMap` keyed by `(due_tick, seq)` and `seq` grows with every
-//! send, so delivery order is canonical and never depends on who ran first. Random draws come
+//! A message handed over at the end of tick `k` (simulated time `(k + 1)·tick`, physics step
+//! `(k + 1)·P`) travels for `max(0, latency + jitter)` seconds, jitter uniform in
+//! `[−jitter_s, +jitter_s]`, and arrives at physics step `(k + 1)·P + round(delay / dt)`
+//! ([`Delivery::at_step`]): inside whichever tick holds that step, where a UAV applies it at
+//! that step (a 130 ms link delivers at 130 ms, not at the next tick's 150 ms). Every message
+//! is sent at a tick's end and arrives no earlier, so no agent ever receives a message for a
+//! step it has already run: the conservative lookahead of parallel discrete-event simulation
+//! holds for any latency ≥ 0 and any tick. The coordinator and the estimators step at tick
+//! ends, so they act on a message at the end of the tick it arrives in. Loss and outages drop
+//! it. The queue is a `BTreeMap` keyed by `(due_step, seq)` and `seq` grows with every send,
+//! so delivery order is canonical and never depends on who ran first. Random draws come
 //! from one seeded `ChaCha8Rng`, two per message (loss, jitter) in send order, drawn even when
 //! loss and jitter are zero so that changing one link's settings does not shift the others'.
 //!
@@ -67,15 +72,16 @@ pub enum LinkEvent {
         /// The message.
         message: RadioMessage,
     },
-    /// Will arrive later than its link's nominal latency allows (jitter), by at least one tick.
+    /// Will arrive later than its link's nominal latency (jitter), by at least one physics
+    /// step.
     Delayed {
         /// The UAV whose link carries it.
         link: usize,
         /// The message.
         message: RadioMessage,
-        /// Its delay on the tick grid: from leaving to delivery [s].
+        /// Its delay, from leaving to delivery, on the physics-step grid [s].
         delay_s: f64,
-        /// The link's latency on the tick grid [s].
+        /// The link's latency on the physics-step grid [s].
         nominal_s: f64,
     },
     /// A scheduled outage starts: messages leaving in `[start_s, end_s)` are dropped.
@@ -96,10 +102,21 @@ pub enum LinkEvent {
     },
 }
 
+/// A message and the physics step at which it arrives.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct Delivery {
+    /// Physics step of the mission (from 0 at t = 0) at which it arrives: a UAV applies it
+    /// before integrating that step.
+    pub at_step: u64,
+    /// The message.
+    pub message: RadioMessage,
+}
+
 /// The radio between the ground coordinator and every UAV (and its estimator).
 #[derive(Debug, Clone)]
 pub struct RadioLink {
     tick_s: f64,
+    steps_per_tick: u64,
     profiles: Vec<LinkProfile>,
     rng: ChaCha8Rng,
     next_seq: u64,
@@ -108,11 +125,18 @@ pub struct RadioLink {
 }
 
 impl RadioLink {
-    /// A link with one profile per UAV (index = relay order), ticking every `tick_s` seconds.
-    pub fn new(tick_s: f64, profiles: Vec<LinkProfile>, rng: ChaCha8Rng) -> Self {
-        debug_assert!(tick_s > 0.0);
+    /// A link with one profile per UAV (index = relay order), ticking every `tick_s` seconds
+    /// of `steps_per_tick` physics steps each.
+    pub fn new(
+        tick_s: f64,
+        steps_per_tick: u64,
+        profiles: Vec<LinkProfile>,
+        rng: ChaCha8Rng,
+    ) -> Self {
+        debug_assert!(tick_s > 0.0 && steps_per_tick > 0);
         Self {
             tick_s,
+            steps_per_tick,
             profiles,
             rng,
             next_seq: 0,
@@ -155,15 +179,17 @@ impl RadioLink {
         }
         let jitter = profile.jitter_s * (2.0 * jitter_draw - 1.0);
         let delay_s = (profile.latency_s + jitter).max(0.0);
-        let delay_ticks = (delay_s / self.tick_s).round() as u64;
-        let nominal_ticks = (profile.latency_s / self.tick_s).round() as u64;
-        let event = (delay_ticks > nominal_ticks).then(|| LinkEvent::Delayed {
+        let step_s = self.tick_s / self.steps_per_tick as f64;
+        let delay_steps = (delay_s / step_s).round() as u64;
+        let nominal_steps = (profile.latency_s / step_s).round() as u64;
+        let leaves = (k + 1) * self.steps_per_tick;
+        let event = (delay_steps > nominal_steps).then(|| LinkEvent::Delayed {
             link: i,
             message: message.clone(),
-            delay_s: delay_ticks as f64 * self.tick_s,
-            nominal_s: nominal_ticks as f64 * self.tick_s,
+            delay_s: delay_steps as f64 * step_s,
+            nominal_s: nominal_steps as f64 * step_s,
         });
-        self.queue.insert((k + 1 + delay_ticks, seq), message);
+        self.queue.insert((leaves + delay_steps, seq), message);
         event
     }
 
@@ -192,13 +218,15 @@ impl RadioLink {
         events
     }
 
-    /// Removes and returns every message due at or before tick `k`, sorted by
-    /// `(due_tick, seq)`.
-    pub fn deliver(&mut self, k: u64) -> Vec<RadioMessage> {
-        let later = self.queue.split_off(&(k + 1, 0));
+    /// Removes and returns every message that arrives at or before the last physics step of
+    /// tick `k`, sorted by `(due_step, seq)`.
+    pub fn deliver(&mut self, k: u64) -> Vec<Delivery> {
+        let later = self.queue.split_off(&((k + 1) * self.steps_per_tick, 0));
         let due = std::mem::replace(&mut self.queue, later);
         self.stats.delivered += due.len() as u64;
-        due.into_values().collect()
+        due.into_iter()
+            .map(|((at_step, _), message)| Delivery { at_step, message })
+            .collect()
     }
 
     /// Messages still travelling.
@@ -227,8 +255,9 @@ mod tests {
         }
     }
 
+    /// 10 ms ticks of ten 1 ms steps.
     fn link(profiles: Vec<LinkProfile>) -> RadioLink {
-        RadioLink::new(0.01, profiles, ChaCha8Rng::seed_from_u64(7))
+        RadioLink::new(0.01, 10, profiles, ChaCha8Rng::seed_from_u64(7))
     }
 
     /// Link 0 loses everything; link 1 is out from 0.5 s to 1.0 s.
@@ -264,8 +293,23 @@ mod tests {
         assert!(l.deliver(105).is_empty());
         let late = l.deliver(106);
         assert_eq!(late.len(), 1);
-        assert_eq!(late[0].to, Endpoint::Uav(1));
+        assert_eq!(late[0].message.to, Endpoint::Uav(1));
         assert_eq!(l.in_flight(), 0);
+    }
+
+    /// A latency that is not a whole number of ticks arrives at its physics step: 13 ms after
+    /// leaving at the end of tick 5 (step 60) is step 73, inside tick 7.
+    #[test]
+    fn a_message_arrives_at_the_physics_step_of_its_latency() {
+        let mut l = link(vec![LinkProfile {
+            latency_s: 0.013,
+            ..Default::default()
+        }]);
+        assert_eq!(l.send(5, release_to(0, 5)), None);
+        assert!(l.deliver(6).is_empty());
+        let got = l.deliver(7);
+        assert_eq!(got.len(), 1);
+        assert_eq!(got[0].at_step, 73);
     }
 
     #[test]
@@ -280,7 +324,7 @@ mod tests {
         for u in [2, 0, 1] {
             l.send(0, release_to(u, 0));
         }
-        let got: Vec<_> = l.deliver(100).into_iter().map(|m| m.to).collect();
+        let got: Vec<_> = l.deliver(100).into_iter().map(|d| d.message.to).collect();
         assert_eq!(
             got,
             vec![Endpoint::Uav(2), Endpoint::Uav(0), Endpoint::Uav(1)]
@@ -295,7 +339,7 @@ mod tests {
             l.send(k, release_to(1, k));
         }
         let got = l.deliver(1000);
-        assert!(got.iter().all(|m| m.to == Endpoint::Uav(1)));
+        assert!(got.iter().all(|d| d.message.to == Endpoint::Uav(1)));
         // Sends at (k+1)·0.01 s in [0.5, 1.0): k = 49..=98, 50 messages.
         assert_eq!(got.len(), 150);
         assert_eq!(l.stats().lost, 200);
@@ -395,13 +439,13 @@ mod tests {
                 other => panic!("unexpected {other:?}"),
             }
         }
-        // Every delivery later than k + 1 + 20 ticks was reported, and no other.
+        // Every delivery later than 0.2 s (200 steps) after leaving was reported, and no other.
         let mut late = 0;
         for k in 0..400 {
             late += l
                 .deliver(k)
                 .iter()
-                .filter(|m| k > m.sent_tick + 1 + 20)
+                .filter(|d| d.at_step > (d.message.sent_tick + 1) * 10 + 200)
                 .count();
         }
         assert_eq!(delayed, late);
@@ -421,13 +465,21 @@ mod tests {
             let mut out = Vec::new();
             for k in 0..300 {
                 l.send(k, release_to(0, k));
-                out.extend(l.deliver(k).into_iter().map(|m| (k, m.sent_tick)));
+                out.extend(
+                    l.deliver(k)
+                        .into_iter()
+                        .map(|d| (k, d.at_step, d.message.sent_tick)),
+                );
             }
             out
         };
         let a = run();
         assert_eq!(a, run());
-        assert!(a.iter().all(|&(k, sent)| k > sent && k - sent <= 31));
+        // Delivered in its arrival step's tick, 0.1–0.3 s (100–300 steps) after leaving.
+        assert!(a.iter().all(|&(k, at, sent)| {
+            let delay = at - (sent + 1) * 10;
+            at / 10 == k && (100..=300).contains(&delay)
+        }));
         assert!(a.len() > 150 && a.len() < 260);
     }
 }

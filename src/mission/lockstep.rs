@@ -242,12 +242,16 @@ impl Lockstep {
         }
         let k = self.k;
         let delivered = self.env.radio.deliver(k);
-        for m in &delivered {
+        let steps = u64::from(self.clock.physics_steps_per_tick);
+        for d in &delivered {
+            let m = &d.message;
             if let Some(i) = m.to.uav_index().or(m.from.uav_index())
                 && let Some(link) = self.links.get_mut(i)
             {
-                // Sent at the end of `sent_tick`, delivered at the start of `k`.
-                link.last_latency_s = self.clock.time_s(k) - self.clock.time_s(m.sent_tick + 1);
+                // Left at the end of `sent_tick`, arrived at physics step `at_step`.
+                let left = (m.sent_tick + 1) * steps;
+                link.last_latency_s =
+                    d.at_step.saturating_sub(left) as f64 * self.clock.physics_dt_s;
             }
         }
         let inbox = split_inbox(delivered, self.n);

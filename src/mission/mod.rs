@@ -36,7 +36,7 @@ use rand_chacha::ChaCha8Rng;
 pub use clock::TickClock;
 pub use coordinator::{Coordinator, CoordinatorOutput};
 pub use estimator_unit::{EstimatorSample, EstimatorUnit};
-pub use link::{LinkEvent, LinkProfile, LinkStats, RadioLink};
+pub use link::{Delivery, LinkEvent, LinkProfile, LinkStats, RadioLink};
 pub use lockstep::{
     AgentAnswers, AgentWork, Environment, EstimatorWork, LinkHealth, Lockstep, TickEnd,
 };
@@ -139,7 +139,12 @@ impl MissionParts {
             .collect::<Result<Vec<_>, _>>()?;
         let mut rng = ChaCha8Rng::seed_from_u64(setup.seed);
         rng.set_stream(RADIO_STREAM);
-        let radio = RadioLink::new(clock.tick_s, setup.links.clone(), rng);
+        let radio = RadioLink::new(
+            clock.tick_s,
+            u64::from(clock.physics_steps_per_tick),
+            setup.links.clone(),
+            rng,
+        );
         let schedule = Lockstep::new(
             clock,
             Environment { radio, referee },
@@ -161,26 +166,27 @@ impl MissionParts {
 /// Radio messages of one tick, split by receiver (delivery order kept within each).
 #[derive(Debug, Clone, Default, PartialEq)]
 pub struct Inboxes {
-    /// For each UAV.
-    pub uav: Vec<Vec<RadioMessage>>,
+    /// For each UAV, with the physics step each arrives at (a UAV applies it there).
+    pub uav: Vec<Vec<Delivery>>,
     /// For each UAV's estimator.
     pub estimator: Vec<Vec<RadioMessage>>,
     /// For the coordinator.
     pub coordinator: Vec<RadioMessage>,
 }
 
-/// Splits delivered messages by receiver, keeping their order.
-pub fn split_inbox(delivered: Vec<RadioMessage>, n_uavs: usize) -> Inboxes {
+/// Splits delivered messages by receiver, keeping their order. The coordinator and the
+/// estimators step at the tick's end and take the messages alone.
+pub fn split_inbox(delivered: Vec<Delivery>, n_uavs: usize) -> Inboxes {
     let mut inbox = Inboxes {
         uav: vec![Vec::new(); n_uavs],
         estimator: vec![Vec::new(); n_uavs],
         coordinator: Vec::new(),
     };
-    for m in delivered {
-        match m.to {
-            Endpoint::Coordinator => inbox.coordinator.push(m),
-            Endpoint::Uav(i) if i < n_uavs => inbox.uav[i].push(m),
-            Endpoint::Estimator(i) if i < n_uavs => inbox.estimator[i].push(m),
+    for d in delivered {
+        match d.message.to {
+            Endpoint::Coordinator => inbox.coordinator.push(d.message),
+            Endpoint::Uav(i) if i < n_uavs => inbox.uav[i].push(d),
+            Endpoint::Estimator(i) if i < n_uavs => inbox.estimator[i].push(d.message),
             _ => {}
         }
     }

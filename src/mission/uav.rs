@@ -29,6 +29,7 @@ use crate::world::{Obstacle, World};
 use super::MissionError;
 use super::clock::TickClock;
 use super::estimator_unit::EstimatorSample;
+use super::link::Delivery;
 use super::planner::{LegId, LegTrajectory, ReplanReply, ReplanRequest};
 use super::protocol::{
     Command, Endpoint, HoldCause, Phase, RadioBody, RadioMessage, Telemetry, UavEvent,
@@ -60,8 +61,9 @@ pub struct PayloadContact {
 pub struct UavTickInput {
     /// Tick index.
     pub k: u64,
-    /// Radio messages for this UAV delivered at the start of the tick, in delivery order.
-    pub inbox: Vec<RadioMessage>,
+    /// Radio messages for this UAV that arrive inside this tick, in delivery order, each with
+    /// the physics step it arrives at (applied there).
+    pub inbox: Vec<Delivery>,
     /// Payload-mass estimate from the on-board estimator (its last step) [kg].
     pub payload_estimate_kg: f64,
     /// Ground-truth payload contact for this tick.
@@ -388,26 +390,42 @@ impl UavUnit {
         &self.legs
     }
 
-    /// Runs one lockstep tick.
+    /// Applies one radio command (at the physics step it arrives at).
+    fn apply(&mut self, m: &RadioMessage) {
+        if let RadioBody::Command(c) = m.body {
+            match c {
+                Command::Depart { start_time_s } => {
+                    let newer = self.depart_sent_tick.is_none_or(|k| m.sent_tick >= k);
+                    if self.phase == Phase::Idle && self.leg.is_none() && newer {
+                        self.depart_at_s = Some(start_time_s);
+                        self.depart_sent_tick = Some(m.sent_tick);
+                    }
+                }
+                Command::PickupClear => self.gate_open = true,
+                Command::Grip => self.grip_commanded = true,
+                Command::Release => self.release_commanded = true,
+            }
+        }
+    }
+
+    /// Runs one lockstep tick. A message that arrives inside the tick splits it: the UAV
+    /// flies to the message's physics step, applies it and decides again there, then flies on.
     pub fn tick(&mut self, input: &UavTickInput) -> UavTickReport {
         let k = input.k;
         let t0 = self.clock.time_s(k);
+        let steps = self.clock.physics_steps_per_tick;
+        let first_step = k * u64::from(steps);
+        // The physics step of this tick before which a message is applied (0: at the start).
+        let step_of = |d: &Delivery| {
+            d.at_step
+                .saturating_sub(first_step)
+                .min(u64::from(steps - 1)) as u32
+        };
         let mut events = Vec::new();
-        for m in &input.inbox {
-            if let RadioBody::Command(c) = m.body {
-                match c {
-                    Command::Depart { start_time_s } => {
-                        let newer = self.depart_sent_tick.is_none_or(|k| m.sent_tick >= k);
-                        if self.phase == Phase::Idle && self.leg.is_none() && newer {
-                            self.depart_at_s = Some(start_time_s);
-                            self.depart_sent_tick = Some(m.sent_tick);
-                        }
-                    }
-                    Command::PickupClear => self.gate_open = true,
-                    Command::Grip => self.grip_commanded = true,
-                    Command::Release => self.release_commanded = true,
-                }
-            }
+        let mut next = 0;
+        while let Some(d) = input.inbox.get(next).filter(|d| step_of(d) == 0) {
+            self.apply(&d.message);
+            next += 1;
         }
         if input.contact.attached && !self.attached {
             events.push(UavEvent::Attached {
@@ -440,13 +458,30 @@ impl UavUnit {
             replan_request = self.replan_request(t0, &input.traffic);
         }
         let mut record_samples = Vec::new();
-        let mut path_ned = Vec::new();
-        let lifted_off_at_s = self.fly(
-            k,
-            input.payload_estimate_kg,
-            &mut record_samples,
-            &mut path_ned,
-        );
+        let mut path_ned = Vec::with_capacity(steps as usize);
+        let mut lifted_off_at_s = None;
+        let mut from = 0;
+        loop {
+            let to = input.inbox.get(next).map_or(steps, step_of);
+            let lifted = self.fly(
+                k,
+                from..to,
+                input.payload_estimate_kg,
+                &mut record_samples,
+                &mut path_ned,
+            );
+            lifted_off_at_s = lifted_off_at_s.or(lifted);
+            if to == steps {
+                break;
+            }
+            while let Some(d) = input.inbox.get(next).filter(|d| step_of(d) == to) {
+                self.apply(&d.message);
+                next += 1;
+            }
+            let t = t0 + f64::from(to) * self.clock.physics_dt_s;
+            self.decide(t, input.payload_estimate_kg, &mut events);
+            from = to;
+        }
         let t1 = self.clock.time_s(k + 1);
         self.update_phase(t1, &mut events);
         if let Some(last) = record_samples.last_mut()
@@ -923,26 +958,35 @@ impl UavUnit {
         self.parked_after_landing
     }
 
-    /// Integrates the plant over one tick with the controller in the loop, keeps the position
-    /// after every physics step in `path`, and takes the recorder's samples that fall inside
-    /// it (when recording). Returns the lift-off time if the payload left its platform.
+    /// Integrates the plant over physics steps `steps` of tick `k` (all of them unless a
+    /// message splits the tick) with the controller in the loop, keeps the position after
+    /// every physics step in `path`, and takes the recorder's samples that fall inside (when
+    /// recording). Returns the lift-off time if the payload left its platform.
     fn fly(
         &mut self,
         k: u64,
+        steps: std::ops::Range<u32>,
         payload_estimate_kg: f64,
         samples: &mut Vec<RecordSample>,
         path: &mut Vec<DVec3>,
     ) -> Option<f64> {
         let dt = self.clock.physics_dt_s;
-        let t0 = self.clock.time_s(k);
+        let whole_tick = steps.start == 0 && steps.end == self.clock.physics_steps_per_tick;
+        // Segment start; the leg clock below advances from it.
+        let t0 = self.clock.time_s(k) + f64::from(steps.start) * dt;
+        let elapsed = |step: u32| f64::from(step - steps.start) * dt;
         let limit = self.leg.map_or(0.0, |l| self.clock_limit_s(l));
         self.plant_payload_kg = self.carried_kg;
         if self.update_parking() {
             if self.recording {
-                for step in 1..=self.clock.physics_steps_per_tick {
+                for step in steps.start + 1..=steps.end {
                     if self.clock.records_after_step(k, step) {
-                        let elapsed_s = f64::from(step) * dt;
-                        samples.push(self.record_sample(t0, elapsed_s, limit, payload_estimate_kg));
+                        samples.push(self.record_sample(
+                            t0,
+                            elapsed(step),
+                            limit,
+                            payload_estimate_kg,
+                        ));
                     }
                 }
             }
@@ -951,13 +995,12 @@ impl UavUnit {
         let control_dt = dt * self.clock.control_every_steps as f64;
         let mass_estimate_kg = self.params.mass_kg + payload_estimate_kg;
         let mut lifted_off_at_s = None;
-        path.reserve(self.clock.physics_steps_per_tick as usize);
         // The attitude's sines and cosines, carried from step to step by angle addition and
-        // shared with the controller; computed afresh once per tick.
+        // shared with the controller; computed afresh once per segment.
         let mut trig = dynamics::rpy::Trig::new(self.state.attitude_rpy);
-        for i in 0..self.clock.physics_steps_per_tick {
+        for i in steps.clone() {
             if i % self.clock.control_every_steps == 0 {
-                let elapsed_s = i as f64 * dt;
+                let elapsed_s = elapsed(i);
                 let tau = (self.leg_clock_s + self.speed.advance(t0, elapsed_s)).clamp(0.0, limit);
                 let reference = self.reference_at(tau, t0 + elapsed_s);
                 self.command = self.controller.update_with_trig(
@@ -982,7 +1025,7 @@ impl UavUnit {
                 self.plant_payload_kg = self.carried_kg * fraction;
                 if fraction >= 1.0 {
                     self.support_grip_ned = None;
-                    lifted_off_at_s = Some(t0 + i as f64 * dt);
+                    lifted_off_at_s = Some(t0 + elapsed(i));
                 }
             }
             let plant_mass_kg = self.params.mass_kg + self.plant_payload_kg;
@@ -997,16 +1040,22 @@ impl UavUnit {
             );
             path.push(self.state.position_ned);
             if self.recording && self.clock.records_after_step(k, i + 1) {
-                let elapsed_s = f64::from(i + 1) * dt;
-                samples.push(self.record_sample(t0, elapsed_s, limit, payload_estimate_kg));
+                samples.push(self.record_sample(t0, elapsed(i + 1), limit, payload_estimate_kg));
             }
         }
         debug_assert!(self.clock.time_s(k + 1) > self.clock.time_s(k));
+        // A whole tick advances by `tick_s` and settles at the tick's end exactly as the
+        // schedule's clock says (no split: bit for bit what an unsplit tick always did).
+        let (span_s, end_s) = if whole_tick {
+            (self.clock.tick_s, self.clock.time_s(k + 1))
+        } else {
+            (elapsed(steps.end), t0 + elapsed(steps.end))
+        };
         if self.leg.is_some() && self.phase != Phase::Done {
-            self.leg_clock_s = (self.leg_clock_s + self.speed.advance(t0, self.clock.tick_s))
-                .clamp(0.0, limit.max(0.0));
+            self.leg_clock_s =
+                (self.leg_clock_s + self.speed.advance(t0, span_s)).clamp(0.0, limit.max(0.0));
         }
-        self.speed.settle(self.clock.time_s(k + 1));
+        self.speed.settle(end_s);
         lifted_off_at_s
     }
 
