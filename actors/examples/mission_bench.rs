@@ -1,10 +1,11 @@
 //! Example: the cost of the actor runtime.
 //!
-//! Runs `scenarios/paper-test1.toml` end to end without recording, first through the actors
-//! (kameo on a current-thread tokio runtime with paused time, the `skyrelay run` default) and
-//! then through the core's plain loop (`mission::run_setup`: the same objects, function
-//! calls instead of messages), and prints simulated seconds per wall second for both and the
-//! ratio. Targets (issue 4): ≥ 1000× real time, actor overhead ≤ 1.5×.
+//! Runs `scenarios/paper-test1.toml` end to end without recording, through the actors (kameo
+//! on a current-thread tokio runtime with paused time, the `skyrelay run` default), through
+//! the actors on the multi-thread runtime (`--runtime multi-thread`) and through the core's
+//! plain loop (`mission::run_setup`: the same schedule, function calls instead of messages),
+//! interleaved, and prints simulated seconds per wall second for each and the ratios.
+//! Targets (issue 4): ≥ 1000× real time, actor overhead ≤ 1.5×.
 //!
 //! ```text
 //! cargo run --release --example mission_bench [-- SCENARIO.toml [REPEATS [KEY=VALUE...]]]
@@ -60,6 +61,7 @@ fn main() -> anyhow::Result<()> {
 fn measure(setup: &skyrelay::mission::MissionSetup, repeats: usize) -> anyhow::Result<()> {
     let options = RunOptions::default();
     let mut best_actor = f64::INFINITY;
+    let mut best_multi = f64::INFINITY;
     let mut best_plain = f64::INFINITY;
     let mut sim_time_s = 0.0;
     for _ in 0..repeats {
@@ -67,6 +69,16 @@ fn measure(setup: &skyrelay::mission::MissionSetup, repeats: usize) -> anyhow::R
         let t0 = Instant::now();
         let run = rt.block_on(run_mission(setup, &options))?;
         best_actor = best_actor.min(t0.elapsed().as_secs_f64());
+
+        let rt = runtime(RuntimeFlavor::MultiThread)?;
+        let t0 = Instant::now();
+        let multi = rt.block_on(run_mission(setup, &options))?;
+        best_multi = best_multi.min(t0.elapsed().as_secs_f64());
+        drop(rt);
+        anyhow::ensure!(
+            multi.summary.deterministic_eq(&run.summary),
+            "the two runtimes disagree"
+        );
 
         let t0 = Instant::now();
         let plain = skyrelay::mission::run_setup(setup)?;
@@ -89,6 +101,11 @@ fn measure(setup: &skyrelay::mission::MissionSetup, repeats: usize) -> anyhow::R
     );
     println!("actors (kameo)      {best_actor:8.3} s wall  {actor_speed:8.0}× real time");
     println!("plain loop          {best_plain:8.3} s wall  {plain_speed:8.0}× real time");
+    println!(
+        "actors, multi-thread {best_multi:7.3} s wall  {:8.0}× real time ({:.2}× current-thread)",
+        sim_time_s / best_multi,
+        best_multi / best_actor
+    );
     println!(
         "actor overhead      {:8.3}× (target ≤ 1.5×)",
         best_actor / best_plain

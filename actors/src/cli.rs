@@ -51,7 +51,9 @@ pub struct RunArgs {
     /// no value is given). Without it the run goes as fast as possible.
     #[arg(long, value_name = "FACTOR", num_args = 0..=1, require_equals = true)]
     pub realtime: Option<Option<f64>>,
-    /// Tokio runtime flavour (the results are identical; current-thread is faster).
+    /// Tokio runtime flavour. The results are identical; current-thread is faster (about 3×
+    /// without a recording, 1.2× with one, on paper-test1). multi-thread is there to show
+    /// that nothing depends on task scheduling, and for actors of your own that block.
     #[arg(long, value_enum, default_value_t = RuntimeFlavor::CurrentThread)]
     pub runtime: RuntimeFlavor,
     /// Recording and logging.
@@ -96,7 +98,9 @@ pub enum RuntimeFlavor {
     /// One thread, tokio time paused (virtual): the default.
     #[default]
     CurrentThread,
-    /// tokio's work-stealing pool (time cannot be paused there).
+    /// tokio's work-stealing pool (time cannot be paused there). Slower here: each tick's
+    /// few asks wake workers on other threads, which costs more than the ~12 µs of physics a
+    /// UAV steps per tick that it lets run in parallel.
     MultiThread,
 }
 
