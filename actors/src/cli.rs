@@ -7,7 +7,6 @@
 //! any other error; clap's own usage errors also exit with 2.
 
 use std::path::PathBuf;
-use std::process::ExitCode;
 
 use clap::{Args, Parser, Subcommand, ValueEnum};
 use skyrelay::plan::PlannerKind;
@@ -136,20 +135,6 @@ pub struct PlanArgs {
     /// Override a scenario key (repeatable).
     #[arg(long = "set", value_name = "KEY=VALUE", value_parser = parse_key_value)]
     pub overrides: Vec<(String, String)>,
-}
-
-/// Parses the command line and runs the command.
-pub fn run() -> anyhow::Result<ExitCode> {
-    let cli = Cli::parse();
-    match &cli.command {
-        Command::Run(args) => {
-            let clock = crate::logging::SimClock::new();
-            crate::logging::init_logging(args.recording.log_format, clock.clone())?;
-            crate::commands::run(args, Some(clock))
-        }
-        Command::Check(args) => crate::commands::check(args),
-        Command::Plan(args) => crate::commands::plan(args),
-    }
 }
 
 /// Parses `key=value` (the key is a dotted scenario path; the value is TOML).

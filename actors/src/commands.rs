@@ -12,12 +12,25 @@ use skyrelay::mission::{
 };
 use skyrelay::scenario::{Scenario, ScenarioError};
 
-use crate::cli::{CheckArgs, PlanArgs, RecordingArgs, RunArgs, RuntimeFlavor};
+use crate::cli::{CheckArgs, Cli, Command, PlanArgs, RecordingArgs, RunArgs, RuntimeFlavor};
 use crate::clock::Pacing;
 use crate::driver::{ActorRun, RunOptions, run_mission};
 use crate::logging::SimClock;
 use crate::recorder::RecordSink;
 use crate::report::{self, PlanLegRow, PlanPass};
+
+/// Runs the command of a parsed command line (`skyrelay`'s `main`).
+pub fn dispatch(cli: &Cli) -> anyhow::Result<ExitCode> {
+    match &cli.command {
+        Command::Run(args) => {
+            let clock = SimClock::new();
+            crate::logging::init_logging(args.recording.log_format, clock.clone())?;
+            run(args, Some(clock))
+        }
+        Command::Check(args) => check(args),
+        Command::Plan(args) => plan(args),
+    }
+}
 
 /// Exit code: the mission completed (or the check/plan succeeded).
 pub const EXIT_OK: u8 = 0;

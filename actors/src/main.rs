@@ -2,8 +2,11 @@
 
 use std::process::ExitCode;
 
+use clap::Parser as _;
+
 fn main() -> ExitCode {
-    match skyrelay_actors::cli::run() {
+    let cli = skyrelay_actors::cli::Cli::parse();
+    match skyrelay_actors::commands::dispatch(&cli) {
         Ok(code) => code,
         // The reader of stdout went away (`skyrelay plan … | head`): nothing left to say.
         Err(e) if skyrelay_actors::commands::is_broken_pipe(&e) => {

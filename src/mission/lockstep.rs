@@ -407,7 +407,7 @@ impl Lockstep {
             uavs: referee.uav_summaries(),
             handovers: referee.handover_summaries(self.protocol),
             planning: PlanningSummary {
-                legs: planning.legs.clone(),
+                legs: planning.legs,
                 iterations: planning.iterations,
                 path_length_m: planning.path_length_m,
             },
