@@ -1,0 +1,193 @@
+//! Flying a tick: the leg clock, the reference, parking, and the plant integrated with the
+//! controller in the loop.
+
+use super::*;
+
+impl UavUnit {
+    /// Where the leg clock may not pass (end of leg, or the standoff gate).
+    pub(super) fn clock_limit_s(&self, leg: usize) -> f64 {
+        if leg == 0 && self.gated && !self.gate_open {
+            self.legs[0].final_approach_start_s()
+        } else {
+            self.legs[leg].duration_s()
+        }
+    }
+
+    /// The reference at leg-clock reading `leg_clock_s` and time `t_s` (for the speed factor).
+    pub(super) fn reference_at(&self, leg_clock_s: f64, t_s: f64) -> ReferenceSample {
+        match self.leg {
+            None => ReferenceSample::hold(self.role.home_ned),
+            Some(_) if self.phase == Phase::Done => ReferenceSample::hold(self.role.home_ned),
+            Some(leg) => {
+                let sample = self.legs[leg].trajectory.at(leg_clock_s);
+                scale_reference(&sample, self.speed.sample(t_s))
+            }
+        }
+    }
+
+    /// Whether the UAV is parked this tick (parking it once it has landed and settled).
+    /// A parked UAV stands on its pad with the motors off and is not integrated: before it
+    /// departs (its state is then exactly the initial hover at home, and its controller is
+    /// reset at take-off, so skipping the idle ticks changes nothing) and once it has landed
+    /// and come to rest (within [`PARK_DISTANCE_M`] of home, slower than [`PARK_SPEED_M_S`]).
+    /// An idle UAV costs nothing then: in paper-test1 UAVs wait or stand landed for about a
+    /// third of the run.
+    pub(super) fn update_parking(&mut self) -> bool {
+        if self.leg.is_none() && self.phase == Phase::Idle {
+            return true;
+        }
+        if self.phase == Phase::Done && !self.parked_after_landing {
+            let s = &self.state;
+            let settled = s.position_ned.distance(self.role.home_ned) <= PARK_DISTANCE_M
+                && s.velocity_ned.length() <= PARK_SPEED_M_S
+                && s.attitude_rate.length() <= PARK_RATE_RAD_S;
+            if settled {
+                // Motors off on the pad: the residual sub-mm/s motion stops.
+                self.state.velocity_ned = DVec3::ZERO;
+                self.state.attitude_rate = DVec3::ZERO;
+                self.parked_after_landing = true;
+            }
+        }
+        self.parked_after_landing
+    }
+
+    /// Integrates the plant over physics steps `steps` of tick `k` (all of them unless a
+    /// message splits the tick) with the controller in the loop, keeps the position after
+    /// every physics step in `path`, and takes the recorder's samples that fall inside (when
+    /// recording). Returns the lift-off time if the payload left its platform.
+    pub(super) fn fly(
+        &mut self,
+        k: u64,
+        steps: std::ops::Range<u32>,
+        payload_estimate_kg: f64,
+        samples: &mut Vec<RecordSample>,
+        path: &mut Vec<DVec3>,
+    ) -> Option<f64> {
+        let dt = self.clock.physics_dt_s;
+        let whole_tick = steps.start == 0 && steps.end == self.clock.physics_steps_per_tick;
+        // Segment start; the leg clock below advances from it.
+        let t0 = self.clock.time_s(k) + f64::from(steps.start) * dt;
+        let elapsed = |step: u32| f64::from(step - steps.start) * dt;
+        let limit = self.leg.map_or(0.0, |l| self.clock_limit_s(l));
+        self.plant_payload_kg = self.carried_kg;
+        if self.update_parking() {
+            if self.recording {
+                for step in steps.start + 1..=steps.end {
+                    if self.clock.records_after_step(k, step) {
+                        samples.push(self.record_sample(
+                            t0,
+                            elapsed(step),
+                            limit,
+                            payload_estimate_kg,
+                        ));
+                    }
+                }
+            }
+            return None;
+        }
+        let control_dt = dt * self.clock.control_every_steps as f64;
+        let mass_estimate_kg = self.params.mass_kg + payload_estimate_kg;
+        let mut lifted_off_at_s = None;
+        // The attitude's sines and cosines, carried from step to step by angle addition and
+        // shared with the controller; computed afresh once per segment.
+        let mut trig = dynamics::rpy::Trig::new(self.state.attitude_rpy);
+        for i in steps.clone() {
+            if i % self.clock.control_every_steps == 0 {
+                let elapsed_s = elapsed(i);
+                let tau = (self.leg_clock_s + self.speed.advance(t0, elapsed_s)).clamp(0.0, limit);
+                let reference = self.reference_at(tau, t0 + elapsed_s);
+                self.command = self.controller.update_with_trig(
+                    &reference,
+                    &self.state,
+                    &trig,
+                    mass_estimate_kg,
+                    control_dt,
+                );
+            }
+            // The payload's weight comes on as the UAV climbs off its grip point, or at once
+            // if it drags the payload sideways off the edge of its platform.
+            if let Some(grip) = self.support_grip_ned {
+                let p = self.state.position_ned;
+                let climb = grip.z - p.z;
+                let dragged_off = !self.same_platform(grip, p);
+                let fraction = if self.lift_m > 0.0 && !dragged_off {
+                    (climb / self.lift_m).clamp(0.0, 1.0)
+                } else {
+                    1.0
+                };
+                self.plant_payload_kg = self.carried_kg * fraction;
+                if fraction >= 1.0 {
+                    self.support_grip_ned = None;
+                    lifted_off_at_s = Some(t0 + elapsed(i));
+                }
+            }
+            let plant_mass_kg = self.params.mass_kg + self.plant_payload_kg;
+            (self.state, trig) = dynamics::step_carrying_trig(
+                &self.params,
+                plant_mass_kg,
+                &self.state,
+                &trig,
+                &self.command,
+                &Disturbance::default(),
+                dt,
+            );
+            path.push(self.state.position_ned);
+            if self.recording && self.clock.records_after_step(k, i + 1) {
+                samples.push(self.record_sample(t0, elapsed(i + 1), limit, payload_estimate_kg));
+            }
+        }
+        debug_assert!(self.clock.time_s(k + 1) > self.clock.time_s(k));
+        // A whole tick advances by `tick_s` and settles at the tick's end exactly as the
+        // schedule's clock says (no split: bit for bit what an unsplit tick always did).
+        let (span_s, end_s) = if whole_tick {
+            (self.clock.tick_s, self.clock.time_s(k + 1))
+        } else {
+            (elapsed(steps.end), t0 + elapsed(steps.end))
+        };
+        if self.leg.is_some() && self.phase != Phase::Done {
+            self.leg_clock_s =
+                (self.leg_clock_s + self.speed.advance(t0, span_s)).clamp(0.0, limit.max(0.0));
+        }
+        self.speed.settle(end_s);
+        lifted_off_at_s
+    }
+
+    /// Whether a payload gripped at `grip_ned` and dragged level to below `p_ned` still rests
+    /// on the surface it was gripped on (the top under it is as high as the one under the
+    /// grip, within 1 cm).
+    pub(super) fn same_platform(&self, grip_ned: DVec3, p_ned: DVec3) -> bool {
+        let dragged = DVec3::new(p_ned.x, p_ned.y, grip_ned.z);
+        match (
+            self.world.support_height_below(grip_ned),
+            self.world.support_height_below(dragged),
+        ) {
+            (Some(a), Some(b)) => (a - b).abs() < 0.01,
+            _ => false,
+        }
+    }
+
+    /// The recorder's sample at `elapsed_s` into the tick that started at `t0`.
+    pub(super) fn record_sample(
+        &self,
+        t0: f64,
+        elapsed_s: f64,
+        limit: f64,
+        payload_estimate_kg: f64,
+    ) -> RecordSample {
+        // As the controller's reference (a parked UAV's is its hold, whatever the leg clock).
+        let tau = (self.leg_clock_s + self.speed.advance(t0, elapsed_s)).clamp(0.0, limit);
+        RecordSample {
+            time_s: t0 + elapsed_s,
+            state: self.state,
+            reference: self.reference_at(tau, t0 + elapsed_s),
+            attitude_error_rpy: -self.controller.telemetry().attitude_error,
+            yaw_reference: {
+                let t = self.controller.telemetry();
+                DVec3::new(t.eta_d.z, t.eta_dot_d.z, t.eta_ddot_d.z)
+            },
+            payload_estimate_kg,
+            carried_kg: self.plant_payload_kg,
+            phase: self.phase,
+        }
+    }
+}

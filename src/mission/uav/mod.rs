@@ -1,0 +1,533 @@
+//! One UAV: plant, controller, trajectory follower, gripper, phases, on-board obstacle hold.
+//!
+//! Inside one lockstep tick the plant is integrated `physics_steps_per_tick` times with
+//! [`crate::dynamics::step`] (RK4, 1 kHz) and the controller runs every
+//! `control_every_steps` steps on the reference of that instant (zero-order hold in
+//! between, like a digital controller). Decisions (start a leg, close or open the gripper,
+//! finish) are taken at the tick's start, from the previous tick's information, and again at
+//! the physics step where a radio message arrives inside the tick (the tick is split there).
+//!
+//! Rooms: this file holds the tick and its decisions; [`report`] what a UAV is given and
+//! reports; `fly` the leg clock, the reference and the plant; `way` the holds for movers and
+//! other UAVs, replan requests and the traffic broadcast.
+//!
+//! Each leg's trajectory is in leg-local time. The UAV advances a *leg clock* `τ` at the
+//! rate of a speed factor `s ∈ [−1, 1]` (`τ̇ = s`), which ramps smoothly down when a moving
+//! obstacle will cross the path within the horizon or another UAV has the right of way
+//! ([`super::traffic`]) (a hold; to −1, backing up along the path, where a mover would sweep
+//! the UAV standing still) and back up to 1 when the way is clear;
+//! the reference then follows the chain rule, evaluated at every controller update
+//! ([`super::time_scaling`] says why both matter). The leg clock also stops at a
+//! *gate*: a relay receiver waits at its standoff point (level with the handover point, 1 m
+//! out, where its planned leg ends and the septic law is at rest) until the
+//! coordinator clears it to move in.
+
+use glam::DVec3;
+
+use crate::control::HierarchicalController;
+use crate::dynamics::{self, ActuatorCommand, Disturbance, QuadState, QuadrotorParams};
+use crate::estimate::EstimatorInput;
+use crate::trajectory::ReferenceSample;
+use crate::world::{Obstacle, World};
+
+use super::MissionError;
+use super::clock::TickClock;
+use super::estimator_unit::EstimatorSample;
+use super::link::Delivery;
+use super::planner::{LegId, LegTrajectory, ReplanReply, ReplanRequest};
+use super::protocol::{
+    Command, Endpoint, HoldCause, Phase, RadioBody, RadioMessage, Telemetry, UavEvent,
+};
+use super::setup::{HandoverMode, HandoverProtocol, MissionSetup};
+use super::time_scaling::{SpeedProfile, scale_reference};
+use super::traffic::{TrafficRules, TrafficSignal};
+
+mod fly;
+mod report;
+mod way;
+
+pub use report::{
+    PayloadContact, RUNAWAY_DISTANCE_M, RUNAWAY_RATE_RAD_S, RUNAWAY_SPEED_M_S, RecordSample,
+    UavTickInput, UavTickReport,
+};
+
+/// How this UAV takes part in the relay.
+#[derive(Debug, Clone, Copy, PartialEq)]
+struct Role {
+    home_ned: DVec3,
+    drop_ned: DVec3,
+    /// How it receives the payload (`None`: the first UAV, payload on its platform).
+    receive: Option<(HandoverMode, HandoverProtocol)>,
+    /// How it gives it (`None`: the last UAV, puts it down at the final drop).
+    give: Option<(HandoverMode, HandoverProtocol)>,
+    pause_s: f64,
+    attach_radius_m: f64,
+}
+
+/// Distance to home under which a finished UAV counts as landed [m].
+const LANDED_DISTANCE_M: f64 = 0.3;
+/// Speed under which a finished UAV counts as landed [m/s].
+const LANDED_SPEED_M_S: f64 = 0.3;
+/// A landed UAV parks (is no longer integrated) within this distance of home [m]...
+const PARK_DISTANCE_M: f64 = 1e-3;
+/// ... slower than this [m/s] ...
+const PARK_SPEED_M_S: f64 = 1e-3;
+/// ... and turning slower than this [rad/s].
+const PARK_RATE_RAD_S: f64 = 1e-3;
+/// Time for the hold speed factor to go from 1 to 0 or back [s]. The ramp adds `ṡ·ṗ` (up to
+/// `1.875/T · |ṗ|`) to the reference acceleration: 1.25 |ṗ| m/s² at 1.5 s.
+const HOLD_RAMP_S: f64 = 1.5;
+/// Spacing of the look-ahead samples of the moving-obstacle check [s].
+const LOOKAHEAD_STEP_S: f64 = 0.25;
+/// Clearance a UAV's predicted path keeps from moving obstacles beyond its sphere [m] (the
+/// tracking error while it brakes or backs up, and the 0.25 s between look-ahead samples).
+const MOVER_MARGIN_M: f64 = 0.15;
+/// Speed factor under which a holding UAV may back up along its path.
+const BACK_UP_BELOW_SPEED: f64 = 0.2;
+/// How long the point where a hold stops must stay clear of moving obstacles after the
+/// horizon [s].
+const STAND_CHECK_S: f64 = 10.0;
+/// Time between two moving-obstacle checks (rounded to whole ticks, at least one) [s].
+const MOVER_CHECK_PERIOD_S: f64 = 0.1;
+
+/// One UAV.
+#[derive(Debug, Clone)]
+pub struct UavUnit {
+    index: usize,
+    clock: TickClock,
+    params: QuadrotorParams,
+    controller: HierarchicalController,
+    state: QuadState,
+    command: ActuatorCommand,
+    legs: [LegTrajectory; 3],
+    role: Role,
+    gated: bool,
+    /// The world: its movers for the hold, its platforms under a gripped payload.
+    world: World,
+    uav_radius_m: f64,
+    /// Climb above the grip over which a platform's payload comes onto the UAV [m].
+    lift_m: f64,
+    /// Look-ahead samples over `sim.mover_horizon_s`, `LOOKAHEAD_STEP_S` apart.
+    lookahead_steps: usize,
+    /// Who gives way to whom among the UAVs; `None` without deconfliction.
+    traffic_rules: Option<TrafficRules>,
+    /// Ticks between two moving-obstacle checks.
+    mover_check_every_ticks: u64,
+
+    phase: Phase,
+    leg: Option<usize>,
+    leg_clock_s: f64,
+    speed: SpeedProfile,
+    holding: bool,
+    /// The UAV this one holds for (its hold gives way to it).
+    giving_way_to: Option<usize>,
+    holds: u32,
+    hold_since_s: Option<f64>,
+    replan_after_s: f64,
+    replan_pending: bool,
+    replans: u32,
+    parked_after_landing: bool,
+    /// Collect [`RecordSample`]s.
+    recording: bool,
+    depart_at_s: Option<f64>,
+    /// Send tick of the `Depart` command taken (a newer one re-times the departure; an older
+    /// copy that the radio's jitter delivers late is ignored).
+    depart_sent_tick: Option<u64>,
+    gate_open: bool,
+    grip_commanded: bool,
+    release_commanded: bool,
+    gripper_closed: bool,
+    attached: bool,
+    released: bool,
+    pause_until_s: f64,
+    carried_kg: f64,
+    /// Grip altitude while the payload still rests on its platform, z NED [m].
+    support_grip_ned: Option<DVec3>,
+    /// Payload mass the plant carried at the last physics step [kg].
+    plant_payload_kg: f64,
+}
+
+impl UavUnit {
+    /// UAV `index` of `setup`, flying `legs`, hovering at home at time 0.
+    pub fn new(
+        setup: &MissionSetup,
+        index: usize,
+        legs: [LegTrajectory; 3],
+        clock: TickClock,
+    ) -> Result<UavUnit, MissionError> {
+        let n = setup.uavs.len();
+        let handover = (setup.handover.mode, setup.handover.protocol);
+        let role = Role {
+            home_ned: setup.uavs[index].home_ned,
+            drop_ned: setup.drop_of(index),
+            receive: (index > 0).then_some(handover),
+            give: (index + 1 < n).then_some(handover),
+            pause_s: setup.trajectory.pause_s,
+            attach_radius_m: setup.attach_radius_m,
+        };
+        let gated = index > 0 && setup.handover.mode == HandoverMode::Relay;
+        let u = &setup.uavs[index];
+        let state = QuadState::hovering(role.home_ned, u.vehicle.mass_kg, u.vehicle.gravity_m_s2);
+        let mut controller = HierarchicalController::new(&u.control, &u.vehicle).map_err(|e| {
+            MissionError::InvalidConfig {
+                field: "control",
+                problem: format!("{}: {e}", u.name),
+            }
+        })?;
+        controller.reset(&state);
+        Ok(UavUnit {
+            index,
+            clock,
+            params: u.vehicle.clone(),
+            controller,
+            state,
+            command: ActuatorCommand {
+                thrust_n: state.thrust_n,
+                torque_body_nm: DVec3::ZERO,
+            },
+            legs,
+            role,
+            gated,
+            world: setup.world.clone(),
+            uav_radius_m: setup.uav_radius_m,
+            lift_m: setup.lift_m,
+            lookahead_steps: (setup.mover_horizon_s / LOOKAHEAD_STEP_S).ceil() as usize,
+            traffic_rules: setup.deconflict.then(|| TrafficRules::for_setup(setup)),
+            mover_check_every_ticks: ((MOVER_CHECK_PERIOD_S / clock.tick_s).round() as u64).max(1),
+            phase: Phase::Idle,
+            leg: None,
+            leg_clock_s: 0.0,
+            speed: SpeedProfile::constant(1.0),
+            holding: false,
+            giving_way_to: None,
+            holds: 0,
+            hold_since_s: None,
+            replan_after_s: setup.replan_after_s,
+            replan_pending: false,
+            replans: 0,
+            parked_after_landing: false,
+            recording: false,
+            // The first UAV starts the mission; the others wait for the coordinator.
+            depart_at_s: (index == 0).then_some(0.0),
+            depart_sent_tick: None,
+            gate_open: false,
+            grip_commanded: false,
+            release_commanded: false,
+            gripper_closed: false,
+            attached: false,
+            released: false,
+            pause_until_s: 0.0,
+            carried_kg: 0.0,
+            support_grip_ned: None,
+            plant_payload_kg: 0.0,
+        })
+    }
+
+    /// UAV index in relay order.
+    pub fn index(&self) -> usize {
+        self.index
+    }
+
+    /// Collect [`RecordSample`]s at the recording rate into each tick's report (off by
+    /// default: a run without a recording keeps nothing). Changes no other output.
+    pub fn set_recording(&mut self, on: bool) {
+        self.recording = on;
+    }
+
+    /// Current true state.
+    pub fn state(&self) -> &QuadState {
+        &self.state
+    }
+
+    /// Current phase.
+    pub fn phase(&self) -> Phase {
+        self.phase
+    }
+
+    /// Times this UAV held for a moving obstacle.
+    pub fn holds(&self) -> u32 {
+        self.holds
+    }
+
+    /// The three legs this UAV flies.
+    pub fn legs(&self) -> &[LegTrajectory; 3] {
+        &self.legs
+    }
+
+    /// Applies one radio command (at the physics step it arrives at).
+    fn apply(&mut self, m: &RadioMessage) {
+        if let RadioBody::Command(c) = m.body {
+            match c {
+                Command::Depart { start_time_s } => {
+                    let newer = self.depart_sent_tick.is_none_or(|k| m.sent_tick >= k);
+                    if self.phase == Phase::Idle && self.leg.is_none() && newer {
+                        self.depart_at_s = Some(start_time_s);
+                        self.depart_sent_tick = Some(m.sent_tick);
+                    }
+                }
+                Command::PickupClear => self.gate_open = true,
+                Command::Grip => self.grip_commanded = true,
+                Command::Release => self.release_commanded = true,
+            }
+        }
+    }
+
+    /// Runs one lockstep tick. A message that arrives inside the tick splits it: the UAV
+    /// flies to the message's physics step, applies it and decides again there, then flies on.
+    pub fn tick(&mut self, input: &UavTickInput) -> UavTickReport {
+        let k = input.k;
+        let t0 = self.clock.time_s(k);
+        let steps = self.clock.physics_steps_per_tick;
+        let first_step = k * u64::from(steps);
+        // The physics step of this tick before which a message is applied (0: at the start).
+        let step_of = |d: &Delivery| {
+            d.at_step
+                .saturating_sub(first_step)
+                .min(u64::from(steps - 1)) as u32
+        };
+        let mut events = Vec::new();
+        let mut next = 0;
+        while let Some(d) = input.inbox.get(next).filter(|d| step_of(d) == 0) {
+            self.apply(&d.message);
+            next += 1;
+        }
+        if input.contact.attached && !self.attached {
+            events.push(UavEvent::Attached {
+                time_s: t0,
+                position_ned: self.state.position_ned,
+            });
+        }
+        if input.contact.attached && input.contact.shared {
+            // The take pause counts from when this UAV carries alone: a mid-air receiver
+            // stays at its meeting point until the giver has let go.
+            self.pause_until_s = f64::INFINITY;
+        } else if input.contact.attached && (!self.attached || self.pause_until_s.is_infinite()) {
+            self.pause_until_s = t0 + self.role.pause_s;
+        }
+        self.attached = input.contact.attached;
+        self.carried_kg = input.contact.carried_kg;
+        self.support_grip_ned = input.contact.support_grip_ned;
+        if let Some(reply) = &input.replan {
+            self.take_replan(reply, t0, &mut events);
+        }
+
+        self.decide(t0, input.payload_estimate_kg, &mut events);
+        let mut replan_request = None;
+        let deconflicting = self.traffic_rules.is_some() && input.traffic.len() > 1;
+        if (!self.world.moving().is_empty() || deconflicting)
+            && self.leg.is_some()
+            && k.is_multiple_of(self.mover_check_every_ticks)
+        {
+            self.check_way(t0, &input.traffic, &mut events);
+            replan_request = self.replan_request(t0, &input.traffic);
+        }
+        let mut record_samples = Vec::new();
+        let mut path_ned = Vec::with_capacity(steps as usize);
+        let mut lifted_off_at_s = None;
+        let mut from = 0;
+        loop {
+            let to = input.inbox.get(next).map_or(steps, step_of);
+            let lifted = self.fly(
+                k,
+                from..to,
+                input.payload_estimate_kg,
+                &mut record_samples,
+                &mut path_ned,
+            );
+            lifted_off_at_s = lifted_off_at_s.or(lifted);
+            if to == steps {
+                break;
+            }
+            while let Some(d) = input.inbox.get(next).filter(|d| step_of(d) == to) {
+                self.apply(&d.message);
+                next += 1;
+            }
+            let t = t0 + f64::from(to) * self.clock.physics_dt_s;
+            self.decide(t, input.payload_estimate_kg, &mut events);
+            from = to;
+        }
+        let t1 = self.clock.time_s(k + 1);
+        self.update_phase(t1, &mut events);
+        if let Some(last) = record_samples.last_mut()
+            && (last.time_s - t1).abs() < 0.5 * self.clock.physics_dt_s
+        {
+            last.phase = self.phase;
+        }
+
+        let reference = self.reference_at(self.leg_clock_s, t1);
+        let position_error_m = reference.position_ned.distance(self.state.position_ned);
+        let me = Endpoint::Uav(self.index);
+        let telemetry = Telemetry {
+            time_s: t1,
+            position_ned: self.state.position_ned,
+            velocity_ned: self.state.velocity_ned,
+            phase: self.phase,
+            attached: self.attached,
+            payload_estimate_kg: input.payload_estimate_kg,
+        };
+        let mut outgoing = Vec::with_capacity(1 + events.len());
+        outgoing.push(RadioMessage {
+            from: me,
+            to: Endpoint::Coordinator,
+            sent_tick: k,
+            body: RadioBody::Telemetry(telemetry),
+        });
+        outgoing.extend(events.iter().map(|&e| RadioMessage {
+            from: me,
+            to: Endpoint::Coordinator,
+            sent_tick: k,
+            body: RadioBody::Event(e),
+        }));
+        let estimator_sample = (k + 1)
+            .is_multiple_of(self.clock.estimator_every_ticks)
+            .then(|| EstimatorSample {
+                k,
+                time_s: t1,
+                attached: self.attached,
+                input: EstimatorInput::from_state(&self.state),
+            });
+        UavTickReport {
+            uav: self.index,
+            k,
+            time_s: t1,
+            state: self.state,
+            reference,
+            phase: self.phase,
+            gripper_closed: self.gripper_closed,
+            attached: self.attached,
+            payload_estimate_kg: input.payload_estimate_kg,
+            position_error_m,
+            attitude_error_rpy: -self.controller.telemetry().attitude_error,
+            holding: self.holding,
+            traffic: self.traffic_signal(t1),
+            outgoing,
+            events,
+            estimator_sample,
+            replan_request,
+            record_samples,
+            path_ned,
+            lifted_off_at_s,
+        }
+    }
+
+    /// Times this UAV flew a new path around a moving obstacle.
+    pub fn replans(&self) -> u32 {
+        self.replans
+    }
+
+    fn start_leg(&mut self, leg: usize, t_s: f64, events: &mut Vec<UavEvent>) {
+        if leg == 0 {
+            // The yaw law's clock starts at take-off (the report: yaw 0 while not in flight).
+            self.controller.reset(&self.state);
+        }
+        self.leg = Some(leg);
+        self.leg_clock_s = 0.0;
+        events.push(UavEvent::LegStarted {
+            leg,
+            time_s: t_s,
+            duration_s: self.legs[leg].duration_s(),
+        });
+        let phase = [Phase::Takeoff, Phase::Transport, Phase::Return][leg];
+        self.set_phase(phase, t_s, events);
+    }
+
+    fn set_phase(&mut self, phase: Phase, t_s: f64, events: &mut Vec<UavEvent>) {
+        if phase > self.phase {
+            self.phase = phase;
+            events.push(UavEvent::PhaseChanged { phase, time_s: t_s });
+        }
+    }
+
+    fn arrived(&self, leg: usize) -> bool {
+        self.leg == Some(leg) && self.leg_clock_s >= self.legs[leg].duration_s() - 1e-9
+    }
+
+    /// Start-of-tick decisions from last tick's information.
+    fn decide(&mut self, t0: f64, payload_estimate_kg: f64, events: &mut Vec<UavEvent>) {
+        match self.leg {
+            None => {
+                if self.phase == Phase::Idle && self.depart_at_s.is_some_and(|s| t0 >= s - 1e-9) {
+                    self.start_leg(0, t0, events);
+                }
+            }
+            Some(0) => {
+                // The gripper closes once the UAV has arrived where it takes the payload (the
+                // end of its leg, where the reference is at rest), not on the way in: a grip
+                // on the move would take the payload wherever the UAV happens to be within
+                // the attach radius. Mid-air with the distance trigger, the coordinator says
+                // when.
+                let may_grip = match self.role.receive {
+                    Some((HandoverMode::MidAir, HandoverProtocol::DistanceTrigger)) => {
+                        self.grip_commanded
+                    }
+                    _ => self.arrived(0),
+                };
+                if self.phase == Phase::Pickup && may_grip {
+                    self.gripper_closed = true;
+                }
+                if self.attached && self.arrived(0) && t0 >= self.pause_until_s - 1e-9 {
+                    self.start_leg(1, t0, events);
+                }
+            }
+            Some(1) => {
+                if self.attached && !self.released {
+                    let near_drop = self.state.position_ned.distance(self.role.drop_ned)
+                        <= self.role.attach_radius_m;
+                    let may_release = match self.role.give {
+                        None | Some((HandoverMode::Relay, HandoverProtocol::TwoPhase)) => {
+                            self.arrived(1) && near_drop
+                        }
+                        Some(_) => self.release_commanded,
+                    };
+                    if may_release {
+                        self.gripper_closed = false;
+                        self.released = true;
+                        // At a handover the giver leaves at once: mid-air, the receiver pauses
+                        // at its meeting point instead, so the two do not set off side by side;
+                        // on a platform, the receiver is waiting beside it for the giver to move
+                        // out. Only the final drop keeps the report's pause at put.
+                        let handover = self.role.give.is_some();
+                        self.pause_until_s = if handover { t0 } else { t0 + self.role.pause_s };
+                        events.push(UavEvent::Released {
+                            time_s: t0,
+                            position_ned: self.state.position_ned,
+                            payload_estimate_kg,
+                        });
+                    }
+                }
+                if self.released
+                    && !self.attached
+                    && self.arrived(1)
+                    && t0 >= self.pause_until_s - 1e-9
+                {
+                    self.start_leg(2, t0, events);
+                }
+            }
+            Some(_) => {
+                if self.phase != Phase::Done
+                    && self.arrived(2)
+                    && self.state.position_ned.distance(self.role.home_ned) <= LANDED_DISTANCE_M
+                    && self.state.velocity_ned.length() <= LANDED_SPEED_M_S
+                {
+                    self.set_phase(Phase::Done, t0, events);
+                }
+            }
+        }
+    }
+
+    fn update_phase(&mut self, t1: f64, events: &mut Vec<UavEvent>) {
+        let Some(leg) = self.leg else { return };
+        let l = &self.legs[leg];
+        let c = self.leg_clock_s;
+        let phase = match leg {
+            0 if c < l.first_segment_end_s() && l.trajectory.pieces().len() > 1 => Phase::Takeoff,
+            0 if c < l.final_approach_start_s() => Phase::ToPickup,
+            0 => Phase::Pickup,
+            1 if c < l.final_approach_start_s() => Phase::Transport,
+            1 => Phase::Handover,
+            _ if c < l.final_approach_start_s() => Phase::Return,
+            _ => Phase::Land,
+        };
+        self.set_phase(phase, t1, events);
+    }
+}

@@ -1,0 +1,155 @@
+//! What a UAV is given and what it reports, tick by tick.
+
+use glam::DVec3;
+use serde::Serialize;
+
+use super::*;
+
+/// What the ground truth says about this UAV and the payload (from the coordinator's
+/// referee, decided at the end of the previous tick).
+#[derive(Debug, Clone, Copy, PartialEq, Default, Serialize)]
+pub struct PayloadContact {
+    /// The gripper holds the payload (alone or shared).
+    pub attached: bool,
+    /// Payload mass the plant carries this tick (half of it while two UAVs hold) [kg].
+    pub carried_kg: f64,
+    /// Another UAV holds the payload too (mid-air two-phase transfer in progress).
+    pub shared: bool,
+    /// Gripped but still resting on its platform: where the UAV gripped it, NED [m]. The
+    /// plant carries `carried_kg · clamp(climb / lift_m, 0, 1)`, the climb measured above the
+    /// grip point (all of it once the UAV has dragged the payload level off the edge of its
+    /// platform), until the fraction reaches 1 (the lift-off, reported in
+    /// [`UavTickReport::lifted_off_at_s`]); from then on the whole `carried_kg`.
+    pub support_grip_ned: Option<DVec3>,
+}
+
+/// Input of one tick.
+#[derive(Debug, Clone, PartialEq, Default)]
+pub struct UavTickInput {
+    /// Tick index.
+    pub k: u64,
+    /// Radio messages for this UAV that arrive inside this tick, in delivery order, each with
+    /// the physics step it arrives at (applied there).
+    pub inbox: Vec<Delivery>,
+    /// Payload-mass estimate from the on-board estimator (its last step) [kg].
+    pub payload_estimate_kg: f64,
+    /// Ground-truth payload contact for this tick.
+    pub contact: PayloadContact,
+    /// The planner's answer to this UAV's last replan request, if it came in.
+    pub replan: Option<ReplanReply>,
+    /// Every UAV's traffic signal from the end of the previous tick, by UAV (empty at the
+    /// first tick); this UAV's own is skipped.
+    pub traffic: Vec<TrafficSignal>,
+}
+
+/// One recorded sample of a UAV, taken inside a tick at the recording rate
+/// (`sim.record_rate_hz`), which need not be a multiple of the tick's.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct RecordSample {
+    /// Simulated time [s].
+    pub time_s: f64,
+    /// True state.
+    pub state: QuadState,
+    /// Reference at that time.
+    pub reference: ReferenceSample,
+    /// The controller's attitude error `η_d − η` at its last update, roll, pitch, yaw [rad].
+    pub attitude_error_rpy: DVec3,
+    /// The controller's yaw reference at its last update (the trajectory's plus any test yaw
+    /// profile): `ψ_d` [rad], `ψ̇_d` [rad/s], `ψ̈_d` [rad/s²].
+    pub yaw_reference: DVec3,
+    /// Payload-mass estimate the controller used [kg].
+    pub payload_estimate_kg: f64,
+    /// Payload mass the plant carried (half of it while two UAVs hold) [kg].
+    pub carried_kg: f64,
+    /// Phase (the one at the end of the tick for a sample at the tick's end).
+    pub phase: Phase,
+}
+
+/// Output of one tick.
+#[derive(Debug, Clone, PartialEq)]
+pub struct UavTickReport {
+    /// UAV index.
+    pub uav: usize,
+    /// Tick index.
+    pub k: u64,
+    /// Time at the end of the tick [s].
+    pub time_s: f64,
+    /// True state at the end of the tick.
+    pub state: QuadState,
+    /// Reference at the end of the tick.
+    pub reference: ReferenceSample,
+    /// Phase at the end of the tick.
+    pub phase: Phase,
+    /// The gripper is closed (wants to hold the payload).
+    pub gripper_closed: bool,
+    /// The payload was attached during this tick.
+    pub attached: bool,
+    /// Estimate the controller used [kg].
+    pub payload_estimate_kg: f64,
+    /// ‖reference − position‖ at the end of the tick [m].
+    pub position_error_m: f64,
+    /// The controller's attitude error `η_d − η` (filtered set-point minus attitude) at its
+    /// last update in the tick, roll, pitch, yaw [rad].
+    pub attitude_error_rpy: DVec3,
+    /// The UAV is holding (for a moving obstacle or another UAV).
+    pub holding: bool,
+    /// What it broadcasts to the other UAVs for deconfliction ([`super::traffic`]).
+    pub traffic: TrafficSignal,
+    /// Radio messages to send (telemetry first, then events), in order.
+    pub outgoing: Vec<RadioMessage>,
+    /// Events of this tick (also in `outgoing`), for the recorder.
+    pub events: Vec<UavEvent>,
+    /// The estimator's input, when a sample is due at the end of this tick.
+    pub estimator_sample: Option<EstimatorSample>,
+    /// A request for a new path, after a long hold (for the planner; answered next tick).
+    pub replan_request: Option<ReplanRequest>,
+    /// The recorder's samples that fall in this tick, in time order (empty unless recording
+    /// is on, [`UavUnit::set_recording`]).
+    pub record_samples: Vec<RecordSample>,
+    /// Position after each physics step of the tick, in order, world NED [m] (the last one is
+    /// `state.position_ned`); empty when the UAV was parked and stood still. The referee's
+    /// safety monitor checks every one.
+    pub path_ned: Vec<DVec3>,
+    /// The payload left its platform during this tick, at this time [s] (the climb above
+    /// the grip reached `payload.lift_m`).
+    pub lifted_off_at_s: Option<f64>,
+}
+
+/// Farthest a UAV may be from the world's origin before its state counts as runaway [m]
+/// (ten times the largest world a scenario may have).
+pub const RUNAWAY_DISTANCE_M: f64 = 1e5;
+/// Fastest a UAV may move before its state counts as runaway [m/s].
+pub const RUNAWAY_SPEED_M_S: f64 = 1e3;
+/// Fastest a UAV may turn before its state counts as runaway [rad/s].
+pub const RUNAWAY_RATE_RAD_S: f64 = 1e4;
+
+impl UavTickReport {
+    /// Why this UAV's state has diverged (a non-finite number, or a runaway position, speed or
+    /// turn rate), or `None`. `name` is the UAV's name. Checked before the state reaches any
+    /// metric, so no NaN reaches a report.
+    pub fn divergence(&self, name: &str) -> Option<String> {
+        let s = &self.state;
+        let finite = s.position_ned.is_finite()
+            && s.velocity_ned.is_finite()
+            && s.attitude_rpy.is_finite()
+            && s.attitude_rate.is_finite()
+            && s.thrust_n.is_finite()
+            && s.torque_body_nm.is_finite()
+            && self.payload_estimate_kg.is_finite();
+        let what = if !finite {
+            "a value is no longer a finite number".to_owned()
+        } else if s.position_ned.length() > RUNAWAY_DISTANCE_M {
+            format!("it is {:.3e} m from the origin", s.position_ned.length())
+        } else if s.velocity_ned.length() > RUNAWAY_SPEED_M_S {
+            format!("it moves at {:.3e} m/s", s.velocity_ned.length())
+        } else if s.attitude_rate.length() > RUNAWAY_RATE_RAD_S {
+            format!("it turns at {:.3e} rad/s", s.attitude_rate.length())
+        } else {
+            return None;
+        };
+        Some(format!(
+            "{name}'s state diverged at t = {:.2} s ({what}); the simulation cannot go on",
+            self.time_s
+        ))
+    }
+}

@@ -1,0 +1,275 @@
+//! The way ahead: holds and back-ups for movers and other UAVs, replan requests, and the
+//! traffic broadcast.
+
+use super::*;
+
+impl UavUnit {
+    /// After `replan_after_s` of holding, standing still on its path, the UAV asks for a
+    /// new path to its leg's goal around where the movers and (deconflicting) the other UAVs
+    /// will be over the horizon.
+    pub(super) fn replan_request(
+        &mut self,
+        t0: f64,
+        traffic: &[TrafficSignal],
+    ) -> Option<ReplanRequest> {
+        let (world, Some(leg), Some(since)) = (&self.world, self.leg, self.hold_since_s) else {
+            return None;
+        };
+        let stopped = self.speed.sample(t0).s == 0.0;
+        if self.replan_after_s <= 0.0
+            || self.replan_pending
+            || !stopped
+            || t0 - since < self.replan_after_s - 1e-9
+            // Not on a final approach: the descent to a platform is the plan's fixed end.
+            || matches!(self.phase, Phase::Pickup | Phase::Handover | Phase::Land)
+        {
+            return None;
+        }
+        let steps = self.lookahead_steps;
+        let movers = world.moving().iter().flat_map(|m| {
+            (0..=steps).map(move |j| {
+                let mut o = m.obstacle_at(t0 + j as f64 * LOOKAHEAD_STEP_S);
+                o.name = format!("{} (in {:.2} s)", m.name, j as f64 * LOOKAHEAD_STEP_S);
+                o
+            })
+        });
+        // The other UAVs where they will be, as boxes their sphere wide (the planner keeps its
+        // clearance around them too): a UAV standing close by does not put the start inside.
+        let half = DVec3::splat(self.uav_radius_m);
+        let deconflict = self.traffic_rules.is_some();
+        let uavs = traffic
+            .iter()
+            .filter(|o| deconflict && o.uav != self.index)
+            .flat_map(|o| {
+                o.intent_ned.iter().enumerate().map(move |(j, &p)| {
+                    Obstacle::aabb(
+                        format!("uav {} (in {:.2} s)", o.uav, j as f64 * LOOKAHEAD_STEP_S),
+                        p - half,
+                        p + half,
+                    )
+                })
+            });
+        let avoid = movers.chain(uavs).collect();
+        let l = &self.legs[leg];
+        self.replan_pending = true;
+        Some(ReplanRequest {
+            leg: LegId {
+                uav: self.index,
+                leg,
+            },
+            from_ned: l.trajectory.at(self.leg_clock_s).position_ned,
+            time_s: t0,
+            attempt: self.replans,
+            avoid,
+            average_speed_m_s: l.plan.length_m / l.duration_s().max(1e-9),
+        })
+    }
+
+    /// Switches to a new path (the UAV stands still where it starts), or holds on.
+    pub(super) fn take_replan(&mut self, reply: &ReplanReply, t0: f64, events: &mut Vec<UavEvent>) {
+        self.replan_pending = false;
+        let Some(leg) = self.leg else { return };
+        match reply {
+            ReplanReply::NewLeg(new) if self.holding => {
+                events.push(UavEvent::Replanned {
+                    time_s: t0,
+                    leg,
+                    length_m: new.plan.length_m,
+                    duration_s: new.duration_s(),
+                });
+                self.legs[leg] = (**new).clone();
+                self.leg_clock_s = 0.0;
+                // The new path starts at rest where the UAV stands: full speed at once is
+                // continuous.
+                self.speed = SpeedProfile::constant(1.0);
+                self.holding = false;
+                self.giving_way_to = None;
+                self.hold_since_s = None;
+                self.replans += 1;
+                events.push(UavEvent::HoldEnded { time_s: t0 });
+            }
+            // The way cleared while the planner worked: keep the old path.
+            ReplanReply::NewLeg(_) => {}
+            ReplanReply::Failed(_) => {
+                events.push(UavEvent::ReplanFailed { time_s: t0, leg });
+                // Ask again after another full wait.
+                self.hold_since_s = Some(t0);
+            }
+        }
+    }
+
+    /// Decides, every `MOVER_CHECK_PERIOD_S`, how the leg clock runs over the next
+    /// `sim.mover_horizon_s`: on at full speed, held (a hold), or backing up along the path
+    /// the UAV came by (a hold that retreats), the first of the three whose predicted path
+    /// (at full speed; for the other two, the speed factor's ramp to them; shifted by the
+    /// tracking error) keeps
+    /// [`MOVER_MARGIN_M`] clear of every moving obstacle and does not meet the intent of a
+    /// UAV this one must give way to ([`super::traffic`]). Backing up is for a UAV that would
+    /// be swept where it stands (a mover coming from the side); if none is clear, it holds.
+    pub(super) fn check_way(
+        &mut self,
+        t0: f64,
+        traffic: &[TrafficSignal],
+        events: &mut Vec<UavEvent>,
+    ) {
+        let Some(leg) = self.leg else {
+            return;
+        };
+        if self.phase == Phase::Done {
+            return;
+        }
+        let clearance = self.uav_radius_m + MOVER_MARGIN_M;
+        let t_end = t0 + self.lookahead_steps as f64 * LOOKAHEAD_STEP_S;
+        // The ramp to a new speed factor: a stop's `HOLD_RAMP_S`, longer for a larger change
+        // (from backing up to full speed: twice as long, at the same peak of `ṡ`).
+        let ramp_s = |from: f64, to: f64| HOLD_RAMP_S * (to - from).abs().max(1.0);
+        let mut first_cause = None;
+        let mut chosen = None;
+        // With nothing clear: of the ways that give way, the one that stays clear of the
+        // movers longest (segments ahead); a hold if none gives way.
+        let mut best = (0.0, 0usize);
+        // Backing up only from (nearly) standing still: a reversal from speed would throw the
+        // UAV off its path.
+        let may_back_up = self.speed.sample(t0).s <= BACK_UP_BELOW_SPEED;
+        for target in [1.0, 0.0, -1.0] {
+            if target < 0.0 && !may_back_up {
+                continue;
+            }
+            // Flying on is judged at full speed (where the UAV will be once it is back up to
+            // speed, so a hold does not end just to begin again); holding and backing up by
+            // the ramp they would really fly.
+            let mut trial = self.speed;
+            if target == 1.0 {
+                trial = SpeedProfile::constant(1.0);
+            } else if trial.target() != target {
+                trial.retarget(t0, target, ramp_s(trial.sample(t0).s, target));
+            }
+            let path = self.predicted_path(leg, &trial, t0);
+            let clear_segments = if self.world.moving().is_empty() {
+                path.len()
+            } else {
+                let moving = path.windows(2).enumerate().take_while(|(j, w)| {
+                    let ta = t0 + *j as f64 * LOOKAHEAD_STEP_S;
+                    self.world.is_timed_segment_free(
+                        w[0],
+                        ta,
+                        w[1],
+                        ta + LOOKAHEAD_STEP_S,
+                        clearance,
+                    )
+                });
+                let n = moving.count();
+                // A hold stands where it stops for a while: that point must stay clear for
+                // longer than the horizon (a patrol that turns back sweeps it later).
+                let stand_clear = target != 0.0
+                    || path.last().is_some_and(|&p| {
+                        self.world.is_timed_segment_free(
+                            p,
+                            t_end,
+                            p,
+                            t_end + STAND_CHECK_S,
+                            clearance,
+                        )
+                    });
+                if n + 1 == path.len() && stand_clear {
+                    path.len()
+                } else {
+                    n
+                }
+            };
+            let mover_clear = clear_segments == path.len();
+            let give_way_to = match &self.traffic_rules {
+                Some(rules) if traffic.len() > 1 => {
+                    rules.give_way_to(&self.signal_with(path.clone()), &path, traffic)
+                }
+                _ => None,
+            };
+            if mover_clear && give_way_to.is_none() {
+                chosen = Some(target);
+                break;
+            }
+            // Only a way that gives way may stand in when no way is clear of the movers.
+            if give_way_to.is_none() && clear_segments > best.1 {
+                best = (target, clear_segments);
+            }
+            if first_cause.is_none() {
+                first_cause = Some(give_way_to.map_or(HoldCause::Mover, HoldCause::Uav));
+            }
+        }
+        // A retreat only where standing still is not clear.
+        let target = chosen.unwrap_or(best.0);
+        self.giving_way_to = match first_cause {
+            Some(HoldCause::Uav(j)) if target < 1.0 => Some(j),
+            _ => None,
+        };
+        if target != self.speed.target() {
+            let duration = ramp_s(self.speed.sample(t0).s, target);
+            self.speed.retarget(t0, target, duration);
+        }
+        if target < 1.0 && !self.holding {
+            self.holding = true;
+            self.holds += 1;
+            self.hold_since_s = Some(t0);
+            let cause = first_cause.unwrap_or(HoldCause::Mover);
+            events.push(UavEvent::HoldStarted { time_s: t0, cause });
+        } else if target == 1.0 && self.holding {
+            self.holding = false;
+            self.hold_since_s = None;
+            events.push(UavEvent::HoldEnded { time_s: t0 });
+        }
+    }
+
+    /// This UAV's traffic signal with the positions `intent_ned`.
+    pub(super) fn signal_with(&self, intent_ned: Vec<DVec3>) -> TrafficSignal {
+        TrafficSignal {
+            uav: self.index,
+            phase: self.phase,
+            carrying: self.attached,
+            giving_way_to: self.giving_way_to,
+            intent_ned,
+        }
+    }
+
+    /// What this UAV broadcasts at the end of its tick (time `t1_s`): where its reference will
+    /// be at `t1_s + j · LOOKAHEAD_STEP_S` as its leg clock will really advance (the speed
+    /// factor's ramp, the gate, the end of the leg, a departure within the horizon), shifted
+    /// by the current tracking error.
+    pub(super) fn traffic_signal(&self, t1_s: f64) -> TrafficSignal {
+        let steps = self.lookahead_steps;
+        let p = self.state.position_ned;
+        let intent = match self.leg {
+            _ if self.phase == Phase::Done => vec![p; steps + 1],
+            None => {
+                let leg0 = &self.legs[0].trajectory;
+                let home_offset = p - leg0.at(0.0).position_ned;
+                (0..=steps)
+                    .map(|j| {
+                        let t = t1_s + j as f64 * LOOKAHEAD_STEP_S;
+                        match self.depart_at_s {
+                            Some(d) if t > d => leg0.at(t - d).position_ned + home_offset,
+                            _ => p,
+                        }
+                    })
+                    .collect()
+            }
+            Some(leg) => self.predicted_path(leg, &self.speed, t1_s),
+        };
+        self.signal_with(intent)
+    }
+
+    /// Where the UAV will be on leg `leg` at `t_s + j · LOOKAHEAD_STEP_S`, `j = 0..=steps`,
+    /// if its leg clock advances by `speed` from `t_s` (held within the leg and the gate): the
+    /// reference there, shifted by the current tracking error, world NED [m].
+    pub(super) fn predicted_path(&self, leg: usize, speed: &SpeedProfile, t_s: f64) -> Vec<DVec3> {
+        let traj = &self.legs[leg].trajectory;
+        let offset = self.state.position_ned - traj.at(self.leg_clock_s).position_ned;
+        let limit = self.clock_limit_s(leg).max(self.leg_clock_s);
+        (0..=self.lookahead_steps)
+            .map(|j| {
+                let advance = speed.advance(t_s, j as f64 * LOOKAHEAD_STEP_S);
+                let tau = (self.leg_clock_s + advance).clamp(0.0, limit);
+                traj.at(tau).position_ned + offset
+            })
+            .collect()
+    }
+}
