@@ -381,7 +381,9 @@ fn an_outage_must_end_after_it_starts() {
         "t",
     )
     .expect("valid");
-    assert_eq!(s.comms.outages[0].uav, 1);
+    // The outage is uav2's link's, and only its.
+    assert_eq!(s.comms.links[1].outages_s, vec![(10.0, 15.0)]);
+    assert!(s.comms.links[0].outages_s.is_empty());
 }
 
 #[test]

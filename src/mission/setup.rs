@@ -197,22 +197,7 @@ impl MissionSetup {
             .handover
             .meet_offset_m
             .unwrap_or(0.5 * (2.0 * sim.uav_radius_m + dsync));
-        let mut links: Vec<LinkProfile> = scenario
-            .comms
-            .links
-            .iter()
-            .map(|l| LinkProfile {
-                latency_s: l.latency_s,
-                jitter_s: l.jitter_s,
-                loss: l.loss,
-                outages_s: Vec::new(),
-            })
-            .collect();
-        for o in &scenario.comms.outages {
-            if let Some(l) = links.get_mut(o.uav) {
-                l.outages_s.push((o.from_s, o.to_s));
-            }
-        }
+        let links = scenario.comms.links.clone();
         MissionSetup {
             name: scenario.name.clone(),
             seed: scenario.seed,

@@ -33,6 +33,7 @@ use serde::{Deserialize, Serialize};
 use crate::control::ControllerConfig;
 use crate::dynamics::QuadrotorParams;
 use crate::estimate::EstimatorConfig;
+pub use crate::mission::LinkProfile;
 use crate::plan::PlannerConfig;
 use crate::trajectory::TrajectoryConfig;
 use crate::world::World;
@@ -226,38 +227,15 @@ pub struct HandoverConfig {
     pub min_separation_m: f64,
 }
 
-/// Radio link parameters.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct LinkParams {
-    /// One-way delay [s].
-    pub latency_s: f64,
-    /// Spread of the delay [s]: each message is delayed by `latency ± jitter`
-    /// (uniform, never below 0; the link model decides the exact law).
-    pub jitter_s: f64,
-    /// Probability that a message is lost, in [0, 1].
-    pub loss: f64,
-}
-
-/// A window in which one UAV's radio is silent.
-#[derive(Debug, Clone, PartialEq)]
-pub struct Outage {
-    /// Index of the UAV in [`Scenario::uavs`].
-    pub uav: usize,
-    /// Start of the outage [s].
-    pub from_s: f64,
-    /// End of the outage [s] (exclusive).
-    pub to_s: f64,
-}
-
 /// `[comms]`, validated: one link per UAV (the UAV ↔ coordinator radio), in UAV order.
 #[derive(Debug, Clone, PartialEq)]
 pub struct CommsConfig {
-    /// The `[comms]` values, used for every UAV without a `[[comms.link]]` entry.
-    pub default_link: LinkParams,
-    /// Resolved link of each UAV, same index as [`Scenario::uavs`].
-    pub links: Vec<LinkParams>,
-    /// Radio outages.
-    pub outages: Vec<Outage>,
+    /// The `[comms]` values, used for every UAV without a `[[comms.link]]` entry (no
+    /// outages).
+    pub default_link: LinkProfile,
+    /// Resolved link of each UAV, same index as [`Scenario::uavs`], with its
+    /// `[[comms.outage]]` windows. The radio's own type: there is one link type.
+    pub links: Vec<LinkProfile>,
 }
 
 /// A validated scenario: everything a mission run needs, positions in NED.

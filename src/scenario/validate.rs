@@ -7,8 +7,8 @@ use super::raw::{
     RawMotionKind, RawMoving, RawMovingShape, RawScenario, RawWaypointMode, WorldPreset,
 };
 use super::{
-    CommsConfig, HandoverConfig, LinkParams, Outage, PayloadConfig, Scenario, ScenarioError,
-    SimConfig, UavConfig,
+    CommsConfig, HandoverConfig, LinkProfile, PayloadConfig, Scenario, ScenarioError, SimConfig,
+    UavConfig,
 };
 use crate::frames::enu_to_ned;
 use crate::world::{Bounds, Motion, MovingObstacle, Obstacle, Shape, WaypointMode, World};
@@ -725,12 +725,13 @@ pub(super) fn validate(
     non_negative("comms.latency_s", c.latency_s)?;
     non_negative("comms.jitter_s", c.jitter_s)?;
     probability("comms.loss", c.loss)?;
-    let default_link = LinkParams {
+    let default_link = LinkProfile {
         latency_s: c.latency_s,
         jitter_s: c.jitter_s,
         loss: c.loss,
+        outages_s: Vec::new(),
     };
-    let mut links = vec![default_link; uavs.len()];
+    let mut links = vec![default_link.clone(); uavs.len()];
     let mut seen = vec![None; uavs.len()];
     let uav_index = |path: &str, name: &str| -> Result<usize> {
         names.iter().position(|n| n == name).ok_or_else(|| {
@@ -750,17 +751,17 @@ pub(super) fn validate(
             );
         }
         seen[i] = Some(k);
-        let link = LinkParams {
+        let link = LinkProfile {
             latency_s: l.latency_s.unwrap_or(default_link.latency_s),
             jitter_s: l.jitter_s.unwrap_or(default_link.jitter_s),
             loss: l.loss.unwrap_or(default_link.loss),
+            outages_s: Vec::new(),
         };
         non_negative(&format!("{path}.latency_s"), link.latency_s)?;
         non_negative(&format!("{path}.jitter_s"), link.jitter_s)?;
         probability(&format!("{path}.loss"), link.loss)?;
         links[i] = link;
     }
-    let mut outages = Vec::with_capacity(c.outage.len());
     for (k, o) in c.outage.iter().enumerate() {
         let path = format!("comms.outage[{k}]");
         let uav = uav_index(&format!("{path}.uav"), &o.uav)?;
@@ -774,11 +775,7 @@ pub(super) fn validate(
                 ),
             );
         }
-        outages.push(Outage {
-            uav,
-            from_s: o.from_s,
-            to_s: o.to_s,
-        });
+        links[uav].outages_s.push((o.from_s, o.to_s));
     }
     limits::mission_keys(
         &raw.sim,
@@ -805,7 +802,6 @@ pub(super) fn validate(
         comms: CommsConfig {
             default_link,
             links,
-            outages,
         },
     };
     limits::mission(&scenario)?;
