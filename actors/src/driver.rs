@@ -114,9 +114,11 @@ impl MissionActors {
         let actors = MissionActors {
             uavs: uavs
                 .into_iter()
-                .enumerate()
-                .map(|(i, u)| {
-                    UavActor::spawn_with_mailbox(UavActor::new(u, name(i)), mailbox::unbounded())
+                .map(|u| {
+                    UavActor::spawn_with_mailbox(
+                        UavActor::new(u, names.to_vec()),
+                        mailbox::unbounded(),
+                    )
                 })
                 .collect(),
             estimators: estimators

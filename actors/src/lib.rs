@@ -23,6 +23,7 @@
 //! * [`uav`], [`estimator`], [`coordinator`], [`planner`], [`recorder_actor`]: the actors, each
 //!   a thin wrapper around one core object of [`skyrelay::mission`].
 //! * [`cli`], [`commands`], [`report`]: the `skyrelay` binary's arguments, commands and tables.
+//! * [`story`]: the one wording of every event, for the tracing log and the recording alike.
 //! * [`recorder`] (Rerun encoding) and [`logging`] (tracing on the simulated clock): the rerun
 //!   engineer's modules.
 
@@ -39,6 +40,7 @@ pub mod recorder;
 pub mod recorder_actor;
 pub mod recording;
 pub mod report;
+pub mod story;
 pub mod uav;
 
 pub use driver::{ActorRun, RunOptions, run_mission};

@@ -14,11 +14,16 @@ use std::fmt::Write as _;
 
 use skyrelay::DVec3;
 use skyrelay::mission::{
-    Command, CoordinatorEvent, Endpoint, HoldCause, LinkEvent, MissionPlan, MissionSetup,
-    MissionSummary, Outcome, OutcomeKind, PayloadPhase, PayloadSnapshot, RadioBody, RadioMessage,
-    RecordSample, UavEvent,
+    CoordinatorEvent, LinkEvent, MissionPlan, MissionSetup, MissionSummary, Outcome, OutcomeKind,
+    PayloadPhase, PayloadSnapshot, RecordSample, UavEvent,
 };
 use skyrelay::world::{MovingObstacle, Shape};
+
+pub use crate::story::{
+    COORDINATOR_SOURCE, body_text, describe_coordinator_event, describe_link_event,
+    describe_uav_event, endpoint_name, link_event_is_recorded, link_event_level, link_source,
+};
+use crate::story::{fmt_enu, name_of};
 
 use crate::recorder::{
     ContactRecord, EventKind, EventLevel, EventRecord, FrameRecord, HandoverZoneRecord, LinkInfo,
@@ -58,12 +63,6 @@ pub fn link_name(uav_name: &str) -> String {
 /// Part of the recording id.
 pub fn input_fingerprint(setup: &MissionSetup) -> u64 {
     crate::recorder::fnv1a64(format!("{setup:?}").as_bytes())
-}
-
-/// `(e, n, u)` of a NED point, for texts: positions in the event log are in the viewer's ENU.
-fn fmt_enu(p_ned: DVec3) -> String {
-    let p = skyrelay::frames::ned_to_enu(p_ned);
-    format!("ENU ({:.2}, {:.2}, {:.2}) m", p.x, p.y, p.z)
 }
 
 /// Name of handover point `i` (0-based): `handover1`, …
@@ -304,64 +303,11 @@ pub fn event_record(k: u64, uav: usize, names: &[String], event: &UavEvent) -> O
         UavEvent::ReplanFailed { .. } => EventKind::Fault,
         _ => EventKind::Other,
     };
-    let (time_s, level, text) = match *event {
-        UavEvent::PhaseChanged { .. } => return None,
-        UavEvent::LegStarted {
-            leg,
-            time_s,
-            duration_s,
-        } => (
-            time_s,
-            EventLevel::Info,
-            format!("leg {leg} started (planned {duration_s:.2} s)"),
-        ),
-        UavEvent::Attached {
-            time_s,
-            position_ned,
-        } => (
-            time_s,
-            EventLevel::Info,
-            format!("attached the payload at {}", fmt_enu(position_ned)),
-        ),
-        UavEvent::Released {
-            time_s,
-            position_ned,
-            payload_estimate_kg,
-        } => (
-            time_s,
-            EventLevel::Info,
-            format!(
-                "released the payload at {}, estimate {payload_estimate_kg:.3} kg",
-                fmt_enu(position_ned)
-            ),
-        ),
-        UavEvent::HoldStarted { time_s, cause } => (
-            time_s,
-            EventLevel::Warn,
-            match cause {
-                HoldCause::Mover => "holding for a moving obstacle".to_owned(),
-                HoldCause::Uav(j) => format!("holding: gives way to {}", name_of(names, j)),
-            },
-        ),
-        UavEvent::HoldEnded { time_s } => (time_s, EventLevel::Info, "hold ended".to_owned()),
-        UavEvent::Replanned {
-            time_s,
-            leg,
-            length_m,
-            duration_s,
-        } => (
-            time_s,
-            EventLevel::Info,
-            format!(
-                "new path for leg {leg} around the moving obstacles: {length_m:.1} m in {duration_s:.1} s"
-            ),
-        ),
-        UavEvent::ReplanFailed { time_s, leg } => (
-            time_s,
-            EventLevel::Warn,
-            format!("no path around the moving obstacles for leg {leg}: holds on"),
-        ),
-    };
+    if matches!(event, UavEvent::PhaseChanged { .. }) {
+        // Phases are a series of their own in the recording.
+        return None;
+    }
+    let (time_s, level, text) = describe_uav_event(names, event);
     Some(EventRecord {
         step: k,
         time_s,
@@ -375,195 +321,7 @@ pub fn event_record(k: u64, uav: usize, names: &[String], event: &UavEvent) -> O
 
 // ---- Text events: plans, links, coordinator -----------------------------------------------
 //
-// One wording for the recording's text log and the tracing log (the actors call the same
-// `describe_*` functions), so the two tell the same story.
-
-/// Event source of the coordinator (`events/coordinator`).
-pub const COORDINATOR_SOURCE: &str = "coordinator";
-
-/// Event source of UAV `name`'s radio link (`events/<uav>-link`).
-pub fn link_source(uav_name: &str) -> String {
-    format!("{uav_name}-link")
-}
-
-fn name_of(names: &[String], i: usize) -> &str {
-    names.get(i).map_or("?", String::as_str)
-}
-
-/// `uav1`, `uav1's estimator`, `coordinator`.
-pub fn endpoint_name(names: &[String], endpoint: Endpoint) -> String {
-    match endpoint {
-        Endpoint::Coordinator => COORDINATOR_SOURCE.to_owned(),
-        Endpoint::Uav(i) => name_of(names, i).to_owned(),
-        Endpoint::Estimator(i) => format!("{}'s estimator", name_of(names, i)),
-    }
-}
-
-/// A message body as people read it: `Release`, `Depart (start at t = 12.30 s)`,
-/// `InheritMass (handover 1, 0.1000 kg)`, `telemetry`, `attached event`.
-pub fn body_text(body: &RadioBody) -> String {
-    match body {
-        RadioBody::Command(Command::Depart { start_time_s }) => {
-            format!("Depart (start at t = {start_time_s:.2} s)")
-        }
-        RadioBody::Command(c) => format!("{c:?}"),
-        RadioBody::InheritMass {
-            handover,
-            payload_mass_kg,
-        } => format!(
-            "InheritMass (handover {}, {payload_mass_kg:.4} kg)",
-            handover + 1
-        ),
-        RadioBody::Telemetry(_) => "telemetry".to_owned(),
-        RadioBody::Event(e) => format!("{} event", uav_event_name(e)),
-    }
-}
-
-fn uav_event_name(e: &UavEvent) -> &'static str {
-    match e {
-        UavEvent::PhaseChanged { .. } => "phase-changed",
-        UavEvent::LegStarted { .. } => "leg-started",
-        UavEvent::Attached { .. } => "attached",
-        UavEvent::Released { .. } => "released",
-        UavEvent::HoldStarted { .. } => "hold-started",
-        UavEvent::HoldEnded { .. } => "hold-ended",
-        UavEvent::Replanned { .. } => "replanned",
-        UavEvent::ReplanFailed { .. } => "replan-failed",
-    }
-}
-
-fn message_text(names: &[String], m: &RadioMessage) -> String {
-    format!(
-        "{} {} -> {}",
-        body_text(&m.body),
-        endpoint_name(names, m.from),
-        endpoint_name(names, m.to)
-    )
-}
-
-/// Level and text of a coordinator event: decisions and what it heard `Info`, resends and
-/// confirmations `Debug` (a planned `Depart` is resent until the receiver leaves, so a resend
-/// alone is no warning sign).
-pub fn describe_coordinator_event(
-    names: &[String],
-    event: &CoordinatorEvent,
-) -> (EventLevel, String) {
-    match event {
-        CoordinatorEvent::Issued { to, body } => (
-            EventLevel::Info,
-            format!("sends {} to {}", body_text(body), endpoint_name(names, *to)),
-        ),
-        CoordinatorEvent::Resent { to, body, sends } => (
-            EventLevel::Debug,
-            format!(
-                "resends {} to {} (send {sends}: no effect seen yet)",
-                body_text(body),
-                endpoint_name(names, *to)
-            ),
-        ),
-        CoordinatorEvent::Heard { uav, event } => {
-            let who = name_of(names, *uav);
-            let text = match *event {
-                UavEvent::Attached { time_s, .. } => {
-                    format!("heard {who} attached (on board at t = {time_s:.2} s)")
-                }
-                UavEvent::Released {
-                    time_s,
-                    payload_estimate_kg,
-                    ..
-                } => format!(
-                    "heard {who} released (on board at t = {time_s:.2} s, estimate {payload_estimate_kg:.4} kg)"
-                ),
-                other => format!("heard {who}: {}", uav_event_name(&other)),
-            };
-            (EventLevel::Info, text)
-        }
-        CoordinatorEvent::Confirmed { to, body, sends } => (
-            EventLevel::Debug,
-            format!(
-                "{} to {} took effect (sent {sends}x)",
-                body_text(body),
-                endpoint_name(names, *to)
-            ),
-        ),
-    }
-}
-
-/// Level of a link event (see [`describe_link_event`]); cheap, to skip formatting.
-pub fn link_event_level(event: &LinkEvent) -> EventLevel {
-    match event {
-        LinkEvent::Lost { message, .. } | LinkEvent::BlackedOut { message, .. } => {
-            match message.body {
-                RadioBody::Telemetry(_) => EventLevel::Debug,
-                _ => EventLevel::Warn,
-            }
-        }
-        LinkEvent::Delayed { .. } => EventLevel::Debug,
-        LinkEvent::OutageStarted { .. } => EventLevel::Warn,
-        LinkEvent::OutageEnded { .. } => EventLevel::Info,
-    }
-}
-
-/// Source, level and text of a link event. A dropped command, event or mass inheritance is
-/// `Warn`; dropped telemetry (sent every tick, the next one follows) and delays are `Debug`;
-/// an outage starting is `Warn`, ending `Info`.
-pub fn describe_link_event(names: &[String], event: &LinkEvent) -> (String, EventLevel, String) {
-    let level = link_event_level(event);
-    match event {
-        LinkEvent::Lost { link, message } => (
-            link_source(name_of(names, *link)),
-            level,
-            format!("lost: {}", message_text(names, message)),
-        ),
-        LinkEvent::BlackedOut { link, message } => (
-            link_source(name_of(names, *link)),
-            level,
-            format!("dropped in an outage: {}", message_text(names, message)),
-        ),
-        LinkEvent::Delayed {
-            link,
-            message,
-            delay_s,
-            nominal_s,
-        } => (
-            link_source(name_of(names, *link)),
-            level,
-            format!(
-                "delayed: {} takes {delay_s:.3} s (nominal {nominal_s:.3} s)",
-                message_text(names, message)
-            ),
-        ),
-        LinkEvent::OutageStarted {
-            link,
-            start_s,
-            end_s,
-        } => (
-            link_source(name_of(names, *link)),
-            level,
-            format!("outage: the link drops every message from t = {start_s:.2} s to {end_s:.2} s"),
-        ),
-        LinkEvent::OutageEnded { link, end_s } => (
-            link_source(name_of(names, *link)),
-            level,
-            format!("outage over: the link carries messages again from t = {end_s:.2} s"),
-        ),
-    }
-}
-
-/// Whether a link event goes to the recording: every drop and fault, and the delays of
-/// everything but telemetry (telemetry leaves every tick; its delays are the latency plot).
-pub fn link_event_is_recorded(event: &LinkEvent) -> bool {
-    !matches!(
-        event,
-        LinkEvent::Delayed {
-            message: RadioMessage {
-                body: RadioBody::Telemetry(_),
-                ..
-            },
-            ..
-        }
-    )
-}
+// The wording lives in `crate::story`, shared with the tracing log.
 
 /// Simulated time a link event refers to [s]: when its message left (end of tick `k`), or the
 /// outage boundary.

@@ -1,11 +1,13 @@
 //! One actor per UAV: the core's [`UavUnit`] (plant, flight controller, trajectory
-//! follower, gripper and phases) behind a [`Tick`] message.
+//! follower, gripper and phases) behind a [`Tick`] message. Its events go to the tracing log
+//! in the story's words and levels ([`crate::story::describe_uav_event`], the recording's too).
 
 use kameo::prelude::*;
-use skyrelay::DVec3;
-use skyrelay::mission::{HoldCause, UavEvent, UavTickReport, UavUnit};
+use skyrelay::mission::{UavTickReport, UavUnit};
 
+use crate::logging::{story_enabled, story_event};
 use crate::protocol::Tick;
+use crate::story;
 
 /// A UAV, as an actor.
 #[derive(Debug)]
@@ -13,15 +15,19 @@ pub struct UavActor {
     /// Boxed: kameo moves the actor value around inside its task's future, and the core
     /// objects are large (legs, world, referee); a pointer keeps those moves cheap.
     unit: Box<UavUnit>,
+    /// Every UAV's scenario name, in relay order (the story names the UAV it gives way to).
+    names: Vec<String>,
     span: tracing::Span,
 }
 
 impl UavActor {
-    /// Wraps `unit`; `name` is the UAV's scenario name (for the tracing span).
-    pub fn new(unit: UavUnit, name: &str) -> Self {
+    /// Wraps `unit`; `names` are the UAVs' scenario names, in relay order.
+    pub fn new(unit: UavUnit, names: Vec<String>) -> Self {
+        let name = names.get(unit.index()).map_or("?", String::as_str);
         let span = tracing::info_span!("uav", uav = name);
         Self {
             unit: Box::new(unit),
+            names,
             span,
         }
     }
@@ -41,10 +47,10 @@ impl Message<Tick> for UavActor {
 
     async fn handle(&mut self, msg: Tick, _ctx: &mut Context<Self, Self::Reply>) -> Self::Reply {
         let report = self.unit.tick(&msg.0);
-        if !report.events.is_empty() {
-            let _entered = self.span.enter();
-            for event in &report.events {
-                log_event(event);
+        for event in &report.events {
+            let (time_s, level, text) = story::describe_uav_event(&self.names, event);
+            if story_enabled!(level) {
+                story_event!(level, parent: &self.span, t_s = format_args!("{time_s:.2}"), "{text}");
             }
         }
         if tracing::enabled!(tracing::Level::DEBUG) {
@@ -55,77 +61,4 @@ impl Message<Tick> for UavActor {
         }
         Box::new(report)
     }
-}
-
-/// The story of the mission, one line per event, with its simulated time.
-fn log_event(event: &UavEvent) {
-    match *event {
-        UavEvent::PhaseChanged { phase, time_s } => {
-            tracing::info!(t_s = format_args!("{time_s:.2}"), %phase, "phase")
-        }
-        UavEvent::LegStarted {
-            leg,
-            time_s,
-            duration_s,
-        } => {
-            tracing::info!(
-                t_s = format_args!("{time_s:.2}"),
-                leg,
-                duration_s = format_args!("{duration_s:.2}"),
-                "leg started"
-            )
-        }
-        UavEvent::Attached {
-            time_s,
-            position_ned,
-        } => {
-            tracing::info!(t_s = format_args!("{time_s:.2}"), position_ned = %fmt_ned(position_ned), "payload attached")
-        }
-        UavEvent::Released {
-            time_s,
-            position_ned,
-            payload_estimate_kg,
-        } => {
-            tracing::info!(t_s = format_args!("{time_s:.2}"), position_ned = %fmt_ned(position_ned), payload_estimate_kg = format_args!("{payload_estimate_kg:.4}"), "payload released")
-        }
-        UavEvent::HoldStarted {
-            time_s,
-            cause: HoldCause::Mover,
-        } => tracing::info!(
-            t_s = format_args!("{time_s:.2}"),
-            "holding for a moving obstacle"
-        ),
-        UavEvent::HoldStarted {
-            time_s,
-            cause: HoldCause::Uav(other),
-        } => tracing::info!(
-            t_s = format_args!("{time_s:.2}"),
-            gives_way_to = other,
-            "holding for another UAV"
-        ),
-        UavEvent::HoldEnded { time_s } => {
-            tracing::info!(t_s = format_args!("{time_s:.2}"), "hold ended")
-        }
-        UavEvent::Replanned {
-            time_s,
-            leg,
-            length_m,
-            duration_s,
-        } => tracing::info!(
-            t_s = format_args!("{time_s:.2}"),
-            leg,
-            length_m = format_args!("{length_m:.2}"),
-            duration_s = format_args!("{duration_s:.2}"),
-            "flies a new path around the moving obstacles"
-        ),
-        UavEvent::ReplanFailed { time_s, leg } => tracing::warn!(
-            t_s = format_args!("{time_s:.2}"),
-            leg,
-            "no path around the moving obstacles: holds on"
-        ),
-    }
-}
-
-fn fmt_ned(p: DVec3) -> String {
-    format!("[{:.2}, {:.2}, {:.2}]", p.x, p.y, p.z)
 }

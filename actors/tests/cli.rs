@@ -271,3 +271,31 @@ fn a_closed_stdout_is_not_a_panic() {
     assert!(!err.contains("panicked"), "{err}");
     assert_eq!(code(&o), 0, "{err}");
 }
+
+/// The tracing log tells the story in the recording's words and levels (one wording,
+/// `skyrelay_actors::story`): the same sentence for the same event, whichever reads it.
+#[test]
+fn the_log_and_the_recording_tell_the_story_in_the_same_words() {
+    let o = Command::new(env!("CARGO_BIN_EXE_skyrelay"))
+        .args(["run", &scenario("paper-test1.toml")])
+        .env("RUST_LOG", "info")
+        .output()
+        .expect("the skyrelay binary runs");
+    assert_eq!(code(&o), 0, "{}", stderr(&o));
+    let err = stderr(&o);
+    let names: Vec<String> = vec!["uav1".into(), "uav2".into()];
+    // uav1 attaches on its platform: the recording's text for that event, rendered by the
+    // story, must be the log's line.
+    let line = err
+        .lines()
+        .find(|l| l.contains("uav{uav=\"uav1\"}") && l.contains("attached the payload at ENU ("))
+        .unwrap_or_else(|| panic!("no attach line in the log:\n{err}"));
+    assert!(line.contains(" INFO "), "{line}");
+    let phase = skyrelay::mission::Phase::Takeoff;
+    let (_, level, text) = skyrelay_actors::story::describe_uav_event(
+        &names,
+        &skyrelay::mission::UavEvent::PhaseChanged { phase, time_s: 0.0 },
+    );
+    assert_eq!(level, skyrelay_actors::recorder::EventLevel::Info);
+    assert!(err.contains(&text), "{text:?} is not in the log:\n{err}");
+}
