@@ -27,6 +27,8 @@ pub mod control;
 pub mod dynamics;
 pub mod estimate;
 pub mod frames;
+#[cfg(test)]
+mod golden;
 pub mod mission;
 pub mod plan;
 pub mod scenario;

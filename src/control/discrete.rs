@@ -109,6 +109,7 @@ pub fn is_schur_stable(phi: &Matrix) -> bool {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::golden::assert_golden;
 
     #[test]
     fn exponential_of_a_rotation_generator_is_a_rotation() {
@@ -141,4 +142,35 @@ mod tests {
         assert!(!is_schur_stable(&vec![vec![1.0, 0.0], vec![0.0, 0.5]]));
         assert!(!is_schur_stable(&vec![vec![0.0, -1.01], vec![1.01, 0.0]]));
     }
+
+    /// `expm` of a non-normal 3×3 matrix of ∞-norm 6.5 (three squarings), and the
+    /// attitude-reference filter's ZOH at the controller's defaults (ω_n = 800 rad/s, ζ = 0.7,
+    /// 1 kHz), against the values of the pre-nalgebra code ([`crate::golden`]).
+    #[test]
+    fn expm_and_zoh_reproduce_the_golden_values() {
+        let m = vec![
+            vec![-0.3, 1.2, 0.0],
+            vec![-2.5, -0.7, 4.0],
+            vec![0.1, 0.0, -5.0],
+        ];
+        let flat = |m: &Matrix| m.iter().flatten().copied().collect::<Vec<_>>();
+        assert_golden("expm3", &flat(&expm(&m)), EXPM3, 1e-3);
+        let (wn, zeta, dt) = (800.0, 0.7, 0.001);
+        let a = vec![vec![0.0, 1.0], vec![-wn * wn, -2.0 * zeta * wn]];
+        let (phi, gamma) = zoh(&a, &[0.0, wn * wn], dt);
+        assert_golden("filter phi", &flat(&phi), FILTER_PHI, 1e-3);
+        assert_golden("filter gamma", &gamma, FILTER_GAMMA, 1e-3);
+    }
+
+    const EXPM3: &str = "\
+        -5.62649187242064870e-3 4.24066010272738048e-1 3.47356026387992345e-1 \
+        -8.54524519202538135e-1 -1.46981828630000172e-1 5.30755975561581841e-2 \
+        4.22152349213722466e-3 8.68390065969980654e-3 1.30594204896250388e-2";
+
+    const FILTER_PHI: &str = "\
+        7.83253492414222041e-1 5.40638491487364990e-4 -3.46008634551913474e2 \
+        1.77738381948294721e-1";
+
+    const FILTER_GAMMA: &str = "\
+        2.16746507585513337e-1 3.46008634551975774e2";
 }

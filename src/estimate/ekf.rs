@@ -203,6 +203,7 @@ impl MassEstimator for MassEkf {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::golden::assert_golden;
 
     #[test]
     fn covariance_stays_symmetric_positive_and_shrinks_with_information() {
@@ -228,4 +229,71 @@ mod tests {
             }
         }
     }
+
+    /// A deterministic, not physically consistent input sequence: everything varies, so
+    /// that every entry of `F`, `P` and `K` is exercised.
+    fn varied_input(k: usize) -> EstimatorInput {
+        let t = k as f64 * 0.05;
+        EstimatorInput {
+            velocity_ned: DVec3::new(
+                0.5 * (0.4 * t).sin(),
+                0.3 * (0.2 * t).cos(),
+                -0.2 * (0.9 * t).sin(),
+            ),
+            attitude_rpy: DVec3::new(0.1 * (0.5 * t).sin(), -0.05 * (0.3 * t).cos(), 0.2),
+            attitude_rate: DVec3::ZERO,
+            thrust_n: 0.42 * 9.81 * (1.0 + 0.2 * (0.7 * t).sin()),
+            torque_body_nm: DVec3::ZERO,
+        }
+    }
+
+    /// 300 samples with a reset at sample 150: the mass estimate at ten samples, and the
+    /// final velocity and covariance, against the pre-nalgebra filter ([`crate::golden`]).
+    #[test]
+    fn a_fixed_run_reproduces_the_golden_values() {
+        let params = QuadrotorParams::default();
+        let config = EstimatorConfig {
+            kind: super::super::EstimatorKind::Ekf,
+            ..Default::default()
+        };
+        let mut ekf = MassEkf::new(&config, &params);
+        let mut masses = Vec::new();
+        for k in 0..300 {
+            if k == 150 {
+                ekf.reset(0.05, &varied_input(k));
+                continue;
+            }
+            let mass = ekf.update(&varied_input(k));
+            if [1, 2, 5, 20, 100, 149, 151, 152, 200, 299].contains(&k) {
+                masses.push(mass);
+            }
+        }
+        assert_golden("ekf mass", &masses, EKF_MASS, 1e-3);
+        assert_golden(
+            "ekf velocity",
+            &ekf.velocity_ned.to_array(),
+            EKF_VELOCITY,
+            1e-3,
+        );
+        let covariance: Vec<f64> = ekf.covariance.iter().flatten().copied().collect();
+        // Entries are 1e-8..1e-4 (the velocity variance is 1e-4): relative down to 1e-10.
+        assert_golden("ekf covariance", &covariance, EKF_COV, 1e-10);
+    }
+
+    const EKF_MASS: &str = "\
+        8.20986714420183505e-2 9.39866881616652217e-2 1.15214849723628970e-1 \
+        1.62133106216264922e-1 1.00879509394483563e-1 3.82362867092950615e-2 \
+        4.35451907491612930e-2 4.44676935152824374e-2 1.77981065109793501e-1 \
+        4.83985225860451840e-2";
+
+    const EKF_VELOCITY: &str = "\
+        -1.61974726272219954e-1 -2.73744624402037784e-1 -1.51309391449236746e-1";
+
+    const EKF_COV: &str = "\
+        6.55985154789739499e-5 -3.42216550010591017e-8 3.88010452065852302e-7 \
+        6.18951928256627927e-7 -3.42216550010591017e-8 6.56875807636893468e-5 \
+        -1.14168120466790371e-6 -1.82402952322393928e-6 3.88010452065852302e-7 \
+        -1.14168120466790371e-6 7.85312645619899480e-5 2.06670583772786349e-5 \
+        6.18951928256627927e-7 -1.82402952322393928e-6 2.06670583772786349e-5 \
+        5.45791143231808256e-5";
 }

@@ -168,7 +168,7 @@ fn observer_matrices(k: &[f64]) -> (discrete::Matrix, Vec<f64>) {
 }
 
 /// `(Φ, Γ)` of the chain `k` at sample time `ts` (module documentation).
-fn discretise(how: Discretisation, k: &[f64], ts: f64) -> (discrete::Matrix, Vec<f64>) {
+pub(super) fn discretise(how: Discretisation, k: &[f64], ts: f64) -> (discrete::Matrix, Vec<f64>) {
     let (a, b) = observer_matrices(k);
     match how {
         Discretisation::ExactZoh => discrete::zoh(&a, &b, ts),

@@ -14,6 +14,7 @@ use glam::DVec3;
 
 use super::*;
 use crate::dynamics::{ActuatorCommand, Disturbance, step};
+use crate::golden::assert_golden;
 
 const M: f64 = 0.3;
 const DM: f64 = 0.1;
@@ -440,3 +441,62 @@ fn every_channel_of_the_wrench_converges_to_the_external_force_and_generalized_t
         }
     }
 }
+
+/// The observer chain's discretisations (orders 1 and 3, exact ZOH and forward Euler, at the
+/// report's `Ts = 0.05 s`, and ZOH at 0.4 s where the exponential needs more squarings)
+/// against the values of the pre-nalgebra code ([`crate::golden`]).
+#[test]
+fn observer_discretisations_reproduce_the_golden_values() {
+    let gains = MomentumGains::default();
+    let (zoh, euler) = (Discretisation::ExactZoh, Discretisation::ForwardEuler);
+    let cases = [
+        (1, zoh, 0.05, OBS1_ZOH_PHI, OBS1_ZOH_GAMMA),
+        (1, euler, 0.05, OBS1_EULER_PHI, OBS1_EULER_GAMMA),
+        (3, zoh, 0.05, OBS3_ZOH_PHI, OBS3_ZOH_GAMMA),
+        (3, euler, 0.05, OBS3_EULER_PHI, OBS3_EULER_GAMMA),
+        (3, zoh, 0.4, OBS3_ZOH_SLOW_PHI, OBS3_ZOH_SLOW_GAMMA),
+    ];
+    for (order, how, ts, phi_golden, gamma_golden) in cases {
+        let (phi, gamma) = momentum::discretise(how, &gains.chain(order), ts);
+        let phi: Vec<f64> = phi.iter().flatten().copied().collect();
+        let name = format!("order {order} {how:?} at {ts} s");
+        assert_golden(&format!("{name}: phi"), &phi, phi_golden, 1e-3);
+        assert_golden(&format!("{name}: gamma"), &gamma, gamma_golden, 1e-3);
+    }
+}
+
+const OBS1_ZOH_PHI: &str = "\
+    4.72366552741014467e-1";
+
+const OBS1_ZOH_GAMMA: &str = "\
+    5.27633447258985200e-1";
+
+const OBS1_EULER_PHI: &str = "\
+    2.50000000000000000e-1";
+
+const OBS1_EULER_GAMMA: &str = "\
+    7.50000000000000000e-1";
+
+const OBS3_ZOH_PHI: &str = "\
+    9.66262190866021498e-1 -1.13006238814215842e-1 -1.52860207760440930e-1 \
+    7.02267228166486346e-1 6.67764282912470475e-1 -4.83104312360058685e-1 \
+    2.98497907953550023e-1 5.75136531698658637e-1 9.26277512138116432e-2";
+
+const OBS3_ZOH_GAMMA: &str = "\
+    2.99604255708635747e-1 1.13072801281101740e-1 3.37378091339787314e-2";
+
+const OBS3_EULER_PHI: &str = "\
+    1.00000000000000000e0 0.00000000000000000e0 -3.02325581395348875e-1 \
+    7.98571428571428488e-1 1.00000000000000000e0 -7.98571428571428488e-1 \
+    0.00000000000000000e0 1.13749999999999996e0 -1.37499999999999956e-1";
+
+const OBS3_EULER_GAMMA: &str = "\
+    3.02325581395348875e-1 0.00000000000000000e0 0.00000000000000000e0";
+
+const OBS3_ZOH_SLOW_PHI: &str = "\
+    -1.07354185062732491e-2 2.23454214218397409e-2 1.02804439445815920e-2 \
+    -8.61788929464471914e-2 4.82884160779864305e-2 4.28424562583362978e-2 \
+    -5.90238345842594991e-2 -3.86801703414881223e-2 8.69685864194744973e-2";
+
+const OBS3_ZOH_SLOW_GAMMA: &str = "\
+    9.78109553139853816e-1 9.95048020610126538e-1 1.01073541850627424e0";

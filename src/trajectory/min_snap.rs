@@ -65,7 +65,7 @@ fn falling(k: usize, m: usize) -> f64 {
 }
 
 /// Solves the minimum-snap system for fixed durations; returns one coefficient set per segment.
-fn solve_coefficients(
+pub(super) fn solve_coefficients(
     waypoints: &[DVec3],
     durations_s: &[f64],
 ) -> Result<Vec<[DVec3; 8]>, TrajectoryError> {
@@ -127,7 +127,11 @@ fn solve_coefficients(
         .collect())
 }
 
-fn pieces_from(coeffs: &[[DVec3; 8]], durations_s: &[f64], start_time_s: f64) -> Vec<Piece> {
+pub(super) fn pieces_from(
+    coeffs: &[[DVec3; 8]],
+    durations_s: &[f64],
+    start_time_s: f64,
+) -> Vec<Piece> {
     let mut t = start_time_s;
     coeffs
         .iter()

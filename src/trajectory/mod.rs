@@ -20,6 +20,8 @@
 
 mod linalg;
 pub mod min_snap;
+#[cfg(test)]
+mod reference_tests;
 pub mod septic;
 pub mod timing;
 
