@@ -19,6 +19,11 @@ pub(crate) fn parse(text: &str) -> Vec<f64> {
         .collect()
 }
 
+/// The entries of `m` row by row (the order of the golden values of a matrix).
+pub(crate) fn row_major(m: &nalgebra::DMatrix<f64>) -> Vec<f64> {
+    m.transpose().as_slice().to_vec()
+}
+
 /// Asserts that `got` reproduces `golden` entry by entry within [`TOLERANCE`] and returns the
 /// worst scaled deviation `|got − golden| / max(|golden|, floor)` (also printed, for
 /// `--nocapture`). A NaN fails.

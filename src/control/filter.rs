@@ -6,6 +6,8 @@
 //! discrete poles at `|1 + λ dt| ≈ 0.75`, with the wrong damping and delay, while the exact
 //! form has the continuous filter's response at every sample.
 
+use nalgebra::{DMatrix, DVector, Matrix2, Vector2};
+
 use super::discrete;
 
 /// A second-order low-pass filter with state `(y, ẏ)`, discretised for a fixed step.
@@ -14,8 +16,8 @@ pub struct SecondOrderFilter {
     natural_freq_rad_s: f64,
     damping: f64,
     dt_s: f64,
-    phi: [[f64; 2]; 2],
-    gamma: [f64; 2],
+    phi: Matrix2<f64>,
+    gamma: Vector2<f64>,
     /// Output `y`.
     value: f64,
     /// Output rate `ẏ` [unit/s].
@@ -30,8 +32,8 @@ impl SecondOrderFilter {
             natural_freq_rad_s,
             damping,
             dt_s,
-            phi: [[1.0, 0.0], [0.0, 1.0]],
-            gamma: [0.0, 0.0],
+            phi: Matrix2::identity(),
+            gamma: Vector2::zeros(),
             value: 0.0,
             rate: 0.0,
         };
@@ -41,10 +43,10 @@ impl SecondOrderFilter {
 
     fn discretise(&mut self, dt_s: f64) {
         let wn = self.natural_freq_rad_s;
-        let a = vec![vec![0.0, 1.0], vec![-wn * wn, -2.0 * self.damping * wn]];
-        let (phi, gamma) = discrete::zoh(&a, &[0.0, wn * wn], dt_s);
-        self.phi = [[phi[0][0], phi[0][1]], [phi[1][0], phi[1][1]]];
-        self.gamma = [gamma[0], gamma[1]];
+        let a = DMatrix::from_row_slice(2, 2, &[0.0, 1.0, -wn * wn, -2.0 * self.damping * wn]);
+        let (phi, gamma) = discrete::zoh(&a, &DVector::from_row_slice(&[0.0, wn * wn]), dt_s);
+        self.phi = phi.fixed_view::<2, 2>(0, 0).into_owned();
+        self.gamma = gamma.fixed_rows::<2>(0).into_owned();
         self.dt_s = dt_s;
     }
 
@@ -69,8 +71,8 @@ impl SecondOrderFilter {
             self.discretise(dt_s);
         }
         let (y, yd) = (self.value, self.rate);
-        self.value = self.phi[0][0] * y + self.phi[0][1] * yd + self.gamma[0] * u;
-        self.rate = self.phi[1][0] * y + self.phi[1][1] * yd + self.gamma[1] * u;
+        let next = self.phi * Vector2::new(y, yd) + self.gamma * u;
+        (self.value, self.rate) = (next.x, next.y);
         (y, yd, (self.rate - yd) / dt_s)
     }
 }

@@ -42,6 +42,7 @@
 //! first-order low-pass at `ω_c` (discretised as above).
 
 use glam::DVec3;
+use nalgebra::{DMatrix, DVector, Matrix3, Vector3};
 use serde::{Deserialize, Serialize};
 
 use super::{EstimatorConfig, EstimatorInput, MassEstimator};
@@ -152,38 +153,29 @@ impl MomentumGains {
 
 /// Continuous observer matrices for the chain `K`: state `γ₁..γ_r`, input the true wrench
 /// component, output `γ_r`.
-fn observer_matrices(k: &[f64]) -> (discrete::Matrix, Vec<f64>) {
+fn observer_matrices(k: &[f64]) -> (DMatrix<f64>, DVector<f64>) {
     let r = k.len();
-    let mut a = vec![vec![0.0; r]; r];
-    let mut b = vec![0.0; r];
+    let mut a = DMatrix::zeros(r, r);
+    let mut b = DVector::zeros(r);
     // γ̇₁ = K₁ (w − γ_r)
-    a[0][r - 1] -= k[0];
+    a[(0, r - 1)] -= k[0];
     b[0] = k[0];
     // γ̇ᵢ = Kᵢ (γᵢ₋₁ − γ_r)
     for i in 1..r {
-        a[i][i - 1] += k[i];
-        a[i][r - 1] -= k[i];
+        a[(i, i - 1)] += k[i];
+        a[(i, r - 1)] -= k[i];
     }
     (a, b)
 }
 
 /// `(Φ, Γ)` of the chain `k` at sample time `ts` (module documentation).
-pub(super) fn discretise(how: Discretisation, k: &[f64], ts: f64) -> (discrete::Matrix, Vec<f64>) {
+pub(super) fn discretise(how: Discretisation, k: &[f64], ts: f64) -> (DMatrix<f64>, DVector<f64>) {
     let (a, b) = observer_matrices(k);
     match how {
         Discretisation::ExactZoh => discrete::zoh(&a, &b, ts),
         Discretisation::ForwardEuler => {
-            let phi = a
-                .iter()
-                .enumerate()
-                .map(|(i, row)| {
-                    row.iter()
-                        .enumerate()
-                        .map(|(j, v)| if i == j { 1.0 + v * ts } else { v * ts })
-                        .collect()
-                })
-                .collect();
-            (phi, b.iter().map(|v| v * ts).collect())
+            let r = k.len();
+            (DMatrix::identity(r, r) + a * ts, b * ts)
         }
     }
 }
@@ -232,10 +224,11 @@ pub struct MomentumObserver {
     params: QuadrotorParams,
     sample_time_s: f64,
     order: usize,
-    phi: discrete::Matrix,
-    /// `Φ` and `Γ` copied into fixed arrays (order ≤ 3) so that `update` does not allocate.
-    phi_fixed: [[f64; MAX_ORDER]; MAX_ORDER],
-    gamma: [f64; MAX_ORDER],
+    phi: DMatrix<f64>,
+    /// `Φ` and `Γ` copied into fixed-size matrices (order ≤ 3, zero-padded) so that `update`
+    /// does not allocate.
+    phi_fixed: Matrix3<f64>,
+    gamma: Vector3<f64>,
     lowpass_alpha: f64,
     readout: MassReadout,
     discretisation: Discretisation,
@@ -255,12 +248,11 @@ impl MomentumObserver {
         let discretisation = config.momentum.discretisation;
         let (phi, gamma_vec) = discretise(discretisation, &k, config.sample_time_s);
         debug_assert!(k.len() <= MAX_ORDER);
-        let mut phi_fixed = [[0.0; MAX_ORDER]; MAX_ORDER];
-        let mut gamma = [0.0; MAX_ORDER];
-        for i in 0..k.len() {
-            phi_fixed[i][..k.len()].copy_from_slice(&phi[i]);
-            gamma[i] = gamma_vec[i];
-        }
+        let r = k.len();
+        let mut phi_fixed = Matrix3::zeros();
+        phi_fixed.view_mut((0, 0), (r, r)).copy_from(&phi);
+        let mut gamma = Vector3::zeros();
+        gamma.rows_mut(0, r).copy_from(&gamma_vec);
         let mut observer = Self {
             params: params.clone(),
             sample_time_s: config.sample_time_s,
@@ -303,7 +295,7 @@ impl MomentumObserver {
     }
 
     /// The discrete observer's transition matrix `Φ = e^{A Ts}` (for stability checks).
-    pub fn transition_matrix(&self) -> &discrete::Matrix {
+    pub fn transition_matrix(&self) -> &DMatrix<f64> {
         &self.phi
     }
 }
@@ -336,7 +328,7 @@ impl MassEstimator for MomentumObserver {
             for (j, value) in row.iter_mut().enumerate() {
                 let mut next = self.gamma[i] * w_mean[j];
                 for (l, old_row) in old.iter().enumerate().take(r) {
-                    next += self.phi_fixed[i][l] * old_row[j];
+                    next += self.phi_fixed[(i, l)] * old_row[j];
                 }
                 *value = next;
             }
@@ -406,7 +398,7 @@ mod tests {
         }
         // Order 1: the pole is exactly e^{−K1 Ts}.
         let obs = MomentumObserver::new(&EstimatorConfig::default(), &params);
-        assert!((obs.transition_matrix()[0][0] - (-15.0f64 * 0.05).exp()).abs() < 1e-15);
+        assert!((obs.transition_matrix()[(0, 0)] - (-15.0f64 * 0.05).exp()).abs() < 1e-15);
     }
 
     #[test]
@@ -425,7 +417,7 @@ mod tests {
         for _ in 0..2000 {
             let old = x.clone();
             for i in 0..3 {
-                x[i] = obs.gamma[i] + (0..3).map(|l| obs.phi[i][l] * old[l]).sum::<f64>();
+                x[i] = obs.gamma[i] + (0..3).map(|l| obs.phi[(i, l)] * old[l]).sum::<f64>();
             }
         }
         for v in x {
@@ -449,7 +441,7 @@ mod tests {
         let f = |x: &[f64; 3]| -> [f64; 3] {
             let mut d = [0.0; 3];
             for i in 0..3 {
-                d[i] = b[i] + (0..3).map(|l| a[i][l] * x[l]).sum::<f64>();
+                d[i] = b[i] + (0..3).map(|l| a[(i, l)] * x[l]).sum::<f64>();
             }
             d
         };
@@ -471,7 +463,7 @@ mod tests {
             }
             let old = xd;
             xd = std::array::from_fn(|i| {
-                obs.gamma[i] + (0..3).map(|l| obs.phi[i][l] * old[l]).sum::<f64>()
+                obs.gamma[i] + (0..3).map(|l| obs.phi[(i, l)] * old[l]).sum::<f64>()
             });
             assert!((xd[2] - xc[2]).abs() < 1e-9, "{} vs {}", xd[2], xc[2]);
         }

@@ -14,7 +14,7 @@ use glam::DVec3;
 
 use super::*;
 use crate::dynamics::{ActuatorCommand, Disturbance, step};
-use crate::golden::assert_golden;
+use crate::golden::{assert_golden, row_major};
 
 const M: f64 = 0.3;
 const DM: f64 = 0.1;
@@ -198,17 +198,11 @@ fn forward_euler_third_order_is_stable_but_barely_damped_at_the_reports_sample_t
     let mut power = phi.clone();
     let k = 2048;
     for _ in 1..k {
-        power = (0..3)
-            .map(|i| {
-                (0..3)
-                    .map(|j| (0..3).map(|l| power[i][l] * phi[l][j]).sum())
-                    .collect()
-            })
-            .collect();
+        power = &power * phi;
     }
     let norm: f64 = power
-        .iter()
-        .map(|row| row.iter().map(|v: &f64| v.abs()).sum::<f64>())
+        .row_iter()
+        .map(|row| row.abs().sum())
         .fold(0.0, f64::max);
     let radius = norm.powf(1.0 / f64::from(k));
     assert!((radius - 0.95887).abs() < 1.5e-3, "{radius}");
@@ -458,10 +452,14 @@ fn observer_discretisations_reproduce_the_golden_values() {
     ];
     for (order, how, ts, phi_golden, gamma_golden) in cases {
         let (phi, gamma) = momentum::discretise(how, &gains.chain(order), ts);
-        let phi: Vec<f64> = phi.iter().flatten().copied().collect();
         let name = format!("order {order} {how:?} at {ts} s");
-        assert_golden(&format!("{name}: phi"), &phi, phi_golden, 1e-3);
-        assert_golden(&format!("{name}: gamma"), &gamma, gamma_golden, 1e-3);
+        assert_golden(&format!("{name}: phi"), &row_major(&phi), phi_golden, 1e-3);
+        assert_golden(
+            &format!("{name}: gamma"),
+            gamma.as_slice(),
+            gamma_golden,
+            1e-3,
+        );
     }
 }
 
