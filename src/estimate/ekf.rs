@@ -8,8 +8,19 @@
 //! samples), and the measured velocity as the observation. Unlike the momentum observer's
 //! `Δm = f_z / g`, this accounts for the vehicle's acceleration; like it, it only sees the
 //! mass through the thrust, so it learns nothing with the rotors off.
+//!
+//! **Rejected samples.** The gain uses the innovation covariance `S = H P⁻ Hᵀ + R` through
+//! its Cholesky factor. `S` is positive definite as long as the covariance is (`R` is), so a
+//! failed factorisation means that the sample or the filter went wrong: a non-finite thrust
+//! or attitude, or a covariance that lost its definiteness. Such a sample, and one whose
+//! correction is not finite (a non-finite velocity), is rejected and handled like a
+//! [`MassEstimator::reset`] to the current estimate: the mass estimate is kept, the
+//! covariance returns to its initial value (what it held can no longer be trusted) and the
+//! velocity and thrust are taken from the sample, so the filter restarts from there instead
+//! of propagating a NaN or stalling. [`MassEkf::rejected_samples`] counts them.
 
-use glam::{DMat3, DVec3};
+use glam::DVec3;
+use nalgebra::{Cholesky, Matrix3, Matrix4, Vector3, Vector4};
 use serde::{Deserialize, Serialize};
 
 use super::{EstimatorConfig, EstimatorInput, MassEstimator};
@@ -53,8 +64,6 @@ impl EkfTuning {
     }
 }
 
-type Mat4 = [[f64; 4]; 4];
-
 /// The mass EKF.
 #[derive(Debug, Clone)]
 pub struct MassEkf {
@@ -64,9 +73,13 @@ pub struct MassEkf {
     tuning: EkfTuning,
     velocity_ned: DVec3,
     payload_mass_kg: f64,
-    covariance: Mat4,
+    /// Covariance of `[v_ned; Δm]`.
+    covariance: Matrix4<f64>,
     /// Thrust vector `u_T R_b e3` of the previous sample [N], `None` before the first.
     previous_thrust_ned: Option<DVec3>,
+    /// Samples rejected for a non-positive-definite innovation covariance or a non-finite
+    /// correction (module documentation).
+    rejected_samples: u64,
 }
 
 fn thrust_vector(x: &EstimatorInput) -> DVec3 {
@@ -83,8 +96,9 @@ impl MassEkf {
             tuning: config.ekf,
             velocity_ned: DVec3::ZERO,
             payload_mass_kg: config.initial_payload_kg,
-            covariance: [[0.0; 4]; 4],
+            covariance: Matrix4::zeros(),
             previous_thrust_ned: None,
+            rejected_samples: 0,
         };
         ekf.reset_covariance();
         ekf
@@ -93,23 +107,28 @@ impl MassEkf {
     fn reset_covariance(&mut self) {
         let r = self.tuning.velocity_noise_m_s.powi(2);
         let pm = self.tuning.initial_mass_std_kg.powi(2);
-        self.covariance = [
-            [r, 0.0, 0.0, 0.0],
-            [0.0, r, 0.0, 0.0],
-            [0.0, 0.0, r, 0.0],
-            [0.0, 0.0, 0.0, pm],
-        ];
+        self.covariance = Matrix4::from_diagonal(&Vector4::new(r, r, r, pm));
     }
 
     /// Standard deviation of the mass estimate the filter believes in [kg].
     pub fn mass_std_kg(&self) -> f64 {
-        self.covariance[3][3].max(0.0).sqrt()
+        self.covariance[(3, 3)].max(0.0).sqrt()
+    }
+
+    /// How many samples were rejected (module documentation); 0 in normal operation.
+    pub fn rejected_samples(&self) -> u64 {
+        self.rejected_samples
+    }
+
+    /// Rejects `input` (module documentation): a reset to the current estimate.
+    fn reject(&mut self, input: &EstimatorInput) -> f64 {
+        self.rejected_samples += 1;
+        self.reset(self.payload_mass_kg, input);
+        self.payload_mass_kg
     }
 }
 
 impl MassEstimator for MassEkf {
-    // Small fixed-size matrix algebra reads best with explicit indices.
-    #[allow(clippy::needless_range_loop)]
     fn update(&mut self, input: &EstimatorInput) -> f64 {
         let thrust_now = thrust_vector(input);
         let Some(thrust_prev) = self.previous_thrust_ned.replace(thrust_now) else {
@@ -125,66 +144,35 @@ impl MassEstimator for MassEkf {
         let v_pred =
             self.velocity_ned + (DVec3::new(0.0, 0.0, self.gravity_m_s2) - t_mean / m_tot) * ts;
         let dv_dm = t_mean * (ts / (m_tot * m_tot)); // ∂v[k+1]/∂Δm
-        let f: Mat4 = [
-            [1.0, 0.0, 0.0, dv_dm.x],
-            [0.0, 1.0, 0.0, dv_dm.y],
-            [0.0, 0.0, 1.0, dv_dm.z],
-            [0.0, 0.0, 0.0, 1.0],
-        ];
-        let p = &self.covariance;
-        let mut fp = [[0.0; 4]; 4];
-        for i in 0..4 {
-            for j in 0..4 {
-                fp[i][j] = (0..4).map(|l| f[i][l] * p[l][j]).sum();
-            }
-        }
-        let mut pp = [[0.0; 4]; 4];
-        for i in 0..4 {
-            for j in 0..4 {
-                pp[i][j] = (0..4).map(|l| fp[i][l] * f[j][l]).sum();
-            }
-        }
+        let mut f = Matrix4::identity();
+        f.fixed_view_mut::<3, 1>(0, 3)
+            .copy_from(&Vector3::from(dv_dm.to_array()));
+        let mut pp = f * self.covariance * f.transpose();
         let qa = self.tuning.acceleration_noise_m_s2.powi(2) * ts;
-        for (i, row) in pp.iter_mut().enumerate().take(3) {
-            row[i] += qa;
+        for i in 0..3 {
+            pp[(i, i)] += qa;
         }
-        pp[3][3] += self.tuning.mass_random_walk_kg.powi(2) * ts;
+        pp[(3, 3)] += self.tuning.mass_random_walk_kg.powi(2) * ts;
 
-        // Update with the measured velocity (H = [I 0]).
+        // Update with the measured velocity (H = [I 0]): S = P⁻_vv + R, K = P⁻ Hᵀ S⁻¹, i.e.
+        // Kᵀ = S⁻¹ (H P⁻) since S and P⁻ are symmetric.
         let r = self.tuning.velocity_noise_m_s.powi(2);
-        let s = DMat3::from_cols(
-            DVec3::new(pp[0][0] + r, pp[1][0], pp[2][0]),
-            DVec3::new(pp[0][1], pp[1][1] + r, pp[2][1]),
-            DVec3::new(pp[0][2], pp[1][2], pp[2][2] + r),
-        );
-        let s_inv = s.inverse();
-        // K = P Hᵀ S⁻¹: rows of P's first three columns times S⁻¹.
-        let mut k = [[0.0; 3]; 4];
-        for (i, row) in k.iter_mut().enumerate() {
-            let ph = DVec3::new(pp[i][0], pp[i][1], pp[i][2]);
-            let kr = s_inv.transpose() * ph; // (ph^T S⁻¹)^T
-            *row = [kr.x, kr.y, kr.z];
-        }
+        let s: Matrix3<f64> = pp.fixed_view::<3, 3>(0, 0) + Matrix3::from_diagonal_element(r);
+        let Some(s_chol) = Cholesky::new(s) else {
+            return self.reject(input);
+        };
+        let hp = pp.fixed_rows::<3>(0).into_owned(); // H P⁻ (3 × 4)
+        let k = s_chol.solve(&hp).transpose(); // 4 × 3
         let innovation = input.velocity_ned - v_pred;
-        let inn = [innovation.x, innovation.y, innovation.z];
-        let correction: [f64; 4] = std::array::from_fn(|i| (0..3).map(|j| k[i][j] * inn[j]).sum());
+        let correction = k * Vector3::from(innovation.to_array());
+        if !correction.iter().all(|c| c.is_finite()) {
+            return self.reject(input);
+        }
         self.velocity_ned = v_pred + DVec3::new(correction[0], correction[1], correction[2]);
         self.payload_mass_kg += correction[3];
         // P = (I − K H) P⁻, then symmetrised.
-        let mut pn = [[0.0; 4]; 4];
-        for i in 0..4 {
-            for j in 0..4 {
-                pn[i][j] = pp[i][j] - (0..3).map(|l| k[i][l] * pp[l][j]).sum::<f64>();
-            }
-        }
-        for i in 0..4 {
-            for j in 0..i {
-                let avg = 0.5 * (pn[i][j] + pn[j][i]);
-                pn[i][j] = avg;
-                pn[j][i] = avg;
-            }
-        }
-        self.covariance = pn;
+        let pn = pp - k * hp;
+        self.covariance = (pn + pn.transpose()) * 0.5;
         self.payload_mass_kg
     }
 
@@ -223,10 +211,87 @@ mod tests {
         }
         assert!(ekf.mass_std_kg() < before);
         for i in 0..4 {
-            assert!(ekf.covariance[i][i] > 0.0);
+            assert!(ekf.covariance[(i, i)] > 0.0);
             for j in 0..4 {
-                assert_eq!(ekf.covariance[i][j], ekf.covariance[j][i]);
+                assert_eq!(ekf.covariance[(i, j)], ekf.covariance[(j, i)]);
             }
+        }
+    }
+
+    fn ekf_after_100_hover_samples() -> MassEkf {
+        let config = EstimatorConfig {
+            kind: super::super::EstimatorKind::Ekf,
+            ..Default::default()
+        };
+        let mut ekf = MassEkf::new(&config, &QuadrotorParams::default());
+        for _ in 0..100 {
+            ekf.update(&hover_with(0.05));
+        }
+        ekf
+    }
+
+    /// Level hover of the default vehicle with `payload` kg on board (at rest, thrust = weight).
+    fn hover_with(payload: f64) -> EstimatorInput {
+        EstimatorInput {
+            thrust_n: (0.3 + payload) * 9.81,
+            ..Default::default()
+        }
+    }
+
+    #[test]
+    fn a_non_positive_definite_innovation_covariance_rejects_the_sample_and_restarts() {
+        let mut ekf = ekf_after_100_hover_samples();
+        let learned = ekf.payload_mass_kg();
+        assert!((learned - 0.05).abs() < 0.01, "{learned}");
+        assert!(ekf.mass_std_kg() < 0.05);
+        // A covariance that lost its definiteness (a velocity variance of −1 m²/s²): S is not
+        // positive definite, Cholesky fails, and the glam inverse would have gone on.
+        ekf.covariance[(0, 0)] = -1.0;
+        assert_eq!(ekf.update(&hover_with(0.05)), learned);
+        assert_eq!(ekf.rejected_samples(), 1);
+        assert_eq!(ekf.payload_mass_kg(), learned);
+        let initial_std = EkfTuning::default().initial_mass_std_kg;
+        assert_eq!(
+            ekf.mass_std_kg(),
+            initial_std,
+            "covariance back to its initial value"
+        );
+        // It goes on from there and keeps learning.
+        for _ in 0..100 {
+            assert!(ekf.update(&hover_with(0.05)).is_finite());
+        }
+        assert_eq!(ekf.rejected_samples(), 1);
+        assert!((ekf.payload_mass_kg() - 0.05).abs() < 0.01);
+        assert!(ekf.mass_std_kg() < initial_std);
+    }
+
+    #[test]
+    fn a_non_finite_sample_is_rejected_instead_of_poisoning_the_filter() {
+        for bad in [
+            EstimatorInput {
+                thrust_n: f64::NAN,
+                ..hover_with(0.05)
+            },
+            EstimatorInput {
+                attitude_rpy: DVec3::new(f64::INFINITY, 0.0, 0.0),
+                ..hover_with(0.05)
+            },
+            EstimatorInput {
+                velocity_ned: DVec3::new(0.0, f64::NAN, 0.0),
+                ..hover_with(0.05)
+            },
+        ] {
+            let mut ekf = ekf_after_100_hover_samples();
+            let learned = ekf.payload_mass_kg();
+            assert_eq!(ekf.update(&bad), learned, "{bad:?}");
+            // The next good sample restarts the prediction (a non-finite thrust is the
+            // previous sample of that one, so it is rejected too); then updates resume.
+            for _ in 0..50 {
+                assert!(ekf.update(&hover_with(0.05)).is_finite(), "{bad:?}");
+            }
+            assert_eq!(ekf.rejected_samples(), 2, "{bad:?}");
+            assert!((ekf.payload_mass_kg() - 0.05).abs() < 0.01, "{bad:?}");
+            assert!(ekf.covariance.iter().all(|v| v.is_finite()), "{bad:?}");
         }
     }
 
@@ -275,7 +340,7 @@ mod tests {
             EKF_VELOCITY,
             1e-3,
         );
-        let covariance: Vec<f64> = ekf.covariance.iter().flatten().copied().collect();
+        let covariance: Vec<f64> = ekf.covariance.transpose().as_slice().to_vec();
         // Entries are 1e-8..1e-4 (the velocity variance is 1e-4): relative down to 1e-10.
         assert_golden("ekf covariance", &covariance, EKF_COV, 1e-10);
     }
