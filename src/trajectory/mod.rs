@@ -18,7 +18,6 @@
 //! Derivatives are analytic (Horner on the coefficients), never finite differences.
 //! Yaw is always 0 here; the control module adds its own yaw law.
 
-mod linalg;
 pub mod min_snap;
 #[cfg(test)]
 mod reference_tests;

@@ -1,11 +1,48 @@
-//! The minimum-snap solve against golden values ([`crate::golden`]): the coefficients that
-//! the pre-nalgebra solver (Gaussian elimination with partial pivoting on equilibrated rows)
-//! returned for fixed waypoints and durations, printed with 17 significant digits.
+//! The minimum-snap solve against a closed form and golden values ([`crate::golden`]): the
+//! coefficients that the pre-nalgebra solver (Gaussian elimination with partial pivoting on
+//! equilibrated rows) returned for fixed waypoints and durations, printed with 17 significant
+//! digits.
 
 use glam::DVec3;
 
 use super::min_snap::{pieces_from, solve_coefficients};
+use super::{MotionLimits, Trajectory, TrajectoryError};
 use crate::golden::assert_golden;
+
+#[test]
+fn minimum_snap_solution_is_the_septic_law_for_a_single_segment() {
+    // One segment at rest at both ends: the unique degree-7 solution is the septic law.
+    let w = [DVec3::ZERO, DVec3::new(3.0, -2.0, 1.0)];
+    let free = |_: DVec3, _: DVec3| true;
+    let snap =
+        Trajectory::minimum_snap(&w, 20.0, 0.0, &MotionLimits::default(), &free).expect("snap");
+    let septic = Trajectory::septic(&w, &[20.0], 0.0).expect("septic");
+    for i in 0..=40 {
+        let s = 0.5 * f64::from(i);
+        assert!(snap.at(s).position_ned.distance(septic.at(s).position_ned) < 1e-9);
+    }
+}
+
+#[test]
+fn a_zero_or_non_finite_duration_makes_the_system_singular() {
+    // A zero duration puts an infinite ratio into the continuity rows, a NaN a NaN.
+    let w = [DVec3::ZERO, DVec3::X, DVec3::new(1.0, 1.0, 0.0)];
+    for d in [
+        [1.0, 0.0],
+        [0.0, 1.0],
+        [1.0, f64::NAN],
+        [f64::INFINITY, 1.0],
+    ] {
+        assert!(
+            matches!(
+                solve_coefficients(&w, &d),
+                Err(TrajectoryError::Singular { waypoints: 3 })
+            ),
+            "{d:?}"
+        );
+    }
+    assert!(solve_coefficients(&w, &[1.0, 2.0]).is_ok());
+}
 
 /// Solves for `waypoints` and `durations` and flattens the coefficients (segment, power,
 /// axis).

@@ -173,8 +173,9 @@ impl Trajectory {
 
 #[cfg(test)]
 mod tests {
+    use nalgebra::{DMatrix, DVector};
+
     use super::super::ReferenceSample;
-    use super::super::linalg::solve_in_place;
     use super::*;
 
     /// `k (k−1) … (k−m+1)`: the factor of τ^(k−m) in the m-th derivative of τ^k.
@@ -185,19 +186,19 @@ mod tests {
     #[test]
     fn closed_form_coefficients_solve_the_eight_by_eight_boundary_system() {
         // Rows: derivative m = 0..3 at τ = 0 and at τ = 1, unknowns a₀..a₇.
-        let mut a = vec![0.0; 64];
-        let mut b = vec![0.0; 8];
+        let mut a = DMatrix::zeros(8, 8);
+        let mut b = DVector::zeros(8);
         for m in 0..4 {
             // d^m/dτ^m τ^k at τ=0 is m! if k = m, else 0.
-            a[(2 * m) * 8 + m] = falling(m, m);
+            a[(2 * m, m)] = falling(m, m);
             // at τ=1 it is k!/(k−m)! for k ≥ m.
             for k in m..8 {
-                a[(2 * m + 1) * 8 + k] = falling(k, m);
+                a[(2 * m + 1, k)] = falling(k, m);
             }
         }
         b[1] = 1.0; // s(1) = 1, everything else 0.
-        solve_in_place(8, &mut a, &mut b, 1).expect("the system is regular");
-        for (k, (got, want)) in b.iter().zip(SEPTIC_COEFFS).enumerate() {
+        let x = a.lu().solve(&b).expect("the system is regular");
+        for (k, (got, want)) in x.iter().zip(SEPTIC_COEFFS).enumerate() {
             assert!(
                 (got - want).abs() < 1e-9,
                 "a{k}: solved {got}, closed form {want}"
