@@ -262,8 +262,9 @@ impl EstimatorConfig {
     }
 }
 
-/// An independent EKF on `[v; Δm]` written with glam's 4×4 matrices (the filter itself uses
-/// hand-rolled loops): predict with the trapezoid thrust, update with the measured velocity.
+/// An independent EKF on `[v; Δm]` written with glam's 4×4 matrices and a 4×4 inverse (the
+/// filter itself uses nalgebra and a Cholesky solve): predict with the trapezoid thrust,
+/// update with the measured velocity.
 struct ReferenceEkf {
     x: glam::DVec4,
     p: glam::DMat4,
