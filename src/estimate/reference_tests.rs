@@ -14,6 +14,7 @@ use glam::DVec3;
 
 use super::*;
 use crate::dynamics::{ActuatorCommand, Disturbance, step};
+use crate::golden::{assert_golden, row_major};
 
 const M: f64 = 0.3;
 const DM: f64 = 0.1;
@@ -197,17 +198,11 @@ fn forward_euler_third_order_is_stable_but_barely_damped_at_the_reports_sample_t
     let mut power = phi.clone();
     let k = 2048;
     for _ in 1..k {
-        power = (0..3)
-            .map(|i| {
-                (0..3)
-                    .map(|j| (0..3).map(|l| power[i][l] * phi[l][j]).sum())
-                    .collect()
-            })
-            .collect();
+        power = &power * phi;
     }
     let norm: f64 = power
-        .iter()
-        .map(|row| row.iter().map(|v: &f64| v.abs()).sum::<f64>())
+        .row_iter()
+        .map(|row| row.abs().sum())
         .fold(0.0, f64::max);
     let radius = norm.powf(1.0 / f64::from(k));
     assert!((radius - 0.95887).abs() < 1.5e-3, "{radius}");
@@ -267,8 +262,9 @@ impl EstimatorConfig {
     }
 }
 
-/// An independent EKF on `[v; Δm]` written with glam's 4×4 matrices (the filter itself uses
-/// hand-rolled loops): predict with the trapezoid thrust, update with the measured velocity.
+/// An independent EKF on `[v; Δm]` written with glam's 4×4 matrices and a 4×4 inverse (the
+/// filter itself uses nalgebra and a Cholesky solve): predict with the trapezoid thrust,
+/// update with the measured velocity.
 struct ReferenceEkf {
     x: glam::DVec4,
     p: glam::DMat4,
@@ -440,3 +436,66 @@ fn every_channel_of_the_wrench_converges_to_the_external_force_and_generalized_t
         }
     }
 }
+
+/// The observer chain's discretisations (orders 1 and 3, exact ZOH and forward Euler, at the
+/// report's `Ts = 0.05 s`, and ZOH at 0.4 s where the exponential needs more squarings)
+/// against the values of the pre-nalgebra code ([`crate::golden`]).
+#[test]
+fn observer_discretisations_reproduce_the_golden_values() {
+    let gains = MomentumGains::default();
+    let (zoh, euler) = (Discretisation::ExactZoh, Discretisation::ForwardEuler);
+    let cases = [
+        (1, zoh, 0.05, OBS1_ZOH_PHI, OBS1_ZOH_GAMMA),
+        (1, euler, 0.05, OBS1_EULER_PHI, OBS1_EULER_GAMMA),
+        (3, zoh, 0.05, OBS3_ZOH_PHI, OBS3_ZOH_GAMMA),
+        (3, euler, 0.05, OBS3_EULER_PHI, OBS3_EULER_GAMMA),
+        (3, zoh, 0.4, OBS3_ZOH_SLOW_PHI, OBS3_ZOH_SLOW_GAMMA),
+    ];
+    for (order, how, ts, phi_golden, gamma_golden) in cases {
+        let (phi, gamma) = momentum::discretise(how, &gains.chain(order), ts);
+        let name = format!("order {order} {how:?} at {ts} s");
+        assert_golden(&format!("{name}: phi"), &row_major(&phi), phi_golden, 1e-3);
+        assert_golden(
+            &format!("{name}: gamma"),
+            gamma.as_slice(),
+            gamma_golden,
+            1e-3,
+        );
+    }
+}
+
+const OBS1_ZOH_PHI: &str = "\
+    4.72366552741014467e-1";
+
+const OBS1_ZOH_GAMMA: &str = "\
+    5.27633447258985200e-1";
+
+const OBS1_EULER_PHI: &str = "\
+    2.50000000000000000e-1";
+
+const OBS1_EULER_GAMMA: &str = "\
+    7.50000000000000000e-1";
+
+const OBS3_ZOH_PHI: &str = "\
+    9.66262190866021498e-1 -1.13006238814215842e-1 -1.52860207760440930e-1 \
+    7.02267228166486346e-1 6.67764282912470475e-1 -4.83104312360058685e-1 \
+    2.98497907953550023e-1 5.75136531698658637e-1 9.26277512138116432e-2";
+
+const OBS3_ZOH_GAMMA: &str = "\
+    2.99604255708635747e-1 1.13072801281101740e-1 3.37378091339787314e-2";
+
+const OBS3_EULER_PHI: &str = "\
+    1.00000000000000000e0 0.00000000000000000e0 -3.02325581395348875e-1 \
+    7.98571428571428488e-1 1.00000000000000000e0 -7.98571428571428488e-1 \
+    0.00000000000000000e0 1.13749999999999996e0 -1.37499999999999956e-1";
+
+const OBS3_EULER_GAMMA: &str = "\
+    3.02325581395348875e-1 0.00000000000000000e0 0.00000000000000000e0";
+
+const OBS3_ZOH_SLOW_PHI: &str = "\
+    -1.07354185062732491e-2 2.23454214218397409e-2 1.02804439445815920e-2 \
+    -8.61788929464471914e-2 4.82884160779864305e-2 4.28424562583362978e-2 \
+    -5.90238345842594991e-2 -3.86801703414881223e-2 8.69685864194744973e-2";
+
+const OBS3_ZOH_SLOW_GAMMA: &str = "\
+    9.78109553139853816e-1 9.95048020610126538e-1 1.01073541850627424e0";

@@ -18,8 +18,9 @@
 //! Derivatives are analytic (Horner on the coefficients), never finite differences.
 //! Yaw is always 0 here; the control module adds its own yaw law.
 
-mod linalg;
 pub mod min_snap;
+#[cfg(test)]
+mod reference_tests;
 pub mod septic;
 pub mod timing;
 
