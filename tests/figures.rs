@@ -169,4 +169,12 @@ fn a_completed_mission_has_no_contact_and_a_contact_fails_a_delivered_one() {
         "{:?}",
         crossing.safety.contacts
     );
+    // The cause as data: the completed run's is `delivered`, the crossing's a UAV contact
+    // whose `otherwise` is that delivery.
+    let kind = |s: &MissionSummary| serde_json::to_value(&s.cause).expect("json")["kind"].clone();
+    assert_eq!(kind(&s), "delivered");
+    let cause = serde_json::to_value(&crossing.cause).expect("json");
+    assert_eq!(cause["kind"], "contact", "{cause}");
+    assert_eq!(cause["first"]["kind"], "uav", "{cause}");
+    assert_eq!(cause["otherwise"]["kind"], "delivered", "{cause}");
 }

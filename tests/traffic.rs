@@ -79,4 +79,9 @@ fn a_time_limit_reason_names_the_hold_in_progress() {
         s.reason
     );
     assert!(s.safety.contacts.is_empty(), "{:?}", s.safety.contacts);
+    // The same, as data: a time limit, stuck with a hold that gives way to uav1.
+    let cause = serde_json::to_value(&s.cause).expect("json");
+    assert_eq!(cause["kind"], "time-limit", "{cause}");
+    assert_eq!(cause["stuck"]["hold"]["giving_way_to"], "uav1", "{cause}");
+    assert_eq!(s.reason, s.cause.to_string());
 }

@@ -35,7 +35,7 @@ use super::planner::{PlanningReport, ReplanReply, ReplanRequest};
 use super::protocol::{Endpoint, RadioBody, RadioMessage};
 use super::referee::{PayloadSnapshot, Referee};
 use super::summary::{
-    MissionSummary, Outcome, OutcomeKind, PlanningSummary, RadioSummary, WallTimes,
+    Cause, MissionSummary, Outcome, OutcomeKind, PlanningSummary, RadioSummary, WallTimes,
 };
 use super::traffic::TrafficSignal;
 use super::uav::{PayloadContact, UavTickInput, UavTickReport};
@@ -389,20 +389,17 @@ impl Lockstep {
     /// The mission summary (wall-time fields `None`, planning figures from `planning`).
     pub fn summary(&self, planning: &PlanningReport) -> MissionSummary {
         let referee = &self.env.referee;
-        let (outcome, reason, sim_time_s) = match &self.finished {
-            Some(o) => (o.kind, o.reason.clone(), o.time_s),
-            None => (
-                OutcomeKind::Failed,
-                "the run was stopped before the mission ended".into(),
-                f64::NAN,
-            ),
-        };
+        let stopped = Outcome::new(OutcomeKind::Failed, Cause::Stopped, f64::NAN);
+        let end = self.finished.as_ref().unwrap_or(&stopped);
+        let (outcome, reason, cause, sim_time_s) =
+            (end.kind, end.reason.clone(), end.cause.clone(), end.time_s);
         let radio = self.env.radio.stats();
         MissionSummary {
             scenario: self.scenario.clone(),
             seed: self.seed,
             outcome,
             reason,
+            cause,
             sim_time_s,
             uavs: referee.uav_summaries(),
             handovers: referee.handover_summaries(self.protocol),

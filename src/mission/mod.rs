@@ -19,6 +19,7 @@ pub mod coordinator;
 pub mod estimator_unit;
 pub mod link;
 pub mod lockstep;
+pub mod outcome;
 pub mod plain;
 pub mod planner;
 pub mod protocol;

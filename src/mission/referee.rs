@@ -38,9 +38,10 @@ use crate::frames::ned_to_enu;
 use crate::world::World;
 
 use super::clock::TickClock;
+use super::outcome::{Bound, Cause, EstimateNote, Fall, HoldNote, NoPickup, PickupAt, Stuck};
 use super::planner::MissionPlan;
 use super::protocol::{HoldCause, Phase, UavEvent};
-use super::safety::{SafetyMonitor, TickPath, describe_contact};
+use super::safety::{SafetyMonitor, TickPath};
 use super::setup::{HandoverMode, MissionSetup};
 use super::summary::{
     HandoverSummary, Outcome, OutcomeKind, PayloadSummary, SafetySummary, UavSummary,
@@ -267,14 +268,15 @@ impl Referee {
         // A diverged state fails the mission and never reaches a metric (no NaN in a report).
         let diverged = reports
             .iter()
-            .find_map(|r| r.divergence(&self.names[r.uav]));
-        if let Some(reason) = diverged {
+            .find_map(|r| r.divergence().map(|what| (r, what)));
+        if let Some((r, what)) = diverged {
             if self.outcome.is_none() {
-                self.outcome = Some(Outcome {
-                    kind: OutcomeKind::Failed,
-                    reason,
-                    time_s: t,
-                });
+                let cause = Cause::Diverged {
+                    uav: self.names[r.uav].clone(),
+                    time_s: r.time_s,
+                    what,
+                };
+                self.outcome = Some(Outcome::new(OutcomeKind::Failed, cause, t));
             }
         } else {
             self.payload_physics(t, reports);
@@ -560,183 +562,160 @@ impl Referee {
     }
 
     /// The mission ends when the payload has landed after a drop, when it is delivered and
-    /// every UAV has landed, or at the time limit. Any contact on the way fails it: the reason
+    /// every UAV has landed, or at the time limit. Any contact on the way fails it: the cause
     /// then names the first contact, and the rest of the story follows.
     fn decide_outcome(&mut self, k: u64, t: f64, reports: &[UavTickReport]) {
         let all_done = reports.iter().all(|r| r.phase == Phase::Done);
-        let (kind, reason) = if self.landed_after_drop {
-            (OutcomeKind::Failed, self.drop_reason())
+        let (kind, cause) = if self.landed_after_drop {
+            (OutcomeKind::Failed, self.fall_cause())
         } else if self.delivered && all_done {
             (
                 OutcomeKind::Completed,
-                format!(
-                    "payload delivered to the drop point and all {} UAVs landed",
-                    self.names.len()
-                ),
+                Cause::Delivered {
+                    uavs: self.names.len(),
+                },
             )
         } else if k + 1 >= self.max_ticks {
-            (OutcomeKind::Failed, self.time_limit_reason(t, reports))
+            (
+                OutcomeKind::Failed,
+                Cause::TimeLimit {
+                    limit_s: t,
+                    stuck: self.stuck_at_time_limit(reports),
+                },
+            )
         } else {
             return;
         };
         let contacts = self.monitor.contacts();
         let outcome = match contacts.first() {
-            None => Outcome {
-                kind,
-                reason,
-                time_s: t,
-            },
-            Some(first) => {
-                let more = match contacts.len() {
-                    1 => String::new(),
-                    n => format!(" and {} more contacts (summary: safety.contacts)", n - 1),
-                };
-                let rest = if kind == OutcomeKind::Completed {
-                    format!("otherwise the {reason}")
-                } else {
-                    reason
-                };
-                Outcome {
-                    kind: OutcomeKind::Failed,
-                    reason: format!("{}{more}; {rest}", describe_contact(first)),
-                    time_s: t,
-                }
-            }
+            None => Outcome::new(kind, cause, t),
+            Some(first) => Outcome::new(
+                OutcomeKind::Failed,
+                Cause::Contact {
+                    first: first.clone(),
+                    more: contacts.len() - 1,
+                    otherwise: Box::new(cause),
+                },
+                t,
+            ),
         };
         self.outcome = Some(outcome);
     }
 
-    fn drop_reason(&self) -> String {
+    fn fall_cause(&self) -> Cause {
         let Some(d) = &self.drop else {
-            return "the payload fell".into();
+            return Cause::PayloadFell { fall: None };
         };
-        let giver = &self.names[d.uav];
-        let fall = self.payload.position_ned.z - d.from_ned.z;
-        let landed = ned_to_enu(self.payload.position_ned);
-        let receiver = if d.uav + 1 < self.names.len() {
-            format!(" while {} had not gripped it", self.names[d.uav + 1])
-        } else {
-            String::new()
-        };
-        let target = self.drops_of[d.uav];
-        format!(
-            "the payload fell: {giver} let go of it at t = {:.2} s, {:.2} m from its put point{receiver}; it fell {:.2} m and landed at ENU [{:.2}, {:.2}, {:.2}]",
-            d.time_s,
-            d.from_ned.distance(target),
-            fall,
-            landed.x,
-            landed.y,
-            landed.z
-        )
-    }
-
-    fn estimator_note(&self, uav: usize, estimate_kg: f64) -> String {
-        if self.estimator_off[uav] {
-            "; the estimator is off, so the controller does not know the payload's weight".into()
-        } else {
-            format!(
-                "; its payload estimate was {estimate_kg:.3} kg for a true {:.3} kg",
-                self.payload.mass_kg
-            )
+        Cause::PayloadFell {
+            fall: Some(Fall {
+                giver: self.names[d.uav].clone(),
+                let_go_s: d.time_s,
+                from_put_point_m: d.from_ned.distance(self.drops_of[d.uav]),
+                receiver: self.names.get(d.uav + 1).cloned(),
+                fell_m: self.payload.position_ned.z - d.from_ned.z,
+                landed_enu: ned_to_enu(self.payload.position_ned),
+            }),
         }
     }
 
-    fn time_limit_reason(&self, t: f64, reports: &[UavTickReport]) -> String {
+    fn estimate_note(&self, uav: usize, estimate_kg: f64) -> EstimateNote {
+        if self.estimator_off[uav] {
+            EstimateNote::EstimatorOff
+        } else {
+            EstimateNote::Estimate {
+                estimate_kg,
+                true_kg: self.payload.mass_kg,
+            }
+        }
+    }
+
+    fn stuck_at_time_limit(&self, reports: &[UavTickReport]) -> Stuck {
         let n = self.names.len();
-        let limit = format!("time limit ({t:.0} s) reached: ");
-        let point_name = |i: usize| {
+        let bound = |i: usize| {
             if i + 1 == n {
-                "the drop point"
+                Bound::DropPoint
             } else {
-                "the handover point"
+                Bound::HandoverPoint
             }
         };
         if let Some(&i) = self.holders.first()
             && let Some(r) = reports.get(i)
         {
-            let target = self.drops_of[i];
-            let off = describe_offset(r.state.position_ned - target);
-            let note = self.estimator_note(i, r.payload_estimate_kg);
+            let uav = self.names[i].clone();
+            let estimate = self.estimate_note(i, r.payload_estimate_kg);
+            let hold = self.hold_note(r);
+            let offset_ned = r.state.position_ned - self.drops_of[i];
             return match r.phase {
-                Phase::Handover => format!(
-                    "{limit}{} never released the payload at {}: it hovered {off} the put point{note}{}",
-                    self.names[i],
-                    point_name(i),
-                    self.hold_note(r)
-                ),
-                Phase::Pickup => format!(
-                    "{limit}{} held the payload but never left the pickup (phase pickup), {off} its reference{note}{}",
-                    self.names[i],
-                    self.hold_note(r),
-                    off = describe_offset(r.state.position_ned - r.reference.position_ned),
-                ),
-                p => format!(
-                    "{limit}{} was still carrying the payload towards {} (phase {p}), {off} it{note}{}",
-                    self.names[i],
-                    point_name(i),
-                    self.hold_note(r)
-                ),
+                Phase::Handover => Stuck::NeverReleased {
+                    uav,
+                    at: bound(i),
+                    offset_ned,
+                    estimate,
+                    hold,
+                },
+                Phase::Pickup => Stuck::NeverLeftPickup {
+                    uav,
+                    offset_ned: r.state.position_ned - r.reference.position_ned,
+                    estimate,
+                    hold,
+                },
+                phase => Stuck::StillCarrying {
+                    uav,
+                    phase,
+                    towards: bound(i),
+                    offset_ned,
+                    estimate,
+                    hold,
+                },
             };
         }
         if !self.delivered {
             let next = self.last_holder.map_or(0, |g| g + 1).min(n - 1);
-            let target = if next == 0 {
-                self.payload.position_ned
+            let (target, at) = if next == 0 {
+                (self.payload.position_ned, PickupAt::Platform)
             } else {
-                self.points[next - 1]
+                (self.points[next - 1], PickupAt::HandoverPoint)
             };
             if let Some(r) = reports.get(next) {
-                let off = describe_offset(r.state.position_ned - target);
-                let what = if next == 0 {
-                    "the payload's platform".to_string()
-                } else {
-                    "the handover point".to_string()
-                };
+                let offset_ned = r.state.position_ned - target;
                 let why = match r.phase {
-                    Phase::Idle => "it never departed".to_string(),
-                    Phase::Pickup if r.gripper_closed => {
-                        format!("its gripper was closed {off} {what}")
-                    }
-                    Phase::Pickup => {
-                        format!("it waited {off} {what} for clearance or a grip command")
-                    }
-                    p => format!("it was in phase {p}, {off} {what}"),
+                    Phase::Idle => NoPickup::NeverDeparted,
+                    Phase::Pickup if r.gripper_closed => NoPickup::GripperClosed { offset_ned },
+                    Phase::Pickup => NoPickup::Waited { offset_ned },
+                    phase => NoPickup::InPhase { phase, offset_ned },
                 };
-                return format!(
-                    "{limit}{} never picked up the payload at {what}: {why}{}",
-                    self.names[next],
-                    self.hold_note(r)
-                );
+                return Stuck::NeverPickedUp {
+                    uav: self.names[next].clone(),
+                    at,
+                    why,
+                    hold: self.hold_note(r),
+                };
             }
         }
         for r in reports {
             if r.phase != Phase::Done {
-                let home_off = describe_offset(r.state.position_ned - r.reference.position_ned);
-                return format!(
-                    "{limit}{} never landed: it was in phase {}, {home_off} its reference{}",
-                    self.names[r.uav],
-                    r.phase,
-                    self.hold_note(r)
-                );
+                return Stuck::NeverLanded {
+                    uav: self.names[r.uav].clone(),
+                    phase: r.phase,
+                    offset_ned: r.state.position_ned - r.reference.position_ned,
+                    hold: self.hold_note(r),
+                };
             }
         }
-        format!("{limit}the mission did not finish")
+        Stuck::Unfinished
     }
 
-    /// "; it had held since t = … s, giving way to uav2" (or "for a moving obstacle"), when the
-    /// UAV of `r` is holding at the end; empty otherwise.
-    fn hold_note(&self, r: &UavTickReport) -> String {
-        let Some(since) = self.uavs[r.uav].hold_from.filter(|_| r.holding) else {
-            return String::new();
-        };
-        let what = match r.traffic.giving_way_to {
-            Some(j) => format!(
-                "giving way to {}",
-                self.names.get(j).map_or("another UAV", String::as_str)
-            ),
-            None => "for a moving obstacle".to_owned(),
-        };
-        format!("; it had held since t = {since:.2} s, {what}")
+    /// The hold in progress when the UAV of `r` is holding at the end.
+    fn hold_note(&self, r: &UavTickReport) -> Option<HoldNote> {
+        let since_s = self.uavs[r.uav].hold_from.filter(|_| r.holding)?;
+        Some(HoldNote {
+            since_s,
+            giving_way_to: r.traffic.giving_way_to.map(|j| {
+                self.names
+                    .get(j)
+                    .map_or_else(|| "another UAV".to_owned(), Clone::clone)
+            }),
+        })
     }
 
     /// Figures per UAV.

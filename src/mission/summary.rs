@@ -7,6 +7,7 @@
 
 use serde::Serialize;
 
+pub use super::outcome::Cause;
 pub use super::safety::ContactSummary;
 
 /// How the mission ended.
@@ -19,15 +20,29 @@ pub enum OutcomeKind {
     Failed,
 }
 
-/// Outcome with a reason a person understands.
+/// Outcome: its cause as data, and the reason a person reads, rendered from it.
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct Outcome {
     /// Completed or failed.
     pub kind: OutcomeKind,
-    /// One sentence: what happened (which UAV, which phase, how far off).
+    /// Why, as data ([`Cause`]).
+    pub cause: Cause,
+    /// One sentence rendered from `cause`: what happened (which UAV, which phase, how far off).
     pub reason: String,
     /// Simulated time at which the mission ended [s].
     pub time_s: f64,
+}
+
+impl Outcome {
+    /// The outcome of `kind` for `cause` at `time_s`; the reason is the cause's sentence.
+    pub fn new(kind: OutcomeKind, cause: Cause, time_s: f64) -> Outcome {
+        Outcome {
+            kind,
+            reason: cause.to_string(),
+            cause,
+            time_s,
+        }
+    }
 }
 
 /// The whole summary (JSON field names of issue 4).
@@ -39,8 +54,11 @@ pub struct MissionSummary {
     pub seed: u64,
     /// `completed` or `failed`.
     pub outcome: OutcomeKind,
-    /// Why.
+    /// Why, in one sentence (rendered from `cause`).
     pub reason: String,
+    /// Why, as data: `cause.kind` is `delivered`, `contact`, `time-limit`, `payload-fell`,
+    /// `diverged` or `stopped`, with the details of each ([`Cause`]).
+    pub cause: Cause,
     /// Simulated time when the mission ended [s].
     pub sim_time_s: f64,
     /// Per UAV, in relay order.

@@ -4,6 +4,7 @@ use glam::DVec3;
 use serde::Serialize;
 
 use super::*;
+use crate::mission::outcome::Divergence;
 
 /// What the ground truth says about this UAV and the payload (from the coordinator's
 /// referee, decided at the end of the previous tick).
@@ -124,10 +125,10 @@ pub const RUNAWAY_SPEED_M_S: f64 = 1e3;
 pub const RUNAWAY_RATE_RAD_S: f64 = 1e4;
 
 impl UavTickReport {
-    /// Why this UAV's state has diverged (a non-finite number, or a runaway position, speed or
-    /// turn rate), or `None`. `name` is the UAV's name. Checked before the state reaches any
-    /// metric, so no NaN reaches a report.
-    pub fn divergence(&self, name: &str) -> Option<String> {
+    /// What in this UAV's state has diverged (a non-finite number, or a runaway position,
+    /// speed or turn rate), or `None`. Checked before the state reaches any metric, so no NaN
+    /// reaches a report.
+    pub fn divergence(&self) -> Option<Divergence> {
         let s = &self.state;
         let finite = s.position_ned.is_finite()
             && s.velocity_ned.is_finite()
@@ -136,20 +137,22 @@ impl UavTickReport {
             && s.thrust_n.is_finite()
             && s.torque_body_nm.is_finite()
             && self.payload_estimate_kg.is_finite();
-        let what = if !finite {
-            "a value is no longer a finite number".to_owned()
+        if !finite {
+            Some(Divergence::NotFinite)
         } else if s.position_ned.length() > RUNAWAY_DISTANCE_M {
-            format!("it is {:.3e} m from the origin", s.position_ned.length())
+            Some(Divergence::Distance {
+                m: s.position_ned.length(),
+            })
         } else if s.velocity_ned.length() > RUNAWAY_SPEED_M_S {
-            format!("it moves at {:.3e} m/s", s.velocity_ned.length())
+            Some(Divergence::Speed {
+                m_s: s.velocity_ned.length(),
+            })
         } else if s.attitude_rate.length() > RUNAWAY_RATE_RAD_S {
-            format!("it turns at {:.3e} rad/s", s.attitude_rate.length())
+            Some(Divergence::Rate {
+                rad_s: s.attitude_rate.length(),
+            })
         } else {
-            return None;
-        };
-        Some(format!(
-            "{name}'s state diverged at t = {:.2} s ({what}); the simulation cannot go on",
-            self.time_s
-        ))
+            None
+        }
     }
 }

@@ -1,0 +1,482 @@
+//! Why a mission ended, as data: [`Cause`] and the parts it is made of. The referee decides
+//! a cause; the outcome's one-sentence reason is rendered from it ([`std::fmt::Display`]), so
+//! a sweep can count causes by kind and the sentence never says what the data does not.
+//!
+//! UAVs are named by their scenario names, positions in the sentences are ENU, offsets are
+//! kept in NED (as the referee measures them) and rendered by [`describe_offset`].
+
+use glam::DVec3;
+use serde::Serialize;
+
+use super::protocol::Phase;
+use super::referee::describe_offset;
+use super::safety::{ContactSummary, describe_contact};
+
+/// Why the mission ended.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+#[serde(rename_all = "kebab-case", tag = "kind")]
+pub enum Cause {
+    /// The payload reached the final drop point and every UAV landed.
+    Delivered {
+        /// Number of UAVs.
+        uavs: usize,
+    },
+    /// A UAV's state stopped being a finite, bounded number.
+    Diverged {
+        /// The UAV.
+        uav: String,
+        /// When [s].
+        time_s: f64,
+        /// What diverged.
+        what: Divergence,
+    },
+    /// The payload fell to a support surface.
+    PayloadFell {
+        /// Who let go of it, and how it fell (`None`: it fell without a release on record).
+        fall: Option<Fall>,
+    },
+    /// The time limit came first.
+    TimeLimit {
+        /// The limit [s].
+        limit_s: f64,
+        /// Where the mission was stuck.
+        stuck: Stuck,
+    },
+    /// A UAV touched something (the first contact); `otherwise` is how the mission would
+    /// have ended without it.
+    Contact {
+        /// The first contact.
+        first: ContactSummary,
+        /// Further contacts (listed in the summary's `safety.contacts`).
+        more: usize,
+        /// The mission's end apart from its contacts.
+        otherwise: Box<Cause>,
+    },
+    /// The run was stopped before the mission ended (no outcome).
+    Stopped,
+}
+
+/// What diverged in a UAV's state.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+#[serde(rename_all = "kebab-case", tag = "kind")]
+pub enum Divergence {
+    /// A value is NaN or infinite.
+    NotFinite,
+    /// Distance from the origin [m].
+    Distance {
+        /// [m]
+        m: f64,
+    },
+    /// Speed [m/s].
+    Speed {
+        /// [m/s]
+        m_s: f64,
+    },
+    /// Turn rate [rad/s].
+    Rate {
+        /// [rad/s]
+        rad_s: f64,
+    },
+}
+
+/// A payload that fell after a UAV let go of it.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct Fall {
+    /// Who let go.
+    pub giver: String,
+    /// When [s].
+    pub let_go_s: f64,
+    /// How far from its put point it let go [m].
+    pub from_put_point_m: f64,
+    /// The receiver that had not gripped it yet (`None` at the final drop).
+    pub receiver: Option<String>,
+    /// Height it fell [m].
+    pub fell_m: f64,
+    /// Where it landed, ENU [m].
+    pub landed_enu: DVec3,
+}
+
+/// What a UAV knew of the payload's weight when the time ran out.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+#[serde(rename_all = "kebab-case", tag = "kind")]
+pub enum EstimateNote {
+    /// The estimator is off.
+    EstimatorOff,
+    /// Its estimate against the true mass [kg].
+    Estimate {
+        /// Estimate [kg].
+        estimate_kg: f64,
+        /// True mass [kg].
+        true_kg: f64,
+    },
+}
+
+/// A hold in progress when the time ran out.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct HoldNote {
+    /// Since when [s].
+    pub since_s: f64,
+    /// The UAV it gave way to (`None`: a moving obstacle).
+    pub giving_way_to: Option<String>,
+}
+
+/// The point a carrier was bound for.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum Bound {
+    /// The handover point.
+    HandoverPoint,
+    /// The final drop point.
+    DropPoint,
+}
+
+/// Where a pickup was to happen.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum PickupAt {
+    /// The payload's platform (the first UAV).
+    Platform,
+    /// The handover point.
+    HandoverPoint,
+}
+
+/// Why the next UAV never picked the payload up.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+#[serde(rename_all = "kebab-case", tag = "kind")]
+pub enum NoPickup {
+    /// It never departed.
+    NeverDeparted,
+    /// Its gripper was closed, this far from the pickup point (NED) [m].
+    GripperClosed {
+        /// Offset, NED [m].
+        offset_ned: DVec3,
+    },
+    /// It waited for clearance or a grip command, this far from the pickup point [m].
+    Waited {
+        /// Offset, NED [m].
+        offset_ned: DVec3,
+    },
+    /// It was still in this phase, this far from the pickup point [m].
+    InPhase {
+        /// The phase.
+        phase: Phase,
+        /// Offset, NED [m].
+        offset_ned: DVec3,
+    },
+}
+
+/// Where a mission stood at its time limit.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+#[serde(rename_all = "kebab-case", tag = "kind")]
+pub enum Stuck {
+    /// The carrier hovered at its put point without releasing.
+    NeverReleased {
+        /// The carrier.
+        uav: String,
+        /// Its put point.
+        at: Bound,
+        /// Offset from the put point, NED [m].
+        offset_ned: DVec3,
+        /// Its estimate.
+        estimate: EstimateNote,
+        /// A hold in progress.
+        hold: Option<HoldNote>,
+    },
+    /// The carrier held the payload but never left the pickup.
+    NeverLeftPickup {
+        /// The carrier.
+        uav: String,
+        /// Offset from its reference, NED [m].
+        offset_ned: DVec3,
+        /// Its estimate.
+        estimate: EstimateNote,
+        /// A hold in progress.
+        hold: Option<HoldNote>,
+    },
+    /// The carrier was still on its way.
+    StillCarrying {
+        /// The carrier.
+        uav: String,
+        /// Its phase.
+        phase: Phase,
+        /// Where it was bound.
+        towards: Bound,
+        /// Offset from that point, NED [m].
+        offset_ned: DVec3,
+        /// Its estimate.
+        estimate: EstimateNote,
+        /// A hold in progress.
+        hold: Option<HoldNote>,
+    },
+    /// Nobody held the payload and the next UAV had not picked it up.
+    NeverPickedUp {
+        /// The next UAV.
+        uav: String,
+        /// Where.
+        at: PickupAt,
+        /// Why not.
+        why: NoPickup,
+        /// A hold in progress.
+        hold: Option<HoldNote>,
+    },
+    /// Delivered, but a UAV had not landed.
+    NeverLanded {
+        /// The UAV.
+        uav: String,
+        /// Its phase.
+        phase: Phase,
+        /// Offset from its reference, NED [m].
+        offset_ned: DVec3,
+        /// A hold in progress.
+        hold: Option<HoldNote>,
+    },
+    /// None of the above.
+    Unfinished,
+}
+
+impl std::fmt::Display for Divergence {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            Divergence::NotFinite => write!(f, "a value is no longer a finite number"),
+            Divergence::Distance { m } => write!(f, "it is {m:.3e} m from the origin"),
+            Divergence::Speed { m_s } => write!(f, "it moves at {m_s:.3e} m/s"),
+            Divergence::Rate { rad_s } => write!(f, "it turns at {rad_s:.3e} rad/s"),
+        }
+    }
+}
+
+impl std::fmt::Display for EstimateNote {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            EstimateNote::EstimatorOff => write!(
+                f,
+                "; the estimator is off, so the controller does not know the payload's weight"
+            ),
+            EstimateNote::Estimate {
+                estimate_kg,
+                true_kg,
+            } => write!(
+                f,
+                "; its payload estimate was {estimate_kg:.3} kg for a true {true_kg:.3} kg"
+            ),
+        }
+    }
+}
+
+/// "; it had held since t = … s, giving way to uav2" (or "for a moving obstacle"), or nothing.
+struct Hold<'a>(&'a Option<HoldNote>);
+
+impl std::fmt::Display for Hold<'_> {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        let Some(h) = self.0 else { return Ok(()) };
+        write!(f, "; it had held since t = {:.2} s, ", h.since_s)?;
+        match &h.giving_way_to {
+            Some(j) => write!(f, "giving way to {j}"),
+            None => write!(f, "for a moving obstacle"),
+        }
+    }
+}
+
+impl Bound {
+    fn text(self) -> &'static str {
+        match self {
+            Bound::HandoverPoint => "the handover point",
+            Bound::DropPoint => "the drop point",
+        }
+    }
+}
+
+impl PickupAt {
+    fn text(self) -> &'static str {
+        match self {
+            PickupAt::Platform => "the payload's platform",
+            PickupAt::HandoverPoint => "the handover point",
+        }
+    }
+}
+
+impl std::fmt::Display for Stuck {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            Stuck::NeverReleased {
+                uav,
+                at,
+                offset_ned,
+                estimate,
+                hold,
+            } => write!(
+                f,
+                "{uav} never released the payload at {}: it hovered {} the put point{estimate}{}",
+                at.text(),
+                describe_offset(*offset_ned),
+                Hold(hold)
+            ),
+            Stuck::NeverLeftPickup {
+                uav,
+                offset_ned,
+                estimate,
+                hold,
+            } => write!(
+                f,
+                "{uav} held the payload but never left the pickup (phase pickup), {} its reference{estimate}{}",
+                describe_offset(*offset_ned),
+                Hold(hold)
+            ),
+            Stuck::StillCarrying {
+                uav,
+                phase,
+                towards,
+                offset_ned,
+                estimate,
+                hold,
+            } => write!(
+                f,
+                "{uav} was still carrying the payload towards {} (phase {phase}), {} it{estimate}{}",
+                towards.text(),
+                describe_offset(*offset_ned),
+                Hold(hold)
+            ),
+            Stuck::NeverPickedUp { uav, at, why, hold } => {
+                let what = at.text();
+                write!(f, "{uav} never picked up the payload at {what}: ")?;
+                match why {
+                    NoPickup::NeverDeparted => write!(f, "it never departed")?,
+                    NoPickup::GripperClosed { offset_ned } => write!(
+                        f,
+                        "its gripper was closed {} {what}",
+                        describe_offset(*offset_ned)
+                    )?,
+                    NoPickup::Waited { offset_ned } => write!(
+                        f,
+                        "it waited {} {what} for clearance or a grip command",
+                        describe_offset(*offset_ned)
+                    )?,
+                    NoPickup::InPhase { phase, offset_ned } => write!(
+                        f,
+                        "it was in phase {phase}, {} {what}",
+                        describe_offset(*offset_ned)
+                    )?,
+                }
+                write!(f, "{}", Hold(hold))
+            }
+            Stuck::NeverLanded {
+                uav,
+                phase,
+                offset_ned,
+                hold,
+            } => write!(
+                f,
+                "{uav} never landed: it was in phase {phase}, {} its reference{}",
+                describe_offset(*offset_ned),
+                Hold(hold)
+            ),
+            Stuck::Unfinished => write!(f, "the mission did not finish"),
+        }
+    }
+}
+
+impl std::fmt::Display for Cause {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            Cause::Delivered { uavs } => write!(
+                f,
+                "payload delivered to the drop point and all {uavs} UAVs landed"
+            ),
+            Cause::Diverged { uav, time_s, what } => write!(
+                f,
+                "{uav}'s state diverged at t = {time_s:.2} s ({what}); the simulation cannot go on"
+            ),
+            Cause::PayloadFell { fall: None } => write!(f, "the payload fell"),
+            Cause::PayloadFell { fall: Some(d) } => {
+                let receiver = d
+                    .receiver
+                    .as_ref()
+                    .map(|r| format!(" while {r} had not gripped it"))
+                    .unwrap_or_default();
+                write!(
+                    f,
+                    "the payload fell: {} let go of it at t = {:.2} s, {:.2} m from its put point{receiver}; it fell {:.2} m and landed at ENU [{:.2}, {:.2}, {:.2}]",
+                    d.giver,
+                    d.let_go_s,
+                    d.from_put_point_m,
+                    d.fell_m,
+                    d.landed_enu.x,
+                    d.landed_enu.y,
+                    d.landed_enu.z
+                )
+            }
+            Cause::TimeLimit { limit_s, stuck } => {
+                write!(f, "time limit ({limit_s:.0} s) reached: {stuck}")
+            }
+            Cause::Contact {
+                first,
+                more,
+                otherwise,
+            } => {
+                write!(f, "{}", describe_contact(first))?;
+                if *more > 0 {
+                    write!(f, " and {more} more contacts (summary: safety.contacts)")?;
+                }
+                if matches!(**otherwise, Cause::Delivered { .. }) {
+                    write!(f, "; otherwise the {otherwise}")
+                } else {
+                    write!(f, "; {otherwise}")
+                }
+            }
+            Cause::Stopped => write!(f, "the run was stopped before the mission ended"),
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_contact_reads_first_and_keeps_the_rest_of_the_story() {
+        let first = ContactSummary {
+            uav: "uav1".into(),
+            kind: "obstacle",
+            with: "block7".into(),
+            start_s: 71.7,
+            end_s: 73.15,
+            duration_s: 1.451,
+            max_depth_m: 0.089,
+            at_enu: [1.0, 2.0, 3.0],
+        };
+        let c = Cause::Contact {
+            first,
+            more: 2,
+            otherwise: Box::new(Cause::Delivered { uavs: 2 }),
+        };
+        assert_eq!(
+            c.to_string(),
+            "uav1 touched obstacle block7 at t = 71.700 s (8.9 cm deep, for 1.451 s) and 2 more contacts (summary: safety.contacts); otherwise the payload delivered to the drop point and all 2 UAVs landed"
+        );
+        let json = serde_json::to_value(&c).expect("json");
+        assert_eq!(json["kind"], "contact");
+        assert_eq!(json["otherwise"]["kind"], "delivered");
+    }
+
+    #[test]
+    fn a_time_limit_names_who_was_stuck_where_and_the_hold() {
+        let c = Cause::TimeLimit {
+            limit_s: 600.0,
+            stuck: Stuck::NeverPickedUp {
+                uav: "uav2".into(),
+                at: PickupAt::HandoverPoint,
+                why: NoPickup::Waited {
+                    offset_ned: DVec3::new(1.0, 0.0, 0.0),
+                },
+                hold: Some(HoldNote {
+                    since_s: 80.0,
+                    giving_way_to: Some("uav1".into()),
+                }),
+            },
+        };
+        assert_eq!(
+            c.to_string(),
+            "time limit (600 s) reached: uav2 never picked up the payload at the handover point: it waited 1.00 m from the handover point for clearance or a grip command; it had held since t = 80.00 s, giving way to uav1"
+        );
+    }
+}
