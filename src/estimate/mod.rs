@@ -74,6 +74,55 @@ pub enum EstimatorKind {
     None,
 }
 
+/// Order of the momentum observer's chain: the report's first-order observer (`K1`) or its
+/// third-order ITAE chain.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
+#[serde(rename_all = "lowercase")]
+pub enum ObserverOrder {
+    /// `r = 1`.
+    First,
+    /// `r = 3`.
+    Third,
+}
+
+impl ObserverOrder {
+    /// The order of `order = 1 | 3` (the scenario key); `None` for any other number.
+    pub fn from_key(order: u8) -> Option<ObserverOrder> {
+        match order {
+            1 => Some(ObserverOrder::First),
+            3 => Some(ObserverOrder::Third),
+            _ => None,
+        }
+    }
+
+    /// Number of observer states `r`.
+    pub fn states(self) -> usize {
+        match self {
+            ObserverOrder::First => 1,
+            ObserverOrder::Third => 3,
+        }
+    }
+}
+
+impl std::fmt::Display for ObserverOrder {
+    /// `1` or `3`, as the scenario key writes it.
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        write!(f, "{}", self.states())
+    }
+}
+
+/// Which estimator runs, with what it needs: the validated reading of `kind` and `order`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
+#[serde(rename_all = "lowercase", tag = "kind", content = "order")]
+pub enum EstimatorChoice {
+    /// The momentum observer of this order.
+    Momentum(ObserverOrder),
+    /// The EKF.
+    Ekf,
+    /// No estimation.
+    None,
+}
+
 /// Configuration of the mass estimator (scenario section `[estimator]`).
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
@@ -111,19 +160,29 @@ impl Default for EstimatorConfig {
 }
 
 impl EstimatorConfig {
+    /// The observer order `order` names; the error names `order` if it is not 1 or 3.
+    pub fn observer_order(&self) -> Result<ObserverOrder, ConfigError> {
+        ObserverOrder::from_key(self.order)
+            .ok_or_else(|| ConfigError::new("order", format!("must be 1 or 3, got {}", self.order)))
+    }
+
+    /// The estimator `kind` selects, carrying its order.
+    pub fn choice(&self) -> Result<EstimatorChoice, ConfigError> {
+        Ok(match self.kind {
+            EstimatorKind::Momentum => EstimatorChoice::Momentum(self.observer_order()?),
+            EstimatorKind::Ekf => EstimatorChoice::Ekf,
+            EstimatorKind::None => EstimatorChoice::None,
+        })
+    }
+
     /// Checks every field; the error names the first bad one.
     pub fn validate(&self) -> Result<(), ConfigError> {
-        if !matches!(self.order, 1 | 3) {
-            return Err(ConfigError::new(
-                "order",
-                format!("must be 1 or 3, got {}", self.order),
-            ));
-        }
+        let order = self.observer_order()?;
         require_positive("sample_time_s", self.sample_time_s)?;
         require_positive("lowpass_rad_s", self.lowpass_rad_s)?;
         require_non_negative("initial_payload_kg", self.initial_payload_kg)?;
         self.momentum
-            .validate_at(self.order, self.sample_time_s, self.lowpass_rad_s)?;
+            .validate_at(order, self.sample_time_s, self.lowpass_rad_s)?;
         self.ekf.validate()?;
         Ok(())
     }
@@ -173,10 +232,12 @@ impl Estimator {
     pub fn new(config: &EstimatorConfig, params: &QuadrotorParams) -> Result<Self, ConfigError> {
         config.validate()?;
         params.validate()?;
-        Ok(match config.kind {
-            EstimatorKind::Momentum => Self::Momentum(MomentumObserver::new(config, params)),
-            EstimatorKind::Ekf => Self::Ekf(MassEkf::new(config, params)),
-            EstimatorKind::None => Self::None(NoEstimate::new(config.initial_payload_kg)),
+        Ok(match config.choice()? {
+            EstimatorChoice::Momentum(order) => {
+                Self::Momentum(MomentumObserver::of_order(order, config, params))
+            }
+            EstimatorChoice::Ekf => Self::Ekf(MassEkf::new(config, params)),
+            EstimatorChoice::None => Self::None(NoEstimate::new(config.initial_payload_kg)),
         })
     }
 
@@ -186,6 +247,15 @@ impl Estimator {
             Self::Momentum(_) => EstimatorKind::Momentum,
             Self::Ekf(_) => EstimatorKind::Ekf,
             Self::None(_) => EstimatorKind::None,
+        }
+    }
+
+    /// Which estimator this is, with its order.
+    pub fn choice(&self) -> EstimatorChoice {
+        match self {
+            Self::Momentum(m) => EstimatorChoice::Momentum(m.order()),
+            Self::Ekf(_) => EstimatorChoice::Ekf,
+            Self::None(_) => EstimatorChoice::None,
         }
     }
 
@@ -461,5 +531,40 @@ mod tests {
                 assert!(worst < 1e-9, "{kind:?} order {order}: {worst}");
             }
         }
+    }
+
+    #[test]
+    fn the_kind_carries_its_order_and_a_bad_order_is_named() {
+        let params = QuadrotorParams::default();
+        let third = EstimatorConfig {
+            order: 3,
+            ..Default::default()
+        };
+        assert_eq!(
+            third.choice(),
+            Ok(EstimatorChoice::Momentum(ObserverOrder::Third))
+        );
+        let built = Estimator::new(&third, &params).expect("valid");
+        assert_eq!(
+            built.choice(),
+            EstimatorChoice::Momentum(ObserverOrder::Third)
+        );
+        let first = Estimator::new(&EstimatorConfig::default(), &params).expect("valid");
+        assert_eq!(
+            first.choice(),
+            EstimatorChoice::Momentum(ObserverOrder::First)
+        );
+        let ekf = EstimatorConfig {
+            kind: EstimatorKind::Ekf,
+            ..Default::default()
+        };
+        assert_eq!(ekf.choice(), Ok(EstimatorChoice::Ekf));
+        let bad = EstimatorConfig {
+            order: 2,
+            ..Default::default()
+        };
+        let e = bad.choice().expect_err("order 2");
+        assert!(e.to_string().contains("order"), "{e}");
+        assert!(MomentumObserver::new(&bad, &params).is_err());
     }
 }

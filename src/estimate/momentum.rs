@@ -45,7 +45,7 @@ use glam::DVec3;
 use nalgebra::{DMatrix, DVector, Matrix3, Vector3};
 use serde::{Deserialize, Serialize};
 
-use super::{EstimatorConfig, EstimatorInput, MassEstimator};
+use super::{EstimatorConfig, EstimatorInput, MassEstimator, ObserverOrder};
 use crate::control::discrete;
 use crate::dynamics::{ConfigError, QuadrotorParams, require_positive, rpy};
 
@@ -104,7 +104,7 @@ impl MomentumGains {
     /// valid order, sample time and cut-off (checked first by `EstimatorConfig::validate`).
     pub fn validate_at(
         &self,
-        order: u8,
+        order: ObserverOrder,
         sample_time_s: f64,
         lowpass_rad_s: f64,
     ) -> Result<(), ConfigError> {
@@ -138,8 +138,8 @@ impl MomentumGains {
 
     /// `[K1, …, K_r]` for order 1 or 3. Order 3 is the report's ITAE choice:
     /// `k33 = 1.75 ω_n`, `k23 = 2.15 ω_n² / k33`, `k13 = ω_n³ / k33 / k23`.
-    pub fn chain(&self, order: u8) -> Vec<f64> {
-        if order == 3 {
+    pub fn chain(&self, order: ObserverOrder) -> Vec<f64> {
+        if order == ObserverOrder::Third {
             let wn = self.itae_natural_freq_rad_s;
             let k33 = 1.75 * wn;
             let k23 = 2.15 * wn * wn / k33;
@@ -242,9 +242,29 @@ pub struct MomentumObserver {
 }
 
 impl MomentumObserver {
-    /// Builds the observer from a validated configuration (order 1 or 3).
-    pub fn new(config: &EstimatorConfig, params: &QuadrotorParams) -> Self {
-        let k = config.momentum.chain(config.order);
+    /// Its order.
+    pub fn order(&self) -> ObserverOrder {
+        if self.order == 3 {
+            ObserverOrder::Third
+        } else {
+            ObserverOrder::First
+        }
+    }
+
+    /// Builds the observer of the configuration's `order`; an error names `order` if it is
+    /// not 1 or 3.
+    pub fn new(config: &EstimatorConfig, params: &QuadrotorParams) -> Result<Self, ConfigError> {
+        Ok(Self::of_order(config.observer_order()?, config, params))
+    }
+
+    /// Builds the observer of `order` from a validated configuration (its `order` key is
+    /// not read).
+    pub fn of_order(
+        order: ObserverOrder,
+        config: &EstimatorConfig,
+        params: &QuadrotorParams,
+    ) -> Self {
+        let k = config.momentum.chain(order);
         let discretisation = config.momentum.discretisation;
         let (phi, gamma_vec) = discretise(discretisation, &k, config.sample_time_s);
         debug_assert!(k.len() <= MAX_ORDER);
@@ -368,7 +388,7 @@ mod tests {
 
     #[test]
     fn itae_gains_reproduce_the_reports_numbers() {
-        let k = MomentumGains::default().chain(3);
+        let k = MomentumGains::default().chain(ObserverOrder::Third);
         let wn: f64 = 13.0;
         assert!((k[2] - 22.75).abs() < 1e-12); // k33 = 1.75 · 13
         assert!((k[1] - 2.15 * 169.0 / 22.75).abs() < 1e-12); // k23 ≈ 15.9714
@@ -379,7 +399,10 @@ mod tests {
         assert!((k[2] - 1.75 * wn).abs() < 1e-12);
         assert!((k[1] * k[2] - 2.15 * wn * wn).abs() < 1e-9);
         assert!((k[0] * k[1] * k[2] - wn.powi(3)).abs() < 1e-9);
-        assert_eq!(MomentumGains::default().chain(1), vec![15.0]);
+        assert_eq!(
+            MomentumGains::default().chain(ObserverOrder::First),
+            vec![15.0]
+        );
     }
 
     #[test]
@@ -390,14 +413,15 @@ mod tests {
                 order,
                 ..Default::default()
             };
-            let obs = MomentumObserver::new(&config, &params);
+            let obs = MomentumObserver::new(&config, &params).expect("valid config");
             assert!(
                 discrete::is_schur_stable(obs.transition_matrix()),
                 "order {order}"
             );
         }
         // Order 1: the pole is exactly e^{−K1 Ts}.
-        let obs = MomentumObserver::new(&EstimatorConfig::default(), &params);
+        let obs =
+            MomentumObserver::new(&EstimatorConfig::default(), &params).expect("valid config");
         assert!((obs.transition_matrix()[(0, 0)] - (-15.0f64 * 0.05).exp()).abs() < 1e-15);
     }
 
@@ -412,7 +436,8 @@ mod tests {
                 ..Default::default()
             },
             &params,
-        );
+        )
+        .expect("valid config");
         let mut x = vec![0.0; 3];
         for _ in 0..2000 {
             let old = x.clone();
@@ -436,8 +461,9 @@ mod tests {
                 ..Default::default()
             },
             &params,
-        );
-        let (a, b) = observer_matrices(&MomentumGains::default().chain(3));
+        )
+        .expect("valid config");
+        let (a, b) = observer_matrices(&MomentumGains::default().chain(ObserverOrder::Third));
         let f = |x: &[f64; 3]| -> [f64; 3] {
             let mut d = [0.0; 3];
             for i in 0..3 {
@@ -490,7 +516,7 @@ mod tests {
             ..EstimatorConfig::default()
         };
         config.momentum.readout = readout;
-        let mut observer = MomentumObserver::new(&config, &params);
+        let mut observer = MomentumObserver::new(&config, &params).expect("valid config");
         let payload = 0.1;
         observer.reset(payload, &vertical_oscillation(0.0, payload, &params));
         let mut worst: f64 = 0.0;

@@ -35,7 +35,7 @@ fn pickup_wrench() -> f64 {
 /// force and mass estimate.
 fn pickup(config: &EstimatorConfig, samples: usize) -> Vec<(f64, f64)> {
     let params = QuadrotorParams::default();
-    let mut observer = MomentumObserver::new(config, &params);
+    let mut observer = MomentumObserver::new(config, &params).expect("valid config");
     let mut s = QuadState::hovering(DVec3::new(0.0, 0.0, -1000.0), M, G);
     observer.reset(0.0, &EstimatorInput::from_state(&s));
     let cmd = ActuatorCommand {
@@ -193,7 +193,8 @@ fn forward_euler_third_order_is_stable_but_barely_damped_at_the_reports_sample_t
     // Poles 1 + λ Ts of the ITAE roots λ: the complex pair's modulus is 0.9589 at Ts = 0.05 s
     // (estimated as ‖Φᵏ‖^{1/k}) and crosses 1 at Ts = 0.0568 s.
     let params = QuadrotorParams::default();
-    let observer = MomentumObserver::new(&config(3, Discretisation::ForwardEuler), &params);
+    let observer = MomentumObserver::new(&config(3, Discretisation::ForwardEuler), &params)
+        .expect("valid config");
     let phi = observer.transition_matrix();
     let mut power = phi.clone();
     let k = 2048;
@@ -367,7 +368,8 @@ fn near_free_fall_the_compensated_readout_holds_its_estimate() {
     // 1 m/s² where the mass is deemed unobservable, so the estimate holds from then on
     // instead of converging on ŵ_z / (g − â_z) (which would reach 0.1 kg).
     let params = QuadrotorParams::default();
-    let mut observer = MomentumObserver::new(&EstimatorConfig::default(), &params);
+    let mut observer =
+        MomentumObserver::new(&EstimatorConfig::default(), &params).expect("valid config");
     let mut s = QuadState::hovering(DVec3::new(0.0, 0.0, -1000.0), M + DM, G);
     observer.reset(0.05, &EstimatorInput::from_state(&s));
     let cmd = ActuatorCommand {
@@ -400,7 +402,8 @@ fn every_channel_of_the_wrench_converges_to_the_external_force_and_generalized_t
     };
     for order in [1, 3] {
         for discretisation in [Discretisation::ExactZoh, Discretisation::ForwardEuler] {
-            let mut observer = MomentumObserver::new(&config(order, discretisation), &params);
+            let mut observer = MomentumObserver::new(&config(order, discretisation), &params)
+                .expect("valid config");
             let mut s = QuadState::hovering(DVec3::new(0.0, 0.0, -1000.0), M, G);
             observer.reset(0.0, &EstimatorInput::from_state(&s));
             // The rotors' own torque is part of the model, not of the estimate.
@@ -452,6 +455,7 @@ fn observer_discretisations_reproduce_the_golden_values() {
         (3, zoh, 0.4, OBS3_ZOH_SLOW_PHI, OBS3_ZOH_SLOW_GAMMA),
     ];
     for (order, how, ts, phi_golden, gamma_golden) in cases {
+        let order = ObserverOrder::from_key(order).expect("1 or 3");
         let (phi, gamma) = momentum::discretise(how, &gains.chain(order), ts);
         let name = format!("order {order} {how:?} at {ts} s");
         assert_golden(&format!("{name}: phi"), &row_major(&phi), phi_golden, 1e-3);
