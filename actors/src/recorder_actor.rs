@@ -2,7 +2,7 @@
 //! (the driver only `tell`s it), so a slow sink cannot stall the barrier's message order.
 //!
 //! It keeps an in-memory event log (every UAV and coordinator event and the outcome, with tick
-//! and simulated time: cheap, always on; link events when the link actor collects them) and, when frames are enabled, a compact trace of every recorded
+//! and simulated time: cheap, always on; link events while recording) and, when frames are enabled, a compact trace of every recorded
 //! frame. When a recording flag is given it also owns a Rerun [`Recorder`] and feeds it every
 //! frame, event and the outcome (converted by [`crate::recording`]); without one it owns no
 //! recorder and does no Rerun work.
@@ -60,7 +60,7 @@ pub struct RecorderLog {
     /// Coordinator events in the order they happened.
     pub coordinator_events: Vec<LoggedCoordinatorEvent>,
     /// Link events with the tick their message was sent at (only while a recording is on: the
-    /// link actor collects them for it), in the order they arrived.
+    /// driver hands them over while recording), in the order they arrived.
     pub link_events: Vec<(u64, LinkEvent)>,
     /// Recorded frames (empty unless frames were enabled).
     pub frames: Vec<FrameSample>,
@@ -113,7 +113,7 @@ impl RecorderActor {
         }
     }
 
-    /// Whether a Rerun recording is attached (the link actor then collects its events).
+    /// Whether a Rerun recording is attached (the driver then hands it the link events).
     pub fn is_recording(&self) -> bool {
         self.rerun.is_some()
     }
