@@ -16,8 +16,9 @@
 //!   seed give the same recording content. The recording id is
 //!   `<scenario>-seed<seed>-<input fingerprint>` ([`recording_id`]): any change of the input
 //!   gives a recording of its own in a running viewer. Static data goes out as chunks too
-//!   (never as batched rows), so two runs send the same chunks in the same order
-//!   (`rerun rrd compare` agrees).
+//!   (never as batched rows), so two runs send the same recording chunks in the same order
+//!   (`rerun rrd compare` agrees); the blueprint's chunks are the same set, in an order the
+//!   SDK chooses.
 //! * **A viewer that goes away** costs the live view only: its sink stops sending, the run, the
 //!   summary and a `--save` file go on, and [`Recorder::finish`] says from when the view lacks
 //!   data ([`RecordingReport`]).
