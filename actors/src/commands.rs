@@ -8,7 +8,7 @@ use std::time::Instant;
 use anyhow::Context as _;
 use skyrelay::frames::ned_to_enu;
 use skyrelay::mission::{
-    LegId, MissionError, MissionPlanner, MissionSetup, MissionSummary, OutcomeKind,
+    Leg, LegId, MissionError, MissionPlanner, MissionSetup, MissionSummary, OutcomeKind,
 };
 use skyrelay::scenario::{Scenario, ScenarioError};
 
@@ -297,9 +297,9 @@ fn point_names(setup: &MissionSetup, id: LegId) -> (String, String) {
         format!("handover{}", id.uav + 1)
     };
     match id.leg {
-        0 => ("home".into(), pickup),
-        1 => (pickup, drop),
-        _ => (drop, "home".into()),
+        Leg::ToPickup => ("home".into(), pickup),
+        Leg::Transport => (pickup, drop),
+        Leg::Return => (drop, "home".into()),
     }
 }
 
@@ -318,7 +318,7 @@ fn plan_pass(setup: &MissionSetup) -> anyhow::Result<(PlanPass, Option<String>)>
         let time_ms = t0.elapsed().as_secs_f64() * 1e3;
         let mut row = PlanLegRow {
             uav: setup.uavs[id.uav].name.clone(),
-            leg: id.leg,
+            leg: id.leg.index(),
             from,
             to,
             from_enu: ned_to_enu(from_p).to_array(),

@@ -51,14 +51,16 @@ impl Message<PlanLeg> for PlannerActor {
             Ok(p) => tracing::info!(
                 parent: &self.span,
                 uav,
-                leg = id.leg,
+                leg = id.leg.index(),
                 waypoints = p.waypoints_ned.len(),
                 length_m = format_args!("{:.2}", p.length_m),
                 iterations = p.iterations,
                 wall_ms = format_args!("{wall_ms:.3}"),
                 "planned"
             ),
-            Err(e) => tracing::warn!(parent: &self.span, uav, leg = id.leg, "planning failed: {e}"),
+            Err(e) => {
+                tracing::warn!(parent: &self.span, uav, leg = id.leg.index(), "planning failed: {e}")
+            }
         }
         plan.map(|plan| TimedLegPlan { plan, wall_ms })
     }
@@ -102,14 +104,14 @@ impl Message<Replan> for PlannerActor {
                 parent: &self.span,
                 t_s,
                 uav,
-                leg = request.leg.leg,
+                leg = request.leg.leg.index(),
                 length_m = format_args!("{:.2}", leg.plan.length_m),
                 duration_s = format_args!("{:.2}", leg.duration_s()),
                 wall_ms = format_args!("{wall_ms:.3}"),
                 "replanned around the moving obstacles"
             ),
             ReplanReply::Failed(e) => {
-                tracing::warn!(parent: &self.span, t_s, uav, leg = request.leg.leg, "replan failed: {e}")
+                tracing::warn!(parent: &self.span, t_s, uav, leg = request.leg.leg.index(), "replan failed: {e}")
             }
         }
         Box::new(reply)

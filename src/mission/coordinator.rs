@@ -33,7 +33,7 @@ use glam::DVec3;
 use serde::Serialize;
 
 use super::clock::TickClock;
-use super::planner::MissionPlan;
+use super::planner::{Leg, MissionPlan};
 use super::protocol::{
     Command, CoordinatorEvent, Endpoint, Phase, RadioBody, RadioMessage, Telemetry, UavEvent,
 };
@@ -201,14 +201,18 @@ impl Coordinator {
                 view.telemetry = Some(t);
                 view.telemetry_tick = m.sent_tick;
             }
-            RadioBody::Event(UavEvent::LegStarted { leg: 0, time_s, .. }) => {
-                view.mission_start_s = Some(time_s)
-            }
-            RadioBody::Event(UavEvent::LegStarted { leg: 1, time_s, .. }) => {
-                view.transport_start_s = Some(time_s)
-            }
+            RadioBody::Event(UavEvent::LegStarted {
+                leg: Leg::ToPickup,
+                time_s,
+                ..
+            }) => view.mission_start_s = Some(time_s),
+            RadioBody::Event(UavEvent::LegStarted {
+                leg: Leg::Transport,
+                time_s,
+                ..
+            }) => view.transport_start_s = Some(time_s),
             RadioBody::Event(UavEvent::Replanned {
-                leg: 0,
+                leg: Leg::ToPickup,
                 time_s,
                 duration_s,
                 ..

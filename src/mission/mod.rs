@@ -43,7 +43,7 @@ pub use lockstep::{
 };
 pub use plain::{TickView, run_plain, run_plain_timed, run_setup, run_setup_timed};
 pub use planner::{
-    LegId, LegPlan, LegTrajectory, MissionPlan, MissionPlanner, PlanningReport, ReplanReply,
+    Leg, LegId, LegPlan, LegTrajectory, MissionPlan, MissionPlanner, PlanningReport, ReplanReply,
     ReplanRequest,
 };
 pub use protocol::{

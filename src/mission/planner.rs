@@ -13,6 +13,7 @@
 use glam::DVec3;
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
+use serde::Serialize;
 
 use crate::trajectory::timing::split_durations;
 use crate::trajectory::{TimeLaw, Trajectory, TrajectoryConfig, TrajectoryError};
@@ -21,13 +22,54 @@ use crate::world::{Obstacle, World};
 use super::MissionError;
 use super::setup::{HandoverMode, MissionSetup};
 
+/// The three legs every UAV flies, in order. Texts and JSON show a leg by its index
+/// (`leg 0`, `"leg": 1`), as the report numbers them.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord, Hash, Serialize)]
+#[serde(into = "usize")]
+pub enum Leg {
+    /// 0: home → pickup (a receiver's ends at its standoff or meeting point).
+    ToPickup,
+    /// 1: pickup → drop (the handover point, or the final drop).
+    Transport,
+    /// 2: drop → home.
+    Return,
+}
+
+impl Leg {
+    /// The three legs, in flying order.
+    pub const ALL: [Leg; 3] = [Leg::ToPickup, Leg::Transport, Leg::Return];
+
+    /// 0, 1 or 2.
+    pub fn index(self) -> usize {
+        self as usize
+    }
+
+    /// The leg flown after this one, if any.
+    pub fn next(self) -> Option<Leg> {
+        Leg::ALL.get(self.index() + 1).copied()
+    }
+}
+
+impl From<Leg> for usize {
+    fn from(leg: Leg) -> usize {
+        leg.index()
+    }
+}
+
+impl std::fmt::Display for Leg {
+    /// The leg's index.
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        write!(f, "{}", self.index())
+    }
+}
+
 /// One leg of one UAV.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord, Hash)]
 pub struct LegId {
     /// UAV index in relay order.
     pub uav: usize,
-    /// 0 home → pickup, 1 pickup → drop, 2 drop → home.
-    pub leg: usize,
+    /// Which leg.
+    pub leg: Leg,
 }
 
 /// The planned path of one leg.
@@ -231,7 +273,7 @@ impl MissionPlanner {
     /// Every leg of a mission of `n_uavs` UAVs, in canonical order (by UAV, then leg).
     pub fn legs_of(n_uavs: usize) -> Vec<LegId> {
         (0..n_uavs)
-            .flat_map(|uav| (0..3).map(move |leg| LegId { uav, leg }))
+            .flat_map(|uav| Leg::ALL.into_iter().map(move |leg| LegId { uav, leg }))
             .collect()
     }
 
@@ -248,9 +290,9 @@ impl MissionPlanner {
             .then(|| self.standoffs_ned[id.uav - 1])
             .flatten();
         match id.leg {
-            0 => (home, standoff.unwrap_or(pickup)),
-            1 => (pickup, drop),
-            _ => (self.exit_of(id.uav).unwrap_or(drop), home),
+            Leg::ToPickup => (home, standoff.unwrap_or(pickup)),
+            Leg::Transport => (pickup, drop),
+            Leg::Return => (self.exit_of(id.uav).unwrap_or(drop), home),
         }
     }
 
@@ -274,12 +316,12 @@ impl MissionPlanner {
 
     /// Whether leg 0 of `uav` ends with a relay receiver's move in from its standoff.
     fn is_relay_receiver_leg(&self, id: LegId) -> bool {
-        id.leg == 0 && id.uav > 0 && self.setup.handover.mode == HandoverMode::Relay
+        id.leg == Leg::ToPickup && id.uav > 0 && self.setup.handover.mode == HandoverMode::Relay
     }
 
     /// Whether leg 2 of `uav` starts with a relay giver's move out.
     fn is_relay_giver_leg(&self, id: LegId) -> bool {
-        id.leg == 2 && self.exit_of(id.uav).is_some()
+        id.leg == Leg::Return && self.exit_of(id.uav).is_some()
     }
 
     /// The trajectory of leg `id` along `waypoints` in `duration_s`: the configured law and
@@ -311,7 +353,8 @@ impl MissionPlanner {
             )?)?;
             return Ok(t);
         }
-        let gated = id.leg == 0 && id.uav > 0 && self.standoffs_ned[id.uav - 1].is_some();
+        let gated =
+            id.leg == Leg::ToPickup && id.uav > 0 && self.standoffs_ned[id.uav - 1].is_some();
         if gated && cfg.law != TimeLaw::Septic {
             build_to_rest_at_gate(cfg, waypoints, duration_s, free)
         } else {
@@ -335,17 +378,20 @@ impl MissionPlanner {
         let n = self.setup.uavs.len();
         let up = DVec3::Z * self.setup.planner.approach_height_m;
         let mut boxes: Vec<(&str, DVec3, DVec3)> = Vec::new();
-        if id.leg == 0 && id.uav > 0 {
+        if id.leg == Leg::ToPickup && id.uav > 0 {
             let point = self.setup.handover.points_ned[id.uav - 1];
             boxes.push(("giver's final approach", point - up, point));
         }
-        if id.leg == 1
+        if id.leg == Leg::Transport
             && id.uav + 1 < n
             && let Some(w) = self.standoffs_ned[id.uav]
         {
             boxes.push(("receiver's final approach", w - up, w));
         }
-        if id.leg == 2 && id.uav + 1 < n && self.setup.handover.mode == HandoverMode::Relay {
+        if id.leg == Leg::Return
+            && id.uav + 1 < n
+            && self.setup.handover.mode == HandoverMode::Relay
+        {
             let point = self.setup.handover.points_ned[id.uav];
             if let Some(w) = self.standoffs_ned[id.uav] {
                 boxes.push(("receiver's standoff and move in", w, point));
@@ -400,7 +446,7 @@ impl MissionPlanner {
             crate::plan::plan(&self.setup.planner, world, start, goal, &mut rng).map_err(|e| {
                 MissionError::Planning {
                     uav: self.setup.uavs[id.uav].name.clone(),
-                    leg: id.leg,
+                    leg: id.leg.index(),
                     message: e.to_string(),
                 }
             })?;
@@ -410,7 +456,7 @@ impl MissionPlanner {
     /// A relay giver's return leg starts with the level move out from the handover point to
     /// its exit (the planned path starts at the exit).
     fn with_move_out(&self, id: LegId, mut plan: LegPlan) -> LegPlan {
-        if id.leg == 2
+        if id.leg == Leg::Return
             && let Some(e) = self.exit_of(id.uav)
         {
             let h = self.setup.drop_of(id.uav);
@@ -425,7 +471,7 @@ impl MissionPlanner {
     fn with_move_in(&self, id: LegId, plan: crate::plan::Plan) -> LegPlan {
         let mut length_m = plan.length_m();
         let mut waypoints_ned = plan.waypoints_ned;
-        if id.leg == 0
+        if id.leg == Leg::ToPickup
             && id.uav > 0
             && let Some(w) = self.standoffs_ned[id.uav - 1]
         {
@@ -459,7 +505,7 @@ impl MissionPlanner {
         let id = request.leg;
         let err = |message: String| MissionError::Planning {
             uav: self.setup.uavs[id.uav].name.clone(),
-            leg: id.leg,
+            leg: id.leg.index(),
             message: format!("replan {}: {message}", request.attempt + 1),
         };
         let (_, goal) = self.endpoints(id);
@@ -511,7 +557,7 @@ impl MissionPlanner {
             || plans.iter().enumerate().any(|(i, p)| {
                 p.id != LegId {
                     uav: i / 3,
-                    leg: i % 3,
+                    leg: Leg::ALL[i % 3],
                 }
             })
         {
@@ -545,12 +591,12 @@ impl MissionPlanner {
             let route =
                 Trajectory::build_route(cfg, &paths, 0.0, &free).map_err(traj_err(uav, 0))?;
             let mut built = Vec::with_capacity(3);
-            for (leg, plan) in three.drain(..).enumerate() {
-                let timing = route.legs[leg];
+            for (leg, plan) in Leg::ALL.into_iter().zip(three.drain(..)) {
+                let timing = route.legs[leg.index()];
                 let duration = timing.arrival_time_s - timing.start_time_s;
                 let trajectory = self
                     .build_leg(LegId { uav, leg }, &plan.waypoints_ned, duration, &free)
-                    .map_err(traj_err(uav, leg))?;
+                    .map_err(traj_err(uav, leg.index()))?;
                 built.push(LegTrajectory { plan, trajectory });
             }
             let [a, b, c]: [LegTrajectory; 3] =
@@ -713,7 +759,10 @@ mod leg_plan_tests {
     fn a_leg_plan_carries_the_planners_node_count_and_tree() {
         let setup = MissionSetup::paper();
         let planner = MissionPlanner::new(&setup).expect("paper setup is valid");
-        let id = LegId { uav: 0, leg: 0 };
+        let id = LegId {
+            uav: 0,
+            leg: Leg::ToPickup,
+        };
         let leg = planner.plan_leg(id).expect("paper leg plans");
         let (start, goal) = planner.endpoints(id);
         let mut rng = ChaCha8Rng::seed_from_u64(setup.seed);

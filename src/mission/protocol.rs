@@ -12,6 +12,8 @@
 use glam::DVec3;
 use serde::Serialize;
 
+use super::planner::Leg;
+
 /// Who sends or receives a radio message. Ordered, so mailboxes sort canonically.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord, Hash, Serialize)]
 #[serde(rename_all = "kebab-case", tag = "kind", content = "index")]
@@ -97,11 +99,11 @@ pub enum UavEvent {
         /// When [s].
         time_s: f64,
     },
-    /// The UAV started leg `leg` (0: home → pickup, 1: pickup → drop, 2: drop → home) at
+    /// The UAV started leg `leg` at
     /// `time_s`; the leg's planned duration lets the coordinator predict arrivals.
     LegStarted {
         /// Leg index.
-        leg: usize,
+        leg: Leg,
         /// Start time [s].
         time_s: f64,
         /// Planned duration of the leg, without holds [s].
@@ -141,7 +143,7 @@ pub enum UavEvent {
         /// When [s].
         time_s: f64,
         /// Leg index.
-        leg: usize,
+        leg: Leg,
         /// Length of the new path [m].
         length_m: f64,
         /// Its duration [s].
@@ -152,7 +154,7 @@ pub enum UavEvent {
         /// When [s].
         time_s: f64,
         /// Leg index.
-        leg: usize,
+        leg: Leg,
     },
 }
 

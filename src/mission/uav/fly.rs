@@ -5,11 +5,11 @@ use super::*;
 
 impl UavUnit {
     /// Where the leg clock may not pass (end of leg, or the standoff gate).
-    pub(super) fn clock_limit_s(&self, leg: usize) -> f64 {
-        if leg == 0 && self.gated && !self.gate_open {
+    pub(super) fn clock_limit_s(&self, leg: Leg) -> f64 {
+        if leg == Leg::ToPickup && self.gated && !self.gate_open {
             self.legs[0].final_approach_start_s()
         } else {
-            self.legs[leg].duration_s()
+            self.legs[leg.index()].duration_s()
         }
     }
 
@@ -19,7 +19,7 @@ impl UavUnit {
             None => ReferenceSample::hold(self.role.home_ned),
             Some(_) if self.phase == Phase::Done => ReferenceSample::hold(self.role.home_ned),
             Some(leg) => {
-                let sample = self.legs[leg].trajectory.at(leg_clock_s);
+                let sample = self.legs[leg.index()].trajectory.at(leg_clock_s);
                 scale_reference(&sample, self.speed.sample(t_s))
             }
         }

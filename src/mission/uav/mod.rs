@@ -34,7 +34,7 @@ use super::MissionError;
 use super::clock::TickClock;
 use super::estimator_unit::EstimatorSample;
 use super::link::Delivery;
-use super::planner::{LegId, LegTrajectory, ReplanReply, ReplanRequest};
+use super::planner::{Leg, LegId, LegTrajectory, ReplanReply, ReplanRequest};
 use super::protocol::{
     Command, Endpoint, HoldCause, Phase, RadioBody, RadioMessage, Telemetry, UavEvent,
 };
@@ -115,7 +115,7 @@ pub struct UavUnit {
     mover_check_every_ticks: u64,
 
     phase: Phase,
-    leg: Option<usize>,
+    leg: Option<Leg>,
     leg_clock_s: f64,
     speed: SpeedProfile,
     holding: bool,
@@ -415,8 +415,8 @@ impl UavUnit {
         self.replans
     }
 
-    fn start_leg(&mut self, leg: usize, t_s: f64, events: &mut Vec<UavEvent>) {
-        if leg == 0 {
+    fn start_leg(&mut self, leg: Leg, t_s: f64, events: &mut Vec<UavEvent>) {
+        if leg == Leg::ToPickup {
             // The yaw law's clock starts at take-off (the report: yaw 0 while not in flight).
             self.controller.reset(&self.state);
         }
@@ -425,9 +425,9 @@ impl UavUnit {
         events.push(UavEvent::LegStarted {
             leg,
             time_s: t_s,
-            duration_s: self.legs[leg].duration_s(),
+            duration_s: self.legs[leg.index()].duration_s(),
         });
-        let phase = [Phase::Takeoff, Phase::Transport, Phase::Return][leg];
+        let phase = [Phase::Takeoff, Phase::Transport, Phase::Return][leg.index()];
         self.set_phase(phase, t_s, events);
     }
 
@@ -438,8 +438,8 @@ impl UavUnit {
         }
     }
 
-    fn arrived(&self, leg: usize) -> bool {
-        self.leg == Some(leg) && self.leg_clock_s >= self.legs[leg].duration_s() - 1e-9
+    fn arrived(&self, leg: Leg) -> bool {
+        self.leg == Some(leg) && self.leg_clock_s >= self.legs[leg.index()].duration_s() - 1e-9
     }
 
     /// Start-of-tick decisions from last tick's information.
@@ -447,10 +447,10 @@ impl UavUnit {
         match self.leg {
             None => {
                 if self.phase == Phase::Idle && self.depart_at_s.is_some_and(|s| t0 >= s - 1e-9) {
-                    self.start_leg(0, t0, events);
+                    self.start_leg(Leg::ToPickup, t0, events);
                 }
             }
-            Some(0) => {
+            Some(Leg::ToPickup) => {
                 // The gripper closes once the UAV has arrived where it takes the payload (the
                 // end of its leg, where the reference is at rest), not on the way in: a grip
                 // on the move would take the payload wherever the UAV happens to be within
@@ -460,22 +460,22 @@ impl UavUnit {
                     Some((HandoverMode::MidAir, HandoverProtocol::DistanceTrigger)) => {
                         self.grip_commanded
                     }
-                    _ => self.arrived(0),
+                    _ => self.arrived(Leg::ToPickup),
                 };
                 if self.phase == Phase::Pickup && may_grip {
                     self.gripper_closed = true;
                 }
-                if self.attached && self.arrived(0) && t0 >= self.pause_until_s - 1e-9 {
-                    self.start_leg(1, t0, events);
+                if self.attached && self.arrived(Leg::ToPickup) && t0 >= self.pause_until_s - 1e-9 {
+                    self.start_leg(Leg::Transport, t0, events);
                 }
             }
-            Some(1) => {
+            Some(Leg::Transport) => {
                 if self.attached && !self.released {
                     let near_drop = self.state.position_ned.distance(self.role.drop_ned)
                         <= self.role.attach_radius_m;
                     let may_release = match self.role.give {
                         None | Some((HandoverMode::Relay, HandoverProtocol::TwoPhase)) => {
-                            self.arrived(1) && near_drop
+                            self.arrived(Leg::Transport) && near_drop
                         }
                         Some(_) => self.release_commanded,
                     };
@@ -497,15 +497,15 @@ impl UavUnit {
                 }
                 if self.released
                     && !self.attached
-                    && self.arrived(1)
+                    && self.arrived(Leg::Transport)
                     && t0 >= self.pause_until_s - 1e-9
                 {
-                    self.start_leg(2, t0, events);
+                    self.start_leg(Leg::Return, t0, events);
                 }
             }
-            Some(_) => {
+            Some(Leg::Return) => {
                 if self.phase != Phase::Done
-                    && self.arrived(2)
+                    && self.arrived(Leg::Return)
                     && self.state.position_ned.distance(self.role.home_ned) <= LANDED_DISTANCE_M
                     && self.state.velocity_ned.length() <= LANDED_SPEED_M_S
                 {
@@ -517,15 +517,17 @@ impl UavUnit {
 
     fn update_phase(&mut self, t1: f64, events: &mut Vec<UavEvent>) {
         let Some(leg) = self.leg else { return };
-        let l = &self.legs[leg];
+        let l = &self.legs[leg.index()];
         let c = self.leg_clock_s;
         let phase = match leg {
-            0 if c < l.first_segment_end_s() && l.trajectory.pieces().len() > 1 => Phase::Takeoff,
-            0 if c < l.final_approach_start_s() => Phase::ToPickup,
-            0 => Phase::Pickup,
-            1 if c < l.final_approach_start_s() => Phase::Transport,
-            1 => Phase::Handover,
-            _ if c < l.final_approach_start_s() => Phase::Return,
+            Leg::ToPickup if c < l.first_segment_end_s() && l.trajectory.pieces().len() > 1 => {
+                Phase::Takeoff
+            }
+            Leg::ToPickup if c < l.final_approach_start_s() => Phase::ToPickup,
+            Leg::ToPickup => Phase::Pickup,
+            Leg::Transport if c < l.final_approach_start_s() => Phase::Transport,
+            Leg::Transport => Phase::Handover,
+            Leg::Return if c < l.final_approach_start_s() => Phase::Return,
             _ => Phase::Land,
         };
         self.set_phase(phase, t1, events);

@@ -50,7 +50,7 @@ impl UavUnit {
                 })
             });
         let avoid = movers.chain(uavs).collect();
-        let l = &self.legs[leg];
+        let l = &self.legs[leg.index()];
         self.replan_pending = true;
         Some(ReplanRequest {
             leg: LegId {
@@ -77,7 +77,7 @@ impl UavUnit {
                     length_m: new.plan.length_m,
                     duration_s: new.duration_s(),
                 });
-                self.legs[leg] = (**new).clone();
+                self.legs[leg.index()] = (**new).clone();
                 self.leg_clock_s = 0.0;
                 // The new path starts at rest where the UAV stands: full speed at once is
                 // continuous.
@@ -260,8 +260,8 @@ impl UavUnit {
     /// Where the UAV will be on leg `leg` at `t_s + j · LOOKAHEAD_STEP_S`, `j = 0..=steps`,
     /// if its leg clock advances by `speed` from `t_s` (held within the leg and the gate): the
     /// reference there, shifted by the current tracking error, world NED [m].
-    pub(super) fn predicted_path(&self, leg: usize, speed: &SpeedProfile, t_s: f64) -> Vec<DVec3> {
-        let traj = &self.legs[leg].trajectory;
+    pub(super) fn predicted_path(&self, leg: Leg, speed: &SpeedProfile, t_s: f64) -> Vec<DVec3> {
+        let traj = &self.legs[leg.index()].trajectory;
         let offset = self.state.position_ned - traj.at(self.leg_clock_s).position_ned;
         let limit = self.clock_limit_s(leg).max(self.leg_clock_s);
         (0..=self.lookahead_steps)
