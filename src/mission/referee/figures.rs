@@ -1,0 +1,173 @@
+//! The per-tick figures (tracking error, sag, estimate convergence) and the summary parts
+//! the referee reports.
+
+use super::*;
+
+impl Referee {
+    pub(super) fn metrics(&mut self, t: f64, reports: &[UavTickReport]) {
+        let true_mass = self.payload.mass_kg;
+        let lifted = self.support_grip.is_none();
+        for r in reports {
+            let m = &mut self.uavs[r.uav];
+            m.phase = Some(r.phase);
+            match (r.holding, m.hold_from) {
+                (true, None) => {
+                    m.holds += 1;
+                    m.hold_from = Some(r.time_s);
+                }
+                (false, Some(_)) => m.hold_from = None,
+                _ => {}
+            }
+            m.gave_way += r
+                .events
+                .iter()
+                .filter(|e| {
+                    matches!(
+                        e,
+                        UavEvent::HoldStarted {
+                            cause: HoldCause::Uav(_),
+                            ..
+                        }
+                    )
+                })
+                .count() as u32;
+            m.replans += r
+                .events
+                .iter()
+                .filter(|e| matches!(e, UavEvent::Replanned { .. }))
+                .count() as u32;
+            let flying = !matches!(r.phase, Phase::Idle | Phase::Done);
+            let sag = r.state.position_ned.z - r.reference.position_ned.z;
+            if flying {
+                m.err_sq_sum += r.position_error_m * r.position_error_m;
+                m.samples += 1;
+                m.max_err = m.max_err.max(r.position_error_m);
+                m.max_sag = m.max_sag.max(sag);
+            }
+            let sole = self.holders.as_slice() == [r.uav];
+            if sole && lifted && m.loaded_t.is_none() && !m.carry_done {
+                // It carries the whole weight alone from now on: at the lift-off inside this
+                // tick, or at the end of the tick that made it the sole holder.
+                m.loaded_t = Some(r.lifted_off_at_s.unwrap_or(t).min(t));
+            }
+            if let Some(tl) = m.loaded_t
+                && t - tl <= PICKUP_WINDOW_S
+            {
+                m.peak_err_after = Some(m.peak_err_after.unwrap_or(0.0).max(r.position_error_m));
+                m.peak_sag_after = Some(m.peak_sag_after.unwrap_or(0.0).max(sag));
+            }
+            if self.holders.len() > 1 && self.holders.first() == Some(&r.uav) {
+                // The giver shares the load now: its own carry (and estimate) is over.
+                m.carry_done = true;
+            }
+            if r.attached && sole && lifted && !m.carry_done {
+                m.mass_estimate = Some(r.payload_estimate_kg);
+                let in_band =
+                    (r.payload_estimate_kg - true_mass).abs() <= CONVERGENCE_BAND * true_mass;
+                m.band_since = match (in_band, m.band_since) {
+                    (true, None) => Some(t),
+                    (true, s) => s,
+                    (false, _) => None,
+                };
+                m.convergence = m.band_since.zip(m.loaded_t).map(|(s, a)| (s - a).max(0.0));
+                if in_band && m.first_in_band.is_none() {
+                    m.first_in_band = m.loaded_t.map(|a| (t - a).max(0.0));
+                }
+            }
+        }
+        // The giver at its handover point with the payload: the first tick end at which it
+        // holds the payload alone, its reference has arrived at the point (its leg is over)
+        // and it is within the attach radius of it.
+        for h in 0..self.handovers.len() {
+            let point = self.points[h];
+            if self.handovers[h].giver_at_point.is_none()
+                && !self.handovers[h].completed
+                && self.holders.first() == Some(&h)
+                && lifted
+                && let Some(r) = reports.get(h)
+                && r.reference.position_ned.distance(point) <= ARRIVED_M
+                && r.state.position_ned.distance(point) <= self.attach_radius
+            {
+                self.handovers[h].giver_at_point = Some(t);
+            }
+        }
+    }
+
+    /// Figures per UAV.
+    pub fn uav_summaries(&self) -> Vec<UavSummary> {
+        self.uavs
+            .iter()
+            .enumerate()
+            .map(|(i, m)| UavSummary {
+                id: self.names[i].clone(),
+                rms_position_error_m: if m.samples > 0 {
+                    (m.err_sq_sum / m.samples as f64).sqrt()
+                } else {
+                    0.0
+                },
+                max_position_error_m: m.max_err,
+                max_z_sag_m: m.max_sag,
+                peak_error_after_pickup_m: m.peak_err_after,
+                peak_z_sag_after_pickup_m: m.peak_sag_after,
+                mass_true_kg: m.carried.then_some(self.payload.mass_kg),
+                mass_estimate_kg: m.mass_estimate,
+                mass_convergence_s: m.convergence,
+                mass_first_within_band_s: m.first_in_band,
+                holds: m.holds,
+                gave_way: m.gave_way,
+                replans: m.replans,
+                final_phase: m.phase.map_or("idle", Phase::name).to_string(),
+            })
+            .collect()
+    }
+
+    /// Figures per handover.
+    pub fn handover_summaries(&self, protocol: &str) -> Vec<HandoverSummary> {
+        self.handovers
+            .iter()
+            .enumerate()
+            .map(|(h, m)| HandoverSummary {
+                from: self.names[h].clone(),
+                to: self.names[h + 1].clone(),
+                mode: crate::mission::setup::mode_name(self.mode).into(),
+                protocol: protocol.into(),
+                grip_error_m: m.grip_error,
+                put_error_m: m.put_error,
+                // A receiver that gripped before the giver had arrived waited 0 s.
+                sync_time_s: m
+                    .attach_t
+                    .map(|a| m.giver_at_point.map_or(0.0, |g| (a - g).max(0.0))),
+                shared_hold_s: m.shared_s,
+                inherited_mass_kg: self.inherited[h],
+                completed: m.completed,
+            })
+            .collect()
+    }
+
+    /// Where the payload ended.
+    pub fn payload_summary(&self) -> PayloadSummary {
+        let p = ned_to_enu(self.payload.position_ned);
+        let state = match self.payload_snapshot().state {
+            PayloadPhase::Resting => "resting".to_string(),
+            PayloadPhase::HeldBy(i) => format!("held by {}", self.names[i]),
+            PayloadPhase::Shared(a, b) => {
+                format!("shared by {} and {}", self.names[a], self.names[b])
+            }
+            PayloadPhase::Falling => "falling".to_string(),
+        };
+        PayloadSummary {
+            delivered: self.delivered,
+            dropped: self.drop.is_some(),
+            final_position: [p.x, p.y, p.z],
+            state,
+        }
+    }
+
+    /// Separation and contacts.
+    pub fn safety_summary(&self) -> SafetySummary {
+        SafetySummary {
+            min_separation_m: self.monitor.min_separation_m(),
+            contacts: self.monitor.contacts(),
+        }
+    }
+}

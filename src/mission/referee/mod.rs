@@ -1,0 +1,360 @@
+//! Ground truth: where the payload is, who holds it, separation, collisions, figures, outcome.
+//!
+//! The referee is not a participant: it reads the UAVs' true states from their tick reports
+//! and decides what physically happens to the payload (the report's mass switch: a closed
+//! gripper within `attach_radius_m` of a resting payload takes it; in mid-air mode, within
+//! `dsync_m` of a payload another UAV holds, the two share it). A payload let go within
+//! `attach_radius_m` of a put point (a relay handover point or the final drop) is put down
+//! there; anywhere else it falls under gravity until it lands on the surface below it, and
+//! the mission has failed. The referee belongs to the environment of the schedule
+//! ([`super::lockstep::Environment`]), so the actor run and the plain run decide the same
+//! things in the same order, and no agent reads it.
+//!
+//! Rooms: this file holds the referee's state and its tick (`step`) and safety; `payload`
+//! the payload's custody and the handover figures; `figures` the per-tick figures and the
+//! summary parts; `verdict` the outcome's cause.
+//!
+//! A payload resting on a platform stays supported there after a UAV grips it, until that UAV
+//! has climbed `payload.lift_m` above its grip altitude (or dragged it off the platform's
+//! edge): the UAV's plant takes the weight on in proportion to the climb ([`super::uav::PayloadContact::support_grip_ned`]) and reports the lift-off.
+//! The payload leaves the platform then, never before, so a UAV that sags after the grip sags
+//! onto an unloaded grip, not into the platform.
+//!
+//! Safety ([`super::safety`]) is part of the outcome: any contact with an obstacle, the ground,
+//! the bounds or another UAV fails the mission, whatever else happened.
+//!
+//! The headline figures and how they are defined (each moves when the thing it names moves):
+//! * **grip error** of a handover: the distance from where the receiver's centre is when it
+//!   grips to where it should grip: the payload (relay), or the payload plus the planned
+//!   meeting offset (mid-air: the receiver meets the giver `meet_offset_m` away);
+//! * **put error** (relay): where the giver put the payload against the planned point;
+//! * **sync time**: from the giver holding the payload at the handover point (holding it
+//!   alone, its reference arrived at the point, within `attach_radius_m` of it) to the
+//!   receiver's grip (two-phase mid-air: the moment both hold);
+//! * **mass convergence**: from the moment the UAV carries the payload's whole weight alone
+//!   (lift-off from a platform, or the giver letting go mid-air) until its estimate enters and
+//!   then stays within 5 % of the payload's mass for the rest of its carry.
+
+use glam::DVec3;
+use serde::Serialize;
+
+use crate::dynamics::payload::{Payload, PayloadState};
+use crate::frames::ned_to_enu;
+use crate::world::World;
+
+use super::clock::TickClock;
+use super::outcome::{Bound, Cause, EstimateNote, Fall, HoldNote, NoPickup, PickupAt, Stuck};
+use super::planner::MissionPlan;
+use super::protocol::{HoldCause, Phase, UavEvent};
+use super::safety::{SafetyMonitor, TickPath};
+use super::setup::{HandoverMode, MissionSetup};
+use super::summary::{
+    HandoverSummary, Outcome, OutcomeKind, PayloadSummary, SafetySummary, UavSummary,
+};
+use super::uav::{PayloadContact, UavTickReport};
+
+mod figures;
+mod payload;
+mod verdict;
+
+/// Window after an attach in which the pickup transient is measured [s].
+const PICKUP_WINDOW_S: f64 = 5.0;
+/// Fastest relative motion between a gripper and the payload at which the gripper can close
+/// on it [m/s].
+const GRIP_MAX_RELATIVE_SPEED_M_S: f64 = 0.1;
+/// A reference this close to the handover point has arrived there [m].
+const ARRIVED_M: f64 = 1e-3;
+/// Mass-convergence band: ±5 % of the true payload mass (issue 4).
+const CONVERGENCE_BAND: f64 = 0.05;
+
+/// Where the payload is, as the recorder sees it.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct PayloadSnapshot {
+    /// Position, world NED [m].
+    pub position_ned: DVec3,
+    /// State.
+    pub state: PayloadPhase,
+}
+
+/// Payload state with shared holds.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
+#[serde(rename_all = "kebab-case", tag = "state", content = "uav")]
+pub enum PayloadPhase {
+    /// On a surface.
+    Resting,
+    /// Held by one UAV.
+    HeldBy(usize),
+    /// Held by two UAVs (giver, receiver) during a two-phase mid-air handover.
+    Shared(usize, usize),
+    /// Falling.
+    Falling,
+}
+
+#[derive(Debug, Clone, Default)]
+struct UavMetrics {
+    err_sq_sum: f64,
+    samples: u64,
+    max_err: f64,
+    max_sag: f64,
+    attach_t: Option<f64>,
+    /// When it first carried the payload's whole weight alone [s].
+    loaded_t: Option<f64>,
+    peak_err_after: Option<f64>,
+    peak_sag_after: Option<f64>,
+    carried: bool,
+    carry_done: bool,
+    mass_estimate: Option<f64>,
+    band_since: Option<f64>,
+    first_in_band: Option<f64>,
+    convergence: Option<f64>,
+    holds: u32,
+    gave_way: u32,
+    replans: u32,
+    /// When its current hold started (end of that tick) [s]; `None` while not holding.
+    hold_from: Option<f64>,
+    phase: Option<Phase>,
+}
+
+#[derive(Debug, Clone, Default)]
+struct HandoverMetrics {
+    /// The giver holding the payload at the point: its reference arrived there and it within
+    /// `attach_radius_m` of it [s].
+    giver_at_point: Option<f64>,
+    attach_t: Option<f64>,
+    grip_error: Option<f64>,
+    put_error: Option<f64>,
+    shared_from: Option<f64>,
+    shared_s: Option<f64>,
+    completed: bool,
+}
+
+#[derive(Debug, Clone)]
+struct DropInfo {
+    time_s: f64,
+    uav: usize,
+    from_ned: DVec3,
+}
+
+/// The ground-truth referee.
+#[derive(Debug, Clone)]
+pub struct Referee {
+    names: Vec<String>,
+    world: World,
+    gravity: f64,
+    tick_s: f64,
+    max_ticks: u64,
+    attach_radius: f64,
+    dsync: f64,
+    mode: HandoverMode,
+    points: Vec<DVec3>,
+    drop_ned: DVec3,
+    drops_of: Vec<DVec3>,
+    estimator_off: Vec<bool>,
+    payload: Payload,
+    holders: Vec<usize>,
+    last_holder: Option<usize>,
+    delivered: bool,
+    drop: Option<DropInfo>,
+    landed_after_drop: bool,
+    uavs: Vec<UavMetrics>,
+    handovers: Vec<HandoverMetrics>,
+    /// Per handover: where the receiver should grip relative to the payload, NED [m]
+    /// (mid-air: the planned meeting offset; relay: zero).
+    grip_offsets: Vec<DVec3>,
+    lift_m: f64,
+    /// The payload rests on its platform although gripped (not yet lifted off); where the
+    /// holder gripped it, NED [m].
+    support_grip: Option<DVec3>,
+    /// Every UAV's position at the end of the last tick, NED [m].
+    last_positions: Vec<DVec3>,
+    monitor: SafetyMonitor,
+    outcome: Option<Outcome>,
+    inherited: Vec<Option<f64>>,
+}
+
+impl Referee {
+    /// The referee of `setup` flying `plan`, on `clock`.
+    pub fn new(setup: &MissionSetup, plan: &MissionPlan, clock: &TickClock) -> Referee {
+        let n = setup.uavs.len();
+        let (tick_s, max_ticks) = (clock.tick_s, clock.max_ticks);
+        let zone = zone_radius(setup);
+        let mid_air = setup.handover.mode == HandoverMode::MidAir;
+        let meeting: Vec<(usize, DVec3, f64)> = if mid_air {
+            setup
+                .handover
+                .points_ned
+                .iter()
+                .enumerate()
+                .map(|(h, &p)| (h, p, zone))
+                .collect()
+        } else {
+            Vec::new()
+        };
+        let names: Vec<String> = setup.uavs.iter().map(|u| u.name.clone()).collect();
+        let monitor = SafetyMonitor::new(
+            names.clone(),
+            setup.world.clone(),
+            setup.uav_radius_m,
+            clock.physics_dt_s,
+            clock.physics_steps_per_tick as usize,
+            &meeting,
+            setup.handover.min_separation_m,
+        );
+        Referee {
+            names,
+            world: setup.world.clone(),
+            gravity: setup.uavs[0].vehicle.gravity_m_s2,
+            tick_s,
+            max_ticks,
+            attach_radius: setup.attach_radius_m,
+            dsync: setup.handover.dsync_m,
+            mode: setup.handover.mode,
+            points: setup.handover.points_ned.clone(),
+            drop_ned: setup.drop_ned,
+            drops_of: (0..n).map(|i| setup.drop_of(i)).collect(),
+            estimator_off: (0..n).map(|i| setup.estimator_is_off(i)).collect(),
+            payload: Payload::resting(setup.payload_mass_kg, setup.pickup_ned),
+            holders: Vec::new(),
+            last_holder: None,
+            delivered: false,
+            drop: None,
+            landed_after_drop: false,
+            uavs: vec![UavMetrics::default(); n],
+            handovers: vec![HandoverMetrics::default(); n - 1],
+            grip_offsets: setup
+                .handover
+                .points_ned
+                .iter()
+                .zip(&plan.meeting_points_ned)
+                .map(|(&p, &m)| if mid_air { m - p } else { DVec3::ZERO })
+                .collect(),
+            lift_m: setup.lift_m,
+            support_grip: None,
+            last_positions: setup.uavs.iter().map(|u| u.home_ned).collect(),
+            monitor,
+            outcome: None,
+            inherited: vec![None; n - 1],
+        }
+    }
+
+    /// Ground-truth contacts before the first tick (nobody holds the payload).
+    pub fn initial_contacts(&self) -> Vec<PayloadContact> {
+        vec![PayloadContact::default(); self.names.len()]
+    }
+
+    /// Records the mass the coordinator sent for inheritance at `handover`.
+    pub fn note_inherited(&mut self, handover: usize, kg: f64) {
+        if let Some(slot) = self.inherited.get_mut(handover)
+            && slot.is_none()
+        {
+            *slot = Some(kg);
+        }
+    }
+
+    /// Where the payload is.
+    pub fn payload_snapshot(&self) -> PayloadSnapshot {
+        let state = match (self.payload.state, self.holders.as_slice()) {
+            (_, [a, b, ..]) => PayloadPhase::Shared(*a, *b),
+            (_, [a]) => PayloadPhase::HeldBy(*a),
+            (PayloadState::Falling, _) => PayloadPhase::Falling,
+            _ => PayloadPhase::Resting,
+        };
+        PayloadSnapshot {
+            position_ned: self.payload.position_ned,
+            state,
+        }
+    }
+
+    /// The outcome, once decided.
+    pub fn outcome(&self) -> Option<&Outcome> {
+        self.outcome.as_ref()
+    }
+
+    /// Applies tick `k`'s reports (sorted by UAV): payload physics, metrics, safety, outcome.
+    /// Returns the contacts for tick `k + 1`.
+    pub fn step(&mut self, k: u64, reports: &[UavTickReport]) -> Vec<PayloadContact> {
+        let t = (k + 1) as f64 * self.tick_s;
+        // A diverged state fails the mission and never reaches a metric (no NaN in a report).
+        let diverged = reports
+            .iter()
+            .find_map(|r| r.divergence().map(|what| (r, what)));
+        if let Some((r, what)) = diverged {
+            if self.outcome.is_none() {
+                let cause = Cause::Diverged {
+                    uav: self.names[r.uav].clone(),
+                    time_s: r.time_s,
+                    what,
+                };
+                self.outcome = Some(Outcome::new(OutcomeKind::Failed, cause, t));
+            }
+        } else {
+            self.payload_physics(t, reports);
+            self.metrics(t, reports);
+            self.safety(k, t, reports);
+            if self.outcome.is_none() {
+                self.decide_outcome(k, t, reports);
+            }
+        }
+        let share = self.payload.mass_kg / self.holders.len().max(1) as f64;
+        (0..self.names.len())
+            .map(|i| {
+                let attached = self.holders.contains(&i);
+                PayloadContact {
+                    attached,
+                    carried_kg: if attached { share } else { 0.0 },
+                    shared: attached && self.holders.len() > 1,
+                    support_grip_ned: if attached { self.support_grip } else { None },
+                }
+            })
+            .collect()
+    }
+
+    fn put_point_near(&self, p: DVec3) -> Option<DVec3> {
+        let relay_points = if self.mode == HandoverMode::Relay {
+            self.points.as_slice()
+        } else {
+            &[]
+        };
+        relay_points
+            .iter()
+            .chain(std::iter::once(&self.drop_ned))
+            .copied()
+            .find(|q| q.distance(p) <= self.attach_radius)
+    }
+
+    fn safety(&mut self, k: u64, t: f64, reports: &[UavTickReport]) {
+        let paths: Vec<TickPath<'_>> = reports
+            .iter()
+            .map(|r| TickPath {
+                start_ned: self.last_positions[r.uav],
+                steps_ned: &r.path_ned,
+            })
+            .collect();
+        self.monitor.check_tick(k, t, &paths);
+        for r in reports {
+            self.last_positions[r.uav] = r.state.position_ned;
+        }
+    }
+}
+
+/// The handover zone: a sphere around the handover point that holds both mid-air meeting
+/// positions (giver at the point, receiver `meet_offset_m` away) with `attach_radius_m` to
+/// spare, and at least `dsync_m` [m].
+pub fn zone_radius(setup: &MissionSetup) -> f64 {
+    let mut r = setup.handover.dsync_m;
+    if setup.handover.mode == HandoverMode::MidAir {
+        r = r.max(setup.handover.meet_offset_m + setup.attach_radius_m);
+    }
+    r
+}
+
+/// "1.09 m below", "0.40 m above" or "2.31 m from" (NED offset of a UAV from a point).
+pub fn describe_offset(d_ned: DVec3) -> String {
+    let len = d_ned.length();
+    if d_ned.z.abs() >= 0.7 * len && len > 0.0 {
+        let dir = if d_ned.z > 0.0 { "below" } else { "above" };
+        format!("{:.2} m {dir}", d_ned.z.abs())
+    } else {
+        format!("{len:.2} m from")
+    }
+}

@@ -1,0 +1,163 @@
+//! How the mission ended: the outcome's cause (delivered, a contact, a fall, the time
+//! limit and where the mission was stuck).
+
+use super::*;
+
+impl Referee {
+    /// The mission ends when the payload has landed after a drop, when it is delivered and
+    /// every UAV has landed, or at the time limit. Any contact on the way fails it: the cause
+    /// then names the first contact, and the rest of the story follows.
+    pub(super) fn decide_outcome(&mut self, k: u64, t: f64, reports: &[UavTickReport]) {
+        let all_done = reports.iter().all(|r| r.phase == Phase::Done);
+        let (kind, cause) = if self.landed_after_drop {
+            (OutcomeKind::Failed, self.fall_cause())
+        } else if self.delivered && all_done {
+            (
+                OutcomeKind::Completed,
+                Cause::Delivered {
+                    uavs: self.names.len(),
+                },
+            )
+        } else if k + 1 >= self.max_ticks {
+            (
+                OutcomeKind::Failed,
+                Cause::TimeLimit {
+                    limit_s: t,
+                    stuck: self.stuck_at_time_limit(reports),
+                },
+            )
+        } else {
+            return;
+        };
+        let contacts = self.monitor.contacts();
+        let outcome = match contacts.first() {
+            None => Outcome::new(kind, cause, t),
+            Some(first) => Outcome::new(
+                OutcomeKind::Failed,
+                Cause::Contact {
+                    first: first.clone(),
+                    more: contacts.len() - 1,
+                    otherwise: Box::new(cause),
+                },
+                t,
+            ),
+        };
+        self.outcome = Some(outcome);
+    }
+
+    pub(super) fn fall_cause(&self) -> Cause {
+        let Some(d) = &self.drop else {
+            return Cause::PayloadFell { fall: None };
+        };
+        Cause::PayloadFell {
+            fall: Some(Fall {
+                giver: self.names[d.uav].clone(),
+                let_go_s: d.time_s,
+                from_put_point_m: d.from_ned.distance(self.drops_of[d.uav]),
+                receiver: self.names.get(d.uav + 1).cloned(),
+                fell_m: self.payload.position_ned.z - d.from_ned.z,
+                landed_enu: ned_to_enu(self.payload.position_ned),
+            }),
+        }
+    }
+
+    pub(super) fn estimate_note(&self, uav: usize, estimate_kg: f64) -> EstimateNote {
+        if self.estimator_off[uav] {
+            EstimateNote::EstimatorOff
+        } else {
+            EstimateNote::Estimate {
+                estimate_kg,
+                true_kg: self.payload.mass_kg,
+            }
+        }
+    }
+
+    pub(super) fn stuck_at_time_limit(&self, reports: &[UavTickReport]) -> Stuck {
+        let n = self.names.len();
+        let bound = |i: usize| {
+            if i + 1 == n {
+                Bound::DropPoint
+            } else {
+                Bound::HandoverPoint
+            }
+        };
+        if let Some(&i) = self.holders.first()
+            && let Some(r) = reports.get(i)
+        {
+            let uav = self.names[i].clone();
+            let estimate = self.estimate_note(i, r.payload_estimate_kg);
+            let hold = self.hold_note(r);
+            let offset_ned = r.state.position_ned - self.drops_of[i];
+            return match r.phase {
+                Phase::Handover => Stuck::NeverReleased {
+                    uav,
+                    at: bound(i),
+                    offset_ned,
+                    estimate,
+                    hold,
+                },
+                Phase::Pickup => Stuck::NeverLeftPickup {
+                    uav,
+                    offset_ned: r.state.position_ned - r.reference.position_ned,
+                    estimate,
+                    hold,
+                },
+                phase => Stuck::StillCarrying {
+                    uav,
+                    phase,
+                    towards: bound(i),
+                    offset_ned,
+                    estimate,
+                    hold,
+                },
+            };
+        }
+        if !self.delivered {
+            let next = self.last_holder.map_or(0, |g| g + 1).min(n - 1);
+            let (target, at) = if next == 0 {
+                (self.payload.position_ned, PickupAt::Platform)
+            } else {
+                (self.points[next - 1], PickupAt::HandoverPoint)
+            };
+            if let Some(r) = reports.get(next) {
+                let offset_ned = r.state.position_ned - target;
+                let why = match r.phase {
+                    Phase::Idle => NoPickup::NeverDeparted,
+                    Phase::Pickup if r.gripper_closed => NoPickup::GripperClosed { offset_ned },
+                    Phase::Pickup => NoPickup::Waited { offset_ned },
+                    phase => NoPickup::InPhase { phase, offset_ned },
+                };
+                return Stuck::NeverPickedUp {
+                    uav: self.names[next].clone(),
+                    at,
+                    why,
+                    hold: self.hold_note(r),
+                };
+            }
+        }
+        for r in reports {
+            if r.phase != Phase::Done {
+                return Stuck::NeverLanded {
+                    uav: self.names[r.uav].clone(),
+                    phase: r.phase,
+                    offset_ned: r.state.position_ned - r.reference.position_ned,
+                    hold: self.hold_note(r),
+                };
+            }
+        }
+        Stuck::Unfinished
+    }
+
+    /// The hold in progress when the UAV of `r` is holding at the end.
+    pub(super) fn hold_note(&self, r: &UavTickReport) -> Option<HoldNote> {
+        let since_s = self.uavs[r.uav].hold_from.filter(|_| r.holding)?;
+        Some(HoldNote {
+            since_s,
+            giving_way_to: r.traffic.giving_way_to.map(|j| {
+                self.names
+                    .get(j)
+                    .map_or_else(|| "another UAV".to_owned(), Clone::clone)
+            }),
+        })
+    }
+}
