@@ -9,6 +9,10 @@
 //!
 //! The core never reads a clock: the caller times each [`MissionPlanner::plan_leg`] call and
 //! passes the figures in a [`PlanningReport`].
+//!
+//! Rooms: this file holds the planner and the plan; `leg` the legs' types ([`Leg`],
+//! [`LegId`], [`LegPlan`], [`LegTrajectory`]); `build` the trajectory builders and the
+//! handover geometry (meeting point, standoff, exit).
 
 use glam::DVec3;
 use rand::SeedableRng;
@@ -22,125 +26,12 @@ use crate::world::{Obstacle, World};
 use super::MissionError;
 use super::setup::{HandoverMode, MissionSetup};
 
-/// The three legs every UAV flies, in order. Texts and JSON show a leg by its index
-/// (`leg 0`, `"leg": 1`), as the report numbers them.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord, Hash, Serialize)]
-#[serde(into = "usize")]
-pub enum Leg {
-    /// 0: home → pickup (a receiver's ends at its standoff or meeting point).
-    ToPickup,
-    /// 1: pickup → drop (the handover point, or the final drop).
-    Transport,
-    /// 2: drop → home.
-    Return,
-}
+mod build;
+mod leg;
 
-impl Leg {
-    /// The three legs, in flying order.
-    pub const ALL: [Leg; 3] = [Leg::ToPickup, Leg::Transport, Leg::Return];
-
-    /// 0, 1 or 2.
-    pub fn index(self) -> usize {
-        self as usize
-    }
-
-    /// The leg flown after this one, if any.
-    pub fn next(self) -> Option<Leg> {
-        Leg::ALL.get(self.index() + 1).copied()
-    }
-}
-
-impl From<Leg> for usize {
-    fn from(leg: Leg) -> usize {
-        leg.index()
-    }
-}
-
-impl std::fmt::Display for Leg {
-    /// The leg's index.
-    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        write!(f, "{}", self.index())
-    }
-}
-
-/// One leg of one UAV.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord, Hash)]
-pub struct LegId {
-    /// UAV index in relay order.
-    pub uav: usize,
-    /// Which leg.
-    pub leg: Leg,
-}
-
-/// The planned path of one leg.
-#[derive(Debug, Clone, PartialEq)]
-pub struct LegPlan {
-    /// Which leg.
-    pub id: LegId,
-    /// Waypoints from start to goal, world NED [m] (the last two: approach point and goal).
-    pub waypoints_ned: Vec<DVec3>,
-    /// Planner iterations used.
-    pub iterations: usize,
-    /// Path length [m].
-    pub length_m: f64,
-    /// Nodes in the planner's tree(s) when it stopped (`skyrelay plan`).
-    pub nodes: usize,
-    /// The planner's tree edges, world NED [m] (for `--record-tree`).
-    pub tree_edges: Vec<(DVec3, DVec3)>,
-}
-
-/// One leg, ready to fly: a trajectory in leg-local time (starting at 0).
-#[derive(Debug, Clone, PartialEq)]
-pub struct LegTrajectory {
-    /// The planned path.
-    pub plan: LegPlan,
-    /// Reference in leg-local time `[0, duration]`.
-    pub trajectory: Trajectory,
-}
-
-impl LegTrajectory {
-    /// Planned duration [s].
-    pub fn duration_s(&self) -> f64 {
-        self.trajectory.duration_s()
-    }
-
-    /// Leg-local time at which the first segment ends (take-off done) [s].
-    pub fn first_segment_end_s(&self) -> f64 {
-        self.trajectory
-            .pieces()
-            .first()
-            .map_or(0.0, |p| p.end_time_s())
-            - self.trajectory.start_time_s()
-    }
-
-    /// Leg-local time from which the reference stays within `radius_m` of the leg's end (for a
-    /// pickup: when the mass switch attaches, if the UAV tracks its reference) [s]. Sampled
-    /// backwards from the end every millisecond (the physics step).
-    pub fn within_of_end_s(&self, radius_m: f64) -> f64 {
-        const STEP_S: f64 = 1e-3;
-        let end = self.trajectory.end_point();
-        let duration = self.duration_s();
-        let t0 = self.trajectory.start_time_s();
-        let mut t = duration;
-        while t > 0.0 {
-            let next = (t - STEP_S).max(0.0);
-            if self.trajectory.at(t0 + next).position_ned.distance(end) > radius_m {
-                break;
-            }
-            t = next;
-        }
-        t
-    }
-
-    /// Leg-local time at which the final approach (approach point → goal) starts [s].
-    pub fn final_approach_start_s(&self) -> f64 {
-        self.trajectory
-            .pieces()
-            .last()
-            .map_or(0.0, |p| p.start_time_s)
-            - self.trajectory.start_time_s()
-    }
-}
+pub use build::standoff_distance_m;
+use build::{build_to_rest_at_gate, meeting_point, route_then_septic, septic_law};
+pub use leg::{Leg, LegId, LegPlan, LegTrajectory};
 
 /// All legs of all UAVs.
 #[derive(Debug, Clone)]
@@ -621,134 +512,6 @@ impl MissionPlanner {
             .collect::<Result<Vec<_>, _>>()?;
         self.finish(plans)
     }
-}
-
-/// A mid-air receiver's first leg for a law that does not stop at waypoints: the route to the
-/// standoff (its gate, where it may wait for the coordinator's clearance) ends at rest, and
-/// the sideways move in is a septic segment. Without the rest, a UAV stopped at the gate
-/// would be told to stand still at a point of the path where the reference says "move at
-/// full speed". The last segment gets its configured share of the leg's time.
-fn build_to_rest_at_gate(
-    cfg: &TrajectoryConfig,
-    waypoints: &[DVec3],
-    duration_s: f64,
-    free: &dyn Fn(DVec3, DVec3) -> bool,
-) -> Result<Trajectory, TrajectoryError> {
-    let n = waypoints.len();
-    if n < 3 {
-        return Trajectory::build(cfg, waypoints, duration_s, 0.0, free);
-    }
-    let shares = split_durations(waypoints, duration_s, cfg.split)?;
-    route_then_septic(cfg, waypoints, duration_s, shares[n - 2], free)
-}
-
-/// `cfg` with the septic law (stops at every waypoint).
-fn septic_law(cfg: &TrajectoryConfig) -> TrajectoryConfig {
-    TrajectoryConfig {
-        law: TimeLaw::Septic,
-        ..cfg.clone()
-    }
-}
-
-/// The route to the second-to-last waypoint with `cfg`, ending at rest, then the last segment
-/// as a septic of `last_s` seconds; `duration_s` in all. Needs at least three waypoints.
-fn route_then_septic(
-    cfg: &TrajectoryConfig,
-    waypoints: &[DVec3],
-    duration_s: f64,
-    last_s: f64,
-    free: &dyn Fn(DVec3, DVec3) -> bool,
-) -> Result<Trajectory, TrajectoryError> {
-    let n = waypoints.len();
-    let mut trajectory =
-        Trajectory::build(cfg, &waypoints[..n - 1], duration_s - last_s, 0.0, free)?;
-    trajectory.append(Trajectory::build(
-        &septic_law(cfg),
-        &waypoints[n - 2..],
-        last_s,
-        0.0,
-        free,
-    )?)?;
-    Ok(trajectory)
-}
-
-/// How far out (level) from its handover point the receiver's planned leg 0 ends, where it
-/// waits or from where it moves in (relay: `RELAY_STANDOFF_M`; mid-air: `MEET_STANDOFF_M`) [m].
-pub fn standoff_distance_m(mode: HandoverMode) -> f64 {
-    match mode {
-        HandoverMode::Relay => RELAY_STANDOFF_M,
-        HandoverMode::MidAir => MEET_STANDOFF_M,
-    }
-}
-
-/// The receiver's pickup point (relay: the handover point; mid-air: its meeting point,
-/// `meet_offset_m` from the handover point), its standoff on the same level line (relay:
-/// `RELAY_STANDOFF_M` out; mid-air: `MEET_STANDOFF_M`), and, relay only, the giver's exit as far
-/// out on the opposite side. The line points towards the receiver's home if every point is
-/// free, the level moves are free and the planner's vertical approach down to the standoff is
-/// free; else the first such of seven more directions 45° apart.
-fn meeting_point(
-    setup: &MissionSetup,
-    h: usize,
-    point: DVec3,
-) -> Result<(DVec3, DVec3, Option<DVec3>), MissionError> {
-    let home = setup.uavs[h + 1].home_ned;
-    let towards = DVec3::new(home.x - point.x, home.y - point.y, 0.0);
-    let base = if towards.length() > 1e-9 {
-        towards.normalize()
-    } else {
-        DVec3::X
-    };
-    let clearance = setup.planner.clearance_m;
-    let world = &setup.world;
-    let relay = setup.handover.mode == HandoverMode::Relay;
-    let (offset, standoff) = if relay {
-        (0.0, RELAY_STANDOFF_M)
-    } else {
-        (setup.handover.meet_offset_m, MEET_STANDOFF_M)
-    };
-    for j in 0..8 {
-        let a = j as f64 * std::f64::consts::FRAC_PI_4;
-        let dir = DVec3::new(
-            base.x * a.cos() - base.y * a.sin(),
-            base.x * a.sin() + base.y * a.cos(),
-            0.0,
-        );
-        let m = point + dir * offset;
-        let w = point + dir * standoff;
-        let exit = relay.then(|| point - dir * RELAY_STANDOFF_M);
-        let exit_free = exit.is_none_or(|e| {
-            world.is_point_free(e, clearance) && world.is_segment_free(point, e, clearance)
-        });
-        if world.is_point_free(m, clearance)
-            && world.is_point_free(w, clearance)
-            && world.is_segment_free(w, m, clearance)
-            && world.is_segment_free(w, w - DVec3::Z * setup.planner.approach_height_m, clearance)
-            && exit_free
-        {
-            return Ok((m, w, exit));
-        }
-    }
-    let problem = if relay {
-        format!(
-            "no free standoff and exit {RELAY_STANDOFF_M} m out on either side (level) of relay handover point {}",
-            h + 1
-        )
-    } else {
-        format!(
-            "no free meeting point {} m (with a free standoff {MEET_STANDOFF_M} m) around handover point {}",
-            setup.handover.meet_offset_m,
-            h + 1
-        )
-    };
-    Err(MissionError::InvalidConfig {
-        field: if relay {
-            "handover.points"
-        } else {
-            "handover.meet_offset_m"
-        },
-        problem,
-    })
 }
 
 #[cfg(test)]
