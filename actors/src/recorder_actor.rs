@@ -113,11 +113,6 @@ impl RecorderActor {
         }
     }
 
-    /// Whether a Rerun recording is attached (the driver then hands it the link events).
-    pub fn is_recording(&self) -> bool {
-        self.rerun.is_some()
-    }
-
     fn keep_error(&mut self, result: Result<(), crate::recorder::RecorderError>) {
         if let Err(e) = result
             && self.log.recording_error.is_none()

@@ -150,7 +150,6 @@ pub struct Lockstep {
     coordinator_inbox: Vec<RadioMessage>,
     links: Vec<LinkHealth>,
     finished: Option<Outcome>,
-    ticks_run: u64,
     digests: Option<Vec<u64>>,
 }
 
@@ -191,7 +190,6 @@ impl Lockstep {
                 n
             ],
             finished: None,
-            ticks_run: 0,
             digests: None,
         }
     }
@@ -219,7 +217,7 @@ impl Lockstep {
 
     /// Ticks run so far.
     pub fn ticks_run(&self) -> u64 {
-        self.ticks_run
+        self.k
     }
 
     /// The outcome, once the mission has ended.
@@ -363,7 +361,6 @@ impl Lockstep {
         }
         self.finished = self.env.referee.outcome().cloned();
         self.k += 1;
-        self.ticks_run = self.k;
         self.stage = Stage::Idle;
         TickEnd {
             k,
@@ -374,16 +371,16 @@ impl Lockstep {
     }
 
     fn send(&mut self, k: u64, m: RadioMessage, events: &mut Vec<LinkEvent>) {
-        let link = m.to.uav_index().or(m.from.uav_index());
-        let before = self.env.radio.stats();
-        if let Some(e) = self.env.radio.send(k, m) {
-            events.push(e);
-        }
-        let after = self.env.radio.stats();
-        let dropped = (after.lost + after.blacked_out) > (before.lost + before.blacked_out);
-        if dropped && let Some(l) = link.and_then(|i| self.links.get_mut(i)) {
+        let Some(e) = self.env.radio.send(k, m) else {
+            return;
+        };
+        // The radio says which link dropped a message.
+        if let LinkEvent::Lost { link, .. } | LinkEvent::BlackedOut { link, .. } = e
+            && let Some(l) = self.links.get_mut(link)
+        {
             l.dropped_total += 1;
         }
+        events.push(e);
     }
 
     /// The mission summary (wall-time fields `None`, planning figures from `planning`).

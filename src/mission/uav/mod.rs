@@ -286,11 +286,17 @@ impl UavUnit {
                 .min(u64::from(steps - 1)) as u32
         };
         let mut events = Vec::new();
+        // Applies the messages that arrive at `step` and returns the step of the next arrival
+        // (the tick's end if none); `next` is the first message not applied.
         let mut next = 0;
-        while let Some(d) = input.inbox.get(next).filter(|d| step_of(d) == 0) {
-            self.apply(&d.message);
-            next += 1;
-        }
+        let mut apply_arrivals = |unit: &mut Self, step: u32| {
+            while let Some(d) = input.inbox.get(next).filter(|d| step_of(d) == step) {
+                unit.apply(&d.message);
+                next += 1;
+            }
+            input.inbox.get(next).map_or(steps, step_of)
+        };
+        let mut to = apply_arrivals(self, 0);
         if input.contact.attached && !self.attached {
             events.push(UavEvent::Attached {
                 time_s: t0,
@@ -326,7 +332,6 @@ impl UavUnit {
         let mut lifted_off_at_s = None;
         let mut from = 0;
         loop {
-            let to = input.inbox.get(next).map_or(steps, step_of);
             let lifted = self.fly(
                 k,
                 from..to,
@@ -338,13 +343,10 @@ impl UavUnit {
             if to == steps {
                 break;
             }
-            while let Some(d) = input.inbox.get(next).filter(|d| step_of(d) == to) {
-                self.apply(&d.message);
-                next += 1;
-            }
             let t = t0 + f64::from(to) * self.clock.physics_dt_s;
-            self.decide(t, input.payload_estimate_kg, &mut events);
             from = to;
+            to = apply_arrivals(self, from);
+            self.decide(t, input.payload_estimate_kg, &mut events);
         }
         let t1 = self.clock.time_s(k + 1);
         self.update_phase(t1, &mut events);
