@@ -5,16 +5,12 @@
 use glam::DVec3;
 use skyrelay::mission::{
     Command, CoordinatorEvent, Endpoint, LinkEvent, MissionParts, MissionPlanner, MissionSetup,
-    MissionSummary, OutcomeKind, Phase, PlanningReport, RadioBody, RadioMessage, UavEvent,
-    run_plain, run_setup,
+    MissionSummary, OutcomeKind, Phase, RadioBody, UavEvent, run_plain, run_setup,
 };
-use skyrelay::scenario::Scenario;
 use skyrelay::world::{Motion, MovingObstacle, Shape, WaypointMode, World};
 
-fn scenario(name: &str, overrides: &[(&str, &str)]) -> Scenario {
-    let path = format!("{}/scenarios/{name}.toml", env!("CARGO_MANIFEST_DIR"));
-    Scenario::load_with_overrides(&path, overrides).expect("scenario loads")
-}
+mod common;
+use common::{position, run_with_events, scenario};
 
 fn run(name: &str, overrides: &[(&str, &str)]) -> MissionSummary {
     let s = run_plain(&scenario(name, overrides)).expect("mission runs");
@@ -422,46 +418,6 @@ fn a_givers_new_path_re_times_the_receivers_departure() {
     assert!(sync < 4.0, "sync time {sync} s");
 }
 
-/// What one run produced, tick by tick, besides its summary.
-struct EventRun {
-    summary: MissionSummary,
-    coordinator: Vec<(u64, CoordinatorEvent)>,
-    link: Vec<(u64, LinkEvent)>,
-    /// The coordinator's radio messages, per tick.
-    sent: Vec<(u64, RadioMessage)>,
-}
-
-/// A run through the plain loop, keeping every event and the coordinator's sends.
-fn run_with_events(name: &str, overrides: &[(&str, &str)]) -> EventRun {
-    let setup = MissionSetup::from_scenario(&scenario(name, overrides));
-    let plan = MissionPlanner::new(&setup)
-        .expect("planner")
-        .plan_all()
-        .expect("plan");
-    let report = PlanningReport::new(&plan, &[]);
-    let mut p = MissionParts::new(&setup, plan).expect("parts");
-    let (mut coordinator, mut link, mut sent) = (Vec::new(), Vec::new(), Vec::new());
-    p.run_to_end(&mut |tick| {
-        let k = tick.k;
-        coordinator.extend(tick.coordinator.events.iter().cloned().map(|e| (k, e)));
-        link.extend(tick.end.link_events.iter().cloned().map(|e| (k, e)));
-        sent.extend(tick.coordinator.outgoing.iter().cloned().map(|m| (k, m)));
-    });
-    EventRun {
-        summary: p.schedule.summary(&report),
-        coordinator,
-        link,
-        sent,
-    }
-}
-
-fn position(events: &[(u64, CoordinatorEvent)], f: impl Fn(&CoordinatorEvent) -> bool) -> usize {
-    events
-        .iter()
-        .position(|(_, e)| f(e))
-        .expect("the event is in the run")
-}
-
 #[test]
 fn the_coordinators_events_are_its_sends_and_tell_the_mid_air_handover_in_order() {
     let run = run_with_events("mid-air", &[]);
@@ -510,7 +466,8 @@ fn the_coordinators_events_are_its_sends_and_tell_the_mid_air_handover_in_order(
             e,
             CoordinatorEvent::Heard {
                 uav: 1,
-                event: UavEvent::Attached { .. }
+                event: UavEvent::Attached { .. },
+                ..
             }
         )
     });
@@ -525,7 +482,8 @@ fn the_coordinators_events_are_its_sends_and_tell_the_mid_air_handover_in_order(
             e,
             CoordinatorEvent::Heard {
                 uav: 0,
-                event: UavEvent::Released { .. }
+                event: UavEvent::Released { .. },
+                ..
             }
         )
     });

@@ -358,7 +358,7 @@ pub async fn drive(
             .context("coordinator actor")?;
         let mut estimates = Vec::with_capacity(pending_est.len());
         for p in pending_est.drain(..) {
-            estimates.push(p.await.context("estimator actor")?);
+            estimates.push(*p.await.context("estimator actor")?);
         }
         let output = *coordinator.await.context("coordinator actor")?;
         // Kept in the output too: the schedule's tick digest reads them.

@@ -7,7 +7,7 @@
 //! tick (the determinism tests compare the two bit for bit).
 
 use kameo::prelude::*;
-use skyrelay::mission::{EstimatorUnit, RadioBody};
+use skyrelay::mission::{EstimatorUnit, OnboardEstimate, RadioBody};
 
 use crate::protocol::EstimatorStep;
 
@@ -44,7 +44,8 @@ impl Actor for EstimatorActor {
 }
 
 impl Message<EstimatorStep> for EstimatorActor {
-    type Reply = f64;
+    /// Boxed: kameo's `Reply` is implemented for boxes of core types.
+    type Reply = Box<OnboardEstimate>;
 
     async fn handle(
         &mut self,
@@ -66,6 +67,6 @@ impl Message<EstimatorStep> for EstimatorActor {
                 }
             }
         }
-        self.unit.step(&msg.inbox, msg.sample.as_ref())
+        Box::new(self.unit.step(&msg.inbox, msg.sample.as_ref()))
     }
 }

@@ -5,7 +5,7 @@
 //!   asking, every tick:
 //!   UavActor[i]  ◀── Tick(UavTickInput)                    → Box<UavTickReport>   (all i, barrier)
 //!   PlannerActor ◀── Replan(request) → Box<ReplanReply>    (when a UAV asked)           ┐ independent:
-//!   EstimatorActor[i] ◀── EstimatorStep { inbox, sample }  → f64 estimate (when due)   │ posted together,
+//!   EstimatorActor[i] ◀── EstimatorStep { inbox, sample }  → estimate + receipt (when due)   │ posted together,
 //!   CoordinatorActor ◀── EndOfTick { k, delivered }        → CoordinatorOutput          ┘ then awaited
 //!   RecorderActor ◀── RecordFrame / RecordEvents / RecordLinkEvents / RecordOutcome (tell)
 //!   PlannerActor ◀── PlanLeg(LegId) → TimedLegPlan, FinishPlan(plans) → Box<MissionPlan> (before)
@@ -37,7 +37,8 @@ pub struct Tick(pub UavTickInput);
 // ---- Estimator --------------------------------------------------------------------------
 
 /// Radio messages for this estimator (mass inheritance) and the UAV's sample when one is due.
-/// Reply: the payload-mass estimate for the UAV's next tick [kg].
+/// Reply: `Box<OnboardEstimate>`, the payload-mass estimate for the UAV's next tick and the
+/// inheritance receipt.
 #[derive(Debug, Clone)]
 pub struct EstimatorStep {
     /// Messages to `Endpoint::Estimator(i)`, in delivery order.

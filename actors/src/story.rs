@@ -5,7 +5,8 @@
 
 use skyrelay::DVec3;
 use skyrelay::mission::{
-    Command, CoordinatorEvent, Endpoint, HoldCause, LinkEvent, RadioBody, RadioMessage, UavEvent,
+    Command, CoordinatorEvent, Endpoint, HeardVia, HoldCause, LinkEvent, RadioBody, RadioMessage,
+    UavEvent,
 };
 
 use crate::recorder::EventLevel;
@@ -164,20 +165,25 @@ pub fn describe_coordinator_event(
                 endpoint_name(names, *to)
             ),
         ),
-        CoordinatorEvent::Heard { uav, event } => {
+        CoordinatorEvent::Heard { uav, event, via } => {
             let who = name_of(names, *uav);
+            // A lost event learnt from telemetry says so: the radio cost that much time.
+            let how = match via {
+                HeardVia::Event => "",
+                HeardVia::Telemetry => " (learnt from telemetry: the event was lost or is late)",
+            };
             let text = match *event {
                 UavEvent::Attached { time_s, .. } => {
-                    format!("heard {who} attached (on board at t = {time_s:.2} s)")
+                    format!("heard {who} attached (on board at t = {time_s:.2} s){how}")
                 }
                 UavEvent::Released {
                     time_s,
                     payload_estimate_kg,
                     ..
                 } => format!(
-                    "heard {who} released (on board at t = {time_s:.2} s, estimate {payload_estimate_kg:.4} kg)"
+                    "heard {who} released (on board at t = {time_s:.2} s, estimate {payload_estimate_kg:.4} kg){how}"
                 ),
-                other => format!("heard {who}: {}", uav_event_name(&other)),
+                other => format!("heard {who}: {}{how}", uav_event_name(&other)),
             };
             (EventLevel::Info, text)
         }

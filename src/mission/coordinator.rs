@@ -35,7 +35,8 @@ use serde::Serialize;
 use super::clock::TickClock;
 use super::planner::{Leg, MissionPlan};
 use super::protocol::{
-    Command, CoordinatorEvent, Endpoint, Phase, RadioBody, RadioMessage, Telemetry, UavEvent,
+    Command, CoordinatorEvent, Endpoint, HeardVia, Phase, Progress, RadioBody, RadioMessage,
+    Telemetry,
 };
 use super::referee::zone_radius;
 use super::setup::{HandoverMode, HandoverProtocol, MissionSetup, SyncRule};
@@ -57,12 +58,22 @@ pub struct CoordinatorOutput {
 struct UavView {
     telemetry: Option<Telemetry>,
     telemetry_tick: u64,
-    mission_start_s: Option<f64>,
-    /// Its last new path for leg 0 (time it started flying it, planned duration) [s].
-    leg0_replanned: Option<(f64, f64)>,
-    transport_start_s: Option<f64>,
-    released: Option<f64>,
-    attached_heard: bool,
+    /// What it has done, merged from its events and every telemetry message's copy.
+    progress: Progress,
+}
+
+impl UavView {
+    fn mission_start_s(&self) -> Option<f64> {
+        self.progress.leg_started_s[Leg::ToPickup.index()]
+    }
+
+    fn transport_start_s(&self) -> Option<f64> {
+        self.progress.leg_started_s[Leg::Transport.index()]
+    }
+
+    fn released_s(&self) -> Option<f64> {
+        self.progress.released.map(|r| r.at.time_s)
+    }
 }
 
 #[derive(Debug, Clone, Default)]
@@ -79,6 +90,8 @@ enum Until {
     Departed(usize),
     Attached(usize),
     Released(usize),
+    /// The receiver's estimator holds the mass of handover `h`.
+    Inherited(usize),
 }
 
 #[derive(Debug, Clone)]
@@ -185,52 +198,40 @@ impl Coordinator {
 
     fn ingest(&mut self, m: &RadioMessage) {
         let Endpoint::Uav(i) = m.from else { return };
-        let Some(view) = self.views.get_mut(i) else {
+        if i >= self.views.len() {
             return;
-        };
-        if let RadioBody::Event(event @ (UavEvent::Attached { .. } | UavEvent::Released { .. })) =
-            m.body
-        {
-            self.events.push(CoordinatorEvent::Heard { uav: i, event });
         }
-        match m.body {
-            // Jitter may reorder: keep the newest.
-            RadioBody::Telemetry(t)
-                if view.telemetry.is_none() || m.sent_tick >= view.telemetry_tick =>
-            {
-                view.telemetry = Some(t);
-                view.telemetry_tick = m.sent_tick;
-            }
-            RadioBody::Event(UavEvent::LegStarted {
-                leg: Leg::ToPickup,
-                time_s,
-                ..
-            }) => view.mission_start_s = Some(time_s),
-            RadioBody::Event(UavEvent::LegStarted {
-                leg: Leg::Transport,
-                time_s,
-                ..
-            }) => view.transport_start_s = Some(time_s),
-            RadioBody::Event(UavEvent::Replanned {
-                leg: Leg::ToPickup,
-                time_s,
-                duration_s,
-                ..
-            }) => view.leg0_replanned = Some((time_s, duration_s)),
-            RadioBody::Event(UavEvent::Released {
-                time_s,
-                payload_estimate_kg,
-                ..
-            }) => {
-                view.released = Some(time_s);
-                if let Some(ctl) = self.handovers.get_mut(i)
-                    && self.mode == HandoverMode::Relay
-                {
-                    ctl.giver_zone_estimate = Some(payload_estimate_kg);
+        // Both an event and telemetry's copy of the progress are merged: whichever arrives
+        // first tells, the other changes nothing (the radio may lose, reorder or repeat).
+        let (heard, via) = match m.body {
+            RadioBody::Telemetry(t) => {
+                let view = &mut self.views[i];
+                // Jitter may reorder: keep the newest position report.
+                if view.telemetry.is_none() || m.sent_tick >= view.telemetry_tick {
+                    view.telemetry = Some(t);
+                    view.telemetry_tick = m.sent_tick;
                 }
+                (t.progress, HeardVia::Telemetry)
             }
-            RadioBody::Event(UavEvent::Attached { .. }) => view.attached_heard = true,
-            _ => {}
+            RadioBody::Event(event) => {
+                let mut p = self.views[i].progress;
+                p.record(&event);
+                (p, HeardVia::Event)
+            }
+            _ => return,
+        };
+        for event in heard.news_since(&self.views[i].progress) {
+            self.events
+                .push(CoordinatorEvent::Heard { uav: i, event, via });
+        }
+        let released_before = self.views[i].progress.released.is_some();
+        self.views[i].progress.merge(&heard);
+        if let Some(r) = self.views[i].progress.released
+            && !released_before
+            && self.mode == HandoverMode::Relay
+            && let Some(ctl) = self.handovers.get_mut(i)
+        {
+            ctl.giver_zone_estimate = Some(r.payload_estimate_kg);
         }
     }
 
@@ -240,9 +241,14 @@ impl Coordinator {
                 .telemetry
                 .is_some_and(|t| t.phase != Phase::Idle),
             Until::Attached(i) => {
-                self.views[i].attached_heard || self.views[i].telemetry.is_some_and(|t| t.attached)
+                self.views[i].progress.attached.is_some()
+                    || self.views[i].telemetry.is_some_and(|t| t.attached)
             }
-            Until::Released(i) => self.views[i].released.is_some(),
+            Until::Released(i) => self.views[i].progress.released.is_some(),
+            Until::Inherited(h) => self.views[h + 1]
+                .progress
+                .inherited_handover
+                .is_some_and(|got| got >= h),
         }
     }
 
@@ -268,7 +274,7 @@ impl Coordinator {
                 handover: h,
                 payload_mass_kg: kg,
             },
-            Until::Attached(h + 1),
+            Until::Inherited(h),
         );
     }
 
@@ -303,7 +309,9 @@ impl Coordinator {
                     };
                     giver_arrival - to_zone
                 }),
-                (SyncRule::OnPutDown, HandoverMode::Relay) => self.views[g].released.map(|_| now),
+                (SyncRule::OnPutDown, HandoverMode::Relay) => {
+                    self.views[g].released_s().map(|_| now)
+                }
                 (SyncRule::OnPutDown, HandoverMode::MidAir) => {
                     giver_dist.filter(|&d| d <= self.dsync).map(|_| now)
                 }
@@ -337,7 +345,7 @@ impl Coordinator {
         match (self.mode, self.protocol) {
             (HandoverMode::Relay, HandoverProtocol::TwoPhase) => {
                 let leaving = giver.is_some_and(|t| t.phase >= Phase::Return);
-                if self.views[g].released.is_some() && leaving {
+                if self.views[g].released_s().is_some() && leaving {
                     self.handovers[h].triggered = true;
                     self.command(
                         k,
@@ -416,11 +424,11 @@ impl Coordinator {
         let v = &self.views[g];
         // Attach time on leg 0: planned, or, after a new path, as far before its end as the
         // planned attach was before the planned end (a replan keeps the final approach).
-        let attach_s = match v.leg0_replanned {
+        let attach_s = match v.progress.to_pickup_replanned {
             Some((t, duration_s)) => Some(t + duration_s - (d[0] - self.attach_times[g])),
-            None => v.mission_start_s.map(|t| t + self.attach_times[g]),
+            None => v.mission_start_s().map(|t| t + self.attach_times[g]),
         };
-        v.transport_start_s
+        v.transport_start_s()
             .map(|t| t + d[1])
             .or_else(|| attach_s.map(|t| t + self.pause_s + d[1]))
     }

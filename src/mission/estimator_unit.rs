@@ -30,6 +30,15 @@ pub struct EstimatorSample {
     pub input: EstimatorInput,
 }
 
+/// What an estimator hands its UAV after a step.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct OnboardEstimate {
+    /// Payload-mass estimate for the controller [kg].
+    pub payload_mass_kg: f64,
+    /// The last handover whose inherited mass the estimator holds (pending or applied).
+    pub inherited_handover: Option<usize>,
+}
+
 /// One UAV's estimator.
 #[derive(Debug, Clone)]
 pub struct EstimatorUnit {
@@ -75,6 +84,13 @@ impl EstimatorUnit {
         self.estimator.payload_mass_kg()
     }
 
+    /// The last handover whose inherited mass this estimator holds, pending or applied (the
+    /// receipt its UAV's telemetry carries).
+    pub fn inherited_handover(&self) -> Option<usize> {
+        let pending = self.pending.map(|(h, _)| h);
+        pending.max(self.applied.last().copied())
+    }
+
     /// The last mass this estimator inherited [kg].
     pub fn inherited_kg(&self) -> Option<f64> {
         self.inherited_kg
@@ -114,8 +130,12 @@ impl EstimatorUnit {
     }
 
     /// One lockstep step: radio messages first (in delivery order), then the sample if due.
-    /// Returns the estimate for the UAV's next tick [kg].
-    pub fn step(&mut self, inbox: &[RadioMessage], sample: Option<&EstimatorSample>) -> f64 {
+    /// Returns what the UAV's next tick gets: the estimate and the inheritance receipt.
+    pub fn step(
+        &mut self,
+        inbox: &[RadioMessage],
+        sample: Option<&EstimatorSample>,
+    ) -> OnboardEstimate {
         for m in inbox {
             if let RadioBody::InheritMass {
                 handover,
@@ -125,9 +145,21 @@ impl EstimatorUnit {
                 self.inherit(handover, payload_mass_kg);
             }
         }
-        match sample {
+        let payload_mass_kg = match sample {
             Some(s) => self.sample(s),
             None => self.estimator.payload_mass_kg(),
+        };
+        OnboardEstimate {
+            payload_mass_kg,
+            inherited_handover: self.inherited_handover(),
+        }
+    }
+
+    /// What the UAV gets when nothing happened: the current estimate and receipt.
+    pub fn current(&self) -> OnboardEstimate {
+        OnboardEstimate {
+            payload_mass_kg: self.estimator.payload_mass_kg(),
+            inherited_handover: self.inherited_handover(),
         }
     }
 }

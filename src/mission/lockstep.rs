@@ -29,7 +29,7 @@
 use std::hash::{DefaultHasher, Hash, Hasher};
 
 use super::coordinator::CoordinatorOutput;
-use super::estimator_unit::EstimatorSample;
+use super::estimator_unit::{EstimatorSample, OnboardEstimate};
 use super::link::{LinkEvent, RadioLink};
 use super::planner::{PlanningReport, ReplanReply, ReplanRequest};
 use super::protocol::{Endpoint, RadioBody, RadioMessage};
@@ -82,8 +82,8 @@ pub struct AgentWork {
 pub struct AgentAnswers {
     /// One per [`AgentWork::replans`], same order.
     pub replans: Vec<ReplanReply>,
-    /// One estimate per [`AgentWork::estimators`], same order [kg].
-    pub estimates: Vec<f64>,
+    /// One answer per [`AgentWork::estimators`], same order.
+    pub estimates: Vec<OnboardEstimate>,
     /// The coordinator's decisions.
     pub coordinator: CoordinatorOutput,
 }
@@ -136,7 +136,7 @@ pub struct Lockstep {
     scenario: String,
     seed: u64,
     protocol: &'static str,
-    estimates: Vec<f64>,
+    estimates: Vec<OnboardEstimate>,
     contacts: Vec<PayloadContact>,
     replans: Vec<Option<ReplanReply>>,
     /// Which UAV asked each replan of the current tick's work.
@@ -175,7 +175,13 @@ impl Lockstep {
             scenario,
             seed,
             protocol,
-            estimates: initial_estimates_kg,
+            estimates: initial_estimates_kg
+                .into_iter()
+                .map(|payload_mass_kg| OnboardEstimate {
+                    payload_mass_kg,
+                    inherited_handover: None,
+                })
+                .collect(),
             replans: vec![None; n],
             replan_uavs: Vec::new(),
             estimator_uavs: Vec::new(),
@@ -262,7 +268,8 @@ impl Lockstep {
             .map(|(i, uav_inbox)| UavTickInput {
                 k,
                 inbox: uav_inbox,
-                payload_estimate_kg: self.estimates[i],
+                payload_estimate_kg: self.estimates[i].payload_mass_kg,
+                inherited_handover: self.estimates[i].inherited_handover,
                 contact: self.contacts[i],
                 replan: self.replans[i].take(),
                 traffic: self.traffic.clone(),
@@ -327,8 +334,8 @@ impl Lockstep {
         for (&i, reply) in self.replan_uavs.iter().zip(answers.replans) {
             self.replans[i] = Some(reply);
         }
-        for (&i, kg) in self.estimator_uavs.iter().zip(&answers.estimates) {
-            self.estimates[i] = *kg;
+        for (&i, e) in self.estimator_uavs.iter().zip(&answers.estimates) {
+            self.estimates[i] = *e;
         }
         let coordinator = answers.coordinator;
         if let Some(d) = self.digests.as_mut() {
@@ -423,13 +430,19 @@ impl Lockstep {
 
 /// A digest of one tick: every report (states bit for bit, through `Debug`'s round-trip
 /// float printing), the coordinator's output and the estimates after the tick.
-fn digest(k: u64, reports: &[UavTickReport], c: &CoordinatorOutput, estimates: &[f64]) -> u64 {
+fn digest(
+    k: u64,
+    reports: &[UavTickReport],
+    c: &CoordinatorOutput,
+    estimates: &[OnboardEstimate],
+) -> u64 {
     let mut h = DefaultHasher::new();
     k.hash(&mut h);
     format!("{reports:?}").hash(&mut h);
     format!("{c:?}").hash(&mut h);
     for e in estimates {
-        e.to_bits().hash(&mut h);
+        e.payload_mass_kg.to_bits().hash(&mut h);
+        e.inherited_handover.hash(&mut h);
     }
     h.finish()
 }

@@ -36,7 +36,7 @@ use rand_chacha::ChaCha8Rng;
 
 pub use clock::TickClock;
 pub use coordinator::{Coordinator, CoordinatorOutput};
-pub use estimator_unit::{EstimatorSample, EstimatorUnit};
+pub use estimator_unit::{EstimatorSample, EstimatorUnit, OnboardEstimate};
 pub use link::{Delivery, LinkEvent, LinkProfile, LinkStats, RadioLink};
 pub use lockstep::{
     AgentAnswers, AgentWork, Environment, EstimatorWork, LinkHealth, Lockstep, TickEnd,
@@ -47,8 +47,8 @@ pub use planner::{
     ReplanRequest,
 };
 pub use protocol::{
-    Command, CoordinatorEvent, Endpoint, HoldCause, Phase, RadioBody, RadioMessage, Telemetry,
-    UavEvent,
+    Command, CoordinatorEvent, Endpoint, HeardVia, HoldCause, Phase, Progress, RadioBody,
+    RadioMessage, ReleaseStamp, Stamp, Telemetry, UavEvent,
 };
 pub use referee::{PayloadPhase, PayloadSnapshot, Referee};
 pub use safety::{ContactSummary, ContactWith, SafetyMonitor, TickPath};

@@ -86,6 +86,124 @@ pub struct Telemetry {
     pub attached: bool,
     /// The payload-mass estimate the controller currently uses [kg].
     pub payload_estimate_kg: f64,
+    /// Everything the UAV has reported as events so far, repeated in every message: one
+    /// telemetry message that gets through restores whatever events the radio lost.
+    pub progress: Progress,
+}
+
+/// What a UAV has done so far (the state behind its [`UavEvent`]s). Each field only ever goes
+/// from `None` to `Some` (a replan replaces the earlier one), so the coordinator can merge
+/// copies in any order and as often as the radio delivers them.
+#[derive(Debug, Clone, Copy, PartialEq, Default, Serialize)]
+pub struct Progress {
+    /// Start time of each leg, by [`Leg::index`] [s].
+    pub leg_started_s: [Option<f64>; 3],
+    /// The last new path for leg 0: when the UAV started flying it and its duration [s].
+    pub to_pickup_replanned: Option<(f64, f64)>,
+    /// When and where the gripper first held the payload.
+    pub attached: Option<Stamp>,
+    /// When and where the gripper opened, and the estimate just before.
+    pub released: Option<ReleaseStamp>,
+    /// The last handover whose inherited mass the on-board estimator holds (pending or
+    /// applied): the receipt for [`RadioBody::InheritMass`].
+    pub inherited_handover: Option<usize>,
+}
+
+/// When and where something happened on board.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct Stamp {
+    /// When [s].
+    pub time_s: f64,
+    /// Where the UAV was, world NED [m].
+    pub position_ned: DVec3,
+}
+
+/// A release, as a UAV keeps it for its telemetry.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct ReleaseStamp {
+    /// When and where.
+    pub at: Stamp,
+    /// The payload-mass estimate just before release [kg].
+    pub payload_estimate_kg: f64,
+}
+
+impl Progress {
+    /// Records `event` (idempotent: a second copy changes nothing).
+    pub fn record(&mut self, event: &UavEvent) {
+        match *event {
+            UavEvent::LegStarted { leg, time_s, .. } => {
+                self.leg_started_s[leg.index()].get_or_insert(time_s);
+            }
+            UavEvent::Replanned {
+                leg: Leg::ToPickup,
+                time_s,
+                duration_s,
+                ..
+            } => {
+                if self.to_pickup_replanned.is_none_or(|(t, _)| time_s >= t) {
+                    self.to_pickup_replanned = Some((time_s, duration_s));
+                }
+            }
+            UavEvent::Attached {
+                time_s,
+                position_ned,
+            } => {
+                self.attached.get_or_insert(Stamp {
+                    time_s,
+                    position_ned,
+                });
+            }
+            UavEvent::Released {
+                time_s,
+                position_ned,
+                payload_estimate_kg,
+            } => {
+                self.released.get_or_insert(ReleaseStamp {
+                    at: Stamp {
+                        time_s,
+                        position_ned,
+                    },
+                    payload_estimate_kg,
+                });
+            }
+            _ => {}
+        }
+    }
+
+    /// Merges another copy (from telemetry, possibly older or newer than what is known).
+    pub fn merge(&mut self, other: &Progress) {
+        for (mine, theirs) in self.leg_started_s.iter_mut().zip(other.leg_started_s) {
+            *mine = mine.or(theirs);
+        }
+        if let Some((t, _)) = other.to_pickup_replanned
+            && self.to_pickup_replanned.is_none_or(|(mine, _)| t >= mine)
+        {
+            self.to_pickup_replanned = other.to_pickup_replanned;
+        }
+        self.attached = self.attached.or(other.attached);
+        self.released = self.released.or(other.released);
+        self.inherited_handover = self.inherited_handover.max(other.inherited_handover);
+    }
+
+    /// The events this copy knows of that `known` does not (what the radio lost), in
+    /// mission order.
+    pub fn news_since(&self, known: &Progress) -> Vec<UavEvent> {
+        let mut news = Vec::new();
+        if let (Some(a), None) = (self.attached, known.attached) {
+            news.push(UavEvent::Attached {
+                time_s: a.time_s,
+                position_ned: a.position_ned,
+            });
+        }
+        if let (Some(r), None) = (self.released, known.released) {
+            news.push(UavEvent::Released {
+                time_s: r.at.time_s,
+                position_ned: r.at.position_ned,
+                payload_estimate_kg: r.payload_estimate_kg,
+            });
+        }
+        news
+    }
 }
 
 /// Something a UAV reports once.
@@ -189,6 +307,9 @@ pub enum CoordinatorEvent {
         uav: usize,
         /// What it reported (its `time_s` is when it happened on board).
         event: UavEvent,
+        /// How the coordinator learnt it: the event itself, or (the event lost) the
+        /// [`Progress`] of a later telemetry message.
+        via: HeardVia,
     },
     /// A command's effect was seen (telemetry or event): it is no longer resent.
     Confirmed {
@@ -199,6 +320,17 @@ pub enum CoordinatorEvent {
         /// How many times it was sent.
         sends: u32,
     },
+}
+
+/// How the coordinator learnt of a UAV event.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum HeardVia {
+    /// The event message arrived.
+    Event,
+    /// Telemetry's [`Progress`] told it first: the event was lost or is late (a UAV sends
+    /// an event before the telemetry of the same tick).
+    Telemetry,
 }
 
 /// What the coordinator asks of a UAV. Commands are idempotent: the coordinator resends

@@ -36,7 +36,7 @@ use super::estimator_unit::EstimatorSample;
 use super::link::Delivery;
 use super::planner::{Leg, LegId, LegTrajectory, ReplanReply, ReplanRequest};
 use super::protocol::{
-    Command, Endpoint, HoldCause, Phase, RadioBody, RadioMessage, Telemetry, UavEvent,
+    Command, Endpoint, HoldCause, Phase, Progress, RadioBody, RadioMessage, Telemetry, UavEvent,
 };
 use super::setup::{HandoverMode, HandoverProtocol, MissionSetup};
 use super::time_scaling::{SpeedProfile, scale_reference};
@@ -145,6 +145,8 @@ pub struct UavUnit {
     support_grip_ned: Option<DVec3>,
     /// Payload mass the plant carried at the last physics step [kg].
     plant_payload_kg: f64,
+    /// Every event so far, for telemetry (the coordinator recovers lost events from it).
+    progress: Progress,
 }
 
 impl UavUnit {
@@ -220,6 +222,7 @@ impl UavUnit {
             carried_kg: 0.0,
             support_grip_ned: None,
             plant_payload_kg: 0.0,
+            progress: Progress::default(),
         })
     }
 
@@ -359,6 +362,10 @@ impl UavUnit {
         let reference = self.reference_at(self.leg_clock_s, t1);
         let position_error_m = reference.position_ned.distance(self.state.position_ned);
         let me = Endpoint::Uav(self.index);
+        for e in &events {
+            self.progress.record(e);
+        }
+        self.progress.inherited_handover = input.inherited_handover;
         let telemetry = Telemetry {
             time_s: t1,
             position_ned: self.state.position_ned,
@@ -366,20 +373,25 @@ impl UavUnit {
             phase: self.phase,
             attached: self.attached,
             payload_estimate_kg: input.payload_estimate_kg,
+            progress: self.progress,
         };
-        let mut outgoing = Vec::with_capacity(1 + events.len());
+        // Events first: on a link without jitter the coordinator hears an event as itself, and
+        // the telemetry of the same tick only repeats it.
+        let mut outgoing: Vec<RadioMessage> = events
+            .iter()
+            .map(|&e| RadioMessage {
+                from: me,
+                to: Endpoint::Coordinator,
+                sent_tick: k,
+                body: RadioBody::Event(e),
+            })
+            .collect();
         outgoing.push(RadioMessage {
             from: me,
             to: Endpoint::Coordinator,
             sent_tick: k,
             body: RadioBody::Telemetry(telemetry),
         });
-        outgoing.extend(events.iter().map(|&e| RadioMessage {
-            from: me,
-            to: Endpoint::Coordinator,
-            sent_tick: k,
-            body: RadioBody::Event(e),
-        }));
         let estimator_sample = (k + 1)
             .is_multiple_of(self.clock.estimator_every_ticks)
             .then(|| EstimatorSample {

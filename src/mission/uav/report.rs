@@ -34,6 +34,9 @@ pub struct UavTickInput {
     pub inbox: Vec<Delivery>,
     /// Payload-mass estimate from the on-board estimator (its last step) [kg].
     pub payload_estimate_kg: f64,
+    /// The last handover whose inherited mass the on-board estimator holds (its receipt, put
+    /// into telemetry).
+    pub inherited_handover: Option<usize>,
     /// Ground-truth payload contact for this tick.
     pub contact: PayloadContact,
     /// The planner's answer to this UAV's last replan request, if it came in.

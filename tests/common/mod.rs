@@ -1,0 +1,57 @@
+//! Helpers shared by the behaviour tests (each test binary uses what it needs).
+#![allow(dead_code)]
+
+use skyrelay::mission::{
+    CoordinatorEvent, LinkEvent, MissionParts, MissionPlanner, MissionSetup, MissionSummary,
+    PlanningReport, RadioMessage,
+};
+use skyrelay::scenario::Scenario;
+
+/// The bundled scenario `scenarios/{name}.toml` with `--set` style overrides.
+pub fn scenario(name: &str, overrides: &[(&str, &str)]) -> Scenario {
+    let path = format!("{}/scenarios/{name}.toml", env!("CARGO_MANIFEST_DIR"));
+    Scenario::load_with_overrides(&path, overrides).expect("scenario loads")
+}
+
+/// What one run produced, tick by tick, besides its summary.
+pub struct EventRun {
+    pub summary: MissionSummary,
+    pub coordinator: Vec<(u64, CoordinatorEvent)>,
+    pub link: Vec<(u64, LinkEvent)>,
+    /// The coordinator's radio messages, per tick.
+    pub sent: Vec<(u64, RadioMessage)>,
+}
+
+/// A run through the plain loop, keeping every event and the coordinator's sends.
+pub fn run_with_events(name: &str, overrides: &[(&str, &str)]) -> EventRun {
+    let setup = MissionSetup::from_scenario(&scenario(name, overrides));
+    let plan = MissionPlanner::new(&setup)
+        .expect("planner")
+        .plan_all()
+        .expect("plan");
+    let report = PlanningReport::new(&plan, &[]);
+    let mut p = MissionParts::new(&setup, plan).expect("parts");
+    let (mut coordinator, mut link, mut sent) = (Vec::new(), Vec::new(), Vec::new());
+    p.run_to_end(&mut |tick| {
+        let k = tick.k;
+        coordinator.extend(tick.coordinator.events.iter().cloned().map(|e| (k, e)));
+        link.extend(tick.end.link_events.iter().cloned().map(|e| (k, e)));
+        sent.extend(tick.coordinator.outgoing.iter().cloned().map(|m| (k, m)));
+    });
+    EventRun {
+        summary: p.schedule.summary(&report),
+        coordinator,
+        link,
+        sent,
+    }
+}
+
+pub fn position(
+    events: &[(u64, CoordinatorEvent)],
+    f: impl Fn(&CoordinatorEvent) -> bool,
+) -> usize {
+    events
+        .iter()
+        .position(|(_, e)| f(e))
+        .expect("the event is in the run")
+}
