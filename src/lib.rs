@@ -20,12 +20,14 @@
 //! - [`plan`]: RRT, RRT-Connect, RRT*, shortcutting.
 //! - [`trajectory`]: time laws (seventh-order rest-to-rest, minimum snap) and sampling.
 //! - [`scenario`]: the TOML scenario schema and its validation.
+//! - [`fault`]: faults a scenario injects (radio, wind, thrust, sensors, gripper, silence).
 //! - [`mission`]: the relay mission's logic (UAV unit, coordinator, radio link, outcome),
 //!   stepped by a plain loop here and by actors in `skyrelay-actors`.
 
 pub mod control;
 pub mod dynamics;
 pub mod estimate;
+pub mod fault;
 pub mod frames;
 #[cfg(test)]
 mod golden;

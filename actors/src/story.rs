@@ -207,7 +207,7 @@ pub fn link_event_level(event: &LinkEvent) -> EventLevel {
                 _ => EventLevel::Warn,
             }
         }
-        LinkEvent::Delayed { .. } => EventLevel::Debug,
+        LinkEvent::Delayed { .. } | LinkEvent::Duplicated { .. } => EventLevel::Debug,
         LinkEvent::OutageStarted { .. } => EventLevel::Warn,
         LinkEvent::OutageEnded { .. } => EventLevel::Info,
     }
@@ -219,15 +219,43 @@ pub fn link_event_level(event: &LinkEvent) -> EventLevel {
 pub fn describe_link_event(names: &[String], event: &LinkEvent) -> (String, EventLevel, String) {
     let level = link_event_level(event);
     match event {
-        LinkEvent::Lost { link, message } => (
+        LinkEvent::Lost {
+            link,
+            message,
+            fault,
+        } => (
             link_source(name_of(names, *link)),
             level,
-            format!("lost: {}", message_text(names, message)),
+            format!("lost{}: {}", by_fault(*fault), message_text(names, message)),
         ),
-        LinkEvent::BlackedOut { link, message } => (
+        LinkEvent::BlackedOut {
+            link,
+            message,
+            fault,
+        } => (
             link_source(name_of(names, *link)),
             level,
-            format!("dropped in an outage: {}", message_text(names, message)),
+            match fault {
+                Some(_) => format!(
+                    "dropped{}: {}",
+                    by_fault(*fault),
+                    message_text(names, message)
+                ),
+                None => format!("dropped in an outage: {}", message_text(names, message)),
+            },
+        ),
+        LinkEvent::Duplicated {
+            link,
+            message,
+            fault,
+        } => (
+            link_source(name_of(names, *link)),
+            level,
+            format!(
+                "duplicated{}: {} arrives twice",
+                by_fault(Some(*fault)),
+                message_text(names, message)
+            ),
         ),
         LinkEvent::Delayed {
             link,
@@ -257,6 +285,11 @@ pub fn describe_link_event(names: &[String], event: &LinkEvent) -> (String, Even
             format!("outage over: the link carries messages again from t = {end_s:.2} s"),
         ),
     }
+}
+
+/// " by faults[i]" for a drop or copy a fault made, else nothing.
+fn by_fault(fault: Option<usize>) -> String {
+    fault.map_or(String::new(), |i| format!(" by faults[{i}]"))
 }
 
 /// Whether a link event goes to the recording: every drop and fault, and the delays of

@@ -26,6 +26,7 @@ use rand_chacha::ChaCha8Rng;
 use serde::Serialize;
 
 use super::protocol::RadioMessage;
+use crate::fault::{Direction, Fault, FaultKind, LossModel, Window, fault_rng};
 
 /// The radio characteristics of one UAV's link (both directions, and its estimator's).
 #[derive(Debug, Clone, PartialEq, Default)]
@@ -51,6 +52,46 @@ pub struct LinkStats {
     pub lost: u64,
     /// Messages dropped because their link was in an outage.
     pub blacked_out: u64,
+    /// Extra copies delivered (duplicate faults).
+    pub duplicated: u64,
+}
+
+/// What each radio fault did, by fault (its index in the scenario's `[[faults]]`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize)]
+pub struct RadioFaultStats {
+    /// Messages it dropped (blackout, silence, loss).
+    pub dropped: u64,
+    /// Messages it delayed beyond the link's latency (latency, reorder).
+    pub delayed: u64,
+    /// Extra copies it made (duplicate).
+    pub duplicated: u64,
+}
+
+/// One radio fault as the radio applies it.
+#[derive(Debug, Clone)]
+struct ActiveFault {
+    /// Index in `[[faults]]`.
+    index: usize,
+    window: Window,
+    link: Option<usize>,
+    kind: FaultKind,
+    rng: ChaCha8Rng,
+    /// Gilbert–Elliott: each link's channel is bad.
+    bad: Vec<bool>,
+    stats: RadioFaultStats,
+}
+
+impl ActiveFault {
+    fn acts_on(&self, link: usize, uplink: bool, t_s: f64) -> bool {
+        let direction = match self.kind {
+            FaultKind::Latency { direction, .. }
+            | FaultKind::Loss { direction, .. }
+            | FaultKind::Duplicate { direction, .. }
+            | FaultKind::Reorder { direction, .. } => direction,
+            _ => Direction::Both,
+        };
+        self.link.is_none_or(|l| l == link) && direction.covers(uplink) && self.window.contains(t_s)
+    }
 }
 
 /// What happened to a radio message that did not arrive on time, or a fault of a link.
@@ -64,6 +105,9 @@ pub enum LinkEvent {
         link: usize,
         /// The message.
         message: RadioMessage,
+        /// The loss fault that dropped it (index in `[[faults]]`; `None`: the link's own
+        /// loss).
+        fault: Option<usize>,
     },
     /// Dropped because its link was in an outage.
     BlackedOut {
@@ -71,6 +115,18 @@ pub enum LinkEvent {
         link: usize,
         /// The message.
         message: RadioMessage,
+        /// The blackout or silence fault (index in `[[faults]]`; `None`: a
+        /// `[[comms.outage]]`).
+        fault: Option<usize>,
+    },
+    /// Delivered twice: a duplicate fault made a second copy.
+    Duplicated {
+        /// The UAV whose link carries it.
+        link: usize,
+        /// The message.
+        message: RadioMessage,
+        /// The fault (index in `[[faults]]`).
+        fault: usize,
     },
     /// Will arrive later than its link's nominal latency (jitter), by at least one physics
     /// step.
@@ -122,6 +178,7 @@ pub struct RadioLink {
     next_seq: u64,
     queue: BTreeMap<(u64, u64), RadioMessage>,
     stats: LinkStats,
+    faults: Vec<ActiveFault>,
 }
 
 impl RadioLink {
@@ -142,7 +199,36 @@ impl RadioLink {
             next_seq: 0,
             queue: BTreeMap::new(),
             stats: LinkStats::default(),
+            faults: Vec::new(),
         }
+    }
+
+    /// The radio faults of `faults` (the others are ignored), each drawing from its own
+    /// stream of `seed`, so the link's own draws stay as they are without faults.
+    pub fn with_faults(mut self, faults: &[Fault], seed: u64) -> Self {
+        let n = self.profiles.len();
+        self.faults = faults
+            .iter()
+            .enumerate()
+            .filter_map(|(index, f)| {
+                let link = f.kind.radio_link()?;
+                Some(ActiveFault {
+                    index,
+                    window: f.window,
+                    link,
+                    kind: f.kind.clone(),
+                    rng: fault_rng(seed, index, 0),
+                    bad: vec![false; n],
+                    stats: RadioFaultStats::default(),
+                })
+            })
+            .collect();
+        self
+    }
+
+    /// What each radio fault did so far: (index in `[[faults]]`, figures).
+    pub fn fault_stats(&self) -> Vec<(usize, RadioFaultStats)> {
+        self.faults.iter().map(|f| (f.index, f.stats)).collect()
     }
 
     /// Hands `message`, sent at the end of tick `k`, to the radio. Returns what happened to it
@@ -162,6 +248,7 @@ impl RadioLink {
             return Some(LinkEvent::Lost {
                 link: link.unwrap_or(usize::MAX),
                 message,
+                fault: None,
             });
         };
         let sent_time_s = (k + 1) as f64 * self.tick_s;
@@ -171,24 +258,149 @@ impl RadioLink {
             .any(|&(a, b)| sent_time_s >= a && sent_time_s < b)
         {
             self.stats.blacked_out += 1;
-            return Some(LinkEvent::BlackedOut { link: i, message });
+            return Some(LinkEvent::BlackedOut {
+                link: i,
+                message,
+                fault: None,
+            });
         }
-        if loss_draw < profile.loss {
+        let (mut latency_s, mut jitter_s, loss) =
+            (profile.latency_s, profile.jitter_s, profile.loss);
+        let nominal_latency_s = latency_s;
+        let uplink = message.from.uav_index().is_some();
+        // Faults that drop, in scenario order; the first to drop tells.
+        for f in self.faults.iter_mut() {
+            if !f.acts_on(i, uplink, sent_time_s) {
+                continue;
+            }
+            let dropped = match f.kind {
+                FaultKind::Blackout { .. } | FaultKind::Silent { .. } => {
+                    Some(LinkEvent::BlackedOut {
+                        link: i,
+                        message: message.clone(),
+                        fault: Some(f.index),
+                    })
+                }
+                FaultKind::Loss { loss: model, .. } => {
+                    let p = match model {
+                        LossModel::Independent { probability } => probability,
+                        LossModel::GilbertElliott {
+                            p_good_to_bad,
+                            p_bad_to_good,
+                            loss_good,
+                            loss_bad,
+                        } => {
+                            let flip = f.rng.random::<f64>();
+                            let bad = &mut f.bad[i];
+                            *bad = if *bad {
+                                flip >= p_bad_to_good
+                            } else {
+                                flip < p_good_to_bad
+                            };
+                            if *bad { loss_bad } else { loss_good }
+                        }
+                    };
+                    (f.rng.random::<f64>() < p).then(|| LinkEvent::Lost {
+                        link: i,
+                        message: message.clone(),
+                        fault: Some(f.index),
+                    })
+                }
+                FaultKind::Latency {
+                    latency_s: from,
+                    end_latency_s: to,
+                    jitter_s: j,
+                    ..
+                } => {
+                    latency_s = from + (to - from) * f.window.progress(sent_time_s);
+                    jitter_s = j;
+                    None
+                }
+                _ => None,
+            };
+            if let Some(e) = dropped {
+                f.stats.dropped += 1;
+                match e {
+                    LinkEvent::BlackedOut { .. } => self.stats.blacked_out += 1,
+                    _ => self.stats.lost += 1,
+                }
+                return Some(e);
+            }
+        }
+        if loss_draw < loss {
             self.stats.lost += 1;
-            return Some(LinkEvent::Lost { link: i, message });
+            return Some(LinkEvent::Lost {
+                link: i,
+                message,
+                fault: None,
+            });
         }
-        let jitter = profile.jitter_s * (2.0 * jitter_draw - 1.0);
-        let delay_s = (profile.latency_s + jitter).max(0.0);
+        let jitter = jitter_s * (2.0 * jitter_draw - 1.0);
+        let mut delay_s = (latency_s + jitter).max(0.0);
         let step_s = self.tick_s / self.steps_per_tick as f64;
-        let delay_steps = (delay_s / step_s).round() as u64;
-        let nominal_steps = (profile.latency_s / step_s).round() as u64;
         let leaves = (k + 1) * self.steps_per_tick;
-        let event = (delay_steps > nominal_steps).then(|| LinkEvent::Delayed {
-            link: i,
-            message: message.clone(),
-            delay_s: delay_steps as f64 * step_s,
-            nominal_s: nominal_steps as f64 * step_s,
-        });
+        let to_steps = |d: f64| (d / step_s).round() as u64;
+        let nominal_steps = to_steps(nominal_latency_s);
+        // Faults that delay or copy.
+        let mut copies = Vec::new();
+        let mut event = None;
+        for f in self.faults.iter_mut() {
+            if !f.acts_on(i, uplink, sent_time_s) {
+                continue;
+            }
+            match f.kind {
+                FaultKind::Latency { .. } => {
+                    if to_steps(delay_s) > nominal_steps {
+                        f.stats.delayed += 1;
+                    }
+                }
+                FaultKind::Reorder {
+                    probability,
+                    extra_delay_s,
+                    ..
+                } => {
+                    let (hit, u) = (f.rng.random::<f64>(), f.rng.random::<f64>());
+                    if hit < probability {
+                        delay_s += u * extra_delay_s;
+                        f.stats.delayed += 1;
+                    }
+                }
+                FaultKind::Duplicate {
+                    probability,
+                    extra_delay_s,
+                    ..
+                } => {
+                    let (hit, u) = (f.rng.random::<f64>(), f.rng.random::<f64>());
+                    if hit < probability {
+                        f.stats.duplicated += 1;
+                        copies.push((to_steps(delay_s + u * extra_delay_s), f.index));
+                    }
+                }
+                _ => {}
+            }
+        }
+        let delay_steps = to_steps(delay_s);
+        if delay_steps > nominal_steps {
+            event = Some(LinkEvent::Delayed {
+                link: i,
+                message: message.clone(),
+                delay_s: delay_steps as f64 * step_s,
+                nominal_s: nominal_steps as f64 * step_s,
+            });
+        }
+        for (copy_steps, fault) in copies {
+            self.stats.duplicated += 1;
+            let seq = self.next_seq;
+            self.next_seq += 1;
+            self.queue
+                .insert((leaves + copy_steps, seq), message.clone());
+            // A copy is news worth more than a delay.
+            event = Some(LinkEvent::Duplicated {
+                link: i,
+                message: message.clone(),
+                fault,
+            });
+        }
         self.queue.insert((leaves + delay_steps, seq), message);
         event
     }
@@ -353,7 +565,8 @@ mod tests {
             l.send(3, release_to(0, 3)),
             Some(LinkEvent::Lost {
                 link: 0,
-                message: release_to(0, 3)
+                message: release_to(0, 3),
+                fault: None,
             })
         );
         // Leaves at 0.50 s: inside the outage.
@@ -361,7 +574,8 @@ mod tests {
             l.send(49, release_to(1, 49)),
             Some(LinkEvent::BlackedOut {
                 link: 1,
-                message: release_to(1, 49)
+                message: release_to(1, 49),
+                fault: None,
             })
         );
         // Leaves at 0.49 s and at 1.00 s: on time.
@@ -481,5 +695,170 @@ mod tests {
             at / 10 == k && (100..=300).contains(&delay)
         }));
         assert!(a.len() > 150 && a.len() < 260);
+    }
+
+    fn fault(kind: FaultKind, start_s: f64, end_s: f64) -> Fault {
+        Fault {
+            window: Window { start_s, end_s },
+            kind,
+        }
+    }
+
+    fn telemetry_like_from(uav: usize, k: u64) -> RadioMessage {
+        RadioMessage {
+            from: Endpoint::Uav(uav),
+            to: Endpoint::Coordinator,
+            sent_tick: k,
+            body: RadioBody::Command(Command::Release),
+        }
+    }
+
+    /// Delivery steps of 1000 messages (one per tick) on link 0, and what the faults did.
+    fn schedule(faults: &[Fault], profiles: Vec<LinkProfile>) -> (Vec<(u64, u64)>, RadioLink) {
+        let mut l = link(profiles).with_faults(faults, 5);
+        let mut out = Vec::new();
+        // Sends for 1000 ticks, then delivers what is still travelling.
+        for k in 0..1200 {
+            if k < 1000 {
+                l.send(k, telemetry_like_from(0, k));
+                if l.profiles.len() > 1 {
+                    l.send(k, release_to(1, k));
+                }
+            }
+            out.extend(
+                l.deliver(k)
+                    .into_iter()
+                    .filter(|d| d.message.to == Endpoint::Coordinator)
+                    .map(|d| (d.message.sent_tick, d.at_step)),
+            );
+        }
+        (out, l)
+    }
+
+    #[test]
+    fn a_blackout_fault_drops_its_window_on_its_link_and_direction_only() {
+        let faults = [
+            fault(FaultKind::Blackout { link: Some(0) }, 1.0, 2.0),
+            fault(
+                FaultKind::Loss {
+                    link: Some(1),
+                    direction: Direction::Uplink,
+                    loss: LossModel::Independent { probability: 1.0 },
+                },
+                0.0,
+                f64::INFINITY,
+            ),
+        ];
+        let (got, l) = schedule(&faults, vec![LinkProfile::default(); 2]);
+        // Leaving at (k+1)·0.01 s in [1, 2): k = 99..=198.
+        assert_eq!(got.len(), 900);
+        assert!(got.iter().all(|&(k, _)| !(99..=198).contains(&k)));
+        let stats = l.fault_stats();
+        assert_eq!(
+            stats[0],
+            (
+                0,
+                RadioFaultStats {
+                    dropped: 100,
+                    ..Default::default()
+                }
+            )
+        );
+        // The uplink loss on link 1 never touches the downlink releases sent to uav 1.
+        assert_eq!(stats[1].1.dropped, 0);
+        assert_eq!(l.stats().blacked_out, 100);
+    }
+
+    /// Faults draw from their own streams: a fault on link 1 leaves link 0's jittered
+    /// schedule exactly as it was.
+    #[test]
+    fn a_fault_on_one_link_does_not_move_the_others_draws() {
+        let profile = LinkProfile {
+            latency_s: 0.2,
+            jitter_s: 0.1,
+            loss: 0.2,
+            ..Default::default()
+        };
+        let lossy = [fault(
+            FaultKind::Duplicate {
+                link: Some(1),
+                direction: Direction::Both,
+                probability: 0.5,
+                extra_delay_s: 0.3,
+            },
+            0.0,
+            f64::INFINITY,
+        )];
+        let (clean, _) = schedule(&[], vec![profile.clone(); 2]);
+        let (with_fault, l) = schedule(&lossy, vec![profile; 2]);
+        assert_eq!(clean, with_fault);
+        assert!(l.fault_stats()[0].1.duplicated > 400);
+    }
+
+    /// Gilbert–Elliott: mean burst length 1 / p_bad_to_good and loss rate
+    /// p_gb / (p_gb + p_bg) with loss_bad = 1, loss_good = 0.
+    #[test]
+    fn gilbert_elliott_loss_comes_in_bursts_of_the_expected_length() {
+        let ge = [fault(
+            FaultKind::Loss {
+                link: None,
+                direction: Direction::Both,
+                loss: LossModel::GilbertElliott {
+                    p_good_to_bad: 0.02,
+                    p_bad_to_good: 0.2,
+                    loss_good: 0.0,
+                    loss_bad: 1.0,
+                },
+            },
+            0.0,
+            f64::INFINITY,
+        )];
+        let mut l = link(vec![LinkProfile::default()]).with_faults(&ge, 11);
+        let n = 200_000u64;
+        let mut lost = Vec::with_capacity(n as usize);
+        for k in 0..n {
+            lost.push(l.send(k, telemetry_like_from(0, k)).is_some());
+            l.deliver(k);
+        }
+        let rate = lost.iter().filter(|&&x| x).count() as f64 / n as f64;
+        let bursts = lost.windows(2).filter(|w| !w[0] && w[1]).count() as f64;
+        let mean_burst = lost.iter().filter(|&&x| x).count() as f64 / bursts;
+        assert!((rate - 0.02 / 0.22).abs() < 0.005, "rate {rate}");
+        assert!((mean_burst - 5.0).abs() < 0.25, "burst {mean_burst}");
+    }
+
+    #[test]
+    fn reorder_lets_later_messages_overtake_and_latency_ramps_over_its_window() {
+        let reorder = [fault(
+            FaultKind::Reorder {
+                link: None,
+                direction: Direction::Both,
+                probability: 0.3,
+                extra_delay_s: 0.1,
+            },
+            0.0,
+            f64::INFINITY,
+        )];
+        let (got, l) = schedule(&reorder, vec![LinkProfile::default()]);
+        assert_eq!(got.len(), 1000);
+        let overtaken = got.windows(2).filter(|w| w[1].0 < w[0].0).count();
+        assert!(overtaken > 100, "{overtaken}");
+        assert!(l.fault_stats()[0].1.delayed > 250);
+
+        // 0 → 1 s over [0, 10) s: a message leaving at 5 s takes 0.5 s.
+        let ramp = [fault(
+            FaultKind::Latency {
+                link: None,
+                direction: Direction::Both,
+                latency_s: 0.0,
+                end_latency_s: 1.0,
+                jitter_s: 0.0,
+            },
+            0.0,
+            10.0,
+        )];
+        let (got, _) = schedule(&ramp, vec![LinkProfile::default()]);
+        let (k, at) = got.iter().copied().find(|&(k, _)| k == 499).unwrap();
+        assert_eq!(at - (k + 1) * 10, 500);
     }
 }

@@ -145,7 +145,8 @@ impl MissionParts {
             u64::from(clock.physics_steps_per_tick),
             setup.links.clone(),
             rng,
-        );
+        )
+        .with_faults(&setup.faults, setup.seed);
         let schedule = Lockstep::new(
             clock,
             Environment { radio, referee },

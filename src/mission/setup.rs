@@ -120,6 +120,9 @@ pub struct MissionSetup {
     pub handover: HandoverSetup,
     /// Radio profile per UAV.
     pub links: Vec<LinkProfile>,
+    /// Injected faults, in scenario order (radio faults act in the radio, the others on
+    /// board the UAVs they name).
+    pub faults: Vec<crate::fault::Fault>,
 }
 
 impl UavSetup {
@@ -181,6 +184,7 @@ impl MissionSetup {
                 };
                 2
             ],
+            faults: Vec::new(),
         }
     }
 
@@ -240,6 +244,7 @@ impl MissionSetup {
                 min_separation_m: scenario.handover.min_separation_m,
             },
             links,
+            faults: scenario.faults.clone(),
         }
     }
 

@@ -32,6 +32,7 @@ pub(crate) struct RawScenario {
     pub uav: Option<Vec<RawUav>>,
     pub handover: RawHandover,
     pub comms: RawComms,
+    pub faults: Vec<RawFault>,
 }
 
 /// `[sim]`.
@@ -276,4 +277,47 @@ pub(crate) struct RawOutage {
     pub uav: String,
     pub from_s: f64,
     pub to_s: f64,
+}
+
+/// `[[faults]]`: one fault. One flat table for every kind, so that a misspelt key is a parse
+/// error with its line; validation ([`super::faults`]) refuses a key that the kind does not
+/// take.
+#[derive(Debug, Clone, Default, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub(crate) struct RawFault {
+    pub kind: String,
+    pub at_s: Option<f64>,
+    pub duration_s: Option<f64>,
+    pub uav: Option<String>,
+    pub direction: Option<crate::fault::Direction>,
+    // latency
+    pub latency_s: Option<f64>,
+    pub end_latency_s: Option<f64>,
+    pub jitter_s: Option<f64>,
+    // loss, duplicate, reorder
+    pub probability: Option<f64>,
+    pub model: Option<String>,
+    pub p_good_to_bad: Option<f64>,
+    pub p_bad_to_good: Option<f64>,
+    pub loss_good: Option<f64>,
+    pub loss_bad: Option<f64>,
+    pub extra_delay_s: Option<f64>,
+    // wind (ENU)
+    pub velocity: Option<[f64; 3]>,
+    pub gust: Option<[f64; 3]>,
+    pub gust_period_s: Option<f64>,
+    pub turbulence_m_s: Option<f64>,
+    pub turbulence_length_m: Option<f64>,
+    pub drag_kg_m: Option<f64>,
+    // thrust-loss
+    pub fraction: Option<f64>,
+    // sensor (ENU biases; attitude as roll, pitch, yaw)
+    pub position_m: Option<f64>,
+    pub velocity_m_s: Option<f64>,
+    pub attitude_rad: Option<f64>,
+    pub position_bias: Option<[f64; 3]>,
+    pub velocity_bias: Option<[f64; 3]>,
+    pub attitude_bias_rad: Option<[f64; 3]>,
+    // gripper
+    pub fails: Option<crate::fault::GripperFailure>,
 }

@@ -777,6 +777,7 @@ pub(super) fn validate(
         }
         links[uav].outages_s.push((o.from_s, o.to_s));
     }
+    let faults = super::faults::validate(&raw.faults, &names)?;
     limits::mission_keys(
         &raw.sim,
         &raw.payload,
@@ -803,6 +804,7 @@ pub(super) fn validate(
             default_link,
             links,
         },
+        faults,
     };
     limits::mission(&scenario)?;
     Ok(scenario)

@@ -1,0 +1,318 @@
+//! Faults a scenario injects: what goes wrong, to whom, and when.
+//!
+//! A scenario's `[[faults]]` list ([`crate::scenario`] validates it into [`Fault`]s) names
+//! each fault's kind, its target and its window `[at_s, at_s + duration_s)`. The faults act
+//! where the thing they break lives:
+//! * **radio** ([`Blackout`](FaultKind::Blackout), [`Latency`](FaultKind::Latency),
+//!   [`Loss`](FaultKind::Loss), [`Duplicate`](FaultKind::Duplicate),
+//!   [`Reorder`](FaultKind::Reorder)): in [`crate::mission::RadioLink`], on the messages that
+//!   leave inside the window;
+//! * **physical** ([`Wind`](FaultKind::Wind), [`ThrustLoss`](FaultKind::ThrustLoss),
+//!   [`Sensor`](FaultKind::Sensor), [`Gripper`](FaultKind::Gripper)): in each UAV's plant,
+//!   sensors and gripper ([`OnboardFaults`]);
+//! * [`Silent`](FaultKind::Silent): both (the UAV's link is blacked out and its mission logic
+//!   stops deciding; its flight controller keeps it on its last reference).
+//!
+//! Every random draw of a fault comes from its own seeded stream ([`fault_rng`]), so adding a
+//! fault never shifts the draws of the radio or of another fault.
+
+mod onboard;
+mod wind;
+
+use rand::SeedableRng;
+use rand_chacha::ChaCha8Rng;
+use serde::Serialize;
+
+use crate::DVec3;
+
+pub use onboard::{Measurement, OnboardFaults};
+pub use wind::{WindModel, WindSpec};
+
+/// When a fault acts: from `start_s` (inclusive) to `end_s` (exclusive) [s].
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct Window {
+    /// Start [s].
+    pub start_s: f64,
+    /// End, exclusive (`f64::INFINITY`: to the end of the mission) [s].
+    pub end_s: f64,
+}
+
+impl Window {
+    /// Whether `t_s` is inside.
+    pub fn contains(&self, t_s: f64) -> bool {
+        t_s >= self.start_s && t_s < self.end_s
+    }
+
+    /// Fraction of the window elapsed at `t_s`, in `[0, 1]` (0 for an endless window).
+    pub fn progress(&self, t_s: f64) -> f64 {
+        let span = self.end_s - self.start_s;
+        if span.is_finite() && span > 0.0 {
+            ((t_s - self.start_s) / span).clamp(0.0, 1.0)
+        } else {
+            0.0
+        }
+    }
+}
+
+/// Which way a radio fault acts.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, serde::Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum Direction {
+    /// Both ways.
+    #[default]
+    Both,
+    /// UAV (or its estimator) → ground.
+    Uplink,
+    /// Ground → UAV (or its estimator).
+    Downlink,
+}
+
+impl Direction {
+    /// Whether a message going up (`uplink`) or down is affected.
+    pub fn covers(self, uplink: bool) -> bool {
+        match self {
+            Direction::Both => true,
+            Direction::Uplink => uplink,
+            Direction::Downlink => !uplink,
+        }
+    }
+}
+
+/// How a loss fault drops messages.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+#[serde(rename_all = "kebab-case", tag = "model")]
+pub enum LossModel {
+    /// Each message is lost with `probability`, independently.
+    Independent {
+        /// Loss probability in `[0, 1]`.
+        probability: f64,
+    },
+    /// Bursty loss, the Gilbert–Elliott two-state channel: per message, a good channel turns
+    /// bad with `p_good_to_bad` and a bad one recovers with `p_bad_to_good`; a message is lost
+    /// with `loss_good` or `loss_bad` in each. Mean burst length `1 / p_bad_to_good`
+    /// messages. Starts good.
+    GilbertElliott {
+        /// Good → bad transition probability per message.
+        p_good_to_bad: f64,
+        /// Bad → good transition probability per message.
+        p_bad_to_good: f64,
+        /// Loss probability in the good state.
+        loss_good: f64,
+        /// Loss probability in the bad state.
+        loss_bad: f64,
+    },
+}
+
+/// What a gripper fails to do.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, serde::Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum GripperFailure {
+    /// A commanded close does nothing while the fault lasts.
+    Close,
+    /// A commanded open does nothing while the fault lasts.
+    Open,
+}
+
+/// Noise and bias on what a UAV's controller, estimator and telemetry read (the plant keeps
+/// the truth). Noise is Gaussian, drawn afresh at every controller update; bias is constant.
+#[derive(Debug, Clone, Copy, PartialEq, Default, Serialize)]
+pub struct SensorSpec {
+    /// Position noise standard deviation, per axis [m].
+    pub position_m: f64,
+    /// Velocity noise standard deviation, per axis [m/s].
+    pub velocity_m_s: f64,
+    /// Attitude (roll, pitch, yaw) noise standard deviation, per axis [rad].
+    pub attitude_rad: f64,
+    /// Position bias, world NED [m].
+    pub position_bias_ned_m: DVec3,
+    /// Velocity bias, world NED [m/s].
+    pub velocity_bias_ned_m_s: DVec3,
+    /// Attitude bias (roll, pitch, yaw) [rad].
+    pub attitude_bias_rad: DVec3,
+}
+
+/// One kind of fault with its target and parameters. A `link` or `uav` of `None` means every
+/// UAV.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+#[serde(rename_all = "kebab-case", tag = "kind")]
+pub enum FaultKind {
+    /// Nothing sent on the link(s) arrives.
+    Blackout {
+        /// UAV whose link fails (`None`: all).
+        link: Option<usize>,
+    },
+    /// The link's latency and jitter are replaced; the latency may ramp linearly over the
+    /// window from `latency_s` to `end_latency_s`.
+    Latency {
+        /// UAV whose link (`None`: all).
+        link: Option<usize>,
+        /// Which way.
+        direction: Direction,
+        /// One-way latency at the window's start [s].
+        latency_s: f64,
+        /// One-way latency at the window's end (= `latency_s` without a ramp) [s].
+        end_latency_s: f64,
+        /// Half-width of the uniform jitter [s].
+        jitter_s: f64,
+    },
+    /// Extra loss on top of the link's own.
+    Loss {
+        /// UAV whose link (`None`: all).
+        link: Option<usize>,
+        /// Which way.
+        direction: Direction,
+        /// How.
+        loss: LossModel,
+    },
+    /// A message is delivered twice with `probability`, the copy up to `extra_delay_s` later.
+    Duplicate {
+        /// UAV whose link (`None`: all).
+        link: Option<usize>,
+        /// Which way.
+        direction: Direction,
+        /// Duplication probability.
+        probability: f64,
+        /// The copy arrives uniformly up to this much after the original [s].
+        extra_delay_s: f64,
+    },
+    /// A message is held back by up to `extra_delay_s` with `probability`, so later ones
+    /// overtake it.
+    Reorder {
+        /// UAV whose link (`None`: all).
+        link: Option<usize>,
+        /// Which way.
+        direction: Direction,
+        /// Probability a message is held back.
+        probability: f64,
+        /// Hold-back, uniform in `[0, extra_delay_s]` [s].
+        extra_delay_s: f64,
+    },
+    /// Wind on the UAV(s): steady, gusts and turbulence, felt through parasitic drag.
+    Wind {
+        /// UAV (`None`: all).
+        uav: Option<usize>,
+        /// The wind field.
+        wind: WindSpec,
+    },
+    /// The rotors give only `1 − fraction` of the commanded thrust and torque (a loss of
+    /// effectiveness), and the limits drop alike.
+    ThrustLoss {
+        /// UAV.
+        uav: usize,
+        /// Lost share in `(0, 1]`.
+        fraction: f64,
+    },
+    /// Noise and bias on what the UAV measures.
+    Sensor {
+        /// UAV (`None`: all).
+        uav: Option<usize>,
+        /// The noise and bias.
+        sensor: SensorSpec,
+    },
+    /// The gripper does not respond.
+    Gripper {
+        /// UAV.
+        uav: usize,
+        /// To which command.
+        fails: GripperFailure,
+    },
+    /// The UAV goes silent: its link is blacked out and its mission logic stops deciding
+    /// (no leg starts, grips or releases; the leg clock stops, so it holds its reference).
+    Silent {
+        /// UAV.
+        uav: usize,
+    },
+}
+
+impl FaultKind {
+    /// The kebab-case name used in scenario files and summaries.
+    pub fn name(&self) -> &'static str {
+        match self {
+            FaultKind::Blackout { .. } => "blackout",
+            FaultKind::Latency { .. } => "latency",
+            FaultKind::Loss { .. } => "loss",
+            FaultKind::Duplicate { .. } => "duplicate",
+            FaultKind::Reorder { .. } => "reorder",
+            FaultKind::Wind { .. } => "wind",
+            FaultKind::ThrustLoss { .. } => "thrust-loss",
+            FaultKind::Sensor { .. } => "sensor",
+            FaultKind::Gripper { .. } => "gripper",
+            FaultKind::Silent { .. } => "silent",
+        }
+    }
+
+    /// The UAV whose link a radio fault acts on (`Some(None)`: every link; `None`: not a
+    /// radio fault). A silent UAV's link is blacked out.
+    pub fn radio_link(&self) -> Option<Option<usize>> {
+        match *self {
+            FaultKind::Blackout { link }
+            | FaultKind::Latency { link, .. }
+            | FaultKind::Loss { link, .. }
+            | FaultKind::Duplicate { link, .. }
+            | FaultKind::Reorder { link, .. } => Some(link),
+            FaultKind::Silent { uav } => Some(Some(uav)),
+            _ => None,
+        }
+    }
+
+    /// Whether it acts on board UAV `i` (its plant, sensors, gripper or mission logic).
+    pub fn acts_on_board(&self, i: usize) -> bool {
+        match *self {
+            FaultKind::Wind { uav, .. } | FaultKind::Sensor { uav, .. } => {
+                uav.is_none_or(|u| u == i)
+            }
+            FaultKind::ThrustLoss { uav, .. }
+            | FaultKind::Gripper { uav, .. }
+            | FaultKind::Silent { uav } => uav == i,
+            _ => false,
+        }
+    }
+}
+
+/// One injected fault.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct Fault {
+    /// When it acts.
+    pub window: Window,
+    /// What it does.
+    #[serde(flatten)]
+    pub kind: FaultKind,
+}
+
+/// The random stream of fault `index` (its position in `[[faults]]`) for `lane` (the UAV it
+/// draws for, or 0), from the mission seed: independent of every other stream.
+pub fn fault_rng(seed: u64, index: usize, lane: usize) -> ChaCha8Rng {
+    let mut rng = ChaCha8Rng::seed_from_u64(seed);
+    // The radio (stream 1) and the planner (1000 + …) keep theirs; faults take 2³² + ….
+    rng.set_stream((1u64 << 32) + (index as u64) * 256 + lane as u64);
+    rng
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use rand::Rng;
+
+    #[test]
+    fn a_window_is_half_open_and_its_progress_ramps() {
+        let w = Window {
+            start_s: 10.0,
+            end_s: 12.0,
+        };
+        assert!(!w.contains(9.999) && w.contains(10.0) && w.contains(11.999));
+        assert!(!w.contains(12.0));
+        assert_eq!(w.progress(11.0), 0.5);
+        assert_eq!(w.progress(20.0), 1.0);
+    }
+
+    #[test]
+    fn fault_streams_differ_from_each_other_and_repeat_for_the_same_seed() {
+        let draw = |i, lane| fault_rng(7, i, lane).random::<u64>();
+        assert_eq!(draw(0, 0), draw(0, 0));
+        assert_ne!(draw(0, 0), draw(1, 0));
+        assert_ne!(draw(0, 0), draw(0, 1));
+        let mut radio = ChaCha8Rng::seed_from_u64(7);
+        radio.set_stream(1);
+        assert_ne!(draw(0, 0), radio.random::<u64>(), "not the radio's stream");
+    }
+}
