@@ -1,10 +1,14 @@
 //! The handover protocol under lost messages: every message the mission depends on gets
 //! through in the end (commands are resent until their effect is seen; a UAV's events are
 //! repeated in every telemetry message's `progress`), so a loss may delay a handover, never
-//! stall it. Through the plain loop; run with `--release`.
+//! stall it. And the scenario's `[[faults]]`: each fault acts where it should, by as much
+//! as a closed form says, and a failed run names the faults. Through the plain loop; run
+//! with `--release`.
 
+use skyrelay::fault::FaultEvent;
 use skyrelay::mission::{
-    CoordinatorEvent, Endpoint, HeardVia, OutcomeKind, RadioBody, UavEvent, run_plain,
+    CoordinatorEvent, Endpoint, HeardVia, LinkEvent, MissionParts, MissionPlanner, MissionSetup,
+    MissionSummary, OutcomeKind, Phase, PlanningReport, RadioBody, UavEvent, run_plain,
 };
 
 mod common;
@@ -136,4 +140,216 @@ fn a_link_lost_during_the_mid_air_shared_hold_delays_the_handover_and_drops_noth
         lossy_hold > hold + 4.0,
         "the pair held through the outage: {hold} s clean, {lossy_hold} s with it"
     );
+}
+
+/// One UAV's state at the end of a tick.
+#[derive(Debug, Clone, Copy)]
+struct Sample {
+    time_s: f64,
+    /// True position minus the reference, world NED [m].
+    error_ned: skyrelay::DVec3,
+    reference_speed_m_s: f64,
+    phase: Phase,
+    attached: bool,
+    payload_estimate_kg: f64,
+}
+
+/// A plain run of `name` keeping UAV `uav`'s samples and every fault event with its tick.
+fn trace(
+    name: &str,
+    overrides: &[(&str, &str)],
+    uav: usize,
+) -> (MissionSummary, Vec<Sample>, Vec<(u64, FaultEvent)>) {
+    let setup = MissionSetup::from_scenario(&scenario(name, overrides));
+    let plan = MissionPlanner::new(&setup).unwrap().plan_all().unwrap();
+    let report = PlanningReport::new(&plan, &[]);
+    let mut p = MissionParts::new(&setup, plan).unwrap();
+    let (mut samples, mut faults) = (Vec::new(), Vec::new());
+    p.run_to_end(&mut |tick| {
+        let r = &tick.reports[uav];
+        samples.push(Sample {
+            time_s: r.time_s,
+            error_ned: r.state.position_ned - r.reference.position_ned,
+            reference_speed_m_s: r.reference.velocity_ned.length(),
+            phase: r.phase,
+            attached: r.attached,
+            payload_estimate_kg: r.payload_estimate_kg,
+        });
+        faults.extend(tick.end.fault_events.iter().cloned().map(|e| (tick.k, e)));
+    });
+    (p.schedule.summary(&report), samples, faults)
+}
+
+/// UAV 0 holding still with the payload at the pickup (the take pause): its last second.
+fn pickup_pause(samples: &[Sample]) -> Vec<Sample> {
+    let pause: Vec<Sample> = samples
+        .iter()
+        .copied()
+        .filter(|s| s.phase == Phase::Pickup && s.attached && s.reference_speed_m_s < 1e-9)
+        .collect();
+    let end = pause.last().expect("a take pause").time_s;
+    pause.into_iter().filter(|s| s.time_s > end - 1.0).collect()
+}
+
+fn mean(v: impl Iterator<Item = f64>) -> f64 {
+    let (sum, n) = v.fold((0.0, 0usize), |(s, n), x| (s + x, n + 1));
+    sum / n as f64
+}
+
+/// A steady 6 m/s wind from the south (ENU +y, NED +x) on a UAV holding still: the drag
+/// `c_D v² = 0.005 · 36 = 0.18 N` against the position loop's stiffness `m̂ · kp_x`
+/// (`m̂` the mass the controller believes, kp_x = 5) displaces it downwind by
+/// `0.18 / (m̂ · 5)` ≈ 9 cm. A wrong drag law, gain or sign fails the 5 % bound.
+#[test]
+fn steady_wind_displaces_a_holding_uav_by_the_drag_over_the_position_stiffness() {
+    let wind = [("faults", r#"[{ kind = "wind", velocity = [0, 6, 0] }]"#)];
+    let (calm_summary, calm, _) = trace("paper-test1", &[], 0);
+    let (windy_summary, windy, _) = trace("paper-test1", &wind, 0);
+    assert_eq!(windy_summary.outcome, OutcomeKind::Completed);
+    assert_eq!(calm_summary.outcome, OutcomeKind::Completed);
+    let (calm, windy) = (pickup_pause(&calm), pickup_pause(&windy));
+    let shift =
+        mean(windy.iter().map(|s| s.error_ned.x)) - mean(calm.iter().map(|s| s.error_ned.x));
+    let believed_kg = 0.3 + mean(windy.iter().map(|s| s.payload_estimate_kg));
+    let expected = 0.005 * 36.0 / (believed_kg * 5.0);
+    assert!(
+        (shift - expected).abs() < 0.05 * expected,
+        "shift {shift:.4} m, closed form {expected:.4} m"
+    );
+    // Crosswind axes barely move.
+    let sideways =
+        mean(windy.iter().map(|s| s.error_ned.y)) - mean(calm.iter().map(|s| s.error_ned.y));
+    assert!(sideways.abs() < 0.01, "{sideways}");
+}
+
+/// The controller reads the sensors: a 5 cm south position bias makes it hold the true
+/// position 5 cm north of the reference (south would take UAV 1's corner pad out of bounds).
+#[test]
+fn a_position_bias_moves_the_true_position_by_minus_the_bias() {
+    let bias = [(
+        "faults",
+        r#"[{ kind = "sensor", uav = "uav1", position_bias = [0, -0.05, 0] }]"#,
+    )];
+    let (calm_summary, calm, _) = trace("paper-test1", &[], 0);
+    let (summary, biased, _) = trace("paper-test1", &bias, 0);
+    assert_eq!(
+        summary.outcome,
+        OutcomeKind::Completed,
+        "{}",
+        summary.reason
+    );
+    assert_eq!(calm_summary.outcome, OutcomeKind::Completed);
+    let shift = mean(pickup_pause(&biased).iter().map(|s| s.error_ned.x))
+        - mean(pickup_pause(&calm).iter().map(|s| s.error_ned.x));
+    assert!((shift - 0.05).abs() < 0.002, "true x moved {shift:.4} m");
+}
+
+/// 65 % of the thrust gone while carrying: the rotors give at most 3.5 N against the
+/// 3.92 N weight, UAV 1 cannot hold its altitude and the run fails, and the reason names the
+/// fault. 5 % gone is flown through: the estimator takes the deficit for payload.
+#[test]
+fn a_thrust_loss_fails_the_run_with_the_fault_named_and_a_small_one_is_flown_through() {
+    let loss = |fraction: f64| {
+        format!(
+            r#"[{{ kind = "thrust-loss", uav = "uav1", fraction = {fraction}, at_s = 80, duration_s = 20 }}]"#
+        )
+    };
+    let (big, ..) = trace("paper-test1", &[("faults", &loss(0.65))], 0);
+    assert_eq!(big.outcome, OutcomeKind::Failed);
+    assert!(
+        big.reason
+            .contains("faults[0]: uav1's rotors lose 65 % of their thrust, 80.00–100.00 s"),
+        "{}",
+        big.reason
+    );
+    let (small, samples, _) = trace("paper-test1", &[("faults", &loss(0.05))], 0);
+    assert_eq!(small.outcome, OutcomeKind::Completed, "{}", small.reason);
+    // The flight software does not know of the loss: the estimator reads the commanded
+    // thrust, `1 / (1 − f)` times what the rotors give, so it reads the deficit as payload:
+    // the total it believes is the unfaulted run's over `1 − f`, at the same instants
+    // (both runs fly the same transport leg there, so its accelerations cancel).
+    let window = |samples: &[Sample]| {
+        mean(
+            samples
+                .iter()
+                .filter(|s| (97.0..100.0).contains(&s.time_s))
+                .map(|s| s.payload_estimate_kg),
+        )
+    };
+    let (_, clean, _) = trace("paper-test1", &[], 0);
+    let late = window(&samples);
+    let expected = (0.3 + window(&clean)) / 0.95 - 0.3;
+    assert!(
+        (late - expected).abs() < 0.03 * expected,
+        "estimate {late:.4} kg, closed form {expected:.4}"
+    );
+    assert_eq!(small.faults[0].kind, "thrust-loss");
+    assert!(small.faults[0].acted && small.faults[0].dropped.is_none());
+}
+
+/// A gripper that will not close until 90 s: UAV 1 attaches only once it works again, and
+/// the fault's start and end are told at the ticks that hold them.
+#[test]
+fn a_gripper_that_fails_to_close_delays_the_pickup_to_the_end_of_its_window() {
+    let fault = [(
+        "faults",
+        r#"[{ kind = "gripper", uav = "uav1", fails = "close", at_s = 60, duration_s = 30 }]"#,
+    )];
+    let (summary, samples, events) = trace("paper-test1", &fault, 0);
+    assert_eq!(
+        summary.outcome,
+        OutcomeKind::Completed,
+        "{}",
+        summary.reason
+    );
+    let attach = samples.iter().find(|s| s.attached).unwrap().time_s;
+    let (_, calm, _) = trace("paper-test1", &[], 0);
+    let calm_attach = calm.iter().find(|s| s.attached).unwrap().time_s;
+    assert!(
+        calm_attach < 90.0 && (90.0..90.5).contains(&attach),
+        "{calm_attach} → {attach}"
+    );
+    // 60 s is the end of tick 1199 (50 ms ticks), 90 s of tick 1799.
+    let told: Vec<(u64, bool)> = events
+        .iter()
+        .map(|(k, e)| (*k, matches!(e, FaultEvent::Started { .. })))
+        .collect();
+    assert_eq!(told, vec![(1199, true), (1799, false)]);
+}
+
+/// A silent receiver: the radio drops everything on its link while it is silent (counted in
+/// the fault's figures), it decides nothing, and the relay finishes after it wakes up.
+#[test]
+fn a_silent_receiver_delays_the_relay_and_its_links_drops_are_counted() {
+    let t = release_time_s("paper-test1");
+    let silent = format!(
+        r#"[{{ kind = "silent", uav = "uav2", at_s = {}, duration_s = 20 }}]"#,
+        t - 5.0
+    );
+    let run = run_with_events("paper-test1", &[("faults", &silent)]);
+    assert_eq!(
+        run.summary.outcome,
+        OutcomeKind::Completed,
+        "{}",
+        run.summary.reason
+    );
+    let clean = run_with_events("paper-test1", &[]);
+    assert!(run.summary.sim_time_s > clean.summary.sim_time_s + 10.0);
+    let dropped = run
+        .link
+        .iter()
+        .filter(|(_, e)| {
+            matches!(
+                e,
+                LinkEvent::BlackedOut {
+                    link: 1,
+                    fault: Some(0),
+                    ..
+                }
+            )
+        })
+        .count() as u64;
+    // 20 s of uav2's telemetry at 20 Hz at least, and the fault's own figure says the same.
+    assert!(dropped >= 400, "{dropped}");
+    assert_eq!(run.summary.faults[0].dropped, Some(dropped));
 }

@@ -31,8 +31,8 @@ use crate::estimator::EstimatorActor;
 use crate::logging::{SimClock, story_enabled, story_event};
 use crate::planner::PlannerActor;
 use crate::protocol::{
-    EndOfTick, EstimatorStep, FinishPlan, FinishRecording, PlanLeg, RecordEvents, RecordFrame,
-    RecordLinkEvents, RecordOutcome, Replan, Tick,
+    EndOfTick, EstimatorStep, FinishPlan, FinishRecording, PlanLeg, RecordEvents,
+    RecordFaultEvents, RecordFrame, RecordLinkEvents, RecordOutcome, Replan, Tick,
 };
 use crate::recorder::{LinkSample, RecordSink, Recorder, RecorderOptions};
 use crate::recorder_actor::{RecordSummary, RecorderActor, RecorderLog, RerunSink};
@@ -401,6 +401,18 @@ pub async fn drive(
                     coordinator: coordinator_events,
                     time_s: clock.time_s(k + 1),
                 })
+                .await
+                .context("recorder actor")?;
+        }
+        for event in &end.fault_events {
+            let (source, level, text) = recording::describe_fault_event(event);
+            story_event!(level, parent: &radio_span, k, fault = %source, "{text}");
+        }
+        if !end.fault_events.is_empty() {
+            let faults = end.fault_events.iter().map(|e| (k, e.clone())).collect();
+            actors
+                .recorder
+                .tell(RecordFaultEvents(faults))
                 .await
                 .context("recorder actor")?;
         }

@@ -7,7 +7,7 @@
 //!   PlannerActor ◀── Replan(request) → Box<ReplanReply>    (when a UAV asked)           ┐ independent:
 //!   EstimatorActor[i] ◀── EstimatorStep { inbox, sample }  → estimate + receipt (when due)   │ posted together,
 //!   CoordinatorActor ◀── EndOfTick { k, delivered }        → CoordinatorOutput          ┘ then awaited
-//!   RecorderActor ◀── RecordFrame / RecordEvents / RecordLinkEvents / RecordOutcome (tell)
+//!   RecorderActor ◀── RecordFrame / RecordEvents / RecordLinkEvents / RecordFaultEvents / RecordOutcome (tell)
 //!   PlannerActor ◀── PlanLeg(LegId) → TimedLegPlan, FinishPlan(plans) → Box<MissionPlan> (before)
 //! ```
 //!
@@ -123,6 +123,10 @@ pub struct RecordEvents {
 /// message was sent (for an outage: the tick whose messages it first or last affects).
 #[derive(Debug, Clone)]
 pub struct RecordLinkEvents(pub Vec<(u64, LinkEvent)>);
+
+/// Faults that started or ended in one tick, with the tick.
+#[derive(Debug, Clone)]
+pub struct RecordFaultEvents(pub Vec<(u64, skyrelay::fault::FaultEvent)>);
 
 /// The mission ended.
 #[derive(Debug, Clone)]

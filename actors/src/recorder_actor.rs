@@ -12,7 +12,7 @@ use skyrelay::DVec3;
 use skyrelay::mission::{CoordinatorEvent, LinkEvent, MissionSummary, Outcome, UavEvent};
 
 use crate::protocol::{
-    FinishRecording, RecordEvents, RecordFrame, RecordLinkEvents, RecordOutcome,
+    FinishRecording, RecordEvents, RecordFaultEvents, RecordFrame, RecordLinkEvents, RecordOutcome,
 };
 use crate::recorder::Recorder;
 use crate::recording::{self, FrameContext};
@@ -62,6 +62,8 @@ pub struct RecorderLog {
     /// Link events with the tick their message was sent at (only while a recording is on: the
     /// driver hands them over while recording), in the order they arrived.
     pub link_events: Vec<(u64, LinkEvent)>,
+    /// Faults starting and ending, with their tick, in order.
+    pub fault_events: Vec<(u64, skyrelay::fault::FaultEvent)>,
     /// Recorded frames (empty unless frames were enabled).
     pub frames: Vec<FrameSample>,
     /// How the mission ended, if it did before the recorder was finished.
@@ -233,6 +235,28 @@ impl Message<RecordLinkEvents> for RecorderActor {
             self.keep_error(result);
         }
         self.log.link_events.extend(msg.0);
+    }
+}
+
+impl Message<RecordFaultEvents> for RecorderActor {
+    type Reply = ();
+
+    async fn handle(
+        &mut self,
+        msg: RecordFaultEvents,
+        _ctx: &mut Context<Self, Self::Reply>,
+    ) -> Self::Reply {
+        if let Some(rr) = self.rerun.as_mut() {
+            let mut result = Ok(());
+            for (k, event) in &msg.0 {
+                result = result.and(
+                    rr.recorder
+                        .record_event(&recording::fault_event_record(*k, event)),
+                );
+            }
+            self.keep_error(result);
+        }
+        self.log.fault_events.extend(msg.0);
     }
 }
 

@@ -20,8 +20,9 @@ use skyrelay::mission::{
 use skyrelay::world::{MovingObstacle, Shape};
 
 pub use crate::story::{
-    COORDINATOR_SOURCE, body_text, describe_coordinator_event, describe_link_event,
-    describe_uav_event, endpoint_name, link_event_is_recorded, link_event_level, link_source,
+    COORDINATOR_SOURCE, body_text, describe_coordinator_event, describe_fault_event,
+    describe_link_event, describe_uav_event, endpoint_name, link_event_is_recorded,
+    link_event_level, link_source,
 };
 use crate::story::{fmt_enu, name_of};
 
@@ -330,6 +331,24 @@ fn link_event_time_s(k: u64, tick_s: f64, event: &LinkEvent) -> f64 {
         LinkEvent::OutageStarted { start_s, .. } => start_s,
         LinkEvent::OutageEnded { end_s, .. } => end_s,
         _ => (k + 1) as f64 * tick_s,
+    }
+}
+
+/// The text-log record of a fault starting or ending (at its own boundary time).
+pub fn fault_event_record(k: u64, event: &skyrelay::fault::FaultEvent) -> EventRecord {
+    use skyrelay::fault::FaultEvent;
+    let (source, level, text) = describe_fault_event(event);
+    let time_s = match *event {
+        FaultEvent::Started { time_s, .. } | FaultEvent::Ended { time_s, .. } => time_s,
+    };
+    EventRecord {
+        step: k,
+        time_s,
+        level,
+        source: Some(source),
+        text,
+        kind: EventKind::Fault,
+        uav: None,
     }
 }
 

@@ -210,9 +210,31 @@ pub fn print_summary(out: &mut dyn Write, s: &MissionSummary) -> io::Result<()> 
     )?;
     writeln!(
         out,
-        "radio:    {} sent, {} delivered, {} lost",
-        s.radio.sent, s.radio.delivered, s.radio.lost
+        "radio:    {} sent, {} delivered, {} lost, {} delayed, {} duplicated",
+        s.radio.sent, s.radio.delivered, s.radio.lost, s.radio.delayed, s.radio.duplicated
     )?;
+    if !s.faults.is_empty() {
+        writeln!(out, "faults:   {} injected", s.faults.len())?;
+        for f in &s.faults {
+            let mut did = Vec::new();
+            for (n, what) in [
+                (f.dropped, "dropped"),
+                (f.delayed, "delayed"),
+                (f.duplicated, "duplicated"),
+            ] {
+                if let Some(n) = n.filter(|&n| n > 0) {
+                    did.push(format!("{n} {what}"));
+                }
+            }
+            let did = if did.is_empty() {
+                String::new()
+            } else {
+                format!(" ({})", did.join(", "))
+            };
+            let acted = if f.acted { "" } else { " [never started]" };
+            writeln!(out, "  faults[{}] {}{did}{acted}", f.index, f.what)?;
+        }
+    }
     Ok(())
 }
 

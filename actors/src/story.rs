@@ -4,6 +4,7 @@
 //! same story at the same levels.
 
 use skyrelay::DVec3;
+use skyrelay::fault::FaultEvent;
 use skyrelay::mission::{
     Command, CoordinatorEvent, Endpoint, HeardVia, HoldCause, LinkEvent, RadioBody, RadioMessage,
     UavEvent,
@@ -283,6 +284,22 @@ pub fn describe_link_event(names: &[String], event: &LinkEvent) -> (String, Even
             link_source(name_of(names, *link)),
             level,
             format!("outage over: the link carries messages again from t = {end_s:.2} s"),
+        ),
+    }
+}
+
+/// Source, level and text of a fault starting (`Warn`) or ending (`Info`).
+pub fn describe_fault_event(event: &FaultEvent) -> (String, EventLevel, String) {
+    match event {
+        FaultEvent::Started { fault, what, .. } => (
+            format!("/faults/{fault}"),
+            EventLevel::Warn,
+            format!("fault starts: faults[{fault}]: {what}"),
+        ),
+        FaultEvent::Ended { fault, time_s } => (
+            format!("/faults/{fault}"),
+            EventLevel::Info,
+            format!("fault over: faults[{fault}] stops acting at t = {time_s:.2} s"),
         ),
     }
 }

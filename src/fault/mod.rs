@@ -279,6 +279,181 @@ pub struct Fault {
     pub kind: FaultKind,
 }
 
+impl Fault {
+    /// One line for people: "blackout of uav1's link, 101.60–101.80 s" (`names`: the UAVs'
+    /// names, relay order).
+    pub fn describe(&self, names: &[String]) -> String {
+        let who = |i: Option<usize>| match i {
+            Some(i) => names.get(i).cloned().unwrap_or_else(|| format!("uav #{i}")),
+            None => "every UAV".to_owned(),
+        };
+        let link = |i: Option<usize>| match i {
+            Some(_) => format!("{}'s link", who(i)),
+            None => "every link".to_owned(),
+        };
+        let dir = |d: Direction| match d {
+            Direction::Both => "",
+            Direction::Uplink => " (uplink)",
+            Direction::Downlink => " (downlink)",
+        };
+        let what = match &self.kind {
+            FaultKind::Blackout { link: l } => format!("blackout of {}", link(*l)),
+            FaultKind::Latency {
+                link: l,
+                direction,
+                latency_s,
+                end_latency_s,
+                jitter_s,
+            } => {
+                let ramp = if end_latency_s != latency_s {
+                    format!(" ramping to {end_latency_s:.3} s")
+                } else {
+                    String::new()
+                };
+                format!(
+                    "latency {latency_s:.3} s ± {jitter_s:.3} s{ramp} on {}{}",
+                    link(*l),
+                    dir(*direction)
+                )
+            }
+            FaultKind::Loss {
+                link: l,
+                direction,
+                loss,
+            } => match loss {
+                LossModel::Independent { probability } => format!(
+                    "{:.0} % loss on {}{}",
+                    probability * 100.0,
+                    link(*l),
+                    dir(*direction)
+                ),
+                LossModel::GilbertElliott { p_bad_to_good, .. } => format!(
+                    "bursty loss (Gilbert–Elliott, bursts of {:.1} messages) on {}{}",
+                    1.0 / p_bad_to_good.max(1e-9),
+                    link(*l),
+                    dir(*direction)
+                ),
+            },
+            FaultKind::Duplicate {
+                link: l,
+                direction,
+                probability,
+                ..
+            } => format!(
+                "{:.0} % duplication on {}{}",
+                probability * 100.0,
+                link(*l),
+                dir(*direction)
+            ),
+            FaultKind::Reorder {
+                link: l,
+                direction,
+                probability,
+                extra_delay_s,
+            } => format!(
+                "{:.0} % of messages held back up to {extra_delay_s:.3} s on {}{}",
+                probability * 100.0,
+                link(*l),
+                dir(*direction)
+            ),
+            FaultKind::Wind { uav, wind } => format!(
+                "wind {:.1} m/s (gusts {:.1} m/s, turbulence σ {:.1} m/s) on {}",
+                wind.steady_ned_m_s.length(),
+                wind.gust_ned_m_s.length(),
+                wind.turbulence_m_s,
+                who(*uav)
+            ),
+            FaultKind::ThrustLoss { uav, fraction } => format!(
+                "{}'s rotors lose {:.0} % of their thrust",
+                who(Some(*uav)),
+                fraction * 100.0
+            ),
+            FaultKind::Sensor { uav, sensor } => {
+                let bias = sensor.position_bias_ned_m.length()
+                    + sensor.velocity_bias_ned_m_s.length()
+                    + sensor.attitude_bias_rad.length();
+                let bias = if bias > 0.0 {
+                    format!(
+                        ", bias {:.3} m, {:.3} m/s, {:.4} rad",
+                        sensor.position_bias_ned_m.length(),
+                        sensor.velocity_bias_ned_m_s.length(),
+                        sensor.attitude_bias_rad.length()
+                    )
+                } else {
+                    String::new()
+                };
+                format!(
+                    "sensor noise on {} (σ {:.3} m, {:.3} m/s, {:.4} rad{bias})",
+                    who(*uav),
+                    sensor.position_m,
+                    sensor.velocity_m_s,
+                    sensor.attitude_rad
+                )
+            }
+            FaultKind::Gripper { uav, fails } => format!(
+                "{}'s gripper fails to {}",
+                who(Some(*uav)),
+                match fails {
+                    GripperFailure::Close => "close",
+                    GripperFailure::Open => "open",
+                }
+            ),
+            FaultKind::Silent { uav } => format!("{} goes silent", who(Some(*uav))),
+        };
+        let when = if self.window.end_s.is_finite() {
+            format!("{:.2}–{:.2} s", self.window.start_s, self.window.end_s)
+        } else {
+            format!("from {:.2} s on", self.window.start_s)
+        };
+        format!("{what}, {when}")
+    }
+}
+
+/// A fault starting or ending, for the logs and the recording.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+#[serde(rename_all = "kebab-case", tag = "event")]
+pub enum FaultEvent {
+    /// Fault `fault` (index in `[[faults]]`) starts acting.
+    Started {
+        /// Index in `[[faults]]`.
+        fault: usize,
+        /// Its start [s].
+        time_s: f64,
+        /// [`Fault::describe`].
+        what: String,
+    },
+    /// It stops acting.
+    Ended {
+        /// Index in `[[faults]]`.
+        fault: usize,
+        /// Its end [s].
+        time_s: f64,
+    },
+}
+
+/// One injected fault in the mission summary.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct FaultReport {
+    /// Index in `[[faults]]`.
+    pub index: usize,
+    /// Kind (`blackout`, `wind`, …).
+    pub kind: &'static str,
+    /// [`Fault::describe`].
+    pub what: String,
+    /// Start [s].
+    pub start_s: f64,
+    /// End, `None` for a fault that lasts to the end [s].
+    pub end_s: Option<f64>,
+    /// Whether it had started by the end of the mission.
+    pub acted: bool,
+    /// Radio faults: messages it dropped (blackout, silence, loss).
+    pub dropped: Option<u64>,
+    /// Radio faults: messages it delayed beyond the link's latency (latency, reorder).
+    pub delayed: Option<u64>,
+    /// Radio faults: extra copies it made (duplicate).
+    pub duplicated: Option<u64>,
+}
+
 /// The random stream of fault `index` (its position in `[[faults]]`) for `lane` (the UAV it
 /// draws for, or 0), from the mission seed: independent of every other stream.
 pub fn fault_rng(seed: u64, index: usize, lane: usize) -> ChaCha8Rng {

@@ -54,6 +54,9 @@ pub struct LinkStats {
     pub blacked_out: u64,
     /// Extra copies delivered (duplicate faults).
     pub duplicated: u64,
+    /// Messages that arrive later than their link's latency by a physics step or more
+    /// (jitter, latency and reorder faults).
+    pub delayed: u64,
 }
 
 /// What each radio fault did, by fault (its index in the scenario's `[[faults]]`).
@@ -381,6 +384,7 @@ impl RadioLink {
         }
         let delay_steps = to_steps(delay_s);
         if delay_steps > nominal_steps {
+            self.stats.delayed += 1;
             event = Some(LinkEvent::Delayed {
                 link: i,
                 message: message.clone(),

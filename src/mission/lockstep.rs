@@ -40,16 +40,22 @@ use super::summary::{
 use super::traffic::TrafficSignal;
 use super::uav::{PayloadContact, UavTickInput, UavTickReport};
 use super::{TickClock, split_inbox};
+use crate::fault::{Fault, FaultEvent, FaultReport};
 
 /// What no agent owns: the radio between the ground station and the UAVs, and the referee
 /// (ground truth: payload custody, contacts, figures, outcome). Agents see the world only
 /// through their own sensors and the radio; nothing here is an agent's decision.
 #[derive(Debug, Clone)]
 pub struct Environment {
-    /// The radio: latency, jitter, loss, outages.
+    /// The radio: latency, jitter, loss, outages, and the radio faults.
     pub radio: RadioLink,
     /// Ground truth.
     pub referee: Referee,
+    /// Every injected fault, in scenario order (the radio and the UAVs apply them; the
+    /// schedule tells when they start and end, and the summary what they did).
+    pub faults: Vec<Fault>,
+    /// The UAVs' names, relay order (for the faults' descriptions).
+    pub uav_names: Vec<String>,
 }
 
 /// One estimator's work in a tick.
@@ -96,6 +102,9 @@ pub struct TickEnd {
     /// What the radio reported while taking this tick's messages: outage boundaries first,
     /// then drops and delays in send order (UAVs by index, then the coordinator).
     pub link_events: Vec<LinkEvent>,
+    /// Faults that started or ended in this tick (a boundary in `(k·tick, (k + 1)·tick]`,
+    /// or at 0 for the first tick), in scenario order.
+    pub fault_events: Vec<FaultEvent>,
     /// Where the payload is, by the referee.
     pub payload: PayloadSnapshot,
     /// Set when the mission ended at this tick.
@@ -372,9 +381,57 @@ impl Lockstep {
         TickEnd {
             k,
             link_events,
+            fault_events: self.fault_events(k),
             payload: self.env.referee.payload_snapshot(),
             finished: self.finished.clone(),
         }
+    }
+
+    /// The faults whose window starts or ends inside tick `k`.
+    fn fault_events(&self, k: u64) -> Vec<FaultEvent> {
+        let (before, now) = (self.clock.time_s(k), self.clock.time_s(k + 1));
+        let crosses = |b: f64| b <= now && (k == 0 || b > before);
+        let mut events = Vec::new();
+        for (fault, f) in self.env.faults.iter().enumerate() {
+            if crosses(f.window.start_s) {
+                events.push(FaultEvent::Started {
+                    fault,
+                    time_s: f.window.start_s,
+                    what: f.describe(&self.env.uav_names),
+                });
+            }
+            if crosses(f.window.end_s) {
+                events.push(FaultEvent::Ended {
+                    fault,
+                    time_s: f.window.end_s,
+                });
+            }
+        }
+        events
+    }
+
+    /// Every injected fault and what it did by `end_s`.
+    fn fault_reports(&self, end_s: f64) -> Vec<FaultReport> {
+        let radio = self.env.radio.fault_stats();
+        self.env
+            .faults
+            .iter()
+            .enumerate()
+            .map(|(index, f)| {
+                let stats = radio.iter().find(|(i, _)| *i == index).map(|(_, s)| *s);
+                FaultReport {
+                    index,
+                    kind: f.kind.name(),
+                    what: f.describe(&self.env.uav_names),
+                    start_s: f.window.start_s,
+                    end_s: f.window.end_s.is_finite().then_some(f.window.end_s),
+                    acted: f.window.start_s <= end_s,
+                    dropped: stats.map(|s| s.dropped),
+                    delayed: stats.map(|s| s.delayed),
+                    duplicated: stats.map(|s| s.duplicated),
+                }
+            })
+            .collect()
     }
 
     fn send(&mut self, k: u64, m: RadioMessage, events: &mut Vec<LinkEvent>) {
@@ -398,6 +455,32 @@ impl Lockstep {
         let (outcome, reason, cause, sim_time_s) =
             (end.kind, end.reason.clone(), end.cause.clone(), end.time_s);
         let radio = self.env.radio.stats();
+        let end_s = if sim_time_s.is_finite() {
+            sim_time_s
+        } else {
+            self.clock.time_s(self.k)
+        };
+        let faults = self.fault_reports(end_s);
+        // A failure says which faults had acted by then: the cause before the symptom.
+        let reason = match outcome {
+            OutcomeKind::Failed if faults.iter().any(|f| f.acted) => {
+                let acted: Vec<String> = faults
+                    .iter()
+                    .filter(|f| f.acted)
+                    .map(|f| match f.dropped {
+                        Some(n) if n > 0 => {
+                            format!("faults[{}]: {} ({n} messages dropped)", f.index, f.what)
+                        }
+                        _ => format!("faults[{}]: {}", f.index, f.what),
+                    })
+                    .collect();
+                format!(
+                    "{reason}; faults injected before the end: {}",
+                    acted.join("; ")
+                )
+            }
+            _ => reason,
+        };
         MissionSummary {
             scenario: self.scenario.clone(),
             seed: self.seed,
@@ -418,7 +501,10 @@ impl Lockstep {
                 sent: radio.sent,
                 delivered: radio.delivered,
                 lost: radio.lost + radio.blacked_out,
+                delayed: radio.delayed,
+                duplicated: radio.duplicated,
             },
+            faults,
             wall: WallTimes {
                 run_s: None,
                 planning_total_ms: planning.total_ms,

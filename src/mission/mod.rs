@@ -37,7 +37,7 @@ use rand_chacha::ChaCha8Rng;
 pub use clock::TickClock;
 pub use coordinator::{Coordinator, CoordinatorOutput};
 pub use estimator_unit::{EstimatorSample, EstimatorUnit, OnboardEstimate};
-pub use link::{Delivery, LinkEvent, LinkProfile, LinkStats, RadioLink};
+pub use link::{Delivery, LinkEvent, LinkProfile, LinkStats, RadioFaultStats, RadioLink};
 pub use lockstep::{
     AgentAnswers, AgentWork, Environment, EstimatorWork, LinkHealth, Lockstep, TickEnd,
 };
@@ -149,7 +149,12 @@ impl MissionParts {
         .with_faults(&setup.faults, setup.seed);
         let schedule = Lockstep::new(
             clock,
-            Environment { radio, referee },
+            Environment {
+                radio,
+                referee,
+                faults: setup.faults.clone(),
+                uav_names: setup.uavs.iter().map(|u| u.name.clone()).collect(),
+            },
             estimators.iter().map(|e| e.payload_mass_kg()).collect(),
             setup.name.clone(),
             setup.seed,

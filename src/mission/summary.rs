@@ -73,6 +73,8 @@ pub struct MissionSummary {
     pub safety: SafetySummary,
     /// Radio counters.
     pub radio: RadioSummary,
+    /// Every injected fault (`[[faults]]`, in order) and what the radio's did.
+    pub faults: Vec<crate::fault::FaultReport>,
     /// Wall-clock figures (the only fields that differ between two runs of one seed).
     pub wall: WallTimes,
 }
@@ -195,8 +197,12 @@ pub struct RadioSummary {
     pub sent: u64,
     /// Messages delivered.
     pub delivered: u64,
-    /// Messages lost (random loss and outages).
+    /// Messages lost (random loss, outages and radio faults).
     pub lost: u64,
+    /// Messages that arrived later than their link's latency by a physics step or more.
+    pub delayed: u64,
+    /// Extra copies delivered (duplicate faults).
+    pub duplicated: u64,
 }
 
 impl MissionSummary {

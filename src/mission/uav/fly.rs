@@ -96,13 +96,21 @@ impl UavUnit {
                 let elapsed_s = elapsed(i);
                 let tau = (self.leg_clock_s + self.speed.advance(t0, elapsed_s)).clamp(0.0, limit);
                 let reference = self.reference_at(tau, t0 + elapsed_s);
-                self.command = self.controller.update_with_trig(
-                    &reference,
-                    &self.state,
-                    &trig,
-                    mass_estimate_kg,
-                    control_dt,
-                );
+                let t_s = t0 + elapsed_s;
+                self.command = if self.faults.sensing_faulty(t_s) {
+                    // The controller reads what the sensors say, not the truth.
+                    let measured = self.faults.measure(t_s, &self.state);
+                    self.controller
+                        .update(&reference, &measured, mass_estimate_kg, control_dt)
+                } else {
+                    self.controller.update_with_trig(
+                        &reference,
+                        &self.state,
+                        &trig,
+                        mass_estimate_kg,
+                        control_dt,
+                    )
+                };
             }
             // The payload's weight comes on as the UAV climbs off its grip point, or at once
             // if it drags the payload sideways off the edge of its platform.
@@ -122,15 +130,19 @@ impl UavUnit {
                 }
             }
             let plant_mass_kg = self.params.mass_kg + self.plant_payload_kg;
-            (self.state, trig) = dynamics::step_carrying_trig(
-                &self.params,
-                plant_mass_kg,
-                &self.state,
-                &trig,
-                &self.command,
-                &Disturbance::default(),
-                dt,
-            );
+            (self.state, trig) = if self.faults.is_empty() {
+                dynamics::step_carrying_trig(
+                    &self.params,
+                    plant_mass_kg,
+                    &self.state,
+                    &trig,
+                    &self.command,
+                    &Disturbance::default(),
+                    dt,
+                )
+            } else {
+                self.faulty_step(t0 + elapsed(i), dt, plant_mass_kg, &trig)
+            };
             path.push(self.state.position_ned);
             if self.recording && self.clock.records_after_step(k, i + 1) {
                 samples.push(self.record_sample(t0, elapsed(i + 1), limit, payload_estimate_kg));
@@ -150,6 +162,50 @@ impl UavUnit {
         }
         self.speed.settle(end_s);
         lifted_off_at_s
+    }
+
+    /// One physics step under this UAV's faults: wind drag on the plant, and rotors that
+    /// deliver only their effectiveness' share of the command and of the limits.
+    fn faulty_step(
+        &mut self,
+        t_s: f64,
+        dt: f64,
+        plant_mass_kg: f64,
+        trig: &dynamics::rpy::Trig,
+    ) -> (QuadState, dynamics::rpy::Trig) {
+        let disturbance = Disturbance {
+            force_ned_n: self.faults.wind_force_ned(t_s, dt, self.state.velocity_ned),
+            torque_body_nm: DVec3::ZERO,
+        };
+        let e = self.faults.effectiveness(t_s);
+        if e < 1.0 {
+            let mut weak = self.params.clone();
+            weak.max_thrust_n *= e;
+            weak.max_torque_nm = weak.max_torque_nm.map(|m| m * e);
+            let command = ActuatorCommand {
+                thrust_n: self.command.thrust_n * e,
+                torque_body_nm: self.command.torque_body_nm * e,
+            };
+            dynamics::step_carrying_trig(
+                &weak,
+                plant_mass_kg,
+                &self.state,
+                trig,
+                &command,
+                &disturbance,
+                dt,
+            )
+        } else {
+            dynamics::step_carrying_trig(
+                &self.params,
+                plant_mass_kg,
+                &self.state,
+                trig,
+                &self.command,
+                &disturbance,
+                dt,
+            )
+        }
     }
 
     /// Whether a payload gripped at `grip_ned` and dragged level to below `p_ned` still rests

@@ -27,6 +27,7 @@ use glam::DVec3;
 use crate::control::HierarchicalController;
 use crate::dynamics::{self, ActuatorCommand, Disturbance, QuadState, QuadrotorParams};
 use crate::estimate::EstimatorInput;
+use crate::fault::{GripperFailure, OnboardFaults};
 use crate::trajectory::ReferenceSample;
 use crate::world::{Obstacle, World};
 
@@ -147,6 +148,10 @@ pub struct UavUnit {
     plant_payload_kg: f64,
     /// Every event so far, for telemetry (the coordinator recovers lost events from it).
     progress: Progress,
+    /// The scenario's faults on board this UAV (wind, thrust, sensors, gripper, silence).
+    faults: OnboardFaults,
+    /// Silent at the last tick's start (its mission logic paused, its leg clock ramped to 0).
+    silenced: bool,
 }
 
 impl UavUnit {
@@ -223,6 +228,8 @@ impl UavUnit {
             support_grip_ned: None,
             plant_payload_kg: 0.0,
             progress: Progress::default(),
+            faults: OnboardFaults::for_uav(&setup.faults, index, setup.seed),
+            silenced: false,
         })
     }
 
@@ -289,15 +296,27 @@ impl UavUnit {
                 .min(u64::from(steps - 1)) as u32
         };
         let mut events = Vec::new();
-        // Applies the messages that arrive at `step` and returns the step of the next arrival
-        // (the tick's end if none); `next` is the first message not applied.
+        // `apply_arrivals` applies the messages that arrive at `step` and returns the step of
+        // the next arrival (the tick's end if none); `next` is the first message not applied.
+        // A silent UAV hears nothing (its radio is off) and decides nothing; its flight
+        // controller holds the reference where the leg clock ramps to a stop.
+        let silent = self.faults.silent(t0);
+        if silent != self.silenced {
+            self.silenced = silent;
+            let target = if silent { 0.0 } else { 1.0 };
+            let from = self.speed.sample(t0).s;
+            self.speed
+                .retarget(t0, target, HOLD_RAMP_S * (target - from).abs().max(1.0));
+        }
+        let empty = Vec::new();
+        let inbox = if silent { &empty } else { &input.inbox };
         let mut next = 0;
         let mut apply_arrivals = |unit: &mut Self, step: u32| {
-            while let Some(d) = input.inbox.get(next).filter(|d| step_of(d) == step) {
+            while let Some(d) = inbox.get(next).filter(|d| step_of(d) == step) {
                 unit.apply(&d.message);
                 next += 1;
             }
-            input.inbox.get(next).map_or(steps, step_of)
+            inbox.get(next).map_or(steps, step_of)
         };
         let mut to = apply_arrivals(self, 0);
         if input.contact.attached && !self.attached {
@@ -320,10 +339,13 @@ impl UavUnit {
             self.take_replan(reply, t0, &mut events);
         }
 
-        self.decide(t0, input.payload_estimate_kg, &mut events);
+        if !silent {
+            self.decide(t0, input.payload_estimate_kg, &mut events);
+        }
         let mut replan_request = None;
         let deconflicting = self.traffic_rules.is_some() && input.traffic.len() > 1;
-        if (!self.world.moving().is_empty() || deconflicting)
+        if !silent
+            && (!self.world.moving().is_empty() || deconflicting)
             && self.leg.is_some()
             && k.is_multiple_of(self.mover_check_every_ticks)
         {
@@ -349,7 +371,9 @@ impl UavUnit {
             let t = t0 + f64::from(to) * self.clock.physics_dt_s;
             from = to;
             to = apply_arrivals(self, from);
-            self.decide(t, input.payload_estimate_kg, &mut events);
+            if !silent {
+                self.decide(t, input.payload_estimate_kg, &mut events);
+            }
         }
         let t1 = self.clock.time_s(k + 1);
         self.update_phase(t1, &mut events);
@@ -366,10 +390,16 @@ impl UavUnit {
             self.progress.record(e);
         }
         self.progress.inherited_handover = input.inherited_handover;
+        // What the UAV measures of itself (the truth without a sensor fault).
+        let measured = if self.faults.sensing_faulty(t1) {
+            self.faults.measure(t1, &self.state)
+        } else {
+            self.state
+        };
         let telemetry = Telemetry {
             time_s: t1,
-            position_ned: self.state.position_ned,
-            velocity_ned: self.state.velocity_ned,
+            position_ned: measured.position_ned,
+            velocity_ned: measured.velocity_ned,
             phase: self.phase,
             attached: self.attached,
             payload_estimate_kg: input.payload_estimate_kg,
@@ -377,6 +407,7 @@ impl UavUnit {
         };
         // Events first: on a link without jitter the coordinator hears an event as itself, and
         // the telemetry of the same tick only repeats it.
+        // A silent UAV's messages are dropped by the radio (its link is blacked out).
         let mut outgoing: Vec<RadioMessage> = events
             .iter()
             .map(|&e| RadioMessage {
@@ -398,7 +429,7 @@ impl UavUnit {
                 k,
                 time_s: t1,
                 attached: self.attached,
-                input: EstimatorInput::from_state(&self.state),
+                input: self.estimator_input(t1, &measured),
             });
         UavTickReport {
             uav: self.index,
@@ -422,6 +453,20 @@ impl UavUnit {
             path_ned,
             lifted_off_at_s,
         }
+    }
+
+    /// What the on-board estimator reads at `t_s`: the measured motion and the rotor outputs
+    /// the flight software believes in. Under a thrust loss the rotors deliver less than the
+    /// software thinks, so the estimator reads the undiminished outputs (and sees the
+    /// deficit as payload).
+    fn estimator_input(&self, t_s: f64, measured: &QuadState) -> EstimatorInput {
+        let mut input = EstimatorInput::from_state(measured);
+        let e = self.faults.effectiveness(t_s);
+        if e < 1.0 && e > 0.0 {
+            input.thrust_n /= e;
+            input.torque_body_nm /= e;
+        }
+        input
     }
 
     /// Times this UAV flew a new path around a moving obstacle.
@@ -476,7 +521,10 @@ impl UavUnit {
                     }
                     _ => self.arrived(Leg::ToPickup),
                 };
-                if self.phase == Phase::Pickup && may_grip {
+                if self.phase == Phase::Pickup
+                    && may_grip
+                    && !self.faults.gripper_fails(t0, GripperFailure::Close)
+                {
                     self.gripper_closed = true;
                 }
                 if self.attached && self.arrived(Leg::ToPickup) && t0 >= self.pause_until_s - 1e-9 {
@@ -493,7 +541,8 @@ impl UavUnit {
                         }
                         Some(_) => self.release_commanded,
                     };
-                    if may_release {
+                    // A gripper that fails to open is tried again at every decision.
+                    if may_release && !self.faults.gripper_fails(t0, GripperFailure::Open) {
                         self.gripper_closed = false;
                         self.released = true;
                         // At a handover the giver leaves at once: mid-air, the receiver pauses
