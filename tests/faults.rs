@@ -161,9 +161,12 @@ fn trace(
     uav: usize,
 ) -> (MissionSummary, Vec<Sample>, Vec<(u64, FaultEvent)>) {
     let setup = MissionSetup::from_scenario(&scenario(name, overrides));
-    let plan = MissionPlanner::new(&setup).unwrap().plan_all().unwrap();
+    let plan = MissionPlanner::new(&setup)
+        .expect("planner")
+        .plan_all()
+        .expect("plan");
     let report = PlanningReport::new(&plan, &[]);
-    let mut p = MissionParts::new(&setup, plan).unwrap();
+    let mut p = MissionParts::new(&setup, plan).expect("parts");
     let (mut samples, mut faults) = (Vec::new(), Vec::new());
     p.run_to_end(&mut |tick| {
         let r = &tick.reports[uav];
@@ -302,9 +305,13 @@ fn a_gripper_that_fails_to_close_delays_the_pickup_to_the_end_of_its_window() {
         "{}",
         summary.reason
     );
-    let attach = samples.iter().find(|s| s.attached).unwrap().time_s;
+    let attach = samples
+        .iter()
+        .find(|s| s.attached)
+        .expect("attaches")
+        .time_s;
     let (_, calm, _) = trace("paper-test1", &[], 0);
-    let calm_attach = calm.iter().find(|s| s.attached).unwrap().time_s;
+    let calm_attach = calm.iter().find(|s| s.attached).expect("attaches").time_s;
     assert!(
         calm_attach < 90.0 && (90.0..90.5).contains(&attach),
         "{calm_attach} → {attach}"

@@ -638,8 +638,9 @@ fn an_unknown_override_key_is_an_error_naming_it() {
     }
     match Scenario::from_toml_with_overrides("", "t", &[("uav.3.home", "[1, 1, 1]")]) {
         Err(ScenarioError::Field { path, problem }) => {
+            // A file without [[uav]] has no UAV 3 to set (index 0 would append one).
             assert_eq!(path, "uav.3.home");
-            assert!(problem.contains("rejected"), "{problem}");
+            assert!(problem.contains("index 3 is out of range"), "{problem}");
         }
         other => panic!("{other:?}"),
     }

@@ -352,10 +352,8 @@ impl RadioLink {
                 continue;
             }
             match f.kind {
-                FaultKind::Latency { .. } => {
-                    if to_steps(delay_s) > nominal_steps {
-                        f.stats.delayed += 1;
-                    }
+                FaultKind::Latency { .. } if to_steps(delay_s) > nominal_steps => {
+                    f.stats.delayed += 1;
                 }
                 FaultKind::Reorder {
                     probability,

@@ -139,10 +139,8 @@ impl Progress {
                 time_s,
                 duration_s,
                 ..
-            } => {
-                if self.to_pickup_replanned.is_none_or(|(t, _)| time_s >= t) {
-                    self.to_pickup_replanned = Some((time_s, duration_s));
-                }
+            } if self.to_pickup_replanned.is_none_or(|(t, _)| time_s >= t) => {
+                self.to_pickup_replanned = Some((time_s, duration_s));
             }
             UavEvent::Attached {
                 time_s,

@@ -178,8 +178,99 @@ impl Check<'_> {
     }
 }
 
+/// Most faults a scenario may list.
+const MAX_FAULTS: usize = 1000;
+
+/// Upper bounds of the values, so that a typo cannot ask for the impossible (a start a day
+/// away, a 1 km/s wind): key, largest value.
+const RANGES: &[(&str, f64)] = &[
+    ("at_s", 36_000.0),
+    ("duration_s", 36_000.0),
+    ("latency_s", 60.0),
+    ("end_latency_s", 60.0),
+    ("jitter_s", 60.0),
+    ("extra_delay_s", 60.0),
+    ("gust_period_s", 3600.0),
+    ("turbulence_m_s", 50.0),
+    ("turbulence_length_m", 10_000.0),
+    ("drag_kg_m", 10.0),
+    ("position_m", 100.0),
+    ("velocity_m_s", 100.0),
+    ("attitude_rad", 3.2),
+];
+
+/// Largest wind, gust and bias vector [m/s, m/s, m, m/s, rad].
+const VECTOR_RANGES: &[(&str, f64)] = &[
+    ("velocity", 100.0),
+    ("gust", 100.0),
+    ("position_bias", 100.0),
+    ("velocity_bias", 100.0),
+    ("attitude_bias_rad", 3.2),
+];
+
+/// Checks the ranges of `f`'s values (after the kind's own checks).
+fn ranges(f: &RawFault, path: &str) -> Result<()> {
+    let scalars = [
+        ("at_s", f.at_s),
+        ("duration_s", f.duration_s),
+        ("latency_s", f.latency_s),
+        ("end_latency_s", f.end_latency_s),
+        ("jitter_s", f.jitter_s),
+        ("extra_delay_s", f.extra_delay_s),
+        ("gust_period_s", f.gust_period_s),
+        ("turbulence_m_s", f.turbulence_m_s),
+        ("turbulence_length_m", f.turbulence_length_m),
+        ("drag_kg_m", f.drag_kg_m),
+        ("position_m", f.position_m),
+        ("velocity_m_s", f.velocity_m_s),
+        ("attitude_rad", f.attitude_rad),
+    ];
+    for (key, v) in scalars {
+        let max = RANGES
+            .iter()
+            .find(|(k, _)| *k == key)
+            .map_or(f64::MAX, |r| r.1);
+        if let Some(v) = v
+            && v > max
+        {
+            return Err(ScenarioError::field(
+                format!("{path}.{key}"),
+                format!("{v} is out of range (at most {max})"),
+            ));
+        }
+    }
+    let vectors = [
+        ("velocity", f.velocity),
+        ("gust", f.gust),
+        ("position_bias", f.position_bias),
+        ("velocity_bias", f.velocity_bias),
+        ("attitude_bias_rad", f.attitude_bias_rad),
+    ];
+    for (key, v) in vectors {
+        let max = VECTOR_RANGES
+            .iter()
+            .find(|(k, _)| *k == key)
+            .map_or(f64::MAX, |r| r.1);
+        if let Some(v) = v
+            && DVec3::from_array(v).length() > max
+        {
+            return Err(ScenarioError::field(
+                format!("{path}.{key}"),
+                format!("{v:?} is out of range (length at most {max})"),
+            ));
+        }
+    }
+    Ok(())
+}
+
 /// Validates `[[faults]]` against the UAVs `names` (relay order).
 pub(super) fn validate(raw: &[RawFault], names: &[String]) -> Result<Vec<Fault>> {
+    if raw.len() > MAX_FAULTS {
+        return Err(ScenarioError::field(
+            "faults",
+            format!("{} faults listed, at most {MAX_FAULTS}", raw.len()),
+        ));
+    }
     raw.iter()
         .enumerate()
         .map(|(i, f)| one(f, &format!("faults[{i}]"), names))
@@ -360,6 +451,7 @@ fn one(f: &RawFault, path: &str, names: &[String]) -> Result<Fault> {
         },
         _ => unreachable!("every kind of KINDS is matched"),
     };
+    ranges(f, path)?;
     Ok(Fault { window, kind })
 }
 
@@ -385,7 +477,7 @@ mod tests {
             "[[faults]]\nkind = \"blackout\"\nuav = \"uav2\"\nat_s = 10\nduration_s = 2\n\
              [[faults]]\nkind = \"wind\"\nvelocity = [3, 0, 0]\n",
         )
-        .unwrap();
+        .expect("valid");
         assert_eq!(f[0].kind, FaultKind::Blackout { link: Some(1) });
         assert_eq!((f[0].window.start_s, f[0].window.end_s), (10.0, 12.0));
         match &f[1].kind {
@@ -448,6 +540,16 @@ mod tests {
                 "kind = \"latency\"\nlatency_s = -1",
                 "faults[0].latency_s",
                 ">= 0",
+            ),
+            (
+                "kind = \"latency\"\nlatency_s = 600",
+                "faults[0].latency_s",
+                "out of range",
+            ),
+            (
+                "kind = \"wind\"\nvelocity = [0, 1000, 0]",
+                "faults[0].velocity",
+                "out of range",
             ),
         ];
         for (body, path, problem) in cases {

@@ -74,9 +74,16 @@ pub(super) fn set(
             walked.push('.');
         }
         walked.push_str(segment);
-        let entry = table
-            .entry((*segment).to_owned())
-            .or_insert_with(|| toml::Value::Table(toml::Table::new()));
+        // A missing array of tables is created when the next segment is an index
+        // (`faults.0.kind` on a file without faults), any other missing section as a table.
+        let next_is_index = iter.peek().is_some_and(|s| s.parse::<usize>().is_ok());
+        let entry = table.entry((*segment).to_owned()).or_insert_with(|| {
+            if next_is_index {
+                toml::Value::Array(Vec::new())
+            } else {
+                toml::Value::Table(toml::Table::new())
+            }
+        });
         table = match entry {
             toml::Value::Table(t) => t,
             toml::Value::Array(items) => {
@@ -164,5 +171,9 @@ mod tests {
         assert!(set(&mut doc, "uav.x.home", parse_literal("1")).is_err());
         assert!(set(&mut doc, "planner.delta_m.deeper", parse_literal("1")).is_err());
         assert!(set(&mut doc, "planner..x", parse_literal("1")).is_err());
+        // An array that is not there yet is created by its first element.
+        set(&mut doc, "comms.outage.0.uav", parse_literal("uav1")).expect("new array");
+        assert_eq!(doc["comms"]["outage"][0]["uav"], parse_literal("\"uav1\""));
+        assert!(set(&mut doc, "comms.link.1.uav", parse_literal("uav1")).is_err());
     }
 }

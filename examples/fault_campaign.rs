@@ -1,0 +1,242 @@
+//! Example: the fault campaigns of issue 12 — how often does the relay complete, and does
+//! it ever drop the payload, when the radio and the weather turn bad?
+//!
+//! ```text
+//! cargo run --release --example fault_campaign [-- [--runs N] [--all]]
+//! ```
+//!
+//! Two campaigns, each over N seeded runs per scenario (default 3, for CI; the README's
+//! figures are `--runs 300`), through the core's plain loop on every core:
+//! * **radio**: per run, every link's latency uniform in [0, 500] ms, jitter in [0, 200] ms,
+//!   loss in [0, 10] % (delay-500ms keeps its 500 ms), and one blackout of a random UAV's link lasting [0, 10] s that starts
+//!   uniformly in the first 250 s; on paper-test1, mid-air, three-uav and delay-500ms, with
+//!   the two-phase protocol and again with the distance trigger;
+//! * **weather**: per run, gusts of peak [0, 5] m/s from a random horizontal direction
+//!   (period 4 s) on every UAV from 0 s on, and 2 cm position noise on what every UAV
+//!   measures; with `control.filter_natural_freq_rad_s = 20` (the report's 800 rad/s
+//!   attitude-reference filter cannot take any position noise: scenarios/README).
+//!
+//! Printed per scenario: runs, completed (with its Wilson 95 % interval), payload drops, runs
+//! with a contact, and the handover error at the grip (p50 / p90 / p99 over all handovers of
+//! completed and failed runs alike). The parameters of each run derive from its index only.
+
+use std::path::PathBuf;
+use std::sync::Mutex;
+
+use rand::{Rng, SeedableRng};
+use rand_chacha::ChaCha8Rng;
+use skyrelay::mission::{MissionSummary, OutcomeKind, run_plain};
+use skyrelay::scenario::Scenario;
+
+/// One campaign: its name, the scenarios, and the overrides of run `i`.
+struct Campaign {
+    name: &'static str,
+    scenarios: &'static [&'static str],
+    fixed: &'static [(&'static str, &'static str)],
+    draw: fn(&mut ChaCha8Rng, &Scenario) -> Vec<(String, String)>,
+}
+
+/// Latency, jitter and loss on every link, and one blackout of one link. A scenario that
+/// is about its latency (delay-500ms) keeps it.
+fn radio(rng: &mut ChaCha8Rng, base: &Scenario) -> Vec<(String, String)> {
+    let uavs = base.uavs.len();
+    let drawn = rng.random_range(0.0..=0.5);
+    let own = base.comms.default_link.latency_s;
+    let latency = if own > 0.0 { own } else { drawn };
+    let jitter = rng.random_range(0.0..=0.2);
+    let loss = rng.random_range(0.0..=0.1);
+    let uav = rng.random_range(1..=uavs);
+    let at = rng.random_range(0.0..250.0);
+    let duration = rng.random_range(0.001..=10.0);
+    vec![
+        ("comms.latency_s".into(), format!("{latency}")),
+        ("comms.jitter_s".into(), format!("{jitter}")),
+        ("comms.loss".into(), format!("{loss}")),
+        // Per-UAV links of a scenario keep their own values: override them too.
+        ("comms.link".into(), "[]".into()),
+        (
+            "faults".into(),
+            format!(
+                r#"[{{ kind = "blackout", uav = "uav{uav}", at_s = {at}, duration_s = {duration} }}]"#
+            ),
+        ),
+    ]
+}
+
+/// Gusts up to 5 m/s from a random direction and 2 cm position noise.
+fn weather(rng: &mut ChaCha8Rng, _base: &Scenario) -> Vec<(String, String)> {
+    let peak = rng.random_range(0.0..=5.0);
+    let heading = rng.random_range(0.0..std::f64::consts::TAU);
+    let (gx, gy) = (peak * heading.cos(), peak * heading.sin());
+    vec![(
+        "faults".into(),
+        format!(
+            r#"[{{ kind = "wind", gust = [{gx}, {gy}, 0], gust_period_s = 4 }}, {{ kind = "sensor", position_m = 0.02 }}]"#
+        ),
+    )]
+}
+
+const CAMPAIGNS: &[Campaign] = &[
+    Campaign {
+        name: "radio, two-phase",
+        scenarios: &["paper-test1", "mid-air", "three-uav", "delay-500ms"],
+        fixed: &[("handover.protocol", "two-phase")],
+        draw: radio,
+    },
+    Campaign {
+        name: "radio, distance-trigger",
+        scenarios: &["paper-test1", "mid-air", "three-uav", "delay-500ms"],
+        fixed: &[("handover.protocol", "distance-trigger")],
+        draw: radio,
+    },
+    Campaign {
+        name: "weather, two-phase",
+        scenarios: &["paper-test1", "mid-air", "three-uav"],
+        fixed: &[("control.filter_natural_freq_rad_s", "20")],
+        draw: weather,
+    },
+];
+
+/// One run: its index, its `--set` pairs, its summary.
+type RunResult = (usize, Vec<(String, String)>, MissionSummary);
+
+/// Wilson score interval (95 %) of `k` successes in `n` (8 of 10 gives [0.4902, 0.9433]).
+fn wilson(k: usize, n: usize) -> (f64, f64) {
+    if n == 0 {
+        return (0.0, 1.0);
+    }
+    let (k, n, z) = (k as f64, n as f64, 1.959_963_984_540_054);
+    let p = k / n;
+    let centre = (p + z * z / (2.0 * n)) / (1.0 + z * z / n);
+    let half = z / (1.0 + z * z / n) * (p * (1.0 - p) / n + z * z / (4.0 * n * n)).sqrt();
+    (centre - half, centre + half)
+}
+
+/// The `q`-quantile (nearest rank) of sorted `v`.
+fn quantile(v: &[f64], q: f64) -> f64 {
+    if v.is_empty() {
+        return f64::NAN;
+    }
+    let rank = ((q * v.len() as f64).ceil() as usize).clamp(1, v.len());
+    v[rank - 1]
+}
+
+fn main() -> anyhow::Result<()> {
+    let mut runs = 3usize;
+    let mut show_all = false;
+    let mut args = std::env::args().skip(1);
+    while let Some(a) = args.next() {
+        match a.as_str() {
+            "--runs" => {
+                runs = args
+                    .next()
+                    .ok_or_else(|| anyhow::anyhow!("--runs needs a number"))?
+                    .parse()?
+            }
+            "--all" => show_all = true,
+            other => anyhow::bail!("unknown argument {other} (usage: [--runs N] [--all])"),
+        }
+    }
+    let jobs = std::thread::available_parallelism().map_or(1, |n| n.get());
+    let dir = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("scenarios");
+    for campaign in CAMPAIGNS {
+        println!("\n{} ({runs} runs per scenario)", campaign.name);
+        println!(
+            "{:<14} {:>5} {:>10} {:>17} {:>6} {:>9}  {:>24}",
+            "scenario",
+            "runs",
+            "completed",
+            "95 % interval",
+            "drops",
+            "contacts",
+            "grip error p50/p90/p99 [m]"
+        );
+        for name in campaign.scenarios {
+            let path = dir.join(format!("{name}.toml"));
+            let base = Scenario::load(&path)?;
+            let tasks: Mutex<Vec<usize>> = Mutex::new((0..runs).rev().collect());
+            let results: Mutex<Vec<RunResult>> = Mutex::new(Vec::new());
+            let failure: Mutex<Option<anyhow::Error>> = Mutex::new(None);
+            std::thread::scope(|s| {
+                for _ in 0..jobs {
+                    s.spawn(|| {
+                        while let Some(i) = tasks.lock().expect("tasks").pop() {
+                            let mut rng = ChaCha8Rng::seed_from_u64(0xfa17 + i as u64);
+                            let mut set: Vec<(String, String)> = campaign
+                                .fixed
+                                .iter()
+                                .map(|&(k, v)| (k.to_owned(), v.to_owned()))
+                                .collect();
+                            set.extend((campaign.draw)(&mut rng, &base));
+                            set.push(("seed".into(), (i + 1).to_string()));
+                            let pairs: Vec<(&str, &str)> =
+                                set.iter().map(|(k, v)| (k.as_str(), v.as_str())).collect();
+                            let run = Scenario::load_with_overrides(&path, &pairs)
+                                .map_err(anyhow::Error::from)
+                                .and_then(|sc| run_plain(&sc).map_err(anyhow::Error::from));
+                            match run {
+                                Ok(summary) => {
+                                    results.lock().expect("results").push((i, set, summary))
+                                }
+                                Err(e) => {
+                                    *failure.lock().expect("failure") =
+                                        Some(e.context(format!("{name} run {i}")))
+                                }
+                            }
+                        }
+                    });
+                }
+            });
+            if let Some(e) = failure.into_inner().expect("failure") {
+                return Err(e);
+            }
+            let mut results = results.into_inner().expect("results");
+            results.sort_by_key(|(i, ..)| *i);
+            let n = results.len();
+            let completed = results
+                .iter()
+                .filter(|(.., s)| s.outcome == OutcomeKind::Completed)
+                .count();
+            let drops = results.iter().filter(|(.., s)| s.payload.dropped).count();
+            let contacts = results
+                .iter()
+                .filter(|(.., s)| !s.safety.contacts.is_empty())
+                .count();
+            let mut errors: Vec<f64> = results
+                .iter()
+                .flat_map(|(.., s)| s.handovers.iter().filter_map(|h| h.grip_error_m))
+                .collect();
+            errors.sort_by(f64::total_cmp);
+            let (lo, hi) = wilson(completed, n);
+            println!(
+                "{:<14} {:>5} {:>9.1}% {:>7.1}–{:>5.1} % {:>6} {:>9}  {:>8.3} / {:.3} / {:.3}",
+                name,
+                n,
+                100.0 * completed as f64 / n.max(1) as f64,
+                100.0 * lo,
+                100.0 * hi,
+                drops,
+                contacts,
+                quantile(&errors, 0.5),
+                quantile(&errors, 0.9),
+                quantile(&errors, 0.99),
+            );
+            for (i, set, s) in results
+                .iter()
+                .filter(|(.., s)| s.outcome != OutcomeKind::Completed)
+                .take(if show_all { usize::MAX } else { 2 })
+            {
+                let args: Vec<String> = set
+                    .iter()
+                    .map(|(k, v)| format!("--set '{k}={v}'"))
+                    .collect();
+                println!("    run {i}: {}", s.reason);
+                println!(
+                    "      skyrelay run scenarios/{name}.toml {}",
+                    args.join(" ")
+                );
+            }
+        }
+    }
+    Ok(())
+}
