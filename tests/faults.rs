@@ -360,3 +360,22 @@ fn a_silent_receiver_delays_the_relay_and_its_links_drops_are_counted() {
     assert!(dropped >= 400, "{dropped}");
     assert_eq!(run.summary.faults[0].dropped, Some(dropped));
 }
+
+/// A payload the rotors cannot hold up fails the run, and the reason says so (not only where
+/// the UAV was stuck): (0.3 + 1.0) kg · 9.81 m/s² = 12.75 N against 10 N.
+#[test]
+fn a_payload_heavier_than_the_rotors_can_lift_is_named_in_the_reason() {
+    let heavy = run_plain(&scenario("paper-test1", &[("payload.mass_kg", "1.0")])).expect("runs");
+    assert_eq!(heavy.outcome, OutcomeKind::Failed);
+    assert!(
+        heavy.reason.contains(
+            "the 1.000 kg payload is heavier than uav1 can lift: carrying it takes 12.75 N, \
+             its rotors give at most 10.00 N"
+        ),
+        "{}",
+        heavy.reason
+    );
+    let light = run_plain(&scenario("paper-test1", &[("payload.mass_kg", "0.6")])).expect("runs");
+    assert_eq!(light.outcome, OutcomeKind::Completed, "{}", light.reason);
+    assert!(!light.reason.contains("heavier"));
+}

@@ -56,6 +56,9 @@ pub struct Environment {
     pub faults: Vec<Fault>,
     /// The UAVs' names, relay order (for the faults' descriptions).
     pub uav_names: Vec<String>,
+    /// Physical impossibilities known before the first tick ("the 1.000 kg payload is
+    /// heavier than uav1 can lift …"): a failed run's reason names them.
+    pub impossibilities: Vec<String>,
 }
 
 /// One estimator's work in a tick.
@@ -461,7 +464,14 @@ impl Lockstep {
             self.clock.time_s(self.k)
         };
         let faults = self.fault_reports(end_s);
-        // A failure says which faults had acted by then: the cause before the symptom.
+        // A failure says what was impossible from the start, and which faults had acted by
+        // then: the cause before the symptom.
+        let reason = match (outcome, self.env.impossibilities.is_empty()) {
+            (OutcomeKind::Failed, false) => {
+                format!("{reason}; {}", self.env.impossibilities.join("; "))
+            }
+            _ => reason,
+        };
         let reason = match outcome {
             OutcomeKind::Failed if faults.iter().any(|f| f.acted) => {
                 let acted: Vec<String> = faults

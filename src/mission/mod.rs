@@ -112,6 +112,25 @@ pub struct MissionParts {
     pub schedule: Lockstep,
 }
 
+/// The UAVs whose rotors cannot hold the payload up, as sentences.
+fn cannot_lift(setup: &MissionSetup) -> Vec<String> {
+    setup
+        .uavs
+        .iter()
+        .filter_map(|u| {
+            let v = &u.vehicle;
+            let need_n = (v.mass_kg + setup.payload_mass_kg) * v.gravity_m_s2;
+            (need_n > v.max_thrust_n).then(|| {
+                format!(
+                    "the {:.3} kg payload is heavier than {} can lift: carrying it takes \
+                     {need_n:.2} N, its rotors give at most {:.2} N",
+                    setup.payload_mass_kg, u.name, v.max_thrust_n
+                )
+            })
+        })
+        .collect()
+}
+
 impl MissionParts {
     /// Assembles the mission of `setup` flying `plan`.
     pub fn new(setup: &MissionSetup, plan: MissionPlan) -> Result<MissionParts, MissionError> {
@@ -154,6 +173,7 @@ impl MissionParts {
                 referee,
                 faults: setup.faults.clone(),
                 uav_names: setup.uavs.iter().map(|u| u.name.clone()).collect(),
+                impossibilities: cannot_lift(setup),
             },
             estimators.iter().map(|e| e.payload_mass_kg()).collect(),
             setup.name.clone(),

@@ -150,6 +150,9 @@ pub struct UavUnit {
     progress: Progress,
     /// The scenario's faults on board this UAV (wind, thrust, sensors, gripper, silence).
     faults: OnboardFaults,
+    /// What the UAV measured of itself at the last tick's end (its truth without a sensor
+    /// fault); its own checks near the drop and at landing read it under a sensor fault.
+    measured: QuadState,
     /// Silent at the last tick's start (its mission logic paused, its leg clock ramped to 0).
     silenced: bool,
 }
@@ -230,6 +233,7 @@ impl UavUnit {
             progress: Progress::default(),
             faults: OnboardFaults::for_uav(&setup.faults, index, setup.seed),
             silenced: false,
+            measured: state,
         })
     }
 
@@ -396,6 +400,7 @@ impl UavUnit {
         } else {
             self.state
         };
+        self.measured = measured;
         let telemetry = Telemetry {
             time_s: t1,
             position_ned: measured.position_ned,
@@ -452,6 +457,16 @@ impl UavUnit {
             record_samples,
             path_ned,
             lifted_off_at_s,
+        }
+    }
+
+    /// The state the UAV's own checks read at `t_s`: the truth, or under a sensor fault the
+    /// last tick-end measurement.
+    fn sensed(&self, t_s: f64) -> &QuadState {
+        if self.faults.sensing_faulty(t_s) {
+            &self.measured
+        } else {
+            &self.state
         }
     }
 
@@ -533,7 +548,7 @@ impl UavUnit {
             }
             Some(Leg::Transport) => {
                 if self.attached && !self.released {
-                    let near_drop = self.state.position_ned.distance(self.role.drop_ned)
+                    let near_drop = self.sensed(t0).position_ned.distance(self.role.drop_ned)
                         <= self.role.attach_radius_m;
                     let may_release = match self.role.give {
                         None | Some((HandoverMode::Relay, HandoverProtocol::TwoPhase)) => {
@@ -569,8 +584,9 @@ impl UavUnit {
             Some(Leg::Return) => {
                 if self.phase != Phase::Done
                     && self.arrived(Leg::Return)
-                    && self.state.position_ned.distance(self.role.home_ned) <= LANDED_DISTANCE_M
-                    && self.state.velocity_ned.length() <= LANDED_SPEED_M_S
+                    && self.sensed(t0).position_ned.distance(self.role.home_ned)
+                        <= LANDED_DISTANCE_M
+                    && self.sensed(t0).velocity_ned.length() <= LANDED_SPEED_M_S
                 {
                     self.set_phase(Phase::Done, t0, events);
                 }
