@@ -379,3 +379,78 @@ fn a_payload_heavier_than_the_rotors_can_lift_is_named_in_the_reason() {
     assert_eq!(light.outcome, OutcomeKind::Completed, "{}", light.reason);
     assert!(!light.reason.contains("heavier"));
 }
+
+/// A crashed estimator restarted resumes from the last estimate its UAV got (no jump), and
+/// one that is not restarted leaves its UAV's controller on the last estimate for good.
+#[test]
+fn a_crashed_estimator_resumes_from_the_last_estimate_or_its_uav_keeps_it() {
+    let crash = |restart: bool| {
+        format!(
+            r#"[{{ kind = "crash", actor = "estimator", uav = "uav1", at_s = 80, restart = {restart} }}]"#
+        )
+    };
+    let (restarted, samples, _) = trace("paper-test1", &[("faults", &crash(true))], 0);
+    assert_eq!(
+        restarted.outcome,
+        OutcomeKind::Completed,
+        "{}",
+        restarted.reason
+    );
+    let at = |samples: &[Sample], t: f64| {
+        samples
+            .iter()
+            .find(|s| (s.time_s - t).abs() < 1e-9)
+            .expect("a tick ends there")
+            .payload_estimate_kg
+    };
+    // The crash is before the estimators step at the end of the tick ending at 80 s; the
+    // UAV's tick ending at 80.05 s flies on the restarted estimator's first answer.
+    assert_eq!(at(&samples, 80.05), at(&samples, 80.0));
+    let (_, clean, _) = trace("paper-test1", &[], 0);
+    assert!(
+        samples
+            .iter()
+            .zip(&clean)
+            .any(|(a, b)| a.payload_estimate_kg != b.payload_estimate_kg),
+        "the restart loses the observer's state"
+    );
+    let (gone, samples, _) = trace("paper-test1", &[("faults", &crash(false))], 0);
+    let last = at(&samples, 80.0);
+    assert!(
+        samples
+            .iter()
+            .filter(|s| s.time_s > 80.0)
+            .all(|s| s.payload_estimate_kg == last),
+        "the fallback is the last estimate"
+    );
+    assert!(
+        gone.faults[0]
+            .what
+            .contains("uav1's estimator crashes and is not restarted")
+    );
+}
+
+/// The coordinator crashes just after the giver's release, with the receiver's clearance
+/// not yet sent. Restarted, it learns the release again from the giver's telemetry and the
+/// relay completes; not restarted, the receiver is never cleared and the reason names the
+/// crash.
+#[test]
+fn a_restarted_coordinator_recovers_from_telemetry_and_a_dead_one_is_named() {
+    let t = release_time_s("paper-test1");
+    let crash = |restart: bool| {
+        format!(
+            r#"[{{ kind = "crash", actor = "coordinator", at_s = {}, restart = {restart} }}]"#,
+            t + 0.02
+        )
+    };
+    let back = run_plain(&scenario("paper-test1", &[("faults", &crash(true))])).expect("runs");
+    assert_eq!(back.outcome, OutcomeKind::Completed, "{}", back.reason);
+    let gone = run_plain(&scenario("paper-test1", &[("faults", &crash(false))])).expect("runs");
+    assert_eq!(gone.outcome, OutcomeKind::Failed);
+    assert!(
+        gone.reason
+            .contains("the coordinator crashes and is not restarted"),
+        "{}",
+        gone.reason
+    );
+}

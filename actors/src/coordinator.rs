@@ -64,3 +64,20 @@ impl Message<EndOfTick> for CoordinatorActor {
         Box::new(output)
     }
 }
+
+impl Message<crate::supervisor::Crash> for CoordinatorActor {
+    type Reply = ();
+
+    async fn handle(
+        &mut self,
+        msg: crate::supervisor::Crash,
+        _ctx: &mut Context<Self, Self::Reply>,
+    ) -> Self::Reply {
+        tracing::warn!(parent: &self.span, fault = msg.fault, "crashes (injected fault)");
+        panic!(
+            "{} faults[{}] crashes this actor; its supervisor restarts it",
+            crate::supervisor::INJECTED_PANIC,
+            msg.fault
+        );
+    }
+}

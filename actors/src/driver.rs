@@ -20,9 +20,10 @@
 use anyhow::Context as _;
 use kameo::actor::{ActorRef, Spawn};
 use kameo::mailbox;
+use skyrelay::fault::Agent;
 use skyrelay::mission::{
-    AgentAnswers, LinkEvent, Lockstep, MissionParts, MissionPlanner, MissionSetup, MissionSummary,
-    PlanningReport, UavTickReport,
+    AgentAnswers, CoordinatorOutput, FreshAgents, LinkEvent, Lockstep, MissionParts,
+    MissionPlanner, MissionSetup, MissionSummary, PlanningReport, UavTickReport,
 };
 
 use crate::clock::{Pacer, Pacing};
@@ -37,6 +38,7 @@ use crate::protocol::{
 use crate::recorder::{LinkSample, RecordSink, Recorder, RecorderOptions};
 use crate::recorder_actor::{RecordSummary, RecorderActor, RecorderLog, RerunSink};
 use crate::recording;
+use crate::supervisor::{Crash, RestartSlot, Supervisor, spawn_supervised};
 use crate::uav::UavActor;
 
 /// How to run a mission through the actors.
@@ -85,19 +87,29 @@ pub struct MissionActors {
     pub recorder: ActorRef<RecorderActor>,
     /// Plans the legs before the run and serves replan requests during it.
     pub planner: ActorRef<PlannerActor>,
+    /// Supervises the estimators and the coordinator (the agents a crash fault can hit).
+    pub supervisor: ActorRef<Supervisor>,
+    /// Where each estimator's next incarnation waits, by UAV.
+    pub estimator_slots: Vec<RestartSlot<EstimatorActor>>,
+    /// Where the coordinator's next incarnation waits.
+    pub coordinator_slot: RestartSlot<CoordinatorActor>,
+    /// The agents as built, which a crashed one restarts from.
+    pub fresh: FreshAgents,
+    /// The UAVs' names.
+    names: Vec<String>,
 }
 
 impl MissionActors {
     /// Spawns one actor per agent of `parts` (unbounded mailboxes: a tell never waits);
     /// returns them and the schedule, which stays with the driver.
-    pub fn spawn(parts: MissionParts, names: &[String]) -> (MissionActors, Lockstep) {
+    pub async fn spawn(parts: MissionParts, names: &[String]) -> (MissionActors, Lockstep) {
         let planner = spawn_planner(parts.planner.clone(), names);
-        Self::spawn_with(parts, names, RecorderActor::new(), planner)
+        Self::spawn_with(parts, names, RecorderActor::new(), planner).await
     }
 
     /// As [`MissionActors::spawn`], with the given recorder sink and the planner actor that
     /// planned the legs.
-    pub fn spawn_with(
+    pub async fn spawn_with(
         parts: MissionParts,
         names: &[String],
         recorder: RecorderActor,
@@ -108,9 +120,22 @@ impl MissionActors {
             estimators,
             coordinator,
             schedule,
+            fresh,
             ..
         } = parts;
         let name = |i: usize| names.get(i).map_or("?", String::as_str);
+        let supervisor = Supervisor::spawn(());
+        let estimator_slots: Vec<_> = estimators
+            .into_iter()
+            .enumerate()
+            .map(|(i, e)| RestartSlot::new(EstimatorActor::new(e, name(i))))
+            .collect();
+        let mut estimator_refs = Vec::with_capacity(estimator_slots.len());
+        for slot in &estimator_slots {
+            estimator_refs.push(spawn_supervised(&supervisor, slot.clone()).await);
+        }
+        let coordinator_slot = RestartSlot::new(CoordinatorActor::new(coordinator, names.to_vec()));
+        let coordinator_ref = spawn_supervised(&supervisor, coordinator_slot.clone()).await;
         let actors = MissionActors {
             uavs: uavs
                 .into_iter()
@@ -121,24 +146,57 @@ impl MissionActors {
                     )
                 })
                 .collect(),
-            estimators: estimators
-                .into_iter()
-                .enumerate()
-                .map(|(i, e)| {
-                    EstimatorActor::spawn_with_mailbox(
-                        EstimatorActor::new(e, name(i)),
-                        mailbox::unbounded(),
-                    )
-                })
-                .collect(),
-            coordinator: CoordinatorActor::spawn_with_mailbox(
-                CoordinatorActor::new(coordinator, names.to_vec()),
-                mailbox::unbounded(),
-            ),
+            estimators: estimator_refs,
+            coordinator: coordinator_ref,
             recorder: RecorderActor::spawn_with_mailbox(recorder, mailbox::unbounded()),
             planner,
+            supervisor,
+            estimator_slots,
+            coordinator_slot,
+            fresh,
+            names: names.to_vec(),
         };
         (actors, schedule)
+    }
+
+    /// The crashes of this tick, before the agents step: a restarted agent's actor panics
+    /// and its supervisor brings it back from its slot, which holds what the core says it
+    /// restarts as; one that is not restarted is stopped.
+    pub async fn crash(&self, crashes: &[skyrelay::mission::Crash]) -> anyhow::Result<()> {
+        for c in crashes {
+            let message = Crash { fault: c.fault };
+            match (c.agent, c.restart) {
+                (Agent::Estimator(i), true) => {
+                    let last = c
+                        .last_estimate
+                        .context("an estimator crash has its estimate")?;
+                    let name = self.names.get(i).map_or("?", String::as_str);
+                    self.estimator_slots[i]
+                        .fill(EstimatorActor::new(self.fresh.estimator(i, last), name));
+                    // The panic is the fault: the ask fails, the supervisor restarts it.
+                    let _ = self.estimators[i].ask(message).await;
+                    self.estimators[i].wait_for_startup().await;
+                }
+                (Agent::Coordinator, true) => {
+                    self.coordinator_slot.fill(CoordinatorActor::new(
+                        self.fresh.coordinator(),
+                        self.names.clone(),
+                    ));
+                    let _ = self.coordinator.ask(message).await;
+                    self.coordinator.wait_for_startup().await;
+                }
+                // Gone for good: a graceful stop is not restarted.
+                (Agent::Estimator(i), false) => {
+                    let _ = self.estimators[i].stop_gracefully().await;
+                    self.estimators[i].wait_for_shutdown().await;
+                }
+                (Agent::Coordinator, false) => {
+                    let _ = self.coordinator.stop_gracefully().await;
+                    self.coordinator.wait_for_shutdown().await;
+                }
+            }
+        }
+        Ok(())
     }
 
     /// Stops every actor after it has handled what is queued, and waits for it.
@@ -159,6 +217,7 @@ impl MissionActors {
         stop!(self.coordinator);
         stop!(self.recorder);
         stop!(self.planner);
+        stop!(self.supervisor);
     }
 }
 
@@ -252,7 +311,8 @@ pub async fn run_mission(setup: &MissionSetup, options: &RunOptions) -> anyhow::
     if options.tick_digests {
         parts.schedule.keep_digests();
     }
-    let (actors, mut schedule) = MissionActors::spawn_with(parts, &names, recorder_actor, planner);
+    let (actors, mut schedule) =
+        MissionActors::spawn_with(parts, &names, recorder_actor, planner).await;
     let result = async {
         let ticks = drive(&actors, &mut schedule, &names, options).await?;
         let summary = schedule.summary(&planning);
@@ -315,6 +375,7 @@ pub async fn drive(
             reports.push(*p.await.context("uav actor")?);
         }
         let work = schedule.uavs_done(&reports);
+        actors.crash(&work.crashes).await?;
         if tracing::enabled!(tracing::Level::DEBUG) {
             let to_ground = work.estimators.iter().flat_map(|w| &w.inbox);
             for m in to_ground.chain(&work.coordinator_inbox) {
@@ -346,21 +407,30 @@ pub async fn drive(
                     .context("estimator actor")?,
             );
         }
-        let coordinator = actors
-            .coordinator
-            .ask(EndOfTick {
-                k,
-                time_s: clock.time_s(k + 1),
-                delivered: work.coordinator_inbox,
-            })
-            .enqueue()
-            .await
-            .context("coordinator actor")?;
+        let coordinator = if work.coordinator_alive {
+            Some(
+                actors
+                    .coordinator
+                    .ask(EndOfTick {
+                        k,
+                        time_s: clock.time_s(k + 1),
+                        delivered: work.coordinator_inbox,
+                    })
+                    .enqueue()
+                    .await
+                    .context("coordinator actor")?,
+            )
+        } else {
+            None
+        };
         let mut estimates = Vec::with_capacity(pending_est.len());
         for p in pending_est.drain(..) {
             estimates.push(*p.await.context("estimator actor")?);
         }
-        let output = *coordinator.await.context("coordinator actor")?;
+        let output = match coordinator {
+            Some(pending) => *pending.await.context("coordinator actor")?,
+            None => CoordinatorOutput::default(),
+        };
         // Kept in the output too: the schedule's tick digest reads them.
         let coordinator_events = output.events.clone();
         if tracing::enabled!(tracing::Level::DEBUG) {

@@ -70,3 +70,20 @@ impl Message<EstimatorStep> for EstimatorActor {
         Box::new(self.unit.step(&msg.inbox, msg.sample.as_ref()))
     }
 }
+
+impl Message<crate::supervisor::Crash> for EstimatorActor {
+    type Reply = ();
+
+    async fn handle(
+        &mut self,
+        msg: crate::supervisor::Crash,
+        _ctx: &mut Context<Self, Self::Reply>,
+    ) -> Self::Reply {
+        tracing::warn!(parent: &self.span, fault = msg.fault, "crashes (injected fault)");
+        panic!(
+            "{} faults[{}] crashes this actor; its supervisor restarts it",
+            crate::supervisor::INJECTED_PANIC,
+            msg.fault
+        );
+    }
+}

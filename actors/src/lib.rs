@@ -41,6 +41,7 @@ pub mod recorder_actor;
 pub mod recording;
 pub mod report;
 pub mod story;
+pub mod supervisor;
 pub mod uav;
 
 pub use driver::{ActorRun, RunOptions, run_mission};

@@ -5,6 +5,7 @@ use std::process::ExitCode;
 use clap::Parser as _;
 
 fn main() -> ExitCode {
+    skyrelay_actors::supervisor::quiet_injected_panics();
     let cli = skyrelay_actors::cli::Cli::parse();
     match skyrelay_actors::commands::dispatch(&cli) {
         Ok(code) => code,

@@ -222,6 +222,26 @@ pub enum FaultKind {
         /// UAV.
         uav: usize,
     },
+    /// A software agent crashes (its actor panics) at the window's start, losing its state.
+    /// Restarted (by the actor runtime's supervisor), it recovers: an estimator from the last
+    /// estimate it gave its UAV, the coordinator from the UAVs' telemetry. Not restarted, it is
+    /// gone: its UAV's controller keeps the last estimate, or nobody coordinates.
+    Crash {
+        /// Which agent.
+        agent: Agent,
+        /// Whether it is restarted.
+        restart: bool,
+    },
+}
+
+/// A software agent that a crash fault can hit.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
+#[serde(rename_all = "kebab-case", tag = "agent", content = "uav")]
+pub enum Agent {
+    /// UAV `i`'s mass estimator.
+    Estimator(usize),
+    /// The ground coordinator.
+    Coordinator,
 }
 
 impl FaultKind {
@@ -238,6 +258,7 @@ impl FaultKind {
             FaultKind::Sensor { .. } => "sensor",
             FaultKind::Gripper { .. } => "gripper",
             FaultKind::Silent { .. } => "silent",
+            FaultKind::Crash { .. } => "crash",
         }
     }
 
@@ -399,7 +420,22 @@ impl Fault {
                 }
             ),
             FaultKind::Silent { uav } => format!("{} goes silent", who(Some(*uav))),
+            FaultKind::Crash { agent, restart } => format!(
+                "{} crashes{}",
+                match agent {
+                    Agent::Estimator(i) => format!("{}'s estimator", who(Some(*i))),
+                    Agent::Coordinator => "the coordinator".to_owned(),
+                },
+                if *restart {
+                    " and is restarted"
+                } else {
+                    " and is not restarted"
+                }
+            ),
         };
+        if matches!(self.kind, FaultKind::Crash { .. }) {
+            return format!("{what} at {:.2} s", self.window.start_s);
+        }
         let when = if self.window.end_s.is_finite() {
             format!("{:.2}–{:.2} s", self.window.start_s, self.window.end_s)
         } else {

@@ -44,8 +44,9 @@ use super::setup::{HandoverMode, HandoverProtocol, MissionSetup, SyncRule};
 /// Smallest resend period [s].
 const MIN_RESEND_S: f64 = 0.5;
 
-/// What the coordinator hands back at the end of a tick.
-#[derive(Debug, Clone, PartialEq, Serialize)]
+/// What the coordinator hands back at the end of a tick (nothing, from a coordinator that
+/// crashed and was not restarted).
+#[derive(Debug, Clone, PartialEq, Default, Serialize)]
 pub struct CoordinatorOutput {
     /// Radio messages to send, in order.
     pub outgoing: Vec<RadioMessage>,

@@ -49,6 +49,8 @@ pub struct EstimatorUnit {
     attached: bool,
     last_input: Option<EstimatorInput>,
     inherited_kg: Option<f64>,
+    /// After a restart: the estimate to resume from, applied (by a reset) at the first sample.
+    resume_kg: Option<f64>,
 }
 
 impl EstimatorUnit {
@@ -71,6 +73,7 @@ impl EstimatorUnit {
             attached: false,
             last_input: None,
             inherited_kg: None,
+            resume_kg: None,
         })
     }
 
@@ -81,7 +84,22 @@ impl EstimatorUnit {
 
     /// Current payload estimate [kg].
     pub fn payload_mass_kg(&self) -> f64 {
-        self.estimator.payload_mass_kg()
+        self.resume_kg
+            .unwrap_or_else(|| self.estimator.payload_mass_kg())
+    }
+
+    /// The estimator after a crash and restart: `fresh` (as built at the start, no state of
+    /// the crashed one) resuming from `last`, the last estimate its UAV received. It gives
+    /// `last`'s mass until its first sample, where it resets to it (as an inheritance does),
+    /// and it counts `last`'s inheritance receipt as applied, so a resent `InheritMass` does
+    /// not reset it again.
+    pub fn restarted(fresh: &EstimatorUnit, last: OnboardEstimate) -> EstimatorUnit {
+        let mut unit = fresh.clone();
+        unit.resume_kg = Some(last.payload_mass_kg);
+        if let Some(h) = last.inherited_handover {
+            unit.applied.extend(0..=h);
+        }
+        unit
     }
 
     /// The last handover whose inherited mass this estimator holds, pending or applied (the
@@ -119,6 +137,16 @@ impl EstimatorUnit {
 
     /// Runs the estimator on one sample; returns the payload estimate [kg].
     pub fn sample(&mut self, sample: &EstimatorSample) -> f64 {
+        if let Some(kg) = self.resume_kg.take() {
+            self.attached = sample.attached;
+            self.last_input = Some(sample.input);
+            self.estimator.reset(kg, &sample.input);
+            // An inheritance that came in since the restart wins over the resumed value.
+            if self.attached && self.pending.is_some() {
+                self.apply_pending(&sample.input);
+            }
+            return self.estimator.payload_mass_kg();
+        }
         let attach_edge = sample.attached && !self.attached;
         self.attached = sample.attached;
         self.last_input = Some(sample.input);
@@ -147,7 +175,7 @@ impl EstimatorUnit {
         }
         let payload_mass_kg = match sample {
             Some(s) => self.sample(s),
-            None => self.estimator.payload_mass_kg(),
+            None => self.payload_mass_kg(),
         };
         OnboardEstimate {
             payload_mass_kg,
@@ -158,7 +186,7 @@ impl EstimatorUnit {
     /// What the UAV gets when nothing happened: the current estimate and receipt.
     pub fn current(&self) -> OnboardEstimate {
         OnboardEstimate {
-            payload_mass_kg: self.estimator.payload_mass_kg(),
+            payload_mass_kg: self.payload_mass_kg(),
             inherited_handover: self.inherited_handover(),
         }
     }

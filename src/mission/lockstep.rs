@@ -40,7 +40,7 @@ use super::summary::{
 use super::traffic::TrafficSignal;
 use super::uav::{PayloadContact, UavTickInput, UavTickReport};
 use super::{TickClock, split_inbox};
-use crate::fault::{Fault, FaultEvent, FaultReport};
+use crate::fault::{Agent, Fault, FaultEvent, FaultKind, FaultReport};
 
 /// What no agent owns: the radio between the ground station and the UAVs, and the referee
 /// (ground truth: payload custody, contacts, figures, outcome). Agents see the world only
@@ -72,12 +72,31 @@ pub struct EstimatorWork {
     pub sample: Option<EstimatorSample>,
 }
 
+/// A software agent crashing in this tick, before its step.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Crash {
+    /// The crash fault (index in `[[faults]]`).
+    pub fault: usize,
+    /// Who crashes.
+    pub agent: Agent,
+    /// Restarted at once (the dispatcher replaces it by its recovered self, then steps it as
+    /// usual), or gone for good (the dispatcher stops it; it gets no more work).
+    pub restart: bool,
+    /// An estimator's last answer to its UAV, which a restarted one resumes from.
+    pub last_estimate: Option<OnboardEstimate>,
+}
+
 /// What the agents other than the UAVs do in tick `k`, once every UAV has reported. The three
 /// kinds are independent of each other: a dispatcher may run them in any order or at once.
 #[derive(Debug, Clone, PartialEq)]
 pub struct AgentWork {
     /// Tick index.
     pub k: u64,
+    /// Agents that crash in this tick, before their steps below.
+    pub crashes: Vec<Crash>,
+    /// Whether the coordinator is there to step (it is not after a crash without restart;
+    /// its answer is then an empty [`CoordinatorOutput`]).
+    pub coordinator_alive: bool,
     /// Replan requests, by UAV (answered now, flown from the next tick).
     pub replans: Vec<ReplanRequest>,
     /// The estimators that have something to do, by UAV.
@@ -163,6 +182,10 @@ pub struct Lockstep {
     links: Vec<LinkHealth>,
     finished: Option<Outcome>,
     digests: Option<Vec<u64>>,
+    /// Estimators gone after a crash without restart, by UAV.
+    estimator_dead: Vec<bool>,
+    /// The coordinator is gone after a crash without restart.
+    coordinator_dead: bool,
 }
 
 impl Lockstep {
@@ -209,6 +232,8 @@ impl Lockstep {
             ],
             finished: None,
             digests: None,
+            estimator_dead: vec![false; n],
+            coordinator_dead: false,
         }
     }
 
@@ -304,13 +329,20 @@ impl Lockstep {
             .filter_map(|r| r.replan_request.clone())
             .collect();
         self.replan_uavs = replans.iter().map(|r| r.leg.uav).collect();
+        let crashes = self.crashes(self.k);
+        for c in crashes.iter().filter(|c| !c.restart) {
+            match c.agent {
+                Agent::Estimator(i) => self.estimator_dead[i] = true,
+                Agent::Coordinator => self.coordinator_dead = true,
+            }
+        }
         let mut estimators = Vec::new();
         for (i, inbox) in std::mem::take(&mut self.estimator_inbox)
             .into_iter()
             .enumerate()
         {
             let sample = reports[i].estimator_sample;
-            if !inbox.is_empty() || sample.is_some() {
+            if !self.estimator_dead[i] && (!inbox.is_empty() || sample.is_some()) {
                 estimators.push(EstimatorWork {
                     uav: i,
                     inbox,
@@ -320,12 +352,50 @@ impl Lockstep {
         }
         self.estimator_uavs = estimators.iter().map(|w| w.uav).collect();
         self.stage = Stage::Agents;
+        let inbox = std::mem::take(&mut self.coordinator_inbox);
         AgentWork {
             k: self.k,
+            crashes,
+            coordinator_alive: !self.coordinator_dead,
             replans,
             estimators,
-            coordinator_inbox: std::mem::take(&mut self.coordinator_inbox),
+            coordinator_inbox: if self.coordinator_dead {
+                Vec::new()
+            } else {
+                inbox
+            },
         }
+    }
+
+    /// The crash faults that strike in tick `k` (their time in `(k·tick, (k + 1)·tick]`, or
+    /// at 0 for the first tick), in scenario order.
+    fn crashes(&self, k: u64) -> Vec<Crash> {
+        let (before, now) = (self.clock.time_s(k), self.clock.time_s(k + 1));
+        self.env
+            .faults
+            .iter()
+            .enumerate()
+            .filter_map(|(fault, f)| match f.kind {
+                FaultKind::Crash { agent, restart } => {
+                    let t = f.window.start_s;
+                    let now_ = t <= now && (k == 0 || t > before);
+                    let alive = match agent {
+                        Agent::Estimator(i) => !self.estimator_dead[i],
+                        Agent::Coordinator => !self.coordinator_dead,
+                    };
+                    (now_ && alive).then(|| Crash {
+                        fault,
+                        agent,
+                        restart,
+                        last_estimate: match agent {
+                            Agent::Estimator(i) => Some(self.estimates[i]),
+                            Agent::Coordinator => None,
+                        },
+                    })
+                }
+                _ => None,
+            })
+            .collect()
     }
 
     /// The agents have answered: the referee judges the tick from `reports`, and the radio

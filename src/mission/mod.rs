@@ -39,7 +39,7 @@ pub use coordinator::{Coordinator, CoordinatorOutput};
 pub use estimator_unit::{EstimatorSample, EstimatorUnit, OnboardEstimate};
 pub use link::{Delivery, LinkEvent, LinkProfile, LinkStats, RadioFaultStats, RadioLink};
 pub use lockstep::{
-    AgentAnswers, AgentWork, Environment, EstimatorWork, LinkHealth, Lockstep, TickEnd,
+    AgentAnswers, AgentWork, Crash, Environment, EstimatorWork, LinkHealth, Lockstep, TickEnd,
 };
 pub use plain::{TickView, run_plain, run_plain_timed, run_setup, run_setup_timed};
 pub use planner::{
@@ -110,6 +110,32 @@ pub struct MissionParts {
     pub planner: MissionPlanner,
     /// The clock, the environment (radio, referee) and the order of a tick.
     pub schedule: Lockstep,
+    /// The agents as built, before the first tick: what a crashed agent restarts from.
+    pub fresh: FreshAgents,
+}
+
+/// The software agents as built, before the first tick: a crashed agent restarts from them
+/// (with nothing of its crashed self), recovering what it needs from outside.
+#[derive(Debug, Clone)]
+pub struct FreshAgents {
+    /// One per UAV.
+    pub estimators: Vec<EstimatorUnit>,
+    /// The coordinator.
+    pub coordinator: Coordinator,
+}
+
+impl FreshAgents {
+    /// UAV `i`'s estimator restarted, resuming from `last`, the last estimate its UAV got.
+    pub fn estimator(&self, i: usize, last: OnboardEstimate) -> EstimatorUnit {
+        EstimatorUnit::restarted(&self.estimators[i], last)
+    }
+
+    /// The coordinator restarted: it knows the mission plan and nothing of what happened,
+    /// and learns it again from the UAVs' telemetry (each message carries the UAV's
+    /// progress); its commands are idempotent, so deciding them again is harmless.
+    pub fn coordinator(&self) -> Coordinator {
+        self.coordinator.clone()
+    }
 }
 
 /// The UAVs whose rotors cannot hold the payload up, as sentences.
@@ -181,6 +207,10 @@ impl MissionParts {
             protocol_name(setup.handover.protocol),
         );
         Ok(MissionParts {
+            fresh: FreshAgents {
+                estimators: estimators.clone(),
+                coordinator: coordinator.clone(),
+            },
             uavs,
             estimators,
             coordinator,

@@ -2,6 +2,7 @@
 //! same objects as the actor run. The benchmark's baseline and the bit-exactness reference
 //! of the actor runtime.
 
+use crate::fault::Agent;
 use crate::scenario::Scenario;
 
 use super::coordinator::CoordinatorOutput;
@@ -76,6 +77,17 @@ impl MissionParts {
             reports.clear();
             reports.extend(self.uavs.iter_mut().zip(&inputs).map(|(u, i)| u.tick(i)));
             let work = self.schedule.uavs_done(&reports);
+            for c in work.crashes.iter().filter(|c| c.restart) {
+                match (c.agent, c.last_estimate) {
+                    (Agent::Estimator(i), Some(last)) => {
+                        self.estimators[i] = self.fresh.estimator(i, last)
+                    }
+                    (Agent::Coordinator, _) => self.coordinator = self.fresh.coordinator(),
+                    (Agent::Estimator(_), None) => {
+                        unreachable!("an estimator crash has its estimate")
+                    }
+                }
+            }
             let answers = AgentAnswers {
                 replans: work
                     .replans
@@ -87,9 +99,12 @@ impl MissionParts {
                     .iter()
                     .map(|w| self.estimators[w.uav].step(&w.inbox, w.sample.as_ref()))
                     .collect(),
-                coordinator: self
-                    .coordinator
-                    .end_of_tick(work.k, &work.coordinator_inbox),
+                coordinator: if work.coordinator_alive {
+                    self.coordinator
+                        .end_of_tick(work.k, &work.coordinator_inbox)
+                } else {
+                    CoordinatorOutput::default()
+                },
             };
             let coordinator = answers.coordinator.clone();
             let end = self.schedule.agents_done(&mut reports, answers);

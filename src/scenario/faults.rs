@@ -6,7 +6,7 @@
 use super::ScenarioError;
 use super::raw::RawFault;
 use crate::DVec3;
-use crate::fault::{Fault, FaultKind, LossModel, SensorSpec, WindSpec, Window};
+use crate::fault::{Agent, Fault, FaultKind, LossModel, SensorSpec, WindSpec, Window};
 use crate::frames::enu_to_ned;
 
 type Result<T> = std::result::Result<T, ScenarioError>;
@@ -70,6 +70,7 @@ const KINDS: &[(&str, bool, &[&str])] = &[
     ),
     ("gripper", true, &["fails"]),
     ("silent", true, &[]),
+    ("crash", false, &["actor", "restart"]),
 ];
 
 /// The keys of `f` that are set, beyond the common ones.
@@ -105,6 +106,8 @@ fn given(f: &RawFault) -> Vec<&'static str> {
     add(f.velocity_bias.is_some(), "velocity_bias");
     add(f.attitude_bias_rad.is_some(), "attitude_bias_rad");
     add(f.fails.is_some(), "fails");
+    add(f.actor.is_some(), "actor");
+    add(f.restart.is_some(), "restart");
     keys
 }
 
@@ -449,6 +452,40 @@ fn one(f: &RawFault, path: &str, names: &[String]) -> Result<Fault> {
         "silent" => FaultKind::Silent {
             uav: uav.unwrap_or_default(),
         },
+        "crash" => {
+            if f.duration_s.is_some() {
+                return c.err(
+                    "duration_s",
+                    "a crash happens at at_s; `restart` says whether the agent comes back",
+                );
+            }
+            let agent = match (f.actor.as_deref(), uav) {
+                (Some("estimator"), Some(i)) => Agent::Estimator(i),
+                (Some("estimator"), None) => {
+                    return c.err(
+                        "uav",
+                        "an estimator crash needs the UAV whose estimator it is",
+                    );
+                }
+                (Some("coordinator"), None) => Agent::Coordinator,
+                (Some("coordinator"), Some(_)) => {
+                    return c.err("uav", "the coordinator is on the ground: no `uav`");
+                }
+                (Some(other), _) => {
+                    return c.err(
+                        "actor",
+                        format!("\"{other}\" cannot crash (agents: estimator, coordinator)"),
+                    );
+                }
+                (None, _) => {
+                    return c.err("actor", "is required: \"estimator\" or \"coordinator\"");
+                }
+            };
+            FaultKind::Crash {
+                agent,
+                restart: f.restart.unwrap_or(true),
+            }
+        }
         _ => unreachable!("every kind of KINDS is matched"),
     };
     ranges(f, path)?;
@@ -540,6 +577,22 @@ mod tests {
                 "kind = \"latency\"\nlatency_s = -1",
                 "faults[0].latency_s",
                 ">= 0",
+            ),
+            ("kind = \"crash\"", "faults[0].actor", "required"),
+            (
+                "kind = \"crash\"\nactor = \"estimator\"",
+                "faults[0].uav",
+                "needs the UAV",
+            ),
+            (
+                "kind = \"crash\"\nactor = \"planner\"",
+                "faults[0].actor",
+                "cannot crash",
+            ),
+            (
+                "kind = \"crash\"\nactor = \"coordinator\"\nduration_s = 1",
+                "faults[0].duration_s",
+                "happens at at_s",
             ),
             (
                 "kind = \"latency\"\nlatency_s = 600",

@@ -320,4 +320,7 @@ pub(crate) struct RawFault {
     pub attitude_bias_rad: Option<[f64; 3]>,
     // gripper
     pub fails: Option<crate::fault::GripperFailure>,
+    // crash
+    pub actor: Option<String>,
+    pub restart: Option<bool>,
 }

@@ -1,0 +1,110 @@
+//! The supervisor of the software agents that a crash fault can hit (each UAV's estimator
+//! and the coordinator), and the slots their restarts recover from.
+//!
+//! A crash fault ([`skyrelay::fault::FaultKind::Crash`]) makes the agent's actor panic inside
+//! a handler ([`Crash`]). kameo's supervision then restarts it in place (same `ActorRef`, same
+//! mailbox) from a factory that takes its next incarnation out of a [`RestartSlot`]. The
+//! driver fills the slot, before the crash, with what the core says a restarted agent is
+//! ([`skyrelay::mission::FreshAgents`]: an estimator resuming from the last estimate its UAV
+//! got, a coordinator that knows only the plan), so the actor run and the plain loop restart
+//! the same agent. A crash without restart stops the actor; the schedule gives it no more
+//! work.
+
+use std::sync::{Arc, Mutex};
+use std::time::Duration;
+
+use kameo::prelude::*;
+use kameo::supervision::RestartPolicy;
+
+/// Where a supervised actor's next incarnation waits (the first one too).
+pub struct RestartSlot<A>(Arc<Mutex<Option<A>>>);
+
+impl<A> Clone for RestartSlot<A> {
+    fn clone(&self) -> Self {
+        Self(Arc::clone(&self.0))
+    }
+}
+
+impl<A> std::fmt::Debug for RestartSlot<A> {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str("RestartSlot")
+    }
+}
+
+impl<A> RestartSlot<A> {
+    /// A slot holding the first incarnation.
+    pub fn new(first: A) -> Self {
+        Self(Arc::new(Mutex::new(Some(first))))
+    }
+
+    /// Puts the next incarnation in (before the crash).
+    pub fn fill(&self, next: A) {
+        *self.0.lock().unwrap_or_else(|e| e.into_inner()) = Some(next);
+    }
+
+    fn take(&self) -> A {
+        self.0
+            .lock()
+            .unwrap_or_else(|e| e.into_inner())
+            .take()
+            .expect("the driver fills a restart slot before the crash it restarts from")
+    }
+}
+
+/// The supervisor: an actor with no state of its own; its children restart one for one.
+#[derive(Debug, Default)]
+pub struct Supervisor;
+
+impl Actor for Supervisor {
+    type Args = ();
+    type Error = kameo::error::Infallible;
+
+    async fn on_start(_: (), _me: ActorRef<Self>) -> Result<Self, Self::Error> {
+        Ok(Supervisor)
+    }
+}
+
+/// Spawns `A` under `supervisor`, built from `slot` now and at every restart. Restarted on a
+/// panic only (a graceful stop is final); the limit is per wall-clock second, and a
+/// simulation is fast, so it is set far above any scenario's crash count (at most 1000
+/// faults).
+pub async fn spawn_supervised<A>(
+    supervisor: &ActorRef<Supervisor>,
+    slot: RestartSlot<A>,
+) -> ActorRef<A>
+where
+    A: Actor<Args = A> + Send + Sync,
+{
+    A::supervise_with(supervisor, move || slot.take())
+        .restart_policy(RestartPolicy::Transient)
+        .restart_limit(10_000, Duration::from_secs(1))
+        .spawn_with_mailbox(kameo::mailbox::unbounded())
+        .await
+}
+
+/// The start of an injected crash's panic message.
+pub const INJECTED_PANIC: &str = "injected fault:";
+
+/// Installs a panic hook that keeps injected crashes (whose panics the supervisor catches)
+/// out of stderr, where a backtrace would read like a bug; the tracing log says what happened.
+/// Every other panic goes to the default hook.
+pub fn quiet_injected_panics() {
+    let default = std::panic::take_hook();
+    std::panic::set_hook(Box::new(move |info| {
+        let message = info
+            .payload()
+            .downcast_ref::<String>()
+            .map(String::as_str)
+            .or_else(|| info.payload().downcast_ref::<&str>().copied());
+        if !message.is_some_and(|m| m.starts_with(INJECTED_PANIC)) {
+            default(info);
+        }
+    }));
+}
+
+/// An injected crash: the handler panics (this panic is the fault).
+#[derive(Debug, Clone, Copy)]
+pub struct Crash {
+    /// The crash fault (index in `[[faults]]`).
+    pub fault: usize,
+}
