@@ -9,11 +9,10 @@
 //! stepped. `scenarios/README.md` lists the same ranges beside each key; the constants below
 //! are the single source.
 
-use super::{Scenario, ScenarioError};
+use super::ScenarioError;
 use crate::control::{ControllerConfig, YawReference};
 use crate::dynamics::QuadrotorParams;
 use crate::estimate::EstimatorConfig;
-use crate::mission::{MissionError, MissionPlanner, MissionSetup, TickClock};
 use crate::plan::PlannerConfig;
 use crate::trajectory::TrajectoryConfig;
 
@@ -100,7 +99,7 @@ pub(super) fn size(path: &str, v: f64) -> Result<()> {
     open_lo(path, v, 0.0, MAX_WORLD_M, " m", "at most the largest world")
 }
 
-const TIME_WHY: &str = "10 h of simulated time at most";
+pub(super) const TIME_WHY: &str = "10 h of simulated time at most";
 
 // ---------------------------------------------------------------- array lengths
 
@@ -556,129 +555,5 @@ pub(super) fn estimator(section: &str, e: &EstimatorConfig) -> Result<()> {
     ] {
         open_lo(&p(k), v, 0.0, 1000.0, "", "a standard deviation")?;
     }
-    Ok(())
-}
-
-/// `[payload]`, `[handover]`, `[comms]` and the UAV count, once the sim is known.
-pub(super) fn mission_keys(
-    raw_sim: &super::raw::RawSim,
-    pl: &super::raw::RawPayload,
-    h: &super::raw::RawHandover,
-    c: &super::raw::RawComms,
-    n_uavs: usize,
-) -> Result<()> {
-    count("uav", n_uavs, 2, MAX_UAVS, "UAVs in the relay")?;
-    closed(
-        "payload.mass_kg",
-        pl.mass_kg,
-        0.001,
-        100.0,
-        " kg",
-        "a gram to what a 100 kg lifter carries",
-    )?;
-    open_lo(
-        "payload.attach_radius_m",
-        pl.attach_radius_m,
-        0.0,
-        5.0,
-        " m",
-        "the mass switch's reach",
-    )?;
-    let touch = 2.0 * raw_sim.uav_radius_m;
-    if !(h.dsync_m > touch && h.dsync_m <= 10.0) {
-        return bad(
-            "handover.dsync_m",
-            format!(
-                "must be > 2 × sim.uav_radius_m = {touch} m (closer than that the UAVs touch before the transfer triggers) and <= 10 m, got {}",
-                h.dsync_m
-            ),
-        );
-    }
-    if let Some(offset) = h.meet_offset_m
-        && !(offset > touch && offset < h.dsync_m)
-    {
-        return bad(
-            "handover.meet_offset_m",
-            format!(
-                "must be > 2 × sim.uav_radius_m = {touch} m (the UAVs must not touch while the receiver waits) and < handover.dsync_m = {} m, got {offset}",
-                h.dsync_m
-            ),
-        );
-    }
-    let radio_why = "a one-way radio delay of a minute has lost the link";
-    closed("comms.latency_s", c.latency_s, 0.0, 60.0, " s", radio_why)?;
-    closed("comms.jitter_s", c.jitter_s, 0.0, 60.0, " s", radio_why)?;
-    for (k, l) in c.link.iter().enumerate() {
-        if let Some(v) = l.latency_s {
-            closed(
-                &format!("comms.link[{k}].latency_s"),
-                v,
-                0.0,
-                60.0,
-                " s",
-                radio_why,
-            )?;
-        }
-        if let Some(v) = l.jitter_s {
-            closed(
-                &format!("comms.link[{k}].jitter_s"),
-                v,
-                0.0,
-                60.0,
-                " s",
-                radio_why,
-            )?;
-        }
-    }
-    count("comms.outage", c.outage.len(), 0, MAX_OUTAGES, "outages")?;
-    for (k, o) in c.outage.iter().enumerate() {
-        closed(
-            &format!("comms.outage[{k}].from_s"),
-            o.from_s,
-            0.0,
-            MAX_TIME_S,
-            " s",
-            TIME_WHY,
-        )?;
-        closed(
-            &format!("comms.outage[{k}].to_s"),
-            o.to_s,
-            0.0,
-            MAX_TIME_S,
-            " s",
-            TIME_WHY,
-        )?;
-    }
-    Ok(())
-}
-
-// ---------------------------------------------------------------- the mission's own checks
-
-fn mission_error(e: MissionError) -> ScenarioError {
-    match e {
-        MissionError::InvalidConfig { field, problem } => ScenarioError::field(field, problem),
-        other => ScenarioError::field("scenario", other.to_string()),
-    }
-}
-
-/// What the mission itself checks when it is assembled (the tick grid, the handover
-/// standoffs and meeting points), so that loading refuses whatever a run would.
-pub(super) fn mission(scenario: &Scenario) -> Result<()> {
-    let setup = MissionSetup::from_scenario(scenario);
-    setup.validate().map_err(mission_error)?;
-    let sample_time_s = setup
-        .uavs
-        .first()
-        .map_or(0.0, |u| u.estimator.sample_time_s);
-    TickClock::new(
-        setup.lockstep_s,
-        setup.physics_rate_hz,
-        setup.control_rate_hz,
-        sample_time_s,
-        setup.record_rate_hz,
-        setup.time_limit_s,
-    )
-    .map_err(mission_error)?;
-    MissionPlanner::new(&setup).map_err(mission_error)?;
     Ok(())
 }

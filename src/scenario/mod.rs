@@ -21,9 +21,11 @@
 
 mod faults;
 mod limits;
+mod mission_limits;
 mod overrides;
 mod raw;
 mod validate;
+mod world;
 mod world_limits;
 
 use std::path::Path;

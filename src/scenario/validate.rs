@@ -3,23 +3,21 @@
 use glam::DVec3;
 
 use super::limits;
-use super::raw::{
-    RawMotionKind, RawMoving, RawMovingShape, RawScenario, RawWaypointMode, WorldPreset,
-};
+use super::raw::RawScenario;
 use super::{
     CommsConfig, HandoverConfig, LinkProfile, PayloadConfig, Scenario, ScenarioError, SimConfig,
     UavConfig,
 };
 use crate::frames::enu_to_ned;
-use crate::world::{Bounds, Motion, MovingObstacle, Obstacle, Shape, WaypointMode, World};
+use crate::world::World;
 
-type Result<T> = std::result::Result<T, ScenarioError>;
+pub(super) type Result<T> = std::result::Result<T, ScenarioError>;
 
-fn field<T>(path: impl Into<String>, problem: impl Into<String>) -> Result<T> {
+pub(super) fn field<T>(path: impl Into<String>, problem: impl Into<String>) -> Result<T> {
     Err(ScenarioError::field(path, problem))
 }
 
-fn positive(path: &str, v: f64) -> Result<()> {
+pub(super) fn positive(path: &str, v: f64) -> Result<()> {
     if v.is_finite() && v > 0.0 {
         Ok(())
     } else {
@@ -27,7 +25,7 @@ fn positive(path: &str, v: f64) -> Result<()> {
     }
 }
 
-fn non_negative(path: &str, v: f64) -> Result<()> {
+pub(super) fn non_negative(path: &str, v: f64) -> Result<()> {
     if v.is_finite() && v >= 0.0 {
         Ok(())
     } else {
@@ -35,7 +33,7 @@ fn non_negative(path: &str, v: f64) -> Result<()> {
     }
 }
 
-fn probability(path: &str, v: f64) -> Result<()> {
+pub(super) fn probability(path: &str, v: f64) -> Result<()> {
     if (0.0..=1.0).contains(&v) {
         Ok(())
     } else {
@@ -46,7 +44,7 @@ fn probability(path: &str, v: f64) -> Result<()> {
     }
 }
 
-fn finite3(path: &str, v: [f64; 3]) -> Result<DVec3> {
+pub(super) fn finite3(path: &str, v: [f64; 3]) -> Result<DVec3> {
     let p = DVec3::from_array(v);
     if p.is_finite() {
         Ok(p)
@@ -56,18 +54,18 @@ fn finite3(path: &str, v: [f64; 3]) -> Result<DVec3> {
 }
 
 /// An ENU point from the file, converted to NED.
-fn point(path: &str, v: [f64; 3]) -> Result<DVec3> {
+pub(super) fn point(path: &str, v: [f64; 3]) -> Result<DVec3> {
     finite3(path, v).map(enu_to_ned)
 }
 
 /// Default name `kind[i]` for an unnamed obstacle.
-fn name_or(name: &Option<String>, kind: &str, i: usize) -> String {
+pub(super) fn name_or(name: &Option<String>, kind: &str, i: usize) -> String {
     name.clone().unwrap_or_else(|| format!("{kind}{}", i + 1))
 }
 
 /// Checks that a point (NED) is a place a UAV centre can be: in bounds, above the ground by
 /// the clearance, and the clearance sphere free of every static obstacle.
-fn check_free(world: &World, path: &str, p_ned: DVec3, clearance_m: f64) -> Result<()> {
+pub(super) fn check_free(world: &World, path: &str, p_ned: DVec3, clearance_m: f64) -> Result<()> {
     if world.is_point_free(p_ned, clearance_m) {
         return Ok(());
     }
@@ -183,279 +181,6 @@ fn sim(raw: &super::raw::RawSim) -> Result<SimConfig> {
     })
 }
 
-fn moving(m: &RawMoving, i: usize) -> Result<MovingObstacle> {
-    let base = format!("world.moving[{i}]");
-    let name = name_or(&m.name, "mover", i);
-    let p = |k: &str| format!("{base}.{k}");
-    let need = |k: &str, v: Option<f64>| -> Result<f64> {
-        v.ok_or_else(|| {
-            ScenarioError::field(
-                p(k),
-                format!("is required for this shape/motion of mover \"{name}\""),
-            )
-        })
-    };
-    let refuse = |k: &str, present: bool, why: &str| -> Result<()> {
-        if present {
-            field(p(k), format!("does not apply {why}"))
-        } else {
-            Ok(())
-        }
-    };
-    let shape = match m.shape {
-        RawMovingShape::Cylinder => {
-            refuse(
-                "half_extents",
-                m.half_extents.is_some(),
-                "to a cylinder (use radius and height)",
-            )?;
-            let radius_m = need("radius", m.radius)?;
-            let height = need("height", m.height)?;
-            positive(&p("radius"), radius_m)?;
-            positive(&p("height"), height)?;
-            Shape::Cylinder {
-                radius_m,
-                half_height_m: 0.5 * height,
-            }
-        }
-        RawMovingShape::Box => {
-            refuse("radius", m.radius.is_some(), "to a box (use half_extents)")?;
-            refuse("height", m.height.is_some(), "to a box (use half_extents)")?;
-            let h = m
-                .half_extents
-                .ok_or_else(|| ScenarioError::field(p("half_extents"), "is required for a box"))?;
-            for v in h {
-                positive(&p("half_extents"), v)?;
-            }
-            // ENU extents (east, north, up) → NED (north, east, down).
-            Shape::Cuboid {
-                half_extents: DVec3::new(h[1], h[0], h[2]),
-            }
-        }
-    };
-    let linear = m.start.is_some() || m.velocity.is_some();
-    let waypoints = m.points.is_some() || m.speed.is_some() || m.mode.is_some();
-    let circular = m.orbit_center.is_some()
-        || m.orbit_radius.is_some()
-        || m.angular_speed_deg_s.is_some()
-        || m.phase_deg.is_some();
-    let motion = match m.motion {
-        RawMotionKind::Linear => {
-            refuse("points", waypoints, "to a linear motion (start, velocity)")?;
-            refuse(
-                "orbit_center",
-                circular,
-                "to a linear motion (start, velocity)",
-            )?;
-            let start = m.start.ok_or_else(|| {
-                ScenarioError::field(p("start"), "is required for a linear motion")
-            })?;
-            let velocity = m.velocity.ok_or_else(|| {
-                ScenarioError::field(p("velocity"), "is required for a linear motion")
-            })?;
-            Motion::Linear {
-                start_ned: point(&p("start"), start)?,
-                velocity_ned: point(&p("velocity"), velocity)?,
-            }
-        }
-        RawMotionKind::Waypoints => {
-            refuse(
-                "start",
-                linear,
-                "to a waypoint motion (points, speed, mode)",
-            )?;
-            refuse(
-                "orbit_center",
-                circular,
-                "to a waypoint motion (points, speed, mode)",
-            )?;
-            let points = m.points.as_ref().ok_or_else(|| {
-                ScenarioError::field(p("points"), "is required for a waypoint motion")
-            })?;
-            if points.len() < 2 {
-                return field(
-                    p("points"),
-                    format!("needs at least 2 points, got {}", points.len()),
-                );
-            }
-            let points_ned = points
-                .iter()
-                .enumerate()
-                .map(|(k, q)| point(&format!("{base}.points[{k}]"), *q))
-                .collect::<Result<Vec<_>>>()?;
-            let speed_m_s = need("speed", m.speed)?;
-            positive(&p("speed"), speed_m_s)?;
-            let mode = match m.mode.unwrap_or_default() {
-                RawWaypointMode::Loop => WaypointMode::Loop,
-                RawWaypointMode::PingPong => WaypointMode::PingPong,
-                RawWaypointMode::Stop => WaypointMode::Stop,
-            };
-            Motion::Waypoints {
-                points_ned,
-                speed_m_s,
-                mode,
-            }
-        }
-        RawMotionKind::Circular => {
-            refuse(
-                "start",
-                linear,
-                "to a circular motion (orbit_center, orbit_radius, angular_speed_deg_s, phase_deg)",
-            )?;
-            refuse(
-                "points",
-                waypoints,
-                "to a circular motion (orbit_center, orbit_radius, angular_speed_deg_s, phase_deg)",
-            )?;
-            let center = m.orbit_center.ok_or_else(|| {
-                ScenarioError::field(p("orbit_center"), "is required for a circular motion")
-            })?;
-            let radius_m = need("orbit_radius", m.orbit_radius)?;
-            positive(&p("orbit_radius"), radius_m)?;
-            let omega_enu = need("angular_speed_deg_s", m.angular_speed_deg_s)?.to_radians();
-            let phase_enu = m.phase_deg.unwrap_or(0.0).to_radians();
-            if !omega_enu.is_finite() || !phase_enu.is_finite() {
-                return field(p("angular_speed_deg_s"), "must be finite");
-            }
-            // ENU angles run from east towards north; NED ones from north towards east:
-            // φ_ned = 90° − φ_enu, so the angular speed changes sign.
-            Motion::Circular {
-                center_ned: point(&p("orbit_center"), center)?,
-                radius_m,
-                angular_speed_rad_s: -omega_enu,
-                phase_rad: std::f64::consts::FRAC_PI_2 - phase_enu,
-            }
-        }
-    };
-    Ok(MovingObstacle {
-        name,
-        shape,
-        motion,
-        yaw_rad: -m.yaw_deg.to_radians(),
-    })
-}
-
-fn world(raw: &super::raw::RawWorld) -> Result<World> {
-    let preset = match raw.preset {
-        WorldPreset::Paper => World::paper_scene(),
-        WorldPreset::Empty => World::default(),
-    };
-    let preset_bounds = *preset.bounds();
-    let bounds = match (raw.bounds_min, raw.bounds_max) {
-        (None, None) => preset_bounds,
-        (lo, hi) => {
-            let lo_enu = match lo {
-                Some(v) => finite3("world.bounds_min", v)?,
-                None => crate::frames::ned_to_enu(preset_bounds.min_ned)
-                    .min(crate::frames::ned_to_enu(preset_bounds.max_ned)),
-            };
-            let hi_enu = match hi {
-                Some(v) => finite3("world.bounds_max", v)?,
-                None => crate::frames::ned_to_enu(preset_bounds.min_ned)
-                    .max(crate::frames::ned_to_enu(preset_bounds.max_ned)),
-            };
-            if !(lo_enu.cmplt(hi_enu).all()) {
-                return field(
-                    "world.bounds_max",
-                    format!(
-                        "must exceed world.bounds_min on every axis: {:?} vs {:?}",
-                        hi_enu.to_array(),
-                        lo_enu.to_array()
-                    ),
-                );
-            }
-            let a = enu_to_ned(lo_enu);
-            let b = enu_to_ned(hi_enu);
-            Bounds::new(a.min(b), a.max(b))
-                .map_err(|e| ScenarioError::field("world.bounds_min", e.to_string()))?
-        }
-    };
-    let mut obstacles: Vec<Obstacle> = preset.obstacles().to_vec();
-    for (i, b) in raw.boxes.iter().enumerate() {
-        let path = format!("world.boxes[{i}]");
-        let center = point(&format!("{path}.center"), b.center)?;
-        for v in b.half_extents {
-            positive(&format!("{path}.half_extents"), v)?;
-        }
-        if !b.yaw_deg.is_finite() {
-            return field(format!("{path}.yaw_deg"), "must be finite");
-        }
-        let h = b.half_extents;
-        // ENU yaw turns east towards north; with the extents swapped into NED order the NED
-        // yaw (north towards east) is its negative.
-        obstacles.push(Obstacle::cuboid(
-            name_or(&b.name, "box", i),
-            center,
-            DVec3::new(h[1], h[0], h[2]),
-            -b.yaw_deg.to_radians(),
-        ));
-    }
-    for (i, c) in raw.cylinders.iter().enumerate() {
-        let path = format!("world.cylinders[{i}]");
-        let center = point(&format!("{path}.center"), c.center)?;
-        positive(&format!("{path}.radius"), c.radius)?;
-        positive(&format!("{path}.height"), c.height)?;
-        obstacles.push(Obstacle {
-            name: name_or(&c.name, "cylinder", i),
-            shape: Shape::Cylinder {
-                radius_m: c.radius,
-                half_height_m: 0.5 * c.height,
-            },
-            center_ned: center,
-            yaw_rad: 0.0,
-        });
-    }
-    for (i, w) in raw.walls.iter().enumerate() {
-        let path = format!("world.walls[{i}]");
-        let from = finite3(&format!("{path}.from"), [w.from[0], w.from[1], 0.0])?;
-        let to = finite3(&format!("{path}.to"), [w.to[0], w.to[1], 0.0])?;
-        let length = from.distance(to);
-        if length <= 0.0 {
-            return field(
-                format!("{path}.to"),
-                "must differ from `from` (a wall needs a length)",
-            );
-        }
-        positive(&format!("{path}.height"), w.height)?;
-        positive(&format!("{path}.thickness"), w.thickness)?;
-        if !w.base_z.is_finite() {
-            return field(format!("{path}.base_z"), "must be finite");
-        }
-        let mid_enu = DVec3::new(
-            0.5 * (from.x + to.x),
-            0.5 * (from.y + to.y),
-            w.base_z + 0.5 * w.height,
-        );
-        let dir_ned = enu_to_ned(to - from);
-        obstacles.push(Obstacle::cuboid(
-            name_or(&w.name, "wall", i),
-            enu_to_ned(mid_enu),
-            DVec3::new(0.5 * length, 0.5 * w.thickness, 0.5 * w.height),
-            dir_ned.y.atan2(dir_ned.x),
-        ));
-    }
-    let mut names: Vec<&str> = obstacles.iter().map(|o| o.name.as_str()).collect();
-    let movers = raw
-        .moving
-        .iter()
-        .enumerate()
-        .map(|(i, m)| moving(m, i))
-        .collect::<Result<Vec<_>>>()?;
-    names.extend(movers.iter().map(|m| m.name.as_str()));
-    let mut sorted = names.clone();
-    sorted.sort_unstable();
-    if let Some(w) = sorted.windows(2).find(|w| w[0] == w[1]) {
-        return field(
-            "world",
-            format!(
-                "two obstacles are named \"{}\" (names must be unique)",
-                w[0]
-            ),
-        );
-    }
-    World::new(bounds, obstacles, movers).map_err(|e| ScenarioError::field("world", e.to_string()))
-}
-
 /// Deep-merges `over` into `base` (tables recursively, other values replaced).
 fn merge(base: &mut toml::Table, over: &toml::Table) {
     for (k, v) in over {
@@ -549,7 +274,7 @@ pub(super) fn validate(
     let estimator = raw.estimator;
     check_estimator(&estimator, &sim, "estimator")?;
     limits::estimator("estimator", &estimator)?;
-    let world = world(&raw.world)?;
+    let world = super::world::world(&raw.world)?;
     super::world_limits::world(&raw.world)?;
     let clearance = planner.clearance_m;
 
@@ -778,7 +503,7 @@ pub(super) fn validate(
         links[uav].outages_s.push((o.from_s, o.to_s));
     }
     let faults = super::faults::validate(&raw.faults, &names)?;
-    limits::mission_keys(
+    super::mission_limits::mission_keys(
         &raw.sim,
         &raw.payload,
         &raw.handover,
@@ -806,6 +531,6 @@ pub(super) fn validate(
         },
         faults,
     };
-    limits::mission(&scenario)?;
+    super::mission_limits::mission(&scenario)?;
     Ok(scenario)
 }

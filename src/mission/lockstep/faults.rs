@@ -1,0 +1,83 @@
+//! The schedule's faults: when each starts and ends, which agents crash in a tick, and what
+//! each fault did, for the summary.
+
+use super::{Crash, Lockstep};
+use crate::fault::{Agent, FaultEvent, FaultKind, FaultReport};
+
+impl Lockstep {
+    /// The faults whose window starts or ends inside tick `k`.
+    pub(super) fn fault_events(&self, k: u64) -> Vec<FaultEvent> {
+        let (before, now) = (self.clock.time_s(k), self.clock.time_s(k + 1));
+        let crosses = |b: f64| b <= now && (k == 0 || b > before);
+        let mut events = Vec::new();
+        for (fault, f) in self.env.faults.iter().enumerate() {
+            if crosses(f.window.start_s) {
+                events.push(FaultEvent::Started {
+                    fault,
+                    time_s: f.window.start_s,
+                    what: f.describe(&self.env.uav_names),
+                });
+            }
+            if crosses(f.window.end_s) {
+                events.push(FaultEvent::Ended {
+                    fault,
+                    time_s: f.window.end_s,
+                });
+            }
+        }
+        events
+    }
+    /// Every injected fault and what it did by `end_s`.
+    pub(super) fn fault_reports(&self, end_s: f64) -> Vec<FaultReport> {
+        let radio = self.env.radio.fault_stats();
+        self.env
+            .faults
+            .iter()
+            .enumerate()
+            .map(|(index, f)| {
+                let stats = radio.iter().find(|(i, _)| *i == index).map(|(_, s)| *s);
+                FaultReport {
+                    index,
+                    kind: f.kind.name(),
+                    what: f.describe(&self.env.uav_names),
+                    start_s: f.window.start_s,
+                    end_s: f.window.end_s.is_finite().then_some(f.window.end_s),
+                    acted: f.window.start_s <= end_s,
+                    dropped: stats.map(|s| s.dropped),
+                    delayed: stats.map(|s| s.delayed),
+                    duplicated: stats.map(|s| s.duplicated),
+                }
+            })
+            .collect()
+    }
+    /// The crash faults that strike in tick `k` (their time in `(k·tick, (k + 1)·tick]`, or
+    /// at 0 for the first tick), in scenario order.
+    pub(super) fn crashes(&self, k: u64) -> Vec<Crash> {
+        let (before, now) = (self.clock.time_s(k), self.clock.time_s(k + 1));
+        self.env
+            .faults
+            .iter()
+            .enumerate()
+            .filter_map(|(fault, f)| match f.kind {
+                FaultKind::Crash { agent, restart } => {
+                    let t = f.window.start_s;
+                    let now_ = t <= now && (k == 0 || t > before);
+                    let alive = match agent {
+                        Agent::Estimator(i) => !self.estimator_dead[i],
+                        Agent::Coordinator => !self.coordinator_dead,
+                    };
+                    (now_ && alive).then(|| Crash {
+                        fault,
+                        agent,
+                        restart,
+                        last_estimate: match agent {
+                            Agent::Estimator(i) => Some(self.estimates[i]),
+                            Agent::Coordinator => None,
+                        },
+                    })
+                }
+                _ => None,
+            })
+            .collect()
+    }
+}

@@ -1,0 +1,337 @@
+//! Tests of [`super`].
+
+use super::*;
+use rand::SeedableRng;
+use rand_chacha::ChaCha8Rng;
+
+fn one_box() -> World {
+    // Box from altitude 2 to 6 m, x 4..6, y 4..6.
+    let b = Obstacle::aabb("b", DVec3::new(4.0, 4.0, -6.0), DVec3::new(6.0, 6.0, -2.0));
+    World::new(Bounds::default(), vec![b], vec![]).expect("valid world")
+}
+
+#[test]
+fn default_bounds_are_the_report_cube_in_ned() {
+    let w = World::default();
+    assert!(w.in_bounds(DVec3::new(0.0, 0.0, -0.5)));
+    assert!(w.in_bounds(DVec3::new(22.0, 22.0, -22.0)));
+    assert!(!w.in_bounds(DVec3::new(5.0, 5.0, 0.5)), "below ground");
+    assert!(
+        !w.in_bounds(DVec3::new(5.0, 5.0, -22.5)),
+        "above the ceiling"
+    );
+    assert!(!w.in_bounds(DVec3::new(-0.1, 5.0, -1.0)));
+}
+
+#[test]
+fn clearance_sphere_must_clear_obstacles_and_ground() {
+    let w = one_box();
+    assert!(
+        w.is_point_free(DVec3::new(5.0, 5.0, -6.5), 0.4),
+        "0.5 m above the top"
+    );
+    assert!(
+        !w.is_point_free(DVec3::new(5.0, 5.0, -6.3), 0.4),
+        "0.3 m above the top"
+    );
+    assert!(!w.is_point_free(DVec3::new(5.0, 5.0, -4.0), 0.0), "inside");
+    assert!(w.is_point_free(DVec3::new(1.0, 1.0, -0.5), 0.4));
+    assert!(
+        !w.is_point_free(DVec3::new(1.0, 1.0, -0.3), 0.4),
+        "sphere touches the ground"
+    );
+    assert!(
+        !w.is_point_free(DVec3::new(-1.0, 1.0, -3.0), 0.4),
+        "out of bounds"
+    );
+}
+
+#[test]
+fn exact_segment_test_catches_what_check_line_misses() {
+    // A thin wall (0.1 m) across x = 10.
+    let wall = Obstacle::wall(
+        "w",
+        DVec3::new(10.0, 0.0, 0.0),
+        DVec3::new(10.0, 22.0, 0.0),
+        20.0,
+        0.1,
+    )
+    .expect("valid wall");
+    let w = World::new(Bounds::default(), vec![wall], vec![]).expect("world");
+    let a = DVec3::new(5.0, 5.0, -5.0);
+    let b = DVec3::new(15.0, 5.0, -5.0);
+    // Samples at x = 5, 7.5, 10, ... would hit; 4 samples at x = 5, 8.33, 11.67, 15 miss.
+    assert!(w.is_segment_free_sampled(a, b, 0.4, 4));
+    assert!(!w.is_segment_free(a, b, 0.4));
+    // Grazing the wall top: altitude 20.3 with clearance 0.4 touches, 20.5 clears.
+    assert!(!w.is_segment_free(
+        DVec3::new(5.0, 5.0, -20.3),
+        DVec3::new(15.0, 5.0, -20.3),
+        0.4
+    ));
+    assert!(w.is_segment_free(
+        DVec3::new(5.0, 5.0, -20.5),
+        DVec3::new(15.0, 5.0, -20.5),
+        0.4
+    ));
+}
+
+#[test]
+fn segment_past_a_corner_uses_the_swept_sphere() {
+    let w = one_box();
+    // Diagonal passing the vertical edge at (6, 4): distance from the edge is d.
+    let d = 0.5;
+    let off = d / std::f64::consts::SQRT_2;
+    let a = DVec3::new(6.0 + off - 3.0, 4.0 - off - 3.0, -4.0);
+    let b = DVec3::new(6.0 + off + 3.0, 4.0 - off + 3.0, -4.0);
+    assert!(w.is_segment_free(a, b, 0.45));
+    assert!(!w.is_segment_free(a, b, 0.55));
+}
+
+#[test]
+fn distance_to_nearest_counts_obstacles_and_ground() {
+    let w = one_box();
+    assert!((w.distance_to_nearest(DVec3::new(5.0, 5.0, -8.0)) - 2.0).abs() < 1e-9);
+    assert!((w.distance_to_nearest(DVec3::new(1.0, 1.0, -1.5)) - 1.5).abs() < 1e-9);
+    assert_eq!(w.distance_to_nearest(DVec3::new(5.0, 5.0, -4.0)), 0.0);
+    assert!((World::default().distance_to_nearest(DVec3::new(3.0, 3.0, -7.0)) - 7.0).abs() < 1e-12);
+}
+
+#[test]
+fn support_height_is_the_top_below_or_the_floor() {
+    let w = one_box();
+    assert_eq!(
+        w.support_height_below(DVec3::new(5.0, 5.0, -10.0)),
+        Some(-6.0)
+    );
+    assert_eq!(
+        w.support_height_below(DVec3::new(1.0, 1.0, -10.0)),
+        Some(0.0)
+    );
+    assert_eq!(
+        w.support_height_below(DVec3::new(5.0, 5.0, -1.0)),
+        Some(0.0),
+        "under the block"
+    );
+    assert_eq!(w.support_height_below(DVec3::new(5.0, 5.0, 0.5)), None);
+    let top = w
+        .support_height_below(DVec3::new(5.0, 5.0, -6.0))
+        .expect("some");
+    assert!((top + 6.0).abs() < 1e-9);
+}
+
+#[test]
+fn config_errors_name_the_field() {
+    let e = Bounds::new(DVec3::ZERO, DVec3::new(1.0, 0.0, 1.0)).expect_err("flat");
+    assert!(e.to_string().starts_with("bounds.min_ned.y"), "{e}");
+    let bad = Obstacle::cylinder("pole", DVec3::new(3.0, 3.0, 0.0), -0.2, 4.0);
+    let e = World::new(
+        Bounds::default(),
+        vec![one_box().obstacles()[0].clone(), bad],
+        vec![],
+    )
+    .expect_err("negative radius");
+    assert!(e.to_string().contains("obstacles[1].shape.radius_m"), "{e}");
+    assert!(e.to_string().contains("pole"), "{e}");
+    let flat = Obstacle::aabb("slab", DVec3::ZERO, DVec3::new(1.0, 1.0, 0.0));
+    let e = World::new(Bounds::default(), vec![flat], vec![]).expect_err("zero extent");
+    assert!(
+        e.to_string().contains("obstacles[0].shape.half_extents.z"),
+        "{e}"
+    );
+}
+
+fn random_world(n: usize, seed: u64) -> World {
+    let mut rng = ChaCha8Rng::seed_from_u64(seed);
+    let bounds = Bounds::default();
+    let obstacles = (0..n)
+        .map(|i| {
+            let c = bounds.sample(&mut rng);
+            match i % 3 {
+                0 => Obstacle::cuboid(
+                    format!("b{i}"),
+                    c,
+                    DVec3::new(
+                        rng.random_range(0.05..0.8),
+                        rng.random_range(0.05..0.8),
+                        rng.random_range(0.05..0.8),
+                    ),
+                    0.0,
+                ),
+                1 => Obstacle::cuboid(
+                    format!("r{i}"),
+                    c,
+                    DVec3::new(
+                        rng.random_range(0.05..1.0),
+                        0.05,
+                        rng.random_range(0.1..0.8),
+                    ),
+                    rng.random_range(-3.0..3.0),
+                ),
+                _ => Obstacle {
+                    name: format!("c{i}"),
+                    shape: Shape::Cylinder {
+                        radius_m: rng.random_range(0.05..0.6),
+                        half_height_m: rng.random_range(0.1..1.0),
+                    },
+                    center_ned: c,
+                    yaw_rad: 0.0,
+                },
+            }
+        })
+        .collect();
+    World::new(bounds, obstacles, vec![]).expect("valid")
+}
+
+#[test]
+fn bvh_answers_match_brute_force_on_hundreds_of_obstacles() {
+    let w = random_world(300, 7);
+    let mut rng = ChaCha8Rng::seed_from_u64(99);
+    let brute_point = |p: DVec3, r: f64| {
+        w.in_bounds(p)
+            && -p.z > r
+            && w.parts
+                .iter()
+                .all(|(pose, s)| s.as_dyn().distance_to_point(pose, p, true) > r)
+    };
+    let brute_segment = |a: DVec3, b: DVec3, r: f64| {
+        let cap = Capsule::new(a, b, r);
+        w.in_bounds(a)
+            && w.in_bounds(b)
+            && -a.z > r
+            && -b.z > r
+            && w.parts.iter().all(|(pose, s)| {
+                !query::intersection_test(&Pose::IDENTITY, &cap, pose, s.as_dyn())
+                    .expect("supported")
+                    .intersecting
+            })
+    };
+    let brute_distance = |p: DVec3| {
+        w.parts
+            .iter()
+            .map(|(pose, s)| s.as_dyn().distance_to_point(pose, p, true))
+            .fold((-p.z).max(0.0), f64::min)
+    };
+    let (mut free_points, mut free_segments) = (0, 0);
+    for _ in 0..2000 {
+        let p = w.bounds().sample(&mut rng);
+        let r = rng.random_range(0.0..0.6);
+        assert_eq!(w.is_point_free(p, r), brute_point(p, r), "point {p}");
+        free_points += usize::from(brute_point(p, r));
+        let q = p + DVec3::new(
+            rng.random_range(-4.0..4.0),
+            rng.random_range(-4.0..4.0),
+            rng.random_range(-4.0..4.0),
+        );
+        assert_eq!(
+            w.is_segment_free(p, q, r),
+            brute_segment(p, q, r),
+            "segment {p} {q}"
+        );
+        free_segments += usize::from(brute_segment(p, q, r));
+        assert!((w.distance_to_nearest(p) - brute_distance(p)).abs() < 1e-9);
+    }
+    // The comparison must have seen both answers.
+    assert!(free_points > 200 && free_points < 1900, "{free_points}");
+    assert!(
+        free_segments > 100 && free_segments < 1900,
+        "{free_segments}"
+    );
+}
+
+fn crossing_mover(speed: f64) -> World {
+    // A 1 m cube sliding along +y through (10, y, -5) at `speed`, at y = 0 when t = 0.
+    let m = MovingObstacle {
+        name: "slider".into(),
+        shape: Shape::Cuboid {
+            half_extents: DVec3::splat(0.5),
+        },
+        motion: Motion::Linear {
+            start_ned: DVec3::new(10.0, 0.0, -5.0),
+            velocity_ned: DVec3::new(0.0, speed, 0.0),
+        },
+        yaw_rad: 0.0,
+    };
+    World::new(Bounds::default(), vec![], vec![m]).expect("world")
+}
+
+#[test]
+fn timed_segment_sees_a_fast_mover_between_samples() {
+    // The UAV crosses x = 10 at y = 11 at t = 1 s, exactly when the mover is there.
+    let w = crossing_mover(11.0);
+    let a = DVec3::new(5.0, 11.0, -5.0);
+    let b = DVec3::new(15.0, 11.0, -5.0);
+    assert!(!w.is_timed_segment_free(a, 0.0, b, 2.0, 0.3));
+    // Sampling at 0, 0.5 s, 1.5 s, 2 s misses it.
+    for t in [0.0, 0.5, 1.5, 2.0] {
+        assert!(w.is_point_free_at(a.lerp(b, t / 2.0), 0.3, t));
+    }
+    // Crossing 3 s later, the mover is far away: free even though the paths cross.
+    assert!(w.is_timed_segment_free(a, 3.0, b, 5.0, 0.3));
+}
+
+#[test]
+fn timed_segment_is_never_free_when_dense_sampling_collides() {
+    let circler = MovingObstacle {
+        name: "circler".into(),
+        shape: Shape::Cylinder {
+            radius_m: 0.6,
+            half_height_m: 2.0,
+        },
+        motion: Motion::Circular {
+            center_ned: DVec3::new(11.0, 11.0, -6.0),
+            radius_m: 5.0,
+            angular_speed_rad_s: 0.9,
+            phase_rad: 0.0,
+        },
+        yaw_rad: 0.0,
+    };
+    let patrol = MovingObstacle {
+        name: "patrol".into(),
+        shape: Shape::Cuboid {
+            half_extents: DVec3::new(0.4, 0.8, 1.0),
+        },
+        motion: Motion::Waypoints {
+            points_ned: vec![
+                DVec3::new(4.0, 4.0, -6.0),
+                DVec3::new(18.0, 4.0, -6.0),
+                DVec3::new(18.0, 18.0, -6.0),
+            ],
+            speed_m_s: 3.0,
+            mode: WaypointMode::PingPong,
+        },
+        yaw_rad: 0.3,
+    };
+    let w = World::new(Bounds::default(), vec![], vec![circler, patrol]).expect("world");
+    let mut rng = ChaCha8Rng::seed_from_u64(5);
+    let (mut free, mut blocked) = (0, 0);
+    for _ in 0..300 {
+        let a = DVec3::new(
+            rng.random_range(1.0..21.0),
+            rng.random_range(1.0..21.0),
+            rng.random_range(-9.0..-3.0),
+        );
+        let b = DVec3::new(
+            rng.random_range(1.0..21.0),
+            rng.random_range(1.0..21.0),
+            rng.random_range(-9.0..-3.0),
+        );
+        let t0 = rng.random_range(0.0..20.0);
+        let t1 = t0 + rng.random_range(0.5..6.0);
+        let exact = w.is_timed_segment_free(a, t0, b, t1, 0.4);
+        let sampled = (0..=2000).all(|k| {
+            let f = k as f64 / 2000.0;
+            w.is_point_free_at(a.lerp(b, f), 0.4, t0 + (t1 - t0) * f)
+        });
+        if exact {
+            assert!(
+                sampled,
+                "timed test said free but a sample collides: {a} {t0} {b} {t1}"
+            );
+            free += 1;
+        } else {
+            blocked += 1;
+        }
+    }
+    assert!(free > 30 && blocked > 30, "free {free} blocked {blocked}");
+}
