@@ -29,6 +29,11 @@ pub enum Command {
     Check(CheckArgs),
     /// Plan every leg of a scenario's mission and print the planner's figures.
     Plan(PlanArgs),
+    /// Run a scenario many times with seeds and drawn keys; one JSON line per run, a table
+    /// and a picture.
+    Sweep(SweepArgs),
+    /// The table (and picture) of sweep results files, e.g. the K shard files of one sweep.
+    SweepReport(SweepReportArgs),
 }
 
 /// `skyrelay run`.
@@ -136,6 +141,81 @@ pub struct PlanArgs {
     #[arg(long = "set", value_name = "KEY=VALUE", value_parser = parse_key_value)]
     pub overrides: Vec<(String, String)>,
 }
+
+/// `skyrelay sweep`.
+#[derive(Debug, Args)]
+#[command(after_long_help = SWEEP_HELP)]
+pub struct SweepArgs {
+    /// Scenario file (TOML).
+    #[arg(value_name = "SCENARIO.toml")]
+    pub scenario: PathBuf,
+    /// Runs in the whole sweep (all shards together); run i's seed and values derive from
+    /// the scenario's seed and i alone.
+    #[arg(long, value_name = "N", value_parser = clap::value_parser!(u64).range(1..))]
+    pub runs: u64,
+    /// Worker threads, each running one mission at a time (default: the machine's cores).
+    #[arg(long, value_name = "J", value_parser = clap::value_parser!(u32).range(1..=4096))]
+    pub jobs: Option<u32>,
+    /// Vary a scenario key per run (repeatable): `lo..hi` uniform, `a,b,c` one of the list,
+    /// `lo..hi/steps` a grid of steps + 1 points walked in run order. E.g.
+    /// `--vary comms.link.1.latency_s=0..0.5`.
+    #[arg(long = "vary", value_name = "KEY=SPEC")]
+    pub vary: Vec<String>,
+    /// Override a scenario key in every run (repeatable), as `skyrelay run --set`.
+    #[arg(long = "set", value_name = "KEY=VALUE", value_parser = parse_key_value)]
+    pub overrides: Vec<(String, String)>,
+    /// Run only slice I of K (0-based: 0/3, 1/3, 2/3): the runs i with i mod K = I.
+    #[arg(long, value_name = "I/K")]
+    pub shard: Option<String>,
+    /// Results file (JSON Lines: a header line, then one line per finished run).
+    #[arg(long, value_name = "results.jsonl")]
+    pub out: PathBuf,
+    /// Continue an existing results file of the same sweep: skip the runs it holds.
+    #[arg(long)]
+    pub resume: bool,
+    /// Where to write the picture (default: the results file with the extension .svg).
+    #[arg(long, value_name = "PATH.svg")]
+    pub svg: Option<PathBuf>,
+    /// Bins per range key in the table and the picture.
+    #[arg(long, value_name = "N", default_value_t = 5, value_parser = clap::value_parser!(u16).range(1..=200))]
+    pub bins: u16,
+    /// Print the final table as JSON on stdout instead of text.
+    #[arg(long)]
+    pub json: bool,
+}
+
+/// `skyrelay sweep-report`.
+#[derive(Debug, Args)]
+pub struct SweepReportArgs {
+    /// Results files of one sweep (its shards, in any order).
+    #[arg(required = true, value_name = "results.jsonl")]
+    pub files: Vec<PathBuf>,
+    /// Print the table as JSON on stdout instead of text.
+    #[arg(long)]
+    pub json: bool,
+    /// Also draw the picture to this SVG file.
+    #[arg(long, value_name = "PATH.svg")]
+    pub svg: Option<PathBuf>,
+    /// Bins per range key.
+    #[arg(long, value_name = "N", default_value_t = 5, value_parser = clap::value_parser!(u16).range(1..=200))]
+    pub bins: u16,
+}
+
+const SWEEP_HELP: &str = "\
+Each run is `skyrelay run SCENARIO --seed S --set KEY=VALUE ...` with its own seed and drawn
+values; its line in the results file holds that command, so any line reproduces alone.
+Runs that cannot be planned are lines with outcome `unflown`, a run that panics is a line
+with outcome `panicked`; the sweep goes on. Lines are written in the order runs finish.
+
+Examples:
+  skyrelay sweep scenarios/relay.toml --runs 300 --vary comms.latency_s=0..0.6/3 \\
+      --vary comms.loss=0..0.1 --out results.jsonl
+  skyrelay sweep scenarios/relay.toml --runs 3000 --shard 0/3 --vary ... --out shard0.jsonl
+  skyrelay sweep-report shard0.jsonl shard1.jsonl shard2.jsonl --svg sweep.svg
+
+Exit codes: 0 every run of the shard has a line, 1 some run panicked or ended in an error,
+2 bad input (an unknown key, an empty range, a shard out of range, a results file of
+another sweep given to --resume).";
 
 /// Parses `key=value` (the key is a dotted scenario path; the value is TOML).
 pub fn parse_key_value(s: &str) -> Result<(String, String), String> {

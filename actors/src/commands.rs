@@ -12,7 +12,10 @@ use skyrelay::mission::{
 };
 use skyrelay::scenario::{Scenario, ScenarioError};
 
-use crate::cli::{CheckArgs, Cli, Command, PlanArgs, RecordingArgs, RunArgs, RuntimeFlavor};
+use crate::cli::{
+    CheckArgs, Cli, Command, PlanArgs, RecordingArgs, RunArgs, RuntimeFlavor, SweepArgs,
+    SweepReportArgs,
+};
 use crate::clock::Pacing;
 use crate::driver::{ActorRun, RunOptions, run_mission};
 use crate::logging::SimClock;
@@ -29,6 +32,10 @@ pub fn dispatch(cli: &Cli) -> anyhow::Result<ExitCode> {
         }
         Command::Check(args) => check(args),
         Command::Plan(args) => plan(args),
+        // No tracing subscriber: J runs' stories interleaved on stderr would help nobody (a
+        // line's command replays one run with its story).
+        Command::Sweep(args) => sweep(args),
+        Command::SweepReport(args) => sweep_report(args),
     }
 }
 
@@ -405,4 +412,55 @@ pub fn plan(args: &PlanArgs) -> anyhow::Result<ExitCode> {
         report::print_plan(&mut out, setup.planner.kind, &passes)?;
     }
     Ok(ExitCode::from(if all_ok { EXIT_OK } else { EXIT_FAILED }))
+}
+
+/// `skyrelay sweep`.
+pub fn sweep(args: &SweepArgs) -> anyhow::Result<ExitCode> {
+    let config = crate::sweep::SweepConfig::new(
+        &args.scenario,
+        args.runs,
+        args.jobs.map(|j| j as usize),
+        &args.vary,
+        &args.overrides,
+        args.shard.as_deref(),
+        &args.out,
+        args.resume,
+    )?;
+    crate::sweep::execute(&config, &crate::sweep::run::actor_run)?;
+    let svg = args
+        .svg
+        .clone()
+        .unwrap_or_else(|| args.out.with_extension("svg"));
+    report_sweep(&[args.out.clone()], args.json, Some(&svg), args.bins)
+}
+
+/// `skyrelay sweep-report`.
+pub fn sweep_report(args: &SweepReportArgs) -> anyhow::Result<ExitCode> {
+    report_sweep(&args.files, args.json, args.svg.as_deref(), args.bins)
+}
+
+/// Prints the table of `files` (text or JSON), draws the picture; exit code 1 if a run
+/// panicked or ended in an error.
+fn report_sweep(
+    files: &[std::path::PathBuf],
+    json: bool,
+    svg: Option<&Path>,
+    bins: u16,
+) -> anyhow::Result<ExitCode> {
+    use crate::sweep::report;
+    let table = report::table_of_files(files, usize::from(bins))?;
+    let mut out = std::io::stdout();
+    if json {
+        writeln!(out, "{}", serde_json::to_string_pretty(&table)?)?;
+    } else {
+        report::print(&mut out, &table)?;
+    }
+    if let Some(path) = svg {
+        crate::sweep::svg::write(&table, path)?;
+        if !json {
+            writeln!(out, "picture: {}", path.display())?;
+        }
+    }
+    let broken = table.overall.outcomes["panicked"] + table.overall.outcomes["error"];
+    Ok(ExitCode::from(if broken == 0 { EXIT_OK } else { EXIT_FAILED }))
 }

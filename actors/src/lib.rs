@@ -23,6 +23,8 @@
 //! * [`uav`], [`estimator`], [`coordinator`], [`planner`], [`recorder_actor`]: the actors, each
 //!   a thin wrapper around one core object of [`skyrelay::mission`].
 //! * [`cli`], [`commands`], [`report`]: the `skyrelay` binary's arguments, commands and tables.
+//! * [`sweep`]: `skyrelay sweep` and `sweep-report` (many seeded runs, their JSON lines,
+//!   the table and the picture).
 //! * [`story`]: the one wording of every event, for the tracing log and the recording alike.
 //! * [`recorder`] (Rerun encoding) and [`logging`] (tracing on the simulated clock): the rerun
 //!   engineer's modules.
@@ -41,6 +43,7 @@ pub mod recorder_actor;
 pub mod recording;
 pub mod report;
 pub mod story;
+pub mod sweep;
 pub mod uav;
 
 pub use driver::{ActorRun, RunOptions, run_mission};
