@@ -77,6 +77,18 @@ fn vm_hwm_kb() -> Option<u64> {
         .and_then(|v| v.trim().trim_end_matches("kB").trim().parse().ok())
 }
 
+/// CPU time of this process so far, every thread, user + system [s] (Linux: fields 14 and
+/// 15 of /proc/self/stat, in clock ticks of 1/100 s).
+fn cpu_s() -> Option<f64> {
+    let stat = std::fs::read_to_string("/proc/self/stat").ok()?;
+    // The command name (field 2) may hold spaces; the fields after it follow its ')'.
+    let rest = stat.rsplit_once(')')?.1;
+    let fields: Vec<&str> = rest.split_whitespace().collect();
+    let ticks = |i: usize| fields.get(i)?.parse::<f64>().ok();
+    // rest starts at field 3, so field 14 is index 11.
+    Some((ticks(11)? + ticks(12)?) / 100.0)
+}
+
 /// The child: one sweep as `skyrelay sweep` runs it, then its table and picture.
 fn child(scenario: &Path, runs: u64, jobs: usize) -> anyhow::Result<()> {
     let dir = std::env::temp_dir();
@@ -93,15 +105,17 @@ fn child(scenario: &Path, runs: u64, jobs: usize) -> anyhow::Result<()> {
         false,
     )?;
     cfg.progress = false;
-    let t0 = Instant::now();
+    let (t0, cpu0) = (Instant::now(), cpu_s().unwrap_or(0.0));
     let done = sweep::execute(&cfg, &run::actor_run)?;
     let wall_s = t0.elapsed().as_secs_f64();
+    let cpu = cpu_s().unwrap_or(0.0) - cpu0;
     let table = report::table_of_files(&[&out], 5)?;
     let svg_text = svg::render(&table)?;
     let bytes = std::fs::metadata(&out).map_or(0, |m| m.len());
     let _ = std::fs::remove_file(&out);
     println!(
-        "runs={} wall_s={wall_s:.4} vmhwm_kb={} completed={} results_bytes={bytes} svg_bytes={}",
+        "runs={} wall_s={wall_s:.4} cpu_s={cpu:.2} vmhwm_kb={} completed={} results_bytes={bytes} \
+         svg_bytes={}",
         done.ran,
         vm_hwm_kb().unwrap_or(0),
         table.overall.completed,
@@ -114,6 +128,7 @@ fn child(scenario: &Path, runs: u64, jobs: usize) -> anyhow::Result<()> {
 struct ChildRun {
     runs: u64,
     wall_s: f64,
+    cpu_s: f64,
     vmhwm_kb: u64,
 }
 
@@ -141,6 +156,7 @@ fn spawn(scenario: &Path, runs: u64, jobs: usize) -> anyhow::Result<ChildRun> {
     Ok(ChildRun {
         runs: field("runs=")? as u64,
         wall_s: field("wall_s=")?,
+        cpu_s: field("cpu_s=")?,
         vmhwm_kb: field("vmhwm_kb=")? as u64,
     })
 }
@@ -162,25 +178,37 @@ fn main() -> anyhow::Result<()> {
     );
 
     // Throughput: --jobs 1 and --jobs 2 interleaved, so both see the same machine.
+    // The CPU time per run says whether a second thread costs work (contention) or only
+    // waits for a core another process holds.
     let (mut one, mut two) = (Vec::new(), Vec::new());
+    let (mut cpu_one, mut cpu_two) = (Vec::new(), Vec::new());
     for round in 0..args.rounds {
-        for (jobs, list) in [(1usize, &mut one), (2, &mut two)] {
+        for (jobs, list, cpu) in [
+            (1usize, &mut one, &mut cpu_one),
+            (2, &mut two, &mut cpu_two),
+        ] {
             let c = spawn(&args.scenario, args.throughput_runs, jobs)?;
             let rate = c.runs as f64 / c.wall_s;
+            let cpu_ms = 1e3 * c.cpu_s / c.runs as f64;
             println!(
-                "  round {round}: --jobs {jobs}: {} runs in {:.2} s = {rate:.1} runs/s",
+                "  round {round}: --jobs {jobs}: {} runs in {:.2} s = {rate:.1} runs/s, \
+                 {cpu_ms:.0} ms CPU per run",
                 c.runs, c.wall_s
             );
             list.push(rate);
+            cpu.push(cpu_ms);
         }
     }
     let (r1, r2) = (median(one), median(two));
     println!(
         "throughput ({} runs per sweep, median of {} interleaved rounds): --jobs 1 {r1:.1} runs/s, \
-         --jobs 2 {r2:.1} runs/s, ratio {:.2}x (target >= 1.85x on 2 cores)",
+         --jobs 2 {r2:.1} runs/s, ratio {:.2}x (target >= 1.85x on 2 cores); CPU per run \
+         {:.0} ms / {:.0} ms",
         args.throughput_runs,
         args.rounds,
-        r2 / r1
+        r2 / r1,
+        median(cpu_one),
+        median(cpu_two)
     );
 
     // Memory: peak RSS of a small and a large sweep, each in its own process.
@@ -197,6 +225,9 @@ fn main() -> anyhow::Result<()> {
         100.0 * growth,
         large.runs as f64 / large.wall_s
     );
-    assert!(small.runs == args.small && large.runs == args.large, "every run ran");
+    assert!(
+        small.runs == args.small && large.runs == args.large,
+        "every run ran"
+    );
     Ok(())
 }

@@ -462,5 +462,9 @@ fn report_sweep(
         }
     }
     let broken = table.overall.outcomes["panicked"] + table.overall.outcomes["error"];
-    Ok(ExitCode::from(if broken == 0 { EXIT_OK } else { EXIT_FAILED }))
+    Ok(ExitCode::from(if broken == 0 {
+        EXIT_OK
+    } else {
+        EXIT_FAILED
+    }))
 }

@@ -64,7 +64,9 @@ fn sweep_ok(scenario: &str, out: &Path, args: &[&str]) -> Output {
 /// The header and the run lines of a results file, the runs sorted by index.
 fn read(path: &Path) -> (Value, Vec<Value>) {
     let text = std::fs::read_to_string(path).expect("results file");
-    let mut lines = text.lines().map(|l| serde_json::from_str::<Value>(l).expect("a JSON line"));
+    let mut lines = text
+        .lines()
+        .map(|l| serde_json::from_str::<Value>(l).expect("a JSON line"));
     let header = lines.next().expect("a header line");
     assert_eq!(header["type"], "sweep");
     let mut runs: Vec<Value> = lines.collect();
@@ -84,7 +86,9 @@ fn without_wall(mut v: Value) -> Value {
 }
 
 fn indices(runs: &[Value]) -> Vec<u64> {
-    runs.iter().map(|r| r["run"].as_u64().expect("index")).collect()
+    runs.iter()
+        .map(|r| r["run"].as_u64().expect("index"))
+        .collect()
 }
 
 #[test]
@@ -111,12 +115,17 @@ fn each_line_holds_its_run_and_its_command_reproduces_it() {
     assert_eq!(header["runs"], 4);
     assert_eq!(
         header["vary"],
-        serde_json::json!(["comms.link.0.latency_s=0..0.3", "planner.kind=rrt,rrt-connect"])
+        serde_json::json!([
+            "comms.link.0.latency_s=0..0.3",
+            "planner.kind=rrt,rrt-connect"
+        ])
     );
     assert_eq!(header["set"], serde_json::json!(["trajectory.pause_s=2"]));
     assert_eq!(indices(&runs), [0, 1, 2, 3]);
-    let seeds: std::collections::BTreeSet<u64> =
-        runs.iter().map(|r| r["seed"].as_u64().expect("seed")).collect();
+    let seeds: std::collections::BTreeSet<u64> = runs
+        .iter()
+        .map(|r| r["seed"].as_u64().expect("seed"))
+        .collect();
     assert_eq!(seeds.len(), 4, "every run has its own seed");
     for r in &runs {
         let summary = &r["summary"];
@@ -148,7 +157,10 @@ fn each_line_holds_its_run_and_its_command_reproduces_it() {
         );
     }
     let err = stderr(&o);
-    assert!(err.contains("sweep sweep-short: 4 runs on 2 threads"), "{err}");
+    assert!(
+        err.contains("sweep sweep-short: 4 runs on 2 threads"),
+        "{err}"
+    );
     assert!(
         err.contains("sweep: 4/4 runs, completed"),
         "plain progress lines when stderr is not a terminal: {err}"
@@ -207,7 +219,11 @@ fn three_shards_merged_give_the_unsharded_lines_and_table() {
     merged.sort_by_key(|r| r["run"].as_u64().expect("index"));
     assert_eq!(indices(&merged), (0..9).collect::<Vec<u64>>());
     let strip = |r: Vec<Value>| r.into_iter().map(without_wall).collect::<Vec<_>>();
-    assert_eq!(strip(merged), strip(whole_runs), "line for line outside wall");
+    assert_eq!(
+        strip(merged),
+        strip(whole_runs),
+        "line for line outside wall"
+    );
 
     let report = |files: &[&PathBuf], json: bool| {
         let mut a: Vec<String> = vec!["sweep-report".into()];
@@ -223,7 +239,10 @@ fn three_shards_merged_give_the_unsharded_lines_and_table() {
     let one = report(&[&whole], true);
     // Shards in any order give the same table.
     let three = report(&[&shard_files[2], &shard_files[0], &shard_files[1]], true);
-    assert_eq!(one, three, "the JSON table of 3 shards is the unsharded one");
+    assert_eq!(
+        one, three,
+        "the JSON table of 3 shards is the unsharded one"
+    );
     let table: Value = serde_json::from_str(&one).expect("JSON table");
     assert_eq!(table["runs"], 9);
     // The text table says which shards it read.
@@ -293,7 +312,12 @@ fn a_latency_that_makes_runs_fail_lowers_the_completion_rate_of_its_bin() {
     let mut sync: Vec<f64> = runs
         .iter()
         .filter(|r| r["set"][0][1] == "45")
-        .flat_map(|r| r["summary"]["handovers"].as_array().cloned().unwrap_or_default())
+        .flat_map(|r| {
+            r["summary"]["handovers"]
+                .as_array()
+                .cloned()
+                .unwrap_or_default()
+        })
         .filter_map(|h| h["sync_time_s"].as_f64())
         .collect();
     sync.sort_by(f64::total_cmp);
@@ -355,7 +379,10 @@ fn bad_input_gets_one_message_and_exit_code_2() {
             &["--vary", "comms.link.0.latency_s=0..70"],
             "the scenario refuses comms.link.0.latency_s=70.0",
         ),
-        (&["--shard", "3/3"], "--shard 3/3: shard index 3 is out of range"),
+        (
+            &["--shard", "3/3"],
+            "--shard 3/3: shard index 3 is out of range",
+        ),
         (&["--vary", "seed=1..9"], "seed of its own"),
         (
             &["--vary", "comms.loss=0..0.1", "--vary", "comms.loss=0,1"],
@@ -379,7 +406,10 @@ fn bad_input_gets_one_message_and_exit_code_2() {
             1,
             "{args:?}: one message: {err}"
         );
-        assert!(!out.exists(), "{args:?}: nothing written before the input is valid");
+        assert!(
+            !out.exists(),
+            "{args:?}: nothing written before the input is valid"
+        );
     }
 }
 
@@ -387,15 +417,29 @@ fn bad_input_gets_one_message_and_exit_code_2() {
 fn resume_refuses_another_sweeps_file_and_an_existing_file_needs_it() {
     let out = temp("resume-other.jsonl");
     let out_s = out.display().to_string();
-    sweep_ok(&short(), &out, &["--runs", "2", "--vary", "comms.latency_s=0..0.2"]);
+    sweep_ok(
+        &short(),
+        &out,
+        &["--runs", "2", "--vary", "comms.latency_s=0..0.2"],
+    );
     let before = std::fs::read(&out).expect("file");
     // Without --resume an existing file is refused.
     let o = skyrelay(&[
-        "sweep", &short(), "--runs", "2", "--vary", "comms.latency_s=0..0.2", "--out",
+        "sweep",
+        &short(),
+        "--runs",
+        "2",
+        "--vary",
+        "comms.latency_s=0..0.2",
+        "--out",
         &out_s,
     ]);
     assert_eq!(code(&o), 2);
-    assert!(stderr(&o).contains("the file exists; add --resume"), "{}", stderr(&o));
+    assert!(
+        stderr(&o).contains("the file exists; add --resume"),
+        "{}",
+        stderr(&o)
+    );
     let (relay, short) = (relay(), short());
     let cases: &[(&str, &[&str], &str)] = &[
         (
@@ -416,20 +460,39 @@ fn resume_refuses_another_sweeps_file_and_an_existing_file_needs_it() {
         ),
     ];
     for (scenario, args, want) in cases {
-        let mut all = vec!["sweep", scenario, "--runs", "2", "--out", out_s.as_str(), "--resume"];
+        let mut all = vec![
+            "sweep",
+            scenario,
+            "--runs",
+            "2",
+            "--out",
+            out_s.as_str(),
+            "--resume",
+        ];
         all.extend_from_slice(args);
         let o = skyrelay(&all);
         let err = stderr(&o);
         assert_eq!(code(&o), 2, "{args:?}: {err}");
         assert!(err.contains(want), "want `{want}` in {err}");
-        assert_eq!(std::fs::read(&out).expect("file"), before, "the file is untouched");
+        assert_eq!(
+            std::fs::read(&out).expect("file"),
+            before,
+            "the file is untouched"
+        );
     }
 }
 
 #[test]
 fn resume_runs_only_what_is_missing_and_cuts_a_torn_last_line() {
     let full = temp("resume-full.jsonl");
-    let args = ["--runs", "6", "--jobs", "2", "--vary", "comms.link.0.latency_s=0..0.3"];
+    let args = [
+        "--runs",
+        "6",
+        "--jobs",
+        "2",
+        "--vary",
+        "comms.link.0.latency_s=0..0.3",
+    ];
     sweep_ok(&short(), &full, &args);
     let (_, want) = read(&full);
     // An interrupted sweep: the header, three whole lines and half of the fourth.
@@ -443,7 +506,10 @@ fn resume_runs_only_what_is_missing_and_cuts_a_torn_last_line() {
     let o = sweep_ok(&short(), &cut, &[&args[..], &["--resume"]].concat());
     let err = stderr(&o);
     assert!(err.contains("cutting a torn last line"), "{err}");
-    assert!(err.contains("3 runs on 2 threads") && err.contains("(3 already in the file)"), "{err}");
+    assert!(
+        err.contains("3 runs on 2 threads") && err.contains("(3 already in the file)"),
+        "{err}"
+    );
     let (_, got) = read(&cut);
     let strip = |r: Vec<Value>| r.into_iter().map(without_wall).collect::<Vec<_>>();
     assert_eq!(strip(got), strip(want));
@@ -496,7 +562,11 @@ fn a_panicking_run_is_a_line_and_the_sweep_goes_on() {
                 assert_eq!(r["outcome"], "panicked", "{r}");
                 assert_eq!(r["cause"], "panicked");
                 let msg = r["message"].as_str().expect("message");
-                let want = if i == 1 { "injected panic in run 1" } else { "injected panic in a task" };
+                let want = if i == 1 {
+                    "injected panic in run 1"
+                } else {
+                    "injected panic in a task"
+                };
                 assert!(msg.contains(want) && msg.contains("sweep.rs:"), "{msg}");
             }
             _ => assert_eq!(r["outcome"], "completed", "{r}"),
@@ -505,5 +575,59 @@ fn a_panicking_run_is_a_line_and_the_sweep_goes_on() {
     // The table counts them, and the report's exit code says a run broke.
     let o = skyrelay(&["sweep-report", &out.display().to_string()]);
     assert_eq!(code(&o), 1);
-    assert!(stdout(&o).contains("3 completed, 0 failed, 0 unflown, 2 panicked, 0 error"), "{}", stdout(&o));
+    assert!(
+        stdout(&o).contains("3 completed, 0 failed, 0 unflown, 2 panicked, 0 error"),
+        "{}",
+        stdout(&o)
+    );
+}
+
+#[test]
+fn the_slurm_array_script_runs_every_shard_and_the_report_merges_them() {
+    let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("..");
+    let dir = Path::new(env!("CARGO_TARGET_TMPDIR")).join("sweep-tests/slurm");
+    let _ = std::fs::remove_dir_all(&dir);
+    for i in 0..3 {
+        let o = Command::new("bash")
+            .arg(root.join("docs/cluster/sweep.slurm"))
+            .env("SLURM_ARRAY_TASK_ID", i.to_string())
+            .env("SLURM_ARRAY_TASK_COUNT", "3")
+            .env("SKYRELAY", env!("CARGO_BIN_EXE_skyrelay"))
+            .env("SCENARIO", short())
+            .env("RUNS", "6")
+            .env("OUT_DIR", &dir)
+            .output()
+            .expect("bash runs");
+        assert_eq!(code(&o), 0, "task {i}: {}", stderr(&o));
+    }
+    let o = Command::new("bash")
+        .arg(root.join("docs/cluster/sweep-report.slurm"))
+        .env("SKYRELAY", env!("CARGO_BIN_EXE_skyrelay"))
+        .env("OUT_DIR", &dir)
+        .output()
+        .expect("bash runs");
+    assert_eq!(code(&o), 0, "{}", stderr(&o));
+    assert!(
+        stdout(&o).contains("6 of 6 runs, shards 0/3 1/3 2/3"),
+        "{}",
+        stdout(&o)
+    );
+    let table: Value =
+        serde_json::from_str(&std::fs::read_to_string(dir.join("sweep.json")).expect("json"))
+            .expect("JSON table");
+    assert_eq!(table["runs"], 6);
+    assert!(dir.join("sweep.svg").exists());
+}
+
+#[test]
+fn the_readme_shows_the_cluster_files_as_they_are() {
+    let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("..");
+    let readme = std::fs::read_to_string(root.join("README.md")).expect("README");
+    for file in ["docs/cluster/sweep.slurm", "docs/cluster/sweep-job.yaml"] {
+        let text = std::fs::read_to_string(root.join(file)).expect("cluster file");
+        assert!(
+            readme.contains(text.trim_end()),
+            "README.md must show {file} as it is (copy it into the Sweeps section)"
+        );
+    }
 }

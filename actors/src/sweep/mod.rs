@@ -102,7 +102,8 @@ impl SweepConfig {
         if runs == 0 {
             anyhow::bail!("--runs 0: a sweep needs at least one run");
         }
-        let jobs = jobs.unwrap_or_else(|| std::thread::available_parallelism().map_or(1, usize::from));
+        let jobs =
+            jobs.unwrap_or_else(|| std::thread::available_parallelism().map_or(1, usize::from));
         Ok(SweepConfig {
             scenario: scenario.to_owned(),
             runs,
@@ -170,11 +171,7 @@ impl SweepConfig {
             seed: base.seed,
             runs: self.runs,
             vary: self.vary.iter().map(ToString::to_string).collect(),
-            set: self
-                .fixed
-                .iter()
-                .map(|(k, v)| format!("{k}={v}"))
-                .collect(),
+            set: self.fixed.iter().map(|(k, v)| format!("{k}={v}")).collect(),
             shard: self.shard,
         };
         Ok((header, ctx))
@@ -209,10 +206,7 @@ pub fn execute(cfg: &SweepConfig, runner: &Runner) -> anyhow::Result<SweepDone> 
         let found = results::existing(&cfg.out)
             .with_context(|| format!("--resume {}", cfg.out.display()))?;
         if let Some(why) = found.header.mismatch(&header) {
-            anyhow::bail!(
-                "--resume: {} holds another sweep: {why}",
-                cfg.out.display()
-            );
+            anyhow::bail!("--resume: {} holds another sweep: {why}", cfg.out.display());
         }
         if found.header.shard != header.shard {
             anyhow::bail!(
@@ -254,7 +248,9 @@ pub fn execute(cfg: &SweepConfig, runner: &Runner) -> anyhow::Result<SweepDone> 
         resumed: done.len() as u64,
         ..SweepDone::default()
     };
-    let progress = cfg.progress.then(|| progress::Progress::new(todo.len() as u64));
+    let progress = cfg
+        .progress
+        .then(|| progress::Progress::new(todo.len() as u64));
     if let Some(p) = &progress {
         let resumed = if done.is_empty() {
             String::new()

@@ -42,8 +42,16 @@ pub fn wilson(k: u64, n: u64, z: f64) -> Option<(f64, f64)> {
     let centre = (p + z2 / (2.0 * n_f)) / denom;
     let half = z * (p * (1.0 - p) / n_f + z2 / (4.0 * n_f * n_f)).sqrt() / denom;
     // The ends are exact at k = 0 and k = n (centre ∓ half is 0 or 1 up to rounding).
-    let lo = if k == 0 { 0.0 } else { (centre - half).max(0.0) };
-    let hi = if k == n { 1.0 } else { (centre + half).min(1.0) };
+    let lo = if k == 0 {
+        0.0
+    } else {
+        (centre - half).max(0.0)
+    };
+    let hi = if k == n {
+        1.0
+    } else {
+        (centre + half).min(1.0)
+    };
     Some((lo, hi))
 }
 
@@ -84,7 +92,9 @@ impl Percentiles {
 
     fn text(&self, decimals: usize) -> String {
         match (self.p50, self.p90, self.p99) {
-            (Some(a), Some(b), Some(c)) => format!("{a:.decimals$} / {b:.decimals$} / {c:.decimals$}"),
+            (Some(a), Some(b), Some(c)) => {
+                format!("{a:.decimals$} / {b:.decimals$} / {c:.decimals$}")
+            }
             _ => "-".to_owned(),
         }
     }
@@ -221,7 +231,11 @@ impl Binning {
                 (0..bins)
                     .map(|b| {
                         let a = lo + w * b as f64;
-                        let z = if b + 1 == bins { *hi } else { lo + w * (b + 1) as f64 };
+                        let z = if b + 1 == bins {
+                            *hi
+                        } else {
+                            lo + w * (b + 1) as f64
+                        };
                         let close = if b + 1 == bins { "]" } else { ")" };
                         format!("[{}, {}{close}", short(a, w), short(z, w))
                     })
@@ -308,7 +322,8 @@ struct Span {
     len: u16,
 }
 
-/// One run, compact: a sweep of 10 000 runs holds about 0.5 MB of these.
+/// One run, compact (48 bytes; with its bins and samples about 100 bytes, so 1 MB for a
+/// sweep of 10 000 runs).
 #[derive(Debug, Clone, Copy)]
 struct Record {
     run: u64,
@@ -598,12 +613,9 @@ fn build(
 
 fn rate_text(g: &Group) -> String {
     match (g.completion_rate, g.completion_ci95) {
-        (Some(r), Some([a, b])) => format!(
-            "{:.1} % ({:.1}–{:.1})",
-            100.0 * r,
-            100.0 * a,
-            100.0 * b
-        ),
+        (Some(r), Some([a, b])) => {
+            format!("{:.1} % ({:.1}–{:.1})", 100.0 * r, 100.0 * a, 100.0 * b)
+        }
         _ => "-".to_owned(),
     }
 }
@@ -672,16 +684,14 @@ pub fn print(out: &mut dyn Write, t: &SweepTable) -> io::Result<()> {
             "completion rate [%], {} (rows) × {} (columns):",
             h.y_key, h.x_key
         )?;
-        let mut grid = Table::new(
-            std::iter::once(String::new()).chain(h.x_bins.iter().cloned()),
-        );
+        let mut grid = Table::new(std::iter::once(String::new()).chain(h.x_bins.iter().cloned()));
         for (label, row) in h.y_bins.iter().zip(&h.cells) {
-            grid.row(std::iter::once(label.clone()).chain(row.iter().map(|c| {
-                match c.completion_rate {
+            grid.row(std::iter::once(label.clone()).chain(row.iter().map(
+                |c| match c.completion_rate {
                     Some(r) => format!("{:.0} ({})", 100.0 * r, c.runs),
                     None => "-".to_owned(),
-                }
-            })));
+                },
+            )));
         }
         grid.write(out)?;
     }
@@ -747,14 +757,30 @@ mod tests {
         let v: Vec<f64> = (1..=100).map(f64::from).collect();
         assert_eq!(percentile(&v, 99.0), Some(99.0));
         let p = Percentiles::of(vec![3.0, 1.0, 2.0]);
-        assert_eq!((p.n, p.p50, p.p90, p.p99), (3, Some(2.0), Some(3.0), Some(3.0)));
+        assert_eq!(
+            (p.n, p.p50, p.p90, p.p99),
+            (3, Some(2.0), Some(3.0), Some(3.0))
+        );
+    }
+
+    #[test]
+    fn a_record_stays_small() {
+        // The table holds one per run in memory (ARCHITECTURE.md, "Sweeps": memory).
+        assert!(
+            std::mem::size_of::<Record>() <= 48,
+            "{}",
+            std::mem::size_of::<Record>()
+        );
     }
 
     #[test]
     fn range_bins_split_evenly_and_close_the_last() {
         let v = Vary::parse("x=0..1").expect("spec");
         let b = Binning::new(&v, 4);
-        assert_eq!(b.labels, ["[0, 0.25)", "[0.25, 0.5)", "[0.5, 0.75)", "[0.75, 1]"]);
+        assert_eq!(
+            b.labels,
+            ["[0, 0.25)", "[0.25, 0.5)", "[0.5, 0.75)", "[0.75, 1]"]
+        );
         assert_eq!(b.bin_of("0.0"), Some(0));
         assert_eq!(b.bin_of("0.2499"), Some(0));
         assert_eq!(b.bin_of("0.25"), Some(1));

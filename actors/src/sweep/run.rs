@@ -286,7 +286,10 @@ mod tests {
         let (r, panics) = capture_panics(|| -> u32 { panic!("boom {}", 7) });
         assert_eq!(r, Err("boom 7".to_owned()));
         assert_eq!(panics.len(), 1);
-        assert!(panics[0].contains("boom 7") && panics[0].contains("run.rs:"), "{panics:?}");
+        assert!(
+            panics[0].contains("boom 7") && panics[0].contains("run.rs:"),
+            "{panics:?}"
+        );
         let (r, panics) = capture_panics(|| 3);
         assert_eq!(r, Ok(3));
         assert!(panics.is_empty());

@@ -125,7 +125,8 @@ impl Vary {
             Values::Grid { steps, .. } => {
                 let n = u64::from(*steps) + 1;
                 let take = n.min(64);
-                let mut idx: Vec<u64> = (0..take).map(|i| i * (n - 1) / (take - 1).max(1)).collect();
+                let mut idx: Vec<u64> =
+                    (0..take).map(|i| i * (n - 1) / (take - 1).max(1)).collect();
                 idx.dedup();
                 idx.into_iter().map(|i| self.grid_value(i)).collect()
             }
@@ -239,10 +240,7 @@ fn parse_range(given: &str, lo_text: &str, rest: &str) -> Result<Values, SpecErr
             format!("{steps} grid steps; at most {MAX_GRID_STEPS}"),
         ));
     }
-    let integer = match (
-        lo_text.trim().parse::<i64>(),
-        hi_text.trim().parse::<i64>(),
-    ) {
+    let integer = match (lo_text.trim().parse::<i64>(), hi_text.trim().parse::<i64>()) {
         (Ok(l), Ok(h)) => (h - l) % i64::from(steps) == 0,
         _ => false,
     };
@@ -427,10 +425,16 @@ mod tests {
 
     #[test]
     fn bad_specs_name_the_flag_and_the_problem() {
-        assert!(problem("comms.latency_s").starts_with("--vary comms.latency_s: expected KEY=SPEC"));
+        assert!(
+            problem("comms.latency_s").starts_with("--vary comms.latency_s: expected KEY=SPEC")
+        );
         assert!(problem("=0..1").contains("the key is empty"));
         assert!(problem("x=").contains("the SPEC is empty"));
-        assert!(problem("x=0.5..0.5").contains("is empty"), "{}", problem("x=0.5..0.5"));
+        assert!(
+            problem("x=0.5..0.5").contains("is empty"),
+            "{}",
+            problem("x=0.5..0.5")
+        );
         assert!(
             problem("x=0.5..0.1").contains("the upper end 0.1 is below the lower end 0.5"),
             "{}",

@@ -16,6 +16,7 @@ const FONT: &str = "sans-serif";
 const ROW_PX: u32 = 340;
 const WIDTH_PX: u32 = 1200;
 const GREY: RGBColor = RGBColor(225, 225, 225);
+const LIGHT: RGBColor = RGBColor(246, 246, 246);
 const DARK: RGBColor = RGBColor(40, 40, 40);
 const RATE: RGBColor = RGBColor(31, 119, 180);
 const P50: RGBColor = RGBColor(44, 160, 44);
@@ -33,7 +34,11 @@ fn viridis(t: f64) -> RGBColor {
         (94.0, 201.0, 98.0),
         (253.0, 231.0, 37.0),
     ];
-    let t = if t.is_finite() { t.clamp(0.0, 1.0) } else { 0.0 };
+    let t = if t.is_finite() {
+        t.clamp(0.0, 1.0)
+    } else {
+        0.0
+    };
     let x = t * (STOPS.len() - 1) as f64;
     let i = (x.floor() as usize).min(STOPS.len() - 2);
     let f = x - i as f64;
@@ -144,6 +149,7 @@ fn completion(area: &Area<'_>, key: &str, bins: &[Group]) -> DrawResult {
     chart
         .configure_mesh()
         .disable_x_mesh()
+        .light_line_style(LIGHT)
         .x_labels(n)
         .x_label_formatter(&fmt)
         .y_label_formatter(&|v| format!("{:.0} %", 100.0 * v))
@@ -189,13 +195,18 @@ fn grip_error(area: &Area<'_>, key: &str, bins: &[Group]) -> DrawResult {
     chart
         .configure_mesh()
         .disable_x_mesh()
+        .light_line_style(LIGHT)
         .x_labels(n)
         .x_label_formatter(&fmt)
         .x_desc(key)
         .y_desc("grip error [m]")
         .draw()?;
     for (name, colour, pick) in [
-        ("p50", P50, (|g: &Group| g.grip_error_m.p50) as fn(&Group) -> Option<f64>),
+        (
+            "p50",
+            P50,
+            (|g: &Group| g.grip_error_m.p50) as fn(&Group) -> Option<f64>,
+        ),
         ("p90", P90, |g: &Group| g.grip_error_m.p90),
     ] {
         let points: Vec<(SegmentValue<usize>, f64)> = bins
@@ -206,12 +217,18 @@ fn grip_error(area: &Area<'_>, key: &str, bins: &[Group]) -> DrawResult {
         chart
             .draw_series(LineSeries::new(points.clone(), colour.stroke_width(2)))?
             .label(name)
-            .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], colour.stroke_width(2)));
-        chart.draw_series(points.into_iter().map(|p| Circle::new(p, 4, colour.filled())))?;
+            .legend(move |(x, y)| {
+                PathElement::new(vec![(x, y), (x + 20, y)], colour.stroke_width(2))
+            });
+        chart.draw_series(
+            points
+                .into_iter()
+                .map(|p| Circle::new(p, 4, colour.filled())),
+        )?;
     }
     chart
         .configure_series_labels()
-        .position(SeriesLabelPosition::UpperRight)
+        .position(SeriesLabelPosition::LowerRight)
         .background_style(WHITE.mix(0.8))
         .border_style(DARK)
         .draw()?;
@@ -240,10 +257,19 @@ fn heat(
 ) -> DrawResult {
     let (nx, ny) = (h.x_bins.len().max(1), h.y_bins.len().max(1));
     let mut chart = ChartBuilder::on(area)
-        .caption(format!("{what}: {} × {}", h.x_key, h.y_key), (FONT, 16))
+        .caption(
+            format!(
+                "{what}: {} × {} (colour: {} purple to {} yellow)",
+                h.x_key,
+                h.y_key,
+                text(lo),
+                text(hi)
+            ),
+            (FONT, 14),
+        )
         .margin(12)
         .x_label_area_size(40)
-        .y_label_area_size(70)
+        .y_label_area_size(100)
         .build_cartesian_2d(segments(nx).into_segmented(), segments(ny).into_segmented())?;
     let fx = label_of(&h.x_bins);
     let fy = label_of(&h.y_bins);
@@ -305,6 +331,7 @@ fn causes(area: &Area<'_>, groups: &[Group]) -> DrawResult {
     chart
         .configure_mesh()
         .disable_x_mesh()
+        .light_line_style(LIGHT)
         .x_labels(n)
         .x_label_formatter(&fmt)
         .y_desc("runs")
