@@ -431,7 +431,12 @@ pub fn sweep(args: &SweepArgs) -> anyhow::Result<ExitCode> {
         .svg
         .clone()
         .unwrap_or_else(|| args.out.with_extension("svg"));
-    report_sweep(&[args.out.clone()], args.json, Some(&svg), args.bins)
+    report_sweep(
+        std::slice::from_ref(&args.out),
+        args.json,
+        Some(&svg),
+        args.bins,
+    )
 }
 
 /// `skyrelay sweep-report`.

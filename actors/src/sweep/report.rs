@@ -716,8 +716,8 @@ mod tests {
     #[test]
     fn wilson_matches_the_closed_form_by_hand() {
         let (lo, hi) = wilson(8, 10, Z95).expect("n > 0");
-        assert!((lo - 0.490_162_471_536_641_74).abs() < 1e-14, "{lo}");
-        assert!((hi - 0.943_317_848_545_624_74).abs() < 1e-14, "{hi}");
+        assert!((lo - 0.490_162_471_536_641_7).abs() < 1e-14, "{lo}");
+        assert!((hi - 0.943_317_848_545_624_7).abs() < 1e-14, "{hi}");
     }
 
     #[test]

@@ -94,25 +94,25 @@ fn draw(root: &Area<'_>, t: &SweepTable) -> DrawResult {
             grip_error(right, &k.key, &k.bins)?;
         }
     }
-    if let Some(h) = &t.heat_map {
-        if let (Some(left), Some(right)) = (cells.next(), cells.next()) {
-            heat(
-                left,
-                h,
-                "completion rate",
-                |c| c.completion_rate,
-                |v| format!("{:.0} %", 100.0 * v),
-                (0.0, 1.0),
-            )?;
-            heat(
-                right,
-                h,
-                "median grip error [m]",
-                |c| c.grip_error_p50_m,
-                |v| format!("{v:.3}"),
-                (0.0, max_grip(h)),
-            )?;
-        }
+    if let Some(h) = &t.heat_map
+        && let (Some(left), Some(right)) = (cells.next(), cells.next())
+    {
+        heat(
+            left,
+            h,
+            "completion rate",
+            |c| c.completion_rate,
+            |v| format!("{:.0} %", 100.0 * v),
+            (0.0, 1.0),
+        )?;
+        heat(
+            right,
+            h,
+            "median grip error [m]",
+            |c| c.grip_error_p50_m,
+            |v| format!("{v:.3}"),
+            (0.0, max_grip(h)),
+        )?;
     }
     if let Some(left) = cells.next() {
         causes(left, &t.by_cause)?;
