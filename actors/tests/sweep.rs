@@ -631,3 +631,59 @@ fn the_readme_shows_the_cluster_files_as_they_are() {
         );
     }
 }
+
+#[test]
+fn drops_and_contacts_count_the_runs_that_have_them() {
+    let bins_of = |out: &Path| -> Vec<Value> {
+        let o = skyrelay(&["sweep-report", &out.display().to_string(), "--json"]);
+        assert_eq!(code(&o), 0, "{}", stderr(&o));
+        let table: Value = serde_json::from_slice(&o.stdout).expect("JSON table");
+        table["by_key"][0]["bins"].as_array().expect("bins").clone()
+    };
+    // Without the 5 cm lift the gripped payload's weight comes on at once: UAV1 sags into
+    // its pickup block (README, "The pickup"), a contact in every such run.
+    let out = temp("contacts.jsonl");
+    sweep_ok(&short(), &out, &["--runs", "4", "--vary", "payload.lift_m=0,0.05"]);
+    let bins = bins_of(&out);
+    let (_, runs) = read(&out);
+    for (bin, value) in bins.iter().zip(["0", "0.05"]) {
+        let mine: Vec<&Value> = runs.iter().filter(|r| r["set"][0][1] == value).collect();
+        let with: u64 = mine
+            .iter()
+            .filter(|r| !r["summary"]["safety"]["contacts"].as_array().expect("list").is_empty())
+            .count() as u64;
+        let episodes: u64 = mine
+            .iter()
+            .map(|r| r["summary"]["safety"]["contacts"].as_array().expect("list").len() as u64)
+            .sum();
+        assert_eq!(bin["runs"].as_u64(), Some(mine.len() as u64));
+        assert_eq!(bin["with_contact"].as_u64(), Some(with), "{bin}");
+        assert_eq!(bin["contacts"].as_u64(), Some(episodes), "{bin}");
+    }
+    assert_eq!(bins[0]["with_contact"], bins[0]["runs"], "lift 0: every run touches");
+    assert_eq!(bins[0]["completed"], 0);
+    assert_eq!(bins[1]["with_contact"], 0);
+    // The article's distance trigger releases on distance alone: with the receiver's 1 s
+    // radio the payload falls (scenarios/mid-air.toml); two-phase waits for the grip.
+    let mid_air = Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("../scenarios/mid-air.toml")
+        .display()
+        .to_string();
+    let out = temp("drops.jsonl");
+    sweep_ok(
+        &mid_air,
+        &out,
+        &["--runs", "4", "--vary", "handover.protocol=two-phase,distance-trigger"],
+    );
+    let bins = bins_of(&out);
+    let (_, runs) = read(&out);
+    for (bin, value) in bins.iter().zip(["two-phase", "distance-trigger"]) {
+        let dropped = runs
+            .iter()
+            .filter(|r| r["set"][0][1] == value && r["summary"]["payload"]["dropped"] == true)
+            .count() as u64;
+        assert_eq!(bin["payload_dropped"].as_u64(), Some(dropped), "{bin}");
+    }
+    assert_eq!(bins[0]["payload_dropped"], 0, "two-phase never drops");
+    assert!(bins[1]["payload_dropped"].as_u64() > Some(0), "{}", bins[1]);
+}
