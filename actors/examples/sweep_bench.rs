@@ -109,13 +109,15 @@ fn child(scenario: &Path, runs: u64, jobs: usize) -> anyhow::Result<()> {
     let done = sweep::execute(&cfg, &run::actor_run)?;
     let wall_s = t0.elapsed().as_secs_f64();
     let cpu = cpu_s().unwrap_or(0.0) - cpu0;
+    // The peak of the runs alone, before the table reads the file back.
+    let runs_hwm_kb = vm_hwm_kb().unwrap_or(0);
     let table = report::table_of_files(&[&out], 5)?;
     let svg_text = svg::render(&table)?;
     let bytes = std::fs::metadata(&out).map_or(0, |m| m.len());
     let _ = std::fs::remove_file(&out);
     println!(
-        "runs={} wall_s={wall_s:.4} cpu_s={cpu:.2} vmhwm_kb={} completed={} results_bytes={bytes} \
-         svg_bytes={}",
+        "runs={} wall_s={wall_s:.4} cpu_s={cpu:.2} runs_vmhwm_kb={runs_hwm_kb} vmhwm_kb={} \
+         completed={} results_bytes={bytes} svg_bytes={}",
         done.ran,
         vm_hwm_kb().unwrap_or(0),
         table.overall.completed,

@@ -643,24 +643,41 @@ fn drops_and_contacts_count_the_runs_that_have_them() {
     // Without the 5 cm lift the gripped payload's weight comes on at once: UAV1 sags into
     // its pickup block (README, "The pickup"), a contact in every such run.
     let out = temp("contacts.jsonl");
-    sweep_ok(&short(), &out, &["--runs", "4", "--vary", "payload.lift_m=0,0.05"]);
+    sweep_ok(
+        &short(),
+        &out,
+        &["--runs", "4", "--vary", "payload.lift_m=0,0.05"],
+    );
     let bins = bins_of(&out);
     let (_, runs) = read(&out);
     for (bin, value) in bins.iter().zip(["0", "0.05"]) {
         let mine: Vec<&Value> = runs.iter().filter(|r| r["set"][0][1] == value).collect();
         let with: u64 = mine
             .iter()
-            .filter(|r| !r["summary"]["safety"]["contacts"].as_array().expect("list").is_empty())
+            .filter(|r| {
+                !r["summary"]["safety"]["contacts"]
+                    .as_array()
+                    .expect("list")
+                    .is_empty()
+            })
             .count() as u64;
         let episodes: u64 = mine
             .iter()
-            .map(|r| r["summary"]["safety"]["contacts"].as_array().expect("list").len() as u64)
+            .map(|r| {
+                r["summary"]["safety"]["contacts"]
+                    .as_array()
+                    .expect("list")
+                    .len() as u64
+            })
             .sum();
         assert_eq!(bin["runs"].as_u64(), Some(mine.len() as u64));
         assert_eq!(bin["with_contact"].as_u64(), Some(with), "{bin}");
         assert_eq!(bin["contacts"].as_u64(), Some(episodes), "{bin}");
     }
-    assert_eq!(bins[0]["with_contact"], bins[0]["runs"], "lift 0: every run touches");
+    assert_eq!(
+        bins[0]["with_contact"], bins[0]["runs"],
+        "lift 0: every run touches"
+    );
     assert_eq!(bins[0]["completed"], 0);
     assert_eq!(bins[1]["with_contact"], 0);
     // The article's distance trigger releases on distance alone: with the receiver's 1 s
@@ -673,7 +690,12 @@ fn drops_and_contacts_count_the_runs_that_have_them() {
     sweep_ok(
         &mid_air,
         &out,
-        &["--runs", "4", "--vary", "handover.protocol=two-phase,distance-trigger"],
+        &[
+            "--runs",
+            "4",
+            "--vary",
+            "handover.protocol=two-phase,distance-trigger",
+        ],
     );
     let bins = bins_of(&out);
     let (_, runs) = read(&out);

@@ -315,27 +315,27 @@ struct UavFigures {
     mass_convergence_s: Option<f64>,
 }
 
-/// A slice of [`Records::samples`].
-#[derive(Debug, Clone, Copy, Default)]
-struct Span {
-    start: u32,
-    len: u16,
-}
+/// Samples are kept in chunks of this many: growing never copies the samples kept so far
+/// nor doubles a buffer (a run's samples stay in one chunk).
+const CHUNK: usize = 4096;
 
-/// One run, compact (48 bytes; with its bins and samples about 100 bytes, so 1 MB for a
-/// sweep of 10 000 runs).
+/// One run, compact: 32 bytes, plus 2 bytes a varied key and 8 a sample (a grip error and a
+/// sync time per handover, a convergence per UAV), so about 70 bytes a run of two UAVs.
 #[derive(Debug, Clone, Copy)]
 struct Record {
     run: u64,
-    outcome: RunOutcome,
-    cause: u16,
-    dropped: bool,
-    contacts: u32,
+    /// Where this run's samples start: grip errors, then sync times, then convergences.
+    samples_at: u32,
     /// Index of this run's first bin in [`Records::bins`] (one per key).
     bins_at: u32,
-    grip: Span,
-    sync: Span,
-    conv: Span,
+    contacts: u32,
+    cause: u16,
+    /// The file it came from (to name both files of a run given twice).
+    file: u16,
+    /// How many grip errors, sync times and convergences it has.
+    lens: [u8; 3],
+    outcome: RunOutcome,
+    dropped: bool,
 }
 
 /// Every run of the files, compact.
@@ -343,21 +343,54 @@ struct Record {
 struct Records {
     list: Vec<Record>,
     bins: Vec<u16>,
-    samples: Vec<f64>,
+    chunks: Vec<Vec<f64>>,
     causes: Vec<String>,
 }
 
 impl Records {
-    fn span(&mut self, values: impl Iterator<Item = f64>) -> Span {
-        let start = self.samples.len();
-        self.samples.extend(values);
-        Span {
-            start: start as u32,
-            len: (self.samples.len() - start) as u16,
+    /// Room for `runs` runs of `keys` varied keys, reserved once.
+    fn with_capacity(runs: usize, keys: usize) -> Records {
+        Records {
+            list: Vec::with_capacity(runs),
+            bins: Vec::with_capacity(runs * keys),
+            ..Records::default()
         }
     }
 
-    fn add(&mut self, l: LineFigures, binnings: &[Binning]) -> anyhow::Result<()> {
+    /// Stores one run's samples in one chunk; returns where they start and how many of each.
+    fn store(&mut self, groups: [&[f64]; 3]) -> anyhow::Result<(u32, [u8; 3])> {
+        let mut lens = [0u8; 3];
+        for (len, g) in lens.iter_mut().zip(groups) {
+            *len = u8::try_from(g.len())
+                .map_err(|_| anyhow::anyhow!("{} values of one figure in one run", g.len()))?;
+        }
+        let total: usize = groups.iter().map(|g| g.len()).sum();
+        if self.chunks.last().is_none_or(|c| c.len() + total > CHUNK) {
+            self.chunks.push(Vec::with_capacity(CHUNK));
+        }
+        let index = self.chunks.len() - 1;
+        let chunk = &mut self.chunks[index];
+        let at = u32::try_from(index * CHUNK + chunk.len())
+            .map_err(|_| anyhow::anyhow!("more than 2^32 samples"))?;
+        for g in groups {
+            chunk.extend_from_slice(g);
+        }
+        Ok((at, lens))
+    }
+
+    /// Run `r`'s values of figure `which` (0 grip, 1 sync, 2 convergence).
+    fn samples(&self, r: &Record, which: usize) -> &[f64] {
+        let at = r.samples_at as usize;
+        let chunk = &self.chunks[at / CHUNK];
+        let from = at % CHUNK
+            + r.lens[..which]
+                .iter()
+                .map(|&l| usize::from(l))
+                .sum::<usize>();
+        &chunk[from..from + usize::from(r.lens[which])]
+    }
+
+    fn add(&mut self, l: LineFigures, file: u16, binnings: &[Binning]) -> anyhow::Result<()> {
         if l.set.len() != binnings.len() {
             anyhow::bail!(
                 "run {} has {} drawn values, the sweep varies {} keys",
@@ -386,32 +419,30 @@ impl Records {
                 self.causes.len() - 1
             }
         } as u16;
-        let (dropped, contacts, grip, sync, conv) = match &l.summary {
-            Some(s) => (
-                s.payload.dropped,
-                s.safety.contacts.len() as u32,
-                self.span(s.handovers.iter().filter_map(|h| h.grip_error_m)),
-                self.span(s.handovers.iter().filter_map(|h| h.sync_time_s)),
-                self.span(s.uavs.iter().filter_map(|u| u.mass_convergence_s)),
-            ),
-            None => (false, 0, Span::default(), Span::default(), Span::default()),
-        };
+        let (dropped, contacts, grip, sync, conv): (bool, u32, Vec<f64>, Vec<f64>, Vec<f64>) =
+            match &l.summary {
+                Some(s) => (
+                    s.payload.dropped,
+                    s.safety.contacts.len() as u32,
+                    s.handovers.iter().filter_map(|h| h.grip_error_m).collect(),
+                    s.handovers.iter().filter_map(|h| h.sync_time_s).collect(),
+                    s.uavs.iter().filter_map(|u| u.mass_convergence_s).collect(),
+                ),
+                None => (false, 0, Vec::new(), Vec::new(), Vec::new()),
+            };
+        let (samples_at, lens) = self.store([&grip, &sync, &conv])?;
         self.list.push(Record {
             run: l.run,
-            outcome: l.outcome,
-            cause,
-            dropped,
-            contacts,
+            samples_at,
             bins_at,
-            grip,
-            sync,
-            conv,
+            contacts,
+            cause,
+            file,
+            lens,
+            outcome: l.outcome,
+            dropped,
         });
         Ok(())
-    }
-
-    fn samples(&self, s: Span) -> &[f64] {
-        &self.samples[s.start as usize..s.start as usize + usize::from(s.len)]
     }
 
     fn bin(&self, r: &Record, key: usize) -> u16 {
@@ -429,9 +460,9 @@ impl Records {
             dropped += u64::from(r.dropped);
             with_contact += u64::from(r.contacts > 0);
             contacts += u64::from(r.contacts);
-            grip.extend_from_slice(self.samples(r.grip));
-            sync.extend_from_slice(self.samples(r.sync));
-            conv.extend_from_slice(self.samples(r.conv));
+            grip.extend_from_slice(self.samples(r, 0));
+            sync.extend_from_slice(self.samples(r, 1));
+            conv.extend_from_slice(self.samples(r, 2));
         }
         let completed = outcomes["completed"];
         Group {
@@ -451,65 +482,78 @@ impl Records {
     }
 }
 
-/// Reads results files (the K shards of one sweep, or one file) into the table, with
+/// Reads results files (the K shard files of one sweep, or one file) into the table, with
 /// `bins` bins per range key. The headers must describe the same sweep and no run may
 /// appear twice.
 pub fn table_of_files(paths: &[impl AsRef<Path>], bins: usize) -> anyhow::Result<SweepTable> {
     let bins = bins.max(1);
-    let mut first: Option<(Header, String)> = None;
-    let mut binnings: Vec<Binning> = Vec::new();
-    let mut records = Records::default();
-    let mut shards = Vec::new();
-    let mut seen: BTreeMap<u64, usize> = BTreeMap::new();
-    for (file_no, path) in paths.iter().enumerate() {
-        let path = path.as_ref();
-        // The header comes first in a file; the binning is built when it is read (below,
-        // from the first file; the others must agree).
-        let header = peek_header(path)?;
-        match &first {
-            None => {
-                binnings = header
-                    .vary
-                    .iter()
-                    .map(|v| Vary::parse(v).map(|v| Binning::new(&v, bins)))
-                    .collect::<Result<_, _>>()
-                    .with_context(|| format!("{}: its header's vary", path.display()))?;
-                first = Some((header.clone(), path.display().to_string()));
-            }
-            Some((h, name)) => {
-                if let Some(why) = header.mismatch(h) {
-                    anyhow::bail!(
-                        "{} is not a shard of the sweep in {name}: {why}",
-                        path.display()
-                    );
-                }
-            }
-        }
-        shards.push(header.shard.to_string());
-        let files: Vec<String> = paths
-            .iter()
-            .map(|p| p.as_ref().display().to_string())
-            .collect();
-        results::read(path, |l: LineFigures| {
-            if let Some(&other) = seen.get(&l.run) {
-                anyhow::bail!(
-                    "run {} is in {} and in {}",
-                    l.run,
-                    files[other],
-                    path.display()
-                );
-            }
-            seen.insert(l.run, file_no);
-            records.add(l, &binnings)
-        })?;
+    let files: Vec<&Path> = paths.iter().map(AsRef::as_ref).collect();
+    if files.len() > usize::from(u16::MAX) {
+        anyhow::bail!("{} results files; at most {}", files.len(), u16::MAX);
     }
-    let Some((header, _)) = first else {
+    // The first file's header says what is varied; every other file must be of the same
+    // sweep (another shard of it).
+    let Some(first) = files.first() else {
         anyhow::bail!("no results file given");
     };
+    let header = peek_header(first)?;
+    let binnings: Vec<Binning> = header
+        .vary
+        .iter()
+        .map(|v| Vary::parse(v).map(|v| Binning::new(&v, bins)))
+        .collect::<Result<_, _>>()
+        .with_context(|| format!("{}: its header's vary", first.display()))?;
+    let mut shards = Vec::new();
+    let mut lines = 0usize;
+    for path in &files {
+        let h = peek_header(path)?;
+        if let Some(why) = h.mismatch(&header) {
+            anyhow::bail!(
+                "{} is not a shard of the sweep in {}: {why}",
+                path.display(),
+                first.display()
+            );
+        }
+        shards.push(h.shard.to_string());
+        lines += count_lines(path)?;
+    }
+    // Reserved once, from the line count: no buffer doubles while the records are read.
+    let mut records = Records::with_capacity(lines, binnings.len());
+    for (file_no, path) in files.iter().enumerate() {
+        results::read(path, |l: LineFigures| {
+            records.add(l, file_no as u16, &binnings)
+        })?;
+    }
     records.list.sort_by_key(|r| r.run);
+    if let Some(w) = records.list.windows(2).find(|w| w[0].run == w[1].run) {
+        anyhow::bail!(
+            "run {} is in {} and in {}",
+            w[0].run,
+            files[usize::from(w[0].file)].display(),
+            files[usize::from(w[1].file)].display()
+        );
+    }
     shards.sort();
     shards.dedup();
     Ok(build(&header, shards, &binnings, &records, bins))
+}
+
+/// Lines in a file (a bound on its runs).
+fn count_lines(path: &Path) -> anyhow::Result<usize> {
+    use std::io::Read as _;
+    let mut file =
+        std::fs::File::open(path).with_context(|| format!("opening {}", path.display()))?;
+    let mut buf = vec![0u8; 1 << 16];
+    let mut n = 0usize;
+    loop {
+        let got = file
+            .read(&mut buf)
+            .with_context(|| format!("reading {}", path.display()))?;
+        if got == 0 {
+            return Ok(n);
+        }
+        n += buf[..got].iter().filter(|&&b| b == b'\n').count();
+    }
 }
 
 /// The header line of a results file.
