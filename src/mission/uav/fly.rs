@@ -1,5 +1,5 @@
 //! Flying a tick: the leg clock, the reference, parking, and the plant integrated with the
-//! controller in the loop.
+//! controller in the loop; what the UAV senses of itself under a sensor fault.
 
 use super::*;
 
@@ -245,5 +245,29 @@ impl UavUnit {
             carried_kg: self.plant_payload_kg,
             phase: self.phase,
         }
+    }
+
+    /// The state the UAV's own checks read at `t_s`: the truth, or under a sensor fault the
+    /// last tick-end measurement.
+    pub(super) fn sensed(&self, t_s: f64) -> &QuadState {
+        if self.faults.sensing_faulty(t_s) {
+            &self.measured
+        } else {
+            &self.state
+        }
+    }
+
+    /// What the on-board estimator reads at `t_s`: the measured motion and the rotor outputs
+    /// the flight software believes in. Under a thrust loss the rotors deliver less than the
+    /// software thinks, so the estimator reads the undiminished outputs (and sees the
+    /// deficit as payload).
+    pub(super) fn estimator_input(&self, t_s: f64, measured: &QuadState) -> EstimatorInput {
+        let mut input = EstimatorInput::from_state(measured);
+        let e = self.faults.effectiveness(t_s);
+        if e < 1.0 && e > 0.0 {
+            input.thrust_n /= e;
+            input.torque_body_nm /= e;
+        }
+        input
     }
 }
