@@ -7,12 +7,12 @@
 
 use skyrelay::fault::FaultEvent;
 use skyrelay::mission::{
-    CoordinatorEvent, Endpoint, HeardVia, LinkEvent, MissionParts, MissionPlanner, MissionSetup,
-    MissionSummary, OutcomeKind, Phase, PlanningReport, RadioBody, UavEvent, run_plain,
+    CoordinatorEvent, Endpoint, HeardVia, LinkEvent, MissionSummary, OutcomeKind, Phase, RadioBody,
+    UavEvent, run_plain,
 };
 
 mod common;
-use common::{run_with_events, scenario};
+use common::{assembled, run_with_events, scenario};
 
 /// When the giver (UAV 0) released in a clean run of `name`, on board [s].
 fn release_time_s(name: &str) -> f64 {
@@ -160,13 +160,7 @@ fn trace(
     overrides: &[(&str, &str)],
     uav: usize,
 ) -> (MissionSummary, Vec<Sample>, Vec<(u64, FaultEvent)>) {
-    let setup = MissionSetup::from_scenario(&scenario(name, overrides));
-    let plan = MissionPlanner::new(&setup)
-        .expect("planner")
-        .plan_all()
-        .expect("plan");
-    let report = PlanningReport::new(&plan, &[]);
-    let mut p = MissionParts::new(&setup, plan).expect("parts");
+    let (mut p, report) = assembled(name, overrides);
     let (mut samples, mut faults) = (Vec::new(), Vec::new());
     p.run_to_end(&mut |tick| {
         let r = &tick.reports[uav];

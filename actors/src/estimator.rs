@@ -79,11 +79,6 @@ impl Message<crate::supervisor::Crash> for EstimatorActor {
         msg: crate::supervisor::Crash,
         _ctx: &mut Context<Self, Self::Reply>,
     ) -> Self::Reply {
-        tracing::warn!(parent: &self.span, fault = msg.fault, "crashes (injected fault)");
-        panic!(
-            "{} faults[{}] crashes this actor; its supervisor restarts it",
-            crate::supervisor::INJECTED_PANIC,
-            msg.fault
-        );
+        crate::supervisor::crash_now(&self.span, msg)
     }
 }

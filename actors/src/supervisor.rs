@@ -102,6 +102,16 @@ pub fn quiet_injected_panics() {
     }));
 }
 
+/// What a [`Crash`] handler does: say so in the actor's span, then panic (the panic is the
+/// fault; the supervisor catches it and restarts the actor).
+pub fn crash_now(span: &tracing::Span, crash: Crash) -> ! {
+    tracing::warn!(parent: span, fault = crash.fault, "crashes (injected fault)");
+    panic!(
+        "{INJECTED_PANIC} faults[{}] crashes this actor; its supervisor restarts it",
+        crash.fault
+    );
+}
+
 /// An injected crash: the handler panics (this panic is the fault).
 #[derive(Debug, Clone, Copy)]
 pub struct Crash {

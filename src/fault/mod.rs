@@ -25,7 +25,7 @@ use serde::Serialize;
 
 use crate::DVec3;
 
-pub use onboard::{Measurement, OnboardFaults};
+pub use onboard::OnboardFaults;
 pub use wind::{WindModel, WindSpec};
 
 /// When a fault acts: from `start_s` (inclusive) to `end_s` (exclusive) [s].

@@ -9,10 +9,6 @@ use super::{Fault, FaultKind, GripperFailure, SensorSpec, WindModel, Window, fau
 use crate::DVec3;
 use crate::dynamics::QuadState;
 
-/// What a UAV's controller, estimator and telemetry read: the true state, or a noisy and
-/// biased copy under a sensor fault.
-pub type Measurement = QuadState;
-
 /// One UAV's faults, each with its window (and its random stream where it draws).
 #[derive(Debug, Clone, Default)]
 pub struct OnboardFaults {
@@ -88,7 +84,7 @@ impl OnboardFaults {
     }
 
     /// What the UAV measures of `truth` at `t_s` (draws fresh noise).
-    pub fn measure(&mut self, t_s: f64, truth: &QuadState) -> Measurement {
+    pub fn measure(&mut self, t_s: f64, truth: &QuadState) -> QuadState {
         let mut m = *truth;
         for (w, s, rng) in &mut self.sensors {
             if !w.contains(t_s) {

@@ -103,6 +103,11 @@ impl TickClock {
         k as f64 * self.tick_s
     }
 
+    /// Whether the instant `t_s` belongs to tick `k` ([`tick_holds`]).
+    pub fn holds(&self, k: u64, t_s: f64) -> bool {
+        tick_holds(self.tick_s, k, t_s)
+    }
+
     /// Simulated time of physics step `i` (0-based) inside tick `k` [s].
     pub fn physics_time_s(&self, k: u64, i: u32) -> f64 {
         (k * self.physics_steps_per_tick as u64 + i as u64) as f64 * self.physics_dt_s
@@ -122,6 +127,13 @@ impl TickClock {
             (t_s / self.tick_s - 1e-9).ceil() as u64
         }
     }
+}
+
+/// Whether the instant `t_s` (a fault's or an outage's boundary) belongs to tick `k` of
+/// `tick_s`: `k·tick < t_s <= (k + 1)·tick`, and every `t_s <= tick` for the first tick. Each
+/// instant belongs to exactly one tick, the one whose end first reaches it.
+pub fn tick_holds(tick_s: f64, k: u64, t_s: f64) -> bool {
+    t_s <= (k + 1) as f64 * tick_s && (k == 0 || t_s > k as f64 * tick_s)
 }
 
 #[cfg(test)]

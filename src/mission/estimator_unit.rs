@@ -182,12 +182,4 @@ impl EstimatorUnit {
             inherited_handover: self.inherited_handover(),
         }
     }
-
-    /// What the UAV gets when nothing happened: the current estimate and receipt.
-    pub fn current(&self) -> OnboardEstimate {
-        OnboardEstimate {
-            payload_mass_kg: self.payload_mass_kg(),
-            inherited_handover: self.inherited_handover(),
-        }
-    }
 }

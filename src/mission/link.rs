@@ -25,6 +25,7 @@ use rand::Rng;
 use rand_chacha::ChaCha8Rng;
 use serde::Serialize;
 
+use super::clock::tick_holds;
 use super::protocol::RadioMessage;
 use crate::fault::{Direction, Fault, FaultKind, LossModel, Window, fault_rng};
 
@@ -412,8 +413,7 @@ impl RadioLink {
     pub fn outage_events(&self, k: u64) -> Vec<LinkEvent> {
         // Messages leaving at t = (k + 1)·tick are the first affected by a boundary b when
         // k·tick < b <= (k + 1)·tick (or b <= tick for k = 0).
-        let (before, now) = (k as f64 * self.tick_s, (k + 1) as f64 * self.tick_s);
-        let crosses = |b: f64| b <= now && (k == 0 || b > before);
+        let crosses = |b: f64| tick_holds(self.tick_s, k, b);
         let mut events = Vec::new();
         for (link, profile) in self.profiles.iter().enumerate() {
             for &(start_s, end_s) in &profile.outages_s {

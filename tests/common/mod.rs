@@ -22,15 +22,21 @@ pub struct EventRun {
     pub sent: Vec<(u64, RadioMessage)>,
 }
 
-/// A run through the plain loop, keeping every event and the coordinator's sends.
-pub fn run_with_events(name: &str, overrides: &[(&str, &str)]) -> EventRun {
+/// The bundled scenario `name` with `overrides`, planned and assembled before its first
+/// tick, and its planning report (for the summary).
+pub fn assembled(name: &str, overrides: &[(&str, &str)]) -> (MissionParts, PlanningReport) {
     let setup = MissionSetup::from_scenario(&scenario(name, overrides));
     let plan = MissionPlanner::new(&setup)
         .expect("planner")
         .plan_all()
         .expect("plan");
     let report = PlanningReport::new(&plan, &[]);
-    let mut p = MissionParts::new(&setup, plan).expect("parts");
+    (MissionParts::new(&setup, plan).expect("parts"), report)
+}
+
+/// A run through the plain loop, keeping every event and the coordinator's sends.
+pub fn run_with_events(name: &str, overrides: &[(&str, &str)]) -> EventRun {
+    let (mut p, report) = assembled(name, overrides);
     let (mut coordinator, mut link, mut sent) = (Vec::new(), Vec::new(), Vec::new());
     p.run_to_end(&mut |tick| {
         let k = tick.k;

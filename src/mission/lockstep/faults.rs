@@ -7,8 +7,7 @@ use crate::fault::{Agent, FaultEvent, FaultKind, FaultReport};
 impl Lockstep {
     /// The faults whose window starts or ends inside tick `k`.
     pub(super) fn fault_events(&self, k: u64) -> Vec<FaultEvent> {
-        let (before, now) = (self.clock.time_s(k), self.clock.time_s(k + 1));
-        let crosses = |b: f64| b <= now && (k == 0 || b > before);
+        let crosses = |b: f64| self.clock.holds(k, b);
         let mut events = Vec::new();
         for (fault, f) in self.env.faults.iter().enumerate() {
             if crosses(f.window.start_s) {
@@ -53,20 +52,18 @@ impl Lockstep {
     /// The crash faults that strike in tick `k` (their time in `(k·tick, (k + 1)·tick]`, or
     /// at 0 for the first tick), in scenario order.
     pub(super) fn crashes(&self, k: u64) -> Vec<Crash> {
-        let (before, now) = (self.clock.time_s(k), self.clock.time_s(k + 1));
         self.env
             .faults
             .iter()
             .enumerate()
             .filter_map(|(fault, f)| match f.kind {
                 FaultKind::Crash { agent, restart } => {
-                    let t = f.window.start_s;
-                    let now_ = t <= now && (k == 0 || t > before);
+                    let strikes = self.clock.holds(k, f.window.start_s);
                     let alive = match agent {
                         Agent::Estimator(i) => !self.estimator_dead[i],
                         Agent::Coordinator => !self.coordinator_dead,
                     };
-                    (now_ && alive).then(|| Crash {
+                    (strikes && alive).then(|| Crash {
                         fault,
                         agent,
                         restart,
