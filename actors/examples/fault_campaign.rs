@@ -18,7 +18,9 @@
 //!
 //! Printed per scenario: runs, completed (with its Wilson 95 % interval), payload drops, runs
 //! with a contact, and the handover error at the grip (p50 / p90 / p99 over all handovers of
-//! completed and failed runs alike). The parameters of each run derive from its index only.
+//! completed and failed runs alike; the interval and the nearest-rank percentiles are the
+//! sweep report's own, `skyrelay_actors::sweep::report`). The parameters of each run derive
+//! from its index only.
 
 use std::path::PathBuf;
 use std::sync::Mutex;
@@ -27,6 +29,7 @@ use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use skyrelay::mission::{MissionSummary, OutcomeKind, run_plain};
 use skyrelay::scenario::Scenario;
+use skyrelay_actors::sweep::report::{Z95, percentile, wilson};
 
 /// One campaign: its name, the scenarios, and the overrides of run `i`.
 struct Campaign {
@@ -100,27 +103,6 @@ const CAMPAIGNS: &[Campaign] = &[
 /// One run: its index, its `--set` pairs, its summary.
 type RunResult = (usize, Vec<(String, String)>, MissionSummary);
 
-/// Wilson score interval (95 %) of `k` successes in `n` (8 of 10 gives [0.4902, 0.9433]).
-fn wilson(k: usize, n: usize) -> (f64, f64) {
-    if n == 0 {
-        return (0.0, 1.0);
-    }
-    let (k, n, z) = (k as f64, n as f64, 1.959_963_984_540_054);
-    let p = k / n;
-    let centre = (p + z * z / (2.0 * n)) / (1.0 + z * z / n);
-    let half = z / (1.0 + z * z / n) * (p * (1.0 - p) / n + z * z / (4.0 * n * n)).sqrt();
-    (centre - half, centre + half)
-}
-
-/// The `q`-quantile (nearest rank) of sorted `v`.
-fn quantile(v: &[f64], q: f64) -> f64 {
-    if v.is_empty() {
-        return f64::NAN;
-    }
-    let rank = ((q * v.len() as f64).ceil() as usize).clamp(1, v.len());
-    v[rank - 1]
-}
-
 fn main() -> anyhow::Result<()> {
     let mut runs = 3usize;
     let mut show_all = false;
@@ -138,7 +120,7 @@ fn main() -> anyhow::Result<()> {
         }
     }
     let jobs = std::thread::available_parallelism().map_or(1, |n| n.get());
-    let dir = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("scenarios");
+    let dir = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../scenarios");
     for campaign in CAMPAIGNS {
         println!("\n{} ({runs} runs per scenario)", campaign.name);
         println!(
@@ -207,7 +189,8 @@ fn main() -> anyhow::Result<()> {
                 .flat_map(|(.., s)| s.handovers.iter().filter_map(|h| h.grip_error_m))
                 .collect();
             errors.sort_by(f64::total_cmp);
-            let (lo, hi) = wilson(completed, n);
+            let q = |p: f64| percentile(&errors, p).unwrap_or(f64::NAN);
+            let (lo, hi) = wilson(completed as u64, n as u64, Z95).unwrap_or((f64::NAN, f64::NAN));
             println!(
                 "{:<14} {:>5} {:>9.1}% {:>7.1}–{:>5.1} % {:>6} {:>9}  {:>8.3} / {:.3} / {:.3}",
                 name,
@@ -217,9 +200,9 @@ fn main() -> anyhow::Result<()> {
                 100.0 * hi,
                 drops,
                 contacts,
-                quantile(&errors, 0.5),
-                quantile(&errors, 0.9),
-                quantile(&errors, 0.99),
+                q(50.0),
+                q(90.0),
+                q(99.0),
             );
             for (i, set, s) in results
                 .iter()
