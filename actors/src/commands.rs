@@ -153,6 +153,7 @@ pub fn run(args: &RunArgs, sim_clock: Option<SimClock>) -> anyhow::Result<ExitCo
         record_tree: args.recording.record_tree,
         open_on: args.recording.open_on,
         tick_digests: false,
+        untimed: false,
     };
     let mut summaries: Vec<MissionSummary> = Vec::with_capacity(setups.len());
     // Missions that could not be planned or flown (exit code 1; no summary to show).

@@ -8,10 +8,10 @@
 //! confirmations heard at info, resends and commands taking effect at debug.
 
 use kameo::prelude::*;
-use skyrelay::mission::{Coordinator, CoordinatorOutput};
+use skyrelay::mission::{Coordinator, CoordinatorOutput, CoordinatorView};
 
 use crate::logging::{story_enabled, story_event};
-use crate::protocol::EndOfTick;
+use crate::protocol::{EndOfTick, Inspect};
 use crate::recording;
 
 /// The coordinator, as an actor.
@@ -74,5 +74,13 @@ impl Message<crate::supervisor::Crash> for CoordinatorActor {
         _ctx: &mut Context<Self, Self::Reply>,
     ) -> Self::Reply {
         crate::supervisor::crash_now(&self.span, msg)
+    }
+}
+
+impl Message<Inspect> for CoordinatorActor {
+    type Reply = Box<CoordinatorView>;
+
+    async fn handle(&mut self, _: Inspect, _ctx: &mut Context<Self, Self::Reply>) -> Self::Reply {
+        Box::new(self.coordinator.view())
     }
 }

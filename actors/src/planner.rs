@@ -1,7 +1,8 @@
 //! The planner actor: the core's [`MissionPlanner`] (RRT family on the scenario's world)
 //! behind [`PlanLeg`] and [`FinishPlan`]. It is the one place of the run that reads the wall
 //! clock for planning, around each `plan_leg` call (the core never reads a clock); the
-//! figure is reported, never used by the simulation.
+//! figure is reported, never used by the simulation, and an [untimed](PlannerActor::untimed)
+//! planner (the test harness's) reads no clock at all.
 
 use std::time::Instant;
 
@@ -15,6 +16,8 @@ use crate::protocol::{FinishPlan, PlanLeg, Replan, TimedLegPlan};
 pub struct PlannerActor {
     planner: MissionPlanner,
     names: Vec<String>,
+    /// Time each planning call with the wall clock (off: the test harness, which reads none).
+    timed: bool,
     span: tracing::Span,
 }
 
@@ -24,9 +27,34 @@ impl PlannerActor {
         Self {
             planner,
             names,
+            timed: true,
             span: tracing::info_span!("planner"),
         }
     }
+
+    /// As [`PlannerActor::new`], reading no wall clock: planning times are `None`.
+    pub fn untimed(planner: MissionPlanner, names: Vec<String>) -> Self {
+        Self {
+            timed: false,
+            ..Self::new(planner, names)
+        }
+    }
+
+    /// Runs `f`, timed with the wall clock if this planner is timed [ms].
+    fn time<T>(&self, f: impl FnOnce(&MissionPlanner) -> T) -> (T, Option<f64>) {
+        if self.timed {
+            let t0 = Instant::now();
+            let out = f(&self.planner);
+            (out, Some(t0.elapsed().as_secs_f64() * 1e3))
+        } else {
+            (f(&self.planner), None)
+        }
+    }
+}
+
+/// A wall time for the log ("-" when untimed).
+fn ms(wall_ms: Option<f64>) -> String {
+    wall_ms.map_or_else(|| "-".to_owned(), |ms| format!("{ms:.3}"))
 }
 
 impl Actor for PlannerActor {
@@ -43,9 +71,7 @@ impl Message<PlanLeg> for PlannerActor {
 
     async fn handle(&mut self, msg: PlanLeg, _ctx: &mut Context<Self, Self::Reply>) -> Self::Reply {
         let id = msg.0;
-        let t0 = Instant::now();
-        let plan = self.planner.plan_leg(id);
-        let wall_ms = t0.elapsed().as_secs_f64() * 1e3;
+        let (plan, wall_ms) = self.time(|p| p.plan_leg(id));
         let uav = self.names.get(id.uav).map_or("?", String::as_str);
         match &plan {
             Ok(p) => tracing::info!(
@@ -55,7 +81,7 @@ impl Message<PlanLeg> for PlannerActor {
                 waypoints = p.waypoints_ned.len(),
                 length_m = format_args!("{:.2}", p.length_m),
                 iterations = p.iterations,
-                wall_ms = format_args!("{wall_ms:.3}"),
+                wall_ms = ms(wall_ms),
                 "planned"
             ),
             Err(e) => {
@@ -94,9 +120,7 @@ impl Message<Replan> for PlannerActor {
 
     async fn handle(&mut self, msg: Replan, _ctx: &mut Context<Self, Self::Reply>) -> Self::Reply {
         let request = &msg.0;
-        let t0 = Instant::now();
-        let reply = self.planner.replan_reply(request);
-        let wall_ms = t0.elapsed().as_secs_f64() * 1e3;
+        let (reply, wall_ms) = self.time(|p| p.replan_reply(request));
         let uav = self.names.get(request.leg.uav).map_or("?", String::as_str);
         let t_s = format_args!("{:.2}", request.time_s);
         match &reply {
@@ -107,7 +131,7 @@ impl Message<Replan> for PlannerActor {
                 leg = request.leg.leg.index(),
                 length_m = format_args!("{:.2}", leg.plan.length_m),
                 duration_s = format_args!("{:.2}", leg.duration_s()),
-                wall_ms = format_args!("{wall_ms:.3}"),
+                wall_ms = ms(wall_ms),
                 "replanned around the moving obstacles"
             ),
             ReplanReply::Failed(e) => {

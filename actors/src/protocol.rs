@@ -34,6 +34,18 @@ use skyrelay::mission::{
 #[derive(Debug, Clone)]
 pub struct Tick(pub UavTickInput);
 
+/// Adds fault `fault` (index `index` of the mission's fault list) to this UAV if it acts on
+/// board (the test harness's injection, between two ticks). Reply: whether it acts here.
+#[derive(Debug, Clone)]
+pub struct AddFault {
+    /// Index in the mission's fault list (keys its random stream).
+    pub index: usize,
+    /// The fault.
+    pub fault: skyrelay::fault::Fault,
+    /// The scenario seed.
+    pub seed: u64,
+}
+
 // ---- Estimator --------------------------------------------------------------------------
 
 /// Radio messages for this estimator (mass inheritance) and the UAV's sample when one is due.
@@ -61,6 +73,11 @@ pub struct EndOfTick {
     pub delivered: Vec<RadioMessage>,
 }
 
+/// What the coordinator knows now. Reply: `Box<skyrelay::mission::CoordinatorView>` (the
+/// test harness reads it between two ticks).
+#[derive(Debug, Clone, Copy)]
+pub struct Inspect;
+
 // ---- Planner ----------------------------------------------------------------------------
 
 /// Plan one leg (also serves re-plan requests: a leg planned again gets the same answer, since
@@ -73,8 +90,9 @@ pub struct PlanLeg(pub LegId);
 pub struct TimedLegPlan {
     /// The plan.
     pub plan: LegPlan,
-    /// Planning wall time [ms] (binary side: the core never reads a clock).
-    pub wall_ms: f64,
+    /// Planning wall time [ms] (binary side: the core never reads a clock; `None` from an
+    /// untimed planner, as the test harness runs it).
+    pub wall_ms: Option<f64>,
 }
 
 /// Time the planned legs and build their trajectories. Reply: `Result<Box<MissionPlan>, MissionError>`.

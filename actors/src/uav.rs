@@ -6,7 +6,7 @@ use kameo::prelude::*;
 use skyrelay::mission::{UavTickReport, UavUnit};
 
 use crate::logging::{story_enabled, story_event};
-use crate::protocol::Tick;
+use crate::protocol::{AddFault, Tick};
 use crate::story;
 
 /// A UAV, as an actor.
@@ -60,5 +60,13 @@ impl Message<Tick> for UavActor {
             }
         }
         Box::new(report)
+    }
+}
+
+impl Message<AddFault> for UavActor {
+    type Reply = bool;
+
+    async fn handle(&mut self, msg: AddFault, _ctx: &mut Context<Self, Self::Reply>) -> bool {
+        self.unit.add_fault(msg.index, &msg.fault, msg.seed)
     }
 }

@@ -224,9 +224,42 @@ pub enum Estimator {
     Ekf(MassEkf),
     /// No estimation.
     None(NoEstimate),
+    /// A user's own estimator, through the public trait (built in code, not by a scenario
+    /// file: see [`Estimator::custom`]).
+    Custom(CustomEstimator),
+}
+
+/// What a user's estimator must be to fly in a mission: a [`MassEstimator`] that can be
+/// cloned (a crashed estimator restarts from a fresh copy), shared with an actor, printed.
+/// Every `Clone + Send + Sync + Debug + 'static` estimator is one.
+pub trait UserEstimator: MassEstimator + Send + Sync + std::fmt::Debug {
+    /// A boxed copy.
+    fn box_clone(&self) -> Box<dyn UserEstimator>;
+}
+
+impl<T: MassEstimator + Clone + Send + Sync + std::fmt::Debug + 'static> UserEstimator for T {
+    fn box_clone(&self) -> Box<dyn UserEstimator> {
+        Box::new(self.clone())
+    }
+}
+
+/// A boxed [`UserEstimator`] (the [`Estimator::Custom`] variant).
+#[derive(Debug)]
+pub struct CustomEstimator(pub Box<dyn UserEstimator>);
+
+impl Clone for CustomEstimator {
+    fn clone(&self) -> Self {
+        CustomEstimator(self.0.box_clone())
+    }
 }
 
 impl Estimator {
+    /// A user's own estimator (for tests and experiments in code; a scenario file chooses
+    /// among the built-in ones).
+    pub fn custom(estimator: impl UserEstimator + 'static) -> Self {
+        Self::Custom(CustomEstimator(Box::new(estimator)))
+    }
+
     /// Builds the configured estimator for a vehicle; it starts at `initial_payload_kg` and
     /// takes its first sample as the reference for the next.
     pub fn new(config: &EstimatorConfig, params: &QuadrotorParams) -> Result<Self, ConfigError> {
@@ -241,21 +274,23 @@ impl Estimator {
         })
     }
 
-    /// Which kind this is.
-    pub fn kind(&self) -> EstimatorKind {
+    /// Which built-in kind this is (`None`: a user's own).
+    pub fn kind(&self) -> Option<EstimatorKind> {
         match self {
-            Self::Momentum(_) => EstimatorKind::Momentum,
-            Self::Ekf(_) => EstimatorKind::Ekf,
-            Self::None(_) => EstimatorKind::None,
+            Self::Momentum(_) => Some(EstimatorKind::Momentum),
+            Self::Ekf(_) => Some(EstimatorKind::Ekf),
+            Self::None(_) => Some(EstimatorKind::None),
+            Self::Custom(_) => None,
         }
     }
 
-    /// Which estimator this is, with its order.
-    pub fn choice(&self) -> EstimatorChoice {
+    /// Which built-in estimator this is, with its order (`None`: a user's own).
+    pub fn choice(&self) -> Option<EstimatorChoice> {
         match self {
-            Self::Momentum(m) => EstimatorChoice::Momentum(m.order()),
-            Self::Ekf(_) => EstimatorChoice::Ekf,
-            Self::None(_) => EstimatorChoice::None,
+            Self::Momentum(m) => Some(EstimatorChoice::Momentum(m.order())),
+            Self::Ekf(_) => Some(EstimatorChoice::Ekf),
+            Self::None(_) => Some(EstimatorChoice::None),
+            Self::Custom(_) => None,
         }
     }
 
@@ -264,6 +299,7 @@ impl Estimator {
             Self::Momentum(e) => e,
             Self::Ekf(e) => e,
             Self::None(e) => e,
+            Self::Custom(e) => e.0.as_ref(),
         }
     }
 
@@ -272,6 +308,7 @@ impl Estimator {
             Self::Momentum(e) => e,
             Self::Ekf(e) => e,
             Self::None(e) => e,
+            Self::Custom(e) => e.0.as_mut(),
         }
     }
 }
@@ -376,7 +413,7 @@ mod tests {
                 ..Default::default()
             };
             let mut e = Estimator::new(&config, &params).unwrap();
-            assert_eq!(e.kind(), kind);
+            assert_eq!(e.kind(), Some(kind));
             assert_eq!(e.payload_mass_kg(), 0.02);
             let mut s = QuadState::hovering(DVec3::new(0.0, 0.0, -100.0), 0.3, 9.81);
             e.reset(0.02, &EstimatorInput::from_state(&s));
@@ -416,7 +453,7 @@ mod tests {
         assert_eq!(e.update(&input), 0.07);
         e.reset(0.02, &input);
         assert_eq!(e.update(&input), 0.02);
-        assert_eq!(e.kind(), EstimatorKind::None);
+        assert_eq!(e.kind(), Some(EstimatorKind::None));
     }
 
     /// Open-loop plant with constant thrust `(m + share·Δm) g`, level, yawing slowly, and
@@ -547,12 +584,12 @@ mod tests {
         let built = Estimator::new(&third, &params).expect("valid");
         assert_eq!(
             built.choice(),
-            EstimatorChoice::Momentum(ObserverOrder::Third)
+            Some(EstimatorChoice::Momentum(ObserverOrder::Third))
         );
         let first = Estimator::new(&EstimatorConfig::default(), &params).expect("valid");
         assert_eq!(
             first.choice(),
-            EstimatorChoice::Momentum(ObserverOrder::First)
+            Some(EstimatorChoice::Momentum(ObserverOrder::First))
         );
         let ekf = EstimatorConfig {
             kind: EstimatorKind::Ekf,

@@ -24,25 +24,33 @@ impl OnboardFaults {
     pub fn for_uav(faults: &[Fault], uav: usize, seed: u64) -> OnboardFaults {
         let mut out = OnboardFaults::default();
         for (index, f) in faults.iter().enumerate() {
-            if !f.kind.acts_on_board(uav) {
-                continue;
-            }
-            let w = f.window;
-            match f.kind {
-                FaultKind::Wind { wind, .. } => out.winds.push((
-                    w,
-                    WindModel::new(wind, w.start_s, fault_rng(seed, index, uav)),
-                )),
-                FaultKind::ThrustLoss { fraction, .. } => out.thrust_losses.push((w, fraction)),
-                FaultKind::Sensor { sensor, .. } => {
-                    out.sensors.push((w, sensor, fault_rng(seed, index, uav)))
-                }
-                FaultKind::Gripper { fails, .. } => out.grippers.push((w, fails)),
-                FaultKind::Silent { .. } => out.silences.push(w),
-                _ => {}
-            }
+            out.add(index, f, uav, seed);
         }
         out
+    }
+
+    /// Adds fault `f` (index `index` in the mission's fault list, which keys its random
+    /// stream) if it acts on board UAV `uav`; the faults already there keep their state and
+    /// streams. Returns whether it acts here.
+    pub fn add(&mut self, index: usize, f: &Fault, uav: usize, seed: u64) -> bool {
+        if !f.kind.acts_on_board(uav) {
+            return false;
+        }
+        let w = f.window;
+        match f.kind {
+            FaultKind::Wind { wind, .. } => self.winds.push((
+                w,
+                WindModel::new(wind, w.start_s, fault_rng(seed, index, uav)),
+            )),
+            FaultKind::ThrustLoss { fraction, .. } => self.thrust_losses.push((w, fraction)),
+            FaultKind::Sensor { sensor, .. } => {
+                self.sensors.push((w, sensor, fault_rng(seed, index, uav)))
+            }
+            FaultKind::Gripper { fails, .. } => self.grippers.push((w, fails)),
+            FaultKind::Silent { .. } => self.silences.push(w),
+            _ => return false,
+        }
+        true
     }
 
     /// No fault acts on this UAV at any time.

@@ -55,6 +55,52 @@ pub struct CoordinatorOutput {
     pub events: Vec<CoordinatorEvent>,
 }
 
+/// What the coordinator knows of the mission, for a test to read ([`Coordinator::view`]):
+/// its picture, built only from the radio traffic it received.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct CoordinatorView {
+    /// By UAV, relay order.
+    pub uavs: Vec<HeardUav>,
+    /// By handover (giver `h`, receiver `h + 1`).
+    pub handovers: Vec<HandoverState>,
+    /// Commands and inheritances resent until their effect is seen, in order.
+    pub outstanding: Vec<OutstandingSend>,
+}
+
+/// What the coordinator heard of one UAV.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct HeardUav {
+    /// The last telemetry received (`None`: none yet).
+    pub telemetry: Option<Telemetry>,
+    /// Tick in which it was received.
+    pub heard_tick: Option<u64>,
+    /// Its progress, merged from its events and every telemetry's copy.
+    pub progress: Progress,
+}
+
+/// The coordinator's state of one handover.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct HandoverState {
+    /// Start time of the last `Depart` sent to the receiver [s].
+    pub depart_start_s: Option<f64>,
+    /// The handover's trigger fired (distance-trigger: `Release`/`Grip` sent; two-phase:
+    /// the step that hands the payload over was decided).
+    pub triggered: bool,
+    /// The giver's estimate was sent to the receiver's estimator.
+    pub inherit_sent: bool,
+}
+
+/// A message the coordinator keeps resending.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct OutstandingSend {
+    /// Receiver.
+    pub to: Endpoint,
+    /// What.
+    pub body: RadioBody,
+    /// Times sent so far.
+    pub sends: u32,
+}
+
 #[derive(Debug, Clone, Default)]
 struct UavView {
     telemetry: Option<Telemetry>,
@@ -178,6 +224,39 @@ impl Coordinator {
     /// The mid-air meeting points (handover points in relay mode), world NED [m].
     pub fn meeting_points_ned(&self) -> &[DVec3] {
         &self.meets
+    }
+
+    /// What the coordinator knows now (for tests; its decisions never read this copy).
+    pub fn view(&self) -> CoordinatorView {
+        CoordinatorView {
+            uavs: self
+                .views
+                .iter()
+                .map(|v| HeardUav {
+                    telemetry: v.telemetry.clone(),
+                    heard_tick: v.telemetry.as_ref().map(|_| v.telemetry_tick),
+                    progress: v.progress,
+                })
+                .collect(),
+            handovers: self
+                .handovers
+                .iter()
+                .map(|h| HandoverState {
+                    depart_start_s: h.depart_start_s,
+                    triggered: h.triggered,
+                    inherit_sent: h.inherit_sent,
+                })
+                .collect(),
+            outstanding: self
+                .outstanding
+                .iter()
+                .map(|o| OutstandingSend {
+                    to: o.to,
+                    body: o.body.clone(),
+                    sends: o.sends,
+                })
+                .collect(),
+        }
     }
 
     /// End of tick `k`: decisions from `delivered` (radio messages for the coordinator, in

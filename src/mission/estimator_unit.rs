@@ -65,7 +65,13 @@ impl EstimatorUnit {
                 field: "estimator",
                 problem: e.to_string(),
             })?;
-        Ok(EstimatorUnit {
+        Ok(EstimatorUnit::with_estimator(uav, estimator))
+    }
+
+    /// UAV `uav`'s estimator running `estimator` (a user's own, through
+    /// [`Estimator::custom`], or a built-in one built in code).
+    pub fn with_estimator(uav: usize, estimator: Estimator) -> EstimatorUnit {
+        EstimatorUnit {
             uav,
             estimator,
             pending: None,
@@ -74,7 +80,7 @@ impl EstimatorUnit {
             last_input: None,
             inherited_kg: None,
             resume_kg: None,
-        })
+        }
     }
 
     /// UAV index.

@@ -58,6 +58,8 @@ pub struct LinkStats {
     /// Messages that arrive later than their link's latency by a physics step or more
     /// (jitter, latency and reorder faults).
     pub delayed: u64,
+    /// Messages put on the radio by [`RadioLink::inject`] (a test's), not by an agent.
+    pub injected: u64,
 }
 
 /// What each radio fault did, by fault (its index in the scenario's `[[faults]]`).
@@ -183,6 +185,10 @@ pub struct RadioLink {
     queue: BTreeMap<(u64, u64), RadioMessage>,
     stats: LinkStats,
     faults: Vec<ActiveFault>,
+    /// Links held by a test ([`RadioLink::hold`]): link and direction.
+    holds: Vec<(usize, Direction)>,
+    /// What the holds keep, keyed as in the queue, in order.
+    held: Vec<((u64, u64), RadioMessage)>,
 }
 
 impl RadioLink {
@@ -204,30 +210,89 @@ impl RadioLink {
             queue: BTreeMap::new(),
             stats: LinkStats::default(),
             faults: Vec::new(),
+            holds: Vec::new(),
+            held: Vec::new(),
         }
     }
 
     /// The radio faults of `faults` (the others are ignored), each drawing from its own
     /// stream of `seed`, so the link's own draws stay as they are without faults.
     pub fn with_faults(mut self, faults: &[Fault], seed: u64) -> Self {
-        let n = self.profiles.len();
-        self.faults = faults
-            .iter()
-            .enumerate()
-            .filter_map(|(index, f)| {
-                let link = f.kind.radio_link()?;
-                Some(ActiveFault {
-                    index,
-                    window: f.window,
-                    link,
-                    kind: f.kind.clone(),
-                    rng: fault_rng(seed, index, 0),
-                    bad: vec![false; n],
-                    stats: RadioFaultStats::default(),
-                })
-            })
-            .collect();
+        for (index, f) in faults.iter().enumerate() {
+            self.add_fault(index, f, seed);
+        }
         self
+    }
+
+    /// Adds fault `f` (index `index` in the mission's fault list, which keys its random
+    /// stream of `seed`) if it is a radio fault; the link's own draws and the other faults'
+    /// are unchanged. Returns whether the radio applies it.
+    pub fn add_fault(&mut self, index: usize, f: &Fault, seed: u64) -> bool {
+        let Some(link) = f.kind.radio_link() else {
+            return false;
+        };
+        self.faults.push(ActiveFault {
+            index,
+            window: f.window,
+            link,
+            kind: f.kind.clone(),
+            rng: fault_rng(seed, index, 0),
+            bad: vec![false; self.profiles.len()],
+            stats: RadioFaultStats::default(),
+        });
+        true
+    }
+
+    /// Puts `message` on the radio so that it arrives at physics step `at_step`, whatever the
+    /// link's latency, loss or faults (a test's injection: no random draw, so the link's own
+    /// draws are unchanged). A message due in a tick already delivered arrives at the next
+    /// delivery. Counted in [`LinkStats::injected`].
+    pub fn inject(&mut self, at_step: u64, message: RadioMessage) {
+        let seq = self.next_seq;
+        self.next_seq += 1;
+        self.stats.injected += 1;
+        self.queue.insert((at_step, seq), message);
+    }
+
+    /// Holds what `link` carries in `direction` (uplink: UAV to ground): a message due while
+    /// it is held is kept, in order, and arrives when the link is released (the
+    /// hold-and-release of network-simulation testing; nothing is lost). Holding a held link
+    /// again changes nothing.
+    pub fn hold(&mut self, link: usize, direction: Direction) {
+        if !self.holds.contains(&(link, direction)) {
+            self.holds.push((link, direction));
+        }
+    }
+
+    /// Releases a hold placed by [`RadioLink::hold`] with the same link and direction: what
+    /// it kept arrives at the next delivery, in its original order, at physics step
+    /// `from_step` at the earliest. Returns how many messages it had kept.
+    pub fn release(&mut self, link: usize, direction: Direction, from_step: u64) -> usize {
+        self.holds.retain(|h| *h != (link, direction));
+        let (free, still): (Vec<_>, Vec<_>) = std::mem::take(&mut self.held)
+            .into_iter()
+            .partition(|(_, m)| !self.is_held(m));
+        self.held = still;
+        let n = free.len();
+        for ((due, seq), m) in free {
+            self.queue.insert((due.max(from_step), seq), m);
+        }
+        n
+    }
+
+    /// Messages kept by a hold.
+    pub fn held(&self) -> usize {
+        self.held.len()
+    }
+
+    fn is_held(&self, m: &RadioMessage) -> bool {
+        let uplink = m.from.uav_index().is_some();
+        let Some(link) = m.to.uav_index().or(m.from.uav_index()) else {
+            return false;
+        };
+        self.holds
+            .iter()
+            .any(|&(l, d)| l == link && d.covers(uplink))
     }
 
     /// What each radio fault did so far: (index in `[[faults]]`, figures).
@@ -437,15 +502,24 @@ impl RadioLink {
     pub fn deliver(&mut self, k: u64) -> Vec<Delivery> {
         let later = self.queue.split_off(&((k + 1) * self.steps_per_tick, 0));
         let due = std::mem::replace(&mut self.queue, later);
-        self.stats.delivered += due.len() as u64;
-        due.into_iter()
-            .map(|((at_step, _), message)| Delivery { at_step, message })
-            .collect()
+        let mut out = Vec::with_capacity(due.len());
+        for (key, message) in due {
+            if !self.holds.is_empty() && self.is_held(&message) {
+                self.held.push((key, message));
+            } else {
+                out.push(Delivery {
+                    at_step: key.0,
+                    message,
+                });
+            }
+        }
+        self.stats.delivered += out.len() as u64;
+        out
     }
 
-    /// Messages still travelling.
+    /// Messages still travelling (those a hold keeps included).
     pub fn in_flight(&self) -> usize {
-        self.queue.len()
+        self.queue.len() + self.held.len()
     }
 
     /// What the radio has done so far.

@@ -43,6 +43,9 @@ use super::{TickClock, split_inbox};
 use crate::fault::{Agent, Fault, FaultEvent};
 
 mod faults;
+mod inject;
+
+pub use inject::ScheduleError;
 
 /// What no agent owns: the radio between the ground station and the UAVs, and the referee
 /// (ground truth: payload custody, contacts, figures, outcome). Agents see the world only
@@ -188,6 +191,8 @@ pub struct Lockstep {
     estimator_dead: Vec<bool>,
     /// The coordinator is gone after a crash without restart.
     coordinator_dead: bool,
+    /// Faults added by a test between ticks: index, and the tick that came next.
+    added_faults: Vec<(usize, u64)>,
 }
 
 impl Lockstep {
@@ -236,6 +241,7 @@ impl Lockstep {
             digests: None,
             estimator_dead: vec![false; n],
             coordinator_dead: false,
+            added_faults: Vec::new(),
         }
     }
 

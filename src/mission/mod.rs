@@ -35,13 +35,16 @@ use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 
 pub use clock::TickClock;
-pub use coordinator::{Coordinator, CoordinatorOutput};
+pub use coordinator::{
+    Coordinator, CoordinatorOutput, CoordinatorView, HandoverState, HeardUav, OutstandingSend,
+};
 pub use estimator_unit::{EstimatorSample, EstimatorUnit, OnboardEstimate};
 pub use link::{Delivery, LinkEvent, LinkProfile, LinkStats, RadioFaultStats, RadioLink};
 pub use lockstep::{
-    AgentAnswers, AgentWork, Crash, Environment, EstimatorWork, LinkHealth, Lockstep, TickEnd,
+    AgentAnswers, AgentWork, Crash, Environment, EstimatorWork, LinkHealth, Lockstep, ScheduleError,
+    TickEnd,
 };
-pub use plain::{TickView, run_plain, run_plain_timed, run_setup, run_setup_timed};
+pub use plain::{TickRecord, TickView, run_plain, run_plain_timed, run_setup, run_setup_timed};
 pub use planner::{
     Leg, LegId, LegPlan, LegTrajectory, MissionPlan, MissionPlanner, PlanningReport, ReplanReply,
     ReplanRequest,
@@ -217,6 +220,39 @@ impl MissionParts {
             planner: MissionPlanner::new(setup)?,
             schedule,
         })
+    }
+}
+
+impl MissionParts {
+    /// Replaces UAV `uav`'s estimator by `estimator` before the first tick (a user's own
+    /// through [`crate::estimate::Estimator::custom`]); a crashed one restarts from it too.
+    /// The schedule's first estimate becomes the new estimator's.
+    pub fn replace_estimator(
+        &mut self,
+        uav: usize,
+        estimator: crate::estimate::Estimator,
+    ) -> Result<(), ScheduleError> {
+        let n = self.estimators.len();
+        if uav >= n {
+            return Err(ScheduleError::NoSuchUav {
+                what: "replace an estimator",
+                uav,
+                n,
+            });
+        }
+        if self.schedule.ticks_run() > 0 {
+            return Err(ScheduleError::InThePast {
+                what: "replacing an estimator",
+                at_s: 0.0,
+                now_s: self.schedule.now_s(),
+            });
+        }
+        let unit = EstimatorUnit::with_estimator(uav, estimator);
+        self.schedule
+            .set_initial_estimate(uav, unit.payload_mass_kg());
+        self.fresh.estimators[uav] = unit.clone();
+        self.estimators[uav] = unit;
+        Ok(())
     }
 }
 

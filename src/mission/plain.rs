@@ -2,11 +2,11 @@
 //! same objects as the actor run. The benchmark's baseline and the bit-exactness reference
 //! of the actor runtime.
 
-use crate::fault::Agent;
+use crate::fault::{Agent, Fault};
 use crate::scenario::Scenario;
 
 use super::coordinator::CoordinatorOutput;
-use super::lockstep::{AgentAnswers, TickEnd};
+use super::lockstep::{AgentAnswers, ScheduleError, TickEnd};
 use super::planner::{MissionPlanner, PlanningReport};
 use super::setup::MissionSetup;
 use super::summary::MissionSummary;
@@ -68,53 +68,97 @@ pub fn run_setup_timed(
     Ok(summary)
 }
 
+/// One tick as it happened, owned: what [`MissionParts::step`] (and the actor driver's
+/// tick) hands back.
+#[derive(Debug, Clone)]
+pub struct TickRecord {
+    /// Every UAV's report, by UAV (their radio messages already handed to the radio).
+    pub reports: Vec<UavTickReport>,
+    /// The coordinator's output: its radio messages and events.
+    pub coordinator: CoordinatorOutput,
+    /// What the environment did: link events, faults, the payload, the outcome.
+    pub end: TickEnd,
+}
+
+impl TickRecord {
+    /// The borrowed view of this tick.
+    pub fn view(&self) -> TickView<'_> {
+        TickView {
+            k: self.end.k,
+            reports: &self.reports,
+            coordinator: &self.coordinator,
+            end: &self.end,
+        }
+    }
+}
+
 impl MissionParts {
     /// Dispatches the schedule by function calls until the mission ends or the time limit;
     /// `observe` sees every tick (for a recorder or a test). Returns the number of ticks run.
     pub fn run_to_end(&mut self, observe: &mut dyn FnMut(&TickView)) -> u64 {
-        let mut reports: Vec<UavTickReport> = Vec::with_capacity(self.uavs.len());
-        while let Some(inputs) = self.schedule.begin_tick() {
-            reports.clear();
-            reports.extend(self.uavs.iter_mut().zip(&inputs).map(|(u, i)| u.tick(i)));
-            let work = self.schedule.uavs_done(&reports);
-            for c in work.crashes.iter().filter(|c| c.restart) {
-                match (c.agent, c.last_estimate) {
-                    (Agent::Estimator(i), Some(last)) => {
-                        self.estimators[i] = self.fresh.estimator(i, last)
-                    }
-                    (Agent::Coordinator, _) => self.coordinator = self.fresh.coordinator(),
-                    (Agent::Estimator(_), None) => {
-                        unreachable!("an estimator crash has its estimate")
-                    }
-                }
-            }
-            let answers = AgentAnswers {
-                replans: work
-                    .replans
-                    .iter()
-                    .map(|r| self.planner.replan_reply(r))
-                    .collect(),
-                estimates: work
-                    .estimators
-                    .iter()
-                    .map(|w| self.estimators[w.uav].step(&w.inbox, w.sample.as_ref()))
-                    .collect(),
-                coordinator: if work.coordinator_alive {
-                    self.coordinator
-                        .end_of_tick(work.k, &work.coordinator_inbox)
-                } else {
-                    CoordinatorOutput::default()
-                },
-            };
-            let coordinator = answers.coordinator.clone();
-            let end = self.schedule.agents_done(&mut reports, answers);
-            observe(&TickView {
-                k: end.k,
-                reports: &reports,
-                coordinator: &coordinator,
-                end: &end,
-            });
+        while let Some(tick) = self.step() {
+            observe(&tick.view());
         }
         self.schedule.ticks_run()
+    }
+
+    /// Dispatches one tick of the schedule by function calls; `None` once the mission has
+    /// ended or reached its time limit.
+    pub fn step(&mut self) -> Option<TickRecord> {
+        let inputs = self.schedule.begin_tick()?;
+        let mut reports: Vec<UavTickReport> = self
+            .uavs
+            .iter_mut()
+            .zip(&inputs)
+            .map(|(u, i)| u.tick(i))
+            .collect();
+        let work = self.schedule.uavs_done(&reports);
+        for c in work.crashes.iter().filter(|c| c.restart) {
+            match (c.agent, c.last_estimate) {
+                (Agent::Estimator(i), Some(last)) => {
+                    self.estimators[i] = self.fresh.estimator(i, last)
+                }
+                (Agent::Coordinator, _) => self.coordinator = self.fresh.coordinator(),
+                (Agent::Estimator(_), None) => {
+                    unreachable!("an estimator crash has its estimate")
+                }
+            }
+        }
+        let answers = AgentAnswers {
+            replans: work
+                .replans
+                .iter()
+                .map(|r| self.planner.replan_reply(r))
+                .collect(),
+            estimates: work
+                .estimators
+                .iter()
+                .map(|w| self.estimators[w.uav].step(&w.inbox, w.sample.as_ref()))
+                .collect(),
+            coordinator: if work.coordinator_alive {
+                self.coordinator
+                    .end_of_tick(work.k, &work.coordinator_inbox)
+            } else {
+                CoordinatorOutput::default()
+            },
+        };
+        let coordinator = answers.coordinator.clone();
+        let end = self.schedule.agents_done(&mut reports, answers);
+        Some(TickRecord {
+            reports,
+            coordinator,
+            end,
+        })
+    }
+
+    /// Adds `fault` between two ticks ([`super::Lockstep::add_fault`]), and gives it to the UAVs
+    /// it acts on board of; returns its index.
+    pub fn add_fault(&mut self, fault: Fault) -> Result<usize, ScheduleError> {
+        let index = self.schedule.add_fault(fault.clone())?;
+        let seed = self.schedule.seed();
+        for u in &mut self.uavs {
+            u.add_fault(index, &fault, seed);
+        }
+        Ok(index)
     }
 }

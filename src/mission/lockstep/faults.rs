@@ -7,9 +7,9 @@ use crate::fault::{Agent, FaultEvent, FaultKind, FaultReport};
 impl Lockstep {
     /// The faults whose window starts or ends inside tick `k`.
     pub(super) fn fault_events(&self, k: u64) -> Vec<FaultEvent> {
-        let crosses = |b: f64| self.clock.holds(k, b);
         let mut events = Vec::new();
         for (fault, f) in self.env.faults.iter().enumerate() {
+            let crosses = |b: f64| self.fault_boundary_in(k, fault, b);
             if crosses(f.window.start_s) {
                 events.push(FaultEvent::Started {
                     fault,
@@ -58,7 +58,7 @@ impl Lockstep {
             .enumerate()
             .filter_map(|(fault, f)| match f.kind {
                 FaultKind::Crash { agent, restart } => {
-                    let strikes = self.clock.holds(k, f.window.start_s);
+                    let strikes = self.fault_boundary_in(k, fault, f.window.start_s);
                     let alive = match agent {
                         Agent::Estimator(i) => !self.estimator_dead[i],
                         Agent::Coordinator => !self.coordinator_dead,

@@ -237,6 +237,12 @@ impl UavUnit {
         })
     }
 
+    /// Adds fault `fault` (index `index` in the mission's fault list; its stream of `seed`)
+    /// if it acts on board this UAV, from its window on. Returns whether it acts here.
+    pub fn add_fault(&mut self, index: usize, fault: &crate::fault::Fault, seed: u64) -> bool {
+        self.faults.add(index, fault, self.index, seed)
+    }
+
     /// UAV index in relay order.
     pub fn index(&self) -> usize {
         self.index

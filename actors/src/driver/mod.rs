@@ -1,0 +1,265 @@
+//! The lockstep driver: plain async code (not an actor: nobody asks it) that dispatches the
+//! core's one schedule ([`skyrelay::mission::Lockstep`], which owns the clock, the radio and
+//! the referee) to the actors. [`start_mission`] plans and spawns, [`TickDriver::tick`] runs
+//! one tick (`skyrelay run` loops over it in [`run_mission`]; the test harness steps it),
+//! [`finish_mission`] makes the summary:
+//!
+//! ```text
+//! while let Some(inputs) = schedule.begin_tick():            (one TickDriver::tick)
+//!     enqueue Tick(inputs[i]) to every UAV, then await all            ← barrier
+//!     work = schedule.uavs_done(reports)
+//!     ask the planner: Replan, for each request (rare)
+//!     enqueue EstimatorStep for each estimator work, EndOfTick to the coordinator; await all
+//!     end = schedule.agents_done(reports, answers)                    (referee, radio)
+//!     log the link events; tell the recorder: events, link events, frame (every record tick)
+//!     pace against the wall clock (--realtime only)
+//! ```
+//!
+//! The order is the schedule's, not the driver's: every reply comes back to the driver and is
+//! handed to the schedule in relay order, so the run is the same as the plain loop's and the
+//! same on a current-thread and on a multi-thread runtime.
+
+use anyhow::Context as _;
+use kameo::actor::ActorRef;
+use skyrelay::mission::{
+    Lockstep, MissionParts, MissionPlan, MissionPlanner, MissionSetup, MissionSummary,
+    PlanningReport,
+};
+
+use crate::clock::Pacing;
+use crate::logging::SimClock;
+use crate::planner::PlannerActor;
+use crate::protocol::{FinishPlan, FinishRecording, PlanLeg};
+use crate::recorder::{RecordSink, Recorder, RecorderOptions};
+use crate::recorder_actor::{RecordSummary, RecorderActor, RecorderLog, RerunSink};
+use crate::recording;
+
+mod actors;
+mod tick;
+
+pub use actors::MissionActors;
+pub use tick::TickDriver;
+
+/// How to run a mission through the actors.
+#[derive(Debug, Clone, Default)]
+pub struct RunOptions {
+    /// As fast as possible (default) or paced against the wall clock.
+    pub pacing: Pacing,
+    /// Send every recorded frame to the recorder actor (off: only events go there).
+    pub record_frames: bool,
+    /// Simulated time, written at the start of every tick (log timestamps, see `logging`).
+    pub sim_clock: Option<SimClock>,
+    /// Where the Rerun recording goes ([`RecordSink::None`]: no recording, no cost).
+    pub sink: RecordSink,
+    /// Also draw every planner's search tree in the recording.
+    pub record_tree: bool,
+    /// The tab the recording opens on.
+    pub open_on: crate::recorder::OpenOn,
+    /// Keep a digest of every tick ([`ActorRun::tick_digests`]).
+    pub tick_digests: bool,
+    /// Read no wall clock at all: planning times stay `None` (the test harness).
+    pub untimed: bool,
+}
+
+/// What a mission run through the actors produced.
+#[derive(Debug, Clone)]
+pub struct ActorRun {
+    /// The summary (planning ms filled by the planner actor; `wall_time_s` by the caller).
+    pub summary: MissionSummary,
+    /// Ticks run.
+    pub ticks: u64,
+    /// The recorder's event log (and frames, if enabled).
+    pub log: RecorderLog,
+    /// One digest per tick, if [`RunOptions::tick_digests`] was set (for the equivalence
+    /// with the plain loop, [`skyrelay::mission::Lockstep::digests`]).
+    pub tick_digests: Option<Vec<u64>>,
+}
+
+/// A mission planned and spawned, before its first tick: what [`run_mission`] runs to the
+/// end and the test harness steps.
+#[derive(Debug)]
+pub struct StartedMission {
+    /// The agents, as actors.
+    pub actors: MissionActors,
+    /// The schedule (clock, radio, referee), which stays with the driver.
+    pub schedule: Lockstep,
+    /// The planning figures, for the summary.
+    pub planning: PlanningReport,
+    /// The UAVs' names, relay order.
+    pub names: Vec<String>,
+}
+
+/// Plans every leg through a planner actor (canonical leg order), then times the legs.
+/// Returns the plan and the planning report with wall-clock milliseconds filled in.
+pub async fn plan_mission(setup: &MissionSetup) -> anyhow::Result<(MissionPlan, PlanningReport)> {
+    let names: Vec<String> = setup.uavs.iter().map(|u| u.name.clone()).collect();
+    let actor = actors::spawn_planner(PlannerActor::new(MissionPlanner::new(setup)?, names));
+    let result = plan_with(&actor, setup).await;
+    let _ = actor.stop_gracefully().await;
+    actor.wait_for_shutdown().await;
+    result
+}
+
+/// Plans every leg of `setup` through `actor` (canonical leg order), then times the legs
+/// (when the planner is timed).
+async fn plan_with(
+    actor: &ActorRef<PlannerActor>,
+    setup: &MissionSetup,
+) -> anyhow::Result<(MissionPlan, PlanningReport)> {
+    let legs = MissionPlanner::legs_of(setup.uavs.len());
+    async {
+        let mut plans = Vec::with_capacity(legs.len());
+        let mut leg_ms = Vec::with_capacity(legs.len());
+        for id in legs {
+            let timed = actor.ask(PlanLeg(id)).await.map_err(flatten)?;
+            plans.push(timed.plan);
+            leg_ms.extend(timed.wall_ms);
+        }
+        let plan = *actor.ask(FinishPlan(plans)).await.map_err(flatten)?;
+        let report = PlanningReport::new(&plan, &leg_ms);
+        anyhow::Ok((plan, report))
+    }
+    .await
+}
+
+/// Plans, assembles and runs the mission of `setup` through the actors, on the current tokio
+/// runtime. `summary.wall_time_s` is left `None` (the caller times the run).
+pub async fn run_mission(setup: &MissionSetup, options: &RunOptions) -> anyhow::Result<ActorRun> {
+    let mut mission = start_mission(setup, options, |_| Ok(())).await?;
+    let result = async {
+        let mut driver = TickDriver::new(&mission.names, options);
+        while driver
+            .tick(&mission.actors, &mut mission.schedule)
+            .await?
+            .is_some()
+        {}
+        finish_mission(&mission, options).await
+    }
+    .await;
+    mission.actors.shutdown().await;
+    result
+}
+
+/// Plans `setup` through a planner actor, opens the recording, assembles the mission (which
+/// `edit` may change before the first tick: the harness swaps an estimator there) and
+/// spawns its actors.
+pub async fn start_mission(
+    setup: &MissionSetup,
+    options: &RunOptions,
+    edit: impl FnOnce(&mut MissionParts) -> anyhow::Result<()>,
+) -> anyhow::Result<StartedMission> {
+    let names: Vec<String> = setup.uavs.iter().map(|u| u.name.clone()).collect();
+    let planner = MissionPlanner::new(setup)?;
+    let planner = actors::spawn_planner(if options.untimed {
+        PlannerActor::untimed(planner, names.clone())
+    } else {
+        PlannerActor::new(planner, names.clone())
+    });
+    let prepared = async {
+        let (plan, planning) = plan_with(&planner, setup).await?;
+        let recorder = start_recorder(setup, &plan, options)?;
+        let mut parts = MissionParts::new(setup, plan)?;
+        if options.record_frames || options.sink.is_enabled() {
+            for u in &mut parts.uavs {
+                u.set_recording(true);
+            }
+        }
+        if options.tick_digests {
+            parts.schedule.keep_digests();
+        }
+        edit(&mut parts)?;
+        anyhow::Ok((parts, planning, recorder))
+    }
+    .await;
+    let (parts, planning, recorder) = match prepared {
+        Ok(p) => p,
+        Err(e) => {
+            let _ = planner.stop_gracefully().await;
+            planner.wait_for_shutdown().await;
+            return Err(e);
+        }
+    };
+    let (actors, schedule) = MissionActors::spawn_with(parts, &names, recorder, planner).await;
+    Ok(StartedMission {
+        actors,
+        schedule,
+        planning,
+        names,
+    })
+}
+
+/// The recorder actor: with a Rerun sink, opened before the first tick (a missing viewer is
+/// an error at once) with the scene, the plans and the start events logged while the plan is
+/// at hand; else the event log alone.
+fn start_recorder(
+    setup: &MissionSetup,
+    plan: &MissionPlan,
+    options: &RunOptions,
+) -> anyhow::Result<RecorderActor> {
+    if !options.sink.is_enabled() {
+        return Ok(RecorderActor::new());
+    }
+    let scene = recording::scene_record(setup);
+    let mut recorder = Recorder::start(
+        &options.sink,
+        &scene,
+        RecorderOptions {
+            record_tree: options.record_tree,
+            open_on: options.open_on,
+            ..RecorderOptions::default()
+        },
+    )?;
+    for p in recording::plan_records(setup, plan) {
+        recorder.record_plan(&p)?;
+    }
+    for e in recording::start_event_records(setup, plan) {
+        recorder.record_event(&e)?;
+    }
+    Ok(RecorderActor::with_rerun(RerunSink {
+        recorder,
+        context: recording::FrameContext::new(setup),
+        uav_names: setup.uavs.iter().map(|u| u.name.clone()).collect(),
+    }))
+}
+
+/// The summary of a mission that has run, and the recorder's log (its final flush).
+pub async fn finish_mission(
+    mission: &StartedMission,
+    options: &RunOptions,
+) -> anyhow::Result<ActorRun> {
+    let summary = mission.schedule.summary(&mission.planning);
+    if options.sink.is_enabled() {
+        mission
+            .actors
+            .recorder
+            .ask(RecordSummary(Box::new(summary.clone())))
+            .await
+            .context("recorder actor")?;
+    }
+    // A recording error is reported by the caller (`log.recording_error`): it never costs
+    // the summary or the exit code.
+    let log = mission
+        .actors
+        .recorder
+        .ask(FinishRecording)
+        .await
+        .context("recorder actor")?;
+    Ok(ActorRun {
+        summary,
+        ticks: mission.schedule.ticks_run(),
+        log,
+        tick_digests: mission.schedule.digests().map(<[u64]>::to_vec),
+    })
+}
+
+/// Keeps a planner's own error (a [`skyrelay::mission::MissionError`]) as the error, so the
+/// caller can tell bad input from a broken actor.
+fn flatten<M, E>(e: kameo::error::SendError<M, E>) -> anyhow::Error
+where
+    E: std::error::Error + Send + Sync + 'static,
+{
+    match e {
+        kameo::error::SendError::HandlerError(e) => anyhow::Error::new(e),
+        other => anyhow::anyhow!("planner actor: {other}"),
+    }
+}

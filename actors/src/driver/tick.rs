@@ -1,0 +1,243 @@
+//! One tick of the schedule, dispatched to the actors ([`TickDriver::tick`]): what
+//! `skyrelay run` loops over and the test harness steps.
+
+use anyhow::Context as _;
+use skyrelay::mission::{AgentAnswers, CoordinatorOutput, LinkEvent, Lockstep, TickRecord, UavTickReport};
+
+use super::{MissionActors, RunOptions};
+use crate::clock::Pacer;
+use crate::logging::{story_enabled, story_event};
+use crate::protocol::{
+    EndOfTick, EstimatorStep, RecordEvents, RecordFaultEvents, RecordFrame, RecordLinkEvents,
+    RecordOutcome, Replan, Tick,
+};
+use crate::recorder::LinkSample;
+use crate::recording;
+
+/// Dispatches the schedule's ticks to the actors, one at a time (see the [module
+/// docs](super) for the order of operations). Holds what lasts from tick to tick: the
+/// pacing, the radio's log span, the options.
+#[derive(Debug)]
+pub struct TickDriver {
+    names: Vec<String>,
+    options: RunOptions,
+    pacer: Pacer,
+    radio_span: tracing::Span,
+}
+
+impl TickDriver {
+    /// A driver for the UAVs `names` (relay order) under `options`.
+    pub fn new(names: &[String], options: &RunOptions) -> TickDriver {
+        TickDriver {
+            names: names.to_vec(),
+            options: options.clone(),
+            pacer: Pacer::new(options.pacing),
+            radio_span: tracing::info_span!("radio"),
+        }
+    }
+
+    /// Runs one tick of `schedule` through `actors`; `None` once the mission has ended or
+    /// reached its time limit. The record's reports are empty when they went to the
+    /// recorder as a frame (a recording run; the test harness records none).
+    pub async fn tick(
+        &mut self,
+        actors: &MissionActors,
+        schedule: &mut Lockstep,
+    ) -> anyhow::Result<Option<TickRecord>> {
+        let n = actors.uavs.len();
+        anyhow::ensure!(actors.estimators.len() == n, "one estimator per UAV");
+        let clock = schedule.clock();
+        let rerun = self.options.sink.is_enabled();
+        let send_frames = self.options.record_frames || rerun;
+        let radio_span = &self.radio_span;
+        let Some(inputs) = schedule.begin_tick() else {
+            return Ok(None);
+        };
+        let k = inputs.first().map_or(0, |i| i.k);
+        if let Some(t) = &self.options.sim_clock {
+            t.set_seconds(clock.time_s(k));
+        }
+
+        // Barrier: post every UAV's tick first, then wait for all of them.
+        let mut pending_uav = Vec::with_capacity(n);
+        for (uav, input) in actors.uavs.iter().zip(inputs) {
+            pending_uav.push(uav.ask(Tick(input)).enqueue().await.context("uav actor")?);
+        }
+        let mut reports: Vec<UavTickReport> = Vec::with_capacity(n);
+        for p in pending_uav {
+            reports.push(*p.await.context("uav actor")?);
+        }
+        let work = schedule.uavs_done(&reports);
+        actors.crash(&work.crashes).await?;
+        if tracing::enabled!(tracing::Level::DEBUG) {
+            let to_ground = work.estimators.iter().flat_map(|w| &w.inbox);
+            for m in to_ground.chain(&work.coordinator_inbox) {
+                tracing::debug!(parent: radio_span, k, from = ?m.from, to = ?m.to, sent_tick = m.sent_tick, body = ?m.body, "delivered");
+            }
+        }
+
+        // Replans (rare), then the estimators and the coordinator, which are independent of
+        // each other: post all, then wait.
+        let mut replans = Vec::with_capacity(work.replans.len());
+        for request in work.replans {
+            let reply = actors
+                .planner
+                .ask(Replan(Box::new(request)))
+                .await
+                .context("planner actor")?;
+            replans.push(*reply);
+        }
+        let mut pending_est = Vec::with_capacity(work.estimators.len());
+        for w in work.estimators {
+            let step = EstimatorStep {
+                inbox: w.inbox,
+                sample: w.sample,
+            };
+            pending_est.push(
+                actors.estimators[w.uav]
+                    .ask(step)
+                    .enqueue()
+                    .await
+                    .context("estimator actor")?,
+            );
+        }
+        let coordinator = if work.coordinator_alive {
+            Some(
+                actors
+                    .coordinator
+                    .ask(EndOfTick {
+                        k,
+                        time_s: clock.time_s(k + 1),
+                        delivered: work.coordinator_inbox,
+                    })
+                    .enqueue()
+                    .await
+                    .context("coordinator actor")?,
+            )
+        } else {
+            None
+        };
+        let mut estimates = Vec::with_capacity(pending_est.len());
+        for p in pending_est {
+            estimates.push(*p.await.context("estimator actor")?);
+        }
+        let output = match coordinator {
+            Some(pending) => *pending.await.context("coordinator actor")?,
+            None => CoordinatorOutput::default(),
+        };
+        // Kept in the record too: the schedule's tick digest reads the output.
+        let coordinator_output = output.clone();
+        if tracing::enabled!(tracing::Level::DEBUG) {
+            let sent = reports
+                .iter()
+                .flat_map(|r| &r.outgoing)
+                .chain(&output.outgoing);
+            for m in sent {
+                tracing::debug!(parent: radio_span, k, from = ?m.from, to = ?m.to, body = ?m.body, "sent");
+            }
+        }
+        let end = schedule.agents_done(
+            &mut reports,
+            AgentAnswers {
+                replans,
+                estimates,
+                coordinator: output,
+            },
+        );
+
+        let mut recorded_link_events = Vec::new();
+        for event in &end.link_events {
+            log_link_event(radio_span, &self.names, k, event);
+            if rerun && recording::link_event_is_recorded(event) {
+                recorded_link_events.push((k, event.clone()));
+            }
+        }
+        let events: Vec<_> = reports
+            .iter()
+            .flat_map(|r| r.events.iter().map(move |e| (r.uav, *e)))
+            .collect();
+        if !events.is_empty() || !coordinator_output.events.is_empty() {
+            actors
+                .recorder
+                .tell(RecordEvents {
+                    k,
+                    events,
+                    coordinator: coordinator_output.events.clone(),
+                    time_s: clock.time_s(k + 1),
+                })
+                .await
+                .context("recorder actor")?;
+        }
+        for event in &end.fault_events {
+            let (source, level, text) = recording::describe_fault_event(event);
+            story_event!(level, parent: radio_span, k, fault = %source, "{text}");
+        }
+        if !end.fault_events.is_empty() {
+            let faults = end.fault_events.iter().map(|e| (k, e.clone())).collect();
+            actors
+                .recorder
+                .tell(RecordFaultEvents(faults))
+                .await
+                .context("recorder actor")?;
+        }
+        if !recorded_link_events.is_empty() {
+            actors
+                .recorder
+                .tell(RecordLinkEvents(recorded_link_events))
+                .await
+                .context("recorder actor")?;
+        }
+        if send_frames && reports.iter().any(|r| !r.record_samples.is_empty()) {
+            let time_s = reports.first().map_or(clock.time_s(k + 1), |r| r.time_s);
+            let links = if rerun {
+                schedule
+                    .link_health()
+                    .iter()
+                    .map(|l| LinkSample {
+                        latency_s: l.last_latency_s,
+                        dropped_total: l.dropped_total,
+                    })
+                    .collect()
+            } else {
+                Vec::new()
+            };
+            let frame = RecordFrame {
+                k,
+                time_s,
+                reports: std::mem::take(&mut reports),
+                payload: end.payload,
+                links,
+            };
+            actors
+                .recorder
+                .tell(frame)
+                .await
+                .context("recorder actor")?;
+        }
+        self.pacer.pace(clock.time_s(k + 1));
+        if let Some(outcome) = &end.finished {
+            // Info when completed, error when failed: the recording's level.
+            let level = recording::outcome_record(k, outcome).level;
+            story_event!(level, t_s = format_args!("{:.2}", outcome.time_s), outcome = ?outcome.kind, "{}", outcome.reason);
+            actors
+                .recorder
+                .tell(RecordOutcome(outcome.clone()))
+                .await
+                .context("recorder actor")?;
+        }
+        Ok(Some(TickRecord {
+            reports,
+            coordinator: coordinator_output,
+            end,
+        }))
+    }
+}
+
+/// The radio's story: what happened to a message that did not simply arrive on time, and the
+/// outages, in the recording's words and levels.
+fn log_link_event(span: &tracing::Span, names: &[String], k: u64, event: &LinkEvent) {
+    if story_enabled!(recording::link_event_level(event)) {
+        let (source, level, text) = recording::describe_link_event(names, event);
+        story_event!(level, parent: span, k, link = %source, "{text}");
+    }
+}
