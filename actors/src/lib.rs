@@ -23,6 +23,9 @@
 //! * [`uav`], [`estimator`], [`coordinator`], [`planner`], [`recorder_actor`]: the actors, each
 //!   a thin wrapper around one core object of [`skyrelay::mission`].
 //! * [`cli`], [`commands`], [`report`]: the `skyrelay` binary's arguments, commands and tables.
+//! * [`harness`]: deterministic-clock tests of your own: step a mission, read its state and
+//!   events, inject messages, hold links, add faults, compare digests; proptest strategies
+//!   for scenarios ([`harness::cases`]).
 //! * [`sweep`]: `skyrelay sweep` and `sweep-report` (many seeded runs, their JSON lines,
 //!   the table and the picture).
 //! * [`story`]: the one wording of every event, for the tracing log and the recording alike.
@@ -35,6 +38,7 @@ pub mod commands;
 pub mod coordinator;
 pub mod driver;
 pub mod estimator;
+pub mod harness;
 pub mod logging;
 pub mod planner;
 pub mod protocol;

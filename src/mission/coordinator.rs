@@ -72,8 +72,8 @@ pub struct CoordinatorView {
 pub struct HeardUav {
     /// The last telemetry received (`None`: none yet).
     pub telemetry: Option<Telemetry>,
-    /// Tick in which it was received.
-    pub heard_tick: Option<u64>,
+    /// The tick at whose end that telemetry was sent (the newest heard so far).
+    pub telemetry_sent_tick: Option<u64>,
     /// Its progress, merged from its events and every telemetry's copy.
     pub progress: Progress,
 }
@@ -234,7 +234,7 @@ impl Coordinator {
                 .iter()
                 .map(|v| HeardUav {
                     telemetry: v.telemetry.clone(),
-                    heard_tick: v.telemetry.as_ref().map(|_| v.telemetry_tick),
+                    telemetry_sent_tick: v.telemetry.as_ref().map(|_| v.telemetry_tick),
                     progress: v.progress,
                 })
                 .collect(),

@@ -41,8 +41,8 @@ pub use coordinator::{
 pub use estimator_unit::{EstimatorSample, EstimatorUnit, OnboardEstimate};
 pub use link::{Delivery, LinkEvent, LinkProfile, LinkStats, RadioFaultStats, RadioLink};
 pub use lockstep::{
-    AgentAnswers, AgentWork, Crash, Environment, EstimatorWork, LinkHealth, Lockstep, ScheduleError,
-    TickEnd,
+    AgentAnswers, AgentWork, Crash, Environment, EstimatorWork, LinkHealth, Lockstep,
+    ScheduleError, TickEnd,
 };
 pub use plain::{TickRecord, TickView, run_plain, run_plain_timed, run_setup, run_setup_timed};
 pub use planner::{

@@ -2,7 +2,9 @@
 //! `skyrelay run` loops over and the test harness steps.
 
 use anyhow::Context as _;
-use skyrelay::mission::{AgentAnswers, CoordinatorOutput, LinkEvent, Lockstep, TickRecord, UavTickReport};
+use skyrelay::mission::{
+    AgentAnswers, CoordinatorOutput, LinkEvent, Lockstep, TickRecord, UavTickReport,
+};
 
 use super::{MissionActors, RunOptions};
 use crate::clock::Pacer;

@@ -67,6 +67,11 @@ impl Lockstep {
         self.estimates[uav].payload_mass_kg = payload_mass_kg;
     }
 
+    /// The coordinator crashed and was not restarted.
+    pub fn coordinator_gone(&self) -> bool {
+        self.coordinator_dead
+    }
+
     /// The scenario seed (the faults' streams derive from it).
     pub fn seed(&self) -> u64 {
         self.seed
@@ -82,7 +87,11 @@ impl Lockstep {
 
     fn check_uav(&self, what: &'static str, uav: Option<usize>) -> Result<(), ScheduleError> {
         match uav {
-            Some(uav) if uav >= self.n => Err(ScheduleError::NoSuchUav { what, uav, n: self.n }),
+            Some(uav) if uav >= self.n => Err(ScheduleError::NoSuchUav {
+                what,
+                uav,
+                n: self.n,
+            }),
             _ => Ok(()),
         }
     }
@@ -134,7 +143,10 @@ impl Lockstep {
     }
 
     /// Adds `fault` to the mission from its window's start, which must not be before
-    /// [`Lockstep::now_s`]; returns its index (after the scenario's `[[faults]]`). The radio
+    /// [`Lockstep::now_s`]; returns its index (after the scenario's `[[faults]]`). It acts
+    /// from the next tick on: on the physics from its start, on radio messages leaving
+    /// after [`Lockstep::now_s`] (those of the last tick left at `now_s` already, so the same
+    /// fault in the scenario, starting at `now_s`, would also have caught them). The radio
     /// applies a radio fault and the schedule a crash; a fault on board a UAV must also be
     /// given to that [`crate::mission::UavUnit::add_fault`] (the dispatcher's part).
     pub fn add_fault(&mut self, fault: Fault) -> Result<usize, ScheduleError> {
@@ -170,7 +182,10 @@ impl Lockstep {
     pub(super) fn fault_boundary_in(&self, k: u64, index: usize, b: f64) -> bool {
         self.clock.holds(k, b)
             || (b == self.clock.time_s(k)
-                && self.added_faults.iter().any(|&(i, at)| i == index && at == k))
+                && self
+                    .added_faults
+                    .iter()
+                    .any(|&(i, at)| i == index && at == k))
     }
 }
 
