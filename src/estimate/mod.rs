@@ -432,6 +432,7 @@ mod tests {
                     Estimator::Momentum(m) => m.payload_mass_kg(),
                     Estimator::Ekf(k) => k.payload_mass_kg(),
                     Estimator::None(n) => n.payload_mass_kg(),
+                    Estimator::Custom(c) => c.0.payload_mass_kg(),
                 };
                 assert_eq!(inner, value);
             }
@@ -568,6 +569,39 @@ mod tests {
                 assert!(worst < 1e-9, "{kind:?} order {order}: {worst}");
             }
         }
+    }
+
+    /// A user's estimator: counts its updates, reports their number as kilograms.
+    #[derive(Debug, Clone, Default)]
+    struct Counting {
+        updates: u32,
+        reset_to: Option<f64>,
+    }
+
+    impl MassEstimator for Counting {
+        fn update(&mut self, _input: &EstimatorInput) -> f64 {
+            self.updates += 1;
+            self.payload_mass_kg()
+        }
+        fn payload_mass_kg(&self) -> f64 {
+            self.reset_to.unwrap_or(0.0) + f64::from(self.updates)
+        }
+        fn reset(&mut self, payload_mass_kg: f64, _input: &EstimatorInput) {
+            (self.updates, self.reset_to) = (0, Some(payload_mass_kg));
+        }
+    }
+
+    #[test]
+    fn a_custom_estimator_is_delegated_to_and_its_clone_is_its_own() {
+        let input = EstimatorInput::from_state(&QuadState::at_rest(DVec3::ZERO));
+        let mut e = Estimator::custom(Counting::default());
+        assert_eq!((e.kind(), e.choice()), (None, None));
+        assert_eq!(e.update(&input), 1.0);
+        let mut copy = e.clone();
+        assert_eq!(copy.update(&input), 2.0);
+        assert_eq!(e.payload_mass_kg(), 1.0, "the clone has its own state");
+        e.reset(0.25, &input);
+        assert_eq!((e.payload_mass_kg(), copy.payload_mass_kg()), (0.25, 2.0));
     }
 
     #[test]

@@ -233,7 +233,7 @@ impl Coordinator {
                 .views
                 .iter()
                 .map(|v| HeardUav {
-                    telemetry: v.telemetry.clone(),
+                    telemetry: v.telemetry,
                     telemetry_sent_tick: v.telemetry.as_ref().map(|_| v.telemetry_tick),
                     progress: v.progress,
                 })

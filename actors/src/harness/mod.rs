@@ -95,6 +95,9 @@ enum Source {
     Setup(Box<MissionSetup>),
 }
 
+/// A change to the mission setup, made in code ([`SimBuilder::edit_setup`]).
+type SetupEdit = Box<dyn FnOnce(&mut MissionSetup)>;
+
 /// Builds a [`Sim`]: from a scenario file, a TOML string or a [`MissionSetup`] made in code,
 /// with `--set`-style overrides, a seed, a runtime, estimators and faults of your own.
 #[must_use]
@@ -106,7 +109,7 @@ pub struct SimBuilder {
     estimators: Vec<(usize, Estimator)>,
     faults: Vec<Fault>,
     tracing: Option<String>,
-    edit: Vec<Box<dyn FnOnce(&mut MissionSetup)>>,
+    edit: Vec<SetupEdit>,
 }
 
 impl std::fmt::Debug for SimBuilder {
@@ -281,9 +284,9 @@ impl SimBuilder {
                 };
                 let mission = enter(&rt, &dispatch, start_mission(&setup, &options, edit))?;
                 Running::Actors {
-                    driver: TickDriver::new(&mission.names, &options),
+                    driver: Box::new(TickDriver::new(&mission.names, &options)),
                     mission: Some(Box::new(mission)),
-                    options,
+                    options: Box::new(options),
                 }
             }
         };
@@ -377,8 +380,8 @@ enum Running {
     Actors {
         /// `None` once shut down.
         mission: Option<Box<StartedMission>>,
-        driver: TickDriver,
-        options: RunOptions,
+        driver: Box<TickDriver>,
+        options: Box<RunOptions>,
     },
     Plain {
         parts: Box<MissionParts>,
