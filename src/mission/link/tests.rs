@@ -407,3 +407,77 @@ fn reorder_lets_later_messages_overtake_and_latency_ramps_over_its_window() {
     let (k, at) = got.iter().copied().find(|&(k, _)| k == 499).unwrap();
     assert_eq!(at - (k + 1) * 10, 500);
 }
+
+/// An injected message arrives at its step whatever the link does, and draws nothing: the
+/// link's own messages meet the same fate as without it.
+#[test]
+fn an_injected_message_arrives_at_its_step_and_moves_no_draw() {
+    let fates = |inject: bool| {
+        let mut l = link(vec![LinkProfile {
+            latency_s: 0.02,
+            jitter_s: 0.01,
+            loss: 0.5,
+            ..Default::default()
+        }]);
+        if inject {
+            l.inject(57, release_to(0, 0));
+        }
+        let mut arrived = Vec::new();
+        for k in 0..40 {
+            l.send(k, release_to(0, k));
+            arrived.extend(
+                l.deliver(k)
+                    .into_iter()
+                    .map(|d| (d.at_step, d.message.sent_tick)),
+            );
+        }
+        (arrived, l.stats())
+    };
+    let (plain, plain_stats) = fates(false);
+    let (with, with_stats) = fates(true);
+    let injected: Vec<_> = with.iter().filter(|a| !plain.contains(a)).collect();
+    assert_eq!(injected, vec![&(57, 0)], "arrives at step 57, in tick 5");
+    assert_eq!(with.len(), plain.len() + 1);
+    assert_eq!(
+        (with_stats.injected, with_stats.lost),
+        (1, plain_stats.lost)
+    );
+}
+
+/// A hold keeps what is due on the held link and direction, in order; other links and the
+/// other direction flow; a release delivers what it kept in the next delivery, from the
+/// release step on, and nothing is lost.
+#[test]
+fn a_hold_keeps_messages_in_order_until_released() {
+    let mut l = link(vec![LinkProfile::default(), LinkProfile::default()]);
+    l.hold(0, Direction::Downlink);
+    for k in 0..5 {
+        l.send(k, release_to(0, k));
+        l.send(k, release_to(1, k));
+        l.send(
+            k,
+            RadioMessage {
+                from: Endpoint::Uav(0),
+                to: Endpoint::Coordinator,
+                sent_tick: k,
+                body: RadioBody::Command(Command::Grip),
+            },
+        );
+    }
+    let through: Vec<_> = (0..6).flat_map(|k| l.deliver(k)).collect();
+    assert_eq!(through.len(), 10, "link 1 and uav0's uplink flow");
+    assert!(through.iter().all(|d| d.message.to != Endpoint::Uav(0)));
+    assert_eq!((l.held(), l.in_flight()), (5, 5));
+    // Releasing another direction keeps them.
+    assert_eq!(l.release(0, Direction::Uplink, 60), 0);
+    assert_eq!(l.release(0, Direction::Downlink, 60), 5);
+    let released = l.deliver(6);
+    let ticks: Vec<u64> = released.iter().map(|d| d.message.sent_tick).collect();
+    assert_eq!(ticks, vec![0, 1, 2, 3, 4], "in their order");
+    assert!(
+        released.iter().all(|d| d.at_step == 60),
+        "from the release step"
+    );
+    let stats = l.stats();
+    assert_eq!((stats.sent, stats.delivered, stats.lost), (15, 15, 0));
+}
