@@ -69,6 +69,29 @@ fn under_800_ms_of_latency_the_receiver_never_grips_before_the_giver_lets_go() {
     assert!(receiver_gripped_at.is_some(), "uav2 never gripped");
 }
 
+/// The README's example, as written there (but for the file's path).
+#[test]
+fn with_800_ms_of_latency_the_two_phase_handover_still_completes() -> anyhow::Result<()> {
+    let mut sim = SimBuilder::from_file(scenario("relay.toml"))
+        .set("comms.latency_s", "0.8") // any `--set` key
+        .seed(7)
+        .build()?;
+    // Step until something happens (or 300 s of simulated time pass).
+    let stop = sim.run_until(300.0, |sim| {
+        sim.events()
+            .iter()
+            .any(|e| matches!(e.uav_event(0), Some(UavEvent::Released { .. })))
+    })?;
+    assert_eq!(stop, Stop::Met);
+    assert!(!sim.uav(1).attached); // state, phase, estimate, carried mass
+    sim.hold_link(1, Direction::Both)?; // poke it: hold uav2's radio for a second
+    sim.run_until_time(sim.time_s() + 1.0)?;
+    sim.release_link(1, Direction::Both)?;
+    let summary = sim.run_to_end()?;
+    assert_eq!(summary.outcome, OutcomeKind::Completed, "{}", summary.reason);
+    Ok(())
+}
+
 /// The latency at which the handover's synchronization time first exceeds 3 s, found by
 /// bisection over whole milliseconds (each probe is a full mission on the simulated clock).
 #[test]

@@ -234,6 +234,7 @@ fn shrinking_ends_in_a_minimal_scenario_that_skyrelay_run_reproduces() {
         panic!("the property should fail: {result:?}");
     };
     let why = why.to_string();
+    eprintln!("{why}");
     assert!(why.contains("--- reproduce with ---"), "{why}");
     assert!(why.contains("skyrelay run"), "{why}");
     assert!(why.contains("[comms]"), "the TOML is in the message: {why}");
