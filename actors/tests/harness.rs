@@ -88,7 +88,12 @@ fn with_800_ms_of_latency_the_two_phase_handover_still_completes() -> anyhow::Re
     sim.run_until_time(sim.time_s() + 1.0)?;
     sim.release_link(1, Direction::Both)?;
     let summary = sim.run_to_end()?;
-    assert_eq!(summary.outcome, OutcomeKind::Completed, "{}", summary.reason);
+    assert_eq!(
+        summary.outcome,
+        OutcomeKind::Completed,
+        "{}",
+        summary.reason
+    );
     Ok(())
 }
 

@@ -146,7 +146,25 @@ impl SimBuilder {
         Self::new(Source::File(path.as_ref().to_path_buf()))
     }
 
-    /// A scenario given as TOML text (`name` labels it in errors and the summary).
+    /// A scenario given as TOML text (`name` labels it in errors and the summary). A bad
+    /// value is refused by name, as `skyrelay check` refuses it:
+    ///
+    /// ```
+    /// use skyrelay_actors::harness::{Engine, SimBuilder};
+    ///
+    /// let text = include_str!("../../tests/data/sweep-short.toml");
+    /// let bad = SimBuilder::from_toml(text, "short").set("comms.link.0.loss", "2").build();
+    /// assert!(format!("{:#}", bad.unwrap_err()).contains("comms.link"));
+    ///
+    /// // The same run on the actors and on the plain loop, tick for tick.
+    /// let digest = |engine| -> anyhow::Result<u64> {
+    ///     let mut sim = SimBuilder::from_toml(text, "short").engine(engine).build()?;
+    ///     sim.run_to_end()?;
+    ///     Ok(sim.digest())
+    /// };
+    /// assert_eq!(digest(Engine::Actors)?, digest(Engine::Plain)?);
+    /// # anyhow::Ok(())
+    /// ```
     pub fn from_toml(text: impl Into<String>, name: impl Into<String>) -> SimBuilder {
         Self::new(Source::Toml {
             text: text.into(),
