@@ -448,3 +448,89 @@ fn a_restarted_coordinator_recovers_from_telemetry_and_a_dead_one_is_named() {
         gone.reason
     );
 }
+
+/// A hung estimator misses its deadline (the end of each tick) for the whole window: its UAV
+/// flies on the last estimate it got (the fallback), every missed answer is counted, and
+/// then it answers again from the state it hung in.
+#[test]
+fn a_hung_estimator_leaves_its_uav_on_the_last_estimate_until_it_resumes() {
+    let hang =
+        r#"[{ kind = "hang", actor = "estimator", uav = "uav1", at_s = 80, duration_s = 5 }]"#;
+    let (summary, samples, faults) = trace("paper-test1", &[("faults", hang)], 0);
+    assert_eq!(
+        summary.outcome,
+        OutcomeKind::Completed,
+        "{}",
+        summary.reason
+    );
+    let at = |samples: &[Sample], t: f64| {
+        samples
+            .iter()
+            .find(|s| (s.time_s - t).abs() < 1e-9)
+            .expect("a tick ends there")
+            .payload_estimate_kg
+    };
+    // The answers due at 80.00 .. 84.95 s are missed: the ticks ending 80.05 .. 85.00 s fly
+    // on the one due at 79.95 s, which the tick ending at 80.00 s flew with.
+    let held = at(&samples, 80.0);
+    let window = |s: &&Sample| s.time_s > 80.0 + 1e-9 && s.time_s < 85.0 + 1e-9;
+    assert!(
+        samples
+            .iter()
+            .filter(window)
+            .all(|s| s.payload_estimate_kg == held)
+    );
+    assert_eq!(samples.iter().filter(window).count(), 100);
+    assert_eq!(
+        summary.faults[0].missed,
+        Some(100),
+        "one missed answer per tick"
+    );
+    assert!(summary.faults[0].what.contains("uav1's estimator hangs"));
+    // In the clean run the estimate moves over the same window: the hold is the hang's.
+    let (_, clean, _) = trace("paper-test1", &[], 0);
+    assert!(
+        clean
+            .iter()
+            .filter(window)
+            .any(|s| s.payload_estimate_kg != at(&clean, 80.0))
+    );
+    // It answers again at the end of the tick ending at 85 s.
+    assert_ne!(at(&samples, 85.05), held);
+    assert_eq!(faults.len(), 2, "started and ended: {faults:?}");
+}
+
+/// A coordinator that hangs just after the giver's release decides nothing for 3 s: the
+/// receiver's clearance waits for it, the relay completes about 3 s later, and a coordinator
+/// that never resumes is named in the reason.
+#[test]
+fn a_hung_coordinator_delays_the_handover_by_its_hang_and_a_stuck_one_is_named() {
+    let t = release_time_s("paper-test1");
+    let hang = |duration: &str| {
+        format!(
+            r#"[{{ kind = "hang", actor = "coordinator", at_s = {}{duration} }}]"#,
+            t + 0.02
+        )
+    };
+    let clean = run_plain(&scenario("paper-test1", &[])).expect("runs");
+    let late = run_plain(&scenario(
+        "paper-test1",
+        &[("faults", &hang(", duration_s = 3"))],
+    ))
+    .expect("runs");
+    assert_eq!(late.outcome, OutcomeKind::Completed, "{}", late.reason);
+    let grip = |s: &MissionSummary| s.handovers[0].sync_time_s.expect("synchronised");
+    let delay = grip(&late) - grip(&clean);
+    assert!(
+        (2.9..3.3).contains(&delay),
+        "the handover is {delay:.2} s later"
+    );
+    assert_eq!(late.faults[0].missed, Some(60));
+    let stuck = run_plain(&scenario("paper-test1", &[("faults", &hang(""))])).expect("runs");
+    assert_eq!(stuck.outcome, OutcomeKind::Failed);
+    assert!(
+        stuck.reason.contains("the coordinator hangs") && stuck.reason.contains("answers missed"),
+        "{}",
+        stuck.reason
+    );
+}

@@ -11,7 +11,7 @@ use kameo::prelude::*;
 use skyrelay::mission::{Coordinator, CoordinatorOutput, CoordinatorView};
 
 use crate::logging::{story_enabled, story_event};
-use crate::protocol::{EndOfTick, Inspect};
+use crate::protocol::{EndOfTick, Hang, Inspect};
 use crate::recording;
 
 /// The coordinator, as an actor.
@@ -21,6 +21,8 @@ pub struct CoordinatorActor {
     /// objects are large (legs, world); a pointer keeps those moves cheap.
     coordinator: Box<Coordinator>,
     names: Vec<String>,
+    /// Ticks before this one were given while it hung: ignored.
+    resumed_at: u64,
     span: tracing::Span,
 }
 
@@ -30,6 +32,7 @@ impl CoordinatorActor {
         Self {
             coordinator: Box::new(coordinator),
             names,
+            resumed_at: 0,
             span: tracing::info_span!("coordinator"),
         }
     }
@@ -52,6 +55,10 @@ impl Message<EndOfTick> for CoordinatorActor {
         msg: EndOfTick,
         _ctx: &mut Context<Self, Self::Reply>,
     ) -> Self::Reply {
+        if msg.k < self.resumed_at {
+            // Given while it hung: the driver stopped waiting at the deadline.
+            return Box::new(CoordinatorOutput::default());
+        }
         let output = self.coordinator.end_of_tick(msg.k, &msg.delivered);
         if !output.events.is_empty() && tracing::enabled!(tracing::Level::INFO) {
             for event in &output.events {
@@ -82,5 +89,17 @@ impl Message<Inspect> for CoordinatorActor {
 
     async fn handle(&mut self, _: Inspect, _ctx: &mut Context<Self, Self::Reply>) -> Self::Reply {
         Box::new(self.coordinator.view())
+    }
+}
+
+impl Message<Hang> for CoordinatorActor {
+    type Reply = ();
+
+    async fn handle(&mut self, msg: Hang, _ctx: &mut Context<Self, Self::Reply>) {
+        tracing::warn!(parent: &self.span, "hangs (a hang fault): no decisions until it resumes");
+        if let Ok(k) = msg.resume_at.await {
+            self.resumed_at = k;
+            tracing::info!(parent: &self.span, k, "resumes");
+        }
     }
 }

@@ -9,7 +9,7 @@
 use kameo::prelude::*;
 use skyrelay::mission::{EstimatorUnit, OnboardEstimate, RadioBody};
 
-use crate::protocol::EstimatorStep;
+use crate::protocol::{EstimatorStep, Hang};
 
 /// An estimator, as an actor.
 #[derive(Debug)]
@@ -19,6 +19,8 @@ pub struct EstimatorActor {
     unit: Box<EstimatorUnit>,
     /// Handovers whose inherited mass was already logged (the coordinator resends it).
     logged_handovers: Vec<usize>,
+    /// Steps of ticks before this one were given while it hung: ignored.
+    resumed_at: u64,
     span: tracing::Span,
 }
 
@@ -29,6 +31,7 @@ impl EstimatorActor {
         Self {
             unit: Box::new(unit),
             logged_handovers: Vec::new(),
+            resumed_at: 0,
             span,
         }
     }
@@ -52,6 +55,13 @@ impl Message<EstimatorStep> for EstimatorActor {
         msg: EstimatorStep,
         _ctx: &mut Context<Self, Self::Reply>,
     ) -> Self::Reply {
+        if msg.k < self.resumed_at {
+            // Given while it hung: the driver stopped waiting at the deadline.
+            return Box::new(OnboardEstimate {
+                payload_mass_kg: self.unit.payload_mass_kg(),
+                inherited_handover: self.unit.inherited_handover(),
+            });
+        }
         for m in &msg.inbox {
             if let RadioBody::InheritMass {
                 handover,
@@ -80,5 +90,18 @@ impl Message<crate::supervisor::Crash> for EstimatorActor {
         _ctx: &mut Context<Self, Self::Reply>,
     ) -> Self::Reply {
         crate::supervisor::crash_now(&self.span, msg)
+    }
+}
+
+impl Message<Hang> for EstimatorActor {
+    type Reply = ();
+
+    async fn handle(&mut self, msg: Hang, _ctx: &mut Context<Self, Self::Reply>) {
+        tracing::warn!(parent: &self.span, "hangs (a hang fault): no answers until it resumes");
+        // A dropped sender (the mission ended) lets it go too.
+        if let Ok(k) = msg.resume_at.await {
+            self.resumed_at = k;
+            tracing::info!(parent: &self.span, k, "resumes");
+        }
     }
 }

@@ -53,10 +53,21 @@ pub struct AddFault {
 /// inheritance receipt.
 #[derive(Debug, Clone)]
 pub struct EstimatorStep {
+    /// Tick (a step given while the estimator hung is ignored when it resumes).
+    pub k: u64,
     /// Messages to `Endpoint::Estimator(i)`, in delivery order.
     pub inbox: Vec<RadioMessage>,
     /// The UAV's estimator sample of this tick, if it took one.
     pub sample: Option<EstimatorSample>,
+}
+
+/// Hang (a hang fault): the actor blocks, answering nothing, until the driver sends the tick
+/// from which it answers again; work given to it before that tick is ignored. Sent to an
+/// estimator or the coordinator. Reply: `()` (nobody waits for it).
+#[derive(Debug)]
+pub struct Hang {
+    /// The tick from which it answers again.
+    pub resume_at: tokio::sync::oneshot::Receiver<u64>,
 }
 
 // ---- Coordinator ------------------------------------------------------------------------

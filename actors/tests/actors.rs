@@ -156,6 +156,34 @@ mod determinism {
         assert_eq!(first, 1599);
     }
 
+    /// Hung agents through the actors give the ticks of the plain loop: the estimator and
+    /// the coordinator actors really block (a `Hang` message), the driver waits until the
+    /// deadline, falls back, and lets them go when the hang ends; their work of those ticks is
+    /// ignored. A crash during a hang ends it.
+    #[test]
+    fn hung_agents_give_the_ticks_of_the_plain_loop() {
+        let faults = r#"[
+            { kind = "hang", actor = "estimator", uav = "uav1", at_s = 80, duration_s = 1 },
+            { kind = "hang", actor = "coordinator", at_s = 103.02, duration_s = 1 },
+            { kind = "hang", actor = "estimator", uav = "uav2", at_s = 150, duration_s = 1 },
+            { kind = "crash", actor = "estimator", uav = "uav2", at_s = 150.5 },
+        ]"#;
+        let overrides = vec![("faults".to_string(), faults.to_string())];
+        let s = load_setup(&scenario_path("paper-test1.toml"), None, &overrides).expect("loads");
+        let plain = plain_digests(&s);
+        for flavor in [RuntimeFlavor::CurrentThread, RuntimeFlavor::MultiThread] {
+            let actors = actor_digests(&s, flavor);
+            assert_eq!(
+                first_difference(&plain, &actors),
+                None,
+                "{flavor:?}: plain and actor runs differ at that tick"
+            );
+        }
+        let clean = plain_digests(&setup("paper-test1.toml"));
+        // The first hang misses the answer due at the end of tick 1599 (80 s).
+        assert_eq!(first_difference(&clean, &plain), Some(1599));
+    }
+
     #[test]
     fn actor_run_equals_the_plain_loop_bit_for_bit() {
         let s = setup("paper-test1.toml");

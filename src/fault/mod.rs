@@ -232,6 +232,15 @@ pub enum FaultKind {
         /// Whether it is restarted.
         restart: bool,
     },
+    /// A software agent hangs for the window: it answers nothing. The schedule's deadline
+    /// for an answer is the end of the tick; past it the dispatcher falls back (the UAV's
+    /// controller keeps the last estimate; the coordinator decides nothing and its inbox of
+    /// those ticks is lost). The work of those ticks is lost; the agent resumes with its state
+    /// as it was when it hung.
+    Hang {
+        /// Which agent.
+        agent: Agent,
+    },
 }
 
 /// A software agent that a crash fault can hit.
@@ -259,6 +268,7 @@ impl FaultKind {
             FaultKind::Gripper { .. } => "gripper",
             FaultKind::Silent { .. } => "silent",
             FaultKind::Crash { .. } => "crash",
+            FaultKind::Hang { .. } => "hang",
         }
     }
 
@@ -432,6 +442,13 @@ impl Fault {
                     " and is not restarted"
                 }
             ),
+            FaultKind::Hang { agent } => format!(
+                "{} hangs",
+                match agent {
+                    Agent::Estimator(i) => format!("{}'s estimator", who(Some(*i))),
+                    Agent::Coordinator => "the coordinator".to_owned(),
+                }
+            ),
         };
         if matches!(self.kind, FaultKind::Crash { .. }) {
             return format!("{what} at {:.2} s", self.window.start_s);
@@ -488,6 +505,9 @@ pub struct FaultReport {
     pub delayed: Option<u64>,
     /// Radio faults: extra copies it made (duplicate).
     pub duplicated: Option<u64>,
+    /// Hang faults: answers the hung agent missed at the deadline (each a fallback: its
+    /// UAV flew a tick on the last estimate, or the coordinator decided nothing for a tick).
+    pub missed: Option<u64>,
 }
 
 /// The random stream of fault `index` (its position in `[[faults]]`) for `lane` (the UAV it

@@ -75,6 +75,9 @@ pub struct EstimatorWork {
     pub inbox: Vec<RadioMessage>,
     /// The sample due at the end of this tick, if any.
     pub sample: Option<EstimatorSample>,
+    /// It hangs in this tick (a hang fault): it will not answer by the deadline, the end of
+    /// the tick; its answer is `None` and the work is lost.
+    pub hung: bool,
 }
 
 /// A software agent crashing in this tick, before its step.
@@ -100,8 +103,17 @@ pub struct AgentWork {
     /// Agents that crash in this tick, before their steps below.
     pub crashes: Vec<Crash>,
     /// Whether the coordinator is there to step (it is not after a crash without restart;
-    /// its answer is then an empty [`CoordinatorOutput`]).
+    /// its answer is then `None`).
     pub coordinator_alive: bool,
+    /// The coordinator hangs in this tick: it will not answer by the deadline (its answer is
+    /// `None`, its inbox of this tick is lost).
+    pub coordinator_hung: bool,
+    /// Agents that hang from this tick on (a dispatcher whose agents can really block, the
+    /// actor driver, makes them block now).
+    pub hangs_started: Vec<Agent>,
+    /// Agents whose hang ended before this tick: they answer again from this tick, and
+    /// ignore the work they were given while hung.
+    pub hangs_ended: Vec<Agent>,
     /// Replan requests, by UAV (answered now, flown from the next tick).
     pub replans: Vec<ReplanRequest>,
     /// The estimators that have something to do, by UAV.
@@ -115,10 +127,11 @@ pub struct AgentWork {
 pub struct AgentAnswers {
     /// One per [`AgentWork::replans`], same order.
     pub replans: Vec<ReplanReply>,
-    /// One answer per [`AgentWork::estimators`], same order.
-    pub estimates: Vec<OnboardEstimate>,
-    /// The coordinator's decisions.
-    pub coordinator: CoordinatorOutput,
+    /// One answer per [`AgentWork::estimators`], same order; `None`: no answer by the
+    /// deadline (a hung estimator): its UAV keeps the last estimate.
+    pub estimates: Vec<Option<OnboardEstimate>>,
+    /// The coordinator's decisions; `None`: no answer (hung, or gone after a crash).
+    pub coordinator: Option<CoordinatorOutput>,
 }
 
 /// What the environment did at the end of a tick.
@@ -193,6 +206,12 @@ pub struct Lockstep {
     coordinator_dead: bool,
     /// Faults added by a test between ticks: index, and the tick that came next.
     added_faults: Vec<(usize, u64)>,
+    /// The agents hung in the last tick.
+    hung: Vec<Agent>,
+    /// This tick's hangs: (fault, agent).
+    tick_hangs: Vec<(usize, Agent)>,
+    /// Answers missed by each hang fault, by fault index.
+    missed: Vec<(usize, u64)>,
 }
 
 impl Lockstep {
@@ -242,6 +261,9 @@ impl Lockstep {
             estimator_dead: vec![false; n],
             coordinator_dead: false,
             added_faults: Vec::new(),
+            hung: Vec::new(),
+            tick_hangs: Vec::new(),
+            missed: Vec::new(),
         }
     }
 
@@ -344,6 +366,25 @@ impl Lockstep {
                 Agent::Coordinator => self.coordinator_dead = true,
             }
         }
+        // A crash ends a hang (the agent restarts, or is gone); a hang window that goes on
+        // strikes the new incarnation from the next tick.
+        let hangs: Vec<(usize, Agent)> = self
+            .hangs(self.k)
+            .into_iter()
+            .filter(|(_, a)| !crashes.iter().any(|c| c.agent == *a))
+            .collect();
+        let hung_now: Vec<Agent> = hangs.iter().map(|&(_, a)| a).collect();
+        let hangs_started = hung_now
+            .iter()
+            .filter(|a| !self.hung.contains(a))
+            .copied()
+            .collect();
+        let hangs_ended = self
+            .hung
+            .iter()
+            .filter(|a| !hung_now.contains(a))
+            .copied()
+            .collect();
         let mut estimators = Vec::new();
         for (i, inbox) in std::mem::take(&mut self.estimator_inbox)
             .into_iter()
@@ -355,9 +396,13 @@ impl Lockstep {
                     uav: i,
                     inbox,
                     sample,
+                    hung: hung_now.contains(&Agent::Estimator(i)),
                 });
             }
         }
+        let coordinator_hung = hung_now.contains(&Agent::Coordinator);
+        self.hung = hung_now;
+        self.tick_hangs = hangs;
         self.estimator_uavs = estimators.iter().map(|w| w.uav).collect();
         self.stage = Stage::Agents;
         let inbox = std::mem::take(&mut self.coordinator_inbox);
@@ -365,6 +410,9 @@ impl Lockstep {
             k: self.k,
             crashes,
             coordinator_alive: !self.coordinator_dead,
+            coordinator_hung: coordinator_hung && !self.coordinator_dead,
+            hangs_started,
+            hangs_ended,
             replans,
             estimators,
             coordinator_inbox: if self.coordinator_dead {
@@ -394,9 +442,20 @@ impl Lockstep {
             self.replans[i] = Some(reply);
         }
         for (&i, e) in self.estimator_uavs.iter().zip(&answers.estimates) {
-            self.estimates[i] = *e;
+            match e {
+                Some(e) => self.estimates[i] = *e,
+                None => self.count_missed(Agent::Estimator(i)),
+            }
         }
-        let coordinator = answers.coordinator;
+        let coordinator = match answers.coordinator {
+            Some(c) => c,
+            None => {
+                if !self.coordinator_dead {
+                    self.count_missed(Agent::Coordinator);
+                }
+                CoordinatorOutput::default()
+            }
+        };
         if let Some(d) = self.digests.as_mut() {
             d.push(digest(k, reports, &coordinator, &self.estimates));
         }
@@ -477,10 +536,14 @@ impl Lockstep {
                 let acted: Vec<String> = faults
                     .iter()
                     .filter(|f| f.acted)
-                    .map(|f| match f.dropped {
-                        Some(n) if n > 0 => {
+                    .map(|f| match (f.dropped, f.missed) {
+                        (Some(n), _) if n > 0 => {
                             format!("faults[{}]: {} ({n} messages dropped)", f.index, f.what)
                         }
+                        (_, Some(n)) if n > 0 => format!(
+                            "faults[{}]: {} ({n} answers missed at the deadline)",
+                            f.index, f.what
+                        ),
                         _ => format!("faults[{}]: {}", f.index, f.what),
                     })
                     .collect();

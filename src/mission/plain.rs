@@ -130,19 +130,20 @@ impl MissionParts {
                 .iter()
                 .map(|r| self.planner.replan_reply(r))
                 .collect(),
+            // A hung agent gives no answer by the deadline, and its work is lost.
             estimates: work
                 .estimators
                 .iter()
-                .map(|w| self.estimators[w.uav].step(&w.inbox, w.sample.as_ref()))
+                .map(|w| {
+                    (!w.hung).then(|| self.estimators[w.uav].step(&w.inbox, w.sample.as_ref()))
+                })
                 .collect(),
-            coordinator: if work.coordinator_alive {
+            coordinator: (work.coordinator_alive && !work.coordinator_hung).then(|| {
                 self.coordinator
                     .end_of_tick(work.k, &work.coordinator_inbox)
-            } else {
-                CoordinatorOutput::default()
-            },
+            }),
         };
-        let coordinator = answers.coordinator.clone();
+        let coordinator = answers.coordinator.clone().unwrap_or_default();
         let end = self.schedule.agents_done(&mut reports, answers);
         Some(TickRecord {
             reports,

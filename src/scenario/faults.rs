@@ -71,6 +71,7 @@ const KINDS: &[(&str, bool, &[&str])] = &[
     ("gripper", true, &["fails"]),
     ("silent", true, &[]),
     ("crash", false, &["actor", "restart"]),
+    ("hang", false, &["actor"]),
 ];
 
 /// The keys of `f` that are set, beyond the common ones.
@@ -459,37 +460,44 @@ fn one(f: &RawFault, path: &str, names: &[String]) -> Result<Fault> {
                     "a crash happens at at_s; `restart` says whether the agent comes back",
                 );
             }
-            let agent = match (f.actor.as_deref(), uav) {
-                (Some("estimator"), Some(i)) => Agent::Estimator(i),
-                (Some("estimator"), None) => {
-                    return c.err(
-                        "uav",
-                        "an estimator crash needs the UAV whose estimator it is",
-                    );
-                }
-                (Some("coordinator"), None) => Agent::Coordinator,
-                (Some("coordinator"), Some(_)) => {
-                    return c.err("uav", "the coordinator is on the ground: no `uav`");
-                }
-                (Some(other), _) => {
-                    return c.err(
-                        "actor",
-                        format!("\"{other}\" cannot crash (agents: estimator, coordinator)"),
-                    );
-                }
-                (None, _) => {
-                    return c.err("actor", "is required: \"estimator\" or \"coordinator\"");
-                }
-            };
+            let agent = software_agent(&c, f.actor.as_deref(), uav, "crash")?;
             FaultKind::Crash {
                 agent,
                 restart: f.restart.unwrap_or(true),
             }
         }
+        "hang" => FaultKind::Hang {
+            agent: software_agent(&c, f.actor.as_deref(), uav, "hang")?,
+        },
         _ => unreachable!("every kind of KINDS is matched"),
     };
     ranges(f, path)?;
     Ok(Fault { window, kind })
+}
+
+/// The agent a crash or a hang strikes: `actor` and, for an estimator, `uav`.
+fn software_agent(
+    c: &Check<'_>,
+    actor: Option<&str>,
+    uav: Option<usize>,
+    verb: &str,
+) -> Result<Agent, ScenarioError> {
+    match (actor, uav) {
+        (Some("estimator"), Some(i)) => Ok(Agent::Estimator(i)),
+        (Some("estimator"), None) => c.err(
+            "uav",
+            format!("an estimator {verb} needs the UAV whose estimator it is"),
+        ),
+        (Some("coordinator"), None) => Ok(Agent::Coordinator),
+        (Some("coordinator"), Some(_)) => {
+            c.err("uav", "the coordinator is on the ground: no `uav`")
+        }
+        (Some(other), _) => c.err(
+            "actor",
+            format!("\"{other}\" cannot {verb} (agents: estimator, coordinator)"),
+        ),
+        (None, _) => c.err("actor", "is required: \"estimator\" or \"coordinator\""),
+    }
 }
 
 #[cfg(test)]

@@ -2,15 +2,15 @@
 //! `skyrelay run` loops over and the test harness steps.
 
 use anyhow::Context as _;
-use skyrelay::mission::{
-    AgentAnswers, CoordinatorOutput, LinkEvent, Lockstep, TickRecord, UavTickReport,
-};
+use skyrelay::fault::Agent;
+use skyrelay::mission::{AgentAnswers, LinkEvent, Lockstep, TickRecord, UavTickReport};
+use tokio::sync::oneshot;
 
 use super::{MissionActors, RunOptions};
 use crate::clock::Pacer;
 use crate::logging::{story_enabled, story_event};
 use crate::protocol::{
-    EndOfTick, EstimatorStep, RecordEvents, RecordFaultEvents, RecordFrame, RecordLinkEvents,
+    EndOfTick, EstimatorStep, Hang, RecordEvents, RecordFaultEvents, RecordFrame, RecordLinkEvents,
     RecordOutcome, Replan, Tick,
 };
 use crate::recorder::LinkSample;
@@ -25,6 +25,8 @@ pub struct TickDriver {
     options: RunOptions,
     pacer: Pacer,
     radio_span: tracing::Span,
+    /// The hung agents, each with the sender that lets it go (with the tick it resumes at).
+    hung: Vec<(Agent, oneshot::Sender<u64>)>,
 }
 
 impl TickDriver {
@@ -35,7 +37,13 @@ impl TickDriver {
             options: options.clone(),
             pacer: Pacer::new(options.pacing),
             radio_span: tracing::info_span!("radio"),
+            hung: Vec::new(),
         }
+    }
+
+    /// Lets every hung agent go (at the end of a run: a blocked actor would never stop).
+    pub fn release_hung(&mut self) {
+        self.hung.clear();
     }
 
     /// Runs one tick of `schedule` through `actors`; `None` once the mission has ended or
@@ -70,7 +78,27 @@ impl TickDriver {
             reports.push(*p.await.context("uav actor")?);
         }
         let work = schedule.uavs_done(&reports);
+        // Hangs that ended let their agents go before anything else (a crash ends a hang).
+        for agent in &work.hangs_ended {
+            if let Some(at) = self.hung.iter().position(|(a, _)| a == agent) {
+                // An agent that already stopped cannot be let go: nothing to do.
+                let _ = self.hung.swap_remove(at).1.send(k);
+            }
+        }
         actors.crash(&work.crashes).await?;
+        for &agent in &work.hangs_started {
+            let (tx, rx) = oneshot::channel();
+            let hang = Hang { resume_at: rx };
+            match agent {
+                Agent::Estimator(i) => actors.estimators[i].tell(hang).await,
+                Agent::Coordinator => actors.coordinator.tell(hang).await,
+            }
+            .context("hang fault")?;
+            self.hung.push((agent, tx));
+        }
+        // A hung agent's answer is waited for until the deadline, the end of the tick: on the
+        // paused clock of a current-thread runtime the wait costs no wall time.
+        let deadline = std::time::Duration::from_secs_f64(clock.tick_s);
         if tracing::enabled!(tracing::Level::DEBUG) {
             let to_ground = work.estimators.iter().flat_map(|w| &w.inbox);
             for m in to_ground.chain(&work.coordinator_inbox) {
@@ -92,16 +120,16 @@ impl TickDriver {
         let mut pending_est = Vec::with_capacity(work.estimators.len());
         for w in work.estimators {
             let step = EstimatorStep {
+                k,
                 inbox: w.inbox,
                 sample: w.sample,
             };
-            pending_est.push(
-                actors.estimators[w.uav]
-                    .ask(step)
-                    .enqueue()
-                    .await
-                    .context("estimator actor")?,
-            );
+            let pending = actors.estimators[w.uav]
+                .ask(step)
+                .enqueue()
+                .await
+                .context("estimator actor")?;
+            pending_est.push((w.uav, w.hung, pending));
         }
         let coordinator = if work.coordinator_alive {
             Some(
@@ -120,20 +148,32 @@ impl TickDriver {
             None
         };
         let mut estimates = Vec::with_capacity(pending_est.len());
-        for p in pending_est {
-            estimates.push(*p.await.context("estimator actor")?);
+        for (uav, hung, p) in pending_est {
+            estimates.push(if hung {
+                let name = self.names.get(uav).map_or("?", String::as_str);
+                missed_deadline(deadline, p, &format!("{name}'s estimator")).await?;
+                tracing::debug!(parent: radio_span, k, "{name}'s estimator missed its deadline: {name} flies on its last estimate");
+                None
+            } else {
+                Some(*p.await.context("estimator actor")?)
+            });
         }
         let output = match coordinator {
-            Some(pending) => *pending.await.context("coordinator actor")?,
-            None => CoordinatorOutput::default(),
+            Some(pending) if work.coordinator_hung => {
+                missed_deadline(deadline, pending, "the coordinator").await?;
+                tracing::debug!(parent: radio_span, k, "the coordinator missed its deadline: no decisions this tick");
+                None
+            }
+            Some(pending) => Some(*pending.await.context("coordinator actor")?),
+            None => None,
         };
         // Kept in the record too: the schedule's tick digest reads the output.
-        let coordinator_output = output.clone();
+        let coordinator_output = output.clone().unwrap_or_default();
         if tracing::enabled!(tracing::Level::DEBUG) {
             let sent = reports
                 .iter()
                 .flat_map(|r| &r.outgoing)
-                .chain(&output.outgoing);
+                .chain(&coordinator_output.outgoing);
             for m in sent {
                 tracing::debug!(parent: radio_span, k, from = ?m.from, to = ?m.to, body = ?m.body, "sent");
             }
@@ -232,6 +272,23 @@ impl TickDriver {
             coordinator: coordinator_output,
             end,
         }))
+    }
+}
+
+/// Waits for a hung agent's answer until `deadline` and makes sure none came (a hung actor
+/// is blocked: an answer would mean the hang did not hold, and the run would no longer be
+/// the schedule's).
+async fn missed_deadline<F, T, E>(
+    deadline: std::time::Duration,
+    pending: F,
+    who: &str,
+) -> anyhow::Result<()>
+where
+    F: std::future::Future<Output = Result<T, E>>,
+{
+    match tokio::time::timeout(deadline, pending).await {
+        Err(_elapsed) => Ok(()),
+        Ok(_) => anyhow::bail!("{who} answered while it hung"),
     }
 }
 

@@ -749,9 +749,13 @@ impl Sim {
 
 impl Drop for Sim {
     fn drop(&mut self) {
-        if let Running::Actors { mission, .. } = &mut self.run
+        if let Running::Actors {
+            mission, driver, ..
+        } = &mut self.run
             && let Some(m) = mission.take()
         {
+            // A hung actor blocks until let go; it would never stop.
+            driver.release_hung();
             enter(&self.rt, &self.dispatch, m.actors.shutdown());
         }
     }

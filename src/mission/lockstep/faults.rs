@@ -45,6 +45,12 @@ impl Lockstep {
                     dropped: stats.map(|s| s.dropped),
                     delayed: stats.map(|s| s.delayed),
                     duplicated: stats.map(|s| s.duplicated),
+                    missed: matches!(f.kind, FaultKind::Hang { .. }).then(|| {
+                        self.missed
+                            .iter()
+                            .find(|(i, _)| *i == index)
+                            .map_or(0, |(_, n)| *n)
+                    }),
                 }
             })
             .collect()
@@ -76,5 +82,32 @@ impl Lockstep {
                 _ => None,
             })
             .collect()
+    }
+
+    /// The hang faults acting in tick `k` (their window holds the tick's end, the deadline
+    /// of its answers), in scenario order: (fault, agent).
+    pub(super) fn hangs(&self, k: u64) -> Vec<(usize, Agent)> {
+        let deadline_s = self.clock.time_s(k + 1);
+        self.env
+            .faults
+            .iter()
+            .enumerate()
+            .filter_map(|(fault, f)| match f.kind {
+                FaultKind::Hang { agent } if f.window.contains(deadline_s) => Some((fault, agent)),
+                _ => None,
+            })
+            .collect()
+    }
+
+    /// Counts a missed answer of `agent` against the hang fault that holds it this tick.
+    pub(super) fn count_missed(&mut self, agent: Agent) {
+        let Some(&(fault, _)) = self.tick_hangs.iter().find(|(_, a)| *a == agent) else {
+            debug_assert!(false, "{agent:?} missed a deadline without a hang");
+            return;
+        };
+        match self.missed.iter_mut().find(|(i, _)| *i == fault) {
+            Some((_, n)) => *n += 1,
+            None => self.missed.push((fault, 1)),
+        }
     }
 }

@@ -95,6 +95,17 @@ fn bad_faults_name_their_field() {
             "faults[0].actor",
             "cannot crash",
         ),
+        ("kind = \"hang\"", "faults[0].actor", "required"),
+        (
+            "kind = \"hang\"\nactor = \"estimator\"",
+            "faults[0].uav",
+            "an estimator hang needs the UAV",
+        ),
+        (
+            "kind = \"hang\"\nactor = \"planner\"",
+            "faults[0].actor",
+            "cannot hang",
+        ),
         (
             "kind = \"crash\"\nactor = \"coordinator\"\nduration_s = 1",
             "faults[0].duration_s",
