@@ -441,7 +441,10 @@ impl Lockstep {
         for (&i, reply) in self.replan_uavs.iter().zip(answers.replans) {
             self.replans[i] = Some(reply);
         }
-        for (&i, e) in self.estimator_uavs.iter().zip(&answers.estimates) {
+        for (i, e) in std::mem::take(&mut self.estimator_uavs)
+            .into_iter()
+            .zip(&answers.estimates)
+        {
             match e {
                 Some(e) => self.estimates[i] = *e,
                 None => self.count_missed(Agent::Estimator(i)),

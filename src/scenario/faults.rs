@@ -481,7 +481,7 @@ fn software_agent(
     actor: Option<&str>,
     uav: Option<usize>,
     verb: &str,
-) -> Result<Agent, ScenarioError> {
+) -> Result<Agent> {
     match (actor, uav) {
         (Some("estimator"), Some(i)) => Ok(Agent::Estimator(i)),
         (Some("estimator"), None) => c.err(

@@ -201,13 +201,9 @@ fn target(kind: &FaultKind) -> Option<usize> {
         FaultKind::ThrustLoss { uav, .. }
         | FaultKind::Gripper { uav, .. }
         | FaultKind::Silent { uav } => Some(uav),
-        FaultKind::Crash {
-            agent: Agent::Estimator(i),
-            ..
-        } => Some(i),
-        FaultKind::Crash {
-            agent: Agent::Coordinator,
-            ..
-        } => None,
+        FaultKind::Crash { agent, .. } | FaultKind::Hang { agent } => match agent {
+            Agent::Estimator(i) => Some(i),
+            Agent::Coordinator => None,
+        },
     }
 }
