@@ -268,3 +268,42 @@ fn shrinking_ends_in_a_minimal_scenario_that_skyrelay_run_reproduces() {
     );
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+/// A stray `Release` reaching the giver of a two-phase mid-air handover before the receiver
+/// holds changes nothing: the giver lets go only while it feels the receiver holding too.
+/// Under the distance trigger the same message drops the payload: the trigger releases on
+/// the word alone (the article's protocol), so the check is what keeps two-phase safe.
+#[test]
+fn a_stray_release_never_drops_the_payload_in_a_two_phase_mid_air_handover() {
+    let mid_air = format!("{}/../scenarios/mid-air.toml", env!("CARGO_MANIFEST_DIR"));
+    let run = |protocol: &str| {
+        let mut sim = SimBuilder::from_file(&mid_air)
+            .set("handover.protocol", protocol)
+            .build()
+            .expect("loads");
+        // On the way to the handover, carrying the payload, 5 s after leaving the pickup.
+        let stop = sim
+            .run_until(300.0, |sim| {
+                sim.uav(0).attached && sim.uav(0).phase == skyrelay::mission::Phase::Transport
+            })
+            .expect("runs");
+        assert_eq!(stop, Stop::Met);
+        sim.run_until_time(sim.time_s() + 5.0).expect("runs");
+        assert!(sim.uav(0).attached);
+        let stray = RadioMessage {
+            from: Endpoint::Coordinator,
+            to: Endpoint::Uav(0),
+            sent_tick: sim.ticks(),
+            body: RadioBody::Command(skyrelay::mission::Command::Release),
+        };
+        let at = sim.time_s() + 1.0;
+        sim.inject(at, stray).expect("inject");
+        sim.run_to_end().expect("runs")
+    };
+    let two_phase = run("two-phase");
+    assert_eq!(two_phase.outcome, OutcomeKind::Completed, "{}", two_phase.reason);
+    assert!(!two_phase.payload.dropped);
+    let trigger = run("distance-trigger");
+    assert!(trigger.payload.dropped, "the distance trigger releases on the word alone: {} {:?}", trigger.reason, trigger.payload);
+    assert_eq!(trigger.outcome, OutcomeKind::Failed);
+}

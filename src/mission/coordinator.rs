@@ -22,7 +22,8 @@
 //! * relay, distance-trigger: when the giver is seen within `dsync_m` of `H`: `Release` to
 //!   the giver and `PickupClear` to the receiver at once.
 //! * mid-air, two-phase: the receiver grips by itself when within reach; when its `Attached`
-//!   is heard, the giver gets `Release`.
+//!   is heard, the giver gets `Release` (which it obeys only while it feels the receiver
+//!   holding too: a stray `Release` cannot drop the payload).
 //! * mid-air, distance-trigger (the article): when the giver is seen in the handover zone
 //!   and the pair within `dsync_m` of each other:
 //!   `Release` to the giver and `Grip` to the receiver at once.

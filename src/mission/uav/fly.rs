@@ -4,6 +4,12 @@
 use super::*;
 
 impl UavUnit {
+    /// Adds fault `fault` (index `index` in the mission's fault list; its stream of `seed`)
+    /// if it acts on board this UAV, from its window on. Returns whether it acts here.
+    pub fn add_fault(&mut self, index: usize, fault: &crate::fault::Fault, seed: u64) -> bool {
+        self.faults.add(index, fault, self.index, seed)
+    }
+
     /// Where the leg clock may not pass (end of leg, or the standoff gate).
     pub(super) fn clock_limit_s(&self, leg: Leg) -> f64 {
         if leg == Leg::ToPickup && self.gated && !self.gate_open {

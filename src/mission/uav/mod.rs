@@ -139,6 +139,8 @@ pub struct UavUnit {
     release_commanded: bool,
     gripper_closed: bool,
     attached: bool,
+    /// It holds the payload together with another UAV (it feels the shared weight).
+    shared: bool,
     released: bool,
     pause_until_s: f64,
     carried_kg: f64,
@@ -225,6 +227,7 @@ impl UavUnit {
             release_commanded: false,
             gripper_closed: false,
             attached: false,
+            shared: false,
             released: false,
             pause_until_s: 0.0,
             carried_kg: 0.0,
@@ -235,12 +238,6 @@ impl UavUnit {
             silenced: false,
             measured: state,
         })
-    }
-
-    /// Adds fault `fault` (index `index` in the mission's fault list; its stream of `seed`)
-    /// if it acts on board this UAV, from its window on. Returns whether it acts here.
-    pub fn add_fault(&mut self, index: usize, fault: &crate::fault::Fault, seed: u64) -> bool {
-        self.faults.add(index, fault, self.index, seed)
     }
 
     /// UAV index in relay order.
@@ -343,6 +340,7 @@ impl UavUnit {
             self.pause_until_s = t0 + self.role.pause_s;
         }
         self.attached = input.contact.attached;
+        self.shared = input.contact.attached && input.contact.shared;
         self.carried_kg = input.contact.carried_kg;
         self.support_grip_ned = input.contact.support_grip_ned;
         if let Some(reply) = &input.replan {
@@ -535,6 +533,10 @@ impl UavUnit {
                     let may_release = match self.role.give {
                         None | Some((HandoverMode::Relay, HandoverProtocol::TwoPhase)) => {
                             self.arrived(Leg::Transport) && near_drop
+                        }
+                        // On the word, and only while it feels the receiver holding too.
+                        Some((HandoverMode::MidAir, HandoverProtocol::TwoPhase)) => {
+                            self.release_commanded && self.shared
                         }
                         Some(_) => self.release_commanded,
                     };
