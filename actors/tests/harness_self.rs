@@ -301,9 +301,57 @@ fn a_stray_release_never_drops_the_payload_in_a_two_phase_mid_air_handover() {
         sim.run_to_end().expect("runs")
     };
     let two_phase = run("two-phase");
-    assert_eq!(two_phase.outcome, OutcomeKind::Completed, "{}", two_phase.reason);
+    assert_eq!(
+        two_phase.outcome,
+        OutcomeKind::Completed,
+        "{}",
+        two_phase.reason
+    );
     assert!(!two_phase.payload.dropped);
     let trigger = run("distance-trigger");
-    assert!(trigger.payload.dropped, "the distance trigger releases on the word alone: {} {:?}", trigger.reason, trigger.payload);
+    assert!(
+        trigger.payload.dropped,
+        "the distance trigger releases on the word alone: {} {:?}",
+        trigger.reason, trigger.payload
+    );
     assert_eq!(trigger.outcome, OutcomeKind::Failed);
+}
+
+/// `finish` gives what `skyrelay run` gives (the same summary and the recorder's event log,
+/// with the harness's typed events in the same order), and `edit_setup` changes the mission
+/// in code: a second payload gram moves the run.
+#[test]
+fn finish_gives_skyrelay_runs_results_and_edit_setup_changes_the_mission() {
+    let mut sim = SimBuilder::from_file(short_relay()).build().expect("loads");
+    while sim.step().expect("runs") {}
+    let uav_events: Vec<_> = sim
+        .events()
+        .iter()
+        .filter_map(|e| match &e.what {
+            skyrelay_actors::harness::What::Uav { uav, event } => Some((*uav, *event)),
+            _ => None,
+        })
+        .collect();
+    let digest = sim.digest();
+    let summary = sim.summary();
+    let run = sim.finish().expect("finishes");
+    assert!(run.summary.deterministic_eq(&summary));
+    let logged: Vec<_> = run.log.events.iter().map(|e| (e.uav, e.event)).collect();
+    assert_eq!(logged, uav_events);
+    let command = skyrelay_actors::commands::run_blocking(
+        &skyrelay_actors::commands::load_setup(short_relay().as_ref(), None, &[]).expect("loads"),
+        skyrelay_actors::cli::RuntimeFlavor::CurrentThread,
+        &skyrelay_actors::RunOptions::default(),
+    )
+    .expect("runs");
+    assert!(
+        command.summary.deterministic_eq(&summary),
+        "skyrelay run's path agrees"
+    );
+    let mut heavier = SimBuilder::from_file(short_relay())
+        .edit_setup(|s| s.payload_mass_kg += 0.001)
+        .build()
+        .expect("loads");
+    heavier.run_to_end().expect("runs");
+    assert_ne!(heavier.digest(), digest);
 }
