@@ -155,6 +155,15 @@ struct Sample {
 }
 
 /// A plain run of `name` keeping UAV `uav`'s samples and every fault event with its tick.
+/// The payload estimate flown in the tick that ends at `t` [kg].
+fn estimate_at(samples: &[Sample], t: f64) -> f64 {
+    samples
+        .iter()
+        .find(|s| (s.time_s - t).abs() < 1e-9)
+        .expect("a tick ends there")
+        .payload_estimate_kg
+}
+
 fn trace(
     name: &str,
     overrides: &[(&str, &str)],
@@ -390,13 +399,7 @@ fn a_crashed_estimator_resumes_from_the_last_estimate_or_its_uav_keeps_it() {
         "{}",
         restarted.reason
     );
-    let at = |samples: &[Sample], t: f64| {
-        samples
-            .iter()
-            .find(|s| (s.time_s - t).abs() < 1e-9)
-            .expect("a tick ends there")
-            .payload_estimate_kg
-    };
+    let at = estimate_at;
     // The crash is before the estimators step at the end of the tick ending at 80 s; the
     // UAV's tick ending at 80.05 s flies on the restarted estimator's first answer.
     assert_eq!(at(&samples, 80.05), at(&samples, 80.0));
@@ -463,13 +466,7 @@ fn a_hung_estimator_leaves_its_uav_on_the_last_estimate_until_it_resumes() {
         "{}",
         summary.reason
     );
-    let at = |samples: &[Sample], t: f64| {
-        samples
-            .iter()
-            .find(|s| (s.time_s - t).abs() < 1e-9)
-            .expect("a tick ends there")
-            .payload_estimate_kg
-    };
+    let at = estimate_at;
     // The answers due at 80.00 .. 84.95 s are missed: the ticks ending 80.05 .. 85.00 s fly
     // on the one due at 79.95 s, which the tick ending at 80.00 s flew with.
     let held = at(&samples, 80.0);
