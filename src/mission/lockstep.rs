@@ -44,6 +44,7 @@ use crate::fault::{Agent, Fault, FaultEvent};
 
 mod faults;
 mod inject;
+mod summary;
 
 pub use inject::ScheduleError;
 
@@ -510,83 +511,6 @@ impl Lockstep {
             l.dropped_total += 1;
         }
         events.push(e);
-    }
-
-    /// The mission summary (wall-time fields `None`, planning figures from `planning`).
-    pub fn summary(&self, planning: &PlanningReport) -> MissionSummary {
-        let referee = &self.env.referee;
-        let stopped = Outcome::new(OutcomeKind::Failed, Cause::Stopped, f64::NAN);
-        let end = self.finished.as_ref().unwrap_or(&stopped);
-        let (outcome, reason, cause, sim_time_s) =
-            (end.kind, end.reason.clone(), end.cause.clone(), end.time_s);
-        let radio = self.env.radio.stats();
-        let end_s = if sim_time_s.is_finite() {
-            sim_time_s
-        } else {
-            self.clock.time_s(self.k)
-        };
-        let faults = self.fault_reports(end_s);
-        // A failure says what was impossible from the start, and which faults had acted by
-        // then: the cause before the symptom.
-        let reason = match (outcome, self.env.impossibilities.is_empty()) {
-            (OutcomeKind::Failed, false) => {
-                format!("{reason}; {}", self.env.impossibilities.join("; "))
-            }
-            _ => reason,
-        };
-        let reason = match outcome {
-            OutcomeKind::Failed if faults.iter().any(|f| f.acted) => {
-                let acted: Vec<String> = faults
-                    .iter()
-                    .filter(|f| f.acted)
-                    .map(|f| match (f.dropped, f.missed) {
-                        (Some(n), _) if n > 0 => {
-                            format!("faults[{}]: {} ({n} messages dropped)", f.index, f.what)
-                        }
-                        (_, Some(n)) if n > 0 => format!(
-                            "faults[{}]: {} ({n} answers missed at the deadline)",
-                            f.index, f.what
-                        ),
-                        _ => format!("faults[{}]: {}", f.index, f.what),
-                    })
-                    .collect();
-                format!(
-                    "{reason}; faults injected before the end: {}",
-                    acted.join("; ")
-                )
-            }
-            _ => reason,
-        };
-        MissionSummary {
-            scenario: self.scenario.clone(),
-            seed: self.seed,
-            outcome,
-            reason,
-            cause,
-            sim_time_s,
-            uavs: referee.uav_summaries(),
-            handovers: referee.handover_summaries(self.protocol),
-            planning: PlanningSummary {
-                legs: planning.legs,
-                iterations: planning.iterations,
-                path_length_m: planning.path_length_m,
-            },
-            payload: referee.payload_summary(),
-            safety: referee.safety_summary(),
-            radio: RadioSummary {
-                sent: radio.sent,
-                delivered: radio.delivered,
-                lost: radio.lost + radio.blacked_out,
-                delayed: radio.delayed,
-                duplicated: radio.duplicated,
-            },
-            faults,
-            wall: WallTimes {
-                run_s: None,
-                planning_total_ms: planning.total_ms,
-                planning_max_ms: planning.max_ms,
-            },
-        }
     }
 }
 
