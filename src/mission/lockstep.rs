@@ -31,12 +31,10 @@ use std::hash::{DefaultHasher, Hash, Hasher};
 use super::coordinator::CoordinatorOutput;
 use super::estimator_unit::{EstimatorSample, OnboardEstimate};
 use super::link::{LinkEvent, RadioLink};
-use super::planner::{PlanningReport, ReplanReply, ReplanRequest};
+use super::planner::{ReplanReply, ReplanRequest};
 use super::protocol::{Endpoint, RadioBody, RadioMessage};
 use super::referee::{PayloadSnapshot, Referee};
-use super::summary::{
-    Cause, MissionSummary, Outcome, OutcomeKind, PlanningSummary, RadioSummary, WallTimes,
-};
+use super::summary::Outcome;
 use super::traffic::TrafficSignal;
 use super::uav::{PayloadContact, UavTickInput, UavTickReport};
 use super::{TickClock, split_inbox};

@@ -286,4 +286,3 @@ fn plain_parts(
     edit(&mut parts)?;
     Ok((parts, planning))
 }
-

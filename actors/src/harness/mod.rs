@@ -1,8 +1,9 @@
 //! A harness for deterministic-clock tests of your own: build a mission, step it, look
 //! inside, poke it, compare runs.
 //!
-//! [`Sim`] drives the same actors as `skyrelay run` (the same [`start_mission`] and
-//! [`TickDriver::tick`]), on a tokio runtime of its own whose clock is paused, or the plain
+//! [`Sim`] drives the same actors as `skyrelay run` (the same
+//! [`start_mission`](crate::driver::start_mission) and [`TickDriver::tick`]), on a tokio
+//! runtime of its own whose clock is paused, or the plain
 //! loop ([`Engine::Plain`]) for comparison. Nothing in it reads the wall clock: a test never
 //! waits on real time, and the same scenario and seed give the same run, tick for tick.
 //!
@@ -38,21 +39,17 @@
 //! # }
 //! ```
 
-use std::future::Future;
-use std::path::{Path, PathBuf};
-
 use anyhow::Context as _;
 use skyrelay::dynamics::QuadState;
-use skyrelay::estimate::Estimator;
 use skyrelay::fault::{Direction, Fault};
 use skyrelay::mission::{
     CoordinatorView, Environment, Lockstep, MissionParts, MissionSetup, MissionSummary, Outcome,
     PayloadSnapshot, Phase, PlanningReport, RadioMessage, TickRecord, UavTickReport,
 };
-use skyrelay::scenario::Scenario;
+use std::future::Future;
 use tracing::Dispatch;
 
-use crate::driver::{RunOptions, StartedMission, TickDriver, finish_mission, start_mission};
+use crate::driver::{RunOptions, StartedMission, TickDriver, finish_mission};
 use crate::logging::SimClock;
 use crate::protocol::{AddFault, Inspect};
 
