@@ -9,7 +9,7 @@
 //! the tick loop, the recorder's final flush; the default 50 Hz recording on the default
 //! 50 ms lockstep, then on a 10 ms one) without a recording and with
 //! one saved to a temporary `.rrd` file, alternating, best of `REPEATS` each; prints both wall
-//! times, their ratio and the file size, then removes the file. Issue 5's targets: at most
+//! times, their ratio and the file size, then removes the file. Issue 16's targets: at most
 //! 1.5× the run without recording, file below 20 MB. The two runs must give the same summary.
 //!
 //! ```text
