@@ -355,3 +355,35 @@ fn finish_gives_skyrelay_runs_results_and_edit_setup_changes_the_mission() {
     heavier.run_to_end().expect("runs");
     assert_ne!(heavier.digest(), digest);
 }
+
+/// The tracing capture also sees the actors on the multi-thread runtime's worker threads,
+/// and the same story as on the current thread.
+#[test]
+fn the_capture_sees_the_actors_on_every_runtime() {
+    let story = |engine| {
+        let mut sim = SimBuilder::from_file(short_relay())
+            .engine(engine)
+            .capture_tracing("info")
+            .build()
+            .expect("loads");
+        sim.run_to_end().expect("runs");
+        let mut lines: Vec<(String, String)> = sim
+            .trace()
+            .expect("captured")
+            .records()
+            .into_iter()
+            .filter(|r| r.in_span("uav") || r.in_span("estimator") || r.in_span("coordinator"))
+            .map(|r| (format!("{:?}", r.spans), r.message))
+            .collect();
+        // Actors on different threads log in their own order within a tick.
+        lines.sort();
+        lines
+    };
+    let current = story(Engine::Actors);
+    assert!(
+        current
+            .iter()
+            .any(|(_, m)| m.contains("inherits the giver's estimate"))
+    );
+    assert_eq!(story(Engine::ActorsMultiThread), current);
+}
