@@ -53,14 +53,11 @@ pub fn load_setup(
     seed: Option<u64>,
     overrides: &[(String, String)],
 ) -> anyhow::Result<MissionSetup> {
-    let seed_text = seed.map(|s| s.to_string());
-    let mut pairs: Vec<(&str, &str)> = overrides
+    let pairs = override_pairs(seed, overrides);
+    let pairs: Vec<(&str, &str)> = pairs
         .iter()
         .map(|(k, v)| (k.as_str(), v.as_str()))
         .collect();
-    if let Some(s) = &seed_text {
-        pairs.push(("seed", s.as_str()));
-    }
     let scenario = match Scenario::load_with_overrides(path, &pairs) {
         Ok(scenario) => scenario,
         // A parse error names the file already; a field error names only the field.
@@ -72,6 +69,30 @@ pub fn load_setup(
     // The scenario's validation includes everything the mission checks when it is assembled
     // (tick grid, handover geometry), so what `run` would refuse, `check` refuses too.
     Ok(MissionSetup::from_scenario(&scenario))
+}
+
+/// As [`load_setup`], for a scenario given as TOML text (`name` labels it in errors).
+pub fn load_setup_text(
+    text: &str,
+    name: &str,
+    seed: Option<u64>,
+    overrides: &[(String, String)],
+) -> anyhow::Result<MissionSetup> {
+    let pairs = override_pairs(seed, overrides);
+    let pairs: Vec<(&str, &str)> = pairs
+        .iter()
+        .map(|(k, v)| (k.as_str(), v.as_str()))
+        .collect();
+    let scenario = Scenario::from_toml_with_overrides(text, name, &pairs)
+        .with_context(|| format!("scenario {name}"))?;
+    Ok(MissionSetup::from_scenario(&scenario))
+}
+
+/// The `--set` overrides with `--seed` as one more (`seed = N`), in the order applied.
+fn override_pairs(seed: Option<u64>, overrides: &[(String, String)]) -> Vec<(String, String)> {
+    let mut pairs = overrides.to_vec();
+    pairs.extend(seed.map(|s| ("seed".to_owned(), s.to_string())));
+    pairs
 }
 
 /// Whether `e` is a legal mission that could not be planned or flown (a leg without a path,

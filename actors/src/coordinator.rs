@@ -96,10 +96,8 @@ impl Message<Hang> for CoordinatorActor {
     type Reply = ();
 
     async fn handle(&mut self, msg: Hang, _ctx: &mut Context<Self, Self::Reply>) {
-        tracing::warn!(parent: &self.span, "hangs (a hang fault): no decisions until it resumes");
-        if let Ok(k) = msg.resume_at.await {
+        if let Some(k) = crate::supervisor::hang_now(&self.span, msg, "decisions").await {
             self.resumed_at = k;
-            tracing::info!(parent: &self.span, k, "resumes");
         }
     }
 }

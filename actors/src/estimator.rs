@@ -97,11 +97,8 @@ impl Message<Hang> for EstimatorActor {
     type Reply = ();
 
     async fn handle(&mut self, msg: Hang, _ctx: &mut Context<Self, Self::Reply>) {
-        tracing::warn!(parent: &self.span, "hangs (a hang fault): no answers until it resumes");
-        // A dropped sender (the mission ended) lets it go too.
-        if let Ok(k) = msg.resume_at.await {
+        if let Some(k) = crate::supervisor::hang_now(&self.span, msg, "answers").await {
             self.resumed_at = k;
-            tracing::info!(parent: &self.span, k, "resumes");
         }
     }
 }

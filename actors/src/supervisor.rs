@@ -112,6 +112,21 @@ pub fn crash_now(span: &tracing::Span, crash: Crash) -> ! {
     );
 }
 
+/// What a [`crate::protocol::Hang`] handler does: say so in the actor's span, then block
+/// until the driver lets it go. Returns the tick from which it answers again (`None`: the
+/// driver dropped the sender at the end of the run). `nothing` is what it stops giving
+/// ("answers", "decisions").
+pub async fn hang_now(
+    span: &tracing::Span,
+    hang: crate::protocol::Hang,
+    nothing: &str,
+) -> Option<u64> {
+    tracing::warn!(parent: span, "hangs (a hang fault): no {nothing} until it resumes");
+    let k = hang.resume_at.await.ok()?;
+    tracing::info!(parent: span, k, "resumes");
+    Some(k)
+}
+
 /// An injected crash: the handler panics (this panic is the fault).
 #[derive(Debug, Clone, Copy)]
 pub struct Crash {

@@ -126,17 +126,9 @@ mod determinism {
         assert!(first.is_some(), "another seed gives the same ticks");
     }
 
-    /// Crashes through kameo's supervision give the ticks of the plain loop's restarts: an
-    /// estimator and the coordinator restarted (their actors panic and come back from their
-    /// restart slots), and an estimator gone for good (its actor stopped). Each crash moves
-    /// the digests (the restarted agents really lose their state).
-    #[test]
-    fn crashed_and_restarted_agents_give_the_ticks_of_the_plain_loop() {
-        let faults = r#"[
-            { kind = "crash", actor = "estimator", uav = "uav1", at_s = 80 },
-            { kind = "crash", actor = "coordinator", at_s = 103.02 },
-            { kind = "crash", actor = "estimator", uav = "uav2", at_s = 190, restart = false },
-        ]"#;
+    /// paper-test1 with `faults` (a `[[faults]]` array in TOML) gives the same ticks through
+    /// the actors, on both runtimes, as through the plain loop; returns the plain loop's.
+    fn paper_test1_with_faults_on_every_runtime(faults: &str) -> Vec<u64> {
         let overrides = vec![("faults".to_string(), faults.to_string())];
         let s = load_setup(&scenario_path("paper-test1.toml"), None, &overrides).expect("loads");
         let plain = plain_digests(&s);
@@ -150,6 +142,21 @@ mod determinism {
                 actors.len()
             );
         }
+        plain
+    }
+
+    /// Crashes through kameo's supervision give the ticks of the plain loop's restarts: an
+    /// estimator and the coordinator restarted (their actors panic and come back from their
+    /// restart slots), and an estimator gone for good (its actor stopped). Each crash moves
+    /// the digests (the restarted agents really lose their state).
+    #[test]
+    fn crashed_and_restarted_agents_give_the_ticks_of_the_plain_loop() {
+        let faults = r#"[
+            { kind = "crash", actor = "estimator", uav = "uav1", at_s = 80 },
+            { kind = "crash", actor = "coordinator", at_s = 103.02 },
+            { kind = "crash", actor = "estimator", uav = "uav2", at_s = 190, restart = false },
+        ]"#;
+        let plain = paper_test1_with_faults_on_every_runtime(faults);
         let clean = plain_digests(&setup("paper-test1.toml"));
         let first = first_difference(&clean, &plain).expect("the crashes change the run");
         // The first crash strikes at the end of tick 1599 (80 s); before it, nothing differs.
@@ -168,17 +175,7 @@ mod determinism {
             { kind = "hang", actor = "estimator", uav = "uav2", at_s = 150, duration_s = 1 },
             { kind = "crash", actor = "estimator", uav = "uav2", at_s = 150.5 },
         ]"#;
-        let overrides = vec![("faults".to_string(), faults.to_string())];
-        let s = load_setup(&scenario_path("paper-test1.toml"), None, &overrides).expect("loads");
-        let plain = plain_digests(&s);
-        for flavor in [RuntimeFlavor::CurrentThread, RuntimeFlavor::MultiThread] {
-            let actors = actor_digests(&s, flavor);
-            assert_eq!(
-                first_difference(&plain, &actors),
-                None,
-                "{flavor:?}: plain and actor runs differ at that tick"
-            );
-        }
+        let plain = paper_test1_with_faults_on_every_runtime(faults);
         let clean = plain_digests(&setup("paper-test1.toml"));
         // The first hang misses the answer due at the end of tick 1599 (80 s).
         assert_eq!(first_difference(&clean, &plain), Some(1599));

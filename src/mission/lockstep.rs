@@ -205,9 +205,7 @@ pub struct Lockstep {
     coordinator_dead: bool,
     /// Faults added by a test between ticks: index, and the tick that came next.
     added_faults: Vec<(usize, u64)>,
-    /// The agents hung in the last tick.
-    hung: Vec<Agent>,
-    /// This tick's hangs: (fault, agent).
+    /// The hangs of the current (or, between ticks, the last) tick: (fault, agent).
     tick_hangs: Vec<(usize, Agent)>,
     /// Answers missed by each hang fault, by fault index.
     missed: Vec<(usize, u64)>,
@@ -260,7 +258,6 @@ impl Lockstep {
             estimator_dead: vec![false; n],
             coordinator_dead: false,
             added_faults: Vec::new(),
-            hung: Vec::new(),
             tick_hangs: Vec::new(),
             missed: Vec::new(),
         }
@@ -373,16 +370,15 @@ impl Lockstep {
             .filter(|(_, a)| !crashes.iter().any(|c| c.agent == *a))
             .collect();
         let hung_now: Vec<Agent> = hangs.iter().map(|&(_, a)| a).collect();
+        let hung_before: Vec<Agent> = self.tick_hangs.iter().map(|&(_, a)| a).collect();
         let hangs_started = hung_now
             .iter()
-            .filter(|a| !self.hung.contains(a))
+            .filter(|a| !hung_before.contains(a))
             .copied()
             .collect();
-        let hangs_ended = self
-            .hung
-            .iter()
+        let hangs_ended = hung_before
+            .into_iter()
             .filter(|a| !hung_now.contains(a))
-            .copied()
             .collect();
         let mut estimators = Vec::new();
         for (i, inbox) in std::mem::take(&mut self.estimator_inbox)
@@ -400,7 +396,6 @@ impl Lockstep {
             }
         }
         let coordinator_hung = hung_now.contains(&Agent::Coordinator);
-        self.hung = hung_now;
         self.tick_hangs = hangs;
         self.estimator_uavs = estimators.iter().map(|w| w.uav).collect();
         self.stage = Stage::Agents;

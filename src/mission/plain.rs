@@ -51,17 +51,7 @@ pub fn run_setup_timed(
     now_s: &mut dyn FnMut() -> f64,
 ) -> Result<MissionSummary, MissionError> {
     let t_start = now_s();
-    let planner = MissionPlanner::new(setup)?;
-    let mut plans = Vec::new();
-    let mut leg_ms = Vec::new();
-    for id in planner.legs() {
-        let t0 = now_s();
-        plans.push(planner.plan_leg(id)?);
-        leg_ms.push((now_s() - t0) * 1e3);
-    }
-    let plan = planner.finish(plans)?;
-    let planning = PlanningReport::new(&plan, &leg_ms);
-    let mut parts = MissionParts::new(setup, plan)?;
+    let (mut parts, planning) = MissionParts::planned(setup, Some(now_s))?;
     parts.run_to_end(&mut |_| {});
     let mut summary = parts.schedule.summary(&planning);
     summary.wall.run_s = Some(now_s() - t_start);
@@ -93,6 +83,31 @@ impl TickRecord {
 }
 
 impl MissionParts {
+    /// Plans every leg of `setup` (canonical leg order) and assembles the mission; with a
+    /// clock `now_s` (seconds, any origin) each leg's planning is timed, without one the
+    /// report's wall times are `None`.
+    pub fn planned(
+        setup: &MissionSetup,
+        mut now_s: Option<&mut dyn FnMut() -> f64>,
+    ) -> Result<(MissionParts, PlanningReport), MissionError> {
+        let planner = MissionPlanner::new(setup)?;
+        let mut plans = Vec::new();
+        let mut leg_ms = Vec::new();
+        for id in planner.legs() {
+            match now_s.as_mut() {
+                Some(now_s) => {
+                    let t0 = now_s();
+                    plans.push(planner.plan_leg(id)?);
+                    leg_ms.push((now_s() - t0) * 1e3);
+                }
+                None => plans.push(planner.plan_leg(id)?),
+            }
+        }
+        let plan = planner.finish(plans)?;
+        let planning = PlanningReport::new(&plan, &leg_ms);
+        Ok((MissionParts::new(setup, plan)?, planning))
+    }
+
     /// Dispatches the schedule by function calls until the mission ends or the time limit;
     /// `observe` sees every tick (for a recorder or a test). Returns the number of ticks run.
     pub fn run_to_end(&mut self, observe: &mut dyn FnMut(&TickView)) -> u64 {

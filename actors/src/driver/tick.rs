@@ -194,10 +194,7 @@ impl TickDriver {
                 recorded_link_events.push((k, event.clone()));
             }
         }
-        let events: Vec<_> = reports
-            .iter()
-            .flat_map(|r| r.events.iter().map(move |e| (r.uav, *e)))
-            .collect();
+        let events = UavTickReport::events_by_uav(&reports);
         if !events.is_empty() || !coordinator_output.events.is_empty() {
             actors
                 .recorder

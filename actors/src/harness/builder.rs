@@ -2,11 +2,9 @@
 
 use std::path::{Path, PathBuf};
 
-use anyhow::Context as _;
 use skyrelay::estimate::Estimator;
 use skyrelay::fault::Fault;
 use skyrelay::mission::{MissionParts, MissionSetup, PlanningReport};
-use skyrelay::scenario::Scenario;
 
 use super::{Engine, Running, Sim, UavSnapshot, enter, runtime, trace};
 use crate::driver::{RunOptions, TickDriver, start_mission};
@@ -154,18 +152,7 @@ impl SimBuilder {
         let mut setup = match &self.source {
             Source::File(path) => crate::commands::load_setup(path, self.seed, &self.overrides)?,
             Source::Toml { text, name } => {
-                let seed = self.seed.map(|s| s.to_string());
-                let mut pairs: Vec<(&str, &str)> = self
-                    .overrides
-                    .iter()
-                    .map(|(k, v)| (k.as_str(), v.as_str()))
-                    .collect();
-                if let Some(s) = &seed {
-                    pairs.push(("seed", s));
-                }
-                let scenario = Scenario::from_toml_with_overrides(text, name, &pairs)
-                    .with_context(|| format!("scenario {name}"))?;
-                MissionSetup::from_scenario(&scenario)
+                crate::commands::load_setup_text(text, name, self.seed, &self.overrides)?
             }
             Source::Setup(setup) => {
                 anyhow::ensure!(
@@ -274,15 +261,7 @@ fn plain_parts(
     setup: &MissionSetup,
     edit: impl FnOnce(&mut MissionParts) -> anyhow::Result<()>,
 ) -> anyhow::Result<(MissionParts, PlanningReport)> {
-    let planner = skyrelay::mission::MissionPlanner::new(setup)?;
-    let plans = planner
-        .legs()
-        .into_iter()
-        .map(|id| planner.plan_leg(id))
-        .collect::<Result<Vec<_>, _>>()?;
-    let plan = planner.finish(plans)?;
-    let planning = PlanningReport::new(&plan, &[]);
-    let mut parts = MissionParts::new(setup, plan)?;
+    let (mut parts, planning) = MissionParts::planned(setup, None)?;
     edit(&mut parts)?;
     Ok((parts, planning))
 }

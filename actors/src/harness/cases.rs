@@ -192,10 +192,7 @@ impl ScenarioCase {
                 boxes.push(toml::Value::Table(t));
             }
         }
-        let name = self
-            .base
-            .file_stem()
-            .map_or_else(|| "case".to_owned(), |s| s.to_string_lossy().into_owned());
+        let name = self.base_name();
         let header = format!(
             "# A scenario drawn by skyrelay_actors::harness::cases from {} (seed {}, latency \
              {} s, loss {}, {} extra boxes).\n",
@@ -208,12 +205,16 @@ impl ScenarioCase {
         Ok(header + &toml::to_string(&doc).context("writing the case's TOML")?)
     }
 
+    /// The base file's name without its extension, which labels the case.
+    fn base_name(&self) -> String {
+        self.base
+            .file_stem()
+            .map_or_else(|| "case".to_owned(), |s| s.to_string_lossy().into_owned())
+    }
+
     /// A builder for this case's mission.
     pub fn builder(&self) -> anyhow::Result<SimBuilder> {
-        let name = self
-            .base
-            .file_stem()
-            .map_or_else(|| "case".to_owned(), |s| s.to_string_lossy().into_owned());
+        let name = self.base_name();
         Ok(SimBuilder::from_toml(self.to_toml()?, name))
     }
 
@@ -224,7 +225,7 @@ impl ScenarioCase {
         std::fs::create_dir_all(dir).with_context(|| format!("creating {}", dir.display()))?;
         let path = dir.join(format!(
             "case-{:016x}.toml",
-            super::fnv1a_bytes(text.as_bytes())
+            crate::recorder::fnv1a64(text.as_bytes())
         ));
         std::fs::write(&path, text).with_context(|| format!("writing {}", path.display()))?;
         Ok(path)

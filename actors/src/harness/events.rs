@@ -2,7 +2,9 @@
 
 use serde::Serialize;
 use skyrelay::fault::FaultEvent;
-use skyrelay::mission::{CoordinatorEvent, LinkEvent, Outcome, TickRecord, UavEvent};
+use skyrelay::mission::{
+    CoordinatorEvent, LinkEvent, Outcome, TickRecord, UavEvent, UavTickReport,
+};
 
 /// One entry of the event log.
 #[derive(Debug, Clone, PartialEq, Serialize)]
@@ -79,16 +81,11 @@ pub fn uav_event_time_s(event: &UavEvent) -> f64 {
 
 /// Appends the events of `tick` (ended at `time_s`) to `log`, in a fixed order: UAV events
 /// by UAV, the coordinator's, the radio's, the faults', the outcome.
-pub(super) fn append(
-    log: &mut Vec<SimEvent>,
-    tick: &TickRecord,
-    uav_events: Vec<(usize, UavEvent)>,
-    time_s: f64,
-) {
+pub(super) fn append(log: &mut Vec<SimEvent>, tick: &TickRecord, time_s: f64) {
     let k = tick.end.k;
     let at = |what| SimEvent { k, time_s, what };
     log.extend(
-        uav_events
+        UavTickReport::events_by_uav(&tick.reports)
             .into_iter()
             .map(|(uav, event)| at(What::Uav { uav, event })),
     );

@@ -253,12 +253,7 @@ impl Sim {
             return Ok(false);
         };
         let time_s = self.time_s();
-        let uav_events: Vec<_> = tick
-            .reports
-            .iter()
-            .flat_map(|r| r.events.iter().map(move |e| (r.uav, *e)))
-            .collect();
-        events::append(&mut self.log, &tick, uav_events, time_s);
+        events::append(&mut self.log, &tick, time_s);
         let schedule = self.schedule_ref();
         let (estimates, contacts) = (schedule.estimates().to_vec(), schedule.contacts().to_vec());
         for (r, snap) in tick.reports.iter().zip(&mut self.uavs) {
@@ -486,20 +481,10 @@ impl Drop for Sim {
     }
 }
 
-/// FNV-1a (64 bit) over the little-endian bytes of `values`.
+/// FNV-1a (64 bit, [`crate::recorder::fnv1a64`]) over the little-endian bytes of `values`.
 fn fnv1a(values: &[u64]) -> u64 {
     let bytes: Vec<u8> = values.iter().flat_map(|v| v.to_le_bytes()).collect();
-    fnv1a_bytes(&bytes)
-}
-
-/// FNV-1a (64 bit) over `bytes`.
-fn fnv1a_bytes(bytes: &[u8]) -> u64 {
-    let mut h: u64 = 0xcbf2_9ce4_8422_2325;
-    for &b in bytes {
-        h ^= u64::from(b);
-        h = h.wrapping_mul(0x0000_0100_0000_01b3);
-    }
-    h
+    crate::recorder::fnv1a64(&bytes)
 }
 
 #[cfg(test)]

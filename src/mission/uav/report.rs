@@ -128,6 +128,15 @@ pub const RUNAWAY_SPEED_M_S: f64 = 1e3;
 pub const RUNAWAY_RATE_RAD_S: f64 = 1e4;
 
 impl UavTickReport {
+    /// Every event of `reports` with its UAV, in UAV order (the order the recorder and the
+    /// harness log them in).
+    pub fn events_by_uav(reports: &[UavTickReport]) -> Vec<(usize, UavEvent)> {
+        reports
+            .iter()
+            .flat_map(|r| r.events.iter().map(move |e| (r.uav, *e)))
+            .collect()
+    }
+
     /// What in this UAV's state has diverged (a non-finite number, or a runaway position,
     /// speed or turn rate), or `None`. Checked before the state reaches any metric, so no NaN
     /// reaches a report.
