@@ -132,13 +132,17 @@ fn the_latency_that_costs_three_seconds_of_sync_is_found_by_bisection() {
             ok_ms = mid;
         }
     }
-    // Pinned: a change to the protocol or the radio that moves the threshold shows here.
     let threshold_s = f64::from(slow_ms) / 1000.0;
     assert!(
         sync_s(threshold_s) > bound_s && sync_s(f64::from(ok_ms) / 1000.0) <= bound_s,
         "the bisection brackets the threshold"
     );
-    eprintln!("sync time exceeds {bound_s} s from {threshold_s:.3} s of latency on");
+    // Pinned (the README quotes it): a change to the protocol or the radio that moves the
+    // threshold shows here.
+    assert_eq!(
+        slow_ms, 350,
+        "sync time exceeds {bound_s} s from {threshold_s:.3} s of latency on"
+    );
 }
 
 /// Hold UAV1's radio for 2 s in the middle of the mid-air handover, then release it: nothing
