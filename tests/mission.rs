@@ -243,6 +243,80 @@ fn a_uav_holds_for_a_mover_crossing_its_path() {
     assert_eq!(s.outcome, OutcomeKind::Completed, "{}", s.reason);
 }
 
+/// Seeds of moving-obstacle on which a mover caught a UAV (and the run failed) before a UAV
+/// had to see a haven before flying on (`UavUnit::check_way`: clear over the horizon and on
+/// to a stretch where it could stop and stand clear): 32, the patrolling box catching UAV2
+/// up from behind at the end of its travel; 37, the orbiter; 141, the box nine times. On seed
+/// 210 UAV2's path runs along the box's lane, so no timing crosses it: it holds, and its
+/// replan (around the box's whole sweep; it used to fail on the fixed move in) takes it
+/// round.
+#[test]
+fn movers_that_used_to_catch_a_uav_are_waited_for_or_flown_round() {
+    for seed in ["32", "37", "141", "210"] {
+        let s = run("moving-obstacle", &[("seed", seed)]);
+        assert_eq!(
+            s.outcome,
+            OutcomeKind::Completed,
+            "seed {seed}: {}",
+            s.reason
+        );
+        assert!(
+            s.safety.contacts.is_empty(),
+            "seed {seed}: {:?}",
+            s.safety.contacts
+        );
+        assert!(
+            s.uavs.iter().any(|u| u.holds >= 1),
+            "seed {seed}: nobody held"
+        );
+    }
+    let s = run("moving-obstacle", &[("seed", "210")]);
+    assert!(s.uavs[1].replans >= 1, "uav2 did not replan");
+}
+
+/// With the minimum-snap law the final approach of every leg (the descent from the approach
+/// point onto a platform, a standoff or home) is the straight vertical the planner checked,
+/// flown from rest, and a receiver's move in after it is level. A curve through the approach
+/// point swung out by up to 1.07 m (moving-obstacle seed 134: UAV1's transport leg, into UAV2
+/// waiting beside the platform).
+#[test]
+fn minimum_snap_legs_end_with_a_straight_final_approach() {
+    for seed in ["11", "134"] {
+        let setup = MissionSetup::from_scenario(&scenario("moving-obstacle", &[("seed", seed)]));
+        let plan = MissionPlanner::new(&setup)
+            .expect("planner")
+            .plan_all()
+            .expect("plan");
+        for (u, legs) in plan.legs.iter().enumerate() {
+            for (l, leg) in legs.iter().enumerate() {
+                let w = &leg.plan.waypoints_ned;
+                let (i, top) = w
+                    .windows(2)
+                    .enumerate()
+                    .rev()
+                    .find(|(_, s)| (s[1] - s[0]).truncate().length() < 1e-9 && s[1].z > s[0].z)
+                    .map(|(i, s)| (i, s[0]))
+                    .expect("a leg ends with a descent");
+                let pieces = leg.trajectory.pieces();
+                let after = w.len() - 1 - i;
+                for (j, piece) in pieces[pieces.len() - after..].iter().enumerate() {
+                    for k in 0..=50 {
+                        let t = piece.start_time_s + piece.duration_s * f64::from(k) / 50.0;
+                        let p = leg.trajectory.at(t).position_ned;
+                        if j == 0 {
+                            let off = (p - top).truncate().length();
+                            assert!(off < 1e-6, "uav{} leg {l}: {off} m off the descent", u + 1);
+                        } else {
+                            let dz = (p.z - w[w.len() - 1].z).abs();
+                            assert!(dz < 1e-6, "uav{} leg {l}: move in {dz} m off level", u + 1);
+                        }
+                    }
+                }
+            }
+        }
+    }
+}
+
 /// The moving-obstacle scenario: uav2 holds for the patrolling box during its climb. The hold
 /// slows the leg clock smoothly (with the chain-rule terms of the time scaling), so the UAV
 /// stays on its path while it brakes, waits and speeds up again; and its minimum-snap first

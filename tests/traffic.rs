@@ -7,14 +7,16 @@ use skyrelay::mission::{MissionSummary, OutcomeKind, run_setup};
 use skyrelay::scenario::Scenario;
 
 fn run(name: &str, seed: u64, deconflict: bool) -> MissionSummary {
+    run_with(name, seed, deconflict, &[])
+}
+
+fn run_with(name: &str, seed: u64, deconflict: bool, more: &[(&str, &str)]) -> MissionSummary {
     let path = format!("{}/scenarios/{name}.toml", env!("CARGO_MANIFEST_DIR"));
     let seed = seed.to_string();
     let flag = deconflict.to_string();
-    let sc = Scenario::load_with_overrides(
-        &path,
-        &[("seed", seed.as_str()), ("sim.deconflict", flag.as_str())],
-    )
-    .expect("scenario loads");
+    let mut overrides = vec![("seed", seed.as_str()), ("sim.deconflict", flag.as_str())];
+    overrides.extend_from_slice(more);
+    let sc = Scenario::load_with_overrides(&path, &overrides).expect("scenario loads");
     let s = run_setup(&MissionSetup::from_scenario(&sc)).expect("mission runs");
     eprintln!("{name} seed {seed} deconflict {deconflict}: {}", s.reason);
     s
@@ -66,22 +68,40 @@ fn with_deconfliction_one_uav_gives_way_and_the_mission_completes() {
     }
 }
 
-/// A run that ends at the time limit while a UAV gives way says so: mid-air seed 27 (one of
-/// the seeds where the two UAVs stand in each other's way after the transfer and the replan
-/// fails; README, "Safety on every seed").
+/// Mid-air seeds 27 and 234: after the transfer the two UAVs stand in each other's way (the
+/// giver, returning, gives way to the carrier beside it, and the carrier waits for the giver
+/// standing within the passing distance). Without replanning (`sim.replan_after_s = 0`) both
+/// hold until the time limit, and the reason says so; with it the giver's new path (planned
+/// from where it stands, beside the carrier) takes it away, and the carrier starts again only
+/// once the giver's path no longer closes in on it (`TrafficRules::give_way_to_on_start`):
+/// both complete with no contact (on seed 234 the giver came within 0.26 m of the carrier
+/// before that rule).
 #[test]
-fn a_time_limit_reason_names_the_hold_in_progress() {
-    let s = run("mid-air", 27, true);
-    assert_eq!(s.outcome, OutcomeKind::Failed);
-    assert!(
-        s.reason.contains("; it had held since t = ") && s.reason.contains("giving way to uav1"),
-        "{}",
-        s.reason
-    );
-    assert!(s.safety.contacts.is_empty(), "{:?}", s.safety.contacts);
-    // The same, as data: a time limit, stuck with a hold that gives way to uav1.
-    let cause = serde_json::to_value(&s.cause).expect("json");
-    assert_eq!(cause["kind"], "time-limit", "{cause}");
-    assert_eq!(cause["stuck"]["hold"]["giving_way_to"], "uav1", "{cause}");
-    assert_eq!(s.reason, s.cause.to_string());
+fn two_uavs_in_each_others_way_replan_or_the_reason_names_the_hold() {
+    for seed in [27, 234] {
+        let s = run_with("mid-air", seed, true, &[("sim.replan_after_s", "0")]);
+        assert_eq!(s.outcome, OutcomeKind::Failed);
+        assert!(
+            s.reason.contains("; it had held since t = ")
+                && s.reason.contains("giving way to uav1"),
+            "{}",
+            s.reason
+        );
+        assert!(s.safety.contacts.is_empty(), "{:?}", s.safety.contacts);
+        // The same, as data: a time limit, stuck with a hold that gives way to uav1.
+        let cause = serde_json::to_value(&s.cause).expect("json");
+        assert_eq!(cause["kind"], "time-limit", "{cause}");
+        assert_eq!(cause["stuck"]["hold"]["giving_way_to"], "uav1", "{cause}");
+        assert_eq!(s.reason, s.cause.to_string());
+
+        let s = run("mid-air", seed, true);
+        assert_eq!(
+            s.outcome,
+            OutcomeKind::Completed,
+            "seed {seed}: {}",
+            s.reason
+        );
+        assert!(s.safety.contacts.is_empty(), "{:?}", s.safety.contacts);
+        assert!(s.uavs[0].replans >= 1, "seed {seed}: uav1 did not replan");
+    }
 }

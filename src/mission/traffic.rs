@@ -136,6 +136,30 @@ impl TrafficRules {
         path_ned: &[DVec3],
         others: &[TrafficSignal],
     ) -> Option<usize> {
+        self.first_in_way(me, path_ned, others, false)
+    }
+
+    /// As [`TrafficRules::give_way_to`], for a UAV that would start again from a hold: it
+    /// also waits for a UAV without the right of way that is moving and that the path closes
+    /// in on below `separation_m`. That one gives way only once it sees the starter's new
+    /// intent, a tick late and a stop's ramp long, which is too late when the two are close
+    /// (two UAVs side by side after a mid-air handover, one replanned past the other).
+    pub fn give_way_to_on_start(
+        &self,
+        me: &TrafficSignal,
+        path_ned: &[DVec3],
+        others: &[TrafficSignal],
+    ) -> Option<usize> {
+        self.first_in_way(me, path_ned, others, true)
+    }
+
+    fn first_in_way(
+        &self,
+        me: &TrafficSignal,
+        path_ned: &[DVec3],
+        others: &[TrafficSignal],
+        starting: bool,
+    ) -> Option<usize> {
         others
             .iter()
             .filter(|o| o.uav != me.uav && !self.left_to_handover(me, o))
@@ -143,7 +167,10 @@ impl TrafficRules {
                 let keep = if o.has_right_of_way_over(me) {
                     self.separation_m
                 } else if !o.standing_still() {
-                    return false;
+                    if !starting {
+                        return false;
+                    }
+                    self.separation_m
                 } else if o.giving_way_to == Some(me.uav) {
                     self.passing_m
                 } else {
@@ -353,5 +380,47 @@ mod tests {
         // A pair that is not of one handover (0 and 2) is always traffic.
         let third = signal(2, false, Phase::Pickup, vec![h; 13]);
         assert!(!rules.left_to_handover(&giver, &third));
+    }
+
+    #[test]
+    fn a_uav_starting_from_a_hold_waits_for_a_moving_one_without_the_right_of_way() {
+        let rules = rules();
+        // The carrier (right of way) would start towards where the returning UAV, already
+        // moving, is heading: flying on it never waits for it, starting it does.
+        let carrier_path = line(DVec3::ZERO, DVec3::X, 13, 0.25);
+        let carrier = signal(1, true, Phase::Transport, carrier_path.clone());
+        let returning = signal(
+            0,
+            false,
+            Phase::Return,
+            line(
+                DVec3::new(2.0, 0.5, 0.0),
+                DVec3::new(0.0, -0.2, 0.0),
+                13,
+                0.25,
+            ),
+        );
+        let others = std::slice::from_ref(&returning);
+        assert_eq!(rules.give_way_to(&carrier, &carrier_path, others), None);
+        assert_eq!(
+            rules.give_way_to_on_start(&carrier, &carrier_path, others),
+            Some(0)
+        );
+        // One that moves away from the starter's path does not hold it.
+        let leaving = signal(
+            0,
+            false,
+            Phase::Return,
+            line(
+                DVec3::new(0.0, 1.0, 0.0),
+                DVec3::new(0.0, 1.0, 0.0),
+                13,
+                0.25,
+            ),
+        );
+        assert_eq!(
+            rules.give_way_to_on_start(&carrier, &carrier_path, &[leaving]),
+            None
+        );
     }
 }

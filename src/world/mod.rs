@@ -362,6 +362,12 @@ impl World {
         }
         let duration = t1_s - t0_s;
         for (m, s) in self.moving.iter().zip(&self.movers) {
+            // Cheap exact pre-test: the mover stays within its reach of where it starts, so a
+            // segment farther than that, its bounding radius and the clearance is clear of it.
+            let reach = m.motion.reach_within_m(duration) + m.shape.bounding_radius_m();
+            if distance_to_segment(m.center_at(t0_s), a_ned, b_ned) > reach + clearance_m {
+                continue;
+            }
             if duration.is_nan() || duration <= 0.0 {
                 let pose = m.shape.pose(m.center_at(t0_s), m.yaw_rad);
                 let hit = if a_ned == b_ned {
@@ -442,6 +448,18 @@ fn with_name(e: WorldError, name: &str) -> WorldError {
             problem: format!("{problem} (obstacle \"{name}\")"),
         },
     }
+}
+
+/// Distance from `p` to the segment from `a` to `b` [m].
+fn distance_to_segment(p: DVec3, a: DVec3, b: DVec3) -> f64 {
+    let ab = b - a;
+    let len2 = ab.length_squared();
+    let u = if len2 > 0.0 {
+        ((p - a).dot(ab) / len2).clamp(0.0, 1.0)
+    } else {
+        0.0
+    };
+    p.distance(a + u * ab)
 }
 
 #[cfg(test)]

@@ -177,6 +177,25 @@ impl Motion {
         }
     }
 
+    /// An upper bound of how far the centre can get from where it is within `duration_s`
+    /// [m]: the speed bound times the duration, and never more than the extent of everywhere
+    /// the centre can be (the orbit's diameter, the waypoints' box diagonal).
+    pub fn reach_within_m(&self, duration_s: f64) -> f64 {
+        let travel = self.max_speed_m_s() * duration_s.max(0.0);
+        let extent = match self {
+            Motion::Linear { .. } => f64::INFINITY,
+            Motion::Waypoints { points_ned, .. } => {
+                let lo = points_ned.iter().fold(DVec3::INFINITY, |a, p| a.min(*p));
+                let hi = points_ned
+                    .iter()
+                    .fold(DVec3::NEG_INFINITY, |a, p| a.max(*p));
+                lo.distance(hi)
+            }
+            Motion::Circular { radius_m, .. } => 2.0 * radius_m,
+        };
+        travel.min(extent)
+    }
+
     /// Splits `[t0_s, t1_s]` into pieces over which the centre is replaced by the chord between
     /// its end positions, each with the largest distance [m] between the true centre and the
     /// chord. Linear and waypoint motion are piecewise linear, so their pieces end at the

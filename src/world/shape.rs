@@ -81,6 +81,17 @@ impl Shape {
         )
     }
 
+    /// Radius of the smallest sphere about the centre that holds the shape [m].
+    pub fn bounding_radius_m(&self) -> f64 {
+        match *self {
+            Shape::Cuboid { half_extents } => half_extents.length(),
+            Shape::Cylinder {
+                radius_m,
+                half_height_m,
+            } => radius_m.hypot(half_height_m),
+        }
+    }
+
     /// Half of the vertical extent [m] (for support surfaces and quick bounds).
     pub fn half_height_m(&self) -> f64 {
         match *self {

@@ -335,3 +335,47 @@ fn timed_segment_is_never_free_when_dense_sampling_collides() {
     }
     assert!(free > 30 && blocked > 30, "free {free} blocked {blocked}");
 }
+
+#[test]
+fn a_movers_reach_bounds_how_far_it_gets() {
+    let circular = Motion::Circular {
+        center_ned: DVec3::new(11.0, 11.0, -6.0),
+        radius_m: 5.0,
+        angular_speed_rad_s: 0.9,
+        phase_rad: 0.0,
+    };
+    let patrol = Motion::Waypoints {
+        points_ned: vec![
+            DVec3::new(4.0, 4.0, -6.0),
+            DVec3::new(18.0, 4.0, -6.0),
+            DVec3::new(18.0, 18.0, -6.0),
+        ],
+        speed_m_s: 3.0,
+        mode: WaypointMode::PingPong,
+    };
+    let mut rng = ChaCha8Rng::seed_from_u64(9);
+    for motion in [circular, patrol] {
+        let mut tight = 0;
+        for _ in 0..500 {
+            let t = rng.random_range(0.0..60.0);
+            let dt = rng.random_range(0.0..30.0);
+            let reach = motion.reach_within_m(dt);
+            let far = (0..=200)
+                .map(|k| {
+                    let tau = dt * k as f64 / 200.0;
+                    motion.center_at(t + tau).distance(motion.center_at(t))
+                })
+                .fold(0.0, f64::max);
+            assert!(
+                far <= reach + 1e-9,
+                "{motion:?}: {far} m in {dt} s > {reach}"
+            );
+            tight += usize::from(far > 0.8 * reach);
+        }
+        // A bound, not a guess: often nearly reached.
+        assert!(
+            tight > 100,
+            "{motion:?}: reached 80 % of the bound {tight} times"
+        );
+    }
+}

@@ -3,25 +3,6 @@
 
 use super::*;
 
-/// A mid-air receiver's first leg for a law that does not stop at waypoints: the route to the
-/// standoff (its gate, where it may wait for the coordinator's clearance) ends at rest, and
-/// the sideways move in is a septic segment. Without the rest, a UAV stopped at the gate
-/// would be told to stand still at a point of the path where the reference says "move at
-/// full speed". The last segment gets its configured share of the leg's time.
-pub(super) fn build_to_rest_at_gate(
-    cfg: &TrajectoryConfig,
-    waypoints: &[DVec3],
-    duration_s: f64,
-    free: &dyn Fn(DVec3, DVec3) -> bool,
-) -> Result<Trajectory, TrajectoryError> {
-    let n = waypoints.len();
-    if n < 3 {
-        return Trajectory::build(cfg, waypoints, duration_s, 0.0, free);
-    }
-    let shares = split_durations(waypoints, duration_s, cfg.split)?;
-    route_then_septic(cfg, waypoints, duration_s, shares[n - 2], free)
-}
-
 /// `cfg` with the septic law (stops at every waypoint).
 pub(super) fn septic_law(cfg: &TrajectoryConfig) -> TrajectoryConfig {
     TrajectoryConfig {
@@ -30,25 +11,50 @@ pub(super) fn septic_law(cfg: &TrajectoryConfig) -> TrajectoryConfig {
     }
 }
 
-/// The route to the second-to-last waypoint with `cfg`, ending at rest, then the last segment
-/// as a septic of `last_s` seconds; `duration_s` in all. Needs at least three waypoints.
+/// The configured split's shares of `duration_s` for the last `last` segments of
+/// `waypoints` (at most all but one) [s].
+pub(super) fn shares_of_last(
+    cfg: &TrajectoryConfig,
+    waypoints: &[DVec3],
+    duration_s: f64,
+    last: usize,
+) -> Result<Vec<f64>, TrajectoryError> {
+    let shares = split_durations(waypoints, duration_s, cfg.split)?;
+    let last = last.min(shares.len().saturating_sub(1));
+    Ok(shares[shares.len() - last..].to_vec())
+}
+
+/// The route with `cfg`, ending at rest, then its last `last_s.len()` segments as septic
+/// segments of `last_s` seconds each; `duration_s` in all. A UAV stopped at the end of the
+/// route (a receiver at its gate) is then told to stand still where it stands, and the
+/// septic segments are the straight lines the planner checked. With no septic segments (or
+/// none left for the route) the whole leg is flown with `cfg`.
 pub(super) fn route_then_septic(
     cfg: &TrajectoryConfig,
     waypoints: &[DVec3],
     duration_s: f64,
-    last_s: f64,
+    last_s: &[f64],
     free: &dyn Fn(DVec3, DVec3) -> bool,
 ) -> Result<Trajectory, TrajectoryError> {
     let n = waypoints.len();
+    let k = last_s.len();
+    if k == 0 || n < k + 2 {
+        return Trajectory::build(cfg, waypoints, duration_s, 0.0, free);
+    }
+    let fixed_s: f64 = last_s.iter().sum();
     let mut trajectory =
-        Trajectory::build(cfg, &waypoints[..n - 1], duration_s - last_s, 0.0, free)?;
-    trajectory.append(Trajectory::build(
-        &septic_law(cfg),
-        &waypoints[n - 2..],
-        last_s,
-        0.0,
-        free,
-    )?)?;
+        Trajectory::build(cfg, &waypoints[..n - k], duration_s - fixed_s, 0.0, free)?;
+    let septic = septic_law(cfg);
+    for (j, &t) in last_s.iter().enumerate() {
+        let i = n - k - 1 + j;
+        trajectory.append(Trajectory::build(
+            &septic,
+            &waypoints[i..i + 2],
+            t,
+            0.0,
+            free,
+        )?)?;
+    }
     Ok(trajectory)
 }
 

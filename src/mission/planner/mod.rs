@@ -30,7 +30,7 @@ mod build;
 mod leg;
 
 pub use build::standoff_distance_m;
-use build::{build_to_rest_at_gate, meeting_point, route_then_septic, septic_law};
+use build::{meeting_point, route_then_septic, septic_law, shares_of_last};
 pub use leg::{Leg, LegId, LegPlan, LegTrajectory};
 
 /// All legs of all UAVs.
@@ -109,8 +109,12 @@ pub struct ReplanRequest {
     pub time_s: f64,
     /// Replans of this UAV before this one.
     pub attempt: u32,
-    /// Where the movers will be: their shapes at sampled times over the horizon.
+    /// Where the movers and (deconflicting) the other UAVs will be: their shapes at sampled
+    /// times over the horizon (`sim.mover_horizon_s`).
     pub avoid: Vec<Obstacle>,
+    /// Where the movers will be after the horizon, to the end of the haven search (15 s):
+    /// avoided too where a path exists around them.
+    pub avoid_later: Vec<Obstacle>,
     /// Planned length over duration of the leg being replaced [m/s].
     pub average_speed_m_s: f64,
 }
@@ -217,8 +221,13 @@ impl MissionPlanner {
 
     /// The trajectory of leg `id` along `waypoints` in `duration_s`: the configured law and
     /// split, except that a relay's level moves take [`MissionPlanner::dock_time_s`] and end at
-    /// rest, and a mid-air receiver's route to its standoff ends at rest
-    /// ([`build_to_rest_at_gate`]).
+    /// rest, and, for a law that does not stop at waypoints (minimum snap), the route ends at
+    /// rest at the approach point and the final approach down to the goal (and a receiver's
+    /// move in after it) is flown rest to rest with the septic law ([`route_then_septic`]):
+    /// the descent onto a platform or home is then the straight vertical the planner checked
+    /// and the keep-out boxes assume, where a curve through the approach point swings out
+    /// past it (over a metre on moving-obstacle's transport leg, into the receiver waiting
+    /// beside the platform).
     fn build_leg(
         &self,
         id: LegId,
@@ -228,29 +237,47 @@ impl MissionPlanner {
     ) -> Result<Trajectory, TrajectoryError> {
         let cfg = &self.setup.trajectory;
         let n = waypoints.len();
-        if self.is_relay_receiver_leg(id) && n >= 3 {
-            let dock = self.dock_time_s().min(0.5 * duration_s);
-            return route_then_septic(cfg, waypoints, duration_s, dock, free);
+        let dock = self.dock_time_s().min(0.5 * duration_s);
+        let gated =
+            id.leg == Leg::ToPickup && id.uav > 0 && self.standoffs_ned[id.uav - 1].is_some();
+        if cfg.law == TimeLaw::Septic {
+            if self.is_relay_receiver_leg(id) && n >= 3 {
+                return route_then_septic(cfg, waypoints, duration_s, &[dock], free);
+            }
+            if self.is_relay_giver_leg(id) && n >= 3 {
+                let mut t = Trajectory::build(&septic_law(cfg), &waypoints[..2], dock, 0.0, free)?;
+                t.append(Trajectory::build(
+                    cfg,
+                    &waypoints[1..],
+                    duration_s - dock,
+                    0.0,
+                    free,
+                )?)?;
+                return Ok(t);
+            }
+            return Trajectory::build(cfg, waypoints, duration_s, 0.0, free);
         }
+        let descent = usize::from(self.setup.planner.approach_height_m > 0.0);
         if self.is_relay_giver_leg(id) && n >= 3 {
-            let dock = self.dock_time_s().min(0.5 * duration_s);
             let mut t = Trajectory::build(&septic_law(cfg), &waypoints[..2], dock, 0.0, free)?;
-            t.append(Trajectory::build(
+            let rest = &waypoints[1..];
+            let times = shares_of_last(cfg, rest, duration_s - dock, descent)?;
+            t.append(route_then_septic(
                 cfg,
-                &waypoints[1..],
+                rest,
                 duration_s - dock,
-                0.0,
+                &times,
                 free,
             )?)?;
             return Ok(t);
         }
-        let gated =
-            id.leg == Leg::ToPickup && id.uav > 0 && self.standoffs_ned[id.uav - 1].is_some();
-        if gated && cfg.law != TimeLaw::Septic {
-            build_to_rest_at_gate(cfg, waypoints, duration_s, free)
-        } else {
-            Trajectory::build(cfg, waypoints, duration_s, 0.0, free)
+        let mut times = shares_of_last(cfg, waypoints, duration_s, descent + usize::from(gated))?;
+        if self.is_relay_receiver_leg(id)
+            && let Some(move_in) = times.last_mut()
+        {
+            *move_in = dock;
         }
+        route_then_septic(cfg, waypoints, duration_s, &times, free)
     }
 
     /// Legs that share a handover's airspace are planned around the other UAV's fixed part of
@@ -266,6 +293,22 @@ impl MissionPlanner {
     /// * a relay giver's return leg, around where the receiver will be while the giver leaves:
     ///   its standoff, its move in, and its climb from the handover point.
     fn keep_out(&self, id: LegId) -> Option<World> {
+        let boxes = self.keep_out_boxes(id);
+        if boxes.is_empty() {
+            return None;
+        }
+        let w = &self.setup.world;
+        let (start, goal) = self.endpoints(id);
+        let mut obstacles = w.obstacles().to_vec();
+        // A box that would cover the leg's own start or goal (spheres too large for the
+        // handover's spacing) is left out: the plan stays possible, and the safety monitor
+        // judges the flight.
+        obstacles.extend(self.clear_of(boxes, &[start, goal]));
+        World::new(*w.bounds(), obstacles, w.moving().to_vec()).ok()
+    }
+
+    /// The keep-out boxes of leg `id` (see [`MissionPlanner::keep_out`]), all of them.
+    fn keep_out_boxes(&self, id: LegId) -> Vec<Obstacle> {
         let n = self.setup.uavs.len();
         let up = DVec3::Z * self.setup.planner.approach_height_m;
         let mut boxes: Vec<(&str, DVec3, DVec3)> = Vec::new();
@@ -289,25 +332,24 @@ impl MissionPlanner {
             }
             boxes.push(("receiver's climb", point - up, point));
         }
-        if boxes.is_empty() {
-            return None;
-        }
         let r = DVec3::splat(2.0 * self.setup.uav_radius_m);
-        let w = &self.setup.world;
-        let (start, goal) = self.endpoints(id);
+        boxes
+            .into_iter()
+            .map(|(name, a, b)| Obstacle::aabb(name, a.min(b) - r, a.max(b) + r))
+            .collect()
+    }
+
+    /// The obstacles of `extra` that leave every point of `points` the planner's clearance.
+    fn clear_of(&self, extra: Vec<Obstacle>, points: &[DVec3]) -> Vec<Obstacle> {
+        let bounds = *self.setup.world.bounds();
         let clearance = self.setup.planner.clearance_m;
-        let mut obstacles = w.obstacles().to_vec();
-        for (name, a, b) in boxes {
-            let keep_out = Obstacle::aabb(name, a.min(b) - r, a.max(b) + r);
-            // A box that would cover the leg's own start or goal (spheres too large for the
-            // handover's spacing) is left out: the plan stays possible, and the safety
-            // monitor judges the flight.
-            let alone = World::new(*w.bounds(), vec![keep_out.clone()], Vec::new()).ok()?;
-            if alone.is_point_free(start, clearance) && alone.is_point_free(goal, clearance) {
-                obstacles.push(keep_out);
-            }
-        }
-        World::new(*w.bounds(), obstacles, w.moving().to_vec()).ok()
+        extra
+            .into_iter()
+            .filter(|o| {
+                World::new(bounds, vec![o.clone()], Vec::new())
+                    .is_ok_and(|alone| points.iter().all(|&p| alone.is_point_free(p, clearance)))
+            })
+            .collect()
     }
 
     /// The planning query of leg `id` exactly as [`MissionPlanner::plan_leg`] poses it to
@@ -400,25 +442,50 @@ impl MissionPlanner {
             message: format!("replan {}: {message}", request.attempt + 1),
         };
         let (_, goal) = self.endpoints(id);
-        let base = self
-            .keep_out(id)
-            .unwrap_or_else(|| self.setup.world.clone());
-        let mut obstacles = base.obstacles().to_vec();
-        obstacles.extend(request.avoid.iter().cloned());
-        let world =
-            World::new(*base.bounds(), obstacles, Vec::new()).map_err(|e| err(e.to_string()))?;
-        let mut rng = ChaCha8Rng::seed_from_u64(self.setup.seed);
-        rng.set_stream(
-            REPLAN_STREAM + 1000 * u64::from(request.attempt) + 3 * id.uav as u64 + id.leg as u64,
+        let start = request.from_ned;
+        let statics = self.setup.world.obstacles();
+        let bounds = *self.setup.world.bounds();
+        // Around the static world, the leg's keep-out boxes and where the movers and the
+        // other UAVs will be; first over the whole of the request's window (a path clear of
+        // a patrol's whole sweep need not be timed against it), then over the near part
+        // alone. A keep-out box or a place of the request that covers where the UAV stands
+        // or its goal is left out, as the first plan leaves out the boxes on its ends: the
+        // UAV's check of the way judges the flight there.
+        let near = self.clear_of(
+            self.keep_out_boxes(id)
+                .into_iter()
+                .chain(request.avoid.iter().cloned())
+                .collect(),
+            &[start, goal],
         );
-        let plan = crate::plan::plan(
-            &self.setup.planner,
-            &world,
-            request.from_ned,
-            goal,
-            &mut rng,
-        )
-        .map_err(|e| err(e.to_string()))?;
+        let later = self.clear_of(request.avoid_later.clone(), &[start, goal]);
+        let world_with = |extra: &[Obstacle]| {
+            let obstacles = statics.iter().chain(extra).cloned().collect();
+            World::new(bounds, obstacles, Vec::new()).map_err(|e| err(e.to_string()))
+        };
+        let plan_in = |world: &World| {
+            let mut rng = ChaCha8Rng::seed_from_u64(self.setup.seed);
+            rng.set_stream(
+                REPLAN_STREAM
+                    + 1000 * u64::from(request.attempt)
+                    + 3 * id.uav as u64
+                    + id.leg as u64,
+            );
+            crate::plan::plan(&self.setup.planner, world, start, goal, &mut rng)
+        };
+        let whole: Vec<Obstacle> = near.iter().chain(&later).cloned().collect();
+        let world = world_with(&whole)?;
+        let plan = match plan_in(&world) {
+            Ok(plan) => plan,
+            Err(_) if !later.is_empty() => {
+                plan_in(&world_with(&near)?).map_err(|e| err(e.to_string()))?
+            }
+            Err(e) => return Err(err(e.to_string())),
+        };
+        // The trajectory (its corners and the fixed move in to a platform) is checked as the
+        // first plan's is, against the static world, and against the request's near places.
+        let request_near = self.clear_of(request.avoid.clone(), &[start, goal]);
+        let world = world_with(&request_near)?;
         let plan = self.with_move_in(id, plan);
         let duration_s = (plan.length_m / request.average_speed_m_s.max(0.1)).max(1.0);
         let clearance = self.setup.planner.clearance_m * 0.99;

@@ -88,6 +88,9 @@ const BACK_UP_BELOW_SPEED: f64 = 0.2;
 /// How long the point where a hold stops must stay clear of moving obstacles after the
 /// horizon [s].
 const STAND_CHECK_S: f64 = 10.0;
+/// How far ahead a way is followed to a haven, a stretch where the UAV could stop and
+/// stand clear of the moving obstacles [s].
+const HAVEN_HORIZON_S: f64 = 15.0;
 /// Time between two moving-obstacle checks (rounded to whole ticks, at least one) [s].
 const MOVER_CHECK_PERIOD_S: f64 = 0.1;
 

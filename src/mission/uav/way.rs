@@ -3,6 +3,11 @@
 
 use super::*;
 
+/// Samples in a row where a UAV could stand clear that make a haven: a stop's ramp long.
+fn haven_samples() -> usize {
+    (HOLD_RAMP_S / LOOKAHEAD_STEP_S).ceil() as usize + 1
+}
+
 impl UavUnit {
     /// After `replan_after_s` of holding, standing still on its path, the UAV asks for a
     /// new path to its leg's goal around where the movers and (deconflicting) the other UAVs
@@ -26,13 +31,17 @@ impl UavUnit {
             return None;
         }
         let steps = self.lookahead_steps;
-        let movers = world.moving().iter().flat_map(|m| {
-            (0..=steps).map(move |j| {
-                let mut o = m.obstacle_at(t0 + j as f64 * LOOKAHEAD_STEP_S);
-                o.name = format!("{} (in {:.2} s)", m.name, j as f64 * LOOKAHEAD_STEP_S);
-                o
+        let mover_samples = |range: std::ops::RangeInclusive<usize>| {
+            world.moving().iter().flat_map(move |m| {
+                range.clone().map(move |j| {
+                    let mut o = m.obstacle_at(t0 + j as f64 * LOOKAHEAD_STEP_S);
+                    o.name = format!("{} (in {:.2} s)", m.name, j as f64 * LOOKAHEAD_STEP_S);
+                    o
+                })
             })
-        });
+        };
+        let movers = mover_samples(0..=steps);
+        let avoid_later = mover_samples(steps + 1..=self.haven_steps()).collect();
         // The other UAVs where they will be, as boxes their sphere wide (the planner keeps its
         // clearance around them too): a UAV standing close by does not put the start inside.
         let half = DVec3::splat(self.uav_radius_m);
@@ -61,6 +70,7 @@ impl UavUnit {
             time_s: t0,
             attempt: self.replans,
             avoid,
+            avoid_later,
             average_speed_m_s: l.plan.length_m / l.duration_s().max(1e-9),
         })
     }
@@ -119,7 +129,6 @@ impl UavUnit {
             return;
         }
         let clearance = self.uav_radius_m + MOVER_MARGIN_M;
-        let t_end = t0 + self.lookahead_steps as f64 * LOOKAHEAD_STEP_S;
         // The ramp to a new speed factor: a stop's `HOLD_RAMP_S`, longer for a larger change
         // (from backing up to full speed: twice as long, at the same peak of `ṡ`).
         let ramp_s = |from: f64, to: f64| HOLD_RAMP_S * (to - from).abs().max(1.0);
@@ -144,43 +153,67 @@ impl UavUnit {
             } else if trial.target() != target {
                 trial.retarget(t0, target, ramp_s(trial.sample(t0).s, target));
             }
-            let path = self.predicted_path(leg, &trial, t0);
+            let path = self.predicted_path(leg, &trial, t0, self.lookahead_steps);
             let clear_segments = if self.world.moving().is_empty() {
                 path.len()
             } else {
-                let moving = path.windows(2).enumerate().take_while(|(j, w)| {
-                    let ta = t0 + *j as f64 * LOOKAHEAD_STEP_S;
-                    self.world.is_timed_segment_free(
-                        w[0],
-                        ta,
-                        w[1],
-                        ta + LOOKAHEAD_STEP_S,
-                        clearance,
-                    )
-                });
-                let n = moving.count();
-                // A hold stands where it stops for a while: that point must stay clear for
-                // longer than the horizon (a patrol that turns back sweeps it later).
-                let stand_clear = target != 0.0
-                    || path.last().is_some_and(|&p| {
-                        self.world.is_timed_segment_free(
-                            p,
-                            t_end,
-                            p,
-                            t_end + STAND_CHECK_S,
-                            clearance,
-                        )
-                    });
-                if n + 1 == path.len() && stand_clear {
-                    path.len()
-                } else {
-                    n
-                }
+                let ahead = self.predicted_path(leg, &trial, t0, self.haven_steps());
+                self.clear_of_movers(&ahead, t0, clearance)
             };
             let mover_clear = clear_segments == path.len();
+            if std::env::var("DBG_WAY").is_ok() && self.index == 1 && (44.0..47.0).contains(&t0) {
+                let m = &self.world.moving()[1];
+                let ahead = self.predicted_path(leg, &trial, t0, self.haven_steps());
+                let stands: String = (0..ahead.len())
+                    .map(|j| {
+                        let t = t0 + j as f64 * LOOKAHEAD_STEP_S;
+                        if self.world.is_timed_segment_free(
+                            ahead[j],
+                            t,
+                            ahead[j],
+                            t + STAND_CHECK_S,
+                            clearance,
+                        ) {
+                            's'
+                        } else {
+                            '.'
+                        }
+                    })
+                    .collect();
+                let segs: String = ahead
+                    .windows(2)
+                    .enumerate()
+                    .map(|(j, w)| {
+                        let t = t0 + j as f64 * LOOKAHEAD_STEP_S;
+                        if self.world.is_timed_segment_free(
+                            w[0],
+                            t,
+                            w[1],
+                            t + LOOKAHEAD_STEP_S,
+                            clearance,
+                        ) {
+                            '-'
+                        } else {
+                            'x'
+                        }
+                    })
+                    .collect();
+                eprintln!(
+                    "t0={t0:.2} target={target} clear={clear_segments}/{} pos={:.2?} box={:.2?}\n  {stands}\n  {segs}\n  end={:.2?}",
+                    path.len(),
+                    self.state.position_ned,
+                    m.center_at(t0),
+                    ahead.last()
+                );
+            }
             let give_way_to = match &self.traffic_rules {
                 Some(rules) if traffic.len() > 1 => {
-                    rules.give_way_to(&self.signal_with(path.clone()), &path, traffic)
+                    let me = self.signal_with(path.clone());
+                    if target == 1.0 && self.holding {
+                        rules.give_way_to_on_start(&me, &path, traffic)
+                    } else {
+                        rules.give_way_to(&me, &path, traffic)
+                    }
                 }
                 _ => None,
             };
@@ -252,19 +285,75 @@ impl UavUnit {
                     })
                     .collect()
             }
-            Some(leg) => self.predicted_path(leg, &self.speed, t1_s),
+            Some(leg) => self.predicted_path(leg, &self.speed, t1_s, steps),
         };
         self.signal_with(intent)
+    }
+
+    /// Look-ahead samples to the end of the haven search ([`HAVEN_HORIZON_S`], and at least
+    /// the horizon plus one haven).
+    fn haven_steps(&self) -> usize {
+        let haven = (HAVEN_HORIZON_S / LOOKAHEAD_STEP_S).ceil() as usize;
+        haven.max(self.lookahead_steps + haven_samples())
+    }
+
+    /// How many segments of the way `ahead` (samples [`LOOKAHEAD_STEP_S`] apart from `t0_s`)
+    /// keep `clearance_m` from every moving obstacle, counted up to the horizon; one more
+    /// than the horizon's segments if the way is safe: clear over the horizon and on to a
+    /// haven, [`haven_samples`] samples in a row (as long as a stop's ramp) at each of which
+    /// the UAV could stand clear for [`STAND_CHECK_S`]. Flying on through a mover's lane is
+    /// then decided before the UAV enters it: a UAV inside the lane when the mover comes
+    /// into the horizon could neither cross nor stop in time. A hold's way ends where it
+    /// stops, so its haven is that point.
+    fn clear_of_movers(&self, ahead: &[DVec3], t0_s: f64, clearance_m: f64) -> usize {
+        let steps = self.lookahead_steps;
+        let at = |j: usize| t0_s + j as f64 * LOOKAHEAD_STEP_S;
+        let stands = |j: usize| {
+            let (p, t) = (ahead[j], at(j));
+            self.world
+                .is_timed_segment_free(p, t, p, t + STAND_CHECK_S, clearance_m)
+        };
+        let mut run = 0;
+        if steps == 0 && stands(0) {
+            run = 1;
+        }
+        for (j, w) in ahead.windows(2).enumerate() {
+            if run >= haven_samples() {
+                return steps + 1;
+            }
+            if !self
+                .world
+                .is_timed_segment_free(w[0], at(j), w[1], at(j + 1), clearance_m)
+            {
+                return j.min(steps);
+            }
+            run = if j + 1 >= steps && stands(j + 1) {
+                run + 1
+            } else {
+                0
+            };
+        }
+        if run >= haven_samples() {
+            steps + 1
+        } else {
+            steps
+        }
     }
 
     /// Where the UAV will be on leg `leg` at `t_s + j · LOOKAHEAD_STEP_S`, `j = 0..=steps`,
     /// if its leg clock advances by `speed` from `t_s` (held within the leg and the gate): the
     /// reference there, shifted by the current tracking error, world NED [m].
-    pub(super) fn predicted_path(&self, leg: Leg, speed: &SpeedProfile, t_s: f64) -> Vec<DVec3> {
+    pub(super) fn predicted_path(
+        &self,
+        leg: Leg,
+        speed: &SpeedProfile,
+        t_s: f64,
+        steps: usize,
+    ) -> Vec<DVec3> {
         let traj = &self.legs[leg.index()].trajectory;
         let offset = self.state.position_ned - traj.at(self.leg_clock_s).position_ned;
         let limit = self.clock_limit_s(leg).max(self.leg_clock_s);
-        (0..=self.lookahead_steps)
+        (0..=steps)
             .map(|j| {
                 let advance = speed.advance(t_s, j as f64 * LOOKAHEAD_STEP_S);
                 let tau = (self.leg_clock_s + advance).clamp(0.0, limit);
