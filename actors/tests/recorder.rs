@@ -60,6 +60,39 @@ fn record(path: &Path, duration_s: f64, options: RecorderOptions) -> SyntheticMi
     mission
 }
 
+/// A recording cut short (the recorder dropped without `finish`, as on an early error in the
+/// runtime) still holds the frames so far and the default layout (no event tabs: the run did
+/// not end).
+#[test]
+fn a_recording_cut_short_keeps_its_frames_and_the_default_layout() {
+    let file = TempFile::new("cut-short");
+    let mission = SyntheticMission::new(10.0, 50.0);
+    let mut recorder = Recorder::start(
+        &RecordSink::Save(file.0.clone()),
+        &mission.scene,
+        RecorderOptions::default(),
+    )
+    .expect("start recorder");
+    for k in 0..mission.frame_count() / 2 {
+        recorder.record_frame(&mission.frame(k)).expect("frame");
+    }
+    drop(recorder);
+    let decoded = decode(&file.0);
+    assert_eq!(
+        decoded.blueprint_ids.len(),
+        1,
+        "the default layout is in the file"
+    );
+    assert_eq!(decoded.activations, 1);
+    let steps: usize = decoded
+        .chunks
+        .iter()
+        .filter(|c| !c.is_static() && c.entity_path().to_string() == "/world/uavs/uav1")
+        .map(|c| c.num_rows())
+        .sum();
+    assert_eq!(steps as u64, mission.frame_count() / 2, "the frames so far");
+}
+
 /// What a decoded file holds.
 struct Decoded {
     recording_ids: BTreeSet<String>,
@@ -242,8 +275,8 @@ fn a_saved_recording_holds_the_scene_the_series_and_the_events() {
     );
     assert_eq!(
         decoded.blueprint_ids.len(),
-        2,
-        "the default blueprint is in the file, at the start and with the event tabs at the end"
+        1,
+        "a file alone gets the layout once, with the event tabs, at the end"
     );
 
     let found = entities(&decoded.chunks);
@@ -392,10 +425,10 @@ fn every_plot_spans_the_whole_run_or_its_event_window_with_the_legend_off_the_st
     let file = TempFile::new("blueprint");
     record(&file.0, 5.0, RecorderOptions::default());
     let decoded = decode(&file.0);
-    assert_eq!(decoded.blueprint_ids.len(), 2);
+    assert_eq!(decoded.blueprint_ids.len(), 1);
     assert_eq!(
-        decoded.activations, 2,
-        "the blueprint at the start and with the event tabs at the end, each after its properties"
+        decoded.activations, 1,
+        "a file alone: the blueprint with the event tabs at the end, after its properties"
     );
 
     // The time-series views, by their class.

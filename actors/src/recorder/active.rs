@@ -10,6 +10,7 @@ use std::sync::atomic::{AtomicBool, Ordering};
 
 use rerun::RecordingStream;
 
+use super::blueprint::EventTab;
 use super::buffers::Series;
 use super::columns::{PayloadChannels, UavChannels, link_series, pair_distance_series};
 use super::events::{EventBuffer, MarkBuffer};
@@ -26,6 +27,10 @@ pub(super) struct Active {
     pub(super) scene: SceneRecord,
     /// Raised by the live viewer's sink when the viewer went away.
     pub(super) viewer_lost: Option<Arc<AtomicBool>>,
+    /// The default layout went out at the start (a live viewer is among the sinks).
+    pub(super) layout_sent: bool,
+    /// The event tabs of the layout sent once the payload was put down for good.
+    pub(super) tabs_sent: Option<Vec<EventTab>>,
     /// Time of the last frame sent before the loss was noticed [s].
     pub(super) viewer_lost_at: Option<f64>,
     /// Markers per entity path.
@@ -95,6 +100,8 @@ impl Active {
             rec,
             scene: scene.clone(),
             viewer_lost: None,
+            layout_sent: false,
+            tabs_sent: None,
             viewer_lost_at: None,
             marks: BTreeMap::new(),
             attaches: vec![Vec::new(); n],

@@ -5,7 +5,8 @@
 //!         ──PlanRecord───▶ record_plan     (one row, at the plan's time)
 //!         ──FrameRecord──▶ record_frame    (buffered; sent in columns every N frames)
 //!         ──EventRecord──▶ record_event    (buffered; sent with the frames)
-//!         ───────────────▶ finish          (sends what is left, flushes the sink)
+//!         ───────────────▶ finish          (sends what is left, the layout if not yet sent,
+//!                                           flushes the sink)
 //! ```
 //!
 //! * **Nothing recorded, nothing paid**: with [`RecordSink::None`] the recorder holds no stream
@@ -30,8 +31,11 @@
 //!   angles and torques stay as the core computes them (roll-pitch-yaw of the NED/FRD model,
 //!   torques about body FRD axes). UAV bodies are drawn at true size (rotor tips on the
 //!   clearance sphere; [`RecorderOptions::uav_draw_scale`] can enlarge them).
-//! * **Event tabs**: [`Recorder::finish`] sends the blueprint again with one tab per pickup and
-//!   per handover, zoomed on a window around it (a `--save`-only file gets it once, at the end).
+//! * **Event tabs**: the blueprint goes out again with one tab per pickup and per handover,
+//!   zoomed on a window around it, once the last UAV has put the payload down (no pickup or
+//!   handover can follow; [`Recorder::finish`] sends it if that never happened, or again if the
+//!   tabs changed after all). A live viewer also gets the default layout at the start; a
+//!   `--save`-only file gets the layout once (a recorder dropped unfinished sends the default).
 //! * **Derived data**: the distance between every pair of UAVs is computed by the recorder
 //!   (`columns.rs`) from the frame positions; phase changes in [`UavSample::phase`] become
 //!   `INFO` events from that UAV.
@@ -148,7 +152,7 @@ impl Default for RecorderOptions {
             record_tree: false,
             flush_every_frames: 1000,
             trail_sample_period_s: 0.2,
-            trail_segment_points: 25,
+            trail_segment_points: 150,
             uav_draw_scale: 1.0,
             open_on: OpenOn::Overview,
         }
@@ -190,11 +194,17 @@ impl Recorder {
             return Ok(Self::disabled());
         };
         let layout = Layout::new(scene);
-        // The layout from the start (a live viewer, a recording cut short); the event tabs
-        // come at the end.
-        send_blueprint(scene, &[], &open.rec)?;
+        // A live viewer gets the layout from the start; the event tabs come at the end. A
+        // file alone gets it once, at the end (or from `Drop`, for a run cut short by an
+        // error): a second layout in the file was about 40 % of its chunks, and writing them
+        // a third of the recording's cost.
+        let live = !matches!(sink, RecordSink::Save(_));
+        if live {
+            send_blueprint(scene, &[], &open.rec)?;
+        }
         let mut active = Active::new(open.rec, scene, layout, options)?;
         active.viewer_lost = open.viewer_lost;
+        active.layout_sent = live;
         Ok(Self {
             active: Some(Box::new(active)),
         })
@@ -236,6 +246,19 @@ impl Recorder {
         match self.active.as_mut() {
             Some(active) => {
                 active.record_event(event);
+                // Once the last UAV has put the payload down no pickup or handover can follow:
+                // the layout with the event tabs goes out now, while the UAVs fly home,
+                // instead of in the file writer's work after the run (`finish` sends it
+                // again only if the tabs changed after all).
+                let last = active.releases.len().saturating_sub(1);
+                if event.kind == EventKind::Release
+                    && event.uav == Some(last)
+                    && active.tabs_sent.is_none()
+                {
+                    let tabs = active.opened_on(active.event_tabs());
+                    send_blueprint(&active.scene, &tabs, &active.rec)?;
+                    active.tabs_sent = Some(tabs);
+                }
                 Ok(())
             }
             None => Ok(()),
@@ -271,7 +294,9 @@ impl Recorder {
                 active.close_trails();
                 active.flush()?;
                 let tabs = active.opened_on(active.event_tabs());
-                send_blueprint(&active.scene, &tabs, &active.rec)?;
+                if active.tabs_sent.as_ref() != Some(&tabs) {
+                    send_blueprint(&active.scene, &tabs, &active.rec)?;
+                }
                 active.rec.flush_blocking()?;
                 active.note_viewer_loss();
                 Ok(RecordingReport {
@@ -291,6 +316,12 @@ impl Drop for Recorder {
             active.close_trails();
             if let Err(err) = active.flush() {
                 tracing::warn!(%err, "recorder dropped; could not send the last frames");
+            }
+            if !active.layout_sent
+                && active.tabs_sent.is_none()
+                && let Err(err) = send_blueprint(&active.scene, &[], &active.rec)
+            {
+                tracing::warn!(%err, "recorder dropped; could not send the layout");
             }
         }
     }
