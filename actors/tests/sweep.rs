@@ -261,6 +261,50 @@ fn three_shards_merged_give_the_unsharded_lines_and_table() {
     assert!(stderr(&o).contains("run 0 is in"), "{}", stderr(&o));
 }
 
+/// The table breaks the runs down by the fault kinds that hit them: an estimator crash drawn
+/// at 1 s or after the 120 s limit splits the runs into `crash` and `none`, each with its own
+/// completion rate, and the groups add up to all runs.
+#[test]
+fn the_table_breaks_the_runs_down_by_the_fault_kinds_that_hit_them() {
+    let out = temp("fault-kinds.jsonl");
+    sweep_ok(
+        &short(),
+        &out,
+        &[
+            "--runs",
+            "6",
+            "--set",
+            r#"faults=[{ kind = "crash", actor = "estimator", uav = "uav1", at_s = 1, restart = true }]"#,
+            "--vary",
+            "faults.0.at_s=1,500",
+        ],
+    );
+    let o = skyrelay(&["sweep-report", &out.display().to_string(), "--json"]);
+    assert_eq!(code(&o), 0, "{}", stderr(&o));
+    let table: Value = serde_json::from_slice(&o.stdout).expect("JSON table");
+    let groups = table["by_fault_kinds"].as_array().expect("fault kinds");
+    let labels: Vec<&str> = groups
+        .iter()
+        .map(|g| g["label"].as_str().unwrap())
+        .collect();
+    let mut sorted = labels.clone();
+    sorted.sort_unstable();
+    assert_eq!(sorted, ["crash", "none"], "{groups:?}");
+    let bins = table["by_key"][0]["bins"].as_array().expect("bins");
+    let runs_of =
+        |label: &str| groups.iter().find(|g| g["label"] == label).expect("group")["runs"].as_u64();
+    // at_s = 1 acts, at_s = 500 never does: the groups are the key's bins.
+    assert_eq!(runs_of("crash"), bins[0]["runs"].as_u64());
+    assert_eq!(runs_of("none"), bins[1]["runs"].as_u64());
+    let total: u64 = groups.iter().map(|g| g["runs"].as_u64().unwrap()).sum();
+    assert_eq!(total, 6);
+    let text = stdout(&skyrelay(&["sweep-report", &out.display().to_string()]));
+    assert!(
+        text.contains("faults crash") && text.contains("faults none"),
+        "{text}"
+    );
+}
+
 #[test]
 fn a_latency_that_makes_runs_fail_lowers_the_completion_rate_of_its_bin() {
     let out = temp("fails.jsonl");

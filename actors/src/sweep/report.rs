@@ -195,6 +195,9 @@ pub struct SweepTable {
     pub by_key: Vec<KeyTable>,
     /// Per outcome cause (`delivered`, `contact`, `time-limit`, …, `planning`, `panicked`).
     pub by_cause: Vec<Group>,
+    /// Per set of fault kinds that acted in a run (`none`, `blackout`, `blackout+crash`, …;
+    /// from its summary's `faults`, those that had started by its end), most runs first.
+    pub by_fault_kinds: Vec<Group>,
     /// The first two varied keys, if there are two or more.
     pub heat_map: Option<HeatMap>,
 }
@@ -288,10 +291,18 @@ struct LineFigures {
 
 #[derive(Debug, Deserialize)]
 struct SummaryFigures {
+    #[serde(default)]
+    faults: Vec<FaultFigures>,
     payload: PayloadFigures,
     safety: SafetyFigures,
     handovers: Vec<HandoverFigures>,
     uavs: Vec<UavFigures>,
+}
+
+#[derive(Debug, Deserialize)]
+struct FaultFigures {
+    kind: String,
+    acted: bool,
 }
 
 #[derive(Debug, Deserialize)]
@@ -330,6 +341,8 @@ struct Record {
     bins_at: u32,
     contacts: u32,
     cause: u16,
+    /// Index of its set of fault kinds in [`Records::fault_kinds`].
+    fault_kinds: u16,
     /// The file it came from (to name both files of a run given twice).
     file: u16,
     /// How many grip errors, sync times and convergences it has.
@@ -345,6 +358,7 @@ struct Records {
     bins: Vec<u16>,
     chunks: Vec<Vec<f64>>,
     causes: Vec<String>,
+    fault_kinds: Vec<String>,
 }
 
 impl Records {
@@ -412,13 +426,27 @@ impl Records {
             })?;
             self.bins.push(bin);
         }
-        let cause = match self.causes.iter().position(|c| *c == l.cause) {
-            Some(i) => i,
-            None => {
-                self.causes.push(l.cause.clone());
-                self.causes.len() - 1
+        let cause = index_of(&mut self.causes, &l.cause)?;
+        // The set of kinds that acted (had started by the end), each once, in name order: a
+        // run hit by two blackouts and a crash is `blackout+crash`; one whose faults all came
+        // after its end is `none`. A run with no summary (a panic, a bad setup) has `-`.
+        let kinds = match &l.summary {
+            Some(s) => {
+                let set: std::collections::BTreeSet<&str> = s
+                    .faults
+                    .iter()
+                    .filter(|f| f.acted)
+                    .map(|f| f.kind.as_str())
+                    .collect();
+                if set.is_empty() {
+                    "none".to_owned()
+                } else {
+                    set.into_iter().collect::<Vec<_>>().join("+")
+                }
             }
-        } as u16;
+            None => "-".to_owned(),
+        };
+        let fault_kinds = index_of(&mut self.fault_kinds, &kinds)?;
         let (dropped, contacts, grip, sync, conv): (bool, u32, Vec<f64>, Vec<f64>, Vec<f64>) =
             match &l.summary {
                 Some(s) => (
@@ -437,6 +465,7 @@ impl Records {
             bins_at,
             contacts,
             cause,
+            fault_kinds,
             file,
             lens,
             outcome: l.outcome,
@@ -480,6 +509,18 @@ impl Records {
             mass_convergence_s: Percentiles::of(conv),
         }
     }
+}
+
+/// The index of `name` in `names`, appended if new.
+fn index_of(names: &mut Vec<String>, name: &str) -> anyhow::Result<u16> {
+    let i = match names.iter().position(|c| c == name) {
+        Some(i) => i,
+        None => {
+            names.push(name.to_owned());
+            names.len() - 1
+        }
+    };
+    u16::try_from(i).map_err(|_| anyhow::anyhow!("more than 65536 distinct values of one label"))
 }
 
 /// Reads results files (the K shard files of one sweep, or one file) into the table, with
@@ -608,6 +649,15 @@ fn build(
         })
         .collect();
     by_cause.sort_by(|a, b| b.runs.cmp(&a.runs).then_with(|| a.label.cmp(&b.label)));
+    let mut by_fault_kinds: Vec<Group> = (0..records.fault_kinds.len())
+        .map(|f| {
+            records.group(
+                records.fault_kinds[f].clone(),
+                all.clone().filter(move |r| usize::from(r.fault_kinds) == f),
+            )
+        })
+        .collect();
+    by_fault_kinds.sort_by(|a, b| b.runs.cmp(&a.runs).then_with(|| a.label.cmp(&b.label)));
     let heat_map = (binnings.len() >= 2).then(|| {
         let (bx, by) = (&binnings[0], &binnings[1]);
         let cells = (0..by.labels.len())
@@ -651,6 +701,7 @@ fn build(
         overall,
         by_key,
         by_cause,
+        by_fault_kinds,
         heat_map,
     }
 }
@@ -719,6 +770,9 @@ pub fn print(out: &mut dyn Write, t: &SweepTable) -> io::Result<()> {
     }
     for g in &t.by_cause {
         group_row(&mut table, format!("cause {}", g.label), g);
+    }
+    for g in &t.by_fault_kinds {
+        group_row(&mut table, format!("faults {}", g.label), g);
     }
     table.write(out)?;
     if let Some(h) = &t.heat_map {
