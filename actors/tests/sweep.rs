@@ -263,7 +263,8 @@ fn three_shards_merged_give_the_unsharded_lines_and_table() {
 
 /// The table breaks the runs down by the fault kinds that hit them: an estimator crash drawn
 /// at 1 s or after the 120 s limit splits the runs into `crash` and `none`, each with its own
-/// completion rate, and the groups add up to all runs.
+/// completion rate, and the groups add up to all runs. (The crash's panic is the fault: the
+/// sweep counted it as the run panicking until this test.)
 #[test]
 fn the_table_breaks_the_runs_down_by_the_fault_kinds_that_hit_them() {
     let out = temp("fault-kinds.jsonl");
@@ -298,6 +299,11 @@ fn the_table_breaks_the_runs_down_by_the_fault_kinds_that_hit_them() {
     assert_eq!(runs_of("none"), bins[1]["runs"].as_u64());
     let total: u64 = groups.iter().map(|g| g["runs"].as_u64().unwrap()).sum();
     assert_eq!(total, 6);
+    // The crash is the run's fault, not the run panicking: restarted, every run completes.
+    for g in groups {
+        assert_eq!(g["outcomes"]["panicked"], 0, "{g}");
+        assert_eq!(g["completion_rate"], 1.0, "{g}");
+    }
     let text = stdout(&skyrelay(&["sweep-report", &out.display().to_string()]));
     assert!(
         text.contains("faults crash") && text.contains("faults none"),

@@ -179,6 +179,11 @@ fn install_hook() {
         let previous = std::panic::take_hook();
         std::panic::set_hook(Box::new(move |info| {
             let text = info.payload_as_str().unwrap_or("a panic without a message");
+            // A crash fault panics on purpose and its supervisor restarts the actor: that is
+            // the run's fault, not the run panicking.
+            if text.starts_with(crate::supervisor::INJECTED_PANIC) {
+                return previous(info);
+            }
             let place = info
                 .location()
                 .map(|l| format!(" at {}:{}", l.file(), l.line()))
