@@ -132,7 +132,7 @@ impl Message<Replan> for PlannerActor {
                 length_m = format_args!("{:.2}", leg.plan.length_m),
                 duration_s = format_args!("{:.2}", leg.duration_s()),
                 wall_ms = ms(wall_ms),
-                "replanned around the moving obstacles"
+                "replanned around the movers and UAVs in the way"
             ),
             ReplanReply::Failed(e) => {
                 tracing::warn!(parent: &self.span, t_s, uav, leg = request.leg.leg.index(), "replan failed: {e}")

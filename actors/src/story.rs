@@ -72,13 +72,13 @@ pub fn describe_uav_event(names: &[String], event: &UavEvent) -> (f64, EventLeve
             time_s,
             EventLevel::Info,
             format!(
-                "new path for leg {leg} around the moving obstacles: {length_m:.1} m in {duration_s:.1} s"
+                "new path for leg {leg} around the movers and UAVs in its way: {length_m:.1} m in {duration_s:.1} s"
             ),
         ),
         UavEvent::ReplanFailed { time_s, leg } => (
             time_s,
             EventLevel::Warn,
-            format!("no path around the moving obstacles for leg {leg}: holds on"),
+            format!("no path around the movers and UAVs in its way for leg {leg}: holds on"),
         ),
     }
 }

@@ -265,7 +265,7 @@ pub enum UavEvent {
         /// Its duration [s].
         duration_s: f64,
     },
-    /// The planner found no path around the movers; the UAV holds on.
+    /// The planner found no path around the movers and UAVs in the way; the UAV holds on.
     ReplanFailed {
         /// When [s].
         time_s: f64,
