@@ -53,12 +53,9 @@ pub fn load_setup(
     seed: Option<u64>,
     overrides: &[(String, String)],
 ) -> anyhow::Result<MissionSetup> {
-    let pairs = override_pairs(seed, overrides);
-    let pairs: Vec<(&str, &str)> = pairs
-        .iter()
-        .map(|(k, v)| (k.as_str(), v.as_str()))
-        .collect();
-    let scenario = match Scenario::load_with_overrides(path, &pairs) {
+    let scenario = match with_override_pairs(seed, overrides, |pairs| {
+        Scenario::load_with_overrides(path, pairs)
+    }) {
         Ok(scenario) => scenario,
         // A parse error names the file already; a field error names only the field.
         Err(e @ ScenarioError::Field { .. }) => {
@@ -78,21 +75,27 @@ pub fn load_setup_text(
     seed: Option<u64>,
     overrides: &[(String, String)],
 ) -> anyhow::Result<MissionSetup> {
-    let pairs = override_pairs(seed, overrides);
-    let pairs: Vec<(&str, &str)> = pairs
-        .iter()
-        .map(|(k, v)| (k.as_str(), v.as_str()))
-        .collect();
-    let scenario = Scenario::from_toml_with_overrides(text, name, &pairs)
-        .with_context(|| format!("scenario {name}"))?;
+    let scenario = with_override_pairs(seed, overrides, |pairs| {
+        Scenario::from_toml_with_overrides(text, name, pairs)
+    })
+    .with_context(|| format!("scenario {name}"))?;
     Ok(MissionSetup::from_scenario(&scenario))
 }
 
-/// The `--set` overrides with `--seed` as one more (`seed = N`), in the order applied.
-fn override_pairs(seed: Option<u64>, overrides: &[(String, String)]) -> Vec<(String, String)> {
-    let mut pairs = overrides.to_vec();
-    pairs.extend(seed.map(|s| ("seed".to_owned(), s.to_string())));
-    pairs
+/// Calls `f` with the `--set` overrides and `--seed` as one more (`seed = N`), in the order
+/// applied, as the borrowed pairs the scenario loaders take.
+fn with_override_pairs<T>(
+    seed: Option<u64>,
+    overrides: &[(String, String)],
+    f: impl FnOnce(&[(&str, &str)]) -> T,
+) -> T {
+    let seed = seed.map(|s| s.to_string());
+    let mut pairs: Vec<(&str, &str)> = overrides
+        .iter()
+        .map(|(k, v)| (k.as_str(), v.as_str()))
+        .collect();
+    pairs.extend(seed.as_deref().map(|s| ("seed", s)));
+    f(&pairs)
 }
 
 /// Whether `e` is a legal mission that could not be planned or flown (a leg without a path,

@@ -33,8 +33,8 @@ use glam::DVec3;
 use parry3d_f64::bounding_volume::{Aabb, BoundingVolume};
 use parry3d_f64::math::Pose;
 use parry3d_f64::partitioning::{Bvh, BvhBuildStrategy};
-use parry3d_f64::query::{self, Ray, RayCast, ShapeCastOptions};
-use parry3d_f64::shape::{Ball, Capsule};
+use parry3d_f64::query::{self, PointQuery, Ray, RayCast, ShapeCastOptions};
+use parry3d_f64::shape::{Ball, Capsule, Segment};
 use rand::Rng;
 use serde::{Deserialize, Serialize};
 use shape::ParryShape;
@@ -365,7 +365,9 @@ impl World {
             // Cheap exact pre-test: the mover stays within its reach of where it starts, so a
             // segment farther than that, its bounding radius and the clearance is clear of it.
             let reach = m.motion.reach_within_m(duration) + m.shape.bounding_radius_m();
-            if distance_to_segment(m.center_at(t0_s), a_ned, b_ned) > reach + clearance_m {
+            if Segment::new(a_ned, b_ned).distance_to_local_point(m.center_at(t0_s), true)
+                > reach + clearance_m
+            {
                 continue;
             }
             if duration.is_nan() || duration <= 0.0 {
@@ -448,18 +450,6 @@ fn with_name(e: WorldError, name: &str) -> WorldError {
             problem: format!("{problem} (obstacle \"{name}\")"),
         },
     }
-}
-
-/// Distance from `p` to the segment from `a` to `b` [m].
-fn distance_to_segment(p: DVec3, a: DVec3, b: DVec3) -> f64 {
-    let ab = b - a;
-    let len2 = ab.length_squared();
-    let u = if len2 > 0.0 {
-        ((p - a).dot(ab) / len2).clamp(0.0, 1.0)
-    } else {
-        0.0
-    };
-    p.distance(a + u * ab)
 }
 
 #[cfg(test)]

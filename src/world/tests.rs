@@ -270,6 +270,29 @@ fn timed_segment_sees_a_fast_mover_between_samples() {
     assert!(w.is_timed_segment_free(a, 3.0, b, 5.0, 0.3));
 }
 
+/// A 5 m circle at 0.9 rad/s (4.5 m/s), 6 m up.
+fn circling() -> Motion {
+    Motion::Circular {
+        center_ned: DVec3::new(11.0, 11.0, -6.0),
+        radius_m: 5.0,
+        angular_speed_rad_s: 0.9,
+        phase_rad: 0.0,
+    }
+}
+
+/// Ping-pong along an L of 14 + 14 m at 3 m/s, 6 m up.
+fn patrolling() -> Motion {
+    Motion::Waypoints {
+        points_ned: vec![
+            DVec3::new(4.0, 4.0, -6.0),
+            DVec3::new(18.0, 4.0, -6.0),
+            DVec3::new(18.0, 18.0, -6.0),
+        ],
+        speed_m_s: 3.0,
+        mode: WaypointMode::PingPong,
+    }
+}
+
 #[test]
 fn timed_segment_is_never_free_when_dense_sampling_collides() {
     let circler = MovingObstacle {
@@ -278,12 +301,7 @@ fn timed_segment_is_never_free_when_dense_sampling_collides() {
             radius_m: 0.6,
             half_height_m: 2.0,
         },
-        motion: Motion::Circular {
-            center_ned: DVec3::new(11.0, 11.0, -6.0),
-            radius_m: 5.0,
-            angular_speed_rad_s: 0.9,
-            phase_rad: 0.0,
-        },
+        motion: circling(),
         yaw_rad: 0.0,
     };
     let patrol = MovingObstacle {
@@ -291,15 +309,7 @@ fn timed_segment_is_never_free_when_dense_sampling_collides() {
         shape: Shape::Cuboid {
             half_extents: DVec3::new(0.4, 0.8, 1.0),
         },
-        motion: Motion::Waypoints {
-            points_ned: vec![
-                DVec3::new(4.0, 4.0, -6.0),
-                DVec3::new(18.0, 4.0, -6.0),
-                DVec3::new(18.0, 18.0, -6.0),
-            ],
-            speed_m_s: 3.0,
-            mode: WaypointMode::PingPong,
-        },
+        motion: patrolling(),
         yaw_rad: 0.3,
     };
     let w = World::new(Bounds::default(), vec![], vec![circler, patrol]).expect("world");
@@ -338,21 +348,7 @@ fn timed_segment_is_never_free_when_dense_sampling_collides() {
 
 #[test]
 fn a_movers_reach_bounds_how_far_it_gets() {
-    let circular = Motion::Circular {
-        center_ned: DVec3::new(11.0, 11.0, -6.0),
-        radius_m: 5.0,
-        angular_speed_rad_s: 0.9,
-        phase_rad: 0.0,
-    };
-    let patrol = Motion::Waypoints {
-        points_ned: vec![
-            DVec3::new(4.0, 4.0, -6.0),
-            DVec3::new(18.0, 4.0, -6.0),
-            DVec3::new(18.0, 18.0, -6.0),
-        ],
-        speed_m_s: 3.0,
-        mode: WaypointMode::PingPong,
-    };
+    let (circular, patrol) = (circling(), patrolling());
     let mut rng = ChaCha8Rng::seed_from_u64(9);
     for motion in [circular, patrol] {
         let mut tight = 0;

@@ -478,6 +478,24 @@ impl Records {
         self.bins[r.bins_at as usize + key]
     }
 
+    /// One group per label of `labels` (`label_of` gives a run's index into it), most runs
+    /// first, then by label.
+    fn groups_by(&self, labels: &[String], label_of: impl Fn(&Record) -> u16 + Copy) -> Vec<Group> {
+        let mut groups: Vec<Group> = labels
+            .iter()
+            .enumerate()
+            .map(|(i, label)| {
+                let members = self
+                    .list
+                    .iter()
+                    .filter(move |r| usize::from(label_of(r)) == i);
+                self.group(label.clone(), members)
+            })
+            .collect();
+        groups.sort_by(|a, b| b.runs.cmp(&a.runs).then_with(|| a.label.cmp(&b.label)));
+        groups
+    }
+
     fn group<'a>(&self, label: String, members: impl Iterator<Item = &'a Record> + Clone) -> Group {
         let mut outcomes: BTreeMap<&'static str, u64> =
             RunOutcome::ALL.iter().map(|o| (o.name(), 0)).collect();
@@ -640,24 +658,8 @@ fn build(
                 .collect(),
         })
         .collect();
-    let mut by_cause: Vec<Group> = (0..records.causes.len())
-        .map(|c| {
-            records.group(
-                records.causes[c].clone(),
-                all.clone().filter(move |r| usize::from(r.cause) == c),
-            )
-        })
-        .collect();
-    by_cause.sort_by(|a, b| b.runs.cmp(&a.runs).then_with(|| a.label.cmp(&b.label)));
-    let mut by_fault_kinds: Vec<Group> = (0..records.fault_kinds.len())
-        .map(|f| {
-            records.group(
-                records.fault_kinds[f].clone(),
-                all.clone().filter(move |r| usize::from(r.fault_kinds) == f),
-            )
-        })
-        .collect();
-    by_fault_kinds.sort_by(|a, b| b.runs.cmp(&a.runs).then_with(|| a.label.cmp(&b.label)));
+    let by_cause = records.groups_by(&records.causes, |r| r.cause);
+    let by_fault_kinds = records.groups_by(&records.fault_kinds, |r| r.fault_kinds);
     let heat_map = (binnings.len() >= 2).then(|| {
         let (bx, by) = (&binnings[0], &binnings[1]);
         let cells = (0..by.labels.len())

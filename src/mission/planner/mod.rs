@@ -451,13 +451,9 @@ impl MissionPlanner {
         // alone. A keep-out box or a place of the request that covers where the UAV stands
         // or its goal is left out, as the first plan leaves out the boxes on its ends: the
         // UAV's check of the way judges the flight there.
-        let near = self.clear_of(
-            self.keep_out_boxes(id)
-                .into_iter()
-                .chain(request.avoid.iter().cloned())
-                .collect(),
-            &[start, goal],
-        );
+        let request_near = self.clear_of(request.avoid.clone(), &[start, goal]);
+        let mut near = self.clear_of(self.keep_out_boxes(id), &[start, goal]);
+        near.extend(request_near.iter().cloned());
         let later = self.clear_of(request.avoid_later.clone(), &[start, goal]);
         let world_with = |extra: &[Obstacle]| {
             let obstacles = statics.iter().chain(extra).cloned().collect();
@@ -484,7 +480,6 @@ impl MissionPlanner {
         };
         // The trajectory (its corners and the fixed move in to a platform) is checked as the
         // first plan's is, against the static world, and against the request's near places.
-        let request_near = self.clear_of(request.avoid.clone(), &[start, goal]);
         let world = world_with(&request_near)?;
         let plan = self.with_move_in(id, plan);
         let duration_s = (plan.length_m / request.average_speed_m_s.max(0.1)).max(1.0);

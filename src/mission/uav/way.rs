@@ -153,59 +153,17 @@ impl UavUnit {
             } else if trial.target() != target {
                 trial.retarget(t0, target, ramp_s(trial.sample(t0).s, target));
             }
-            let path = self.predicted_path(leg, &trial, t0, self.lookahead_steps);
-            let clear_segments = if self.world.moving().is_empty() {
-                path.len()
+            // The horizon's samples are the start of the haven search's: one prediction.
+            let (path, clear_segments) = if self.world.moving().is_empty() {
+                let path = self.predicted_path(leg, &trial, t0, self.lookahead_steps);
+                let n = path.len();
+                (path, n)
             } else {
                 let ahead = self.predicted_path(leg, &trial, t0, self.haven_steps());
-                self.clear_of_movers(&ahead, t0, clearance)
+                let clear = self.clear_of_movers(&ahead, t0, clearance);
+                (ahead[..=self.lookahead_steps].to_vec(), clear)
             };
             let mover_clear = clear_segments == path.len();
-            if std::env::var("DBG_WAY").is_ok() && self.index == 1 && (44.0..47.0).contains(&t0) {
-                let m = &self.world.moving()[1];
-                let ahead = self.predicted_path(leg, &trial, t0, self.haven_steps());
-                let stands: String = (0..ahead.len())
-                    .map(|j| {
-                        let t = t0 + j as f64 * LOOKAHEAD_STEP_S;
-                        if self.world.is_timed_segment_free(
-                            ahead[j],
-                            t,
-                            ahead[j],
-                            t + STAND_CHECK_S,
-                            clearance,
-                        ) {
-                            's'
-                        } else {
-                            '.'
-                        }
-                    })
-                    .collect();
-                let segs: String = ahead
-                    .windows(2)
-                    .enumerate()
-                    .map(|(j, w)| {
-                        let t = t0 + j as f64 * LOOKAHEAD_STEP_S;
-                        if self.world.is_timed_segment_free(
-                            w[0],
-                            t,
-                            w[1],
-                            t + LOOKAHEAD_STEP_S,
-                            clearance,
-                        ) {
-                            '-'
-                        } else {
-                            'x'
-                        }
-                    })
-                    .collect();
-                eprintln!(
-                    "t0={t0:.2} target={target} clear={clear_segments}/{} pos={:.2?} box={:.2?}\n  {stands}\n  {segs}\n  end={:.2?}",
-                    path.len(),
-                    self.state.position_ned,
-                    m.center_at(t0),
-                    ahead.last()
-                );
-            }
             let give_way_to = match &self.traffic_rules {
                 Some(rules) if traffic.len() > 1 => {
                     let me = self.signal_with(path.clone());
