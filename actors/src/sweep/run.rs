@@ -221,6 +221,17 @@ fn capture_panics<T>(f: impl FnOnce() -> T) -> (Result<T, String>, Vec<String>) 
     (result, panics)
 }
 
+/// Hands the memory freed on this thread's heap back to the system (glibc keeps a
+/// thread's freed pages; between thousands of runs of different shapes they fragment, and
+/// the sweep's peak would grow with the number of runs). Elsewhere a no-op.
+fn return_freed_memory() {
+    #[cfg(all(target_os = "linux", target_env = "gnu"))]
+    // SAFETY: malloc_trim only releases free pages of the allocator's own heaps.
+    unsafe {
+        libc::malloc_trim(0);
+    }
+}
+
 /// Runs `runs` on `jobs` threads and hands each line to `on_line` on the calling thread as
 /// it finishes (completion order). `on_line` returning an error stops the pool: no new run
 /// starts, the running ones finish (and are dropped), and the error is returned.
@@ -245,7 +256,9 @@ pub fn run_pool(
                     while !stop.load(Ordering::Relaxed) {
                         let i = next.fetch_add(1, Ordering::Relaxed);
                         let Some(&run) = runs.get(i) else { break };
-                        if tx.send(ctx.line(run, runner)).is_err() {
+                        let line = ctx.line(run, runner);
+                        return_freed_memory();
+                        if tx.send(line).is_err() {
                             break;
                         }
                     }
@@ -260,7 +273,10 @@ pub fn run_pool(
             }
         }
         Ok(())
-    })
+    })?;
+    // The workers' heaps are idle now: what comes next (the table) starts from what is live.
+    return_freed_memory();
+    Ok(())
 }
 
 #[cfg(test)]
