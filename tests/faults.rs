@@ -531,3 +531,49 @@ fn a_hung_coordinator_delays_the_handover_by_its_hang_and_a_stuck_one_is_named()
         stuck.reason
     );
 }
+
+/// The planner serves the UAVs' replans during the run. On mid-air seed 27 the two UAVs stand
+/// in each other's way after the transfer and get out of it by replanning (uav1 asks at
+/// 109.65 s). Restarted after a crash the planner is the one that was built (it keeps nothing
+/// between replans), so the run is the run without the crash. Hung over the requests it
+/// answers none of them: the UAVs hold on, ask again, and replan once it resumes, later than
+/// without the hang by about the hang's remainder. Gone for good, it leaves them holding to
+/// the time limit, and the reason names the planner's crash.
+#[test]
+fn a_planner_crash_or_hang_leaves_replans_unanswered_and_the_reason_names_it() {
+    let run = |faults: &str| {
+        run_plain(&scenario("mid-air", &[("seed", "27"), ("faults", faults)])).expect("runs")
+    };
+    let clean = run("[]");
+    assert_eq!(clean.outcome, OutcomeKind::Completed, "{}", clean.reason);
+    assert!(clean.uavs[0].replans >= 1, "uav1 did not replan");
+
+    let restarted = run(r#"[{ kind = "crash", actor = "planner", at_s = 100 }]"#);
+    assert_eq!(restarted.outcome, OutcomeKind::Completed);
+    assert_eq!(restarted.sim_time_s, clean.sim_time_s);
+    assert_eq!(restarted.uavs[0].replans, clean.uavs[0].replans);
+
+    let hung = run(r#"[{ kind = "hang", actor = "planner", at_s = 100, duration_s = 20 }]"#);
+    assert_eq!(hung.outcome, OutcomeKind::Completed, "{}", hung.reason);
+    // Every request made in 100–120 s went unanswered: uav1 at 109.65, uav2 at 114.65, uav1
+    // at 114.75 (its second request), then both again at 119.75 and 119.85 s.
+    assert_eq!(hung.faults[0].missed, Some(5));
+    let late = hung.sim_time_s - clean.sim_time_s;
+    assert!((5.0..20.0).contains(&late), "the hang cost {late:.2} s");
+
+    let gone = run(r#"[{ kind = "crash", actor = "planner", at_s = 1, restart = false }]"#);
+    assert_eq!(gone.outcome, OutcomeKind::Failed);
+    assert!(
+        gone.reason.contains(
+            "its replans went unanswered: the planner crashed at 1.00 s and was not restarted"
+        ),
+        "{}",
+        gone.reason
+    );
+    assert!(
+        gone.safety.contacts.is_empty(),
+        "{:?}",
+        gone.safety.contacts
+    );
+    assert_eq!(gone.uavs[0].replans + gone.uavs[1].replans, 0);
+}

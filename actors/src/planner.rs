@@ -7,9 +7,9 @@
 use std::time::Instant;
 
 use kameo::prelude::*;
-use skyrelay::mission::{MissionError, MissionPlan, MissionPlanner, ReplanReply};
+use skyrelay::mission::{MissionError, MissionPlan, MissionPlanner, NoPlanner, ReplanReply};
 
-use crate::protocol::{FinishPlan, PlanLeg, Replan, TimedLegPlan};
+use crate::protocol::{FinishPlan, Hang, PlanLeg, Replan, TimedLegPlan};
 
 /// The planner, as an actor.
 #[derive(Debug)]
@@ -18,6 +18,9 @@ pub struct PlannerActor {
     names: Vec<String>,
     /// Time each planning call with the wall clock (off: the test harness, which reads none).
     timed: bool,
+    /// The tick it answers again from after a hang (requests of earlier ticks went
+    /// unanswered at their deadline; it skips them).
+    resumed_at: u64,
     span: tracing::Span,
 }
 
@@ -28,7 +31,16 @@ impl PlannerActor {
             planner,
             names,
             timed: true,
+            resumed_at: 0,
             span: tracing::info_span!("planner"),
+        }
+    }
+
+    /// [`PlannerActor::new`] if `timed`, else [`PlannerActor::untimed`].
+    pub fn with_timing(planner: MissionPlanner, names: Vec<String>, timed: bool) -> Self {
+        Self {
+            timed,
+            ..Self::new(planner, names)
         }
     }
 
@@ -119,7 +131,11 @@ impl Message<Replan> for PlannerActor {
     type Reply = Box<ReplanReply>;
 
     async fn handle(&mut self, msg: Replan, _ctx: &mut Context<Self, Self::Reply>) -> Self::Reply {
-        let request = &msg.0;
+        if msg.k < self.resumed_at {
+            // Given while it hung: the driver stopped waiting at the deadline.
+            return Box::new(ReplanReply::Unanswered(NoPlanner::Hung));
+        }
+        let request = &msg.request;
         let (reply, wall_ms) = self.time(|p| p.replan_reply(request));
         let uav = self.names.get(request.leg.uav).map_or("?", String::as_str);
         let t_s = format_args!("{:.2}", request.time_s);
@@ -137,7 +153,30 @@ impl Message<Replan> for PlannerActor {
             ReplanReply::Failed(e) => {
                 tracing::warn!(parent: &self.span, t_s, uav, leg = request.leg.leg.index(), "replan failed: {e}")
             }
+            ReplanReply::Unanswered(_) => {}
         }
         Box::new(reply)
+    }
+}
+
+impl Message<crate::supervisor::Crash> for PlannerActor {
+    type Reply = ();
+
+    async fn handle(
+        &mut self,
+        msg: crate::supervisor::Crash,
+        _ctx: &mut Context<Self, Self::Reply>,
+    ) -> Self::Reply {
+        crate::supervisor::crash_now(&self.span, msg)
+    }
+}
+
+impl Message<Hang> for PlannerActor {
+    type Reply = ();
+
+    async fn handle(&mut self, msg: Hang, _ctx: &mut Context<Self, Self::Reply>) {
+        if let Some(k) = crate::supervisor::hang_now(&self.span, msg, "plans").await {
+            self.resumed_at = k;
+        }
     }
 }

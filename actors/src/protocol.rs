@@ -114,7 +114,12 @@ pub struct FinishPlan(pub Vec<LegPlan>);
 /// reports.
 /// Reply: `Box<ReplanReply>` (a failure is an answer, not an error: the UAV holds on).
 #[derive(Debug, Clone)]
-pub struct Replan(pub Box<ReplanRequest>);
+pub struct Replan {
+    /// Tick it is asked in (a planner that hung skips what it was given meanwhile).
+    pub k: u64,
+    /// The request.
+    pub request: Box<ReplanRequest>,
+}
 
 // ---- Recorder ---------------------------------------------------------------------------
 

@@ -75,10 +75,23 @@ pub fn describe_uav_event(names: &[String], event: &UavEvent) -> (f64, EventLeve
                 "new path for leg {leg} around the movers and UAVs in its way: {length_m:.1} m in {duration_s:.1} s"
             ),
         ),
-        UavEvent::ReplanFailed { time_s, leg } => (
+        UavEvent::ReplanFailed {
+            time_s,
+            leg,
+            planner: None,
+        } => (
             time_s,
             EventLevel::Warn,
             format!("no path around the movers and UAVs in its way for leg {leg}: holds on"),
+        ),
+        UavEvent::ReplanFailed {
+            time_s,
+            leg,
+            planner: Some(why),
+        } => (
+            time_s,
+            EventLevel::Warn,
+            format!("no answer to its replan of leg {leg} ({why}): holds on"),
         ),
     }
 }

@@ -1,5 +1,5 @@
-//! The supervisor of the software agents that a crash fault can hit (each UAV's estimator
-//! and the coordinator), and the slots their restarts recover from.
+//! The supervisor of the software agents that a crash fault can hit (each UAV's estimator,
+//! the coordinator and the planner), and the slots their restarts recover from.
 //!
 //! A crash fault ([`skyrelay::fault::FaultKind::Crash`]) makes the agent's actor panic inside
 //! a handler ([`Crash`]). kameo's supervision then restarts it in place (same `ActorRef`, same

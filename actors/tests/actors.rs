@@ -181,6 +181,48 @@ mod determinism {
         assert_eq!(first_difference(&clean, &plain), Some(1599));
     }
 
+    /// The planner's faults through the actors give the ticks of the plain loop (mid-air seed
+    /// 27, whose UAVs replan from 109.65 s on): restarted by its supervisor (the run of no
+    /// crash: it keeps nothing between replans), hung over the replans (its actor blocks, the
+    /// driver waits each request's deadline), and gone (its actor stopped; the schedule
+    /// answers for it).
+    #[test]
+    fn planner_faults_give_the_ticks_of_the_plain_loop() {
+        let clean = load_setup(&scenario_path("mid-air.toml"), Some(27), &[]).expect("loads");
+        let clean = plain_digests(&clean);
+        // The first replan is asked in tick 2192 (ending at 109.65 s) and its answer flown
+        // from the next.
+        let replan_tick = 2193;
+        for (faults, differs_at) in [
+            (
+                r#"[{ kind = "crash", actor = "planner", at_s = 100 }]"#,
+                None,
+            ),
+            (
+                r#"[{ kind = "hang", actor = "planner", at_s = 100, duration_s = 20 }]"#,
+                Some(replan_tick),
+            ),
+            (
+                r#"[{ kind = "crash", actor = "planner", at_s = 1, restart = false }]"#,
+                Some(replan_tick),
+            ),
+        ] {
+            let overrides = vec![("faults".to_string(), faults.to_string())];
+            let s =
+                load_setup(&scenario_path("mid-air.toml"), Some(27), &overrides).expect("loads");
+            let plain = plain_digests(&s);
+            for flavor in [RuntimeFlavor::CurrentThread, RuntimeFlavor::MultiThread] {
+                let actors = actor_digests(&s, flavor);
+                assert_eq!(
+                    first_difference(&plain, &actors),
+                    None,
+                    "{faults} {flavor:?}: plain and actor runs differ at that tick"
+                );
+            }
+            assert_eq!(first_difference(&clean, &plain), differs_at, "{faults}");
+        }
+    }
+
     #[test]
     fn actor_run_equals_the_plain_loop_bit_for_bit() {
         let s = setup("paper-test1.toml");

@@ -251,6 +251,20 @@ pub enum Agent {
     Estimator(usize),
     /// The ground coordinator.
     Coordinator,
+    /// The path planner (serves the UAVs' replans during the run).
+    Planner,
+}
+
+impl Agent {
+    /// The agent in a sentence ("uav1's estimator", "the coordinator", "the planner");
+    /// `who` names UAV `i`.
+    pub fn describe(&self, who: impl Fn(usize) -> String) -> String {
+        match self {
+            Agent::Estimator(i) => format!("{}'s estimator", who(*i)),
+            Agent::Coordinator => "the coordinator".to_owned(),
+            Agent::Planner => "the planner".to_owned(),
+        }
+    }
 }
 
 impl FaultKind {
@@ -432,23 +446,14 @@ impl Fault {
             FaultKind::Silent { uav } => format!("{} goes silent", who(Some(*uav))),
             FaultKind::Crash { agent, restart } => format!(
                 "{} crashes{}",
-                match agent {
-                    Agent::Estimator(i) => format!("{}'s estimator", who(Some(*i))),
-                    Agent::Coordinator => "the coordinator".to_owned(),
-                },
+                agent.describe(|i| who(Some(i))),
                 if *restart {
                     " and is restarted"
                 } else {
                     " and is not restarted"
                 }
             ),
-            FaultKind::Hang { agent } => format!(
-                "{} hangs",
-                match agent {
-                    Agent::Estimator(i) => format!("{}'s estimator", who(Some(*i))),
-                    Agent::Coordinator => "the coordinator".to_owned(),
-                }
-            ),
+            FaultKind::Hang { agent } => format!("{} hangs", agent.describe(|i| who(Some(i)))),
         };
         if matches!(self.kind, FaultKind::Crash { .. }) {
             return format!("{what} at {:.2} s", self.window.start_s);

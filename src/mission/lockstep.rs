@@ -31,7 +31,7 @@ use std::hash::{DefaultHasher, Hash, Hasher};
 use super::coordinator::CoordinatorOutput;
 use super::estimator_unit::{EstimatorSample, OnboardEstimate};
 use super::link::{LinkEvent, RadioLink};
-use super::planner::{ReplanReply, ReplanRequest};
+use super::planner::{NoPlanner, ReplanReply, ReplanRequest};
 use super::protocol::{Endpoint, RadioBody, RadioMessage};
 use super::referee::{PayloadSnapshot, Referee};
 use super::summary::Outcome;
@@ -113,8 +113,12 @@ pub struct AgentWork {
     /// Agents whose hang ended before this tick: they answer again from this tick, and
     /// ignore the work they were given while hung.
     pub hangs_ended: Vec<Agent>,
-    /// Replan requests, by UAV (answered now, flown from the next tick).
+    /// Replan requests, by UAV (answered now, flown from the next tick). Empty while the
+    /// planner is gone: the schedule answers them itself.
     pub replans: Vec<ReplanRequest>,
+    /// The planner hangs in this tick: it will not answer the replans by the deadline (their
+    /// answers are `None`; each UAV holds on and asks again later).
+    pub planner_hung: bool,
     /// The estimators that have something to do, by UAV.
     pub estimators: Vec<EstimatorWork>,
     /// Radio messages for the coordinator, in delivery order.
@@ -124,8 +128,9 @@ pub struct AgentWork {
 /// The agents' answers to an [`AgentWork`], in its order.
 #[derive(Debug, Clone, PartialEq)]
 pub struct AgentAnswers {
-    /// One per [`AgentWork::replans`], same order.
-    pub replans: Vec<ReplanReply>,
+    /// One per [`AgentWork::replans`], same order; `None`: no answer by the deadline (a
+    /// hung planner).
+    pub replans: Vec<Option<ReplanReply>>,
     /// One answer per [`AgentWork::estimators`], same order; `None`: no answer by the
     /// deadline (a hung estimator): its UAV keeps the last estimate.
     pub estimates: Vec<Option<OnboardEstimate>>,
@@ -203,6 +208,9 @@ pub struct Lockstep {
     estimator_dead: Vec<bool>,
     /// The coordinator is gone after a crash without restart.
     coordinator_dead: bool,
+    /// When the planner crashed without restart [s] (`None`: it is there); the schedule
+    /// then answers every replan request itself, with a failure that says so.
+    planner_dead_at_s: Option<f64>,
     /// Faults added by a test between ticks: index, and the tick that came next.
     added_faults: Vec<(usize, u64)>,
     /// The hangs of the current (or, between ticks, the last) tick: (fault, agent).
@@ -257,6 +265,7 @@ impl Lockstep {
             digests: None,
             estimator_dead: vec![false; n],
             coordinator_dead: false,
+            planner_dead_at_s: None,
             added_faults: Vec::new(),
             tick_hangs: Vec::new(),
             missed: Vec::new(),
@@ -350,18 +359,28 @@ impl Lockstep {
         self.traffic.clear();
         self.traffic
             .extend(reports.iter().map(|r| r.traffic.clone()));
-        let replans: Vec<ReplanRequest> = reports
-            .iter()
-            .filter_map(|r| r.replan_request.clone())
-            .collect();
-        self.replan_uavs = replans.iter().map(|r| r.leg.uav).collect();
         let crashes = self.crashes(self.k);
         for c in crashes.iter().filter(|c| !c.restart) {
             match c.agent {
                 Agent::Estimator(i) => self.estimator_dead[i] = true,
                 Agent::Coordinator => self.coordinator_dead = true,
+                Agent::Planner => {
+                    self.planner_dead_at_s = Some(self.env.faults[c.fault].window.start_s)
+                }
             }
         }
+        let mut replans: Vec<ReplanRequest> = reports
+            .iter()
+            .filter_map(|r| r.replan_request.clone())
+            .collect();
+        if let Some(at_s) = self.planner_dead_at_s {
+            // Nobody to ask: the answer is the failure, flown (held) from the next tick.
+            for r in replans.drain(..) {
+                self.replans[r.leg.uav] =
+                    Some(ReplanReply::Unanswered(NoPlanner::Crashed { at_s }));
+            }
+        }
+        self.replan_uavs = replans.iter().map(|r| r.leg.uav).collect();
         // A crash ends a hang (the agent restarts, or is gone); a hang window that goes on
         // strikes the new incarnation from the next tick.
         let hangs: Vec<(usize, Agent)> = self
@@ -396,6 +415,7 @@ impl Lockstep {
             }
         }
         let coordinator_hung = hung_now.contains(&Agent::Coordinator);
+        let planner_hung = hung_now.contains(&Agent::Planner) && !replans.is_empty();
         self.tick_hangs = hangs;
         self.estimator_uavs = estimators.iter().map(|w| w.uav).collect();
         self.stage = Stage::Agents;
@@ -408,6 +428,7 @@ impl Lockstep {
             hangs_started,
             hangs_ended,
             replans,
+            planner_hung,
             estimators,
             coordinator_inbox: if self.coordinator_dead {
                 Vec::new()
@@ -432,8 +453,14 @@ impl Lockstep {
             "one estimate per estimator step"
         );
         let k = self.k;
-        for (&i, reply) in self.replan_uavs.iter().zip(answers.replans) {
-            self.replans[i] = Some(reply);
+        for (i, reply) in std::mem::take(&mut self.replan_uavs)
+            .into_iter()
+            .zip(answers.replans)
+        {
+            self.replans[i] = Some(reply.unwrap_or_else(|| {
+                self.count_missed(Agent::Planner);
+                ReplanReply::Unanswered(NoPlanner::Hung)
+            }));
         }
         for (i, e) in std::mem::take(&mut self.estimator_uavs)
             .into_iter()

@@ -46,8 +46,8 @@ pub use lockstep::{
 };
 pub use plain::{TickRecord, TickView, run_plain, run_plain_timed, run_setup, run_setup_timed};
 pub use planner::{
-    Leg, LegId, LegPlan, LegTrajectory, MissionPlan, MissionPlanner, PlanningReport, ReplanReply,
-    ReplanRequest,
+    Leg, LegId, LegPlan, LegTrajectory, MissionPlan, MissionPlanner, NoPlanner, PlanningReport,
+    ReplanReply, ReplanRequest,
 };
 pub use protocol::{
     Command, CoordinatorEvent, Endpoint, HeardVia, HoldCause, Phase, Progress, RadioBody,
@@ -125,9 +125,19 @@ pub struct FreshAgents {
     pub estimators: Vec<EstimatorUnit>,
     /// The coordinator.
     pub coordinator: Coordinator,
+    /// The planner.
+    pub planner: MissionPlanner,
 }
 
 impl FreshAgents {
+    /// The planner restarted: the same planner on the same world. It keeps nothing from one
+    /// replan to the next (each request carries its start, the places to avoid and its
+    /// attempt number, which seeds its draws), so a restart loses only the request it was
+    /// given while it was down, and the UAV asks again.
+    pub fn planner(&self) -> MissionPlanner {
+        self.planner.clone()
+    }
+
     /// UAV `i`'s estimator restarted, resuming from `last`, the last estimate its UAV got.
     pub fn estimator(&self, i: usize, last: OnboardEstimate) -> EstimatorUnit {
         EstimatorUnit::restarted(&self.estimators[i], last)
@@ -209,15 +219,17 @@ impl MissionParts {
             setup.seed,
             protocol_name(setup.handover.protocol),
         );
+        let planner = MissionPlanner::new(setup)?;
         Ok(MissionParts {
             fresh: FreshAgents {
                 estimators: estimators.clone(),
                 coordinator: coordinator.clone(),
+                planner: planner.clone(),
             },
             uavs,
             estimators,
             coordinator,
-            planner: MissionPlanner::new(setup)?,
+            planner,
             schedule,
         })
     }

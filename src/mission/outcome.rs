@@ -8,6 +8,7 @@
 use glam::DVec3;
 use serde::Serialize;
 
+use super::planner::NoPlanner;
 use super::protocol::Phase;
 use super::referee::describe_offset;
 use super::safety::{ContactSummary, describe_contact};
@@ -118,6 +119,8 @@ pub struct HoldNote {
     pub since_s: f64,
     /// The UAV it gave way to (`None`: a moving obstacle).
     pub giving_way_to: Option<String>,
+    /// Why its last replan got no planner's answer, if it did not.
+    pub unanswered_replan: Option<NoPlanner>,
 }
 
 /// The point a carrier was bound for.
@@ -273,6 +276,10 @@ impl std::fmt::Display for Hold<'_> {
         match &h.giving_way_to {
             Some(j) => write!(f, "giving way to {j}"),
             None => write!(f, "for a moving obstacle"),
+        }?;
+        match &h.unanswered_replan {
+            Some(why) => write!(f, ", and its replans went unanswered: {why}"),
+            None => Ok(()),
         }
     }
 }
@@ -471,12 +478,24 @@ mod tests {
                 hold: Some(HoldNote {
                     since_s: 80.0,
                     giving_way_to: Some("uav1".into()),
+                    unanswered_replan: None,
                 }),
             },
         };
         assert_eq!(
             c.to_string(),
             "time limit (600 s) reached: uav2 never picked up the payload at the handover point: it waited 1.00 m from the handover point for clearance or a grip command; it had held since t = 80.00 s, giving way to uav1"
+        );
+        let Cause::TimeLimit { limit_s, mut stuck } = c else {
+            unreachable!()
+        };
+        if let Stuck::NeverPickedUp { hold: Some(h), .. } = &mut stuck {
+            h.unanswered_replan = Some(NoPlanner::Hung);
+        }
+        assert!(
+            Cause::TimeLimit { limit_s, stuck }.to_string().ends_with(
+                "giving way to uav1, and its replans went unanswered: the planner hangs: no answer by the tick's deadline"
+            )
         );
     }
 }

@@ -134,18 +134,19 @@ impl MissionParts {
                     self.estimators[i] = self.fresh.estimator(i, last)
                 }
                 (Agent::Coordinator, _) => self.coordinator = self.fresh.coordinator(),
+                (Agent::Planner, _) => self.planner = self.fresh.planner(),
                 (Agent::Estimator(_), None) => {
                     unreachable!("an estimator crash has its estimate")
                 }
             }
         }
         let answers = AgentAnswers {
+            // A hung agent gives no answer by the deadline, and its work is lost.
             replans: work
                 .replans
                 .iter()
-                .map(|r| self.planner.replan_reply(r))
+                .map(|r| (!work.planner_hung).then(|| self.planner.replan_reply(r)))
                 .collect(),
-            // A hung agent gives no answer by the deadline, and its work is lost.
             estimates: work
                 .estimators
                 .iter()

@@ -12,7 +12,7 @@
 use glam::DVec3;
 use serde::Serialize;
 
-use super::planner::Leg;
+use super::planner::{Leg, NoPlanner};
 
 /// Who sends or receives a radio message. Ordered, so mailboxes sort canonically.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord, Hash, Serialize)]
@@ -271,6 +271,8 @@ pub enum UavEvent {
         time_s: f64,
         /// Leg index.
         leg: Leg,
+        /// Why no planner answered (`None`: the planner found no path).
+        planner: Option<NoPlanner>,
     },
 }
 

@@ -492,11 +492,16 @@ fn software_agent(
         (Some("coordinator"), Some(_)) => {
             c.err("uav", "the coordinator is on the ground: no `uav`")
         }
+        (Some("planner"), None) => Ok(Agent::Planner),
+        (Some("planner"), Some(_)) => c.err("uav", "the planner is on the ground: no `uav`"),
         (Some(other), _) => c.err(
             "actor",
-            format!("\"{other}\" cannot {verb} (agents: estimator, coordinator)"),
+            format!("\"{other}\" cannot {verb} (agents: estimator, coordinator, planner)"),
         ),
-        (None, _) => c.err("actor", "is required: \"estimator\" or \"coordinator\""),
+        (None, _) => c.err(
+            "actor",
+            "is required: \"estimator\", \"coordinator\" or \"planner\"",
+        ),
     }
 }
 

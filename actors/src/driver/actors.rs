@@ -5,7 +5,7 @@ use anyhow::Context as _;
 use kameo::actor::{ActorRef, Spawn};
 use kameo::mailbox;
 use skyrelay::fault::Agent;
-use skyrelay::mission::{FreshAgents, Lockstep, MissionParts};
+use skyrelay::mission::{FreshAgents, Lockstep, MissionParts, MissionPlanner};
 
 use crate::coordinator::CoordinatorActor;
 use crate::estimator::EstimatorActor;
@@ -27,33 +27,70 @@ pub struct MissionActors {
     pub recorder: ActorRef<RecorderActor>,
     /// Plans the legs before the run and serves replan requests during it.
     pub planner: ActorRef<PlannerActor>,
-    /// Supervises the estimators and the coordinator (the agents a crash fault can hit).
+    /// Supervises the estimators, the coordinator and the planner (the agents a crash fault
+    /// can hit).
     pub supervisor: ActorRef<Supervisor>,
     /// Where each estimator's next incarnation waits, by UAV.
     pub estimator_slots: Vec<RestartSlot<EstimatorActor>>,
     /// Where the coordinator's next incarnation waits.
     pub coordinator_slot: RestartSlot<CoordinatorActor>,
+    /// Where the planner's next incarnation waits.
+    pub planner_slot: RestartSlot<PlannerActor>,
+    /// Whether the planner times its planning (a restarted one too).
+    planner_timed: bool,
     /// The agents as built, which a crashed one restarts from.
     pub fresh: FreshAgents,
     /// The UAVs' names.
     pub(super) names: Vec<String>,
 }
 
-impl MissionActors {
-    /// Spawns one actor per agent of `parts` (unbounded mailboxes: a tell never waits);
-    /// returns them and the schedule, which stays with the driver.
-    pub async fn spawn(parts: MissionParts, names: &[String]) -> (MissionActors, Lockstep) {
-        let planner = spawn_planner(PlannerActor::new(parts.planner.clone(), names.to_vec()));
-        Self::spawn_with(parts, names, RecorderActor::new(), planner).await
+/// The planner actor under its supervisor, spawned before the mission is assembled (it plans
+/// the legs first).
+#[derive(Debug)]
+pub struct SupervisedPlanner {
+    /// The supervisor of the planner and, once the mission is assembled, of the estimators
+    /// and the coordinator.
+    pub supervisor: ActorRef<Supervisor>,
+    /// The planner.
+    pub planner: ActorRef<PlannerActor>,
+    /// Where its next incarnation waits.
+    pub slot: RestartSlot<PlannerActor>,
+    /// Whether it times its planning with the wall clock (a restart keeps this).
+    pub timed: bool,
+}
+
+impl SupervisedPlanner {
+    /// Spawns a supervisor and `planner` under it.
+    pub async fn spawn(planner: MissionPlanner, names: &[String], timed: bool) -> Self {
+        let supervisor = Supervisor::spawn(());
+        let slot = RestartSlot::new(PlannerActor::with_timing(planner, names.to_vec(), timed));
+        let planner = spawn_supervised(&supervisor, slot.clone()).await;
+        SupervisedPlanner {
+            supervisor,
+            planner,
+            slot,
+            timed,
+        }
     }
 
-    /// As [`MissionActors::spawn`], with the given recorder sink and the planner actor that
-    /// planned the legs.
+    /// Stops the planner and its supervisor (a mission that was never assembled).
+    pub async fn stop(self) {
+        let _ = self.planner.stop_gracefully().await;
+        self.planner.wait_for_shutdown().await;
+        let _ = self.supervisor.stop_gracefully().await;
+        self.supervisor.wait_for_shutdown().await;
+    }
+}
+
+impl MissionActors {
+    /// Spawns one actor per agent of `parts` (unbounded mailboxes: a tell never waits)
+    /// beside `recorder` and the planner that planned the legs; returns them and the
+    /// schedule, which stays with the driver.
     pub async fn spawn_with(
         parts: MissionParts,
         names: &[String],
         recorder: RecorderActor,
-        planner: ActorRef<PlannerActor>,
+        planner: SupervisedPlanner,
     ) -> (MissionActors, Lockstep) {
         let MissionParts {
             uavs,
@@ -64,7 +101,12 @@ impl MissionActors {
             ..
         } = parts;
         let name = |i: usize| names.get(i).map_or("?", String::as_str);
-        let supervisor = Supervisor::spawn(());
+        let SupervisedPlanner {
+            supervisor,
+            planner,
+            slot: planner_slot,
+            timed: planner_timed,
+        } = planner;
         let estimator_slots: Vec<_> = estimators
             .into_iter()
             .enumerate()
@@ -93,6 +135,8 @@ impl MissionActors {
             supervisor,
             estimator_slots,
             coordinator_slot,
+            planner_slot,
+            planner_timed,
             fresh,
             names: names.to_vec(),
         };
@@ -125,6 +169,15 @@ impl MissionActors {
                     let _ = self.coordinator.ask(message).await;
                     self.coordinator.wait_for_startup().await;
                 }
+                (Agent::Planner, true) => {
+                    self.planner_slot.fill(PlannerActor::with_timing(
+                        self.fresh.planner(),
+                        self.names.clone(),
+                        self.planner_timed,
+                    ));
+                    let _ = self.planner.ask(message).await;
+                    self.planner.wait_for_startup().await;
+                }
                 // Gone for good: a graceful stop is not restarted.
                 (Agent::Estimator(i), false) => {
                     let _ = self.estimators[i].stop_gracefully().await;
@@ -133,6 +186,10 @@ impl MissionActors {
                 (Agent::Coordinator, false) => {
                     let _ = self.coordinator.stop_gracefully().await;
                     self.coordinator.wait_for_shutdown().await;
+                }
+                (Agent::Planner, false) => {
+                    let _ = self.planner.stop_gracefully().await;
+                    self.planner.wait_for_shutdown().await;
                 }
             }
         }

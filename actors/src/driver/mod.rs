@@ -37,7 +37,7 @@ use crate::recording;
 mod actors;
 mod tick;
 
-pub use actors::MissionActors;
+pub use actors::{MissionActors, SupervisedPlanner};
 pub use tick::TickDriver;
 
 /// How to run a mission through the actors.
@@ -149,14 +149,10 @@ pub async fn start_mission(
     edit: impl FnOnce(&mut MissionParts) -> anyhow::Result<()>,
 ) -> anyhow::Result<StartedMission> {
     let names: Vec<String> = setup.uavs.iter().map(|u| u.name.clone()).collect();
-    let planner = MissionPlanner::new(setup)?;
-    let planner = actors::spawn_planner(if options.untimed {
-        PlannerActor::untimed(planner, names.clone())
-    } else {
-        PlannerActor::new(planner, names.clone())
-    });
+    let planner =
+        SupervisedPlanner::spawn(MissionPlanner::new(setup)?, &names, !options.untimed).await;
     let prepared = async {
-        let (plan, planning) = plan_with(&planner, setup).await?;
+        let (plan, planning) = plan_with(&planner.planner, setup).await?;
         let recorder = start_recorder(setup, &plan, options)?;
         let mut parts = MissionParts::new(setup, plan)?;
         if options.record_frames || options.sink.is_enabled() {
@@ -174,8 +170,7 @@ pub async fn start_mission(
     let (parts, planning, recorder) = match prepared {
         Ok(p) => p,
         Err(e) => {
-            let _ = planner.stop_gracefully().await;
-            planner.wait_for_shutdown().await;
+            planner.stop().await;
             return Err(e);
         }
     };

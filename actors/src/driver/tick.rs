@@ -92,6 +92,7 @@ impl TickDriver {
             match agent {
                 Agent::Estimator(i) => actors.estimators[i].tell(hang).await,
                 Agent::Coordinator => actors.coordinator.tell(hang).await,
+                Agent::Planner => actors.planner.tell(hang).await,
             }
             .context("hang fault")?;
             self.hung.push((agent, tx));
@@ -110,12 +111,23 @@ impl TickDriver {
         // each other: post all, then wait.
         let mut replans = Vec::with_capacity(work.replans.len());
         for request in work.replans {
-            let reply = actors
-                .planner
-                .ask(Replan(Box::new(request)))
-                .await
-                .context("planner actor")?;
-            replans.push(*reply);
+            let ask = Replan {
+                k,
+                request: Box::new(request),
+            };
+            replans.push(if work.planner_hung {
+                let pending = actors
+                    .planner
+                    .ask(ask)
+                    .enqueue()
+                    .await
+                    .context("planner actor")?;
+                missed_deadline(deadline, pending, "the planner").await?;
+                tracing::debug!(parent: radio_span, k, "the planner missed its deadline: the replan goes unanswered");
+                None
+            } else {
+                Some(*actors.planner.ask(ask).await.context("planner actor")?)
+            });
         }
         let mut pending_est = Vec::with_capacity(work.estimators.len());
         for w in work.estimators {

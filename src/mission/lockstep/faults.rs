@@ -68,6 +68,7 @@ impl Lockstep {
                     let alive = match agent {
                         Agent::Estimator(i) => !self.estimator_dead[i],
                         Agent::Coordinator => !self.coordinator_dead,
+                        Agent::Planner => self.planner_dead_at_s.is_none(),
                     };
                     (strikes && alive).then(|| Crash {
                         fault,
@@ -75,7 +76,7 @@ impl Lockstep {
                         restart,
                         last_estimate: match agent {
                             Agent::Estimator(i) => Some(self.estimates[i]),
-                            Agent::Coordinator => None,
+                            Agent::Coordinator | Agent::Planner => None,
                         },
                     })
                 }

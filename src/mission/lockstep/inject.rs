@@ -203,7 +203,7 @@ fn target(kind: &FaultKind) -> Option<usize> {
         | FaultKind::Silent { uav } => Some(uav),
         FaultKind::Crash { agent, .. } | FaultKind::Hang { agent } => match agent {
             Agent::Estimator(i) => Some(i),
-            Agent::Coordinator => None,
+            Agent::Coordinator | Agent::Planner => None,
         },
     }
 }

@@ -126,6 +126,35 @@ pub enum ReplanReply {
     NewLeg(Box<LegTrajectory>),
     /// No path: hold on and ask again later.
     Failed(String),
+    /// Nobody planned (the schedule's answer): hold on and ask again later.
+    Unanswered(NoPlanner),
+}
+
+/// Why a replan request got no planner's answer.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+#[serde(rename_all = "kebab-case", tag = "why")]
+pub enum NoPlanner {
+    /// The planner crashed at `at_s` and was not restarted.
+    Crashed {
+        /// When [s].
+        at_s: f64,
+    },
+    /// The planner hangs: no answer by the tick's deadline.
+    Hung,
+}
+
+impl std::fmt::Display for NoPlanner {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            NoPlanner::Crashed { at_s } => {
+                write!(
+                    f,
+                    "the planner crashed at {at_s:.2} s and was not restarted"
+                )
+            }
+            NoPlanner::Hung => write!(f, "the planner hangs: no answer by the tick's deadline"),
+        }
+    }
 }
 
 /// Horizontal distance from the handover point at which a mid-air receiver ends its planned

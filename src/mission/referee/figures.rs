@@ -15,8 +15,16 @@ impl Referee {
                     m.holds += 1;
                     m.hold_from = Some(r.time_s);
                 }
-                (false, Some(_)) => m.hold_from = None,
+                (false, Some(_)) => {
+                    m.hold_from = None;
+                    m.unanswered_replan = None;
+                }
                 _ => {}
+            }
+            for e in &r.events {
+                if let UavEvent::ReplanFailed { planner, .. } = e {
+                    m.unanswered_replan = *planner;
+                }
             }
             m.gave_way += r
                 .events

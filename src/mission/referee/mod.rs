@@ -44,7 +44,7 @@ use crate::world::World;
 
 use super::clock::TickClock;
 use super::outcome::{Bound, Cause, EstimateNote, Fall, HoldNote, NoPickup, PickupAt, Stuck};
-use super::planner::MissionPlan;
+use super::planner::{MissionPlan, NoPlanner};
 use super::protocol::{HoldCause, Phase, UavEvent};
 use super::safety::{SafetyMonitor, TickPath};
 use super::setup::{HandoverMode, MissionSetup};
@@ -112,6 +112,8 @@ struct UavMetrics {
     replans: u32,
     /// When its current hold started (end of that tick) [s]; `None` while not holding.
     hold_from: Option<f64>,
+    /// Why its last replan of the current hold got no planner's answer, if it did not.
+    unanswered_replan: Option<NoPlanner>,
     phase: Option<Phase>,
 }
 

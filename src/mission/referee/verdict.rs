@@ -153,6 +153,7 @@ impl Referee {
         let since_s = self.uavs[r.uav].hold_from.filter(|_| r.holding)?;
         Some(HoldNote {
             since_s,
+            unanswered_replan: self.uavs[r.uav].unanswered_replan,
             giving_way_to: r.traffic.giving_way_to.map(|j| {
                 self.names
                     .get(j)

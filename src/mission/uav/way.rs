@@ -100,8 +100,16 @@ impl UavUnit {
             }
             // The way cleared while the planner worked: keep the old path.
             ReplanReply::NewLeg(_) => {}
-            ReplanReply::Failed(_) => {
-                events.push(UavEvent::ReplanFailed { time_s: t0, leg });
+            ReplanReply::Failed(_) | ReplanReply::Unanswered(_) => {
+                let planner = match reply {
+                    ReplanReply::Unanswered(why) => Some(*why),
+                    _ => None,
+                };
+                events.push(UavEvent::ReplanFailed {
+                    time_s: t0,
+                    leg,
+                    planner,
+                });
                 // Ask again after another full wait.
                 self.hold_since_s = Some(t0);
             }

@@ -91,9 +91,14 @@ fn bad_faults_name_their_field() {
             "needs the UAV",
         ),
         (
-            "kind = \"crash\"\nactor = \"planner\"",
+            "kind = \"crash\"\nactor = \"gripper\"",
             "faults[0].actor",
             "cannot crash",
+        ),
+        (
+            "kind = \"crash\"\nactor = \"planner\"\nuav = \"uav1\"",
+            "faults[0].uav",
+            "the planner is on the ground",
         ),
         ("kind = \"hang\"", "faults[0].actor", "required"),
         (
@@ -102,7 +107,7 @@ fn bad_faults_name_their_field() {
             "an estimator hang needs the UAV",
         ),
         (
-            "kind = \"hang\"\nactor = \"planner\"",
+            "kind = \"hang\"\nactor = \"flight-software\"",
             "faults[0].actor",
             "cannot hang",
         ),
