@@ -384,41 +384,59 @@ fn a_mover_hold_keeps_the_uav_on_its_path() {
 }
 
 /// A UAV waiting for its departure is not integrated (it stays exactly in its initial hover),
-/// and a landed UAV parks once at rest on its pad: its state no longer changes.
+/// and a landed UAV parks once it has touched down on its pad: its state no longer changes,
+/// it stands level where it touched down, within a centimetre of home's height and 10 cm of
+/// home. Also under gusts and sensor noise (before the touchdown rule a landed UAV had to hold
+/// home to the millimetre, which it never did there: it hovered on, blown about).
 #[test]
 fn idle_and_landed_uavs_are_parked() {
-    let s = scenario("paper-test1", &[]);
-    let setup = MissionSetup::from_scenario(&s);
-    let mut parts = assembled(&setup);
-    let initial = *parts.uavs[1].state();
-    let mut idle_ticks = 0;
-    let mut last_done = vec![None; 2];
-    let mut frozen_done_ticks = 0;
-    parts.run_to_end(&mut |tick| {
-        for r in tick.reports {
-            if r.uav == 1 && r.phase == Phase::Idle {
-                idle_ticks += 1;
-                assert_eq!(r.state, initial, "idle uav2 moved at {} s", r.time_s);
-            }
-            if r.phase == Phase::Done {
-                if last_done[r.uav] == Some(r.state) {
-                    frozen_done_ticks += 1;
+    let weather = r#"[{ kind = "wind", gust = [-4.05, -2.0, 0], gust_period_s = 4 }, { kind = "sensor", position_m = 0.02 }]"#;
+    for faults in ["[]", weather] {
+        let s = scenario(
+            "paper-test1",
+            &[
+                ("faults", faults),
+                ("control.filter_natural_freq_rad_s", "20"),
+            ],
+        );
+        let setup = MissionSetup::from_scenario(&s);
+        let mut parts = assembled(&setup);
+        let initial = *parts.uavs[1].state();
+        let mut idle_ticks = 0;
+        let mut last_done = vec![None; 2];
+        let mut frozen_done_ticks = 0;
+        parts.run_to_end(&mut |tick| {
+            for r in tick.reports {
+                if r.uav == 1 && r.phase == Phase::Idle {
+                    idle_ticks += 1;
+                    assert_eq!(r.state, initial, "idle uav2 moved at {} s", r.time_s);
                 }
-                last_done[r.uav] = Some(r.state);
+                if r.phase == Phase::Done {
+                    if last_done[r.uav] == Some(r.state) {
+                        frozen_done_ticks += 1;
+                    }
+                    last_done[r.uav] = Some(r.state);
+                }
             }
-        }
-    });
-    // At least 10 s of each (uav2 departs at about 41 s; uav1 lands about 50 s before the end).
-    let seconds = |ticks: u32| f64::from(ticks) * setup.lockstep_s;
-    assert!(seconds(idle_ticks) > 10.0, "uav2 idled {idle_ticks} ticks");
-    assert!(
-        seconds(frozen_done_ticks) > 10.0,
-        "{frozen_done_ticks} parked ticks"
-    );
-    let home = setup.uavs[0].home_ned;
-    let parked = last_done[0].expect("uav1 landed");
-    assert!(parked.position_ned.distance(home) <= 1e-3);
-    assert_eq!(parked.velocity_ned, DVec3::ZERO);
+        });
+        // At least 10 s of each (uav2 departs at about 41 s; uav1 lands about 50 s before
+        // the end).
+        let seconds = |ticks: u32| f64::from(ticks) * setup.lockstep_s;
+        assert!(seconds(idle_ticks) > 10.0, "uav2 idled {idle_ticks} ticks");
+        assert!(
+            seconds(frozen_done_ticks) > 10.0,
+            "{faults}: {frozen_done_ticks} parked ticks"
+        );
+        let home = setup.uavs[0].home_ned;
+        let parked = last_done[0].expect("uav1 landed");
+        let off = parked.position_ned - home;
+        assert!(
+            off.z.abs() <= 0.01 && off.truncate().length() <= 0.1,
+            "{faults}: {off}"
+        );
+        assert_eq!(parked.velocity_ned, DVec3::ZERO);
+        assert_eq!((parked.attitude_rpy.x, parked.attitude_rpy.y), (0.0, 0.0));
+    }
 }
 
 /// A box that flies onto UAV1's first leg and stays there: holding alone never ends (the

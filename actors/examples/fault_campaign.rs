@@ -2,7 +2,7 @@
 //! it ever drop the payload, when the radio and the weather turn bad?
 //!
 //! ```text
-//! cargo run --release --example fault_campaign [-- [--runs N] [--all]]
+//! cargo run --release --example fault_campaign [-- [--runs N] [--all] [--only NAME_START]]
 //! ```
 //!
 //! Two campaigns, each over N seeded runs per scenario (default 3, for CI; the README's
@@ -14,7 +14,8 @@
 //! * **weather**: per run, gusts of peak [0, 5] m/s from a random horizontal direction
 //!   (period 4 s) on every UAV from 0 s on, and 2 cm position noise on what every UAV
 //!   measures; with `control.filter_natural_freq_rad_s = 20` (the report's 800 rad/s
-//!   attitude-reference filter cannot take any position noise: scenarios/README).
+//!   attitude-reference filter cannot take any position noise: scenarios/README); and again
+//!   with integral action in the position loop (`control.position_ki`, not in the report).
 //!
 //! Printed per scenario: runs, completed (with its Wilson 95 % interval), payload drops, runs
 //! with a contact, and the handover error at the grip (p50 / p90 / p99 over all handovers of
@@ -98,7 +99,21 @@ const CAMPAIGNS: &[Campaign] = &[
         fixed: &[("control.filter_natural_freq_rad_s", "20")],
         draw: weather,
     },
+    Campaign {
+        name: "weather, two-phase, position integral",
+        scenarios: &["paper-test1", "mid-air", "three-uav"],
+        fixed: &[
+            ("control.filter_natural_freq_rad_s", "20"),
+            ("control.position_ki", POSITION_KI),
+        ],
+        draw: weather,
+    },
 ];
+
+/// The weather campaign's integral gains (x, y, z) [1/s³]: horizontal only (the payload's
+/// weight stays the estimator's), with an integral time `k_p / k_i` of 2.5 and 2 s, well inside
+/// the loops' stability bound `k_i < k_p k_d` (10 and 12).
+const POSITION_KI: &str = "[2, 2, 0]";
 
 /// One run: its index, its `--set` pairs, its summary.
 type RunResult = (usize, Vec<(String, String)>, MissionSummary);
@@ -106,6 +121,7 @@ type RunResult = (usize, Vec<(String, String)>, MissionSummary);
 fn main() -> anyhow::Result<()> {
     let mut runs = 3usize;
     let mut show_all = false;
+    let mut only: Option<String> = None;
     let mut args = std::env::args().skip(1);
     while let Some(a) = args.next() {
         match a.as_str() {
@@ -116,12 +132,23 @@ fn main() -> anyhow::Result<()> {
                     .parse()?
             }
             "--all" => show_all = true,
-            other => anyhow::bail!("unknown argument {other} (usage: [--runs N] [--all])"),
+            "--only" => {
+                only = Some(
+                    args.next()
+                        .ok_or_else(|| anyhow::anyhow!("--only needs a campaign name's start"))?,
+                )
+            }
+            other => anyhow::bail!(
+                "unknown argument {other} (usage: [--runs N] [--all] [--only NAME_START])"
+            ),
         }
     }
     let jobs = std::thread::available_parallelism().map_or(1, |n| n.get());
     let dir = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../scenarios");
-    for campaign in CAMPAIGNS {
+    for campaign in CAMPAIGNS
+        .iter()
+        .filter(|c| only.as_deref().is_none_or(|o| c.name.starts_with(o)))
+    {
         println!("\n{} ({runs} runs per scenario)", campaign.name);
         println!(
             "{:<14} {:>5} {:>10} {:>17} {:>6} {:>9}  {:>24}",

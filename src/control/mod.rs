@@ -139,6 +139,14 @@ pub struct ControllerConfig {
     pub yaw: YawReference,
     /// Largest roll/pitch set-point [rad].
     pub max_tilt_rad: f64,
+    /// Integral gain of the position loop, axes x, y, z (NED) [1/s³]: the loop's demanded
+    /// acceleration gains `− k_i ∫ e_p dt`. Not in the report (0, its PD, by default). A
+    /// steady force `F` (a wind's mean drag) leaves the PD an offset of `F / (m k_p)`; the
+    /// integral takes it out.
+    pub position_ki: [f64; 3],
+    /// Largest acceleration the integral term may demand on each axis [m/s²] (anti-windup:
+    /// the integral stops growing there).
+    pub position_integral_limit_m_s2: f64,
 }
 
 impl Default for ControllerConfig {
@@ -149,6 +157,8 @@ impl Default for ControllerConfig {
             filter_damping: 0.7,
             yaw: YawReference::Zero,
             max_tilt_rad: 0.6,
+            position_ki: [0.0; 3],
+            position_integral_limit_m_s2: 1.0,
         }
     }
 }
@@ -165,6 +175,18 @@ impl ControllerConfig {
                 require_positive(&format!("gains.{loop_name}[{i}].kd"), g.kd)?;
             }
         }
+        for (i, ki) in self.position_ki.iter().enumerate() {
+            if !(ki.is_finite() && *ki >= 0.0) {
+                return Err(ConfigError::new(
+                    format!("position_ki[{i}]"),
+                    format!("must be finite and >= 0, got {ki}"),
+                ));
+            }
+        }
+        require_positive(
+            "position_integral_limit_m_s2",
+            self.position_integral_limit_m_s2,
+        )?;
         require_positive("filter_natural_freq_rad_s", self.filter_natural_freq_rad_s)?;
         require_positive("filter_damping", self.filter_damping)?;
         if let YawReference::Sine {
@@ -233,6 +255,11 @@ pub struct HierarchicalController {
     kd_pos: DVec3,
     kp_att: DVec3,
     kd_att: DVec3,
+    ki_pos: DVec3,
+    /// Per-axis bound of `|k_i ∫ e_p dt|` [m/s²].
+    integral_limit_m_s2: f64,
+    /// `∫ e_p dt` since the last reset [m·s].
+    position_error_integral: DVec3,
     yaw: YawReference,
     max_tilt_rad: f64,
     inertia: DVec3,
@@ -263,6 +290,9 @@ impl HierarchicalController {
             kd_pos: axes(&g.position, |a| a.kd),
             kp_att: axes(&g.attitude, |a| a.kp),
             kd_att: axes(&g.attitude, |a| a.kd),
+            ki_pos: DVec3::from_array(config.position_ki),
+            integral_limit_m_s2: config.position_integral_limit_m_s2,
+            position_error_integral: DVec3::ZERO,
             yaw: config.yaw,
             max_tilt_rad: config.max_tilt_rad,
             inertia: params.inertia(),
@@ -283,6 +313,7 @@ impl HierarchicalController {
         self.pitch_filter
             .reset(state.attitude_rpy.y, state.attitude_rate.y);
         self.elapsed_s = 0.0;
+        self.position_error_integral = DVec3::ZERO;
         self.telemetry = ControllerTelemetry::default();
     }
 
@@ -306,6 +337,21 @@ impl HierarchicalController {
         self.update_with_trig(reference, state, &trig, mass_estimate_kg, dt_s)
     }
 
+    /// The position loop's integral term `k_i ∫ e_p dt` after adding `e_p` over `dt_s`
+    /// [m/s²]; on an axis where it reaches the limit the integral is held there (no windup).
+    fn integral_term(&mut self, e_p: DVec3, dt_s: f64) -> DVec3 {
+        let integral = self.position_error_integral + e_p * dt_s;
+        let limit = DVec3::splat(self.integral_limit_m_s2);
+        let term = (self.ki_pos * integral).clamp(-limit, limit);
+        // Where k_i is 0 the integral stays 0; elsewhere it is what gives the clamped term.
+        self.position_error_integral = DVec3::select(
+            self.ki_pos.cmpgt(DVec3::ZERO),
+            term / self.ki_pos,
+            DVec3::ZERO,
+        );
+        term
+    }
+
     /// [`HierarchicalController::update`] with the sines and cosines of `state.attitude_rpy`
     /// already at hand (a UAV carries them along with its physics step).
     pub(crate) fn update_with_trig(
@@ -324,6 +370,9 @@ impl HierarchicalController {
         let e_p = state.position_ned - reference.position_ned;
         let e_v = state.velocity_ned - reference.velocity_ned;
         let mut mu = -self.kp_pos * e_p - self.kd_pos * e_v + reference.acceleration_ned;
+        if self.ki_pos != DVec3::ZERO {
+            mu -= self.integral_term(e_p, dt_s);
+        }
         mu.z = mu.z.min(0.9 * g);
 
         let (yaw_extra, yaw_rate_extra, yaw_accel_extra) = self.yaw.sample(self.elapsed_s);

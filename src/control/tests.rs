@@ -52,6 +52,12 @@ fn validate_names_the_bad_gain() {
     );
     assert_eq!(bad(|c| c.max_tilt_rad = 0.0), "max_tilt_rad");
     assert_eq!(bad(|c| c.max_tilt_rad = f64::NAN), "max_tilt_rad");
+    assert_eq!(bad(|c| c.position_ki[1] = -0.1), "position_ki[1]");
+    assert_eq!(bad(|c| c.position_ki[2] = f64::INFINITY), "position_ki[2]");
+    assert_eq!(
+        bad(|c| c.position_integral_limit_m_s2 = 0.0),
+        "position_integral_limit_m_s2"
+    );
     fn sine(a: f64, w: f64) -> YawReference {
         YawReference::Sine {
             amplitude_rad: a,
@@ -212,4 +218,55 @@ fn closed_loop_settles_on_a_position_step_and_tracks_the_yaw_sine() {
         s.position_ned
     );
     assert!(worst_yaw_error_late < 0.05, "{worst_yaw_error_late}");
+}
+
+/// Hovers under a constant horizontal force for 60 s with `position_ki`; returns the final
+/// position error [m].
+fn hover_offset_under_force(force_ned_n: DVec3, position_ki: [f64; 3]) -> DVec3 {
+    let params = QuadrotorParams::default();
+    let config = ControllerConfig {
+        position_ki,
+        ..Default::default()
+    };
+    let mut c = HierarchicalController::new(&config, &params).unwrap();
+    let target = DVec3::new(0.0, 0.0, -5.0);
+    let mut s = QuadState::hovering(target, params.mass_kg, params.gravity_m_s2);
+    c.reset(&s);
+    let reference = ReferenceSample::hold(target);
+    let push = Disturbance {
+        force_ned_n,
+        ..Default::default()
+    };
+    for _ in 0..60_000 {
+        let cmd = c.update(&reference, &s, params.mass_kg, 0.001);
+        s = step(&params, params.mass_kg, &s, &cmd, &push, 0.001);
+    }
+    s.position_ned - target
+}
+
+/// The PD leaves a steady force `F` as the offset `F / (m k_p)` on each axis (the closed
+/// form, to 0.5 %); the integral term takes it out; and past its limit the integral holds
+/// there, leaving `(F/m − limit) / k_p`.
+#[test]
+fn position_integral_removes_a_steady_offset_within_its_limit() {
+    let m = QuadrotorParams::default().mass_kg;
+    let force = DVec3::new(0.05, -0.04, 0.0);
+    let (kp_x, kp_y) = (5.0, 4.0);
+    let pd = hover_offset_under_force(force, [0.0; 3]);
+    let expected = DVec3::new(force.x / (m * kp_x), force.y / (m * kp_y), 0.0);
+    assert!(
+        (pd.x / expected.x - 1.0).abs() < 5e-3 && (pd.y / expected.y - 1.0).abs() < 5e-3,
+        "PD offset {pd}, closed form {expected}"
+    );
+    let pid = hover_offset_under_force(force, [2.0, 2.0, 0.0]);
+    assert!(pid.truncate().length() < 1e-3, "PID offset {pid}");
+    // 0.6 N on 0.3 kg is 2 m/s²: the integral gives its limit of 1 m/s², the PD the rest.
+    let strong = DVec3::new(0.6, 0.0, 0.0);
+    let limit = ControllerConfig::default().position_integral_limit_m_s2;
+    let held = hover_offset_under_force(strong, [2.0, 2.0, 0.0]);
+    let rest = (strong.x / m - limit) / kp_x;
+    assert!(
+        (held.x / rest - 1.0).abs() < 5e-3,
+        "saturated offset {held}, closed form {rest}"
+    );
 }

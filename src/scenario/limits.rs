@@ -480,6 +480,24 @@ pub(super) fn control(section: &str, c: &ControllerConfig) -> Result<()> {
         "",
         "the report uses 0.7",
     )?;
+    for ki in c.position_ki {
+        closed(
+            &p("position_ki"),
+            ki,
+            0.0,
+            1e3,
+            " 1/s³",
+            "each axis; 0 = the report's PD",
+        )?;
+    }
+    open_lo(
+        &p("position_integral_limit_m_s2"),
+        c.position_integral_limit_m_s2,
+        0.0,
+        100.0,
+        " m/s²",
+        "bounds the integral's acceleration on each axis",
+    )?;
     if let YawReference::Sine {
         amplitude_rad,
         angular_freq_rad_s,

@@ -31,26 +31,32 @@ impl UavUnit {
         }
     }
 
-    /// Whether the UAV is parked this tick (parking it once it has landed and settled).
+    /// Whether the UAV is parked this tick (parking it once it has landed and touched down).
     /// A parked UAV stands on its pad with the motors off and is not integrated: before it
     /// departs (its state is then exactly the initial hover at home, and its controller is
     /// reset at take-off, so skipping the idle ticks changes nothing) and once it has landed
-    /// and come to rest (within [`PARK_DISTANCE_M`] of home, slower than [`PARK_SPEED_M_S`]).
-    /// An idle UAV costs nothing then: in paper-test1 UAVs wait or stand landed for about a
-    /// third of the run.
+    /// and touched down: its centre within [`TOUCHDOWN_HEIGHT_M`] of home's height, moving up
+    /// or down slower than [`TOUCHDOWN_SINK_M_S`], over the pad ([`PAD_RADIUS_M`]). It then
+    /// stands where it touched down, level. (A UAV that had to hold home to the millimetre
+    /// before its motors stopped would never stop under gusts or sensor noise: it would hover
+    /// on over its pad for the rest of the run, blown about.) An idle UAV costs nothing then:
+    /// in paper-test1 UAVs wait or stand landed for about a third of the run.
     pub(super) fn update_parking(&mut self) -> bool {
         if self.leg.is_none() && self.phase == Phase::Idle {
             return true;
         }
         if self.phase == Phase::Done && !self.parked_after_landing {
             let s = &self.state;
-            let settled = s.position_ned.distance(self.role.home_ned) <= PARK_DISTANCE_M
-                && s.velocity_ned.length() <= PARK_SPEED_M_S
-                && s.attitude_rate.length() <= PARK_RATE_RAD_S;
-            if settled {
-                // Motors off on the pad: the residual sub-mm/s motion stops.
+            let off = s.position_ned - self.role.home_ned;
+            let touched_down = off.z.abs() <= TOUCHDOWN_HEIGHT_M
+                && s.velocity_ned.z.abs() <= TOUCHDOWN_SINK_M_S
+                && off.truncate().length() <= PAD_RADIUS_M;
+            if touched_down {
+                // Motors off on the pad: it stands still, level, heading kept.
                 self.state.velocity_ned = DVec3::ZERO;
                 self.state.attitude_rate = DVec3::ZERO;
+                self.state.attitude_rpy.x = 0.0;
+                self.state.attitude_rpy.y = 0.0;
                 self.parked_after_landing = true;
             }
         }

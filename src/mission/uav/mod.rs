@@ -69,12 +69,13 @@ struct Role {
 const LANDED_DISTANCE_M: f64 = 0.3;
 /// Speed under which a finished UAV counts as landed [m/s].
 const LANDED_SPEED_M_S: f64 = 0.3;
-/// A landed UAV parks (is no longer integrated) within this distance of home [m]...
-const PARK_DISTANCE_M: f64 = 1e-3;
-/// ... slower than this [m/s] ...
-const PARK_SPEED_M_S: f64 = 1e-3;
-/// ... and turning slower than this [rad/s].
-const PARK_RATE_RAD_S: f64 = 1e-3;
+/// A landed UAV touches down on its pad (motors off: it is no longer integrated) once its
+/// centre is within this height of home's [m] ...
+const TOUCHDOWN_HEIGHT_M: f64 = 0.01;
+/// ... moving up or down slower than this [m/s] ...
+const TOUCHDOWN_SINK_M_S: f64 = 0.02;
+/// ... over the pad: within this distance of home, level [m].
+const PAD_RADIUS_M: f64 = 0.1;
 /// Time for the hold speed factor to go from 1 to 0 or back [s]. The ramp adds `ṡ·ṗ` (up to
 /// `1.875/T · |ṗ|`) to the reference acceleration: 1.25 |ṗ| m/s² at 1.5 s.
 const HOLD_RAMP_S: f64 = 1.5;
