@@ -129,15 +129,20 @@ mod determinism {
     /// paper-test1 with `faults` (a `[[faults]]` array in TOML) gives the same ticks through
     /// the actors, on both runtimes, as through the plain loop; returns the plain loop's.
     fn paper_test1_with_faults_on_every_runtime(faults: &str) -> Vec<u64> {
+        with_faults_on_every_runtime("paper-test1.toml", None, faults)
+    }
+
+    /// As [`paper_test1_with_faults_on_every_runtime`], for scenario `name` at `seed`.
+    fn with_faults_on_every_runtime(name: &str, seed: Option<u64>, faults: &str) -> Vec<u64> {
         let overrides = vec![("faults".to_string(), faults.to_string())];
-        let s = load_setup(&scenario_path("paper-test1.toml"), None, &overrides).expect("loads");
+        let s = load_setup(&scenario_path(name), seed, &overrides).expect("loads");
         let plain = plain_digests(&s);
         for flavor in [RuntimeFlavor::CurrentThread, RuntimeFlavor::MultiThread] {
             let actors = actor_digests(&s, flavor);
             assert_eq!(
                 first_difference(&plain, &actors),
                 None,
-                "{flavor:?}: plain and actor runs differ at that tick (of {} and {})",
+                "{name} {faults} {flavor:?}: plain and actor runs differ at that tick (of {} and {})",
                 plain.len(),
                 actors.len()
             );
@@ -207,18 +212,7 @@ mod determinism {
                 Some(replan_tick),
             ),
         ] {
-            let overrides = vec![("faults".to_string(), faults.to_string())];
-            let s =
-                load_setup(&scenario_path("mid-air.toml"), Some(27), &overrides).expect("loads");
-            let plain = plain_digests(&s);
-            for flavor in [RuntimeFlavor::CurrentThread, RuntimeFlavor::MultiThread] {
-                let actors = actor_digests(&s, flavor);
-                assert_eq!(
-                    first_difference(&plain, &actors),
-                    None,
-                    "{faults} {flavor:?}: plain and actor runs differ at that tick"
-                );
-            }
+            let plain = with_faults_on_every_runtime("mid-air.toml", Some(27), faults);
             assert_eq!(first_difference(&clean, &plain), differs_at, "{faults}");
         }
     }
