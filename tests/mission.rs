@@ -391,14 +391,15 @@ fn a_mover_hold_keeps_the_uav_on_its_path() {
 #[test]
 fn idle_and_landed_uavs_are_parked() {
     let weather = r#"[{ kind = "wind", gust = [-4.05, -2.0, 0], gust_period_s = 4 }, { kind = "sensor", position_m = 0.02 }]"#;
-    for faults in ["[]", weather] {
-        let s = scenario(
-            "paper-test1",
-            &[
-                ("faults", faults),
-                ("control.filter_natural_freq_rad_s", "20"),
-            ],
-        );
+    // The report's setup, then the weather with the filter that takes position noise.
+    let clean: &[(&str, &str)] = &[];
+    let windy: &[(&str, &str)] = &[
+        ("faults", weather),
+        ("control.filter_natural_freq_rad_s", "20"),
+    ];
+    for overrides in [clean, windy] {
+        let s = scenario("paper-test1", overrides);
+        let faults = overrides.first().map_or("[]", |(_, v)| *v);
         let setup = MissionSetup::from_scenario(&s);
         let mut parts = assembled(&setup);
         let initial = *parts.uavs[1].state();

@@ -1,7 +1,7 @@
 //! The planner actor: the core's [`MissionPlanner`] (RRT family on the scenario's world)
 //! behind [`PlanLeg`] and [`FinishPlan`]. It is the one place of the run that reads the wall
 //! clock for planning, around each `plan_leg` call (the core never reads a clock); the
-//! figure is reported, never used by the simulation, and an [untimed](PlannerActor::untimed)
+//! figure is reported, never used by the simulation, and an [untimed](PlannerActor::with_timing)
 //! planner (the test harness's) reads no clock at all.
 
 use std::time::Instant;
@@ -36,18 +36,11 @@ impl PlannerActor {
         }
     }
 
-    /// [`PlannerActor::new`] if `timed`, else [`PlannerActor::untimed`].
+    /// As [`PlannerActor::new`], timing its planning with the wall clock only if `timed`
+    /// (untimed, as the test harness runs it, it reads no clock: planning times are `None`).
     pub fn with_timing(planner: MissionPlanner, names: Vec<String>, timed: bool) -> Self {
         Self {
             timed,
-            ..Self::new(planner, names)
-        }
-    }
-
-    /// As [`PlannerActor::new`], reading no wall clock: planning times are `None`.
-    pub fn untimed(planner: MissionPlanner, names: Vec<String>) -> Self {
-        Self {
-            timed: false,
             ..Self::new(planner, names)
         }
     }

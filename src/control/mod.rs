@@ -41,7 +41,7 @@ use serde::{Deserialize, Serialize};
 
 use crate::dynamics::{
     ActuatorCommand, ConfigError, DEFAULT_PHYSICS_STEP_S, QuadState, QuadrotorParams,
-    require_positive, rpy,
+    require_non_negative, require_positive, rpy,
 };
 use crate::trajectory::ReferenceSample;
 use filter::SecondOrderFilter;
@@ -175,13 +175,8 @@ impl ControllerConfig {
                 require_positive(&format!("gains.{loop_name}[{i}].kd"), g.kd)?;
             }
         }
-        for (i, ki) in self.position_ki.iter().enumerate() {
-            if !(ki.is_finite() && *ki >= 0.0) {
-                return Err(ConfigError::new(
-                    format!("position_ki[{i}]"),
-                    format!("must be finite and >= 0, got {ki}"),
-                ));
-            }
+        for (i, &ki) in self.position_ki.iter().enumerate() {
+            require_non_negative(&format!("position_ki[{i}]"), ki)?;
         }
         require_positive(
             "position_integral_limit_m_s2",
