@@ -577,3 +577,38 @@ fn a_planner_crash_or_hang_leaves_replans_unanswered_and_the_reason_names_it() {
     );
     assert_eq!(gone.uavs[0].replans + gone.uavs[1].replans, 0);
 }
+
+/// Gusts of 4.5 m/s (period 4 s) and 2 cm position noise, weather-campaign run 27: with the
+/// report's PD, UAV 1 sways out of the bounds over its home pad on the bounds' corner while
+/// landing; feeding the momentum observer's disturbance force forward
+/// (`control.disturbance_feedforward`) holds it inside, and the run completes. With the
+/// EKF, which estimates no force, the flag changes nothing: the same end and the same reason.
+#[test]
+fn disturbance_feedforward_keeps_a_gusted_uav_inside_the_bounds_over_its_corner_pad() {
+    let weather = r#"[{ kind = "wind", gust = [-4.052262955732554, -2.000427737755272, 0], gust_period_s = 4 }, { kind = "sensor", position_m = 0.02 }]"#;
+    let run = |feedforward: &str, estimator: &str| {
+        run_plain(&scenario(
+            "paper-test1",
+            &[
+                ("seed", "28"),
+                ("control.filter_natural_freq_rad_s", "20"),
+                ("control.disturbance_feedforward", feedforward),
+                ("estimator.kind", estimator),
+                ("faults", weather),
+            ],
+        ))
+        .expect("runs")
+    };
+    let pd = run("false", "momentum");
+    assert_eq!(pd.outcome, OutcomeKind::Failed);
+    assert!(pd.reason.contains("uav1 left the bounds"), "{}", pd.reason);
+
+    let fed = run("true", "momentum");
+    assert_eq!(fed.outcome, OutcomeKind::Completed, "{}", fed.reason);
+    assert!(fed.safety.contacts.is_empty(), "{:?}", fed.safety.contacts);
+
+    let ekf_pd = run("false", "ekf");
+    let ekf_fed = run("true", "ekf");
+    assert_eq!(ekf_fed.sim_time_s, ekf_pd.sim_time_s);
+    assert_eq!(ekf_fed.reason, ekf_pd.reason);
+}

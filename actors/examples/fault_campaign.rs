@@ -15,7 +15,9 @@
 //!   (period 4 s) on every UAV from 0 s on, and 2 cm position noise on what every UAV
 //!   measures; with `control.filter_natural_freq_rad_s = 20` (the report's 800 rad/s
 //!   attitude-reference filter cannot take any position noise: scenarios/README); and again
-//!   with integral action in the position loop (`control.position_ki`, not in the report).
+//!   with integral action in the position loop (`control.position_ki`), with the momentum
+//!   observer's disturbance force fed forward (`control.disturbance_feedforward`), and with
+//!   both (neither is in the report).
 //!
 //! Printed per scenario: runs, completed (with its Wilson 95 % interval), payload drops, runs
 //! with a contact, and the handover error at the grip (p50 / p90 / p99 over all handovers of
@@ -104,6 +106,25 @@ const CAMPAIGNS: &[Campaign] = &[
         scenarios: &["paper-test1", "mid-air", "three-uav"],
         fixed: &[
             ("control.filter_natural_freq_rad_s", "20"),
+            ("control.position_ki", POSITION_KI),
+        ],
+        draw: weather,
+    },
+    Campaign {
+        name: "weather, two-phase, disturbance feed-forward",
+        scenarios: &["paper-test1", "mid-air", "three-uav"],
+        fixed: &[
+            ("control.filter_natural_freq_rad_s", "20"),
+            ("control.disturbance_feedforward", "true"),
+        ],
+        draw: weather,
+    },
+    Campaign {
+        name: "weather, two-phase, feed-forward and integral",
+        scenarios: &["paper-test1", "mid-air", "three-uav"],
+        fixed: &[
+            ("control.filter_natural_freq_rad_s", "20"),
+            ("control.disturbance_feedforward", "true"),
             ("control.position_ki", POSITION_KI),
         ],
         draw: weather,

@@ -57,10 +57,7 @@ impl Message<EstimatorStep> for EstimatorActor {
     ) -> Self::Reply {
         if msg.k < self.resumed_at {
             // Given while it hung: the driver stopped waiting at the deadline.
-            return Box::new(OnboardEstimate {
-                payload_mass_kg: self.unit.payload_mass_kg(),
-                inherited_handover: self.unit.inherited_handover(),
-            });
+            return Box::new(self.unit.estimate());
         }
         for m in &msg.inbox {
             if let RadioBody::InheritMass {

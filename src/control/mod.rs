@@ -147,6 +147,12 @@ pub struct ControllerConfig {
     /// Largest acceleration the integral term may demand on each axis [m/s²] (anti-windup:
     /// the integral stops growing there).
     pub position_integral_limit_m_s2: f64,
+    /// Feed the on-board estimator's horizontal disturbance force forward: the demanded
+    /// acceleration gains `− F̂_d,xy / m̂` (disturbance-observer-based control). Not in the
+    /// report (off by default). With a momentum observer the estimate follows the force
+    /// through the observer's own low-pass (`K₁ = 15 rad/s` for order 1), a sample late;
+    /// estimators without a force estimate (EKF, none) feed nothing.
+    pub disturbance_feedforward: bool,
 }
 
 impl Default for ControllerConfig {
@@ -159,6 +165,7 @@ impl Default for ControllerConfig {
             max_tilt_rad: 0.6,
             position_ki: [0.0; 3],
             position_integral_limit_m_s2: 1.0,
+            disturbance_feedforward: false,
         }
     }
 }
@@ -255,6 +262,10 @@ pub struct HierarchicalController {
     integral_limit_m_s2: f64,
     /// `∫ e_p dt` since the last reset [m·s].
     position_error_integral: DVec3,
+    /// Feed [`Self::disturbance_force_ned`] forward.
+    disturbance_feedforward: bool,
+    /// The estimator's last horizontal disturbance force, world NED [N].
+    disturbance_force_ned: DVec3,
     yaw: YawReference,
     max_tilt_rad: f64,
     inertia: DVec3,
@@ -288,6 +299,8 @@ impl HierarchicalController {
             ki_pos: DVec3::from_array(config.position_ki),
             integral_limit_m_s2: config.position_integral_limit_m_s2,
             position_error_integral: DVec3::ZERO,
+            disturbance_feedforward: config.disturbance_feedforward,
+            disturbance_force_ned: DVec3::ZERO,
             yaw: config.yaw,
             max_tilt_rad: config.max_tilt_rad,
             inertia: params.inertia(),
@@ -332,6 +345,13 @@ impl HierarchicalController {
         self.update_with_trig(reference, state, &trig, mass_estimate_kg, dt_s)
     }
 
+    /// Takes the estimator's latest horizontal disturbance force, world NED [N] (used only
+    /// with `disturbance_feedforward`; the down component is ignored, the mass estimate
+    /// carries the vertical).
+    pub fn set_disturbance_force(&mut self, force_ned: DVec3) {
+        self.disturbance_force_ned = DVec3::new(force_ned.x, force_ned.y, 0.0);
+    }
+
     /// The position loop's integral term `k_i ∫ e_p dt` after adding `e_p` over `dt_s`
     /// [m/s²]; on an axis where it reaches the limit the integral is held there (no windup).
     fn integral_term(&mut self, e_p: DVec3, dt_s: f64) -> DVec3 {
@@ -367,6 +387,9 @@ impl HierarchicalController {
         let mut mu = -self.kp_pos * e_p - self.kd_pos * e_v + reference.acceleration_ned;
         if self.ki_pos != DVec3::ZERO {
             mu -= self.integral_term(e_p, dt_s);
+        }
+        if self.disturbance_feedforward {
+            mu -= self.disturbance_force_ned / m_hat;
         }
         mu.z = mu.z.min(0.9 * g);
 

@@ -223,12 +223,19 @@ fn closed_loop_settles_on_a_position_step_and_tracks_the_yaw_sine() {
 /// Hovers under a constant horizontal force for 60 s with `position_ki`; returns the final
 /// position error [m].
 fn hover_offset_under_force(force_ned_n: DVec3, position_ki: [f64; 3]) -> DVec3 {
-    let params = QuadrotorParams::default();
     let config = ControllerConfig {
         position_ki,
         ..Default::default()
     };
-    let mut c = HierarchicalController::new(&config, &params).unwrap();
+    hover_offset_with(&config, force_ned_n, DVec3::ZERO)
+}
+
+/// Hovers under a constant horizontal force for 60 s with `config`, the controller told
+/// that the disturbance force is `told_ned_n`; returns the final position error [m].
+fn hover_offset_with(config: &ControllerConfig, force_ned_n: DVec3, told_ned_n: DVec3) -> DVec3 {
+    let params = QuadrotorParams::default();
+    let mut c = HierarchicalController::new(config, &params).unwrap();
+    c.set_disturbance_force(told_ned_n);
     let target = DVec3::new(0.0, 0.0, -5.0);
     let mut s = QuadState::hovering(target, params.mass_kg, params.gravity_m_s2);
     c.reset(&s);
@@ -269,4 +276,28 @@ fn position_integral_removes_a_steady_offset_within_its_limit() {
         (held.x / rest - 1.0).abs() < 5e-3,
         "saturated offset {held}, closed form {rest}"
     );
+}
+
+/// With `disturbance_feedforward`, a force the controller is told of is cancelled (offset
+/// under 0.1 mm, against the PD's `F / (m k_p)` of 33 mm); without the flag, or told of
+/// nothing, the offset is the PD's closed form, to 0.5 %.
+#[test]
+fn disturbance_feedforward_cancels_the_force_it_is_told_of() {
+    let m = QuadrotorParams::default().mass_kg;
+    let force = DVec3::new(0.05, -0.04, 0.0);
+    let expected = DVec3::new(force.x / (m * 5.0), force.y / (m * 4.0), 0.0);
+    let on = ControllerConfig {
+        disturbance_feedforward: true,
+        ..Default::default()
+    };
+    let off = ControllerConfig::default();
+    let cancelled = hover_offset_with(&on, force, force);
+    assert!(cancelled.length() < 1e-4, "offset {cancelled}");
+    for (config, told) in [(&off, force), (&on, DVec3::ZERO)] {
+        let pd = hover_offset_with(config, force, told);
+        assert!(
+            (pd.x / expected.x - 1.0).abs() < 5e-3 && (pd.y / expected.y - 1.0).abs() < 5e-3,
+            "offset {pd}, PD closed form {expected}"
+        );
+    }
 }

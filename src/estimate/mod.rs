@@ -59,6 +59,12 @@ pub trait MassEstimator {
     /// states are set to the equilibrium for that payload and `input` becomes the previous
     /// sample, so a correct value produces no transient (mass inheritance relies on it).
     fn reset(&mut self, payload_mass_kg: f64, input: &EstimatorInput);
+    /// The estimated horizontal disturbance force on the vehicle, world NED [N] (down
+    /// component 0), for the controller's feed-forward; zero for an estimator that does not
+    /// estimate one (the default).
+    fn disturbance_force_ned(&self) -> DVec3 {
+        DVec3::ZERO
+    }
 }
 
 /// Which estimator runs.
@@ -322,6 +328,9 @@ impl MassEstimator for Estimator {
     }
     fn reset(&mut self, payload_mass_kg: f64, input: &EstimatorInput) {
         self.inner_mut().reset(payload_mass_kg, input);
+    }
+    fn disturbance_force_ned(&self) -> DVec3 {
+        self.inner().disturbance_force_ned()
     }
 }
 

@@ -209,11 +209,14 @@ pub enum MassReadout {
     Weight,
 }
 
-/// Observer channels: force xyz, generalized torque xyz, and the vertical acceleration that
-/// the acceleration-compensated read-out filters alongside the force.
-const CHANNELS: usize = 7;
+/// Observer channels: force xyz, generalized torque xyz, the vertical acceleration that the
+/// acceleration-compensated read-out filters alongside the force, and the horizontal
+/// accelerations that [`MomentumObserver::disturbance_force_ned`] filters alongside it.
+const CHANNELS: usize = 9;
 /// Index of the vertical-acceleration channel.
 const ACCEL_Z: usize = 6;
+/// Indices of the horizontal-acceleration channels (north, east).
+const ACCEL_XY: [usize; 2] = [7, 8];
 /// Below this effective gravity `g − â_z` [m/s²] (near free fall) the mass is unobservable and
 /// the read-out holds its last value.
 const MIN_EFFECTIVE_GRAVITY_M_S2: f64 = 1.0;
@@ -234,8 +237,8 @@ pub struct MomentumObserver {
     discretisation: Discretisation,
     /// The read-out's raw mass at the previous sample [kg] (forward Euler's low-pass input).
     previous_raw_kg: f64,
-    /// Observer states `γᵢ` per channel: `states[i][j]`, j = 0..7 (force xyz, torque xyz,
-    /// vertical acceleration).
+    /// Observer states `γᵢ` per channel: `states[i][j]`, j = 0..9 (force xyz, torque xyz,
+    /// vertical, north and east acceleration).
     states: [[f64; CHANNELS]; MAX_ORDER],
     previous: Option<([DVec3; 2], [DVec3; 2])>,
     payload_mass_kg: f64,
@@ -314,6 +317,20 @@ impl MomentumObserver {
         (DVec3::new(w[0], w[1], w[2]), DVec3::new(w[3], w[4], w[5]))
     }
 
+    /// The horizontal force on the vehicle that is neither its thrust nor the held payload,
+    /// world NED [N] (down component 0): wind drag, a push, a snag.
+    ///
+    /// A held mass `Δm` exerts `Δm (g e3 − p̈)` on the nominal vehicle, so the observed
+    /// horizontal force is `F_d − Δm p̈_xy`; adding back `Δm̂ â_xy`, with the acceleration
+    /// filtered through the same chain as the force (so both carry the same lag), leaves
+    /// the disturbance `F_d`. The controller's feed-forward (`control.disturbance_feedforward`)
+    /// cancels it.
+    pub fn disturbance_force_ned(&self) -> DVec3 {
+        let w = self.states[self.order - 1];
+        let m = self.payload_mass_kg;
+        DVec3::new(w[0] + m * w[ACCEL_XY[0]], w[1] + m * w[ACCEL_XY[1]], 0.0)
+    }
+
     /// The discrete observer's transition matrix `Φ = e^{A Ts}` (for stability checks).
     pub fn transition_matrix(&self) -> &DMatrix<f64> {
         &self.phi
@@ -340,8 +357,10 @@ impl MassEstimator for MomentumObserver {
             w_mean[3 * part + 1] = w.y;
             w_mean[3 * part + 2] = w.z;
         }
-        // Mean vertical acceleration over the interval: the linear momentum increment over m.
+        // Mean acceleration over the interval: the linear momentum increment over m.
         w_mean[ACCEL_Z] = (q[0].z - q_prev[0].z) / (ts * self.params.mass_kg);
+        w_mean[ACCEL_XY[0]] = (q[0].x - q_prev[0].x) / (ts * self.params.mass_kg);
+        w_mean[ACCEL_XY[1]] = (q[0].y - q_prev[0].y) / (ts * self.params.mass_kg);
         let old = self.states;
         let r = self.order;
         for (i, row) in self.states.iter_mut().enumerate().take(r) {
@@ -379,6 +398,10 @@ impl MassEstimator for MomentumObserver {
     fn reset(&mut self, payload_mass_kg: f64, input: &EstimatorInput) {
         self.set_equilibrium(payload_mass_kg);
         self.previous = Some(momentum_and_model(&self.params, input));
+    }
+
+    fn disturbance_force_ned(&self) -> DVec3 {
+        MomentumObserver::disturbance_force_ned(self)
     }
 }
 
@@ -547,5 +570,81 @@ mod tests {
                 "order {order}: compensated error {compensated}"
             );
         }
+    }
+
+    /// Closed loop on the plant: the report's PD holds a position (or follows an east-west
+    /// sine) with the true total mass, carrying `payload` kg, pushed by `force`; the observer
+    /// samples the plant every `Ts`. Returns the worst |disturbance estimate − force| and the
+    /// worst |raw observed horizontal force − force| over the last 20 s [N].
+    fn horizontal_disturbance_errors(payload: f64, force: DVec3, sway_m: f64) -> (f64, f64) {
+        use crate::control::{ControllerConfig, HierarchicalController};
+        use crate::dynamics::{Disturbance, QuadState, step};
+        use crate::trajectory::ReferenceSample;
+        let params = QuadrotorParams::default();
+        let config = EstimatorConfig::default();
+        let mut observer = MomentumObserver::new(&config, &params).expect("valid config");
+        let mut controller =
+            HierarchicalController::new(&ControllerConfig::default(), &params).unwrap();
+        let total = params.mass_kg + payload;
+        let home = DVec3::new(0.0, 0.0, -5.0);
+        let mut s = QuadState::hovering(home, total, params.gravity_m_s2);
+        controller.reset(&s);
+        observer.reset(payload, &EstimatorInput::from_state(&s));
+        let push = Disturbance {
+            force_ned_n: force,
+            ..Default::default()
+        };
+        let (dt, every, omega) = (0.001, 50, 0.8);
+        let (mut worst_estimate, mut worst_raw): (f64, f64) = (0.0, 0.0);
+        for k in 1..=40_000 {
+            let t = k as f64 * dt;
+            let (sn, cs) = (omega * t).sin_cos();
+            let reference = ReferenceSample {
+                position_ned: home + DVec3::new(0.0, sway_m * sn, 0.0),
+                velocity_ned: DVec3::new(0.0, sway_m * omega * cs, 0.0),
+                acceleration_ned: DVec3::new(0.0, -sway_m * omega * omega * sn, 0.0),
+                ..ReferenceSample::hold(home)
+            };
+            let cmd = controller.update(&reference, &s, total, dt);
+            s = step(&params, total, &s, &cmd, &push, dt);
+            if k % every == 0 {
+                observer.update(&EstimatorInput::from_state(&s));
+                if t > 20.0 {
+                    let horizontal = |v: DVec3| DVec3::new(v.x, v.y, 0.0);
+                    let estimate = observer.disturbance_force_ned();
+                    let raw = horizontal(observer.wrench_estimate().0);
+                    worst_estimate = worst_estimate.max((estimate - force).length());
+                    worst_raw = worst_raw.max((raw - force).length());
+                }
+            }
+        }
+        (worst_estimate, worst_raw)
+    }
+
+    /// A steady horizontal push is recovered to 1 % of its size (at rest the observer's DC
+    /// gain is one), with the payload's weight on the vehicle.
+    #[test]
+    fn disturbance_estimate_recovers_a_steady_horizontal_force() {
+        let force = DVec3::new(0.05, -0.04, 0.0);
+        let (estimate, _) = horizontal_disturbance_errors(0.1, force, 0.0);
+        assert!(
+            estimate < 0.01 * force.length(),
+            "error {estimate} N for a {} N push",
+            force.length()
+        );
+    }
+
+    /// Swaying east and west (up to 1.3 m/s²) with 0.1 kg held, the observed horizontal force
+    /// is the payload's inertia `−Δm p̈` (about 0.1 N); the disturbance estimate adds it back
+    /// and stays within a tenth of it, so the controller's feed-forward does not fight the
+    /// payload it carries.
+    #[test]
+    fn a_held_payloads_inertia_is_not_a_disturbance() {
+        let (estimate, raw) = horizontal_disturbance_errors(0.1, DVec3::ZERO, 2.0);
+        assert!(raw > 0.08, "the payload's inertia should show: {raw} N");
+        assert!(
+            estimate < 0.1 * raw,
+            "disturbance {estimate} N, raw {raw} N"
+        );
     }
 }

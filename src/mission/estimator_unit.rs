@@ -8,6 +8,7 @@
 
 use std::collections::BTreeSet;
 
+use glam::DVec3;
 use serde::Serialize;
 
 use crate::dynamics::QuadrotorParams;
@@ -37,6 +38,9 @@ pub struct OnboardEstimate {
     pub payload_mass_kg: f64,
     /// The last handover whose inherited mass the estimator holds (pending or applied).
     pub inherited_handover: Option<usize>,
+    /// Estimated horizontal disturbance force, world NED [N] (zero if the estimator does
+    /// not estimate one); the controller's feed-forward, when enabled.
+    pub disturbance_force_ned: DVec3,
 }
 
 /// One UAV's estimator.
@@ -179,13 +183,21 @@ impl EstimatorUnit {
                 self.inherit(handover, payload_mass_kg);
             }
         }
-        let payload_mass_kg = match sample {
-            Some(s) => self.sample(s),
-            None => self.payload_mass_kg(),
-        };
+        match sample {
+            Some(s) => OnboardEstimate {
+                payload_mass_kg: self.sample(s),
+                ..self.estimate()
+            },
+            None => self.estimate(),
+        }
+    }
+
+    /// What the UAV gets now: the estimate, the inheritance receipt and the disturbance force.
+    pub fn estimate(&self) -> OnboardEstimate {
         OnboardEstimate {
-            payload_mass_kg,
+            payload_mass_kg: self.payload_mass_kg(),
             inherited_handover: self.inherited_handover(),
+            disturbance_force_ned: self.estimator.disturbance_force_ned(),
         }
     }
 }

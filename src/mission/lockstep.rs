@@ -26,6 +26,7 @@
 //! `EstimatorUnit::step(&[], None)` changes nothing and returns the current estimate, so
 //! both dispatchers skip it alike.
 
+use glam::DVec3;
 use std::hash::{DefaultHasher, Hash, Hasher};
 
 use super::coordinator::CoordinatorOutput;
@@ -246,6 +247,7 @@ impl Lockstep {
                 .map(|payload_mass_kg| OnboardEstimate {
                     payload_mass_kg,
                     inherited_handover: None,
+                    disturbance_force_ned: DVec3::ZERO,
                 })
                 .collect(),
             replans: vec![None; n],
@@ -341,6 +343,7 @@ impl Lockstep {
                 k,
                 inbox: uav_inbox,
                 payload_estimate_kg: self.estimates[i].payload_mass_kg,
+                disturbance_force_ned: self.estimates[i].disturbance_force_ned,
                 inherited_handover: self.estimates[i].inherited_handover,
                 contact: self.contacts[i],
                 replan: self.replans[i].take(),

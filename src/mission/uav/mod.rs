@@ -368,6 +368,8 @@ impl UavUnit {
         let mut path_ned = Vec::with_capacity(steps as usize);
         let mut lifted_off_at_s = None;
         let mut from = 0;
+        self.controller
+            .set_disturbance_force(input.disturbance_force_ned);
         loop {
             let lifted = self.fly(
                 k,

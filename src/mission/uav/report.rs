@@ -34,6 +34,9 @@ pub struct UavTickInput {
     pub inbox: Vec<Delivery>,
     /// Payload-mass estimate from the on-board estimator (its last step) [kg].
     pub payload_estimate_kg: f64,
+    /// Horizontal disturbance force from the on-board estimator (its last step), world NED
+    /// [N]; the controller feeds it forward when `control.disturbance_feedforward` is on.
+    pub disturbance_force_ned: DVec3,
     /// The last handover whose inherited mass the on-board estimator holds (its receipt, put
     /// into telemetry).
     pub inherited_handover: Option<usize>,
