@@ -583,6 +583,10 @@ fn a_planner_crash_or_hang_leaves_replans_unanswered_and_the_reason_names_it() {
 /// landing; feeding the momentum observer's disturbance force forward
 /// (`control.disturbance_feedforward`) holds it inside, and the run completes. With the
 /// EKF, which estimates no force, the flag changes nothing: the same end and the same reason.
+/// And in calm air the feed-forward costs nothing: paper-test1 (report filter) and
+/// paper-test2 (third-order observer, 20 rad/s filter) still complete. Both failed when the
+/// estimate was fed forward without its 3 rad/s lag (`control.disturbance_lowpass_rad_s`):
+/// the first left the bounds by 0.1 cm at its corner pad, the second diverged.
 #[test]
 fn disturbance_feedforward_keeps_a_gusted_uav_inside_the_bounds_over_its_corner_pad() {
     let weather = r#"[{ kind = "wind", gust = [-4.052262955732554, -2.000427737755272, 0], gust_period_s = 4 }, { kind = "sensor", position_m = 0.02 }]"#;
@@ -611,4 +615,22 @@ fn disturbance_feedforward_keeps_a_gusted_uav_inside_the_bounds_over_its_corner_
     let ekf_fed = run("true", "ekf");
     assert_eq!(ekf_fed.sim_time_s, ekf_pd.sim_time_s);
     assert_eq!(ekf_fed.reason, ekf_pd.reason);
+
+    for (name, extra) in [
+        ("paper-test1", None),
+        (
+            "paper-test2",
+            Some(("control.filter_natural_freq_rad_s", "20")),
+        ),
+    ] {
+        let mut overrides = vec![("control.disturbance_feedforward", "true")];
+        overrides.extend(extra);
+        let calm = run_plain(&scenario(name, &overrides)).expect("runs");
+        assert_eq!(
+            calm.outcome,
+            OutcomeKind::Completed,
+            "{name}: {}",
+            calm.reason
+        );
+    }
 }

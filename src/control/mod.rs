@@ -153,6 +153,13 @@ pub struct ControllerConfig {
     /// through the observer's own low-pass (`K₁ = 15 rad/s` for order 1), a sample late;
     /// estimators without a force estimate (EKF, none) feed nothing.
     pub disturbance_feedforward: bool,
+    /// Bandwidth of the first-order lag through which the feed-forward follows the
+    /// estimate [rad/s]. The estimate is sampled at `Ts` from a model integrated by the
+    /// trapezoid rule, so it carries errors that follow the vehicle's own tilting; fed
+    /// forward at full bandwidth they close a loop through the plant (with the
+    /// third-order observer and a 20 rad/s attitude filter, paper-test2 diverged). 3 rad/s
+    /// keeps a 4 s gust (1.6 rad/s) at 0.89 of its size.
+    pub disturbance_lowpass_rad_s: f64,
 }
 
 impl Default for ControllerConfig {
@@ -166,6 +173,7 @@ impl Default for ControllerConfig {
             position_ki: [0.0; 3],
             position_integral_limit_m_s2: 1.0,
             disturbance_feedforward: false,
+            disturbance_lowpass_rad_s: 3.0,
         }
     }
 }
@@ -189,6 +197,7 @@ impl ControllerConfig {
             "position_integral_limit_m_s2",
             self.position_integral_limit_m_s2,
         )?;
+        require_positive("disturbance_lowpass_rad_s", self.disturbance_lowpass_rad_s)?;
         require_positive("filter_natural_freq_rad_s", self.filter_natural_freq_rad_s)?;
         require_positive("filter_damping", self.filter_damping)?;
         if let YawReference::Sine {
@@ -266,6 +275,10 @@ pub struct HierarchicalController {
     disturbance_feedforward: bool,
     /// The estimator's last horizontal disturbance force, world NED [N].
     disturbance_force_ned: DVec3,
+    /// Its lagged copy, the force fed forward [N].
+    disturbance_fed_ned: DVec3,
+    /// Bandwidth of that lag [rad/s].
+    disturbance_lowpass_rad_s: f64,
     yaw: YawReference,
     max_tilt_rad: f64,
     inertia: DVec3,
@@ -301,6 +314,8 @@ impl HierarchicalController {
             position_error_integral: DVec3::ZERO,
             disturbance_feedforward: config.disturbance_feedforward,
             disturbance_force_ned: DVec3::ZERO,
+            disturbance_fed_ned: DVec3::ZERO,
+            disturbance_lowpass_rad_s: config.disturbance_lowpass_rad_s,
             yaw: config.yaw,
             max_tilt_rad: config.max_tilt_rad,
             inertia: params.inertia(),
@@ -389,7 +404,10 @@ impl HierarchicalController {
             mu -= self.integral_term(e_p, dt_s);
         }
         if self.disturbance_feedforward {
-            mu -= self.disturbance_force_ned / m_hat;
+            let blend = 1.0 - (-self.disturbance_lowpass_rad_s * dt_s).exp();
+            self.disturbance_fed_ned +=
+                blend * (self.disturbance_force_ned - self.disturbance_fed_ned);
+            mu -= self.disturbance_fed_ned / m_hat;
         }
         mu.z = mu.z.min(0.9 * g);
 

@@ -55,6 +55,10 @@ fn validate_names_the_bad_gain() {
     assert_eq!(bad(|c| c.position_ki[1] = -0.1), "position_ki[1]");
     assert_eq!(bad(|c| c.position_ki[2] = f64::INFINITY), "position_ki[2]");
     assert_eq!(
+        bad(|c| c.disturbance_lowpass_rad_s = 0.0),
+        "disturbance_lowpass_rad_s"
+    );
+    assert_eq!(
         bad(|c| c.position_integral_limit_m_s2 = 0.0),
         "position_integral_limit_m_s2"
     );

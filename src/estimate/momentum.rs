@@ -241,6 +241,9 @@ pub struct MomentumObserver {
     /// vertical, north and east acceleration).
     states: [[f64; CHANNELS]; MAX_ORDER],
     previous: Option<([DVec3; 2], [DVec3; 2])>,
+    /// The chain's held mass `ŵ_z / (g − â_z)` at the last sample, before the low-pass [kg]
+    /// (the disturbance estimate's; held near free fall).
+    held_mass_kg: f64,
     payload_mass_kg: f64,
 }
 
@@ -293,6 +296,7 @@ impl MomentumObserver {
             states: [[0.0; CHANNELS]; MAX_ORDER],
             previous: None,
             payload_mass_kg: 0.0,
+            held_mass_kg: 0.0,
         };
         observer.set_equilibrium(config.initial_payload_kg);
         observer
@@ -308,6 +312,7 @@ impl MomentumObserver {
         }
         self.payload_mass_kg = payload_mass_kg;
         self.previous_raw_kg = payload_mass_kg;
+        self.held_mass_kg = payload_mass_kg;
     }
 
     /// The estimated external wrench `ŵ`: force in NED [N] and generalized torque `Qᵀ τ_ext`
@@ -323,11 +328,14 @@ impl MomentumObserver {
     /// A held mass `Δm` exerts `Δm (g e3 − p̈)` on the nominal vehicle, so the observed
     /// horizontal force is `F_d − Δm p̈_xy`; adding back `Δm̂ â_xy`, with the acceleration
     /// filtered through the same chain as the force (so both carry the same lag), leaves
-    /// the disturbance `F_d`. The controller's feed-forward (`control.disturbance_feedforward`)
+    /// the disturbance `F_d`. `Δm̂` is the chain's own `ŵ_z / (g − â_z)`, before the mass
+    /// low-pass: after a pickup or a release it follows the new mass as fast as `ŵ_xy` does
+    /// (the low-passed estimate, 1 rad/s, would leave `(Δm̂ − Δm) â_xy` as a false push for
+    /// seconds). The controller's feed-forward (`control.disturbance_feedforward`)
     /// cancels it.
     pub fn disturbance_force_ned(&self) -> DVec3 {
         let w = self.states[self.order - 1];
-        let m = self.payload_mass_kg;
+        let m = self.held_mass_kg;
         DVec3::new(w[0] + m * w[ACCEL_XY[0]], w[1] + m * w[ACCEL_XY[1]], 0.0)
     }
 
@@ -374,6 +382,9 @@ impl MassEstimator for MomentumObserver {
         }
         let w_hat = self.states[self.order - 1];
         let g = self.params.gravity_m_s2;
+        if g - w_hat[ACCEL_Z] >= MIN_EFFECTIVE_GRAVITY_M_S2 {
+            self.held_mass_kg = w_hat[2] / (g - w_hat[ACCEL_Z]);
+        }
         let effective_gravity = match self.readout {
             MassReadout::Weight => g,
             MassReadout::AccelerationCompensated => g - w_hat[ACCEL_Z],

@@ -498,6 +498,14 @@ pub(super) fn control(section: &str, c: &ControllerConfig) -> Result<()> {
         " m/s²",
         "bounds the integral's acceleration on each axis",
     )?;
+    open_lo(
+        &p("disturbance_lowpass_rad_s"),
+        c.disturbance_lowpass_rad_s,
+        0.0,
+        1e3,
+        " rad/s",
+        "the feed-forward's lag; the observer's own bandwidth is 15 rad/s",
+    )?;
     if let YawReference::Sine {
         amplitude_rad,
         angular_freq_rad_s,
