@@ -134,20 +134,55 @@ mod determinism {
 
     /// As [`paper_test1_with_faults_on_every_runtime`], for scenario `name` at `seed`.
     fn with_faults_on_every_runtime(name: &str, seed: Option<u64>, faults: &str) -> Vec<u64> {
-        let overrides = vec![("faults".to_string(), faults.to_string())];
-        let s = load_setup(&scenario_path(name), seed, &overrides).expect("loads");
+        with_overrides_on_every_runtime(name, seed, &[("faults", faults)])
+    }
+
+    /// Runs scenario `name` with `overrides` through the plain loop and the actors on both
+    /// runtimes; asserts that they give the same ticks and returns the plain loop's digests.
+    fn with_overrides_on_every_runtime(
+        name: &str,
+        seed: Option<u64>,
+        overrides: &[(&str, &str)],
+    ) -> Vec<u64> {
+        let owned: Vec<(String, String)> = overrides
+            .iter()
+            .map(|(k, v)| (k.to_string(), v.to_string()))
+            .collect();
+        let s = load_setup(&scenario_path(name), seed, &owned).expect("loads");
         let plain = plain_digests(&s);
         for flavor in [RuntimeFlavor::CurrentThread, RuntimeFlavor::MultiThread] {
             let actors = actor_digests(&s, flavor);
             assert_eq!(
                 first_difference(&plain, &actors),
                 None,
-                "{name} {faults} {flavor:?}: plain and actor runs differ at that tick (of {} and {})",
+                "{name} {overrides:?} {flavor:?}: plain and actor runs differ at that tick (of {} and {})",
                 plain.len(),
                 actors.len()
             );
         }
         plain
+    }
+
+    /// The disturbance feed-forward rides on the estimators' answers: under gusts and noise
+    /// with it on, the actors give the plain loop's ticks on both runtimes, and the run is
+    /// not the one without it (the digests hash every estimate's force).
+    #[test]
+    fn the_disturbance_feedforward_gives_the_ticks_of_the_plain_loop() {
+        let weather = r#"[{ kind = "wind", gust = [-4.05, -2.0, 0], gust_period_s = 4 }, { kind = "sensor", position_m = 0.02 }]"#;
+        let run = |feedforward| {
+            with_overrides_on_every_runtime(
+                "paper-test1.toml",
+                Some(28),
+                &[
+                    ("faults", weather),
+                    ("control.filter_natural_freq_rad_s", "20"),
+                    ("control.disturbance_feedforward", feedforward),
+                ],
+            )
+        };
+        let fed = run("true");
+        let plain_pd = run("false");
+        assert!(first_difference(&plain_pd, &fed).is_some());
     }
 
     /// Crashes through kameo's supervision give the ticks of the plain loop's restarts: an

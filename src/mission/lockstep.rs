@@ -552,6 +552,10 @@ fn digest(
     for e in estimates {
         e.payload_mass_kg.to_bits().hash(&mut h);
         e.inherited_handover.hash(&mut h);
+        e.disturbance_force_ned
+            .to_array()
+            .map(f64::to_bits)
+            .hash(&mut h);
     }
     h.finish()
 }
