@@ -279,6 +279,9 @@ pub struct HierarchicalController {
     disturbance_fed_ned: DVec3,
     /// Bandwidth of that lag [rad/s].
     disturbance_lowpass_rad_s: f64,
+    /// The lag's step `(dt [s], 1 − e^{−ω dt})`, kept so that the control loop takes the
+    /// exponential once, not at every step (NaN dt: not yet computed).
+    disturbance_blend: (f64, f64),
     yaw: YawReference,
     max_tilt_rad: f64,
     inertia: DVec3,
@@ -316,6 +319,7 @@ impl HierarchicalController {
             disturbance_force_ned: DVec3::ZERO,
             disturbance_fed_ned: DVec3::ZERO,
             disturbance_lowpass_rad_s: config.disturbance_lowpass_rad_s,
+            disturbance_blend: (f64::NAN, 0.0),
             yaw: config.yaw,
             max_tilt_rad: config.max_tilt_rad,
             inertia: params.inertia(),
@@ -404,9 +408,12 @@ impl HierarchicalController {
             mu -= self.integral_term(e_p, dt_s);
         }
         if self.disturbance_feedforward {
-            let blend = 1.0 - (-self.disturbance_lowpass_rad_s * dt_s).exp();
+            if self.disturbance_blend.0 != dt_s {
+                let blend = 1.0 - (-self.disturbance_lowpass_rad_s * dt_s).exp();
+                self.disturbance_blend = (dt_s, blend);
+            }
             self.disturbance_fed_ned +=
-                blend * (self.disturbance_force_ned - self.disturbance_fed_ned);
+                self.disturbance_blend.1 * (self.disturbance_force_ned - self.disturbance_fed_ned);
             mu -= self.disturbance_fed_ned / m_hat;
         }
         mu.z = mu.z.min(0.9 * g);

@@ -366,9 +366,10 @@ impl MassEstimator for MomentumObserver {
             w_mean[3 * part + 2] = w.z;
         }
         // Mean acceleration over the interval: the linear momentum increment over m.
-        w_mean[ACCEL_Z] = (q[0].z - q_prev[0].z) / (ts * self.params.mass_kg);
-        w_mean[ACCEL_XY[0]] = (q[0].x - q_prev[0].x) / (ts * self.params.mass_kg);
-        w_mean[ACCEL_XY[1]] = (q[0].y - q_prev[0].y) / (ts * self.params.mass_kg);
+        let accel = (q[0] - q_prev[0]) / (ts * self.params.mass_kg);
+        w_mean[ACCEL_XY[0]] = accel.x;
+        w_mean[ACCEL_XY[1]] = accel.y;
+        w_mean[ACCEL_Z] = accel.z;
         let old = self.states;
         let r = self.order;
         for (i, row) in self.states.iter_mut().enumerate().take(r) {

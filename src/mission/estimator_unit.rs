@@ -184,6 +184,8 @@ impl EstimatorUnit {
             }
         }
         match sample {
+            // The sample is taken first (explicit fields are evaluated before the `..` base),
+            // and its own return value is the mass: a user's estimator answers there.
             Some(s) => OnboardEstimate {
                 payload_mass_kg: self.sample(s),
                 ..self.estimate()
