@@ -142,6 +142,170 @@ fn a_link_lost_during_the_mid_air_shared_hold_delays_the_handover_and_drops_noth
     );
 }
 
+/// What a mid-air run did with its shared holds, tick by tick.
+struct SharedHolds {
+    summary: MissionSummary,
+    /// Every `HandoverAborted`: (when, attempt, shared time) [s].
+    aborts: Vec<(f64, u32, f64)>,
+    /// The longest run of consecutive tick ends with the payload shared [s].
+    longest_shared_s: f64,
+    /// A tick end with nobody holding the payload after the first pickup.
+    fell_free: bool,
+}
+
+fn shared_holds(overrides: &[(&str, &str)]) -> SharedHolds {
+    use skyrelay::mission::PayloadPhase;
+    let (mut p, report) = assembled("mid-air", overrides);
+    let tick_s = p.schedule.clock().tick_s;
+    let (mut aborts, mut run, mut longest, mut held, mut fell) =
+        (Vec::new(), 0u64, 0u64, false, false);
+    p.run_to_end(&mut |tick| {
+        for r in tick.reports {
+            for e in &r.events {
+                if let UavEvent::HandoverAborted {
+                    time_s,
+                    attempt,
+                    shared_s,
+                    ..
+                } = *e
+                {
+                    assert_eq!(r.uav, 1, "only the receiver lets go of a shared hold");
+                    aborts.push((time_s, attempt, shared_s));
+                }
+            }
+        }
+        match tick.end.payload.state {
+            PayloadPhase::Shared(..) => run += 1,
+            PayloadPhase::HeldBy(_) => {
+                held = true;
+                run = 0;
+            }
+            PayloadPhase::Falling => fell = true,
+            PayloadPhase::Resting => run = 0,
+        }
+        longest = longest.max(run);
+    });
+    SharedHolds {
+        summary: p.schedule.summary(&report),
+        aborts,
+        longest_shared_s: longest as f64 * tick_s,
+        fell_free: fell && held,
+    }
+}
+
+/// A mid-air two-phase handover whose giver's link is lost for a minute from just before
+/// the receiver's grip: no `Release` reaches the giver, so after the shared-hold timeout
+/// (9 s here: 5 s plus twice the slower link's 2 s round trip) the receiver lets go, the
+/// giver keeping the payload, and grips again 2 s later; once the link is back, the next
+/// attempt completes. With the receiver's link lost instead (its `Attached` never heard) the
+/// same. No shared hold outlasts the timeout, and the payload never falls.
+#[test]
+fn a_link_lost_through_a_mid_air_handover_aborts_its_holds_and_a_retry_completes() {
+    let clean = shared_holds(&[]);
+    assert_eq!(clean.summary.outcome, OutcomeKind::Completed);
+    assert!(clean.aborts.is_empty());
+    assert_eq!(clean.summary.handovers[0].aborted_holds, 0);
+    let timeout = 5.0 + 2.0 * 2.0;
+    for uav in ["uav1", "uav2"] {
+        let faults =
+            format!(r#"[{{ kind = "blackout", uav = "{uav}", at_s = 110, duration_s = 60 }}]"#);
+        let run = shared_holds(&[("faults", &faults)]);
+        let s = &run.summary;
+        assert_eq!(s.outcome, OutcomeKind::Completed, "{uav}: {}", s.reason);
+        assert!(!s.payload.dropped && !run.fell_free, "{uav}");
+        let h = &s.handovers[0];
+        assert!(h.completed);
+        // 110.85 s grip, then every 11 s (9 s held, 2 s apart) until the link returns at 170 s.
+        assert_eq!(h.aborted_holds, 5, "{uav}");
+        assert_eq!(run.aborts.len(), 5, "{uav}");
+        for (i, &(t, attempt, shared_s)) in run.aborts.iter().enumerate() {
+            assert_eq!(attempt, i as u32 + 1);
+            assert!((shared_s - timeout).abs() < 1e-6, "{uav}: {shared_s}");
+            assert!((110.0..170.0).contains(&t), "{uav}: aborted at {t} s");
+        }
+        // The receiver opens at the tick start the timeout ends; the referee sees it at that
+        // tick's end.
+        assert!(
+            run.longest_shared_s <= timeout + 0.05 + 1e-6,
+            "{uav}: shared for {} s",
+            run.longest_shared_s
+        );
+        // The attempt after the link is back: the giver already holds the Release, so it lets
+        // go at the first decision of the hold.
+        assert!(h.shared_hold_s.expect("a final hold") < 0.2, "{uav}: {h:?}");
+    }
+    // Without the abort the pair would have held through the whole minute.
+    let long = shared_holds(&[
+        (
+            "faults",
+            r#"[{ kind = "blackout", uav = "uav1", at_s = 110, duration_s = 60 }]"#,
+        ),
+        ("handover.shared_hold_timeout_s", "100"),
+    ]);
+    assert_eq!(long.summary.outcome, OutcomeKind::Completed);
+    assert_eq!(long.summary.handovers[0].aborted_holds, 0);
+    assert!(long.longest_shared_s > 59.0, "{}", long.longest_shared_s);
+}
+
+/// A giver's link that never comes back: the receiver lets go every 9 s and grips again,
+/// the payload stays with the giver, and the run fails at the time limit with a reason that
+/// names the aborted handover and the blackout.
+#[test]
+fn a_mid_air_handover_whose_link_never_returns_fails_with_its_aborts_named() {
+    let run = shared_holds(&[(
+        "faults",
+        r#"[{ kind = "blackout", uav = "uav1", at_s = 110 }]"#,
+    )]);
+    let s = &run.summary;
+    assert_eq!(s.outcome, OutcomeKind::Failed);
+    assert!(!s.payload.dropped && !run.fell_free);
+    let h = &s.handovers[0];
+    assert!(!h.completed, "{h:?}");
+    assert!(h.aborted_holds >= 20, "{h:?}");
+    for want in [
+        "uav1 never released the payload at the handover point",
+        &format!("the handover to uav2 was aborted {} times", h.aborted_holds),
+        "9.0 s shared-hold timeout",
+        "blackout of uav1's link",
+    ] {
+        assert!(s.reason.contains(want), "{want:?} not in {}", s.reason);
+    }
+}
+
+/// The one race an abort opens: a `Release` that reaches the giver just as the receiver
+/// lets go. The giver obeys only more than a tick before the receiver's deadline (both know
+/// it: they felt the shared hold from the same tick), so the two never open in one tick.
+/// Here the first `Release` is delayed so that it arrives at every 10 ms around the
+/// deadline (119.85 s: the hold began at 110.85 s) and its resends are lost: before the
+/// giver's window closes (119.80 s) it lets go at once; after, the receiver lets go, grips
+/// again 2 s later and the giver lets go then. Without the window, a `Release` arriving in
+/// the tick the receiver let go dropped the payload.
+#[test]
+fn a_release_arriving_as_the_receiver_lets_go_never_drops_the_payload() {
+    let mut aborted_at = Vec::new();
+    for i in 0..=20 {
+        // The Release leaves at 111.95 s; it arrives 0.1 s early to 0.1 s late.
+        let latency = 7.80 + 0.01 * f64::from(i);
+        let faults = format!(
+            r#"[{{ kind = "latency", uav = "uav1", direction = "downlink", at_s = 111.9, duration_s = 0.1, latency_s = {latency} }}, {{ kind = "loss", uav = "uav1", direction = "downlink", probability = 1.0, at_s = 112.0, duration_s = 13 }}]"#
+        );
+        let run = shared_holds(&[("faults", &faults)]);
+        let s = &run.summary;
+        assert_eq!(s.outcome, OutcomeKind::Completed, "{latency}: {}", s.reason);
+        assert!(!s.payload.dropped && !run.fell_free, "{latency}");
+        aborted_at.push((latency, s.handovers[0].aborted_holds));
+    }
+    // Arriving before 119.80 s it is obeyed, later it waits for the next hold (the arrival
+    // at 119.80 s itself, a physics step either side, is left out).
+    for &(latency, aborted) in &aborted_at {
+        let arrival_s = 111.95 + latency;
+        if (arrival_s - 119.80).abs() > 0.005 {
+            let want = u32::from(arrival_s > 119.80);
+            assert_eq!(aborted, want, "latency {latency} s: {aborted_at:?}");
+        }
+    }
+}
+
 /// One UAV's state at the end of a tick.
 #[derive(Debug, Clone, Copy)]
 struct Sample {

@@ -134,6 +134,7 @@ pub fn print_summary(out: &mut dyn Write, s: &MissionSummary) -> io::Result<()> 
             "put err [m]",
             "sync [s]",
             "shared hold [s]",
+            "aborted",
             "inherited [kg]",
             "completed",
         ]);
@@ -146,6 +147,7 @@ pub fn print_summary(out: &mut dyn Write, s: &MissionSummary) -> io::Result<()> 
                 opt(h.put_error_m, 3),
                 opt(h.sync_time_s, 2),
                 opt(h.shared_hold_s, 2),
+                h.aborted_holds.to_string(),
                 opt(h.inherited_mass_kg, 4),
                 if h.completed { "yes" } else { "no" }.to_owned(),
             ]);

@@ -54,6 +54,19 @@ pub fn describe_uav_event(names: &[String], event: &UavEvent) -> (f64, EventLeve
                 fmt_enu(position_ned)
             ),
         ),
+        UavEvent::HandoverAborted {
+            time_s,
+            position_ned,
+            attempt,
+            shared_s,
+        } => (
+            time_s,
+            EventLevel::Warn,
+            format!(
+                "let go of the payload at {} after holding it together for {shared_s:.2} s without the giver releasing: handover aborted (attempt {attempt}), the giver keeps it",
+                fmt_enu(position_ned)
+            ),
+        ),
         UavEvent::HoldStarted { time_s, cause } => (
             time_s,
             EventLevel::Warn,
@@ -143,6 +156,7 @@ fn uav_event_name(e: &UavEvent) -> &'static str {
         UavEvent::LegStarted { .. } => "leg-started",
         UavEvent::Attached { .. } => "attached",
         UavEvent::Released { .. } => "released",
+        UavEvent::HandoverAborted { .. } => "handover-aborted",
         UavEvent::HoldStarted { .. } => "hold-started",
         UavEvent::HoldEnded { .. } => "hold-ended",
         UavEvent::Replanned { .. } => "replanned",

@@ -185,6 +185,29 @@ mod determinism {
         assert!(first_difference(&plain_pd, &fed).is_some());
     }
 
+    /// A mid-air handover aborted and retried under a lost link (the receiver lets go of the
+    /// overdue shared hold, grips again, the giver lets go once the link is back) gives the
+    /// plain loop's ticks on both runtimes, and differs from the run whose hold waits out
+    /// the blackout.
+    #[test]
+    fn an_aborted_and_retried_mid_air_handover_gives_the_ticks_of_the_plain_loop() {
+        let blackout = r#"[{ kind = "blackout", uav = "uav1", at_s = 110, duration_s = 25 }]"#;
+        let aborted =
+            with_overrides_on_every_runtime("mid-air.toml", None, &[("faults", blackout)]);
+        let waited = plain_digests(
+            &load_setup(
+                &scenario_path("mid-air.toml"),
+                None,
+                &[
+                    ("faults".to_owned(), blackout.to_owned()),
+                    ("handover.shared_hold_timeout_s".to_owned(), "60".to_owned()),
+                ],
+            )
+            .expect("loads"),
+        );
+        assert!(first_difference(&aborted, &waited).is_some());
+    }
+
     /// Crashes through kameo's supervision give the ticks of the plain loop's restarts: an
     /// estimator and the coordinator restarted (their actors panic and come back from their
     /// restart slots), and an estimator gone for good (its actor stopped). Each crash moves

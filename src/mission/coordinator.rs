@@ -40,7 +40,7 @@ use super::protocol::{
     Telemetry,
 };
 use super::referee::zone_radius;
-use super::setup::{HandoverMode, HandoverProtocol, MissionSetup, SyncRule};
+use super::setup::{HandoverMode, HandoverProtocol, MissionSetup, SyncRule, worst_round_trip_s};
 
 /// Smallest resend period [s].
 const MIN_RESEND_S: f64 = 0.5;
@@ -182,11 +182,7 @@ impl Coordinator {
     /// The coordinator of `setup` flying `plan`.
     pub fn new(setup: &MissionSetup, plan: &MissionPlan, clock: TickClock) -> Coordinator {
         let n = setup.uavs.len();
-        let worst_rtt_s = setup
-            .links
-            .iter()
-            .map(|l| 2.0 * (l.latency_s + l.jitter_s))
-            .fold(0.0, f64::max);
+        let worst_rtt_s = worst_round_trip_s(&setup.links);
         let resend_ticks = ((worst_rtt_s.max(MIN_RESEND_S)) / clock.tick_s).ceil() as u64 + 1;
         Coordinator {
             clock,

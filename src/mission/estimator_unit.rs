@@ -4,7 +4,8 @@
 //! payload estimate to the UAV's next tick. Mass inheritance (the article's
 //! `m_est_uav2 = m_est_uav1`) arrives by radio as [`RadioBody::InheritMass`]; it is kept
 //! pending and applied, by resetting the estimator, at the sample where the UAV is first seen
-//! attached, or at once if the UAV is already attached when it arrives.
+//! attached, or at once if the UAV is already attached when it arrives; a later attach (a
+//! retried mid-air grip) resets it to the inherited mass again.
 
 use std::collections::BTreeSet;
 
@@ -164,6 +165,12 @@ impl EstimatorUnit {
             self.apply_pending(&sample.input);
             return self.estimator.payload_mass_kg();
         }
+        // A grip again after letting go (a retried mid-air handover) starts from the inherited
+        // mass again, not from what the estimator made of the empty gripper in between.
+        if attach_edge && let Some(kg) = self.inherited_kg {
+            self.estimator.reset(kg, &sample.input);
+            return self.estimator.payload_mass_kg();
+        }
         self.estimator.update(&sample.input)
     }
 
@@ -201,5 +208,65 @@ impl EstimatorUnit {
             inherited_handover: self.inherited_handover(),
             disturbance_force_ned: self.estimator.disturbance_force_ned(),
         }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::dynamics::QuadState;
+
+    /// A sample at tick `k` of a UAV hovering with `payload_kg` more than it believes (the
+    /// thrust holds vehicle and payload), gripper `attached`.
+    fn sample(
+        k: u64,
+        params: &QuadrotorParams,
+        payload_kg: f64,
+        attached: bool,
+    ) -> EstimatorSample {
+        let mut state = QuadState::hovering(DVec3::ZERO, params.mass_kg, params.gravity_m_s2);
+        state.thrust_n = (params.mass_kg + payload_kg) * params.gravity_m_s2;
+        EstimatorSample {
+            k,
+            time_s: 0.05 * (k + 1) as f64,
+            attached,
+            input: EstimatorInput::from_state(&state),
+        }
+    }
+
+    /// A receiver that lets go after an inheritance and grips again (a retried mid-air
+    /// handover) starts from the inherited mass again at the new grip, not from what it made
+    /// of the empty gripper in between; without an inheritance the estimate just runs on.
+    #[test]
+    fn a_grip_again_after_letting_go_restarts_from_the_inherited_mass() {
+        let params = QuadrotorParams::default();
+        let config = EstimatorConfig::default();
+        let mut unit = EstimatorUnit::new(1, &config, &params).expect("valid");
+        let mut plain = unit.clone();
+        unit.inherit(0, 0.1);
+        let mut k = 0;
+        let mut run = |unit: &mut EstimatorUnit, kg: f64, attached: bool, ticks: u64| {
+            let mut last = 0.0;
+            for _ in 0..ticks {
+                last = unit.sample(&sample(k, &params, kg, attached));
+                k += 1;
+            }
+            last
+        };
+        assert_eq!(run(&mut unit, 0.1, true, 1), 0.1, "applied at the grip");
+        run(&mut unit, 0.1, true, 20);
+        let empty = run(&mut unit, 0.0, false, 200);
+        assert!(
+            empty < 0.01,
+            "the empty gripper is estimated near 0: {empty}"
+        );
+        assert_eq!(
+            run(&mut unit, 0.1, true, 1),
+            0.1,
+            "the grip again restarts at it"
+        );
+        run(&mut plain, 0.0, false, 200);
+        let regrip = run(&mut plain, 0.1, true, 1);
+        assert!(regrip < 0.01, "nothing inherited: no reset ({regrip})");
     }
 }

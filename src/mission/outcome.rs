@@ -123,6 +123,34 @@ pub struct HoldNote {
     pub unanswered_replan: Option<NoPlanner>,
 }
 
+/// A mid-air handover whose shared holds the receiver let go of, because no `Release` reached
+/// the giver in time.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct AbortNote {
+    /// The receiver.
+    pub receiver: String,
+    /// Holds let go of.
+    pub holds: u32,
+    /// The shared-hold timeout (`handover.shared_hold_timeout_s`) [s].
+    pub timeout_s: f64,
+}
+
+impl std::fmt::Display for AbortNote {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        let times = if self.holds == 1 { "once" } else { "times" };
+        let n = if self.holds == 1 {
+            String::new()
+        } else {
+            format!("{} ", self.holds)
+        };
+        write!(
+            f,
+            "; the handover to {} was aborted {n}{times}: each time no Release reached the giver within the {:.1} s shared-hold timeout, and the receiver let go",
+            self.receiver, self.timeout_s
+        )
+    }
+}
+
 /// The point a carrier was bound for.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
 #[serde(rename_all = "kebab-case")]
@@ -184,6 +212,8 @@ pub enum Stuck {
         estimate: EstimateNote,
         /// A hold in progress.
         hold: Option<HoldNote>,
+        /// Its mid-air handover's holds that the receiver let go of (two-phase), if any.
+        aborted: Option<AbortNote>,
     },
     /// The carrier held the payload but never left the pickup.
     NeverLeftPickup {
@@ -311,12 +341,16 @@ impl std::fmt::Display for Stuck {
                 offset_ned,
                 estimate,
                 hold,
+                aborted,
             } => write!(
                 f,
-                "{uav} never released the payload at {}: it hovered {} the put point{estimate}{}",
+                "{uav} never released the payload at {}: it hovered {} the put point{estimate}{}{}",
                 at.text(),
                 describe_offset(*offset_ned),
-                Hold(hold)
+                Hold(hold),
+                aborted
+                    .as_ref()
+                    .map_or_else(String::new, ToString::to_string)
             ),
             Stuck::NeverLeftPickup {
                 uav,

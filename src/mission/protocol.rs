@@ -241,6 +241,19 @@ pub enum UavEvent {
         /// The payload-mass estimate just before release [kg].
         payload_estimate_kg: f64,
     },
+    /// A mid-air receiver let go of the payload it held together with the giver: no
+    /// `Release` reached the giver within `handover.shared_hold_timeout_s`. The giver keeps
+    /// the payload; the receiver grips again `handover.regrip_after_s` later.
+    HandoverAborted {
+        /// When [s].
+        time_s: f64,
+        /// Where the receiver was, world NED [m].
+        position_ned: DVec3,
+        /// Aborted holds so far, this one included.
+        attempt: u32,
+        /// How long the two had held it together [s].
+        shared_s: f64,
+    },
     /// The UAV stopped its reference: a moving obstacle will cross its path, or it gives way
     /// to another UAV.
     HoldStarted {

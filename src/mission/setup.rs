@@ -70,6 +70,25 @@ pub struct HandoverSetup {
     pub meet_offset_m: f64,
     /// Mid-air: the closest giver and receiver may come while both are in the handover zone [m].
     pub min_separation_m: f64,
+    /// Mid-air, two-phase: the longest the two hold the payload together; then the receiver
+    /// lets go (the hold aborted, the giver keeping the payload) and grips again
+    /// `regrip_after_s` later [s].
+    pub shared_hold_timeout_s: f64,
+    /// Mid-air, two-phase: the receiver's wait after an aborted hold before it grips again [s].
+    pub regrip_after_s: f64,
+}
+
+/// Base of the default shared-hold timeout, to which twice the slowest link's round trip is
+/// added [s].
+pub const SHARED_HOLD_TIMEOUT_BASE_S: f64 = 5.0;
+
+/// The slowest link's round trip, `2 · max(latency + jitter)` [s]: the longest a receiver's
+/// `Attached` up and the coordinator's `Release` down take without loss.
+pub fn worst_round_trip_s(links: &[LinkProfile]) -> f64 {
+    links
+        .iter()
+        .map(|l| 2.0 * (l.latency_s + l.jitter_s))
+        .fold(0.0, f64::max)
 }
 
 /// The validated inputs of one mission.
@@ -176,6 +195,8 @@ impl MissionSetup {
                 inherit_mass: true,
                 meet_offset_m: 0.45,
                 min_separation_m: 0.3,
+                shared_hold_timeout_s: SHARED_HOLD_TIMEOUT_BASE_S + 2.0 * 0.2,
+                regrip_after_s: 2.0,
             },
             links: vec![
                 LinkProfile {
@@ -242,6 +263,11 @@ impl MissionSetup {
                 inherit_mass: scenario.handover.inherit_mass,
                 meet_offset_m,
                 min_separation_m: scenario.handover.min_separation_m,
+                shared_hold_timeout_s: scenario
+                    .handover
+                    .shared_hold_timeout_s
+                    .unwrap_or(SHARED_HOLD_TIMEOUT_BASE_S + 2.0 * worst_round_trip_s(&links)),
+                regrip_after_s: scenario.handover.regrip_after_s,
             },
             links,
             faults: scenario.faults.clone(),
@@ -346,6 +372,29 @@ impl MissionSetup {
                 format!(
                     "the mid-air meeting offset ({} m) must be below dsync_m ({} m), or the UAVs can never be within reach",
                     self.handover.meet_offset_m, self.handover.dsync_m
+                ),
+            );
+        }
+        let timeout = self.handover.shared_hold_timeout_s;
+        // The Release must be able to arrive inside the window in which the giver obeys it
+        // (until a tick before the receiver lets go), or no mid-air handover ever completes.
+        let shortest = worst_round_trip_s(&self.links) + 2.0 * self.lockstep_s;
+        let two_phase_mid_air = self.handover.mode == HandoverMode::MidAir
+            && self.handover.protocol == HandoverProtocol::TwoPhase;
+        if two_phase_mid_air && !(timeout.is_finite() && timeout > shortest) {
+            return bad(
+                "handover.shared_hold_timeout_s",
+                format!(
+                    "{timeout} s is too short: the receiver's Attached up and the Release down take up to {shortest:.3} s over the slowest link (twice its latency plus jitter, and two ticks), so no mid-air handover could complete"
+                ),
+            );
+        }
+        if !(self.handover.regrip_after_s.is_finite() && self.handover.regrip_after_s > 0.0) {
+            return bad(
+                "handover.regrip_after_s",
+                format!(
+                    "must be finite and > 0, got {}",
+                    self.handover.regrip_after_s
                 ),
             );
         }

@@ -140,20 +140,27 @@ pub struct HandoverSummary {
     pub protocol: String,
     /// Grip error: distance from the receiver's centre when it gripped to where it should
     /// have gripped (relay: the payload; mid-air: the payload plus the planned meeting offset)
-    /// [m]. The handover position error of the article's < 0.5 m.
+    /// [m]. The handover position error of the article's < 0.5 m. After aborted holds, the
+    /// grip of the last attempt.
     pub grip_error_m: Option<f64>,
     /// Relay: distance from where the giver put the payload to the planned handover point [m].
     pub put_error_m: Option<f64>,
     /// Sync time: from the giver holding the payload at the handover point (the first tick
     /// end at which it holds it alone, its reference has arrived at the point and it is within
     /// `payload.attach_radius_m` of it) to the receiver's grip (two-phase mid-air: the moment
-    /// both held); 0 if the receiver gripped first [s].
+    /// both held); 0 if the receiver gripped first. After aborted holds, to the grip of the
+    /// last attempt [s].
     pub sync_time_s: Option<f64>,
-    /// Both UAVs held the payload for this long (two-phase mid-air) [s].
+    /// Both UAVs held the payload for this long (two-phase mid-air; the hold the giver let go
+    /// of, not an aborted one) [s].
     pub shared_hold_s: Option<f64>,
+    /// Shared holds the receiver let go of because the giver had not released within
+    /// `handover.shared_hold_timeout_s` (two-phase mid-air; each one a retried attempt).
+    pub aborted_holds: u32,
     /// Mass the receiver's estimator started from (null if inheritance was off or never sent) [kg].
     pub inherited_mass_kg: Option<f64>,
-    /// The receiver took the payload.
+    /// The receiver took the payload: it held it alone (relay: gripped it on the platform;
+    /// mid-air: the giver let go while it held it too).
     pub completed: bool,
 }
 

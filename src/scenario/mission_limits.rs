@@ -52,6 +52,24 @@ pub(super) fn mission_keys(
             ),
         );
     }
+    if let Some(timeout) = h.shared_hold_timeout_s {
+        open_lo(
+            "handover.shared_hold_timeout_s",
+            timeout,
+            0.0,
+            MAX_TIME_S,
+            " s",
+            TIME_WHY,
+        )?;
+    }
+    open_lo(
+        "handover.regrip_after_s",
+        h.regrip_after_s,
+        0.0,
+        60.0,
+        " s",
+        "a minute's wait after an aborted hold is the handover given up",
+    )?;
     let radio_why = "a one-way radio delay of a minute has lost the link";
     closed("comms.latency_s", c.latency_s, 0.0, 60.0, " s", radio_why)?;
     closed("comms.jitter_s", c.jitter_s, 0.0, 60.0, " s", radio_why)?;

@@ -228,6 +228,13 @@ pub struct HandoverConfig {
     /// Mid-air: the closest the giver and the receiver may come while both are in the handover
     /// zone (elsewhere two UAVs touch when their spheres overlap) [m].
     pub min_separation_m: f64,
+    /// Mid-air, two-phase: how long the receiver holds the payload together with the giver
+    /// before it lets go again (the handover aborted, the giver keeping the payload) [s].
+    /// Default (`None`): 5 s plus twice the slowest link's round trip.
+    pub shared_hold_timeout_s: Option<f64>,
+    /// Mid-air, two-phase: how long the receiver waits after an aborted hold before it grips
+    /// again [s].
+    pub regrip_after_s: f64,
 }
 
 /// `[comms]`, validated: one link per UAV (the UAV ↔ coordinator radio), in UAV order.

@@ -232,6 +232,8 @@ pub(crate) struct RawHandover {
     pub inherit_mass: bool,
     pub meet_offset_m: Option<f64>,
     pub min_separation_m: f64,
+    pub shared_hold_timeout_s: Option<f64>,
+    pub regrip_after_s: f64,
 }
 
 impl Default for RawHandover {
@@ -245,6 +247,8 @@ impl Default for RawHandover {
             inherit_mass: true,
             meet_offset_m: None,
             min_separation_m: 0.3,
+            shared_hold_timeout_s: None,
+            regrip_after_s: 2.0,
         }
     }
 }

@@ -443,6 +443,8 @@ pub(super) fn validate(
         inherit_mass: h.inherit_mass,
         meet_offset_m: h.meet_offset_m,
         min_separation_m: h.min_separation_m,
+        shared_hold_timeout_s: h.shared_hold_timeout_s,
+        regrip_after_s: h.regrip_after_s,
     };
 
     // Comms.

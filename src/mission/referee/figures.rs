@@ -89,7 +89,7 @@ impl Referee {
         for h in 0..self.handovers.len() {
             let point = self.points[h];
             if self.handovers[h].giver_at_point.is_none()
-                && !self.handovers[h].completed
+                && self.handovers[h].attach_t.is_none()
                 && self.holders.first() == Some(&h)
                 && lifted
                 && let Some(r) = reports.get(h)
@@ -146,6 +146,7 @@ impl Referee {
                     .attach_t
                     .map(|a| m.giver_at_point.map_or(0.0, |g| (a - g).max(0.0))),
                 shared_hold_s: m.shared_s,
+                aborted_holds: m.aborted_holds,
                 inherited_mass_kg: self.inherited[h],
                 completed: m.completed,
             })

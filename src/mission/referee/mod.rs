@@ -43,7 +43,9 @@ use crate::frames::ned_to_enu;
 use crate::world::World;
 
 use super::clock::TickClock;
-use super::outcome::{Bound, Cause, EstimateNote, Fall, HoldNote, NoPickup, PickupAt, Stuck};
+use super::outcome::{
+    AbortNote, Bound, Cause, EstimateNote, Fall, HoldNote, NoPickup, PickupAt, Stuck,
+};
 use super::planner::{MissionPlan, NoPlanner};
 use super::protocol::{HoldCause, Phase, UavEvent};
 use super::safety::{SafetyMonitor, TickPath};
@@ -127,6 +129,8 @@ struct HandoverMetrics {
     put_error: Option<f64>,
     shared_from: Option<f64>,
     shared_s: Option<f64>,
+    /// Shared holds the receiver let go of (aborted mid-air attempts).
+    aborted_holds: u32,
     completed: bool,
 }
 
@@ -148,6 +152,8 @@ pub struct Referee {
     attach_radius: f64,
     dsync: f64,
     mode: HandoverMode,
+    /// `handover.shared_hold_timeout_s`, for the reasons [s].
+    shared_hold_timeout_s: f64,
     points: Vec<DVec3>,
     drop_ned: DVec3,
     drops_of: Vec<DVec3>,
@@ -211,6 +217,7 @@ impl Referee {
             attach_radius: setup.attach_radius_m,
             dsync: setup.handover.dsync_m,
             mode: setup.handover.mode,
+            shared_hold_timeout_s: setup.handover.shared_hold_timeout_s,
             points: setup.handover.points_ned.clone(),
             drop_ned: setup.drop_ned,
             drops_of: (0..n).map(|i| setup.drop_of(i)).collect(),

@@ -34,14 +34,17 @@ impl Referee {
                 let h = r.uav - 1;
                 let should_grip = self.payload.position_ned + self.grip_offsets[h];
                 let hm = &mut self.handovers[h];
-                if !hm.completed {
-                    hm.completed = true;
+                if hm.attach_t.is_none() {
                     hm.attach_t = Some(t);
                     hm.grip_error = Some(p.distance(should_grip));
                 }
             }
             let first = self.holders.is_empty();
             self.holders.push(r.uav);
+            if first && let Some(hm) = self.handovers.get_mut(r.uav.wrapping_sub(1)) {
+                // It took the payload alone (from a platform): the handover is done.
+                hm.completed = true;
+            }
             if first {
                 // Gripped on its platform: the platform keeps the weight until the lift-off.
                 if self.payload.state == PayloadState::Resting && self.lift_m > 0.0 {
@@ -76,6 +79,10 @@ impl Referee {
         // Then releases: a gripper that opened lets go.
         for r in reports {
             if !r.gripper_closed && self.holders.contains(&r.uav) {
+                if self.holders.len() > 1 && self.holders.first() != Some(&r.uav) {
+                    self.abort_shared(r.uav, reports);
+                    continue;
+                }
                 self.holders.retain(|&h| h != r.uav);
                 self.last_holder = Some(r.uav);
                 if let Some(&other) = self.holders.first() {
@@ -88,6 +95,10 @@ impl Referee {
                         .map_or(DVec3::ZERO, |o| o.state.velocity_ned);
                     self.payload.attach(other, p, v);
                     self.close_shared(t, r.uav);
+                    if let Some(hm) = self.handovers.get_mut(r.uav) {
+                        // The receiver holds it alone now.
+                        hm.completed = true;
+                    }
                 } else if self.support_grip.take().is_some() {
                     // Let go before the lift-off: the payload never left its platform.
                 } else {
@@ -138,6 +149,27 @@ impl Referee {
                 self.landed_after_drop = true;
             }
         }
+    }
+
+    /// The receiver `receiver` let go of a shared hold (an aborted mid-air handover): the
+    /// giver carries the payload alone again, as before the hold. The grip figures are taken
+    /// again at the next grip, the receiver has carried nothing, and the giver's own carry
+    /// goes on.
+    fn abort_shared(&mut self, receiver: usize, reports: &[UavTickReport]) {
+        self.holders.retain(|&h| h != receiver);
+        let Some(&giver) = self.holders.first() else {
+            return;
+        };
+        if let Some(g) = reports.get(giver) {
+            self.payload
+                .attach(giver, g.state.position_ned, g.state.velocity_ned);
+        }
+        if let Some(hm) = self.handovers.get_mut(receiver.wrapping_sub(1)) {
+            hm.aborted_holds += 1;
+            hm.attach_t = None;
+            hm.shared_from = None;
+        }
+        self.uavs[giver].carry_done = false;
     }
 
     pub(super) fn close_shared(&mut self, t: f64, giver: usize) {

@@ -95,6 +95,15 @@ impl Referee {
                     offset_ned,
                     estimate,
                     hold,
+                    aborted: self
+                        .handovers
+                        .get(i)
+                        .filter(|m| m.aborted_holds > 0)
+                        .map(|m| AbortNote {
+                            receiver: self.names[i + 1].clone(),
+                            holds: m.aborted_holds,
+                            timeout_s: self.shared_hold_timeout_s,
+                        }),
                 },
                 Phase::Pickup => Stuck::NeverLeftPickup {
                     uav,

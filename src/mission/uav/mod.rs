@@ -63,6 +63,10 @@ struct Role {
     give: Option<(HandoverMode, HandoverProtocol)>,
     pause_s: f64,
     attach_radius_m: f64,
+    /// Mid-air, two-phase: the longest shared hold before the receiver lets go [s].
+    shared_hold_timeout_s: f64,
+    /// Mid-air, two-phase: the receiver's wait after an aborted hold [s].
+    regrip_after_s: f64,
 }
 
 /// Distance to home under which a finished UAV counts as landed [m].
@@ -145,6 +149,13 @@ pub struct UavUnit {
     attached: bool,
     /// It holds the payload together with another UAV (it feels the shared weight).
     shared: bool,
+    /// Start of the current shared hold (the start of the first tick it felt it) [s]. Giver
+    /// and receiver feel it from the same tick, so both know when the receiver will let go.
+    shared_since_s: Option<f64>,
+    /// A mid-air receiver grips no earlier than this (after an aborted hold) [s].
+    regrip_at_s: f64,
+    /// Shared holds this UAV let go of as a receiver.
+    aborted_holds: u32,
     released: bool,
     pause_until_s: f64,
     carried_kg: f64,
@@ -180,6 +191,8 @@ impl UavUnit {
             give: (index + 1 < n).then_some(handover),
             pause_s: setup.trajectory.pause_s,
             attach_radius_m: setup.attach_radius_m,
+            shared_hold_timeout_s: setup.handover.shared_hold_timeout_s,
+            regrip_after_s: setup.handover.regrip_after_s,
         };
         let gated = index > 0 && setup.handover.mode == HandoverMode::Relay;
         let u = &setup.uavs[index];
@@ -232,6 +245,9 @@ impl UavUnit {
             gripper_closed: false,
             attached: false,
             shared: false,
+            shared_since_s: None,
+            regrip_at_s: 0.0,
+            aborted_holds: 0,
             released: false,
             pause_until_s: 0.0,
             carried_kg: 0.0,
@@ -344,7 +360,13 @@ impl UavUnit {
             self.pause_until_s = t0 + self.role.pause_s;
         }
         self.attached = input.contact.attached;
-        self.shared = input.contact.attached && input.contact.shared;
+        let shared = input.contact.attached && input.contact.shared;
+        if !shared {
+            self.shared_since_s = None;
+        } else if !self.shared {
+            self.shared_since_s = Some(t0);
+        }
+        self.shared = shared;
         self.carried_kg = input.contact.carried_kg;
         self.support_grip_ned = input.contact.support_grip_ned;
         if let Some(reply) = &input.replan {
@@ -516,11 +538,16 @@ impl UavUnit {
                 // on the move would take the payload wherever the UAV happens to be within
                 // the attach radius. Mid-air with the distance trigger, the coordinator says
                 // when.
+                let two_phase_mid_air =
+                    self.role.receive == Some((HandoverMode::MidAir, HandoverProtocol::TwoPhase));
+                if two_phase_mid_air {
+                    self.abort_overdue_hold(t0, events);
+                }
                 let may_grip = match self.role.receive {
                     Some((HandoverMode::MidAir, HandoverProtocol::DistanceTrigger)) => {
                         self.grip_commanded
                     }
-                    _ => self.arrived(Leg::ToPickup),
+                    _ => self.arrived(Leg::ToPickup) && t0 >= self.regrip_at_s - 1e-9,
                 };
                 if self.phase == Phase::Pickup
                     && may_grip
@@ -540,9 +567,17 @@ impl UavUnit {
                         None | Some((HandoverMode::Relay, HandoverProtocol::TwoPhase)) => {
                             self.arrived(Leg::Transport) && near_drop
                         }
-                        // On the word, and only while it feels the receiver holding too.
+                        // On the word, and only while it feels the receiver holding too and
+                        // more than a tick before the receiver lets go of an overdue hold: the
+                        // two never open in the same tick.
                         Some((HandoverMode::MidAir, HandoverProtocol::TwoPhase)) => {
-                            self.release_commanded && self.shared
+                            self.release_commanded
+                                && self.shared
+                                && self.shared_since_s.is_some_and(|s| {
+                                    t0 < s + self.role.shared_hold_timeout_s
+                                        - self.clock.tick_s
+                                        - 1e-9
+                                })
                         }
                         Some(_) => self.release_commanded,
                     };
@@ -582,6 +617,32 @@ impl UavUnit {
                 }
             }
         }
+    }
+
+    /// A mid-air receiver that has held the payload together with the giver for
+    /// `shared_hold_timeout_s` without the giver letting go (no `Release` got through) lets
+    /// go itself: the giver keeps the payload, and the receiver grips again
+    /// `regrip_after_s` later. A gripper that fails to open is tried again at every decision.
+    fn abort_overdue_hold(&mut self, t0: f64, events: &mut Vec<UavEvent>) {
+        let Some(since) = self.shared_since_s else {
+            return;
+        };
+        if !(self.shared
+            && self.gripper_closed
+            && t0 >= since + self.role.shared_hold_timeout_s - 1e-9)
+            || self.faults.gripper_fails(t0, GripperFailure::Open)
+        {
+            return;
+        }
+        self.gripper_closed = false;
+        self.aborted_holds += 1;
+        self.regrip_at_s = t0 + self.role.regrip_after_s;
+        events.push(UavEvent::HandoverAborted {
+            time_s: t0,
+            position_ned: self.state.position_ned,
+            attempt: self.aborted_holds,
+            shared_s: t0 - since,
+        });
     }
 
     fn update_phase(&mut self, t1: f64, events: &mut Vec<UavEvent>) {
