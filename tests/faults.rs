@@ -306,6 +306,156 @@ fn a_release_arriving_as_the_receiver_lets_go_never_drops_the_payload() {
     }
 }
 
+/// One UAV's tick ends in a run with its mission software crashed: what it sent, its true
+/// motion, its reference, its events.
+struct DownTick {
+    time_s: f64,
+    /// The send tick of the newest telemetry of this UAV the coordinator has heard.
+    heard_sent_tick: Option<u64>,
+    unheard: usize,
+    speed_m_s: f64,
+    reference_speed_m_s: f64,
+    position_ned: skyrelay::DVec3,
+    events: Vec<UavEvent>,
+}
+
+fn down_ticks(
+    name: &str,
+    uav: usize,
+    overrides: &[(&str, &str)],
+) -> (MissionSummary, Vec<DownTick>) {
+    let (mut p, report) = assembled(name, overrides);
+    let mut ticks = Vec::new();
+    while let Some(tick) = p.step() {
+        let r = &tick.reports[uav];
+        ticks.push(DownTick {
+            time_s: r.time_s,
+            heard_sent_tick: p.coordinator.view().uavs[uav].telemetry_sent_tick,
+            unheard: r.unheard,
+            speed_m_s: r.state.velocity_ned.length(),
+            reference_speed_m_s: r.reference.velocity_ned.length(),
+            position_ned: r.state.position_ned,
+            events: r.events.clone(),
+        });
+    }
+    (p.schedule.summary(&report), ticks)
+}
+
+/// UAV1's mission software crashes at 100 s, mid-transport at speed, and reboots in 5 s.
+/// Its autopilot and the plant fly on: the UAV moves on while down and its reference comes to
+/// rest (the leg clock ramps to a stop), it sends nothing and hears nothing, and once back it
+/// resumes from its flight log and the mission completes. Not restarted, it never sends
+/// again and the run fails with the crash named.
+#[test]
+fn a_crashed_uav_mission_software_reboots_while_its_plant_flies_on() {
+    let (clean, clean_ticks) = down_ticks("mid-air", 0, &[]);
+    // The crash where UAV1 flies its transport leg fastest (each segment is rest to rest).
+    let fastest = clean_ticks
+        .iter()
+        .filter(|d| (85.0..100.0).contains(&d.time_s))
+        .max_by(|a, b| a.reference_speed_m_s.total_cmp(&b.reference_speed_m_s))
+        .expect("ticks");
+    let (t_c, back) = (fastest.time_s, fastest.time_s + 5.0);
+    let crash = format!(
+        r#"[{{ kind = "crash", actor = "uav", uav = "uav1", at_s = {t_c}, reboot_s = 5 }}]"#
+    );
+    let (s, ticks) = down_ticks("mid-air", 0, &[("faults", &crash)]);
+    assert_eq!(s.outcome, OutcomeKind::Completed, "{}", s.reason);
+    assert!(s.sim_time_s > clean.sim_time_s, "the reboot costs time");
+    let at = |t: f64| {
+        ticks
+            .iter()
+            .find(|d| (d.time_s - t).abs() < 1e-6)
+            .expect("a tick ends then")
+    };
+    // Up to the crash the run is the clean one.
+    assert_eq!(at(t_c).position_ned, fastest.position_ned);
+    assert!(
+        at(t_c).reference_speed_m_s > 0.5,
+        "it was flying its leg at speed"
+    );
+    // Down from the tick that starts at the crash to the one that starts 5 s later.
+    let down: Vec<&DownTick> = ticks
+        .iter()
+        .filter(|d| d.time_s > t_c + 1e-6 && d.time_s < back + 1e-6)
+        .collect();
+    assert_eq!(down.len(), 100);
+    // Nothing sent while down: the coordinator's newest telemetry of it is from before the
+    // crash (mid-air's uav1 link: 0.1 s latency, two ticks).
+    let last_heard = at(t_c + 0.15).heard_sent_tick;
+    assert!(down.iter().skip(3).all(|d| d.heard_sent_tick == last_heard));
+    assert!(
+        down.iter().all(|d| d.events.is_empty()),
+        "no decision while down"
+    );
+    let moved = at(back).position_ned.distance(at(t_c).position_ned);
+    assert!(moved > 0.3, "the plant flew on while down: {moved} m");
+    assert!(
+        at(back).reference_speed_m_s < 1e-9,
+        "the reference came to rest"
+    );
+    assert!(
+        at(back).speed_m_s < 0.1,
+        "and so did the UAV: {}",
+        at(back).speed_m_s
+    );
+    let up = at(back + 0.05);
+    assert!(
+        at(back + 0.2).heard_sent_tick > last_heard,
+        "back: telemetry again"
+    );
+    assert!(up.events.iter().any(|e| matches!(
+        e,
+        UavEvent::SoftwareRestarted { time_s, down_s } if (*time_s - back).abs() < 1e-9 && (*down_s - 5.0).abs() < 1e-9
+    )));
+    assert!(
+        s.faults[0]
+            .what
+            .contains("uav1's mission software crashes and reboots in 5.00 s")
+    );
+
+    let gone = r#"[{ kind = "crash", actor = "uav", uav = "uav1", at_s = 100, restart = false }]"#;
+    let (s, ticks) = down_ticks("mid-air", 0, &[("faults", gone)]);
+    assert_eq!(s.outcome, OutcomeKind::Failed);
+    assert!(!s.payload.dropped, "its autopilot holds on to the payload");
+    let last_heard = ticks
+        .iter()
+        .find(|d| (d.time_s - 100.15).abs() < 1e-6)
+        .expect("tick")
+        .heard_sent_tick;
+    assert!(
+        ticks
+            .iter()
+            .filter(|d| d.time_s > 100.15)
+            .all(|d| d.heard_sent_tick == last_heard)
+    );
+    assert!(
+        s.reason
+            .contains("uav1's mission software crashes and is not restarted at 100.00 s"),
+        "{}",
+        s.reason
+    );
+}
+
+/// The giver's mission software crashes as the mid-air shared hold begins and is down for
+/// 12 s: it cannot let go, so the receiver aborts the hold at the 9 s timeout, the giver
+/// keeping the payload; the `Release`s that arrive while the giver is down go unheard (and
+/// are counted); the coordinator's resend after the reboot is obeyed at the retried hold.
+#[test]
+fn a_giver_whose_software_crashes_in_the_shared_hold_keeps_the_payload_and_the_retry_completes() {
+    let crash =
+        r#"[{ kind = "crash", actor = "uav", uav = "uav1", at_s = 110.85, reboot_s = 12 }]"#;
+    let (s, ticks) = down_ticks("mid-air", 0, &[("faults", crash)]);
+    assert_eq!(s.outcome, OutcomeKind::Completed, "{}", s.reason);
+    assert!(!s.payload.dropped);
+    let h = &s.handovers[0];
+    assert_eq!(h.aborted_holds, 1, "{h:?}");
+    assert!(h.completed);
+    let unheard: usize = ticks.iter().map(|d| d.unheard).sum();
+    assert!(unheard >= 1, "a Release arrived while it was down");
+    assert_eq!(s.faults[0].dropped, Some(unheard as u64));
+}
+
 /// One UAV's state at the end of a tick.
 #[derive(Debug, Clone, Copy)]
 struct Sample {

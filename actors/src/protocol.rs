@@ -46,6 +46,12 @@ pub struct AddFault {
     pub seed: u64,
 }
 
+/// What survives this UAV's mission-software crash: its state as the last tick left it (the
+/// flight log and the hardware it hosts), from which the driver builds the next incarnation
+/// with [`skyrelay::mission::UavUnit::crashed`]. Reply: `Box<UavUnit>`.
+#[derive(Debug, Clone, Copy)]
+pub struct Checkpoint;
+
 // ---- Estimator --------------------------------------------------------------------------
 
 /// Radio messages for this estimator (mass inheritance) and the UAV's sample when one is due.

@@ -301,7 +301,9 @@ pub fn event_record(k: u64, uav: usize, names: &[String], event: &UavEvent) -> O
         UavEvent::Attached { .. } => EventKind::Attach,
         UavEvent::Released { .. } => EventKind::Release,
         UavEvent::HoldStarted { .. } | UavEvent::HoldEnded { .. } => EventKind::Hold,
-        UavEvent::ReplanFailed { .. } | UavEvent::HandoverAborted { .. } => EventKind::Fault,
+        UavEvent::ReplanFailed { .. }
+        | UavEvent::HandoverAborted { .. }
+        | UavEvent::SoftwareRestarted { .. } => EventKind::Fault,
         _ => EventKind::Other,
     };
     if matches!(event, UavEvent::PhaseChanged { .. }) {

@@ -219,8 +219,13 @@ pub fn print_summary(out: &mut dyn Write, s: &MissionSummary) -> io::Result<()> 
         writeln!(out, "faults:   {} injected", s.faults.len())?;
         for f in &s.faults {
             let mut did = Vec::new();
+            let dropped = if f.kind == "crash" {
+                "unheard while down"
+            } else {
+                "dropped"
+            };
             for (n, what) in [
-                (f.dropped, "dropped"),
+                (f.dropped, dropped),
                 (f.delayed, "delayed"),
                 (f.duplicated, "duplicated"),
             ] {

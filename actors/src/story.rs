@@ -67,6 +67,13 @@ pub fn describe_uav_event(names: &[String], event: &UavEvent) -> (f64, EventLeve
                 fmt_enu(position_ned)
             ),
         ),
+        UavEvent::SoftwareRestarted { time_s, down_s } => (
+            time_s,
+            EventLevel::Warn,
+            format!(
+                "mission software back after {down_s:.2} s down (a crash): it resumes from its flight log"
+            ),
+        ),
         UavEvent::HoldStarted { time_s, cause } => (
             time_s,
             EventLevel::Warn,
@@ -157,6 +164,7 @@ fn uav_event_name(e: &UavEvent) -> &'static str {
         UavEvent::Attached { .. } => "attached",
         UavEvent::Released { .. } => "released",
         UavEvent::HandoverAborted { .. } => "handover-aborted",
+        UavEvent::SoftwareRestarted { .. } => "software-restarted",
         UavEvent::HoldStarted { .. } => "hold-started",
         UavEvent::HoldEnded { .. } => "hold-ended",
         UavEvent::Replanned { .. } => "replanned",

@@ -1,14 +1,17 @@
-//! The supervisor of the software agents that a crash fault can hit (each UAV's estimator,
-//! the coordinator and the planner), and the slots their restarts recover from.
+//! The supervisor of the software agents that a crash fault can hit (each UAV's estimator
+//! and its UAV actor, the coordinator and the planner), and the slots their restarts recover
+//! from.
 //!
 //! A crash fault ([`skyrelay::fault::FaultKind::Crash`]) makes the agent's actor panic inside
 //! a handler ([`Crash`]). kameo's supervision then restarts it in place (same `ActorRef`, same
 //! mailbox) from a factory that takes its next incarnation out of a [`RestartSlot`]. The
 //! driver fills the slot, before the crash, with what the core says a restarted agent is
 //! ([`skyrelay::mission::FreshAgents`]: an estimator resuming from the last estimate its UAV
-//! got, a coordinator that knows only the plan), so the actor run and the plain loop restart
-//! the same agent. A crash without restart stops the actor; the schedule gives it no more
-//! work.
+//! got, a coordinator that knows only the plan; a UAV as
+//! [`skyrelay::mission::UavUnit::crashed`] of its own checkpoint), so the actor run and the
+//! plain loop restart the same agent. A crash without restart stops the actor; the schedule
+//! gives it no more work (a UAV's actor comes back anyway, its mission software down for good:
+//! it hosts the plant).
 
 use std::sync::{Arc, Mutex};
 use std::time::Duration;

@@ -1,12 +1,16 @@
 //! One actor per UAV: the core's [`UavUnit`] (plant, flight controller, trajectory
 //! follower, gripper and phases) behind a [`Tick`] message. Its events go to the tracing log
 //! in the story's words and levels ([`crate::story::describe_uav_event`], the recording's too).
+//!
+//! A crash of its mission software ([`crate::supervisor::Crash`]) panics it; its supervisor
+//! restarts it from the slot the driver filled with [`UavUnit::crashed`] of its
+//! [`Checkpoint`]: the plant and the autopilot it hosts fly on in the new incarnation.
 
 use kameo::prelude::*;
 use skyrelay::mission::{UavTickReport, UavUnit};
 
 use crate::logging::{story_enabled, story_event};
-use crate::protocol::{AddFault, Tick};
+use crate::protocol::{AddFault, Checkpoint, Tick};
 use crate::story;
 
 /// A UAV, as an actor.
@@ -60,6 +64,30 @@ impl Message<Tick> for UavActor {
             }
         }
         Box::new(report)
+    }
+}
+
+impl Message<Checkpoint> for UavActor {
+    type Reply = Box<UavUnit>;
+
+    async fn handle(
+        &mut self,
+        _: Checkpoint,
+        _ctx: &mut Context<Self, Self::Reply>,
+    ) -> Self::Reply {
+        self.unit.clone()
+    }
+}
+
+impl Message<crate::supervisor::Crash> for UavActor {
+    type Reply = ();
+
+    async fn handle(
+        &mut self,
+        msg: crate::supervisor::Crash,
+        _ctx: &mut Context<Self, Self::Reply>,
+    ) -> Self::Reply {
+        crate::supervisor::crash_now(&self.span, msg)
     }
 }
 

@@ -208,6 +208,22 @@ mod determinism {
         assert!(first_difference(&aborted, &waited).is_some());
     }
 
+    /// A UAV's mission software crashing, through kameo's supervision (the UAV actor panics
+    /// and comes back from the slot the driver filled with `UavUnit::crashed` of its
+    /// checkpoint), gives the plain loop's ticks on both runtimes: a giver rebooting in the
+    /// shared hold (the receiver aborts it, the retry completes), and a receiver whose
+    /// software never comes back. Each crash moves the digests.
+    #[test]
+    fn a_crashed_uav_gives_the_ticks_of_the_plain_loop() {
+        let faults = r#"[
+            { kind = "crash", actor = "uav", uav = "uav1", at_s = 110.85, reboot_s = 12 },
+            { kind = "crash", actor = "uav", uav = "uav2", at_s = 160, restart = false },
+        ]"#;
+        let crashed = with_overrides_on_every_runtime("mid-air.toml", None, &[("faults", faults)]);
+        let clean = plain_digests(&setup("mid-air.toml"));
+        assert!(first_difference(&crashed, &clean).is_some());
+    }
+
     /// Crashes through kameo's supervision give the ticks of the plain loop's restarts: an
     /// estimator and the coordinator restarted (their actors panic and come back from their
     /// restart slots), and an estimator gone for good (its actor stopped). Each crash moves

@@ -224,13 +224,18 @@ pub enum FaultKind {
     },
     /// A software agent crashes (its actor panics) at the window's start, losing its state.
     /// Restarted (by the actor runtime's supervisor), it recovers: an estimator from the last
-    /// estimate it gave its UAV, the coordinator from the UAVs' telemetry. Not restarted, it is
-    /// gone: its UAV's controller keeps the last estimate, or nobody coordinates.
+    /// estimate it gave its UAV, the coordinator from the UAVs' telemetry, a UAV's mission
+    /// software from its flight log after `reboot_s`. Not restarted, it is gone: its UAV's
+    /// controller keeps the last estimate, or nobody coordinates, or the UAV's autopilot holds
+    /// it where it stopped.
     Crash {
         /// Which agent.
         agent: Agent,
         /// Whether it is restarted.
         restart: bool,
+        /// A UAV's mission software: how long it takes to come back [s] (0 for the other
+        /// agents, which restart at once).
+        reboot_s: f64,
     },
     /// A software agent hangs for the window: it answers nothing. The schedule's deadline
     /// for an answer is the end of the tick; past it the dispatcher falls back (the UAV's
@@ -249,6 +254,9 @@ pub enum FaultKind {
 pub enum Agent {
     /// UAV `i`'s mass estimator.
     Estimator(usize),
+    /// UAV `i`'s mission software (phases, grips, radio, holds); its autopilot (the flight
+    /// controller and the plant it flies, hosted by the same actor) does not crash.
+    Uav(usize),
     /// The ground coordinator.
     Coordinator,
     /// The path planner (serves the UAVs' replans during the run).
@@ -261,6 +269,7 @@ impl Agent {
     pub fn describe(&self, who: impl Fn(usize) -> String) -> String {
         match self {
             Agent::Estimator(i) => format!("{}'s estimator", who(*i)),
+            Agent::Uav(i) => format!("{}'s mission software", who(*i)),
             Agent::Coordinator => "the coordinator".to_owned(),
             Agent::Planner => "the planner".to_owned(),
         }
@@ -444,13 +453,17 @@ impl Fault {
                 }
             ),
             FaultKind::Silent { uav } => format!("{} goes silent", who(Some(*uav))),
-            FaultKind::Crash { agent, restart } => format!(
+            FaultKind::Crash {
+                agent,
+                restart,
+                reboot_s,
+            } => format!(
                 "{} crashes{}",
                 agent.describe(|i| who(Some(i))),
-                if *restart {
-                    " and is restarted"
-                } else {
-                    " and is not restarted"
+                match (restart, agent) {
+                    (true, Agent::Uav(_)) => format!(" and reboots in {reboot_s:.2} s"),
+                    (true, _) => " and is restarted".to_owned(),
+                    (false, _) => " and is not restarted".to_owned(),
                 }
             ),
             FaultKind::Hang { agent } => format!("{} hangs", agent.describe(|i| who(Some(i)))),
@@ -504,7 +517,8 @@ pub struct FaultReport {
     pub end_s: Option<f64>,
     /// Whether it had started by the end of the mission.
     pub acted: bool,
-    /// Radio faults: messages it dropped (blackout, silence, loss).
+    /// Radio faults: messages it dropped (blackout, silence, loss). A crash of a UAV's
+    /// mission software: messages that arrived while it was down, unheard.
     pub dropped: Option<u64>,
     /// Radio faults: messages it delayed beyond the link's latency (latency, reorder).
     pub delayed: Option<u64>,

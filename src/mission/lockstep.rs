@@ -92,6 +92,11 @@ pub struct Crash {
     pub restart: bool,
     /// An estimator's last answer to its UAV, which a restarted one resumes from.
     pub last_estimate: Option<OnboardEstimate>,
+    /// When the agent works again [s]: the crash time for an agent restarted at once, that
+    /// plus the reboot time for a UAV's mission software, infinite if it is not restarted.
+    /// A UAV's actor is restarted either way, with its mission software down until then: it
+    /// hosts the autopilot and the plant, which keep flying.
+    pub back_at_s: f64,
 }
 
 /// What the agents other than the UAVs do in tick `k`, once every UAV has reported. The three
@@ -218,6 +223,11 @@ pub struct Lockstep {
     tick_hangs: Vec<(usize, Agent)>,
     /// Answers missed by each hang fault, by fault index.
     missed: Vec<(usize, u64)>,
+    /// Per UAV: its last mission-software crash fault, which its unheard messages count
+    /// against.
+    uav_crash_fault: Vec<Option<usize>>,
+    /// Per mission-software crash fault: messages its UAV did not hear while down.
+    unheard: Vec<(usize, u64)>,
 }
 
 impl Lockstep {
@@ -271,6 +281,8 @@ impl Lockstep {
             added_faults: Vec::new(),
             tick_hangs: Vec::new(),
             missed: Vec::new(),
+            uav_crash_fault: vec![None; n],
+            unheard: Vec::new(),
         }
     }
 
@@ -362,7 +374,20 @@ impl Lockstep {
         self.traffic.clear();
         self.traffic
             .extend(reports.iter().map(|r| r.traffic.clone()));
+        for r in reports.iter().filter(|r| r.unheard > 0) {
+            if let Some(fault) = self.uav_crash_fault[r.uav] {
+                match self.unheard.iter_mut().find(|(i, _)| *i == fault) {
+                    Some((_, n)) => *n += r.unheard as u64,
+                    None => self.unheard.push((fault, r.unheard as u64)),
+                }
+            }
+        }
         let crashes = self.crashes(self.k);
+        for c in &crashes {
+            if let Agent::Uav(i) = c.agent {
+                self.uav_crash_fault[i] = Some(c.fault);
+            }
+        }
         for c in crashes.iter().filter(|c| !c.restart) {
             match c.agent {
                 Agent::Estimator(i) => self.estimator_dead[i] = true,
@@ -370,6 +395,8 @@ impl Lockstep {
                 Agent::Planner => {
                     self.planner_dead_at_s = Some(self.env.faults[c.fault].window.start_s)
                 }
+                // Its actor comes back to host the plant; its mission software does not.
+                Agent::Uav(_) => {}
             }
         }
         let mut replans: Vec<ReplanRequest> = reports

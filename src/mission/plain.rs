@@ -128,7 +128,16 @@ impl MissionParts {
             .map(|(u, i)| u.tick(i))
             .collect();
         let work = self.schedule.uavs_done(&reports);
-        for c in work.crashes.iter().filter(|c| c.restart) {
+        for c in &work.crashes {
+            if let Agent::Uav(i) = c.agent {
+                // Restarted or not, the UAV flies on: its mission software is down until
+                // `back_at_s`.
+                self.uavs[i] = self.uavs[i].crashed(c.back_at_s);
+                continue;
+            }
+            if !c.restart {
+                continue;
+            }
             match (c.agent, c.last_estimate) {
                 (Agent::Estimator(i), Some(last)) => {
                     self.estimators[i] = self.fresh.estimator(i, last)
@@ -138,6 +147,7 @@ impl MissionParts {
                 (Agent::Estimator(_), None) => {
                     unreachable!("an estimator crash has its estimate")
                 }
+                (Agent::Uav(_), _) => unreachable!("handled above"),
             }
         }
         let answers = AgentAnswers {

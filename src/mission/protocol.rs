@@ -254,6 +254,14 @@ pub enum UavEvent {
         /// How long the two had held it together [s].
         shared_s: f64,
     },
+    /// The UAV's mission software is back after a crash (a `crash` fault with `actor =
+    /// "uav"`): it decides, hears and sends again, from its flight log.
+    SoftwareRestarted {
+        /// When [s].
+        time_s: f64,
+        /// How long it was down [s].
+        down_s: f64,
+    },
     /// The UAV stopped its reference: a moving obstacle will cross its path, or it gives way
     /// to another UAV.
     HoldStarted {

@@ -70,7 +70,7 @@ const KINDS: &[(&str, bool, &[&str])] = &[
     ),
     ("gripper", true, &["fails"]),
     ("silent", true, &[]),
-    ("crash", false, &["actor", "restart"]),
+    ("crash", false, &["actor", "restart", "reboot_s"]),
     ("hang", false, &["actor"]),
 ];
 
@@ -109,6 +109,7 @@ fn given(f: &RawFault) -> Vec<&'static str> {
     add(f.fails.is_some(), "fails");
     add(f.actor.is_some(), "actor");
     add(f.restart.is_some(), "restart");
+    add(f.reboot_s.is_some(), "reboot_s");
     keys
 }
 
@@ -185,6 +186,9 @@ impl Check<'_> {
 /// Most faults a scenario may list.
 const MAX_FAULTS: usize = 1000;
 
+/// A UAV's mission software back after a crash, by default, this long after it [s].
+pub const DEFAULT_REBOOT_S: f64 = 1.0;
+
 /// Upper bounds of the values, so that a typo cannot ask for the impossible (a start a day
 /// away, a 1 km/s wind): key, largest value.
 const RANGES: &[(&str, f64)] = &[
@@ -201,6 +205,7 @@ const RANGES: &[(&str, f64)] = &[
     ("position_m", 100.0),
     ("velocity_m_s", 100.0),
     ("attitude_rad", 3.2),
+    ("reboot_s", 600.0),
 ];
 
 /// Largest wind, gust and bias vector [m/s, m/s, m, m/s, rad].
@@ -228,6 +233,7 @@ fn ranges(f: &RawFault, path: &str) -> Result<()> {
         ("position_m", f.position_m),
         ("velocity_m_s", f.velocity_m_s),
         ("attitude_rad", f.attitude_rad),
+        ("reboot_s", f.reboot_s),
     ];
     for (key, v) in scalars {
         let max = RANGES
@@ -461,14 +467,39 @@ fn one(f: &RawFault, path: &str, names: &[String]) -> Result<Fault> {
                 );
             }
             let agent = software_agent(&c, f.actor.as_deref(), uav, "crash")?;
+            let restart = f.restart.unwrap_or(true);
+            let reboot_s = match (agent, f.reboot_s) {
+                (Agent::Uav(_), Some(_)) if !restart => {
+                    return c.err(
+                        "reboot_s",
+                        "a UAV's mission software that is not restarted does not reboot",
+                    );
+                }
+                (Agent::Uav(_), r) => c.positive("reboot_s", r, DEFAULT_REBOOT_S)?,
+                (_, Some(_)) => {
+                    return c.err(
+                        "reboot_s",
+                        "only a UAV's mission software (actor = \"uav\") takes time to reboot; the others restart at once",
+                    );
+                }
+                (_, None) => 0.0,
+            };
             FaultKind::Crash {
                 agent,
-                restart: f.restart.unwrap_or(true),
+                restart,
+                reboot_s,
             }
         }
-        "hang" => FaultKind::Hang {
-            agent: software_agent(&c, f.actor.as_deref(), uav, "hang")?,
-        },
+        "hang" => {
+            let agent = software_agent(&c, f.actor.as_deref(), uav, "hang")?;
+            if let Agent::Uav(_) = agent {
+                return c.err(
+                    "actor",
+                    "a UAV's mission software cannot hang here (its actor hosts the autopilot and the plant, which must keep flying): crash it with a `reboot_s` instead",
+                );
+            }
+            FaultKind::Hang { agent }
+        }
         _ => unreachable!("every kind of KINDS is matched"),
     };
     ranges(f, path)?;
@@ -492,15 +523,20 @@ fn software_agent(
         (Some("coordinator"), Some(_)) => {
             c.err("uav", "the coordinator is on the ground: no `uav`")
         }
+        (Some("uav"), Some(i)) => Ok(Agent::Uav(i)),
+        (Some("uav"), None) => c.err(
+            "uav",
+            format!("a UAV's mission software {verb} needs the UAV"),
+        ),
         (Some("planner"), None) => Ok(Agent::Planner),
         (Some("planner"), Some(_)) => c.err("uav", "the planner is on the ground: no `uav`"),
         (Some(other), _) => c.err(
             "actor",
-            format!("\"{other}\" cannot {verb} (agents: estimator, coordinator, planner)"),
+            format!("\"{other}\" cannot {verb} (agents: estimator, uav, coordinator, planner)"),
         ),
         (None, _) => c.err(
             "actor",
-            "is required: \"estimator\", \"coordinator\" or \"planner\"",
+            "is required: \"estimator\", \"uav\", \"coordinator\" or \"planner\"",
         ),
     }
 }

@@ -327,4 +327,5 @@ pub(crate) struct RawFault {
     // crash
     pub actor: Option<String>,
     pub restart: Option<bool>,
+    pub reboot_s: Option<f64>,
 }

@@ -10,6 +10,7 @@ use skyrelay::mission::{FreshAgents, Lockstep, MissionParts, MissionPlanner};
 use crate::coordinator::CoordinatorActor;
 use crate::estimator::EstimatorActor;
 use crate::planner::PlannerActor;
+use crate::protocol::Checkpoint;
 use crate::recorder_actor::RecorderActor;
 use crate::supervisor::{Crash, RestartSlot, Supervisor, spawn_supervised};
 use crate::uav::UavActor;
@@ -17,8 +18,10 @@ use crate::uav::UavActor;
 /// The actors of one mission, as the driver sees them.
 #[derive(Debug)]
 pub struct MissionActors {
-    /// One per UAV, in relay order.
+    /// One per UAV, in relay order (supervised: a crash of its mission software restarts it).
     pub uavs: Vec<ActorRef<UavActor>>,
+    /// Where each UAV's next incarnation waits, by UAV.
+    pub uav_slots: Vec<RestartSlot<UavActor>>,
     /// One per UAV, in relay order.
     pub estimators: Vec<ActorRef<EstimatorActor>>,
     /// The ground station.
@@ -27,8 +30,8 @@ pub struct MissionActors {
     pub recorder: ActorRef<RecorderActor>,
     /// Plans the legs before the run and serves replan requests during it.
     pub planner: ActorRef<PlannerActor>,
-    /// Supervises the estimators, the coordinator and the planner (the agents a crash fault
-    /// can hit).
+    /// Supervises the UAVs, the estimators, the coordinator and the planner (the agents a
+    /// crash fault can hit).
     pub supervisor: ActorRef<Supervisor>,
     /// Where each estimator's next incarnation waits, by UAV.
     pub estimator_slots: Vec<RestartSlot<EstimatorActor>>,
@@ -118,16 +121,17 @@ impl MissionActors {
         }
         let coordinator_slot = RestartSlot::new(CoordinatorActor::new(coordinator, names.to_vec()));
         let coordinator_ref = spawn_supervised(&supervisor, coordinator_slot.clone()).await;
+        let uav_slots: Vec<_> = uavs
+            .into_iter()
+            .map(|u| RestartSlot::new(UavActor::new(u, names.to_vec())))
+            .collect();
+        let mut uav_refs = Vec::with_capacity(uav_slots.len());
+        for slot in &uav_slots {
+            uav_refs.push(spawn_supervised(&supervisor, slot.clone()).await);
+        }
         let actors = MissionActors {
-            uavs: uavs
-                .into_iter()
-                .map(|u| {
-                    UavActor::spawn_with_mailbox(
-                        UavActor::new(u, names.to_vec()),
-                        mailbox::unbounded(),
-                    )
-                })
-                .collect(),
+            uavs: uav_refs,
+            uav_slots,
             estimators: estimator_refs,
             coordinator: coordinator_ref,
             recorder: RecorderActor::spawn_with_mailbox(recorder, mailbox::unbounded()),
@@ -150,6 +154,18 @@ impl MissionActors {
         for c in crashes {
             let message = Crash { fault: c.fault };
             match (c.agent, c.restart) {
+                // Restarted or not, the UAV's actor comes back: it hosts the plant and the
+                // autopilot, which fly on; its mission software is down until `back_at_s`.
+                (Agent::Uav(i), _) => {
+                    let unit = self.uavs[i]
+                        .ask(Checkpoint)
+                        .await
+                        .context("uav actor checkpoint")?;
+                    self.uav_slots[i]
+                        .fill(UavActor::new(unit.crashed(c.back_at_s), self.names.clone()));
+                    let _ = self.uavs[i].ask(message).await;
+                    self.uavs[i].wait_for_startup().await;
+                }
                 (Agent::Estimator(i), true) => {
                     let last = c
                         .last_estimate

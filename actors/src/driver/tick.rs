@@ -93,6 +93,10 @@ impl TickDriver {
                 Agent::Estimator(i) => actors.estimators[i].tell(hang).await,
                 Agent::Coordinator => actors.coordinator.tell(hang).await,
                 Agent::Planner => actors.planner.tell(hang).await,
+                Agent::Uav(i) => anyhow::bail!(
+                    "faults: uav{}'s mission software cannot hang (scenario validation refuses it)",
+                    i + 1
+                ),
             }
             .context("hang fault")?;
             self.hung.push((agent, tx));

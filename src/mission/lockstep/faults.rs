@@ -42,7 +42,18 @@ impl Lockstep {
                     start_s: f.window.start_s,
                     end_s: f.window.end_s.is_finite().then_some(f.window.end_s),
                     acted: f.window.start_s <= end_s,
-                    dropped: stats.map(|s| s.dropped),
+                    dropped: match f.kind {
+                        FaultKind::Crash {
+                            agent: Agent::Uav(_),
+                            ..
+                        } => Some(
+                            self.unheard
+                                .iter()
+                                .find(|(i, _)| *i == index)
+                                .map_or(0, |(_, n)| *n),
+                        ),
+                        _ => stats.map(|s| s.dropped),
+                    },
                     delayed: stats.map(|s| s.delayed),
                     duplicated: stats.map(|s| s.duplicated),
                     missed: matches!(f.kind, FaultKind::Hang { .. }).then(|| {
@@ -63,12 +74,18 @@ impl Lockstep {
             .iter()
             .enumerate()
             .filter_map(|(fault, f)| match f.kind {
-                FaultKind::Crash { agent, restart } => {
+                FaultKind::Crash {
+                    agent,
+                    restart,
+                    reboot_s,
+                } => {
                     let strikes = self.fault_boundary_in(k, fault, f.window.start_s);
                     let alive = match agent {
                         Agent::Estimator(i) => !self.estimator_dead[i],
                         Agent::Coordinator => !self.coordinator_dead,
                         Agent::Planner => self.planner_dead_at_s.is_none(),
+                        // A UAV's actor always comes back (it hosts the plant).
+                        Agent::Uav(_) => true,
                     };
                     (strikes && alive).then(|| Crash {
                         fault,
@@ -76,7 +93,12 @@ impl Lockstep {
                         restart,
                         last_estimate: match agent {
                             Agent::Estimator(i) => Some(self.estimates[i]),
-                            Agent::Coordinator | Agent::Planner => None,
+                            Agent::Coordinator | Agent::Planner | Agent::Uav(_) => None,
+                        },
+                        back_at_s: if restart {
+                            f.window.start_s + reboot_s
+                        } else {
+                            f64::INFINITY
                         },
                     })
                 }

@@ -202,7 +202,7 @@ fn target(kind: &FaultKind) -> Option<usize> {
         | FaultKind::Gripper { uav, .. }
         | FaultKind::Silent { uav } => Some(uav),
         FaultKind::Crash { agent, .. } | FaultKind::Hang { agent } => match agent {
-            Agent::Estimator(i) => Some(i),
+            Agent::Estimator(i) | Agent::Uav(i) => Some(i),
             Agent::Coordinator | Agent::Planner => None,
         },
     }

@@ -36,6 +36,10 @@ impl Lockstep {
                     .iter()
                     .filter(|f| f.acted)
                     .map(|f| match (f.dropped, f.missed) {
+                        (Some(n), _) if n > 0 && f.kind == "crash" => format!(
+                            "faults[{}]: {} ({n} messages arrived while it was down, unheard)",
+                            f.index, f.what
+                        ),
                         (Some(n), _) if n > 0 => {
                             format!("faults[{}]: {} ({n} messages dropped)", f.index, f.what)
                         }

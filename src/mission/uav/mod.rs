@@ -172,6 +172,10 @@ pub struct UavUnit {
     measured: QuadState,
     /// Silent at the last tick's start (its mission logic paused, its leg clock ramped to 0).
     silenced: bool,
+    /// After a crash of its mission software: when it is back (infinite: never) [s].
+    software_back_at_s: Option<f64>,
+    /// When its mission software went down (the start of its first tick down) [s].
+    software_down_since_s: Option<f64>,
 }
 
 impl UavUnit {
@@ -256,6 +260,8 @@ impl UavUnit {
             progress: Progress::default(),
             faults: OnboardFaults::for_uav(&setup.faults, index, setup.seed),
             silenced: false,
+            software_back_at_s: None,
+            software_down_since_s: None,
             measured: state,
         })
     }
@@ -327,7 +333,8 @@ impl UavUnit {
         // the next arrival (the tick's end if none); `next` is the first message not applied.
         // A silent UAV hears nothing (its radio is off) and decides nothing; its flight
         // controller holds the reference where the leg clock ramps to a stop.
-        let silent = self.faults.silent(t0);
+        let down = self.software_down(t0, &mut events);
+        let silent = self.faults.silent(t0) || down;
         if silent != self.silenced {
             self.silenced = silent;
             let target = if silent { 0.0 } else { 1.0 };
@@ -337,6 +344,7 @@ impl UavUnit {
         }
         let empty = Vec::new();
         let inbox = if silent { &empty } else { &input.inbox };
+        let inbox_len = input.inbox.len();
         let mut next = 0;
         let mut apply_arrivals = |unit: &mut Self, step: u32| {
             while let Some(d) = inbox.get(next).filter(|d| step_of(d) == step) {
@@ -444,7 +452,8 @@ impl UavUnit {
         };
         // Events first: on a link without jitter the coordinator hears an event as itself, and
         // the telemetry of the same tick only repeats it.
-        // A silent UAV's messages are dropped by the radio (its link is blacked out).
+        // A silent UAV's messages are dropped by the radio (its link is blacked out); mission
+        // software that is down sends nothing (its flight log, `progress`, keeps the events).
         let mut outgoing: Vec<RadioMessage> = events
             .iter()
             .map(|&e| RadioMessage {
@@ -460,6 +469,12 @@ impl UavUnit {
             sent_tick: k,
             body: RadioBody::Telemetry(telemetry),
         });
+        let unheard = if down {
+            outgoing.clear();
+            inbox_len
+        } else {
+            0
+        };
         let estimator_sample = (k + 1)
             .is_multiple_of(self.clock.estimator_every_ticks)
             .then(|| EstimatorSample {
@@ -489,7 +504,49 @@ impl UavUnit {
             record_samples,
             path_ned,
             lifted_off_at_s,
+            unheard,
         }
+    }
+
+    /// This UAV after a crash of its mission software at the end of this tick: back at
+    /// `back_at_s` (infinite: never). What survives is the flight log and the hardware: the
+    /// phase, the leg and its clock, the gripper, the events so far (`progress`), the holds
+    /// and the cleared gate; the autopilot (controller, plant, on-board faults) flies on, as
+    /// the actor that hosts it is restarted. What is lost is what it was told and had not
+    /// acted on yet (a `Grip`, a `Release`, a departure not yet started: the coordinator
+    /// resends each until it sees the effect) and every message that arrives while it is down.
+    /// Until it is back it decides nothing, sends nothing and hears nothing, and the autopilot
+    /// brings its leg clock to rest as for a silent UAV.
+    pub fn crashed(&self, back_at_s: f64) -> UavUnit {
+        let mut next = self.clone();
+        next.grip_commanded = false;
+        next.release_commanded = false;
+        if next.leg.is_none() {
+            next.depart_at_s = (next.index == 0).then_some(0.0);
+            next.depart_sent_tick = None;
+        }
+        next.software_back_at_s = Some(back_at_s);
+        next.software_down_since_s = None;
+        next
+    }
+
+    /// Whether the mission software is down at `t0` (a crash, before its reboot is over);
+    /// pushes the `SoftwareRestarted` event at the tick it is back.
+    fn software_down(&mut self, t0: f64, events: &mut Vec<UavEvent>) -> bool {
+        let Some(back) = self.software_back_at_s else {
+            return false;
+        };
+        let since = *self.software_down_since_s.get_or_insert(t0);
+        if t0 < back - 1e-9 {
+            return true;
+        }
+        self.software_back_at_s = None;
+        self.software_down_since_s = None;
+        events.push(UavEvent::SoftwareRestarted {
+            time_s: t0,
+            down_s: t0 - since,
+        });
+        false
     }
 
     /// Times this UAV flew a new path around a moving obstacle.

@@ -120,6 +120,8 @@ pub struct UavTickReport {
     /// The payload left its platform during this tick, at this time [s] (the climb above
     /// the grip reached `payload.lift_m`).
     pub lifted_off_at_s: Option<f64>,
+    /// Radio messages that arrived while its mission software was down (a crash), unheard.
+    pub unheard: usize,
 }
 
 /// Farthest a UAV may be from the world's origin before its state counts as runaway [m]

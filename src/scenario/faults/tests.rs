@@ -112,6 +112,36 @@ fn bad_faults_name_their_field() {
             "cannot hang",
         ),
         (
+            "kind = \"crash\"\nactor = \"uav\"",
+            "faults[0].uav",
+            "mission software crash needs the UAV",
+        ),
+        (
+            "kind = \"hang\"\nactor = \"uav\"\nuav = \"uav1\"",
+            "faults[0].actor",
+            "cannot hang here",
+        ),
+        (
+            "kind = \"crash\"\nactor = \"estimator\"\nuav = \"uav1\"\nreboot_s = 2",
+            "faults[0].reboot_s",
+            "only a UAV's mission software",
+        ),
+        (
+            "kind = \"crash\"\nactor = \"uav\"\nuav = \"uav1\"\nrestart = false\nreboot_s = 2",
+            "faults[0].reboot_s",
+            "not restarted does not reboot",
+        ),
+        (
+            "kind = \"crash\"\nactor = \"uav\"\nuav = \"uav1\"\nreboot_s = 0",
+            "faults[0].reboot_s",
+            "must be > 0",
+        ),
+        (
+            "kind = \"crash\"\nactor = \"uav\"\nuav = \"uav1\"\nreboot_s = 1000",
+            "faults[0].reboot_s",
+            "out of range",
+        ),
+        (
             "kind = \"crash\"\nactor = \"coordinator\"\nduration_s = 1",
             "faults[0].duration_s",
             "happens at at_s",
