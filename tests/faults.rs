@@ -151,6 +151,8 @@ struct SharedHolds {
     longest_shared_s: f64,
     /// A tick end with nobody holding the payload after the first pickup.
     fell_free: bool,
+    /// The giver's estimate at the last tick end before the last shared hold began [kg].
+    giver_estimate_before_last_hold_kg: Option<f64>,
 }
 
 fn shared_holds(overrides: &[(&str, &str)]) -> SharedHolds {
@@ -159,6 +161,7 @@ fn shared_holds(overrides: &[(&str, &str)]) -> SharedHolds {
     let tick_s = p.schedule.clock().tick_s;
     let (mut aborts, mut run, mut longest, mut held, mut fell) =
         (Vec::new(), 0u64, 0u64, false, false);
+    let (mut giver_kg, mut before_last_hold) = (None, None);
     p.run_to_end(&mut |tick| {
         for r in tick.reports {
             for e in &r.events {
@@ -175,7 +178,12 @@ fn shared_holds(overrides: &[(&str, &str)]) -> SharedHolds {
             }
         }
         match tick.end.payload.state {
-            PayloadPhase::Shared(..) => run += 1,
+            PayloadPhase::Shared(..) => {
+                if run == 0 {
+                    before_last_hold = giver_kg;
+                }
+                run += 1;
+            }
             PayloadPhase::HeldBy(_) => {
                 held = true;
                 run = 0;
@@ -184,12 +192,14 @@ fn shared_holds(overrides: &[(&str, &str)]) -> SharedHolds {
             PayloadPhase::Resting => run = 0,
         }
         longest = longest.max(run);
+        giver_kg = Some(tick.reports[0].payload_estimate_kg);
     });
     SharedHolds {
         summary: p.schedule.summary(&report),
         aborts,
         longest_shared_s: longest as f64 * tick_s,
         fell_free: fell && held,
+        giver_estimate_before_last_hold_kg: before_last_hold,
     }
 }
 
@@ -233,7 +243,29 @@ fn a_link_lost_through_a_mid_air_handover_aborts_its_holds_and_a_retry_completes
         // The attempt after the link is back: the giver already holds the Release, so it lets
         // go at the first decision of the hold.
         assert!(h.shared_hold_s.expect("a final hold") < 0.2, "{uav}: {h:?}");
+        // The figures are the last attempt's: its grip came a minute after the giver arrived,
+        // and the giver's estimate is the one it carried into that hold (after each abort it
+        // carried alone again).
+        assert!(h.sync_time_s.expect("a sync time") > 50.0, "{uav}: {h:?}");
+        assert_eq!(
+            s.uavs[0].mass_estimate_kg, run.giver_estimate_before_last_hold_kg,
+            "{uav}"
+        );
     }
+    // A Release that reached the giver between two attempts (here at 171.5 s) is lost if its
+    // mission software crashes (172 s) before the next hold (a command latch, not its flight log): the
+    // giver then lets go only when the coordinator's next resend arrives (173.5 s), 0.45 s
+    // into the retried hold (173.1 s: the giver sags under the whole weight after an abort,
+    // and the receiver reaches it only then), instead of at once.
+    let latch_lost = shared_holds(&[(
+        "faults",
+        r#"[{ kind = "blackout", uav = "uav1", at_s = 110, duration_s = 60 }, { kind = "crash", actor = "uav", uav = "uav1", at_s = 172, reboot_s = 0.1 }]"#,
+    )]);
+    assert_eq!(latch_lost.summary.outcome, OutcomeKind::Completed);
+    let hold = latch_lost.summary.handovers[0]
+        .shared_hold_s
+        .expect("a hold");
+    assert!((0.3..1.0).contains(&hold), "{hold}");
     // Without the abort the pair would have held through the whole minute.
     let long = shared_holds(&[
         (
