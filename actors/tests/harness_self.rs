@@ -57,6 +57,49 @@ fn an_injected_inheritance_reaches_the_receivers_estimator() {
     assert!((injected_kg - 0.5).abs() < 0.03, "inherited {injected_kg}");
 }
 
+/// A crash of a UAV's mission software added while running is the one written in the
+/// scenario, tick for tick, on the actors (the UAV actor panics and its supervisor restarts
+/// it) and on the plain loop; and it changes the run.
+#[test]
+fn a_uav_crash_applied_while_running_equals_the_same_crash_in_the_scenario() {
+    let (at_s, reboot_s) = (12.0, 2.0);
+    let from_file = SimBuilder::from_file(short_relay())
+        .set("faults.0.kind", "crash")
+        .set("faults.0.actor", "uav")
+        .set("faults.0.uav", "uav2")
+        .set("faults.0.at_s", at_s.to_string())
+        .set("faults.0.reboot_s", reboot_s.to_string())
+        .build()
+        .expect("loads");
+    let mut file = from_file;
+    let file_summary = file.run_to_end().expect("runs");
+    for engine in [Engine::Actors, Engine::Plain] {
+        let mut sim = SimBuilder::from_file(short_relay())
+            .engine(engine)
+            .build()
+            .expect("loads");
+        sim.run_until_time(at_s - 1.0).expect("runs");
+        sim.apply_fault(Fault {
+            window: Window {
+                start_s: at_s,
+                end_s: f64::INFINITY,
+            },
+            kind: FaultKind::Crash {
+                agent: skyrelay::fault::Agent::Uav(1),
+                restart: true,
+                reboot_s,
+            },
+        })
+        .expect("apply");
+        let summary = sim.run_to_end().expect("runs");
+        assert_eq!(sim.digest(), file.digest(), "{engine:?}");
+        assert!(summary.deterministic_eq(&file_summary), "{engine:?}");
+    }
+    let mut clean = SimBuilder::from_file(short_relay()).build().expect("loads");
+    clean.run_to_end().expect("runs");
+    assert_ne!(clean.digest(), file.digest());
+}
+
 /// A fault added while running is the same fault as one written in the scenario: the two
 /// runs agree tick for tick, on the actors and on the plain loop.
 #[test]
