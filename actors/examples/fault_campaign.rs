@@ -252,6 +252,24 @@ fn main() -> anyhow::Result<()> {
                 q(90.0),
                 q(99.0),
             );
+            // Mid-air holds the receiver let go of (a lost link in the hold): each retried.
+            let aborted: Vec<u32> = results
+                .iter()
+                .map(|(.., s)| s.handovers.iter().map(|h| h.aborted_holds).sum())
+                .filter(|&a| a > 0)
+                .collect();
+            if !aborted.is_empty() {
+                println!(
+                    "    {} runs aborted a shared hold ({} holds in all; {} of them completed)",
+                    aborted.len(),
+                    aborted.iter().sum::<u32>(),
+                    results
+                        .iter()
+                        .filter(|(.., s)| s.outcome == OutcomeKind::Completed
+                            && s.handovers.iter().any(|h| h.aborted_holds > 0))
+                        .count()
+                );
+            }
             for (i, set, s) in results
                 .iter()
                 .filter(|(.., s)| s.outcome != OutcomeKind::Completed)
