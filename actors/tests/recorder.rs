@@ -296,8 +296,8 @@ fn a_saved_recording_holds_the_scene_the_series_and_the_events() {
         "world/uavs/uav1",
         "world/uavs/uav1/body",
         "world/uavs/uav2/rotors",
-        "world/trails/uav1/0000",
-        "world/trails/uav2/live",
+        "world/trails/uav1",
+        "world/trails/uav2",
         "world/payload",
         "world/payload/shape",
         "world/plans/uav1/leg0/path",
@@ -318,7 +318,7 @@ fn a_saved_recording_holds_the_scene_the_series_and_the_events() {
         "plots/uav1/marks/mass/attach",
         "plots/uav2/marks/inputs/release",
         "world/uavs/uav1/clearance",
-        "world/payload_trail/0000",
+        "world/payload_trail",
         "events/mission",
         "events/coordinator",
         "events/uav1",
@@ -501,6 +501,125 @@ fn every_plot_spans_the_whole_run_or_its_event_window_with_the_legend_off_the_st
 }
 
 #[test]
+fn a_trail_is_one_piece_per_sample_and_the_3d_view_shows_it_from_the_start_to_the_cursor() {
+    use rerun::Loggable as _;
+    use rerun::components::LineStrip3D;
+    use rerun::external::re_sdk_types::blueprint::archetypes::VisibleTimeRanges;
+    use rerun::external::re_sdk_types::blueprint::components::VisibleTimeRange;
+    use rerun::external::re_sdk_types::datatypes::TimeRangeBoundary;
+
+    let file = TempFile::new("trail");
+    let options = RecorderOptions::default();
+    let mission = record(&file.0, 5.0, options.clone());
+    let decoded = decode(&file.0);
+
+    // The pieces: two points each, every one starting where the one before ended, a trail
+    // sample period apart on the simulated clock, one fewer than the samples.
+    let strips = cells(
+        &decoded.chunks,
+        rerun::LineStrips3D::descriptor_strips().component,
+    );
+    for trail in [
+        "world/trails/uav1",
+        "world/trails/uav2",
+        "world/payload_trail",
+    ] {
+        let pieces: Vec<Vec<[f32; 3]>> = strips[&format!("/{trail}")]
+            .iter()
+            .map(|c| {
+                let s = LineStrip3D::from_arrow(c.as_ref()).expect("strips");
+                assert_eq!(s.len(), 1, "{trail}: one strip per row");
+                s[0].0.iter().map(|v| v.0).collect()
+            })
+            .collect();
+        let samples = (mission.frame_count() as f64 / 50.0 / options.trail_sample_period_s).ceil();
+        assert_eq!(pieces.len(), samples as usize - 1, "{trail}");
+        for (k, piece) in pieces.iter().enumerate() {
+            assert_eq!(piece.len(), 2, "{trail} piece {k}");
+            if k > 0 {
+                assert_eq!(
+                    piece[0],
+                    pieces[k - 1][1],
+                    "{trail} piece {k} is not joined"
+                );
+            }
+        }
+        assert!(
+            pieces.iter().any(|p| p[0] != p[1]),
+            "{trail}: the trail does not move"
+        );
+        let times: Vec<i64> = decoded
+            .chunks
+            .iter()
+            .filter(|c| c.entity_path().to_string() == format!("/{trail}"))
+            .flat_map(|c| {
+                c.timelines()[&TimelineName::from_static_str(SIM_TIME)]
+                    .times_raw()
+                    .to_vec()
+            })
+            .collect();
+        assert_eq!(times.len(), pieces.len());
+        for w in times.windows(2) {
+            assert!(w[1] - w[0] >= 199_999_999, "{trail}: {w:?}");
+        }
+    }
+
+    // The 3D view draws each trail over (-inf, cursor] on both timelines, not only its
+    // latest piece.
+    let overrides = cells(
+        &decoded.blueprint_chunks,
+        VisibleTimeRanges::descriptor_ranges().component,
+    );
+    let paths: BTreeSet<String> = overrides
+        .keys()
+        .map(|p| {
+            let (_, entity) = p
+                .split_once("/ViewContents/overrides/")
+                .expect("an override");
+            entity
+                .strip_suffix("/visualizers")
+                .expect("visualizers")
+                .to_owned()
+        })
+        .collect();
+    assert_eq!(
+        paths,
+        BTreeSet::from(
+            [
+                "world/payload_trail",
+                "world/trails/uav1",
+                "world/trails/uav2"
+            ]
+            .map(String::from)
+        )
+    );
+    for (path, cells) in &overrides {
+        let ranges = VisibleTimeRange::from_arrow(cells[0].as_ref()).expect("ranges");
+        let timelines: BTreeSet<String> = ranges.iter().map(|r| r.0.timeline.to_string()).collect();
+        assert_eq!(
+            timelines,
+            BTreeSet::from([SIM_TIME.to_owned(), STEP.to_owned()]),
+            "{path}"
+        );
+        for r in &ranges {
+            assert_eq!(r.0.range.start, TimeRangeBoundary::Infinite, "{path}");
+            assert_eq!(r.0.range.end, TimeRangeBoundary::AT_CURSOR, "{path}");
+        }
+    }
+
+    // The layout is on the blueprint timeline alone: no wall clock in the file.
+    for chunk in &decoded.blueprint_chunks {
+        let names: BTreeSet<String> = chunk.timelines().keys().map(|n| n.to_string()).collect();
+        assert_eq!(
+            names,
+            BTreeSet::from(["blueprint".to_owned()]),
+            "{}",
+            chunk.entity_path()
+        );
+    }
+}
+
+#[test]
 fn two_recordings_of_the_same_input_have_the_same_content() {
     let (a, b) = (TempFile::new("same-a"), TempFile::new("same-b"));
     record(&a.0, 20.0, RecorderOptions::default());
@@ -623,8 +742,8 @@ fn run_save_writes_a_recording_of_both_uavs_with_timelines_and_events() {
         "world/handover_zones/handover1",
         "world/uavs/uav1",
         "world/uavs/uav2",
-        "world/trails/uav1/live",
-        "world/trails/uav2/live",
+        "world/trails/uav1",
+        "world/trails/uav2",
         "world/payload",
         "world/plans/uav1/leg0/trajectory",
         "world/plans/uav2/leg2/path",

@@ -14,19 +14,21 @@ use rerun::blueprint::{
     Blueprint, BlueprintActivation, BlueprintPanel, ContainerLike, Horizontal, SelectionPanel,
     Spatial3DView, Tabs, TextLogView, TimePanel, TimeSeriesView, Vertical,
 };
-use rerun::datatypes::{TimeInt, TimeRange, TimeRangeBoundary};
+use rerun::datatypes::{TimeInt, TimeRange, TimeRangeBoundary, VisibleTimeRange};
+use rerun::external::re_log_types::ArrowMsg;
 use rerun::external::re_sdk_types::blueprint::archetypes::{
-    EyeControls3D, PlotLegend, TextLogColumns, TimeAxis,
+    EyeControls3D, PlotLegend, TextLogColumns, TimeAxis, VisibleTimeRanges,
 };
 use rerun::external::re_sdk_types::blueprint::datatypes::{TextLogColumn, TextLogColumnKind};
-use rerun::log::LogMsg;
+use rerun::log::{Chunk, LogMsg};
+use rerun::time::TimelineName;
 use rerun::{AsComponents, RecordingStream, RecordingStreamBuilder, SeriesLines, StoreKind};
 
-use super::SIM_TIME;
 use super::display::enu;
 use super::layout::{DETAILS, EVENTS, Layout, WORLD};
 use super::records::SceneRecord;
 use super::sink::{APPLICATION_ID, RecorderError};
+use super::{SIM_TIME, STEP};
 
 /// The x-axis range of every plot: the whole timeline, however long the run.
 pub fn whole_run() -> TimeRange {
@@ -175,6 +177,9 @@ pub fn send_blueprint(
     for msg in storage.take() {
         match msg {
             LogMsg::BlueprintActivationCommand(cmd) => activation = Some(cmd),
+            LogMsg::ArrowMsg(store, arrow) if store.kind() == StoreKind::Blueprint => {
+                messages.push(LogMsg::ArrowMsg(store, without_wall_clock(&arrow)?));
+            }
             m if m.store_id().kind() == StoreKind::Blueprint => messages.push(m),
             _ => {} // the capture recording's own store info
         }
@@ -190,7 +195,8 @@ pub fn send_blueprint(
         .recording_id(activation.blueprint_id.recording_id().clone())
         .blueprint()
         .memory()?;
-    props.set_time_sequence("blueprint", 0);
+    props.set_time_sequence(BLUEPRINT_TIMELINE, 0);
+    props.set_log_time_enabled(false);
     for (path, property) in &views.properties {
         props.log(path.as_str(), property.as_ref())?;
     }
@@ -202,6 +208,31 @@ pub fn send_blueprint(
     );
     rec.send_blueprint(messages, activation);
     Ok(())
+}
+
+/// A visible time range from the start of the run up to the time cursor, on both timelines
+/// (a per-entity override in a 3D view draws every row logged so far, not only the latest).
+fn up_to_cursor() -> VisibleTimeRanges {
+    let range = TimeRange {
+        start: TimeRangeBoundary::Infinite,
+        end: TimeRangeBoundary::AT_CURSOR,
+    };
+    VisibleTimeRanges::new([SIM_TIME, STEP].map(|timeline| VisibleTimeRange {
+        timeline: timeline.into(),
+        range,
+    }))
+}
+
+/// The timeline the viewer reads a blueprint on.
+const BLUEPRINT_TIMELINE: &str = "blueprint";
+
+/// A blueprint chunk on the `blueprint` timeline alone. Rerun's blueprint API also stamps each
+/// chunk with the wall clock (`log_time`): that made two runs' layouts differ, and doubled the
+/// columns of the blueprint's index in the file's footer, which is written after the run.
+fn without_wall_clock(arrow: &ArrowMsg) -> Result<ArrowMsg, RecorderError> {
+    let chunk = Chunk::from_arrow_msg(arrow)?;
+    let keep = std::iter::once(TimelineName::from_static_str(BLUEPRINT_TIMELINE)).collect();
+    Ok(chunk.timelines_sliced(&keep).to_arrow_msg()?)
 }
 
 /// A camera 7 m from `target` (ENU), from south-west and above.
@@ -470,6 +501,18 @@ fn build(scene: &SceneRecord, tabs: &[EventTab], views: &mut Views) -> Blueprint
         views
             .properties
             .push((format!("{path}/EyeControls3D"), Box::new(eye)));
+    }
+    if let Some(path) = path_of(&mission) {
+        // The trails are one piece per row: shown from the start up to the time cursor.
+        let trails = (0..n)
+            .map(|i| layout.trail(i))
+            .chain(scene.payload_half_extents_m.map(|_| layout.payload_trail()));
+        for trail in trails {
+            views.properties.push((
+                format!("{path}/ViewContents/overrides/{trail}/visualizers"),
+                Box::new(up_to_cursor()),
+            ));
+        }
     }
     let logs = Tabs::new([
         text_log("Events", EVENTS, views),

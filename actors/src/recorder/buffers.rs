@@ -1,5 +1,5 @@
 //! The recorder's buffers: series of scalars (dense, one row per frame, or sparse, with their
-//! own times), rows at their own times, and trails cut into closed segments. Everything is sent
+//! own times), rows at their own times, and trails (one piece per trail sample). Everything is sent
 //! with `send_columns`, never with Rerun's per-thread time.
 
 use rerun::{AsComponents, Color, LineStrips3D, RecordingStream, Scalars, SeriesLines, TimeColumn};
@@ -176,36 +176,37 @@ pub(super) fn send_row(
     Ok(())
 }
 
-/// A UAV's trail: closed segments (one entity each) and the open one (`live`).
+/// A flown trail as one entity: each row is the piece between two trail samples (a two-point
+/// strip at the later sample's time). The 3D view shows the trail entities over the time range
+/// from the start to the cursor (a per-entity `VisibleTimeRanges` override, see
+/// [`blueprint`](super::blueprint)), so the trail grows with the time cursor, and the file holds
+/// each point twice: O(length), with one entity per trail.
 #[derive(Debug)]
 pub(super) struct Trail {
-    root: String,
+    path: String,
     color: Color,
     /// Line width [ui points].
     width: f32,
-    open: Vec<[f32; 3]>,
-    next_sample_s: f64,
-    closed_count: usize,
-    closed: Vec<(String, u64, f64, Vec<[f32; 3]>)>,
-    live: TimedRows<Vec<[f32; 3]>>,
-    last: Option<(u64, f64)>,
+    /// Index of the next sample on the grid of trail sample periods [-].
+    next_slot: f64,
+    /// The last sample, ENU [m].
+    previous: Option<[f32; 3]>,
+    pieces: TimedRows<[[f32; 3]; 2]>,
 }
 
 impl Trail {
-    pub(super) fn new(root: String, color: Color, width: f32) -> Self {
+    pub(super) fn new(path: String, color: Color, width: f32) -> Self {
         Self {
-            root,
+            path,
             color,
             width,
-            open: Vec::new(),
-            next_sample_s: f64::NEG_INFINITY,
-            closed_count: 0,
-            closed: Vec::new(),
-            live: TimedRows::default(),
-            last: None,
+            next_slot: f64::NEG_INFINITY,
+            previous: None,
+            pieces: TimedRows::default(),
         }
     }
 
+    /// Samples position `p` (ENU) [m] at `(step, time_s)` once per trail sample period.
     pub(super) fn sample(
         &mut self,
         step: u64,
@@ -213,61 +214,29 @@ impl Trail {
         p: [f32; 3],
         options: &RecorderOptions,
     ) {
-        self.last = Some((step, time_s));
-        if time_s < self.next_sample_s {
+        // On the period's grid: "a period after the last sample" would slip a frame whenever
+        // rounding puts a frame just short of it.
+        let slot = (time_s / options.trail_sample_period_s + 1e-6).floor();
+        if slot < self.next_slot {
             return;
         }
-        self.next_sample_s = time_s + options.trail_sample_period_s;
-        self.open.push(p);
-        if self.open.len() >= options.trail_segment_points {
-            self.close_segment(step, time_s);
-        } else if self.open.len() >= 2 {
-            self.live.push(step, time_s, self.open.clone());
-        }
-    }
-
-    /// Turns the open piece into a closed segment; the next piece starts at its last point.
-    pub(super) fn close_segment(&mut self, step: u64, time_s: f64) {
-        if self.open.len() < 2 {
-            return;
-        }
-        let last = self.open[self.open.len() - 1];
-        let points = std::mem::replace(&mut self.open, vec![last]);
-        let path = format!("{}/{:04}", self.root, self.closed_count);
-        self.closed_count += 1;
-        self.closed.push((path, step, time_s, points));
-        // The open piece is now a single point: clear the live strip.
-        self.live.push(step, time_s, Vec::new());
-    }
-
-    pub(super) fn close(&mut self) {
-        if let Some((step, time_s)) = self.last {
-            self.close_segment(step, time_s);
+        self.next_slot = slot + 1.0;
+        if let Some(previous) = self.previous.replace(p) {
+            self.pieces.push(step, time_s, [previous, p]);
         }
     }
 
     pub(super) fn send(&mut self, rec: &RecordingStream) -> Result<(), RecorderError> {
-        for (path, step, time_s, points) in self.closed.drain(..) {
-            send_row(
-                rec,
-                &path,
-                step,
-                time_s,
-                &LineStrips3D::new([points])
-                    .with_colors([self.color])
-                    .with_radii([rerun::Radius::new_ui_points(self.width)]),
-            )?;
-        }
-        if let Some((times, strips)) = self.live.take() {
-            let n = strips.len();
-            let columns = LineStrips3D::new(strips)
+        if let Some((times, pieces)) = self.pieces.take() {
+            let n = pieces.len();
+            let columns = LineStrips3D::new(pieces)
                 .with_colors(std::iter::repeat_n(self.color, n))
                 .with_radii(std::iter::repeat_n(
                     rerun::Radius::new_ui_points(self.width),
                     n,
                 ))
                 .columns(std::iter::repeat_n(1, n))?;
-            rec.send_columns(format!("{}/live", self.root), times, columns)?;
+            rec.send_columns(self.path.as_str(), times, columns)?;
         }
         Ok(())
     }

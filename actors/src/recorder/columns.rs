@@ -296,15 +296,6 @@ impl Active {
         Ok(())
     }
 
-    pub(super) fn close_trails(&mut self) {
-        for ch in &mut self.uavs {
-            ch.trail.close();
-        }
-        if let Some(ch) = self.payload.as_mut() {
-            ch.trail.close();
-        }
-    }
-
     /// Sends every buffer as columns.
     pub(super) fn flush(&mut self) -> Result<(), RecorderError> {
         self.note_viewer_loss();

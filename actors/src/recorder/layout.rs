@@ -9,8 +9,10 @@
 //!   handover_zones/<name>     Ellipsoids3D (radius dsync)
 //!   uavs/<uav>                Transform3D (pose) + TransformAxes3D (body axes) + body/,
 //!                             rotors/, heading/, label/, clearance/ (sphere, wireframe)
-//!   trails/<uav>/NNNN, live   LineStrips3D (flown trail in closed segments + the open one)
-//!   payload_trail/…           the payload's trail, same layout
+//!   trails/<uav>              LineStrips3D (flown trail: a piece per 0.2 s, each row the
+//!                             piece since the sample before; the 3D view shows the rows
+//!                             from the start up to the time cursor)
+//!   payload_trail             the payload's trail, the same way
 //!   payload                   Transform3D + shape/ (label = holder)
 //!   plans/<uav>/legK/         path, waypoints, trajectory, tree (planned: thin, light)
 //!   contacts/NNN              Points3D (a safety contact, labelled)

@@ -109,9 +109,6 @@ pub struct RecorderOptions {
     pub flush_every_frames: usize,
     /// Trail sampling period [s] (sim time).
     pub trail_sample_period_s: f64,
-    /// Points per closed trail segment; each closed segment is one small entity, so the trail
-    /// costs O(length) in the file instead of O(length²) for one growing line.
-    pub trail_segment_points: usize,
     /// UAV bodies are drawn this many times their true size [-].
     pub uav_draw_scale: f64,
     /// Which tab the viewer opens on, and where its 3D camera looks (`--open-on`).
@@ -152,7 +149,6 @@ impl Default for RecorderOptions {
             record_tree: false,
             flush_every_frames: 1000,
             trail_sample_period_s: 0.2,
-            trail_segment_points: 150,
             uav_draw_scale: 1.0,
             open_on: OpenOn::Overview,
         }
@@ -285,13 +281,12 @@ impl Recorder {
         }
     }
 
-    /// Sends what is left, closes the trails, sends the blueprint with the event tabs and
+    /// Sends what is left, sends the blueprint with the event tabs and
     /// waits until the sinks have written everything. A live viewer that went away is not an
     /// error: the report says from when its view lacks data.
     pub fn finish(mut self) -> Result<RecordingReport, RecorderError> {
         match self.active.take() {
             Some(mut active) => {
-                active.close_trails();
                 active.flush()?;
                 let tabs = active.opened_on(active.event_tabs());
                 if active.tabs_sent.as_ref() != Some(&tabs) {
@@ -313,7 +308,6 @@ impl Drop for Recorder {
     /// its buffers, so the recording shows what happened up to the error.
     fn drop(&mut self) {
         if let Some(active) = self.active.as_mut() {
-            active.close_trails();
             if let Err(err) = active.flush() {
                 tracing::warn!(%err, "recorder dropped; could not send the last frames");
             }
@@ -336,9 +330,6 @@ fn validate_scene(scene: &SceneRecord, options: &RecorderOptions) -> Result<(), 
     };
     if options.flush_every_frames == 0 {
         return bad("options.flush_every_frames", "must be at least 1");
-    }
-    if options.trail_segment_points < 2 {
-        return bad("options.trail_segment_points", "must be at least 2");
     }
     if !options.trail_sample_period_s.is_finite() || options.trail_sample_period_s <= 0.0 {
         return bad(
