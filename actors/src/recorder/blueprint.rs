@@ -25,7 +25,10 @@ use rerun::time::TimelineName;
 use rerun::{AsComponents, RecordingStream, RecordingStreamBuilder, SeriesLines, StoreKind};
 
 use super::display::enu;
-use super::layout::{DETAILS, EVENTS, Layout, WORLD};
+use super::layout::{
+    ACCELERATION, DETAILS, ERRORS, EVENTS, INPUTS, Layout, MASS, POSITION, PlotPart, VELOCITY,
+    WORLD, YAW,
+};
 use super::records::SceneRecord;
 use super::sink::{APPLICATION_ID, RecorderError};
 use super::{SIM_TIME, STEP};
@@ -107,26 +110,30 @@ impl Views {
         )
     }
 
-    /// A time-series view of the series `visible` of the entity `path` (the others are hidden
-    /// in this view only; several series share one entity so that each frame writes fewer
-    /// chunks), plus the entities `extra` (markers).
-    fn subset(
+    /// A time-series view of some series of some entities (`parts`: an entity and which of
+    /// its series to show; the others are hidden in this view only: several plots share one
+    /// entity so that each frame writes fewer chunks), plus the entities `extra` (markers).
+    fn parts(
         &mut self,
         name: impl Into<String>,
-        path: &str,
-        visible: &[bool],
+        parts: impl IntoIterator<Item = (String, Vec<bool>)>,
         extra: impl IntoIterator<Item = String>,
     ) -> ContainerLike {
-        let mut contents = vec![format!("/{path}")];
-        contents.extend(extra.into_iter().map(|p| format!("/{p}")));
-        self.keep(
-            TimeSeriesView::new(name)
-                .with_contents(contents)
-                .with_override(
-                    format!("/{path}"),
-                    &SeriesLines::update_fields().with_visible_series(visible.iter().copied()),
-                ),
-        )
+        let parts: Vec<(String, Vec<bool>)> = parts.into_iter().collect();
+        let contents: Vec<String> = parts
+            .iter()
+            .map(|(path, _)| path.clone())
+            .chain(extra)
+            .map(|p| format!("/{p}"))
+            .collect();
+        let mut view = TimeSeriesView::new(name).with_contents(contents);
+        for (path, visible) in parts {
+            view = view.with_override(
+                format!("/{path}"),
+                &SeriesLines::update_fields().with_visible_series(visible),
+            );
+        }
+        self.keep(view)
     }
 }
 
@@ -319,17 +326,24 @@ fn build(scene: &SceneRecord, tabs: &[EventTab], views: &mut Views) -> Blueprint
     let name = |i: usize| scene.uavs[i].name.clone();
     let marks = |i: usize, plot: &str| format!("{}/**", layout.marks(i, plot));
 
+    // Series `visible` of UAV `i`'s plot `part`, as an entity and its flags.
+    let part = |i: usize, part: PlotPart, visible: &[bool]| {
+        (layout.uav_plot(i, part.entity), part.mask(visible))
+    };
+    let all = |p: PlotPart| vec![true; p.width];
+
     let tracking = |views: &mut Views, i: usize| {
-        views.series(
+        views.parts(
             format!("{}: desired vs actual position (ENU) [m]", name(i)),
-            [layout.uav_plot(i, "position"), marks(i, "position")],
+            [part(i, POSITION, &all(POSITION))],
+            [marks(i, POSITION.name)],
         )
     };
     let mass = |views: &mut Views, uavs: &[usize]| {
-        views.series(
+        views.parts(
             "Mass: true vs estimated [kg]",
-            uavs.iter()
-                .flat_map(|&i| [layout.uav_plot(i, "mass"), marks(i, "mass")]),
+            uavs.iter().map(|&i| part(i, MASS, &all(MASS))),
+            uavs.iter().map(|&i| marks(i, MASS.name)),
         )
     };
     // `errors` holds e_p (3), e_v (3), e_η (3).
@@ -342,20 +356,18 @@ fn build(scene: &SceneRecord, tabs: &[EventTab], views: &mut Views) -> Blueprint
             ("velocity error (ENU)", "m/s"),
             ("attitude error", "rad"),
         ][k];
-        let extra = (k == 0).then(|| marks(i, "errors"));
-        views.subset(
+        let extra = (k == 0).then(|| marks(i, ERRORS.name));
+        views.parts(
             format!("{}: {what} [{unit}]", name(i)),
-            &layout.uav_plot(i, "errors"),
-            &pick(k, 3, 9),
+            [part(i, ERRORS, &pick(k, 3, 9))],
             extra,
         )
     };
     let thrust = |views: &mut Views, i: usize| {
-        views.subset(
+        views.parts(
             format!("{}: thrust u_T [N]", name(i)),
-            &layout.uav_plot(i, "inputs"),
-            &[true, false, false, false],
-            [marks(i, "inputs")],
+            [part(i, INPUTS, &[true, false, false, false])],
+            [marks(i, INPUTS.name)],
         )
     };
     let distance =
@@ -373,10 +385,9 @@ fn build(scene: &SceneRecord, tabs: &[EventTab], views: &mut Views) -> Blueprint
         .map(|i| {
             Vertical::new([
                 thrust(views, i),
-                views.subset(
+                views.parts(
                     format!("{}: torques τ_b [N m]", name(i)),
-                    &layout.uav_plot(i, "inputs"),
-                    &[false, true, true, true],
+                    [part(i, INPUTS, &[false, true, true, true])],
                     None::<String>,
                 ),
             ])
@@ -387,25 +398,20 @@ fn build(scene: &SceneRecord, tabs: &[EventTab], views: &mut Views) -> Blueprint
     // The report's reference figures: v_d and a_d (7-10), the acceleration error (24).
     let reference: Vec<ContainerLike> = (0..n)
         .map(|i| {
-            let v = layout.uav_plot(i, "velocity");
-            let a = layout.uav_plot(i, "acceleration");
             Vertical::new([
-                views.subset(
+                views.parts(
                     format!("{}: desired vs actual velocity (ENU) [m/s]", name(i)),
-                    &v,
-                    &[true; 6],
+                    [part(i, VELOCITY, &all(VELOCITY))],
                     None::<String>,
                 ),
-                views.subset(
+                views.parts(
                     format!("{}: desired vs actual acceleration (ENU) [m/s²]", name(i)),
-                    &a,
-                    &pick(0, 6, 9),
+                    [part(i, ACCELERATION, &pick(0, 6, 9))],
                     None::<String>,
                 ),
-                views.subset(
+                views.parts(
                     format!("{}: acceleration error a_d − a (ENU) [m/s²]", name(i)),
-                    &a,
-                    &pick(2, 3, 9),
+                    [part(i, ACCELERATION, &pick(2, 3, 9))],
                     None::<String>,
                 ),
             ])
@@ -417,30 +423,25 @@ fn build(scene: &SceneRecord, tabs: &[EventTab], views: &mut Views) -> Blueprint
     // explain.
     let yaw: Vec<ContainerLike> = (0..n)
         .map(|i| {
-            let y = layout.uav_plot(i, "yaw");
             Vertical::new([
-                views.subset(
+                views.parts(
                     format!("{}: yaw reference ψ_d vs ψ [rad]", name(i)),
-                    &y,
-                    &[true, true, false, false],
+                    [part(i, YAW, &[true, true, false, false])],
                     None::<String>,
                 ),
-                views.subset(
+                views.parts(
                     format!("{}: yaw-rate error ψ̇_d − ψ̇ [rad/s]", name(i)),
-                    &y,
-                    &[false, false, true, false],
+                    [part(i, YAW, &[false, false, true, false])],
                     None::<String>,
                 ),
-                views.subset(
+                views.parts(
                     format!("{}: yaw-acceleration error ψ̈_d − ψ̈ [rad/s²]", name(i)),
-                    &y,
-                    &[false, false, false, true],
+                    [part(i, YAW, &[false, false, false, true])],
                     None::<String>,
                 ),
-                views.subset(
+                views.parts(
                     format!("{}: yaw torque τ_b z [N m]", name(i)),
-                    &layout.uav_plot(i, "inputs"),
-                    &[false, false, false, true],
+                    [part(i, INPUTS, &[false, false, false, true])],
                     None::<String>,
                 ),
             ])
