@@ -9,7 +9,8 @@
 //! the tick loop, the recorder's final flush; the default 50 Hz recording on the default
 //! 50 ms lockstep, then on a 10 ms one) without a recording and with
 //! one saved to a temporary `.rrd` file, alternating, best of `REPEATS` each; prints both wall
-//! times, their ratio and the file size, then removes the file. Issue 16's targets: at most
+//! times, their ratio, the median of each round's ratio (recorded over plain, back to back) and
+//! the file size, then removes the file. Issue 16's targets: at most
 //! 1.5× the run without recording, file below 20 MB. The two runs must give the same summary.
 //!
 //! ```text
@@ -68,17 +69,23 @@ fn measure(setup: &skyrelay::mission::MissionSetup, repeats: usize) -> anyhow::R
 
     // Simulation: alternate, so both see the same machine load; keep the best of each.
     let mut best = [f64::INFINITY; 2];
+    // Each round's recorded run over its own plain run: a load that drifts between rounds
+    // moves both, so their median is steadier than the ratio of the two bests.
+    let mut round_ratios = Vec::with_capacity(repeats);
     let mut sim_time_s = 0.0;
     let mut bytes = 0;
     for _ in 0..repeats {
         let mut summaries = Vec::with_capacity(2);
+        let mut round = [0.0; 2];
         for (i, options) in [&plain, &recorded].into_iter().enumerate() {
             let rt = runtime(RuntimeFlavor::CurrentThread)?;
             let t0 = Instant::now();
             let run = rt.block_on(run_mission(setup, options))?;
-            best[i] = best[i].min(t0.elapsed().as_secs_f64());
+            round[i] = t0.elapsed().as_secs_f64();
+            best[i] = best[i].min(round[i]);
             summaries.push(run.summary);
         }
+        round_ratios.push(round[1] / round[0]);
         anyhow::ensure!(
             summaries[0].deterministic_eq(&summaries[1]),
             "recording changed the run"
@@ -91,6 +98,9 @@ fn measure(setup: &skyrelay::mission::MissionSetup, repeats: usize) -> anyhow::R
 
     let [without, with] = best;
     let ratio = with / without;
+    round_ratios.sort_by(f64::total_cmp);
+    let median = round_ratios[round_ratios.len() / 2];
+    let (lo, hi) = (round_ratios[0], round_ratios[round_ratios.len() - 1]);
     let mb = bytes as f64 / 1e6;
     println!(
         "scenario            {} ({sim_time_s:.1} s simulated, recorded at {} Hz, lockstep {} ms, best of {repeats})",
@@ -101,8 +111,13 @@ fn measure(setup: &skyrelay::mission::MissionSetup, repeats: usize) -> anyhow::R
     println!("without recording   {without:8.3} s wall");
     println!("with --save         {with:8.3} s wall");
     println!(
-        "recording cost      {ratio:8.3}× ({}: target ≤ 1.5×)",
+        "recording cost      {ratio:8.3}× best over best ({}: target ≤ 1.5×)",
         if ratio <= 1.5 { "met" } else { "NOT met" }
+    );
+    println!(
+        "                    {median:8.3}× median of the {repeats} rounds' ratios ({}; \
+         rounds {lo:.3}–{hi:.3}×)",
+        if median <= 1.5 { "met" } else { "NOT met" }
     );
     println!(
         "file size           {mb:8.2} MB ({}: target < 20 MB)",

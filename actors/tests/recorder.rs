@@ -361,6 +361,32 @@ fn a_saved_recording_holds_the_scene_the_series_and_the_events() {
     assert_eq!(sim_ns.first(), Some(&0));
     assert_eq!(sim_ns.last(), Some(&60_000_000_000));
 
+    // The values, in the entity's order: position desired/actual per ENU axis (0–5), …, mass
+    // true and estimated (15, 16), thrust (17).
+    let scalars = rerun::Scalars::descriptor_scalars().component;
+    let mut checked = 0;
+    for chunk in &position {
+        let steps = chunk.timelines()[&TimelineName::from_static_str(STEP)].times_raw();
+        let column = &chunk.components().get(scalars).expect("scalars").list_array;
+        for (row, &step) in steps.iter().enumerate() {
+            if step % 97 != 0 {
+                continue;
+            }
+            let cell = column.value(row);
+            let v = cell.as_primitive::<rerun::external::arrow::datatypes::Float64Type>();
+            let u = &mission.frame(step as u64).uavs[0];
+            let (p, pd) = (u.position_ned, u.desired_position_ned);
+            // ENU: x east = NED y, y north = NED x, z up = −NED z.
+            let expected = [pd.y, p.y, pd.x, p.x, -pd.z, -p.z];
+            assert_eq!(&v.values()[..6], &expected, "step {step}");
+            assert_eq!(v.value(15), u.true_mass_kg, "step {step}");
+            assert_eq!(v.value(16), u.estimated_mass_kg, "step {step}");
+            assert_eq!(v.value(17), u.thrust_n, "step {step}");
+            checked += 1;
+        }
+    }
+    assert!(checked >= 30, "{checked}");
+
     // The events, with the recorder's own phase-change events.
     let texts = event_texts(&decoded.chunks);
     let coordinator = &texts["events/coordinator"];

@@ -20,7 +20,7 @@ use rerun::external::re_sdk_types::blueprint::archetypes::{
     EyeControls3D, PlotLegend, TextLogColumns, TimeAxis, VisibleTimeRanges,
 };
 use rerun::external::re_sdk_types::blueprint::datatypes::{TextLogColumn, TextLogColumnKind};
-use rerun::log::{Chunk, LogMsg};
+use rerun::log::LogMsg;
 use rerun::time::TimelineName;
 use rerun::{AsComponents, RecordingStream, RecordingStreamBuilder, SeriesLines, StoreKind};
 
@@ -235,11 +235,19 @@ const BLUEPRINT_TIMELINE: &str = "blueprint";
 
 /// A blueprint chunk on the `blueprint` timeline alone. Rerun's blueprint API also stamps each
 /// chunk with the wall clock (`log_time`): that made two runs' layouts differ, and doubled the
-/// columns of the blueprint's index in the file's footer, which is written after the run.
+/// columns of the blueprint's index in the file's footer, which is written after the run. The
+/// column is dropped from the chunk's Arrow batch as it is (no decoding).
 fn without_wall_clock(arrow: &ArrowMsg) -> Result<ArrowMsg, RecorderError> {
-    let chunk = Chunk::from_arrow_msg(arrow)?;
-    let keep = std::iter::once(TimelineName::from_static_str(BLUEPRINT_TIMELINE)).collect();
-    Ok(chunk.timelines_sliced(&keep).to_arrow_msg()?)
+    let schema = arrow.batch.schema();
+    let log_time = TimelineName::log_time();
+    let keep: Vec<usize> = (0..schema.fields().len())
+        .filter(|&i| schema.field(i).name() != log_time.as_str())
+        .collect();
+    Ok(ArrowMsg {
+        chunk_id: arrow.chunk_id,
+        batch: arrow.batch.project(&keep)?,
+        on_release: None,
+    })
 }
 
 /// A camera 7 m from `target` (ENU), from south-west and above.

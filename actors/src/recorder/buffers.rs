@@ -2,7 +2,13 @@
 //! own times), rows at their own times, and trails (one piece per trail sample). Everything is sent
 //! with `send_columns`, never with Rerun's per-thread time.
 
-use rerun::{AsComponents, Color, LineStrips3D, RecordingStream, Scalars, SeriesLines, TimeColumn};
+use std::sync::Arc;
+
+use rerun::external::arrow::array::Float64Array;
+use rerun::{
+    AsComponents, Color, LineStrips3D, RecordingStream, Scalars, SerializedComponentBatch,
+    SeriesLines, TimeColumn,
+};
 
 use super::{RecorderError, RecorderOptions, SIM_TIME, STEP};
 
@@ -86,9 +92,12 @@ impl Series {
             return Ok(());
         }
         debug_assert_eq!(self.values.len(), rows * self.width);
-        let columns =
-            Scalars::new(self.values.drain(..)).columns(std::iter::repeat_n(self.width, rows))?;
-        rec.send_columns(self.path.as_str(), times.clone(), columns)?;
+        // The buffer becomes the Arrow array as it is (Scalars' own builder would copy each
+        // value twice); a row is a list of `width` scalars.
+        let values = Float64Array::from(std::mem::take(&mut self.values));
+        let column = SerializedComponentBatch::new(Arc::new(values), Scalars::descriptor_scalars())
+            .partitioned(std::iter::repeat_n(self.width, rows))?;
+        rec.send_columns(self.path.as_str(), times.clone(), [column])?;
         Ok(())
     }
 }

@@ -142,9 +142,9 @@ pub enum RecorderError {
     /// Flushing the sink at the end failed.
     #[error("flushing the recording: {0}")]
     Flush(#[from] rerun::sink::SinkFlushError),
-    /// A chunk could not be converted (the blueprint's, re-stamped without the wall clock).
-    #[error("rerun chunk: {0}")]
-    Chunk(#[from] rerun::log::ChunkError),
+    /// A blueprint chunk's Arrow batch could not be cut down (to drop the wall clock).
+    #[error("arrow: {0}")]
+    Arrow(#[from] rerun::external::arrow::error::ArrowError),
 }
 
 /// The recording id of a run: `<scenario>-seed<seed>-<input fingerprint, 16 hex digits>`.
