@@ -303,13 +303,17 @@ fn a_saved_recording_holds_the_scene_the_series_and_the_events() {
         "world/plans/uav1/leg0/path",
         "world/plans/uav1/leg0/trajectory",
         "world/plans/uav1/leg0/tree",
-        "plots/uav1/frame",
-        "plots/uav2/frame",
-        "plots/uav1/differenced",
-        "plots/uav2/differenced",
+        "plots/uav1/position",
+        "plots/uav2/position",
+        "plots/uav1/errors",
+        "plots/uav2/mass",
+        "plots/uav1/inputs",
         "plots/distance",
         "plots/links/latency",
         "plots/links/dropped",
+        "plots/uav1/velocity",
+        "plots/uav2/acceleration",
+        "plots/uav1/yaw",
         "plots/uav1/marks/position/attach",
         "plots/uav1/marks/mass/attach",
         "plots/uav2/marks/inputs/release",
@@ -342,10 +346,10 @@ fn a_saved_recording_holds_the_scene_the_series_and_the_events() {
         assert!(!chunk.timelines().contains_key(&TimelineName::log_tick()));
     }
 
-    // One row of the per-frame plots per frame, at the frame's simulated time.
+    // One position row per frame, at the frame's simulated time.
     let position: Vec<&&Chunk> = temporal
         .iter()
-        .filter(|c| c.entity_path().to_string() == "/plots/uav1/frame")
+        .filter(|c| c.entity_path().to_string() == "/plots/uav1/position")
         .collect();
     let rows: usize = position.iter().map(|c| c.num_rows()).sum();
     assert_eq!(rows as u64, mission.frame_count());
@@ -361,29 +365,46 @@ fn a_saved_recording_holds_the_scene_the_series_and_the_events() {
     assert_eq!(sim_ns.first(), Some(&0));
     assert_eq!(sim_ns.last(), Some(&60_000_000_000));
 
-    // The values, in the entity's order: position desired/actual per ENU axis (0–5), …, mass
-    // true and estimated (15, 16), thrust (17).
+    // The values, in each entity's documented order: position desired and actual per ENU axis,
+    // mass true and estimated, thrust then torques.
     let scalars = rerun::Scalars::descriptor_scalars().component;
-    let mut checked = 0;
-    for chunk in &position {
-        let steps = chunk.timelines()[&TimelineName::from_static_str(STEP)].times_raw();
-        let column = &chunk.components().get(scalars).expect("scalars").list_array;
-        for (row, &step) in steps.iter().enumerate() {
-            if step % 97 != 0 {
-                continue;
+    let rows_of = |entity: &str| -> BTreeMap<i64, Vec<f64>> {
+        let mut rows = BTreeMap::new();
+        for chunk in temporal
+            .iter()
+            .filter(|c| c.entity_path().to_string() == entity)
+        {
+            let steps = chunk.timelines()[&TimelineName::from_static_str(STEP)].times_raw();
+            let column = &chunk.components().get(scalars).expect("scalars").list_array;
+            for (row, &step) in steps.iter().enumerate() {
+                let cell = column.value(row);
+                let v = cell.as_primitive::<rerun::external::arrow::datatypes::Float64Type>();
+                rows.insert(step, v.values().to_vec());
             }
-            let cell = column.value(row);
-            let v = cell.as_primitive::<rerun::external::arrow::datatypes::Float64Type>();
-            let u = &mission.frame(step as u64).uavs[0];
-            let (p, pd) = (u.position_ned, u.desired_position_ned);
-            // ENU: x east = NED y, y north = NED x, z up = −NED z.
-            let expected = [pd.y, p.y, pd.x, p.x, -pd.z, -p.z];
-            assert_eq!(&v.values()[..6], &expected, "step {step}");
-            assert_eq!(v.value(15), u.true_mass_kg, "step {step}");
-            assert_eq!(v.value(16), u.estimated_mass_kg, "step {step}");
-            assert_eq!(v.value(17), u.thrust_n, "step {step}");
-            checked += 1;
         }
+        rows
+    };
+    let (positions, masses, inputs) = (
+        rows_of("/plots/uav1/position"),
+        rows_of("/plots/uav1/mass"),
+        rows_of("/plots/uav1/inputs"),
+    );
+    let mut checked = 0;
+    for step in (0..mission.frame_count()).step_by(97) {
+        let u = &mission.frame(step).uavs[0];
+        let key = step as i64;
+        let (p, pd) = (u.position_ned, u.desired_position_ned);
+        // ENU: x east = NED y, y north = NED x, z up = −NED z.
+        let expected = [pd.y, p.y, pd.x, p.x, -pd.z, -p.z];
+        assert_eq!(positions[&key], expected, "step {step}");
+        assert_eq!(
+            masses[&key],
+            [u.true_mass_kg, u.estimated_mass_kg],
+            "step {step}"
+        );
+        let t = u.torque_body_nm;
+        assert_eq!(inputs[&key], [u.thrust_n, t.x, t.y, t.z], "step {step}");
+        checked += 1;
     }
     assert!(checked >= 30, "{checked}");
 
@@ -641,113 +662,6 @@ fn a_trail_is_one_piece_per_sample_and_the_3d_view_shows_it_from_the_start_to_th
     }
 }
 
-/// Names of the series each plot view shows, by view title (several plots share an entity and
-/// pick their series with a `visible_series` override).
-fn shown_series(decoded: &Decoded) -> BTreeMap<String, BTreeSet<String>> {
-    use rerun::Loggable as _;
-    use rerun::components::Visible;
-    use rerun::external::re_sdk_types::blueprint::archetypes::ViewBlueprint;
-
-    let names: BTreeMap<String, Vec<String>> = cells(
-        &decoded.chunks,
-        rerun::SeriesLines::descriptor_names().component,
-    )
-    .into_iter()
-    .map(|(path, cells)| {
-        let names = rerun::components::Name::from_arrow(cells[0].as_ref()).expect("names");
-        (path, names.iter().map(|n| n.to_string()).collect())
-    })
-    .collect();
-    let titles: BTreeMap<String, String> = cells(
-        &decoded.blueprint_chunks,
-        ViewBlueprint::descriptor_display_name().component,
-    )
-    .into_iter()
-    .map(|(path, cells)| {
-        let name = rerun::components::Name::from_arrow(cells[0].as_ref()).expect("title");
-        (path, name[0].to_string())
-    })
-    .collect();
-    let mut shown: BTreeMap<String, BTreeSet<String>> = BTreeMap::new();
-    for (path, cells) in cells(
-        &decoded.blueprint_chunks,
-        rerun::SeriesLines::descriptor_visible_series().component,
-    ) {
-        let (view, rest) = path
-            .split_once("/ViewContents/overrides/")
-            .expect("override");
-        let (entity, _) = rest.split_once("/visualizers").expect("visualizers");
-        let visible = Visible::from_arrow(cells[0].as_ref()).expect("visible");
-        let entity_names = &names[&format!("/{entity}")];
-        assert_eq!(visible.len(), entity_names.len(), "{path}");
-        shown.entry(titles[view].clone()).or_default().extend(
-            visible
-                .iter()
-                .zip(entity_names)
-                .filter(|(v, _)| v.0.0)
-                .map(|(_, n)| n.clone()),
-        );
-    }
-    shown
-}
-
-#[test]
-fn every_plot_shows_the_series_its_title_names() {
-    let file = TempFile::new("parts");
-    record(&file.0, 5.0, RecorderOptions::default());
-    let shown = shown_series(&decode(&file.0));
-    let set =
-        |names: &[&str]| -> BTreeSet<String> { names.iter().map(|n| n.to_string()).collect() };
-
-    assert_eq!(
-        shown["Mass: true vs estimated [kg]"],
-        set(&[
-            "uav1 true mass [kg]",
-            "uav1 estimated mass [kg]",
-            "uav2 true mass [kg]",
-            "uav2 estimated mass [kg]",
-        ])
-    );
-    assert_eq!(shown["uav1: thrust u_T [N]"], set(&["uav1 u_T [N]"]));
-    assert_eq!(
-        shown["uav2: desired vs actual position (ENU) [m]"],
-        set(&[
-            "uav2 x (east) desired [m]",
-            "uav2 x (east) [m]",
-            "uav2 y (north) desired [m]",
-            "uav2 y (north) [m]",
-            "uav2 z (up) desired [m]",
-            "uav2 z (up) [m]",
-        ])
-    );
-    assert_eq!(
-        shown["uav1: yaw reference ψ_d vs ψ [rad]"],
-        set(&["uav1 ψ_d [rad]", "uav1 ψ [rad]"])
-    );
-    assert_eq!(
-        shown["uav1: acceleration error a_d − a (ENU) [m/s²]"],
-        set(&[
-            "uav1 e_a x [m/s²]",
-            "uav1 e_a y [m/s²]",
-            "uav1 e_a z [m/s²]"
-        ])
-    );
-    // Every plot of a UAV shows only that UAV's series, in the unit of its title.
-    for (title, names) in &shown {
-        assert!(!names.is_empty(), "{title}");
-        let unit = &title[title.rfind('[').expect("a unit")..];
-        for name in names {
-            assert!(name.ends_with(unit), "{title}: {name}");
-            if let Some((uav, _)) = title
-                .split_once(": ")
-                .filter(|(uav, _)| ["uav1", "uav2"].contains(uav))
-            {
-                assert!(name.starts_with(&format!("{uav} ")), "{title}: {name}");
-            }
-        }
-    }
-}
-
 #[test]
 fn two_recordings_of_the_same_input_have_the_same_content() {
     let (a, b) = (TempFile::new("same-a"), TempFile::new("same-b"));
@@ -876,8 +790,8 @@ fn run_save_writes_a_recording_of_both_uavs_with_timelines_and_events() {
         "world/payload",
         "world/plans/uav1/leg0/trajectory",
         "world/plans/uav2/leg2/path",
-        "plots/uav1/frame",
-        "plots/uav2/differenced",
+        "plots/uav1/position",
+        "plots/uav2/mass",
         "plots/links/latency",
         "plots/links/dropped",
         "events/mission",

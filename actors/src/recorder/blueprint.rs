@@ -25,10 +25,7 @@ use rerun::time::TimelineName;
 use rerun::{AsComponents, RecordingStream, RecordingStreamBuilder, SeriesLines, StoreKind};
 
 use super::display::enu;
-use super::layout::{
-    ACCELERATION, DETAILS, ERRORS, EVENTS, INPUTS, Layout, MASS, POSITION, PlotPart, VELOCITY,
-    WORLD, YAW,
-};
+use super::layout::{DETAILS, EVENTS, Layout, WORLD};
 use super::records::SceneRecord;
 use super::sink::{APPLICATION_ID, RecorderError};
 use super::{SIM_TIME, STEP};
@@ -110,30 +107,26 @@ impl Views {
         )
     }
 
-    /// A time-series view of some series of some entities (`parts`: an entity and which of
-    /// its series to show; the others are hidden in this view only: several plots share one
-    /// entity so that each frame writes fewer chunks), plus the entities `extra` (markers).
-    fn parts(
+    /// A time-series view of the series `visible` of the entity `path` (the others are hidden
+    /// in this view only; several series share one entity so that each frame writes fewer
+    /// chunks), plus the entities `extra` (markers).
+    fn subset(
         &mut self,
         name: impl Into<String>,
-        parts: impl IntoIterator<Item = (String, Vec<bool>)>,
+        path: &str,
+        visible: &[bool],
         extra: impl IntoIterator<Item = String>,
     ) -> ContainerLike {
-        let parts: Vec<(String, Vec<bool>)> = parts.into_iter().collect();
-        let contents: Vec<String> = parts
-            .iter()
-            .map(|(path, _)| path.clone())
-            .chain(extra)
-            .map(|p| format!("/{p}"))
-            .collect();
-        let mut view = TimeSeriesView::new(name).with_contents(contents);
-        for (path, visible) in parts {
-            view = view.with_override(
-                format!("/{path}"),
-                &SeriesLines::update_fields().with_visible_series(visible),
-            );
-        }
-        self.keep(view)
+        let mut contents = vec![format!("/{path}")];
+        contents.extend(extra.into_iter().map(|p| format!("/{p}")));
+        self.keep(
+            TimeSeriesView::new(name)
+                .with_contents(contents)
+                .with_override(
+                    format!("/{path}"),
+                    &SeriesLines::update_fields().with_visible_series(visible.iter().copied()),
+                ),
+        )
     }
 }
 
@@ -334,24 +327,17 @@ fn build(scene: &SceneRecord, tabs: &[EventTab], views: &mut Views) -> Blueprint
     let name = |i: usize| scene.uavs[i].name.clone();
     let marks = |i: usize, plot: &str| format!("{}/**", layout.marks(i, plot));
 
-    // Series `visible` of UAV `i`'s plot `part`, as an entity and its flags.
-    let part = |i: usize, part: PlotPart, visible: &[bool]| {
-        (layout.uav_plot(i, part.entity), part.mask(visible))
-    };
-    let all = |p: PlotPart| vec![true; p.width];
-
     let tracking = |views: &mut Views, i: usize| {
-        views.parts(
+        views.series(
             format!("{}: desired vs actual position (ENU) [m]", name(i)),
-            [part(i, POSITION, &all(POSITION))],
-            [marks(i, POSITION.name)],
+            [layout.uav_plot(i, "position"), marks(i, "position")],
         )
     };
     let mass = |views: &mut Views, uavs: &[usize]| {
-        views.parts(
+        views.series(
             "Mass: true vs estimated [kg]",
-            uavs.iter().map(|&i| part(i, MASS, &all(MASS))),
-            uavs.iter().map(|&i| marks(i, MASS.name)),
+            uavs.iter()
+                .flat_map(|&i| [layout.uav_plot(i, "mass"), marks(i, "mass")]),
         )
     };
     // `errors` holds e_p (3), e_v (3), e_η (3).
@@ -364,18 +350,20 @@ fn build(scene: &SceneRecord, tabs: &[EventTab], views: &mut Views) -> Blueprint
             ("velocity error (ENU)", "m/s"),
             ("attitude error", "rad"),
         ][k];
-        let extra = (k == 0).then(|| marks(i, ERRORS.name));
-        views.parts(
+        let extra = (k == 0).then(|| marks(i, "errors"));
+        views.subset(
             format!("{}: {what} [{unit}]", name(i)),
-            [part(i, ERRORS, &pick(k, 3, 9))],
+            &layout.uav_plot(i, "errors"),
+            &pick(k, 3, 9),
             extra,
         )
     };
     let thrust = |views: &mut Views, i: usize| {
-        views.parts(
+        views.subset(
             format!("{}: thrust u_T [N]", name(i)),
-            [part(i, INPUTS, &[true, false, false, false])],
-            [marks(i, INPUTS.name)],
+            &layout.uav_plot(i, "inputs"),
+            &[true, false, false, false],
+            [marks(i, "inputs")],
         )
     };
     let distance =
@@ -393,9 +381,10 @@ fn build(scene: &SceneRecord, tabs: &[EventTab], views: &mut Views) -> Blueprint
         .map(|i| {
             Vertical::new([
                 thrust(views, i),
-                views.parts(
+                views.subset(
                     format!("{}: torques τ_b [N m]", name(i)),
-                    [part(i, INPUTS, &[false, true, true, true])],
+                    &layout.uav_plot(i, "inputs"),
+                    &[false, true, true, true],
                     None::<String>,
                 ),
             ])
@@ -406,20 +395,25 @@ fn build(scene: &SceneRecord, tabs: &[EventTab], views: &mut Views) -> Blueprint
     // The report's reference figures: v_d and a_d (7-10), the acceleration error (24).
     let reference: Vec<ContainerLike> = (0..n)
         .map(|i| {
+            let v = layout.uav_plot(i, "velocity");
+            let a = layout.uav_plot(i, "acceleration");
             Vertical::new([
-                views.parts(
+                views.subset(
                     format!("{}: desired vs actual velocity (ENU) [m/s]", name(i)),
-                    [part(i, VELOCITY, &all(VELOCITY))],
+                    &v,
+                    &[true; 6],
                     None::<String>,
                 ),
-                views.parts(
+                views.subset(
                     format!("{}: desired vs actual acceleration (ENU) [m/s²]", name(i)),
-                    [part(i, ACCELERATION, &pick(0, 6, 9))],
+                    &a,
+                    &pick(0, 6, 9),
                     None::<String>,
                 ),
-                views.parts(
+                views.subset(
                     format!("{}: acceleration error a_d − a (ENU) [m/s²]", name(i)),
-                    [part(i, ACCELERATION, &pick(2, 3, 9))],
+                    &a,
+                    &pick(2, 3, 9),
                     None::<String>,
                 ),
             ])
@@ -431,25 +425,30 @@ fn build(scene: &SceneRecord, tabs: &[EventTab], views: &mut Views) -> Blueprint
     // explain.
     let yaw: Vec<ContainerLike> = (0..n)
         .map(|i| {
+            let y = layout.uav_plot(i, "yaw");
             Vertical::new([
-                views.parts(
+                views.subset(
                     format!("{}: yaw reference ψ_d vs ψ [rad]", name(i)),
-                    [part(i, YAW, &[true, true, false, false])],
+                    &y,
+                    &[true, true, false, false],
                     None::<String>,
                 ),
-                views.parts(
+                views.subset(
                     format!("{}: yaw-rate error ψ̇_d − ψ̇ [rad/s]", name(i)),
-                    [part(i, YAW, &[false, false, true, false])],
+                    &y,
+                    &[false, false, true, false],
                     None::<String>,
                 ),
-                views.parts(
+                views.subset(
                     format!("{}: yaw-acceleration error ψ̈_d − ψ̈ [rad/s²]", name(i)),
-                    [part(i, YAW, &[false, false, false, true])],
+                    &y,
+                    &[false, false, false, true],
                     None::<String>,
                 ),
-                views.parts(
+                views.subset(
                     format!("{}: yaw torque τ_b z [N m]", name(i)),
-                    [part(i, INPUTS, &[false, false, false, true])],
+                    &layout.uav_plot(i, "inputs"),
+                    &[false, false, false, true],
                     None::<String>,
                 ),
             ])

@@ -1,6 +1,6 @@
 //! The per-frame time series, buffered and sent in columns: each UAV's pose, plots (position,
-//! errors, mass, inputs and velocity in one entity, acceleration and yaw in another), trail
-//! and label; the payload's pose, trail and holder label; the movers' poses; the distance of every UAV pair; every link's latency and
+//! errors, mass, inputs, velocity, acceleration, yaw), trail and label; the payload's pose, trail
+//! and holder label; the movers' poses; the distance of every UAV pair; every link's latency and
 //! dropped messages. [`Active::flush`] sends them every
 //! [`RecorderOptions::flush_every_frames`](super::RecorderOptions::flush_every_frames) frames,
 //! with the markers and the text log of [`events`](super::events).
@@ -22,12 +22,22 @@ pub(super) struct UavChannels {
     pub(super) pose_path: String,
     pub(super) translations: Vec<[f32; 3]>,
     pub(super) rotations: Vec<rerun::Quaternion>,
-    /// Position, errors, mass, inputs and velocity, a row every frame (the parts of
-    /// [`layout::FRAME`]: [`layout::POSITION`] …).
-    pub(super) frame: Series,
-    /// Acceleration and yaw (the parts of [`layout::DIFFERENCED`]); sparse: the actual
-    /// acceleration and ψ̈ are backward differences between two frames.
-    pub(super) differenced: Series,
+    /// Desired and actual x, y, z (ENU) [m].
+    pub(super) position: Series,
+    /// Position [m], velocity [m/s] (ENU) and attitude [rad] errors.
+    pub(super) errors: Series,
+    /// True and estimated total mass [kg].
+    pub(super) mass: Series,
+    /// Thrust u_T [N] and body torques τ_b [N m].
+    pub(super) inputs: Series,
+    /// Desired and actual velocity (ENU) [m/s].
+    pub(super) velocity: Series,
+    /// Desired and actual acceleration and their difference (ENU) [m/s²]; sparse (the actual
+    /// acceleration is the backward difference of the velocity between two frames).
+    pub(super) acceleration: Series,
+    /// ψ_d, ψ [rad], yaw-rate error [rad/s], yaw-acceleration error [rad/s²]; sparse (ψ̈ is the
+    /// backward difference of ψ̇ between two frames).
+    pub(super) yaw: Series,
     /// Time [s], velocity (ENU) [m/s] and yaw rate [rad/s] of the previous frame.
     pub(super) previous: Option<(f64, [f64; 3], f64)>,
     /// The value each marked plot shows now: z up [m], e_p z [m], estimated mass [kg], u_T [N].
@@ -55,11 +65,13 @@ impl UavChannels {
             pose_path: layout.uav(i),
             translations: Vec::new(),
             rotations: Vec::new(),
-            frame: Series::new(layout.uav_plot(i, layout::FRAME), layout::FRAME_WIDTH),
-            differenced: Series::sparse(
-                layout.uav_plot(i, layout::DIFFERENCED),
-                layout::DIFFERENCED_WIDTH,
-            ),
+            position: Series::new(layout.uav_plot(i, "position"), 6),
+            errors: Series::new(layout.uav_plot(i, "errors"), 9),
+            mass: Series::new(layout.uav_plot(i, "mass"), 2),
+            inputs: Series::new(layout.uav_plot(i, "inputs"), 4),
+            velocity: Series::new(layout.uav_plot(i, "velocity"), 6),
+            acceleration: Series::sparse(layout.uav_plot(i, "acceleration"), 9),
+            yaw: Series::sparse(layout.uav_plot(i, "yaw"), 4),
             previous: None,
             mark_values: [0.0; 4],
             trail: Trail::new(layout.trail(i), uav_color(i), 2.5),
@@ -170,43 +182,17 @@ impl Active {
             ch.rotations.push(attitude_quaternion(s.attitude_rpy_rad));
             let [x, y, z] = enu_f64(s.position_ned);
             let [xd, yd, zd] = enu_f64(s.desired_position_ned);
+            ch.position.push(&[xd, x, yd, y, zd, z]);
             let [epx, epy, epz] = enu_f64(s.position_error_ned);
             let [evx, evy, evz] = enu_f64(s.velocity_error_ned);
             let [er, ep, ey] = s.attitude_error_rpy_rad.to_array();
+            ch.errors.push(&[epx, epy, epz, evx, evy, evz, er, ep, ey]);
+            ch.mass.push(&[s.true_mass_kg, s.estimated_mass_kg]);
             let [tx, ty, tz] = s.torque_body_nm.to_array();
+            ch.inputs.push(&[s.thrust_n, tx, ty, tz]);
             let v = enu_f64(s.velocity_ned);
             let vd = enu_f64(s.desired_velocity_ned);
-            // In the order of layout::POSITION, ERRORS, MASS, INPUTS, VELOCITY.
-            let row: [f64; layout::FRAME_WIDTH] = [
-                xd,
-                x,
-                yd,
-                y,
-                zd,
-                z, //
-                epx,
-                epy,
-                epz,
-                evx,
-                evy,
-                evz,
-                er,
-                ep,
-                ey, //
-                s.true_mass_kg,
-                s.estimated_mass_kg, //
-                s.thrust_n,
-                tx,
-                ty,
-                tz, //
-                vd[0],
-                vd[1],
-                vd[2],
-                v[0],
-                v[1],
-                v[2],
-            ];
-            ch.frame.push(&row);
+            ch.velocity.push(&[vd[0], vd[1], vd[2], v[0], v[1], v[2]]);
             let [psi_d, psi_dot_d, psi_ddot_d] = s.yaw_reference.to_array();
             let [psi, psi_dot] = s.yaw_and_rate;
             if let Some((t_prev, v_prev, psi_dot_prev)) = ch.previous
@@ -216,24 +202,17 @@ impl Active {
                 let ad = enu_f64(s.desired_acceleration_ned);
                 let a: [f64; 3] = std::array::from_fn(|k| (v[k] - v_prev[k]) / dt);
                 let ea: [f64; 3] = std::array::from_fn(|k| ad[k] - a[k]);
+                ch.acceleration.push_at(
+                    step,
+                    t,
+                    &[ad[0], ad[1], ad[2], a[0], a[1], a[2], ea[0], ea[1], ea[2]],
+                );
                 let psi_ddot = (psi_dot - psi_dot_prev) / dt;
-                // In the order of layout::ACCELERATION, YAW.
-                let row: [f64; layout::DIFFERENCED_WIDTH] = [
-                    ad[0],
-                    ad[1],
-                    ad[2],
-                    a[0],
-                    a[1],
-                    a[2],
-                    ea[0],
-                    ea[1],
-                    ea[2], //
-                    psi_d,
-                    psi,
-                    psi_dot_d - psi_dot,
-                    psi_ddot_d - psi_ddot,
-                ];
-                ch.differenced.push_at(step, t, &row);
+                ch.yaw.push_at(
+                    step,
+                    t,
+                    &[psi_d, psi, psi_dot_d - psi_dot, psi_ddot_d - psi_ddot],
+                );
             }
             ch.previous = Some((t, v, psi_dot));
             ch.mark_values = [z, epz, s.estimated_mass_kg, s.thrust_n];
@@ -334,8 +313,17 @@ impl Active {
                     .columns_of_unit_batches()?;
                 rec.send_columns(ch.pose_path.as_str(), times.clone(), columns)?;
             }
-            ch.frame.send(rec, &times, rows)?;
-            ch.differenced.send(rec, &times, rows)?;
+            for series in [
+                &mut ch.position,
+                &mut ch.errors,
+                &mut ch.mass,
+                &mut ch.inputs,
+                &mut ch.velocity,
+                &mut ch.acceleration,
+                &mut ch.yaw,
+            ] {
+                series.send(rec, &times, rows)?;
+            }
             ch.trail.send(rec)?;
             if let Some((label_times, labels)) = ch.labels.take() {
                 let n = labels.len();

@@ -16,15 +16,13 @@
 //!   payload                   Transform3D + shape/ (label = holder)
 //!   plans/<uav>/legK/         path, waypoints, trajectory, tree (planned: thin, light)
 //!   contacts/NNN              Points3D (a safety contact, labelled)
-//! plots/<uav>/frame          a row every frame, 27 series (a view shows one part of them):
-//!                              position  desired and actual x, y, z (ENU) [m]        0–5
-//!                              errors    e_p xyz, e_v xyz (ENU), e_η roll-pitch-yaw  6–14
-//!                              mass      true and estimated total mass [kg]         15–16
-//!                              inputs    u_T [N], τ_b x y z [N m]                   17–20
-//!                              velocity  v_d xyz, v xyz (ENU) [m/s]                 21–26
-//! plots/<uav>/differenced    a row every frame from the second, 13 series:
-//!                              acceleration  a_d xyz, a xyz, e_a xyz (ENU) [m/s²]   0–8
-//!                              yaw   ψ_d, ψ [rad], e_ψ̇ [rad/s], e_ψ̈ [rad/s²]         9–12
+//! plots/<uav>/position       desired and actual x, y, z (ENU) [m]        6 series
+//! plots/<uav>/errors         e_p xyz, e_v xyz (ENU), e_η roll-pitch-yaw  9 series
+//! plots/<uav>/mass           true and estimated total mass [kg]         2 series
+//! plots/<uav>/inputs         u_T [N], τ_b x y z [N m]                   4 series
+//! plots/<uav>/velocity       v_d xyz, v xyz (ENU) [m/s]                 6 series
+//! plots/<uav>/acceleration   a_d xyz, a xyz, e_a xyz (ENU) [m/s²]       9 series, from frame 2
+//! plots/<uav>/yaw            ψ_d, ψ [rad], e_ψ̇ [rad/s], e_ψ̈ [rad/s²]    4 series, from frame 2
 //! plots/<uav>/marks/<plot>/<kind>  SeriesPoints on that plot at attach, release, hold,
 //!                             fault, contact (plot: position, errors, mass, inputs)
 //! plots/distance             one series per UAV pair [m]
@@ -35,99 +33,6 @@
 //! ```
 
 use std::collections::BTreeSet;
-
-/// A UAV's series that have a row every frame: position, errors, mass, inputs, velocity.
-pub const FRAME: &str = "frame";
-/// A UAV's series that start at the second frame (backward differences): acceleration, yaw.
-pub const DIFFERENCED: &str = "differenced";
-
-/// One of a UAV's plots: a run of series in one of its two plot entities. A view shows it by
-/// hiding the entity's other series (`visible_series`); one entity per row rate keeps the
-/// recording to two chunks per UAV per batch instead of one per plot.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub struct PlotPart {
-    /// Name of the plot (its markers are under `plots/<uav>/marks/<name>`).
-    pub name: &'static str,
-    /// [`FRAME`] or [`DIFFERENCED`].
-    pub entity: &'static str,
-    /// Index of its first series in the entity.
-    pub start: usize,
-    /// Number of series.
-    pub width: usize,
-}
-
-impl PlotPart {
-    /// Series of the whole entity this part belongs to.
-    pub fn entity_width(&self) -> usize {
-        if self.entity == FRAME {
-            FRAME_WIDTH
-        } else {
-            DIFFERENCED_WIDTH
-        }
-    }
-
-    /// `visible` (one flag per series of the part) as a flag per series of the whole entity.
-    pub fn mask(&self, visible: &[bool]) -> Vec<bool> {
-        debug_assert_eq!(visible.len(), self.width);
-        (0..self.entity_width())
-            .map(|j| j >= self.start && j < self.start + self.width && visible[j - self.start])
-            .collect()
-    }
-}
-
-/// Desired and actual x, y, z (ENU) [m].
-pub const POSITION: PlotPart = PlotPart {
-    name: "position",
-    entity: FRAME,
-    start: 0,
-    width: 6,
-};
-/// e_p xyz [m], e_v xyz [m/s] (ENU), e_η roll-pitch-yaw [rad].
-pub const ERRORS: PlotPart = PlotPart {
-    name: "errors",
-    entity: FRAME,
-    start: 6,
-    width: 9,
-};
-/// True and estimated total mass [kg].
-pub const MASS: PlotPart = PlotPart {
-    name: "mass",
-    entity: FRAME,
-    start: 15,
-    width: 2,
-};
-/// u_T [N], τ_b x y z [N m].
-pub const INPUTS: PlotPart = PlotPart {
-    name: "inputs",
-    entity: FRAME,
-    start: 17,
-    width: 4,
-};
-/// v_d xyz, v xyz (ENU) [m/s].
-pub const VELOCITY: PlotPart = PlotPart {
-    name: "velocity",
-    entity: FRAME,
-    start: 21,
-    width: 6,
-};
-/// Series of [`FRAME`].
-pub const FRAME_WIDTH: usize = 27;
-/// a_d xyz, a xyz, e_a xyz (ENU) [m/s²].
-pub const ACCELERATION: PlotPart = PlotPart {
-    name: "acceleration",
-    entity: DIFFERENCED,
-    start: 0,
-    width: 9,
-};
-/// ψ_d, ψ [rad], e_ψ̇ [rad/s], e_ψ̈ [rad/s²].
-pub const YAW: PlotPart = PlotPart {
-    name: "yaw",
-    entity: DIFFERENCED,
-    start: 9,
-    width: 4,
-};
-/// Series of [`DIFFERENCED`].
-pub const DIFFERENCED_WIDTH: usize = 13;
 
 use super::records::SceneRecord;
 
@@ -236,9 +141,9 @@ impl Layout {
         format!("{WORLD}/plans/{}/leg{leg}", self.uavs[uav])
     }
 
-    /// `plots/<uav>/<entity>`: one of a UAV's two plot entities ([`PlotPart::entity`]).
-    pub fn uav_plot(&self, i: usize, entity: &str) -> String {
-        format!("{PLOTS}/{}/{entity}", self.uavs[i])
+    /// `plots/<uav>/<what>`.
+    pub fn uav_plot(&self, i: usize, what: &str) -> String {
+        format!("{PLOTS}/{}/{what}", self.uavs[i])
     }
 
     /// `plots/distance`: one series per UAV pair.

@@ -7,9 +7,7 @@ use rerun::{Color, RecordingStream};
 use super::RecorderError;
 use super::buffers::Series;
 use super::columns::UavChannels;
-use super::layout::{
-    ACCELERATION, ERRORS, INPUTS, Layout, MASS, POSITION, PlotPart, VELOCITY, YAW,
-};
+use super::layout::Layout;
 use super::records::{EventKind, EventLevel, PointKind, SceneRecord};
 
 /// UAV colours: uav1 red, uav2 blue (as the report's figure 2 starts them), then more.
@@ -80,35 +78,6 @@ pub(super) fn mark_style(kind: EventKind) -> (rerun::components::MarkerShape, Co
     }
 }
 
-/// Names, colours and widths of series, in entity order.
-#[derive(Default)]
-struct Styles {
-    names: Vec<String>,
-    colors: Vec<Color>,
-    widths: Vec<f32>,
-}
-
-impl Styles {
-    fn push(&mut self, name: String, color: Color, width: f32) {
-        self.names.push(name);
-        self.colors.push(color);
-        self.widths.push(width);
-    }
-
-    /// Appends one part, checking that it lands where [`layout`](super::layout) says.
-    fn part(&mut self, part: PlotPart, series: impl IntoIterator<Item = (String, Color, f32)>) {
-        debug_assert_eq!(self.names.len(), part.start, "{}", part.name);
-        for (name, color, width) in series {
-            self.push(name, color, width);
-        }
-        debug_assert_eq!(self.names.len(), part.start + part.width, "{}", part.name);
-    }
-
-    fn send(&self, rec: &RecordingStream, series: &Series) -> Result<(), RecorderError> {
-        series.style(rec, &self.names, &self.colors, &self.widths)
-    }
-}
-
 /// Names, colours and widths of one UAV's series.
 pub(super) fn style_uav_series(
     rec: &RecordingStream,
@@ -116,67 +85,81 @@ pub(super) fn style_uav_series(
     i: usize,
 ) -> Result<(), RecorderError> {
     let n = &ch.name;
+    let axes = ["x (east)", "y (north)", "z (up)"];
+    let mut names = Vec::new();
+    let mut colors = Vec::new();
+    let mut widths = Vec::new();
+    for (k, axis) in axes.iter().enumerate() {
+        names.push(format!("{n} {axis} desired [m]"));
+        colors.push(rgb(AXIS_LIGHT[k]));
+        widths.push(3.0);
+        names.push(format!("{n} {axis} [m]"));
+        colors.push(rgb(AXIS[k]));
+        widths.push(1.5);
+    }
+    ch.position.style(rec, &names, &colors, &widths)?;
+
     let light: Vec<Color> = AXIS_LIGHT.iter().map(|&c| rgb(c)).collect();
     let dark: Vec<Color> = AXIS.iter().map(|&c| rgb(c)).collect();
     let xyz = ["x", "y", "z"];
-    // Desired thick and light, actual thin and dark, per axis.
-    let vector = |what: &str, unit: &str, color: &[Color], width: f32| {
+    let named = |what: &str, unit: &str| -> Vec<String> {
         xyz.iter()
-            .zip(color.to_vec())
-            .map(move |(a, c)| (format!("{n} {what} {a} [{unit}]"), c, width))
-            .collect::<Vec<_>>()
+            .map(|a| format!("{n} {what} {a} [{unit}]"))
+            .collect()
     };
-
-    let mut frame = Styles::default();
-    let axes = ["x (east)", "y (north)", "z (up)"];
-    frame.part(
-        POSITION,
-        axes.iter().enumerate().flat_map(|(k, axis)| {
-            [
-                (format!("{n} {axis} desired [m]"), light[k], 3.0),
-                (format!("{n} {axis} [m]"), dark[k], 1.5),
-            ]
-        }),
-    );
-    let mut errors = vector("e_p", "m", &dark, 1.5);
-    errors.extend(vector("e_v", "m/s", &dark, 1.5));
-    errors.extend(
-        ["roll", "pitch", "yaw"]
-            .iter()
-            .zip(dark.clone())
-            .map(|(angle, c)| (format!("{n} e_{angle} [rad]"), c, 1.5)),
-    );
-    frame.part(ERRORS, errors);
-    frame.part(
-        MASS,
-        [
-            (format!("{n} true mass [kg]"), uav_color_light(i), 3.0),
-            (format!("{n} estimated mass [kg]"), uav_color(i), 1.5),
+    let mut names = named("v_d", "m/s");
+    names.extend(named("v", "m/s"));
+    let colors: Vec<Color> = light.iter().chain(&dark).copied().collect();
+    ch.velocity
+        .style(rec, &names, &colors, &[3.0, 3.0, 3.0, 1.5, 1.5, 1.5])?;
+    let mut names = named("a_d", "m/s²");
+    names.extend(named("a", "m/s²"));
+    names.extend(named("e_a", "m/s²"));
+    let colors: Vec<Color> = light.iter().chain(&dark).chain(&dark).copied().collect();
+    ch.acceleration.style(
+        rec,
+        &names,
+        &colors,
+        &[3.0, 3.0, 3.0, 1.5, 1.5, 1.5, 1.5, 1.5, 1.5],
+    )?;
+    ch.yaw.style(
+        rec,
+        &[
+            format!("{n} ψ_d [rad]"),
+            format!("{n} ψ [rad]"),
+            format!("{n} e_ψ̇ = ψ̇_d − ψ̇ [rad/s]"),
+            format!("{n} e_ψ̈ = ψ̈_d − ψ̈ [rad/s²]"),
         ],
-    );
-    let mut inputs = vec![(format!("{n} u_T [N]"), uav_color(i), 1.5)];
-    inputs.extend(vector("τ_b", "N m", &dark, 1.5));
-    frame.part(INPUTS, inputs);
-    let mut velocity = vector("v_d", "m/s", &light, 3.0);
-    velocity.extend(vector("v", "m/s", &dark, 1.5));
-    frame.part(VELOCITY, velocity);
-    frame.send(rec, &ch.frame)?;
+        &[light[2], dark[2], uav_color(i), uav_color(i)],
+        &[3.0, 1.5, 1.5, 1.5],
+    )?;
 
-    let mut differenced = Styles::default();
-    let mut acceleration = vector("a_d", "m/s²", &light, 3.0);
-    acceleration.extend(vector("a", "m/s²", &dark, 1.5));
-    acceleration.extend(vector("e_a", "m/s²", &dark, 1.5));
-    differenced.part(ACCELERATION, acceleration);
-    differenced.part(
-        YAW,
-        [
-            (format!("{n} ψ_d [rad]"), light[2], 3.0),
-            (format!("{n} ψ [rad]"), dark[2], 1.5),
-            (format!("{n} e_ψ̇ = ψ̇_d − ψ̇ [rad/s]"), uav_color(i), 1.5),
-            (format!("{n} e_ψ̈ = ψ̈_d − ψ̈ [rad/s²]"), uav_color(i), 1.5),
+    let mut names = Vec::new();
+    for (what, unit) in [("e_p", "m"), ("e_v", "m/s")] {
+        for axis in ["x", "y", "z"] {
+            names.push(format!("{n} {what} {axis} [{unit}]"));
+        }
+    }
+    for angle in ["roll", "pitch", "yaw"] {
+        names.push(format!("{n} e_{angle} [rad]"));
+    }
+    let axis_colors: Vec<Color> = AXIS.iter().map(|&c| rgb(c)).collect();
+    let colors: Vec<Color> = axis_colors.iter().cycle().take(9).copied().collect();
+    ch.errors.style(rec, &names, &colors, &[1.5; 9])?;
+    ch.mass.style(
+        rec,
+        &[
+            format!("{n} true mass [kg]"),
+            format!("{n} estimated mass [kg]"),
         ],
-    );
-    differenced.send(rec, &ch.differenced)?;
+        &[uav_color_light(i), uav_color(i)],
+        &[3.0, 1.5],
+    )?;
+    let mut names = vec![format!("{n} u_T [N]")];
+    names.extend(["x", "y", "z"].map(|a| format!("{n} τ_b {a} [N m]")));
+    let mut colors = vec![uav_color(i)];
+    colors.extend(axis_colors.iter().copied());
+    ch.inputs.style(rec, &names, &colors, &[1.5; 4])?;
     Ok(())
 }
 
