@@ -72,17 +72,7 @@ impl Message<EndOfTick> for CoordinatorActor {
     }
 }
 
-impl Message<crate::supervisor::Crash> for CoordinatorActor {
-    type Reply = ();
-
-    async fn handle(
-        &mut self,
-        msg: crate::supervisor::Crash,
-        _ctx: &mut Context<Self, Self::Reply>,
-    ) -> Self::Reply {
-        crate::supervisor::crash_now(&self.span, msg)
-    }
-}
+crate::supervisor::crash_handler!(CoordinatorActor);
 
 impl Message<Inspect> for CoordinatorActor {
     type Reply = Box<CoordinatorView>;

@@ -78,17 +78,7 @@ impl Message<EstimatorStep> for EstimatorActor {
     }
 }
 
-impl Message<crate::supervisor::Crash> for EstimatorActor {
-    type Reply = ();
-
-    async fn handle(
-        &mut self,
-        msg: crate::supervisor::Crash,
-        _ctx: &mut Context<Self, Self::Reply>,
-    ) -> Self::Reply {
-        crate::supervisor::crash_now(&self.span, msg)
-    }
-}
+crate::supervisor::crash_handler!(EstimatorActor);
 
 impl Message<Hang> for EstimatorActor {
     type Reply = ();

@@ -152,17 +152,7 @@ impl Message<Replan> for PlannerActor {
     }
 }
 
-impl Message<crate::supervisor::Crash> for PlannerActor {
-    type Reply = ();
-
-    async fn handle(
-        &mut self,
-        msg: crate::supervisor::Crash,
-        _ctx: &mut Context<Self, Self::Reply>,
-    ) -> Self::Reply {
-        crate::supervisor::crash_now(&self.span, msg)
-    }
-}
+crate::supervisor::crash_handler!(PlannerActor);
 
 impl Message<Hang> for PlannerActor {
     type Reply = ();

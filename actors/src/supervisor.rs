@@ -115,6 +115,26 @@ pub fn crash_now(span: &tracing::Span, crash: Crash) -> ! {
     );
 }
 
+/// Implements the [`Crash`] handler of a supervised actor (one with a `span` field): it
+/// [`crash_now`]s. One definition for the UAVs, the estimators, the coordinator and the
+/// planner.
+macro_rules! crash_handler {
+    ($actor:ty) => {
+        impl ::kameo::message::Message<$crate::supervisor::Crash> for $actor {
+            type Reply = ();
+
+            async fn handle(
+                &mut self,
+                msg: $crate::supervisor::Crash,
+                _ctx: &mut ::kameo::message::Context<Self, Self::Reply>,
+            ) -> Self::Reply {
+                $crate::supervisor::crash_now(&self.span, msg)
+            }
+        }
+    };
+}
+pub(crate) use crash_handler;
+
 /// What a [`crate::protocol::Hang`] handler does: say so in the actor's span, then block
 /// until the driver lets it go. Returns the tick from which it answers again (`None`: the
 /// driver dropped the sender at the end of the run). `nothing` is what it stops giving

@@ -79,17 +79,7 @@ impl Message<Checkpoint> for UavActor {
     }
 }
 
-impl Message<crate::supervisor::Crash> for UavActor {
-    type Reply = ();
-
-    async fn handle(
-        &mut self,
-        msg: crate::supervisor::Crash,
-        _ctx: &mut Context<Self, Self::Reply>,
-    ) -> Self::Reply {
-        crate::supervisor::crash_now(&self.span, msg)
-    }
-}
+crate::supervisor::crash_handler!(UavActor);
 
 impl Message<AddFault> for UavActor {
     type Reply = bool;

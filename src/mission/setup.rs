@@ -82,6 +82,12 @@ pub struct HandoverSetup {
 /// added [s].
 pub const SHARED_HOLD_TIMEOUT_BASE_S: f64 = 5.0;
 
+/// The default `handover.shared_hold_timeout_s` over `links`: [`SHARED_HOLD_TIMEOUT_BASE_S`]
+/// plus twice the slowest link's round trip [s].
+pub fn default_shared_hold_timeout_s(links: &[LinkProfile]) -> f64 {
+    SHARED_HOLD_TIMEOUT_BASE_S + 2.0 * worst_round_trip_s(links)
+}
+
 /// The slowest link's round trip, `2 · max(latency + jitter)` [s]: the longest a receiver's
 /// `Attached` up and the coordinator's `Release` down take without loss.
 pub fn worst_round_trip_s(links: &[LinkProfile]) -> f64 {
@@ -162,6 +168,13 @@ impl MissionSetup {
     /// default configurations.
     pub fn paper() -> MissionSetup {
         let enu = |x: f64, y: f64, z: f64| enu_to_ned(DVec3::new(x, y, z));
+        let links = vec![
+            LinkProfile {
+                latency_s: 0.05,
+                ..LinkProfile::default()
+            };
+            2
+        ];
         MissionSetup {
             name: "paper-test1".into(),
             seed: 1,
@@ -195,16 +208,10 @@ impl MissionSetup {
                 inherit_mass: true,
                 meet_offset_m: 0.45,
                 min_separation_m: 0.3,
-                shared_hold_timeout_s: SHARED_HOLD_TIMEOUT_BASE_S + 2.0 * 0.2,
+                shared_hold_timeout_s: default_shared_hold_timeout_s(&links),
                 regrip_after_s: 2.0,
             },
-            links: vec![
-                LinkProfile {
-                    latency_s: 0.05,
-                    ..LinkProfile::default()
-                };
-                2
-            ],
+            links,
             faults: Vec::new(),
         }
     }
@@ -266,7 +273,7 @@ impl MissionSetup {
                 shared_hold_timeout_s: scenario
                     .handover
                     .shared_hold_timeout_s
-                    .unwrap_or(SHARED_HOLD_TIMEOUT_BASE_S + 2.0 * worst_round_trip_s(&links)),
+                    .unwrap_or_else(|| default_shared_hold_timeout_s(&links)),
                 regrip_after_s: scenario.handover.regrip_after_s,
             },
             links,
