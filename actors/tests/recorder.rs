@@ -93,6 +93,50 @@ fn a_recording_cut_short_keeps_its_frames_and_the_default_layout() {
     assert_eq!(steps as u64, mission.frame_count() / 2, "the frames so far");
 }
 
+/// The event tabs' layout is built on a thread of its own once the last UAV has put the
+/// payload down; a recorder dropped before `finish` (and before the next batch) still sends
+/// it: the file holds one layout, with the event tabs.
+#[test]
+fn a_recorder_dropped_after_the_last_release_still_sends_the_layout_with_the_event_tabs() {
+    use rerun::Loggable as _;
+    use rerun::external::re_sdk_types::blueprint::archetypes::ContainerBlueprint;
+    use rerun::external::re_sdk_types::components::Name;
+
+    let file = TempFile::new("dropped-tabs");
+    let mission = SyntheticMission::new(10.0, 50.0);
+    let mut recorder = Recorder::start(
+        &RecordSink::Save(file.0.clone()),
+        &mission.scene,
+        RecorderOptions::default(),
+    )
+    .expect("start recorder");
+    for event in mission.events() {
+        recorder.record_event(&event).expect("event");
+    }
+    for k in 0..mission.frame_count() {
+        recorder.record_frame(&mission.frame(k)).expect("frame");
+    }
+    drop(recorder);
+
+    let decoded = decode(&file.0);
+    assert_eq!(decoded.blueprint_ids.len(), 1, "one layout");
+    assert_eq!(decoded.activations, 1);
+    let names: Vec<String> = cells(
+        &decoded.blueprint_chunks,
+        ContainerBlueprint::descriptor_display_name().component,
+    )
+    .values()
+    .flatten()
+    .flat_map(|c| Name::from_arrow(c.as_ref()).expect("name"))
+    .map(|n| n.as_str().to_owned())
+    .collect();
+    assert!(
+        names.iter().any(|n| n.starts_with("Pickup"))
+            && names.iter().any(|n| n.starts_with("Handover")),
+        "{names:?}"
+    );
+}
+
 /// What a decoded file holds.
 struct Decoded {
     recording_ids: BTreeSet<String>,

@@ -201,6 +201,12 @@ fn start_recorder(
         RecorderOptions {
             record_tree: options.record_tree,
             open_on: options.open_on,
+            flush_every_frames: match options.pacing {
+                Pacing::AsFastAsPossible => crate::recorder::FLUSH_EVERY_FRAMES,
+                Pacing::Realtime { factor } => {
+                    Recorder::flush_every_frames_paced(setup.record_rate_hz, factor)
+                }
+            },
             ..RecorderOptions::default()
         },
     )?;

@@ -10,7 +10,7 @@ use std::sync::atomic::{AtomicBool, Ordering};
 
 use rerun::RecordingStream;
 
-use super::blueprint::EventTab;
+use super::blueprint::{EventTab, LayoutBuild};
 use super::buffers::Series;
 use super::columns::{PayloadChannels, UavChannels, link_series, pair_distance_series};
 use super::events::{EventBuffer, MarkBuffer};
@@ -29,7 +29,9 @@ pub(super) struct Active {
     pub(super) viewer_lost: Option<Arc<AtomicBool>>,
     /// The default layout went out at the start (a live viewer is among the sinks).
     pub(super) layout_sent: bool,
-    /// The event tabs of the layout sent once the payload was put down for good.
+    /// The layout with the event tabs, being built since the payload was put down for good.
+    pub(super) layout_build: Option<LayoutBuild>,
+    /// The event tabs of the layout sent so far, if it had any.
     pub(super) tabs_sent: Option<Vec<EventTab>>,
     /// Time of the last frame sent before the loss was noticed [s].
     pub(super) viewer_lost_at: Option<f64>,
@@ -101,6 +103,7 @@ impl Active {
             scene: scene.clone(),
             viewer_lost: None,
             layout_sent: false,
+            layout_build: None,
             tabs_sent: None,
             viewer_lost_at: None,
             marks: BTreeMap::new(),
@@ -122,6 +125,16 @@ impl Active {
             flushed_until_s: 0.0,
             options,
         })
+    }
+
+    /// Sends the layout being built, once it is (waits for it).
+    pub(super) fn send_built_layout(&mut self) -> Result<(), RecorderError> {
+        if let Some(build) = self.layout_build.take() {
+            let tabs = build.tabs().to_vec();
+            build.wait()?.send(&self.rec);
+            self.tabs_sent = Some(tabs);
+        }
+        Ok(())
     }
 
     /// Notes when the live viewer went away (the time of the last frame sent so far).

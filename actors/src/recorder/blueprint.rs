@@ -16,6 +16,7 @@ use rerun::blueprint::{
 };
 use rerun::datatypes::{TimeInt, TimeRange, TimeRangeBoundary, VisibleTimeRange};
 use rerun::external::re_log_types::ArrowMsg;
+use rerun::external::re_log_types::BlueprintActivationCommand;
 use rerun::external::re_sdk_types::blueprint::archetypes::{
     EyeControls3D, PlotLegend, TextLogColumns, TimeAxis, VisibleTimeRanges,
 };
@@ -161,53 +162,123 @@ pub fn send_blueprint(
     tabs: &[EventTab],
     rec: &RecordingStream,
 ) -> Result<(), RecorderError> {
-    let mut views = Views::default();
-    let blueprint = build(scene, tabs, &mut views);
-    // The blueprint's own messages, through a throw-away in-memory recording.
-    let (capture, storage) = RecordingStreamBuilder::new(APPLICATION_ID).memory()?;
-    blueprint.send(
-        &capture,
-        BlueprintActivation {
-            make_active: true,
-            make_default: true,
-        },
-    )?;
-    let mut messages = Vec::new();
-    let mut activation = None;
-    for msg in storage.take() {
-        match msg {
-            LogMsg::BlueprintActivationCommand(cmd) => activation = Some(cmd),
-            LogMsg::ArrowMsg(store, arrow) if store.kind() == StoreKind::Blueprint => {
-                messages.push(LogMsg::ArrowMsg(store, without_wall_clock(&arrow)?));
+    LayoutMessages::build(scene, tabs)?.send(rec);
+    Ok(())
+}
+
+/// A layout ready to send: the blueprint store's messages and the command that activates it.
+#[derive(Debug)]
+pub(super) struct LayoutMessages {
+    messages: Vec<LogMsg>,
+    activation: BlueprintActivationCommand,
+}
+
+impl LayoutMessages {
+    /// [`default_blueprint`] for `scene` and `tabs` as messages, with every view's properties.
+    pub(super) fn build(scene: &SceneRecord, tabs: &[EventTab]) -> Result<Self, RecorderError> {
+        let mut views = Views::default();
+        let blueprint = build(scene, tabs, &mut views);
+        // The blueprint's own messages, through a throw-away in-memory recording.
+        let (capture, storage) = RecordingStreamBuilder::new(APPLICATION_ID).memory()?;
+        blueprint.send(
+            &capture,
+            BlueprintActivation {
+                make_active: true,
+                make_default: true,
+            },
+        )?;
+        let mut messages = Vec::new();
+        let mut activation = None;
+        for msg in storage.take() {
+            match msg {
+                LogMsg::BlueprintActivationCommand(cmd) => activation = Some(cmd),
+                LogMsg::ArrowMsg(store, arrow) if store.kind() == StoreKind::Blueprint => {
+                    messages.push(LogMsg::ArrowMsg(store, without_wall_clock(&arrow)?));
+                }
+                m if m.store_id().kind() == StoreKind::Blueprint => messages.push(m),
+                _ => {} // the capture recording's own store info
             }
-            m if m.store_id().kind() == StoreKind::Blueprint => messages.push(m),
-            _ => {} // the capture recording's own store info
+        }
+        let Some(activation) = activation else {
+            return Err(RecorderError::Input {
+                field: "blueprint",
+                problem: "rerun produced no blueprint activation".to_owned(),
+            });
+        };
+        // The view properties, in the same blueprint store.
+        let (props, prop_storage) = RecordingStreamBuilder::new(APPLICATION_ID)
+            .recording_id(activation.blueprint_id.recording_id().clone())
+            .blueprint()
+            .memory()?;
+        props.set_time_sequence(BLUEPRINT_TIMELINE, 0);
+        props.set_log_time_enabled(false);
+        for (path, property) in &views.properties {
+            props.log(path.as_str(), property.as_ref())?;
+        }
+        messages.extend(
+            prop_storage
+                .take()
+                .into_iter()
+                .filter(|m| matches!(m, LogMsg::ArrowMsg(..))),
+        );
+        Ok(Self {
+            messages,
+            activation,
+        })
+    }
+
+    /// Sends the layout to `rec`: the blueprint store, then its activation.
+    pub(super) fn send(self, rec: &RecordingStream) {
+        rec.send_blueprint(self.messages, self.activation);
+    }
+}
+
+/// A layout being built on a thread of its own while the run goes on. Rerun's blueprint API
+/// takes about 10 ms for the layout of paper-test1 (three throw-away recording streams, a row
+/// per view and property): on the mission's thread that alone was a tenth of the recording's
+/// cost. The recorder sends the result from its own thread, at a point fixed by the frames
+/// (see [`super::Recorder::finish`]), so the file's order does not depend on the timing.
+#[derive(Debug)]
+pub(super) struct LayoutBuild {
+    tabs: Vec<EventTab>,
+    job: LayoutJob,
+}
+
+#[derive(Debug)]
+enum LayoutJob {
+    Running(std::thread::JoinHandle<Result<LayoutMessages, RecorderError>>),
+    /// Built at once (no thread could be started).
+    Done(Result<LayoutMessages, RecorderError>),
+}
+
+impl LayoutBuild {
+    /// Starts building the layout for `scene` and `tabs`.
+    pub(super) fn start(scene: &SceneRecord, tabs: Vec<EventTab>) -> Self {
+        let (thread_scene, thread_tabs) = (scene.clone(), tabs.clone());
+        let job = std::thread::Builder::new()
+            .name("skyrelay-layout".to_owned())
+            .spawn(move || LayoutMessages::build(&thread_scene, &thread_tabs))
+            .map_or_else(
+                |_| LayoutJob::Done(LayoutMessages::build(scene, &tabs)),
+                LayoutJob::Running,
+            );
+        Self { tabs, job }
+    }
+
+    /// The event tabs the layout is built with.
+    pub(super) fn tabs(&self) -> &[EventTab] {
+        &self.tabs
+    }
+
+    /// Waits for the layout (a panic of the building thread goes on in the caller's).
+    pub(super) fn wait(self) -> Result<LayoutMessages, RecorderError> {
+        match self.job {
+            LayoutJob::Running(handle) => handle
+                .join()
+                .unwrap_or_else(|panic| std::panic::resume_unwind(panic)),
+            LayoutJob::Done(result) => result,
         }
     }
-    let Some(activation) = activation else {
-        return Err(RecorderError::Input {
-            field: "blueprint",
-            problem: "rerun produced no blueprint activation".to_owned(),
-        });
-    };
-    // The view properties, in the same blueprint store.
-    let (props, prop_storage) = RecordingStreamBuilder::new(APPLICATION_ID)
-        .recording_id(activation.blueprint_id.recording_id().clone())
-        .blueprint()
-        .memory()?;
-    props.set_time_sequence(BLUEPRINT_TIMELINE, 0);
-    props.set_log_time_enabled(false);
-    for (path, property) in &views.properties {
-        props.log(path.as_str(), property.as_ref())?;
-    }
-    messages.extend(
-        prop_storage
-            .take()
-            .into_iter()
-            .filter(|m| matches!(m, LogMsg::ArrowMsg(..))),
-    );
-    rec.send_blueprint(messages, activation);
-    Ok(())
 }
 
 /// A visible time range from the start of the run up to the time cursor, on both timelines

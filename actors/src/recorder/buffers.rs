@@ -1,13 +1,16 @@
 //! The recorder's buffers: series of scalars (dense, one row per frame, or sparse, with their
 //! own times), rows at their own times, and trails (one piece per trail sample). Everything is sent
-//! with `send_columns`, never with Rerun's per-thread time.
+//! as columns ([`send_in_time_order`] or `send_columns`), never with Rerun's per-thread time.
 
 use std::sync::Arc;
 
 use rerun::external::arrow::array::Float64Array;
+use rerun::external::nohash_hasher::IntMap;
+use rerun::log::{Chunk, ChunkComponents, ChunkId, RowId};
+use rerun::time::TimelineName;
 use rerun::{
-    AsComponents, Color, LineStrips3D, RecordingStream, Scalars, SerializedComponentBatch,
-    SeriesLines, TimeColumn,
+    AsComponents, Color, EntityPath, LineStrips3D, RecordingStream, RecordingStreamError, Scalars,
+    SerializedComponentBatch, SerializedComponentColumn, SeriesLines, TimeColumn,
 };
 
 use super::{RecorderError, RecorderOptions, SIM_TIME, STEP};
@@ -97,7 +100,7 @@ impl Series {
         let values = Float64Array::from(std::mem::take(&mut self.values));
         let column = SerializedComponentBatch::new(Arc::new(values), Scalars::descriptor_scalars())
             .partitioned(std::iter::repeat_n(self.width, rows))?;
-        rec.send_columns(self.path.as_str(), times.clone(), [column])?;
+        send_in_time_order(rec, self.path.as_str(), times.clone(), [column])?;
         Ok(())
     }
 }
@@ -137,6 +140,47 @@ pub(super) fn time_columns(steps: &[i64], times_s: &[f64]) -> [TimeColumn; 2] {
         TimeColumn::new_sequence(STEP, steps.iter().copied()),
         TimeColumn::new_duration_secs(SIM_TIME, times_s.iter().copied()),
     ]
+}
+
+/// Sends the columns of `path` as one chunk, its rows in the order given.
+///
+/// The frame buffers fill frame by frame, so their rows are in time order already;
+/// `RecordingStream::send_columns` would sort them by their times all the same (a stable sort
+/// with two map look-ups per comparison: about a fifth of the recorder's work on the mission's
+/// thread) only to find them sorted. Rows that are not in time order on every timeline go the
+/// `send_columns` way (sorted), so the result never depends on the caller.
+pub(super) fn send_in_time_order(
+    rec: &RecordingStream,
+    path: impl Into<EntityPath>,
+    times: impl IntoIterator<Item = TimeColumn>,
+    columns: impl IntoIterator<Item = SerializedComponentColumn>,
+) -> Result<(), RecorderError> {
+    let id = ChunkId::new();
+    let timelines: IntMap<TimelineName, TimeColumn> = times
+        .into_iter()
+        .map(|column| (*column.timeline().name(), column))
+        .collect();
+    let components: ChunkComponents = columns
+        .into_iter()
+        .map(|column| (column.descriptor, column.list_array))
+        .collect();
+    let chunk = if timelines.values().all(|t| t.times_raw().is_sorted()) {
+        let rows = components
+            .list_arrays()
+            .next()
+            .map_or(0, rerun::external::arrow::array::Array::len);
+        // Row ids as Rerun makes them for a chunk: the ones after the chunk's id.
+        let row_ids: Vec<RowId> =
+            std::iter::successors(Some(RowId::from_tuid(id.next())), |r| Some(r.next()))
+                .take(rows)
+                .collect();
+        Chunk::from_native_row_ids(id, path.into(), Some(true), &row_ids, timelines, components)
+    } else {
+        Chunk::from_auto_row_ids(id, path.into(), timelines, components)
+    }
+    .map_err(RecordingStreamError::from)?;
+    rec.send_chunk(chunk);
+    Ok(())
 }
 
 /// Sends one archetype as static data: a chunk without timelines, handed to the sink in call
@@ -245,8 +289,70 @@ impl Trail {
                     n,
                 ))
                 .columns(std::iter::repeat_n(1, n))?;
-            rec.send_columns(self.path.as_str(), times, columns)?;
+            send_in_time_order(rec, self.path.as_str(), times, columns)?;
         }
         Ok(())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use rerun::external::re_log_types::LogMsg;
+    use rerun::{RecordingStreamBuilder, Scalars};
+
+    use super::*;
+
+    /// The one chunk `send_in_time_order` sends for scalars `values` at sim times `times_s`,
+    /// read back as (time [ns], value) rows in the chunk's order.
+    fn sent(times_s: &[f64], values: &[f64]) -> Vec<(i64, f64)> {
+        let (rec, storage) = RecordingStreamBuilder::new("buffers-test")
+            .memory()
+            .expect("memory stream");
+        let steps: Vec<i64> = (0..times_s.len() as i64).collect();
+        let column = Scalars::update_fields()
+            .with_scalars(values.iter().copied())
+            .columns_of_unit_batches()
+            .expect("columns");
+        send_in_time_order(&rec, "s", time_columns(&steps, times_s), column).expect("send");
+        let chunks: Vec<Chunk> = storage
+            .take()
+            .iter()
+            .filter_map(|m| match m {
+                LogMsg::ArrowMsg(_, arrow) => Some(Chunk::from_arrow_msg(arrow).expect("chunk")),
+                _ => None,
+            })
+            .filter(|c| c.entity_path() == &EntityPath::from("s"))
+            .collect();
+        assert_eq!(chunks.len(), 1);
+        let chunk = &chunks[0];
+        assert!(chunk.is_row_ids_sorted_uncached(), "row ids in order");
+        let times = chunk.timelines()[&TimelineName::from(SIM_TIME)]
+            .times_raw()
+            .to_vec();
+        let scalars = chunk
+            .components()
+            .get(Scalars::descriptor_scalars().component)
+            .expect("scalars")
+            .list_array
+            .values()
+            .as_any()
+            .downcast_ref::<Float64Array>()
+            .expect("f64")
+            .values()
+            .to_vec();
+        times.into_iter().zip(scalars).collect()
+    }
+
+    #[test]
+    fn rows_in_time_order_go_out_as_given_and_others_are_sorted() {
+        assert_eq!(
+            sent(&[0.0, 0.5, 1.0], &[3.0, 1.0, 2.0]),
+            [(0, 3.0), (500_000_000, 1.0), (1_000_000_000, 2.0)]
+        );
+        // Out of order on sim time (the step column is in order): sorted as send_columns does.
+        assert_eq!(
+            sent(&[1.0, 0.0, 0.5], &[3.0, 1.0, 2.0]),
+            [(0, 1.0), (500_000_000, 2.0), (1_000_000_000, 3.0)]
+        );
     }
 }

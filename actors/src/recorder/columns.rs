@@ -9,7 +9,7 @@ use rerun::{Boxes3D, Color, Points3D, Transform3D};
 
 use super::RecorderError;
 use super::active::Active;
-use super::buffers::{Series, TimedRows, Trail, step_i64, time_columns};
+use super::buffers::{Series, TimedRows, Trail, send_in_time_order, step_i64, time_columns};
 use super::display::{attitude_quaternion, enu, enu_f64};
 use super::layout::{self, Layout};
 use super::records::{EventKind, EventLevel, EventRecord, FrameRecord, SceneRecord, UavInfo};
@@ -292,6 +292,8 @@ impl Active {
         self.last_time_s = t;
         if self.steps.len() >= self.options.flush_every_frames {
             self.flush()?;
+            // A layout built since the last flush goes out behind its frames.
+            self.send_built_layout()?;
         }
         Ok(())
     }
@@ -311,7 +313,7 @@ impl Active {
                     .with_many_translation(ch.translations.drain(..))
                     .with_many_quaternion(ch.rotations.drain(..))
                     .columns_of_unit_batches()?;
-                rec.send_columns(ch.pose_path.as_str(), times.clone(), columns)?;
+                send_in_time_order(rec, ch.pose_path.as_str(), times.clone(), columns)?;
             }
             for series in [
                 &mut ch.position,
@@ -330,7 +332,7 @@ impl Active {
                 let columns = Points3D::update_fields()
                     .with_labels(labels)
                     .columns(std::iter::repeat_n(1, n))?;
-                rec.send_columns(format!("{}/label", ch.pose_path), label_times, columns)?;
+                send_in_time_order(rec, format!("{}/label", ch.pose_path), label_times, columns)?;
             }
         }
         for series in [&mut self.distance, &mut self.latency, &mut self.dropped]
@@ -344,7 +346,7 @@ impl Active {
                 let columns = Transform3D::update_fields()
                     .with_many_translation(buf.drain(..))
                     .columns_of_unit_batches()?;
-                rec.send_columns(self.layout.mover(i), times.clone(), columns)?;
+                send_in_time_order(rec, self.layout.mover(i), times.clone(), columns)?;
             }
         }
         if let Some(ch) = self.payload.as_mut() {
@@ -353,14 +355,20 @@ impl Active {
                 let columns = Transform3D::update_fields()
                     .with_many_translation(ch.translations.drain(..))
                     .columns_of_unit_batches()?;
-                rec.send_columns(format!("{}/payload", layout::WORLD), times.clone(), columns)?;
+                send_in_time_order(
+                    rec,
+                    format!("{}/payload", layout::WORLD),
+                    times.clone(),
+                    columns,
+                )?;
             }
             if let Some((label_times, labels)) = ch.labels.take() {
                 let n = labels.len();
                 let columns = Boxes3D::update_fields()
                     .with_labels(labels)
                     .columns(std::iter::repeat_n(1, n))?;
-                rec.send_columns(
+                send_in_time_order(
+                    rec,
                     format!("{}/payload/shape", layout::WORLD),
                     label_times,
                     columns,

@@ -32,10 +32,16 @@
 //!   torques about body FRD axes). UAV bodies are drawn at true size (rotor tips on the
 //!   clearance sphere; [`RecorderOptions::uav_draw_scale`] can enlarge them).
 //! * **Event tabs**: the blueprint goes out again with one tab per pickup and per handover,
-//!   zoomed on a window around it, once the last UAV has put the payload down (no pickup or
-//!   handover can follow; [`Recorder::finish`] sends it if that never happened, or again if the
-//!   tabs changed after all). A live viewer also gets the default layout at the start; a
-//!   `--save`-only file gets the layout once (a recorder dropped unfinished sends the default).
+//!   zoomed on a window around it. It is built on a thread of its own once the last UAV has put
+//!   the payload down (no pickup or handover can follow) and sent with the next batch of frames,
+//!   a point fixed by the frame count, so the file's order does not depend on the timing
+//!   ([`Recorder::finish`] sends it if that never happened, or again if the tabs changed after
+//!   all). A live viewer also gets the default layout at the start; a `--save`-only file gets
+//!   the layout once (a recorder dropped unfinished sends the one being built, else the
+//!   default).
+//! * **Batches**: the frames go out every [`RecorderOptions::flush_every_frames`] frames
+//!   ([`FLUSH_EVERY_FRAMES`] unpaced; two batches per wall second under `--realtime`). Rows that
+//!   are in time order already skip the SDK's sort (`buffers::send_in_time_order`).
 //! * **Derived data**: the distance between every pair of UAVs is computed by the recorder
 //!   (`columns.rs`) from the frame positions; phase changes in [`UavSample::phase`] become
 //!   `INFO` events from that UAV.
@@ -93,11 +99,23 @@ pub use sink::{
 };
 
 use active::Active;
+use blueprint::LayoutBuild;
 
 /// Name of the simulated-time timeline (a duration).
 pub const SIM_TIME: &str = "sim_time";
 /// Name of the step-counter timeline (a sequence).
 pub const STEP: &str = "step";
+
+/// Frames per batch of a run as fast as the machine allows ([`RecorderOptions`]).
+///
+/// Every chunk costs Rerun's file writer a fixed amount of work (its Arrow schema, two
+/// re-parsings, a row of the file's index: about 0.3 M instructions whatever its size), so
+/// fewer, bigger chunks make the recording cheaper: 3000 frames instead of 1000 took a sixth
+/// off the writer's work for paper-test1. 3000 rows keep the widest plot entity (nine series:
+/// 3000 × (9 × 8 B + 36 B of row id, times and offset) ≈ 324 kB) under the viewer store's
+/// limits for one chunk (4096 rows, 384 KiB), so the viewer keeps the chunks as they come.
+/// Unpaced, 3000 frames are under 50 ms of wall time, so a live viewer still updates often.
+pub const FLUSH_EVERY_FRAMES: usize = 3000;
 
 /// How the recorder behaves; [`Default`] suits a 20–50 Hz recording.
 #[derive(Debug, Clone, PartialEq)]
@@ -106,6 +124,10 @@ pub struct RecorderOptions {
     pub record_tree: bool,
     /// Send the buffered columns every this many frames (and at [`Recorder::finish`]).
     /// Larger batches make fewer, bigger chunks; a live viewer updates once per batch.
+    ///
+    /// The default, [`FLUSH_EVERY_FRAMES`], suits a run as fast as the machine allows; a run
+    /// paced for a person to watch ([`Recorder::flush_every_frames_paced`]) sends smaller
+    /// batches more often.
     pub flush_every_frames: usize,
     /// Trail sampling period [s] (sim time).
     pub trail_sample_period_s: f64,
@@ -147,7 +169,7 @@ impl Default for RecorderOptions {
     fn default() -> Self {
         Self {
             record_tree: false,
-            flush_every_frames: 1000,
+            flush_every_frames: FLUSH_EVERY_FRAMES,
             trail_sample_period_s: 0.2,
             uav_draw_scale: 1.0,
             open_on: OpenOn::Overview,
@@ -206,6 +228,18 @@ impl Recorder {
         })
     }
 
+    /// Frames per batch for a run paced at `factor` simulated seconds per wall second and
+    /// recorded at `record_rate_hz`: two batches per wall second, so a live viewer follows
+    /// the run smoothly (the cost does not matter when the run waits for the wall clock).
+    pub fn flush_every_frames_paced(record_rate_hz: f64, factor: f64) -> usize {
+        let frames = (0.5 * record_rate_hz * factor).ceil();
+        if frames.is_finite() && frames >= 1.0 {
+            (frames as usize).min(FLUSH_EVERY_FRAMES)
+        } else {
+            1
+        }
+    }
+
     /// Whether anything is recorded. Skip building records when this is false.
     pub fn is_enabled(&self) -> bool {
         self.active.is_some()
@@ -243,17 +277,17 @@ impl Recorder {
             Some(active) => {
                 active.record_event(event);
                 // Once the last UAV has put the payload down no pickup or handover can follow:
-                // the layout with the event tabs goes out now, while the UAVs fly home,
-                // instead of in the file writer's work after the run (`finish` sends it
-                // again only if the tabs changed after all).
+                // the layout with the event tabs is built now, on a thread of its own, while
+                // the UAVs fly home; it goes out with the next flush of the frames (`finish`
+                // sends another only if the tabs changed after all).
                 let last = active.releases.len().saturating_sub(1);
                 if event.kind == EventKind::Release
                     && event.uav == Some(last)
                     && active.tabs_sent.is_none()
+                    && active.layout_build.is_none()
                 {
                     let tabs = active.opened_on(active.event_tabs());
-                    send_blueprint(&active.scene, &tabs, &active.rec)?;
-                    active.tabs_sent = Some(tabs);
+                    active.layout_build = Some(LayoutBuild::start(&active.scene, tabs));
                 }
                 Ok(())
             }
@@ -288,6 +322,7 @@ impl Recorder {
         match self.active.take() {
             Some(mut active) => {
                 active.flush()?;
+                active.send_built_layout()?;
                 let tabs = active.opened_on(active.event_tabs());
                 if active.tabs_sent.as_ref() != Some(&tabs) {
                     send_blueprint(&active.scene, &tabs, &active.rec)?;
@@ -310,6 +345,9 @@ impl Drop for Recorder {
         if let Some(active) = self.active.as_mut() {
             if let Err(err) = active.flush() {
                 tracing::warn!(%err, "recorder dropped; could not send the last frames");
+            }
+            if let Err(err) = active.send_built_layout() {
+                tracing::warn!(%err, "recorder dropped; could not send the layout");
             }
             if !active.layout_sent
                 && active.tabs_sent.is_none()
@@ -351,4 +389,22 @@ fn validate_scene(scene: &SceneRecord, options: &RecorderOptions) -> Result<(), 
         );
     }
     Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_paced_run_sends_two_batches_per_wall_second() {
+        // 50 Hz in real time: 25 frames per half second; 4x: 100.
+        assert_eq!(Recorder::flush_every_frames_paced(50.0, 1.0), 25);
+        assert_eq!(Recorder::flush_every_frames_paced(50.0, 4.0), 100);
+        // Never fewer than one frame, never more than an unpaced run's batch.
+        assert_eq!(Recorder::flush_every_frames_paced(50.0, 1e-3), 1);
+        assert_eq!(
+            Recorder::flush_every_frames_paced(50.0, 1e3),
+            FLUSH_EVERY_FRAMES
+        );
+    }
 }
