@@ -469,11 +469,10 @@ fn build(scene: &SceneRecord, tabs: &[EventTab], views: &mut Views) -> Blueprint
             let v = layout.uav_plot(i, "velocity");
             let a = layout.uav_plot(i, "acceleration");
             Vertical::new([
-                views.subset(
+                // All six of the entity's series: no override needed.
+                views.series(
                     format!("{}: desired vs actual velocity (ENU) [m/s]", name(i)),
-                    &v,
-                    &[true; 6],
-                    None::<String>,
+                    [v],
                 ),
                 views.subset(
                     format!("{}: desired vs actual acceleration (ENU) [m/s²]", name(i)),
