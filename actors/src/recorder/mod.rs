@@ -23,7 +23,8 @@
 //! * **A viewer that goes away** costs the live view only: its sink stops sending, the run, the
 //!   summary and a `--save` file go on, and [`Recorder::finish`] says from when the view lacks
 //!   data ([`RecordingReport`]).
-//! * **Columns, not rows**: everything temporal goes through `send_columns`, which ignores
+//! * **Columns, not rows**: everything temporal goes out as columns (`send_columns`, or a chunk
+//!   built directly when its rows are in time order already), which ignores
 //!   Rerun's per-thread time (see `tech-facts` §5.3) and costs one chunk per entity per batch
 //!   instead of one `log` call per scalar per frame.
 //! * **Display frame**: ENU (x east, y north, z up), as the scenario files and the report's
@@ -55,15 +56,17 @@
 //!
 //! ```text
 //! columns.rs    the per-frame time series: UAV poses, plots, trails and labels, the payload,
-//!               the movers, pair distances, link latency and drops; send_columns batching (flush)
+//!               the movers, pair distances, link latency and drops; batching (flush)
 //! scene.rs      the 3D scene: the static scene (once), plans and contact markers (at their time)
 //! events.rs     the text log (events/, details/), event markers on the plots, the event tabs
 //! style.rs      colours, series styles, text-log levels, marker shapes
 //! active.rs     the state while recording (stream, scene, every buffer), built at start
-//! blueprint.rs  the viewer layout: overview and one tab per pickup and handover
+//! blueprint.rs  the viewer layout: overview and one tab per pickup and handover (the event
+//!               tabs' layout built on a thread of its own: LayoutBuild)
 //! layout.rs     entity paths (the entity tree)
 //! records.rs    the plain input records (SceneRecord, FrameRecord, EventRecord, ...)
-//! buffers.rs    dense and sparse series, timed rows, trails; send_row, send_static
+//! buffers.rs    dense and sparse series, timed rows, trails; send_in_time_order, send_row,
+//!               send_static
 //! display.rs    NED to ENU, attitude quaternions
 //! sink.rs       where a recording goes (file, live viewer, both); recording id, RecorderError
 //! synthetic.rs  a synthetic mission for the tests, the example and screenshots
