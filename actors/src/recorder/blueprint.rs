@@ -270,12 +270,21 @@ impl LayoutBuild {
         &self.tabs
     }
 
-    /// Waits for the layout (a panic of the building thread goes on in the caller's).
+    /// Waits for the layout. A panic of the building thread becomes an error (a recording's
+    /// trouble is a warning, never the run's end; and this may run in a `Drop`).
     pub(super) fn wait(self) -> Result<LayoutMessages, RecorderError> {
         match self.job {
-            LayoutJob::Running(handle) => handle
-                .join()
-                .unwrap_or_else(|panic| std::panic::resume_unwind(panic)),
+            LayoutJob::Running(handle) => handle.join().unwrap_or_else(|panic| {
+                let what = panic
+                    .downcast_ref::<&str>()
+                    .map(|s| (*s).to_owned())
+                    .or_else(|| panic.downcast_ref::<String>().cloned())
+                    .unwrap_or_default();
+                Err(RecorderError::Input {
+                    field: "blueprint",
+                    problem: format!("building the layout panicked: {what}"),
+                })
+            }),
             LayoutJob::Done(result) => result,
         }
     }
