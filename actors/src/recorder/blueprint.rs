@@ -233,11 +233,12 @@ impl LayoutMessages {
     }
 }
 
-/// A layout being built on a thread of its own while the run goes on. Rerun's blueprint API
-/// takes about 10 ms for the layout of paper-test1 (three throw-away recording streams, a row
-/// per view and property): on the mission's thread that alone was a tenth of the recording's
-/// cost. The recorder sends the result from its own thread, at a point fixed by the frames
-/// (see [`super::Recorder::finish`]), so the file's order does not depend on the timing.
+/// A layout being built on a thread of its own while the run goes on. Building paper-test1's
+/// layout took 8–15 ms of the mission thread's wall time, mostly spent waiting: Rerun's
+/// blueprint API goes through three throw-away recording streams, each with threads of its
+/// own, a row per view and property. The recorder sends the result from its own thread, at a
+/// point fixed by the frames (the next batch, or [`super::Recorder::finish`]), so the file's
+/// order does not depend on the timing.
 #[derive(Debug)]
 pub(super) struct LayoutBuild {
     tabs: Vec<EventTab>,
