@@ -773,6 +773,40 @@ fn a_crashed_estimator_resumes_from_the_last_estimate_or_its_uav_keeps_it() {
     );
 }
 
+/// The receiver's estimator crashes while it holds the giver's mass but has not applied it
+/// yet (it applies it when its UAV grips the payload). Restarted, it still holds it: at the
+/// grip the estimate is the inherited mass, as in the run without the crash.
+#[test]
+fn a_restarted_receiver_estimator_keeps_an_inherited_mass_it_has_not_applied_yet() {
+    // paper-test1: uav2's estimator gets the mass at about 103 s, uav2 grips at about 167 s.
+    let crash = r#"[{ kind = "crash", actor = "estimator", uav = "uav2", at_s = 120 }]"#;
+    let (restarted, samples, _) = trace("paper-test1", &[("faults", crash)], 1);
+    assert_eq!(
+        restarted.outcome,
+        OutcomeKind::Completed,
+        "{}",
+        restarted.reason
+    );
+    let (_, clean, _) = trace("paper-test1", &[], 1);
+    // The tick after the grip's: the UAV flies on the estimate its estimator made at the grip.
+    let at_grip = |samples: &[Sample]| {
+        samples
+            .iter()
+            .filter(|s| s.attached)
+            .nth(1)
+            .map(|s| (s.time_s, s.payload_estimate_kg))
+            .expect("uav2 grips the payload")
+    };
+    let (t_clean, inherited) = at_grip(&clean);
+    let (t, kg) = at_grip(&samples);
+    assert!((t - t_clean).abs() < 1e-9, "{t} vs {t_clean}");
+    assert!(
+        inherited > 0.05,
+        "the clean run's estimate at the grip: {inherited}"
+    );
+    assert_eq!(kg, inherited, "the estimate at the grip");
+}
+
 /// The coordinator crashes just after the giver's release, with the receiver's clearance
 /// not yet sent. Restarted, it learns the release again from the giver's telemetry and the
 /// relay completes; not restarted, the receiver is never cleared and the reason names the

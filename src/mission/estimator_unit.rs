@@ -39,9 +39,23 @@ pub struct OnboardEstimate {
     pub payload_mass_kg: f64,
     /// The last handover whose inherited mass the estimator holds (pending or applied).
     pub inherited_handover: Option<usize>,
+    /// That inheritance: its mass and whether the estimator has applied it yet (what an
+    /// estimator restarted after a crash needs to hold it again).
+    pub held: Option<HeldInheritance>,
     /// Estimated horizontal disturbance force, world NED [N] (zero if the estimator does
     /// not estimate one); the controller's feed-forward, when enabled.
     pub disturbance_force_ned: DVec3,
+}
+
+/// An inherited mass as an estimator holds it.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct HeldInheritance {
+    /// The handover it came with (0-based).
+    pub handover: usize,
+    /// The giver's estimate [kg].
+    pub payload_mass_kg: f64,
+    /// Applied (the estimator was reset to it at its UAV's grip); else pending until then.
+    pub applied: bool,
 }
 
 /// One UAV's estimator.
@@ -101,16 +115,51 @@ impl EstimatorUnit {
 
     /// The estimator after a crash and restart: `fresh` (as built at the start, no state of
     /// the crashed one) resuming from `last`, the last estimate its UAV received. It gives
-    /// `last`'s mass until its first sample, where it resets to it (as an inheritance does),
-    /// and it counts `last`'s inheritance receipt as applied, so a resent `InheritMass` does
-    /// not reset it again.
+    /// `last`'s mass until its first sample, where it resets to it (as an inheritance does).
+    /// It holds `last`'s inheritance again: one not yet applied stays pending (applied at the
+    /// grip, as without the crash), one applied counts as applied (a resent `InheritMass`
+    /// does not reset it again, a grip after letting go resets to it).
     pub fn restarted(fresh: &EstimatorUnit, last: OnboardEstimate) -> EstimatorUnit {
         let mut unit = fresh.clone();
         unit.resume_kg = Some(last.payload_mass_kg);
         if let Some(h) = last.inherited_handover {
-            unit.applied.extend(0..=h);
+            unit.applied.extend(0..h);
+            match last.held {
+                Some(held) if held.handover == h && !held.applied => {
+                    unit.pending = Some((h, held.payload_mass_kg));
+                }
+                Some(held) if held.handover == h => {
+                    unit.applied.insert(h);
+                    unit.inherited_kg = Some(held.payload_mass_kg);
+                }
+                // A receipt without its mass: counted as applied, so resends do not reset.
+                _ => {
+                    unit.applied.insert(h);
+                }
+            }
         }
         unit
+    }
+
+    /// The inheritance this estimator holds, pending or applied.
+    fn held(&self) -> Option<HeldInheritance> {
+        match self.pending {
+            Some((handover, payload_mass_kg)) => Some(HeldInheritance {
+                handover,
+                payload_mass_kg,
+                applied: false,
+            }),
+            None => {
+                self.applied
+                    .last()
+                    .zip(self.inherited_kg)
+                    .map(|(&handover, payload_mass_kg)| HeldInheritance {
+                        handover,
+                        payload_mass_kg,
+                        applied: true,
+                    })
+            }
+        }
     }
 
     /// The last handover whose inherited mass this estimator holds, pending or applied (the
@@ -206,6 +255,7 @@ impl EstimatorUnit {
         OnboardEstimate {
             payload_mass_kg: self.payload_mass_kg(),
             inherited_handover: self.inherited_handover(),
+            held: self.held(),
             disturbance_force_ned: self.estimator.disturbance_force_ned(),
         }
     }
@@ -215,6 +265,7 @@ impl EstimatorUnit {
 mod tests {
     use super::*;
     use crate::dynamics::QuadState;
+    use crate::mission::protocol::Endpoint;
 
     /// A sample at tick `k` of a UAV hovering with `payload_kg` more than it believes (the
     /// thrust holds vehicle and payload), gripper `attached`.
@@ -268,5 +319,76 @@ mod tests {
         run(&mut plain, 0.0, false, 200);
         let regrip = run(&mut plain, 0.1, true, 1);
         assert!(regrip < 0.01, "nothing inherited: no reset ({regrip})");
+    }
+
+    /// A restart keeps what the estimator held: an inheritance not yet applied is applied at
+    /// the grip, one applied is not applied again by a resend but is the start of a grip
+    /// after letting go; the receipt stays the same.
+    #[test]
+    fn a_restarted_estimator_holds_its_inheritance_again() {
+        let params = QuadrotorParams::default();
+        let config = EstimatorConfig::default();
+        let fresh = EstimatorUnit::new(1, &config, &params).expect("valid");
+        let inherit = |unit: &mut EstimatorUnit, kg: f64| {
+            unit.step(
+                &[RadioMessage {
+                    from: Endpoint::Coordinator,
+                    to: Endpoint::Estimator(1),
+                    sent_tick: 0,
+                    body: RadioBody::InheritMass {
+                        handover: 0,
+                        payload_mass_kg: kg,
+                    },
+                }],
+                None,
+            )
+        };
+
+        // Pending: crashed before the grip.
+        let mut unit = fresh.clone();
+        let last = inherit(&mut unit, 0.1);
+        assert_eq!(
+            last.held,
+            Some(HeldInheritance {
+                handover: 0,
+                payload_mass_kg: 0.1,
+                applied: false
+            })
+        );
+        let mut restarted = EstimatorUnit::restarted(&fresh, last);
+        assert_eq!(restarted.inherited_handover(), Some(0), "the same receipt");
+        restarted.sample(&sample(0, &params, 0.0, false));
+        assert_eq!(
+            restarted.sample(&sample(1, &params, 0.1, true)),
+            0.1,
+            "applied at the grip"
+        );
+
+        // Applied: crashed while carrying.
+        let mut unit = fresh.clone();
+        inherit(&mut unit, 0.1);
+        unit.sample(&sample(0, &params, 0.1, true));
+        for k in 1..40 {
+            unit.sample(&sample(k, &params, 0.12, true));
+        }
+        let last = unit.estimate();
+        assert!(last.held.is_some_and(|h| h.applied));
+        let mut restarted = EstimatorUnit::restarted(&fresh, last);
+        let resumed = restarted.sample(&sample(40, &params, 0.12, true));
+        assert_eq!(
+            resumed, last.payload_mass_kg,
+            "resumes from the last estimate"
+        );
+        inherit(&mut restarted, 0.1);
+        let after_resend = restarted.sample(&sample(41, &params, 0.12, true));
+        assert_ne!(after_resend, 0.1, "a resend does not reset it");
+        for k in 42..200 {
+            restarted.sample(&sample(k, &params, 0.0, false));
+        }
+        assert_eq!(
+            restarted.sample(&sample(200, &params, 0.1, true)),
+            0.1,
+            "a grip after letting go starts from the inherited mass"
+        );
     }
 }

@@ -257,6 +257,7 @@ impl Lockstep {
                 .map(|payload_mass_kg| OnboardEstimate {
                     payload_mass_kg,
                     inherited_handover: None,
+                    held: None,
                     disturbance_force_ned: DVec3::ZERO,
                 })
                 .collect(),
@@ -579,6 +580,9 @@ fn digest(
     for e in estimates {
         e.payload_mass_kg.to_bits().hash(&mut h);
         e.inherited_handover.hash(&mut h);
+        e.held
+            .map(|i| (i.handover, i.payload_mass_kg.to_bits(), i.applied))
+            .hash(&mut h);
         e.disturbance_force_ned
             .to_array()
             .map(f64::to_bits)

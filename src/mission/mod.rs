@@ -38,7 +38,7 @@ pub use clock::TickClock;
 pub use coordinator::{
     Coordinator, CoordinatorOutput, CoordinatorView, HandoverState, HeardUav, OutstandingSend,
 };
-pub use estimator_unit::{EstimatorSample, EstimatorUnit, OnboardEstimate};
+pub use estimator_unit::{EstimatorSample, EstimatorUnit, HeldInheritance, OnboardEstimate};
 pub use link::{Delivery, LinkEvent, LinkProfile, LinkStats, RadioFaultStats, RadioLink};
 pub use lockstep::{
     AgentAnswers, AgentWork, Crash, Environment, EstimatorWork, LinkHealth, Lockstep,
