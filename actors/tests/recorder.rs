@@ -34,11 +34,16 @@ impl Drop for TempFile {
     }
 }
 
+/// A recorder saving `mission`'s scene to `path`.
+fn saving(path: &Path, mission: &SyntheticMission, options: RecorderOptions) -> Recorder {
+    Recorder::start(&RecordSink::Save(path.to_owned()), &mission.scene, options)
+        .expect("start recorder")
+}
+
 /// Records the synthetic mission (`duration_s` at 50 Hz) into `path`.
 fn record(path: &Path, duration_s: f64, options: RecorderOptions) -> SyntheticMission {
     let mission = SyntheticMission::new(duration_s, 50.0);
-    let mut recorder = Recorder::start(&RecordSink::Save(path.to_owned()), &mission.scene, options)
-        .expect("start recorder");
+    let mut recorder = saving(path, &mission, options);
     assert!(recorder.is_enabled());
     for plan in &mission.plans {
         recorder.record_plan(plan).expect("plan");
@@ -67,12 +72,7 @@ fn record(path: &Path, duration_s: f64, options: RecorderOptions) -> SyntheticMi
 fn a_recording_cut_short_keeps_its_frames_and_the_default_layout() {
     let file = TempFile::new("cut-short");
     let mission = SyntheticMission::new(10.0, 50.0);
-    let mut recorder = Recorder::start(
-        &RecordSink::Save(file.0.clone()),
-        &mission.scene,
-        RecorderOptions::default(),
-    )
-    .expect("start recorder");
+    let mut recorder = saving(&file.0, &mission, RecorderOptions::default());
     for k in 0..mission.frame_count() / 2 {
         recorder.record_frame(&mission.frame(k)).expect("frame");
     }
@@ -104,12 +104,7 @@ fn a_recorder_dropped_after_the_last_release_still_sends_the_layout_with_the_eve
 
     let file = TempFile::new("dropped-tabs");
     let mission = SyntheticMission::new(10.0, 50.0);
-    let mut recorder = Recorder::start(
-        &RecordSink::Save(file.0.clone()),
-        &mission.scene,
-        RecorderOptions::default(),
-    )
-    .expect("start recorder");
+    let mut recorder = saving(&file.0, &mission, RecorderOptions::default());
     for event in mission.events() {
         recorder.record_event(&event).expect("event");
     }
@@ -764,12 +759,7 @@ fn no_sink_records_nothing_and_writes_no_file() {
 fn a_frame_with_the_wrong_number_of_uavs_is_rejected_by_name() {
     let file = TempFile::new("bad-frame");
     let mission = SyntheticMission::new(5.0, 50.0);
-    let mut recorder = Recorder::start(
-        &RecordSink::Save(file.0.clone()),
-        &mission.scene,
-        RecorderOptions::default(),
-    )
-    .expect("start");
+    let mut recorder = saving(&file.0, &mission, RecorderOptions::default());
     let mut frame = mission.frame(0);
     frame.uavs.pop();
     let err = recorder.record_frame(&frame).expect_err("one UAV missing");

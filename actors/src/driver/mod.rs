@@ -201,12 +201,10 @@ fn start_recorder(
         RecorderOptions {
             record_tree: options.record_tree,
             open_on: options.open_on,
-            flush_every_frames: match options.pacing {
-                Pacing::AsFastAsPossible => crate::recorder::FLUSH_EVERY_FRAMES,
-                Pacing::Realtime { factor } => {
-                    Recorder::flush_every_frames_paced(setup.record_rate_hz, factor)
-                }
-            },
+            flush_every_frames: RecorderOptions::flush_every_frames_for(
+                options.pacing,
+                setup.record_rate_hz,
+            ),
             ..RecorderOptions::default()
         },
     )?;

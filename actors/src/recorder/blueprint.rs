@@ -15,8 +15,7 @@ use rerun::blueprint::{
     Spatial3DView, Tabs, TextLogView, TimePanel, TimeSeriesView, Vertical,
 };
 use rerun::datatypes::{TimeInt, TimeRange, TimeRangeBoundary, VisibleTimeRange};
-use rerun::external::re_log_types::ArrowMsg;
-use rerun::external::re_log_types::BlueprintActivationCommand;
+use rerun::external::re_log_types::{ArrowMsg, BlueprintActivationCommand};
 use rerun::external::re_sdk_types::blueprint::archetypes::{
     EyeControls3D, PlotLegend, TextLogColumns, TimeAxis, VisibleTimeRanges,
 };

@@ -87,6 +87,8 @@ pub mod synthetic;
 
 use rerun::RecordingStream;
 
+use crate::clock::Pacing;
+
 pub use blueprint::{
     EventTab, blueprint_plots, default_blueprint, send_blueprint, whole_run, window,
 };
@@ -113,8 +115,8 @@ pub const STEP: &str = "step";
 ///
 /// Every chunk costs Rerun's file writer a fixed amount of work (its Arrow schema, two
 /// re-parsings, a row of the file's index: about 0.3 M instructions whatever its size), so
-/// fewer, bigger chunks make the recording cheaper: 3000 frames instead of 1000 took a sixth
-/// off the writer's work for paper-test1. 3000 rows keep the widest plot entity (nine series:
+/// fewer, bigger chunks make the recording cheaper: 3000 frames instead of 1000 took about an
+/// eighth off the writer's work for paper-test1. 3000 rows keep the widest plot entity (nine series:
 /// 3000 × (9 × 8 B + 36 B of row id, times and offset) ≈ 324 kB) under the viewer store's
 /// limits for one chunk (4096 rows, 384 KiB), so the viewer keeps the chunks as they come.
 /// Unpaced, 3000 frames are under 50 ms of wall time, so a live viewer still updates often.
@@ -129,7 +131,7 @@ pub struct RecorderOptions {
     /// Larger batches make fewer, bigger chunks; a live viewer updates once per batch.
     ///
     /// The default, [`FLUSH_EVERY_FRAMES`], suits a run as fast as the machine allows; a run
-    /// paced for a person to watch ([`Recorder::flush_every_frames_paced`]) sends smaller
+    /// paced for a person to watch ([`RecorderOptions::flush_every_frames_for`]) sends smaller
     /// batches more often.
     pub flush_every_frames: usize,
     /// Trail sampling period [s] (sim time).
@@ -164,6 +166,25 @@ impl std::str::FromStr for OpenOn {
                 Some(Ok(n)) if n >= 1 => Ok(Self::Handover(n)),
                 _ => Err(bad()),
             },
+        }
+    }
+}
+
+impl RecorderOptions {
+    /// Frames per batch ([`RecorderOptions::flush_every_frames`]) for a run at `pacing`,
+    /// recorded at `record_rate_hz`: [`FLUSH_EVERY_FRAMES`] as fast as the machine allows;
+    /// paced at `factor` simulated seconds per wall second, two batches per wall second, so a
+    /// live viewer follows the run smoothly (the cost does not matter when the run waits for
+    /// the wall clock).
+    pub fn flush_every_frames_for(pacing: Pacing, record_rate_hz: f64) -> usize {
+        let Pacing::Realtime { factor } = pacing else {
+            return FLUSH_EVERY_FRAMES;
+        };
+        let frames = (0.5 * record_rate_hz * factor).ceil();
+        if frames.is_finite() && frames >= 1.0 {
+            (frames as usize).min(FLUSH_EVERY_FRAMES)
+        } else {
+            1
         }
     }
 }
@@ -229,18 +250,6 @@ impl Recorder {
         Ok(Self {
             active: Some(Box::new(active)),
         })
-    }
-
-    /// Frames per batch for a run paced at `factor` simulated seconds per wall second and
-    /// recorded at `record_rate_hz`: two batches per wall second, so a live viewer follows
-    /// the run smoothly (the cost does not matter when the run waits for the wall clock).
-    pub fn flush_every_frames_paced(record_rate_hz: f64, factor: f64) -> usize {
-        let frames = (0.5 * record_rate_hz * factor).ceil();
-        if frames.is_finite() && frames >= 1.0 {
-            (frames as usize).min(FLUSH_EVERY_FRAMES)
-        } else {
-            1
-        }
     }
 
     /// Whether anything is recorded. Skip building records when this is false.
@@ -400,13 +409,16 @@ mod tests {
 
     #[test]
     fn a_paced_run_sends_two_batches_per_wall_second() {
+        let paced =
+            |factor| RecorderOptions::flush_every_frames_for(Pacing::Realtime { factor }, 50.0);
         // 50 Hz in real time: 25 frames per half second; 4x: 100.
-        assert_eq!(Recorder::flush_every_frames_paced(50.0, 1.0), 25);
-        assert_eq!(Recorder::flush_every_frames_paced(50.0, 4.0), 100);
+        assert_eq!(paced(1.0), 25);
+        assert_eq!(paced(4.0), 100);
         // Never fewer than one frame, never more than an unpaced run's batch.
-        assert_eq!(Recorder::flush_every_frames_paced(50.0, 1e-3), 1);
+        assert_eq!(paced(1e-3), 1);
+        assert_eq!(paced(1e3), FLUSH_EVERY_FRAMES);
         assert_eq!(
-            Recorder::flush_every_frames_paced(50.0, 1e3),
+            RecorderOptions::flush_every_frames_for(Pacing::AsFastAsPossible, 50.0),
             FLUSH_EVERY_FRAMES
         );
     }
