@@ -7,8 +7,12 @@
 //! contact, the smallest UAV separation, and the seeds that failed with their reasons.
 //!
 //! ```text
-//! cargo run --release --example safety_seeds [-- [--seeds N] [--all] [--set KEY=VALUE]... [SCENARIO.toml ...]]
+//! cargo run --release --example safety_seeds [-- [--seeds N] [--master-seed M] [--all] [--set KEY=VALUE]... [SCENARIO.toml ...]]
 //! ```
+//!
+//! `--master-seed M` flies N seeds drawn from M (ChaCha8, 32-bit seeds as a user would type
+//! them) instead of 1..=N: seeds a user meets, not the ones the suite was tuned on. The same
+//! M gives the same seeds.
 //!
 //! `--set` overrides a scenario key as `skyrelay run --set` does (for example
 //! `--set sim.deconflict=false` shows the UAV–UAV contacts that deconfliction prevents);
@@ -32,6 +36,7 @@ fn main() -> anyhow::Result<()> {
     let mut files: Vec<PathBuf> = Vec::new();
     let mut overrides: Vec<(String, String)> = Vec::new();
     let mut show_all = false;
+    let mut master_seed: Option<u64> = None;
     let mut args = std::env::args().skip(1);
     while let Some(a) = args.next() {
         match a.as_str() {
@@ -49,6 +54,13 @@ fn main() -> anyhow::Result<()> {
                     .split_once('=')
                     .ok_or_else(|| anyhow::anyhow!("--set {kv}: expected KEY=VALUE"))?;
                 overrides.push((k.to_owned(), v.to_owned()));
+            }
+            "--master-seed" => {
+                master_seed = Some(
+                    args.next()
+                        .ok_or_else(|| anyhow::anyhow!("--master-seed needs a number"))?
+                        .parse()?,
+                )
             }
             "--all" => show_all = true,
             _ => files.push(PathBuf::from(a)),
@@ -69,6 +81,16 @@ fn main() -> anyhow::Result<()> {
     }
     let jobs = std::thread::available_parallelism().map_or(1, |n| n.get());
 
+    let run_seeds: Vec<u64> = match master_seed {
+        Some(m) => {
+            use rand::{Rng, SeedableRng};
+            let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(m);
+            println!("seeds drawn from master seed {m}");
+            (0..seeds).map(|_| u64::from(rng.random::<u32>())).collect()
+        }
+        None => (1..=seeds).collect(),
+    };
+
     // Simulation.
     println!(
         "{:<16} {:>5} {:>9} {:>13} {:>15} {:>16}  failed seeds",
@@ -80,7 +102,7 @@ fn main() -> anyhow::Result<()> {
             .map(|(k, v)| (k.as_str(), v.as_str()))
             .collect();
         let base = Scenario::load_with_overrides(file, &pairs)?;
-        let tasks: Mutex<Vec<u64>> = Mutex::new((1..=seeds).rev().collect());
+        let tasks: Mutex<Vec<u64>> = Mutex::new(run_seeds.iter().rev().copied().collect());
         let results: Mutex<Vec<(u64, MissionSummary)>> = Mutex::new(Vec::new());
         std::thread::scope(|s| {
             for _ in 0..jobs {

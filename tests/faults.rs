@@ -933,13 +933,16 @@ fn a_planner_crash_or_hang_leaves_replans_unanswered_and_the_reason_names_it() {
     assert_eq!(restarted.sim_time_s, clean.sim_time_s);
     assert_eq!(restarted.uavs[0].replans, clean.uavs[0].replans);
 
-    let hung = run(r#"[{ kind = "hang", actor = "planner", at_s = 100, duration_s = 20 }]"#);
+    let hung = run(r#"[{ kind = "hang", actor = "planner", at_s = 110, duration_s = 20 }]"#);
     assert_eq!(hung.outcome, OutcomeKind::Completed, "{}", hung.reason);
-    // Every request made in 100–120 s went unanswered: uav1 at 109.65, uav2 at 114.65, uav1
-    // at 114.75 (its second request), then both again at 119.75 and 119.85 s.
+    // Every request made in 110–130 s went unanswered: uav1 at 115.95, uav2 at 120.95, uav1
+    // at 121.05 (its second request), then both again at 126.05 and 126.15 s; the next pair,
+    // at 131.15 and 131.25 s, is answered.
     assert_eq!(hung.faults[0].missed, Some(5));
+    // Less than twice the hang: a request left unanswered is asked again after
+    // `sim.replan_after_s`, and the other UAV holds for the first one meanwhile (36.1 s).
     let late = hung.sim_time_s - clean.sim_time_s;
-    assert!((5.0..20.0).contains(&late), "the hang cost {late:.2} s");
+    assert!((5.0..40.0).contains(&late), "the hang cost {late:.2} s");
 
     let gone = run(r#"[{ kind = "crash", actor = "planner", at_s = 1, restart = false }]"#);
     assert_eq!(gone.outcome, OutcomeKind::Failed);

@@ -153,10 +153,10 @@ fn a_completed_mission_has_no_contact_and_a_contact_fails_a_delivered_one() {
     let s = run("relay", &[]);
     assert_eq!(s.outcome, OutcomeKind::Completed, "{}", s.reason);
     assert!(s.safety.contacts.is_empty(), "{:?}", s.safety.contacts);
-    // Seed 121 without deconfliction: UAV2's path meets UAV1's in the air, and the mission
+    // Seed 113 without deconfliction: UAV2's path meets UAV1's in the air, and the mission
     // that delivers the payload fails with that contact as its reason (with deconfliction
     // the same seed completes: tests/traffic.rs).
-    let crossing = run("relay", &[("seed", "121"), ("sim.deconflict", "false")]);
+    let crossing = run("relay", &[("seed", "113"), ("sim.deconflict", "false")]);
     assert_eq!(crossing.outcome, OutcomeKind::Failed, "{}", crossing.reason);
     assert!(
         crossing.reason.starts_with("uav1 came too close to uav2")

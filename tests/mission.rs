@@ -83,6 +83,20 @@ fn the_relay_completes_with_an_accurate_handover() {
     }
 }
 
+/// Issue 34's seed: uav1's transport path left its pickup platform (block 7) sideways at the
+/// planner's clearance, the payload came on as it slid over the edge, and the UAV sagged 7 cm
+/// into the block. The leg now climbs straight up first (`mission/planner/lift.rs`).
+#[test]
+fn a_carrier_sagging_at_lift_off_stays_clear_of_its_platform() {
+    let s = run("relay", &[("seed", "561169683")]);
+    assert!(
+        s.safety.contacts.is_empty(),
+        "contacts: {:?}",
+        s.safety.contacts
+    );
+    assert_eq!(s.outcome, OutcomeKind::Completed, "{}", s.reason);
+}
+
 #[test]
 fn the_relays_mass_estimates_converge_within_five_seconds_of_the_lift_off() {
     // Issue 4's target: the payload-mass estimate *stays* within 5 % of the true mass from

@@ -30,9 +30,9 @@ fn uav_contacts(s: &MissionSummary) -> usize {
 /// (`cargo run --release --example safety_seeds -- --seeds 300 --set sim.deconflict=false`
 /// lists them).
 const CROSSINGS: &[(&str, u64)] = &[
-    ("relay", 121),
-    ("relay", 217),
-    ("three-uav", 201),
+    ("relay", 113),
+    ("relay", 262),
+    ("three-uav", 145),
     ("mid-air", 62),
 ];
 

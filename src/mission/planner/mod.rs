@@ -28,6 +28,7 @@ use super::setup::{HandoverMode, MissionSetup};
 
 mod build;
 mod leg;
+mod lift;
 
 pub use build::standoff_distance_m;
 use build::{meeting_point, route_then_septic, septic_law, shares_of_last};
@@ -215,7 +216,7 @@ impl MissionPlanner {
             .flatten();
         match id.leg {
             Leg::ToPickup => (home, standoff.unwrap_or(pickup)),
-            Leg::Transport => (pickup, drop),
+            Leg::Transport => (self.lift_point(id).unwrap_or(pickup), drop),
             Leg::Return => (self.exit_of(id.uav).unwrap_or(drop), home),
         }
     }
@@ -265,6 +266,12 @@ impl MissionPlanner {
         free: &dyn Fn(DVec3, DVec3) -> bool,
     ) -> Result<Trajectory, TrajectoryError> {
         let cfg = &self.setup.trajectory;
+        if let Some(climb_s) = self.lift_off_share_s(id, waypoints, duration_s)? {
+            // The climb off the platform, rest to rest, then the leg from the lift point.
+            let mut t = Trajectory::build(&septic_law(cfg), &waypoints[..2], climb_s, 0.0, free)?;
+            t.append(self.build_leg(id, &waypoints[1..], duration_s - climb_s, free)?)?;
+            return Ok(t);
+        }
         let n = waypoints.len();
         let dock = self.dock_time_s().min(0.5 * duration_s);
         let gated =
@@ -412,7 +419,7 @@ impl MissionPlanner {
                     message: e.to_string(),
                 }
             })?;
-        Ok(self.with_move_out(id, self.with_move_in(id, plan)))
+        Ok(self.with_lift_off(id, self.with_move_out(id, self.with_move_in(id, plan))))
     }
 
     /// A relay giver's return leg starts with the level move out from the handover point to
