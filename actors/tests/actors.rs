@@ -269,9 +269,9 @@ mod determinism {
     fn planner_faults_give_the_ticks_of_the_plain_loop() {
         let clean = load_setup(&scenario_path("mid-air.toml"), Some(27), &[]).expect("loads");
         let clean = plain_digests(&clean);
-        // The first replan is asked in tick 2192 (ending at 109.65 s) and its answer flown
+        // The first replan is asked in tick 2318 (ending at 115.95 s) and its answer flown
         // from the next.
-        let replan_tick = 2193;
+        let replan_tick = 2319;
         for (faults, differs_at) in [
             (
                 r#"[{ kind = "crash", actor = "planner", at_s = 100 }]"#,

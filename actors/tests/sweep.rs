@@ -262,7 +262,7 @@ fn three_shards_merged_give_the_unsharded_lines_and_table() {
 }
 
 /// The table breaks the runs down by the fault kinds that hit them: an estimator crash drawn
-/// at 1 s or after the 120 s limit splits the runs into `crash` and `none`, each with its own
+/// at 1 s or after the 135 s limit splits the runs into `crash` and `none`, each with its own
 /// completion rate, and the groups add up to all runs. (The crash's panic is the fault: the
 /// sweep counted it as the run panicking until this test.)
 #[test]
@@ -314,7 +314,7 @@ fn the_table_breaks_the_runs_down_by_the_fault_kinds_that_hit_them() {
 #[test]
 fn a_latency_that_makes_runs_fail_lowers_the_completion_rate_of_its_bin() {
     let out = temp("fails.jsonl");
-    // 45 s on uav2's radio: the handover's messages come too late for the 120 s limit.
+    // 60 s on uav2's radio (the most a link may have): the handover's messages come too late for the 135 s limit.
     sweep_ok(
         &short(),
         &out,
@@ -322,7 +322,7 @@ fn a_latency_that_makes_runs_fail_lowers_the_completion_rate_of_its_bin() {
             "--runs",
             "8",
             "--vary",
-            "comms.link.1.latency_s=0.1,45",
+            "comms.link.1.latency_s=0.1,60",
             "--json",
         ],
     );
@@ -330,7 +330,7 @@ fn a_latency_that_makes_runs_fail_lowers_the_completion_rate_of_its_bin() {
     let table: Value = serde_json::from_slice(&o.stdout).expect("JSON table");
     let bins = table["by_key"][0]["bins"].as_array().expect("bins");
     assert_eq!(bins[0]["label"], "0.1");
-    assert_eq!(bins[1]["label"], "45");
+    assert_eq!(bins[1]["label"], "60");
     let (fast, slow) = (&bins[0], &bins[1]);
     let rate = |g: &Value| g["completion_rate"].as_f64().expect("a rate");
     assert!(fast["runs"].as_u64() > Some(0) && slow["runs"].as_u64() > Some(0));
@@ -344,7 +344,7 @@ fn a_latency_that_makes_runs_fail_lowers_the_completion_rate_of_its_bin() {
         fast["runs"].as_u64(),
         "exactly the fast runs complete"
     );
-    // The 45 s runs end at the time limit; the cause table says so.
+    // The 60 s runs end at the time limit; the cause table says so.
     let causes = table["by_cause"].as_array().expect("causes");
     let time_limit = causes
         .iter()
@@ -361,7 +361,7 @@ fn a_latency_that_makes_runs_fail_lowers_the_completion_rate_of_its_bin() {
     let (_, runs) = read(&out);
     let mut sync: Vec<f64> = runs
         .iter()
-        .filter(|r| r["set"][0][1] == "45")
+        .filter(|r| r["set"][0][1] == "60")
         .flat_map(|r| {
             r["summary"]["handovers"]
                 .as_array()
@@ -375,7 +375,7 @@ fn a_latency_that_makes_runs_fail_lowers_the_completion_rate_of_its_bin() {
     let nearest = |p: f64| sync[((p / 100.0 * sync.len() as f64).ceil() as usize).max(1) - 1];
     assert_eq!(slow["sync_time_s"]["p50"].as_f64(), Some(nearest(50.0)));
     assert_eq!(slow["sync_time_s"]["p90"].as_f64(), Some(nearest(90.0)));
-    // 45 s of latency shows in the sync time: the receiver hears the put-down that late.
+    // 60 s of latency shows in the sync time: the receiver hears the put-down that late.
     assert!(nearest(50.0) > 40.0, "{sync:?}");
     assert!(fast["sync_time_s"]["p99"].as_f64().expect("p99") < 40.0);
 }
