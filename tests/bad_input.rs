@@ -5,7 +5,9 @@
 //!   mission that cannot be planned or flown) and a substring of the message
 //!   (`# message: …`). Exit 2 files must be refused by [`Scenario::load`] with the message;
 //!   exit 1 files must load and then fail (a planning error, or a failed outcome) with it.
-//!   `actors/tests/cli.rs` checks the same files through the binary's exit codes.
+//!   `actors/tests/cli.rs` checks the same files through the binary's exit codes. Every
+//!   exit 2 message starts with `file:line:col: ` and names the file's own key, never a
+//!   core field (`…_ned`); an optional `# at: LINE:COL` header pins where.
 //! * A fuzz target: a proptest over mutated bundled scenarios (numbers replaced by extremes,
 //!   arrays lengthened and shortened, keys dropped, keys set through the `--set` path)
 //!   asserting that loading never panics and that whatever loads runs a short mission without
@@ -22,11 +24,13 @@ fn corpus_dir() -> PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/bad-scenarios")
 }
 
-/// One corpus file: its path, expected exit code and message substring.
+/// One corpus file: its path, expected exit code, message substring and, if given, the
+/// `line:col` the message must name.
 struct Case {
     path: PathBuf,
     expect: i32,
     message: String,
+    at: Option<String>,
 }
 
 fn corpus() -> Vec<Case> {
@@ -40,18 +44,23 @@ fn corpus() -> Vec<Case> {
         .into_iter()
         .map(|path| {
             let text = std::fs::read_to_string(&path).expect("read corpus file");
-            let header = |key: &str| {
+            let optional = |key: &str| {
                 text.lines()
                     .find_map(|l| l.strip_prefix(&format!("# {key}: ")))
+                    .map(str::to_owned)
+            };
+            let header = |key: &str| {
+                optional(key)
                     .unwrap_or_else(|| panic!("{}: no `# {key}:` header", path.display()))
-                    .to_owned()
             };
             let expect = header("expect").parse().expect("expect is 1 or 2");
             let message = header("message");
+            let at = optional("at");
             Case {
                 path,
                 expect,
                 message,
+                at,
             }
         })
         .collect()
@@ -77,7 +86,27 @@ fn every_bad_file_is_refused_by_loading_with_its_message() {
                 e.to_string(),
                 c.message
             )),
-            Err(_) => {}
+            Err(e) => {
+                let text = e.to_string();
+                let file = c.path.display().to_string();
+                let placed = text
+                    .strip_prefix(&format!("{file}:"))
+                    .and_then(|rest| rest.split_once(": "))
+                    .and_then(|(at, _)| at.split_once(':'))
+                    .and_then(|(l, c)| Some((l.parse::<usize>().ok()?, c.parse::<usize>().ok()?)))
+                    .filter(|&(l, c)| l > 0 && c > 0);
+                if placed.is_none() {
+                    wrong.push(format!("{file}: {text:?} does not start with {file}:LINE:COL: "));
+                }
+                if text.contains("_ned") {
+                    wrong.push(format!("{file}: {text:?} names a core field"));
+                }
+                if let Some(at) = &c.at
+                    && !text.starts_with(&format!("{file}:{at}: "))
+                {
+                    wrong.push(format!("{file}: {text:?} is not placed at {at}"));
+                }
+            }
         }
     }
     assert!(wrong.is_empty(), "{}", wrong.join("\n"));
@@ -159,6 +188,113 @@ fn every_bundled_scenario_still_loads() {
             Scenario::load(&p).unwrap_or_else(|e| panic!("{}: {e}", p.display()));
         }
     }
+}
+
+/// Every fixed-length array of the schema, one per line, with the path its error names.
+const EVERY_FIXED_ARRAY: &[(&str, &str)] = &[
+    ("[payload]", ""),
+    ("pickup = [17, 10, 14.5]", "payload.pickup"),
+    ("drop = [10, 3, 12.5]", "payload.drop"),
+    ("[handover]", ""),
+    ("points = [[10, 15, 16.5]]", "handover.points[0]"),
+    ("[world]", ""),
+    ("bounds_min = [-5, -5, 0]", "world.bounds_min"),
+    ("bounds_max = [35, 35, 30]", "world.bounds_max"),
+    ("[[world.boxes]]", ""),
+    ("center = [30, 30, 5]", "world.boxes[0].center"),
+    ("half_extents = [1, 1, 1]", "world.boxes[0].half_extents"),
+    ("[[world.cylinders]]", ""),
+    ("center = [30, 25, 5]", "world.cylinders[0].center"),
+    ("radius = 1", ""),
+    ("height = 2", ""),
+    ("[[world.walls]]", ""),
+    ("from = [30, 0]", "world.walls[0].from"),
+    ("to = [30, 5]", "world.walls[0].to"),
+    ("height = 2", ""),
+    ("thickness = 0.2", ""),
+    ("[[world.moving]]", ""),
+    ("shape = \"box\"", ""),
+    ("half_extents = [1, 1, 1]", "world.moving[0].half_extents"),
+    ("motion = \"linear\"", ""),
+    ("start = [30, 20, 5]", "world.moving[0].start"),
+    ("velocity = [0, 1, 0]", "world.moving[0].velocity"),
+    ("[[world.moving]]", ""),
+    ("shape = \"box\"", ""),
+    ("half_extents = [1, 1, 1]", "world.moving[1].half_extents"),
+    ("motion = \"circular\"", ""),
+    ("orbit_center = [30, 10, 5]", "world.moving[1].orbit_center"),
+    ("orbit_radius = 2", ""),
+    ("angular_speed_deg_s = 10", ""),
+    ("[[world.moving]]", ""),
+    ("shape = \"box\"", ""),
+    ("half_extents = [1, 1, 1]", "world.moving[2].half_extents"),
+    ("motion = \"waypoints\"", ""),
+    ("points = [[30, 5, 5], [30, 8, 5]]", "world.moving[2].points[0]"),
+    ("speed = 1", ""),
+    ("[vehicle]", ""),
+    ("inertia_kg_m2 = [0.24, 0.24, 0.48]", "vehicle.inertia_kg_m2"),
+    ("max_torque_nm = [10, 10, 10]", "vehicle.max_torque_nm"),
+    ("[control]", ""),
+    ("position_ki = [0, 0, 0]", "control.position_ki"),
+    ("[control.gains]", ""),
+    ("position = [{ kp = 5, kd = 3 }, { kp = 5, kd = 3 }, { kp = 3, kd = 2 }]", "control.gains.position"),
+    ("attitude = [{ kp = 50, kd = 10 }, { kp = 50, kd = 10 }, { kp = 20, kd = 5 }]", "control.gains.attitude"),
+    ("[[uav]]", ""),
+    ("home = [0, 0, 0.5]", "uav[0].home"),
+    ("[uav.vehicle]", ""),
+    ("inertia_kg_m2 = [0.24, 0.24, 0.48]", "uav[0].vehicle.inertia_kg_m2"),
+    ("max_torque_nm = [10, 10, 10]", "uav[0].vehicle.max_torque_nm"),
+    ("[uav.control]", ""),
+    ("position_ki = [0, 0, 0]", "uav[0].control.position_ki"),
+    ("[uav.control.gains]", ""),
+    ("position = [{ kp = 5, kd = 3 }, { kp = 5, kd = 3 }, { kp = 3, kd = 2 }]", "uav[0].control.gains.position"),
+    ("attitude = [{ kp = 50, kd = 10 }, { kp = 50, kd = 10 }, { kp = 20, kd = 5 }]", "uav[0].control.gains.attitude"),
+    ("[[uav]]", ""),
+    ("home = [0, 20, 0.5]", "uav[1].home"),
+    ("[[faults]]", ""),
+    ("kind = \"wind\"", ""),
+    ("velocity = [1, 0, 0]", "faults[0].velocity"),
+    ("gust = [0, 1, 0]", "faults[0].gust"),
+    ("[[faults]]", ""),
+    ("kind = \"sensor\"", ""),
+    ("position_bias = [0, 0, 0]", "faults[1].position_bias"),
+    ("velocity_bias = [0, 0, 0]", "faults[1].velocity_bias"),
+    ("attitude_bias_rad = [0, 0, 0]", "faults[1].attitude_bias_rad"),
+];
+
+#[test]
+fn every_fixed_length_array_one_element_too_long_is_refused_at_its_line() {
+    let lines: Vec<&str> = EVERY_FIXED_ARRAY.iter().map(|(l, _)| *l).collect();
+    for (k, (line, path)) in EVERY_FIXED_ARRAY.iter().enumerate() {
+        if path.is_empty() {
+            continue;
+        }
+        let mut text = lines.clone();
+        // One more element in the array (for an array of arrays, in its first element).
+        let longer = match line.find("[[") {
+            Some(_) => line.replacen("]", ", 9]", 1),
+            None if line.contains('{') => line.replacen("}]", "}, { kp = 1, kd = 1 }]", 1),
+            None => line.replacen("]", ", 9]", 1),
+        };
+        text[k] = &longer;
+        let doc = text.join("\n");
+        let e = Scenario::from_toml_str(&doc, "every")
+            .expect_err(&format!("{path} one longer must be refused"));
+        let want = format!("every:{}:", k + 1);
+        let msg = e.to_string();
+        assert!(
+            msg.starts_with(&want) && msg.contains(&format!("{path}: must have exactly")),
+            "{path}: {msg}"
+        );
+    }
+    // Every array as written is of the right length (so each refusal above is the one array).
+    let e = Scenario::from_toml_str(&lines.join("\n"), "every")
+        .map(|_| ())
+        .map_err(|e| e.to_string());
+    assert!(
+        e.as_ref().err().is_none_or(|m| !m.contains("must have exactly")),
+        "{e:?}"
+    );
 }
 
 // ------------------------------------------------------------------------------- fuzz

@@ -30,7 +30,7 @@ fn load(name: &str) -> Scenario {
 /// The `Field` error of `text`, or a panic saying what came instead.
 fn field_error(text: &str) -> (String, String) {
     match Scenario::from_toml_str(text, "test") {
-        Err(ScenarioError::Field { path, problem }) => (path, problem),
+        Err(ScenarioError::Field { path, problem, .. }) => (path, problem),
         Err(other) => panic!("expected a field error, got {other}"),
         Ok(_) => panic!("expected a field error, the scenario validated:\n{text}"),
     }
@@ -535,8 +535,8 @@ fn world_shapes_are_checked_and_converted_to_ned() {
 fn duplicate_obstacle_names_are_rejected() {
     assert_field(
         "[[world.boxes]]\nname = \"block3\"\ncenter = [20, 20, 20]\nhalf_extents = [0.5, 0.5, 0.5]\n",
-        "world",
-        "block3",
+        "world.boxes[0].name",
+        "\"block3\" is already the name of an obstacle of world.preset",
     );
 }
 
@@ -555,7 +555,7 @@ fn moving_obstacles_need_the_fields_of_their_motion() {
     assert_field(
         "[[world.moving]]\nshape = \"cylinder\"\nradius = 0.5\nheight = 2\nmotion = \"waypoints\"\npoints = [[1, 1, 1]]\nspeed = 1\n",
         "world.moving[0].points",
-        "at least 2",
+        "must be >= 2 and <= 1000 (waypoints), got 1",
     );
     assert_field(
         "[[world.moving]]\nshape = \"cylinder\"\nradius = 0.5\nheight = 2\nmotion = \"circular\"\norbit_center = [5, 5, 5]\norbit_radius = 2\n",
@@ -630,14 +630,14 @@ fn overrides_create_sections_and_index_uavs() {
 #[test]
 fn an_unknown_override_key_is_an_error_naming_it() {
     match Scenario::from_toml_with_overrides("", "t", &[("planner.delt_m", "3")]) {
-        Err(ScenarioError::Field { path, problem }) => {
+        Err(ScenarioError::Field { path, problem, .. }) => {
             assert_eq!(path, "planner.delt_m");
             assert!(problem.contains("delt_m"), "{problem}");
         }
         other => panic!("{other:?}"),
     }
     match Scenario::from_toml_with_overrides("", "t", &[("uav.3.home", "[1, 1, 1]")]) {
-        Err(ScenarioError::Field { path, problem }) => {
+        Err(ScenarioError::Field { path, problem, .. }) => {
             // A file without [[uav]] has no UAV 3 to set (index 0 would append one).
             assert_eq!(path, "uav.3.home");
             assert!(problem.contains("index 3 is out of range"), "{problem}");

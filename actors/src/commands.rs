@@ -10,7 +10,7 @@ use skyrelay::frames::ned_to_enu;
 use skyrelay::mission::{
     Leg, LegId, MissionError, MissionPlanner, MissionSetup, MissionSummary, OutcomeKind,
 };
-use skyrelay::scenario::{Scenario, ScenarioError};
+use skyrelay::scenario::Scenario;
 
 use crate::cli::{
     CheckArgs, Cli, Command, PlanArgs, RecordingArgs, RunArgs, RuntimeFlavor, SweepArgs,
@@ -53,16 +53,10 @@ pub fn load_setup(
     seed: Option<u64>,
     overrides: &[(String, String)],
 ) -> anyhow::Result<MissionSetup> {
-    let scenario = match with_override_pairs(seed, overrides, |pairs| {
+    // Every scenario error names the file (and where in it the key is written).
+    let scenario = with_override_pairs(seed, overrides, |pairs| {
         Scenario::load_with_overrides(path, pairs)
-    }) {
-        Ok(scenario) => scenario,
-        // A parse error names the file already; a field error names only the field.
-        Err(e @ ScenarioError::Field { .. }) => {
-            return Err(anyhow::Error::new(e).context(path.display().to_string()));
-        }
-        Err(e) => return Err(e.into()),
-    };
+    })?;
     // The scenario's validation includes everything the mission checks when it is assembled
     // (tick grid, handover geometry), so what `run` would refuse, `check` refuses too.
     Ok(MissionSetup::from_scenario(&scenario))
@@ -144,8 +138,63 @@ pub fn run_blocking(
     Ok(run)
 }
 
+/// Checks that `path`, given to `option`, can be written, before anything runs (a mission
+/// that flies for minutes must not fail at the end for a typo in its output's directory):
+/// not a directory, in a directory that exists, where a file can be made or this one
+/// opened for writing. Nothing is left behind: a probe file made here is removed at once,
+/// an existing file is opened without truncating.
+pub fn check_output(option: &str, path: &Path) -> anyhow::Result<()> {
+    let shown = path.display();
+    if path.as_os_str().is_empty() {
+        anyhow::bail!("{option}: the path is empty");
+    }
+    if path.is_dir() {
+        anyhow::bail!("{option} {shown}: is a directory, not a file");
+    }
+    let dir = match path.parent() {
+        Some(p) if !p.as_os_str().is_empty() => p,
+        _ => Path::new("."),
+    };
+    if !dir.is_dir() {
+        if dir.exists() {
+            anyhow::bail!("{option} {shown}: {} is not a directory", dir.display());
+        }
+        anyhow::bail!(
+            "{option} {shown}: the directory {} does not exist",
+            dir.display()
+        );
+    }
+    if path.exists() {
+        std::fs::OpenOptions::new()
+            .append(true)
+            .open(path)
+            .with_context(|| format!("{option} {shown}: the file cannot be written"))?;
+    } else {
+        std::fs::OpenOptions::new()
+            .write(true)
+            .create_new(true)
+            .open(path)
+            .with_context(|| {
+                format!(
+                    "{option} {shown}: a file cannot be made in {}",
+                    dir.display()
+                )
+            })?;
+        std::fs::remove_file(path)
+            .with_context(|| format!("{option} {shown}: removing the probe file"))?;
+    }
+    Ok(())
+}
+
 /// `skyrelay run`.
 pub fn run(args: &RunArgs, sim_clock: Option<SimClock>) -> anyhow::Result<ExitCode> {
+    // The outputs first: nothing is loaded, planned or flown for a run that cannot write them.
+    if let Some(target) = args.json.as_deref().filter(|t| *t != "-") {
+        check_output("--json", Path::new(target))?;
+    }
+    if let Some(save) = &args.recording.save {
+        check_output("--save", save)?;
+    }
     let sink = record_sink(&args.recording)?;
     if sink.is_enabled() && args.scenarios.len() > 1 {
         anyhow::bail!(
@@ -441,6 +490,20 @@ pub fn plan(args: &PlanArgs) -> anyhow::Result<ExitCode> {
 
 /// `skyrelay sweep`.
 pub fn sweep(args: &SweepArgs) -> anyhow::Result<ExitCode> {
+    let svg = args
+        .svg
+        .clone()
+        .unwrap_or_else(|| args.out.with_extension("svg"));
+    // Both outputs before the first run: the picture is drawn only after the last one.
+    check_output("--out", &args.out)?;
+    check_output(
+        if args.svg.is_some() {
+            "--svg"
+        } else {
+            "--svg (default: --out with .svg)"
+        },
+        &svg,
+    )?;
     let config = crate::sweep::SweepConfig::new(
         &args.scenario,
         args.runs,
@@ -452,10 +515,6 @@ pub fn sweep(args: &SweepArgs) -> anyhow::Result<ExitCode> {
         args.resume,
     )?;
     crate::sweep::execute(&config, &crate::sweep::run::actor_run)?;
-    let svg = args
-        .svg
-        .clone()
-        .unwrap_or_else(|| args.out.with_extension("svg"));
     report_sweep(
         std::slice::from_ref(&args.out),
         args.json,
@@ -466,6 +525,9 @@ pub fn sweep(args: &SweepArgs) -> anyhow::Result<ExitCode> {
 
 /// `skyrelay sweep-report`.
 pub fn sweep_report(args: &SweepReportArgs) -> anyhow::Result<ExitCode> {
+    if let Some(svg) = &args.svg {
+        check_output("--svg", svg)?;
+    }
     report_sweep(&args.files, args.json, args.svg.as_deref(), args.bins)
 }
 

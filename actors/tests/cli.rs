@@ -299,3 +299,97 @@ fn the_log_and_the_recording_tell_the_story_in_the_same_words() {
     assert_eq!(level, skyrelay_actors::recorder::EventLevel::Info);
     assert!(err.contains(&text), "{text:?} is not in the log:\n{err}");
 }
+
+// ------------------------------------------------------- issue 29: outputs checked first
+
+/// A fresh empty directory of this test's own under the target's temp dir.
+fn temp_dir(name: &str) -> PathBuf {
+    let dir = Path::new(env!("CARGO_TARGET_TMPDIR")).join(name);
+    let _ = std::fs::remove_dir_all(&dir);
+    std::fs::create_dir_all(&dir).expect("make the temp dir");
+    dir
+}
+
+/// The command failed with exit 2 before anything ran: its error names `option` and
+/// `problem`, and no mission was announced, planned or flown.
+fn refused_before_running(o: &Output, option: &str, problem: &str) {
+    let err = stderr(o);
+    let out = String::from_utf8_lossy(&o.stdout);
+    assert_eq!(code(o), 2, "{err}{out}");
+    assert!(err.contains(option) && err.contains(problem), "{err}");
+    for flown in ["scenario ", "outcome", "seed "] {
+        assert!(
+            !out.contains(flown) && !err.contains(flown),
+            "it ran: {out}{err}"
+        );
+    }
+}
+
+#[test]
+fn run_refuses_an_unwritable_json_or_save_path_before_it_flies() {
+    let dir = temp_dir("outputs-run");
+    let plain_file = dir.join("a-file");
+    std::fs::write(&plain_file, "x").expect("write");
+    let p = scenario("paper-test1.toml");
+    let missing = "/nonexistent/dir/out.json".to_owned();
+    let under_a_file = plain_file.join("out.json").display().to_string();
+    let a_dir = dir.display().to_string();
+    for (option, path, problem) in [
+        ("--json", missing.as_str(), "the directory /nonexistent/dir does not exist"),
+        ("--json", under_a_file.as_str(), "is not a directory"),
+        ("--json", a_dir.as_str(), "is a directory, not a file"),
+        ("--save", "/nonexistent/dir/out.rrd", "does not exist"),
+        ("--save", a_dir.as_str(), "is a directory, not a file"),
+    ] {
+        let o = skyrelay(&["run", &p, option, path]);
+        refused_before_running(&o, &format!("{option} {path}"), problem);
+    }
+    let entries: Vec<_> = std::fs::read_dir(&dir).expect("dir").collect();
+    assert_eq!(entries.len(), 1, "only a-file: {entries:?}");
+}
+
+#[test]
+fn a_writable_output_path_is_accepted_and_the_check_leaves_nothing_behind() {
+    use skyrelay_actors::commands::check_output;
+    let dir = temp_dir("outputs-ok");
+    let new = dir.join("new.json");
+    check_output("--json", &new).expect("a new file in an existing directory");
+    assert!(!new.exists(), "the probe file is removed");
+    let old = dir.join("old.json");
+    std::fs::write(&old, "kept").expect("write");
+    check_output("--json", &old).expect("an existing file");
+    assert_eq!(std::fs::read_to_string(&old).expect("read"), "kept", "not truncated");
+    let e = check_output("--json", &dir).expect_err("a directory");
+    assert!(e.to_string().contains("is a directory"), "{e}");
+}
+
+#[test]
+fn sweep_and_sweep_report_refuse_unwritable_outputs_before_the_first_run() {
+    let dir = temp_dir("outputs-sweep");
+    let p = scenario("paper-test1.toml");
+    let out = dir.join("r.jsonl").display().to_string();
+    let sweep = |extra: &[&str]| {
+        let mut args = vec!["sweep", p.as_str(), "--runs", "1", "--jobs", "1"];
+        args.extend_from_slice(extra);
+        skyrelay(&args)
+    };
+    let o = sweep(&["--out", "/nonexistent/dir/r.jsonl"]);
+    refused_before_running(&o, "--out /nonexistent/dir/r.jsonl", "does not exist");
+    let o = sweep(&["--out", &out, "--svg", "/nonexistent/dir/p.svg"]);
+    refused_before_running(&o, "--svg /nonexistent/dir/p.svg", "does not exist");
+    // The default picture path (the results file with .svg) is checked too.
+    let a_dir = dir.join("p.svg");
+    std::fs::create_dir_all(&a_dir).expect("mkdir");
+    let o = sweep(&["--out", &dir.join("p.jsonl").display().to_string()]);
+    refused_before_running(&o, "--svg (default: --out with .svg)", "is a directory");
+    assert!(!dir.join("r.jsonl").exists() && !dir.join("p.jsonl").exists());
+    // sweep-report checks --svg before it reads the results.
+    let results = temp_file("outputs-report.jsonl", "");
+    let o = skyrelay(&[
+        "sweep-report",
+        &results.display().to_string(),
+        "--svg",
+        "/nonexistent/dir/p.svg",
+    ]);
+    refused_before_running(&o, "--svg /nonexistent/dir/p.svg", "does not exist");
+}

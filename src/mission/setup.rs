@@ -163,6 +163,20 @@ impl UavSetup {
     }
 }
 
+/// The one check of a mid-air meeting offset [m] (the receiver's distance from the handover
+/// point while it waits): beyond touching, `2 × uav_radius_m`, and within reach, below
+/// `dsync_m`. `None` when it can work, else the problem, in the scenario's keys. Scenario
+/// validation calls it for a `handover.meet_offset_m` given in the file,
+/// [`MissionSetup::validate`] for the resolved offset of a mid-air mission.
+pub fn meet_offset_problem(offset_m: f64, dsync_m: f64, uav_radius_m: f64) -> Option<String> {
+    let touch = 2.0 * uav_radius_m;
+    (!(offset_m > touch && offset_m < dsync_m)).then(|| {
+        format!(
+            "must be > 2 × sim.uav_radius_m = {touch} m (the UAVs must not touch while the receiver waits) and < handover.dsync_m = {dsync_m} m (or the UAVs can never be within reach), got {offset_m}"
+        )
+    })
+}
+
 impl MissionSetup {
     /// The report's mission (test 1) in the reconstructed paper scene, with the core's
     /// default configurations.
@@ -340,6 +354,15 @@ impl MissionSetup {
                 return bad(field, format!("must be finite and > 0, got {v}"));
             }
         }
+        if self.handover.mode == HandoverMode::MidAir
+            && let Some(problem) = meet_offset_problem(
+                self.handover.meet_offset_m,
+                self.handover.dsync_m,
+                self.uav_radius_m,
+            )
+        {
+            return bad("handover.meet_offset_m", problem);
+        }
         if !(self.handover.meet_offset_m.is_finite() && self.handover.meet_offset_m >= 0.0) {
             return bad(
                 "handover.meet_offset_m",
@@ -368,17 +391,6 @@ impl MissionSetup {
                 format!(
                     "the mid-air minimum separation ({min_sep} m) must be below the meeting offset ({} m), or every mid-air handover is a contact",
                     self.handover.meet_offset_m
-                ),
-            );
-        }
-        if self.handover.mode == HandoverMode::MidAir
-            && self.handover.meet_offset_m >= self.handover.dsync_m
-        {
-            return bad(
-                "handover.meet_offset_m",
-                format!(
-                    "the mid-air meeting offset ({} m) must be below dsync_m ({} m), or the UAVs can never be within reach",
-                    self.handover.meet_offset_m, self.handover.dsync_m
                 ),
             );
         }
@@ -425,5 +437,37 @@ impl MissionSetup {
             );
         }
         Ok(())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_meeting_offset_must_lie_between_touching_and_dsync() {
+        // UAV radius 0.2 m: touching at 0.4 m; dsync 0.5 m.
+        assert_eq!(meet_offset_problem(0.45, 0.5, 0.2), None);
+        for bad in [0.4, 0.39, 0.5, 0.6, -1.0, f64::NAN, f64::INFINITY] {
+            let problem = meet_offset_problem(bad, 0.5, 0.2).expect("refused");
+            assert!(problem.contains(&format!("got {bad}")), "{problem}");
+        }
+    }
+
+    #[test]
+    fn a_mid_air_setup_refuses_an_offset_the_scenario_would_refuse() {
+        let mut s = MissionSetup::paper();
+        s.handover.mode = HandoverMode::MidAir;
+        assert_eq!(s.validate(), Ok(()));
+        s.handover.meet_offset_m = 0.4;
+        match s.validate() {
+            Err(MissionError::InvalidConfig { field, .. }) => {
+                assert_eq!(field, "handover.meet_offset_m");
+            }
+            other => panic!("{other:?}"),
+        }
+        // A relay does not meet in the air: its offset is not checked against dsync.
+        s.handover.mode = HandoverMode::Relay;
+        assert_eq!(s.validate(), Ok(()));
     }
 }

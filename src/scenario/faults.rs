@@ -175,7 +175,7 @@ impl Check<'_> {
             None => self.err(
                 "uav",
                 format!(
-                    "no UAV is named \"{name}\" (UAVs: {})",
+                    "no UAV is named {name:?} (UAVs: {})",
                     self.names.join(", ")
                 ),
             ),
@@ -297,7 +297,7 @@ fn one(f: &RawFault, path: &str, names: &[String]) -> Result<Fault> {
         return c.err(
             "kind",
             format!(
-                "unknown fault kind \"{}\" (kinds: {})",
+                "unknown fault kind {:?} (kinds: {})",
                 f.kind,
                 all.join(", ")
             ),
@@ -370,7 +370,7 @@ fn one(f: &RawFault, path: &str, names: &[String]) -> Result<Fault> {
                     return c.err(
                         "model",
                         format!(
-                            "unknown loss model \"{other}\" (models: independent, gilbert-elliott)"
+                            "unknown loss model {other:?} (models: independent, gilbert-elliott)"
                         ),
                     );
                 }
@@ -532,7 +532,7 @@ fn software_agent(
         (Some("planner"), Some(_)) => c.err("uav", "the planner is on the ground: no `uav`"),
         (Some(other), _) => c.err(
             "actor",
-            format!("\"{other}\" cannot {verb} (agents: estimator, uav, coordinator, planner)"),
+            format!("{other:?} cannot {verb} (agents: estimator, uav, coordinator, planner)"),
         ),
         (None, _) => c.err(
             "actor",

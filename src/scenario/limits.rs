@@ -129,6 +129,13 @@ const FIXED_LENGTHS: &[(&str, usize)] = &[
     ("control.gains.attitude", 3),
     ("uav.*.control.gains.position", 3),
     ("uav.*.control.gains.attitude", 3),
+    ("control.position_ki", 3),
+    ("uav.*.control.position_ki", 3),
+    ("faults.*.velocity", 3),
+    ("faults.*.gust", 3),
+    ("faults.*.position_bias", 3),
+    ("faults.*.velocity_bias", 3),
+    ("faults.*.attitude_bias_rad", 3),
 ];
 
 /// Every fixed-length array of the document has its exact length (serde would cut a longer

@@ -41,16 +41,11 @@ pub(super) fn mission_keys(
             ),
         );
     }
-    if let Some(offset) = h.meet_offset_m
-        && !(offset > touch && offset < h.dsync_m)
-    {
-        return bad(
-            "handover.meet_offset_m",
-            format!(
-                "must be > 2 × sim.uav_radius_m = {touch} m (the UAVs must not touch while the receiver waits) and < handover.dsync_m = {} m, got {offset}",
-                h.dsync_m
-            ),
-        );
+    // Refused in any mode (a relay does not use it, but a value given is a value meant).
+    if let Some(problem) = h.meet_offset_m.and_then(|offset| {
+        crate::mission::setup::meet_offset_problem(offset, h.dsync_m, raw_sim.uav_radius_m)
+    }) {
+        return bad("handover.meet_offset_m", problem);
     }
     if let Some(timeout) = h.shared_hold_timeout_s {
         open_lo(
@@ -119,8 +114,14 @@ pub(super) fn mission_keys(
 
 // ---------------------------------------------------------------- the mission's own checks
 
-fn mission_error(e: MissionError) -> ScenarioError {
+/// The mission's error as a scenario key's; the first UAV's estimator sample time (the one
+/// the tick grid uses) is named by `sample_time_key`, the key that sets it in the file.
+fn mission_error(e: MissionError, sample_time_key: &str) -> ScenarioError {
     match e {
+        MissionError::InvalidConfig {
+            field: "estimator.sample_time_s",
+            problem,
+        } => ScenarioError::field(sample_time_key, problem),
         MissionError::InvalidConfig { field, problem } => ScenarioError::field(field, problem),
         other => ScenarioError::field("scenario", other.to_string()),
     }
@@ -128,7 +129,8 @@ fn mission_error(e: MissionError) -> ScenarioError {
 
 /// What the mission itself checks when it is assembled (the tick grid, the handover
 /// standoffs and meeting points), so that loading refuses whatever a run would.
-pub(super) fn mission(scenario: &Scenario) -> Result<()> {
+pub(super) fn mission(scenario: &Scenario, sample_time_key: &str) -> Result<()> {
+    let mission_error = |e| mission_error(e, sample_time_key);
     let setup = MissionSetup::from_scenario(scenario);
     setup.validate().map_err(mission_error)?;
     let sample_time_s = setup

@@ -10,8 +10,9 @@
 //! 2. **Validate** ([`validate`]): values checked and converted into a [`Scenario`], with every
 //!    position converted **once** from the file's ENU (as the report prints its points) to the
 //!    core's NED with [`crate::frames::enu_to_ned`]; a bad value is a
-//!    [`ScenarioError::Field`] naming the dotted path and the problem, e.g.
-//!    `uav[1].home: inside obstacle "block7" (clearance 0.4 m)`.
+//!    [`ScenarioError::Field`] naming the file's dotted key, where it is written ([`locate`])
+//!    and the problem, e.g. `relay.toml:14:8: uav[1].home: inside obstacle "block7"
+//!    (clearance 0.4 m)`.
 //!
 //! Command-line overrides (`--set planner.delta_m=3`) are applied to the parsed document
 //! ([`overrides`]) and go through the same two stages.
@@ -21,8 +22,11 @@
 
 mod faults;
 mod limits;
+mod locate;
 mod mission_limits;
+mod names;
 mod overrides;
+mod per_uav;
 mod raw;
 mod validate;
 mod world;
@@ -56,10 +60,18 @@ pub enum ScenarioError {
         /// The parser's message.
         message: String,
     },
-    /// A value is out of range or inconsistent with another.
-    #[error("{path}: {problem}")]
+    /// A value is out of range or inconsistent with another; the key is named as the file
+    /// writes it, with where it is written.
+    #[error("{}: {path}: {problem}", locate::at(.file, *.line, *.column))]
     Field {
-        /// Dotted path of the field, e.g. `planner.delta_m` or `uav[1].home`.
+        /// File name (or origin name given by the caller).
+        file: String,
+        /// 1-based line of the key's value in the file (0 when the file does not hold it: a
+        /// `--set` override or a default, which the problem then says).
+        line: usize,
+        /// 1-based column, in characters (0 when `line` is).
+        column: usize,
+        /// Dotted path of the key, e.g. `planner.delta_m` or `uav[1].home`.
         path: String,
         /// What is wrong.
         problem: String,
@@ -75,8 +87,12 @@ pub enum ScenarioError {
 }
 
 impl ScenarioError {
+    /// A field error not yet placed in a file ([`locate::place`] does that).
     pub(crate) fn field(path: impl Into<String>, problem: impl Into<String>) -> Self {
         Self::Field {
+            file: String::new(),
+            line: 0,
+            column: 0,
             path: path.into(),
             problem: problem.into(),
         }
@@ -339,14 +355,17 @@ impl Scenario {
     ) -> Result<Scenario, ScenarioError> {
         // Stage 1 on the text itself, so errors carry line and column.
         let raw: raw::RawScenario =
-            toml::from_str(text).map_err(|e| parse_error(text, file, &e))?;
-        let mut doc: toml::Table = toml::from_str(text).map_err(|e| parse_error(text, file, &e))?;
-        let raw = if overrides.is_empty() {
-            raw
+            toml::from_str(text).map_err(|e| locate::parse_error(text, file, &e))?;
+        let mut doc: toml::Table =
+            toml::from_str(text).map_err(|e| locate::parse_error(text, file, &e))?;
+        let checked = if overrides.is_empty() {
+            Ok(raw)
         } else {
-            overrides::apply_all(&mut doc, overrides)?
-        };
-        validate::validate(raw, &doc, default_name)
+            overrides::apply_all(&mut doc, overrides)
+        }
+        .and_then(|raw| validate::validate(raw, &doc, default_name));
+        // Validation names keys; say where each is written (or that it is not).
+        checked.map_err(|e| locate::place(e, text, file, overrides))
     }
 
     /// The steady z error [m] of a UAV carrying the payload while its controller believes it
@@ -360,76 +379,9 @@ impl Scenario {
     }
 }
 
-/// Converts a toml error to [`ScenarioError::Parse`] with 1-based line and column.
-fn parse_error(text: &str, file: &str, e: &toml::de::Error) -> ScenarioError {
-    let (line, column) = match e.span() {
-        Some(span) => line_column(text, span.start),
-        None => (0, 0),
-    };
-    let message = e.message().trim();
-    // A type error ("invalid type: string, expected u32") does not say whose value it is.
-    let message = match e.span().and_then(|span| key_at(text, span.start)) {
-        Some(key) if !message.contains(&key) => format!("{key}: {message}"),
-        _ => message.to_owned(),
-    };
-    ScenarioError::Parse {
-        file: file.to_owned(),
-        line,
-        column,
-        message,
-    }
-}
-
-/// The dotted key whose value starts on the line of byte `offset` (`key = value` under the
-/// latest `[section]` header), if that line is a plain assignment.
-fn key_at(text: &str, offset: usize) -> Option<String> {
-    let before = text.get(..offset.min(text.len()))?;
-    let line_start = before.rfind('\n').map_or(0, |i| i + 1);
-    let line = text.get(line_start..)?.lines().next()?;
-    let (key, _) = line.split_once('=')?;
-    let key = key.trim();
-    let bare = |k: &str| {
-        !k.is_empty()
-            && k.chars()
-                .all(|c| c.is_ascii_alphanumeric() || c == '_' || c == '-' || c == '.')
-    };
-    if !bare(key) {
-        return None;
-    }
-    let section = before
-        .get(..line_start)?
-        .lines()
-        .rev()
-        .map(str::trim)
-        .find(|l| l.starts_with('['))
-        .map(|l| l.trim_matches(|c| c == '[' || c == ']').trim().to_owned());
-    Some(match section {
-        Some(sec) if bare(&sec) => format!("{sec}.{key}"),
-        _ => key.to_owned(),
-    })
-}
-
-/// 1-based line and column (in characters) of byte `offset` in `text`.
-fn line_column(text: &str, offset: usize) -> (usize, usize) {
-    let offset = offset.min(text.len());
-    let before = text.get(..offset).unwrap_or(text);
-    let line = before.matches('\n').count() + 1;
-    let line_start = before.rfind('\n').map_or(0, |i| i + 1);
-    let column = before.get(line_start..).map_or(0, |s| s.chars().count()) + 1;
-    (line, column)
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;
-
-    #[test]
-    fn line_and_column_are_one_based() {
-        let text = "a = 1\nbb = ?\n";
-        assert_eq!(line_column(text, 0), (1, 1));
-        assert_eq!(line_column(text, 6), (2, 1));
-        assert_eq!(line_column(text, 11), (2, 6));
-    }
 
     #[test]
     fn a_type_error_names_its_key() {

@@ -3,6 +3,8 @@
 use glam::DVec3;
 
 use super::limits;
+pub(super) use super::names::{name_or, printable_name};
+use super::per_uav::{per_uav_section, same_sample_time, sample_time_key};
 use super::raw::RawScenario;
 use super::{
     CommsConfig, HandoverConfig, LinkProfile, PayloadConfig, Scenario, ScenarioError, SimConfig,
@@ -56,11 +58,6 @@ pub(super) fn finite3(path: &str, v: [f64; 3]) -> Result<DVec3> {
 /// An ENU point from the file, converted to NED.
 pub(super) fn point(path: &str, v: [f64; 3]) -> Result<DVec3> {
     finite3(path, v).map(enu_to_ned)
-}
-
-/// Default name `kind[i]` for an unnamed obstacle.
-pub(super) fn name_or(name: &Option<String>, kind: &str, i: usize) -> String {
-    name.clone().unwrap_or_else(|| format!("{kind}{}", i + 1))
 }
 
 /// Checks that a point (NED) is a place a UAV centre can be: in bounds, above the ground by
@@ -181,45 +178,6 @@ fn sim(raw: &super::raw::RawSim) -> Result<SimConfig> {
     })
 }
 
-/// Deep-merges `over` into `base` (tables recursively, other values replaced).
-fn merge(base: &mut toml::Table, over: &toml::Table) {
-    for (k, v) in over {
-        match (base.get_mut(k), v) {
-            (Some(toml::Value::Table(b)), toml::Value::Table(o)) => merge(b, o),
-            _ => {
-                base.insert(k.clone(), v.clone());
-            }
-        }
-    }
-}
-
-/// The `section` of UAV `i`: the global section with `[uav.section]` merged over it.
-fn per_uav_section<T: serde::de::DeserializeOwned>(
-    doc: &toml::Table,
-    i: usize,
-    section: &str,
-) -> Result<T> {
-    let mut merged = doc
-        .get(section)
-        .and_then(toml::Value::as_table)
-        .cloned()
-        .unwrap_or_default();
-    let over = doc
-        .get("uav")
-        .and_then(toml::Value::as_array)
-        .and_then(|a| a.get(i))
-        .and_then(|u| u.get(section))
-        .and_then(toml::Value::as_table);
-    if let Some(over) = over {
-        merge(&mut merged, over);
-    }
-    toml::Value::Table(merged)
-        .try_into()
-        .map_err(|e: toml::de::Error| {
-            ScenarioError::field(format!("uav[{i}].{section}"), e.message().trim().to_owned())
-        })
-}
-
 /// Default UAVs: the report's two (`takeoff`, `takeoff2`).
 fn default_uavs() -> Vec<super::raw::RawUav> {
     vec![
@@ -274,8 +232,9 @@ pub(super) fn validate(
     let estimator = raw.estimator;
     check_estimator(&estimator, &sim, "estimator")?;
     limits::estimator("estimator", &estimator)?;
-    let world = super::world::world(&raw.world)?;
+    // The ranges first: `World::new`'s own checks name the core's fields, not the file's.
     super::world_limits::world(&raw.world)?;
+    let world = super::world::world(&raw.world)?;
     let clearance = planner.clearance_m;
 
     // Payload.
@@ -322,6 +281,7 @@ pub(super) fn validate(
         if n.trim().is_empty() {
             return field(format!("uav[{i}].name"), "must not be empty");
         }
+        printable_name(&format!("uav[{i}].name"), n)?;
         if let Some(j) = names[..i].iter().position(|m| m == n) {
             return field(
                 format!("uav[{i}].name"),
@@ -358,18 +318,6 @@ pub(super) fn validate(
         .collect::<Result<Vec<_>>>()?;
     positive("handover.dsync_m", h.dsync_m)?;
     positive("handover.min_separation_m", h.min_separation_m)?;
-    if let Some(offset) = h.meet_offset_m {
-        non_negative("handover.meet_offset_m", offset)?;
-        if offset >= h.dsync_m {
-            return field(
-                "handover.meet_offset_m",
-                format!(
-                    "{offset} m must be below handover.dsync_m = {} m, or the UAVs can never be within reach",
-                    h.dsync_m
-                ),
-            );
-        }
-    }
 
     let mut uavs = Vec::with_capacity(raw_uavs.len());
     for (i, u) in raw_uavs.iter().enumerate() {
@@ -414,6 +362,9 @@ pub(super) fn validate(
         };
         check_estimator(&estimator_i, &sim, &format!("uav[{i}].estimator"))?;
         limits::estimator(&format!("uav[{i}].estimator"), &estimator_i)?;
+        if let Some(first) = uavs.first() {
+            same_sample_time(doc, i, &estimator_i, first)?;
+        }
         let pickup_ned = if i == 0 {
             payload.pickup_ned
         } else {
@@ -464,7 +415,7 @@ pub(super) fn validate(
         names.iter().position(|n| n == name).ok_or_else(|| {
             ScenarioError::field(
                 path,
-                format!("no UAV is named \"{name}\" (UAVs: {})", names.join(", ")),
+                format!("no UAV is named {name:?} (UAVs: {})", names.join(", ")),
             )
         })
     };
@@ -474,7 +425,7 @@ pub(super) fn validate(
         if let Some(first) = seen[i] {
             return field(
                 format!("{path}.uav"),
-                format!("\"{}\" already has a link in comms.link[{first}]", l.uav),
+                format!("{:?} already has a link in comms.link[{first}]", l.uav),
             );
         }
         seen[i] = Some(k);
@@ -513,6 +464,9 @@ pub(super) fn validate(
         uavs.len(),
     )?;
 
+    if let Some(name) = &raw.name {
+        printable_name("name", name)?;
+    }
     let scenario = Scenario {
         name: raw.name.clone().unwrap_or_else(|| default_name.to_owned()),
         description: raw.description.clone(),
@@ -533,6 +487,6 @@ pub(super) fn validate(
         },
         faults,
     };
-    super::mission_limits::mission(&scenario)?;
+    super::mission_limits::mission(&scenario, &sample_time_key(doc, 0))?;
     Ok(scenario)
 }

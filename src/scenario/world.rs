@@ -5,7 +5,7 @@ use glam::DVec3;
 
 use super::ScenarioError;
 use super::raw::{RawMotionKind, RawMoving, RawMovingShape, RawWaypointMode, WorldPreset};
-use super::validate::{Result, field, finite3, name_or, point, positive};
+use super::validate::{Result, field, finite3, name_or, point, positive, printable_name};
 use crate::frames::enu_to_ned;
 use crate::world::{Bounds, Motion, MovingObstacle, Obstacle, Shape, WaypointMode, World};
 
@@ -192,8 +192,14 @@ pub(super) fn world(raw: &super::raw::RawWorld) -> Result<World> {
             }
             let a = enu_to_ned(lo_enu);
             let b = enu_to_ned(hi_enu);
-            Bounds::new(a.min(b), a.max(b))
-                .map_err(|e| ScenarioError::field("world.bounds_min", e.to_string()))?
+            // Checked above: finite, and max above min on every axis (`Bounds::new`'s own
+            // message would name its NED fields).
+            Bounds::new(a.min(b), a.max(b)).map_err(|_| {
+                ScenarioError::field(
+                    "world.bounds_max",
+                    "must exceed world.bounds_min on every axis",
+                )
+            })?
         }
     };
     let mut obstacles: Vec<Obstacle> = preset.obstacles().to_vec();
@@ -260,24 +266,65 @@ pub(super) fn world(raw: &super::raw::RawWorld) -> Result<World> {
             dir_ned.y.atan2(dir_ned.x),
         ));
     }
-    let mut names: Vec<&str> = obstacles.iter().map(|o| o.name.as_str()).collect();
     let movers = raw
         .moving
         .iter()
         .enumerate()
         .map(|(i, m)| moving(m, i))
         .collect::<Result<Vec<_>>>()?;
-    names.extend(movers.iter().map(|m| m.name.as_str()));
-    let mut sorted = names.clone();
-    sorted.sort_unstable();
-    if let Some(w) = sorted.windows(2).find(|w| w[0] == w[1]) {
-        return field(
-            "world",
-            format!(
-                "two obstacles are named \"{}\" (names must be unique)",
-                w[0]
-            ),
-        );
+    // Each obstacle's name with the key that names it (a preset's names are no key).
+    let preset_names = preset.obstacles().iter().map(|o| (o.name.as_str(), None));
+    let named = |kind: &'static str| {
+        move |(i, n): (usize, &Option<String>)| {
+            Some(match n {
+                Some(_) => format!("world.{kind}[{i}].name"),
+                None => format!("world.{kind}[{i}]"),
+            })
+        }
+    };
+    let keys = raw
+        .boxes
+        .iter()
+        .map(|b| &b.name)
+        .enumerate()
+        .map(named("boxes"))
+        .chain(raw.cylinders.iter().map(|c| &c.name).enumerate().map(named("cylinders")))
+        .chain(raw.walls.iter().map(|w| &w.name).enumerate().map(named("walls")))
+        .chain(raw.moving.iter().map(|m| &m.name).enumerate().map(named("moving")));
+    let names: Vec<(&str, Option<String>)> = preset_names
+        .chain(
+            obstacles[preset.obstacles().len()..]
+                .iter()
+                .map(|o| o.name.as_str())
+                .chain(movers.iter().map(|m| m.name.as_str()))
+                .zip(keys),
+        )
+        .collect();
+    for (k, (name, key)) in names.iter().enumerate() {
+        let key = key.as_deref().unwrap_or("world");
+        printable_name(key, name)?;
+        if let Some((_, first_key)) = names[..k].iter().find(|(n, _)| n == name) {
+            let other = match first_key.as_deref() {
+                None => "an obstacle of world.preset".to_owned(),
+                Some(p) if p.ends_with(".name") => p.to_owned(),
+                Some(p) => format!("{p} (its default name)"),
+            };
+            let this = if key.ends_with(".name") {
+                ""
+            } else {
+                "its default name "
+            };
+            return field(
+                key,
+                format!(
+                    "{this}{name:?} is already the name of {other} (obstacle names must be unique)"
+                ),
+            );
+        }
     }
-    World::new(bounds, obstacles, movers).map_err(|e| ScenarioError::field("world", e.to_string()))
+    // The checks above and in `world_limits` cover what `World::new` checks; should one
+    // still fail, its message names the core's fields, so say that it is the world's.
+    World::new(bounds, obstacles, movers).map_err(|e| {
+        ScenarioError::field("world", format!("the world cannot be built: {e}"))
+    })
 }

@@ -9,7 +9,7 @@ fn faults(toml: &str) -> Result<Vec<crate::fault::Fault>, ScenarioError> {
 
 fn field_error(toml: &str) -> (String, String) {
     match faults(toml) {
-        Err(ScenarioError::Field { path, problem }) => (path, problem),
+        Err(ScenarioError::Field { path, problem, .. }) => (path, problem),
         other => panic!("expected a field error, got {other:?}"),
     }
 }
