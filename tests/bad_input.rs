@@ -50,8 +50,7 @@ fn corpus() -> Vec<Case> {
                     .map(str::to_owned)
             };
             let header = |key: &str| {
-                optional(key)
-                    .unwrap_or_else(|| panic!("{}: no `# {key}:` header", path.display()))
+                optional(key).unwrap_or_else(|| panic!("{}: no `# {key}:` header", path.display()))
             };
             let expect = header("expect").parse().expect("expect is 1 or 2");
             let message = header("message");
@@ -96,7 +95,9 @@ fn every_bad_file_is_refused_by_loading_with_its_message() {
                     .and_then(|(l, c)| Some((l.parse::<usize>().ok()?, c.parse::<usize>().ok()?)))
                     .filter(|&(l, c)| l > 0 && c > 0);
                 if placed.is_none() {
-                    wrong.push(format!("{file}: {text:?} does not start with {file}:LINE:COL: "));
+                    wrong.push(format!(
+                        "{file}: {text:?} does not start with {file}:LINE:COL: "
+                    ));
                 }
                 if text.contains("_ned") {
                     wrong.push(format!("{file}: {text:?} names a core field"));
@@ -229,26 +230,50 @@ const EVERY_FIXED_ARRAY: &[(&str, &str)] = &[
     ("shape = \"box\"", ""),
     ("half_extents = [1, 1, 1]", "world.moving[2].half_extents"),
     ("motion = \"waypoints\"", ""),
-    ("points = [[30, 5, 5], [30, 8, 5]]", "world.moving[2].points[0]"),
+    (
+        "points = [[30, 5, 5], [30, 8, 5]]",
+        "world.moving[2].points[0]",
+    ),
     ("speed = 1", ""),
     ("[vehicle]", ""),
-    ("inertia_kg_m2 = [0.24, 0.24, 0.48]", "vehicle.inertia_kg_m2"),
+    (
+        "inertia_kg_m2 = [0.24, 0.24, 0.48]",
+        "vehicle.inertia_kg_m2",
+    ),
     ("max_torque_nm = [10, 10, 10]", "vehicle.max_torque_nm"),
     ("[control]", ""),
     ("position_ki = [0, 0, 0]", "control.position_ki"),
     ("[control.gains]", ""),
-    ("position = [{ kp = 5, kd = 3 }, { kp = 5, kd = 3 }, { kp = 3, kd = 2 }]", "control.gains.position"),
-    ("attitude = [{ kp = 50, kd = 10 }, { kp = 50, kd = 10 }, { kp = 20, kd = 5 }]", "control.gains.attitude"),
+    (
+        "position = [{ kp = 5, kd = 3 }, { kp = 5, kd = 3 }, { kp = 3, kd = 2 }]",
+        "control.gains.position",
+    ),
+    (
+        "attitude = [{ kp = 50, kd = 10 }, { kp = 50, kd = 10 }, { kp = 20, kd = 5 }]",
+        "control.gains.attitude",
+    ),
     ("[[uav]]", ""),
     ("home = [0, 0, 0.5]", "uav[0].home"),
     ("[uav.vehicle]", ""),
-    ("inertia_kg_m2 = [0.24, 0.24, 0.48]", "uav[0].vehicle.inertia_kg_m2"),
-    ("max_torque_nm = [10, 10, 10]", "uav[0].vehicle.max_torque_nm"),
+    (
+        "inertia_kg_m2 = [0.24, 0.24, 0.48]",
+        "uav[0].vehicle.inertia_kg_m2",
+    ),
+    (
+        "max_torque_nm = [10, 10, 10]",
+        "uav[0].vehicle.max_torque_nm",
+    ),
     ("[uav.control]", ""),
     ("position_ki = [0, 0, 0]", "uav[0].control.position_ki"),
     ("[uav.control.gains]", ""),
-    ("position = [{ kp = 5, kd = 3 }, { kp = 5, kd = 3 }, { kp = 3, kd = 2 }]", "uav[0].control.gains.position"),
-    ("attitude = [{ kp = 50, kd = 10 }, { kp = 50, kd = 10 }, { kp = 20, kd = 5 }]", "uav[0].control.gains.attitude"),
+    (
+        "position = [{ kp = 5, kd = 3 }, { kp = 5, kd = 3 }, { kp = 3, kd = 2 }]",
+        "uav[0].control.gains.position",
+    ),
+    (
+        "attitude = [{ kp = 50, kd = 10 }, { kp = 50, kd = 10 }, { kp = 20, kd = 5 }]",
+        "uav[0].control.gains.attitude",
+    ),
     ("[[uav]]", ""),
     ("home = [0, 20, 0.5]", "uav[1].home"),
     ("[[faults]]", ""),
@@ -259,7 +284,10 @@ const EVERY_FIXED_ARRAY: &[(&str, &str)] = &[
     ("kind = \"sensor\"", ""),
     ("position_bias = [0, 0, 0]", "faults[1].position_bias"),
     ("velocity_bias = [0, 0, 0]", "faults[1].velocity_bias"),
-    ("attitude_bias_rad = [0, 0, 0]", "faults[1].attitude_bias_rad"),
+    (
+        "attitude_bias_rad = [0, 0, 0]",
+        "faults[1].attitude_bias_rad",
+    ),
 ];
 
 #[test]
@@ -292,7 +320,9 @@ fn every_fixed_length_array_one_element_too_long_is_refused_at_its_line() {
         .map(|_| ())
         .map_err(|e| e.to_string());
     assert!(
-        e.as_ref().err().is_none_or(|m| !m.contains("must have exactly")),
+        e.as_ref()
+            .err()
+            .is_none_or(|m| !m.contains("must have exactly")),
         "{e:?}"
     );
 }

@@ -335,7 +335,11 @@ fn run_refuses_an_unwritable_json_or_save_path_before_it_flies() {
     let under_a_file = plain_file.join("out.json").display().to_string();
     let a_dir = dir.display().to_string();
     for (option, path, problem) in [
-        ("--json", missing.as_str(), "the directory /nonexistent/dir does not exist"),
+        (
+            "--json",
+            missing.as_str(),
+            "the directory /nonexistent/dir does not exist",
+        ),
         ("--json", under_a_file.as_str(), "is not a directory"),
         ("--json", a_dir.as_str(), "is a directory, not a file"),
         ("--save", "/nonexistent/dir/out.rrd", "does not exist"),
@@ -358,7 +362,11 @@ fn a_writable_output_path_is_accepted_and_the_check_leaves_nothing_behind() {
     let old = dir.join("old.json");
     std::fs::write(&old, "kept").expect("write");
     check_output("--json", &old).expect("an existing file");
-    assert_eq!(std::fs::read_to_string(&old).expect("read"), "kept", "not truncated");
+    assert_eq!(
+        std::fs::read_to_string(&old).expect("read"),
+        "kept",
+        "not truncated"
+    );
     let e = check_output("--json", &dir).expect_err("a directory");
     assert!(e.to_string().contains("is a directory"), "{e}");
 }

@@ -174,10 +174,7 @@ impl Check<'_> {
             Some(i) => Ok(Some(i)),
             None => self.err(
                 "uav",
-                format!(
-                    "no UAV is named {name:?} (UAVs: {})",
-                    self.names.join(", ")
-                ),
+                format!("no UAV is named {name:?} (UAVs: {})", self.names.join(", ")),
             ),
         }
     }

@@ -20,7 +20,9 @@ enum Step {
 fn steps(path: &str) -> Vec<Step> {
     let mut out = Vec::new();
     for part in path.split('.') {
-        let (key, indices) = part.split_once('[').map_or((part, ""), |(k, rest)| (k, rest));
+        let (key, indices) = part
+            .split_once('[')
+            .map_or((part, ""), |(k, rest)| (k, rest));
         if !key.is_empty() {
             match key.parse::<usize>() {
                 Ok(i) => out.push(Step::Index(i)),
@@ -229,9 +231,18 @@ mod tests {
     fn a_key_is_placed_at_its_value_and_an_element_at_its_own_position() {
         let text = "seed = 1\n[payload]\npickup = [17, 10, 14.5, 9]\n[[uav]]\nhome = [0, 0, 1]\n\
                     [[uav]]\nname = \"b\"\nhome = [0, 20, 1]\n[handover]\npoints = [[1, 2, 3], [4, 5, 6]]\n";
-        assert_eq!(placed(text, "payload.pickup", &[]), "f.toml:3:10: payload.pickup: bad");
-        assert_eq!(placed(text, "uav[1].home", &[]), "f.toml:8:8: uav[1].home: bad");
-        assert_eq!(placed(text, "uav[1].name", &[]), "f.toml:7:8: uav[1].name: bad");
+        assert_eq!(
+            placed(text, "payload.pickup", &[]),
+            "f.toml:3:10: payload.pickup: bad"
+        );
+        assert_eq!(
+            placed(text, "uav[1].home", &[]),
+            "f.toml:8:8: uav[1].home: bad"
+        );
+        assert_eq!(
+            placed(text, "uav[1].name", &[]),
+            "f.toml:7:8: uav[1].name: bad"
+        );
         assert_eq!(
             placed(text, "handover.points[1]", &[]),
             "f.toml:10:22: handover.points[1]: bad"
@@ -245,7 +256,8 @@ mod tests {
 
     #[test]
     fn a_key_that_came_from_set_or_a_global_section_says_so() {
-        let text = "[vehicle]\nmass_kg = 2\n[[uav]]\nhome = [0, 0, 1]\n[uav.vehicle]\nmax_thrust_n = 5\n";
+        let text =
+            "[vehicle]\nmass_kg = 2\n[[uav]]\nhome = [0, 0, 1]\n[uav.vehicle]\nmax_thrust_n = 5\n";
         assert_eq!(
             placed(text, "uav[0].vehicle.mass_kg", &[]),
             "f.toml:2:11: uav[0].vehicle.mass_kg: bad (uav[0] takes vehicle.mass_kg from [vehicle])"

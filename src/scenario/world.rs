@@ -288,9 +288,27 @@ pub(super) fn world(raw: &super::raw::RawWorld) -> Result<World> {
         .map(|b| &b.name)
         .enumerate()
         .map(named("boxes"))
-        .chain(raw.cylinders.iter().map(|c| &c.name).enumerate().map(named("cylinders")))
-        .chain(raw.walls.iter().map(|w| &w.name).enumerate().map(named("walls")))
-        .chain(raw.moving.iter().map(|m| &m.name).enumerate().map(named("moving")));
+        .chain(
+            raw.cylinders
+                .iter()
+                .map(|c| &c.name)
+                .enumerate()
+                .map(named("cylinders")),
+        )
+        .chain(
+            raw.walls
+                .iter()
+                .map(|w| &w.name)
+                .enumerate()
+                .map(named("walls")),
+        )
+        .chain(
+            raw.moving
+                .iter()
+                .map(|m| &m.name)
+                .enumerate()
+                .map(named("moving")),
+        );
     let names: Vec<(&str, Option<String>)> = preset_names
         .chain(
             obstacles[preset.obstacles().len()..]
@@ -324,7 +342,6 @@ pub(super) fn world(raw: &super::raw::RawWorld) -> Result<World> {
     }
     // The checks above and in `world_limits` cover what `World::new` checks; should one
     // still fail, its message names the core's fields, so say that it is the world's.
-    World::new(bounds, obstacles, movers).map_err(|e| {
-        ScenarioError::field("world", format!("the world cannot be built: {e}"))
-    })
+    World::new(bounds, obstacles, movers)
+        .map_err(|e| ScenarioError::field("world", format!("the world cannot be built: {e}")))
 }
