@@ -98,15 +98,25 @@ pub(super) fn place(
         problem,
     };
     let wanted = steps(&path);
-    // The latest override that set this key, or a table or element holding it, or a key of it.
-    let set = overrides.iter().rev().find(|(k, _)| {
-        let k = steps(k);
-        let n = k.len().min(wanted.len());
-        n > 0 && k[..n] == wanted[..n]
-    });
+    // The latest override that set this key, or a table or element holding it.
+    let set = overrides
+        .iter()
+        .rev()
+        .find(|(k, _)| wanted.starts_with(&steps(k)));
     if let Some((k, v)) = set {
         return at(0, 0, format!("{problem} (from --set {k}={v})"));
     }
+    // An override of another key in the same table may be the cause (`--set
+    // uav.0.vehicle.mass_kg=5` for `uav[0].vehicle.max_thrust_n`): say it beside the place.
+    let problem = match wanted.split_last() {
+        Some((_, table)) if !table.is_empty() => overrides
+            .iter()
+            .rev()
+            .find(|(k, _)| steps(k).starts_with(table))
+            .map(|(k, v)| format!("{problem} (with --set {k}={v})"))
+            .unwrap_or(problem),
+        _ => problem,
+    };
     let (offset, depth) = find(text, &wanted).unwrap_or((0, 0));
     if depth == wanted.len() && depth > 0 {
         let (line, column) = line_column(text, offset);
@@ -269,6 +279,19 @@ mod tests {
         assert_eq!(
             placed(text, "uav[0].home", &[("uav.0.home", "[1, 2]")]),
             "f.toml: uav[0].home: bad (from --set uav.0.home=[1, 2])"
+        );
+        assert_eq!(
+            placed(
+                text,
+                "uav[0].vehicle.max_thrust_n",
+                &[("uav.0.vehicle.mass_kg", "5")]
+            ),
+            "f.toml:6:16: uav[0].vehicle.max_thrust_n: bad (with --set uav.0.vehicle.mass_kg=5)"
+        );
+        // An override elsewhere is not the cause of a whole-table error.
+        assert_eq!(
+            placed(text, "uav", &[("uav.0.home", "[1, 2, 3]")]),
+            "f.toml:3:1: uav: bad"
         );
         assert_eq!(
             placed("", "sim.time_limit_s", &[]),
