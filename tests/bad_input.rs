@@ -510,7 +510,8 @@ proptest! {
     #![proptest_config(ProptestConfig { cases: fuzz_cases(), ..ProptestConfig::default() })]
 
     /// Loading a mutated bundled scenario never panics; one that loads flies a short mission
-    /// (the time limit cut to 1 s, 20 ticks) without panicking, and no NaN reaches its summary.
+    /// (the time limit cut to 1 s, 20 ticks) without panicking, and no NaN reaches its summary;
+    /// one that is refused names no core field (`…_ned`).
     #[test]
     fn fuzz_mutated_bundled_scenarios_never_panic(
         which in any::<usize>(),
@@ -525,13 +526,17 @@ proptest! {
         }
         let mutated = toml::to_string(&doc).unwrap_or_default();
         let pairs: Vec<(&str, &str)> = sets.iter().map(|(k, v)| (k.as_str(), v.as_str())).collect();
-        if let Ok(mut s) = Scenario::from_toml_with_overrides(&mutated, name, &pairs) {
-            s.sim.time_limit_s = s.sim.time_limit_s.min(1.0);
-            if let Ok(summary) = run_plain(&s) {
-                prop_assert!(!summary.reason.contains("NaN"), "{}", summary.reason);
-                let json = serde_json::to_string(&summary).expect("serializes");
-                prop_assert!(!json.contains("NaN"), "{json}");
+        match Scenario::from_toml_with_overrides(&mutated, name, &pairs) {
+            Ok(mut s) => {
+                s.sim.time_limit_s = s.sim.time_limit_s.min(1.0);
+                if let Ok(summary) = run_plain(&s) {
+                    prop_assert!(!summary.reason.contains("NaN"), "{}", summary.reason);
+                    let json = serde_json::to_string(&summary).expect("serializes");
+                    prop_assert!(!json.contains("NaN"), "{json}");
+                }
             }
+            // A refusal names the file's keys, never a core field.
+            Err(e) => prop_assert!(!e.to_string().contains("_ned"), "{e}"),
         }
     }
 }
