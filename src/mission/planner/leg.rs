@@ -121,3 +121,17 @@ impl LegTrajectory {
             - self.trajectory.start_time_s()
     }
 }
+
+/// The planner's error as a leg's message; an exhausted budget names the key that sets it.
+pub(super) fn plan_message(
+    e: &crate::plan::PlanError,
+    config: &crate::plan::PlannerConfig,
+) -> String {
+    match e {
+        crate::plan::PlanError::NoPath { .. } => format!(
+            "{e} (the budget set by planner.max_iterations = {})",
+            config.max_iterations
+        ),
+        other => other.to_string(),
+    }
+}

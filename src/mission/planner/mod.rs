@@ -406,18 +406,10 @@ impl MissionPlanner {
         };
         let plan =
             crate::plan::plan(&self.setup.planner, world, start, goal, &mut rng).map_err(|e| {
-                // An exhausted budget names the key that sets it.
-                let message = match e {
-                    crate::plan::PlanError::NoPath { .. } => format!(
-                        "{e} (the budget set by planner.max_iterations = {})",
-                        self.setup.planner.max_iterations
-                    ),
-                    other => other.to_string(),
-                };
                 MissionError::Planning {
                     uav: self.setup.uavs[id.uav].name.clone(),
                     leg: id.leg.index(),
-                    message,
+                    message: leg::plan_message(&e, &self.setup.planner),
                 }
             })?;
         Ok(self.with_move_out(id, self.with_move_in(id, plan)))
