@@ -416,7 +416,7 @@ impl MissionPlanner {
                 MissionError::Planning {
                     uav: self.setup.uavs[id.uav].name.clone(),
                     leg: id.leg.index(),
-                    message: e.to_string(),
+                    message: leg::plan_message(&e, &self.setup.planner),
                 }
             })?;
         Ok(self.with_lift_off(id, self.with_move_out(id, self.with_move_in(id, plan))))
