@@ -32,6 +32,7 @@ pub mod frames;
 #[cfg(test)]
 mod golden;
 pub mod mission;
+pub mod physics;
 pub mod plan;
 pub mod scenario;
 pub mod trajectory;

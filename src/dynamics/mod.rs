@@ -205,17 +205,29 @@ pub struct Disturbance {
     pub torque_body_nm: DVec3,
 }
 
-/// The integrated part of the state (position, velocity, η, η̇), for RK4.
+/// The integrated part of the state (position, velocity, η, η̇), for RK4. Also the coupled
+/// body set's vehicle state (`physics`), which integrates the same model.
 #[derive(Debug, Clone, Copy)]
-struct Kinematic {
-    p: DVec3,
-    v: DVec3,
-    eta: DVec3,
-    eta_dot: DVec3,
+pub(crate) struct Kinematic {
+    pub(crate) p: DVec3,
+    pub(crate) v: DVec3,
+    pub(crate) eta: DVec3,
+    pub(crate) eta_dot: DVec3,
 }
 
 impl Kinematic {
-    fn plus(&self, d: &Kinematic, h: f64) -> Kinematic {
+    /// The integrated part of `state`.
+    pub(crate) fn of(state: &QuadState) -> Kinematic {
+        Kinematic {
+            p: state.position_ned,
+            v: state.velocity_ned,
+            eta: state.attitude_rpy,
+            eta_dot: state.attitude_rate,
+        }
+    }
+
+    /// `self + d · h`.
+    pub(crate) fn plus(&self, d: &Kinematic, h: f64) -> Kinematic {
         Kinematic {
             p: self.p + d.p * h,
             v: self.v + d.v * h,
@@ -226,7 +238,8 @@ impl Kinematic {
 }
 
 /// What a model evaluation needs that is the same for the four stages of a step.
-struct StepConstants {
+#[derive(Debug, Clone, Copy)]
+pub(crate) struct StepConstants {
     gravity_m_s2: f64,
     /// `1 / (m + payload)` [1/kg].
     inverse_mass: f64,
@@ -236,10 +249,62 @@ struct StepConstants {
     inverse_inertia: DVec3,
 }
 
+impl StepConstants {
+    /// For `params` carrying `total_mass_kg` (UAV + held payload) [kg].
+    pub(crate) fn new(params: &QuadrotorParams, total_mass_kg: f64) -> Self {
+        let inertia_kg_m2 = params.inertia();
+        Self {
+            gravity_m_s2: params.gravity_m_s2,
+            inverse_mass: 1.0 / total_mass_kg,
+            inertia_kg_m2,
+            inverse_inertia: inertia_kg_m2.recip(),
+        }
+    }
+}
+
+/// The rotor output over one step: the clamped command, held (zero-order hold), and, with a
+/// motor lag `T > 0`, the first-order response `y(t) = u + (y₀ − u) e^{−t/T}` to it, exact at
+/// any time into the step.
+#[derive(Debug, Clone, Copy)]
+pub(crate) struct RotorProfile {
+    command: ActuatorCommand,
+    start_thrust_n: f64,
+    start_torque_body_nm: DVec3,
+    time_constant_s: f64,
+}
+
+impl RotorProfile {
+    /// From the rotor output in `state` towards `command` (clamped to the limits).
+    pub(crate) fn new(params: &QuadrotorParams, state: &QuadState, command: &ActuatorCommand) -> Self {
+        Self {
+            command: params.clamp_command(command),
+            start_thrust_n: state.thrust_n,
+            start_torque_body_nm: state.torque_body_nm,
+            time_constant_s: params.motor_time_constant_s,
+        }
+    }
+
+    /// Thrust [N] and body torque [N·m] at `t_s` into the step.
+    #[inline]
+    pub(crate) fn at(&self, t_s: f64) -> (f64, DVec3) {
+        let cmd = &self.command;
+        let tau_m = self.time_constant_s;
+        if tau_m > 0.0 {
+            let decay = (-t_s / tau_m).exp();
+            (
+                cmd.thrust_n + (self.start_thrust_n - cmd.thrust_n) * decay,
+                cmd.torque_body_nm + (self.start_torque_body_nm - cmd.torque_body_nm) * decay,
+            )
+        } else {
+            (cmd.thrust_n, cmd.torque_body_nm)
+        }
+    }
+}
+
 /// Right-hand side of the report's model for given rotor outputs.
 /// `trig` holds the sines and cosines of `x.eta` (the model's main cost: computed once per
 /// step and carried to the other stages by [`rpy::Trig::shifted`]).
-fn derivative(
+pub(crate) fn derivative(
     c: &StepConstants,
     x: &Kinematic,
     trig: &rpy::Trig,
@@ -312,38 +377,14 @@ pub(crate) fn step_carrying_trig(
 ) -> (QuadState, rpy::Trig) {
     debug_assert!(total_mass_kg > 0.0 && total_mass_kg.is_finite());
     debug_assert!(dt_s > 0.0 && dt_s.is_finite());
-    let cmd = params.clamp_command(command);
-    let tau_m = params.motor_time_constant_s;
-    // Rotor output at time t into the step.
-    let rotor = |t: f64| -> (f64, DVec3) {
-        if tau_m > 0.0 {
-            let decay = (-t / tau_m).exp();
-            (
-                cmd.thrust_n + (state.thrust_n - cmd.thrust_n) * decay,
-                cmd.torque_body_nm + (state.torque_body_nm - cmd.torque_body_nm) * decay,
-            )
-        } else {
-            (cmd.thrust_n, cmd.torque_body_nm)
-        }
-    };
-    let (f0, t0) = rotor(0.0);
-    let (fh, th) = rotor(0.5 * dt_s);
-    let (f1, t1) = rotor(dt_s);
+    let rotor = RotorProfile::new(params, state, command);
+    let (f0, t0) = rotor.at(0.0);
+    let (fh, th) = rotor.at(0.5 * dt_s);
+    let (f1, t1) = rotor.at(dt_s);
 
-    let x0 = Kinematic {
-        p: state.position_ned,
-        v: state.velocity_ned,
-        eta: state.attitude_rpy,
-        eta_dot: state.attitude_rate,
-    };
+    let x0 = Kinematic::of(state);
     let trig0 = *trig;
-    let inertia_kg_m2 = params.inertia();
-    let constants = StepConstants {
-        gravity_m_s2: params.gravity_m_s2,
-        inverse_mass: 1.0 / total_mass_kg,
-        inertia_kg_m2,
-        inverse_inertia: inertia_kg_m2.recip(),
-    };
+    let constants = StepConstants::new(params, total_mass_kg);
     let stage = |k: &Kinematic, h: f64, thrust_n: f64, torque_nm: DVec3| {
         let x = x0.plus(k, h);
         let trig = trig0.shifted(x0.eta, k.eta * h);
