@@ -301,9 +301,23 @@ impl RotorProfile {
     }
 }
 
+/// The translational half of [`derivative`]: `p̈ = g e3 − u_T R_b e3 / m + f_ext / m` [m/s²].
+#[inline(always)]
+pub(crate) fn translational_acceleration(
+    c: &StepConstants,
+    trig: &rpy::Trig,
+    thrust_n: f64,
+    disturbance: &Disturbance,
+) -> DVec3 {
+    // m p̈ = m g e3 − u_T R_b e3 + f_ext
+    DVec3::new(0.0, 0.0, c.gravity_m_s2) - trig.body_z_in_world() * (thrust_n * c.inverse_mass)
+        + disturbance.force_ned_n * c.inverse_mass
+}
+
 /// Right-hand side of the report's model for given rotor outputs.
 /// `trig` holds the sines and cosines of `x.eta` (the model's main cost: computed once per
 /// step and carried to the other stages by [`rpy::Trig::shifted`]).
+#[inline]
 pub(crate) fn derivative(
     c: &StepConstants,
     x: &Kinematic,
@@ -312,10 +326,7 @@ pub(crate) fn derivative(
     torque_body_nm: DVec3,
     disturbance: &Disturbance,
 ) -> Kinematic {
-    // m p̈ = m g e3 − u_T R_b e3 + f_ext
-    let accel = DVec3::new(0.0, 0.0, c.gravity_m_s2)
-        - trig.body_z_in_world() * (thrust_n * c.inverse_mass)
-        + disturbance.force_ned_n * c.inverse_mass;
+    let accel = translational_acceleration(c, trig, thrust_n, disturbance);
     // M η̈ = −C η̇ + Qᵀ (τ_b + τ_ext)
     let eta_ddot = rpy::euler_acceleration_with(
         trig,

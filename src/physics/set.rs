@@ -2,6 +2,7 @@
 //! at a switch (impulses, which cables pull, projection onto the lengths).
 
 use super::solve::{MAX_CABLES, Small};
+use super::step::Rates;
 use super::{
     Cable, CableEvent, CableMode, CableStatus, LoadForcing, Motion, PointLoad, Vehicle,
 };
@@ -485,6 +486,7 @@ impl BodySet {
             &sc.rotors,
             t_s,
             &[],
+            Rates::Translational,
             &mut sc.k[0],
             &mut unused,
         );
@@ -516,6 +518,10 @@ impl BodySet {
         if n == 0 {
             return;
         }
+        if n == 1 {
+            self.project_one(list[0]);
+            return;
+        }
         let mut sys = Small::new(n);
         self.coupling(&list[..n], &q, &mut sys);
         for r in 0..n {
@@ -545,6 +551,26 @@ impl BodySet {
         }
         sys.solve(&mut lambda);
         self.apply_along(&list[..m], &q, &lambda[..m], false);
+    }
+
+    /// [`BodySet::project`] for a single cable `c`: the same corrections, without the
+    /// general system.
+    fn project_one(&mut self, c: usize) {
+        let cable = self.cables[c];
+        let inverse_load = self.load_inverse_mass[cable.load];
+        let inverse_vehicle = self.vehicle_inverse_mass[cable.vehicle];
+        let share = 1.0 / (inverse_load + inverse_vehicle);
+        let (rel, _) = self.relative(c);
+        let d = rel.length();
+        let q = rel / d;
+        let lambda = (d - cable.length_m) * share;
+        self.apply_along(&[c], &[q], &[lambda], true);
+        if self.status[c].mode == CableMode::Taut {
+            let (rel, rel_v) = self.relative(c);
+            let q = rel / rel.length();
+            let lambda = q.dot(rel_v) * share;
+            self.apply_along(&[c], &[q], &[lambda], false);
+        }
     }
 
     /// Copies the bodies' states into `x`.

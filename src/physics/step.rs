@@ -18,6 +18,15 @@ const MAX_SWITCHES_PER_STEP: usize = 16;
 /// Most guard evaluations in one root-find (bisection alone needs 24 from 1 ms to 1e-10 s).
 const MAX_ROOT_ITERATIONS: usize = 80;
 
+/// Which rates [`BodySet::derivative`] computes.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub(crate) enum Rates {
+    /// Every body's full derivative.
+    Full,
+    /// The translational part only (the tensions and accelerations).
+    Translational,
+}
+
 impl BodySet {
     /// Advances the set by `dt_s` [s]: each vehicle's command held (zero-order hold, rotor
     /// limits and motor lag as in [`crate::dynamics::step`]), each load's forcing held, RK4
@@ -35,23 +44,26 @@ impl BodySet {
         self.store_into(&mut sc.x0);
         let mut t = 0.0;
         let mut switches = 0;
+        // The guards of the final state, when it was reached by an RK4 (sub-)step.
+        let mut final_guards = None;
         loop {
             let h = dt_s - t;
             if h <= 0.0 {
                 break;
             }
             self.rk4(&mut sc, t, h);
-            let end = self.guards(&mut sc, t + h);
+            let end = self.guards(&mut sc, t + h, false);
             let crossed = (0..self.cables.len()).any(|c| end[c] > 0.0);
             if !crossed || switches == MAX_SWITCHES_PER_STEP {
                 if crossed {
                     self.capped_steps += 1;
                 }
                 std::mem::swap(&mut sc.x0, &mut sc.x1);
+                final_guards = Some(end);
                 break;
             }
             sc.x1.clone_from(&sc.x0);
-            let start = self.guards(&mut sc, t);
+            let start = self.guards(&mut sc, t, true);
             // The earliest crossing (lowest cable index on a tie).
             let mut first = h;
             for c in 0..self.cables.len() {
@@ -81,25 +93,35 @@ impl BodySet {
             v.state.torque_body_nm = torque_body_nm;
         }
         self.project();
-        self.update_tensions(&mut sc, dt_s);
+        match final_guards {
+            // The tensions before the projection, which moved the bodies by rounding only.
+            Some(guard) => self.set_tensions(&guard),
+            None => self.update_tensions(&mut sc, dt_s),
+        }
         self.scratch = sc;
     }
 
-    /// Tensions of the taut cables at the bodies' present states, `t_s` into the step.
-    pub(crate) fn update_tensions(&mut self, sc: &mut Scratch, t_s: f64) {
-        self.store_into(&mut sc.x1);
-        let tension = self.guards(sc, t_s);
+    fn set_tensions(&mut self, guard: &[f64; MAX_CABLES]) {
         for (c, status) in self.status.iter_mut().enumerate() {
             status.tension_n = match status.mode {
-                CableMode::Taut => -tension[c],
+                CableMode::Taut => -guard[c],
                 CableMode::Slack => 0.0,
             };
         }
     }
 
+    /// Tensions of the taut cables at the bodies' present states, `t_s` into the step.
+    pub(crate) fn update_tensions(&mut self, sc: &mut Scratch, t_s: f64) {
+        self.store_into(&mut sc.x1);
+        let guard = self.guards(sc, t_s, true);
+        self.set_tensions(&guard);
+    }
+
     /// The guards of every cable at `sc.x1`, `t_s` into the step: `|r| − l − ε` for a slack
     /// cable, `−tension` for a taut one. A guard above zero has crossed (a switch is due).
-    fn guards(&self, sc: &mut Scratch, t_s: f64) -> [f64; MAX_CABLES] {
+    /// The attitude trigonometry of `sc.x1` is computed when `fresh_trig`, else taken from
+    /// `sc.trig_stage` (where [`BodySet::rk4`] leaves that of its result).
+    fn guards(&self, sc: &mut Scratch, t_s: f64, fresh_trig: bool) -> [f64; MAX_CABLES] {
         let mut guard = [0.0; MAX_CABLES];
         let x = &sc.x1;
         for (c, cable) in self.cables.iter().enumerate() {
@@ -109,8 +131,10 @@ impl BodySet {
             }
         }
         if !self.taut.is_empty() {
-            for (trig, k) in sc.trig_stage.iter_mut().zip(&sc.x1.vehicles) {
-                *trig = Trig::new(k.eta);
+            if fresh_trig {
+                for (trig, k) in sc.trig_stage.iter_mut().zip(&sc.x1.vehicles) {
+                    *trig = Trig::new(k.eta);
+                }
             }
             let mut tension = [0.0; MAX_CABLES];
             self.derivative(
@@ -119,6 +143,7 @@ impl BodySet {
                 &sc.rotors,
                 t_s,
                 &self.taut,
+                Rates::Translational,
                 &mut sc.stage,
                 &mut tension,
             );
@@ -148,7 +173,7 @@ impl BodySet {
                 0.5 * (a + b)
             };
             self.rk4(sc, t, s);
-            let fs = self.guards(sc, t + s)[c];
+            let fs = self.guards(sc, t + s, false)[c];
             if fs > 0.0 {
                 (b, fb) = (s, fs);
                 if last_side == 1 {
@@ -167,7 +192,7 @@ impl BodySet {
     }
 
     /// One classical RK4 step of the whole set from `sc.x0` (at `t` into the step) over `h`,
-    /// into `sc.x1`.
+    /// into `sc.x1`, with the attitude trigonometry of `sc.x1` in `sc.trig_stage`.
     fn rk4(&self, sc: &mut Scratch, t: f64, h: f64) {
         let Scratch {
             x0,
@@ -183,7 +208,7 @@ impl BodySet {
             *trig = Trig::new(v.eta);
         }
         let mut unused = [0.0; MAX_CABLES];
-        self.derivative(x0, trig0, rotors, t, &self.taut, &mut k[0], &mut unused);
+        self.derivative(x0, trig0, rotors, t, &self.taut, Rates::Full, &mut k[0], &mut unused);
         for (s, dh) in [(0, 0.5 * h), (1, 0.5 * h), (2, h)] {
             let (done, rest) = k.split_at_mut(s + 1);
             let from = &done[s];
@@ -195,7 +220,16 @@ impl BodySet {
                 xs.p = x0.loads[j].p + from.loads[j].p * dh;
                 xs.v = x0.loads[j].v + from.loads[j].v * dh;
             }
-            self.derivative(stage, trig_stage, rotors, t + dh, &self.taut, &mut rest[0], &mut unused);
+            self.derivative(
+                stage,
+                trig_stage,
+                rotors,
+                t + dh,
+                &self.taut,
+                Rates::Full,
+                &mut rest[0],
+                &mut unused,
+            );
         }
         let [k1, k2, k3, k4] = &*k;
         let w = h / 6.0;
@@ -208,6 +242,7 @@ impl BodySet {
                 eta: x.eta + (a.eta + (b.eta + c.eta) * 2.0 + d.eta) * w,
                 eta_dot: x.eta_dot + (a.eta_dot + (b.eta_dot + c.eta_dot) * 2.0 + d.eta_dot) * w,
             };
+            trig_stage[i] = trig0[i].shifted(x.eta, out.eta - x.eta);
         }
         for (j, out) in x1.loads.iter_mut().enumerate() {
             let x = &x0.loads[j];
@@ -219,7 +254,8 @@ impl BodySet {
 
     /// The set's derivative at `x` (`trigs` the vehicles' attitude sines and cosines,
     /// `t_s` into the step) with the cables in `taut` held at their lengths; their tensions
-    /// [N] go to `tension` in `taut`'s order.
+    /// [N] go to `tension` in `taut`'s order. With [`Rates::Translational`] the vehicles'
+    /// attitude rates are left out (zero), for a guard that needs only the tensions.
     #[allow(clippy::too_many_arguments)]
     pub(crate) fn derivative(
         &self,
@@ -228,18 +264,35 @@ impl BodySet {
         rotors: &[RotorProfile],
         t_s: f64,
         taut: &[usize],
+        rates: Rates,
         out: &mut SetState,
         tension: &mut [f64; MAX_CABLES],
     ) {
         for (i, vehicle) in self.vehicles.iter().enumerate() {
             let xi = &x.vehicles[i];
+            let still = DVec3::ZERO;
             out.vehicles[i] = match vehicle.motion {
                 Motion::Pinned => Kinematic {
                     p: xi.v,
-                    v: DVec3::ZERO,
-                    eta: DVec3::ZERO,
-                    eta_dot: DVec3::ZERO,
+                    v: still,
+                    eta: still,
+                    eta_dot: still,
                 },
+                _ if rates == Rates::Translational => {
+                    let (thrust_n, _) = rotors[i].at(t_s);
+                    let accel = dynamics::translational_acceleration(
+                        &self.constants[i],
+                        &trigs[i],
+                        thrust_n,
+                        &self.disturbances[i],
+                    );
+                    Kinematic {
+                        p: xi.v,
+                        v: accel,
+                        eta: still,
+                        eta_dot: still,
+                    }
+                }
                 motion => {
                     let (thrust_n, torque_nm) = rotors[i].at(t_s);
                     let d = dynamics::derivative(
@@ -271,6 +324,25 @@ impl BodySet {
             out.loads[j].v = gravity + (forcing.force_ned_n + drag) * self.load_inverse_mass[j];
         }
         if taut.is_empty() {
+            return;
+        }
+        if let [c] = *taut {
+            // One cable: t = b / A without the general system.
+            let cable = &self.cables[c];
+            let (xl, xv) = (&x.loads[cable.load], &x.vehicles[cable.vehicle]);
+            let rel = xl.p - xv.p;
+            let rel_v = xl.v - xv.v;
+            let d = rel.length();
+            let q = rel / d;
+            let along = q.dot(rel_v);
+            let centripetal = (rel_v.length_squared() - along * along) / d;
+            let b = q.dot(out.loads[cable.load].v - out.vehicles[cable.vehicle].v) + centripetal;
+            let inverse_load = self.load_inverse_mass[cable.load];
+            let inverse_vehicle = self.vehicle_inverse_mass[cable.vehicle];
+            let t = b / (inverse_load + inverse_vehicle);
+            tension[0] = t;
+            out.loads[cable.load].v -= q * (t * inverse_load);
+            out.vehicles[cable.vehicle].v += q * (t * inverse_vehicle);
             return;
         }
         // d̈ = b − A t = 0 for every taut cable (module docs).
