@@ -82,6 +82,8 @@ fn an_oblique_snap_keeps_the_tangential_motion_and_integrates_the_rest_of_the_st
     assert!((t_event - t_contact).abs() < 1e-9, "event at {t_event} s, contact at {t_contact} s");
     let lost = e0 - internal_kinetic_energy(&set);
     assert!((lost - 0.5 * mu * v_n * v_n).abs() <= 1e-9, "lost {lost} J");
+    let impulse = set.events()[0].impulse_n_s;
+    assert!((impulse - mu * v_n).abs() < 1e-9, "impulse {impulse} N·s, μ v_n {}", mu * v_n);
     // After the snap the pair spins rigidly (free fall: no gravity in the falling frame) at
     // ω = |v_t| / l about the centre of mass: the cable's angle at the end of the step is
     // the contact angle plus ω (t_end − t_contact). Dropping the rest of the step would
