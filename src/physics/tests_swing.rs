@@ -3,7 +3,7 @@
 use std::f64::consts::PI;
 
 use super::fixtures::{DT, G, load, mean_period, pair, relative, upward_crossings, vehicle};
-use super::{BodySet, CableMode, Motion};
+use super::{BodySet, CableMode, LoadForcing, Motion};
 use crate::DVec3;
 use crate::dynamics::{ActuatorCommand, Disturbance};
 
@@ -77,6 +77,12 @@ fn a_pinned_pendulum_keeps_its_energy_to_a_millionth_over_sixty_seconds() {
         set.step(DT);
         worst = worst.max((energy(&set) / e0 - 1.0).abs());
         assert_eq!(set.status()[0].mode, CableMode::Taut);
+        // Circular motion: T = m (v² / l + g cos θ), cos θ = (z − z_pivot) / l.
+        let l = &set.loads()[0];
+        let cos_theta = l.position_ned.z - PIVOT.z;
+        let expected = l.mass_kg * (l.velocity_ned.length_squared() + G * cos_theta);
+        let tension = set.status()[0].tension_n;
+        assert!((tension - expected).abs() < 1e-9, "tension {tension} N, expected {expected} N");
     }
     assert!(worst <= 1e-6, "relative energy drift {worst}");
     let length = relative(&set).length();
@@ -108,7 +114,19 @@ fn check_free_pivot_period(vehicle_kg: f64, load_kg: f64, length_m: f64, publish
     let theta0 = 1f64.to_radians();
     let mut set = free_pivot(vehicle_kg, load_kg, length_m, theta0);
     let steps = (21.5 * t0 / DT) as usize;
-    let crossings = upward_crossings(&mut set, steps, |s| relative(s).x);
+    // The relative motion is a pendulum of the reduced mass μ in the effective gravity
+    // f / m_Q: tension μ (|ṙ|² / l + (f / m_Q) cos θ), checked at every step (the
+    // projection onto the length would hide a wrong tension from the period alone).
+    let mu = vehicle_kg * load_kg / (vehicle_kg + load_kg);
+    let g_eff = (vehicle_kg + load_kg) * G / vehicle_kg;
+    let crossings = upward_crossings(&mut set, steps, |s| {
+        let r = relative(s);
+        let r_dot = s.loads()[0].velocity_ned - s.vehicles()[0].state.velocity_ned;
+        let expected = mu * (r_dot.length_squared() / length_m + g_eff * r.z / length_m);
+        let tension = s.status()[0].tension_n;
+        assert!((tension - expected).abs() < 1e-9 * load_kg * G, "tension {tension} N, expected {expected} N");
+        r.x
+    });
     assert!(crossings.len() > 20);
     let period = mean_period(&crossings);
     // The relative angle's amplitude stays θ0, so the same series applies.
@@ -155,4 +173,30 @@ fn a_hanging_load_pulls_with_its_weight() {
     // Pinned, the same: the pivot's motion does not enter the hanging tension.
     let set = pinned_pendulum(0.07, 0.5, 0.0);
     assert!((set.status()[0].tension_n - 0.07 * G).abs() < 1e-12);
+}
+
+#[test]
+fn wind_drag_and_a_steady_force_tilt_a_hanging_load_to_their_angle() {
+    // Wind w from the south (north-going) at 5 m/s, c_D = 0.05 kg/m: drag c_D w² north;
+    // plus a steady 0.2 N east. The drag also damps the swing; at rest
+    // tan θ = |F_horizontal| / (m g), the cable along the total force.
+    let (m, c_d, w, east) = (0.1, 0.05, 5.0, 0.2);
+    let mut set = pinned_pendulum(m, 1.0, 0.0);
+    set.set_load_forcing(
+        0,
+        LoadForcing {
+            force_ned_n: DVec3::new(0.0, east, 0.0),
+            wind_ned_m_s: DVec3::new(w, 0.0, 0.0),
+            drag_kg_m: c_d,
+        },
+    );
+    for _ in 0..40_000 {
+        set.step(DT);
+    }
+    let force = DVec3::new(c_d * w * w, east, m * G);
+    let r = relative(&set);
+    let off = r.angle_between(force);
+    assert!(off < 1e-6, "cable {off} rad off the force direction");
+    assert!(set.loads()[0].velocity_ned.length() < 1e-6, "still swinging");
+    assert!((set.status()[0].tension_n - force.length()).abs() < 1e-6);
 }
