@@ -200,3 +200,42 @@ fn wind_drag_and_a_steady_force_tilt_a_hanging_load_to_their_angle() {
     assert!(set.loads()[0].velocity_ned.length() < 1e-6, "still swinging");
     assert!((set.status()[0].tension_n - force.length()).abs() < 1e-6);
 }
+
+#[test]
+fn a_v_shaped_two_cable_pendulum_swings_about_the_line_of_its_anchors() {
+    // Anchors at ±a east of the pivot, cables l: the load swings north–south about the line
+    // through the anchors with the effective length l_eff = √(l² − a²); each cable carries
+    // m (v² / l_eff + g cos φ) l / (2 l_eff).
+    let (m, a, l): (f64, f64, f64) = (0.1, 0.6, 1.0);
+    let l_eff = (l * l - a * a).sqrt();
+    let phi0 = 10f64.to_radians();
+    let anchors = [PIVOT - DVec3::Y * a, PIVOT + DVec3::Y * a];
+    let vehicles = anchors.iter().map(|p| vehicle(0.3, *p, Motion::Pinned)).collect();
+    let start = PIVOT + DVec3::new(phi0.sin(), 0.0, phi0.cos()) * l_eff;
+    let cables = (0..2)
+        .map(|k| super::Cable {
+            vehicle: k,
+            load: 0,
+            length_m: l,
+        })
+        .collect();
+    let mut set =
+        BodySet::new(G, vehicles, vec![load(m, start, DVec3::ZERO)], cables).expect("valid");
+    let t0 = 2.0 * PI * (l_eff / G).sqrt();
+    let crossings = upward_crossings(&mut set, (20.5 * t0 / DT) as usize, |s| {
+        let load = &s.loads()[0];
+        let cos_phi = (load.position_ned.z - PIVOT.z) / l_eff;
+        let expected = m * (load.velocity_ned.length_squared() / l_eff + G * cos_phi) * l
+            / (2.0 * l_eff);
+        for status in s.status() {
+            assert_eq!(status.mode, CableMode::Taut);
+            let tension = status.tension_n;
+            assert!((tension - expected).abs() < 1e-9, "tension {tension} N, expected {expected} N");
+        }
+        load.position_ned.x
+    });
+    assert!(crossings.len() > 19);
+    let period = mean_period(&crossings);
+    let expected = series_period(t0, phi0);
+    assert!((period / expected - 1.0).abs() < 1e-6, "period {period} s, expected {expected} s");
+}
