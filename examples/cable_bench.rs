@@ -1,7 +1,9 @@
 //! Example: how fast the cable-suspended payload's physics runs. One UAV (0.3 kg) flies a
 //! 2 m circle with a 0.1 kg load on a 1 m cable in a 2 m/s wind on the load, for a
-//! simulated 300 s at 1 kHz; then the same commands are replayed through the physics alone,
-//! and through the rigid model (`dynamics::step` with the total mass) for comparison.
+//! simulated 300 s at 1 kHz; every 10 s a 0.15 s, 6 N downdraft pushes the UAV down faster
+//! than the load can fall, so the cable goes slack and snaps taut again. Then the same
+//! commands are replayed through the physics alone, and through the rigid model
+//! (`dynamics::step` with the total mass) for comparison.
 //!
 //! ```text
 //!  circle reference ──► HierarchicalController (m̂ = m_Q + m_L) ──► ActuatorCommand
@@ -10,7 +12,8 @@
 //!                                                    cable tension, slack/taut switches)
 //! ```
 //! Run with `cargo run --release --example cable_bench`. "× real time" is simulated time
-//! divided by the wall time of the loop (best of three runs).
+//! divided by the loop's time, best of three runs: the thread's CPU time (Linux; what the
+//! code costs, whatever else shares the cores) and the wall time.
 
 use std::time::Instant;
 
@@ -38,16 +41,23 @@ fn reference(t: f64) -> ReferenceSample {
 }
 
 fn new_set(params: &QuadrotorParams) -> Result<BodySet, Box<dyn std::error::Error>> {
-    let start = reference(0.0).position_ned;
+    // On the circle at its speed, the load hanging below.
+    let start = reference(0.0);
+    let mut state = QuadState::hovering(
+        start.position_ned,
+        params.mass_kg + LOAD_KG,
+        params.gravity_m_s2,
+    );
+    state.velocity_ned = start.velocity_ned;
     let uav = Vehicle {
         params: params.clone(),
-        state: QuadState::hovering(start, params.mass_kg + LOAD_KG, params.gravity_m_s2),
+        state,
         motion: Motion::Free,
     };
     let load = PointLoad {
         mass_kg: LOAD_KG,
-        position_ned: start + DVec3::new(0.0, 0.0, LENGTH_M),
-        velocity_ned: DVec3::ZERO,
+        position_ned: start.position_ned + DVec3::new(0.0, 0.0, LENGTH_M),
+        velocity_ned: start.velocity_ned,
     };
     let cable = Cable {
         vehicle: 0,
@@ -66,10 +76,23 @@ fn new_set(params: &QuadrotorParams) -> Result<BodySet, Box<dyn std::error::Erro
     Ok(set)
 }
 
+/// The downdraft on the UAV at `t` [N, NED].
+fn downdraft(t: f64) -> Disturbance {
+    let push = if t % 10.0 >= 5.0 && t % 10.0 < 5.15 {
+        6.0
+    } else {
+        0.0
+    };
+    Disturbance {
+        force_ned_n: DVec3::new(0.0, 0.0, push),
+        ..Disturbance::default()
+    }
+}
+
 /// What one closed-loop run saw.
 #[derive(Default)]
 struct Flight {
-    commands: Vec<ActuatorCommand>,
+    commands: Vec<(ActuatorCommand, Disturbance)>,
     max_swing_rad: f64,
     min_tension_n: f64,
     max_tension_n: f64,
@@ -91,9 +114,9 @@ fn fly(params: &QuadrotorParams) -> Result<Flight, Box<dyn std::error::Error>> {
         let t = k as f64 * DT;
         let state = set.vehicles()[0].state;
         let command = controller.update(&reference(t), &state, params.mass_kg + LOAD_KG, DT);
-        set.set_command(0, command, Disturbance::default());
+        set.set_command(0, command, downdraft(t));
         set.step(DT);
-        flight.commands.push(command);
+        flight.commands.push((command, downdraft(t)));
         let cable = set.loads()[0].position_ned - set.vehicles()[0].state.position_ned;
         flight.max_swing_rad = flight.max_swing_rad.max(cable.angle_between(DVec3::Z));
         let status = set.status()[0];
@@ -103,7 +126,8 @@ fn fly(params: &QuadrotorParams) -> Result<Flight, Box<dyn std::error::Error>> {
         }
         flight.switches += set.events().len();
         if t > 20.0 {
-            let error = (set.vehicles()[0].state.position_ned - reference(t + DT).position_ned).length();
+            let error =
+                (set.vehicles()[0].state.position_ned - reference(t + DT).position_ned).length();
             flight.max_tracking_error_m = flight.max_tracking_error_m.max(error);
         }
     }
@@ -111,15 +135,29 @@ fn fly(params: &QuadrotorParams) -> Result<Flight, Box<dyn std::error::Error>> {
     Ok(flight)
 }
 
-/// Best wall time of three runs of `run` [s].
-fn best_of_three(mut run: impl FnMut()) -> f64 {
-    (0..3)
-        .map(|_| {
-            let start = Instant::now();
-            run();
-            start.elapsed().as_secs_f64()
-        })
-        .fold(f64::INFINITY, f64::min)
+/// This thread's CPU time [s], from Linux's `/proc/thread-self/schedstat` (nanoseconds on
+/// the CPU): unlike wall time it does not count the time other processes held the cores.
+fn thread_cpu_s() -> Option<f64> {
+    let text = std::fs::read_to_string("/proc/thread-self/schedstat").ok()?;
+    let ns: f64 = text.split_whitespace().next()?.parse().ok()?;
+    Some(ns * 1e-9)
+}
+
+/// Best of three runs of `run`: (wall time [s], CPU time [s] when the system gives it).
+fn best_of_three(mut run: impl FnMut()) -> (f64, Option<f64>) {
+    let mut best = (f64::INFINITY, None::<f64>);
+    for _ in 0..3 {
+        let (wall, cpu) = (Instant::now(), thread_cpu_s());
+        run();
+        let wall_s = wall.elapsed().as_secs_f64();
+        let cpu_s = cpu.zip(thread_cpu_s()).map(|(a, b)| b - a);
+        best.0 = best.0.min(wall_s);
+        best.1 = match (best.1, cpu_s) {
+            (Some(a), Some(b)) => Some(a.min(b)),
+            (a, b) => a.or(b),
+        };
+    }
+    best
 }
 
 fn main() -> Result<(), Box<dyn std::error::Error>> {
@@ -132,19 +170,22 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         std::hint::black_box(fly(&params).map(|f| f.switches).unwrap_or(0));
     });
     let physics_s = best_of_three(|| {
-        let Ok(mut set) = new_set(&params) else { return };
-        for command in &flight.commands {
-            set.set_command(0, *command, Disturbance::default());
+        let Ok(mut set) = new_set(&params) else {
+            return;
+        };
+        for (command, disturbance) in &flight.commands {
+            set.set_command(0, *command, *disturbance);
             set.step(DT);
         }
         std::hint::black_box(set.loads()[0].position_ned);
     });
     let rigid_s = best_of_three(|| {
-        let start = reference(0.0).position_ned;
+        let start = reference(0.0);
         let total = params.mass_kg + LOAD_KG;
-        let mut state = QuadState::hovering(start, total, params.gravity_m_s2);
-        for command in &flight.commands {
-            state = dynamics::step(&params, total, &state, command, &Disturbance::default(), DT);
+        let mut state = QuadState::hovering(start.position_ned, total, params.gravity_m_s2);
+        state.velocity_ned = start.velocity_ned;
+        for (command, disturbance) in &flight.commands {
+            state = dynamics::step(&params, total, &state, command, disturbance, DT);
         }
         std::hint::black_box(state.position_ned);
     });
@@ -160,19 +201,31 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         flight.switches,
         flight.max_tracking_error_m,
     );
-    for (name, wall_s) in [
+    println!(
+        "{:42} {:>12} {:>14} {:>12}",
+        "", "CPU ns/step", "x real (CPU)", "x real (wall)"
+    );
+    for (name, (wall_s, cpu_s)) in [
         ("closed loop (controller + cable physics)", closed_loop_s),
         ("cable physics alone (BodySet::step)", physics_s),
         ("rigid model alone (dynamics::step)", rigid_s),
     ] {
+        let cpu_s = cpu_s.unwrap_or(wall_s);
         println!(
-            "{name:42} {:7.1} ns/step  {:8.0} x real time",
-            wall_s / steps * 1e9,
+            "{name:42} {:12.1} {:14.0} {:12.0}",
+            cpu_s / steps * 1e9,
+            SIMULATED_S / cpu_s,
             SIMULATED_S / wall_s
         );
     }
-    // The flight is sane: the cable stayed taut and the swing small.
-    assert!(flight.min_tension_n > 0.0);
-    assert!(flight.max_swing_rad < 20f64.to_radians());
+    // The flight is sane: the tension never pushed, every downdraft slackened the cable and
+    // it snapped taut again (at least two switches per downdraft), the swing stayed bounded.
+    assert!(flight.min_tension_n >= 0.0);
+    assert!(
+        flight.switches >= 2 * (SIMULATED_S / 10.0) as usize,
+        "{} switches",
+        flight.switches
+    );
+    assert!(flight.max_swing_rad < 45f64.to_radians());
     Ok(())
 }

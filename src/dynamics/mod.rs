@@ -275,7 +275,11 @@ pub(crate) struct RotorProfile {
 
 impl RotorProfile {
     /// From the rotor output in `state` towards `command` (clamped to the limits).
-    pub(crate) fn new(params: &QuadrotorParams, state: &QuadState, command: &ActuatorCommand) -> Self {
+    pub(crate) fn new(
+        params: &QuadrotorParams,
+        state: &QuadState,
+        command: &ActuatorCommand,
+    ) -> Self {
         Self {
             command: params.clamp_command(command),
             start_thrust_n: state.thrust_n,

@@ -3,14 +3,12 @@
 
 use super::solve::{MAX_CABLES, Small};
 use super::step::Rates;
-use super::{
-    Cable, CableEvent, CableMode, CableStatus, LoadForcing, Motion, PointLoad, Vehicle,
-};
+use super::{Cable, CableEvent, CableMode, CableStatus, LoadForcing, Motion, PointLoad, Vehicle};
 use crate::DVec3;
 use crate::dynamics::rpy::Trig;
 use crate::dynamics::{
-    ActuatorCommand, ConfigError, Disturbance, Kinematic, QuadState, RotorProfile,
-    StepConstants, require_positive,
+    ActuatorCommand, ConfigError, Disturbance, Kinematic, QuadState, RotorProfile, StepConstants,
+    require_positive,
 };
 
 /// A cable this much shorter than its length [m], or closer, is "at its length" when the
@@ -116,7 +114,11 @@ impl BodySet {
             if cable.vehicle >= vehicles.len() {
                 return Err(ConfigError::new(
                     format!("cables[{c}].vehicle"),
-                    format!("no vehicle {} (the set has {})", cable.vehicle, vehicles.len()),
+                    format!(
+                        "no vehicle {} (the set has {})",
+                        cable.vehicle,
+                        vehicles.len()
+                    ),
                 ));
             }
             if cable.load >= loads.len() {
@@ -273,7 +275,9 @@ impl BodySet {
     pub fn centre_of_mass_ned(&self) -> DVec3 {
         let (mass, moment) = self
             .moving_bodies()
-            .fold((0.0, DVec3::ZERO), |(m, s), (mi, p, _)| (m + mi, s + p * mi));
+            .fold((0.0, DVec3::ZERO), |(m, s), (mi, p, _)| {
+                (m + mi, s + p * mi)
+            });
         moment / mass
     }
 
@@ -310,7 +314,11 @@ impl BodySet {
 
     fn new_scratch(&self) -> Scratch {
         let state = SetState {
-            vehicles: self.vehicles.iter().map(|v| Kinematic::of(&v.state)).collect(),
+            vehicles: self
+                .vehicles
+                .iter()
+                .map(|v| Kinematic::of(&v.state))
+                .collect(),
             loads: vec![LoadKin::default(); self.loads.len()],
         };
         let trig: Vec<Trig> = self

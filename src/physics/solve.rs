@@ -101,7 +101,10 @@ impl Small {
     /// Returns which cables are active (`x > 0` allowed).
     pub(crate) fn complementarity(&self, x: &mut [f64; MAX_CABLES]) -> [bool; MAX_CABLES] {
         let n = self.n;
-        let scale = (0..n).map(|i| self.b[i].abs()).fold(0.0_f64, f64::max).max(1e-300);
+        let scale = (0..n)
+            .map(|i| self.b[i].abs())
+            .fold(0.0_f64, f64::max)
+            .max(1e-300);
         let tolerance = 1e-12 * scale;
         let mut active = [false; MAX_CABLES];
         active[..n].fill(true);
@@ -169,7 +172,10 @@ mod tests {
 
     #[test]
     fn cholesky_solves_a_definite_system() {
-        let s = system(&[&[4.0, 1.0, 0.5], &[1.0, 3.0, 0.2], &[0.5, 0.2, 2.0]], &[1.0, 2.0, 3.0]);
+        let s = system(
+            &[&[4.0, 1.0, 0.5], &[1.0, 3.0, 0.2], &[0.5, 0.2, 2.0]],
+            &[1.0, 2.0, 3.0],
+        );
         let mut x = [0.0; MAX_CABLES];
         s.solve(&mut x);
         for i in 0..3 {
@@ -184,7 +190,10 @@ mod tests {
         let s = system(&[&[1.0, 1.0], &[1.0, 1.0]], &[2.0, 2.0]);
         let mut x = [0.0; MAX_CABLES];
         s.solve(&mut x);
-        assert!((x[0] - 1.0).abs() < 1e-12 && (x[1] - 1.0).abs() < 1e-12, "{x:?}");
+        assert!(
+            (x[0] - 1.0).abs() < 1e-12 && (x[1] - 1.0).abs() < 1e-12,
+            "{x:?}"
+        );
     }
 
     #[test]

@@ -208,7 +208,16 @@ impl BodySet {
             *trig = Trig::new(v.eta);
         }
         let mut unused = [0.0; MAX_CABLES];
-        self.derivative(x0, trig0, rotors, t, &self.taut, Rates::Full, &mut k[0], &mut unused);
+        self.derivative(
+            x0,
+            trig0,
+            rotors,
+            t,
+            &self.taut,
+            Rates::Full,
+            &mut k[0],
+            &mut unused,
+        );
         for (s, dh) in [(0, 0.5 * h), (1, 0.5 * h), (2, h)] {
             let (done, rest) = k.split_at_mut(s + 1);
             let from = &done[s];
@@ -235,7 +244,12 @@ impl BodySet {
         let w = h / 6.0;
         for (i, out) in x1.vehicles.iter_mut().enumerate() {
             let x = &x0.vehicles[i];
-            let (a, b, c, d) = (&k1.vehicles[i], &k2.vehicles[i], &k3.vehicles[i], &k4.vehicles[i]);
+            let (a, b, c, d) = (
+                &k1.vehicles[i],
+                &k2.vehicles[i],
+                &k3.vehicles[i],
+                &k4.vehicles[i],
+            );
             *out = Kinematic {
                 p: x.p + (a.p + (b.p + c.p) * 2.0 + d.p) * w,
                 v: x.v + (a.v + (b.v + c.v) * 2.0 + d.v) * w,
@@ -357,8 +371,8 @@ impl BodySet {
             q[r] = rel / d;
             let along = q[r].dot(rel_v);
             let centripetal = (rel_v.length_squared() - along * along) / d;
-            sys.b[r] = q[r].dot(out.loads[cable.load].v - out.vehicles[cable.vehicle].v)
-                + centripetal;
+            sys.b[r] =
+                q[r].dot(out.loads[cable.load].v - out.vehicles[cable.vehicle].v) + centripetal;
         }
         self.coupling(taut, &q, &mut sys);
         sys.solve(tension);

@@ -11,11 +11,21 @@ const LOAD_AT: DVec3 = DVec3::new(1.0, -2.0, -5.0);
 /// Unit vector from the `k`-th of `n` attach points to the load, `beta` off the vertical.
 fn cable_direction(k: usize, n: usize, beta_rad: f64) -> DVec3 {
     let phi = 2.0 * std::f64::consts::PI * k as f64 / n as f64 + 0.3;
-    DVec3::new(beta_rad.sin() * phi.cos(), beta_rad.sin() * phi.sin(), beta_rad.cos())
+    DVec3::new(
+        beta_rad.sin() * phi.cos(),
+        beta_rad.sin() * phi.sin(),
+        beta_rad.cos(),
+    )
 }
 
 /// `n` cables of `length_m` to one load of `load_kg` from vehicles made by `make(k, q_k)`.
-fn star(n: usize, load_kg: f64, length_m: f64, beta_rad: f64, make: impl Fn(DVec3) -> super::Vehicle) -> BodySet {
+fn star(
+    n: usize,
+    load_kg: f64,
+    length_m: f64,
+    beta_rad: f64,
+    make: impl Fn(DVec3) -> super::Vehicle,
+) -> BodySet {
     let vehicles = (0..n)
         .map(|k| make(cable_direction(k, n, beta_rad)))
         .collect();
@@ -26,23 +36,43 @@ fn star(n: usize, load_kg: f64, length_m: f64, beta_rad: f64, make: impl Fn(DVec
             length_m,
         })
         .collect();
-    BodySet::new(G, vehicles, vec![load(load_kg, LOAD_AT, DVec3::ZERO)], cables).expect("valid")
+    BodySet::new(
+        G,
+        vehicles,
+        vec![load(load_kg, LOAD_AT, DVec3::ZERO)],
+        cables,
+    )
+    .expect("valid")
 }
 
 fn check_static_share(set: &mut BodySet, n: usize, load_kg: f64, beta_rad: f64) {
     let share = load_kg * G / (n as f64 * beta_rad.cos());
-    let start: Vec<DVec3> = set.vehicles().iter().map(|v| v.state.position_ned).collect();
+    let start: Vec<DVec3> = set
+        .vehicles()
+        .iter()
+        .map(|v| v.state.position_ned)
+        .collect();
     for _ in 0..1000 {
         set.step(DT);
         for (c, status) in set.status().iter().enumerate() {
             assert_eq!(status.mode, CableMode::Taut, "cable {c} of {n}");
             let relative = status.tension_n / share - 1.0;
-            assert!(relative.abs() <= 1e-9, "cable {c} of {n}: {} N, share {share} N", status.tension_n);
+            assert!(
+                relative.abs() <= 1e-9,
+                "cable {c} of {n}: {} N, share {share} N",
+                status.tension_n
+            );
         }
     }
-    assert!((set.loads()[0].position_ned - LOAD_AT).length() <= 1e-9, "the load moved");
+    assert!(
+        (set.loads()[0].position_ned - LOAD_AT).length() <= 1e-9,
+        "the load moved"
+    );
     for (v, p0) in set.vehicles().iter().zip(&start) {
-        assert!((v.state.position_ned - *p0).length() <= 1e-9, "a vehicle moved");
+        assert!(
+            (v.state.position_ned - *p0).length() <= 1e-9,
+            "a vehicle moved"
+        );
     }
 }
 
@@ -54,7 +84,9 @@ fn n_cables_from_fixed_points_share_the_weight_as_m_g_over_n_cos_beta() {
     for n in [1, 2, 3, 4, 6] {
         // One cable at β cannot hold a load still: only the plumb line there.
         let beta = if n == 1 { 0.0 } else { beta };
-        let mut set = star(n, 0.5, 1.0, beta, |q| vehicle(0.3, LOAD_AT - q, Motion::Pinned));
+        let mut set = star(n, 0.5, 1.0, beta, |q| {
+            vehicle(0.3, LOAD_AT - q, Motion::Pinned)
+        });
         check_static_share(&mut set, n, 0.5, beta);
     }
 }
@@ -80,14 +112,22 @@ fn n_tilted_vehicles_hold_a_load_still_each_carrying_m_g_over_n_cos_beta() {
 
 #[test]
 fn a_short_cable_flies_like_the_rigid_model() {
-    let params = QuadrotorParams::default();
-    let (m_q, m_l) = (params.mass_kg, 0.1);
-    let total = m_q + m_l;
-    for length in [1e-3, 1e-2] {
+    let lag = QuadrotorParams {
+        motor_time_constant_s: 0.02,
+        ..QuadrotorParams::default()
+    };
+    for (params, length) in [(QuadrotorParams::default(), 1e-3), (lag, 1e-2)] {
+        let (m_q, m_l) = (params.mass_kg, 0.1);
+        let total = m_q + m_l;
         let start = DVec3::new(0.0, 0.0, -5.0);
         let mut lifter = vehicle(m_q, start, Motion::Free);
+        lifter.params = params.clone();
         lifter.state = QuadState::hovering(start, total, G);
-        let mut set = pair(lifter, load(m_l, start + DVec3::new(0.0, 0.0, length), DVec3::ZERO), length);
+        let mut set = pair(
+            lifter,
+            load(m_l, start + DVec3::new(0.0, 0.0, length), DVec3::ZERO),
+            length,
+        );
         // The rigid model's point mass sits at the pair's centre of mass, m_L l / (m_Q + m_L)
         // below the vehicle.
         let com_offset = m_l * length / total;
@@ -99,19 +139,34 @@ fn a_short_cable_flies_like_the_rigid_model() {
                 thrust_n: total * G * (1.0 + 0.2 * (1.3 * t).sin()),
                 torque_body_nm: DVec3::new(0.05 * (2.0 * t).sin(), 0.03 * (1.1 * t).cos(), 0.01),
             };
-            rigid = dynamics::step(&params, total, &rigid, &command, &Disturbance::default(), DT);
+            rigid = dynamics::step(
+                &params,
+                total,
+                &rigid,
+                &command,
+                &Disturbance::default(),
+                DT,
+            );
             set.set_command(0, command, Disturbance::default());
             set.step(DT);
             let uav = &set.vehicles()[0].state;
             // The attitude is the same model with the same inputs: the same bits.
             assert_eq!(uav.attitude_rpy, rigid.attitude_rpy, "step {k}");
             assert_eq!(uav.attitude_rate, rigid.attitude_rate, "step {k}");
+            assert_eq!(uav.thrust_n, rigid.thrust_n, "step {k}: the same rotor lag");
             // The centre of mass obeys the rigid model's translational equation.
             let com = set.centre_of_mass_ned();
-            assert!((com - rigid.position_ned).length() < 1e-9, "step {k}: centre of mass off by {}", (com - rigid.position_ned).length());
+            assert!(
+                (com - rigid.position_ned).length() < 1e-9,
+                "step {k}: centre of mass off by {}",
+                (com - rigid.position_ned).length()
+            );
             // The vehicle sits m_L l / (m_Q + m_L) from it at most.
             let gap = (uav.position_ned - rigid.position_ned).length();
-            assert!(gap <= com_offset + 1e-9, "l = {length}: step {k}: {gap} m from the rigid model");
+            assert!(
+                gap <= com_offset + 1e-9,
+                "l = {length}: step {k}: {gap} m from the rigid model"
+            );
             assert_eq!(set.status()[0].mode, CableMode::Taut);
         }
         assert_eq!(set.capped_steps(), 0);
@@ -122,16 +177,28 @@ fn a_short_cable_flies_like_the_rigid_model() {
 fn bad_sets_are_refused_with_the_field_named() {
     let ok_vehicle = || vehicle(0.3, DVec3::ZERO, Motion::Free);
     let ok_load = || load(0.1, DVec3::new(0.0, 0.0, 0.5), DVec3::ZERO);
-    let cable = |vehicle, load, length_m| Cable { vehicle, load, length_m };
+    let cable = |vehicle, load, length_m| Cable {
+        vehicle,
+        load,
+        length_m,
+    };
     let error = |v, l, c| BodySet::new(G, v, l, c).expect_err("must be refused");
     let e = error(vec![ok_vehicle()], vec![ok_load()], vec![cable(0, 0, 0.4)]);
     assert_eq!(e.field, "cables[0]");
-    assert!(e.problem.contains("beyond the cable's length 0.4 m"), "{}", e.problem);
+    assert!(
+        e.problem.contains("beyond the cable's length 0.4 m"),
+        "{}",
+        e.problem
+    );
     let e = error(vec![ok_vehicle()], vec![ok_load()], vec![cable(1, 0, 1.0)]);
     assert_eq!(e.field, "cables[0].vehicle");
     let e = error(vec![ok_vehicle()], vec![ok_load()], vec![cable(0, 0, -1.0)]);
     assert_eq!(e.field, "cables[0].length_m");
-    let e = error(vec![ok_vehicle()], vec![load(0.0, DVec3::ZERO, DVec3::ZERO)], vec![]);
+    let e = error(
+        vec![ok_vehicle()],
+        vec![load(0.0, DVec3::ZERO, DVec3::ZERO)],
+        vec![],
+    );
     assert_eq!(e.field, "loads[0].mass_kg");
     let mut heavy = ok_vehicle();
     heavy.params.gravity_m_s2 = 9.8;
@@ -139,7 +206,9 @@ fn bad_sets_are_refused_with_the_field_named() {
     assert_eq!(e.field, "vehicles[0].gravity_m_s2");
     // A reset that would stretch a cable is refused and leaves the set as it was.
     let mut set = pair(ok_vehicle(), ok_load(), 1.0);
-    let e = set.set_load_state(0, DVec3::new(0.0, 0.0, 2.0), DVec3::ZERO).expect_err("stretched");
+    let e = set
+        .set_load_state(0, DVec3::new(0.0, 0.0, 2.0), DVec3::ZERO)
+        .expect_err("stretched");
     assert_eq!(e.field, "cables[0]");
     assert_eq!(set.loads()[0].position_ned, DVec3::new(0.0, 0.0, 0.5));
 }
@@ -162,11 +231,17 @@ fn the_same_inputs_give_the_same_bits() {
             set.set_command(0, command, Disturbance::default());
             set.step(DT);
             let l = set.loads()[0];
-            trace.push((l.position_ned.to_array().map(f64::to_bits), set.events().len()));
+            trace.push((
+                l.position_ned.to_array().map(f64::to_bits),
+                set.events().len(),
+            ));
         }
         trace
     };
     let a = run();
-    assert!(a.iter().any(|(_, events)| *events > 0), "the run should switch at least once");
+    assert!(
+        a.iter().any(|(_, events)| *events > 0),
+        "the run should switch at least once"
+    );
     assert_eq!(a, run());
 }

@@ -40,9 +40,15 @@ fn a_pinned_pendulum_swings_with_period_two_pi_root_l_over_g() {
     let period = mean_period(&crossings);
     // 1° adds 1.9e-5 to the period: compare with the small-angle period at 1e-4 and with
     // the series at 1e-6.
-    assert!((period / t0 - 1.0).abs() < 1e-4, "period {period} s, T0 {t0} s");
+    assert!(
+        (period / t0 - 1.0).abs() < 1e-4,
+        "period {period} s, T0 {t0} s"
+    );
     let expected = series_period(t0, theta0);
-    assert!((period / expected - 1.0).abs() < 1e-6, "period {period} s, series {expected} s");
+    assert!(
+        (period / expected - 1.0).abs() < 1e-6,
+        "period {period} s, series {expected} s"
+    );
     assert_eq!(set.capped_steps(), 0);
 }
 
@@ -56,7 +62,10 @@ fn at_twenty_degrees_the_period_is_the_series_value_0_77_percent_longer() {
     let crossings = upward_crossings(&mut set, 42_500, |s| relative(s).x);
     assert!(crossings.len() > 20);
     let period = mean_period(&crossings);
-    assert!((period / expected - 1.0).abs() < 1e-5, "period {period} s, series {expected} s");
+    assert!(
+        (period / expected - 1.0).abs() < 1e-5,
+        "period {period} s, series {expected} s"
+    );
 }
 
 #[test]
@@ -82,7 +91,10 @@ fn a_pinned_pendulum_keeps_its_energy_to_a_millionth_over_sixty_seconds() {
         let cos_theta = l.position_ned.z - PIVOT.z;
         let expected = l.mass_kg * (l.velocity_ned.length_squared() + G * cos_theta);
         let tension = set.status()[0].tension_n;
-        assert!((tension - expected).abs() < 1e-9, "tension {tension} N, expected {expected} N");
+        assert!(
+            (tension - expected).abs() < 1e-9,
+            "tension {tension} N, expected {expected} N"
+        );
     }
     assert!(worst <= 1e-6, "relative energy drift {worst}");
     let length = relative(&set).length();
@@ -124,14 +136,20 @@ fn check_free_pivot_period(vehicle_kg: f64, load_kg: f64, length_m: f64, publish
         let r_dot = s.loads()[0].velocity_ned - s.vehicles()[0].state.velocity_ned;
         let expected = mu * (r_dot.length_squared() / length_m + g_eff * r.z / length_m);
         let tension = s.status()[0].tension_n;
-        assert!((tension - expected).abs() < 1e-9 * load_kg * G, "tension {tension} N, expected {expected} N");
+        assert!(
+            (tension - expected).abs() < 1e-9 * load_kg * G,
+            "tension {tension} N, expected {expected} N"
+        );
         r.x
     });
     assert!(crossings.len() > 20);
     let period = mean_period(&crossings);
     // The relative angle's amplitude stays θ0, so the same series applies.
     let expected = series_period(t0, theta0);
-    assert!((period / expected - 1.0).abs() < 1e-6, "period {period} s, expected {expected} s");
+    assert!(
+        (period / expected - 1.0).abs() < 1e-6,
+        "period {period} s, expected {expected} s"
+    );
     assert!((period / t0 - 1.0).abs() < 1e-4);
 }
 
@@ -197,7 +215,10 @@ fn wind_drag_and_a_steady_force_tilt_a_hanging_load_to_their_angle() {
     let r = relative(&set);
     let off = r.angle_between(force);
     assert!(off < 1e-6, "cable {off} rad off the force direction");
-    assert!(set.loads()[0].velocity_ned.length() < 1e-6, "still swinging");
+    assert!(
+        set.loads()[0].velocity_ned.length() < 1e-6,
+        "still swinging"
+    );
     assert!((set.status()[0].tension_n - force.length()).abs() < 1e-6);
 }
 
@@ -210,7 +231,10 @@ fn a_v_shaped_two_cable_pendulum_swings_about_the_line_of_its_anchors() {
     let l_eff = (l * l - a * a).sqrt();
     let phi0 = 10f64.to_radians();
     let anchors = [PIVOT - DVec3::Y * a, PIVOT + DVec3::Y * a];
-    let vehicles = anchors.iter().map(|p| vehicle(0.3, *p, Motion::Pinned)).collect();
+    let vehicles = anchors
+        .iter()
+        .map(|p| vehicle(0.3, *p, Motion::Pinned))
+        .collect();
     let start = PIVOT + DVec3::new(phi0.sin(), 0.0, phi0.cos()) * l_eff;
     let cables = (0..2)
         .map(|k| super::Cable {
@@ -225,17 +249,23 @@ fn a_v_shaped_two_cable_pendulum_swings_about_the_line_of_its_anchors() {
     let crossings = upward_crossings(&mut set, (20.5 * t0 / DT) as usize, |s| {
         let load = &s.loads()[0];
         let cos_phi = (load.position_ned.z - PIVOT.z) / l_eff;
-        let expected = m * (load.velocity_ned.length_squared() / l_eff + G * cos_phi) * l
-            / (2.0 * l_eff);
+        let expected =
+            m * (load.velocity_ned.length_squared() / l_eff + G * cos_phi) * l / (2.0 * l_eff);
         for status in s.status() {
             assert_eq!(status.mode, CableMode::Taut);
             let tension = status.tension_n;
-            assert!((tension - expected).abs() < 1e-9, "tension {tension} N, expected {expected} N");
+            assert!(
+                (tension - expected).abs() < 1e-9,
+                "tension {tension} N, expected {expected} N"
+            );
         }
         load.position_ned.x
     });
     assert!(crossings.len() > 19);
     let period = mean_period(&crossings);
     let expected = series_period(t0, phi0);
-    assert!((period / expected - 1.0).abs() < 1e-6, "period {period} s, expected {expected} s");
+    assert!(
+        (period / expected - 1.0).abs() < 1e-6,
+        "period {period} s, expected {expected} s"
+    );
 }

@@ -16,10 +16,20 @@ fn internal_kinetic_energy(set: &BodySet) -> f64 {
 
 /// Two free bodies in free fall (rotors off), slack, the load `gap_m` inside the length
 /// below the vehicle and moving with `relative_velocity` (vehicle at rest).
-fn falling_pair(m_q: f64, m_l: f64, length_m: f64, gap_m: f64, relative_velocity: DVec3) -> BodySet {
+fn falling_pair(
+    m_q: f64,
+    m_l: f64,
+    length_m: f64,
+    gap_m: f64,
+    relative_velocity: DVec3,
+) -> BodySet {
     pair(
         vehicle(m_q, PIVOT, Motion::Free),
-        load(m_l, PIVOT + DVec3::new(0.0, 0.0, length_m - gap_m), relative_velocity),
+        load(
+            m_l,
+            PIVOT + DVec3::new(0.0, 0.0, length_m - gap_m),
+            relative_velocity,
+        ),
         length_m,
     )
 }
@@ -56,9 +66,16 @@ fn snapping_taut_keeps_momentum_and_loses_half_mu_vn_squared() {
     let dp = (set.momentum_ned() - expected).length();
     assert!(dp <= 1e-12, "momentum changed by {dp} kg·m/s");
     let lost = e0 - internal_kinetic_energy(&set);
-    assert!((lost - loss).abs() <= 1e-9, "lost {lost} J, predicted {loss} J");
+    assert!(
+        (lost - loss).abs() <= 1e-9,
+        "lost {lost} J, predicted {loss} J"
+    );
     let event = set.events()[0];
-    assert!((event.impulse_n_s - mu * v_n).abs() < 1e-9, "impulse {}", event.impulse_n_s);
+    assert!(
+        (event.impulse_n_s - mu * v_n).abs() < 1e-9,
+        "impulse {}",
+        event.impulse_n_s
+    );
 }
 
 #[test]
@@ -69,7 +86,11 @@ fn an_oblique_snap_keeps_the_tangential_motion_and_integrates_the_rest_of_the_st
     // In the free-falling frame the relative motion is uniform: r(t) = r0 + v t until
     // |r| = l. Solve |r0 + v t|² = l² for the contact time.
     let r0 = relative(&set);
-    let (a, b, c) = (v_rel.length_squared(), 2.0 * r0.dot(v_rel), r0.length_squared() - length * length);
+    let (a, b, c) = (
+        v_rel.length_squared(),
+        2.0 * r0.dot(v_rel),
+        r0.length_squared() - length * length,
+    );
     let t_contact = (-b + (b * b - 4.0 * a * c).sqrt()) / (2.0 * a);
     let r_contact = r0 + v_rel * t_contact;
     let q = r_contact / length;
@@ -79,11 +100,18 @@ fn an_oblique_snap_keeps_the_tangential_motion_and_integrates_the_rest_of_the_st
     let e0 = internal_kinetic_energy(&set);
     let (k, at_s, _) = run_to_first_event(&mut set, 1000);
     let t_event = k as f64 * DT + at_s;
-    assert!((t_event - t_contact).abs() < 1e-9, "event at {t_event} s, contact at {t_contact} s");
+    assert!(
+        (t_event - t_contact).abs() < 1e-9,
+        "event at {t_event} s, contact at {t_contact} s"
+    );
     let lost = e0 - internal_kinetic_energy(&set);
     assert!((lost - 0.5 * mu * v_n * v_n).abs() <= 1e-9, "lost {lost} J");
     let impulse = set.events()[0].impulse_n_s;
-    assert!((impulse - mu * v_n).abs() < 1e-9, "impulse {impulse} N·s, μ v_n {}", mu * v_n);
+    assert!(
+        (impulse - mu * v_n).abs() < 1e-9,
+        "impulse {impulse} N·s, μ v_n {}",
+        mu * v_n
+    );
     // After the snap the pair spins rigidly (free fall: no gravity in the falling frame) at
     // ω = |v_t| / l about the centre of mass: the cable's angle at the end of the step is
     // the contact angle plus ω (t_end − t_contact). Dropping the rest of the step would
@@ -93,11 +121,20 @@ fn an_oblique_snap_keeps_the_tangential_motion_and_integrates_the_rest_of_the_st
     let t_end = (k + 1) as f64 * DT;
     let turned = relative(&set).angle_between(r_contact);
     let predicted = omega * (t_end - t_contact);
-    assert!(predicted > 1e-4, "too little of the step left to tell: {predicted} rad");
-    assert!((turned - predicted).abs() < 1e-9, "turned {turned} rad, predicted {predicted} rad");
+    assert!(
+        predicted > 1e-4,
+        "too little of the step left to tell: {predicted} rad"
+    );
+    assert!(
+        (turned - predicted).abs() < 1e-9,
+        "turned {turned} rad, predicted {predicted} rad"
+    );
     // The tension of a spinning pair: μ ω² l.
     let tension = set.status()[0].tension_n;
-    assert!((tension - mu * omega * omega * length).abs() < 1e-9, "tension {tension} N");
+    assert!(
+        (tension - mu * omega * omega * length).abs() < 1e-9,
+        "tension {tension} N"
+    );
 }
 
 #[test]
@@ -112,7 +149,10 @@ fn a_load_falling_from_half_a_metre_inside_the_length_snaps_at_root_2s_over_g() 
     assert!((expected - 0.3193).abs() < 1e-4);
     let (k, at_s, _) = run_to_first_event(&mut set, 1000);
     let t_event = k as f64 * DT + at_s;
-    assert!((t_event - expected).abs() < 1e-6, "event at {t_event} s, expected {expected} s");
+    assert!(
+        (t_event - expected).abs() < 1e-6,
+        "event at {t_event} s, expected {expected} s"
+    );
     // Within the locator's tolerance, far inside the brief's 1 µs.
     assert!((t_event - expected).abs() < 1e-9);
     // The pivot takes all the momentum: the load stops, hangs, pulls with its weight.
@@ -135,7 +175,8 @@ fn a_load_thrown_up_goes_slack_and_snaps_back_after_two_v_over_g() {
     assert_eq!(set.status()[0].mode, CableMode::Taut);
     // Thrown up at 1 m/s: holding it at the length would need a push (negative tension).
     let v_up = 1.0;
-    set.set_load_state(0, hanging, DVec3::new(0.0, 0.0, -v_up)).expect("within the length");
+    set.set_load_state(0, hanging, DVec3::new(0.0, 0.0, -v_up))
+        .expect("within the length");
     assert_eq!(set.status()[0].mode, CableMode::Slack);
     assert_eq!(set.status()[0].tension_n, 0.0);
     set.step(DT);
@@ -143,7 +184,10 @@ fn a_load_thrown_up_goes_slack_and_snaps_back_after_two_v_over_g() {
     let (k, at_s, _) = run_to_first_event(&mut set, 1000);
     let t_event = (k + 1) as f64 * DT + at_s;
     let expected = 2.0 * v_up / G;
-    assert!((t_event - expected).abs() < 1e-9, "snap at {t_event} s, expected {expected} s");
+    assert!(
+        (t_event - expected).abs() < 1e-9,
+        "snap at {t_event} s, expected {expected} s"
+    );
     assert!((set.events()[0].impulse_n_s - 0.1 * v_up).abs() < 1e-9);
 }
 
@@ -155,7 +199,11 @@ fn a_loop_goes_slack_where_the_tension_reaches_zero_at_120_degrees() {
     let v0 = (3.5 * G * length).sqrt();
     let mut set = pair(
         vehicle(0.3, PIVOT, Motion::Pinned),
-        load(0.1, PIVOT + DVec3::new(0.0, 0.0, length), DVec3::new(v0, 0.0, 0.0)),
+        load(
+            0.1,
+            PIVOT + DVec3::new(0.0, 0.0, length),
+            DVec3::new(v0, 0.0, 0.0),
+        ),
         length,
     );
     let mut k_event = None;
@@ -180,7 +228,10 @@ fn a_loop_goes_slack_where_the_tension_reaches_zero_at_120_degrees() {
     before.step(event.at_s);
     let r = relative(&before);
     let cos_theta = r.z / length;
-    assert!((cos_theta + 0.5).abs() < 1e-8, "cos θ = {cos_theta} at the switch");
+    assert!(
+        (cos_theta + 0.5).abs() < 1e-8,
+        "cos θ = {cos_theta} at the switch"
+    );
     let v2 = before.loads()[0].velocity_ned.length_squared();
     assert!((v2 / (0.5 * G * length) - 1.0).abs() < 1e-8, "v² = {v2}");
     // Then it flies inside the circle (a parabola), slack.
