@@ -13,6 +13,8 @@
 //! Module map, in the order a newcomer would read it:
 //! - [`frames`]: NED/ENU conversions.
 //! - [`dynamics`]: the RPY quadrotor rigid-body model (RK4) and the payload.
+//! - [`physics`]: a body set of vehicles and point loads on unilateral cables, integrated
+//!   together (not wired into the mission yet).
 //! - [`control`]: the hierarchical controller (position PD, thrust/attitude, attitude PD
 //!   with feedback linearization).
 //! - [`estimate`]: online payload-mass estimators (momentum observer, EKF, none).

@@ -11,7 +11,8 @@
 //! external wrench; a flat floor at `z_ned = 0`. A held payload only adds its mass (a point
 //! mass at the centre of mass: the inertia tensor is unchanged), as the report's "mass
 //! switch" does. Not modelled: rotor speeds and allocation, aerodynamic drag, ground effect,
-//! sensor noise, a swinging payload.
+//! sensor noise, a swinging payload (that is [`crate::physics`], which integrates this model's
+//! derivative together with loads on cables).
 //!
 //! **Floor.** After each RK4 step a vehicle found at or below `z_ned = 0` is put back on the
 //! floor (`z = 0`) and, if it was moving down, its velocity is set to zero (an inelastic,
@@ -19,7 +20,7 @@
 //! is no tunnelling; a vehicle on the floor whose thrust is below its weight stays at rest,
 //! and takes off as soon as the thrust exceeds it. The attitude is not constrained by the floor.
 //!
-//! Used by `control`, `estimate` and `mission` (see MODULES.md for the public API).
+//! Used by `control`, `estimate`, `mission` and `physics` (see MODULES.md for the public API).
 
 pub mod payload;
 #[cfg(test)]

@@ -459,10 +459,10 @@ impl BodySet {
         self.taut
             .extend((0..self.cables.len()).filter(|&c| self.status[c].mode == CableMode::Taut));
         self.project();
-        for c in 0..self.cables.len() {
+        for (c, old_mode) in old_modes.into_iter().enumerate() {
             let lambda = (0..n).find(|&r| list[r] == c).map_or(0.0, |r| impulse[r]);
             let mode = self.status[c].mode;
-            if mode != old_modes[c] || lambda > 0.0 {
+            if mode != old_mode || lambda > 0.0 {
                 self.events.push(CableEvent {
                     cable: c,
                     at_s: t_s,
@@ -532,9 +532,9 @@ impl BodySet {
         }
         let mut sys = Small::new(n);
         self.coupling(&list[..n], &q, &mut sys);
-        for r in 0..n {
-            let (rel, _) = self.relative(list[r]);
-            sys.b[r] = rel.length() - self.cables[list[r]].length_m;
+        for (r, &c) in list[..n].iter().enumerate() {
+            let (rel, _) = self.relative(c);
+            sys.b[r] = rel.length() - self.cables[c].length_m;
         }
         let mut lambda = [0.0; MAX_CABLES];
         sys.solve(&mut lambda);

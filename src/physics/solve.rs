@@ -6,6 +6,9 @@
 //! semi-definite, and definite unless more than three cables pin one load between fixed
 //! points (a statically indeterminate hold). Impulses obey the same `A` with velocities.
 
+// Dense matrix code: the indices are the algebra's.
+#![allow(clippy::needless_range_loop)]
+
 use nalgebra::{DMatrix, DVector};
 
 /// Most cables one body set holds: the fixed size of the solver's stack arrays.
@@ -124,8 +127,8 @@ impl Small {
                 None => break,
             }
         }
-        for i in 0..n {
-            x[i] = x[i].max(0.0);
+        for xi in &mut x[..n] {
+            *xi = xi.max(0.0);
         }
         active
     }
