@@ -36,6 +36,7 @@
 
 #[cfg(test)]
 mod fixtures;
+mod resolve;
 mod set;
 pub mod solve;
 mod step;
