@@ -241,3 +241,56 @@ fn a_loop_goes_slack_where_the_tension_reaches_zero_at_120_degrees() {
         assert!(relative(&set).length() < length);
     }
 }
+
+#[test]
+fn two_cables_snapping_together_share_the_impulse_in_closed_form() {
+    // Two free vehicles (rotors off, so the set falls freely) at ±a east, a load between and
+    // below them closing at v: both cables reach the length at once. By symmetry both take
+    // Λ, and the cables stop separating when (d/l) v − 2 Λ d² / (l² m_L) − Λ / m_Q = 0
+    // (d = √(l² − a²)): Λ = (d/l) v / (2 d² / (l² m_L) + 1 / m_Q). Energy lost:
+    // ½ Σ Λ ḋ = Λ (d/l) v.
+    let (m_q, m_l, a, l, v): (f64, f64, f64, f64, f64) = (0.3, 0.2, 0.6, 1.0, 1.5);
+    let d = (l * l - a * a).sqrt();
+    let lambda = (d / l) * v / (2.0 * d * d / (l * l * m_l) + 1.0 / m_q);
+    let vehicles = [-a, a]
+        .iter()
+        .map(|y| vehicle(m_q, PIVOT + DVec3::new(0.0, *y, 0.0), Motion::Free))
+        .collect();
+    let start = PIVOT + DVec3::new(0.0, 0.0, d - 0.0042);
+    let cables = (0..2)
+        .map(|k| super::Cable {
+            vehicle: k,
+            load: 0,
+            length_m: l,
+        })
+        .collect();
+    let mut set = BodySet::new(
+        G,
+        vehicles,
+        vec![load(m_l, start, DVec3::new(0.0, 0.0, v))],
+        cables,
+    )
+    .expect("valid");
+    let internal = |s: &BodySet| {
+        let mass = 2.0 * m_q + m_l;
+        let v_com = s.momentum_ned() / mass;
+        s.translational_kinetic_energy_j() - 0.5 * mass * v_com.length_squared()
+    };
+    let (p0, e0) = (set.momentum_ned(), internal(&set));
+    let (k, _, _) = run_to_first_event(&mut set, 100);
+    let events = set.events().to_vec();
+    assert_eq!(events.len(), 2, "{events:?}");
+    for e in &events {
+        assert!(
+            (e.impulse_n_s - lambda).abs() < 1e-9,
+            "impulse {} N·s, Λ {lambda}",
+            e.impulse_n_s
+        );
+        assert_eq!(e.mode, CableMode::Taut);
+    }
+    let elapsed = (k + 1) as f64 * DT;
+    let gravity = DVec3::new(0.0, 0.0, (2.0 * m_q + m_l) * G * elapsed);
+    assert!((set.momentum_ned() - p0 - gravity).length() <= 1e-12);
+    let lost = e0 - internal(&set);
+    assert!((lost - lambda * (d / l) * v).abs() <= 1e-9, "lost {lost} J");
+}
