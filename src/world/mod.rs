@@ -32,7 +32,7 @@ pub use shape::{Obstacle, Shape};
 use glam::DVec3;
 use parry3d_f64::bounding_volume::{Aabb, BoundingVolume};
 use parry3d_f64::math::Pose;
-use parry3d_f64::partitioning::{Bvh, BvhBuildStrategy};
+use parry3d_f64::partitioning::{Bvh, BvhBuildStrategy, BvhNode};
 use parry3d_f64::query::{self, PointQuery, Ray, RayCast, ShapeCastOptions};
 use parry3d_f64::shape::{Ball, Capsule, Segment};
 use rand::Rng;
@@ -263,13 +263,59 @@ impl World {
         if a_ned == b_ned {
             return self.is_point_free(a_ned, clearance_m);
         }
+        if self.parts.is_empty() {
+            return true;
+        }
+        let capsule = Capsule::new(a_ned, b_ned, clearance_m);
+        let r = DVec3::splat(clearance_m);
+        let query = BvhNode::leaf(Aabb::new(a_ned.min(b_ned) - r, a_ned.max(b_ned) + r), 0);
+        let slab = SegmentSlab::new(a_ned, b_ned, clearance_m);
+        // Broad phase: only the subtrees whose box meets the capsule's box *and* whose box
+        // grown by the clearance the segment crosses. A node's box contains its children's
+        // and both tests can only pass for a larger box (in floating point too), so every
+        // leaf the flat filter below would keep is reached: the narrow phase sees the same
+        // obstacles as before, and the answer is the same, while a long diagonal segment
+        // visits the obstacles along it instead of every one in its bounding box.
+        self.bvh
+            .leaves(|node| node.intersects(&query) && slab.hits(node.mins(), node.maxs()))
+            .all(|i| self.capsule_misses(i as usize, &capsule, &slab))
+    }
+
+    /// The narrow phase of [`World::is_segment_free`] for obstacle `i`: true if `capsule`
+    /// misses it.
+    fn capsule_misses(&self, i: usize, capsule: &Capsule, slab: &SegmentSlab) -> bool {
+        // Cheap exact pre-test: if the segment misses the obstacle's box grown by the
+        // clearance, the capsule misses the obstacle.
+        let b = &self.aabbs[i];
+        if !slab.hits(b.mins, b.maxs) {
+            return true;
+        }
+        let (pose, s) = &self.parts[i];
+        // An unsupported pair would be a bug; treat it as a collision (conservative).
+        query::intersection_test(&Pose::IDENTITY, capsule, pose, s.as_dyn())
+            .map(|hit| !hit.intersecting)
+            .unwrap_or(false)
+    }
+
+    /// [`World::is_segment_free`] with the previous broad phase (every obstacle whose box
+    /// meets the capsule's box, then the slab pre-test): the reference the BVH descent is
+    /// tested against.
+    #[cfg(test)]
+    fn is_segment_free_flat(&self, a_ned: DVec3, b_ned: DVec3, clearance_m: f64) -> bool {
+        if !self.in_bounds(a_ned) || !self.in_bounds(b_ned) {
+            return false;
+        }
+        if -a_ned.z <= clearance_m || -b_ned.z <= clearance_m {
+            return false;
+        }
+        if a_ned == b_ned {
+            return self.is_point_free(a_ned, clearance_m);
+        }
         let capsule = Capsule::new(a_ned, b_ned, clearance_m);
         let r = DVec3::splat(clearance_m);
         let aabb = Aabb::new(a_ned.min(b_ned) - r, a_ned.max(b_ned) + r);
         let ray = Ray::new(a_ned, b_ned - a_ned);
         self.candidates(&aabb).all(|i| {
-            // Cheap exact pre-test: if the segment misses the obstacle's box grown by the
-            // clearance, the capsule misses the obstacle (most candidates of a long segment).
             if !self.aabbs[i]
                 .loosened(clearance_m)
                 .intersects_local_ray(&ray, 1.0)
@@ -277,7 +323,6 @@ impl World {
                 return true;
             }
             let (pose, s) = &self.parts[i];
-            // An unsupported pair would be a bug; treat it as a collision (conservative).
             query::intersection_test(&Pose::IDENTITY, &capsule, pose, s.as_dyn())
                 .map(|hit| !hit.intersecting)
                 .unwrap_or(false)
@@ -440,6 +485,56 @@ impl World {
             s.as_dyn().cast_ray(pose, &ray, best, true)
         });
         Some(hit.map_or(0.0, |(_, toi)| p_ned.z + toi.min(to_ground)))
+    }
+}
+
+/// The segment `a`–`b` against boxes grown by a margin: parry's ray–box slab test
+/// (`Aabb::loosened(margin).intersects_local_ray(&Ray::new(a, b - a), 1.0)`), operation for
+/// operation, with the reciprocals of the direction computed once instead of per box.
+struct SegmentSlab {
+    origin: DVec3,
+    dir: DVec3,
+    denom: DVec3,
+    margin: f64,
+}
+
+impl SegmentSlab {
+    fn new(a: DVec3, b: DVec3, margin: f64) -> SegmentSlab {
+        let dir = b - a;
+        SegmentSlab {
+            origin: a,
+            dir,
+            denom: DVec3::ONE / dir,
+            margin,
+        }
+    }
+
+    /// True if the segment meets the box `[mins, maxs]` grown by the margin.
+    #[inline]
+    fn hits(&self, mins: DVec3, maxs: DVec3) -> bool {
+        let m = DVec3::splat(self.margin);
+        let (mins, maxs) = (mins - m, maxs + m);
+        let (mut tmin, mut tmax) = (0.0f64, 1.0f64);
+        for i in 0..3 {
+            let (o, d) = (self.origin[i], self.dir[i]);
+            if d == 0.0 {
+                if o < mins[i] || o > maxs[i] {
+                    return false;
+                }
+            } else {
+                let mut near = (mins[i] - o) * self.denom[i];
+                let mut far = (maxs[i] - o) * self.denom[i];
+                if near > far {
+                    std::mem::swap(&mut near, &mut far);
+                }
+                tmin = tmin.max(near);
+                tmax = tmax.min(far);
+                if tmin > tmax {
+                    return false;
+                }
+            }
+        }
+        true
     }
 }
 

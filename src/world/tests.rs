@@ -375,3 +375,109 @@ fn a_movers_reach_bounds_how_far_it_gets() {
         );
     }
 }
+
+/// A crowded arena of side `side_m`: `n` boxes (some yawed), cylinders and thin walls.
+fn crowded_world(n: usize, side_m: f64, seed: u64) -> World {
+    let mut rng = ChaCha8Rng::seed_from_u64(seed);
+    let bounds = Bounds::new(DVec3::new(0.0, 0.0, -side_m), DVec3::new(side_m, side_m, 0.0))
+        .expect("bounds");
+    let obstacles = (0..n)
+        .map(|i| {
+            let c = bounds.sample(&mut rng);
+            let yaw = if i % 2 == 0 { 0.0 } else { rng.random_range(-3.0..3.0) };
+            match i % 4 {
+                0 | 1 => Obstacle::cuboid(
+                    format!("b{i}"),
+                    c,
+                    DVec3::new(
+                        rng.random_range(0.2..2.5),
+                        rng.random_range(0.2..2.5),
+                        rng.random_range(0.2..2.5),
+                    ),
+                    yaw,
+                ),
+                2 => Obstacle {
+                    name: format!("c{i}"),
+                    shape: Shape::Cylinder {
+                        radius_m: rng.random_range(0.1..1.0),
+                        half_height_m: rng.random_range(0.5..side_m * 0.3),
+                    },
+                    center_ned: c,
+                    yaw_rad: 0.0,
+                },
+                _ => Obstacle::cuboid(
+                    format!("w{i}"),
+                    c,
+                    DVec3::new(rng.random_range(1.0..6.0), 0.1, rng.random_range(1.0..5.0)),
+                    yaw,
+                ),
+            }
+        })
+        .collect();
+    World::new(bounds, obstacles, vec![]).expect("valid")
+}
+
+#[test]
+fn bvh_descent_answers_exactly_as_the_flat_broad_phase_in_crowded_worlds() {
+    let (mut free, mut blocked) = (0, 0);
+    for (n, side, seed) in [(100, 30.0, 1), (300, 40.0, 2), (1000, 50.0, 3), (1000, 25.0, 4)] {
+        let w = crowded_world(n, side, seed);
+        let mut rng = ChaCha8Rng::seed_from_u64(seed + 100);
+        let brute = |a: DVec3, b: DVec3, r: f64| {
+            let cap = Capsule::new(a, b, r);
+            w.parts.iter().all(|(pose, s)| {
+                !query::intersection_test(&Pose::IDENTITY, &cap, pose, s.as_dyn())
+                    .expect("supported")
+                    .intersecting
+            })
+        };
+        for k in 0..3000 {
+            let a = w.bounds().sample(&mut rng);
+            // Short steps, planner-sized steps and shortcuts across the arena; some grazing
+            // an obstacle (an end on the surface of an obstacle's box grown by the clearance).
+            let r = if k % 7 == 0 { 0.0 } else { rng.random_range(0.05..0.6) };
+            let b = match k % 4 {
+                0 => a + DVec3::new(
+                    rng.random_range(-1.0..1.0),
+                    rng.random_range(-1.0..1.0),
+                    rng.random_range(-1.0..1.0),
+                ),
+                1 => a + DVec3::new(
+                    rng.random_range(-5.0..5.0),
+                    rng.random_range(-5.0..5.0),
+                    rng.random_range(-5.0..5.0),
+                ),
+                2 => w.bounds().sample(&mut rng),
+                _ => {
+                    let o = &w.aabbs[rng.random_range(0..w.aabbs.len())];
+                    let corner = DVec3::new(o.mins.x - r, o.maxs.y + r, o.mins.z - r);
+                    // Axis-parallel pieces too (a zero direction component).
+                    if rng.random::<f64>() < 0.5 {
+                        DVec3::new(corner.x, corner.y, a.z)
+                    } else {
+                        corner
+                    }
+                }
+            };
+            let new = w.is_segment_free(a, b, r);
+            assert_eq!(new, w.is_segment_free_flat(a, b, r), "n {n}: {a} {b} r {r}");
+            let reference = w.in_bounds(a)
+                && w.in_bounds(b)
+                && -a.z > r
+                && -b.z > r
+                && if a == b { w.is_point_free(a, r) } else { brute(a, b, r) };
+            // parry's GJK on a zero-radius capsule (a bare segment) can report a touch the
+            // exact slab pre-test rules out, so the all-obstacles reference is for r > 0.
+            if r > 0.0 {
+                assert_eq!(new, reference, "n {n}: {a} {b} r {r}");
+            }
+            if new {
+                free += 1;
+            } else {
+                blocked += 1;
+            }
+        }
+    }
+    // Both answers were seen often.
+    assert!(free > 2000 && blocked > 2000, "free {free}, blocked {blocked}");
+}
