@@ -30,10 +30,10 @@ pub use paper::{PAPER_BLOCK_CENTERS_ENU, PAPER_BLOCK_WIDTH_M, PaperLeg, PaperMis
 pub use shape::{Obstacle, Shape};
 
 use glam::DVec3;
-use parry3d_f64::bounding_volume::{Aabb, BoundingVolume};
+use parry3d_f64::bounding_volume::Aabb;
 use parry3d_f64::math::Pose;
 use parry3d_f64::partitioning::{Bvh, BvhBuildStrategy, BvhNode};
-use parry3d_f64::query::{self, PointQuery, Ray, RayCast, ShapeCastOptions};
+use parry3d_f64::query::{self, PointQuery, Ray, ShapeCastOptions};
 use parry3d_f64::shape::{Ball, Capsule, Segment};
 use rand::Rng;
 use serde::{Deserialize, Serialize};
@@ -207,6 +207,30 @@ impl World {
         })
     }
 
+    /// This world with the static obstacles `extra` after its own (their indices follow), for
+    /// a leg's keep-out boxes or a replan's movers: the obstacles already there are not
+    /// checked or converted again, and the BVH is cloned and grown by the new leaves instead of
+    /// rebuilt. It answers every query as `World::new` on all the obstacles would (the tree's
+    /// shape differs, the set of obstacles a query tests does not), except that of obstacles
+    /// at exactly the same distance [`World::nearest_obstacle`] may name another.
+    pub fn with_obstacles(&self, extra: Vec<Obstacle>) -> Result<World, WorldError> {
+        let first = self.obstacles.len();
+        for (i, o) in extra.iter().enumerate() {
+            o.validate(&format!("obstacles[{}]", first + i))
+                .map_err(|e| with_name(e, &o.name))?;
+        }
+        let mut world = self.clone();
+        for (i, o) in extra.into_iter().enumerate() {
+            let part = (o.pose(), o.shape.to_parry());
+            let aabb = part.1.as_dyn().compute_aabb(&part.0);
+            world.bvh.insert(aabb, (first + i) as u32);
+            world.parts.push(part);
+            world.aabbs.push(aabb);
+            world.obstacles.push(o);
+        }
+        Ok(world)
+    }
+
     /// The box UAV centres must stay in.
     pub fn bounds(&self) -> &Bounds {
         &self.bounds
@@ -299,9 +323,11 @@ impl World {
 
     /// [`World::is_segment_free`] with the previous broad phase (every obstacle whose box
     /// meets the capsule's box, then the slab pre-test): the reference the BVH descent is
-    /// tested against.
-    #[cfg(test)]
-    fn is_segment_free_flat(&self, a_ned: DVec3, b_ned: DVec3, clearance_m: f64) -> bool {
+    /// tested against and timed against (`bench/ompl`'s `query_scaling`). Same answers.
+    #[doc(hidden)]
+    pub fn is_segment_free_flat(&self, a_ned: DVec3, b_ned: DVec3, clearance_m: f64) -> bool {
+        use parry3d_f64::bounding_volume::BoundingVolume;
+        use parry3d_f64::query::RayCast;
         if !self.in_bounds(a_ned) || !self.in_bounds(b_ned) {
             return false;
         }

@@ -481,3 +481,35 @@ fn bvh_descent_answers_exactly_as_the_flat_broad_phase_in_crowded_worlds() {
     // Both answers were seen often.
     assert!(free > 2000 && blocked > 2000, "free {free}, blocked {blocked}");
 }
+
+#[test]
+fn a_world_grown_by_obstacles_answers_as_one_built_whole() {
+    let whole = crowded_world(400, 30.0, 8);
+    let all = whole.obstacles().to_vec();
+    let (base, extra) = all.split_at(300);
+    let base = World::new(*whole.bounds(), base.to_vec(), vec![]).expect("base");
+    let grown = base.with_obstacles(extra.to_vec()).expect("grown");
+    assert_eq!(grown.obstacles(), whole.obstacles());
+    let mut rng = ChaCha8Rng::seed_from_u64(81);
+    let mut blocked = 0;
+    for _ in 0..3000 {
+        let a = whole.bounds().sample(&mut rng);
+        let b = a + DVec3::new(
+            rng.random_range(-6.0..6.0),
+            rng.random_range(-6.0..6.0),
+            rng.random_range(-6.0..6.0),
+        );
+        let r = rng.random_range(0.05..0.6);
+        assert_eq!(grown.is_point_free(a, r), whole.is_point_free(a, r), "{a}");
+        let free = whole.is_segment_free(a, b, r);
+        assert_eq!(grown.is_segment_free(a, b, r), free, "{a} {b}");
+        blocked += usize::from(!free);
+        assert_eq!(grown.distance_to_nearest(a), whole.distance_to_nearest(a));
+        assert_eq!(grown.support_height_below(a), whole.support_height_below(a));
+    }
+    assert!(blocked > 500, "{blocked}");
+    // A bad extra obstacle is named by its index in the grown world.
+    let bad = Obstacle::cuboid("flat", DVec3::new(5.0, 5.0, -5.0), DVec3::new(1.0, 0.0, 1.0), 0.0);
+    let e = base.with_obstacles(vec![bad]).expect_err("zero extent");
+    assert!(e.to_string().contains("obstacles[300]"), "{e}");
+}

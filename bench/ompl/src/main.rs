@@ -16,6 +16,7 @@
 //! `SimpleSetup::simplifySolution()` inside its timing; `none`: neither side simplifies.
 
 mod bridge;
+mod plot;
 mod scenes;
 
 use std::ffi::{c_int, c_void};
@@ -26,7 +27,7 @@ use glam::DVec3;
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 use skyrelay::frames::DOWN;
-use skyrelay::plan::{PlannerConfig, PlannerKind, path_length, plan, plan_to_length};
+use skyrelay::plan::{PlanError, PlannerConfig, PlannerKind, path_length, plan, plan_to_length};
 use skyrelay::world::World;
 
 use bridge::{Checker, OmplLeg, PointFree, SegmentFree, point_free, segment_free};
@@ -101,6 +102,9 @@ impl Ompl {
 #[derive(Debug, Clone, Copy)]
 struct Outcome {
     ms: f64,
+    /// Samples drawn (skyrelay's `Plan::iterations`; OMPL's termination-condition
+    /// evaluations, capped at `max_iterations`).
+    iterations: u64,
     length_m: Option<f64>,
     reached: bool,
     valid: bool,
@@ -129,13 +133,18 @@ impl Bench {
                 let length = p.length_m();
                 Outcome {
                     ms,
+                    iterations: p.iterations as u64,
                     length_m: Some(length),
                     reached: target.is_some_and(|t| length <= t),
                     valid: segments_free(&leg.world, &p.waypoints_ned, config.clearance_m),
                 }
             }
-            Err(_) => Outcome {
+            Err(e) => Outcome {
                 ms,
+                iterations: match e {
+                    PlanError::NoPath { iterations } => iterations as u64,
+                    _ => 0,
+                },
                 length_m: None,
                 reached: false,
                 valid: true,
@@ -190,9 +199,11 @@ impl Bench {
             )
         };
         assert_eq!(status, 0, "bridge rejected planner {}", planner.name());
+        let iterations = out.ptc_calls.min(c.max_iterations as u64);
         if out.solved == 0 {
             return Outcome {
                 ms: out.ms,
+                iterations,
                 length_m: None,
                 reached: false,
                 valid: true,
@@ -206,6 +217,7 @@ impl Bench {
         let length = path_length(&points);
         Outcome {
             ms: out.ms,
+            iterations,
             length_m: Some(length),
             reached: target.is_some_and(|t| length <= t + 1e-9),
             valid: segments_free(&leg.world, &points, c.clearance_m),
@@ -227,6 +239,10 @@ fn segments_free(world: &World, points: &[DVec3], clearance_m: f64) -> bool {
 #[derive(Default)]
 struct Column {
     times_ms: Vec<f64>,
+    /// Per seed: samples drawn over the legs.
+    iterations: Vec<f64>,
+    /// Per seed: time over the legs / samples over the legs [µs].
+    us_per_iteration: Vec<f64>,
     lengths_m: Vec<f64>,
     legs: usize,
     solved: usize,
@@ -236,7 +252,12 @@ struct Column {
 
 impl Column {
     fn add_seed(&mut self, outcomes: &[Outcome]) {
-        self.times_ms.push(outcomes.iter().map(|o| o.ms).sum());
+        let ms: f64 = outcomes.iter().map(|o| o.ms).sum();
+        let iterations: u64 = outcomes.iter().map(|o| o.iterations).sum();
+        self.times_ms.push(ms);
+        self.iterations.push(iterations as f64);
+        self.us_per_iteration
+            .push(1e3 * ms / iterations.max(1) as f64);
         self.legs += outcomes.len();
         self.solved += outcomes.iter().filter(|o| o.length_m.is_some()).count();
         self.reached += outcomes.iter().filter(|o| o.reached).count();
@@ -251,6 +272,12 @@ impl Column {
     }
     fn median_m(&self) -> f64 {
         median(&self.lengths_m)
+    }
+    fn median_iterations(&self) -> f64 {
+        median(&self.iterations)
+    }
+    fn median_us_per_iteration(&self) -> f64 {
+        median(&self.us_per_iteration)
     }
 }
 
@@ -331,9 +358,11 @@ fn reference_lengths(bench: &Bench, scene: &Scene) -> Vec<f64> {
 
 fn print_column(label: &str, c: &Column) {
     println!(
-        "  {label:<34} {:>9.3} ms {:>9.2} m  solved {:>4}/{:<4} reached {:>4}  invalid {}",
+        "  {label:<34} {:>9.3} ms {:>9.2} m  iterations {:>8.0} ({:>7.2} us each)  solved {:>4}/{:<4} reached {:>4}  invalid {}",
         c.median_ms(),
         c.median_m(),
+        c.median_iterations(),
+        c.median_us_per_iteration(),
         c.solved,
         c.legs,
         c.reached,
@@ -347,6 +376,7 @@ fn main() -> ExitCode {
     let mut rows = vec!["first".to_owned(), "star".into()];
     let mut cap_s = 1.0;
     let mut simplify = true;
+    let mut svg: Option<String> = None;
     let args: Vec<String> = std::env::args().skip(1).collect();
     let mut i = 0;
     while i < args.len() {
@@ -356,6 +386,7 @@ fn main() -> ExitCode {
             "--scenes" => scene_names = value.split(',').map(str::to_owned).collect(),
             "--rows" => rows = value.split(',').map(str::to_owned).collect(),
             "--cap" => cap_s = value.parse().unwrap_or(0.0),
+            "--svg" => svg = Some(value),
             "--simplify" => match value.as_str() {
                 "both" => simplify = true,
                 "none" => simplify = false,
@@ -390,7 +421,12 @@ fn main() -> ExitCode {
             "paper" => scenes::paper(),
             "dense" => scenes::dense(120, 7),
             "passage" => scenes::passage(2.5),
-            other => Err(format!("unknown scene {other}")),
+            "forest" => scenes::forest(300, 5),
+            "corridors" => scenes::corridors(),
+            other => match other.strip_prefix("clutter-").map(str::parse::<usize>) {
+                Some(Ok(n)) => scenes::clutter(n, 11),
+                _ => Err(format!("unknown scene {other}")),
+            },
         };
         match scene {
             Ok(s) => scenes.push(s),
@@ -416,6 +452,7 @@ fn main() -> ExitCode {
             " (no simplification on either side)"
         }
     );
+    let mut points: Vec<plot::Point> = Vec::new();
     for scene in &scenes {
         let obstacles = scene.legs.first().map_or(0, |l| l.world.obstacles().len());
         println!(
@@ -449,6 +486,23 @@ fn main() -> ExitCode {
                 );
                 print_column("skyrelay", &cols[0]);
                 print_column("OMPL", &cols[1]);
+                let planner = match label {
+                    "RRT, goal bias 0.05" => Some("RRT"),
+                    "RRT-Connect" => Some("RRT-Connect"),
+                    _ => None,
+                };
+                if let Some(planner) = planner
+                    && scene.name == "clutter"
+                {
+                    for (side, col) in ["skyrelay", "OMPL"].into_iter().zip(&cols) {
+                        points.push(plot::Point {
+                            obstacles,
+                            series: format!("{side} {planner}"),
+                            ms_per_leg: col.median_ms() / scene.legs.len() as f64,
+                            us_per_iteration: col.median_us_per_iteration(),
+                        });
+                    }
+                }
             }
         }
         if rows.iter().any(|r| r == "star") {
@@ -476,6 +530,33 @@ fn main() -> ExitCode {
                 if let Side::Ompl(p, _) = side {
                     print_column(p.name(), col);
                 }
+            }
+        }
+    }
+    if let Some(path) = svg {
+        points.sort_by(|a, b| a.series.cmp(&b.series).then(a.obstacles.cmp(&b.obstacles)));
+        println!("\n| obstacles | planner | side | ms per leg | µs per iteration |");
+        println!("|---:|---|---|---:|---:|");
+        for p in &points {
+            let (side, planner) = p.series.split_once(' ').unwrap_or(("", &p.series));
+            println!(
+                "| {} | {planner} | {side} | {:.3} | {:.2} |",
+                p.obstacles, p.ms_per_leg, p.us_per_iteration
+            );
+        }
+        let title = format!(
+            "clutter scenes (50 m cube, 6 legs), {seeds} seeds, medians; {}",
+            if simplify {
+                "setup + solve + simplification"
+            } else {
+                "setup + solve, no simplification"
+            }
+        );
+        match plot::render(&points, &title).and_then(|s| std::fs::write(&path, s).map_err(|e| e.to_string())) {
+            Ok(()) => println!("wrote {path}"),
+            Err(e) => {
+                eprintln!("writing {path}: {e}");
+                return ExitCode::FAILURE;
             }
         }
     }

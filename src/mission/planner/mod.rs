@@ -326,14 +326,14 @@ impl MissionPlanner {
         if boxes.is_empty() {
             return None;
         }
-        let w = &self.setup.world;
         let (start, goal) = self.endpoints(id);
-        let mut obstacles = w.obstacles().to_vec();
         // A box that would cover the leg's own start or goal (spheres too large for the
         // handover's spacing) is left out: the plan stays possible, and the safety monitor
-        // judges the flight.
-        obstacles.extend(self.clear_of(boxes, &[start, goal]));
-        World::new(*w.bounds(), obstacles, w.moving().to_vec()).ok()
+        // judges the flight. The world's own obstacles and BVH are reused, not rebuilt.
+        self.setup
+            .world
+            .with_obstacles(self.clear_of(boxes, &[start, goal]))
+            .ok()
     }
 
     /// The keep-out boxes of leg `id` (see [`MissionPlanner::keep_out`]), all of them.
@@ -472,8 +472,6 @@ impl MissionPlanner {
         };
         let (_, goal) = self.endpoints(id);
         let start = request.from_ned;
-        let statics = self.setup.world.obstacles();
-        let bounds = *self.setup.world.bounds();
         // Around the static world, the leg's keep-out boxes and where the movers and the
         // other UAVs will be; first over the whole of the request's window (a path clear of
         // a patrol's whole sweep need not be timed against it), then over the near part
@@ -484,9 +482,13 @@ impl MissionPlanner {
         let mut near = self.clear_of(self.keep_out_boxes(id), &[start, goal]);
         near.extend(request_near.iter().cloned());
         let later = self.clear_of(request.avoid_later.clone(), &[start, goal]);
+        // The static world grown by the extra boxes (its BVH reused; the movers it keeps are
+        // not seen by the planner's static queries).
         let world_with = |extra: &[Obstacle]| {
-            let obstacles = statics.iter().chain(extra).cloned().collect();
-            World::new(bounds, obstacles, Vec::new()).map_err(|e| err(e.to_string()))
+            self.setup
+                .world
+                .with_obstacles(extra.to_vec())
+                .map_err(|e| err(e.to_string()))
         };
         let plan_in = |world: &World| {
             let mut rng = ChaCha8Rng::seed_from_u64(self.setup.seed);
