@@ -31,6 +31,8 @@
 #include <ompl/util/Console.h>
 #include <ompl/util/RandomNumbers.h>
 
+#include <time.h>
+
 #include <atomic>
 #include <chrono>
 #include <cmath>
@@ -61,6 +63,7 @@ struct OmplRequest {
   double target_cost;      // RRT*, BIT*, ABIT*: stop once the path start..approach is this short [m]
   double time_cap_s;       // RRT*, BIT*, ABIT*: give up after this long [s]
   int simplify;            // 1: SimpleSetup::simplifySolution() on the path start..approach, inside the timing
+  int thread_cpu;          // 1: ms is this thread's CPU time (CLOCK_THREAD_CPUTIME_ID); 0: steady_clock wall time
 };
 
 struct OmplResult {
@@ -83,6 +86,15 @@ int ompl_bridge_simplify(const OmplLeg *leg, uint32_t seed, const void *ctx, sky
 }
 
 namespace {
+
+// This thread's CPU time [ms]: what the bench measures by default on a shared machine, where
+// a wall-clock interval also holds the time other processes ran (the Rust side reads the same
+// clock).
+double thread_cpu_ms() {
+  timespec ts;
+  clock_gettime(CLOCK_THREAD_CPUTIME_ID, &ts);
+  return ts.tv_sec * 1e3 + ts.tv_nsec * 1e-6;
+}
 
 // The state space of a leg: the centre's position, within the leg's bounds.
 std::shared_ptr<ob::RealVectorStateSpace> bounded_space(const OmplLeg *leg) {
@@ -165,6 +177,7 @@ extern "C" int ompl_bridge_plan(const OmplLeg *leg, const OmplRequest *req, cons
   const bool optimal = req->planner >= 2;
   using Clock = std::chrono::steady_clock;
   const auto t0 = Clock::now();
+  const double cpu0 = thread_cpu_ms();
 
   auto space = bounded_space(leg);
   og::SimpleSetup ss(space);
@@ -266,9 +279,10 @@ extern "C" int ompl_bridge_plan(const OmplLeg *leg, const OmplRequest *req, cons
       to_xyz(p.getState(i), path + 3 * points);
   }
   const auto t1 = Clock::now();
+  const double cpu1 = thread_cpu_ms();
   out->solved = exact ? 1 : 0;
   out->reached = (exact && optimal && cost <= target) ? 1 : 0;
-  out->ms = std::chrono::duration<double, std::milli>(t1 - t0).count();
+  out->ms = req->thread_cpu ? cpu1 - cpu0 : std::chrono::duration<double, std::milli>(t1 - t0).count();
   out->ptc_calls = calls;
   out->points = points;
   return 0;

@@ -22,6 +22,7 @@
 //! Moving obstacles are few and checked one by one.
 
 mod motion;
+mod narrow;
 mod paper;
 mod shape;
 
@@ -30,6 +31,7 @@ pub use paper::{PAPER_BLOCK_CENTERS_ENU, PAPER_BLOCK_WIDTH_M, PaperLeg, PaperMis
 pub use shape::{Obstacle, Shape};
 
 use glam::DVec3;
+use narrow::{SegmentSlab, Verdict};
 use parry3d_f64::bounding_volume::Aabb;
 use parry3d_f64::math::Pose;
 use parry3d_f64::partitioning::{Bvh, BvhBuildStrategy, BvhNode};
@@ -314,6 +316,18 @@ impl World {
         if !slab.hits(b.mins, b.maxs) {
             return true;
         }
+        // Closed form where the capsule is clearly (by more than 10 µm) clear of the
+        // obstacle or into it: GJK gives the same answer there, only slower.
+        match narrow::decide(
+            &self.obstacles[i],
+            capsule.segment.a,
+            capsule.segment.b,
+            capsule.radius,
+        ) {
+            Verdict::Hit => return false,
+            Verdict::Miss => return true,
+            Verdict::Unsure => {}
+        }
         let (pose, s) = &self.parts[i];
         // An unsupported pair would be a bug; treat it as a collision (conservative).
         query::intersection_test(&Pose::IDENTITY, capsule, pose, s.as_dyn())
@@ -511,56 +525,6 @@ impl World {
             s.as_dyn().cast_ray(pose, &ray, best, true)
         });
         Some(hit.map_or(0.0, |(_, toi)| p_ned.z + toi.min(to_ground)))
-    }
-}
-
-/// The segment `a`–`b` against boxes grown by a margin: parry's ray–box slab test
-/// (`Aabb::loosened(margin).intersects_local_ray(&Ray::new(a, b - a), 1.0)`), operation for
-/// operation, with the reciprocals of the direction computed once instead of per box.
-struct SegmentSlab {
-    origin: DVec3,
-    dir: DVec3,
-    denom: DVec3,
-    margin: f64,
-}
-
-impl SegmentSlab {
-    fn new(a: DVec3, b: DVec3, margin: f64) -> SegmentSlab {
-        let dir = b - a;
-        SegmentSlab {
-            origin: a,
-            dir,
-            denom: DVec3::ONE / dir,
-            margin,
-        }
-    }
-
-    /// True if the segment meets the box `[mins, maxs]` grown by the margin.
-    #[inline]
-    fn hits(&self, mins: DVec3, maxs: DVec3) -> bool {
-        let m = DVec3::splat(self.margin);
-        let (mins, maxs) = (mins - m, maxs + m);
-        let (mut tmin, mut tmax) = (0.0f64, 1.0f64);
-        for i in 0..3 {
-            let (o, d) = (self.origin[i], self.dir[i]);
-            if d == 0.0 {
-                if o < mins[i] || o > maxs[i] {
-                    return false;
-                }
-            } else {
-                let mut near = (mins[i] - o) * self.denom[i];
-                let mut far = (maxs[i] - o) * self.denom[i];
-                if near > far {
-                    std::mem::swap(&mut near, &mut far);
-                }
-                tmin = tmin.max(near);
-                tmax = tmax.min(far);
-                if tmin > tmax {
-                    return false;
-                }
-            }
-        }
-        true
     }
 }
 

@@ -379,12 +379,19 @@ fn a_movers_reach_bounds_how_far_it_gets() {
 /// A crowded arena of side `side_m`: `n` boxes (some yawed), cylinders and thin walls.
 fn crowded_world(n: usize, side_m: f64, seed: u64) -> World {
     let mut rng = ChaCha8Rng::seed_from_u64(seed);
-    let bounds = Bounds::new(DVec3::new(0.0, 0.0, -side_m), DVec3::new(side_m, side_m, 0.0))
-        .expect("bounds");
+    let bounds = Bounds::new(
+        DVec3::new(0.0, 0.0, -side_m),
+        DVec3::new(side_m, side_m, 0.0),
+    )
+    .expect("bounds");
     let obstacles = (0..n)
         .map(|i| {
             let c = bounds.sample(&mut rng);
-            let yaw = if i % 2 == 0 { 0.0 } else { rng.random_range(-3.0..3.0) };
+            let yaw = if i % 2 == 0 {
+                0.0
+            } else {
+                rng.random_range(-3.0..3.0)
+            };
             match i % 4 {
                 0 | 1 => Obstacle::cuboid(
                     format!("b{i}"),
@@ -420,7 +427,12 @@ fn crowded_world(n: usize, side_m: f64, seed: u64) -> World {
 #[test]
 fn bvh_descent_answers_exactly_as_the_flat_broad_phase_in_crowded_worlds() {
     let (mut free, mut blocked) = (0, 0);
-    for (n, side, seed) in [(100, 30.0, 1), (300, 40.0, 2), (1000, 50.0, 3), (1000, 25.0, 4)] {
+    for (n, side, seed) in [
+        (100, 30.0, 1),
+        (300, 40.0, 2),
+        (1000, 50.0, 3),
+        (1000, 25.0, 4),
+    ] {
         let w = crowded_world(n, side, seed);
         let mut rng = ChaCha8Rng::seed_from_u64(seed + 100);
         let brute = |a: DVec3, b: DVec3, r: f64| {
@@ -435,18 +447,26 @@ fn bvh_descent_answers_exactly_as_the_flat_broad_phase_in_crowded_worlds() {
             let a = w.bounds().sample(&mut rng);
             // Short steps, planner-sized steps and shortcuts across the arena; some grazing
             // an obstacle (an end on the surface of an obstacle's box grown by the clearance).
-            let r = if k % 7 == 0 { 0.0 } else { rng.random_range(0.05..0.6) };
+            let r = if k % 7 == 0 {
+                0.0
+            } else {
+                rng.random_range(0.05..0.6)
+            };
             let b = match k % 4 {
-                0 => a + DVec3::new(
-                    rng.random_range(-1.0..1.0),
-                    rng.random_range(-1.0..1.0),
-                    rng.random_range(-1.0..1.0),
-                ),
-                1 => a + DVec3::new(
-                    rng.random_range(-5.0..5.0),
-                    rng.random_range(-5.0..5.0),
-                    rng.random_range(-5.0..5.0),
-                ),
+                0 => {
+                    a + DVec3::new(
+                        rng.random_range(-1.0..1.0),
+                        rng.random_range(-1.0..1.0),
+                        rng.random_range(-1.0..1.0),
+                    )
+                }
+                1 => {
+                    a + DVec3::new(
+                        rng.random_range(-5.0..5.0),
+                        rng.random_range(-5.0..5.0),
+                        rng.random_range(-5.0..5.0),
+                    )
+                }
                 2 => w.bounds().sample(&mut rng),
                 _ => {
                     let o = &w.aabbs[rng.random_range(0..w.aabbs.len())];
@@ -465,7 +485,11 @@ fn bvh_descent_answers_exactly_as_the_flat_broad_phase_in_crowded_worlds() {
                 && w.in_bounds(b)
                 && -a.z > r
                 && -b.z > r
-                && if a == b { w.is_point_free(a, r) } else { brute(a, b, r) };
+                && if a == b {
+                    w.is_point_free(a, r)
+                } else {
+                    brute(a, b, r)
+                };
             // parry's GJK on a zero-radius capsule (a bare segment) can report a touch the
             // exact slab pre-test rules out, so the all-obstacles reference is for r > 0.
             if r > 0.0 {
@@ -479,7 +503,10 @@ fn bvh_descent_answers_exactly_as_the_flat_broad_phase_in_crowded_worlds() {
         }
     }
     // Both answers were seen often.
-    assert!(free > 2000 && blocked > 2000, "free {free}, blocked {blocked}");
+    assert!(
+        free > 2000 && blocked > 2000,
+        "free {free}, blocked {blocked}"
+    );
 }
 
 #[test]
@@ -509,7 +536,77 @@ fn a_world_grown_by_obstacles_answers_as_one_built_whole() {
     }
     assert!(blocked > 500, "{blocked}");
     // A bad extra obstacle is named by its index in the grown world.
-    let bad = Obstacle::cuboid("flat", DVec3::new(5.0, 5.0, -5.0), DVec3::new(1.0, 0.0, 1.0), 0.0);
+    let bad = Obstacle::cuboid(
+        "flat",
+        DVec3::new(5.0, 5.0, -5.0),
+        DVec3::new(1.0, 0.0, 1.0),
+        0.0,
+    );
     let e = base.with_obstacles(vec![bad]).expect_err("zero extent");
     assert!(e.to_string().contains("obstacles[300]"), "{e}");
+}
+
+#[test]
+fn closed_form_narrow_phase_agrees_with_gjk_on_grazing_segments() {
+    // Segments passing each obstacle at clearance ± δ for δ from 0.1 µm to 5 cm, beside its
+    // faces, edges and (for poles) its curved side: where the closed forms decide (|δ| above
+    // 10 µm) and where they leave it to GJK.
+    let w = crowded_world(300, 40.0, 12);
+    let mut rng = ChaCha8Rng::seed_from_u64(13);
+    let (mut free, mut blocked) = (0, 0);
+    for k in 0..6000 {
+        let i = rng.random_range(0..w.obstacles().len());
+        let o = &w.obstacles()[i];
+        let r = rng.random_range(0.1..0.6);
+        let delta =
+            [1e-7, 2e-6, 1.2e-5, 1e-4, 1e-2, 5e-2][k % 6] * if k % 2 == 0 { 1.0 } else { -1.0 };
+        let (sn, cs) = o.yaw_rad.sin_cos();
+        let world_of =
+            |p: DVec3| o.center_ned + DVec3::new(cs * p.x - sn * p.y, sn * p.x + cs * p.y, p.z);
+        let (a_local, b_local) = match o.shape {
+            Shape::Cuboid { half_extents: h } => {
+                // Along y beside the +x face (or past the +x/+z edge), over its whole depth.
+                let z = if k % 3 == 0 {
+                    h.z + r * 0.5
+                } else {
+                    rng.random_range(-h.z..h.z)
+                };
+                let x = if k % 3 == 0 {
+                    h.x + (r * r - (r * 0.5) * (r * 0.5)).sqrt() + delta
+                } else {
+                    h.x + r + delta
+                };
+                (DVec3::new(x, -h.y - 2.0, z), DVec3::new(x, h.y + 2.0, z))
+            }
+            Shape::Cylinder {
+                radius_m,
+                half_height_m,
+            } => {
+                // Horizontal, tangent to the pole's side at its heights.
+                let z = rng.random_range(-half_height_m..half_height_m);
+                let x = radius_m + r + delta;
+                (DVec3::new(x, -3.0, z), DVec3::new(x, 3.0, z))
+            }
+        };
+        let (a, b) = (world_of(a_local), world_of(b_local));
+        if !w.in_bounds(a) || !w.in_bounds(b) || -a.z <= r || -b.z <= r {
+            continue;
+        }
+        let answer = w.is_segment_free(a, b, r);
+        assert_eq!(
+            answer,
+            w.is_segment_free_flat(a, b, r),
+            "{} δ {delta}: {a} {b} r {r}",
+            o.name
+        );
+        if answer {
+            free += 1;
+        } else {
+            blocked += 1;
+        }
+    }
+    assert!(
+        free > 500 && blocked > 1500,
+        "free {free}, blocked {blocked}"
+    );
 }

@@ -9,7 +9,13 @@
 //! medians over the seeds.
 //!
 //! Usage: `cargo run --release --manifest-path bench/ompl/Cargo.toml -- [--seeds N]
-//! [--scenes paper,dense,passage] [--rows first,star] [--cap S] [--simplify both|none]`.
+//! [--scenes paper,dense,passage,forest,corridors,clutter-N] [--rows first,star] [--cap S]
+//! [--simplify both|none] [--clock cpu|wall] [--svg PATH]`.
+//!
+//! `--clock cpu` (the default): each side's time is its thread's CPU time over the leg
+//! (`CLOCK_THREAD_CPUTIME_ID` on both sides), so time the scheduler gave other processes on a
+//! shared machine is not counted; `wall`: monotonic wall time. `--svg`: the clutter scenes'
+//! time per leg and per iteration against the obstacle count, as a picture and a table.
 //!
 //! `--simplify both` (the default): skyrelay plans with its default `shortcut = true` (the
 //! path is shortened inside `plan()`), OMPL's path is simplified with
@@ -42,6 +48,7 @@ struct OmplRequest {
     target_cost: f64,
     time_cap_s: f64,
     simplify: c_int,
+    thread_cpu: c_int,
 }
 
 #[repr(C)]
@@ -117,17 +124,35 @@ struct Bench {
     /// Both sides simplify inside their timing (skyrelay's `shortcut`, OMPL's
     /// `simplifySolution()`), or neither does.
     simplify: bool,
+    /// Time each side by its thread's CPU time (the default), not wall time.
+    thread_cpu: bool,
+}
+
+/// This thread's CPU time [ms] (`CLOCK_THREAD_CPUTIME_ID`, the clock the bridge reads too).
+fn thread_cpu_ms() -> f64 {
+    let mut ts = libc::timespec {
+        tv_sec: 0,
+        tv_nsec: 0,
+    };
+    // SAFETY: a valid pointer to a timespec for the call.
+    unsafe { libc::clock_gettime(libc::CLOCK_THREAD_CPUTIME_ID, &mut ts) };
+    ts.tv_sec as f64 * 1e3 + ts.tv_nsec as f64 * 1e-6
 }
 
 impl Bench {
     fn sky(&self, config: &PlannerConfig, leg: &Leg, seed: u64, target: Option<f64>) -> Outcome {
         let mut rng = ChaCha8Rng::seed_from_u64(seed);
         let t0 = Instant::now();
+        let cpu0 = thread_cpu_ms();
         let result = match target {
             Some(t) => plan_to_length(config, &leg.world, leg.start_ned, leg.goal_ned, t, &mut rng),
             None => plan(config, &leg.world, leg.start_ned, leg.goal_ned, &mut rng),
         };
-        let ms = t0.elapsed().as_secs_f64() * 1e3;
+        let ms = if self.thread_cpu {
+            thread_cpu_ms() - cpu0
+        } else {
+            t0.elapsed().as_secs_f64() * 1e3
+        };
         match result {
             Ok(p) => {
                 let length = p.length_m();
@@ -180,6 +205,7 @@ impl Bench {
             target_cost: target.map_or(0.0, |t| t - descent),
             time_cap_s: self.cap_s,
             simplify: c_int::from(self.simplify),
+            thread_cpu: c_int::from(self.thread_cpu),
         };
         let checker = Checker::new(&leg.world, c.clearance_m);
         let mut out = OmplResult::default();
@@ -377,6 +403,7 @@ fn main() -> ExitCode {
     let mut cap_s = 1.0;
     let mut simplify = true;
     let mut svg: Option<String> = None;
+    let mut thread_cpu = true;
     let args: Vec<String> = std::env::args().skip(1).collect();
     let mut i = 0;
     while i < args.len() {
@@ -387,6 +414,14 @@ fn main() -> ExitCode {
             "--rows" => rows = value.split(',').map(str::to_owned).collect(),
             "--cap" => cap_s = value.parse().unwrap_or(0.0),
             "--svg" => svg = Some(value),
+            "--clock" => match value.as_str() {
+                "cpu" => thread_cpu = true,
+                "wall" => thread_cpu = false,
+                other => {
+                    eprintln!("--clock takes cpu or wall, not {other}");
+                    return ExitCode::from(2);
+                }
+            },
             "--simplify" => match value.as_str() {
                 "both" => simplify = true,
                 "none" => simplify = false,
@@ -414,6 +449,7 @@ fn main() -> ExitCode {
         seeds,
         cap_s,
         simplify,
+        thread_cpu,
     };
     let mut scenes = Vec::new();
     for name in &scene_names {
@@ -445,7 +481,8 @@ fn main() -> ExitCode {
         })
     };
     println!(
-        "OMPL 1.5 vs skyrelay, {seeds} seeds, times = setup + solve{} summed over a scene's legs, medians over seeds",
+        "OMPL 1.5 vs skyrelay, {seeds} seeds, {} times = setup + solve{} summed over a scene's legs, medians over seeds",
+        if thread_cpu { "thread CPU" } else { "wall" },
         if simplify {
             " + simplification (skyrelay: shortcut in plan(); OMPL: simplifySolution())"
         } else {

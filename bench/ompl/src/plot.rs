@@ -109,3 +109,85 @@ fn draw(
     }
     Ok(())
 }
+
+/// One panel of lines on log-log axes (the query costs of `query_scaling`): `series` as
+/// (name, dashed, points (x, y)).
+pub fn render_lines(
+    title: &str,
+    x_label: &str,
+    y_label: &str,
+    series: &[(String, bool, Vec<(f64, f64)>)],
+) -> Result<String, String> {
+    let mut svg = String::new();
+    {
+        let root = SVGBackend::with_string(&mut svg, (800, 480)).into_drawing_area();
+        draw_lines(&root, title, x_label, y_label, series).map_err(|e| e.to_string())?;
+        root.present().map_err(|e| e.to_string())?;
+    }
+    Ok(svg)
+}
+
+fn draw_lines(
+    root: &DrawingArea<SVGBackend<'_>, plotters::coord::Shift>,
+    title: &str,
+    x_label: &str,
+    y_label: &str,
+    series: &[(String, bool, Vec<(f64, f64)>)],
+) -> DrawResult {
+    root.fill(&WHITE)?;
+    let all = series.iter().flat_map(|s| s.2.iter().copied());
+    let (x_lo, x_hi, y_lo, y_hi) = all.fold(
+        (f64::INFINITY, 0.0f64, f64::INFINITY, 0.0f64),
+        |(a, b, c, d), (x, y)| (a.min(x), b.max(x), c.min(y), d.max(y)),
+    );
+    let mut chart = ChartBuilder::on(root)
+        .caption(title, ("sans-serif", 16))
+        .margin(12)
+        .x_label_area_size(40)
+        .y_label_area_size(60)
+        .build_cartesian_2d(
+            (x_lo * 0.8..x_hi * 1.25).log_scale(),
+            (y_lo * 0.7..y_hi * 1.5).log_scale(),
+        )?;
+    chart
+        .configure_mesh()
+        .x_desc(x_label)
+        .y_desc(y_label)
+        .draw()?;
+    for (k, (name, dashed, points)) in series.iter().enumerate() {
+        // A solid line and its dashed reference share a colour; the growth guide is black.
+        let colour = if name.starts_with("linear") {
+            BLACK
+        } else {
+            COLOURS[(k / 2) % COLOURS.len()]
+        };
+        if *dashed {
+            chart
+                .draw_series(DashedLineSeries::new(
+                    points.clone(),
+                    6,
+                    4,
+                    colour.stroke_width(2),
+                ))?
+                .label(name.as_str())
+                .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], colour));
+        } else {
+            chart
+                .draw_series(LineSeries::new(points.clone(), colour.stroke_width(2)))?
+                .label(name.as_str())
+                .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], colour));
+        }
+        chart.draw_series(
+            points
+                .iter()
+                .map(|&(x, y)| Circle::new((x, y), 3, colour.filled())),
+        )?;
+    }
+    chart
+        .configure_series_labels()
+        .position(SeriesLabelPosition::UpperLeft)
+        .background_style(WHITE.mix(0.8))
+        .border_style(BLACK)
+        .draw()?;
+    Ok(())
+}

@@ -6,7 +6,11 @@
 //! steps (5 m from a random point, the RRT's edges) and shortcuts (between two random points,
 //! the simplifier's long edges); clearance 0.4 m. Mean time per query over `QUERIES` queries,
 //! best of `REPEATS` interleaved rounds; both broad phases must give the same answers.
-//! `cargo run --release --manifest-path bench/ompl/Cargo.toml --bin query_scaling`.
+//! `cargo run --release --manifest-path bench/ompl/Cargo.toml --bin query_scaling [-- SVG]`
+//! (with a path, also the picture of the table).
+#[allow(dead_code)]
+#[path = "../plot.rs"]
+mod plot;
 #[allow(dead_code)]
 #[path = "../scenes.rs"]
 mod scenes;
@@ -101,5 +105,36 @@ fn main() {
             100.0 * free[k][2] as f64 / QUERIES as f64,
             best[k][4]
         );
+    }
+    if let Some(path) = std::env::args().nth(1) {
+        let line = |m: usize| -> Vec<(f64, f64)> {
+            COUNTS
+                .iter()
+                .enumerate()
+                .map(|(k, &n)| (n as f64, best[k][m]))
+                .collect()
+        };
+        let series = vec![
+            ("5 m step, BVH descent".to_owned(), false, line(0)),
+            ("5 m step, flat broad phase".to_owned(), true, line(1)),
+            ("shortcut, BVH descent".to_owned(), false, line(2)),
+            ("shortcut, flat broad phase".to_owned(), true, line(3)),
+            ("nearest_obstacle (safety monitor)".to_owned(), false, line(4)),
+            (
+                "linear growth from the step at 100".to_owned(),
+                true,
+                [100.0, 1000.0]
+                    .into_iter()
+                    .map(|n| (n, best[2][0] * n / 100.0))
+                    .collect(),
+            ),
+        ];
+        let title = format!(
+            "one collision query, clutter worlds (50 m cube), clearance {CLEARANCE_M} m; mean of {QUERIES}, best of {REPEATS}"
+        );
+        let svg = plot::render_lines(&title, "obstacles", "time per query [ns]", &series)
+            .expect("drawing");
+        std::fs::write(&path, svg).expect("writing the picture");
+        println!("wrote {path}");
     }
 }

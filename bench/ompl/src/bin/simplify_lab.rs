@@ -53,7 +53,12 @@ fn main() {
         .and_then(|s| s.parse().ok())
         .unwrap_or(100);
     let base = PlannerConfig::default();
-    let scenes = [scenes::paper(), scenes::dense(120, 7), scenes::passage(2.5)];
+    // A third argument picks crowded scenes instead: "clutter" (300 and 1000 obstacles).
+    let scenes = if std::env::args().nth(3).as_deref() == Some("clutter") {
+        vec![scenes::clutter(300, 11), scenes::clutter(1000, 11), scenes::forest(300, 5)]
+    } else {
+        vec![scenes::paper(), scenes::dense(120, 7), scenes::passage(2.5)]
+    };
     println!(
         "raw / skyrelay / OMPL simplifyMax: six-leg length [m] and time [ms], medians of {seeds} seeds; checks per seed"
     );
