@@ -79,7 +79,7 @@ int ompl_bridge_plan(const OmplLeg *leg, const OmplRequest *req, const void *ctx
 
 // Simplifies a given path (start .. approach) with OMPL's PathSimplifier::simplifyMax, the
 // procedure SimpleSetup::simplifySolution() runs; for comparing the two simplifiers on the same
-// input paths. Returns the number of points written to `out_path`; `*ms` the time it took.
+// input paths. Returns the number of points written to `out_path`; `*ms` the thread CPU time it took.
 int ompl_bridge_simplify(const OmplLeg *leg, uint32_t seed, const void *ctx, sky_point_free_fn point_free,
                          sky_segment_free_fn segment_free, const double *in_path, int in_points, double *out_path,
                          int out_capacity, double *ms);
@@ -313,12 +313,10 @@ extern "C" int ompl_bridge_simplify(const OmplLeg *leg, uint32_t seed, const voi
     for (int i = 0; i < 3; ++i) s[i] = in_path[3 * k + i];
     path.append(s.get());
   }
-  using Clock = std::chrono::steady_clock;
-  const auto t0 = Clock::now();
+  const double t0 = thread_cpu_ms();
   og::PathSimplifier simplifier(si, goal);
   simplifier.simplifyMax(path);
-  const auto t1 = Clock::now();
-  *ms = std::chrono::duration<double, std::milli>(t1 - t0).count();
+  *ms = thread_cpu_ms() - t0;
   int points = 0;
   for (std::size_t i = 0; i < path.getStateCount() && points < out_capacity; ++i, ++points)
     to_xyz(path.getState(i), out_path + 3 * points);

@@ -12,13 +12,16 @@
 //! - the sphere does not touch any obstacle (touching counts as a collision).
 //!
 //! A straight segment is free when the swept sphere (a capsule) is: [`World::is_segment_free`]
-//! is exact (parry's GJK on the capsule), [`World::is_segment_free_sampled`] is the report's
+//! is exact (closed forms where the capsule is clearly clear of an obstacle or into it, parry's
+//! GJK on the capsule within 10 µm of touching: `narrow.rs`), [`World::is_segment_free_sampled`] is the report's
 //! `check_line` test (spheres at a few points, which can miss thin obstacles between them).
 //! Because the bounds box and the half-space above `z = clearance` are convex, a segment
 //! whose end points are free never leaves them, so only obstacles need the capsule test.
 //!
-//! Static obstacles live in a parry [`Bvh`] over their bounding boxes: a query visits only the
-//! obstacles whose box meets the query's box, so a scene of hundreds of obstacles stays fast.
+//! Static obstacles live in a parry [`Bvh`] over their bounding boxes: a point query visits only
+//! the obstacles whose box meets the sphere's box, a segment query only the subtrees whose box
+//! (grown by the clearance) the segment crosses, so the cost of a query follows the obstacles
+//! near it, not their number (`bench/ompl`'s `query_scaling`: 10 to 3000 obstacles).
 //! Moving obstacles are few and checked one by one.
 
 mod motion;

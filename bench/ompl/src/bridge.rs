@@ -63,3 +63,14 @@ pub extern "C" fn segment_free(ctx: *const c_void, a: *const f64, b: *const f64)
     c.calls.set(c.calls.get() + 1);
     c_int::from(c.world.is_segment_free(v3(a), v3(b), c.clearance_m))
 }
+
+/// This thread's CPU time [ms] (`CLOCK_THREAD_CPUTIME_ID`, the clock the bridge reads too).
+pub fn thread_cpu_ms() -> f64 {
+    let mut ts = libc::timespec {
+        tv_sec: 0,
+        tv_nsec: 0,
+    };
+    // SAFETY: a valid pointer to a timespec for the call.
+    unsafe { libc::clock_gettime(libc::CLOCK_THREAD_CPUTIME_ID, &mut ts) };
+    ts.tv_sec as f64 * 1e3 + ts.tv_nsec as f64 * 1e-6
+}

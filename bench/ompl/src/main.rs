@@ -36,7 +36,7 @@ use skyrelay::frames::DOWN;
 use skyrelay::plan::{PlanError, PlannerConfig, PlannerKind, path_length, plan, plan_to_length};
 use skyrelay::world::World;
 
-use bridge::{Checker, OmplLeg, PointFree, SegmentFree, point_free, segment_free};
+use bridge::{Checker, OmplLeg, PointFree, SegmentFree, point_free, segment_free, thread_cpu_ms};
 use scenes::{Leg, Scene};
 
 #[repr(C)]
@@ -126,17 +126,6 @@ struct Bench {
     simplify: bool,
     /// Time each side by its thread's CPU time (the default), not wall time.
     thread_cpu: bool,
-}
-
-/// This thread's CPU time [ms] (`CLOCK_THREAD_CPUTIME_ID`, the clock the bridge reads too).
-fn thread_cpu_ms() -> f64 {
-    let mut ts = libc::timespec {
-        tv_sec: 0,
-        tv_nsec: 0,
-    };
-    // SAFETY: a valid pointer to a timespec for the call.
-    unsafe { libc::clock_gettime(libc::CLOCK_THREAD_CPUTIME_ID, &mut ts) };
-    ts.tv_sec as f64 * 1e3 + ts.tv_nsec as f64 * 1e-6
 }
 
 impl Bench {
@@ -589,7 +578,9 @@ fn main() -> ExitCode {
                 "setup + solve, no simplification"
             }
         );
-        match plot::render(&points, &title).and_then(|s| std::fs::write(&path, s).map_err(|e| e.to_string())) {
+        match plot::render(&points, &title)
+            .and_then(|s| std::fs::write(&path, s).map_err(|e| e.to_string()))
+        {
             Ok(()) => println!("wrote {path}"),
             Err(e) => {
                 eprintln!("writing {path}: {e}");

@@ -82,7 +82,10 @@ fn draw(
                 .draw_series(LineSeries::new(line.clone(), colour.stroke_width(2)))?
                 .label(name.as_str())
                 .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], colour));
-            chart.draw_series(line.iter().map(|&(x, y)| Circle::new((x, y), 3, colour.filled())))?;
+            chart.draw_series(
+                line.iter()
+                    .map(|&(x, y)| Circle::new((x, y), 3, colour.filled())),
+            )?;
         }
         // Linear growth through skyrelay RRT-Connect's point at 100 obstacles (if measured).
         if let Some(p) = points

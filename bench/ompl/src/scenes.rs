@@ -236,8 +236,14 @@ pub fn clutter_mission(n: usize, seed: u64) -> Result<MissionSetup, String> {
                 let yaw: f64 = rng.random_range(0.0..std::f64::consts::PI);
                 let half = 0.5 * rng.random_range(3.0..12.0);
                 let d = DVec3::new(yaw.cos(), yaw.sin(), 0.0) * half;
-                Obstacle::wall(format!("wall{k}"), c - d, c + d, rng.random_range(3.0..20.0), 0.3)
-                    .map_err(|e| e.to_string())?
+                Obstacle::wall(
+                    format!("wall{k}"),
+                    c - d,
+                    c + d,
+                    rng.random_range(3.0..20.0),
+                    0.3,
+                )
+                .map_err(|e| e.to_string())?
             }
         };
         k += 1;

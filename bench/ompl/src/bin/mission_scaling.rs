@@ -3,13 +3,14 @@
 //! loop: the wall time of the tick loop (the run without its planning) per simulated second,
 //! against the obstacle count, and the cost of the safety monitor's static query
 //! (`World::nearest_obstacle`, once per UAV per tick, then per physics step near an obstacle)
-//! on random points. Best of `REPEATS` runs, interleaved.
+//! on random points. Thread CPU time, best of `REPEATS` runs, interleaved.
 //! `cargo run --release --manifest-path bench/ompl/Cargo.toml --bin mission_scaling`.
+#[allow(dead_code)]
+#[path = "../bridge.rs"]
+mod bridge;
 #[allow(dead_code)]
 #[path = "../scenes.rs"]
 mod scenes;
-
-use std::time::Instant;
 
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
@@ -27,10 +28,11 @@ fn main() {
     let mut best_loop_s = vec![f64::INFINITY; COUNTS.len()];
     let mut facts = vec![String::new(); COUNTS.len()];
     let mut sim_s = vec![f64::NAN; COUNTS.len()];
-    let t0 = Instant::now();
     for _ in 0..REPEATS {
         for (k, setup) in setups.iter().enumerate() {
-            let mut now = || t0.elapsed().as_secs_f64();
+            // The plain loop runs on this thread: its CPU time is the run's cost without the
+            // time other processes took on the shared machine.
+            let mut now = || bridge::thread_cpu_ms() * 1e-3;
             let s = run_setup_timed(setup, &mut now).expect("mission runs");
             let planning_s = s.wall.planning_total_ms.unwrap_or(0.0) * 1e-3;
             let loop_s = s.wall.run_s.unwrap_or(0.0) - planning_s;
@@ -50,13 +52,15 @@ fn main() {
     for (k, setup) in setups.iter().enumerate() {
         let world = &setup.world;
         let mut rng = ChaCha8Rng::seed_from_u64(5);
-        let points: Vec<_> = (0..QUERIES).map(|_| world.bounds().sample(&mut rng)).collect();
-        let t = Instant::now();
+        let points: Vec<_> = (0..QUERIES)
+            .map(|_| world.bounds().sample(&mut rng))
+            .collect();
+        let t = bridge::thread_cpu_ms();
         let mut sum = 0.0;
         for p in &points {
             sum += world.nearest_obstacle(*p).map_or(0.0, |(_, d)| d);
         }
-        let ns = t.elapsed().as_secs_f64() * 1e9 / QUERIES as f64;
+        let ns = (bridge::thread_cpu_ms() - t) * 1e6 / QUERIES as f64;
         std::hint::black_box(sum);
         println!(
             "{:>9} | {:>14.1} | {:>20.3} | {:>21.0} | {}",

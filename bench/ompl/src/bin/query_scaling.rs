@@ -4,10 +4,13 @@
 //! `World::nearest_obstacle` (the safety monitor's static query), on the clutter scenes'
 //! worlds (`scenes::clutter_mission`, 50 m cube) at 10 to 1000 obstacles. Segments: planner
 //! steps (5 m from a random point, the RRT's edges) and shortcuts (between two random points,
-//! the simplifier's long edges); clearance 0.4 m. Mean time per query over `QUERIES` queries,
+//! the simplifier's long edges); clearance 0.4 m. Mean thread CPU time per query over `QUERIES` queries,
 //! best of `REPEATS` interleaved rounds; both broad phases must give the same answers.
 //! `cargo run --release --manifest-path bench/ompl/Cargo.toml --bin query_scaling [-- SVG]`
 //! (with a path, also the picture of the table).
+#[allow(dead_code)]
+#[path = "../bridge.rs"]
+mod bridge;
 #[allow(dead_code)]
 #[path = "../plot.rs"]
 mod plot;
@@ -16,7 +19,6 @@ mod plot;
 mod scenes;
 
 use std::hint::black_box;
-use std::time::Instant;
 
 use glam::DVec3;
 use rand::{Rng, SeedableRng};
@@ -28,10 +30,11 @@ const QUERIES: usize = 20_000;
 const REPEATS: usize = 5;
 const CLEARANCE_M: f64 = 0.4;
 
+/// Mean thread CPU time per query [ns] of `f` over `QUERIES` queries, and what it returned.
 fn time_ns(f: &mut dyn FnMut() -> usize) -> (f64, usize) {
-    let t = Instant::now();
+    let t = bridge::thread_cpu_ms();
     let free = f();
-    (t.elapsed().as_secs_f64() * 1e9 / QUERIES as f64, free)
+    ((bridge::thread_cpu_ms() - t) * 1e6 / QUERIES as f64, free)
 }
 
 fn main() {
@@ -49,7 +52,10 @@ fn main() {
                 rng.random_range(-1.0..1.0),
                 rng.random_range(-1.0..1.0),
             );
-            (a, (a + d.normalize_or_zero() * 5.0).clamp(b.min_ned, b.max_ned))
+            (
+                a,
+                (a + d.normalize_or_zero() * 5.0).clamp(b.min_ned, b.max_ned),
+            )
         })
         .collect();
     let long: Vec<(DVec3, DVec3)> = (0..QUERIES)
@@ -89,7 +95,7 @@ fn main() {
         }
     }
     println!(
-        "| obstacles | 5 m step, BVH descent [ns] | 5 m step, flat [ns] | free | shortcut, BVH descent [ns] | shortcut, flat [ns] | free | nearest_obstacle [ns] |"
+        "| obstacles | 5 m step, now [ns] | 5 m step, previous [ns] | free | shortcut, now [ns] | shortcut, previous [ns] | free | nearest_obstacle [ns] |"
     );
     println!("|---:|---:|---:|---:|---:|---:|---:|---:|");
     for (k, n) in COUNTS.iter().enumerate() {
@@ -115,11 +121,23 @@ fn main() {
                 .collect()
         };
         let series = vec![
-            ("5 m step, BVH descent".to_owned(), false, line(0)),
-            ("5 m step, flat broad phase".to_owned(), true, line(1)),
-            ("shortcut, BVH descent".to_owned(), false, line(2)),
-            ("shortcut, flat broad phase".to_owned(), true, line(3)),
-            ("nearest_obstacle (safety monitor)".to_owned(), false, line(4)),
+            ("5 m step, now".to_owned(), false, line(0)),
+            (
+                "5 m step, previous query (flat, GJK only)".to_owned(),
+                true,
+                line(1),
+            ),
+            ("shortcut, now".to_owned(), false, line(2)),
+            (
+                "shortcut, previous query (flat, GJK only)".to_owned(),
+                true,
+                line(3),
+            ),
+            (
+                "nearest_obstacle (safety monitor)".to_owned(),
+                false,
+                line(4),
+            ),
             (
                 "linear growth from the step at 100".to_owned(),
                 true,

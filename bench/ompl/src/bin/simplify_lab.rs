@@ -1,6 +1,7 @@
 //! skyrelay's shortcutting against OMPL's PathSimplifier::simplifyMax on the same raw paths
 //! (skyrelay's RRT / RRT-Connect paths without shortcutting, start .. approach point, on the
-//! bench's three scenes): total length over a scene's legs and the time, medians over seeds.
+//! bench's three scenes, or the crowded ones): total length over a scene's legs and the time
+//! (each side's thread CPU time), medians over seeds.
 //! `cargo run --release --manifest-path bench/ompl/Cargo.toml --bin simplify_lab -- [seeds]`.
 #[path = "../bridge.rs"]
 mod bridge;
@@ -8,7 +9,6 @@ mod bridge;
 mod scenes;
 
 use std::ffi::{c_int, c_void};
-use std::time::Instant;
 
 use glam::DVec3;
 use rand::SeedableRng;
@@ -16,7 +16,7 @@ use rand_chacha::ChaCha8Rng;
 use skyrelay::frames::DOWN;
 use skyrelay::plan::{PlannerConfig, PlannerKind, path_length, plan, shortcut_path};
 
-use bridge::{Checker, OmplLeg, PointFree, SegmentFree, point_free, segment_free};
+use bridge::{Checker, OmplLeg, PointFree, SegmentFree, point_free, segment_free, thread_cpu_ms};
 
 unsafe extern "C" {
     fn ompl_bridge_simplify(
@@ -55,7 +55,11 @@ fn main() {
     let base = PlannerConfig::default();
     // A third argument picks crowded scenes instead: "clutter" (300 and 1000 obstacles).
     let scenes = if std::env::args().nth(3).as_deref() == Some("clutter") {
-        vec![scenes::clutter(300, 11), scenes::clutter(1000, 11), scenes::forest(300, 5)]
+        vec![
+            scenes::clutter(300, 11),
+            scenes::clutter(1000, 11),
+            scenes::forest(300, 5),
+        ]
     } else {
         vec![scenes::paper(), scenes::dense(120, 7), scenes::passage(2.5)]
     };
@@ -95,12 +99,12 @@ fn main() {
                     assert_eq!(raw.last(), Some(&approach));
                     rl += path_length(&raw) + descent;
                     let checker = Checker::new(&leg.world, c.clearance_m);
-                    let t0 = Instant::now();
+                    let t0 = thread_cpu_ms();
                     let s = shortcut_path(&raw, iterations, &mut rng, |a, b| {
                         checker.calls.set(checker.calls.get() + 1);
                         leg.world.is_segment_free(a, b, c.clearance_m)
                     });
-                    st += t0.elapsed().as_secs_f64() * 1e3;
+                    st += thread_cpu_ms() - t0;
                     sn += checker.calls.get();
                     checker.calls.set(0);
                     let sky_len = path_length(&s);
