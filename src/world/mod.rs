@@ -12,16 +12,20 @@
 //! - the sphere does not touch any obstacle (touching counts as a collision).
 //!
 //! A straight segment is free when the swept sphere (a capsule) is: [`World::is_segment_free`]
-//! is exact (parry's GJK on the capsule), [`World::is_segment_free_sampled`] is the report's
+//! is exact (closed forms where the capsule is clearly clear of an obstacle or into it, parry's
+//! GJK on the capsule within 10 µm of touching: `narrow.rs`), [`World::is_segment_free_sampled`] is the report's
 //! `check_line` test (spheres at a few points, which can miss thin obstacles between them).
 //! Because the bounds box and the half-space above `z = clearance` are convex, a segment
 //! whose end points are free never leaves them, so only obstacles need the capsule test.
 //!
-//! Static obstacles live in a parry [`Bvh`] over their bounding boxes: a query visits only the
-//! obstacles whose box meets the query's box, so a scene of hundreds of obstacles stays fast.
+//! Static obstacles live in a parry [`Bvh`] over their bounding boxes: a point query visits only
+//! the obstacles whose box meets the sphere's box, a segment query only the subtrees whose box
+//! (grown by the clearance) the segment crosses, so the cost of a query follows the obstacles
+//! near it, not their number (`bench/ompl`'s `query_scaling`: 10 to 3000 obstacles).
 //! Moving obstacles are few and checked one by one.
 
 mod motion;
+mod narrow;
 mod paper;
 mod shape;
 
@@ -30,10 +34,11 @@ pub use paper::{PAPER_BLOCK_CENTERS_ENU, PAPER_BLOCK_WIDTH_M, PaperLeg, PaperMis
 pub use shape::{Obstacle, Shape};
 
 use glam::DVec3;
-use parry3d_f64::bounding_volume::{Aabb, BoundingVolume};
+use narrow::{SegmentSlab, Verdict};
+use parry3d_f64::bounding_volume::Aabb;
 use parry3d_f64::math::Pose;
-use parry3d_f64::partitioning::{Bvh, BvhBuildStrategy};
-use parry3d_f64::query::{self, PointQuery, Ray, RayCast, ShapeCastOptions};
+use parry3d_f64::partitioning::{Bvh, BvhBuildStrategy, BvhNode};
+use parry3d_f64::query::{self, PointQuery, Ray, ShapeCastOptions};
 use parry3d_f64::shape::{Ball, Capsule, Segment};
 use rand::Rng;
 use serde::{Deserialize, Serialize};
@@ -207,6 +212,30 @@ impl World {
         })
     }
 
+    /// This world with the static obstacles `extra` after its own (their indices follow), for
+    /// a leg's keep-out boxes or a replan's movers: the obstacles already there are not
+    /// checked or converted again, and the BVH is cloned and grown by the new leaves instead of
+    /// rebuilt. It answers every query as `World::new` on all the obstacles would (the tree's
+    /// shape differs, the set of obstacles a query tests does not), except that of obstacles
+    /// at exactly the same distance [`World::nearest_obstacle`] may name another.
+    pub fn with_obstacles(&self, extra: Vec<Obstacle>) -> Result<World, WorldError> {
+        let first = self.obstacles.len();
+        for (i, o) in extra.iter().enumerate() {
+            o.validate(&format!("obstacles[{}]", first + i))
+                .map_err(|e| with_name(e, &o.name))?;
+        }
+        let mut world = self.clone();
+        for (i, o) in extra.into_iter().enumerate() {
+            let part = (o.pose(), o.shape.to_parry());
+            let aabb = part.1.as_dyn().compute_aabb(&part.0);
+            world.bvh.insert(aabb, (first + i) as u32);
+            world.parts.push(part);
+            world.aabbs.push(aabb);
+            world.obstacles.push(o);
+        }
+        Ok(world)
+    }
+
     /// The box UAV centres must stay in.
     pub fn bounds(&self) -> &Bounds {
         &self.bounds
@@ -263,13 +292,73 @@ impl World {
         if a_ned == b_ned {
             return self.is_point_free(a_ned, clearance_m);
         }
+        if self.parts.is_empty() {
+            return true;
+        }
+        let capsule = Capsule::new(a_ned, b_ned, clearance_m);
+        let r = DVec3::splat(clearance_m);
+        let query = BvhNode::leaf(Aabb::new(a_ned.min(b_ned) - r, a_ned.max(b_ned) + r), 0);
+        let slab = SegmentSlab::new(a_ned, b_ned, clearance_m);
+        // Broad phase: only the subtrees whose box meets the capsule's box *and* whose box
+        // grown by the clearance the segment crosses. A node's box contains its children's
+        // and both tests can only pass for a larger box (in floating point too), so every
+        // leaf the flat filter below would keep is reached: the narrow phase sees the same
+        // obstacles as before, and the answer is the same, while a long diagonal segment
+        // visits the obstacles along it instead of every one in its bounding box.
+        self.bvh
+            .leaves(|node| node.intersects(&query) && slab.hits(node.mins(), node.maxs()))
+            .all(|i| self.capsule_misses(i as usize, &capsule, &slab))
+    }
+
+    /// The narrow phase of [`World::is_segment_free`] for obstacle `i`: true if `capsule`
+    /// misses it.
+    fn capsule_misses(&self, i: usize, capsule: &Capsule, slab: &SegmentSlab) -> bool {
+        // Cheap exact pre-test: if the segment misses the obstacle's box grown by the
+        // clearance, the capsule misses the obstacle.
+        let b = &self.aabbs[i];
+        if !slab.hits(b.mins, b.maxs) {
+            return true;
+        }
+        // Closed form where the capsule is clearly (by more than 10 µm) clear of the
+        // obstacle or into it: GJK gives the same answer there, only slower.
+        match narrow::decide(
+            &self.obstacles[i],
+            capsule.segment.a,
+            capsule.segment.b,
+            capsule.radius,
+        ) {
+            Verdict::Hit => return false,
+            Verdict::Miss => return true,
+            Verdict::Unsure => {}
+        }
+        let (pose, s) = &self.parts[i];
+        // An unsupported pair would be a bug; treat it as a collision (conservative).
+        query::intersection_test(&Pose::IDENTITY, capsule, pose, s.as_dyn())
+            .map(|hit| !hit.intersecting)
+            .unwrap_or(false)
+    }
+
+    /// [`World::is_segment_free`] with the previous broad phase (every obstacle whose box
+    /// meets the capsule's box, then the slab pre-test): the reference the BVH descent is
+    /// tested against and timed against (`bench/ompl`'s `query_scaling`). Same answers.
+    #[doc(hidden)]
+    pub fn is_segment_free_flat(&self, a_ned: DVec3, b_ned: DVec3, clearance_m: f64) -> bool {
+        use parry3d_f64::bounding_volume::BoundingVolume;
+        use parry3d_f64::query::RayCast;
+        if !self.in_bounds(a_ned) || !self.in_bounds(b_ned) {
+            return false;
+        }
+        if -a_ned.z <= clearance_m || -b_ned.z <= clearance_m {
+            return false;
+        }
+        if a_ned == b_ned {
+            return self.is_point_free(a_ned, clearance_m);
+        }
         let capsule = Capsule::new(a_ned, b_ned, clearance_m);
         let r = DVec3::splat(clearance_m);
         let aabb = Aabb::new(a_ned.min(b_ned) - r, a_ned.max(b_ned) + r);
         let ray = Ray::new(a_ned, b_ned - a_ned);
         self.candidates(&aabb).all(|i| {
-            // Cheap exact pre-test: if the segment misses the obstacle's box grown by the
-            // clearance, the capsule misses the obstacle (most candidates of a long segment).
             if !self.aabbs[i]
                 .loosened(clearance_m)
                 .intersects_local_ray(&ray, 1.0)
@@ -277,7 +366,6 @@ impl World {
                 return true;
             }
             let (pose, s) = &self.parts[i];
-            // An unsupported pair would be a bug; treat it as a collision (conservative).
             query::intersection_test(&Pose::IDENTITY, &capsule, pose, s.as_dyn())
                 .map(|hit| !hit.intersecting)
                 .unwrap_or(false)
