@@ -33,6 +33,8 @@
 
 pub mod discrete;
 pub mod filter;
+pub mod mpc;
+pub mod position;
 #[cfg(test)]
 mod reference_tests;
 
@@ -45,6 +47,11 @@ use crate::dynamics::{
 };
 use crate::trajectory::ReferenceSample;
 use filter::SecondOrderFilter;
+pub use mpc::{MpcConfig, MpcPosition};
+pub use position::{
+    PdPosition, PositionController, PositionFigures, PositionKind, PositionLoop,
+    PreviewRequest, ReferencePreview, UserPosition,
+};
 
 /// Proportional and derivative gain of one axis.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
@@ -160,6 +167,10 @@ pub struct ControllerConfig {
     /// third-order observer and a 20 rad/s attitude filter, paper-test2 diverged). 3 rad/s
     /// keeps a 4 s gust (1.6 rad/s) at 0.89 of its size.
     pub disturbance_lowpass_rad_s: f64,
+    /// Which position loop runs: the report's PD (default) or the MPC.
+    pub position: PositionKind,
+    /// The MPC's settings (read with `position = "mpc"`).
+    pub mpc: MpcConfig,
 }
 
 impl Default for ControllerConfig {
@@ -174,6 +185,8 @@ impl Default for ControllerConfig {
             position_integral_limit_m_s2: 1.0,
             disturbance_feedforward: false,
             disturbance_lowpass_rad_s: 3.0,
+            position: PositionKind::Pd,
+            mpc: MpcConfig::default(),
         }
     }
 }
@@ -221,7 +234,7 @@ impl ControllerConfig {
                 format!("must be in (0, π/2), got {}", self.max_tilt_rad),
             ));
         }
-        Ok(())
+        self.mpc.validate()
     }
 }
 
@@ -259,43 +272,76 @@ fn wrap_angle(a: f64) -> f64 {
     if w == -PI { PI } else { w }
 }
 
-/// The report's hierarchical controller for one UAV.
+/// The report's hierarchical controller for one UAV: a position loop behind the seam
+/// ([`PositionController`]), the thrust/attitude extraction and the attitude loop.
 #[derive(Debug, Clone)]
 pub struct HierarchicalController {
-    kp_pos: DVec3,
-    kd_pos: DVec3,
+    position: PositionController,
     kp_att: DVec3,
     kd_att: DVec3,
-    ki_pos: DVec3,
-    /// Per-axis bound of `|k_i ∫ e_p dt|` [m/s²].
-    integral_limit_m_s2: f64,
-    /// `∫ e_p dt` since the last reset [m·s].
-    position_error_integral: DVec3,
-    /// Feed [`Self::disturbance_force_ned`] forward.
-    disturbance_feedforward: bool,
-    /// The estimator's last horizontal disturbance force, world NED [N].
-    disturbance_force_ned: DVec3,
-    /// Its lagged copy, the force fed forward [N].
-    disturbance_fed_ned: DVec3,
-    /// Bandwidth of that lag [rad/s].
-    disturbance_lowpass_rad_s: f64,
-    /// The lag's step `(dt [s], 1 − e^{−ω dt})`, kept so that the control loop takes the
-    /// exponential once, not at every step (NaN dt: not yet computed).
-    disturbance_blend: (f64, f64),
     yaw: YawReference,
     max_tilt_rad: f64,
+    /// The rotors' thrust limit, for counting commands beyond it [N].
+    max_thrust_n: f64,
     inertia: DVec3,
     gravity: f64,
     min_mass_kg: f64,
     roll_filter: SecondOrderFilter,
     pitch_filter: SecondOrderFilter,
     elapsed_s: f64,
+    /// Updates whose tilt set-point was clipped or whose thrust exceeded the limit.
+    beyond_limits: u64,
+    /// Updates run.
+    updates: u64,
     telemetry: ControllerTelemetry,
+}
+
+/// What the controller counted since it was built (deterministic).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize)]
+pub struct ControlFigures {
+    /// Which position loop (`None`: a user's own).
+    pub position: Option<PositionKind>,
+    /// Controller updates.
+    pub commands: u64,
+    /// Commands the extraction had to clip: a tilt set-point beyond `max_tilt_rad`, or a
+    /// thrust beyond `max_thrust_n` (the plant clamps it).
+    pub beyond_limits: u64,
+    /// The position loop's own counters.
+    pub loop_figures: PositionFigures,
+}
+
+impl ControlFigures {
+    /// Whether these are the PD's (kept out of the summary's JSON).
+    pub fn is_pd(&self) -> bool {
+        self.position == Some(PositionKind::Pd)
+    }
 }
 
 impl HierarchicalController {
     /// Builds the controller; its filters start at rest, level.
     pub fn new(config: &ControllerConfig, params: &QuadrotorParams) -> Result<Self, ConfigError> {
+        config.validate()?;
+        params.validate()?;
+        let position = match config.position {
+            PositionKind::Pd => PositionController::Pd(PdPosition::new(config)),
+            PositionKind::Mpc => PositionController::Mpc(MpcPosition::new(
+                &config.mpc,
+                params.gravity_m_s2,
+                params.max_thrust_n,
+                config.max_tilt_rad,
+            )?),
+        };
+        Self::with_position(config, params, position)
+    }
+
+    /// Builds the controller around a position loop of your own (a user's through
+    /// [`PositionController::custom`]); `config`'s attitude loop, filter, yaw and tilt
+    /// limit are used, its position keys are not.
+    pub fn with_position(
+        config: &ControllerConfig,
+        params: &QuadrotorParams,
+        position: PositionController,
+    ) -> Result<Self, ConfigError> {
         config.validate()?;
         params.validate()?;
         let g = &config.gains;
@@ -308,28 +354,42 @@ impl HierarchicalController {
             DEFAULT_PHYSICS_STEP_S,
         );
         Ok(Self {
-            kp_pos: axes(&g.position, |a| a.kp),
-            kd_pos: axes(&g.position, |a| a.kd),
+            position,
             kp_att: axes(&g.attitude, |a| a.kp),
             kd_att: axes(&g.attitude, |a| a.kd),
-            ki_pos: DVec3::from_array(config.position_ki),
-            integral_limit_m_s2: config.position_integral_limit_m_s2,
-            position_error_integral: DVec3::ZERO,
-            disturbance_feedforward: config.disturbance_feedforward,
-            disturbance_force_ned: DVec3::ZERO,
-            disturbance_fed_ned: DVec3::ZERO,
-            disturbance_lowpass_rad_s: config.disturbance_lowpass_rad_s,
-            disturbance_blend: (f64::NAN, 0.0),
             yaw: config.yaw,
             max_tilt_rad: config.max_tilt_rad,
+            max_thrust_n: params.max_thrust_n,
             inertia: params.inertia(),
             gravity: params.gravity_m_s2,
             min_mass_kg: 0.1 * params.mass_kg,
             roll_filter: filter,
             pitch_filter: filter,
             elapsed_s: 0.0,
+            beyond_limits: 0,
+            updates: 0,
             telemetry: ControllerTelemetry::default(),
         })
+    }
+
+    /// What the controller counted so far.
+    pub fn figures(&self) -> ControlFigures {
+        ControlFigures {
+            position: self.position.kind(),
+            commands: self.updates,
+            beyond_limits: self.beyond_limits,
+            loop_figures: self.position.figures(),
+        }
+    }
+
+    /// The position loop behind the seam.
+    pub fn position_loop(&self) -> &PositionController {
+        &self.position
+    }
+
+    /// The preview the next update needs ([`PositionLoop::preview_request`]).
+    pub fn preview_request(&self) -> PreviewRequest {
+        self.position.preview_request()
     }
 
     /// Starts the attitude filters at the vehicle's current roll/pitch and rates (no
@@ -340,7 +400,7 @@ impl HierarchicalController {
         self.pitch_filter
             .reset(state.attitude_rpy.y, state.attitude_rate.y);
         self.elapsed_s = 0.0;
-        self.position_error_integral = DVec3::ZERO;
+        self.position.reset(state);
         self.telemetry = ControllerTelemetry::default();
     }
 
@@ -349,7 +409,8 @@ impl HierarchicalController {
         &self.telemetry
     }
 
-    /// One control step: the command to hold over the next `dt_s`.
+    /// One control step on the reference of the present only (a loop that asks for more
+    /// preview sees it held): the command to hold over the next `dt_s`.
     ///
     /// `mass_estimate_kg` is the total mass the controller believes in (nominal UAV plus the
     /// estimated payload); the plant's true mass never enters here.
@@ -360,37 +421,39 @@ impl HierarchicalController {
         mass_estimate_kg: f64,
         dt_s: f64,
     ) -> ActuatorCommand {
+        self.update_previewed(
+            &ReferencePreview::now_only(reference),
+            state,
+            mass_estimate_kg,
+            dt_s,
+        )
+    }
+
+    /// One control step on a preview of the reference ([`Self::preview_request`] says how
+    /// much it wants).
+    pub fn update_previewed(
+        &mut self,
+        preview: &ReferencePreview,
+        state: &QuadState,
+        mass_estimate_kg: f64,
+        dt_s: f64,
+    ) -> ActuatorCommand {
         let trig = rpy::Trig::new(state.attitude_rpy);
-        self.update_with_trig(reference, state, &trig, mass_estimate_kg, dt_s)
+        self.update_with_trig(preview, state, &trig, mass_estimate_kg, dt_s)
     }
 
-    /// Takes the estimator's latest horizontal disturbance force, world NED [N] (used only
-    /// with `disturbance_feedforward`; the down component is ignored, the mass estimate
-    /// carries the vertical).
+    /// Takes the estimator's latest horizontal disturbance force, world NED [N] (the PD uses
+    /// it only with `disturbance_feedforward`; the down component is ignored, the mass
+    /// estimate carries the vertical).
     pub fn set_disturbance_force(&mut self, force_ned: DVec3) {
-        self.disturbance_force_ned = DVec3::new(force_ned.x, force_ned.y, 0.0);
+        self.position.set_disturbance_force(force_ned);
     }
 
-    /// The position loop's integral term `k_i ∫ e_p dt` after adding `e_p` over `dt_s`
-    /// [m/s²]; on an axis where it reaches the limit the integral is held there (no windup).
-    fn integral_term(&mut self, e_p: DVec3, dt_s: f64) -> DVec3 {
-        let integral = self.position_error_integral + e_p * dt_s;
-        let limit = DVec3::splat(self.integral_limit_m_s2);
-        let term = (self.ki_pos * integral).clamp(-limit, limit);
-        // Where k_i is 0 the integral stays 0; elsewhere it is what gives the clamped term.
-        self.position_error_integral = DVec3::select(
-            self.ki_pos.cmpgt(DVec3::ZERO),
-            term / self.ki_pos,
-            DVec3::ZERO,
-        );
-        term
-    }
-
-    /// [`HierarchicalController::update`] with the sines and cosines of `state.attitude_rpy`
-    /// already at hand (a UAV carries them along with its physics step).
+    /// [`HierarchicalController::update_previewed`] with the sines and cosines of
+    /// `state.attitude_rpy` already at hand (a UAV carries them along with its physics step).
     pub(crate) fn update_with_trig(
         &mut self,
-        reference: &ReferenceSample,
+        preview: &ReferencePreview,
         state: &QuadState,
         trig: &rpy::Trig,
         mass_estimate_kg: f64,
@@ -400,22 +463,11 @@ impl HierarchicalController {
         let g = self.gravity;
         let m_hat = mass_estimate_kg.max(self.min_mass_kg);
 
-        // Outer loop: position PD with acceleration feed-forward.
+        // Outer loop: the position loop behind the seam.
+        let reference = preview.now();
+        let mut mu = self.position.acceleration(preview, state, m_hat, dt_s);
         let e_p = state.position_ned - reference.position_ned;
         let e_v = state.velocity_ned - reference.velocity_ned;
-        let mut mu = -self.kp_pos * e_p - self.kd_pos * e_v + reference.acceleration_ned;
-        if self.ki_pos != DVec3::ZERO {
-            mu -= self.integral_term(e_p, dt_s);
-        }
-        if self.disturbance_feedforward {
-            if self.disturbance_blend.0 != dt_s {
-                let blend = 1.0 - (-self.disturbance_lowpass_rad_s * dt_s).exp();
-                self.disturbance_blend = (dt_s, blend);
-            }
-            self.disturbance_fed_ned +=
-                self.disturbance_blend.1 * (self.disturbance_force_ned - self.disturbance_fed_ned);
-            mu -= self.disturbance_fed_ned / m_hat;
-        }
         mu.z = mu.z.min(0.9 * g);
 
         let (yaw_extra, yaw_rate_extra, yaw_accel_extra) = self.yaw.sample(self.elapsed_s);
@@ -435,7 +487,11 @@ impl HierarchicalController {
             theta_d = theta_d.clamp(-self.max_tilt_rad, self.max_tilt_rad);
             // Keep the vertical acceleration: u_T cφ cθ = m̂ (g − μz).
             thrust = m_hat * (-vertical) / (phi_d.cos() * theta_d.cos());
+            self.beyond_limits += 1;
+        } else if thrust > self.max_thrust_n {
+            self.beyond_limits += 1;
         }
+        self.updates += 1;
 
         // Filter and derivatives.
         let (phi_f, phi_dot_f, phi_ddot_f) = self.roll_filter.update(phi_d, dt_s);

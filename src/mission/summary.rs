@@ -125,6 +125,11 @@ pub struct UavSummary {
     pub replans: u32,
     /// Phase at the end.
     pub final_phase: String,
+    /// What its controller counted: commands, commands beyond the limits, and the MPC's
+    /// solves, iterations, fallbacks and constrained commands. In the JSON only when the
+    /// position loop is not the PD (a PD run's summary is what it always was).
+    #[serde(skip_serializing_if = "crate::control::ControlFigures::is_pd")]
+    pub control: crate::control::ControlFigures,
 }
 
 /// One handover between consecutive UAVs.

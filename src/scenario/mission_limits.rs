@@ -147,3 +147,65 @@ pub(super) fn mission(scenario: &Scenario) -> Result<()> {
     MissionPlanner::new(&setup).map_err(mission_error)?;
     Ok(())
 }
+
+/// `[control.mpc]` against the control rate and its ranges (read only with
+/// `position = "mpc"`): a plan every whole number of control periods, a horizon of at most
+/// 20 s.
+pub(super) fn mpc(
+    section: &str,
+    c: &crate::control::ControllerConfig,
+    control_rate_hz: u32,
+) -> Result<()> {
+    if c.position != crate::control::PositionKind::Mpc {
+        return Ok(());
+    }
+    let m = &c.mpc;
+    let p = |k: &str| format!("{section}.mpc.{k}");
+    let periods = m.step_s * f64::from(control_rate_hz);
+    if periods.round() < 1.0 || (periods - periods.round()).abs() > 1e-6 {
+        return Err(ScenarioError::field(
+            p("step_s"),
+            format!(
+                "must be a whole number of control periods (1/{control_rate_hz} s), got {} s",
+                m.step_s
+            ),
+        ));
+    }
+    closed(&p("step_s"), m.step_s, 0.0, 1.0, " s", "the plan's step and period")?;
+    closed(&p("horizon_s"), m.horizon_s, 0.0, 20.0, " s", "at least 1 s is the point")?;
+    for (name, w) in [
+        ("position_weight", m.position_weight),
+        ("velocity_weight", m.velocity_weight),
+        ("acceleration_weight", m.acceleration_weight),
+    ] {
+        for x in w {
+            closed(&p(name), x, 0.0, 1e6, "", "each axis, relative to the others")?;
+        }
+    }
+    closed(&p("max_speed_m_s"), m.max_speed_m_s, 0.0, 100.0, " m/s", "horizontal")?;
+    closed(
+        &p("max_vertical_speed_m_s"),
+        m.max_vertical_speed_m_s,
+        0.0,
+        100.0,
+        " m/s",
+        "up or down",
+    )?;
+    closed(
+        &p("max_disturbance_m_s2"),
+        m.max_disturbance_m_s2,
+        0.0,
+        100.0,
+        " m/s²",
+        "each axis",
+    )?;
+    closed(&p("tolerance"), m.tolerance, 0.0, 1.0, "", "m/s² and m/s")?;
+    closed(&p("admm_rho"), m.admm_rho, 0.0, 1e6, "", "the ADMM penalty")?;
+    if m.max_iterations > 100_000 {
+        return Err(ScenarioError::field(
+            p("max_iterations"),
+            format!("must be at most 100000, got {}", m.max_iterations),
+        ));
+    }
+    Ok(())
+}

@@ -271,6 +271,7 @@ pub(super) fn validate(
         .validate()
         .map_err(|e| ScenarioError::field(format!("control.{}", e.field), e.problem.clone()))?;
     limits::control("control", &control)?;
+    super::mission_limits::mpc("control", &control, sim.control_rate_hz)?;
     let estimator = raw.estimator;
     check_estimator(&estimator, &sim, "estimator")?;
     limits::estimator("estimator", &estimator)?;
@@ -407,6 +408,7 @@ pub(super) fn validate(
             ScenarioError::field(format!("uav[{i}].control.{}", e.field), e.problem.clone())
         })?;
         limits::control(&format!("uav[{i}].control"), &control_i)?;
+        super::mission_limits::mpc(&format!("uav[{i}].control"), &control_i, sim.control_rate_hz)?;
         let estimator_i: crate::estimate::EstimatorConfig = if raw.uav.is_some() {
             per_uav_section(doc, i, "estimator")?
         } else {

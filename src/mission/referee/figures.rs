@@ -10,6 +10,7 @@ impl Referee {
         for r in reports {
             let m = &mut self.uavs[r.uav];
             m.phase = Some(r.phase);
+            m.control = r.control;
             match (r.holding, m.hold_from) {
                 (true, None) => {
                     m.holds += 1;
@@ -125,6 +126,7 @@ impl Referee {
                 gave_way: m.gave_way,
                 replans: m.replans,
                 final_phase: m.phase.map_or("idle", Phase::name).to_string(),
+                control: m.control,
             })
             .collect()
     }

@@ -117,6 +117,8 @@ struct UavMetrics {
     /// Why its last replan of the current hold got no planner's answer, if it did not.
     unanswered_replan: Option<NoPlanner>,
     phase: Option<Phase>,
+    /// Its controller's counters at its last report.
+    control: crate::control::ControlFigures,
 }
 
 #[derive(Debug, Clone, Default)]

@@ -2,6 +2,7 @@
 //! controller in the loop; what the UAV senses of itself under a sensor fault.
 
 use super::*;
+use crate::control::{PreviewRequest, ReferencePreview};
 
 impl UavUnit {
     /// Adds fault `fault` (index `index` in the mission's fault list; its stream of `seed`)
@@ -28,6 +29,27 @@ impl UavUnit {
                 let sample = self.legs[leg.index()].trajectory.at(leg_clock_s);
                 scale_reference(&sample, self.speed.sample(t_s))
             }
+        }
+    }
+
+    /// The controller's preview: `request.samples` references `request.step_s` apart from
+    /// `now` (at `elapsed_s` into the segment that started at `t0`), on the leg clock as its
+    /// speed factor will advance it, stopped at `limit` like the clock itself.
+    fn fill_preview(
+        &self,
+        buffer: &mut Vec<ReferenceSample>,
+        now: ReferenceSample,
+        request: PreviewRequest,
+        t0: f64,
+        elapsed_s: f64,
+        limit: f64,
+    ) {
+        buffer.clear();
+        buffer.push(now);
+        for k in 1..request.samples {
+            let ahead_s = elapsed_s + k as f64 * request.step_s;
+            let tau = (self.leg_clock_s + self.speed.advance(t0, ahead_s)).clamp(0.0, limit);
+            buffer.push(self.reference_at(tau, t0 + ahead_s));
         }
     }
 
@@ -109,20 +131,34 @@ impl UavUnit {
                 let tau = (self.leg_clock_s + self.speed.advance(t0, elapsed_s)).clamp(0.0, limit);
                 let reference = self.reference_at(tau, t0 + elapsed_s);
                 let t_s = t0 + elapsed_s;
+                let request = self.controller.preview_request();
+                let mut buffer = std::mem::take(&mut self.preview);
+                let preview = if request.samples > 1 {
+                    self.fill_preview(&mut buffer, reference, request, t0, elapsed_s, limit);
+                    ReferencePreview::new(&buffer, request.step_s)
+                        .unwrap_or(ReferencePreview::now_only(&reference))
+                } else {
+                    ReferencePreview::now_only(&reference)
+                };
                 self.command = if self.faults.sensing_faulty(t_s) {
                     // The controller reads what the sensors say, not the truth.
                     let measured = self.faults.measure(t_s, &self.state);
-                    self.controller
-                        .update(&reference, &measured, mass_estimate_kg, control_dt)
+                    self.controller.update_previewed(
+                        &preview,
+                        &measured,
+                        mass_estimate_kg,
+                        control_dt,
+                    )
                 } else {
                     self.controller.update_with_trig(
-                        &reference,
+                        &preview,
                         &self.state,
                         &trig,
                         mass_estimate_kg,
                         control_dt,
                     )
                 };
+                self.preview = buffer;
             }
             // The payload's weight comes on as the UAV climbs off its grip point, or at once
             // if it drags the payload sideways off the edge of its platform.

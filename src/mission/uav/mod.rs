@@ -106,6 +106,8 @@ pub struct UavUnit {
     clock: TickClock,
     params: QuadrotorParams,
     controller: HierarchicalController,
+    /// The reference preview the controller asked for, reused from update to update.
+    preview: Vec<ReferenceSample>,
     state: QuadState,
     command: ActuatorCommand,
     legs: [LegTrajectory; 3],
@@ -213,6 +215,7 @@ impl UavUnit {
             clock,
             params: u.vehicle.clone(),
             controller,
+            preview: Vec::new(),
             state,
             command: ActuatorCommand {
                 thrust_n: state.thrust_n,
@@ -505,6 +508,7 @@ impl UavUnit {
             path_ned,
             lifted_off_at_s,
             unheard,
+            control: self.controller.figures(),
         }
     }
 

@@ -122,6 +122,8 @@ pub struct UavTickReport {
     pub lifted_off_at_s: Option<f64>,
     /// Radio messages that arrived while its mission software was down (a crash), unheard.
     pub unheard: usize,
+    /// What its controller counted so far (commands, clipped commands, the MPC's solves).
+    pub control: crate::control::ControlFigures,
 }
 
 /// Farthest a UAV may be from the world's origin before its state counts as runaway [m]

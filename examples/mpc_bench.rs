@@ -1,0 +1,175 @@
+//! Example: the MPC position loop against the PD on one aggressive minimum-snap leg, and the
+//! MPC's solve time.
+//!
+//! ```text
+//!  min-snap leg ──preview──► HierarchicalController (PD | MPC) ──► dynamics::step (RK4, 1 kHz)
+//!                                  ▲ state                                  │
+//!                                  └────────────────────────────────────────┘
+//! ```
+//! Run with `cargo run --release --example mpc_bench [-- --repeat N]`.
+//!
+//! The leg: four waypoints, 21 m of path in 6 s, with peaks of about 5.6 m/s and 8 m/s²,
+//! beyond what the 0.6 rad tilt limit gives (g tan 0.6 = 6.7 m/s²), flown by the default
+//! 0.3 kg vehicle with a known 0.1 kg payload. Printed for each loop: tracking RMSE and
+//! largest error (‖p − p_ref‖ over the leg and 2 s after), commands beyond the limits (tilt
+//! set-points clipped, thrust over `max_thrust_n`), `∫‖jerk‖² dt` of the vehicle (its
+//! acceleration differenced at 1 kHz) [m²/s⁵]; and for the MPC the solves, iterations,
+//! fallbacks, first inputs on a constraint, and the wall time of each update that solves
+//! (median and p99 over `N` repeats of the leg; wall clock, so only here, never in a summary).
+
+use std::time::Instant;
+
+use skyrelay::DVec3;
+use skyrelay::control::{
+    ControllerConfig, HierarchicalController, PositionKind, ReferencePreview,
+};
+use skyrelay::dynamics::{self, Disturbance, QuadState, QuadrotorParams};
+use skyrelay::trajectory::{MotionLimits, ReferenceSample, Trajectory};
+
+/// What one closed-loop flight of the leg measured.
+struct Flight {
+    rmse_m: f64,
+    max_error_m: f64,
+    jerk_integral: f64,
+    beyond_limits: u64,
+    solve_times_us: Vec<f64>,
+    figures: skyrelay::control::ControlFigures,
+}
+
+fn fly(config: &ControllerConfig, leg: &Trajectory, timed: bool) -> Result<Flight, Box<dyn std::error::Error>> {
+    let params = QuadrotorParams::default();
+    let mass = params.mass_kg + 0.1;
+    let mut controller = HierarchicalController::new(config, &params)?;
+    let reference = |t: f64| -> ReferenceSample { leg.at(t.min(leg.end_time_s())) };
+    let start = reference(0.0);
+    let mut state = QuadState::hovering(start.position_ned, mass, params.gravity_m_s2);
+    controller.reset(&state);
+    let dt = 0.001;
+    let steps = ((leg.duration_s() + 2.0) / dt).round() as usize;
+    let (mut sq, mut max_err, mut jerk_integral) = (0.0, 0.0_f64, 0.0);
+    let mut buffer: Vec<ReferenceSample> = Vec::new();
+    let mut solve_times_us = Vec::new();
+    let (mut v_prev, mut a_prev) = (state.velocity_ned, DVec3::ZERO);
+    for i in 0..steps {
+        let t = i as f64 * dt;
+        let request = controller.preview_request();
+        buffer.clear();
+        for k in 0..request.samples {
+            buffer.push(reference(t + k as f64 * request.step_s));
+        }
+        let preview = ReferencePreview::new(&buffer, request.step_s).ok_or("empty preview")?;
+        let began = timed.then(Instant::now);
+        let command = controller.update_previewed(&preview, &state, mass, dt);
+        if let Some(began) = began
+            && request.samples > 1
+        {
+            solve_times_us.push(began.elapsed().as_secs_f64() * 1e6);
+        }
+        state = dynamics::step(&params, mass, &state, &command, &Disturbance::default(), dt);
+        let e = state.position_ned.distance(reference(t + dt).position_ned);
+        sq += e * e;
+        max_err = max_err.max(e);
+        let a = (state.velocity_ned - v_prev) / dt;
+        if i > 1 {
+            let jerk = (a - a_prev) / dt;
+            jerk_integral += jerk.length_squared() * dt;
+        }
+        (v_prev, a_prev) = (state.velocity_ned, a);
+    }
+    let figures = controller.figures();
+    Ok(Flight {
+        rmse_m: (sq / steps as f64).sqrt(),
+        max_error_m: max_err,
+        jerk_integral,
+        beyond_limits: figures.beyond_limits,
+        solve_times_us,
+        figures,
+    })
+}
+
+fn percentile(sorted: &[f64], p: f64) -> f64 {
+    if sorted.is_empty() {
+        return f64::NAN;
+    }
+    let rank = ((p / 100.0) * sorted.len() as f64).ceil() as usize;
+    sorted[rank.clamp(1, sorted.len()) - 1]
+}
+
+fn main() -> Result<(), Box<dyn std::error::Error>> {
+    let mut repeat = 20usize;
+    let mut args = std::env::args().skip(1);
+    while let Some(a) = args.next() {
+        match a.as_str() {
+            "--repeat" => repeat = args.next().ok_or("--repeat needs a number")?.parse()?,
+            other => return Err(format!("unknown argument {other} (usage: [--repeat N])").into()),
+        }
+    }
+    // Assembly: the aggressive leg (NED, up is −z).
+    let waypoints = [
+        DVec3::new(0.0, 0.0, -2.0),
+        DVec3::new(6.0, 3.0, -3.0),
+        DVec3::new(10.0, -3.0, -2.5),
+        DVec3::new(16.0, 0.0, -3.5),
+    ];
+    let limits = MotionLimits {
+        max_speed_m_s: 20.0,
+        max_acceleration_m_s2: 20.0,
+    };
+    let leg = Trajectory::minimum_snap(&waypoints, 6.0, 0.0, &limits, &|_, _| true)?;
+    let (v_peak, a_peak) = leg.peak_speed_and_acceleration(400);
+    println!(
+        "leg: {} waypoints, {:.1} s, peak speed {v_peak:.2} m/s, peak acceleration {a_peak:.2} m/s²",
+        waypoints.len(),
+        leg.duration_s()
+    );
+    let pd = ControllerConfig {
+        filter_natural_freq_rad_s: 40.0,
+        ..ControllerConfig::default()
+    };
+    let mpc = ControllerConfig {
+        position: PositionKind::Mpc,
+        ..pd
+    };
+
+    // Simulation.
+    println!(
+        "{:<5} {:>9} {:>9} {:>14} {:>14}",
+        "loop", "RMSE [m]", "max [m]", "beyond limits", "∫‖jerk‖² dt"
+    );
+    let mut times = Vec::new();
+    let mut mpc_flight = None;
+    for (name, config) in [("pd", &pd), ("mpc", &mpc)] {
+        let f = fly(config, &leg, false)?;
+        println!(
+            "{name:<5} {:>9.4} {:>9.4} {:>14} {:>14.1}",
+            f.rmse_m, f.max_error_m, f.beyond_limits, f.jerk_integral
+        );
+        if name == "mpc" {
+            for _ in 0..repeat {
+                times.extend(fly(config, &leg, true)?.solve_times_us);
+            }
+            mpc_flight = Some(f);
+        }
+    }
+    let f = mpc_flight.ok_or("no MPC flight")?;
+    let l = f.figures.loop_figures;
+    times.sort_by(f64::total_cmp);
+    println!(
+        "mpc: {} solves, {:.1} iterations on average (max {}), {} fallbacks, {} first inputs on a constraint, {} commands clamped",
+        l.solves,
+        l.iterations as f64 / l.solves.max(1) as f64,
+        l.max_iterations,
+        l.fallbacks,
+        l.at_constraint,
+        l.clamped
+    );
+    println!(
+        "mpc solve (update that plans, horizon {} steps): median {:.1} µs, p99 {:.1} µs, max {:.1} µs over {} solves",
+        mpc.mpc.steps(),
+        percentile(&times, 50.0),
+        percentile(&times, 99.0),
+        times.last().copied().unwrap_or(f64::NAN),
+        times.len()
+    );
+    Ok(())
+}

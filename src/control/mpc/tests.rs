@@ -1,0 +1,441 @@
+//! The MPC against closed forms: the LQR gain (Bellman), the unconstrained QP solved densely,
+//! the hover fixed point; and its limits, fallbacks and offset-free tracking in closed loop.
+
+use glam::DVec3;
+use nalgebra::{DMatrix, DVector};
+
+use super::solver::{Integrator, Limits, Qp, Settings, Sym2};
+use super::*;
+use crate::control::{ControllerConfig, HierarchicalController, PositionKind};
+use crate::dynamics::{Disturbance, QuadrotorParams, step};
+use crate::trajectory::ReferenceSample;
+
+const G: f64 = 9.81;
+
+fn settings(rho: f64) -> Settings {
+    Settings {
+        rho,
+        max_iterations: 20_000,
+        tolerance: 1e-11,
+    }
+}
+
+const WEIGHTS: [[f64; 3]; 3] = [[25.0, 4.0, 1.0], [9.0, 0.0, 0.5], [100.0, 9.0, 2.0]];
+
+/// The LQR gain `K = (R + BᵀPB)⁻¹ BᵀPA` of a DARE solution, written out from matrices.
+fn lqr_gain(h: f64, p: Sym2, r: f64) -> [f64; 2] {
+    let a = DMatrix::from_row_slice(2, 2, &[1.0, h, 0.0, 1.0]);
+    let b = DMatrix::from_row_slice(2, 1, &[0.5 * h * h, h]);
+    let pm = DMatrix::from_row_slice(2, 2, &[p.a, p.b, p.b, p.c]);
+    let hh = r + (b.transpose() * &pm * &b)[(0, 0)];
+    let k = (b.transpose() * &pm * &a) / hh;
+    [k[(0, 0)], k[(0, 1)]]
+}
+
+/// The first input of the unconstrained problem of one axis, solved densely (condensed QP,
+/// `z* = −H⁻¹ g`): stage weights `(qp, qv, r)` (per step), terminal `P`, start `x0`, reference
+/// gaps `c_k`.
+fn dense_first_inputs(
+    h: f64,
+    n: usize,
+    w: [f64; 3],
+    terminal: Sym2,
+    x0: [f64; 2],
+    gaps: &[[f64; 2]],
+) -> Vec<f64> {
+    let a = DMatrix::from_row_slice(2, 2, &[1.0, h, 0.0, 1.0]);
+    let b = DVector::from_row_slice(&[0.5 * h * h, h]);
+    // x_k = F_k x0 + G_k z + e_k.
+    let mut f = DMatrix::<f64>::identity(2, 2);
+    let mut g = DMatrix::<f64>::zeros(2, n);
+    let mut e = DVector::<f64>::zeros(2);
+    let mut hess = DMatrix::<f64>::identity(n, n) * w[2];
+    let mut grad = DVector::<f64>::zeros(n);
+    let x0 = DVector::from_row_slice(&x0);
+    for k in 0..=n {
+        let q = if k < n {
+            DMatrix::from_row_slice(2, 2, &[w[0], 0.0, 0.0, w[1]])
+        } else {
+            DMatrix::from_row_slice(2, 2, &[terminal.a, terminal.b, terminal.b, terminal.c])
+        };
+        let offset = &f * &x0 + &e;
+        hess += g.transpose() * &q * &g;
+        grad += g.transpose() * &q * offset;
+        if k < n {
+            f = &a * f;
+            g = &a * g;
+            g.column_mut(k).copy_from(&b);
+            e = &a * e + DVector::from_row_slice(&gaps[k]);
+        }
+    }
+    let z = hess.lu().solve(&(-grad)).expect("positive definite");
+    z.iter().copied().collect()
+}
+
+#[test]
+fn the_terminal_cost_solves_the_discrete_riccati_equation() {
+    let m = Integrator::new(0.05);
+    for w in WEIGHTS {
+        let (qp, qv, r) = (w[0] * 0.05, w[1] * 0.05, w[2] * 0.05);
+        let p = m.dare(qp, qv, r).expect("settles");
+        let (_, next) = m.riccati_step(p, qp, qv, r);
+        for (x, y) in [(p.a, next.a), (p.b, next.b), (p.c, next.c)] {
+            assert!((x - y).abs() <= 1e-12 * p.a.abs(), "{x} {y}");
+        }
+    }
+}
+
+#[test]
+fn unconstrained_mpc_with_the_riccati_terminal_cost_gives_the_lqr_gain_for_any_horizon() {
+    let h = 0.05;
+    for n in [1, 2, 3, 7, 20, 61] {
+        let mut qp = Qp::new(n, h, WEIGHTS, settings(0.0)).expect("qp");
+        qp.cache_gains(0.0);
+        for j in 0..3 {
+            let [qp_w, qv_w, r_w] = qp.weights[j];
+            let lqr = lqr_gain(h, qp.terminal[j], r_w);
+            let k0 = qp.first_gain(j).k;
+            for i in 0..2 {
+                assert!(
+                    (k0[i] - lqr[i]).abs() <= 1e-9 * lqr[i].abs().max(1.0),
+                    "N = {n}, axis {j}: {k0:?} against {lqr:?}"
+                );
+            }
+            // Independently: the dense unconstrained QP's first input is −K x0.
+            let x0 = [0.7, -1.3];
+            let z = dense_first_inputs(
+                h,
+                n,
+                [qp_w, qv_w, r_w],
+                qp.terminal[j],
+                x0,
+                &vec![[0.0; 2]; n],
+            );
+            let u_lqr = -lqr[0] * x0[0] - lqr[1] * x0[1];
+            assert!((z[0] - u_lqr).abs() <= 1e-9 * u_lqr.abs(), "{} {u_lqr}", z[0]);
+            // With the stage weight as the terminal cost instead, a short horizon is not LQR.
+            if n <= 3 {
+                let plain = Sym2 {
+                    a: qp_w,
+                    b: 0.0,
+                    c: qv_w,
+                };
+                let z = dense_first_inputs(h, n, [qp_w, qv_w, r_w], plain, x0, &vec![[0.0; 2]; n]);
+                assert!((z[0] - u_lqr).abs() > 1e-3 * u_lqr.abs());
+            }
+        }
+    }
+}
+
+/// A moving reference (a sine per axis) sampled as the preview would be.
+fn sine_reference(t: f64) -> ReferenceSample {
+    let w = DVec3::new(0.8, 1.1, 0.6);
+    let amp = DVec3::new(1.0, 0.5, 0.3);
+    let s = DVec3::new((w.x * t).sin(), (w.y * t).sin(), (w.z * t).sin());
+    let c = DVec3::new((w.x * t).cos(), (w.y * t).cos(), (w.z * t).cos());
+    ReferenceSample {
+        position_ned: amp * s + DVec3::new(0.0, 0.0, -2.0),
+        velocity_ned: amp * w * c,
+        acceleration_ned: -amp * w * w * s,
+        ..ReferenceSample::default()
+    }
+}
+
+fn loose() -> Limits {
+    Limits {
+        tan_tilt: 1e6,
+        max_specific_thrust: 1e6,
+        max_down_m_s2: 1e6,
+        g: G,
+        max_speed_m_s: 1e6,
+        max_vertical_speed_m_s: 1e6,
+    }
+}
+
+fn load_reference(qp: &mut Qp, t0: f64, h: f64, disturbance: DVec3) {
+    for k in 0..=qp.n {
+        let r = sine_reference(t0 + k as f64 * h);
+        qp.ref_position[k] = r.position_ned;
+        qp.ref_velocity[k] = r.velocity_ned;
+        if k < qp.n {
+            qp.ref_acceleration[k] = r.acceleration_ned;
+        }
+    }
+    qp.disturbance = disturbance;
+}
+
+#[test]
+fn with_loose_bounds_the_constrained_solve_equals_the_closed_form_unconstrained_one() {
+    let (h, n) = (0.05, 20);
+    let (p0, v0) = (DVec3::new(0.4, -0.3, -1.5), DVec3::new(-0.5, 0.8, 0.2));
+    let d = DVec3::new(0.2, -0.1, 0.5);
+    let mut admm = Qp::new(n, h, WEIGHTS, settings(0.5)).expect("qp");
+    load_reference(&mut admm, 0.3, h, d);
+    admm.cold_start();
+    let result = admm.solve(p0, v0, &loose());
+    assert!(result.converged, "{result:?}");
+    // The closed form: the dense condensed QP on each axis, with the reference's gaps.
+    for j in 0..3 {
+        let gaps: Vec<[f64; 2]> = (0..n)
+            .map(|k| {
+                let (r, r1) = (sine_reference(0.3 + k as f64 * h), sine_reference(0.3 + (k + 1) as f64 * h));
+                let m = Integrator::new(h);
+                let next = m.step([r.position_ned[j], r.velocity_ned[j]], r.acceleration_ned[j]);
+                [next[0] - r1.position_ned[j], next[1] - r1.velocity_ned[j]]
+            })
+            .collect();
+        let r0 = sine_reference(0.3);
+        let x0 = [p0[j] - r0.position_ned[j], v0[j] - r0.velocity_ned[j]];
+        let z = dense_first_inputs(h, n, admm.weights[j], admm.terminal[j], x0, &gaps);
+        for k in 0..n {
+            let r = sine_reference(0.3 + k as f64 * h);
+            let u = r.acceleration_ned[j] - d[j] + z[k];
+            assert!(
+                (admm.u[k][j] - u).abs() <= 1e-8,
+                "axis {j} step {k}: {} against {u}",
+                admm.u[k][j]
+            );
+        }
+    }
+}
+
+#[test]
+fn the_thrust_tilt_projection_is_the_nearest_feasible_point() {
+    let limits = Limits {
+        tan_tilt: 0.6_f64.tan(),
+        max_specific_thrust: 25.0,
+        max_down_m_s2: 0.9 * G,
+        g: G,
+        max_speed_m_s: 3.0,
+        max_vertical_speed_m_s: 2.0,
+    };
+    let mut seed = 12345u64;
+    let mut rand = || {
+        seed = seed.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+        (seed >> 11) as f64 / (1u64 << 53) as f64 * 2.0 - 1.0
+    };
+    for _ in 0..200 {
+        let u = DVec3::new(rand() * 40.0, rand() * 40.0, rand() * 40.0);
+        let p = limits.project_thrust_tilt(u);
+        assert!(limits.input_margin(p).min(0.0) > -1e-9 || p.z > 0.9 * G);
+        // Closer than any of a cloud of feasible points.
+        for _ in 0..300 {
+            let q = limits.project_thrust_tilt(DVec3::new(rand() * 30.0, rand() * 30.0, rand() * 30.0));
+            assert!(u.distance(p) <= u.distance(q) + 1e-9, "{u} -> {p}, but {q}");
+        }
+        assert!(p.distance(limits.project_thrust_tilt(p)) <= 1e-12);
+    }
+}
+
+fn mpc_config() -> ControllerConfig {
+    ControllerConfig {
+        position: PositionKind::Mpc,
+        filter_natural_freq_rad_s: 40.0,
+        ..ControllerConfig::default()
+    }
+}
+
+/// Closed loop at 1 kHz, the preview sampled from `reference(t)`; calls `each` after every
+/// update with the controller and the command.
+fn fly(
+    controller: &mut HierarchicalController,
+    params: &QuadrotorParams,
+    mut s: QuadState,
+    reference: impl Fn(f64) -> ReferenceSample,
+    plant_mass_kg: f64,
+    mass_estimate_kg: f64,
+    force_ned: DVec3,
+    seconds: f64,
+    mut each: impl FnMut(f64, &QuadState, &HierarchicalController, &crate::dynamics::ActuatorCommand),
+) -> QuadState {
+    let dt = 0.001;
+    let mut buffer = Vec::new();
+    for i in 0..(seconds / dt).round() as usize {
+        let t = i as f64 * dt;
+        let request = controller.preview_request();
+        buffer.clear();
+        for k in 0..request.samples {
+            buffer.push(reference(t + k as f64 * request.step_s));
+        }
+        let preview = ReferencePreview::new(&buffer, request.step_s).expect("samples");
+        let cmd = controller.update_previewed(&preview, &s, mass_estimate_kg, dt);
+        each(t, &s, controller, &cmd);
+        let disturbance = Disturbance {
+            force_ned_n: force_ned,
+            torque_body_nm: DVec3::ZERO,
+        };
+        s = step(params, plant_mass_kg, &s, &cmd, &disturbance, dt);
+    }
+    s
+}
+
+#[test]
+fn hover_with_zero_error_gives_exactly_the_hover_thrust_and_zero_tilt() {
+    let params = QuadrotorParams::default();
+    let m_hat = params.mass_kg + 0.1;
+    let home = DVec3::new(1.0, -2.0, -3.0);
+    let s = QuadState::hovering(home, m_hat, params.gravity_m_s2);
+    let mut c = HierarchicalController::new(&mpc_config(), &params).expect("controller");
+    c.reset(&s);
+    // The fixed point: the vehicle at rest on its reference. Every update (the plans and the
+    // feedback between them) commands exactly (m + m̂) g, level.
+    let dt = 0.001;
+    let hold = ReferenceSample::hold(home);
+    let mut buffer = Vec::new();
+    for _ in 0..300 {
+        let request = c.preview_request();
+        buffer.clear();
+        buffer.resize(request.samples, hold);
+        let preview = ReferencePreview::new(&buffer, request.step_s).expect("samples");
+        let cmd = c.update_previewed(&preview, &s, m_hat, dt);
+        assert_eq!(cmd.thrust_n, m_hat * params.gravity_m_s2);
+        let t = c.telemetry();
+        assert_eq!((t.eta_setpoint.x, t.eta_setpoint.y), (0.0, 0.0));
+        assert_eq!(t.desired_acceleration_ned, DVec3::ZERO);
+    }
+    let f = c.figures();
+    assert_eq!(f.loop_figures.solves, 6);
+    assert_eq!((f.loop_figures.fallbacks, f.beyond_limits), (0, 0));
+}
+
+#[test]
+fn a_far_set_point_is_reached_without_a_command_beyond_the_limits_where_the_pd_clips() {
+    let params = QuadrotorParams::default();
+    let m = params.mass_kg;
+    let start = QuadState::hovering(DVec3::new(0.0, 0.0, -1.0), m, params.gravity_m_s2);
+    let goal = DVec3::new(6.0, -4.0, -4.0);
+    let max_tilt = ControllerConfig::default().max_tilt_rad;
+    let mut peak_speed: f64 = 0.0;
+    let mut mpc = HierarchicalController::new(&mpc_config(), &params).expect("mpc");
+    mpc.reset(&start);
+    let end = fly(&mut mpc, &params, start, |_| ReferenceSample::hold(goal), m, m, DVec3::ZERO, 8.0, |_, s, c, cmd| {
+        assert!(cmd.thrust_n <= params.max_thrust_n && cmd.thrust_n.is_finite());
+        let t = c.telemetry();
+        assert!(t.eta_setpoint.x.abs() <= max_tilt && t.eta_setpoint.y.abs() <= max_tilt);
+        peak_speed = peak_speed.max(s.velocity_ned.truncate().length());
+    });
+    // The limit (5 m/s) binds the plan; the attitude's lag (2 N·m on 0.24 kg·m²) lets the
+    // vehicle overshoot it a little. Without the limit it reaches 7.5 m/s.
+    assert!(peak_speed > 4.5 && peak_speed < 5.6, "{peak_speed}");
+    assert!(end.position_ned.distance(goal) < 0.02, "{}", end.position_ned);
+    let f = mpc.figures();
+    assert_eq!(f.beyond_limits, 0);
+    assert!(f.loop_figures.at_constraint > 10, "{f:?}");
+    assert_eq!(f.loop_figures.fallbacks, 0, "{f:?}");
+    // The PD on the same step asks for more than the tilt limit and has it clipped.
+    let mut pd = HierarchicalController::new(
+        &ControllerConfig {
+            filter_natural_freq_rad_s: 40.0,
+            ..ControllerConfig::default()
+        },
+        &params,
+    )
+    .expect("pd");
+    pd.reset(&start);
+    fly(&mut pd, &params, start, |_| ReferenceSample::hold(goal), m, m, DVec3::ZERO, 8.0, |_, _, _, _| {});
+    assert!(pd.figures().beyond_limits > 100, "{:?}", pd.figures());
+}
+
+#[test]
+fn an_unknown_load_and_a_steady_push_leave_no_steady_error_offset_free_and_one_without() {
+    let params = QuadrotorParams::default();
+    let m = params.mass_kg;
+    let home = DVec3::new(0.0, 0.0, -2.0);
+    let start = QuadState::hovering(home, m, params.gravity_m_s2);
+    let push = DVec3::new(0.25, -0.15, 0.0);
+    let run = |offset_free: bool| {
+        let mut config = mpc_config();
+        config.mpc.offset_free = offset_free;
+        let mut c = HierarchicalController::new(&config, &params).expect("mpc");
+        c.reset(&start);
+        // The plant carries 0.1 kg the controller does not know about.
+        let end = fly(&mut c, &params, start, |_| ReferenceSample::hold(home), m + 0.1, m, push, 12.0, |_, _, _, _| {});
+        end.position_ned.distance(home)
+    };
+    let with = run(true);
+    let without = run(false);
+    assert!(with < 1e-3, "offset-free: {with} m");
+    // Without: about |(g Δm/m_total, push/m)| / k_p, centimetres.
+    assert!(without > 0.02, "without: {without} m");
+}
+
+#[test]
+fn an_iteration_cap_too_small_falls_back_to_a_command_inside_the_limits_and_counts_it() {
+    let params = QuadrotorParams::default();
+    let m = params.mass_kg;
+    let start = QuadState::hovering(DVec3::new(0.0, 0.0, -1.0), m, params.gravity_m_s2);
+    let goal = DVec3::new(2.0, 0.0, -1.0);
+    let mut config = mpc_config();
+    config.mpc.max_iterations = 1;
+    let mut c = HierarchicalController::new(&config, &params).expect("mpc");
+    c.reset(&start);
+    let end = fly(&mut c, &params, start, |_| ReferenceSample::hold(goal), m, m, DVec3::ZERO, 10.0, |_, _, c, cmd| {
+        assert!(cmd.thrust_n <= params.max_thrust_n && cmd.thrust_n.is_finite());
+        assert!(c.telemetry().eta_setpoint.y.abs() <= config.max_tilt_rad);
+    });
+    let f = c.figures().loop_figures;
+    assert!(f.fallbacks > 0 && f.fallbacks <= f.solves, "{f:?}");
+    assert_eq!(f.max_iterations, 1);
+    assert!(end.position_ned.distance(goal) < 0.05, "{}", end.position_ned);
+}
+
+#[test]
+fn tracking_a_moving_reference_follows_it_within_millimetres() {
+    let params = QuadrotorParams::default();
+    let m = params.mass_kg;
+    let r0 = sine_reference(0.0);
+    let mut s = QuadState::hovering(r0.position_ned, m, params.gravity_m_s2);
+    s.velocity_ned = r0.velocity_ned;
+    let mut c = HierarchicalController::new(&mpc_config(), &params).expect("mpc");
+    c.reset(&s);
+    let mut worst: f64 = 0.0;
+    fly(&mut c, &params, s, sine_reference, m, m, DVec3::ZERO, 10.0, |t, s, _, _| {
+        if t > 2.0 {
+            worst = worst.max(s.position_ned.distance(sine_reference(t).position_ned));
+        }
+    });
+    assert!(worst < 0.01, "{worst}");
+}
+
+#[test]
+fn validate_names_the_bad_mpc_field() {
+    let bad = |f: fn(&mut MpcConfig)| {
+        let mut c = MpcConfig::default();
+        f(&mut c);
+        c.validate().unwrap_err().field
+    };
+    assert!(MpcConfig::default().validate().is_ok());
+    assert_eq!(MpcConfig::default().steps(), 20);
+    assert_eq!(bad(|c| c.step_s = 0.0), "mpc.step_s");
+    assert_eq!(bad(|c| c.horizon_s = 1.01), "mpc.horizon_s");
+    assert_eq!(bad(|c| c.position_weight[1] = -1.0), "mpc.position_weight[1]");
+    assert_eq!(bad(|c| c.velocity_weight[2] = f64::NAN), "mpc.velocity_weight[2]");
+    assert_eq!(bad(|c| c.disturbance_gain = 1.5), "mpc.disturbance_gain");
+    assert_eq!(bad(|c| c.max_iterations = 0), "mpc.max_iterations");
+    assert_eq!(bad(|c| c.admm_rho = 0.0), "mpc.admm_rho");
+}
+
+#[test]
+fn zz_probe_steps() {
+    let params = QuadrotorParams::default();
+    let m = params.mass_kg;
+    for (qp, qv, fb, rho, tol) in [(9.0, 0.0, true, 10.0, 1e-3)] {
+        for step_m in [2.0, 6.0] {
+            let mut config = mpc_config();
+            config.mpc.feedback_between_plans = fb;
+            config.mpc.admm_rho = rho;
+            config.mpc.tolerance = tol;
+            config.mpc.max_iterations = 3000;
+            config.mpc.position_weight = [qp, qp, 100.0];
+            config.mpc.velocity_weight = [qv, qv, 9.0];
+            let start = QuadState::hovering(DVec3::new(0.0, 0.0, -1.0), m, params.gravity_m_s2);
+            let goal = DVec3::new(step_m, 0.0, -1.0);
+            let mut c = HierarchicalController::new(&config, &params).expect("c");
+            c.reset(&start);
+            let mut peak: f64 = 0.0;
+            let end = fly(&mut c, &params, start, |_| ReferenceSample::hold(goal), m, m, DVec3::ZERO, 10.0, |_, s, _, _| { peak = peak.max(s.velocity_ned.length()); });
+            let f = c.figures().loop_figures;
+            eprintln!("q {qp} {qv} fb {fb} rho {rho} tol {tol} maxit {} step {step_m}: final err {:.4} peak speed {peak:.2} fallbacks {} clamped {} iters {}", f.max_iterations, end.position_ned.distance(goal), f.fallbacks, f.clamped, f.iterations / f.solves.max(1));
+        }
+    }
+}

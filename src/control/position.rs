@@ -1,0 +1,347 @@
+//! The controller seam: the position loop behind one interface.
+//!
+//! A position loop turns a preview of the reference, the (sensed) state and the estimated
+//! mass into the desired acceleration `μ_d` (NED [m/s²]); the thrust/attitude extraction and
+//! the attitude loop of [`super::HierarchicalController`] do the rest, whichever loop it is.
+//! Two are built in ([`PositionKind`]): the report's PD ([`PdPosition`], the default, bit for
+//! bit the loop it always was) and the linear MPC ([`super::mpc::MpcPosition`]); a user plugs
+//! in their own through [`PositionController::custom`], as with estimators.
+//!
+//! The preview: at every update the loop says how many samples it wants and how far apart
+//! ([`PositionLoop::preview_request`]); the caller samples the reference at `now + k · step`
+//! (`k = 0..samples`, the leg clock and its speed factor followed) and hands them over. The
+//! PD asks for one (now); the MPC asks for its horizon only at the updates where it plans.
+
+use glam::DVec3;
+use serde::{Deserialize, Serialize};
+
+use crate::dynamics::QuadState;
+use crate::trajectory::ReferenceSample;
+
+use super::ControllerConfig;
+use super::mpc::MpcPosition;
+
+/// The reference over a position loop's horizon: `samples[k]` is the reference `k · step_s`
+/// after now (`samples[0]`: now). Never empty.
+#[derive(Debug, Clone, Copy)]
+pub struct ReferencePreview<'a> {
+    samples: &'a [ReferenceSample],
+    step_s: f64,
+}
+
+impl<'a> ReferencePreview<'a> {
+    /// A preview of `samples` spaced `step_s` [s] apart; `None` if `samples` is empty.
+    pub fn new(samples: &'a [ReferenceSample], step_s: f64) -> Option<Self> {
+        (!samples.is_empty()).then_some(Self { samples, step_s })
+    }
+
+    /// A preview of the present only.
+    pub fn now_only(sample: &'a ReferenceSample) -> Self {
+        Self {
+            samples: std::slice::from_ref(sample),
+            step_s: 0.0,
+        }
+    }
+
+    /// The reference now.
+    pub fn now(&self) -> &ReferenceSample {
+        &self.samples[0]
+    }
+
+    /// Every sample, now first.
+    pub fn samples(&self) -> &[ReferenceSample] {
+        self.samples
+    }
+
+    /// Sample `k`, or the last one when the preview is shorter (a reference that holds its
+    /// last sample).
+    pub fn at(&self, k: usize) -> &ReferenceSample {
+        &self.samples[k.min(self.samples.len() - 1)]
+    }
+
+    /// Spacing of the samples [s] (0 for a preview of the present only).
+    pub fn step_s(&self) -> f64 {
+        self.step_s
+    }
+}
+
+/// How much preview a position loop wants at its next update.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct PreviewRequest {
+    /// Number of samples, now included (≥ 1).
+    pub samples: usize,
+    /// Their spacing [s].
+    pub step_s: f64,
+}
+
+impl PreviewRequest {
+    /// The present only.
+    pub const NOW: PreviewRequest = PreviewRequest {
+        samples: 1,
+        step_s: 0.0,
+    };
+}
+
+/// Deterministic counters a position loop keeps (the MPC's; zero for the PD).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize)]
+pub struct PositionFigures {
+    /// Optimisations run.
+    pub solves: u64,
+    /// Solver iterations over all solves.
+    pub iterations: u64,
+    /// Most iterations in one solve.
+    pub max_iterations: u32,
+    /// Solves that did not converge within the iteration cap (or were not finite) and fell
+    /// back to the safe command.
+    pub fallbacks: u64,
+    /// Solves whose first acceleration lies on a constraint (thrust, tilt or the 0.9 g dive
+    /// cap).
+    pub at_constraint: u64,
+    /// Updates whose command between two solves (plan plus feedback) had to be brought back
+    /// inside the limits.
+    pub clamped: u64,
+}
+
+/// The position loop's interface.
+pub trait PositionLoop {
+    /// The preview the next update needs (default: the present only).
+    fn preview_request(&self) -> PreviewRequest {
+        PreviewRequest::NOW
+    }
+
+    /// One update: the desired acceleration `μ_d`, NED [m/s²], to hold over the next `dt_s`.
+    /// `mass_kg` is the total mass the controller believes in (floored; the plant's never
+    /// enters); the extraction caps `μ_z` at `0.9 g` afterwards.
+    fn acceleration(
+        &mut self,
+        preview: &ReferencePreview,
+        state: &QuadState,
+        mass_kg: f64,
+        dt_s: f64,
+    ) -> DVec3;
+
+    /// Restarts at `state` (take-off): integrators and plans forgotten.
+    fn reset(&mut self, state: &QuadState);
+
+    /// The estimator's latest horizontal disturbance force, world NED [N] (default: ignored).
+    fn set_disturbance_force(&mut self, _force_ned: DVec3) {}
+
+    /// Its counters (default: none).
+    fn figures(&self) -> PositionFigures {
+        PositionFigures::default()
+    }
+}
+
+/// Which position loop runs (`control.position`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum PositionKind {
+    /// The report's PD (with the optional integral and disturbance feed-forward).
+    #[default]
+    Pd,
+    /// The linear MPC of [`super::mpc`].
+    Mpc,
+}
+
+impl PositionKind {
+    /// `pd` or `mpc`, as the scenario key writes it.
+    pub fn name(self) -> &'static str {
+        match self {
+            Self::Pd => "pd",
+            Self::Mpc => "mpc",
+        }
+    }
+}
+
+/// The report's position PD: `μ_d = −K_p e_p − K_d ė_p + p̈_d`, with the optional integral
+/// (`position_ki`) and the disturbance feed-forward.
+#[derive(Debug, Clone)]
+pub struct PdPosition {
+    kp_pos: DVec3,
+    kd_pos: DVec3,
+    ki_pos: DVec3,
+    /// Per-axis bound of `|k_i ∫ e_p dt|` [m/s²].
+    integral_limit_m_s2: f64,
+    /// `∫ e_p dt` since the last reset [m·s].
+    position_error_integral: DVec3,
+    /// Feed [`Self::disturbance_force_ned`] forward.
+    disturbance_feedforward: bool,
+    /// The estimator's last horizontal disturbance force, world NED [N].
+    disturbance_force_ned: DVec3,
+    /// Its lagged copy, the force fed forward [N].
+    disturbance_fed_ned: DVec3,
+    /// Bandwidth of that lag [rad/s].
+    disturbance_lowpass_rad_s: f64,
+    /// The lag's step `(dt [s], 1 − e^{−ω dt})`, kept so that the control loop takes the
+    /// exponential once, not at every step (NaN dt: not yet computed).
+    disturbance_blend: (f64, f64),
+}
+
+impl PdPosition {
+    /// The PD of `config` (validated by the caller).
+    pub fn new(config: &ControllerConfig) -> Self {
+        let g = &config.gains.position;
+        Self {
+            kp_pos: DVec3::new(g[0].kp, g[1].kp, g[2].kp),
+            kd_pos: DVec3::new(g[0].kd, g[1].kd, g[2].kd),
+            ki_pos: DVec3::from_array(config.position_ki),
+            integral_limit_m_s2: config.position_integral_limit_m_s2,
+            position_error_integral: DVec3::ZERO,
+            disturbance_feedforward: config.disturbance_feedforward,
+            disturbance_force_ned: DVec3::ZERO,
+            disturbance_fed_ned: DVec3::ZERO,
+            disturbance_lowpass_rad_s: config.disturbance_lowpass_rad_s,
+            disturbance_blend: (f64::NAN, 0.0),
+        }
+    }
+
+    /// The integral term `k_i ∫ e_p dt` after adding `e_p` over `dt_s` [m/s²]; on an axis
+    /// where it reaches the limit the integral is held there (no windup).
+    fn integral_term(&mut self, e_p: DVec3, dt_s: f64) -> DVec3 {
+        let integral = self.position_error_integral + e_p * dt_s;
+        let limit = DVec3::splat(self.integral_limit_m_s2);
+        let term = (self.ki_pos * integral).clamp(-limit, limit);
+        // Where k_i is 0 the integral stays 0; elsewhere it is what gives the clamped term.
+        self.position_error_integral = DVec3::select(
+            self.ki_pos.cmpgt(DVec3::ZERO),
+            term / self.ki_pos,
+            DVec3::ZERO,
+        );
+        term
+    }
+}
+
+impl PositionLoop for PdPosition {
+    fn acceleration(
+        &mut self,
+        preview: &ReferencePreview,
+        state: &QuadState,
+        mass_kg: f64,
+        dt_s: f64,
+    ) -> DVec3 {
+        let reference = preview.now();
+        let e_p = state.position_ned - reference.position_ned;
+        let e_v = state.velocity_ned - reference.velocity_ned;
+        let mut mu = -self.kp_pos * e_p - self.kd_pos * e_v + reference.acceleration_ned;
+        if self.ki_pos != DVec3::ZERO {
+            mu -= self.integral_term(e_p, dt_s);
+        }
+        if self.disturbance_feedforward {
+            if self.disturbance_blend.0 != dt_s {
+                let blend = 1.0 - (-self.disturbance_lowpass_rad_s * dt_s).exp();
+                self.disturbance_blend = (dt_s, blend);
+            }
+            self.disturbance_fed_ned +=
+                self.disturbance_blend.1 * (self.disturbance_force_ned - self.disturbance_fed_ned);
+            mu -= self.disturbance_fed_ned / mass_kg;
+        }
+        mu
+    }
+
+    fn reset(&mut self, _state: &QuadState) {
+        self.position_error_integral = DVec3::ZERO;
+    }
+
+    fn set_disturbance_force(&mut self, force_ned: DVec3) {
+        self.disturbance_force_ned = DVec3::new(force_ned.x, force_ned.y, 0.0);
+    }
+}
+
+/// What a user's position loop must be to fly in a mission: a [`PositionLoop`] that can be
+/// cloned (a UAV's software restart copies it), shared with an actor, printed. Every
+/// `Clone + Send + Sync + Debug + 'static` loop is one.
+pub trait UserPosition: PositionLoop + Send + Sync + std::fmt::Debug {
+    /// A boxed copy.
+    fn box_clone(&self) -> Box<dyn UserPosition>;
+}
+
+impl<T: PositionLoop + Clone + Send + Sync + std::fmt::Debug + 'static> UserPosition for T {
+    fn box_clone(&self) -> Box<dyn UserPosition> {
+        Box::new(self.clone())
+    }
+}
+
+/// A boxed [`UserPosition`] (the [`PositionController::Custom`] variant).
+#[derive(Debug)]
+pub struct CustomPosition(pub Box<dyn UserPosition>);
+
+impl Clone for CustomPosition {
+    fn clone(&self) -> Self {
+        CustomPosition(self.0.box_clone())
+    }
+}
+
+/// One of the position loops, chosen by configuration (or a user's own).
+// One per UAV, stepped at the control rate: kept inline rather than boxed.
+#[allow(clippy::large_enum_variant)]
+#[derive(Debug, Clone)]
+pub enum PositionController {
+    /// The report's PD.
+    Pd(PdPosition),
+    /// The linear MPC.
+    Mpc(MpcPosition),
+    /// A user's own (built in code, not by a scenario file).
+    Custom(CustomPosition),
+}
+
+impl PositionController {
+    /// A user's own position loop.
+    pub fn custom(position: impl UserPosition + 'static) -> Self {
+        Self::Custom(CustomPosition(Box::new(position)))
+    }
+
+    /// Which built-in loop this is (`None`: a user's own).
+    pub fn kind(&self) -> Option<PositionKind> {
+        match self {
+            Self::Pd(_) => Some(PositionKind::Pd),
+            Self::Mpc(_) => Some(PositionKind::Mpc),
+            Self::Custom(_) => None,
+        }
+    }
+
+    fn inner(&self) -> &dyn PositionLoop {
+        match self {
+            Self::Pd(p) => p,
+            Self::Mpc(p) => p,
+            Self::Custom(p) => p.0.as_ref(),
+        }
+    }
+
+    fn inner_mut(&mut self) -> &mut dyn PositionLoop {
+        match self {
+            Self::Pd(p) => p,
+            Self::Mpc(p) => p,
+            Self::Custom(p) => p.0.as_mut(),
+        }
+    }
+}
+
+impl PositionLoop for PositionController {
+    fn preview_request(&self) -> PreviewRequest {
+        self.inner().preview_request()
+    }
+    fn acceleration(
+        &mut self,
+        preview: &ReferencePreview,
+        state: &QuadState,
+        mass_kg: f64,
+        dt_s: f64,
+    ) -> DVec3 {
+        // The PD directly: the hot path of every default run.
+        match self {
+            Self::Pd(p) => p.acceleration(preview, state, mass_kg, dt_s),
+            other => other
+                .inner_mut()
+                .acceleration(preview, state, mass_kg, dt_s),
+        }
+    }
+    fn reset(&mut self, state: &QuadState) {
+        self.inner_mut().reset(state);
+    }
+    fn set_disturbance_force(&mut self, force_ned: DVec3) {
+        self.inner_mut().set_disturbance_force(force_ned);
+    }
+    fn figures(&self) -> PositionFigures {
+        self.inner().figures()
+    }
+}
