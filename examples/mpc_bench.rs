@@ -20,9 +20,7 @@
 use std::time::Instant;
 
 use skyrelay::DVec3;
-use skyrelay::control::{
-    ControllerConfig, HierarchicalController, PositionKind, ReferencePreview,
-};
+use skyrelay::control::{ControllerConfig, HierarchicalController, PositionKind, ReferencePreview};
 use skyrelay::dynamics::{self, Disturbance, QuadState, QuadrotorParams};
 use skyrelay::trajectory::{MotionLimits, ReferenceSample, Trajectory};
 
@@ -36,7 +34,11 @@ struct Flight {
     figures: skyrelay::control::ControlFigures,
 }
 
-fn fly(config: &ControllerConfig, leg: &Trajectory, timed: bool) -> Result<Flight, Box<dyn std::error::Error>> {
+fn fly(
+    config: &ControllerConfig,
+    leg: &Trajectory,
+    timed: bool,
+) -> Result<Flight, Box<dyn std::error::Error>> {
     let params = QuadrotorParams::default();
     let mass = params.mass_kg + 0.1;
     let mut controller = HierarchicalController::new(config, &params)?;

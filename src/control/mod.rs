@@ -49,8 +49,8 @@ use crate::trajectory::ReferenceSample;
 use filter::SecondOrderFilter;
 pub use mpc::{MpcConfig, MpcPosition};
 pub use position::{
-    PdPosition, PositionController, PositionFigures, PositionKind, PositionLoop,
-    PreviewRequest, ReferencePreview, UserPosition,
+    PdPosition, PositionController, PositionFigures, PositionKind, PositionLoop, PreviewRequest,
+    ReferencePreview, UserPosition,
 };
 
 /// Proportional and derivative gain of one axis.

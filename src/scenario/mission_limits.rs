@@ -171,18 +171,46 @@ pub(super) fn mpc(
             ),
         ));
     }
-    closed(&p("step_s"), m.step_s, 0.0, 1.0, " s", "the plan's step and period")?;
-    closed(&p("horizon_s"), m.horizon_s, 0.0, 20.0, " s", "at least 1 s is the point")?;
+    closed(
+        &p("step_s"),
+        m.step_s,
+        0.0,
+        1.0,
+        " s",
+        "the plan's step and period",
+    )?;
+    closed(
+        &p("horizon_s"),
+        m.horizon_s,
+        0.0,
+        20.0,
+        " s",
+        "at least 1 s is the point",
+    )?;
     for (name, w) in [
         ("position_weight", m.position_weight),
         ("velocity_weight", m.velocity_weight),
-        ("acceleration_weight", m.acceleration_weight),
+        ("jerk_weight", m.jerk_weight),
     ] {
         for x in w {
-            closed(&p(name), x, 0.0, 1e6, "", "each axis, relative to the others")?;
+            closed(
+                &p(name),
+                x,
+                0.0,
+                1e6,
+                "",
+                "each axis, relative to the others",
+            )?;
         }
     }
-    closed(&p("max_speed_m_s"), m.max_speed_m_s, 0.0, 100.0, " m/s", "horizontal")?;
+    closed(
+        &p("max_speed_m_s"),
+        m.max_speed_m_s,
+        0.0,
+        100.0,
+        " m/s",
+        "horizontal",
+    )?;
     closed(
         &p("max_vertical_speed_m_s"),
         m.max_vertical_speed_m_s,
@@ -197,6 +225,14 @@ pub(super) fn mpc(
         0.0,
         100.0,
         " m/s²",
+        "each axis",
+    )?;
+    closed(
+        &p("max_jerk_m_s3"),
+        m.max_jerk_m_s3,
+        0.0,
+        1e4,
+        " m/s³",
         "each axis",
     )?;
     closed(&p("tolerance"), m.tolerance, 0.0, 1.0, "", "m/s² and m/s")?;

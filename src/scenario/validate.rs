@@ -408,7 +408,11 @@ pub(super) fn validate(
             ScenarioError::field(format!("uav[{i}].control.{}", e.field), e.problem.clone())
         })?;
         limits::control(&format!("uav[{i}].control"), &control_i)?;
-        super::mission_limits::mpc(&format!("uav[{i}].control"), &control_i, sim.control_rate_hz)?;
+        super::mission_limits::mpc(
+            &format!("uav[{i}].control"),
+            &control_i,
+            sim.control_rate_hz,
+        )?;
         let estimator_i: crate::estimate::EstimatorConfig = if raw.uav.is_some() {
             per_uav_section(doc, i, "estimator")?
         } else {

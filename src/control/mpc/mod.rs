@@ -1,25 +1,27 @@
 //! A linear MPC position loop (`control.position = "mpc"`), behind the controller seam.
 //!
-//! Every `step_s` it plans the commanded acceleration over `horizon_s` on the translational
-//! double integrator (the QP and its solver: [`solver`]), from the sensed position and
-//! velocity and a preview of the reference, with the thrust limit (at the estimated mass),
-//! the tilt limit, the 0.9 g dive cap and a speed limit as constraints. Between two plans it
-//! runs at the control rate: the plan's first acceleration plus a feedback that pulls the
-//! vehicle back onto the predicted path of that plan (`u = u₀ − K_c (x − x̂(τ))`, `K_c` the
-//! continuous-time LQR gain of the same weights, `k_p = √(q_p/r)`, `k_d = √(q_v/r + 2 k_p)`),
-//! brought back inside the same limits when the feedback pushes past them (counted). The
-//! output goes to the controller's thrust/attitude extraction and attitude loop.
+//! Every `step_s` it plans over `horizon_s` on the translational dynamics (the QP and its
+//! solver: [`solver`]), from the sensed position and velocity, the acceleration it is
+//! commanding and a preview of the reference, with the thrust limit (at the estimated mass),
+//! the tilt limit, the 0.9 g dive cap, a speed limit and a jerk limit as constraints. It
+//! plans the jerk, so the commanded acceleration is continuous (piecewise linear: between two
+//! plans it follows the plan's first jerk): the attitude loop cannot follow a tilt set-point
+//! that jumps (the default vehicle's 2 N·m on 0.24 kg·m² give 8 rad/s²; a first version that
+//! planned the acceleration itself and held it went unstable on a 2 m step). The commanded
+//! acceleration goes to the controller's thrust/attitude extraction and attitude loop.
 //!
 //! **Offset-free.** With `offset_free` the model carries a disturbance acceleration `d̂`
 //! estimated from the tracking itself: at each plan, the velocity gained since the last plan
-//! against the one predicted from the commands and `d̂`, `d̂ ← d̂ + γ (Δv − Δv̂)/T`. An
-//! unknown load (a mass the estimator has not learnt yet) or a steady wind is such a
-//! disturbance; with it integrated, neither leaves a steady error.
+//! against the one the thrust and attitude account for at the believed mass,
+//! `d̂ ← d̂ + γ ((Δv − ∫ a_thrust dt)/T − d̂)`. An unknown load (a mass the estimator has
+//! not learnt yet) or a steady wind is such a disturbance; with it integrated, neither leaves
+//! a steady error.
 //!
 //! **Failures.** A solve that does not converge within `max_iterations` (a fixed count:
-//! runs stay bit-identical) or gives a non-finite plan falls back to the safe command, the
-//! LQR law on the reference brought inside the limits, and is counted; its warm start is
-//! forgotten.
+//! runs stay bit-identical) falls back to a safe first move, its last iterate's slack
+//! copies (the jerk inside its box, the command kept inside the limits), and is counted; a
+//! plan that is not finite falls back to the LQR-like law on the reference inside the limits
+//! and forgets its warm start.
 
 pub(crate) mod solver;
 #[cfg(test)]
@@ -40,14 +42,20 @@ pub struct MpcConfig {
     /// Planning step `h`, also the time between two plans [s]; a multiple of the control
     /// period.
     pub step_s: f64,
+
     /// Horizon [s]: `N = horizon_s / step_s` steps (a whole number).
     pub horizon_s: f64,
-    /// Position weight `q_p` per axis x, y, z (NED) [1/s⁴] (relative to `r`).
+    /// Position weight `q_p` per axis x, y, z (NED) [1/m²] (the stage cost is
+    /// `q_p δp² + q_v δv² + r δj²`).
     pub position_weight: [f64; 3],
-    /// Velocity weight `q_v` per axis [1/s²].
+    /// Velocity weight `q_v` per axis [s²/m²].
     pub velocity_weight: [f64; 3],
-    /// Acceleration weight `r` per axis [-] (on the deviation from the reference's).
-    pub acceleration_weight: [f64; 3],
+    /// Jerk weight `r` per axis [s²] (on the commanded acceleration's rate, against the
+    /// reference's jerk).
+    pub jerk_weight: [f64; 3],
+    /// Largest jerk of the command per axis [m/s³]: how fast the tilt set-point may move
+    /// (about `j/g` rad/s).
+    pub max_jerk_m_s3: f64,
     /// Horizontal speed limit of the plan [m/s].
     pub max_speed_m_s: f64,
     /// Vertical speed limit of the plan [m/s].
@@ -62,11 +70,8 @@ pub struct MpcConfig {
     pub max_iterations: u32,
     /// Solver tolerance on the primal and dual residuals [m/s², m/s].
     pub tolerance: f64,
-    /// ADMM penalty `ρ` (in the units of the acceleration weight) [-].
+    /// ADMM penalty `ρ` (in the units of the jerk weight) [s²].
     pub admm_rho: f64,
-    /// Between two plans, add the feedback that pulls the vehicle onto the plan's predicted
-    /// path (off: the plan's first acceleration is held).
-    pub feedback_between_plans: bool,
 }
 
 impl Default for MpcConfig {
@@ -76,16 +81,16 @@ impl Default for MpcConfig {
             horizon_s: 1.0,
             position_weight: [25.0, 25.0, 100.0],
             velocity_weight: [4.0, 4.0, 9.0],
-            acceleration_weight: [1.0, 1.0, 1.0],
+            jerk_weight: [0.05, 0.05, 0.05],
+            max_jerk_m_s3: 15.0,
             max_speed_m_s: 5.0,
             max_vertical_speed_m_s: 4.0,
             offset_free: true,
-            disturbance_gain: 0.15,
+            disturbance_gain: 0.3,
             max_disturbance_m_s2: 5.0,
             max_iterations: 100,
             tolerance: 1e-3,
-            admm_rho: 10.0,
-            feedback_between_plans: true,
+            admm_rho: 0.05,
         }
     }
 }
@@ -109,6 +114,7 @@ impl MpcConfig {
             }
         };
         positive("step_s", self.step_s)?;
+        positive("max_jerk_m_s3", self.max_jerk_m_s3)?;
         positive("horizon_s", self.horizon_s)?;
         let n = self.horizon_s / self.step_s;
         if !(1.0..=400.0).contains(&n.round()) || (n - n.round()).abs() > 1e-9 * n {
@@ -122,7 +128,7 @@ impl MpcConfig {
         }
         for i in 0..3 {
             positive(&format!("position_weight[{i}]"), self.position_weight[i])?;
-            positive(&format!("acceleration_weight[{i}]"), self.acceleration_weight[i])?;
+            positive(&format!("jerk_weight[{i}]"), self.jerk_weight[i])?;
             let qv = self.velocity_weight[i];
             if !(qv.is_finite() && qv >= 0.0) {
                 return Err(ConfigError::new(
@@ -149,18 +155,6 @@ impl MpcConfig {
     }
 }
 
-/// The plan being flown between two solves.
-#[derive(Debug, Clone, Copy, PartialEq, Default)]
-struct Plan {
-    /// Where it started, NED [m], [m/s].
-    p0: DVec3,
-    v0: DVec3,
-    /// Its first acceleration (commanded) [m/s²].
-    u0: DVec3,
-    /// The disturbance it assumed [m/s²].
-    disturbance: DVec3,
-}
-
 /// The MPC position loop.
 #[derive(Debug, Clone)]
 pub struct MpcPosition {
@@ -170,10 +164,19 @@ pub struct MpcPosition {
     g: f64,
     max_thrust_n: f64,
     tan_tilt: f64,
-    /// Continuous-time LQR gains of the feedback between plans.
+    /// Gains of the fallback law on the reference (from the position and velocity weights).
     kp: DVec3,
     kd: DVec3,
-    plan: Option<Plan>,
+    /// A plan is being flown.
+    planned: bool,
+    /// The commanded acceleration at the last plan, NED [m/s²], and the plan's first jerk
+    /// [m/s³]: the command `τ` after the plan is `a₀ + j₀ τ`.
+    plan_acceleration: DVec3,
+    plan_jerk: DVec3,
+    /// The acceleration commanded at the last update [m/s²].
+    commanded: DVec3,
+    /// The velocity at the last plan [m/s].
+    plan_velocity: DVec3,
     /// Control updates since the plan (the plan is re-made every `updates_per_plan`).
     since_plan: u32,
     /// `step_s / dt` (0: not known before the first update).
@@ -208,7 +211,7 @@ impl MpcPosition {
             [
                 config.position_weight[j],
                 config.velocity_weight[j],
-                config.acceleration_weight[j],
+                config.jerk_weight[j],
             ]
         });
         let settings = Settings {
@@ -216,15 +219,11 @@ impl MpcPosition {
             max_iterations: config.max_iterations,
             tolerance: config.tolerance,
         };
-        let qp = Qp::new(config.steps(), config.step_s, weights, settings).ok_or_else(|| {
-            ConfigError::new("mpc", "the terminal cost (Riccati) did not settle")
-        })?;
-        let kp = DVec3::from_array(std::array::from_fn(|j| {
-            (config.position_weight[j] / config.acceleration_weight[j]).sqrt()
-        }));
-        let kd = DVec3::from_array(std::array::from_fn(|j| {
-            (config.velocity_weight[j] / config.acceleration_weight[j] + 2.0 * kp[j]).sqrt()
-        }));
+        let qp = Qp::new(config.steps(), config.step_s, weights, settings)
+            .ok_or_else(|| ConfigError::new("mpc", "the terminal cost (Riccati) did not settle"))?;
+        // The fallback: a critically damped PD of the position weight's bandwidth.
+        let kp = DVec3::from_array(config.position_weight.map(|q| q.sqrt().min(25.0)));
+        let kd = 2.0 * DVec3::new(kp.x.sqrt(), kp.y.sqrt(), kp.z.sqrt());
         Ok(Self {
             config: *config,
             qp,
@@ -233,7 +232,11 @@ impl MpcPosition {
             tan_tilt: (max_tilt_rad * (1.0 - LIMIT_MARGIN)).tan(),
             kp,
             kd,
-            plan: None,
+            planned: false,
+            plan_acceleration: DVec3::ZERO,
+            plan_jerk: DVec3::ZERO,
+            commanded: DVec3::ZERO,
+            plan_velocity: DVec3::ZERO,
             since_plan: 0,
             updates_per_plan: 0,
             modelled_dv: DVec3::ZERO,
@@ -249,9 +252,9 @@ impl MpcPosition {
         self.disturbance
     }
 
-    /// The plan's predicted accelerations `u_0..u_{N−1}` of the last solve, NED [m/s²].
+    /// The last plan's commanded accelerations `a_0..a_N`, NED [m/s²].
     pub fn planned_accelerations(&self) -> &[DVec3] {
-        &self.qp.u
+        &self.qp.acc
     }
 
     fn limits(&self, mass_kg: f64) -> Limits {
@@ -259,6 +262,7 @@ impl MpcPosition {
             tan_tilt: self.tan_tilt,
             max_specific_thrust: self.max_thrust_n / mass_kg,
             max_down_m_s2: 0.9 * self.g,
+            max_jerk_m_s3: self.config.max_jerk_m_s3,
             g: self.g,
             max_speed_m_s: self.config.max_speed_m_s,
             max_vertical_speed_m_s: self.config.max_vertical_speed_m_s,
@@ -285,36 +289,26 @@ impl MpcPosition {
         DVec3::new(u.x * f, u.y * f, self.g - wz)
     }
 
-    /// Plans from `state` over `preview`; returns the plan's first acceleration.
-    fn plan(
-        &mut self,
-        preview: &ReferencePreview,
-        state: &QuadState,
-        limits: &Limits,
-        dt_s: f64,
-    ) -> DVec3 {
+    /// Plans from `state` and the command being given over `preview`.
+    fn plan(&mut self, preview: &ReferencePreview, state: &QuadState, limits: &Limits, dt_s: f64) {
         let n = self.qp.n;
-        let (p0, v0) = (state.position_ned, state.velocity_ned);
+        let (p0, v0, a0) = (state.position_ned, state.velocity_ned, self.commanded);
         // The disturbance estimate from the velocity gained since the last plan against the
         // one the thrust and attitude account for (the attitude loop's lag is theirs, not a
         // disturbance).
-        if let Some(plan) = self.plan
-            && self.config.offset_free
-            && self.modelled_updates > 0
-        {
+        if self.planned && self.config.offset_free && self.modelled_updates > 0 {
             let t = f64::from(self.modelled_updates) * dt_s;
-            let innovation = (v0 - plan.v0 - self.modelled_dv) / t - self.disturbance;
+            let innovation = (v0 - self.plan_velocity - self.modelled_dv) / t - self.disturbance;
             let limit = DVec3::splat(self.config.max_disturbance_m_s2);
-            self.disturbance = (self.disturbance + self.config.disturbance_gain * innovation)
-                .clamp(-limit, limit);
+            self.disturbance =
+                (self.disturbance + self.config.disturbance_gain * innovation).clamp(-limit, limit);
         }
         for k in 0..=n {
             let r = preview.at(k);
             self.qp.ref_position[k] = r.position_ned;
             self.qp.ref_velocity[k] = r.velocity_ned;
-            if k < n {
-                self.qp.ref_acceleration[k] = r.acceleration_ned;
-            }
+            self.qp.ref_acceleration[k] = r.acceleration_ned;
+            self.qp.ref_jerk[k] = r.jerk_ned;
         }
         self.qp.disturbance = self.disturbance;
         if self.warm {
@@ -322,38 +316,40 @@ impl MpcPosition {
         } else {
             self.qp.cold_start();
         }
-        let result = self.qp.solve(p0, v0, limits);
+        let result = self.qp.solve(p0, v0, a0, limits);
         self.figures.solves += 1;
         self.figures.iterations += u64::from(result.iterations);
         self.figures.max_iterations = self.figures.max_iterations.max(result.iterations);
-        let u0 = if result.converged {
+        let tolerance = 10.0 * self.config.tolerance;
+        let (acceleration, jerk) = if result.converged {
             self.warm = true;
-            let u0 = self.qp.u[0];
-            if limits.input_margin(u0) <= 10.0 * self.config.tolerance {
+            let at_jerk_limit =
+                self.qp.u[0].abs().max_element() >= self.config.max_jerk_m_s3 - tolerance;
+            if limits.input_margin(self.qp.acc[1]) <= tolerance || at_jerk_limit {
                 self.figures.at_constraint += 1;
             }
-            u0
+            (a0, self.qp.u[0])
         } else {
-            if std::env::var("MPC_DEBUG").is_ok() && self.figures.fallbacks < 3 {
-                eprintln!("fallback at solve {}: p {:.3} v {:.3} d {:.3} it {} u0 {:.3} v1 {:.3}", self.figures.solves, p0, v0, self.disturbance, result.iterations, self.qp.u[0], self.qp.v[1]);
-            }
             self.figures.fallbacks += 1;
-            self.warm = false;
-            self.safe_command(preview, state, limits)
+            let (jerk, _) = self.qp.first_step_slacks();
+            if jerk.is_finite() {
+                (a0, jerk)
+            } else {
+                self.warm = false;
+                (self.safe_command(preview, state, limits), DVec3::ZERO)
+            }
         };
-        self.plan = Some(Plan {
-            p0,
-            v0,
-            u0,
-            disturbance: self.disturbance,
-        });
+        self.planned = true;
+        self.plan_acceleration = acceleration;
+        self.plan_jerk = jerk;
+        self.plan_velocity = v0;
         self.since_plan = 0;
         self.modelled_dv = DVec3::ZERO;
         self.modelled_updates = 0;
-        u0
     }
 
-    /// The fallback: the LQR law on the reference now, inside the limits.
+    /// The fallback for a plan that is not finite: a PD on the reference now, inside the
+    /// limits.
     fn safe_command(
         &self,
         preview: &ReferencePreview,
@@ -382,7 +378,7 @@ fn modelled_acceleration(state: &QuadState, mass_kg: f64, g: f64) -> DVec3 {
 
 impl PositionLoop for MpcPosition {
     fn preview_request(&self) -> PreviewRequest {
-        if self.plan.is_none() || self.since_plan + 1 >= self.updates_per_plan {
+        if !self.planned || self.since_plan + 1 >= self.updates_per_plan {
             PreviewRequest {
                 samples: self.qp.n + 1,
                 step_s: self.config.step_s,
@@ -403,32 +399,18 @@ impl PositionLoop for MpcPosition {
             self.updates_per_plan = ((self.config.step_s / dt_s).round() as u32).max(1);
         }
         let limits = self.limits(mass_kg);
-        let replan = match self.plan {
-            None => true,
-            Some(_) => self.since_plan + 1 >= self.updates_per_plan,
-        };
-        let u = if replan {
-            self.plan(preview, state, &limits, dt_s)
+        if !self.planned || self.since_plan + 1 >= self.updates_per_plan {
+            self.plan(preview, state, &limits, dt_s);
         } else {
             self.since_plan += 1;
-            let plan = self.plan.unwrap_or_default();
-            let tau = f64::from(self.since_plan) * dt_s;
-            let a = plan.u0 + plan.disturbance;
-            let p_hat = plan.p0 + plan.v0 * tau + 0.5 * a * tau * tau;
-            let v_hat = plan.v0 + a * tau;
-            let u = if self.config.feedback_between_plans {
-                plan.u0
-                    - self.kp * (state.position_ned - p_hat)
-                    - self.kd * (state.velocity_ned - v_hat)
-            } else {
-                plan.u0
-            };
-            let inside = self.clamp_inside(u, &limits);
-            if (inside - u).abs().max_element() > 1e-9 {
-                self.figures.clamped += 1;
-            }
-            inside
-        };
+        }
+        let tau = f64::from(self.since_plan) * dt_s;
+        let planned = self.plan_acceleration + self.plan_jerk * tau;
+        let u = self.clamp_inside(planned, &limits);
+        if (u - planned).abs().max_element() > 10.0 * self.config.tolerance {
+            self.figures.clamped += 1;
+        }
+        self.commanded = u;
         if self.config.offset_free {
             self.modelled_dv += modelled_acceleration(state, mass_kg, self.g) * dt_s;
             self.modelled_updates += 1;
@@ -437,8 +419,9 @@ impl PositionLoop for MpcPosition {
     }
 
     fn reset(&mut self, _state: &QuadState) {
-        self.plan = None;
+        self.planned = false;
         self.since_plan = 0;
+        self.commanded = DVec3::ZERO;
         self.modelled_dv = DVec3::ZERO;
         self.modelled_updates = 0;
         self.disturbance = DVec3::ZERO;
