@@ -128,10 +128,31 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         filter_natural_freq_rad_s: 40.0,
         ..ControllerConfig::default()
     };
-    let mpc = ControllerConfig {
+    let mut mpc = ControllerConfig {
         position: PositionKind::Mpc,
         ..pd
     };
+    // Settings to try without rebuilding: MPC_SET="admm_rho=0.2,max_iterations=300".
+    if let Ok(set) = std::env::var("MPC_SET") {
+        for pair in set.split(',').filter(|p| !p.is_empty()) {
+            let (key, value) = pair.split_once('=').ok_or("MPC_SET: key=value")?;
+            let v: f64 = value.parse()?;
+            let m = &mut mpc.mpc;
+            match key {
+                "admm_rho" => m.admm_rho = v,
+                "admm_rho_jerk" => m.admm_rho_jerk = v,
+                "max_iterations" => m.max_iterations = v as u32,
+                "tolerance" => m.tolerance = v,
+                "max_speed_m_s" => m.max_speed_m_s = v,
+                "max_jerk_m_s3" => m.max_jerk_m_s3 = v,
+                "jerk_weight" => m.jerk_weight = [v; 3],
+                "position_weight_xy" => m.position_weight[..2].fill(v),
+                "velocity_weight_xy" => m.velocity_weight[..2].fill(v),
+                "horizon_s" => m.horizon_s = v,
+                other => return Err(format!("MPC_SET: unknown key {other}").into()),
+            }
+        }
+    }
 
     // Simulation.
     println!(

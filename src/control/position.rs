@@ -94,8 +94,9 @@ pub struct PositionFigures {
     /// Solves that did not converge within the iteration cap (or were not finite) and fell
     /// back to the safe command.
     pub fallbacks: u64,
-    /// Solves whose first acceleration lies on a constraint (thrust, tilt or the 0.9 g dive
-    /// cap).
+    /// Solves whose first step lies on a constraint (the next commanded acceleration on the
+    /// thrust, tilt or 0.9 g dive limit, the jerk on its limit, or the next velocity on the
+    /// speed limit), within ten times the tolerance.
     pub at_constraint: u64,
     /// Updates whose command between two solves (plan plus feedback) had to be brought back
     /// inside the limits.

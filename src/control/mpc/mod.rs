@@ -70,8 +70,10 @@ pub struct MpcConfig {
     pub max_iterations: u32,
     /// Solver tolerance on the primal and dual residuals [m/s², m/s].
     pub tolerance: f64,
-    /// ADMM penalty `ρ` (in the units of the jerk weight) [s²].
+    /// ADMM penalty `ρ` of the thrust/tilt, dive and speed constraints [-].
     pub admm_rho: f64,
+    /// ADMM penalty of the jerk limit (in the units of the jerk weight) [s²].
+    pub admm_rho_jerk: f64,
 }
 
 impl Default for MpcConfig {
@@ -83,14 +85,15 @@ impl Default for MpcConfig {
             velocity_weight: [4.0, 4.0, 9.0],
             jerk_weight: [0.05, 0.05, 0.05],
             max_jerk_m_s3: 15.0,
-            max_speed_m_s: 5.0,
-            max_vertical_speed_m_s: 4.0,
+            max_speed_m_s: 10.0,
+            max_vertical_speed_m_s: 5.0,
             offset_free: true,
             disturbance_gain: 0.3,
             max_disturbance_m_s2: 5.0,
             max_iterations: 100,
             tolerance: 1e-3,
-            admm_rho: 0.05,
+            admm_rho: 5.0,
+            admm_rho_jerk: 0.05,
         }
     }
 }
@@ -142,6 +145,7 @@ impl MpcConfig {
         positive("max_disturbance_m_s2", self.max_disturbance_m_s2)?;
         positive("tolerance", self.tolerance)?;
         positive("admm_rho", self.admm_rho)?;
+        positive("admm_rho_jerk", self.admm_rho_jerk)?;
         if !(self.disturbance_gain > 0.0 && self.disturbance_gain <= 1.0) {
             return Err(ConfigError::new(
                 "mpc.disturbance_gain",
@@ -216,6 +220,7 @@ impl MpcPosition {
         });
         let settings = Settings {
             rho: config.admm_rho * config.step_s,
+            rho_jerk: config.admm_rho_jerk * config.step_s,
             max_iterations: config.max_iterations,
             tolerance: config.tolerance,
         };
@@ -325,7 +330,11 @@ impl MpcPosition {
             self.warm = true;
             let at_jerk_limit =
                 self.qp.u[0].abs().max_element() >= self.config.max_jerk_m_s3 - tolerance;
-            if limits.input_margin(self.qp.acc[1]) <= tolerance || at_jerk_limit {
+            let v1 = self.qp.v[1];
+            let at_speed_limit = v1.truncate().length() >= limits.max_speed_m_s - tolerance
+                || v1.z.abs() >= limits.max_vertical_speed_m_s - tolerance;
+            if limits.input_margin(self.qp.acc[1]) <= tolerance || at_jerk_limit || at_speed_limit
+            {
                 self.figures.at_constraint += 1;
             }
             (a0, self.qp.u[0])

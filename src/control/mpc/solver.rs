@@ -217,8 +217,10 @@ impl Limits {
 /// The solver's settings.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub(crate) struct Settings {
-    /// Per-step ADMM penalty (`h ρ`).
+    /// Per-step ADMM penalty of the state copies (thrust/tilt, dive, speed) (`h ρ`).
     pub rho: f64,
+    /// Per-step ADMM penalty of the jerk copy.
+    pub rho_jerk: f64,
     /// Iteration cap.
     pub max_iterations: u32,
     /// Primal residual and slack-change tolerance [m/s², m/s].
@@ -313,16 +315,17 @@ impl Qp {
             y_jerk: vec![DVec3::ZERO; n],
             feed: vec![[0.0; 3]; n],
         };
-        qp.cache_gains(settings.rho);
+        qp.cache_gains(settings.rho, settings.rho_jerk);
         Some(qp)
     }
 
-    /// Penalised gains for penalty `rho` (0: the plain unconstrained LQ problem).
-    pub fn cache_gains(&mut self, rho: f64) {
+    /// Penalised gains for penalties `rho` (state copies) and `rho_jerk` (0 and 0: the
+    /// plain unconstrained LQ problem).
+    pub fn cache_gains(&mut self, rho: f64, rho_jerk: f64) {
         for j in 0..3 {
             // State copies at k = 1..N: speed (v), thrust/tilt (a), and on z the dive cap (a).
             let acc_copies = if j == 2 { 2.0 } else { 1.0 };
-            let r_pen = self.r[j] + rho;
+            let r_pen = self.r[j] + rho_jerk;
             let mut p = self.terminal[j];
             p[1][1] += rho;
             p[2][2] += rho * acc_copies;
@@ -431,7 +434,7 @@ impl Qp {
     /// The primal step: the penalised LQ problem from `x0 = (p, v, a)` (absolute), by one
     /// backward and one forward Riccati pass per axis. `rho` must be the penalty the gains
     /// were cached with (0: the unconstrained problem, the slacks ignored).
-    pub fn primal(&mut self, p0: DVec3, v0: DVec3, a0: DVec3, rho: f64) {
+    pub fn primal(&mut self, p0: DVec3, v0: DVec3, a0: DVec3, rho: f64, rho_jerk: f64) {
         let n = self.n;
         let m = self.model;
         for j in 0..3 {
@@ -442,7 +445,7 @@ impl Qp {
                 let pc = mat_vec(p, c);
                 let pcp: V3 = std::array::from_fn(|i| pc[i] + lin[i]);
                 let ubar = self.nominal_input(k, j);
-                let lin_u = rho * (ubar - self.s_jerk[k][j] + self.y_jerk[k][j]);
+                let lin_u = rho_jerk * (ubar - self.s_jerk[k][j] + self.y_jerk[k][j]);
                 let g = self.gains[j][k];
                 let rhs = lin_u + dot(m.b, pcp);
                 self.feed[k][j] = rhs / g.h;
@@ -478,6 +481,7 @@ impl Qp {
     pub fn solve(&mut self, p0: DVec3, v0: DVec3, a0: DVec3, limits: &Limits) -> SolveResult {
         let Settings {
             rho,
+            rho_jerk,
             max_iterations,
             tolerance,
         } = self.settings;
@@ -486,7 +490,7 @@ impl Qp {
         let mut iterations = 0;
         while iterations < max_iterations {
             iterations += 1;
-            self.primal(p0, v0, a0, rho);
+            self.primal(p0, v0, a0, rho, rho_jerk);
             let mut primal_res: f64 = 0.0;
             let mut dual_res: f64 = 0.0;
             for k in 1..=n {
