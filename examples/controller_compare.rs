@@ -50,7 +50,11 @@ impl Row {
         self.completed += usize::from(s.outcome == OutcomeKind::Completed);
         let n = s.uavs.len().max(1) as f64;
         self.rmse += s.uavs.iter().map(|u| u.rms_position_error_m).sum::<f64>() / n;
-        self.max_err += s.uavs.iter().map(|u| u.max_position_error_m).fold(0.0, f64::max);
+        self.max_err += s
+            .uavs
+            .iter()
+            .map(|u| u.max_position_error_m)
+            .fold(0.0, f64::max);
         self.sag += s
             .uavs
             .iter()
@@ -103,8 +107,18 @@ fn main() -> anyhow::Result<()> {
     let dir = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("scenarios");
     println!(
         "{:<12} {:<4} {:>5} {:>9} {:>8} {:>8} {:>8} {:>7} {:>7} {:>6} {:>5} {:>8}",
-        "scenario", "loop", "done", "RMSE [m]", "max [m]", "sag [m]", "grip [m]", "beyond",
-        "solves", "iters", "fb", "× real"
+        "scenario",
+        "loop",
+        "done",
+        "RMSE [m]",
+        "max [m]",
+        "sag [m]",
+        "grip [m]",
+        "beyond",
+        "solves",
+        "iters",
+        "fb",
+        "× real"
     );
     for name in SCENARIOS
         .iter()

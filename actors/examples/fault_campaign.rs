@@ -17,7 +17,9 @@
 //!   attitude-reference filter cannot take any position noise: scenarios/README); and again
 //!   with integral action in the position loop (`control.position_ki`), with the momentum
 //!   observer's disturbance force fed forward (`control.disturbance_feedforward`), and with
-//!   both (neither is in the report).
+//!   both (neither is in the report); and with the MPC position loop (`control.position =
+//!   "mpc"`, issue 32) alone, with the momentum observer and with the EKF (and the PD with
+//!   the EKF, its baseline).
 //!
 //! Printed per scenario: runs, completed (with its Wilson 95 % interval), payload drops, runs
 //! with a contact, and the handover error at the grip (p50 / p90 / p99 over all handovers of
@@ -126,6 +128,34 @@ const CAMPAIGNS: &[Campaign] = &[
             ("control.filter_natural_freq_rad_s", "20"),
             ("control.disturbance_feedforward", "true"),
             ("control.position_ki", POSITION_KI),
+        ],
+        draw: weather,
+    },
+    Campaign {
+        name: "weather, two-phase, mpc",
+        scenarios: &["paper-test1", "mid-air", "three-uav"],
+        fixed: &[
+            ("control.filter_natural_freq_rad_s", "20"),
+            ("control.position", "mpc"),
+        ],
+        draw: weather,
+    },
+    Campaign {
+        name: "weather, two-phase, mpc, ekf",
+        scenarios: &["paper-test1", "mid-air", "three-uav"],
+        fixed: &[
+            ("control.filter_natural_freq_rad_s", "20"),
+            ("control.position", "mpc"),
+            ("estimator.kind", "ekf"),
+        ],
+        draw: weather,
+    },
+    Campaign {
+        name: "weather, two-phase, pd, ekf",
+        scenarios: &["paper-test1", "mid-air", "three-uav"],
+        fixed: &[
+            ("control.filter_natural_freq_rad_s", "20"),
+            ("estimator.kind", "ekf"),
         ],
         draw: weather,
     },
@@ -251,6 +281,22 @@ fn main() -> anyhow::Result<()> {
                 q(50.0),
                 q(90.0),
                 q(99.0),
+            );
+            // The controllers' counters: commands the extraction had to clip (tilt or thrust
+            // beyond the limits), and the MPC's solves and fallbacks; any NaN in a summary.
+            let (mut beyond, mut solves, mut fallbacks, mut non_finite) = (0u64, 0u64, 0u64, 0);
+            for (.., s) in &results {
+                for u in &s.uavs {
+                    beyond += u.control.beyond_limits;
+                    solves += u.control.loop_figures.solves;
+                    fallbacks += u.control.loop_figures.fallbacks;
+                    if !(u.rms_position_error_m.is_finite() && u.max_position_error_m.is_finite()) {
+                        non_finite += 1;
+                    }
+                }
+            }
+            println!(
+                "    commands beyond the limits {beyond}; MPC solves {solves}, fallbacks {fallbacks}; non-finite figures {non_finite}"
             );
             // Mid-air holds the receiver let go of (a lost link in the hold): each retried.
             let aborted: Vec<u32> = results

@@ -185,6 +185,28 @@ mod determinism {
         assert!(first_difference(&plain_pd, &fed).is_some());
     }
 
+    /// The MPC position loop (issue 32) gives the plain loop's ticks on both runtimes,
+    /// under gusts and noise too, and is not the PD's run (the digests hash every report,
+    /// the controller's counters with it).
+    #[test]
+    fn the_mpc_position_loop_gives_the_ticks_of_the_plain_loop() {
+        let weather = r#"[{ kind = "wind", gust = [-4.05, -2.0, 0], gust_period_s = 4 }, { kind = "sensor", position_m = 0.02 }]"#;
+        let run = |position| {
+            with_overrides_on_every_runtime(
+                "paper-test1.toml",
+                Some(28),
+                &[
+                    ("faults", weather),
+                    ("control.filter_natural_freq_rad_s", "20"),
+                    ("control.position", position),
+                ],
+            )
+        };
+        let mpc = run("mpc");
+        let pd = run("pd");
+        assert!(first_difference(&pd, &mpc).is_some());
+    }
+
     /// A mid-air handover aborted and retried under a lost link (the receiver lets go of the
     /// overdue shared hold, grips again, the giver lets go once the link is back) gives the
     /// plain loop's ticks on both runtimes, and differs from the run whose hold waits out

@@ -10,6 +10,12 @@
 //!              τ_b = I_b Q τ̃ + Q⁻ᵀ C η̇                           (feedback linearization)
 //! ```
 //!
+//! **The seam** ([`position`]): the outer loop is a [`PositionLoop`] that gets a preview of the
+//! reference, the state and the estimated mass; the report's PD above is one
+//! ([`PdPosition`], the default), the linear MPC of [`mpc`] another (`position = "mpc"`),
+//! and a user's own plugs in through [`PositionController::custom`]. Thrust/attitude
+//! extraction and the attitude loop below are the same for all.
+//!
 //! **Signs, derived for NED.** The model is `p̈ = g e3 − (u_T/m) R_b e3`. Asking `p̈ = μ` gives
 //! `R_b e3 = m (g e3 − μ) / u_T`, hence `u_T` above. Rotating by `Rz(−ψ_d)`, the third column
 //! of `Ry(θ) Rx(φ)` is `(cφ sθ, −sφ, cφ cθ)`; equating components gives exactly the report's

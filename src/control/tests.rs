@@ -305,3 +305,42 @@ fn disturbance_feedforward_cancels_the_force_it_is_told_of() {
         );
     }
 }
+
+/// A position loop of one's own: asks for a constant acceleration.
+#[derive(Debug, Clone)]
+struct Constant(DVec3);
+
+impl PositionLoop for Constant {
+    fn acceleration(&mut self, _: &ReferencePreview, _: &QuadState, _: f64, _: f64) -> DVec3 {
+        self.0
+    }
+    fn reset(&mut self, _: &QuadState) {}
+}
+
+#[test]
+fn a_user_position_loop_plugs_in_behind_the_seam_and_feeds_the_same_extraction() {
+    let params = QuadrotorParams::default();
+    let config = ControllerConfig::default();
+    let mu = DVec3::new(1.0, 0.0, 0.0);
+    let mut c = HierarchicalController::with_position(
+        &config,
+        &params,
+        PositionController::custom(Constant(mu)),
+    )
+    .expect("controller");
+    let s = QuadState::hovering(DVec3::ZERO, params.mass_kg, params.gravity_m_s2);
+    c.reset(&s);
+    let cmd = c.update(
+        &ReferenceSample::hold(DVec3::ZERO),
+        &s,
+        params.mass_kg,
+        0.001,
+    );
+    let t = c.telemetry();
+    assert_eq!(t.desired_acceleration_ned, mu);
+    let g = params.gravity_m_s2;
+    assert_eq!(t.eta_setpoint.y, (1.0 / -g).atan());
+    assert_eq!(cmd.thrust_n, params.mass_kg * (1.0 + g * g).sqrt());
+    assert_eq!(c.figures().position, None);
+    assert_eq!(c.preview_request(), PreviewRequest::NOW);
+}

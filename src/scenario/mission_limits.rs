@@ -237,7 +237,14 @@ pub(super) fn mpc(
     )?;
     closed(&p("tolerance"), m.tolerance, 0.0, 1.0, "", "m/s² and m/s")?;
     closed(&p("admm_rho"), m.admm_rho, 0.0, 1e6, "", "the ADMM penalty")?;
-    closed(&p("admm_rho_jerk"), m.admm_rho_jerk, 0.0, 1e6, " s²", "the ADMM penalty")?;
+    closed(
+        &p("admm_rho_jerk"),
+        m.admm_rho_jerk,
+        0.0,
+        1e6,
+        " s²",
+        "the ADMM penalty",
+    )?;
     if m.max_iterations > 100_000 {
         return Err(ScenarioError::field(
             p("max_iterations"),

@@ -333,8 +333,7 @@ impl MpcPosition {
             let v1 = self.qp.v[1];
             let at_speed_limit = v1.truncate().length() >= limits.max_speed_m_s - tolerance
                 || v1.z.abs() >= limits.max_vertical_speed_m_s - tolerance;
-            if limits.input_margin(self.qp.acc[1]) <= tolerance || at_jerk_limit || at_speed_limit
-            {
+            if limits.input_margin(self.qp.acc[1]) <= tolerance || at_jerk_limit || at_speed_limit {
                 self.figures.at_constraint += 1;
             }
             (a0, self.qp.u[0])
