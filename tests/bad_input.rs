@@ -129,6 +129,30 @@ fn a_diverged_state_fails_the_mission_and_no_nan_reaches_the_summary() {
 }
 
 #[test]
+fn a_bad_mpc_key_is_refused_with_its_name() {
+    // Read only with position = "mpc"; then a step that is not a whole number of control
+    // periods, a horizon not a whole number of steps, and a zero penalty are refused.
+    for (key, value, expect) in [
+        ("control.mpc.step_s", "0.0125", "control.mpc.step_s"),
+        ("control.mpc.horizon_s", "1.01", "control.mpc.horizon_s"),
+        ("control.mpc.admm_rho", "0", "control.mpc.admm_rho"),
+        ("control.position", "lqr", "control.position"),
+    ] {
+        let e = Scenario::from_toml_with_overrides(
+            "",
+            "f",
+            &[("control.position", "mpc"), (key, value)],
+        )
+        .expect_err("refused");
+        assert!(e.to_string().contains(expect), "{key}: {e}");
+    }
+    // With the PD the control-rate check of the MPC is not made.
+    assert!(
+        Scenario::from_toml_with_overrides("", "f", &[("control.mpc.step_s", "0.0125")]).is_ok()
+    );
+}
+
+#[test]
 fn the_same_value_is_refused_in_the_file_and_through_set() {
     let base = "";
     let file = Scenario::from_toml_str("[payload]\npickup = [17, 10, 14.5, 999]\n", "f")
