@@ -90,6 +90,8 @@ impl AxisModel {
 
     /// One Riccati step backwards from `P⁺` with stage weights `Q = diag(q)`, `R = r`: the
     /// gain and `P = Q + Aᵀ P⁺ A − Kᵀ H K` (symmetrised).
+    // Index loops: the 3 × 3 products and the symmetrisation read as the formulas do.
+    #[allow(clippy::needless_range_loop)]
     pub fn riccati_step(&self, p_next: &M3, q: V3, r: f64) -> (StepGain, M3) {
         let pb = mat_vec(p_next, self.b);
         let h = r + dot(self.b, pb);

@@ -1,6 +1,9 @@
 //! The MPC against closed forms: the LQR gain (Bellman), the unconstrained QP solved densely,
 //! the hover fixed point; and its limits, fallbacks and offset-free tracking in closed loop.
 
+// Index loops over horizon steps read as the formulas do.
+#![allow(clippy::needless_range_loop)]
+
 use glam::DVec3;
 use nalgebra::{DMatrix, DVector};
 
@@ -283,6 +286,7 @@ fn mpc_config() -> ControllerConfig {
 
 /// Closed loop at 1 kHz, the preview sampled from `reference(t)`; calls `each` after every
 /// update with the controller and the command.
+#[allow(clippy::too_many_arguments)]
 fn fly(
     controller: &mut HierarchicalController,
     params: &QuadrotorParams,
