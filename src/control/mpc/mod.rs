@@ -1,0 +1,442 @@
+//! A linear MPC position loop (`control.position = "mpc"`), behind the controller seam.
+//!
+//! Every `step_s` it plans over `horizon_s` on the translational dynamics (the QP and its
+//! solver: [`solver`]), from the sensed position and velocity, the acceleration it is
+//! commanding and a preview of the reference, with the thrust limit (at the estimated mass),
+//! the tilt limit, the 0.9 g dive cap, a speed limit and a jerk limit as constraints. It
+//! plans the jerk, so the commanded acceleration is continuous (piecewise linear: between two
+//! plans it follows the plan's first jerk): the attitude loop cannot follow a tilt set-point
+//! that jumps (the default vehicle's 2 N·m on 0.24 kg·m² give 8 rad/s²; a first version that
+//! planned the acceleration itself and held it went unstable on a 2 m step). The commanded
+//! acceleration goes to the controller's thrust/attitude extraction and attitude loop.
+//!
+//! **Offset-free.** With `offset_free` the model carries a disturbance acceleration `d̂`
+//! estimated from the tracking itself: at each plan, the velocity gained since the last plan
+//! against the one the thrust and attitude account for at the believed mass,
+//! `d̂ ← d̂ + γ ((Δv − ∫ a_thrust dt)/T − d̂)`. An unknown load (a mass the estimator has
+//! not learnt yet) or a steady wind is such a disturbance; with it integrated, neither leaves
+//! a steady error.
+//!
+//! **Failures.** A solve that does not converge within `max_iterations` (a fixed count:
+//! runs stay bit-identical) falls back to a safe first move, its last iterate's slack
+//! copies (the jerk inside its box, the command kept inside the limits), and is counted; a
+//! plan that is not finite falls back to the LQR-like law on the reference inside the limits
+//! and forgets its warm start.
+
+pub(crate) mod solver;
+#[cfg(test)]
+mod tests;
+
+use glam::DVec3;
+use serde::{Deserialize, Serialize};
+
+use crate::dynamics::{ConfigError, QuadState};
+
+use super::position::{PositionFigures, PositionLoop, PreviewRequest, ReferencePreview};
+use solver::{Limits, Qp, Settings};
+
+/// The MPC's settings (scenario section `[control.mpc]`).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct MpcConfig {
+    /// Planning step `h`, also the time between two plans [s]; a multiple of the control
+    /// period.
+    pub step_s: f64,
+
+    /// Horizon [s]: `N = horizon_s / step_s` steps (a whole number).
+    pub horizon_s: f64,
+    /// Position weight `q_p` per axis x, y, z (NED) [1/m²] (the stage cost is
+    /// `q_p δp² + q_v δv² + r δj²`).
+    pub position_weight: [f64; 3],
+    /// Velocity weight `q_v` per axis [s²/m²].
+    pub velocity_weight: [f64; 3],
+    /// Jerk weight `r` per axis [s²] (on the commanded acceleration's rate, against the
+    /// reference's jerk).
+    pub jerk_weight: [f64; 3],
+    /// Largest jerk of the command per axis [m/s³]: how fast the tilt set-point may move
+    /// (about `j/g` rad/s).
+    pub max_jerk_m_s3: f64,
+    /// Horizontal speed limit of the plan [m/s].
+    pub max_speed_m_s: f64,
+    /// Vertical speed limit of the plan [m/s].
+    pub max_vertical_speed_m_s: f64,
+    /// Estimate a disturbance acceleration from the tracking (offset-free MPC).
+    pub offset_free: bool,
+    /// Gain `γ` of that estimate per plan, in (0, 1] [-].
+    pub disturbance_gain: f64,
+    /// Largest disturbance acceleration it may estimate, per axis [m/s²].
+    pub max_disturbance_m_s2: f64,
+    /// Solver iteration cap per plan.
+    pub max_iterations: u32,
+    /// Solver tolerance on the primal and dual residuals [m/s², m/s].
+    pub tolerance: f64,
+    /// ADMM penalty `ρ` of the thrust/tilt, dive and speed constraints [-].
+    pub admm_rho: f64,
+    /// ADMM penalty of the jerk limit (in the units of the jerk weight) [s²].
+    pub admm_rho_jerk: f64,
+}
+
+impl Default for MpcConfig {
+    fn default() -> Self {
+        Self {
+            step_s: 0.05,
+            horizon_s: 1.0,
+            position_weight: [25.0, 25.0, 100.0],
+            velocity_weight: [4.0, 4.0, 9.0],
+            jerk_weight: [0.05, 0.05, 0.05],
+            max_jerk_m_s3: 15.0,
+            max_speed_m_s: 10.0,
+            max_vertical_speed_m_s: 5.0,
+            offset_free: true,
+            disturbance_gain: 0.3,
+            max_disturbance_m_s2: 5.0,
+            max_iterations: 100,
+            tolerance: 1e-3,
+            admm_rho: 5.0,
+            admm_rho_jerk: 0.05,
+        }
+    }
+}
+
+impl MpcConfig {
+    /// Number of planning steps `N`.
+    pub fn steps(&self) -> usize {
+        (self.horizon_s / self.step_s).round() as usize
+    }
+
+    /// Checks every field; the error names the first bad one (relative to `mpc`).
+    pub fn validate(&self) -> Result<(), ConfigError> {
+        let positive = |field: &str, v: f64| {
+            if v.is_finite() && v > 0.0 {
+                Ok(())
+            } else {
+                Err(ConfigError::new(
+                    format!("mpc.{field}"),
+                    format!("must be a finite number > 0, got {v}"),
+                ))
+            }
+        };
+        positive("step_s", self.step_s)?;
+        positive("max_jerk_m_s3", self.max_jerk_m_s3)?;
+        positive("horizon_s", self.horizon_s)?;
+        let n = self.horizon_s / self.step_s;
+        if !(1.0..=400.0).contains(&n.round()) || (n - n.round()).abs() > 1e-9 * n {
+            return Err(ConfigError::new(
+                "mpc.horizon_s",
+                format!(
+                    "must be a whole number (1 to 400) of steps of {} s, got {} s",
+                    self.step_s, self.horizon_s
+                ),
+            ));
+        }
+        for i in 0..3 {
+            positive(&format!("position_weight[{i}]"), self.position_weight[i])?;
+            positive(&format!("jerk_weight[{i}]"), self.jerk_weight[i])?;
+            let qv = self.velocity_weight[i];
+            if !(qv.is_finite() && qv >= 0.0) {
+                return Err(ConfigError::new(
+                    format!("mpc.velocity_weight[{i}]"),
+                    format!("must be a finite number >= 0, got {qv}"),
+                ));
+            }
+        }
+        positive("max_speed_m_s", self.max_speed_m_s)?;
+        positive("max_vertical_speed_m_s", self.max_vertical_speed_m_s)?;
+        positive("max_disturbance_m_s2", self.max_disturbance_m_s2)?;
+        positive("tolerance", self.tolerance)?;
+        positive("admm_rho", self.admm_rho)?;
+        positive("admm_rho_jerk", self.admm_rho_jerk)?;
+        if !(self.disturbance_gain > 0.0 && self.disturbance_gain <= 1.0) {
+            return Err(ConfigError::new(
+                "mpc.disturbance_gain",
+                format!("must be in (0, 1], got {}", self.disturbance_gain),
+            ));
+        }
+        if self.max_iterations == 0 {
+            return Err(ConfigError::new("mpc.max_iterations", "must be at least 1"));
+        }
+        Ok(())
+    }
+}
+
+/// The MPC position loop.
+#[derive(Debug, Clone)]
+pub struct MpcPosition {
+    config: MpcConfig,
+    qp: Qp,
+    /// Gravity [m/s²].
+    g: f64,
+    max_thrust_n: f64,
+    tan_tilt: f64,
+    /// Gains of the fallback law on the reference (from the position and velocity weights).
+    kp: DVec3,
+    kd: DVec3,
+    /// A plan is being flown.
+    planned: bool,
+    /// The commanded acceleration at the last plan, NED [m/s²], and the plan's first jerk
+    /// [m/s³]: the command `τ` after the plan is `a₀ + j₀ τ`.
+    plan_acceleration: DVec3,
+    plan_jerk: DVec3,
+    /// The acceleration commanded at the last update [m/s²].
+    commanded: DVec3,
+    /// The velocity at the last plan [m/s].
+    plan_velocity: DVec3,
+    /// Control updates since the plan (the plan is re-made every `updates_per_plan`).
+    since_plan: u32,
+    /// `step_s / dt` (0: not known before the first update).
+    updates_per_plan: u32,
+    /// `Σ a dt` since the plan, `a` the acceleration the vehicle's thrust and attitude give
+    /// at the believed mass [m/s].
+    modelled_dv: DVec3,
+    /// Updates summed in it.
+    modelled_updates: u32,
+    /// The disturbance estimate `d̂` [m/s²].
+    disturbance: DVec3,
+    /// The solver ran warm (its slacks are a shifted plan).
+    warm: bool,
+    figures: PositionFigures,
+}
+
+/// Margin kept inside the tilt and thrust limits, relative: a command on the constraint
+/// must not read as beyond it after the extraction's rounding.
+const LIMIT_MARGIN: f64 = 1e-6;
+
+impl MpcPosition {
+    /// The MPC of `config` for a vehicle with gravity `g` [m/s²], thrust limit
+    /// `max_thrust_n` [N] and tilt limit `max_tilt_rad` [rad].
+    pub fn new(
+        config: &MpcConfig,
+        g: f64,
+        max_thrust_n: f64,
+        max_tilt_rad: f64,
+    ) -> Result<Self, ConfigError> {
+        config.validate()?;
+        let weights = std::array::from_fn(|j| {
+            [
+                config.position_weight[j],
+                config.velocity_weight[j],
+                config.jerk_weight[j],
+            ]
+        });
+        let settings = Settings {
+            rho: config.admm_rho * config.step_s,
+            rho_jerk: config.admm_rho_jerk * config.step_s,
+            max_iterations: config.max_iterations,
+            tolerance: config.tolerance,
+        };
+        let qp = Qp::new(config.steps(), config.step_s, weights, settings)
+            .ok_or_else(|| ConfigError::new("mpc", "the terminal cost (Riccati) did not settle"))?;
+        // The fallback: a critically damped PD of the position weight's bandwidth.
+        let kp = DVec3::from_array(config.position_weight.map(|q| q.sqrt().min(25.0)));
+        let kd = 2.0 * DVec3::new(kp.x.sqrt(), kp.y.sqrt(), kp.z.sqrt());
+        Ok(Self {
+            config: *config,
+            qp,
+            g,
+            max_thrust_n: max_thrust_n * (1.0 - LIMIT_MARGIN),
+            tan_tilt: (max_tilt_rad * (1.0 - LIMIT_MARGIN)).tan(),
+            kp,
+            kd,
+            planned: false,
+            plan_acceleration: DVec3::ZERO,
+            plan_jerk: DVec3::ZERO,
+            commanded: DVec3::ZERO,
+            plan_velocity: DVec3::ZERO,
+            since_plan: 0,
+            updates_per_plan: 0,
+            modelled_dv: DVec3::ZERO,
+            modelled_updates: 0,
+            disturbance: DVec3::ZERO,
+            warm: false,
+            figures: PositionFigures::default(),
+        })
+    }
+
+    /// The disturbance acceleration it estimates, NED [m/s²].
+    pub fn disturbance_m_s2(&self) -> DVec3 {
+        self.disturbance
+    }
+
+    /// The last plan's commanded accelerations `a_0..a_N`, NED [m/s²].
+    pub fn planned_accelerations(&self) -> &[DVec3] {
+        &self.qp.acc
+    }
+
+    fn limits(&self, mass_kg: f64) -> Limits {
+        Limits {
+            tan_tilt: self.tan_tilt,
+            max_specific_thrust: self.max_thrust_n / mass_kg,
+            max_down_m_s2: 0.9 * self.g,
+            max_jerk_m_s3: self.config.max_jerk_m_s3,
+            g: self.g,
+            max_speed_m_s: self.config.max_speed_m_s,
+            max_vertical_speed_m_s: self.config.max_vertical_speed_m_s,
+        }
+    }
+
+    /// The command `u` brought inside the limits: the dive cap and the thrust on the
+    /// vertical first (altitude first), then the horizontal part shortened to the tilt and
+    /// the thrust left over.
+    fn clamp_inside(&self, u: DVec3, limits: &Limits) -> DVec3 {
+        let wz = (self.g - u.z)
+            .max(self.g - limits.max_down_m_s2)
+            .min(limits.max_specific_thrust);
+        let thrust_room = (limits.max_specific_thrust * limits.max_specific_thrust - wz * wz)
+            .max(0.0)
+            .sqrt();
+        let room = (limits.tan_tilt * wz).min(thrust_room);
+        let horizontal = (u.x * u.x + u.y * u.y).sqrt();
+        let f = if horizontal > room {
+            room / horizontal
+        } else {
+            1.0
+        };
+        DVec3::new(u.x * f, u.y * f, self.g - wz)
+    }
+
+    /// Plans from `state` and the command being given over `preview`.
+    fn plan(&mut self, preview: &ReferencePreview, state: &QuadState, limits: &Limits, dt_s: f64) {
+        let n = self.qp.n;
+        let (p0, v0, a0) = (state.position_ned, state.velocity_ned, self.commanded);
+        // The disturbance estimate from the velocity gained since the last plan against the
+        // one the thrust and attitude account for (the attitude loop's lag is theirs, not a
+        // disturbance).
+        if self.planned && self.config.offset_free && self.modelled_updates > 0 {
+            let t = f64::from(self.modelled_updates) * dt_s;
+            let innovation = (v0 - self.plan_velocity - self.modelled_dv) / t - self.disturbance;
+            let limit = DVec3::splat(self.config.max_disturbance_m_s2);
+            self.disturbance =
+                (self.disturbance + self.config.disturbance_gain * innovation).clamp(-limit, limit);
+        }
+        for k in 0..=n {
+            let r = preview.at(k);
+            self.qp.ref_position[k] = r.position_ned;
+            self.qp.ref_velocity[k] = r.velocity_ned;
+            self.qp.ref_acceleration[k] = r.acceleration_ned;
+            self.qp.ref_jerk[k] = r.jerk_ned;
+        }
+        self.qp.disturbance = self.disturbance;
+        if self.warm {
+            self.qp.shift_warm_start();
+        } else {
+            self.qp.cold_start();
+        }
+        let result = self.qp.solve(p0, v0, a0, limits);
+        self.figures.solves += 1;
+        self.figures.iterations += u64::from(result.iterations);
+        self.figures.max_iterations = self.figures.max_iterations.max(result.iterations);
+        let tolerance = 10.0 * self.config.tolerance;
+        let (acceleration, jerk) = if result.converged {
+            self.warm = true;
+            let at_jerk_limit =
+                self.qp.u[0].abs().max_element() >= self.config.max_jerk_m_s3 - tolerance;
+            let v1 = self.qp.v[1];
+            let at_speed_limit = v1.truncate().length() >= limits.max_speed_m_s - tolerance
+                || v1.z.abs() >= limits.max_vertical_speed_m_s - tolerance;
+            if limits.input_margin(self.qp.acc[1]) <= tolerance || at_jerk_limit || at_speed_limit {
+                self.figures.at_constraint += 1;
+            }
+            (a0, self.qp.u[0])
+        } else {
+            self.figures.fallbacks += 1;
+            let (jerk, _) = self.qp.first_step_slacks();
+            if jerk.is_finite() {
+                (a0, jerk)
+            } else {
+                self.warm = false;
+                (self.safe_command(preview, state, limits), DVec3::ZERO)
+            }
+        };
+        self.planned = true;
+        self.plan_acceleration = acceleration;
+        self.plan_jerk = jerk;
+        self.plan_velocity = v0;
+        self.since_plan = 0;
+        self.modelled_dv = DVec3::ZERO;
+        self.modelled_updates = 0;
+    }
+
+    /// The fallback for a plan that is not finite: a PD on the reference now, inside the
+    /// limits.
+    fn safe_command(
+        &self,
+        preview: &ReferencePreview,
+        state: &QuadState,
+        limits: &Limits,
+    ) -> DVec3 {
+        let r = preview.now();
+        let u = r.acceleration_ned
+            - self.disturbance
+            - self.kp * (state.position_ned - r.position_ned)
+            - self.kd * (state.velocity_ned - r.velocity_ned);
+        let u = if u.is_finite() { u } else { DVec3::ZERO };
+        self.clamp_inside(u, limits)
+    }
+}
+
+/// The acceleration the vehicle's thrust and attitude give at mass `mass_kg`, NED [m/s²]:
+/// `g e₃ − (u_T/m) R_b e₃`.
+fn modelled_acceleration(state: &QuadState, mass_kg: f64, g: f64) -> DVec3 {
+    let (sf, cf) = state.attitude_rpy.x.sin_cos();
+    let (st, ct) = state.attitude_rpy.y.sin_cos();
+    let (sp, cp) = state.attitude_rpy.z.sin_cos();
+    let thrust_axis = DVec3::new(cp * cf * st + sp * sf, sp * cf * st - cp * sf, cf * ct);
+    DVec3::new(0.0, 0.0, g) - thrust_axis * (state.thrust_n / mass_kg)
+}
+
+impl PositionLoop for MpcPosition {
+    fn preview_request(&self) -> PreviewRequest {
+        if !self.planned || self.since_plan + 1 >= self.updates_per_plan {
+            PreviewRequest {
+                samples: self.qp.n + 1,
+                step_s: self.config.step_s,
+            }
+        } else {
+            PreviewRequest::NOW
+        }
+    }
+
+    fn acceleration(
+        &mut self,
+        preview: &ReferencePreview,
+        state: &QuadState,
+        mass_kg: f64,
+        dt_s: f64,
+    ) -> DVec3 {
+        if self.updates_per_plan == 0 {
+            self.updates_per_plan = ((self.config.step_s / dt_s).round() as u32).max(1);
+        }
+        let limits = self.limits(mass_kg);
+        if !self.planned || self.since_plan + 1 >= self.updates_per_plan {
+            self.plan(preview, state, &limits, dt_s);
+        } else {
+            self.since_plan += 1;
+        }
+        let tau = f64::from(self.since_plan) * dt_s;
+        let planned = self.plan_acceleration + self.plan_jerk * tau;
+        let u = self.clamp_inside(planned, &limits);
+        if (u - planned).abs().max_element() > 10.0 * self.config.tolerance {
+            self.figures.clamped += 1;
+        }
+        self.commanded = u;
+        if self.config.offset_free {
+            self.modelled_dv += modelled_acceleration(state, mass_kg, self.g) * dt_s;
+            self.modelled_updates += 1;
+        }
+        u
+    }
+
+    fn reset(&mut self, _state: &QuadState) {
+        self.planned = false;
+        self.since_plan = 0;
+        self.commanded = DVec3::ZERO;
+        self.modelled_dv = DVec3::ZERO;
+        self.modelled_updates = 0;
+        self.disturbance = DVec3::ZERO;
+        self.warm = false;
+    }
+
+    fn figures(&self) -> PositionFigures {
+        self.figures
+    }
+}
