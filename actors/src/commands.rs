@@ -7,17 +7,14 @@ use std::time::Instant;
 
 use anyhow::Context as _;
 use skyrelay::frames::ned_to_enu;
-use skyrelay::mission::{
-    Leg, LegId, MissionError, MissionPlanner, MissionSetup, MissionSummary, OutcomeKind,
-};
-use skyrelay::scenario::{Scenario, ScenarioError};
+use skyrelay::mission::{Leg, LegId, MissionPlanner, MissionSetup, MissionSummary, OutcomeKind};
 
 use crate::cli::{
-    CheckArgs, Cli, Command, PlanArgs, RecordingArgs, RunArgs, RuntimeFlavor, SweepArgs,
-    SweepReportArgs,
+    CheckArgs, Cli, Command, PlanArgs, RecordingArgs, RunArgs, SweepArgs, SweepReportArgs,
 };
 use crate::clock::Pacing;
-use crate::driver::{ActorRun, RunOptions, run_mission};
+use crate::driver::RunOptions;
+pub use crate::launch::{is_mission_failure, load_setup, load_setup_text, run_blocking, runtime};
 use crate::logging::SimClock;
 use crate::recorder::RecordSink;
 use crate::report::{self, PlanLegRow, PlanPass};
@@ -46,102 +43,12 @@ pub const EXIT_FAILED: u8 = 1;
 /// Exit code: bad input or any other error.
 pub const EXIT_ERROR: u8 = 2;
 
-/// Loads and validates one scenario into a mission setup; the error names the file, and
-/// for a parse error the line and column, the field and the problem.
-pub fn load_setup(
-    path: &Path,
-    seed: Option<u64>,
-    overrides: &[(String, String)],
-) -> anyhow::Result<MissionSetup> {
-    let scenario = match with_override_pairs(seed, overrides, |pairs| {
-        Scenario::load_with_overrides(path, pairs)
-    }) {
-        Ok(scenario) => scenario,
-        // A parse error names the file already; a field error names only the field.
-        Err(e @ ScenarioError::Field { .. }) => {
-            return Err(anyhow::Error::new(e).context(path.display().to_string()));
-        }
-        Err(e) => return Err(e.into()),
-    };
-    // The scenario's validation includes everything the mission checks when it is assembled
-    // (tick grid, handover geometry), so what `run` would refuse, `check` refuses too.
-    Ok(MissionSetup::from_scenario(&scenario))
-}
-
-/// As [`load_setup`], for a scenario given as TOML text (`name` labels it in errors).
-pub fn load_setup_text(
-    text: &str,
-    name: &str,
-    seed: Option<u64>,
-    overrides: &[(String, String)],
-) -> anyhow::Result<MissionSetup> {
-    let scenario = with_override_pairs(seed, overrides, |pairs| {
-        Scenario::from_toml_with_overrides(text, name, pairs)
-    })
-    .with_context(|| format!("scenario {name}"))?;
-    Ok(MissionSetup::from_scenario(&scenario))
-}
-
-/// Calls `f` with the `--set` overrides and `--seed` as one more (`seed = N`), in the order
-/// applied, as the borrowed pairs the scenario loaders take.
-fn with_override_pairs<T>(
-    seed: Option<u64>,
-    overrides: &[(String, String)],
-    f: impl FnOnce(&[(&str, &str)]) -> T,
-) -> T {
-    let seed = seed.map(|s| s.to_string());
-    let mut pairs: Vec<(&str, &str)> = overrides
-        .iter()
-        .map(|(k, v)| (k.as_str(), v.as_str()))
-        .collect();
-    pairs.extend(seed.as_deref().map(|s| ("seed", s)));
-    f(&pairs)
-}
-
-/// Whether `e` is a legal mission that could not be planned or flown (a leg without a path,
-/// a trajectory that cannot be built): exit code 1, not 2.
-pub fn is_mission_failure(e: &anyhow::Error) -> bool {
-    e.chain().any(|c| {
-        matches!(
-            c.downcast_ref::<MissionError>(),
-            Some(MissionError::Planning { .. } | MissionError::Trajectory { .. })
-        )
-    })
-}
-
 /// Whether `e` comes from writing to a closed pipe (`skyrelay plan … | head`).
 pub fn is_broken_pipe(e: &anyhow::Error) -> bool {
     e.chain().any(|c| {
         c.downcast_ref::<std::io::Error>()
             .is_some_and(|io| io.kind() == std::io::ErrorKind::BrokenPipe)
     })
-}
-
-/// Builds the tokio runtime of a run: current-thread with paused (virtual) time by default.
-pub fn runtime(flavor: RuntimeFlavor) -> anyhow::Result<tokio::runtime::Runtime> {
-    let rt = match flavor {
-        RuntimeFlavor::CurrentThread => tokio::runtime::Builder::new_current_thread()
-            .enable_time()
-            .start_paused(true)
-            .build(),
-        RuntimeFlavor::MultiThread => tokio::runtime::Builder::new_multi_thread()
-            .enable_time()
-            .build(),
-    };
-    rt.context("building the tokio runtime")
-}
-
-/// Runs `setup` through the actors on a fresh runtime and fills the wall-time field.
-pub fn run_blocking(
-    setup: &MissionSetup,
-    flavor: RuntimeFlavor,
-    options: &RunOptions,
-) -> anyhow::Result<ActorRun> {
-    let rt = runtime(flavor)?;
-    let t0 = Instant::now();
-    let mut run = rt.block_on(run_mission(setup, options))?;
-    run.summary.wall.run_s = Some(t0.elapsed().as_secs_f64());
-    Ok(run)
 }
 
 /// `skyrelay run`.

@@ -22,7 +22,9 @@
 //! * [`clock`]: `--realtime` pacing against the wall clock (outside the simulated results).
 //! * [`uav`], [`estimator`], [`coordinator`], [`planner`], [`recorder_actor`]: the actors, each
 //!   a thin wrapper around one core object of [`skyrelay::mission`].
-//! * [`cli`], [`commands`], [`report`]: the `skyrelay` binary's arguments, commands and tables.
+//! * [`cli`], [`commands`], [`report`]: the `skyrelay` binary's arguments, commands and tables;
+//!   [`launch`]: loading a scenario and flying it, shared by the commands, the sweep and the
+//!   harness.
 //! * [`harness`]: deterministic-clock tests of your own: step a mission, read its state and
 //!   events, inject messages, hold links, add faults, compare digests; proptest strategies
 //!   for scenarios ([`harness::cases`]).
@@ -39,6 +41,7 @@ pub mod coordinator;
 pub mod driver;
 pub mod estimator;
 pub mod harness;
+pub mod launch;
 pub mod logging;
 pub mod planner;
 pub mod protocol;

@@ -13,7 +13,7 @@
 use glam::DVec3;
 
 use super::*;
-use crate::dynamics::{ActuatorCommand, Disturbance, step};
+use crate::dynamics::{ActuatorCommand, Disturbance, QuadrotorParams, step};
 use crate::golden::{assert_golden, row_major};
 
 const M: f64 = 0.3;

@@ -25,22 +25,11 @@ use rand::Rng;
 use rand_chacha::ChaCha8Rng;
 use serde::Serialize;
 
+pub use super::link_profile::LinkProfile;
+
 use super::clock::tick_holds;
 use super::protocol::RadioMessage;
 use crate::fault::{Direction, Fault, FaultKind, LossModel, Window, fault_rng};
-
-/// The radio characteristics of one UAV's link (both directions, and its estimator's).
-#[derive(Debug, Clone, PartialEq, Default)]
-pub struct LinkProfile {
-    /// One-way latency [s].
-    pub latency_s: f64,
-    /// Half-width of the uniform jitter added to the latency [s].
-    pub jitter_s: f64,
-    /// Probability that a message is lost, in `[0, 1]`.
-    pub loss: f64,
-    /// Intervals `[start_s, end_s)` during which nothing sent on this link arrives.
-    pub outages_s: Vec<(f64, f64)>,
-}
 
 /// Counters of what the radio did.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize)]

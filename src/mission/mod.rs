@@ -18,6 +18,7 @@ pub mod clock;
 pub mod coordinator;
 pub mod estimator_unit;
 pub mod link;
+mod link_profile;
 pub mod lockstep;
 pub mod outcome;
 pub mod plain;

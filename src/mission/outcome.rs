@@ -10,7 +10,6 @@ use serde::Serialize;
 
 use super::planner::NoPlanner;
 use super::protocol::Phase;
-use super::referee::describe_offset;
 use super::safety::{ContactSummary, describe_contact};
 
 /// Why the mission ended.
@@ -466,6 +465,17 @@ impl std::fmt::Display for Cause {
             }
             Cause::Stopped => write!(f, "the run was stopped before the mission ended"),
         }
+    }
+}
+
+/// "1.09 m below", "0.40 m above" or "2.31 m from" (NED offset of a UAV from a point).
+pub fn describe_offset(d_ned: DVec3) -> String {
+    let len = d_ned.length();
+    if d_ned.z.abs() >= 0.7 * len && len > 0.0 {
+        let dir = if d_ned.z > 0.0 { "below" } else { "above" };
+        format!("{:.2} m {dir}", d_ned.z.abs())
+    } else {
+        format!("{len:.2} m from")
     }
 }
 

@@ -150,9 +150,9 @@ impl SimBuilder {
     /// The setup the mission will fly (loaded, overridden, edited), without planning it.
     pub fn load(&mut self) -> anyhow::Result<MissionSetup> {
         let mut setup = match &self.source {
-            Source::File(path) => crate::commands::load_setup(path, self.seed, &self.overrides)?,
+            Source::File(path) => crate::launch::load_setup(path, self.seed, &self.overrides)?,
             Source::Toml { text, name } => {
-                crate::commands::load_setup_text(text, name, self.seed, &self.overrides)?
+                crate::launch::load_setup_text(text, name, self.seed, &self.overrides)?
             }
             Source::Setup(setup) => {
                 anyhow::ensure!(

@@ -1,24 +1,24 @@
-//! The recorder's state while recording ([`Active`]): the stream, the scene and the buffers
-//! the rooms fill and send ([`columns`](super::columns): the frames; [`events`](super::events):
-//! the text log, plot markers and event tabs; [`scene`](super::scene): plans and contacts).
-//! Building it logs the static scene and the series styles; it also notes when a live viewer
-//! went away.
+//! The recorder's state while recording ([`Active`]): the stream, the scene and what the rooms
+//! buffer and send ([`columns`](super::columns): the frames; [`events`](super::events): the
+//! text log, plot markers and event tabs; [`scene`](super::scene): the static scene, plans and
+//! contacts). Each room knows only its own buffers; this file hands every record to the rooms
+//! that need it and fixes the order in which they send. Building it logs the static scene and
+//! the series styles; it also notes when a live viewer went away.
 
-use std::collections::BTreeMap;
 use std::sync::Arc;
 use std::sync::atomic::{AtomicBool, Ordering};
 
 use rerun::RecordingStream;
 
-use super::blueprint::{EventTab, LayoutBuild};
-use super::buffers::Series;
-use super::columns::{PayloadChannels, UavChannels, link_series, pair_distance_series};
-use super::events::{EventBuffer, MarkBuffer};
+use super::blueprint::EventTab;
+use super::blueprint_messages::LayoutBuild;
+use super::columns::Frames;
+use super::error::RecorderError;
+use super::events::{EventLog, opened_on};
 use super::layout::Layout;
-use super::records::SceneRecord;
-use super::scene::log_static_scene;
-use super::style::{style_distance, style_links, style_uav_series};
-use super::{RecorderError, RecorderOptions};
+use super::options::RecorderOptions;
+use super::records::{ContactRecord, EventRecord, FrameRecord, PlanRecord, SceneRecord};
+use super::scene::{draw_contact, log_static_scene, record_plan};
 
 /// The recorder's state while recording.
 #[derive(Debug)]
@@ -27,7 +27,7 @@ pub(super) struct Active {
     pub(super) scene: SceneRecord,
     /// Raised by the live viewer's sink when the viewer went away.
     pub(super) viewer_lost: Option<Arc<AtomicBool>>,
-    /// The default layout went out at the start (a live viewer is among the sinks).
+    /// The default layout went out at the start.
     pub(super) layout_sent: bool,
     /// The layout with the event tabs, being built since the payload was put down for good.
     pub(super) layout_build: Option<LayoutBuild>,
@@ -35,32 +35,16 @@ pub(super) struct Active {
     pub(super) tabs_sent: Option<Vec<EventTab>>,
     /// Time of the last frame sent before the loss was noticed [s].
     pub(super) viewer_lost_at: Option<f64>,
-    /// Markers per entity path.
-    pub(super) marks: BTreeMap<String, MarkBuffer>,
-    /// Attach and release times of each UAV [s], for the event tabs.
-    pub(super) attaches: Vec<Vec<f64>>,
-    pub(super) releases: Vec<Vec<f64>>,
-    pub(super) contacts: usize,
-    pub(super) options: RecorderOptions,
-    pub(super) layout: Layout,
-    pub(super) steps: Vec<i64>,
-    pub(super) times: Vec<f64>,
-    pub(super) uavs: Vec<UavChannels>,
-    pub(super) movers: Vec<Vec<[f32; 3]>>,
-    /// Latency of every link [ms], one series per link.
-    pub(super) latency: Option<Series>,
-    /// Dropped messages of every link, one series per link.
-    pub(super) dropped: Option<Series>,
-    /// Distance of every UAV pair [m], one series per pair.
-    pub(super) distance: Option<Series>,
-    pub(super) payload: Option<PayloadChannels>,
-    pub(super) events: BTreeMap<String, EventBuffer>,
-    /// Frames recorded so far.
-    pub(super) frames: u64,
+    options: RecorderOptions,
+    layout: Layout,
+    frames: Frames,
+    log: EventLog,
+    /// Contacts drawn so far.
+    contacts: usize,
     /// Time of the newest frame [s].
-    pub(super) last_time_s: f64,
+    last_time_s: f64,
     /// Time of the newest frame sent to the sinks [s].
-    pub(super) flushed_until_s: f64,
+    flushed_until_s: f64,
 }
 
 impl Active {
@@ -72,32 +56,7 @@ impl Active {
         options: RecorderOptions,
     ) -> Result<Self, RecorderError> {
         log_static_scene(&rec, scene, &layout, &options)?;
-
-        let mut uavs = Vec::with_capacity(scene.uavs.len());
-        for (i, info) in scene.uavs.iter().enumerate() {
-            let ch = UavChannels::new(&layout, i, info);
-            style_uav_series(&rec, &ch, i)?;
-            uavs.push(ch);
-        }
-
-        let distance = pair_distance_series(&layout);
-        if let Some(series) = &distance {
-            style_distance(&rec, series, scene, &layout)?;
-        }
-
-        let (latency, dropped) = match link_series(scene, &layout) {
-            Some((latency, dropped)) => {
-                style_links(&rec, &latency, &dropped, scene)?;
-                (Some(latency), Some(dropped))
-            }
-            None => (None, None),
-        };
-
-        let payload = scene
-            .payload_half_extents_m
-            .map(|_| PayloadChannels::new(&layout));
-
-        let n = scene.uavs.len();
+        let frames = Frames::new(&rec, scene, &layout)?;
         Ok(Self {
             rec,
             scene: scene.clone(),
@@ -106,25 +65,69 @@ impl Active {
             layout_build: None,
             tabs_sent: None,
             viewer_lost_at: None,
-            marks: BTreeMap::new(),
-            attaches: vec![Vec::new(); n],
-            releases: vec![Vec::new(); n],
+            log: EventLog::new(scene.uavs.len()),
+            frames,
             contacts: 0,
-            layout,
-            steps: Vec::new(),
-            times: Vec::new(),
-            uavs,
-            movers: vec![Vec::new(); scene.moving_obstacles.len()],
-            latency,
-            dropped,
-            distance,
-            payload,
-            events: BTreeMap::new(),
-            frames: 0,
             last_time_s: 0.0,
             flushed_until_s: 0.0,
+            layout,
             options,
         })
+    }
+
+    /// Buffers one frame; every [`RecorderOptions::flush_every_frames`] frames everything
+    /// buffered is sent, and a layout built since the last flush goes out behind its frames.
+    pub(super) fn record_frame(&mut self, frame: &FrameRecord) -> Result<(), RecorderError> {
+        self.frames
+            .push(frame, &self.options, &self.layout, &mut self.log)?;
+        self.last_time_s = frame.time_s;
+        if self.frames.buffered() >= self.options.flush_every_frames {
+            self.flush()?;
+            self.send_built_layout()?;
+        }
+        Ok(())
+    }
+
+    /// Buffers one event (text log, markers, the attach and release times of the tabs).
+    pub(super) fn record_event(&mut self, event: &EventRecord) {
+        let marks = event.uav.and_then(|i| self.frames.mark_values(i));
+        self.log.record(event, &self.layout, marks);
+    }
+
+    /// Draws a plan, at its time.
+    pub(super) fn record_plan(&mut self, plan: &PlanRecord) -> Result<(), RecorderError> {
+        record_plan(&self.rec, &self.scene, &self.layout, &self.options, plan)
+    }
+
+    /// Draws a contact marker and logs the contact's event.
+    pub(super) fn record_contact(
+        &mut self,
+        contact: &ContactRecord,
+        event: &EventRecord,
+    ) -> Result<(), RecorderError> {
+        draw_contact(&self.rec, &self.scene, contact, self.contacts)?;
+        self.contacts += 1;
+        self.record_event(event);
+        Ok(())
+    }
+
+    /// Sends every buffer: the frames' columns, then the markers and the text log.
+    pub(super) fn flush(&mut self) -> Result<(), RecorderError> {
+        self.note_viewer_loss();
+        self.frames.send(&self.rec, &self.layout)?;
+        self.log.send(&self.rec)?;
+        self.flushed_until_s = self.last_time_s;
+        Ok(())
+    }
+
+    /// Release times of each UAV so far [s].
+    pub(super) fn releases(&self) -> &[Vec<f64>] {
+        self.log.releases()
+    }
+
+    /// The event tabs so far, the one the recording opens on first.
+    pub(super) fn tabs(&self) -> Vec<EventTab> {
+        opened_on(self.options.open_on, self.log.tabs(&self.scene))
     }
 
     /// Sends the layout being built, once it is (waits for it).

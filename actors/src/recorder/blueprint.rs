@@ -1,34 +1,24 @@
 //! The default viewer layout: the 3D scene and the event log on the left, the report's time
-//! series on the right, one tab per pickup and per handover zoomed to it.
-//!
-//! The Rust blueprint API of rerun 0.36 builds containers and views but has no setter for a
-//! time-series, 3D or text-log view's properties (`TimeAxis`, `PlotLegend`, `EyeControls3D`,
-//! `TextLogColumns`; `View::add_property` is crate-private). The viewer reads a view's property
-//! `P` from the blueprint entity `view/<view id>/P`, so [`send_blueprint`] captures the
-//! blueprint's messages, appends the properties in the same blueprint store, and sends them all
-//! before the activation command. Without a `TimeAxis` the 0.36 viewer opens a plot on a window
-//! of about 50 s around the time cursor; the event tabs set theirs to a window around the event.
+//! series on the right, one tab per pickup and per handover zoomed to it. The view properties
+//! the blueprint API cannot set are kept beside it ([`Property`]); sending both is
+//! [`blueprint_messages`](super::blueprint_messages)'.
 
 use rerun::blueprint::components::{Corner2D, Eye3DKind, PanelState, PlayState};
 use rerun::blueprint::{
-    Blueprint, BlueprintActivation, BlueprintPanel, ContainerLike, Horizontal, SelectionPanel,
-    Spatial3DView, Tabs, TextLogView, TimePanel, TimeSeriesView, Vertical,
+    Blueprint, BlueprintPanel, ContainerLike, Horizontal, SelectionPanel, Spatial3DView, Tabs,
+    TextLogView, TimePanel, TimeSeriesView, Vertical,
 };
 use rerun::datatypes::{TimeInt, TimeRange, TimeRangeBoundary, VisibleTimeRange};
-use rerun::external::re_log_types::{ArrowMsg, BlueprintActivationCommand};
 use rerun::external::re_sdk_types::blueprint::archetypes::{
     EyeControls3D, PlotLegend, TextLogColumns, TimeAxis, VisibleTimeRanges,
 };
 use rerun::external::re_sdk_types::blueprint::datatypes::{TextLogColumn, TextLogColumnKind};
-use rerun::log::LogMsg;
-use rerun::time::TimelineName;
-use rerun::{AsComponents, RecordingStream, RecordingStreamBuilder, SeriesLines, StoreKind};
+use rerun::{AsComponents, SeriesLines};
 
 use super::display::enu;
 use super::layout::{DETAILS, EVENTS, Layout, WORLD};
+use super::options::{SIM_TIME, STEP};
 use super::records::SceneRecord;
-use super::sink::{APPLICATION_ID, RecorderError};
-use super::{SIM_TIME, STEP};
 
 /// The x-axis range of every plot: the whole timeline, however long the run.
 pub fn whole_run() -> TimeRange {
@@ -65,7 +55,7 @@ pub struct EventTab {
 }
 
 /// A view property to send: `view/<id>/<name>` and its archetype.
-type Property = (String, Box<dyn AsComponents>);
+pub(super) type Property = (String, Box<dyn AsComponents>);
 
 /// Makes the views and keeps the properties each needs.
 #[derive(Default)]
@@ -146,148 +136,22 @@ pub fn default_blueprint(scene: &SceneRecord, tabs: &[EventTab]) -> Blueprint {
     build(scene, tabs, &mut Views::default())
 }
 
+/// [`default_blueprint`] for `scene` and `tabs`, with the view properties it needs.
+pub(super) fn default_blueprint_with_properties(
+    scene: &SceneRecord,
+    tabs: &[EventTab],
+) -> (Blueprint, Vec<Property>) {
+    let mut views = Views::default();
+    let blueprint = build(scene, tabs, &mut views);
+    (blueprint, views.properties)
+}
+
 /// The blueprint paths (`view/<id>`) of [`default_blueprint`]'s time-series views with their
 /// x-axis ranges.
 pub fn blueprint_plots(scene: &SceneRecord, tabs: &[EventTab]) -> Vec<(String, TimeRange)> {
     let mut views = Views::default();
     build(scene, tabs, &mut views);
     views.plots
-}
-
-/// Sends [`default_blueprint`] to `rec` (active and default), with every view's properties
-/// (see the module docs for why this goes around the API).
-pub fn send_blueprint(
-    scene: &SceneRecord,
-    tabs: &[EventTab],
-    rec: &RecordingStream,
-) -> Result<(), RecorderError> {
-    LayoutMessages::build(scene, tabs)?.send(rec);
-    Ok(())
-}
-
-/// A layout ready to send: the blueprint store's messages and the command that activates it.
-#[derive(Debug)]
-pub(super) struct LayoutMessages {
-    messages: Vec<LogMsg>,
-    activation: BlueprintActivationCommand,
-}
-
-impl LayoutMessages {
-    /// [`default_blueprint`] for `scene` and `tabs` as messages, with every view's properties.
-    pub(super) fn build(scene: &SceneRecord, tabs: &[EventTab]) -> Result<Self, RecorderError> {
-        let mut views = Views::default();
-        let blueprint = build(scene, tabs, &mut views);
-        // The blueprint's own messages, through a throw-away in-memory recording.
-        let (capture, storage) = RecordingStreamBuilder::new(APPLICATION_ID).memory()?;
-        blueprint.send(
-            &capture,
-            BlueprintActivation {
-                make_active: true,
-                make_default: true,
-            },
-        )?;
-        let mut messages = Vec::new();
-        let mut activation = None;
-        for msg in storage.take() {
-            match msg {
-                LogMsg::BlueprintActivationCommand(cmd) => activation = Some(cmd),
-                LogMsg::ArrowMsg(store, arrow) if store.kind() == StoreKind::Blueprint => {
-                    messages.push(LogMsg::ArrowMsg(store, without_wall_clock(&arrow)?));
-                }
-                m if m.store_id().kind() == StoreKind::Blueprint => messages.push(m),
-                _ => {} // the capture recording's own store info
-            }
-        }
-        let Some(activation) = activation else {
-            return Err(RecorderError::Input {
-                field: "blueprint",
-                problem: "rerun produced no blueprint activation".to_owned(),
-            });
-        };
-        // The view properties, in the same blueprint store.
-        let (props, prop_storage) = RecordingStreamBuilder::new(APPLICATION_ID)
-            .recording_id(activation.blueprint_id.recording_id().clone())
-            .blueprint()
-            .memory()?;
-        props.set_time_sequence(BLUEPRINT_TIMELINE, 0);
-        props.set_log_time_enabled(false);
-        for (path, property) in &views.properties {
-            props.log(path.as_str(), property.as_ref())?;
-        }
-        messages.extend(
-            prop_storage
-                .take()
-                .into_iter()
-                .filter(|m| matches!(m, LogMsg::ArrowMsg(..))),
-        );
-        Ok(Self {
-            messages,
-            activation,
-        })
-    }
-
-    /// Sends the layout to `rec`: the blueprint store, then its activation.
-    pub(super) fn send(self, rec: &RecordingStream) {
-        rec.send_blueprint(self.messages, self.activation);
-    }
-}
-
-/// A layout being built on a thread of its own while the run goes on. Building paper-test1's
-/// layout took 8–15 ms of the mission thread's wall time, mostly spent waiting: Rerun's
-/// blueprint API goes through three throw-away recording streams, each with threads of its
-/// own, a row per view and property. The recorder sends the result from its own thread, at a
-/// point fixed by the frames (the next batch, or [`super::Recorder::finish`]), so the file's
-/// order does not depend on the timing.
-#[derive(Debug)]
-pub(super) struct LayoutBuild {
-    tabs: Vec<EventTab>,
-    job: LayoutJob,
-}
-
-#[derive(Debug)]
-enum LayoutJob {
-    Running(std::thread::JoinHandle<Result<LayoutMessages, RecorderError>>),
-    /// Built at once (no thread could be started).
-    Done(Result<LayoutMessages, RecorderError>),
-}
-
-impl LayoutBuild {
-    /// Starts building the layout for `scene` and `tabs`.
-    pub(super) fn start(scene: &SceneRecord, tabs: Vec<EventTab>) -> Self {
-        let (thread_scene, thread_tabs) = (scene.clone(), tabs.clone());
-        let job = std::thread::Builder::new()
-            .name("skyrelay-layout".to_owned())
-            .spawn(move || LayoutMessages::build(&thread_scene, &thread_tabs))
-            .map_or_else(
-                |_| LayoutJob::Done(LayoutMessages::build(scene, &tabs)),
-                LayoutJob::Running,
-            );
-        Self { tabs, job }
-    }
-
-    /// The event tabs the layout is built with.
-    pub(super) fn tabs(&self) -> &[EventTab] {
-        &self.tabs
-    }
-
-    /// Waits for the layout. A panic of the building thread becomes an error (a recording's
-    /// trouble is a warning, never the run's end; and this may run in a `Drop`).
-    pub(super) fn wait(self) -> Result<LayoutMessages, RecorderError> {
-        match self.job {
-            LayoutJob::Running(handle) => handle.join().unwrap_or_else(|panic| {
-                let what = panic
-                    .downcast_ref::<&str>()
-                    .map(|s| (*s).to_owned())
-                    .or_else(|| panic.downcast_ref::<String>().cloned())
-                    .unwrap_or_default();
-                Err(RecorderError::Input {
-                    field: "blueprint",
-                    problem: format!("building the layout panicked: {what}"),
-                })
-            }),
-            LayoutJob::Done(result) => result,
-        }
-    }
 }
 
 /// A visible time range from the start of the run up to the time cursor, on both timelines
@@ -301,26 +165,6 @@ fn up_to_cursor() -> VisibleTimeRanges {
         timeline: timeline.into(),
         range,
     }))
-}
-
-/// The timeline the viewer reads a blueprint on.
-const BLUEPRINT_TIMELINE: &str = "blueprint";
-
-/// A blueprint chunk on the `blueprint` timeline alone. Rerun's blueprint API also stamps each
-/// chunk with the wall clock (`log_time`): that made two runs' layouts differ, and doubled the
-/// columns of the blueprint's index in the file's footer, which is written after the run. The
-/// column is dropped from the chunk's Arrow batch as it is (no decoding).
-fn without_wall_clock(arrow: &ArrowMsg) -> Result<ArrowMsg, RecorderError> {
-    let schema = arrow.batch.schema();
-    let log_time = TimelineName::log_time();
-    let keep: Vec<usize> = (0..schema.fields().len())
-        .filter(|&i| schema.field(i).name() != log_time.as_str())
-        .collect();
-    Ok(ArrowMsg {
-        chunk_id: arrow.chunk_id,
-        batch: arrow.batch.project(&keep)?,
-        on_release: None,
-    })
 }
 
 /// A camera 7 m from `target` (ENU), from south-west and above.

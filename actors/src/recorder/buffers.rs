@@ -13,7 +13,8 @@ use rerun::{
     SerializedComponentBatch, SerializedComponentColumn, SeriesLines, TimeColumn,
 };
 
-use super::{RecorderError, RecorderOptions, SIM_TIME, STEP};
+use super::error::RecorderError;
+use super::options::{RecorderOptions, SIM_TIME, STEP};
 
 /// One entity of `width` scalars per row. A dense series has a row every frame and shares the
 /// batch's time columns; a sparse one ([`Series::sparse`]) keeps the times of its own rows

@@ -1,56 +1,73 @@
 //! The per-frame time series, buffered and sent in columns: each UAV's pose, plots (position,
 //! errors, mass, inputs, velocity, acceleration, yaw), trail and label; the payload's pose, trail
 //! and holder label; the movers' poses; the distance of every UAV pair; every link's latency and
-//! dropped messages. [`Active::flush`] sends them every
-//! [`RecorderOptions::flush_every_frames`](super::RecorderOptions::flush_every_frames) frames,
-//! with the markers and the text log of [`events`](super::events).
+//! dropped messages ([`Frames`]). The recorder sends them every
+//! [`RecorderOptions::flush_every_frames`] frames, with the markers and the text log of
+//! [`events`](super::events).
 
-use rerun::{Boxes3D, Color, Points3D, Transform3D};
+use rerun::{Boxes3D, Color, Points3D, RecordingStream, Transform3D};
 
-use super::RecorderError;
-use super::active::Active;
 use super::buffers::{Series, TimedRows, Trail, send_in_time_order, step_i64, time_columns};
 use super::display::{attitude_quaternion, enu, enu_f64};
+use super::error::RecorderError;
+use super::events::EventLog;
 use super::layout::{self, Layout};
+use super::options::RecorderOptions;
 use super::records::{EventKind, EventLevel, EventRecord, FrameRecord, SceneRecord, UavInfo};
-use super::style::uav_color;
+use super::style::{UavSeries, style_distance, style_links, style_uav_series, uav_color};
+
+/// Every per-frame buffer, from one flush to the next.
+#[derive(Debug)]
+pub(super) struct Frames {
+    steps: Vec<i64>,
+    times: Vec<f64>,
+    uavs: Vec<UavChannels>,
+    movers: Vec<Vec<[f32; 3]>>,
+    /// Latency of every link [ms], one series per link.
+    latency: Option<Series>,
+    /// Dropped messages of every link, one series per link.
+    dropped: Option<Series>,
+    /// Distance of every UAV pair [m], one series per pair.
+    distance: Option<Series>,
+    payload: Option<PayloadChannels>,
+}
 
 /// Per-UAV buffers.
 #[derive(Debug)]
-pub(super) struct UavChannels {
-    pub(super) name: String,
-    pub(super) pose_path: String,
-    pub(super) translations: Vec<[f32; 3]>,
-    pub(super) rotations: Vec<rerun::Quaternion>,
+struct UavChannels {
+    name: String,
+    pose_path: String,
+    translations: Vec<[f32; 3]>,
+    rotations: Vec<rerun::Quaternion>,
     /// Desired and actual x, y, z (ENU) [m].
-    pub(super) position: Series,
+    position: Series,
     /// Position [m], velocity [m/s] (ENU) and attitude [rad] errors.
-    pub(super) errors: Series,
+    errors: Series,
     /// True and estimated total mass [kg].
-    pub(super) mass: Series,
+    mass: Series,
     /// Thrust u_T [N] and body torques τ_b [N m].
-    pub(super) inputs: Series,
+    inputs: Series,
     /// Desired and actual velocity (ENU) [m/s].
-    pub(super) velocity: Series,
+    velocity: Series,
     /// Desired and actual acceleration and their difference (ENU) [m/s²]; sparse (the actual
     /// acceleration is the backward difference of the velocity between two frames).
-    pub(super) acceleration: Series,
+    acceleration: Series,
     /// ψ_d, ψ [rad], yaw-rate error [rad/s], yaw-acceleration error [rad/s²]; sparse (ψ̈ is the
     /// backward difference of ψ̇ between two frames).
-    pub(super) yaw: Series,
+    yaw: Series,
     /// Time [s], velocity (ENU) [m/s] and yaw rate [rad/s] of the previous frame.
-    pub(super) previous: Option<(f64, [f64; 3], f64)>,
+    previous: Option<(f64, [f64; 3], f64)>,
     /// The value each marked plot shows now: z up [m], e_p z [m], estimated mass [kg], u_T [N].
-    pub(super) mark_values: [f64; 4],
-    pub(super) trail: Trail,
-    pub(super) phase: Option<String>,
-    pub(super) holds_payload: Option<bool>,
-    pub(super) labels: TimedRows<String>,
+    mark_values: [f64; 4],
+    trail: Trail,
+    phase: Option<String>,
+    holds_payload: Option<bool>,
+    labels: TimedRows<String>,
 }
 
 /// The payload's buffers.
 #[derive(Debug)]
-pub(super) struct PayloadChannels {
+struct PayloadChannels {
     translations: Vec<[f32; 3]>,
     trail: Trail,
     holder: Option<Option<usize>>,
@@ -59,7 +76,7 @@ pub(super) struct PayloadChannels {
 
 impl UavChannels {
     /// Empty buffers for UAV `i`.
-    pub(super) fn new(layout: &Layout, i: usize, info: &UavInfo) -> Self {
+    fn new(layout: &Layout, i: usize, info: &UavInfo) -> Self {
         Self {
             name: info.name.clone(),
             pose_path: layout.uav(i),
@@ -82,9 +99,25 @@ impl UavChannels {
     }
 }
 
+impl UavChannels {
+    /// Its plotted series, for their styles.
+    fn series(&self) -> UavSeries<'_> {
+        UavSeries {
+            name: &self.name,
+            position: &self.position,
+            errors: &self.errors,
+            mass: &self.mass,
+            inputs: &self.inputs,
+            velocity: &self.velocity,
+            acceleration: &self.acceleration,
+            yaw: &self.yaw,
+        }
+    }
+}
+
 impl PayloadChannels {
     /// Empty buffers for the payload.
-    pub(super) fn new(layout: &Layout) -> Self {
+    fn new(layout: &Layout) -> Self {
         Self {
             translations: Vec::new(),
             trail: Trail::new(layout.payload_trail(), Color::from_rgb(240, 150, 30), 1.5),
@@ -95,7 +128,7 @@ impl PayloadChannels {
 }
 
 /// The distance of every UAV pair, one series per pair; `None` without pairs.
-pub(super) fn pair_distance_series(layout: &Layout) -> Option<Series> {
+fn pair_distance_series(layout: &Layout) -> Option<Series> {
     if layout.pairs.is_empty() {
         None
     } else {
@@ -105,7 +138,7 @@ pub(super) fn pair_distance_series(layout: &Layout) -> Option<Series> {
 
 /// Every link's latency (sparse) and dropped messages, one series per link; `None` without
 /// links.
-pub(super) fn link_series(scene: &SceneRecord, layout: &Layout) -> Option<(Series, Series)> {
+fn link_series(scene: &SceneRecord, layout: &Layout) -> Option<(Series, Series)> {
     if scene.links.is_empty() {
         None
     } else {
@@ -116,7 +149,59 @@ pub(super) fn link_series(scene: &SceneRecord, layout: &Layout) -> Option<(Serie
     }
 }
 
-impl Active {
+impl Frames {
+    /// Empty buffers for `scene`; sends the series' styles (names, colours, widths).
+    pub(super) fn new(
+        rec: &RecordingStream,
+        scene: &SceneRecord,
+        layout: &Layout,
+    ) -> Result<Self, RecorderError> {
+        let mut uavs = Vec::with_capacity(scene.uavs.len());
+        for (i, info) in scene.uavs.iter().enumerate() {
+            let ch = UavChannels::new(layout, i, info);
+            style_uav_series(rec, &ch.series(), i)?;
+            uavs.push(ch);
+        }
+
+        let distance = pair_distance_series(layout);
+        if let Some(series) = &distance {
+            style_distance(rec, series, scene, layout)?;
+        }
+
+        let (latency, dropped) = match link_series(scene, layout) {
+            Some((latency, dropped)) => {
+                style_links(rec, &latency, &dropped, scene)?;
+                (Some(latency), Some(dropped))
+            }
+            None => (None, None),
+        };
+
+        let payload = scene
+            .payload_half_extents_m
+            .map(|_| PayloadChannels::new(layout));
+        Ok(Self {
+            steps: Vec::new(),
+            times: Vec::new(),
+            uavs,
+            movers: vec![Vec::new(); scene.moving_obstacles.len()],
+            latency,
+            dropped,
+            distance,
+            payload,
+        })
+    }
+
+    /// Frames buffered since the last [`Frames::send`].
+    pub(super) fn buffered(&self) -> usize {
+        self.steps.len()
+    }
+
+    /// What UAV `uav`'s marked plots show now (z up [m], e_p z [m], estimated mass [kg],
+    /// u_T [N]): where an event's markers go.
+    pub(super) fn mark_values(&self, uav: usize) -> Option<[f64; 4]> {
+        self.uavs.get(uav).map(|ch| ch.mark_values)
+    }
+
     fn check_frame(&self, frame: &FrameRecord) -> Result<(), RecorderError> {
         let mismatch = |field, got: usize, want: usize, what: &str| {
             Err(RecorderError::Input {
@@ -170,7 +255,14 @@ impl Active {
         Ok(())
     }
 
-    pub(super) fn record_frame(&mut self, frame: &FrameRecord) -> Result<(), RecorderError> {
+    /// Buffers one frame; a UAV's phase change becomes an event of that UAV in `log`.
+    pub(super) fn push(
+        &mut self,
+        frame: &FrameRecord,
+        options: &RecorderOptions,
+        layout: &Layout,
+        log: &mut EventLog,
+    ) -> Result<(), RecorderError> {
         self.check_frame(frame)?;
         let (step, t) = (frame.step, frame.time_s);
         self.steps.push(step_i64(step));
@@ -216,7 +308,7 @@ impl Active {
             }
             ch.previous = Some((t, v, psi_dot));
             ch.mark_values = [z, epz, s.estimated_mass_kg, s.thrust_n];
-            ch.trail.sample(step, t, p, &self.options);
+            ch.trail.sample(step, t, p, options);
 
             if ch.holds_payload != Some(s.holds_payload) {
                 ch.holds_payload = Some(s.holds_payload);
@@ -247,12 +339,12 @@ impl Active {
                     kind: EventKind::Other,
                     uav: Some(i),
                 };
-                self.record_event(&event);
+                log.record(&event, layout, self.mark_values(i));
             }
         }
 
         if let Some(series) = self.distance.as_mut() {
-            for &(a, b) in &self.layout.pairs {
+            for &(a, b) in &layout.pairs {
                 let d = frame.uavs[a]
                     .position_ned
                     .distance(frame.uavs[b].position_ned);
@@ -274,7 +366,7 @@ impl Active {
         }
         if let (Some(ch), Some(p)) = (self.payload.as_mut(), frame.payload) {
             ch.translations.push(enu(p.position_ned));
-            ch.trail.sample(step, t, enu(p.position_ned), &self.options);
+            ch.trail.sample(step, t, enu(p.position_ned), options);
             if ch.holder != Some(p.holder) {
                 ch.holder = Some(p.holder);
                 let label = match p.holder {
@@ -287,21 +379,15 @@ impl Active {
                 ch.labels.push(step, t, label);
             }
         }
-
-        self.frames += 1;
-        self.last_time_s = t;
-        if self.steps.len() >= self.options.flush_every_frames {
-            self.flush()?;
-            // A layout built since the last flush goes out behind its frames.
-            self.send_built_layout()?;
-        }
         Ok(())
     }
 
     /// Sends every buffer as columns.
-    pub(super) fn flush(&mut self) -> Result<(), RecorderError> {
-        self.note_viewer_loss();
-        let rec = &self.rec;
+    pub(super) fn send(
+        &mut self,
+        rec: &RecordingStream,
+        layout: &Layout,
+    ) -> Result<(), RecorderError> {
         let rows = self.steps.len();
         let times = time_columns(&self.steps, &self.times);
         self.steps.clear();
@@ -346,7 +432,7 @@ impl Active {
                 let columns = Transform3D::update_fields()
                     .with_many_translation(buf.drain(..))
                     .columns_of_unit_batches()?;
-                send_in_time_order(rec, self.layout.mover(i), times.clone(), columns)?;
+                send_in_time_order(rec, layout.mover(i), times.clone(), columns)?;
             }
         }
         if let Some(ch) = self.payload.as_mut() {
@@ -375,8 +461,6 @@ impl Active {
                 )?;
             }
         }
-        self.flush_events()?;
-        self.flushed_until_s = self.last_time_s;
         Ok(())
     }
 }

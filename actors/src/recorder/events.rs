@@ -3,32 +3,61 @@
 //! release times behind the per-pickup and per-handover tabs, and which tab the recording opens
 //! on.
 
-use rerun::{Scalars, TextLog};
+use std::collections::BTreeMap;
 
-use super::OpenOn;
-use super::RecorderError;
-use super::active::Active;
+use rerun::{RecordingStream, Scalars, TextLog};
+
 use super::blueprint::EventTab;
 use super::buffers::{TimedRows, send_static};
+use super::error::RecorderError;
 use super::layout::{self, Layout};
-use super::records::{EventKind, EventLevel, EventRecord, PointKind};
+use super::options::OpenOn;
+use super::records::{EventKind, EventLevel, EventRecord, PointKind, SceneRecord};
 use super::style::{mark_style, text_log_level};
+
+/// The text log and the event markers, from one flush to the next, and the attach and
+/// release times behind the event tabs.
+#[derive(Debug)]
+pub(super) struct EventLog {
+    /// Text-log rows per entity path.
+    events: BTreeMap<String, EventBuffer>,
+    /// Markers per entity path.
+    marks: BTreeMap<String, MarkBuffer>,
+    /// Attach and release times of each UAV [s], for the event tabs.
+    attaches: Vec<Vec<f64>>,
+    releases: Vec<Vec<f64>>,
+}
 
 /// The text-log rows of one entity.
 #[derive(Debug)]
-pub(super) struct EventBuffer {
+struct EventBuffer {
     rows: TimedRows<(rerun::TextLogLevel, String)>,
 }
 
 /// The markers of one kind on one plot of one UAV.
 #[derive(Debug, Default)]
-pub(super) struct MarkBuffer {
+struct MarkBuffer {
     styled: bool,
     kind: EventKind,
     rows: TimedRows<f64>,
 }
 
-impl Active {
+impl EventLog {
+    /// Empty, for `uavs` UAVs.
+    pub(super) fn new(uavs: usize) -> Self {
+        Self {
+            events: BTreeMap::new(),
+            marks: BTreeMap::new(),
+            attaches: vec![Vec::new(); uavs],
+            releases: vec![Vec::new(); uavs],
+        }
+    }
+
+    /// Release times of each UAV [s].
+    pub(super) fn releases(&self) -> &[Vec<f64>] {
+        &self.releases
+    }
+
     fn push_event(&mut self, path: &str, step: u64, time_s: f64, level: EventLevel, text: String) {
         self.events
             .entry(path.to_owned())
@@ -39,7 +68,14 @@ impl Active {
             .push(step, time_s, (text_log_level(level), text));
     }
 
-    pub(super) fn record_event(&mut self, event: &EventRecord) {
+    /// Buffers `event`'s text-log row and, for an event of a UAV with a marker, its markers
+    /// at `mark_values` (what that UAV's marked plots show now; `None`: no such UAV).
+    pub(super) fn record(
+        &mut self,
+        event: &EventRecord,
+        layout: &Layout,
+        mark_values: Option<[f64; 4]>,
+    ) {
         let source = event.source.as_deref();
         let path = if event.level >= EventLevel::Info {
             Layout::events(source)
@@ -52,7 +88,7 @@ impl Active {
         let (Some(uav), Some(name)) = (event.uav, event.kind.marker_name()) else {
             return;
         };
-        let Some(ch) = self.uavs.get(uav) else {
+        let Some(values) = mark_values else {
             return;
         };
         match event.kind {
@@ -60,9 +96,8 @@ impl Active {
             EventKind::Release => self.releases[uav].push(event.time_s),
             _ => {}
         }
-        let values = ch.mark_values;
         for (plot, value) in layout::MARK_PLOTS.iter().zip(values) {
-            let path = format!("{}/{name}", self.layout.marks(uav, plot));
+            let path = format!("{}/{name}", layout.marks(uav, plot));
             let buf = self.marks.entry(path).or_default();
             buf.kind = event.kind;
             buf.rows.push(event.step, event.time_s, value);
@@ -70,9 +105,8 @@ impl Active {
     }
 
     /// Sends the buffered markers (their style with the first batch) and text-log rows as
-    /// columns; the end of [`Active::flush`].
-    pub(super) fn flush_events(&mut self) -> Result<(), RecorderError> {
-        let rec = &self.rec;
+    /// columns; the end of every flush.
+    pub(super) fn send(&mut self, rec: &RecordingStream) -> Result<(), RecorderError> {
         for (path, buf) in &mut self.marks {
             if !buf.styled {
                 buf.styled = true;
@@ -109,9 +143,9 @@ impl Active {
     /// One tab per pickup (the first UAV's attaches) and per handover (UAV i's release and
     /// UAV i+1's attach), zoomed from 3 s before the first of its events to 10 s after the
     /// last (the pickup sag, the convergence, a shared hold).
-    pub(super) fn event_tabs(&self) -> Vec<EventTab> {
+    pub(super) fn tabs(&self, scene: &SceneRecord) -> Vec<EventTab> {
         let mut tabs = Vec::new();
-        let name = |i: usize| self.uavs[i].name.as_str();
+        let name = |i: usize| scene.uavs[i].name.as_str();
         for (j, &t) in self.attaches.first().into_iter().flatten().enumerate() {
             let suffix = if j == 0 {
                 String::new()
@@ -123,8 +157,7 @@ impl Active {
                 uavs: vec![0],
                 start_s: (t - 3.0).max(0.0),
                 end_s: t + 10.0,
-                focus_ned: self
-                    .scene
+                focus_ned: scene
                     .points
                     .iter()
                     .find(|p| p.kind == PointKind::Pickup)
@@ -132,7 +165,7 @@ impl Active {
                 opens: false,
             });
         }
-        for giver in 0..self.uavs.len().saturating_sub(1) {
+        for giver in 0..scene.uavs.len().saturating_sub(1) {
             let receiver = giver + 1;
             let Some(&attach) = self.attaches[receiver].first() else {
                 continue;
@@ -156,31 +189,31 @@ impl Active {
                 uavs: vec![giver, receiver],
                 start_s: (first - 3.0).max(0.0),
                 end_s: last + 10.0,
-                focus_ned: self.scene.handover_zones.get(giver).map(|z| z.center_ned),
+                focus_ned: scene.handover_zones.get(giver).map(|z| z.center_ned),
                 opens: false,
             });
         }
         tabs
     }
+}
 
-    /// `tabs` with the one [`RecorderOptions::open_on`](super::RecorderOptions::open_on) names
-    /// first (the viewer opens on the first tab), marked to get the camera.
-    pub(super) fn opened_on(&self, mut tabs: Vec<EventTab>) -> Vec<EventTab> {
-        let wanted = match self.options.open_on {
-            OpenOn::Overview => return tabs,
-            OpenOn::Pickup => tabs.iter().position(|t| t.name.starts_with("Pickup")),
-            OpenOn::Handover(n) => {
-                let prefix = format!("Handover {n} ");
-                tabs.iter().position(|t| t.name.starts_with(&prefix))
-            }
-        };
-        if let Some(i) = wanted {
-            let mut tab = tabs.remove(i);
-            tab.opens = true;
-            tabs.insert(0, tab);
-        } else {
-            tracing::warn!(open_on = ?self.options.open_on, "no such event in this run: the recording opens on the overview");
+/// `tabs` with the one `open_on` names ([`RecorderOptions::open_on`](super::RecorderOptions::open_on))
+/// first (the viewer opens on the first tab), marked to get the camera.
+pub(super) fn opened_on(open_on: OpenOn, mut tabs: Vec<EventTab>) -> Vec<EventTab> {
+    let wanted = match open_on {
+        OpenOn::Overview => return tabs,
+        OpenOn::Pickup => tabs.iter().position(|t| t.name.starts_with("Pickup")),
+        OpenOn::Handover(n) => {
+            let prefix = format!("Handover {n} ");
+            tabs.iter().position(|t| t.name.starts_with(&prefix))
         }
-        tabs
+    };
+    if let Some(i) = wanted {
+        let mut tab = tabs.remove(i);
+        tab.opens = true;
+        tabs.insert(0, tab);
+    } else {
+        tracing::warn!(open_on = ?open_on, "no such event in this run: the recording opens on the overview");
     }
+    tabs
 }

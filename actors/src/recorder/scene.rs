@@ -9,13 +9,13 @@ use rerun::{
 };
 use skyrelay::frames::ned_to_enu;
 
-use super::active::Active;
 use super::buffers::{send_row, send_static};
 use super::display::{enu, half_extents, yaw_quaternion};
+use super::error::RecorderError;
 use super::layout::{self, Layout};
-use super::records::{ContactRecord, EventKind, EventRecord, PlanRecord, SceneRecord, ShapeRecord};
+use super::options::RecorderOptions;
+use super::records::{ContactRecord, EventKind, PlanRecord, SceneRecord, ShapeRecord};
 use super::style::{mark_style, point_color, uav_color, uav_color_light, with_alpha};
-use super::{RecorderError, RecorderOptions};
 
 /// Logs everything that never changes, once, as static data.
 pub(super) fn log_static_scene(
@@ -180,109 +180,114 @@ fn log_shape(
     Ok(())
 }
 
-impl Active {
-    pub(super) fn record_plan(&mut self, plan: &PlanRecord) -> Result<(), RecorderError> {
-        if plan.uav >= self.uavs.len() {
-            return Err(RecorderError::Input {
-                field: "plan.uav",
-                problem: format!(
-                    "UAV index {} out of range (the scene has {} UAVs)",
-                    plan.uav,
-                    self.uavs.len()
-                ),
-            });
-        }
-        let root = self.layout.plan(plan.uav, plan.leg);
-        let (step, t) = (plan.step, plan.time_s);
-        let light = uav_color_light(plan.uav);
-        let label = if plan.label.is_empty() {
-            format!("{} leg {}", self.uavs[plan.uav].name, plan.leg)
-        } else {
-            format!(
-                "{} leg {}: {}",
-                self.uavs[plan.uav].name, plan.leg, plan.label
-            )
-        };
-        if plan.waypoints_ned.len() >= 2 {
-            let pts: Vec<[f32; 3]> = plan.waypoints_ned.iter().map(|&p| enu(p)).collect();
-            send_row(
-                &self.rec,
-                &format!("{root}/path"),
-                step,
-                t,
-                &LineStrips3D::new([pts.clone()])
-                    .with_colors([with_alpha(light, 110)])
-                    .with_radii([rerun::Radius::new_ui_points(0.75)]),
-            )?;
-            send_row(
-                &self.rec,
-                &format!("{root}/waypoints"),
-                step,
-                t,
-                &Points3D::new(pts)
-                    .with_colors([light])
-                    .with_radii([rerun::Radius::new_ui_points(3.0)]),
-            )?;
-        }
-        if plan.trajectory_ned.len() >= 2 {
-            let pts: Vec<[f32; 3]> = plan.trajectory_ned.iter().map(|&p| enu(p)).collect();
-            send_row(
-                &self.rec,
-                &format!("{root}/trajectory"),
-                step,
-                t,
-                // Planned: thin and light; the flown trail is thick and full colour.
-                &LineStrips3D::new([pts])
-                    .with_colors([with_alpha(light, 200)])
-                    .with_radii([rerun::Radius::new_ui_points(1.0)])
-                    // Shown on hover, not drawn: several legs would clutter the scene.
-                    .with_labels([label])
-                    .with_show_labels(false),
-            )?;
-        }
-        if self.options.record_tree && !plan.tree_edges_ned.is_empty() {
-            let strips: Vec<Vec<[f32; 3]>> = plan
-                .tree_edges_ned
-                .iter()
-                .map(|&(a, b)| vec![enu(a), enu(b)])
-                .collect();
-            send_row(
-                &self.rec,
-                &format!("{root}/tree"),
-                step,
-                t,
-                &LineStrips3D::new(strips)
-                    .with_colors([Color::from_unmultiplied_rgba(150, 150, 150, 110)])
-                    .with_radii([rerun::Radius::new_ui_points(0.5)]),
-            )?;
-        }
-        Ok(())
+/// Draws a planned path, its waypoints and its smoothed trajectory (and with `--record-tree`
+/// the RRT tree), visible from the plan's time on.
+pub(super) fn record_plan(
+    rec: &RecordingStream,
+    scene: &SceneRecord,
+    layout: &Layout,
+    options: &RecorderOptions,
+    plan: &PlanRecord,
+) -> Result<(), RecorderError> {
+    if plan.uav >= scene.uavs.len() {
+        return Err(RecorderError::Input {
+            field: "plan.uav",
+            problem: format!(
+                "UAV index {} out of range (the scene has {} UAVs)",
+                plan.uav,
+                scene.uavs.len()
+            ),
+        });
     }
-
-    pub(super) fn record_contact(
-        &mut self,
-        contact: &ContactRecord,
-        event: &EventRecord,
-    ) -> Result<(), RecorderError> {
-        let path = format!("{}/contacts/{:03}", layout::WORLD, self.contacts);
-        self.contacts += 1;
-        let label = format!(
-            "{}: contact with {}",
-            self.uavs.get(contact.uav).map_or("?", |u| u.name.as_str()),
-            contact.with
-        );
+    let root = layout.plan(plan.uav, plan.leg);
+    let (step, t) = (plan.step, plan.time_s);
+    let light = uav_color_light(plan.uav);
+    let label = if plan.label.is_empty() {
+        format!("{} leg {}", scene.uavs[plan.uav].name, plan.leg)
+    } else {
+        format!(
+            "{} leg {}: {}",
+            scene.uavs[plan.uav].name, plan.leg, plan.label
+        )
+    };
+    if plan.waypoints_ned.len() >= 2 {
+        let pts: Vec<[f32; 3]> = plan.waypoints_ned.iter().map(|&p| enu(p)).collect();
         send_row(
-            &self.rec,
-            &path,
-            contact.step,
-            contact.time_s,
-            &Points3D::new([enu(contact.position_ned)])
-                .with_colors([mark_style(EventKind::Contact).1])
-                .with_radii([rerun::Radius::new_ui_points(8.0)])
-                .with_labels([label])
-                .with_show_labels(true),
+            rec,
+            &format!("{root}/path"),
+            step,
+            t,
+            &LineStrips3D::new([pts.clone()])
+                .with_colors([with_alpha(light, 110)])
+                .with_radii([rerun::Radius::new_ui_points(0.75)]),
         )?;
-        self.record_event(event);
-        Ok(())
+        send_row(
+            rec,
+            &format!("{root}/waypoints"),
+            step,
+            t,
+            &Points3D::new(pts)
+                .with_colors([light])
+                .with_radii([rerun::Radius::new_ui_points(3.0)]),
+        )?;
     }
+    if plan.trajectory_ned.len() >= 2 {
+        let pts: Vec<[f32; 3]> = plan.trajectory_ned.iter().map(|&p| enu(p)).collect();
+        send_row(
+            rec,
+            &format!("{root}/trajectory"),
+            step,
+            t,
+            // Planned: thin and light; the flown trail is thick and full colour.
+            &LineStrips3D::new([pts])
+                .with_colors([with_alpha(light, 200)])
+                .with_radii([rerun::Radius::new_ui_points(1.0)])
+                // Shown on hover, not drawn: several legs would clutter the scene.
+                .with_labels([label])
+                .with_show_labels(false),
+        )?;
+    }
+    if options.record_tree && !plan.tree_edges_ned.is_empty() {
+        let strips: Vec<Vec<[f32; 3]>> = plan
+            .tree_edges_ned
+            .iter()
+            .map(|&(a, b)| vec![enu(a), enu(b)])
+            .collect();
+        send_row(
+            rec,
+            &format!("{root}/tree"),
+            step,
+            t,
+            &LineStrips3D::new(strips)
+                .with_colors([Color::from_unmultiplied_rgba(150, 150, 150, 110)])
+                .with_radii([rerun::Radius::new_ui_points(0.5)]),
+        )?;
+    }
+    Ok(())
+}
+
+/// Draws the marker of contact number `index`, labelled with its UAV, at its time.
+pub(super) fn draw_contact(
+    rec: &RecordingStream,
+    scene: &SceneRecord,
+    contact: &ContactRecord,
+    index: usize,
+) -> Result<(), RecorderError> {
+    let path = format!("{}/contacts/{index:03}", layout::WORLD);
+    let label = format!(
+        "{}: contact with {}",
+        scene.uavs.get(contact.uav).map_or("?", |u| u.name.as_str()),
+        contact.with
+    );
+    send_row(
+        rec,
+        &path,
+        contact.step,
+        contact.time_s,
+        &Points3D::new([enu(contact.position_ned)])
+            .with_colors([mark_style(EventKind::Contact).1])
+            .with_radii([rerun::Radius::new_ui_points(8.0)])
+            .with_labels([label])
+            .with_show_labels(true),
+    )
 }

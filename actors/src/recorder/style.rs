@@ -4,9 +4,8 @@
 
 use rerun::{Color, RecordingStream};
 
-use super::RecorderError;
 use super::buffers::Series;
-use super::columns::UavChannels;
+use super::error::RecorderError;
 use super::layout::Layout;
 use super::records::{EventKind, EventLevel, PointKind, SceneRecord};
 
@@ -78,13 +77,26 @@ pub(super) fn mark_style(kind: EventKind) -> (rerun::components::MarkerShape, Co
     }
 }
 
+/// One UAV's plotted series, for their styles.
+#[derive(Debug, Clone, Copy)]
+pub(super) struct UavSeries<'a> {
+    pub(super) name: &'a str,
+    pub(super) position: &'a Series,
+    pub(super) errors: &'a Series,
+    pub(super) mass: &'a Series,
+    pub(super) inputs: &'a Series,
+    pub(super) velocity: &'a Series,
+    pub(super) acceleration: &'a Series,
+    pub(super) yaw: &'a Series,
+}
+
 /// Names, colours and widths of one UAV's series.
 pub(super) fn style_uav_series(
     rec: &RecordingStream,
-    ch: &UavChannels,
+    ch: &UavSeries<'_>,
     i: usize,
 ) -> Result<(), RecorderError> {
-    let n = &ch.name;
+    let n = ch.name;
     let axes = ["x (east)", "y (north)", "z (up)"];
     let mut names = Vec::new();
     let mut colors = Vec::new();

@@ -33,7 +33,7 @@ use std::path::{Path, PathBuf};
 
 use anyhow::Context as _;
 
-use crate::commands::load_setup;
+use crate::launch::load_setup;
 use results::{Header, RunOutcome, Writer};
 use run::{RunContext, Runner};
 use spec::{Shard, Vary};

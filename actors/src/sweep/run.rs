@@ -19,8 +19,8 @@ use super::draw::{Draw, draw};
 use super::results::{RunLine, RunOutcome};
 use super::spec::Vary;
 use crate::cli::RuntimeFlavor;
-use crate::commands::{is_mission_failure, load_setup, run_blocking};
 use crate::driver::{ActorRun, RunOptions};
+use crate::launch::{is_mission_failure, load_setup, run_blocking};
 
 /// What one run is given: the scenario file, its seed, and every `--set` (fixed, then drawn).
 #[derive(Debug, Clone)]

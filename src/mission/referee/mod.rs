@@ -356,14 +356,3 @@ pub fn zone_radius(setup: &MissionSetup) -> f64 {
     }
     r
 }
-
-/// "1.09 m below", "0.40 m above" or "2.31 m from" (NED offset of a UAV from a point).
-pub fn describe_offset(d_ned: DVec3) -> String {
-    let len = d_ned.length();
-    if d_ned.z.abs() >= 0.7 * len && len > 0.0 {
-        let dir = if d_ned.z > 0.0 { "below" } else { "above" };
-        format!("{:.2} m {dir}", d_ned.z.abs())
-    } else {
-        format!("{len:.2} m from")
-    }
-}

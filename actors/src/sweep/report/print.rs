@@ -1,0 +1,102 @@
+//! The sweep's table as text (`sweep-report` without `--json`).
+
+use std::io::{self, Write};
+
+use super::table::{Group, SweepTable};
+use crate::report::Table;
+use crate::sweep::results::RunOutcome;
+
+fn rate_text(g: &Group) -> String {
+    match (g.completion_rate, g.completion_ci95) {
+        (Some(r), Some([a, b])) => {
+            format!("{:.1} % ({:.1}–{:.1})", 100.0 * r, 100.0 * a, 100.0 * b)
+        }
+        _ => "-".to_owned(),
+    }
+}
+
+fn group_row(t: &mut Table, label: String, g: &Group) {
+    t.row([
+        label,
+        g.runs.to_string(),
+        rate_text(g),
+        g.payload_dropped.to_string(),
+        g.with_contact.to_string(),
+        g.grip_error_m.text(3),
+        g.sync_time_s.text(2),
+        g.mass_convergence_s.text(2),
+    ]);
+}
+
+/// Writes the table for people.
+pub fn print(out: &mut dyn Write, t: &SweepTable) -> io::Result<()> {
+    let shards = if t.shards == ["0/1"] {
+        String::new()
+    } else {
+        format!(", shards {}", t.shards.join(" "))
+    };
+    writeln!(
+        out,
+        "sweep {}: {} of {} runs{shards}, scenario seed {}",
+        t.scenario, t.runs, t.runs_total, t.seed
+    )?;
+    if !t.vary.is_empty() {
+        writeln!(out, "vary: {}", t.vary.join("  "))?;
+    }
+    if !t.set.is_empty() {
+        writeln!(out, "set:  {}", t.set.join("  "))?;
+    }
+    let outcomes: Vec<String> = RunOutcome::ALL
+        .iter()
+        .map(|o| format!("{} {}", t.overall.outcomes[o.name()], o.name()))
+        .collect();
+    writeln!(out, "outcomes: {}", outcomes.join(", "))?;
+    writeln!(out)?;
+    let mut table = Table::new([
+        "group",
+        "runs",
+        "completed [95 % CI]",
+        "dropped",
+        "contact",
+        "grip err p50 / p90 / p99 [m]",
+        "sync p50 / p90 / p99 [s]",
+        "convergence p50 / p90 / p99 [s]",
+    ]);
+    group_row(&mut table, "all".to_owned(), &t.overall);
+    for k in &t.by_key {
+        for g in &k.bins {
+            group_row(&mut table, format!("{} = {}", k.key, g.label), g);
+        }
+    }
+    for g in &t.by_cause {
+        group_row(&mut table, format!("cause {}", g.label), g);
+    }
+    for g in &t.by_fault_kinds {
+        group_row(&mut table, format!("faults {}", g.label), g);
+    }
+    table.write(out)?;
+    if let Some(h) = &t.heat_map {
+        writeln!(out)?;
+        writeln!(
+            out,
+            "completion rate [%], {} (rows) × {} (columns):",
+            h.y_key, h.x_key
+        )?;
+        let mut grid = Table::new(std::iter::once(String::new()).chain(h.x_bins.iter().cloned()));
+        for (label, row) in h.y_bins.iter().zip(&h.cells) {
+            grid.row(std::iter::once(label.clone()).chain(row.iter().map(
+                |c| match c.completion_rate {
+                    Some(r) => format!("{:.0} ({})", 100.0 * r, c.runs),
+                    None => "-".to_owned(),
+                },
+            )));
+        }
+        grid.write(out)?;
+    }
+    writeln!(
+        out,
+        "\ncompleted: rate and 95 % Wilson interval over all runs of the group; grip error and \
+         sync over its handovers, convergence over its UAVs (nearest-rank percentiles)"
+    )?;
+    Ok(())
+}

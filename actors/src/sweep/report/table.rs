@@ -1,0 +1,109 @@
+//! The sweep's table as data (what `sweep-report --json` prints and the picture draws).
+
+use std::collections::BTreeMap;
+
+use serde::Serialize;
+
+use super::stats::Percentiles;
+
+/// The figures of one group of runs.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct Group {
+    /// What the group is (`all`, a bin's label, a cause).
+    pub label: String,
+    /// Runs.
+    pub runs: u64,
+    /// Runs by outcome (`completed`, `failed`, `unflown`, `panicked`, `error`).
+    pub outcomes: BTreeMap<&'static str, u64>,
+    /// Completed runs.
+    pub completed: u64,
+    /// completed / runs.
+    pub completion_rate: Option<f64>,
+    /// 95 % Wilson interval of the completion rate.
+    pub completion_ci95: Option<[f64; 2]>,
+    /// Runs whose payload fell.
+    pub payload_dropped: u64,
+    /// Runs with at least one contact.
+    pub with_contact: u64,
+    /// Contact episodes, all runs together.
+    pub contacts: u64,
+    /// Grip error over the handovers with one [m].
+    pub grip_error_m: Percentiles,
+    /// Sync time over the handovers with one [s].
+    pub sync_time_s: Percentiles,
+    /// Mass convergence over the UAVs with one [s].
+    pub mass_convergence_s: Percentiles,
+}
+
+/// One varied key's breakdown.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct KeyTable {
+    /// The key.
+    pub key: String,
+    /// Its SPEC.
+    pub spec: String,
+    /// One group per bin, in order.
+    pub bins: Vec<Group>,
+}
+
+/// A heat-map cell.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct Cell {
+    /// Runs.
+    pub runs: u64,
+    /// Completed runs.
+    pub completed: u64,
+    /// completed / runs.
+    pub completion_rate: Option<f64>,
+    /// Median grip error [m].
+    pub grip_error_p50_m: Option<f64>,
+}
+
+/// The first two keys against each other.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct HeatMap {
+    /// The first varied key (columns).
+    pub x_key: String,
+    /// Its bin labels.
+    pub x_bins: Vec<String>,
+    /// The second varied key (rows).
+    pub y_key: String,
+    /// Its bin labels.
+    pub y_bins: Vec<String>,
+    /// `cells[y][x]`.
+    pub cells: Vec<Vec<Cell>>,
+}
+
+/// The whole table (`sweep-report --json`).
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct SweepTable {
+    /// Scenario name.
+    pub scenario: String,
+    /// The scenario's seed.
+    pub seed: u64,
+    /// Runs of the whole sweep.
+    pub runs_total: u64,
+    /// Runs in the files.
+    pub runs: u64,
+    /// The shards the files hold (`0/1`: unsharded). Not in the JSON: the K shard files of a
+    /// sweep give exactly the JSON of the unsharded file.
+    #[serde(skip)]
+    pub shards: Vec<String>,
+    /// The varied keys.
+    pub vary: Vec<String>,
+    /// The fixed overrides.
+    pub set: Vec<String>,
+    /// Bins per range key.
+    pub bins: usize,
+    /// Every run.
+    pub overall: Group,
+    /// Per varied key, per bin.
+    pub by_key: Vec<KeyTable>,
+    /// Per outcome cause (`delivered`, `contact`, `time-limit`, …, `planning`, `panicked`).
+    pub by_cause: Vec<Group>,
+    /// Per set of fault kinds that acted in a run (`none`, `blackout`, `blackout+crash`, …;
+    /// from its summary's `faults`, those that had started by its end), most runs first.
+    pub by_fault_kinds: Vec<Group>,
+    /// The first two varied keys, if there are two or more.
+    pub heat_map: Option<HeatMap>,
+}
