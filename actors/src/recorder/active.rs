@@ -27,8 +27,6 @@ pub(super) struct Active {
     pub(super) scene: SceneRecord,
     /// Raised by the live viewer's sink when the viewer went away.
     pub(super) viewer_lost: Option<Arc<AtomicBool>>,
-    /// The default layout went out at the start.
-    pub(super) layout_sent: bool,
     /// The layout with the event tabs, being built since the payload was put down for good.
     pub(super) layout_build: Option<LayoutBuild>,
     /// The event tabs of the layout sent so far, if it had any.
@@ -61,7 +59,6 @@ impl Active {
             rec,
             scene: scene.clone(),
             viewer_lost: None,
-            layout_sent: false,
             layout_build: None,
             tabs_sent: None,
             viewer_lost_at: None,
@@ -90,8 +87,8 @@ impl Active {
 
     /// Buffers one event (text log, markers, the attach and release times of the tabs).
     pub(super) fn record_event(&mut self, event: &EventRecord) {
-        let marks = event.uav.and_then(|i| self.frames.mark_values(i));
-        self.log.record(event, &self.layout, marks);
+        let now = event.uav.and_then(|i| self.frames.uav_now(i));
+        self.log.record(event, &self.layout, now);
     }
 
     /// Draws a plan, at its time.

@@ -3,19 +3,20 @@
 //! the blueprint API cannot set are kept beside it ([`Property`]); sending both is
 //! [`blueprint_messages`](super::blueprint_messages)'.
 
-use rerun::blueprint::components::{Corner2D, Eye3DKind, PanelState, PlayState};
+use rerun::blueprint::components::{Corner2D, PanelState, PlayState};
 use rerun::blueprint::{
     Blueprint, BlueprintPanel, ContainerLike, Horizontal, SelectionPanel, Spatial3DView, Tabs,
     TextLogView, TimePanel, TimeSeriesView, Vertical,
 };
 use rerun::datatypes::{TimeInt, TimeRange, TimeRangeBoundary, VisibleTimeRange};
+use rerun::external::re_log_types;
 use rerun::external::re_sdk_types::blueprint::archetypes::{
-    EyeControls3D, PlotLegend, TextLogColumns, TimeAxis, VisibleTimeRanges,
+    PlotLegend, TextLogColumns, TimeAxis, VisibleTimeRanges,
 };
 use rerun::external::re_sdk_types::blueprint::datatypes::{TextLogColumn, TextLogColumnKind};
 use rerun::{AsComponents, SeriesLines};
 
-use super::display::enu;
+use super::camera::{event_eye, mission_eye};
 use super::layout::{DETAILS, EVENTS, Layout, WORLD};
 use super::options::{SIM_TIME, STEP};
 use super::records::SceneRecord;
@@ -50,7 +51,10 @@ pub struct EventTab {
     pub end_s: f64,
     /// Where the event happens, world NED [m] (the camera's target when the tab opens).
     pub focus_ned: Option<skyrelay::DVec3>,
-    /// The viewer opens on this tab, the 3D camera close to `focus_ned`.
+    /// What the 3D camera keeps in view when the tab opens, world NED [m]: the zone's edge and
+    /// the UAVs where they were at the event.
+    pub frame_ned: Vec<skyrelay::DVec3>,
+    /// The viewer opens on this tab, the 3D camera on the event (`focus_ned`, `frame_ned`).
     pub opens: bool,
 }
 
@@ -165,48 +169,6 @@ fn up_to_cursor() -> VisibleTimeRanges {
         timeline: timeline.into(),
         range,
     }))
-}
-
-/// A camera 7 m from `target` (ENU), from south-west and above.
-fn close_eye(target: [f32; 3]) -> EyeControls3D {
-    let c = target;
-    EyeControls3D::new()
-        .with_kind(Eye3DKind::Orbital)
-        .with_position([c[0] - 3.5, c[1] - 5.0, c[2] + 3.5])
-        .with_look_target(c)
-        .with_eye_up([0.0, 0.0, 1.0])
-}
-
-/// Where the 3D view's camera starts: looking at the centre of the flight volume (or of the
-/// mission points) from south-west and above, far enough to see all of it.
-fn eye(scene: &SceneRecord) -> Option<EyeControls3D> {
-    let (lo, hi) = match scene.bounds_ned {
-        Some((a, b)) => (enu(a), enu(b)),
-        None => {
-            let pts: Vec<[f32; 3]> = scene.points.iter().map(|p| enu(p.position_ned)).collect();
-            let first = *pts.first()?;
-            pts.iter().fold((first, first), |(lo, hi), p| {
-                (
-                    [lo[0].min(p[0]), lo[1].min(p[1]), lo[2].min(p[2])],
-                    [hi[0].max(p[0]), hi[1].max(p[1]), hi[2].max(p[2])],
-                )
-            })
-        }
-    };
-    let c = [
-        0.5 * (lo[0] + hi[0]),
-        0.5 * (lo[1] + hi[1]),
-        0.5 * (lo[2] + hi[2]),
-    ];
-    let size = (0..3).map(|i| hi[i] - lo[i]).fold(1.0_f32, f32::max);
-    let d = 1.1 * size;
-    Some(
-        EyeControls3D::new()
-            .with_kind(Eye3DKind::Orbital)
-            .with_position([c[0] - 0.8 * d, c[1] - 1.1 * d, c[2] + 0.9 * d])
-            .with_look_target(c)
-            .with_eye_up([0.0, 0.0, 1.0]),
-    )
 }
 
 fn text_log(name: &str, origin: &str, views: &mut Views) -> ContainerLike {
@@ -426,9 +388,8 @@ fn build(scene: &SceneRecord, tabs: &[EventTab], views: &mut Views) -> Blueprint
     let focus = tabs
         .iter()
         .find(|t| t.opens)
-        .and_then(|t| t.focus_ned)
-        .map(|p| close_eye(enu(p)));
-    if let (Some(eye), Some(path)) = (focus.or_else(|| eye(scene)), path_of(&mission)) {
+        .and_then(|t| event_eye(scene, t));
+    if let (Some(eye), Some(path)) = (focus.or_else(|| mission_eye(scene)), path_of(&mission)) {
         views
             .properties
             .push((format!("{path}/EyeControls3D"), Box::new(eye)));
@@ -458,11 +419,24 @@ fn build(scene: &SceneRecord, tabs: &[EventTab], views: &mut Views) -> Blueprint
     // Room for the views; both panels are one click away.
     .with_blueprint_panel(BlueprintPanel::new().with_state(PanelState::Collapsed))
     .with_selection_panel(SelectionPanel::new().with_state(PanelState::Collapsed))
-    // Follow the newest data: a live viewer tracks the run, a file opens at its end.
-    .with_time_panel(
-        TimePanel::new()
-            .with_timeline(SIM_TIME)
-            .with_state(PanelState::Collapsed)
-            .with_play_state(PlayState::Following),
-    )
+    // Follow the newest data: a live viewer tracks the run, a file opens at its end (Rerun
+    // 0.36's blueprint cannot place the time cursor). The event a recording opens on is
+    // marked on the timeline as the time selection: its tab's window.
+    .with_time_panel(time_panel(tabs.iter().find(|t| t.opens)))
+}
+
+/// The time panel: on `sim_time`, collapsed, following the newest data, with `opening`'s
+/// window as the time selection.
+fn time_panel(opening: Option<&EventTab>) -> TimePanel {
+    let panel = TimePanel::new()
+        .with_timeline(SIM_TIME)
+        .with_state(PanelState::Collapsed)
+        .with_play_state(PlayState::Following);
+    match opening {
+        Some(tab) => {
+            let ns = |s: f64| re_log_types::TimeInt::new_temporal((s * 1e9).round() as i64);
+            panel.with_time_selection(ns(tab.start_s)..=ns(tab.end_s))
+        }
+        None => panel,
+    }
 }

@@ -10,7 +10,7 @@ use rerun::{Boxes3D, Color, Points3D, RecordingStream, Transform3D};
 use super::buffers::{Series, TimedRows, Trail, send_in_time_order, step_i64, time_columns};
 use super::display::{attitude_quaternion, enu, enu_f64};
 use super::error::RecorderError;
-use super::events::EventLog;
+use super::events::{EventLog, UavAtEvent};
 use super::layout::{self, Layout};
 use super::options::RecorderOptions;
 use super::records::{EventKind, EventLevel, EventRecord, FrameRecord, SceneRecord, UavInfo};
@@ -59,6 +59,8 @@ struct UavChannels {
     previous: Option<(f64, [f64; 3], f64)>,
     /// The value each marked plot shows now: z up [m], e_p z [m], estimated mass [kg], u_T [N].
     mark_values: [f64; 4],
+    /// Where it is now, world NED [m].
+    position_ned: skyrelay::DVec3,
     trail: Trail,
     phase: Option<String>,
     holds_payload: Option<bool>,
@@ -91,6 +93,7 @@ impl UavChannels {
             yaw: Series::sparse(layout.uav_plot(i, "yaw"), 4),
             previous: None,
             mark_values: [0.0; 4],
+            position_ned: skyrelay::DVec3::ZERO,
             trail: Trail::new(layout.trail(i), uav_color(i), 2.5),
             phase: None,
             holds_payload: None,
@@ -196,10 +199,12 @@ impl Frames {
         self.steps.len()
     }
 
-    /// What UAV `uav`'s marked plots show now (z up [m], e_p z [m], estimated mass [kg],
-    /// u_T [N]): where an event's markers go.
-    pub(super) fn mark_values(&self, uav: usize) -> Option<[f64; 4]> {
-        self.uavs.get(uav).map(|ch| ch.mark_values)
+    /// What UAV `uav`'s marked plots show now (where an event's markers go) and where it is.
+    pub(super) fn uav_now(&self, uav: usize) -> Option<UavAtEvent> {
+        self.uavs.get(uav).map(|ch| UavAtEvent {
+            marks: ch.mark_values,
+            position_ned: ch.position_ned,
+        })
     }
 
     fn check_frame(&self, frame: &FrameRecord) -> Result<(), RecorderError> {
@@ -308,6 +313,7 @@ impl Frames {
             }
             ch.previous = Some((t, v, psi_dot));
             ch.mark_values = [z, epz, s.estimated_mass_kg, s.thrust_n];
+            ch.position_ned = s.position_ned;
             ch.trail.sample(step, t, p, options);
 
             if ch.holds_payload != Some(s.holds_payload) {
@@ -339,7 +345,7 @@ impl Frames {
                     kind: EventKind::Other,
                     uav: Some(i),
                 };
-                log.record(&event, layout, self.mark_values(i));
+                log.record(&event, layout, self.uav_now(i));
             }
         }
 

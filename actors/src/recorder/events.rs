@@ -6,6 +6,7 @@
 use std::collections::BTreeMap;
 
 use rerun::{RecordingStream, Scalars, TextLog};
+use skyrelay::DVec3;
 
 use super::blueprint::EventTab;
 use super::buffers::{TimedRows, send_static};
@@ -26,6 +27,18 @@ pub(super) struct EventLog {
     /// Attach and release times of each UAV [s], for the event tabs.
     attaches: Vec<Vec<f64>>,
     releases: Vec<Vec<f64>>,
+    /// Where the UAV was at each attach and release, world NED [m] (what the tabs frame).
+    attached_at_ned: Vec<Vec<DVec3>>,
+    released_at_ned: Vec<Vec<DVec3>>,
+}
+
+/// What an event's UAV shows when the event is recorded.
+#[derive(Debug, Clone, Copy)]
+pub(super) struct UavAtEvent {
+    /// What its marked plots show (z up [m], e_p z [m], estimated mass [kg], u_T [N]).
+    pub(super) marks: [f64; 4],
+    /// Where it is, world NED [m].
+    pub(super) position_ned: DVec3,
 }
 
 /// The text-log rows of one entity.
@@ -50,6 +63,8 @@ impl EventLog {
             marks: BTreeMap::new(),
             attaches: vec![Vec::new(); uavs],
             releases: vec![Vec::new(); uavs],
+            attached_at_ned: vec![Vec::new(); uavs],
+            released_at_ned: vec![Vec::new(); uavs],
         }
     }
 
@@ -69,12 +84,12 @@ impl EventLog {
     }
 
     /// Buffers `event`'s text-log row and, for an event of a UAV with a marker, its markers
-    /// at `mark_values` (what that UAV's marked plots show now; `None`: no such UAV).
+    /// where that UAV's plots are now (`uav`; `None`: no such UAV).
     pub(super) fn record(
         &mut self,
         event: &EventRecord,
         layout: &Layout,
-        mark_values: Option<[f64; 4]>,
+        uav_now: Option<UavAtEvent>,
     ) {
         let source = event.source.as_deref();
         let path = if event.level >= EventLevel::Info {
@@ -88,15 +103,21 @@ impl EventLog {
         let (Some(uav), Some(name)) = (event.uav, event.kind.marker_name()) else {
             return;
         };
-        let Some(values) = mark_values else {
+        let Some(now) = uav_now else {
             return;
         };
         match event.kind {
-            EventKind::Attach => self.attaches[uav].push(event.time_s),
-            EventKind::Release => self.releases[uav].push(event.time_s),
+            EventKind::Attach => {
+                self.attaches[uav].push(event.time_s);
+                self.attached_at_ned[uav].push(now.position_ned);
+            }
+            EventKind::Release => {
+                self.releases[uav].push(event.time_s);
+                self.released_at_ned[uav].push(now.position_ned);
+            }
             _ => {}
         }
-        for (plot, value) in layout::MARK_PLOTS.iter().zip(values) {
+        for (plot, value) in layout::MARK_PLOTS.iter().zip(now.marks) {
             let path = format!("{}/{name}", layout.marks(uav, plot));
             let buf = self.marks.entry(path).or_default();
             buf.kind = event.kind;
@@ -146,6 +167,7 @@ impl EventLog {
     pub(super) fn tabs(&self, scene: &SceneRecord) -> Vec<EventTab> {
         let mut tabs = Vec::new();
         let name = |i: usize| scene.uavs[i].name.as_str();
+        let attached_at = |i: usize, j: usize| self.attached_at_ned[i].get(j).copied();
         for (j, &t) in self.attaches.first().into_iter().flatten().enumerate() {
             let suffix = if j == 0 {
                 String::new()
@@ -162,6 +184,7 @@ impl EventLog {
                     .iter()
                     .find(|p| p.kind == PointKind::Pickup)
                     .map(|p| p.position_ned),
+                frame_ned: attached_at(0, j).into_iter().collect(),
                 opens: false,
             });
         }
@@ -171,10 +194,27 @@ impl EventLog {
                 continue;
             };
             // The giver's release nearest the receiver's attach.
-            let release = self.releases[giver]
+            let nearest = self.releases[giver]
                 .iter()
                 .copied()
-                .min_by(|a, b| (a - attach).abs().total_cmp(&(b - attach).abs()));
+                .enumerate()
+                .min_by(|(_, a), (_, b)| (a - attach).abs().total_cmp(&(b - attach).abs()));
+            let release = nearest.map(|(_, r)| r);
+            let zone = scene.handover_zones.get(giver);
+            // The zone's edge along each axis, the giver at its release, the receiver at its
+            // attach.
+            let frame_ned = zone
+                .into_iter()
+                .flat_map(|z| {
+                    [DVec3::X, DVec3::Y, DVec3::Z]
+                        .into_iter()
+                        .flat_map(move |a| {
+                            [z.center_ned + z.radius_m * a, z.center_ned - z.radius_m * a]
+                        })
+                })
+                .chain(nearest.and_then(|(k, _)| self.released_at_ned[giver].get(k).copied()))
+                .chain(attached_at(receiver, 0))
+                .collect();
             let (first, last) = match release {
                 Some(r) => (r.min(attach), r.max(attach)),
                 None => (attach, attach),
@@ -189,7 +229,8 @@ impl EventLog {
                 uavs: vec![giver, receiver],
                 start_s: (first - 3.0).max(0.0),
                 end_s: last + 10.0,
-                focus_ned: scene.handover_zones.get(giver).map(|z| z.center_ned),
+                focus_ned: zone.map(|z| z.center_ned),
+                frame_ned,
                 opens: false,
             });
         }

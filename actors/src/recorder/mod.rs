@@ -37,9 +37,9 @@
 //!   the payload down (no pickup or handover can follow) and sent with the next batch of frames,
 //!   a point fixed by the frame count, so the file's order does not depend on the timing
 //!   ([`Recorder::finish`] sends it if that never happened, or again if the tabs changed after
-//!   all). A live viewer also gets the default layout at the start; a `--save`-only file gets
-//!   the layout once (a recorder dropped unfinished sends the one being built, else the
-//!   default).
+//!   all). Every recording, a `--save` file too, also gets the default layout at the start, so
+//!   a viewer that has not loaded all of a large file shows the layout, not Rerun's automatic
+//!   one (a recorder dropped unfinished sends the one being built).
 //! * **Batches**: the frames go out every [`RecorderOptions::flush_every_frames`] frames
 //!   ([`FLUSH_EVERY_FRAMES`] unpaced; two batches per wall second under `--realtime`). Rows that
 //!   are in time order already skip the SDK's sort (`buffers::send_in_time_order`).
@@ -76,6 +76,7 @@ mod active;
 mod blueprint;
 mod blueprint_messages;
 mod buffers;
+mod camera;
 mod columns;
 mod display;
 mod error;
@@ -140,17 +141,13 @@ impl Recorder {
             return Ok(Self::disabled());
         };
         let layout = Layout::new(scene);
-        // A live viewer gets the layout from the start; the event tabs come at the end. A
-        // file alone gets it once, at the end (or from `Drop`, for a run cut short by an
-        // error): a second layout in the file was about 40 % of its chunks, and writing them
-        // a third of the recording's cost.
-        let live = !matches!(sink, RecordSink::Save(_));
-        if live {
-            send_blueprint(scene, &[], &open.rec)?;
-        }
+        // Every recording gets the layout from the start, a file too: a viewer still loading
+        // a large file (three-uav's 17.8 MB under software rendering) shows it, not Rerun's
+        // automatic layout. The event tabs come with the layout sent again after the last
+        // release (or at the end).
+        send_blueprint(scene, &[], &open.rec)?;
         let mut active = Active::new(open.rec, scene, layout, options)?;
         active.viewer_lost = open.viewer_lost;
-        active.layout_sent = live;
         Ok(Self {
             active: Some(Box::new(active)),
         })
@@ -263,12 +260,6 @@ impl Drop for Recorder {
                 tracing::warn!(%err, "recorder dropped; could not send the last frames");
             }
             if let Err(err) = active.send_built_layout() {
-                tracing::warn!(%err, "recorder dropped; could not send the layout");
-            }
-            if !active.layout_sent
-                && active.tabs_sent.is_none()
-                && let Err(err) = send_blueprint(&active.scene, &[], &active.rec)
-            {
                 tracing::warn!(%err, "recorder dropped; could not send the layout");
             }
         }

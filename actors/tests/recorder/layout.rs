@@ -4,7 +4,7 @@ use super::*;
 
 /// The event tabs' layout is built on a thread of its own once the last UAV has put the
 /// payload down; a recorder dropped before `finish` (and before the next batch) still sends
-/// it: the file holds one layout, with the event tabs.
+/// it: the file's last layout has the event tabs.
 #[test]
 fn a_recorder_dropped_after_the_last_release_still_sends_the_layout_with_the_event_tabs() {
     use rerun::Loggable as _;
@@ -23,8 +23,12 @@ fn a_recorder_dropped_after_the_last_release_still_sends_the_layout_with_the_eve
     drop(recorder);
 
     let decoded = decode(&file.0);
-    assert_eq!(decoded.blueprint_ids.len(), 1, "one layout");
-    assert_eq!(decoded.activations, 1);
+    assert_eq!(
+        decoded.blueprint_ids.len(),
+        2,
+        "the start's layout, then the tabs'"
+    );
+    assert_eq!(decoded.activations, 2);
     let names: Vec<String> = cells(
         &decoded.blueprint_chunks,
         ContainerBlueprint::descriptor_display_name().component,
@@ -53,10 +57,11 @@ fn every_plot_spans_the_whole_run_or_its_event_window_with_the_legend_off_the_st
     let file = TempFile::new("blueprint");
     record(&file.0, 5.0, RecorderOptions::default());
     let decoded = decode(&file.0);
-    assert_eq!(decoded.blueprint_ids.len(), 1);
+    assert_eq!(decoded.blueprint_ids.len(), 2);
     assert_eq!(
-        decoded.activations, 1,
-        "a file alone: the blueprint with the event tabs at the end, after its properties"
+        decoded.activations, 2,
+        "the default layout at the start, the one with the event tabs at the end, each after \
+         its properties"
     );
 
     // The time-series views, by their class.
@@ -245,4 +250,102 @@ fn a_trail_is_one_piece_per_sample_and_the_3d_view_shows_it_from_the_start_to_th
             chunk.entity_path()
         );
     }
+}
+
+/// A `--save` file carries a layout before its first frame, so a viewer that has not loaded
+/// all of a large file shows it (not Rerun's automatic layout), and the one with the event tabs
+/// after the frames.
+#[test]
+fn a_saved_file_carries_its_layout_before_its_frames_and_the_event_tabs_after() {
+    let file = TempFile::new("early-layout");
+    let options = RecorderOptions {
+        flush_every_frames: 300,
+        ..RecorderOptions::default()
+    };
+    record(&file.0, 60.0, options);
+    let decoded = decode(&file.0);
+    let before = &decoded.temporal_chunks_before_activation;
+    assert_eq!(before.len(), 2, "{before:?}");
+    assert_eq!(before[0], 0, "the first layout comes before any frame");
+    assert!(before[1] > 0, "the tabs' layout comes after frames: {before:?}");
+}
+
+/// `--open-on handover1`: the viewer opens on the handover's tab, the event's window marked on
+/// the timeline (the time selection; Rerun 0.36's blueprint cannot place the time cursor) and
+/// the 3D camera framing the zone from outside it; without it, no time selection.
+#[test]
+fn opening_on_a_handover_marks_its_window_and_frames_its_zone() {
+    use rerun::Loggable as _;
+    use rerun::external::re_sdk_types::blueprint::archetypes::{EyeControls3D, TimePanelBlueprint};
+    use rerun::external::re_sdk_types::blueprint::components::AbsoluteTimeRange;
+    use rerun::external::re_sdk_types::components::Position3D;
+    use skyrelay_actors::recorder::{EventKind, OpenOn};
+
+    let selection = |open_on| {
+        let file = TempFile::new("open-on");
+        let options = RecorderOptions {
+            open_on,
+            ..RecorderOptions::default()
+        };
+        let mission = record(&file.0, 60.0, options);
+        let decoded = decode(&file.0);
+        let ranges: Vec<_> = cells(
+            &decoded.blueprint_chunks,
+            TimePanelBlueprint::descriptor_time_selection().component,
+        )
+        .into_values()
+        .flatten()
+        .flat_map(|c| AbsoluteTimeRange::from_arrow(c.as_ref()).expect("range"))
+        .map(|r| (r.0.min.0, r.0.max.0))
+        .collect();
+        let eyes: Vec<[f32; 3]> = cells(
+            &decoded.blueprint_chunks,
+            EyeControls3D::descriptor_position().component,
+        )
+        .into_values()
+        .flatten()
+        .flat_map(|c| Position3D::from_arrow(c.as_ref()).expect("position"))
+        .map(|p| [p.x(), p.y(), p.z()])
+        .collect();
+        (mission, ranges, eyes)
+    };
+
+    let (mission, ranges, eyes) = selection(OpenOn::Handover(1));
+    // The handover's window: 3 s before uav1's release or uav2's attach, whichever is first,
+    // to 10 s after the later.
+    let events = mission.events();
+    let time_of = |uav, kind| {
+        events
+            .iter()
+            .find(|e| e.uav == Some(uav) && e.kind == kind)
+            .map(|e| e.time_s)
+            .expect("event")
+    };
+    let (release, attach) = (
+        time_of(0, EventKind::Release),
+        time_of(1, EventKind::Attach),
+    );
+    let ns = |s: f64| (s * 1e9).round() as i64;
+    assert_eq!(
+        ranges,
+        [(
+            ns(release.min(attach) - 3.0),
+            ns(release.max(attach) + 10.0)
+        )]
+    );
+    // The camera stands outside the zone, at least its radius away from it.
+    let zone = &mission.scene.handover_zones[0];
+    let centre = skyrelay::frames::ned_to_enu(zone.center_ned);
+    assert_eq!(eyes.len(), 1, "{eyes:?}");
+    let away = ((eyes[0][0] as f64 - centre.x).powi(2)
+        + (eyes[0][1] as f64 - centre.y).powi(2)
+        + (eyes[0][2] as f64 - centre.z).powi(2))
+    .sqrt();
+    assert!(
+        away > 2.0 * zone.radius_m,
+        "{away} m from the zone's centre"
+    );
+
+    let (_, ranges, _) = selection(OpenOn::Overview);
+    assert!(ranges.is_empty(), "{ranges:?}");
 }

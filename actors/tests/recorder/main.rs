@@ -82,6 +82,8 @@ struct Decoded {
     chunks: Vec<Chunk>,
     blueprint_chunks: Vec<Chunk>,
     activations: usize,
+    /// For each layout's activation, how many temporal chunks of the recording came before it.
+    temporal_chunks_before_activation: Vec<usize>,
 }
 
 fn decode(path: &Path) -> Decoded {
@@ -92,6 +94,7 @@ fn decode(path: &Path) -> Decoded {
         chunks: Vec::new(),
         blueprint_chunks: Vec::new(),
         activations: 0,
+        temporal_chunks_before_activation: Vec::new(),
     };
     for msg in DecoderApp::decode_lazy(reader) {
         match msg.expect("decode message") {
@@ -117,7 +120,11 @@ fn decode(path: &Path) -> Decoded {
                     StoreKind::Blueprint => out.blueprint_chunks.push(chunk),
                 }
             }
-            LogMsg::BlueprintActivationCommand(_) => out.activations += 1,
+            LogMsg::BlueprintActivationCommand(_) => {
+                out.activations += 1;
+                let before = out.chunks.iter().filter(|c| !c.is_static()).count();
+                out.temporal_chunks_before_activation.push(before);
+            }
         }
     }
     out

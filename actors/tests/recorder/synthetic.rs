@@ -48,8 +48,8 @@ fn a_saved_recording_holds_the_scene_the_series_and_the_events() {
     );
     assert_eq!(
         decoded.blueprint_ids.len(),
-        1,
-        "a file alone gets the layout once, with the event tabs, at the end"
+        2,
+        "the default layout at the start, the one with the event tabs later"
     );
 
     let found = entities(&decoded.chunks);
