@@ -51,8 +51,8 @@
 //!
 //! # Where each part lives
 //!
-//! This file is the public API: [`Recorder`], [`RecorderOptions`], [`OpenOn`],
-//! [`RecordingReport`], the timeline names and the re-exports. The rest lives by what it draws:
+//! This file is the public API: [`Recorder`], [`RecordingReport`] and the re-exports
+//! ([`RecorderOptions`], [`OpenOn`], the timeline names). The rest lives by what it draws:
 //!
 //! ```text
 //! columns.rs    the per-frame time series: UAV poses, plots, trails and labels, the payload,
@@ -60,15 +60,20 @@
 //! scene.rs      the 3D scene: the static scene (once), plans and contact markers (at their time)
 //! events.rs     the text log (events/, details/), event markers on the plots, the event tabs
 //! style.rs      colours, series styles, text-log levels, marker shapes
-//! active.rs     the state while recording (stream, scene, every buffer), built at start
-//! blueprint.rs  the viewer layout: overview and one tab per pickup and handover (the event
-//!               tabs' layout built on a thread of its own: LayoutBuild)
+//! active.rs     the state while recording: hands each record to the rooms that own the
+//!               buffers (Frames in columns.rs, EventLog in events.rs) and fixes the send order
+//! blueprint.rs  the viewer layout: overview and one tab per pickup and handover
+//! blueprint_messages.rs  the layout as blueprint-store messages with the view properties the
+//!               API cannot set; built on a thread of its own (LayoutBuild)
+//! camera.rs     where the 3D camera starts: the mission, or the opening event framed
+//! options.rs    RecorderOptions, OpenOn, the timeline names, the batch size
 //! layout.rs     entity paths (the entity tree)
 //! records.rs    the plain input records (SceneRecord, FrameRecord, EventRecord, ...)
 //! buffers.rs    dense and sparse series, timed rows, trails; send_in_time_order, send_row,
 //!               send_static
 //! display.rs    NED to ENU, attitude quaternions
-//! sink.rs       where a recording goes (file, live viewer, both); recording id, RecorderError
+//! sink.rs       where a recording goes (file, live viewer, both); recording id
+//! error.rs      RecorderError and the viewer it names (version, install command, address)
 //! synthetic.rs  a synthetic mission for the tests, the example and screenshots
 //! ```
 
