@@ -267,7 +267,10 @@ fn a_saved_file_carries_its_layout_before_its_frames_and_the_event_tabs_after() 
     let before = &decoded.temporal_chunks_before_activation;
     assert_eq!(before.len(), 2, "{before:?}");
     assert_eq!(before[0], 0, "the first layout comes before any frame");
-    assert!(before[1] > 0, "the tabs' layout comes after frames: {before:?}");
+    assert!(
+        before[1] > 0,
+        "the tabs' layout comes after frames: {before:?}"
+    );
 }
 
 /// `--open-on handover1`: the viewer opens on the handover's tab, the event's window marked on

@@ -79,8 +79,6 @@ impl Binning {
     }
 }
 
-/// The figures of one run the table needs (a subset of a [`results::RunLine`]).
-
 #[cfg(test)]
 mod tests {
     use super::*;

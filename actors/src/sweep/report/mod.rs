@@ -33,6 +33,8 @@ use super::spec::Vary;
 use binning::Binning;
 use records::{LineFigures, Records};
 
+/// Reads results files (the K shard files of one sweep, or one file) into the table, with
+/// `bins` bins per range key. The headers must describe the same sweep and no run may
 /// appear twice.
 pub fn table_of_files(paths: &[impl AsRef<Path>], bins: usize) -> anyhow::Result<SweepTable> {
     let bins = bins.max(1);

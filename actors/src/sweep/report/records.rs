@@ -11,6 +11,8 @@ use super::stats::{Percentiles, Z95, wilson};
 use super::table::Group;
 use crate::sweep::results::RunOutcome;
 
+/// The figures of one run the table needs (a subset of a
+/// [`RunLine`](crate::sweep::results::RunLine)).
 #[derive(Debug, Deserialize)]
 pub(super) struct LineFigures {
     run: u64,
@@ -284,9 +286,6 @@ fn index_of(names: &mut Vec<String>, name: &str) -> anyhow::Result<u16> {
     };
     u16::try_from(i).map_err(|_| anyhow::anyhow!("more than 65536 distinct values of one label"))
 }
-
-/// Reads results files (the K shard files of one sweep, or one file) into the table, with
-/// `bins` bins per range key. The headers must describe the same sweep and no run may
 
 #[cfg(test)]
 mod tests {
