@@ -388,7 +388,7 @@ fn build(scene: &SceneRecord, tabs: &[EventTab], views: &mut Views) -> Blueprint
     let focus = tabs
         .iter()
         .find(|t| t.opens)
-        .and_then(|t| event_eye(scene, t));
+        .and_then(|t| event_eye(scene, t.focus_ned, &t.frame_ned));
     if let (Some(eye), Some(path)) = (focus.or_else(|| mission_eye(scene)), path_of(&mission)) {
         views
             .properties

@@ -6,7 +6,6 @@ use rerun::blueprint::components::Eye3DKind;
 use rerun::external::re_sdk_types::blueprint::archetypes::EyeControls3D;
 use skyrelay::DVec3;
 
-use super::blueprint::EventTab;
 use super::display::enu;
 use super::records::{SceneRecord, ShapeRecord};
 
@@ -59,14 +58,18 @@ pub(super) fn mission_eye(scene: &SceneRecord) -> Option<EyeControls3D> {
     )
 }
 
-/// The camera on `tab`'s event: centred on what it frames, far enough that all of it fits the
-/// view, from the first of eight sides (south-west first, then round) from which no
-/// obstacle stands between the camera and the event; from above if every side is blocked.
-pub(super) fn event_eye(scene: &SceneRecord, tab: &EventTab) -> Option<EyeControls3D> {
-    let points: Vec<DVec3> = tab
-        .focus_ned
+/// The camera on an event (`focus_ned` and the points `frame_ned`): centred on what it
+/// frames, far enough that all of it fits the view, from the first of eight sides (south-west
+/// first, then round) from which no obstacle stands between the camera and the event; from
+/// above if every side is blocked.
+pub(super) fn event_eye(
+    scene: &SceneRecord,
+    focus_ned: Option<DVec3>,
+    frame_ned: &[DVec3],
+) -> Option<EyeControls3D> {
+    let points: Vec<DVec3> = focus_ned
         .into_iter()
-        .chain(tab.frame_ned.iter().copied())
+        .chain(frame_ned.iter().copied())
         .collect();
     let (target, eye) = framing(scene, &points)?;
     Some(orbital(eye, target))

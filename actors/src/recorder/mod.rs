@@ -151,6 +151,11 @@ impl Recorder {
         // automatic layout. The event tabs come with the layout sent again after the last
         // release (or at the end).
         send_blueprint(scene, &[], &open.rec)?;
+        if matches!(sink, RecordSink::Save(_)) {
+            // The SDK hands a blueprint to the sink on one channel and chunks on another, so
+            // without this the first frames could reach the file before the layout.
+            open.rec.flush_blocking()?;
+        }
         let mut active = Active::new(open.rec, scene, layout, options)?;
         active.viewer_lost = open.viewer_lost;
         Ok(Self {
