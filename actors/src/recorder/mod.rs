@@ -37,9 +37,9 @@
 //!   the payload down (no pickup or handover can follow) and sent with the next batch of frames,
 //!   a point fixed by the frame count, so the file's order does not depend on the timing
 //!   ([`Recorder::finish`] sends it if that never happened, or again if the tabs changed after
-//!   all). A live viewer also gets the default layout at the start; a `--save`-only file gets
-//!   the layout once (a recorder dropped unfinished sends the one being built, else the
-//!   default).
+//!   all). Every recording, a `--save` file too, also gets the default layout at the start, so
+//!   a viewer that has not loaded all of a large file shows the layout, not Rerun's automatic
+//!   one (a recorder dropped unfinished sends the one being built).
 //! * **Batches**: the frames go out every [`RecorderOptions::flush_every_frames`] frames
 //!   ([`FLUSH_EVERY_FRAMES`] unpaced; two batches per wall second under `--realtime`). Rows that
 //!   are in time order already skip the SDK's sort (`buffers::send_in_time_order`).
@@ -51,8 +51,8 @@
 //!
 //! # Where each part lives
 //!
-//! This file is the public API: [`Recorder`], [`RecorderOptions`], [`OpenOn`],
-//! [`RecordingReport`], the timeline names and the re-exports. The rest lives by what it draws:
+//! This file is the public API: [`Recorder`], [`RecordingReport`] and the re-exports
+//! ([`RecorderOptions`], [`OpenOn`], the timeline names). The rest lives by what it draws:
 //!
 //! ```text
 //! columns.rs    the per-frame time series: UAV poses, plots, trails and labels, the payload,
@@ -60,25 +60,34 @@
 //! scene.rs      the 3D scene: the static scene (once), plans and contact markers (at their time)
 //! events.rs     the text log (events/, details/), event markers on the plots, the event tabs
 //! style.rs      colours, series styles, text-log levels, marker shapes
-//! active.rs     the state while recording (stream, scene, every buffer), built at start
-//! blueprint.rs  the viewer layout: overview and one tab per pickup and handover (the event
-//!               tabs' layout built on a thread of its own: LayoutBuild)
+//! active.rs     the state while recording: hands each record to the rooms that own the
+//!               buffers (Frames in columns.rs, EventLog in events.rs) and fixes the send order
+//! blueprint.rs  the viewer layout: overview and one tab per pickup and handover
+//! blueprint_messages.rs  the layout as blueprint-store messages with the view properties the
+//!               API cannot set; built on a thread of its own (LayoutBuild)
+//! camera.rs     where the 3D camera starts: the mission, or the opening event framed
+//! options.rs    RecorderOptions, OpenOn, the timeline names, the batch size
 //! layout.rs     entity paths (the entity tree)
 //! records.rs    the plain input records (SceneRecord, FrameRecord, EventRecord, ...)
 //! buffers.rs    dense and sparse series, timed rows, trails; send_in_time_order, send_row,
 //!               send_static
 //! display.rs    NED to ENU, attitude quaternions
-//! sink.rs       where a recording goes (file, live viewer, both); recording id, RecorderError
+//! sink.rs       where a recording goes (file, live viewer, both); recording id
+//! error.rs      RecorderError and the viewer it names (version, install command, address)
 //! synthetic.rs  a synthetic mission for the tests, the example and screenshots
 //! ```
 
 mod active;
 mod blueprint;
+mod blueprint_messages;
 mod buffers;
+mod camera;
 mod columns;
 mod display;
+mod error;
 mod events;
 pub mod layout;
+mod options;
 pub mod records;
 mod scene;
 mod sink;
@@ -87,119 +96,20 @@ pub mod synthetic;
 
 use rerun::RecordingStream;
 
-use crate::clock::Pacing;
-
-pub use blueprint::{
-    EventTab, blueprint_plots, default_blueprint, send_blueprint, whole_run, window,
-};
+pub use blueprint::{EventTab, blueprint_plots, default_blueprint, whole_run, window};
+pub use blueprint_messages::send_blueprint;
+pub use error::{DEFAULT_CONNECT_URL, RERUN_VERSION, RecorderError, VIEWER_INSTALL_COMMAND};
 pub use layout::Layout;
+pub use options::{FLUSH_EVERY_FRAMES, OpenOn, RecorderOptions, SIM_TIME, STEP};
 pub use records::{
     ContactRecord, EventKind, EventLevel, EventRecord, FrameRecord, HandoverZoneRecord, LinkInfo,
     LinkSample, MovingObstacleRecord, NamedPoint, ObstacleRecord, PayloadSample, PlanRecord,
     PointKind, SceneRecord, ShapeRecord, UavInfo, UavSample,
 };
-pub use sink::{
-    APPLICATION_ID, DEFAULT_CONNECT_URL, RERUN_VERSION, RecordSink, RecorderError,
-    VIEWER_INSTALL_COMMAND, fnv1a64, recording_id,
-};
+pub use sink::{APPLICATION_ID, RecordSink, fnv1a64, recording_id};
 
 use active::Active;
-use blueprint::LayoutBuild;
-
-/// Name of the simulated-time timeline (a duration).
-pub const SIM_TIME: &str = "sim_time";
-/// Name of the step-counter timeline (a sequence).
-pub const STEP: &str = "step";
-
-/// Frames per batch of a run as fast as the machine allows ([`RecorderOptions`]).
-///
-/// Every chunk costs Rerun's file writer a fixed amount of work (its Arrow schema, two
-/// re-parsings, a row of the file's index: about 0.3 M instructions whatever its size), so
-/// fewer, bigger chunks make the recording cheaper: 3000 frames instead of 1000 took about an
-/// eighth off the writer's work for paper-test1. 3000 rows keep the widest plot entity (nine series:
-/// 3000 × (9 × 8 B + 36 B of row id, times and offset) ≈ 324 kB) under the viewer store's
-/// limits for one chunk (4096 rows, 384 KiB), so the viewer keeps the chunks as they come.
-/// Unpaced, 3000 frames are under 50 ms of wall time, so a live viewer still updates often.
-pub const FLUSH_EVERY_FRAMES: usize = 3000;
-
-/// How the recorder behaves; [`Default`] suits a 20–50 Hz recording.
-#[derive(Debug, Clone, PartialEq)]
-pub struct RecorderOptions {
-    /// Draw the RRT tree edges of each plan (`--record-tree`).
-    pub record_tree: bool,
-    /// Send the buffered columns every this many frames (and at [`Recorder::finish`]).
-    /// Larger batches make fewer, bigger chunks; a live viewer updates once per batch.
-    ///
-    /// The default, [`FLUSH_EVERY_FRAMES`], suits a run as fast as the machine allows; a run
-    /// paced for a person to watch ([`RecorderOptions::flush_every_frames_for`]) sends smaller
-    /// batches more often.
-    pub flush_every_frames: usize,
-    /// Trail sampling period [s] (sim time).
-    pub trail_sample_period_s: f64,
-    /// UAV bodies are drawn this many times their true size [-].
-    pub uav_draw_scale: f64,
-    /// Which tab the viewer opens on, and where its 3D camera looks (`--open-on`).
-    pub open_on: OpenOn,
-}
-
-/// The tab a recording opens on (`--open-on overview|pickup|handoverN`).
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
-pub enum OpenOn {
-    /// The overview, the camera on the whole mission.
-    #[default]
-    Overview,
-    /// The first pickup's tab, the camera close to the pickup point.
-    Pickup,
-    /// Handover `n` (1-based)'s tab, the camera close to its handover point.
-    Handover(usize),
-}
-
-impl std::str::FromStr for OpenOn {
-    type Err = String;
-
-    fn from_str(s: &str) -> Result<Self, Self::Err> {
-        let bad = || format!("expected overview, pickup or handover<N> (N = 1, 2, …), got {s:?}");
-        match s {
-            "overview" => Ok(Self::Overview),
-            "pickup" => Ok(Self::Pickup),
-            _ => match s.strip_prefix("handover").map(str::parse::<usize>) {
-                Some(Ok(n)) if n >= 1 => Ok(Self::Handover(n)),
-                _ => Err(bad()),
-            },
-        }
-    }
-}
-
-impl RecorderOptions {
-    /// Frames per batch ([`RecorderOptions::flush_every_frames`]) for a run at `pacing`,
-    /// recorded at `record_rate_hz`: [`FLUSH_EVERY_FRAMES`] as fast as the machine allows;
-    /// paced at `factor` simulated seconds per wall second, two batches per wall second, so a
-    /// live viewer follows the run smoothly (the cost does not matter when the run waits for
-    /// the wall clock).
-    pub fn flush_every_frames_for(pacing: Pacing, record_rate_hz: f64) -> usize {
-        let Pacing::Realtime { factor } = pacing else {
-            return FLUSH_EVERY_FRAMES;
-        };
-        let frames = (0.5 * record_rate_hz * factor).ceil();
-        if frames.is_finite() && frames >= 1.0 {
-            (frames as usize).min(FLUSH_EVERY_FRAMES)
-        } else {
-            1
-        }
-    }
-}
-
-impl Default for RecorderOptions {
-    fn default() -> Self {
-        Self {
-            record_tree: false,
-            flush_every_frames: FLUSH_EVERY_FRAMES,
-            trail_sample_period_s: 0.2,
-            uav_draw_scale: 1.0,
-            open_on: OpenOn::Overview,
-        }
-    }
-}
+use blueprint_messages::LayoutBuild;
 
 /// What [`Recorder::finish`] has to report beyond success.
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
@@ -236,17 +146,18 @@ impl Recorder {
             return Ok(Self::disabled());
         };
         let layout = Layout::new(scene);
-        // A live viewer gets the layout from the start; the event tabs come at the end. A
-        // file alone gets it once, at the end (or from `Drop`, for a run cut short by an
-        // error): a second layout in the file was about 40 % of its chunks, and writing them
-        // a third of the recording's cost.
-        let live = !matches!(sink, RecordSink::Save(_));
-        if live {
-            send_blueprint(scene, &[], &open.rec)?;
+        // Every recording gets the layout from the start, a file too: a viewer still loading
+        // a large file (three-uav's 17.8 MB under software rendering) shows it, not Rerun's
+        // automatic layout. The event tabs come with the layout sent again after the last
+        // release (or at the end).
+        send_blueprint(scene, &[], &open.rec)?;
+        if matches!(sink, RecordSink::Save(_)) {
+            // The SDK hands a blueprint to the sink on one channel and chunks on another, so
+            // without this the first frames could reach the file before the layout.
+            open.rec.flush_blocking()?;
         }
         let mut active = Active::new(open.rec, scene, layout, options)?;
         active.viewer_lost = open.viewer_lost;
-        active.layout_sent = live;
         Ok(Self {
             active: Some(Box::new(active)),
         })
@@ -292,13 +203,13 @@ impl Recorder {
                 // the layout with the event tabs is built now, on a thread of its own, while
                 // the UAVs fly home; it goes out with the next flush of the frames (`finish`
                 // sends another only if the tabs changed after all).
-                let last = active.releases.len().saturating_sub(1);
+                let last = active.releases().len().saturating_sub(1);
                 if event.kind == EventKind::Release
                     && event.uav == Some(last)
                     && active.tabs_sent.is_none()
                     && active.layout_build.is_none()
                 {
-                    let tabs = active.opened_on(active.event_tabs());
+                    let tabs = active.tabs();
                     active.layout_build = Some(LayoutBuild::start(&active.scene, tabs));
                 }
                 Ok(())
@@ -335,7 +246,7 @@ impl Recorder {
             Some(mut active) => {
                 active.flush()?;
                 active.send_built_layout()?;
-                let tabs = active.opened_on(active.event_tabs());
+                let tabs = active.tabs();
                 if active.tabs_sent.as_ref() != Some(&tabs) {
                     send_blueprint(&active.scene, &tabs, &active.rec)?;
                 }
@@ -359,12 +270,6 @@ impl Drop for Recorder {
                 tracing::warn!(%err, "recorder dropped; could not send the last frames");
             }
             if let Err(err) = active.send_built_layout() {
-                tracing::warn!(%err, "recorder dropped; could not send the layout");
-            }
-            if !active.layout_sent
-                && active.tabs_sent.is_none()
-                && let Err(err) = send_blueprint(&active.scene, &[], &active.rec)
-            {
                 tracing::warn!(%err, "recorder dropped; could not send the layout");
             }
         }
@@ -401,25 +306,4 @@ fn validate_scene(scene: &SceneRecord, options: &RecorderOptions) -> Result<(), 
         );
     }
     Ok(())
-}
-
-#[cfg(test)]
-mod tests {
-    use super::*;
-
-    #[test]
-    fn a_paced_run_sends_two_batches_per_wall_second() {
-        let paced =
-            |factor| RecorderOptions::flush_every_frames_for(Pacing::Realtime { factor }, 50.0);
-        // 50 Hz in real time: 25 frames per half second; 4x: 100.
-        assert_eq!(paced(1.0), 25);
-        assert_eq!(paced(4.0), 100);
-        // Never fewer than one frame, never more than an unpaced run's batch.
-        assert_eq!(paced(1e-3), 1);
-        assert_eq!(paced(1e3), FLUSH_EVERY_FRAMES);
-        assert_eq!(
-            RecorderOptions::flush_every_frames_for(Pacing::AsFastAsPossible, 50.0),
-            FLUSH_EVERY_FRAMES
-        );
-    }
 }
