@@ -25,16 +25,13 @@ use std::path::{Path, PathBuf};
 use parse::{ModPath, SourceFile, parse_file};
 
 /// Circles still in the tree (issue 29), each as the crate, the level (module path, `""` the
-/// crate root) and its units, sorted; both are in `src/scenario/`, which is being reworked
-/// apart from this test:
+/// crate root) and its units, sorted:
 /// * `scenario` ↔ `mission`: the scenario validates into the mission's setup types
-///   (`LinkProfile`, `HandoverMode`, …) while `mission::setup` builds from a `Scenario`;
-/// * `scenario::validate` ↔ `scenario::world`: `world.rs` validates the `[world]` table with
-///   `validate.rs`'s helpers, and `validate.rs` calls it.
-const KNOWN_CIRCLES: &[(&str, &str, &[&str])] = &[
-    ("skyrelay", "", &["mission", "scenario"]),
-    ("skyrelay", "scenario", &["validate", "world"]),
-];
+///   (`LinkProfile`, `HandoverMode`, …) while `mission::setup` builds from a `Scenario`.
+///
+/// (`scenario::validate` ↔ `scenario::world` went when the shared value checks moved to the
+/// leaf `scenario/checks.rs`.)
+const KNOWN_CIRCLES: &[(&str, &str, &[&str])] = &[("skyrelay", "", &["mission", "scenario"])];
 
 /// One circle: the crate, the level (the parent module's path), its units (the names of the
 /// level's children) and the file-level imports that make it.

@@ -41,6 +41,7 @@ pub mod discrete;
 pub mod filter;
 pub mod mpc;
 pub mod position;
+mod position_choice;
 #[cfg(test)]
 mod reference_tests;
 
@@ -55,9 +56,10 @@ use crate::trajectory::ReferenceSample;
 use filter::SecondOrderFilter;
 pub use mpc::{MpcConfig, MpcPosition};
 pub use position::{
-    PdPosition, PositionController, PositionFigures, PositionKind, PositionLoop, PreviewRequest,
+    CustomPosition, PdPosition, PositionFigures, PositionKind, PositionLoop, PreviewRequest,
     ReferencePreview, UserPosition,
 };
+pub use position_choice::PositionController;
 
 /// Proportional and derivative gain of one axis.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]

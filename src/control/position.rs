@@ -4,7 +4,7 @@
 //! mass into the desired acceleration `μ_d` (NED [m/s²]); the thrust/attitude extraction and
 //! the attitude loop of [`super::HierarchicalController`] do the rest, whichever loop it is.
 //! Two are built in ([`PositionKind`]): the report's PD ([`PdPosition`], the default, bit for
-//! bit the loop it always was) and the linear MPC ([`super::mpc::MpcPosition`]); a user plugs
+//! bit the loop it always was) and the linear MPC (`MpcPosition` in `mpc`); a user plugs
 //! in their own through [`PositionController::custom`], as with estimators.
 //!
 //! The preview: at every update the loop says how many samples it wants and how far apart
@@ -19,7 +19,6 @@ use crate::dynamics::QuadState;
 use crate::trajectory::ReferenceSample;
 
 use super::ControllerConfig;
-use super::mpc::MpcPosition;
 
 /// The reference over a position loop's horizon: `samples[k]` is the reference `k · step_s`
 /// after now (`samples[0]`: now). Never empty.
@@ -262,87 +261,12 @@ impl<T: PositionLoop + Clone + Send + Sync + std::fmt::Debug + 'static> UserPosi
     }
 }
 
-/// A boxed [`UserPosition`] (the [`PositionController::Custom`] variant).
+/// A boxed [`UserPosition`] (the `Custom` variant of `PositionController`).
 #[derive(Debug)]
 pub struct CustomPosition(pub Box<dyn UserPosition>);
 
 impl Clone for CustomPosition {
     fn clone(&self) -> Self {
         CustomPosition(self.0.box_clone())
-    }
-}
-
-/// One of the position loops, chosen by configuration (or a user's own).
-// One per UAV, stepped at the control rate: kept inline rather than boxed.
-#[allow(clippy::large_enum_variant)]
-#[derive(Debug, Clone)]
-pub enum PositionController {
-    /// The report's PD.
-    Pd(PdPosition),
-    /// The linear MPC.
-    Mpc(MpcPosition),
-    /// A user's own (built in code, not by a scenario file).
-    Custom(CustomPosition),
-}
-
-impl PositionController {
-    /// A user's own position loop.
-    pub fn custom(position: impl UserPosition + 'static) -> Self {
-        Self::Custom(CustomPosition(Box::new(position)))
-    }
-
-    /// Which built-in loop this is (`None`: a user's own).
-    pub fn kind(&self) -> Option<PositionKind> {
-        match self {
-            Self::Pd(_) => Some(PositionKind::Pd),
-            Self::Mpc(_) => Some(PositionKind::Mpc),
-            Self::Custom(_) => None,
-        }
-    }
-
-    fn inner(&self) -> &dyn PositionLoop {
-        match self {
-            Self::Pd(p) => p,
-            Self::Mpc(p) => p,
-            Self::Custom(p) => p.0.as_ref(),
-        }
-    }
-
-    fn inner_mut(&mut self) -> &mut dyn PositionLoop {
-        match self {
-            Self::Pd(p) => p,
-            Self::Mpc(p) => p,
-            Self::Custom(p) => p.0.as_mut(),
-        }
-    }
-}
-
-impl PositionLoop for PositionController {
-    fn preview_request(&self) -> PreviewRequest {
-        self.inner().preview_request()
-    }
-    fn acceleration(
-        &mut self,
-        preview: &ReferencePreview,
-        state: &QuadState,
-        mass_kg: f64,
-        dt_s: f64,
-    ) -> DVec3 {
-        // The PD directly: the hot path of every default run.
-        match self {
-            Self::Pd(p) => p.acceleration(preview, state, mass_kg, dt_s),
-            other => other
-                .inner_mut()
-                .acceleration(preview, state, mass_kg, dt_s),
-        }
-    }
-    fn reset(&mut self, state: &QuadState) {
-        self.inner_mut().reset(state);
-    }
-    fn set_disturbance_force(&mut self, force_ned: DVec3) {
-        self.inner_mut().set_disturbance_force(force_ned);
-    }
-    fn figures(&self) -> PositionFigures {
-        self.inner().figures()
     }
 }

@@ -20,6 +20,7 @@
 //! An empty file is the paper's mission: UAV1 home [0,0,0.5] → take [17,10,14.5] → put
 //! [10,15,16.5] → home; UAV2 home [0,20,0.5] → [10,15,16.5] → [10,3,12.5] → home (ENU).
 
+mod checks;
 mod faults;
 mod limits;
 mod locate;

@@ -1,7 +1,7 @@
 //! Names in a scenario (its own, the UAVs', the obstacles'): printable characters only, so
 //! that what the terminal and the log show is what the file says.
 
-use super::validate::{Result, field};
+use super::checks::{Result, field};
 
 /// Whether `c` may stand in a name: not a control character (an escape sequence would
 /// rewrite the terminal and the log it is printed to) and not an invisible format character

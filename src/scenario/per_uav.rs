@@ -1,7 +1,7 @@
 //! The `[[uav]]` sections (`[uav.vehicle]`, `[uav.control]`, `[uav.estimator]`): merged key by
 //! key over the global ones, and the checks across UAVs that name the key which set a value.
 
-use super::validate::{Result, field};
+use super::checks::{Result, field};
 use super::{ScenarioError, UavConfig};
 
 /// Deep-merges `over` into `base` (tables recursively, other values replaced).

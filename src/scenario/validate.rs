@@ -3,62 +3,16 @@
 use glam::DVec3;
 
 use super::limits;
-pub(super) use super::names::{name_or, printable_name};
+use super::names::{name_or, printable_name};
 use super::per_uav::{per_uav_section, same_sample_time, sample_time_key};
 use super::raw::RawScenario;
 use super::{
     CommsConfig, HandoverConfig, LinkProfile, PayloadConfig, Scenario, ScenarioError, SimConfig,
     UavConfig,
 };
-use crate::frames::enu_to_ned;
 use crate::world::World;
 
-pub(super) type Result<T> = std::result::Result<T, ScenarioError>;
-
-pub(super) fn field<T>(path: impl Into<String>, problem: impl Into<String>) -> Result<T> {
-    Err(ScenarioError::field(path, problem))
-}
-
-pub(super) fn positive(path: &str, v: f64) -> Result<()> {
-    if v.is_finite() && v > 0.0 {
-        Ok(())
-    } else {
-        field(path, format!("must be > 0, got {v}"))
-    }
-}
-
-pub(super) fn non_negative(path: &str, v: f64) -> Result<()> {
-    if v.is_finite() && v >= 0.0 {
-        Ok(())
-    } else {
-        field(path, format!("must be >= 0, got {v}"))
-    }
-}
-
-pub(super) fn probability(path: &str, v: f64) -> Result<()> {
-    if (0.0..=1.0).contains(&v) {
-        Ok(())
-    } else {
-        field(
-            path,
-            format!("is a probability and must be in [0, 1], got {v}"),
-        )
-    }
-}
-
-pub(super) fn finite3(path: &str, v: [f64; 3]) -> Result<DVec3> {
-    let p = DVec3::from_array(v);
-    if p.is_finite() {
-        Ok(p)
-    } else {
-        field(path, format!("must be finite, got {v:?}"))
-    }
-}
-
-/// An ENU point from the file, converted to NED.
-pub(super) fn point(path: &str, v: [f64; 3]) -> Result<DVec3> {
-    finite3(path, v).map(enu_to_ned)
-}
+use super::checks::{Result, field, non_negative, point, positive, probability};
 
 /// Checks that a point (NED) is a place a UAV centre can be: in bounds, above the ground by
 /// the clearance, and the clearance sphere free of every static obstacle.

@@ -4,8 +4,9 @@
 use glam::DVec3;
 
 use super::ScenarioError;
+use super::checks::{Result, field, finite3, point, positive};
+use super::names::{name_or, printable_name};
 use super::raw::{RawMotionKind, RawMoving, RawMovingShape, RawWaypointMode, WorldPreset};
-use super::validate::{Result, field, finite3, name_or, point, positive, printable_name};
 use crate::frames::enu_to_ned;
 use crate::world::{Bounds, Motion, MovingObstacle, Obstacle, Shape, WaypointMode, World};
 

@@ -3,7 +3,7 @@
 
 use skyrelay::mission::{
     CoordinatorEvent, LinkEvent, MissionParts, MissionPlanner, MissionSetup, MissionSummary,
-    PlanningReport, RadioMessage,
+    PlanningReport, RadioMessage, UavEvent,
 };
 use skyrelay::scenario::Scenario;
 
@@ -60,4 +60,20 @@ pub fn position(
         .iter()
         .position(|(_, e)| f(e))
         .expect("the event is in the run")
+}
+
+/// When the giver (UAV 0) released in a clean run of `name`, on board [s].
+pub fn release_time_s(name: &str) -> f64 {
+    let run = run_with_events(name, &[]);
+    run.coordinator
+        .iter()
+        .find_map(|(_, e)| match e {
+            CoordinatorEvent::Heard {
+                uav: 0,
+                event: UavEvent::Released { time_s, .. },
+                ..
+            } => Some(*time_s),
+            _ => None,
+        })
+        .expect("the giver releases")
 }
