@@ -282,15 +282,8 @@ impl World {
     /// Exact swept-sphere test: true if the capsule of radius `clearance_m` around the segment
     /// `a_ned`–`b_ned` touches no static obstacle nor the ground, and both ends are in bounds.
     pub fn is_segment_free(&self, a_ned: DVec3, b_ned: DVec3, clearance_m: f64) -> bool {
-        if !self.in_bounds(a_ned) || !self.in_bounds(b_ned) {
-            return false;
-        }
-        // The lowest point of a segment is one of its ends.
-        if -a_ned.z <= clearance_m || -b_ned.z <= clearance_m {
-            return false;
-        }
-        if a_ned == b_ned {
-            return self.is_point_free(a_ned, clearance_m);
+        if let Some(answer) = self.segment_decided_without_obstacles(a_ned, b_ned, clearance_m) {
+            return answer;
         }
         if self.parts.is_empty() {
             return true;
@@ -308,6 +301,25 @@ impl World {
         self.bvh
             .leaves(|node| node.intersects(&query) && slab.hits(node.mins(), node.maxs()))
             .all(|i| self.capsule_misses(i as usize, &capsule, &slab))
+    }
+
+    /// What both segment queries decide before any obstacle's shape: `Some(false)` for an end
+    /// out of bounds or a capsule into the ground, the point query for a zero-length
+    /// segment, `None` when the obstacles must be asked.
+    fn segment_decided_without_obstacles(
+        &self,
+        a_ned: DVec3,
+        b_ned: DVec3,
+        clearance_m: f64,
+    ) -> Option<bool> {
+        if !self.in_bounds(a_ned) || !self.in_bounds(b_ned) {
+            return Some(false);
+        }
+        // The lowest point of a segment is one of its ends.
+        if -a_ned.z <= clearance_m || -b_ned.z <= clearance_m {
+            return Some(false);
+        }
+        (a_ned == b_ned).then(|| self.is_point_free(a_ned, clearance_m))
     }
 
     /// The narrow phase of [`World::is_segment_free`] for obstacle `i`: true if `capsule`
@@ -345,14 +357,8 @@ impl World {
     pub fn is_segment_free_flat(&self, a_ned: DVec3, b_ned: DVec3, clearance_m: f64) -> bool {
         use parry3d_f64::bounding_volume::BoundingVolume;
         use parry3d_f64::query::RayCast;
-        if !self.in_bounds(a_ned) || !self.in_bounds(b_ned) {
-            return false;
-        }
-        if -a_ned.z <= clearance_m || -b_ned.z <= clearance_m {
-            return false;
-        }
-        if a_ned == b_ned {
-            return self.is_point_free(a_ned, clearance_m);
+        if let Some(answer) = self.segment_decided_without_obstacles(a_ned, b_ned, clearance_m) {
+            return answer;
         }
         let capsule = Capsule::new(a_ned, b_ned, clearance_m);
         let r = DVec3::splat(clearance_m);

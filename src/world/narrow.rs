@@ -75,32 +75,6 @@ impl SegmentSlab {
     }
 }
 
-/// The segment `a`–`b` against the box `[-h - grow, h + grow]` (slab test, per-axis margin).
-fn segment_meets_box(a: DVec3, b: DVec3, h: DVec3, grow: DVec3) -> bool {
-    let (lo, hi) = (-h - grow, h + grow);
-    let d = b - a;
-    let (mut tmin, mut tmax) = (0.0f64, 1.0f64);
-    for i in 0..3 {
-        if d[i] == 0.0 {
-            if a[i] < lo[i] || a[i] > hi[i] {
-                return false;
-            }
-        } else {
-            let inv = 1.0 / d[i];
-            let (mut near, mut far) = ((lo[i] - a[i]) * inv, (hi[i] - a[i]) * inv);
-            if near > far {
-                std::mem::swap(&mut near, &mut far);
-            }
-            tmin = tmin.max(near);
-            tmax = tmax.min(far);
-            if tmin > tmax {
-                return false;
-            }
-        }
-    }
-    true
-}
-
 /// Distance [m] from the origin to the 2D segment `a`–`b` (x, y only).
 fn distance_xy_to_origin(a: DVec3, b: DVec3) -> f64 {
     let (ax, ay, dx, dy) = (a.x, a.y, b.x - a.x, b.y - a.y);
@@ -127,7 +101,10 @@ pub(crate) fn decide(o: &Obstacle, a: DVec3, b: DVec3, r: f64) -> Verdict {
     let (la, lb) = (local(a), local(b));
     match o.shape {
         Shape::Cuboid { half_extents: h } => {
-            if !segment_meets_box(la, lb, h, DVec3::splat(r + DECIDED_M)) {
+            // The segment against the box `[-h - grow, h + grow]` (a per-axis margin).
+            let slab = SegmentSlab::new(la, lb, 0.0);
+            let meets = |grow: DVec3| slab.hits(-h - grow, h + grow);
+            if !meets(DVec3::splat(r + DECIDED_M)) {
                 return Verdict::Miss;
             }
             // A point of the box grown along one axis only by r - band is within that of
@@ -135,7 +112,7 @@ pub(crate) fn decide(o: &Obstacle, a: DVec3, b: DVec3, r: f64) -> Verdict {
             let g = r - DECIDED_M;
             if [DVec3::X, DVec3::Y, DVec3::Z]
                 .into_iter()
-                .any(|e| segment_meets_box(la, lb, h, e * g))
+                .any(|e| meets(e * g))
             {
                 return Verdict::Hit;
             }

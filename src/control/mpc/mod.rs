@@ -262,6 +262,12 @@ impl MpcPosition {
         &self.qp.acc
     }
 
+    /// Whether the next update plans (none yet, or a plan step has passed) rather than
+    /// holding the last plan's command.
+    fn plans_next(&self) -> bool {
+        !self.planned || self.since_plan + 1 >= self.updates_per_plan
+    }
+
     fn limits(&self, mass_kg: f64) -> Limits {
         Limits {
             tan_tilt: self.tan_tilt,
@@ -386,7 +392,7 @@ fn modelled_acceleration(state: &QuadState, mass_kg: f64, g: f64) -> DVec3 {
 
 impl PositionLoop for MpcPosition {
     fn preview_request(&self) -> PreviewRequest {
-        if !self.planned || self.since_plan + 1 >= self.updates_per_plan {
+        if self.plans_next() {
             PreviewRequest {
                 samples: self.qp.n + 1,
                 step_s: self.config.step_s,
@@ -407,7 +413,7 @@ impl PositionLoop for MpcPosition {
             self.updates_per_plan = ((self.config.step_s / dt_s).round() as u32).max(1);
         }
         let limits = self.limits(mass_kg);
-        if !self.planned || self.since_plan + 1 >= self.updates_per_plan {
+        if self.plans_next() {
             self.plan(preview, state, &limits, dt_s);
         } else {
             self.since_plan += 1;

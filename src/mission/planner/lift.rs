@@ -13,8 +13,9 @@
 use super::*;
 
 impl MissionPlanner {
-    /// Where leg `id` grips the payload: the pickup (UAV 0) or the receiver's meeting point.
-    fn grip_point(&self, id: LegId) -> DVec3 {
+    /// Where UAV `id.uav` grips the payload: the pickup (UAV 0) or the receiver's meeting
+    /// point (the end of its first leg, the start of its transport).
+    pub(super) fn grip_point(&self, id: LegId) -> DVec3 {
         if id.uav == 0 {
             self.setup.pickup_ned
         } else {

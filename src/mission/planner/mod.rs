@@ -206,11 +206,7 @@ impl MissionPlanner {
     /// Start and goal of a leg, world NED [m].
     pub fn endpoints(&self, id: LegId) -> (DVec3, DVec3) {
         let home = self.setup.uavs[id.uav].home_ned;
-        let pickup = if id.uav == 0 {
-            self.setup.pickup_ned
-        } else {
-            self.meeting_points_ned[id.uav - 1]
-        };
+        let pickup = self.grip_point(id);
         let drop = self.setup.drop_of(id.uav);
         let standoff = (id.uav > 0)
             .then(|| self.standoffs_ned[id.uav - 1])
