@@ -3,7 +3,7 @@
 //! the blueprint API cannot set are kept beside it ([`Property`]); sending both is
 //! [`blueprint_messages`](super::blueprint_messages)'.
 
-use rerun::blueprint::components::{Corner2D, PanelState, PlayState};
+use rerun::blueprint::components::{Corner2D, LoopMode, PanelState, PlayState};
 use rerun::blueprint::{
     Blueprint, BlueprintPanel, ContainerLike, Horizontal, SelectionPanel, Spatial3DView, Tabs,
     TextLogView, TimePanel, TimeSeriesView, Vertical,
@@ -419,24 +419,27 @@ fn build(scene: &SceneRecord, tabs: &[EventTab], views: &mut Views) -> Blueprint
     // Room for the views; both panels are one click away.
     .with_blueprint_panel(BlueprintPanel::new().with_state(PanelState::Collapsed))
     .with_selection_panel(SelectionPanel::new().with_state(PanelState::Collapsed))
-    // Follow the newest data: a live viewer tracks the run, a file opens at its end (Rerun
-    // 0.36's blueprint cannot place the time cursor). The event a recording opens on is
-    // marked on the timeline as the time selection: its tab's window.
+    // Follow the newest data (a live viewer tracks the run), or play the event a recording
+    // opens on in a loop: its tab's window is the time selection.
     .with_time_panel(time_panel(tabs.iter().find(|t| t.opens)))
 }
 
-/// The time panel: on `sim_time`, collapsed, following the newest data, with `opening`'s
-/// window as the time selection.
+/// The time panel: on `sim_time`, collapsed, following the newest data; or, with an event to
+/// open on, its window as the time selection, played in a loop. Rerun 0.36's blueprint cannot
+/// place the time cursor (a file would open at its end, the UAVs landed), but a viewer that
+/// plays a looped selection moves the cursor into it: the event is what one sees first.
 fn time_panel(opening: Option<&EventTab>) -> TimePanel {
     let panel = TimePanel::new()
         .with_timeline(SIM_TIME)
-        .with_state(PanelState::Collapsed)
-        .with_play_state(PlayState::Following);
+        .with_state(PanelState::Collapsed);
     match opening {
         Some(tab) => {
             let ns = |s: f64| re_log_types::TimeInt::new_temporal((s * 1e9).round() as i64);
-            panel.with_time_selection(ns(tab.start_s)..=ns(tab.end_s))
+            panel
+                .with_time_selection(ns(tab.start_s)..=ns(tab.end_s))
+                .with_play_state(PlayState::Playing)
+                .with_loop_mode(LoopMode::Selection)
         }
-        None => panel,
+        None => panel.with_play_state(PlayState::Following),
     }
 }

@@ -274,13 +274,17 @@ fn a_saved_file_carries_its_layout_before_its_frames_and_the_event_tabs_after() 
 }
 
 /// `--open-on handover1`: the viewer opens on the handover's tab, the event's window marked on
-/// the timeline (the time selection; Rerun 0.36's blueprint cannot place the time cursor) and
-/// the 3D camera framing the zone from outside it; without it, no time selection.
+/// the timeline (the time selection) and played in a loop (Rerun 0.36's blueprint cannot place
+/// the time cursor, but a viewer playing a looped selection moves the cursor into it), and the
+/// 3D camera framing the zone from outside it; without it, no time selection and the viewer
+/// follows the newest data.
 #[test]
 fn opening_on_a_handover_marks_its_window_and_frames_its_zone() {
     use rerun::Loggable as _;
     use rerun::external::re_sdk_types::blueprint::archetypes::{EyeControls3D, TimePanelBlueprint};
-    use rerun::external::re_sdk_types::blueprint::components::AbsoluteTimeRange;
+    use rerun::external::re_sdk_types::blueprint::components::{
+        AbsoluteTimeRange, LoopMode, PlayState,
+    };
     use rerun::external::re_sdk_types::components::Position3D;
     use skyrelay_actors::recorder::{EventKind, OpenOn};
 
@@ -310,10 +314,34 @@ fn opening_on_a_handover_marks_its_window_and_frames_its_zone() {
         .flat_map(|c| Position3D::from_arrow(c.as_ref()).expect("position"))
         .map(|p| [p.x(), p.y(), p.z()])
         .collect();
-        (mission, ranges, eyes)
+        let play: Vec<PlayState> = cells(
+            &decoded.blueprint_chunks,
+            TimePanelBlueprint::descriptor_play_state().component,
+        )
+        .into_values()
+        .flatten()
+        .flat_map(|c| PlayState::from_arrow(c.as_ref()).expect("play state"))
+        .collect();
+        let looping: Vec<LoopMode> = cells(
+            &decoded.blueprint_chunks,
+            TimePanelBlueprint::descriptor_loop_mode().component,
+        )
+        .into_values()
+        .flatten()
+        .flat_map(|c| LoopMode::from_arrow(c.as_ref()).expect("loop mode"))
+        .collect();
+        (mission, ranges, eyes, play, looping)
     };
 
-    let (mission, ranges, eyes) = selection(OpenOn::Handover(1));
+    let (mission, ranges, eyes, play, looping) = selection(OpenOn::Handover(1));
+    assert!(
+        !play.is_empty() && play.iter().all(|p| *p == PlayState::Playing),
+        "{play:?}"
+    );
+    assert!(
+        !looping.is_empty() && looping.iter().all(|l| *l == LoopMode::Selection),
+        "{looping:?}"
+    );
     // The handover's window: 3 s before uav1's release or uav2's attach, whichever is first,
     // to 10 s after the later.
     let events = mission.events();
@@ -349,6 +377,11 @@ fn opening_on_a_handover_marks_its_window_and_frames_its_zone() {
         "{away} m from the zone's centre"
     );
 
-    let (_, ranges, _) = selection(OpenOn::Overview);
+    let (_, ranges, _, play, looping) = selection(OpenOn::Overview);
     assert!(ranges.is_empty(), "{ranges:?}");
+    assert!(
+        !play.is_empty() && play.iter().all(|p| *p == PlayState::Following),
+        "{play:?}"
+    );
+    assert!(looping.is_empty(), "{looping:?}");
 }
