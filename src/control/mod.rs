@@ -44,6 +44,7 @@ pub mod position;
 mod position_choice;
 #[cfg(test)]
 mod reference_tests;
+pub mod swing;
 
 use glam::DVec3;
 use serde::{Deserialize, Serialize};

@@ -41,6 +41,8 @@ mod set;
 pub mod solve;
 mod step;
 #[cfg(test)]
+mod tests_slung;
+#[cfg(test)]
 mod tests_static;
 #[cfg(test)]
 mod tests_swing;
