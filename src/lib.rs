@@ -15,6 +15,8 @@
 //! - [`dynamics`]: the RPY quadrotor rigid-body model (RK4) and the payload.
 //! - [`physics`]: a body set of vehicles and point loads on unilateral cables, integrated
 //!   together (not wired into the mission yet).
+//! - [`team`]: several UAVs carrying one load on cables: the load force split among the team
+//!   (not wired into the mission yet).
 //! - [`control`]: the hierarchical controller (position PD, thrust/attitude, attitude PD
 //!   with feedback linearization).
 //! - [`estimate`]: online payload-mass estimators (momentum observer, EKF, none).
@@ -37,6 +39,7 @@ pub mod mission;
 pub mod physics;
 pub mod plan;
 pub mod scenario;
+pub mod team;
 pub mod trajectory;
 pub mod world;
 

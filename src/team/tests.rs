@@ -1,0 +1,294 @@
+//! The team against closed forms (issue 31's statics) and in closed loop on the body set.
+
+use glam::DVec3;
+
+use super::*;
+use crate::control::{ControllerConfig, HierarchicalController};
+use crate::dynamics::{Disturbance, QuadState, QuadrotorParams};
+use crate::physics::{BodySet, Cable, CableMode, Motion, PointLoad, Vehicle};
+use crate::trajectory::Trajectory;
+
+const G: f64 = 9.81;
+const DT: f64 = 0.001;
+
+fn hover_force(load_kg: f64) -> DVec3 {
+    DVec3::new(0.0, 0.0, -load_kg * G)
+}
+
+fn directions(n: usize) -> Vec<DVec3> {
+    Team::ring(n, 0.3, 10.0, 1.0)
+        .iter()
+        .map(|m| m.direction_ned)
+        .collect()
+}
+
+#[test]
+fn vertical_cables_share_the_weight_equally_rotortms_box_is_0_409_n_each() {
+    // RotorTM's 0.25 kg box on six: m g / 6 = 0.40875 N.
+    let mu = allocate(hover_force(0.25), &directions(6), 0.0);
+    for m in &mu {
+        assert!((m.length() - 0.25 * G / 6.0).abs() < 1e-15, "{m}");
+        assert_eq!(m.truncate(), glam::DVec2::ZERO);
+    }
+    assert!((0.25f64 * G / 6.0 - 0.409).abs() < 5e-4);
+}
+
+#[test]
+fn n_cables_leaning_beta_pull_m_g_over_n_cos_beta_and_sum_to_the_load_force() {
+    for n in 2..=10 {
+        for beta_deg in [10.0, 30.0, 45.0] {
+            let beta = f64::to_radians(beta_deg);
+            let mu = allocate(hover_force(1.0), &directions(n), beta);
+            let expected = G / (n as f64 * beta.cos());
+            for m in &mu {
+                assert!(
+                    (m.length() - expected).abs() <= 1e-9 * expected,
+                    "n = {n}, β = {beta_deg}°: {} N against {expected} N",
+                    m.length()
+                );
+                // Each leans β from the vertical.
+                assert!((m.angle_between(-DVec3::Z) - beta).abs() < 1e-12);
+            }
+            let total: DVec3 = mu.iter().sum();
+            assert!((total - hover_force(1.0)).length() < 1e-12, "{total}");
+        }
+    }
+    // Any force, with a sideways part: still exactly the total.
+    let f = DVec3::new(1.5, -0.7, -12.0);
+    let total: DVec3 = allocate(f, &directions(4), 0.4).iter().sum();
+    assert!((total - f).length() < 1e-12);
+}
+
+#[test]
+fn the_split_is_the_minimum_norm_one_plus_a_term_that_sums_to_zero() {
+    let f = DVec3::new(0.8, 0.3, -10.0);
+    let (n, beta) = (5, 0.5);
+    let mu = allocate(f, &directions(n), beta);
+    let null: DVec3 = mu.iter().map(|m| *m - f / n as f64).sum();
+    assert!(null.length() < 1e-12, "{null}");
+    // Without the formation, the equal split: the least Σ|μ_i|² for this total.
+    let plain = allocate(f, &directions(n), 0.0);
+    let norm = |v: &[DVec3]| v.iter().map(|m| m.length_squared()).sum::<f64>();
+    assert!((norm(&plain) - f.length_squared() / n as f64).abs() < 1e-12);
+    assert!(norm(&mu) > norm(&plain));
+}
+
+fn team(n: usize, load_kg: f64, cone_deg: f64) -> Result<Team, TeamError> {
+    Team::new(
+        Team::ring(n, 0.3, 10.0, 1.0),
+        f64::to_radians(cone_deg),
+        load_kg,
+        DVec3::splat(1.0),
+        DVec3::splat(1.5),
+        G,
+    )
+}
+
+#[test]
+fn one_uav_cannot_lift_a_kilogram_and_three_can() {
+    // The default UAV: 10 N at most, 2.94 N of it for itself: 0.72 kg is the most it lifts.
+    let one = team(1, 1.0, 0.0).expect("valid");
+    match one.shares(hover_force(1.0)) {
+        Err(TeamError::CannotLift {
+            member: 0,
+            needed_n,
+            ..
+        }) => assert!((needed_n - 1.3 * G).abs() < 1e-12, "{needed_n}"),
+        other => panic!("{other:?}"),
+    }
+    let three = team(3, 1.0, 30.0).expect("valid");
+    let shares = three.shares(hover_force(1.0)).expect("three can");
+    for s in &shares {
+        assert!((s.tension_n - G / (3.0 * 30f64.to_radians().cos())).abs() < 1e-12);
+        assert!((s.offset_from_load_ned.length() - 1.0).abs() < 1e-12);
+    }
+}
+
+#[test]
+fn bad_teams_are_refused_with_the_reason() {
+    let mut lopsided = Team::ring(3, 0.3, 10.0, 1.0);
+    lopsided[2].direction_ned = DVec3::X;
+    let e = Team::new(lopsided, 0.5, 1.0, DVec3::ONE, DVec3::ONE, G).expect_err("unbalanced");
+    assert!(matches!(e, TeamError::Unbalanced(_)), "{e}");
+    let mut short = Team::ring(2, 0.3, 10.0, 1.0);
+    short[1].cable_m = 0.0;
+    let e = Team::new(short, 0.5, 1.0, DVec3::ONE, DVec3::ONE, G).expect_err("no cable");
+    assert!(e.to_string().contains("members[1].cable_m"), "{e}");
+    let e = team(2, 1.0, 95.0).expect_err("cone");
+    assert!(e.to_string().contains("cone_rad"), "{e}");
+    let e = team(3, 1.0, 30.0)
+        .expect("valid")
+        .shares(DVec3::new(0.0, 0.0, 1.0))
+        .expect_err("push");
+    assert!(matches!(e, TeamError::NotPulling(_)), "{e}");
+}
+
+/// A UAV at rest at `position_ned` whose thrust force is `thrust_ned` [N]: tilted so that
+/// `−u_T R e3` points along it (yaw zero; `R e3 = (cφ sθ, −sφ, cφ cθ)`).
+fn holding(position_ned: DVec3, thrust_ned: DVec3) -> QuadState {
+    let body_z = -thrust_ned / thrust_ned.length();
+    let roll = (-body_z.y).asin();
+    let pitch = body_z.x.atan2(body_z.z);
+    let mut state = QuadState::at_rest(position_ned);
+    state.attitude_rpy = DVec3::new(roll, pitch, 0.0);
+    state.thrust_n = thrust_ned.length();
+    state
+}
+
+/// The team of `n` holding `load_kg` at `at` in its hover formation, every body at rest, each
+/// UAV tilted to hold itself and its share.
+fn lifted(team: &Team, at: DVec3, load_kg: f64) -> BodySet {
+    lifted_off(team, at, load_kg, DVec3::ZERO)
+}
+
+/// [`lifted`], the whole team and its load shifted by `shift_ned` [m] from `at`.
+fn lifted_off(team: &Team, at: DVec3, load_kg: f64, shift_ned: DVec3) -> BodySet {
+    let at = at + shift_ned;
+    let params = QuadrotorParams {
+        mass_kg: 0.3,
+        gravity_m_s2: G,
+        ..QuadrotorParams::default()
+    };
+    let shares = team.shares(hover_force(load_kg)).expect("liftable");
+    let vehicles = shares
+        .iter()
+        .map(|s| Vehicle {
+            params: params.clone(),
+            // Thrust = μ_i − m g e3 (module docs).
+            state: holding(
+                at + s.offset_from_load_ned,
+                s.force_on_load_ned - DVec3::Z * 0.3 * G,
+            ),
+            motion: Motion::Free,
+        })
+        .collect();
+    let load = PointLoad {
+        mass_kg: load_kg,
+        position_ned: at,
+        velocity_ned: DVec3::ZERO,
+    };
+    let cables = (0..shares.len())
+        .map(|i| Cable {
+            vehicle: i,
+            load: 0,
+            length_m: 1.0,
+        })
+        .collect();
+    BodySet::new(G, vehicles, vec![load], cables).expect("a valid set")
+}
+
+/// What a team flight saw.
+#[derive(Debug, Default)]
+struct TeamFlight {
+    /// Largest load tracking error after `settle_s` [m].
+    max_load_error_m: f64,
+    /// Load tracking error at the end [m].
+    final_load_error_m: f64,
+    /// Smallest UAV–UAV distance [m].
+    min_separation_m: f64,
+    /// Tensions at the end [N].
+    final_tensions_n: Vec<f64>,
+    /// Steps with a cable slack.
+    slack_steps: usize,
+}
+
+/// Flies `set` for `seconds` with each member on the report's controller (default gains,
+/// its own mass), the load's reference `reference(t)`.
+fn fly(
+    team: &Team,
+    set: &mut BodySet,
+    reference: impl Fn(f64) -> ReferenceSample,
+    seconds: f64,
+    settle_s: f64,
+) -> TeamFlight {
+    let params = set.vehicles()[0].params.clone();
+    let mut controllers: Vec<HierarchicalController> = set
+        .vehicles()
+        .iter()
+        .map(|v| {
+            let mut c = HierarchicalController::new(&ControllerConfig::default(), &params)
+                .expect("default gains");
+            c.reset(&v.state);
+            c
+        })
+        .collect();
+    let mut flight = TeamFlight {
+        min_separation_m: f64::INFINITY,
+        ..TeamFlight::default()
+    };
+    let steps = (seconds / DT).round() as usize;
+    for k in 0..steps {
+        let t = k as f64 * DT;
+        let wanted = reference(t);
+        let load = set.loads()[0];
+        let force = team.load_force_ned(&wanted, load.position_ned, load.velocity_ned);
+        let shares = match team.shares(force) {
+            Ok(s) => s,
+            Err(e) => panic!("at {t} s: {e}; load at {}", set.loads()[0].position_ned),
+        };
+        for (i, c) in controllers.iter_mut().enumerate() {
+            let state = set.vehicles()[i].state;
+            let r = team.member_reference(i, &wanted, &shares[i]);
+            let command = c.update(&r, &state, team.members()[i].mass_kg, DT);
+            set.set_command(i, command, Disturbance::default());
+        }
+        set.step(DT);
+        assert_eq!(set.capped_steps(), 0);
+        flight.slack_steps += usize::from(set.status().iter().any(|s| s.mode == CableMode::Slack));
+        let vehicles = set.vehicles();
+        for a in 0..vehicles.len() {
+            for b in a + 1..vehicles.len() {
+                let d = vehicles[a]
+                    .state
+                    .position_ned
+                    .distance(vehicles[b].state.position_ned);
+                flight.min_separation_m = flight.min_separation_m.min(d);
+            }
+        }
+        let error = set.loads()[0]
+            .position_ned
+            .distance(reference(t + DT).position_ned);
+        if t + DT >= settle_s {
+            flight.max_load_error_m = flight.max_load_error_m.max(error);
+        }
+        flight.final_load_error_m = error;
+    }
+    flight.final_tensions_n = set.status().iter().map(|s| s.tension_n).collect();
+    flight
+}
+
+#[test]
+fn three_uavs_bring_a_kilogram_back_and_hold_it_each_pulling_m_g_over_three_cos_beta() {
+    // Released 40 cm east and 20 cm low of where it should be.
+    let at = DVec3::new(0.0, 0.0, -10.0);
+    let team = team(3, 1.0, 30.0).expect("valid");
+    let mut set = lifted_off(&team, at, 1.0, DVec3::new(0.0, 0.4, 0.2));
+    let flight = fly(&team, &mut set, |_| ReferenceSample::hold(at), 15.0, 10.0);
+    let expected = G / (3.0 * 30f64.to_radians().cos());
+    for t in &flight.final_tensions_n {
+        assert!(
+            (t - expected).abs() < 0.01 * expected,
+            "{t} N against {expected} N"
+        );
+    }
+    assert!(flight.max_load_error_m < 0.01, "{flight:?}");
+    assert_eq!(flight.slack_steps, 0, "{flight:?}");
+    // The formation: 2 L sin β sin 60° = √3 sin 30° apart (0.866 m), kept within 5 cm on
+    // the way back.
+    let spacing = 3f64.sqrt() * 30f64.to_radians().sin();
+    assert!(flight.min_separation_m > spacing - 0.05, "{flight:?}");
+}
+
+#[test]
+fn a_team_of_three_carries_a_kilogram_on_a_leg_and_stops_on_its_goal() {
+    let at = DVec3::new(0.0, 0.0, -10.0);
+    let goal = at + DVec3::new(6.0, 2.0, -1.0);
+    let leg = Trajectory::septic(&[at, goal], &[8.0], 0.0).expect("a leg");
+    let team = team(3, 1.0, 30.0).expect("valid");
+    let mut set = lifted(&team, at, 1.0);
+    let flight = fly(&team, &mut set, |t| leg.at(t), 16.0, 0.0);
+    assert!(flight.max_load_error_m < 0.25, "{flight:?}");
+    assert!(flight.final_load_error_m < 0.02, "{flight:?}");
+    assert_eq!(flight.slack_steps, 0, "{flight:?}");
+    assert!(flight.min_separation_m > 0.7, "{flight:?}");
+}
