@@ -32,8 +32,16 @@
 //! `m̂ = m_i` and `μ = p̈_i,d + μ_i / m_i` added to its PD: the thrust then carries the UAV
 //! and its share, vertically and sideways.
 //!
+//! **The team's mass estimate** ([`load_mass_from_member_forces`]). Each member's momentum
+//! observer estimates the external force on itself, which is its cable's pull `−μ_i`; the
+//! cables together hold the load, `Σ(−μ_i) = m_L (g e3 − a_L)`, so
+//! `m̂_L = Σ F̂_i,z / (g − a_L,z)`: every member flies with that one estimate. Closed on
+//! itself it needs a low-pass ([`TeamMassEstimate`]): a team that raises its estimate pulls
+//! the load up, the load's acceleration adds to the cables' pull and reads as more mass (with
+//! the raw sum the team bobs the load ±10 cm at 0.4 Hz for ever).
+//!
 //! Not yet: a rigid-body load (attach points, the moment equations), the QP allocation with
-//! thrust limits and separation, the team's mass estimate, scenario keys, the mission.
+//! thrust limits and separation, scenario keys, the mission.
 
 use glam::DVec3;
 
@@ -119,6 +127,65 @@ pub fn allocate(force_ned: DVec3, directions_ned: &[DVec3], cone_rad: f64) -> Ve
         .iter()
         .map(|u| force_ned / n + *u * spread)
         .collect()
+}
+
+/// The load's mass [kg] from the external forces the members' observers estimate on
+/// themselves (`forces_ned`, world NED [N]: their cables' pulls) and the load's acceleration
+/// (`load_acceleration_ned`, its reference's when it is not measured): `Σ F_z / (g − a_z)`
+/// (module docs). Zero when the load accelerates down at `g` or faster (it is falling: its
+/// weight is not on the cables).
+pub fn load_mass_from_member_forces(
+    forces_ned: &[DVec3],
+    load_acceleration_ned: DVec3,
+    gravity_m_s2: f64,
+) -> f64 {
+    let down: f64 = forces_ned.iter().map(|f| f.z).sum();
+    let support = gravity_m_s2 - load_acceleration_ned.z;
+    if support <= 0.0 {
+        0.0
+    } else {
+        (down / support).max(0.0)
+    }
+}
+
+/// The team's one mass estimate: [`load_mass_from_member_forces`] through a first-order
+/// low-pass, discretised exactly for its sample time.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct TeamMassEstimate {
+    /// The estimate [kg].
+    mass_kg: f64,
+    /// `1 − e^{−ω Ts}`.
+    blend: f64,
+}
+
+impl TeamMassEstimate {
+    /// Starting at `initial_kg`, low-passed at `cutoff_rad_s`, updated every `sample_s` [s].
+    pub fn new(initial_kg: f64, cutoff_rad_s: f64, sample_s: f64) -> Result<Self, ConfigError> {
+        require_non_negative("initial_kg", initial_kg)?;
+        require_positive("cutoff_rad_s", cutoff_rad_s)?;
+        require_positive("sample_s", sample_s)?;
+        Ok(Self {
+            mass_kg: initial_kg,
+            blend: 1.0 - (-cutoff_rad_s * sample_s).exp(),
+        })
+    }
+
+    /// Takes one sample of the members' estimated forces; returns the new estimate [kg].
+    pub fn update(
+        &mut self,
+        forces_ned: &[DVec3],
+        load_acceleration_ned: DVec3,
+        gravity_m_s2: f64,
+    ) -> f64 {
+        let raw = load_mass_from_member_forces(forces_ned, load_acceleration_ned, gravity_m_s2);
+        self.mass_kg += self.blend * (raw - self.mass_kg);
+        self.mass_kg
+    }
+
+    /// The estimate [kg].
+    pub fn mass_kg(&self) -> f64 {
+        self.mass_kg
+    }
 }
 
 impl Team {

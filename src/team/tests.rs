@@ -5,6 +5,7 @@ use glam::DVec3;
 use super::*;
 use crate::control::{ControllerConfig, HierarchicalController};
 use crate::dynamics::{Disturbance, QuadState, QuadrotorParams};
+use crate::estimate::{EstimatorConfig, EstimatorInput, MassEstimator, MomentumObserver};
 use crate::physics::{BodySet, Cable, CableMode, Motion, PointLoad, Vehicle};
 use crate::trajectory::Trajectory;
 
@@ -291,4 +292,117 @@ fn a_team_of_three_carries_a_kilogram_on_a_leg_and_stops_on_its_goal() {
     assert!(flight.final_load_error_m < 0.02, "{flight:?}");
     assert_eq!(flight.slack_steps, 0, "{flight:?}");
     assert!(flight.min_separation_m > 0.7, "{flight:?}");
+}
+
+/// Hovers the team of three with a 1 kg load for `seconds`, each member's momentum observer
+/// (the report's test-1 tuning, Ts = 0.05 s) from zero; the team flies with `believed_kg`,
+/// then, if `estimate` is given, with that estimate as it is updated. Returns, per sample,
+/// (time [s], the members' forces' down sum [N], the raw combined mass [kg], the mass the
+/// team flies with [kg]).
+fn hover_estimating(
+    believed_kg: f64,
+    mut estimate: Option<TeamMassEstimate>,
+    seconds: f64,
+) -> Vec<(f64, f64, f64, f64)> {
+    let at = DVec3::new(0.0, 0.0, -10.0);
+    let mut team = team(3, 1.0, 30.0).expect("valid");
+    let mut set = lifted(&team, at, 1.0);
+    team.set_load_kg(believed_kg);
+    let params = set.vehicles()[0].params.clone();
+    let config = EstimatorConfig::default();
+    let mut observers: Vec<MomentumObserver> = set
+        .vehicles()
+        .iter()
+        .map(|v| {
+            let mut o = MomentumObserver::new(&config, &params).expect("valid");
+            o.reset(0.0, &EstimatorInput::from_state(&v.state));
+            o
+        })
+        .collect();
+    let mut controllers: Vec<HierarchicalController> = set
+        .vehicles()
+        .iter()
+        .map(|v| {
+            let mut c = HierarchicalController::new(&ControllerConfig::default(), &params)
+                .expect("default gains");
+            c.reset(&v.state);
+            c
+        })
+        .collect();
+    let every = (config.sample_time_s / DT).round() as usize;
+    let reference = ReferenceSample::hold(at);
+    let mut samples = Vec::new();
+    for k in 0..(seconds / DT).round() as usize {
+        let load = set.loads()[0];
+        let force = team.load_force_ned(&reference, load.position_ned, load.velocity_ned);
+        let shares = team.shares(force).expect("within the thrust");
+        for (i, c) in controllers.iter_mut().enumerate() {
+            let state = set.vehicles()[i].state;
+            let r = team.member_reference(i, &reference, &shares[i]);
+            let command = c.update(&r, &state, team.members()[i].mass_kg, DT);
+            set.set_command(i, command, Disturbance::default());
+        }
+        set.step(DT);
+        if (k + 1) % every == 0 {
+            let forces: Vec<DVec3> = observers
+                .iter_mut()
+                .zip(set.vehicles())
+                .map(|(o, v)| {
+                    o.update(&EstimatorInput::from_state(&v.state));
+                    o.wrench_estimate().0
+                })
+                .collect();
+            let down = forces.iter().map(|f| f.z).sum();
+            let raw = load_mass_from_member_forces(&forces, reference.acceleration_ned, G);
+            if let Some(e) = estimate.as_mut() {
+                team.set_load_kg(e.update(&forces, reference.acceleration_ned, G));
+            }
+            samples.push(((k + 1) as f64 * DT, down, raw, team.load_kg));
+        }
+    }
+    samples
+}
+
+#[test]
+fn in_hover_the_members_forces_sum_to_the_loads_weight_within_two_percent_after_three_seconds() {
+    // The team flies with the true mass; its members' observers start from zero.
+    let samples = hover_estimating(1.0, None, 3.0);
+    let &(t, down, raw, _) = samples.last().expect("samples");
+    assert!((t - 3.0).abs() < 1e-9);
+    assert!((down - G).abs() <= 0.02 * G, "{down} N against {G} N");
+    assert!((raw - 1.0).abs() <= 0.02, "{raw} kg");
+    // Not by luck at 3 s: from 1 s on, every sample is within 2 %.
+    for &(t, down, _, _) in samples.iter().filter(|s| s.0 >= 1.0) {
+        assert!((down - G).abs() <= 0.02 * G, "{down} N at {t} s");
+    }
+}
+
+#[test]
+fn a_team_that_flies_with_its_own_estimate_finds_the_load_from_a_forty_percent_low_guess() {
+    // Believing 0.6 kg for 1 kg, flying with the low-passed sum (1 rad/s, as a single UAV's
+    // mass estimate): within 2 % from 5 s on, and it stays there.
+    let estimate = TeamMassEstimate::new(0.6, 1.0, 0.05).expect("valid");
+    let samples = hover_estimating(0.6, Some(estimate), 12.0);
+    for &(t, _, _, flown) in samples.iter().filter(|s| s.0 >= 5.0) {
+        assert!((flown - 1.0).abs() <= 0.02, "{flown} kg at {t} s");
+    }
+    // The raw sum closed on itself instead bobs the load (module docs): the low-pass is what
+    // settles it. (A team flying with the raw sum: see the module docs' figure.)
+    let early = samples.iter().find(|s| s.0 >= 1.0).expect("a sample").3;
+    assert!(
+        early < 0.9,
+        "the low-pass takes its time: {early} kg at 1 s"
+    );
+}
+
+#[test]
+fn the_mass_from_the_members_forces_divides_by_what_holds_the_load_up() {
+    let forces = [DVec3::new(1.0, 0.0, 2.0), DVec3::new(-1.0, 0.5, 3.0)];
+    assert!((load_mass_from_member_forces(&forces, DVec3::ZERO, 10.0) - 0.5).abs() < 1e-15);
+    // Accelerating up at 2 m/s²: the cables also carry m a.
+    let up = DVec3::new(0.0, 0.0, -2.0);
+    assert!((load_mass_from_member_forces(&forces, up, 10.0) - 5.0 / 12.0).abs() < 1e-15);
+    // Falling: nothing on the cables tells the mass.
+    let falling = DVec3::new(0.0, 0.0, 10.0);
+    assert_eq!(load_mass_from_member_forces(&forces, falling, 10.0), 0.0);
 }
