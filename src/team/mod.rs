@@ -40,16 +40,23 @@
 //! the load up, the load's acceleration adds to the cables' pull and reads as more mass (with
 //! the raw sum the team bobs the load ±10 cm at 0.4 Hz for ever).
 //!
-//! Not yet: a rigid-body load (attach points, the moment equations), the QP allocation with
-//! thrust limits and separation, scenario keys, the mission.
+//! **The cone allocation** ([`SeparatedAllocation`], `qp.rs`): the same split as a
+//! second-order cone program (clarabel) that keeps each member within its thrust and every
+//! pair of members a minimum distance apart.
+//!
+//! Not yet: a rigid-body load (attach points, the moment equations), scenario keys, the
+//! mission.
 
 use glam::DVec3;
 
 use crate::dynamics::{ConfigError, require_non_negative, require_positive};
 use crate::trajectory::ReferenceSample;
 
+mod qp;
 #[cfg(test)]
 mod tests;
+
+pub use qp::{Allocation, SeparatedAllocation};
 
 /// One team member's place in the formation.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -111,6 +118,16 @@ pub enum TeamError {
         tension_n: f64,
         /// Its largest thrust [N].
         max_n: f64,
+    },
+    /// The cone allocation found no split within the thrusts and the separation cones.
+    #[error(
+        "no split of {force_ned} N within the members' thrusts and separation cones ({status})"
+    )]
+    Infeasible {
+        /// The force asked of the cables [N, NED].
+        force_ned: DVec3,
+        /// clarabel's status.
+        status: String,
     },
     /// The load force does not pull up: no cable can push.
     #[error("the load would have to be pushed down ({0} N up): cables only pull")]

@@ -406,3 +406,111 @@ fn the_mass_from_the_members_forces_divides_by_what_holds_the_load_up() {
     let falling = DVec3::new(0.0, 0.0, 10.0);
     assert_eq!(load_mass_from_member_forces(&forces, falling, 10.0), 0.0);
 }
+
+/// Member positions relative to the load for cable forces `forces` on cables of `cable_m`.
+fn positions(forces: &[DVec3], cable_m: f64) -> Vec<DVec3> {
+    forces.iter().map(|f| *f / f.length() * cable_m).collect()
+}
+
+fn min_pair_distance(points: &[DVec3]) -> f64 {
+    let mut d = f64::INFINITY;
+    for i in 0..points.len() {
+        for j in i + 1..points.len() {
+            d = d.min(points[i].distance(points[j]));
+        }
+    }
+    d
+}
+
+fn closed_form(team: &Team, force: DVec3) -> Vec<DVec3> {
+    let directions: Vec<DVec3> = team.members().iter().map(|m| m.direction_ned).collect();
+    allocate(force, &directions, 30f64.to_radians())
+}
+
+#[test]
+fn with_room_to_spare_the_cone_allocation_is_the_closed_form() {
+    let team = team(3, 1.0, 30.0).expect("valid");
+    let qp = SeparatedAllocation::new(&team, 0.2).expect("room");
+    for force in [hover_force(1.0), DVec3::new(0.5, -0.3, -10.5)] {
+        let preferred = closed_form(&team, force);
+        let solved = qp.solve(force, &preferred).expect("feasible");
+        for (a, b) in solved.forces_on_load_ned.iter().zip(&preferred) {
+            assert!((*a - *b).length() < 1e-6, "{a} against {b}");
+        }
+        assert!(solved.iterations <= 30, "{} iterations", solved.iterations);
+    }
+}
+
+#[test]
+fn a_weaker_member_carries_what_it_can_and_the_others_take_up_the_rest() {
+    let mut members = Team::ring(3, 0.3, 10.0, 1.0);
+    // It needs 6.49 N to hold itself and a third of 1 kg at 30°; it has 5.
+    members[2].max_thrust_n = 5.0;
+    let team =
+        Team::new(members, 30f64.to_radians(), 1.0, DVec3::ONE, DVec3::ONE, G).expect("valid");
+    assert!(matches!(
+        team.shares(hover_force(1.0)),
+        Err(TeamError::CannotLift { member: 2, .. })
+    ));
+    let qp = SeparatedAllocation::new(&team, 0.5).expect("room");
+    let force = hover_force(1.0);
+    let solved = qp
+        .solve(force, &closed_form(&team, force))
+        .expect("the others can");
+    let mu = &solved.forces_on_load_ned;
+    let total: DVec3 = mu.iter().sum();
+    assert!((total - force).length() < 1e-6, "{total}");
+    let thrust = |i: usize| (mu[i] - DVec3::Z * 0.3 * G).length();
+    assert!(
+        (thrust(2) - 5.0).abs() < 1e-5,
+        "the weak member at its limit: {} N",
+        thrust(2)
+    );
+    for i in 0..2 {
+        assert!(
+            thrust(i) > 6.49 && thrust(i) <= 10.0 + 1e-6,
+            "member {i}: {} N",
+            thrust(i)
+        );
+    }
+    assert!(min_pair_distance(&positions(mu, 1.0)) >= 0.5 - 1e-6);
+}
+
+#[test]
+fn the_separation_cones_keep_the_members_apart_under_a_hard_sideways_pull() {
+    // Strong members (20 N), so that only the separation binds: a 5 N pull north on the 1 kg
+    // load leans every cable north and the closed form brings two members 0.73 m together.
+    let team = Team::new(
+        Team::ring(3, 0.3, 20.0, 1.0),
+        30f64.to_radians(),
+        1.0,
+        DVec3::ONE,
+        DVec3::ONE,
+        G,
+    )
+    .expect("valid");
+    let force = DVec3::new(5.0, 0.0, -9.81);
+    let preferred = closed_form(&team, force);
+    let crowded = min_pair_distance(&positions(&preferred, 1.0));
+    assert!(crowded < 0.75, "{crowded} m");
+    let qp = SeparatedAllocation::new(&team, 0.8).expect("room");
+    let solved = qp.solve(force, &preferred).expect("feasible");
+    let total: DVec3 = solved.forces_on_load_ned.iter().sum();
+    assert!((total - force).length() < 1e-6, "{total}");
+    let apart = min_pair_distance(&positions(&solved.forces_on_load_ned, 1.0));
+    assert!(apart >= 0.8 - 1e-6, "{apart} m");
+}
+
+#[test]
+fn a_force_beyond_the_team_and_a_formation_too_tight_are_refused_with_the_reason() {
+    let team = team(3, 1.0, 30.0).expect("valid");
+    let qp = SeparatedAllocation::new(&team, 0.5).expect("room");
+    let force = DVec3::new(0.0, 0.0, -40.0);
+    let e = qp
+        .solve(force, &closed_form(&team, force))
+        .expect_err("too heavy");
+    assert!(matches!(e, TeamError::Infeasible { .. }), "{e}");
+    // Hanging 0.866 m apart, three members cannot be kept 0.9 m apart.
+    let e = SeparatedAllocation::new(&team, 0.9).expect_err("too tight");
+    assert!(e.to_string().contains("min_separation_m"), "{e}");
+}

@@ -1,0 +1,221 @@
+//! The allocation as a second-order cone program (clarabel): the closed form's split kept as
+//! close as each member's thrust and the team's separation allow.
+//!
+//! ```text
+//! minimise   Σ |μ_i − μ_i°|²                  μ_i°: the closed form (module docs of `team`)
+//! such that  Σ μ_i = F                          the load gets its force
+//!            |μ_i − m_i g e3| ≤ T_i,max         member i's thrust holds itself and its share
+//!            |μ_i| ≤ (n_i · μ_i) / cos α        its cable within α of its hover direction n_i
+//! ```
+//!
+//! **Separation by cones.** Member `i` sits at `p_L + L μ_i / |μ_i|`. Two cables within `α`
+//! of hover directions `θ_ij` apart are at least `θ_ij − 2α` apart, so members on cables of
+//! length `L` stay `2 L sin((θ_ij − 2α)/2)` apart (the shorter cable's `L` for unequal ones).
+//! [`SeparatedAllocation::new`] picks the largest `α` that keeps every pair `d_min` apart:
+//! the separation is a convex constraint per member, not a hyperplane per pair as in
+//! col-trans, and holds by construction. A force the cones and thrusts cannot produce is
+//! refused with the reason (clarabel's infeasibility certificate), never clipped silently.
+//!
+//! Deterministic: a fixed iteration cap (`max_iter`), no time limit.
+
+use clarabel::algebra::CscMatrix;
+use clarabel::solver::{
+    DefaultSettings, DefaultSettingsBuilder, DefaultSolver, IPSolver, SolverStatus,
+    SupportedConeT::{SecondOrderConeT, ZeroConeT},
+};
+use glam::DVec3;
+
+use super::{Team, TeamError};
+use crate::dynamics::ConfigError;
+
+/// clarabel's iteration cap: a small SOCP converges in 10–20.
+const MAX_ITERATIONS: u32 = 100;
+
+/// The cone allocation for a team, with its separation cones fixed at construction.
+#[derive(Debug, Clone)]
+pub struct SeparatedAllocation {
+    /// Hover directions of the members' cable forces on the load (unit, NED).
+    hover_directions: Vec<DVec3>,
+    /// The cones' half-angle `α` [rad].
+    cone_half_angle_rad: f64,
+    /// Each member's mass [kg] and largest thrust [N].
+    masses_kg: Vec<f64>,
+    max_thrusts_n: Vec<f64>,
+    gravity_m_s2: f64,
+    /// The distance the cones keep every pair of members apart [m].
+    min_separation_m: f64,
+}
+
+/// What one solve did.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Allocation {
+    /// The members' cable forces on the load, world NED [N].
+    pub forces_on_load_ned: Vec<DVec3>,
+    /// clarabel's interior-point iterations.
+    pub iterations: u32,
+}
+
+impl SeparatedAllocation {
+    /// The cone allocation for `team` keeping its members `min_separation_m` apart (the
+    /// hover directions are the closed form's at hover). Errors when the formation is too
+    /// tight for that distance.
+    pub fn new(team: &Team, min_separation_m: f64) -> Result<Self, TeamError> {
+        crate::dynamics::require_positive("min_separation_m", min_separation_m)?;
+        let g = team.gravity_m_s2;
+        // The closed form's directions at hover (not its thrust check: a member too weak for
+        // its equal share is what this allocation is for).
+        let directions: Vec<DVec3> = team.members().iter().map(|m| m.direction_ned).collect();
+        let hover_directions: Vec<DVec3> =
+            super::allocate(DVec3::new(0.0, 0.0, -g), &directions, team.cone_rad)
+                .into_iter()
+                .map(|mu| mu / mu.length())
+                .collect();
+        // The largest α that keeps every pair apart: 2 L sin((θ − 2α)/2) ≥ d.
+        let mut alpha = std::f64::consts::FRAC_PI_2;
+        let members = team.members();
+        for i in 0..members.len() {
+            for j in i + 1..members.len() {
+                let theta = hover_directions[i].angle_between(hover_directions[j]);
+                let l = members[i].cable_m.min(members[j].cable_m);
+                let ratio = min_separation_m / (2.0 * l);
+                if ratio >= 1.0 {
+                    return Err(too_tight(i, j, min_separation_m, theta, l));
+                }
+                let needed = 2.0 * ratio.asin();
+                if theta <= needed {
+                    return Err(too_tight(i, j, min_separation_m, theta, l));
+                }
+                alpha = alpha.min((theta - needed) / 2.0);
+            }
+        }
+        Ok(Self {
+            hover_directions,
+            cone_half_angle_rad: alpha,
+            masses_kg: members.iter().map(|m| m.mass_kg).collect(),
+            max_thrusts_n: members.iter().map(|m| m.max_thrust_n).collect(),
+            gravity_m_s2: g,
+            min_separation_m,
+        })
+    }
+
+    /// The cones' half-angle `α` [rad].
+    pub fn cone_half_angle_rad(&self) -> f64 {
+        self.cone_half_angle_rad
+    }
+
+    /// The separation the cones keep [m].
+    pub fn min_separation_m(&self) -> f64 {
+        self.min_separation_m
+    }
+
+    /// The split of `force_ned` nearest to `preferred` (the closed form's, one per member)
+    /// within the thrusts and the cones.
+    pub fn solve(&self, force_ned: DVec3, preferred: &[DVec3]) -> Result<Allocation, TeamError> {
+        let n = self.hover_directions.len();
+        assert_eq!(preferred.len(), n, "one preferred force per member");
+        let vars = 3 * n;
+        // Objective ½ xᵀ (2 I) x − 2 μ°ᵀ x.
+        let p = diagonal(vars, 2.0);
+        let q: Vec<f64> = preferred
+            .iter()
+            .flat_map(|m| [-2.0 * m.x, -2.0 * m.y, -2.0 * m.z])
+            .collect();
+        // Rows: 3 equalities, then per member a thrust cone (4 rows) and a direction cone (4).
+        let rows = 3 + 8 * n;
+        let mut triplets: Vec<(usize, usize, f64)> = Vec::with_capacity(3 * n + 10 * n);
+        let mut b = vec![0.0; rows];
+        for axis in 0..3 {
+            b[axis] = force_ned[axis];
+            for i in 0..n {
+                triplets.push((axis, 3 * i + axis, 1.0));
+            }
+        }
+        let cos_alpha = self.cone_half_angle_rad.cos();
+        for i in 0..n {
+            let thrust = 3 + 8 * i;
+            // s = (T_max, μ_i − m g e3): b − A x with A = [0; −I], b = [T_max; −m g e3].
+            b[thrust] = self.max_thrusts_n[i];
+            b[thrust + 3] = -self.masses_kg[i] * self.gravity_m_s2;
+            for axis in 0..3 {
+                triplets.push((thrust + 1 + axis, 3 * i + axis, -1.0));
+            }
+            // s = ((n_i · μ_i)/cos α, μ_i).
+            let cone = thrust + 4;
+            let d = self.hover_directions[i];
+            for axis in 0..3 {
+                triplets.push((cone, 3 * i + axis, -d[axis] / cos_alpha));
+                triplets.push((cone + 1 + axis, 3 * i + axis, -1.0));
+            }
+        }
+        let a = csc(rows, vars, &mut triplets);
+        let mut cones = vec![ZeroConeT(3)];
+        for _ in 0..n {
+            cones.push(SecondOrderConeT(4));
+            cones.push(SecondOrderConeT(4));
+        }
+        let mut solver = DefaultSolver::new(&p, &q, &a, &b, &cones, settings())
+            .map_err(|e| TeamError::Config(ConfigError::new("allocation", e.to_string())))?;
+        solver.solve();
+        let solution = &solver.solution;
+        match solution.status {
+            SolverStatus::Solved | SolverStatus::AlmostSolved => Ok(Allocation {
+                forces_on_load_ned: (0..n)
+                    .map(|i| {
+                        DVec3::new(
+                            solution.x[3 * i],
+                            solution.x[3 * i + 1],
+                            solution.x[3 * i + 2],
+                        )
+                    })
+                    .collect(),
+                iterations: solution.iterations,
+            }),
+            status => Err(TeamError::Infeasible {
+                force_ned,
+                status: format!("{status:?}"),
+            }),
+        }
+    }
+}
+
+fn too_tight(i: usize, j: usize, d: f64, theta: f64, l: f64) -> TeamError {
+    TeamError::Config(ConfigError::new(
+        "min_separation_m",
+        format!(
+            "members {i} and {j} hang {:.1}° apart on {l} m cables: they cannot be kept {d} m apart",
+            theta.to_degrees()
+        ),
+    ))
+}
+
+fn settings() -> DefaultSettings<f64> {
+    DefaultSettingsBuilder::default()
+        .verbose(false)
+        .max_iter(MAX_ITERATIONS)
+        .time_limit(f64::INFINITY)
+        .build()
+        .expect("valid settings")
+}
+
+fn diagonal(n: usize, value: f64) -> CscMatrix<f64> {
+    CscMatrix::new(n, n, (0..=n).collect(), (0..n).collect(), vec![value; n])
+}
+
+/// A CSC matrix from (row, column, value) triplets (sorted here by column, then row).
+fn csc(rows: usize, cols: usize, triplets: &mut [(usize, usize, f64)]) -> CscMatrix<f64> {
+    triplets.sort_by(|a, b| (a.1, a.0).cmp(&(b.1, b.0)));
+    let mut colptr = vec![0; cols + 1];
+    for &(_, c, _) in triplets.iter() {
+        colptr[c + 1] += 1;
+    }
+    for c in 0..cols {
+        colptr[c + 1] += colptr[c];
+    }
+    CscMatrix::new(
+        rows,
+        cols,
+        colptr,
+        triplets.iter().map(|t| t.0).collect(),
+        triplets.iter().map(|t| t.2).collect(),
+    )
+}
