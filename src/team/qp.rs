@@ -203,7 +203,7 @@ fn diagonal(n: usize, value: f64) -> CscMatrix<f64> {
 
 /// A CSC matrix from (row, column, value) triplets (sorted here by column, then row).
 fn csc(rows: usize, cols: usize, triplets: &mut [(usize, usize, f64)]) -> CscMatrix<f64> {
-    triplets.sort_by(|a, b| (a.1, a.0).cmp(&(b.1, b.0)));
+    triplets.sort_by_key(|t| (t.1, t.0));
     let mut colptr = vec![0; cols + 1];
     for &(_, c, _) in triplets.iter() {
         colptr[c + 1] += 1;
