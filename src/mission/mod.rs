@@ -31,6 +31,7 @@ pub mod summary;
 pub mod time_scaling;
 pub mod traffic;
 pub mod uav;
+pub mod vehicle;
 
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;

@@ -3,40 +3,52 @@
 
 use super::*;
 
-impl UavUnit {
-    pub(super) fn start_leg(&mut self, leg: Leg, t_s: f64, events: &mut Vec<UavEvent>) {
-        if leg == Leg::ToPickup {
-            // The yaw law's clock starts at take-off (the report: yaw 0 while not in flight).
-            self.controller.reset(&self.state);
-        }
-        self.leg = Some(leg);
-        self.leg_clock_s = 0.0;
+impl FlightSoftware {
+    pub(super) fn start_leg(
+        &mut self,
+        v: &mut Vehicle,
+        leg: Leg,
+        t_s: f64,
+        events: &mut Vec<UavEvent>,
+    ) {
+        v.start_leg(leg);
         events.push(UavEvent::LegStarted {
             leg,
             time_s: t_s,
-            duration_s: self.legs[leg.index()].duration_s(),
+            duration_s: v.legs()[leg.index()].duration_s(),
         });
         let phase = [Phase::Takeoff, Phase::Transport, Phase::Return][leg.index()];
-        self.set_phase(phase, t_s, events);
+        self.set_phase(v, phase, t_s, events);
     }
 
-    pub(super) fn set_phase(&mut self, phase: Phase, t_s: f64, events: &mut Vec<UavEvent>) {
+    pub(super) fn set_phase(
+        &mut self,
+        v: &mut Vehicle,
+        phase: Phase,
+        t_s: f64,
+        events: &mut Vec<UavEvent>,
+    ) {
         if phase > self.phase {
             self.phase = phase;
+            if phase == Phase::Done {
+                v.land();
+            }
             events.push(UavEvent::PhaseChanged { phase, time_s: t_s });
         }
     }
 
-    pub(super) fn arrived(&self, leg: Leg) -> bool {
-        self.leg == Some(leg) && self.leg_clock_s >= self.legs[leg.index()].duration_s() - 1e-9
-    }
-
     /// Start-of-tick decisions from last tick's information.
-    pub(super) fn decide(&mut self, t0: f64, payload_estimate_kg: f64, events: &mut Vec<UavEvent>) {
-        match self.leg {
+    pub(super) fn decide(
+        &mut self,
+        v: &mut Vehicle,
+        t0: f64,
+        payload_estimate_kg: f64,
+        events: &mut Vec<UavEvent>,
+    ) {
+        match v.leg() {
             None => {
                 if self.phase == Phase::Idle && self.depart_at_s.is_some_and(|s| t0 >= s - 1e-9) {
-                    self.start_leg(Leg::ToPickup, t0, events);
+                    self.start_leg(v, Leg::ToPickup, t0, events);
                 }
             }
             Some(Leg::ToPickup) => {
@@ -48,31 +60,29 @@ impl UavUnit {
                 let two_phase_mid_air =
                     self.role.receive == Some((HandoverMode::MidAir, HandoverProtocol::TwoPhase));
                 if two_phase_mid_air {
-                    self.abort_overdue_hold(t0, events);
+                    self.abort_overdue_hold(v, t0, events);
                 }
                 let may_grip = match self.role.receive {
                     Some((HandoverMode::MidAir, HandoverProtocol::DistanceTrigger)) => {
                         self.grip_commanded
                     }
-                    _ => self.arrived(Leg::ToPickup) && t0 >= self.regrip_at_s - 1e-9,
+                    _ => v.arrived(Leg::ToPickup) && t0 >= self.regrip_at_s - 1e-9,
                 };
-                if self.phase == Phase::Pickup
-                    && may_grip
-                    && !self.faults.gripper_fails(t0, GripperFailure::Close)
-                {
-                    self.gripper_closed = true;
+                if self.phase == Phase::Pickup && may_grip {
+                    // A gripper fault keeps it open; it is tried again at every decision.
+                    v.close_gripper(t0);
                 }
-                if self.attached && self.arrived(Leg::ToPickup) && t0 >= self.pause_until_s - 1e-9 {
-                    self.start_leg(Leg::Transport, t0, events);
+                if self.attached && v.arrived(Leg::ToPickup) && t0 >= self.pause_until_s - 1e-9 {
+                    self.start_leg(v, Leg::Transport, t0, events);
                 }
             }
             Some(Leg::Transport) => {
                 if self.attached && !self.released {
-                    let near_drop = self.sensed(t0).position_ned.distance(self.role.drop_ned)
+                    let near_drop = v.sensed(t0).position_ned.distance(self.role.drop_ned)
                         <= self.role.attach_radius_m;
                     let may_release = match self.role.give {
                         None | Some((HandoverMode::Relay, HandoverProtocol::TwoPhase)) => {
-                            self.arrived(Leg::Transport) && near_drop
+                            v.arrived(Leg::Transport) && near_drop
                         }
                         // On the word, and only while it feels the receiver holding too and
                         // more than a tick before the receiver lets go of an overdue hold: the
@@ -89,8 +99,7 @@ impl UavUnit {
                         Some(_) => self.release_commanded,
                     };
                     // A gripper that fails to open is tried again at every decision.
-                    if may_release && !self.faults.gripper_fails(t0, GripperFailure::Open) {
-                        self.gripper_closed = false;
+                    if may_release && v.open_gripper(t0) {
                         self.released = true;
                         // At a handover the giver leaves at once: mid-air, the receiver pauses
                         // at its meeting point instead, so the two do not set off side by side;
@@ -100,27 +109,26 @@ impl UavUnit {
                         self.pause_until_s = if handover { t0 } else { t0 + self.role.pause_s };
                         events.push(UavEvent::Released {
                             time_s: t0,
-                            position_ned: self.state.position_ned,
+                            position_ned: v.state().position_ned,
                             payload_estimate_kg,
                         });
                     }
                 }
                 if self.released
                     && !self.attached
-                    && self.arrived(Leg::Transport)
+                    && v.arrived(Leg::Transport)
                     && t0 >= self.pause_until_s - 1e-9
                 {
-                    self.start_leg(Leg::Return, t0, events);
+                    self.start_leg(v, Leg::Return, t0, events);
                 }
             }
             Some(Leg::Return) => {
                 if self.phase != Phase::Done
-                    && self.arrived(Leg::Return)
-                    && self.sensed(t0).position_ned.distance(self.role.home_ned)
-                        <= LANDED_DISTANCE_M
-                    && self.sensed(t0).velocity_ned.length() <= LANDED_SPEED_M_S
+                    && v.arrived(Leg::Return)
+                    && v.sensed(t0).position_ned.distance(self.role.home_ned) <= LANDED_DISTANCE_M
+                    && v.sensed(t0).velocity_ned.length() <= LANDED_SPEED_M_S
                 {
-                    self.set_phase(Phase::Done, t0, events);
+                    self.set_phase(v, Phase::Done, t0, events);
                 }
             }
         }
@@ -130,32 +138,36 @@ impl UavUnit {
     /// `shared_hold_timeout_s` without the giver letting go (no `Release` got through) lets
     /// go itself: the giver keeps the payload, and the receiver grips again
     /// `regrip_after_s` later. A gripper that fails to open is tried again at every decision.
-    pub(super) fn abort_overdue_hold(&mut self, t0: f64, events: &mut Vec<UavEvent>) {
+    pub(super) fn abort_overdue_hold(
+        &mut self,
+        v: &mut Vehicle,
+        t0: f64,
+        events: &mut Vec<UavEvent>,
+    ) {
         let Some(since) = self.shared_since_s else {
             return;
         };
-        if !(self.shared
-            && self.gripper_closed
-            && t0 >= since + self.role.shared_hold_timeout_s - 1e-9)
-            || self.faults.gripper_fails(t0, GripperFailure::Open)
-        {
+        let due = self.shared
+            && v.gripper_closed()
+            && t0 >= since + self.role.shared_hold_timeout_s - 1e-9;
+        // A gripper fault keeps it closed (`open_gripper` says false).
+        if !due || !v.open_gripper(t0) {
             return;
         }
-        self.gripper_closed = false;
         self.aborted_holds += 1;
         self.regrip_at_s = t0 + self.role.regrip_after_s;
         events.push(UavEvent::HandoverAborted {
             time_s: t0,
-            position_ned: self.state.position_ned,
+            position_ned: v.state().position_ned,
             attempt: self.aborted_holds,
             shared_s: t0 - since,
         });
     }
 
-    pub(super) fn update_phase(&mut self, t1: f64, events: &mut Vec<UavEvent>) {
-        let Some(leg) = self.leg else { return };
-        let l = &self.legs[leg.index()];
-        let c = self.leg_clock_s;
+    pub(super) fn update_phase(&mut self, v: &mut Vehicle, t1: f64, events: &mut Vec<UavEvent>) {
+        let Some(leg) = v.leg() else { return };
+        let l = &v.legs()[leg.index()];
+        let c = v.leg_clock_s();
         let phase = match leg {
             Leg::ToPickup if c < l.first_segment_end_s() && l.trajectory.pieces().len() > 1 => {
                 Phase::Takeoff
@@ -167,6 +179,6 @@ impl UavUnit {
             Leg::Return if c < l.final_approach_start_s() => Phase::Return,
             _ => Phase::Land,
         };
-        self.set_phase(phase, t1, events);
+        self.set_phase(v, phase, t1, events);
     }
 }

@@ -5,6 +5,7 @@ use serde::Serialize;
 
 use super::*;
 use crate::mission::outcome::Divergence;
+use crate::trajectory::ReferenceSample;
 
 /// What the ground truth says about this UAV and the payload (from the coordinator's
 /// referee, decided at the end of the previous tick).
@@ -47,29 +48,6 @@ pub struct UavTickInput {
     /// Every UAV's traffic signal from the end of the previous tick, by UAV (empty at the
     /// first tick); this UAV's own is skipped.
     pub traffic: Vec<TrafficSignal>,
-}
-
-/// One recorded sample of a UAV, taken inside a tick at the recording rate
-/// (`sim.record_rate_hz`), which need not be a multiple of the tick's.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct RecordSample {
-    /// Simulated time [s].
-    pub time_s: f64,
-    /// True state.
-    pub state: QuadState,
-    /// Reference at that time.
-    pub reference: ReferenceSample,
-    /// The controller's attitude error `η_d − η` at its last update, roll, pitch, yaw [rad].
-    pub attitude_error_rpy: DVec3,
-    /// The controller's yaw reference at its last update (the trajectory's plus any test yaw
-    /// profile): `ψ_d` [rad], `ψ̇_d` [rad/s], `ψ̈_d` [rad/s²].
-    pub yaw_reference: DVec3,
-    /// Payload-mass estimate the controller used [kg].
-    pub payload_estimate_kg: f64,
-    /// Payload mass the plant carried (half of it while two UAVs hold) [kg].
-    pub carried_kg: f64,
-    /// Phase (the one at the end of the tick for a sample at the tick's end).
-    pub phase: Phase,
 }
 
 /// Output of one tick.

@@ -8,19 +8,20 @@ fn haven_samples() -> usize {
     (HOLD_RAMP_S / LOOKAHEAD_STEP_S).ceil() as usize + 1
 }
 
-impl UavUnit {
+impl FlightSoftware {
     /// After `replan_after_s` of holding, standing still on its path, the UAV asks for a
     /// new path to its leg's goal around where the movers and (deconflicting) the other UAVs
     /// will be over the horizon.
     pub(super) fn replan_request(
         &mut self,
+        v: &Vehicle,
         t0: f64,
         traffic: &[TrafficSignal],
     ) -> Option<ReplanRequest> {
-        let (world, Some(leg), Some(since)) = (&self.world, self.leg, self.hold_since_s) else {
+        let (world, Some(leg), Some(since)) = (&self.world, v.leg(), self.hold_since_s) else {
             return None;
         };
-        let stopped = self.speed.sample(t0).s == 0.0;
+        let stopped = v.speed().sample(t0).s == 0.0;
         if self.replan_after_s <= 0.0
             || self.replan_pending
             || !stopped
@@ -59,14 +60,14 @@ impl UavUnit {
                 })
             });
         let avoid = movers.chain(uavs).collect();
-        let l = &self.legs[leg.index()];
+        let l = &v.legs()[leg.index()];
         self.replan_pending = true;
         Some(ReplanRequest {
             leg: LegId {
                 uav: self.index,
                 leg,
             },
-            from_ned: l.trajectory.at(self.leg_clock_s).position_ned,
+            from_ned: l.trajectory.at(v.leg_clock_s()).position_ned,
             time_s: t0,
             attempt: self.replans,
             avoid,
@@ -76,9 +77,15 @@ impl UavUnit {
     }
 
     /// Switches to a new path (the UAV stands still where it starts), or holds on.
-    pub(super) fn take_replan(&mut self, reply: &ReplanReply, t0: f64, events: &mut Vec<UavEvent>) {
+    pub(super) fn take_replan(
+        &mut self,
+        v: &mut Vehicle,
+        reply: &ReplanReply,
+        t0: f64,
+        events: &mut Vec<UavEvent>,
+    ) {
         self.replan_pending = false;
-        let Some(leg) = self.leg else { return };
+        let Some(leg) = v.leg() else { return };
         match reply {
             ReplanReply::NewLeg(new) if self.holding => {
                 events.push(UavEvent::Replanned {
@@ -87,11 +94,9 @@ impl UavUnit {
                     length_m: new.plan.length_m,
                     duration_s: new.duration_s(),
                 });
-                self.legs[leg.index()] = (**new).clone();
-                self.leg_clock_s = 0.0;
                 // The new path starts at rest where the UAV stands: full speed at once is
                 // continuous.
-                self.speed = SpeedProfile::constant(1.0);
+                v.adopt_leg(leg, (**new).clone());
                 self.holding = false;
                 self.giving_way_to = None;
                 self.hold_since_s = None;
@@ -126,11 +131,12 @@ impl UavUnit {
     /// be swept where it stands (a mover coming from the side); if none is clear, it holds.
     pub(super) fn check_way(
         &mut self,
+        v: &mut Vehicle,
         t0: f64,
         traffic: &[TrafficSignal],
         events: &mut Vec<UavEvent>,
     ) {
-        let Some(leg) = self.leg else {
+        let Some(leg) = v.leg() else {
             return;
         };
         if self.phase == Phase::Done {
@@ -147,7 +153,7 @@ impl UavUnit {
         let mut best = (0.0, 0usize);
         // Backing up only from (nearly) standing still: a reversal from speed would throw the
         // UAV off its path.
-        let may_back_up = self.speed.sample(t0).s <= BACK_UP_BELOW_SPEED;
+        let may_back_up = v.speed().sample(t0).s <= BACK_UP_BELOW_SPEED;
         for target in [1.0, 0.0, -1.0] {
             if target < 0.0 && !may_back_up {
                 continue;
@@ -155,7 +161,7 @@ impl UavUnit {
             // Flying on is judged at full speed (where the UAV will be once it is back up to
             // speed, so a hold does not end just to begin again); holding and backing up by
             // the ramp they would really fly.
-            let mut trial = self.speed;
+            let mut trial = *v.speed();
             if target == 1.0 {
                 trial = SpeedProfile::constant(1.0);
             } else if trial.target() != target {
@@ -163,11 +169,11 @@ impl UavUnit {
             }
             // The horizon's samples are the start of the haven search's: one prediction.
             let (path, clear_segments) = if self.world.moving().is_empty() {
-                let path = self.predicted_path(leg, &trial, t0, self.lookahead_steps);
+                let path = self.predicted_path(v, leg, &trial, t0, self.lookahead_steps);
                 let n = path.len();
                 (path, n)
             } else {
-                let ahead = self.predicted_path(leg, &trial, t0, self.haven_steps());
+                let ahead = self.predicted_path(v, leg, &trial, t0, self.haven_steps());
                 let clear = self.clear_of_movers(&ahead, t0, clearance);
                 (ahead[..=self.lookahead_steps].to_vec(), clear)
             };
@@ -201,9 +207,9 @@ impl UavUnit {
             Some(HoldCause::Uav(j)) if target < 1.0 => Some(j),
             _ => None,
         };
-        if target != self.speed.target() {
-            let duration = ramp_s(self.speed.sample(t0).s, target);
-            self.speed.retarget(t0, target, duration);
+        if target != v.speed().target() {
+            let duration = ramp_s(v.speed().sample(t0).s, target);
+            v.retarget_speed(t0, target, duration);
         }
         if target < 1.0 && !self.holding {
             self.holding = true;
@@ -233,13 +239,13 @@ impl UavUnit {
     /// be at `t1_s + j · LOOKAHEAD_STEP_S` as its leg clock will really advance (the speed
     /// factor's ramp, the gate, the end of the leg, a departure within the horizon), shifted
     /// by the current tracking error.
-    pub(super) fn traffic_signal(&self, t1_s: f64) -> TrafficSignal {
+    pub(super) fn traffic_signal(&self, v: &Vehicle, t1_s: f64) -> TrafficSignal {
         let steps = self.lookahead_steps;
-        let p = self.state.position_ned;
-        let intent = match self.leg {
+        let p = v.state().position_ned;
+        let intent = match v.leg() {
             _ if self.phase == Phase::Done => vec![p; steps + 1],
             None => {
-                let leg0 = &self.legs[0].trajectory;
+                let leg0 = &v.legs()[0].trajectory;
                 let home_offset = p - leg0.at(0.0).position_ned;
                 (0..=steps)
                     .map(|j| {
@@ -251,7 +257,7 @@ impl UavUnit {
                     })
                     .collect()
             }
-            Some(leg) => self.predicted_path(leg, &self.speed, t1_s, steps),
+            Some(leg) => self.predicted_path(v, leg, v.speed(), t1_s, steps),
         };
         self.signal_with(intent)
     }
@@ -311,18 +317,19 @@ impl UavUnit {
     /// reference there, shifted by the current tracking error, world NED [m].
     pub(super) fn predicted_path(
         &self,
+        v: &Vehicle,
         leg: Leg,
         speed: &SpeedProfile,
         t_s: f64,
         steps: usize,
     ) -> Vec<DVec3> {
-        let traj = &self.legs[leg.index()].trajectory;
-        let offset = self.state.position_ned - traj.at(self.leg_clock_s).position_ned;
-        let limit = self.clock_limit_s(leg).max(self.leg_clock_s);
+        let traj = &v.legs()[leg.index()].trajectory;
+        let offset = v.state().position_ned - traj.at(v.leg_clock_s()).position_ned;
+        let limit = v.clock_limit_s(leg).max(v.leg_clock_s());
         (0..=steps)
             .map(|j| {
                 let advance = speed.advance(t_s, j as f64 * LOOKAHEAD_STEP_S);
-                let tau = (self.leg_clock_s + advance).clamp(0.0, limit);
+                let tau = (v.leg_clock_s() + advance).clamp(0.0, limit);
                 traj.at(tau).position_ned + offset
             })
             .collect()

@@ -1,19 +1,15 @@
-//! Flying a tick: the leg clock, the reference, parking, and the plant integrated with the
-//! controller in the loop; what the UAV senses of itself under a sensor fault.
+//! Flying a span of physics steps: the leg clock, the reference, parking, and the plant
+//! integrated with the controller in the loop.
 
 use super::*;
 use crate::control::{PreviewRequest, ReferencePreview};
+use crate::dynamics::{self, Disturbance};
+use crate::mission::time_scaling::scale_reference;
 
-impl UavUnit {
-    /// Adds fault `fault` (index `index` in the mission's fault list; its stream of `seed`)
-    /// if it acts on board this UAV, from its window on. Returns whether it acts here.
-    pub fn add_fault(&mut self, index: usize, fault: &crate::fault::Fault, seed: u64) -> bool {
-        self.faults.add(index, fault, self.index, seed)
-    }
-
+impl Vehicle {
     /// Where the leg clock may not pass (end of leg, or the standoff gate).
-    pub(super) fn clock_limit_s(&self, leg: Leg) -> f64 {
-        if leg == Leg::ToPickup && self.gated && !self.gate_open {
+    pub fn clock_limit_s(&self, leg: Leg) -> f64 {
+        if leg == Leg::ToPickup && self.gate_closed {
             self.legs[0].final_approach_start_s()
         } else {
             self.legs[leg.index()].duration_s()
@@ -21,10 +17,10 @@ impl UavUnit {
     }
 
     /// The reference at leg-clock reading `leg_clock_s` and time `t_s` (for the speed factor).
-    pub(super) fn reference_at(&self, leg_clock_s: f64, t_s: f64) -> ReferenceSample {
+    pub fn reference_at(&self, leg_clock_s: f64, t_s: f64) -> ReferenceSample {
         match self.leg {
-            None => ReferenceSample::hold(self.role.home_ned),
-            Some(_) if self.phase == Phase::Done => ReferenceSample::hold(self.role.home_ned),
+            None => ReferenceSample::hold(self.home_ned),
+            Some(_) if self.landing => ReferenceSample::hold(self.home_ned),
             Some(leg) => {
                 let sample = self.legs[leg.index()].trajectory.at(leg_clock_s);
                 scale_reference(&sample, self.speed.sample(t_s))
@@ -53,23 +49,24 @@ impl UavUnit {
         }
     }
 
-    /// Whether the UAV is parked this tick (parking it once it has landed and touched down).
-    /// A parked UAV stands on its pad with the motors off and is not integrated: before it
-    /// departs (its state is then exactly the initial hover at home, and its controller is
-    /// reset at take-off, so skipping the idle ticks changes nothing) and once it has landed
-    /// and touched down: its centre within [`TOUCHDOWN_HEIGHT_M`] of home's height, moving up
-    /// or down slower than [`TOUCHDOWN_SINK_M_S`], over the pad ([`PAD_RADIUS_M`]). It then
-    /// stands where it touched down, level. (A UAV that had to hold home to the millimetre
-    /// before its motors stopped would never stop under gusts or sensor noise: it would hover
-    /// on over its pad for the rest of the run, blown about.) An idle UAV costs nothing then:
-    /// in paper-test1 UAVs wait or stand landed for about a third of the run.
-    pub(super) fn update_parking(&mut self) -> bool {
-        if self.leg.is_none() && self.phase == Phase::Idle {
+    /// Whether the vehicle is parked this tick (parking it once it has landed and touched
+    /// down). A parked vehicle stands on its pad with the motors off and is not integrated:
+    /// before it departs (its state is then exactly the initial hover at home, and its
+    /// controller is reset at take-off, so skipping the idle ticks changes nothing) and once
+    /// it has landed and touched down: its centre within [`TOUCHDOWN_HEIGHT_M`] of home's
+    /// height, moving up or down slower than [`TOUCHDOWN_SINK_M_S`], over the pad
+    /// ([`PAD_RADIUS_M`]). It then stands where it touched down, level. (A UAV that had to
+    /// hold home to the millimetre before its motors stopped would never stop under gusts or
+    /// sensor noise: it would hover on over its pad for the rest of the run, blown about.) An
+    /// idle UAV costs nothing then: in paper-test1 UAVs wait or stand landed for about a
+    /// third of the run.
+    fn update_parking(&mut self) -> bool {
+        if self.leg.is_none() {
             return true;
         }
-        if self.phase == Phase::Done && !self.parked_after_landing {
+        if self.landing && !self.parked_after_landing {
             let s = &self.state;
-            let off = s.position_ned - self.role.home_ned;
+            let off = s.position_ned - self.home_ned;
             let touched_down = off.z.abs() <= TOUCHDOWN_HEIGHT_M
                 && s.velocity_ned.z.abs() <= TOUCHDOWN_SINK_M_S
                 && off.truncate().length() <= PAD_RADIUS_M;
@@ -86,17 +83,18 @@ impl UavUnit {
     }
 
     /// Integrates the plant over physics steps `steps` of tick `k` (all of them unless a
-    /// message splits the tick) with the controller in the loop, keeps the position after
-    /// every physics step in `path`, and takes the recorder's samples that fall inside (when
-    /// recording). Returns the lift-off time if the payload left its platform.
-    pub(super) fn fly(
+    /// message splits the tick) with the controller in the loop (its mass estimate the
+    /// vehicle's plus `payload_estimate_kg`), appends the position after every physics step
+    /// and the recorder's samples that fall inside (when recording, labelled `phase`) to
+    /// `flown`, and notes there when the payload left its platform.
+    pub fn fly(
         &mut self,
         k: u64,
         steps: std::ops::Range<u32>,
         payload_estimate_kg: f64,
-        samples: &mut Vec<RecordSample>,
-        path: &mut Vec<DVec3>,
-    ) -> Option<f64> {
+        phase: Phase,
+        flown: &mut Flown,
+    ) {
         let dt = self.clock.physics_dt_s;
         let whole_tick = steps.start == 0 && steps.end == self.clock.physics_steps_per_tick;
         // Segment start; the leg clock below advances from it.
@@ -104,24 +102,21 @@ impl UavUnit {
         let elapsed = |step: u32| f64::from(step - steps.start) * dt;
         let limit = self.leg.map_or(0.0, |l| self.clock_limit_s(l));
         self.plant_payload_kg = self.carried_kg;
+        let sample = |v: &Vehicle, step: u32| {
+            v.record_sample(t0, elapsed(step), limit, payload_estimate_kg, phase)
+        };
         if self.update_parking() {
             if self.recording {
                 for step in steps.start + 1..=steps.end {
                     if self.clock.records_after_step(k, step) {
-                        samples.push(self.record_sample(
-                            t0,
-                            elapsed(step),
-                            limit,
-                            payload_estimate_kg,
-                        ));
+                        flown.record_samples.push(sample(self, step));
                     }
                 }
             }
-            return None;
+            return;
         }
         let control_dt = dt * self.clock.control_every_steps as f64;
         let mass_estimate_kg = self.params.mass_kg + payload_estimate_kg;
-        let mut lifted_off_at_s = None;
         // The attitude's sines and cosines, carried from step to step by angle addition and
         // shared with the controller; computed afresh once per segment.
         let mut trig = dynamics::rpy::Trig::new(self.state.attitude_rpy);
@@ -174,7 +169,7 @@ impl UavUnit {
                 self.plant_payload_kg = self.carried_kg * fraction;
                 if fraction >= 1.0 {
                     self.support_grip_ned = None;
-                    lifted_off_at_s = Some(t0 + elapsed(i));
+                    flown.lifted_off_at_s = flown.lifted_off_at_s.or(Some(t0 + elapsed(i)));
                 }
             }
             let plant_mass_kg = self.params.mass_kg + self.plant_payload_kg;
@@ -191,9 +186,9 @@ impl UavUnit {
             } else {
                 self.faulty_step(t0 + elapsed(i), dt, plant_mass_kg, &trig)
             };
-            path.push(self.state.position_ned);
+            flown.path_ned.push(self.state.position_ned);
             if self.recording && self.clock.records_after_step(k, i + 1) {
-                samples.push(self.record_sample(t0, elapsed(i + 1), limit, payload_estimate_kg));
+                flown.record_samples.push(sample(self, i + 1));
             }
         }
         debug_assert!(self.clock.time_s(k + 1) > self.clock.time_s(k));
@@ -204,15 +199,14 @@ impl UavUnit {
         } else {
             (elapsed(steps.end), t0 + elapsed(steps.end))
         };
-        if self.leg.is_some() && self.phase != Phase::Done {
+        if self.leg.is_some() && !self.landing {
             self.leg_clock_s =
                 (self.leg_clock_s + self.speed.advance(t0, span_s)).clamp(0.0, limit.max(0.0));
         }
         self.speed.settle(end_s);
-        lifted_off_at_s
     }
 
-    /// One physics step under this UAV's faults: wind drag on the plant, and rotors that
+    /// One physics step under this vehicle's faults: wind drag on the plant, and rotors that
     /// deliver only their effectiveness' share of the command and of the limits.
     fn faulty_step(
         &mut self,
@@ -259,7 +253,7 @@ impl UavUnit {
     /// Whether a payload gripped at `grip_ned` and dragged level to below `p_ned` still rests
     /// on the surface it was gripped on (the top under it is as high as the one under the
     /// grip, within 1 cm).
-    pub(super) fn same_platform(&self, grip_ned: DVec3, p_ned: DVec3) -> bool {
+    fn same_platform(&self, grip_ned: DVec3, p_ned: DVec3) -> bool {
         let dragged = DVec3::new(p_ned.x, p_ned.y, grip_ned.z);
         match (
             self.world.support_height_below(grip_ned),
@@ -270,13 +264,14 @@ impl UavUnit {
         }
     }
 
-    /// The recorder's sample at `elapsed_s` into the tick that started at `t0`.
-    pub(super) fn record_sample(
+    /// The recorder's sample at `elapsed_s` into the segment that started at `t0`.
+    fn record_sample(
         &self,
         t0: f64,
         elapsed_s: f64,
         limit: f64,
         payload_estimate_kg: f64,
+        phase: Phase,
     ) -> RecordSample {
         // As the controller's reference (a parked UAV's is its hold, whatever the leg clock).
         let tau = (self.leg_clock_s + self.speed.advance(t0, elapsed_s)).clamp(0.0, limit);
@@ -291,31 +286,7 @@ impl UavUnit {
             },
             payload_estimate_kg,
             carried_kg: self.plant_payload_kg,
-            phase: self.phase,
+            phase,
         }
-    }
-
-    /// The state the UAV's own checks read at `t_s`: the truth, or under a sensor fault the
-    /// last tick-end measurement.
-    pub(super) fn sensed(&self, t_s: f64) -> &QuadState {
-        if self.faults.sensing_faulty(t_s) {
-            &self.measured
-        } else {
-            &self.state
-        }
-    }
-
-    /// What the on-board estimator reads at `t_s`: the measured motion and the rotor outputs
-    /// the flight software believes in. Under a thrust loss the rotors deliver less than the
-    /// software thinks, so the estimator reads the undiminished outputs (and sees the
-    /// deficit as payload).
-    pub(super) fn estimator_input(&self, t_s: f64, measured: &QuadState) -> EstimatorInput {
-        let mut input = EstimatorInput::from_state(measured);
-        let e = self.faults.effectiveness(t_s);
-        if e < 1.0 && e > 0.0 {
-            input.thrust_n /= e;
-            input.torque_body_nm /= e;
-        }
-        input
     }
 }

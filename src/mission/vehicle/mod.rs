@@ -1,0 +1,337 @@
+//! One vehicle: what flies, whatever its mission software does.
+//!
+//! The plant (state and parameters), the autopilot (the position and attitude controller, and
+//! the reference follower: the three legs' trajectories, the leg clock and its speed profile,
+//! the gate where a relay receiver waits, parking on the pad), the gripper, and the physical
+//! faults on board (wind on the airframe, rotors that lose thrust, sensors that lie, a gripper
+//! that sticks, a radio that goes silent). The flight software
+//! ([`super::uav`]) commands it through a small interface: [`Vehicle::start_leg`],
+//! [`Vehicle::retarget_speed`], [`Vehicle::adopt_leg`], [`Vehicle::open_gate`],
+//! [`Vehicle::land`], [`Vehicle::close_gripper`] / [`Vehicle::open_gripper`]; it reads what
+//! the sensors say ([`Vehicle::sense`], [`Vehicle::sensed`]) and the autopilot's plan
+//! ([`Vehicle::legs`], [`Vehicle::leg_clock_s`], [`Vehicle::speed`]). A crash of the software
+//! leaves the vehicle as it is: it flies on.
+//!
+//! Rooms: this file the vehicle and its command interface; `fly` the plant integrated with
+//! the controller in the loop over a span of physics steps, the reference and parking.
+//!
+//! The leg clock `τ` advances at the rate of the speed factor `s ∈ [−1, 1]` (`τ̇ = s`) that
+//! the software retargets; the reference follows the chain rule ([`super::time_scaling`]).
+
+use glam::DVec3;
+
+use crate::control::{ControlFigures, HierarchicalController};
+use crate::dynamics::{ActuatorCommand, QuadState, QuadrotorParams};
+use crate::estimate::EstimatorInput;
+use crate::fault::{Fault, GripperFailure, OnboardFaults};
+use crate::trajectory::ReferenceSample;
+use crate::world::World;
+
+use super::MissionError;
+use super::clock::TickClock;
+use super::planner::{Leg, LegTrajectory};
+use super::protocol::Phase;
+use super::setup::{HandoverMode, MissionSetup};
+use super::time_scaling::SpeedProfile;
+
+mod fly;
+
+/// A landed UAV touches down on its pad (motors off: it is no longer integrated) once its
+/// centre is within this height of home's [m] ...
+const TOUCHDOWN_HEIGHT_M: f64 = 0.01;
+/// ... moving up or down slower than this [m/s] ...
+const TOUCHDOWN_SINK_M_S: f64 = 0.02;
+/// ... over the pad: within this distance of home, level [m].
+const PAD_RADIUS_M: f64 = 0.1;
+
+/// One recorded sample of a UAV, taken inside a tick at the recording rate
+/// (`sim.record_rate_hz`), which need not be a multiple of the tick's.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct RecordSample {
+    /// Simulated time [s].
+    pub time_s: f64,
+    /// True state.
+    pub state: QuadState,
+    /// Reference at that time.
+    pub reference: ReferenceSample,
+    /// The controller's attitude error `η_d − η` at its last update, roll, pitch, yaw [rad].
+    pub attitude_error_rpy: DVec3,
+    /// The controller's yaw reference at its last update (the trajectory's plus any test yaw
+    /// profile): `ψ_d` [rad], `ψ̇_d` [rad/s], `ψ̈_d` [rad/s²].
+    pub yaw_reference: DVec3,
+    /// Payload-mass estimate the controller used [kg].
+    pub payload_estimate_kg: f64,
+    /// Payload mass the plant carried (half of it while two UAVs hold) [kg].
+    pub carried_kg: f64,
+    /// Phase (the one at the end of the tick for a sample at the tick's end).
+    pub phase: Phase,
+}
+
+/// What flying a span of physics steps gave besides the new state.
+#[derive(Debug, Default)]
+pub struct Flown {
+    /// Position after each physics step, world NED [m] (nothing while parked).
+    pub path_ned: Vec<DVec3>,
+    /// The recorder's samples that fell inside (when recording).
+    pub record_samples: Vec<RecordSample>,
+    /// The payload left its platform at this time [s].
+    pub lifted_off_at_s: Option<f64>,
+}
+
+/// One vehicle: plant, autopilot, gripper, on-board physical faults.
+#[derive(Debug, Clone)]
+pub struct Vehicle {
+    /// Its index in relay order (which faults act on board).
+    index: usize,
+    clock: TickClock,
+    params: QuadrotorParams,
+    controller: HierarchicalController,
+    /// The reference preview the controller asked for, reused from update to update.
+    preview: Vec<ReferenceSample>,
+    state: QuadState,
+    command: ActuatorCommand,
+    /// Its pad, NED [m]: the hold before departure and after landing.
+    home_ned: DVec3,
+    /// The autopilot's flight plan: the three legs.
+    legs: [LegTrajectory; 3],
+    /// The leg it follows (`None`: parked before departure).
+    leg: Option<Leg>,
+    leg_clock_s: f64,
+    speed: SpeedProfile,
+    /// The first leg stops at its standoff point until the gate opens (a relay receiver).
+    gate_closed: bool,
+    /// Told to land: it holds home (the mission is done for it), and parks on touch-down.
+    landing: bool,
+    parked_after_landing: bool,
+    gripper_closed: bool,
+    /// The world: its support surfaces under a gripped payload.
+    world: World,
+    /// Climb above the grip over which a platform's payload comes onto the UAV [m].
+    lift_m: f64,
+    /// Payload mass the grip holds this tick (half of it while two UAVs hold) [kg].
+    carried_kg: f64,
+    /// Grip point while the payload still rests on its platform, NED [m].
+    support_grip_ned: Option<DVec3>,
+    /// Payload mass the plant carried at the last physics step [kg].
+    plant_payload_kg: f64,
+    /// The scenario's faults on board (wind, thrust, sensors, gripper, silence).
+    faults: OnboardFaults,
+    /// What the sensors said at the last [`Vehicle::sense`] (the truth without a sensor fault).
+    measured: QuadState,
+    /// Collect [`RecordSample`]s.
+    recording: bool,
+}
+
+impl Vehicle {
+    /// UAV `index` of `setup`, following `legs`, hovering at home at time 0.
+    pub fn new(
+        setup: &MissionSetup,
+        index: usize,
+        legs: [LegTrajectory; 3],
+        clock: TickClock,
+    ) -> Result<Vehicle, MissionError> {
+        let u = &setup.uavs[index];
+        let home_ned = u.home_ned;
+        let state = QuadState::hovering(home_ned, u.vehicle.mass_kg, u.vehicle.gravity_m_s2);
+        let mut controller = HierarchicalController::new(&u.control, &u.vehicle).map_err(|e| {
+            MissionError::InvalidConfig {
+                field: "control",
+                problem: format!("{}: {e}", u.name),
+            }
+        })?;
+        controller.reset(&state);
+        Ok(Vehicle {
+            index,
+            clock,
+            params: u.vehicle.clone(),
+            controller,
+            preview: Vec::new(),
+            state,
+            command: ActuatorCommand {
+                thrust_n: state.thrust_n,
+                torque_body_nm: DVec3::ZERO,
+            },
+            home_ned,
+            legs,
+            leg: None,
+            leg_clock_s: 0.0,
+            speed: SpeedProfile::constant(1.0),
+            gate_closed: index > 0 && setup.handover.mode == HandoverMode::Relay,
+            landing: false,
+            parked_after_landing: false,
+            gripper_closed: false,
+            world: setup.world.clone(),
+            lift_m: setup.lift_m,
+            carried_kg: 0.0,
+            support_grip_ned: None,
+            plant_payload_kg: 0.0,
+            faults: OnboardFaults::for_uav(&setup.faults, index, setup.seed),
+            measured: state,
+            recording: false,
+        })
+    }
+
+    /// Adds fault `fault` (index `index` in the mission's fault list; its stream of `seed`)
+    /// if it acts on board this vehicle, from its window on. Returns whether it acts here.
+    pub fn add_fault(&mut self, index: usize, fault: &Fault, seed: u64) -> bool {
+        self.faults.add(index, fault, self.index, seed)
+    }
+
+    /// Collect [`RecordSample`]s while flying (off by default).
+    pub fn set_recording(&mut self, on: bool) {
+        self.recording = on;
+    }
+
+    // --- The command interface of the flight software. ---
+
+    /// Starts following `leg` from its beginning.
+    pub fn start_leg(&mut self, leg: Leg) {
+        if leg == Leg::ToPickup {
+            // The yaw law's clock starts at take-off (the report: yaw 0 while not in flight).
+            self.controller.reset(&self.state);
+        }
+        self.leg = Some(leg);
+        self.leg_clock_s = 0.0;
+    }
+
+    /// Follows `trajectory` for `leg` from its beginning at full speed (a replanned path that
+    /// starts at rest where the vehicle stands: full speed at once is continuous).
+    pub fn adopt_leg(&mut self, leg: Leg, trajectory: LegTrajectory) {
+        self.legs[leg.index()] = trajectory;
+        self.leg_clock_s = 0.0;
+        self.speed = SpeedProfile::constant(1.0);
+    }
+
+    /// Ramps the speed factor from its value at `t_s` to `target` over `duration_s`.
+    pub fn retarget_speed(&mut self, t_s: f64, target: f64, duration_s: f64) {
+        self.speed.retarget(t_s, target, duration_s);
+    }
+
+    /// The first leg may run on past the standoff point.
+    pub fn open_gate(&mut self) {
+        self.gate_closed = false;
+    }
+
+    /// The mission is done for it: hold home, and stop the motors on touch-down.
+    pub fn land(&mut self) {
+        self.landing = true;
+    }
+
+    /// Closes the gripper at `t_s`; false (it stays open) if a gripper fault stops it.
+    pub fn close_gripper(&mut self, t_s: f64) -> bool {
+        if self.faults.gripper_fails(t_s, GripperFailure::Close) {
+            return false;
+        }
+        self.gripper_closed = true;
+        true
+    }
+
+    /// Opens the gripper at `t_s`; false (it stays closed) if a gripper fault stops it.
+    pub fn open_gripper(&mut self, t_s: f64) -> bool {
+        if self.faults.gripper_fails(t_s, GripperFailure::Open) {
+            return false;
+        }
+        self.gripper_closed = false;
+        true
+    }
+
+    /// What the grip holds this tick: `carried_kg` [kg], resting on its platform at the grip
+    /// point `support_grip_ned` (NED [m]) until the climb lifts it off.
+    pub fn set_load(&mut self, carried_kg: f64, support_grip_ned: Option<DVec3>) {
+        self.carried_kg = carried_kg;
+        self.support_grip_ned = support_grip_ned;
+    }
+
+    /// The horizontal disturbance force the controller feeds forward, world NED [N].
+    pub fn set_disturbance_force(&mut self, force_ned: DVec3) {
+        self.controller.set_disturbance_force(force_ned);
+    }
+
+    // --- What the vehicle reports. ---
+
+    /// True state (ground truth: for the referee and the reports, not for decisions).
+    pub fn state(&self) -> &QuadState {
+        &self.state
+    }
+
+    /// The three legs it follows.
+    pub fn legs(&self) -> &[LegTrajectory; 3] {
+        &self.legs
+    }
+
+    /// The leg it follows.
+    pub fn leg(&self) -> Option<Leg> {
+        self.leg
+    }
+
+    /// Leg-clock reading [s].
+    pub fn leg_clock_s(&self) -> f64 {
+        self.leg_clock_s
+    }
+
+    /// The speed factor's profile.
+    pub fn speed(&self) -> &SpeedProfile {
+        &self.speed
+    }
+
+    /// Whether the gripper is closed.
+    pub fn gripper_closed(&self) -> bool {
+        self.gripper_closed
+    }
+
+    /// Whether it has reached the end of `leg` (its reference at rest there).
+    pub fn arrived(&self, leg: Leg) -> bool {
+        self.leg == Some(leg) && self.leg_clock_s >= self.legs[leg.index()].duration_s() - 1e-9
+    }
+
+    /// The controller's attitude error `η_d − η` at its last update, negated as reported
+    /// (roll, pitch, yaw) [rad].
+    pub fn attitude_error_rpy(&self) -> DVec3 {
+        -self.controller.telemetry().attitude_error
+    }
+
+    /// What its controller counted so far.
+    pub fn control_figures(&self) -> ControlFigures {
+        self.controller.figures()
+    }
+
+    /// Whether its radio is silent at `t_s` (a silence fault).
+    pub fn radio_silent(&self, t_s: f64) -> bool {
+        self.faults.silent(t_s)
+    }
+
+    /// Reads the sensors at `t_s` (the truth without a sensor fault) and keeps the reading
+    /// for [`Vehicle::sensed`].
+    pub fn sense(&mut self, t_s: f64) -> QuadState {
+        self.measured = if self.faults.sensing_faulty(t_s) {
+            self.faults.measure(t_s, &self.state)
+        } else {
+            self.state
+        };
+        self.measured
+    }
+
+    /// What the software's own checks read at `t_s`: the truth, or under a sensor fault the
+    /// last [`Vehicle::sense`] reading.
+    pub fn sensed(&self, t_s: f64) -> &QuadState {
+        if self.faults.sensing_faulty(t_s) {
+            &self.measured
+        } else {
+            &self.state
+        }
+    }
+
+    /// What the on-board estimator reads at `t_s`: the measured motion and the rotor outputs
+    /// the flight software believes in. Under a thrust loss the rotors deliver less than the
+    /// software thinks, so the estimator reads the undiminished outputs (and sees the
+    /// deficit as payload).
+    pub fn estimator_input(&self, t_s: f64, measured: &QuadState) -> EstimatorInput {
+        let mut input = EstimatorInput::from_state(measured);
+        let e = self.faults.effectiveness(t_s);
+        if e < 1.0 && e > 0.0 {
+            input.thrust_n /= e;
+            input.torque_body_nm /= e;
+        }
+        input
+    }
+}
