@@ -258,7 +258,7 @@ fn a_uav_holds_for_a_mover_crossing_its_path() {
 }
 
 /// Seeds of moving-obstacle on which a mover caught a UAV (and the run failed) before a UAV
-/// had to see a haven before flying on (`UavUnit::check_way`: clear over the horizon and on
+/// had to see a haven before flying on (`FlightSoftware::check_way`: clear over the horizon and on
 /// to a stretch where it could stop and stand clear): 32, the patrolling box catching UAV2
 /// up from behind at the end of its travel; 37, the orbiter; 141, the box nine times. On seed
 /// 210 UAV2's path runs along the box's lane, so no timing crosses it: it holds, and its
@@ -416,7 +416,7 @@ fn idle_and_landed_uavs_are_parked() {
         let faults = overrides.first().map_or("[]", |(_, v)| *v);
         let setup = MissionSetup::from_scenario(&s);
         let mut parts = assembled(&setup);
-        let initial = *parts.uavs[1].state();
+        let initial = *parts.schedule.world().vehicle(1).state();
         let mut idle_ticks = 0;
         let mut last_done = vec![None; 2];
         let mut frozen_done_ticks = 0;

@@ -5,13 +5,14 @@
 //!
 //! ```text
 //!               ┌──────── driver (async fn): dispatches the core's schedule ────────┐
-//!               │  Lockstep (clock; environment: radio + referee; tick order)        │
+//!               │  Lockstep (clock; environment: world + radio + referee; order)     │
 //!               │  asks ↓, every reply comes back ↑; no actor asks another actor     │
 //!               └──┬─────────────┬───────────────┬──────────────┬──────────┬────────┘
-//!       Tick(input)│ EstimatorStep│      EndOfTick│        Replan│   RecordFrame/Events (tell)
+//!  Begin/Wake/EndTick│ EstimatorStep│    EndOfTick│        Replan│   RecordFrame/Events (tell)
 //!                  ▼              ▼               ▼              ▼          ▼
 //!          UavActor[i]   EstimatorActor[i]  CoordinatorActor  PlannerActor  RecorderActor
-//!          (UavUnit)     (EstimatorUnit)    (Coordinator)     (MissionPlanner) (event log, Rerun)
+//!       (FlightSoftware) (EstimatorUnit)    (Coordinator)     (MissionPlanner) (event log, Rerun)
+//!   each UAV's vehicle is the schedule's physical world's, lent to its software per call.
 //!   radio traffic travels inside these messages and through the schedule's radio.
 //!   PlannerActor also answers PlanLeg / FinishPlan before the first tick.
 //! ```

@@ -3,7 +3,9 @@
 //! ```text
 //!   driver (plain async fn) dispatches the core's schedule (skyrelay::mission::Lockstep),
 //!   asking, every tick:
-//!   UavActor[i]  ◀── Tick(UavTickInput)                    → Box<UavTickReport>   (all i, barrier)
+//!   UavActor[i]  ◀── BeginTick { input, vehicle }            → Lent { vehicle, wake } (all i, barrier)
+//!   UavActor[i]  ◀── WakeAt { step, vehicle }                → Lent { vehicle, wake } (a message arrives)
+//!   UavActor[i]  ◀── EndTick { vehicle, flown }              → Ended { vehicle, report } (all i, barrier)
 //!   PlannerActor ◀── Replan(request) → Box<ReplanReply>    (when a UAV asked)           ┐ independent:
 //!   EstimatorActor[i] ◀── EstimatorStep { inbox, sample }  → estimate + receipt (when due)   │ posted together,
 //!   CoordinatorActor ◀── EndOfTick { k, delivered }        → CoordinatorOutput          ┘ then awaited
@@ -23,32 +25,67 @@
 
 use kameo::Reply;
 use skyrelay::mission::{
-    CoordinatorEvent, EstimatorSample, LegId, LegPlan, LinkEvent, Outcome, PayloadSnapshot,
-    RadioMessage, ReplanRequest, UavEvent, UavTickInput, UavTickReport,
+    CoordinatorEvent, EstimatorSample, Flown, LegId, LegPlan, LinkEvent, Outcome, PayloadSnapshot,
+    RadioMessage, ReplanRequest, UavEvent, UavTickInput, UavTickReport, Vehicle, Wake,
 };
 
 // ---- UAV --------------------------------------------------------------------------------
 
-/// Step UAV `input.k`: physics, controller, follower, gripper for one lockstep tick.
-/// Reply: `Box<UavTickReport>` (boxed: it is large and crosses a channel).
-#[derive(Debug, Clone)]
-pub struct Tick(pub UavTickInput);
+// The vehicles are the environment's (the schedule's physical world, which the driver
+// flies); a vehicle is lent to its UAV's flight software for each call, moved in the message
+// and back in the reply (a pointer: no copy).
 
-/// Adds fault `fault` (index `index` of the mission's fault list) to this UAV if it acts on
-/// board (the test harness's injection, between two ticks). Reply: whether it acts here.
-#[derive(Debug, Clone)]
-pub struct AddFault {
-    /// Index in the mission's fault list (keys its random stream).
-    pub index: usize,
-    /// The fault.
-    pub fault: skyrelay::fault::Fault,
-    /// The scenario seed.
-    pub seed: u64,
+/// The start of tick `input.k` for the flight software, with its vehicle to command.
+/// Reply: [`Lent`].
+#[derive(Debug)]
+pub struct BeginTick {
+    /// The schedule's input of this tick.
+    pub input: UavTickInput,
+    /// The vehicle, lent.
+    pub vehicle: Box<Vehicle>,
 }
 
-/// What survives this UAV's mission-software crash: its state as the last tick left it (the
-/// flight log and the hardware it hosts), from which the driver builds the next incarnation
-/// with [`skyrelay::mission::UavUnit::crashed`]. Reply: `Box<UavUnit>`.
+/// The world has flown the vehicle to physics step `step` of this tick, where a radio
+/// message for this UAV arrives. Reply: [`Lent`].
+#[derive(Debug)]
+pub struct WakeAt {
+    /// Physics step inside the tick (0-based).
+    pub step: u32,
+    /// The vehicle, lent.
+    pub vehicle: Box<Vehicle>,
+}
+
+/// The vehicle back, and how far the world flies it before waking the software again.
+#[derive(Debug, Reply)]
+pub struct Lent {
+    /// The vehicle, given back.
+    pub vehicle: Box<Vehicle>,
+    /// Fly on to this step.
+    pub wake: Wake,
+}
+
+/// The end of the tick: the vehicle flown to it and what its flight gave. Reply: [`Ended`].
+#[derive(Debug)]
+pub struct EndTick {
+    /// The vehicle, lent.
+    pub vehicle: Box<Vehicle>,
+    /// Its path, recorder samples and lift-off in this tick.
+    pub flown: Flown,
+}
+
+/// The vehicle back, and the UAV's report of the tick.
+#[derive(Debug, Reply)]
+pub struct Ended {
+    /// The vehicle, given back.
+    pub vehicle: Box<Vehicle>,
+    /// The report (boxed: it is large and crosses a channel).
+    pub report: Box<UavTickReport>,
+}
+
+/// What survives this UAV's mission-software crash: the software as the last tick left it
+/// (its flight log), from which the driver builds the next incarnation with
+/// [`skyrelay::mission::FlightSoftware::crashed`]; the vehicle is the world's and flies on.
+/// Reply: `Box<FlightSoftware>`.
 #[derive(Debug, Clone, Copy)]
 pub struct Checkpoint;
 

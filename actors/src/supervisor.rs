@@ -7,11 +7,11 @@
 //! mailbox) from a factory that takes its next incarnation out of a [`RestartSlot`]. The
 //! driver fills the slot, before the crash, with what the core says a restarted agent is
 //! ([`skyrelay::mission::FreshAgents`]: an estimator resuming from the last estimate its UAV
-//! got, a coordinator that knows only the plan; a UAV as
-//! [`skyrelay::mission::UavUnit::crashed`] of its own checkpoint), so the actor run and the
-//! plain loop restart the same agent. A crash without restart stops the actor; the schedule
+//! got, a coordinator that knows only the plan; a UAV's flight software as
+//! [`skyrelay::mission::FlightSoftware::crashed`] of its own checkpoint), so the actor run and
+//! the plain loop restart the same agent. A crash without restart stops the actor; the schedule
 //! gives it no more work (a UAV's actor comes back anyway, its mission software down for good:
-//! it hosts the plant).
+//! the schedule still calls it every tick, and its vehicle, the world's, flies on).
 
 use std::sync::{Arc, Mutex};
 use std::time::Duration;

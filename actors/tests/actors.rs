@@ -231,7 +231,7 @@ mod determinism {
     }
 
     /// A UAV's mission software crashing, through kameo's supervision (the UAV actor panics
-    /// and comes back from the slot the driver filled with `UavUnit::crashed` of its
+    /// and comes back from the slot the driver filled with `FlightSoftware::crashed` of its
     /// checkpoint), gives the plain loop's ticks on both runtimes: a giver rebooting in the
     /// shared hold (the receiver aborts it, the retry completes), and a receiver whose
     /// software never comes back. Each crash moves the digests.

@@ -13,7 +13,12 @@
 //! ```text
 //! begin_tick()       radio: deliver what is due at k; split it by receiver
 //!                    → one UavTickInput per UAV (inbox, estimate, contact, replan, traffic)
-//! [UAVs]             every UavUnit::tick, independent of each other
+//!                    (and the physical world begins the tick)
+//! [UAVs, start]      every FlightSoftware::begin(vehicle, input) → Wake, independent
+//! world.fly()        the environment flies every vehicle to the step its software named;
+//!                    Some((i, step)): a message for UAV i arrives there →
+//! [UAV i, wake]      FlightSoftware::wake(vehicle, step) → Wake; fly again until None
+//! [UAVs, end]        every FlightSoftware::end(vehicle, world.take_flown(i)) → report
 //! uavs_done(reports) → AgentWork: replan requests, estimator steps that have work,
 //!                      the coordinator's inbox (three independent kinds of work)
 //! [agents]           planner.replan_reply, EstimatorUnit::step, Coordinator::end_of_tick
@@ -38,6 +43,7 @@ use super::referee::{PayloadSnapshot, Referee};
 use super::summary::Outcome;
 use super::traffic::TrafficSignal;
 use super::uav::{PayloadContact, UavTickInput, UavTickReport};
+use super::vehicle::PhysicalWorld;
 use super::{TickClock, split_inbox};
 use crate::fault::{Agent, Fault, FaultEvent};
 
@@ -47,11 +53,15 @@ mod summary;
 
 pub use inject::ScheduleError;
 
-/// What no agent owns: the radio between the ground station and the UAVs, and the referee
-/// (ground truth: payload custody, contacts, figures, outcome). Agents see the world only
+/// What no agent owns: the physical world (every vehicle), the radio between the ground
+/// station and the UAVs, and the referee (ground truth: payload custody, contacts, figures,
+/// outcome). Agents see the world only
 /// through their own sensors and the radio; nothing here is an agent's decision.
 #[derive(Debug, Clone)]
 pub struct Environment {
+    /// Every vehicle (plant, autopilot, gripper, on-board faults), flown at the physics rate
+    /// through each tick.
+    pub world: PhysicalWorld,
     /// The radio: latency, jitter, loss, outages, and the radio faults.
     pub radio: RadioLink,
     /// Ground truth.
@@ -298,6 +308,16 @@ impl Lockstep {
         self.digests.as_deref()
     }
 
+    /// The physical world: every vehicle.
+    pub fn world(&self) -> &PhysicalWorld {
+        &self.env.world
+    }
+
+    /// The physical world, to fly and to lend its vehicles to their software.
+    pub fn world_mut(&mut self) -> &mut PhysicalWorld {
+        &mut self.env.world
+    }
+
     /// The tick grid.
     pub fn clock(&self) -> TickClock {
         self.clock
@@ -346,6 +366,7 @@ impl Lockstep {
             }
         }
         let inbox = split_inbox(delivered, self.n);
+        self.env.world.begin_tick(k);
         self.estimator_inbox = inbox.estimator;
         self.coordinator_inbox = inbox.coordinator;
         let inputs = inbox

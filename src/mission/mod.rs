@@ -8,8 +8,9 @@
 //!
 //! ```text
 //!                       environment: radio (RadioLink: latency, jitter, loss)
-//!   UavUnit ───telemetry/events──▶ Coordinator ──commands──▶ UavUnit
-//!      │  ▲                         │   └─InheritMass──▶ EstimatorUnit
+//!   FlightSoftware ──telemetry/events──▶ Coordinator ──commands──▶ FlightSoftware
+//!      │  ▲  │ commands, sensors               │   └─InheritMass──▶ EstimatorUnit
+//!      │  │  └─▶ Vehicle (environment: PhysicalWorld, flown at the physics rate)
 //!      │  └── estimate ◀── EstimatorUnit ◀── sample ──┘ (on board, no radio)
 //!      └── true state ──▶ environment: Referee (payload, safety, figures, outcome)
 //! ```
@@ -63,7 +64,8 @@ pub use setup::{
 };
 pub use summary::{MissionSummary, Outcome, OutcomeKind, WallTimes};
 pub use traffic::{TrafficRules, TrafficSignal};
-pub use uav::{PayloadContact, RecordSample, UavTickInput, UavTickReport, UavUnit};
+pub use uav::{FlightSoftware, PayloadContact, RecordSample, UavTickInput, UavTickReport};
+pub use vehicle::{Flown, PhysicalWorld, Vehicle, Wake};
 
 /// Why a mission could not be set up.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
@@ -105,8 +107,9 @@ const RADIO_STREAM: u64 = 1;
 /// environment (the actors take the agents apart).
 #[derive(Debug, Clone)]
 pub struct MissionParts {
-    /// One per UAV, in relay order.
-    pub uavs: Vec<UavUnit>,
+    /// Each UAV's flight software, in relay order (their vehicles are the environment's:
+    /// [`Lockstep::world`]).
+    pub uavs: Vec<FlightSoftware>,
     /// One per UAV, in relay order.
     pub estimators: Vec<EstimatorUnit>,
     /// The ground station.
@@ -186,12 +189,15 @@ impl MissionParts {
         )?;
         let coordinator = Coordinator::new(setup, &plan, clock);
         let referee = Referee::new(setup, &plan, &clock);
-        let uavs = plan
+        let vehicles = plan
             .legs
             .into_iter()
             .enumerate()
-            .map(|(i, legs)| UavUnit::new(setup, i, legs, clock))
+            .map(|(i, legs)| Vehicle::new(setup, i, legs, clock))
             .collect::<Result<Vec<_>, _>>()?;
+        let uavs = (0..vehicles.len())
+            .map(|i| FlightSoftware::new(setup, i, clock))
+            .collect();
         let estimators = setup
             .uavs
             .iter()
@@ -210,6 +216,7 @@ impl MissionParts {
         let schedule = Lockstep::new(
             clock,
             Environment {
+                world: PhysicalWorld::new(vehicles, clock.physics_steps_per_tick),
                 radio,
                 referee,
                 faults: setup.faults.clone(),

@@ -121,18 +121,32 @@ impl MissionParts {
     /// ended or reached its time limit.
     pub fn step(&mut self) -> Option<TickRecord> {
         let inputs = self.schedule.begin_tick()?;
-        let mut reports: Vec<UavTickReport> = self
-            .uavs
-            .iter_mut()
-            .zip(&inputs)
-            .map(|(u, i)| u.tick(i))
-            .collect();
+        // The software at the tick's start, then the world's physics, waking a UAV's
+        // software at each physics step where a message of its reaches it, then the software
+        // at the tick's end (`lockstep.rs` says the order).
+        for (i, input) in inputs.into_iter().enumerate() {
+            let world = self.schedule.world_mut();
+            let wake = self.uavs[i].begin(world.vehicle_mut(i), input);
+            world.woke(i, wake);
+        }
+        while let Some((i, step)) = self.schedule.world_mut().fly() {
+            let world = self.schedule.world_mut();
+            let wake = self.uavs[i].wake(world.vehicle_mut(i), step);
+            world.woke(i, wake);
+        }
+        let mut reports: Vec<UavTickReport> = Vec::with_capacity(self.uavs.len());
+        for (i, software) in self.uavs.iter_mut().enumerate() {
+            let world = self.schedule.world_mut();
+            let flown = world.take_flown(i);
+            reports.push(software.end(world.vehicle_mut(i), flown));
+        }
         let work = self.schedule.uavs_done(&reports);
         for c in &work.crashes {
             if let Agent::Uav(i) = c.agent {
-                // Restarted or not, the UAV flies on: its mission software is down until
+                // Restarted or not, the vehicle flies on: its mission software is down until
                 // `back_at_s`.
-                self.uavs[i] = self.uavs[i].crashed(c.back_at_s);
+                let departed = self.schedule.world().vehicle(i).leg().is_some();
+                self.uavs[i] = self.uavs[i].crashed(c.back_at_s, departed);
                 continue;
             }
             if !c.restart {
@@ -178,14 +192,9 @@ impl MissionParts {
         })
     }
 
-    /// Adds `fault` between two ticks ([`super::Lockstep::add_fault`]), and gives it to the UAVs
-    /// it acts on board of; returns its index.
+    /// Adds `fault` between two ticks ([`super::Lockstep::add_fault`]: the radio, the
+    /// vehicles and the schedule take it); returns its index.
     pub fn add_fault(&mut self, fault: Fault) -> Result<usize, ScheduleError> {
-        let index = self.schedule.add_fault(fault.clone())?;
-        let seed = self.schedule.seed();
-        for u in &mut self.uavs {
-            u.add_fault(index, &fault, seed);
-        }
-        Ok(index)
+        self.schedule.add_fault(fault)
     }
 }

@@ -150,19 +150,26 @@ impl MissionActors {
     /// The crashes of this tick, before the agents step: a restarted agent's actor panics
     /// and its supervisor brings it back from its slot, which holds what the core says it
     /// restarts as; one that is not restarted is stopped.
-    pub async fn crash(&self, crashes: &[skyrelay::mission::Crash]) -> anyhow::Result<()> {
+    pub async fn crash(
+        &self,
+        crashes: &[skyrelay::mission::Crash],
+        world: &skyrelay::mission::PhysicalWorld,
+    ) -> anyhow::Result<()> {
         for c in crashes {
             let message = Crash { fault: c.fault };
             match (c.agent, c.restart) {
-                // Restarted or not, the UAV's actor comes back: it hosts the plant and the
-                // autopilot, which fly on; its mission software is down until `back_at_s`.
+                // Restarted or not, the UAV's actor comes back, its mission software down
+                // until `back_at_s`; the vehicle is the world's and flies on.
                 (Agent::Uav(i), _) => {
-                    let unit = self.uavs[i]
+                    let software = self.uavs[i]
                         .ask(Checkpoint)
                         .await
                         .context("uav actor checkpoint")?;
-                    self.uav_slots[i]
-                        .fill(UavActor::new(unit.crashed(c.back_at_s), self.names.clone()));
+                    let departed = world.vehicle(i).leg().is_some();
+                    self.uav_slots[i].fill(UavActor::new(
+                        software.crashed(c.back_at_s, departed),
+                        self.names.clone(),
+                    ));
                     let _ = self.uavs[i].ask(message).await;
                     self.uavs[i].wait_for_startup().await;
                 }

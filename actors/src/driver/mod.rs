@@ -6,7 +6,9 @@
 //!
 //! ```text
 //! while let Some(inputs) = schedule.begin_tick():            (one TickDriver::tick)
-//!     enqueue Tick(inputs[i]) to every UAV, then await all            ← barrier
+//!     enqueue BeginTick(inputs[i], vehicle i lent) to every UAV; await all  ← barrier
+//!     while let Some((i, step)) = world.fly(): ask UAV i WakeAt(step)   (a message arrives)
+//!     enqueue EndTick(vehicle i lent, its flight) to every UAV; await all ← barrier
 //!     work = schedule.uavs_done(reports)
 //!     ask the planner: Replan, for each request (rare)
 //!     enqueue EstimatorStep for each estimator work, EndOfTick to the coordinator; await all
@@ -156,9 +158,7 @@ pub async fn start_mission(
         let recorder = start_recorder(setup, &plan, options)?;
         let mut parts = MissionParts::new(setup, plan)?;
         if options.record_frames || options.sink.is_enabled() {
-            for u in &mut parts.uavs {
-                u.set_recording(true);
-            }
+            parts.schedule.world_mut().set_recording(true);
         }
         if options.tick_digests {
             parts.schedule.keep_digests();

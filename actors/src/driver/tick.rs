@@ -10,8 +10,8 @@ use super::{MissionActors, RunOptions};
 use crate::clock::Pacer;
 use crate::logging::{story_enabled, story_event};
 use crate::protocol::{
-    EndOfTick, EstimatorStep, Hang, RecordEvents, RecordFaultEvents, RecordFrame, RecordLinkEvents,
-    RecordOutcome, Replan, Tick,
+    BeginTick, EndOfTick, EndTick, EstimatorStep, Hang, RecordEvents, RecordFaultEvents,
+    RecordFrame, RecordLinkEvents, RecordOutcome, Replan, WakeAt,
 };
 use crate::recorder::LinkSample;
 use crate::recording;
@@ -68,14 +68,41 @@ impl TickDriver {
             t.set_seconds(clock.time_s(k));
         }
 
-        // Barrier: post every UAV's tick first, then wait for all of them.
+        // Barrier: post every UAV's tick start first (its vehicle lent), then wait for all.
         let mut pending_uav = Vec::with_capacity(n);
-        for (uav, input) in actors.uavs.iter().zip(inputs) {
-            pending_uav.push(uav.ask(Tick(input)).enqueue().await.context("uav actor")?);
+        for (i, (uav, input)) in actors.uavs.iter().zip(inputs).enumerate() {
+            let vehicle = schedule.world_mut().lend(i);
+            let ask = BeginTick { input, vehicle };
+            pending_uav.push(uav.ask(ask).enqueue().await.context("uav actor")?);
+        }
+        for (i, p) in pending_uav.into_iter().enumerate() {
+            let lent = p.await.context("uav actor")?;
+            schedule.world_mut().give_back(i, lent.vehicle);
+            schedule.world_mut().woke(i, lent.wake);
+        }
+        // The world's physics, waking a UAV's software where a message of its arrives.
+        while let Some((i, step)) = schedule.world_mut().fly() {
+            let vehicle = schedule.world_mut().lend(i);
+            let lent = actors.uavs[i]
+                .ask(WakeAt { step, vehicle })
+                .await
+                .context("uav actor")?;
+            schedule.world_mut().give_back(i, lent.vehicle);
+            schedule.world_mut().woke(i, lent.wake);
+        }
+        // Barrier: the tick's end.
+        let mut pending_end = Vec::with_capacity(n);
+        for (i, uav) in actors.uavs.iter().enumerate() {
+            let flown = schedule.world_mut().take_flown(i);
+            let vehicle = schedule.world_mut().lend(i);
+            let ask = EndTick { vehicle, flown };
+            pending_end.push(uav.ask(ask).enqueue().await.context("uav actor")?);
         }
         let mut reports: Vec<UavTickReport> = Vec::with_capacity(n);
-        for p in pending_uav {
-            reports.push(*p.await.context("uav actor")?);
+        for (i, p) in pending_end.into_iter().enumerate() {
+            let ended = p.await.context("uav actor")?;
+            schedule.world_mut().give_back(i, ended.vehicle);
+            reports.push(*ended.report);
         }
         let work = schedule.uavs_done(&reports);
         // Hangs that ended let their agents go before anything else (a crash ends a hang).
@@ -85,7 +112,7 @@ impl TickDriver {
                 let _ = self.hung.swap_remove(at).1.send(k);
             }
         }
-        actors.crash(&work.crashes).await?;
+        actors.crash(&work.crashes, schedule.world()).await?;
         for &agent in &work.hangs_started {
             let (tx, rx) = oneshot::channel();
             let hang = Hang { resume_at: rx };

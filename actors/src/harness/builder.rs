@@ -195,7 +195,12 @@ impl SimBuilder {
                 parts.add_fault(f)?;
             }
             parts.schedule.keep_digests();
-            initial = parts.uavs.iter().map(|u| (*u.state(), u.phase())).collect();
+            initial = parts
+                .uavs
+                .iter()
+                .enumerate()
+                .map(|(i, u)| (*parts.schedule.world().vehicle(i).state(), u.phase()))
+                .collect();
             Ok(())
         };
         let run = match self.engine {

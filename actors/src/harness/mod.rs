@@ -51,7 +51,7 @@ use tracing::Dispatch;
 
 use crate::driver::{RunOptions, StartedMission, TickDriver, finish_mission};
 use crate::logging::SimClock;
-use crate::protocol::{AddFault, Inspect};
+use crate::protocol::Inspect;
 
 mod builder;
 pub mod cases;
@@ -421,17 +421,8 @@ impl Sim {
             Running::Plain { parts, .. } => Ok(parts.add_fault(fault)?),
             Running::Actors { mission, .. } => {
                 let m = mission.as_mut().context("the mission has shut down")?;
-                let index = m.schedule.add_fault(fault.clone())?;
-                let seed = m.schedule.seed();
-                for uav in &m.actors.uavs {
-                    let message = AddFault {
-                        index,
-                        fault: fault.clone(),
-                        seed,
-                    };
-                    enter(&self.rt, &self.dispatch, async { uav.ask(message).await })
-                        .context("uav actor")?;
-                }
+                // The schedule gives it to the radio and to the vehicles on board.
+                let index = m.schedule.add_fault(fault)?;
                 Ok(index)
             }
         }

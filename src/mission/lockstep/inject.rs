@@ -147,8 +147,8 @@ impl Lockstep {
     /// from the next tick on: on the physics from its start, on radio messages leaving
     /// after [`Lockstep::now_s`] (those of the last tick left at `now_s` already, so the same
     /// fault in the scenario, starting at `now_s`, would also have caught them). The radio
-    /// applies a radio fault and the schedule a crash; a fault on board a UAV must also be
-    /// given to that [`crate::mission::UavUnit::add_fault`] (the dispatcher's part).
+    /// applies a radio fault, the physical world one on board a vehicle, and the schedule a
+    /// crash.
     pub fn add_fault(&mut self, fault: Fault) -> Result<usize, ScheduleError> {
         self.between_ticks()?;
         let (start_s, end_s) = (fault.window.start_s, fault.window.end_s);
@@ -171,6 +171,7 @@ impl Lockstep {
         self.check_uav("a fault", target(&fault.kind))?;
         let index = self.env.faults.len();
         self.env.radio.add_fault(index, &fault, self.seed);
+        self.env.world.add_fault(index, &fault, self.seed);
         self.env.faults.push(fault);
         self.added_faults.push((index, self.k));
         Ok(index)

@@ -4,7 +4,7 @@
 //! The software commands the vehicle through the vehicle's small interface (start a leg,
 //! retarget the speed factor, open the gate, adopt a replanned leg, close or open the
 //! gripper, land) and reads what the vehicle's sensors report. A crash of the software
-//! ([`UavUnit::crashed`]) touches only [`FlightSoftware`]: the vehicle flies on.
+//! ([`FlightSoftware::crashed`]) touches only the software: the vehicle flies on.
 //!
 //! Inside one lockstep tick the vehicle flies `physics_steps_per_tick` physics steps
 //! ([`Vehicle::fly`]: RK4 at 1 kHz, the controller every `control_every_steps` steps on the
@@ -32,21 +32,23 @@ use glam::DVec3;
 use crate::dynamics::QuadState;
 use crate::world::{Obstacle, World};
 
-use super::MissionError;
 use super::clock::TickClock;
 use super::estimator_unit::EstimatorSample;
 use super::link::Delivery;
-use super::planner::{Leg, LegId, LegTrajectory, ReplanReply, ReplanRequest};
+use super::planner::{Leg, LegId, ReplanReply, ReplanRequest};
 use super::protocol::{
     Command, Endpoint, HoldCause, Phase, Progress, RadioBody, RadioMessage, Telemetry, UavEvent,
 };
 use super::setup::{HandoverMode, HandoverProtocol, MissionSetup};
 use super::time_scaling::SpeedProfile;
 use super::traffic::{TrafficRules, TrafficSignal};
-use super::vehicle::{Flown, Vehicle};
+use super::vehicle::{Flown, Vehicle, Wake};
+
+use tick::TickWork;
 
 mod decide;
 mod report;
+mod tick;
 mod way;
 
 pub use super::vehicle::RecordSample;
@@ -94,13 +96,6 @@ const STAND_CHECK_S: f64 = 10.0;
 const HAVEN_HORIZON_S: f64 = 15.0;
 /// Time between two moving-obstacle checks (rounded to whole ticks, at least one) [s].
 const MOVER_CHECK_PERIOD_S: f64 = 0.1;
-
-/// One UAV: its flight software and its vehicle (the UAV agent hosts both).
-#[derive(Debug, Clone)]
-pub struct UavUnit {
-    software: FlightSoftware,
-    vehicle: Vehicle,
-}
 
 /// A UAV's mission software: phases, decisions, holds, replans, radio in and out, its flight
 /// log, and what it was told. It owns no physics: it commands a [`Vehicle`].
@@ -154,6 +149,8 @@ pub struct FlightSoftware {
     software_back_at_s: Option<f64>,
     /// When its mission software went down (the start of its first tick down) [s].
     software_down_since_s: Option<f64>,
+    /// What lasts from the tick's start to its end (`None` between ticks).
+    work: Option<Box<TickWork>>,
 }
 
 impl FlightSoftware {
@@ -204,15 +201,40 @@ impl FlightSoftware {
             silenced: false,
             software_back_at_s: None,
             software_down_since_s: None,
+            work: None,
         }
     }
 
+    /// UAV index in relay order.
+    pub fn index(&self) -> usize {
+        self.index
+    }
+
+    /// Current phase.
+    pub fn phase(&self) -> Phase {
+        self.phase
+    }
+
+    /// Times this UAV held for a moving obstacle.
+    pub fn holds(&self) -> u32 {
+        self.holds
+    }
+
+    /// Times this UAV flew a new path around a moving obstacle.
+    pub fn replans(&self) -> u32 {
+        self.replans
+    }
+
     /// This software after a crash at the end of this tick: back at `back_at_s` (infinite:
-    /// never). What survives is the flight log: the phase, the events so far (`progress`),
-    /// the holds. What is lost is what it was told and had not acted on yet (a `Grip`, a
-    /// `Release`, a departure not yet started: the coordinator resends each until it sees the
-    /// effect) and every message that arrives while it is down.
-    fn crashed(&self, back_at_s: f64, departed: bool) -> FlightSoftware {
+    /// never); `departed`: its vehicle follows a leg. Only the software crashes: the vehicle
+    /// (plant, autopilot with its leg and leg clock, gripper, the cleared gate, the on-board
+    /// faults) is the world's and flies on. What survives is the flight log: the phase, the
+    /// events so far (`progress`), the holds. What is lost is what it was told and had not
+    /// acted on yet (a `Grip`, a `Release`, a departure not yet started: the coordinator
+    /// resends each until it sees the effect) and every message that arrives while it is
+    /// down. Until it is back it decides nothing, sends nothing and hears nothing, and the
+    /// autopilot brings its leg clock to rest as for a silent UAV.
+    pub fn crashed(&self, back_at_s: f64, departed: bool) -> FlightSoftware {
         let mut next = self.clone();
         next.grip_commanded = false;
         next.release_commanded = false;
@@ -243,194 +265,6 @@ impl FlightSoftware {
         }
     }
 
-    /// Runs the software's part of tick `k` with `v`: decides at the tick's start, flies `v`
-    /// to each message's physics step, applies it and decides again there, flies on to the
-    /// tick's end, and reports.
-    pub fn tick(&mut self, v: &mut Vehicle, input: &UavTickInput) -> UavTickReport {
-        let k = input.k;
-        let t0 = self.clock.time_s(k);
-        let steps = self.clock.physics_steps_per_tick;
-        let first_step = k * u64::from(steps);
-        // The physics step of this tick before which a message is applied (0: at the start).
-        let step_of = |d: &Delivery| {
-            d.at_step
-                .saturating_sub(first_step)
-                .min(u64::from(steps - 1)) as u32
-        };
-        let mut events = Vec::new();
-        // `apply_arrivals` applies the messages that arrive at `step` and returns the step of
-        // the next arrival (the tick's end if none); `next` is the first message not applied.
-        // A silent UAV hears nothing (its radio is off) and decides nothing; its flight
-        // controller holds the reference where the leg clock ramps to a stop.
-        let down = self.software_down(t0, &mut events);
-        let silent = v.radio_silent(t0) || down;
-        if silent != self.silenced {
-            self.silenced = silent;
-            let target = if silent { 0.0 } else { 1.0 };
-            let from = v.speed().sample(t0).s;
-            v.retarget_speed(t0, target, HOLD_RAMP_S * (target - from).abs().max(1.0));
-        }
-        let empty = Vec::new();
-        let inbox = if silent { &empty } else { &input.inbox };
-        let inbox_len = input.inbox.len();
-        let mut next = 0;
-        let mut apply_arrivals = |sw: &mut Self, v: &mut Vehicle, step: u32| {
-            while let Some(d) = inbox.get(next).filter(|d| step_of(d) == step) {
-                sw.apply(v, &d.message);
-                next += 1;
-            }
-            inbox.get(next).map_or(steps, step_of)
-        };
-        let mut to = apply_arrivals(self, v, 0);
-        if input.contact.attached && !self.attached {
-            events.push(UavEvent::Attached {
-                time_s: t0,
-                position_ned: v.state().position_ned,
-            });
-        }
-        if input.contact.attached && input.contact.shared {
-            // The take pause counts from when this UAV carries alone: a mid-air receiver
-            // stays at its meeting point until the giver has let go.
-            self.pause_until_s = f64::INFINITY;
-        } else if input.contact.attached && (!self.attached || self.pause_until_s.is_infinite()) {
-            self.pause_until_s = t0 + self.role.pause_s;
-        }
-        self.attached = input.contact.attached;
-        let shared = input.contact.attached && input.contact.shared;
-        if !shared {
-            self.shared_since_s = None;
-        } else if !self.shared {
-            self.shared_since_s = Some(t0);
-        }
-        self.shared = shared;
-        v.set_load(input.contact.carried_kg, input.contact.support_grip_ned);
-        if let Some(reply) = &input.replan {
-            self.take_replan(v, reply, t0, &mut events);
-        }
-
-        if !silent {
-            self.decide(v, t0, input.payload_estimate_kg, &mut events);
-        }
-        let mut replan_request = None;
-        let deconflicting = self.traffic_rules.is_some() && input.traffic.len() > 1;
-        if !silent
-            && (!self.world.moving().is_empty() || deconflicting)
-            && v.leg().is_some()
-            && k.is_multiple_of(self.mover_check_every_ticks)
-        {
-            self.check_way(v, t0, &input.traffic, &mut events);
-            replan_request = self.replan_request(v, t0, &input.traffic);
-        }
-        let mut flown = Flown {
-            path_ned: Vec::with_capacity(steps as usize),
-            ..Flown::default()
-        };
-        let mut from = 0;
-        v.set_disturbance_force(input.disturbance_force_ned);
-        loop {
-            v.fly(
-                k,
-                from..to,
-                input.payload_estimate_kg,
-                self.phase,
-                &mut flown,
-            );
-            if to == steps {
-                break;
-            }
-            let t = t0 + f64::from(to) * self.clock.physics_dt_s;
-            from = to;
-            to = apply_arrivals(self, v, from);
-            if !silent {
-                self.decide(v, t, input.payload_estimate_kg, &mut events);
-            }
-        }
-        let t1 = self.clock.time_s(k + 1);
-        self.update_phase(v, t1, &mut events);
-        let mut record_samples = flown.record_samples;
-        if let Some(last) = record_samples.last_mut()
-            && (last.time_s - t1).abs() < 0.5 * self.clock.physics_dt_s
-        {
-            last.phase = self.phase;
-        }
-
-        let reference = v.reference_at(v.leg_clock_s(), t1);
-        let position_error_m = reference.position_ned.distance(v.state().position_ned);
-        let me = Endpoint::Uav(self.index);
-        for e in &events {
-            self.progress.record(e);
-        }
-        self.progress.inherited_handover = input.inherited_handover;
-        // What the UAV measures of itself (the truth without a sensor fault).
-        let measured = v.sense(t1);
-        let telemetry = Telemetry {
-            time_s: t1,
-            position_ned: measured.position_ned,
-            velocity_ned: measured.velocity_ned,
-            phase: self.phase,
-            attached: self.attached,
-            payload_estimate_kg: input.payload_estimate_kg,
-            progress: self.progress,
-        };
-        // Events first: on a link without jitter the coordinator hears an event as itself, and
-        // the telemetry of the same tick only repeats it.
-        // A silent UAV's messages are dropped by the radio (its link is blacked out); mission
-        // software that is down sends nothing (its flight log, `progress`, keeps the events).
-        let mut outgoing: Vec<RadioMessage> = events
-            .iter()
-            .map(|&e| RadioMessage {
-                from: me,
-                to: Endpoint::Coordinator,
-                sent_tick: k,
-                body: RadioBody::Event(e),
-            })
-            .collect();
-        outgoing.push(RadioMessage {
-            from: me,
-            to: Endpoint::Coordinator,
-            sent_tick: k,
-            body: RadioBody::Telemetry(telemetry),
-        });
-        let unheard = if down {
-            outgoing.clear();
-            inbox_len
-        } else {
-            0
-        };
-        let estimator_sample = (k + 1)
-            .is_multiple_of(self.clock.estimator_every_ticks)
-            .then(|| EstimatorSample {
-                k,
-                time_s: t1,
-                attached: self.attached,
-                input: v.estimator_input(t1, &measured),
-            });
-        UavTickReport {
-            uav: self.index,
-            k,
-            time_s: t1,
-            state: *v.state(),
-            reference,
-            phase: self.phase,
-            gripper_closed: v.gripper_closed(),
-            attached: self.attached,
-            payload_estimate_kg: input.payload_estimate_kg,
-            position_error_m,
-            attitude_error_rpy: v.attitude_error_rpy(),
-            holding: self.holding,
-            traffic: self.traffic_signal(v, t1),
-            outgoing,
-            events,
-            estimator_sample,
-            replan_request,
-            record_samples,
-            path_ned: flown.path_ned,
-            lifted_off_at_s: flown.lifted_off_at_s,
-            unheard,
-            control: v.control_figures(),
-        }
-    }
-
     /// Whether the mission software is down at `t0` (a crash, before its reboot is over);
     /// pushes the `SoftwareRestarted` event at the tick it is back.
     fn software_down(&mut self, t0: f64, events: &mut Vec<UavEvent>) -> bool {
@@ -448,94 +282,5 @@ impl FlightSoftware {
             down_s: t0 - since,
         });
         false
-    }
-}
-
-impl UavUnit {
-    /// UAV `index` of `setup`, flying `legs`, hovering at home at time 0.
-    pub fn new(
-        setup: &MissionSetup,
-        index: usize,
-        legs: [LegTrajectory; 3],
-        clock: TickClock,
-    ) -> Result<UavUnit, MissionError> {
-        Ok(UavUnit {
-            vehicle: Vehicle::new(setup, index, legs, clock)?,
-            software: FlightSoftware::new(setup, index, clock),
-        })
-    }
-
-    /// UAV index in relay order.
-    pub fn index(&self) -> usize {
-        self.software.index
-    }
-
-    /// Collect [`RecordSample`]s at the recording rate into each tick's report (off by
-    /// default: a run without a recording keeps nothing). Changes no other output.
-    pub fn set_recording(&mut self, on: bool) {
-        self.vehicle.set_recording(on);
-    }
-
-    /// Current true state.
-    pub fn state(&self) -> &QuadState {
-        self.vehicle.state()
-    }
-
-    /// Current phase.
-    pub fn phase(&self) -> Phase {
-        self.software.phase
-    }
-
-    /// Times this UAV held for a moving obstacle.
-    pub fn holds(&self) -> u32 {
-        self.software.holds
-    }
-
-    /// Times this UAV flew a new path around a moving obstacle.
-    pub fn replans(&self) -> u32 {
-        self.software.replans
-    }
-
-    /// The three legs this UAV flies.
-    pub fn legs(&self) -> &[LegTrajectory; 3] {
-        self.vehicle.legs()
-    }
-
-    /// Its flight software.
-    pub fn software(&self) -> &FlightSoftware {
-        &self.software
-    }
-
-    /// Its vehicle.
-    pub fn vehicle(&self) -> &Vehicle {
-        &self.vehicle
-    }
-
-    /// Adds fault `fault` (index `index` in the mission's fault list; its stream of `seed`)
-    /// if it acts on board this UAV, from its window on. Returns whether it acts here.
-    pub fn add_fault(&mut self, index: usize, fault: &crate::fault::Fault, seed: u64) -> bool {
-        self.vehicle.add_fault(index, fault, seed)
-    }
-
-    /// Runs one lockstep tick. A message that arrives inside the tick splits it: the UAV
-    /// flies to the message's physics step, applies it and decides again there, then flies on.
-    pub fn tick(&mut self, input: &UavTickInput) -> UavTickReport {
-        self.software.tick(&mut self.vehicle, input)
-    }
-
-    /// This UAV after a crash of its mission software at the end of this tick: back at
-    /// `back_at_s` (infinite: never). Only the software crashes
-    /// ([`FlightSoftware`]'s flight log survives, what it was told is lost); the vehicle
-    /// (plant, autopilot with its leg and leg clock, gripper, the cleared gate, the on-board
-    /// faults) flies on, as the actor that hosts it is restarted. Until it is back the
-    /// software decides nothing, sends nothing and hears nothing, and the autopilot brings
-    /// its leg clock to rest as for a silent UAV.
-    pub fn crashed(&self, back_at_s: f64) -> UavUnit {
-        UavUnit {
-            software: self
-                .software
-                .crashed(back_at_s, self.vehicle.leg().is_some()),
-            vehicle: self.vehicle.clone(),
-        }
     }
 }

@@ -89,7 +89,7 @@ pub struct UavTickReport {
     /// A request for a new path, after a long hold (for the planner; answered next tick).
     pub replan_request: Option<ReplanRequest>,
     /// The recorder's samples that fall in this tick, in time order (empty unless recording
-    /// is on, [`UavUnit::set_recording`]).
+    /// is on, [`crate::mission::PhysicalWorld::set_recording`]).
     pub record_samples: Vec<RecordSample>,
     /// Position after each physics step of the tick, in order, world NED [m] (the last one is
     /// `state.position_ned`); empty when the UAV was parked and stood still. The referee's

@@ -13,7 +13,9 @@
 //! leaves the vehicle as it is: it flies on.
 //!
 //! Rooms: this file the vehicle and its command interface; `fly` the plant integrated with
-//! the controller in the loop over a span of physics steps, the reference and parking.
+//! the controller in the loop over a span of physics steps, the reference and parking;
+//! `world` the [`PhysicalWorld`] of every vehicle that the environment steps (where a
+//! coupling between bodies goes).
 //!
 //! The leg clock `τ` advances at the rate of the speed factor `s ∈ [−1, 1]` (`τ̇ = s`) that
 //! the software retargets; the reference follows the chain rule ([`super::time_scaling`]).
@@ -35,6 +37,9 @@ use super::setup::{HandoverMode, MissionSetup};
 use super::time_scaling::SpeedProfile;
 
 mod fly;
+mod world;
+
+pub use world::{PhysicalWorld, Wake};
 
 /// A landed UAV touches down on its pad (motors off: it is no longer integrated) once its
 /// centre is within this height of home's [m] ...
@@ -68,7 +73,7 @@ pub struct RecordSample {
 }
 
 /// What flying a span of physics steps gave besides the new state.
-#[derive(Debug, Default)]
+#[derive(Debug, Clone, Default)]
 pub struct Flown {
     /// Position after each physics step, world NED [m] (nothing while parked).
     pub path_ned: Vec<DVec3>,
