@@ -32,7 +32,6 @@
 //! both dispatchers skip it alike.
 
 use glam::DVec3;
-use std::hash::{DefaultHasher, Hash, Hasher};
 
 use super::coordinator::CoordinatorOutput;
 use super::estimator_unit::{EstimatorSample, OnboardEstimate};
@@ -50,6 +49,8 @@ use crate::fault::{Agent, Fault, FaultEvent};
 mod faults;
 mod inject;
 mod summary;
+
+use summary::digest;
 
 pub use inject::ScheduleError;
 
@@ -584,30 +585,4 @@ impl Lockstep {
         }
         events.push(e);
     }
-}
-
-/// A digest of one tick: every report (states bit for bit, through `Debug`'s round-trip
-/// float printing), the coordinator's output and the estimates after the tick.
-fn digest(
-    k: u64,
-    reports: &[UavTickReport],
-    c: &CoordinatorOutput,
-    estimates: &[OnboardEstimate],
-) -> u64 {
-    let mut h = DefaultHasher::new();
-    k.hash(&mut h);
-    format!("{reports:?}").hash(&mut h);
-    format!("{c:?}").hash(&mut h);
-    for e in estimates {
-        e.payload_mass_kg.to_bits().hash(&mut h);
-        e.inherited_handover.hash(&mut h);
-        e.held
-            .map(|i| (i.handover, i.payload_mass_kg.to_bits(), i.applied))
-            .hash(&mut h);
-        e.disturbance_force_ned
-            .to_array()
-            .map(f64::to_bits)
-            .hash(&mut h);
-    }
-    h.finish()
 }

@@ -1,11 +1,17 @@
 //! The schedule's mission summary: the referee's figures, the radio's counters, the faults'
-//! reports, and a failed run's reason with what was impossible and what was injected.
+//! reports, and a failed run's reason with what was impossible and what was injected; and
+//! the per-tick digest that compares dispatchers.
+
+use std::hash::{DefaultHasher, Hash, Hasher};
 
 use super::Lockstep;
+use crate::mission::coordinator::CoordinatorOutput;
+use crate::mission::estimator_unit::OnboardEstimate;
 use crate::mission::planner::PlanningReport;
 use crate::mission::summary::{
     Cause, MissionSummary, Outcome, OutcomeKind, PlanningSummary, RadioSummary, WallTimes,
 };
+use crate::mission::uav::UavTickReport;
 
 impl Lockstep {
     /// The mission summary (wall-time fields `None`, planning figures from `planning`).
@@ -88,4 +94,30 @@ impl Lockstep {
             },
         }
     }
+}
+
+/// A digest of one tick: every report (states bit for bit, through `Debug`'s round-trip
+/// float printing), the coordinator's output and the estimates after the tick.
+pub(super) fn digest(
+    k: u64,
+    reports: &[UavTickReport],
+    c: &CoordinatorOutput,
+    estimates: &[OnboardEstimate],
+) -> u64 {
+    let mut h = DefaultHasher::new();
+    k.hash(&mut h);
+    format!("{reports:?}").hash(&mut h);
+    format!("{c:?}").hash(&mut h);
+    for e in estimates {
+        e.payload_mass_kg.to_bits().hash(&mut h);
+        e.inherited_handover.hash(&mut h);
+        e.held
+            .map(|i| (i.handover, i.payload_mass_kg.to_bits(), i.applied))
+            .hash(&mut h);
+        e.disturbance_force_ned
+            .to_array()
+            .map(f64::to_bits)
+            .hash(&mut h);
+    }
+    h.finish()
 }
