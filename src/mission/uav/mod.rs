@@ -1,20 +1,23 @@
-//! One UAV: its flight software (phases, decisions, holds, replans, the radio) and its
-//! [`Vehicle`] (plant, autopilot, gripper, the physical faults on board).
+//! One UAV's flight software (phases, decisions, holds, replans, the radio): the UAV agent.
+//! Its [`Vehicle`] (plant, autopilot, gripper, the physical faults on board) is the
+//! environment's ([`super::PhysicalWorld`]).
 //!
 //! The software commands the vehicle through the vehicle's small interface (start a leg,
 //! retarget the speed factor, open the gate, adopt a replanned leg, close or open the
 //! gripper, land) and reads what the vehicle's sensors report. A crash of the software
 //! ([`FlightSoftware::crashed`]) touches only the software: the vehicle flies on.
 //!
-//! Inside one lockstep tick the vehicle flies `physics_steps_per_tick` physics steps
-//! ([`Vehicle::fly`]: RK4 at 1 kHz, the controller every `control_every_steps` steps on the
-//! reference of that instant). Decisions (start a leg, close or open the gripper, finish) are
-//! taken at the tick's start, from the previous tick's information, and again at the physics
-//! step where a radio message arrives inside the tick (the flight is split there).
+//! Inside one lockstep tick the environment flies the vehicle `physics_steps_per_tick`
+//! physics steps ([`Vehicle::fly`]: RK4 at 1 kHz, the controller every `control_every_steps`
+//! steps on the reference of that instant). Decisions (start a leg, close or open the
+//! gripper, finish) are taken at the tick's start ([`FlightSoftware::begin`]), from the
+//! previous tick's information, and again at the physics step where a radio message arrives
+//! inside the tick ([`FlightSoftware::wake`]: the world stops the vehicle there); the tick
+//! ends with [`FlightSoftware::end`].
 //!
-//! Rooms: this file holds the software, the tick and its radio; [`report`] what a UAV is
-//! given and reports; `decide` the phases and decisions; `way` the holds for movers and
-//! other UAVs, replan requests and the traffic broadcast.
+//! Rooms: this file holds the software and its radio commands; `tick` its three calls of a
+//! tick; [`report`] what a UAV is given and reports; `decide` the phases and decisions; `way`
+//! the holds for movers and other UAVs, replan requests and the traffic broadcast.
 //!
 //! Each leg's trajectory is in leg-local time. The vehicle advances a *leg clock* `τ` at the
 //! rate of a speed factor `s ∈ [−1, 1]` (`τ̇ = s`), which the software ramps smoothly down
