@@ -5,6 +5,7 @@ use serde::Serialize;
 
 use super::*;
 use crate::mission::outcome::Divergence;
+use crate::trajectory::ReferenceSample;
 
 /// What the ground truth says about this UAV and the payload (from the coordinator's
 /// referee, decided at the end of the previous tick).
@@ -49,29 +50,6 @@ pub struct UavTickInput {
     pub traffic: Vec<TrafficSignal>,
 }
 
-/// One recorded sample of a UAV, taken inside a tick at the recording rate
-/// (`sim.record_rate_hz`), which need not be a multiple of the tick's.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct RecordSample {
-    /// Simulated time [s].
-    pub time_s: f64,
-    /// True state.
-    pub state: QuadState,
-    /// Reference at that time.
-    pub reference: ReferenceSample,
-    /// The controller's attitude error `η_d − η` at its last update, roll, pitch, yaw [rad].
-    pub attitude_error_rpy: DVec3,
-    /// The controller's yaw reference at its last update (the trajectory's plus any test yaw
-    /// profile): `ψ_d` [rad], `ψ̇_d` [rad/s], `ψ̈_d` [rad/s²].
-    pub yaw_reference: DVec3,
-    /// Payload-mass estimate the controller used [kg].
-    pub payload_estimate_kg: f64,
-    /// Payload mass the plant carried (half of it while two UAVs hold) [kg].
-    pub carried_kg: f64,
-    /// Phase (the one at the end of the tick for a sample at the tick's end).
-    pub phase: Phase,
-}
-
 /// Output of one tick.
 #[derive(Debug, Clone, PartialEq)]
 pub struct UavTickReport {
@@ -111,7 +89,7 @@ pub struct UavTickReport {
     /// A request for a new path, after a long hold (for the planner; answered next tick).
     pub replan_request: Option<ReplanRequest>,
     /// The recorder's samples that fall in this tick, in time order (empty unless recording
-    /// is on, [`UavUnit::set_recording`]).
+    /// is on, [`crate::mission::PhysicalWorld::set_recording`]).
     pub record_samples: Vec<RecordSample>,
     /// Position after each physics step of the tick, in order, world NED [m] (the last one is
     /// `state.position_ned`); empty when the UAV was parked and stood still. The referee's
