@@ -22,13 +22,15 @@
 //! A UAV that would come closer only while the two move apart is not stopped (two UAVs side
 //! by side after a mid-air handover leave each other). Two UAVs standing in each other's way
 //! are resolved as a mover that parks is: after `sim.replan_after_s` of holding the UAV asks
-//! for a new path around the other UAVs (their intents as boxes).
+//! for a new path checked in time against the other UAVs (their intents,
+//! [`TrafficSignal::committed`]) and the movers.
 
 use glam::DVec3;
 
 use super::planner::standoff_distance_m;
 use super::protocol::Phase;
 use super::setup::MissionSetup;
+use crate::world::{Committed, TimedPath};
 
 /// Margin kept between two UAVs' spheres by the deconfliction check [m]: it absorbs the
 /// tracking error (the pickup transient sags about 0.4 m) and the one-tick age of the intent.
@@ -51,13 +53,34 @@ pub struct TrafficSignal {
     pub carrying: bool,
     /// It holds to give way to this UAV.
     pub giving_way_to: Option<usize>,
-    /// Where it will be, world NED [m]: sample `j` at the end of its tick plus
-    /// `j · LOOKAHEAD_STEP_S`, the reference as it will really advance, shifted by the
+    /// When its first sample is: the end of its tick [s].
+    pub time_s: f64,
+    /// Where it will be, world NED [m]: sample `j` at `time_s` plus
+    /// `j · INTENT_STEP_S`, the reference as it will really advance, shifted by the
     /// current tracking error.
     pub intent_ned: Vec<DVec3>,
 }
 
+/// Time between two samples of an intent [s].
+pub const INTENT_STEP_S: f64 = 0.25;
+
 impl TrafficSignal {
+    /// What the signal tells of its UAV's motion, for planning in time
+    /// ([`crate::world::SpaceTime`]): straight lines between the intent's samples, and at rest
+    /// at the last one after it (what a receiver knows; nothing is assumed beyond it). The
+    /// UAV's sphere is `radius_m`.
+    pub fn committed(&self, radius_m: f64) -> Committed {
+        Committed {
+            uav: self.uav,
+            radius_m,
+            path: TimedPath::Samples {
+                start_s: self.time_s,
+                step_s: INTENT_STEP_S,
+                points_ned: self.intent_ned.clone(),
+            },
+        }
+    }
+
     /// It will not move over the horizon (waiting at a gate, pausing, parked, stopped).
     pub fn standing_still(&self) -> bool {
         let Some(&first) = self.intent_ned.first() else {
@@ -229,6 +252,7 @@ mod tests {
             phase,
             carrying,
             giving_way_to: None,
+            time_s: 0.0,
             intent_ned: intent,
         }
     }

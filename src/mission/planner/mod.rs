@@ -21,7 +21,7 @@ use serde::Serialize;
 
 use crate::trajectory::timing::split_durations;
 use crate::trajectory::{TimeLaw, Trajectory, TrajectoryConfig, TrajectoryError};
-use crate::world::{Obstacle, World};
+use crate::world::{Committed, Obstacle, World};
 
 use super::MissionError;
 use super::setup::{HandoverMode, MissionSetup};
@@ -111,12 +111,12 @@ pub struct ReplanRequest {
     pub time_s: f64,
     /// Replans of this UAV before this one.
     pub attempt: u32,
-    /// Where the movers and (deconflicting) the other UAVs will be: their shapes at sampled
-    /// times over the horizon (`sim.mover_horizon_s`).
-    pub avoid: Vec<Obstacle>,
-    /// Where the movers will be after the horizon, to the end of the haven search (15 s):
-    /// avoided too where a path exists around them.
-    pub avoid_later: Vec<Obstacle>,
+    /// When the new leg would start: the UAV takes the answer at its next tick [s].
+    pub depart_s: f64,
+    /// The other UAVs' motions as this UAV's traffic signals told it (deconflicting; empty
+    /// otherwise): the new leg is checked against them in time, as against the world's
+    /// movers ([`crate::world::SpaceTime`]).
+    pub others: Vec<Committed>,
     /// Planned length over duration of the leg being replaced [m/s].
     pub average_speed_m_s: f64,
 }

@@ -1,7 +1,18 @@
-//! Replanning: the rest of a leg from where a holding UAV stands, around the static world, the
-//! leg's keep-out boxes and where the movers and the other UAVs will be.
+//! Replanning: the rest of a leg from where a holding UAV stands, around the static world and
+//! the leg's keep-out boxes, checked in time against the movers and the other UAVs' committed
+//! motions ([`SpaceTime`]) and re-timed by waiting where that clears it.
 
 use super::*;
+use crate::world::{Conflict, Occupant, SpaceTime};
+
+/// Paths tried for one replan: after a path whose timing conflicts, the next is planned
+/// around the conflict's place (the mover's shape, or the other UAV's sphere, where it is at
+/// the conflict's time) as well.
+const MAX_CANDIDATES: usize = 6;
+
+/// Longest wait at the start before a candidate path [s], and the step of the wait search.
+const MAX_WAIT_S: f64 = 10.0;
+const WAIT_STEP_S: f64 = 0.25;
 
 impl MissionPlanner {
     /// [`MissionPlanner::replan`] as the reply a UAV takes.
@@ -12,10 +23,17 @@ impl MissionPlanner {
         }
     }
 
-    /// A new path for the rest of a leg, from where the UAV stands still (`request`), around
-    /// the static world and the obstacles the request names (where the movers will be),
-    /// flown from rest at the average speed of the leg it replaces. The random stream depends
-    /// on the UAV, the leg and the attempt, so a replan is as reproducible as the first plan.
+    /// A new path for the rest of a leg, from where the UAV stands still (`request`), flown
+    /// from rest at the average speed of the leg it replaces, departing at
+    /// `request.depart_s`, whose timing is free of the movers (their motion laws) and of the
+    /// other UAVs' committed motions (`request.others`): the path is planned around the static
+    /// world and the leg's keep-out boxes, then checked in time
+    /// ([`SpaceTime::trajectory_conflict`], clearance the planner's `clearance_m`, and the
+    /// other UAV's radius for a UAV); where it conflicts, the earliest wait at the start (in
+    /// steps of 0.25 s, up to 10 s) that clears it is put in front of it; if none does, the
+    /// next candidate is planned around the place of the first conflict too (up to
+    /// [`MAX_CANDIDATES`] paths). The random stream depends on the UAV, the leg and the
+    /// attempt, so a replan is as reproducible as the first plan.
     pub fn replan(&self, request: &ReplanRequest) -> Result<LegTrajectory, MissionError> {
         let id = request.leg;
         let err = |message: String| MissionError::Planning {
@@ -25,16 +43,32 @@ impl MissionPlanner {
         };
         let (_, goal) = self.endpoints(id);
         let start = request.from_ned;
-        // Around the static world, the leg's keep-out boxes and where the movers and the
-        // other UAVs will be; first over the whole of the request's window (a path clear of
-        // a patrol's whole sweep need not be timed against it), then over the near part
-        // alone. A keep-out box or a place of the request that covers where the UAV stands
-        // or its goal is left out, as the first plan leaves out the boxes on its ends: the
-        // UAV's check of the way judges the flight there.
-        let request_near = self.clear_of(request.avoid.clone(), &[start, goal]);
-        let mut near = self.clear_of(self.keep_out_boxes(id), &[start, goal]);
-        near.extend(request_near.iter().cloned());
-        let later = self.clear_of(request.avoid_later.clone(), &[start, goal]);
+        let radius = self.setup.uav_radius_m;
+        let margin = (self.setup.planner.clearance_m - radius).max(0.0);
+        // Another UAV whose known motion covers where this one stands or its goal is left
+        // out, as the first plan leaves out the keep-out boxes on its ends: the UAV's check of
+        // the way judges the flight there.
+        let reach = |o: &Committed| radius + o.radius_m + margin;
+        let others: Vec<Committed> = request
+            .others
+            .iter()
+            .filter(|o| {
+                let ends_clear = |p: DVec3| {
+                    o.path
+                        .chords(request.depart_s, request.depart_s + MAX_WAIT_S)
+                        .iter()
+                        .all(|c| {
+                            segment_distance(c.p0_ned, c.p1_ned, p) > reach(o) + c.err_m
+                        })
+                };
+                ends_clear(start) && ends_clear(goal)
+            })
+            .cloned()
+            .collect();
+        let space = SpaceTime::new(&self.setup.world, margin)
+            .without_statics()
+            .with_committed(others);
+        let keep_out = self.clear_of(self.keep_out_boxes(id), &[start, goal]);
         // The static world grown by the extra boxes (its BVH reused; the movers it keeps are
         // not seen by the planner's static queries).
         let world_with = |extra: &[Obstacle]| {
@@ -43,7 +77,7 @@ impl MissionPlanner {
                 .with_obstacles(extra.to_vec())
                 .map_err(|e| err(e.to_string()))
         };
-        let plan_in = |world: &World| {
+        let rng_for = || {
             let mut rng = ChaCha8Rng::seed_from_u64(self.setup.seed);
             rng.set_stream(
                 REPLAN_STREAM
@@ -51,37 +85,137 @@ impl MissionPlanner {
                     + 3 * id.uav as u64
                     + id.leg as u64,
             );
-            crate::plan::plan(&self.setup.planner, world, start, goal, &mut rng)
+            rng
         };
-        let whole: Vec<Obstacle> = near.iter().chain(&later).cloned().collect();
-        let world = world_with(&whole)?;
-        let plan = match plan_in(&world) {
-            Ok(plan) => plan,
-            Err(_) if !later.is_empty() => {
-                plan_in(&world_with(&near)?).map_err(|e| err(e.to_string()))?
-            }
-            Err(e) => return Err(err(e.to_string())),
-        };
-        // The trajectory (its corners and the fixed move in to a platform) is checked as the
-        // first plan's is, against the static world, and against the request's near places.
-        let world = world_with(&request_near)?;
-        let plan = self.with_move_in(id, plan);
-        let duration_s = (plan.length_m / request.average_speed_m_s.max(0.1)).max(1.0);
         let clearance = self.setup.planner.clearance_m * 0.99;
-        let free = |a: DVec3, b: DVec3| world.is_segment_free(a, b, clearance);
-        // A replan starts where the UAV stands, past any move out.
-        let trajectory = if self.is_relay_giver_leg(id) {
-            Trajectory::build(
-                &self.setup.trajectory,
-                &plan.waypoints_ned,
-                duration_s,
-                0.0,
-                &free,
-            )
-        } else {
-            self.build_leg(id, &plan.waypoints_ned, duration_s, &free)
+        // Places of earlier candidates' conflicts, planned around by the next.
+        let mut around: Vec<Obstacle> = Vec::new();
+        let mut last_conflict = None;
+        for _ in 0..MAX_CANDIDATES {
+            let world = world_with(&[keep_out.as_slice(), around.as_slice()].concat())?;
+            let plan = crate::plan::plan(&self.setup.planner, &world, start, goal, &mut rng_for())
+                .map_err(|e| err(with_conflict(e.to_string(), last_conflict.as_ref(), self)))?;
+            // The trajectory (its corners and the fixed move in to a platform) is checked as
+            // the first plan's is, against the static world and the conflicts' places.
+            let world = world_with(&around)?;
+            let plan = self.with_move_in(id, plan);
+            let duration_s = (plan.length_m / request.average_speed_m_s.max(0.1)).max(1.0);
+            let free = |a: DVec3, b: DVec3| world.is_segment_free(a, b, clearance);
+            // A replan starts where the UAV stands, past any move out.
+            let trajectory = if self.is_relay_giver_leg(id) {
+                Trajectory::build(
+                    &self.setup.trajectory,
+                    &plan.waypoints_ned,
+                    duration_s,
+                    0.0,
+                    &free,
+                )
+            } else {
+                self.build_leg(id, &plan.waypoints_ned, duration_s, &free)
+            }
+            .map_err(|e| err(e.to_string()))?;
+            match earliest_departure(&space, &trajectory, start, request.depart_s, radius) {
+                Ok(trajectory) => return Ok(LegTrajectory { plan, trajectory }),
+                Err(conflict) => {
+                    let place = self.conflict_place(&conflict, &space);
+                    let place = self.clear_of(place.into_iter().collect(), &[start, goal]);
+                    last_conflict = Some(conflict);
+                    if place.is_empty() {
+                        break;
+                    }
+                    around.extend(place);
+                }
+            }
         }
-        .map_err(|e| err(e.to_string()))?;
-        Ok(LegTrajectory { plan, trajectory })
+        Err(err(with_conflict(
+            "every path conflicts in time".into(),
+            last_conflict.as_ref(),
+            self,
+        )))
+    }
+
+    /// What a conflict was with, where it was then: a mover's shape at the conflict's time,
+    /// or another UAV's sphere (a box its radius wide) there.
+    fn conflict_place(&self, c: &Conflict, space: &SpaceTime<'_>) -> Option<Obstacle> {
+        match c.with {
+            Occupant::Mover(i) => {
+                let mut o = self.setup.world.moving()[i].obstacle_at(c.time_s);
+                o.name = format!("{} (at {:.2} s)", o.name, c.time_s);
+                Some(o)
+            }
+            Occupant::Uav(j) => space.committed().iter().find(|o| o.uav == j).map(|o| {
+                let p = o.path.at(c.time_s);
+                let half = DVec3::splat(o.radius_m);
+                Obstacle::aabb(format!("uav {j} (at {:.2} s)", c.time_s), p - half, p + half)
+            }),
+            Occupant::Static => None,
+        }
     }
 }
+
+/// `trajectory` (leg-local, from rest at `start`) departing at `depart_s`, after the earliest
+/// wait at `start` (0, 0.25 s, …, 10 s) whose standing and flight are free in `space`; or the
+/// conflict of flying at once.
+fn earliest_departure(
+    space: &SpaceTime<'_>,
+    trajectory: &Trajectory,
+    start: DVec3,
+    depart_s: f64,
+    radius_m: f64,
+) -> Result<Trajectory, Conflict> {
+    let Some(first) = space.trajectory_conflict(trajectory, depart_s, radius_m) else {
+        return Ok(trajectory.clone());
+    };
+    let waits = (MAX_WAIT_S / WAIT_STEP_S).round() as usize;
+    for k in 1..=waits {
+        let wait = k as f64 * WAIT_STEP_S;
+        // Standing longer only adds to the stand: once it conflicts, no longer wait helps.
+        if space
+            .segment_conflict(start, depart_s, start, depart_s + wait, radius_m)
+            .is_some()
+        {
+            break;
+        }
+        if space
+            .trajectory_conflict(trajectory, depart_s + wait, radius_m)
+            .is_none()
+        {
+            let mut waited = Trajectory::hold(start, trajectory.start_time_s(), wait);
+            if waited.append(trajectory.clone()).is_ok() {
+                return Ok(waited);
+            }
+        }
+    }
+    Err(first)
+}
+
+/// Distance [m] from `p` to the segment `a`–`b`.
+fn segment_distance(a: DVec3, b: DVec3, p: DVec3) -> f64 {
+    let ab = b - a;
+    let len2 = ab.length_squared();
+    let s = if len2 > 0.0 {
+        ((p - a).dot(ab) / len2).clamp(0.0, 1.0)
+    } else {
+        0.0
+    };
+    p.distance(a + ab * s)
+}
+
+/// `message`, followed by the last conflict's time, place and what it was with.
+fn with_conflict(message: String, c: Option<&Conflict>, planner: &MissionPlanner) -> String {
+    let Some(c) = c else { return message };
+    let with = match c.with {
+        Occupant::Mover(i) => format!("mover \"{}\"", planner.setup.world.moving()[i].name),
+        Occupant::Uav(j) => format!("{}", planner.setup.uavs[j].name),
+        Occupant::Static => "a static obstacle".into(),
+    };
+    let p = c.position_ned;
+    format!(
+        "{message} (last: {with} at {:.2} s, NED ({:.2}, {:.2}, {:.2}) m)",
+        c.time_s, p.x, p.y, p.z
+    )
+}
+
+#[cfg(test)]
+#[path = "replan_tests.rs"]
+mod tests;

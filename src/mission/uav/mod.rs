@@ -29,7 +29,7 @@ use crate::dynamics::{self, ActuatorCommand, Disturbance, QuadState, QuadrotorPa
 use crate::estimate::EstimatorInput;
 use crate::fault::{GripperFailure, OnboardFaults};
 use crate::trajectory::ReferenceSample;
-use crate::world::{Obstacle, World};
+use crate::world::World;
 
 use super::MissionError;
 use super::clock::TickClock;

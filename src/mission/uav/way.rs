@@ -3,6 +3,9 @@
 
 use super::*;
 
+// The intent a signal carries is sampled as the way ahead is.
+const _: () = assert!(LOOKAHEAD_STEP_S == crate::mission::traffic::INTENT_STEP_S);
+
 /// Samples in a row where a UAV could stand clear that make a haven: a stop's ramp long.
 fn haven_samples() -> usize {
     (HOLD_RAMP_S / LOOKAHEAD_STEP_S).ceil() as usize + 1
@@ -10,14 +13,14 @@ fn haven_samples() -> usize {
 
 impl UavUnit {
     /// After `replan_after_s` of holding, standing still on its path, the UAV asks for a
-    /// new path to its leg's goal around where the movers and (deconflicting) the other UAVs
-    /// will be over the horizon.
+    /// new path to its leg's goal whose timing is clear of the movers and (deconflicting) of
+    /// the other UAVs' intents as their signals told.
     pub(super) fn replan_request(
         &mut self,
         t0: f64,
         traffic: &[TrafficSignal],
     ) -> Option<ReplanRequest> {
-        let (world, Some(leg), Some(since)) = (&self.world, self.leg, self.hold_since_s) else {
+        let (Some(leg), Some(since)) = (self.leg, self.hold_since_s) else {
             return None;
         };
         let stopped = self.speed.sample(t0).s == 0.0;
@@ -30,35 +33,14 @@ impl UavUnit {
         {
             return None;
         }
-        let steps = self.lookahead_steps;
-        let mover_samples = |range: std::ops::RangeInclusive<usize>| {
-            world.moving().iter().flat_map(move |m| {
-                range.clone().map(move |j| {
-                    let mut o = m.obstacle_at(t0 + j as f64 * LOOKAHEAD_STEP_S);
-                    o.name = format!("{} (in {:.2} s)", m.name, j as f64 * LOOKAHEAD_STEP_S);
-                    o
-                })
-            })
-        };
-        let movers = mover_samples(0..=steps);
-        let avoid_later = mover_samples(steps + 1..=self.haven_steps()).collect();
-        // The other UAVs where they will be, as boxes their sphere wide (the planner keeps its
-        // clearance around them too): a UAV standing close by does not put the start inside.
-        let half = DVec3::splat(self.uav_radius_m);
+        // The other UAVs as their signals told (a UAV standing close by is left out by the
+        // planner where it covers the start); the movers the planner knows from the world.
         let deconflict = self.traffic_rules.is_some();
-        let uavs = traffic
+        let others = traffic
             .iter()
             .filter(|o| deconflict && o.uav != self.index)
-            .flat_map(|o| {
-                o.intent_ned.iter().enumerate().map(move |(j, &p)| {
-                    Obstacle::aabb(
-                        format!("uav {} (in {:.2} s)", o.uav, j as f64 * LOOKAHEAD_STEP_S),
-                        p - half,
-                        p + half,
-                    )
-                })
-            });
-        let avoid = movers.chain(uavs).collect();
+            .map(|o| o.committed(self.uav_radius_m))
+            .collect();
         let l = &self.legs[leg.index()];
         self.replan_pending = true;
         Some(ReplanRequest {
@@ -69,8 +51,9 @@ impl UavUnit {
             from_ned: l.trajectory.at(self.leg_clock_s).position_ned,
             time_s: t0,
             attempt: self.replans,
-            avoid,
-            avoid_later,
+            // The answer comes with the next tick's input, and the new leg starts there.
+            depart_s: t0 + self.clock.tick_s,
+            others,
             average_speed_m_s: l.plan.length_m / l.duration_s().max(1e-9),
         })
     }
@@ -174,7 +157,7 @@ impl UavUnit {
             let mover_clear = clear_segments == path.len();
             let give_way_to = match &self.traffic_rules {
                 Some(rules) if traffic.len() > 1 => {
-                    let me = self.signal_with(path.clone());
+                    let me = self.signal_with(t0, path.clone());
                     if target == 1.0 && self.holding {
                         rules.give_way_to_on_start(&me, &path, traffic)
                     } else {
@@ -218,10 +201,11 @@ impl UavUnit {
         }
     }
 
-    /// This UAV's traffic signal with the positions `intent_ned`.
-    pub(super) fn signal_with(&self, intent_ned: Vec<DVec3>) -> TrafficSignal {
+    /// This UAV's traffic signal with the positions `intent_ned` from `time_s` on.
+    pub(super) fn signal_with(&self, time_s: f64, intent_ned: Vec<DVec3>) -> TrafficSignal {
         TrafficSignal {
             uav: self.index,
+            time_s,
             phase: self.phase,
             carrying: self.attached,
             giving_way_to: self.giving_way_to,
@@ -253,7 +237,7 @@ impl UavUnit {
             }
             Some(leg) => self.predicted_path(leg, &self.speed, t1_s, steps),
         };
-        self.signal_with(intent)
+        self.signal_with(t1_s, intent)
     }
 
     /// Look-ahead samples to the end of the haven search ([`HAVEN_HORIZON_S`], and at least
