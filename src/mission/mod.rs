@@ -47,6 +47,7 @@ pub use lockstep::{
 };
 pub use plain::{TickRecord, TickView, run_plain, run_plain_timed, run_setup, run_setup_timed};
 pub use planner::{
+    LegConflict,
     Leg, LegId, LegPlan, LegTrajectory, MissionPlan, MissionPlanner, NoPlanner, PlanningReport,
     ReplanReply, ReplanRequest,
 };

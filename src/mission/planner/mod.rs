@@ -27,12 +27,14 @@ use super::MissionError;
 use super::setup::{HandoverMode, MissionSetup};
 
 mod build;
+mod in_time;
 mod leg;
 mod lift;
 mod replan;
 
 pub use build::standoff_distance_m;
 use build::{meeting_point, route_then_septic, septic_law, shares_of_last};
+pub use in_time::LegConflict;
 pub use leg::{Leg, LegId, LegPlan, LegTrajectory};
 
 /// All legs of all UAVs.
@@ -40,6 +42,9 @@ pub use leg::{Leg, LegId, LegPlan, LegTrajectory};
 pub struct MissionPlan {
     /// `legs[uav][leg]`.
     pub legs: Vec<[LegTrajectory; 3]>,
+    /// When each leg starts on its UAV's route timed from 0 (`[uav][leg]`, pauses at take and
+    /// put included) [s]; [`MissionPlanner::first_plan_conflicts`] places them in time.
+    pub route_starts_s: Vec<[f64; 3]>,
     /// Mid-air meeting point of each handover's receiver (equal to the handover point in
     /// relay mode), world NED [m].
     pub meeting_points_ned: Vec<DVec3>,
@@ -491,12 +496,14 @@ impl MissionPlanner {
             }
         };
         let mut legs = Vec::with_capacity(n);
+        let mut route_starts_s = Vec::with_capacity(n);
         let mut it = plans.into_iter();
         for uav in 0..n {
             let mut three: Vec<LegPlan> = (0..3).filter_map(|_| it.next()).collect();
             let paths: Vec<Vec<DVec3>> = three.iter().map(|p| p.waypoints_ned.clone()).collect();
             let route =
                 Trajectory::build_route(cfg, &paths, 0.0, &free).map_err(traj_err(uav, 0))?;
+            route_starts_s.push(Leg::ALL.map(|leg| route.legs[leg.index()].start_time_s));
             let mut built = Vec::with_capacity(3);
             for (leg, plan) in Leg::ALL.into_iter().zip(three.drain(..)) {
                 let timing = route.legs[leg.index()];
@@ -515,6 +522,7 @@ impl MissionPlanner {
         }
         Ok(MissionPlan {
             legs,
+            route_starts_s,
             meeting_points_ned: self.meeting_points_ned.clone(),
         })
     }
