@@ -20,6 +20,8 @@
 //! - [`estimate`]: online payload-mass estimators (momentum observer, EKF, none).
 //! - [`world`]: bounds and obstacles, collision queries (parry3d).
 //! - [`plan`]: RRT, RRT-Connect, RRT*, shortcutting.
+//! - [`spacetime`]: is a point, a timed segment or a trajectory free of the movers and of
+//!   other UAVs' committed motions at the times it is flown (planning in time).
 //! - [`trajectory`]: time laws (seventh-order rest-to-rest, minimum snap) and sampling.
 //! - [`scenario`]: the TOML scenario schema and its validation.
 //! - [`fault`]: faults a scenario injects (radio, wind, thrust, sensors, gripper, silence).
@@ -37,6 +39,7 @@ pub mod mission;
 pub mod physics;
 pub mod plan;
 pub mod scenario;
+pub mod spacetime;
 pub mod trajectory;
 pub mod world;
 

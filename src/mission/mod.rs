@@ -47,9 +47,8 @@ pub use lockstep::{
 };
 pub use plain::{TickRecord, TickView, run_plain, run_plain_timed, run_setup, run_setup_timed};
 pub use planner::{
-    LegConflict,
-    Leg, LegId, LegPlan, LegTrajectory, MissionPlan, MissionPlanner, NoPlanner, PlanningReport,
-    ReplanReply, ReplanRequest,
+    Leg, LegConflict, LegId, LegPlan, LegTrajectory, MissionPlan, MissionPlanner, NoPlanner,
+    PlanningReport, ReplanReply, ReplanRequest,
 };
 pub use protocol::{
     Command, CoordinatorEvent, Endpoint, HeardVia, HoldCause, Phase, Progress, RadioBody,

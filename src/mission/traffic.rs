@@ -30,7 +30,7 @@ use glam::DVec3;
 use super::planner::standoff_distance_m;
 use super::protocol::Phase;
 use super::setup::MissionSetup;
-use crate::world::{Committed, TimedPath};
+use crate::spacetime::{Committed, TimedPath};
 
 /// Margin kept between two UAVs' spheres by the deconfliction check [m]: it absorbs the
 /// tracking error (the pickup transient sags about 0.4 m) and the one-tick age of the intent.
@@ -66,7 +66,7 @@ pub const INTENT_STEP_S: f64 = 0.25;
 
 impl TrafficSignal {
     /// What the signal tells of its UAV's motion, for planning in time
-    /// ([`crate::world::SpaceTime`]): straight lines between the intent's samples, and at rest
+    /// ([`crate::spacetime::SpaceTime`]): straight lines between the intent's samples, and at rest
     /// at the last one after it (what a receiver knows; nothing is assumed beyond it). The
     /// UAV's sphere is `radius_m`.
     pub fn committed(&self, radius_m: f64) -> Committed {

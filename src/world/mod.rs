@@ -28,22 +28,18 @@ mod motion;
 mod narrow;
 mod paper;
 mod shape;
-mod spacetime;
 
 pub use motion::{Motion, MovingObstacle, WaypointMode};
 pub use paper::{PAPER_BLOCK_CENTERS_ENU, PAPER_BLOCK_WIDTH_M, PaperLeg, PaperMission};
 pub use shape::{Obstacle, Shape};
-pub use spacetime::{
-    Chord, Committed, Conflict, Occupant, SpaceTime, TRAJECTORY_CHORD_TOLERANCE_M, TimedPath,
-};
 
 use glam::DVec3;
 use narrow::{SegmentSlab, Verdict};
 use parry3d_f64::bounding_volume::Aabb;
 use parry3d_f64::math::Pose;
 use parry3d_f64::partitioning::{Bvh, BvhBuildStrategy, BvhNode};
-use parry3d_f64::query::{self, Ray};
-use parry3d_f64::shape::Capsule;
+use parry3d_f64::query::{self, PointQuery, Ray, ShapeCastOptions};
+use parry3d_f64::shape::{Ball, Capsule, Segment};
 use rand::Rng;
 use serde::{Deserialize, Serialize};
 use shape::ParryShape;
@@ -458,8 +454,10 @@ impl World {
         if !self.is_segment_free(a_ned, b_ned, clearance_m) {
             return false;
         }
-        (0..self.moving.len())
-            .all(|i| self.first_mover_contact(i, a_ned, t0_s, b_ned, t1_s, clearance_m).is_none())
+        (0..self.moving.len()).all(|i| {
+            self.first_mover_contact(i, a_ned, t0_s, b_ned, t1_s, clearance_m)
+                .is_none()
+        })
     }
 
     /// Height z_ned [m] of the first surface below `p_ned` (the top of a static obstacle or the
@@ -479,6 +477,81 @@ impl World {
             s.as_dyn().cast_ray(pose, &ray, best, true)
         });
         Some(hit.map_or(0.0, |(_, toi)| p_ned.z + toi.min(to_ground)))
+    }
+}
+
+impl World {
+    /// The first time [s] a sphere of `clearance_m` flown at constant velocity from `a_ned` at
+    /// `t0_s` to `b_ned` at `t1_s` touches mover `index` (the guarantee of
+    /// [`World::is_timed_segment_free`]); `t1_s <= t0_s`: the segment against the mover
+    /// frozen at `t0_s`.
+    pub(crate) fn first_mover_contact(
+        &self,
+        index: usize,
+        a_ned: DVec3,
+        t0_s: f64,
+        b_ned: DVec3,
+        t1_s: f64,
+        clearance_m: f64,
+    ) -> Option<f64> {
+        let (m, s) = (&self.moving[index], &self.movers[index]);
+        let duration = t1_s - t0_s;
+        // Cheap exact pre-test: the mover stays within its reach of where it starts, so a
+        // segment farther than that, its bounding radius and the clearance is clear of it.
+        let reach = m.motion.reach_within_m(duration) + m.shape.bounding_radius_m();
+        if Segment::new(a_ned, b_ned).distance_to_local_point(m.center_at(t0_s), true)
+            > reach + clearance_m
+        {
+            return None;
+        }
+        if duration.is_nan() || duration <= 0.0 {
+            let pose = m.shape.pose(m.center_at(t0_s), m.yaw_rad);
+            let hit = if a_ned == b_ned {
+                s.as_dyn().distance_to_point(&pose, a_ned, true) <= clearance_m
+            } else {
+                let capsule = Capsule::new(a_ned, b_ned, clearance_m);
+                query::intersection_test(&Pose::IDENTITY, &capsule, &pose, s.as_dyn())
+                    .map(|h| h.intersecting)
+                    .unwrap_or(true)
+            };
+            return hit.then_some(t0_s);
+        }
+        let v_uav = (b_ned - a_ned) / duration;
+        for (ta, tb, chord_err) in m
+            .motion
+            .linear_pieces(t0_s, t1_s, CIRCULAR_CHORD_TOLERANCE_M)
+        {
+            let c0 = m.center_at(ta);
+            let dt = tb - ta;
+            let v_obs = if dt > 0.0 {
+                (m.center_at(tb) - c0) / dt
+            } else {
+                DVec3::ZERO
+            };
+            let uav_pose = Pose::from_translation(a_ned + v_uav * (ta - t0_s));
+            let ball = Ball::new(clearance_m + chord_err);
+            let options = ShapeCastOptions {
+                max_time_of_impact: dt.max(0.0),
+                target_distance: 0.0,
+                stop_at_penetration: true,
+                compute_impact_geometry_on_penetration: false,
+            };
+            let hit = query::cast_shapes(
+                &uav_pose,
+                v_uav,
+                &ball,
+                &m.shape.pose(c0, m.yaw_rad),
+                v_obs,
+                s.as_dyn(),
+                options,
+            );
+            match hit {
+                Ok(None) => {}
+                Ok(Some(h)) => return Some(ta + h.time_of_impact.clamp(0.0, dt.max(0.0))),
+                Err(_) => return Some(ta),
+            }
+        }
+        None
     }
 }
 

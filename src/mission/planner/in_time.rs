@@ -6,7 +6,7 @@
 //! so a user (and issue 33's planner) can see it before the flight.
 
 use super::*;
-use crate::world::{Conflict, SpaceTime};
+use crate::spacetime::{Conflict, SpaceTime};
 
 /// A leg of a first plan whose planned timing meets a mover.
 #[derive(Debug, Clone, PartialEq)]
@@ -50,8 +50,8 @@ impl MissionPlanner {
             return Vec::new();
         }
         let radius = self.setup.uav_radius_m;
-        let space =
-            SpaceTime::new(world, (self.setup.planner.clearance_m - radius).max(0.0)).without_statics();
+        let space = SpaceTime::new(world, (self.setup.planner.clearance_m - radius).max(0.0))
+            .without_statics();
         let departures = self.planned_departures_s(plan);
         let mut out = Vec::new();
         for (uav, legs) in plan.legs.iter().enumerate() {
@@ -74,7 +74,8 @@ impl MissionPlanner {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::world::{Motion, MovingObstacle, Occupant, Shape};
+    use crate::spacetime::Occupant;
+    use crate::world::{Motion, MovingObstacle, Shape};
 
     /// A box crossing UAV 0's first leg where and when its planned timing puts the UAV
     /// mid-leg: that leg, and only legs the box really meets, are reported, at the crossing.
@@ -116,13 +117,22 @@ mod tests {
         let conflicts = planner.first_plan_conflicts(&plan);
         let c = conflicts
             .iter()
-            .find(|c| c.id == LegId { uav: 0, leg: Leg::ToPickup })
+            .find(|c| {
+                c.id == LegId {
+                    uav: 0,
+                    leg: Leg::ToPickup,
+                }
+            })
             .expect("leg 0 of uav 0 is reported");
         assert_eq!(c.conflict.with, Occupant::Mover(0));
         assert_eq!(c.departure_s, 0.0);
         // The box reaches the UAV's way a little before the UAV is halfway: the UAV is
         // within 0.9 m (box half width + clearance) plus the box's travel of the meeting point.
-        assert!(c.conflict.time_s <= half && c.conflict.time_s > half - 1.0, "{:?}", c.conflict);
+        assert!(
+            c.conflict.time_s <= half && c.conflict.time_s > half - 1.0,
+            "{:?}",
+            c.conflict
+        );
         assert!(c.conflict.position_ned.distance(meet.position_ned) < 1.5);
         // Every reported leg really comes within the clearance (a dense check).
         for c in &conflicts {
@@ -137,7 +147,11 @@ mod tests {
                     )
                 })
                 .fold(f64::INFINITY, f64::min);
-            assert!(gap < with.planner.clearance_m + 0.05, "{:?}: gap {gap}", c.id);
+            assert!(
+                gap < with.planner.clearance_m + 0.05,
+                "{:?}: gap {gap}",
+                c.id
+            );
         }
     }
 }

@@ -19,9 +19,10 @@ use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 use serde::Serialize;
 
+use crate::spacetime::Committed;
 use crate::trajectory::timing::split_durations;
 use crate::trajectory::{TimeLaw, Trajectory, TrajectoryConfig, TrajectoryError};
-use crate::world::{Committed, Obstacle, World};
+use crate::world::{Obstacle, World};
 
 use super::MissionError;
 use super::setup::{HandoverMode, MissionSetup};
@@ -120,7 +121,7 @@ pub struct ReplanRequest {
     pub depart_s: f64,
     /// The other UAVs' motions as this UAV's traffic signals told it (deconflicting; empty
     /// otherwise): the new leg is checked against them in time, as against the world's
-    /// movers ([`crate::world::SpaceTime`]).
+    /// movers ([`crate::spacetime::SpaceTime`]).
     pub others: Vec<Committed>,
     /// Planned length over duration of the leg being replaced [m/s].
     pub average_speed_m_s: f64,

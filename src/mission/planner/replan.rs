@@ -3,7 +3,7 @@
 //! motions ([`SpaceTime`]) and re-timed by waiting where that clears it.
 
 use super::*;
-use crate::world::{Conflict, Occupant, SpaceTime};
+use crate::spacetime::{Conflict, Occupant, SpaceTime};
 
 /// Paths tried for one replan: after a path whose timing conflicts, the next is planned
 /// around the conflict's place (the mover's shape, or the other UAV's sphere, where it is at
@@ -57,9 +57,7 @@ impl MissionPlanner {
                     o.path
                         .chords(request.depart_s, request.depart_s + MAX_WAIT_S)
                         .iter()
-                        .all(|c| {
-                            segment_distance(c.p0_ned, c.p1_ned, p) > reach(o) + c.err_m
-                        })
+                        .all(|c| segment_distance(c.p0_ned, c.p1_ned, p) > reach(o) + c.err_m)
                 };
                 ends_clear(start) && ends_clear(goal)
             })
@@ -146,7 +144,11 @@ impl MissionPlanner {
             Occupant::Uav(j) => space.committed().iter().find(|o| o.uav == j).map(|o| {
                 let p = o.path.at(c.time_s);
                 let half = DVec3::splat(o.radius_m);
-                Obstacle::aabb(format!("uav {j} (at {:.2} s)", c.time_s), p - half, p + half)
+                Obstacle::aabb(
+                    format!("uav {j} (at {:.2} s)", c.time_s),
+                    p - half,
+                    p + half,
+                )
             }),
             Occupant::Static => None,
         }

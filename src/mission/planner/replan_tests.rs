@@ -1,5 +1,6 @@
 use super::*;
-use crate::world::{Motion, MovingObstacle, Shape, TimedPath};
+use crate::spacetime::TimedPath;
+use crate::world::{Motion, MovingObstacle, Shape};
 
 const LEG: LegId = LegId {
     uav: 0,
@@ -32,7 +33,10 @@ fn smallest_gap(leg: &Trajectory, depart_s: f64, gap_at: impl Fn(DVec3, f64) -> 
     (0..=steps)
         .map(|k| {
             let tau = k as f64 * 1e-3;
-            gap_at(leg.at(leg.start_time_s() + tau).position_ned, depart_s + tau)
+            gap_at(
+                leg.at(leg.start_time_s() + tau).position_ned,
+                depart_s + tau,
+            )
         })
         .fold(f64::INFINITY, f64::min)
 }
@@ -74,7 +78,10 @@ fn a_replan_is_free_in_time_of_a_mover_that_crosses_its_way() {
     let g = smallest_gap(&leg.trajectory, req.depart_s, gap);
     assert!(g > -1e-9, "the replan comes {g} m inside the clearance");
     assert!(
-        leg.trajectory.end_point().distance(first.trajectory.end_point()) < 1e-9,
+        leg.trajectory
+            .end_point()
+            .distance(first.trajectory.end_point())
+            < 1e-9,
         "same goal"
     );
 }
@@ -86,7 +93,9 @@ fn a_replan_is_free_in_time_of_a_mover_that_crosses_its_way() {
 fn a_replan_keeps_clear_of_another_uavs_committed_intent() {
     let setup = MissionSetup::paper();
     let planner = MissionPlanner::new(&setup).expect("planner");
-    let blind = planner.replan(&request(&planner, Vec::new())).expect("plans");
+    let blind = planner
+        .replan(&request(&planner, Vec::new()))
+        .expect("plans");
     let on_way = blind
         .trajectory
         .at(blind.trajectory.start_time_s() + 0.4 * blind.duration_s())
@@ -180,12 +189,23 @@ fn a_wait_in_front_is_found_when_flying_at_once_conflicts() {
     assert!(smallest_gap(&leg.trajectory, req.depart_s, gap) > -1e-9);
     // The same path after the earliest wait in steps of 0.25 s that clears it.
     let hold = leg.trajectory.pieces()[0];
-    assert!(hold.coeffs[1..].iter().all(|c| *c == DVec3::ZERO), "a hold first");
+    assert!(
+        hold.coeffs[1..].iter().all(|c| *c == DVec3::ZERO),
+        "a hold first"
+    );
     let wait = hold.duration_s;
     assert!(((wait / WAIT_STEP_S).round() * WAIT_STEP_S - wait).abs() < 1e-9 && wait <= MAX_WAIT_S);
     assert!((leg.duration_s() - blind.duration_s() - wait).abs() < 1e-9);
     let space = SpaceTime::new(&setup.world, clearance - setup.uav_radius_m).without_statics();
     let r = setup.uav_radius_m;
-    assert!(space.trajectory_conflict(&blind.trajectory, req.depart_s + wait, r).is_none());
-    assert!(space.trajectory_conflict(&blind.trajectory, req.depart_s + wait - WAIT_STEP_S, r).is_some());
+    assert!(
+        space
+            .trajectory_conflict(&blind.trajectory, req.depart_s + wait, r)
+            .is_none()
+    );
+    assert!(
+        space
+            .trajectory_conflict(&blind.trajectory, req.depart_s + wait - WAIT_STEP_S, r)
+            .is_some()
+    );
 }

@@ -1,4 +1,7 @@
 use super::*;
+use crate::trajectory::Trajectory;
+
+use super::path::derivative_bound;
 use crate::world::{Bounds, Motion, MovingObstacle, Shape, WaypointMode};
 
 /// A 1 m box crossing the line y = 0 eastwards at 2 m/s, its centre on the line at t = 5 s,
@@ -133,7 +136,11 @@ fn timed_segments_agree_with_dense_sampling_against_every_motion_law() {
     let (mut conflicts, mut frees) = (0, 0);
     for k in 0..120 {
         let f = k as f64;
-        let a = DVec3::new(1.0 + (f * 1.7) % 18.0, 1.0 + (f * 3.1) % 18.0, -6.0 + (f * 0.37) % 1.0);
+        let a = DVec3::new(
+            1.0 + (f * 1.7) % 18.0,
+            1.0 + (f * 3.1) % 18.0,
+            -6.0 + (f * 0.37) % 1.0,
+        );
         let b = DVec3::new(1.0 + (f * 5.3) % 18.0, 1.0 + (f * 2.3) % 18.0, -6.3);
         let t0 = (f * 0.61) % 9.0;
         let t1 = t0 + 1.0 + (f * 0.9) % 6.0;
@@ -152,20 +159,35 @@ fn timed_segments_agree_with_dense_sampling_against_every_motion_law() {
                 // Never later than the truth, and not much earlier: the circle's chords
                 // stray by at most 1 cm, so the grown ball first touches at a true gap of at
                 // most 2 cm.
-                assert!(conflict.time_s <= ts + 1e-6, "case {k}: {} > {ts}", conflict.time_s);
-                assert!(gap(conflict.time_s) <= 0.021, "case {k}: gap {}", gap(conflict.time_s));
+                assert!(
+                    conflict.time_s <= ts + 1e-6,
+                    "case {k}: {} > {ts}",
+                    conflict.time_s
+                );
+                assert!(
+                    gap(conflict.time_s) <= 0.021,
+                    "case {k}: gap {}",
+                    gap(conflict.time_s)
+                );
                 assert!(conflict.position_ned.distance(pos(conflict.time_s)) < 1e-9);
             }
             (Some(ts), None) => panic!("case {k}: a false free, sampled conflict at {ts}"),
             (None, Some(conflict)) => {
                 // Allowed only for a near miss within the chord tolerance.
-                assert!(gap(conflict.time_s) <= 0.021, "case {k}: gap {}", gap(conflict.time_s));
+                assert!(
+                    gap(conflict.time_s) <= 0.021,
+                    "case {k}: gap {}",
+                    gap(conflict.time_s)
+                );
                 conflicts += 1;
             }
             (None, None) => frees += 1,
         }
     }
-    assert!(conflicts >= 20 && frees >= 20, "{conflicts} conflicts, {frees} frees");
+    assert!(
+        conflicts >= 20 && frees >= 20,
+        "{conflicts} conflicts, {frees} frees"
+    );
 }
 
 /// Another UAV's committed flight: a septic rest-to-rest move east across the first UAV's
@@ -227,7 +249,9 @@ fn a_trajectory_is_checked_over_its_duration_against_movers_and_uavs() {
     let st = SpaceTime::new(&world, MARGIN_M).without_statics();
     // Standing in the box's lane from t = 0 for 10 s: the box arrives at 4.55 s.
     let stand = Trajectory::hold(DVec3::new(5.0, 0.0, -5.0), 0.0, 10.0);
-    let c = st.trajectory_conflict(&stand, 0.0, RADIUS_M).expect("swept");
+    let c = st
+        .trajectory_conflict(&stand, 0.0, RADIUS_M)
+        .expect("swept");
     assert!((c.time_s - 4.55).abs() < 1e-6, "{}", c.time_s);
     // The same stand from world time 6 s is after the box.
     assert!(st.trajectory_conflict(&stand, 6.0, RADIUS_M).is_none());
@@ -256,7 +280,9 @@ fn a_trajectory_is_checked_over_its_duration_against_movers_and_uavs() {
         .without_statics()
         .with_committed(vec![crossing_uav()]);
     let stand = Trajectory::hold(DVec3::new(6.0, 6.0, -5.0), 0.0, 10.0);
-    let c = st.trajectory_conflict(&stand, 0.0, RADIUS_M).expect("the UAV passes");
+    let c = st
+        .trajectory_conflict(&stand, 0.0, RADIUS_M)
+        .expect("the UAV passes");
     assert_eq!(c.with, Occupant::Uav(3));
 }
 
@@ -277,9 +303,16 @@ fn chords_of_a_trajectory_stay_within_their_error_of_it() {
         start_s: 10.0,
     };
     let chords = path.chords(9.0, 19.5);
-    assert!((chords[0].t0_s - 9.0).abs() < 1e-12 && (chords.last().expect("some").t1_s - 19.5).abs() < 1e-12);
+    assert!(
+        (chords[0].t0_s - 9.0).abs() < 1e-12
+            && (chords.last().expect("some").t1_s - 19.5).abs() < 1e-12
+    );
     for c in &chords {
-        assert!(c.err_m <= TRAJECTORY_CHORD_TOLERANCE_M + 1e-12, "{}", c.err_m);
+        assert!(
+            c.err_m <= TRAJECTORY_CHORD_TOLERANCE_M + 1e-12,
+            "{}",
+            c.err_m
+        );
         for k in 0..=50 {
             let t = c.t0_s + (c.t1_s - c.t0_s) * k as f64 / 50.0;
             let truth = traj.at(t - 10.0).position_ned;
@@ -293,8 +326,8 @@ fn chords_of_a_trajectory_stay_within_their_error_of_it() {
 
 #[test]
 fn the_bernstein_bound_holds_and_is_within_twice_the_true_peak() {
-    let traj = Trajectory::septic(&[DVec3::ZERO, DVec3::new(3.0, 4.0, 0.0)], &[2.0], 0.0)
-        .expect("septic");
+    let traj =
+        Trajectory::septic(&[DVec3::ZERO, DVec3::new(3.0, 4.0, 0.0)], &[2.0], 0.0).expect("septic");
     let piece = traj.pieces()[0];
     for order in [1, 2] {
         let peak = (0..=2000)
@@ -302,7 +335,10 @@ fn the_bernstein_bound_holds_and_is_within_twice_the_true_peak() {
             .fold(0.0, f64::max);
         let bound = derivative_bound(&piece, order);
         assert!(bound >= peak, "order {order}: {bound} < {peak}");
-        assert!(bound <= 1.5 * peak, "order {order}: {bound} loose against {peak}");
+        assert!(
+            bound <= 1.5 * peak,
+            "order {order}: {bound} loose against {peak}"
+        );
     }
 }
 
@@ -334,7 +370,9 @@ fn sampled_intents_are_lines_between_samples_and_rest_after() {
     // does when y(t) ≥ 0.9 on its last line (1, 0) → (1, 1) over [1.5, 2]: t = 1.95 s.
     assert!(st.segment_conflict(p, 0.0, p, 5.0, RADIUS_M).is_none());
     let q = DVec3::new(1.0, 1.5, 0.0);
-    let c = st.segment_conflict(q, 0.0, q, 5.0, RADIUS_M).expect("it arrives");
+    let c = st
+        .segment_conflict(q, 0.0, q, 5.0, RADIUS_M)
+        .expect("it arrives");
     assert!((c.time_s - 1.95).abs() < 1e-9, "{}", c.time_s);
 }
 
@@ -355,8 +393,19 @@ fn static_obstacles_count_unless_left_out() {
         .segment_conflict(a, 0.0, b, 6.0, RADIUS_M)
         .expect("through the block");
     assert_eq!(c.with, Occupant::Static);
-    assert!(SpaceTime::new(&world, MARGIN_M)
-        .without_statics()
-        .is_segment_free(a, 0.0, b, 6.0, RADIUS_M));
-    assert_eq!(SpaceTime::new(&world, MARGIN_M).earliest_free_s(DVec3::new(5.0, 5.0, -5.0), 0.0, 1.0, 10.0, RADIUS_M), None);
+    assert!(
+        SpaceTime::new(&world, MARGIN_M)
+            .without_statics()
+            .is_segment_free(a, 0.0, b, 6.0, RADIUS_M)
+    );
+    assert_eq!(
+        SpaceTime::new(&world, MARGIN_M).earliest_free_s(
+            DVec3::new(5.0, 5.0, -5.0),
+            0.0,
+            1.0,
+            10.0,
+            RADIUS_M
+        ),
+        None
+    );
 }
