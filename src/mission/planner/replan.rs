@@ -208,7 +208,7 @@ fn with_conflict(message: String, c: Option<&Conflict>, planner: &MissionPlanner
     let Some(c) = c else { return message };
     let with = match c.with {
         Occupant::Mover(i) => format!("mover \"{}\"", planner.setup.world.moving()[i].name),
-        Occupant::Uav(j) => format!("{}", planner.setup.uavs[j].name),
+        Occupant::Uav(j) => planner.setup.uavs[j].name.clone(),
         Occupant::Static => "a static obstacle".into(),
     };
     let p = c.position_ned;
