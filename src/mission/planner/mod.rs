@@ -19,6 +19,7 @@ use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 use serde::Serialize;
 
+use crate::spacetime::Committed;
 use crate::trajectory::timing::split_durations;
 use crate::trajectory::{TimeLaw, Trajectory, TrajectoryConfig, TrajectoryError};
 use crate::world::{Obstacle, World};
@@ -27,12 +28,14 @@ use super::MissionError;
 use super::setup::{HandoverMode, MissionSetup};
 
 mod build;
+mod in_time;
 mod leg;
 mod lift;
 mod replan;
 
 pub use build::standoff_distance_m;
 use build::{meeting_point, route_then_septic, septic_law, shares_of_last};
+pub use in_time::LegConflict;
 pub use leg::{Leg, LegId, LegPlan, LegTrajectory};
 
 /// All legs of all UAVs.
@@ -40,6 +43,9 @@ pub use leg::{Leg, LegId, LegPlan, LegTrajectory};
 pub struct MissionPlan {
     /// `legs[uav][leg]`.
     pub legs: Vec<[LegTrajectory; 3]>,
+    /// When each leg starts on its UAV's route timed from 0 (`[uav][leg]`, pauses at take and
+    /// put included) [s]; [`MissionPlanner::first_plan_conflicts`] places them in time.
+    pub route_starts_s: Vec<[f64; 3]>,
     /// Mid-air meeting point of each handover's receiver (equal to the handover point in
     /// relay mode), world NED [m].
     pub meeting_points_ned: Vec<DVec3>,
@@ -111,12 +117,12 @@ pub struct ReplanRequest {
     pub time_s: f64,
     /// Replans of this UAV before this one.
     pub attempt: u32,
-    /// Where the movers and (deconflicting) the other UAVs will be: their shapes at sampled
-    /// times over the horizon (`sim.mover_horizon_s`).
-    pub avoid: Vec<Obstacle>,
-    /// Where the movers will be after the horizon, to the end of the haven search (15 s):
-    /// avoided too where a path exists around them.
-    pub avoid_later: Vec<Obstacle>,
+    /// When the new leg would start: the UAV takes the answer at its next tick [s].
+    pub depart_s: f64,
+    /// The other UAVs' motions as this UAV's traffic signals told it (deconflicting; empty
+    /// otherwise): the new leg is checked against them in time, as against the world's
+    /// movers ([`crate::spacetime::SpaceTime`]).
+    pub others: Vec<Committed>,
     /// Planned length over duration of the leg being replaced [m/s].
     pub average_speed_m_s: f64,
 }
@@ -491,12 +497,14 @@ impl MissionPlanner {
             }
         };
         let mut legs = Vec::with_capacity(n);
+        let mut route_starts_s = Vec::with_capacity(n);
         let mut it = plans.into_iter();
         for uav in 0..n {
             let mut three: Vec<LegPlan> = (0..3).filter_map(|_| it.next()).collect();
             let paths: Vec<Vec<DVec3>> = three.iter().map(|p| p.waypoints_ned.clone()).collect();
             let route =
                 Trajectory::build_route(cfg, &paths, 0.0, &free).map_err(traj_err(uav, 0))?;
+            route_starts_s.push(Leg::ALL.map(|leg| route.legs[leg.index()].start_time_s));
             let mut built = Vec::with_capacity(3);
             for (leg, plan) in Leg::ALL.into_iter().zip(three.drain(..)) {
                 let timing = route.legs[leg.index()];
@@ -515,6 +523,7 @@ impl MissionPlanner {
         }
         Ok(MissionPlan {
             legs,
+            route_starts_s,
             meeting_points_ned: self.meeting_points_ned.clone(),
         })
     }

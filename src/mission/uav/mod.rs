@@ -33,7 +33,7 @@
 use glam::DVec3;
 
 use crate::dynamics::QuadState;
-use crate::world::{Obstacle, World};
+use crate::world::World;
 
 use super::clock::TickClock;
 use super::estimator_unit::EstimatorSample;
