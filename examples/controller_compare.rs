@@ -17,7 +17,6 @@ use std::path::PathBuf;
 use std::time::Instant;
 
 use skyrelay::mission::{MissionSummary, OutcomeKind, run_plain};
-use skyrelay::scenario::Scenario;
 
 const SCENARIOS: &[&str] = &[
     "paper-test1",
@@ -131,7 +130,7 @@ fn main() -> anyhow::Result<()> {
                 let seed_text = seed.to_string();
                 let mut pairs = vec![("seed", seed_text.as_str()), ("control.position", position)];
                 pairs.extend(extra.iter().map(|(k, v)| (k.as_str(), v.as_str())));
-                let scenario = Scenario::load_with_overrides(&path, &pairs)?;
+                let scenario = skyrelay::scenario::load_with_overrides(&path, &pairs)?;
                 let began = Instant::now();
                 let summary = run_plain(&scenario)?;
                 row.add(&summary, began.elapsed().as_secs_f64());

@@ -25,7 +25,6 @@ use std::path::PathBuf;
 use std::sync::Mutex;
 
 use skyrelay::mission::{MissionSummary, OutcomeKind, run_plain};
-use skyrelay::scenario::Scenario;
 
 /// Scenarios that are meant to fail (and why), left out of the default list.
 const MEANT_TO_FAIL: &[&str] = &["paper-test5"];
@@ -101,7 +100,7 @@ fn main() -> anyhow::Result<()> {
             .iter()
             .map(|(k, v)| (k.as_str(), v.as_str()))
             .collect();
-        let base = Scenario::load_with_overrides(file, &pairs)?;
+        let base = skyrelay::scenario::load_with_overrides(file, &pairs)?;
         let tasks: Mutex<Vec<u64>> = Mutex::new(run_seeds.iter().rev().copied().collect());
         let results: Mutex<Vec<(u64, MissionSummary)>> = Mutex::new(Vec::new());
         std::thread::scope(|s| {

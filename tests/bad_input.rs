@@ -18,7 +18,6 @@ use std::path::{Path, PathBuf};
 
 use proptest::prelude::*;
 use skyrelay::mission::{MissionError, OutcomeKind, run_plain};
-use skyrelay::scenario::Scenario;
 
 fn corpus_dir() -> PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/bad-scenarios")
@@ -77,7 +76,7 @@ fn the_corpus_has_at_least_100_files_with_headers() {
 fn every_bad_file_is_refused_by_loading_with_its_message() {
     let mut wrong = Vec::new();
     for c in corpus().iter().filter(|c| c.expect == 2) {
-        match Scenario::load(&c.path) {
+        match skyrelay::scenario::load(&c.path) {
             Ok(_) => wrong.push(format!("{}: loaded", c.path.display())),
             Err(e) if !e.to_string().contains(&c.message) => wrong.push(format!(
                 "{}: message {:?} lacks {:?}",
@@ -116,7 +115,7 @@ fn every_bad_file_is_refused_by_loading_with_its_message() {
 #[test]
 fn every_legal_but_hopeless_file_loads_and_then_fails_with_its_message() {
     for c in corpus().iter().filter(|c| c.expect == 1) {
-        let s = Scenario::load(&c.path)
+        let s = skyrelay::scenario::load(&c.path)
             .unwrap_or_else(|e| panic!("{}: must load: {e}", c.path.display()));
         let text = match run_plain(&s) {
             Ok(summary) => {
@@ -150,7 +149,7 @@ fn a_diverged_state_fails_the_mission_and_no_nan_reaches_the_summary() {
         .into_iter()
         .find(|c| c.path.display().to_string().contains("diverges"))
         .expect("a diverging corpus file");
-    let s = Scenario::load(&case.path).expect("legal");
+    let s = skyrelay::scenario::load(&case.path).expect("legal");
     let summary = run_plain(&s).expect("plans");
     assert_eq!(summary.outcome, OutcomeKind::Failed);
     assert!(summary.reason.contains("diverged"), "{}", summary.reason);
@@ -168,7 +167,7 @@ fn a_bad_mpc_key_is_refused_with_its_name() {
         ("control.mpc.admm_rho", "0", "control.mpc.admm_rho"),
         ("control.position", "lqr", "control.position"),
     ] {
-        let e = Scenario::from_toml_with_overrides(
+        let e = skyrelay::scenario::from_toml_with_overrides(
             "",
             "f",
             &[("control.position", "mpc"), (key, value)],
@@ -178,18 +177,22 @@ fn a_bad_mpc_key_is_refused_with_its_name() {
     }
     // With the PD the control-rate check of the MPC is not made.
     assert!(
-        Scenario::from_toml_with_overrides("", "f", &[("control.mpc.step_s", "0.0125")]).is_ok()
+        skyrelay::scenario::from_toml_with_overrides("", "f", &[("control.mpc.step_s", "0.0125")])
+            .is_ok()
     );
 }
 
 #[test]
 fn the_same_value_is_refused_in_the_file_and_through_set() {
     let base = "";
-    let file = Scenario::from_toml_str("[payload]\npickup = [17, 10, 14.5, 999]\n", "f")
+    let file = skyrelay::scenario::from_toml_str("[payload]\npickup = [17, 10, 14.5, 999]\n", "f")
         .expect_err("refused in the file");
-    let set =
-        Scenario::from_toml_with_overrides(base, "f", &[("payload.pickup", "[17, 10, 14.5, 999]")])
-            .expect_err("refused through --set");
+    let set = skyrelay::scenario::from_toml_with_overrides(
+        base,
+        "f",
+        &[("payload.pickup", "[17, 10, 14.5, 999]")],
+    )
+    .expect_err("refused through --set");
     assert!(file.to_string().contains("payload.pickup"), "{file}");
     assert!(set.to_string().contains("payload.pickup"), "{set}");
     for (key, value) in [
@@ -198,7 +201,7 @@ fn the_same_value_is_refused_in_the_file_and_through_set() {
         ("vehicle.mass_kg", "1e-300"),
         ("trajectory.max_speed_m_s", "1e-6"),
     ] {
-        let e = Scenario::from_toml_with_overrides(base, "f", &[(key, value)])
+        let e = skyrelay::scenario::from_toml_with_overrides(base, "f", &[(key, value)])
             .expect_err("refused through --set");
         assert!(e.to_string().contains(key), "{key}: {e}");
     }
@@ -210,7 +213,7 @@ fn every_bundled_scenario_still_loads() {
     for e in std::fs::read_dir(dir).expect("scenarios/") {
         let p = e.expect("entry").path();
         if p.extension().is_some_and(|x| x == "toml") {
-            Scenario::load(&p).unwrap_or_else(|e| panic!("{}: {e}", p.display()));
+            skyrelay::scenario::load(&p).unwrap_or_else(|e| panic!("{}: {e}", p.display()));
         }
     }
 }
@@ -330,7 +333,7 @@ fn every_fixed_length_array_one_element_too_long_is_refused_at_its_line() {
         };
         text[k] = &longer;
         let doc = text.join("\n");
-        let e = Scenario::from_toml_str(&doc, "every")
+        let e = skyrelay::scenario::from_toml_str(&doc, "every")
             .expect_err(&format!("{path} one longer must be refused"));
         let want = format!("every:{}:", k + 1);
         let msg = e.to_string();
@@ -340,7 +343,7 @@ fn every_fixed_length_array_one_element_too_long_is_refused_at_its_line() {
         );
     }
     // Every array as written is of the right length (so each refusal above is the one array).
-    let e = Scenario::from_toml_str(&lines.join("\n"), "every")
+    let e = skyrelay::scenario::from_toml_str(&lines.join("\n"), "every")
         .map(|_| ())
         .map_err(|e| e.to_string());
     assert!(
@@ -550,9 +553,9 @@ proptest! {
         }
         let mutated = toml::to_string(&doc).unwrap_or_default();
         let pairs: Vec<(&str, &str)> = sets.iter().map(|(k, v)| (k.as_str(), v.as_str())).collect();
-        match Scenario::from_toml_with_overrides(&mutated, name, &pairs) {
+        match skyrelay::scenario::from_toml_with_overrides(&mutated, name, &pairs) {
             Ok(mut s) => {
-                s.sim.time_limit_s = s.sim.time_limit_s.min(1.0);
+                s.time_limit_s = s.time_limit_s.min(1.0);
                 if let Ok(summary) = run_plain(&s) {
                     prop_assert!(!summary.reason.contains("NaN"), "{}", summary.reason);
                     let json = serde_json::to_string(&summary).expect("serializes");

@@ -6,18 +6,17 @@
 
 use glam::DVec3;
 use skyrelay::mission::{
-    MissionParts, MissionPlanner, MissionSetup, MissionSummary, OutcomeKind, run_setup,
+    MissionParts, MissionPlanner, MissionSetup, MissionSummary, OutcomeKind, run_plain,
 };
-use skyrelay::scenario::Scenario;
 
 fn setup(name: &str, overrides: &[(&str, &str)]) -> MissionSetup {
     let path = format!("{}/scenarios/{name}.toml", env!("CARGO_MANIFEST_DIR"));
-    let sc = Scenario::load_with_overrides(&path, overrides).expect("scenario loads");
-    MissionSetup::from_scenario(&sc)
+    let sc = skyrelay::scenario::load_with_overrides(&path, overrides).expect("scenario loads");
+    sc
 }
 
 fn run(name: &str, overrides: &[(&str, &str)]) -> MissionSummary {
-    let s = run_setup(&setup(name, overrides)).expect("mission runs");
+    let s = run_plain(&setup(name, overrides)).expect("mission runs");
     eprintln!("{name} {overrides:?}: {}", s.reason);
     s
 }

@@ -22,7 +22,6 @@ use std::fmt::Write as _;
 use std::path::PathBuf;
 
 use skyrelay::mission::run_plain;
-use skyrelay::scenario::Scenario;
 
 /// The seeds every scenario is flown with.
 const SEEDS: std::ops::RangeInclusive<u64> = 1..=20;
@@ -37,7 +36,7 @@ fn golden_path(name: &str) -> PathBuf {
 fn golden_line(name: &str, seed: u64) -> String {
     let path = format!("{}/scenarios/{name}.toml", env!("CARGO_MANIFEST_DIR"));
     let seed_text = seed.to_string();
-    let scenario = Scenario::load_with_overrides(&path, &[("seed", seed_text.as_str())])
+    let scenario = skyrelay::scenario::load_with_overrides(&path, &[("seed", seed_text.as_str())])
         .unwrap_or_else(|e| panic!("{name}.toml loads with seed {seed}: {e}"));
     let value = match run_plain(&scenario) {
         Ok(summary) => {

@@ -5,7 +5,7 @@
 use glam::DVec3;
 use skyrelay::mission::{
     Command, CoordinatorEvent, Endpoint, LinkEvent, MissionParts, MissionPlanner, MissionSetup,
-    MissionSummary, OutcomeKind, Phase, RadioBody, UavEvent, run_plain, run_setup,
+    MissionSummary, OutcomeKind, Phase, RadioBody, UavEvent, run_plain,
 };
 use skyrelay::world::{Motion, MovingObstacle, Shape, WaypointMode, World};
 
@@ -19,6 +19,14 @@ fn run(name: &str, overrides: &[(&str, &str)]) -> MissionSummary {
         serde_json::to_string(&s).expect("json")
     );
     s
+}
+
+/// The report's mission with the 0.05 s radio latency that the mover tests below were
+/// written with: `MissionSetup::paper()` had it when it was built by hand; it is now the empty
+/// file, whose radio is ideal.
+fn paper_with_latency() -> MissionSetup {
+    skyrelay::scenario::from_toml_str("[comms]\nlatency_s = 0.05\n", "paper-test1")
+        .expect("the paper mission with a latency is valid")
 }
 
 /// The mission of `setup`, planned and assembled, before its first tick.
@@ -144,9 +152,8 @@ fn the_reports_on_put_down_rule_starts_the_receiver_after_the_put_down() {
 
 #[test]
 fn paper_test5_sags_and_never_releases_the_payload() {
-    let sc = scenario("paper-test5", &[]);
-    let expected_sag = sc.no_estimator_sag_m();
-    let setup = MissionSetup::from_scenario(&sc);
+    let setup = scenario("paper-test5", &[]);
+    let expected_sag = setup.no_estimator_sag_m(0);
     let mut parts = assembled(&setup);
     let mut last_sag = f64::NAN;
     let mut last_phase = Phase::Idle;
@@ -242,7 +249,7 @@ fn three_uavs_relay_the_payload_twice_without_touching() {
 
 #[test]
 fn a_uav_holds_for_a_mover_crossing_its_path() {
-    let mut setup = MissionSetup::paper();
+    let mut setup = paper_with_latency();
     let p = uav1_reference_at(&setup, 30.0);
     // A 1 m box sliding east through that point at 1 m/s, there at t = 30 s.
     let velocity = DVec3::new(0.0, 1.0, 0.0);
@@ -251,7 +258,7 @@ fn a_uav_holds_for_a_mover_crossing_its_path() {
         velocity_ned: velocity,
     };
     add_box_mover(&mut setup, "crosser", motion);
-    let s = run_setup(&setup).expect("runs");
+    let s = run_plain(&setup).expect("runs");
     assert!(s.uavs[0].holds >= 1, "uav1 never held");
     assert_no_mover_collision(&s);
     assert_eq!(s.outcome, OutcomeKind::Completed, "{}", s.reason);
@@ -296,7 +303,7 @@ fn movers_that_used_to_catch_a_uav_are_waited_for_or_flown_round() {
 #[test]
 fn minimum_snap_legs_end_with_a_straight_final_approach() {
     for seed in ["11", "134"] {
-        let setup = MissionSetup::from_scenario(&scenario("moving-obstacle", &[("seed", seed)]));
+        let setup = scenario("moving-obstacle", &[("seed", seed)]);
         let plan = MissionPlanner::new(&setup)
             .expect("planner")
             .plan_all()
@@ -342,8 +349,7 @@ fn minimum_snap_legs_end_with_a_straight_final_approach() {
 /// brought the reference to rest.
 #[test]
 fn a_mover_hold_keeps_the_uav_on_its_path() {
-    let s = scenario("moving-obstacle", &[]);
-    let setup = MissionSetup::from_scenario(&s);
+    let setup = scenario("moving-obstacle", &[]);
     let mut parts = assembled(&setup);
     let (mut held_ticks, mut max_err_holding) = (0, 0.0f64);
     let (mut max_excess_tilt, mut max_tilt_at_rest, mut rest_ticks) = (0.0f64, 0.0f64, 0);
@@ -380,7 +386,7 @@ fn a_mover_hold_keeps_the_uav_on_its_path() {
         "tilt while holding at rest {max_tilt_at_rest} rad"
     );
 
-    let summary = run_plain(&s).expect("runs");
+    let summary = run_plain(&setup).expect("runs");
     assert_eq!(
         summary.outcome,
         OutcomeKind::Completed,
@@ -412,9 +418,8 @@ fn idle_and_landed_uavs_are_parked() {
         ("control.filter_natural_freq_rad_s", "20"),
     ];
     for overrides in [clean, windy] {
-        let s = scenario("paper-test1", overrides);
+        let setup = scenario("paper-test1", overrides);
         let faults = overrides.first().map_or("[]", |(_, v)| *v);
-        let setup = MissionSetup::from_scenario(&s);
         let mut parts = assembled(&setup);
         let initial = *parts.uavs[1].state();
         let mut idle_ticks = 0;
@@ -460,7 +465,7 @@ fn idle_and_landed_uavs_are_parked() {
 #[test]
 fn a_uav_replans_around_a_mover_that_parks_on_its_path() {
     let setup_with = |replan_after_s: f64| {
-        let mut setup = MissionSetup::paper();
+        let mut setup = paper_with_latency();
         setup.replan_after_s = replan_after_s;
         let p = uav1_reference_at(&setup, 30.0);
         let motion = Motion::Waypoints {
@@ -473,7 +478,7 @@ fn a_uav_replans_around_a_mover_that_parks_on_its_path() {
         setup
     };
 
-    let hold_only = run_setup(&setup_with(0.0)).expect("runs");
+    let hold_only = run_plain(&setup_with(0.0)).expect("runs");
     assert_eq!(
         hold_only.outcome,
         OutcomeKind::Failed,
@@ -482,7 +487,7 @@ fn a_uav_replans_around_a_mover_that_parks_on_its_path() {
     );
     assert_eq!(hold_only.uavs[0].replans, 0);
 
-    let s = run_setup(&setup_with(5.0)).expect("runs");
+    let s = run_plain(&setup_with(5.0)).expect("runs");
     eprintln!(
         "hold only: {}; with replanning: {} (uav1 holds {}, replans {})",
         hold_only.reason, s.reason, s.uavs[0].holds, s.uavs[0].replans
@@ -729,7 +734,7 @@ fn a_command_is_applied_at_the_physics_step_its_latency_says() {
                 ("comms.link.0.latency_s", latency),
             ],
         );
-        let setup = MissionSetup::from_scenario(&s);
+        let setup = s;
         let tick_s = setup.lockstep_s;
         let mut parts = assembled(&setup);
         let (mut release_left_s, mut released_s) = (None, None);

@@ -14,7 +14,10 @@
 //! declares and re-exports them. At the level above, it belongs to its folder's unit like any
 //! file inside.
 //!
-//! The one circle left is listed by name in [`KNOWN_CIRCLES`]; any other fails the test.
+//! No circle is allowed: the last one, `scenario` ↔ `mission` (the scenario validated into the
+//! mission's setup types while `mission::setup` built itself from a `Scenario`), went when the
+//! file started validating straight into the `MissionSetup` (issue 29, step 1); the test
+//! fails if it comes back.
 
 #[path = "module_graph/parse.rs"]
 mod parse;
@@ -23,15 +26,6 @@ use std::collections::{BTreeMap, BTreeSet};
 use std::path::{Path, PathBuf};
 
 use parse::{ModPath, SourceFile, parse_file};
-
-/// Circles still in the tree (issue 29), each as the crate, the level (module path, `""` the
-/// crate root) and its units, sorted:
-/// * `scenario` ↔ `mission`: the scenario validates into the mission's setup types
-///   (`LinkProfile`, `HandoverMode`, …) while `mission::setup` builds from a `Scenario`.
-///
-/// (`scenario::validate` ↔ `scenario::world` went when the shared value checks moved to the
-/// leaf `scenario/checks.rs`.)
-const KNOWN_CIRCLES: &[(&str, &str, &[&str])] = &[("skyrelay", "", &["mission", "scenario"])];
 
 /// One circle: the crate, the level (the parent module's path), its units (the names of the
 /// level's children) and the file-level imports that make it.
@@ -215,32 +209,11 @@ fn workspace() -> PathBuf {
     PathBuf::from(env!("CARGO_MANIFEST_DIR"))
 }
 
-fn unknown(found: Vec<Circle>) -> Vec<Circle> {
-    found
-        .into_iter()
-        .filter(|c| {
-            !KNOWN_CIRCLES.iter().any(|(k, level, units)| {
-                c.krate == *k && c.level == *level && c.units.iter().eq(units.iter())
-            })
-        })
-        .collect()
-}
-
 #[test]
-fn the_core_has_no_import_circle_but_the_known_scenario_mission_one() {
+fn the_core_has_no_import_circle() {
     let found = circles("skyrelay", &read_tree(&workspace().join("src")));
-    let new = unknown(found.clone());
-    let text: String = new.iter().map(ToString::to_string).collect();
-    assert!(new.is_empty(), "import circles in src/:\n{text}");
-    // The known one is still found: when it is gone, take it off the list.
-    for (k, level, units) in KNOWN_CIRCLES {
-        assert!(
-            found
-                .iter()
-                .any(|c| c.krate == *k && c.level == *level && c.units.iter().eq(units.iter())),
-            "{k}: the circle {units:?} is gone: remove it from KNOWN_CIRCLES"
-        );
-    }
+    let text: String = found.iter().map(ToString::to_string).collect();
+    assert!(found.is_empty(), "import circles in src/:\n{text}");
 }
 
 #[test]

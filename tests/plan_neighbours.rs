@@ -6,9 +6,8 @@
 use glam::DVec3;
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
-use skyrelay::mission::{MissionPlanner, MissionSetup};
+use skyrelay::mission::MissionPlanner;
 use skyrelay::plan::{NeighbourIndex, Plan, PlannerConfig, PlannerKind, plan, plan_to_length};
-use skyrelay::scenario::Scenario;
 use skyrelay::world::{PaperMission, World};
 
 fn config(kind: PlannerKind, shortcut: bool, neighbours: NeighbourIndex) -> PlannerConfig {
@@ -112,8 +111,8 @@ fn grid_and_brute_force_give_the_same_plans_on_every_scenarios_mission_legs() {
     files.sort();
     assert!(files.len() >= 5);
     for f in files {
-        let scenario = Scenario::load(&f).expect("scenario");
-        let setup = MissionSetup::from_scenario(&scenario);
+        let scenario = skyrelay::scenario::load(&f).expect("scenario");
+        let setup = scenario;
         let planner = MissionPlanner::new(&setup).expect("planner");
         for id in planner.legs() {
             let (world, start, goal) = planner.leg_query(id);

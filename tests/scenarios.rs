@@ -1,4 +1,4 @@
-//! Scenario files: every shipped file loads and validates; malformed input gives the right
+//! MissionSetup files: every shipped file loads and validates; malformed input gives the right
 //! error (line and column for the parser's, the dotted path for the validator's).
 
 use std::path::PathBuf;
@@ -6,7 +6,8 @@ use std::path::PathBuf;
 use skyrelay::DVec3;
 use skyrelay::estimate::EstimatorKind;
 use skyrelay::frames::enu_to_ned;
-use skyrelay::scenario::{HandoverMode, HandoverProtocol, Scenario, ScenarioError};
+use skyrelay::mission::MissionSetup;
+use skyrelay::scenario::{HandoverMode, HandoverProtocol, ScenarioError};
 
 fn scenario_dir() -> PathBuf {
     PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("scenarios")
@@ -22,14 +23,14 @@ fn shipped() -> Vec<PathBuf> {
     files
 }
 
-fn load(name: &str) -> Scenario {
-    Scenario::load(scenario_dir().join(format!("{name}.toml")))
+fn load(name: &str) -> MissionSetup {
+    skyrelay::scenario::load(scenario_dir().join(format!("{name}.toml")))
         .unwrap_or_else(|e| panic!("{name}: {e}"))
 }
 
 /// The `Field` error of `text`, or a panic saying what came instead.
 fn field_error(text: &str) -> (String, String) {
-    match Scenario::from_toml_str(text, "test") {
+    match skyrelay::scenario::from_toml_str(text, "test") {
         Err(ScenarioError::Field { path, problem, .. }) => (path, problem),
         Err(other) => panic!("expected a field error, got {other}"),
         Ok(_) => panic!("expected a field error, the scenario validated:\n{text}"),
@@ -71,7 +72,8 @@ fn every_shipped_scenario_loads_and_validates() {
         );
     }
     for file in &files {
-        let s = Scenario::load(file).unwrap_or_else(|e| panic!("{}: {e}", file.display()));
+        let s =
+            skyrelay::scenario::load(file).unwrap_or_else(|e| panic!("{}: {e}", file.display()));
         assert!(
             !s.description.is_empty(),
             "{}: no description",
@@ -120,31 +122,43 @@ fn paper_tests_differ_from_test1_only_where_the_report_says() {
     let d3 = load("paper-delta3");
     assert_eq!(t1.planner.delta_m, 5.0);
     assert_eq!(d3.planner.delta_m, 3.0);
-    assert_eq!(t1.payload.mass_kg, 0.1);
-    assert_eq!(t3.payload.mass_kg, 0.15);
+    assert_eq!(t1.payload_mass_kg, 0.1);
+    assert_eq!(t3.payload_mass_kg, 0.15);
     assert_eq!(t1.trajectory.total_time_s, 180.0);
     assert_eq!(t4.trajectory.total_time_s, 120.0);
-    assert_eq!(t1.estimator.kind, EstimatorKind::Momentum);
-    assert_eq!(t1.estimator.order, 1);
-    assert_eq!(t2.estimator.order, 3);
-    assert_eq!(t5.estimator.kind, EstimatorKind::None);
-    assert_eq!(t1.control, t2.control);
-    assert!(t1.payload.attach_radius_m < t5.no_estimator_sag_m());
+    assert_eq!(t1.uavs[0].estimator.kind, EstimatorKind::Momentum);
+    assert_eq!(t1.uavs[0].estimator.order, 1);
+    assert_eq!(t2.uavs[0].estimator.order, 3);
+    assert_eq!(t5.uavs[0].estimator.kind, EstimatorKind::None);
+    assert_eq!(t1.uavs[0].control, t2.uavs[0].control);
+    assert!(t1.attach_radius_m < t5.no_estimator_sag_m(0));
     for other in [&t2, &t3, &t4, &t5, &d3] {
         assert_eq!(other.seed, t1.seed);
-        let places = |s: &Scenario| -> Vec<(String, DVec3, DVec3, DVec3)> {
+        let places = |s: &MissionSetup| -> Vec<(String, DVec3, DVec3, DVec3)> {
             s.uavs
                 .iter()
-                .map(|u| (u.name.clone(), u.home_ned, u.pickup_ned, u.drop_ned))
+                .enumerate()
+                .map(|(i, u)| (u.name.clone(), u.home_ned, s.pickup_of(i), s.drop_of(i)))
                 .collect()
         };
         assert_eq!(places(other), places(&t1));
-        assert_eq!(other.vehicle, t1.vehicle);
+        let vehicles =
+            |s: &MissionSetup| s.uavs.iter().map(|u| u.vehicle.clone()).collect::<Vec<_>>();
+        assert_eq!(vehicles(other), vehicles(&t1));
         assert_eq!(other.handover, t1.handover);
     }
     assert_eq!(t3.trajectory, t1.trajectory);
     assert_eq!(t5.planner, t1.planner);
-    assert_eq!(t2.payload, t1.payload);
+    let payload = |s: &MissionSetup| {
+        (
+            s.payload_mass_kg,
+            s.pickup_ned,
+            s.drop_ned,
+            s.attach_radius_m,
+            s.lift_m,
+        )
+    };
+    assert_eq!(payload(&t2), payload(&t1));
     assert_eq!(t4.planner, t1.planner);
 }
 
@@ -153,15 +167,15 @@ fn shipped_scenarios_set_what_their_names_say() {
     let mid = load("mid-air");
     assert_eq!(mid.handover.mode, HandoverMode::MidAir);
     assert_eq!(mid.handover.protocol, HandoverProtocol::TwoPhase);
-    assert_eq!(mid.comms.links[0].latency_s, 0.1);
-    assert_eq!(mid.comms.links[1].latency_s, 1.0);
+    assert_eq!(mid.links[0].latency_s, 0.1);
+    assert_eq!(mid.links[1].latency_s, 1.0);
     let delay = load("delay-500ms");
-    assert!(delay.comms.links.iter().all(|l| l.latency_s == 0.5));
+    assert!(delay.links.iter().all(|l| l.latency_s == 0.5));
     let three = load("three-uav");
     assert_eq!(three.uavs.len(), 3);
-    assert_eq!(three.uavs[1].pickup_ned, three.uavs[0].drop_ned);
-    assert_eq!(three.uavs[2].pickup_ned, three.uavs[1].drop_ned);
-    assert_eq!(three.uavs[2].drop_ned, three.payload.drop_ned);
+    assert_eq!(three.pickup_of(1), three.drop_of(0));
+    assert_eq!(three.pickup_of(2), three.drop_of(1));
+    assert_eq!(three.drop_of(2), three.drop_ned);
     let moving = load("moving-obstacle");
     assert_eq!(moving.world.moving().len(), 2);
 }
@@ -173,7 +187,7 @@ fn moving_obstacles_stay_clear_of_blocks_homes_and_platform_points() {
     }
 }
 
-fn movers_stay_clear(s: &Scenario) {
+fn movers_stay_clear(s: &MissionSetup) {
     // Static-only world with the same blocks, to test the movers' bounding spheres against.
     let statics =
         skyrelay::world::World::new(*s.world.bounds(), s.world.obstacles().to_vec(), Vec::new())
@@ -181,9 +195,10 @@ fn movers_stay_clear(s: &Scenario) {
     let mut points: Vec<DVec3> = s
         .uavs
         .iter()
-        .flat_map(|u| [u.home_ned, u.pickup_ned, u.drop_ned])
+        .enumerate()
+        .flat_map(|(i, u)| [u.home_ned, s.pickup_of(i), s.drop_of(i)])
         .collect();
-    points.push(s.payload.drop_ned);
+    points.push(s.drop_ned);
     for m in s.world.moving() {
         let bounding_m = match m.shape {
             skyrelay::world::Shape::Cylinder {
@@ -213,20 +228,29 @@ fn movers_stay_clear(s: &Scenario) {
 
 #[test]
 fn an_empty_file_is_the_paper_mission_in_ned() {
-    let s = Scenario::from_toml_str("", "paper").expect("defaults");
+    let s = skyrelay::scenario::from_toml_str("", "paper").expect("defaults");
     assert_eq!(s.uavs[0].home_ned, DVec3::new(0.0, 0.0, -0.5));
-    assert_eq!(s.uavs[0].pickup_ned, DVec3::new(10.0, 17.0, -14.5));
+    assert_eq!(s.pickup_of(0), DVec3::new(10.0, 17.0, -14.5));
     assert_eq!(s.handover.points_ned, vec![DVec3::new(15.0, 10.0, -16.5)]);
-    assert_eq!(s.uavs[1].drop_ned, DVec3::new(3.0, 10.0, -12.5));
-    assert_eq!(s.sim.physics_rate_hz, 1000);
-    assert_eq!(s.sim.control_every_steps(), 1);
-    assert_eq!(s.sim.record_every_steps(), 20);
+    assert_eq!(s.drop_of(1), DVec3::new(3.0, 10.0, -12.5));
+    assert_eq!(s.physics_rate_hz, 1000.0);
+    let clock = skyrelay::mission::TickClock::new(
+        s.lockstep_s,
+        s.physics_rate_hz,
+        s.control_rate_hz,
+        s.uavs[0].estimator.sample_time_s,
+        s.record_rate_hz,
+        s.time_limit_s,
+    )
+    .expect("the default grid");
+    assert_eq!(clock.control_every_steps, 1);
+    assert_eq!(clock.record_every_steps, 20);
 }
 
 #[test]
 fn malformed_toml_reports_line_and_column() {
     let text = "seed = 3\n[planner]\ndelta_m = = 5\n";
-    match Scenario::from_toml_str(text, "bad.toml") {
+    match skyrelay::scenario::from_toml_str(text, "bad.toml") {
         Err(ScenarioError::Parse {
             file,
             line,
@@ -239,7 +263,7 @@ fn malformed_toml_reports_line_and_column() {
         }
         other => panic!("expected a parse error, got {other:?}"),
     }
-    let shown = Scenario::from_toml_str(text, "bad.toml")
+    let shown = skyrelay::scenario::from_toml_str(text, "bad.toml")
         .expect_err("error")
         .to_string();
     assert!(shown.starts_with("bad.toml:3:11:"), "{shown}");
@@ -247,7 +271,7 @@ fn malformed_toml_reports_line_and_column() {
 
 #[test]
 fn wrong_type_reports_line_and_column() {
-    match Scenario::from_toml_str("[sim]\nphysics_rate_hz = \"fast\"\n", "t.toml") {
+    match skyrelay::scenario::from_toml_str("[sim]\nphysics_rate_hz = \"fast\"\n", "t.toml") {
         Err(ScenarioError::Parse { line, column, .. }) => assert_eq!((line, column), (2, 19)),
         other => panic!("expected a parse error, got {other:?}"),
     }
@@ -266,7 +290,7 @@ fn unknown_key_is_rejected_with_its_name() {
         ("[vehicle]\nmass = 0.3\n", "mass", 2),
         ("[trajectory]\ntotal_time = 100\n", "total_time", 2),
     ] {
-        match Scenario::from_toml_str(text, "t.toml") {
+        match skyrelay::scenario::from_toml_str(text, "t.toml") {
             Err(ScenarioError::Parse {
                 line: l, message, ..
             }) => {
@@ -281,7 +305,7 @@ fn unknown_key_is_rejected_with_its_name() {
 #[test]
 fn unknown_enum_value_is_rejected() {
     assert!(matches!(
-        Scenario::from_toml_str("[handover]\nmode = \"teleport\"\n", "t"),
+        skyrelay::scenario::from_toml_str("[handover]\nmode = \"teleport\"\n", "t"),
         Err(ScenarioError::Parse { line: 2, .. })
     ));
 }
@@ -306,10 +330,14 @@ fn negative_vehicle_mass_is_rejected() {
 fn per_uav_vehicle_override_is_merged_and_validated() {
     let text = "[vehicle]\nmass_kg = 0.4\n[[uav]]\nhome = [0, 0, 0.5]\n[uav.vehicle]\nmax_thrust_n = 12.0\n\
                 [[uav]]\nhome = [0, 20, 0.5]\n";
-    let s = Scenario::from_toml_str(text, "t").expect("valid");
+    let s = skyrelay::scenario::from_toml_str(text, "t").expect("valid");
     assert_eq!(s.uavs[0].vehicle.mass_kg, 0.4, "global value kept");
     assert_eq!(s.uavs[0].vehicle.max_thrust_n, 12.0, "override applied");
-    assert_eq!(s.uavs[1].vehicle, s.vehicle);
+    let global = skyrelay::dynamics::QuadrotorParams {
+        mass_kg: 0.4,
+        ..Default::default()
+    };
+    assert_eq!(s.uavs[1].vehicle, global, "the global section alone");
     let bad =
         "[[uav]]\nhome = [0, 0, 0.5]\n[uav.vehicle]\nmass_kg = 0.0\n[[uav]]\nhome = [0, 20, 0.5]\n";
     assert_field(bad, "uav[0].vehicle.mass_kg", "> 0");
@@ -359,14 +387,14 @@ fn a_link_must_name_a_known_uav_once() {
 
 #[test]
 fn per_link_values_override_the_defaults() {
-    let s = Scenario::from_toml_str(
+    let s = skyrelay::scenario::from_toml_str(
         "[comms]\nlatency_s = 0.2\nloss = 0.1\n[[comms.link]]\nuav = \"uav2\"\nlatency_s = 1.0\n",
         "t",
     )
     .expect("valid");
-    assert_eq!(s.comms.links[0].latency_s, 0.2);
-    assert_eq!(s.comms.links[1].latency_s, 1.0);
-    assert_eq!(s.comms.links[1].loss, 0.1, "unset keys inherit [comms]");
+    assert_eq!(s.links[0].latency_s, 0.2);
+    assert_eq!(s.links[1].latency_s, 1.0);
+    assert_eq!(s.links[1].loss, 0.1, "unset keys inherit [comms]");
 }
 
 #[test]
@@ -376,14 +404,14 @@ fn an_outage_must_end_after_it_starts() {
         "comms.outage[0].to_s",
         "after from_s",
     );
-    let s = Scenario::from_toml_str(
+    let s = skyrelay::scenario::from_toml_str(
         "[[comms.outage]]\nuav = \"uav2\"\nfrom_s = 10\nto_s = 15\n",
         "t",
     )
     .expect("valid");
     // The outage is uav2's link's, and only its.
-    assert_eq!(s.comms.links[1].outages_s, vec![(10.0, 15.0)]);
-    assert!(s.comms.links[0].outages_s.is_empty());
+    assert_eq!(s.links[1].outages_s, vec![(10.0, 15.0)]);
+    assert!(s.links[0].outages_s.is_empty());
 }
 
 #[test]
@@ -495,7 +523,7 @@ fn world_shapes_are_checked_and_converted_to_ned() {
         "exceed",
     );
     // A long thin box along ENU x (east) at north = 5: in NED it lies along y (east).
-    let s = Scenario::from_toml_str(
+    let s = skyrelay::scenario::from_toml_str(
         "[world]\npreset = \"empty\"\n[[world.boxes]]\nname = \"bar\"\ncenter = [11, 5, 5]\nhalf_extents = [10, 0.5, 0.5]\n",
         "t",
     )
@@ -509,7 +537,7 @@ fn world_shapes_are_checked_and_converted_to_ned() {
             .is_point_free(enu_to_ned(DVec3::new(5.0, 20.0, 5.0)), 0.1)
     );
     // A wall from ENU (2, 8) to (20, 8), 1 m to 6 m up.
-    let s = Scenario::from_toml_str(
+    let s = skyrelay::scenario::from_toml_str(
         "[world]\npreset = \"empty\"\n[[world.walls]]\nfrom = [2, 8]\nto = [20, 8]\nbase_z = 1\nheight = 5\nthickness = 0.3\n",
         "t",
     )
@@ -568,7 +596,7 @@ fn moving_obstacles_need_the_fields_of_their_motion() {
 fn circular_motion_turns_the_right_way_in_ned() {
     // ENU: starts east of the centre (phase 0) and turns counter-clockwise seen from above,
     // so a quarter turn later it is north of the centre.
-    let s = Scenario::from_toml_str(
+    let s = skyrelay::scenario::from_toml_str(
         "[[world.moving]]\nshape = \"cylinder\"\nradius = 0.5\nheight = 2\nmotion = \"circular\"\n\
          orbit_center = [10, 10, 5]\norbit_radius = 2\nangular_speed_deg_s = 90\n",
         "t",
@@ -593,7 +621,7 @@ fn circular_motion_turns_the_right_way_in_ned() {
 #[test]
 fn overrides_go_through_the_same_validation() {
     let text = std::fs::read_to_string(scenario_dir().join("paper-test1.toml")).expect("read");
-    let s = Scenario::from_toml_with_overrides(
+    let s = skyrelay::scenario::from_toml_with_overrides(
         &text,
         "t1",
         &[("planner.delta_m", "3"), ("seed", "42")],
@@ -601,10 +629,14 @@ fn overrides_go_through_the_same_validation() {
     .expect("valid");
     assert_eq!(s.planner.delta_m, 3.0);
     assert_eq!(s.seed, 42);
-    let s = Scenario::from_toml_with_overrides(&text, "t1", &[("planner.kind", "rrt-connect")])
-        .expect("bare string");
+    let s = skyrelay::scenario::from_toml_with_overrides(
+        &text,
+        "t1",
+        &[("planner.kind", "rrt-connect")],
+    )
+    .expect("bare string");
     assert_eq!(s.planner.kind, skyrelay::plan::PlannerKind::RrtConnect);
-    match Scenario::from_toml_with_overrides(&text, "t1", &[("planner.delta_m", "-1")]) {
+    match skyrelay::scenario::from_toml_with_overrides(&text, "t1", &[("planner.delta_m", "-1")]) {
         Err(ScenarioError::Field { path, .. }) => assert_eq!(path, "planner.delta_m"),
         other => panic!("{other:?}"),
     }
@@ -613,30 +645,31 @@ fn overrides_go_through_the_same_validation() {
 #[test]
 fn overrides_create_sections_and_index_uavs() {
     let text = "[[uav]]\nhome = [0, 0, 0.5]\n[[uav]]\nhome = [0, 20, 0.5]\n";
-    let s = Scenario::from_toml_with_overrides(
+    let s = skyrelay::scenario::from_toml_with_overrides(
         text,
         "t",
         &[("uav.1.home", "[2, 20, 0.5]"), ("comms.latency_s", "0.25")],
     )
     .expect("valid");
     assert_eq!(s.uavs[1].home_ned, enu_to_ned(DVec3::new(2.0, 20.0, 0.5)));
-    assert_eq!(s.comms.default_link.latency_s, 0.25);
+    assert!(s.links.iter().all(|l| l.latency_s == 0.25), "{:?}", s.links);
     // Appending a third UAV then needs a second handover point.
-    let e = Scenario::from_toml_with_overrides(text, "t", &[("uav.2.home", "[20, 20, 0.5]")])
-        .expect_err("points");
+    let e =
+        skyrelay::scenario::from_toml_with_overrides(text, "t", &[("uav.2.home", "[20, 20, 0.5]")])
+            .expect_err("points");
     assert!(e.to_string().contains("handover.points"), "{e}");
 }
 
 #[test]
 fn an_unknown_override_key_is_an_error_naming_it() {
-    match Scenario::from_toml_with_overrides("", "t", &[("planner.delt_m", "3")]) {
+    match skyrelay::scenario::from_toml_with_overrides("", "t", &[("planner.delt_m", "3")]) {
         Err(ScenarioError::Field { path, problem, .. }) => {
             assert_eq!(path, "planner.delt_m");
             assert!(problem.contains("delt_m"), "{problem}");
         }
         other => panic!("{other:?}"),
     }
-    match Scenario::from_toml_with_overrides("", "t", &[("uav.3.home", "[1, 1, 1]")]) {
+    match skyrelay::scenario::from_toml_with_overrides("", "t", &[("uav.3.home", "[1, 1, 1]")]) {
         Err(ScenarioError::Field { path, problem, .. }) => {
             // A file without [[uav]] has no UAV 3 to set (index 0 would append one).
             assert_eq!(path, "uav.3.home");
@@ -654,8 +687,18 @@ fn estimator_values_are_checked_and_its_sample_time_fits_the_physics_step() {
         "estimator.sample_time_s",
         "whole number",
     );
-    let s = Scenario::from_toml_str("[estimator]\nsample_time_s = 0.1\n", "t").expect("valid");
-    assert_eq!(s.sim.steps_per(s.estimator.sample_time_s), 100);
+    let s = skyrelay::scenario::from_toml_str("[estimator]\nsample_time_s = 0.1\n", "t")
+        .expect("valid");
+    let clock = skyrelay::mission::TickClock::new(
+        s.lockstep_s,
+        s.physics_rate_hz,
+        s.control_rate_hz,
+        s.uavs[0].estimator.sample_time_s,
+        s.record_rate_hz,
+        s.time_limit_s,
+    )
+    .expect("0.1 s is two ticks");
+    assert_eq!(clock.estimator_every_ticks, 2);
     // A whole number of physics steps but not of 50 ms ticks: `run` cannot schedule it, so
     // loading refuses it too (issue 14: one validation).
     assert_field(
@@ -677,7 +720,7 @@ fn control_gains_are_checked() {
 #[test]
 fn per_uav_estimator_override_turns_one_estimator_off() {
     let text = "[[uav]]\nhome = [0, 0, 0.5]\n[[uav]]\nhome = [0, 20, 0.5]\n[uav.estimator]\nkind = \"none\"\n";
-    let s = Scenario::from_toml_str(text, "t").expect("valid");
+    let s = skyrelay::scenario::from_toml_str(text, "t").expect("valid");
     assert_eq!(s.uavs[0].estimator.kind, EstimatorKind::Momentum);
     assert_eq!(s.uavs[1].estimator.kind, EstimatorKind::None);
     assert_field(

@@ -2,9 +2,7 @@
 //! paths meet in time, the UAVs touch without it (and the run fails), and with it one gives
 //! way and the mission completes with no contact. Run with `--release`.
 
-use skyrelay::mission::MissionSetup;
-use skyrelay::mission::{MissionSummary, OutcomeKind, run_setup};
-use skyrelay::scenario::Scenario;
+use skyrelay::mission::{MissionSummary, OutcomeKind, run_plain};
 
 fn run(name: &str, seed: u64, deconflict: bool) -> MissionSummary {
     run_with(name, seed, deconflict, &[])
@@ -16,8 +14,8 @@ fn run_with(name: &str, seed: u64, deconflict: bool, more: &[(&str, &str)]) -> M
     let flag = deconflict.to_string();
     let mut overrides = vec![("seed", seed.as_str()), ("sim.deconflict", flag.as_str())];
     overrides.extend_from_slice(more);
-    let sc = Scenario::load_with_overrides(&path, &overrides).expect("scenario loads");
-    let s = run_setup(&MissionSetup::from_scenario(&sc)).expect("mission runs");
+    let sc = skyrelay::scenario::load_with_overrides(&path, &overrides).expect("scenario loads");
+    let s = run_plain(&sc).expect("mission runs");
     eprintln!("{name} seed {seed} deconflict {deconflict}: {}", s.reason);
     s
 }

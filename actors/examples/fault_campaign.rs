@@ -32,8 +32,8 @@ use std::sync::Mutex;
 
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
+use skyrelay::mission::MissionSetup;
 use skyrelay::mission::{MissionSummary, OutcomeKind, run_plain};
-use skyrelay::scenario::Scenario;
 use skyrelay_actors::sweep::report::{Z95, percentile, wilson};
 
 /// One campaign: its name, the scenarios, and the overrides of run `i`.
@@ -41,15 +41,15 @@ struct Campaign {
     name: &'static str,
     scenarios: &'static [&'static str],
     fixed: &'static [(&'static str, &'static str)],
-    draw: fn(&mut ChaCha8Rng, &Scenario) -> Vec<(String, String)>,
+    draw: fn(&mut ChaCha8Rng, &MissionSetup) -> Vec<(String, String)>,
 }
 
 /// Latency, jitter and loss on every link, and one blackout of one link. A scenario that
 /// is about its latency (delay-500ms) keeps it.
-fn radio(rng: &mut ChaCha8Rng, base: &Scenario) -> Vec<(String, String)> {
+fn radio(rng: &mut ChaCha8Rng, base: &MissionSetup) -> Vec<(String, String)> {
     let uavs = base.uavs.len();
     let drawn = rng.random_range(0.0..=0.5);
-    let own = base.comms.default_link.latency_s;
+    let own = base.links[0].latency_s;
     let latency = if own > 0.0 { own } else { drawn };
     let jitter = rng.random_range(0.0..=0.2);
     let loss = rng.random_range(0.0..=0.1);
@@ -72,7 +72,7 @@ fn radio(rng: &mut ChaCha8Rng, base: &Scenario) -> Vec<(String, String)> {
 }
 
 /// Gusts up to 5 m/s from a random direction and 2 cm position noise.
-fn weather(rng: &mut ChaCha8Rng, _base: &Scenario) -> Vec<(String, String)> {
+fn weather(rng: &mut ChaCha8Rng, _base: &MissionSetup) -> Vec<(String, String)> {
     let peak = rng.random_range(0.0..=5.0);
     let heading = rng.random_range(0.0..std::f64::consts::TAU);
     let (gx, gy) = (peak * heading.cos(), peak * heading.sin());
@@ -213,7 +213,9 @@ fn main() -> anyhow::Result<()> {
         );
         for name in campaign.scenarios {
             let path = dir.join(format!("{name}.toml"));
-            let base = Scenario::load(&path)?;
+            // Without its per-UAV links (as every run overrides them), so that each link is
+            // the file's `[comms]` one.
+            let base = skyrelay::scenario::load_with_overrides(&path, &[("comms.link", "[]")])?;
             let tasks: Mutex<Vec<usize>> = Mutex::new((0..runs).rev().collect());
             let results: Mutex<Vec<RunResult>> = Mutex::new(Vec::new());
             let failure: Mutex<Option<anyhow::Error>> = Mutex::new(None);
@@ -231,7 +233,7 @@ fn main() -> anyhow::Result<()> {
                             set.push(("seed".into(), (i + 1).to_string()));
                             let pairs: Vec<(&str, &str)> =
                                 set.iter().map(|(k, v)| (k.as_str(), v.as_str())).collect();
-                            let run = Scenario::load_with_overrides(&path, &pairs)
+                            let run = skyrelay::scenario::load_with_overrides(&path, &pairs)
                                 .map_err(anyhow::Error::from)
                                 .and_then(|sc| run_plain(&sc).map_err(anyhow::Error::from));
                             match run {

@@ -3,7 +3,7 @@
 //! Runs `scenarios/paper-test1.toml` end to end without recording, through the actors (kameo
 //! on a current-thread tokio runtime with paused time, the `skyrelay run` default), through
 //! the actors on the multi-thread runtime (`--runtime multi-thread`) and through the core's
-//! plain loop (`mission::run_setup`: the same schedule, function calls instead of messages),
+//! plain loop (`mission::run_plain`: the same schedule, function calls instead of messages),
 //! interleaved, and prints simulated seconds per wall second for each and the ratios.
 //! Targets (issue 4): ≥ 1000× real time, actor overhead ≤ 1.5×.
 //!
@@ -81,7 +81,7 @@ fn measure(setup: &skyrelay::mission::MissionSetup, repeats: usize) -> anyhow::R
         );
 
         let t0 = Instant::now();
-        let plain = skyrelay::mission::run_setup(setup)?;
+        let plain = skyrelay::mission::run_plain(setup)?;
         best_plain = best_plain.min(t0.elapsed().as_secs_f64());
 
         anyhow::ensure!(

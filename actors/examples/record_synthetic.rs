@@ -111,7 +111,7 @@ fn main() -> anyhow::Result<()> {
     );
 
     if let Some(path) = baseline {
-        let scenario = skyrelay::scenario::Scenario::load(&path)?;
+        let scenario = skyrelay::scenario::load(&path)?;
         let mut best = f64::INFINITY;
         let mut sim_time_s = 0.0;
         for _ in 0..3 {

@@ -6,7 +6,7 @@ use std::time::Instant;
 
 use anyhow::Context as _;
 use skyrelay::mission::{MissionError, MissionSetup};
-use skyrelay::scenario::Scenario;
+use skyrelay::scenario;
 
 use crate::cli::RuntimeFlavor;
 use crate::driver::{ActorRun, RunOptions, run_mission};
@@ -19,12 +19,11 @@ pub fn load_setup(
     overrides: &[(String, String)],
 ) -> anyhow::Result<MissionSetup> {
     // Every scenario error names the file (and where in it the key is written).
-    let scenario = with_override_pairs(seed, overrides, |pairs| {
-        Scenario::load_with_overrides(path, pairs)
-    })?;
     // The scenario's validation includes everything the mission checks when it is assembled
     // (tick grid, handover geometry), so what `run` would refuse, `check` refuses too.
-    Ok(MissionSetup::from_scenario(&scenario))
+    Ok(with_override_pairs(seed, overrides, |pairs| {
+        scenario::load_with_overrides(path, pairs)
+    })?)
 }
 
 /// As [`load_setup`], for a scenario given as TOML text (`name` labels it in errors).
@@ -34,11 +33,10 @@ pub fn load_setup_text(
     seed: Option<u64>,
     overrides: &[(String, String)],
 ) -> anyhow::Result<MissionSetup> {
-    let scenario = with_override_pairs(seed, overrides, |pairs| {
-        Scenario::from_toml_with_overrides(text, name, pairs)
+    with_override_pairs(seed, overrides, |pairs| {
+        scenario::from_toml_with_overrides(text, name, pairs)
     })
-    .with_context(|| format!("scenario {name}"))?;
-    Ok(MissionSetup::from_scenario(&scenario))
+    .with_context(|| format!("scenario {name}"))
 }
 
 /// Calls `f` with the `--set` overrides and `--seed` as one more (`seed = N`), in the order

@@ -316,7 +316,7 @@ mod determinism {
     #[test]
     fn actor_run_equals_the_plain_loop_bit_for_bit() {
         let s = setup("paper-test1.toml");
-        let plain = skyrelay::mission::run_setup(&s).expect("plain run");
+        let plain = skyrelay::mission::run_plain(&s).expect("plain run");
         let actors = run_actors(&s, RuntimeFlavor::CurrentThread);
         assert_same(&plain, &actors, "plain vs actors (current-thread)");
         // The wall object holds what the caller timed; nothing else may differ.
@@ -326,7 +326,7 @@ mod determinism {
     #[test]
     fn a_replan_through_the_planner_actor_equals_the_plain_loop() {
         let s = setup("mover-parks.toml");
-        let plain = skyrelay::mission::run_setup(&s).expect("plain run");
+        let plain = skyrelay::mission::run_plain(&s).expect("plain run");
         assert!(plain.uavs[0].replans >= 1, "no replan in mover-parks");
         let multi = run_actors(&s, RuntimeFlavor::MultiThread);
         assert_same(&plain, &multi, "plain vs actors (multi-thread), replan");
@@ -355,7 +355,7 @@ mod determinism {
             ],
         )
         .expect("overrides are valid");
-        let plain = skyrelay::mission::run_setup(&s).expect("plain run");
+        let plain = skyrelay::mission::run_plain(&s).expect("plain run");
         let multi = run_actors(&s, RuntimeFlavor::MultiThread);
         assert_same(&plain, &multi, "plain vs actors (multi-thread), lossy link");
     }
@@ -461,7 +461,7 @@ mod recording_rate {
             .find(|w| w[0].k == w[1].k)
             .expect("two in a tick");
         assert_ne!(same_tick[0].positions_ned[0], same_tick[1].positions_ned[0]);
-        let plain = skyrelay::mission::run_setup(&s).expect("plain run");
+        let plain = skyrelay::mission::run_plain(&s).expect("plain run");
         assert_same(&plain, &run.summary, "recording vs plain loop");
     }
 }

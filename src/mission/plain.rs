@@ -3,7 +3,6 @@
 //! of the actor runtime.
 
 use crate::fault::{Agent, Fault};
-use crate::scenario::Scenario;
 
 use super::coordinator::CoordinatorOutput;
 use super::lockstep::{AgentAnswers, ScheduleError, TickEnd};
@@ -26,27 +25,15 @@ pub struct TickView<'a> {
     pub end: &'a TickEnd,
 }
 
-/// Plans, assembles and runs `scenario` without a clock (wall-time fields `None`).
-pub fn run_plain(scenario: &Scenario) -> Result<MissionSummary, MissionError> {
-    run_setup(&MissionSetup::from_scenario(scenario))
+/// Plans, assembles and runs the mission of `setup` without a clock (wall-time fields
+/// `None`).
+pub fn run_plain(setup: &MissionSetup) -> Result<MissionSummary, MissionError> {
+    run_plain_timed(setup, &mut || 0.0).map(|s| s.without_wall_times())
 }
 
-/// As [`run_plain`], timing each planned leg and the whole run with the caller's clock.
-pub fn run_plain_timed(
-    scenario: &Scenario,
-    now_s: &mut dyn FnMut() -> f64,
-) -> Result<MissionSummary, MissionError> {
-    run_setup_timed(&MissionSetup::from_scenario(scenario), now_s)
-}
-
-/// Plans, assembles and runs the mission of `setup` without a clock (wall-time fields `None`).
-pub fn run_setup(setup: &MissionSetup) -> Result<MissionSummary, MissionError> {
-    run_setup_timed(setup, &mut || 0.0).map(|s| s.without_wall_times())
-}
-
-/// As [`run_setup`], timing each planned leg and the whole run with the caller's clock
+/// As [`run_plain`], timing each planned leg and the whole run with the caller's clock
 /// `now_s` (seconds, any origin).
-pub fn run_setup_timed(
+pub fn run_plain_timed(
     setup: &MissionSetup,
     now_s: &mut dyn FnMut() -> f64,
 ) -> Result<MissionSummary, MissionError> {

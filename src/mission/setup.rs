@@ -1,24 +1,57 @@
-//! Everything a mission needs, gathered from a scenario in one validated struct.
+//! Everything a mission needs, in one validated struct, and the choices it is made of
+//! ([`HandoverMode`], [`HandoverProtocol`], [`SyncRule`]).
 //!
-//! [`MissionSetup::from_scenario`] is the only place that reads [`Scenario`]; the rest of the
-//! mission reads this struct, so the mission can also be set up directly in code (tests,
-//! examples) with [`MissionSetup::paper`].
+//! A scenario file validates straight into it (`crate::scenario`, which imports this module;
+//! this module never imports the scenario). The mission reads only this struct, so a mission
+//! can also be set up in code: `MissionSetup::paper()` (the empty scenario file, defined in
+//! `crate::scenario`) changed field by field; [`MissionSetup::validate`] then checks what
+//! the mission relies on.
 
 use glam::DVec3;
+use serde::{Deserialize, Serialize};
 
 use crate::control::ControllerConfig;
 use crate::dynamics::QuadrotorParams;
 use crate::estimate::{EstimatorConfig, EstimatorKind};
-use crate::frames::enu_to_ned;
 use crate::plan::PlannerConfig;
-use crate::scenario::Scenario;
 use crate::trajectory::TrajectoryConfig;
 use crate::world::World;
 
 use super::MissionError;
 use super::link::LinkProfile;
 
-pub use crate::scenario::{HandoverMode, HandoverProtocol, HandoverSync as SyncRule};
+/// How the payload passes from one UAV to the next (`handover.mode`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum HandoverMode {
+    /// The report: the giver puts the payload on the platform, the receiver picks it up.
+    #[default]
+    Relay,
+    /// The article: the two UAVs meet in the air and the payload passes within `dsync_m`.
+    MidAir,
+}
+
+/// When the giver lets go (`handover.protocol`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum HandoverProtocol {
+    /// The giver releases only after the receiver's attach confirmation arrives by radio.
+    #[default]
+    TwoPhase,
+    /// The article's rule: release as soon as the coordinator sees the UAVs within `dsync_m`.
+    DistanceTrigger,
+}
+
+/// When the receiver departs (`handover.sync`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum SyncRule {
+    /// The coordinator times the receiver's departure so that both arrive together.
+    #[default]
+    ArriveTogether,
+    /// The report's rule: the receiver starts when the giver puts the payload down.
+    OnPutDown,
+}
 
 /// Scenario spelling of a handover mode.
 pub fn mode_name(mode: HandoverMode) -> &'static str {
@@ -78,16 +111,6 @@ pub struct HandoverSetup {
     pub regrip_after_s: f64,
 }
 
-/// Base of the default shared-hold timeout, to which twice the slowest link's round trip is
-/// added [s].
-pub const SHARED_HOLD_TIMEOUT_BASE_S: f64 = 5.0;
-
-/// The default `handover.shared_hold_timeout_s` over `links`: [`SHARED_HOLD_TIMEOUT_BASE_S`]
-/// plus twice the slowest link's round trip [s].
-pub fn default_shared_hold_timeout_s(links: &[LinkProfile]) -> f64 {
-    SHARED_HOLD_TIMEOUT_BASE_S + 2.0 * worst_round_trip_s(links)
-}
-
 /// The slowest link's round trip, `2 · max(latency + jitter)` [s]: the longest a receiver's
 /// `Attached` up and the coordinator's `Release` down take without loss.
 pub fn worst_round_trip_s(links: &[LinkProfile]) -> f64 {
@@ -102,6 +125,8 @@ pub fn worst_round_trip_s(links: &[LinkProfile]) -> f64 {
 pub struct MissionSetup {
     /// Scenario name.
     pub name: String,
+    /// What the mission is (the file's `description`; empty when none is given).
+    pub description: String,
     /// Seed of every random stream of the mission.
     pub seed: u64,
     /// Lockstep tick [s].
@@ -150,19 +175,6 @@ pub struct MissionSetup {
     pub faults: Vec<crate::fault::Fault>,
 }
 
-impl UavSetup {
-    /// A UAV with the core's default vehicle, controller and estimator.
-    pub fn new(name: &str, home_ned: DVec3) -> UavSetup {
-        UavSetup {
-            name: name.into(),
-            home_ned,
-            vehicle: QuadrotorParams::default(),
-            control: ControllerConfig::default(),
-            estimator: EstimatorConfig::default(),
-        }
-    }
-}
-
 /// The one check of a mid-air meeting offset [m] (the receiver's distance from the handover
 /// point while it waits): beyond touching, `2 × uav_radius_m`, and within reach, below
 /// `dsync_m`. `None` when it can work, else the problem, in the scenario's keys. Scenario
@@ -178,121 +190,20 @@ pub fn meet_offset_problem(offset_m: f64, dsync_m: f64, uav_radius_m: f64) -> Op
 }
 
 impl MissionSetup {
-    /// The report's mission (test 1) in the reconstructed paper scene, with the core's
-    /// default configurations.
-    pub fn paper() -> MissionSetup {
-        let enu = |x: f64, y: f64, z: f64| enu_to_ned(DVec3::new(x, y, z));
-        let links = vec![
-            LinkProfile {
-                latency_s: 0.05,
-                ..LinkProfile::default()
-            };
-            2
-        ];
-        MissionSetup {
-            name: "paper-test1".into(),
-            seed: 1,
-            lockstep_s: 0.05,
-            physics_rate_hz: 1000.0,
-            control_rate_hz: 1000.0,
-            record_rate_hz: 50.0,
-            time_limit_s: 400.0,
-            uav_radius_m: 0.2,
-            mover_horizon_s: 3.0,
-            replan_after_s: 5.0,
-            deconflict: true,
-            world: World::paper_scene(),
-            planner: PlannerConfig::default(),
-            trajectory: TrajectoryConfig::default(),
-            payload_mass_kg: 0.1,
-            pickup_ned: enu(17.0, 10.0, 14.5),
-            drop_ned: enu(10.0, 3.0, 12.5),
-            attach_radius_m: 0.3,
-            lift_m: 0.05,
-            uavs: vec![
-                UavSetup::new("uav1", enu(0.0, 0.0, 0.5)),
-                UavSetup::new("uav2", enu(0.0, 20.0, 0.5)),
-            ],
-            handover: HandoverSetup {
-                points_ned: vec![enu(10.0, 15.0, 16.5)],
-                mode: HandoverMode::Relay,
-                protocol: HandoverProtocol::TwoPhase,
-                dsync_m: 0.5,
-                sync: SyncRule::ArriveTogether,
-                inherit_mass: true,
-                meet_offset_m: 0.45,
-                min_separation_m: 0.3,
-                shared_hold_timeout_s: default_shared_hold_timeout_s(&links),
-                regrip_after_s: 2.0,
-            },
-            links,
-            faults: Vec::new(),
-        }
+    /// The steady z error [m] of UAV `i` carrying the payload while its controller believes
+    /// it carries nothing (no estimator): `Δm g / (m kp_z)`: the PD position loop's force
+    /// deficit divided by its stiffness (the controller's thrust is `m (g + kp e + …)`). With
+    /// the defaults 0.1·9.81/(0.3·3) ≈ 1.09 m, larger than `attach_radius_m` (0.3), which is
+    /// why the report's test 5 never releases.
+    pub fn no_estimator_sag_m(&self, i: usize) -> f64 {
+        let u = &self.uavs[i];
+        let kp_z = u.control.gains.position[2].kp;
+        self.payload_mass_kg * u.vehicle.gravity_m_s2 / (u.vehicle.mass_kg * kp_z)
     }
 
     /// Whether UAV `i`'s estimator is switched off (its controller never learns the payload).
     pub fn estimator_is_off(&self, i: usize) -> bool {
         self.uavs[i].estimator.kind == EstimatorKind::None
-    }
-
-    /// The mission of a validated scenario.
-    pub fn from_scenario(scenario: &Scenario) -> MissionSetup {
-        let sim = &scenario.sim;
-        let dsync = scenario.handover.dsync_m;
-        let meet_offset_m = scenario
-            .handover
-            .meet_offset_m
-            .unwrap_or(0.5 * (2.0 * sim.uav_radius_m + dsync));
-        let links = scenario.comms.links.clone();
-        MissionSetup {
-            name: scenario.name.clone(),
-            seed: scenario.seed,
-            lockstep_s: sim.lockstep_s,
-            physics_rate_hz: f64::from(sim.physics_rate_hz),
-            control_rate_hz: f64::from(sim.control_rate_hz),
-            record_rate_hz: f64::from(sim.record_rate_hz),
-            time_limit_s: sim.time_limit_s,
-            uav_radius_m: sim.uav_radius_m,
-            mover_horizon_s: sim.mover_horizon_s,
-            replan_after_s: sim.replan_after_s,
-            deconflict: sim.deconflict,
-            world: scenario.world.clone(),
-            planner: scenario.planner.clone(),
-            trajectory: scenario.trajectory.clone(),
-            payload_mass_kg: scenario.payload.mass_kg,
-            pickup_ned: scenario.payload.pickup_ned,
-            drop_ned: scenario.payload.drop_ned,
-            attach_radius_m: scenario.payload.attach_radius_m,
-            lift_m: scenario.payload.lift_m,
-            uavs: scenario
-                .uavs
-                .iter()
-                .map(|u| UavSetup {
-                    name: u.name.clone(),
-                    home_ned: u.home_ned,
-                    vehicle: u.vehicle.clone(),
-                    control: u.control,
-                    estimator: u.estimator,
-                })
-                .collect(),
-            handover: HandoverSetup {
-                points_ned: scenario.handover.points_ned.clone(),
-                mode: scenario.handover.mode,
-                protocol: scenario.handover.protocol,
-                dsync_m: dsync,
-                sync: scenario.handover.sync,
-                inherit_mass: scenario.handover.inherit_mass,
-                meet_offset_m,
-                min_separation_m: scenario.handover.min_separation_m,
-                shared_hold_timeout_s: scenario
-                    .handover
-                    .shared_hold_timeout_s
-                    .unwrap_or_else(|| default_shared_hold_timeout_s(&links)),
-                regrip_after_s: scenario.handover.regrip_after_s,
-            },
-            links,
-            faults: scenario.faults.clone(),
-        }
     }
 
     /// Pickup point of UAV `i` (the payload's start, or the previous handover point).

@@ -2,15 +2,22 @@
 //!
 //! Stage one of two (as in ripgrep's `LowArgs` → `HiArgs`): serde only checks names and
 //! types here (`deny_unknown_fields` everywhere, so a misspelt key is an error with its line
-//! and column); [`super::validate`] turns this into a [`super::Scenario`] and checks values.
-//! The embedded `[planner]`, `[trajectory]`, `[vehicle]`, … sections are the owning modules'
-//! config types directly.
+//! and column); [`super::validate`] turns this into the [`crate::mission::MissionSetup`] and
+//! checks values. The embedded `[planner]`, `[trajectory]`, `[vehicle]`, … sections are the
+//! owning modules' config types directly.
+//!
+//! **The defaults live here, and only here**: every key's default is this file's serde
+//! default (the `Default` impls below, the owning modules' for their sections), so the empty
+//! file is the paper's mission and `MissionSetup::paper()` is that file parsed. The defaults
+//! that are functions of other keys (the mid-air meeting offset, the shared hold's timeout)
+//! are `Option`s here, resolved once by `handover::derived_defaults`.
 
 use serde::Deserialize;
 
 use crate::control::ControllerConfig;
 use crate::dynamics::QuadrotorParams;
 use crate::estimate::EstimatorConfig;
+use crate::mission::{HandoverMode, HandoverProtocol, SyncRule};
 use crate::plan::PlannerConfig;
 use crate::trajectory::TrajectoryConfig;
 
@@ -33,6 +40,32 @@ pub(crate) struct RawScenario {
     pub handover: RawHandover,
     pub comms: RawComms,
     pub faults: Vec<RawFault>,
+}
+
+/// The seed of a file without `seed`.
+const DEFAULT_SEED: u64 = 1;
+
+impl RawScenario {
+    /// `seed`, or its default.
+    pub fn seed_or_default(&self) -> u64 {
+        self.seed.unwrap_or(DEFAULT_SEED)
+    }
+
+    /// The `[[uav]]` entries, or the report's two (`takeoff`, `takeoff2`) when there are none.
+    pub fn uavs_or_default(&self) -> Vec<RawUav> {
+        self.uav.clone().unwrap_or_else(|| {
+            [("uav1", [0.0, 0.0, 0.5]), ("uav2", [0.0, 20.0, 0.5])]
+                .into_iter()
+                .map(|(name, home)| RawUav {
+                    name: Some(name.into()),
+                    home,
+                    vehicle: None,
+                    control: None,
+                    estimator: None,
+                })
+                .collect()
+        })
+    }
 }
 
 /// `[sim]`.
@@ -225,10 +258,10 @@ pub(crate) struct RawUav {
 #[serde(deny_unknown_fields, default)]
 pub(crate) struct RawHandover {
     pub points: Option<Vec<[f64; 3]>>,
-    pub mode: super::HandoverMode,
-    pub protocol: super::HandoverProtocol,
+    pub mode: HandoverMode,
+    pub protocol: HandoverProtocol,
     pub dsync_m: f64,
-    pub sync: super::HandoverSync,
+    pub sync: SyncRule,
     pub inherit_mass: bool,
     pub meet_offset_m: Option<f64>,
     pub min_separation_m: f64,
@@ -240,15 +273,25 @@ impl Default for RawHandover {
     fn default() -> Self {
         Self {
             points: None,
-            mode: super::HandoverMode::default(),
-            protocol: super::HandoverProtocol::default(),
+            mode: HandoverMode::default(),
+            protocol: HandoverProtocol::default(),
             dsync_m: 0.5,
-            sync: super::HandoverSync::default(),
+            sync: SyncRule::default(),
             inherit_mass: true,
             meet_offset_m: None,
             min_separation_m: 0.3,
             shared_hold_timeout_s: None,
             regrip_after_s: 2.0,
+        }
+    }
+}
+
+impl RawHandover {
+    /// `points` (ENU), or the report's one handover point; `true` when it is the default.
+    pub fn points_or_default(&self) -> (Vec<[f64; 3]>, bool) {
+        match &self.points {
+            Some(points) => (points.clone(), false),
+            None => (vec![[10.0, 15.0, 16.5]], true),
         }
     }
 }

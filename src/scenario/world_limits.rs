@@ -1,9 +1,9 @@
 //! Ranges of the `[world]` keys: coordinates and sizes within the largest world, mover
-//! speeds, counts (see [`super::limits`], whose helpers and constants these use).
+//! speeds, counts (with the helpers and constants of [`super::checks`]).
 
-use super::limits::{
-    MAX_MOVER_POINTS, MAX_MOVER_SPEED_M_S, MAX_MOVERS, MAX_OBSTACLES, Result, bad, closed,
-    coordinates, count, open_lo, size,
+use super::checks::{
+    MAX_MOVER_POINTS, MAX_MOVER_SPEED_M_S, MAX_MOVERS, MAX_OBSTACLES, Result, closed, coordinates,
+    count, field, open_lo, size,
 };
 use super::raw::{RawMotionKind, RawWorld};
 
@@ -113,7 +113,7 @@ fn mover(m: &super::raw::RawMoving, i: usize) -> Result<()> {
                 for (k, w) in points.windows(2).enumerate() {
                     let d = glam::DVec3::from_array(w[0]).distance(glam::DVec3::from_array(w[1]));
                     if d < 0.01 {
-                        return bad(
+                        return field(
                             format!("world.moving[{i}].points[{}]", k + 1),
                             format!(
                                 "is {d:e} m from the point before it; consecutive waypoints must be at least 0.01 m apart (each arrival is a turn the sampler must follow)"
@@ -144,7 +144,7 @@ fn mover(m: &super::raw::RawMoving, i: usize) -> Result<()> {
                 )?;
                 let rim = w.abs().to_radians() * m.orbit_radius.unwrap_or(0.0);
                 if rim > MAX_MOVER_SPEED_M_S {
-                    return bad(
+                    return field(
                         p("angular_speed_deg_s"),
                         format!(
                             "{w} °/s on orbit_radius {} m is a rim speed of {rim:.1} m/s, above the {MAX_MOVER_SPEED_M_S} m/s {speed_why}",

@@ -5,12 +5,11 @@ use skyrelay::mission::{
     CoordinatorEvent, LinkEvent, MissionParts, MissionPlanner, MissionSetup, MissionSummary,
     PlanningReport, RadioMessage, UavEvent,
 };
-use skyrelay::scenario::Scenario;
 
 /// The bundled scenario `scenarios/{name}.toml` with `--set` style overrides.
-pub fn scenario(name: &str, overrides: &[(&str, &str)]) -> Scenario {
+pub fn scenario(name: &str, overrides: &[(&str, &str)]) -> MissionSetup {
     let path = format!("{}/scenarios/{name}.toml", env!("CARGO_MANIFEST_DIR"));
-    Scenario::load_with_overrides(&path, overrides).expect("scenario loads")
+    skyrelay::scenario::load_with_overrides(&path, overrides).expect("scenario loads")
 }
 
 /// What one run produced, tick by tick, besides its summary.
@@ -25,7 +24,7 @@ pub struct EventRun {
 /// The bundled scenario `name` with `overrides`, planned and assembled before its first
 /// tick, and its planning report (for the summary).
 pub fn assembled(name: &str, overrides: &[(&str, &str)]) -> (MissionParts, PlanningReport) {
-    let setup = MissionSetup::from_scenario(&scenario(name, overrides));
+    let setup = scenario(name, overrides);
     let plan = MissionPlanner::new(&setup)
         .expect("planner")
         .plan_all()

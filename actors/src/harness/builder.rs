@@ -95,7 +95,7 @@ impl SimBuilder {
         })
     }
 
-    /// A mission built in code ([`MissionSetup::paper`], or [`MissionSetup::from_scenario`]
+    /// A mission built in code ([`MissionSetup::paper`], or a file loaded by `skyrelay::scenario::load`
     /// then changed); overrides do not apply to it (change its fields instead).
     pub fn from_setup(setup: MissionSetup) -> SimBuilder {
         Self::new(Source::Setup(Box::new(setup)))

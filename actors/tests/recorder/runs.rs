@@ -270,9 +270,8 @@ fn a_slow_lossy_relay_with_an_outage_records_plans_decisions_drops_delays_and_th
         "dropped in an outage: telemetry uav1",
     );
     // uav1 sends telemetry every lockstep tick: one drop per tick of the outage.
-    let tick_s = skyrelay::scenario::Scenario::load(&scenario)
+    let tick_s = skyrelay::scenario::load(&scenario)
         .expect("scenario loads")
-        .sim
         .lockstep_s;
     let outage_ticks = (1.5 / tick_s).round() as usize;
     assert_eq!(

@@ -1,10 +1,10 @@
 //! Tests of [`super`].
 
 use crate::fault::FaultKind;
-use crate::scenario::{Scenario, ScenarioError};
+use crate::scenario::{ScenarioError, from_toml_str, from_toml_with_overrides};
 
 fn faults(toml: &str) -> Result<Vec<crate::fault::Fault>, ScenarioError> {
-    Scenario::from_toml_str(toml, "t").map(|s| s.faults)
+    from_toml_str(toml, "t").map(|s| s.faults)
 }
 
 fn field_error(toml: &str) -> (String, String) {
@@ -166,7 +166,7 @@ fn bad_faults_name_their_field() {
 
 #[test]
 fn a_fault_can_be_added_with_set_on_a_file_without_faults() {
-    let s = Scenario::from_toml_with_overrides(
+    let s = from_toml_with_overrides(
         "",
         "t",
         &[

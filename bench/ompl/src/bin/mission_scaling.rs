@@ -14,7 +14,7 @@ mod scenes;
 
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
-use skyrelay::mission::run_setup_timed;
+use skyrelay::mission::run_plain_timed;
 
 const COUNTS: [usize; 4] = [10, 100, 300, 1000];
 const REPEATS: usize = 3;
@@ -33,7 +33,7 @@ fn main() {
             // The plain loop runs on this thread: its CPU time is the run's cost without the
             // time other processes took on the shared machine.
             let mut now = || bridge::thread_cpu_ms() * 1e-3;
-            let s = run_setup_timed(setup, &mut now).expect("mission runs");
+            let s = run_plain_timed(setup, &mut now).expect("mission runs");
             let planning_s = s.wall.planning_total_ms.unwrap_or(0.0) * 1e-3;
             let loop_s = s.wall.run_s.unwrap_or(0.0) - planning_s;
             best_loop_s[k] = best_loop_s[k].min(loop_s);

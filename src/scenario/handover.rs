@@ -1,0 +1,111 @@
+//! `[handover]`: the handover points (one per consecutive pair of UAVs, each free for a UAV
+//! centre), the transfer distance, the mid-air geometry and timings, and the defaults derived
+//! from other keys ([`derived_defaults`], the only place they are computed).
+
+use super::checks::{MAX_TIME_S, Result, TIME_WHY, check_free, field, open_lo, point, positive};
+use super::raw::{RawHandover, RawSim};
+use crate::mission::setup::{meet_offset_problem, worst_round_trip_s};
+use crate::mission::{HandoverSetup, LinkProfile};
+use crate::world::World;
+
+/// Base of the default shared-hold timeout, to which twice the slowest link's round trip is
+/// added [s].
+pub const SHARED_HOLD_TIMEOUT_BASE_S: f64 = 5.0;
+
+/// The values of `[handover]` that default to a function of other keys, as
+/// `(meet_offset_m, shared_hold_timeout_s)`: the file's own where given, else the meeting
+/// offset halfway between touching (`2 · sim.uav_radius_m`) and `dsync_m` [m], and the hold's
+/// timeout [`SHARED_HOLD_TIMEOUT_BASE_S`] plus twice the slowest link's round trip [s].
+pub(super) fn derived_defaults(h: &RawHandover, sim: &RawSim, links: &[LinkProfile]) -> (f64, f64) {
+    let meet_offset_m = h
+        .meet_offset_m
+        .unwrap_or(0.5 * (2.0 * sim.uav_radius_m + h.dsync_m));
+    let shared_hold_timeout_s = h
+        .shared_hold_timeout_s
+        .unwrap_or_else(|| SHARED_HOLD_TIMEOUT_BASE_S + 2.0 * worst_round_trip_s(links));
+    (meet_offset_m, shared_hold_timeout_s)
+}
+
+/// `[handover]` for `n_uavs` UAVs in `world` (`clearance_m`: `planner.clearance_m`), the
+/// derived defaults resolved against `sim` and the UAVs' `links`.
+pub(super) fn handover(
+    h: &RawHandover,
+    n_uavs: usize,
+    sim: &RawSim,
+    links: &[LinkProfile],
+    world: &World,
+    clearance_m: f64,
+) -> Result<HandoverSetup> {
+    let (raw_points, default_points) = h.points_or_default();
+    if raw_points.len() + 1 != n_uavs {
+        return field(
+            "handover.points",
+            format!(
+                "{n_uavs} UAVs need {} handover points (one per consecutive pair), got {}{}",
+                n_uavs - 1,
+                raw_points.len(),
+                if default_points { " (the default)" } else { "" }
+            ),
+        );
+    }
+    let points_ned = raw_points
+        .iter()
+        .enumerate()
+        .map(|(i, q)| {
+            let path = format!("handover.points[{i}]");
+            let p = point(&path, *q)?;
+            check_free(world, &path, p, clearance_m)?;
+            Ok(p)
+        })
+        .collect::<Result<Vec<_>>>()?;
+    positive("handover.dsync_m", h.dsync_m)?;
+    positive("handover.min_separation_m", h.min_separation_m)?;
+    let touch = 2.0 * sim.uav_radius_m;
+    if !(h.dsync_m > touch && h.dsync_m <= 10.0) {
+        return field(
+            "handover.dsync_m",
+            format!(
+                "must be > 2 × sim.uav_radius_m = {touch} m (closer than that the UAVs touch before the transfer triggers) and <= 10 m, got {}",
+                h.dsync_m
+            ),
+        );
+    }
+    // Refused in any mode (a relay does not use it, but a value given is a value meant).
+    if let Some(problem) = h
+        .meet_offset_m
+        .and_then(|offset| meet_offset_problem(offset, h.dsync_m, sim.uav_radius_m))
+    {
+        return field("handover.meet_offset_m", problem);
+    }
+    if let Some(timeout) = h.shared_hold_timeout_s {
+        open_lo(
+            "handover.shared_hold_timeout_s",
+            timeout,
+            0.0,
+            MAX_TIME_S,
+            " s",
+            TIME_WHY,
+        )?;
+    }
+    open_lo(
+        "handover.regrip_after_s",
+        h.regrip_after_s,
+        0.0,
+        60.0,
+        " s",
+        "a minute's wait after an aborted hold is the handover given up",
+    )?;
+    let (meet_offset_m, shared_hold_timeout_s) = derived_defaults(h, sim, links);
+    Ok(HandoverSetup {
+        points_ned,
+        mode: h.mode,
+        protocol: h.protocol,
+        dsync_m: h.dsync_m,
+        sync: h.sync,
+        inherit_mass: h.inherit_mass,
+        meet_offset_m,
+        min_separation_m: h.min_separation_m,
+        shared_hold_timeout_s,
+        regrip_after_s: h.regrip_after_s,
+    })
+}

@@ -1,0 +1,185 @@
+//! `[[uav]]`: the UAVs' names and homes, and each UAV's `[uav.vehicle]`, `[uav.control]`,
+//! `[uav.estimator]` merged key by key over the global sections, with the checks across UAVs
+//! that name the key which set a value.
+
+use super::ScenarioError;
+use super::checks::{MAX_UAVS, Result, check_free, count, field, point};
+use super::names::{name_or, printable_name};
+use super::raw::RawScenario;
+use super::sections;
+use crate::mission::UavSetup;
+use crate::world::World;
+
+/// The UAVs' names, in relay order (`uav1`, `uav2`, … for an unnamed one).
+pub(super) fn names(raw: &RawScenario) -> Result<Vec<String>> {
+    let raw_uavs = raw.uavs_or_default();
+    if raw_uavs.len() < 2 {
+        return field(
+            "uav",
+            format!(
+                "a relay needs at least 2 UAVs ([[uav]] entries), got {}",
+                raw_uavs.len()
+            ),
+        );
+    }
+    count("uav", raw_uavs.len(), 2, MAX_UAVS, "UAVs in the relay")?;
+    let names: Vec<String> = raw_uavs
+        .iter()
+        .enumerate()
+        .map(|(i, u)| name_or(&u.name, "uav", i))
+        .collect();
+    for (i, n) in names.iter().enumerate() {
+        if n.trim().is_empty() {
+            return field(format!("uav[{i}].name"), "must not be empty");
+        }
+        printable_name(&format!("uav[{i}].name"), n)?;
+        if let Some(j) = names[..i].iter().position(|m| m == n) {
+            return field(
+                format!("uav[{i}].name"),
+                format!("\"{n}\" is already the name of uav[{j}]"),
+            );
+        }
+    }
+    Ok(names)
+}
+
+/// The UAVs named `names`: homes free and apart, each UAV's sections merged and checked.
+pub(super) fn uavs(
+    raw: &RawScenario,
+    doc: &toml::Table,
+    names: &[String],
+    world: &World,
+) -> Result<Vec<UavSetup>> {
+    let clearance = raw.planner.clearance_m;
+    let (physics_rate_hz, control_rate_hz) = (raw.sim.physics_rate_hz, raw.sim.control_rate_hz);
+    let own_sections = raw.uav.is_some();
+    let mut uavs: Vec<UavSetup> = Vec::with_capacity(names.len());
+    for (i, u) in raw.uavs_or_default().iter().enumerate() {
+        let path = format!("uav[{i}].home");
+        let home_ned = point(&path, u.home)?;
+        check_free(world, &path, home_ned, clearance)?;
+        for (j, other) in uavs.iter().enumerate() {
+            let d = other.home_ned.distance(home_ned);
+            if d < 2.0 * clearance {
+                return field(
+                    &path,
+                    format!(
+                        "{d:.2} m from uav[{j}].home: homes must be at least 2 × planner.clearance_m = {} m apart",
+                        2.0 * clearance
+                    ),
+                );
+            }
+        }
+        let vehicle: crate::dynamics::QuadrotorParams = if own_sections {
+            per_uav_section(doc, i, "vehicle")?
+        } else {
+            raw.vehicle.clone()
+        };
+        sections::vehicle(&format!("uav[{i}].vehicle"), &vehicle)?;
+        let control: crate::control::ControllerConfig = if own_sections {
+            per_uav_section(doc, i, "control")?
+        } else {
+            raw.control
+        };
+        sections::control(&format!("uav[{i}].control"), &control, control_rate_hz)?;
+        let estimator: crate::estimate::EstimatorConfig = if own_sections {
+            per_uav_section(doc, i, "estimator")?
+        } else {
+            raw.estimator
+        };
+        sections::estimator(&format!("uav[{i}].estimator"), &estimator, physics_rate_hz)?;
+        if let Some(first) = uavs.first() {
+            same_sample_time(doc, i, &estimator, first.estimator.sample_time_s)?;
+        }
+        uavs.push(UavSetup {
+            name: names[i].clone(),
+            home_ned,
+            vehicle,
+            control,
+            estimator,
+        });
+    }
+    Ok(uavs)
+}
+
+/// Deep-merges `over` into `base` (tables recursively, other values replaced).
+fn merge(base: &mut toml::Table, over: &toml::Table) {
+    for (k, v) in over {
+        match (base.get_mut(k), v) {
+            (Some(toml::Value::Table(b)), toml::Value::Table(o)) => merge(b, o),
+            _ => {
+                base.insert(k.clone(), v.clone());
+            }
+        }
+    }
+}
+
+/// The `section` of UAV `i`: the global section with `[uav.section]` merged over it.
+fn per_uav_section<T: serde::de::DeserializeOwned>(
+    doc: &toml::Table,
+    i: usize,
+    section: &str,
+) -> Result<T> {
+    let mut merged = doc
+        .get(section)
+        .and_then(toml::Value::as_table)
+        .cloned()
+        .unwrap_or_default();
+    let over = doc
+        .get("uav")
+        .and_then(toml::Value::as_array)
+        .and_then(|a| a.get(i))
+        .and_then(|u| u.get(section))
+        .and_then(toml::Value::as_table);
+    if let Some(over) = over {
+        merge(&mut merged, over);
+    }
+    toml::Value::Table(merged)
+        .try_into()
+        .map_err(|e: toml::de::Error| {
+            ScenarioError::field(format!("uav[{i}].{section}"), e.message().trim().to_owned())
+        })
+}
+
+/// The key that sets UAV `i`'s `estimator.sample_time_s`: its own `[uav.estimator]`, else
+/// the global `[estimator]`.
+pub(super) fn sample_time_key(doc: &toml::Table, i: usize) -> String {
+    let own = doc
+        .get("uav")
+        .and_then(toml::Value::as_array)
+        .and_then(|a| a.get(i))
+        .and_then(|u| u.get("estimator"))
+        .and_then(|e| e.get("sample_time_s"))
+        .is_some();
+    if own {
+        format!("uav[{i}].estimator.sample_time_s")
+    } else {
+        "estimator.sample_time_s".to_owned()
+    }
+}
+
+/// Every UAV's estimator samples at the first one's rate (the schedule steps them on one
+/// grid); the error names the key that made UAV `i` differ.
+fn same_sample_time(
+    doc: &toml::Table,
+    i: usize,
+    estimator_i: &crate::estimate::EstimatorConfig,
+    ts0: f64,
+) -> Result<()> {
+    if estimator_i.sample_time_s == ts0 {
+        return Ok(());
+    }
+    let (key_i, key_0) = (sample_time_key(doc, i), sample_time_key(doc, 0));
+    // Name the per-UAV override that caused the difference (uav[0]'s if uav[i] has none).
+    let (path, other, other_s, this_s) = if key_i.starts_with("uav[") {
+        (key_i, key_0, ts0, estimator_i.sample_time_s)
+    } else {
+        (key_0, key_i, estimator_i.sample_time_s, ts0)
+    };
+    field(
+        path,
+        format!(
+            "{this_s} s differs from {other} = {other_s} s: every UAV's estimator must sample at the same rate (the lockstep schedule steps them together)"
+        ),
+    )
+}
