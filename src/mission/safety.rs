@@ -19,7 +19,7 @@
 //!   than [`BOUNDS_TOLERANCE_M`];
 //! * another UAV: the two spheres overlap; for a mid-air giver and receiver while both are in
 //!   the handover zone, their centres come closer than `handover.min_separation_m` (they are
-//!   meant to be within `dsync_m` of each other there).
+//!   meant to be within the transfer distance of each other there).
 
 use std::collections::BTreeMap;
 

@@ -1,12 +1,43 @@
 //! `[comms]`: the radio of every UAV (the `[comms]` values, a UAV's `[[comms.link]]` over
 //! them) and its `[[comms.outage]]` windows.
 
+use serde::Deserialize;
+
 use super::ScenarioError;
 use super::checks::{
     MAX_OUTAGES, MAX_TIME_S, Result, TIME_WHY, closed, count, field, non_negative, probability,
 };
-use super::raw::RawComms;
 use crate::mission::LinkProfile;
+
+/// `[comms]`.
+#[derive(Debug, Clone, Default, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub(crate) struct RawComms {
+    pub latency_s: f64,
+    pub jitter_s: f64,
+    pub loss: f64,
+    pub link: Vec<RawLink>,
+    pub outage: Vec<RawOutage>,
+}
+
+/// `[[comms.link]]`: one UAV's radio, overriding the `[comms]` values it names.
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub(crate) struct RawLink {
+    pub uav: String,
+    pub latency_s: Option<f64>,
+    pub jitter_s: Option<f64>,
+    pub loss: Option<f64>,
+}
+
+/// `[[comms.outage]]`: a UAV's radio is silent (every message lost) in `[from_s, to_s)`.
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub(crate) struct RawOutage {
+    pub uav: String,
+    pub from_s: f64,
+    pub to_s: f64,
+}
 
 /// Why a delay is at most a minute.
 const RADIO_WHY: &str = "a one-way radio delay of a minute has lost the link";

@@ -2,11 +2,56 @@
 //! centre), the transfer distance, the mid-air geometry and timings, and the defaults derived
 //! from other keys ([`derived_defaults`], the only place they are computed).
 
+use serde::Deserialize;
+
 use super::checks::{MAX_TIME_S, Result, TIME_WHY, check_free, field, open_lo, point, positive};
-use super::raw::{RawHandover, RawSim};
+use super::sim::RawSim;
 use crate::mission::setup::{meet_offset_problem, worst_round_trip_s};
-use crate::mission::{HandoverSetup, LinkProfile};
+use crate::mission::{HandoverMode, HandoverProtocol, HandoverSetup, LinkProfile, SyncRule};
 use crate::world::World;
+
+/// `[handover]`.
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub(crate) struct RawHandover {
+    pub points: Option<Vec<[f64; 3]>>,
+    pub mode: HandoverMode,
+    pub protocol: HandoverProtocol,
+    pub dsync_m: f64,
+    pub sync: SyncRule,
+    pub inherit_mass: bool,
+    pub meet_offset_m: Option<f64>,
+    pub min_separation_m: f64,
+    pub shared_hold_timeout_s: Option<f64>,
+    pub regrip_after_s: f64,
+}
+
+impl Default for RawHandover {
+    fn default() -> Self {
+        Self {
+            points: None,
+            mode: HandoverMode::default(),
+            protocol: HandoverProtocol::default(),
+            dsync_m: 0.5,
+            sync: SyncRule::default(),
+            inherit_mass: true,
+            meet_offset_m: None,
+            min_separation_m: 0.3,
+            shared_hold_timeout_s: None,
+            regrip_after_s: 2.0,
+        }
+    }
+}
+
+impl RawHandover {
+    /// `points` (ENU), or the report's one handover point; `true` when it is the default.
+    pub fn points_or_default(&self) -> (Vec<[f64; 3]>, bool) {
+        match &self.points {
+            Some(points) => (points.clone(), false),
+            None => (vec![[10.0, 15.0, 16.5]], true),
+        }
+    }
+}
 
 /// Base of the default shared-hold timeout, to which twice the slowest link's round trip is
 /// added [s].
@@ -108,4 +153,29 @@ pub(super) fn handover(
         shared_hold_timeout_s,
         regrip_after_s: h.regrip_after_s,
     })
+}
+
+#[cfg(test)]
+mod tests {
+    #[test]
+    fn derived_defaults_are_computed_from_the_keys_they_follow() {
+        // Meeting offset halfway between touching (2 × 0.2 m) and dsync.
+        let s = super::super::from_toml_str("[handover]\ndsync_m = 0.8\n", "t").expect("valid");
+        assert!((s.handover.meet_offset_m - 0.6).abs() < 1e-12);
+        // Hold timeout: 5 s plus twice the slowest round trip, 2 (0.3 + 0.1) s.
+        let s = super::super::from_toml_str(
+            "[comms]\nlatency_s = 0.1\n[[comms.link]]\nuav = \"uav2\"\nlatency_s = 0.2\njitter_s = 0.1\n",
+            "t",
+        )
+        .expect("valid");
+        assert!((s.handover.shared_hold_timeout_s - 6.2).abs() < 1e-12);
+        // Given values are kept.
+        let s = super::super::from_toml_str(
+            "[handover]\nmeet_offset_m = 0.42\nshared_hold_timeout_s = 9\n",
+            "t",
+        )
+        .expect("valid");
+        assert_eq!(s.handover.meet_offset_m, 0.42);
+        assert_eq!(s.handover.shared_hold_timeout_s, 9.0);
+    }
 }

@@ -219,28 +219,6 @@ mod tests {
     }
 
     #[test]
-    fn derived_defaults_are_computed_from_the_keys_they_follow() {
-        // Meeting offset halfway between touching (2 × 0.2 m) and dsync.
-        let s = from_toml_str("[handover]\ndsync_m = 0.8\n", "t").expect("valid");
-        assert!((s.handover.meet_offset_m - 0.6).abs() < 1e-12);
-        // Hold timeout: 5 s plus twice the slowest round trip, 2 (0.3 + 0.1) s.
-        let s = from_toml_str(
-            "[comms]\nlatency_s = 0.1\n[[comms.link]]\nuav = \"uav2\"\nlatency_s = 0.2\njitter_s = 0.1\n",
-            "t",
-        )
-        .expect("valid");
-        assert!((s.handover.shared_hold_timeout_s - 6.2).abs() < 1e-12);
-        // Given values are kept.
-        let s = from_toml_str(
-            "[handover]\nmeet_offset_m = 0.42\nshared_hold_timeout_s = 9\n",
-            "t",
-        )
-        .expect("valid");
-        assert_eq!(s.handover.meet_offset_m, 0.42);
-        assert_eq!(s.handover.shared_hold_timeout_s, 9.0);
-    }
-
-    #[test]
     fn attach_radius_is_below_the_no_estimator_sag() {
         let s = from_toml_str("", "defaults").expect("valid");
         let sag = s.no_estimator_sag_m(0);

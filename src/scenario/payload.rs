@@ -2,10 +2,33 @@
 //! points (ENU in the file, NED out), each free for a UAV centre.
 
 use glam::DVec3;
+use serde::Deserialize;
 
 use super::checks::{Result, check_free, closed, field, non_negative, open_lo, point, positive};
-use super::raw::RawPayload;
 use crate::world::World;
+
+/// `[payload]`.
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub(crate) struct RawPayload {
+    pub mass_kg: f64,
+    pub pickup: [f64; 3],
+    pub drop: [f64; 3],
+    pub attach_radius_m: f64,
+    pub lift_m: f64,
+}
+
+impl Default for RawPayload {
+    fn default() -> Self {
+        Self {
+            mass_kg: 0.1,
+            pickup: [17.0, 10.0, 14.5],
+            drop: [10.0, 3.0, 12.5],
+            attach_radius_m: 0.3,
+            lift_m: 0.05,
+        }
+    }
+}
 
 /// The payload's two points, NED [m]; its other values the mission copies as they are.
 pub(super) struct PayloadPoints {

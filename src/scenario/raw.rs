@@ -6,18 +6,26 @@
 //! checks values. The embedded `[planner]`, `[trajectory]`, `[vehicle]`, … sections are the
 //! owning modules' config types directly.
 //!
-//! **The defaults live here, and only here**: every key's default is this file's serde
-//! default (the `Default` impls below, the owning modules' for their sections), so the empty
-//! file is the paper's mission and `MissionSetup::paper()` is that file parsed. The defaults
-//! that are functions of other keys (the mid-air meeting offset, the shared hold's timeout)
-//! are `Option`s here, resolved once by `handover::derived_defaults`.
+//! **One set of defaults**: every key's default is the serde default of the parsed file's
+//! structs: this file's for the whole file, `[world]` and `[[faults]]`, each room's for its
+//! own section (`sim.rs` `RawSim`, `payload.rs` `RawPayload`, `uavs.rs` `RawUav` and the
+//! report's two UAVs, `handover.rs` `RawHandover`, `comms.rs` `RawComms`), the owning modules'
+//! for theirs (`[planner]`, …). So the empty file is the paper's mission and
+//! `MissionSetup::paper()` is that file parsed. The defaults that are functions of other keys
+//! (the mid-air meeting offset, the shared hold's timeout) are `Option`s, resolved once by
+//! `handover::derived_defaults`.
 
 use serde::Deserialize;
+
+use super::comms::RawComms;
+use super::handover::RawHandover;
+use super::payload::RawPayload;
+use super::sim::RawSim;
+use super::uavs::RawUav;
 
 use crate::control::ControllerConfig;
 use crate::dynamics::QuadrotorParams;
 use crate::estimate::EstimatorConfig;
-use crate::mission::{HandoverMode, HandoverProtocol, SyncRule};
 use crate::plan::PlannerConfig;
 use crate::trajectory::TrajectoryConfig;
 
@@ -49,53 +57,6 @@ impl RawScenario {
     /// `seed`, or its default.
     pub fn seed_or_default(&self) -> u64 {
         self.seed.unwrap_or(DEFAULT_SEED)
-    }
-
-    /// The `[[uav]]` entries, or the report's two (`takeoff`, `takeoff2`) when there are none.
-    pub fn uavs_or_default(&self) -> Vec<RawUav> {
-        self.uav.clone().unwrap_or_else(|| {
-            [("uav1", [0.0, 0.0, 0.5]), ("uav2", [0.0, 20.0, 0.5])]
-                .into_iter()
-                .map(|(name, home)| RawUav {
-                    name: Some(name.into()),
-                    home,
-                    vehicle: None,
-                    control: None,
-                    estimator: None,
-                })
-                .collect()
-        })
-    }
-}
-
-/// `[sim]`.
-#[derive(Debug, Clone, Deserialize)]
-#[serde(deny_unknown_fields, default)]
-pub(crate) struct RawSim {
-    pub time_limit_s: f64,
-    pub physics_rate_hz: u32,
-    pub control_rate_hz: u32,
-    pub record_rate_hz: u32,
-    pub lockstep_s: f64,
-    pub uav_radius_m: f64,
-    pub mover_horizon_s: f64,
-    pub replan_after_s: f64,
-    pub deconflict: bool,
-}
-
-impl Default for RawSim {
-    fn default() -> Self {
-        Self {
-            time_limit_s: 400.0,
-            physics_rate_hz: 1000,
-            control_rate_hz: 1000,
-            record_rate_hz: 50,
-            lockstep_s: 0.05,
-            uav_radius_m: 0.2,
-            mover_horizon_s: 3.0,
-            replan_after_s: 5.0,
-            deconflict: true,
-        }
     }
 }
 
@@ -206,124 +167,6 @@ pub(crate) struct RawMoving {
     pub orbit_radius: Option<f64>,
     pub angular_speed_deg_s: Option<f64>,
     pub phase_deg: Option<f64>,
-}
-
-/// `[payload]`.
-#[derive(Debug, Clone, Deserialize)]
-#[serde(deny_unknown_fields, default)]
-pub(crate) struct RawPayload {
-    pub mass_kg: f64,
-    pub pickup: [f64; 3],
-    pub drop: [f64; 3],
-    pub attach_radius_m: f64,
-    pub lift_m: f64,
-}
-
-impl Default for RawPayload {
-    fn default() -> Self {
-        Self {
-            mass_kg: 0.1,
-            pickup: [17.0, 10.0, 14.5],
-            drop: [10.0, 3.0, 12.5],
-            attach_radius_m: 0.3,
-            lift_m: 0.05,
-        }
-    }
-}
-
-/// `[[uav]]`. The per-UAV sections are parsed here only to check their keys and types; the
-/// values are merged key by key over the global sections in validation.
-#[derive(Debug, Clone, Deserialize)]
-#[serde(deny_unknown_fields)]
-pub(crate) struct RawUav {
-    pub name: Option<String>,
-    pub home: [f64; 3],
-    /// Read only to check keys and types with their line and column; the value used is the
-    /// key-by-key merge done in validation.
-    #[serde(default)]
-    #[allow(dead_code)]
-    pub vehicle: Option<QuadrotorParams>,
-    /// As `vehicle`, for `[control]`.
-    #[serde(default)]
-    #[allow(dead_code)]
-    pub control: Option<ControllerConfig>,
-    /// As `vehicle`, for `[estimator]` (e.g. one UAV without estimator).
-    #[serde(default)]
-    #[allow(dead_code)]
-    pub estimator: Option<EstimatorConfig>,
-}
-
-/// `[handover]`.
-#[derive(Debug, Clone, Deserialize)]
-#[serde(deny_unknown_fields, default)]
-pub(crate) struct RawHandover {
-    pub points: Option<Vec<[f64; 3]>>,
-    pub mode: HandoverMode,
-    pub protocol: HandoverProtocol,
-    pub dsync_m: f64,
-    pub sync: SyncRule,
-    pub inherit_mass: bool,
-    pub meet_offset_m: Option<f64>,
-    pub min_separation_m: f64,
-    pub shared_hold_timeout_s: Option<f64>,
-    pub regrip_after_s: f64,
-}
-
-impl Default for RawHandover {
-    fn default() -> Self {
-        Self {
-            points: None,
-            mode: HandoverMode::default(),
-            protocol: HandoverProtocol::default(),
-            dsync_m: 0.5,
-            sync: SyncRule::default(),
-            inherit_mass: true,
-            meet_offset_m: None,
-            min_separation_m: 0.3,
-            shared_hold_timeout_s: None,
-            regrip_after_s: 2.0,
-        }
-    }
-}
-
-impl RawHandover {
-    /// `points` (ENU), or the report's one handover point; `true` when it is the default.
-    pub fn points_or_default(&self) -> (Vec<[f64; 3]>, bool) {
-        match &self.points {
-            Some(points) => (points.clone(), false),
-            None => (vec![[10.0, 15.0, 16.5]], true),
-        }
-    }
-}
-
-/// `[comms]`.
-#[derive(Debug, Clone, Default, Deserialize)]
-#[serde(deny_unknown_fields, default)]
-pub(crate) struct RawComms {
-    pub latency_s: f64,
-    pub jitter_s: f64,
-    pub loss: f64,
-    pub link: Vec<RawLink>,
-    pub outage: Vec<RawOutage>,
-}
-
-/// `[[comms.link]]`: one UAV's radio, overriding the `[comms]` values it names.
-#[derive(Debug, Clone, Deserialize)]
-#[serde(deny_unknown_fields)]
-pub(crate) struct RawLink {
-    pub uav: String,
-    pub latency_s: Option<f64>,
-    pub jitter_s: Option<f64>,
-    pub loss: Option<f64>,
-}
-
-/// `[[comms.outage]]`: a UAV's radio is silent (every message lost) in `[from_s, to_s)`.
-#[derive(Debug, Clone, Deserialize)]
-#[serde(deny_unknown_fields)]
-pub(crate) struct RawOutage {
-    pub uav: String,
-    pub from_s: f64,
-    pub to_s: f64,
 }
 
 /// `[[faults]]`: one fault. One flat table for every kind, so that a misspelt key is a parse

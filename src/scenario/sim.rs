@@ -1,11 +1,43 @@
 //! `[sim]`: the clock's grid (rates dividing the physics rate, a tick of whole physics steps)
 //! and the ranges and work budgets of a run.
 
+use serde::Deserialize;
+
 use super::checks::{
     MAX_PHYSICS_STEPS, MAX_TICKS, MAX_TIME_S, Result, TIME_WHY, closed, field, non_negative,
     open_lo, positive,
 };
-use super::raw::RawSim;
+
+/// `[sim]`.
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub(crate) struct RawSim {
+    pub time_limit_s: f64,
+    pub physics_rate_hz: u32,
+    pub control_rate_hz: u32,
+    pub record_rate_hz: u32,
+    pub lockstep_s: f64,
+    pub uav_radius_m: f64,
+    pub mover_horizon_s: f64,
+    pub replan_after_s: f64,
+    pub deconflict: bool,
+}
+
+impl Default for RawSim {
+    fn default() -> Self {
+        Self {
+            time_limit_s: 400.0,
+            physics_rate_hz: 1000,
+            control_rate_hz: 1000,
+            record_rate_hz: 50,
+            lockstep_s: 0.05,
+            uav_radius_m: 0.2,
+            mover_horizon_s: 3.0,
+            replan_after_s: 5.0,
+            deconflict: true,
+        }
+    }
+}
 
 /// Checks `[sim]`; the mission copies its values as they are.
 pub(super) fn sim(raw: &RawSim) -> Result<()> {

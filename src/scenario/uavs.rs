@@ -2,17 +2,64 @@
 //! `[uav.estimator]` merged key by key over the global sections, with the checks across UAVs
 //! that name the key which set a value.
 
+use serde::Deserialize;
+
 use super::ScenarioError;
 use super::checks::{MAX_UAVS, Result, check_free, count, field, point};
 use super::names::{name_or, printable_name};
-use super::raw::RawScenario;
 use super::sections;
+use super::sim::RawSim;
+use crate::control::ControllerConfig;
+use crate::dynamics::QuadrotorParams;
+use crate::estimate::EstimatorConfig;
 use crate::mission::UavSetup;
 use crate::world::World;
 
+/// `[[uav]]`. The per-UAV sections are parsed here only to check their keys and types; the
+/// values are merged key by key over the global sections in validation.
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub(crate) struct RawUav {
+    pub name: Option<String>,
+    pub home: [f64; 3],
+    /// Read only to check keys and types with their line and column; the value used is the
+    /// key-by-key merge done in validation.
+    #[serde(default)]
+    #[allow(dead_code)]
+    pub vehicle: Option<QuadrotorParams>,
+    /// As `vehicle`, for `[control]`.
+    #[serde(default)]
+    #[allow(dead_code)]
+    pub control: Option<ControllerConfig>,
+    /// As `vehicle`, for `[estimator]` (e.g. one UAV without estimator).
+    #[serde(default)]
+    #[allow(dead_code)]
+    pub estimator: Option<EstimatorConfig>,
+}
+
+/// The `[[uav]]` entries (`uav`), or the report's two (`takeoff`, `takeoff2`) when the file
+/// has none.
+fn uavs_or_default(uav: Option<&[RawUav]>) -> Vec<RawUav> {
+    uav.map_or_else(
+        || {
+            [("uav1", [0.0, 0.0, 0.5]), ("uav2", [0.0, 20.0, 0.5])]
+                .into_iter()
+                .map(|(name, home)| RawUav {
+                    name: Some(name.into()),
+                    home,
+                    vehicle: None,
+                    control: None,
+                    estimator: None,
+                })
+                .collect()
+        },
+        <[RawUav]>::to_vec,
+    )
+}
+
 /// The UAVs' names, in relay order (`uav1`, `uav2`, … for an unnamed one).
-pub(super) fn names(raw: &RawScenario) -> Result<Vec<String>> {
-    let raw_uavs = raw.uavs_or_default();
+pub(super) fn names(uav: Option<&[RawUav]>) -> Result<Vec<String>> {
+    let raw_uavs = uavs_or_default(uav);
     if raw_uavs.len() < 2 {
         return field(
             "uav",
@@ -43,18 +90,29 @@ pub(super) fn names(raw: &RawScenario) -> Result<Vec<String>> {
     Ok(names)
 }
 
-/// The UAVs named `names`: homes free and apart, each UAV's sections merged and checked.
+/// The global `[vehicle]`, `[control]` and `[estimator]` a UAV's own sections merge over.
+pub(super) struct GlobalSections<'a> {
+    pub vehicle: &'a QuadrotorParams,
+    pub control: &'a ControllerConfig,
+    pub estimator: &'a EstimatorConfig,
+}
+
+/// The UAVs of `uav` (the file's `[[uav]]`, `doc` its document), named `names`, in `world`
+/// (`clearance`: `planner.clearance_m`): homes free and apart, each UAV's sections merged
+/// over `global` and checked.
 pub(super) fn uavs(
-    raw: &RawScenario,
+    uav: Option<&[RawUav]>,
     doc: &toml::Table,
     names: &[String],
+    global: &GlobalSections<'_>,
+    sim: &RawSim,
     world: &World,
+    clearance: f64,
 ) -> Result<Vec<UavSetup>> {
-    let clearance = raw.planner.clearance_m;
-    let (physics_rate_hz, control_rate_hz) = (raw.sim.physics_rate_hz, raw.sim.control_rate_hz);
-    let own_sections = raw.uav.is_some();
+    let (physics_rate_hz, control_rate_hz) = (sim.physics_rate_hz, sim.control_rate_hz);
+    let own_sections = uav.is_some();
     let mut uavs: Vec<UavSetup> = Vec::with_capacity(names.len());
-    for (i, u) in raw.uavs_or_default().iter().enumerate() {
+    for (i, u) in uavs_or_default(uav).iter().enumerate() {
         let path = format!("uav[{i}].home");
         let home_ned = point(&path, u.home)?;
         check_free(world, &path, home_ned, clearance)?;
@@ -70,22 +128,22 @@ pub(super) fn uavs(
                 );
             }
         }
-        let vehicle: crate::dynamics::QuadrotorParams = if own_sections {
+        let vehicle: QuadrotorParams = if own_sections {
             per_uav_section(doc, i, "vehicle")?
         } else {
-            raw.vehicle.clone()
+            global.vehicle.clone()
         };
         sections::vehicle(&format!("uav[{i}].vehicle"), &vehicle)?;
-        let control: crate::control::ControllerConfig = if own_sections {
+        let control: ControllerConfig = if own_sections {
             per_uav_section(doc, i, "control")?
         } else {
-            raw.control
+            *global.control
         };
         sections::control(&format!("uav[{i}].control"), &control, control_rate_hz)?;
-        let estimator: crate::estimate::EstimatorConfig = if own_sections {
+        let estimator: EstimatorConfig = if own_sections {
             per_uav_section(doc, i, "estimator")?
         } else {
-            raw.estimator
+            *global.estimator
         };
         sections::estimator(&format!("uav[{i}].estimator"), &estimator, physics_rate_hz)?;
         if let Some(first) = uavs.first() {

@@ -34,7 +34,7 @@ pub(super) fn validate(
     let world = super::world::world(&raw.world)?;
     let clearance_m = raw.planner.clearance_m;
     let payload = super::payload::payload(&raw.payload, &world, clearance_m)?;
-    let names = super::uavs::names(&raw)?;
+    let names = super::uavs::names(raw.uav.as_deref())?;
     let links = super::comms::links(&raw.comms, &names)?;
     let handover = super::handover::handover(
         &raw.handover,
@@ -44,7 +44,20 @@ pub(super) fn validate(
         &world,
         clearance_m,
     )?;
-    let uavs = super::uavs::uavs(&raw, doc, &names, &world)?;
+    let global = super::uavs::GlobalSections {
+        vehicle: &raw.vehicle,
+        control: &raw.control,
+        estimator: &raw.estimator,
+    };
+    let uavs = super::uavs::uavs(
+        raw.uav.as_deref(),
+        doc,
+        &names,
+        &global,
+        &raw.sim,
+        &world,
+        clearance_m,
+    )?;
     let faults = super::faults::validate(&raw.faults, &names)?;
     if let Some(name) = &raw.name {
         printable_name("name", name)?;
