@@ -3,7 +3,7 @@
 //! * The corpus `tests/bad-scenarios/NNN-what.toml`: each file says in its header what it
 //!   is, the exit code `skyrelay` must give (`# expect: 2` bad input, `# expect: 1` a legal
 //!   mission that cannot be planned or flown) and a substring of the message
-//!   (`# message: …`). Exit 2 files must be refused by [`Scenario::load`] with the message;
+//!   (`# message: …`). Exit 2 files must be refused by `skyrelay::scenario::load` with the message;
 //!   exit 1 files must load and then fail (a planning error, or a failed outcome) with it.
 //!   `actors/tests/cli.rs` checks the same files through the binary's exit codes. Every
 //!   exit 2 message starts with `file:line:col: ` and names the file's own key, never a

@@ -11,8 +11,7 @@ use skyrelay::mission::{
 
 fn setup(name: &str, overrides: &[(&str, &str)]) -> MissionSetup {
     let path = format!("{}/scenarios/{name}.toml", env!("CARGO_MANIFEST_DIR"));
-    let sc = skyrelay::scenario::load_with_overrides(&path, overrides).expect("scenario loads");
-    sc
+    skyrelay::scenario::load_with_overrides(&path, overrides).expect("scenario loads")
 }
 
 fn run(name: &str, overrides: &[(&str, &str)]) -> MissionSummary {

@@ -111,8 +111,7 @@ fn grid_and_brute_force_give_the_same_plans_on_every_scenarios_mission_legs() {
     files.sort();
     assert!(files.len() >= 5);
     for f in files {
-        let scenario = skyrelay::scenario::load(&f).expect("scenario");
-        let setup = scenario;
+        let setup = skyrelay::scenario::load(&f).expect("scenario");
         let planner = MissionPlanner::new(&setup).expect("planner");
         for id in planner.legs() {
             let (world, start, goal) = planner.leg_query(id);
