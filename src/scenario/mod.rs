@@ -167,7 +167,6 @@ impl MissionSetup {
     /// The report's mission (test 1) in the reconstructed paper scene with every default: the
     /// empty scenario file, named `paper-test1` (seed 1, an ideal radio: no latency).
     pub fn paper() -> MissionSetup {
-        #[allow(clippy::expect_used)]
         from_toml_str("", "paper-test1").expect("the empty scenario file is valid (tested)")
     }
 }
