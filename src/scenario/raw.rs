@@ -2,11 +2,26 @@
 //!
 //! Stage one of two (as in ripgrep's `LowArgs` → `HiArgs`): serde only checks names and
 //! types here (`deny_unknown_fields` everywhere, so a misspelt key is an error with its line
-//! and column); [`super::validate`] turns this into a [`super::Scenario`] and checks values.
-//! The embedded `[planner]`, `[trajectory]`, `[vehicle]`, … sections are the owning modules'
-//! config types directly.
+//! and column); [`super::validate`] turns this into the [`crate::mission::MissionSetup`] and
+//! checks values. The embedded `[planner]`, `[trajectory]`, `[vehicle]`, … sections are the
+//! owning modules' config types directly.
+//!
+//! **One set of defaults**: every key's default is the serde default of the parsed file's
+//! structs: this file's for the whole file, `[world]` and `[[faults]]`, each room's for its
+//! own section (`sim.rs` `RawSim`, `payload.rs` `RawPayload`, `uavs.rs` `RawUav` and the
+//! report's two UAVs, `handover.rs` `RawHandover`, `comms.rs` `RawComms`), the owning modules'
+//! for theirs (`[planner]`, …). So the empty file is the paper's mission and
+//! `MissionSetup::paper()` is that file parsed. The defaults that are functions of other keys
+//! (the mid-air meeting offset, the shared hold's timeout) are `Option`s, resolved once by
+//! `handover::derived_defaults`.
 
 use serde::Deserialize;
+
+use super::comms::RawComms;
+use super::handover::RawHandover;
+use super::payload::RawPayload;
+use super::sim::RawSim;
+use super::uavs::RawUav;
 
 use crate::control::ControllerConfig;
 use crate::dynamics::QuadrotorParams;
@@ -35,34 +50,13 @@ pub(crate) struct RawScenario {
     pub faults: Vec<RawFault>,
 }
 
-/// `[sim]`.
-#[derive(Debug, Clone, Deserialize)]
-#[serde(deny_unknown_fields, default)]
-pub(crate) struct RawSim {
-    pub time_limit_s: f64,
-    pub physics_rate_hz: u32,
-    pub control_rate_hz: u32,
-    pub record_rate_hz: u32,
-    pub lockstep_s: f64,
-    pub uav_radius_m: f64,
-    pub mover_horizon_s: f64,
-    pub replan_after_s: f64,
-    pub deconflict: bool,
-}
+/// The seed of a file without `seed`.
+const DEFAULT_SEED: u64 = 1;
 
-impl Default for RawSim {
-    fn default() -> Self {
-        Self {
-            time_limit_s: 400.0,
-            physics_rate_hz: 1000,
-            control_rate_hz: 1000,
-            record_rate_hz: 50,
-            lockstep_s: 0.05,
-            uav_radius_m: 0.2,
-            mover_horizon_s: 3.0,
-            replan_after_s: 5.0,
-            deconflict: true,
-        }
+impl RawScenario {
+    /// `seed`, or its default.
+    pub fn seed_or_default(&self) -> u64 {
+        self.seed.unwrap_or(DEFAULT_SEED)
     }
 }
 
@@ -173,114 +167,6 @@ pub(crate) struct RawMoving {
     pub orbit_radius: Option<f64>,
     pub angular_speed_deg_s: Option<f64>,
     pub phase_deg: Option<f64>,
-}
-
-/// `[payload]`.
-#[derive(Debug, Clone, Deserialize)]
-#[serde(deny_unknown_fields, default)]
-pub(crate) struct RawPayload {
-    pub mass_kg: f64,
-    pub pickup: [f64; 3],
-    pub drop: [f64; 3],
-    pub attach_radius_m: f64,
-    pub lift_m: f64,
-}
-
-impl Default for RawPayload {
-    fn default() -> Self {
-        Self {
-            mass_kg: 0.1,
-            pickup: [17.0, 10.0, 14.5],
-            drop: [10.0, 3.0, 12.5],
-            attach_radius_m: 0.3,
-            lift_m: 0.05,
-        }
-    }
-}
-
-/// `[[uav]]`. The per-UAV sections are parsed here only to check their keys and types; the
-/// values are merged key by key over the global sections in validation.
-#[derive(Debug, Clone, Deserialize)]
-#[serde(deny_unknown_fields)]
-pub(crate) struct RawUav {
-    pub name: Option<String>,
-    pub home: [f64; 3],
-    /// Read only to check keys and types with their line and column; the value used is the
-    /// key-by-key merge done in validation.
-    #[serde(default)]
-    #[allow(dead_code)]
-    pub vehicle: Option<QuadrotorParams>,
-    /// As `vehicle`, for `[control]`.
-    #[serde(default)]
-    #[allow(dead_code)]
-    pub control: Option<ControllerConfig>,
-    /// As `vehicle`, for `[estimator]` (e.g. one UAV without estimator).
-    #[serde(default)]
-    #[allow(dead_code)]
-    pub estimator: Option<EstimatorConfig>,
-}
-
-/// `[handover]`.
-#[derive(Debug, Clone, Deserialize)]
-#[serde(deny_unknown_fields, default)]
-pub(crate) struct RawHandover {
-    pub points: Option<Vec<[f64; 3]>>,
-    pub mode: super::HandoverMode,
-    pub protocol: super::HandoverProtocol,
-    pub dsync_m: f64,
-    pub sync: super::HandoverSync,
-    pub inherit_mass: bool,
-    pub meet_offset_m: Option<f64>,
-    pub min_separation_m: f64,
-    pub shared_hold_timeout_s: Option<f64>,
-    pub regrip_after_s: f64,
-}
-
-impl Default for RawHandover {
-    fn default() -> Self {
-        Self {
-            points: None,
-            mode: super::HandoverMode::default(),
-            protocol: super::HandoverProtocol::default(),
-            dsync_m: 0.5,
-            sync: super::HandoverSync::default(),
-            inherit_mass: true,
-            meet_offset_m: None,
-            min_separation_m: 0.3,
-            shared_hold_timeout_s: None,
-            regrip_after_s: 2.0,
-        }
-    }
-}
-
-/// `[comms]`.
-#[derive(Debug, Clone, Default, Deserialize)]
-#[serde(deny_unknown_fields, default)]
-pub(crate) struct RawComms {
-    pub latency_s: f64,
-    pub jitter_s: f64,
-    pub loss: f64,
-    pub link: Vec<RawLink>,
-    pub outage: Vec<RawOutage>,
-}
-
-/// `[[comms.link]]`: one UAV's radio, overriding the `[comms]` values it names.
-#[derive(Debug, Clone, Deserialize)]
-#[serde(deny_unknown_fields)]
-pub(crate) struct RawLink {
-    pub uav: String,
-    pub latency_s: Option<f64>,
-    pub jitter_s: Option<f64>,
-    pub loss: Option<f64>,
-}
-
-/// `[[comms.outage]]`: a UAV's radio is silent (every message lost) in `[from_s, to_s)`.
-#[derive(Debug, Clone, Deserialize)]
-#[serde(deny_unknown_fields)]
-pub(crate) struct RawOutage {
-    pub uav: String,
-    pub from_s: f64,
-    pub to_s: f64,
 }
 
 /// `[[faults]]`: one fault. One flat table for every kind, so that a misspelt key is a parse
