@@ -30,6 +30,7 @@ struct Flight {
     max_error_m: f64,
     jerk_integral: f64,
     beyond_limits: u64,
+    torque_saturated: u64,
     solve_times_us: Vec<f64>,
     figures: skyrelay::control::ControlFigures,
 }
@@ -52,6 +53,7 @@ fn fly(
     let mut buffer: Vec<ReferenceSample> = Vec::new();
     let mut solve_times_us = Vec::new();
     let (mut v_prev, mut a_prev) = (state.velocity_ned, DVec3::ZERO);
+    let mut torque_saturated = 0;
     for i in 0..steps {
         let t = i as f64 * dt;
         let request = controller.preview_request();
@@ -67,6 +69,8 @@ fn fly(
         {
             solve_times_us.push(began.elapsed().as_secs_f64() * 1e6);
         }
+        let max_torque = DVec3::from_array(params.max_torque_nm);
+        torque_saturated += u64::from(command.torque_body_nm.abs().cmpgt(max_torque).any());
         state = dynamics::step(&params, mass, &state, &command, &Disturbance::default(), dt);
         let e = state.position_ned.distance(reference(t + dt).position_ned);
         sq += e * e;
@@ -84,6 +88,7 @@ fn fly(
         max_error_m: max_err,
         jerk_integral,
         beyond_limits: figures.beyond_limits,
+        torque_saturated,
         solve_times_us,
         figures,
     })
@@ -99,11 +104,18 @@ fn percentile(sorted: &[f64], p: f64) -> f64 {
 
 fn main() -> Result<(), Box<dyn std::error::Error>> {
     let mut repeat = 20usize;
+    let mut filter_rad_s = ControllerConfig::default().filter_natural_freq_rad_s;
     let mut args = std::env::args().skip(1);
     while let Some(a) = args.next() {
         match a.as_str() {
             "--repeat" => repeat = args.next().ok_or("--repeat needs a number")?.parse()?,
-            other => return Err(format!("unknown argument {other} (usage: [--repeat N])").into()),
+            "--filter" => filter_rad_s = args.next().ok_or("--filter needs a number")?.parse()?,
+            other => {
+                return Err(format!(
+                    "unknown argument {other} (usage: [--repeat N] [--filter RAD_S])"
+                )
+                .into());
+            }
         }
     }
     // Assembly: the aggressive leg (NED, up is −z).
@@ -125,7 +137,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         leg.duration_s()
     );
     let pd = ControllerConfig {
-        filter_natural_freq_rad_s: 40.0,
+        filter_natural_freq_rad_s: filter_rad_s,
         ..ControllerConfig::default()
     };
     let mut mpc = ControllerConfig {
@@ -141,6 +153,15 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
             match key {
                 "admm_rho" => m.admm_rho = v,
                 "admm_rho_jerk" => m.admm_rho_jerk = v,
+                "admm_rho_snap" => m.admm_rho_snap = v,
+                "snap_weight" => m.snap_weight = [v; 3],
+                "snap_weight_z" => m.snap_weight[2] = v,
+                "snap_weight_xy" => m.snap_weight[..2].fill(v),
+                "jerk_weight_xy" => m.jerk_weight[..2].fill(v),
+                "jerk_weight_z" => m.jerk_weight[2] = v,
+                "tilt_acceleration_share" => m.tilt_acceleration_share = v,
+                "velocity_weight_z" => m.velocity_weight[2] = v,
+                "position_weight_z" => m.position_weight[2] = v,
                 "max_iterations" => m.max_iterations = v as u32,
                 "tolerance" => m.tolerance = v,
                 "max_speed_m_s" => m.max_speed_m_s = v,
@@ -156,16 +177,16 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
 
     // Simulation.
     println!(
-        "{:<5} {:>9} {:>9} {:>14} {:>14}",
-        "loop", "RMSE [m]", "max [m]", "beyond limits", "∫‖jerk‖² dt"
+        "{:<5} {:>9} {:>9} {:>14} {:>16} {:>14}",
+        "loop", "RMSE [m]", "max [m]", "beyond limits", "torque at limit", "∫‖jerk‖² dt"
     );
     let mut times = Vec::new();
     let mut mpc_flight = None;
     for (name, config) in [("pd", &pd), ("mpc", &mpc)] {
         let f = fly(config, &leg, false)?;
         println!(
-            "{name:<5} {:>9.4} {:>9.4} {:>14} {:>14.1}",
-            f.rmse_m, f.max_error_m, f.beyond_limits, f.jerk_integral
+            "{name:<5} {:>9.4} {:>9.4} {:>14} {:>16} {:>14.1}",
+            f.rmse_m, f.max_error_m, f.beyond_limits, f.torque_saturated, f.jerk_integral
         );
         if name == "mpc" {
             for _ in 0..repeat {

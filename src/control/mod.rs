@@ -337,6 +337,9 @@ impl HierarchicalController {
                 params.gravity_m_s2,
                 params.max_thrust_n,
                 config.max_tilt_rad,
+                // Roll and pitch: the smaller of the two axes' torque over inertia.
+                (params.max_torque_nm[0] / params.inertia_kg_m2[0])
+                    .min(params.max_torque_nm[1] / params.inertia_kg_m2[1]),
             )?),
         };
         Self::with_position(config, params, position)

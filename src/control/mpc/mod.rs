@@ -3,12 +3,17 @@
 //! Every `step_s` it plans over `horizon_s` on the translational dynamics (the QP and its
 //! solver: [`solver`]), from the sensed position and velocity, the acceleration it is
 //! commanding and a preview of the reference, with the thrust limit (at the estimated mass),
-//! the tilt limit, the 0.9 g dive cap, a speed limit and a jerk limit as constraints. It
-//! plans the jerk, so the commanded acceleration is continuous (piecewise linear: between two
-//! plans it follows the plan's first jerk): the attitude loop cannot follow a tilt set-point
-//! that jumps (the default vehicle's 2 N·m on 0.24 kg·m² give 8 rad/s²; a first version that
-//! planned the acceleration itself and held it went unstable on a 2 m step). The commanded
-//! acceleration goes to the controller's thrust/attitude extraction and attitude loop.
+//! the tilt limit, the 0.9 g dive cap, a speed limit, a jerk limit and a snap limit as
+//! constraints. It plans the snap, so the commanded acceleration and its jerk are continuous
+//! (between two plans the command follows the plan's first snap, a quadratic in time): the
+//! tilt set-point's angular acceleration is then about `snap/g`, and the snap limit keeps it
+//! within a share of what the rotors give (`max_torque / inertia`, 8 rad/s² on the default
+//! vehicle). A first version planned the acceleration and held it (a tilt set-point that
+//! jumps: unstable on a 2 m step); a second planned the jerk (a set-point that bends at every
+//! plan: at the report's 800 rad/s attitude filter each bend asked for an impulse of angular
+//! acceleration, the torque saturated, and paper-test1 failed unless the filter was slowed
+//! to 40 rad/s). The commanded acceleration goes to the controller's thrust/attitude
+//! extraction and attitude loop.
 //!
 //! **Offset-free.** With `offset_free` the model carries a disturbance acceleration `d̂`
 //! estimated from the tracking itself: at each plan, the velocity gained since the last plan
@@ -33,7 +38,7 @@ use serde::{Deserialize, Serialize};
 use crate::dynamics::{ConfigError, QuadState};
 
 use super::position::{PositionFigures, PositionLoop, PreviewRequest, ReferencePreview};
-use solver::{Limits, Qp, Settings};
+use solver::{AxisWeights, Limits, Qp, Settings};
 
 /// The MPC's settings (scenario section `[control.mpc]`).
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
@@ -46,16 +51,23 @@ pub struct MpcConfig {
     /// Horizon [s]: `N = horizon_s / step_s` steps (a whole number).
     pub horizon_s: f64,
     /// Position weight `q_p` per axis x, y, z (NED) [1/m²] (the stage cost is
-    /// `q_p δp² + q_v δv² + r δj²`).
+    /// `q_p δp² + q_v δv² + q_j δj² + r δs²`).
     pub position_weight: [f64; 3],
     /// Velocity weight `q_v` per axis [s²/m²].
     pub velocity_weight: [f64; 3],
-    /// Jerk weight `r` per axis [s²] (on the commanded acceleration's rate, against the
-    /// reference's jerk).
+    /// Jerk weight `q_j` per axis [s⁶/m²] (on the commanded acceleration's rate, against
+    /// the reference's jerk).
     pub jerk_weight: [f64; 3],
+    /// Snap weight `r` per axis [s⁸/m²] (on the jerk's rate, against the reference's snap).
+    pub snap_weight: [f64; 3],
     /// Largest jerk of the command per axis [m/s³]: how fast the tilt set-point may move
     /// (about `j/g` rad/s).
     pub max_jerk_m_s3: f64,
+    /// Share of the vehicle's roll/pitch angular acceleration (`max_torque / inertia`) the
+    /// plan's snap may ask for, in (0, 1] [-]: the snap limit is `share · g · α_max` (the
+    /// tilt set-point's angular acceleration is about `snap/g`); the rest is left to the
+    /// attitude loop's own corrections and the `θ̇²` terms of the extraction.
+    pub tilt_acceleration_share: f64,
     /// Horizontal speed limit of the plan [m/s].
     pub max_speed_m_s: f64,
     /// Vertical speed limit of the plan [m/s].
@@ -68,12 +80,16 @@ pub struct MpcConfig {
     pub max_disturbance_m_s2: f64,
     /// Solver iteration cap per plan.
     pub max_iterations: u32,
-    /// Solver tolerance on the primal and dual residuals [m/s², m/s].
+    /// Solver tolerance on the primal and dual residuals [m/s², m/s] (the jerk's and snap's
+    /// residuals are measured by what they change the acceleration by over one step, `h j`
+    /// and `h² s`).
     pub tolerance: f64,
     /// ADMM penalty `ρ` of the thrust/tilt, dive and speed constraints [-].
     pub admm_rho: f64,
-    /// ADMM penalty of the jerk limit (in the units of the jerk weight) [s²].
+    /// ADMM penalty of the jerk limit (in the units of the jerk weight) [s⁶/m²].
     pub admm_rho_jerk: f64,
+    /// ADMM penalty of the snap limit (in the units of the snap weight) [s⁸/m²].
+    pub admm_rho_snap: f64,
 }
 
 impl Default for MpcConfig {
@@ -83,17 +99,20 @@ impl Default for MpcConfig {
             horizon_s: 1.0,
             position_weight: [25.0, 25.0, 100.0],
             velocity_weight: [4.0, 4.0, 9.0],
-            jerk_weight: [0.05, 0.05, 0.05],
+            jerk_weight: [0.2, 0.2, 0.05],
+            snap_weight: [1e-4, 1e-4, 1e-5],
             max_jerk_m_s3: 15.0,
+            tilt_acceleration_share: 0.5,
             max_speed_m_s: 10.0,
             max_vertical_speed_m_s: 5.0,
             offset_free: true,
             disturbance_gain: 0.3,
             max_disturbance_m_s2: 5.0,
             max_iterations: 100,
-            tolerance: 1e-3,
+            tolerance: 0.01,
             admm_rho: 5.0,
             admm_rho_jerk: 0.05,
+            admm_rho_snap: 0.001,
         }
     }
 }
@@ -132,6 +151,7 @@ impl MpcConfig {
         for i in 0..3 {
             positive(&format!("position_weight[{i}]"), self.position_weight[i])?;
             positive(&format!("jerk_weight[{i}]"), self.jerk_weight[i])?;
+            positive(&format!("snap_weight[{i}]"), self.snap_weight[i])?;
             let qv = self.velocity_weight[i];
             if !(qv.is_finite() && qv >= 0.0) {
                 return Err(ConfigError::new(
@@ -146,6 +166,13 @@ impl MpcConfig {
         positive("tolerance", self.tolerance)?;
         positive("admm_rho", self.admm_rho)?;
         positive("admm_rho_jerk", self.admm_rho_jerk)?;
+        positive("admm_rho_snap", self.admm_rho_snap)?;
+        if !(self.tilt_acceleration_share > 0.0 && self.tilt_acceleration_share <= 1.0) {
+            return Err(ConfigError::new(
+                "mpc.tilt_acceleration_share",
+                format!("must be in (0, 1], got {}", self.tilt_acceleration_share),
+            ));
+        }
         if !(self.disturbance_gain > 0.0 && self.disturbance_gain <= 1.0) {
             return Err(ConfigError::new(
                 "mpc.disturbance_gain",
@@ -168,17 +195,21 @@ pub struct MpcPosition {
     g: f64,
     max_thrust_n: f64,
     tan_tilt: f64,
+    /// The snap limit `share · g · α_max` [m/s⁴].
+    max_snap_m_s4: f64,
     /// Gains of the fallback law on the reference (from the position and velocity weights).
     kp: DVec3,
     kd: DVec3,
     /// A plan is being flown.
     planned: bool,
-    /// The commanded acceleration at the last plan, NED [m/s²], and the plan's first jerk
-    /// [m/s³]: the command `τ` after the plan is `a₀ + j₀ τ`.
+    /// The commanded acceleration at the last plan, NED [m/s²], its jerk [m/s³] and the
+    /// plan's first snap [m/s⁴]: the command `τ` after the plan is `a₀ + j₀ τ + s₀ τ²/2`.
     plan_acceleration: DVec3,
     plan_jerk: DVec3,
-    /// The acceleration commanded at the last update [m/s²].
+    plan_snap: DVec3,
+    /// The acceleration commanded at the last update [m/s²] and its jerk [m/s³].
     commanded: DVec3,
+    commanded_jerk: DVec3,
     /// The velocity at the last plan [m/s].
     plan_velocity: DVec3,
     /// Control updates since the plan (the plan is re-made every `updates_per_plan`).
@@ -203,24 +234,34 @@ const LIMIT_MARGIN: f64 = 1e-6;
 
 impl MpcPosition {
     /// The MPC of `config` for a vehicle with gravity `g` [m/s²], thrust limit
-    /// `max_thrust_n` [N] and tilt limit `max_tilt_rad` [rad].
+    /// `max_thrust_n` [N], tilt limit `max_tilt_rad` [rad] and largest roll/pitch angular
+    /// acceleration `max_tilt_acceleration_rad_s2` [rad/s²] (`max_torque / inertia`).
     pub fn new(
         config: &MpcConfig,
         g: f64,
         max_thrust_n: f64,
         max_tilt_rad: f64,
+        max_tilt_acceleration_rad_s2: f64,
     ) -> Result<Self, ConfigError> {
         config.validate()?;
-        let weights = std::array::from_fn(|j| {
-            [
-                config.position_weight[j],
-                config.velocity_weight[j],
-                config.jerk_weight[j],
-            ]
+        if !(max_tilt_acceleration_rad_s2.is_finite() && max_tilt_acceleration_rad_s2 > 0.0) {
+            return Err(ConfigError::new(
+                "mpc",
+                format!(
+                    "the vehicle's angular acceleration must be finite and > 0, got {max_tilt_acceleration_rad_s2} rad/s²"
+                ),
+            ));
+        }
+        let weights = std::array::from_fn(|j| AxisWeights {
+            position: config.position_weight[j],
+            velocity: config.velocity_weight[j],
+            jerk: config.jerk_weight[j],
+            snap: config.snap_weight[j],
         });
         let settings = Settings {
             rho: config.admm_rho * config.step_s,
             rho_jerk: config.admm_rho_jerk * config.step_s,
+            rho_snap: config.admm_rho_snap * config.step_s,
             max_iterations: config.max_iterations,
             tolerance: config.tolerance,
         };
@@ -235,12 +276,15 @@ impl MpcPosition {
             g,
             max_thrust_n: max_thrust_n * (1.0 - LIMIT_MARGIN),
             tan_tilt: (max_tilt_rad * (1.0 - LIMIT_MARGIN)).tan(),
+            max_snap_m_s4: config.tilt_acceleration_share * g * max_tilt_acceleration_rad_s2,
             kp,
             kd,
             planned: false,
             plan_acceleration: DVec3::ZERO,
             plan_jerk: DVec3::ZERO,
+            plan_snap: DVec3::ZERO,
             commanded: DVec3::ZERO,
+            commanded_jerk: DVec3::ZERO,
             plan_velocity: DVec3::ZERO,
             since_plan: 0,
             updates_per_plan: 0,
@@ -274,6 +318,7 @@ impl MpcPosition {
             max_specific_thrust: self.max_thrust_n / mass_kg,
             max_down_m_s2: 0.9 * self.g,
             max_jerk_m_s3: self.config.max_jerk_m_s3,
+            max_snap_m_s4: self.max_snap_m_s4,
             g: self.g,
             max_speed_m_s: self.config.max_speed_m_s,
             max_vertical_speed_m_s: self.config.max_vertical_speed_m_s,
@@ -303,7 +348,8 @@ impl MpcPosition {
     /// Plans from `state` and the command being given over `preview`.
     fn plan(&mut self, preview: &ReferencePreview, state: &QuadState, limits: &Limits, dt_s: f64) {
         let n = self.qp.n;
-        let (p0, v0, a0) = (state.position_ned, state.velocity_ned, self.commanded);
+        let (p0, v0) = (state.position_ned, state.velocity_ned);
+        let (a0, j0) = (self.commanded, self.commanded_jerk);
         // The disturbance estimate from the velocity gained since the last plan against the
         // one the thrust and attitude account for (the attitude loop's lag is theirs, not a
         // disturbance).
@@ -327,39 +373,61 @@ impl MpcPosition {
         } else {
             self.qp.cold_start();
         }
-        let result = self.qp.solve(p0, v0, a0, limits);
+        let result = self.qp.solve([p0, v0, a0, j0], limits);
         self.figures.solves += 1;
         self.figures.iterations += u64::from(result.iterations);
         self.figures.max_iterations = self.figures.max_iterations.max(result.iterations);
         let tolerance = 10.0 * self.config.tolerance;
-        let (acceleration, jerk) = if result.converged {
+        let (acceleration, jerk, snap) = if result.converged {
             self.warm = true;
+            let at_snap_limit =
+                (self.qp.u[0].abs() - self.qp.snap_box(0)).max_element() >= -tolerance;
             let at_jerk_limit =
-                self.qp.u[0].abs().max_element() >= self.config.max_jerk_m_s3 - tolerance;
+                (self.qp.jerk[1].abs() - self.qp.jerk_box(1)).max_element() >= -tolerance;
             let v1 = self.qp.v[1];
             let at_speed_limit = v1.truncate().length() >= limits.max_speed_m_s - tolerance
                 || v1.z.abs() >= limits.max_vertical_speed_m_s - tolerance;
-            if limits.input_margin(self.qp.acc[1]) <= tolerance || at_jerk_limit || at_speed_limit {
+            if limits.input_margin(self.qp.acc[1]) <= tolerance
+                || at_snap_limit
+                || at_jerk_limit
+                || at_speed_limit
+            {
                 self.figures.at_constraint += 1;
             }
-            (a0, self.qp.u[0])
+            (a0, j0, self.qp.u[0])
         } else {
             self.figures.fallbacks += 1;
-            let (jerk, _) = self.qp.first_step_slacks();
-            if jerk.is_finite() {
-                (a0, jerk)
+            let snap = self.qp.first_step_slack();
+            if snap.is_finite() {
+                (a0, j0, snap)
             } else {
                 self.warm = false;
-                (self.safe_command(preview, state, limits), DVec3::ZERO)
+                let a = self.safe_command(preview, state, limits);
+                (a, DVec3::ZERO, DVec3::ZERO)
             }
         };
         self.planned = true;
         self.plan_acceleration = acceleration;
         self.plan_jerk = jerk;
+        self.plan_snap = snap;
         self.plan_velocity = v0;
         self.since_plan = 0;
         self.modelled_dv = DVec3::ZERO;
         self.modelled_updates = 0;
+    }
+
+    /// The plan's command `τ` after it, `a₀ + j₀ τ + s₀ τ²/2`, brought inside the limits, and
+    /// its jerk `j₀ + s₀ τ` inside the jerk box; and whether the clamp moved the command by
+    /// more than ten times the tolerance.
+    fn plan_at(&self, tau_s: f64, limits: &Limits) -> (bool, (DVec3, DVec3)) {
+        let planned = self.plan_acceleration
+            + self.plan_jerk * tau_s
+            + self.plan_snap * (0.5 * tau_s * tau_s);
+        let u = self.clamp_inside(planned, limits);
+        let clamped = (u - planned).abs().max_element() > 10.0 * self.config.tolerance;
+        let jerk_box = self.qp.jerk_box(0);
+        let jerk = (self.plan_jerk + self.plan_snap * tau_s).clamp(-jerk_box, jerk_box);
+        (clamped, (u, jerk))
     }
 
     /// The fallback for a plan that is not finite: a PD on the reference now, inside the
@@ -414,17 +482,19 @@ impl PositionLoop for MpcPosition {
         }
         let limits = self.limits(mass_kg);
         if self.plans_next() {
+            // The plan starts from the command the last one gives now, so that the command
+            // and its jerk run on without a break.
+            if self.planned {
+                let tau = f64::from(self.since_plan + 1) * dt_s;
+                (self.commanded, self.commanded_jerk) = self.plan_at(tau, &limits).1;
+            }
             self.plan(preview, state, &limits, dt_s);
         } else {
             self.since_plan += 1;
         }
-        let tau = f64::from(self.since_plan) * dt_s;
-        let planned = self.plan_acceleration + self.plan_jerk * tau;
-        let u = self.clamp_inside(planned, &limits);
-        if (u - planned).abs().max_element() > 10.0 * self.config.tolerance {
-            self.figures.clamped += 1;
-        }
-        self.commanded = u;
+        let (clamped, (u, jerk)) = self.plan_at(f64::from(self.since_plan) * dt_s, &limits);
+        self.figures.clamped += u64::from(clamped);
+        (self.commanded, self.commanded_jerk) = (u, jerk);
         if self.config.offset_free {
             self.modelled_dv += modelled_acceleration(state, mass_kg, self.g) * dt_s;
             self.modelled_updates += 1;
@@ -436,6 +506,7 @@ impl PositionLoop for MpcPosition {
         self.planned = false;
         self.since_plan = 0;
         self.commanded = DVec3::ZERO;
+        self.commanded_jerk = DVec3::ZERO;
         self.modelled_dv = DVec3::ZERO;
         self.modelled_updates = 0;
         self.disturbance = DVec3::ZERO;

@@ -1,117 +1,133 @@
 //! The MPC's quadratic program and its structure-exploiting solver: ADMM whose primal step
 //! is a Riccati pass with cached gains (the TinyMPC scheme, Nguyen et al., arXiv 2310.16985).
 //!
-//! **The model, per axis** `j` (x, y, z NED): position, velocity and the commanded
-//! acceleration `a`, driven by its rate, the jerk `u`, plus the disturbance acceleration `d̂`:
-//! `ṗ = v`, `v̇ = a + d̂`, `ȧ = u`, exact over the step `h` ([`AxisModel`]). Planning the
-//! jerk keeps the command continuous across plans (each starts from the acceleration being
-//! commanded), which the attitude loop needs: a tilt set-point that jumps at every plan
-//! asks the attitude filter for more angular acceleration than the rotors have (2 N·m on
-//! 0.24 kg·m²), and a plan of the acceleration itself went unstable. In deviations from the
-//! reference (`r_k = (p, v, p̈ − d̂)_ref`, `ū_k = p⃛_ref`, `δx = x − r`, `δu = u − ū`):
+//! **The model, per axis** `j` (x, y, z NED): position, velocity, the commanded
+//! acceleration `a` and its rate `ȧ` (the jerk), driven by the snap `u`, plus the
+//! disturbance acceleration `d̂`: `ṗ = v`, `v̇ = a + d̂`, `ȧ = j`, `j̇ = u`, exact over the
+//! step `h` ([`AxisModel`]). Why the snap: the commanded acceleration sets the tilt
+//! set-point (`a_xy ≈ g tan θ`), so its second derivative sets the angular acceleration the
+//! attitude loop must give (`θ̈ ≈ ä/g`). At the report's 800 rad/s attitude filter the
+//! vehicle follows the set-point within a couple of milliseconds *if* the rotors have the
+//! torque; a plan of the jerk (a first version) bent the set-point at every plan, each bend an
+//! impulse of angular acceleration far beyond the default vehicle's 8 rad/s² (2 N·m on
+//! 0.24 kg·m²), and paper-test1 failed. Planning the snap with a snap limit keeps the
+//! command's jerk continuous and its angular acceleration inside what the rotors have, so
+//! the model (the command is the acceleration) holds. In deviations from the reference
+//! (`r_k = (p, v, p̈ − d̂, p⃛)_ref`, `ū_k = (p⃛_ref,k+1 − p⃛_ref,k)/h`, `δx = x − r`,
+//! `δu = u − ū`):
 //!
 //! ```text
-//! min  Σ_{k<N} h (q_p δp_k² + q_v δv_k² + r δu_k²) + δx_Nᵀ P_f δx_N
+//! min  Σ_{k<N} h (q_p δp_k² + q_v δv_k² + q_j δj_k² + r δu_k²) + δx_Nᵀ P_f δx_N
 //! s.t. δx_{k+1} = A δx_k + B δu_k + c_k,   c_k = A r_k + B ū_k + e d̂ − r_{k+1}
 //!      a_k ∈ 𝒰 = { w = (a_x, a_y, g − a_z) : ‖w_xy‖ ≤ tan θ_max w_z, ‖w‖ ≤ f_max / m̂ }
 //!      a_z,k ≤ 0.9 g
-//!      ‖v_xy,k‖ ≤ v_max,  |v_z,k| ≤ v_z,max            (k = 1..N)
-//!      |u_j,k| ≤ j_max                                  (k = 0..N−1)
+//!      ‖v_xy,k‖ ≤ v_max,  |v_z,k| ≤ v_z,max,  |j_x,k|, |j_y,k| ≤ j_max   (k = 1..N)
+//!      |u_x,k|, |u_y,k| ≤ s_max                                   (k = 0..N−1)
 //! ```
 //!
 //! `P_f` is the discrete algebraic Riccati solution of the same weights, so that without
 //! constraints the first input is the LQR law whatever `N` (Bellman). `𝒰` is exact: the
 //! thrust `m̂‖w‖` is within its limit and the tilt within `θ_max` (roll `asin` and pitch
 //! `atan` of the extraction are both below `atan(‖w_xy‖/w_z)`), whatever the yaw; and since
-//! it is convex, the command between two knots inside it is inside too.
+//! it is convex, the command between two knots is inside it up to the curvature of one step
+//! (the caller clamps it there and counts it).
 //!
-//! **ADMM** (scaled form, penalty `ρ`): one slack copy per set (`𝒰`, the dive cap, the speed
-//! set, the jerk box), each with a closed-form projection: `𝒰` is a cone intersected with a
-//! ball centred at its apex, so its projection is the ball's after the cone's. The primal
-//! step is the LQ problem with the penalties added, which the Riccati recursion solves in
-//! `O(N)` per axis with gains computed once (the penalties are the same at every iteration;
-//! only the linear terms change). The cost is separable per axis: the three axes couple only
-//! through the slacks. Iterations stop when the primal residual `max|x − s|` and the slacks'
-//! change are below the tolerance, or at the cap (a fixed number, never a clock).
+//! **ADMM** (scaled form): one slack copy per set (`𝒰`, the dive cap, the speed set, the
+//! jerk box on the states; the snap box on the inputs), each with a closed-form projection:
+//! `𝒰` is a cone intersected with a ball centred at its apex, so its projection is the ball's
+//! after the cone's. The primal step is the LQ problem with the penalties added, which the
+//! Riccati recursion solves in `O(N)` per axis with gains computed once (the penalties are
+//! the same at every iteration; only the linear terms change). The cost is separable per
+//! axis: the three axes couple only through the slacks. Iterations stop when the primal
+//! residual `max|x − s|` and the slacks' change are below the tolerance, or at the cap (a
+//! fixed number, never a clock).
 
 use glam::DVec3;
 
-/// A 3-vector of one axis' state `(p, v, a)`.
-pub(crate) type V3 = [f64; 3];
-/// A 3 × 3 matrix, row-major.
-pub(crate) type M3 = [[f64; 3]; 3];
+/// Number of states per axis: `(p, v, a, j)`.
+pub(crate) const NX: usize = 4;
+/// One axis' state `(p, v, a, j)`.
+pub(crate) type V4 = [f64; NX];
+/// An `NX × NX` matrix, row-major.
+pub(crate) type M4 = [[f64; NX]; NX];
 
-fn mat_vec(m: &M3, v: V3) -> V3 {
-    std::array::from_fn(|i| m[i][0] * v[0] + m[i][1] * v[1] + m[i][2] * v[2])
+fn mat_vec(m: &M4, v: V4) -> V4 {
+    std::array::from_fn(|i| m[i][0] * v[0] + m[i][1] * v[1] + m[i][2] * v[2] + m[i][3] * v[3])
 }
 
-fn mat_t_vec(m: &M3, v: V3) -> V3 {
-    std::array::from_fn(|i| m[0][i] * v[0] + m[1][i] * v[1] + m[2][i] * v[2])
+fn mat_t_vec(m: &M4, v: V4) -> V4 {
+    std::array::from_fn(|i| m[0][i] * v[0] + m[1][i] * v[1] + m[2][i] * v[2] + m[3][i] * v[3])
 }
 
-fn dot(a: V3, b: V3) -> f64 {
-    a[0] * b[0] + a[1] * b[1] + a[2] * b[2]
+fn dot(a: V4, b: V4) -> f64 {
+    a[0] * b[0] + a[1] * b[1] + a[2] * b[2] + a[3] * b[3]
 }
 
 /// The gains of one axis at one step: `δu = −K δx − d` with `K = H⁻¹ Bᵀ P⁺ A`.
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
 pub(crate) struct StepGain {
-    pub k: V3,
+    pub k: V4,
     /// `H = R + Bᵀ P⁺ B`.
     pub h: f64,
 }
 
-/// One axis over one step of `h`: `x⁺ = A x + B u + e d̂` for `x = (p, v, a)`, `u` the
-/// jerk (exact: a triple integrator under a constant jerk).
+/// One axis over one step of `h`: `x⁺ = A x + B u + e d̂` for `x = (p, v, a, j)`, `u` the
+/// snap (exact: a quadruple integrator under a constant snap).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub(crate) struct AxisModel {
-    pub a: M3,
-    pub b: V3,
-    pub e: V3,
+    pub a: M4,
+    pub b: V4,
+    pub e: V4,
 }
 
 impl AxisModel {
     /// The model of step `h_s` [s].
     pub fn new(h_s: f64) -> Self {
         let h = h_s;
+        let (h2, h3) = (h * h / 2.0, h * h * h / 6.0);
         Self {
-            a: [[1.0, h, 0.5 * h * h], [0.0, 1.0, h], [0.0, 0.0, 1.0]],
-            b: [h * h * h / 6.0, 0.5 * h * h, h],
-            e: [0.5 * h * h, h, 0.0],
+            a: [
+                [1.0, h, h2, h3],
+                [0.0, 1.0, h, h2],
+                [0.0, 0.0, 1.0, h],
+                [0.0, 0.0, 0.0, 1.0],
+            ],
+            b: [h * h3 / 4.0, h3, h2, h],
+            e: [h2, h, 0.0, 0.0],
         }
     }
 
     /// `A x + B u + e d`.
     #[inline]
-    pub fn step(&self, x: V3, u: f64, d: f64) -> V3 {
+    pub fn step(&self, x: V4, u: f64, d: f64) -> V4 {
         let ax = mat_vec(&self.a, x);
         std::array::from_fn(|i| ax[i] + self.b[i] * u + self.e[i] * d)
     }
 
     /// One Riccati step backwards from `P⁺` with stage weights `Q = diag(q)`, `R = r`: the
     /// gain and `P = Q + Aᵀ P⁺ A − Kᵀ H K` (symmetrised).
-    // Index loops: the 3 × 3 products and the symmetrisation read as the formulas do.
+    // Index loops: the matrix products and the symmetrisation read as the formulas do.
     #[allow(clippy::needless_range_loop)]
-    pub fn riccati_step(&self, p_next: &M3, q: V3, r: f64) -> (StepGain, M3) {
+    pub fn riccati_step(&self, p_next: &M4, q: V4, r: f64) -> (StepGain, M4) {
         let pb = mat_vec(p_next, self.b);
         let h = r + dot(self.b, pb);
         // Bᵀ P⁺ A = (P⁺ B)ᵀ A.
         let bpa = mat_t_vec(&self.a, pb);
         let k = bpa.map(|x| x / h);
-        let mut pa = [[0.0; 3]; 3];
+        let mut pa = [[0.0; NX]; NX];
         for (i, row) in pa.iter_mut().enumerate() {
             for (j, x) in row.iter_mut().enumerate() {
-                *x = (0..3).map(|l| p_next[i][l] * self.a[l][j]).sum();
+                *x = (0..NX).map(|l| p_next[i][l] * self.a[l][j]).sum();
             }
         }
-        let mut p = [[0.0; 3]; 3];
-        for i in 0..3 {
-            for j in 0..3 {
-                let apa: f64 = (0..3).map(|l| self.a[l][i] * pa[l][j]).sum();
+        let mut p = [[0.0; NX]; NX];
+        for i in 0..NX {
+            for j in 0..NX {
+                let apa: f64 = (0..NX).map(|l| self.a[l][i] * pa[l][j]).sum();
                 p[i][j] = apa - k[i] * h * k[j] + if i == j { q[i] } else { 0.0 };
             }
         }
-        for i in 0..3 {
+        for i in 0..NX {
             for j in 0..i {
                 let mean = 0.5 * (p[i][j] + p[j][i]);
                 p[i][j] = mean;
@@ -123,13 +139,16 @@ impl AxisModel {
 
     /// The discrete algebraic Riccati solution of `Q = diag(q)`, `R = r` by fixed-point
     /// iteration from `Q` (capped; `None` if it does not settle to 1e-14 relative).
-    pub fn dare(&self, q: V3, r: f64) -> Option<M3> {
-        let mut p = [[q[0], 0.0, 0.0], [0.0, q[1], 0.0], [0.0, 0.0, q[2]]];
-        for _ in 0..200_000 {
+    pub fn dare(&self, q: V4, r: f64) -> Option<M4> {
+        let mut p = [[0.0; NX]; NX];
+        for i in 0..NX {
+            p[i][i] = q[i];
+        }
+        for _ in 0..400_000 {
             let (_, next) = self.riccati_step(&p, q, r);
             let (mut change, mut size) = (0.0, 0.0);
-            for i in 0..3 {
-                for j in 0..3 {
+            for i in 0..NX {
+                for j in 0..NX {
                     change += (next[i][j] - p[i][j]).abs();
                     size += next[i][j].abs();
                 }
@@ -152,8 +171,11 @@ pub(crate) struct Limits {
     pub max_specific_thrust: f64,
     /// Largest downward commanded acceleration `0.9 g` [m/s²].
     pub max_down_m_s2: f64,
-    /// Largest jerk per axis [m/s³].
+    /// Largest jerk on each horizontal axis [m/s³] (the vertical's is free).
     pub max_jerk_m_s3: f64,
+    /// Largest snap on each horizontal axis [m/s⁴] (the vertical's is free: the thrust
+    /// has no attitude to turn first).
+    pub max_snap_m_s4: f64,
     /// Gravity [m/s²].
     pub g: f64,
     /// Horizontal speed limit [m/s].
@@ -219,10 +241,13 @@ impl Limits {
 /// The solver's settings.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub(crate) struct Settings {
-    /// Per-step ADMM penalty of the state copies (thrust/tilt, dive, speed) (`h ρ`).
+    /// Per-step ADMM penalty of the acceleration and velocity copies (thrust/tilt, dive,
+    /// speed) (`h ρ`).
     pub rho: f64,
     /// Per-step ADMM penalty of the jerk copy.
     pub rho_jerk: f64,
+    /// Per-step ADMM penalty of the snap copy.
+    pub rho_snap: f64,
     /// Iteration cap.
     pub max_iterations: u32,
     /// Primal residual and slack-change tolerance [m/s², m/s].
@@ -238,23 +263,41 @@ pub(crate) struct SolveResult {
     pub converged: bool,
 }
 
+/// The smallest `tan θ` the vertical's jerk and snap boxes are divided by (at hover: 20
+/// times the horizontal limits).
+const TAN_FLOOR: f64 = 0.05;
+
+/// Stage weights of one axis (continuous-time units: the stage cost is `h` times them).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub(crate) struct AxisWeights {
+    /// `q_p` [1/m²].
+    pub position: f64,
+    /// `q_v` [s²/m²].
+    pub velocity: f64,
+    /// `q_j` on the jerk's deviation [s⁶/m²].
+    pub jerk: f64,
+    /// `r` on the snap's deviation [s⁸/m²].
+    pub snap: f64,
+}
+
 /// The QP of one horizon and its ADMM state (kept between solves for the warm start).
 #[derive(Debug, Clone)]
 pub(crate) struct Qp {
     pub n: usize,
+    pub h: f64,
     pub model: AxisModel,
-    /// Stage weights per axis `h (q_p, q_v, 0)` and `h r`.
-    pub q: [V3; 3],
-    pub r: V3,
+    /// Stage weights per axis `h (q_p, q_v, 0, q_j)` and `h r`.
+    pub q: [V4; 3],
+    pub r: [f64; 3],
     /// Terminal cost per axis (the DARE solution).
-    pub terminal: [M3; 3],
+    pub terminal: [M4; 3],
     /// Penalised Riccati gains per axis and step.
     gains: [Vec<StepGain>; 3],
     /// Penalised cost-to-go per axis, `P_{k+1}` at index k.
-    cost_to_go: [Vec<M3>; 3],
+    cost_to_go: [Vec<M4>; 3],
     pub settings: Settings,
     // The problem data of this solve (absolute NED), set by the caller.
-    /// Reference positions, velocities (k = 0..N), accelerations and jerks (k = 0..N).
+    /// Reference positions, velocities, accelerations and jerks (k = 0..N).
     pub ref_position: Vec<DVec3>,
     pub ref_velocity: Vec<DVec3>,
     pub ref_acceleration: Vec<DVec3>,
@@ -262,11 +305,13 @@ pub(crate) struct Qp {
     /// Disturbance acceleration estimate [m/s²].
     pub disturbance: DVec3,
     // Iterates.
-    /// Inputs `u_k`: the jerk (absolute) [m/s³].
+    /// Inputs `u_k`: the snap (absolute) [m/s⁴].
     pub u: Vec<DVec3>,
-    /// Predicted velocities `v_k` and commanded accelerations `a_k`, k = 0..N.
+    /// Predicted velocities `v_k`, commanded accelerations `a_k` and their jerks `j_k`,
+    /// k = 0..N.
     pub v: Vec<DVec3>,
     pub acc: Vec<DVec3>,
+    pub jerk: Vec<DVec3>,
     s_thrust: Vec<DVec3>,
     y_thrust: Vec<DVec3>,
     s_dive: Vec<f64>,
@@ -275,23 +320,30 @@ pub(crate) struct Qp {
     y_speed: Vec<DVec3>,
     s_jerk: Vec<DVec3>,
     y_jerk: Vec<DVec3>,
+    s_snap: Vec<DVec3>,
+    y_snap: Vec<DVec3>,
     /// Scratch: the feed-forward `d_k` per axis.
     feed: Vec<[f64; 3]>,
+    /// Scratch: the jerk box at step k (k = 0..N) and the snap box of step k (k < N),
+    /// per axis, set at the start of a solve ([`Self::set_boxes`]).
+    jerk_box: Vec<DVec3>,
+    snap_box: Vec<DVec3>,
 }
 
 impl Qp {
-    /// The QP of `n` steps of `h`, weights `(q_p, q_v, r)` per axis (continuous-time
-    /// units: the stage cost is `h` times them); `None` if a terminal cost does not settle.
-    pub fn new(n: usize, h: f64, weights: [[f64; 3]; 3], settings: Settings) -> Option<Qp> {
+    /// The QP of `n` steps of `h` with `weights` per axis; `None` if a terminal cost does not
+    /// settle.
+    pub fn new(n: usize, h: f64, weights: [AxisWeights; 3], settings: Settings) -> Option<Qp> {
         let model = AxisModel::new(h);
-        let q = weights.map(|w| [w[0] * h, w[1] * h, 0.0]);
-        let r = weights.map(|w| w[2] * h);
-        let mut terminal = [[[0.0; 3]; 3]; 3];
+        let q = weights.map(|w| [w.position * h, w.velocity * h, 0.0, w.jerk * h]);
+        let r = weights.map(|w| w.snap * h);
+        let mut terminal = [[[0.0; NX]; NX]; 3];
         for j in 0..3 {
             terminal[j] = model.dare(q[j], r[j])?;
         }
         let mut qp = Qp {
             n,
+            h,
             model,
             q,
             r,
@@ -307,39 +359,54 @@ impl Qp {
             u: vec![DVec3::ZERO; n],
             v: vec![DVec3::ZERO; n + 1],
             acc: vec![DVec3::ZERO; n + 1],
+            jerk: vec![DVec3::ZERO; n + 1],
             s_thrust: vec![DVec3::ZERO; n + 1],
             y_thrust: vec![DVec3::ZERO; n + 1],
             s_dive: vec![0.0; n + 1],
             y_dive: vec![0.0; n + 1],
             s_speed: vec![DVec3::ZERO; n + 1],
             y_speed: vec![DVec3::ZERO; n + 1],
-            s_jerk: vec![DVec3::ZERO; n],
-            y_jerk: vec![DVec3::ZERO; n],
+            s_jerk: vec![DVec3::ZERO; n + 1],
+            y_jerk: vec![DVec3::ZERO; n + 1],
+            s_snap: vec![DVec3::ZERO; n],
+            y_snap: vec![DVec3::ZERO; n],
             feed: vec![[0.0; 3]; n],
+            jerk_box: vec![DVec3::ZERO; n + 1],
+            snap_box: vec![DVec3::ZERO; n],
         };
-        qp.cache_gains(settings.rho, settings.rho_jerk);
+        qp.cache_gains(settings.rho, settings.rho_jerk, settings.rho_snap);
         Some(qp)
     }
 
-    /// Penalised gains for penalties `rho` (state copies) and `rho_jerk` (0 and 0: the
-    /// plain unconstrained LQ problem).
-    pub fn cache_gains(&mut self, rho: f64, rho_jerk: f64) {
+    /// Penalised gains for penalties `rho` (acceleration and velocity copies), `rho_jerk`
+    /// (jerk copies) and `rho_snap` (snap copies) (all 0: the plain unconstrained LQ
+    /// problem).
+    pub fn cache_gains(&mut self, rho: f64, rho_jerk: f64, rho_snap: f64) {
         for j in 0..3 {
-            // State copies at k = 1..N: speed (v), thrust/tilt (a), and on z the dive cap (a).
+            // State copies at k = 1..N: speed (v), thrust/tilt (a), on z the dive cap (a),
+            // and the jerk box (j); input copies: the snap box.
             let acc_copies = if j == 2 { 2.0 } else { 1.0 };
-            let r_pen = self.r[j] + rho_jerk;
+            let r_pen = self.r[j] + rho_snap;
+            let penalised = |mut q: V4| {
+                q[1] += rho;
+                q[2] += rho * acc_copies;
+                q[3] += rho_jerk;
+                q
+            };
             let mut p = self.terminal[j];
-            p[1][1] += rho;
-            p[2][2] += rho * acc_copies;
+            let pen = penalised([0.0; NX]);
+            for i in 0..NX {
+                p[i][i] += pen[i];
+            }
             let mut gains = vec![StepGain::default(); self.n];
-            let mut ctg = vec![[[0.0; 3]; 3]; self.n];
+            let mut ctg = vec![[[0.0; NX]; NX]; self.n];
             for k in (0..self.n).rev() {
                 ctg[k] = p;
-                let mut q = self.q[j];
-                if k >= 1 {
-                    q[1] += rho;
-                    q[2] += rho * acc_copies;
-                }
+                let q = if k >= 1 {
+                    penalised(self.q[j])
+                } else {
+                    self.q[j]
+                };
                 let (gain, prev) = self.model.riccati_step(&p, q, r_pen);
                 gains[k] = gain;
                 p = prev;
@@ -355,33 +422,35 @@ impl Qp {
         self.gains[j][0]
     }
 
-    /// Reference state `r_k` on axis `j`: `(p, v, p̈ − d̂)`.
+    /// Reference state `r_k` on axis `j`: `(p, v, p̈ − d̂, p⃛)`.
     #[inline]
-    fn reference(&self, k: usize, j: usize) -> V3 {
+    fn reference(&self, k: usize, j: usize) -> V4 {
         [
             self.ref_position[k][j],
             self.ref_velocity[k][j],
             self.ref_acceleration[k][j] - self.disturbance[j],
+            self.ref_jerk[k][j],
         ]
     }
 
-    /// Nominal input `ū_k` on axis `j`: the reference's jerk.
+    /// Nominal input `ū_k` on axis `j` (k < N): the reference's snap over the step, from its
+    /// jerks at both ends.
     #[inline]
     pub fn nominal_input(&self, k: usize, j: usize) -> f64 {
-        self.ref_jerk[k][j]
+        (self.ref_jerk[k + 1][j] - self.ref_jerk[k][j]) / self.h
     }
 
     /// `c_k = A r_k + B ū_k + e d̂ − r_{k+1}` on axis `j`: how far the reference itself
     /// leaves the model (0 for a hold).
     #[inline]
-    fn reference_gap(&self, k: usize, j: usize) -> V3 {
+    fn reference_gap(&self, k: usize, j: usize) -> V4 {
         let next = self.model.step(
             self.reference(k, j),
             self.nominal_input(k, j),
             self.disturbance[j],
         );
         let r1 = self.reference(k + 1, j);
-        [next[0] - r1[0], next[1] - r1[1], next[2] - r1[2]]
+        std::array::from_fn(|i| next[i] - r1[i])
     }
 
     /// Forgets the warm start: every slack at the reference, every dual 0.
@@ -394,10 +463,12 @@ impl Qp {
             self.y_dive[k] = 0.0;
             self.s_speed[k] = self.ref_velocity[k];
             self.y_speed[k] = DVec3::ZERO;
-        }
-        for k in 0..self.n {
             self.s_jerk[k] = self.ref_jerk[k];
             self.y_jerk[k] = DVec3::ZERO;
+        }
+        for k in 0..self.n {
+            self.s_snap[k] = (self.ref_jerk[k + 1] - self.ref_jerk[k]) / self.h;
+            self.y_snap[k] = DVec3::ZERO;
         }
     }
 
@@ -418,52 +489,56 @@ impl Qp {
         shift(&mut self.y_speed);
         shift(&mut self.s_jerk);
         shift(&mut self.y_jerk);
+        shift(&mut self.s_snap);
+        shift(&mut self.y_snap);
     }
 
     /// The state copies' linear term at step `k ≥ 1` on axis `j`: `ρ (r_k − s + y)` for the
-    /// speed (v) and thrust/tilt and dive (a) copies.
+    /// speed (v), thrust/tilt and dive (a) and jerk (j) copies.
     #[inline]
-    fn state_linear(&self, k: usize, j: usize, rho: f64) -> V3 {
+    fn state_linear(&self, k: usize, j: usize, rho: f64, rho_jerk: f64) -> V4 {
         let r = self.reference(k, j);
         let v = rho * (r[1] - self.s_speed[k][j] + self.y_speed[k][j]);
         let mut a = rho * (r[2] - self.s_thrust[k][j] + self.y_thrust[k][j]);
         if j == 2 {
             a += rho * (r[2] - self.s_dive[k] + self.y_dive[k]);
         }
-        [0.0, v, a]
+        let jerk = rho_jerk * (r[3] - self.s_jerk[k][j] + self.y_jerk[k][j]);
+        [0.0, v, a, jerk]
     }
 
-    /// The primal step: the penalised LQ problem from `x0 = (p, v, a)` (absolute), by one
-    /// backward and one forward Riccati pass per axis. `rho` must be the penalty the gains
-    /// were cached with (0: the unconstrained problem, the slacks ignored).
-    pub fn primal(&mut self, p0: DVec3, v0: DVec3, a0: DVec3, rho: f64, rho_jerk: f64) {
+    /// The primal step: the penalised LQ problem from `x0 = (p, v, a, j)` (absolute), by one
+    /// backward and one forward Riccati pass per axis. The penalties must be the ones the
+    /// gains were cached with (0: the unconstrained problem, the slacks ignored).
+    pub fn primal(&mut self, x0: [DVec3; NX], rho: f64, rho_jerk: f64, rho_snap: f64) {
         let n = self.n;
         let m = self.model;
         for j in 0..3 {
-            let mut lin: V3 = self.state_linear(n, j, rho);
+            let mut lin: V4 = self.state_linear(n, j, rho, rho_jerk);
             for k in (0..n).rev() {
                 let p = &self.cost_to_go[j][k];
                 let c = self.reference_gap(k, j);
                 let pc = mat_vec(p, c);
-                let pcp: V3 = std::array::from_fn(|i| pc[i] + lin[i]);
+                let pcp: V4 = std::array::from_fn(|i| pc[i] + lin[i]);
                 let ubar = self.nominal_input(k, j);
-                let lin_u = rho_jerk * (ubar - self.s_jerk[k][j] + self.y_jerk[k][j]);
+                let lin_u = rho_snap * (ubar - self.s_snap[k][j] + self.y_snap[k][j]);
                 let g = self.gains[j][k];
                 let rhs = lin_u + dot(m.b, pcp);
                 self.feed[k][j] = rhs / g.h;
                 let at = mat_t_vec(&m.a, pcp);
                 let own = if k >= 1 {
-                    self.state_linear(k, j, rho)
+                    self.state_linear(k, j, rho, rho_jerk)
                 } else {
-                    [0.0; 3]
+                    [0.0; NX]
                 };
                 lin = std::array::from_fn(|i| own[i] + at[i] - g.k[i] * rhs);
             }
             // Forward.
             let r0 = self.reference(0, j);
-            let mut dx: V3 = [p0[j] - r0[0], v0[j] - r0[1], a0[j] - r0[2]];
-            self.v[0][j] = v0[j];
-            self.acc[0][j] = a0[j];
+            let mut dx: V4 = std::array::from_fn(|i| x0[i][j] - r0[i]);
+            self.v[0][j] = x0[1][j];
+            self.acc[0][j] = x0[2][j];
+            self.jerk[0][j] = x0[3][j];
             for k in 0..n {
                 let g = self.gains[j][k];
                 let du = -dot(g.k, dx) - self.feed[k][j];
@@ -474,25 +549,30 @@ impl Qp {
                 let r = self.reference(k + 1, j);
                 self.v[k + 1][j] = r[1] + dx[1];
                 self.acc[k + 1][j] = r[2] + dx[2];
+                self.jerk[k + 1][j] = r[3] + dx[3];
             }
         }
     }
 
-    /// Solves from `x0 = (p0, v0, a0)` (absolute NED) with the current slacks and duals as
-    /// the warm start; the plan is in [`Self::u`] and [`Self::acc`].
-    pub fn solve(&mut self, p0: DVec3, v0: DVec3, a0: DVec3, limits: &Limits) -> SolveResult {
+    /// Solves from `x0 = (p0, v0, a0, j0)` (absolute NED) with the current slacks and duals
+    /// as the warm start; the plan is in [`Self::u`], [`Self::acc`] and [`Self::jerk`].
+    pub fn solve(&mut self, x0: [DVec3; NX], limits: &Limits) -> SolveResult {
         let Settings {
             rho,
             rho_jerk,
+            rho_snap,
             max_iterations,
             tolerance,
         } = self.settings;
         let n = self.n;
-        let jerk = DVec3::splat(limits.max_jerk_m_s3);
+        self.set_boxes(limits);
+        // The jerk's and snap's residuals in the acceleration's units: what they change the
+        // acceleration by over one step (h j, h² u).
+        let (jerk_scale, snap_scale) = (self.h, self.h * self.h);
         let mut iterations = 0;
         while iterations < max_iterations {
             iterations += 1;
-            self.primal(p0, v0, a0, rho, rho_jerk);
+            self.primal(x0, rho, rho_jerk, rho_snap);
             let mut primal_res: f64 = 0.0;
             let mut dual_res: f64 = 0.0;
             for k in 1..=n {
@@ -513,14 +593,20 @@ impl Qp {
                 self.s_speed[k] = s;
                 self.y_speed[k] += v - s;
                 primal_res = primal_res.max((v - s).abs().max_element());
+                let jk = self.jerk[k];
+                let s = (jk + self.y_jerk[k]).clamp(-self.jerk_box[k], self.jerk_box[k]);
+                dual_res = dual_res.max(jerk_scale * (s - self.s_jerk[k]).abs().max_element());
+                self.s_jerk[k] = s;
+                self.y_jerk[k] += jk - s;
+                primal_res = primal_res.max(jerk_scale * (jk - s).abs().max_element());
             }
             for k in 0..n {
                 let u = self.u[k];
-                let s = (u + self.y_jerk[k]).clamp(-jerk, jerk);
-                dual_res = dual_res.max((s - self.s_jerk[k]).abs().max_element());
-                self.s_jerk[k] = s;
-                self.y_jerk[k] += u - s;
-                primal_res = primal_res.max((u - s).abs().max_element());
+                let s = (u + self.y_snap[k]).clamp(-self.snap_box[k], self.snap_box[k]);
+                dual_res = dual_res.max(snap_scale * (s - self.s_snap[k]).abs().max_element());
+                self.s_snap[k] = s;
+                self.y_snap[k] += u - s;
+                primal_res = primal_res.max(snap_scale * (u - s).abs().max_element());
             }
             if primal_res <= tolerance && dual_res <= tolerance {
                 return SolveResult {
@@ -535,9 +621,45 @@ impl Qp {
         }
     }
 
-    /// The slack copies of the first step (jerk within its box, the next acceleration inside
-    /// the thrust and tilt limits): a safe first move when the solve did not converge.
-    pub fn first_step_slacks(&self) -> (DVec3, DVec3) {
-        (self.s_jerk[0], self.s_thrust[1])
+    /// The jerk and snap boxes of this solve, per step. The tilt is `θ = atan(‖a_xy‖ / w_z)`,
+    /// `w_z = g − a_z`, so its rate and angular acceleration are about `j_xy / g` and
+    /// `s_xy / g` from the horizontal (near hover) and `tan θ / w_z` times the vertical's:
+    /// the horizontal boxes are the limits, the vertical's the limits over `tan θ_k` of the
+    /// acceleration the warm start (or the reference) expects at step `k`, floored at
+    /// `TAN_FLOOR`. At hover the thrust is then free to change (the pickup sag needs it); on
+    /// a leg at the tilt limit it changes no faster than the tilt may. (Scaling the
+    /// horizontal boxes by `w_z / g` as well was tried: on the aggressive leg of
+    /// `examples/mpc_bench.rs` it tracked worse, 0.29 m RMSE against 0.19 m.)
+    fn set_boxes(&mut self, limits: &Limits) {
+        let tan_at = |k: usize| {
+            let a = self.s_thrust[k];
+            let wz = (limits.g - a.z).max(1e-3 * limits.g);
+            ((a.x * a.x + a.y * a.y).sqrt() / wz).max(TAN_FLOOR)
+        };
+        let (j, s) = (limits.max_jerk_m_s3, limits.max_snap_m_s4);
+        for k in 0..=self.n {
+            let tan = tan_at(k);
+            self.jerk_box[k] = DVec3::new(j, j, j / tan);
+            if k < self.n {
+                let tan = tan.max(tan_at(k + 1));
+                self.snap_box[k] = DVec3::new(s, s, s / tan);
+            }
+        }
+    }
+
+    /// The snap box of step `k`.
+    pub fn snap_box(&self, k: usize) -> DVec3 {
+        self.snap_box[k]
+    }
+
+    /// The jerk box at step `k` (the command's jerk is kept inside it).
+    pub fn jerk_box(&self, k: usize) -> DVec3 {
+        self.jerk_box[k]
+    }
+
+    /// The snap copy of the first step (inside its box): a safe first move when the solve
+    /// did not converge.
+    pub fn first_step_slack(&self) -> DVec3 {
+        self.s_snap[0]
     }
 }

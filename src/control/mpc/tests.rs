@@ -7,7 +7,7 @@
 use glam::DVec3;
 use nalgebra::{DMatrix, DVector};
 
-use super::solver::{AxisModel, Limits, M3, Qp, Settings, V3};
+use super::solver::{AxisModel, AxisWeights, Limits, M4, NX, Qp, Settings, V4};
 use super::*;
 use crate::control::{ControllerConfig, HierarchicalController, PositionKind};
 use crate::dynamics::{Disturbance, QuadrotorParams, step};
@@ -15,31 +15,54 @@ use crate::trajectory::ReferenceSample;
 
 const G: f64 = 9.81;
 
+/// Penalties `rho` on the acceleration and velocity copies, and on the jerk and snap copies
+/// scaled as their weights are (the ADMM iterate moves at about `ρ / (ρ + weight)` per
+/// iteration).
 fn settings(rho: f64) -> Settings {
     Settings {
         rho,
-        rho_jerk: rho,
+        rho_jerk: rho * 1e-2,
+        rho_snap: rho * 1e-5,
         max_iterations: 20_000,
         tolerance: 1e-11,
     }
 }
 
-const WEIGHTS: [[f64; 3]; 3] = [[25.0, 4.0, 0.05], [9.0, 0.0, 0.5], [100.0, 9.0, 0.02]];
+const WEIGHTS: [AxisWeights; 3] = [
+    AxisWeights {
+        position: 25.0,
+        velocity: 4.0,
+        jerk: 0.05,
+        snap: 0.001,
+    },
+    AxisWeights {
+        position: 9.0,
+        velocity: 0.0,
+        jerk: 0.5,
+        snap: 0.01,
+    },
+    AxisWeights {
+        position: 100.0,
+        velocity: 9.0,
+        jerk: 0.005,
+        snap: 1e-5,
+    },
+];
 
 fn matrices(m: &AxisModel) -> (DMatrix<f64>, DMatrix<f64>) {
-    let a = DMatrix::from_fn(3, 3, |i, j| m.a[i][j]);
-    let b = DMatrix::from_fn(3, 1, |i, _| m.b[i]);
+    let a = DMatrix::from_fn(NX, NX, |i, j| m.a[i][j]);
+    let b = DMatrix::from_fn(NX, 1, |i, _| m.b[i]);
     (a, b)
 }
 
-fn m3(p: &M3) -> DMatrix<f64> {
-    DMatrix::from_fn(3, 3, |i, j| p[i][j])
+fn m4(p: &M4) -> DMatrix<f64> {
+    DMatrix::from_fn(NX, NX, |i, j| p[i][j])
 }
 
 /// The LQR gain `K = (R + BᵀPB)⁻¹ BᵀPA` of a DARE solution, from matrices.
-fn lqr_gain(m: &AxisModel, p: &M3, r: f64) -> DMatrix<f64> {
+fn lqr_gain(m: &AxisModel, p: &M4, r: f64) -> DMatrix<f64> {
     let (a, b) = matrices(m);
-    let pm = m3(p);
+    let pm = m4(p);
     let hh = r + (b.transpose() * &pm * &b)[(0, 0)];
     (b.transpose() * &pm * &a) / hh
 }
@@ -50,17 +73,17 @@ fn lqr_gain(m: &AxisModel, p: &M3, r: f64) -> DMatrix<f64> {
 fn dense_inputs(
     m: &AxisModel,
     n: usize,
-    q: V3,
+    q: V4,
     r: f64,
-    terminal: &M3,
-    x0: V3,
-    gaps: &[V3],
+    terminal: &M4,
+    x0: V4,
+    gaps: &[V4],
 ) -> Vec<f64> {
     let (a, b) = matrices(m);
     // x_k = F_k x0 + G_k z + e_k.
-    let mut f = DMatrix::<f64>::identity(3, 3);
-    let mut g = DMatrix::<f64>::zeros(3, n);
-    let mut e = DVector::<f64>::zeros(3);
+    let mut f = DMatrix::<f64>::identity(NX, NX);
+    let mut g = DMatrix::<f64>::zeros(NX, n);
+    let mut e = DVector::<f64>::zeros(NX);
     let mut hess = DMatrix::<f64>::identity(n, n) * r;
     let mut grad = DVector::<f64>::zeros(n);
     let x0 = DVector::from_row_slice(&x0);
@@ -68,7 +91,7 @@ fn dense_inputs(
         let qk = if k < n {
             DMatrix::from_diagonal(&DVector::from_row_slice(&q))
         } else {
-            m3(terminal)
+            m4(terminal)
         };
         let offset = &f * &x0 + &e;
         hess += g.transpose() * &qk * &g;
@@ -85,18 +108,19 @@ fn dense_inputs(
 }
 
 #[test]
-fn the_model_is_the_exact_solution_of_the_triple_integrator() {
+fn the_model_is_the_exact_solution_of_the_quadruple_integrator() {
     // Against the matrix exponential of [[A, B], [0, 0]] h (control::discrete::zoh).
     let h = 0.05;
     let m = AxisModel::new(h);
-    let ac = DMatrix::from_row_slice(3, 3, &[0.0, 1.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0]);
+    let ac = DMatrix::from_fn(NX, NX, |i, j| if j == i + 1 { 1.0 } else { 0.0 });
     let (phi, gamma) =
-        crate::control::discrete::zoh(&ac, &DVector::from_row_slice(&[0.0, 0.0, 1.0]), h);
-    let (_, e) = crate::control::discrete::zoh(&ac, &DVector::from_row_slice(&[0.0, 1.0, 0.0]), h);
-    for i in 0..3 {
+        crate::control::discrete::zoh(&ac, &DVector::from_row_slice(&[0.0, 0.0, 0.0, 1.0]), h);
+    let (_, e) =
+        crate::control::discrete::zoh(&ac, &DVector::from_row_slice(&[0.0, 1.0, 0.0, 0.0]), h);
+    for i in 0..NX {
         assert!((m.b[i] - gamma[i]).abs() <= 1e-14, "B[{i}]");
         assert!((m.e[i] - e[i]).abs() <= 1e-14, "e[{i}]");
-        for j in 0..3 {
+        for j in 0..NX {
             assert!((m.a[i][j] - phi[(i, j)]).abs() <= 1e-14, "A[{i}][{j}]");
         }
     }
@@ -106,11 +130,13 @@ fn the_model_is_the_exact_solution_of_the_triple_integrator() {
 fn the_terminal_cost_solves_the_discrete_riccati_equation() {
     let m = AxisModel::new(0.05);
     for w in WEIGHTS {
-        let (q, r) = ([w[0] * 0.05, w[1] * 0.05, 0.0], w[2] * 0.05);
+        let h = 0.05;
+        let q = [w.position * h, w.velocity * h, 0.0, w.jerk * h];
+        let r = w.snap * h;
         let p = m.dare(q, r).expect("settles");
         let (_, next) = m.riccati_step(&p, q, r);
-        for i in 0..3 {
-            for j in 0..3 {
+        for i in 0..NX {
+            for j in 0..NX {
                 assert!(
                     (p[i][j] - next[i][j]).abs() <= 1e-11 * p[0][0].abs(),
                     "{p:?}"
@@ -125,21 +151,21 @@ fn unconstrained_mpc_with_the_riccati_terminal_cost_gives_the_lqr_gain_for_any_h
     let h = 0.05;
     for n in [1, 2, 3, 7, 20, 61] {
         let mut qp = Qp::new(n, h, WEIGHTS, settings(0.0)).expect("qp");
-        qp.cache_gains(0.0, 0.0);
+        qp.cache_gains(0.0, 0.0, 0.0);
         for j in 0..3 {
             let lqr = lqr_gain(&qp.model, &qp.terminal[j], qp.r[j]);
             let k0 = qp.first_gain(j).k;
-            for i in 0..3 {
+            for i in 0..NX {
                 assert!(
                     (k0[i] - lqr[(0, i)]).abs() <= 1e-9 * lqr[(0, i)].abs().max(1.0),
                     "N = {n}, axis {j}: {k0:?} against {lqr}"
                 );
             }
             // Independently: the dense unconstrained QP's first input is −K x0.
-            let x0 = [0.7, -1.3, 0.4];
-            let gaps = vec![[0.0; 3]; n];
+            let x0 = [0.7, -1.3, 0.4, -2.1];
+            let gaps = vec![[0.0; NX]; n];
             let z = dense_inputs(&qp.model, n, qp.q[j], qp.r[j], &qp.terminal[j], x0, &gaps);
-            let u_lqr = -(0..3).map(|i| lqr[(0, i)] * x0[i]).sum::<f64>();
+            let u_lqr = -(0..NX).map(|i| lqr[(0, i)] * x0[i]).sum::<f64>();
             assert!(
                 (z[0] - u_lqr).abs() <= 1e-9 * u_lqr.abs(),
                 "{} {u_lqr}",
@@ -148,7 +174,9 @@ fn unconstrained_mpc_with_the_riccati_terminal_cost_gives_the_lqr_gain_for_any_h
             // With the stage weight as the terminal cost instead, a short horizon is not LQR.
             if n <= 3 {
                 let q = qp.q[j];
-                let plain = [[q[0], 0.0, 0.0], [0.0, q[1], 0.0], [0.0, 0.0, q[2]]];
+                let plain = std::array::from_fn(|i| {
+                    std::array::from_fn(|j| if i == j { q[i] } else { 0.0 })
+                });
                 let z = dense_inputs(&qp.model, n, q, qp.r[j], &plain, x0, &gaps);
                 assert!((z[0] - u_lqr).abs() > 1e-3 * u_lqr.abs());
             }
@@ -177,6 +205,7 @@ fn loose() -> Limits {
         max_specific_thrust: 1e6,
         max_down_m_s2: 1e6,
         max_jerk_m_s3: 1e6,
+        max_snap_m_s4: 1e6,
         g: G,
         max_speed_m_s: 1e6,
         max_vertical_speed_m_s: 1e6,
@@ -197,16 +226,17 @@ fn load_reference(qp: &mut Qp, t0: f64, h: f64, disturbance: DVec3) {
 #[test]
 fn with_loose_bounds_the_constrained_solve_equals_the_closed_form_unconstrained_one() {
     let (h, n) = (0.05, 20);
-    let (p0, v0, a0) = (
+    let x0 = [
         DVec3::new(0.4, -0.3, -1.5),
         DVec3::new(-0.5, 0.8, 0.2),
         DVec3::new(0.3, 0.1, -0.2),
-    );
+        DVec3::new(-0.7, 0.4, 0.9),
+    ];
     let d = DVec3::new(0.2, -0.1, 0.5);
     let mut admm = Qp::new(n, h, WEIGHTS, settings(0.05)).expect("qp");
     load_reference(&mut admm, 0.3, h, d);
     admm.cold_start();
-    let result = admm.solve(p0, v0, a0, &loose());
+    let result = admm.solve(x0, &loose());
     assert!(result.converged, "{result:?}");
     // The closed form: the dense condensed QP on each axis, with the reference's gaps.
     let m = admm.model;
@@ -217,22 +247,21 @@ fn with_loose_bounds_the_constrained_solve_equals_the_closed_form_unconstrained_
                 r.position_ned[j],
                 r.velocity_ned[j],
                 r.acceleration_ned[j] - d[j],
+                r.jerk_ned[j],
             ]
         };
-        let nominal = |k: usize| {
-            let r = sine_reference(0.3 + k as f64 * h);
-            r.jerk_ned[j]
-        };
-        let gaps: Vec<V3> = (0..n)
+        // The nominal snap: the reference's jerk differenced over the step.
+        let nominal = |k: usize| (state(k + 1)[3] - state(k)[3]) / h;
+        let gaps: Vec<V4> = (0..n)
             .map(|k| {
                 let next = m.step(state(k), nominal(k), d[j]);
                 let r1 = state(k + 1);
-                [next[0] - r1[0], next[1] - r1[1], next[2] - r1[2]]
+                std::array::from_fn(|i| next[i] - r1[i])
             })
             .collect();
         let r0 = state(0);
-        let x0 = [p0[j] - r0[0], v0[j] - r0[1], a0[j] - r0[2]];
-        let z = dense_inputs(&m, n, admm.q[j], admm.r[j], &admm.terminal[j], x0, &gaps);
+        let dx0: V4 = std::array::from_fn(|i| x0[i][j] - r0[i]);
+        let z = dense_inputs(&m, n, admm.q[j], admm.r[j], &admm.terminal[j], dx0, &gaps);
         for k in 0..n {
             let u = nominal(k) + z[k];
             assert!(
@@ -251,6 +280,7 @@ fn the_thrust_tilt_projection_is_the_nearest_feasible_point() {
         max_specific_thrust: 25.0,
         max_down_m_s2: 0.9 * G,
         max_jerk_m_s3: 10.0,
+        max_snap_m_s4: 40.0,
         g: G,
         max_speed_m_s: 3.0,
         max_vertical_speed_m_s: 2.0,
@@ -276,10 +306,10 @@ fn the_thrust_tilt_projection_is_the_nearest_feasible_point() {
     }
 }
 
+/// The MPC with every other key at its default (the report's 800 rad/s attitude filter).
 fn mpc_config() -> ControllerConfig {
     ControllerConfig {
         position: PositionKind::Mpc,
-        filter_natural_freq_rad_s: 40.0,
         ..ControllerConfig::default()
     }
 }
@@ -376,9 +406,11 @@ fn a_far_set_point_is_reached_without_a_command_beyond_the_limits_where_the_pd_c
             peak_speed = peak_speed.max(s.velocity_ned.truncate().length());
         },
     );
-    // The limit (3 m/s) binds the plan; the attitude's lag (2 N·m on 0.24 kg·m²) lets the
-    // vehicle overshoot it a little.
-    assert!(peak_speed > 2.8 && peak_speed < 3.4, "{peak_speed}");
+    // The limit (3 m/s) binds the plan. The plans of the first 2.3 s hit the iteration cap
+    // (the 7.8 m step pulls against the limit; once the vehicle is past it the limit cannot
+    // hold from the next step on, the jerk and snap being bounded), and their first moves
+    // let it overshoot by up to 0.46 m/s (15 %; 0.39 m/s with 300 iterations).
+    assert!(peak_speed > 2.8 && peak_speed < 3.5, "{peak_speed}");
     assert!(
         end.position_ned.distance(goal) < 0.02,
         "{}",
@@ -387,21 +419,14 @@ fn a_far_set_point_is_reached_without_a_command_beyond_the_limits_where_the_pd_c
     let f = mpc.figures();
     assert_eq!(f.beyond_limits, 0);
     assert!(f.loop_figures.at_constraint >= 1, "{f:?}");
-    // A 7.8 m step drives the plan onto its speed limit, where a third of the solves hit
-    // the iteration cap (their safe first move is counted); none leaves the limits.
+    // A 7.8 m step drives the plan onto its speed limit, where a fifth of the solves (46 of
+    // 240) hit the iteration cap (their safe first move is counted); none leaves the limits.
     assert!(
         f.loop_figures.fallbacks < f.loop_figures.solves / 2,
         "{f:?}"
     );
     // The PD on the same step asks for more than the tilt limit and has it clipped.
-    let mut pd = HierarchicalController::new(
-        &ControllerConfig {
-            filter_natural_freq_rad_s: 40.0,
-            ..ControllerConfig::default()
-        },
-        &params,
-    )
-    .expect("pd");
+    let mut pd = HierarchicalController::new(&ControllerConfig::default(), &params).expect("pd");
     pd.reset(&start);
     fly(
         &mut pd,
@@ -484,14 +509,18 @@ fn an_iteration_cap_too_small_falls_back_to_a_command_inside_the_limits_and_coun
     );
 }
 
-#[test]
-fn tracking_a_moving_reference_follows_it_within_millimetres() {
+/// The largest tracking error after 2 s on the sine reference, attitude filter `filter_rad_s`.
+fn worst_sine_error(filter_rad_s: f64) -> f64 {
     let params = QuadrotorParams::default();
     let m = params.mass_kg;
     let r0 = sine_reference(0.0);
     let mut s = QuadState::hovering(r0.position_ned, m, params.gravity_m_s2);
     s.velocity_ned = r0.velocity_ned;
-    let mut c = HierarchicalController::new(&mpc_config(), &params).expect("mpc");
+    let config = ControllerConfig {
+        filter_natural_freq_rad_s: filter_rad_s,
+        ..mpc_config()
+    };
+    let mut c = HierarchicalController::new(&config, &params).expect("mpc");
     c.reset(&s);
     let mut worst: f64 = 0.0;
     fly(
@@ -509,7 +538,19 @@ fn tracking_a_moving_reference_follows_it_within_millimetres() {
             }
         },
     );
-    assert!(worst < 0.01, "{worst}");
+    worst
+}
+
+#[test]
+fn tracking_a_moving_reference_follows_it_within_millimetres() {
+    // With a 200 rad/s attitude filter: 3.4 mm.
+    let worst = worst_sine_error(200.0);
+    assert!(worst < 0.005, "{worst}");
+    // At the report's 800 rad/s (ω_n dt = 0.8 at 1 kHz) the attitude loop itself tracks
+    // its set-point 16 times worse (2.8 mrad against 0.18 mrad), which the plan does not
+    // model: 13.6 mm.
+    let worst = worst_sine_error(800.0);
+    assert!(worst < 0.015, "{worst}");
 }
 
 #[test]
