@@ -161,11 +161,22 @@ fn a_diverged_state_fails_the_mission_and_no_nan_reaches_the_summary() {
 #[test]
 fn a_bad_mpc_key_is_refused_with_its_name() {
     // Read only with position = "mpc"; then a step that is not a whole number of control
-    // periods, a horizon not a whole number of steps, and a zero penalty are refused.
+    // periods, a horizon not a whole number of steps, a zero penalty, a share of the
+    // angular acceleration above 1 and a zero snap weight are refused.
     for (key, value, expect) in [
         ("control.mpc.step_s", "0.0125", "control.mpc.step_s"),
         ("control.mpc.horizon_s", "1.01", "control.mpc.horizon_s"),
         ("control.mpc.admm_rho", "0", "control.mpc.admm_rho"),
+        (
+            "control.mpc.tilt_acceleration_share",
+            "1.5",
+            "control.mpc.tilt_acceleration_share",
+        ),
+        (
+            "control.mpc.snap_weight",
+            "[1, 1, 0]",
+            "control.mpc.snap_weight",
+        ),
         ("control.position", "lqr", "control.position"),
     ] {
         let e = Scenario::from_toml_with_overrides(

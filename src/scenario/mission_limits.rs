@@ -193,6 +193,7 @@ pub(super) fn mpc(
         ("position_weight", m.position_weight),
         ("velocity_weight", m.velocity_weight),
         ("jerk_weight", m.jerk_weight),
+        ("snap_weight", m.snap_weight),
     ] {
         for x in w {
             closed(
@@ -237,6 +238,14 @@ pub(super) fn mpc(
         " m/s³",
         "each axis",
     )?;
+    closed(
+        &p("tilt_acceleration_share"),
+        m.tilt_acceleration_share,
+        0.0,
+        1.0,
+        "",
+        "of the vehicle's roll/pitch angular acceleration",
+    )?;
     closed(&p("tolerance"), m.tolerance, 0.0, 1.0, "", "m/s² and m/s")?;
     closed(&p("admm_rho"), m.admm_rho, 0.0, 1e6, "", "the ADMM penalty")?;
     closed(
@@ -244,7 +253,15 @@ pub(super) fn mpc(
         m.admm_rho_jerk,
         0.0,
         1e6,
-        " s²",
+        " s⁶/m²",
+        "the ADMM penalty",
+    )?;
+    closed(
+        &p("admm_rho_snap"),
+        m.admm_rho_snap,
+        0.0,
+        1e6,
+        " s⁸/m²",
         "the ADMM penalty",
     )?;
     if m.max_iterations > 100_000 {

@@ -1,0 +1,60 @@
+//! The MPC position loop (issue 32) on the bundled missions with every other key at its
+//! default: the report's 800 rad/s attitude filter, which the jerk-planning MPC could not fly
+//! (paper-test1 failed). Run with `--release`: each mission simulates minutes at 1 kHz.
+
+use skyrelay::mission::{MissionSummary, OutcomeKind, run_plain};
+
+mod common;
+use common::scenario;
+
+fn run(name: &str, overrides: &[(&str, &str)]) -> MissionSummary {
+    run_plain(&scenario(name, overrides)).expect("mission runs")
+}
+
+/// The largest pickup sag over the UAVs [m].
+fn sag(s: &MissionSummary) -> f64 {
+    s.uavs
+        .iter()
+        .filter_map(|u| u.peak_z_sag_after_pickup_m)
+        .fold(0.0, f64::max)
+}
+
+#[test]
+fn a_mission_with_only_the_mpc_set_completes_inside_the_limits_and_sags_less_than_the_pd() {
+    for name in ["paper-test1", "mid-air"] {
+        let mpc = run(name, &[("control.position", "mpc")]);
+        assert_eq!(
+            mpc.outcome,
+            OutcomeKind::Completed,
+            "{name}: {}",
+            mpc.reason
+        );
+        for u in &mpc.uavs {
+            let f = u.control.loop_figures;
+            assert_eq!(u.control.beyond_limits, 0, "{name} {}: {f:?}", u.id);
+            assert!(
+                f.solves > 1000 && f.fallbacks == 0,
+                "{name} {}: {f:?}",
+                u.id
+            );
+        }
+        // Seed 1, measured: paper-test1 0.186 m against the PD's 0.389 m; mid-air 0.170 m
+        // against 0.394 m (the issue's target: at least 30 % lower).
+        let pd = run(name, &[]);
+        assert!(
+            sag(&mpc) < 0.7 * sag(&pd),
+            "{name}: {} against {}",
+            sag(&mpc),
+            sag(&pd)
+        );
+        let rms = |s: &MissionSummary| {
+            s.uavs.iter().map(|u| u.rms_position_error_m).sum::<f64>() / s.uavs.len() as f64
+        };
+        assert!(
+            rms(&mpc) < rms(&pd),
+            "{name}: {} against {}",
+            rms(&mpc),
+            rms(&pd)
+        );
+    }
+}
