@@ -11,7 +11,9 @@
 //! the whole weight, maxed), the grip error of the handovers (`grip_error_m`, maxed), the
 //! commands beyond the limits (tilt set-points clipped or thrust over the limit, summed over
 //! UAVs), and for the MPC its solves, mean iterations and fallbacks; completed runs; and the
-//! simulation speed (simulated time over the wall time of `run_plain`, × real time).
+//! simulation speed (simulated time over the wall time of `run_plain`, × real time; and over
+//! the thread's on-CPU time, read from Linux's `/proc/thread-self/schedstat`, which a shared
+//! machine's other jobs do not inflate: `–` where that file is missing).
 
 use std::path::PathBuf;
 use std::time::Instant;
@@ -42,10 +44,18 @@ struct Row {
     fallbacks: u64,
     sim_s: f64,
     wall_s: f64,
+    cpu_s: Option<f64>,
+}
+
+/// The calling thread's time on a CPU so far [s] (Linux; `None` elsewhere).
+fn thread_cpu_s() -> Option<f64> {
+    let text = std::fs::read_to_string("/proc/thread-self/schedstat").ok()?;
+    let ns: f64 = text.split_whitespace().next()?.parse().ok()?;
+    Some(ns * 1e-9)
 }
 
 impl Row {
-    fn add(&mut self, s: &MissionSummary, wall_s: f64) {
+    fn add(&mut self, s: &MissionSummary, wall_s: f64, cpu_s: Option<f64>) {
         self.runs += 1;
         self.completed += usize::from(s.outcome == OutcomeKind::Completed);
         let n = s.uavs.len().max(1) as f64;
@@ -73,6 +83,11 @@ impl Row {
         }
         self.sim_s += s.sim_time_s;
         self.wall_s += wall_s;
+        self.cpu_s = match (self.runs, self.cpu_s, cpu_s) {
+            (1, _, c) => c,
+            (_, Some(a), Some(c)) => Some(a + c),
+            _ => None,
+        };
     }
 }
 
@@ -106,7 +121,7 @@ fn main() -> anyhow::Result<()> {
     }
     let dir = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("scenarios");
     println!(
-        "{:<12} {:<4} {:>5} {:>9} {:>8} {:>8} {:>8} {:>7} {:>7} {:>6} {:>5} {:>8}",
+        "{:<12} {:<4} {:>5} {:>9} {:>8} {:>8} {:>8} {:>7} {:>7} {:>6} {:>5} {:>8} {:>8}",
         "scenario",
         "loop",
         "done",
@@ -118,7 +133,8 @@ fn main() -> anyhow::Result<()> {
         "solves",
         "iters",
         "fb",
-        "× real"
+        "× real",
+        "× cpu"
     );
     for name in SCENARIOS
         .iter()
@@ -132,13 +148,16 @@ fn main() -> anyhow::Result<()> {
                 let mut pairs = vec![("seed", seed_text.as_str()), ("control.position", position)];
                 pairs.extend(extra.iter().map(|(k, v)| (k.as_str(), v.as_str())));
                 let scenario = Scenario::load_with_overrides(&path, &pairs)?;
-                let began = Instant::now();
+                let (began, cpu_began) = (Instant::now(), thread_cpu_s());
                 let summary = run_plain(&scenario)?;
-                row.add(&summary, began.elapsed().as_secs_f64());
+                let cpu = thread_cpu_s()
+                    .zip(cpu_began)
+                    .map(|(end, start)| end - start);
+                row.add(&summary, began.elapsed().as_secs_f64(), cpu);
             }
             let k = row.runs.max(1) as f64;
             println!(
-                "{:<12} {:<4} {:>2}/{:<2} {:>9.4} {:>8.4} {:>8.4} {:>8.4} {:>7} {:>7} {:>6.1} {:>5} {:>8.0}",
+                "{:<12} {:<4} {:>2}/{:<2} {:>9.4} {:>8.4} {:>8.4} {:>8.4} {:>7} {:>7} {:>6.1} {:>5} {:>8.0} {:>8}",
                 name,
                 position,
                 row.completed,
@@ -152,6 +171,8 @@ fn main() -> anyhow::Result<()> {
                 row.iterations as f64 / row.solves.max(1) as f64,
                 row.fallbacks,
                 row.sim_s / row.wall_s,
+                row.cpu_s
+                    .map_or_else(|| "–".to_owned(), |c| format!("{:.0}", row.sim_s / c)),
             );
         }
     }

@@ -15,7 +15,11 @@
 //! set-points clipped, thrust over `max_thrust_n`), `∫‖jerk‖² dt` of the vehicle (its
 //! acceleration differenced at 1 kHz) [m²/s⁵]; and for the MPC the solves, iterations,
 //! fallbacks, first inputs on a constraint, and the wall time of each update that solves
-//! (median and p99 over `N` repeats of the leg; wall clock, so only here, never in a summary).
+//! (median and p99 over `N` repeats of the leg, and again with each solve at its fastest
+//! over the repeats, which make the same solves bit for bit: on a shared machine the pooled
+//! p99 measures the other jobs' preemptions; wall clock, so only here, never in a summary).
+//! `--filter W` sets both loops' attitude-reference filter [rad/s] (default: the report's
+//! 800); the torque column counts updates whose torque command exceeds the rotors' limit.
 
 use std::time::Instant;
 
@@ -181,6 +185,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         "loop", "RMSE [m]", "max [m]", "beyond limits", "torque at limit", "∫‖jerk‖² dt"
     );
     let mut times = Vec::new();
+    let mut fastest: Vec<f64> = Vec::new();
     let mut mpc_flight = None;
     for (name, config) in [("pd", &pd), ("mpc", &mpc)] {
         let f = fly(config, &leg, false)?;
@@ -190,7 +195,18 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         );
         if name == "mpc" {
             for _ in 0..repeat {
-                times.extend(fly(config, &leg, true)?.solve_times_us);
+                let run = fly(config, &leg, true)?.solve_times_us;
+                // Every repeat makes the same solves, bit for bit: keep each one's fastest.
+                if fastest.is_empty() {
+                    fastest.clone_from(&run);
+                } else if fastest.len() == run.len() {
+                    for (f, t) in fastest.iter_mut().zip(&run) {
+                        *f = f.min(*t);
+                    }
+                } else {
+                    return Err("the repeats made different numbers of solves".into());
+                }
+                times.extend(run);
             }
             mpc_flight = Some(f);
         }
@@ -198,6 +214,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     let f = mpc_flight.ok_or("no MPC flight")?;
     let l = f.figures.loop_figures;
     times.sort_by(f64::total_cmp);
+    fastest.sort_by(f64::total_cmp);
     println!(
         "mpc: {} solves, {:.1} iterations on average (max {}), {} fallbacks, {} first inputs on a constraint, {} commands clamped",
         l.solves,
@@ -208,12 +225,19 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         l.clamped
     );
     println!(
-        "mpc solve (update that plans, horizon {} steps): median {:.1} µs, p99 {:.1} µs, max {:.1} µs over {} solves",
+        "mpc solve (update that plans, horizon {} steps), all {} solves of the repeats: median {:.1} µs, p99 {:.1} µs, max {:.1} µs",
         mpc.mpc.steps(),
+        times.len(),
         percentile(&times, 50.0),
         percentile(&times, 99.0),
         times.last().copied().unwrap_or(f64::NAN),
-        times.len()
+    );
+    println!(
+        "mpc solve, each of the {} solves at its fastest over the {repeat} repeats (what another job's preemption does not inflate): median {:.1} µs, p99 {:.1} µs, max {:.1} µs",
+        fastest.len(),
+        percentile(&fastest, 50.0),
+        percentile(&fastest, 99.0),
+        fastest.last().copied().unwrap_or(f64::NAN),
     );
     Ok(())
 }

@@ -99,7 +99,7 @@ impl Default for MpcConfig {
             horizon_s: 1.0,
             position_weight: [25.0, 25.0, 100.0],
             velocity_weight: [4.0, 4.0, 9.0],
-            jerk_weight: [0.2, 0.2, 0.05],
+            jerk_weight: [0.05, 0.05, 0.05],
             snap_weight: [1e-4, 1e-4, 1e-5],
             max_jerk_m_s3: 15.0,
             tilt_acceleration_share: 0.5,

@@ -409,7 +409,7 @@ fn a_far_set_point_is_reached_without_a_command_beyond_the_limits_where_the_pd_c
     // The limit (3 m/s) binds the plan. The plans of the first 2.3 s hit the iteration cap
     // (the 7.8 m step pulls against the limit; once the vehicle is past it the limit cannot
     // hold from the next step on, the jerk and snap being bounded), and their first moves
-    // let it overshoot by up to 0.46 m/s (15 %; 0.39 m/s with 300 iterations).
+    // let it overshoot by up to 0.44 m/s (15 %).
     assert!(peak_speed > 2.8 && peak_speed < 3.5, "{peak_speed}");
     assert!(
         end.position_ned.distance(goal) < 0.02,
@@ -543,14 +543,13 @@ fn worst_sine_error(filter_rad_s: f64) -> f64 {
 
 #[test]
 fn tracking_a_moving_reference_follows_it_within_millimetres() {
-    // With a 200 rad/s attitude filter: 3.4 mm.
-    let worst = worst_sine_error(200.0);
-    assert!(worst < 0.005, "{worst}");
-    // At the report's 800 rad/s (ω_n dt = 0.8 at 1 kHz) the attitude loop itself tracks
-    // its set-point 16 times worse (2.8 mrad against 0.18 mrad), which the plan does not
-    // model: 13.6 mm.
+    // At the report's 800 rad/s: 9.6 mm. There (ω_n dt = 0.8 at 1 kHz) the attitude loop
+    // itself tracks its set-point 16 times worse than at 200 rad/s (2.8 mrad against
+    // 0.18 mrad), which the plan does not model; at 200 rad/s: 2.1 mm.
     let worst = worst_sine_error(800.0);
-    assert!(worst < 0.015, "{worst}");
+    assert!(worst < 0.01, "{worst}");
+    let worst = worst_sine_error(200.0);
+    assert!(worst < 0.004, "{worst}");
 }
 
 #[test]
