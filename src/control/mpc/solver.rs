@@ -510,6 +510,8 @@ impl Qp {
     /// The primal step: the penalised LQ problem from `x0 = (p, v, a, j)` (absolute), by one
     /// backward and one forward Riccati pass per axis. The penalties must be the ones the
     /// gains were cached with (0: the unconstrained problem, the slacks ignored).
+    // Axis index loops: `j` picks the axis of every per-step vector, as the formulas do.
+    #[allow(clippy::needless_range_loop)]
     pub fn primal(&mut self, x0: [DVec3; NX], rho: f64, rho_jerk: f64, rho_snap: f64) {
         let n = self.n;
         let m = self.model;
