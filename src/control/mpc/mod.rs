@@ -28,6 +28,7 @@
 //! plan that is not finite falls back to the LQR-like law on the reference inside the limits
 //! and forgets its warm start.
 
+mod model;
 pub(crate) mod solver;
 #[cfg(test)]
 mod tests;
