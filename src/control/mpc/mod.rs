@@ -23,8 +23,8 @@
 //! a steady error.
 //!
 //! **Failures.** A solve that does not converge within `max_iterations` (a fixed count:
-//! runs stay bit-identical) falls back to a safe first move, its last iterate's slack
-//! copies (the jerk inside its box, the command kept inside the limits), and is counted; a
+//! runs stay bit-identical) falls back to a safe first move, its last iterate's slack copy
+//! of the first snap (inside its box; the command is kept inside the limits), and is counted; a
 //! plan that is not finite falls back to the LQR-like law on the reference inside the limits
 //! and forgets its warm start.
 
@@ -61,8 +61,8 @@ pub struct MpcConfig {
     pub jerk_weight: [f64; 3],
     /// Snap weight `r` per axis [s⁸/m²] (on the jerk's rate, against the reference's snap).
     pub snap_weight: [f64; 3],
-    /// Largest jerk of the command per axis [m/s³]: how fast the tilt set-point may move
-    /// (about `j/g` rad/s).
+    /// Largest jerk of the command on x and y [m/s³]: how fast the tilt set-point may move
+    /// (about `j/g` rad/s); on z it is divided by the `tan θ` the plan expects.
     pub max_jerk_m_s3: f64,
     /// Share of the vehicle's roll/pitch angular acceleration (`max_torque / inertia`) the
     /// plan's snap may ask for, in (0, 1] [-]: the snap limit is `share · g · α_max` (the
