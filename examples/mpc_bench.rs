@@ -15,7 +15,11 @@
 //! set-points clipped, thrust over `max_thrust_n`), `∫‖jerk‖² dt` of the vehicle (its
 //! acceleration differenced at 1 kHz) [m²/s⁵]; and for the MPC the solves, iterations,
 //! fallbacks, first inputs on a constraint, and the wall time of each update that solves
-//! (median and p99 over `N` repeats of the leg; wall clock, so only here, never in a summary).
+//! (median and p99 over `N` repeats of the leg, and again with each solve at its fastest
+//! over the repeats, which make the same solves bit for bit: on a shared machine the pooled
+//! p99 measures the other jobs' preemptions; wall clock, so only here, never in a summary).
+//! `--filter W` sets both loops' attitude-reference filter [rad/s] (default: the report's
+//! 800); the torque column counts updates whose torque command exceeds the rotors' limit.
 
 use std::time::Instant;
 
@@ -30,6 +34,7 @@ struct Flight {
     max_error_m: f64,
     jerk_integral: f64,
     beyond_limits: u64,
+    torque_saturated: u64,
     solve_times_us: Vec<f64>,
     figures: skyrelay::control::ControlFigures,
 }
@@ -52,6 +57,7 @@ fn fly(
     let mut buffer: Vec<ReferenceSample> = Vec::new();
     let mut solve_times_us = Vec::new();
     let (mut v_prev, mut a_prev) = (state.velocity_ned, DVec3::ZERO);
+    let mut torque_saturated = 0;
     for i in 0..steps {
         let t = i as f64 * dt;
         let request = controller.preview_request();
@@ -67,6 +73,8 @@ fn fly(
         {
             solve_times_us.push(began.elapsed().as_secs_f64() * 1e6);
         }
+        let max_torque = DVec3::from_array(params.max_torque_nm);
+        torque_saturated += u64::from(command.torque_body_nm.abs().cmpgt(max_torque).any());
         state = dynamics::step(&params, mass, &state, &command, &Disturbance::default(), dt);
         let e = state.position_ned.distance(reference(t + dt).position_ned);
         sq += e * e;
@@ -84,6 +92,7 @@ fn fly(
         max_error_m: max_err,
         jerk_integral,
         beyond_limits: figures.beyond_limits,
+        torque_saturated,
         solve_times_us,
         figures,
     })
@@ -99,11 +108,18 @@ fn percentile(sorted: &[f64], p: f64) -> f64 {
 
 fn main() -> Result<(), Box<dyn std::error::Error>> {
     let mut repeat = 20usize;
+    let mut filter_rad_s = ControllerConfig::default().filter_natural_freq_rad_s;
     let mut args = std::env::args().skip(1);
     while let Some(a) = args.next() {
         match a.as_str() {
             "--repeat" => repeat = args.next().ok_or("--repeat needs a number")?.parse()?,
-            other => return Err(format!("unknown argument {other} (usage: [--repeat N])").into()),
+            "--filter" => filter_rad_s = args.next().ok_or("--filter needs a number")?.parse()?,
+            other => {
+                return Err(format!(
+                    "unknown argument {other} (usage: [--repeat N] [--filter RAD_S])"
+                )
+                .into());
+            }
         }
     }
     // Assembly: the aggressive leg (NED, up is −z).
@@ -125,7 +141,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         leg.duration_s()
     );
     let pd = ControllerConfig {
-        filter_natural_freq_rad_s: 40.0,
+        filter_natural_freq_rad_s: filter_rad_s,
         ..ControllerConfig::default()
     };
     let mut mpc = ControllerConfig {
@@ -141,6 +157,15 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
             match key {
                 "admm_rho" => m.admm_rho = v,
                 "admm_rho_jerk" => m.admm_rho_jerk = v,
+                "admm_rho_snap" => m.admm_rho_snap = v,
+                "snap_weight" => m.snap_weight = [v; 3],
+                "snap_weight_z" => m.snap_weight[2] = v,
+                "snap_weight_xy" => m.snap_weight[..2].fill(v),
+                "jerk_weight_xy" => m.jerk_weight[..2].fill(v),
+                "jerk_weight_z" => m.jerk_weight[2] = v,
+                "tilt_acceleration_share" => m.tilt_acceleration_share = v,
+                "velocity_weight_z" => m.velocity_weight[2] = v,
+                "position_weight_z" => m.position_weight[2] = v,
                 "max_iterations" => m.max_iterations = v as u32,
                 "tolerance" => m.tolerance = v,
                 "max_speed_m_s" => m.max_speed_m_s = v,
@@ -156,20 +181,32 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
 
     // Simulation.
     println!(
-        "{:<5} {:>9} {:>9} {:>14} {:>14}",
-        "loop", "RMSE [m]", "max [m]", "beyond limits", "∫‖jerk‖² dt"
+        "{:<5} {:>9} {:>9} {:>14} {:>16} {:>14}",
+        "loop", "RMSE [m]", "max [m]", "beyond limits", "torque at limit", "∫‖jerk‖² dt"
     );
     let mut times = Vec::new();
+    let mut fastest: Vec<f64> = Vec::new();
     let mut mpc_flight = None;
     for (name, config) in [("pd", &pd), ("mpc", &mpc)] {
         let f = fly(config, &leg, false)?;
         println!(
-            "{name:<5} {:>9.4} {:>9.4} {:>14} {:>14.1}",
-            f.rmse_m, f.max_error_m, f.beyond_limits, f.jerk_integral
+            "{name:<5} {:>9.4} {:>9.4} {:>14} {:>16} {:>14.1}",
+            f.rmse_m, f.max_error_m, f.beyond_limits, f.torque_saturated, f.jerk_integral
         );
         if name == "mpc" {
             for _ in 0..repeat {
-                times.extend(fly(config, &leg, true)?.solve_times_us);
+                let run = fly(config, &leg, true)?.solve_times_us;
+                // Every repeat makes the same solves, bit for bit: keep each one's fastest.
+                if fastest.is_empty() {
+                    fastest.clone_from(&run);
+                } else if fastest.len() == run.len() {
+                    for (f, t) in fastest.iter_mut().zip(&run) {
+                        *f = f.min(*t);
+                    }
+                } else {
+                    return Err("the repeats made different numbers of solves".into());
+                }
+                times.extend(run);
             }
             mpc_flight = Some(f);
         }
@@ -177,6 +214,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     let f = mpc_flight.ok_or("no MPC flight")?;
     let l = f.figures.loop_figures;
     times.sort_by(f64::total_cmp);
+    fastest.sort_by(f64::total_cmp);
     println!(
         "mpc: {} solves, {:.1} iterations on average (max {}), {} fallbacks, {} first inputs on a constraint, {} commands clamped",
         l.solves,
@@ -187,12 +225,19 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         l.clamped
     );
     println!(
-        "mpc solve (update that plans, horizon {} steps): median {:.1} µs, p99 {:.1} µs, max {:.1} µs over {} solves",
+        "mpc solve (update that plans, horizon {} steps), all {} solves of the repeats: median {:.1} µs, p99 {:.1} µs, max {:.1} µs",
         mpc.mpc.steps(),
+        times.len(),
         percentile(&times, 50.0),
         percentile(&times, 99.0),
         times.last().copied().unwrap_or(f64::NAN),
-        times.len()
+    );
+    println!(
+        "mpc solve, each of the {} solves at its fastest over the {repeat} repeats (what another job's preemption does not inflate): median {:.1} µs, p99 {:.1} µs, max {:.1} µs",
+        fastest.len(),
+        percentile(&fastest, 50.0),
+        percentile(&fastest, 99.0),
+        fastest.last().copied().unwrap_or(f64::NAN),
     );
     Ok(())
 }

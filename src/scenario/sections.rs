@@ -434,6 +434,7 @@ fn mpc(section: &str, c: &ControllerConfig, control_rate_hz: u32) -> Result<()> 
         ("position_weight", m.position_weight),
         ("velocity_weight", m.velocity_weight),
         ("jerk_weight", m.jerk_weight),
+        ("snap_weight", m.snap_weight),
     ] {
         for x in w {
             closed(
@@ -478,6 +479,14 @@ fn mpc(section: &str, c: &ControllerConfig, control_rate_hz: u32) -> Result<()> 
         " m/s³",
         "each axis",
     )?;
+    closed(
+        &p("tilt_acceleration_share"),
+        m.tilt_acceleration_share,
+        0.0,
+        1.0,
+        "",
+        "of the vehicle's roll/pitch angular acceleration",
+    )?;
     closed(&p("tolerance"), m.tolerance, 0.0, 1.0, "", "m/s² and m/s")?;
     closed(&p("admm_rho"), m.admm_rho, 0.0, 1e6, "", "the ADMM penalty")?;
     closed(
@@ -485,7 +494,15 @@ fn mpc(section: &str, c: &ControllerConfig, control_rate_hz: u32) -> Result<()> 
         m.admm_rho_jerk,
         0.0,
         1e6,
-        " s²",
+        " s⁶/m²",
+        "the ADMM penalty",
+    )?;
+    closed(
+        &p("admm_rho_snap"),
+        m.admm_rho_snap,
+        0.0,
+        1e6,
+        " s⁸/m²",
         "the ADMM penalty",
     )?;
     if m.max_iterations > 100_000 {
