@@ -31,19 +31,30 @@ use crate::dynamics::ConfigError;
 /// clarabel's iteration cap: a small SOCP converges in 10–20.
 const MAX_ITERATIONS: u32 = 100;
 
-/// The cone allocation for a team, with its separation cones fixed at construction.
-#[derive(Debug, Clone)]
+/// The cone allocation for a team, with its separation cones fixed at construction. It keeps
+/// one clarabel solver, set up once; each solve only overwrites the force (`b`) and the
+/// preferred split (`q`), so its results depend on the force and the preferred split alone.
 pub struct SeparatedAllocation {
+    /// clarabel's solver, its matrices (the cones' geometry) fixed.
+    solver: DefaultSolver<f64>,
+    /// `b` without the force (rows 0–2 are overwritten per solve).
+    b: Vec<f64>,
     /// Hover directions of the members' cable forces on the load (unit, NED).
     hover_directions: Vec<DVec3>,
     /// The cones' half-angle `α` [rad].
     cone_half_angle_rad: f64,
-    /// Each member's mass [kg] and largest thrust [N].
-    masses_kg: Vec<f64>,
-    max_thrusts_n: Vec<f64>,
-    gravity_m_s2: f64,
     /// The distance the cones keep every pair of members apart [m].
     min_separation_m: f64,
+}
+
+impl std::fmt::Debug for SeparatedAllocation {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("SeparatedAllocation")
+            .field("members", &self.hover_directions.len())
+            .field("cone_half_angle_rad", &self.cone_half_angle_rad)
+            .field("min_separation_m", &self.min_separation_m)
+            .finish_non_exhaustive()
+    }
 }
 
 /// What one solve did.
@@ -88,12 +99,17 @@ impl SeparatedAllocation {
                 alpha = alpha.min((theta - needed) / 2.0);
             }
         }
+        let masses_kg: Vec<f64> = members.iter().map(|m| m.mass_kg).collect();
+        let max_thrusts_n: Vec<f64> = members.iter().map(|m| m.max_thrust_n).collect();
+        let (p, a, b, cones) = problem(&hover_directions, alpha, &masses_kg, &max_thrusts_n, g);
+        let q = vec![0.0; 3 * hover_directions.len()];
+        let solver = DefaultSolver::new(&p, &q, &a, &b, &cones, settings())
+            .map_err(|e| TeamError::Config(ConfigError::new("allocation", e.to_string())))?;
         Ok(Self {
+            solver,
+            b,
             hover_directions,
             cone_half_angle_rad: alpha,
-            masses_kg: members.iter().map(|m| m.mass_kg).collect(),
-            max_thrusts_n: members.iter().map(|m| m.max_thrust_n).collect(),
-            gravity_m_s2: g,
             min_separation_m,
         })
     }
@@ -110,53 +126,26 @@ impl SeparatedAllocation {
 
     /// The split of `force_ned` nearest to `preferred` (the closed form's, one per member)
     /// within the thrusts and the cones.
-    pub fn solve(&self, force_ned: DVec3, preferred: &[DVec3]) -> Result<Allocation, TeamError> {
+    pub fn solve(
+        &mut self,
+        force_ned: DVec3,
+        preferred: &[DVec3],
+    ) -> Result<Allocation, TeamError> {
         let n = self.hover_directions.len();
         assert_eq!(preferred.len(), n, "one preferred force per member");
-        let vars = 3 * n;
         // Objective ½ xᵀ (2 I) x − 2 μ°ᵀ x.
-        let p = diagonal(vars, 2.0);
         let q: Vec<f64> = preferred
             .iter()
             .flat_map(|m| [-2.0 * m.x, -2.0 * m.y, -2.0 * m.z])
             .collect();
-        // Rows: 3 equalities, then per member a thrust cone (4 rows) and a direction cone (4).
-        let rows = 3 + 8 * n;
-        let mut triplets: Vec<(usize, usize, f64)> = Vec::with_capacity(3 * n + 10 * n);
-        let mut b = vec![0.0; rows];
-        for axis in 0..3 {
-            b[axis] = force_ned[axis];
-            for i in 0..n {
-                triplets.push((axis, 3 * i + axis, 1.0));
-            }
-        }
-        let cos_alpha = self.cone_half_angle_rad.cos();
-        for i in 0..n {
-            let thrust = 3 + 8 * i;
-            // s = (T_max, μ_i − m g e3): b − A x with A = [0; −I], b = [T_max; −m g e3].
-            b[thrust] = self.max_thrusts_n[i];
-            b[thrust + 3] = -self.masses_kg[i] * self.gravity_m_s2;
-            for axis in 0..3 {
-                triplets.push((thrust + 1 + axis, 3 * i + axis, -1.0));
-            }
-            // s = ((n_i · μ_i)/cos α, μ_i).
-            let cone = thrust + 4;
-            let d = self.hover_directions[i];
-            for axis in 0..3 {
-                triplets.push((cone, 3 * i + axis, -d[axis] / cos_alpha));
-                triplets.push((cone + 1 + axis, 3 * i + axis, -1.0));
-            }
-        }
-        let a = csc(rows, vars, &mut triplets);
-        let mut cones = vec![ZeroConeT(3)];
-        for _ in 0..n {
-            cones.push(SecondOrderConeT(4));
-            cones.push(SecondOrderConeT(4));
-        }
-        let mut solver = DefaultSolver::new(&p, &q, &a, &b, &cones, settings())
-            .map_err(|e| TeamError::Config(ConfigError::new("allocation", e.to_string())))?;
-        solver.solve();
-        let solution = &solver.solution;
+        self.b[..3].copy_from_slice(&force_ned.to_array());
+        let updated = self
+            .solver
+            .update_q(&q)
+            .and_then(|()| self.solver.update_b(&self.b));
+        updated.map_err(|e| TeamError::Config(ConfigError::new("allocation", e.to_string())))?;
+        self.solver.solve();
+        let solution = &self.solver.solution;
         match solution.status {
             SolverStatus::Solved | SolverStatus::AlmostSolved => Ok(Allocation {
                 forces_on_load_ned: (0..n)
@@ -178,6 +167,56 @@ impl SeparatedAllocation {
     }
 }
 
+/// The cone program's fixed data: `P = 2 I`, and `A`, `b` (force rows zero) and the cones:
+/// 3 equalities, then per member a thrust cone and a direction cone (4 rows each).
+fn problem(
+    hover_directions: &[DVec3],
+    alpha: f64,
+    masses_kg: &[f64],
+    max_thrusts_n: &[f64],
+    g: f64,
+) -> (
+    CscMatrix<f64>,
+    CscMatrix<f64>,
+    Vec<f64>,
+    Vec<clarabel::solver::SupportedConeT<f64>>,
+) {
+    let n = hover_directions.len();
+    let vars = 3 * n;
+    let rows = 3 + 8 * n;
+    let mut triplets: Vec<(usize, usize, f64)> = Vec::with_capacity(13 * n);
+    let mut b = vec![0.0; rows];
+    for axis in 0..3 {
+        for i in 0..n {
+            triplets.push((axis, 3 * i + axis, 1.0));
+        }
+    }
+    let cos_alpha = alpha.cos();
+    for i in 0..n {
+        let thrust = 3 + 8 * i;
+        // s = (T_max, μ_i − m g e3): b − A x with A = [0; −I], b = [T_max; −m g e3].
+        b[thrust] = max_thrusts_n[i];
+        b[thrust + 3] = -masses_kg[i] * g;
+        for axis in 0..3 {
+            triplets.push((thrust + 1 + axis, 3 * i + axis, -1.0));
+        }
+        // s = ((n_i · μ_i)/cos α, μ_i).
+        let cone = thrust + 4;
+        let d = hover_directions[i];
+        for axis in 0..3 {
+            triplets.push((cone, 3 * i + axis, -d[axis] / cos_alpha));
+            triplets.push((cone + 1 + axis, 3 * i + axis, -1.0));
+        }
+    }
+    let a = csc(rows, vars, &mut triplets);
+    let mut cones = vec![ZeroConeT(3)];
+    for _ in 0..n {
+        cones.push(SecondOrderConeT(4));
+        cones.push(SecondOrderConeT(4));
+    }
+    (diagonal(vars, 2.0), a, b, cones)
+}
+
 fn too_tight(i: usize, j: usize, d: f64, theta: f64, l: f64) -> TeamError {
     TeamError::Config(ConfigError::new(
         "min_separation_m",
@@ -193,6 +232,8 @@ fn settings() -> DefaultSettings<f64> {
         .verbose(false)
         .max_iter(MAX_ITERATIONS)
         .time_limit(f64::INFINITY)
+        // Presolve would drop rows and forbid the per-solve updates of q and b.
+        .presolve_enable(false)
         .build()
         .expect("valid settings")
 }

@@ -430,7 +430,7 @@ fn closed_form(team: &Team, force: DVec3) -> Vec<DVec3> {
 #[test]
 fn with_room_to_spare_the_cone_allocation_is_the_closed_form() {
     let team = team(3, 1.0, 30.0).expect("valid");
-    let qp = SeparatedAllocation::new(&team, 0.2).expect("room");
+    let mut qp = SeparatedAllocation::new(&team, 0.2).expect("room");
     for force in [hover_force(1.0), DVec3::new(0.5, -0.3, -10.5)] {
         let preferred = closed_form(&team, force);
         let solved = qp.solve(force, &preferred).expect("feasible");
@@ -452,7 +452,7 @@ fn a_weaker_member_carries_what_it_can_and_the_others_take_up_the_rest() {
         team.shares(hover_force(1.0)),
         Err(TeamError::CannotLift { member: 2, .. })
     ));
-    let qp = SeparatedAllocation::new(&team, 0.5).expect("room");
+    let mut qp = SeparatedAllocation::new(&team, 0.5).expect("room");
     let force = hover_force(1.0);
     let solved = qp
         .solve(force, &closed_form(&team, force))
@@ -493,7 +493,7 @@ fn the_separation_cones_keep_the_members_apart_under_a_hard_sideways_pull() {
     let preferred = closed_form(&team, force);
     let crowded = min_pair_distance(&positions(&preferred, 1.0));
     assert!(crowded < 0.75, "{crowded} m");
-    let qp = SeparatedAllocation::new(&team, 0.8).expect("room");
+    let mut qp = SeparatedAllocation::new(&team, 0.8).expect("room");
     let solved = qp.solve(force, &preferred).expect("feasible");
     let total: DVec3 = solved.forces_on_load_ned.iter().sum();
     assert!((total - force).length() < 1e-6, "{total}");
@@ -504,7 +504,7 @@ fn the_separation_cones_keep_the_members_apart_under_a_hard_sideways_pull() {
 #[test]
 fn a_force_beyond_the_team_and_a_formation_too_tight_are_refused_with_the_reason() {
     let team = team(3, 1.0, 30.0).expect("valid");
-    let qp = SeparatedAllocation::new(&team, 0.5).expect("room");
+    let mut qp = SeparatedAllocation::new(&team, 0.5).expect("room");
     let force = DVec3::new(0.0, 0.0, -40.0);
     let e = qp
         .solve(force, &closed_form(&team, force))
