@@ -193,6 +193,43 @@ struct TeamFlight {
     slack_steps: usize,
 }
 
+/// One report's controller per member (default gains), reset to its state.
+fn controllers(set: &BodySet) -> Vec<HierarchicalController> {
+    let params = &set.vehicles()[0].params;
+    set.vehicles()
+        .iter()
+        .map(|v| {
+            let mut c = HierarchicalController::new(&ControllerConfig::default(), params)
+                .expect("default gains");
+            c.reset(&v.state);
+            c
+        })
+        .collect()
+}
+
+/// One control step of the whole team at `t_s`: the load force for `reference`, its split, and
+/// each member's command (flying with its own mass) set on `set`.
+fn command_team(
+    team: &Team,
+    set: &mut BodySet,
+    controllers: &mut [HierarchicalController],
+    reference: &ReferenceSample,
+    t_s: f64,
+) {
+    let load = set.loads()[0];
+    let force = team.load_force_ned(reference, load.position_ned, load.velocity_ned);
+    let shares = match team.shares(force) {
+        Ok(s) => s,
+        Err(e) => panic!("at {t_s} s: {e}; load at {}", load.position_ned),
+    };
+    for (i, c) in controllers.iter_mut().enumerate() {
+        let state = set.vehicles()[i].state;
+        let r = team.member_reference(i, reference, &shares[i]);
+        let command = c.update(&r, &state, team.members()[i].mass_kg, DT);
+        set.set_command(i, command, Disturbance::default());
+    }
+}
+
 /// Flies `set` for `seconds` with each member on the report's controller (default gains,
 /// its own mass), the load's reference `reference(t)`.
 fn fly(
@@ -202,17 +239,7 @@ fn fly(
     seconds: f64,
     settle_s: f64,
 ) -> TeamFlight {
-    let params = set.vehicles()[0].params.clone();
-    let mut controllers: Vec<HierarchicalController> = set
-        .vehicles()
-        .iter()
-        .map(|v| {
-            let mut c = HierarchicalController::new(&ControllerConfig::default(), &params)
-                .expect("default gains");
-            c.reset(&v.state);
-            c
-        })
-        .collect();
+    let mut controllers = controllers(set);
     let mut flight = TeamFlight {
         min_separation_m: f64::INFINITY,
         ..TeamFlight::default()
@@ -221,31 +248,16 @@ fn fly(
     for k in 0..steps {
         let t = k as f64 * DT;
         let wanted = reference(t);
-        let load = set.loads()[0];
-        let force = team.load_force_ned(&wanted, load.position_ned, load.velocity_ned);
-        let shares = match team.shares(force) {
-            Ok(s) => s,
-            Err(e) => panic!("at {t} s: {e}; load at {}", set.loads()[0].position_ned),
-        };
-        for (i, c) in controllers.iter_mut().enumerate() {
-            let state = set.vehicles()[i].state;
-            let r = team.member_reference(i, &wanted, &shares[i]);
-            let command = c.update(&r, &state, team.members()[i].mass_kg, DT);
-            set.set_command(i, command, Disturbance::default());
-        }
+        command_team(team, set, &mut controllers, &wanted, t);
         set.step(DT);
         assert_eq!(set.capped_steps(), 0);
         flight.slack_steps += usize::from(set.status().iter().any(|s| s.mode == CableMode::Slack));
-        let vehicles = set.vehicles();
-        for a in 0..vehicles.len() {
-            for b in a + 1..vehicles.len() {
-                let d = vehicles[a]
-                    .state
-                    .position_ned
-                    .distance(vehicles[b].state.position_ned);
-                flight.min_separation_m = flight.min_separation_m.min(d);
-            }
-        }
+        let uavs: Vec<DVec3> = set
+            .vehicles()
+            .iter()
+            .map(|v| v.state.position_ned)
+            .collect();
+        flight.min_separation_m = flight.min_separation_m.min(min_pair_distance(&uavs));
         let error = set.loads()[0]
             .position_ned
             .distance(reference(t + DT).position_ned);
@@ -319,29 +331,18 @@ fn hover_estimating(
             o
         })
         .collect();
-    let mut controllers: Vec<HierarchicalController> = set
-        .vehicles()
-        .iter()
-        .map(|v| {
-            let mut c = HierarchicalController::new(&ControllerConfig::default(), &params)
-                .expect("default gains");
-            c.reset(&v.state);
-            c
-        })
-        .collect();
+    let mut controllers = controllers(&set);
     let every = (config.sample_time_s / DT).round() as usize;
     let reference = ReferenceSample::hold(at);
     let mut samples = Vec::new();
     for k in 0..(seconds / DT).round() as usize {
-        let load = set.loads()[0];
-        let force = team.load_force_ned(&reference, load.position_ned, load.velocity_ned);
-        let shares = team.shares(force).expect("within the thrust");
-        for (i, c) in controllers.iter_mut().enumerate() {
-            let state = set.vehicles()[i].state;
-            let r = team.member_reference(i, &reference, &shares[i]);
-            let command = c.update(&r, &state, team.members()[i].mass_kg, DT);
-            set.set_command(i, command, Disturbance::default());
-        }
+        command_team(
+            &team,
+            &mut set,
+            &mut controllers,
+            &reference,
+            (k as f64) * DT,
+        );
         set.step(DT);
         if (k + 1) % every == 0 {
             let forces: Vec<DVec3> = observers
