@@ -28,7 +28,7 @@ use glam::DVec3;
 use super::{Team, TeamError};
 use crate::dynamics::ConfigError;
 
-/// clarabel's iteration cap: a small SOCP converges in 10–20.
+/// clarabel's iteration cap: these cone programs converge in 10–30 (2–10 members).
 const MAX_ITERATIONS: u32 = 100;
 
 /// The cone allocation for a team, with its separation cones fixed at construction. It keeps

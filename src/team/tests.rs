@@ -300,10 +300,11 @@ fn a_team_of_three_carries_a_kilogram_on_a_leg_and_stops_on_its_goal() {
     let team = team(3, 1.0, 30.0).expect("valid");
     let mut set = lifted(&team, at, 1.0);
     let flight = fly(&team, &mut set, |t| leg.at(t), 16.0, 0.0);
-    assert!(flight.max_load_error_m < 0.25, "{flight:?}");
+    // Measured: 2.6 cm at most, the members at least 0.850 m apart (0.866 at hover).
+    assert!(flight.max_load_error_m < 0.03, "{flight:?}");
     assert!(flight.final_load_error_m < 0.02, "{flight:?}");
     assert_eq!(flight.slack_steps, 0, "{flight:?}");
-    assert!(flight.min_separation_m > 0.7, "{flight:?}");
+    assert!(flight.min_separation_m > 0.84, "{flight:?}");
 }
 
 /// Hovers the team of three with a 1 kg load for `seconds`, each member's momentum observer
