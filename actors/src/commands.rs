@@ -279,17 +279,8 @@ pub fn check(args: &CheckArgs) -> anyhow::Result<ExitCode> {
 }
 
 fn point_names(setup: &MissionSetup, id: LegId) -> (String, String) {
-    let n = setup.uavs.len();
-    let pickup = if id.uav == 0 {
-        "pickup".to_owned()
-    } else {
-        format!("handover{}", id.uav)
-    };
-    let drop = if id.uav + 1 == n {
-        "drop".to_owned()
-    } else {
-        format!("handover{}", id.uav + 1)
-    };
+    let pickup = setup.roles.pickup(id.uav).name();
+    let drop = setup.roles.delivery(id.uav).name();
     match id.leg {
         Leg::ToPickup => ("home".into(), pickup),
         Leg::Transport => (pickup, drop),

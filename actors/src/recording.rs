@@ -13,6 +13,7 @@ use std::borrow::Cow;
 use std::fmt::Write as _;
 
 use skyrelay::DVec3;
+use skyrelay::mission::roles::handover_name;
 use skyrelay::mission::{
     CoordinatorEvent, LinkEvent, MissionPlan, MissionSetup, MissionSummary, Outcome, OutcomeKind,
     PayloadPhase, PayloadSnapshot, RecordSample, UavEvent,
@@ -64,11 +65,6 @@ pub fn link_name(uav_name: &str) -> String {
 /// Part of the recording id.
 pub fn input_fingerprint(setup: &MissionSetup) -> u64 {
     crate::recorder::fnv1a64(format!("{setup:?}").as_bytes())
-}
-
-/// Name of handover point `i` (0-based): `handover1`, …
-fn handover_name(i: usize) -> String {
-    format!("handover{}", i + 1)
 }
 
 /// The static scene of `setup`: bounds, obstacles, movers, mission points, handover zones
@@ -165,17 +161,8 @@ pub fn scene_record(setup: &MissionSetup) -> SceneRecord {
 
 /// Short description of a leg: `home -> pickup`, `pickup -> handover1`, …
 fn leg_label(setup: &MissionSetup, uav: usize, leg: usize) -> String {
-    let n = setup.uavs.len();
-    let pickup = if uav == 0 {
-        "pickup".to_owned()
-    } else {
-        handover_name(uav - 1)
-    };
-    let drop = if uav + 1 == n {
-        "drop".to_owned()
-    } else {
-        handover_name(uav)
-    };
+    let pickup = setup.roles.pickup(uav).name();
+    let drop = setup.roles.delivery(uav).name();
     match leg {
         0 => format!("home -> {pickup}"),
         1 => format!("{pickup} -> {drop}"),

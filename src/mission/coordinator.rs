@@ -6,7 +6,7 @@
 //! effect. Ground truth (the [`super::Referee`]) is not the coordinator's: it belongs to the
 //! environment ([`super::lockstep::Environment`]) and never influences a decision.
 //!
-//! Per handover `h` (giver `h`, receiver `h + 1`, point `H`):
+//! Per handover `h` (its giver and receiver from [`super::Roles`], point `H`):
 //! * departure — `arrive-together`: once the giver reports its start, the receiver is told to
 //!   depart at `t_giver_arrival − t_receiver_to_zone` (relay: to its standoff point beside
 //!   `H`; mid-air: to its meeting point), the giver's arrival predicted from its plan and what
@@ -40,6 +40,7 @@ use super::protocol::{
     Telemetry,
 };
 use super::referee::zone_radius;
+use super::roles::{Handover, Roles};
 use super::setup::{HandoverMode, HandoverProtocol, MissionSetup, SyncRule, worst_round_trip_s};
 
 /// Smallest resend period [s].
@@ -62,7 +63,7 @@ pub struct CoordinatorOutput {
 pub struct CoordinatorView {
     /// By UAV, relay order.
     pub uavs: Vec<HeardUav>,
-    /// By handover (giver `h`, receiver `h + 1`).
+    /// By handover (its giver and receiver: [`super::Roles::handover`]).
     pub handovers: Vec<HandoverState>,
     /// Commands and inheritances resent until their effect is seen, in order.
     pub outstanding: Vec<OutstandingSend>,
@@ -172,6 +173,8 @@ pub struct Coordinator {
     resend_ticks: u64,
     pause_s: f64,
     views: Vec<UavView>,
+    /// Who gives to whom at each handover.
+    roles: Roles,
     handovers: Vec<HandoverCtl>,
     outstanding: Vec<Outstanding>,
     /// Events of the current tick, handed out by `end_of_tick`.
@@ -212,7 +215,8 @@ impl Coordinator {
             resend_ticks,
             pause_s: setup.trajectory.pause_s,
             views: vec![UavView::default(); n],
-            handovers: vec![HandoverCtl::default(); n - 1],
+            handovers: vec![HandoverCtl::default(); setup.roles.handover_count()],
+            roles: setup.roles.clone(),
             outstanding: Vec::new(),
             events: Vec::new(),
         }
@@ -306,7 +310,8 @@ impl Coordinator {
         if let Some(r) = self.views[i].progress.released
             && !released_before
             && self.mode == HandoverMode::Relay
-            && let Some(ctl) = self.handovers.get_mut(i)
+            && let Some(h) = self.roles.gives_at(i)
+            && let Some(ctl) = self.handovers.get_mut(h)
         {
             ctl.giver_zone_estimate = Some(r.payload_estimate_kg);
         }
@@ -322,7 +327,7 @@ impl Coordinator {
                     || self.views[i].telemetry.is_some_and(|t| t.attached)
             }
             Until::Released(i) => self.views[i].progress.released.is_some(),
-            Until::Inherited(h) => self.views[h + 1]
+            Until::Inherited(h) => self.views[self.roles.handover(h).receiver]
                 .progress
                 .inherited_handover
                 .is_some_and(|got| got >= h),
@@ -346,7 +351,7 @@ impl Coordinator {
         self.handovers[h].inherit_sent = true;
         self.command(
             k,
-            Endpoint::Estimator(h + 1),
+            Endpoint::Estimator(self.roles.handover(h).receiver),
             RadioBody::InheritMass {
                 handover: h,
                 payload_mass_kg: kg,
@@ -356,7 +361,10 @@ impl Coordinator {
     }
 
     fn decide(&mut self, k: u64, h: usize) {
-        let (g, r) = (h, h + 1);
+        let Handover {
+            giver: g,
+            receiver: r,
+        } = self.roles.handover(h);
         let now = self.clock.time_s(k + 1);
         let point = self.points[h];
         let giver = self.views[g].telemetry;
@@ -473,7 +481,10 @@ impl Coordinator {
     /// `to_receiver` (`PickupClear` on a platform, `Grip` mid-air) to the receiver at once,
     /// and the giver's estimate `kg` to the receiver's estimator.
     fn trigger(&mut self, k: u64, h: usize, to_receiver: Command, kg: f64) {
-        let (g, r) = (h, h + 1);
+        let Handover {
+            giver: g,
+            receiver: r,
+        } = self.roles.handover(h);
         self.handovers[h].triggered = true;
         self.command(
             k,

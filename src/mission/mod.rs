@@ -26,6 +26,7 @@ pub mod plain;
 pub mod planner;
 pub mod protocol;
 pub mod referee;
+pub mod roles;
 pub mod safety;
 pub mod setup;
 pub mod summary;
@@ -57,6 +58,7 @@ pub use protocol::{
     RadioMessage, ReleaseStamp, Stamp, Telemetry, UavEvent,
 };
 pub use referee::{PayloadPhase, PayloadSnapshot, Referee};
+pub use roles::Roles;
 pub use safety::{ContactSummary, ContactWith, SafetyMonitor, TickPath};
 pub use setup::{
     HandoverMode, HandoverProtocol, HandoverSetup, MissionSetup, SyncRule, UavSetup, mode_name,

@@ -86,6 +86,7 @@ struct Episode {
 #[derive(Debug, Clone, Copy)]
 struct MeetingPair {
     giver: usize,
+    receiver: usize,
     point_ned: DVec3,
     zone_radius_m: f64,
 }
@@ -140,15 +141,15 @@ pub struct SafetyMonitor {
 impl SafetyMonitor {
     /// A monitor for UAVs `names` of radius `radius_m` in `world`, checked every `dt_s` over
     /// `steps_per_tick` steps a tick. `meeting` lists, for each mid-air handover, the giver's
-    /// index, the handover point (NED) and the zone radius; pairs meeting there may come as
-    /// close as `meeting_min_separation_m`.
+    /// and the receiver's index, the handover point (NED) and the zone radius; the pair
+    /// meeting there may come as close as `meeting_min_separation_m`.
     pub fn new(
         names: Vec<String>,
         world: World,
         radius_m: f64,
         dt_s: f64,
         steps_per_tick: usize,
-        meeting: &[(usize, DVec3, f64)],
+        meeting: &[(usize, usize, DVec3, f64)],
         meeting_min_separation_m: f64,
     ) -> SafetyMonitor {
         SafetyMonitor {
@@ -158,8 +159,9 @@ impl SafetyMonitor {
             meeting_min_separation_m,
             meeting_pairs: meeting
                 .iter()
-                .map(|&(giver, point_ned, zone_radius_m)| MeetingPair {
+                .map(|&(giver, receiver, point_ned, zone_radius_m)| MeetingPair {
                     giver,
+                    receiver,
                     point_ned,
                     zone_radius_m,
                 })
@@ -279,8 +281,7 @@ impl SafetyMonitor {
 
     fn meeting(&self, a: usize, b: usize, xa: DVec3, xb: DVec3) -> bool {
         self.meeting_pairs.iter().any(|m| {
-            m.giver == a
-                && b == a + 1
+            ((m.giver, m.receiver) == (a, b) || (m.giver, m.receiver) == (b, a))
                 && xa.distance(m.point_ned) <= m.zone_radius_m
                 && xb.distance(m.point_ned) <= m.zone_radius_m
         })
@@ -522,7 +523,7 @@ mod tests {
             0.2,
             0.001,
             50,
-            &[(0, point, 1.0)],
+            &[(0, 1, point, 1.0)],
             0.3,
         );
         let at = |p: DVec3| TickPath {

@@ -19,6 +19,7 @@ use crate::world::World;
 
 use super::MissionError;
 use super::link::LinkProfile;
+use super::roles::{Delivery, Pickup, Roles};
 
 /// How the payload passes from one UAV to the next (`handover.mode`).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
@@ -87,7 +88,8 @@ pub struct UavSetup {
 /// Handover settings.
 #[derive(Debug, Clone, PartialEq)]
 pub struct HandoverSetup {
-    /// Handover points, world NED [m]; point `i` is UAV `i`'s drop and UAV `i+1`'s pickup.
+    /// Handover points, world NED [m]; point `h` is where handover `h` is made: its giver's
+    /// drop and its receiver's pickup ([`MissionSetup::roles`]).
     pub points_ned: Vec<DVec3>,
     /// Relay or mid-air.
     pub mode: HandoverMode,
@@ -164,8 +166,10 @@ pub struct MissionSetup {
     /// Climb above the grip altitude over which a platform's payload's weight comes onto the
     /// UAV (0: at once, the report's mass switch) [m].
     pub lift_m: f64,
-    /// The UAVs, in relay order.
+    /// The UAVs, in the scenario's `[[uav]]` order (their index everywhere).
     pub uavs: Vec<UavSetup>,
+    /// Who takes the payload where and hands it to whom ([`super::roles`]).
+    pub roles: Roles,
     /// Handover settings.
     pub handover: HandoverSetup,
     /// Radio profile per UAV.
@@ -206,21 +210,21 @@ impl MissionSetup {
         self.uavs[i].estimator.kind == EstimatorKind::None
     }
 
-    /// Pickup point of UAV `i` (the payload's start, or the previous handover point).
+    /// Pickup point of UAV `i` (the payload's start, or the point of the handover at which
+    /// it receives the payload).
     pub fn pickup_of(&self, i: usize) -> DVec3 {
-        if i == 0 {
-            self.pickup_ned
-        } else {
-            self.handover.points_ned[i - 1]
+        match self.roles.pickup(i) {
+            Pickup::Start => self.pickup_ned,
+            Pickup::Handover(h) => self.handover.points_ned[h],
         }
     }
 
-    /// Drop point of UAV `i` (its handover point, or the final drop for the last UAV).
+    /// Drop point of UAV `i` (the point of the handover at which it gives the payload on, or
+    /// the final drop).
     pub fn drop_of(&self, i: usize) -> DVec3 {
-        if i + 1 == self.uavs.len() {
-            self.drop_ned
-        } else {
-            self.handover.points_ned[i]
+        match self.roles.delivery(i) {
+            Delivery::Drop => self.drop_ned,
+            Delivery::Handover(h) => self.handover.points_ned[h],
         }
     }
 
@@ -235,13 +239,23 @@ impl MissionSetup {
                 format!("a relay needs at least 2 UAVs, got {}", self.uavs.len()),
             );
         }
-        if self.handover.points_ned.len() + 1 != self.uavs.len() {
+        if self.roles.uav_count() != self.uavs.len() {
+            return bad(
+                "uav",
+                format!(
+                    "the roles are for {} UAVs, the mission has {}",
+                    self.roles.uav_count(),
+                    self.uavs.len()
+                ),
+            );
+        }
+        if self.handover.points_ned.len() != self.roles.handover_count() {
             return bad(
                 "handover.points",
                 format!(
                     "{} UAVs need {} handover points, got {}",
                     self.uavs.len(),
-                    self.uavs.len() - 1,
+                    self.roles.handover_count(),
                     self.handover.points_ned.len()
                 ),
             );

@@ -9,7 +9,7 @@
 //! others' intents. A UAV **holds** (the same speed-factor ramp as for a mover) when the two
 //! would come closer than [`TRAFFIC_SEPARATION_MARGIN_M`] plus both spheres, and the other
 //! one has the right of way: it carries the payload, or is not returning home while this
-//! one is, or comes earlier in the relay; or it cannot give way any more (its intent stands
+//! one is, or comes earlier in the carrying order ([`super::Roles::carrying_order`]); or it cannot give way any more (its intent stands
 //! still: waiting at a gate, pausing, parked, stopped by a hold). The order is strict, so of
 //! two moving UAVs exactly one gives way.
 //!
@@ -29,6 +29,7 @@ use glam::DVec3;
 
 use super::planner::standoff_distance_m;
 use super::protocol::Phase;
+use super::roles::Roles;
 use super::setup::MissionSetup;
 use crate::spacetime::{Committed, TimedPath};
 
@@ -90,19 +91,14 @@ impl TrafficSignal {
             .iter()
             .all(|p| p.distance(first) <= STANDING_STILL_M)
     }
-
-    /// Right of way over `other`: carrying the payload first, then not returning home, then
-    /// the earlier UAV in the relay. A strict order: of two UAVs exactly one has it.
-    pub fn has_right_of_way_over(&self, other: &TrafficSignal) -> bool {
-        let key = |s: &TrafficSignal| (!s.carrying, s.phase >= Phase::Return, s.uav);
-        key(self) < key(other)
-    }
 }
 
 /// Which UAV must give way to which, and when the pair of a handover is left to its protocol.
 #[derive(Debug, Clone, PartialEq)]
 pub struct TrafficRules {
-    /// Handover points, world NED [m]: handover `h` is between UAVs `h` and `h + 1`.
+    /// Who gives to whom at each handover, and the carrying order.
+    pub roles: Roles,
+    /// Handover points, world NED [m]: handover `h`'s pair is `roles.handover(h)`.
     pub handover_points_ned: Vec<DVec3>,
     /// Radius of the handover area around each point [m]: the pair of a handover both inside
     /// it and the transfer not done are not deconflicted from each other.
@@ -120,6 +116,7 @@ impl TrafficRules {
     /// and its UAVs' spheres plus the margin.
     pub fn for_setup(setup: &MissionSetup) -> TrafficRules {
         TrafficRules {
+            roles: setup.roles.clone(),
             handover_points_ned: setup.handover.points_ned.clone(),
             handover_area_m: standoff_distance_m(setup.handover.mode) + TRAFFIC_SEPARATION_MARGIN_M,
             separation_m: 2.0 * setup.uav_radius_m + TRAFFIC_SEPARATION_MARGIN_M,
@@ -130,11 +127,17 @@ impl TrafficRules {
     /// Whether `a` and `b` are the pair of a handover in progress, both in its area or
     /// reaching it within the horizon (the protocol keeps them apart there).
     pub fn left_to_handover(&self, a: &TrafficSignal, b: &TrafficSignal) -> bool {
-        let (g, r) = if a.uav < b.uav { (a, b) } else { (b, a) };
-        if r.uav != g.uav + 1 {
-            return false;
-        }
-        let Some(&point) = self.handover_points_ned.get(g.uav) else {
+        let pair = |g: &TrafficSignal, r: &TrafficSignal| {
+            self.roles
+                .gives_at(g.uav)
+                .filter(|&h| self.roles.handover(h).receiver == r.uav)
+        };
+        let (g, r, h) = match (pair(a, b), pair(b, a)) {
+            (Some(h), _) => (a, b, h),
+            (None, Some(h)) => (b, a, h),
+            (None, None) => return false,
+        };
+        let Some(&point) = self.handover_points_ned.get(h) else {
             return false;
         };
         let done = r.carrying && !g.carrying;
@@ -146,6 +149,22 @@ impl TrafficRules {
                 .any(|p| p.distance(point) <= self.handover_area_m)
         };
         !done && inside(g) && inside(r)
+    }
+
+    /// Whether `a` has the right of way over `b`: carrying the payload first, then not
+    /// returning home, then the earlier in the carrying order. A strict order: of two UAVs
+    /// exactly one has it.
+    pub fn has_right_of_way(&self, a: &TrafficSignal, b: &TrafficSignal) -> bool {
+        let key = |s: &TrafficSignal| {
+            let known = s.uav < self.roles.uav_count();
+            let rank = if known {
+                self.roles.rank(s.uav)
+            } else {
+                usize::MAX
+            };
+            (!s.carrying, s.phase >= Phase::Return, rank, s.uav)
+        };
+        key(a) < key(b)
     }
 
     /// The first UAV among `others` that `me`, flying on along `path_ned` (its positions at
@@ -187,7 +206,7 @@ impl TrafficRules {
             .iter()
             .filter(|o| o.uav != me.uav && !self.left_to_handover(me, o))
             .find(|o| {
-                let keep = if o.has_right_of_way_over(me) {
+                let keep = if self.has_right_of_way(o, me) {
                     self.separation_m
                 } else if !o.standing_still() {
                     if !starting {
@@ -297,19 +316,28 @@ mod tests {
         let first = signal(0, false, Phase::ToPickup, p.clone());
         let returning = signal(0, false, Phase::Return, p.clone());
         let later = signal(2, false, Phase::ToPickup, p);
-        assert!(carrier.has_right_of_way_over(&first));
-        assert!(!first.has_right_of_way_over(&carrier));
-        assert!(first.has_right_of_way_over(&later));
-        assert!(later.has_right_of_way_over(&returning));
-        assert!(!returning.has_right_of_way_over(&later));
+        let r = rules();
+        assert!(r.has_right_of_way(&carrier, &first));
+        assert!(!r.has_right_of_way(&first, &carrier));
+        assert!(r.has_right_of_way(&first, &later));
+        assert!(r.has_right_of_way(&later, &returning));
+        assert!(!r.has_right_of_way(&returning, &later));
         for (a, b) in [(&carrier, &first), (&first, &later), (&later, &returning)] {
-            assert_ne!(a.has_right_of_way_over(b), b.has_right_of_way_over(a));
+            assert_ne!(r.has_right_of_way(a, b), r.has_right_of_way(b, a));
         }
+        // The order is the carrying order, not the UAVs' index.
+        let reversed = TrafficRules {
+            roles: Roles::chain(vec![2, 1, 0]).unwrap(),
+            ..rules()
+        };
+        assert!(reversed.has_right_of_way(&later, &first));
+        assert!(!reversed.has_right_of_way(&first, &later));
     }
 
     fn rules() -> TrafficRules {
         TrafficRules {
-            handover_points_ned: vec![DVec3::new(10.0, 0.0, 0.0)],
+            roles: Roles::relay(3).unwrap(),
+            handover_points_ned: vec![DVec3::new(10.0, 0.0, 0.0), DVec3::new(20.0, 0.0, 0.0)],
             handover_area_m: 2.0,
             separation_m: 0.9,
             passing_m: 0.6,
@@ -404,6 +432,13 @@ mod tests {
         // A pair that is not of one handover (0 and 2) is always traffic.
         let third = signal(2, false, Phase::Pickup, vec![h; 13]);
         assert!(!rules.left_to_handover(&giver, &third));
+        // The pair is the roles' pair: with UAV 0 handing to UAV 2, 0 and 2 are the pair.
+        let skip = TrafficRules {
+            roles: Roles::chain(vec![0, 2, 1]).unwrap(),
+            ..rules.clone()
+        };
+        assert!(skip.left_to_handover(&giver, &third));
+        assert!(!skip.left_to_handover(&giver, &receiver));
     }
 
     #[test]

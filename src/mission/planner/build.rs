@@ -78,7 +78,7 @@ pub(super) fn meeting_point(
     h: usize,
     point: DVec3,
 ) -> Result<(DVec3, DVec3, Option<DVec3>), MissionError> {
-    let home = setup.uavs[h + 1].home_ned;
+    let home = setup.uavs[setup.roles.handover(h).receiver].home_ned;
     let towards = DVec3::new(home.x - point.x, home.y - point.y, 0.0);
     let base = if towards.length() > 1e-9 {
         towards.normalize()

@@ -20,23 +20,25 @@ pub struct LegConflict {
 }
 
 impl MissionPlanner {
-    /// When each leg departs by the plan's own timing (`[uav][leg]`, world time [s]): UAV 0's
-    /// route from 0, each receiver's route shifted so that its first leg ends when its giver's
-    /// transport leg does (the arrive-together rule, without the coordinator's corrections in
-    /// flight, its relay standby or the holds).
+    /// When each leg departs by the plan's own timing (`[uav][leg]`, world time [s]): the
+    /// first carrier's route from 0, each receiver's route shifted so that its first leg ends
+    /// when its giver's transport leg does (the arrive-together rule, without the
+    /// coordinator's corrections in flight, its relay standby or the holds).
     pub fn planned_departures_s(&self, plan: &MissionPlan) -> Vec<[f64; 3]> {
-        let mut out: Vec<[f64; 3]> = Vec::with_capacity(plan.legs.len());
-        for (uav, starts) in plan.route_starts_s.iter().enumerate() {
-            let shift = match out.last() {
-                Some(giver) if uav > 0 => {
+        let mut out = vec![[0.0; 3]; plan.legs.len()];
+        // In carrying order, so that each giver's departures are known before its receiver's.
+        for &uav in self.setup.roles.carrying_order() {
+            let starts = plan.route_starts_s[uav];
+            let shift = match self.setup.roles.giver_of(uav) {
+                Some(giver) => {
                     let giver_arrival =
-                        giver[Leg::Transport.index()] + plan.legs[uav - 1][1].duration_s();
+                        out[giver][Leg::Transport.index()] + plan.legs[giver][1].duration_s();
                     let own_arrival = starts[0] + plan.legs[uav][0].duration_s();
                     giver_arrival - own_arrival
                 }
-                _ => 0.0,
+                None => 0.0,
             };
-            out.push(starts.map(|s| s + shift));
+            out[uav] = starts.map(|s| s + shift);
         }
         out
     }

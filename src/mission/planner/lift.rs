@@ -13,23 +13,23 @@
 use super::*;
 
 impl MissionPlanner {
-    /// Where UAV `id.uav` grips the payload: the pickup (UAV 0) or the receiver's meeting
-    /// point (the end of its first leg, the start of its transport).
+    /// Where UAV `id.uav` grips the payload: the pickup (the first carrier) or the
+    /// receiver's meeting point (the end of its first leg, the start of its transport).
     pub(super) fn grip_point(&self, id: LegId) -> DVec3 {
-        if id.uav == 0 {
-            self.setup.pickup_ned
-        } else {
-            self.meeting_points_ned[id.uav - 1]
+        match self.receives_at(id.uav) {
+            None => self.setup.pickup_ned,
+            Some(h) => self.meeting_points_ned[h],
         }
     }
 
     /// The top of the lift-off climb of leg `id`, world NED [m]: `approach_height_m` above
-    /// the grip point, for a transport leg that starts on a platform (UAV 0's pickup, a relay
+    /// the grip point, for a transport leg that starts on a platform (the first carrier's pickup, a relay
     /// receiver's handover point; a mid-air receiver grips in the air). `None` for other legs
     /// or with `approach_height_m = 0` (no checked vertical to climb).
     pub(super) fn lift_point(&self, id: LegId) -> Option<DVec3> {
         let height_m = self.setup.planner.approach_height_m;
-        let on_platform = id.uav == 0 || self.setup.handover.mode == HandoverMode::Relay;
+        let on_platform =
+            self.receives_at(id.uav).is_none() || self.setup.handover.mode == HandoverMode::Relay;
         (id.leg == Leg::Transport && height_m > 0.0 && on_platform)
             .then(|| self.grip_point(id) - DVec3::Z * height_m)
     }

@@ -214,9 +214,7 @@ impl MissionPlanner {
         let home = self.setup.uavs[id.uav].home_ned;
         let pickup = self.grip_point(id);
         let drop = self.setup.drop_of(id.uav);
-        let standoff = (id.uav > 0)
-            .then(|| self.standoffs_ned[id.uav - 1])
-            .flatten();
+        let standoff = self.receives_at(id.uav).and_then(|h| self.standoffs_ned[h]);
         match id.leg {
             Leg::ToPickup => (home, standoff.unwrap_or(pickup)),
             Leg::Transport => (self.lift_point(id).unwrap_or(pickup), drop),
@@ -227,7 +225,17 @@ impl MissionPlanner {
     /// Where a relay giver moves out to after putting the payload down (`None`: not a relay
     /// giver).
     fn exit_of(&self, uav: usize) -> Option<DVec3> {
-        self.exits_ned.get(uav).copied().flatten()
+        self.gives_at(uav).and_then(|h| self.exits_ned[h])
+    }
+
+    /// The handover at which `uav` receives the payload ([`crate::mission::Roles`]).
+    fn receives_at(&self, uav: usize) -> Option<usize> {
+        self.setup.roles.receives_at(uav)
+    }
+
+    /// The handover at which `uav` gives the payload on.
+    fn gives_at(&self, uav: usize) -> Option<usize> {
+        self.setup.roles.gives_at(uav)
     }
 
     /// Duration of a relay's level move (the receiver's move in, the giver's move out): the
@@ -244,7 +252,9 @@ impl MissionPlanner {
 
     /// Whether leg 0 of `uav` ends with a relay receiver's move in from its standoff.
     fn is_relay_receiver_leg(&self, id: LegId) -> bool {
-        id.leg == Leg::ToPickup && id.uav > 0 && self.setup.handover.mode == HandoverMode::Relay
+        id.leg == Leg::ToPickup
+            && self.receives_at(id.uav).is_some()
+            && self.setup.handover.mode == HandoverMode::Relay
     }
 
     /// Whether leg 2 of `uav` starts with a relay giver's move out.
@@ -277,8 +287,10 @@ impl MissionPlanner {
         }
         let n = waypoints.len();
         let dock = self.dock_time_s().min(0.5 * duration_s);
-        let gated =
-            id.leg == Leg::ToPickup && id.uav > 0 && self.standoffs_ned[id.uav - 1].is_some();
+        let gated = id.leg == Leg::ToPickup
+            && self
+                .receives_at(id.uav)
+                .is_some_and(|h| self.standoffs_ned[h].is_some());
         if cfg.law == TimeLaw::Septic {
             if self.is_relay_receiver_leg(id) && n >= 3 {
                 return route_then_septic(cfg, waypoints, duration_s, &[dock], free);
@@ -348,25 +360,26 @@ impl MissionPlanner {
 
     /// The keep-out boxes of leg `id` (see [`MissionPlanner::keep_out`]), all of them.
     fn keep_out_boxes(&self, id: LegId) -> Vec<Obstacle> {
-        let n = self.setup.uavs.len();
         let up = DVec3::Z * self.setup.planner.approach_height_m;
         let mut boxes: Vec<(&str, DVec3, DVec3)> = Vec::new();
-        if id.leg == Leg::ToPickup && id.uav > 0 {
-            let point = self.setup.handover.points_ned[id.uav - 1];
+        if id.leg == Leg::ToPickup
+            && let Some(h) = self.receives_at(id.uav)
+        {
+            let point = self.setup.handover.points_ned[h];
             boxes.push(("giver's final approach", point - up, point));
         }
         if id.leg == Leg::Transport
-            && id.uav + 1 < n
-            && let Some(w) = self.standoffs_ned[id.uav]
+            && let Some(h) = self.gives_at(id.uav)
+            && let Some(w) = self.standoffs_ned[h]
         {
             boxes.push(("receiver's final approach", w - up, w));
         }
         if id.leg == Leg::Return
-            && id.uav + 1 < n
+            && let Some(h) = self.gives_at(id.uav)
             && self.setup.handover.mode == HandoverMode::Relay
         {
-            let point = self.setup.handover.points_ned[id.uav];
-            if let Some(w) = self.standoffs_ned[id.uav] {
+            let point = self.setup.handover.points_ned[h];
+            if let Some(w) = self.standoffs_ned[h] {
                 boxes.push(("receiver's standoff and move in", w, point));
             }
             boxes.push(("receiver's climb", point - up, point));
@@ -404,11 +417,12 @@ impl MissionPlanner {
         (world, start, goal)
     }
 
-    /// Plans one leg on its own random stream.
+    /// Plans one leg on its own random stream (by the UAV's place in the carrying order, so
+    /// the same part of the mission plans the same whichever UAV flies it).
     pub fn plan_leg(&self, id: LegId) -> Result<LegPlan, MissionError> {
         let (start, goal) = self.endpoints(id);
         let mut rng = ChaCha8Rng::seed_from_u64(self.setup.seed);
-        rng.set_stream(1000 + 3 * id.uav as u64 + id.leg as u64);
+        rng.set_stream(1000 + 3 * self.setup.roles.rank(id.uav) as u64 + id.leg as u64);
         let keep_out = self.keep_out(id);
         let world = match &keep_out {
             Some(w) => w,
@@ -444,10 +458,10 @@ impl MissionPlanner {
         let mut length_m = plan.length_m();
         let mut waypoints_ned = plan.waypoints_ned;
         if id.leg == Leg::ToPickup
-            && id.uav > 0
-            && let Some(w) = self.standoffs_ned[id.uav - 1]
+            && let Some(h) = self.receives_at(id.uav)
+            && let Some(w) = self.standoffs_ned[h]
         {
-            let m = self.meeting_points_ned[id.uav - 1];
+            let m = self.meeting_points_ned[h];
             waypoints_ned.push(m);
             length_m += w.distance(m);
         }

@@ -80,7 +80,7 @@ impl MissionPlanner {
             rng.set_stream(
                 REPLAN_STREAM
                     + 1000 * u64::from(request.attempt)
-                    + 3 * id.uav as u64
+                    + 3 * self.setup.roles.rank(id.uav) as u64
                     + id.leg as u64,
             );
             rng

@@ -89,11 +89,12 @@ impl Referee {
         // and it is within the attach radius of it.
         for h in 0..self.handovers.len() {
             let point = self.points[h];
+            let giver = self.roles.handover(h).giver;
             if self.handovers[h].giver_at_point.is_none()
                 && self.handovers[h].attach_t.is_none()
-                && self.holders.first() == Some(&h)
+                && self.holders.first() == Some(&giver)
                 && lifted
-                && let Some(r) = reports.get(h)
+                && let Some(r) = reports.get(giver)
                 && r.reference.position_ned.distance(point) <= ARRIVED_M
                 && r.state.position_ned.distance(point) <= self.attach_radius
             {
@@ -137,8 +138,8 @@ impl Referee {
             .iter()
             .enumerate()
             .map(|(h, m)| HandoverSummary {
-                from: self.names[h].clone(),
-                to: self.names[h + 1].clone(),
+                from: self.names[self.roles.handover(h).giver].clone(),
+                to: self.names[self.roles.handover(h).receiver].clone(),
                 mode: crate::mission::setup::mode_name(self.mode).into(),
                 protocol: protocol.into(),
                 grip_error_m: m.grip_error,

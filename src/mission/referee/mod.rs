@@ -48,6 +48,7 @@ use super::outcome::{
 };
 use super::planner::{MissionPlan, NoPlanner};
 use super::protocol::{HoldCause, Phase, UavEvent};
+use super::roles::Roles;
 use super::safety::{SafetyMonitor, TickPath};
 use super::setup::{HandoverMode, MissionSetup};
 use super::summary::{
@@ -147,6 +148,8 @@ struct DropInfo {
 #[derive(Debug, Clone)]
 pub struct Referee {
     names: Vec<String>,
+    /// Who gives to whom at each handover.
+    roles: Roles,
     world: World,
     gravity: f64,
     tick_s: f64,
@@ -189,13 +192,16 @@ impl Referee {
         let (tick_s, max_ticks) = (clock.tick_s, clock.max_ticks);
         let zone = zone_radius(setup);
         let mid_air = setup.handover.mode == HandoverMode::MidAir;
-        let meeting: Vec<(usize, DVec3, f64)> = if mid_air {
+        let meeting: Vec<(usize, usize, DVec3, f64)> = if mid_air {
             setup
                 .handover
                 .points_ned
                 .iter()
                 .enumerate()
-                .map(|(h, &p)| (h, p, zone))
+                .map(|(h, &p)| {
+                    let pair = setup.roles.handover(h);
+                    (pair.giver, pair.receiver, p, zone)
+                })
                 .collect()
         } else {
             Vec::new()
@@ -212,6 +218,7 @@ impl Referee {
         );
         Referee {
             names,
+            roles: setup.roles.clone(),
             world: setup.world.clone(),
             gravity: setup.uavs[0].vehicle.gravity_m_s2,
             tick_s,
@@ -231,7 +238,7 @@ impl Referee {
             drop: None,
             landed_after_drop: false,
             uavs: vec![UavMetrics::default(); n],
-            handovers: vec![HandoverMetrics::default(); n - 1],
+            handovers: vec![HandoverMetrics::default(); setup.roles.handover_count()],
             grip_offsets: setup
                 .handover
                 .points_ned
@@ -244,7 +251,7 @@ impl Referee {
             last_positions: setup.uavs.iter().map(|u| u.home_ned).collect(),
             monitor,
             outcome: None,
-            inherited: vec![None; n - 1],
+            inherited: vec![None; setup.roles.handover_count()],
         }
     }
 

@@ -30,8 +30,7 @@ impl Referee {
             if (r.state.velocity_ned - payload_v).length() > GRIP_MAX_RELATIVE_SPEED_M_S {
                 continue;
             }
-            if r.uav > 0 {
-                let h = r.uav - 1;
+            if let Some(h) = self.roles.receives_at(r.uav) {
                 let should_grip = self.payload.position_ned + self.grip_offsets[h];
                 let hm = &mut self.handovers[h];
                 if hm.attach_t.is_none() {
@@ -41,7 +40,10 @@ impl Referee {
             }
             let first = self.holders.is_empty();
             self.holders.push(r.uav);
-            if first && let Some(hm) = self.handovers.get_mut(r.uav.wrapping_sub(1)) {
+            if first
+                && let Some(h) = self.roles.receives_at(r.uav)
+                && let Some(hm) = self.handovers.get_mut(h)
+            {
                 // It took the payload alone (from a platform): the handover is done.
                 hm.completed = true;
             }
@@ -54,10 +56,9 @@ impl Referee {
                 }
             } else {
                 // Shared hold; the payload stays with the giver.
-                self.handovers
-                    .get_mut(r.uav.wrapping_sub(1))
-                    .into_iter()
-                    .for_each(|h| h.shared_from = Some(t));
+                if let Some(h) = self.roles.receives_at(r.uav) {
+                    self.handovers[h].shared_from = Some(t);
+                }
             }
             let m = &mut self.uavs[r.uav];
             if m.attach_t.is_none() {
@@ -95,7 +96,9 @@ impl Referee {
                         .map_or(DVec3::ZERO, |o| o.state.velocity_ned);
                     self.payload.attach(other, p, v);
                     self.close_shared(t, r.uav);
-                    if let Some(hm) = self.handovers.get_mut(r.uav) {
+                    if let Some(h) = self.roles.gives_at(r.uav)
+                        && let Some(hm) = self.handovers.get_mut(h)
+                    {
                         // The receiver holds it alone now.
                         hm.completed = true;
                     }
@@ -107,11 +110,11 @@ impl Referee {
                     match self.put_point_near(r.state.position_ned) {
                         Some(q) => {
                             self.payload.put_down(r.state.position_ned);
-                            if q == self.drop_ned && r.uav + 1 == self.names.len() {
+                            if q == self.drop_ned && self.roles.gives_at(r.uav).is_none() {
                                 self.delivered = true;
                             }
                             if let Some(h) = self.points.iter().position(|&p| p == q)
-                                && h == r.uav
+                                && self.roles.gives_at(r.uav) == Some(h)
                             {
                                 let hm = &mut self.handovers[h];
                                 hm.put_error.get_or_insert(r.state.position_ned.distance(q));
@@ -164,7 +167,9 @@ impl Referee {
             self.payload
                 .attach(giver, g.state.position_ned, g.state.velocity_ned);
         }
-        if let Some(hm) = self.handovers.get_mut(receiver.wrapping_sub(1)) {
+        if let Some(h) = self.roles.receives_at(receiver)
+            && let Some(hm) = self.handovers.get_mut(h)
+        {
             hm.aborted_holds += 1;
             hm.attach_t = None;
             hm.shared_from = None;
@@ -173,7 +178,8 @@ impl Referee {
     }
 
     pub(super) fn close_shared(&mut self, t: f64, giver: usize) {
-        if let Some(h) = self.handovers.get_mut(giver)
+        if let Some(h) = self.roles.gives_at(giver)
+            && let Some(h) = self.handovers.get_mut(h)
             && let Some(from) = h.shared_from
             && h.shared_s.is_none()
         {

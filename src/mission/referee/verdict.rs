@@ -54,7 +54,7 @@ impl Referee {
                 giver: self.names[d.uav].clone(),
                 let_go_s: d.time_s,
                 from_put_point_m: d.from_ned.distance(self.drops_of[d.uav]),
-                receiver: self.names.get(d.uav + 1).cloned(),
+                receiver: self.roles.receiver_of(d.uav).map(|r| self.names[r].clone()),
                 fell_m: self.payload.position_ned.z - d.from_ned.z,
                 landed_enu: ned_to_enu(self.payload.position_ned),
             }),
@@ -73,13 +73,9 @@ impl Referee {
     }
 
     pub(super) fn stuck_at_time_limit(&self, reports: &[UavTickReport]) -> Stuck {
-        let n = self.names.len();
-        let bound = |i: usize| {
-            if i + 1 == n {
-                Bound::DropPoint
-            } else {
-                Bound::HandoverPoint
-            }
+        let bound = |i: usize| match self.roles.gives_at(i) {
+            None => Bound::DropPoint,
+            Some(_) => Bound::HandoverPoint,
         };
         if let Some(&i) = self.holders.first()
             && let Some(r) = reports.get(i)
@@ -96,11 +92,12 @@ impl Referee {
                     estimate,
                     hold,
                     aborted: self
-                        .handovers
-                        .get(i)
-                        .filter(|m| m.aborted_holds > 0)
-                        .map(|m| AbortNote {
-                            receiver: self.names[i + 1].clone(),
+                        .roles
+                        .gives_at(i)
+                        .map(|h| (h, &self.handovers[h]))
+                        .filter(|(_, m)| m.aborted_holds > 0)
+                        .map(|(h, m)| AbortNote {
+                            receiver: self.names[self.roles.handover(h).receiver].clone(),
                             holds: m.aborted_holds,
                             timeout_s: self.shared_hold_timeout_s,
                         }),
@@ -122,11 +119,10 @@ impl Referee {
             };
         }
         if !self.delivered {
-            let next = self.last_holder.map_or(0, |g| g + 1).min(n - 1);
-            let (target, at) = if next == 0 {
-                (self.payload.position_ned, PickupAt::Platform)
-            } else {
-                (self.points[next - 1], PickupAt::HandoverPoint)
+            let next = self.roles.next_carrier(self.last_holder);
+            let (target, at) = match self.roles.receives_at(next) {
+                None => (self.payload.position_ned, PickupAt::Platform),
+                Some(h) => (self.points[h], PickupAt::HandoverPoint),
             };
             if let Some(r) = reports.get(next) {
                 let offset_ned = r.state.position_ned - target;

@@ -159,13 +159,12 @@ pub struct FlightSoftware {
 impl FlightSoftware {
     /// The software of UAV `index` of `setup`, before its first tick.
     pub fn new(setup: &MissionSetup, index: usize, clock: TickClock) -> FlightSoftware {
-        let n = setup.uavs.len();
         let handover = (setup.handover.mode, setup.handover.protocol);
         let role = Role {
             home_ned: setup.uavs[index].home_ned,
             drop_ned: setup.drop_of(index),
-            receive: (index > 0).then_some(handover),
-            give: (index + 1 < n).then_some(handover),
+            receive: setup.roles.receives_at(index).map(|_| handover),
+            give: setup.roles.gives_at(index).map(|_| handover),
             pause_s: setup.trajectory.pause_s,
             attach_radius_m: setup.attach_radius_m,
             shared_hold_timeout_s: setup.handover.shared_hold_timeout_s,
@@ -188,8 +187,8 @@ impl FlightSoftware {
             replan_after_s: setup.replan_after_s,
             replan_pending: false,
             replans: 0,
-            // The first UAV starts the mission; the others wait for the coordinator.
-            depart_at_s: (index == 0).then_some(0.0),
+            // The first carrier starts the mission; the others wait for the coordinator.
+            depart_at_s: setup.roles.receives_at(index).is_none().then_some(0.0),
             depart_sent_tick: None,
             grip_commanded: false,
             release_commanded: false,
@@ -242,7 +241,7 @@ impl FlightSoftware {
         next.grip_commanded = false;
         next.release_commanded = false;
         if !departed {
-            next.depart_at_s = (next.index == 0).then_some(0.0);
+            next.depart_at_s = next.role.receive.is_none().then_some(0.0);
             next.depart_sent_tick = None;
         }
         next.software_back_at_s = Some(back_at_s);

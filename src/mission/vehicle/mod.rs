@@ -161,7 +161,8 @@ impl Vehicle {
             leg: None,
             leg_clock_s: 0.0,
             speed: SpeedProfile::constant(1.0),
-            gate_closed: index > 0 && setup.handover.mode == HandoverMode::Relay,
+            gate_closed: setup.roles.receives_at(index).is_some()
+                && setup.handover.mode == HandoverMode::Relay,
             landing: false,
             parked_after_landing: false,
             gripper_closed: false,
