@@ -72,3 +72,30 @@ fn roles_for_another_number_of_uavs_are_refused_naming_the_key() {
     assert!(err.to_string().contains("uav"), "{err}");
     assert!(err.to_string().contains("roles are for 3 UAVs"), "{err}");
 }
+
+/// The file's key: the `[[uav]]` list in the other order and `handover.order` naming the
+/// carriers as the paper has them is the paper's relay.
+#[test]
+fn handover_order_in_a_file_flies_the_relay_in_that_order() {
+    let text = r#"
+[[uav]]
+name = "uav2"
+home = [0, 20, 0.5]
+
+[[uav]]
+name = "uav1"
+home = [0, 0, 0.5]
+
+[handover]
+order = ["uav1", "uav2"]
+"#;
+    let paper = MissionSetup::paper();
+    let setup = skyrelay::scenario::from_toml_str(text, &paper.name).expect("valid");
+    assert_eq!(setup.roles, Roles::chain(vec![1, 0]).expect("a chain"));
+    let a = serde_json::to_value(run_plain(&paper).expect("runs")).expect("json");
+    let b = in_first_order(
+        serde_json::to_value(run_plain(&setup).expect("runs")).expect("json"),
+        &[1, 0],
+    );
+    assert_eq!(a, b);
+}

@@ -1,5 +1,5 @@
-//! `[handover]`: the handover points (one per consecutive pair of UAVs, each free for a UAV
-//! centre), the transfer distance, the mid-air geometry and timings, and the defaults derived
+//! `[handover]`: the carrying order ([`roles`]), the handover points (one per consecutive
+//! pair of carriers, each free for a UAV centre), the transfer distance, the mid-air geometry and timings, and the defaults derived
 //! from other keys ([`derived_defaults`], the only place they are computed).
 
 use serde::Deserialize;
@@ -7,7 +7,7 @@ use serde::Deserialize;
 use super::checks::{MAX_TIME_S, Result, TIME_WHY, check_free, field, open_lo, point, positive};
 use super::sim::RawSim;
 use crate::mission::setup::{meet_offset_problem, worst_round_trip_s};
-use crate::mission::{HandoverMode, HandoverProtocol, HandoverSetup, LinkProfile, SyncRule};
+use crate::mission::{HandoverMode, HandoverProtocol, HandoverSetup, LinkProfile, Roles, SyncRule};
 use crate::world::World;
 
 /// `[handover]`.
@@ -15,6 +15,8 @@ use crate::world::World;
 #[serde(deny_unknown_fields, default)]
 pub(crate) struct RawHandover {
     pub points: Option<Vec<[f64; 3]>>,
+    /// The UAVs' names in the order they carry the payload (`None`: the `[[uav]]` order).
+    pub order: Option<Vec<String>>,
     pub mode: HandoverMode,
     pub protocol: HandoverProtocol,
     pub dsync_m: f64,
@@ -30,6 +32,7 @@ impl Default for RawHandover {
     fn default() -> Self {
         Self {
             points: None,
+            order: None,
             mode: HandoverMode::default(),
             protocol: HandoverProtocol::default(),
             dsync_m: 0.5,
@@ -51,6 +54,42 @@ impl RawHandover {
             None => (vec![[10.0, 15.0, 16.5]], true),
         }
     }
+}
+
+/// Who carries the payload in which order: `handover.order` (the UAVs' names, each once), or
+/// the `[[uav]]` order. Handover point `h` is between the `h`-th and `(h + 1)`-th of it.
+pub(super) fn roles(h: &RawHandover, names: &[String]) -> Result<Roles> {
+    let Some(order) = &h.order else {
+        return Roles::relay(names.len()).or_else(|e| field("uav", e.to_string()));
+    };
+    let mut chain = Vec::with_capacity(order.len());
+    for (i, name) in order.iter().enumerate() {
+        let path = format!("handover.order[{i}]");
+        let Some(uav) = names.iter().position(|n| n == name) else {
+            return field(
+                path,
+                format!("no UAV is named {name:?} (the UAVs: {})", names.join(", ")),
+            );
+        };
+        if chain.contains(&uav) {
+            return field(
+                path,
+                format!("{name:?} is named twice: each UAV carries once"),
+            );
+        }
+        chain.push(uav);
+    }
+    if chain.len() != names.len() {
+        let missing: Vec<&str> = (0..names.len())
+            .filter(|u| !chain.contains(u))
+            .map(|u| names[u].as_str())
+            .collect();
+        return field(
+            "handover.order",
+            format!("must name every UAV once; missing: {}", missing.join(", ")),
+        );
+    }
+    Roles::chain(chain).or_else(|e| field("handover.order", e.to_string()))
 }
 
 /// Base of the default shared-hold timeout, to which twice the slowest link's round trip is

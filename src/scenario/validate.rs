@@ -12,7 +12,7 @@ use super::checks::Result;
 use super::names::printable_name;
 use super::raw::RawScenario;
 use super::uavs::sample_time_key;
-use crate::mission::{MissionError, MissionPlanner, MissionSetup, Roles, TickClock};
+use crate::mission::{MissionError, MissionPlanner, MissionSetup, TickClock};
 
 /// The parsed file `raw` (and its document `doc`, which the `[[uav]]` sections are merged
 /// from) as the mission it describes; `default_name` names a file without `name`.
@@ -59,6 +59,7 @@ pub(super) fn validate(
         clearance_m,
     )?;
     let faults = super::faults::validate(&raw.faults, &names)?;
+    let roles = super::handover::roles(&raw.handover, &names)?;
     if let Some(name) = &raw.name {
         printable_name("name", name)?;
     }
@@ -85,7 +86,7 @@ pub(super) fn validate(
         drop_ned: payload.drop_ned,
         attach_radius_m: raw.payload.attach_radius_m,
         lift_m: raw.payload.lift_m,
-        roles: Roles::relay(uavs.len()).map_err(|e| ScenarioError::field("uav", e.to_string()))?,
+        roles,
         uavs,
         handover,
         links,
