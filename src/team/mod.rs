@@ -53,6 +53,7 @@ use crate::dynamics::{ConfigError, require_non_negative, require_positive};
 use crate::trajectory::ReferenceSample;
 
 mod qp;
+pub mod rigid;
 #[cfg(test)]
 mod tests;
 
