@@ -220,7 +220,7 @@ pub fn record_sink(args: &RecordingArgs) -> anyhow::Result<RecordSink> {
 }
 
 /// Warns (stderr) about what a run's recording lost: never an error, the summary stands.
-pub fn warn_about_recording(sink: &RecordSink, log: &crate::recorder_actor::RecorderLog) {
+pub fn warn_about_recording(sink: &RecordSink, log: &crate::recorder::RecorderLog) {
     let file = sink
         .file()
         .map(|p| format!("; {} is complete", p.display()));

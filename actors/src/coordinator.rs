@@ -4,7 +4,7 @@
 //! Its decisions come only from the radio messages in [`EndOfTick::delivered`] (ground truth
 //! is the environment's, in the driver's schedule). What it decided
 //! and heard ([`skyrelay::mission::CoordinatorEvent`]) goes to the tracing log in the words and
-//! at the levels of the recording ([`recording::describe_coordinator_event`]): first sends and
+//! at the levels of the recording ([`story::describe_coordinator_event`]): first sends and
 //! confirmations heard at info, resends and commands taking effect at debug.
 
 use kameo::prelude::*;
@@ -12,7 +12,7 @@ use skyrelay::mission::{Coordinator, CoordinatorOutput, CoordinatorView};
 
 use crate::logging::{story_enabled, story_event};
 use crate::protocol::{EndOfTick, Hang, Inspect};
-use crate::recording;
+use crate::story;
 
 /// The coordinator, as an actor.
 #[derive(Debug)]
@@ -62,7 +62,7 @@ impl Message<EndOfTick> for CoordinatorActor {
         let output = self.coordinator.end_of_tick(msg.k, &msg.delivered);
         if !output.events.is_empty() && tracing::enabled!(tracing::Level::INFO) {
             for event in &output.events {
-                let (level, text) = recording::describe_coordinator_event(&self.names, event);
+                let (level, text) = story::describe_coordinator_event(&self.names, event);
                 if story_enabled!(level) {
                     story_event!(level, parent: &self.span, k = msg.k, t_s = format_args!("{:.2}", msg.time_s), "{text}");
                 }

@@ -8,7 +8,7 @@
 //!               │  Lockstep (clock; environment: world + radio + referee; order)     │
 //!               │  asks ↓, every reply comes back ↑; no actor asks another actor     │
 //!               └──┬─────────────┬───────────────┬──────────────┬──────────┬────────┘
-//!  Begin/Wake/EndTick│ EstimatorStep│    EndOfTick│        Replan│   RecordFrame/Events (tell)
+//!  Begin/Wake/EndTick│ EstimatorStep│    EndOfTick│        Replan│  RecordTick (tell)
 //!                  ▼              ▼               ▼              ▼          ▼
 //!          UavActor[i]   EstimatorActor[i]  CoordinatorActor  PlannerActor  RecorderActor
 //!       (FlightSoftware) (EstimatorUnit)    (Coordinator)     (MissionPlanner) (event log, Rerun)
@@ -21,8 +21,8 @@
 //! * [`driver`]: dispatches the core's schedule to the actors ([`driver::run_mission`] is the
 //!   entry point).
 //! * [`clock`]: `--realtime` pacing against the wall clock (outside the simulated results).
-//! * [`uav`], [`estimator`], [`coordinator`], [`planner`], [`recorder_actor`]: the actors, each
-//!   a thin wrapper around one core object of [`skyrelay::mission`].
+//! * [`uav`], [`estimator`], [`coordinator`], [`planner`]: the actors, each a thin wrapper
+//!   around one core object of [`skyrelay::mission`].
 //! * [`cli`], [`commands`], [`report`]: the `skyrelay` binary's arguments, commands and tables;
 //!   [`launch`]: loading a scenario and flying it, shared by the commands, the sweep and the
 //!   harness.
@@ -32,8 +32,9 @@
 //! * [`sweep`]: `skyrelay sweep` and `sweep-report` (many seeded runs, their JSON lines,
 //!   the table and the picture).
 //! * [`story`]: the one wording of every event, for the tracing log and the recording alike.
-//! * [`recorder`] (Rerun encoding) and [`logging`] (tracing on the simulated clock): the rerun
-//!   engineer's modules.
+//! * [`recorder`]: the run's record in one room (one entry, [`recorder::MissionRecorder`], fed
+//!   every tick as the plain loop's observer is; its actor; the Rerun writer); [`logging`]:
+//!   tracing on the simulated clock.
 
 pub mod cli;
 pub mod clock;
@@ -47,8 +48,6 @@ pub mod logging;
 pub mod planner;
 pub mod protocol;
 pub mod recorder;
-pub mod recorder_actor;
-pub mod recording;
 pub mod report;
 pub mod story;
 pub mod supervisor;

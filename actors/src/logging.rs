@@ -150,33 +150,33 @@ pub fn init_logging(format: LogFormat, clock: SimClock) -> anyhow::Result<()> {
         .context("a global tracing subscriber is already installed")
 }
 
-/// Emits a tracing event at a dynamic [`EventLevel`](crate::recorder::EventLevel) (the level
+/// Emits a tracing event at a dynamic [`EventLevel`](crate::story::EventLevel) (the level
 /// of a recording event), from the caller's module (so `RUST_LOG` targets keep working):
 /// `story_event!(level, parent: &span, k, "text {x}")`.
 macro_rules! story_event {
     ($level:expr, $($arg:tt)+) => {
         match $level {
-            $crate::recorder::EventLevel::Trace => ::tracing::trace!($($arg)+),
-            $crate::recorder::EventLevel::Debug => ::tracing::debug!($($arg)+),
-            $crate::recorder::EventLevel::Info => ::tracing::info!($($arg)+),
-            $crate::recorder::EventLevel::Warn => ::tracing::warn!($($arg)+),
-            $crate::recorder::EventLevel::Error | $crate::recorder::EventLevel::Critical => {
+            $crate::story::EventLevel::Trace => ::tracing::trace!($($arg)+),
+            $crate::story::EventLevel::Debug => ::tracing::debug!($($arg)+),
+            $crate::story::EventLevel::Info => ::tracing::info!($($arg)+),
+            $crate::story::EventLevel::Warn => ::tracing::warn!($($arg)+),
+            $crate::story::EventLevel::Error | $crate::story::EventLevel::Critical => {
                 ::tracing::error!($($arg)+)
             }
         }
     };
 }
 
-/// Whether the tracing filter lets an event of this [`EventLevel`](crate::recorder::EventLevel)
+/// Whether the tracing filter lets an event of this [`EventLevel`](crate::story::EventLevel)
 /// through in the caller's module (to skip formatting its text otherwise).
 macro_rules! story_enabled {
     ($level:expr) => {
         match $level {
-            $crate::recorder::EventLevel::Trace => ::tracing::enabled!(::tracing::Level::TRACE),
-            $crate::recorder::EventLevel::Debug => ::tracing::enabled!(::tracing::Level::DEBUG),
-            $crate::recorder::EventLevel::Info => ::tracing::enabled!(::tracing::Level::INFO),
-            $crate::recorder::EventLevel::Warn => ::tracing::enabled!(::tracing::Level::WARN),
-            $crate::recorder::EventLevel::Error | $crate::recorder::EventLevel::Critical => {
+            $crate::story::EventLevel::Trace => ::tracing::enabled!(::tracing::Level::TRACE),
+            $crate::story::EventLevel::Debug => ::tracing::enabled!(::tracing::Level::DEBUG),
+            $crate::story::EventLevel::Info => ::tracing::enabled!(::tracing::Level::INFO),
+            $crate::story::EventLevel::Warn => ::tracing::enabled!(::tracing::Level::WARN),
+            $crate::story::EventLevel::Error | $crate::story::EventLevel::Critical => {
                 ::tracing::enabled!(::tracing::Level::ERROR)
             }
         }

@@ -9,7 +9,8 @@
 //!   PlannerActor ◀── Replan(request) → Box<ReplanReply>    (when a UAV asked)           ┐ independent:
 //!   EstimatorActor[i] ◀── EstimatorStep { inbox, sample }  → estimate + receipt (when due)   │ posted together,
 //!   CoordinatorActor ◀── EndOfTick { k, delivered }        → CoordinatorOutput          ┘ then awaited
-//!   RecorderActor ◀── RecordFrame / RecordEvents / RecordLinkEvents / RecordFaultEvents / RecordOutcome (tell)
+//!   RecorderActor ◀── RecordTick (tell, once a tick: events, faults, radio, frames, outcome)
+//!   RecorderActor ◀── RecordSummary, FinishRecording → RecorderLog (after the last tick)
 //!   PlannerActor ◀── PlanLeg(LegId) → TimedLegPlan, FinishPlan(plans) → Box<MissionPlan> (before)
 //! ```
 //!
@@ -24,9 +25,11 @@
 //! [`skyrelay::mission`]: a handler unpacks the message, calls the core and packs the reply.
 
 use kameo::Reply;
+use skyrelay::fault::FaultEvent;
 use skyrelay::mission::{
-    CoordinatorEvent, EstimatorSample, Flown, LegId, LegPlan, LinkEvent, Outcome, PayloadSnapshot,
-    RadioMessage, ReplanRequest, UavEvent, UavTickInput, UavTickReport, Vehicle, Wake,
+    CoordinatorEvent, EstimatorSample, Flown, LegId, LegPlan, LinkEvent, LinkHealth,
+    MissionSummary, Outcome, PayloadSnapshot, RadioMessage, RecordSample, ReplanRequest,
+    UavEvent, UavTickInput, UavTickReport, Vehicle, Wake,
 };
 
 // ---- UAV --------------------------------------------------------------------------------
@@ -166,49 +169,64 @@ pub struct Replan {
 
 // ---- Recorder ---------------------------------------------------------------------------
 
-/// The recorder's samples of one tick (a tick holds one or more at a recording rate finer than
-/// the tick's, or none): every UAV's report with its `record_samples`, and the payload.
+/// One tick for the recorder, told once per tick by
+/// [`MissionRecorder::observe`](crate::recorder::MissionRecorder::observe) when it holds
+/// anything: the UAVs' and the coordinator's events, the environment's (faults, radio), the
+/// frames, the outcome. The recorder takes them in this order.
 #[derive(Debug, Clone)]
-pub struct RecordFrame {
+pub struct RecordTick {
     /// Tick.
     pub k: u64,
-    /// Simulated time at the end of the tick [s].
-    pub time_s: f64,
-    /// One report per UAV, in relay order.
-    pub reports: Vec<UavTickReport>,
-    /// Where the payload is.
-    pub payload: PayloadSnapshot,
-    /// One sample per radio link (UAV order); empty unless a Rerun recording is on.
-    pub links: Vec<crate::recorder::LinkSample>,
-}
-
-/// Events of one tick: `(uav index, event)` in relay order, then the coordinator's.
-#[derive(Debug, Clone)]
-pub struct RecordEvents {
-    /// Tick.
-    pub k: u64,
-    /// The UAVs' events of this tick.
-    pub events: Vec<(usize, UavEvent)>,
-    /// The coordinator's decisions and what it heard at the end of this tick
-    /// ([`CoordinatorOutput::events`]).
-    pub coordinator: Vec<CoordinatorEvent>,
     /// End of the tick [s] (when the coordinator decided).
     pub time_s: f64,
+    /// The UAVs' events of this tick, `(uav index, event)` in relay order.
+    pub events: Vec<(usize, UavEvent)>,
+    /// The coordinator's decisions and what it heard at the end of this tick
+    /// ([`CoordinatorOutput::events`](skyrelay::mission::CoordinatorOutput::events)).
+    pub coordinator: Vec<CoordinatorEvent>,
+    /// Faults that started or ended in this tick.
+    pub faults: Vec<FaultEvent>,
+    /// Link events (drops, delays, outages) of this tick's messages, the ones a recording
+    /// shows (only while a Rerun recording is on).
+    pub links: Vec<LinkEvent>,
+    /// The recorder's samples of this tick, if samples are wanted and any fell in it.
+    pub frame: Option<TickFrame>,
+    /// How the mission ended, in the tick it did.
+    pub outcome: Option<Outcome>,
 }
 
-/// Link events (drops, delays, outages) of one tick, each with the tick at whose end its
-/// message was sent (for an outage: the tick whose messages it first or last affects).
-#[derive(Debug, Clone)]
-pub struct RecordLinkEvents(pub Vec<(u64, LinkEvent)>);
+impl RecordTick {
+    /// Whether there is nothing to tell.
+    pub fn is_empty(&self) -> bool {
+        self.events.is_empty()
+            && self.coordinator.is_empty()
+            && self.faults.is_empty()
+            && self.links.is_empty()
+            && self.frame.is_none()
+            && self.outcome.is_none()
+    }
+}
 
-/// Faults that started or ended in one tick, with the tick.
+/// The recorder's samples of one tick (a tick holds one or more at a recording rate finer than
+/// the tick's, or none).
 #[derive(Debug, Clone)]
-pub struct RecordFaultEvents(pub Vec<(u64, skyrelay::fault::FaultEvent)>);
+pub struct TickFrame {
+    /// Every UAV's samples, `(uav index, samples)` in relay order.
+    pub samples: Vec<(usize, Vec<RecordSample>)>,
+    /// Where the payload is at the tick's end.
+    pub payload: PayloadSnapshot,
+    /// Every radio link's health at the tick's end (UAV order); empty unless a Rerun
+    /// recording is on.
+    pub links: Vec<LinkHealth>,
+}
 
-/// The mission ended.
+/// The mission's summary, for the end of the recording: its safety contacts become markers and
+/// events, its table the last event. Sent after the schedule summarised, before
+/// [`FinishRecording`].
 #[derive(Debug, Clone)]
-pub struct RecordOutcome(pub Outcome);
+pub struct RecordSummary(pub Box<MissionSummary>);
 
-/// Stop recording: flush and hand back the in-memory event log. Reply: [`crate::recorder_actor::RecorderLog`].
+/// Stop recording: flush and hand back the in-memory event log. Reply:
+/// [`RecorderLog`](crate::recorder::RecorderLog).
 #[derive(Debug, Clone, Copy)]
 pub struct FinishRecording;

@@ -10,7 +10,23 @@ use skyrelay::mission::{
     UavEvent,
 };
 
-use crate::recorder::EventLevel;
+/// Severity of an event, in the tracing log and the recording alike (the recorder maps it onto
+/// Rerun's text-log levels).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord, Hash)]
+pub enum EventLevel {
+    /// Very detailed.
+    Trace,
+    /// Every message.
+    Debug,
+    /// The story of the mission.
+    Info,
+    /// Something unexpected (a delayed or dropped message).
+    Warn,
+    /// A fault or a failed step.
+    Error,
+    /// The mission cannot continue.
+    Critical,
+}
 
 /// `ENU (e, n, u) m` of a NED point, for texts: positions in the story are in the viewer's
 /// ENU.

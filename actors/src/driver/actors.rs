@@ -11,7 +11,6 @@ use crate::coordinator::CoordinatorActor;
 use crate::estimator::EstimatorActor;
 use crate::planner::PlannerActor;
 use crate::protocol::Checkpoint;
-use crate::recorder_actor::RecorderActor;
 use crate::supervisor::{Crash, RestartSlot, Supervisor, spawn_supervised};
 use crate::uav::UavActor;
 
@@ -26,8 +25,6 @@ pub struct MissionActors {
     pub estimators: Vec<ActorRef<EstimatorActor>>,
     /// The ground station.
     pub coordinator: ActorRef<CoordinatorActor>,
-    /// The sink.
-    pub recorder: ActorRef<RecorderActor>,
     /// Plans the legs before the run and serves replan requests during it.
     pub planner: ActorRef<PlannerActor>,
     /// Supervises the UAVs, the estimators, the coordinator and the planner (the agents a
@@ -87,12 +84,11 @@ impl SupervisedPlanner {
 
 impl MissionActors {
     /// Spawns one actor per agent of `parts` (unbounded mailboxes: a tell never waits)
-    /// beside `recorder` and the planner that planned the legs; returns them and the
-    /// schedule, which stays with the driver.
+    /// beside the planner that planned the legs; returns them and the schedule, which stays
+    /// with the driver.
     pub async fn spawn_with(
         parts: MissionParts,
         names: &[String],
-        recorder: RecorderActor,
         planner: SupervisedPlanner,
     ) -> (MissionActors, Lockstep) {
         let MissionParts {
@@ -134,7 +130,6 @@ impl MissionActors {
             uav_slots,
             estimators: estimator_refs,
             coordinator: coordinator_ref,
-            recorder: RecorderActor::spawn_with_mailbox(recorder, mailbox::unbounded()),
             planner,
             supervisor,
             estimator_slots,
@@ -235,7 +230,6 @@ impl MissionActors {
             stop!(a);
         }
         stop!(self.coordinator);
-        stop!(self.recorder);
         stop!(self.planner);
         stop!(self.supervisor);
     }

@@ -13,28 +13,29 @@
 //!     ask the planner: Replan, for each request (rare)
 //!     enqueue EstimatorStep for each estimator work, EndOfTick to the coordinator; await all
 //!     end = schedule.agents_done(reports, answers)                    (referee, radio)
-//!     log the link events; tell the recorder: events, link events, frame (every record tick)
-//!     pace against the wall clock (--realtime only)
+//! recorder.observe(schedule, &tick.view())     (the story log; one RecordTick to the recorder)
+//! pace against the wall clock (--realtime only)
 //! ```
+//!
+//! [`StartedMission::step`] is those three: the schedule, its observer (the recorder room's one
+//! entry per tick, [`MissionRecorder::observe`], as the plain loop's observer sees a
+//! [`TickView`](skyrelay::mission::TickView)) and the pacing.
 //!
 //! The order is the schedule's, not the driver's: every reply comes back to the driver and is
 //! handed to the schedule in relay order, so the run is the same as the plain loop's and the
 //! same on a current-thread and on a multi-thread runtime.
 
-use anyhow::Context as _;
 use kameo::actor::ActorRef;
 use skyrelay::mission::{
     Lockstep, MissionParts, MissionPlan, MissionPlanner, MissionSetup, MissionSummary,
-    PlanningReport,
+    PlanningReport, TickRecord,
 };
 
 use crate::clock::Pacing;
 use crate::logging::SimClock;
 use crate::planner::PlannerActor;
-use crate::protocol::{FinishPlan, FinishRecording, PlanLeg};
-use crate::recorder::{RecordSink, Recorder, RecorderOptions};
-use crate::recorder_actor::{RecordSummary, RecorderActor, RecorderLog, RerunSink};
-use crate::recording;
+use crate::protocol::{FinishPlan, PlanLeg};
+use crate::recorder::{MissionRecorder, RecordSink, RecorderLog, RecorderOptions, RecordingSpec};
 
 mod actors;
 mod tick;
@@ -89,6 +90,28 @@ pub struct StartedMission {
     pub planning: PlanningReport,
     /// The UAVs' names, relay order.
     pub names: Vec<String>,
+    /// The run's recorder (the event log, and the Rerun recording if any).
+    pub recorder: MissionRecorder,
+}
+
+impl StartedMission {
+    /// One tick as `skyrelay run` runs it: the schedule dispatched to the actors
+    /// ([`TickDriver::tick`]), the tick shown to the recorder ([`MissionRecorder::observe`]),
+    /// the wall clock waited for (`--realtime` only). `None` once the mission is over.
+    pub async fn step(&mut self, driver: &mut TickDriver) -> anyhow::Result<Option<TickRecord>> {
+        let Some(tick) = driver.tick(&self.actors, &mut self.schedule).await? else {
+            return Ok(None);
+        };
+        self.recorder.observe(&self.schedule, &tick.view()).await?;
+        driver.pace(self.schedule.clock().time_s(tick.end.k + 1));
+        Ok(Some(tick))
+    }
+
+    /// Stops every actor, the recorder's too, after what each has queued.
+    pub async fn shutdown(self) {
+        self.actors.shutdown().await;
+        self.recorder.shutdown().await;
+    }
 }
 
 /// Plans every leg through a planner actor (canonical leg order), then times the legs.
@@ -130,19 +153,17 @@ pub async fn run_mission(setup: &MissionSetup, options: &RunOptions) -> anyhow::
     let mut mission = start_mission(setup, options, |_| Ok(())).await?;
     let result = async {
         let mut driver = TickDriver::new(&mission.names, options);
-        while driver
-            .tick(&mission.actors, &mut mission.schedule)
-            .await?
-            .is_some()
-        {}
-        finish_mission(&mission, options).await
+        while mission.step(&mut driver).await?.is_some() {}
+        finish_mission(&mission).await
     }
     .await;
-    mission.actors.shutdown().await;
+    mission.shutdown().await;
     result
 }
 
-/// Plans `setup` through a planner actor, opens the recording, assembles the mission (which
+/// Plans `setup` through a planner actor, starts the recorder (with a Rerun sink: opened
+/// before the first tick, so a missing viewer is an error at once, with the scene, the plans
+/// and the start events logged while the plan is at hand), assembles the mission (which
 /// `edit` may change before the first tick: the harness swaps an estimator there) and
 /// spawns its actors.
 pub async fn start_mission(
@@ -155,16 +176,25 @@ pub async fn start_mission(
         SupervisedPlanner::spawn(MissionPlanner::new(setup)?, &names, !options.untimed).await;
     let prepared = async {
         let (plan, planning) = plan_with(&planner.planner, setup).await?;
-        let recorder = start_recorder(setup, &plan, options)?;
-        let mut parts = MissionParts::new(setup, plan)?;
-        if options.record_frames || options.sink.is_enabled() {
-            parts.schedule.world_mut().set_recording(true);
+        let recorder = MissionRecorder::start(setup, &plan, &recording_spec(setup, options))?;
+        let assembled = async {
+            let mut parts = MissionParts::new(setup, plan)?;
+            if recorder.wants_samples() {
+                parts.schedule.world_mut().set_recording(true);
+            }
+            if options.tick_digests {
+                parts.schedule.keep_digests();
+            }
+            edit(&mut parts)?;
+            anyhow::Ok(parts)
+        };
+        match assembled.await {
+            Ok(parts) => anyhow::Ok((parts, planning, recorder)),
+            Err(e) => {
+                recorder.shutdown().await;
+                Err(e)
+            }
         }
-        if options.tick_digests {
-            parts.schedule.keep_digests();
-        }
-        edit(&mut parts)?;
-        anyhow::Ok((parts, planning, recorder))
     }
     .await;
     let (parts, planning, recorder) = match prepared {
@@ -174,31 +204,22 @@ pub async fn start_mission(
             return Err(e);
         }
     };
-    let (actors, schedule) = MissionActors::spawn_with(parts, &names, recorder, planner).await;
+    let (actors, schedule) = MissionActors::spawn_with(parts, &names, planner).await;
     Ok(StartedMission {
         actors,
         schedule,
         planning,
         names,
+        recorder,
     })
 }
 
-/// The recorder actor: with a Rerun sink, opened before the first tick (a missing viewer is
-/// an error at once) with the scene, the plans and the start events logged while the plan is
-/// at hand; else the event log alone.
-fn start_recorder(
-    setup: &MissionSetup,
-    plan: &MissionPlan,
-    options: &RunOptions,
-) -> anyhow::Result<RecorderActor> {
-    if !options.sink.is_enabled() {
-        return Ok(RecorderActor::new());
-    }
-    let scene = recording::scene_record(setup);
-    let mut recorder = Recorder::start(
-        &options.sink,
-        &scene,
-        RecorderOptions {
+/// What the recorder is asked to record under `options`.
+fn recording_spec(setup: &MissionSetup, options: &RunOptions) -> RecordingSpec {
+    RecordingSpec {
+        sink: options.sink.clone(),
+        keep_frames: options.record_frames,
+        options: RecorderOptions {
             record_tree: options.record_tree,
             open_on: options.open_on,
             flush_every_frames: RecorderOptions::flush_every_frames_for(
@@ -207,42 +228,15 @@ fn start_recorder(
             ),
             ..RecorderOptions::default()
         },
-    )?;
-    for p in recording::plan_records(setup, plan) {
-        recorder.record_plan(&p)?;
     }
-    for e in recording::start_event_records(setup, plan) {
-        recorder.record_event(&e)?;
-    }
-    Ok(RecorderActor::with_rerun(RerunSink {
-        recorder,
-        context: recording::FrameContext::new(setup),
-        uav_names: setup.uavs.iter().map(|u| u.name.clone()).collect(),
-    }))
 }
 
 /// The summary of a mission that has run, and the recorder's log (its final flush).
-pub async fn finish_mission(
-    mission: &StartedMission,
-    options: &RunOptions,
-) -> anyhow::Result<ActorRun> {
+pub async fn finish_mission(mission: &StartedMission) -> anyhow::Result<ActorRun> {
     let summary = mission.schedule.summary(&mission.planning);
-    if options.sink.is_enabled() {
-        mission
-            .actors
-            .recorder
-            .ask(RecordSummary(Box::new(summary.clone())))
-            .await
-            .context("recorder actor")?;
-    }
     // A recording error is reported by the caller (`log.recording_error`): it never costs
     // the summary or the exit code.
-    let log = mission
-        .actors
-        .recorder
-        .ask(FinishRecording)
-        .await
-        .context("recorder actor")?;
+    let log = mission.recorder.finish(&summary).await?;
     Ok(ActorRun {
         summary,
         ticks: mission.schedule.ticks_run(),

@@ -3,26 +3,23 @@
 
 use anyhow::Context as _;
 use skyrelay::fault::Agent;
-use skyrelay::mission::{AgentAnswers, LinkEvent, Lockstep, TickRecord, UavTickReport};
+use skyrelay::mission::{
+    AgentAnswers, AgentWork, CoordinatorOutput, Lockstep, TickRecord, UavTickReport,
+};
 use tokio::sync::oneshot;
 
 use super::{MissionActors, RunOptions};
 use crate::clock::Pacer;
-use crate::logging::{story_enabled, story_event};
-use crate::protocol::{
-    BeginTick, EndOfTick, EndTick, EstimatorStep, Hang, RecordEvents, RecordFaultEvents,
-    RecordFrame, RecordLinkEvents, RecordOutcome, Replan, WakeAt,
-};
-use crate::recorder::LinkSample;
-use crate::recording;
+use crate::logging::SimClock;
+use crate::protocol::{BeginTick, EndOfTick, EndTick, EstimatorStep, Hang, Replan, WakeAt};
 
 /// Dispatches the schedule's ticks to the actors, one at a time (see the [module
 /// docs](super) for the order of operations). Holds what lasts from tick to tick: the
-/// pacing, the radio's log span, the options.
+/// pacing, the radio's log span, the simulated clock of the log, the hung agents.
 #[derive(Debug)]
 pub struct TickDriver {
     names: Vec<String>,
-    options: RunOptions,
+    sim_clock: Option<SimClock>,
     pacer: Pacer,
     radio_span: tracing::Span,
     /// The hung agents, each with the sender that lets it go (with the tick it resumes at).
@@ -34,7 +31,7 @@ impl TickDriver {
     pub fn new(names: &[String], options: &RunOptions) -> TickDriver {
         TickDriver {
             names: names.to_vec(),
-            options: options.clone(),
+            sim_clock: options.sim_clock.clone(),
             pacer: Pacer::new(options.pacing),
             radio_span: tracing::info_span!("radio"),
             hung: Vec::new(),
@@ -46,9 +43,15 @@ impl TickDriver {
         self.hung.clear();
     }
 
-    /// Runs one tick of `schedule` through `actors`; `None` once the mission has ended or
-    /// reached its time limit. The record's reports are empty when they went to the
-    /// recorder as a frame (a recording run; the test harness records none).
+    /// Waits for the wall clock to reach simulated time `time_s` [s] (`--realtime` only; as
+    /// fast as possible, it returns at once).
+    pub fn pace(&mut self, time_s: f64) {
+        self.pacer.pace(time_s);
+    }
+
+    /// Runs one tick of `schedule` through `actors`, the schedule and nothing else (the
+    /// recorder observes the record it returns: [`StartedMission::step`](super::StartedMission::step));
+    /// `None` once the mission has ended or reached its time limit.
     pub async fn tick(
         &mut self,
         actors: &MissionActors,
@@ -57,14 +60,12 @@ impl TickDriver {
         let n = actors.uavs.len();
         anyhow::ensure!(actors.estimators.len() == n, "one estimator per UAV");
         let clock = schedule.clock();
-        let rerun = self.options.sink.is_enabled();
-        let send_frames = self.options.record_frames || rerun;
         let radio_span = &self.radio_span;
         let Some(inputs) = schedule.begin_tick() else {
             return Ok(None);
         };
         let k = inputs.first().map_or(0, |i| i.k);
-        if let Some(t) = &self.options.sim_clock {
+        if let Some(t) = &self.sim_clock {
             t.set_seconds(clock.time_s(k));
         }
 
@@ -131,12 +132,7 @@ impl TickDriver {
         // A hung agent's answer is waited for until the deadline, the end of the tick: on the
         // paused clock of a current-thread runtime the wait costs no wall time.
         let deadline = std::time::Duration::from_secs_f64(clock.tick_s);
-        if tracing::enabled!(tracing::Level::DEBUG) {
-            let to_ground = work.estimators.iter().flat_map(|w| &w.inbox);
-            for m in to_ground.chain(&work.coordinator_inbox) {
-                tracing::debug!(parent: radio_span, k, from = ?m.from, to = ?m.to, sent_tick = m.sent_tick, body = ?m.body, "delivered");
-            }
-        }
+        log_delivered(radio_span, k, &work);
 
         // Replans (rare), then the estimators and the coordinator, which are independent of
         // each other: post all, then wait.
@@ -212,15 +208,7 @@ impl TickDriver {
         };
         // Kept in the record too: the schedule's tick digest reads the output.
         let coordinator_output = output.clone().unwrap_or_default();
-        if tracing::enabled!(tracing::Level::DEBUG) {
-            let sent = reports
-                .iter()
-                .flat_map(|r| &r.outgoing)
-                .chain(&coordinator_output.outgoing);
-            for m in sent {
-                tracing::debug!(parent: radio_span, k, from = ?m.from, to = ?m.to, body = ?m.body, "sent");
-            }
-        }
+        log_sent(radio_span, k, &reports, &coordinator_output);
         let end = schedule.agents_done(
             &mut reports,
             AgentAnswers {
@@ -230,83 +218,6 @@ impl TickDriver {
             },
         );
 
-        let mut recorded_link_events = Vec::new();
-        for event in &end.link_events {
-            log_link_event(radio_span, &self.names, k, event);
-            if rerun && recording::link_event_is_recorded(event) {
-                recorded_link_events.push((k, event.clone()));
-            }
-        }
-        let events = UavTickReport::events_by_uav(&reports);
-        if !events.is_empty() || !coordinator_output.events.is_empty() {
-            actors
-                .recorder
-                .tell(RecordEvents {
-                    k,
-                    events,
-                    coordinator: coordinator_output.events.clone(),
-                    time_s: clock.time_s(k + 1),
-                })
-                .await
-                .context("recorder actor")?;
-        }
-        for event in &end.fault_events {
-            let (source, level, text) = recording::describe_fault_event(event);
-            story_event!(level, parent: radio_span, k, fault = %source, "{text}");
-        }
-        if !end.fault_events.is_empty() {
-            let faults = end.fault_events.iter().map(|e| (k, e.clone())).collect();
-            actors
-                .recorder
-                .tell(RecordFaultEvents(faults))
-                .await
-                .context("recorder actor")?;
-        }
-        if !recorded_link_events.is_empty() {
-            actors
-                .recorder
-                .tell(RecordLinkEvents(recorded_link_events))
-                .await
-                .context("recorder actor")?;
-        }
-        if send_frames && reports.iter().any(|r| !r.record_samples.is_empty()) {
-            let time_s = reports.first().map_or(clock.time_s(k + 1), |r| r.time_s);
-            let links = if rerun {
-                schedule
-                    .link_health()
-                    .iter()
-                    .map(|l| LinkSample {
-                        latency_s: l.last_latency_s,
-                        dropped_total: l.dropped_total,
-                    })
-                    .collect()
-            } else {
-                Vec::new()
-            };
-            let frame = RecordFrame {
-                k,
-                time_s,
-                reports: std::mem::take(&mut reports),
-                payload: end.payload,
-                links,
-            };
-            actors
-                .recorder
-                .tell(frame)
-                .await
-                .context("recorder actor")?;
-        }
-        self.pacer.pace(clock.time_s(k + 1));
-        if let Some(outcome) = &end.finished {
-            // Info when completed, error when failed: the recording's level.
-            let level = recording::outcome_record(k, outcome).level;
-            story_event!(level, t_s = format_args!("{:.2}", outcome.time_s), outcome = ?outcome.kind, "{}", outcome.reason);
-            actors
-                .recorder
-                .tell(RecordOutcome(outcome.clone()))
-                .await
-                .context("recorder actor")?;
-        }
         Ok(Some(TickRecord {
             reports,
             coordinator: coordinator_output,
@@ -332,11 +243,32 @@ where
     }
 }
 
-/// The radio's story: what happened to a message that did not simply arrive on time, and the
-/// outages, in the recording's words and levels.
-fn log_link_event(span: &tracing::Span, names: &[String], k: u64, event: &LinkEvent) {
-    if story_enabled!(recording::link_event_level(event)) {
-        let (source, level, text) = recording::describe_link_event(names, event);
-        story_event!(level, parent: span, k, link = %source, "{text}");
+/// The radio's trace: every message delivered to the ground (estimators, coordinator) in tick
+/// `k` (the UAVs' own deliveries are in their inputs).
+fn log_delivered(span: &tracing::Span, k: u64, work: &AgentWork) {
+    if tracing::enabled!(tracing::Level::DEBUG) {
+        let to_ground = work.estimators.iter().flat_map(|w| &w.inbox);
+        for m in to_ground.chain(&work.coordinator_inbox) {
+            tracing::debug!(parent: span, k, from = ?m.from, to = ?m.to, sent_tick = m.sent_tick, body = ?m.body, "delivered");
+        }
+    }
+}
+
+/// The radio's trace: every message sent at the end of tick `k`, before the radio takes them
+/// (it drains them from the reports).
+fn log_sent(
+    span: &tracing::Span,
+    k: u64,
+    reports: &[UavTickReport],
+    coordinator: &CoordinatorOutput,
+) {
+    if tracing::enabled!(tracing::Level::DEBUG) {
+        let sent = reports
+            .iter()
+            .flat_map(|r| &r.outgoing)
+            .chain(&coordinator.outgoing);
+        for m in sent {
+            tracing::debug!(parent: span, k, from = ?m.from, to = ?m.to, body = ?m.body, "sent");
+        }
     }
 }

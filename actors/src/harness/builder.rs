@@ -221,7 +221,6 @@ impl SimBuilder {
                 Running::Actors {
                     driver: Box::new(TickDriver::new(&mission.names, &options)),
                     mission: Some(Box::new(mission)),
-                    options: Box::new(options),
                 }
             }
         };

@@ -49,7 +49,7 @@ use skyrelay::mission::{
 use std::future::Future;
 use tracing::Dispatch;
 
-use crate::driver::{RunOptions, StartedMission, TickDriver, finish_mission};
+use crate::driver::{StartedMission, TickDriver, finish_mission};
 use crate::logging::SimClock;
 use crate::protocol::Inspect;
 
@@ -124,7 +124,6 @@ enum Running {
         /// `None` once shut down.
         mission: Option<Box<StartedMission>>,
         driver: Box<TickDriver>,
-        options: Box<RunOptions>,
     },
     Plain {
         parts: Box<MissionParts>,
@@ -242,11 +241,7 @@ impl Sim {
                 mission, driver, ..
             } => {
                 let m = mission.as_mut().expect("the mission is running");
-                enter(
-                    &self.rt,
-                    &self.dispatch,
-                    driver.tick(&m.actors, &mut m.schedule),
-                )?
+                enter(&self.rt, &self.dispatch, m.step(driver))?
             }
         };
         let Some(tick) = tick else {
@@ -446,10 +441,10 @@ impl Sim {
         while self.step()? {}
         match &self.run {
             Running::Actors {
-                mission, options, ..
+                mission, ..
             } => {
                 let m = mission.as_ref().context("the mission has shut down")?;
-                enter(&self.rt, &self.dispatch, finish_mission(m, options))
+                enter(&self.rt, &self.dispatch, finish_mission(m))
             }
             Running::Plain { .. } => {
                 anyhow::bail!("finish: the plain loop has no recorder; use run_to_end")
@@ -467,7 +462,7 @@ impl Drop for Sim {
         {
             // A hung actor blocks until let go; it would never stop.
             driver.release_hung();
-            enter(&self.rt, &self.dispatch, m.actors.shutdown());
+            enter(&self.rt, &self.dispatch, m.shutdown());
         }
     }
 }

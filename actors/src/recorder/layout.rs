@@ -6,7 +6,7 @@
 //!   obstacles/<name>          Boxes3D | Cylinders3D
 //!   movers/<name>             Transform3D (moving) + shape/ (static)
 //!   points/<name>             Points3D with label (pickup, handover, drop, homes)
-//!   handover_zones/<name>     Ellipsoids3D (radius dsync)
+//!   handover_zones/<name>     Ellipsoids3D (the referee's zone: dsync in a relay)
 //!   uavs/<uav>                Transform3D (pose) + TransformAxes3D (body axes) + body/,
 //!                             rotors/, heading/, label/, clearance/ (sphere, wireframe)
 //!   trails/<uav>              LineStrips3D (flown trail: a piece per 0.2 s, each row the

@@ -1,7 +1,8 @@
 //! Plain input records for the [`Recorder`](super::Recorder).
 //!
 //! The runtime fills these from its own state; they carry no Rerun types and depend on
-//! nothing but `glam` (re-exported by the core as [`skyrelay::DVec3`]). Every position and
+//! nothing but `glam` (re-exported by the core as [`skyrelay::DVec3`]) and the story's
+//! [`EventLevel`]. Every position and
 //! vector is in the world **NED** frame (x north, y east, z down) like the rest of the
 //! simulator; the recorder converts to its display frame (ENU, see the module docs of
 //! [`recorder`](super)) at one place.
@@ -9,6 +10,10 @@
 use std::borrow::Cow;
 
 use skyrelay::DVec3;
+
+/// The events' severity is the story's ([`crate::story`]: one wording and level for the log and
+/// the recording).
+pub use crate::story::EventLevel;
 
 /// Shape of an obstacle, in its own body frame (NED axes before yaw).
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -76,15 +81,19 @@ pub struct NamedPoint {
     pub position_ned: DVec3,
 }
 
-/// A spherical handover zone: the receiver must be within `radius_m` (the report's `dsync`).
+/// A spherical handover zone: where the coordinator counts the receiver as arrived.
 #[derive(Debug, Clone, PartialEq)]
 pub struct HandoverZoneRecord {
     /// Name, used as the entity name (`world/handover_zones/<name>`).
     pub name: String,
     /// Centre, world NED [m].
     pub center_ned: DVec3,
-    /// Radius `dsync` [m].
+    /// Radius [m] (the referee's `zone_radius`: the report's `dsync` in a relay).
     pub radius_m: f64,
+    /// What the radius is called in the zone's label: `dsync` where the zone is the report's
+    /// sync distance, `zone` where it is larger (mid-air: both meeting positions with the
+    /// grip radius to spare).
+    pub radius_name: &'static str,
 }
 
 /// A UAV's constant description.
@@ -278,23 +287,6 @@ impl EventKind {
             Self::Contact => Some("contact"),
         }
     }
-}
-
-/// Severity of an [`EventRecord`]; maps onto Rerun's text-log levels.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord, Hash)]
-pub enum EventLevel {
-    /// Very detailed.
-    Trace,
-    /// Every message.
-    Debug,
-    /// The story of the mission.
-    Info,
-    /// Something unexpected (a delayed or dropped message).
-    Warn,
-    /// A fault or a failed step.
-    Error,
-    /// The mission cannot continue.
-    Critical,
 }
 
 /// A discrete event: phase change, plan result, attach/release, handover request/grant/confirm,

@@ -71,7 +71,7 @@ pub(super) fn log_static_scene(
                 .with_colors([Color::from_unmultiplied_rgba(210, 40, 200, 70)])
                 .with_line_radii([rerun::Radius::new_ui_points(0.75)])
                 .with_fill_mode(FillMode::Solid)
-                .with_labels([format!("{}: dsync {:.2} m", z.name, z.radius_m)]),
+                .with_labels([format!("{}: {} {:.2} m", z.name, z.radius_name, z.radius_m)]),
         )?;
     }
 

@@ -71,7 +71,7 @@ impl RecordSink {
 /// The recording id of a run: `<scenario>-seed<seed>-<input fingerprint, 16 hex digits>`.
 ///
 /// `input_fingerprint` stands for the whole effective input (the validated scenario after
-/// command-line overrides, seed included; see `recording::input_fingerprint`), so two runs of
+/// command-line overrides, seed included; see `from_mission::input_fingerprint`), so two runs of
 /// the same input land in the same viewer slot and two runs that differ in any setting (a
 /// `--set`, another seed) get recordings of their own in a running viewer.
 pub fn recording_id(scenario: &str, seed: u64, input_fingerprint: u64) -> String {

@@ -265,6 +265,7 @@ impl SyntheticMission {
                 name: "handover".into(),
                 center_ned: enu_to_ned(handover),
                 radius_m: 1.5,
+                radius_name: "dsync",
             }],
             uavs: vec![
                 UavInfo {

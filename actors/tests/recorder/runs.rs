@@ -131,7 +131,7 @@ fn rerun_rrd_compare_accepts_two_runs_of_one_seed_and_rejects_another_seed() {
 #[test]
 fn the_recording_id_follows_the_effective_input() {
     use skyrelay_actors::commands::load_setup;
-    use skyrelay_actors::recording::input_fingerprint;
+    use skyrelay_actors::recorder::input_fingerprint;
     let path = PathBuf::from(paper_test1());
     let id = |seed: Option<u64>, set: &[(&str, &str)]| {
         let overrides: Vec<(String, String)> = set
