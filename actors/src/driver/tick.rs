@@ -4,7 +4,8 @@
 use anyhow::Context as _;
 use skyrelay::fault::Agent;
 use skyrelay::mission::{
-    AgentAnswers, AgentWork, CoordinatorOutput, Lockstep, TickRecord, UavTickReport,
+    AgentAnswers, AgentWork, CoordinatorOutput, Lockstep, TickClock, TickRecord, UavTickInput,
+    UavTickReport,
 };
 use tokio::sync::oneshot;
 
@@ -57,56 +58,42 @@ impl TickDriver {
         actors: &MissionActors,
         schedule: &mut Lockstep,
     ) -> anyhow::Result<Option<TickRecord>> {
-        let n = actors.uavs.len();
-        anyhow::ensure!(actors.estimators.len() == n, "one estimator per UAV");
-        let clock = schedule.clock();
-        let radio_span = &self.radio_span;
+        anyhow::ensure!(
+            actors.estimators.len() == actors.uavs.len(),
+            "one estimator per UAV"
+        );
         let Some(inputs) = schedule.begin_tick() else {
             return Ok(None);
         };
         let k = inputs.first().map_or(0, |i| i.k);
         if let Some(t) = &self.sim_clock {
-            t.set_seconds(clock.time_s(k));
+            t.set_seconds(schedule.clock().time_s(k));
         }
-
-        // Barrier: post every UAV's tick start first (its vehicle lent), then wait for all.
-        let mut pending_uav = Vec::with_capacity(n);
-        for (i, (uav, input)) in actors.uavs.iter().zip(inputs).enumerate() {
-            let vehicle = schedule.world_mut().lend(i);
-            let ask = BeginTick { input, vehicle };
-            pending_uav.push(uav.ask(ask).enqueue().await.context("uav actor")?);
-        }
-        for (i, p) in pending_uav.into_iter().enumerate() {
-            let lent = p.await.context("uav actor")?;
-            schedule.world_mut().give_back(i, lent.vehicle);
-            schedule.world_mut().woke(i, lent.wake);
-        }
-        // The world's physics, waking a UAV's software where a message of its arrives.
-        while let Some((i, step)) = schedule.world_mut().fly() {
-            let vehicle = schedule.world_mut().lend(i);
-            let lent = actors.uavs[i]
-                .ask(WakeAt { step, vehicle })
-                .await
-                .context("uav actor")?;
-            schedule.world_mut().give_back(i, lent.vehicle);
-            schedule.world_mut().woke(i, lent.wake);
-        }
-        // Barrier: the tick's end.
-        let mut pending_end = Vec::with_capacity(n);
-        for (i, uav) in actors.uavs.iter().enumerate() {
-            let flown = schedule.world_mut().take_flown(i);
-            let vehicle = schedule.world_mut().lend(i);
-            let ask = EndTick { vehicle, flown };
-            pending_end.push(uav.ask(ask).enqueue().await.context("uav actor")?);
-        }
-        let mut reports: Vec<UavTickReport> = Vec::with_capacity(n);
-        for (i, p) in pending_end.into_iter().enumerate() {
-            let ended = p.await.context("uav actor")?;
-            schedule.world_mut().give_back(i, ended.vehicle);
-            reports.push(*ended.report);
-        }
+        let mut reports = fly(actors, schedule, inputs).await?;
         let work = schedule.uavs_done(&reports);
-        // Hangs that ended let their agents go before anything else (a crash ends a hang).
+        self.crash_and_hang(actors, schedule, &work, k).await?;
+        log_delivered(&self.radio_span, k, &work);
+        let answers = self.ask_agents(actors, schedule.clock(), k, work).await?;
+        // Kept in the record too: the schedule's tick digest reads the output.
+        let coordinator = answers.coordinator.clone().unwrap_or_default();
+        log_sent(&self.radio_span, k, &reports, &coordinator);
+        let end = schedule.agents_done(&mut reports, answers);
+        Ok(Some(TickRecord {
+            reports,
+            coordinator,
+            end,
+        }))
+    }
+
+    /// The tick's faults on the agents, before they step: hangs that ended let their agents go
+    /// first (a crash ends a hang), then the crashes, then the hangs that start.
+    async fn crash_and_hang(
+        &mut self,
+        actors: &MissionActors,
+        schedule: &Lockstep,
+        work: &AgentWork,
+        k: u64,
+    ) -> anyhow::Result<()> {
         for agent in &work.hangs_ended {
             if let Some(at) = self.hung.iter().position(|(a, _)| a == agent) {
                 // An agent that already stopped cannot be let go: nothing to do.
@@ -129,13 +116,22 @@ impl TickDriver {
             .context("hang fault")?;
             self.hung.push((agent, tx));
         }
-        // A hung agent's answer is waited for until the deadline, the end of the tick: on the
-        // paused clock of a current-thread runtime the wait costs no wall time.
-        let deadline = std::time::Duration::from_secs_f64(clock.tick_s);
-        log_delivered(radio_span, k, &work);
+        Ok(())
+    }
 
-        // Replans (rare), then the estimators and the coordinator, which are independent of
-        // each other: post all, then wait.
+    /// The ground's agents: replans (rare), then the estimators and the coordinator, which
+    /// are independent of each other: post all, then wait. A hung agent's answer is waited
+    /// for until the deadline, the end of the tick (on the paused clock of a current-thread
+    /// runtime the wait costs no wall time), and is `None`.
+    async fn ask_agents(
+        &self,
+        actors: &MissionActors,
+        clock: TickClock,
+        k: u64,
+        work: AgentWork,
+    ) -> anyhow::Result<AgentAnswers> {
+        let radio_span = &self.radio_span;
+        let deadline = std::time::Duration::from_secs_f64(clock.tick_s);
         let mut replans = Vec::with_capacity(work.replans.len());
         for request in work.replans {
             let ask = Replan {
@@ -197,7 +193,7 @@ impl TickDriver {
                 Some(*p.await.context("estimator actor")?)
             });
         }
-        let output = match coordinator {
+        let coordinator = match coordinator {
             Some(pending) if work.coordinator_hung => {
                 missed_deadline(deadline, pending, "the coordinator").await?;
                 tracing::debug!(parent: radio_span, k, "the coordinator missed its deadline: no decisions this tick");
@@ -206,24 +202,57 @@ impl TickDriver {
             Some(pending) => Some(*pending.await.context("coordinator actor")?),
             None => None,
         };
-        // Kept in the record too: the schedule's tick digest reads the output.
-        let coordinator_output = output.clone().unwrap_or_default();
-        log_sent(radio_span, k, &reports, &coordinator_output);
-        let end = schedule.agents_done(
-            &mut reports,
-            AgentAnswers {
-                replans,
-                estimates,
-                coordinator: output,
-            },
-        );
-
-        Ok(Some(TickRecord {
-            reports,
-            coordinator: coordinator_output,
-            end,
-        }))
+        Ok(AgentAnswers {
+            replans,
+            estimates,
+            coordinator,
+        })
     }
+}
+
+/// The UAVs' part of a tick: every UAV's tick start (its vehicle lent; posted to all, then
+/// awaited: the barrier), the world's physics, waking a UAV's software where a message of its
+/// arrives, and every UAV's tick end (the barrier); their reports, by UAV.
+async fn fly(
+    actors: &MissionActors,
+    schedule: &mut Lockstep,
+    inputs: Vec<UavTickInput>,
+) -> anyhow::Result<Vec<UavTickReport>> {
+    let n = actors.uavs.len();
+    let mut pending_uav = Vec::with_capacity(n);
+    for (i, (uav, input)) in actors.uavs.iter().zip(inputs).enumerate() {
+        let vehicle = schedule.world_mut().lend(i);
+        let ask = BeginTick { input, vehicle };
+        pending_uav.push(uav.ask(ask).enqueue().await.context("uav actor")?);
+    }
+    for (i, p) in pending_uav.into_iter().enumerate() {
+        let lent = p.await.context("uav actor")?;
+        schedule.world_mut().give_back(i, lent.vehicle);
+        schedule.world_mut().woke(i, lent.wake);
+    }
+    while let Some((i, step)) = schedule.world_mut().fly() {
+        let vehicle = schedule.world_mut().lend(i);
+        let lent = actors.uavs[i]
+            .ask(WakeAt { step, vehicle })
+            .await
+            .context("uav actor")?;
+        schedule.world_mut().give_back(i, lent.vehicle);
+        schedule.world_mut().woke(i, lent.wake);
+    }
+    let mut pending_end = Vec::with_capacity(n);
+    for (i, uav) in actors.uavs.iter().enumerate() {
+        let flown = schedule.world_mut().take_flown(i);
+        let vehicle = schedule.world_mut().lend(i);
+        let ask = EndTick { vehicle, flown };
+        pending_end.push(uav.ask(ask).enqueue().await.context("uav actor")?);
+    }
+    let mut reports = Vec::with_capacity(n);
+    for (i, p) in pending_end.into_iter().enumerate() {
+        let ended = p.await.context("uav actor")?;
+        schedule.world_mut().give_back(i, ended.vehicle);
+        reports.push(*ended.report);
+    }
+    Ok(reports)
 }
 
 /// Waits for a hung agent's answer until `deadline` and makes sure none came (a hung actor
