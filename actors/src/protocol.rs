@@ -28,8 +28,8 @@ use kameo::Reply;
 use skyrelay::fault::FaultEvent;
 use skyrelay::mission::{
     CoordinatorEvent, EstimatorSample, Flown, LegId, LegPlan, LinkEvent, LinkHealth,
-    MissionSummary, Outcome, PayloadSnapshot, RadioMessage, RecordSample, ReplanRequest,
-    UavEvent, UavTickInput, UavTickReport, Vehicle, Wake,
+    MissionSummary, Outcome, PayloadSnapshot, RadioMessage, RecordSample, ReplanRequest, UavEvent,
+    UavTickInput, UavTickReport, Vehicle, Wake,
 };
 
 // ---- UAV --------------------------------------------------------------------------------

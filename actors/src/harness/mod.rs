@@ -440,9 +440,7 @@ impl Sim {
     pub fn finish(mut self) -> anyhow::Result<crate::ActorRun> {
         while self.step()? {}
         match &self.run {
-            Running::Actors {
-                mission, ..
-            } => {
+            Running::Actors { mission, .. } => {
                 let m = mission.as_ref().context("the mission has shut down")?;
                 enter(&self.rt, &self.dispatch, finish_mission(m))
             }

@@ -144,11 +144,13 @@ impl RecorderActor {
                 .drain(..)
                 .map(|event| LoggedCoordinatorEvent { k, event }),
         );
-        self.log.events.extend(
-            msg.events
-                .drain(..)
-                .map(|(uav, event)| LoggedEvent { k, uav, event }),
-        );
+        self.log
+            .events
+            .extend(
+                msg.events
+                    .drain(..)
+                    .map(|(uav, event)| LoggedEvent { k, uav, event }),
+            );
     }
 
     /// The environment's events of tick `k`: faults starting and ending, then the radio's.
@@ -168,7 +170,9 @@ impl RecorderActor {
         self.log
             .fault_events
             .extend(msg.faults.drain(..).map(|e| (k, e)));
-        self.log.link_events.extend(msg.links.drain(..).map(|e| (k, e)));
+        self.log
+            .link_events
+            .extend(msg.links.drain(..).map(|e| (k, e)));
     }
 
     /// The tick's frames: sample `j` of every UAV makes frame `j` (one clock, so every UAV

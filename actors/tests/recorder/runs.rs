@@ -305,3 +305,56 @@ fn a_slow_lossy_relay_with_an_outage_records_plans_decisions_drops_delays_and_th
         }
     }
 }
+
+/// Issue 30, item 4, on a real run: a `--save` file carries its layout at its start, its chunks
+/// and its activation before the first frame, so a viewer that has not loaded all of a large
+/// file shows it (not Rerun's automatic layout); the layout with the event tabs follows once the
+/// last UAV has put the payload down, between the frames.
+#[test]
+fn a_saved_run_carries_its_layout_before_its_first_frame_and_the_event_tabs_later() {
+    let file = TempFile::new("run-early-layout");
+    save_run(&file);
+    let reader = BufReader::new(File::open(&file.0).expect("open rrd"));
+    // In file order: the recording's temporal chunks so far, the first blueprint chunk's place
+    // among them, and each activation with the temporal and blueprint chunks before it.
+    let (mut temporal, mut blueprint_chunks) = (0, 0);
+    let mut first_blueprint_chunk_after = None;
+    let mut activations = Vec::new();
+    for msg in DecoderApp::decode_lazy(reader) {
+        match msg.expect("decode message") {
+            LogMsg::ArrowMsg(store_id, arrow_msg) => match store_id.kind() {
+                StoreKind::Recording => {
+                    let chunk = Chunk::from_arrow_msg(&arrow_msg).expect("chunk from arrow");
+                    temporal += usize::from(!chunk.is_static());
+                }
+                StoreKind::Blueprint => {
+                    blueprint_chunks += 1;
+                    first_blueprint_chunk_after.get_or_insert(temporal);
+                }
+            },
+            LogMsg::BlueprintActivationCommand(_) => activations.push((temporal, blueprint_chunks)),
+            LogMsg::SetStoreInfo(_) => {}
+        }
+    }
+    assert!(temporal > 100, "{temporal} temporal chunks");
+    assert_eq!(
+        first_blueprint_chunk_after,
+        Some(0),
+        "a layout chunk before any frame"
+    );
+    assert_eq!(activations.len(), 2, "{activations:?}");
+    let (frames_before, layout_chunks_before) = activations[0];
+    assert_eq!(
+        frames_before, 0,
+        "the first layout is active before any frame"
+    );
+    assert!(
+        layout_chunks_before > 0,
+        "its chunks come before its activation"
+    );
+    let (frames_before, _) = activations[1];
+    assert!(
+        frames_before > 0 && frames_before < temporal,
+        "the tabs' layout between the frames: after {frames_before} of {temporal}"
+    );
+}

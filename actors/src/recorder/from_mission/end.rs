@@ -78,4 +78,3 @@ pub fn summary_event_record(k: u64, summary: &MissionSummary) -> EventRecord {
         uav: None,
     }
 }
-

@@ -5,8 +5,8 @@
 use std::borrow::Cow;
 
 use skyrelay::mission::{
-    CoordinatorEvent, LinkEvent, MissionSetup, Outcome, OutcomeKind, PayloadPhase,
-    PayloadSnapshot, RecordSample, UavEvent,
+    CoordinatorEvent, LinkEvent, MissionSetup, Outcome, OutcomeKind, PayloadPhase, PayloadSnapshot,
+    RecordSample, UavEvent,
 };
 use skyrelay::world::MovingObstacle;
 
