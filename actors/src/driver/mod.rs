@@ -1,29 +1,21 @@
 //! The lockstep driver: plain async code (not an actor: nobody asks it) that dispatches the
-//! core's one schedule ([`skyrelay::mission::Lockstep`], which owns the clock, the radio and
-//! the referee) to the actors. [`start_mission`] plans and spawns, [`TickDriver::tick`] runs
-//! one tick (`skyrelay run` loops over it in [`run_mission`]; the test harness steps it),
-//! [`finish_mission`] makes the summary:
+//! core's one schedule ([`skyrelay::mission::Lockstep`], which owns the clock and the
+//! environment) to the actors. [`start_mission`] plans, starts the recorder and spawns,
+//! [`StartedMission::step`] runs one tick (`skyrelay run` loops over it in [`run_mission`]; the
+//! test harness steps it), [`finish_mission`] makes the summary:
 //!
 //! ```text
-//! while let Some(inputs) = schedule.begin_tick():            (one TickDriver::tick)
-//!     enqueue BeginTick(inputs[i], vehicle i lent) to every UAV; await all  ← barrier
-//!     while let Some((i, step)) = world.fly(): ask UAV i WakeAt(step)   (a message arrives)
-//!     enqueue EndTick(vehicle i lent, its flight) to every UAV; await all ← barrier
-//!     work = schedule.uavs_done(reports)
-//!     ask the planner: Replan, for each request (rare)
-//!     enqueue EstimatorStep for each estimator work, EndOfTick to the coordinator; await all
-//!     end = schedule.agents_done(reports, answers)                    (referee, radio)
-//! recorder.observe(schedule, &tick.view())     (the story log; one RecordTick to the recorder)
-//! pace against the wall clock (--realtime only)
+//! StartedMission::step:
+//!     TickDriver::tick           the schedule's tick, each step a message to the actors
+//!     recorder.observe(tick)     the recorder room's one entry per tick (the TickView the
+//!                                plain loop's observer sees): the story log, one RecordTick
+//!     driver.pace                against the wall clock (--realtime only)
 //! ```
 //!
-//! [`StartedMission::step`] is those three: the schedule, its observer (the recorder room's one
-//! entry per tick, [`MissionRecorder::observe`], as the plain loop's observer sees a
-//! [`TickView`](skyrelay::mission::TickView)) and the pacing.
-//!
-//! The order is the schedule's, not the driver's: every reply comes back to the driver and is
-//! handed to the schedule in relay order, so the run is the same as the plain loop's and the
-//! same on a current-thread and on a multi-thread runtime.
+//! The order inside a tick is the schedule's, written once in `src/mission/lockstep.rs` (its
+//! module docs); the message of each step is in [`crate::protocol`]. Every reply comes back to
+//! the driver and is handed to the schedule in relay order, so the run is the same as the
+//! plain loop's and the same on a current-thread and on a multi-thread runtime.
 
 use kameo::actor::ActorRef;
 use skyrelay::mission::{
