@@ -2,7 +2,8 @@
 //! inside, poke it, compare runs.
 //!
 //! [`Sim`] drives the same actors as `skyrelay run` (the same
-//! [`start_mission`](crate::driver::start_mission) and [`TickDriver::tick`]), on a tokio
+//! [`start_mission`](crate::driver::start_mission) and
+//! [`StartedMission::step`](crate::driver::StartedMission::step): the tick and its recorder), on a tokio
 //! runtime of its own whose clock is paused, or the plain
 //! loop ([`Engine::Plain`]) for comparison. Nothing in it reads the wall clock: a test never
 //! waits on real time, and the same scenario and seed give the same run, tick for tick.
