@@ -169,7 +169,7 @@ pub async fn start_mission(
     let prepared = async {
         let (plan, planning) = plan_with(&planner.planner, setup).await?;
         let recorder = MissionRecorder::start(setup, &plan, &recording_spec(setup, options))?;
-        let assembled = async {
+        let assembled = (|| {
             let mut parts = MissionParts::new(setup, plan)?;
             if recorder.wants_samples() {
                 parts.schedule.world_mut().set_recording(true);
@@ -179,8 +179,8 @@ pub async fn start_mission(
             }
             edit(&mut parts)?;
             anyhow::Ok(parts)
-        };
-        match assembled.await {
+        })();
+        match assembled {
             Ok(parts) => anyhow::Ok((parts, planning, recorder)),
             Err(e) => {
                 recorder.shutdown().await;
