@@ -2,7 +2,8 @@
 //! inside, poke it, compare runs.
 //!
 //! [`Sim`] drives the same actors as `skyrelay run` (the same
-//! [`start_mission`](crate::driver::start_mission) and [`TickDriver::tick`]), on a tokio
+//! [`start_mission`](crate::driver::start_mission) and
+//! [`StartedMission::step`](crate::driver::StartedMission::step): the tick and its recorder), on a tokio
 //! runtime of its own whose clock is paused, or the plain
 //! loop ([`Engine::Plain`]) for comparison. Nothing in it reads the wall clock: a test never
 //! waits on real time, and the same scenario and seed give the same run, tick for tick.
@@ -49,7 +50,7 @@ use skyrelay::mission::{
 use std::future::Future;
 use tracing::Dispatch;
 
-use crate::driver::{RunOptions, StartedMission, TickDriver, finish_mission};
+use crate::driver::{StartedMission, TickDriver, finish_mission};
 use crate::logging::SimClock;
 use crate::protocol::Inspect;
 
@@ -124,7 +125,6 @@ enum Running {
         /// `None` once shut down.
         mission: Option<Box<StartedMission>>,
         driver: Box<TickDriver>,
-        options: Box<RunOptions>,
     },
     Plain {
         parts: Box<MissionParts>,
@@ -242,11 +242,7 @@ impl Sim {
                 mission, driver, ..
             } => {
                 let m = mission.as_mut().expect("the mission is running");
-                enter(
-                    &self.rt,
-                    &self.dispatch,
-                    driver.tick(&m.actors, &mut m.schedule),
-                )?
+                enter(&self.rt, &self.dispatch, m.step(driver))?
             }
         };
         let Some(tick) = tick else {
@@ -445,11 +441,9 @@ impl Sim {
     pub fn finish(mut self) -> anyhow::Result<crate::ActorRun> {
         while self.step()? {}
         match &self.run {
-            Running::Actors {
-                mission, options, ..
-            } => {
+            Running::Actors { mission, .. } => {
                 let m = mission.as_ref().context("the mission has shut down")?;
-                enter(&self.rt, &self.dispatch, finish_mission(m, options))
+                enter(&self.rt, &self.dispatch, finish_mission(m))
             }
             Running::Plain { .. } => {
                 anyhow::bail!("finish: the plain loop has no recorder; use run_to_end")
@@ -467,7 +461,7 @@ impl Drop for Sim {
         {
             // A hung actor blocks until let go; it would never stop.
             driver.release_hung();
-            enter(&self.rt, &self.dispatch, m.actors.shutdown());
+            enter(&self.rt, &self.dispatch, m.shutdown());
         }
     }
 }
