@@ -5,7 +5,8 @@
 //! payload is an object with its own position, so it can also be dropped and fall. While held
 //! it is a point mass at the UAV's centre of mass (the UAV's inertia tensor is unchanged).
 //!
-//! The mission's referee uses it for the report's distance-based "mass switch".
+//! The mission's physical world (`mission::vehicle::LoadBody`) uses it for the payload body: the
+//! report's distance-based "mass switch", and the fall, stepped at the physics rate.
 
 use glam::DVec3;
 

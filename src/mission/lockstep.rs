@@ -42,7 +42,7 @@ use super::referee::{PayloadSnapshot, Referee};
 use super::summary::Outcome;
 use super::traffic::TrafficSignal;
 use super::uav::{PayloadContact, UavTickInput, UavTickReport};
-use super::vehicle::PhysicalWorld;
+use super::vehicle::{CustodyEvent, PhysicalWorld};
 use super::{TickClock, split_inbox};
 use crate::fault::{Agent, Fault, FaultEvent};
 
@@ -166,8 +166,11 @@ pub struct TickEnd {
     /// Faults that started or ended in this tick (a boundary in `(k·tick, (k + 1)·tick]`,
     /// or at 0 for the first tick), in scenario order.
     pub fault_events: Vec<FaultEvent>,
-    /// Where the payload is, by the referee.
+    /// Where the payload is at the tick's end (the physical world's).
     pub payload: PayloadSnapshot,
+    /// What became of the payload in this tick (grips, lift-offs, releases, puts, drops,
+    /// landings), at their physics steps, in order.
+    pub custody: Vec<CustodyEvent>,
     /// Set when the mission ended at this tick.
     pub finished: Option<Outcome>,
 }
@@ -255,7 +258,7 @@ impl Lockstep {
         let n = initial_estimates_kg.len();
         Lockstep {
             clock,
-            contacts: env.referee.initial_contacts(),
+            contacts: env.world.contacts(),
             env,
             n,
             k: 0,
@@ -367,7 +370,9 @@ impl Lockstep {
             }
         }
         let inbox = split_inbox(delivered, self.n);
-        self.env.world.begin_tick(k);
+        self.env
+            .world
+            .begin_tick(k, self.clock.time_s(k), self.clock.time_s(k + 1));
         self.estimator_inbox = inbox.estimator;
         self.coordinator_inbox = inbox.coordinator;
         let inputs = inbox
@@ -537,8 +542,11 @@ impl Lockstep {
             d.push(digest(k, reports, &coordinator, &self.estimates));
         }
 
-        // Ground truth.
-        self.contacts = self.env.referee.step(k, reports);
+        // Ground truth: what the world did to the payload, judged by the referee.
+        let custody = self.env.world.take_custody_events();
+        let payload = self.env.world.payload_snapshot();
+        self.contacts = self.env.world.contacts();
+        self.env.referee.step(k, reports, &custody, payload);
         for m in &coordinator.outgoing {
             if let (
                 Endpoint::Estimator(_),
@@ -568,7 +576,8 @@ impl Lockstep {
             k,
             link_events,
             fault_events: self.fault_events(k),
-            payload: self.env.referee.payload_snapshot(),
+            payload,
+            custody,
             finished: self.finished.clone(),
         }
     }

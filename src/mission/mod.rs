@@ -65,7 +65,9 @@ pub use setup::{
 pub use summary::{MissionSummary, Outcome, OutcomeKind, WallTimes};
 pub use traffic::{TrafficRules, TrafficSignal};
 pub use uav::{FlightSoftware, PayloadContact, RecordSample, UavTickInput, UavTickReport};
-pub use vehicle::{Flown, PhysicalWorld, Vehicle, Wake};
+pub use vehicle::{
+    Coupling, CustodyEvent, Flown, LeftTo, LoadBody, PhysicalWorld, RigidGrip, Vehicle, Wake,
+};
 
 /// Why a mission could not be set up.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
@@ -216,7 +218,12 @@ impl MissionParts {
         let schedule = Lockstep::new(
             clock,
             Environment {
-                world: PhysicalWorld::new(vehicles, clock.physics_steps_per_tick),
+                world: PhysicalWorld::new(
+                    vehicles,
+                    LoadBody::new(setup),
+                    clock.physics_steps_per_tick,
+                    clock.physics_dt_s,
+                ),
                 radio,
                 referee,
                 faults: setup.faults.clone(),

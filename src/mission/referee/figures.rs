@@ -5,8 +5,8 @@ use super::*;
 
 impl Referee {
     pub(super) fn metrics(&mut self, t: f64, reports: &[UavTickReport]) {
-        let true_mass = self.payload.mass_kg;
-        let lifted = self.support_grip.is_none();
+        let true_mass = self.payload_mass_kg;
+        let lifted = !self.support_grip;
         for r in reports {
             let m = &mut self.uavs[r.uav];
             m.phase = Some(r.phase);
@@ -55,9 +55,9 @@ impl Referee {
             }
             let sole = self.holders.as_slice() == [r.uav];
             if sole && lifted && m.loaded_t.is_none() && !m.carry_done {
-                // It carries the whole weight alone from now on: at the lift-off inside this
-                // tick, or at the end of the tick that made it the sole holder.
-                m.loaded_t = Some(r.lifted_off_at_s.unwrap_or(t).min(t));
+                // It carries the whole weight alone (the custody event that made it so set
+                // this already; a fallback at the tick's end).
+                m.loaded_t = Some(t);
             }
             if let Some(tl) = m.loaded_t
                 && t - tl <= PICKUP_WINDOW_S
@@ -118,7 +118,7 @@ impl Referee {
                 max_z_sag_m: m.max_sag,
                 peak_error_after_pickup_m: m.peak_err_after,
                 peak_z_sag_after_pickup_m: m.peak_sag_after,
-                mass_true_kg: m.carried.then_some(self.payload.mass_kg),
+                mass_true_kg: m.carried.then_some(self.payload_mass_kg),
                 mass_estimate_kg: m.mass_estimate,
                 mass_convergence_s: m.convergence,
                 mass_first_within_band_s: m.first_in_band,

@@ -1,24 +1,17 @@
 //! Ground truth: where the payload is, who holds it, separation, collisions, figures, outcome.
 //!
-//! The referee is not a participant: it reads the UAVs' true states from their tick reports
-//! and decides what physically happens to the payload (the report's mass switch: a closed
-//! gripper within `attach_radius_m` of a resting payload takes it; in mid-air mode, within
-//! `dsync_m` of a payload another UAV holds, the two share it). A payload let go within
-//! `attach_radius_m` of a put point (a relay handover point or the final drop) is put down
-//! there; anywhere else it falls under gravity until it lands on the surface below it, and
-//! the mission has failed. The referee belongs to the environment of the schedule
-//! ([`super::lockstep::Environment`]), so the actor run and the plain run decide the same
-//! things in the same order, and no agent reads it.
+//! The referee is not a participant and moves nothing: it reads the UAVs' true states from
+//! their tick reports and the physical world's custody events (grips, lift-offs, releases,
+//! puts on a platform, drops, landings, each at its physics step:
+//! [`super::vehicle::CustodyEvent`]; the rules that make them are in
+//! `src/mission/vehicle/custody.rs`) and judges the mission from them: a payload dropped
+//! anywhere but at a put point has failed it. The referee belongs to the environment of the
+//! schedule ([`super::lockstep::Environment`]), so the actor run and the plain run decide
+//! the same things in the same order, and no agent reads it.
 //!
 //! Rooms: this file holds the referee's state and its tick (`step`) and safety; `payload`
-//! the payload's custody and the handover figures; `figures` the per-tick figures and the
-//! summary parts; `verdict` the outcome's cause.
-//!
-//! A payload resting on a platform stays supported there after a UAV grips it, until that UAV
-//! has climbed `payload.lift_m` above its grip altitude (or dragged it off the platform's
-//! edge): the UAV's plant takes the weight on in proportion to the climb ([`super::uav::PayloadContact::support_grip_ned`]) and reports the lift-off.
-//! The payload leaves the platform then, never before, so a UAV that sags after the grip sags
-//! onto an unloaded grip, not into the platform.
+//! judging custody and the handover figures; `figures` the per-tick figures and the summary
+//! parts; `verdict` the outcome's cause.
 //!
 //! Safety ([`super::safety`]) is part of the outcome: any contact with an obstacle, the ground,
 //! the bounds or another UAV fails the mission, whatever else happened.
@@ -36,11 +29,8 @@
 //!   then stays within 5 % of the payload's mass for the rest of its carry.
 
 use glam::DVec3;
-use serde::Serialize;
 
-use crate::dynamics::payload::{Payload, PayloadState};
 use crate::frames::ned_to_enu;
-use crate::world::World;
 
 use super::clock::TickClock;
 use super::outcome::{
@@ -53,7 +43,10 @@ use super::setup::{HandoverMode, MissionSetup};
 use super::summary::{
     HandoverSummary, Outcome, OutcomeKind, PayloadSummary, SafetySummary, UavSummary,
 };
-use super::uav::{PayloadContact, UavTickReport};
+use super::uav::UavTickReport;
+use super::vehicle::{CustodyEvent, LeftTo};
+
+pub use super::vehicle::{PayloadPhase, PayloadSnapshot};
 
 mod figures;
 mod payload;
@@ -61,36 +54,10 @@ mod verdict;
 
 /// Window after an attach in which the pickup transient is measured [s].
 const PICKUP_WINDOW_S: f64 = 5.0;
-/// Fastest relative motion between a gripper and the payload at which the gripper can close
-/// on it [m/s].
-const GRIP_MAX_RELATIVE_SPEED_M_S: f64 = 0.1;
 /// A reference this close to the handover point has arrived there [m].
 const ARRIVED_M: f64 = 1e-3;
 /// Mass-convergence band: ±5 % of the true payload mass (issue 4).
 const CONVERGENCE_BAND: f64 = 0.05;
-
-/// Where the payload is, as the recorder sees it.
-#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
-pub struct PayloadSnapshot {
-    /// Position, world NED [m].
-    pub position_ned: DVec3,
-    /// State.
-    pub state: PayloadPhase,
-}
-
-/// Payload state with shared holds.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
-#[serde(rename_all = "kebab-case", tag = "state", content = "uav")]
-pub enum PayloadPhase {
-    /// On a surface.
-    Resting,
-    /// Held by one UAV.
-    HeldBy(usize),
-    /// Held by two UAVs (giver, receiver) during a two-phase mid-air handover.
-    Shared(usize, usize),
-    /// Falling.
-    Falling,
-}
 
 #[derive(Debug, Clone, Default)]
 struct UavMetrics {
@@ -147,12 +114,9 @@ struct DropInfo {
 #[derive(Debug, Clone)]
 pub struct Referee {
     names: Vec<String>,
-    world: World,
-    gravity: f64,
     tick_s: f64,
     max_ticks: u64,
     attach_radius: f64,
-    dsync: f64,
     mode: HandoverMode,
     /// `handover.shared_hold_timeout_s`, for the reasons [s].
     shared_hold_timeout_s: f64,
@@ -160,7 +124,11 @@ pub struct Referee {
     drop_ned: DVec3,
     drops_of: Vec<DVec3>,
     estimator_off: Vec<bool>,
-    payload: Payload,
+    /// The payload's mass [kg].
+    payload_mass_kg: f64,
+    /// Where the world said the payload was at the last tick's end.
+    payload: PayloadSnapshot,
+    /// Who holds it, as the custody events said (a shared hold's giver first).
     holders: Vec<usize>,
     last_holder: Option<usize>,
     delivered: bool,
@@ -171,10 +139,8 @@ pub struct Referee {
     /// Per handover: where the receiver should grip relative to the payload, NED [m]
     /// (mid-air: the planned meeting offset; relay: zero).
     grip_offsets: Vec<DVec3>,
-    lift_m: f64,
-    /// The payload rests on its platform although gripped (not yet lifted off); where the
-    /// holder gripped it, NED [m].
-    support_grip: Option<DVec3>,
+    /// The payload rests on its platform although gripped (not lifted off yet).
+    support_grip: bool,
     /// Every UAV's position at the end of the last tick, NED [m].
     last_positions: Vec<DVec3>,
     monitor: SafetyMonitor,
@@ -212,19 +178,20 @@ impl Referee {
         );
         Referee {
             names,
-            world: setup.world.clone(),
-            gravity: setup.uavs[0].vehicle.gravity_m_s2,
             tick_s,
             max_ticks,
             attach_radius: setup.attach_radius_m,
-            dsync: setup.handover.dsync_m,
             mode: setup.handover.mode,
             shared_hold_timeout_s: setup.handover.shared_hold_timeout_s,
             points: setup.handover.points_ned.clone(),
             drop_ned: setup.drop_ned,
             drops_of: (0..n).map(|i| setup.drop_of(i)).collect(),
             estimator_off: (0..n).map(|i| setup.estimator_is_off(i)).collect(),
-            payload: Payload::resting(setup.payload_mass_kg, setup.pickup_ned),
+            payload_mass_kg: setup.payload_mass_kg,
+            payload: PayloadSnapshot {
+                position_ned: setup.pickup_ned,
+                state: PayloadPhase::Resting,
+            },
             holders: Vec::new(),
             last_holder: None,
             delivered: false,
@@ -239,18 +206,12 @@ impl Referee {
                 .zip(&plan.meeting_points_ned)
                 .map(|(&p, &m)| if mid_air { m - p } else { DVec3::ZERO })
                 .collect(),
-            lift_m: setup.lift_m,
-            support_grip: None,
+            support_grip: false,
             last_positions: setup.uavs.iter().map(|u| u.home_ned).collect(),
             monitor,
             outcome: None,
             inherited: vec![None; n - 1],
         }
-    }
-
-    /// Ground-truth contacts before the first tick (nobody holds the payload).
-    pub fn initial_contacts(&self) -> Vec<PayloadContact> {
-        vec![PayloadContact::default(); self.names.len()]
     }
 
     /// Records the mass the coordinator sent for inheritance at `handover`.
@@ -262,18 +223,9 @@ impl Referee {
         }
     }
 
-    /// Where the payload is.
+    /// Where the payload was at the last tick's end (the world's snapshot).
     pub fn payload_snapshot(&self) -> PayloadSnapshot {
-        let state = match (self.payload.state, self.holders.as_slice()) {
-            (_, [a, b, ..]) => PayloadPhase::Shared(*a, *b),
-            (_, [a]) => PayloadPhase::HeldBy(*a),
-            (PayloadState::Falling, _) => PayloadPhase::Falling,
-            _ => PayloadPhase::Resting,
-        };
-        PayloadSnapshot {
-            position_ned: self.payload.position_ned,
-            state,
-        }
+        self.payload
     }
 
     /// The outcome, once decided.
@@ -281,9 +233,16 @@ impl Referee {
         self.outcome.as_ref()
     }
 
-    /// Applies tick `k`'s reports (sorted by UAV): payload physics, metrics, safety, outcome.
-    /// Returns the contacts for tick `k + 1`.
-    pub fn step(&mut self, k: u64, reports: &[UavTickReport]) -> Vec<PayloadContact> {
+    /// Judges tick `k` from its reports (sorted by UAV), the world's custody events of the
+    /// tick and where the payload is at its end: custody, metrics, safety, outcome.
+    pub fn step(
+        &mut self,
+        k: u64,
+        reports: &[UavTickReport],
+        custody: &[CustodyEvent],
+        payload: PayloadSnapshot,
+    ) {
+        self.payload = payload;
         let t = (k + 1) as f64 * self.tick_s;
         // A diverged state fails the mission and never reaches a metric (no NaN in a report).
         let diverged = reports
@@ -299,38 +258,13 @@ impl Referee {
                 self.outcome = Some(Outcome::new(OutcomeKind::Failed, cause, t));
             }
         } else {
-            self.payload_physics(t, reports);
+            self.judge_custody(custody);
             self.metrics(t, reports);
             self.safety(k, t, reports);
             if self.outcome.is_none() {
                 self.decide_outcome(k, t, reports);
             }
         }
-        let share = self.payload.mass_kg / self.holders.len().max(1) as f64;
-        (0..self.names.len())
-            .map(|i| {
-                let attached = self.holders.contains(&i);
-                PayloadContact {
-                    attached,
-                    carried_kg: if attached { share } else { 0.0 },
-                    shared: attached && self.holders.len() > 1,
-                    support_grip_ned: if attached { self.support_grip } else { None },
-                }
-            })
-            .collect()
-    }
-
-    fn put_point_near(&self, p: DVec3) -> Option<DVec3> {
-        let relay_points = if self.mode == HandoverMode::Relay {
-            self.points.as_slice()
-        } else {
-            &[]
-        };
-        relay_points
-            .iter()
-            .chain(std::iter::once(&self.drop_ned))
-            .copied()
-            .find(|q| q.distance(p) <= self.attach_radius)
     }
 
     fn safety(&mut self, k: u64, t: f64, reports: &[UavTickReport]) {

@@ -67,7 +67,7 @@ impl Referee {
         } else {
             EstimateNote::Estimate {
                 estimate_kg,
-                true_kg: self.payload.mass_kg,
+                true_kg: self.payload_mass_kg,
             }
         }
     }

@@ -1,29 +1,12 @@
 //! What a UAV is given and what it reports, tick by tick.
 
 use glam::DVec3;
-use serde::Serialize;
 
 use super::*;
 use crate::mission::outcome::Divergence;
 use crate::trajectory::ReferenceSample;
 
-/// What the ground truth says about this UAV and the payload (from the coordinator's
-/// referee, decided at the end of the previous tick).
-#[derive(Debug, Clone, Copy, PartialEq, Default, Serialize)]
-pub struct PayloadContact {
-    /// The gripper holds the payload (alone or shared).
-    pub attached: bool,
-    /// Payload mass the plant carries this tick (half of it while two UAVs hold) [kg].
-    pub carried_kg: f64,
-    /// Another UAV holds the payload too (mid-air two-phase transfer in progress).
-    pub shared: bool,
-    /// Gripped but still resting on its platform: where the UAV gripped it, NED [m]. The
-    /// plant carries `carried_kg · clamp(climb / lift_m, 0, 1)`, the climb measured above the
-    /// grip point (all of it once the UAV has dragged the payload level off the edge of its
-    /// platform), until the fraction reaches 1 (the lift-off, reported in
-    /// [`UavTickReport::lifted_off_at_s`]); from then on the whole `carried_kg`.
-    pub support_grip_ned: Option<DVec3>,
-}
+pub use crate::mission::vehicle::PayloadContact;
 
 /// Input of one tick.
 #[derive(Debug, Clone, PartialEq, Default)]
@@ -95,9 +78,6 @@ pub struct UavTickReport {
     /// `state.position_ned`); empty when the UAV was parked and stood still. The referee's
     /// safety monitor checks every one.
     pub path_ned: Vec<DVec3>,
-    /// The payload left its platform during this tick, at this time [s] (the climb above
-    /// the grip reached `payload.lift_m`).
-    pub lifted_off_at_s: Option<f64>,
     /// Radio messages that arrived while its mission software was down (a crash), unheard.
     pub unheard: usize,
     /// What its controller counted so far (commands, clipped commands, the MPC's solves).

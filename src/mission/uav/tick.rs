@@ -103,7 +103,6 @@ impl FlightSoftware {
             self.shared_since_s = Some(t0);
         }
         self.shared = shared;
-        v.set_load(contact.carried_kg, contact.support_grip_ned);
         if let Some(reply) = work.input.replan.take() {
             self.take_replan(v, &reply, t0, &mut work.events);
         }
@@ -240,7 +239,6 @@ impl FlightSoftware {
             replan_request,
             record_samples,
             path_ned: flown.path_ned,
-            lifted_off_at_s: flown.lifted_off_at_s,
             unheard,
             control: v.control_figures(),
         }

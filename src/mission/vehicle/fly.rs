@@ -82,11 +82,134 @@ impl Vehicle {
         self.parked_after_landing
     }
 
-    /// Integrates the plant over physics steps `steps` of tick `k` (all of them unless a
-    /// message splits the tick) with the controller in the loop (its mass estimate the
-    /// vehicle's plus `payload_estimate_kg`), appends the position after every physics step
-    /// and the recorder's samples that fall inside (when recording, labelled `phase`) to
-    /// `flown`, and notes there when the payload left its platform.
+    /// Opens a segment of tick `k` at physics step `start` (the tick's start or a wake-up of
+    /// its software): the controller flies with the vehicle's mass plus
+    /// `payload_estimate_kg`, and the recorder's samples are labelled `phase`. The world then
+    /// flies it step by step ([`Vehicle::fly_step`]) up to the segment's end
+    /// ([`Vehicle::end_segment`]).
+    pub fn begin_segment(&mut self, k: u64, start: u32, payload_estimate_kg: f64, phase: Phase) {
+        let dt = self.clock.physics_dt_s;
+        let parked = self.update_parking();
+        self.segment = Some(Segment {
+            k,
+            start,
+            // Segment start; the leg clock below advances from it.
+            t0: self.clock.time_s(k) + f64::from(start) * dt,
+            limit: self.leg.map_or(0.0, |l| self.clock_limit_s(l)),
+            payload_estimate_kg,
+            phase,
+            parked,
+            // The attitude's sines and cosines, carried from step to step by angle addition
+            // and shared with the controller; computed afresh once per segment.
+            trig: dynamics::rpy::Trig::new(self.state.attitude_rpy),
+        });
+    }
+
+    /// Flies physics step `i` of the open segment: the controller (at its rate), then the
+    /// plant carrying the payload mass the world's couplings gave
+    /// ([`Vehicle::set_plant_payload_kg`]); appends the new position and a recorder's sample
+    /// that falls there (when recording) to `flown`.
+    pub fn fly_step(&mut self, i: u32, flown: &mut Flown) {
+        let Some(mut seg) = self.segment.take() else {
+            debug_assert!(false, "fly_step outside a segment");
+            return;
+        };
+        let dt = self.clock.physics_dt_s;
+        let elapsed = |step: u32| f64::from(step - seg.start) * dt;
+        if seg.parked {
+            if self.recording && self.clock.records_after_step(seg.k, i + 1) {
+                let sample = self.record_sample(&seg, elapsed(i + 1));
+                flown.record_samples.push(sample);
+            }
+            self.segment = Some(seg);
+            return;
+        }
+        let t0 = seg.t0;
+        let limit = seg.limit;
+        if i % self.clock.control_every_steps == 0 {
+            let control_dt = dt * self.clock.control_every_steps as f64;
+            let mass_estimate_kg = self.params.mass_kg + seg.payload_estimate_kg;
+            let elapsed_s = elapsed(i);
+            let tau = (self.leg_clock_s + self.speed.advance(t0, elapsed_s)).clamp(0.0, limit);
+            let reference = self.reference_at(tau, t0 + elapsed_s);
+            let t_s = t0 + elapsed_s;
+            let request = self.controller.preview_request();
+            let mut buffer = std::mem::take(&mut self.preview);
+            let preview = if request.samples > 1 {
+                self.fill_preview(&mut buffer, reference, request, t0, elapsed_s, limit);
+                ReferencePreview::new(&buffer, request.step_s)
+                    .unwrap_or(ReferencePreview::now_only(&reference))
+            } else {
+                ReferencePreview::now_only(&reference)
+            };
+            self.command = if self.faults.sensing_faulty(t_s) {
+                // The controller reads what the sensors say, not the truth.
+                let measured = self.faults.measure(t_s, &self.state);
+                self.controller
+                    .update_previewed(&preview, &measured, mass_estimate_kg, control_dt)
+            } else {
+                self.controller.update_with_trig(
+                    &preview,
+                    &self.state,
+                    &seg.trig,
+                    mass_estimate_kg,
+                    control_dt,
+                )
+            };
+            self.preview = buffer;
+        }
+        let plant_mass_kg = self.params.mass_kg + self.plant_payload_kg;
+        (self.state, seg.trig) = if self.faults.is_empty() {
+            dynamics::step_carrying_trig(
+                &self.params,
+                plant_mass_kg,
+                &self.state,
+                &seg.trig,
+                &self.command,
+                &Disturbance::default(),
+                dt,
+            )
+        } else {
+            self.faulty_step(t0 + elapsed(i), dt, plant_mass_kg, &seg.trig)
+        };
+        flown.path_ned.push(self.state.position_ned);
+        if self.recording && self.clock.records_after_step(seg.k, i + 1) {
+            let sample = self.record_sample(&seg, elapsed(i + 1));
+            flown.record_samples.push(sample);
+        }
+        self.segment = Some(seg);
+    }
+
+    /// Closes the open segment at physics step `end`: the leg clock advances over it and the
+    /// speed profile settles there.
+    pub fn end_segment(&mut self, end: u32) {
+        let Some(seg) = self.segment.take() else {
+            return;
+        };
+        if seg.parked {
+            return;
+        }
+        let dt = self.clock.physics_dt_s;
+        let k = seg.k;
+        debug_assert!(self.clock.time_s(k + 1) > self.clock.time_s(k));
+        // A whole tick advances by `tick_s` and settles at the tick's end exactly as the
+        // schedule's clock says (no split: bit for bit what an unsplit tick always did).
+        let whole_tick = seg.start == 0 && end == self.clock.physics_steps_per_tick;
+        let span = f64::from(end - seg.start) * dt;
+        let (span_s, end_s) = if whole_tick {
+            (self.clock.tick_s, self.clock.time_s(k + 1))
+        } else {
+            (span, seg.t0 + span)
+        };
+        if self.leg.is_some() && !self.landing {
+            self.leg_clock_s = (self.leg_clock_s + self.speed.advance(seg.t0, span_s))
+                .clamp(0.0, seg.limit.max(0.0));
+        }
+        self.speed.settle(end_s);
+    }
+
+    /// Flies physics steps `steps` of tick `k` alone, carrying what
+    /// [`Vehicle::set_plant_payload_kg`] last gave (a vehicle outside the world: tests).
     pub fn fly(
         &mut self,
         k: u64,
@@ -95,115 +218,11 @@ impl Vehicle {
         phase: Phase,
         flown: &mut Flown,
     ) {
-        let dt = self.clock.physics_dt_s;
-        let whole_tick = steps.start == 0 && steps.end == self.clock.physics_steps_per_tick;
-        // Segment start; the leg clock below advances from it.
-        let t0 = self.clock.time_s(k) + f64::from(steps.start) * dt;
-        let elapsed = |step: u32| f64::from(step - steps.start) * dt;
-        let limit = self.leg.map_or(0.0, |l| self.clock_limit_s(l));
-        self.plant_payload_kg = self.carried_kg;
-        let sample = |v: &Vehicle, step: u32| {
-            v.record_sample(t0, elapsed(step), limit, payload_estimate_kg, phase)
-        };
-        if self.update_parking() {
-            if self.recording {
-                for step in steps.start + 1..=steps.end {
-                    if self.clock.records_after_step(k, step) {
-                        flown.record_samples.push(sample(self, step));
-                    }
-                }
-            }
-            return;
-        }
-        let control_dt = dt * self.clock.control_every_steps as f64;
-        let mass_estimate_kg = self.params.mass_kg + payload_estimate_kg;
-        // The attitude's sines and cosines, carried from step to step by angle addition and
-        // shared with the controller; computed afresh once per segment.
-        let mut trig = dynamics::rpy::Trig::new(self.state.attitude_rpy);
+        self.begin_segment(k, steps.start, payload_estimate_kg, phase);
         for i in steps.clone() {
-            if i % self.clock.control_every_steps == 0 {
-                let elapsed_s = elapsed(i);
-                let tau = (self.leg_clock_s + self.speed.advance(t0, elapsed_s)).clamp(0.0, limit);
-                let reference = self.reference_at(tau, t0 + elapsed_s);
-                let t_s = t0 + elapsed_s;
-                let request = self.controller.preview_request();
-                let mut buffer = std::mem::take(&mut self.preview);
-                let preview = if request.samples > 1 {
-                    self.fill_preview(&mut buffer, reference, request, t0, elapsed_s, limit);
-                    ReferencePreview::new(&buffer, request.step_s)
-                        .unwrap_or(ReferencePreview::now_only(&reference))
-                } else {
-                    ReferencePreview::now_only(&reference)
-                };
-                self.command = if self.faults.sensing_faulty(t_s) {
-                    // The controller reads what the sensors say, not the truth.
-                    let measured = self.faults.measure(t_s, &self.state);
-                    self.controller.update_previewed(
-                        &preview,
-                        &measured,
-                        mass_estimate_kg,
-                        control_dt,
-                    )
-                } else {
-                    self.controller.update_with_trig(
-                        &preview,
-                        &self.state,
-                        &trig,
-                        mass_estimate_kg,
-                        control_dt,
-                    )
-                };
-                self.preview = buffer;
-            }
-            // The payload's weight comes on as the UAV climbs off its grip point, or at once
-            // if it drags the payload sideways off the edge of its platform.
-            if let Some(grip) = self.support_grip_ned {
-                let p = self.state.position_ned;
-                let climb = grip.z - p.z;
-                let dragged_off = !self.same_platform(grip, p);
-                let fraction = if self.lift_m > 0.0 && !dragged_off {
-                    (climb / self.lift_m).clamp(0.0, 1.0)
-                } else {
-                    1.0
-                };
-                self.plant_payload_kg = self.carried_kg * fraction;
-                if fraction >= 1.0 {
-                    self.support_grip_ned = None;
-                    flown.lifted_off_at_s = flown.lifted_off_at_s.or(Some(t0 + elapsed(i)));
-                }
-            }
-            let plant_mass_kg = self.params.mass_kg + self.plant_payload_kg;
-            (self.state, trig) = if self.faults.is_empty() {
-                dynamics::step_carrying_trig(
-                    &self.params,
-                    plant_mass_kg,
-                    &self.state,
-                    &trig,
-                    &self.command,
-                    &Disturbance::default(),
-                    dt,
-                )
-            } else {
-                self.faulty_step(t0 + elapsed(i), dt, plant_mass_kg, &trig)
-            };
-            flown.path_ned.push(self.state.position_ned);
-            if self.recording && self.clock.records_after_step(k, i + 1) {
-                flown.record_samples.push(sample(self, i + 1));
-            }
+            self.fly_step(i, flown);
         }
-        debug_assert!(self.clock.time_s(k + 1) > self.clock.time_s(k));
-        // A whole tick advances by `tick_s` and settles at the tick's end exactly as the
-        // schedule's clock says (no split: bit for bit what an unsplit tick always did).
-        let (span_s, end_s) = if whole_tick {
-            (self.clock.tick_s, self.clock.time_s(k + 1))
-        } else {
-            (elapsed(steps.end), t0 + elapsed(steps.end))
-        };
-        if self.leg.is_some() && !self.landing {
-            self.leg_clock_s =
-                (self.leg_clock_s + self.speed.advance(t0, span_s)).clamp(0.0, limit.max(0.0));
-        }
-        self.speed.settle(end_s);
+        self.end_segment(steps.end);
     }
 
     /// One physics step under this vehicle's faults: wind drag on the plant, and rotors that
@@ -250,29 +269,10 @@ impl Vehicle {
         }
     }
 
-    /// Whether a payload gripped at `grip_ned` and dragged level to below `p_ned` still rests
-    /// on the surface it was gripped on (the top under it is as high as the one under the
-    /// grip, within 1 cm).
-    fn same_platform(&self, grip_ned: DVec3, p_ned: DVec3) -> bool {
-        let dragged = DVec3::new(p_ned.x, p_ned.y, grip_ned.z);
-        match (
-            self.world.support_height_below(grip_ned),
-            self.world.support_height_below(dragged),
-        ) {
-            (Some(a), Some(b)) => (a - b).abs() < 0.01,
-            _ => false,
-        }
-    }
-
     /// The recorder's sample at `elapsed_s` into the segment that started at `t0`.
-    fn record_sample(
-        &self,
-        t0: f64,
-        elapsed_s: f64,
-        limit: f64,
-        payload_estimate_kg: f64,
-        phase: Phase,
-    ) -> RecordSample {
+    fn record_sample(&self, seg: &Segment, elapsed_s: f64) -> RecordSample {
+        let (t0, limit) = (seg.t0, seg.limit);
+        let (payload_estimate_kg, phase) = (seg.payload_estimate_kg, seg.phase);
         // As the controller's reference (a parked UAV's is its hold, whatever the leg clock).
         let tau = (self.leg_clock_s + self.speed.advance(t0, elapsed_s)).clamp(0.0, limit);
         RecordSample {

@@ -13,21 +13,16 @@
 //! leaves the vehicle as it is: it flies on.
 //!
 //! Rooms: this file the vehicle and its command interface; `fly` the plant integrated with
-//! the controller in the loop over a span of physics steps, the reference and parking;
-//! `world` the [`PhysicalWorld`] of every vehicle that the environment steps (where a
-//! coupling between bodies goes).
+//! the controller in the loop, step by step through a segment between two calls of its
+//! software, the reference and parking; `world` the [`PhysicalWorld`] of every vehicle and
+//! the payload that the environment steps; `custody` the payload body, the custody rules and
+//! their events; `coupling` what ties a vehicle to the payload (where a new coupling kind
+//! goes).
 //!
 //! The leg clock `τ` advances at the rate of the speed factor `s ∈ [−1, 1]` (`τ̇ = s`) that
 //! the software retargets; the reference follows the chain rule ([`super::time_scaling`]).
 
 use glam::DVec3;
-
-use crate::control::{ControlFigures, HierarchicalController};
-use crate::dynamics::{ActuatorCommand, QuadState, QuadrotorParams};
-use crate::estimate::EstimatorInput;
-use crate::fault::{Fault, GripperFailure, OnboardFaults};
-use crate::trajectory::ReferenceSample;
-use crate::world::World;
 
 use super::MissionError;
 use super::clock::TickClock;
@@ -35,10 +30,24 @@ use super::planner::{Leg, LegTrajectory};
 use super::protocol::Phase;
 use super::setup::{HandoverMode, MissionSetup};
 use super::time_scaling::SpeedProfile;
+use crate::control::{ControlFigures, HierarchicalController};
+use crate::dynamics::{ActuatorCommand, QuadState, QuadrotorParams};
+use crate::estimate::EstimatorInput;
+use crate::fault::{Fault, GripperFailure, OnboardFaults};
+use crate::trajectory::ReferenceSample;
 
+mod coupling;
+mod custody;
 mod fly;
+#[cfg(test)]
+mod tests_custody;
 mod world;
 
+pub use coupling::{Coupling, RigidGrip};
+pub use custody::{
+    CustodyEvent, GRIP_MAX_RELATIVE_SPEED_M_S, LeftTo, LoadBody, PayloadContact, PayloadPhase,
+    PayloadSnapshot,
+};
 pub use world::{PhysicalWorld, Wake};
 
 /// A landed UAV touches down on its pad (motors off: it is no longer integrated) once its
@@ -79,8 +88,26 @@ pub struct Flown {
     pub path_ned: Vec<DVec3>,
     /// The recorder's samples that fell inside (when recording).
     pub record_samples: Vec<RecordSample>,
-    /// The payload left its platform at this time [s].
-    pub lifted_off_at_s: Option<f64>,
+}
+
+/// The span of physics steps a vehicle is flown between two calls of its software.
+#[derive(Debug, Clone)]
+struct Segment {
+    /// The tick.
+    k: u64,
+    /// Its first physics step (of the tick).
+    start: u32,
+    /// Its start time [s].
+    t0: f64,
+    /// Where the leg clock may not pass over it [s].
+    limit: f64,
+    /// The payload-mass estimate the controller flies with [kg].
+    payload_estimate_kg: f64,
+    /// The recorder's label.
+    phase: Phase,
+    /// Parked: not integrated.
+    parked: bool,
+    trig: crate::dynamics::rpy::Trig,
 }
 
 /// One vehicle: plant, autopilot, gripper, on-board physical faults.
@@ -109,16 +136,11 @@ pub struct Vehicle {
     landing: bool,
     parked_after_landing: bool,
     gripper_closed: bool,
-    /// The world: its support surfaces under a gripped payload.
-    world: World,
-    /// Climb above the grip over which a platform's payload comes onto the UAV [m].
-    lift_m: f64,
-    /// Payload mass the grip holds this tick (half of it while two UAVs hold) [kg].
-    carried_kg: f64,
-    /// Grip point while the payload still rests on its platform, NED [m].
-    support_grip_ned: Option<DVec3>,
-    /// Payload mass the plant carried at the last physics step [kg].
+    /// Payload mass the plant carries at the current physics step (the world's couplings
+    /// set it) [kg].
     plant_payload_kg: f64,
+    /// The segment being flown.
+    segment: Option<Segment>,
     /// The scenario's faults on board (wind, thrust, sensors, gripper, silence).
     faults: OnboardFaults,
     /// What the sensors said at the last [`Vehicle::sense`] (the truth without a sensor fault).
@@ -165,11 +187,8 @@ impl Vehicle {
             landing: false,
             parked_after_landing: false,
             gripper_closed: false,
-            world: setup.world.clone(),
-            lift_m: setup.lift_m,
-            carried_kg: 0.0,
-            support_grip_ned: None,
             plant_payload_kg: 0.0,
+            segment: None,
             faults: OnboardFaults::for_uav(&setup.faults, index, setup.seed),
             measured: state,
             recording: false,
@@ -240,11 +259,15 @@ impl Vehicle {
         true
     }
 
-    /// What the grip holds this tick: `carried_kg` [kg], resting on its platform at the grip
-    /// point `support_grip_ned` (NED [m]) until the climb lifts it off.
-    pub fn set_load(&mut self, carried_kg: f64, support_grip_ned: Option<DVec3>) {
-        self.carried_kg = carried_kg;
-        self.support_grip_ned = support_grip_ned;
+    /// The payload mass its plant carries from the next physics step on [kg] (the world's
+    /// couplings: a rigid grip's share, ramped up by the lift off a platform).
+    pub fn set_plant_payload_kg(&mut self, kg: f64) {
+        self.plant_payload_kg = kg;
+    }
+
+    /// The payload mass its plant carried at the last physics step [kg].
+    pub fn plant_payload_kg(&self) -> f64 {
+        self.plant_payload_kg
     }
 
     /// The horizontal disturbance force the controller feeds forward, world NED [N].

@@ -1,23 +1,35 @@
-//! The physical world the environment steps: every vehicle, flown at the physics rate
-//! through each tick, with the UAVs' flight software woken at the physics steps where their
-//! radio messages arrive.
+//! The physical world the environment steps: every vehicle and the payload, flown together
+//! at the physics rate through each tick, with the UAVs' flight software woken at the physics
+//! steps where their radio messages arrive.
 //!
 //! Sans-IO like the schedule: [`PhysicalWorld::begin_tick`], then each UAV's software
 //! answers [`crate::mission::FlightSoftware::begin`] with a [`Wake`] given to
-//! [`PhysicalWorld::woke`]; [`PhysicalWorld::fly`] flies every vehicle to the step its
-//! software named and says which software to wake next (`None`: the tick is flown); at the
-//! end [`PhysicalWorld::take_flown`] hands each software what its vehicle's flight gave.
+//! [`PhysicalWorld::woke`]; [`PhysicalWorld::fly`] flies every body to the next step some
+//! software named and says which software to wake there (`None`: the tick is flown); at the
+//! end [`PhysicalWorld::take_flown`] hands each software what its vehicle's flight gave, and
+//! [`PhysicalWorld::take_custody_events`] the referee what became of the payload.
 //! The plain loop answers by function calls, the actor driver by messages; a vehicle is lent
 //! to its software for a call ([`PhysicalWorld::lend`], [`PhysicalWorld::give_back`]).
 //!
-//! Each vehicle is flown segment by segment between its own software's wake-ups: no coupling
-//! ties two vehicles yet (the grip couples a vehicle and the payload, whose mass the referee
-//! hands each holder through [`Vehicle::set_load`]), so flying one after another is exactly
-//! flying them together. A coupling between bodies (a cable, several UAVs on one load) goes
-//! here, as one more kind stepped by [`PhysicalWorld::fly`]; it will have to fly the coupled
-//! vehicles over the same segments.
+//! One physics step, every body at the same instant `t`:
+//!
+//! ```text
+//! custody    the rules on every gripper at t (only where a gripper disagrees with custody):
+//!            grips, then releases → CustodyEvents at t        (custody.rs)
+//! couplings  each holder's plant load over the step (a rigid grip's share, ramped by the
+//!            lift off a platform; the lift-off → an event at t)  (coupling.rs)
+//! vehicles   each vehicle's step in relay order: controller, plant (fly.rs)
+//! payload    follows its coupling, or falls under gravity; landing → an event at t + dt
+//! ```
+//!
+//! and once more the custody rules at the tick's end, so what the software feels at the next
+//! tick's start ([`PhysicalWorld::contact`]) is the state at the tick's end. Each vehicle
+//! still flies one segment between two calls of its own software (its leg clock advances
+//! over the segment, its attitude's trig is carried through it), so waking another UAV's
+//! software in the middle changes nothing of its flight.
 
-use super::{Flown, Vehicle};
+use super::custody::GripperAt;
+use super::{CustodyEvent, Flown, LoadBody, PayloadContact, PayloadSnapshot, Vehicle};
 use crate::fault::Fault;
 use crate::mission::protocol::Phase;
 
@@ -36,36 +48,61 @@ pub struct Wake {
 /// One vehicle's flight through the current tick.
 #[derive(Debug, Clone, Default)]
 struct Flight {
-    /// The physics step it has been flown to.
-    at: u32,
     /// The step its software wants to be woken at (the tick's step count: its end).
     stop: u32,
-    /// Waiting for its software at `stop` (woken, not answered yet).
+    /// Waiting for its software at the world's step (woken, not answered yet).
     waiting: bool,
-    phase: Option<Phase>,
-    payload_estimate_kg: f64,
     flown: Flown,
 }
 
-/// Every vehicle of the mission, in relay order.
+/// Every vehicle of the mission, in relay order, and the payload.
 #[derive(Debug, Clone)]
 pub struct PhysicalWorld {
     /// `None` while lent to its software.
     vehicles: Vec<Option<Box<Vehicle>>>,
     flights: Vec<Flight>,
+    load: LoadBody,
+    /// Custody events of the current tick.
+    events: Vec<CustodyEvent>,
+    /// Reused per step: the grippers the custody rules see, the holders' plant loads.
+    grippers: Vec<GripperAt>,
+    plant_loads_kg: Vec<f64>,
     k: u64,
+    /// The physics step every body has been flown to.
+    at: u32,
     steps: u32,
+    dt_s: f64,
+    /// The tick's start and end times [s].
+    t0_s: f64,
+    t1_s: f64,
+    /// The tick's end has been judged.
+    ended: bool,
 }
 
 impl PhysicalWorld {
-    /// The world of `vehicles` (relay order), `steps_per_tick` physics steps to a tick.
-    pub fn new(vehicles: Vec<Vehicle>, steps_per_tick: u32) -> PhysicalWorld {
+    /// The world of `vehicles` (relay order) and `load`, `steps_per_tick` physics steps of
+    /// `dt_s` to a tick.
+    pub fn new(
+        vehicles: Vec<Vehicle>,
+        load: LoadBody,
+        steps_per_tick: u32,
+        dt_s: f64,
+    ) -> PhysicalWorld {
         let n = vehicles.len();
         PhysicalWorld {
             vehicles: vehicles.into_iter().map(|v| Some(Box::new(v))).collect(),
             flights: vec![Flight::default(); n],
+            load,
+            events: Vec::new(),
+            grippers: Vec::with_capacity(n),
+            plant_loads_kg: vec![0.0; n],
             k: 0,
+            at: 0,
             steps: steps_per_tick,
+            dt_s,
+            t0_s: 0.0,
+            t1_s: 0.0,
+            ended: true,
         }
     }
 
@@ -87,6 +124,32 @@ impl PhysicalWorld {
     /// Vehicle `i`, to command (panics while it is lent).
     pub fn vehicle_mut(&mut self, i: usize) -> &mut Vehicle {
         self.vehicles[i].as_deref_mut().expect("vehicle not lent")
+    }
+
+    /// The payload body and its couplings.
+    pub fn load(&self) -> &LoadBody {
+        &self.load
+    }
+
+    /// Where the payload is.
+    pub fn payload_snapshot(&self) -> PayloadSnapshot {
+        self.load.snapshot()
+    }
+
+    /// What vehicle `i`'s gripper feels of the payload now (at a tick's end: for the next
+    /// tick's start).
+    pub fn contact(&self, i: usize) -> PayloadContact {
+        self.load.contact(i)
+    }
+
+    /// What every gripper feels now, by vehicle.
+    pub fn contacts(&self) -> Vec<PayloadContact> {
+        (0..self.vehicles.len()).map(|i| self.contact(i)).collect()
+    }
+
+    /// The custody events of the tick flown (in the order they happened).
+    pub fn take_custody_events(&mut self) -> Vec<CustodyEvent> {
+        std::mem::take(&mut self.events)
     }
 
     /// Lends vehicle `i` to its software (a message to its actor); [`Self::give_back`] ends
@@ -115,10 +178,14 @@ impl PhysicalWorld {
         }
     }
 
-    /// Starts tick `k`: every vehicle at its first step, waiting for its software's
-    /// [`Wake`] from the tick's start.
-    pub fn begin_tick(&mut self, k: u64) {
+    /// Starts tick `k` (from `t0_s` to `t1_s`): every vehicle at its first step, waiting for
+    /// its software's [`Wake`] from the tick's start.
+    pub fn begin_tick(&mut self, k: u64, t0_s: f64, t1_s: f64) {
         self.k = k;
+        self.at = 0;
+        self.t0_s = t0_s;
+        self.t1_s = t1_s;
+        self.ended = false;
         let steps = self.steps as usize;
         for f in &mut self.flights {
             *f = Flight {
@@ -136,50 +203,112 @@ impl PhysicalWorld {
     pub fn woke(&mut self, i: usize, wake: Wake) {
         let f = &mut self.flights[i];
         debug_assert!(f.waiting, "uav {i} woke unasked");
-        f.stop = wake.next_step.clamp(f.at, self.steps);
-        f.phase = Some(wake.phase);
-        f.payload_estimate_kg = wake.payload_estimate_kg;
+        f.stop = wake.next_step.clamp(self.at, self.steps);
         f.waiting = false;
+        if f.stop > self.at {
+            let (k, at) = (self.k, self.at);
+            self.vehicle_mut(i)
+                .begin_segment(k, at, wake.payload_estimate_kg, wake.phase);
+        }
     }
 
-    /// Flies every vehicle to the step its software named; returns the software to wake next
-    /// and the step (the earliest, then the lowest index), or `None` once every vehicle has
-    /// flown the whole tick.
+    /// Flies every body to the next step a software named; returns the software to wake
+    /// there and the step (the lowest index first), or `None` once the whole tick is flown.
     pub fn fly(&mut self) -> Option<(usize, u32)> {
-        for (i, f) in self.flights.iter_mut().enumerate() {
-            if f.waiting || f.at >= f.stop {
-                continue;
-            }
-            let v = self.vehicles[i].as_deref_mut().expect("vehicle not lent");
-            let phase = f.phase.unwrap_or(Phase::Idle);
-            v.fly(
-                self.k,
-                f.at..f.stop,
-                f.payload_estimate_kg,
-                phase,
-                &mut f.flown,
-            );
-            f.at = f.stop;
-        }
+        debug_assert!(
+            self.flights.iter().all(|f| !f.waiting),
+            "fly before every woken software answered"
+        );
         let next = self
             .flights
             .iter()
-            .enumerate()
-            .filter(|(_, f)| !f.waiting && f.stop < self.steps)
-            .min_by_key(|&(i, f)| (f.stop, i))
-            .map(|(i, f)| (i, f.stop));
-        if let Some((i, _)) = next {
-            self.flights[i].waiting = true;
+            .map(|f| f.stop)
+            .min()
+            .unwrap_or(self.steps);
+        if next > self.at {
+            self.fly_span(next);
         }
-        next
+        if self.at >= self.steps {
+            if !self.ended {
+                self.ended = true;
+                for i in 0..self.vehicles.len() {
+                    let steps = self.steps;
+                    self.vehicle_mut(i).end_segment(steps);
+                }
+                self.judge_custody(self.t1_s);
+            }
+            return None;
+        }
+        let i = self.flights.iter().position(|f| f.stop == self.at)?;
+        self.flights[i].waiting = true;
+        let at = self.at;
+        self.vehicle_mut(i).end_segment(at);
+        Some((i, at))
     }
 
-    /// What vehicle `i`'s flight through the tick gave (its path, recorder samples, lift-off).
+    /// Flies every body from the current step to `to`, one physics step at a time.
+    fn fly_span(&mut self, to: u32) {
+        for step in self.at..to {
+            let t_s = self.t0_s + f64::from(step) * self.dt_s;
+            self.judge_custody(t_s);
+            if !self.load.couplings().is_empty() || self.plant_loads_kg.iter().any(|&m| m != 0.0) {
+                let vehicles = &self.vehicles;
+                self.load.plant_loads(
+                    t_s,
+                    |h| vehicles[h].as_deref().expect("vehicle not lent").state(),
+                    &mut self.plant_loads_kg,
+                );
+                for (v, &kg) in self.vehicles.iter_mut().zip(&self.plant_loads_kg) {
+                    v.as_deref_mut()
+                        .expect("vehicle not lent")
+                        .set_plant_payload_kg(kg);
+                }
+            }
+            for (v, f) in self.vehicles.iter_mut().zip(&mut self.flights) {
+                v.as_deref_mut()
+                    .expect("vehicle not lent")
+                    .fly_step(step, &mut f.flown);
+            }
+            let t_end_s = if step + 1 == self.steps {
+                self.t1_s
+            } else {
+                t_s + self.dt_s
+            };
+            let vehicles = &self.vehicles;
+            self.load.follow(self.dt_s, t_end_s, |h| {
+                vehicles[h].as_deref().expect("vehicle not lent").state()
+            });
+            self.events.extend(self.load.take_events());
+        }
+        self.at = to;
+    }
+
+    /// The custody rules at `t_s`, on every gripper as it is then (only when some gripper
+    /// disagrees with custody).
+    fn judge_custody(&mut self, t_s: f64) {
+        let any = self.vehicles.iter().enumerate().any(|(i, v)| {
+            let v = v.as_deref().expect("vehicle not lent");
+            self.load.may_change(i, v.gripper_closed())
+        });
+        if !any {
+            return;
+        }
+        self.grippers.clear();
+        self.grippers.extend(self.vehicles.iter().map(|v| {
+            let v = v.as_deref().expect("vehicle not lent");
+            GripperAt {
+                position_ned: v.state().position_ned,
+                velocity_ned: v.state().velocity_ned,
+                closed: v.gripper_closed(),
+            }
+        }));
+        self.load.judge(t_s, &self.grippers);
+        self.events.extend(self.load.take_events());
+    }
+
+    /// What vehicle `i`'s flight through the tick gave (its path, recorder samples).
     pub fn take_flown(&mut self, i: usize) -> Flown {
-        debug_assert_eq!(
-            self.flights[i].at, self.steps,
-            "uav {i} has not flown the tick"
-        );
+        debug_assert_eq!(self.at, self.steps, "uav {i} has not flown the tick");
         std::mem::take(&mut self.flights[i].flown)
     }
 }
@@ -213,7 +342,12 @@ mod tests {
             .enumerate()
             .map(|(i, legs)| Vehicle::new(&setup, i, legs, clock).expect("vehicle"))
             .collect();
-        let mut world = PhysicalWorld::new(vehicles, clock.physics_steps_per_tick);
+        let mut world = PhysicalWorld::new(
+            vehicles,
+            LoadBody::new(&setup),
+            clock.physics_steps_per_tick,
+            clock.physics_dt_s,
+        );
         for i in 0..world.len() {
             world.vehicle_mut(i).start_leg(Leg::ToPickup);
         }
@@ -232,7 +366,7 @@ mod tests {
     fn the_world_wakes_each_software_at_its_own_step_earliest_first_and_flies_the_whole_tick() {
         let mut world = two_flying();
         let steps = 50;
-        world.begin_tick(0);
+        world.begin_tick(0, 0.0, 0.05);
         world.woke(0, wake(30));
         world.woke(1, wake(10));
         let mut wakes = Vec::new();
@@ -254,20 +388,48 @@ mod tests {
     }
 
     #[test]
-    fn a_vehicle_waits_at_its_wake_step_until_its_software_answers() {
+    fn every_body_waits_at_a_wake_step_until_the_woken_software_answers() {
         let mut world = two_flying();
-        world.begin_tick(0);
+        world.begin_tick(0, 0.0, 0.05);
         world.woke(0, wake(50));
         world.woke(1, wake(20));
         assert_eq!(world.fly(), Some((1, 20)));
-        // Not answered: vehicle 0 finishes the tick, vehicle 1 stays at step 20.
-        assert_eq!(world.fly(), None);
+        // Both vehicles stand at step 20 while UAV 1's software decides.
         let at_20 = world.vehicle(1).state().position_ned;
-        assert_eq!(world.flights[1].flown.path_ned.len(), 20);
+        for i in 0..2 {
+            assert_eq!(world.flights[i].flown.path_ned.len(), 20, "vehicle {i}");
+        }
         assert_eq!(world.flights[1].flown.path_ned.last(), Some(&at_20));
         world.woke(1, wake(50));
         assert_eq!(world.fly(), None);
         assert_eq!(world.take_flown(1).path_ned.len(), 50);
         assert_ne!(world.vehicle(1).state().position_ned, at_20);
+    }
+
+    #[test]
+    fn waking_another_software_mid_tick_leaves_a_vehicle_s_flight_bit_for_bit_the_same() {
+        // Vehicle 0 flown through the tick with vehicle 1 woken at 10, 20 and 35, and alone.
+        let mut split = two_flying();
+        let mut whole = two_flying();
+        split.begin_tick(0, 0.0, 0.05);
+        split.woke(0, wake(50));
+        split.woke(1, wake(10));
+        while let Some((i, step)) = split.fly() {
+            let next = match step {
+                10 => 20,
+                20 => 35,
+                _ => 50,
+            };
+            split.woke(i, wake(next));
+        }
+        whole.begin_tick(0, 0.0, 0.05);
+        whole.woke(0, wake(50));
+        whole.woke(1, wake(50));
+        assert_eq!(whole.fly(), None);
+        assert_eq!(split.take_flown(0).path_ned, whole.take_flown(0).path_ned);
+        assert_eq!(
+            split.vehicle(0).leg_clock_s(),
+            whole.vehicle(0).leg_clock_s()
+        );
     }
 }
