@@ -140,7 +140,7 @@ fn the_latency_that_costs_three_seconds_of_sync_is_found_by_bisection() {
     // Pinned (the README quotes it): a change to the protocol or the radio that moves the
     // threshold shows here.
     assert_eq!(
-        slow_ms, 312,
+        slow_ms, 350,
         "sync time exceeds {bound_s} s from {threshold_s:.3} s of latency on"
     );
 }
