@@ -22,7 +22,8 @@
 //! uavs_done(reports) → AgentWork: replan requests, estimator steps that have work,
 //!                      the coordinator's inbox (three independent kinds of work)
 //! [agents]           planner.replan_reply, EstimatorUnit::step, Coordinator::end_of_tick
-//! agents_done(..)    referee: ground truth from the reports → contacts, outcome;
+//! agents_done(..)    world: the tick's custody events, the payload, the contacts for the next
+//!                    tick; referee: judges them and the reports → figures, outcome;
 //!                    radio: outage events, then send UAV 0..n's messages, then the
 //!                    coordinator's → TickEnd (link events, payload, outcome)
 //! ```
@@ -54,10 +55,10 @@ use summary::digest;
 
 pub use inject::ScheduleError;
 
-/// What no agent owns: the physical world (every vehicle), the radio between the ground
-/// station and the UAVs, and the referee (ground truth: payload custody, contacts, figures,
-/// outcome). Agents see the world only
-/// through their own sensors and the radio; nothing here is an agent's decision.
+/// What no agent owns: the physical world (every vehicle and the payload), the radio between
+/// the ground station and the UAVs, and the referee (the judge: custody from the world's
+/// events, contacts, figures, outcome). Agents see the world only through their own sensors
+/// and the radio; nothing here is an agent's decision.
 #[derive(Debug, Clone)]
 pub struct Environment {
     /// Every vehicle (plant, autopilot, gripper, on-board faults), flown at the physics rate
@@ -496,7 +497,8 @@ impl Lockstep {
         }
     }
 
-    /// The agents have answered: the referee judges the tick from `reports`, and the radio
+    /// The agents have answered: the referee judges the tick from `reports` and the world's
+    /// custody events, the world's contacts go to the next tick, and the radio
     /// takes the UAVs' messages (drained from `reports`) and the coordinator's.
     pub fn agents_done(&mut self, reports: &mut [UavTickReport], answers: AgentAnswers) -> TickEnd {
         assert_eq!(self.stage, Stage::Agents, "agents_done out of order");

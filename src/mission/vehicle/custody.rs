@@ -408,11 +408,11 @@ impl LoadBody {
         state: impl Fn(usize) -> &'a QuadState,
     ) {
         match self.couplings.first() {
+            // Still on its platform until the lift-off.
+            Some(Coupling::Rigid(g)) if g.support_grip_ned.is_some() => {}
             Some(Coupling::Rigid(g)) => {
-                if g.support_grip_ned.is_none() {
-                    let s = state(g.holder);
-                    self.payload.carry(s.position_ned, s.velocity_ned);
-                }
+                let s = state(g.holder);
+                self.payload.carry(s.position_ned, s.velocity_ned);
             }
             None if self.payload.state == PayloadState::Falling => {
                 let world = &self.world;

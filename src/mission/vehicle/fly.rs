@@ -126,7 +126,7 @@ impl Vehicle {
         }
         let t0 = seg.t0;
         let limit = seg.limit;
-        if i % self.clock.control_every_steps == 0 {
+        if i.is_multiple_of(self.clock.control_every_steps) {
             let control_dt = dt * self.clock.control_every_steps as f64;
             let mass_estimate_kg = self.params.mass_kg + seg.payload_estimate_kg;
             let elapsed_s = elapsed(i);
