@@ -22,7 +22,8 @@
 //! uavs_done(reports) → AgentWork: replan requests, estimator steps that have work,
 //!                      the coordinator's inbox (three independent kinds of work)
 //! [agents]           planner.replan_reply, EstimatorUnit::step, Coordinator::end_of_tick
-//! agents_done(..)    referee: ground truth from the reports → contacts, outcome;
+//! agents_done(..)    world: the tick's custody events, the payload, the contacts for the next
+//!                    tick; referee: judges them and the reports → figures, outcome;
 //!                    radio: outage events, then send UAV 0..n's messages, then the
 //!                    coordinator's → TickEnd (link events, payload, outcome)
 //! ```
@@ -42,7 +43,7 @@ use super::referee::{PayloadSnapshot, Referee};
 use super::summary::Outcome;
 use super::traffic::TrafficSignal;
 use super::uav::{PayloadContact, UavTickInput, UavTickReport};
-use super::vehicle::PhysicalWorld;
+use super::vehicle::{CustodyEvent, PhysicalWorld};
 use super::{TickClock, split_inbox};
 use crate::fault::{Agent, Fault, FaultEvent};
 
@@ -54,10 +55,10 @@ use summary::digest;
 
 pub use inject::ScheduleError;
 
-/// What no agent owns: the physical world (every vehicle), the radio between the ground
-/// station and the UAVs, and the referee (ground truth: payload custody, contacts, figures,
-/// outcome). Agents see the world only
-/// through their own sensors and the radio; nothing here is an agent's decision.
+/// What no agent owns: the physical world (every vehicle and the payload), the radio between
+/// the ground station and the UAVs, and the referee (the judge: custody from the world's
+/// events, contacts, figures, outcome). Agents see the world only through their own sensors
+/// and the radio; nothing here is an agent's decision.
 #[derive(Debug, Clone)]
 pub struct Environment {
     /// Every vehicle (plant, autopilot, gripper, on-board faults), flown at the physics rate
@@ -166,8 +167,11 @@ pub struct TickEnd {
     /// Faults that started or ended in this tick (a boundary in `(k·tick, (k + 1)·tick]`,
     /// or at 0 for the first tick), in scenario order.
     pub fault_events: Vec<FaultEvent>,
-    /// Where the payload is, by the referee.
+    /// Where the payload is at the tick's end (the physical world's).
     pub payload: PayloadSnapshot,
+    /// What became of the payload in this tick (grips, lift-offs, releases, puts, drops,
+    /// landings), at their physics steps, in order.
+    pub custody: Vec<CustodyEvent>,
     /// Set when the mission ended at this tick.
     pub finished: Option<Outcome>,
 }
@@ -255,7 +259,7 @@ impl Lockstep {
         let n = initial_estimates_kg.len();
         Lockstep {
             clock,
-            contacts: env.referee.initial_contacts(),
+            contacts: env.world.contacts(),
             env,
             n,
             k: 0,
@@ -367,7 +371,9 @@ impl Lockstep {
             }
         }
         let inbox = split_inbox(delivered, self.n);
-        self.env.world.begin_tick(k);
+        self.env
+            .world
+            .begin_tick(k, self.clock.time_s(k), self.clock.time_s(k + 1));
         self.estimator_inbox = inbox.estimator;
         self.coordinator_inbox = inbox.coordinator;
         let inputs = inbox
@@ -491,7 +497,8 @@ impl Lockstep {
         }
     }
 
-    /// The agents have answered: the referee judges the tick from `reports`, and the radio
+    /// The agents have answered: the referee judges the tick from `reports` and the world's
+    /// custody events, the world's contacts go to the next tick, and the radio
     /// takes the UAVs' messages (drained from `reports`) and the coordinator's.
     pub fn agents_done(&mut self, reports: &mut [UavTickReport], answers: AgentAnswers) -> TickEnd {
         assert_eq!(self.stage, Stage::Agents, "agents_done out of order");
@@ -537,8 +544,11 @@ impl Lockstep {
             d.push(digest(k, reports, &coordinator, &self.estimates));
         }
 
-        // Ground truth.
-        self.contacts = self.env.referee.step(k, reports);
+        // Ground truth: what the world did to the payload, judged by the referee.
+        let custody = self.env.world.take_custody_events();
+        let payload = self.env.world.payload_snapshot();
+        self.contacts = self.env.world.contacts();
+        self.env.referee.step(k, reports, &custody, payload);
         for m in &coordinator.outgoing {
             if let (
                 Endpoint::Estimator(_),
@@ -568,7 +578,8 @@ impl Lockstep {
             k,
             link_events,
             fault_events: self.fault_events(k),
-            payload: self.env.referee.payload_snapshot(),
+            payload,
+            custody,
             finished: self.finished.clone(),
         }
     }

@@ -113,6 +113,17 @@ pub struct HandoverSetup {
     pub regrip_after_s: f64,
 }
 
+/// The handover zone: a sphere around the handover point that holds both mid-air meeting
+/// positions (giver at the point, receiver `meet_offset_m` away) with `attach_radius_m` to
+/// spare, and at least `dsync_m` [m].
+pub fn zone_radius(setup: &MissionSetup) -> f64 {
+    let mut r = setup.handover.dsync_m;
+    if setup.handover.mode == HandoverMode::MidAir {
+        r = r.max(setup.handover.meet_offset_m + setup.attach_radius_m);
+    }
+    r
+}
+
 /// The slowest link's round trip, `2 · max(latency + jitter)` [s]: the longest a receiver's
 /// `Attached` up and the coordinator's `Release` down take without loss.
 pub fn worst_round_trip_s(links: &[LinkProfile]) -> f64 {
