@@ -400,6 +400,10 @@ impl MpcPosition {
             self.figures.fallbacks += 1;
             let snap = self.qp.first_step_slack();
             if snap.is_finite() {
+                // Its slacks and duals are still the best start the next solve has: a run
+                // of capped solves that each started cold never converged (a far set-point
+                // step overshot a 3 m/s limit by 0.45 m/s so, issue 32).
+                self.warm = true;
                 (a0, j0, snap)
             } else {
                 self.warm = false;

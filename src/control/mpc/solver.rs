@@ -509,27 +509,37 @@ impl Qp {
     }
 
     /// The jerk and snap boxes of this solve, per step. The tilt is `θ = atan(‖a_xy‖ / w_z)`,
-    /// `w_z = g − a_z`, so its rate and angular acceleration are about `j_xy / g` and
-    /// `s_xy / g` from the horizontal (near hover) and `tan θ / w_z` times the vertical's:
-    /// the horizontal boxes are the limits, the vertical's the limits over `tan θ_k` of the
-    /// acceleration the warm start (or the reference) expects at step `k`, floored at
-    /// `TAN_FLOOR`. At hover the thrust is then free to change (the pickup sag needs it); on
-    /// a leg at the tilt limit it changes no faster than the tilt may. (Scaling the
-    /// horizontal boxes by `w_z / g` as well was tried: on the aggressive leg of
-    /// `examples/mpc_bench.rs` it tracked worse, 0.29 m RMSE against 0.19 m.)
+    /// `w_z = g − a_z`, so its rate and angular acceleration are about `j_xy / ‖w‖` and
+    /// `s_xy / ‖w‖` from the horizontal and `tan θ / ‖w‖` times the vertical's, `‖w‖` the
+    /// specific thrust: the horizontal boxes are the limits times `min(‖w_k‖, g)/g`, the
+    /// vertical's those over `tan θ_k`, of the acceleration the warm start (or the
+    /// reference) expects at step `k`, `tan θ` floored at `TAN_FLOOR`. At hover the thrust
+    /// is then free to change (the pickup sag needs it); on a leg at the tilt limit it
+    /// changes no faster than the tilt may; and below hover thrust (braking a climb) the
+    /// tilt moves no faster than at hover. Without that last factor a far set-point step
+    /// braking its climb at 0.4 g of thrust swung the tilt set-point faster than the rotors
+    /// could follow (0.13 rad behind it), and the flown velocity left the planned one
+    /// (issue 32). The factor is capped at 1: above hover thrust the limits stay the
+    /// hover's. (Scaling the horizontal boxes by `w_z / g` was tried before: on the
+    /// aggressive leg of `examples/mpc_bench.rs` it tracked worse, 0.29 m RMSE against
+    /// 0.19 m.)
     fn set_boxes(&mut self, limits: &Limits) {
-        let tan_at = |k: usize| {
+        // (tan θ, min(‖w‖, g)/g) the warm start expects at step k.
+        let expected = |k: usize| {
             let a = self.s_thrust[k];
             let wz = (limits.g - a.z).max(1e-3 * limits.g);
-            ((a.x * a.x + a.y * a.y).sqrt() / wz).max(TAN_FLOOR)
+            let wxy = (a.x * a.x + a.y * a.y).sqrt();
+            let thrust = (wxy * wxy + wz * wz).sqrt().min(limits.g) / limits.g;
+            ((wxy / wz).max(TAN_FLOOR), thrust)
         };
         let (j, s) = (limits.max_jerk_m_s3, limits.max_snap_m_s4);
         for k in 0..=self.n {
-            let tan = tan_at(k);
-            self.jerk_box[k] = DVec3::new(j, j, j / tan);
+            let (tan, f) = expected(k);
+            self.jerk_box[k] = DVec3::new(j * f, j * f, j * f / tan);
             if k < self.n {
-                let tan = tan.max(tan_at(k + 1));
-                self.snap_box[k] = DVec3::new(s, s, s / tan);
+                let (tan1, f1) = expected(k + 1);
+                let (tan, f) = (tan.max(tan1), f.min(f1));
+                self.snap_box[k] = DVec3::new(s * f, s * f, s * f / tan);
             }
         }
     }

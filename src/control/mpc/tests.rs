@@ -406,11 +406,12 @@ fn a_far_set_point_is_reached_without_a_command_beyond_the_limits_where_the_pd_c
             peak_speed = peak_speed.max(s.velocity_ned.truncate().length());
         },
     );
-    // The limit (3 m/s) binds the plan. The plans of the first 2.3 s hit the iteration cap
-    // (the 7.8 m step pulls against the limit; once the vehicle is past it the limit cannot
-    // hold from the next step on, the jerk and snap being bounded), and their first moves
-    // let it overshoot by up to 0.44 m/s (15 %).
-    assert!(peak_speed > 2.8 && peak_speed < 3.5, "{peak_speed}");
+    // The limit (3 m/s) binds the plan; the flown peak may pass it by 0.1 m/s (3 %): the
+    // plan holds it at its 50 ms knots to its 0.01 m/s tolerance, and the attitude lag the
+    // plan does not model adds the rest (measured 3.046 m/s). Issue 32's regression: with a
+    // capped solve followed by a cold one, or with the tilt's jerk and snap limits not
+    // shrunk below hover thrust, it reached 3.44 m/s (each fix alone: 3.45 and 3.73 m/s).
+    assert!(peak_speed > 2.9 && peak_speed < 3.1, "{peak_speed}");
     assert!(
         end.position_ned.distance(goal) < 0.02,
         "{}",
@@ -419,10 +420,11 @@ fn a_far_set_point_is_reached_without_a_command_beyond_the_limits_where_the_pd_c
     let f = mpc.figures();
     assert_eq!(f.beyond_limits, 0);
     assert!(f.loop_figures.at_constraint >= 1, "{f:?}");
-    // A 7.8 m step drives the plan onto its speed limit, where a fifth of the solves (46 of
-    // 240) hit the iteration cap (their safe first move is counted); none leaves the limits.
+    // A 7.8 m step drives the plan onto its speed limit, where the solves of the first
+    // 2.3 s hit the iteration cap (42 of 240; their safe first move is counted); none leaves
+    // the limits.
     assert!(
-        f.loop_figures.fallbacks < f.loop_figures.solves / 2,
+        f.loop_figures.fallbacks > 0 && f.loop_figures.fallbacks <= 50,
         "{f:?}"
     );
     // The PD on the same step asks for more than the tilt limit and has it clipped.
