@@ -58,3 +58,40 @@ fn a_mission_with_only_the_mpc_set_completes_inside_the_limits_and_sags_less_tha
         );
     }
 }
+
+#[path = "../examples/mpc_fault_sweep/draw.rs"]
+mod draw;
+
+#[test]
+fn under_drawn_faults_no_mpc_command_leaves_the_limits_and_no_figure_is_nan() {
+    // The first 40 runs of `examples/mpc_fault_sweep` (its draw: gusts, sensor noise, a
+    // thrust loss, radio latency, loss and a blackout); the README's figures are its 1000.
+    let (mut solves, mut fallbacks) = (0, 0);
+    for i in 0..40 {
+        let set = draw::overrides(i);
+        let pairs: Vec<(&str, &str)> = set.iter().map(|(k, v)| (k.as_str(), v.as_str())).collect();
+        let s = run(draw::SCENARIO, &pairs);
+        for u in &s.uavs {
+            let f = u.control.loop_figures;
+            assert_eq!(
+                u.control.position,
+                Some(skyrelay::control::PositionKind::Mpc)
+            );
+            assert_eq!(u.control.beyond_limits, 0, "run {i} {}: {f:?}", u.id);
+            assert!(
+                u.rms_position_error_m.is_finite() && u.max_position_error_m.is_finite(),
+                "run {i} {}",
+                u.id
+            );
+            assert!(
+                f.solves > 1000 && f.fallbacks <= f.solves,
+                "run {i} {}: {f:?}",
+                u.id
+            );
+            solves += f.solves;
+            fallbacks += f.fallbacks;
+        }
+    }
+    // Fallbacks are counted, and rare (measured: 25 of 287 679 solves).
+    assert!(fallbacks * 1000 < solves, "{fallbacks} of {solves}");
+}

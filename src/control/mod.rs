@@ -55,7 +55,7 @@ use crate::dynamics::{
 };
 use crate::trajectory::ReferenceSample;
 use filter::SecondOrderFilter;
-pub use mpc::{MpcConfig, MpcPosition};
+pub use mpc::{CaseSolution, ClarabelMpc, MpcConfig, MpcPosition, QpCase};
 pub use position::{
     CustomPosition, PdPosition, PositionFigures, PositionKind, PositionLoop, PreviewRequest,
     ReferencePreview, UserPosition,

@@ -28,6 +28,8 @@
 //! plan that is not finite falls back to the LQR-like law on the reference inside the limits
 //! and forgets its warm start.
 
+mod cases;
+mod clarabel_qp;
 mod model;
 pub(crate) mod solver;
 #[cfg(test)]
@@ -39,6 +41,7 @@ use serde::{Deserialize, Serialize};
 use crate::dynamics::{ConfigError, QuadState};
 
 use super::position::{PositionFigures, PositionLoop, PreviewRequest, ReferencePreview};
+pub use cases::{CaseSolution, ClarabelMpc, QpCase};
 use solver::{AxisWeights, Limits, Qp, Settings};
 
 /// The MPC's settings (scenario section `[control.mpc]`).
@@ -227,6 +230,8 @@ pub struct MpcPosition {
     /// The solver ran warm (its slacks are a shifted plan).
     warm: bool,
     figures: PositionFigures,
+    /// Every plan's QP as posed, when asked to keep them ([`Self::capture_problems`]).
+    captured: Option<Vec<QpCase>>,
 }
 
 /// Margin kept inside the tilt and thrust limits, relative: a command on the constraint
@@ -294,12 +299,23 @@ impl MpcPosition {
             disturbance: DVec3::ZERO,
             warm: false,
             figures: PositionFigures::default(),
+            captured: None,
         })
     }
 
     /// The disturbance acceleration it estimates, NED [m/s²].
     pub fn disturbance_m_s2(&self) -> DVec3 {
         self.disturbance
+    }
+
+    /// Keeps every plan's QP from now on ([`Self::captured`]).
+    pub fn capture_problems(&mut self) {
+        self.captured.get_or_insert_with(Vec::new);
+    }
+
+    /// The plans' QPs kept since [`Self::capture_problems`].
+    pub fn captured(&self) -> &[QpCase] {
+        self.captured.as_deref().unwrap_or(&[])
     }
 
     /// The last plan's commanded accelerations `a_0..a_N`, NED [m/s²].
@@ -373,6 +389,13 @@ impl MpcPosition {
             self.qp.shift_warm_start();
         } else {
             self.qp.cold_start();
+        }
+        if let Some(cases) = &mut self.captured {
+            cases.push(QpCase {
+                qp: self.qp.clone(),
+                x0: [p0, v0, a0, j0],
+                limits: *limits,
+            });
         }
         let result = self.qp.solve([p0, v0, a0, j0], limits);
         self.figures.solves += 1;

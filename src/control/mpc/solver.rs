@@ -309,6 +309,11 @@ impl Qp {
 
     /// Reference state `r_k` on axis `j`: `(p, v, p̈ − d̂, p⃛)`.
     #[inline]
+    pub fn reference_state(&self, k: usize, j: usize) -> V4 {
+        self.reference(k, j)
+    }
+
+    #[inline]
     fn reference(&self, k: usize, j: usize) -> V4 {
         [
             self.ref_position[k][j],
@@ -523,7 +528,7 @@ impl Qp {
     /// hover's. (Scaling the horizontal boxes by `w_z / g` was tried before: on the
     /// aggressive leg of `examples/mpc_bench.rs` it tracked worse, 0.29 m RMSE against
     /// 0.19 m.)
-    fn set_boxes(&mut self, limits: &Limits) {
+    pub fn set_boxes(&mut self, limits: &Limits) {
         // (tan θ, min(‖w‖, g)/g) the warm start expects at step k.
         let expected = |k: usize| {
             let a = self.s_thrust[k];
