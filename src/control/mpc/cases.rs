@@ -48,6 +48,7 @@ impl QpCase {
 
 /// The MPC's QP for clarabel, set up once for the horizon, weights and tilt limit of a
 /// case and updated per solve ([`clarabel_qp`]).
+#[allow(missing_debug_implementations)]
 pub struct ClarabelMpc(clarabel_qp::ClarabelQp);
 
 impl ClarabelMpc {
