@@ -24,7 +24,10 @@
 use std::time::Instant;
 
 use skyrelay::DVec3;
-use skyrelay::control::{ControllerConfig, HierarchicalController, PositionKind, ReferencePreview};
+use skyrelay::control::{
+    ClarabelMpc, ControllerConfig, HierarchicalController, MpcPosition, PositionController,
+    PositionKind, ReferencePreview,
+};
 use skyrelay::dynamics::{self, Disturbance, QuadState, QuadrotorParams};
 use skyrelay::trajectory::{MotionLimits, ReferenceSample, Trajectory};
 
@@ -44,9 +47,25 @@ fn fly(
     leg: &Trajectory,
     timed: bool,
 ) -> Result<Flight, Box<dyn std::error::Error>> {
+    let mut controller = HierarchicalController::new(config, &QuadrotorParams::default())?;
+    fly_controller(&mut controller, leg, timed)
+}
+
+/// Flies the leg with a controller built by the caller (the solver comparison's).
+fn fly_with(
+    controller: &mut HierarchicalController,
+    leg: &Trajectory,
+) -> Result<Flight, Box<dyn std::error::Error>> {
+    fly_controller(controller, leg, false)
+}
+
+fn fly_controller(
+    controller: &mut HierarchicalController,
+    leg: &Trajectory,
+    timed: bool,
+) -> Result<Flight, Box<dyn std::error::Error>> {
     let params = QuadrotorParams::default();
     let mass = params.mass_kg + 0.1;
-    let mut controller = HierarchicalController::new(config, &params)?;
     let reference = |t: f64| -> ReferenceSample { leg.at(t.min(leg.end_time_s())) };
     let start = reference(0.0);
     let mut state = QuadState::hovering(start.position_ned, mass, params.gravity_m_s2);
@@ -211,6 +230,63 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
             mpc_flight = Some(f);
         }
     }
+    // The own ADMM against clarabel on the same QPs: the leg's plans as posed (warm start
+    // included), each solved by both in turn, `repeat` rounds, wall time of the solve alone.
+    let cases = {
+        let params = QuadrotorParams::default();
+        let max_alpha = (params.max_torque_nm[0] / params.inertia_kg_m2[0])
+            .min(params.max_torque_nm[1] / params.inertia_kg_m2[1]);
+        let mut position = MpcPosition::new(
+            &mpc.mpc,
+            params.gravity_m_s2,
+            params.max_thrust_n,
+            mpc.max_tilt_rad,
+            max_alpha,
+        )?;
+        position.capture_problems();
+        let mut c = HierarchicalController::with_position(
+            &mpc,
+            &params,
+            PositionController::Mpc(position),
+        )?;
+        fly_with(&mut c, &leg)?;
+        match c.position_loop() {
+            PositionController::Mpc(m) => m.captured().to_vec(),
+            _ => return Err("not the MPC".into()),
+        }
+    };
+    let mut clarabel = ClarabelMpc::new(&cases[0]).ok_or("clarabel refused the QP")?;
+    let (mut admm_us, mut ip_us) = (Vec::new(), Vec::new());
+    let (mut infeasible, mut ip_iterations) = (0usize, 0u64);
+    for round in 0..repeat.max(1) {
+        for case in &cases {
+            let mut own = case.clone();
+            let began = Instant::now();
+            std::hint::black_box(own.solve_admm());
+            admm_us.push(began.elapsed().as_secs_f64() * 1e6);
+            let began = Instant::now();
+            let r = clarabel.solve(case);
+            ip_us.push(began.elapsed().as_secs_f64() * 1e6);
+            if round == 0 {
+                match r {
+                    Ok(s) => ip_iterations += u64::from(s.iterations),
+                    Err(_) => infeasible += 1,
+                }
+            }
+        }
+    }
+    admm_us.sort_by(f64::total_cmp);
+    ip_us.sort_by(f64::total_cmp);
+    println!(
+        "same {} QPs x {repeat}, interleaved, wall time per solve: ADMM-Riccati median {:.1} µs, p99 {:.1} µs; clarabel median {:.1} µs, p99 {:.1} µs ({:.1} iterations on average, {infeasible} found infeasible); median ratio {:.0}x",
+        cases.len(),
+        percentile(&admm_us, 50.0),
+        percentile(&admm_us, 99.0),
+        percentile(&ip_us, 50.0),
+        percentile(&ip_us, 99.0),
+        ip_iterations as f64 / (cases.len() - infeasible).max(1) as f64,
+        percentile(&ip_us, 50.0) / percentile(&admm_us, 50.0),
+    );
     let f = mpc_flight.ok_or("no MPC flight")?;
     let l = f.figures.loop_figures;
     times.sort_by(f64::total_cmp);
