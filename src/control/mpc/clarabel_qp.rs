@@ -56,6 +56,7 @@ impl Layout {
 impl ClarabelQp {
     /// The QP of `qp`'s horizon, weights and model with `limits`' tilt; `None` if clarabel
     /// refuses the data.
+    #[allow(clippy::needless_range_loop)]
     pub fn new(qp: &Qp, limits: &Limits) -> Option<Self> {
         let n = qp.n;
         let l = Layout { n };
@@ -164,6 +165,8 @@ impl ClarabelQp {
     /// Solves `qp`'s problem of now (its references, disturbance and jerk and snap boxes,
     /// which [`Qp::set_boxes`] must have set) from `x0`; `Err` with clarabel's status if it
     /// did not solve.
+    // Index loops: `i` and `k` pick the variable, as the layout's formulas do.
+    #[allow(clippy::needless_range_loop)]
     pub fn solve(&mut self, qp: &Qp, x0: [DVec3; NX], limits: &Limits) -> Result<(), String> {
         let n = self.n;
         let l = Layout { n };
