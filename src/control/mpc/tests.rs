@@ -406,11 +406,12 @@ fn a_far_set_point_is_reached_without_a_command_beyond_the_limits_where_the_pd_c
             peak_speed = peak_speed.max(s.velocity_ned.truncate().length());
         },
     );
-    // The limit (3 m/s) binds the plan. The plans of the first 2.3 s hit the iteration cap
-    // (the 7.8 m step pulls against the limit; once the vehicle is past it the limit cannot
-    // hold from the next step on, the jerk and snap being bounded), and their first moves
-    // let it overshoot by up to 0.44 m/s (15 %).
-    assert!(peak_speed > 2.8 && peak_speed < 3.5, "{peak_speed}");
+    // The limit (3 m/s) binds the plan; the flown peak may pass it by 0.1 m/s (3 %): the
+    // plan holds it at its 50 ms knots to its 0.01 m/s tolerance, and the attitude lag the
+    // plan does not model adds the rest (measured 3.046 m/s). Issue 32's regression: with a
+    // capped solve followed by a cold one, or with the tilt's jerk and snap limits not
+    // shrunk below hover thrust, it reached 3.44 m/s (each fix alone: 3.45 and 3.73 m/s).
+    assert!(peak_speed > 2.9 && peak_speed < 3.1, "{peak_speed}");
     assert!(
         end.position_ned.distance(goal) < 0.02,
         "{}",
@@ -419,10 +420,11 @@ fn a_far_set_point_is_reached_without_a_command_beyond_the_limits_where_the_pd_c
     let f = mpc.figures();
     assert_eq!(f.beyond_limits, 0);
     assert!(f.loop_figures.at_constraint >= 1, "{f:?}");
-    // A 7.8 m step drives the plan onto its speed limit, where a fifth of the solves (46 of
-    // 240) hit the iteration cap (their safe first move is counted); none leaves the limits.
+    // A 7.8 m step drives the plan onto its speed limit, where the solves of the first
+    // 2.3 s hit the iteration cap (42 of 240; their safe first move is counted); none leaves
+    // the limits.
     assert!(
-        f.loop_figures.fallbacks < f.loop_figures.solves / 2,
+        f.loop_figures.fallbacks > 0 && f.loop_figures.fallbacks <= 50,
         "{f:?}"
     );
     // The PD on the same step asks for more than the tilt limit and has it clipped.
@@ -574,4 +576,79 @@ fn validate_names_the_bad_mpc_field() {
     assert_eq!(bad(|c| c.disturbance_gain = 1.5), "mpc.disturbance_gain");
     assert_eq!(bad(|c| c.max_iterations = 0), "mpc.max_iterations");
     assert_eq!(bad(|c| c.admm_rho = 0.0), "mpc.admm_rho");
+}
+
+#[test]
+fn clarabel_and_the_own_admm_solve_the_same_qp_to_the_same_plan() {
+    // The plans of a far set-point step on a 3 m/s limit (the speed, tilt, jerk and snap
+    // limits bind in turn), kept as posed, solved again by the ADMM at a tight tolerance
+    // and by clarabel (an interior-point method, its own tolerance 1e-8).
+    let params = QuadrotorParams::default();
+    let m = params.mass_kg;
+    let start = QuadState::hovering(DVec3::new(0.0, 0.0, -1.0), m, params.gravity_m_s2);
+    let goal = DVec3::new(6.0, -4.0, -4.0);
+    let mut config = mpc_config();
+    config.mpc.max_speed_m_s = 3.0;
+    let cfg = &config.mpc;
+    let max_tilt_acceleration = params.max_torque_nm[0] / params.inertia_kg_m2[0];
+    let mut mpc = MpcPosition::new(
+        cfg,
+        params.gravity_m_s2,
+        params.max_thrust_n,
+        config.max_tilt_rad,
+        max_tilt_acceleration,
+    )
+    .expect("mpc");
+    mpc.capture_problems();
+    let mut c = HierarchicalController::with_position(
+        &config,
+        &params,
+        crate::control::PositionController::Mpc(mpc),
+    )
+    .expect("controller");
+    c.reset(&start);
+    fly(
+        &mut c,
+        &params,
+        start,
+        |_| ReferenceSample::hold(goal),
+        m,
+        m,
+        DVec3::ZERO,
+        4.0,
+        |_, _, _, _| {},
+    );
+    let crate::control::PositionController::Mpc(mpc) = c.position_loop() else {
+        panic!("the MPC");
+    };
+    let cases = mpc.captured();
+    assert_eq!(cases.len(), 80);
+    let mut clarabel = ClarabelMpc::new(&cases[0]).expect("clarabel");
+    let (mut worst, mut compared, mut infeasible): (f64, usize, usize) = (0.0, 0, 0);
+    for case in cases.iter().step_by(4) {
+        let admm = case.clone().solve_admm_with(1e-5, 20_000);
+        // Some of these plans are infeasible (the vehicle cannot be held to the limit from
+        // where it is): clarabel says so, and the ADMM must not claim to have converged.
+        let Ok(ip) = clarabel.solve(case) else {
+            infeasible += 1;
+            assert!(!admm.converged, "{admm:?}");
+            continue;
+        };
+        // Its tail is slow on some (the snap weight is 5e-6 per step): the plans it brings
+        // to 1e-5 within 20 000 iterations are compared.
+        if !admm.converged {
+            continue;
+        }
+        compared += 1;
+        for (a, b) in admm.snaps.iter().zip(&ip.snaps) {
+            // In the acceleration's units, what the snap changes it by over a step: h² Δu.
+            worst = worst.max(cfg.step_s * cfg.step_s * (*a - *b).abs().max_element());
+        }
+    }
+    // Measured: 9 compared (largest difference 1.8e-4 m/s²), 8 infeasible, 3 left.
+    assert!(
+        compared >= 8 && infeasible >= 1,
+        "{compared} compared, {infeasible} infeasible"
+    );
+    assert!(worst < 5e-4, "{worst} m/s²");
 }
