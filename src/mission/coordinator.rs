@@ -169,6 +169,9 @@ pub struct Coordinator {
     /// the attach radius of the pickup), where its take pause starts [s].
     attach_times: Vec<f64>,
     standby_times: Vec<f64>,
+    /// Each UAV's first-leg departure when the legs were planned in time: the receiver
+    /// departs then, its plan's waits being timed from it (no correction in flight).
+    planned_departures_s: Option<Vec<f64>>,
     resend_ticks: u64,
     pause_s: f64,
     views: Vec<UavView>,
@@ -209,6 +212,10 @@ impl Coordinator {
                 .iter()
                 .map(|l| l[0].final_approach_start_s())
                 .collect(),
+            planned_departures_s: plan
+                .departures_s
+                .as_ref()
+                .map(|d| d.iter().map(|legs| legs[0]).collect()),
             resend_ticks,
             pause_s: setup.trajectory.pause_s,
             views: vec![UavView::default(); n],
@@ -379,6 +386,9 @@ impl Coordinator {
         let waiting = !self.satisfied(Until::Departed(r));
         if last.is_none() || (waiting && self.sync == SyncRule::ArriveTogether) {
             let start = match (self.sync, self.mode) {
+                (SyncRule::ArriveTogether, _) if self.planned_departures_s.is_some() => {
+                    self.planned_departures_s.as_ref().map(|d| d[r])
+                }
                 (SyncRule::ArriveTogether, _) => self.predicted_arrival_s(g).map(|giver_arrival| {
                     let to_zone = match self.mode {
                         HandoverMode::Relay => self.standby_times[r],

@@ -1,4 +1,5 @@
-//! Path planners: the paper's RRT, RRT-Connect, RRT* (informed), and path shortcutting.
+//! Path planners: the paper's RRT, RRT-Connect, RRT* (informed), a safe-interval planner on
+//! a roadmap (SIPP; in space here, in time with [`plan_in_time`]), and path shortcutting.
 //!
 //! One entry point, [`plan`]: a [`PlannerConfig`], a [`World`], start and goal (NED) and a
 //! seeded RNG give a [`Plan`] or a typed [`PlanError`]. Every planner
@@ -15,10 +16,13 @@
 //! `check_line` samples ([`World::is_segment_free_sampled`]) hold, see
 //! [`PlannerConfig::exact_segment_check`].
 
+mod in_time;
+mod roadmap;
 mod rrt;
 mod rrt_connect;
 mod rrt_star;
 mod shortcut;
+mod sipp;
 mod tree;
 
 use std::fmt;
@@ -32,7 +36,9 @@ use thiserror::Error;
 use crate::frames::DOWN;
 use crate::world::World;
 
+pub use in_time::{TimedPlan, TimedQuery, plan_in_time};
 pub use shortcut::shortcut_path;
+pub use sipp::{WAIT_RESOLUTION_S, WAIT_STEP_S};
 
 /// Which planner [`plan`] runs.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
@@ -47,14 +53,20 @@ pub enum PlannerKind {
     /// RRT* (Karaman & Frazzoli 2011) with informed sampling after the first solution
     /// (Gammell et al. 2014), run for an iteration budget.
     RrtStar,
+    /// Safe-interval path planning (Phillips & Likhachev 2011) on a seeded roadmap: path and
+    /// timing planned together against the movers and other UAVs when planned in time
+    /// ([`plan_in_time`]; the mission does so for every leg); in space only, the roadmap's
+    /// shortest path.
+    Sipp,
 }
 
 impl PlannerKind {
     /// Every kind, in a fixed order.
-    pub const ALL: [PlannerKind; 3] = [
+    pub const ALL: [PlannerKind; 4] = [
         PlannerKind::Rrt,
         PlannerKind::RrtConnect,
         PlannerKind::RrtStar,
+        PlannerKind::Sipp,
     ];
 
     /// The name used in scenario files and on the command line.
@@ -63,7 +75,13 @@ impl PlannerKind {
             PlannerKind::Rrt => "rrt",
             PlannerKind::RrtConnect => "rrt-connect",
             PlannerKind::RrtStar => "rrt-star",
+            PlannerKind::Sipp => "sipp",
         }
+    }
+
+    /// Whether the mission plans this kind's legs in time (against the movers, with waits).
+    pub fn plans_in_time(self) -> bool {
+        self == PlannerKind::Sipp
     }
 }
 
@@ -75,7 +93,7 @@ impl fmt::Display for PlannerKind {
 
 /// Unknown planner name.
 #[derive(Debug, Clone, PartialEq, Eq, Error)]
-#[error("unknown planner \"{0}\" (expected rrt, rrt-connect or rrt-star)")]
+#[error("unknown planner \"{0}\" (expected rrt, rrt-connect, rrt-star or sipp)")]
 pub struct UnknownPlanner(pub String);
 
 impl FromStr for PlannerKind {
@@ -146,6 +164,11 @@ pub struct PlannerConfig {
     pub goal_bias: f64,
     /// Nearest-neighbour index of the trees (changes speed, not plans).
     pub neighbours: NeighbourIndex,
+    /// SIPP: uniform samples in the roadmap besides the start, the approach point and an
+    /// RRT-Connect path's corners.
+    pub roadmap_nodes: usize,
+    /// SIPP: longest wait at one roadmap vertex in one go [s].
+    pub max_wait_s: f64,
 }
 
 impl Default for PlannerConfig {
@@ -166,6 +189,8 @@ impl Default for PlannerConfig {
             rewire_radius_m: 0.0,
             goal_bias: 0.0,
             neighbours: NeighbourIndex::Grid,
+            roadmap_nodes: 200,
+            max_wait_s: 30.0,
         }
     }
 }
@@ -203,6 +228,7 @@ impl PlannerConfig {
         non_negative("clearance_m", self.clearance_m)?;
         non_negative("approach_height_m", self.approach_height_m)?;
         non_negative("rewire_radius_m", self.rewire_radius_m)?;
+        non_negative("max_wait_s", self.max_wait_s)?;
         if self.check_line < 2 && !self.exact_segment_check {
             return err(
                 "check_line",
@@ -320,6 +346,24 @@ pub enum PlanError {
         /// Samples drawn before giving up (`<= max_iterations`).
         iterations: usize,
     },
+    /// No path in time: the safe-interval search spent its budget or ran out of states (the
+    /// movers or other UAVs block every way within the waits allowed).
+    #[error(
+        "no path free in time within {expansions} expansions (planner.max_iterations) and waits of up to planner.max_wait_s"
+    )]
+    NoPathInTime {
+        /// States expanded.
+        expansions: usize,
+    },
+    /// The timed path's trajectory, re-checked whole, meets a mover or a UAV (a plan is never
+    /// returned then).
+    #[error("the planned timing meets {with} at {time_s:.2} s")]
+    TimedConflict {
+        /// When [s].
+        time_s: f64,
+        /// What with.
+        with: String,
+    },
     /// A planner setting is invalid.
     #[error("planner.{field}: {problem}")]
     InvalidConfig {
@@ -348,7 +392,64 @@ pub(crate) struct Problem<'a> {
     pub approach_ned: DVec3,
 }
 
-impl Problem<'_> {
+impl<'a> Problem<'a> {
+    /// The problem of planning from `start_ned` to `goal_ned` after every input check: the
+    /// config, the bounds, start and goal clearance, the approach point and its descent.
+    pub fn checked(
+        config: &'a PlannerConfig,
+        world: &'a World,
+        start_ned: DVec3,
+        goal_ned: DVec3,
+    ) -> Result<Problem<'a>, PlanError> {
+        config.validate()?;
+        let clearance_m = config.clearance_m;
+        if !world.in_bounds(start_ned) {
+            return Err(PlanError::OutOfBounds {
+                which: Endpoint::Start,
+                point_ned: start_ned,
+            });
+        }
+        if !world.in_bounds(goal_ned) {
+            return Err(PlanError::OutOfBounds {
+                which: Endpoint::Goal,
+                point_ned: goal_ned,
+            });
+        }
+        if !world.is_point_free(start_ned, clearance_m) {
+            return Err(PlanError::StartInCollision {
+                start_ned,
+                clearance_m,
+            });
+        }
+        if !world.is_point_free(goal_ned, clearance_m) {
+            return Err(PlanError::GoalInCollision {
+                goal_ned,
+                clearance_m,
+            });
+        }
+        // Up is -z in NED.
+        let approach_ned = goal_ned - DOWN * config.approach_height_m;
+        if !world.in_bounds(approach_ned) {
+            return Err(PlanError::OutOfBounds {
+                which: Endpoint::Approach,
+                point_ned: approach_ned,
+            });
+        }
+        let problem = Problem {
+            config,
+            world,
+            start_ned,
+            approach_ned,
+        };
+        if !problem.point_free(approach_ned) || !problem.edge_free(approach_ned, goal_ned) {
+            return Err(PlanError::ApproachBlocked {
+                approach_ned,
+                goal_ned,
+            });
+        }
+        Ok(problem)
+    }
+
     /// Node test: the clearance sphere is free.
     pub fn point_free(&self, p: DVec3) -> bool {
         self.world.is_point_free(p, self.config.clearance_m)
@@ -443,59 +544,15 @@ fn plan_with_stop(
     rng: &mut ChaCha8Rng,
     stop_at_m: Option<f64>,
 ) -> Result<Plan, PlanError> {
-    config.validate()?;
-    let clearance_m = config.clearance_m;
-    if !world.in_bounds(start_ned) {
-        return Err(PlanError::OutOfBounds {
-            which: Endpoint::Start,
-            point_ned: start_ned,
-        });
-    }
-    if !world.in_bounds(goal_ned) {
-        return Err(PlanError::OutOfBounds {
-            which: Endpoint::Goal,
-            point_ned: goal_ned,
-        });
-    }
-    if !world.is_point_free(start_ned, clearance_m) {
-        return Err(PlanError::StartInCollision {
-            start_ned,
-            clearance_m,
-        });
-    }
-    if !world.is_point_free(goal_ned, clearance_m) {
-        return Err(PlanError::GoalInCollision {
-            goal_ned,
-            clearance_m,
-        });
-    }
-    // Up is -z in NED.
-    let approach_ned = goal_ned - DOWN * config.approach_height_m;
-    if !world.in_bounds(approach_ned) {
-        return Err(PlanError::OutOfBounds {
-            which: Endpoint::Approach,
-            point_ned: approach_ned,
-        });
-    }
-    let problem = Problem {
-        config,
-        world,
-        start_ned,
-        approach_ned,
-    };
-    if !problem.point_free(approach_ned) || !problem.edge_free(approach_ned, goal_ned) {
-        return Err(PlanError::ApproachBlocked {
-            approach_ned,
-            goal_ned,
-        });
-    }
+    let problem = Problem::checked(config, world, start_ned, goal_ned)?;
     let raw = match config.kind {
         PlannerKind::Rrt => rrt::plan(&problem, rng)?,
         PlannerKind::RrtConnect => rrt_connect::plan(&problem, rng)?,
         PlannerKind::RrtStar => rrt_star::plan(&problem, rng, stop_at_m)?,
+        PlannerKind::Sipp => in_time::roadmap_plan(&problem, rng)?,
     };
     debug_assert_eq!(raw.path.first(), Some(&start_ned));
-    debug_assert_eq!(raw.path.last(), Some(&approach_ned));
+    debug_assert_eq!(raw.path.last(), Some(&problem.approach_ned));
     let mut path = raw.path;
     if config.shortcut {
         path = shortcut_path(&path, config.shortcut_iterations, rng, |a, b| {

@@ -111,6 +111,21 @@ fn planner_ranges(p: &PlannerConfig) -> Result<()> {
         100_000,
         "RRT* work per leg; the default is 1500",
     )?;
+    count(
+        "planner.roadmap_nodes",
+        p.roadmap_nodes,
+        0,
+        20_000,
+        "SIPP roadmap samples per leg; the default is 200",
+    )?;
+    closed(
+        "planner.max_wait_s",
+        p.max_wait_s,
+        0.0,
+        600.0,
+        " s",
+        "SIPP's longest wait at one roadmap vertex",
+    )?;
     open_lo(
         "planner.clearance_m",
         p.clearance_m,

@@ -24,7 +24,11 @@ impl MissionPlanner {
     /// route from 0, each receiver's route shifted so that its first leg ends when its giver's
     /// transport leg does (the arrive-together rule, without the coordinator's corrections in
     /// flight, its relay standby or the holds).
+    /// A plan made in time keeps the departures it was planned from.
     pub fn planned_departures_s(&self, plan: &MissionPlan) -> Vec<[f64; 3]> {
+        if let Some(d) = &plan.departures_s {
+            return d.clone();
+        }
         let mut out: Vec<[f64; 3]> = Vec::with_capacity(plan.legs.len());
         for (uav, starts) in plan.route_starts_s.iter().enumerate() {
             let shift = match out.last() {

@@ -32,6 +32,7 @@ mod in_time;
 mod leg;
 mod lift;
 mod replan;
+mod timed;
 
 pub use build::standoff_distance_m;
 use build::{meeting_point, route_then_septic, septic_law, shares_of_last};
@@ -49,6 +50,10 @@ pub struct MissionPlan {
     /// Mid-air meeting point of each handover's receiver (equal to the handover point in
     /// relay mode), world NED [m].
     pub meeting_points_ned: Vec<DVec3>,
+    /// When each leg was planned to depart (`[uav][leg]`, world time [s]), for legs planned
+    /// in time (`planner.kind = "sipp"`): their waits hold for the movers from these times,
+    /// so the coordinator departs each receiver at its first leg's; `None` for plans in space.
+    pub departures_s: Option<Vec<[f64; 3]>>,
 }
 
 /// Planning figures; the wall-time fields come from the caller's clock.
@@ -462,8 +467,20 @@ impl MissionPlanner {
     }
 
     /// Times the planned legs (the report's route time split, pauses at take and put) and
-    /// builds their trajectories. `plans` may come in any order.
-    pub fn finish(&self, mut plans: Vec<LegPlan>) -> Result<MissionPlan, MissionError> {
+    /// builds their trajectories. `plans` may come in any order. With a planner that plans
+    /// in time (`planner.kind = "sipp"`), each leg is then planned once more, in time, from
+    /// its planned departure at the mean speed the route's split gave it (`timed.rs`).
+    pub fn finish(&self, plans: Vec<LegPlan>) -> Result<MissionPlan, MissionError> {
+        let in_space = self.finish_in_space(plans)?;
+        if self.setup.planner.kind.plans_in_time() {
+            self.time_legs(in_space)
+        } else {
+            Ok(in_space)
+        }
+    }
+
+    /// [`MissionPlanner::finish`] in space only: the planned paths timed by the route split.
+    pub fn finish_in_space(&self, mut plans: Vec<LegPlan>) -> Result<MissionPlan, MissionError> {
         plans.sort_by_key(|p| p.id);
         let n = self.setup.uavs.len();
         if plans.len() != 3 * n
@@ -525,6 +542,7 @@ impl MissionPlanner {
             legs,
             route_starts_s,
             meeting_points_ned: self.meeting_points_ned.clone(),
+            departures_s: None,
         })
     }
 

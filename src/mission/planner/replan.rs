@@ -85,6 +85,24 @@ impl MissionPlanner {
             );
             rng
         };
+        if self.setup.planner.kind.plans_in_time() {
+            // Path and timing planned together: one search, its waits in the trajectory.
+            let world = world_with(&keep_out)?;
+            let stream = rng_for().get_stream();
+            return self
+                .leg_in_time(
+                    id,
+                    Some(start),
+                    request.depart_s,
+                    request.average_speed_m_s,
+                    &space,
+                    &world,
+                    false,
+                    stream,
+                )
+                .map(|timed| timed.leg)
+                .map_err(err);
+        }
         let clearance = self.setup.planner.clearance_m * 0.99;
         // Places of earlier candidates' conflicts, planned around by the next.
         let mut around: Vec<Obstacle> = Vec::new();

@@ -1,0 +1,230 @@
+//! Example: planning in time (`planner.kind = "sipp"`, issue 33): how long a leg takes to plan,
+//! and what the missions planned in time do over many seeds.
+//!
+//! ```text
+//! cargo run --release --example plan_in_time_bench [-- [--plan-seeds S] [--fly-seeds N]]
+//! ```
+//!
+//! *Planning* (`--plan-seeds S`, default 5): every bundled scenario with `planner.kind =
+//! "sipp"`, seeds 1..=S. Each leg is planned in time once more from the departure the
+//! mission's plan gave it (`MissionPlanner::plan_leg_in_time`: the roadmap, the
+//! safe-interval search, the whole leg's check in time), and that call is timed with the wall
+//! clock; the table gives per scene the median and largest time per leg. A receiver's first
+//! leg is planned up to 6 times by the departure search in the mission's plan; this times one.
+//!
+//! *Flying* (`--fly-seeds N`, default 0: off): moving-obstacle and mover-parks on seeds
+//! 1..=N through the plain loop, each as bundled (space planner) and with `planner.kind =
+//! "sipp"`: runs completed, runs with a contact, runs ended by the time limit while a UAV held,
+//! holds and replans over all runs, median sync time (first handover) and median mission
+//! time.
+
+use std::path::PathBuf;
+use std::sync::Mutex;
+use std::time::Instant;
+
+use skyrelay::mission::{MissionPlanner, MissionSummary, OutcomeKind, run_plain};
+
+fn main() -> anyhow::Result<()> {
+    // Assembly.
+    let mut plan_seeds: u64 = 5;
+    let mut fly_seeds: u64 = 0;
+    let mut args = std::env::args().skip(1);
+    while let Some(a) = args.next() {
+        let mut number = || -> anyhow::Result<u64> {
+            Ok(args
+                .next()
+                .ok_or_else(|| anyhow::anyhow!("{a} needs a number"))?
+                .parse()?)
+        };
+        match a.as_str() {
+            "--plan-seeds" => plan_seeds = number()?,
+            "--fly-seeds" => fly_seeds = number()?,
+            other => anyhow::bail!("unknown argument {other}"),
+        }
+    }
+    let dir = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("scenarios");
+    let mut files: Vec<PathBuf> = std::fs::read_dir(&dir)?
+        .filter_map(|e| e.ok().map(|e| e.path()))
+        .filter(|p| p.extension().is_some_and(|x| x == "toml"))
+        .collect();
+    files.sort();
+
+    // Simulation: planning.
+    if plan_seeds > 0 {
+        println!("planning in time, seeds 1..={plan_seeds}, one call per leg [ms]");
+        println!(
+            "{:<24} {:>5} {:>9} {:>9} {:>9}",
+            "scenario", "legs", "median", "max", "failed"
+        );
+        let mut all_ms: Vec<f64> = Vec::new();
+        for file in &files {
+            let mut ms: Vec<f64> = Vec::new();
+            let mut failed = 0;
+            let mut name = String::new();
+            for seed in 1..=plan_seeds {
+                let seed_text = seed.to_string();
+                let setup = skyrelay::scenario::load_with_overrides(
+                    file,
+                    &[("planner.kind", "sipp"), ("seed", seed_text.as_str())],
+                )?;
+                name = setup.name.clone();
+                let planner = MissionPlanner::new(&setup)?;
+                let plans: Vec<_> = planner
+                    .legs()
+                    .into_iter()
+                    .map(|id| planner.plan_leg(id))
+                    .collect::<Result<_, _>>()?;
+                let in_space = planner.finish_in_space(plans.clone())?;
+                let Ok(timed) = planner.finish(plans) else {
+                    failed += 1;
+                    continue;
+                };
+                let departures = planner.planned_departures_s(&timed);
+                for id in planner.legs() {
+                    let space_leg = &in_space.legs[id.uav][id.leg.index()];
+                    let speed = space_leg.plan.length_m / space_leg.duration_s();
+                    let depart = departures[id.uav][id.leg.index()];
+                    let t0 = Instant::now();
+                    let leg = planner.plan_leg_in_time(id, depart, speed);
+                    let elapsed = t0.elapsed().as_secs_f64() * 1e3;
+                    match leg {
+                        Ok(_) => ms.push(elapsed),
+                        Err(_) => failed += 1,
+                    }
+                }
+            }
+            all_ms.extend(&ms);
+            println!(
+                "{:<24} {:>5} {:>9.2} {:>9.2} {:>9}",
+                name,
+                ms.len(),
+                median(&mut ms),
+                ms.iter().copied().fold(0.0, f64::max),
+                failed
+            );
+        }
+        println!(
+            "{:<24} {:>5} {:>9.2} {:>9.2}",
+            "all",
+            all_ms.len(),
+            median(&mut all_ms),
+            all_ms.iter().copied().fold(0.0, f64::max)
+        );
+    }
+
+    // Simulation: flying.
+    if fly_seeds > 0 {
+        println!("\nflying, seeds 1..={fly_seeds}, plain loop");
+        println!(
+            "{:<28} {:>5} {:>9} {:>8} {:>14} {:>6} {:>7} {:>11} {:>11}",
+            "scenario",
+            "runs",
+            "completed",
+            "contact",
+            "held to limit",
+            "holds",
+            "replans",
+            "median sync",
+            "median time"
+        );
+        let jobs = std::thread::available_parallelism().map_or(1, |n| n.get());
+        for (file, kind) in [
+            ("moving-obstacle", None),
+            ("moving-obstacle-in-time", None),
+            ("mover-parks", None),
+            ("mover-parks", Some("sipp")),
+        ] {
+            let path = dir.join(format!("{file}.toml"));
+            let overrides: Vec<(&str, &str)> =
+                kind.map(|k| ("planner.kind", k)).into_iter().collect();
+            let base = skyrelay::scenario::load_with_overrides(&path, &overrides)?;
+            let tasks: Mutex<Vec<u64>> = Mutex::new((1..=fly_seeds).rev().collect());
+            let results: Mutex<Vec<MissionSummary>> = Mutex::new(Vec::new());
+            let unflown = Mutex::new(0_usize);
+            std::thread::scope(|s| {
+                for _ in 0..jobs {
+                    s.spawn(|| {
+                        while let Some(seed) = {
+                            let next = tasks.lock().expect("tasks").pop();
+                            next
+                        } {
+                            let mut sc = base.clone();
+                            sc.seed = seed;
+                            match run_plain(&sc) {
+                                Ok(summary) => results.lock().expect("results").push(summary),
+                                Err(e) => {
+                                    eprintln!("{} seed {seed}: {e}", base.name);
+                                    *unflown.lock().expect("unflown") += 1;
+                                }
+                            }
+                        }
+                    });
+                }
+            });
+            let results = results.into_inner().expect("results");
+            let label = match kind {
+                Some(k) => format!("{} ({k})", base.name),
+                None => base.name.clone(),
+            };
+            let count = |f: &dyn Fn(&MissionSummary) -> bool| results.iter().filter(|s| f(s)).count();
+            let mut syncs: Vec<f64> = results
+                .iter()
+                .filter_map(|s| s.handovers.first().and_then(|h| h.sync_time_s))
+                .collect();
+            let mut times: Vec<f64> = results.iter().map(|s| s.sim_time_s).collect();
+            println!(
+                "{:<28} {:>5} {:>9} {:>8} {:>14} {:>6} {:>7} {:>9.2} s {:>9.2} s{}",
+                label,
+                results.len(),
+                count(&|s| s.outcome == OutcomeKind::Completed),
+                count(&|s| !s.safety.contacts.is_empty()),
+                count(&held_to_the_limit),
+                results
+                    .iter()
+                    .map(|s| s.uavs.iter().map(|u| u.holds).sum::<u32>())
+                    .sum::<u32>(),
+                results
+                    .iter()
+                    .map(|s| s.uavs.iter().map(|u| u.replans).sum::<u32>())
+                    .sum::<u32>(),
+                median(&mut syncs),
+                median(&mut times),
+                match *unflown.lock().expect("unflown") {
+                    0 => String::new(),
+                    n => format!("  ({n} not flown: planning failed)"),
+                }
+            );
+        }
+    }
+    Ok(())
+}
+
+/// A run the time limit ended while a UAV was holding (its cause names a hold).
+fn held_to_the_limit(s: &MissionSummary) -> bool {
+    let cause = serde_json::to_value(&s.cause).unwrap_or_default();
+    cause["kind"] == "time-limit" && has_hold(&cause)
+}
+
+fn has_hold(v: &serde_json::Value) -> bool {
+    match v {
+        serde_json::Value::Object(m) => m
+            .iter()
+            .any(|(k, x)| (k == "hold" && !x.is_null()) || has_hold(x)),
+        serde_json::Value::Array(a) => a.iter().any(has_hold),
+        _ => false,
+    }
+}
+
+/// Median (NaN for none).
+fn median(v: &mut [f64]) -> f64 {
+    if v.is_empty() {
+        return f64::NAN;
+    }
+    v.sort_by(f64::total_cmp);
+    let n = v.len();
+    if n % 2 == 1 {
+        v[n / 2]
+    } else {
+        0.5 * (v[n / 2 - 1] + v[n / 2])
+    }
+}

@@ -1,0 +1,263 @@
+//! Legs planned in time (`planner.kind = "sipp"`, issue 33): each leg's path and timing
+//! planned together from its planned departure against the movers ([`plan_in_time`]), each
+//! segment flown rest to rest with the septic law at the first plan's mean speed of that leg
+//! (the law and timing the planner checked), waits where the movers need them; and each
+//! receiver's departure chosen so that the plan brings it to its standoff when its giver's
+//! plan brings the payload to the handover point.
+
+use super::*;
+use crate::plan::{TimedPlan, TimedQuery, plan_in_time};
+use crate::spacetime::SpaceTime;
+use crate::trajectory::timing::stretch_septic_durations;
+
+/// Rounds of the receiver's departure search (each plans its first leg once more).
+const DEPARTURE_ROUNDS: usize = 6;
+
+/// A leg planned in time, with the departure it was planned from.
+pub(super) struct TimedLeg {
+    pub leg: LegTrajectory,
+    /// When the leg starts (world time, a whole tick for a receiver's first leg) [s].
+    pub depart_s: f64,
+}
+
+impl MissionPlanner {
+    /// The margin of the planner's clearance beyond the UAV's sphere [m].
+    pub(super) fn time_margin_m(&self) -> f64 {
+        (self.setup.planner.clearance_m - self.setup.uav_radius_m).max(0.0)
+    }
+
+    /// The first plan's legs planned in time (see the module): `base` is the plan in space,
+    /// whose legs' mean speeds the timed legs keep.
+    pub(super) fn time_legs(&self, base: MissionPlan) -> Result<MissionPlan, MissionError> {
+        let space = SpaceTime::new(&self.setup.world, self.time_margin_m()).without_statics();
+        let pause = self.setup.trajectory.pause_s;
+        let n = self.setup.uavs.len();
+        let mut legs: Vec<[LegTrajectory; 3]> = Vec::with_capacity(n);
+        let mut departures: Vec<[f64; 3]> = Vec::with_capacity(n);
+        for uav in 0..n {
+            let speed = |leg: Leg| {
+                let l = &base.legs[uav][leg.index()];
+                l.plan.length_m / l.duration_s().max(1e-9)
+            };
+            let plan = |leg: Leg, depart_s: f64, fold: bool| {
+                let id = LegId { uav, leg };
+                let (world, _, _) = self.leg_query(id);
+                let stream = TIMED_STREAM + 3 * uav as u64 + leg as u64;
+                self.leg_in_time(id, None, depart_s, speed(leg), &space, &world, fold, stream)
+                    .map_err(|message| self.planning_error(id, message))
+            };
+            let first = if uav == 0 {
+                plan(Leg::ToPickup, 0.0, false)?
+            } else {
+                let giver_arrival_s = departures[uav - 1][1] + legs[uav - 1][1].duration_s();
+                self.receiver_first_leg(
+                    giver_arrival_s,
+                    &base.legs[uav][0],
+                    &mut |d| plan(Leg::ToPickup, d, true),
+                )?
+            };
+            // A receiver takes the payload once its giver has put it down and left (relay)
+            // or met it (mid-air): its transport cannot start before.
+            let mut taken_s = first.depart_s + first.leg.duration_s();
+            if uav > 0 {
+                let giver_arrival_s = departures[uav - 1][1] + legs[uav - 1][1].duration_s();
+                let handover_s = match self.setup.handover.mode {
+                    HandoverMode::Relay => pause + 2.0 * self.dock_time_s(),
+                    HandoverMode::MidAir => 0.0,
+                };
+                taken_s = taken_s.max(giver_arrival_s + handover_s);
+            }
+            let transport = plan(Leg::Transport, taken_s + pause, false)?;
+            let back = plan(
+                Leg::Return,
+                transport.depart_s + transport.leg.duration_s() + pause,
+                false,
+            )?;
+            departures.push([first.depart_s, transport.depart_s, back.depart_s]);
+            legs.push([first.leg, transport.leg, back.leg]);
+        }
+        let route_starts_s = departures
+            .iter()
+            .map(|d| d.map(|s| s - d[0]))
+            .collect();
+        Ok(MissionPlan {
+            legs,
+            route_starts_s,
+            meeting_points_ned: base.meeting_points_ned,
+            departures_s: Some(departures),
+        })
+    }
+
+    /// Leg `id` planned in time from `depart_s` at `speed_m_s` mean, exactly as
+    /// [`MissionPlanner::finish`] plans it for a departure (a receiver's first leg: one round
+    /// of its departure search): for benchmarks, which time each call.
+    pub fn plan_leg_in_time(
+        &self,
+        id: LegId,
+        depart_s: f64,
+        speed_m_s: f64,
+    ) -> Result<LegTrajectory, MissionError> {
+        let space = SpaceTime::new(&self.setup.world, self.time_margin_m()).without_statics();
+        let (world, _, _) = self.leg_query(id);
+        let fold = id.leg == Leg::ToPickup && id.uav > 0;
+        let stream = TIMED_STREAM + 3 * id.uav as u64 + id.leg as u64;
+        self.leg_in_time(id, None, depart_s, speed_m_s, &space, &world, fold, stream)
+            .map(|timed| timed.leg)
+            .map_err(|message| self.planning_error(id, message))
+    }
+
+    /// A receiver's first leg, departing so that it reaches its standoff (relay: where its
+    /// move in starts; mid-air: its meeting point) when its giver reaches the handover point: from the space plan's guess, each
+    /// round moves the departure by how early or late the last timed plan arrived, to a whole
+    /// tick, until it is within a tick or stops moving; the last plan is kept (a departure
+    /// before 0 is 0: the receiver then arrives late).
+    fn receiver_first_leg(
+        &self,
+        giver_arrival_s: f64,
+        space_leg: &LegTrajectory,
+        plan: &mut dyn FnMut(f64) -> Result<TimedLeg, MissionError>,
+    ) -> Result<TimedLeg, MissionError> {
+        let tick = self.setup.lockstep_s;
+        let on_tick = |t: f64| (t.max(0.0) / tick - 1e-9).ceil() * tick;
+        // Where the coordinator's arrive-together rule has it be when the giver arrives:
+        // relay, at its standoff (the move in waits for the giver to leave); mid-air, at its
+        // meeting point.
+        let reach_s = |l: &LegTrajectory| match self.setup.handover.mode {
+            HandoverMode::Relay => l.final_approach_start_s(),
+            HandoverMode::MidAir => l.duration_s(),
+        };
+        let mut depart = on_tick(giver_arrival_s - reach_s(space_leg));
+        let mut leg = plan(depart)?;
+        for _ in 1..DEPARTURE_ROUNDS {
+            let late_s = leg.depart_s + reach_s(&leg.leg) - giver_arrival_s;
+            let next = on_tick(depart - late_s);
+            if late_s.abs() <= tick || next == depart {
+                break;
+            }
+            depart = next;
+            leg = plan(depart)?;
+        }
+        Ok(leg)
+    }
+
+    /// Plans leg `id` in time from `depart_s`: from where a replanning UAV stands (`from`)
+    /// or from the leg's start with its fixed prefix (a carrier's climb off its platform, a
+    /// relay giver's move out), around `world`'s statics and `space`'s movers and UAVs, each
+    /// segment septic rest to rest at `speed_m_s` mean (stretched to the limits); a
+    /// receiver's move in after it (relay: [`MissionPlanner::dock_time_s`]). The whole leg is
+    /// checked in `space` from its departure once more. `fold_start_wait`: a wait at the
+    /// first point becomes a later departure (on a whole tick; the rest stays a hold), so a
+    /// receiver waits parked on its pad. `stream`: the random stream of the roadmap.
+    #[allow(clippy::too_many_arguments)]
+    pub(super) fn leg_in_time(
+        &self,
+        id: LegId,
+        from: Option<DVec3>,
+        depart_s: f64,
+        speed_m_s: f64,
+        space: &SpaceTime<'_>,
+        world: &World,
+        fold_start_wait: bool,
+        stream: u64,
+    ) -> Result<TimedLeg, String> {
+        let (leg_start, goal) = self.endpoints(id);
+        let (head, start) = match from {
+            Some(p) => (Vec::new(), p),
+            None => (self.fixed_prefix(id), leg_start),
+        };
+        let limits = self.setup.trajectory.limits();
+        let speed = speed_m_s.max(0.1);
+        let segment_time = |a: DVec3, b: DVec3| {
+            stretch_septic_durations(&[a, b], &[a.distance(b) / speed], &limits)[0]
+        };
+        let mut rng = ChaCha8Rng::seed_from_u64(self.setup.seed);
+        rng.set_stream(stream);
+        let query = TimedQuery {
+            head_ned: &head,
+            start_ned: start,
+            goal_ned: goal,
+            depart_s,
+            radius_m: self.setup.uav_radius_m,
+            segment_time: &segment_time,
+        };
+        let mut timed: TimedPlan = plan_in_time(&self.setup.planner, world, space, &query, &mut rng)
+            .map_err(|e| leg::plan_message(&e, &self.setup.planner))?;
+        if fold_start_wait && let Some(w) = timed.waits_s.first_mut() {
+            let tick = self.setup.lockstep_s;
+            let later = ((timed.depart_s + *w) / tick + 1e-9).floor() * tick;
+            if later > timed.depart_s {
+                *w -= later - timed.depart_s;
+                *w = w.max(0.0);
+                timed.depart_s = later;
+            }
+        }
+        let mut trajectory = timed.trajectory(0.0).map_err(|e| e.to_string())?;
+        let mut waypoints_ned = timed.waypoints_ned.clone();
+        let mut length_m = timed.length_m();
+        if id.leg == Leg::ToPickup
+            && id.uav > 0
+            && let Some(w) = self.standoffs_ned[id.uav - 1]
+        {
+            let m = self.meeting_points_ned[id.uav - 1];
+            let move_in_s = match self.setup.handover.mode {
+                HandoverMode::Relay => self.dock_time_s(),
+                HandoverMode::MidAir => segment_time(w, m),
+            };
+            trajectory
+                .append(Trajectory::septic(&[w, m], &[move_in_s], 0.0).map_err(|e| e.to_string())?)
+                .map_err(|e| e.to_string())?;
+            waypoints_ned.push(m);
+            length_m += w.distance(m);
+        }
+        if let Some(c) =
+            space.trajectory_conflict(&trajectory, timed.depart_s, self.setup.uav_radius_m)
+        {
+            return Err(format!(
+                "the leg's planned timing meets {:?} at {:.2} s",
+                c.with, c.time_s
+            ));
+        }
+        Ok(TimedLeg {
+            depart_s: timed.depart_s,
+            leg: LegTrajectory {
+                plan: LegPlan {
+                    id,
+                    length_m,
+                    iterations: timed.iterations,
+                    nodes: timed.nodes,
+                    tree_edges: timed.tree_edges,
+                    waypoints_ned,
+                },
+                trajectory,
+            },
+        })
+    }
+
+    /// The points a leg flies before its planned path: a carrier's grip point below its lift
+    /// point, a relay giver's drop point before its exit.
+    fn fixed_prefix(&self, id: LegId) -> Vec<DVec3> {
+        if self.lift_point(id).is_some() {
+            vec![self.grip_point(id)]
+        } else if id.leg == Leg::Return && self.exit_of(id.uav).is_some() {
+            vec![self.setup.drop_of(id.uav)]
+        } else {
+            Vec::new()
+        }
+    }
+
+    fn planning_error(&self, id: LegId, message: String) -> MissionError {
+        MissionError::Planning {
+            uav: self.setup.uavs[id.uav].name.clone(),
+            leg: id.leg.index(),
+            message,
+        }
+    }
+}
+
+/// First random stream of legs planned in time (space plans use 1000 + 3·uav + leg, replans
+/// 100000 + …).
+const TIMED_STREAM: u64 = 200_000;
+
+#[cfg(test)]
+#[path = "timed_tests.rs"]
+mod tests;
