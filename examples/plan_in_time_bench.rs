@@ -2,7 +2,7 @@
 //! and what the missions planned in time do over many seeds.
 //!
 //! ```text
-//! cargo run --release --example plan_in_time_bench [-- [--plan-seeds S] [--fly-seeds N]]
+//! cargo run --release --example plan_in_time_bench [-- [--plan-seeds S] [--fly-seeds N] [--first-seed F]]
 //! ```
 //!
 //! *Planning* (`--plan-seeds S`, default 5): every bundled scenario with `planner.kind =
@@ -13,7 +13,7 @@
 //! leg is planned up to 6 times by the departure search in the mission's plan; this times one.
 //!
 //! *Flying* (`--fly-seeds N`, default 0: off): moving-obstacle and mover-parks on seeds
-//! 1..=N through the plain loop, each as bundled (space planner) and with `planner.kind =
+//! F..F+N−1 (`--first-seed F`, default 1) through the plain loop, each as bundled (space planner) and with `planner.kind =
 //! "sipp"`: runs completed, runs with a contact, runs ended by the time limit while a UAV held,
 //! holds and replans over all runs, median sync time (first handover) and median mission
 //! time.
@@ -28,6 +28,7 @@ fn main() -> anyhow::Result<()> {
     // Assembly.
     let mut plan_seeds: u64 = 5;
     let mut fly_seeds: u64 = 0;
+    let mut first_seed: u64 = 1;
     let mut args = std::env::args().skip(1);
     while let Some(a) = args.next() {
         let mut number = || -> anyhow::Result<u64> {
@@ -39,6 +40,7 @@ fn main() -> anyhow::Result<()> {
         match a.as_str() {
             "--plan-seeds" => plan_seeds = number()?,
             "--fly-seeds" => fly_seeds = number()?,
+            "--first-seed" => first_seed = number()?,
             other => anyhow::bail!("unknown argument {other}"),
         }
     }
@@ -114,7 +116,8 @@ fn main() -> anyhow::Result<()> {
 
     // Simulation: flying.
     if fly_seeds > 0 {
-        println!("\nflying, seeds 1..={fly_seeds}, plain loop");
+        let last_seed = first_seed + fly_seeds - 1;
+        println!("\nflying, seeds {first_seed}..={last_seed}, plain loop");
         println!(
             "{:<28} {:>5} {:>9} {:>8} {:>14} {:>6} {:>7} {:>11} {:>11}",
             "scenario",
@@ -138,7 +141,7 @@ fn main() -> anyhow::Result<()> {
             let overrides: Vec<(&str, &str)> =
                 kind.map(|k| ("planner.kind", k)).into_iter().collect();
             let base = skyrelay::scenario::load_with_overrides(&path, &overrides)?;
-            let tasks: Mutex<Vec<u64>> = Mutex::new((1..=fly_seeds).rev().collect());
+            let tasks: Mutex<Vec<u64>> = Mutex::new((first_seed..=last_seed).rev().collect());
             let results: Mutex<Vec<MissionSummary>> = Mutex::new(Vec::new());
             let unflown = Mutex::new(0_usize);
             std::thread::scope(|s| {

@@ -158,6 +158,7 @@ golden! {
     mid_air => "mid-air",
     mover_parks => "mover-parks",
     moving_obstacle => "moving-obstacle",
+    moving_obstacle_in_time => "moving-obstacle-in-time",
     paper_delta3 => "paper-delta3",
     paper_test1 => "paper-test1",
     paper_test2 => "paper-test2",

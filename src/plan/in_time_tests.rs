@@ -188,7 +188,10 @@ fn a_mover_parked_on_the_goal_is_an_error_not_a_plan() {
         yaw_rad: 0.0,
     };
     let world = World::new(Bounds::default(), Vec::new(), vec![mover]).expect("world");
-    let e = plan_crossing(&world, 1).expect_err("the goal is never free");
+    let e = match plan_crossing(&world, 1) {
+        Ok(p) => panic!("planned into an occupied goal: {:?}", p.waypoints_ned),
+        Err(e) => e,
+    };
     assert!(matches!(e, PlanError::NoPathInTime { .. }), "{e}");
     assert!(e.to_string().contains("planner.max_iterations"), "{e}");
 }
