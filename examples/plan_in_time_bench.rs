@@ -2,7 +2,7 @@
 //! and what the missions planned in time do over many seeds.
 //!
 //! ```text
-//! cargo run --release --example plan_in_time_bench [-- [--plan-seeds S] [--fly-seeds N] [--first-seed F]]
+//! cargo run --release --example plan_in_time_bench [-- [--plan-seeds S] [--fly-seeds N] [--first-seed F] [--sipp-only]]
 //! ```
 //!
 //! *Planning* (`--plan-seeds S`, default 5): every bundled scenario with `planner.kind =
@@ -16,7 +16,7 @@
 //! F..F+N−1 (`--first-seed F`, default 1) through the plain loop, each as bundled (space planner) and with `planner.kind =
 //! "sipp"`: runs completed, runs with a contact, runs ended by the time limit while a UAV held,
 //! holds and replans over all runs, median sync time (first handover) and median mission
-//! time.
+//! time. `--sipp-only` flies the two planned in time only.
 
 use std::path::PathBuf;
 use std::sync::Mutex;
@@ -29,6 +29,7 @@ fn main() -> anyhow::Result<()> {
     let mut plan_seeds: u64 = 5;
     let mut fly_seeds: u64 = 0;
     let mut first_seed: u64 = 1;
+    let mut sipp_only = false;
     let mut args = std::env::args().skip(1);
     while let Some(a) = args.next() {
         let mut number = || -> anyhow::Result<u64> {
@@ -41,6 +42,7 @@ fn main() -> anyhow::Result<()> {
             "--plan-seeds" => plan_seeds = number()?,
             "--fly-seeds" => fly_seeds = number()?,
             "--first-seed" => first_seed = number()?,
+            "--sipp-only" => sipp_only = true,
             other => anyhow::bail!("unknown argument {other}"),
         }
     }
@@ -137,6 +139,10 @@ fn main() -> anyhow::Result<()> {
             ("mover-parks", None),
             ("mover-parks", Some("sipp")),
         ] {
+            let sipp = kind.is_some() || file.ends_with("in-time");
+            if sipp_only && !sipp {
+                continue;
+            }
             let path = dir.join(format!("{file}.toml"));
             let overrides: Vec<(&str, &str)> =
                 kind.map(|k| ("planner.kind", k)).into_iter().collect();

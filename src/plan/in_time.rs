@@ -108,6 +108,10 @@ pub(crate) fn roadmap_plan(
     rng: &mut ChaCha8Rng,
 ) -> Result<RawPlan, PlanError> {
     let seed = rrt_connect::plan(problem, rng)?;
+    if seed.path.len() <= 2 {
+        // The straight line is free: nothing in space is shorter.
+        return Ok(seed);
+    }
     let (mut map, layout) = Roadmap::build(
         problem,
         &[],
