@@ -15,8 +15,8 @@
 //! *Flying* (`--fly-seeds N`, default 0: off): moving-obstacle and mover-parks on seeds
 //! F..F+N−1 (`--first-seed F`, default 1) through the plain loop, each as bundled (space planner) and with `planner.kind =
 //! "sipp"`: runs completed, runs with a contact, runs ended by the time limit while a UAV held,
-//! holds and replans over all runs, median sync time (first handover) and median mission
-//! time. `--sipp-only` flies the two planned in time only.
+//! holds and replans over all runs, the sync time of the first handover (median, 90th
+//! percentile by nearest rank, largest) and the median mission time. `--sipp-only` flies the two planned in time only.
 
 use std::path::PathBuf;
 use std::sync::Mutex;
@@ -78,15 +78,14 @@ fn main() -> anyhow::Result<()> {
                     .into_iter()
                     .map(|id| planner.plan_leg(id))
                     .collect::<Result<_, _>>()?;
-                let in_space = planner.finish_in_space(plans.clone())?;
+                let speeds = planner.route_split_speeds_m_s(&plans)?;
                 let Ok(timed) = planner.finish(plans) else {
                     failed += 1;
                     continue;
                 };
                 let departures = planner.planned_departures_s(&timed);
                 for id in planner.legs() {
-                    let space_leg = &in_space.legs[id.uav][id.leg.index()];
-                    let speed = space_leg.plan.length_m / space_leg.duration_s();
+                    let speed = speeds[id.uav][id.leg.index()];
                     let depart = departures[id.uav][id.leg.index()];
                     let t0 = Instant::now();
                     let leg = planner.plan_leg_in_time(id, depart, speed);
@@ -121,7 +120,7 @@ fn main() -> anyhow::Result<()> {
         let last_seed = first_seed + fly_seeds - 1;
         println!("\nflying, seeds {first_seed}..={last_seed}, plain loop");
         println!(
-            "{:<28} {:>5} {:>9} {:>8} {:>14} {:>6} {:>7} {:>11} {:>11}",
+            "{:<28} {:>5} {:>9} {:>8} {:>14} {:>6} {:>7} {:>11} {:>11} {:>11} {:>11}",
             "scenario",
             "runs",
             "completed",
@@ -130,6 +129,8 @@ fn main() -> anyhow::Result<()> {
             "holds",
             "replans",
             "median sync",
+            "p90 sync",
+            "max sync",
             "median time"
         );
         let jobs = std::thread::available_parallelism().map_or(1, |n| n.get());
@@ -153,10 +154,10 @@ fn main() -> anyhow::Result<()> {
             std::thread::scope(|s| {
                 for _ in 0..jobs {
                     s.spawn(|| {
-                        while let Some(seed) = {
-                            let next = tasks.lock().expect("tasks").pop();
-                            next
-                        } {
+                        loop {
+                            let Some(seed) = tasks.lock().expect("tasks").pop() else {
+                                return;
+                            };
                             let mut sc = base.clone();
                             sc.seed = seed;
                             match run_plain(&sc) {
@@ -175,14 +176,15 @@ fn main() -> anyhow::Result<()> {
                 Some(k) => format!("{} ({k})", base.name),
                 None => base.name.clone(),
             };
-            let count = |f: &dyn Fn(&MissionSummary) -> bool| results.iter().filter(|s| f(s)).count();
+            let count =
+                |f: &dyn Fn(&MissionSummary) -> bool| results.iter().filter(|s| f(s)).count();
             let mut syncs: Vec<f64> = results
                 .iter()
                 .filter_map(|s| s.handovers.first().and_then(|h| h.sync_time_s))
                 .collect();
             let mut times: Vec<f64> = results.iter().map(|s| s.sim_time_s).collect();
             println!(
-                "{:<28} {:>5} {:>9} {:>8} {:>14} {:>6} {:>7} {:>9.2} s {:>9.2} s{}",
+                "{:<28} {:>5} {:>9} {:>8} {:>14} {:>6} {:>7} {:>9.2} s {:>9.2} s {:>9.2} s {:>9.2} s{}",
                 label,
                 results.len(),
                 count(&|s| s.outcome == OutcomeKind::Completed),
@@ -197,6 +199,8 @@ fn main() -> anyhow::Result<()> {
                     .map(|s| s.uavs.iter().map(|u| u.replans).sum::<u32>())
                     .sum::<u32>(),
                 median(&mut syncs),
+                quantile(&syncs, 0.9),
+                syncs.last().copied().unwrap_or(f64::NAN),
                 median(&mut times),
                 match *unflown.lock().expect("unflown") {
                     0 => String::new(),
@@ -224,7 +228,16 @@ fn has_hold(v: &serde_json::Value) -> bool {
     }
 }
 
-/// Median (NaN for none).
+/// The `q` quantile of sorted `v` (nearest rank; NaN for none).
+fn quantile(v: &[f64], q: f64) -> f64 {
+    if v.is_empty() {
+        return f64::NAN;
+    }
+    let rank = ((q * v.len() as f64).ceil() as usize).clamp(1, v.len());
+    v[rank - 1]
+}
+
+/// Median (NaN for none); sorts `v`.
 fn median(v: &mut [f64]) -> f64 {
     if v.is_empty() {
         return f64::NAN;

@@ -120,8 +120,14 @@ pub(crate) fn roadmap_plan(
         problem.config.roadmap_nodes,
         rng,
     );
-    let found = sipp::search(problem, &mut map, layout, None, problem.config.max_iterations)
-        .map_err(|iterations| PlanError::NoPath { iterations })?;
+    let found = sipp::search(
+        problem,
+        &mut map,
+        layout,
+        None,
+        problem.config.max_iterations,
+    )
+    .map_err(|iterations| PlanError::NoPath { iterations })?;
     Ok(RawPlan {
         path: found.path,
         iterations: seed.iterations + map.draws,
@@ -158,8 +164,14 @@ pub fn plan_in_time(
     if head.last() == Some(&query.start_ned) {
         head.pop();
     }
-    let (mut map, layout) =
-        Roadmap::build(&problem, &head, &tail, &seed.path, config.roadmap_nodes, rng);
+    let (mut map, layout) = Roadmap::build(
+        &problem,
+        &head,
+        &tail,
+        &seed.path,
+        config.roadmap_nodes,
+        rng,
+    );
     let timing = Timing {
         space,
         depart_s: query.depart_s,
@@ -186,10 +198,12 @@ pub fn plan_in_time(
         tree_edges: map.edge_lines(),
     };
     // The whole timed trajectory, as flown, once more: never a plan whose timing conflicts.
-    let trajectory = plan.trajectory(query.depart_s).map_err(|e| PlanError::TimedConflict {
-        time_s: query.depart_s,
-        with: format!("no trajectory ({e})"),
-    })?;
+    let trajectory = plan
+        .trajectory(query.depart_s)
+        .map_err(|e| PlanError::TimedConflict {
+            time_s: query.depart_s,
+            with: format!("no trajectory ({e})"),
+        })?;
     if let Some(c) = space.trajectory_conflict(&trajectory, query.depart_s, query.radius_m) {
         return Err(PlanError::TimedConflict {
             time_s: c.time_s,

@@ -123,8 +123,7 @@ fn flying_the_crossed_leg_at_once_meets_the_mover() {
 }
 
 #[test]
-fn a_leg_crossed_by_a_mover_is_free_at_every_physics_step_and_no_later_than_waiting_then_going()
-{
+fn a_leg_crossed_by_a_mover_is_free_at_every_physics_step_and_no_later_than_waiting_then_going() {
     let world = crossing_world();
     let plan = plan_crossing(&world, 7).expect("plans in time");
     let trajectory = plan.trajectory(0.0).expect("trajectory");

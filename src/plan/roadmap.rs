@@ -143,10 +143,7 @@ impl Roadmap {
                 map.out[b as usize].push((a, e));
             }
         }
-        (
-            map,
-            Layout { approach, target },
-        )
+        (map, Layout { approach, target })
     }
 
     fn add_directed(&mut self, a: u32, b: u32, known: Option<bool>) {

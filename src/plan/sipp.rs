@@ -264,9 +264,9 @@ pub(crate) fn search(
         let v = s.vertex as usize;
         let p = map.points[v];
         // Dominated: an earlier arrival here could have waited until this one.
-        let dominated = expanded[v].iter().any(|&t| {
-            t <= s.arrive_s && timing.is_none_or(|tm| tm.stand_free(p, t, s.arrive_s))
-        });
+        let dominated = expanded[v]
+            .iter()
+            .any(|&t| t <= s.arrive_s && timing.is_none_or(|tm| tm.stand_free(p, t, s.arrive_s)));
         if dominated {
             continue;
         }
@@ -325,7 +325,10 @@ fn reconstruct(map: &Roadmap, states: &[State], last: u32, expansions: usize) ->
         i = states[i as usize].parent;
     }
     chain.reverse();
-    let path = chain.iter().map(|s| map.points[s.vertex as usize]).collect();
+    let path = chain
+        .iter()
+        .map(|s| map.points[s.vertex as usize])
+        .collect();
     let waits_s = chain.iter().skip(1).map(|s| s.wait_s).collect();
     let durations_s = chain.iter().skip(1).map(|s| s.flight_s).collect();
     Found {

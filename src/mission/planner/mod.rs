@@ -468,14 +468,14 @@ impl MissionPlanner {
 
     /// Times the planned legs (the report's route time split, pauses at take and put) and
     /// builds their trajectories. `plans` may come in any order. With a planner that plans
-    /// in time (`planner.kind = "sipp"`), each leg is then planned once more, in time, from
-    /// its planned departure at the mean speed the route's split gave it (`timed.rs`).
+    /// in time (`planner.kind = "sipp"`), each leg is instead planned once more, in time, from
+    /// its planned departure at the mean speed the route's split gives it (`timed.rs`).
     pub fn finish(&self, plans: Vec<LegPlan>) -> Result<MissionPlan, MissionError> {
-        let in_space = self.finish_in_space(plans)?;
         if self.setup.planner.kind.plans_in_time() {
-            self.time_legs(in_space)
+            let speeds = self.route_split_speeds_m_s(&plans)?;
+            self.time_legs(&speeds)
         } else {
-            Ok(in_space)
+            self.finish_in_space(plans)
         }
     }
 

@@ -26,19 +26,64 @@ impl MissionPlanner {
         (self.setup.planner.clearance_m - self.setup.uav_radius_m).max(0.0)
     }
 
-    /// The first plan's legs planned in time (see the module): `base` is the plan in space,
-    /// whose legs' mean speeds the timed legs keep.
-    pub(super) fn time_legs(&self, base: MissionPlan) -> Result<MissionPlan, MissionError> {
+    /// The mean speed [m/s] the route split gives each leg of `plans` (`[uav][leg]`, any
+    /// order in): the leg's length over its share of `trajectory.total_time_s` less the
+    /// pauses, split as configured over the UAV's whole route (no trajectory is built, so no
+    /// law's stretch to the limits is in it).
+    pub fn route_split_speeds_m_s(&self, plans: &[LegPlan]) -> Result<Vec<[f64; 3]>, MissionError> {
+        let cfg = &self.setup.trajectory;
+        let motion_s = cfg.total_time_s - 2.0 * cfg.pause_s;
+        let mut out = Vec::with_capacity(self.setup.uavs.len());
+        for uav in 0..self.setup.uavs.len() {
+            let leg_of = |leg: Leg| {
+                plans
+                    .iter()
+                    .find(|p| p.id == LegId { uav, leg })
+                    .ok_or_else(|| MissionError::InvalidConfig {
+                        field: "planning",
+                        problem: format!("no plan for leg {} of UAV {uav}", leg.index()),
+                    })
+            };
+            let legs = [
+                leg_of(Leg::ToPickup)?,
+                leg_of(Leg::Transport)?,
+                leg_of(Leg::Return)?,
+            ];
+            let mut route: Vec<DVec3> = Vec::new();
+            for l in &legs {
+                let skip = usize::from(!route.is_empty());
+                route.extend(l.waypoints_ned.iter().skip(skip));
+            }
+            let shares = split_durations(&route, motion_s, cfg.split).map_err(|e| {
+                MissionError::Trajectory {
+                    uav: self.setup.uavs[uav].name.clone(),
+                    leg: 0,
+                    message: e.to_string(),
+                }
+            })?;
+            let mut first = 0;
+            let mut speeds = [0.0; 3];
+            for (i, l) in legs.iter().enumerate() {
+                let n = l.waypoints_ned.len().saturating_sub(1);
+                let leg_s: f64 = shares[first..first + n].iter().sum();
+                first += n;
+                speeds[i] = l.length_m / leg_s.max(1e-9);
+            }
+            out.push(speeds);
+        }
+        Ok(out)
+    }
+
+    /// The first plan's legs planned in time (see the module), each at the mean speed
+    /// `speeds_m_s[uav][leg]` ([`MissionPlanner::route_split_speeds_m_s`]).
+    pub(super) fn time_legs(&self, speeds_m_s: &[[f64; 3]]) -> Result<MissionPlan, MissionError> {
         let space = SpaceTime::new(&self.setup.world, self.time_margin_m()).without_statics();
         let pause = self.setup.trajectory.pause_s;
         let n = self.setup.uavs.len();
         let mut legs: Vec<[LegTrajectory; 3]> = Vec::with_capacity(n);
         let mut departures: Vec<[f64; 3]> = Vec::with_capacity(n);
         for uav in 0..n {
-            let speed = |leg: Leg| {
-                let l = &base.legs[uav][leg.index()];
-                l.plan.length_m / l.duration_s().max(1e-9)
-            };
+            let speed = |leg: Leg| speeds_m_s[uav][leg.index()];
             let plan = |leg: Leg, depart_s: f64, fold: bool| {
                 let id = LegId { uav, leg };
                 let (world, _, _) = self.leg_query(id);
@@ -50,11 +95,7 @@ impl MissionPlanner {
                 plan(Leg::ToPickup, 0.0, false)?
             } else {
                 let giver_arrival_s = departures[uav - 1][1] + legs[uav - 1][1].duration_s();
-                self.receiver_first_leg(
-                    giver_arrival_s,
-                    &base.legs[uav][0],
-                    &mut |d| plan(Leg::ToPickup, d, true),
-                )?
+                self.receiver_first_leg(giver_arrival_s, &mut |d| plan(Leg::ToPickup, d, true))?
             };
             // A receiver takes the payload once its giver has put it down and left (relay)
             // or met it (mid-air): its transport cannot start before.
@@ -76,14 +117,11 @@ impl MissionPlanner {
             departures.push([first.depart_s, transport.depart_s, back.depart_s]);
             legs.push([first.leg, transport.leg, back.leg]);
         }
-        let route_starts_s = departures
-            .iter()
-            .map(|d| d.map(|s| s - d[0]))
-            .collect();
+        let route_starts_s = departures.iter().map(|d| d.map(|s| s - d[0])).collect();
         Ok(MissionPlan {
             legs,
             route_starts_s,
-            meeting_points_ned: base.meeting_points_ned,
+            meeting_points_ned: self.meeting_points_ned.clone(),
             departures_s: Some(departures),
         })
     }
@@ -107,14 +145,14 @@ impl MissionPlanner {
     }
 
     /// A receiver's first leg, departing so that it reaches its standoff (relay: where its
-    /// move in starts; mid-air: its meeting point) when its giver reaches the handover point: from the space plan's guess, each
+    /// move in starts; mid-air: its meeting point) when its giver reaches the handover point:
+    /// from the giver's arrival, each
     /// round moves the departure by how early or late the last timed plan arrived, to a whole
     /// tick, until it is within a tick or stops moving; the last plan is kept (a departure
     /// before 0 is 0: the receiver then arrives late).
     fn receiver_first_leg(
         &self,
         giver_arrival_s: f64,
-        space_leg: &LegTrajectory,
         plan: &mut dyn FnMut(f64) -> Result<TimedLeg, MissionError>,
     ) -> Result<TimedLeg, MissionError> {
         let tick = self.setup.lockstep_s;
@@ -126,7 +164,9 @@ impl MissionPlanner {
             HandoverMode::Relay => l.final_approach_start_s(),
             HandoverMode::MidAir => l.duration_s(),
         };
-        let mut depart = on_tick(giver_arrival_s - reach_s(space_leg));
+        // The first guess: leave when the giver arrives; the next round corrects by the timed
+        // plan's own lateness, and so on.
+        let mut depart = on_tick(giver_arrival_s);
         let mut leg = plan(depart)?;
         for _ in 1..DEPARTURE_ROUNDS {
             let late_s = leg.depart_s + reach_s(&leg.leg) - giver_arrival_s;
@@ -180,8 +220,9 @@ impl MissionPlanner {
             radius_m: self.setup.uav_radius_m,
             segment_time: &segment_time,
         };
-        let mut timed: TimedPlan = plan_in_time(&self.setup.planner, world, space, &query, &mut rng)
-            .map_err(|e| leg::plan_message(&e, &self.setup.planner))?;
+        let mut timed: TimedPlan =
+            plan_in_time(&self.setup.planner, world, space, &query, &mut rng)
+                .map_err(|e| leg::plan_message(&e, &self.setup.planner))?;
         if fold_start_wait && let Some(w) = timed.waits_s.first_mut() {
             let tick = self.setup.lockstep_s;
             let later = ((timed.depart_s + *w) / tick + 1e-9).floor() * tick;
