@@ -377,6 +377,7 @@ mod scenarios {
         ("delay-500ms.toml", OutcomeKind::Completed),
         ("three-uav.toml", OutcomeKind::Completed),
         ("moving-obstacle.toml", OutcomeKind::Completed),
+        ("moving-obstacle-in-time.toml", OutcomeKind::Completed),
         ("mover-parks.toml", OutcomeKind::Completed),
         ("relay.toml", OutcomeKind::Completed),
     ];
