@@ -583,4 +583,6 @@ fn feedback_linearization_with(
 }
 
 #[cfg(test)]
+mod mpc_clarabel_tests;
+#[cfg(test)]
 mod tests;

@@ -570,4 +570,6 @@ fn plan_with_stop(
 }
 
 #[cfg(test)]
+mod route_law_tests;
+#[cfg(test)]
 mod tests;

@@ -33,7 +33,7 @@ mod clarabel_qp;
 mod model;
 pub(crate) mod solver;
 #[cfg(test)]
-mod tests;
+pub(crate) mod tests;
 
 use glam::DVec3;
 use serde::{Deserialize, Serialize};
