@@ -83,8 +83,12 @@ fn under_drawn_faults_no_mpc_command_leaves_the_limits_and_no_figure_is_nan() {
                 "run {i} {}",
                 u.id
             );
+            // Every UAV of a completed run, and the first carrier of any run, flew on the
+            // MPC; a later UAV of a run that ended before its departure (run 34: uav1 touches
+            // block 8 under a 22 % thrust loss and drops the payload at 106 s) solved nothing.
+            let flew = s.outcome == OutcomeKind::Completed || u.id == "uav1";
             assert!(
-                f.solves > 1000 && f.fallbacks <= f.solves,
+                (!flew || f.solves > 1000) && f.fallbacks <= f.solves,
                 "run {i} {}: {f:?}",
                 u.id
             );
