@@ -21,11 +21,8 @@ fn reordered(setup: &MissionSetup, place: &[usize]) -> MissionSetup {
 
 /// The per-UAV lists of a reordered run's summary put back in the first run's order.
 fn in_first_order(mut v: Value, place: &[usize]) -> Value {
-    let back = |list: &Value| -> Value {
-        let a = list.as_array().expect("a list");
-        Value::Array(place.iter().map(|&p| a[p].clone()).collect())
-    };
-    v["uavs"] = back(&v["uavs"]);
+    let uavs = v["uavs"].as_array().expect("a list");
+    v["uavs"] = Value::Array(place.iter().map(|&p| uavs[p].clone()).collect());
     v
 }
 
