@@ -42,6 +42,7 @@ pub mod physics;
 pub mod plan;
 pub mod scenario;
 pub mod spacetime;
+mod sparse;
 pub mod team;
 pub mod trajectory;
 pub mod world;

@@ -19,6 +19,8 @@
 //! Deterministic: a fixed iteration cap (`max_iter`), no time limit.
 
 use clarabel::algebra::CscMatrix;
+
+use crate::sparse::csc;
 use clarabel::solver::{
     DefaultSettings, DefaultSettingsBuilder, DefaultSolver, IPSolver, SolverStatus,
     SupportedConeT::{SecondOrderConeT, ZeroConeT},
@@ -240,23 +242,4 @@ fn settings() -> DefaultSettings<f64> {
 
 fn diagonal(n: usize, value: f64) -> CscMatrix<f64> {
     CscMatrix::new(n, n, (0..=n).collect(), (0..n).collect(), vec![value; n])
-}
-
-/// A CSC matrix from (row, column, value) triplets (sorted here by column, then row).
-fn csc(rows: usize, cols: usize, triplets: &mut [(usize, usize, f64)]) -> CscMatrix<f64> {
-    triplets.sort_by_key(|t| (t.1, t.0));
-    let mut colptr = vec![0; cols + 1];
-    for &(_, c, _) in triplets.iter() {
-        colptr[c + 1] += 1;
-    }
-    for c in 0..cols {
-        colptr[c + 1] += colptr[c];
-    }
-    CscMatrix::new(
-        rows,
-        cols,
-        colptr,
-        triplets.iter().map(|t| t.0).collect(),
-        triplets.iter().map(|t| t.2).collect(),
-    )
 }

@@ -12,7 +12,7 @@
 //! the disturbance, the thrust at the estimated mass, the boxes), so the solver is set up
 //! once and updated, as an embedded user would; an interior-point solver has no warm start.
 
-use clarabel::algebra::CscMatrix;
+use crate::sparse::csc;
 use clarabel::solver::{
     DefaultSettingsBuilder, DefaultSolver, IPSolver, SolverStatus,
     SupportedConeT::{NonnegativeConeT, SecondOrderConeT, ZeroConeT},
@@ -240,23 +240,4 @@ impl ClarabelQp {
             status => Err(format!("{status:?}")),
         }
     }
-}
-
-/// A CSC matrix from (row, column, value) triplets (sorted here by column, then row).
-fn csc(rows: usize, cols: usize, triplets: &mut [(usize, usize, f64)]) -> CscMatrix<f64> {
-    triplets.sort_by_key(|t| (t.1, t.0));
-    let mut colptr = vec![0; cols + 1];
-    for &(_, c, _) in triplets.iter() {
-        colptr[c + 1] += 1;
-    }
-    for c in 0..cols {
-        colptr[c + 1] += colptr[c];
-    }
-    CscMatrix::new(
-        rows,
-        cols,
-        colptr,
-        triplets.iter().map(|t| t.0).collect(),
-        triplets.iter().map(|t| t.2).collect(),
-    )
 }
