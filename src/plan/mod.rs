@@ -34,7 +34,7 @@ use serde::{Deserialize, Serialize};
 use thiserror::Error;
 
 use crate::frames::DOWN;
-use crate::world::World;
+use crate::world::{BlockerMemory, World};
 
 pub use in_time::{TimedPlan, TimedQuery, plan_in_time};
 pub use shortcut::shortcut_path;
@@ -469,6 +469,17 @@ impl<'a> Problem<'a> {
         }
     }
 
+    /// [`Problem::edge_free`], the exact check asking `memory`'s obstacles first (the same
+    /// answer: [`World::is_segment_free_remembering`]).
+    pub fn edge_free_remembering(&self, a: DVec3, b: DVec3, memory: &mut BlockerMemory) -> bool {
+        if self.config.exact_segment_check {
+            self.world
+                .is_segment_free_remembering(a, b, self.config.clearance_m, memory)
+        } else {
+            self.edge_free(a, b)
+        }
+    }
+
     /// The report's steering: `q_rand` itself if it is within `delta` of `q_near`, else the
     /// point `delta` from `q_near` towards it.
     pub fn steer(&self, from: DVec3, towards: DVec3) -> DVec3 {
@@ -555,8 +566,10 @@ fn plan_with_stop(
     debug_assert_eq!(raw.path.last(), Some(&problem.approach_ned));
     let mut path = raw.path;
     if config.shortcut {
+        // Neighbouring candidates are mostly blocked by the same obstacles: remember them.
+        let mut memory = BlockerMemory::default();
         path = shortcut_path(&path, config.shortcut_iterations, rng, |a, b| {
-            problem.edge_free(a, b)
+            problem.edge_free_remembering(a, b, &mut memory)
         });
     }
     path.push(goal_ned);

@@ -8,6 +8,7 @@ use rand_chacha::ChaCha8Rng;
 
 use super::tree::Tree;
 use super::{PlanError, Problem, RawPlan};
+use crate::world::BlockerMemory;
 
 pub(crate) fn plan(problem: &Problem<'_>, rng: &mut ChaCha8Rng) -> Result<RawPlan, PlanError> {
     let config = problem.config;
@@ -31,6 +32,8 @@ pub(crate) fn plan(problem: &Problem<'_>, rng: &mut ChaCha8Rng) -> Result<RawPla
     }
     // A greedy connect walks at most diagonal / delta steps; the cap only guards rounding.
     let max_connect_steps = (bounds.extent().length() / config.delta_m).ceil() as usize + 2;
+    // A connect's steps and the next extensions are blocked by the same few obstacles.
+    let mut memory = BlockerMemory::default();
     for iteration in 1..=config.max_iterations {
         let q_rand = bounds.sample(rng);
         let start_side = iteration % 2 == 1;
@@ -39,11 +42,11 @@ pub(crate) fn plan(problem: &Problem<'_>, rng: &mut ChaCha8Rng) -> Result<RawPla
         } else {
             (&mut from_goal, &mut from_start)
         };
-        let Some(new_id) = extend(problem, grow, q_rand) else {
+        let Some(new_id) = extend(problem, grow, q_rand, &mut memory) else {
             continue;
         };
         let q_new = grow.position(new_id);
-        let Some(meet_id) = connect(problem, other, q_new, max_connect_steps) else {
+        let Some(meet_id) = connect(problem, other, q_new, max_connect_steps, &mut memory) else {
             continue;
         };
         let (start_tree, start_id, goal_tree, goal_id) = if start_side {
@@ -70,18 +73,32 @@ pub(crate) fn plan(problem: &Problem<'_>, rng: &mut ChaCha8Rng) -> Result<RawPla
 }
 
 /// One `delta` step of `tree` towards `target`; the new node's index if it is valid.
-fn extend(problem: &Problem<'_>, tree: &mut Tree, target: DVec3) -> Option<u32> {
+fn extend(
+    problem: &Problem<'_>,
+    tree: &mut Tree,
+    target: DVec3,
+    memory: &mut BlockerMemory,
+) -> Option<u32> {
     let near = tree.nearest(target);
     let q_near = tree.position(near);
     let q_new = problem.steer(q_near, target);
-    if q_new == q_near || !problem.point_free(q_new) || !problem.edge_free(q_near, q_new) {
+    if q_new == q_near
+        || !problem.point_free(q_new)
+        || !problem.edge_free_remembering(q_near, q_new, memory)
+    {
         return None;
     }
     Some(tree.add(q_new, near))
 }
 
 /// Steps `tree` towards `target` until it reaches it (its node index) or is blocked (None).
-fn connect(problem: &Problem<'_>, tree: &mut Tree, target: DVec3, max_steps: usize) -> Option<u32> {
+fn connect(
+    problem: &Problem<'_>,
+    tree: &mut Tree,
+    target: DVec3,
+    max_steps: usize,
+    memory: &mut BlockerMemory,
+) -> Option<u32> {
     let mut current = tree.nearest(target);
     for _ in 0..max_steps {
         let q_cur = tree.position(current);
@@ -89,7 +106,7 @@ fn connect(problem: &Problem<'_>, tree: &mut Tree, target: DVec3, max_steps: usi
             return Some(current);
         }
         let q_next = problem.steer(q_cur, target);
-        if !problem.point_free(q_next) || !problem.edge_free(q_cur, q_next) {
+        if !problem.point_free(q_next) || !problem.edge_free_remembering(q_cur, q_next, memory) {
             return None;
         }
         current = tree.add(q_next, current);

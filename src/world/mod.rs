@@ -24,11 +24,13 @@
 //! near it, not their number (`bench/ompl`'s `query_scaling`: 10 to 3000 obstacles).
 //! Moving obstacles are few and checked one by one.
 
+mod blockers;
 mod motion;
 mod narrow;
 mod paper;
 mod shape;
 
+pub use blockers::BlockerMemory;
 pub use motion::{Motion, MovingObstacle, WaypointMode};
 pub use paper::{PAPER_BLOCK_CENTERS_ENU, PAPER_BLOCK_WIDTH_M, PaperLeg, PaperMission};
 pub use shape::{Obstacle, Shape};

@@ -84,7 +84,74 @@ fn distance_xy_to_origin(a: DVec3, b: DVec3) -> f64 {
     } else {
         0.0
     };
-    (ax + t * dx).hypot(ay + t * dy)
+    let (x, y) = (ax + t * dx, ay + t * dy);
+    // Not `hypot`: its overflow care is not needed at arena sizes and costs a tenth of a
+    // forest's planning time.
+    (x * x + y * y).sqrt()
+}
+
+/// Distance [m] from the segment `a`–`b` to the solid box `[-h, h]` (same frame). The squared
+/// distance along the segment, `Σ_i max(0, |a_i + t d_i| − h_i)²`, is convex and quadratic
+/// between the (at most six) parameters where a coordinate crosses a face's plane: each
+/// piece's minimum is its vertex clamped into the piece, and the least of them is the
+/// distance.
+pub(crate) fn segment_box_distance(a: DVec3, b: DVec3, h: DVec3) -> f64 {
+    let d = b - a;
+    let (a, d, h) = (a.to_array(), d.to_array(), h.to_array());
+    let mut cuts = [0.0; 8];
+    let mut n = 0;
+    cuts[n] = 0.0;
+    n += 1;
+    for i in 0..3 {
+        if d[i] != 0.0 {
+            for face in [-h[i], h[i]] {
+                let t = (face - a[i]) / d[i];
+                if t > 0.0 && t < 1.0 {
+                    cuts[n] = t;
+                    n += 1;
+                }
+            }
+        }
+    }
+    cuts[n] = 1.0;
+    n += 1;
+    let cuts = &mut cuts[..n];
+    cuts.sort_by(f64::total_cmp);
+    let mut best = f64::INFINITY;
+    for w in cuts.windows(2) {
+        let (t0, t1) = (w[0], w[1]);
+        let mid = 0.5 * (t0 + t1);
+        // f(t) = qa t² + qb t + c on this piece: each axis outside a face adds (o + t d)².
+        let (mut qa, mut qb) = (0.0, 0.0);
+        for i in 0..3 {
+            let x = a[i] + mid * d[i];
+            let o = if x > h[i] {
+                a[i] - h[i]
+            } else if x < -h[i] {
+                a[i] + h[i]
+            } else {
+                continue;
+            };
+            qa += d[i] * d[i];
+            qb += 2.0 * o * d[i];
+        }
+        let t = if qa > 0.0 {
+            (-qb / (2.0 * qa)).clamp(t0, t1)
+        } else {
+            t0
+        };
+        let f = |t: f64| {
+            (0..3)
+                .map(|i| {
+                    let x = (a[i] + t * d[i]).abs() - h[i];
+                    if x > 0.0 { x * x } else { 0.0 }
+                })
+                .sum::<f64>()
+        };
+        // Evaluated directly (not from the coefficients): no cancellation near touching.
+        best = best.min(f(t));
+    }
+    best.sqrt()
 }
 
 /// Closed-form verdict for the capsule of radius `r` around `a`–`b` (NED) against `o`.
@@ -92,13 +159,19 @@ pub(crate) fn decide(o: &Obstacle, a: DVec3, b: DVec3, r: f64) -> Verdict {
     if r <= DECIDED_M {
         return Verdict::Unsure;
     }
-    // The obstacle's own frame: centred, yaw undone (boxes and cylinders turn about z only).
-    let (s, c) = (-o.yaw_rad).sin_cos();
-    let local = |p: DVec3| {
-        let q = p - o.center_ned;
-        DVec3::new(c * q.x - s * q.y, s * q.x + c * q.y, q.z)
+    // The obstacle's own frame: centred, yaw undone (boxes and cylinders turn about z only;
+    // a vertical cylinder is the same at any yaw, and an unturned box needs no turn).
+    let (la, lb) = match o.shape {
+        Shape::Cuboid { .. } if o.yaw_rad != 0.0 => {
+            let (s, c) = (-o.yaw_rad).sin_cos();
+            let local = |p: DVec3| {
+                let q = p - o.center_ned;
+                DVec3::new(c * q.x - s * q.y, s * q.x + c * q.y, q.z)
+            };
+            (local(a), local(b))
+        }
+        _ => (a - o.center_ned, b - o.center_ned),
     };
-    let (la, lb) = (local(a), local(b));
     match o.shape {
         Shape::Cuboid { half_extents: h } => {
             // The segment against the box `[-h - grow, h + grow]` (a per-axis margin).
@@ -107,16 +180,16 @@ pub(crate) fn decide(o: &Obstacle, a: DVec3, b: DVec3, r: f64) -> Verdict {
             if !meets(DVec3::splat(r + DECIDED_M)) {
                 return Verdict::Miss;
             }
-            // A point of the box grown along one axis only by r - band is within that of
-            // the box: the sphere there overlaps it.
-            let g = r - DECIDED_M;
-            if [DVec3::X, DVec3::Y, DVec3::Z]
-                .into_iter()
-                .any(|e| meets(e * g))
-            {
-                return Verdict::Hit;
+            // The exact distance between the segment and the box, beside the edges and
+            // corners too (where the box grown by r per axis is not the capsule's reach).
+            let d = segment_box_distance(la, lb, h);
+            if d > r + DECIDED_M {
+                Verdict::Miss
+            } else if d < r - DECIDED_M {
+                Verdict::Hit
+            } else {
+                Verdict::Unsure
             }
-            Verdict::Unsure
         }
         Shape::Cylinder {
             radius_m,
@@ -147,5 +220,65 @@ pub(crate) fn decide(o: &Obstacle, a: DVec3, b: DVec3, r: f64) -> Verdict {
             }
             Verdict::Unsure
         }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use parry3d_f64::math::Pose;
+    use parry3d_f64::query;
+    use parry3d_f64::shape::{Cuboid, Segment};
+    use rand::{Rng, SeedableRng};
+    use rand_chacha::ChaCha8Rng;
+
+    #[test]
+    fn segment_box_distance_is_parrys_distance_beside_faces_edges_and_corners() {
+        let mut rng = ChaCha8Rng::seed_from_u64(5);
+        let mut near_edges = 0;
+        for _ in 0..20_000 {
+            let h = DVec3::new(
+                rng.random_range(0.05..2.0),
+                rng.random_range(0.05..2.0),
+                rng.random_range(0.05..2.0),
+            );
+            let mut point = || {
+                DVec3::new(
+                    rng.random_range(-4.0..4.0),
+                    rng.random_range(-4.0..4.0),
+                    rng.random_range(-4.0..4.0),
+                )
+            };
+            let (a, b) = (point(), point());
+            let exact = segment_box_distance(a, b, h);
+            let parry = query::distance(
+                &Pose::IDENTITY,
+                &Segment::new(a, b),
+                &Pose::IDENTITY,
+                &Cuboid::new(h),
+            )
+            .expect("supported")
+            .distance;
+            assert!(
+                (exact - parry).abs() < 1e-9,
+                "{a} {b} {h}: {exact} vs {parry}"
+            );
+            // How often the nearest point lies beside an edge or a corner (two or three
+            // coordinates outside the box), where the old per-axis test could not decide.
+            let outside = |t: f64| {
+                let p = a.lerp(b, t);
+                (0..3).filter(|&i| p[i].abs() > h[i]).count()
+            };
+            near_edges +=
+                usize::from(exact > 0.0 && (0..=20).all(|k| outside(k as f64 / 20.0) >= 2));
+        }
+        assert!(near_edges > 1000, "{near_edges}");
+        // Inside, along a face, and a point segment.
+        let h = DVec3::splat(1.0);
+        assert_eq!(segment_box_distance(DVec3::ZERO, DVec3::X, h), 0.0);
+        let along = segment_box_distance(DVec3::new(-3.0, 1.5, 0.0), DVec3::new(3.0, 1.5, 0.0), h);
+        assert!((along - 0.5).abs() < 1e-15, "{along}");
+        let corner = segment_box_distance(DVec3::splat(2.0), DVec3::splat(2.0), h);
+        assert!((corner - 3f64.sqrt()).abs() < 1e-15, "{corner}");
     }
 }

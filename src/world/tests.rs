@@ -610,3 +610,66 @@ fn closed_form_narrow_phase_agrees_with_gjk_on_grazing_segments() {
         "free {free}, blocked {blocked}"
     );
 }
+
+#[test]
+fn remembering_the_latest_blockers_never_changes_an_answer() {
+    // Questions as a planner asks them, one memory carried through all of them: a walk of
+    // short steps, fans of shortcuts from one point, and segments grazing an obstacle's box
+    // grown by the clearance (where a remembered obstacle's box test decides).
+    let (mut free, mut blocked, mut front_blocks) = (0, 0, 0);
+    for (n, side, seed) in [(300, 40.0, 21), (1000, 50.0, 22)] {
+        let w = crowded_world(n, side, seed);
+        let mut rng = ChaCha8Rng::seed_from_u64(seed + 7);
+        let mut memory = BlockerMemory::default();
+        let mut a = w.bounds().sample(&mut rng);
+        for k in 0..6000 {
+            let r = rng.random_range(0.05..0.6);
+            let b = match k % 3 {
+                0 => {
+                    a + DVec3::new(
+                        rng.random_range(-5.0..5.0),
+                        rng.random_range(-5.0..5.0),
+                        rng.random_range(-5.0..5.0),
+                    )
+                }
+                1 => w.bounds().sample(&mut rng),
+                _ => {
+                    let o = &w.aabbs[rng.random_range(0..w.aabbs.len())];
+                    DVec3::new(o.mins.x - r, o.maxs.y + r, o.mins.z - r)
+                }
+            };
+            let remembered = w.is_segment_free_remembering(a, b, r, &mut memory);
+            assert_eq!(
+                remembered,
+                w.is_segment_free(a, b, r),
+                "n {n}: {a} {b} r {r}"
+            );
+            if remembered {
+                free += 1;
+            } else {
+                blocked += 1;
+                // The front of the memory is an obstacle that blocks this very segment.
+                let i = memory.recent()[0] as usize;
+                let cap = Capsule::new(a, b, r);
+                let (pose, s) = &w.parts[i];
+                let touches = query::intersection_test(&Pose::IDENTITY, &cap, pose, s.as_dyn())
+                    .expect("supported")
+                    .intersecting;
+                front_blocks += usize::from(touches);
+            }
+            // A new walk start now and then; else the walk goes on from free ends.
+            if k % 50 == 0 || !w.is_point_free(b, 0.05) {
+                a = w.bounds().sample(&mut rng);
+            } else if remembered {
+                a = b;
+            }
+        }
+    }
+    assert!(
+        free > 2000 && blocked > 4000,
+        "free {free}, blocked {blocked}"
+    );
+    // Out of bounds and into the ground are decided without an obstacle (the memory's
+    // front is then an older blocker); every other blocked segment's front blocks it.
+    assert!(front_blocks > blocked / 2, "{front_blocks} of {blocked}");
+}

@@ -14,6 +14,7 @@ use glam::DVec3;
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 use skyrelay::frames::DOWN;
+use skyrelay::world::BlockerMemory;
 use skyrelay::plan::{PlannerConfig, PlannerKind, path_length, plan, shortcut_path};
 
 use bridge::{Checker, OmplLeg, PointFree, SegmentFree, point_free, segment_free, thread_cpu_ms};
@@ -100,9 +101,12 @@ fn main() {
                     rl += path_length(&raw) + descent;
                     let checker = Checker::new(&leg.world, c.clearance_m);
                     let t0 = thread_cpu_ms();
+                    // As `skyrelay::plan::plan` shortcuts: remembering the latest blockers.
+                    let mut memory = BlockerMemory::default();
                     let s = shortcut_path(&raw, iterations, &mut rng, |a, b| {
                         checker.calls.set(checker.calls.get() + 1);
-                        leg.world.is_segment_free(a, b, c.clearance_m)
+                        leg.world
+                            .is_segment_free_remembering(a, b, c.clearance_m, &mut memory)
                     });
                     st += thread_cpu_ms() - t0;
                     sn += checker.calls.get();
