@@ -166,6 +166,7 @@ golden! {
     paper_test4 => "paper-test4",
     paper_test5 => "paper-test5",
     relay => "relay",
+    three_movers => "three-movers",
     three_uav => "three-uav",
 }
 
