@@ -234,15 +234,7 @@ fn an_empty_file_is_the_paper_mission_in_ned() {
     assert_eq!(s.handover.points_ned, vec![DVec3::new(15.0, 10.0, -16.5)]);
     assert_eq!(s.drop_of(1), DVec3::new(3.0, 10.0, -12.5));
     assert_eq!(s.physics_rate_hz, 1000.0);
-    let clock = skyrelay::mission::TickClock::new(
-        s.lockstep_s,
-        s.physics_rate_hz,
-        s.control_rate_hz,
-        s.uavs[0].estimator.sample_time_s,
-        s.record_rate_hz,
-        s.time_limit_s,
-    )
-    .expect("the default grid");
+    let clock = s.tick_clock().expect("the default grid");
     assert_eq!(clock.control_every_steps, 1);
     assert_eq!(clock.record_every_steps, 20);
 }
@@ -689,15 +681,7 @@ fn estimator_values_are_checked_and_its_sample_time_fits_the_physics_step() {
     );
     let s = skyrelay::scenario::from_toml_str("[estimator]\nsample_time_s = 0.1\n", "t")
         .expect("valid");
-    let clock = skyrelay::mission::TickClock::new(
-        s.lockstep_s,
-        s.physics_rate_hz,
-        s.control_rate_hz,
-        s.uavs[0].estimator.sample_time_s,
-        s.record_rate_hz,
-        s.time_limit_s,
-    )
-    .expect("0.1 s is two ticks");
+    let clock = s.tick_clock().expect("0.1 s is two ticks");
     assert_eq!(clock.estimator_every_ticks, 2);
     // A whole number of physics steps but not of 50 ms ticks: `run` cannot schedule it, so
     // loading refuses it too (issue 14: one validation).

@@ -183,14 +183,7 @@ impl MissionParts {
     /// Assembles the mission of `setup` flying `plan`.
     pub fn new(setup: &MissionSetup, plan: MissionPlan) -> Result<MissionParts, MissionError> {
         setup.validate()?;
-        let clock = TickClock::new(
-            setup.lockstep_s,
-            setup.physics_rate_hz,
-            setup.control_rate_hz,
-            setup.uavs[0].estimator.sample_time_s,
-            setup.record_rate_hz,
-            setup.time_limit_s,
-        )?;
+        let clock = setup.tick_clock()?;
         let coordinator = Coordinator::new(setup, &plan, clock);
         let referee = Referee::new(setup, &plan, &clock);
         let vehicles = plan

@@ -17,9 +17,9 @@ use crate::plan::PlannerConfig;
 use crate::trajectory::TrajectoryConfig;
 use crate::world::World;
 
-use super::MissionError;
 use super::link::LinkProfile;
 use super::roles::{Delivery, Pickup, Roles};
+use super::{MissionError, TickClock};
 
 /// How the payload passes from one UAV to the next (`handover.mode`).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
@@ -205,6 +205,21 @@ pub fn meet_offset_problem(offset_m: f64, dsync_m: f64, uav_radius_m: f64) -> Op
 }
 
 impl MissionSetup {
+    /// The mission's tick grid: the tick, the physics, control, estimator (the first UAV's
+    /// sample time; every UAV's is checked equal by [`MissionSetup::validate`]) and recording
+    /// rates, and the time limit; the error names the key that does not fit the grid.
+    pub fn tick_clock(&self) -> Result<TickClock, MissionError> {
+        let sample_time_s = self.uavs.first().map_or(0.0, |u| u.estimator.sample_time_s);
+        TickClock::new(
+            self.lockstep_s,
+            self.physics_rate_hz,
+            self.control_rate_hz,
+            sample_time_s,
+            self.record_rate_hz,
+            self.time_limit_s,
+        )
+    }
+
     /// The steady z error [m] of UAV `i` carrying the payload while its controller believes
     /// it carries nothing (no estimator): `Δm g / (m kp_z)`: the PD position loop's force
     /// deficit divided by its stiffness (the controller's thrust is `m (g + kp e + …)`). With

@@ -12,7 +12,7 @@ use super::checks::Result;
 use super::names::printable_name;
 use super::raw::RawScenario;
 use super::uavs::sample_time_key;
-use crate::mission::{MissionError, MissionPlanner, MissionSetup, TickClock};
+use crate::mission::{MissionError, MissionPlanner, MissionSetup};
 
 /// The parsed file `raw` (and its document `doc`, which the `[[uav]]` sections are merged
 /// from) as the mission it describes; `default_name` names a file without `name`.
@@ -114,19 +114,7 @@ fn mission_error(e: MissionError, sample_time_key: &str) -> ScenarioError {
 fn mission_checks(setup: &MissionSetup, sample_time_key: &str) -> Result<()> {
     let mission_error = |e| mission_error(e, sample_time_key);
     setup.validate().map_err(mission_error)?;
-    let sample_time_s = setup
-        .uavs
-        .first()
-        .map_or(0.0, |u| u.estimator.sample_time_s);
-    TickClock::new(
-        setup.lockstep_s,
-        setup.physics_rate_hz,
-        setup.control_rate_hz,
-        sample_time_s,
-        setup.record_rate_hz,
-        setup.time_limit_s,
-    )
-    .map_err(mission_error)?;
+    setup.tick_clock().map_err(mission_error)?;
     MissionPlanner::new(setup).map_err(mission_error)?;
     Ok(())
 }

@@ -316,7 +316,6 @@ impl PhysicalWorld {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::mission::clock::TickClock;
     use crate::mission::planner::{Leg, MissionPlanner};
     use crate::mission::setup::MissionSetup;
 
@@ -327,15 +326,7 @@ mod tests {
             .expect("paper setup")
             .plan_all()
             .expect("plans");
-        let clock = TickClock::new(
-            setup.lockstep_s,
-            setup.physics_rate_hz,
-            setup.control_rate_hz,
-            setup.uavs[0].estimator.sample_time_s,
-            setup.record_rate_hz,
-            setup.time_limit_s,
-        )
-        .expect("clock");
+        let clock = setup.tick_clock().expect("clock");
         let vehicles = plan
             .legs
             .into_iter()
