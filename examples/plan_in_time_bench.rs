@@ -14,9 +14,9 @@
 //!
 //! *Flying* (`--fly-seeds N`, default 0: off): moving-obstacle and mover-parks on seeds
 //! F..F+N−1 (`--first-seed F`, default 1) through the plain loop, each as bundled (space planner) and with `planner.kind =
-//! "sipp"`: runs completed, runs with a contact, runs ended by the time limit while a UAV held,
+//! "sipp"`, and three-movers (planned in time as bundled): runs completed, runs with a contact, runs ended by the time limit while a UAV held,
 //! holds and replans over all runs, the sync time of the first handover (median, 90th
-//! percentile by nearest rank, largest) and the median mission time. `--sipp-only` flies the two planned in time only.
+//! percentile by nearest rank, largest) and the median mission time. `--sipp-only` flies those planned in time only.
 
 use std::path::PathBuf;
 use std::sync::Mutex;
@@ -134,13 +134,14 @@ fn main() -> anyhow::Result<()> {
             "median time"
         );
         let jobs = std::thread::available_parallelism().map_or(1, |n| n.get());
-        for (file, kind) in [
-            ("moving-obstacle", None),
-            ("moving-obstacle-in-time", None),
-            ("mover-parks", None),
-            ("mover-parks", Some("sipp")),
+        // (file, planner override, planned in time)
+        for (file, kind, sipp) in [
+            ("moving-obstacle", None, false),
+            ("moving-obstacle-in-time", None, true),
+            ("mover-parks", None, false),
+            ("mover-parks", Some("sipp"), true),
+            ("three-movers", None, true),
         ] {
-            let sipp = kind.is_some() || file.ends_with("in-time");
             if sipp_only && !sipp {
                 continue;
             }

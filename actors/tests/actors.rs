@@ -378,6 +378,7 @@ mod scenarios {
         ("three-uav.toml", OutcomeKind::Completed),
         ("moving-obstacle.toml", OutcomeKind::Completed),
         ("moving-obstacle-in-time.toml", OutcomeKind::Completed),
+        ("three-movers.toml", OutcomeKind::Completed),
         ("mover-parks.toml", OutcomeKind::Completed),
         ("relay.toml", OutcomeKind::Completed),
     ];
