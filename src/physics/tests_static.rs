@@ -245,3 +245,90 @@ fn the_same_inputs_give_the_same_bits() {
     );
     assert_eq!(a, run());
 }
+
+#[test]
+fn three_unequal_cables_hold_the_load_where_trilateration_puts_it_with_the_statics_tensions() {
+    // Anchors (pinned vehicles) at three points of a horizontal triangle, cables of 1.2, 0.8
+    // and 1.0 m (issue 31's case; the load hangs inside the triangle, so all three pull). The equilibrium in closed form: the point below the
+    // anchors at those distances (two sphere differences are planes; their line meets the
+    // first sphere), and the tensions from Σ t_k u_k = m g e_z (a 3 × 3 solve).
+    let (m_l, lengths) = (0.5, [1.2, 0.8, 1.0]);
+    let anchors = [
+        DVec3::new(0.0, 0.0, -5.0),
+        DVec3::new(1.2, 0.0, -5.0),
+        DVec3::new(0.6, 1.0, -5.0),
+    ];
+    let [p1, p2, p3] = anchors;
+    let [l1, l2, l3] = lengths;
+    // |x − p1|² − |x − pk|² = l1² − lk², linear in x (all anchors at one height: in x, y).
+    let row = |pk: DVec3, lk: f64| {
+        let n = 2.0 * (pk - p1);
+        let c = l1 * l1 - lk * lk - p1.length_squared() + pk.length_squared();
+        (n.x, n.y, c)
+    };
+    let (a1, b1, c1) = row(p2, l2);
+    let (a2, b2, c2) = row(p3, l3);
+    let det = a1 * b2 - a2 * b1;
+    let (x, y) = ((c1 * b2 - c2 * b1) / det, (a1 * c2 - a2 * c1) / det);
+    let horizontal = DVec3::new(x, y, p1.z) - p1;
+    // Below the anchors: z larger in NED.
+    let equilibrium = DVec3::new(x, y, p1.z + (l1 * l1 - horizontal.length_squared()).sqrt());
+    for (p, l) in anchors.iter().zip(lengths) {
+        assert!(((equilibrium - *p).length() - l).abs() < 1e-12);
+    }
+    // Tensions: the cable pulls the load towards its anchor, u_k = (p_k − x)/l_k, and the three
+    // balance the weight: Σ t_k u_k = −m g e_z (NED: gravity +z).
+    let u: Vec<DVec3> = anchors
+        .iter()
+        .zip(lengths)
+        .map(|(p, l)| (*p - equilibrium) / l)
+        .collect();
+    let m = glam::DMat3::from_cols(u[0], u[1], u[2]);
+    let tensions = m.inverse() * DVec3::new(0.0, 0.0, -m_l * G);
+    assert!(tensions.min_element() > 0.0, "{tensions}");
+
+    let hung = |lengths: [f64; 3]| {
+        let vehicles = anchors
+            .iter()
+            .map(|p| vehicle(0.3, *p, Motion::Pinned))
+            .collect();
+        let cables = (0..3)
+            .map(|k| Cable {
+                vehicle: k,
+                load: 0,
+                length_m: lengths[k],
+            })
+            .collect();
+        BodySet::new(
+            G,
+            vehicles,
+            vec![load(m_l, equilibrium, DVec3::ZERO)],
+            cables,
+        )
+        .expect("valid")
+    };
+    let mut set = hung(lengths);
+    for _ in 0..10_000 {
+        set.step(DT);
+        for (k, status) in set.status().iter().enumerate() {
+            assert_eq!(status.mode, CableMode::Taut, "cable {k}");
+            let relative = status.tension_n / tensions[k] - 1.0;
+            assert!(
+                relative.abs() <= 1e-9,
+                "cable {k}: {} N, statics {} N",
+                status.tension_n,
+                tensions[k]
+            );
+        }
+    }
+    // Held there for 10 s, to within 1e-6 m (the issue's tolerance; in fact far less).
+    let drift = (set.loads()[0].position_ned - equilibrium).length();
+    assert!(drift <= 1e-6, "{drift} m");
+    // With the third cable 5 cm longer the same start is no equilibrium: the check depends
+    // on the lengths.
+    let mut moved = hung([1.2, 0.8, 1.05]);
+    for _ in 0..1000 {
+        moved.step(DT);
+    }
+    assert!((moved.loads()[0].position_ned - equilibrium).length() > 1e-3);
+}
