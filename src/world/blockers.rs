@@ -14,12 +14,9 @@
 //! the same). A memory used with another world only asks other obstacles of this world.
 
 use glam::DVec3;
-use parry3d_f64::bounding_volume::{Aabb, BoundingVolume};
-use parry3d_f64::partitioning::BvhNode;
-use parry3d_f64::shape::Capsule;
+use parry3d_f64::bounding_volume::BoundingVolume;
 
 use super::World;
-use super::narrow::SegmentSlab;
 
 /// How many recent blockers are remembered.
 const REMEMBERED: usize = 4;
@@ -61,31 +58,19 @@ impl World {
         clearance_m: f64,
         memory: &mut BlockerMemory,
     ) -> bool {
-        if let Some(answer) = self.segment_decided_without_obstacles(a_ned, b_ned, clearance_m) {
-            return answer;
-        }
-        if self.parts.is_empty() {
-            return true;
-        }
-        let capsule = Capsule::new(a_ned, b_ned, clearance_m);
-        let r = DVec3::splat(clearance_m);
-        let capsule_box = Aabb::new(a_ned.min(b_ned) - r, a_ned.max(b_ned) + r);
-        let slab = SegmentSlab::new(a_ned, b_ned, clearance_m);
+        let q = match self.segment_query(a_ned, b_ned, clearance_m) {
+            Err(decided) => return decided,
+            Ok(q) => q,
+        };
         let n = self.aabbs.len();
         let remembered = memory.recent().iter().map(|&i| i as usize).find(|&i| {
             i < n
-                && capsule_box.intersects(&self.aabbs[i])
-                && !self.capsule_misses(i, &capsule, &slab)
+                && q.capsule_box.intersects(&self.aabbs[i])
+                && !self.capsule_misses(i, &q.capsule, &q.slab)
         });
-        if let Some(i) = remembered {
-            memory.remember(i as u32);
-            return false;
-        }
-        let query = BvhNode::leaf(capsule_box, 0);
-        let blocker = self
-            .bvh
-            .leaves(|node| node.intersects(&query) && slab.hits(node.mins(), node.maxs()))
-            .find(|&i| !self.capsule_misses(i as usize, &capsule, &slab));
+        let blocker = remembered
+            .map(|i| i as u32)
+            .or_else(|| self.first_blocker(&q));
         match blocker {
             Some(i) => {
                 memory.remember(i);

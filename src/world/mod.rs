@@ -146,6 +146,14 @@ impl Bounds {
     }
 }
 
+/// A segment query's capsule and broad-phase tests ([`World::is_segment_free`]).
+struct SegmentQuery {
+    capsule: Capsule,
+    /// The capsule's bounding box.
+    capsule_box: Aabb,
+    slab: SegmentSlab,
+}
+
 /// Bounds, static and moving obstacles, and the collision queries on them.
 #[derive(Debug, Clone)]
 pub struct World {
@@ -284,16 +292,37 @@ impl World {
     /// Exact swept-sphere test: true if the capsule of radius `clearance_m` around the segment
     /// `a_ned`–`b_ned` touches no static obstacle nor the ground, and both ends are in bounds.
     pub fn is_segment_free(&self, a_ned: DVec3, b_ned: DVec3, clearance_m: f64) -> bool {
+        match self.segment_query(a_ned, b_ned, clearance_m) {
+            Err(decided) => decided,
+            Ok(query) => self.first_blocker(&query).is_none(),
+        }
+    }
+
+    /// The capsule of a segment query and its broad-phase tests, or the answer when no
+    /// obstacle's shape is needed (out of bounds, into the ground, a point, no obstacles).
+    fn segment_query(
+        &self,
+        a_ned: DVec3,
+        b_ned: DVec3,
+        clearance_m: f64,
+    ) -> Result<SegmentQuery, bool> {
         if let Some(answer) = self.segment_decided_without_obstacles(a_ned, b_ned, clearance_m) {
-            return answer;
+            return Err(answer);
         }
         if self.parts.is_empty() {
-            return true;
+            return Err(true);
         }
-        let capsule = Capsule::new(a_ned, b_ned, clearance_m);
         let r = DVec3::splat(clearance_m);
-        let query = BvhNode::leaf(Aabb::new(a_ned.min(b_ned) - r, a_ned.max(b_ned) + r), 0);
-        let slab = SegmentSlab::new(a_ned, b_ned, clearance_m);
+        Ok(SegmentQuery {
+            capsule: Capsule::new(a_ned, b_ned, clearance_m),
+            capsule_box: Aabb::new(a_ned.min(b_ned) - r, a_ned.max(b_ned) + r),
+            slab: SegmentSlab::new(a_ned, b_ned, clearance_m),
+        })
+    }
+
+    /// The first obstacle the query's capsule touches, in the BVH's order.
+    fn first_blocker(&self, q: &SegmentQuery) -> Option<u32> {
+        let query = BvhNode::leaf(q.capsule_box, 0);
         // Broad phase: only the subtrees whose box meets the capsule's box *and* whose box
         // grown by the clearance the segment crosses. A node's box contains its children's
         // and both tests can only pass for a larger box (in floating point too), so every
@@ -301,8 +330,8 @@ impl World {
         // obstacles as before, and the answer is the same, while a long diagonal segment
         // visits the obstacles along it instead of every one in its bounding box.
         self.bvh
-            .leaves(|node| node.intersects(&query) && slab.hits(node.mins(), node.maxs()))
-            .all(|i| self.capsule_misses(i as usize, &capsule, &slab))
+            .leaves(|node| node.intersects(&query) && q.slab.hits(node.mins(), node.maxs()))
+            .find(|&i| !self.capsule_misses(i as usize, &q.capsule, &q.slab))
     }
 
     /// What both segment queries decide before any obstacle's shape: `Some(false)` for an end
