@@ -2,6 +2,7 @@
 //! default: the report's 800 rad/s attitude filter, which the jerk-planning MPC could not fly
 //! (paper-test1 failed). Run with `--release`: each mission simulates minutes at 1 kHz.
 
+use skyrelay::control::PositionFigures;
 use skyrelay::mission::{MissionSummary, OutcomeKind, run_plain};
 
 mod common;
@@ -98,4 +99,114 @@ fn under_drawn_faults_no_mpc_command_leaves_the_limits_and_no_figure_is_nan() {
     }
     // Fallbacks are counted, and rare (measured: 25 of 287 679 solves).
     assert!(fallbacks * 1000 < solves, "{fallbacks} of {solves}");
+}
+
+/// A clock that moves 1 µs at each reading (a test's own, so the times are exact).
+fn ticking_clock_s() -> f64 {
+    thread_local!(static T: std::cell::Cell<f64> = const { std::cell::Cell::new(0.0) });
+    T.with(|t| {
+        t.set(t.get() + 1e-6);
+        t.get()
+    })
+}
+
+#[test]
+fn an_mpc_summary_counts_its_solves_and_constraints_and_a_pd_summary_has_none() {
+    let mpc = run("paper-test1", &[("control.position", "mpc")]);
+    let json = serde_json::to_value(&mpc).expect("serializes");
+    for (i, u) in mpc.uavs.iter().enumerate() {
+        let f = u.control.loop_figures;
+        let j = &json["uavs"][i]["control"]["loop_figures"];
+        assert_eq!(j["solves"], f.solves, "{j}");
+        // Measured, seed 1: 1.96 and 1.95 iterations per solve.
+        let mean = j["mean_iterations"].as_f64().expect("mean iterations");
+        assert!(mean > 1.0 && mean < 3.0, "{j}");
+        assert_eq!(mean, f.iterations as f64 / f.solves as f64);
+        for key in [
+            "at_thrust",
+            "at_tilt",
+            "at_dive",
+            "at_speed",
+            "at_jerk",
+            "at_snap",
+        ] {
+            assert!(j[key].is_u64(), "{key} in {j}");
+        }
+    }
+    // Untimed (the plain loop without a clock): no solve time anywhere.
+    assert!(json["wall"].get("mpc_solves").is_none(), "{}", json["wall"]);
+
+    let pd = run("paper-test1", &[]);
+    let json = serde_json::to_value(&pd).expect("serializes");
+    for (i, u) in pd.uavs.iter().enumerate() {
+        assert_eq!(u.control.loop_figures, Default::default());
+        assert!(
+            json["uavs"][i].get("control").is_none(),
+            "{}",
+            json["uavs"][i]
+        );
+    }
+}
+
+#[test]
+fn a_tighter_speed_limit_raises_the_solves_at_speed_and_a_one_iteration_cap_the_fallbacks() {
+    let total = |s: &MissionSummary, f: fn(&skyrelay::control::PositionFigures) -> u64| {
+        s.uavs
+            .iter()
+            .map(|u| f(&u.control.loop_figures))
+            .sum::<u64>()
+    };
+    let free = run("paper-test1", &[("control.position", "mpc")]);
+    let slow = run(
+        "paper-test1",
+        &[
+            ("control.position", "mpc"),
+            ("control.mpc.max_speed_m_s", "1.0"),
+        ],
+    );
+    let capped = run(
+        "paper-test1",
+        &[
+            ("control.position", "mpc"),
+            ("control.mpc.max_iterations", "1"),
+        ],
+    );
+    let (at_speed, fallbacks) = (
+        |f: &PositionFigures| f.at_speed,
+        |f: &PositionFigures| f.fallbacks,
+    );
+    assert_eq!(total(&free, at_speed), 0);
+    assert_eq!(total(&free, fallbacks), 0);
+    // Measured, seed 1: 810 + 611 solves at a 1 m/s limit (and 1828 fallbacks); with one
+    // iteration 6531 of 7106 solves fall back.
+    assert!(total(&slow, at_speed) > 1000, "{}", total(&slow, at_speed));
+    assert!(
+        total(&capped, fallbacks) * 10 > total(&capped, |f| f.solves) * 8,
+        "{} of {}",
+        total(&capped, fallbacks),
+        total(&capped, |f| f.solves)
+    );
+}
+
+#[test]
+fn a_lent_clock_times_every_mpc_solve_in_the_wall_section_and_changes_no_other_figure() {
+    let setup = scenario("paper-test1", &[("control.position", "mpc")]);
+    let timed = skyrelay::mission::run_plain_clocked(&setup, ticking_clock_s).expect("runs");
+    let untimed = run_plain(&setup).expect("runs");
+    assert!(timed.deterministic_eq(&untimed));
+    assert_eq!(timed.wall.mpc_solves.len(), timed.uavs.len());
+    for (t, u) in timed.wall.mpc_solves.iter().zip(&timed.uavs) {
+        assert_eq!(t.uav, u.id);
+        assert_eq!(t.solves as u64, u.control.loop_figures.solves);
+        // Each solve reads the clock twice: exactly 1 µs apart.
+        for us in [t.median_us, t.p99_us, t.max_us] {
+            assert!((us - 1.0).abs() < 1e-3, "{t:?}");
+        }
+    }
+    let json = serde_json::to_value(&timed).expect("serializes");
+    assert_eq!(json["wall"]["mpc_solves"][0]["uav"], "uav1");
+
+    let pd = skyrelay::mission::run_plain_clocked(&scenario("paper-test1", &[]), ticking_clock_s)
+        .expect("runs");
+    assert!(pd.wall.mpc_solves.is_empty());
 }

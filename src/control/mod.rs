@@ -44,6 +44,7 @@ pub mod position;
 mod position_choice;
 #[cfg(test)]
 mod reference_tests;
+pub mod solve_timing;
 pub mod swing;
 
 use glam::DVec3;
@@ -61,6 +62,7 @@ pub use position::{
     ReferencePreview, UserPosition,
 };
 pub use position_choice::PositionController;
+pub use solve_timing::{SolveClock, SolveTimeSummary, SolveTimes};
 
 /// Proportional and derivative gain of one axis.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
@@ -392,6 +394,17 @@ impl HierarchicalController {
             beyond_limits: self.beyond_limits,
             loop_figures: self.position.figures(),
         }
+    }
+
+    /// Times the position loop's solves with the caller's `clock` from now on (`None`:
+    /// stops); a loop without solves ignores it. The times never enter [`Self::figures`].
+    pub fn set_solve_clock(&mut self, clock: Option<SolveClock>) {
+        self.position.set_solve_clock(clock);
+    }
+
+    /// The wall time of each solve timed so far [µs] (empty without a clock or solves).
+    pub fn solve_times_us(&self) -> &[f32] {
+        self.position.solve_times_us()
     }
 
     /// The position loop behind the seam.

@@ -19,6 +19,7 @@ use crate::dynamics::QuadState;
 use crate::trajectory::ReferenceSample;
 
 use super::ControllerConfig;
+use super::solve_timing::SolveClock;
 
 /// The reference over a position loop's horizon: `samples[k]` is the reference `k · step_s`
 /// after now (`samples[0]`: now). Never empty.
@@ -81,8 +82,10 @@ impl PreviewRequest {
     };
 }
 
-/// Deterministic counters a position loop keeps (the MPC's; zero for the PD).
+/// Deterministic counters a position loop keeps (the MPC's; zero for the PD). In the JSON
+/// with `mean_iterations` (iterations over solves, 0 without a solve) beside them.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize)]
+#[serde(into = "PositionFiguresJson")]
 pub struct PositionFigures {
     /// Optimisations run.
     pub solves: u64,
@@ -97,9 +100,71 @@ pub struct PositionFigures {
     /// thrust, tilt or 0.9 g dive limit, the jerk on its limit, or the next velocity on the
     /// speed limit), within ten times the tolerance.
     pub at_constraint: u64,
+    /// Of the converged solves, those whose next commanded acceleration is on the thrust
+    /// limit `f_max / m̂` (within ten times the tolerance; a solve may count in several).
+    pub at_thrust: u64,
+    /// ... on the tilt limit.
+    pub at_tilt: u64,
+    /// ... on the 0.9 g dive cap.
+    pub at_dive: u64,
+    /// ... whose next velocity is on the horizontal or vertical speed limit.
+    pub at_speed: u64,
+    /// ... whose next jerk is on the jerk limit.
+    pub at_jerk: u64,
+    /// ... whose first snap is on the snap limit.
+    pub at_snap: u64,
     /// Updates whose command between two solves (plan plus feedback) had to be brought back
     /// inside the limits.
     pub clamped: u64,
+}
+
+impl PositionFigures {
+    /// Solver iterations per solve (0 without a solve).
+    pub fn mean_iterations(&self) -> f64 {
+        if self.solves == 0 {
+            0.0
+        } else {
+            self.iterations as f64 / self.solves as f64
+        }
+    }
+}
+
+/// [`PositionFigures`] as the JSON writes it: its counters and the mean iterations.
+#[derive(Serialize)]
+struct PositionFiguresJson {
+    solves: u64,
+    iterations: u64,
+    mean_iterations: f64,
+    max_iterations: u32,
+    fallbacks: u64,
+    at_constraint: u64,
+    at_thrust: u64,
+    at_tilt: u64,
+    at_dive: u64,
+    at_speed: u64,
+    at_jerk: u64,
+    at_snap: u64,
+    clamped: u64,
+}
+
+impl From<PositionFigures> for PositionFiguresJson {
+    fn from(f: PositionFigures) -> Self {
+        Self {
+            solves: f.solves,
+            iterations: f.iterations,
+            mean_iterations: f.mean_iterations(),
+            max_iterations: f.max_iterations,
+            fallbacks: f.fallbacks,
+            at_constraint: f.at_constraint,
+            at_thrust: f.at_thrust,
+            at_tilt: f.at_tilt,
+            at_dive: f.at_dive,
+            at_speed: f.at_speed,
+            at_jerk: f.at_jerk,
+            at_snap: f.at_snap,
+            clamped: f.clamped,
+        }
+    }
 }
 
 /// The position loop's interface.
@@ -129,6 +194,15 @@ pub trait PositionLoop {
     /// Its counters (default: none).
     fn figures(&self) -> PositionFigures {
         PositionFigures::default()
+    }
+
+    /// Times its solves with the caller's clock (`None`: stops; default: nothing to time).
+    fn set_solve_clock(&mut self, _clock: Option<SolveClock>) {}
+
+    /// The wall time of each solve timed so far [µs] (default: none). Never part of
+    /// [`Self::figures`]: a run's deterministic figures must not see a clock.
+    fn solve_times_us(&self) -> &[f32] {
+        &[]
     }
 }
 

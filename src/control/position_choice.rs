@@ -9,6 +9,7 @@ use super::position::{
     CustomPosition, PdPosition, PositionFigures, PositionKind, PositionLoop, PreviewRequest,
     ReferencePreview, UserPosition,
 };
+use super::solve_timing::SolveClock;
 use crate::dynamics::QuadState;
 
 /// One of the position loops, chosen by configuration (or a user's own).
@@ -83,5 +84,11 @@ impl PositionLoop for PositionController {
     }
     fn figures(&self) -> PositionFigures {
         self.inner().figures()
+    }
+    fn set_solve_clock(&mut self, clock: Option<SolveClock>) {
+        self.inner_mut().set_solve_clock(clock);
+    }
+    fn solve_times_us(&self) -> &[f32] {
+        self.inner().solve_times_us()
     }
 }

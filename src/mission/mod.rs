@@ -48,7 +48,7 @@ pub use lockstep::{
     AgentAnswers, AgentWork, Crash, Environment, EstimatorWork, LinkHealth, Lockstep,
     ScheduleError, TickEnd,
 };
-pub use plain::{TickRecord, TickView, run_plain, run_plain_timed};
+pub use plain::{TickRecord, TickView, run_plain, run_plain_clocked, run_plain_timed};
 pub use planner::{
     Leg, LegConflict, LegId, LegPlan, LegTrajectory, MissionPlan, MissionPlanner, NoPlanner,
     PlanningReport, ReplanReply, ReplanRequest,

@@ -37,8 +37,28 @@ pub fn run_plain_timed(
     setup: &MissionSetup,
     now_s: &mut dyn FnMut() -> f64,
 ) -> Result<MissionSummary, MissionError> {
+    run_plain_with(setup, now_s, None)
+}
+
+/// As [`run_plain_timed`] with a plain function as the clock, which also times each MPC
+/// solve (the summary's `wall.mpc_solves`).
+pub fn run_plain_clocked(
+    setup: &MissionSetup,
+    clock: crate::control::SolveClock,
+) -> Result<MissionSummary, MissionError> {
+    run_plain_with(setup, &mut || clock(), Some(clock))
+}
+
+fn run_plain_with(
+    setup: &MissionSetup,
+    now_s: &mut dyn FnMut() -> f64,
+    solve_clock: Option<crate::control::SolveClock>,
+) -> Result<MissionSummary, MissionError> {
     let t_start = now_s();
     let (mut parts, planning) = MissionParts::planned(setup, Some(now_s))?;
+    if solve_clock.is_some() {
+        parts.schedule.world_mut().set_solve_clock(solve_clock);
+    }
     parts.run_to_end(&mut |_| {});
     let mut summary = parts.schedule.summary(&planning);
     summary.wall.run_s = Some(now_s() - t_start);

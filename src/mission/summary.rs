@@ -80,7 +80,7 @@ pub struct MissionSummary {
 }
 
 /// Wall-clock figures, measured by the caller (the core never reads a clock).
-#[derive(Debug, Clone, Copy, PartialEq, Default, Serialize)]
+#[derive(Debug, Clone, PartialEq, Default, Serialize)]
 pub struct WallTimes {
     /// The whole run, planning included [s].
     pub run_s: Option<f64>,
@@ -88,6 +88,11 @@ pub struct WallTimes {
     pub planning_total_ms: Option<f64>,
     /// The longest single leg's planning [ms].
     pub planning_max_ms: Option<f64>,
+    /// Per UAV whose position loop solved with a clock lent
+    /// (`PhysicalWorld::set_solve_clock`), the wall time of each solve alone: median, p99
+    /// and slowest [µs]. Absent from the JSON when empty (a PD run's, an untimed run's).
+    #[serde(skip_serializing_if = "Vec::is_empty")]
+    pub mpc_solves: Vec<crate::control::SolveTimeSummary>,
 }
 
 /// Figures of one UAV.

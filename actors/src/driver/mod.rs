@@ -52,8 +52,19 @@ pub struct RunOptions {
     pub open_on: crate::recorder::OpenOn,
     /// Keep a digest of every tick ([`ActorRun::tick_digests`]).
     pub tick_digests: bool,
-    /// Read no wall clock at all: planning times stay `None` (the test harness).
+    /// Read no wall clock at all: planning times stay `None` and MPC solves untimed (the
+    /// test harness).
     pub untimed: bool,
+}
+
+/// Seconds since the first call (the process's wall clock, lent to the core to time the
+/// MPC's solves: a plain function, as [`skyrelay::control::SolveClock`] is).
+fn wall_clock_s() -> f64 {
+    static START: std::sync::OnceLock<std::time::Instant> = std::sync::OnceLock::new();
+    START
+        .get_or_init(std::time::Instant::now)
+        .elapsed()
+        .as_secs_f64()
 }
 
 /// What a mission run through the actors produced.
@@ -176,6 +187,12 @@ pub async fn start_mission(
             }
             if options.tick_digests {
                 parts.schedule.keep_digests();
+            }
+            if !options.untimed {
+                parts
+                    .schedule
+                    .world_mut()
+                    .set_solve_clock(Some(wall_clock_s));
             }
             edit(&mut parts)?;
             anyhow::Ok(parts)

@@ -41,6 +41,7 @@ use serde::{Deserialize, Serialize};
 use crate::dynamics::{ConfigError, QuadState};
 
 use super::position::{PositionFigures, PositionLoop, PreviewRequest, ReferencePreview};
+use super::solve_timing::{SolveClock, SolveTimes};
 pub use cases::{CaseSolution, ClarabelMpc, QpCase};
 use solver::{AxisWeights, Limits, Qp, Settings};
 
@@ -230,6 +231,8 @@ pub struct MpcPosition {
     /// The solver ran warm (its slacks are a shifted plan).
     warm: bool,
     figures: PositionFigures,
+    /// The solves' wall times, when a clock is lent (never in `figures`).
+    times: SolveTimes,
     /// Every plan's QP as posed, when asked to keep them ([`Self::capture_problems`]).
     captured: Option<Vec<QpCase>>,
 }
@@ -299,6 +302,7 @@ impl MpcPosition {
             disturbance: DVec3::ZERO,
             warm: false,
             figures: PositionFigures::default(),
+            times: SolveTimes::default(),
             captured: None,
         })
     }
@@ -397,7 +401,9 @@ impl MpcPosition {
                 limits: *limits,
             });
         }
+        let started = self.times.start();
         let result = self.qp.solve([p0, v0, a0, j0], limits);
+        self.times.stop(started);
         self.figures.solves += 1;
         self.figures.iterations += u64::from(result.iterations);
         self.figures.max_iterations = self.figures.max_iterations.max(result.iterations);
@@ -411,13 +417,21 @@ impl MpcPosition {
             let v1 = self.qp.v[1];
             let at_speed_limit = v1.truncate().length() >= limits.max_speed_m_s - tolerance
                 || v1.z.abs() >= limits.max_vertical_speed_m_s - tolerance;
-            if limits.input_margin(self.qp.acc[1]) <= tolerance
-                || at_snap_limit
-                || at_jerk_limit
-                || at_speed_limit
-            {
-                self.figures.at_constraint += 1;
+            let margins = limits.input_margins(self.qp.acc[1]);
+            let counts = [
+                (margins.thrust <= tolerance, &mut self.figures.at_thrust),
+                (margins.tilt <= tolerance, &mut self.figures.at_tilt),
+                (margins.dive <= tolerance, &mut self.figures.at_dive),
+                (at_speed_limit, &mut self.figures.at_speed),
+                (at_jerk_limit, &mut self.figures.at_jerk),
+                (at_snap_limit, &mut self.figures.at_snap),
+            ];
+            let mut any = false;
+            for (on, count) in counts {
+                *count += u64::from(on);
+                any |= on;
             }
+            self.figures.at_constraint += u64::from(any);
             (a0, j0, self.qp.u[0])
         } else {
             self.figures.fallbacks += 1;
@@ -543,5 +557,13 @@ impl PositionLoop for MpcPosition {
 
     fn figures(&self) -> PositionFigures {
         self.figures
+    }
+
+    fn set_solve_clock(&mut self, clock: Option<SolveClock>) {
+        self.times.set_clock(clock);
+    }
+
+    fn solve_times_us(&self) -> &[f32] {
+        self.times.solve_us()
     }
 }

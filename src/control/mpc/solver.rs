@@ -114,13 +114,33 @@ impl Limits {
 
     /// How far `u` is inside the input limits (the smallest of the three margins, in m/s²;
     /// negative outside).
+    #[cfg(test)]
     pub fn input_margin(&self, u: DVec3) -> f64 {
-        let (wxy, wz) = ((u.x * u.x + u.y * u.y).sqrt(), self.g - u.z);
-        let tilt = (self.tan_tilt * wz - wxy) / (1.0 + self.tan_tilt * self.tan_tilt).sqrt();
-        let thrust = self.max_specific_thrust - (wxy * wxy + wz * wz).sqrt();
-        let dive = self.max_down_m_s2 - u.z;
-        tilt.min(thrust).min(dive)
+        let m = self.input_margins(u);
+        m.tilt.min(m.thrust).min(m.dive)
     }
+
+    /// How far `u` is inside each input limit [m/s²] (negative outside): the tilt cone (the
+    /// distance to its surface), the thrust ball, the dive cap.
+    pub fn input_margins(&self, u: DVec3) -> InputMargins {
+        let (wxy, wz) = ((u.x * u.x + u.y * u.y).sqrt(), self.g - u.z);
+        InputMargins {
+            tilt: (self.tan_tilt * wz - wxy) / (1.0 + self.tan_tilt * self.tan_tilt).sqrt(),
+            thrust: self.max_specific_thrust - (wxy * wxy + wz * wz).sqrt(),
+            dive: self.max_down_m_s2 - u.z,
+        }
+    }
+}
+
+/// How far a commanded acceleration is inside each input limit [m/s²] (negative outside).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub(crate) struct InputMargins {
+    /// To the tilt cone's surface.
+    pub tilt: f64,
+    /// To the thrust ball's surface.
+    pub thrust: f64,
+    /// To the 0.9 g dive cap.
+    pub dive: f64,
 }
 
 /// The solver's settings.

@@ -5,6 +5,7 @@
 use std::hash::{DefaultHasher, Hash, Hasher};
 
 use super::Lockstep;
+use crate::control::SolveTimeSummary;
 use crate::mission::coordinator::CoordinatorOutput;
 use crate::mission::estimator_unit::OnboardEstimate;
 use crate::mission::planner::PlanningReport;
@@ -63,6 +64,14 @@ impl Lockstep {
             }
             _ => reason,
         };
+        let uavs = referee.uav_summaries();
+        let world = self.world();
+        let mpc_solves = uavs
+            .iter()
+            .enumerate()
+            .filter(|(i, _)| *i < world.len())
+            .filter_map(|(i, u)| SolveTimeSummary::of(&u.id, world.vehicle(i).solve_times_us()))
+            .collect();
         MissionSummary {
             scenario: self.scenario.clone(),
             seed: self.seed,
@@ -70,7 +79,7 @@ impl Lockstep {
             reason,
             cause,
             sim_time_s,
-            uavs: referee.uav_summaries(),
+            uavs,
             handovers: referee.handover_summaries(self.protocol),
             planning: PlanningSummary {
                 legs: planning.legs,
@@ -91,6 +100,7 @@ impl Lockstep {
                 run_s: None,
                 planning_total_ms: planning.total_ms,
                 planning_max_ms: planning.max_ms,
+                mpc_solves,
             },
         }
     }

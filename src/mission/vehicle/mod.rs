@@ -324,6 +324,16 @@ impl Vehicle {
         self.controller.figures()
     }
 
+    /// Times its controller's solves with the caller's `clock` (`None`: stops).
+    pub fn set_solve_clock(&mut self, clock: Option<crate::control::SolveClock>) {
+        self.controller.set_solve_clock(clock);
+    }
+
+    /// The wall time of each of its controller's timed solves [µs].
+    pub fn solve_times_us(&self) -> &[f32] {
+        self.controller.solve_times_us()
+    }
+
     /// Whether its radio is silent at `t_s` (a silence fault).
     pub fn radio_silent(&self, t_s: f64) -> bool {
         self.faults.silent(t_s)

@@ -126,6 +126,14 @@ impl PhysicalWorld {
         self.vehicles[i].as_deref_mut().expect("vehicle not lent")
     }
 
+    /// Times every vehicle's controller solves with the caller's `clock` (the summary's
+    /// `wall.mpc_solves`; `None`: stops). Panics while a vehicle is lent.
+    pub fn set_solve_clock(&mut self, clock: Option<crate::control::SolveClock>) {
+        for i in 0..self.len() {
+            self.vehicle_mut(i).set_solve_clock(clock);
+        }
+    }
+
     /// The payload body and its couplings.
     pub fn load(&self) -> &LoadBody {
         &self.load

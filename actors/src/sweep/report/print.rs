@@ -15,8 +15,8 @@ fn rate_text(g: &Group) -> String {
     }
 }
 
-fn group_row(t: &mut Table, label: String, g: &Group) {
-    t.row([
+fn group_row(t: &mut Table, label: String, g: &Group, mpc: bool) {
+    let mut cells = vec![
         label,
         g.runs.to_string(),
         rate_text(g),
@@ -25,7 +25,17 @@ fn group_row(t: &mut Table, label: String, g: &Group) {
         g.grip_error_m.text(3),
         g.sync_time_s.text(2),
         g.mass_convergence_s.text(2),
-    ]);
+    ];
+    if mpc {
+        cells.extend([
+            g.commands_beyond_limits.to_string(),
+            g.mpc_solves.to_string(),
+            g.mpc_mean_iterations
+                .map_or_else(|| "-".to_owned(), |m| format!("{m:.2}")),
+            g.mpc_fallbacks.to_string(),
+        ]);
+    }
+    t.row(cells);
 }
 
 /// Writes the table for people.
@@ -52,7 +62,9 @@ pub fn print(out: &mut dyn Write, t: &SweepTable) -> io::Result<()> {
         .collect();
     writeln!(out, "outcomes: {}", outcomes.join(", "))?;
     writeln!(out)?;
-    let mut table = Table::new([
+    // The MPC's columns only when a run flew it (a PD sweep's table is what it was).
+    let mpc = t.overall.mpc_solves > 0;
+    let mut header = vec![
         "group",
         "runs",
         "completed [95 % CI]",
@@ -61,18 +73,22 @@ pub fn print(out: &mut dyn Write, t: &SweepTable) -> io::Result<()> {
         "grip err p50 / p90 / p99 [m]",
         "sync p50 / p90 / p99 [s]",
         "convergence p50 / p90 / p99 [s]",
-    ]);
-    group_row(&mut table, "all".to_owned(), &t.overall);
+    ];
+    if mpc {
+        header.extend(["beyond limits", "MPC solves", "mean iter", "fallbacks"]);
+    }
+    let mut table = Table::new(header);
+    group_row(&mut table, "all".to_owned(), &t.overall, mpc);
     for k in &t.by_key {
         for g in &k.bins {
-            group_row(&mut table, format!("{} = {}", k.key, g.label), g);
+            group_row(&mut table, format!("{} = {}", k.key, g.label), g, mpc);
         }
     }
     for g in &t.by_cause {
-        group_row(&mut table, format!("cause {}", g.label), g);
+        group_row(&mut table, format!("cause {}", g.label), g, mpc);
     }
     for g in &t.by_fault_kinds {
-        group_row(&mut table, format!("faults {}", g.label), g);
+        group_row(&mut table, format!("faults {}", g.label), g, mpc);
     }
     table.write(out)?;
     if let Some(h) = &t.heat_map {
@@ -98,5 +114,13 @@ pub fn print(out: &mut dyn Write, t: &SweepTable) -> io::Result<()> {
         "\ncompleted: rate and 95 % Wilson interval over all runs of the group; grip error and \
          sync over its handovers, convergence over its UAVs (nearest-rank percentiles)"
     )?;
+    if mpc {
+        writeln!(
+            out,
+            "beyond limits: the MPC's commands with a clipped tilt set-point or a thrust over \
+             the limit; MPC solves, iterations per solve and fallbacks (iteration cap or not \
+             finite): all UAVs of the group's runs"
+        )?;
+    }
     Ok(())
 }

@@ -57,13 +57,29 @@ struct HandoverFigures {
 #[derive(Debug, Deserialize)]
 struct UavFigures {
     mass_convergence_s: Option<f64>,
+    /// The controller's counters (absent for the PD).
+    #[serde(default)]
+    control: Option<ControlFigures>,
+}
+
+#[derive(Debug, Deserialize)]
+struct ControlFigures {
+    beyond_limits: u64,
+    loop_figures: LoopFigures,
+}
+
+#[derive(Debug, Deserialize)]
+struct LoopFigures {
+    solves: u64,
+    iterations: u64,
+    fallbacks: u64,
 }
 
 /// Samples are kept in chunks of this many: growing never copies the samples kept so far
 /// nor doubles a buffer (a run's samples stay in one chunk).
 const CHUNK: usize = 4096;
 
-/// One run, compact: 32 bytes, plus 2 bytes a varied key and 8 a sample (a grip error and a
+/// One run, compact: 48 bytes, plus 2 bytes a varied key and 8 a sample (a grip error and a
 /// sync time per handover, a convergence per UAV), so about 70 bytes a run of two UAVs.
 #[derive(Debug, Clone, Copy)]
 pub(super) struct Record {
@@ -73,6 +89,9 @@ pub(super) struct Record {
     /// Index of this run's first bin in [`Records::bins`] (one per key).
     bins_at: u32,
     contacts: u32,
+    /// The MPC's counters summed over the UAVs (saturating): commands beyond the limits,
+    /// solves, iterations, fallbacks.
+    control: [u32; 4],
     pub(super) cause: u16,
     /// Index of its set of fault kinds in [`Records::fault_kinds`].
     pub(super) fault_kinds: u16,
@@ -196,12 +215,30 @@ impl Records {
                 ),
                 None => (false, 0, Vec::new(), Vec::new(), Vec::new()),
             };
+        let mut control = [0u64; 4];
+        for c in l
+            .summary
+            .iter()
+            .flat_map(|s| &s.uavs)
+            .filter_map(|u| u.control.as_ref())
+        {
+            let f = &c.loop_figures;
+            for (sum, v) in
+                control
+                    .iter_mut()
+                    .zip([c.beyond_limits, f.solves, f.iterations, f.fallbacks])
+            {
+                *sum = sum.saturating_add(v);
+            }
+        }
+        let control = control.map(|v| u32::try_from(v).unwrap_or(u32::MAX));
         let (samples_at, lens) = self.store([&grip, &sync, &conv])?;
         self.list.push(Record {
             run: l.run,
             samples_at,
             bins_at,
             contacts,
+            control,
             cause,
             fault_kinds,
             file,
@@ -247,7 +284,11 @@ impl Records {
             RunOutcome::ALL.iter().map(|o| (o.name(), 0)).collect();
         let (mut runs, mut dropped, mut with_contact, mut contacts) = (0u64, 0u64, 0u64, 0u64);
         let (mut grip, mut sync, mut conv) = (Vec::new(), Vec::new(), Vec::new());
+        let mut control = [0u64; 4];
         for r in members {
+            for (sum, v) in control.iter_mut().zip(r.control) {
+                *sum += u64::from(v);
+            }
             runs += 1;
             *outcomes.entry(r.outcome.name()).or_default() += 1;
             dropped += u64::from(r.dropped);
@@ -271,6 +312,10 @@ impl Records {
             grip_error_m: Percentiles::of(grip),
             sync_time_s: Percentiles::of(sync),
             mass_convergence_s: Percentiles::of(conv),
+            commands_beyond_limits: control[0],
+            mpc_solves: control[1],
+            mpc_mean_iterations: (control[1] > 0).then(|| control[2] as f64 / control[1] as f64),
+            mpc_fallbacks: control[3],
         }
     }
 }
@@ -290,6 +335,41 @@ fn index_of(names: &mut Vec<String>, name: &str) -> anyhow::Result<u16> {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    fn line(run: u64, uavs: &str) -> LineFigures {
+        serde_json::from_str(&format!(
+            r#"{{"run": {run}, "set": [], "outcome": "completed", "cause": "delivered",
+                "summary": {{"faults": [], "payload": {{"dropped": false}},
+                "safety": {{"contacts": []}}, "handovers": [], "uavs": [{uavs}]}}}}"#
+        ))
+        .expect("a line")
+    }
+
+    #[test]
+    fn a_group_sums_the_mpc_counters_of_its_runs_and_a_pd_run_adds_none() {
+        let mpc = |beyond: u64, solves: u64, iterations: u64, fallbacks: u64| {
+            format!(
+                r#"{{"mass_convergence_s": null, "control": {{"beyond_limits": {beyond},
+                    "loop_figures": {{"solves": {solves}, "iterations": {iterations},
+                    "fallbacks": {fallbacks}}}}}}}"#
+            )
+        };
+        let mut records = Records::default();
+        let two = format!("{}, {}", mpc(2, 10, 30, 1), mpc(0, 30, 50, 4));
+        records.add(line(0, &two), 0, &[]).expect("added");
+        records
+            .add(line(1, r#"{"mass_convergence_s": 1.5}"#), 0, &[])
+            .expect("added");
+        let g = records.group("all".to_owned(), records.list.iter());
+        assert_eq!(g.runs, 2);
+        assert_eq!(
+            (g.commands_beyond_limits, g.mpc_solves, g.mpc_fallbacks),
+            (2, 40, 5)
+        );
+        assert_eq!(g.mpc_mean_iterations, Some(2.0));
+        let pd = records.group("pd".to_owned(), records.list[1..].iter());
+        assert_eq!((pd.mpc_solves, pd.mpc_mean_iterations), (0, None));
+    }
 
     #[test]
     fn a_record_stays_small() {

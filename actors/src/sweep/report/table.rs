@@ -33,6 +33,15 @@ pub struct Group {
     pub sync_time_s: Percentiles,
     /// Mass convergence over the UAVs with one [s].
     pub mass_convergence_s: Percentiles,
+    /// The MPC's commands whose tilt set-point was clipped or whose thrust exceeded the
+    /// limit, all UAVs (a PD run's summary has no controller counters: 0).
+    pub commands_beyond_limits: u64,
+    /// MPC solves, all UAVs (0 for PD runs).
+    pub mpc_solves: u64,
+    /// Solver iterations per MPC solve (null without a solve).
+    pub mpc_mean_iterations: Option<f64>,
+    /// MPC solves that fell back to the safe command.
+    pub mpc_fallbacks: u64,
 }
 
 /// One varied key's breakdown.
