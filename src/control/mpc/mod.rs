@@ -17,10 +17,12 @@
 //!
 //! **Offset-free.** With `offset_free` the model carries a disturbance acceleration `d̂`
 //! estimated from the tracking itself: at each plan, the velocity gained since the last plan
-//! against the one the thrust and attitude account for at the believed mass,
-//! `d̂ ← d̂ + γ ((Δv − ∫ a_thrust dt)/T − d̂)`. An unknown load (a mass the estimator has
-//! not learnt yet) or a steady wind is such a disturbance; with it integrated, neither leaves
-//! a steady error.
+//! against the one the commanded thrust at the believed mass accounts for along the
+//! vehicle's actual attitude, `d̂ ← d̂ + γ ((Δv − ∫ a_thrust dt)/T − d̂)`. An unknown load (a
+//! mass the estimator has not learnt yet) or a steady wind is such a disturbance; with it
+//! integrated, neither leaves a steady error. A thrust loss the estimator has read as mass is
+//! not: the command's thrust at that mass is what holds the vehicle up (the rotors' own
+//! thrust over it would read as a push upwards and undo the estimate).
 //!
 //! **Failures.** A solve that does not converge within `max_iterations` (a fixed count:
 //! runs stay bit-identical) falls back to a safe first move, its last iterate's slack copy
@@ -221,11 +223,14 @@ pub struct MpcPosition {
     since_plan: u32,
     /// `step_s / dt` (0: not known before the first update).
     updates_per_plan: u32,
-    /// `Σ a dt` since the plan, `a` the acceleration the vehicle's thrust and attitude give
-    /// at the believed mass [m/s].
+    /// `Σ a dt` since the plan, `a` the acceleration the commanded thrust gives at the
+    /// believed mass along the vehicle's thrust axis [m/s].
     modelled_dv: DVec3,
     /// Updates summed in it.
     modelled_updates: u32,
+    /// The last command's thrust over the believed mass, `‖g e₃ − u‖` [m/s²] (`None` before
+    /// the first command).
+    last_specific_thrust: Option<f64>,
     /// The disturbance estimate `d̂` [m/s²].
     disturbance: DVec3,
     /// The solver ran warm (its slacks are a shifted plan).
@@ -299,6 +304,7 @@ impl MpcPosition {
             updates_per_plan: 0,
             modelled_dv: DVec3::ZERO,
             modelled_updates: 0,
+            last_specific_thrust: None,
             disturbance: DVec3::ZERO,
             warm: false,
             figures: PositionFigures::default(),
@@ -490,14 +496,14 @@ impl MpcPosition {
     }
 }
 
-/// The acceleration the vehicle's thrust and attitude give at mass `mass_kg`, NED [m/s²]:
-/// `g e₃ − (u_T/m) R_b e₃`.
-fn modelled_acceleration(state: &QuadState, mass_kg: f64, g: f64) -> DVec3 {
+/// The acceleration a specific thrust `specific_thrust` [m/s²] gives along the vehicle's
+/// thrust axis, NED [m/s²]: `g e₃ − (u_T/m̂) R_b e₃`.
+fn modelled_acceleration(state: &QuadState, specific_thrust: f64, g: f64) -> DVec3 {
     let (sf, cf) = state.attitude_rpy.x.sin_cos();
     let (st, ct) = state.attitude_rpy.y.sin_cos();
     let (sp, cp) = state.attitude_rpy.z.sin_cos();
     let thrust_axis = DVec3::new(cp * cf * st + sp * sf, sp * cf * st - cp * sf, cf * ct);
-    DVec3::new(0.0, 0.0, g) - thrust_axis * (state.thrust_n / mass_kg)
+    DVec3::new(0.0, 0.0, g) - thrust_axis * specific_thrust
 }
 
 impl PositionLoop for MpcPosition {
@@ -538,9 +544,18 @@ impl PositionLoop for MpcPosition {
         self.figures.clamped += u64::from(clamped);
         (self.commanded, self.commanded_jerk) = (u, jerk);
         if self.config.offset_free {
-            self.modelled_dv += modelled_acceleration(state, mass_kg, self.g) * dt_s;
+            // The thrust over the last step: the last command's at the believed mass (the
+            // extraction gives m̂ ‖g e₃ − u‖ inside the limits), not the rotors' own over m̂.
+            // The two differ when the rotors lose thrust and the estimator reads the loss
+            // as mass: the rotors' over m̂ made that a disturbance upwards that undid the
+            // estimate (the vehicle hung 0.58 m low under a 27 % loss, issue 32's sweep).
+            let specific_thrust = self
+                .last_specific_thrust
+                .unwrap_or(state.thrust_n / mass_kg);
+            self.modelled_dv += modelled_acceleration(state, specific_thrust, self.g) * dt_s;
             self.modelled_updates += 1;
         }
+        self.last_specific_thrust = Some((DVec3::new(0.0, 0.0, self.g) - u).length());
         u
     }
 
@@ -551,6 +566,7 @@ impl PositionLoop for MpcPosition {
         self.commanded_jerk = DVec3::ZERO;
         self.modelled_dv = DVec3::ZERO;
         self.modelled_updates = 0;
+        self.last_specific_thrust = None;
         self.disturbance = DVec3::ZERO;
         self.warm = false;
     }

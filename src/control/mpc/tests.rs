@@ -445,6 +445,39 @@ fn a_far_set_point_is_reached_without_a_command_beyond_the_limits_where_the_pd_c
 }
 
 #[test]
+fn a_thrust_loss_the_estimator_reads_as_payload_leaves_no_steady_error_offset_free() {
+    // Issue 32's fault sweep: rotors that give 73 % of the command, and an estimator that
+    // (as the momentum observer does) reads the loss as mass, m̂ = m / 0.73. The command's
+    // thrust at m̂ then holds the vehicle up; the disturbance estimate must not undo that.
+    // (It did when it modelled the acceleration from the rotors' actual thrust over m̂:
+    // d̂ = -g (1 - 0.73) upwards, and the vehicle hung 0.58 m low in the sweep, measured.)
+    let params = QuadrotorParams::default();
+    let (m, effectiveness) = (params.mass_kg, 0.73);
+    let weak = QuadrotorParams {
+        max_thrust_n: params.max_thrust_n * effectiveness,
+        max_torque_nm: params.max_torque_nm.map(|t| t * effectiveness),
+        ..params.clone()
+    };
+    let home = DVec3::new(0.0, 0.0, -2.0);
+    let mut s = QuadState::hovering(home, m, params.gravity_m_s2);
+    let mut c = HierarchicalController::new(&mpc_config(), &params).expect("mpc");
+    c.reset(&s);
+    let dt = 0.001;
+    let reference = ReferenceSample::hold(home);
+    for _ in 0..12_000 {
+        let request = c.preview_request();
+        let buffer = vec![reference; request.samples];
+        let preview = ReferencePreview::new(&buffer, request.step_s).expect("samples");
+        let mut cmd = c.update_previewed(&preview, &s, m / effectiveness, dt);
+        cmd.thrust_n *= effectiveness;
+        cmd.torque_body_nm *= effectiveness;
+        s = step(&weak, m, &s, &cmd, &Disturbance::default(), dt);
+    }
+    let error = s.position_ned.distance(home);
+    assert!(error < 1e-3, "{error} m");
+}
+
+#[test]
 fn an_unknown_load_and_a_steady_push_leave_no_steady_error_offset_free_and_one_without() {
     let params = QuadrotorParams::default();
     let m = params.mass_kg;
