@@ -229,6 +229,13 @@ pub(crate) struct Qp {
     y_snap: Vec<DVec3>,
     /// Scratch: the feed-forward `d_k` per axis.
     feed: Vec<[f64; 3]>,
+    /// Scratch, per axis, set once per solve ([`Self::prepare`]) because the iterations
+    /// only change the slacks and duals: the reference states `r_k` (k = 0..N), the nominal
+    /// inputs `ū_k`, the gaps `c_k` and `P_{k+1} c_k` (k < N).
+    refs: [Vec<V4>; 3],
+    nominal: [Vec<f64>; 3],
+    gap: [Vec<V4>; 3],
+    cost_gap: [Vec<V4>; 3],
     /// Scratch: the jerk box at step k (k = 0..N) and the snap box of step k (k < N),
     /// per axis, set at the start of a solve ([`Self::set_boxes`]).
     jerk_box: Vec<DVec3>,
@@ -276,6 +283,10 @@ impl Qp {
             s_snap: vec![DVec3::ZERO; n],
             y_snap: vec![DVec3::ZERO; n],
             feed: vec![[0.0; 3]; n],
+            refs: std::array::from_fn(|_| vec![[0.0; NX]; n + 1]),
+            nominal: std::array::from_fn(|_| vec![0.0; n]),
+            gap: std::array::from_fn(|_| vec![[0.0; NX]; n]),
+            cost_gap: std::array::from_fn(|_| vec![[0.0; NX]; n]),
             jerk_box: vec![DVec3::ZERO; n + 1],
             snap_box: vec![DVec3::ZERO; n],
         };
@@ -407,7 +418,7 @@ impl Qp {
     /// speed (v), thrust/tilt and dive (a) and jerk (j) copies.
     #[inline]
     fn state_linear(&self, k: usize, j: usize, rho: f64, rho_jerk: f64) -> V4 {
-        let r = self.reference(k, j);
+        let r = self.refs[j][k];
         let v = rho * (r[1] - self.s_speed[k][j] + self.y_speed[k][j]);
         let mut a = rho * (r[2] - self.s_thrust[k][j] + self.y_thrust[k][j]);
         if j == 2 {
@@ -417,22 +428,40 @@ impl Qp {
         [0.0, v, a, jerk]
     }
 
-    /// The primal step: the penalised LQ problem from `x0 = (p, v, a, j)` (absolute), by one
-    /// backward and one forward Riccati pass per axis. The penalties must be the ones the
-    /// gains were cached with (0: the unconstrained problem, the slacks ignored).
+    /// What the iterations of one solve share: the reference states, nominal inputs and
+    /// gaps of the problem data, and the gaps through the cached cost-to-go (the same values
+    /// the primal step computed at every iteration before, once).
     // Axis index loops: `j` picks the axis of every per-step vector, as the formulas do.
     #[allow(clippy::needless_range_loop)]
-    pub fn primal(&mut self, x0: [DVec3; NX], rho: f64, rho_jerk: f64, rho_snap: f64) {
+    fn prepare(&mut self) {
+        for j in 0..3 {
+            for k in 0..=self.n {
+                self.refs[j][k] = self.reference(k, j);
+            }
+            for k in 0..self.n {
+                self.nominal[j][k] = self.nominal_input(k, j);
+                let c = self.reference_gap(k, j);
+                self.gap[j][k] = c;
+                self.cost_gap[j][k] = mat_vec(&self.cost_to_go[j][k], c);
+            }
+        }
+    }
+
+    /// The primal step: the penalised LQ problem from `x0 = (p, v, a, j)` (absolute), by one
+    /// backward and one forward Riccati pass per axis, on the data of [`Self::prepare`]. The
+    /// penalties must be the ones the gains were cached with (0: the unconstrained problem,
+    /// the slacks ignored).
+    // Axis index loops: `j` picks the axis of every per-step vector, as the formulas do.
+    #[allow(clippy::needless_range_loop)]
+    fn primal(&mut self, x0: [DVec3; NX], rho: f64, rho_jerk: f64, rho_snap: f64) {
         let n = self.n;
         let m = self.model;
         for j in 0..3 {
             let mut lin: V4 = self.state_linear(n, j, rho, rho_jerk);
             for k in (0..n).rev() {
-                let p = &self.cost_to_go[j][k];
-                let c = self.reference_gap(k, j);
-                let pc = mat_vec(p, c);
+                let pc = self.cost_gap[j][k];
                 let pcp: V4 = std::array::from_fn(|i| pc[i] + lin[i]);
-                let ubar = self.nominal_input(k, j);
+                let ubar = self.nominal[j][k];
                 let lin_u = rho_snap * (ubar - self.s_snap[k][j] + self.y_snap[k][j]);
                 let g = self.gains[j][k];
                 let rhs = lin_u + dot(m.b, pcp);
@@ -446,7 +475,7 @@ impl Qp {
                 lin = std::array::from_fn(|i| own[i] + at[i] - g.k[i] * rhs);
             }
             // Forward.
-            let r0 = self.reference(0, j);
+            let r0 = self.refs[j][0];
             let mut dx: V4 = std::array::from_fn(|i| x0[i][j] - r0[i]);
             self.v[0][j] = x0[1][j];
             self.acc[0][j] = x0[2][j];
@@ -454,11 +483,11 @@ impl Qp {
             for k in 0..n {
                 let g = self.gains[j][k];
                 let du = -dot(g.k, dx) - self.feed[k][j];
-                self.u[k][j] = self.nominal_input(k, j) + du;
-                let c = self.reference_gap(k, j);
+                self.u[k][j] = self.nominal[j][k] + du;
+                let c = self.gap[j][k];
                 let next = m.step(dx, du, 0.0);
                 dx = std::array::from_fn(|i| next[i] + c[i]);
-                let r = self.reference(k + 1, j);
+                let r = self.refs[j][k + 1];
                 self.v[k + 1][j] = r[1] + dx[1];
                 self.acc[k + 1][j] = r[2] + dx[2];
                 self.jerk[k + 1][j] = r[3] + dx[3];
@@ -481,6 +510,7 @@ impl Qp {
         // The jerk's and snap's residuals in the acceleration's units: what they change the
         // acceleration by over one step (h j, h² u).
         let (jerk_scale, snap_scale) = (self.h, self.h * self.h);
+        self.prepare();
         let mut iterations = 0;
         while iterations < max_iterations {
             iterations += 1;
