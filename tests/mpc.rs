@@ -85,8 +85,9 @@ fn under_drawn_faults_no_mpc_command_leaves_the_limits_and_no_figure_is_nan() {
                 u.id
             );
             // Every UAV of a completed run, and the first carrier of any run, flew on the
-            // MPC; a later UAV of a run that ended before its departure (run 34: uav1 touches
-            // block 8 under a 22 % thrust loss and drops the payload at 106 s) solved nothing.
+            // MPC; a later UAV of a run that ended before its departure solved nothing (run
+            // 34 did so before the offset-free fix of its thrust model: uav1 hung low under
+            // a 22 % thrust loss, touched block 8 and dropped the payload at 106 s).
             let flew = s.outcome == OutcomeKind::Completed || u.id == "uav1";
             assert!(
                 (!flew || f.solves > 1000) && f.fallbacks <= f.solves,
@@ -97,7 +98,8 @@ fn under_drawn_faults_no_mpc_command_leaves_the_limits_and_no_figure_is_nan() {
             fallbacks += f.fallbacks;
         }
     }
-    // Fallbacks are counted, and rare (measured: 25 of 287 679 solves).
+    // Fallbacks are counted, and rare (measured: 12 of 286 115 solves; 35 of the 40 runs
+    // complete, the 5 others leave the bounds by 0.7-3.6 cm at a corner-pad landing).
     assert!(fallbacks * 1000 < solves, "{fallbacks} of {solves}");
 }
 
