@@ -55,6 +55,41 @@ fn a_completed_mission_exits_with_0_and_prints_seed_outcome_and_json() {
 }
 
 #[test]
+fn an_mpc_run_prints_its_solver_table_and_times_its_solves_in_the_wall_section() {
+    let path = scenario("paper-test1.toml");
+    let mpc = ["run", &path, "--set", "control.position=mpc"];
+    let o = skyrelay(&[&mpc[..], &["--json", "-"]].concat());
+    let table = stderr(&o);
+    assert_eq!(code(&o), 0, "{}", stderr(&o));
+    let json: serde_json::Value = serde_json::from_slice(&o.stdout).expect("JSON");
+    let timed = json["wall"]["mpc_solves"].as_array().expect("solve times");
+    assert_eq!(timed.len(), 2, "{timed:?}");
+    for (t, u) in timed.iter().zip(json["uavs"].as_array().expect("uavs")) {
+        assert_eq!(t["uav"], u["id"]);
+        assert_eq!(t["solves"], u["control"]["loop_figures"]["solves"]);
+        let (median, p99) = (t["median_us"].as_f64(), t["p99_us"].as_f64());
+        assert!(
+            median.zip(p99).is_some_and(|(m, p)| 0.0 < m && m <= p),
+            "{t}"
+        );
+    }
+    // With `--json -` the tables go to stderr.
+    assert!(
+        table.contains("solve p99 [µs]") && table.contains("at speed"),
+        "{table}"
+    );
+    // A PD run's output is what it was: no solver table, no solve times.
+    let o = skyrelay(&["run", &path, "--json", "-"]);
+    let json: serde_json::Value = serde_json::from_slice(&o.stdout).expect("JSON");
+    assert!(json["wall"].get("mpc_solves").is_none(), "{}", json["wall"]);
+    let table = stderr(&o);
+    assert!(
+        table.contains("rms err [m]") && !table.contains("solve p99"),
+        "{table}"
+    );
+}
+
+#[test]
 fn a_failed_mission_exits_with_1() {
     let o = skyrelay(&["run", &scenario("paper-test5.toml")]);
     assert_eq!(code(&o), 1, "{}", stderr(&o));
