@@ -396,15 +396,10 @@ impl HierarchicalController {
         }
     }
 
-    /// Times the position loop's solves with the caller's `clock` from now on (`None`:
-    /// stops); a loop without solves ignores it. The times never enter [`Self::figures`].
+    /// Times the position loop's solves with the caller's `clock` (`None`: stops); never
+    /// in [`Self::figures`].
     pub fn set_solve_clock(&mut self, clock: Option<SolveClock>) {
         self.position.set_solve_clock(clock);
-    }
-
-    /// The wall time of each solve timed so far [µs] (empty without a clock or solves).
-    pub fn solve_times_us(&self) -> &[f32] {
-        self.position.solve_times_us()
     }
 
     /// The position loop behind the seam.

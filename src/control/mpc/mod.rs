@@ -32,6 +32,7 @@
 
 mod cases;
 mod clarabel_qp;
+mod limits;
 mod model;
 pub(crate) mod solver;
 #[cfg(test)]

@@ -331,7 +331,8 @@ impl Vehicle {
 
     /// The wall time of each of its controller's timed solves [µs].
     pub fn solve_times_us(&self) -> &[f32] {
-        self.controller.solve_times_us()
+        use crate::control::PositionLoop as _;
+        self.controller.position_loop().solve_times_us()
     }
 
     /// Whether its radio is silent at `t_s` (a silence fault).
