@@ -4,6 +4,8 @@ use std::io::{self, Write};
 
 use serde::Serialize;
 use skyrelay::mission::{MissionSummary, OutcomeKind};
+
+mod position_loops;
 use skyrelay::plan::PlannerKind;
 
 /// A plain text table: a header and rows, columns padded to their widest cell.
@@ -69,7 +71,7 @@ pub fn outcome_name(kind: OutcomeKind) -> &'static str {
     }
 }
 
-fn opt(v: Option<f64>, digits: usize) -> String {
+pub(crate) fn opt(v: Option<f64>, digits: usize) -> String {
     v.map_or_else(|| "-".to_owned(), |x| format!("{x:.digits$}"))
 }
 
@@ -124,6 +126,7 @@ pub fn print_summary(out: &mut dyn Write, s: &MissionSummary) -> io::Result<()> 
         ]);
     }
     t.write(out)?;
+    position_loops::print(out, s)?;
     if !s.handovers.is_empty() {
         writeln!(out)?;
         let mut t = Table::new([

@@ -44,6 +44,7 @@ pub mod position;
 mod position_choice;
 #[cfg(test)]
 mod reference_tests;
+pub mod solve_timing;
 pub mod swing;
 
 use glam::DVec3;
@@ -61,6 +62,7 @@ pub use position::{
     ReferencePreview, UserPosition,
 };
 pub use position_choice::PositionController;
+pub use solve_timing::{SolveClock, SolveTimeSummary, SolveTimes};
 
 /// Proportional and derivative gain of one axis.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
@@ -392,6 +394,12 @@ impl HierarchicalController {
             beyond_limits: self.beyond_limits,
             loop_figures: self.position.figures(),
         }
+    }
+
+    /// Times the position loop's solves with the caller's `clock` (`None`: stops); never
+    /// in [`Self::figures`].
+    pub fn set_solve_clock(&mut self, clock: Option<SolveClock>) {
+        self.position.set_solve_clock(clock);
     }
 
     /// The position loop behind the seam.

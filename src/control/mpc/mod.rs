@@ -17,10 +17,12 @@
 //!
 //! **Offset-free.** With `offset_free` the model carries a disturbance acceleration `d̂`
 //! estimated from the tracking itself: at each plan, the velocity gained since the last plan
-//! against the one the thrust and attitude account for at the believed mass,
-//! `d̂ ← d̂ + γ ((Δv − ∫ a_thrust dt)/T − d̂)`. An unknown load (a mass the estimator has
-//! not learnt yet) or a steady wind is such a disturbance; with it integrated, neither leaves
-//! a steady error.
+//! against the one the commanded thrust at the believed mass accounts for along the
+//! vehicle's actual attitude, `d̂ ← d̂ + γ ((Δv − ∫ a_thrust dt)/T − d̂)`. An unknown load (a
+//! mass the estimator has not learnt yet) or a steady wind is such a disturbance; with it
+//! integrated, neither leaves a steady error. A thrust loss the estimator has read as mass is
+//! not: the command's thrust at that mass is what holds the vehicle up (the rotors' own
+//! thrust over it would read as a push upwards and undo the estimate).
 //!
 //! **Failures.** A solve that does not converge within `max_iterations` (a fixed count:
 //! runs stay bit-identical) falls back to a safe first move, its last iterate's slack copy
@@ -30,6 +32,7 @@
 
 mod cases;
 mod clarabel_qp;
+mod limits;
 mod model;
 pub(crate) mod solver;
 #[cfg(test)]
@@ -41,6 +44,7 @@ use serde::{Deserialize, Serialize};
 use crate::dynamics::{ConfigError, QuadState};
 
 use super::position::{PositionFigures, PositionLoop, PreviewRequest, ReferencePreview};
+use super::solve_timing::{SolveClock, SolveTimes};
 pub use cases::{CaseSolution, ClarabelMpc, QpCase};
 use solver::{AxisWeights, Limits, Qp, Settings};
 
@@ -220,16 +224,21 @@ pub struct MpcPosition {
     since_plan: u32,
     /// `step_s / dt` (0: not known before the first update).
     updates_per_plan: u32,
-    /// `Σ a dt` since the plan, `a` the acceleration the vehicle's thrust and attitude give
-    /// at the believed mass [m/s].
+    /// `Σ a dt` since the plan, `a` the acceleration the commanded thrust gives at the
+    /// believed mass along the vehicle's thrust axis [m/s].
     modelled_dv: DVec3,
     /// Updates summed in it.
     modelled_updates: u32,
+    /// The last command's thrust over the believed mass, `‖g e₃ − u‖` [m/s²] (`None` before
+    /// the first command).
+    last_specific_thrust: Option<f64>,
     /// The disturbance estimate `d̂` [m/s²].
     disturbance: DVec3,
     /// The solver ran warm (its slacks are a shifted plan).
     warm: bool,
     figures: PositionFigures,
+    /// The solves' wall times, when a clock is lent (never in `figures`).
+    times: SolveTimes,
     /// Every plan's QP as posed, when asked to keep them ([`Self::capture_problems`]).
     captured: Option<Vec<QpCase>>,
 }
@@ -296,9 +305,11 @@ impl MpcPosition {
             updates_per_plan: 0,
             modelled_dv: DVec3::ZERO,
             modelled_updates: 0,
+            last_specific_thrust: None,
             disturbance: DVec3::ZERO,
             warm: false,
             figures: PositionFigures::default(),
+            times: SolveTimes::default(),
             captured: None,
         })
     }
@@ -397,7 +408,9 @@ impl MpcPosition {
                 limits: *limits,
             });
         }
+        let started = self.times.start();
         let result = self.qp.solve([p0, v0, a0, j0], limits);
+        self.times.stop(started);
         self.figures.solves += 1;
         self.figures.iterations += u64::from(result.iterations);
         self.figures.max_iterations = self.figures.max_iterations.max(result.iterations);
@@ -411,13 +424,21 @@ impl MpcPosition {
             let v1 = self.qp.v[1];
             let at_speed_limit = v1.truncate().length() >= limits.max_speed_m_s - tolerance
                 || v1.z.abs() >= limits.max_vertical_speed_m_s - tolerance;
-            if limits.input_margin(self.qp.acc[1]) <= tolerance
-                || at_snap_limit
-                || at_jerk_limit
-                || at_speed_limit
-            {
-                self.figures.at_constraint += 1;
+            let margins = limits.input_margins(self.qp.acc[1]);
+            let counts = [
+                (margins.thrust <= tolerance, &mut self.figures.at_thrust),
+                (margins.tilt <= tolerance, &mut self.figures.at_tilt),
+                (margins.dive <= tolerance, &mut self.figures.at_dive),
+                (at_speed_limit, &mut self.figures.at_speed),
+                (at_jerk_limit, &mut self.figures.at_jerk),
+                (at_snap_limit, &mut self.figures.at_snap),
+            ];
+            let mut any = false;
+            for (on, count) in counts {
+                *count += u64::from(on);
+                any |= on;
             }
+            self.figures.at_constraint += u64::from(any);
             (a0, j0, self.qp.u[0])
         } else {
             self.figures.fallbacks += 1;
@@ -476,14 +497,14 @@ impl MpcPosition {
     }
 }
 
-/// The acceleration the vehicle's thrust and attitude give at mass `mass_kg`, NED [m/s²]:
-/// `g e₃ − (u_T/m) R_b e₃`.
-fn modelled_acceleration(state: &QuadState, mass_kg: f64, g: f64) -> DVec3 {
+/// The acceleration a specific thrust `specific_thrust` [m/s²] gives along the vehicle's
+/// thrust axis, NED [m/s²]: `g e₃ − (u_T/m̂) R_b e₃`.
+fn modelled_acceleration(state: &QuadState, specific_thrust: f64, g: f64) -> DVec3 {
     let (sf, cf) = state.attitude_rpy.x.sin_cos();
     let (st, ct) = state.attitude_rpy.y.sin_cos();
     let (sp, cp) = state.attitude_rpy.z.sin_cos();
     let thrust_axis = DVec3::new(cp * cf * st + sp * sf, sp * cf * st - cp * sf, cf * ct);
-    DVec3::new(0.0, 0.0, g) - thrust_axis * (state.thrust_n / mass_kg)
+    DVec3::new(0.0, 0.0, g) - thrust_axis * specific_thrust
 }
 
 impl PositionLoop for MpcPosition {
@@ -524,9 +545,18 @@ impl PositionLoop for MpcPosition {
         self.figures.clamped += u64::from(clamped);
         (self.commanded, self.commanded_jerk) = (u, jerk);
         if self.config.offset_free {
-            self.modelled_dv += modelled_acceleration(state, mass_kg, self.g) * dt_s;
+            // The thrust over the last step: the last command's at the believed mass (the
+            // extraction gives m̂ ‖g e₃ − u‖ inside the limits), not the rotors' own over m̂.
+            // The two differ when the rotors lose thrust and the estimator reads the loss
+            // as mass: the rotors' over m̂ made that a disturbance upwards that undid the
+            // estimate (the vehicle hung 0.58 m low under a 27 % loss, issue 32's sweep).
+            let specific_thrust = self
+                .last_specific_thrust
+                .unwrap_or(state.thrust_n / mass_kg);
+            self.modelled_dv += modelled_acceleration(state, specific_thrust, self.g) * dt_s;
             self.modelled_updates += 1;
         }
+        self.last_specific_thrust = Some((DVec3::new(0.0, 0.0, self.g) - u).length());
         u
     }
 
@@ -537,11 +567,20 @@ impl PositionLoop for MpcPosition {
         self.commanded_jerk = DVec3::ZERO;
         self.modelled_dv = DVec3::ZERO;
         self.modelled_updates = 0;
+        self.last_specific_thrust = None;
         self.disturbance = DVec3::ZERO;
         self.warm = false;
     }
 
     fn figures(&self) -> PositionFigures {
         self.figures
+    }
+
+    fn set_solve_clock(&mut self, clock: Option<SolveClock>) {
+        self.times.set_clock(clock);
+    }
+
+    fn solve_times_us(&self) -> &[f32] {
+        self.times.solve_us()
     }
 }

@@ -44,84 +44,9 @@
 
 use glam::DVec3;
 
+pub(crate) use super::limits::Limits;
 pub(crate) use super::model::{AxisModel, M4, NX, StepGain, V4};
 use super::model::{dot, mat_t_vec, mat_vec};
-
-/// What one solve is given.
-#[derive(Debug, Clone, Copy)]
-pub(crate) struct Limits {
-    /// `tan θ_max` (with a hair of margin).
-    pub tan_tilt: f64,
-    /// `f_max / m̂` [m/s²].
-    pub max_specific_thrust: f64,
-    /// Largest downward commanded acceleration `0.9 g` [m/s²].
-    pub max_down_m_s2: f64,
-    /// Largest jerk on each horizontal axis [m/s³] (the vertical's is free).
-    pub max_jerk_m_s3: f64,
-    /// Largest snap on each horizontal axis [m/s⁴] (the vertical's is free: the thrust
-    /// has no attitude to turn first).
-    pub max_snap_m_s4: f64,
-    /// Gravity [m/s²].
-    pub g: f64,
-    /// Horizontal speed limit [m/s].
-    pub max_speed_m_s: f64,
-    /// Vertical speed limit [m/s].
-    pub max_vertical_speed_m_s: f64,
-}
-
-impl Limits {
-    /// The projection of the commanded acceleration `u` (NED) onto `𝒰`: onto the tilt cone
-    /// `‖w_xy‖ ≤ tan θ w_z` (apex at `u = g e₃`), then onto the thrust ball around the apex.
-    pub fn project_thrust_tilt(&self, u: DVec3) -> DVec3 {
-        let (wx, wy, wz) = (u.x, u.y, self.g - u.z);
-        let s = (wx * wx + wy * wy).sqrt();
-        let alpha = self.tan_tilt;
-        let (mut px, mut py, mut pz) = (wx, wy, wz);
-        if s > alpha * wz {
-            if alpha * s <= -wz {
-                (px, py, pz) = (0.0, 0.0, 0.0);
-            } else {
-                // Onto the boundary ray (x̂ sin θ, cos θ): the length of w along it.
-                let cos = 1.0 / (1.0 + alpha * alpha).sqrt();
-                let sin = alpha * cos;
-                let along = s * sin + wz * cos;
-                let radial = along * sin;
-                (px, py, pz) = (wx / s * radial, wy / s * radial, along * cos);
-            }
-        }
-        let norm = (px * px + py * py + pz * pz).sqrt();
-        if norm > self.max_specific_thrust {
-            let f = self.max_specific_thrust / norm;
-            (px, py, pz) = (px * f, py * f, pz * f);
-        }
-        DVec3::new(px, py, self.g - pz)
-    }
-
-    /// The projection of a velocity onto the speed set (a disk times an interval).
-    pub fn project_speed(&self, v: DVec3) -> DVec3 {
-        let s = (v.x * v.x + v.y * v.y).sqrt();
-        let f = if s > self.max_speed_m_s {
-            self.max_speed_m_s / s
-        } else {
-            1.0
-        };
-        DVec3::new(
-            v.x * f,
-            v.y * f,
-            v.z.clamp(-self.max_vertical_speed_m_s, self.max_vertical_speed_m_s),
-        )
-    }
-
-    /// How far `u` is inside the input limits (the smallest of the three margins, in m/s²;
-    /// negative outside).
-    pub fn input_margin(&self, u: DVec3) -> f64 {
-        let (wxy, wz) = ((u.x * u.x + u.y * u.y).sqrt(), self.g - u.z);
-        let tilt = (self.tan_tilt * wz - wxy) / (1.0 + self.tan_tilt * self.tan_tilt).sqrt();
-        let thrust = self.max_specific_thrust - (wxy * wxy + wz * wz).sqrt();
-        let dive = self.max_down_m_s2 - u.z;
-        tilt.min(thrust).min(dive)
-    }
-}
 
 /// The solver's settings.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -209,6 +134,13 @@ pub(crate) struct Qp {
     y_snap: Vec<DVec3>,
     /// Scratch: the feed-forward `d_k` per axis.
     feed: Vec<[f64; 3]>,
+    /// Scratch, per axis, set once per solve ([`Self::prepare`]) because the iterations
+    /// only change the slacks and duals: the reference states `r_k` (k = 0..N), the nominal
+    /// inputs `ū_k`, the gaps `c_k` and `P_{k+1} c_k` (k < N).
+    refs: [Vec<V4>; 3],
+    nominal: [Vec<f64>; 3],
+    gap: [Vec<V4>; 3],
+    cost_gap: [Vec<V4>; 3],
     /// Scratch: the jerk box at step k (k = 0..N) and the snap box of step k (k < N),
     /// per axis, set at the start of a solve ([`Self::set_boxes`]).
     jerk_box: Vec<DVec3>,
@@ -256,6 +188,10 @@ impl Qp {
             s_snap: vec![DVec3::ZERO; n],
             y_snap: vec![DVec3::ZERO; n],
             feed: vec![[0.0; 3]; n],
+            refs: std::array::from_fn(|_| vec![[0.0; NX]; n + 1]),
+            nominal: std::array::from_fn(|_| vec![0.0; n]),
+            gap: std::array::from_fn(|_| vec![[0.0; NX]; n]),
+            cost_gap: std::array::from_fn(|_| vec![[0.0; NX]; n]),
             jerk_box: vec![DVec3::ZERO; n + 1],
             snap_box: vec![DVec3::ZERO; n],
         };
@@ -387,7 +323,7 @@ impl Qp {
     /// speed (v), thrust/tilt and dive (a) and jerk (j) copies.
     #[inline]
     fn state_linear(&self, k: usize, j: usize, rho: f64, rho_jerk: f64) -> V4 {
-        let r = self.reference(k, j);
+        let r = self.refs[j][k];
         let v = rho * (r[1] - self.s_speed[k][j] + self.y_speed[k][j]);
         let mut a = rho * (r[2] - self.s_thrust[k][j] + self.y_thrust[k][j]);
         if j == 2 {
@@ -397,22 +333,40 @@ impl Qp {
         [0.0, v, a, jerk]
     }
 
-    /// The primal step: the penalised LQ problem from `x0 = (p, v, a, j)` (absolute), by one
-    /// backward and one forward Riccati pass per axis. The penalties must be the ones the
-    /// gains were cached with (0: the unconstrained problem, the slacks ignored).
+    /// What the iterations of one solve share: the reference states, nominal inputs and
+    /// gaps of the problem data, and the gaps through the cached cost-to-go (the same values
+    /// the primal step computed at every iteration before, once).
     // Axis index loops: `j` picks the axis of every per-step vector, as the formulas do.
     #[allow(clippy::needless_range_loop)]
-    pub fn primal(&mut self, x0: [DVec3; NX], rho: f64, rho_jerk: f64, rho_snap: f64) {
+    fn prepare(&mut self) {
+        for j in 0..3 {
+            for k in 0..=self.n {
+                self.refs[j][k] = self.reference(k, j);
+            }
+            for k in 0..self.n {
+                self.nominal[j][k] = self.nominal_input(k, j);
+                let c = self.reference_gap(k, j);
+                self.gap[j][k] = c;
+                self.cost_gap[j][k] = mat_vec(&self.cost_to_go[j][k], c);
+            }
+        }
+    }
+
+    /// The primal step: the penalised LQ problem from `x0 = (p, v, a, j)` (absolute), by one
+    /// backward and one forward Riccati pass per axis, on the data of [`Self::prepare`]. The
+    /// penalties must be the ones the gains were cached with (0: the unconstrained problem,
+    /// the slacks ignored).
+    // Axis index loops: `j` picks the axis of every per-step vector, as the formulas do.
+    #[allow(clippy::needless_range_loop)]
+    fn primal(&mut self, x0: [DVec3; NX], rho: f64, rho_jerk: f64, rho_snap: f64) {
         let n = self.n;
         let m = self.model;
         for j in 0..3 {
             let mut lin: V4 = self.state_linear(n, j, rho, rho_jerk);
             for k in (0..n).rev() {
-                let p = &self.cost_to_go[j][k];
-                let c = self.reference_gap(k, j);
-                let pc = mat_vec(p, c);
+                let pc = self.cost_gap[j][k];
                 let pcp: V4 = std::array::from_fn(|i| pc[i] + lin[i]);
-                let ubar = self.nominal_input(k, j);
+                let ubar = self.nominal[j][k];
                 let lin_u = rho_snap * (ubar - self.s_snap[k][j] + self.y_snap[k][j]);
                 let g = self.gains[j][k];
                 let rhs = lin_u + dot(m.b, pcp);
@@ -426,7 +380,7 @@ impl Qp {
                 lin = std::array::from_fn(|i| own[i] + at[i] - g.k[i] * rhs);
             }
             // Forward.
-            let r0 = self.reference(0, j);
+            let r0 = self.refs[j][0];
             let mut dx: V4 = std::array::from_fn(|i| x0[i][j] - r0[i]);
             self.v[0][j] = x0[1][j];
             self.acc[0][j] = x0[2][j];
@@ -434,11 +388,11 @@ impl Qp {
             for k in 0..n {
                 let g = self.gains[j][k];
                 let du = -dot(g.k, dx) - self.feed[k][j];
-                self.u[k][j] = self.nominal_input(k, j) + du;
-                let c = self.reference_gap(k, j);
+                self.u[k][j] = self.nominal[j][k] + du;
+                let c = self.gap[j][k];
                 let next = m.step(dx, du, 0.0);
                 dx = std::array::from_fn(|i| next[i] + c[i]);
-                let r = self.reference(k + 1, j);
+                let r = self.refs[j][k + 1];
                 self.v[k + 1][j] = r[1] + dx[1];
                 self.acc[k + 1][j] = r[2] + dx[2];
                 self.jerk[k + 1][j] = r[3] + dx[3];
@@ -461,6 +415,7 @@ impl Qp {
         // The jerk's and snap's residuals in the acceleration's units: what they change the
         // acceleration by over one step (h j, h² u).
         let (jerk_scale, snap_scale) = (self.h, self.h * self.h);
+        self.prepare();
         let mut iterations = 0;
         while iterations < max_iterations {
             iterations += 1;
