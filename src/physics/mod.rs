@@ -45,6 +45,8 @@ mod tests_slung;
 #[cfg(test)]
 mod tests_static;
 #[cfg(test)]
+mod tests_support;
+#[cfg(test)]
 mod tests_swing;
 #[cfg(test)]
 mod tests_switch;

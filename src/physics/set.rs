@@ -59,8 +59,10 @@ pub struct BodySet {
     pub(crate) constants: Vec<StepConstants>,
     /// `1 / m_Q` per vehicle, zero when pinned [1/kg].
     pub(crate) vehicle_inverse_mass: Vec<f64>,
-    /// `1 / m_L` per load [1/kg].
+    /// `1 / m_L` per load, zero while it rests on a support [1/kg].
     pub(crate) load_inverse_mass: Vec<f64>,
+    /// Per load: resting on a support (held still, as by an infinite mass).
+    pub(crate) supported: Vec<bool>,
     pub(crate) scratch: Scratch,
     pub(crate) capped_steps: u64,
 }
@@ -161,6 +163,7 @@ impl BodySet {
             constants,
             vehicle_inverse_mass,
             load_inverse_mass,
+            supported: vec![false; loads.len()],
             scratch: Scratch::default(),
             capped_steps: 0,
             vehicles,
@@ -213,6 +216,26 @@ impl BodySet {
     /// Sets what acts on load `j` for the following steps.
     pub fn set_load_forcing(&mut self, j: usize, forcing: LoadForcing) {
         self.forcing[j] = forcing;
+    }
+
+    /// Rests load `j` on a support (`true`: it is held still, at zero velocity, as by an
+    /// infinite mass, so a taut cable pulls its vehicle as if anchored; the caller lifts it
+    /// off with `false` when the cable's pull exceeds its weight) or frees it. The cables
+    /// are resolved again.
+    pub fn set_load_supported(&mut self, j: usize, supported: bool) {
+        self.supported[j] = supported;
+        self.load_inverse_mass[j] = if supported {
+            self.loads[j].velocity_ned = DVec3::ZERO;
+            0.0
+        } else {
+            1.0 / self.loads[j].mass_kg
+        };
+        self.settle();
+    }
+
+    /// Whether load `j` rests on a support ([`BodySet::set_load_supported`]).
+    pub fn load_supported(&self, j: usize) -> bool {
+        self.supported[j]
     }
 
     /// Moves vehicle `i` (a reset, not physics); the cables are resolved again.
@@ -280,7 +303,7 @@ impl BodySet {
         moment / mass
     }
 
-    /// `(mass, position, velocity)` of every body that is not pinned.
+    /// `(mass, position, velocity)` of every body that is not pinned or supported.
     fn moving_bodies(&self) -> impl Iterator<Item = (f64, DVec3, DVec3)> + '_ {
         let vehicles = self
             .vehicles
@@ -290,7 +313,9 @@ impl BodySet {
         let loads = self
             .loads
             .iter()
-            .map(|l| (l.mass_kg, l.position_ned, l.velocity_ned));
+            .zip(&self.supported)
+            .filter(|(_, s)| !**s)
+            .map(|(l, _)| (l.mass_kg, l.position_ned, l.velocity_ned));
         vehicles.chain(loads)
     }
 

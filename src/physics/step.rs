@@ -334,6 +334,12 @@ impl BodySet {
             let forcing = &self.forcing[j];
             let air = forcing.wind_ned_m_s - xl.v;
             let drag = air * (forcing.drag_kg_m * air.length());
+            if self.supported[j] {
+                // Held by its support: at rest (the support takes gravity and the rest).
+                out.loads[j].p = DVec3::ZERO;
+                out.loads[j].v = DVec3::ZERO;
+                continue;
+            }
             out.loads[j].p = xl.v;
             out.loads[j].v = gravity + (forcing.force_ned_n + drag) * self.load_inverse_mass[j];
         }
