@@ -61,8 +61,8 @@ pub use referee::{PayloadPhase, PayloadSnapshot, Referee};
 pub use roles::Roles;
 pub use safety::{ContactSummary, ContactWith, SafetyMonitor, TickPath};
 pub use setup::{
-    HandoverMode, HandoverProtocol, HandoverSetup, MissionSetup, SyncRule, UavSetup, mode_name,
-    protocol_name,
+    HandoverMode, HandoverProtocol, HandoverSetup, MissionSetup, PayloadAttach, SyncRule, UavSetup,
+    mode_name, protocol_name, resting_load_below,
 };
 pub use summary::{MissionSummary, Outcome, OutcomeKind, WallTimes};
 pub use traffic::{TrafficRules, TrafficSignal};

@@ -54,6 +54,38 @@ pub enum SyncRule {
     OnPutDown,
 }
 
+/// How the payload hangs from its carrier (`payload.attach`).
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub enum PayloadAttach {
+    /// A rigid grip: the payload moves with its holder's centre (the report's, the default).
+    #[default]
+    Rigid,
+    /// A hook on a massless, inextensible, unilateral cable ([`crate::physics`]) from the
+    /// holder's centre: the load hangs below, swings, and its tension is a force on the plant.
+    Cable {
+        /// The cable's length [m].
+        length_m: f64,
+    },
+}
+
+impl PayloadAttach {
+    /// The cable's length [m], `None` for a rigid grip.
+    pub fn cable_length_m(&self) -> Option<f64> {
+        match *self {
+            PayloadAttach::Rigid => None,
+            PayloadAttach::Cable { length_m } => Some(length_m),
+        }
+    }
+}
+
+/// Where a cable's load set down below `point_ned` rests: on the surface below it (a
+/// platform's top or the ground), its centre `radius_m` above; `None` without a surface.
+pub fn resting_load_below(world: &World, point_ned: DVec3, radius_m: f64) -> Option<DVec3> {
+    world
+        .support_height_below(point_ned)
+        .map(|top_z| DVec3::new(point_ned.x, point_ned.y, top_z - radius_m))
+}
+
 /// Scenario spelling of a handover mode.
 pub fn mode_name(mode: HandoverMode) -> &'static str {
     match mode {
@@ -177,6 +209,11 @@ pub struct MissionSetup {
     /// Climb above the grip altitude over which a platform's payload's weight comes onto the
     /// UAV (0: at once, the report's mass switch) [m].
     pub lift_m: f64,
+    /// Rigid grip or cable (`payload.attach`, `payload.cable_length_m`).
+    pub attach: PayloadAttach,
+    /// Radius of the sphere that stands for a hanging load in contact checks, and of its
+    /// resting height above a surface (`payload.radius_m`; a cable's load only) [m].
+    pub payload_radius_m: f64,
     /// The UAVs, in the scenario's `[[uav]]` order (their index everywhere).
     pub uavs: Vec<UavSetup>,
     /// Who takes the payload where and hands it to whom ([`super::roles`]).
@@ -319,6 +356,20 @@ impl MissionSetup {
             return bad(
                 "payload.lift_m",
                 format!("must be finite and >= 0, got {}", self.lift_m),
+            );
+        }
+        if let Some(l) = self.attach.cable_length_m()
+            && !(l.is_finite() && l > 0.0)
+        {
+            return bad(
+                "payload.cable_length_m",
+                format!("must be finite and > 0, got {l}"),
+            );
+        }
+        if !(self.payload_radius_m.is_finite() && self.payload_radius_m > 0.0) {
+            return bad(
+                "payload.radius_m",
+                format!("must be finite and > 0, got {}", self.payload_radius_m),
             );
         }
         if self.handover.mode == HandoverMode::MidAir && min_sep >= self.handover.meet_offset_m {

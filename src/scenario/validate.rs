@@ -58,6 +58,13 @@ pub(super) fn validate(
         &world,
         clearance_m,
     )?;
+    super::payload::cable_reach(
+        &raw.payload,
+        &payload,
+        &handover,
+        &world,
+        raw.sim.uav_radius_m,
+    )?;
     let faults = super::faults::validate(&raw.faults, &names)?;
     let roles = super::handover::roles(&raw.handover, &names)?;
     if let Some(name) = &raw.name {
@@ -86,6 +93,8 @@ pub(super) fn validate(
         drop_ned: payload.drop_ned,
         attach_radius_m: raw.payload.attach_radius_m,
         lift_m: raw.payload.lift_m,
+        attach: payload.attach,
+        payload_radius_m: raw.payload.radius_m,
         roles,
         uavs,
         handover,
