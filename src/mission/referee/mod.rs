@@ -125,6 +125,9 @@ pub struct Referee {
     /// `handover.shared_hold_timeout_s`, for the reasons [s].
     shared_hold_timeout_s: f64,
     points: Vec<DVec3>,
+    /// Where the payload should rest when put down at each handover point: the point (a rigid
+    /// grip), or the surface below it (a cable's load), NED [m].
+    put_targets: Vec<DVec3>,
     drop_ned: DVec3,
     drops_of: Vec<DVec3>,
     estimator_off: Vec<bool>,
@@ -192,12 +195,18 @@ impl Referee {
             mode: setup.handover.mode,
             shared_hold_timeout_s: setup.handover.shared_hold_timeout_s,
             points: setup.handover.points_ned.clone(),
+            put_targets: setup
+                .handover
+                .points_ned
+                .iter()
+                .map(|&p| put_target(setup, p))
+                .collect(),
             drop_ned: setup.drop_ned,
             drops_of: (0..n).map(|i| setup.drop_of(i)).collect(),
             estimator_off: (0..n).map(|i| setup.estimator_is_off(i)).collect(),
             payload_mass_kg: setup.payload_mass_kg,
             payload: PayloadSnapshot {
-                position_ned: setup.pickup_ned,
+                position_ned: put_target(setup, setup.pickup_ned),
                 state: PayloadPhase::Resting,
             },
             holders: Vec::new(),
@@ -212,7 +221,14 @@ impl Referee {
                 .points_ned
                 .iter()
                 .zip(&plan.meeting_points_ned)
-                .map(|(&p, &m)| if mid_air { m - p } else { DVec3::ZERO })
+                .map(|(&p, &m)| {
+                    if mid_air {
+                        m - p
+                    } else {
+                        // A hook grips above its resting load at the point's height.
+                        p - put_target(setup, p)
+                    }
+                })
                 .collect(),
             support_grip: false,
             last_positions: setup.uavs.iter().map(|u| u.home_ned).collect(),
@@ -286,6 +302,18 @@ impl Referee {
         self.monitor.check_tick(k, t, &paths);
         for r in reports {
             self.last_positions[r.uav] = r.state.position_ned;
+        }
+    }
+}
+
+/// Where a payload put down at `point_ned` should rest: the point itself for a rigid grip,
+/// the surface below it for a cable's load ([`super::setup::resting_load_below`]).
+fn put_target(setup: &MissionSetup, point_ned: DVec3) -> DVec3 {
+    match setup.attach {
+        super::setup::PayloadAttach::Rigid => point_ned,
+        super::setup::PayloadAttach::Cable { .. } => {
+            super::setup::resting_load_below(&setup.world, point_ned, setup.payload_radius_m)
+                .unwrap_or(point_ned)
         }
     }
 }

@@ -41,7 +41,8 @@ impl Referee {
                         && self.roles.gives_at(uav) == Some(h)
                     {
                         let hm = &mut self.handovers[h];
-                        hm.put_error.get_or_insert(position_ned.distance(point_ned));
+                        let target = self.put_targets[h];
+                        hm.put_error.get_or_insert(position_ned.distance(target));
                     }
                 }
                 CustodyEvent::Dropped {
@@ -56,6 +57,11 @@ impl Referee {
                             from_ned,
                         });
                     }
+                }
+                CustodyEvent::SetDown { uav, .. } => {
+                    // Lowered onto a surface on its cable: the carry (and its estimate's
+                    // figures) ends here, not at the release.
+                    self.uavs[uav].carry_done = true;
                 }
                 CustodyEvent::Landed { .. } => {
                     if self.drop.is_some() {

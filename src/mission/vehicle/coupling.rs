@@ -1,17 +1,21 @@
 //! Couplings: what ties a vehicle to the payload body, stepped by the world at every physics
 //! step ([`super::PhysicalWorld`]).
 //!
-//! One kind today, the rigid grip: the payload moves with its holder (a point mass at the
+//! Two kinds. The rigid grip: the payload moves with its holder (a point mass at the
 //! holder's centre) and its mass is part of the holder's plant, shared evenly while two
 //! vehicles hold it (the mid-air shared hold: two couplings on one load). A grip closed on a
 //! payload that rests on a platform leaves its weight on the platform until the holder has
 //! climbed `payload.lift_m` above the grip point (the plant takes it on in proportion to the
 //! climb), or dragged it off the platform's edge: that instant is the lift-off.
 //!
-//! **Adding a coupling kind** (a cable, issue 30): a variant of [`Coupling`] with its state,
-//! its share of the load for the holder's plant in [`Coupling::plant_load_kg`] (a cable:
-//! none; its tension is a force on the plant instead) and, in `custody.rs`'s
-//! `LoadBody::follow`, how the load moves while the coupling holds it.
+//! The cable hook (`payload.attach = "cable"`, issue 30): the holder's plant carries none of
+//! the load; the holder and the load are integrated together in a [`crate::physics::BodySet`]
+//! (`sling.rs`), so the cable's tension is a force on the plant. The load stays on its
+//! support until the cable pulls more than its weight (the lift-off), and lands when lowered.
+//!
+//! **Adding a coupling kind**: a variant of [`Coupling`] with its state, its share of the
+//! load for the holder's plant in [`Coupling::plant_load_kg`] and, in `custody.rs`'s
+//! `LoadBody::follow` (or the world's body set), how the load moves while it holds it.
 
 use glam::DVec3;
 
@@ -23,6 +27,17 @@ use crate::world::World;
 pub enum Coupling {
     /// The gripper holds the payload rigidly.
     Rigid(RigidGrip),
+    /// The hook holds the payload on a cable (the world's body set moves both).
+    Cable(CableHook),
+}
+
+/// A cable hook.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct CableHook {
+    /// The holding vehicle (its index in relay order).
+    pub holder: usize,
+    /// The load still rests on the surface it was hooked on (no lift-off yet).
+    pub on_support: bool,
 }
 
 /// The rigid grip.
@@ -58,6 +73,7 @@ impl Coupling {
     pub fn holder(&self) -> usize {
         match self {
             Coupling::Rigid(g) => g.holder,
+            Coupling::Cable(h) => h.holder,
         }
     }
 
@@ -65,6 +81,7 @@ impl Coupling {
     pub fn support_grip_ned(&self) -> Option<DVec3> {
         match self {
             Coupling::Rigid(g) => g.support_grip_ned,
+            Coupling::Cable(_) => None,
         }
     }
 
@@ -78,6 +95,8 @@ impl Coupling {
         ramp: LiftRamp<'_>,
     ) -> (f64, bool) {
         match self {
+            // The tension acts on the plant instead (the world's body set).
+            Coupling::Cable(_) => (0.0, false),
             Coupling::Rigid(g) => {
                 let Some(grip) = g.support_grip_ned else {
                     return (share_kg, false);

@@ -20,8 +20,8 @@ use crate::dynamics::QuadState;
 use crate::dynamics::payload::{Payload, PayloadState};
 use crate::world::World;
 
-use super::coupling::{Coupling, LiftRamp};
-use crate::mission::setup::{HandoverMode, MissionSetup};
+use super::coupling::{CableHook, Coupling, LiftRamp};
+use crate::mission::setup::{HandoverMode, MissionSetup, resting_load_below};
 
 /// Fastest relative motion between a gripper and the payload at which the gripper can close
 /// on it [m/s].
@@ -137,6 +137,16 @@ pub enum CustodyEvent {
         /// Where it was let go, NED [m].
         from_ned: DVec3,
     },
+    /// A load hooked on a cable was lowered onto a surface and rests there (the cable
+    /// slackens); its carrier's carry is over until it lifts it off again.
+    SetDown {
+        /// The holder.
+        uav: usize,
+        /// When [s].
+        time_s: f64,
+        /// Where it rests, NED [m].
+        position_ned: DVec3,
+    },
     /// A falling payload came to rest on the surface below.
     Landed {
         /// When [s].
@@ -173,6 +183,10 @@ pub struct LoadBody {
     /// again).
     final_carrier: usize,
     delivered: bool,
+    /// `payload.attach = "cable"`: the cable's length [m] and the load's radius [m].
+    cable: Option<(f64, f64)>,
+    /// A hooked cable's load rests on a surface (the world's body set says so each step).
+    sling_resting: bool,
     events: Vec<CustodyEvent>,
 }
 
@@ -180,8 +194,19 @@ impl LoadBody {
     /// The payload of `setup`, resting at its pickup point.
     pub fn new(setup: &MissionSetup) -> LoadBody {
         let relay = setup.handover.mode == HandoverMode::Relay;
+        let cable = setup
+            .attach
+            .cable_length_m()
+            .map(|l| (l, setup.payload_radius_m));
+        // A cable's load rests on the surface below the pickup; a gripped one at the point.
+        let start_ned = match cable {
+            Some((_, r)) => {
+                resting_load_below(&setup.world, setup.pickup_ned, r).unwrap_or(setup.pickup_ned)
+            }
+            None => setup.pickup_ned,
+        };
         LoadBody {
-            payload: Payload::resting(setup.payload_mass_kg, setup.pickup_ned),
+            payload: Payload::resting(setup.payload_mass_kg, start_ned),
             couplings: Vec::with_capacity(2),
             world: setup.world.clone(),
             gravity_m_s2: setup.uavs[0].vehicle.gravity_m_s2,
@@ -197,13 +222,71 @@ impl LoadBody {
             drop_ned: setup.drop_ned,
             final_carrier: setup.roles.last_carrier(),
             delivered: false,
+            cable,
+            sling_resting: true,
             events: Vec::new(),
+        }
+    }
+
+    /// `payload.attach = "cable"`: the cable's length and the load's radius [m].
+    pub fn cable(&self) -> Option<(f64, f64)> {
+        self.cable
+    }
+
+    /// The vehicle that holds it by a cable, if one does.
+    pub(super) fn cable_holder(&self) -> Option<usize> {
+        self.couplings.iter().find_map(|c| match c {
+            Coupling::Cable(h) => Some(h.holder),
+            Coupling::Rigid(_) => None,
+        })
+    }
+
+    /// Where the world's body set has moved a hooked load over a step (`resting`: on a
+    /// surface); `lifted_off`: it left its support at the step that started at `t_s` (an
+    /// event then).
+    pub(super) fn follow_sling(
+        &mut self,
+        t_s: f64,
+        position_ned: DVec3,
+        velocity_ned: DVec3,
+        resting: bool,
+        lifted_off: bool,
+    ) {
+        self.payload.position_ned = position_ned;
+        self.payload.velocity_ned = velocity_ned;
+        let landed = resting && !self.sling_resting;
+        self.sling_resting = resting;
+        let Some(holder) = self.cable_holder() else {
+            return;
+        };
+        if lifted_off {
+            for c in &mut self.couplings {
+                if let Coupling::Cable(h) = c {
+                    h.on_support = false;
+                }
+            }
+            self.payload.state = PayloadState::HeldBy(holder);
+            self.events.push(CustodyEvent::LiftedOff {
+                uav: holder,
+                time_s: t_s,
+            });
+        } else if landed {
+            self.events.push(CustodyEvent::SetDown {
+                uav: holder,
+                time_s: t_s,
+                position_ned,
+            });
         }
     }
 
     /// The payload (mass, position, velocity, resting / held / falling).
     pub fn payload(&self) -> &Payload {
         &self.payload
+    }
+
+    /// The world's surfaces (a cable's load lands on them).
+    pub(super) fn world(&self) -> &World {
+        &self.world
     }
 
     /// The couplings holding it.
@@ -274,6 +357,31 @@ impl LoadBody {
                 (_, 1, Some(dsync)) => dsync,
                 _ => continue,
             };
+            if let Some((length_m, _)) = self.cable {
+                // A hook reaches a resting load within the cable's length, nearly above it.
+                let off = g.position_ned - self.payload.position_ned;
+                if !self.couplings.is_empty()
+                    || off.length() > length_m
+                    || off.truncate().length() > self.attach_radius_m
+                    || g.velocity_ned.length() > GRIP_MAX_RELATIVE_SPEED_M_S
+                {
+                    continue;
+                }
+                self.events.push(CustodyEvent::Gripped {
+                    uav: i,
+                    time_s: t_s,
+                    gripper_ned: g.position_ned,
+                    payload_ned: self.payload.position_ned,
+                    on_support: true,
+                    shared: false,
+                });
+                self.couplings.push(Coupling::Cable(CableHook {
+                    holder: i,
+                    on_support: true,
+                }));
+                self.sling_resting = true;
+                continue;
+            }
             if g.position_ned.distance(self.payload.position_ned) > reach {
                 continue;
             }
@@ -308,6 +416,27 @@ impl LoadBody {
             }
             let was_first = self.couplings.first().map(Coupling::holder) == Some(i);
             let had_support = self.couplings.first().and_then(Coupling::support_grip_ned);
+            if let Some(Coupling::Cable(h)) = self.couplings.first().copied() {
+                // One hook: the load stays where the cable left it.
+                self.couplings.clear();
+                let left_to = if h.on_support {
+                    LeftTo::Support
+                } else {
+                    LeftTo::Free
+                };
+                self.events.push(CustodyEvent::Released {
+                    uav: i,
+                    time_s: t_s,
+                    position_ned: g.position_ned,
+                    left_to,
+                });
+                if left_to == LeftTo::Support {
+                    self.payload.put_down(self.payload.position_ned);
+                } else {
+                    self.unhook(i, t_s);
+                }
+                continue;
+            }
             self.couplings.retain(|c| c.holder() != i);
             let left_to = if let Some(other) = self.couplings.first().map(Coupling::holder) {
                 // The other holder carries it alone from here.
@@ -331,6 +460,49 @@ impl LoadBody {
             });
             if left_to == LeftTo::Free {
                 self.let_go(i, t_s, g);
+            }
+        }
+    }
+
+    /// A cable's hook opened after the lift-off: a load resting within `attach_radius_m`
+    /// (level) of a put point is put down there; one resting elsewhere, or hanging, is
+    /// dropped (a hanging one falls from where it is, at its velocity).
+    fn unhook(&mut self, uav: usize, t_s: f64) {
+        let p = self.payload.position_ned;
+        let near = self
+            .put_points_ned
+            .iter()
+            .chain(std::iter::once(&self.drop_ned))
+            .copied()
+            .find(|q| (*q - p).truncate().length() <= self.attach_radius_m);
+        match near {
+            Some(q) if self.sling_resting => {
+                self.payload.put_down(p);
+                if q == self.drop_ned && uav == self.final_carrier {
+                    self.delivered = true;
+                }
+                self.events.push(CustodyEvent::PutDown {
+                    uav,
+                    time_s: t_s,
+                    point_ned: q,
+                    position_ned: p,
+                });
+            }
+            _ => {
+                self.events.push(CustodyEvent::Dropped {
+                    uav,
+                    time_s: t_s,
+                    from_ned: p,
+                });
+                if self.sling_resting {
+                    self.payload.put_down(p);
+                    self.events.push(CustodyEvent::Landed {
+                        time_s: t_s,
+                        position_ned: p,
+                    });
+                } else {
+                    self.payload.drop_here();
+                }
             }
         }
     }
@@ -409,6 +581,8 @@ impl LoadBody {
     ) {
         match self.couplings.first() {
             // Still on its platform until the lift-off.
+            // The world's body set moves a hooked load (`follow_sling`).
+            Some(Coupling::Cable(_)) => {}
             Some(Coupling::Rigid(g)) if g.support_grip_ned.is_some() => {}
             Some(Coupling::Rigid(g)) => {
                 let s = state(g.holder);

@@ -110,9 +110,36 @@ impl Vehicle {
     /// ([`Vehicle::set_plant_payload_kg`]); appends the new position and a recorder's sample
     /// that falls there (when recording) to `flown`.
     pub fn fly_step(&mut self, i: u32, flown: &mut Flown) {
-        let Some(mut seg) = self.segment.take() else {
-            debug_assert!(false, "fly_step outside a segment");
+        let Some(mut seg) = self.control_step(i, flown) else {
             return;
+        };
+        let dt = self.clock.physics_dt_s;
+        let elapsed = |step: u32| f64::from(step - seg.start) * dt;
+        let t0 = seg.t0;
+        let plant_mass_kg = self.params.mass_kg + self.plant_payload_kg;
+        (self.state, seg.trig) = if self.faults.is_empty() {
+            dynamics::step_carrying_trig(
+                &self.params,
+                plant_mass_kg,
+                &self.state,
+                &seg.trig,
+                &self.command,
+                &Disturbance::default(),
+                dt,
+            )
+        } else {
+            self.faulty_step(t0 + elapsed(i), dt, plant_mass_kg, &seg.trig)
+        };
+        self.after_step(seg, i, flown);
+    }
+
+    /// Physics step `i` of the open segment up to the plant: the controller at its rate.
+    /// Returns the segment (taken out) when the plant is to be integrated, `None` when parked
+    /// (the recorder's sample is then taken and the segment put back).
+    fn control_step(&mut self, i: u32, flown: &mut Flown) -> Option<Segment> {
+        let Some(seg) = self.segment.take() else {
+            debug_assert!(false, "fly_step outside a segment");
+            return None;
         };
         let dt = self.clock.physics_dt_s;
         let elapsed = |step: u32| f64::from(step - seg.start) * dt;
@@ -122,7 +149,7 @@ impl Vehicle {
                 flown.record_samples.push(sample);
             }
             self.segment = Some(seg);
-            return;
+            return None;
         }
         let t0 = seg.t0;
         let limit = seg.limit;
@@ -158,26 +185,72 @@ impl Vehicle {
             };
             self.preview = buffer;
         }
-        let plant_mass_kg = self.params.mass_kg + self.plant_payload_kg;
-        (self.state, seg.trig) = if self.faults.is_empty() {
-            dynamics::step_carrying_trig(
-                &self.params,
-                plant_mass_kg,
-                &self.state,
-                &seg.trig,
-                &self.command,
-                &Disturbance::default(),
-                dt,
-            )
-        } else {
-            self.faulty_step(t0 + elapsed(i), dt, plant_mass_kg, &seg.trig)
-        };
+        Some(seg)
+    }
+
+    /// The end of physics step `i`: the new position and a recorder's sample that falls
+    /// there (when recording) to `flown`; the segment put back.
+    fn after_step(&mut self, seg: Segment, i: u32, flown: &mut Flown) {
+        let dt = self.clock.physics_dt_s;
+        let elapsed = |step: u32| f64::from(step - seg.start) * dt;
         flown.path_ned.push(self.state.position_ned);
         if self.recording && self.clock.records_after_step(seg.k, i + 1) {
             let sample = self.record_sample(&seg, elapsed(i + 1));
             flown.record_samples.push(sample);
         }
         self.segment = Some(seg);
+    }
+
+    /// Physics step `i` of a vehicle whose plant the world integrates with others (a cable's
+    /// holder, in a [`crate::physics::BodySet`]): the controller at its rate; returns the
+    /// rotor command and the airframe's external wrench to hold over the step (its faults'
+    /// wind drag, and rotors delivering only their effectiveness' share of the clamped
+    /// command), `None` when parked (nothing to integrate). [`Vehicle::accept_plant_step`]
+    /// then takes the integrated state.
+    pub(super) fn control_for_plant(
+        &mut self,
+        i: u32,
+        flown: &mut Flown,
+    ) -> Option<(ActuatorCommand, Disturbance)> {
+        let seg = self.control_step(i, flown)?;
+        let dt = self.clock.physics_dt_s;
+        let t_s = seg.t0 + f64::from(i - seg.start) * dt;
+        self.segment = Some(seg);
+        if self.faults.is_empty() {
+            return Some((self.command, Disturbance::default()));
+        }
+        let disturbance = Disturbance {
+            force_ned_n: self.faults.wind_force_ned(t_s, dt, self.state.velocity_ned),
+            torque_body_nm: DVec3::ZERO,
+        };
+        let e = self.faults.effectiveness(t_s);
+        let command = if e < 1.0 {
+            let c = self.params.clamp_command(&self.command);
+            ActuatorCommand {
+                thrust_n: c.thrust_n * e,
+                torque_body_nm: c.torque_body_nm * e,
+            }
+        } else {
+            self.command
+        };
+        Some((command, disturbance))
+    }
+
+    /// Ends physics step `i` of [`Vehicle::control_for_plant`] with the plant's `state` at
+    /// its end (its attitude's trig computed afresh).
+    pub(super) fn accept_plant_step(&mut self, i: u32, state: QuadState, flown: &mut Flown) {
+        let Some(mut seg) = self.segment.take() else {
+            debug_assert!(false, "accept_plant_step outside a segment");
+            return;
+        };
+        self.state = state;
+        seg.trig = dynamics::rpy::Trig::new(state.attitude_rpy);
+        self.after_step(seg, i, flown);
+    }
+
+    /// The vehicle's physical parameters (a body set integrates its plant with them).
+    pub(super) fn plant_params(&self) -> &QuadrotorParams {
+        &self.params
     }
 
     /// Closes the open segment at physics step `end`: the leg clock advances over it and the

@@ -39,11 +39,12 @@ use crate::trajectory::ReferenceSample;
 mod coupling;
 mod custody;
 mod fly;
+mod sling;
 #[cfg(test)]
 mod tests_custody;
 mod world;
 
-pub use coupling::{Coupling, RigidGrip};
+pub use coupling::{CableHook, Coupling, RigidGrip};
 pub use custody::{
     CustodyEvent, GRIP_MAX_RELATIVE_SPEED_M_S, LeftTo, LoadBody, PayloadContact, PayloadPhase,
     PayloadSnapshot,

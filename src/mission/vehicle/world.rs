@@ -18,7 +18,9 @@
 //!            grips, then releases → CustodyEvents at t        (custody.rs)
 //! couplings  each holder's plant load over the step (a rigid grip's share, ramped by the
 //!            lift off a platform; the lift-off → an event at t)  (coupling.rs)
-//! vehicles   each vehicle's step in relay order: controller, plant (fly.rs)
+//! vehicles   each vehicle's step in relay order: controller, plant (fly.rs); a cable's
+//!            holder's plant and the load integrated together in its body set (sling.rs),
+//!            the load's lift-off → an event at t + dt
 //! payload    follows its coupling, or falls under gravity; landing → an event at t + dt
 //! ```
 //!
@@ -29,6 +31,7 @@
 //! software in the middle changes nothing of its flight.
 
 use super::custody::GripperAt;
+use super::sling::Sling;
 use super::{CustodyEvent, Flown, LoadBody, PayloadContact, PayloadSnapshot, Vehicle};
 use crate::fault::Fault;
 use crate::mission::protocol::Phase;
@@ -62,6 +65,8 @@ pub struct PhysicalWorld {
     vehicles: Vec<Option<Box<Vehicle>>>,
     flights: Vec<Flight>,
     load: LoadBody,
+    /// The cable's holder and load integrated together while a hook holds it.
+    sling: Option<Sling>,
     /// Custody events of the current tick.
     events: Vec<CustodyEvent>,
     /// Reused per step: the grippers the custody rules see, the holders' plant loads.
@@ -93,6 +98,7 @@ impl PhysicalWorld {
             vehicles: vehicles.into_iter().map(|v| Some(Box::new(v))).collect(),
             flights: vec![Flight::default(); n],
             load,
+            sling: None,
             events: Vec::new(),
             grippers: Vec::with_capacity(n),
             plant_loads_kg: vec![0.0; n],
@@ -264,16 +270,34 @@ impl PhysicalWorld {
                         .set_plant_payload_kg(kg);
                 }
             }
-            for (v, f) in self.vehicles.iter_mut().zip(&mut self.flights) {
-                v.as_deref_mut()
-                    .expect("vehicle not lent")
-                    .fly_step(step, &mut f.flown);
-            }
             let t_end_s = if step + 1 == self.steps {
                 self.t1_s
             } else {
                 t_s + self.dt_s
             };
+            let holder = self.sling.as_ref().map(|s| s.holder);
+            for (i, (v, f)) in self.vehicles.iter_mut().zip(&mut self.flights).enumerate() {
+                let v = v.as_deref_mut().expect("vehicle not lent");
+                if holder != Some(i) {
+                    v.fly_step(step, &mut f.flown);
+                    continue;
+                }
+                let Some(sling) = self.sling.as_mut() else {
+                    continue;
+                };
+                // Parked (not integrated): the load waits with it.
+                if let Some((command, disturbance)) = v.control_for_plant(step, &mut f.flown) {
+                    let out = sling.step(self.dt_s, command, disturbance, self.load.world());
+                    v.accept_plant_step(step, out.state, &mut f.flown);
+                    self.load.follow_sling(
+                        t_end_s,
+                        out.load_ned,
+                        out.load_velocity_ned,
+                        sling.supported(),
+                        out.lifted_off,
+                    );
+                }
+            }
             let vehicles = &self.vehicles;
             self.load.follow(self.dt_s, t_end_s, |h| {
                 vehicles[h].as_deref().expect("vehicle not lent").state()
@@ -304,6 +328,37 @@ impl PhysicalWorld {
         }));
         self.load.judge(t_s, &self.grippers);
         self.events.extend(self.load.take_events());
+        self.sync_sling();
+    }
+
+    /// A hook that closed gets its body set (the holder's plant and the load, from their
+    /// states now); one that opened loses it.
+    fn sync_sling(&mut self) {
+        let holder = self.load.cable_holder();
+        if self.sling.as_ref().map(|s| s.holder) == holder {
+            return;
+        }
+        self.sling = None;
+        let (Some(h), Some((length_m, radius_m))) = (holder, self.load.cable()) else {
+            return;
+        };
+        let v = self.vehicles[h].as_deref().expect("vehicle not lent");
+        let p = self.load.payload();
+        let supported = p.state == crate::dynamics::payload::PayloadState::Resting;
+        let hooked = Sling::hook(
+            h,
+            v.plant_params(),
+            *v.state(),
+            p.mass_kg,
+            p.position_ned,
+            p.velocity_ned,
+            supported,
+            length_m,
+            radius_m,
+        );
+        // The hook closes only within the cable's length (custody.rs), so the set is valid.
+        debug_assert!(hooked.is_ok(), "{hooked:?}");
+        self.sling = hooked.ok();
     }
 
     /// What vehicle `i`'s flight through the tick gave (its path, recorder samples).

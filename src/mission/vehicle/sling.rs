@@ -1,0 +1,168 @@
+//! A cable's holder and its load integrated together: one [`BodySet`] of the holding
+//! vehicle's plant and the point load on one cable, stepped by the world at the physics rate
+//! while the hook holds (`payload.attach = "cable"`).
+//!
+//! The load's support is modelled around the body set, at each step's end: a load resting on
+//! a surface is held still by it ([`BodySet::set_load_supported`]: the taut cable then pulls
+//! its vehicle as an anchor would) until the cable's upward pull `t q_z` reaches its weight,
+//! the lift-off; a free load whose sphere reaches the surface below it lands there (stopped:
+//! an inelastic touch-down) and is supported again, so lowering it slackens the cable. Both
+//! are detected at the end of the physics step (to 1 ms, not located inside it as the cable's
+//! own switches are). Horizontal pulls on a resting load are taken by friction (it does not
+//! slide).
+
+use glam::DVec3;
+
+use crate::dynamics::{ActuatorCommand, ConfigError, Disturbance, QuadState, QuadrotorParams};
+use crate::physics::{BodySet, Cable, CableMode, Motion, PointLoad, Vehicle as Body};
+use crate::world::World;
+
+/// What became of the load over one step.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub(super) struct SlingStep {
+    /// The holder's plant at the step's end.
+    pub state: QuadState,
+    /// The load's position and velocity at the step's end, NED [m], [m/s].
+    pub load_ned: DVec3,
+    pub load_velocity_ned: DVec3,
+    /// The cable's tension at the step's end [N] (zero when slack).
+    pub tension_n: f64,
+    /// Taut at the step's end.
+    pub taut: bool,
+    /// The load left its support at this step.
+    pub lifted_off: bool,
+    /// The load came to rest on a surface at this step.
+    pub landed: bool,
+}
+
+/// The holder, the load and the cable between them.
+#[derive(Debug, Clone)]
+pub(super) struct Sling {
+    set: BodySet,
+    /// The holding vehicle (relay order).
+    pub holder: usize,
+    length_m: f64,
+    radius_m: f64,
+    weight_n: f64,
+}
+
+impl Sling {
+    /// `holder` (its plant `params`, `state`) hooked on a load of `mass_kg` at `load_ned`
+    /// (moving at `load_velocity_ned`; `supported`: resting on a surface) by a cable of
+    /// `length_m`; `radius_m` the load's sphere.
+    #[allow(clippy::too_many_arguments)]
+    pub fn hook(
+        holder: usize,
+        params: &QuadrotorParams,
+        state: QuadState,
+        mass_kg: f64,
+        load_ned: DVec3,
+        load_velocity_ned: DVec3,
+        supported: bool,
+        length_m: f64,
+        radius_m: f64,
+    ) -> Result<Sling, ConfigError> {
+        let g = params.gravity_m_s2;
+        let mut set = BodySet::new(
+            g,
+            vec![Body {
+                params: params.clone(),
+                state,
+                motion: Motion::Free,
+            }],
+            vec![PointLoad {
+                mass_kg,
+                position_ned: load_ned,
+                velocity_ned: load_velocity_ned,
+            }],
+            vec![Cable {
+                vehicle: 0,
+                load: 0,
+                length_m,
+            }],
+        )?;
+        if supported {
+            set.set_load_supported(0, true);
+        }
+        Ok(Sling {
+            set,
+            holder,
+            length_m,
+            radius_m,
+            weight_n: mass_kg * g,
+        })
+    }
+
+    /// The cable's length [m].
+    pub fn length_m(&self) -> f64 {
+        self.length_m
+    }
+
+    /// Whether the load rests on a surface.
+    pub fn supported(&self) -> bool {
+        self.set.load_supported(0)
+    }
+
+    /// One physics step of `dt_s` with the holder's rotors commanded `command` and its
+    /// airframe pushed by `disturbance`; the load's support judged at its end on `world`.
+    pub fn step(
+        &mut self,
+        dt_s: f64,
+        command: ActuatorCommand,
+        disturbance: Disturbance,
+        world: &World,
+    ) -> SlingStep {
+        let before = self.set.loads()[0].position_ned;
+        self.set.set_command(0, command, disturbance);
+        self.set.step(dt_s);
+        let (mut lifted_off, mut landed) = (false, false);
+        let status = self.set.status()[0];
+        if self.set.load_supported(0) {
+            let r = self.set.loads()[0].position_ned - self.set.vehicles()[0].state.position_ned;
+            // q_z t: the cable's pull on the load, upward (q from vehicle to load, NED).
+            let pull_up_n = status.tension_n * r.z / r.length();
+            if status.mode == CableMode::Taut && pull_up_n >= self.weight_n {
+                self.set.set_load_supported(0, false);
+                lifted_off = true;
+            }
+        } else {
+            let load = self.set.loads()[0];
+            let bottom = before + DVec3::Z * self.radius_m;
+            let touches = world
+                .support_height_below(bottom - DVec3::Z * 1e-9)
+                .is_some_and(|top_z| load.position_ned.z + self.radius_m >= top_z);
+            if touches && load.velocity_ned.z >= 0.0 {
+                let top_z = world
+                    .support_height_below(bottom - DVec3::Z * 1e-9)
+                    .unwrap_or(load.position_ned.z + self.radius_m);
+                let rest = DVec3::new(
+                    load.position_ned.x,
+                    load.position_ned.y,
+                    top_z - self.radius_m,
+                );
+                // Landing never stretches the cable: the load stops at its length if need be.
+                let v = self.set.vehicles()[0].state.position_ned;
+                let rest = if rest.distance(v) > self.length_m {
+                    load.position_ned
+                } else {
+                    rest
+                };
+                if self.set.set_load_state(0, rest, DVec3::ZERO).is_ok() {
+                    self.set.set_load_supported(0, true);
+                    landed = true;
+                }
+            }
+        }
+        let load = self.set.loads()[0];
+        let status = self.set.status()[0];
+        SlingStep {
+            state: self.set.vehicles()[0].state,
+            load_ned: load.position_ned,
+            load_velocity_ned: load.velocity_ned,
+            tension_n: status.tension_n,
+            taut: status.mode == CableMode::Taut,
+            lifted_off,
+            landed,
+        }
+    }
+}
