@@ -548,6 +548,8 @@ impl Lockstep {
         let custody = self.env.world.take_custody_events();
         let payload = self.env.world.payload_snapshot();
         self.contacts = self.env.world.contacts();
+        let sling = self.env.world.take_sling_trace();
+        self.env.referee.note_sling(sling);
         self.env.referee.step(k, reports, &custody, payload);
         for m in &coordinator.outgoing {
             if let (

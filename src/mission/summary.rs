@@ -75,6 +75,10 @@ pub struct MissionSummary {
     pub radio: RadioSummary,
     /// Every injected fault (`[[faults]]`, in order) and what the radio's did.
     pub faults: Vec<crate::fault::FaultReport>,
+    /// The cable's figures per carrying UAV (`payload.attach = "cable"`; absent for a rigid
+    /// grip, so a rigid run's JSON is as before).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub cable: Option<crate::mission::referee::CableSummary>,
     /// Wall-clock figures (the only fields that differ between two runs of one seed).
     pub wall: WallTimes,
 }

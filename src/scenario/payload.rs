@@ -200,11 +200,8 @@ mod tests {
     fn a_payload_is_gripped_rigidly_unless_the_file_hangs_it_on_a_cable() {
         let rigid = from_toml_str("", "t").expect("defaults");
         assert_eq!(rigid.attach, PayloadAttach::Rigid);
-        let cable = from_toml_str(
-            "[payload]\nattach = \"cable\"\ncable_length_m = 1.5\n",
-            "t",
-        )
-        .expect("a cable on the paper scene");
+        let cable = from_toml_str("[payload]\nattach = \"cable\"\ncable_length_m = 1.5\n", "t")
+            .expect("a cable on the paper scene");
         assert_eq!(cable.attach, PayloadAttach::Cable { length_m: 1.5 });
         assert_eq!(cable.payload_radius_m, 0.05);
     }
@@ -212,7 +209,10 @@ mod tests {
     #[test]
     fn a_bad_cable_length_names_its_key_and_place() {
         let e = error("[payload]\nattach = \"cable\"\ncable_length_m = -1.0\n");
-        assert!(e.contains("t:3:18: payload.cable_length_m: must be > 0"), "{e}");
+        assert!(
+            e.contains("t:3:18: payload.cable_length_m: must be > 0"),
+            "{e}"
+        );
         let e = error("[payload]\ncable_length_m = 11.0\n");
         assert!(e.contains("payload.cable_length_m"), "{e}");
         assert!(e.contains("11"), "{e}");

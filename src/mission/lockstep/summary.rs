@@ -87,6 +87,7 @@ impl Lockstep {
                 duplicated: radio.duplicated,
             },
             faults,
+            cable: referee.cable_summary(),
             wall: WallTimes {
                 run_s: None,
                 planning_total_ms: planning.total_ms,

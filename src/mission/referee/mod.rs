@@ -46,10 +46,14 @@ use super::summary::{
     HandoverSummary, Outcome, OutcomeKind, PayloadSummary, SafetySummary, UavSummary,
 };
 use super::uav::UavTickReport;
+use super::vehicle::SlingTrace;
 use super::vehicle::{CustodyEvent, LeftTo};
+use cable::CableFigures;
+pub use cable::{CableLegSummary, CableSummary};
 
 pub use super::vehicle::{PayloadPhase, PayloadSnapshot};
 
+mod cable;
 mod figures;
 mod payload;
 mod verdict;
@@ -116,6 +120,12 @@ struct DropInfo {
 #[derive(Debug, Clone)]
 pub struct Referee {
     names: Vec<String>,
+    /// The hooked load over the tick being judged (from the world), and the cable's figures.
+    sling: SlingTrace,
+    cable: CableFigures,
+    cable_on: bool,
+    dt_s: f64,
+    steps_per_tick: u32,
     /// Who gives to whom at each handover.
     roles: Roles,
     tick_s: f64,
@@ -188,6 +198,11 @@ impl Referee {
         );
         Referee {
             names,
+            sling: SlingTrace::default(),
+            cable: CableFigures::new(setup.attach.cable_length_m().unwrap_or(0.0)),
+            cable_on: setup.attach.cable_length_m().is_some(),
+            dt_s: clock.physics_dt_s,
+            steps_per_tick: clock.physics_steps_per_tick,
             roles: setup.roles.clone(),
             tick_s,
             max_ticks,
@@ -291,6 +306,16 @@ impl Referee {
         }
     }
 
+    /// The world's hooked load over the tick the next [`Referee::step`] judges.
+    pub fn note_sling(&mut self, trace: SlingTrace) {
+        self.sling = trace;
+    }
+
+    /// The cable's figures (`None` for a rigid grip).
+    pub fn cable_summary(&self) -> Option<CableSummary> {
+        self.cable.summary(self.cable_on)
+    }
+
     fn safety(&mut self, k: u64, t: f64, reports: &[UavTickReport]) {
         let paths: Vec<TickPath<'_>> = reports
             .iter()
@@ -299,7 +324,17 @@ impl Referee {
                 steps_ned: &r.path_ned,
             })
             .collect();
-        self.monitor.check_tick(k, t, &paths);
+        let sling = std::mem::take(&mut self.sling);
+        self.monitor
+            .check_tick_with_sling(k, t, &paths, Some(&sling));
+        self.cable.add_tick(
+            &sling,
+            reports,
+            &self.names,
+            t,
+            self.dt_s,
+            self.steps_per_tick,
+        );
         for r in reports {
             self.last_positions[r.uav] = r.state.position_ned;
         }

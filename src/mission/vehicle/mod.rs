@@ -49,6 +49,7 @@ pub use custody::{
     CustodyEvent, GRIP_MAX_RELATIVE_SPEED_M_S, LeftTo, LoadBody, PayloadContact, PayloadPhase,
     PayloadSnapshot,
 };
+pub use sling::{SlingSample, SlingTrace};
 pub use world::{PhysicalWorld, Wake};
 
 /// A landed UAV touches down on its pad (motors off: it is no longer integrated) once its

@@ -35,6 +35,34 @@ pub(super) struct SlingStep {
     pub landed: bool,
 }
 
+/// The hooked load after one physics step of a tick, for the referee (safety and figures).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct SlingSample {
+    /// The physics step of the tick after which this is (1-based, as the UAVs' paths).
+    pub step: u32,
+    /// The holder's centre, NED [m].
+    pub holder_ned: DVec3,
+    /// The load's centre, NED [m].
+    pub load_ned: DVec3,
+    /// The cable's tension [N] (zero when slack).
+    pub tension_n: f64,
+    /// The cable is taut.
+    pub taut: bool,
+    /// The load rests on a surface.
+    pub resting: bool,
+}
+
+/// A hooked load over one tick: its holder and its samples (empty when no hook held it).
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct SlingTrace {
+    /// The holder (relay order), `None` when no hook held the load this tick.
+    pub holder: Option<usize>,
+    /// The load's radius [m].
+    pub load_radius_m: f64,
+    /// One sample per physics step the hook held it.
+    pub samples: Vec<SlingSample>,
+}
+
 /// The holder, the load and the cable between them.
 #[derive(Debug, Clone)]
 pub(super) struct Sling {
@@ -93,9 +121,9 @@ impl Sling {
         })
     }
 
-    /// The cable's length [m].
-    pub fn length_m(&self) -> f64 {
-        self.length_m
+    /// The load's radius [m].
+    pub fn radius_m(&self) -> f64 {
+        self.radius_m
     }
 
     /// Whether the load rests on a surface.

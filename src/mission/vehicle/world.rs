@@ -31,7 +31,7 @@
 //! software in the middle changes nothing of its flight.
 
 use super::custody::GripperAt;
-use super::sling::Sling;
+use super::sling::{Sling, SlingSample, SlingTrace};
 use super::{CustodyEvent, Flown, LoadBody, PayloadContact, PayloadSnapshot, Vehicle};
 use crate::fault::Fault;
 use crate::mission::protocol::Phase;
@@ -67,6 +67,8 @@ pub struct PhysicalWorld {
     load: LoadBody,
     /// The cable's holder and load integrated together while a hook holds it.
     sling: Option<Sling>,
+    /// The hooked load's samples of the current tick.
+    sling_trace: SlingTrace,
     /// Custody events of the current tick.
     events: Vec<CustodyEvent>,
     /// Reused per step: the grippers the custody rules see, the holders' plant loads.
@@ -99,6 +101,7 @@ impl PhysicalWorld {
             flights: vec![Flight::default(); n],
             load,
             sling: None,
+            sling_trace: SlingTrace::default(),
             events: Vec::new(),
             grippers: Vec::with_capacity(n),
             plant_loads_kg: vec![0.0; n],
@@ -153,6 +156,11 @@ impl PhysicalWorld {
         (0..self.vehicles.len()).map(|i| self.contact(i)).collect()
     }
 
+    /// The hooked load over the tick flown (safety and the cable's figures).
+    pub fn take_sling_trace(&mut self) -> SlingTrace {
+        std::mem::take(&mut self.sling_trace)
+    }
+
     /// The custody events of the tick flown (in the order they happened).
     pub fn take_custody_events(&mut self) -> Vec<CustodyEvent> {
         std::mem::take(&mut self.events)
@@ -192,6 +200,8 @@ impl PhysicalWorld {
         self.t0_s = t0_s;
         self.t1_s = t1_s;
         self.ended = false;
+        self.sling_trace.samples.clear();
+        self.sling_trace.holder = None;
         let steps = self.steps as usize;
         for f in &mut self.flights {
             *f = Flight {
@@ -289,6 +299,16 @@ impl PhysicalWorld {
                 if let Some((command, disturbance)) = v.control_for_plant(step, &mut f.flown) {
                     let out = sling.step(self.dt_s, command, disturbance, self.load.world());
                     v.accept_plant_step(step, out.state, &mut f.flown);
+                    self.sling_trace.holder = Some(i);
+                    self.sling_trace.load_radius_m = sling.radius_m();
+                    self.sling_trace.samples.push(SlingSample {
+                        step: step + 1,
+                        holder_ned: out.state.position_ned,
+                        load_ned: out.load_ned,
+                        tension_n: out.tension_n,
+                        taut: out.taut,
+                        resting: sling.supported(),
+                    });
                     self.load.follow_sling(
                         t_end_s,
                         out.load_ned,

@@ -27,7 +27,10 @@ use glam::DVec3;
 use serde::Serialize;
 
 use crate::frames::ned_to_enu;
+use crate::mission::vehicle::SlingTrace;
 use crate::world::World;
+
+mod sling;
 
 /// How far a UAV's centre may stray outside the bounds before it has left them [m]. The
 /// report's homes lie on the edge of its box (`[0, 0, 0.5]` on the x = 0 and y = 0 faces), and
@@ -50,6 +53,19 @@ pub enum ContactWith {
     Uav(usize),
 }
 
+/// Which body of a UAV touched: the UAV itself, or the load hanging from it on a cable, or
+/// the cable ([`sling`]).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord, Hash, Default)]
+pub enum Part {
+    /// The UAV's sphere.
+    #[default]
+    Uav,
+    /// Its hooked load's sphere (`payload.radius_m`).
+    Load,
+    /// Its cable, the segment from its centre to the load.
+    Cable,
+}
+
 /// One contact episode, for the summary (positions ENU, like the scenario files).
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct ContactSummary {
@@ -69,8 +85,13 @@ pub struct ContactSummary {
     /// obstacle or the ground, centre outside the bounds, spheres or centres closer than
     /// allowed) [m].
     pub max_depth_m: f64,
-    /// Where the UAV's centre was at the deepest point, ENU [m].
+    /// Where the UAV's centre (its load's, a point of its cable) was at the deepest point,
+    /// ENU [m].
     pub at_enu: [f64; 3],
+    /// `payload` or `cable` when the UAV's hooked load or its cable touched (absent for the
+    /// UAV itself).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub body: Option<&'static str>,
 }
 
 #[derive(Debug, Clone)]
@@ -133,8 +154,8 @@ pub struct SafetyMonitor {
     meeting_pairs: Vec<MeetingPair>,
     steps_per_tick: usize,
     dt_s: f64,
-    open: BTreeMap<(usize, ContactWith), Episode>,
-    closed: Vec<((usize, ContactWith), Episode)>,
+    open: BTreeMap<(usize, Part, ContactWith), Episode>,
+    closed: Vec<((usize, Part, ContactWith), Episode)>,
     min_separation_m: Option<f64>,
 }
 
@@ -176,6 +197,18 @@ impl SafetyMonitor {
 
     /// Checks tick `k`, which ended at `t_end_s`, given every UAV's path over it (by index).
     pub fn check_tick(&mut self, k: u64, t_end_s: f64, paths: &[TickPath<'_>]) {
+        self.check_tick_with_sling(k, t_end_s, paths, None);
+    }
+
+    /// [`SafetyMonitor::check_tick`], and a hooked load and its cable over the tick
+    /// ([`sling`]).
+    pub fn check_tick_with_sling(
+        &mut self,
+        k: u64,
+        t_end_s: f64,
+        paths: &[TickPath<'_>],
+        sling: Option<&SlingTrace>,
+    ) {
         let n = self.steps_per_tick;
         let time_of = |j: usize| t_end_s - (n - j) as f64 * self.dt_s;
         let r = self.radius_m;
@@ -251,8 +284,25 @@ impl SafetyMonitor {
                 }
             }
         }
-        for (uav, with, t, depth, at) in hits {
-            let e = self.open.entry((uav, with)).or_insert(Episode {
+        let mut all: Vec<(usize, Part, ContactWith, f64, f64, DVec3)> = hits
+            .into_iter()
+            .map(|(u, w, t, d, at)| (u, Part::Uav, w, t, d, at))
+            .collect();
+        if let Some(trace) = sling {
+            self.sling_hits(t_end_s, paths, trace, &mut all);
+        }
+        self.record(k, all.into_iter());
+    }
+
+    /// Opens or extends the episodes of `hits` (`(uav, part, with, time, depth, at)`) seen
+    /// at tick `k`, and closes those not seen.
+    fn record(
+        &mut self,
+        k: u64,
+        hits: impl Iterator<Item = (usize, Part, ContactWith, f64, f64, DVec3)>,
+    ) {
+        for (uav, part, with, t, depth, at) in hits {
+            let e = self.open.entry((uav, part, with)).or_insert(Episode {
                 start_s: t,
                 end_s: t,
                 max_depth_m: depth,
@@ -266,7 +316,7 @@ impl SafetyMonitor {
                 e.at_ned = at;
             }
         }
-        let ended: Vec<(usize, ContactWith)> = self
+        let ended: Vec<(usize, Part, ContactWith)> = self
             .open
             .iter()
             .filter(|(_, e)| e.seen_tick != k)
@@ -300,7 +350,7 @@ impl SafetyMonitor {
 
     /// Every contact so far (closed and still open), in order of their start.
     pub fn contacts(&self) -> Vec<ContactSummary> {
-        let mut all: Vec<(&(usize, ContactWith), &Episode)> = self
+        let mut all: Vec<(&(usize, Part, ContactWith), &Episode)> = self
             .closed
             .iter()
             .map(|(k, e)| (k, e))
@@ -312,7 +362,7 @@ impl SafetyMonitor {
                 .then_with(|| x.0.cmp(y.0))
         });
         all.into_iter()
-            .map(|(&(uav, with), e)| {
+            .map(|(&(uav, part, with), e)| {
                 let (kind, name) = self.describe(with);
                 let at = ned_to_enu(e.at_ned);
                 ContactSummary {
@@ -324,6 +374,11 @@ impl SafetyMonitor {
                     duration_s: e.end_s - e.start_s + self.dt_s,
                     max_depth_m: e.max_depth_m,
                     at_enu: [at.x, at.y, at.z],
+                    body: match part {
+                        Part::Uav => None,
+                        Part::Load => Some("payload"),
+                        Part::Cable => Some("cable"),
+                    },
                 }
             })
             .collect()
@@ -342,6 +397,10 @@ impl SafetyMonitor {
 
 /// One contact as a phrase: "uav1 touched block7 at t = 71.70 s (8.9 cm deep, for 1.45 s)".
 pub fn describe_contact(c: &ContactSummary) -> String {
+    let who = match c.body {
+        Some(body) => format!("{}'s {body}", c.uav),
+        None => c.uav.clone(),
+    };
     let what = match c.kind {
         "obstacle" => format!("touched obstacle {}", c.with),
         "moving-obstacle" => format!("touched moving obstacle {}", c.with),
@@ -350,8 +409,7 @@ pub fn describe_contact(c: &ContactSummary) -> String {
         _ => format!("came too close to {}", c.with),
     };
     format!(
-        "{} {what} at t = {:.3} s ({:.1} cm deep, for {:.3} s)",
-        c.uav,
+        "{who} {what} at t = {:.3} s ({:.1} cm deep, for {:.3} s)",
         c.start_s,
         c.max_depth_m * 100.0,
         c.duration_s
