@@ -154,6 +154,7 @@ macro_rules! golden {
 }
 
 golden! {
+    cable_relay => "cable-relay",
     delay_500ms => "delay-500ms",
     mid_air => "mid-air",
     mover_parks => "mover-parks",

@@ -154,6 +154,33 @@ pub fn print_summary(out: &mut dyn Write, s: &MissionSummary) -> io::Result<()> 
         }
         t.write(out)?;
     }
+    if let Some(cable) = &s.cable {
+        writeln!(out)?;
+        let mut t = Table::new([
+            format!("cable {:.2} m", cable.length_m),
+            "leg".into(),
+            "carried [s]".into(),
+            "max swing [deg]".into(),
+            "tension min [N]".into(),
+            "tension max [N]".into(),
+            "slack episodes".into(),
+            "settling [s]".into(),
+        ]);
+        for l in &cable.legs {
+            t.row([
+                l.uav.clone(),
+                l.leg.to_string(),
+                format!("{:.2}", l.carried_s),
+                format!("{:.2}", l.max_swing_deg),
+                format!("{:.3}", l.min_tension_n),
+                format!("{:.3}", l.max_tension_n),
+                l.slack_episodes.to_string(),
+                l.settling_s
+                    .map_or_else(|| "swinging".to_owned(), |v| format!("{v:.2}")),
+            ]);
+        }
+        t.write(out)?;
+    }
     writeln!(out)?;
     let p = &s.payload;
     writeln!(
@@ -184,7 +211,8 @@ pub fn print_summary(out: &mut dyn Write, s: &MissionSummary) -> io::Result<()> 
         writeln!(
             out,
             "          {} {} {} from {:.3} s to {:.3} s ({:.3} s), {:.1} cm deep at ENU [{:.2}, {:.2}, {:.2}]",
-            c.uav,
+            c.body
+                .map_or_else(|| c.uav.clone(), |b| format!("{}'s {b}", c.uav)),
             if c.kind == "uav" { "and" } else { "with" },
             if c.kind == "moving-obstacle" {
                 format!("moving obstacle {}", c.with)

@@ -548,7 +548,7 @@ impl Lockstep {
         let custody = self.env.world.take_custody_events();
         let payload = self.env.world.payload_snapshot();
         self.contacts = self.env.world.contacts();
-        let sling = self.env.world.take_sling_trace();
+        let sling = self.env.world.sling_trace().clone();
         self.env.referee.note_sling(sling);
         self.env.referee.step(k, reports, &custody, payload);
         for m in &coordinator.outgoing {

@@ -156,9 +156,10 @@ impl PhysicalWorld {
         (0..self.vehicles.len()).map(|i| self.contact(i)).collect()
     }
 
-    /// The hooked load over the tick flown (safety and the cable's figures).
-    pub fn take_sling_trace(&mut self) -> SlingTrace {
-        std::mem::take(&mut self.sling_trace)
+    /// The hooked load over the tick flown (safety and the cable's figures; cleared at the
+    /// next tick's start).
+    pub fn sling_trace(&self) -> &SlingTrace {
+        &self.sling_trace
     }
 
     /// The custody events of the tick flown (in the order they happened).
