@@ -32,6 +32,7 @@ mod in_time;
 mod leg;
 mod lift;
 mod replan;
+mod sling;
 mod timed;
 
 pub use build::standoff_distance_m;
@@ -419,6 +420,7 @@ impl MissionPlanner {
         let world = self
             .keep_out(id)
             .unwrap_or_else(|| self.setup.world.clone());
+        let world = self.sling_world(id, &world).unwrap_or(world);
         (world, start, goal)
     }
 
@@ -433,6 +435,8 @@ impl MissionPlanner {
             Some(w) => w,
             None => &self.setup.world,
         };
+        let sling = self.sling_world(id, world);
+        let world = sling.as_ref().unwrap_or(world);
         let plan =
             crate::plan::plan(&self.setup.planner, world, start, goal, &mut rng).map_err(|e| {
                 MissionError::Planning {

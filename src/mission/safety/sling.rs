@@ -49,9 +49,15 @@ impl SafetyMonitor {
         });
         let _ = first;
         let reach = r_load.max(CABLE_RADIUS_M) + excursion;
-        let near_obstacle = !self
-            .world
-            .is_segment_free(last.holder_ned, last.load_ned, reach);
+        // The load's sphere and the bare cable between the two spheres, each grown by the
+        // tick's excursion: far from everything, no per-step work.
+        let near_load = !self.world.is_point_free(last.load_ned, r_load + excursion);
+        let (bare_from, bare_to) =
+            bare_cable(last.holder_ned, last.load_ned, self.radius_m, r_load);
+        let near_cable =
+            !self
+                .world
+                .is_segment_free(bare_from, bare_to, CABLE_RADIUS_M + excursion);
         let tick_s = n as f64 * self.dt_s;
         let near_mover = self.world.moving().iter().enumerate().any(|(m, mover)| {
             let d = self
@@ -66,7 +72,7 @@ impl SafetyMonitor {
         for s in &trace.samples {
             let t = time_of(s.step);
             // The load's sphere (not against the surface it rests on).
-            if !s.resting && (near_obstacle || -s.load_ned.z < reach) {
+            if !s.resting && (near_load || -s.load_ned.z < reach) {
                 if let Some((o, d)) = self.world.nearest_obstacle(s.load_ned)
                     && d < r_load
                 {
@@ -138,7 +144,7 @@ impl SafetyMonitor {
                 }
             }
             // The cable's thread, from just below the holder's sphere to the load's.
-            if near_obstacle || near_mover {
+            if near_cable || near_mover {
                 self.cable_hits(
                     holder,
                     s.holder_ned,
@@ -203,6 +209,17 @@ impl SafetyMonitor {
             hits.push((holder, Part::Cable, with, t, depth, at));
         }
     }
+}
+
+/// The cable between the holder's sphere (radius `r_uav`) and the load's (`r_load`): its two
+/// ends, NED [m] (the load's centre twice when the spheres overlap).
+fn bare_cable(holder_ned: DVec3, load_ned: DVec3, r_uav: f64, r_load: f64) -> (DVec3, DVec3) {
+    let length = holder_ned.distance(load_ned);
+    if length <= r_uav + r_load {
+        return (load_ned, load_ned);
+    }
+    let dir = (load_ned - holder_ned) / length;
+    (holder_ned + dir * r_uav, load_ned - dir * r_load)
 }
 
 /// Distance from `p` to the segment `a`–`b`, and the segment's nearest point.

@@ -72,7 +72,14 @@ pub(super) struct Sling {
     length_m: f64,
     radius_m: f64,
     weight_n: f64,
+    /// The surface below the load where it was last looked up: `(where, its top's z)`, NED
+    /// [m]; looked up again once the load has moved [`SURFACE_CACHE_M`] level from there.
+    surface: Option<(DVec3, Option<f64>)>,
 }
+
+/// How far the load moves level before the surface below it is looked up again [m] (a ray
+/// cast per physics step cost a third of the cable relay's run time).
+const SURFACE_CACHE_M: f64 = 0.02;
 
 impl Sling {
     /// `holder` (its plant `params`, `state`) hooked on a load of `mass_kg` at `load_ned`
@@ -118,6 +125,7 @@ impl Sling {
             length_m,
             radius_m,
             weight_n: mass_kg * g,
+            surface: None,
         })
     }
 
@@ -156,13 +164,16 @@ impl Sling {
         } else {
             let load = self.set.loads()[0];
             let bottom = before + DVec3::Z * self.radius_m;
-            let touches = world
-                .support_height_below(bottom - DVec3::Z * 1e-9)
-                .is_some_and(|top_z| load.position_ned.z + self.radius_m >= top_z);
+            let stale = self
+                .surface
+                .is_none_or(|(at, _)| (at - bottom).truncate().length() > SURFACE_CACHE_M);
+            if stale {
+                self.surface = Some((bottom, world.support_height_below(bottom - DVec3::Z * 1e-9)));
+            }
+            let top = self.surface.and_then(|(_, top)| top);
+            let touches = top.is_some_and(|top_z| load.position_ned.z + self.radius_m >= top_z);
             if touches && load.velocity_ned.z >= 0.0 {
-                let top_z = world
-                    .support_height_below(bottom - DVec3::Z * 1e-9)
-                    .unwrap_or(load.position_ned.z + self.radius_m);
+                let top_z = top.unwrap_or(load.position_ned.z + self.radius_m);
                 let rest = DVec3::new(
                     load.position_ned.x,
                     load.position_ned.y,
