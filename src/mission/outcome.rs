@@ -494,6 +494,7 @@ mod tests {
             duration_s: 1.451,
             max_depth_m: 0.089,
             at_enu: [1.0, 2.0, 3.0],
+            body: None,
         };
         let c = Cause::Contact {
             first,

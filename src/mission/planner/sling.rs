@@ -27,7 +27,7 @@ impl MissionPlanner {
         let mut grown: Vec<Obstacle> = world
             .obstacles()
             .iter()
-            .map(|o| {
+            .flat_map(|o| {
                 let up = reach_up(o, reach_m);
                 let covers_goal = World::new(*world.bounds(), vec![up.clone()], Vec::new())
                     .is_ok_and(|alone| !alone.is_point_free(goal, clearance));
@@ -37,7 +37,6 @@ impl MissionPlanner {
                     vec![up]
                 }
             })
-            .flatten()
             .collect();
         // The floor, raised by the load's reach (up is −z).
         let b = world.bounds();
