@@ -184,3 +184,27 @@ fn flying_the_relay_faster_swings_the_load_wider_and_longer() {
         "{slow:?} {fast:?}"
     );
 }
+
+#[test]
+fn rotortm_s_point_mass_case_is_flown_by_the_report_s_controller_and_estimated_through_its_cable() {
+    let setup = scenario("rotortm-point-mass", &[]);
+    assert!(setup.uavs.iter().all(|u| u.vehicle.mass_kg == 0.25));
+    assert_eq!(setup.payload_mass_kg, 0.07);
+    assert_eq!(setup.attach.cable_length_m(), Some(0.5));
+    let s = run_plain(&setup).expect("runs");
+    assert_eq!(s.outcome, OutcomeKind::Completed, "{}", s.reason);
+    assert!(s.safety.contacts.is_empty(), "{:?}", s.safety.contacts);
+    for u in &s.uavs {
+        let est = u.mass_estimate_kg.expect("carried");
+        assert!((est - 0.07).abs() <= 0.05 * 0.07, "{}: {est}", u.id);
+        assert!(u.mass_convergence_s.expect("converged") < 10.0, "{u:?}");
+    }
+    for l in &s.cable.expect("cable").legs {
+        // About the load's weight, 0.687 N.
+        assert!(l.min_tension_n > 0.5 && l.max_tension_n < 0.9, "{l:?}");
+        assert!(
+            l.min_tension_n < 0.07 * G && l.max_tension_n > 0.07 * G,
+            "{l:?}"
+        );
+    }
+}

@@ -155,6 +155,7 @@ macro_rules! golden {
 
 golden! {
     cable_relay => "cable-relay",
+    rotortm_point_mass => "rotortm-point-mass",
     delay_500ms => "delay-500ms",
     mid_air => "mid-air",
     mover_parks => "mover-parks",
