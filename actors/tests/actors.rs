@@ -126,6 +126,19 @@ mod determinism {
         assert!(first.is_some(), "another seed gives the same ticks");
     }
 
+    /// The payload on a cable (the world's body set of the hook's holder and its load) gives
+    /// the same ticks through the actors, on both runtimes, as through the plain loop.
+    #[test]
+    fn the_cable_relay_gives_the_ticks_of_the_plain_loop() {
+        let s = setup("cable-relay.toml");
+        let plain = plain_digests(&s);
+        assert!(plain.len() > 1000, "{} ticks", plain.len());
+        for flavor in [RuntimeFlavor::CurrentThread, RuntimeFlavor::MultiThread] {
+            let actors = actor_digests(&s, flavor);
+            assert_eq!(first_difference(&plain, &actors), None, "{flavor:?}");
+        }
+    }
+
     /// paper-test1 with `faults` (a `[[faults]]` array in TOML) gives the same ticks through
     /// the actors, on both runtimes, as through the plain loop; returns the plain loop's.
     fn paper_test1_with_faults_on_every_runtime(faults: &str) -> Vec<u64> {
@@ -380,6 +393,8 @@ mod scenarios {
         ("moving-obstacle-in-time.toml", OutcomeKind::Completed),
         ("mover-parks.toml", OutcomeKind::Completed),
         ("relay.toml", OutcomeKind::Completed),
+        ("cable-relay.toml", OutcomeKind::Completed),
+        ("rotortm-point-mass.toml", OutcomeKind::Completed),
     ];
 
     fn shipped() -> Vec<String> {
