@@ -180,3 +180,75 @@ impl CableFigures {
         })
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::mission::vehicle::SlingSample;
+    use glam::DVec3;
+
+    /// A tick of `(swing from the vertical [deg], taut)` samples on a 1 m cable.
+    fn trace(samples: &[(f64, bool)]) -> SlingTrace {
+        SlingTrace {
+            holder: Some(0),
+            load_radius_m: 0.05,
+            samples: samples
+                .iter()
+                .enumerate()
+                .map(|(j, &(deg, taut))| {
+                    let a = deg.to_radians();
+                    SlingSample {
+                        step: j as u32 + 1,
+                        holder_ned: DVec3::ZERO,
+                        load_ned: DVec3::new(a.sin(), 0.0, a.cos()),
+                        tension_n: if taut { 1.0 + deg / 100.0 } else { 0.0 },
+                        taut,
+                        resting: false,
+                    }
+                })
+                .collect(),
+        }
+    }
+
+    #[test]
+    fn the_figures_count_each_slack_episode_and_keep_the_widest_swing_and_the_tension_range() {
+        let mut f = CableFigures::new(1.0);
+        let names = ["uav1".to_owned()];
+        let t = trace(&[
+            (3.0, true),
+            (10.0, false),
+            (12.0, false),
+            (5.0, true),
+            (1.0, false),
+        ]);
+        f.add_tick(&t, &[], &names, 0.05, 0.01, 5);
+        let s = f.summary(true).expect("cable");
+        let l = &s.legs[0];
+        assert_eq!(l.slack_episodes, 2);
+        assert!((l.max_swing_deg - 12.0).abs() < 1e-9, "{l:?}");
+        assert_eq!((l.min_tension_n, l.max_tension_n), (0.0, 1.05));
+        assert!((l.carried_s - 0.05).abs() < 1e-12);
+        // The last sample is below 2°: settled at the last sample of at least 2° (step 4,
+        // t = 0.04 s), 0.03 s after the first in-air sample (t = 0.01 s; no travel seen).
+        assert_eq!(l.settling_s.map(|s| (s * 1e9).round() / 1e9), Some(0.03));
+        assert!(
+            f.summary(false).is_none(),
+            "a rigid run has no cable figures"
+        );
+    }
+
+    #[test]
+    fn a_load_still_swinging_at_its_set_down_has_not_settled() {
+        let mut f = CableFigures::new(1.0);
+        let names = ["uav1".to_owned()];
+        f.add_tick(
+            &trace(&[(1.0, true), (4.0, true)]),
+            &[],
+            &names,
+            0.02,
+            0.01,
+            2,
+        );
+        assert_eq!(f.summary(true).expect("cable").legs[0].settling_s, None);
+    }
+}
