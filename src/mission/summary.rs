@@ -78,7 +78,7 @@ pub struct MissionSummary {
     /// The cable's figures per carrying UAV (`payload.attach = "cable"`; absent for a rigid
     /// grip, so a rigid run's JSON is as before).
     #[serde(skip_serializing_if = "Option::is_none")]
-    pub cable: Option<crate::mission::referee::CableSummary>,
+    pub cable: Option<CableSummary>,
     /// Wall-clock figures (the only fields that differ between two runs of one seed).
     pub wall: WallTimes,
 }
@@ -234,4 +234,36 @@ impl MissionSummary {
             ..self.clone()
         }
     }
+}
+
+// The cable's figures (`payload.attach = "cable"`), measured by the referee
+// (`referee/cable.rs`, where each is defined).
+
+/// One UAV's cable figures over its carrying leg.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct CableLegSummary {
+    /// The UAV.
+    pub uav: String,
+    /// The leg (1: transport).
+    pub leg: usize,
+    /// Time the load hung on the hook in the air [s].
+    pub carried_s: f64,
+    /// Largest swing angle from the vertical [deg].
+    pub max_swing_deg: f64,
+    /// Smallest and largest cable tension while carrying [N].
+    pub min_tension_n: f64,
+    pub max_tension_n: f64,
+    /// Taut → slack switches while carrying.
+    pub slack_episodes: u32,
+    /// Swing settling time after the leg's travel [s] (`None`: still swinging at set-down).
+    pub settling_s: Option<f64>,
+}
+
+/// The cable's figures of a run, absent from a rigid run's summary.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct CableSummary {
+    /// The cable's length [m].
+    pub length_m: f64,
+    /// Per carrying UAV, in the order they carried.
+    pub legs: Vec<CableLegSummary>,
 }

@@ -13,9 +13,8 @@
 //! The carry is the time the load hangs in the air on the hook: from its lift-off to its
 //! set-down (resting samples are left out).
 
-use serde::Serialize;
-
 use crate::mission::protocol::Phase;
+use crate::mission::summary::{CableLegSummary, CableSummary};
 use crate::mission::uav::UavTickReport;
 use crate::mission::vehicle::SlingTrace;
 
@@ -23,35 +22,6 @@ use crate::mission::vehicle::SlingTrace;
 pub const SETTLED_DEG: f64 = 2.0;
 /// The leg's travel is over once its reference moves level slower than this [m/s].
 pub const TRAVEL_SPEED_M_S: f64 = 0.01;
-
-/// One UAV's cable figures over its carrying leg.
-#[derive(Debug, Clone, PartialEq, Serialize)]
-pub struct CableLegSummary {
-    /// The UAV.
-    pub uav: String,
-    /// The leg (1: transport).
-    pub leg: usize,
-    /// Time the load hung on the hook in the air [s].
-    pub carried_s: f64,
-    /// Largest swing angle from the vertical [deg].
-    pub max_swing_deg: f64,
-    /// Smallest and largest cable tension while carrying [N].
-    pub min_tension_n: f64,
-    pub max_tension_n: f64,
-    /// Taut → slack switches while carrying.
-    pub slack_episodes: u32,
-    /// Swing settling time after the leg's travel [s] (`None`: still swinging at set-down).
-    pub settling_s: Option<f64>,
-}
-
-/// The cable's figures of a run, absent from a rigid run's summary.
-#[derive(Debug, Clone, PartialEq, Serialize)]
-pub struct CableSummary {
-    /// The cable's length [m].
-    pub length_m: f64,
-    /// Per carrying UAV, in the order they carried.
-    pub legs: Vec<CableLegSummary>,
-}
 
 /// Accumulates [`CableLegSummary`] per UAV.
 #[derive(Debug, Clone, Default)]

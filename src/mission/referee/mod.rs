@@ -42,6 +42,7 @@ use super::roles::Roles;
 use super::safety::{SafetyMonitor, TickPath};
 pub use super::setup::zone_radius;
 use super::setup::{HandoverMode, MissionSetup};
+pub use super::summary::{CableLegSummary, CableSummary};
 use super::summary::{
     HandoverSummary, Outcome, OutcomeKind, PayloadSummary, SafetySummary, UavSummary,
 };
@@ -49,7 +50,6 @@ use super::uav::UavTickReport;
 use super::vehicle::SlingTrace;
 use super::vehicle::{CustodyEvent, LeftTo};
 use cable::CableFigures;
-pub use cable::{CableLegSummary, CableSummary};
 
 pub use super::vehicle::{PayloadPhase, PayloadSnapshot};
 
