@@ -31,6 +31,7 @@ use crate::mission::vehicle::SlingTrace;
 use crate::world::World;
 
 mod sling;
+pub use sling::Part;
 
 /// How far a UAV's centre may stray outside the bounds before it has left them [m]. The
 /// report's homes lie on the edge of its box (`[0, 0, 0.5]` on the x = 0 and y = 0 faces), and
@@ -51,19 +52,6 @@ pub enum ContactWith {
     Bounds,
     /// Another UAV, by index (always the higher index of the pair).
     Uav(usize),
-}
-
-/// Which body of a UAV touched: the UAV itself, or the load hanging from it on a cable, or
-/// the cable ([`sling`]).
-#[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord, Hash, Default)]
-pub enum Part {
-    /// The UAV's sphere.
-    #[default]
-    Uav,
-    /// Its hooked load's sphere (`payload.radius_m`).
-    Load,
-    /// Its cable, the segment from its centre to the load.
-    Cable,
 }
 
 /// One contact episode, for the summary (positions ENU, like the scenario files).

@@ -12,7 +12,7 @@
 
 use glam::DVec3;
 
-use super::{ContactWith, Part, SafetyMonitor, TickPath};
+use super::{ContactWith, SafetyMonitor, TickPath};
 use crate::mission::vehicle::SlingTrace;
 
 /// Thickness of the cable in contact checks (radius) [m].
@@ -20,6 +20,19 @@ pub const CABLE_RADIUS_M: f64 = 0.005;
 /// Spacing of the points at which the cable is checked [m] (a corner can slip between two by
 /// less than [`CABLE_RADIUS_M`]).
 pub const CABLE_SAMPLE_M: f64 = 0.01;
+
+/// Which body of a UAV touched: the UAV itself, or the load hanging from it on a cable, or
+/// the cable (this module's checks).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord, Hash, Default)]
+pub enum Part {
+    /// The UAV's sphere.
+    #[default]
+    Uav,
+    /// Its hooked load's sphere (`payload.radius_m`).
+    Load,
+    /// Its cable, the segment from its centre to the load.
+    Cable,
+}
 
 type Hit = (usize, Part, ContactWith, f64, f64, DVec3);
 

@@ -137,8 +137,7 @@ pub enum CustodyEvent {
         /// Where it was let go, NED [m].
         from_ned: DVec3,
     },
-    /// A load hooked on a cable was lowered onto a surface and rests there (the cable
-    /// slackens); its carrier's carry is over until it lifts it off again.
+    /// A hooked load was lowered onto a surface (the cable slackens): its carry is over.
     SetDown {
         /// The holder.
         uav: usize,
@@ -183,9 +182,9 @@ pub struct LoadBody {
     /// again).
     final_carrier: usize,
     delivered: bool,
-    /// `payload.attach = "cable"`: the cable's length [m] and the load's radius [m].
+    /// `payload.attach = "cable"`: the cable's length and the load's radius [m]; whether a
+    /// hooked load rests on a surface (the world's body set says so each step).
     cable: Option<(f64, f64)>,
-    /// A hooked cable's load rests on a surface (the world's body set says so each step).
     sling_resting: bool,
     events: Vec<CustodyEvent>,
 }
@@ -198,7 +197,6 @@ impl LoadBody {
             .attach
             .cable_length_m()
             .map(|l| (l, setup.payload_radius_m));
-        // A cable's load rests on the surface below the pickup; a gripped one at the point.
         let start_ned = match cable {
             Some((_, r)) => {
                 resting_load_below(&setup.world, setup.pickup_ned, r).unwrap_or(setup.pickup_ned)
@@ -241,9 +239,8 @@ impl LoadBody {
         })
     }
 
-    /// Where the world's body set has moved a hooked load over a step (`resting`: on a
-    /// surface); `lifted_off`: it left its support at the step that started at `t_s` (an
-    /// event then).
+    /// A hooked load as the world's body set moved it (`resting`: on a surface; `lifted_off`
+    /// it left its support at this step: an event at `t_s`, as is a set-down).
     pub(super) fn follow_sling(
         &mut self,
         t_s: f64,
@@ -284,7 +281,7 @@ impl LoadBody {
         &self.payload
     }
 
-    /// The world's surfaces (a cable's load lands on them).
+    /// The world's surfaces.
     pub(super) fn world(&self) -> &World {
         &self.world
     }
@@ -358,7 +355,8 @@ impl LoadBody {
                 _ => continue,
             };
             if let Some((length_m, _)) = self.cable {
-                // A hook reaches a resting load within the cable's length, nearly above it.
+                // A hook reaches a resting load within the cable's length, nearly above it
+                // (the load starts on the surface below the pickup: `new`).
                 let off = g.position_ned - self.payload.position_ned;
                 if !self.couplings.is_empty()
                     || off.length() > length_m
@@ -417,7 +415,6 @@ impl LoadBody {
             let was_first = self.couplings.first().map(Coupling::holder) == Some(i);
             let had_support = self.couplings.first().and_then(Coupling::support_grip_ned);
             if let Some(Coupling::Cable(h)) = self.couplings.first().copied() {
-                // One hook: the load stays where the cable left it.
                 self.couplings.clear();
                 let left_to = if h.on_support {
                     LeftTo::Support
@@ -464,17 +461,13 @@ impl LoadBody {
         }
     }
 
-    /// A cable's hook opened after the lift-off: a load resting within `attach_radius_m`
-    /// (level) of a put point is put down there; one resting elsewhere, or hanging, is
-    /// dropped (a hanging one falls from where it is, at its velocity).
+    /// A hook opened after the lift-off: a load resting within `attach_radius_m` (level) of a
+    /// put point is put down there; one resting elsewhere, or hanging (it falls), is dropped.
     fn unhook(&mut self, uav: usize, t_s: f64) {
         let p = self.payload.position_ned;
-        let near = self
-            .put_points_ned
-            .iter()
-            .chain(std::iter::once(&self.drop_ned))
-            .copied()
-            .find(|q| (*q - p).truncate().length() <= self.attach_radius_m);
+        let level = |q: &DVec3| (*q - p).truncate().length() <= self.attach_radius_m;
+        let mut points = self.put_points_ned.iter().chain([&self.drop_ned]);
+        let near = points.find(|q| level(q)).copied();
         match near {
             Some(q) if self.sling_resting => {
                 self.payload.put_down(p);
