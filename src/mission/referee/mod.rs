@@ -42,14 +42,18 @@ use super::roles::Roles;
 use super::safety::{SafetyMonitor, TickPath};
 pub use super::setup::zone_radius;
 use super::setup::{HandoverMode, MissionSetup};
+pub use super::summary::{CableLegSummary, CableSummary};
 use super::summary::{
     HandoverSummary, Outcome, OutcomeKind, PayloadSummary, SafetySummary, UavSummary,
 };
 use super::uav::UavTickReport;
+use super::vehicle::SlingTrace;
 use super::vehicle::{CustodyEvent, LeftTo};
+use cable::CableFigures;
 
 pub use super::vehicle::{PayloadPhase, PayloadSnapshot};
 
+mod cable;
 mod figures;
 mod payload;
 mod verdict;
@@ -116,6 +120,12 @@ struct DropInfo {
 #[derive(Debug, Clone)]
 pub struct Referee {
     names: Vec<String>,
+    /// The hooked load over the tick being judged (from the world), and the cable's figures.
+    sling: SlingTrace,
+    cable: CableFigures,
+    cable_on: bool,
+    dt_s: f64,
+    steps_per_tick: u32,
     /// Who gives to whom at each handover.
     roles: Roles,
     tick_s: f64,
@@ -125,6 +135,9 @@ pub struct Referee {
     /// `handover.shared_hold_timeout_s`, for the reasons [s].
     shared_hold_timeout_s: f64,
     points: Vec<DVec3>,
+    /// Where the payload should rest when put down at each handover point: the point (a rigid
+    /// grip), or the surface below it (a cable's load), NED [m].
+    put_targets: Vec<DVec3>,
     drop_ned: DVec3,
     drops_of: Vec<DVec3>,
     estimator_off: Vec<bool>,
@@ -185,6 +198,11 @@ impl Referee {
         );
         Referee {
             names,
+            sling: SlingTrace::default(),
+            cable: CableFigures::new(setup.attach.cable_length_m().unwrap_or(0.0)),
+            cable_on: setup.attach.cable_length_m().is_some(),
+            dt_s: clock.physics_dt_s,
+            steps_per_tick: clock.physics_steps_per_tick,
             roles: setup.roles.clone(),
             tick_s,
             max_ticks,
@@ -192,12 +210,18 @@ impl Referee {
             mode: setup.handover.mode,
             shared_hold_timeout_s: setup.handover.shared_hold_timeout_s,
             points: setup.handover.points_ned.clone(),
+            put_targets: setup
+                .handover
+                .points_ned
+                .iter()
+                .map(|&p| put_target(setup, p))
+                .collect(),
             drop_ned: setup.drop_ned,
             drops_of: (0..n).map(|i| setup.drop_of(i)).collect(),
             estimator_off: (0..n).map(|i| setup.estimator_is_off(i)).collect(),
             payload_mass_kg: setup.payload_mass_kg,
             payload: PayloadSnapshot {
-                position_ned: setup.pickup_ned,
+                position_ned: put_target(setup, setup.pickup_ned),
                 state: PayloadPhase::Resting,
             },
             holders: Vec::new(),
@@ -212,7 +236,14 @@ impl Referee {
                 .points_ned
                 .iter()
                 .zip(&plan.meeting_points_ned)
-                .map(|(&p, &m)| if mid_air { m - p } else { DVec3::ZERO })
+                .map(|(&p, &m)| {
+                    if mid_air {
+                        m - p
+                    } else {
+                        // A hook grips above its resting load at the point's height.
+                        p - put_target(setup, p)
+                    }
+                })
                 .collect(),
             support_grip: false,
             last_positions: setup.uavs.iter().map(|u| u.home_ned).collect(),
@@ -275,6 +306,16 @@ impl Referee {
         }
     }
 
+    /// The world's hooked load over the tick the next [`Referee::step`] judges.
+    pub fn note_sling(&mut self, trace: SlingTrace) {
+        self.sling = trace;
+    }
+
+    /// The cable's figures (`None` for a rigid grip).
+    pub fn cable_summary(&self) -> Option<CableSummary> {
+        self.cable.summary(self.cable_on)
+    }
+
     fn safety(&mut self, k: u64, t: f64, reports: &[UavTickReport]) {
         let paths: Vec<TickPath<'_>> = reports
             .iter()
@@ -283,9 +324,31 @@ impl Referee {
                 steps_ned: &r.path_ned,
             })
             .collect();
-        self.monitor.check_tick(k, t, &paths);
+        let sling = std::mem::take(&mut self.sling);
+        self.monitor
+            .check_tick_with_sling(k, t, &paths, Some(&sling));
+        self.cable.add_tick(
+            &sling,
+            reports,
+            &self.names,
+            t,
+            self.dt_s,
+            self.steps_per_tick,
+        );
         for r in reports {
             self.last_positions[r.uav] = r.state.position_ned;
+        }
+    }
+}
+
+/// Where a payload put down at `point_ned` should rest: the point itself for a rigid grip,
+/// the surface below it for a cable's load ([`super::setup::resting_load_below`]).
+fn put_target(setup: &MissionSetup, point_ned: DVec3) -> DVec3 {
+    match setup.attach {
+        super::setup::PayloadAttach::Rigid => point_ned,
+        super::setup::PayloadAttach::Cable { .. } => {
+            super::setup::resting_load_below(&setup.world, point_ned, setup.payload_radius_m)
+                .unwrap_or(point_ned)
         }
     }
 }
