@@ -108,6 +108,9 @@ pub struct TrafficRules {
     /// Closest a UAV passes one that stands still giving way to it [m] (both spheres plus
     /// [`PASSING_MARGIN_M`]): the one that gives way waits for it to go by.
     pub passing_m: f64,
+    /// How far below a carrier its load hangs on a cable [m] (0: a rigid grip): a carrier's
+    /// track shifted down by it stands for its load's, kept apart from the other UAVs too.
+    pub sling_m: f64,
 }
 
 impl TrafficRules {
@@ -121,6 +124,7 @@ impl TrafficRules {
             handover_area_m: standoff_distance_m(setup.handover.mode) + TRAFFIC_SEPARATION_MARGIN_M,
             separation_m: 2.0 * setup.uav_radius_m + TRAFFIC_SEPARATION_MARGIN_M,
             passing_m: 2.0 * setup.uav_radius_m + PASSING_MARGIN_M,
+            sling_m: setup.attach.cable_length_m().unwrap_or(0.0),
         }
     }
 
@@ -219,8 +223,23 @@ impl TrafficRules {
                     self.separation_m
                 };
                 closing_below(path_ned, &o.intent_ned, keep)
+                    || self.sling_m > 0.0
+                        && (o.carrying && closing_below(path_ned, &self.hung(&o.intent_ned), keep)
+                            || me.carrying
+                                && closing_below(&self.hung(path_ned), &o.intent_ned, keep))
             })
             .map(|o| o.uav)
+    }
+}
+
+impl TrafficRules {
+    /// A carrier's track shifted down by its cable: where its slung load hangs (the swing
+    /// aside, which the separation's margin covers for the bundled cables).
+    fn hung(&self, track_ned: &[DVec3]) -> Vec<DVec3> {
+        track_ned
+            .iter()
+            .map(|p| *p + crate::frames::DOWN * self.sling_m)
+            .collect()
     }
 }
 
@@ -341,6 +360,7 @@ mod tests {
             handover_area_m: 2.0,
             separation_m: 0.9,
             passing_m: 0.6,
+            sling_m: 0.0,
         }
     }
 
@@ -481,5 +501,31 @@ mod tests {
             rules.give_way_to_on_start(&carrier, &carrier_path, &[leaving]),
             None
         );
+    }
+
+    #[test]
+    fn a_uav_crossing_under_a_carrier_gives_way_to_its_slung_load() {
+        // The carrier flies east at 2 m/s; the other crosses north 1 m below its track, where
+        // a 1 m cable's load hangs: 1 m from the carrier's centre, clear of a 0.9 m
+        // separation, but through the load.
+        let carrier = signal(
+            0,
+            true,
+            Phase::Transport,
+            line(DVec3::new(-3.0, 0.0, -10.0), 2.0 * DVec3::X, 13, 0.25),
+        );
+        let crossing = line(DVec3::new(0.0, -3.0, -9.0), 2.0 * DVec3::Y, 13, 0.25);
+        let me = signal(1, false, Phase::ToPickup, crossing.clone());
+        let rigid = rules();
+        assert_eq!(rigid.give_way_to(&me, &crossing, &[carrier.clone()]), None);
+        let slung = TrafficRules {
+            sling_m: 1.0,
+            ..rules()
+        };
+        assert_eq!(slung.give_way_to(&me, &crossing, &[carrier.clone()]), Some(0));
+        // Crossing 1 m above instead: clear of the load too.
+        let above = line(DVec3::new(0.0, -3.0, -11.0), 2.0 * DVec3::Y, 13, 0.25);
+        let me_above = signal(1, false, Phase::ToPickup, above.clone());
+        assert_eq!(slung.give_way_to(&me_above, &above, &[carrier]), None);
     }
 }
