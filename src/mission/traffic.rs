@@ -522,7 +522,10 @@ mod tests {
             sling_m: 1.0,
             ..rules()
         };
-        assert_eq!(slung.give_way_to(&me, &crossing, &[carrier.clone()]), Some(0));
+        assert_eq!(
+            slung.give_way_to(&me, &crossing, &[carrier.clone()]),
+            Some(0)
+        );
         // Crossing 1 m above instead: clear of the load too.
         let above = line(DVec3::new(0.0, -3.0, -11.0), 2.0 * DVec3::Y, 13, 0.25);
         let me_above = signal(1, false, Phase::ToPickup, above.clone());
