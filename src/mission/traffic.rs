@@ -517,13 +517,16 @@ mod tests {
         let crossing = line(DVec3::new(0.0, -3.0, -9.0), 2.0 * DVec3::Y, 13, 0.25);
         let me = signal(1, false, Phase::ToPickup, crossing.clone());
         let rigid = rules();
-        assert_eq!(rigid.give_way_to(&me, &crossing, &[carrier.clone()]), None);
+        assert_eq!(
+            rigid.give_way_to(&me, &crossing, std::slice::from_ref(&carrier)),
+            None
+        );
         let slung = TrafficRules {
             sling_m: 1.0,
             ..rules()
         };
         assert_eq!(
-            slung.give_way_to(&me, &crossing, &[carrier.clone()]),
+            slung.give_way_to(&me, &crossing, std::slice::from_ref(&carrier)),
             Some(0)
         );
         // Crossing 1 m above instead: clear of the load too.
