@@ -10,7 +10,9 @@
 //! and maxed over UAVs), the pickup sag (`peak_z_sag_after_pickup_m` of the UAVs that took
 //! the whole weight, maxed), the grip error of the handovers (`grip_error_m`, maxed), the
 //! commands beyond the limits (tilt set-points clipped or thrust over the limit, summed over
-//! UAVs), and for the MPC its solves, mean iterations and fallbacks; completed runs; and the
+//! UAVs), `∫‖jerk‖² dt` of the UAVs' motion (each UAV's `jerk_sq_integral_m2_s5`, summed
+//! over UAVs; and of it, the share at the software's calls, `jerk_sq_at_software_calls_m2_s5`),
+//! and for the MPC its solves, mean iterations and fallbacks; completed runs; and the
 //! simulation speed (simulated time over the wall time of `run_plain`, × real time; and over
 //! the thread's on-CPU time, read from Linux's `/proc/thread-self/schedstat`, which a shared
 //! machine's other jobs do not inflate: `–` where that file is missing).
@@ -37,6 +39,8 @@ struct Row {
     max_err: f64,
     sag: f64,
     grip: f64,
+    jerk: f64,
+    jerk_at_calls: f64,
     beyond: u64,
     solves: u64,
     iterations: u64,
@@ -74,6 +78,12 @@ impl Row {
             .iter()
             .filter_map(|h| h.grip_error_m)
             .fold(0.0, f64::max);
+        self.jerk += s.uavs.iter().map(|u| u.jerk_sq_integral_m2_s5).sum::<f64>();
+        self.jerk_at_calls += s
+            .uavs
+            .iter()
+            .map(|u| u.jerk_sq_at_software_calls_m2_s5)
+            .sum::<f64>();
         for u in &s.uavs {
             self.beyond += u.control.beyond_limits;
             self.solves += u.control.loop_figures.solves;
@@ -120,7 +130,7 @@ fn main() -> anyhow::Result<()> {
     }
     let dir = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("scenarios");
     println!(
-        "{:<12} {:<4} {:>5} {:>9} {:>8} {:>8} {:>8} {:>7} {:>7} {:>6} {:>5} {:>8} {:>8}",
+        "{:<12} {:<4} {:>5} {:>9} {:>8} {:>8} {:>8} {:>9} {:>6} {:>7} {:>7} {:>6} {:>5} {:>8} {:>8}",
         "scenario",
         "loop",
         "done",
@@ -128,6 +138,8 @@ fn main() -> anyhow::Result<()> {
         "max [m]",
         "sag [m]",
         "grip [m]",
+        "∫‖j‖² dt",
+        "calls",
         "beyond",
         "solves",
         "iters",
@@ -156,7 +168,7 @@ fn main() -> anyhow::Result<()> {
             }
             let k = row.runs.max(1) as f64;
             println!(
-                "{:<12} {:<4} {:>2}/{:<2} {:>9.4} {:>8.4} {:>8.4} {:>8.4} {:>7} {:>7} {:>6.1} {:>5} {:>8.0} {:>8}",
+                "{:<12} {:<4} {:>2}/{:<2} {:>9.4} {:>8.4} {:>8.4} {:>8.4} {:>9.0} {:>5.1}% {:>7} {:>7} {:>6.1} {:>5} {:>8.0} {:>8}",
                 name,
                 position,
                 row.completed,
@@ -165,6 +177,8 @@ fn main() -> anyhow::Result<()> {
                 row.max_err / k,
                 row.sag / k,
                 row.grip / k,
+                row.jerk / k,
+                100.0 * row.jerk_at_calls / row.jerk.max(f64::MIN_POSITIVE),
                 row.beyond,
                 row.solves,
                 row.iterations as f64 / row.solves.max(1) as f64,

@@ -176,3 +176,33 @@ fn a_completed_mission_has_no_contact_and_a_contact_fails_a_delivered_one() {
     assert_eq!(cause["first"]["kind"], "uav", "{cause}");
     assert_eq!(cause["otherwise"]["kind"], "delivered", "{cause}");
 }
+
+#[test]
+fn the_jerk_at_the_software_calls_follows_the_mass_estimate() {
+    // The controller gets the mass estimate once a tick, so a moving estimate steps the
+    // thrust at each tick's first physics step: with the momentum observer that is most of
+    // the receiver's ∫‖jerk‖²; with no estimator (the estimate held) it is almost none, and
+    // the whole figure is an order of magnitude lower. The MPC flies both (the PD without an
+    // estimate sags too far to complete).
+    let jerk = |estimator: &str| {
+        let s = run(
+            "paper-test1",
+            &[("control.position", "mpc"), ("estimator.kind", estimator)],
+        );
+        assert_eq!(s.outcome, OutcomeKind::Completed, "{}", s.reason);
+        let receiver = &s.uavs[1];
+        (
+            receiver.jerk_sq_integral_m2_s5,
+            receiver.jerk_sq_at_software_calls_m2_s5,
+        )
+    };
+    let (observed, observed_at_calls) = jerk("momentum");
+    let (held, held_at_calls) = jerk("none");
+    assert!(
+        observed_at_calls > 0.9 * observed,
+        "{observed_at_calls} of {observed}"
+    );
+    assert!(held_at_calls < 0.05 * held, "{held_at_calls} of {held}");
+    assert!(observed > 10.0 * held, "{observed} against {held}");
+    assert!(held > 0.0);
+}

@@ -110,6 +110,15 @@ pub struct UavSummary {
     pub max_position_error_m: f64,
     /// Largest vertical error (position below the reference, positive down) while flying [m].
     pub max_z_sag_m: f64,
+    /// How smoothly it flew: `∫‖jerk‖² dt` of its motion over the whole mission, from the
+    /// velocity at consecutive physics steps (differenced twice; parked steps not counted:
+    /// [`super::JerkMeter`]) [m²/s⁵]. Grips and a cable snapping taut count.
+    pub jerk_sq_integral_m2_s5: f64,
+    /// Of that, what the physics steps right after its flight software's calls added (a tick's
+    /// start or a wake-up: the controller gets a new mass estimate, the software may change
+    /// its command): in the bundled missions most of the figure, the estimate stepping the
+    /// thrust once a tick [m²/s⁵].
+    pub jerk_sq_at_software_calls_m2_s5: f64,
     /// Largest ‖reference − position‖ in the first 5 s after the UAV took the payload's whole
     /// weight (its lift-off from a platform, or the giver letting go mid-air) [m].
     pub peak_error_after_pickup_m: Option<f64>,

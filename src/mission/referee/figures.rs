@@ -11,6 +11,8 @@ impl Referee {
             let m = &mut self.uavs[r.uav];
             m.phase = Some(r.phase);
             m.control = r.control;
+            m.jerk_sq_integral_m2_s5 = r.jerk_sq_integral_m2_s5;
+            m.jerk_sq_at_software_calls_m2_s5 = r.jerk_sq_at_software_calls_m2_s5;
             match (r.holding, m.hold_from) {
                 (true, None) => {
                     m.holds += 1;
@@ -117,6 +119,8 @@ impl Referee {
                 },
                 max_position_error_m: m.max_err,
                 max_z_sag_m: m.max_sag,
+                jerk_sq_integral_m2_s5: m.jerk_sq_integral_m2_s5,
+                jerk_sq_at_software_calls_m2_s5: m.jerk_sq_at_software_calls_m2_s5,
                 peak_error_after_pickup_m: m.peak_err_after,
                 peak_z_sag_after_pickup_m: m.peak_sag_after,
                 mass_true_kg: m.carried.then_some(self.payload_mass_kg),

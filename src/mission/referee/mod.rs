@@ -92,6 +92,9 @@ struct UavMetrics {
     phase: Option<Phase>,
     /// Its controller's counters at its last report.
     control: crate::control::ControlFigures,
+    /// `∫‖jerk‖² dt` of its flight so far [m²/s⁵].
+    jerk_sq_integral_m2_s5: f64,
+    jerk_sq_at_software_calls_m2_s5: f64,
 }
 
 #[derive(Debug, Clone, Default)]

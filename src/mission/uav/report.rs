@@ -82,6 +82,10 @@ pub struct UavTickReport {
     pub unheard: usize,
     /// What its controller counted so far (commands, clipped commands, the MPC's solves).
     pub control: crate::control::ControlFigures,
+    /// `∫‖jerk‖² dt` of its flight so far ([`crate::mission::JerkMeter`]) [m²/s⁵].
+    pub jerk_sq_integral_m2_s5: f64,
+    /// Of that, what the physics steps right after its software's calls added [m²/s⁵].
+    pub jerk_sq_at_software_calls_m2_s5: f64,
 }
 
 /// Farthest a UAV may be from the world's origin before its state counts as runaway [m]

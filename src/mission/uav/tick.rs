@@ -241,6 +241,8 @@ impl FlightSoftware {
             path_ned: flown.path_ned,
             unheard,
             control: v.control_figures(),
+            jerk_sq_integral_m2_s5: v.jerk_sq_integral_m2_s5(),
+            jerk_sq_at_software_calls_m2_s5: v.jerk_sq_at_software_calls_m2_s5(),
         }
     }
 }

@@ -194,6 +194,13 @@ impl Vehicle {
         let dt = self.clock.physics_dt_s;
         let elapsed = |step: u32| f64::from(step - seg.start) * dt;
         flown.path_ned.push(self.state.position_ned);
+        let step = seg.k * u64::from(self.clock.physics_steps_per_tick) + u64::from(i) + 1;
+        self.jerk.record(
+            step,
+            self.state.velocity_ned,
+            self.plant_payload_kg,
+            i == seg.start,
+        );
         if self.recording && self.clock.records_after_step(seg.k, i + 1) {
             let sample = self.record_sample(&seg, elapsed(i + 1));
             flown.record_samples.push(sample);

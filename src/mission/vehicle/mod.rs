@@ -39,6 +39,7 @@ use crate::trajectory::ReferenceSample;
 mod coupling;
 mod custody;
 mod fly;
+mod jerk;
 mod sling;
 #[cfg(test)]
 mod tests_custody;
@@ -49,6 +50,7 @@ pub use custody::{
     CustodyEvent, GRIP_MAX_RELATIVE_SPEED_M_S, LeftTo, LoadBody, PayloadContact, PayloadPhase,
     PayloadSnapshot,
 };
+pub use jerk::JerkMeter;
 pub use sling::{SlingSample, SlingTrace};
 pub use world::{PhysicalWorld, Wake};
 
@@ -149,6 +151,8 @@ pub struct Vehicle {
     measured: QuadState,
     /// Collect [`RecordSample`]s.
     recording: bool,
+    /// `∫‖jerk‖² dt` of its flight so far.
+    jerk: JerkMeter,
 }
 
 impl Vehicle {
@@ -195,6 +199,7 @@ impl Vehicle {
             faults: OnboardFaults::for_uav(&setup.faults, index, setup.seed),
             measured: state,
             recording: false,
+            jerk: JerkMeter::new(clock.physics_dt_s),
         })
     }
 
@@ -324,6 +329,16 @@ impl Vehicle {
     /// What its controller counted so far.
     pub fn control_figures(&self) -> ControlFigures {
         self.controller.figures()
+    }
+
+    /// `∫‖jerk‖² dt` of its flight so far ([`JerkMeter`]) [m²/s⁵].
+    pub fn jerk_sq_integral_m2_s5(&self) -> f64 {
+        self.jerk.integral_m2_s5()
+    }
+
+    /// Of that, what the steps right after its software's calls added [m²/s⁵].
+    pub fn jerk_sq_at_software_calls_m2_s5(&self) -> f64 {
+        self.jerk.at_software_calls_m2_s5()
     }
 
     /// Times its controller's solves with the caller's `clock` (`None`: stops).
