@@ -4,7 +4,7 @@
 //!
 //! ```text
 //! cargo run --release --example mpc_fault_sweep [-- --runs N] [--position mpc|pd|both]
-//!                                               [--show K] [--jobs J]
+//!                                               [--show K] [--jobs J] [--set K=V]...
 //! ```
 //!
 //! N runs (default 40; the README's figures are `--runs 1000 --position both`) of
@@ -20,13 +20,14 @@
 //! time limit and where the mission was stuck; a divergence); with `both`, the draws one
 //! loop completes and the other fails, the first K (default 3) of each with their reasons,
 //! thrust losses and the command that repeats one. `tests/mpc.rs` flies the first 40 of the
-//! same draws with the MPC and asserts them.
+//! same draws with the MPC and asserts them. `--set KEY=VALUE` (repeatable) overrides a
+//! scenario key on every run after the draw's own (e.g. `control.mpc.disturbance_gain=0.1`).
 
 mod draw;
 
 use std::collections::BTreeMap;
 use std::path::PathBuf;
-use std::sync::Mutex;
+use std::sync::{Mutex, OnceLock};
 
 use skyrelay::mission::summary::Cause;
 use skyrelay::mission::{MissionSummary, OutcomeKind, run_plain};
@@ -87,7 +88,10 @@ fn thrust_loss(i: usize) -> String {
         })
 }
 
-/// The `--set` pairs of run `i` flown by `position`.
+/// The user's `--set` pairs, applied to every run after the draw's.
+static EXTRA: OnceLock<Vec<(String, String)>> = OnceLock::new();
+
+/// The `--set` pairs of run `i` flown by `position` (then the user's own).
 fn pairs_of(i: usize, position: &str) -> Vec<(String, String)> {
     let mut set = draw::overrides(i);
     for (k, v) in &mut set {
@@ -95,12 +99,14 @@ fn pairs_of(i: usize, position: &str) -> Vec<(String, String)> {
             *v = position.to_owned();
         }
     }
+    set.extend(EXTRA.get().into_iter().flatten().cloned());
     set
 }
 
 fn main() -> anyhow::Result<()> {
     // Assembly.
-    let usage = "usage: [--runs N] [--position mpc|pd|both] [--show K] [--jobs J]";
+    let usage = "usage: [--runs N] [--position mpc|pd|both] [--show K] [--jobs J] [--set K=V]...";
+    let mut extra: Vec<(String, String)> = Vec::new();
     let (mut runs, mut show) = (40usize, 3usize);
     let mut loops: Vec<&str> = vec!["mpc"];
     let mut jobs = std::thread::available_parallelism().map_or(1, |n| n.get());
@@ -124,9 +130,19 @@ fn main() -> anyhow::Result<()> {
                     other => anyhow::bail!("--position {other:?}: mpc, pd or both ({usage})"),
                 }
             }
+            "--set" => {
+                let pair = args
+                    .next()
+                    .ok_or_else(|| anyhow::anyhow!("--set needs KEY=VALUE ({usage})"))?;
+                let (k, v) = pair
+                    .split_once('=')
+                    .ok_or_else(|| anyhow::anyhow!("--set {pair}: needs KEY=VALUE ({usage})"))?;
+                extra.push((k.to_owned(), v.to_owned()));
+            }
             other => anyhow::bail!("unknown argument {other} ({usage})"),
         }
     }
+    EXTRA.set(extra).expect("set once");
     let path = PathBuf::from(env!("CARGO_MANIFEST_DIR"))
         .join("scenarios")
         .join(format!("{}.toml", draw::SCENARIO));
