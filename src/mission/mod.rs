@@ -68,8 +68,8 @@ pub use summary::{MissionSummary, Outcome, OutcomeKind, WallTimes};
 pub use traffic::{TrafficRules, TrafficSignal};
 pub use uav::{FlightSoftware, PayloadContact, RecordSample, UavTickInput, UavTickReport};
 pub use vehicle::{
-    CableHook, Coupling, CustodyEvent, Flown, JerkMeter, LeftTo, LoadBody, PhysicalWorld,
-    RigidGrip, SlingSample, SlingTrace, Vehicle, Wake,
+    CableHook, Coupling, CustodyEvent, Flown, HookedLoad, JerkMeter, LeftTo, LoadBody,
+    PhysicalWorld, RigidGrip, SlingSample, SlingTrace, Vehicle, Wake,
 };
 
 /// Why a mission could not be set up.

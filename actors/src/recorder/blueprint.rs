@@ -355,6 +355,17 @@ fn build(scene: &SceneRecord, tabs: &[EventTab], views: &mut Views) -> Blueprint
         Horizontal::new(yaw).with_name("Yaw").into(),
         Vertical::new(links).with_name("Links").into(),
     ];
+    if scene.cable_length_m.is_some() {
+        // A load on a cable: how hard it pulls and how far it swings, while a UAV holds it.
+        let cable = vec![
+            views.series("Cable tension [N]", [layout.cable_plot("tension")]),
+            views.series(
+                "Swing angle from the vertical [deg]",
+                [layout.cable_plot("swing")],
+            ),
+        ];
+        right.push(Vertical::new(cable).with_name("Cable").into());
+    }
     for tab in tabs {
         views.range = Some(window(tab.start_s, tab.end_s));
         let uavs: Vec<usize> = tab.uavs.iter().copied().filter(|&i| i < n).collect();

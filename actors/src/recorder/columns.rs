@@ -8,6 +8,7 @@
 use rerun::{Boxes3D, Color, Points3D, RecordingStream, Transform3D};
 
 use super::buffers::{Series, TimedRows, Trail, send_in_time_order, step_i64, time_columns};
+use super::cable::CableChannels;
 use super::display::{attitude_quaternion, enu, enu_f64};
 use super::error::RecorderError;
 use super::events::{EventLog, UavAtEvent};
@@ -71,6 +72,8 @@ struct UavChannels {
 #[derive(Debug)]
 struct PayloadChannels {
     translations: Vec<[f32; 3]>,
+    /// Its cable, in a cable mission.
+    cable: Option<CableChannels>,
     trail: Trail,
     holder: Option<Option<usize>>,
     labels: TimedRows<String>,
@@ -119,14 +122,19 @@ impl UavChannels {
 }
 
 impl PayloadChannels {
-    /// Empty buffers for the payload.
-    fn new(layout: &Layout) -> Self {
-        Self {
+    /// Empty buffers for the payload (and its cable, with `cable`).
+    fn new(rec: &RecordingStream, layout: &Layout, cable: bool) -> Result<Self, RecorderError> {
+        Ok(Self {
             translations: Vec::new(),
+            cable: if cable {
+                Some(CableChannels::new(rec, layout)?)
+            } else {
+                None
+            },
             trail: Trail::new(layout.payload_trail(), Color::from_rgb(240, 150, 30), 1.5),
             holder: None,
             labels: TimedRows::default(),
-        }
+        })
     }
 }
 
@@ -181,7 +189,8 @@ impl Frames {
 
         let payload = scene
             .payload_half_extents_m
-            .map(|_| PayloadChannels::new(layout));
+            .map(|_| PayloadChannels::new(rec, layout, scene.cable_length_m.is_some()))
+            .transpose()?;
         Ok(Self {
             steps: Vec::new(),
             times: Vec::new(),
@@ -373,6 +382,9 @@ impl Frames {
         if let (Some(ch), Some(p)) = (self.payload.as_mut(), frame.payload) {
             ch.translations.push(enu(p.position_ned));
             ch.trail.sample(step, t, enu(p.position_ned), options);
+            if let Some(cable) = ch.cable.as_mut() {
+                cable.push(step, t, &p);
+            }
             if ch.holder != Some(p.holder) {
                 ch.holder = Some(p.holder);
                 let label = match p.holder {
@@ -443,6 +455,9 @@ impl Frames {
         }
         if let Some(ch) = self.payload.as_mut() {
             ch.trail.send(rec)?;
+            if let Some(cable) = ch.cable.as_mut() {
+                cable.send(rec)?;
+            }
             if rows > 0 {
                 let columns = Transform3D::update_fields()
                     .with_many_translation(ch.translations.drain(..))

@@ -14,6 +14,8 @@
 //!                             from the start up to the time cursor)
 //!   payload_trail             the payload's trail, the same way
 //!   payload                   Transform3D + shape/ (label = holder)
+//!   payload_cable             LineStrips3D: the cable, holder to load, per frame (a cable
+//!                             mission; taut: solid dark, slack: thin grey)
 //!   plans/<uav>/legK/         path, waypoints, trajectory, tree (planned: thin, light)
 //!   contacts/NNN              Points3D (a safety contact, labelled)
 //! plots/<uav>/position       desired and actual x, y, z (ENU) [m]        6 series
@@ -26,6 +28,8 @@
 //! plots/<uav>/marks/<plot>/<kind>  SeriesPoints on that plot at attach, release, hold,
 //!                             fault, contact (plot: position, errors, mass, inputs)
 //! plots/distance             one series per UAV pair [m]
+//! plots/cable/tension        the cable's tension [N] (a cable mission)
+//! plots/cable/swing          its angle from the vertical [deg]
 //! plots/links/latency        one series per link [ms], from the first message on every link
 //! plots/links/dropped        one series per link
 //! events/<source>             TextLog: the story (info and above)
@@ -144,6 +148,16 @@ impl Layout {
     /// `plots/<uav>/<what>`.
     pub fn uav_plot(&self, i: usize, what: &str) -> String {
         format!("{PLOTS}/{}/{what}", self.uavs[i])
+    }
+
+    /// `world/payload_cable`: the payload's cable, holder to load (a cable mission).
+    pub fn payload_cable(&self) -> String {
+        format!("{WORLD}/payload_cable")
+    }
+
+    /// `plots/cable/<what>`: the cable's `tension` [N] or `swing` angle [deg].
+    pub fn cable_plot(&self, what: &str) -> String {
+        format!("{PLOTS}/cable/{what}")
     }
 
     /// `plots/distance`: one series per UAV pair.

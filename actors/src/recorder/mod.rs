@@ -80,12 +80,13 @@
 //! writer.rs     Recorder, the writer's API: start, record_plan/frame/event/contact, finish
 //! columns.rs    the per-frame time series: UAV poses, plots, trails and labels, the payload,
 //!               the movers, pair distances, link latency and drops; batching (flush)
+//! cable.rs      a payload on a cable: the cable as a line per frame, its tension and swing plots
 //! scene.rs      the 3D scene: the static scene (once), plans and contact markers (at their time)
 //! events.rs     the text log (events/, details/), event markers on the plots, the event tabs
 //! style.rs      colours, series styles, text-log levels, marker shapes
 //! active.rs     the state while recording: hands each record to the rooms that own the
 //!               buffers (Frames in columns.rs, EventLog in events.rs) and fixes the send order
-//! blueprint.rs  the viewer layout: overview and one tab per pickup and handover
+//! blueprint.rs  the viewer layout: overview, one tab per pickup and handover, a cable tab
 //! blueprint_messages.rs  the layout as blueprint-store messages with the view properties the
 //!               API cannot set; built on a thread of its own (LayoutBuild)
 //! camera.rs     where the 3D camera starts: the mission, or the opening event framed
@@ -105,6 +106,7 @@ mod actor;
 mod blueprint;
 mod blueprint_messages;
 mod buffers;
+mod cable;
 mod camera;
 mod columns;
 mod display;
@@ -130,9 +132,9 @@ pub use layout::Layout;
 pub use observer::{MissionRecorder, RecordingSpec};
 pub use options::{FLUSH_EVERY_FRAMES, OpenOn, RecorderOptions, SIM_TIME, STEP};
 pub use records::{
-    ContactRecord, EventKind, EventLevel, EventRecord, FrameRecord, HandoverZoneRecord, LinkInfo,
-    LinkSample, MovingObstacleRecord, NamedPoint, ObstacleRecord, PayloadSample, PlanRecord,
-    PointKind, SceneRecord, ShapeRecord, UavInfo, UavSample,
+    CableSample, ContactRecord, EventKind, EventLevel, EventRecord, FrameRecord,
+    HandoverZoneRecord, LinkInfo, LinkSample, MovingObstacleRecord, NamedPoint, ObstacleRecord,
+    PayloadSample, PlanRecord, PointKind, SceneRecord, ShapeRecord, UavInfo, UavSample,
 };
 pub use sink::{APPLICATION_ID, RecordSink, fnv1a64, recording_id};
 pub use writer::{Recorder, RecordingReport};

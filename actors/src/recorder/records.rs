@@ -139,6 +139,9 @@ pub struct SceneRecord {
     pub uavs: Vec<UavInfo>,
     /// Half extents of the payload box [m], if there is a payload.
     pub payload_half_extents_m: Option<DVec3>,
+    /// The payload's cable length [m], if it hangs on a cable (`payload.attach = "cable"`):
+    /// the recording then has the cable as a line and its tension and swing angle plotted.
+    pub cable_length_m: Option<f64>,
     /// Radio links; [`FrameRecord::links`] follows this order.
     pub links: Vec<LinkInfo>,
 }
@@ -210,6 +213,33 @@ pub struct PayloadSample {
     pub position_ned: DVec3,
     /// Index of the UAV holding it, if any.
     pub holder: Option<usize>,
+    /// The cable it hangs on from its holder, if it does.
+    pub cable: Option<CableSample>,
+}
+
+/// A payload's cable at a frame.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct CableSample {
+    /// Where it hangs from: the holder's centre, world NED [m].
+    pub holder_ned: DVec3,
+    /// Its tension [N] (zero when slack).
+    pub tension_n: f64,
+    /// Taut.
+    pub taut: bool,
+}
+
+impl CableSample {
+    /// The swing angle: the cable's chord from the vertical, holder to `load_ned` [deg]
+    /// (0 when the load is at the holder).
+    pub fn swing_deg(&self, load_ned: DVec3) -> f64 {
+        let chord = load_ned - self.holder_ned;
+        let length = chord.length();
+        if length > 0.0 {
+            (chord.z / length).clamp(-1.0, 1.0).acos().to_degrees()
+        } else {
+            0.0
+        }
+    }
 }
 
 /// One radio link at a frame.

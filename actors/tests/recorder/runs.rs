@@ -358,3 +358,98 @@ fn a_saved_run_carries_its_layout_before_its_first_frame_and_the_event_tabs_late
         "the tabs' layout between the frames: after {frames_before} of {temporal}"
     );
 }
+
+#[test]
+fn a_cable_run_records_the_cable_its_tension_and_swing_with_the_load_below_its_holder() {
+    // cable-relay up to 100 s: uav1 has lifted the load off its platform (about 80 s) and
+    // carries it on the 1 m cable.
+    let file = TempFile::new("run-cable");
+    let path = file.0.display().to_string();
+    let scenario = Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("../scenarios/cable-relay.toml")
+        .display()
+        .to_string();
+    let o = skyrelay(
+        &[
+            "run",
+            &scenario,
+            "--set",
+            "sim.time_limit_s=100",
+            "--save",
+            &path,
+        ],
+        None,
+    );
+    // The time limit fails the run (exit 1); the recording is whole.
+    assert_eq!(
+        o.status.code(),
+        Some(1),
+        "{}",
+        String::from_utf8_lossy(&o.stderr)
+    );
+    let decoded = decode(&file.0);
+    let found = entities(&decoded.chunks);
+    for expected in [
+        "world/payload_cable",
+        "plots/cable/tension",
+        "plots/cable/swing",
+    ] {
+        assert!(found.contains(expected), "missing entity {expected}");
+    }
+    let scalars = |entity: &str| -> Vec<f64> {
+        cells(
+            &decoded.chunks,
+            rerun::Scalars::descriptor_scalars().component,
+        )
+        .get(&format!("/{entity}"))
+        .map(|rows| {
+            rows.iter()
+                .map(|a| {
+                    a.as_primitive::<rerun::external::arrow::datatypes::Float64Type>()
+                        .value(0)
+                })
+                .collect()
+        })
+        .unwrap_or_default()
+    };
+    let tension = scalars("plots/cable/tension");
+    let swing = scalars("plots/cable/swing");
+    assert!(tension.len() > 100, "{} tension rows", tension.len());
+    assert_eq!(tension.len(), swing.len());
+    // The load (0.1 kg) hangs in the air: the tension is about its weight m g = 0.98 N, more
+    // while the holder accelerates it, and it swings a few degrees, never level.
+    let max_tension = tension.iter().copied().fold(0.0, f64::max);
+    assert!(
+        (0.9..3.0).contains(&max_tension),
+        "max tension {max_tension}"
+    );
+    let max_swing = swing.iter().copied().fold(0.0, f64::max);
+    assert!((1.0..60.0).contains(&max_swing), "max swing {max_swing}°");
+    // The cable's strips end at the load, a cable's length (1 m) below the holder when taut.
+    let strips = cells(
+        &decoded.chunks,
+        rerun::LineStrips3D::descriptor_strips().component,
+    );
+    let strips = &strips["/world/payload_cable"];
+    let lengths: Vec<f64> = strips
+        .iter()
+        .filter_map(|a| {
+            let points = a.as_list::<i32>().value(0);
+            let xyz = points
+                .as_fixed_size_list()
+                .values()
+                .as_primitive::<rerun::external::arrow::datatypes::Float32Type>()
+                .values()
+                .to_vec();
+            (xyz.len() == 6).then(|| {
+                let d: Vec<f64> = (0..3).map(|k| f64::from(xyz[k + 3] - xyz[k])).collect();
+                (d[0] * d[0] + d[1] * d[1] + d[2] * d[2]).sqrt()
+            })
+        })
+        .collect();
+    let longest = lengths.iter().copied().fold(0.0, f64::max);
+    assert!(
+        (0.95..=1.0005).contains(&longest),
+        "longest strip {longest} m"
+    );
+}

@@ -367,6 +367,7 @@ impl Vehicle {
             payload_estimate_kg,
             carried_kg: self.plant_payload_kg,
             phase,
+            hooked_load: self.hooked_load,
         }
     }
 }

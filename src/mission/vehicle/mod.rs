@@ -83,6 +83,19 @@ pub struct RecordSample {
     pub carried_kg: f64,
     /// Phase (the one at the end of the tick for a sample at the tick's end).
     pub phase: Phase,
+    /// The load hanging from it on a cable, when it holds one (`payload.attach = "cable"`).
+    pub hooked_load: Option<HookedLoad>,
+}
+
+/// A load on a vehicle's cable at one instant, for the recorder.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct HookedLoad {
+    /// The load's centre, world NED [m].
+    pub load_ned: DVec3,
+    /// The cable's tension [N] (zero when slack).
+    pub tension_n: f64,
+    /// The cable is taut.
+    pub taut: bool,
 }
 
 /// What flying a span of physics steps gave besides the new state.
@@ -153,6 +166,8 @@ pub struct Vehicle {
     recording: bool,
     /// `∫‖jerk‖² dt` of its flight so far.
     jerk: JerkMeter,
+    /// The load on its cable after the last physics step, when it holds one.
+    hooked_load: Option<HookedLoad>,
 }
 
 impl Vehicle {
@@ -200,6 +215,7 @@ impl Vehicle {
             measured: state,
             recording: false,
             jerk: JerkMeter::new(clock.physics_dt_s),
+            hooked_load: None,
         })
     }
 
@@ -329,6 +345,12 @@ impl Vehicle {
     /// What its controller counted so far.
     pub fn control_figures(&self) -> ControlFigures {
         self.controller.figures()
+    }
+
+    /// The load on its cable, as the world integrated it (`None`: it holds none); the
+    /// recorder's samples carry it.
+    pub(super) fn set_hooked_load(&mut self, load: Option<HookedLoad>) {
+        self.hooked_load = load;
     }
 
     /// `∫‖jerk‖² dt` of its flight so far ([`JerkMeter`]) [m²/s⁵].

@@ -30,6 +30,7 @@
 //! over the segment, its attitude's trig is carried through it), so waking another UAV's
 //! software in the middle changes nothing of its flight.
 
+use super::HookedLoad;
 use super::custody::GripperAt;
 use super::sling::{Sling, SlingSample, SlingTrace};
 use super::{CustodyEvent, Flown, LoadBody, PayloadContact, PayloadSnapshot, Vehicle};
@@ -307,6 +308,11 @@ impl PhysicalWorld {
                 // Parked (not integrated): the load waits with it.
                 if let Some((command, disturbance)) = v.control_for_plant(step, &mut f.flown) {
                     let out = sling.step(self.dt_s, command, disturbance, self.load.world());
+                    v.set_hooked_load(Some(HookedLoad {
+                        load_ned: out.load_ned,
+                        tension_n: out.tension_n,
+                        taut: out.taut,
+                    }));
                     v.accept_plant_step(step, out.state, &mut f.flown);
                     self.sling_trace.holder = Some(i);
                     self.sling_trace.load_radius_m = sling.radius_m();
@@ -367,7 +373,12 @@ impl PhysicalWorld {
         if self.sling.as_ref().map(|s| s.holder) == holder {
             return;
         }
-        self.sling = None;
+        if let Some(old) = self.sling.take()
+            && let Some(v) = self.vehicles[old.holder].as_deref_mut()
+        {
+            // Unhooked: nothing hangs from it any more.
+            v.set_hooked_load(None);
+        }
         let (Some(h), Some((length_m, radius_m))) = (holder, self.load.cable()) else {
             return;
         };

@@ -147,6 +147,7 @@ pub fn scene_record(setup: &MissionSetup) -> SceneRecord {
             })
             .collect(),
         payload_half_extents_m: Some(DVec3::splat(PAYLOAD_DRAW_HALF_EXTENT_M)),
+        cable_length_m: setup.attach.cable_length_m(),
         links: setup
             .uavs
             .iter()

@@ -11,7 +11,8 @@ use skyrelay::mission::{
 use skyrelay::world::MovingObstacle;
 
 use crate::recorder::records::{
-    EventKind, EventLevel, EventRecord, FrameRecord, LinkSample, PayloadSample, UavSample,
+    CableSample, EventKind, EventLevel, EventRecord, FrameRecord, LinkSample, PayloadSample,
+    UavSample,
 };
 use crate::story::{
     COORDINATOR_SOURCE, describe_coordinator_event, describe_fault_event, describe_link_event,
@@ -44,8 +45,9 @@ impl FrameContext {
 /// relay order), all taken at the same time. Errors are desired minus actual (the report's
 /// `e = p_d − p`); the attitude error is the controller's `η_d − η`. True mass is vehicle plus
 /// the payload mass the plant carried (half of it each during a shared hold); estimated mass
-/// is vehicle plus the estimate the controller used. The payload follows its holder's sample
-/// (the referee puts it at the holder's position); otherwise it is where the referee left it
+/// is vehicle plus the estimate the controller used. A held payload follows its holder's
+/// sample: at the holder's centre when gripped, where the world integrated it when it hangs
+/// on the holder's cable (with the cable's tension); otherwise it is where the world left it
 /// at the end of the tick.
 pub fn frame_record(
     ctx: &FrameContext,
@@ -88,9 +90,20 @@ pub fn frame_record(
         PayloadPhase::Shared(giver, _) => Some(giver),
         PayloadPhase::Resting | PayloadPhase::Falling => None,
     };
-    let payload_ned = holder
-        .and_then(|h| samples.iter().find(|(uav, _)| *uav == h))
-        .map_or(payload.position_ned, |(_, s)| s.state.position_ned);
+    let held = holder.and_then(|h| samples.iter().find(|(uav, _)| *uav == h));
+    // A load on a cable is where the world integrated it, below its holder; a gripped one at
+    // the holder's centre.
+    let payload_ned = held.map_or(payload.position_ned, |(_, s)| {
+        s.hooked_load
+            .map_or(s.state.position_ned, |hooked| hooked.load_ned)
+    });
+    let cable = held.and_then(|(_, s)| {
+        s.hooked_load.map(|hooked| CableSample {
+            holder_ned: s.state.position_ned,
+            tension_n: hooked.tension_n,
+            taut: hooked.taut,
+        })
+    });
     FrameRecord {
         step: k,
         time_s,
@@ -98,6 +111,7 @@ pub fn frame_record(
         payload: Some(PayloadSample {
             position_ned: payload_ned,
             holder,
+            cable,
         }),
         moving_obstacles_ned: ctx.movers.iter().map(|m| m.center_at(time_s)).collect(),
         links,

@@ -1,0 +1,117 @@
+//! A payload's cable in the recording (`payload.attach = "cable"`): the cable as a line from
+//! its holder to the load at every frame, and its tension and swing angle as plots (only while
+//! a UAV holds the load on it). `layout.rs` has the paths.
+
+use rerun::{Color, LineStrips3D, RecordingStream};
+
+use super::buffers::{Series, TimedRows, send_in_time_order};
+use super::display::enu;
+use super::error::RecorderError;
+use super::layout::Layout;
+use super::records::PayloadSample;
+
+/// A taut cable: dark, solid.
+fn taut_color() -> Color {
+    Color::from_rgb(60, 60, 60)
+}
+
+/// A slack one: light and thin.
+fn slack_color() -> Color {
+    Color::from_rgb(170, 170, 170)
+}
+
+/// The cable's buffers, from one flush to the next.
+#[derive(Debug)]
+pub(super) struct CableChannels {
+    path: String,
+    /// One strip per frame (holder → load, ENU [m]) and whether it was taut; a frame without
+    /// a hooked load draws a point at the load, so the last cable does not linger.
+    line: TimedRows<([[f32; 3]; 2], bool)>,
+    /// Tension [N], only at frames where a UAV holds the load on the cable.
+    tension: Series,
+    /// Swing angle from the vertical [deg], at the same frames.
+    swing: Series,
+}
+
+impl CableChannels {
+    /// Empty buffers; sends the plots' styles.
+    pub(super) fn new(rec: &RecordingStream, layout: &Layout) -> Result<Self, RecorderError> {
+        let tension = Series::sparse(layout.cable_plot("tension"), 1);
+        tension.style(rec, &["cable tension [N]".into()], &[taut_color()], &[1.5])?;
+        let swing = Series::sparse(layout.cable_plot("swing"), 1);
+        swing.style(
+            rec,
+            &["swing angle [deg]".into()],
+            &[Color::from_rgb(240, 150, 30)],
+            &[1.5],
+        )?;
+        Ok(Self {
+            path: layout.payload_cable(),
+            line: TimedRows::default(),
+            tension,
+            swing,
+        })
+    }
+
+    /// The frame at `(step, time_s)` with the payload as `payload` shows it.
+    pub(super) fn push(&mut self, step: u64, time_s: f64, payload: &PayloadSample) {
+        let load = enu(payload.position_ned);
+        match payload.cable {
+            Some(cable) => {
+                self.line
+                    .push(step, time_s, ([enu(cable.holder_ned), load], cable.taut));
+                self.tension.push_at(step, time_s, &[cable.tension_n]);
+                self.swing
+                    .push_at(step, time_s, &[cable.swing_deg(payload.position_ned)]);
+            }
+            None => self.line.push(step, time_s, ([load, load], false)),
+        }
+    }
+
+    /// Sends what was buffered.
+    pub(super) fn send(&mut self, rec: &RecordingStream) -> Result<(), RecorderError> {
+        if let Some((times, rows)) = self.line.take() {
+            let n = rows.len();
+            let colors = rows
+                .iter()
+                .map(|&(_, taut)| if taut { taut_color() } else { slack_color() });
+            let radii = rows
+                .iter()
+                .map(|&(_, taut)| rerun::Radius::new_ui_points(if taut { 2.0 } else { 1.0 }));
+            let columns = LineStrips3D::new(rows.iter().map(|(strip, _)| *strip))
+                .with_colors(colors)
+                .with_radii(radii)
+                .columns(std::iter::repeat_n(1, n))?;
+            send_in_time_order(rec, self.path.as_str(), times, columns)?;
+        }
+        // Sparse: their own times; the shared columns are not used.
+        let unused = super::buffers::time_columns(&[], &[]);
+        self.tension.send(rec, &unused, 0)?;
+        self.swing.send(rec, &unused, 0)?;
+        Ok(())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use skyrelay::DVec3;
+
+    use crate::recorder::records::CableSample;
+
+    #[test]
+    fn the_swing_angle_is_the_chord_from_the_vertical() {
+        let cable = CableSample {
+            holder_ned: DVec3::new(1.0, 2.0, -10.0),
+            tension_n: 0.98,
+            taut: true,
+        };
+        // Straight below (NED: +z is down): 0°.
+        assert!(cable.swing_deg(DVec3::new(1.0, 2.0, -9.0)).abs() < 1e-12);
+        // 1 m out level for 1 m down: 45°.
+        let d = cable.swing_deg(DVec3::new(2.0, 2.0, -9.0));
+        assert!((d - 45.0).abs() < 1e-12, "{d}");
+        // Level: 90°; at the holder: 0.
+        assert!((cable.swing_deg(DVec3::new(1.0, 3.0, -10.0)) - 90.0).abs() < 1e-12);
+        assert_eq!(cable.swing_deg(cable.holder_ned), 0.0);
+    }
+}
