@@ -7,7 +7,7 @@ use std::time::Instant;
 
 use anyhow::Context as _;
 use skyrelay::frames::ned_to_enu;
-use skyrelay::mission::{Leg, LegId, MissionPlanner, MissionSetup, MissionSummary, OutcomeKind};
+use skyrelay::mission::{LegId, MissionPlanner, MissionSetup, MissionSummary, OutcomeKind};
 
 use crate::cli::{
     CheckArgs, Cli, Command, PlanArgs, RecordingArgs, RunArgs, SweepArgs, SweepReportArgs,
@@ -279,13 +279,7 @@ pub fn check(args: &CheckArgs) -> anyhow::Result<ExitCode> {
 }
 
 fn point_names(setup: &MissionSetup, id: LegId) -> (String, String) {
-    let pickup = setup.roles.pickup(id.uav).name();
-    let drop = setup.roles.delivery(id.uav).name();
-    match id.leg {
-        Leg::ToPickup => ("home".into(), pickup),
-        Leg::Transport => (pickup, drop),
-        Leg::Return => (drop, "home".into()),
-    }
+    setup.roles.leg_ends(id.uav, id.leg)
 }
 
 /// One planning pass; the second value is why the legs' trajectories could not be built

@@ -58,7 +58,7 @@ pub use protocol::{
     RadioMessage, ReleaseStamp, Stamp, Telemetry, UavEvent,
 };
 pub use referee::{PayloadPhase, PayloadSnapshot, Referee};
-pub use roles::Roles;
+pub use roles::{Roles, Task, Transit};
 pub use safety::{ContactSummary, ContactWith, SafetyMonitor, TickPath};
 pub use setup::{
     HandoverMode, HandoverProtocol, HandoverSetup, MissionSetup, PayloadAttach, SyncRule, UavSetup,

@@ -21,6 +21,15 @@ pub enum Cause {
         /// Number of UAVs.
         uavs: usize,
     },
+    /// A mission with transit tasks: the payload (if any) delivered, every carrier landed and
+    /// every transit UAV at its goal, at rest (`arrive_by_s` is judged in the summary, not
+    /// here).
+    TasksDone {
+        /// Number of carriers.
+        carriers: usize,
+        /// Number of transit UAVs.
+        transits: usize,
+    },
     /// A UAV's state stopped being a finite, bounded number.
     Diverged {
         /// The UAV.
@@ -422,6 +431,14 @@ impl std::fmt::Display for Cause {
                 f,
                 "payload delivered to the drop point and all {uavs} UAVs landed"
             ),
+            Cause::TasksDone {
+                carriers: 0,
+                transits,
+            } => write!(f, "all {transits} transit UAVs reached their goals"),
+            Cause::TasksDone { carriers, transits } => write!(
+                f,
+                "payload delivered to the drop point, all {carriers} carriers landed and all {transits} transit UAVs reached their goals"
+            ),
             Cause::Diverged { uav, time_s, what } => write!(
                 f,
                 "{uav}'s state diverged at t = {time_s:.2} s ({what}); the simulation cannot go on"
@@ -457,7 +474,7 @@ impl std::fmt::Display for Cause {
                 if *more > 0 {
                     write!(f, " and {more} more contacts (summary: safety.contacts)")?;
                 }
-                if matches!(**otherwise, Cause::Delivered { .. }) {
+                if matches!(**otherwise, Cause::Delivered { .. } | Cause::TasksDone { .. }) {
                     write!(f, "; otherwise the {otherwise}")
                 } else {
                     write!(f, "; {otherwise}")

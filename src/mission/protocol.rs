@@ -401,6 +401,8 @@ pub enum Phase {
     Handover,
     /// Leg 2 up to its final approach.
     Return,
+    /// A transit UAV's leg after its take-off, to its goal (where it then hovers, done).
+    Transit,
     /// Final descent to home.
     Land,
     /// Landed at home; nothing more to do.
@@ -418,6 +420,7 @@ impl Phase {
             Phase::Transport => "transport",
             Phase::Handover => "handover",
             Phase::Return => "return",
+            Phase::Transit => "transit",
             Phase::Land => "land",
             Phase::Done => "done",
         }

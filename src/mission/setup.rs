@@ -274,20 +274,22 @@ impl MissionSetup {
     }
 
     /// Pickup point of UAV `i` (the payload's start, or the point of the handover at which
-    /// it receives the payload).
+    /// it receives the payload; a transit UAV's home).
     pub fn pickup_of(&self, i: usize) -> DVec3 {
         match self.roles.pickup(i) {
-            Pickup::Start => self.pickup_ned,
-            Pickup::Handover(h) => self.handover.points_ned[h],
+            Some(Pickup::Start) => self.pickup_ned,
+            Some(Pickup::Handover(h)) => self.handover.points_ned[h],
+            None => self.uavs[i].home_ned,
         }
     }
 
     /// Drop point of UAV `i` (the point of the handover at which it gives the payload on, or
-    /// the final drop).
+    /// the final drop; a transit UAV's goal).
     pub fn drop_of(&self, i: usize) -> DVec3 {
         match self.roles.delivery(i) {
-            Delivery::Drop => self.drop_ned,
-            Delivery::Handover(h) => self.handover.points_ned[h],
+            Some(Delivery::Drop) => self.drop_ned,
+            Some(Delivery::Handover(h)) => self.handover.points_ned[h],
+            None => self.roles.transit(i).map_or(self.uavs[i].home_ned, |t| t.goal_ned),
         }
     }
 
@@ -296,10 +298,22 @@ impl MissionSetup {
         let bad = |field: &'static str, problem: String| {
             Err(MissionError::InvalidConfig { field, problem })
         };
-        if self.uavs.len() < 2 {
+        let carriers = self.roles.carrying_order().len();
+        if self.uavs.is_empty() || (self.roles.carries_payload() && carriers < 2) {
+            let what = if carriers == self.uavs.len() {
+                "UAVs"
+            } else {
+                "carriers (UAVs with task = \"carry\")"
+            };
             return bad(
                 "uav",
-                format!("a relay needs at least 2 UAVs, got {}", self.uavs.len()),
+                format!("a relay needs at least 2 {what}, got {carriers}"),
+            );
+        }
+        if self.planner.kind.plans_in_time() && carriers < self.uavs.len() {
+            return bad(
+                "planner.kind",
+                "planning in time does not plan transit tasks yet: use a planner in space".into(),
             );
         }
         if self.roles.uav_count() != self.uavs.len() {
@@ -316,8 +330,9 @@ impl MissionSetup {
             return bad(
                 "handover.points",
                 format!(
-                    "{} UAVs need {} handover points, got {}",
-                    self.uavs.len(),
+                    "{} {} need {} handover points, got {}",
+                    carriers,
+                    if carriers == self.uavs.len() { "UAVs" } else { "carriers" },
                     self.roles.handover_count(),
                     self.handover.points_ned.len()
                 ),

@@ -134,7 +134,7 @@ async fn plan_with(
     actor: &ActorRef<PlannerActor>,
     setup: &MissionSetup,
 ) -> anyhow::Result<(MissionPlan, PlanningReport)> {
-    let legs = MissionPlanner::legs_of(setup.uavs.len());
+    let legs = MissionPlanner::legs_of(&setup.roles);
     async {
         let mut plans = Vec::with_capacity(legs.len());
         let mut leg_ms = Vec::with_capacity(legs.len());

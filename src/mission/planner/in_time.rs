@@ -25,14 +25,20 @@ impl MissionPlanner {
     /// when its giver's transport leg does (the arrive-together rule, without the
     /// coordinator's corrections in flight, its relay standby or the holds).
     /// A plan made in time keeps the departures it was planned from.
-    pub fn planned_departures_s(&self, plan: &MissionPlan) -> Vec<[f64; 3]> {
+    pub fn planned_departures_s(&self, plan: &MissionPlan) -> Vec<Vec<f64>> {
         if let Some(d) = &plan.departures_s {
             return d.clone();
         }
-        let mut out = vec![[0.0; 3]; plan.legs.len()];
-        // In carrying order, so that each giver's departures are known before its receiver's.
+        // A transit departs after its window opens; the carriers in carrying order, so that
+        // each giver's departures are known before its receiver's.
+        let mut out: Vec<Vec<f64>> = (0..plan.legs.len())
+            .map(|uav| {
+                let after_s = self.setup.roles.transit(uav).map_or(0.0, |t| t.depart_after_s);
+                plan.route_starts_s[uav].iter().map(|s| s + after_s).collect()
+            })
+            .collect();
         for &uav in self.setup.roles.carrying_order() {
-            let starts = plan.route_starts_s[uav];
+            let starts = &plan.route_starts_s[uav];
             let shift = match self.setup.roles.giver_of(uav) {
                 Some(giver) => {
                     let giver_arrival =
@@ -42,7 +48,7 @@ impl MissionPlanner {
                 }
                 None => 0.0,
             };
-            out[uav] = starts.map(|s| s + shift);
+            out[uav] = starts.iter().map(|s| s + shift).collect();
         }
         out
     }
@@ -61,7 +67,7 @@ impl MissionPlanner {
         let departures = self.planned_departures_s(plan);
         let mut out = Vec::new();
         for (uav, legs) in plan.legs.iter().enumerate() {
-            for leg in Leg::ALL {
+            for &leg in self.setup.roles.legs(uav) {
                 let departure_s = departures[uav][leg.index()];
                 let trajectory = &legs[leg.index()].trajectory;
                 if let Some(conflict) = space.trajectory_conflict(trajectory, departure_s, radius) {

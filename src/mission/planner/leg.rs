@@ -2,8 +2,9 @@
 
 use super::*;
 
-/// The three legs every UAV flies, in order. Texts and JSON show a leg by its index
-/// (`leg 0`, `"leg": 1`), as the report numbers them.
+/// A leg a UAV flies. Its legs come from its task ([`crate::mission::Roles::legs`]): a
+/// carrier flies the report's three in order, a transit UAV one. Texts and JSON show a leg by
+/// its index, its place in its UAV's list (`leg 0`, `"leg": 1`), as the report numbers them.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord, Hash, Serialize)]
 #[serde(into = "usize")]
 pub enum Leg {
@@ -13,20 +14,30 @@ pub enum Leg {
     Transport,
     /// 2: drop → home.
     Return,
+    /// 0 of a transit: home → its goal (where it then hovers).
+    Transit,
 }
 
 impl Leg {
-    /// The three legs, in flying order.
-    pub const ALL: [Leg; 3] = [Leg::ToPickup, Leg::Transport, Leg::Return];
+    /// A carrier's three legs, in flying order.
+    pub const CARRY: [Leg; 3] = [Leg::ToPickup, Leg::Transport, Leg::Return];
 
-    /// 0, 1 or 2.
+    /// Its place in its UAV's legs: 0, 1 or 2 for a carrier's, 0 for a transit.
     pub fn index(self) -> usize {
-        self as usize
+        match self {
+            Leg::ToPickup | Leg::Transit => 0,
+            Leg::Transport => 1,
+            Leg::Return => 2,
+        }
     }
 
     /// The leg flown after this one, if any.
     pub fn next(self) -> Option<Leg> {
-        Leg::ALL.get(self.index() + 1).copied()
+        match self {
+            Leg::ToPickup => Some(Leg::Transport),
+            Leg::Transport => Some(Leg::Return),
+            Leg::Return | Leg::Transit => None,
+        }
     }
 }
 

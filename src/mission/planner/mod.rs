@@ -1,11 +1,14 @@
 //! Planning every leg of every UAV and timing them (the planner actor wraps this).
 //!
-//! Each UAV flies three legs: 0 home → pickup, 1 pickup → drop, 2 drop → home (the report's
-//! `travel` matrix). Every leg is planned with [`crate::plan::plan`] on its own random stream
-//! (`ChaCha8Rng::seed_from_u64(seed)` with stream `1000 + 3·uav + leg`), so a leg's path does
-//! not depend on the order or the thread the legs are planned in. Timing follows the report:
-//! one UAV's whole route takes `trajectory.total_time_s`, shared over its legs by
-//! `trajectory.split`, with `trajectory.pause_s` at take and put.
+//! A UAV's legs come from its task ([`crate::mission::Roles::legs`]): a carrier flies three,
+//! 0 home → pickup, 1 pickup → drop, 2 drop → home (the report's `travel` matrix); a transit
+//! UAV one, home → its goal. Every leg is planned with [`crate::plan::plan`] on its own random
+//! stream (`ChaCha8Rng::seed_from_u64(seed)` with stream `1000 + 3·rank + leg`), so a leg's
+//! path does not depend on the order or the thread the legs are planned in. A carrier's timing
+//! follows the report: its whole route takes `trajectory.total_time_s`, shared over its legs by
+//! `trajectory.split`, with `trajectory.pause_s` at take and put. A transit is flown as fast as
+//! the trajectory's speed and acceleration limits let it (`trajectory.max_speed_m_s`,
+//! `max_acceleration_m_s2`): the report's route time is a relay UAV's.
 //!
 //! The core never reads a clock: the caller times each [`MissionPlanner::plan_leg`] call and
 //! passes the figures in a [`PlanningReport`].
@@ -43,18 +46,18 @@ pub use leg::{Leg, LegId, LegPlan, LegTrajectory};
 /// All legs of all UAVs.
 #[derive(Debug, Clone)]
 pub struct MissionPlan {
-    /// `legs[uav][leg]`.
-    pub legs: Vec<[LegTrajectory; 3]>,
+    /// `legs[uav][leg.index()]`: each UAV's legs ([`crate::mission::Roles::legs`]).
+    pub legs: Vec<Vec<LegTrajectory>>,
     /// When each leg starts on its UAV's route timed from 0 (`[uav][leg]`, pauses at take and
     /// put included) [s]; [`MissionPlanner::first_plan_conflicts`] places them in time.
-    pub route_starts_s: Vec<[f64; 3]>,
+    pub route_starts_s: Vec<Vec<f64>>,
     /// Mid-air meeting point of each handover's receiver (equal to the handover point in
     /// relay mode), world NED [m].
     pub meeting_points_ned: Vec<DVec3>,
     /// When each leg was planned to depart (`[uav][leg]`, world time [s]), for legs planned
     /// in time (`planner.kind = "sipp"`): their waits hold for the movers from these times,
     /// so the coordinator departs each receiver at its first leg's; `None` for plans in space.
-    pub departures_s: Option<Vec<[f64; 3]>>,
+    pub departures_s: Option<Vec<Vec<f64>>>,
 }
 
 /// Planning figures; the wall-time fields come from the caller's clock.
@@ -205,19 +208,22 @@ impl MissionPlanner {
 
     /// Every leg, in canonical order (by UAV, then leg).
     pub fn legs(&self) -> Vec<LegId> {
-        Self::legs_of(self.setup.uavs.len())
+        Self::legs_of(&self.setup.roles)
     }
 
-    /// Every leg of a mission of `n_uavs` UAVs, in canonical order (by UAV, then leg).
-    pub fn legs_of(n_uavs: usize) -> Vec<LegId> {
-        (0..n_uavs)
-            .flat_map(|uav| Leg::ALL.into_iter().map(move |leg| LegId { uav, leg }))
+    /// Every leg of a mission with `roles`, in canonical order (by UAV, then leg).
+    pub fn legs_of(roles: &super::Roles) -> Vec<LegId> {
+        (0..roles.uav_count())
+            .flat_map(|uav| roles.legs(uav).iter().map(move |&leg| LegId { uav, leg }))
             .collect()
     }
 
     /// Start and goal of a leg, world NED [m].
     pub fn endpoints(&self, id: LegId) -> (DVec3, DVec3) {
         let home = self.setup.uavs[id.uav].home_ned;
+        if let Some(t) = self.setup.roles.transit(id.uav) {
+            return (home, t.goal_ned);
+        }
         let pickup = self.grip_point(id);
         let drop = self.setup.drop_of(id.uav);
         let standoff = self.receives_at(id.uav).and_then(|h| self.standoffs_ned[h]);
@@ -225,6 +231,7 @@ impl MissionPlanner {
             Leg::ToPickup => (home, standoff.unwrap_or(pickup)),
             Leg::Transport => (self.lift_point(id).unwrap_or(pickup), drop),
             Leg::Return => (self.exit_of(id.uav).unwrap_or(drop), home),
+            Leg::Transit => (home, drop),
         }
     }
 
@@ -429,7 +436,7 @@ impl MissionPlanner {
     pub fn plan_leg(&self, id: LegId) -> Result<LegPlan, MissionError> {
         let (start, goal) = self.endpoints(id);
         let mut rng = ChaCha8Rng::seed_from_u64(self.setup.seed);
-        rng.set_stream(1000 + 3 * self.setup.roles.rank(id.uav) as u64 + id.leg as u64);
+        rng.set_stream(1000 + 3 * self.setup.roles.rank(id.uav) as u64 + id.leg.index() as u64);
         let keep_out = self.keep_out(id);
         let world = match &keep_out {
             Some(w) => w,
@@ -497,22 +504,18 @@ impl MissionPlanner {
         }
     }
 
-    /// [`MissionPlanner::finish`] in space only: the planned paths timed by the route split.
+    /// [`MissionPlanner::finish`] in space only: the planned paths timed by the route split
+    /// (a transit: at the trajectory's limits, [`MissionPlanner::transit_leg`]).
     pub fn finish_in_space(&self, mut plans: Vec<LegPlan>) -> Result<MissionPlan, MissionError> {
         plans.sort_by_key(|p| p.id);
         let n = self.setup.uavs.len();
-        if plans.len() != 3 * n
-            || plans.iter().enumerate().any(|(i, p)| {
-                p.id != LegId {
-                    uav: i / 3,
-                    leg: Leg::ALL[i % 3],
-                }
-            })
-        {
+        let expected = self.legs();
+        if plans.len() != expected.len() || plans.iter().zip(&expected).any(|(p, &e)| p.id != e) {
             return Err(MissionError::InvalidConfig {
                 field: "planning",
                 problem: format!(
-                    "expected the 3 legs of each of the {n} UAVs exactly once, got {} plans",
+                    "expected the {} legs of the {n} UAVs' tasks exactly once, got {} plans",
+                    expected.len(),
                     plans.len()
                 ),
             });
@@ -535,13 +538,26 @@ impl MissionPlanner {
         let mut route_starts_s = Vec::with_capacity(n);
         let mut it = plans.into_iter();
         for uav in 0..n {
-            let mut three: Vec<LegPlan> = (0..3).filter_map(|_| it.next()).collect();
-            let paths: Vec<Vec<DVec3>> = three.iter().map(|p| p.waypoints_ned.clone()).collect();
+            let kinds = self.setup.roles.legs(uav);
+            let own: Vec<LegPlan> = kinds.iter().filter_map(|_| it.next()).collect();
+            if self.setup.roles.transit(uav).is_some() {
+                let mut built = Vec::with_capacity(own.len());
+                for plan in own {
+                    let trajectory = self
+                        .transit_leg(&plan.waypoints_ned, &free)
+                        .map_err(traj_err(uav, plan.id.leg.index()))?;
+                    built.push(LegTrajectory { plan, trajectory });
+                }
+                route_starts_s.push(vec![0.0; built.len()]);
+                legs.push(built);
+                continue;
+            }
+            let paths: Vec<Vec<DVec3>> = own.iter().map(|p| p.waypoints_ned.clone()).collect();
             let route =
                 Trajectory::build_route(cfg, &paths, 0.0, &free).map_err(traj_err(uav, 0))?;
-            route_starts_s.push(Leg::ALL.map(|leg| route.legs[leg.index()].start_time_s));
-            let mut built = Vec::with_capacity(3);
-            for (leg, plan) in Leg::ALL.into_iter().zip(three.drain(..)) {
+            route_starts_s.push(kinds.iter().map(|l| route.legs[l.index()].start_time_s).collect());
+            let mut built = Vec::with_capacity(kinds.len());
+            for (&leg, plan) in kinds.iter().zip(own) {
                 let timing = route.legs[leg.index()];
                 let duration = timing.arrival_time_s - timing.start_time_s;
                 let trajectory = self
@@ -549,12 +565,7 @@ impl MissionPlanner {
                     .map_err(traj_err(uav, leg.index()))?;
                 built.push(LegTrajectory { plan, trajectory });
             }
-            let [a, b, c]: [LegTrajectory; 3] =
-                built.try_into().map_err(|_| MissionError::InvalidConfig {
-                    field: "planning",
-                    problem: "a UAV needs exactly three legs".into(),
-                })?;
-            legs.push([a, b, c]);
+            legs.push(built);
         }
         Ok(MissionPlan {
             legs,
@@ -562,6 +573,25 @@ impl MissionPlanner {
             meeting_points_ned: self.meeting_points_ned.clone(),
             departures_s: None,
         })
+    }
+
+    /// A transit's trajectory along `waypoints`, flown as fast as the trajectory's speed and
+    /// acceleration limits let each segment rest to rest (the septic law's shortest durations;
+    /// a law that does not stop at waypoints gets their sum): leg-local time from 0.
+    fn transit_leg(
+        &self,
+        waypoints: &[DVec3],
+        free: &dyn Fn(DVec3, DVec3) -> bool,
+    ) -> Result<Trajectory, TrajectoryError> {
+        let cfg = &self.setup.trajectory;
+        let zeros = vec![0.0; waypoints.len().saturating_sub(1)];
+        let shortest =
+            crate::trajectory::timing::stretch_septic_durations(waypoints, &zeros, &cfg.limits());
+        if cfg.law == TimeLaw::Septic {
+            crate::trajectory::septic::check_segments(waypoints, free)?;
+            return Trajectory::septic(waypoints, &shortest, 0.0);
+        }
+        Trajectory::build(cfg, waypoints, shortest.iter().sum(), 0.0, free)
     }
 
     /// Plans every leg in canonical order and finishes (no timing).

@@ -80,8 +80,8 @@ impl MissionPlanner {
         let space = SpaceTime::new(&self.setup.world, self.time_margin_m()).without_statics();
         let pause = self.setup.trajectory.pause_s;
         let n = self.setup.uavs.len();
-        let mut legs: Vec<Option<[LegTrajectory; 3]>> = vec![None; n];
-        let mut departures: Vec<[f64; 3]> = vec![[0.0; 3]; n];
+        let mut legs: Vec<Option<Vec<LegTrajectory>>> = vec![None; n];
+        let mut departures: Vec<Vec<f64>> = vec![Vec::new(); n];
         // In carrying order: a giver is planned before its receiver, whose timing follows it.
         for &uav in self.setup.roles.carrying_order() {
             let rank = self.setup.roles.rank(uav) as u64;
@@ -89,7 +89,7 @@ impl MissionPlanner {
             let plan = |leg: Leg, depart_s: f64, fold: bool| {
                 let id = LegId { uav, leg };
                 let (world, _, _) = self.leg_query(id);
-                let stream = TIMED_STREAM + 3 * rank + leg as u64;
+                let stream = TIMED_STREAM + 3 * rank + leg.index() as u64;
                 self.leg_in_time(id, None, depart_s, speed(leg), &space, &world, fold, stream)
                     .map_err(|message| self.planning_error(id, message))
             };
@@ -122,14 +122,17 @@ impl MissionPlanner {
                 transport.depart_s + transport.leg.duration_s() + pause,
                 false,
             )?;
-            departures[uav] = [first.depart_s, transport.depart_s, back.depart_s];
-            legs[uav] = Some([first.leg, transport.leg, back.leg]);
+            departures[uav] = vec![first.depart_s, transport.depart_s, back.depart_s];
+            legs[uav] = Some(vec![first.leg, transport.leg, back.leg]);
         }
-        let legs: Vec<[LegTrajectory; 3]> = legs
+        let legs: Vec<Vec<LegTrajectory>> = legs
             .into_iter()
             .map(|l| l.expect("every UAV has a place in the carrying order"))
             .collect();
-        let route_starts_s = departures.iter().map(|d| d.map(|s| s - d[0])).collect();
+        let route_starts_s = departures
+            .iter()
+            .map(|d| d.iter().map(|s| s - d[0]).collect())
+            .collect();
         Ok(MissionPlan {
             legs,
             route_starts_s,
@@ -150,7 +153,8 @@ impl MissionPlanner {
         let space = SpaceTime::new(&self.setup.world, self.time_margin_m()).without_statics();
         let (world, _, _) = self.leg_query(id);
         let fold = id.leg == Leg::ToPickup && self.receives_at(id.uav).is_some();
-        let stream = TIMED_STREAM + 3 * self.setup.roles.rank(id.uav) as u64 + id.leg as u64;
+        let stream =
+            TIMED_STREAM + 3 * self.setup.roles.rank(id.uav) as u64 + id.leg.index() as u64;
         self.leg_in_time(id, None, depart_s, speed_m_s, &space, &world, fold, stream)
             .map(|timed| timed.leg)
             .map_err(|message| self.planning_error(id, message))

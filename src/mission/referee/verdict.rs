@@ -9,14 +9,22 @@ impl Referee {
     /// then names the first contact, and the rest of the story follows.
     pub(super) fn decide_outcome(&mut self, k: u64, t: f64, reports: &[UavTickReport]) {
         let all_done = reports.iter().all(|r| r.phase == Phase::Done);
+        let carriers = self.roles.carrying_order().len();
+        let transits = self.names.len() - carriers;
+        let delivered = self.delivered || carriers == 0;
         let (kind, cause) = if self.landed_after_drop {
             (OutcomeKind::Failed, self.fall_cause())
-        } else if self.delivered && all_done {
+        } else if delivered && all_done && transits == 0 {
             (
                 OutcomeKind::Completed,
                 Cause::Delivered {
                     uavs: self.names.len(),
                 },
+            )
+        } else if delivered && all_done {
+            (
+                OutcomeKind::Completed,
+                Cause::TasksDone { carriers, transits },
             )
         } else if k + 1 >= self.max_ticks {
             (
@@ -118,8 +126,9 @@ impl Referee {
                 },
             };
         }
-        if !self.delivered {
-            let next = self.roles.next_carrier(self.last_holder);
+        if !self.delivered
+            && let Some(next) = self.roles.next_carrier(self.last_holder)
+        {
             let (target, at) = match self.roles.receives_at(next) {
                 None => (self.payload.position_ned, PickupAt::Platform),
                 Some(h) => (self.points[h], PickupAt::HandoverPoint),

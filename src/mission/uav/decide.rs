@@ -17,7 +17,11 @@ impl FlightSoftware {
             time_s: t_s,
             duration_s: v.legs()[leg.index()].duration_s(),
         });
-        let phase = [Phase::Takeoff, Phase::Transport, Phase::Return][leg.index()];
+        let phase = match leg {
+            Leg::ToPickup | Leg::Transit => Phase::Takeoff,
+            Leg::Transport => Phase::Transport,
+            Leg::Return => Phase::Return,
+        };
         self.set_phase(v, phase, t_s, events);
     }
 
@@ -30,7 +34,8 @@ impl FlightSoftware {
     ) {
         if phase > self.phase {
             self.phase = phase;
-            if phase == Phase::Done {
+            // A transit UAV hovers at its goal: the end of its leg holds it there.
+            if phase == Phase::Done && v.leg() != Some(Leg::Transit) {
                 v.land();
             }
             events.push(UavEvent::PhaseChanged { phase, time_s: t_s });
@@ -48,7 +53,7 @@ impl FlightSoftware {
         match v.leg() {
             None => {
                 if self.phase == Phase::Idle && self.depart_at_s.is_some_and(|s| t0 >= s - 1e-9) {
-                    self.start_leg(v, Leg::ToPickup, t0, events);
+                    self.start_leg(v, self.role.first_leg, t0, events);
                 }
             }
             Some(Leg::ToPickup) => {
@@ -122,15 +127,28 @@ impl FlightSoftware {
                     self.start_leg(v, Leg::Return, t0, events);
                 }
             }
-            Some(Leg::Return) => {
-                if self.phase != Phase::Done
-                    && v.arrived(Leg::Return)
-                    && v.sensed(t0).position_ned.distance(self.role.home_ned) <= LANDED_DISTANCE_M
-                    && v.sensed(t0).velocity_ned.length() <= LANDED_SPEED_M_S
-                {
-                    self.set_phase(v, Phase::Done, t0, events);
-                }
-            }
+            Some(Leg::Return) => self.finish_at(v, Leg::Return, self.role.home_ned, t0, events),
+            // A transit UAV's goal is its drop point.
+            Some(Leg::Transit) => self.finish_at(v, Leg::Transit, self.role.drop_ned, t0, events),
+        }
+    }
+
+    /// Done once the last leg `leg` has arrived with the UAV at rest within
+    /// [`LANDED_DISTANCE_M`] of `end_ned` (home, or a transit's goal), as its sensors say.
+    fn finish_at(
+        &mut self,
+        v: &mut Vehicle,
+        leg: Leg,
+        end_ned: DVec3,
+        t0: f64,
+        events: &mut Vec<UavEvent>,
+    ) {
+        if self.phase != Phase::Done
+            && v.arrived(leg)
+            && v.sensed(t0).position_ned.distance(end_ned) <= LANDED_DISTANCE_M
+            && v.sensed(t0).velocity_ned.length() <= LANDED_SPEED_M_S
+        {
+            self.set_phase(v, Phase::Done, t0, events);
         }
     }
 
@@ -177,6 +195,10 @@ impl FlightSoftware {
             Leg::Transport if c < l.final_approach_start_s() => Phase::Transport,
             Leg::Transport => Phase::Handover,
             Leg::Return if c < l.final_approach_start_s() => Phase::Return,
+            Leg::Transit if c < l.first_segment_end_s() && l.trajectory.pieces().len() > 1 => {
+                Phase::Takeoff
+            }
+            Leg::Transit => Phase::Transit,
             _ => Phase::Land,
         };
         self.set_phase(v, phase, t1, events);

@@ -75,6 +75,11 @@ struct Role {
     shared_hold_timeout_s: f64,
     /// Mid-air, two-phase: the receiver's wait after an aborted hold [s].
     regrip_after_s: f64,
+    /// When it departs on its own (the first carrier: 0; a transit: its `depart_after_s`;
+    /// `None`: a receiver, told by the coordinator) [s].
+    own_departure_s: Option<f64>,
+    /// Its first leg ([`crate::mission::Roles::legs`]).
+    first_leg: Leg,
 }
 
 /// Distance to home under which a finished UAV counts as landed [m].
@@ -169,6 +174,11 @@ impl FlightSoftware {
             attach_radius_m: setup.attach_radius_m,
             shared_hold_timeout_s: setup.handover.shared_hold_timeout_s,
             regrip_after_s: setup.handover.regrip_after_s,
+            own_departure_s: match setup.roles.transit(index) {
+                Some(t) => Some(t.depart_after_s),
+                None => setup.roles.receives_at(index).is_none().then_some(0.0),
+            },
+            first_leg: setup.roles.legs(index)[0],
         };
         FlightSoftware {
             index,
@@ -187,8 +197,9 @@ impl FlightSoftware {
             replan_after_s: setup.replan_after_s,
             replan_pending: false,
             replans: 0,
-            // The first carrier starts the mission; the others wait for the coordinator.
-            depart_at_s: setup.roles.receives_at(index).is_none().then_some(0.0),
+            // The first carrier starts the mission, a transit UAV when its window opens; the
+            // others wait for the coordinator.
+            depart_at_s: role.own_departure_s,
             depart_sent_tick: None,
             grip_commanded: false,
             release_commanded: false,
@@ -241,7 +252,7 @@ impl FlightSoftware {
         next.grip_commanded = false;
         next.release_commanded = false;
         if !departed {
-            next.depart_at_s = next.role.receive.is_none().then_some(0.0);
+            next.depart_at_s = next.role.own_departure_s;
             next.depart_sent_tick = None;
         }
         next.software_back_at_s = Some(back_at_s);

@@ -180,7 +180,7 @@ pub struct LoadBody {
     drop_ned: DVec3,
     /// The last carrier: the payload it puts down at the drop is delivered (never gripped
     /// again).
-    final_carrier: usize,
+    final_carrier: Option<usize>,
     delivered: bool,
     /// `payload.attach = "cable"`: the cable's length and the load's radius [m]; whether a
     /// hooked load rests on a surface (the world's body set says so each step).
@@ -471,7 +471,7 @@ impl LoadBody {
         match near {
             Some(q) if self.sling_resting => {
                 self.payload.put_down(p);
-                if q == self.drop_ned && uav == self.final_carrier {
+                if q == self.drop_ned && Some(uav) == self.final_carrier {
                     self.delivered = true;
                 }
                 self.events.push(CustodyEvent::PutDown {
@@ -513,7 +513,7 @@ impl LoadBody {
         match near {
             Some(q) => {
                 self.payload.put_down(g.position_ned);
-                if q == self.drop_ned && uav == self.final_carrier {
+                if q == self.drop_ned && Some(uav) == self.final_carrier {
                     self.delivered = true;
                 }
                 self.events.push(CustodyEvent::PutDown {

@@ -126,8 +126,8 @@ pub struct Vehicle {
     command: ActuatorCommand,
     /// Its pad, NED [m]: the hold before departure and after landing.
     home_ned: DVec3,
-    /// The autopilot's flight plan: the three legs.
-    legs: [LegTrajectory; 3],
+    /// The autopilot's flight plan: its task's legs ([`crate::mission::Roles::legs`]).
+    legs: Vec<LegTrajectory>,
     /// The leg it follows (`None`: parked before departure).
     leg: Option<Leg>,
     leg_clock_s: f64,
@@ -156,7 +156,7 @@ impl Vehicle {
     pub fn new(
         setup: &MissionSetup,
         index: usize,
-        legs: [LegTrajectory; 3],
+        legs: Vec<LegTrajectory>,
         clock: TickClock,
     ) -> Result<Vehicle, MissionError> {
         let u = &setup.uavs[index];
@@ -285,8 +285,8 @@ impl Vehicle {
         &self.state
     }
 
-    /// The three legs it follows.
-    pub fn legs(&self) -> &[LegTrajectory; 3] {
+    /// The legs it follows.
+    pub fn legs(&self) -> &[LegTrajectory] {
         &self.legs
     }
 

@@ -159,13 +159,9 @@ pub fn scene_record(setup: &MissionSetup) -> SceneRecord {
 
 /// Short description of a leg: `home -> pickup`, `pickup -> handover1`, …
 fn leg_label(setup: &MissionSetup, uav: usize, leg: usize) -> String {
-    let pickup = setup.roles.pickup(uav).name();
-    let drop = setup.roles.delivery(uav).name();
-    match leg {
-        0 => format!("home -> {pickup}"),
-        1 => format!("{pickup} -> {drop}"),
-        _ => format!("{drop} -> home"),
-    }
+    let kind = setup.roles.legs(uav)[leg];
+    let (from, to) = setup.roles.leg_ends(uav, kind);
+    format!("{from} -> {to}")
 }
 
 /// One record per UAV and leg: waypoints, the smoothed trajectory and the RRT tree. Every leg
