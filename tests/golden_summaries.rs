@@ -168,6 +168,7 @@ golden! {
     paper_test4 => "paper-test4",
     paper_test5 => "paper-test5",
     relay => "relay",
+    relay_crossing => "relay-crossing",
     three_movers => "three-movers",
     three_uav => "three-uav",
 }

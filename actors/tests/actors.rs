@@ -126,6 +126,20 @@ mod determinism {
         assert!(first.is_some(), "another seed gives the same ticks");
     }
 
+    /// A transit UAV beside the relay (its one leg, its own departure, its hover at the goal,
+    /// the holds it and a carrier make for each other) gives the same ticks through the
+    /// actors, on both runtimes, as through the plain loop.
+    #[test]
+    fn the_relay_with_a_transit_gives_the_ticks_of_the_plain_loop() {
+        let s = setup("relay-crossing.toml");
+        let plain = plain_digests(&s);
+        assert!(plain.len() > 1000, "{} ticks", plain.len());
+        for flavor in [RuntimeFlavor::CurrentThread, RuntimeFlavor::MultiThread] {
+            let actors = actor_digests(&s, flavor);
+            assert_eq!(first_difference(&plain, &actors), None, "{flavor:?}");
+        }
+    }
+
     /// The payload on a cable (the world's body set of the hook's holder and its load) gives
     /// the same ticks through the actors, on both runtimes, as through the plain loop.
     #[test]
@@ -394,6 +408,7 @@ mod scenarios {
         ("three-movers.toml", OutcomeKind::Completed),
         ("mover-parks.toml", OutcomeKind::Completed),
         ("relay.toml", OutcomeKind::Completed),
+        ("relay-crossing.toml", OutcomeKind::Completed),
         ("cable-relay.toml", OutcomeKind::Completed),
         ("rotortm-point-mass.toml", OutcomeKind::Completed),
     ];

@@ -34,7 +34,7 @@ use glam::DVec3;
 use serde::Serialize;
 
 use super::clock::TickClock;
-use super::planner::{Leg, MissionPlan};
+use super::planner::{Leg, LegTrajectory, MissionPlan};
 use super::protocol::{
     Command, CoordinatorEvent, Endpoint, HeardVia, Phase, Progress, RadioBody, RadioMessage,
     Telemetry,
@@ -165,7 +165,7 @@ pub struct Coordinator {
     zone_radius: f64,
     points: Vec<DVec3>,
     meets: Vec<DVec3>,
-    leg_durations: Vec<[f64; 3]>,
+    leg_durations: Vec<Vec<f64>>,
     /// Per UAV: leg-local time of leg 0 at which the payload attaches (the reference within
     /// the attach radius of the pickup), where its take pause starts [s].
     attach_times: Vec<f64>,
@@ -203,7 +203,7 @@ impl Coordinator {
             leg_durations: plan
                 .legs
                 .iter()
-                .map(|l| [l[0].duration_s(), l[1].duration_s(), l[2].duration_s()])
+                .map(|l| l.iter().map(LegTrajectory::duration_s).collect())
                 .collect(),
             attach_times: plan
                 .legs
@@ -518,7 +518,7 @@ impl Coordinator {
     /// An early departure costs the receiver a wait at its standoff or meeting point; a late
     /// one costs the giver a wait holding the payload, so the earliest news is used.
     fn predicted_arrival_s(&self, g: usize) -> Option<f64> {
-        let d = self.leg_durations[g];
+        let d = &self.leg_durations[g];
         let v = &self.views[g];
         // Attach time on leg 0: planned, or, after a new path, as far before its end as the
         // planned attach was before the planned end (a replan keeps the final approach).

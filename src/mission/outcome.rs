@@ -431,14 +431,18 @@ impl std::fmt::Display for Cause {
                 f,
                 "payload delivered to the drop point and all {uavs} UAVs landed"
             ),
-            Cause::TasksDone {
-                carriers: 0,
-                transits,
-            } => write!(f, "all {transits} transit UAVs reached their goals"),
-            Cause::TasksDone { carriers, transits } => write!(
-                f,
-                "payload delivered to the drop point, all {carriers} carriers landed and all {transits} transit UAVs reached their goals"
-            ),
+            Cause::TasksDone { carriers, transits } => {
+                if *carriers > 0 {
+                    write!(
+                        f,
+                        "payload delivered to the drop point, all {carriers} carriers landed and "
+                    )?;
+                }
+                match transits {
+                    1 => write!(f, "the transit UAV reached its goal"),
+                    n => write!(f, "all {n} transit UAVs reached their goals"),
+                }
+            }
             Cause::Diverged { uav, time_s, what } => write!(
                 f,
                 "{uav}'s state diverged at t = {time_s:.2} s ({what}); the simulation cannot go on"

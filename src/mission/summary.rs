@@ -139,6 +139,32 @@ pub struct UavSummary {
     /// position loop is not the PD (a PD run's summary is what it always was).
     #[serde(skip_serializing_if = "crate::control::ControlFigures::is_pd")]
     pub control: crate::control::ControlFigures,
+    /// A transit UAV's task and how it went (absent for a carrier, so a relay's JSON is as
+    /// before).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub transit: Option<TransitSummary>,
+}
+
+/// How a transit UAV's task went (`task = "transit"`).
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct TransitSummary {
+    /// Its goal, ENU [m].
+    pub goal: [f64; 3],
+    /// Its earliest take-off [s].
+    pub depart_after_s: f64,
+    /// Its deadline (null: none) [s].
+    pub arrive_by_s: Option<f64>,
+    /// Arrival: when its software found itself at its goal (its leg's reference there, its
+    /// sensed position within 0.3 m of it, slower than 0.3 m/s: its phase `done`; null if
+    /// never) [s].
+    pub arrived_s: Option<f64>,
+    /// Its true distance from the goal at the end of the tick it arrived in [m].
+    pub goal_error_m: Option<f64>,
+    /// Arrived within 0.3 m of its goal (true position), by `arrive_by_s` if it has one.
+    pub window_met: bool,
+    /// How long after `arrive_by_s` it arrived (0 if in time; null without a deadline or an
+    /// arrival) [s].
+    pub late_s: Option<f64>,
 }
 
 /// One handover between consecutive UAVs.

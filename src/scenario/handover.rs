@@ -7,7 +7,9 @@ use serde::Deserialize;
 use super::checks::{MAX_TIME_S, Result, TIME_WHY, check_free, field, open_lo, point, positive};
 use super::sim::RawSim;
 use crate::mission::setup::{meet_offset_problem, worst_round_trip_s};
-use crate::mission::{HandoverMode, HandoverProtocol, HandoverSetup, LinkProfile, Roles, SyncRule};
+use crate::mission::{
+    HandoverMode, HandoverProtocol, HandoverSetup, LinkProfile, Roles, SyncRule, Transit,
+};
 use crate::world::World;
 
 /// `[handover]`.
@@ -56,11 +58,23 @@ impl RawHandover {
     }
 }
 
-/// Who carries the payload in which order: `handover.order` (the UAVs' names, each once), or
-/// the `[[uav]]` order. Handover point `h` is between the `h`-th and `(h + 1)`-th of it.
-pub(super) fn roles(h: &RawHandover, names: &[String]) -> Result<Roles> {
+/// Who carries the payload in which order: `handover.order` (the carriers' names, each
+/// once), or the `[[uav]]` order of the UAVs that carry; the others fly their `transits`
+/// (by `[[uav]]` index). Handover point `h` is between the `h`-th and `(h + 1)`-th carrier.
+pub(super) fn roles(
+    h: &RawHandover,
+    names: &[String],
+    transits: &[Option<Transit>],
+) -> Result<Roles> {
+    let flying: Vec<(usize, Transit)> = transits
+        .iter()
+        .enumerate()
+        .filter_map(|(u, t)| t.map(|t| (u, t)))
+        .collect();
+    let carriers: Vec<usize> = (0..names.len()).filter(|&u| transits[u].is_none()).collect();
     let Some(order) = &h.order else {
-        return Roles::relay(names.len()).or_else(|e| field("uav", e.to_string()));
+        return Roles::with_transits(names.len(), carriers, flying)
+            .or_else(|e| field("uav", e.to_string()));
     };
     let mut chain = Vec::with_capacity(order.len());
     for (i, name) in order.iter().enumerate() {
@@ -71,6 +85,12 @@ pub(super) fn roles(h: &RawHandover, names: &[String]) -> Result<Roles> {
                 format!("no UAV is named {name:?} (the UAVs: {})", names.join(", ")),
             );
         };
+        if transits[uav].is_some() {
+            return field(
+                path,
+                format!("{name:?} flies a transit (task = \"transit\"): it carries nothing"),
+            );
+        }
         if chain.contains(&uav) {
             return field(
                 path,
@@ -79,17 +99,20 @@ pub(super) fn roles(h: &RawHandover, names: &[String]) -> Result<Roles> {
         }
         chain.push(uav);
     }
-    if chain.len() != names.len() {
-        let missing: Vec<&str> = (0..names.len())
+    if chain.len() != carriers.len() {
+        let missing: Vec<&str> = carriers
+            .iter()
             .filter(|u| !chain.contains(u))
-            .map(|u| names[u].as_str())
+            .map(|&u| names[u].as_str())
             .collect();
+        let every = if flying.is_empty() { "UAV" } else { "carrier" };
         return field(
             "handover.order",
-            format!("must name every UAV once; missing: {}", missing.join(", ")),
+            format!("must name every {every} once; missing: {}", missing.join(", ")),
         );
     }
-    Roles::chain(chain).or_else(|e| field("handover.order", e.to_string()))
+    Roles::with_transits(names.len(), chain, flying)
+        .or_else(|e| field("handover.order", e.to_string()))
 }
 
 /// Base of the default shared-hold timeout, to which twice the slowest link's round trip is
@@ -110,23 +133,29 @@ pub(super) fn derived_defaults(h: &RawHandover, sim: &RawSim, links: &[LinkProfi
     (meet_offset_m, shared_hold_timeout_s)
 }
 
-/// `[handover]` for `n_uavs` UAVs in `world` (`clearance_m`: `planner.clearance_m`), the
-/// derived defaults resolved against `sim` and the UAVs' `links`.
+/// `[handover]` for `n_carriers` carriers among `n_uavs` UAVs in `world` (`clearance_m`:
+/// `planner.clearance_m`), the derived defaults resolved against `sim` and the UAVs' `links`.
+/// Without carriers there is no handover: the default is no point.
 pub(super) fn handover(
     h: &RawHandover,
+    n_carriers: usize,
     n_uavs: usize,
     sim: &RawSim,
     links: &[LinkProfile],
     world: &World,
     clearance_m: f64,
 ) -> Result<HandoverSetup> {
-    let (raw_points, default_points) = h.points_or_default();
-    if raw_points.len() + 1 != n_uavs {
+    let (raw_points, default_points) = match (&h.points, n_carriers) {
+        (None, 0) => (Vec::new(), true),
+        _ => h.points_or_default(),
+    };
+    if raw_points.len() + 1 != n_carriers.max(1) {
+        let who = if n_carriers == n_uavs { "UAVs" } else { "carriers" };
         return field(
             "handover.points",
             format!(
-                "{n_uavs} UAVs need {} handover points (one per consecutive pair), got {}{}",
-                n_uavs - 1,
+                "{n_carriers} {who} need {} handover points (one per consecutive pair), got {}{}",
+                n_carriers.saturating_sub(1),
                 raw_points.len(),
                 if default_points { " (the default)" } else { "" }
             ),

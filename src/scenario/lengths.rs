@@ -9,6 +9,7 @@ const FIXED_LENGTHS: &[(&str, usize)] = &[
     ("payload.pickup", 3),
     ("payload.drop", 3),
     ("uav.*.home", 3),
+    ("uav.*.goal", 3),
     ("handover.points.*", 3),
     ("world.bounds_min", 3),
     ("world.bounds_max", 3),

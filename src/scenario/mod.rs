@@ -35,6 +35,7 @@ mod payload;
 mod raw;
 mod sections;
 mod sim;
+mod tasks;
 mod uavs;
 mod validate;
 mod world;

@@ -22,6 +22,14 @@ use crate::world::World;
 pub(crate) struct RawUav {
     pub name: Option<String>,
     pub home: [f64; 3],
+    /// `carry` (default) or `transit` ([`super::tasks`]).
+    pub task: Option<super::tasks::TaskKind>,
+    /// A transit's goal, ENU [m].
+    pub goal: Option<[f64; 3]>,
+    /// A transit's earliest take-off [s].
+    pub depart_after_s: Option<f64>,
+    /// A transit's expected arrival [s].
+    pub arrive_by_s: Option<f64>,
     /// Read only to check keys and types with their line and column; the value used is the
     /// key-by-key merge done in validation.
     #[serde(default)]
@@ -39,7 +47,7 @@ pub(crate) struct RawUav {
 
 /// The `[[uav]]` entries (`uav`), or the report's two (`takeoff`, `takeoff2`) when the file
 /// has none.
-fn uavs_or_default(uav: Option<&[RawUav]>) -> Vec<RawUav> {
+pub(super) fn uavs_or_default(uav: Option<&[RawUav]>) -> Vec<RawUav> {
     uav.map_or_else(
         || {
             [("uav1", [0.0, 0.0, 0.5]), ("uav2", [0.0, 20.0, 0.5])]
@@ -47,6 +55,10 @@ fn uavs_or_default(uav: Option<&[RawUav]>) -> Vec<RawUav> {
                 .map(|(name, home)| RawUav {
                     name: Some(name.into()),
                     home,
+                    task: None,
+                    goal: None,
+                    depart_after_s: None,
+                    arrive_by_s: None,
                     vehicle: None,
                     control: None,
                     estimator: None,

@@ -36,8 +36,12 @@ pub(super) fn validate(
     let payload = super::payload::payload(&raw.payload, &world, clearance_m)?;
     let names = super::uavs::names(raw.uav.as_deref())?;
     let links = super::comms::links(&raw.comms, &names)?;
+    let raw_uavs = super::uavs::uavs_or_default(raw.uav.as_deref());
+    let transits = super::tasks::transits(&raw_uavs, &world, clearance_m)?;
+    let roles = super::handover::roles(&raw.handover, &names, &transits)?;
     let handover = super::handover::handover(
         &raw.handover,
+        roles.carrying_order().len(),
         names.len(),
         &raw.sim,
         &links,
@@ -66,7 +70,6 @@ pub(super) fn validate(
         raw.sim.uav_radius_m,
     )?;
     let faults = super::faults::validate(&raw.faults, &names)?;
-    let roles = super::handover::roles(&raw.handover, &names)?;
     if let Some(name) = &raw.name {
         printable_name("name", name)?;
     }

@@ -23,8 +23,16 @@ impl Referee {
                 _ => {}
             }
             for e in &r.events {
-                if let UavEvent::ReplanFailed { planner, .. } = e {
-                    m.unanswered_replan = *planner;
+                match e {
+                    UavEvent::ReplanFailed { planner, .. } => m.unanswered_replan = *planner,
+                    UavEvent::PhaseChanged {
+                        phase: Phase::Done,
+                        time_s,
+                    } if m.arrived.is_none() && self.roles.transit(r.uav).is_some() => {
+                        let goal_ned = self.drops_of[r.uav];
+                        m.arrived = Some((*time_s, r.state.position_ned.distance(goal_ned)));
+                    }
+                    _ => {}
                 }
             }
             m.gave_way += r
@@ -128,8 +136,32 @@ impl Referee {
                 replans: m.replans,
                 final_phase: m.phase.map_or("idle", Phase::name).to_string(),
                 control: m.control,
+                transit: self.transit_summary(i, m),
             })
             .collect()
+    }
+
+    /// UAV `i`'s transit figures (`None`: it carries).
+    fn transit_summary(&self, i: usize, m: &UavMetrics) -> Option<TransitSummary> {
+        let t = self.roles.transit(i)?;
+        let arrived_s = m.arrived.map(|a| a.0);
+        let reached = m.arrived.is_some_and(|(_, e)| e <= GOAL_TOLERANCE_M);
+        let in_time = match (arrived_s, t.arrive_by_s) {
+            (Some(a), Some(by)) => a <= by + 1e-9,
+            (Some(_), None) => true,
+            (None, _) => false,
+        };
+        Some(TransitSummary {
+            goal: ned_to_enu(t.goal_ned).to_array(),
+            depart_after_s: t.depart_after_s,
+            arrive_by_s: t.arrive_by_s,
+            arrived_s,
+            goal_error_m: m.arrived.map(|a| a.1),
+            window_met: reached && in_time,
+            late_s: arrived_s
+                .zip(t.arrive_by_s)
+                .map(|(a, by)| (a - by).max(0.0)),
+        })
     }
 
     /// Figures per handover.

@@ -44,7 +44,8 @@ pub use super::setup::zone_radius;
 use super::setup::{HandoverMode, MissionSetup};
 pub use super::summary::{CableLegSummary, CableSummary};
 use super::summary::{
-    HandoverSummary, Outcome, OutcomeKind, PayloadSummary, SafetySummary, UavSummary,
+    HandoverSummary, Outcome, OutcomeKind, PayloadSummary, SafetySummary, TransitSummary,
+    UavSummary,
 };
 use super::uav::UavTickReport;
 use super::vehicle::SlingTrace;
@@ -64,6 +65,9 @@ const PICKUP_WINDOW_S: f64 = 5.0;
 const ARRIVED_M: f64 = 1e-3;
 /// Mass-convergence band: ±5 % of the true payload mass (issue 4).
 const CONVERGENCE_BAND: f64 = 0.05;
+/// A transit UAV within this of its goal (true position) when it arrived reached it [m]: the
+/// distance under which its software counts itself there.
+const GOAL_TOLERANCE_M: f64 = 0.3;
 
 #[derive(Debug, Clone, Default)]
 struct UavMetrics {
@@ -90,6 +94,9 @@ struct UavMetrics {
     /// Why its last replan of the current hold got no planner's answer, if it did not.
     unanswered_replan: Option<NoPlanner>,
     phase: Option<Phase>,
+    /// A transit's arrival (its phase `done`) [s], and its true distance from the goal at
+    /// the end of that tick [m].
+    arrived: Option<(f64, f64)>,
     /// Its controller's counters at its last report.
     control: crate::control::ControlFigures,
 }
