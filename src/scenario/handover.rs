@@ -72,6 +72,12 @@ pub(super) fn roles(
         .filter_map(|(u, t)| t.map(|t| (u, t)))
         .collect();
     let carriers: Vec<usize> = (0..names.len()).filter(|&u| transits[u].is_none()).collect();
+    if carriers.len() == 1 {
+        return field(
+            "uav",
+            "a relay needs at least 2 carriers (UAVs with task = \"carry\"), got 1: give the payload to two or more, or make every UAV a transit for a mission without payload",
+        );
+    }
     let Some(order) = &h.order else {
         return Roles::with_transits(names.len(), carriers, flying)
             .or_else(|e| field("uav", e.to_string()));

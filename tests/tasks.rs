@@ -1,0 +1,116 @@
+//! Tasks (issue 29 step 4): a UAV that carries nothing and flies a transit from its home to a
+//! goal, beside the relay (`scenarios/relay-crossing.toml`) or without any payload. The
+//! transit is planned, deconflicted, judged and reported like any leg; its window is a figure
+//! that follows the window.
+
+use serde_json::Value;
+use skyrelay::mission::{MissionSetup, MissionSummary, OutcomeKind, Roles, run_plain};
+
+fn relay_crossing_text() -> String {
+    let path = concat!(env!("CARGO_MANIFEST_DIR"), "/scenarios/relay-crossing.toml");
+    std::fs::read_to_string(path).expect("relay-crossing.toml")
+}
+
+fn load(text: &str, overrides: &[(&str, &str)]) -> MissionSetup {
+    skyrelay::scenario::from_toml_with_overrides(text, "relay-crossing", overrides)
+        .expect("valid")
+}
+
+fn transit(s: &MissionSummary, uav: usize) -> &skyrelay::mission::summary::TransitSummary {
+    s.uavs[uav].transit.as_ref().expect("a transit UAV")
+}
+
+fn uav_contacts(s: &MissionSummary) -> Vec<(String, String)> {
+    s.safety
+        .contacts
+        .iter()
+        .filter(|c| c.kind == "uav")
+        .map(|c| (c.uav.clone(), c.with.clone()))
+        .collect()
+}
+
+#[test]
+fn a_transit_crossing_a_carriers_path_gives_way_and_touches_without_deconfliction() {
+    let text = relay_crossing_text();
+    let on = run_plain(&load(&text, &[])).expect("runs");
+    assert_eq!(on.outcome, OutcomeKind::Completed, "{}", on.reason);
+    assert!(uav_contacts(&on).is_empty());
+    assert!(on.uavs[2].gave_way >= 1, "uav3 gives way to uav1");
+    let t = transit(&on, 2);
+    assert!(t.window_met && t.goal_error_m.expect("arrived") < 0.3);
+    let off = run_plain(&load(&text, &[("sim.deconflict", "false")])).expect("runs");
+    assert_eq!(off.outcome, OutcomeKind::Failed);
+    assert_eq!(
+        uav_contacts(&off),
+        vec![("uav1".to_owned(), "uav3".to_owned())],
+        "{}",
+        off.reason
+    );
+    assert!(off.uavs.iter().all(|u| u.gave_way == 0));
+}
+
+#[test]
+fn a_transit_that_arrives_after_its_window_is_reported_late_by_the_difference() {
+    let text = relay_crossing_text();
+    let in_time = run_plain(&load(&text, &[])).expect("runs");
+    let t = transit(&in_time, 2);
+    let arrived = t.arrived_s.expect("arrives");
+    assert!(t.window_met, "arrives at {arrived} s, by 60 s");
+    assert_eq!(t.late_s, Some(0.0));
+    assert_eq!(t.arrive_by_s, Some(60.0));
+    // The window moved 5 s before the arrival: the same flight (the window only judges), 5 s
+    // late, the window missed; the mission still completes (lateness is a figure).
+    let by = format!("{}", arrived - 5.0);
+    let late = run_plain(&load(&text, &[("uav.2.arrive_by_s", &by)])).expect("runs");
+    let l = transit(&late, 2);
+    assert_eq!(l.arrived_s, Some(arrived));
+    assert!(!l.window_met);
+    assert!((l.late_s.expect("a deadline") - 5.0).abs() < 1e-9, "{:?}", l.late_s);
+    assert_eq!(late.outcome, OutcomeKind::Completed);
+    // Departing 30 s later, past the carriers' crossing: it arrives after 60 s, late by the
+    // difference.
+    let later = run_plain(&load(&text, &[("uav.2.depart_after_s", "30")])).expect("runs");
+    let d = transit(&later, 2);
+    let arrived_later = d.arrived_s.expect("arrives");
+    assert!(arrived_later > 60.0 && !d.window_met, "arrives at {arrived_later} s");
+    assert!((d.late_s.expect("a deadline") - (arrived_later - 60.0)).abs() < 1e-9);
+}
+
+/// The relay-crossing file written with the transit UAV first and the carriers in the other
+/// order, `handover.order` naming the carriers as relay-crossing flies them: the same mission,
+/// figure for figure (each UAV's under its own name).
+#[test]
+fn the_carrying_order_from_the_file_flies_the_same_mission_whatever_the_uav_order() {
+    let text = relay_crossing_text();
+    let mut parts = text.split("[[uav]]");
+    let head = parts.next().expect("the head").replace(
+        "[handover]\n",
+        "[handover]\norder = [\"uav1\", \"uav2\"]\n",
+    );
+    let blocks: Vec<&str> = parts.collect();
+    let uav = |name: &str| {
+        let block = blocks
+            .iter()
+            .find(|b| b.contains(&format!("name = \"{name}\"")))
+            .expect("named");
+        format!("[[uav]]{}", block.trim_end())
+    };
+    let reordered = format!("{head}{}\n\n{}\n\n{}\n", uav("uav3"), uav("uav2"), uav("uav1"));
+    let first = load(&text, &[]);
+    let second = load(&reordered, &[]);
+    assert_eq!(second.uavs[0].name, "uav3");
+    assert_eq!(second.roles.carrying_order(), &[2, 1]);
+    assert_eq!(
+        second.roles,
+        Roles::with_transits(3, vec![2, 1], vec![(0, *first.roles.transit(2).expect("transit"))])
+            .expect("roles")
+    );
+    let a = serde_json::to_value(run_plain(&first).expect("runs")).expect("json");
+    let mut b = serde_json::to_value(run_plain(&second).expect("runs")).expect("json");
+    let uavs = b["uavs"].as_array().expect("a list").clone();
+    b["uavs"] = Value::Array([2, 1, 0].map(|i| uavs[i].clone()).to_vec());
+    assert_eq!(a["outcome"], "completed");
+    for key in a.as_object().expect("an object").keys() {
+        assert_eq!(a[key], b[key], "`{key}` differs with the UAVs reordered");
+    }
+}
