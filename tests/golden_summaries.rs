@@ -169,6 +169,7 @@ golden! {
     paper_test5 => "paper-test5",
     relay => "relay",
     relay_crossing => "relay-crossing",
+    swap_4 => "swap-4",
     three_movers => "three-movers",
     three_uav => "three-uav",
 }

@@ -114,3 +114,39 @@ fn the_carrying_order_from_the_file_flies_the_same_mission_whatever_the_uav_orde
         assert_eq!(a[key], b[key], "`{key}` differs with the UAVs reordered");
     }
 }
+
+/// `scenarios/swap-4.toml` (written by `examples/swap_scenes.rs`): four transit UAVs swap to
+/// the antipodes of a circle, no payload. Completed when every UAV is at its goal with no
+/// contact; their straight paths all cross the centre, so without deconfliction they touch.
+#[test]
+fn a_mission_without_payload_completes_when_every_transit_is_at_its_goal() {
+    let path = concat!(env!("CARGO_MANIFEST_DIR"), "/scenarios/swap-4.toml");
+    let text = std::fs::read_to_string(path).expect("swap-4.toml");
+    let setup = skyrelay::scenario::from_toml_str(&text, "swap-4").expect("valid");
+    assert!(!setup.roles.carries_payload());
+    assert!(setup.handover.points_ned.is_empty());
+    let s = run_plain(&setup).expect("runs");
+    assert_eq!(s.outcome, OutcomeKind::Completed, "{}", s.reason);
+    assert_eq!(s.reason, "all 4 transit UAVs reached their goals");
+    assert!(s.handovers.is_empty() && !s.payload.delivered);
+    let last = s
+        .uavs
+        .iter()
+        .map(|u| {
+            let t = u.transit.as_ref().expect("every UAV flies a transit");
+            assert!(t.window_met && t.goal_error_m.expect("arrived") < 0.3, "{}", u.id);
+            t.arrived_s.expect("arrived")
+        })
+        .fold(0.0, f64::max);
+    // The mission ends at the tick after the last arrival is judged.
+    assert!(s.sim_time_s >= last && s.sim_time_s <= last + 0.1 + 1e-9);
+    let off = skyrelay::scenario::from_toml_with_overrides(
+        &text,
+        "swap-4",
+        &[("sim.deconflict", "false")],
+    )
+    .expect("valid");
+    let off = run_plain(&off).expect("runs");
+    assert_eq!(off.outcome, OutcomeKind::Failed);
+    assert!(uav_contacts(&off).len() >= 2, "{}", off.reason);
+}

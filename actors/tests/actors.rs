@@ -126,17 +126,20 @@ mod determinism {
         assert!(first.is_some(), "another seed gives the same ticks");
     }
 
-    /// A transit UAV beside the relay (its one leg, its own departure, its hover at the goal,
-    /// the holds it and a carrier make for each other) gives the same ticks through the
-    /// actors, on both runtimes, as through the plain loop.
+    /// Transit UAVs (their one leg, their own departures, their hover at the goal, the holds
+    /// and replans they make for each other), beside the relay and in a mission without
+    /// payload, give the same ticks through the actors, on both runtimes, as through the
+    /// plain loop.
     #[test]
-    fn the_relay_with_a_transit_gives_the_ticks_of_the_plain_loop() {
-        let s = setup("relay-crossing.toml");
-        let plain = plain_digests(&s);
-        assert!(plain.len() > 1000, "{} ticks", plain.len());
-        for flavor in [RuntimeFlavor::CurrentThread, RuntimeFlavor::MultiThread] {
-            let actors = actor_digests(&s, flavor);
-            assert_eq!(first_difference(&plain, &actors), None, "{flavor:?}");
+    fn missions_with_transits_give_the_ticks_of_the_plain_loop() {
+        for name in ["relay-crossing.toml", "swap-4.toml"] {
+            let s = setup(name);
+            let plain = plain_digests(&s);
+            assert!(plain.len() > 1000, "{name}: {} ticks", plain.len());
+            for flavor in [RuntimeFlavor::CurrentThread, RuntimeFlavor::MultiThread] {
+                let actors = actor_digests(&s, flavor);
+                assert_eq!(first_difference(&plain, &actors), None, "{name}: {flavor:?}");
+            }
         }
     }
 
@@ -409,6 +412,7 @@ mod scenarios {
         ("mover-parks.toml", OutcomeKind::Completed),
         ("relay.toml", OutcomeKind::Completed),
         ("relay-crossing.toml", OutcomeKind::Completed),
+        ("swap-4.toml", OutcomeKind::Completed),
         ("cable-relay.toml", OutcomeKind::Completed),
         ("rotortm-point-mass.toml", OutcomeKind::Completed),
     ];

@@ -478,10 +478,12 @@ impl std::fmt::Display for Cause {
                 if *more > 0 {
                     write!(f, " and {more} more contacts (summary: safety.contacts)")?;
                 }
-                if matches!(**otherwise, Cause::Delivered { .. } | Cause::TasksDone { .. }) {
-                    write!(f, "; otherwise the {otherwise}")
-                } else {
-                    write!(f, "; {otherwise}")
+                match **otherwise {
+                    Cause::Delivered { .. } | Cause::TasksDone { carriers: 1.., .. } => {
+                        write!(f, "; otherwise the {otherwise}")
+                    }
+                    Cause::TasksDone { .. } => write!(f, "; otherwise {otherwise}"),
+                    _ => write!(f, "; {otherwise}"),
                 }
             }
             Cause::Stopped => write!(f, "the run was stopped before the mission ended"),
