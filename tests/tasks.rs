@@ -12,8 +12,7 @@ fn relay_crossing_text() -> String {
 }
 
 fn load(text: &str, overrides: &[(&str, &str)]) -> MissionSetup {
-    skyrelay::scenario::from_toml_with_overrides(text, "relay-crossing", overrides)
-        .expect("valid")
+    skyrelay::scenario::from_toml_with_overrides(text, "relay-crossing", overrides).expect("valid")
 }
 
 fn transit(s: &MissionSummary, uav: usize) -> &skyrelay::mission::summary::TransitSummary {
@@ -65,14 +64,21 @@ fn a_transit_that_arrives_after_its_window_is_reported_late_by_the_difference() 
     let l = transit(&late, 2);
     assert_eq!(l.arrived_s, Some(arrived));
     assert!(!l.window_met);
-    assert!((l.late_s.expect("a deadline") - 5.0).abs() < 1e-9, "{:?}", l.late_s);
+    assert!(
+        (l.late_s.expect("a deadline") - 5.0).abs() < 1e-9,
+        "{:?}",
+        l.late_s
+    );
     assert_eq!(late.outcome, OutcomeKind::Completed);
     // Departing 30 s later, past the carriers' crossing: it arrives after 60 s, late by the
     // difference.
     let later = run_plain(&load(&text, &[("uav.2.depart_after_s", "30")])).expect("runs");
     let d = transit(&later, 2);
     let arrived_later = d.arrived_s.expect("arrives");
-    assert!(arrived_later > 60.0 && !d.window_met, "arrives at {arrived_later} s");
+    assert!(
+        arrived_later > 60.0 && !d.window_met,
+        "arrives at {arrived_later} s"
+    );
     assert!((d.late_s.expect("a deadline") - (arrived_later - 60.0)).abs() < 1e-9);
 }
 
@@ -83,10 +89,10 @@ fn a_transit_that_arrives_after_its_window_is_reported_late_by_the_difference() 
 fn the_carrying_order_from_the_file_flies_the_same_mission_whatever_the_uav_order() {
     let text = relay_crossing_text();
     let mut parts = text.split("[[uav]]");
-    let head = parts.next().expect("the head").replace(
-        "[handover]\n",
-        "[handover]\norder = [\"uav1\", \"uav2\"]\n",
-    );
+    let head = parts
+        .next()
+        .expect("the head")
+        .replace("[handover]\n", "[handover]\norder = [\"uav1\", \"uav2\"]\n");
     let blocks: Vec<&str> = parts.collect();
     let uav = |name: &str| {
         let block = blocks
@@ -95,15 +101,24 @@ fn the_carrying_order_from_the_file_flies_the_same_mission_whatever_the_uav_orde
             .expect("named");
         format!("[[uav]]{}", block.trim_end())
     };
-    let reordered = format!("{head}{}\n\n{}\n\n{}\n", uav("uav3"), uav("uav2"), uav("uav1"));
+    let reordered = format!(
+        "{head}{}\n\n{}\n\n{}\n",
+        uav("uav3"),
+        uav("uav2"),
+        uav("uav1")
+    );
     let first = load(&text, &[]);
     let second = load(&reordered, &[]);
     assert_eq!(second.uavs[0].name, "uav3");
     assert_eq!(second.roles.carrying_order(), &[2, 1]);
     assert_eq!(
         second.roles,
-        Roles::with_transits(3, vec![2, 1], vec![(0, *first.roles.transit(2).expect("transit"))])
-            .expect("roles")
+        Roles::with_transits(
+            3,
+            vec![2, 1],
+            vec![(0, *first.roles.transit(2).expect("transit"))]
+        )
+        .expect("roles")
     );
     let a = serde_json::to_value(run_plain(&first).expect("runs")).expect("json");
     let mut b = serde_json::to_value(run_plain(&second).expect("runs")).expect("json");
@@ -134,7 +149,11 @@ fn a_mission_without_payload_completes_when_every_transit_is_at_its_goal() {
         .iter()
         .map(|u| {
             let t = u.transit.as_ref().expect("every UAV flies a transit");
-            assert!(t.window_met && t.goal_error_m.expect("arrived") < 0.3, "{}", u.id);
+            assert!(
+                t.window_met && t.goal_error_m.expect("arrived") < 0.3,
+                "{}",
+                u.id
+            );
             t.arrived_s.expect("arrived")
         })
         .fold(0.0, f64::max);

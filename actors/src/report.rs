@@ -6,6 +6,7 @@ use serde::Serialize;
 use skyrelay::mission::{MissionSummary, OutcomeKind};
 
 mod position_loops;
+mod transit;
 use skyrelay::plan::PlannerKind;
 
 /// A plain text table: a header and rows, columns padded to their widest cell.
@@ -185,6 +186,7 @@ pub fn print_summary(out: &mut dyn Write, s: &MissionSummary) -> io::Result<()> 
         t.write(out)?;
     }
     writeln!(out)?;
+    transit::write_transits(s, out)?;
     let p = &s.payload;
     writeln!(
         out,

@@ -138,7 +138,11 @@ mod determinism {
             assert!(plain.len() > 1000, "{name}: {} ticks", plain.len());
             for flavor in [RuntimeFlavor::CurrentThread, RuntimeFlavor::MultiThread] {
                 let actors = actor_digests(&s, flavor);
-                assert_eq!(first_difference(&plain, &actors), None, "{name}: {flavor:?}");
+                assert_eq!(
+                    first_difference(&plain, &actors),
+                    None,
+                    "{name}: {flavor:?}"
+                );
             }
         }
     }

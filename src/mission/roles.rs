@@ -390,7 +390,12 @@ mod tests {
 
     #[test]
     fn a_chain_that_repeats_or_skips_a_uav_is_refused() {
-        assert!(Roles::chain(vec![0, 0]).unwrap_err().0.contains("two tasks"));
+        assert!(
+            Roles::chain(vec![0, 0])
+                .unwrap_err()
+                .0
+                .contains("two tasks")
+        );
         assert!(
             Roles::chain(vec![0, 2])
                 .unwrap_err()
@@ -421,9 +426,18 @@ mod tests {
     fn a_transit_uav_is_no_carrier_and_ranks_after_the_relay() {
         let r = Roles::with_transits(3, vec![2, 0], vec![(1, transit_to(4.0))]).unwrap();
         assert_eq!(r.handover_count(), 1);
-        assert_eq!(r.handover(0), Handover { giver: 2, receiver: 0 });
+        assert_eq!(
+            r.handover(0),
+            Handover {
+                giver: 2,
+                receiver: 0
+            }
+        );
         assert_eq!(r.carrier(1), None);
-        assert_eq!((r.pickup(1), r.receives_at(1), r.gives_at(1)), (None, None, None));
+        assert_eq!(
+            (r.pickup(1), r.receives_at(1), r.gives_at(1)),
+            (None, None, None)
+        );
         assert_eq!(r.transit(1).map(|t| t.goal_ned.x), Some(4.0));
         assert_eq!([r.rank(2), r.rank(0), r.rank(1)], [0, 1, 2]);
         assert_eq!(r.legs(1), &[Leg::Transit]);

@@ -289,7 +289,10 @@ impl MissionSetup {
         match self.roles.delivery(i) {
             Some(Delivery::Drop) => self.drop_ned,
             Some(Delivery::Handover(h)) => self.handover.points_ned[h],
-            None => self.roles.transit(i).map_or(self.uavs[i].home_ned, |t| t.goal_ned),
+            None => self
+                .roles
+                .transit(i)
+                .map_or(self.uavs[i].home_ned, |t| t.goal_ned),
         }
     }
 
@@ -332,7 +335,11 @@ impl MissionSetup {
                 format!(
                     "{} {} need {} handover points, got {}",
                     carriers,
-                    if carriers == self.uavs.len() { "UAVs" } else { "carriers" },
+                    if carriers == self.uavs.len() {
+                        "UAVs"
+                    } else {
+                        "carriers"
+                    },
                     self.roles.handover_count(),
                     self.handover.points_ned.len()
                 ),

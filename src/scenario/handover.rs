@@ -71,7 +71,9 @@ pub(super) fn roles(
         .enumerate()
         .filter_map(|(u, t)| t.map(|t| (u, t)))
         .collect();
-    let carriers: Vec<usize> = (0..names.len()).filter(|&u| transits[u].is_none()).collect();
+    let carriers: Vec<usize> = (0..names.len())
+        .filter(|&u| transits[u].is_none())
+        .collect();
     if carriers.len() == 1 {
         return field(
             "uav",
@@ -114,7 +116,10 @@ pub(super) fn roles(
         let every = if flying.is_empty() { "UAV" } else { "carrier" };
         return field(
             "handover.order",
-            format!("must name every {every} once; missing: {}", missing.join(", ")),
+            format!(
+                "must name every {every} once; missing: {}",
+                missing.join(", ")
+            ),
         );
     }
     Roles::with_transits(names.len(), chain, flying)
@@ -156,7 +161,11 @@ pub(super) fn handover(
         _ => h.points_or_default(),
     };
     if raw_points.len() + 1 != n_carriers.max(1) {
-        let who = if n_carriers == n_uavs { "UAVs" } else { "carriers" };
+        let who = if n_carriers == n_uavs {
+            "UAVs"
+        } else {
+            "carriers"
+        };
         return field(
             "handover.points",
             format!(

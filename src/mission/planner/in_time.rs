@@ -33,8 +33,15 @@ impl MissionPlanner {
         // each giver's departures are known before its receiver's.
         let mut out: Vec<Vec<f64>> = (0..plan.legs.len())
             .map(|uav| {
-                let after_s = self.setup.roles.transit(uav).map_or(0.0, |t| t.depart_after_s);
-                plan.route_starts_s[uav].iter().map(|s| s + after_s).collect()
+                let after_s = self
+                    .setup
+                    .roles
+                    .transit(uav)
+                    .map_or(0.0, |t| t.depart_after_s);
+                plan.route_starts_s[uav]
+                    .iter()
+                    .map(|s| s + after_s)
+                    .collect()
             })
             .collect();
         for &uav in self.setup.roles.carrying_order() {
