@@ -26,7 +26,11 @@ const CENTRE_ENU: [f64; 2] = [10.0, 10.0];
 fn scene(n: usize) -> String {
     let mut s = format!(
         "# swap-{n}: {n} UAVs swap to the antipodes of an {RADIUS_M} m circle, no payload.\n\
-         # Written by `cargo run --release --example swap_scenes -- {n}` (examples/swap_scenes.rs).\n\
+         # Reproduces: the scene of RMADER's swap benchmark (issue 33 item 4), smaller: every UAV\n\
+         # flies a transit (task = \"transit\") through the centre, judged completed when each is\n\
+         # at its goal with no contact.\n\
+         # Values: written by `cargo run --release --example swap_scenes -- {n}`\n\
+         # (examples/swap_scenes.rs says why each key has its value).\n\
          name = \"swap-{n}\"\n\
          description = \"{n} UAVs swap to the antipodes of a circle, no payload\"\n\
          seed = 1\n\n\

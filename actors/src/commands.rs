@@ -259,16 +259,24 @@ pub fn check(args: &CheckArgs) -> anyhow::Result<ExitCode> {
     for path in &args.scenarios {
         let mut out = std::io::stdout();
         match load_setup(path, None, &args.overrides) {
-            Ok(s) => writeln!(
-                out,
-                "ok      {}  ({}, seed {}, {} UAVs, {} handover, {})",
-                path.display(),
-                s.name,
-                s.seed,
-                s.uavs.len(),
-                spelling(&s.handover.mode),
-                spelling(&s.handover.protocol)
-            )?,
+            Ok(s) => {
+                let transits = s.uavs.len() - s.roles.carrying_order().len();
+                let tasks = match (s.roles.carries_payload(), transits) {
+                    (true, 0) => String::new(),
+                    (true, n) => format!(", {n} on a transit"),
+                    (false, _) => ", every one on a transit, no payload".to_owned(),
+                };
+                writeln!(
+                    out,
+                    "ok      {}  ({}, seed {}, {} UAVs{tasks}, {} handover, {})",
+                    path.display(),
+                    s.name,
+                    s.seed,
+                    s.uavs.len(),
+                    spelling(&s.handover.mode),
+                    spelling(&s.handover.protocol)
+                )?
+            }
             Err(e) => {
                 bad += 1;
                 writeln!(out, "invalid {e:#}")?;

@@ -3,23 +3,10 @@
 //! `goal` (ENU [m]), taking off no earlier than `depart_after_s` [s], expected there by
 //! `arrive_by_s` [s] (optional: a late arrival is a figure of the summary, not a failure).
 
-use serde::Deserialize;
-
 use super::checks::{MAX_TIME_S, Result, TIME_WHY, check_free, closed, field, point};
-use super::uavs::RawUav;
+use super::uavs::{RawUav, TaskKind};
 use crate::mission::Transit;
 use crate::world::World;
-
-/// `[[uav]] task`.
-#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Deserialize)]
-#[serde(rename_all = "kebab-case")]
-pub(crate) enum TaskKind {
-    /// It carries the payload in the relay.
-    #[default]
-    Carry,
-    /// It flies from its home to its `goal`.
-    Transit,
-}
 
 /// Each UAV's transit (`None`: it carries), by `[[uav]]` index, with its goal free for a UAV
 /// centre in `world` (`clearance_m`: `planner.clearance_m`) and its window in order; the keys

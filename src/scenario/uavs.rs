@@ -15,6 +15,17 @@ use crate::estimate::EstimatorConfig;
 use crate::mission::UavSetup;
 use crate::world::World;
 
+/// `[[uav]] task`.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub(crate) enum TaskKind {
+    /// It carries the payload in the relay.
+    #[default]
+    Carry,
+    /// It flies from its home to its `goal` ([`super::tasks`]).
+    Transit,
+}
+
 /// `[[uav]]`. The per-UAV sections are parsed here only to check their keys and types; the
 /// values are merged key by key over the global sections in validation.
 #[derive(Debug, Clone, Deserialize)]
@@ -23,7 +34,7 @@ pub(crate) struct RawUav {
     pub name: Option<String>,
     pub home: [f64; 3],
     /// `carry` (default) or `transit` ([`super::tasks`]).
-    pub task: Option<super::tasks::TaskKind>,
+    pub task: Option<TaskKind>,
     /// A transit's goal, ENU [m].
     pub goal: Option<[f64; 3]>,
     /// A transit's earliest take-off [s].

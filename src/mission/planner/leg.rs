@@ -2,57 +2,7 @@
 
 use super::*;
 
-/// A leg a UAV flies. Its legs come from its task ([`crate::mission::Roles::legs`]): a
-/// carrier flies the report's three in order, a transit UAV one. Texts and JSON show a leg by
-/// its index, its place in its UAV's list (`leg 0`, `"leg": 1`), as the report numbers them.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord, Hash, Serialize)]
-#[serde(into = "usize")]
-pub enum Leg {
-    /// 0: home → pickup (a receiver's ends at its standoff or meeting point).
-    ToPickup,
-    /// 1: pickup → drop (the handover point, or the final drop).
-    Transport,
-    /// 2: drop → home.
-    Return,
-    /// 0 of a transit: home → its goal (where it then hovers).
-    Transit,
-}
-
-impl Leg {
-    /// A carrier's three legs, in flying order.
-    pub const CARRY: [Leg; 3] = [Leg::ToPickup, Leg::Transport, Leg::Return];
-
-    /// Its place in its UAV's legs: 0, 1 or 2 for a carrier's, 0 for a transit.
-    pub fn index(self) -> usize {
-        match self {
-            Leg::ToPickup | Leg::Transit => 0,
-            Leg::Transport => 1,
-            Leg::Return => 2,
-        }
-    }
-
-    /// The leg flown after this one, if any.
-    pub fn next(self) -> Option<Leg> {
-        match self {
-            Leg::ToPickup => Some(Leg::Transport),
-            Leg::Transport => Some(Leg::Return),
-            Leg::Return | Leg::Transit => None,
-        }
-    }
-}
-
-impl From<Leg> for usize {
-    fn from(leg: Leg) -> usize {
-        leg.index()
-    }
-}
-
-impl std::fmt::Display for Leg {
-    /// The leg's index.
-    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        write!(f, "{}", self.index())
-    }
-}
+pub use crate::mission::roles::Leg;
 
 /// One leg of one UAV.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord, Hash)]
