@@ -169,3 +169,34 @@ fn a_mission_without_payload_completes_when_every_transit_is_at_its_goal() {
     assert_eq!(off.outcome, OutcomeKind::Failed);
     assert!(uav_contacts(&off).len() >= 2, "{}", off.reason);
 }
+
+/// A transit is timed at the trajectory's limits, not by the relay's route time: swap-4's
+/// chords (16 m, straight in the empty world) each take the septic law's shortest time,
+/// `max(35/16 · L / v_max, sqrt(84√5/25 · L / a_max))` = 35/16 · 16 / 3 s at 3 m/s and 1 m/s².
+#[test]
+fn a_transit_leg_takes_the_septic_laws_shortest_time_at_the_limits() {
+    use skyrelay::mission::MissionPlanner;
+    let path = concat!(env!("CARGO_MANIFEST_DIR"), "/scenarios/swap-4.toml");
+    let setup = skyrelay::scenario::load(path).expect("valid");
+    let plan = MissionPlanner::new(&setup)
+        .expect("planner")
+        .plan_all()
+        .expect("plans");
+    let (v, a) = (
+        setup.trajectory.max_speed_m_s,
+        setup.trajectory.max_acceleration_m_s2,
+    );
+    for (uav, legs) in plan.legs.iter().enumerate() {
+        assert_eq!(legs.len(), 1, "a transit has one leg");
+        let w = &legs[0].plan.waypoints_ned;
+        assert_eq!(w.len(), 2, "uav {uav}: the straight chord");
+        let l = w[0].distance(w[1]);
+        assert!((l - 16.0).abs() < 1e-9);
+        let shortest = (35.0 / 16.0 * l / v).max((84.0 * 5f64.sqrt() / 25.0 * l / a).sqrt());
+        assert!(
+            (legs[0].duration_s() - shortest).abs() < 1e-6,
+            "uav {uav}: {} s against {shortest} s",
+            legs[0].duration_s()
+        );
+    }
+}
