@@ -168,6 +168,8 @@ golden! {
     paper_test4 => "paper-test4",
     paper_test5 => "paper-test5",
     relay => "relay",
+    relay_crossing => "relay-crossing",
+    swap_4 => "swap-4",
     three_movers => "three-movers",
     three_uav => "three-uav",
 }

@@ -7,7 +7,7 @@ use std::time::Instant;
 
 use anyhow::Context as _;
 use skyrelay::frames::ned_to_enu;
-use skyrelay::mission::{Leg, LegId, MissionPlanner, MissionSetup, MissionSummary, OutcomeKind};
+use skyrelay::mission::{LegId, MissionPlanner, MissionSetup, MissionSummary, OutcomeKind};
 
 use crate::cli::{
     CheckArgs, Cli, Command, PlanArgs, RecordingArgs, RunArgs, SweepArgs, SweepReportArgs,
@@ -259,16 +259,24 @@ pub fn check(args: &CheckArgs) -> anyhow::Result<ExitCode> {
     for path in &args.scenarios {
         let mut out = std::io::stdout();
         match load_setup(path, None, &args.overrides) {
-            Ok(s) => writeln!(
-                out,
-                "ok      {}  ({}, seed {}, {} UAVs, {} handover, {})",
-                path.display(),
-                s.name,
-                s.seed,
-                s.uavs.len(),
-                spelling(&s.handover.mode),
-                spelling(&s.handover.protocol)
-            )?,
+            Ok(s) => {
+                let transits = s.uavs.len() - s.roles.carrying_order().len();
+                let tasks = match (s.roles.carries_payload(), transits) {
+                    (true, 0) => String::new(),
+                    (true, n) => format!(", {n} on a transit"),
+                    (false, _) => ", every one on a transit, no payload".to_owned(),
+                };
+                writeln!(
+                    out,
+                    "ok      {}  ({}, seed {}, {} UAVs{tasks}, {} handover, {})",
+                    path.display(),
+                    s.name,
+                    s.seed,
+                    s.uavs.len(),
+                    spelling(&s.handover.mode),
+                    spelling(&s.handover.protocol)
+                )?
+            }
             Err(e) => {
                 bad += 1;
                 writeln!(out, "invalid {e:#}")?;
@@ -279,13 +287,7 @@ pub fn check(args: &CheckArgs) -> anyhow::Result<ExitCode> {
 }
 
 fn point_names(setup: &MissionSetup, id: LegId) -> (String, String) {
-    let pickup = setup.roles.pickup(id.uav).name();
-    let drop = setup.roles.delivery(id.uav).name();
-    match id.leg {
-        Leg::ToPickup => ("home".into(), pickup),
-        Leg::Transport => (pickup, drop),
-        Leg::Return => (drop, "home".into()),
-    }
+    setup.roles.leg_ends(id.uav, id.leg)
 }
 
 /// One planning pass; the second value is why the legs' trajectories could not be built

@@ -21,6 +21,15 @@ pub enum Cause {
         /// Number of UAVs.
         uavs: usize,
     },
+    /// A mission with transit tasks: the payload (if any) delivered, every carrier landed and
+    /// every transit UAV at its goal, at rest (`arrive_by_s` is judged in the summary, not
+    /// here).
+    TasksDone {
+        /// Number of carriers.
+        carriers: usize,
+        /// Number of transit UAVs.
+        transits: usize,
+    },
     /// A UAV's state stopped being a finite, bounded number.
     Diverged {
         /// The UAV.
@@ -422,6 +431,18 @@ impl std::fmt::Display for Cause {
                 f,
                 "payload delivered to the drop point and all {uavs} UAVs landed"
             ),
+            Cause::TasksDone { carriers, transits } => {
+                if *carriers > 0 {
+                    write!(
+                        f,
+                        "payload delivered to the drop point, all {carriers} carriers landed and "
+                    )?;
+                }
+                match transits {
+                    1 => write!(f, "the transit UAV reached its goal"),
+                    n => write!(f, "all {n} transit UAVs reached their goals"),
+                }
+            }
             Cause::Diverged { uav, time_s, what } => write!(
                 f,
                 "{uav}'s state diverged at t = {time_s:.2} s ({what}); the simulation cannot go on"
@@ -457,10 +478,12 @@ impl std::fmt::Display for Cause {
                 if *more > 0 {
                     write!(f, " and {more} more contacts (summary: safety.contacts)")?;
                 }
-                if matches!(**otherwise, Cause::Delivered { .. }) {
-                    write!(f, "; otherwise the {otherwise}")
-                } else {
-                    write!(f, "; {otherwise}")
+                match **otherwise {
+                    Cause::Delivered { .. } | Cause::TasksDone { carriers: 1.., .. } => {
+                        write!(f, "; otherwise the {otherwise}")
+                    }
+                    Cause::TasksDone { .. } => write!(f, "; otherwise {otherwise}"),
+                    _ => write!(f, "; {otherwise}"),
                 }
             }
             Cause::Stopped => write!(f, "the run was stopped before the mission ended"),

@@ -2,46 +2,7 @@
 
 use super::*;
 
-/// The three legs every UAV flies, in order. Texts and JSON show a leg by its index
-/// (`leg 0`, `"leg": 1`), as the report numbers them.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord, Hash, Serialize)]
-#[serde(into = "usize")]
-pub enum Leg {
-    /// 0: home → pickup (a receiver's ends at its standoff or meeting point).
-    ToPickup,
-    /// 1: pickup → drop (the handover point, or the final drop).
-    Transport,
-    /// 2: drop → home.
-    Return,
-}
-
-impl Leg {
-    /// The three legs, in flying order.
-    pub const ALL: [Leg; 3] = [Leg::ToPickup, Leg::Transport, Leg::Return];
-
-    /// 0, 1 or 2.
-    pub fn index(self) -> usize {
-        self as usize
-    }
-
-    /// The leg flown after this one, if any.
-    pub fn next(self) -> Option<Leg> {
-        Leg::ALL.get(self.index() + 1).copied()
-    }
-}
-
-impl From<Leg> for usize {
-    fn from(leg: Leg) -> usize {
-        leg.index()
-    }
-}
-
-impl std::fmt::Display for Leg {
-    /// The leg's index.
-    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        write!(f, "{}", self.index())
-    }
-}
+pub use crate::mission::roles::Leg;
 
 /// One leg of one UAV.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord, Hash)]

@@ -1,16 +1,20 @@
 //! Planning every leg of every UAV and timing them (the planner actor wraps this).
 //!
-//! Each UAV flies three legs: 0 home → pickup, 1 pickup → drop, 2 drop → home (the report's
-//! `travel` matrix). Every leg is planned with [`crate::plan::plan`] on its own random stream
-//! (`ChaCha8Rng::seed_from_u64(seed)` with stream `1000 + 3·uav + leg`), so a leg's path does
-//! not depend on the order or the thread the legs are planned in. Timing follows the report:
-//! one UAV's whole route takes `trajectory.total_time_s`, shared over its legs by
-//! `trajectory.split`, with `trajectory.pause_s` at take and put.
+//! A UAV's legs come from its task ([`crate::mission::Roles::legs`]): a carrier flies three,
+//! 0 home → pickup, 1 pickup → drop, 2 drop → home (the report's `travel` matrix); a transit
+//! UAV one, home → its goal. Every leg is planned with [`crate::plan::plan`] on its own random
+//! stream (`ChaCha8Rng::seed_from_u64(seed)` with stream `1000 + 3·rank + leg`), so a leg's
+//! path does not depend on the order or the thread the legs are planned in. A carrier's timing
+//! follows the report: its whole route takes `trajectory.total_time_s`, shared over its legs by
+//! `trajectory.split`, with `trajectory.pause_s` at take and put. A transit is flown as fast as
+//! the trajectory's speed and acceleration limits let it (`trajectory.max_speed_m_s`,
+//! `max_acceleration_m_s2`): the report's route time is a relay UAV's.
 //!
 //! The core never reads a clock: the caller times each [`MissionPlanner::plan_leg`] call and
 //! passes the figures in a [`PlanningReport`].
 //!
-//! Rooms: this file holds the planner and the plan; `leg` the legs' types ([`Leg`],
+//! Rooms: this file holds the planner and the plan; `finish` the timing of paths planned in
+//! space; `leg` the legs' types ([`Leg`],
 //! [`LegId`], [`LegPlan`], [`LegTrajectory`]); `build` the trajectory builders and the
 //! handover geometry (meeting point, standoff, exit).
 
@@ -28,6 +32,7 @@ use super::MissionError;
 use super::setup::{HandoverMode, MissionSetup};
 
 mod build;
+mod finish;
 mod in_time;
 mod leg;
 mod lift;
@@ -43,18 +48,18 @@ pub use leg::{Leg, LegId, LegPlan, LegTrajectory};
 /// All legs of all UAVs.
 #[derive(Debug, Clone)]
 pub struct MissionPlan {
-    /// `legs[uav][leg]`.
-    pub legs: Vec<[LegTrajectory; 3]>,
+    /// `legs[uav][leg.index()]`: each UAV's legs ([`crate::mission::Roles::legs`]).
+    pub legs: Vec<Vec<LegTrajectory>>,
     /// When each leg starts on its UAV's route timed from 0 (`[uav][leg]`, pauses at take and
     /// put included) [s]; [`MissionPlanner::first_plan_conflicts`] places them in time.
-    pub route_starts_s: Vec<[f64; 3]>,
+    pub route_starts_s: Vec<Vec<f64>>,
     /// Mid-air meeting point of each handover's receiver (equal to the handover point in
     /// relay mode), world NED [m].
     pub meeting_points_ned: Vec<DVec3>,
     /// When each leg was planned to depart (`[uav][leg]`, world time [s]), for legs planned
     /// in time (`planner.kind = "sipp"`): their waits hold for the movers from these times,
     /// so the coordinator departs each receiver at its first leg's; `None` for plans in space.
-    pub departures_s: Option<Vec<[f64; 3]>>,
+    pub departures_s: Option<Vec<Vec<f64>>>,
 }
 
 /// Planning figures; the wall-time fields come from the caller's clock.
@@ -205,19 +210,22 @@ impl MissionPlanner {
 
     /// Every leg, in canonical order (by UAV, then leg).
     pub fn legs(&self) -> Vec<LegId> {
-        Self::legs_of(self.setup.uavs.len())
+        Self::legs_of(&self.setup.roles)
     }
 
-    /// Every leg of a mission of `n_uavs` UAVs, in canonical order (by UAV, then leg).
-    pub fn legs_of(n_uavs: usize) -> Vec<LegId> {
-        (0..n_uavs)
-            .flat_map(|uav| Leg::ALL.into_iter().map(move |leg| LegId { uav, leg }))
+    /// Every leg of a mission with `roles`, in canonical order (by UAV, then leg).
+    pub fn legs_of(roles: &super::Roles) -> Vec<LegId> {
+        (0..roles.uav_count())
+            .flat_map(|uav| roles.legs(uav).iter().map(move |&leg| LegId { uav, leg }))
             .collect()
     }
 
     /// Start and goal of a leg, world NED [m].
     pub fn endpoints(&self, id: LegId) -> (DVec3, DVec3) {
         let home = self.setup.uavs[id.uav].home_ned;
+        if let Some(t) = self.setup.roles.transit(id.uav) {
+            return (home, t.goal_ned);
+        }
         let pickup = self.grip_point(id);
         let drop = self.setup.drop_of(id.uav);
         let standoff = self.receives_at(id.uav).and_then(|h| self.standoffs_ned[h]);
@@ -225,6 +233,7 @@ impl MissionPlanner {
             Leg::ToPickup => (home, standoff.unwrap_or(pickup)),
             Leg::Transport => (self.lift_point(id).unwrap_or(pickup), drop),
             Leg::Return => (self.exit_of(id.uav).unwrap_or(drop), home),
+            Leg::Transit => (home, drop),
         }
     }
 
@@ -429,7 +438,7 @@ impl MissionPlanner {
     pub fn plan_leg(&self, id: LegId) -> Result<LegPlan, MissionError> {
         let (start, goal) = self.endpoints(id);
         let mut rng = ChaCha8Rng::seed_from_u64(self.setup.seed);
-        rng.set_stream(1000 + 3 * self.setup.roles.rank(id.uav) as u64 + id.leg as u64);
+        rng.set_stream(1000 + 3 * self.setup.roles.rank(id.uav) as u64 + id.leg.index() as u64);
         let keep_out = self.keep_out(id);
         let world = match &keep_out {
             Some(w) => w,
@@ -495,73 +504,6 @@ impl MissionPlanner {
         } else {
             self.finish_in_space(plans)
         }
-    }
-
-    /// [`MissionPlanner::finish`] in space only: the planned paths timed by the route split.
-    pub fn finish_in_space(&self, mut plans: Vec<LegPlan>) -> Result<MissionPlan, MissionError> {
-        plans.sort_by_key(|p| p.id);
-        let n = self.setup.uavs.len();
-        if plans.len() != 3 * n
-            || plans.iter().enumerate().any(|(i, p)| {
-                p.id != LegId {
-                    uav: i / 3,
-                    leg: Leg::ALL[i % 3],
-                }
-            })
-        {
-            return Err(MissionError::InvalidConfig {
-                field: "planning",
-                problem: format!(
-                    "expected the 3 legs of each of the {n} UAVs exactly once, got {} plans",
-                    plans.len()
-                ),
-            });
-        }
-        let world = &self.setup.world;
-        // A hair under the planner's clearance, so a segment the planner accepted at exactly
-        // its clearance is not refused by rounding.
-        let clearance = self.setup.planner.clearance_m * 0.99;
-        let free = |a: DVec3, b: DVec3| world.is_segment_free(a, b, clearance);
-        let cfg = &self.setup.trajectory;
-        let traj_err = |uav: usize, leg: usize| {
-            let name = self.setup.uavs[uav].name.clone();
-            move |e: crate::trajectory::TrajectoryError| MissionError::Trajectory {
-                uav: name,
-                leg,
-                message: e.to_string(),
-            }
-        };
-        let mut legs = Vec::with_capacity(n);
-        let mut route_starts_s = Vec::with_capacity(n);
-        let mut it = plans.into_iter();
-        for uav in 0..n {
-            let mut three: Vec<LegPlan> = (0..3).filter_map(|_| it.next()).collect();
-            let paths: Vec<Vec<DVec3>> = three.iter().map(|p| p.waypoints_ned.clone()).collect();
-            let route =
-                Trajectory::build_route(cfg, &paths, 0.0, &free).map_err(traj_err(uav, 0))?;
-            route_starts_s.push(Leg::ALL.map(|leg| route.legs[leg.index()].start_time_s));
-            let mut built = Vec::with_capacity(3);
-            for (leg, plan) in Leg::ALL.into_iter().zip(three.drain(..)) {
-                let timing = route.legs[leg.index()];
-                let duration = timing.arrival_time_s - timing.start_time_s;
-                let trajectory = self
-                    .build_leg(LegId { uav, leg }, &plan.waypoints_ned, duration, &free)
-                    .map_err(traj_err(uav, leg.index()))?;
-                built.push(LegTrajectory { plan, trajectory });
-            }
-            let [a, b, c]: [LegTrajectory; 3] =
-                built.try_into().map_err(|_| MissionError::InvalidConfig {
-                    field: "planning",
-                    problem: "a UAV needs exactly three legs".into(),
-                })?;
-            legs.push([a, b, c]);
-        }
-        Ok(MissionPlan {
-            legs,
-            route_starts_s,
-            meeting_points_ned: self.meeting_points_ned.clone(),
-            departures_s: None,
-        })
     }
 
     /// Plans every leg in canonical order and finishes (no timing).
