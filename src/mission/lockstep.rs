@@ -35,25 +35,28 @@
 use glam::DVec3;
 
 use super::coordinator::CoordinatorOutput;
-use super::estimator_unit::{EstimatorSample, OnboardEstimate};
+use super::estimator_unit::OnboardEstimate;
 use super::link::{LinkEvent, RadioLink};
 use super::planner::{NoPlanner, ReplanReply, ReplanRequest};
 use super::protocol::{Endpoint, RadioBody, RadioMessage};
-use super::referee::{PayloadSnapshot, Referee};
+use super::referee::Referee;
 use super::summary::Outcome;
-use super::traffic::TrafficSignal;
 use super::uav::{PayloadContact, UavTickInput, UavTickReport};
-use super::vehicle::{CustodyEvent, PhysicalWorld};
+use super::vehicle::PhysicalWorld;
 use super::{TickClock, split_inbox};
-use crate::fault::{Agent, Fault, FaultEvent};
+use crate::fault::{Agent, Fault};
 
 mod faults;
 mod inject;
 mod summary;
+mod v2v;
+mod work;
 
 use summary::digest;
 
 pub use inject::ScheduleError;
+pub use v2v::{TOP_SPEED_MARGIN, V2vNet, V2vStats, top_speed_m_s};
+pub use work::{AgentAnswers, AgentWork, Crash, EstimatorWork, LinkHealth, TickEnd};
 
 /// What no agent owns: the physical world (every vehicle and the payload), the radio between
 /// the ground station and the UAVs, and the referee (the judge: custody from the world's
@@ -66,6 +69,8 @@ pub struct Environment {
     pub world: PhysicalWorld,
     /// The radio: latency, jitter, loss, outages, and the radio faults.
     pub radio: RadioLink,
+    /// The UAVs' traffic signals to each other: ideal, or over their own radio links.
+    pub v2v: V2vNet,
     /// Ground truth.
     pub referee: Referee,
     /// Every injected fault, in scenario order (the radio and the UAVs apply them; the
@@ -76,114 +81,6 @@ pub struct Environment {
     /// Physical impossibilities known before the first tick ("the 1.000 kg payload is
     /// heavier than uav1 can lift …"): a failed run's reason names them.
     pub impossibilities: Vec<String>,
-}
-
-/// One estimator's work in a tick.
-#[derive(Debug, Clone, PartialEq)]
-pub struct EstimatorWork {
-    /// Whose estimator.
-    pub uav: usize,
-    /// Radio messages for it (inheritance), in delivery order.
-    pub inbox: Vec<RadioMessage>,
-    /// The sample due at the end of this tick, if any.
-    pub sample: Option<EstimatorSample>,
-    /// It hangs in this tick (a hang fault): it will not answer by the deadline, the end of
-    /// the tick; its answer is `None` and the work is lost.
-    pub hung: bool,
-}
-
-/// A software agent crashing in this tick, before its step.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct Crash {
-    /// The crash fault (index in `[[faults]]`).
-    pub fault: usize,
-    /// Who crashes.
-    pub agent: Agent,
-    /// Restarted at once (the dispatcher replaces it by its recovered self, then steps it as
-    /// usual), or gone for good (the dispatcher stops it; it gets no more work).
-    pub restart: bool,
-    /// An estimator's last answer to its UAV, which a restarted one resumes from.
-    pub last_estimate: Option<OnboardEstimate>,
-    /// When the agent works again [s]: the crash time for an agent restarted at once, that
-    /// plus the reboot time for a UAV's mission software, infinite if it is not restarted.
-    /// A UAV's actor is restarted either way, with its mission software down until then: it
-    /// hosts the autopilot and the plant, which keep flying.
-    pub back_at_s: f64,
-}
-
-/// What the agents other than the UAVs do in tick `k`, once every UAV has reported. The three
-/// kinds are independent of each other: a dispatcher may run them in any order or at once.
-#[derive(Debug, Clone, PartialEq)]
-pub struct AgentWork {
-    /// Tick index.
-    pub k: u64,
-    /// Agents that crash in this tick, before their steps below.
-    pub crashes: Vec<Crash>,
-    /// Whether the coordinator is there to step (it is not after a crash without restart;
-    /// its answer is then `None`).
-    pub coordinator_alive: bool,
-    /// The coordinator hangs in this tick: it will not answer by the deadline (its answer is
-    /// `None`, its inbox of this tick is lost).
-    pub coordinator_hung: bool,
-    /// Agents that hang from this tick on (a dispatcher whose agents can really block, the
-    /// actor driver, makes them block now).
-    pub hangs_started: Vec<Agent>,
-    /// Agents whose hang ended before this tick: they answer again from this tick, and
-    /// ignore the work they were given while hung.
-    pub hangs_ended: Vec<Agent>,
-    /// Replan requests, by UAV (answered now, flown from the next tick). Empty while the
-    /// planner is gone: the schedule answers them itself.
-    pub replans: Vec<ReplanRequest>,
-    /// The planner hangs in this tick: it will not answer the replans by the deadline (their
-    /// answers are `None`; each UAV holds on and asks again later).
-    pub planner_hung: bool,
-    /// The estimators that have something to do, by UAV.
-    pub estimators: Vec<EstimatorWork>,
-    /// Radio messages for the coordinator, in delivery order.
-    pub coordinator_inbox: Vec<RadioMessage>,
-}
-
-/// The agents' answers to an [`AgentWork`], in its order.
-#[derive(Debug, Clone, PartialEq)]
-pub struct AgentAnswers {
-    /// One per [`AgentWork::replans`], same order; `None`: no answer by the deadline (a
-    /// hung planner).
-    pub replans: Vec<Option<ReplanReply>>,
-    /// One answer per [`AgentWork::estimators`], same order; `None`: no answer by the
-    /// deadline (a hung estimator): its UAV keeps the last estimate.
-    pub estimates: Vec<Option<OnboardEstimate>>,
-    /// The coordinator's decisions; `None`: no answer (hung, or gone after a crash).
-    pub coordinator: Option<CoordinatorOutput>,
-}
-
-/// What the environment did at the end of a tick.
-#[derive(Debug, Clone, PartialEq)]
-pub struct TickEnd {
-    /// Tick index.
-    pub k: u64,
-    /// What the radio reported while taking this tick's messages: outage boundaries first,
-    /// then drops and delays in send order (UAVs by index, then the coordinator).
-    pub link_events: Vec<LinkEvent>,
-    /// Faults that started or ended in this tick (a boundary in `(k·tick, (k + 1)·tick]`,
-    /// or at 0 for the first tick), in scenario order.
-    pub fault_events: Vec<FaultEvent>,
-    /// Where the payload is at the tick's end (the physical world's).
-    pub payload: PayloadSnapshot,
-    /// What became of the payload in this tick (grips, lift-offs, releases, puts, drops,
-    /// landings), at their physics steps, in order.
-    pub custody: Vec<CustodyEvent>,
-    /// Set when the mission ended at this tick.
-    pub finished: Option<Outcome>,
-}
-
-/// How one UAV's radio link is doing, for the recording.
-#[derive(Debug, Clone, Copy, PartialEq, Default)]
-pub struct LinkHealth {
-    /// Latency of the last message delivered on this link, from leaving to delivery [s]
-    /// (NaN until the first).
-    pub last_latency_s: f64,
-    /// Messages dropped on this link so far (lost or blacked out).
-    pub dropped_total: u64,
 }
 
 /// Where the schedule is inside a tick.
@@ -217,8 +114,6 @@ pub struct Lockstep {
     replan_uavs: Vec<usize>,
     /// Which UAV's estimator each estimator work of the current tick is.
     estimator_uavs: Vec<usize>,
-    /// The UAVs' broadcasts of the last tick (they reach each other at the next).
-    traffic: Vec<TrafficSignal>,
     /// This tick's estimator inboxes, held from `begin_tick` to `uavs_done`.
     estimator_inbox: Vec<Vec<RadioMessage>>,
     coordinator_inbox: Vec<RadioMessage>,
@@ -279,7 +174,6 @@ impl Lockstep {
             replans: vec![None; n],
             replan_uavs: Vec::new(),
             estimator_uavs: Vec::new(),
-            traffic: Vec::with_capacity(n),
             estimator_inbox: Vec::new(),
             coordinator_inbox: Vec::new(),
             links: vec![
@@ -376,11 +270,13 @@ impl Lockstep {
             .begin_tick(k, self.clock.time_s(k), self.clock.time_s(k + 1));
         self.estimator_inbox = inbox.estimator;
         self.coordinator_inbox = inbox.coordinator;
+        let traffic = self.env.v2v.signals_for(k);
         let inputs = inbox
             .uav
             .into_iter()
+            .zip(traffic)
             .enumerate()
-            .map(|(i, uav_inbox)| UavTickInput {
+            .map(|(i, (uav_inbox, traffic))| UavTickInput {
                 k,
                 inbox: uav_inbox,
                 payload_estimate_kg: self.estimates[i].payload_mass_kg,
@@ -388,7 +284,7 @@ impl Lockstep {
                 inherited_handover: self.estimates[i].inherited_handover,
                 contact: self.contacts[i],
                 replan: self.replans[i].take(),
-                traffic: self.traffic.clone(),
+                traffic,
             })
             .collect();
         self.stage = Stage::Uavs;
@@ -400,9 +296,9 @@ impl Lockstep {
         assert_eq!(self.stage, Stage::Uavs, "uavs_done out of order");
         assert_eq!(reports.len(), self.n, "one report per UAV");
         debug_assert!(reports.iter().enumerate().all(|(i, r)| r.uav == i));
-        self.traffic.clear();
-        self.traffic
-            .extend(reports.iter().map(|r| r.traffic.clone()));
+        self.env
+            .v2v
+            .broadcast(self.k, reports.iter().map(|r| r.traffic.clone()));
         for r in reports.iter().filter(|r| r.unheard > 0) {
             if let Some(fault) = self.uav_crash_fault[r.uav] {
                 match self.unheard.iter_mut().find(|(i, _)| *i == fault) {

@@ -46,7 +46,7 @@ pub use estimator_unit::{EstimatorSample, EstimatorUnit, HeldInheritance, Onboar
 pub use link::{Delivery, LinkEvent, LinkProfile, LinkStats, RadioFaultStats, RadioLink};
 pub use lockstep::{
     AgentAnswers, AgentWork, Crash, Environment, EstimatorWork, LinkHealth, Lockstep,
-    ScheduleError, TickEnd,
+    ScheduleError, TickEnd, V2vNet, V2vStats,
 };
 pub use plain::{TickRecord, TickView, run_plain, run_plain_clocked, run_plain_timed};
 pub use planner::{
@@ -62,7 +62,7 @@ pub use roles::Roles;
 pub use safety::{ContactSummary, ContactWith, SafetyMonitor, TickPath};
 pub use setup::{
     HandoverMode, HandoverProtocol, HandoverSetup, MissionSetup, PayloadAttach, SyncRule, UavSetup,
-    mode_name, protocol_name, resting_load_below,
+    V2v, mode_name, protocol_name, resting_load_below,
 };
 pub use summary::{MissionSummary, Outcome, OutcomeKind, WallTimes};
 pub use traffic::{TrafficRules, TrafficSignal};
@@ -211,6 +211,20 @@ impl MissionParts {
             rng,
         )
         .with_faults(&setup.faults, setup.seed);
+        // Receivers' bound on each UAV's speed, needed only past a stale signal's promise.
+        let top_speeds: Vec<f64> = match setup.v2v_check_window_s() {
+            Some(_) => vehicles
+                .iter()
+                .map(|v| lockstep::top_speed_m_s(v.legs()))
+                .collect(),
+            None => vec![0.0; vehicles.len()],
+        };
+        let v2v = V2vNet::new(
+            setup,
+            clock.tick_s,
+            u64::from(clock.physics_steps_per_tick),
+            &top_speeds,
+        );
         let schedule = Lockstep::new(
             clock,
             Environment {
@@ -221,6 +235,7 @@ impl MissionParts {
                     clock.physics_dt_s,
                 ),
                 radio,
+                v2v,
                 referee,
                 faults: setup.faults.clone(),
                 uav_names: setup.uavs.iter().map(|u| u.name.clone()).collect(),

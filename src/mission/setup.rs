@@ -21,6 +21,19 @@ use super::link::LinkProfile;
 use super::roles::{Delivery, Pickup, Roles};
 use super::{MissionError, TickClock};
 
+/// How the UAVs' traffic signals reach each other (`sim.v2v`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum V2v {
+    /// Every UAV hears every other's signal one tick old, outside the radio and its faults.
+    #[default]
+    Ideal,
+    /// Each signal goes to each other UAV over its own link (the worse of the two UAVs'
+    /// `comms` profiles, and the radio faults of either UAV's radio); a receiver keeps the
+    /// newest signal per sender ([`super::traffic`]).
+    Radio,
+}
+
 /// How the payload passes from one UAV to the next (`handover.mode`).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
 #[serde(rename_all = "kebab-case")]
@@ -192,6 +205,11 @@ pub struct MissionSetup {
     pub replan_after_s: f64,
     /// The UAVs give way to each other on board ([`super::traffic`]).
     pub deconflict: bool,
+    /// How their traffic signals travel (`sim.v2v`).
+    pub v2v: V2v,
+    /// Over the radio, a change of motion waits for the worst delay and a stale signal is
+    /// trusted only that long ([`MissionSetup::v2v_check_window_s`]; `sim.v2v_delay_check`).
+    pub v2v_delay_check: bool,
     /// Obstacles and bounds.
     pub world: World,
     /// Planner settings.
@@ -242,6 +260,19 @@ pub fn meet_offset_problem(offset_m: f64, dsync_m: f64, uav_radius_m: f64) -> Op
 }
 
 impl MissionSetup {
+    /// RMADER's delay-check window `Δ` [s]: the worst delay of a traffic signal over the
+    /// vehicle-to-vehicle radio, the largest `latency_s + jitter_s` of any UAV's link
+    /// (radio faults that add latency are not foreseen: a signal they make later is stale).
+    /// `None` unless `sim.v2v = "radio"` with the delay check on.
+    pub fn v2v_check_window_s(&self) -> Option<f64> {
+        (self.v2v == V2v::Radio && self.v2v_delay_check).then(|| {
+            self.links
+                .iter()
+                .map(|l| l.latency_s + l.jitter_s)
+                .fold(0.0, f64::max)
+        })
+    }
+
     /// The mission's tick grid: the tick, the physics, control, estimator (the first UAV's
     /// sample time; every UAV's is checked equal by [`MissionSetup::validate`]) and recording
     /// rates, and the time limit; the error names the key that does not fit the grid.

@@ -3,6 +3,8 @@
 
 use serde::Deserialize;
 
+use crate::mission::V2v;
+
 use super::checks::{
     MAX_PHYSICS_STEPS, MAX_TICKS, MAX_TIME_S, Result, TIME_WHY, closed, field, non_negative,
     open_lo, positive,
@@ -21,6 +23,8 @@ pub(crate) struct RawSim {
     pub mover_horizon_s: f64,
     pub replan_after_s: f64,
     pub deconflict: bool,
+    pub v2v: String,
+    pub v2v_delay_check: bool,
 }
 
 impl Default for RawSim {
@@ -35,12 +39,27 @@ impl Default for RawSim {
             mover_horizon_s: 3.0,
             replan_after_s: 5.0,
             deconflict: true,
+            v2v: "ideal".to_owned(),
+            v2v_delay_check: true,
         }
+    }
+}
+
+/// `sim.v2v` as the mission's choice.
+pub(super) fn v2v(raw: &RawSim) -> Result<V2v> {
+    match raw.v2v.as_str() {
+        "ideal" => Ok(V2v::Ideal),
+        "radio" => Ok(V2v::Radio),
+        other => field(
+            "sim.v2v",
+            format!("must be \"ideal\" or \"radio\", got \"{other}\""),
+        ),
     }
 }
 
 /// Checks `[sim]`; the mission copies its values as they are.
 pub(super) fn sim(raw: &RawSim) -> Result<()> {
+    v2v(raw)?;
     positive("sim.time_limit_s", raw.time_limit_s)?;
     if raw.physics_rate_hz == 0 {
         return field("sim.physics_rate_hz", "must be > 0, got 0");

@@ -71,6 +71,7 @@ pub(super) fn validate(
         printable_name("name", name)?;
     }
     let seed = raw.seed_or_default();
+    let v2v = super::sim::v2v(&raw.sim)?;
     let s = raw.sim;
     let setup = MissionSetup {
         name: raw.name.unwrap_or_else(|| default_name.to_owned()),
@@ -85,6 +86,8 @@ pub(super) fn validate(
         mover_horizon_s: s.mover_horizon_s,
         replan_after_s: s.replan_after_s,
         deconflict: s.deconflict,
+        v2v,
+        v2v_delay_check: s.v2v_delay_check,
         world,
         planner: raw.planner,
         trajectory: raw.trajectory,

@@ -50,6 +50,7 @@ use super::vehicle::{Flown, Vehicle, Wake};
 use tick::TickWork;
 
 mod decide;
+mod promise;
 mod report;
 mod tick;
 mod way;
@@ -116,6 +117,17 @@ pub struct FlightSoftware {
     traffic_rules: Option<TrafficRules>,
     /// Ticks between two moving-obstacle checks.
     mover_check_every_ticks: u64,
+    /// The delay-check window `Δ` [s] (`None`: changes of motion take effect at once).
+    check_window_s: Option<f64>,
+    /// Changes of the speed factor waiting for the delay check, in time order.
+    promised: Vec<promise::Promised>,
+    /// Changes made at once for safety, before the promise ran out.
+    broken_promises: u32,
+    /// Its top speed as receivers assume it, broadcast with its signal [m/s].
+    top_speed_m_s: f64,
+    /// The departure time the coordinator last commanded [s] (with the delay check the UAV
+    /// may leave later: `depart_at_s`).
+    depart_commanded_s: Option<f64>,
 
     phase: Phase,
     holding: bool,
@@ -179,6 +191,11 @@ impl FlightSoftware {
             lookahead_steps: (setup.mover_horizon_s / LOOKAHEAD_STEP_S).ceil() as usize,
             traffic_rules: setup.deconflict.then(|| TrafficRules::for_setup(setup)),
             mover_check_every_ticks: ((MOVER_CHECK_PERIOD_S / clock.tick_s).round() as u64).max(1),
+            check_window_s: setup.v2v_check_window_s(),
+            promised: Vec::new(),
+            broken_promises: 0,
+            top_speed_m_s: 0.0,
+            depart_commanded_s: None,
             phase: Phase::Idle,
             holding: false,
             giving_way_to: None,
@@ -243,20 +260,33 @@ impl FlightSoftware {
         if !departed {
             next.depart_at_s = next.role.receive.is_none().then_some(0.0);
             next.depart_sent_tick = None;
+            next.depart_commanded_s = None;
         }
         next.software_back_at_s = Some(back_at_s);
         next.software_down_since_s = None;
         next
     }
 
-    /// Applies one radio command (at the physics step it arrives at).
-    fn apply(&mut self, v: &mut Vehicle, m: &RadioMessage) {
+    /// Applies one radio command (at the physics step it arrives at, inside the tick that
+    /// starts at `t0`).
+    fn apply(&mut self, v: &mut Vehicle, m: &RadioMessage, t0: f64) {
         if let RadioBody::Command(c) = m.body {
             match c {
                 Command::Depart { start_time_s } => {
                     let newer = self.depart_sent_tick.is_none_or(|k| m.sent_tick >= k);
                     if self.phase == Phase::Idle && v.leg().is_none() && newer {
-                        self.depart_at_s = Some(start_time_s);
+                        // With the delay check a departure is a change of motion: it leaves
+                        // once its broadcast (at this tick's end) is a window old. A resent
+                        // command for the same time keeps the departure as it is.
+                        let again = self.depart_commanded_s == Some(start_time_s);
+                        if !(self.keeps_promises() && again) {
+                            self.depart_at_s = Some(if self.keeps_promises() {
+                                start_time_s.max(self.effect_at(t0))
+                            } else {
+                                start_time_s
+                            });
+                        }
+                        self.depart_commanded_s = Some(start_time_s);
                         self.depart_sent_tick = Some(m.sent_tick);
                     }
                 }

@@ -47,7 +47,7 @@ impl FlightSoftware {
             if self.step_of(k, d) > step {
                 break;
             }
-            self.apply(v, &d.message);
+            self.apply(v, &d.message, work.t0);
             work.next += 1;
         }
         work.input
@@ -67,6 +67,8 @@ impl FlightSoftware {
         let silent = v.radio_silent(t0) || down;
         if silent != self.silenced {
             self.silenced = silent;
+            // Silence (or a crash) stops the leg clock at once; what was queued is void.
+            self.promised.clear();
             let target = if silent { 0.0 } else { 1.0 };
             let from = v.speed().sample(t0).s;
             v.retarget_speed(t0, target, HOLD_RAMP_S * (target - from).abs().max(1.0));
@@ -103,6 +105,12 @@ impl FlightSoftware {
             self.shared_since_s = Some(t0);
         }
         self.shared = shared;
+        if self.keeps_promises() && !silent {
+            if self.top_speed_m_s == 0.0 {
+                self.top_speed_m_s = crate::mission::lockstep::top_speed_m_s(v.legs());
+            }
+            self.keep_promises(v, t0);
+        }
         if let Some(reply) = work.input.replan.take() {
             self.take_replan(v, &reply, t0, &mut work.events);
         }

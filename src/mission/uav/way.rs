@@ -1,7 +1,9 @@
 //! The way ahead: holds and back-ups for movers and other UAVs, replan requests, and the
 //! traffic broadcast.
 
+use super::promise::{Motion, Promised, ramp_s};
 use super::*;
+use crate::mission::lockstep;
 
 // The intent a signal carries is sampled as the way ahead is.
 const _: () = assert!(LOOKAHEAD_STEP_S == crate::mission::traffic::INTENT_STEP_S);
@@ -52,8 +54,9 @@ impl FlightSoftware {
             from_ned: l.trajectory.at(v.leg_clock_s()).position_ned,
             time_s: t0,
             attempt: self.replans,
-            // The answer comes with the next tick's input, and the new leg starts there.
-            depart_s: t0 + self.clock.tick_s,
+            // The answer comes with the next tick's input, and the new leg starts there (with
+            // the delay check, once its promise is out).
+            depart_s: self.effect_at(t0 + self.clock.tick_s),
             others,
             average_speed_m_s: l.plan.length_m / l.duration_s().max(1e-9),
         })
@@ -80,6 +83,18 @@ impl FlightSoftware {
                 // The new path starts at rest where the UAV stands: full speed at once is
                 // continuous.
                 v.adopt_leg(leg, (**new).clone());
+                if self.keeps_promises() {
+                    // It stands on the new leg's start until its promise is out, then flies
+                    // it at full speed (continuous: the leg starts at rest).
+                    v.stand();
+                    self.promised.clear();
+                    self.promised.push(Promised {
+                        at_s: self.effect_at(t0),
+                        target: 1.0,
+                        jump: true,
+                    });
+                }
+                self.top_speed_m_s = self.top_speed_m_s.max(lockstep::top_speed_m_s(v.legs()));
                 self.holding = false;
                 self.giving_way_to = None;
                 self.hold_since_s = None;
@@ -126,9 +141,9 @@ impl FlightSoftware {
             return;
         }
         let clearance = self.uav_radius_m + MOVER_MARGIN_M;
-        // The ramp to a new speed factor: a stop's `HOLD_RAMP_S`, longer for a larger change
-        // (from backing up to full speed: twice as long, at the same peak of `ṡ`).
-        let ramp_s = |from: f64, to: f64| HOLD_RAMP_S * (to - from).abs().max(1.0);
+        // What this UAV has promised (the vehicle's speed factor, then its queued changes).
+        let promised = self.promised_motion(v);
+        let effect_at = self.effect_at(t0);
         let mut first_cause = None;
         let mut chosen = None;
         // With nothing clear: of the ways that give way, the one that stays clear of the
@@ -144,12 +159,19 @@ impl FlightSoftware {
             // Flying on is judged at full speed (where the UAV will be once it is back up to
             // speed, so a hold does not end just to begin again); holding and backing up by
             // the ramp they would really fly.
-            let mut trial = *v.speed();
-            if target == 1.0 {
-                trial = SpeedProfile::constant(1.0);
-            } else if trial.target() != target {
+            // With the delay check, holding and backing up start when a change decided now
+            // takes effect, after the promise.
+            let trial = if target == 1.0 {
+                Motion::now(SpeedProfile::constant(1.0))
+            } else if promised.target() == target {
+                promised.clone()
+            } else if self.keeps_promises() {
+                promised.clone().then(effect_at, target)
+            } else {
+                let mut trial = *v.speed();
                 trial.retarget(t0, target, ramp_s(trial.sample(t0).s, target));
-            }
+                Motion::now(trial)
+            };
             // The horizon's samples are the start of the haven search's: one prediction.
             let (path, clear_segments) = if self.world.moving().is_empty() {
                 let path = self.predicted_path(v, leg, &trial, t0, self.lookahead_steps);
@@ -190,9 +212,13 @@ impl FlightSoftware {
             Some(HoldCause::Uav(j)) if target < 1.0 => Some(j),
             _ => None,
         };
-        if target != v.speed().target() {
-            let duration = ramp_s(v.speed().sample(t0).s, target);
-            v.retarget_speed(t0, target, duration);
+        // Nothing that keeps the promise is clear: change at once (a stop stays on the
+        // promised path, behind the promised point).
+        let urgent = chosen.is_none() && self.keeps_promises();
+        if urgent && (target != v.speed().target() || !self.promised.is_empty()) {
+            self.change_speed(v, t0, target, true);
+        } else if !urgent && target != promised.target() {
+            self.change_speed(v, t0, target, false);
         }
         if target < 1.0 && !self.holding {
             self.holding = true;
@@ -216,6 +242,8 @@ impl FlightSoftware {
             carrying: self.attached,
             giving_way_to: self.giving_way_to,
             intent_ned,
+            promised_until_s: f64::INFINITY,
+            max_speed_m_s: self.top_speed_m_s,
         }
     }
 
@@ -241,7 +269,7 @@ impl FlightSoftware {
                     })
                     .collect()
             }
-            Some(leg) => self.predicted_path(v, leg, v.speed(), t1_s, steps),
+            Some(leg) => self.predicted_path(v, leg, &self.promised_motion(v), t1_s, steps),
         };
         self.signal_with(t1_s, intent)
     }
@@ -303,7 +331,7 @@ impl FlightSoftware {
         &self,
         v: &Vehicle,
         leg: Leg,
-        speed: &SpeedProfile,
+        speed: &Motion,
         t_s: f64,
         steps: usize,
     ) -> Vec<DVec3> {

@@ -229,6 +229,18 @@ impl Vehicle {
         self.speed = SpeedProfile::constant(1.0);
     }
 
+    /// Sets the speed factor to the constant `s` at once (a replanned leg standing at its
+    /// start until the delay check lets it go, then flown at full speed: its reference starts
+    /// at rest, so the step is continuous).
+    pub fn stand_at(&mut self, s: f64) {
+        self.speed = SpeedProfile::constant(s);
+    }
+
+    /// Stands on its leg: the speed factor 0 ([`Vehicle::stand_at`]).
+    pub fn stand(&mut self) {
+        self.stand_at(0.0);
+    }
+
     /// Ramps the speed factor from its value at `t_s` to `target` over `duration_s`.
     pub fn retarget_speed(&mut self, t_s: f64, target: f64, duration_s: f64) {
         self.speed.retarget(t_s, target, duration_s);
