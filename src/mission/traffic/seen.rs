@@ -4,11 +4,22 @@
 //! A receiver checks its path at `t0 + j · INTENT_STEP_S`. Over the ideal broadcast every
 //! signal is one tick old, so its samples are at exactly those instants and are used as they
 //! are. Over the radio a signal of time `s` may be older: the receiver reads the sender's
-//! intent at its own instants (straight between samples, at rest at the last one), and only
-//! up to `promised_until_s = s + tick + Δ`, the latest instant the sender is sure to follow
-//! it (a change takes effect `Δ` after it is broadcast, and a broadcast goes out a tick after
-//! the decision). Past that the sender may have changed its motion: it is anywhere within
-//! `max_speed_m_s · (t − promised_until_s)` of the point it promised last.
+//! intent at its own instants (straight between samples, at rest at the last one). The
+//! sender is sure to follow it until `promised_until_s = s + tick + Δ` (a change takes effect
+//! `Δ` after it is broadcast, and a broadcast goes out a tick after the decision):
+//!
+//! * While the promise still holds at the receiver's first instant (`promised_until_s ≥
+//!   t0`), the link is live: every change the sender decides later is announced before it
+//!   takes effect, so the receiver reads the intent over its whole span (and hears of a
+//!   change by the time it takes effect; over the ideal broadcast it hears a tick after).
+//! * Once the promise has run out (`promised_until_s < t0`: every signal of the last
+//!   `tick + Δ` was lost or late), the sender may have changed its motion unheard: the
+//!   receiver puts it anywhere within `max_speed_m_s · (t − promised_until_s)` of the point
+//!   it promised last, over the whole horizon.
+//!
+//! A ball past `promised_until_s` over a live link too (within the horizon) was tried first:
+//! at a 3 s horizon it is metres wide even on a perfect link, and 13 of 20 runs of relay,
+//! mid-air, three-uav, delay-500ms and moving-obstacle (seeds 1–4) held to the time limit.
 
 use std::borrow::Cow;
 
@@ -52,10 +63,14 @@ impl TrafficSignal {
             };
         }
         let at = |j: usize| t0_s + j as f64 * INTENT_STEP_S;
-        let track: Vec<DVec3> = (0..n)
-            .map(|j| self.position_at(at(j).min(self.promised_until_s)))
-            .collect();
-        let ball = (n > 0 && at(n - 1) > self.promised_until_s).then(|| {
+        let live = self.promised_until_s >= t0_s;
+        let until = if live {
+            f64::INFINITY
+        } else {
+            self.promised_until_s
+        };
+        let track: Vec<DVec3> = (0..n).map(|j| self.position_at(at(j).min(until))).collect();
+        let ball = (!live).then(|| {
             (0..n)
                 .map(|j| self.max_speed_m_s * (at(j) - self.promised_until_s).max(0.0))
                 .collect()
@@ -155,37 +170,41 @@ mod tests {
 
     #[test]
     fn past_its_promise_the_sender_may_be_anywhere_in_a_ball_growing_at_its_top_speed() {
-        // Promised until 2.3 s: from there the track stops at the promised point (0.3 m east)
-        // and the ball grows by 2 m/s.
+        // Promised until 2.3 s, seen from 2.4 s: the promise ran out, so the track stays at
+        // the promised point (0.3 m east) and the ball grows by 2 m/s from 2.3 s.
         let s = signal(2.0, 2.3, east(13));
-        let seen = s.seen_from(2.0, 4);
-        let ball = seen.ball_m().expect("the promise runs out");
-        let want = [0.0, 0.0, 0.4, 0.9];
+        let seen = s.seen_from(2.4, 4);
+        let ball = seen.ball_m().expect("the promise ran out");
+        let want = [0.2, 0.7, 1.2, 1.7];
         for j in 0..4 {
             assert!((ball[j] - want[j]).abs() < 1e-12, "ball {j}: {}", ball[j]);
         }
-        assert!((seen.track()[3].x - 0.3).abs() < 1e-12);
-        assert!((seen.track()[1].x - 0.25).abs() < 1e-12);
+        assert!(seen.track().iter().all(|p| (p.x - 0.3).abs() < 1e-12));
+        // Seen from 2.3 s the promise still holds (a live link): the intent as it is.
+        let live = s.seen_from(2.3, 4);
+        assert!(live.ball_m().is_none());
+        assert!((live.track()[3].x - 1.05).abs() < 1e-12);
     }
 
     #[test]
     fn a_ball_that_grows_towards_a_uav_standing_still_closes_in_on_it() {
-        // The receiver stands 3 m north of a sender that promised to stand still until 0.5 s.
+        // The receiver stands 3 m north of a sender that promised to stand still until
+        // 0.5 s; it checks at 0.6 s.
         let me = vec![DVec3::new(0.0, 3.0, 0.0); 13];
         let s = signal(0.0, 0.5, vec![DVec3::ZERO; 13]);
-        let seen = s.seen_from(0.0, 13);
-        // At 3 s the ball is 5 m across: it reaches within 0.9 m of the receiver.
+        let seen = s.seen_from(0.6, 13);
+        // At 3.6 s the ball is 6.2 m across: it reaches within 0.9 m of the receiver.
         assert!(closing_below_ball(&me, seen.track(), seen.ball_m(), 0.9));
         // Trusted for ever (no delay check), the sender stands 3 m away: no conflict.
         let trusted = signal(0.0, f64::INFINITY, vec![DVec3::ZERO; 13]);
-        let seen = trusted.seen_from(0.0, 13);
+        let seen = trusted.seen_from(0.6, 13);
         assert!(!closing_below_ball(&me, seen.track(), seen.ball_m(), 0.9));
-        // A slower sender's ball (0.5 m/s) stays 1.75 m off at 3 s: no conflict either.
+        // A slower sender's ball (0.5 m/s) stays 1.45 m off at 3.6 s: no conflict either.
         let slow = TrafficSignal {
             max_speed_m_s: 0.5,
             ..s
         };
-        let seen = slow.seen_from(0.0, 13);
+        let seen = slow.seen_from(0.6, 13);
         assert!(!closing_below_ball(&me, seen.track(), seen.ball_m(), 0.9));
     }
 }
