@@ -142,6 +142,27 @@ impl Lockstep {
         Ok(self.env.radio.release(uav, direction, from_step))
     }
 
+    /// Holds the traffic signals from UAV `from` to UAV `to` over the vehicle-to-vehicle
+    /// radio (`sim.v2v = "radio"`) from the next tick on: `to` goes on with the newest it
+    /// heard; nothing is lost, it arrives once released ([`Lockstep::release_v2v`]).
+    pub fn hold_v2v(&mut self, from: usize, to: usize) -> Result<(), ScheduleError> {
+        self.between_ticks()?;
+        self.check_uav("hold a v2v link", Some(from))?;
+        self.check_uav("hold a v2v link", Some(to))?;
+        self.env.v2v.hold(from, to);
+        Ok(())
+    }
+
+    /// Releases a hold of [`Lockstep::hold_v2v`]: what it kept reaches `to` at the next
+    /// tick's start. Returns how many signals.
+    pub fn release_v2v(&mut self, from: usize, to: usize) -> Result<usize, ScheduleError> {
+        self.between_ticks()?;
+        self.check_uav("release a v2v link", Some(from))?;
+        self.check_uav("release a v2v link", Some(to))?;
+        let from_step = self.k * u64::from(self.clock.physics_steps_per_tick);
+        Ok(self.env.v2v.release(from, to, from_step))
+    }
+
     /// Adds `fault` to the mission from its window's start, which must not be before
     /// [`Lockstep::now_s`]; returns its index (after the scenario's `[[faults]]`). It acts
     /// from the next tick on: on the physics from its start, on radio messages leaving

@@ -118,6 +118,9 @@ pub struct V2vNet {
     next_seq: u64,
     /// Radio: what receiver `j` knows of sender `i`, `heard[j][i]` (at first: home at t = 0).
     heard: Vec<Vec<TrafficSignal>>,
+    /// Pairs `(sender, receiver)` held by a test ([`V2vNet::hold`]), and what they keep.
+    holds: Vec<(usize, usize)>,
+    held: Vec<((u64, u64), (usize, TrafficSignal))>,
     stats: V2vStats,
 }
 
@@ -194,6 +197,8 @@ impl V2vNet {
             queue: BTreeMap::new(),
             next_seq: 0,
             heard,
+            holds: Vec::new(),
+            held: Vec::new(),
             stats: V2vStats::default(),
         }
     }
@@ -212,7 +217,11 @@ impl V2vNet {
         }
         let start = k * self.steps_per_tick;
         let later = self.queue.split_off(&(start + 1, 0));
-        for (_, (to, signal)) in std::mem::replace(&mut self.queue, later) {
+        for (key, (to, signal)) in std::mem::replace(&mut self.queue, later) {
+            if self.holds.contains(&(signal.uav, to)) {
+                self.held.push((key, (to, signal)));
+                continue;
+            }
             self.stats.delivered += 1;
             let known = &mut self.heard[to][signal.uav];
             if signal.time_s > known.time_s {
@@ -232,6 +241,29 @@ impl V2vNet {
                     .collect()
             })
             .collect()
+    }
+
+    /// Holds the signals from `from` to `to` over the radio (a test's: a committed trajectory
+    /// delayed as long as the test likes); nothing is lost. No random draw moves.
+    pub fn hold(&mut self, from: usize, to: usize) {
+        if !self.holds.contains(&(from, to)) {
+            self.holds.push((from, to));
+        }
+    }
+
+    /// Releases a hold of [`V2vNet::hold`]: what it kept arrives at the next tick start
+    /// (physics step `from_step`). Returns how many signals.
+    pub fn release(&mut self, from: usize, to: usize, from_step: u64) -> usize {
+        self.holds.retain(|h| *h != (from, to));
+        let (free, still): (Vec<_>, Vec<_>) = std::mem::take(&mut self.held)
+            .into_iter()
+            .partition(|(_, (j, sig))| (sig.uav, *j) == (from, to));
+        self.held = still;
+        let n = free.len();
+        for ((due, seq), m) in free {
+            self.queue.insert((due.max(from_step), seq), m);
+        }
+        n
     }
 
     /// The UAVs' broadcasts at the end of tick `k`, by UAV: kept as the last tick's, and over

@@ -1,0 +1,134 @@
+//! Traffic signals over the vehicle-to-vehicle radio (`sim.v2v = "radio"`) and RMADER's delay
+//! check (`src/mission/lockstep/v2v.rs`, `src/mission/traffic/seen.rs`,
+//! `src/mission/uav/promise.rs`). Run with `--release`.
+
+use skyrelay::mission::{MissionSummary, OutcomeKind};
+
+mod common;
+
+fn uav_contacts(s: &MissionSummary) -> usize {
+    s.safety.contacts.iter().filter(|c| c.kind == "uav").count()
+}
+
+/// The first tick at which a UAV gives way to another in `name` at `seed` over the radio:
+/// (tick, the one that gives way, the one it gives way to).
+fn first_give_way(name: &str, seed: u64) -> Option<(u64, usize, usize)> {
+    let seed = seed.to_string();
+    let (mut p, _) = common::assembled(name, &[("seed", &seed), ("sim.v2v", "radio")]);
+    while let Some(t) = p.step() {
+        if let Some(r) = t.reports.iter().find(|r| r.traffic.giving_way_to.is_some()) {
+            return Some((t.end.k, r.uav, r.traffic.giving_way_to.unwrap_or(0)));
+        }
+    }
+    None
+}
+
+/// `name` at `seed` over the radio, the signals of `from` to `to` held over ticks
+/// `[hold_from, hold_to)` (a committed trajectory delayed far beyond the check window), with
+/// the delay check `check`.
+fn with_signals_held(
+    name: &str,
+    seed: u64,
+    check: bool,
+    (from, to): (usize, usize),
+    (hold_from, hold_to): (u64, u64),
+) -> MissionSummary {
+    let (seed, check) = (seed.to_string(), check.to_string());
+    let (mut p, report) = common::assembled(
+        name,
+        &[
+            ("seed", &seed),
+            ("sim.v2v", "radio"),
+            ("sim.v2v_delay_check", &check),
+        ],
+    );
+    loop {
+        let k = p.schedule.ticks_run();
+        if k == hold_from {
+            p.schedule.hold_v2v(from, to).expect("between ticks");
+        }
+        if k == hold_to {
+            p.schedule.release_v2v(from, to).expect("between ticks");
+        }
+        if p.step().is_none() {
+            break;
+        }
+    }
+    p.schedule.summary(&report)
+}
+
+/// Crossings of the shipped missions (seeds where, without deconfliction, two UAVs touch:
+/// `tests/traffic.rs`) and how long before the first give-way the signals of the UAV given way
+/// to stop reaching the one that gives way [ticks].
+const HELD: &[(&str, u64, u64)] = &[("relay", 113, 80), ("relay", 262, 40), ("three-uav", 145, 40)];
+
+/// The signals of the UAV with the right of way stop reaching the one that must give way to
+/// it, from 2–4 s before the give-way for 20 s (far beyond the check window, here one tick:
+/// the links have no latency). With the delay check the receiver's promise of the other runs
+/// out a tick later, it assumes the other anywhere within its top speed of the last promised
+/// point, and holds: no contact, the mission completes. Without it, the receiver trusts the
+/// stale intent (the other standing where it promised to be 3 s on) and flies into it.
+#[test]
+fn a_committed_trajectory_delayed_beyond_the_check_window_is_never_flown_into() {
+    for &(name, seed, lead) in HELD {
+        let (k, gives, to) = first_give_way(name, seed).expect("a UAV gives way");
+        let held = (k - lead, k + 400);
+        let with = with_signals_held(name, seed, true, (to, gives), held);
+        assert_eq!(
+            (with.outcome, uav_contacts(&with)),
+            (OutcomeKind::Completed, 0),
+            "{name} seed {seed}, signals of uav{} to uav{} held: {}",
+            to + 1,
+            gives + 1,
+            with.reason
+        );
+        let without = with_signals_held(name, seed, false, (to, gives), held);
+        assert!(
+            uav_contacts(&without) >= 1,
+            "{name} seed {seed}: without the check no contact ({})",
+            without.reason
+        );
+    }
+}
+
+/// Every link loses 10 % of what it carries (the coordinator's radio and each pair's
+/// vehicle-to-vehicle link): the signals that get through keep the UAVs apart on the
+/// crossing seeds and on the first seeds of every multi-UAV mission, with no contact and the
+/// closest two UAVs came above both spheres; and the loss really acted on the signals.
+#[test]
+fn lost_v2v_signals_never_bring_two_uavs_inside_their_separation() {
+    let mut cases: Vec<(&str, u64)> = vec![
+        ("relay", 113),
+        ("relay", 262),
+        ("three-uav", 145),
+        ("mid-air", 62),
+    ];
+    for name in ["relay", "mid-air", "three-uav", "delay-500ms", "moving-obstacle"] {
+        cases.extend((1..=3).map(|s| (name, s)));
+    }
+    for (name, seed) in cases {
+        let seed_s = seed.to_string();
+        let (mut p, report) = common::assembled(
+            name,
+            &[
+                ("seed", &seed_s),
+                ("sim.v2v", "radio"),
+                ("comms.loss", "0.1"),
+                ("comms.link", "[]"),
+            ],
+        );
+        p.run_to_end(&mut |_| {});
+        let s = p.schedule.summary(&report);
+        let v2v = p.schedule.environment().v2v.stats();
+        assert!(
+            v2v.lost > v2v.sent / 20 && v2v.lost < v2v.sent / 5,
+            "{name} seed {seed}: {v2v:?}"
+        );
+        assert_eq!(uav_contacts(&s), 0, "{name} seed {seed}: {}", s.reason);
+        assert!(
+            s.safety.min_separation_m.is_some_and(|d| d > 0.4),
+            "{name} seed {seed}: min separation {:?}",
+            s.safety.min_separation_m
+        );
+    }
+}
