@@ -132,3 +132,35 @@ fn lost_v2v_signals_never_bring_two_uavs_inside_their_separation() {
         );
     }
 }
+
+/// A radio without latency, loss or faults, and without the delay check, delivers every
+/// signal at the tick start the ideal broadcast does, and the receivers trust it as the ideal
+/// broadcast's: the same summary as `sim.v2v = "ideal"`. (The pairs draw from their own
+/// streams, so the coordinator's radio is not moved either.)
+#[test]
+fn a_perfect_radio_without_the_check_flies_the_ideal_broadcasts_mission() {
+    for (name, seed) in [("relay", 113), ("mid-air", 62), ("relay", 2)] {
+        let seed = seed.to_string();
+        let run = |v2v: &str| {
+            let setup = common::scenario(
+                name,
+                &[
+                    ("seed", &seed),
+                    ("sim.v2v", v2v),
+                    ("sim.v2v_delay_check", "false"),
+                    ("comms.link", "[]"),
+                ],
+            );
+            skyrelay::mission::run_plain(&setup).expect("runs")
+        };
+        let (ideal, radio) = (run("ideal"), run("radio"));
+        assert!(
+            ideal.deterministic_eq(&radio),
+            "{name} seed {seed}: {} / {}",
+            ideal.reason,
+            radio.reason
+        );
+        let gave_way: u32 = ideal.uavs.iter().map(|u| u.gave_way).sum();
+        assert!(gave_way > 0 || name != "relay" || seed != "113");
+    }
+}

@@ -10,7 +10,9 @@
 //! * **radio**: per run, every link's latency uniform in [0, 500] ms, jitter in [0, 200] ms,
 //!   loss in [0, 10] % (delay-500ms keeps its 500 ms), and one blackout of a random UAV's link lasting [0, 10] s that starts
 //!   uniformly in the first 250 s; on paper-test1, mid-air, three-uav and delay-500ms, with
-//!   the two-phase protocol and again with the distance trigger;
+//!   the two-phase protocol and again with the distance trigger; and with the two-phase
+//!   protocol and the UAVs' traffic signals over the same radio (`sim.v2v = "radio"`, issue
+//!   33), with and without the delay check;
 //! * **weather**: per run, gusts of peak [0, 5] m/s from a random horizontal direction
 //!   (period 4 s) on every UAV from 0 s on, and 2 cm position noise on what every UAV
 //!   measures; with `control.filter_natural_freq_rad_s = 20` (the report's 800 rad/s
@@ -95,6 +97,22 @@ const CAMPAIGNS: &[Campaign] = &[
         name: "radio, distance-trigger",
         scenarios: &["paper-test1", "mid-air", "three-uav", "delay-500ms"],
         fixed: &[("handover.protocol", "distance-trigger")],
+        draw: radio,
+    },
+    Campaign {
+        name: "radio, two-phase, v2v radio",
+        scenarios: &["paper-test1", "mid-air", "three-uav", "delay-500ms"],
+        fixed: &[("handover.protocol", "two-phase"), ("sim.v2v", "radio")],
+        draw: radio,
+    },
+    Campaign {
+        name: "radio, two-phase, v2v radio without the delay check",
+        scenarios: &["paper-test1", "mid-air", "three-uav", "delay-500ms"],
+        fixed: &[
+            ("handover.protocol", "two-phase"),
+            ("sim.v2v", "radio"),
+            ("sim.v2v_delay_check", "false"),
+        ],
         draw: radio,
     },
     Campaign {
@@ -299,6 +317,20 @@ fn main() -> anyhow::Result<()> {
             }
             println!(
                 "    commands beyond the limits {beyond}; MPC solves {solves}, fallbacks {fallbacks}; non-finite figures {non_finite}"
+            );
+            // The closest any two UAVs came, against the handover's minimum separation (the
+            // floor of a mid-air pair's; contacts already count a pair inside it).
+            let closest = results
+                .iter()
+                .filter_map(|(.., s)| s.safety.min_separation_m)
+                .fold(f64::INFINITY, f64::min);
+            let min_sep = base.handover.min_separation_m;
+            let inside = results
+                .iter()
+                .filter(|(.., s)| s.safety.min_separation_m.is_some_and(|d| d < min_sep))
+                .count();
+            println!(
+                "    closest two UAVs came {closest:.3} m; runs inside handover.min_separation_m = {min_sep:.2} m: {inside}"
             );
             // Mid-air holds the receiver let go of (a lost link in the hold): each retried.
             let aborted: Vec<u32> = results

@@ -176,6 +176,30 @@ mod determinism {
         plain
     }
 
+    /// Traffic signals over the vehicle-to-vehicle radio (`sim.v2v = "radio"`, with the delay
+    /// check: 0.2 s latency, 0.1 s jitter, 10 % loss) give the plain loop's ticks on both
+    /// runtimes, and are not the ideal broadcast's run (the digests hash every report's
+    /// traffic signal).
+    #[test]
+    fn traffic_signals_over_the_radio_give_the_ticks_of_the_plain_loop() {
+        let run = |v2v| {
+            with_overrides_on_every_runtime(
+                "mid-air.toml",
+                Some(62),
+                &[
+                    ("sim.v2v", v2v),
+                    ("comms.latency_s", "0.2"),
+                    ("comms.jitter_s", "0.1"),
+                    ("comms.loss", "0.1"),
+                ],
+            )
+        };
+        let radio = run("radio");
+        let ideal = run("ideal");
+        assert!(radio.len() > 1000, "{} ticks", radio.len());
+        assert!(first_difference(&ideal, &radio).is_some());
+    }
+
     /// The disturbance feed-forward rides on the estimators' answers: under gusts and noise
     /// with it on, the actors give the plain loop's ticks on both runtimes, and the run is
     /// not the one without it (the digests hash every estimate's force).

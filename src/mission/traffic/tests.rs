@@ -1,4 +1,5 @@
 //! The traffic rules' tests: who gives way to whom, on exact intents.
+
 use super::*;
 
 fn signal(uav: usize, carrying: bool, phase: Phase, intent: Vec<DVec3>) -> TrafficSignal {
@@ -9,6 +10,8 @@ fn signal(uav: usize, carrying: bool, phase: Phase, intent: Vec<DVec3>) -> Traff
         giving_way_to: None,
         time_s: 0.0,
         intent_ned: intent,
+        promised_until_s: f64::INFINITY,
+        max_speed_m_s: 0.0,
     }
 }
 

@@ -162,3 +162,68 @@ impl FlightSoftware {
         self.broken_promises
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::mission::{LinkProfile, V2v};
+
+    fn software(v2v: V2v, latency_s: f64, jitter_s: f64) -> FlightSoftware {
+        let mut setup = MissionSetup::paper();
+        setup.v2v = v2v;
+        for l in &mut setup.links {
+            *l = LinkProfile {
+                latency_s,
+                jitter_s,
+                ..LinkProfile::default()
+            };
+        }
+        let clock = setup.tick_clock().expect("clock");
+        FlightSoftware::new(&setup, 0, clock)
+    }
+
+    #[test]
+    fn a_change_takes_effect_a_tick_and_the_worst_delay_after_its_decision() {
+        // Δ = 0.3 + 0.1 s; decided at t0 = 2 s (tick 40 of 50 ms): broadcast at 2.05 s,
+        // effective at the first tick start at or after 2.45 s.
+        let radio = software(V2v::Radio, 0.3, 0.1);
+        assert_eq!(radio.check_window_s, Some(0.4));
+        assert!((radio.effect_at(2.0) - 2.45).abs() < 1e-12);
+        // 0.42 s of delay: 2.47 s, rounded up to the tick grid.
+        let radio = software(V2v::Radio, 0.32, 0.1);
+        assert!((radio.effect_at(2.0) - 2.5).abs() < 1e-12);
+        // A link without latency still waits the tick its broadcast takes.
+        let perfect = software(V2v::Radio, 0.0, 0.0);
+        assert!((perfect.effect_at(2.0) - 2.05).abs() < 1e-12);
+        // Over the ideal broadcast a change takes effect at once.
+        let ideal = software(V2v::Ideal, 0.3, 0.1);
+        assert_eq!(ideal.check_window_s, None);
+        assert_eq!(ideal.effect_at(2.0), 2.0);
+        assert!(!ideal.keeps_promises());
+    }
+
+    #[test]
+    fn a_motion_with_nothing_queued_advances_as_its_profile_bit_for_bit() {
+        let mut profile = SpeedProfile::constant(1.0);
+        profile.retarget(1.0, 0.0, 1.5);
+        let motion = Motion::now(profile);
+        for (t, e) in [(0.3, 0.25), (1.2, 0.7), (2.0, 3.0)] {
+            assert_eq!(motion.advance(t, e).to_bits(), profile.advance(t, e).to_bits());
+        }
+    }
+
+    #[test]
+    fn a_queued_hold_flies_the_old_speed_until_its_time_then_ramps_to_rest() {
+        // At full speed, a hold queued for 2 s: 2 s of leg clock by then, and the quintic
+        // ramp to rest over 1.5 s adds half of it (0.75 s), whatever comes after.
+        let motion = Motion::now(SpeedProfile::constant(1.0)).then(2.0, 0.0);
+        assert!((motion.advance(0.0, 2.0) - 2.0).abs() < 1e-12);
+        assert!((motion.advance(0.0, 1.0) - 1.0).abs() < 1e-12);
+        assert!((motion.advance(0.0, 5.0) - 2.75).abs() < 1e-9);
+        assert!((motion.advance(2.0, 1.5) - 0.75).abs() < 1e-9);
+        assert_eq!(motion.target(), 0.0);
+        // Resumed at 4 s: from rest back to full speed over 1.5 s (again half of it).
+        let resumed = motion.then(4.0, 1.0);
+        assert!((resumed.advance(0.0, 6.5) - (2.75 + 0.75 + 1.0)).abs() < 1e-9);
+    }
+}
