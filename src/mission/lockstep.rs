@@ -1,8 +1,8 @@
 //! The mission's one schedule: who steps in a tick, in which order, with which inputs.
 //!
-//! [`Lockstep`] is sans-IO: it owns the clock, the [`Environment`] (the radio and the
-//! referee, which no agent owns) and what one tick hands to the next (estimates, payload
-//! contacts, replan answers, the UAVs' traffic broadcasts). It never calls an agent. It says
+//! [`Lockstep`] is sans-IO: it owns the clock, the [`Environment`] (the radio, the UAVs'
+//! traffic broadcast and the referee, which no agent owns) and what one tick hands to the
+//! next (estimates, payload contacts, replan answers). It never calls an agent. It says
 //! what the agents must do, and it takes their answers. The plain loop
 //! ([`super::MissionParts::run_to_end`]) answers by function calls. The actor driver in
 //! `skyrelay-actors` answers by messages. A new participant or step changes this file and
@@ -11,7 +11,9 @@
 //! One tick `k` (from `k·tick` to `(k + 1)·tick`):
 //!
 //! ```text
-//! begin_tick()       radio: deliver what is due at k; split it by receiver
+//! begin_tick()       radio: deliver what is due at k; split it by receiver; the traffic
+//!                    signals each UAV hears (v2v: the last tick's, or over the radio the
+//!                    newest arrived of each sender)
 //!                    → one UavTickInput per UAV (inbox, estimate, contact, replan, traffic)
 //!                    (and the physical world begins the tick)
 //! [UAVs, start]      every FlightSoftware::begin(vehicle, input) → Wake, independent
@@ -19,7 +21,9 @@
 //!                    Some((i, step)): a message for UAV i arrives there →
 //! [UAV i, wake]      FlightSoftware::wake(vehicle, step) → Wake; fly again until None
 //! [UAVs, end]        every FlightSoftware::end(vehicle, world.take_flown(i)) → report
-//! uavs_done(reports) → AgentWork: replan requests, estimator steps that have work,
+//! uavs_done(reports) → v2v: every report's traffic signal broadcast (to each other UAV's
+//!                      link over the radio);
+//!                      AgentWork: replan requests, estimator steps that have work,
 //!                      the coordinator's inbox (three independent kinds of work)
 //! [agents]           planner.replan_reply, EstimatorUnit::step, Coordinator::end_of_tick
 //! agents_done(..)    world: the tick's custody events, the payload, the contacts for the next
