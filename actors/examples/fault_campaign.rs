@@ -2,7 +2,7 @@
 //! it ever drop the payload, when the radio and the weather turn bad?
 //!
 //! ```text
-//! cargo run --release --example fault_campaign [-- [--runs N] [--all] [--only NAME_START]]
+//! cargo run --release --example fault_campaign [-- [--runs N] [--all] [--only NAME_START] [--run I] [--scenario NAME]]
 //! ```
 //!
 //! Two campaigns, each over N seeded runs per scenario (default 3, for CI; the README's
@@ -27,7 +27,8 @@
 //! with a contact, and the handover error at the grip (p50 / p90 / p99 over all handovers of
 //! completed and failed runs alike; the interval and the nearest-rank percentiles are the
 //! sweep report's own, `skyrelay_actors::sweep::report`). The parameters of each run derive
-//! from its index only.
+//! from its index only; `--run I` flies run `I` alone (of `--scenario NAME`, or of each) and
+//! prints its outcome and the closest two UAVs came.
 
 use std::path::PathBuf;
 use std::sync::Mutex;
@@ -191,6 +192,8 @@ fn main() -> anyhow::Result<()> {
     let mut runs = 3usize;
     let mut show_all = false;
     let mut only: Option<String> = None;
+    let mut one_run: Option<usize> = None;
+    let mut one_scenario: Option<String> = None;
     let mut args = std::env::args().skip(1);
     while let Some(a) = args.next() {
         match a.as_str() {
@@ -207,8 +210,21 @@ fn main() -> anyhow::Result<()> {
                         .ok_or_else(|| anyhow::anyhow!("--only needs a campaign name's start"))?,
                 )
             }
+            "--run" => {
+                one_run = Some(
+                    args.next()
+                        .ok_or_else(|| anyhow::anyhow!("--run needs a run index"))?
+                        .parse()?,
+                )
+            }
+            "--scenario" => {
+                one_scenario = Some(
+                    args.next()
+                        .ok_or_else(|| anyhow::anyhow!("--scenario needs a scenario name"))?,
+                )
+            }
             other => anyhow::bail!(
-                "unknown argument {other} (usage: [--runs N] [--all] [--only NAME_START])"
+                "unknown argument {other} (usage: [--runs N] [--all] [--only NAME_START] [--run I] [--scenario NAME])"
             ),
         }
     }
@@ -229,12 +245,19 @@ fn main() -> anyhow::Result<()> {
             "contacts",
             "grip error p50/p90/p99 [m]"
         );
-        for name in campaign.scenarios {
+        for name in campaign
+            .scenarios
+            .iter()
+            .filter(|n| one_scenario.as_deref().is_none_or(|o| o == **n))
+        {
             let path = dir.join(format!("{name}.toml"));
             // Without its per-UAV links (as every run overrides them), so that each link is
             // the file's `[comms]` one.
             let base = skyrelay::scenario::load_with_overrides(&path, &[("comms.link", "[]")])?;
-            let tasks: Mutex<Vec<usize>> = Mutex::new((0..runs).rev().collect());
+            let tasks: Mutex<Vec<usize>> = Mutex::new(match one_run {
+                Some(i) => vec![i],
+                None => (0..runs).rev().collect(),
+            });
             let results: Mutex<Vec<RunResult>> = Mutex::new(Vec::new());
             let failure: Mutex<Option<anyhow::Error>> = Mutex::new(None);
             std::thread::scope(|s| {
@@ -332,6 +355,17 @@ fn main() -> anyhow::Result<()> {
             println!(
                 "    closest two UAVs came {closest:.3} m; runs inside handover.min_separation_m = {min_sep:.2} m: {inside}"
             );
+            if one_run.is_some() {
+                for (i, set, s) in &results {
+                    println!(
+                        "    run {i}: {:?}, closest two UAVs {:?} m: {}",
+                        s.outcome, s.safety.min_separation_m, s.reason
+                    );
+                    let args: Vec<String> =
+                        set.iter().map(|(k, v)| format!("--set '{k}={v}'")).collect();
+                    println!("      {}", args.join(" "));
+                }
+            }
             // Mid-air holds the receiver let go of (a lost link in the hold): each retried.
             let aborted: Vec<u32> = results
                 .iter()
