@@ -60,7 +60,11 @@ fn with_signals_held(
 /// Crossings of the shipped missions (seeds where, without deconfliction, two UAVs touch:
 /// `tests/traffic.rs`) and how long before the first give-way the signals of the UAV given way
 /// to stop reaching the one that gives way [ticks].
-const HELD: &[(&str, u64, u64)] = &[("relay", 113, 80), ("relay", 262, 40), ("three-uav", 145, 40)];
+const HELD: &[(&str, u64, u64)] = &[
+    ("relay", 113, 80),
+    ("relay", 262, 40),
+    ("three-uav", 145, 40),
+];
 
 /// The signals of the UAV with the right of way stop reaching the one that must give way to
 /// it, from 2–4 s before the give-way for 20 s (far beyond the check window, here one tick:
@@ -103,7 +107,13 @@ fn lost_v2v_signals_never_bring_two_uavs_inside_their_separation() {
         ("three-uav", 145),
         ("mid-air", 62),
     ];
-    for name in ["relay", "mid-air", "three-uav", "delay-500ms", "moving-obstacle"] {
+    for name in [
+        "relay",
+        "mid-air",
+        "three-uav",
+        "delay-500ms",
+        "moving-obstacle",
+    ] {
         cases.extend((1..=3).map(|s| (name, s)));
     }
     for (name, seed) in cases {

@@ -361,8 +361,10 @@ fn main() -> anyhow::Result<()> {
                         "    run {i}: {:?}, closest two UAVs {:?} m: {}",
                         s.outcome, s.safety.min_separation_m, s.reason
                     );
-                    let args: Vec<String> =
-                        set.iter().map(|(k, v)| format!("--set '{k}={v}'")).collect();
+                    let args: Vec<String> = set
+                        .iter()
+                        .map(|(k, v)| format!("--set '{k}={v}'"))
+                        .collect();
                     println!("      {}", args.join(" "));
                 }
             }

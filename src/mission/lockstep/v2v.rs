@@ -95,7 +95,8 @@ impl V2vFault {
             _ => Direction::Both,
         };
         let on = |uav: usize| self.link.is_none_or(|l| l == uav);
-        self.window.contains(t_s) && (on(from) && direction.covers(true) || on(to) && direction.covers(false))
+        self.window.contains(t_s)
+            && (on(from) && direction.covers(true) || on(to) && direction.covers(false))
     }
 }
 
@@ -169,7 +170,8 @@ impl V2vNet {
         } else {
             Vec::new()
         };
-        let steps = (setup.mover_horizon_s / crate::mission::traffic::INTENT_STEP_S).ceil() as usize;
+        let steps =
+            (setup.mover_horizon_s / crate::mission::traffic::INTENT_STEP_S).ceil() as usize;
         let home = |i: usize| TrafficSignal {
             uav: i,
             phase: Phase::Idle,
@@ -177,7 +179,11 @@ impl V2vNet {
             giving_way_to: None,
             time_s: 0.0,
             intent_ned: vec![setup.uavs[i].home_ned; steps + 1],
-            promised_until_s: if setup.v2v_delay_check { 0.0 } else { f64::INFINITY },
+            promised_until_s: if setup.v2v_delay_check {
+                0.0
+            } else {
+                f64::INFINITY
+            },
             max_speed_m_s: max_speed_m_s.get(i).copied().unwrap_or(0.0),
         };
         let heard = if radio {

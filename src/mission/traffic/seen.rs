@@ -18,7 +18,7 @@
 //!   it promised last, over the whole horizon.
 //!
 //! A ball past `promised_until_s` over a live link too (within the horizon) was tried first:
-//! at a 3 s horizon it is metres wide even on a perfect link, and 13 of 20 runs of relay,
+//! at a 3 s horizon it is metres wide even on a perfect link, and 16 of 20 runs of relay,
 //! mid-air, three-uav, delay-500ms and moving-obstacle (seeds 1–4) held to the time limit.
 
 use std::borrow::Cow;

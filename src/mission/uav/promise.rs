@@ -109,11 +109,9 @@ impl FlightSoftware {
 
     /// The speed factor as this UAV promised it: the vehicle's, then the queued changes.
     pub(super) fn promised_motion(&self, v: &Vehicle) -> Motion {
-        self.promised
-            .iter()
-            .fold(Motion::now(*v.speed()), |m, p| {
-                m.then_change(p.at_s, p.target, p.jump)
-            })
+        self.promised.iter().fold(Motion::now(*v.speed()), |m, p| {
+            m.then_change(p.at_s, p.target, p.jump)
+        })
     }
 
     /// Applies the queued changes whose time has come (at a tick start `t0`).
@@ -208,7 +206,10 @@ mod tests {
         profile.retarget(1.0, 0.0, 1.5);
         let motion = Motion::now(profile);
         for (t, e) in [(0.3, 0.25), (1.2, 0.7), (2.0, 3.0)] {
-            assert_eq!(motion.advance(t, e).to_bits(), profile.advance(t, e).to_bits());
+            assert_eq!(
+                motion.advance(t, e).to_bits(),
+                profile.advance(t, e).to_bits()
+            );
         }
     }
 
