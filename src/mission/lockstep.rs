@@ -59,7 +59,7 @@ mod work;
 use summary::digest;
 
 pub use inject::ScheduleError;
-pub use v2v::{TOP_SPEED_MARGIN, V2vNet, V2vStats, top_speed_m_s};
+pub use v2v::{V2vNet, V2vStats};
 pub use work::{AgentAnswers, AgentWork, Crash, EstimatorWork, LinkHealth, TickEnd};
 
 /// What no agent owns: the physical world (every vehicle and the payload), the radio between

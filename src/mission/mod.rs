@@ -215,7 +215,7 @@ impl MissionParts {
         let top_speeds: Vec<f64> = match setup.v2v_check_window_s() {
             Some(_) => vehicles
                 .iter()
-                .map(|v| lockstep::top_speed_m_s(v.legs()))
+                .map(|v| traffic::top_speed_m_s(v.legs()))
                 .collect(),
             None => vec![0.0; vehicles.len()],
         };

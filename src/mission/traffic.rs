@@ -29,7 +29,7 @@ use glam::DVec3;
 
 mod seen;
 
-pub use seen::{Seen, closing_below_ball};
+pub use seen::{Seen, TOP_SPEED_MARGIN, closing_below_ball, top_speed_m_s};
 
 use super::planner::standoff_distance_m;
 use super::protocol::Phase;

@@ -22,7 +22,6 @@ use rand_chacha::ChaCha8Rng;
 
 use crate::fault::{Direction, FaultKind, LossModel, Window};
 use crate::mission::link::LinkProfile;
-use crate::mission::planner::LegTrajectory;
 use crate::mission::protocol::Phase;
 use crate::mission::setup::{MissionSetup, V2v};
 use crate::mission::traffic::TrafficSignal;
@@ -30,23 +29,6 @@ use crate::mission::traffic::TrafficSignal;
 /// Stream of pair `(i, j)`'s draws: `V2V_STREAM + i · 2¹⁶ + j`, apart from the radio's (1),
 /// the planner's (1000 + …, 100 000 + …) and the faults' (2³² + …).
 const V2V_STREAM: u64 = 3 << 40;
-
-/// Margin on a UAV's fastest planned reference speed for the top speed a receiver assumes of
-/// it: the tracking error, and a replanned leg timed at the old leg's average speed.
-pub const TOP_SPEED_MARGIN: f64 = 1.25;
-
-/// A UAV's top speed as receivers assume it [m/s]: its legs' fastest reference speed
-/// (sampled every 20 ms) times [`TOP_SPEED_MARGIN`].
-pub fn top_speed_m_s(legs: &[LegTrajectory]) -> f64 {
-    let fastest = legs
-        .iter()
-        .flat_map(|l| {
-            let n = (l.duration_s() / 0.02).ceil() as usize;
-            (0..=n).map(move |j| l.trajectory.at(j as f64 * 0.02).velocity_ned.length())
-        })
-        .fold(0.0, f64::max);
-    TOP_SPEED_MARGIN * fastest
-}
 
 /// What the vehicle-to-vehicle radio did.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]

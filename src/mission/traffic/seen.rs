@@ -26,6 +26,24 @@ use std::borrow::Cow;
 use glam::DVec3;
 
 use super::{CLOSING_M, INTENT_STEP_S, TrafficSignal, closest_approach};
+use crate::mission::planner::LegTrajectory;
+
+/// Margin on a UAV's fastest planned reference speed for the top speed a receiver assumes of
+/// it: the tracking error, and a replanned leg timed at the old leg's average speed.
+pub const TOP_SPEED_MARGIN: f64 = 1.25;
+
+/// A UAV's top speed as receivers assume it [m/s]: its legs' fastest reference speed
+/// (sampled every 20 ms) times [`TOP_SPEED_MARGIN`].
+pub fn top_speed_m_s(legs: &[LegTrajectory]) -> f64 {
+    let fastest = legs
+        .iter()
+        .flat_map(|l| {
+            let n = (l.duration_s() / 0.02).ceil() as usize;
+            (0..=n).map(move |j| l.trajectory.at(j as f64 * 0.02).velocity_ned.length())
+        })
+        .fold(0.0, f64::max);
+    TOP_SPEED_MARGIN * fastest
+}
 
 /// A signal seen from a receiver's instants.
 #[derive(Debug, Clone, PartialEq)]

@@ -107,7 +107,7 @@ impl FlightSoftware {
         self.shared = shared;
         if self.keeps_promises() && !silent {
             if self.top_speed_m_s == 0.0 {
-                self.top_speed_m_s = crate::mission::lockstep::top_speed_m_s(v.legs());
+                self.top_speed_m_s = crate::mission::traffic::top_speed_m_s(v.legs());
             }
             self.keep_promises(v, t0);
         }

@@ -3,7 +3,6 @@
 
 use super::promise::{Motion, Promised, ramp_s};
 use super::*;
-use crate::mission::lockstep;
 
 // The intent a signal carries is sampled as the way ahead is.
 const _: () = assert!(LOOKAHEAD_STEP_S == crate::mission::traffic::INTENT_STEP_S);
@@ -94,7 +93,9 @@ impl FlightSoftware {
                         jump: true,
                     });
                 }
-                self.top_speed_m_s = self.top_speed_m_s.max(lockstep::top_speed_m_s(v.legs()));
+                self.top_speed_m_s = self
+                    .top_speed_m_s
+                    .max(crate::mission::traffic::top_speed_m_s(v.legs()));
                 self.holding = false;
                 self.giving_way_to = None;
                 self.hold_since_s = None;
