@@ -2,7 +2,7 @@
 //! it ever drop the payload, when the radio and the weather turn bad?
 //!
 //! ```text
-//! cargo run --release --example fault_campaign [-- [--runs N] [--all] [--only NAME_START]]
+//! cargo run --release --example fault_campaign [-- [--runs N] [--all] [--only NAME_START] [--run I] [--scenario NAME]]
 //! ```
 //!
 //! Two campaigns, each over N seeded runs per scenario (default 3, for CI; the README's
@@ -10,7 +10,9 @@
 //! * **radio**: per run, every link's latency uniform in [0, 500] ms, jitter in [0, 200] ms,
 //!   loss in [0, 10] % (delay-500ms keeps its 500 ms), and one blackout of a random UAV's link lasting [0, 10] s that starts
 //!   uniformly in the first 250 s; on paper-test1, mid-air, three-uav and delay-500ms, with
-//!   the two-phase protocol and again with the distance trigger;
+//!   the two-phase protocol and again with the distance trigger; and with the two-phase
+//!   protocol and the UAVs' traffic signals over the same radio (`sim.v2v = "radio"`, issue
+//!   33), with and without the delay check;
 //! * **weather**: per run, gusts of peak [0, 5] m/s from a random horizontal direction
 //!   (period 4 s) on every UAV from 0 s on, and 2 cm position noise on what every UAV
 //!   measures; with `control.filter_natural_freq_rad_s = 20` (the report's 800 rad/s
@@ -25,7 +27,8 @@
 //! with a contact, and the handover error at the grip (p50 / p90 / p99 over all handovers of
 //! completed and failed runs alike; the interval and the nearest-rank percentiles are the
 //! sweep report's own, `skyrelay_actors::sweep::report`). The parameters of each run derive
-//! from its index only.
+//! from its index only; `--run I` flies run `I` alone (of `--scenario NAME`, or of each) and
+//! prints its outcome and the closest two UAVs came.
 
 use std::path::PathBuf;
 use std::sync::Mutex;
@@ -95,6 +98,22 @@ const CAMPAIGNS: &[Campaign] = &[
         name: "radio, distance-trigger",
         scenarios: &["paper-test1", "mid-air", "three-uav", "delay-500ms"],
         fixed: &[("handover.protocol", "distance-trigger")],
+        draw: radio,
+    },
+    Campaign {
+        name: "radio, two-phase, v2v radio",
+        scenarios: &["paper-test1", "mid-air", "three-uav", "delay-500ms"],
+        fixed: &[("handover.protocol", "two-phase"), ("sim.v2v", "radio")],
+        draw: radio,
+    },
+    Campaign {
+        name: "radio, two-phase, v2v radio without the delay check",
+        scenarios: &["paper-test1", "mid-air", "three-uav", "delay-500ms"],
+        fixed: &[
+            ("handover.protocol", "two-phase"),
+            ("sim.v2v", "radio"),
+            ("sim.v2v_delay_check", "false"),
+        ],
         draw: radio,
     },
     Campaign {
@@ -173,6 +192,8 @@ fn main() -> anyhow::Result<()> {
     let mut runs = 3usize;
     let mut show_all = false;
     let mut only: Option<String> = None;
+    let mut one_run: Option<usize> = None;
+    let mut one_scenario: Option<String> = None;
     let mut args = std::env::args().skip(1);
     while let Some(a) = args.next() {
         match a.as_str() {
@@ -189,8 +210,21 @@ fn main() -> anyhow::Result<()> {
                         .ok_or_else(|| anyhow::anyhow!("--only needs a campaign name's start"))?,
                 )
             }
+            "--run" => {
+                one_run = Some(
+                    args.next()
+                        .ok_or_else(|| anyhow::anyhow!("--run needs a run index"))?
+                        .parse()?,
+                )
+            }
+            "--scenario" => {
+                one_scenario = Some(
+                    args.next()
+                        .ok_or_else(|| anyhow::anyhow!("--scenario needs a scenario name"))?,
+                )
+            }
             other => anyhow::bail!(
-                "unknown argument {other} (usage: [--runs N] [--all] [--only NAME_START])"
+                "unknown argument {other} (usage: [--runs N] [--all] [--only NAME_START] [--run I] [--scenario NAME])"
             ),
         }
     }
@@ -211,12 +245,19 @@ fn main() -> anyhow::Result<()> {
             "contacts",
             "grip error p50/p90/p99 [m]"
         );
-        for name in campaign.scenarios {
+        for name in campaign
+            .scenarios
+            .iter()
+            .filter(|n| one_scenario.as_deref().is_none_or(|o| o == **n))
+        {
             let path = dir.join(format!("{name}.toml"));
             // Without its per-UAV links (as every run overrides them), so that each link is
             // the file's `[comms]` one.
             let base = skyrelay::scenario::load_with_overrides(&path, &[("comms.link", "[]")])?;
-            let tasks: Mutex<Vec<usize>> = Mutex::new((0..runs).rev().collect());
+            let tasks: Mutex<Vec<usize>> = Mutex::new(match one_run {
+                Some(i) => vec![i],
+                None => (0..runs).rev().collect(),
+            });
             let results: Mutex<Vec<RunResult>> = Mutex::new(Vec::new());
             let failure: Mutex<Option<anyhow::Error>> = Mutex::new(None);
             std::thread::scope(|s| {
@@ -300,6 +341,33 @@ fn main() -> anyhow::Result<()> {
             println!(
                 "    commands beyond the limits {beyond}; MPC solves {solves}, fallbacks {fallbacks}; non-finite figures {non_finite}"
             );
+            // The closest any two UAVs came, against the handover's minimum separation (the
+            // floor of a mid-air pair's; contacts already count a pair inside it).
+            let closest = results
+                .iter()
+                .filter_map(|(.., s)| s.safety.min_separation_m)
+                .fold(f64::INFINITY, f64::min);
+            let min_sep = base.handover.min_separation_m;
+            let inside = results
+                .iter()
+                .filter(|(.., s)| s.safety.min_separation_m.is_some_and(|d| d < min_sep))
+                .count();
+            println!(
+                "    closest two UAVs came {closest:.3} m; runs inside handover.min_separation_m = {min_sep:.2} m: {inside}"
+            );
+            if one_run.is_some() {
+                for (i, set, s) in &results {
+                    println!(
+                        "    run {i}: {:?}, closest two UAVs {:?} m: {}",
+                        s.outcome, s.safety.min_separation_m, s.reason
+                    );
+                    let args: Vec<String> = set
+                        .iter()
+                        .map(|(k, v)| format!("--set '{k}={v}'"))
+                        .collect();
+                    println!("      {}", args.join(" "));
+                }
+            }
             // Mid-air holds the receiver let go of (a lost link in the hold): each retried.
             let aborted: Vec<u32> = results
                 .iter()
