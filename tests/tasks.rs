@@ -170,6 +170,46 @@ fn a_mission_without_payload_completes_when_every_transit_is_at_its_goal() {
     assert!(uav_contacts(&off).len() >= 2, "{}", off.reason);
 }
 
+#[test]
+fn a_mission_stopped_before_a_transit_arrives_names_that_transit_not_a_landing() {
+    // swap-4 cut at 40 s, before its last arrival (seed 1: 64 s): the reason names the first
+    // transit still on its way. A transit hovers at its goal once there, so "never landed"
+    // (the carriers' wording, which it got before) would be wrong.
+    let path = concat!(env!("CARGO_MANIFEST_DIR"), "/scenarios/swap-4.toml");
+    let text = std::fs::read_to_string(path).expect("swap-4.toml");
+    let cut = |limit: &str| {
+        let setup = skyrelay::scenario::from_toml_with_overrides(
+            &text,
+            "swap-4",
+            &[("sim.time_limit_s", limit)],
+        )
+        .expect("valid");
+        run_plain(&setup).expect("runs")
+    };
+    let s = cut("40");
+    assert_eq!(s.outcome, OutcomeKind::Failed);
+    let waited: Vec<&str> = s
+        .uavs
+        .iter()
+        .filter(|u| u.transit.as_ref().is_some_and(|t| t.arrived_s.is_none()))
+        .map(|u| u.id.as_str())
+        .collect();
+    assert!(
+        !waited.is_empty(),
+        "every transit arrived by 40 s: {}",
+        s.reason
+    );
+    assert!(
+        s.reason.contains(&format!(
+            "{} never reached its goal: it was in phase transit",
+            waited[0]
+        )),
+        "{}",
+        s.reason
+    );
+    assert!(!s.reason.contains("never landed"), "{}", s.reason);
+}
+
 /// A transit is timed at the trajectory's limits, not by the relay's route time: swap-4's
 /// chords (16 m, straight in the empty world) each take the septic law's shortest time,
 /// `max(35/16 · L / v_max, sqrt(84√5/25 · L / a_max))` = 35/16 · 16 / 3 s at 3 m/s and 1 m/s².

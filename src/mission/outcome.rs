@@ -271,6 +271,17 @@ pub enum Stuck {
         /// A hold in progress.
         hold: Option<HoldNote>,
     },
+    /// A transit UAV had not reached its goal.
+    NeverReachedGoal {
+        /// The UAV.
+        uav: String,
+        /// Its phase.
+        phase: Phase,
+        /// Offset from its reference, NED [m].
+        offset_ned: DVec3,
+        /// A hold in progress.
+        hold: Option<HoldNote>,
+    },
     /// None of the above.
     Unfinished,
 }
@@ -416,6 +427,17 @@ impl std::fmt::Display for Stuck {
             } => write!(
                 f,
                 "{uav} never landed: it was in phase {phase}, {} its reference{}",
+                describe_offset(*offset_ned),
+                Hold(hold)
+            ),
+            Stuck::NeverReachedGoal {
+                uav,
+                phase,
+                offset_ned,
+                hold,
+            } => write!(
+                f,
+                "{uav} never reached its goal: it was in phase {phase}, {} its reference{}",
                 describe_offset(*offset_ned),
                 Hold(hold)
             ),

@@ -150,6 +150,19 @@ impl Referee {
             }
         }
         for r in reports {
+            if self.roles.transit(r.uav).is_some() {
+                // A transit hovers at its goal once there: only one that never got there is
+                // what the mission waited for.
+                if self.uavs[r.uav].arrived.is_none() {
+                    return Stuck::NeverReachedGoal {
+                        uav: self.names[r.uav].clone(),
+                        phase: r.phase,
+                        offset_ned: r.state.position_ned - r.reference.position_ned,
+                        hold: self.hold_note(r),
+                    };
+                }
+                continue;
+            }
             if r.phase != Phase::Done {
                 return Stuck::NeverLanded {
                     uav: self.names[r.uav].clone(),
