@@ -125,7 +125,7 @@ fn grid_and_brute_force_give_the_same_plans_on_every_scenarios_mission_legs() {
             };
             let run = |c: &PlannerConfig| {
                 let mut rng = ChaCha8Rng::seed_from_u64(setup.seed);
-                rng.set_stream(1000 + 3 * id.uav as u64 + id.leg as u64);
+                rng.set_stream(planner.leg_stream(id));
                 plan(c, &world, start, goal, &mut rng).expect("plan")
             };
             let p = run(&grid);

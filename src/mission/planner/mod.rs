@@ -433,12 +433,18 @@ impl MissionPlanner {
         (world, start, goal)
     }
 
-    /// Plans one leg on its own random stream (by the UAV's place in the carrying order, so
-    /// the same part of the mission plans the same whichever UAV flies it).
+    /// The random stream leg `id` plans on (of the scenario's seed): by the UAV's place in
+    /// the mission's order (carriers first, then transits) and the leg's index in its task,
+    /// so the same part of the mission plans the same whichever UAV flies it.
+    pub fn leg_stream(&self, id: LegId) -> u64 {
+        1000 + 3 * self.setup.roles.rank(id.uav) as u64 + id.leg.index() as u64
+    }
+
+    /// Plans one leg on its own random stream ([`Self::leg_stream`]).
     pub fn plan_leg(&self, id: LegId) -> Result<LegPlan, MissionError> {
         let (start, goal) = self.endpoints(id);
         let mut rng = ChaCha8Rng::seed_from_u64(self.setup.seed);
-        rng.set_stream(1000 + 3 * self.setup.roles.rank(id.uav) as u64 + id.leg.index() as u64);
+        rng.set_stream(self.leg_stream(id));
         let keep_out = self.keep_out(id);
         let world = match &keep_out {
             Some(w) => w,
