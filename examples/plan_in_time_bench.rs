@@ -5,7 +5,7 @@
 //! cargo run --release --example plan_in_time_bench [-- [--plan-seeds S] [--fly-seeds N] [--first-seed F] [--sipp-only]]
 //! ```
 //!
-//! *Planning* (`--plan-seeds S`, default 5): every bundled scenario with `planner.kind =
+//! *Planning* (`--plan-seeds S`, default 5): every bundled scenario without transit tasks with `planner.kind =
 //! "sipp"`, seeds 1..=S. Each leg is planned in time once more from the departure the
 //! mission's plan gave it (`MissionPlanner::plan_leg_in_time`: the roadmap, the
 //! safe-interval search, the whole leg's check in time), and that call is timed with the wall
@@ -62,6 +62,13 @@ fn main() -> anyhow::Result<()> {
         );
         let mut all_ms: Vec<f64> = Vec::new();
         for file in &files {
+            // Planning in time does not plan transit tasks yet (the scenario refuses
+            // planner.kind = "sipp" with one): those scenes are left out, and said so.
+            let own = skyrelay::scenario::load(file)?;
+            if (0..own.uavs.len()).any(|i| own.roles.transit(i).is_some()) {
+                println!("{:<24} left out: it has transit tasks", own.name);
+                continue;
+            }
             let mut ms: Vec<f64> = Vec::new();
             let mut failed = 0;
             let mut name = String::new();
