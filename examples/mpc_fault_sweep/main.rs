@@ -27,7 +27,7 @@ mod draw;
 
 use std::collections::BTreeMap;
 use std::path::PathBuf;
-use std::sync::{Mutex, OnceLock};
+use std::sync::Mutex;
 
 use skyrelay::mission::summary::Cause;
 use skyrelay::mission::{MissionSummary, OutcomeKind, run_plain};
@@ -89,18 +89,15 @@ fn thrust_loss(i: usize) -> String {
         })
 }
 
-/// The user's `--set` pairs, applied to every run after the draw's.
-static EXTRA: OnceLock<Vec<(String, String)>> = OnceLock::new();
-
-/// The `--set` pairs of run `i` flown by `position` (then the user's own).
-fn pairs_of(i: usize, position: &str) -> Vec<(String, String)> {
+/// The `--set` pairs of run `i` flown by `position`, then the user's own `extra`.
+fn pairs_of(i: usize, position: &str, extra: &[(String, String)]) -> Vec<(String, String)> {
     let mut set = draw::overrides(i);
     for (k, v) in &mut set {
         if k == "control.position" {
             *v = position.to_owned();
         }
     }
-    set.extend(EXTRA.get().into_iter().flatten().cloned());
+    set.extend(extra.iter().cloned());
     set
 }
 
@@ -143,7 +140,6 @@ fn main() -> anyhow::Result<()> {
             other => anyhow::bail!("unknown argument {other} ({usage})"),
         }
     }
-    EXTRA.set(extra).expect("set once");
     let path = PathBuf::from(env!("CARGO_MANIFEST_DIR"))
         .join("scenarios")
         .join(format!("{}.toml", draw::SCENARIO));
@@ -164,7 +160,7 @@ fn main() -> anyhow::Result<()> {
                     let Some((i, position)) = tasks.lock().expect("tasks").pop() else {
                         break;
                     };
-                    let set = pairs_of(i, position);
+                    let set = pairs_of(i, position, &extra);
                     let pairs: Vec<(&str, &str)> =
                         set.iter().map(|(k, v)| (k.as_str(), v.as_str())).collect();
                     let run = skyrelay::scenario::load_with_overrides(&path, &pairs)
@@ -227,7 +223,7 @@ fn main() -> anyhow::Result<()> {
         ] {
             println!("{label} (first {show}):");
             for (i, _) in by_draw.iter().filter(|(_, d)| **d == want).take(show) {
-                show_failure(&results, *i, failing);
+                show_failure(&results, *i, failing, &extra);
             }
         }
     } else {
@@ -237,7 +233,7 @@ fn main() -> anyhow::Result<()> {
             .filter(|(_, _, s)| s.outcome != OutcomeKind::Completed)
             .take(show)
         {
-            show_failure(&results, *i, loops[0]);
+            show_failure(&results, *i, loops[0], &extra);
         }
     }
     Ok(())
@@ -303,7 +299,12 @@ fn report_loop(results: &[(usize, &str, MissionSummary)], position: &str, runs: 
 }
 
 /// Run `i` flown by `position`: its reason, thrust loss and the command that repeats it.
-fn show_failure(results: &[(usize, &str, MissionSummary)], i: usize, position: &str) {
+fn show_failure(
+    results: &[(usize, &str, MissionSummary)],
+    i: usize,
+    position: &str,
+    extra: &[(String, String)],
+) {
     let Some((_, _, s)) = results.iter().find(|(j, p, _)| *j == i && *p == position) else {
         return;
     };
@@ -313,7 +314,7 @@ fn show_failure(results: &[(usize, &str, MissionSummary)], i: usize, position: &
         s.reason
     );
     println!("    thrust loss: {}", thrust_loss(i));
-    let args: Vec<String> = pairs_of(i, position)
+    let args: Vec<String> = pairs_of(i, position, extra)
         .iter()
         .map(|(k, v)| format!("--set '{k}={v}'"))
         .collect();

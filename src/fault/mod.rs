@@ -103,6 +103,31 @@ pub enum LossModel {
     },
 }
 
+impl LossModel {
+    /// The loss probability of the next message on a channel whose Gilbert–Elliott state is
+    /// `bad` (moved on by one message with a draw from `rng`; the independent model draws
+    /// nothing and leaves it).
+    pub fn next_probability(&self, bad: &mut bool, rng: &mut impl rand::Rng) -> f64 {
+        match *self {
+            LossModel::Independent { probability } => probability,
+            LossModel::GilbertElliott {
+                p_good_to_bad,
+                p_bad_to_good,
+                loss_good,
+                loss_bad,
+            } => {
+                let flip = rng.random::<f64>();
+                *bad = if *bad {
+                    flip >= p_bad_to_good
+                } else {
+                    flip < p_good_to_bad
+                };
+                if *bad { loss_bad } else { loss_good }
+            }
+        }
+    }
+}
+
 /// What a gripper fails to do.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, serde::Deserialize)]
 #[serde(rename_all = "kebab-case")]
@@ -292,6 +317,18 @@ impl FaultKind {
             FaultKind::Silent { .. } => "silent",
             FaultKind::Crash { .. } => "crash",
             FaultKind::Hang { .. } => "hang",
+        }
+    }
+
+    /// Which way a radio fault acts (latency, loss, duplicate, reorder name one; every other
+    /// kind acts both ways).
+    pub fn direction(&self) -> Direction {
+        match *self {
+            FaultKind::Latency { direction, .. }
+            | FaultKind::Loss { direction, .. }
+            | FaultKind::Duplicate { direction, .. }
+            | FaultKind::Reorder { direction, .. } => direction,
+            _ => Direction::Both,
         }
     }
 

@@ -29,7 +29,7 @@ pub use super::link_profile::LinkProfile;
 
 use super::clock::tick_holds;
 use super::protocol::RadioMessage;
-use crate::fault::{Direction, Fault, FaultKind, LossModel, Window, fault_rng};
+use crate::fault::{Direction, Fault, FaultKind, Window, fault_rng};
 
 /// Counters of what the radio did.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize)]
@@ -78,14 +78,9 @@ struct ActiveFault {
 
 impl ActiveFault {
     fn acts_on(&self, link: usize, uplink: bool, t_s: f64) -> bool {
-        let direction = match self.kind {
-            FaultKind::Latency { direction, .. }
-            | FaultKind::Loss { direction, .. }
-            | FaultKind::Duplicate { direction, .. }
-            | FaultKind::Reorder { direction, .. } => direction,
-            _ => Direction::Both,
-        };
-        self.link.is_none_or(|l| l == link) && direction.covers(uplink) && self.window.contains(t_s)
+        self.link.is_none_or(|l| l == link)
+            && self.kind.direction().covers(uplink)
+            && self.window.contains(t_s)
     }
 }
 
@@ -340,24 +335,7 @@ impl RadioLink {
                     })
                 }
                 FaultKind::Loss { loss: model, .. } => {
-                    let p = match model {
-                        LossModel::Independent { probability } => probability,
-                        LossModel::GilbertElliott {
-                            p_good_to_bad,
-                            p_bad_to_good,
-                            loss_good,
-                            loss_bad,
-                        } => {
-                            let flip = f.rng.random::<f64>();
-                            let bad = &mut f.bad[i];
-                            *bad = if *bad {
-                                flip >= p_bad_to_good
-                            } else {
-                                flip < p_good_to_bad
-                            };
-                            if *bad { loss_bad } else { loss_good }
-                        }
-                    };
+                    let p = model.next_probability(&mut f.bad[i], &mut f.rng);
                     (f.rng.random::<f64>() < p).then(|| LinkEvent::Lost {
                         link: i,
                         message: message.clone(),

@@ -2,7 +2,7 @@
 //! its holder to the load at every frame, and its tension and swing angle as plots (only while
 //! a UAV holds the load on it). `layout.rs` has the paths.
 
-use rerun::{Color, LineStrips3D, RecordingStream};
+use rerun::{Color, LineStrips3D, RecordingStream, TimeColumn};
 
 use super::buffers::{Series, TimedRows, send_in_time_order};
 use super::display::enu;
@@ -68,8 +68,14 @@ impl CableChannels {
         }
     }
 
-    /// Sends what was buffered.
-    pub(super) fn send(&mut self, rec: &RecordingStream) -> Result<(), RecorderError> {
+    /// Sends what was buffered (`times`, `rows`: the frames' shared columns, which the sparse
+    /// plots, on their own times, do not use).
+    pub(super) fn send(
+        &mut self,
+        rec: &RecordingStream,
+        times: &[TimeColumn; 2],
+        rows: usize,
+    ) -> Result<(), RecorderError> {
         if let Some((times, rows)) = self.line.take() {
             let n = rows.len();
             let colors = rows
@@ -84,10 +90,8 @@ impl CableChannels {
                 .columns(std::iter::repeat_n(1, n))?;
             send_in_time_order(rec, self.path.as_str(), times, columns)?;
         }
-        // Sparse: their own times; the shared columns are not used.
-        let unused = super::buffers::time_columns(&[], &[]);
-        self.tension.send(rec, &unused, 0)?;
-        self.swing.send(rec, &unused, 0)?;
+        self.tension.send(rec, times, rows)?;
+        self.swing.send(rec, times, rows)?;
         Ok(())
     }
 }

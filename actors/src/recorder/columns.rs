@@ -456,7 +456,7 @@ impl Frames {
         if let Some(ch) = self.payload.as_mut() {
             ch.trail.send(rec)?;
             if let Some(cable) = ch.cable.as_mut() {
-                cable.send(rec)?;
+                cable.send(rec, &times, rows)?;
             }
             if rows > 0 {
                 let columns = Transform3D::update_fields()

@@ -1,6 +1,7 @@
 //! Tests of [`super`].
 
 use super::*;
+use crate::fault::LossModel;
 use crate::mission::protocol::{Command, Endpoint, RadioBody};
 use rand::SeedableRng;
 

@@ -20,7 +20,7 @@ use std::collections::BTreeMap;
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 
-use crate::fault::{Direction, FaultKind, LossModel, Window};
+use crate::fault::{FaultKind, Window};
 use crate::mission::link::LinkProfile;
 use crate::mission::protocol::Phase;
 use crate::mission::setup::{MissionSetup, V2v};
@@ -69,13 +69,7 @@ impl V2vFault {
     /// It acts on a signal from `from` to `to` leaving at `t_s`: on the sender's radio in its
     /// `up` direction, or on the receiver's in its `down` direction.
     fn acts_on(&self, from: usize, to: usize, t_s: f64) -> bool {
-        let direction = match self.kind {
-            FaultKind::Latency { direction, .. }
-            | FaultKind::Loss { direction, .. }
-            | FaultKind::Duplicate { direction, .. }
-            | FaultKind::Reorder { direction, .. } => direction,
-            _ => Direction::Both,
-        };
+        let direction = self.kind.direction();
         let on = |uav: usize| self.link.is_none_or(|l| l == uav);
         self.window.contains(t_s)
             && (on(from) && direction.covers(true) || on(to) && direction.covers(false))
@@ -310,24 +304,7 @@ impl V2vNet {
                     return None;
                 }
                 FaultKind::Loss { loss: model, .. } => {
-                    let p = match model {
-                        LossModel::Independent { probability } => probability,
-                        LossModel::GilbertElliott {
-                            p_good_to_bad,
-                            p_bad_to_good,
-                            loss_good,
-                            loss_bad,
-                        } => {
-                            let flip: f64 = link.rng.random();
-                            let bad = &mut link.bad[f_index];
-                            *bad = if *bad {
-                                flip >= p_bad_to_good
-                            } else {
-                                flip < p_good_to_bad
-                            };
-                            if *bad { loss_bad } else { loss_good }
-                        }
-                    };
+                    let p = model.next_probability(&mut link.bad[f_index], &mut link.rng);
                     if link.rng.random::<f64>() < p {
                         self.stats.lost += 1;
                         return None;
