@@ -44,6 +44,7 @@ pub mod position;
 mod position_choice;
 #[cfg(test)]
 mod reference_tests;
+pub mod slung;
 pub mod solve_timing;
 pub mod swing;
 

@@ -58,6 +58,23 @@ impl Piece {
     pub fn eval(&self, t_s: f64) -> [DVec3; 4] {
         self.eval_tau((t_s - self.start_time_s) / self.duration_s)
     }
+
+    /// Snap and crackle (the fourth and fifth time derivatives) at time `t_s` (clamped to
+    /// the piece) [m/s⁴], [m/s⁵]: what a reference for a UAV whose slung load follows this
+    /// piece needs (`control::slung`).
+    pub fn snap_crackle(&self, t_s: f64) -> [DVec3; 2] {
+        let tau = ((t_s - self.start_time_s) / self.duration_s).clamp(0.0, 1.0);
+        // Σ_k c_k k!/(k−m)! τ^(k−m) for m = 4, 5, by Horner on the shifted coefficients.
+        let derivative = |m: usize| {
+            let mut d = DVec3::ZERO;
+            for k in (m..8).rev() {
+                let falling: f64 = ((k - m + 1)..=k).map(|j| j as f64).product();
+                d = d * tau + self.coeffs[k] * falling;
+            }
+            d / self.duration_s.powi(m as i32)
+        };
+        [derivative(4), derivative(5)]
+    }
 }
 
 /// A piecewise-polynomial reference trajectory in the world NED frame.
@@ -133,6 +150,19 @@ impl Trajectory {
             jerk_ned: j,
             ..ReferenceSample::default()
         }
+    }
+
+    /// Snap and crackle at time `t_s` [m/s⁴], [m/s⁵]; zero outside the trajectory, where
+    /// [`Trajectory::at`] holds still.
+    pub fn snap_crackle_at(&self, t_s: f64) -> [DVec3; 2] {
+        if self.pieces.is_empty() || t_s <= self.start_time_s || t_s >= self.end_time_s() {
+            return [DVec3::ZERO; 2];
+        }
+        let index = self
+            .pieces
+            .partition_point(|p| p.start_time_s <= t_s)
+            .saturating_sub(1);
+        self.pieces[index].snap_crackle(t_s)
     }
 
     /// Start time [s].
