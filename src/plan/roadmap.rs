@@ -117,9 +117,15 @@ impl Roadmap {
                     .filter(|&&b| b != a)
                     .map(|&b| (pa.distance_squared(map.points[b as usize]), b)),
             );
-            // Ties to the lower index: the same roadmap on every run.
-            near.sort_by(|x, y| x.0.total_cmp(&y.0).then(x.1.cmp(&y.1)));
-            for &(d2, b) in near.iter().take(NEIGHBOURS) {
+            // The NEIGHBOURS nearest, ties to the lower index: the same roadmap on every run
+            // (a strict total order, so the set is unique; selected, not sorted: the pairs
+            // go into an ordered set).
+            let order = |x: &(f64, u32), y: &(f64, u32)| x.0.total_cmp(&y.0).then(x.1.cmp(&y.1));
+            if near.len() > NEIGHBOURS {
+                near.select_nth_unstable_by(NEIGHBOURS, order);
+                near.truncate(NEIGHBOURS);
+            }
+            for &(d2, b) in &near {
                 if d2 > 0.0 {
                     pairs.insert((a.min(b), a.max(b)));
                 }
