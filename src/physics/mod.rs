@@ -29,14 +29,18 @@
 //! force held over the step and a wind drag `c_D |w − v| (w − v)` evaluated at every RK4
 //! stage (the shape of [`crate::fault::wind`]).
 //!
-//! Not modelled yet: an attach point offset from the centre of mass (so no cable torque on
-//! the vehicle), cable mass, stretch and damping, rigid-body loads, the floor (neither
+//! Rigid-body loads (mass, inertia, attach points, attitude) are [`rigid::RigidSet`], beside
+//! this set and with the same cables and switches.
+//!
+//! Not modelled yet: an attach point offset from the vehicle's centre of mass (so no cable
+//! torque on the vehicle), cable mass, stretch and damping, the floor (neither
 //! vehicles nor loads touch the ground here), contacts between bodies, a cable that goes taut
 //! and slack again within one step (a guard is tested at the ends of each (sub-)step).
 
 #[cfg(test)]
 mod fixtures;
 mod resolve;
+pub mod rigid;
 mod set;
 pub mod solve;
 mod step;
@@ -51,6 +55,7 @@ mod tests_swing;
 #[cfg(test)]
 mod tests_switch;
 
+pub use rigid::{AttachedCable, RigidForcing, RigidLoad, RigidSet};
 pub use set::BodySet;
 
 use crate::DVec3;
