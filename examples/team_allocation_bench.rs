@@ -2,7 +2,11 @@
 //! "allocation median ≤ 50 µs for N ≤ 6"). For N = 2…10 members on a ring (0.3 kg, 20 N,
 //! 1 m cables, 30° out) carrying 1 kg, 400 load forces (the hover force tilted up to 25° in a
 //! seeded random direction, and 0.8–1.2 of its size) are split by the closed form and by the
-//! cone program (clarabel, members kept 0.3 m apart). Each split is timed by the wall clock
+//! cone program (clarabel, members kept 0.3 m apart): `solve_cone` runs the cone program every
+//! time (the formulation before the check), `solve` first checks whether the closed form meets
+//! every constraint (then it is the optimum) and runs the cone program only when it does not;
+//! the last columns are the medians of the solves where it ran, and how many those were.
+//! Each split is timed by the wall clock
 //! (`Instant`, about 25 ns to read; reading the thread's CPU time from `/proc` costs about
 //! 10 µs, more than the closed form), each force five times and its fastest kept, so that
 //! other processes' preemption counts as little as it can.
@@ -38,7 +42,7 @@ fn percentile(sorted: &[f64], p: f64) -> f64 {
 fn main() -> Result<(), Box<dyn std::error::Error>> {
     let mut rng = ChaCha8Rng::seed_from_u64(31);
     println!(
-        "members | closed form median [µs] | cone program median / p99 [µs] | iterations (max)"
+        "members | closed form median [µs] | cone program every time: median / p99 [µs] | checked first: median / p99 [µs] | cone program ran: median [µs], solves | iterations (max)"
     );
     for n in 2..=10 {
         let team = Team::new(
@@ -52,6 +56,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         let mut qp = SeparatedAllocation::new(&team, 0.3)?;
         let directions: Vec<DVec3> = team.members().iter().map(|m| m.direction_ned).collect();
         let (mut closed, mut cone, mut max_iterations) = (Vec::new(), Vec::new(), 0);
+        let (mut checked, mut ran) = (Vec::new(), Vec::new());
         for _ in 0..FORCES {
             let tilt = rng.random::<f64>() * 25f64.to_radians();
             let heading = rng.random::<f64>() * std::f64::consts::TAU;
@@ -66,22 +71,42 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
                 preferred = allocate(force, &directions, 30f64.to_radians());
             }));
             let mut result = None;
-            cone.push(fastest(|| result = Some(qp.solve(force, &preferred))));
+            cone.push(fastest(|| result = Some(qp.solve_cone(force, &preferred))));
             let solved = result.ok_or("no solve")??;
             max_iterations = max_iterations.max(solved.iterations);
+            let mut first = None;
+            let time = fastest(|| first = Some(qp.solve(force, &preferred)));
+            let first = first.ok_or("no solve")??;
+            checked.push(time);
+            if first.iterations > 0 {
+                ran.push(time);
+            }
+            for (a, b) in first.forces_on_load_ned.iter().zip(&solved.forces_on_load_ned) {
+                assert!((*a - *b).length() < 1e-6, "the two must agree");
+            }
             let total: DVec3 = solved.forces_on_load_ned.iter().sum();
             assert!(
                 (total - force).length() < 1e-6,
                 "the split must sum to the force"
             );
         }
-        closed.sort_by(f64::total_cmp);
-        cone.sort_by(f64::total_cmp);
+        for v in [&mut closed, &mut cone, &mut checked, &mut ran] {
+            v.sort_by(f64::total_cmp);
+        }
+        let ran_median = if ran.is_empty() {
+            "—".to_string()
+        } else {
+            format!("{:.1}", percentile(&ran, 0.5) * 1e6)
+        };
         println!(
-            "{n:>7} | {:>23.3} | {:>14.1} / {:<14.1} | {max_iterations}",
+            "{n:>7} | {:>23.3} | {:>19.1} / {:<21.1} | {:>7.2} / {:<15.2} | {:>6}, {:>3} of {FORCES} | {max_iterations}",
             percentile(&closed, 0.5) * 1e6,
             percentile(&cone, 0.5) * 1e6,
             percentile(&cone, 0.99) * 1e6,
+            percentile(&checked, 0.5) * 1e6,
+            percentile(&checked, 0.99) * 1e6,
+            ran_median,
+            ran.len(),
         );
     }
     Ok(())

@@ -16,6 +16,12 @@
 //! col-trans, and holds by construction. A force the cones and thrusts cannot produce is
 //! refused with the reason (clarabel's infeasibility certificate), never clipped silently.
 //!
+//! **The closed form first.** [`SeparatedAllocation::solve`] first checks whether the
+//! preferred split already meets every constraint (the sum to `10⁻⁹` of the force, each cone
+//! exactly); then it is the optimum (the objective is zero there and nowhere lower), and the
+//! cone program does not run. [`SeparatedAllocation::solve_cone`] always runs it; the two
+//! agree to the solver's tolerance (tested on random cases of both kinds).
+//!
 //! Deterministic: a fixed iteration cap (`max_iter`), no time limit.
 
 use clarabel::algebra::CscMatrix;
@@ -47,6 +53,10 @@ pub struct SeparatedAllocation {
     cone_half_angle_rad: f64,
     /// The distance the cones keep every pair of members apart [m].
     min_separation_m: f64,
+    /// The members' masses [kg] and largest thrusts [N], and gravity [m/s²].
+    masses_kg: Vec<f64>,
+    max_thrusts_n: Vec<f64>,
+    gravity_m_s2: f64,
 }
 
 impl std::fmt::Debug for SeparatedAllocation {
@@ -64,7 +74,8 @@ impl std::fmt::Debug for SeparatedAllocation {
 pub struct Allocation {
     /// The members' cable forces on the load, world NED [N].
     pub forces_on_load_ned: Vec<DVec3>,
-    /// clarabel's interior-point iterations.
+    /// clarabel's interior-point iterations; zero when the preferred split met every
+    /// constraint and was returned as the optimum without running the cone program.
     pub iterations: u32,
 }
 
@@ -113,6 +124,9 @@ impl SeparatedAllocation {
             hover_directions,
             cone_half_angle_rad: alpha,
             min_separation_m,
+            masses_kg,
+            max_thrusts_n,
+            gravity_m_s2: g,
         })
     }
 
@@ -126,9 +140,44 @@ impl SeparatedAllocation {
         self.min_separation_m
     }
 
+    /// Whether `forces_ned` (one per member, on the load [N]) meet every constraint of the
+    /// cone program for `force_ned`: they sum to it within `10⁻⁹ max(|F|, 1 N)`, and each lies
+    /// in its member's thrust cone and direction cone.
+    pub fn admits(&self, force_ned: DVec3, forces_ned: &[DVec3]) -> bool {
+        if forces_ned.len() != self.hover_directions.len() {
+            return false;
+        }
+        let total: DVec3 = forces_ned.iter().sum();
+        if (total - force_ned).length() > 1e-9 * force_ned.length().max(1.0) {
+            return false;
+        }
+        let cos_alpha = self.cone_half_angle_rad.cos();
+        forces_ned.iter().enumerate().all(|(i, mu)| {
+            let thrust = (*mu - DVec3::Z * (self.masses_kg[i] * self.gravity_m_s2)).length();
+            thrust <= self.max_thrusts_n[i]
+                && mu.length() * cos_alpha <= self.hover_directions[i].dot(*mu)
+        })
+    }
+
     /// The split of `force_ned` nearest to `preferred` (the closed form's, one per member)
-    /// within the thrusts and the cones.
+    /// within the thrusts and the cones: `preferred` itself when it meets them
+    /// ([`SeparatedAllocation::admits`]: it is then the optimum), else the cone program's.
     pub fn solve(
+        &mut self,
+        force_ned: DVec3,
+        preferred: &[DVec3],
+    ) -> Result<Allocation, TeamError> {
+        if self.admits(force_ned, preferred) {
+            return Ok(Allocation {
+                forces_on_load_ned: preferred.to_vec(),
+                iterations: 0,
+            });
+        }
+        self.solve_cone(force_ned, preferred)
+    }
+
+    /// [`SeparatedAllocation::solve`] by the cone program always (no check of `preferred`).
+    pub fn solve_cone(
         &mut self,
         force_ned: DVec3,
         preferred: &[DVec3],

@@ -126,7 +126,7 @@ fn bad_teams_are_refused_with_the_reason() {
 
 /// A UAV at rest at `position_ned` whose thrust force is `thrust_ned` [N]: tilted so that
 /// `−u_T R e3` points along it (yaw zero; `R e3 = (cφ sθ, −sφ, cφ cθ)`).
-fn holding(position_ned: DVec3, thrust_ned: DVec3) -> QuadState {
+pub(super) fn holding(position_ned: DVec3, thrust_ned: DVec3) -> QuadState {
     let body_z = -thrust_ned / thrust_ned.length();
     let roll = (-body_z.y).asin();
     let pitch = body_z.x.atan2(body_z.z);
@@ -435,12 +435,67 @@ fn with_room_to_spare_the_cone_allocation_is_the_closed_form() {
     let mut qp = SeparatedAllocation::new(&team, 0.2).expect("room");
     for force in [hover_force(1.0), DVec3::new(0.5, -0.3, -10.5)] {
         let preferred = closed_form(&team, force);
-        let solved = qp.solve(force, &preferred).expect("feasible");
+        let solved = qp.solve_cone(force, &preferred).expect("feasible");
         for (a, b) in solved.forces_on_load_ned.iter().zip(&preferred) {
             assert!((*a - *b).length() < 1e-6, "{a} against {b}");
         }
         assert!(solved.iterations <= 30, "{} iterations", solved.iterations);
+        // The check finds the same without the cone program.
+        assert!(qp.admits(force, &preferred));
+        let checked = qp.solve(force, &preferred).expect("feasible");
+        assert_eq!(checked.iterations, 0);
+        assert_eq!(checked.forces_on_load_ned, preferred);
     }
+}
+
+#[test]
+fn checking_the_closed_form_first_gives_the_cone_programs_split_on_random_cases() {
+    use rand::{Rng, SeedableRng};
+    let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(31);
+    let (mut admitted, mut solved_by_cone, mut refused) = (0, 0, 0);
+    for n in 2..=6 {
+        // Members of 9 N: the thrust cones bind on the harder pulls, the separation cones on
+        // the steeper ones.
+        let team = Team::new(
+            Team::ring(n, 0.3, 9.0, 1.0),
+            30f64.to_radians(),
+            1.0,
+            DVec3::ONE,
+            DVec3::ONE,
+            G,
+        )
+        .expect("valid");
+        let mut qp = SeparatedAllocation::new(&team, 0.3).expect("room");
+        for _ in 0..60 {
+            let tilt = rng.random::<f64>() * 35f64.to_radians();
+            let heading = rng.random::<f64>() * std::f64::consts::TAU;
+            let size = G * (0.6 + 0.8 * rng.random::<f64>());
+            let force = DVec3::new(
+                size * tilt.sin() * heading.cos(),
+                size * tilt.sin() * heading.sin(),
+                -size * tilt.cos(),
+            );
+            let preferred = closed_form(&team, force);
+            let checked = qp.solve(force, &preferred);
+            let cone = qp.solve_cone(force, &preferred);
+            match (checked, cone) {
+                (Ok(a), Ok(b)) => {
+                    if a.iterations == 0 {
+                        admitted += 1;
+                    } else {
+                        solved_by_cone += 1;
+                    }
+                    for (x, y) in a.forces_on_load_ned.iter().zip(&b.forces_on_load_ned) {
+                        assert!((*x - *y).length() < 1e-6, "n = {n}, {force}: {x} against {y}");
+                    }
+                }
+                (Err(_), Err(_)) => refused += 1,
+                (a, b) => panic!("n = {n}, {force}: {a:?} against {b:?}"),
+            }
+        }
+    }
+    // Both paths are exercised (and some forces are beyond the team).
+    assert!(admitted >= 30 && solved_by_cone >= 30, "{admitted} admitted, {solved_by_cone} by the cone program, {refused} refused");
 }
 
 #[test]
