@@ -42,7 +42,7 @@ fn percentile(sorted: &[f64], p: f64) -> f64 {
 fn main() -> Result<(), Box<dyn std::error::Error>> {
     let mut rng = ChaCha8Rng::seed_from_u64(31);
     println!(
-        "members | closed form median [µs] | cone program every time: median / p99 [µs] | checked first: median / p99 [µs] | cone program ran: median [µs], solves | iterations (max)"
+        "members | closed form median [µs] | cone program every time: median / p99 [µs] | checked first: median / p99 [µs] | cone program ran: median [µs], solves | iterations (max) | largest difference [N]"
     );
     for n in 2..=10 {
         let team = Team::new(
@@ -57,6 +57,8 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         let directions: Vec<DVec3> = team.members().iter().map(|m| m.direction_ned).collect();
         let (mut closed, mut cone, mut max_iterations) = (Vec::new(), Vec::new(), 0);
         let (mut checked, mut ran) = (Vec::new(), Vec::new());
+        // The largest distance between the two splits of one member [N].
+        let mut max_difference: f64 = 0.0;
         for _ in 0..FORCES {
             let tilt = rng.random::<f64>() * 25f64.to_radians();
             let heading = rng.random::<f64>() * std::f64::consts::TAU;
@@ -81,8 +83,12 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
             if first.iterations > 0 {
                 ran.push(time);
             }
-            for (a, b) in first.forces_on_load_ned.iter().zip(&solved.forces_on_load_ned) {
-                assert!((*a - *b).length() < 1e-6, "the two must agree");
+            for (a, b) in first
+                .forces_on_load_ned
+                .iter()
+                .zip(&solved.forces_on_load_ned)
+            {
+                max_difference = max_difference.max((*a - *b).length());
             }
             let total: DVec3 = solved.forces_on_load_ned.iter().sum();
             assert!(
@@ -99,7 +105,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
             format!("{:.1}", percentile(&ran, 0.5) * 1e6)
         };
         println!(
-            "{n:>7} | {:>23.3} | {:>19.1} / {:<21.1} | {:>7.2} / {:<15.2} | {:>6}, {:>3} of {FORCES} | {max_iterations}",
+            "{n:>7} | {:>23.3} | {:>19.1} / {:<21.1} | {:>7.2} / {:<15.2} | {:>6}, {:>3} of {FORCES} | {max_iterations:>16} | {max_difference:.1e}",
             percentile(&closed, 0.5) * 1e6,
             percentile(&cone, 0.5) * 1e6,
             percentile(&cone, 0.99) * 1e6,

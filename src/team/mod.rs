@@ -44,8 +44,10 @@
 //! second-order cone program (clarabel) that keeps each member within its thrust and every
 //! pair of members a minimum distance apart.
 //!
-//! Not yet: a rigid-body load (attach points, the moment equations), scenario keys, the
-//! mission.
+//! **A rigid load** ([`rigid`]): the wrench split at attach points and a team that flies it
+//! ([`rigid::RigidTeam`], on [`crate::physics::RigidSet`] in its tests).
+//!
+//! Not yet: scenario keys, the mission.
 
 use glam::DVec3;
 
@@ -56,6 +58,8 @@ mod qp;
 pub mod rigid;
 #[cfg(test)]
 mod tests;
+#[cfg(test)]
+mod tests_rigid;
 
 pub use qp::{Allocation, SeparatedAllocation};
 

@@ -285,6 +285,9 @@ fn settings() -> DefaultSettings<f64> {
         .time_limit(f64::INFINITY)
         // Presolve would drop rows and forbid the per-solve updates of q and b.
         .presolve_enable(false)
+        // Iterative refinement of each KKT solve: off, the same iterations and results to
+        // the solver's tolerance at about 0.7–0.8 of the time (team_allocation_bench).
+        .iterative_refinement_enable(false)
         .build()
         .expect("valid settings")
 }

@@ -20,9 +20,30 @@
 //!
 //! A UAV on a taut cable of length `L_i` is at `p_i = a_i + L_i μ_i / |μ_i|`, `a_i` the attach
 //! point in the world ([`member_positions`]): cables of unequal length only move the UAVs.
+//!
+//! **Flying it** ([`RigidTeam`], on [`crate::physics::RigidSet`] in `tests_rigid.rs`). The
+//! load's frame is the physics' (body axes at the centre of mass, `R = world_from_body`,
+//! `ω` in body axes). A PD on the centre and one on the attitude give the wrench the cables
+//! must exert,
+//!
+//! ```text
+//! F = m (a_d − k_p e − k_d ė − g e3)                       [N, world NED]
+//! τ = R (I (−k_R e_R − k_ω ω) + ω × I ω)                    [N m, world, about the centre]
+//! e_R = the rotation vector of R_dᵀ R (body axes)           [rad]
+//! ```
+//!
+//! split at the attach points as they are (`r_i = R r_i,b`: [`allocate_wrench`], then the
+//! formation's [`with_spread`]); member `i` flies to where its share puts it about the
+//! load's *reference* pose, `p_i,d = p_d + R_d r_i,b + L_i μ_i / |μ_i|` (the load's feedback
+//! acts through `F` and `τ`), with its cable's pull `−μ_i` fed forward through its
+//! reference's acceleration (`p̈_d + μ_i / m_i`), as the point-load team's members do.
 
-use glam::DVec3;
+use glam::{DQuat, DVec3};
 use nalgebra::{DMatrix, DVector};
+
+use crate::dynamics::{ConfigError, require_non_negative, require_positive};
+use crate::physics::RigidLoad;
+use crate::trajectory::ReferenceSample;
 
 /// `G`, the 6 × 3N map from the cables' forces on the load to its wrench (force, then torque
 /// about the centre of mass), for attach points `r_i` from the centre of mass [m].
@@ -130,6 +151,187 @@ pub fn member_positions(
             com_ned + *r + along * *l
         })
         .collect()
+}
+
+/// The gains of a rigid load's PD, per axis.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct RigidGains {
+    /// Position `k_p` [1/s²], world NED axes.
+    pub position_kp: DVec3,
+    /// Velocity `k_d` [1/s], world NED axes.
+    pub position_kd: DVec3,
+    /// Attitude `k_R` [1/s²], body axes.
+    pub attitude_kp: DVec3,
+    /// Angular rate `k_ω` [1/s], body axes.
+    pub attitude_kd: DVec3,
+}
+
+/// A team holding a rigid load by cables at its attach points (module docs).
+#[derive(Debug, Clone, PartialEq)]
+pub struct RigidTeam {
+    attach_body_m: Vec<DVec3>,
+    cables_m: Vec<f64>,
+    member_masses_kg: Vec<f64>,
+    load_kg: f64,
+    inertia_body_kg_m2: DVec3,
+    lean_rad: f64,
+    gains: RigidGains,
+    gravity_m_s2: f64,
+}
+
+/// One solve of the team: the wrench asked of the cables and each member's share.
+#[derive(Debug, Clone, PartialEq)]
+pub struct RigidShares {
+    /// The cables' total force on the load, world NED [N].
+    pub force_ned: DVec3,
+    /// Their total torque about its centre of mass, world NED [N m].
+    pub torque_ned: DVec3,
+    /// Each member's cable force on the load, world NED [N].
+    pub forces_on_load_ned: Vec<DVec3>,
+}
+
+impl RigidTeam {
+    /// Member `i` holds attach point `attach_body_m[i]` (load body axes from the centre of
+    /// mass [m]) on a cable of `cables_m[i]` [m] and weighs `member_masses_kg[i]`; the load
+    /// weighs `load_kg` with principal inertia `inertia_body_kg_m2` [kg m²]; the cables lean
+    /// `lean_rad` out on average in hover. Errors name the parameter.
+    #[allow(clippy::too_many_arguments)]
+    pub fn new(
+        attach_body_m: Vec<DVec3>,
+        cables_m: Vec<f64>,
+        member_masses_kg: Vec<f64>,
+        load_kg: f64,
+        inertia_body_kg_m2: DVec3,
+        lean_rad: f64,
+        gains: RigidGains,
+        gravity_m_s2: f64,
+    ) -> Result<Self, ConfigError> {
+        let n = attach_body_m.len();
+        if n < 2 {
+            return Err(ConfigError::new(
+                "attach_body_m",
+                "a team needs at least two members",
+            ));
+        }
+        for (name, len) in [
+            ("cables_m", cables_m.len()),
+            ("member_masses_kg", member_masses_kg.len()),
+        ] {
+            if len != n {
+                return Err(ConfigError::new(
+                    name,
+                    format!("one per attach point ({n}), got {len}"),
+                ));
+            }
+        }
+        for i in 0..n {
+            if !attach_body_m[i].is_finite() {
+                return Err(ConfigError::new(
+                    format!("attach_body_m[{i}]"),
+                    "must be finite",
+                ));
+            }
+            require_positive(&format!("cables_m[{i}]"), cables_m[i])?;
+            require_positive(&format!("member_masses_kg[{i}]"), member_masses_kg[i])?;
+        }
+        require_positive("load_kg", load_kg)?;
+        if !(inertia_body_kg_m2.is_finite() && inertia_body_kg_m2.min_element() > 0.0) {
+            return Err(ConfigError::new(
+                "inertia_body_kg_m2",
+                format!("every principal moment must be finite and > 0, got {inertia_body_kg_m2}"),
+            ));
+        }
+        if !(0.0..std::f64::consts::FRAC_PI_2).contains(&lean_rad) {
+            return Err(ConfigError::new(
+                "lean_rad",
+                format!("must be in [0, π/2), got {lean_rad}"),
+            ));
+        }
+        for (name, k) in [
+            ("gains.position_kp", gains.position_kp),
+            ("gains.position_kd", gains.position_kd),
+            ("gains.attitude_kp", gains.attitude_kp),
+            ("gains.attitude_kd", gains.attitude_kd),
+        ] {
+            if !k.is_finite() || k.min_element() < 0.0 {
+                return Err(ConfigError::new(
+                    name,
+                    format!("must be finite, ≥ 0, got {k}"),
+                ));
+            }
+        }
+        require_non_negative("gravity_m_s2", gravity_m_s2)?;
+        Ok(Self {
+            attach_body_m,
+            cables_m,
+            member_masses_kg,
+            load_kg,
+            inertia_body_kg_m2,
+            lean_rad,
+            gains,
+            gravity_m_s2,
+        })
+    }
+
+    /// The wrench the cables must exert on `load` for its `reference` (position) and
+    /// `attitude_ref` (`world_from_body`), split among the members (module docs).
+    pub fn shares(
+        &self,
+        reference: &ReferenceSample,
+        attitude_ref: DQuat,
+        load: &RigidLoad,
+    ) -> RigidShares {
+        let k = &self.gains;
+        let e = load.position_ned - reference.position_ned;
+        let e_dot = load.velocity_ned - reference.velocity_ned;
+        let a = reference.acceleration_ned - k.position_kp * e - k.position_kd * e_dot;
+        let force_ned = self.load_kg * (a - DVec3::Z * self.gravity_m_s2);
+        let mut error = attitude_ref.inverse() * load.world_from_body;
+        if error.w < 0.0 {
+            error = -error;
+        }
+        let w = load.angular_velocity_body_rad_s;
+        let inertia = self.inertia_body_kg_m2;
+        let torque_body = inertia * (-k.attitude_kp * error.to_scaled_axis() - k.attitude_kd * w)
+            + w.cross(inertia * w);
+        let torque_ned = load.world_from_body * torque_body;
+        let attach: Vec<DVec3> = self
+            .attach_body_m
+            .iter()
+            .map(|r| load.world_from_body * *r)
+            .collect();
+        let forces = allocate_wrench(&attach, force_ned, torque_ned);
+        RigidShares {
+            force_ned,
+            torque_ned,
+            forces_on_load_ned: with_spread(&attach, &forces, self.lean_rad),
+        }
+    }
+
+    /// Each member's reference for its own controller: where its share puts it about the
+    /// load's reference pose, the cable's pull on it fed forward (module docs).
+    pub fn member_references(
+        &self,
+        reference: &ReferenceSample,
+        attitude_ref: DQuat,
+        shares: &RigidShares,
+    ) -> Vec<ReferenceSample> {
+        let attach: Vec<DVec3> = self
+            .attach_body_m
+            .iter()
+            .map(|r| attitude_ref * *r)
+            .collect();
+        let mu = &shares.forces_on_load_ned;
+        member_positions(reference.position_ned, &attach, &self.cables_m, mu)
+            .into_iter()
+            .zip(mu.iter().zip(&self.member_masses_kg))
+            .map(|(position_ned, (mu, m))| ReferenceSample {
+                position_ned,
+                acceleration_ned: reference.acceleration_ned + *mu / *m,
+                ..*reference
+            })
+            .collect()
+    }
 }
 
 #[cfg(test)]

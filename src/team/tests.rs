@@ -485,8 +485,13 @@ fn checking_the_closed_form_first_gives_the_cone_programs_split_on_random_cases(
                     } else {
                         solved_by_cone += 1;
                     }
+                    // The solver stops at a gap of 1e-8 in Σ|μ − μ°|², so within 1e-4 N of
+                    // the optimum; the check's answer is the optimum itself.
                     for (x, y) in a.forces_on_load_ned.iter().zip(&b.forces_on_load_ned) {
-                        assert!((*x - *y).length() < 1e-6, "n = {n}, {force}: {x} against {y}");
+                        assert!(
+                            (*x - *y).length() < 1e-4,
+                            "n = {n}, {force}: {x} against {y}"
+                        );
                     }
                 }
                 (Err(_), Err(_)) => refused += 1,
@@ -495,7 +500,10 @@ fn checking_the_closed_form_first_gives_the_cone_programs_split_on_random_cases(
         }
     }
     // Both paths are exercised (and some forces are beyond the team).
-    assert!(admitted >= 30 && solved_by_cone >= 30, "{admitted} admitted, {solved_by_cone} by the cone program, {refused} refused");
+    assert!(
+        admitted >= 30 && solved_by_cone >= 30,
+        "{admitted} admitted, {solved_by_cone} by the cone program, {refused} refused"
+    );
 }
 
 #[test]

@@ -88,8 +88,7 @@ impl RigidLoad {
 
     /// The velocity of the load's point `r_body_m` [m/s, NED].
     pub fn point_velocity_ned(&self, r_body_m: DVec3) -> DVec3 {
-        self.velocity_ned
-            + self.world_from_body * self.angular_velocity_body_rad_s.cross(r_body_m)
+        self.velocity_ned + self.world_from_body * self.angular_velocity_body_rad_s.cross(r_body_m)
     }
 }
 

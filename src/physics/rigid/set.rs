@@ -138,7 +138,11 @@ impl RigidSet {
             if cable.vehicle >= vehicles.len() {
                 return Err(ConfigError::new(
                     format!("cables[{c}].vehicle"),
-                    format!("no vehicle {} (the set has {})", cable.vehicle, vehicles.len()),
+                    format!(
+                        "no vehicle {} (the set has {})",
+                        cable.vehicle,
+                        vehicles.len()
+                    ),
                 ));
             }
             if cable.load >= loads.len() {
@@ -302,8 +306,7 @@ impl RigidSet {
     /// out: their cables, at their centres of mass, exert no torque on them).
     pub fn angular_momentum_about_centre_ned(&self) -> DVec3 {
         let c = self.centre_of_mass_ned();
-        let v_c = self.momentum_ned()
-            / self.moving_points().map(|(m, _, _)| m).sum::<f64>();
+        let v_c = self.momentum_ned() / self.moving_points().map(|(m, _, _)| m).sum::<f64>();
         let orbits: DVec3 = self
             .moving_points()
             .map(|(m, p, v)| (p - c).cross(v - v_c) * m)
@@ -311,9 +314,7 @@ impl RigidSet {
         let spins: DVec3 = self
             .loads
             .iter()
-            .map(|l| {
-                l.world_from_body * (l.inertia_body_kg_m2 * l.angular_velocity_body_rad_s)
-            })
+            .map(|l| l.world_from_body * (l.inertia_body_kg_m2 * l.angular_velocity_body_rad_s))
             .sum();
         orbits + spins
     }

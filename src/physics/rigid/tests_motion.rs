@@ -11,7 +11,11 @@ use crate::physics::fixtures::{DT, G, mean_period, vehicle};
 use crate::physics::{CableMode, Motion};
 
 /// Times [s] at which `signal` crosses zero upwards over `steps` steps (linear interpolation).
-fn upward_crossings(set: &mut RigidSet, steps: usize, signal: impl Fn(&RigidSet) -> f64) -> Vec<f64> {
+fn upward_crossings(
+    set: &mut RigidSet,
+    steps: usize,
+    signal: impl Fn(&RigidSet) -> f64,
+) -> Vec<f64> {
     let mut crossings = Vec::new();
     let mut previous = signal(set);
     for k in 1..=steps {
@@ -33,14 +37,21 @@ fn a_bar_on_two_vertical_cables_twists_with_the_bifilar_period() {
     let (m, b, length, iz) = (1.0, 0.5, 1.0, 1.0 / 12.0);
     let mut load = RigidLoad::at_rest(m, DVec3::new(1e-3, iz, iz), DVec3::new(0.0, 0.0, -5.0));
     let attach = [DVec3::new(-b, 0.0, 0.0), DVec3::new(b, 0.0, 0.0)];
-    let holders = attach.map(|r| vehicle(0.3, load.point_ned(r) - DVec3::Z * length, Motion::Pinned));
+    let holders =
+        attach.map(|r| vehicle(0.3, load.point_ned(r) - DVec3::Z * length, Motion::Pinned));
     // Twisted by θ0 the ends move 2 b sin(θ0/2) sideways: the bar hangs that much higher.
     let theta0 = 2f64.to_radians();
     load.world_from_body = DQuat::from_rotation_z(theta0);
     let aside = 2.0 * b * (0.5 * theta0).sin();
-    load.position_ned.z = holders[0].state.position_ned.z + (length * length - aside * aside).sqrt();
+    load.position_ned.z =
+        holders[0].state.position_ned.z + (length * length - aside * aside).sqrt();
     let cables = (0..2)
-        .map(|i| AttachedCable { vehicle: i, load: 0, attach_body_m: attach[i], length_m: length })
+        .map(|i| AttachedCable {
+            vehicle: i,
+            load: 0,
+            attach_body_m: attach[i],
+            length_m: length,
+        })
         .collect();
     let mut set = RigidSet::new(G, holders.to_vec(), vec![load], cables).expect("valid");
     let yaw = |s: &RigidSet| {
@@ -52,7 +63,10 @@ fn a_bar_on_two_vertical_cables_twists_with_the_bifilar_period() {
     let expected = std::f64::consts::TAU * (iz * length / (m * G * b * b)).sqrt();
     assert!(crossings.len() >= 9, "{crossings:?}");
     // The 2° amplitude's own lengthening is below 1e-4 (the lift of the bar is second order).
-    assert!((period / expected - 1.0).abs() < 5e-4, "{period} s against {expected} s");
+    assert!(
+        (period / expected - 1.0).abs() < 5e-4,
+        "{period} s against {expected} s"
+    );
 }
 
 /// A body of mass `m` and pitch inertia `iy` hung by one cable of length `l` from a pinned
@@ -132,7 +146,11 @@ fn a_taut_undamped_unforced_body_on_one_cable_keeps_its_energy() {
 fn a_tumbling_free_system_keeps_its_angular_momentum_and_falls_with_g_through_its_snaps() {
     // Two unpowered vehicles on slack cables to a box, everything spinning about z and the
     // box also tumbling about x; the vehicles drift out, their cables snap taut and hold.
-    let mut load = RigidLoad::at_rest(0.8, DVec3::new(0.02, 0.03, 0.04), DVec3::new(0.0, 0.0, -20.0));
+    let mut load = RigidLoad::at_rest(
+        0.8,
+        DVec3::new(0.02, 0.03, 0.04),
+        DVec3::new(0.0, 0.0, -20.0),
+    );
     load.angular_velocity_body_rad_s = DVec3::new(0.7, 0.0, 1.5);
     let spin = DVec3::new(0.0, 0.0, 1.5);
     let attach = [DVec3::new(0.3, 0.05, -0.1), DVec3::new(-0.3, 0.0, 0.1)];
@@ -146,11 +164,23 @@ fn a_tumbling_free_system_keeps_its_angular_momentum_and_falls_with_g_through_it
         vehicles.push(v);
     }
     let cables = (0..2)
-        .map(|i| AttachedCable { vehicle: i, load: 0, attach_body_m: attach[i], length_m: 1.0 })
+        .map(|i| AttachedCable {
+            vehicle: i,
+            load: 0,
+            attach_body_m: attach[i],
+            length_m: 1.0,
+        })
         .collect();
     let mut set = RigidSet::new(G, vehicles, vec![load], cables).expect("valid");
     for i in 0..2 {
-        set.set_command(i, ActuatorCommand { thrust_n: 0.0, torque_body_nm: DVec3::ZERO }, Default::default());
+        set.set_command(
+            i,
+            ActuatorCommand {
+                thrust_n: 0.0,
+                torque_body_nm: DVec3::ZERO,
+            },
+            Default::default(),
+        );
     }
     assert!(set.status().iter().all(|s| s.mode == CableMode::Slack));
     let total_mass = 0.8 + 0.6;
@@ -162,9 +192,86 @@ fn a_tumbling_free_system_keeps_its_angular_momentum_and_falls_with_g_through_it
         let t = k as f64 * DT;
         let p = set.momentum_ned();
         let expected = p0 + DVec3::Z * (total_mass * G * t);
-        assert!((p - expected).length() < 1e-9 * expected.length(), "at {t} s: {p} against {expected}");
+        assert!(
+            (p - expected).length() < 1e-9 * expected.length(),
+            "at {t} s: {p} against {expected}"
+        );
         let l = set.angular_momentum_about_centre_ned();
-        assert!((l - l0).length() < 1e-9 * l0.length(), "at {t} s: {l} against {l0}");
+        assert!(
+            (l - l0).length() < 1e-9 * l0.length(),
+            "at {t} s: {l} against {l0}"
+        );
     }
     assert!(snaps >= 2, "both cables snap taut: {snaps}");
+}
+
+#[test]
+fn a_bar_swinging_under_free_holders_with_constant_thrust_keeps_its_energy() {
+    // Holders free to translate under a constant thrust (attitude locked level): the thrust
+    // is a constant force with the potential T z, so KE + m g (−z) + Σ T_i z_i is conserved
+    // while every cable stays taut. The bar starts turning and moving.
+    let mut load = RigidLoad::at_rest(
+        1.0,
+        DVec3::new(1e-3, 1.0 / 12.0, 1.0 / 12.0),
+        DVec3::new(0.0, 0.0, -5.0),
+    );
+    let attach = [DVec3::new(-0.5, 0.0, 0.0), DVec3::new(0.5, 0.0, 0.0)];
+    let thrusts = [0.3 * G + 0.5 * G, 0.3 * G + 0.5 * G];
+    let vehicles = (0..2)
+        .map(|i| {
+            let mut v = vehicle(
+                0.3,
+                load.point_ned(attach[i]) - DVec3::Z,
+                Motion::AttitudeLocked,
+            );
+            v.state.thrust_n = thrusts[i];
+            v
+        })
+        .collect();
+    load.velocity_ned = DVec3::new(0.2, -0.1, 0.0);
+    // Turning about the vertical (a pitch rate would move an end towards its holder at once).
+    load.angular_velocity_body_rad_s = DVec3::new(0.0, 0.0, 0.2);
+    let cables = (0..2)
+        .map(|i| AttachedCable {
+            vehicle: i,
+            load: 0,
+            attach_body_m: attach[i],
+            length_m: 1.0,
+        })
+        .collect();
+    let mut set = RigidSet::new(G, vehicles, vec![load], cables).expect("valid");
+    for (i, thrust_n) in thrusts.into_iter().enumerate() {
+        set.set_command(
+            i,
+            ActuatorCommand {
+                thrust_n,
+                torque_body_nm: DVec3::ZERO,
+            },
+            Default::default(),
+        );
+    }
+    let energy = |s: &RigidSet| {
+        let thrust: f64 = s
+            .vehicles()
+            .iter()
+            .zip(thrusts)
+            .map(|(v, t)| t * v.state.position_ned.z)
+            .sum();
+        s.kinetic_energy_j() + s.potential_energy_j() + thrust
+    };
+    let e0 = energy(&set);
+    let mut worst: f64 = 0.0;
+    for _ in 0..2000 {
+        set.step(DT);
+        assert!(set.events().is_empty(), "{:?}", set.events());
+        assert!(
+            set.status()
+                .iter()
+                .all(|s| s.mode == CableMode::Taut && s.tension_n > 0.5),
+            "{:?}",
+            set.status()
+        );
+        worst = worst.max((energy(&set) - e0).abs());
+    }
+    assert!(worst < 1e-8, "energy drift {worst} J");
 }

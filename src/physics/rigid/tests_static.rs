@@ -111,7 +111,10 @@ fn bar(d1: f64, d2: f64) -> (RigidLoad, Vec<DVec3>) {
         DVec3::new(1e-3, 0.09, 0.09),
         DVec3::new(1.0, 2.0, -5.0),
     );
-    (load, vec![DVec3::new(-d1, 0.0, 0.0), DVec3::new(d2, 0.0, 0.0)])
+    (
+        load,
+        vec![DVec3::new(-d1, 0.0, 0.0), DVec3::new(d2, 0.0, 0.0)],
+    )
 }
 
 #[test]
@@ -122,7 +125,10 @@ fn a_bar_held_off_centre_by_anchored_holders_takes_the_lever_rule_shares_for_10_
     let shares = [G * d2 / (d1 + d2), G * d1 / (d1 + d2)];
     let check = |set: &RigidSet| {
         for (s, share) in set.status().iter().zip(shares) {
-            assert!((s.tension_n - share).abs() <= 1e-9 * share, "{s:?} against {share}");
+            assert!(
+                (s.tension_n - share).abs() <= 1e-9 * share,
+                "{s:?} against {share}"
+            );
         }
     };
     check(&set);
@@ -146,14 +152,21 @@ fn a_bar_held_off_centre_by_hovering_holders_stays_in_equilibrium_for_10_s() {
         };
         set.set_command(i, command, Default::default());
     }
-    let holders: Vec<DVec3> = set.vehicles().iter().map(|v| v.state.position_ned).collect();
+    let holders: Vec<DVec3> = set
+        .vehicles()
+        .iter()
+        .map(|v| v.state.position_ned)
+        .collect();
     let (moved, turned) = hold(&mut set, 10.0);
     assert!(moved < 1e-9 && turned < 1e-9, "{moved} m, {turned} rad");
     for (v, p) in set.vehicles().iter().zip(&holders) {
         assert!(v.state.position_ned.distance(*p) < 1e-9);
     }
     for (s, share) in set.status().iter().zip(shares) {
-        assert!((s.tension_n - share).abs() <= 1e-9 * share, "{s:?} against {share}");
+        assert!(
+            (s.tension_n - share).abs() <= 1e-9 * share,
+            "{s:?} against {share}"
+        );
     }
 }
 
@@ -191,7 +204,10 @@ fn bad_rigid_sets_are_refused_naming_the_field() {
     let e = RigidSet::new(G, vehicles.clone(), vec![skew], vec![cable(3.0)]).expect_err("q");
     assert!(e.to_string().contains("loads[0].world_from_body"), "{e}");
     let e = RigidSet::new(G, vehicles.clone(), vec![load], vec![cable(1.0)]).expect_err("far");
-    assert!(e.to_string().contains("cables[0]") && e.to_string().contains("beyond"), "{e}");
+    assert!(
+        e.to_string().contains("cables[0]") && e.to_string().contains("beyond"),
+        "{e}"
+    );
     let mut stray = cable(3.0);
     stray.load = 1;
     let e = RigidSet::new(G, vehicles, vec![load], vec![stray]).expect_err("load");
