@@ -235,8 +235,7 @@ fn hover_with(case: &Case, team: &RigidTeam) -> Flight {
         DVec3::new(0.1, -0.1, 0.1),
         DVec3::new(0.0, 0.05, 0.1),
     );
-    let flight = fly(team, &mut set, |_| ReferenceSample::hold(at), 15.0, 10.0);
-    flight
+    fly(team, &mut set, |_| ReferenceSample::hold(at), 15.0, 10.0)
 }
 
 /// A 4 m leg (up 1 m, 1 m sideways) in 8 s from hover, flown for 12 s.
@@ -249,8 +248,7 @@ fn leg_with(case: &Case, team: &RigidTeam) -> Flight {
     let goal = at + DVec3::new(4.0, 1.0, -1.0);
     let path = Trajectory::septic(&[at, goal], &[8.0], 0.0).expect("a leg");
     let mut set = lifted(case, team, at, DVec3::ZERO, DVec3::ZERO);
-    let flight = fly(team, &mut set, |t| path.at(t), 12.0, 0.0);
-    flight
+    fly(team, &mut set, |t| path.at(t), 12.0, 0.0)
 }
 
 fn assert_clean(flight: &Flight) {

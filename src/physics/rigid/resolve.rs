@@ -1,6 +1,9 @@
 //! Resolving the rigid-load set's cables at a switch: snap impulses, which cables pull, and the
 //! projection back onto the lengths, each a small system in the coupling matrix `A`.
 
+// Small dense systems: the indices are the algebra's.
+#![allow(clippy::needless_range_loop)]
+
 use super::set::{RigidSet, Scratch, State};
 use super::step::Geometry;
 use crate::physics::set::{AT_LENGTH_M, SPEED_TOLERANCE_M_S};

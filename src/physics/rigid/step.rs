@@ -1,6 +1,9 @@
 //! Stepping the rigid-load set: the coupled derivative (tensions with the loads' angular
 //! motion), RK4 over the whole set, and the location of each cable switch inside the step.
 
+// Small dense systems: the indices are the algebra's.
+#![allow(clippy::needless_range_loop)]
+
 use glam::DQuat;
 
 use super::set::{RigidSet, Scratch, State};
