@@ -9,9 +9,13 @@
 //!
 //! Handover `h` is made at `HandoverSetup::points_ned[h]`; in a chain, handover `h` is between
 //! the chain's `h`-th and `(h + 1)`-th carriers. A UAV's legs come from its task
-//! ([`Roles::legs`]): a carrier's three, a transit's one.
+//! ([`Roles::legs`]): a carrier's three, a transit's one, a team member's three
+//! ([`Roles::with_team`]: a team carries the payload from the pickup to the drop; `team.rs`).
 
 use std::fmt;
+
+mod team;
+pub use team::{MAX_TEAM, MIN_TEAM, TeamAllocation, TeamSeat, TeamTask};
 
 use glam::DVec3;
 use serde::Serialize;
@@ -149,14 +153,17 @@ pub enum Task {
     Carry(Carrier),
     /// It flies a transit.
     Transit(Transit),
+    /// It carries the payload with its team, in its seat.
+    TeamCarry(TeamSeat),
 }
 
 impl Task {
-    /// Its name in the summary and the logs: `carry` or `transit`.
+    /// Its name in the summary and the logs: `carry`, `transit` or `team-carry`.
     pub fn name(&self) -> &'static str {
         match self {
             Task::Carry(_) => "carry",
             Task::Transit(_) => "transit",
+            Task::TeamCarry(_) => "team-carry",
         }
     }
 }
@@ -180,8 +187,11 @@ pub struct Roles {
     chain: Vec<usize>,
     /// By UAV index.
     tasks: Vec<Task>,
-    /// The carriers in the carrying order, then the transit UAVs by index: [`Roles::rank`].
+    /// The carriers in the carrying order (or the team's members in seat order), then the
+    /// transit UAVs by index: [`Roles::rank`].
     ranked: Vec<usize>,
+    /// The teams that carry the payload (at most one today, and then no relay).
+    teams: Vec<TeamTask>,
 }
 
 /// The legs of a carrier, in flying order.
@@ -257,7 +267,51 @@ impl Roles {
             chain,
             tasks,
             ranked,
+            teams: Vec::new(),
         })
+    }
+
+    /// `n_uavs` UAVs: `team` carries the payload from its start to the drop (no relay, no
+    /// handover), each of `transits` (by UAV index) flies its transit. Every UAV has exactly
+    /// one task; a team has [`MIN_TEAM`] to [`MAX_TEAM`] members, each with its cable.
+    pub fn with_team(
+        n_uavs: usize,
+        team: TeamTask,
+        transits: Vec<(usize, Transit)>,
+    ) -> Result<Roles, RolesError> {
+        let n = team.members.len();
+        if !(MIN_TEAM..=MAX_TEAM).contains(&n) {
+            return Err(RolesError(format!(
+                "a team has {MIN_TEAM} to {MAX_TEAM} members, got {n}"
+            )));
+        }
+        if team.cable_lengths_m.len() != n {
+            return Err(RolesError(format!(
+                "a team of {n} needs {n} cable lengths, got {}",
+                team.cable_lengths_m.len()
+            )));
+        }
+        // The members as a chain for the checks (each UAV once, every UAV a task).
+        let mut roles = Roles::with_transits(n_uavs, team.members.clone(), transits)?;
+        roles.chain.clear();
+        for (seat, &u) in team.members.iter().enumerate() {
+            roles.tasks[u] = Task::TeamCarry(TeamSeat { team: 0, seat });
+        }
+        roles.teams.push(team);
+        Ok(roles)
+    }
+
+    /// The teams that carry the payload (empty: a relay, or no payload).
+    pub fn teams(&self) -> &[TeamTask] {
+        &self.teams
+    }
+
+    /// UAV `uav`'s seat in a team (`None`: it is no team member).
+    pub fn team_seat(&self, uav: usize) -> Option<TeamSeat> {
+        match self.tasks[uav] {
+            Task::TeamCarry(s) => Some(s),
+            Task::Carry(_) | Task::Transit(_) => None,
+        }
     }
 
     /// Number of UAVs.
@@ -270,9 +324,9 @@ impl Roles {
         self.chain.len().saturating_sub(1)
     }
 
-    /// Whether the mission carries a payload (some UAV carries).
+    /// Whether the mission carries a payload (some UAV or team carries).
     pub fn carries_payload(&self) -> bool {
-        !self.chain.is_empty()
+        !self.chain.is_empty() || !self.teams.is_empty()
     }
 
     /// The UAVs in the order they carry the payload.
@@ -317,15 +371,24 @@ impl Roles {
     /// UAV `uav`'s legs, in flying order (a leg's [`Leg::index`] is its place here).
     pub fn legs(&self, uav: usize) -> &'static [Leg] {
         match self.tasks[uav] {
-            Task::Carry(_) => &CARRY_LEGS,
+            Task::Carry(_) | Task::TeamCarry(_) => &CARRY_LEGS,
             Task::Transit(_) => &TRANSIT_LEGS,
         }
     }
 
     /// The names of where leg `leg` of UAV `uav` starts and ends, for logs, plans and
     /// recordings: `home` → `pickup`, `pickup` → `handover1`, `handover1` → `home`; a
-    /// transit `home` → `goal`.
+    /// transit `home` → `goal`; a team member `home` → `team slot`, `pickup` → `drop`,
+    /// `drop` → `home`.
     pub fn leg_ends(&self, uav: usize, leg: Leg) -> (String, String) {
+        if self.team_seat(uav).is_some() {
+            let (from, to) = match leg {
+                Leg::ToPickup | Leg::Transit => ("home", "team slot"),
+                Leg::Transport => ("pickup", "drop"),
+                Leg::Return => ("drop", "home"),
+            };
+            return (from.into(), to.into());
+        }
         let Some(c) = self.carrier(uav) else {
             return ("home".into(), "goal".into());
         };
@@ -337,11 +400,11 @@ impl Roles {
         }
     }
 
-    /// UAV `uav`'s part in the relay (`None`: it flies a transit).
+    /// UAV `uav`'s part in the relay (`None`: it flies a transit or carries in a team).
     pub fn carrier(&self, uav: usize) -> Option<Carrier> {
         match self.tasks[uav] {
             Task::Carry(c) => Some(c),
-            Task::Transit(_) => None,
+            Task::Transit(_) | Task::TeamCarry(_) => None,
         }
     }
 
@@ -349,7 +412,7 @@ impl Roles {
     pub fn transit(&self, uav: usize) -> Option<&Transit> {
         match &self.tasks[uav] {
             Task::Transit(t) => Some(t),
-            Task::Carry(_) => None,
+            Task::Carry(_) | Task::TeamCarry(_) => None,
         }
     }
 

@@ -332,6 +332,13 @@ impl MissionSetup {
         let bad = |field: &'static str, problem: String| {
             Err(MissionError::InvalidConfig { field, problem })
         };
+        if !self.roles.teams().is_empty() {
+            // Issue 31's first step: the file and the roles; the flight is the next.
+            return bad(
+                "task",
+                "a team carry is read and checked (its members, cables, formation), but the mission does not fly one yet".into(),
+            );
+        }
         let carriers = self.roles.carrying_order().len();
         if self.uavs.is_empty() || (self.roles.carries_payload() && carriers < 2) {
             let what = if carriers == self.uavs.len() {

@@ -36,6 +36,7 @@ mod raw;
 mod sections;
 mod sim;
 mod tasks;
+mod team;
 mod uavs;
 mod validate;
 mod world;

@@ -21,6 +21,7 @@ use super::comms::RawComms;
 use super::handover::RawHandover;
 use super::payload::RawPayload;
 use super::sim::RawSim;
+use super::team::RawTask;
 use super::uavs::RawUav;
 
 use crate::control::ControllerConfig;
@@ -45,6 +46,7 @@ pub(crate) struct RawScenario {
     pub estimator: EstimatorConfig,
     pub payload: RawPayload,
     pub uav: Option<Vec<RawUav>>,
+    pub task: Vec<RawTask>,
     pub handover: RawHandover,
     pub comms: RawComms,
     pub faults: Vec<RawFault>,

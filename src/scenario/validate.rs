@@ -21,6 +21,19 @@ pub(super) fn validate(
     doc: &toml::Table,
     default_name: &str,
 ) -> Result<MissionSetup> {
+    let setup = assemble(raw, doc, default_name)?;
+    mission_checks(&setup, &sample_time_key(doc, 0))?;
+    Ok(setup)
+}
+
+/// Every room's checks and the assembled setup, without the mission's own checks (which
+/// [`validate`] adds; the team-carry tests read a team's roles before the mission refuses to
+/// fly it).
+pub(super) fn assemble(
+    raw: RawScenario,
+    doc: &toml::Table,
+    default_name: &str,
+) -> Result<MissionSetup> {
     super::lengths::array_lengths(doc)?;
     super::sim::sim(&raw.sim)?;
     let (physics_rate_hz, control_rate_hz) = (raw.sim.physics_rate_hz, raw.sim.control_rate_hz);
@@ -38,7 +51,21 @@ pub(super) fn validate(
     let links = super::comms::links(&raw.comms, &names)?;
     let raw_uavs = super::uavs::uavs_or_default(raw.uav.as_deref());
     let transits = super::tasks::transits(&raw_uavs, &world, clearance_m)?;
-    let roles = super::handover::roles(&raw.handover, &names, &transits)?;
+    let team = super::team::TeamContext {
+        names: &names,
+        transits: &transits,
+        payload: &raw.payload,
+        pickup_ned: payload.pickup_ned,
+        drop_ned: payload.drop_ned,
+        handover: &raw.handover,
+        world: &world,
+        clearance_m,
+        uav_radius_m: raw.sim.uav_radius_m,
+    };
+    let roles = match super::team::team_roles(&raw.task, &team)? {
+        Some(roles) => roles,
+        None => super::handover::roles(&raw.handover, &names, &transits)?,
+    };
     let handover = super::handover::handover(
         &raw.handover,
         roles.carrying_order().len(),
@@ -62,13 +89,16 @@ pub(super) fn validate(
         &world,
         clearance_m,
     )?;
-    super::payload::cable_reach(
+    // A team's hooks are its members' slots (checked with the team), not the pickup point.
+    if roles.teams().is_empty() {
+        super::payload::cable_reach(
         &raw.payload,
         &payload,
         &handover,
         &world,
-        raw.sim.uav_radius_m,
-    )?;
+            raw.sim.uav_radius_m,
+        )?;
+    }
     let faults = super::faults::validate(&raw.faults, &names)?;
     if let Some(name) = &raw.name {
         printable_name("name", name)?;
@@ -107,7 +137,6 @@ pub(super) fn validate(
         links,
         faults,
     };
-    mission_checks(&setup, &sample_time_key(doc, 0))?;
     Ok(setup)
 }
 

@@ -1,0 +1,400 @@
+//! `[[task]]`: a team carry (issue 31). `kind = "team-carry"`, `uavs = [...]` (2 to 6
+//! `[[uav]]` names, each carrying with the team), `cable_length_m` (one for every member, or
+//! one per member in `uavs` order; default `payload.cable_length_m`), `cone_deg` (the
+//! cables' lean from the vertical at hover, default 30°), `allocation` (`"min-norm"`, the
+//! default, or `"cone"`) and `min_separation_m` (the least member–member distance, default
+//! 0.6 m). The team carries the `[payload]` from its pickup to its drop on cables
+//! (`payload.attach = "cable"`), with no handover: a file with a team and `handover.order`,
+//! `handover.points` or `handover.mode` is refused, and every UAV outside the team flies a
+//! transit.
+
+use serde::Deserialize;
+
+use super::ScenarioError;
+use super::checks::{Result, check_free, field, open_lo};
+use super::handover::RawHandover;
+use super::payload::{CABLE_HOOK_SLACK_M, MAX_CABLE_LENGTH_M, RawAttach, RawPayload};
+use crate::mission::roles::{MAX_TEAM, MIN_TEAM, TeamAllocation, TeamTask};
+use crate::mission::{HandoverMode, Roles, Transit};
+use crate::world::World;
+
+/// `task[i].kind`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub(crate) enum RawTaskKind {
+    /// A team of UAVs carries the payload on cables.
+    TeamCarry,
+}
+
+/// `task[i].allocation`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub(crate) enum RawAllocation {
+    #[default]
+    MinNorm,
+    Cone,
+}
+
+/// `[[task]]`.
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub(crate) struct RawTask {
+    pub kind: RawTaskKind,
+    pub uavs: Vec<String>,
+    /// A number (every member's) or an array (one per member); checked here, not by serde,
+    /// so that the message names the key and says which shapes it takes.
+    pub cable_length_m: Option<toml::Value>,
+    #[serde(default = "default_cone_deg")]
+    pub cone_deg: f64,
+    #[serde(default)]
+    pub allocation: RawAllocation,
+    #[serde(default = "default_min_separation_m")]
+    pub min_separation_m: f64,
+}
+
+fn default_cone_deg() -> f64 {
+    30.0
+}
+
+fn default_min_separation_m() -> f64 {
+    0.6
+}
+
+/// Largest cone angle [°]: each cable then pulls twice its vertical share.
+const MAX_CONE_DEG: f64 = 60.0;
+
+/// What the team checks need besides the `[[task]]` tables.
+pub(super) struct TeamContext<'a> {
+    pub names: &'a [String],
+    pub transits: &'a [Option<Transit>],
+    pub payload: &'a RawPayload,
+    pub pickup_ned: glam::DVec3,
+    pub drop_ned: glam::DVec3,
+    pub handover: &'a RawHandover,
+    pub world: &'a World,
+    pub clearance_m: f64,
+    pub uav_radius_m: f64,
+}
+
+/// The roles of a file with a `[[task]]` table (`None`: no table, the relay's roles from
+/// `[handover]`).
+pub(super) fn team_roles(tasks: &[RawTask], cx: &TeamContext<'_>) -> Result<Option<Roles>> {
+    let Some(task) = tasks.first() else {
+        return Ok(None);
+    };
+    if tasks.len() > 1 {
+        return field(
+            "task[1]",
+            "one payload, one team: a second [[task]] is not possible yet",
+        );
+    }
+    let team = team(task, cx)?;
+    let members = team.members.clone();
+    let flying: Vec<(usize, Transit)> = cx
+        .transits
+        .iter()
+        .enumerate()
+        .filter_map(|(u, t)| t.map(|t| (u, t)))
+        .collect();
+    if let Some(u) = (0..cx.names.len()).find(|u| cx.transits[*u].is_none() && !members.contains(u))
+    {
+        return field(
+            format!("uav[{u}].task"),
+            format!(
+                "{:?} would carry in a relay, but the payload is the team's (task[0]): add it to task[0].uavs or set task = \"transit\"",
+                cx.names[u]
+            ),
+        );
+    }
+    Roles::with_team(cx.names.len(), team, flying)
+        .map(Some)
+        .or_else(|e| field("task[0].uavs", e.to_string()))
+}
+
+/// The checked team of `task` (the first `[[task]]`).
+fn team(task: &RawTask, cx: &TeamContext<'_>) -> Result<TeamTask> {
+    let RawTaskKind::TeamCarry = task.kind;
+    let key = |k: &str| format!("task[0].{k}");
+    let n = task.uavs.len();
+    if !(MIN_TEAM..=MAX_TEAM).contains(&n) {
+        return field(
+            key("uavs"),
+            format!("a team has {MIN_TEAM} to {MAX_TEAM} members, got {n}"),
+        );
+    }
+    let mut members = Vec::with_capacity(n);
+    for (i, name) in task.uavs.iter().enumerate() {
+        let path = format!("task[0].uavs[{i}]");
+        let Some(u) = cx.names.iter().position(|x| x == name) else {
+            return field(
+                path,
+                format!(
+                    "no UAV is named {name:?} (the UAVs: {})",
+                    cx.names.join(", ")
+                ),
+            );
+        };
+        if cx.transits[u].is_some() {
+            return field(
+                path,
+                format!("{name:?} flies a transit (task = \"transit\"): it cannot carry"),
+            );
+        }
+        if members.contains(&u) {
+            return field(
+                path,
+                format!("{name:?} is named twice: each member has one seat"),
+            );
+        }
+        members.push(u);
+    }
+    no_handover(cx.handover)?;
+    if cx.payload.attach != RawAttach::Cable {
+        return field(
+            "payload.attach",
+            "a team carries the payload on cables: set attach = \"cable\"",
+        );
+    }
+    let cable_lengths_m = cable_lengths(task.cable_length_m.as_ref(), n, cx.payload)?;
+    open_lo(
+        &key("cone_deg"),
+        task.cone_deg,
+        0.0,
+        MAX_CONE_DEG,
+        "°",
+        "the cables must lean out for the members to stand apart, and at 60° each already pulls twice its share",
+    )?;
+    let least_m = 2.0 * cx.uav_radius_m;
+    if !(task.min_separation_m.is_finite() && task.min_separation_m >= least_m) {
+        return field(
+            key("min_separation_m"),
+            format!(
+                "must be at least two UAV spheres (2 × sim.uav_radius_m = {least_m} m), got {}",
+                task.min_separation_m
+            ),
+        );
+    }
+    let allocation = match task.allocation {
+        RawAllocation::MinNorm => TeamAllocation::MinNorm,
+        RawAllocation::Cone => TeamAllocation::Cone,
+    };
+    let team = TeamTask {
+        members,
+        cable_lengths_m,
+        cone_rad: task.cone_deg.to_radians(),
+        allocation,
+        min_separation_m: task.min_separation_m,
+    };
+    let spacing_m = team.formation_spacing_m();
+    if spacing_m < team.min_separation_m {
+        return field(
+            key("cone_deg"),
+            format!(
+                "the hover formation puts two members {spacing_m:.3} m apart, under task[0].min_separation_m = {} m: lean the cables out further or lengthen them",
+                team.min_separation_m
+            ),
+        );
+    }
+    slots_free(&team, cx)?;
+    Ok(team)
+}
+
+/// A team hands nothing on: the relay's `[handover]` keys are refused.
+fn no_handover(h: &RawHandover) -> Result<()> {
+    let why = "a team carries the payload from the pickup to the drop, with no handover (a handover by a team is not built yet): remove it";
+    if h.order.is_some() {
+        return field("handover.order", why);
+    }
+    if h.points.is_some() {
+        return field("handover.points", why);
+    }
+    if h.mode != HandoverMode::default() {
+        return field("handover.mode", why);
+    }
+    Ok(())
+}
+
+/// `cable_length_m`: a number for every member, an array of one per member, or the payload's.
+fn cable_lengths(v: Option<&toml::Value>, n: usize, payload: &RawPayload) -> Result<Vec<f64>> {
+    let key = "task[0].cable_length_m";
+    let number = |path: &str, v: &toml::Value| -> Result<f64> {
+        let x = match v {
+            toml::Value::Float(x) => *x,
+            toml::Value::Integer(i) => *i as f64,
+            _ => return field(path, format!("must be a length in m, got {v}")),
+        };
+        open_lo(
+            path,
+            x,
+            0.0,
+            MAX_CABLE_LENGTH_M,
+            " m",
+            "a sling, not a tether",
+        )?;
+        Ok(x)
+    };
+    match v {
+        None => Ok(vec![payload.cable_length_m; n]),
+        Some(toml::Value::Array(a)) => {
+            if a.len() != n {
+                return field(
+                    key,
+                    format!(
+                        "one length per member: task[0].uavs has {n}, got {}",
+                        a.len()
+                    ),
+                );
+            }
+            a.iter()
+                .enumerate()
+                .map(|(i, x)| number(&format!("{key}[{i}]"), x))
+                .collect()
+        }
+        Some(x) => Ok(vec![number(key, x)?; n]),
+    }
+}
+
+/// Every member's slot above the resting load, at the pickup and at the drop, is free for a
+/// UAV centre: where it hooks (its cable just slack) and where it puts the load down.
+fn slots_free(team: &TeamTask, cx: &TeamContext<'_>) -> Result<()> {
+    for (place, key, point_ned) in [
+        ("pickup", "payload.pickup", cx.pickup_ned),
+        ("drop", "payload.drop", cx.drop_ned),
+    ] {
+        let Some(top_z) = cx.world.support_height_below(point_ned) else {
+            return field(key, "no surface below it for the team's load to rest on");
+        };
+        let rest_ned = glam::DVec3::new(point_ned.x, point_ned.y, top_z - cx.payload.radius_m);
+        for seat in 0..team.len() {
+            let l = team.cable_lengths_m[seat];
+            let slack = (l - CABLE_HOOK_SLACK_M) / l;
+            let slot_ned = rest_ned + slack * team.slot_offset_ned(seat);
+            check_free(
+                cx.world,
+                &format!("task[0].uavs[{seat}]"),
+                slot_ned,
+                cx.clearance_m,
+            )
+            .map_err(|e| match e {
+                ScenarioError::Field { path, problem, .. } => {
+                    ScenarioError::field(path, format!("its slot above the {place}: {problem}"))
+                }
+                other => other,
+            })?;
+        }
+    }
+    Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use crate::mission::roles::{TeamAllocation, TeamSeat};
+    use crate::mission::{Leg, Roles};
+
+    /// Three UAVs and a 1 kg load on cables, the team's `task` lines after `[[task]]`.
+    fn file(task: &str) -> String {
+        format!(
+            "[payload]\nmass_kg = 1.0\nattach = \"cable\"\n\n\
+             [[uav]]\nhome = [0.0, 0.0, 0.5]\n[[uav]]\nhome = [2.0, 0.0, 0.5]\n\
+             [[uav]]\nhome = [4.0, 0.0, 0.5]\n\n[[task]]\n{task}"
+        )
+    }
+
+    const TEAM: &str = "kind = \"team-carry\"\nuavs = [\"uav3\", \"uav1\", \"uav2\"]\n";
+
+    /// The roles of `text`, before the mission's own checks (which refuse to fly a team yet).
+    fn roles_of(text: &str) -> Result<Roles, String> {
+        let raw: super::super::raw::RawScenario = toml::from_str(text).map_err(|e| e.to_string())?;
+        let doc: toml::Table = toml::from_str(text).map_err(|e| e.to_string())?;
+        super::super::validate::assemble(raw, &doc, "t")
+            .map(|s| s.roles)
+            .map_err(|e| super::super::locate::place(e, text, "t", &[]).to_string())
+    }
+
+    #[test]
+    fn a_team_carry_gives_each_member_its_seat_the_cables_and_the_formation() {
+        let r = roles_of(&file(&format!(
+            "{TEAM}cable_length_m = [1.0, 1.2, 0.9]\ncone_deg = 35.0\nallocation = \"cone\"\nmin_separation_m = 0.7\n"
+        )))
+        .unwrap();
+        let team = &r.teams()[0];
+        assert_eq!(team.members, vec![2, 0, 1]);
+        assert_eq!(team.cable_lengths_m, vec![1.0, 1.2, 0.9]);
+        assert!((team.cone_rad - 35f64.to_radians()).abs() < 1e-15);
+        assert_eq!(team.allocation, TeamAllocation::Cone);
+        assert_eq!(team.min_separation_m, 0.7);
+        assert_eq!(r.team_seat(0), Some(TeamSeat { team: 0, seat: 1 }));
+        assert_eq!(r.legs(2), &Leg::CARRY);
+        assert_eq!(r.handover_count(), 0);
+        // The defaults: the payload's cable for all, 30°, min-norm, 0.6 m.
+        let r = roles_of(&file(TEAM)).unwrap();
+        let team = &r.teams()[0];
+        assert_eq!(team.cable_lengths_m, vec![1.0; 3]);
+        assert!((team.cone_rad - 30f64.to_radians()).abs() < 1e-15);
+        assert_eq!(team.allocation, TeamAllocation::MinNorm);
+        assert_eq!(team.min_separation_m, 0.6);
+        let one = roles_of(&file(&format!("{TEAM}cable_length_m = 1.5\n"))).unwrap();
+        assert_eq!(one.teams()[0].cable_lengths_m, vec![1.5; 3]);
+    }
+
+    #[test]
+    fn a_loaded_team_carry_is_refused_by_the_mission_which_does_not_fly_it_yet() {
+        let e = crate::scenario::from_toml_str(&file(TEAM), "t").unwrap_err().to_string();
+        assert!(e.contains("task: a team carry is read and checked"), "{e}");
+    }
+
+    fn error(task: &str) -> String {
+        roles_of(&file(task)).unwrap_err()
+    }
+
+    #[test]
+    fn a_bad_team_names_its_key_and_place() {
+        let e = error("kind = \"team-carry\"\nuavs = [\"uav1\"]\n");
+        assert!(e.contains("t:14:8: task[0].uavs: a team has 2 to 6 members, got 1"), "{e}");
+        let e = error("kind = \"team-carry\"\nuavs = [\"uav1\", \"uav9\", \"uav3\"]\n");
+        assert!(e.contains("task[0].uavs[1]: no UAV is named \"uav9\""), "{e}");
+        let e = error("kind = \"team-carry\"\nuavs = [\"uav1\", \"uav2\", \"uav1\"]\n");
+        assert!(e.contains("task[0].uavs[2]: \"uav1\" is named twice"), "{e}");
+        let e = error("kind = \"team-carry\"\nuavs = [\"uav1\", \"uav2\"]\n");
+        assert!(e.contains("uav[2].task: \"uav3\" would carry in a relay"), "{e}");
+        let e = error(&format!("{TEAM}cable_length_m = [1.0, 1.0]\n"));
+        assert!(e.contains("task[0].cable_length_m: one length per member"), "{e}");
+        let e = error(&format!("{TEAM}cable_length_m = [1.0, -1.0, 1.0]\n"));
+        assert!(e.contains("task[0].cable_length_m[1]: must be > 0"), "{e}");
+        let e = error(&format!("{TEAM}cable_length_m = \"long\"\n"));
+        assert!(e.contains("task[0].cable_length_m: must be a length in m"), "{e}");
+        let e = error(&format!("{TEAM}cone_deg = 0.0\n"));
+        assert!(e.contains("task[0].cone_deg: must be > 0"), "{e}");
+        let e = error(&format!("{TEAM}cone_deg = 15.0\n"));
+        assert!(e.contains("task[0].cone_deg: the hover formation puts two members 0.448 m apart"), "{e}");
+        let e = error(&format!("{TEAM}min_separation_m = 0.3\n"));
+        assert!(e.contains("task[0].min_separation_m: must be at least two UAV spheres"), "{e}");
+        let e = error(&format!("{TEAM}allocation = \"best\"\n"));
+        assert!(e.contains("line 15, column 14") && e.contains("unknown variant `best`"), "{e}");
+        let e = error("kind = \"team-lift\"\nuavs = [\"uav1\", \"uav2\", \"uav3\"]\n");
+        assert!(e.contains("unknown variant `team-lift`"), "{e}");
+        let e = error(&format!("{TEAM}\n[[task]]\n{TEAM}"));
+        assert!(e.contains("task[1]: one payload, one team"), "{e}");
+    }
+
+    #[test]
+    fn a_team_hands_nothing_on_and_hangs_the_load_on_cables() {
+        let with = |extra: &str| roles_of(&format!("{extra}\n{}", file(TEAM))).unwrap_err();
+        let e = with("[handover]\norder = [\"uav1\", \"uav2\", \"uav3\"]\n");
+        assert!(e.contains("handover.order: a team carries the payload from the pickup to the drop, with no handover"), "{e}");
+        let e = with("[handover]\npoints = [[10.0, 15.0, 16.5]]\n");
+        assert!(e.contains("handover.points: a team carries"), "{e}");
+        let e = with("[handover]\nmode = \"mid-air\"\n");
+        assert!(e.contains("handover.mode: a team carries"), "{e}");
+        let rigid = file(TEAM).replace("attach = \"cable\"\n", "");
+        let e = roles_of(&rigid).unwrap_err();
+        assert!(e.contains("payload.attach: a team carries the payload on cables"), "{e}");
+    }
+
+    #[test]
+    fn a_member_slot_outside_the_free_space_is_refused_with_the_member_and_the_place() {
+        // 8 m cables leaning 60° out put uav1's slot 6.9 m east of the pickup, out of bounds.
+        let e = error(&format!("{TEAM}cable_length_m = 8.0\ncone_deg = 60.0\n"));
+        assert!(e.contains("task[0].uavs[") && e.contains("its slot above the pickup"), "{e}");
+    }
+}
