@@ -41,8 +41,11 @@ mod custody;
 mod fly;
 mod jerk;
 mod sling;
+mod team;
 #[cfg(test)]
 mod tests_custody;
+#[cfg(test)]
+mod tests_team;
 mod world;
 
 pub use coupling::{CableHook, Coupling, RigidGrip};
@@ -52,6 +55,7 @@ pub use custody::{
 };
 pub use jerk::JerkMeter;
 pub use sling::{SlingSample, SlingTrace};
+pub use team::{HookedMember, TeamSling, TeamStep};
 pub use world::{PhysicalWorld, Wake};
 
 /// A landed UAV touches down on its pad (motors off: it is no longer integrated) once its

@@ -69,12 +69,86 @@ pub(super) struct Sling {
     set: BodySet,
     /// The holding vehicle (relay order).
     pub holder: usize,
-    length_m: f64,
+    support: Support,
+}
+
+/// The load's support, judged at each step's end around a body set of one load (load 0) on
+/// any number of cables: a cable's holder ([`Sling`]) or a team's members
+/// ([`super::team::TeamSling`]).
+#[derive(Debug, Clone)]
+pub(super) struct Support {
     radius_m: f64,
     weight_n: f64,
     /// The surface below the load where it was last looked up: `(where, its top's z)`, NED
     /// [m]; looked up again once the load has moved [`SURFACE_CACHE_M`] level from there.
     surface: Option<(DVec3, Option<f64>)>,
+}
+
+impl Support {
+    /// The support of a load of `weight_n` [N] and sphere `radius_m` [m].
+    pub fn new(weight_n: f64, radius_m: f64) -> Support {
+        Support {
+            radius_m,
+            weight_n,
+            surface: None,
+        }
+    }
+
+    /// The load's radius [m].
+    pub fn radius_m(&self) -> f64 {
+        self.radius_m
+    }
+
+    /// After a step of `set` that began with the load at `before` (NED [m]): a resting load
+    /// lifts off once its taut cables' upward pull `Σ t_i q_z,i` reaches its weight; a free
+    /// one whose sphere reaches the surface below it comes to rest there (never stretching a
+    /// cable). Returns `(lifted_off, landed)`.
+    pub fn judge(&mut self, set: &mut BodySet, before: DVec3, world: &World) -> (bool, bool) {
+        let (mut lifted_off, mut landed) = (false, false);
+        if set.load_supported(0) {
+            let load_ned = set.loads()[0].position_ned;
+            let (mut pull_up_n, mut taut) = (0.0, false);
+            for (c, status) in set.cables().iter().zip(set.status()) {
+                let r = load_ned - set.vehicles()[c.vehicle].state.position_ned;
+                // q_z t: the cable's pull on the load, upward (q from vehicle to load, NED).
+                pull_up_n += status.tension_n * r.z / r.length();
+                taut |= status.mode == CableMode::Taut;
+            }
+            if taut && pull_up_n >= self.weight_n {
+                set.set_load_supported(0, false);
+                lifted_off = true;
+            }
+        } else {
+            let load = set.loads()[0];
+            let bottom = before + DVec3::Z * self.radius_m;
+            let stale = self
+                .surface
+                .is_none_or(|(at, _)| (at - bottom).truncate().length() > SURFACE_CACHE_M);
+            if stale {
+                self.surface = Some((bottom, world.support_height_below(bottom - DVec3::Z * 1e-9)));
+            }
+            let top = self.surface.and_then(|(_, top)| top);
+            let touches = top.is_some_and(|top_z| load.position_ned.z + self.radius_m >= top_z);
+            if touches && load.velocity_ned.z >= 0.0 {
+                let top_z = top.unwrap_or(load.position_ned.z + self.radius_m);
+                let rest = DVec3::new(
+                    load.position_ned.x,
+                    load.position_ned.y,
+                    top_z - self.radius_m,
+                );
+                // Landing never stretches a cable: the load stops at its length if need be.
+                let stretches = set.cables().iter().any(|c| {
+                    rest.distance(set.vehicles()[c.vehicle].state.position_ned) > c.length_m
+                });
+                let rest = if stretches { load.position_ned } else { rest };
+                if set.set_load_state(0, rest, DVec3::ZERO).is_ok() {
+                    set.set_load_supported(0, true);
+                    landed = true;
+                }
+            }
+        }
+        (lifted_off, landed)
+    }
 }
 
 /// How far the load moves level before the surface below it is looked up again [m] (a ray
@@ -122,16 +196,13 @@ impl Sling {
         Ok(Sling {
             set,
             holder,
-            length_m,
-            radius_m,
-            weight_n: mass_kg * g,
-            surface: None,
+            support: Support::new(mass_kg * g, radius_m),
         })
     }
 
     /// The load's radius [m].
     pub fn radius_m(&self) -> f64 {
-        self.radius_m
+        self.support.radius_m()
     }
 
     /// Whether the load rests on a surface.
@@ -151,47 +222,7 @@ impl Sling {
         let before = self.set.loads()[0].position_ned;
         self.set.set_command(0, command, disturbance);
         self.set.step(dt_s);
-        let (mut lifted_off, mut landed) = (false, false);
-        let status = self.set.status()[0];
-        if self.set.load_supported(0) {
-            let r = self.set.loads()[0].position_ned - self.set.vehicles()[0].state.position_ned;
-            // q_z t: the cable's pull on the load, upward (q from vehicle to load, NED).
-            let pull_up_n = status.tension_n * r.z / r.length();
-            if status.mode == CableMode::Taut && pull_up_n >= self.weight_n {
-                self.set.set_load_supported(0, false);
-                lifted_off = true;
-            }
-        } else {
-            let load = self.set.loads()[0];
-            let bottom = before + DVec3::Z * self.radius_m;
-            let stale = self
-                .surface
-                .is_none_or(|(at, _)| (at - bottom).truncate().length() > SURFACE_CACHE_M);
-            if stale {
-                self.surface = Some((bottom, world.support_height_below(bottom - DVec3::Z * 1e-9)));
-            }
-            let top = self.surface.and_then(|(_, top)| top);
-            let touches = top.is_some_and(|top_z| load.position_ned.z + self.radius_m >= top_z);
-            if touches && load.velocity_ned.z >= 0.0 {
-                let top_z = top.unwrap_or(load.position_ned.z + self.radius_m);
-                let rest = DVec3::new(
-                    load.position_ned.x,
-                    load.position_ned.y,
-                    top_z - self.radius_m,
-                );
-                // Landing never stretches the cable: the load stops at its length if need be.
-                let v = self.set.vehicles()[0].state.position_ned;
-                let rest = if rest.distance(v) > self.length_m {
-                    load.position_ned
-                } else {
-                    rest
-                };
-                if self.set.set_load_state(0, rest, DVec3::ZERO).is_ok() {
-                    self.set.set_load_supported(0, true);
-                    landed = true;
-                }
-            }
-        }
+        let (lifted_off, landed) = self.support.judge(&mut self.set, before, world);
         let load = self.set.loads()[0];
         let status = self.set.status()[0];
         SlingStep {
