@@ -37,6 +37,8 @@ mod sections;
 mod sim;
 mod tasks;
 mod team;
+#[cfg(test)]
+mod team_tests;
 mod uavs;
 mod validate;
 mod world;

@@ -92,10 +92,10 @@ pub(super) fn assemble(
     // A team's hooks are its members' slots (checked with the team), not the pickup point.
     if roles.teams().is_empty() {
         super::payload::cable_reach(
-        &raw.payload,
-        &payload,
-        &handover,
-        &world,
+            &raw.payload,
+            &payload,
+            &handover,
+            &world,
             raw.sim.uav_radius_m,
         )?;
     }

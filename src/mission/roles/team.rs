@@ -162,7 +162,10 @@ mod tests {
             r.leg_ends(0, Leg::ToPickup),
             ("home".into(), "team slot".into())
         );
-        assert_eq!(r.leg_ends(0, Leg::Transport), ("pickup".into(), "drop".into()));
+        assert_eq!(
+            r.leg_ends(0, Leg::Transport),
+            ("pickup".into(), "drop".into())
+        );
         assert_eq!(r.leg_ends(0, Leg::Return), ("drop".into(), "home".into()));
     }
 

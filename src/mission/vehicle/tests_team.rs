@@ -17,8 +17,8 @@ const LOAD_KG: f64 = 1.0;
 const RADIUS_M: f64 = 0.05;
 
 fn open_ground() -> World {
-    let bounds = Bounds::new(DVec3::new(-50.0, -50.0, -50.0), DVec3::new(50.0, 50.0, 0.0))
-        .expect("bounds");
+    let bounds =
+        Bounds::new(DVec3::new(-50.0, -50.0, -50.0), DVec3::new(50.0, 50.0, 0.0)).expect("bounds");
     World::new(bounds, Vec::new(), Vec::new()).expect("an empty world")
 }
 
@@ -91,20 +91,34 @@ struct Seen {
     last: Option<super::team::TeamStep>,
 }
 
+/// The team in flight: its bodies, its controllers and what they last measured.
+struct Flying<'a> {
+    sling: &'a mut TeamSling,
+    team: &'a Team,
+    controllers: &'a mut [HierarchicalController],
+    states: &'a mut Vec<QuadState>,
+    load: &'a mut (DVec3, DVec3),
+    world: &'a World,
+}
+
 /// Flies the team for `seconds` on the load's `reference(t)`: the load force from the load's
 /// true state (what the members measure, without noise in this test), split by the team,
 /// each member's controller on its reference with its own mass.
+/// Stops at the first landing when `until_landing`.
 fn fly(
-    sling: &mut TeamSling,
-    team: &Team,
-    controllers: &mut [HierarchicalController],
-    states: &mut Vec<QuadState>,
-    load: &mut (DVec3, DVec3),
+    f: &mut Flying<'_>,
     reference: impl Fn(f64) -> ReferenceSample,
     (t0, seconds): (f64, f64),
     until_landing: bool,
-    world: &World,
 ) -> Seen {
+    let Flying {
+        sling,
+        team,
+        controllers,
+        states,
+        load,
+        world,
+    } = f;
     let mut seen = Seen::default();
     let steps = (seconds / DT).round() as usize;
     for k in 0..steps {
@@ -125,7 +139,7 @@ fn fly(
         seen.lift_offs += usize::from(out.lifted_off);
         seen.landings += usize::from(out.landed);
         states.clone_from(&out.states);
-        *load = (out.load_ned, out.load_velocity_ned);
+        **load = (out.load_ned, out.load_velocity_ned);
         let landed = out.landed;
         seen.last = Some(out);
         if landed && until_landing {
@@ -149,7 +163,7 @@ fn controllers(states: &[QuadState]) -> Vec<HierarchicalController> {
 
 #[test]
 fn three_members_lift_a_kilogram_off_the_ground_hold_it_at_m_g_over_three_cos_beta_and_set_it_down()
- {
+{
     let world = open_ground();
     let task = roles_team();
     let team = control_team(&task);
@@ -163,56 +177,71 @@ fn three_members_lift_a_kilogram_off_the_ground_hold_it_at_m_g_over_three_cos_be
     // Lift the load 1.5 m over 5 s, then hold it there.
     let top_ned = rest_ned - DVec3::Z * 1.5;
     let up = Trajectory::septic(&[rest_ned, top_ned], &[5.0], 0.0).expect("a leg");
-    let seen = fly(
-        &mut sling,
-        &team,
-        &mut controllers,
-        &mut states,
-        &mut load,
-        |t| up.at(t),
-        (0.0, 15.0),
-        false,
-        &world,
-    );
+    let mut flying = Flying {
+        sling: &mut sling,
+        team: &team,
+        controllers: &mut controllers,
+        states: &mut states,
+        load: &mut load,
+        world: &world,
+    };
+    let seen = fly(&mut flying, |t| up.at(t), (0.0, 15.0), false);
     assert_eq!(seen.lift_offs, 1, "{seen:?}");
     assert_eq!(seen.landings, 0, "{seen:?}");
     assert!(!sling.supported());
     let last = seen.last.expect("flown");
-    assert!(last.load_ned.distance(top_ned) < 0.01, "{:?}", last.load_ned);
+    assert!(
+        last.load_ned.distance(top_ned) < 0.01,
+        "{:?}",
+        last.load_ned
+    );
     // The closed form the roles give: m_L g / (N cos β) = 3.776 N each, within 1 %.
     let expected = task.hover_tension_n(LOAD_KG * params().gravity_m_s2);
     assert!((expected - 3.7757).abs() < 1e-3, "{expected}");
     for (t, taut) in last.tensions_n.iter().zip(&last.taut) {
         assert!(*taut);
-        assert!((t - expected).abs() < 0.01 * expected, "{t} N against {expected} N");
+        assert!(
+            (t - expected).abs() < 0.01 * expected,
+            "{t} N against {expected} N"
+        );
     }
     // Each member at its slot above the load.
     for (s, st) in last.states.iter().enumerate() {
         let slot = last.load_ned + task.slot_offset_ned(s);
-        assert!(st.position_ned.distance(slot) < 0.02, "seat {s}: {}", st.position_ned);
+        assert!(
+            st.position_ned.distance(slot) < 0.02,
+            "seat {s}: {}",
+            st.position_ned
+        );
     }
     // Set it down: the load's reference 5 cm into the ground, flown until it lands ...
     let down_ned = rest_ned + DVec3::Z * 0.05;
     let down = Trajectory::septic(&[top_ned, down_ned], &[5.0], 15.0).expect("a leg");
-    let seen = fly(
-        &mut sling,
-        &team,
-        &mut controllers,
-        &mut states,
-        &mut load,
-        |t| down.at(t),
-        (15.0, 8.0),
-        true,
-        &world,
-    );
+    let mut flying = Flying {
+        sling: &mut sling,
+        team: &team,
+        controllers: &mut controllers,
+        states: &mut states,
+        load: &mut load,
+        world: &world,
+    };
+    let seen = fly(&mut flying, |t| down.at(t), (15.0, 8.0), true);
     assert_eq!((seen.lift_offs, seen.landings), (0, 1), "{seen:?}");
     let landed = seen.last.expect("flown");
     // ... on the ground below where it was lifted (the team drifts it less than 2 mm) ...
     assert_eq!(landed.load_ned.z, rest_ned.z);
-    assert!(landed.load_ned.distance(rest_ned) < 2e-3, "{:?}", landed.load_ned);
+    assert!(
+        landed.load_ned.distance(rest_ned) < 2e-3,
+        "{:?}",
+        landed.load_ned
+    );
     // ... then each member holds 10 cm below where it stood, carrying nothing: the cables
     // slacken and the load stays down.
-    let holds: Vec<DVec3> = landed.states.iter().map(|s| s.position_ned + DVec3::Z * 0.1).collect();
+    let holds: Vec<DVec3> = landed
+        .states
+        .iter()
+        .map(|s| s.position_ned + DVec3::Z * 0.1)
+        .collect();
     let mut last = landed;
     for _ in 0..3000 {
         let commands: Vec<(ActuatorCommand, Disturbance)> = controllers
@@ -266,6 +295,9 @@ fn one_default_uav_at_full_thrust_cannot_lift_the_kilogram() {
     assert!(sling.supported());
     // The taut cable holds the UAV as an anchor would: its tension is the thrust's excess.
     let excess = p.max_thrust_n - p.mass_kg * p.gravity_m_s2;
-    assert!((top - excess).abs() < 0.05 * excess, "{top} N against {excess} N");
+    assert!(
+        (top - excess).abs() < 0.05 * excess,
+        "{top} N against {excess} N"
+    );
     assert!(excess < LOAD_KG * p.gravity_m_s2);
 }
