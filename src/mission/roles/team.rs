@@ -94,6 +94,41 @@ impl TeamTask {
     pub fn hover_tension_n(&self, weight_n: f64) -> f64 {
         weight_n / (self.members.len() as f64 * self.cone_rad.cos())
     }
+
+    /// The team's footprint in the hover formation as one sphere for planning, members of
+    /// radius `uav_radius_m` and the load of `load_radius_m`: its centre's height above the
+    /// load's centre and its radius, `(c, R)` [m]. The sphere is the least one centred on the
+    /// load's vertical that holds every member's sphere and the load's; it holds the cables
+    /// too (each a segment between two centres it holds, and a ball is convex). With
+    /// `ρ_i = L_i sin β`, `h_i = L_i cos β`: `R(c) = max(max_i √(ρ_i² + (h_i − c)²) + r_u,
+    /// c + r_L)`, least where the two meet (for equal cables `c = (L² − d²)/(2(h + d))`,
+    /// `d = r_L − r_u`), found by bisection (60 halvings of `[0, max h_i]`: to 1e-18 of it).
+    pub fn footprint_m(&self, uav_radius_m: f64, load_radius_m: f64) -> (f64, f64) {
+        let (s, c) = self.cone_rad.sin_cos();
+        let members = |at: f64| {
+            self.cable_lengths_m
+                .iter()
+                .map(|l| (l * s).hypot(l * c - at) + uav_radius_m)
+                .fold(0.0, f64::max)
+        };
+        let load = |at: f64| at + load_radius_m;
+        let (mut lo, mut hi) = (
+            0.0,
+            self.cable_lengths_m.iter().fold(0.0, |m, l| l.max(m)) * c,
+        );
+        if members(lo) <= load(lo) {
+            return (lo, load(lo));
+        }
+        for _ in 0..60 {
+            let mid = 0.5 * (lo + hi);
+            if members(mid) > load(mid) {
+                lo = mid;
+            } else {
+                hi = mid;
+            }
+        }
+        (hi, members(hi).max(load(hi)))
+    }
 }
 
 /// A member's place in its team.
@@ -136,6 +171,41 @@ mod tests {
         assert!((t.formation_spacing_m() - chord).abs() < 1e-12);
         // m_L g / (N cos β).
         assert!((t.hover_tension_n(9.81) - 9.81 / (3.0 * 30f64.to_radians().cos())).abs() < 1e-15);
+    }
+
+    #[test]
+    fn the_footprint_sphere_is_the_closed_form_and_holds_every_member_and_the_load() {
+        let t = three(30.0);
+        let (r_u, r_l) = (0.2, 0.05);
+        let (at, radius) = t.footprint_m(r_u, r_l);
+        // Equal cables: c = (L² − d²)/(2(h + d)), d = r_L − r_u, R = c + r_L.
+        let (d, h) = (r_l - r_u, 30f64.to_radians().cos());
+        let c = (1.0 - d * d) / (2.0 * (h + d));
+        assert!((at - c).abs() < 1e-12, "{at} against {c}");
+        assert!((radius - (c + r_l)).abs() < 1e-12, "{radius}");
+        let centre = -DVec3::Z * at;
+        for s in 0..3 {
+            let reach = centre.distance(t.slot_offset_ned(s)) + r_u;
+            assert!(
+                reach <= radius + 1e-12 && reach >= radius - 1e-12,
+                "seat {s}: {reach}"
+            );
+        }
+        assert!(centre.length() + r_l <= radius + 1e-12);
+        // Unequal cables: the longest sets it; every member still inside, one on the surface.
+        let mut uneven = three(30.0);
+        uneven.cable_lengths_m = vec![1.2, 0.8, 1.0];
+        let (at, radius) = uneven.footprint_m(r_u, r_l);
+        let centre = -DVec3::Z * at;
+        let reaches: Vec<f64> = (0..3)
+            .map(|s| centre.distance(uneven.slot_offset_ned(s)) + r_u)
+            .collect();
+        assert!(
+            reaches.iter().all(|&r| r <= radius + 1e-12),
+            "{reaches:?} in {radius}"
+        );
+        assert!((reaches[0] - radius).abs() < 1e-12, "{reaches:?} {radius}");
+        assert!((at + r_l - radius).abs() < 1e-12);
     }
 
     #[test]
