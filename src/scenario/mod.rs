@@ -36,6 +36,9 @@ mod raw;
 mod sections;
 mod sim;
 mod tasks;
+mod team;
+#[cfg(test)]
+mod team_tests;
 mod uavs;
 mod validate;
 mod world;
