@@ -172,7 +172,7 @@ fn a_mission_without_payload_completes_when_every_transit_is_at_its_goal() {
 
 #[test]
 fn a_mission_stopped_before_a_transit_arrives_names_that_transit_not_a_landing() {
-    // swap-4 cut at 40 s, before its last arrival (seed 1: 64 s): the reason names the first
+    // swap-4 cut at 25 s, before its last arrival (seed 1: 33.05 s): the reason names the first
     // transit still on its way. A transit hovers at its goal once there, so "never landed"
     // (the carriers' wording, which it got before) would be wrong.
     let path = concat!(env!("CARGO_MANIFEST_DIR"), "/scenarios/swap-4.toml");
@@ -186,7 +186,7 @@ fn a_mission_stopped_before_a_transit_arrives_names_that_transit_not_a_landing()
         .expect("valid");
         run_plain(&setup).expect("runs")
     };
-    let s = cut("40");
+    let s = cut("25");
     assert_eq!(s.outcome, OutcomeKind::Failed);
     let waited: Vec<&str> = s
         .uavs
@@ -196,7 +196,7 @@ fn a_mission_stopped_before_a_transit_arrives_names_that_transit_not_a_landing()
         .collect();
     assert!(
         !waited.is_empty(),
-        "every transit arrived by 40 s: {}",
+        "every transit arrived by 25 s: {}",
         s.reason
     );
     assert!(

@@ -3,6 +3,7 @@
 //! motions ([`SpaceTime`]) and re-timed by waiting where that clears it.
 
 use super::*;
+use crate::mission::traffic::TRAFFIC_SEPARATION_MARGIN_M;
 use crate::spacetime::{Conflict, Occupant, SpaceTime};
 
 /// Paths tried for one replan: after a path whose timing conflicts, the next is planned
@@ -12,6 +13,10 @@ const MAX_CANDIDATES: usize = 6;
 
 /// Longest wait at the start before a candidate path [s], and the step of the wait search.
 const MAX_WAIT_S: f64 = 10.0;
+
+/// How much farther than the traffic rules' separation a replan keeps another UAV [m]: the
+/// trajectory's rounded corners and the tracking error.
+const UAV_SLACK_M: f64 = 0.1;
 const WAIT_STEP_S: f64 = 0.25;
 
 impl MissionPlanner {
@@ -47,21 +52,31 @@ impl MissionPlanner {
         let margin = (self.setup.planner.clearance_m - radius).max(0.0);
         // Another UAV whose known motion covers where this one stands or its goal is left
         // out, as the first plan leaves out the keep-out boxes on its ends: the UAV's check of
-        // the way judges the flight there.
-        let reach = |o: &Committed| radius + o.radius_m + margin;
+        // the way judges the flight there. One that is kept is kept as far as the traffic
+        // rules keep it (both spheres plus their margin, and some slack for the trajectory's
+        // rounded corners), or as far as its distance to both ends allows: a path the UAV's
+        // check of the way would hold on again is no way out of a hold.
+        let grow = (TRAFFIC_SEPARATION_MARGIN_M + UAV_SLACK_M - margin).max(0.0);
         let others: Vec<Committed> = request
             .others
             .iter()
-            .filter(|o| {
-                let ends_clear = |p: DVec3| {
-                    o.path
-                        .chords(request.depart_s, request.depart_s + MAX_WAIT_S)
-                        .iter()
-                        .all(|c| segment_distance(c.p0_ned, c.p1_ned, p) > reach(o) + c.err_m)
-                };
-                ends_clear(start) && ends_clear(goal)
+            .filter_map(|o| {
+                // How far its reach may extend before it covers an end [m].
+                let room = [start, goal]
+                    .iter()
+                    .flat_map(|&p| {
+                        o.path
+                            .chords(request.depart_s, request.depart_s + MAX_WAIT_S)
+                            .into_iter()
+                            .map(move |c| segment_distance(c.p0_ned, c.p1_ned, p) - c.err_m)
+                    })
+                    .fold(f64::INFINITY, f64::min)
+                    - (radius + o.radius_m + margin);
+                (room > 0.0).then(|| Committed {
+                    radius_m: o.radius_m + grow.min(0.99 * room),
+                    ..o.clone()
+                })
             })
-            .cloned()
             .collect();
         let space = SpaceTime::new(&self.setup.world, margin)
             .without_statics()
@@ -136,7 +151,8 @@ impl MissionPlanner {
                     let place = self.conflict_place(&conflict, &space);
                     let place = self.clear_of(place.into_iter().collect(), &[start, goal]);
                     last_conflict = Some(conflict);
-                    if place.is_empty() {
+                    // Nothing new to plan around: the next candidate would be this one again.
+                    if place.is_empty() || place.iter().all(|p| around.contains(p)) {
                         break;
                     }
                     around.extend(place);
@@ -151,7 +167,7 @@ impl MissionPlanner {
     }
 
     /// What a conflict was with, where it was then: a mover's shape at the conflict's time,
-    /// or another UAV's sphere (a box its radius wide) there.
+    /// or another UAV's sphere as the replan keeps it (a box its grown radius wide) there.
     fn conflict_place(&self, c: &Conflict, space: &SpaceTime<'_>) -> Option<Obstacle> {
         match c.with {
             Occupant::Mover(i) => {
