@@ -84,3 +84,25 @@ fn swap_4_over_the_radio_with_the_delay_check_completes_on_its_failed_seeds() {
         assert!(closest > touching, "seed {seed}: closest {closest:.3} m");
     }
 }
+
+/// swap-4 over a radio of 200 ms latency with the delay check (the sweep's first run, before
+/// the fixes: a contact on every seed). Two causes, both fixed: uav4 gave way to uav2 by
+/// backing up, and uav2 flew on into where the back-up ended (0.40 m between centres: the
+/// traffic rules now give way to a UAV that gives way and comes to rest); and uav2, replanned
+/// to its goal beside uav4, started its new leg and held again a tick later at every replan,
+/// creeping into contact (28.9 cm deep: a replanned leg now starts only if the check of the
+/// way lets it leave the hold). It completes with every pair farther apart than the traffic
+/// rules' passing distance.
+#[test]
+fn swap_4_over_a_200_ms_radio_with_the_delay_check_completes_without_contact() {
+    let setup = swap_4(&[
+        ("seed", "1"),
+        ("sim.v2v", "radio"),
+        ("comms.latency_s", "0.2"),
+    ]);
+    let s = run_plain(&setup).expect("runs");
+    assert_eq!(s.outcome, OutcomeKind::Completed, "{}", s.reason);
+    let passing = TrafficRules::for_setup(&setup).passing_m;
+    let closest = s.safety.min_separation_m.expect("several UAVs");
+    assert!(closest > passing, "closest {closest:.3} m");
+}

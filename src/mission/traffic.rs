@@ -47,6 +47,10 @@ pub const PASSING_MARGIN_M: f64 = 0.2;
 /// Displacement over the horizon under which an intent counts as standing still [m].
 const STANDING_STILL_M: f64 = 0.05;
 
+/// Displacement between an intent's last two samples under which it ends at rest [m]
+/// (4 cm/s over their 0.25 s).
+const AT_REST_M: f64 = 0.01;
+
 /// What one UAV broadcasts about itself at the end of a tick.
 #[derive(Debug, Clone, PartialEq)]
 pub struct TrafficSignal {
@@ -92,6 +96,18 @@ impl TrafficSignal {
                 step_s: INTENT_STEP_S,
                 points_ned: self.intent_ned.clone(),
             },
+        }
+    }
+
+    /// It moves now but is at rest by the end of its horizon (a hold's ramp, a back-up that
+    /// reaches its leg's start, the end of its leg): it will stand there, so a UAV with the
+    /// right of way must not count on it getting out of the way (swap-4 over the radio at
+    /// 200 ms: uav4 backed up to where its back-up ended, uav2 followed it, and by the time
+    /// uav4 stood still uav2 could not stop 0.6 m short of it: 0.40 m between centres).
+    pub fn comes_to_rest(&self) -> bool {
+        match self.intent_ned.as_slice() {
+            [.., a, b] => a.distance(*b) <= AT_REST_M,
+            _ => true,
         }
     }
 
@@ -188,7 +204,8 @@ impl TrafficRules {
     /// full speed, at the times of the intents' samples), must give way to: one with the right
     /// of way that the path closes in on below `separation_m`, or one that stands still, below
     /// `separation_m`, or below `passing_m` if it stands still to give way to `me` (so the
-    /// two do not wait for each other).
+    /// two do not wait for each other) or gives way to `me` and comes to rest within its
+    /// horizon ([`TrafficSignal::comes_to_rest`]: a back-up that ends, a hold's ramp).
     pub fn give_way_to(
         &self,
         me: &TrafficSignal,
@@ -226,10 +243,13 @@ impl TrafficRules {
                 let keep = if self.has_right_of_way(o, me) {
                     self.separation_m
                 } else if !o.standing_still() {
-                    if !starting {
+                    if starting {
+                        self.separation_m
+                    } else if o.giving_way_to == Some(me.uav) && o.comes_to_rest() {
+                        self.passing_m
+                    } else {
                         return false;
                     }
-                    self.separation_m
                 } else if o.giving_way_to == Some(me.uav) {
                     self.passing_m
                 } else {

@@ -254,3 +254,38 @@ fn a_uav_crossing_under_a_carrier_gives_way_to_its_slung_load() {
     let me_above = signal(1, false, Phase::ToPickup, above.clone());
     assert_eq!(slung.give_way_to(&me_above, &above, &[carrier]), None);
 }
+
+/// The blind spot of swap-4 over the radio at 200 ms: uav4 backed up along its path to give
+/// way to uav2 coming head-on, and uav2, seeing it move, flew on; where the back-up ended
+/// uav4 stood still, too late for uav2 to stop (0.40 m between centres). A UAV giving way to
+/// `me` whose intent comes to rest is given way to (at the passing distance) like one
+/// standing still; one that keeps moving is not, and one that comes to rest without giving
+/// way to `me` is left to give way itself.
+#[test]
+fn a_uav_that_gives_way_by_backing_up_to_a_stop_is_not_run_into() {
+    let r = rules();
+    // uav1 (right of way) flies +X at 2 m/s from 0; uav2 starts 3 m ahead and backs up
+    // +X at 0.5 m/s for 1 s, then stands at 3.5 m for the rest of the 3 s horizon.
+    let me_path = line(DVec3::ZERO, 2.0 * DVec3::X, 13, 0.25);
+    let me = signal(0, false, Phase::ToPickup, me_path.clone());
+    let backing: Vec<DVec3> = (0..13)
+        .map(|j| DVec3::new(3.0 + 0.5 * (j as f64 * 0.25).min(1.0), 0.0, 0.0))
+        .collect();
+    let mut other = signal(1, false, Phase::ToPickup, backing);
+    other.giving_way_to = Some(0);
+    assert!(!other.standing_still() && other.comes_to_rest());
+    assert_eq!(r.give_way_to(&me, &me_path, &[other.clone()]), Some(1));
+    // Backing up for the whole horizon (faster than uav1 closes in: it is never caught).
+    let mut away = signal(
+        1,
+        false,
+        Phase::ToPickup,
+        line(3.0 * DVec3::X, 2.5 * DVec3::X, 13, 0.25),
+    );
+    away.giving_way_to = Some(0);
+    assert!(!away.comes_to_rest());
+    assert_eq!(r.give_way_to(&me, &me_path, &[away]), None);
+    // Coming to rest without giving way to uav1: it is its own to give way.
+    other.giving_way_to = None;
+    assert_eq!(r.give_way_to(&me, &me_path, &[other]), None);
+}

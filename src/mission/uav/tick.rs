@@ -112,7 +112,7 @@ impl FlightSoftware {
             self.keep_promises(v, t0);
         }
         if let Some(reply) = work.input.replan.take() {
-            self.take_replan(v, &reply, t0, &mut work.events);
+            self.take_replan(v, &reply, t0, &work.input.traffic, &mut work.events);
         }
         let estimate_kg = work.input.payload_estimate_kg;
         if !silent {

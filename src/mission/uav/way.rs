@@ -67,6 +67,7 @@ impl FlightSoftware {
         v: &mut Vehicle,
         reply: &ReplanReply,
         t0: f64,
+        traffic: &[TrafficSignal],
         events: &mut Vec<UavEvent>,
     ) {
         self.replan_pending = false;
@@ -96,10 +97,24 @@ impl FlightSoftware {
                 self.top_speed_m_s = self
                     .top_speed_m_s
                     .max(crate::mission::traffic::top_speed_m_s(v.legs()));
+                self.replans += 1;
+                // The new path is free in time of what the UAV was told, but a UAV standing on
+                // its goal is left out of that check, and the others have moved since: it
+                // starts only if its check of the way, as a UAV leaving a hold, lets it. Else
+                // it stands at the new leg's start (at rest there: continuous) and holds on,
+                // where starting to hold again a tick later would creep it a few centimetres
+                // towards that UAV at every replan (swap-4 over the radio at 200 ms: from
+                // 1.9 m away into contact, 28.9 cm deep).
+                if let Some(j) = self.uav_in_way_on_start(v, leg, t0, traffic) {
+                    v.stand();
+                    self.promised.clear();
+                    self.giving_way_to = Some(j);
+                    self.hold_since_s = Some(t0);
+                    return;
+                }
                 self.holding = false;
                 self.giving_way_to = None;
                 self.hold_since_s = None;
-                self.replans += 1;
                 events.push(UavEvent::HoldEnded { time_s: t0 });
             }
             // The way cleared while the planner worked: keep the old path.
@@ -232,6 +247,26 @@ impl FlightSoftware {
             self.hold_since_s = None;
             events.push(UavEvent::HoldEnded { time_s: t0 });
         }
+    }
+
+    /// The first UAV that this one, starting leg `leg` at full speed from `t0`, must give way
+    /// to as a UAV leaving a hold ([`crate::mission::TrafficRules::give_way_to_on_start`]); `None` when
+    /// it does not deconflict.
+    fn uav_in_way_on_start(
+        &self,
+        v: &Vehicle,
+        leg: Leg,
+        t0: f64,
+        traffic: &[TrafficSignal],
+    ) -> Option<usize> {
+        let rules = self.traffic_rules.as_ref()?;
+        if traffic.len() < 2 {
+            return None;
+        }
+        let full = Motion::now(SpeedProfile::constant(1.0));
+        let path = self.predicted_path(v, leg, &full, t0, self.lookahead_steps);
+        let me = self.signal_with(t0, path.clone());
+        rules.give_way_to_on_start(&me, &path, traffic)
     }
 
     /// This UAV's traffic signal with the positions `intent_ned` from `time_s` on.
