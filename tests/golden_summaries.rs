@@ -170,6 +170,7 @@ golden! {
     relay => "relay",
     relay_crossing => "relay-crossing",
     swap_4 => "swap-4",
+    swap_6 => "swap-6",
     three_movers => "three-movers",
     three_uav => "three-uav",
 }

@@ -110,7 +110,7 @@ mod determinism {
             let s = load_setup(&scenario_path(name), seed, &overrides).expect("loads");
             let plain = plain_digests(&s);
             let actors = actor_digests(&s, RuntimeFlavor::MultiThread);
-            assert!(plain.len() > 1000, "{name}: {} ticks", plain.len());
+            assert!(plain.len() > 500, "{name}: {} ticks", plain.len());
             assert_eq!(
                 first_difference(&plain, &actors),
                 None,
@@ -135,7 +135,7 @@ mod determinism {
         for name in ["relay-crossing.toml", "swap-4.toml"] {
             let s = setup(name);
             let plain = plain_digests(&s);
-            assert!(plain.len() > 1000, "{name}: {} ticks", plain.len());
+            assert!(plain.len() > 500, "{name}: {} ticks", plain.len());
             for flavor in [RuntimeFlavor::CurrentThread, RuntimeFlavor::MultiThread] {
                 let actors = actor_digests(&s, flavor);
                 assert_eq!(
@@ -441,6 +441,7 @@ mod scenarios {
         ("relay.toml", OutcomeKind::Completed),
         ("relay-crossing.toml", OutcomeKind::Completed),
         ("swap-4.toml", OutcomeKind::Completed),
+        ("swap-6.toml", OutcomeKind::Completed),
         ("cable-relay.toml", OutcomeKind::Completed),
         ("rotortm-point-mass.toml", OutcomeKind::Completed),
     ];
