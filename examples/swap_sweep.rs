@@ -8,6 +8,10 @@
 //!                                            [--jitter-ms J] [--loss P]]
 //! ```
 //!
+//! Without arguments it is a small run (`--runs 2 --n 4 --delays-ms 0,200`: what CI runs, every
+//! example running to completion); the README's table is
+//! `--runs 50 --n 4,6,8,10 --delays-ms 0,50,100,200,300 --jitter-ms 10`.
+//!
 //! The delay is every link's `latency_s` (`[comms]`, so the coordinator's radio too; a
 //! transit needs nothing from it), with `jitter_s` = J ms (default 0) and `loss` = P (default
 //! 0): RMADER's introduced delay is a fixed one. Per row:
@@ -115,9 +119,9 @@ fn row(results: &[MissionSummary]) -> Row {
 
 fn main() -> anyhow::Result<()> {
     // Assembly.
-    let mut runs: u64 = 100;
-    let mut ns: Vec<usize> = vec![4, 6, 8, 10];
-    let mut delays_ms: Vec<f64> = vec![0.0, 50.0, 100.0, 200.0, 300.0];
+    let mut runs: u64 = 2;
+    let mut ns: Vec<usize> = vec![4];
+    let mut delays_ms: Vec<f64> = vec![0.0, 200.0];
     let mut jitter_ms = 0.0;
     let mut loss = 0.0;
     let mut args = std::env::args().skip(1);
