@@ -21,6 +21,11 @@ use super::link::LinkProfile;
 use super::roles::{Delivery, Pickup, Roles};
 use super::{MissionError, TickClock};
 
+/// Margin kept between two UAVs' spheres by the deconfliction check [m]: it absorbs the
+/// tracking error (the pickup transient sags about 0.4 m) and the one-tick age of the intent.
+/// The traffic rules keep it (`traffic.rs`), and so do the planner's replans.
+pub const TRAFFIC_SEPARATION_MARGIN_M: f64 = 0.5;
+
 /// How the UAVs' traffic signals reach each other (`sim.v2v`).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
 #[serde(rename_all = "kebab-case")]

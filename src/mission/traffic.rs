@@ -37,9 +37,9 @@ use super::roles::Roles;
 use super::setup::MissionSetup;
 use crate::spacetime::{Committed, TimedPath};
 
-/// Margin kept between two UAVs' spheres by the deconfliction check [m]: it absorbs the
-/// tracking error (the pickup transient sags about 0.4 m) and the one-tick age of the intent.
-pub const TRAFFIC_SEPARATION_MARGIN_M: f64 = 0.5;
+/// Defined with the setup, so that the planner's replans keep it too without importing the
+/// traffic rules (which import the planner).
+pub use crate::mission::setup::TRAFFIC_SEPARATION_MARGIN_M;
 
 /// Margin kept when passing a UAV that stands still giving way [m].
 pub const PASSING_MARGIN_M: f64 = 0.2;

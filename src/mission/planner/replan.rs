@@ -3,7 +3,7 @@
 //! motions ([`SpaceTime`]) and re-timed by waiting where that clears it.
 
 use super::*;
-use crate::mission::traffic::TRAFFIC_SEPARATION_MARGIN_M;
+use crate::mission::setup::TRAFFIC_SEPARATION_MARGIN_M;
 use crate::spacetime::{Conflict, Occupant, SpaceTime};
 
 /// Paths tried for one replan: after a path whose timing conflicts, the next is planned
