@@ -174,3 +174,40 @@ fn a_perfect_radio_without_the_check_flies_the_ideal_broadcasts_mission() {
         assert!(gave_way > 0 || name != "relay" || seed != "113");
     }
 }
+
+/// The randomized radio campaign's three-uav run 128 (`fault_campaign --only "radio,
+/// two-phase" --run 128 --scenario three-uav`): uav2's link blacked out for 10 s from 134.4 s,
+/// just as it lets go at the second handover's platform. Blacked out, it holds there for the
+/// ball of a UAV it no longer hears; it is in phase `return` all the while. The coordinator
+/// clears the receiver (uav3) only once it sees the giver out of the way, `giver_clear_m`
+/// (0.9 m) from the handover point, not as soon as it hears it in phase `return`: the
+/// mission completes with the pair never closer than that. (Cleared on the phase alone, uav3
+/// moved in onto the standing giver: 13.8 cm of contact, 0.262 m between centres.)
+#[test]
+fn a_relay_receiver_moves_in_only_once_the_giver_is_seen_out_of_the_way() {
+    let overrides = [
+        ("seed", "129"),
+        ("handover.protocol", "two-phase"),
+        ("sim.v2v", "radio"),
+        ("comms.latency_s", "0.3765100120954705"),
+        ("comms.jitter_s", "0.1301883564648818"),
+        ("comms.loss", "0.08422509908500322"),
+        ("comms.link", "[]"),
+        (
+            "faults",
+            r#"[{ kind = "blackout", uav = "uav2", at_s = 134.38114496070176, duration_s = 9.991799678769953 }]"#,
+        ),
+    ];
+    let setup = common::scenario("three-uav", &overrides);
+    let clear_m = skyrelay::mission::giver_clear_m(&setup);
+    assert!((clear_m - 0.9).abs() < 1e-12, "{clear_m}");
+    let s = skyrelay::mission::run_plain(&setup).expect("runs");
+    assert_eq!(
+        (s.outcome, uav_contacts(&s)),
+        (OutcomeKind::Completed, 0),
+        "{}",
+        s.reason
+    );
+    let closest = s.safety.min_separation_m.expect("three UAVs");
+    assert!(closest > clear_m - 0.05, "closest two UAVs {closest} m");
+}

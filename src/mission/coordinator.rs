@@ -15,10 +15,12 @@
 //!   report): the receiver departs when the giver's release is heard (mid-air: when the giver
 //!   is seen within `dsync_m` of `H`).
 //! * relay, two-phase: the giver puts the payload down by itself (mass switch) and moves out,
-//!   level, away from the receiver's standoff; when its release is heard and it is seen on its
-//!   way out (phase `return`), the receiver gets `PickupClear` and moves in. Both level moves
-//!   are the same septic over the standoff distance and the giver's starts first, so the two
-//!   stay at least that far apart (the planner's `RELAY_STANDOFF_M`).
+//!   level, away from the receiver's standoff; when its release is heard and it is seen out of
+//!   the way (phase `return` and at least [`giver_clear_m`] from `H`: the traffic rules'
+//!   passing distance, capped at 90 % of its exit), the receiver gets `PickupClear` and moves
+//!   in. The giver may be held on its way out (by the traffic rules, for a UAV it does not
+//!   hear), so being in phase `return` is not enough: the distance is what keeps the pair
+//!   apart however long the giver then stands.
 //! * relay, distance-trigger: when the giver is seen within `dsync_m` of `H`: `Release` to
 //!   the giver and `PickupClear` to the receiver at once.
 //! * mid-air, two-phase: the receiver grips by itself when within reach; when its `Attached`
@@ -41,10 +43,25 @@ use super::protocol::{
 };
 use super::referee::zone_radius;
 use super::roles::{Handover, Roles};
-use super::setup::{HandoverMode, HandoverProtocol, MissionSetup, SyncRule, worst_round_trip_s};
+use super::planner::standoff_distance_m;
+use super::setup::{
+    HandoverMode, HandoverProtocol, MissionSetup, SyncRule, TRAFFIC_SEPARATION_MARGIN_M,
+    worst_round_trip_s,
+};
 
 /// Smallest resend period [s].
 const MIN_RESEND_S: f64 = 0.5;
+
+/// How far from its handover point a relay giver must be seen, on its way out, before the
+/// receiver is cleared to move in [m]: the traffic rules' passing distance (both spheres plus
+/// [`TRAFFIC_SEPARATION_MARGIN_M`]), so a giver held there keeps the pair as far apart as the
+/// traffic rules would, capped at 90 % of the giver's exit ([`standoff_distance_m`], where
+/// its level move out ends) so that a giver standing at the exit's end is seen there through
+/// the position noise.
+pub fn giver_clear_m(setup: &MissionSetup) -> f64 {
+    let passing = 2.0 * setup.uav_radius_m + TRAFFIC_SEPARATION_MARGIN_M;
+    passing.min(0.9 * standoff_distance_m(HandoverMode::Relay))
+}
 
 /// What the coordinator hands back at the end of a tick (nothing, from a coordinator that
 /// crashed and was not restarted).
@@ -163,6 +180,9 @@ pub struct Coordinator {
     inherit: bool,
     dsync: f64,
     zone_radius: f64,
+    /// How far from the handover point a relay giver must be seen before the receiver is
+    /// cleared to move in [m] ([`giver_clear_m`]).
+    giver_clear_m: f64,
     points: Vec<DVec3>,
     meets: Vec<DVec3>,
     leg_durations: Vec<Vec<f64>>,
@@ -198,6 +218,7 @@ impl Coordinator {
             inherit: setup.handover.inherit_mass,
             dsync: setup.handover.dsync_m,
             zone_radius: zone_radius(setup),
+            giver_clear_m: giver_clear_m(setup),
             points: setup.handover.points_ned.clone(),
             meets: plan.meeting_points_ned.clone(),
             leg_durations: plan
@@ -439,8 +460,11 @@ impl Coordinator {
         }
         match (self.mode, self.protocol) {
             (HandoverMode::Relay, HandoverProtocol::TwoPhase) => {
-                let leaving = giver.is_some_and(|t| t.phase >= Phase::Return);
-                if self.views[g].released_s().is_some() && leaving {
+                let out_of_the_way = giver.is_some_and(|t| {
+                    t.phase >= Phase::Return
+                        && t.position_ned.distance(point) >= self.giver_clear_m
+                });
+                if self.views[g].released_s().is_some() && out_of_the_way {
                     self.handovers[h].triggered = true;
                     self.command(
                         k,
