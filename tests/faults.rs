@@ -81,9 +81,21 @@ fn inherit_mass_is_resent_until_the_receivers_estimator_holds_it() {
     };
     let (clean_sends, clean_kg) = confirmed_sends(&[]);
     assert_eq!(clean_sends, 1);
-    // The coordinator sends it with PickupClear, just after it hears the release: black out
-    // the receiver's link for the next second.
-    let t = release_time_s("paper-test1");
+    // The coordinator sends it with PickupClear, once it sees the giver out of the way after
+    // its release: black out the receiver's link for the second after that first send.
+    let first_send_tick = run_with_events("paper-test1", &[])
+        .coordinator
+        .iter()
+        .find_map(|(k, e)| match e {
+            CoordinatorEvent::Issued {
+                to: Endpoint::Estimator(1),
+                body: RadioBody::InheritMass { .. },
+            } => Some(*k),
+            _ => None,
+        })
+        .expect("the inheritance is sent");
+    let clock = scenario("paper-test1", &[]).tick_clock().expect("clock");
+    let t = clock.time_s(first_send_tick + 1) - 1e-6;
     let outage = format!(r#"[{{ uav = "uav2", from_s = {t}, to_s = {} }}]"#, t + 1.0);
     let (lossy_sends, lossy_kg) = confirmed_sends(&[("comms.outage", &outage)]);
     assert!(lossy_sends >= 2, "{lossy_sends}");
