@@ -179,10 +179,11 @@ fn a_perfect_radio_without_the_check_flies_the_ideal_broadcasts_mission() {
 /// two-phase" --run 128 --scenario three-uav`): uav2's link blacked out for 10 s from 134.4 s,
 /// just as it lets go at the second handover's platform. Blacked out, it holds there for the
 /// ball of a UAV it no longer hears; it is in phase `return` all the while. The coordinator
-/// clears the receiver (uav3) only once it sees the giver out of the way, `giver_clear_m`
-/// (0.9 m) from the handover point, not as soon as it hears it in phase `return`: the
-/// mission completes with the pair never closer than that. (Cleared on the phase alone, uav3
-/// moved in onto the standing giver: 13.8 cm of contact, 0.262 m between centres.)
+/// clears the receiver (uav3) only once it sees the giver on its way out (moving level at
+/// `GIVER_MOVING_M_S` or more, or `giver_clear_m` = 0.9 m from the handover point), not as
+/// soon as it hears it in phase `return`: the mission completes with the pair as far apart
+/// as the two level moves keep them (1 m). (Cleared on the phase alone, uav3 moved in onto
+/// the standing giver: 13.8 cm of contact, 0.262 m between centres.)
 #[test]
 fn a_relay_receiver_moves_in_only_once_the_giver_is_seen_out_of_the_way() {
     let overrides = [

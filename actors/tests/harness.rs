@@ -138,9 +138,10 @@ fn the_latency_that_costs_three_seconds_of_sync_is_found_by_bisection() {
         "the bisection brackets the threshold"
     );
     // Pinned (the README quotes it): a change to the protocol or the radio that moves the
-    // threshold shows here.
+    // threshold shows here (350 ms until the receiver's clearance waited for the giver to be
+    // seen moving out, about 0.3 s later).
     assert_eq!(
-        slow_ms, 350,
+        slow_ms, 200,
         "sync time exceeds {bound_s} s from {threshold_s:.3} s of latency on"
     );
 }

@@ -15,12 +15,14 @@
 //!   report): the receiver departs when the giver's release is heard (mid-air: when the giver
 //!   is seen within `dsync_m` of `H`).
 //! * relay, two-phase: the giver puts the payload down by itself (mass switch) and moves out,
-//!   level, away from the receiver's standoff; when its release is heard and it is seen out of
-//!   the way (phase `return` and at least [`giver_clear_m`] from `H`: the traffic rules'
-//!   passing distance, capped at 90 % of its exit), the receiver gets `PickupClear` and moves
-//!   in. The giver may be held on its way out (by the traffic rules, for a UAV it does not
-//!   hear), so being in phase `return` is not enough: the distance is what keeps the pair
-//!   apart however long the giver then stands.
+//!   level, away from the receiver's standoff; when its release is heard and it is seen on its
+//!   way out (phase `return`, and moving level at [`GIVER_MOVING_M_S`] or more, or already
+//!   [`giver_clear_m`] from `H`), the receiver gets `PickupClear` and moves in. Both level
+//!   moves are the same septic over the standoff distance and the giver's starts first, so
+//!   the two stay at least that far apart (the planner's `RELAY_STANDOFF_M`). Being in phase
+//!   `return` is not enough: a giver may stand at the platform in it, held by the traffic
+//!   rules for a UAV it does not hear (its link blacked out), and a receiver cleared then
+//!   moves in onto it.
 //! * relay, distance-trigger: when the giver is seen within `dsync_m` of `H`: `Release` to
 //!   the giver and `PickupClear` to the receiver at once.
 //! * mid-air, two-phase: the receiver grips by itself when within reach; when its `Attached`
@@ -36,6 +38,7 @@ use glam::DVec3;
 use serde::Serialize;
 
 use super::clock::TickClock;
+use super::planner::standoff_distance_m;
 use super::planner::{Leg, LegTrajectory, MissionPlan};
 use super::protocol::{
     Command, CoordinatorEvent, Endpoint, HeardVia, Phase, Progress, RadioBody, RadioMessage,
@@ -43,7 +46,6 @@ use super::protocol::{
 };
 use super::referee::zone_radius;
 use super::roles::{Handover, Roles};
-use super::planner::standoff_distance_m;
 use super::setup::{
     HandoverMode, HandoverProtocol, MissionSetup, SyncRule, TRAFFIC_SEPARATION_MARGIN_M,
     worst_round_trip_s,
@@ -52,8 +54,14 @@ use super::setup::{
 /// Smallest resend period [s].
 const MIN_RESEND_S: f64 = 0.5;
 
-/// How far from its handover point a relay giver must be seen, on its way out, before the
-/// receiver is cleared to move in [m]: the traffic rules' passing distance (both spheres plus
+/// The level speed at which a relay giver in phase `return` is seen to be on its way out
+/// [m/s]: its exit's septic reaches it about a sixth of the way into the move (2.5 cm out);
+/// seven times the on-board sensor-noise fault's velocity noise of the campaigns
+/// (0.036 m/s), so a giver standing at the platform is not taken for one leaving.
+pub const GIVER_MOVING_M_S: f64 = 0.25;
+
+/// How far from its handover point a relay giver in phase `return` must be seen, if it is not
+/// seen moving, before the receiver is cleared to move in [m]: the traffic rules' passing distance (both spheres plus
 /// [`TRAFFIC_SEPARATION_MARGIN_M`]), so a giver held there keeps the pair as far apart as the
 /// traffic rules would, capped at 90 % of the giver's exit ([`standoff_distance_m`], where
 /// its level move out ends) so that a giver standing at the exit's end is seen there through
@@ -461,8 +469,10 @@ impl Coordinator {
         match (self.mode, self.protocol) {
             (HandoverMode::Relay, HandoverProtocol::TwoPhase) => {
                 let out_of_the_way = giver.is_some_and(|t| {
+                    let level_speed = t.velocity_ned.truncate().length();
                     t.phase >= Phase::Return
-                        && t.position_ned.distance(point) >= self.giver_clear_m
+                        && (level_speed >= GIVER_MOVING_M_S
+                            || t.position_ned.distance(point) >= self.giver_clear_m)
                 });
                 if self.views[g].released_s().is_some() && out_of_the_way {
                     self.handovers[h].triggered = true;

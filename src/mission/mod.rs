@@ -40,8 +40,8 @@ use rand_chacha::ChaCha8Rng;
 
 pub use clock::TickClock;
 pub use coordinator::{
-    Coordinator, CoordinatorOutput, CoordinatorView, HandoverState, HeardUav, OutstandingSend,
-    giver_clear_m,
+    Coordinator, CoordinatorOutput, CoordinatorView, GIVER_MOVING_M_S, HandoverState, HeardUav,
+    OutstandingSend, giver_clear_m,
 };
 pub use estimator_unit::{EstimatorSample, EstimatorUnit, HeldInheritance, OnboardEstimate};
 pub use link::{Delivery, LinkEvent, LinkProfile, LinkStats, RadioFaultStats, RadioLink};
