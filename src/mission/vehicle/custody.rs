@@ -186,6 +186,9 @@ pub struct LoadBody {
     /// hooked load rests on a surface (the world's body set says so each step).
     cable: Option<(f64, f64)>,
     sling_resting: bool,
+    /// A team's members (vehicle indices, seat order) while the world's team hook holds the
+    /// load (`team_world.rs`): custody by the team, outside the couplings.
+    team: Vec<usize>,
     events: Vec<CustodyEvent>,
 }
 
@@ -197,8 +200,12 @@ impl LoadBody {
             .attach
             .cable_length_m()
             .map(|l| (l, setup.payload_radius_m));
-        let start_ned = match cable {
-            Some((_, r)) => {
+        // A hooked load (one cable or a team's) rests on the surface below the pickup.
+        let hung = cable
+            .map(|(_, r)| r)
+            .or((!setup.roles.teams().is_empty()).then_some(setup.payload_radius_m));
+        let start_ned = match hung {
+            Some(r) => {
                 resting_load_below(&setup.world, setup.pickup_ned, r).unwrap_or(setup.pickup_ned)
             }
             None => setup.pickup_ned,
@@ -222,6 +229,7 @@ impl LoadBody {
             delivered: false,
             cable,
             sling_resting: true,
+            team: Vec::new(),
             events: Vec::new(),
         }
     }
@@ -276,6 +284,88 @@ impl LoadBody {
         }
     }
 
+    /// The team of `members` (seat order) hooks the resting load at `t_s`: a
+    /// [`CustodyEvent::Gripped`] by each, on its support.
+    pub(super) fn hook_team(&mut self, t_s: f64, members: &[usize], positions_ned: &[DVec3]) {
+        self.team = members.to_vec();
+        self.sling_resting = self.payload.state == PayloadState::Resting;
+        for (&uav, &gripper_ned) in members.iter().zip(positions_ned) {
+            self.events.push(CustodyEvent::Gripped {
+                uav,
+                time_s: t_s,
+                gripper_ned,
+                payload_ned: self.payload.position_ned,
+                on_support: self.sling_resting,
+                shared: false,
+            });
+        }
+    }
+
+    /// The team's load as the world's body set moved it (as [`Self::follow_sling`]; the
+    /// events name the team's first member).
+    pub(super) fn follow_team(
+        &mut self,
+        t_s: f64,
+        position_ned: DVec3,
+        velocity_ned: DVec3,
+        resting: bool,
+        lifted_off: bool,
+    ) {
+        self.payload.position_ned = position_ned;
+        self.payload.velocity_ned = velocity_ned;
+        let landed = resting && !self.sling_resting;
+        self.sling_resting = resting;
+        let Some(&first) = self.team.first() else {
+            return;
+        };
+        if lifted_off {
+            self.payload.state = PayloadState::HeldBy(first);
+            self.events.push(CustodyEvent::LiftedOff {
+                uav: first,
+                time_s: t_s,
+            });
+        } else if landed {
+            self.events.push(CustodyEvent::SetDown {
+                uav: first,
+                time_s: t_s,
+                position_ned,
+            });
+        }
+    }
+
+    /// The team's hook opened at `t_s` (`uav`'s gripper first): each member's
+    /// [`CustodyEvent::Released`], then the load put down near the drop, or dropped
+    /// (`unhook`'s rules). The team is the final carrier.
+    pub(super) fn unhook_team(&mut self, t_s: f64, uav: usize, positions_ned: &[DVec3]) {
+        let members = std::mem::take(&mut self.team);
+        // Still `Resting` only if it never lifted off (a set-down leaves it held until now).
+        let left_to = if self.payload.state == PayloadState::Resting {
+            LeftTo::Support
+        } else {
+            LeftTo::Free
+        };
+        for (&m, &position_ned) in members.iter().zip(positions_ned) {
+            self.events.push(CustodyEvent::Released {
+                uav: m,
+                time_s: t_s,
+                position_ned,
+                left_to: if m == uav { left_to } else { LeftTo::Free },
+            });
+        }
+        if left_to == LeftTo::Support {
+            // Never lifted: it stays where it rests.
+            self.payload.put_down(self.payload.position_ned);
+            return;
+        }
+        self.final_carrier = Some(uav);
+        self.unhook(uav, t_s);
+    }
+
+    /// The members while the team's hook holds the load (empty otherwise).
+    pub fn team_holders(&self) -> &[usize] {
+        &self.team
+    }
+
     /// The payload (mass, position, velocity, resting / held / falling).
     pub fn payload(&self) -> &Payload {
         &self.payload
@@ -304,6 +394,7 @@ impl LoadBody {
     /// Where it is.
     pub fn snapshot(&self) -> PayloadSnapshot {
         let state = match (self.payload.state, self.couplings.as_slice()) {
+            (PayloadState::HeldBy(h), []) if !self.team.is_empty() => PayloadPhase::HeldBy(h),
             (_, [a, b, ..]) => PayloadPhase::Shared(a.holder(), b.holder()),
             (_, [a]) => PayloadPhase::HeldBy(a.holder()),
             (PayloadState::Falling, _) => PayloadPhase::Falling,
@@ -317,6 +408,14 @@ impl LoadBody {
 
     /// What vehicle `i`'s gripper feels.
     pub fn contact(&self, i: usize) -> PayloadContact {
+        if self.team.contains(&i) {
+            return PayloadContact {
+                attached: true,
+                carried_kg: self.payload.mass_kg / self.team.len() as f64,
+                shared: false,
+                support_grip_ned: None,
+            };
+        }
         if !self.held_by(i) {
             return PayloadContact::default();
         }

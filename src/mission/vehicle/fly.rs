@@ -155,14 +155,24 @@ impl Vehicle {
         let limit = seg.limit;
         if i.is_multiple_of(self.clock.control_every_steps) {
             let control_dt = dt * self.clock.control_every_steps as f64;
-            let mass_estimate_kg = self.params.mass_kg + seg.payload_estimate_kg;
             let elapsed_s = elapsed(i);
-            let tau = (self.leg_clock_s + self.speed.advance(t0, elapsed_s)).clamp(0.0, limit);
-            let reference = self.reference_at(tau, t0 + elapsed_s);
             let t_s = t0 + elapsed_s;
+            // A team member flies its team's reference with its own mass (the cable's pull is
+            // fed forward in the reference's acceleration), without a preview.
+            let (reference, mass_estimate_kg) = match self.team_reference {
+                Some(r) => (r, self.params.mass_kg),
+                None => {
+                    let tau =
+                        (self.leg_clock_s + self.speed.advance(t0, elapsed_s)).clamp(0.0, limit);
+                    (
+                        self.reference_at(tau, t0 + elapsed_s),
+                        self.params.mass_kg + seg.payload_estimate_kg,
+                    )
+                }
+            };
             let request = self.controller.preview_request();
             let mut buffer = std::mem::take(&mut self.preview);
-            let preview = if request.samples > 1 {
+            let preview = if request.samples > 1 && self.team_reference.is_none() {
                 self.fill_preview(&mut buffer, reference, request, t0, elapsed_s, limit);
                 ReferencePreview::new(&buffer, request.step_s)
                     .unwrap_or(ReferencePreview::now_only(&reference))
@@ -358,7 +368,9 @@ impl Vehicle {
         RecordSample {
             time_s: t0 + elapsed_s,
             state: self.state,
-            reference: self.reference_at(tau, t0 + elapsed_s),
+            reference: self
+                .team_reference
+                .unwrap_or_else(|| self.reference_at(tau, t0 + elapsed_s)),
             attitude_error_rpy: -self.controller.telemetry().attitude_error,
             yaw_reference: {
                 let t = self.controller.telemetry();

@@ -46,6 +46,8 @@ mod team;
 mod tests_custody;
 #[cfg(test)]
 mod tests_team;
+#[cfg(test)]
+mod tests_team_world;
 mod world;
 
 pub use coupling::{CableHook, Coupling, RigidGrip};
@@ -56,7 +58,8 @@ pub use custody::{
 pub use jerk::JerkMeter;
 pub use sling::{SlingSample, SlingTrace};
 pub use team::{HookedMember, TeamSling, TeamStep};
-pub use world::{PhysicalWorld, Wake};
+
+pub use world::{HOOK_RAMP_S, PhysicalWorld, TeamFigures, TeamPlan, Wake};
 
 /// A landed UAV touches down on its pad (motors off: it is no longer integrated) once its
 /// centre is within this height of home's [m] ...
@@ -172,6 +175,9 @@ pub struct Vehicle {
     jerk: JerkMeter,
     /// The load on its cable after the last physics step, when it holds one.
     hooked_load: Option<HookedLoad>,
+    /// While its team's hook holds the load: the member reference the team's controller gave
+    /// for this step (`team_world.rs`), flown instead of its leg's with its own mass.
+    team_reference: Option<ReferenceSample>,
 }
 
 impl Vehicle {
@@ -220,6 +226,7 @@ impl Vehicle {
             recording: false,
             jerk: JerkMeter::new(clock.physics_dt_s),
             hooked_load: None,
+            team_reference: None,
         })
     }
 
@@ -367,6 +374,17 @@ impl Vehicle {
     /// recorder's samples carry it.
     pub(super) fn set_hooked_load(&mut self, load: Option<HookedLoad>) {
         self.hooked_load = load;
+    }
+
+    /// The member reference its team's controller gives it for the next physics step
+    /// (`None`: it flies its leg again).
+    pub(super) fn set_team_reference(&mut self, reference: Option<ReferenceSample>) {
+        self.team_reference = reference;
+    }
+
+    /// Whether it flies a team's member reference.
+    pub fn flies_team_reference(&self) -> bool {
+        self.team_reference.is_some()
     }
 
     /// `∫‖jerk‖² dt` of its flight so far ([`JerkMeter`]) [m²/s⁵].

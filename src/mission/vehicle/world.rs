@@ -32,10 +32,13 @@
 
 use super::HookedLoad;
 use super::custody::GripperAt;
+#[path = "team_world.rs"]
+mod team_world;
 use super::sling::{Sling, SlingSample, SlingTrace};
 use super::{CustodyEvent, Flown, LoadBody, PayloadContact, PayloadSnapshot, Vehicle};
 use crate::fault::Fault;
 use crate::mission::protocol::Phase;
+pub use team_world::{HOOK_RAMP_S, TeamFigures, TeamPlan};
 
 /// What the software tells the world after a call: fly the vehicle on to `next_step`.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -70,6 +73,12 @@ pub struct PhysicalWorld {
     sling: Option<Sling>,
     /// The hooked load's samples of the current tick.
     sling_trace: SlingTrace,
+    /// The team that carries the payload (`team_world.rs`), its hook while it holds the
+    /// load, whether it has let go (it hooks once), and its figures.
+    team_plan: Option<TeamPlan>,
+    team_hook: Option<team_world::TeamHook>,
+    team_unhooked: bool,
+    team_figures: Option<TeamFigures>,
     /// Custody events of the current tick.
     events: Vec<CustodyEvent>,
     /// Reused per step: the grippers the custody rules see, the holders' plant loads.
@@ -103,6 +112,10 @@ impl PhysicalWorld {
             load,
             sling: None,
             sling_trace: SlingTrace::default(),
+            team_plan: None,
+            team_hook: None,
+            team_unhooked: false,
+            team_figures: None,
             events: Vec::new(),
             grippers: Vec::with_capacity(n),
             plant_loads_kg: vec![0.0; n],
@@ -296,8 +309,16 @@ impl PhysicalWorld {
                 t_s + self.dt_s
             };
             let holder = self.sling.as_ref().map(|s| s.holder);
+            let team: &[usize] = match (&self.team_hook, &self.team_plan) {
+                (Some(_), Some(plan)) => &plan.members,
+                _ => &[],
+            };
             for (i, (v, f)) in self.vehicles.iter_mut().zip(&mut self.flights).enumerate() {
                 let v = v.as_deref_mut().expect("vehicle not lent");
+                if team.contains(&i) {
+                    // Flown with its team below.
+                    continue;
+                }
                 if holder != Some(i) {
                     v.fly_step(step, &mut f.flown);
                     continue;
@@ -333,6 +354,9 @@ impl PhysicalWorld {
                     );
                 }
             }
+            if self.team_hook.is_some() {
+                self.fly_team_step(step, t_s, t_end_s);
+            }
             let vehicles = &self.vehicles;
             self.load.follow(self.dt_s, t_end_s, |h| {
                 vehicles[h].as_deref().expect("vehicle not lent").state()
@@ -345,22 +369,29 @@ impl PhysicalWorld {
     /// The custody rules at `t_s`, on every gripper as it is then (only when some gripper
     /// disagrees with custody).
     fn judge_custody(&mut self, t_s: f64) {
+        if self.team_plan.is_some() {
+            self.sync_team(t_s);
+        }
+        // A team's members hook by the team's rules (`team_world.rs`), not these.
         let any = self.vehicles.iter().enumerate().any(|(i, v)| {
             let v = v.as_deref().expect("vehicle not lent");
-            self.load.may_change(i, v.gripper_closed())
+            !self.is_team_member(i) && self.load.may_change(i, v.gripper_closed())
         });
         if !any {
             return;
         }
         self.grippers.clear();
-        self.grippers.extend(self.vehicles.iter().map(|v| {
-            let v = v.as_deref().expect("vehicle not lent");
-            GripperAt {
-                position_ned: v.state().position_ned,
-                velocity_ned: v.state().velocity_ned,
-                closed: v.gripper_closed(),
-            }
-        }));
+        let plan = self.team_plan.as_ref();
+        self.grippers
+            .extend(self.vehicles.iter().enumerate().map(|(i, v)| {
+                let v = v.as_deref().expect("vehicle not lent");
+                let member = plan.is_some_and(|p| p.members.contains(&i));
+                GripperAt {
+                    position_ned: v.state().position_ned,
+                    velocity_ned: v.state().velocity_ned,
+                    closed: v.gripper_closed() && !member,
+                }
+            }));
         self.load.judge(t_s, &self.grippers);
         self.events.extend(self.load.take_events());
         self.sync_sling();

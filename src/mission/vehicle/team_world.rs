@@ -1,0 +1,387 @@
+//! A team's hook in the physical world (issue 31): once every member of a [`TeamPlan`] hovers
+//! with its hook closed near its slot above the resting load, one [`TeamSling`] integrates
+//! every member's plant and the load, and the team's controller flies each member on its
+//! member reference ([`crate::team::Team::member_reference`]) until a member's hook opens.
+//!
+//! At each physics step while hooked (the cables' pull fed forward from nothing at the hook to
+//! all of it [`HOOK_RAMP_S`] later): the load's reference is the plan's load path at the
+//! time since the hook less `start_after_hook_s` (held at its ends before and after), the
+//! load force `m_L (a_d − k_p e − k_d ė − g e3)` from the load's true state is split by the
+//! team's minimum-norm allocation with its cone (`crate::team::allocate`), and each member's
+//! controller flies `p_L,d + L_i μ_i/|μ_i|` with the cable's pull `μ_i / m_i` fed forward in
+//! the reference's acceleration, with its own mass (the load's mass is the known one: the
+//! team's shared estimate is not flown yet). The load lifts off when the taut cables' upward
+//! pull reaches its weight and lands on the surface below it when lowered ([`super::sling`]'s
+//! support); opening any member's hook unhooks the whole team: the load is put down where it
+//! rests (delivered near the drop), or dropped.
+//!
+//! The team's controller runs here, beside the plants, with the load's true state: a
+//! centralised controller every member shares (as in RotorTM and col-trans), not radio-borne.
+
+use glam::DVec3;
+
+use super::super::team::{HookedMember, TeamSling};
+use super::super::{GRIP_MAX_RELATIVE_SPEED_M_S, HookedLoad};
+use super::PhysicalWorld;
+use crate::dynamics::{ActuatorCommand, Disturbance};
+use crate::team::{Share, Team};
+use crate::trajectory::{ReferenceSample, Trajectory};
+
+/// How a team carries the payload in the world: its members, their cables and slots, its
+/// controller and the load's one path.
+#[derive(Debug, Clone)]
+pub struct TeamPlan {
+    /// The members by vehicle index, in seat order.
+    pub members: Vec<usize>,
+    /// Each seat's cable length [m].
+    pub cable_lengths_m: Vec<f64>,
+    /// Each seat's slot from the load in the hover formation, NED [m]
+    /// ([`crate::mission::TeamTask::slot_offset_ned`]).
+    pub slots_ned: Vec<DVec3>,
+    /// The team's controller (load PD, allocation; the load's mass it flies with).
+    pub team: Team,
+    /// The load's reference from the pickup (resting) to the drop (its time from its own
+    /// start: [`TeamPlan::load_reference`]).
+    pub load_path: Trajectory,
+    /// The transport starts this long after the hook [s].
+    pub start_after_hook_s: f64,
+    /// A member hooks within this level distance of its slot above the resting load [m].
+    pub hook_radius_m: f64,
+    /// The load's sphere [m].
+    pub load_radius_m: f64,
+}
+
+impl TeamPlan {
+    /// The load's reference `tau_s` into its path [s].
+    pub fn load_reference(&self, tau_s: f64) -> ReferenceSample {
+        self.load_path.at(self.load_path.start_time_s() + tau_s)
+    }
+}
+
+/// The team's figures over a run (the world counts them at every physics step).
+#[derive(Debug, Clone, PartialEq)]
+pub struct TeamFigures {
+    /// When the team hooked the load and when it unhooked [s].
+    pub hooked_s: Option<f64>,
+    pub unhooked_s: Option<f64>,
+    /// When the load left the ground and when it was set down on a surface [s].
+    pub lift_off_s: Option<f64>,
+    pub set_down_s: Option<f64>,
+    /// Physics steps the load flew on the cables (off any surface, from its lift-off to its
+    /// set-down).
+    pub airborne_steps: u64,
+    /// Load tracking error: the distance from the load's centre to its reference (the load
+    /// path at that instant) after each airborne step (every figure below that says
+    /// airborne counts those steps); its square summed [m²] and its
+    /// largest [m] (the RMS: [`TeamFigures::rms_load_error_m`]).
+    pub sum_sq_load_error_m2: f64,
+    pub max_load_error_m: f64,
+    /// Each cable's least and greatest tension over the airborne steps, seat order [N].
+    pub min_tension_n: Vec<f64>,
+    pub max_tension_n: Vec<f64>,
+    /// The least distance between two members' centres after any step the hook held [m]
+    /// (infinite if it never held).
+    pub min_member_distance_m: f64,
+    /// Steps at which the allocation refused the load force (a member short of thrust, or a
+    /// push asked of the cables) and the last split was flown again.
+    pub allocation_refusals: u64,
+}
+
+impl TeamFigures {
+    fn new(n: usize) -> TeamFigures {
+        TeamFigures {
+            hooked_s: None,
+            unhooked_s: None,
+            lift_off_s: None,
+            set_down_s: None,
+            airborne_steps: 0,
+            sum_sq_load_error_m2: 0.0,
+            max_load_error_m: 0.0,
+            min_tension_n: vec![f64::INFINITY; n],
+            max_tension_n: vec![0.0; n],
+            min_member_distance_m: f64::INFINITY,
+            allocation_refusals: 0,
+        }
+    }
+
+    /// The load tracking error's root mean square over the airborne steps [m] (0 if it never
+    /// flew).
+    pub fn rms_load_error_m(&self) -> f64 {
+        if self.airborne_steps == 0 {
+            0.0
+        } else {
+            (self.sum_sq_load_error_m2 / self.airborne_steps as f64).sqrt()
+        }
+    }
+}
+
+/// A load that lands with its reference this near its path's end has been set down [m].
+const SET_DOWN_REACH_M: f64 = 0.1;
+
+/// Over how long after the hook the members take on their shares of the load [s] (the
+/// report's attitude loop, `k_p = 5`, tilts a member into its 17° share in about that).
+pub const HOOK_RAMP_S: f64 = 2.0;
+
+/// How far below where it stood at the set-down each member then holds [m].
+const SET_DOWN_SINK_M: f64 = 0.1;
+
+/// A team's hook while it holds the load.
+#[derive(Debug, Clone)]
+pub(super) struct TeamHook {
+    sling: TeamSling,
+    hooked_at_s: f64,
+    /// The split flown at the last step (again when the allocation refuses one).
+    shares: Vec<Share>,
+    airborne: bool,
+    /// After the set-down: where each member holds, 10 cm below where it stood when the load
+    /// came to rest (its cable slackens: the load stays down), NED [m].
+    holds_ned: Option<Vec<DVec3>>,
+}
+
+/// The least distance between two of `points` [m].
+fn min_pair_distance_m(points: impl Iterator<Item = DVec3> + Clone) -> f64 {
+    let mut least = f64::INFINITY;
+    for (a, p) in points.clone().enumerate() {
+        for q in points.clone().skip(a + 1) {
+            least = least.min(p.distance(q));
+        }
+    }
+    least
+}
+
+impl PhysicalWorld {
+    /// The team that will carry the payload: its hook closes once every member is ready
+    /// (module docs).
+    pub fn plan_team(&mut self, plan: TeamPlan) {
+        self.team_figures = Some(TeamFigures::new(plan.members.len()));
+        self.team_plan = Some(plan);
+    }
+
+    /// The team's figures so far (`None`: no team).
+    pub fn team_figures(&self) -> Option<&TeamFigures> {
+        self.team_figures.as_ref()
+    }
+
+    /// Whether vehicle `i` is a member of the planned team.
+    pub(super) fn is_team_member(&self, i: usize) -> bool {
+        self.team_plan
+            .as_ref()
+            .is_some_and(|p| p.members.contains(&i))
+    }
+
+    /// Whether the team's hook holds the load now.
+    pub fn team_hooked(&self) -> bool {
+        self.team_hook.is_some()
+    }
+
+    /// At `t_s`: hooks the team when every member is ready, unhooks it when a member's hook
+    /// has opened.
+    pub(super) fn sync_team(&mut self, t_s: f64) {
+        let Some(plan) = self.team_plan.as_ref() else {
+            return;
+        };
+        if self.team_hook.is_some() {
+            let opened = plan.members.iter().copied().find(|&m| {
+                !self.vehicles[m]
+                    .as_deref()
+                    .is_some_and(|v| v.gripper_closed())
+            });
+            if let Some(uav) = opened {
+                self.unhook_team(t_s, uav);
+            }
+            return;
+        }
+        if self.team_unhooked {
+            return;
+        }
+        let load = *self.load.payload();
+        if load.state != crate::dynamics::payload::PayloadState::Resting {
+            return;
+        }
+        let ready = plan.members.iter().enumerate().all(|(s, &m)| {
+            let Some(v) = self.vehicles[m].as_deref() else {
+                return false;
+            };
+            let p = v.state().position_ned;
+            v.gripper_closed()
+                && v.leg().is_some()
+                && p.distance(load.position_ned) <= plan.cable_lengths_m[s]
+                && (p - load.position_ned - plan.slots_ned[s])
+                    .truncate()
+                    .length()
+                    <= plan.hook_radius_m
+                && v.state().velocity_ned.length() <= GRIP_MAX_RELATIVE_SPEED_M_S
+        });
+        if !ready {
+            return;
+        }
+        let hooked: Vec<HookedMember> = plan
+            .members
+            .iter()
+            .zip(&plan.cable_lengths_m)
+            .map(|(&m, &cable_m)| {
+                let v = self.vehicles[m].as_deref().expect("checked ready");
+                HookedMember {
+                    params: v.plant_params().clone(),
+                    state: *v.state(),
+                    cable_m,
+                }
+            })
+            .collect();
+        let positions: Vec<DVec3> = hooked.iter().map(|h| h.state.position_ned).collect();
+        let Ok(sling) = TeamSling::hook(
+            plan.members.clone(),
+            hooked,
+            load.mass_kg,
+            load.position_ned,
+            load.velocity_ned,
+            true,
+            plan.load_radius_m,
+        ) else {
+            return;
+        };
+        let start = plan.load_reference(0.0);
+        let weight = plan
+            .team
+            .load_force_ned(&start, start.position_ned, DVec3::ZERO);
+        let Ok(shares) = plan.team.shares(weight) else {
+            return;
+        };
+        self.load.hook_team(t_s, &plan.members, &positions);
+        self.events.extend(self.load.take_events());
+        if let Some(f) = self.team_figures.as_mut() {
+            f.hooked_s = Some(t_s);
+        }
+        self.team_hook = Some(TeamHook {
+            sling,
+            hooked_at_s: t_s,
+            shares,
+            airborne: false,
+            holds_ned: None,
+        });
+    }
+
+    /// The team lets go at `t_s` (`uav`'s hook opened first).
+    fn unhook_team(&mut self, t_s: f64, uav: usize) {
+        let Some(plan) = self.team_plan.as_ref() else {
+            return;
+        };
+        let members = plan.members.clone();
+        self.team_hook = None;
+        self.team_unhooked = true;
+        let mut positions = Vec::with_capacity(members.len());
+        for &m in &members {
+            if let Some(v) = self.vehicles[m].as_deref_mut() {
+                v.set_team_reference(None);
+                v.set_hooked_load(None);
+                positions.push(v.state().position_ned);
+            }
+        }
+        self.load.unhook_team(t_s, uav, &positions);
+        self.events.extend(self.load.take_events());
+        if let Some(f) = self.team_figures.as_mut() {
+            f.unhooked_s = Some(t_s);
+        }
+    }
+
+    /// Physics step `step` (from `t_s` to `t_end_s`) of the hooked team: its controller, every
+    /// member's plant and the load in the team's body set.
+    pub(super) fn fly_team_step(&mut self, step: u32, t_s: f64, t_end_s: f64) {
+        let (Some(plan), Some(hook)) = (self.team_plan.as_ref(), self.team_hook.as_mut()) else {
+            return;
+        };
+        let load = *self.load.payload();
+        let duration_s = plan.load_path.duration_s();
+        let start_s = hook.hooked_at_s + plan.start_after_hook_s;
+        let path_at = |t: f64| {
+            let tau = (t - start_s).clamp(0.0, duration_s);
+            plan.load_reference(tau)
+        };
+        let reference = path_at(t_s);
+        let force = plan
+            .team
+            .load_force_ned(&reference, load.position_ned, load.velocity_ned);
+        let figures = self.team_figures.get_or_insert_with(|| TeamFigures::new(0));
+        match plan.team.shares(force) {
+            Ok(shares) => hook.shares = shares,
+            Err(_) => figures.allocation_refusals += 1,
+        }
+        // The cables' pull is fed forward from nothing at the hook to all of it
+        // `HOOK_RAMP_S` later (a member hovering level cannot tilt into its share at once).
+        let ramp = ((t_s - hook.hooked_at_s) / HOOK_RAMP_S).clamp(0.0, 1.0);
+        let mut commands = Vec::with_capacity(plan.members.len());
+        for (s, &m) in plan.members.iter().enumerate() {
+            let v = self.vehicles[m].as_deref_mut().expect("vehicle not lent");
+            v.set_team_reference(Some(match &hook.holds_ned {
+                Some(holds) => ReferenceSample::hold(holds[s]),
+                None => {
+                    let share = Share {
+                        force_on_load_ned: hook.shares[s].force_on_load_ned * ramp,
+                        tension_n: hook.shares[s].tension_n * ramp,
+                        ..hook.shares[s]
+                    };
+                    plan.team.member_reference(s, &reference, &share)
+                }
+            }));
+            let flown = &mut self.flights[m].flown;
+            // A member is never parked while hooked (it hooks in flight, lands after).
+            commands.push(v.control_for_plant(step, flown).unwrap_or((
+                ActuatorCommand {
+                    thrust_n: v.state().thrust_n,
+                    torque_body_nm: DVec3::ZERO,
+                },
+                Disturbance::default(),
+            )));
+        }
+        let out = hook.sling.step(self.dt_s, &commands, self.load.world());
+        for (s, &m) in plan.members.iter().enumerate() {
+            let v = self.vehicles[m].as_deref_mut().expect("vehicle not lent");
+            v.set_hooked_load(Some(HookedLoad {
+                load_ned: out.load_ned,
+                tension_n: out.tensions_n[s],
+                taut: out.taut[s],
+            }));
+            v.accept_plant_step(step, out.states[s], &mut self.flights[m].flown);
+        }
+        let resting = hook.sling.supported();
+        self.load.follow_team(
+            t_end_s,
+            out.load_ned,
+            out.load_velocity_ned,
+            resting,
+            out.lifted_off,
+        );
+        // The figures.
+        figures.min_member_distance_m = figures.min_member_distance_m.min(min_pair_distance_m(
+            out.states.iter().map(|s| s.position_ned),
+        ));
+        if out.lifted_off {
+            hook.airborne = true;
+            figures.lift_off_s.get_or_insert(t_end_s);
+        }
+        // The set-down: the load lands within `SET_DOWN_REACH_M` of its path's end (a touch
+        // on the way is no more than that).
+        let end_ned = plan.load_reference(duration_s).position_ned;
+        let near_end = path_at(t_end_s).position_ned.distance(end_ned) <= SET_DOWN_REACH_M;
+        if out.landed && hook.airborne && near_end {
+            hook.airborne = false;
+            figures.set_down_s = Some(t_end_s);
+            hook.holds_ned = Some(
+                out.states
+                    .iter()
+                    .map(|s| s.position_ned + DVec3::Z * SET_DOWN_SINK_M)
+                    .collect(),
+            );
+        }
+        if hook.airborne && !resting {
+            let error = out.load_ned.distance(path_at(t_end_s).position_ned);
+            figures.airborne_steps += 1;
+            figures.sum_sq_load_error_m2 += error * error;
+            figures.max_load_error_m = figures.max_load_error_m.max(error);
+            for (s, &t) in out.tensions_n.iter().enumerate() {
+                figures.min_tension_n[s] = figures.min_tension_n[s].min(t);
+                figures.max_tension_n[s] = figures.max_tension_n[s].max(t);
+            }
+        }
+    }
+}
