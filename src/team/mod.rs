@@ -1,5 +1,4 @@
-//! Several UAVs carrying one point-mass load on cables (issue 31's control core; not wired
-//! into the mission yet): the load's reference becomes the force its cables must exert, that
+//! Several UAVs carrying one point-mass load on cables (issue 31's control core): the load's reference becomes the force its cables must exert, that
 //! force is split among the team, and each UAV flies to where its share puts it.
 //!
 //! ```text
@@ -47,7 +46,8 @@
 //! **A rigid load** ([`rigid`]): the wrench split at attach points and a team that flies it
 //! ([`rigid::RigidTeam`], on [`crate::physics::RigidSet`] in its tests).
 //!
-//! Not yet: scenario keys, the mission.
+//! Flown in the physical world by `mission::vehicle`'s team hook (`team_world.rs`: the
+//! min-norm split, the known mass); not yet by a mission.
 
 use glam::DVec3;
 

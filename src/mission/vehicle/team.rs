@@ -4,8 +4,8 @@
 //! once the taut cables' upward pull together reaches its weight, and lands on the surface
 //! below it).
 //!
-//! Not flown by the mission yet: the world does not hook a team (the next step of issue 31
-//! wires it into `PhysicalWorld::fly_span` beside the one-cable [`super::sling::Sling`]).
+//! The world hooks one (`team_world.rs`, in `PhysicalWorld::fly_span` beside the one-cable
+//! [`super::sling::Sling`]); no mission builds a team's plan yet.
 
 use glam::DVec3;
 

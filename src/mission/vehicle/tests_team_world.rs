@@ -265,12 +265,11 @@ fn three_members_hook_lift_carry_set_down_and_deliver_the_kilogram_then_go_home(
         assert!(t.min_tension_n[s] > 0.5 * hover, "{t:?}");
         assert!(t.max_tension_n[s] < 1.6 * hover, "{t:?}");
     }
-    // Measured: RMS 1.6 cm, 3.2 cm at most; tensions 3.31 to 4.27 N. The members come
-    // closest (0.579 m for the formation's 0.866) while they take their shares on over the
+    // Measured: RMS 1.4 cm, 3.2 cm at most; tensions 3.31 to 4.24 N. The members come
+    // closest (0.700 m for the formation's 0.866) while they take their shares on over the
     // hook's ramp, the load still on the ground: the cables' pull runs ahead of its
-    // feed-forward and draws them in: below this task's 0.6 m `min_separation_m`, which a
-    // referee judging the team would call a violation (not fixed yet).
-    assert!(t.min_member_distance_m > 0.55, "{t:?}");
+    // feed-forward and draws them in (0.579 m with a 2 s ramp, under the task's 0.6 m).
+    assert!(t.min_member_distance_m > 0.65, "{t:?}");
     assert_eq!(t.allocation_refusals, 0, "{t:?}");
     // Home and landed, each on its own again.
     assert!(seen.home_s.is_some(), "{seen:?}");
