@@ -336,6 +336,8 @@ fn each_figure_moves_with_its_cause() {
     let mut soft = flight(30.0, 4.0);
     fly(&mut soft, 30.0);
     let (stiff, soft) = (figures(&stiff), figures(&soft));
+    // The figures the README quotes (`-- --nocapture`).
+    eprintln!("8 s: {stiff:?}\n4 s: {soft:?}");
     assert!(
         soft.max_load_error_m > 1.5 * stiff.max_load_error_m,
         "{soft:?}"
@@ -346,6 +348,7 @@ fn each_figure_moves_with_its_cause() {
     let mut wide = flight(45.0, 8.0);
     fly(&mut wide, 30.0);
     let wide = figures(&wide);
+    eprintln!("45°: {wide:?}");
     for s in 0..3 {
         assert!(wide.min_tension_n[s] > stiff.min_tension_n[s], "{wide:?}");
         assert!(wide.max_tension_n[s] > stiff.max_tension_n[s], "{wide:?}");
