@@ -49,6 +49,9 @@ pub struct TeamPlan {
     pub hook_radius_m: f64,
     /// The load's sphere [m].
     pub load_radius_m: f64,
+    /// The least distance two members' centres may come to [m]
+    /// ([`crate::mission::TeamTask::min_separation_m`]).
+    pub min_separation_m: f64,
 }
 
 impl TeamPlan {
@@ -82,6 +85,9 @@ pub struct TeamFigures {
     /// The least distance between two members' centres after any step the hook held [m]
     /// (infinite if it never held).
     pub min_member_distance_m: f64,
+    /// Physics steps the hook held with two members' centres closer than the plan's
+    /// `min_separation_m` (a safety violation once a referee judges the team).
+    pub steps_below_separation: u64,
     /// Steps at which the allocation refused the load force (a member short of thrust, or a
     /// push asked of the cables) and the last split was flown again.
     pub allocation_refusals: u64,
@@ -100,6 +106,7 @@ impl TeamFigures {
             min_tension_n: vec![f64::INFINITY; n],
             max_tension_n: vec![0.0; n],
             min_member_distance_m: f64::INFINITY,
+            steps_below_separation: 0,
             allocation_refusals: 0,
         }
     }
@@ -354,9 +361,9 @@ impl PhysicalWorld {
             out.lifted_off,
         );
         // The figures.
-        figures.min_member_distance_m = figures.min_member_distance_m.min(min_pair_distance_m(
-            out.states.iter().map(|s| s.position_ned),
-        ));
+        let closest_m = min_pair_distance_m(out.states.iter().map(|s| s.position_ned));
+        figures.min_member_distance_m = figures.min_member_distance_m.min(closest_m);
+        figures.steps_below_separation += u64::from(closest_m < plan.min_separation_m);
         if out.lifted_off {
             hook.airborne = true;
             figures.lift_off_s.get_or_insert(t_end_s);

@@ -55,6 +55,11 @@ struct Flight {
 /// climbs 2.5 m in 4 s, flies 8 m north in `cross_s`, and lowers it in 4 s to 5 cm into the
 /// ground at the drop (so it lands). `cone_deg` the formation's cone.
 fn flight(cone_deg: f64, cross_s: f64) -> Flight {
+    flight_apart(cone_deg, cross_s, 0.6)
+}
+
+/// [`flight`] with the members to keep `min_separation_m` apart.
+fn flight_apart(cone_deg: f64, cross_s: f64, min_separation_m: f64) -> Flight {
     let bounds =
         Bounds::new(DVec3::new(-30.0, -30.0, -30.0), DVec3::new(30.0, 30.0, 0.0)).expect("bounds");
     let mut setup = MissionSetup::paper();
@@ -136,6 +141,7 @@ fn flight(cone_deg: f64, cross_s: f64) -> Flight {
         start_after_hook_s: super::world::HOOK_RAMP_S,
         hook_radius_m: setup.attach_radius_m,
         load_radius_m: r,
+        min_separation_m,
     });
     Flight {
         world,
@@ -270,6 +276,7 @@ fn three_members_hook_lift_carry_set_down_and_deliver_the_kilogram_then_go_home(
     // hook's ramp, the load still on the ground: the cables' pull runs ahead of its
     // feed-forward and draws them in (0.579 m with a 2 s ramp, under the task's 0.6 m).
     assert!(t.min_member_distance_m > 0.65, "{t:?}");
+    assert_eq!(t.steps_below_separation, 0, "{t:?}");
     assert_eq!(t.allocation_refusals, 0, "{t:?}");
     // Home and landed, each on its own again.
     assert!(seen.home_s.is_some(), "{seen:?}");
@@ -354,4 +361,15 @@ fn each_figure_moves_with_its_cause() {
         assert!(wide.max_tension_n[s] > stiff.max_tension_n[s], "{wide:?}");
     }
     assert!(wide.min_member_distance_m > stiff.min_member_distance_m + 0.2);
+    // Asked to keep 0.8 m apart, more than the 0.700 m the members come to on the hook's
+    // ramp: the steps closer than that are counted; never at 0.6 m.
+    assert_eq!(stiff.steps_below_separation, 0);
+    let mut close = flight_apart(30.0, 8.0, 0.8);
+    fly(&mut close, 30.0);
+    let close = figures(&close);
+    assert!(close.steps_below_separation > 0, "{close:?}");
+    assert!(
+        close.steps_below_separation < close.airborne_steps,
+        "{close:?}"
+    );
 }
