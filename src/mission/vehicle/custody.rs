@@ -21,6 +21,9 @@ use crate::dynamics::payload::{Payload, PayloadState};
 use crate::world::World;
 
 use super::coupling::{CableHook, Coupling, LiftRamp};
+
+#[path = "custody_team.rs"]
+mod team;
 use crate::mission::setup::{HandoverMode, MissionSetup, resting_load_below};
 
 /// Fastest relative motion between a gripper and the payload at which the gripper can close
@@ -186,6 +189,9 @@ pub struct LoadBody {
     /// hooked load rests on a surface (the world's body set says so each step).
     cable: Option<(f64, f64)>,
     sling_resting: bool,
+    /// A team's members (vehicle indices, seat order) while the world's team hook holds the
+    /// load (`team_world.rs`): custody by the team, outside the couplings.
+    team: Vec<usize>,
     events: Vec<CustodyEvent>,
 }
 
@@ -197,8 +203,12 @@ impl LoadBody {
             .attach
             .cable_length_m()
             .map(|l| (l, setup.payload_radius_m));
-        let start_ned = match cable {
-            Some((_, r)) => {
+        // A hooked load (one cable or a team's) rests on the surface below the pickup.
+        let hung = cable
+            .map(|(_, r)| r)
+            .or((!setup.roles.teams().is_empty()).then_some(setup.payload_radius_m));
+        let start_ned = match hung {
+            Some(r) => {
                 resting_load_below(&setup.world, setup.pickup_ned, r).unwrap_or(setup.pickup_ned)
             }
             None => setup.pickup_ned,
@@ -222,6 +232,7 @@ impl LoadBody {
             delivered: false,
             cable,
             sling_resting: true,
+            team: Vec::new(),
             events: Vec::new(),
         }
     }
@@ -304,6 +315,7 @@ impl LoadBody {
     /// Where it is.
     pub fn snapshot(&self) -> PayloadSnapshot {
         let state = match (self.payload.state, self.couplings.as_slice()) {
+            (PayloadState::HeldBy(h), []) if !self.team.is_empty() => PayloadPhase::HeldBy(h),
             (_, [a, b, ..]) => PayloadPhase::Shared(a.holder(), b.holder()),
             (_, [a]) => PayloadPhase::HeldBy(a.holder()),
             (PayloadState::Falling, _) => PayloadPhase::Falling,
@@ -317,6 +329,14 @@ impl LoadBody {
 
     /// What vehicle `i`'s gripper feels.
     pub fn contact(&self, i: usize) -> PayloadContact {
+        if self.team.contains(&i) {
+            return PayloadContact {
+                attached: true,
+                carried_kg: self.payload.mass_kg / self.team.len() as f64,
+                shared: false,
+                support_grip_ned: None,
+            };
+        }
         if !self.held_by(i) {
             return PayloadContact::default();
         }
