@@ -212,3 +212,36 @@ fn a_relay_receiver_moves_in_only_once_the_giver_is_seen_out_of_the_way() {
     let closest = s.safety.min_separation_m.expect("three UAVs");
     assert!(closest > clear_m - 0.05, "closest two UAVs {closest} m");
 }
+
+/// The randomized radio campaign's three-uav run 143: uav1's link blacked out from 138.1 s
+/// while it returns home. uav2, the second handover's giver, has let go and started its exit
+/// (so uav3 is cleared and moves in) when the delay check's ball around uav1's last promised
+/// point reaches it, and it holds mid-exit at 143.05 s. The receiver then meets the held
+/// giver as traffic (a UAV standing still), not as the pair the protocol keeps apart, and
+/// stops short of it: no contact. (Left to the protocol, uav3 moved in onto it: 4.3 cm of
+/// contact at 145.06 s, 0.357 m between centres.)
+#[test]
+fn a_relay_receiver_stops_short_of_a_giver_held_on_its_way_out() {
+    let overrides = [
+        ("seed", "144"),
+        ("handover.protocol", "two-phase"),
+        ("sim.v2v", "radio"),
+        ("comms.latency_s", "0.04340501469996616"),
+        ("comms.jitter_s", "0.04350300876653393"),
+        ("comms.loss", "0.04880119133609298"),
+        ("comms.link", "[]"),
+        (
+            "faults",
+            r#"[{ kind = "blackout", uav = "uav1", at_s = 138.09534306517995, duration_s = 6.7896557114887806 }]"#,
+        ),
+    ];
+    let s = skyrelay::mission::run_plain(&common::scenario("three-uav", &overrides)).expect("runs");
+    assert_eq!(
+        (s.outcome, uav_contacts(&s)),
+        (OutcomeKind::Completed, 0),
+        "{}",
+        s.reason
+    );
+    let closest = s.safety.min_separation_m.expect("three UAVs");
+    assert!(closest > 0.45, "closest two UAVs {closest} m");
+}

@@ -174,6 +174,11 @@ impl TrafficRules {
             return false;
         };
         let done = r.carrying && !g.carrying;
+        // A giver that has let go and is held on its way out (giving way to a third UAV, or
+        // to the ball of one it no longer hears) is not where the protocol's two level moves
+        // put it: the receiver, cleared as it saw the giver start, meets it as traffic (a UAV
+        // standing still) and stops short of it.
+        let giver_held = !g.carrying && g.giving_way_to.is_some_and(|u| u != r.uav);
         // In the area now or within the horizon (a giver descending onto the point and a
         // receiver waiting beside it).
         let inside = |s: &TrafficSignal| {
@@ -181,7 +186,7 @@ impl TrafficRules {
                 .iter()
                 .any(|p| p.distance(point) <= self.handover_area_m)
         };
-        !done && inside(g) && inside(r)
+        !done && !giver_held && inside(g) && inside(r)
     }
 
     /// Whether `a` has the right of way over `b`: carrying the payload first, then not
