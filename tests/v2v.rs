@@ -175,6 +175,33 @@ fn a_perfect_radio_without_the_check_flies_the_ideal_broadcasts_mission() {
     }
 }
 
+/// One draw of the randomized radio campaign on three-uav (`fault_campaign --only "radio,
+/// two-phase" --run N --scenario three-uav` prints it): the two-phase protocol over the v2v
+/// radio with the delay check, every link's latency, jitter and loss, and one blackout of
+/// `blackout_uav`'s link for `duration_s` from `at_s`.
+fn three_uav_campaign_draw(
+    seed: &str,
+    (latency_s, jitter_s, loss): (&str, &str, &str),
+    (blackout_uav, at_s, duration_s): (&str, &str, &str),
+) -> skyrelay::mission::MissionSetup {
+    let faults = format!(
+        r#"[{{ kind = "blackout", uav = "{blackout_uav}", at_s = {at_s}, duration_s = {duration_s} }}]"#
+    );
+    common::scenario(
+        "three-uav",
+        &[
+            ("seed", seed),
+            ("handover.protocol", "two-phase"),
+            ("sim.v2v", "radio"),
+            ("comms.latency_s", latency_s),
+            ("comms.jitter_s", jitter_s),
+            ("comms.loss", loss),
+            ("comms.link", "[]"),
+            ("faults", &faults),
+        ],
+    )
+}
+
 /// The randomized radio campaign's three-uav run 128 (`fault_campaign --only "radio,
 /// two-phase" --run 128 --scenario three-uav`): uav2's link blacked out for 10 s from 134.4 s,
 /// just as it lets go at the second handover's platform. Blacked out, it holds there for the
@@ -186,20 +213,15 @@ fn a_perfect_radio_without_the_check_flies_the_ideal_broadcasts_mission() {
 /// the standing giver: 13.8 cm of contact, 0.262 m between centres.)
 #[test]
 fn a_relay_receiver_moves_in_only_once_the_giver_is_seen_out_of_the_way() {
-    let overrides = [
-        ("seed", "129"),
-        ("handover.protocol", "two-phase"),
-        ("sim.v2v", "radio"),
-        ("comms.latency_s", "0.3765100120954705"),
-        ("comms.jitter_s", "0.1301883564648818"),
-        ("comms.loss", "0.08422509908500322"),
-        ("comms.link", "[]"),
+    let setup = three_uav_campaign_draw(
+        "129",
         (
-            "faults",
-            r#"[{ kind = "blackout", uav = "uav2", at_s = 134.38114496070176, duration_s = 9.991799678769953 }]"#,
+            "0.3765100120954705",
+            "0.1301883564648818",
+            "0.08422509908500322",
         ),
-    ];
-    let setup = common::scenario("three-uav", &overrides);
+        ("uav2", "134.38114496070176", "9.991799678769953"),
+    );
     let clear_m = skyrelay::mission::giver_clear_m(&setup);
     assert!((clear_m - 0.9).abs() < 1e-12, "{clear_m}");
     let s = skyrelay::mission::run_plain(&setup).expect("runs");
@@ -222,20 +244,16 @@ fn a_relay_receiver_moves_in_only_once_the_giver_is_seen_out_of_the_way() {
 /// contact at 145.06 s, 0.357 m between centres.)
 #[test]
 fn a_relay_receiver_stops_short_of_a_giver_held_on_its_way_out() {
-    let overrides = [
-        ("seed", "144"),
-        ("handover.protocol", "two-phase"),
-        ("sim.v2v", "radio"),
-        ("comms.latency_s", "0.04340501469996616"),
-        ("comms.jitter_s", "0.04350300876653393"),
-        ("comms.loss", "0.04880119133609298"),
-        ("comms.link", "[]"),
+    let setup = three_uav_campaign_draw(
+        "144",
         (
-            "faults",
-            r#"[{ kind = "blackout", uav = "uav1", at_s = 138.09534306517995, duration_s = 6.7896557114887806 }]"#,
+            "0.04340501469996616",
+            "0.04350300876653393",
+            "0.04880119133609298",
         ),
-    ];
-    let s = skyrelay::mission::run_plain(&common::scenario("three-uav", &overrides)).expect("runs");
+        ("uav1", "138.09534306517995", "6.7896557114887806"),
+    );
+    let s = skyrelay::mission::run_plain(&setup).expect("runs");
     assert_eq!(
         (s.outcome, uav_contacts(&s)),
         (OutcomeKind::Completed, 0),

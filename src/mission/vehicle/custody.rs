@@ -260,19 +260,37 @@ impl LoadBody {
         resting: bool,
         lifted_off: bool,
     ) {
-        self.payload.position_ned = position_ned;
-        self.payload.velocity_ned = velocity_ned;
-        let landed = resting && !self.sling_resting;
-        self.sling_resting = resting;
-        let Some(holder) = self.cable_holder() else {
-            return;
-        };
-        if lifted_off {
+        let holder = self.cable_holder();
+        if lifted_off && holder.is_some() {
             for c in &mut self.couplings {
                 if let Coupling::Cable(h) = c {
                     h.on_support = false;
                 }
             }
+        }
+        self.follow_hooked(t_s, holder, position_ned, velocity_ned, resting, lifted_off);
+    }
+
+    /// A load on cables as the world's body set moved it, held (once it lifts off) by
+    /// `holder` (the cable's holder, or a team's first member): its state, the lift-off and
+    /// set-down events at `t_s`.
+    pub(super) fn follow_hooked(
+        &mut self,
+        t_s: f64,
+        holder: Option<usize>,
+        position_ned: DVec3,
+        velocity_ned: DVec3,
+        resting: bool,
+        lifted_off: bool,
+    ) {
+        self.payload.position_ned = position_ned;
+        self.payload.velocity_ned = velocity_ned;
+        let landed = resting && !self.sling_resting;
+        self.sling_resting = resting;
+        let Some(holder) = holder else {
+            return;
+        };
+        if lifted_off {
             self.payload.state = PayloadState::HeldBy(holder);
             self.events.push(CustodyEvent::LiftedOff {
                 uav: holder,

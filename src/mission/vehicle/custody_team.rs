@@ -39,26 +39,8 @@ impl LoadBody {
         resting: bool,
         lifted_off: bool,
     ) {
-        self.payload.position_ned = position_ned;
-        self.payload.velocity_ned = velocity_ned;
-        let landed = resting && !self.sling_resting;
-        self.sling_resting = resting;
-        let Some(&first) = self.team.first() else {
-            return;
-        };
-        if lifted_off {
-            self.payload.state = PayloadState::HeldBy(first);
-            self.events.push(CustodyEvent::LiftedOff {
-                uav: first,
-                time_s: t_s,
-            });
-        } else if landed {
-            self.events.push(CustodyEvent::SetDown {
-                uav: first,
-                time_s: t_s,
-                position_ned,
-            });
-        }
+        let first = self.team.first().copied();
+        self.follow_hooked(t_s, first, position_ned, velocity_ned, resting, lifted_off);
     }
 
     /// The team's hook opened at `t_s` (`uav`'s gripper first): each member's
