@@ -1,6 +1,8 @@
 //! Issue 31: the load a team is for is one that no single default UAV can carry. The relay
 //! given it (each carrier alone under it) does not deliver it, rigid or on a cable, and says
-//! why; the same relay with a load one UAV can carry delivers it.
+//! why; the same relay with a load one UAV can carry delivers it. The team of
+//! `scenarios/team-lift.toml` carries it: its figures, each moved by its cause, its safety
+//! judged, and a load beyond it refused with the reason.
 
 use skyrelay::mission::{MissionSummary, OutcomeKind, run_plain};
 use skyrelay::scenario::from_toml_with_overrides;
@@ -26,4 +28,115 @@ fn the_relay_given_a_kilogram_no_default_uav_can_lift_does_not_deliver_it_and_sa
     // The same relay with 0.5 kg, within one UAV's thrust, delivers it.
     let s = relay_with(&[("payload.mass_kg", "0.5")]);
     assert_eq!(s.outcome, OutcomeKind::Completed, "{}", s.reason);
+}
+
+/// `scenarios/team-lift.toml` with `overrides`, flown in the plain loop.
+fn team_with(overrides: &[(&str, &str)]) -> MissionSummary {
+    let path = concat!(env!("CARGO_MANIFEST_DIR"), "/scenarios/team-lift.toml");
+    let text = std::fs::read_to_string(path).expect("the bundled scenario");
+    let setup = from_toml_with_overrides(&text, "team-lift", overrides).expect("loads");
+    run_plain(&setup).expect("runs")
+}
+
+#[test]
+fn three_uavs_carry_the_kilogram_together_deliver_it_and_land_with_no_contact() {
+    let s = team_with(&[]);
+    assert_eq!(s.outcome, OutcomeKind::Completed, "{}", s.reason);
+    assert!(s.payload.delivered, "{:?}", s.payload);
+    assert!(s.safety.contacts.is_empty(), "{:?}", s.safety.contacts);
+    let t = s.team.as_ref().expect("the team's figures");
+    let (hooked, lifted, set_down, unhooked) = (
+        t.hooked_s.expect("hooked"),
+        t.lift_off_s.expect("lifted off"),
+        t.set_down_s.expect("set down"),
+        t.unhooked_s.expect("unhooked"),
+    );
+    assert!(hooked < lifted && lifted < set_down && set_down < unhooked, "{t:?}");
+    // Each cable holds about m g / (3 cos 30°) = 3.78 N while the load flies; the load stays
+    // within centimetres of its path; the members never come within the task's 0.6 m.
+    let hover = 9.81 / (3.0 * 30f64.to_radians().cos());
+    for c in &t.cables {
+        let (lo, hi) = (c.min_tension_n.expect("flew"), c.max_tension_n.expect("flew"));
+        assert!(lo > 0.8 * hover && hi < 1.2 * hover, "{c:?}");
+    }
+    // Measured: RMS 3.6 cm, 6.7 cm at most; closest members 0.718 m.
+    assert!(t.rms_load_error_m < 0.05, "{t:?}");
+    assert!(t.max_load_error_m < 0.1, "{t:?}");
+    assert!(t.min_member_distance_m.expect("hooked") > 0.65, "{t:?}");
+    assert_eq!(t.steps_below_separation, 0);
+    assert_eq!(t.allocation_refusals, 0);
+    // No member is said to be unable to lift: the team can.
+    assert!(!s.reason.contains("lift"), "{}", s.reason);
+    let closest = s.safety.min_separation_m.expect("three UAVs");
+    assert!(closest > 0.6, "closest {closest} m");
+}
+
+#[test]
+fn a_team_asked_to_keep_further_apart_than_its_formation_allows_fails_its_safety() {
+    // The members come 0.718 m apart while they take on their shares: asked to keep 0.75 m
+    // (the formation's spacing is 0.866 m, so the file accepts it), the run is not completed
+    // and says why.
+    let s = team_with(&[("task.0.min_separation_m", "0.75")]);
+    assert_eq!(s.outcome, OutcomeKind::Failed, "{}", s.reason);
+    assert!(
+        s.reason.contains("two team members came 0.718 m apart while carrying"),
+        "{}",
+        s.reason
+    );
+    let t = s.team.as_ref().expect("figures");
+    assert!(t.steps_below_separation > 0, "{t:?}");
+    // The rest of the mission went as before.
+    assert!(s.payload.delivered);
+}
+
+#[test]
+fn the_team_figures_move_with_their_causes() {
+    let base = team_with(&[]);
+    let base_t = base.team.clone().expect("figures");
+    // A wider cone leans the cables out: each pulls m g / (N cos β), more at 40° than at 30°.
+    let wide = team_with(&[("task.0.cone_deg", "40")]);
+    assert_eq!(wide.outcome, OutcomeKind::Completed, "{}", wide.reason);
+    let wide_t = wide.team.expect("figures");
+    for (a, b) in wide_t.cables.iter().zip(&base_t.cables) {
+        assert!(a.min_tension_n > b.min_tension_n, "{a:?} {b:?}");
+        assert!(a.max_tension_n > b.max_tension_n, "{a:?} {b:?}");
+    }
+    assert!(wide_t.min_member_distance_m > base_t.min_member_distance_m);
+    // A heavier load, in the team's reach (3 × 10 N less the members' weights), pulls harder.
+    let heavy = team_with(&[("payload.mass_kg", "1.4")]);
+    assert_eq!(heavy.outcome, OutcomeKind::Completed, "{}", heavy.reason);
+    let heavy_t = heavy.team.expect("figures");
+    for (a, b) in heavy_t.cables.iter().zip(&base_t.cables) {
+        assert!(a.min_tension_n > b.min_tension_n, "{a:?} {b:?}");
+    }
+    // Slower (the trajectory's limits below the team's cap of 1.5 m/s and 1 m/s² are the
+    // team's): the load is tracked more closely.
+    let slow = team_with(&[
+        ("trajectory.max_speed_m_s", "0.5"),
+        ("trajectory.max_acceleration_m_s2", "0.25"),
+        ("sim.time_limit_s", "900"),
+    ]);
+    assert_eq!(slow.outcome, OutcomeKind::Completed, "{}", slow.reason);
+    let slow_t = slow.team.expect("figures");
+    // Measured: RMS 0.51 cm against 3.6 cm (the largest, 4.9 cm against 6.7, is the lag at
+    // the lift-off, which the speed changes less).
+    assert!(
+        slow_t.rms_load_error_m < 0.5 * base_t.rms_load_error_m,
+        "{slow_t:?} against {base_t:?}"
+    );
+    assert!(slow_t.max_load_error_m < base_t.max_load_error_m);
+}
+
+#[test]
+fn a_load_beyond_the_team_fails_and_names_the_member_short_of_thrust() {
+    // A member's share at hover takes √((m g + T cos β)² + (T sin β)²), T = m_L g / (3 cos β):
+    // for the default 0.3 kg, 10 N UAV at 30°, 10.5 N at 2.2 kg (1.94 kg at most). The run
+    // fails, and its reason names the shortfall.
+    let s = team_with(&[("payload.mass_kg", "2.2")]);
+    assert_eq!(s.outcome, OutcomeKind::Failed, "{}", s.reason);
+    assert!(
+        s.reason.contains("the team cannot lift the 2.200 kg payload: uav1's share takes"),
+        "{}",
+        s.reason
+    );
 }

@@ -159,7 +159,8 @@ pub fn print_summary(out: &mut dyn Write, s: &MissionSummary) -> io::Result<()> 
         }
         t.write(out)?;
     }
-    if let Some(cable) = &s.cable {
+    // A team's cables are its own table below.
+    if let Some(cable) = s.cable.as_ref().filter(|c| s.team.is_none() || !c.legs.is_empty()) {
         writeln!(out)?;
         let mut t = Table::new([
             format!("cable {:.2} m", cable.length_m),
@@ -185,6 +186,33 @@ pub fn print_summary(out: &mut dyn Write, s: &MissionSummary) -> io::Result<()> 
             ]);
         }
         t.write(out)?;
+    }
+    if let Some(team) = &s.team {
+        writeln!(out)?;
+        let mut t = Table::new([
+            "team member".to_owned(),
+            "tension min [N]".into(),
+            "tension max [N]".into(),
+        ]);
+        for c in &team.cables {
+            t.row([
+                c.uav.clone(),
+                opt(c.min_tension_n, 3),
+                opt(c.max_tension_n, 3),
+            ]);
+        }
+        t.write(out)?;
+        writeln!(
+            out,
+            "team:     load error RMS {:.3} m, max {:.3} m over {:.1} s in the air; closest members {} m (minimum {} m, {} steps below); {} allocation refusals",
+            team.rms_load_error_m,
+            team.max_load_error_m,
+            team.airborne_s,
+            opt(team.min_member_distance_m, 3),
+            team.min_separation_m,
+            team.steps_below_separation,
+            team.allocation_refusals
+        )?;
     }
     writeln!(out)?;
     transit::write_transits(s, out)?;

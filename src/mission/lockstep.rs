@@ -450,6 +450,10 @@ impl Lockstep {
         self.contacts = self.env.world.contacts();
         let sling = self.env.world.sling_trace().clone();
         self.env.referee.note_sling(sling);
+        let world = &self.env.world;
+        self.env
+            .referee
+            .note_team(world.team_traces(), world.team_figures());
         self.env.referee.step(k, reports, &custody, payload);
         for m in &coordinator.outgoing {
             if let (

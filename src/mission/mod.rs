@@ -70,7 +70,7 @@ pub use traffic::{TrafficRules, TrafficSignal};
 pub use uav::{FlightSoftware, PayloadContact, RecordSample, UavTickInput, UavTickReport};
 pub use vehicle::{
     CableHook, Coupling, CustodyEvent, Flown, HookedLoad, JerkMeter, LeftTo, LoadBody,
-    PhysicalWorld, RigidGrip, SlingSample, SlingTrace, Vehicle, Wake,
+    PhysicalWorld, RigidGrip, SlingSample, SlingTrace, TeamFigures, TeamPlan, Vehicle, Wake,
 };
 
 /// Why a mission could not be set up.
@@ -164,6 +164,27 @@ impl FreshAgents {
 
 /// The UAVs whose rotors cannot hold the payload up, as sentences.
 fn cannot_lift(setup: &MissionSetup) -> Vec<String> {
+    if let Some(team) = setup.roles.teams().first() {
+        // Each member at hover: its weight and its cable's `m_L g / (N cos β)` at β out.
+        let weight_n = setup.payload_mass_kg * setup.uavs[team.members[0]].vehicle.gravity_m_s2;
+        let tension_n = team.hover_tension_n(weight_n);
+        let (sin, cos) = team.cone_rad.sin_cos();
+        return team
+            .members
+            .iter()
+            .filter_map(|&m| {
+                let (u, v) = (&setup.uavs[m], &setup.uavs[m].vehicle);
+                let up_n = v.mass_kg * v.gravity_m_s2 + tension_n * cos;
+                let need_n = up_n.hypot(tension_n * sin);
+                (need_n > v.max_thrust_n).then(|| {
+                    format!(
+                        "the team cannot lift the {:.3} kg payload: {}'s share takes {need_n:.2} N, its rotors give at most {:.2} N",
+                        setup.payload_mass_kg, u.name, v.max_thrust_n
+                    )
+                })
+            })
+            .collect();
+    }
     setup
         .uavs
         .iter()
@@ -188,6 +209,7 @@ impl MissionParts {
         let clock = setup.tick_clock()?;
         let coordinator = Coordinator::new(setup, &plan, clock);
         let referee = Referee::new(setup, &plan, &clock);
+        let team_plan = TeamPlan::for_mission(setup, &plan.legs)?;
         let vehicles = plan
             .legs
             .into_iter()
@@ -226,15 +248,19 @@ impl MissionParts {
             u64::from(clock.physics_steps_per_tick),
             &top_speeds,
         );
+        let mut world = PhysicalWorld::new(
+            vehicles,
+            LoadBody::new(setup),
+            clock.physics_steps_per_tick,
+            clock.physics_dt_s,
+        );
+        if let Some(team) = team_plan {
+            world.plan_team(team);
+        }
         let schedule = Lockstep::new(
             clock,
             Environment {
-                world: PhysicalWorld::new(
-                    vehicles,
-                    LoadBody::new(setup),
-                    clock.physics_steps_per_tick,
-                    clock.physics_dt_s,
-                ),
+                world,
                 radio,
                 v2v,
                 referee,

@@ -61,6 +61,19 @@ pub enum Cause {
         /// The mission's end apart from its contacts.
         otherwise: Box<Cause>,
     },
+    /// Two members of a carrying team came closer than the task's `min_separation_m` while
+    /// their hook held the load (a safety violation, as a contact); `otherwise` is how the
+    /// mission would have ended without it.
+    TeamTooClose {
+        /// The least distance between two members' centres while hooked [m].
+        closest_m: f64,
+        /// The task's least distance [m].
+        min_separation_m: f64,
+        /// Physics steps the hook held with two members closer than that.
+        steps: u64,
+        /// The mission's end apart from it.
+        otherwise: Box<Cause>,
+    },
     /// The run was stopped before the mission ended (no outcome).
     Stopped,
 }
@@ -508,6 +521,15 @@ impl std::fmt::Display for Cause {
                     _ => write!(f, "; {otherwise}"),
                 }
             }
+            Cause::TeamTooClose {
+                closest_m,
+                min_separation_m,
+                steps,
+                otherwise,
+            } => write!(
+                f,
+                "two team members came {closest_m:.3} m apart while carrying, closer than the task's min_separation_m ({min_separation_m} m), for {steps} physics steps; otherwise the {otherwise}"
+            ),
             Cause::Stopped => write!(f, "the run was stopped before the mission ended"),
         }
     }

@@ -325,6 +325,7 @@ impl MissionSetup {
         match self.roles.delivery(i) {
             Some(Delivery::Drop) => self.drop_ned,
             Some(Delivery::Handover(h)) => self.handover.points_ned[h],
+            None if self.roles.team_seat(i).is_some() => self.drop_ned,
             None => self
                 .roles
                 .transit(i)
@@ -332,20 +333,60 @@ impl MissionSetup {
         }
     }
 
+    /// What a team carry relies on that the mission does not fly yet (issue 31's next steps):
+    /// the error names the key.
+    fn validate_team(&self, team: &super::roles::TeamTask) -> Result<(), MissionError> {
+        let bad = |field: &'static str, problem: &str| {
+            Err(MissionError::InvalidConfig {
+                field,
+                problem: problem.into(),
+            })
+        };
+        if team.len() != self.uavs.len() {
+            return bad(
+                "task[0].uavs",
+                "a team carry flies with no UAV outside the team yet (the team's traffic with other UAVs is not built): name every UAV in the team",
+            );
+        }
+        if team.allocation != super::roles::TeamAllocation::MinNorm {
+            return bad(
+                "task[0].allocation",
+                "the cone program's split (\"cone\") is checked but not flown yet: use \"min-norm\"",
+            );
+        }
+        if !self.world.moving().is_empty() {
+            return bad(
+                "moving",
+                "a team carry among moving obstacles is not flown yet (the team's load path does not wait for them)",
+            );
+        }
+        if !self.faults.is_empty() {
+            return bad(
+                "faults",
+                "faults on a team carry are not flown yet (a member's loss is not handled)",
+            );
+        }
+        if self.planner.kind.plans_in_time() {
+            return bad(
+                "planner.kind",
+                "planning in time does not plan a team carry yet: use a planner in space",
+            );
+        }
+        Ok(())
+    }
+
     /// Checks what the mission itself relies on; the error names the scenario key.
     pub fn validate(&self) -> Result<(), MissionError> {
         let bad = |field: &'static str, problem: String| {
             Err(MissionError::InvalidConfig { field, problem })
         };
-        if !self.roles.teams().is_empty() {
-            // Issue 31's first step: the file and the roles; the flight is the next.
-            return bad(
-                "task",
-                "a team carry is read and checked (its members, cables, formation), but the mission does not fly one yet".into(),
-            );
+        let team = self.roles.teams().first();
+        if let Some(team) = team {
+            self.validate_team(team)?;
         }
         let carriers = self.roles.carrying_order().len();
-        if self.uavs.is_empty() || (self.roles.carries_payload() && carriers < 2) {
+        if self.uavs.is_empty() || (team.is_none() && self.roles.carries_payload() && carriers < 2)
+        {
             let what = if carriers == self.uavs.len() {
                 "UAVs"
             } else {

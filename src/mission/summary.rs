@@ -79,6 +79,10 @@ pub struct MissionSummary {
     /// grip, so a rigid run's JSON is as before).
     #[serde(skip_serializing_if = "Option::is_none")]
     pub cable: Option<CableSummary>,
+    /// The team carry's figures (`[[task]] kind = "team-carry"`; absent otherwise, so a run
+    /// without a team has the JSON it had).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub team: Option<TeamSummary>,
     /// Wall-clock figures (the only fields that differ between two runs of one seed).
     pub wall: WallTimes,
 }
@@ -306,4 +310,46 @@ pub struct CableSummary {
     pub length_m: f64,
     /// Per carrying UAV, in the order they carried.
     pub legs: Vec<CableLegSummary>,
+}
+
+// The team carry's figures, counted by the world at every physics step
+// (`mission/vehicle/team_world.rs`: `TeamFigures`, where each is defined).
+
+/// One member's cable over the steps the load flew on the team's cables.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct TeamCableSummary {
+    /// The member.
+    pub uav: String,
+    /// Its cable's least and greatest tension while the load flew [N] (`None`: it never flew).
+    pub min_tension_n: Option<f64>,
+    pub max_tension_n: Option<f64>,
+}
+
+/// A team carry's figures.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct TeamSummary {
+    /// When the team hooked the load, it left the ground, it was set down and the team let
+    /// go [s] (`None`: it did not happen).
+    pub hooked_s: Option<f64>,
+    pub lift_off_s: Option<f64>,
+    pub set_down_s: Option<f64>,
+    pub unhooked_s: Option<f64>,
+    /// How long the load flew on the cables [s].
+    pub airborne_s: f64,
+    /// The load's distance from its reference (the team's load path at that instant), RMS
+    /// and largest over the steps it flew [m].
+    pub rms_load_error_m: f64,
+    pub max_load_error_m: f64,
+    /// Per member, in seat order.
+    pub cables: Vec<TeamCableSummary>,
+    /// The least distance between two members' centres while the hook held [m] (`None`: it
+    /// never held).
+    pub min_member_distance_m: Option<f64>,
+    /// The task's least distance [m].
+    pub min_separation_m: f64,
+    /// Physics steps the hook held with two members closer than `min_separation_m` (any
+    /// fails the run: [`super::outcome::Cause::TeamTooClose`]).
+    pub steps_below_separation: u64,
+    /// Steps at which the allocation refused the load's force and the last split was flown.
+    pub allocation_refusals: u64,
 }

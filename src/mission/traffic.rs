@@ -140,6 +140,13 @@ pub struct TrafficRules {
     /// How far below a carrier its load hangs on a cable [m] (0: a rigid grip): a carrier's
     /// track shifted down by it stands for its load's, kept apart from the other UAVs too.
     pub sling_m: f64,
+    /// Where a team's load rests at its pickup and at its drop, world NED [m] (empty: no
+    /// team): two members both in the area around one of them, or carrying the load, are
+    /// left to the team's formation ([`TrafficRules::left_to_team`]).
+    pub team_points_ned: Vec<DVec3>,
+    /// Radius of a team's area around those points [m]: the longest cable plus
+    /// [`TRAFFIC_SEPARATION_MARGIN_M`] (every slot lies within a cable of its load).
+    pub team_area_m: f64,
 }
 
 impl TrafficRules {
@@ -154,7 +161,51 @@ impl TrafficRules {
             separation_m: 2.0 * setup.uav_radius_m + TRAFFIC_SEPARATION_MARGIN_M,
             passing_m: 2.0 * setup.uav_radius_m + PASSING_MARGIN_M,
             sling_m: setup.attach.cable_length_m().unwrap_or(0.0),
+            team_points_ned: match setup.roles.teams().first() {
+                Some(_) => vec![
+                    super::planner::team_rest_ned(setup, setup.pickup_ned),
+                    super::planner::team_rest_ned(setup, setup.drop_ned),
+                ],
+                None => Vec::new(),
+            },
+            team_area_m: setup
+                .roles
+                .teams()
+                .first()
+                .map_or(0.0, |t| {
+                    t.cable_lengths_m.iter().copied().fold(0.0, f64::max)
+                        + TRAFFIC_SEPARATION_MARGIN_M
+                }),
         }
+    }
+
+    /// Whether `a` and `b` are members of one team that holds its formation: carrying the
+    /// load together, or both in the area around its pickup or its drop now or within the
+    /// horizon (their slots there are closer than the separation; the hook's and the
+    /// set-down's rules keep them apart, and the safety monitor judges it).
+    pub fn left_to_team(&self, a: &TrafficSignal, b: &TrafficSignal) -> bool {
+        let seat = |s: &TrafficSignal| {
+            (s.uav < self.roles.uav_count())
+                .then(|| self.roles.team_seat(s.uav))
+                .flatten()
+        };
+        let (Some(sa), Some(sb)) = (seat(a), seat(b)) else {
+            return false;
+        };
+        if sa.team != sb.team {
+            return false;
+        }
+        if a.carrying && b.carrying {
+            return true;
+        }
+        self.team_points_ned.iter().any(|&point| {
+            let inside = |s: &TrafficSignal| {
+                s.intent_ned
+                    .iter()
+                    .any(|p| p.distance(point) <= self.team_area_m)
+            };
+            inside(a) && inside(b)
+        })
     }
 
     /// Whether `a` and `b` are the pair of a handover in progress, both in its area or
@@ -243,7 +294,9 @@ impl TrafficRules {
     ) -> Option<usize> {
         others
             .iter()
-            .filter(|o| o.uav != me.uav && !self.left_to_handover(me, o))
+            .filter(|o| {
+                o.uav != me.uav && !self.left_to_handover(me, o) && !self.left_to_team(me, o)
+            })
             .find(|o| {
                 let keep = if self.has_right_of_way(o, me) {
                     self.separation_m

@@ -97,6 +97,7 @@ impl Lockstep {
             },
             faults,
             cable: referee.cable_summary(),
+            team: referee.team_summary(),
             wall: WallTimes {
                 run_s: None,
                 planning_total_ms: planning.total_ms,

@@ -41,15 +41,30 @@ impl MissionPlanner {
         for uav in 0..n {
             let kinds = self.setup.roles.legs(uav);
             let own: Vec<LegPlan> = kinds.iter().filter_map(|_| it.next()).collect();
-            if self.setup.roles.transit(uav).is_some() {
+            let team_member = self.setup.roles.team_seat(uav).is_some();
+            if self.setup.roles.transit(uav).is_some() || team_member {
+                // A transit, or a team member: its legs at the trajectory's limits (a
+                // member's transport leg at the team's: `team.rs`).
                 let mut built = Vec::with_capacity(own.len());
                 for plan in own {
-                    let trajectory = self
-                        .transit_leg(&plan.waypoints_ned, &free)
-                        .map_err(traj_err(uav, plan.id.leg.index()))?;
+                    let trajectory = if plan.id.leg == Leg::Transport {
+                        self.team_transport_leg(plan.id, &plan.waypoints_ned)
+                    } else {
+                        self.transit_leg(&plan.waypoints_ned, &free)
+                    }
+                    .map_err(traj_err(uav, plan.id.leg.index()))?;
                     built.push(LegTrajectory { plan, trajectory });
                 }
-                route_starts_s.push(vec![0.0; built.len()]);
+                // Each leg after the one before (a member's waits at its slots aside).
+                let starts = built
+                    .iter()
+                    .scan(0.0, |t, l: &LegTrajectory| {
+                        let start = *t;
+                        *t += l.trajectory.duration_s();
+                        Some(start)
+                    })
+                    .collect();
+                route_starts_s.push(starts);
                 legs.push(built);
                 continue;
             }

@@ -38,12 +38,17 @@ mod leg;
 mod lift;
 mod replan;
 mod sling;
+mod team;
 mod timed;
 
 pub use build::standoff_distance_m;
 use build::{meeting_point, route_then_septic, septic_law, shares_of_last};
 pub use in_time::LegConflict;
 pub use leg::{Leg, LegId, LegPlan, LegTrajectory};
+pub use team::{
+    SET_DOWN_DEPTH_M, TEAM_MAX_ACCELERATION_M_S2, TEAM_MAX_SPEED_M_S, team_durations_s,
+    team_limits, team_load_path, team_rest_ned,
+};
 
 /// All legs of all UAVs.
 #[derive(Debug, Clone)]
@@ -222,6 +227,9 @@ impl MissionPlanner {
 
     /// Start and goal of a leg, world NED [m].
     pub fn endpoints(&self, id: LegId) -> (DVec3, DVec3) {
+        if let Some(ends) = self.team_endpoints(id) {
+            return ends;
+        }
         let home = self.setup.uavs[id.uav].home_ned;
         if let Some(t) = self.setup.roles.transit(id.uav) {
             return (home, t.goal_ned);
@@ -442,6 +450,9 @@ impl MissionPlanner {
 
     /// Plans one leg on its own random stream ([`Self::leg_stream`]).
     pub fn plan_leg(&self, id: LegId) -> Result<LegPlan, MissionError> {
+        if id.leg == Leg::Transport && self.team_of(id).is_some() {
+            return self.plan_team_transport(id);
+        }
         let (start, goal) = self.endpoints(id);
         let mut rng = ChaCha8Rng::seed_from_u64(self.setup.seed);
         rng.set_stream(self.leg_stream(id));
@@ -460,7 +471,8 @@ impl MissionPlanner {
                     message: leg::plan_message(&e, &self.setup.planner),
                 }
             })?;
-        Ok(self.with_lift_off(id, self.with_move_out(id, self.with_move_in(id, plan))))
+        let plan = self.with_lift_off(id, self.with_move_out(id, self.with_move_in(id, plan)));
+        Ok(self.with_team_climb(id, plan))
     }
 
     /// A relay giver's return leg starts with the level move out from the handover point to

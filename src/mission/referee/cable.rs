@@ -177,6 +177,7 @@ mod tests {
                     }
                 })
                 .collect(),
+            load_judged_elsewhere: false,
         }
     }
 

@@ -48,7 +48,7 @@ use super::summary::{
     UavSummary,
 };
 use super::uav::UavTickReport;
-use super::vehicle::SlingTrace;
+use super::vehicle::{SlingTrace, TeamFigures};
 use super::vehicle::{CustodyEvent, LeftTo};
 use cable::CableFigures;
 
@@ -132,6 +132,10 @@ pub struct Referee {
     names: Vec<String>,
     /// The hooked load over the tick being judged (from the world), and the cable's figures.
     sling: SlingTrace,
+    /// A hooked team's cables over the tick ([`Referee::note_team`]).
+    team_traces: Vec<SlingTrace>,
+    /// The team's figures as the world counts them (`None`: no team).
+    team: Option<TeamFigures>,
     cable: CableFigures,
     cable_on: bool,
     dt_s: f64,
@@ -209,6 +213,8 @@ impl Referee {
         Referee {
             names,
             sling: SlingTrace::default(),
+            team_traces: Vec::new(),
+            team: None,
             cable: CableFigures::new(setup.attach.cable_length_m().unwrap_or(0.0)),
             cable_on: setup.attach.cable_length_m().is_some(),
             dt_s: clock.physics_dt_s,
@@ -321,6 +327,50 @@ impl Referee {
         self.sling = trace;
     }
 
+    /// The world's hooked team over the tick the next [`Referee::step`] judges: each
+    /// member's cable (`traces`, seat order) and the team's figures so far.
+    pub fn note_team(&mut self, traces: &[SlingTrace], figures: Option<&TeamFigures>) {
+        self.team_traces.clear();
+        self.team_traces.extend_from_slice(traces);
+        self.team = figures.cloned();
+    }
+
+    /// The team's figures (`None`: no team).
+    pub fn team_figures(&self) -> Option<&TeamFigures> {
+        self.team.as_ref()
+    }
+
+    /// The team's figures for the summary (`None`: no team).
+    pub fn team_summary(&self) -> Option<super::summary::TeamSummary> {
+        let (f, task) = (self.team.as_ref()?, self.roles.teams().first()?);
+        let finite = |x: f64| x.is_finite().then_some(x);
+        Some(super::summary::TeamSummary {
+            hooked_s: f.hooked_s,
+            lift_off_s: f.lift_off_s,
+            set_down_s: f.set_down_s,
+            unhooked_s: f.unhooked_s,
+            airborne_s: f.airborne_steps as f64 * self.dt_s,
+            rms_load_error_m: f.rms_load_error_m(),
+            max_load_error_m: f.max_load_error_m,
+            cables: task
+                .members
+                .iter()
+                .enumerate()
+                .map(|(s, &m)| super::summary::TeamCableSummary {
+                    uav: self.names[m].clone(),
+                    min_tension_n: f.min_tension_n.get(s).copied().and_then(finite),
+                    max_tension_n: (f.airborne_steps > 0)
+                        .then(|| f.max_tension_n.get(s).copied())
+                        .flatten(),
+                })
+                .collect(),
+            min_member_distance_m: finite(f.min_member_distance_m),
+            min_separation_m: task.min_separation_m,
+            steps_below_separation: f.steps_below_separation,
+            allocation_refusals: f.allocation_refusals,
+        })
+    }
+
     /// The cable's figures (`None` for a rigid grip).
     pub fn cable_summary(&self) -> Option<CableSummary> {
         self.cable.summary(self.cable_on)
@@ -334,11 +384,11 @@ impl Referee {
                 steps_ned: &r.path_ned,
             })
             .collect();
-        let sling = std::mem::take(&mut self.sling);
-        self.monitor
-            .check_tick_with_sling(k, t, &paths, Some(&sling));
+        let mut slings = vec![std::mem::take(&mut self.sling)];
+        slings.append(&mut self.team_traces);
+        self.monitor.check_tick_with_sling(k, t, &paths, &slings);
         self.cable.add_tick(
-            &sling,
+            &slings[0],
             reports,
             &self.names,
             t,

@@ -9,9 +9,10 @@ impl Referee {
     /// then names the first contact, and the rest of the story follows.
     pub(super) fn decide_outcome(&mut self, k: u64, t: f64, reports: &[UavTickReport]) {
         let all_done = reports.iter().all(|r| r.phase == Phase::Done);
-        let carriers = self.roles.carrying_order().len();
+        let team_members: usize = self.roles.teams().iter().map(|t| t.len()).sum();
+        let carriers = self.roles.carrying_order().len() + team_members;
         let transits = self.names.len() - carriers;
-        let delivered = self.delivered || carriers == 0;
+        let delivered = self.delivered || !self.roles.carries_payload();
         let (kind, cause) = if self.landed_after_drop {
             (OutcomeKind::Failed, self.fall_cause())
         } else if delivered && all_done && transits == 0 {
@@ -38,6 +39,19 @@ impl Referee {
             return;
         };
         let contacts = self.monitor.contacts();
+        // A team that came closer than its minimum while carrying failed its safety.
+        let (kind, cause) = match (&self.team, self.roles.teams().first()) {
+            (Some(f), Some(task)) if f.steps_below_separation > 0 => (
+                OutcomeKind::Failed,
+                Cause::TeamTooClose {
+                    closest_m: f.min_member_distance_m,
+                    min_separation_m: task.min_separation_m,
+                    steps: f.steps_below_separation,
+                    otherwise: Box::new(cause),
+                },
+            ),
+            _ => (kind, cause),
+        };
         let outcome = match contacts.first() {
             None => Outcome::new(kind, cause, t),
             Some(first) => Outcome::new(

@@ -185,17 +185,17 @@ impl SafetyMonitor {
 
     /// Checks tick `k`, which ended at `t_end_s`, given every UAV's path over it (by index).
     pub fn check_tick(&mut self, k: u64, t_end_s: f64, paths: &[TickPath<'_>]) {
-        self.check_tick_with_sling(k, t_end_s, paths, None);
+        self.check_tick_with_sling(k, t_end_s, paths, &[]);
     }
 
-    /// [`SafetyMonitor::check_tick`], and a hooked load and its cable over the tick
-    /// ([`sling`]).
+    /// [`SafetyMonitor::check_tick`], and each hooked load and its cable over the tick
+    /// ([`sling`]; `slings`: the one-cable sling's trace, and a team's, one per member).
     pub fn check_tick_with_sling(
         &mut self,
         k: u64,
         t_end_s: f64,
         paths: &[TickPath<'_>],
-        sling: Option<&SlingTrace>,
+        slings: &[SlingTrace],
     ) {
         let n = self.steps_per_tick;
         let time_of = |j: usize| t_end_s - (n - j) as f64 * self.dt_s;
@@ -276,7 +276,7 @@ impl SafetyMonitor {
             .into_iter()
             .map(|(u, w, t, d, at)| (u, Part::Uav, w, t, d, at))
             .collect();
-        if let Some(trace) = sling {
+        for trace in slings {
             self.sling_hits(t_end_s, paths, trace, &mut all);
         }
         self.record(k, all.into_iter());

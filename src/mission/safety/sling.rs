@@ -15,6 +15,12 @@ use glam::DVec3;
 use super::{ContactWith, SafetyMonitor, TickPath};
 use crate::mission::vehicle::SlingTrace;
 
+/// A load's depth into the ground below this is the rounding of its height, not a contact
+/// [m]: a load resting on the ground sits `radius` above it, and its centre's height computed
+/// through a body set's steps lands within ~1e-17 m of that (measured: 2.1e-17 m at a team's
+/// lift-off).
+const ROUND_OFF_M: f64 = 1e-9;
+
 /// Thickness of the cable in contact checks (radius) [m].
 pub const CABLE_RADIUS_M: f64 = 0.005;
 /// Spacing of the points at which the cable is checked [m] (a corner can slip between two by
@@ -84,8 +90,10 @@ impl SafetyMonitor {
         });
         for s in &trace.samples {
             let t = time_of(s.step);
-            // The load's sphere (not against the surface it rests on).
-            if !s.resting && (near_load || -s.load_ned.z < reach) {
+            // The load's sphere (not against the surface it rests on; a team's load with its
+            // first member's cable only).
+            let judge_load = !trace.load_judged_elsewhere;
+            if judge_load && !s.resting && (near_load || -s.load_ned.z < reach) {
                 if let Some((o, d)) = self.world.nearest_obstacle(s.load_ned)
                     && d < r_load
                 {
@@ -98,7 +106,7 @@ impl SafetyMonitor {
                         s.load_ned,
                     ));
                 }
-                if -s.load_ned.z < r_load {
+                if -s.load_ned.z < r_load - ROUND_OFF_M {
                     let depth = r_load + s.load_ned.z;
                     hits.push((
                         holder,
@@ -110,7 +118,7 @@ impl SafetyMonitor {
                     ));
                 }
             }
-            if near_mover {
+            if judge_load && near_mover {
                 for m in 0..self.world.moving().len() {
                     let d = self.world.distance_to_mover_at(m, s.load_ned, t);
                     if d < r_load {
@@ -133,7 +141,7 @@ impl SafetyMonitor {
                 let x = path.at(s.step as usize);
                 let d_load = x.distance(s.load_ned);
                 let allowed = self.radius_m + r_load;
-                if d_load < allowed {
+                if judge_load && d_load < allowed {
                     hits.push((
                         holder,
                         Part::Load,

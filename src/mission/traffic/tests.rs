@@ -81,6 +81,8 @@ fn rules() -> TrafficRules {
         separation_m: 0.9,
         passing_m: 0.6,
         sling_m: 0.0,
+        team_points_ned: Vec::new(),
+        team_area_m: 0.0,
     }
 }
 

@@ -86,6 +86,9 @@ impl FlightSoftware {
                     let near_drop = v.sensed(t0).position_ned.distance(self.role.drop_ned)
                         <= self.role.attach_radius_m;
                     let may_release = match self.role.give {
+                        // A team's member, when its hook feels the load set down (every
+                        // member at the same decision: the world unhooks the team at once).
+                        None if self.role.team_member => v.team_load_set_down(),
                         None | Some((HandoverMode::Relay, HandoverProtocol::TwoPhase)) => {
                             v.arrived(Leg::Transport) && near_drop
                         }

@@ -81,6 +81,8 @@ struct Role {
     own_departure_s: Option<f64>,
     /// Its first leg ([`crate::mission::Roles::legs`]).
     first_leg: Leg,
+    /// It carries in a team: it lets go once its hook feels the team's load set down.
+    team_member: bool,
 }
 
 /// Distance to home under which a finished UAV counts as landed [m].
@@ -191,6 +193,7 @@ impl FlightSoftware {
                 None => setup.roles.receives_at(index).is_none().then_some(0.0),
             },
             first_leg: setup.roles.legs(index)[0],
+            team_member: setup.roles.team_seat(index).is_some(),
         };
         FlightSoftware {
             index,

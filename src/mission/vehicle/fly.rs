@@ -164,9 +164,14 @@ impl Vehicle {
                 None => {
                     let tau =
                         (self.leg_clock_s + self.speed.advance(t0, elapsed_s)).clamp(0.0, limit);
+                    let payload_kg = if self.team_member {
+                        0.0
+                    } else {
+                        seg.payload_estimate_kg
+                    };
                     (
                         self.reference_at(tau, t0 + elapsed_s),
-                        self.params.mass_kg + seg.payload_estimate_kg,
+                        self.params.mass_kg + payload_kg,
                     )
                 }
             };
@@ -263,6 +268,19 @@ impl Vehicle {
         self.state = state;
         seg.trig = dynamics::rpy::Trig::new(state.attitude_rpy);
         self.after_step(seg, i, flown);
+    }
+
+    /// Its leg and the leg clock's reading after physics step `i` of the open segment (as the
+    /// controller reads it; the reading at the segment's start outside one, and `None` with
+    /// no leg or landing) [s]: a team's leader times its team's load reference by it.
+    pub(super) fn leg_clock_at_step(&self, i: u32) -> Option<(Leg, f64)> {
+        let leg = self.leg.filter(|_| !self.landing)?;
+        let Some(seg) = self.segment.as_ref().filter(|s| !s.parked) else {
+            return Some((leg, self.leg_clock_s));
+        };
+        let elapsed_s = f64::from(i.saturating_sub(seg.start)) * self.clock.physics_dt_s;
+        let tau = (self.leg_clock_s + self.speed.advance(seg.t0, elapsed_s)).clamp(0.0, seg.limit);
+        Some((leg, tau))
     }
 
     /// The vehicle's physical parameters (a body set integrates its plant with them).

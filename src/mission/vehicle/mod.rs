@@ -178,6 +178,13 @@ pub struct Vehicle {
     /// While its team's hook holds the load: the member reference the team's controller gave
     /// for this step (`team_world.rs`), flown instead of its leg's with its own mass.
     team_reference: Option<ReferenceSample>,
+    /// Its team's load has been set down at the drop and its hook still holds it (its cable
+    /// slack, the load resting: what a member's software opens its hook on).
+    team_load_set_down: bool,
+    /// It carries in a team: it flies with its own mass always (the team's controller feeds
+    /// the cable's pull forward while hooked; before and after, it carries nothing), not with
+    /// its estimator's payload estimate.
+    team_member: bool,
 }
 
 impl Vehicle {
@@ -227,6 +234,8 @@ impl Vehicle {
             jerk: JerkMeter::new(clock.physics_dt_s),
             hooked_load: None,
             team_reference: None,
+            team_load_set_down: false,
+            team_member: setup.roles.team_seat(index).is_some(),
         })
     }
 
@@ -380,6 +389,16 @@ impl Vehicle {
     /// (`None`: it flies its leg again).
     pub(super) fn set_team_reference(&mut self, reference: Option<ReferenceSample>) {
         self.team_reference = reference;
+    }
+
+    /// Its team's load is set down (`true`) or not, as its hook feels it.
+    pub(super) fn set_team_load_set_down(&mut self, set_down: bool) {
+        self.team_load_set_down = set_down;
+    }
+
+    /// Whether its team's load has been set down at the drop and its hook still holds it.
+    pub fn team_load_set_down(&self) -> bool {
+        self.team_load_set_down
     }
 
     /// Whether it flies a team's member reference.

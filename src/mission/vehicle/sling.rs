@@ -61,6 +61,9 @@ pub struct SlingTrace {
     pub load_radius_m: f64,
     /// One sample per physics step the hook held it.
     pub samples: Vec<SlingSample>,
+    /// The load is judged with another trace (a team's: each member's cable has its own
+    /// trace, the load's contacts are judged with the first member's).
+    pub load_judged_elsewhere: bool,
 }
 
 /// The holder, the load and the cable between them.

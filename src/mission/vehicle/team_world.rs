@@ -21,8 +21,10 @@
 use glam::DVec3;
 
 use super::super::team::{HookedMember, TeamSling};
+use crate::mission::planner::Leg;
 use super::super::{GRIP_MAX_RELATIVE_SPEED_M_S, HookedLoad};
 use super::PhysicalWorld;
+use super::super::sling::{SlingSample, SlingTrace};
 use crate::dynamics::{ActuatorCommand, Disturbance};
 use crate::team::{Share, Team};
 use crate::trajectory::{ReferenceSample, Trajectory};
@@ -40,11 +42,12 @@ pub struct TeamPlan {
     pub slots_ned: Vec<DVec3>,
     /// The team's controller (load PD, allocation; the load's mass it flies with).
     pub team: Team,
-    /// The load's reference from the pickup (resting) to the drop (its time from its own
-    /// start: [`TeamPlan::load_reference`]).
+    /// The load's reference from the pickup (resting) to the drop, timed by the leader's
+    /// (seat 0's) transport leg: its path is the leader's transport leg less the leader's
+    /// slot, and at each step the load's reference is the path at the leader's leg clock
+    /// ([`TeamPlan::load_reference`]; at its start before the leader's transport leg starts,
+    /// at its end once it is over).
     pub load_path: Trajectory,
-    /// The transport starts this long after the hook [s].
-    pub start_after_hook_s: f64,
     /// A member hooks within this level distance of its slot above the resting load [m].
     pub hook_radius_m: f64,
     /// The load's sphere [m].
@@ -54,7 +57,75 @@ pub struct TeamPlan {
     pub min_separation_m: f64,
 }
 
+/// The team's load PD gains, proportional [1/s²] and derivative [1/s] (each NED axis): a
+/// load on 1 m cables swings at about 0.5 Hz (ω ≈ 3.1 rad/s), so its position loop is kept
+/// well below that (ω_n = 1 rad/s, ζ = 0.75), as in `vehicle::tests_team_world`.
+pub const TEAM_LOAD_KP: f64 = 1.0;
+pub const TEAM_LOAD_KD: f64 = 1.5;
+
 impl TeamPlan {
+    /// The team of `setup` (its one team task; `None` without one) flying `legs` (every
+    /// UAV's, as planned): its load path is its leader's transport leg less the leader's
+    /// slot, its controller the control core's [`Team`] with the members' own masses and
+    /// thrusts, [`TEAM_LOAD_KP`] and [`TEAM_LOAD_KD`], and the load's true mass (the team's
+    /// shared estimate is not flown yet).
+    pub fn for_mission(
+        setup: &crate::mission::MissionSetup,
+        legs: &[Vec<crate::mission::planner::LegTrajectory>],
+    ) -> Result<Option<TeamPlan>, crate::mission::MissionError> {
+        let Some(task) = setup.roles.teams().first() else {
+            return Ok(None);
+        };
+        let bad = |problem: String| crate::mission::MissionError::InvalidConfig {
+            field: "task",
+            problem,
+        };
+        let leader = task.members[0];
+        let transport = legs
+            .get(leader)
+            .and_then(|l| l.get(Leg::Transport.index()))
+            .ok_or_else(|| bad("the team's leader has no transport leg".into()))?;
+        let load_path = crate::mission::planner::team_load_path(
+            setup,
+            &transport.plan.waypoints_ned,
+            task.slot_offset_ned(0),
+        )
+        .map_err(|e| bad(format!("the team's load path: {e}")))?;
+        let members = task
+            .members
+            .iter()
+            .enumerate()
+            .map(|(s, &m)| {
+                let v = &setup.uavs[m].vehicle;
+                crate::team::Member {
+                    direction_ned: task.direction_ned(s),
+                    cable_m: task.cable_lengths_m[s],
+                    mass_kg: v.mass_kg,
+                    max_thrust_n: v.max_thrust_n,
+                }
+            })
+            .collect();
+        let team = Team::new(
+            members,
+            task.cone_rad,
+            setup.payload_mass_kg,
+            DVec3::splat(TEAM_LOAD_KP),
+            DVec3::splat(TEAM_LOAD_KD),
+            setup.uavs[leader].vehicle.gravity_m_s2,
+        )
+        .map_err(|e| bad(format!("the team's controller: {e}")))?;
+        Ok(Some(TeamPlan {
+            members: task.members.clone(),
+            cable_lengths_m: task.cable_lengths_m.clone(),
+            slots_ned: (0..task.len()).map(|s| task.slot_offset_ned(s)).collect(),
+            team,
+            load_path,
+            hook_radius_m: setup.attach_radius_m,
+            load_radius_m: setup.payload_radius_m,
+            min_separation_m: task.min_separation_m,
+        }))
+    }
+
     /// The load's reference `tau_s` into its path [s].
     pub fn load_reference(&self, tau_s: f64) -> ReferenceSample {
         self.load_path.at(self.load_path.start_time_s() + tau_s)
@@ -131,7 +202,15 @@ const SET_DOWN_REACH_M: f64 = 0.1;
 /// 30° (spacing 0.866 m) they come to 0.700 m apart over a 4 s ramp, 0.579 m over 2 s.
 pub const HOOK_RAMP_S: f64 = 4.0;
 
-/// How far below where it stood at the set-down each member then holds [m].
+/// The share of the cables' pull fed forward at once when the load touches down, before it
+/// is taken off over [`HOOK_RAMP_S`]: the cables then pull clearly less than the load's weight
+/// (fed forward in full, they pull it within a fraction of a percent, and the load hops off the
+/// ground again: three lift-offs at `vehicle::tests_team_world`'s set-down). A step in the
+/// thrust's size keeps each member's tilt balanced against its cable's pull, which falls by as
+/// much; only the tilt lags the ramp.
+const SET_DOWN_PULL_STEP: f64 = 0.8;
+
+/// How far below its slot each member holds once the load is set down [m].
 const SET_DOWN_SINK_M: f64 = 0.1;
 
 /// A team's hook while it holds the load.
@@ -142,9 +221,9 @@ pub(super) struct TeamHook {
     /// The split flown at the last step (again when the allocation refuses one).
     shares: Vec<Share>,
     airborne: bool,
-    /// After the set-down: where each member holds, 10 cm below where it stood when the load
-    /// came to rest (its cable slackens: the load stays down), NED [m].
-    holds_ned: Option<Vec<DVec3>>,
+    /// When the load was set down [s]: the cables' pull is then taken off over
+    /// [`HOOK_RAMP_S`].
+    set_down_s: Option<f64>,
 }
 
 /// The least distance between two of `points` [m].
@@ -266,7 +345,7 @@ impl PhysicalWorld {
             hooked_at_s: t_s,
             shares,
             airborne: false,
-            holds_ned: None,
+            set_down_s: None,
         });
     }
 
@@ -283,6 +362,7 @@ impl PhysicalWorld {
             if let Some(v) = self.vehicles[m].as_deref_mut() {
                 v.set_team_reference(None);
                 v.set_hooked_load(None);
+                v.set_team_load_set_down(false);
                 positions.push(v.state().position_ned);
             }
         }
@@ -301,12 +381,17 @@ impl PhysicalWorld {
         };
         let load = *self.load.payload();
         let duration_s = plan.load_path.duration_s();
-        let start_s = hook.hooked_at_s + plan.start_after_hook_s;
-        let path_at = |t: f64| {
-            let tau = (t - start_s).clamp(0.0, duration_s);
+        // The load's path at the leader's leg clock after physics step `i`.
+        let leader = plan.members[0];
+        let path_at = |vehicles: &[Option<Box<super::Vehicle>>], i: u32| {
+            let tau = match vehicles[leader].as_deref().and_then(|v| v.leg_clock_at_step(i)) {
+                Some((Leg::Transport, tau)) => tau.clamp(0.0, duration_s),
+                Some((Leg::Return, _)) => duration_s,
+                _ => 0.0,
+            };
             plan.load_reference(tau)
         };
-        let reference = path_at(t_s);
+        let reference = path_at(&self.vehicles, step);
         let force = plan
             .team
             .load_force_ned(&reference, load.position_ned, load.velocity_ned);
@@ -317,21 +402,26 @@ impl PhysicalWorld {
         }
         // The cables' pull is fed forward from nothing at the hook to all of it
         // `HOOK_RAMP_S` later (a member hovering level cannot tilt into its share at once).
-        let ramp = ((t_s - hook.hooked_at_s) / HOOK_RAMP_S).clamp(0.0, 1.0);
+        // After the set-down, taken off again over as long, the members at once
+        // `SET_DOWN_SINK_M` lower (their cables slacken: the load stays down; the pull taken
+        // off at once instead would leave them tilted into cables that no longer pull).
+        let ramp_out = hook.set_down_s.map_or(1.0, |sd| {
+            SET_DOWN_PULL_STEP * (1.0 - (t_s - sd) / HOOK_RAMP_S).clamp(0.0, 1.0)
+        });
+        let ramp = ((t_s - hook.hooked_at_s) / HOOK_RAMP_S).clamp(0.0, 1.0) * ramp_out;
         let mut commands = Vec::with_capacity(plan.members.len());
         for (s, &m) in plan.members.iter().enumerate() {
             let v = self.vehicles[m].as_deref_mut().expect("vehicle not lent");
-            v.set_team_reference(Some(match &hook.holds_ned {
-                Some(holds) => ReferenceSample::hold(holds[s]),
-                None => {
-                    let share = Share {
-                        force_on_load_ned: hook.shares[s].force_on_load_ned * ramp,
-                        tension_n: hook.shares[s].tension_n * ramp,
-                        ..hook.shares[s]
-                    };
-                    plan.team.member_reference(s, &reference, &share)
-                }
-            }));
+            let share = Share {
+                force_on_load_ned: hook.shares[s].force_on_load_ned * ramp,
+                tension_n: hook.shares[s].tension_n * ramp,
+                ..hook.shares[s]
+            };
+            let mut member = plan.team.member_reference(s, &reference, &share);
+            if hook.set_down_s.is_some() {
+                member.position_ned += DVec3::Z * SET_DOWN_SINK_M;
+            }
+            v.set_team_reference(Some(member));
             let flown = &mut self.flights[m].flown;
             // A member is never parked while hooked (it hooks in flight, lands after).
             commands.push(v.control_for_plant(step, flown).unwrap_or((
@@ -371,19 +461,51 @@ impl PhysicalWorld {
         // The set-down: the load lands within `SET_DOWN_REACH_M` of its path's end (a touch
         // on the way is no more than that).
         let end_ned = plan.load_reference(duration_s).position_ned;
-        let near_end = path_at(t_end_s).position_ned.distance(end_ned) <= SET_DOWN_REACH_M;
+        let end_reference = path_at(&self.vehicles, step + 1);
+        let near_end = end_reference.position_ned.distance(end_ned) <= SET_DOWN_REACH_M;
         if out.landed && hook.airborne && near_end {
             hook.airborne = false;
             figures.set_down_s = Some(t_end_s);
-            hook.holds_ned = Some(
-                out.states
-                    .iter()
-                    .map(|s| s.position_ned + DVec3::Z * SET_DOWN_SINK_M)
-                    .collect(),
-            );
+            hook.set_down_s = Some(t_end_s);
+        }
+        // After the set-down each member's hook feels the load resting once the pull is off
+        // and its cable has gone slack: letting go while a cable still pulls (the member tilted
+        // into it) would fling the member outward.
+        if hook.set_down_s.is_some() {
+            let off = ramp_out == 0.0;
+            for (s, &m) in plan.members.iter().enumerate() {
+                if let Some(v) = self.vehicles[m].as_deref_mut() {
+                    v.set_team_load_set_down(off && !out.taut[s]);
+                }
+            }
+        }
+        // Each member's cable and the load for the safety monitor (the load's own contacts
+        // judged once, with the first member's).
+        if self.team_traces.len() != plan.members.len() {
+            self.team_traces = plan
+                .members
+                .iter()
+                .enumerate()
+                .map(|(s, &m)| SlingTrace {
+                    holder: Some(m),
+                    load_radius_m: plan.load_radius_m,
+                    samples: Vec::new(),
+                    load_judged_elsewhere: s > 0,
+                })
+                .collect();
+        }
+        for (s, trace) in self.team_traces.iter_mut().enumerate() {
+            trace.samples.push(SlingSample {
+                step: step + 1,
+                holder_ned: out.states[s].position_ned,
+                load_ned: out.load_ned,
+                tension_n: out.tensions_n[s],
+                taut: out.taut[s],
+                resting,
+            });
         }
         if hook.airborne && !resting {
-            let error = out.load_ned.distance(path_at(t_end_s).position_ned);
+            let error = out.load_ned.distance(end_reference.position_ned);
             figures.airborne_steps += 1;
             figures.sum_sq_load_error_m2 += error * error;
             figures.max_load_error_m = figures.max_load_error_m.max(error);

@@ -1,7 +1,8 @@
 //! The world's team hook (`team_world.rs`) flown in the plain world, tick by tick, by a test
 //! standing in for the members' software: three default UAVs take off to their slots above a
-//! resting 1 kg load, close their hooks, carry it 8 m to the drop on one path, set it down,
-//! unhook, go home and land. And the team's figures, each moved by its cause.
+//! resting 1 kg load, close their hooks, carry it 8 m to the drop on one path (their transport
+//! legs, the leader's clock timing it), set it down, unhook once the pull is off, go home and
+//! land. And the team's figures, each moved by its cause.
 
 use glam::DVec3;
 
@@ -86,23 +87,27 @@ fn flight_apart(cone_deg: f64, cross_s: f64, min_separation_m: f64) -> Flight {
     let drop_rest_ned = setup.drop_ned - DVec3::Z * r;
     let up = rest_ned - DVec3::Z * 2.5;
     let over = drop_rest_ned - DVec3::Z * 2.5;
-    let into_ground = drop_rest_ned + DVec3::Z * 0.05;
-    let load_path = Trajectory::septic(
-        &[rest_ned, up, over, into_ground],
-        &[4.0, cross_s, 4.0],
-        0.0,
-    )
-    .expect("a path");
+    // As the planner's (`planner/team.rs`): the hook's hold and the climb from 5 cm into the
+    // ground (held at the rest point itself the load taps the ground: four lift-offs), the
+    // crossing, and the descent to 5 cm into it.
+    let into = DVec3::Z * crate::mission::planner::SET_DOWN_DEPTH_M;
+    let points = [rest_ned + into, rest_ned + into, up, over, drop_rest_ned + into];
+    let durations = [super::world::HOOK_RAMP_S, 4.0, cross_s, 4.0];
+    let load_path = Trajectory::septic(&points, &durations, 0.0).expect("a path");
     let clock = setup.tick_clock().expect("clock");
     let vehicles = (0..3)
         .map(|s| {
             // To 1 cm short of its slot (the cable just slack), then (unused), and home from
             // the drop.
-            let hover = rest_ned + 0.99 * task.slot_offset_ned(s);
-            let drop_slot = drop_rest_ned + task.slot_offset_ned(s);
+            // The transport leg is the load's path at the member's slot: the leader's (seat
+            // 0's) clock on it times the team's load reference.
+            let slot = task.slot_offset_ned(s);
+            let hover = rest_ned + 0.99 * slot;
+            let drop_slot = drop_rest_ned + slot;
+            let at_slot: Vec<DVec3> = points.iter().map(|&p| p + slot).collect();
             let legs = vec![
                 leg(s, Leg::ToPickup, &[homes[s], hover], &[6.0]),
-                leg(s, Leg::Transport, &[hover, drop_slot], &[16.0]),
+                leg(s, Leg::Transport, &at_slot, &durations),
                 leg(s, Leg::Return, &[drop_slot, homes[s]], &[8.0]),
             ];
             Vehicle::new(&setup, s, legs, clock).expect("vehicle")
@@ -138,7 +143,6 @@ fn flight_apart(cone_deg: f64, cross_s: f64, min_separation_m: f64) -> Flight {
         slots_ned: (0..3).map(|s| task.slot_offset_ned(s)).collect(),
         team,
         load_path,
-        start_after_hook_s: super::world::HOOK_RAMP_S,
         hook_radius_m: setup.attach_radius_m,
         load_radius_m: r,
         min_separation_m,
@@ -188,8 +192,15 @@ fn fly(f: &mut Flight, seconds: f64) -> Seen {
             }
             closed = true;
         }
-        let set_down = w.team_figures().and_then(|t| t.set_down_s);
-        if !opened && set_down.is_some_and(|s| t0 >= s + 1.0) {
+        // The transport legs start once the team has hooked.
+        if w.team_hooked() && w.vehicle(0).leg() == Some(Leg::ToPickup) {
+            for i in 0..3 {
+                w.vehicle_mut(i).start_leg(Leg::Transport);
+            }
+        }
+        // The hooks open once every member's feels the load set down (the pull off, its
+        // cable slack), as the members' software does.
+        if !opened && (0..3).all(|i| w.vehicle(i).team_load_set_down()) {
             for i in 0..3 {
                 assert!(w.vehicle_mut(i).open_gripper(t0));
             }

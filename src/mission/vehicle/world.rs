@@ -73,6 +73,9 @@ pub struct PhysicalWorld {
     sling: Option<Sling>,
     /// The hooked load's samples of the current tick.
     sling_trace: SlingTrace,
+    /// A hooked team's cables over the tick, one trace per member (seat order; empty while
+    /// no team holds the load).
+    team_traces: Vec<SlingTrace>,
     /// The team that carries the payload (`team_world.rs`), its hook while it holds the
     /// load, whether it has let go (it hooks once), and its figures.
     team_plan: Option<TeamPlan>,
@@ -112,6 +115,7 @@ impl PhysicalWorld {
             load,
             sling: None,
             sling_trace: SlingTrace::default(),
+            team_traces: Vec::new(),
             team_plan: None,
             team_hook: None,
             team_unhooked: false,
@@ -184,6 +188,12 @@ impl PhysicalWorld {
         &self.sling_trace
     }
 
+    /// A hooked team's cables over the tick, one trace per member (empty when no team held
+    /// the load this tick).
+    pub fn team_traces(&self) -> &[SlingTrace] {
+        &self.team_traces
+    }
+
     /// The custody events of the tick flown (in the order they happened).
     pub fn take_custody_events(&mut self) -> Vec<CustodyEvent> {
         std::mem::take(&mut self.events)
@@ -225,6 +235,7 @@ impl PhysicalWorld {
         self.ended = false;
         self.sling_trace.samples.clear();
         self.sling_trace.holder = None;
+        self.team_traces.clear();
         let steps = self.steps as usize;
         for f in &mut self.flights {
             *f = Flight {
