@@ -2,11 +2,14 @@
 //! "allocation median ≤ 50 µs for N ≤ 6"). For N = 2…10 members on a ring (0.3 kg, 20 N,
 //! 1 m cables, 30° out) carrying 1 kg, 400 load forces (the hover force tilted up to 25° in a
 //! seeded random direction, and 0.8–1.2 of its size) are split by the closed form and by the
-//! cone program (clarabel, members kept 0.3 m apart): `solve_cone` runs the cone program every
-//! time (the formulation before the check), `solve` first checks whether the closed form meets
-//! every constraint (then it is the optimum) and runs the cone program only when it does not;
-//! the last columns are the medians of the solves where it ran, and how many those were.
-//! Each split is timed by the wall clock
+//! cone program (members kept 0.3 m apart) three ways: `solve_cone` runs clarabel every time
+//! (the first formulation); "closed form, else clarabel" checks whether the closed form meets
+//! every constraint (then it is the optimum) and runs clarabel when it does not (`solve`
+//! before the dual path); `solve` checks the closed form, then solves the program's dual by
+//! Newton steps, and runs clarabel only when that cannot certify its answer. The columns
+//! after the timings count the solves each path of `solve` answered, the dual's largest
+//! Newton steps and clarabel's largest iterations, and the largest distance between `solve`'s
+//! and clarabel's split of one member. Each split is timed by the wall clock
 //! (`Instant`, about 25 ns to read; reading the thread's CPU time from `/proc` costs about
 //! 10 µs, more than the closed form), each force five times and its fastest kept, so that
 //! other processes' preemption counts as little as it can.
@@ -18,7 +21,7 @@ use std::time::Instant;
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use skyrelay::DVec3;
-use skyrelay::team::{SeparatedAllocation, Team, allocate};
+use skyrelay::team::{AllocationPath, SeparatedAllocation, Team, allocate};
 
 const G: f64 = 9.81;
 const FORCES: usize = 400;
@@ -42,7 +45,7 @@ fn percentile(sorted: &[f64], p: f64) -> f64 {
 fn main() -> Result<(), Box<dyn std::error::Error>> {
     let mut rng = ChaCha8Rng::seed_from_u64(31);
     println!(
-        "members | closed form median [µs] | cone program every time: median / p99 [µs] | checked first: median / p99 [µs] | cone program ran: median [µs], solves | iterations (max) | largest difference [N]"
+        "members | closed form median [µs] | clarabel every time: median / p99 [µs] | closed form, else clarabel: median / p99 [µs] | solve: median / p99 [µs] | solves by closed form / dual / clarabel | dual steps (max) | clarabel iterations (max) | largest difference [N]"
     );
     for n in 2..=10 {
         let team = Team::new(
@@ -56,7 +59,8 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         let mut qp = SeparatedAllocation::new(&team, 0.3)?;
         let directions: Vec<DVec3> = team.members().iter().map(|m| m.direction_ned).collect();
         let (mut closed, mut cone, mut max_iterations) = (Vec::new(), Vec::new(), 0);
-        let (mut checked, mut ran) = (Vec::new(), Vec::new());
+        let (mut before, mut checked, mut max_steps) = (Vec::new(), Vec::new(), 0);
+        let mut by_path = [0usize; 3];
         // The largest distance between the two splits of one member [N].
         let mut max_difference: f64 = 0.0;
         for _ in 0..FORCES {
@@ -76,12 +80,26 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
             cone.push(fastest(|| result = Some(qp.solve_cone(force, &preferred))));
             let solved = result.ok_or("no solve")??;
             max_iterations = max_iterations.max(solved.iterations);
+            let mut old = None;
+            before.push(fastest(|| {
+                old = Some(if qp.admits(force, &preferred) {
+                    Ok(preferred.clone())
+                } else {
+                    qp.solve_cone(force, &preferred)
+                        .map(|a| a.forces_on_load_ned)
+                });
+            }));
+            old.ok_or("no solve")??;
             let mut first = None;
-            let time = fastest(|| first = Some(qp.solve(force, &preferred)));
+            checked.push(fastest(|| first = Some(qp.solve(force, &preferred))));
             let first = first.ok_or("no solve")??;
-            checked.push(time);
-            if first.iterations > 0 {
-                ran.push(time);
+            match first.path {
+                AllocationPath::ClosedForm => by_path[0] += 1,
+                AllocationPath::Dual => {
+                    by_path[1] += 1;
+                    max_steps = max_steps.max(first.iterations);
+                }
+                AllocationPath::ConeProgram => by_path[2] += 1,
             }
             for (a, b) in first
                 .forces_on_load_ned
@@ -90,29 +108,27 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
             {
                 max_difference = max_difference.max((*a - *b).length());
             }
-            let total: DVec3 = solved.forces_on_load_ned.iter().sum();
-            assert!(
-                (total - force).length() < 1e-6,
-                "the split must sum to the force"
-            );
+            for split in [&solved, &first] {
+                let total: DVec3 = split.forces_on_load_ned.iter().sum();
+                assert!(
+                    (total - force).length() < 1e-6,
+                    "the split must sum to the force"
+                );
+            }
         }
-        for v in [&mut closed, &mut cone, &mut checked, &mut ran] {
+        for v in [&mut closed, &mut cone, &mut before, &mut checked] {
             v.sort_by(f64::total_cmp);
         }
-        let ran_median = if ran.is_empty() {
-            "—".to_string()
-        } else {
-            format!("{:.1}", percentile(&ran, 0.5) * 1e6)
-        };
+        let [by_closed, by_dual, by_clarabel] = by_path;
         println!(
-            "{n:>7} | {:>23.3} | {:>19.1} / {:<21.1} | {:>7.2} / {:<15.2} | {:>6}, {:>3} of {FORCES} | {max_iterations:>16} | {max_difference:.1e}",
+            "{n:>7} | {:>23.3} | {:>15.1} / {:<20.1} | {:>18.2} / {:<25.2} | {:>6.2} / {:<14.2} | {by_closed:>15} / {by_dual:>3} / {by_clarabel:<12} | {max_steps:>16} | {max_iterations:>25} | {max_difference:.1e}",
             percentile(&closed, 0.5) * 1e6,
             percentile(&cone, 0.5) * 1e6,
             percentile(&cone, 0.99) * 1e6,
+            percentile(&before, 0.5) * 1e6,
+            percentile(&before, 0.99) * 1e6,
             percentile(&checked, 0.5) * 1e6,
             percentile(&checked, 0.99) * 1e6,
-            ran_median,
-            ran.len(),
         );
     }
     Ok(())

@@ -40,8 +40,9 @@
 //! the raw sum the team bobs the load ±10 cm at 0.4 Hz for ever).
 //!
 //! **The cone allocation** ([`SeparatedAllocation`], `qp.rs`): the same split as a
-//! second-order cone program (clarabel) that keeps each member within its thrust and every
-//! pair of members a minimum distance apart.
+//! second-order cone program that keeps each member within its thrust and every pair of
+//! members a minimum distance apart: the closed form when it meets every constraint, else
+//! the program's optimum through its dual (`dual.rs`), clarabel where that cannot certify it.
 //!
 //! **A rigid load** ([`rigid`]): the wrench split at attach points and a team that flies it
 //! ([`rigid::RigidTeam`], on [`crate::physics::RigidSet`] in its tests).
@@ -54,14 +55,17 @@ use glam::DVec3;
 use crate::dynamics::{ConfigError, require_non_negative, require_positive};
 use crate::trajectory::ReferenceSample;
 
+mod dual;
 mod qp;
 pub mod rigid;
 #[cfg(test)]
 mod tests;
 #[cfg(test)]
+mod tests_dual;
+#[cfg(test)]
 mod tests_rigid;
 
-pub use qp::{Allocation, SeparatedAllocation};
+pub use qp::{Allocation, AllocationPath, SeparatedAllocation};
 
 /// One team member's place in the formation.
 #[derive(Debug, Clone, Copy, PartialEq)]

@@ -16,11 +16,16 @@
 //! col-trans, and holds by construction. A force the cones and thrusts cannot produce is
 //! refused with the reason (clarabel's infeasibility certificate), never clipped silently.
 //!
-//! **The closed form first.** [`SeparatedAllocation::solve`] first checks whether the
-//! preferred split already meets every constraint (the sum to `10⁻⁹` of the force, each cone
-//! exactly); then it is the optimum (the objective is zero there and nowhere lower), and the
-//! cone program does not run. [`SeparatedAllocation::solve_cone`] always runs it; the two
-//! agree to the solver's tolerance (tested on random cases of both kinds).
+//! **The closed form first, then the dual.** [`SeparatedAllocation::solve`] first checks
+//! whether the preferred split already meets every constraint (the sum to `10⁻⁹` of the
+//! force, each cone exactly); then it is the optimum (the objective is zero there and nowhere
+//! lower). Else it solves the program's three-unknown dual by semismooth Newton (`dual.rs`:
+//! each member's split is the projection of `μ_i° + λ` onto its thrust ball and direction
+//! cone, closed form while at most one of the two is active), whose answer, when its sum
+//! closes, meets the program's KKT conditions. Only when that path cannot certify its answer
+//! (a member at its thrust and its cone at once, a force beyond the team) does clarabel run.
+//! [`SeparatedAllocation::solve_cone`] always runs clarabel; the three agree to the solver's
+//! tolerance (tested on the bench's forces and on random cases of every kind).
 //!
 //! Deterministic: a fixed iteration cap (`max_iter`), no time limit.
 
@@ -33,6 +38,7 @@ use clarabel::solver::{
 };
 use glam::DVec3;
 
+use super::dual::{self, MemberSet};
 use super::{Team, TeamError};
 use crate::dynamics::ConfigError;
 
@@ -57,6 +63,8 @@ pub struct SeparatedAllocation {
     masses_kg: Vec<f64>,
     max_thrusts_n: Vec<f64>,
     gravity_m_s2: f64,
+    /// The members' feasible sets, for the dual path.
+    pub(super) sets: Vec<MemberSet>,
 }
 
 impl std::fmt::Debug for SeparatedAllocation {
@@ -69,13 +77,26 @@ impl std::fmt::Debug for SeparatedAllocation {
     }
 }
 
+/// Which path found a split.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum AllocationPath {
+    /// The preferred split met every constraint and is the optimum.
+    ClosedForm,
+    /// The dual's Newton steps (module docs).
+    Dual,
+    /// clarabel's cone program.
+    ConeProgram,
+}
+
 /// What one solve did.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Allocation {
     /// The members' cable forces on the load, world NED [N].
     pub forces_on_load_ned: Vec<DVec3>,
-    /// clarabel's interior-point iterations; zero when the preferred split met every
-    /// constraint and was returned as the optimum without running the cone program.
+    /// The path that found them.
+    pub path: AllocationPath,
+    /// Its iterations: zero for the closed form, Newton steps for the dual, clarabel's
+    /// interior-point iterations for the cone program.
     pub iterations: u32,
 }
 
@@ -84,6 +105,33 @@ impl SeparatedAllocation {
     /// hover directions are the closed form's at hover). Errors when the formation is too
     /// tight for that distance.
     pub fn new(team: &Team, min_separation_m: f64) -> Result<Self, TeamError> {
+        Self::with_settings(team, min_separation_m, settings())
+    }
+
+    /// [`SeparatedAllocation::new`] with clarabel's tolerances tightened to `tolerance` (gap,
+    /// feasibility), iterative refinement on and 400 iterations: the reference the tests hold
+    /// the faster paths to.
+    #[cfg(test)]
+    pub(super) fn tight(
+        team: &Team,
+        min_separation_m: f64,
+        tolerance: f64,
+    ) -> Result<Self, TeamError> {
+        let mut s = settings();
+        s.max_iter = 400;
+        s.iterative_refinement_enable = true;
+        s.tol_gap_abs = tolerance;
+        s.tol_gap_rel = tolerance;
+        s.tol_feas = tolerance;
+        s.tol_ktratio = tolerance;
+        Self::with_settings(team, min_separation_m, s)
+    }
+
+    fn with_settings(
+        team: &Team,
+        min_separation_m: f64,
+        settings: DefaultSettings<f64>,
+    ) -> Result<Self, TeamError> {
         crate::dynamics::require_positive("min_separation_m", min_separation_m)?;
         let g = team.gravity_m_s2;
         // The closed form's directions at hover (not its thrust check: a member too weak for
@@ -116,8 +164,17 @@ impl SeparatedAllocation {
         let max_thrusts_n: Vec<f64> = members.iter().map(|m| m.max_thrust_n).collect();
         let (p, a, b, cones) = problem(&hover_directions, alpha, &masses_kg, &max_thrusts_n, g);
         let q = vec![0.0; 3 * hover_directions.len()];
-        let solver = DefaultSolver::new(&p, &q, &a, &b, &cones, settings())
+        let solver = DefaultSolver::new(&p, &q, &a, &b, &cones, settings)
             .map_err(|e| TeamError::Config(ConfigError::new("allocation", e.to_string())))?;
+        let sets = (0..members.len())
+            .map(|i| MemberSet {
+                centre: DVec3::Z * (masses_kg[i] * g),
+                radius: max_thrusts_n[i],
+                axis: hover_directions[i],
+                cos: alpha.cos(),
+                sin: alpha.sin(),
+            })
+            .collect();
         Ok(Self {
             solver,
             b,
@@ -127,6 +184,7 @@ impl SeparatedAllocation {
             masses_kg,
             max_thrusts_n,
             gravity_m_s2: g,
+            sets,
         })
     }
 
@@ -161,7 +219,8 @@ impl SeparatedAllocation {
 
     /// The split of `force_ned` nearest to `preferred` (the closed form's, one per member)
     /// within the thrusts and the cones: `preferred` itself when it meets them
-    /// ([`SeparatedAllocation::admits`]: it is then the optimum), else the cone program's.
+    /// ([`SeparatedAllocation::admits`]: it is then the optimum), else the dual's when it
+    /// certifies it, else the cone program's (module docs).
     pub fn solve(
         &mut self,
         force_ned: DVec3,
@@ -170,10 +229,28 @@ impl SeparatedAllocation {
         if self.admits(force_ned, preferred) {
             return Ok(Allocation {
                 forces_on_load_ned: preferred.to_vec(),
+                path: AllocationPath::ClosedForm,
                 iterations: 0,
             });
         }
+        if let Some(allocation) = self.solve_dual(force_ned, preferred) {
+            return Ok(allocation);
+        }
         self.solve_cone(force_ned, preferred)
+    }
+
+    /// The dual path alone (module docs): `None` when it cannot certify its answer.
+    pub fn solve_dual(&self, force_ned: DVec3, preferred: &[DVec3]) -> Option<Allocation> {
+        assert_eq!(
+            preferred.len(),
+            self.sets.len(),
+            "one preferred force per member"
+        );
+        dual::solve(&self.sets, force_ned, preferred).map(|(forces, steps)| Allocation {
+            forces_on_load_ned: forces,
+            path: AllocationPath::Dual,
+            iterations: steps,
+        })
     }
 
     /// [`SeparatedAllocation::solve`] by the cone program always (no check of `preferred`).
@@ -208,6 +285,7 @@ impl SeparatedAllocation {
                         )
                     })
                     .collect(),
+                path: AllocationPath::ConeProgram,
                 iterations: solution.iterations,
             }),
             status => Err(TeamError::Infeasible {

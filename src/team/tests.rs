@@ -466,6 +466,11 @@ fn checking_the_closed_form_first_gives_the_cone_programs_split_on_random_cases(
         )
         .expect("valid");
         let mut qp = SeparatedAllocation::new(&team, 0.3).expect("room");
+        // The reference: clarabel at 1e-11, refinement on. The default settings' clarabel
+        // (refinement off) stops up to 1.1e-4 N from the optimum on these forces (n = 2), which
+        // the dual path's exact KKT point showed (it tends to the reference's as that tightens:
+        // 2.4e-5, 5.4e-6, 1.2e-6, 2.7e-7 N at 1e-9 … 1e-12).
+        let mut reference = SeparatedAllocation::tight(&team, 0.3, 1e-11).expect("room");
         for _ in 0..60 {
             let tilt = rng.random::<f64>() * 35f64.to_radians();
             let heading = rng.random::<f64>() * std::f64::consts::TAU;
@@ -477,16 +482,15 @@ fn checking_the_closed_form_first_gives_the_cone_programs_split_on_random_cases(
             );
             let preferred = closed_form(&team, force);
             let checked = qp.solve(force, &preferred);
-            let cone = qp.solve_cone(force, &preferred);
+            let cone = reference.solve_cone(force, &preferred);
             match (checked, cone) {
                 (Ok(a), Ok(b)) => {
-                    if a.iterations == 0 {
+                    if a.path == AllocationPath::ClosedForm {
                         admitted += 1;
                     } else {
                         solved_by_cone += 1;
                     }
-                    // The solver stops at a gap of 1e-8 in Σ|μ − μ°|², so within 1e-4 N of
-                    // the optimum; the check's answer is the optimum itself.
+                    // The closed form's and the dual's answers are the optimum itself.
                     for (x, y) in a.forces_on_load_ned.iter().zip(&b.forces_on_load_ned) {
                         assert!(
                             (*x - *y).length() < 1e-4,
