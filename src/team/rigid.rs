@@ -33,10 +33,26 @@
 //! ```
 //!
 //! split at the attach points as they are (`r_i = R r_i,b`: [`allocate_wrench`], then the
-//! formation's [`with_spread`]); member `i` flies to where its share puts it about the
-//! load's *reference* pose, `p_i,d = p_d + R_d r_i,b + L_i μ_i / |μ_i|` (the load's feedback
-//! acts through `F` and `τ`), with its cable's pull `−μ_i` fed forward through its
-//! reference's acceleration (`p̈_d + μ_i / m_i`), as the point-load team's members do.
+//! formation's [`with_spread`]).
+//!
+//! **The members follow the load as it is** (RotorTM's cooperative controller, whose UAVs
+//! track their cable's direction from the attach point). Member `i` flies to its share's line
+//! from its attach point where the load is, `p_i,d = a_i + L_i ξ_i`, `ξ_i = μ_i / |μ_i|`, with
+//!
+//! ```text
+//! ṗ_i,d = ȧ_i + L_i ξ̇_i,   ξ̇_i = (I − ξ_i ξ_iᵀ) μ̇_i / |μ_i|,   μ̇ = G⁺ (m j_d, 0)    [m/s]
+//! p̈_i,d = a_G + α × r_i + ω × (ω × r_i) + μ_i / m_i                                  [m/s²]
+//! ```
+//!
+//! `a_G = F_G / m + g e3` and `α = R I⁻¹ (Rᵀ τ_G − ω × I ω)` the load's accelerations under
+//! the wrench `(F_G, τ_G) = G μ` the cables are asked to give (for a bar, without the twist
+//! about its axis that no cable gives), `j_d` the reference's jerk: the member moves with its
+//! attach point, its line turning as the load's reference acceleration does, and feeds its
+//! cable's pull `−μ_i` forward. The load's PD then acts through the cables' forces, their
+//! tension differences and their horizontal components. Holding the members about the
+//! load's *reference* pose instead (the first version) left the load a pendulum from points
+//! its members' slow position loops (`k_p` 3–5 /s², about 2 rad/s) move: RotorTM's bar kept
+//! swinging 1.4 cm / 2.1° at 0.8 Hz across its axis, the swing growing.
 
 use glam::{DQuat, DVec3};
 use nalgebra::{DMatrix, DVector};
@@ -308,27 +324,44 @@ impl RigidTeam {
         }
     }
 
-    /// Each member's reference for its own controller: where its share puts it about the
-    /// load's reference pose, the cable's pull on it fed forward (module docs).
+    /// Each member's reference for its own controller: on its share's line from its attach
+    /// point *as the load is*, moving with that point and with the line as the reference's
+    /// jerk turns it, accelerating with the point as the asked wrench moves the load, its
+    /// cable's pull fed forward (module docs).
     pub fn member_references(
         &self,
         reference: &ReferenceSample,
-        attitude_ref: DQuat,
+        load: &RigidLoad,
         shares: &RigidShares,
     ) -> Vec<ReferenceSample> {
-        let attach: Vec<DVec3> = self
-            .attach_body_m
-            .iter()
-            .map(|r| attitude_ref * *r)
-            .collect();
+        let q = load.world_from_body;
+        let attach: Vec<DVec3> = self.attach_body_m.iter().map(|r| q * *r).collect();
         let mu = &shares.forces_on_load_ned;
-        member_positions(reference.position_ned, &attach, &self.cables_m, mu)
-            .into_iter()
-            .zip(mu.iter().zip(&self.member_masses_kg))
-            .map(|(position_ned, (mu, m))| ReferenceSample {
-                position_ned,
-                acceleration_ned: reference.acceleration_ned + *mu / *m,
-                ..*reference
+        // The load's acceleration under the wrench the cables are asked to give (a bar's twist
+        // about its own axis, which none can give, is not in it).
+        let (force_ned, torque_ned) = wrench_of(&attach, mu);
+        let accel_ned = force_ned / self.load_kg + DVec3::Z * self.gravity_m_s2;
+        let w = load.angular_velocity_body_rad_s;
+        let inertia = self.inertia_body_kg_m2;
+        let alpha_ned = q * ((q.inverse() * torque_ned - w.cross(inertia * w)) / inertia);
+        let w_ned = q * w;
+        // How fast the shares turn as the reference's acceleration changes: G⁺ (m j_d, 0).
+        let mu_dot = allocate_wrench(&attach, reference.jerk_ned * self.load_kg, DVec3::ZERO);
+        (0..attach.len())
+            .map(|i| {
+                let (r, l) = (attach[i], self.cables_m[i]);
+                let along = mu[i].try_normalize().unwrap_or(-DVec3::Z);
+                let turning = match mu[i].length() {
+                    t if t > 0.0 => (mu_dot[i] - along * along.dot(mu_dot[i])) / t,
+                    _ => DVec3::ZERO,
+                };
+                let point_accel = accel_ned + alpha_ned.cross(r) + w_ned.cross(w_ned.cross(r));
+                ReferenceSample {
+                    position_ned: load.position_ned + r + along * l,
+                    velocity_ned: load.velocity_ned + w_ned.cross(r) + turning * l,
+                    acceleration_ned: point_accel + mu[i] / self.member_masses_kg[i],
+                    ..*reference
+                }
             })
             .collect()
     }

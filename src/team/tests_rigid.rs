@@ -98,7 +98,7 @@ fn lifted(
     let mut load = RigidLoad::at_rest(case.mass_kg, case.inertia_body_kg_m2, at);
     let hover = ReferenceSample::hold(at);
     let shares = team.shares(&hover, DQuat::IDENTITY, &load);
-    let references = team.member_references(&hover, DQuat::IDENTITY, &shares);
+    let references = team.member_references(&hover, &load, &shares);
     let params = QuadrotorParams {
         mass_kg: UAV_KG,
         gravity_m_s2: G,
@@ -181,7 +181,7 @@ fn fly(
         let t = k as f64 * DT;
         let wanted = reference(t);
         let shares = team.shares(&wanted, DQuat::IDENTITY, &set.loads()[0]);
-        let references = team.member_references(&wanted, DQuat::IDENTITY, &shares);
+        let references = team.member_references(&wanted, &set.loads()[0], &shares);
         for (i, (c, r)) in controllers.iter_mut().zip(&references).enumerate() {
             let command = c.update(r, &set.vehicles()[i].state, UAV_KG, DT);
             flight.max_thrust_ratio = flight
@@ -262,40 +262,47 @@ fn assert_clean(flight: &Flight) {
 
 #[test]
 fn six_uavs_hold_rotortms_box_in_hover_within_a_centimetre_and_a_degree() {
-    // Measured: 0.9 mm and 0.48° from 10 s to 15 s after a 17 cm offset, members 0.40 m apart.
+    // Measured: 0.37 mm and 0.034° from 10 s to 15 s after a 17 cm offset, members 0.40 m
+    // apart (0.9 mm and 0.48° with the members held about the load's reference pose).
     let flight = hover(&rotortm_box_of_six());
-    assert!(flight.max_error_m <= 0.01, "{flight:?}");
-    assert!(flight.max_attitude_deg <= 1.0, "{flight:?}");
+    assert!(flight.max_error_m <= 0.001, "{flight:?}");
+    assert!(flight.max_attitude_deg <= 0.1, "{flight:?}");
     assert!(flight.min_separation_m > 0.39, "{flight:?}");
     assert_clean(&flight);
 }
 
 #[test]
 fn six_uavs_carry_rotortms_box_along_a_leg() {
-    // Measured: 0.95 cm and 0.61° at most over the whole leg, members 0.399 m apart.
+    // Measured: 1.10 cm and 0.54° at most over the whole leg, members 0.398 m apart (0.95 cm
+    // and 0.61° with the members held about the load's reference pose: 1 cm is missed by
+    // 1 mm).
     let flight = leg(&rotortm_box_of_six());
     assert!(flight.max_error_m <= 0.012, "{flight:?}");
-    assert!(flight.max_attitude_deg <= 0.8, "{flight:?}");
+    assert!(flight.max_attitude_deg <= 0.6, "{flight:?}");
     assert!(flight.min_separation_m > 0.39, "{flight:?}");
     assert_clean(&flight);
 }
 
 #[test]
-fn two_uavs_hold_rotortms_bar_in_hover_within_two_centimetres_its_swing_undamped() {
-    // Measured: 1.47 cm and 2.1° from 10 s to 15 s: the bar keeps swinging about 1–2° (its
-    // rotations get no damping the members can give at their frequency), so issue 31's 1 cm
-    // and 1° are not met for the bar.
+fn two_uavs_hold_rotortms_bar_in_hover_within_a_centimetre_and_a_degree() {
+    // Measured: 0.15 mm and 0.11° from 10 s to 15 s (1.47 cm and 2.1° when the members were
+    // held about the load's reference pose: the bar swung across its axis at 0.8 Hz, the
+    // swing growing). What is left is the bar's own twist about its axis at 4.4 Hz, which
+    // the cables give no torque to damp.
     let flight = hover(&rotortm_bar());
-    assert!(flight.max_error_m <= 0.02, "{flight:?}");
-    assert!(flight.max_attitude_deg <= 2.5, "{flight:?}");
+    assert!(flight.max_error_m <= 0.0005, "{flight:?}");
+    assert!(flight.max_attitude_deg <= 0.15, "{flight:?}");
     assert_clean(&flight);
 }
 
 #[test]
-fn two_uavs_carry_rotortms_bar_along_a_leg() {
-    // Measured: 1.53 cm and 3.18° at most.
+fn two_uavs_carry_rotortms_bar_along_a_leg_within_a_centimetre_tilting_in_its_acceleration() {
+    // Measured: 0.80 cm and 2.76° at most (1.53 cm and 3.18° before). The 1° is not met, and
+    // cannot be with a level reference: no cable gives a torque about the bar's axis, so the
+    // bar hangs in the apparent gravity, tilted atan(a_x / g) = 2.74° at the leg's peak
+    // a_x = 0.470 m/s².
     let flight = leg(&rotortm_bar());
-    assert!(flight.max_error_m <= 0.02, "{flight:?}");
-    assert!(flight.max_attitude_deg <= 3.5, "{flight:?}");
+    assert!(flight.max_error_m <= 0.009, "{flight:?}");
+    assert!(flight.max_attitude_deg <= 2.9, "{flight:?}");
     assert_clean(&flight);
 }
