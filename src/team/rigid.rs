@@ -52,7 +52,7 @@
 //! tension differences and their horizontal components. Holding the members about the
 //! load's *reference* pose instead (the first version) left the load a pendulum from points
 //! its members' slow position loops (`k_p` 3–5 /s², about 2 rad/s) move: RotorTM's bar kept
-//! swinging 1.4 cm / 2.1° at 0.8 Hz across its axis, the swing growing.
+//! swinging 1.47 cm / 2.1° at 0.8 Hz across its axis, the swing growing.
 
 use glam::{DQuat, DVec3};
 use nalgebra::{DMatrix, DVector};
