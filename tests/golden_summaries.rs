@@ -156,6 +156,7 @@ macro_rules! golden {
 golden! {
     cable_relay => "cable-relay",
     rotortm_point_mass => "rotortm-point-mass",
+    team_lift => "team-lift",
     delay_500ms => "delay-500ms",
     mid_air => "mid-air",
     mover_parks => "mover-parks",

@@ -51,12 +51,18 @@ fn three_uavs_carry_the_kilogram_together_deliver_it_and_land_with_no_contact() 
         t.set_down_s.expect("set down"),
         t.unhooked_s.expect("unhooked"),
     );
-    assert!(hooked < lifted && lifted < set_down && set_down < unhooked, "{t:?}");
+    assert!(
+        hooked < lifted && lifted < set_down && set_down < unhooked,
+        "{t:?}"
+    );
     // Each cable holds about m g / (3 cos 30°) = 3.78 N while the load flies; the load stays
     // within centimetres of its path; the members never come within the task's 0.6 m.
     let hover = 9.81 / (3.0 * 30f64.to_radians().cos());
     for c in &t.cables {
-        let (lo, hi) = (c.min_tension_n.expect("flew"), c.max_tension_n.expect("flew"));
+        let (lo, hi) = (
+            c.min_tension_n.expect("flew"),
+            c.max_tension_n.expect("flew"),
+        );
         assert!(lo > 0.8 * hover && hi < 1.2 * hover, "{c:?}");
     }
     // Measured: RMS 3.6 cm, 6.7 cm at most; closest members 0.718 m.
@@ -79,7 +85,8 @@ fn a_team_asked_to_keep_further_apart_than_its_formation_allows_fails_its_safety
     let s = team_with(&[("task.0.min_separation_m", "0.75")]);
     assert_eq!(s.outcome, OutcomeKind::Failed, "{}", s.reason);
     assert!(
-        s.reason.contains("two team members came 0.718 m apart while carrying"),
+        s.reason
+            .contains("two team members came 0.718 m apart while carrying"),
         "{}",
         s.reason
     );
@@ -135,7 +142,8 @@ fn a_load_beyond_the_team_fails_and_names_the_member_short_of_thrust() {
     let s = team_with(&[("payload.mass_kg", "2.2")]);
     assert_eq!(s.outcome, OutcomeKind::Failed, "{}", s.reason);
     assert!(
-        s.reason.contains("the team cannot lift the 2.200 kg payload: uav1's share takes"),
+        s.reason
+            .contains("the team cannot lift the 2.200 kg payload: uav1's share takes"),
         "{}",
         s.reason
     );

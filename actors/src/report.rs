@@ -160,7 +160,11 @@ pub fn print_summary(out: &mut dyn Write, s: &MissionSummary) -> io::Result<()> 
         t.write(out)?;
     }
     // A team's cables are its own table below.
-    if let Some(cable) = s.cable.as_ref().filter(|c| s.team.is_none() || !c.legs.is_empty()) {
+    if let Some(cable) = s
+        .cable
+        .as_ref()
+        .filter(|c| s.team.is_none() || !c.legs.is_empty())
+    {
         writeln!(out)?;
         let mut t = Table::new([
             format!("cable {:.2} m", cable.length_m),

@@ -126,6 +126,26 @@ mod determinism {
         assert!(first.is_some(), "another seed gives the same ticks");
     }
 
+    /// A team carry (issue 31: the world's team hook, the leader's clock timing the load, the
+    /// members' software letting go together) gives the same ticks through the actors, on both
+    /// runtimes, as through the plain loop.
+    #[test]
+    fn a_team_carry_gives_the_ticks_of_the_plain_loop() {
+        let s = setup("team-lift.toml");
+        let plain = plain_digests(&s);
+        assert!(plain.len() > 500, "team-lift: {} ticks", plain.len());
+        for flavor in [RuntimeFlavor::CurrentThread, RuntimeFlavor::MultiThread] {
+            let actors = actor_digests(&s, flavor);
+            assert_eq!(
+                first_difference(&plain, &actors),
+                None,
+                "team-lift ({flavor:?}): plain and actor runs differ at that tick (of {} and {})",
+                plain.len(),
+                actors.len()
+            );
+        }
+    }
+
     /// Transit UAVs (their one leg, their own departures, their hover at the goal, the holds
     /// and replans they make for each other), beside the relay and in a mission without
     /// payload, give the same ticks through the actors, on both runtimes, as through the
@@ -444,6 +464,7 @@ mod scenarios {
         ("swap-6.toml", OutcomeKind::Completed),
         ("cable-relay.toml", OutcomeKind::Completed),
         ("rotortm-point-mass.toml", OutcomeKind::Completed),
+        ("team-lift.toml", OutcomeKind::Completed),
     ];
 
     fn shipped() -> Vec<String> {

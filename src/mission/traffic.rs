@@ -168,14 +168,9 @@ impl TrafficRules {
                 ],
                 None => Vec::new(),
             },
-            team_area_m: setup
-                .roles
-                .teams()
-                .first()
-                .map_or(0.0, |t| {
-                    t.cable_lengths_m.iter().copied().fold(0.0, f64::max)
-                        + TRAFFIC_SEPARATION_MARGIN_M
-                }),
+            team_area_m: setup.roles.teams().first().map_or(0.0, |t| {
+                t.cable_lengths_m.iter().copied().fold(0.0, f64::max) + TRAFFIC_SEPARATION_MARGIN_M
+            }),
         }
     }
 

@@ -46,8 +46,8 @@ use build::{meeting_point, route_then_septic, septic_law, shares_of_last};
 pub use in_time::LegConflict;
 pub use leg::{Leg, LegId, LegPlan, LegTrajectory};
 pub use team::{
-    SET_DOWN_DEPTH_M, TEAM_MAX_ACCELERATION_M_S2, TEAM_MAX_SPEED_M_S, team_durations_s,
-    team_limits, team_load_path, team_rest_ned,
+    LIFT_DEPTH_M, SET_DOWN_DEPTH_M, TEAM_MAX_ACCELERATION_M_S2, TEAM_MAX_SPEED_M_S,
+    team_durations_s, team_limits, team_load_path, team_rest_ned,
 };
 
 /// All legs of all UAVs.

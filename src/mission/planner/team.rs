@@ -3,7 +3,7 @@
 //!
 //! **The load's path** ([`MissionPlanner::team_load_points`]): the load rests below the
 //! pickup; the team first holds there for [`HOOK_RAMP_S`] (the members take on their shares
-//! of the load, `vehicle/team_world.rs`; the path starts [`SET_DOWN_DEPTH_M`] into the
+//! of the load, `vehicle/team_world.rs`; the path starts [`LIFT_DEPTH_M`] into the
 //! surface, so the load leaves it once, on the climb), lifts it straight up until the team's footprint
 //! (one sphere around the load, its cables and its members in the hover formation:
 //! [`TeamTask::footprint_m`]) clears the ground by the planner's margin, flies the footprint's
@@ -32,6 +32,12 @@ use crate::trajectory::timing::{MotionLimits, stretch_septic_durations};
 /// How far into the surface below the drop the load's path ends [m]: the load lands on it
 /// before the path's end, and the world sets it down there.
 pub const SET_DOWN_DEPTH_M: f64 = 0.05;
+/// How far into the surface below the pickup the load's path starts [m]: the members then
+/// hang their cables about 2 cm slack, so they pull nothing until the climb (held at the rest
+/// point itself, the load sits at the edge of lift-off and taps the ground: four lift-offs in
+/// `vehicle::tests_team_world`); the load leaves the ground once, lagging its reference by
+/// about this much then.
+pub const LIFT_DEPTH_M: f64 = 0.02;
 /// The team's largest speed [m/s]: the trajectory's, at most this (the load swings behind a
 /// fast start: `vehicle::tests_team_world` measures the tracking error against the time).
 pub const TEAM_MAX_SPEED_M_S: f64 = 1.5;
@@ -125,13 +131,13 @@ impl MissionPlanner {
         };
         let mut rng = ChaCha8Rng::seed_from_u64(self.setup.seed);
         rng.set_stream(self.leg_stream(leader));
-        let (points, plan) = self.team_load_points(team, &mut rng).map_err(|message| {
-            MissionError::Planning {
-                uav: self.setup.uavs[id.uav].name.clone(),
-                leg: id.leg.index(),
-                message,
-            }
-        })?;
+        let (points, plan) =
+            self.team_load_points(team, &mut rng)
+                .map_err(|message| MissionError::Planning {
+                    uav: self.setup.uavs[id.uav].name.clone(),
+                    leg: id.leg.index(),
+                    message,
+                })?;
         let slot = team.slot_offset_ned(seat);
         let waypoints_ned: Vec<DVec3> = points.iter().map(|&p| p + slot).collect();
         Ok(LegPlan {
@@ -179,12 +185,12 @@ impl MissionPlanner {
                     leg::plan_message(&e, &cfg)
                 )
             })?;
-        // The hook's hold and the climb start `SET_DOWN_DEPTH_M` into the surface, as the
-        // set-down ends: the cables then hold a little less than the load's weight until the
-        // climb takes it up, and it leaves the ground once, on the way up (held at the rest
-        // point itself, the load sits at the edge of lift-off and taps the ground).
+        // The hook's hold and the climb start `LIFT_DEPTH_M` into the surface (the cables
+        // slack until the climb takes the load up: it leaves the ground once, on the way up),
+        // the set-down ends `SET_DOWN_DEPTH_M` into it.
         let into = DVec3::Z * SET_DOWN_DEPTH_M;
-        let mut points = vec![rest + into, rest + into];
+        let below = DVec3::Z * LIFT_DEPTH_M;
+        let mut points = vec![rest + below, rest + below];
         points.extend(plan.waypoints_ned.iter().map(|&p| p + centre));
         points.push(down + into);
         Ok((points, plan))

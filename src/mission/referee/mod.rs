@@ -48,8 +48,8 @@ use super::summary::{
     UavSummary,
 };
 use super::uav::UavTickReport;
-use super::vehicle::{SlingTrace, TeamFigures};
 use super::vehicle::{CustodyEvent, LeftTo};
+use super::vehicle::{SlingTrace, TeamFigures};
 use cable::CableFigures;
 
 pub use super::vehicle::{PayloadPhase, PayloadSnapshot};

@@ -20,12 +20,12 @@
 
 use glam::DVec3;
 
+use super::super::sling::{SlingSample, SlingTrace};
 use super::super::team::{HookedMember, TeamSling};
-use crate::mission::planner::Leg;
 use super::super::{GRIP_MAX_RELATIVE_SPEED_M_S, HookedLoad};
 use super::PhysicalWorld;
-use super::super::sling::{SlingSample, SlingTrace};
 use crate::dynamics::{ActuatorCommand, Disturbance};
+use crate::mission::planner::Leg;
 use crate::team::{Share, Team};
 use crate::trajectory::{ReferenceSample, Trajectory};
 
@@ -384,7 +384,10 @@ impl PhysicalWorld {
         // The load's path at the leader's leg clock after physics step `i`.
         let leader = plan.members[0];
         let path_at = |vehicles: &[Option<Box<super::Vehicle>>], i: u32| {
-            let tau = match vehicles[leader].as_deref().and_then(|v| v.leg_clock_at_step(i)) {
+            let tau = match vehicles[leader]
+                .as_deref()
+                .and_then(|v| v.leg_clock_at_step(i))
+            {
                 Some((Leg::Transport, tau)) => tau.clamp(0.0, duration_s),
                 Some((Leg::Return, _)) => duration_s,
                 _ => 0.0,

@@ -87,11 +87,18 @@ fn flight_apart(cone_deg: f64, cross_s: f64, min_separation_m: f64) -> Flight {
     let drop_rest_ned = setup.drop_ned - DVec3::Z * r;
     let up = rest_ned - DVec3::Z * 2.5;
     let over = drop_rest_ned - DVec3::Z * 2.5;
-    // As the planner's (`planner/team.rs`): the hook's hold and the climb from 5 cm into the
+    // As the planner's (`planner/team.rs`): the hook's hold and the climb from 2 cm into the
     // ground (held at the rest point itself the load taps the ground: four lift-offs), the
     // crossing, and the descent to 5 cm into it.
+    let below = DVec3::Z * crate::mission::planner::LIFT_DEPTH_M;
     let into = DVec3::Z * crate::mission::planner::SET_DOWN_DEPTH_M;
-    let points = [rest_ned + into, rest_ned + into, up, over, drop_rest_ned + into];
+    let points = [
+        rest_ned + below,
+        rest_ned + below,
+        up,
+        over,
+        drop_rest_ned + into,
+    ];
     let durations = [super::world::HOOK_RAMP_S, 4.0, cross_s, 4.0];
     let load_path = Trajectory::septic(&points, &durations, 0.0).expect("a path");
     let clock = setup.tick_clock().expect("clock");
