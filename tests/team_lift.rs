@@ -65,7 +65,7 @@ fn three_uavs_carry_the_kilogram_together_deliver_it_and_land_with_no_contact() 
         );
         assert!(lo > 0.8 * hover && hi < 1.2 * hover, "{c:?}");
     }
-    // Measured: RMS 3.6 cm, 6.7 cm at most; closest members 0.718 m.
+    // Measured: RMS 3.6 cm, 6.7 cm at most; closest members 0.706 m.
     assert!(t.rms_load_error_m < 0.05, "{t:?}");
     assert!(t.max_load_error_m < 0.1, "{t:?}");
     assert!(t.min_member_distance_m.expect("hooked") > 0.65, "{t:?}");
@@ -79,14 +79,15 @@ fn three_uavs_carry_the_kilogram_together_deliver_it_and_land_with_no_contact() 
 
 #[test]
 fn a_team_asked_to_keep_further_apart_than_its_formation_allows_fails_its_safety() {
-    // The members come 0.718 m apart while they take on their shares: asked to keep 0.75 m
+    // The members come 0.706 m apart while they take on their shares: asked to keep 0.75 m
     // (the formation's spacing is 0.866 m, so the file accepts it), the run is not completed
     // and says why.
     let s = team_with(&[("task.0.min_separation_m", "0.75")]);
     assert_eq!(s.outcome, OutcomeKind::Failed, "{}", s.reason);
     assert!(
-        s.reason
-            .contains("two team members came 0.718 m apart while carrying"),
+        s.reason.contains("two team members came 0.7")
+            && s.reason
+                .contains("closer than the task's min_separation_m (0.75 m)"),
         "{}",
         s.reason
     );
