@@ -65,7 +65,7 @@ fn three_uavs_carry_the_kilogram_together_deliver_it_and_land_with_no_contact() 
         );
         assert!(lo > 0.8 * hover && hi < 1.2 * hover, "{c:?}");
     }
-    // Measured: RMS 3.6 cm, 6.7 cm at most; closest members 0.706 m.
+    // Measured: RMS 3.5 cm, 6.7 cm at most; closest members 0.706 m.
     assert!(t.rms_load_error_m < 0.05, "{t:?}");
     assert!(t.max_load_error_m < 0.1, "{t:?}");
     assert!(t.min_member_distance_m.expect("hooked") > 0.65, "{t:?}");

@@ -70,6 +70,7 @@ fn cause_class(cause: &Cause) -> String {
         Cause::Diverged { uav, .. } => format!("diverged: {uav}"),
         Cause::Delivered { .. } => "delivered".to_owned(),
         Cause::TasksDone { .. } => "tasks done".to_owned(),
+        Cause::TeamTooClose { .. } => "team members too close".to_owned(),
         Cause::Stopped => "stopped".to_owned(),
     }
 }

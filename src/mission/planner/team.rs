@@ -7,7 +7,8 @@
 //! surface, so the load leaves it once, on the climb), lifts it straight up until the team's footprint
 //! (one sphere around the load, its cables and its members in the hover formation:
 //! [`TeamTask::footprint_m`]) clears the ground by the planner's margin, flies the footprint's
-//! centre along an RRT path planned with the footprint's radius as its clearance, and lowers
+//! centre along an RRT path planned with the footprint's radius as its clearance (and kept as
+//! far inside the bounds), and lowers
 //! the load straight down onto the surface below the drop (to [`SET_DOWN_DEPTH_M`] into it,
 //! so that it lands). The two verticals are checked for the load's sphere, each member's
 //! sphere at its slot and points along each cable ([`CABLE_CHECK_POINTS`]), since near the
@@ -34,9 +35,9 @@ use crate::trajectory::timing::{MotionLimits, stretch_septic_durations};
 pub const SET_DOWN_DEPTH_M: f64 = 0.05;
 /// How far into the surface below the pickup the load's path starts [m]: the members then
 /// hang their cables about 2 cm slack, so they pull nothing until the climb (held at the rest
-/// point itself, the load sits at the edge of lift-off and taps the ground: four lift-offs in
-/// `vehicle::tests_team_world`); the load leaves the ground once, lagging its reference by
-/// about this much then.
+/// point itself, the load sits at the edge of lift-off and taps the ground: four ground
+/// contacts during the hook's hold in `scenarios/team-lift.toml`); the load leaves the ground
+/// once, lagging its reference by about this much then.
 pub const LIFT_DEPTH_M: f64 = 0.02;
 /// The team's largest speed [m/s]: the trajectory's, at most this (the load swings behind a
 /// fast start: `vehicle::tests_team_world` measures the tracking error against the time).
@@ -178,7 +179,17 @@ impl MissionPlanner {
         cfg.clearance_m = clearance;
         cfg.approach_height_m = 0.0;
         let centre = DVec3::Z * c;
-        let plan = crate::plan::plan(&cfg, &s.world, up - centre, over - centre, rng)
+        // The footprint's centre kept its radius inside the bounds, so every member is too.
+        let b = s.world.bounds();
+        let inset = DVec3::splat(clearance);
+        let inner = crate::world::Bounds::new(b.min_ned + inset, b.max_ned - inset)
+            .and_then(|bounds| World::new(bounds, s.world.obstacles().to_vec(), Vec::new()))
+            .map_err(|_| {
+                format!(
+                    "the team's footprint (a sphere of {clearance:.2} m around its load, cables and members) does not fit inside the bounds"
+                )
+            })?;
+        let plan = crate::plan::plan(&cfg, &inner, up - centre, over - centre, rng)
             .map_err(|e| {
                 format!(
                     "the team's footprint (a sphere of {clearance:.2} m around its load, cables and members) found no way from above the pickup to above the drop: {}",

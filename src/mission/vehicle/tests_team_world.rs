@@ -88,8 +88,7 @@ fn flight_apart(cone_deg: f64, cross_s: f64, min_separation_m: f64) -> Flight {
     let up = rest_ned - DVec3::Z * 2.5;
     let over = drop_rest_ned - DVec3::Z * 2.5;
     // As the planner's (`planner/team.rs`): the hook's hold and the climb from 2 cm into the
-    // ground (held at the rest point itself the load taps the ground: four lift-offs), the
-    // crossing, and the descent to 5 cm into it.
+    // ground, the crossing, and the descent to 5 cm into it.
     let below = DVec3::Z * crate::mission::planner::LIFT_DEPTH_M;
     let into = DVec3::Z * crate::mission::planner::SET_DOWN_DEPTH_M;
     let points = [
