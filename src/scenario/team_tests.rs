@@ -50,11 +50,18 @@ fn a_team_carry_gives_each_member_its_seat_the_cables_and_the_formation() {
 }
 
 #[test]
-fn a_loaded_team_carry_is_refused_by_the_mission_which_does_not_fly_it_yet() {
-    let e = crate::scenario::from_toml_str(&file(TEAM), "t")
+fn a_loaded_team_carry_is_accepted_and_what_is_not_flown_yet_is_refused_naming_its_key() {
+    let setup = crate::scenario::from_toml_str(&file(TEAM), "t").expect("a team carry loads");
+    assert_eq!(setup.roles.teams().len(), 1);
+    let e = crate::scenario::from_toml_str(&file(&format!("{TEAM}allocation = \"cone\"\n")), "t")
         .unwrap_err()
         .to_string();
-    assert!(e.contains("task: a team carry is read and checked"), "{e}");
+    assert!(
+        e.contains(
+            "task[0].allocation: the cone program's split (\"cone\") is checked but not flown yet"
+        ),
+        "{e}"
+    );
 }
 
 fn error(task: &str) -> String {
