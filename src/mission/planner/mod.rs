@@ -46,7 +46,7 @@ use build::{meeting_point, route_then_septic, septic_law, shares_of_last};
 pub use in_time::LegConflict;
 pub use leg::{Leg, LegId, LegPlan, LegTrajectory};
 pub use team::{
-    LIFT_DEPTH_M, SET_DOWN_DEPTH_M, TEAM_MAX_ACCELERATION_M_S2, TEAM_MAX_SPEED_M_S,
+    HOOK_RAMP_S, LIFT_DEPTH_M, SET_DOWN_DEPTH_M, TEAM_MAX_ACCELERATION_M_S2, TEAM_MAX_SPEED_M_S,
     team_durations_s, team_limits, team_load_path, team_rest_ned,
 };
 

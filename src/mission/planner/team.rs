@@ -27,8 +27,13 @@
 use super::*;
 use crate::mission::roles::TeamTask;
 use crate::mission::setup::resting_load_below;
-use crate::mission::vehicle::HOOK_RAMP_S;
 use crate::trajectory::timing::{MotionLimits, stretch_septic_durations};
+
+/// Over how long after the hook the members take on their shares of the load [s]. The
+/// report's attitude loop (`k_p = 5`) tilts a member into its share slowly: while the thrust's
+/// tilt lags, the taut cable draws it in towards the load. With three members on 1 m cables at
+/// 30° (spacing 0.866 m) they come to 0.700 m apart over a 4 s ramp, 0.579 m over 2 s.
+pub const HOOK_RAMP_S: f64 = 4.0;
 
 /// How far into the surface below the drop the load's path ends [m]: the load lands on it
 /// before the path's end, and the world sets it down there.

@@ -196,11 +196,9 @@ impl TeamFigures {
 /// A load that lands with its reference this near its path's end has been set down [m].
 const SET_DOWN_REACH_M: f64 = 0.1;
 
-/// Over how long after the hook the members take on their shares of the load [s]. The
-/// report's attitude loop (`k_p = 5`) tilts a member into its share slowly: while the thrust's
-/// tilt lags, the taut cable draws it in towards the load. With three members on 1 m cables at
-/// 30° (spacing 0.866 m) they come to 0.700 m apart over a 4 s ramp, 0.579 m over 2 s.
-pub const HOOK_RAMP_S: f64 = 4.0;
+/// Over how long after the hook the members take on their shares of the load (the planner's
+/// hold at the load path's start lasts as long) [s].
+pub use crate::mission::planner::HOOK_RAMP_S;
 
 /// The share of the cables' pull fed forward at once when the load touches down, before it
 /// is taken off over [`HOOK_RAMP_S`]: the cables then pull clearly less than the load's weight
