@@ -114,6 +114,10 @@ fn grid_and_brute_force_give_the_same_plans_on_every_scenarios_mission_legs() {
         let setup = skyrelay::scenario::load(&f).expect("scenario");
         let planner = MissionPlanner::new(&setup).expect("planner");
         for id in planner.legs() {
+            if planner.is_team_transport(id) {
+                // Planned for the team's footprint in its own query (tests/team_lift.rs).
+                continue;
+            }
             let (world, start, goal) = planner.leg_query(id);
             let grid = PlannerConfig {
                 neighbours: NeighbourIndex::Grid,

@@ -450,7 +450,7 @@ impl MissionPlanner {
 
     /// Plans one leg on its own random stream ([`Self::leg_stream`]).
     pub fn plan_leg(&self, id: LegId) -> Result<LegPlan, MissionError> {
-        if id.leg == Leg::Transport && self.team_of(id).is_some() {
+        if self.is_team_transport(id) {
             return self.plan_team_transport(id);
         }
         let (start, goal) = self.endpoints(id);

@@ -90,6 +90,12 @@ impl MissionPlanner {
         Some((&self.setup.roles.teams()[seat.team], seat.seat))
     }
 
+    /// Whether leg `id` is a team member's transport leg: the load's path, planned for the
+    /// team's footprint in its own query ([`Self::team_load_points`]), not [`Self::leg_query`]'s.
+    pub fn is_team_transport(&self, id: LegId) -> bool {
+        id.leg == Leg::Transport && self.team_of(id).is_some()
+    }
+
     /// A team member's leg ends: home → its slot above the resting load (1 % inside it), its
     /// slot there → its slot above the load set down at the drop, that slot → home.
     pub(super) fn team_endpoints(&self, id: LegId) -> Option<(DVec3, DVec3)> {
