@@ -62,11 +62,16 @@ fn main() -> anyhow::Result<()> {
         );
         let mut all_ms: Vec<f64> = Vec::new();
         for file in &files {
-            // Planning in time does not plan transit tasks yet (the scenario refuses
-            // planner.kind = "sipp" with one): those scenes are left out, and said so.
+            // Planning in time does not plan transit tasks or a team carry yet (the
+            // scenario refuses planner.kind = "sipp" with either): those scenes are left
+            // out, and said so.
             let own = skyrelay::scenario::load(file)?;
             if (0..own.uavs.len()).any(|i| own.roles.transit(i).is_some()) {
                 println!("{:<24} left out: it has transit tasks", own.name);
+                continue;
+            }
+            if !own.roles.teams().is_empty() {
+                println!("{:<24} left out: it is a team carry", own.name);
                 continue;
             }
             let mut ms: Vec<f64> = Vec::new();
