@@ -149,3 +149,69 @@ fn a_load_beyond_the_team_fails_and_names_the_member_short_of_thrust() {
         s.reason
     );
 }
+
+/// `team-lift.toml` with a `mass_kg` load that the team estimates from a guess of `guess_kg`.
+fn estimating(mass_kg: &str, guess_kg: &str) -> MissionSummary {
+    team_with(&[
+        ("payload.mass_kg", mass_kg),
+        ("task.0.load_mass", "estimated"),
+        ("task.0.initial_load_kg", guess_kg),
+    ])
+}
+
+#[test]
+fn a_team_that_estimates_the_load_finds_its_mass_in_flight_and_a_wrong_guess_costs_the_formation() {
+    // Known, the team flies with the payload's mass and says so (no settling time: nothing
+    // to settle).
+    let known = team_with(&[]);
+    let known_t = known.team.as_ref().expect("figures");
+    assert_eq!(known_t.load_mass, "known");
+    assert_eq!(known_t.flown_load_kg, Some(1.0));
+    assert_eq!(known_t.estimate_settled_s, None);
+    // Estimated from the right guess: the members' summed estimates hold it within 5 % from
+    // the lift-off on, and the carry is the known one's.
+    let right = estimating("1.0", "1.0");
+    assert_eq!(right.outcome, OutcomeKind::Completed, "{}", right.reason);
+    assert!(
+        right.safety.contacts.is_empty(),
+        "{:?}",
+        right.safety.contacts
+    );
+    let right_t = right.team.as_ref().expect("figures");
+    assert_eq!(right_t.load_mass, "estimated");
+    let flown = right_t.flown_load_kg.expect("hooked");
+    assert!((flown - 1.0).abs() <= 0.02, "{right_t:?}");
+    assert_eq!(right_t.estimate_settled_s, Some(0.0), "{right_t:?}");
+    // Measured: RMS 3.6 cm against the known mass's 3.5.
+    assert!(
+        right_t.rms_load_error_m < 1.1 * known_t.rms_load_error_m,
+        "{right_t:?} against {known_t:?}"
+    );
+    // From 40 % low: the team still lifts, finds the kilogram within 2 % by the set-down
+    // (measured: 1.56 s after the lift-off within 5 %) and delivers it, but the load lags
+    // its path at the lift-off (measured 0.56 m), its cables draw the members together, and
+    // the run fails on their separation, naming it.
+    let low = estimating("1.0", "0.6");
+    let low_t = low.team.as_ref().expect("figures");
+    let flown = low_t.flown_load_kg.expect("hooked");
+    assert!((flown - 1.0).abs() <= 0.02, "{low_t:?}");
+    let settled_low = low_t.estimate_settled_s.expect("settled");
+    assert!(settled_low > 0.5, "{low_t:?}");
+    assert!(low.payload.delivered, "{:?}", low.payload);
+    assert!(
+        low_t.max_load_error_m > 3.0 * known_t.max_load_error_m,
+        "{low_t:?}"
+    );
+    assert_eq!(low.outcome, OutcomeKind::Failed, "{}", low.reason);
+    assert!(
+        low.reason.contains("two team members came"),
+        "{}",
+        low.reason
+    );
+    // A heavier load is found as such: the figure is the estimate, not the guess.
+    let heavy = estimating("1.4", "0.84");
+    let heavy_t = heavy.team.as_ref().expect("figures");
+    let flown = heavy_t.flown_load_kg.expect("hooked");
+    assert!((flown - 1.4).abs() <= 0.028, "{heavy_t:?}");
+    assert!(heavy.payload.delivered, "{:?}", heavy.payload);
+}

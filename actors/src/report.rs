@@ -217,6 +217,22 @@ pub fn print_summary(out: &mut dyn Write, s: &MissionSummary) -> io::Result<()> 
             team.steps_below_separation,
             team.allocation_refusals
         )?;
+        match team.load_mass {
+            "estimated" => writeln!(
+                out,
+                "team:     load mass estimated: {} kg at the set-down, within 5 % {}",
+                opt(team.flown_load_kg, 3),
+                team.estimate_settled_s.map_or_else(
+                    || "never for good".to_owned(),
+                    |t| format!("{t:.2} s after the lift-off")
+                )
+            )?,
+            _ => writeln!(
+                out,
+                "team:     load mass known: {} kg",
+                opt(team.flown_load_kg, 3)
+            )?,
+        }
     }
     writeln!(out)?;
     transit::write_transits(s, out)?;

@@ -15,7 +15,7 @@
 use std::fmt;
 
 mod team;
-pub use team::{MAX_TEAM, MIN_TEAM, TeamAllocation, TeamSeat, TeamTask};
+pub use team::{MAX_TEAM, MIN_TEAM, TeamAllocation, TeamMass, TeamSeat, TeamTask};
 
 use glam::DVec3;
 use serde::Serialize;

@@ -352,4 +352,13 @@ pub struct TeamSummary {
     pub steps_below_separation: u64,
     /// Steps at which the allocation refused the load's force and the last split was flown.
     pub allocation_refusals: u64,
+    /// What load mass the team flew with: `known` or `estimated` (`task[0].load_mass`).
+    pub load_mass: &'static str,
+    /// The load mass the team flew with when the hook last held [kg] (the known mass, or the
+    /// shared estimate as the set-down held it; `None`: the team never hooked).
+    pub flown_load_kg: Option<f64>,
+    /// An estimating team's settling time: from the lift-off to the last airborne instant
+    /// its flown mass was more than 5 % off the true mass [s] (0: never off; `None`: a
+    /// known mass, the load never flew, or it was still off when it was set down).
+    pub estimate_settled_s: Option<f64>,
 }

@@ -3,7 +3,9 @@
 //! one per member in `uavs` order; default `payload.cable_length_m`), `cone_deg` (the
 //! cables' lean from the vertical at hover, default 30°), `allocation` (`"min-norm"`, the
 //! default, or `"cone"`) and `min_separation_m` (the least member–member distance, default
-//! 0.6 m). The team carries the `[payload]` from its pickup to its drop on cables
+//! 0.6 m), `load_mass` (`"known"`, the default: the controller flies with the payload's true
+//! mass; or `"estimated"`: the team's shared estimate, starting from `initial_load_kg`) and
+//! `initial_load_kg` (only with `"estimated"`, required there). The team carries the `[payload]` from its pickup to its drop on cables
 //! (`payload.attach = "cable"`), with no handover: a file with a team and `handover.order`,
 //! `handover.points` or `handover.mode` is refused, and every UAV outside the team flies a
 //! transit.
@@ -14,7 +16,7 @@ use super::ScenarioError;
 use super::checks::{Result, check_free, field, open_lo};
 use super::handover::RawHandover;
 use super::payload::{CABLE_HOOK_SLACK_M, MAX_CABLE_LENGTH_M, RawAttach, RawPayload};
-use crate::mission::roles::{MAX_TEAM, MIN_TEAM, TeamAllocation, TeamTask};
+use crate::mission::roles::{MAX_TEAM, MIN_TEAM, TeamAllocation, TeamMass, TeamTask};
 use crate::mission::{HandoverMode, Roles, Transit};
 use crate::world::World;
 
@@ -35,6 +37,15 @@ pub(crate) enum RawAllocation {
     Cone,
 }
 
+/// `task[i].load_mass`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub(crate) enum RawLoadMass {
+    #[default]
+    Known,
+    Estimated,
+}
+
 /// `[[task]]`.
 #[derive(Debug, Clone, Deserialize)]
 #[serde(deny_unknown_fields)]
@@ -50,6 +61,9 @@ pub(crate) struct RawTask {
     pub allocation: RawAllocation,
     #[serde(default = "default_min_separation_m")]
     pub min_separation_m: f64,
+    #[serde(default)]
+    pub load_mass: RawLoadMass,
+    pub initial_load_kg: Option<f64>,
 }
 
 fn default_cone_deg() -> f64 {
@@ -59,6 +73,9 @@ fn default_cone_deg() -> f64 {
 fn default_min_separation_m() -> f64 {
     0.6
 }
+
+/// Largest initial guess of the load's mass [kg] (as `estimator.initial_payload_kg`).
+const MAX_INITIAL_LOAD_KG: f64 = 100.0;
 
 /// Largest cone angle [°]: each cable then pulls twice its vertical share.
 const MAX_CONE_DEG: f64 = 60.0;
@@ -178,12 +195,14 @@ fn team(task: &RawTask, cx: &TeamContext<'_>) -> Result<TeamTask> {
         RawAllocation::MinNorm => TeamAllocation::MinNorm,
         RawAllocation::Cone => TeamAllocation::Cone,
     };
+    let load_mass = load_mass(task)?;
     let team = TeamTask {
         members,
         cable_lengths_m,
         cone_rad: task.cone_deg.to_radians(),
         allocation,
         min_separation_m: task.min_separation_m,
+        load_mass,
     };
     let spacing_m = team.formation_spacing_m();
     if spacing_m < team.min_separation_m {
@@ -197,6 +216,55 @@ fn team(task: &RawTask, cx: &TeamContext<'_>) -> Result<TeamTask> {
     }
     slots_free(&team, cx)?;
     Ok(team)
+}
+
+/// `load_mass` and `initial_load_kg`: the guess is needed exactly when the team estimates.
+fn load_mass(task: &RawTask) -> Result<TeamMass> {
+    match (task.load_mass, task.initial_load_kg) {
+        (RawLoadMass::Known, None) => Ok(TeamMass::Known),
+        (RawLoadMass::Known, Some(_)) => field(
+            "task[0].initial_load_kg",
+            "only a team that estimates the load starts from a guess: set load_mass = \"estimated\" or remove it",
+        ),
+        (RawLoadMass::Estimated, None) => field(
+            "task[0].initial_load_kg",
+            "a team that estimates the load (load_mass = \"estimated\") needs the guess it lifts with, in kg",
+        ),
+        (RawLoadMass::Estimated, Some(kg)) => {
+            open_lo(
+                "task[0].initial_load_kg",
+                kg,
+                0.0,
+                MAX_INITIAL_LOAD_KG,
+                " kg",
+                "the team lifts with it: with nothing its cables would pull nothing",
+            )?;
+            Ok(TeamMass::Estimated { initial_kg: kg })
+        }
+    }
+}
+
+/// A team that estimates the load sums its members' on-board estimates: each member needs an
+/// estimator (`uavs`: the assembled UAVs, `names` their names).
+pub(super) fn members_estimate(roles: &Roles, uavs: &[crate::mission::UavSetup]) -> Result<()> {
+    let Some(team) = roles.teams().first() else {
+        return Ok(());
+    };
+    if team.load_mass == TeamMass::Known {
+        return Ok(());
+    }
+    for &m in &team.members {
+        if uavs[m].estimator.kind == crate::estimate::EstimatorKind::None {
+            return field(
+                "task[0].load_mass",
+                format!(
+                    "\"estimated\" sums the members' estimates, but {:?} has none (estimator.kind = \"none\"): give it an estimator or set load_mass = \"known\"",
+                    uavs[m].name
+                ),
+            );
+        }
+    }
+    Ok(())
 }
 
 /// A team hands nothing on: the relay's `[handover]` keys are refused.

@@ -151,3 +151,51 @@ fn a_member_slot_outside_the_free_space_is_refused_with_the_member_and_the_place
         "{e}"
     );
 }
+
+#[test]
+fn a_team_estimates_the_load_from_a_guess_and_every_wrong_combination_names_its_key() {
+    use crate::mission::roles::TeamMass;
+    let r = roles_of(&file(TEAM)).unwrap();
+    assert_eq!(r.teams()[0].load_mass, TeamMass::Known);
+    let r = roles_of(&file(&format!(
+        "{TEAM}load_mass = \"estimated\"\ninitial_load_kg = 0.6\n"
+    )))
+    .unwrap();
+    assert_eq!(
+        r.teams()[0].load_mass,
+        TeamMass::Estimated { initial_kg: 0.6 }
+    );
+    let e = error(&format!("{TEAM}load_mass = \"estimated\"\n"));
+    assert!(
+        e.contains("task[0].initial_load_kg: a team that estimates the load"),
+        "{e}"
+    );
+    let e = error(&format!("{TEAM}initial_load_kg = 0.6\n"));
+    assert!(
+        e.contains("t:15:19: task[0].initial_load_kg: only a team that estimates the load"),
+        "{e}"
+    );
+    let e = error(&format!(
+        "{TEAM}load_mass = \"estimated\"\ninitial_load_kg = 0.0\n"
+    ));
+    assert!(e.contains("task[0].initial_load_kg: must be > 0"), "{e}");
+    let e = error(&format!("{TEAM}load_mass = \"guessed\"\n"));
+    assert!(e.contains("unknown variant `guessed`"), "{e}");
+    // Each member's estimator is summed: one without any is refused, naming it.
+    let text = format!(
+        "{}load_mass = \"estimated\"\ninitial_load_kg = 0.6\n",
+        file(TEAM)
+    )
+    .replacen(
+        "[[uav]]\nhome = [2.0, 0.0, 0.5]\n",
+        "[[uav]]\nhome = [2.0, 0.0, 0.5]\nestimator.kind = \"none\"\n",
+        1,
+    );
+    let e = roles_of(&text).unwrap_err();
+    assert!(
+        e.contains(
+            "task[0].load_mass: \"estimated\" sums the members' estimates, but \"uav2\" has none"
+        ),
+        "{e}"
+    );
+}

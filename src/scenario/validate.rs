@@ -89,6 +89,7 @@ pub(super) fn assemble(
         &world,
         clearance_m,
     )?;
+    super::team::members_estimate(&roles, &uavs)?;
     // A team's hooks are its members' slots (checked with the team), not the pickup point.
     if roles.teams().is_empty() {
         super::payload::cable_reach(

@@ -47,8 +47,8 @@
 //! **A rigid load** ([`rigid`]): the wrench split at attach points and a team that flies it
 //! ([`rigid::RigidTeam`], on [`crate::physics::RigidSet`] in its tests).
 //!
-//! Flown in the physical world by `mission::vehicle`'s team hook (`team_world.rs`: the
-//! min-norm split, the known mass); not yet by a mission.
+//! Flown in a mission by `mission::vehicle`'s team hook (`team_world.rs`: the min-norm
+//! split, the known mass or the members' estimates summed).
 
 use glam::DVec3;
 
@@ -273,6 +273,11 @@ impl Team {
     /// The members, in order.
     pub fn members(&self) -> &[Member] {
         &self.members
+    }
+
+    /// The load's mass the team flies with [kg].
+    pub fn load_kg(&self) -> f64 {
+        self.load_kg
     }
 
     /// Sets the load's mass the team flies with [kg] (an estimate as it improves).

@@ -368,6 +368,12 @@ impl Referee {
             min_separation_m: task.min_separation_m,
             steps_below_separation: f.steps_below_separation,
             allocation_refusals: f.allocation_refusals,
+            load_mass: task.load_mass.name(),
+            flown_load_kg: f.flown_load_kg,
+            estimate_settled_s: match task.load_mass {
+                crate::mission::roles::TeamMass::Known => None,
+                crate::mission::roles::TeamMass::Estimated { .. } => f.estimate_settled_s(),
+            },
         })
     }
 

@@ -33,6 +33,32 @@ impl TeamAllocation {
     }
 }
 
+/// What load mass the team's controller flies with.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub enum TeamMass {
+    /// The load's true mass, known beforehand (as in RotorTM and col-trans).
+    #[default]
+    Known,
+    /// The team's shared estimate: `initial_kg` until the load first leaves the ground,
+    /// then the sum of the members' on-board payload estimates (each member's estimator
+    /// sees its own cable's pull), held from the set-down on
+    /// (`crate::mission::vehicle::TeamPlan`).
+    Estimated {
+        /// The guess the team hooks and lifts with [kg].
+        initial_kg: f64,
+    },
+}
+
+impl TeamMass {
+    /// Its name in the file and the summary: `known` or `estimated`.
+    pub fn name(self) -> &'static str {
+        match self {
+            TeamMass::Known => "known",
+            TeamMass::Estimated { .. } => "estimated",
+        }
+    }
+}
+
 /// The fewest members of a team.
 pub const MIN_TEAM: usize = 2;
 /// The most members of a team.
@@ -52,6 +78,8 @@ pub struct TeamTask {
     /// The least distance two members' centres may come to [m]: the cone program's
     /// separation and the safety monitor's minimum.
     pub min_separation_m: f64,
+    /// The load mass the team flies with.
+    pub load_mass: TeamMass,
 }
 
 impl TeamTask {
@@ -152,6 +180,7 @@ mod tests {
             cone_rad: cone_deg.to_radians(),
             allocation: TeamAllocation::MinNorm,
             min_separation_m: 0.6,
+            load_mass: Default::default(),
         }
     }
 

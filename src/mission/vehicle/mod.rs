@@ -391,6 +391,13 @@ impl Vehicle {
         self.team_reference = reference;
     }
 
+    /// The payload estimate its software gave for the segment being flown [kg] (`None`
+    /// between segments): a team member's is its own cable's share of the load, which its
+    /// team sums when it estimates the load ([`TeamPlan`]).
+    pub(super) fn segment_payload_estimate_kg(&self) -> Option<f64> {
+        self.segment.as_ref().map(|s| s.payload_estimate_kg)
+    }
+
     /// Its team's load is set down (`true`) or not, as its hook feels it.
     pub(super) fn set_team_load_set_down(&mut self, set_down: bool) {
         self.team_load_set_down = set_down;

@@ -9,14 +9,20 @@
 //! load force `m_L (a_d − k_p e − k_d ė − g e3)` from the load's true state is split by the
 //! team's minimum-norm allocation with its cone (`crate::team::allocate`), and each member's
 //! controller flies `p_L,d + L_i μ_i/|μ_i|` with the cable's pull `μ_i / m_i` fed forward in
-//! the reference's acceleration, with its own mass (the load's mass is the known one: the
-//! team's shared estimate is not flown yet). The load lifts off when the taut cables' upward
+//! the reference's acceleration, with its own mass. The load's mass the team flies with is
+//! the known one, or the team's shared estimate ([`TeamMass::Estimated`]): the guess until
+//! the load first leaves the ground (resting, its weight is not all on the cables, and the
+//! members' observers only see what the team pulls), then at every step the sum of the
+//! members' on-board payload estimates (each member's estimator sees its own cable's pull, so
+//! its estimate is its share of the load, low-passed by the estimator), held from the
+//! set-down on. The load lifts off when the taut cables' upward
 //! pull reaches its weight and lands on the surface below it when lowered ([`super::sling`]'s
 //! support); opening any member's hook unhooks the whole team: the load is put down where it
 //! rests (delivered near the drop), or dropped.
 //!
-//! The team's controller runs here, beside the plants, with the load's true state: a
-//! centralised controller every member shares (as in RotorTM and col-trans), not radio-borne.
+//! The team's controller runs here, beside the plants, with the load's true state and the
+//! members' estimates: a centralised controller every member shares (as in RotorTM and
+//! col-trans), not radio-borne.
 
 use glam::DVec3;
 
@@ -26,6 +32,7 @@ use super::super::{GRIP_MAX_RELATIVE_SPEED_M_S, HookedLoad};
 use super::PhysicalWorld;
 use crate::dynamics::{ActuatorCommand, Disturbance};
 use crate::mission::planner::Leg;
+use crate::mission::roles::TeamMass;
 use crate::team::{Share, Team};
 use crate::trajectory::{ReferenceSample, Trajectory};
 
@@ -55,6 +62,8 @@ pub struct TeamPlan {
     /// The least distance two members' centres may come to [m]
     /// ([`crate::mission::TeamTask::min_separation_m`]).
     pub min_separation_m: f64,
+    /// The load mass the team flies with: `team`'s (known), or the shared estimate.
+    pub load_mass: TeamMass,
 }
 
 /// The team's load PD gains, proportional [1/s²] and derivative [1/s] (each NED axis): a
@@ -67,8 +76,8 @@ impl TeamPlan {
     /// The team of `setup` (its one team task; `None` without one) flying `legs` (every
     /// UAV's, as planned): its load path is its leader's transport leg less the leader's
     /// slot, its controller the control core's [`Team`] with the members' own masses and
-    /// thrusts, [`TEAM_LOAD_KP`] and [`TEAM_LOAD_KD`], and the load's true mass (the team's
-    /// shared estimate is not flown yet).
+    /// thrusts, [`TEAM_LOAD_KP`] and [`TEAM_LOAD_KD`], and the load's true mass or, when the
+    /// team estimates it, its initial guess.
     pub fn for_mission(
         setup: &crate::mission::MissionSetup,
         legs: &[Vec<crate::mission::planner::LegTrajectory>],
@@ -105,10 +114,14 @@ impl TeamPlan {
                 }
             })
             .collect();
+        let flown_kg = match task.load_mass {
+            TeamMass::Known => setup.payload_mass_kg,
+            TeamMass::Estimated { initial_kg } => initial_kg,
+        };
         let team = Team::new(
             members,
             task.cone_rad,
-            setup.payload_mass_kg,
+            flown_kg,
             DVec3::splat(TEAM_LOAD_KP),
             DVec3::splat(TEAM_LOAD_KD),
             setup.uavs[leader].vehicle.gravity_m_s2,
@@ -123,6 +136,7 @@ impl TeamPlan {
             hook_radius_m: setup.attach_radius_m,
             load_radius_m: setup.payload_radius_m,
             min_separation_m: task.min_separation_m,
+            load_mass: task.load_mass,
         }))
     }
 
@@ -162,7 +176,19 @@ pub struct TeamFigures {
     /// Steps at which the allocation refused the load force (a member short of thrust, or a
     /// push asked of the cables) and the last split was flown again.
     pub allocation_refusals: u64,
+    /// The load's mass the team flew with at the last step the hook held [kg] (the known
+    /// mass, or the shared estimate: [`TeamPlan::load_mass`]; `None` before the hook).
+    pub flown_load_kg: Option<f64>,
+    /// The last instant an airborne step ended with the flown mass more than
+    /// [`ESTIMATE_BAND`] of the true mass off [s] (`None`: never; the known mass never is).
+    pub last_off_band_s: Option<f64>,
+    /// Whether the last airborne step's flown mass was within [`ESTIMATE_BAND`].
+    pub in_band: bool,
 }
+
+/// How near the true mass the flown mass must stay for the team's estimate to have settled:
+/// 5 % of the load's mass (as a single UAV's figure, `estimate_settle_s`).
+pub const ESTIMATE_BAND: f64 = 0.05;
 
 impl TeamFigures {
     fn new(n: usize) -> TeamFigures {
@@ -179,7 +205,24 @@ impl TeamFigures {
             min_member_distance_m: f64::INFINITY,
             steps_below_separation: 0,
             allocation_refusals: 0,
+            flown_load_kg: None,
+            last_off_band_s: None,
+            in_band: false,
         }
+    }
+
+    /// How long after the lift-off the flown mass came within [`ESTIMATE_BAND`] of the true
+    /// mass for good [s]: the last airborne instant it was off the band less the lift-off (0
+    /// if it never was; `None` if the load never flew or the last airborne step was off).
+    pub fn estimate_settled_s(&self) -> Option<f64> {
+        let lift_off_s = self.lift_off_s?;
+        if self.airborne_steps == 0 || !self.in_band {
+            return None;
+        }
+        Some(
+            self.last_off_band_s
+                .map_or(0.0, |t| (t - lift_off_s).max(0.0)),
+        )
     }
 
     /// The load tracking error's root mean square over the airborne steps [m] (0 if it never
@@ -216,6 +259,8 @@ const SET_DOWN_SINK_M: f64 = 0.1;
 pub(super) struct TeamHook {
     sling: TeamSling,
     hooked_at_s: f64,
+    /// The team's controller, flying the load's mass as the team knows or estimates it.
+    team: Team,
     /// The split flown at the last step (again when the allocation refuses one).
     shares: Vec<Share>,
     airborne: bool,
@@ -338,7 +383,11 @@ impl PhysicalWorld {
         if let Some(f) = self.team_figures.as_mut() {
             f.hooked_s = Some(t_s);
         }
+        if let Some(f) = self.team_figures.as_mut() {
+            f.flown_load_kg = Some(plan.team.load_kg());
+        }
         self.team_hook = Some(TeamHook {
+            team: plan.team.clone(),
             sling,
             hooked_at_s: t_s,
             shares,
@@ -393,11 +442,31 @@ impl PhysicalWorld {
             plan.load_reference(tau)
         };
         let reference = path_at(&self.vehicles, step);
-        let force = plan
+        // The shared estimate, once the load has flown and until it is set down: the members'
+        // shares summed (module docs).
+        if matches!(plan.load_mass, TeamMass::Estimated { .. })
+            && hook.airborne
+            && hook.set_down_s.is_none()
+        {
+            let sum: Option<f64> = plan
+                .members
+                .iter()
+                .map(|&m| {
+                    self.vehicles[m]
+                        .as_deref()
+                        .and_then(|v| v.segment_payload_estimate_kg())
+                })
+                .sum();
+            if let Some(kg) = sum {
+                hook.team.set_load_kg(kg.max(0.0));
+            }
+        }
+        let force = hook
             .team
             .load_force_ned(&reference, load.position_ned, load.velocity_ned);
         let figures = self.team_figures.get_or_insert_with(|| TeamFigures::new(0));
-        match plan.team.shares(force) {
+        figures.flown_load_kg = Some(hook.team.load_kg());
+        match hook.team.shares(force) {
             Ok(shares) => hook.shares = shares,
             Err(_) => figures.allocation_refusals += 1,
         }
@@ -418,7 +487,7 @@ impl PhysicalWorld {
                 tension_n: hook.shares[s].tension_n * ramp,
                 ..hook.shares[s]
             };
-            let mut member = plan.team.member_reference(s, &reference, &share);
+            let mut member = hook.team.member_reference(s, &reference, &share);
             if hook.set_down_s.is_some() {
                 member.position_ned += DVec3::Z * SET_DOWN_SINK_M;
             }
@@ -513,6 +582,11 @@ impl PhysicalWorld {
             for (s, &t) in out.tensions_n.iter().enumerate() {
                 figures.min_tension_n[s] = figures.min_tension_n[s].min(t);
                 figures.max_tension_n[s] = figures.max_tension_n[s].max(t);
+            }
+            let off = (hook.team.load_kg() - load.mass_kg).abs() > ESTIMATE_BAND * load.mass_kg;
+            figures.in_band = !off;
+            if off {
+                figures.last_off_band_s = Some(t_end_s);
             }
         }
     }

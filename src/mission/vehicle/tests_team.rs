@@ -34,6 +34,7 @@ fn roles_team() -> TeamTask {
         cone_rad: 30f64.to_radians(),
         allocation: TeamAllocation::MinNorm,
         min_separation_m: 0.6,
+        load_mass: Default::default(),
     }
 }
 

@@ -25,6 +25,7 @@ fn task(cone_deg: f64) -> TeamTask {
         cone_rad: cone_deg.to_radians(),
         allocation: TeamAllocation::MinNorm,
         min_separation_m: 0.6,
+        load_mass: Default::default(),
     }
 }
 
@@ -152,6 +153,7 @@ fn flight_apart(cone_deg: f64, cross_s: f64, min_separation_m: f64) -> Flight {
         hook_radius_m: setup.attach_radius_m,
         load_radius_m: r,
         min_separation_m,
+        load_mass: task.load_mass,
     });
     Flight {
         world,
