@@ -14,7 +14,8 @@
 //! the load first leaves the ground (resting, its weight is not all on the cables, and the
 //! members' observers only see what the team pulls), then at every step the sum of the
 //! members' on-board payload estimates (each member's estimator sees its own cable's pull, so
-//! its estimate is its share of the load, low-passed by the estimator), held from the
+//! its estimate is its share of the load, low-passed by the estimator), taken on no faster
+//! than the hook's ramp takes the guess on ([`TeamPlan::mass_rate_kg_s`]), held from the
 //! set-down on. The load lifts off when the taut cables' upward
 //! pull reaches its weight and lands on the surface below it when lowered ([`super::sling`]'s
 //! support); opening any member's hook unhooks the whole team: the load is put down where it
@@ -64,6 +65,21 @@ pub struct TeamPlan {
     pub min_separation_m: f64,
     /// The load mass the team flies with: `team`'s (known), or the shared estimate.
     pub load_mass: TeamMass,
+}
+
+impl TeamPlan {
+    /// How fast an estimating team's flown mass may change [kg/s]: its guess over
+    /// [`HOOK_RAMP_S`], the rate at which the hook's ramp takes the guess on (infinite for a
+    /// known mass). Each member tilts into its share with a lag, and while it lags its taut
+    /// cable draws it in: the hook's 4 s ramp keeps `team-lift.toml`'s members 0.706 m apart,
+    /// while the members' summed estimates, flown as they come, rise 0.4 kg in about 1.5 s
+    /// after a lift-off from a 40 % low guess and drew two members to 0.450 m.
+    pub fn mass_rate_kg_s(&self) -> f64 {
+        match self.load_mass {
+            TeamMass::Known => f64::INFINITY,
+            TeamMass::Estimated { initial_kg } => initial_kg / HOOK_RAMP_S,
+        }
+    }
 }
 
 /// The team's load PD gains, proportional [1/s²] and derivative [1/s] (each NED axis): a
@@ -458,7 +474,10 @@ impl PhysicalWorld {
                 })
                 .sum();
             if let Some(kg) = sum {
-                hook.team.set_load_kg(kg.max(0.0));
+                let old = hook.team.load_kg();
+                let step = plan.mass_rate_kg_s() * self.dt_s;
+                hook.team
+                    .set_load_kg(kg.max(0.0).clamp(old - step, old + step));
             }
         }
         let force = hook
