@@ -216,6 +216,16 @@ fn a_team_that_estimates_the_load_finds_its_mass_in_flight_and_the_figures_follo
         far_t.estimate_settled_s.expect("settled") > settled_low,
         "{far_t:?}"
     );
+    // From 10 % high the load leaves the ground during the hook's hold and may rest on it
+    // again: the members' estimates are summed only while it hangs (measured: within 5 %
+    // 0.18 s after the lift-off; summed while it rested too, 7.05 s).
+    let high = estimating("1.0", "1.1");
+    assert_eq!(high.outcome, OutcomeKind::Completed, "{}", high.reason);
+    let high_t = high.team.as_ref().expect("figures");
+    assert!(
+        high_t.estimate_settled_s.expect("settled") < 1.0,
+        "{high_t:?}"
+    );
     // A heavier load is found as such: the figure is the estimate, not the guess.
     let heavy = estimating("1.4", "1.12");
     assert_eq!(heavy.outcome, OutcomeKind::Completed, "{}", heavy.reason);

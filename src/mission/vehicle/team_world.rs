@@ -12,7 +12,7 @@
 //! the reference's acceleration, with its own mass. The load's mass the team flies with is
 //! the known one, or the team's shared estimate ([`TeamMass::Estimated`]): the guess until
 //! the load first leaves the ground (resting, its weight is not all on the cables, and the
-//! members' observers only see what the team pulls), then at every step the sum of the
+//! members' observers only see what the team pulls), then at every step it hangs the sum of the
 //! members' on-board payload estimates (each member's estimator sees its own cable's pull, so
 //! its estimate is its share of the load, low-passed by the estimator), taken on no faster
 //! than the hook's ramp takes the guess on ([`TeamPlan::mass_rate_kg_s`]), held from the
@@ -458,10 +458,14 @@ impl PhysicalWorld {
             plan.load_reference(tau)
         };
         let reference = path_at(&self.vehicles, step);
-        // The shared estimate, once the load has flown and until it is set down: the members'
-        // shares summed (module docs).
+        // The shared estimate, once the load has flown and until it is set down, while it
+        // hangs: the members' shares summed (module docs). Resting again on the ground after
+        // its lift-off (a guess too high lifts it during the hook's hold, its path still 2 cm
+        // into the ground), the cables hold only what the team pulls: summed then, the flown
+        // mass of a 10 % high guess took 7.05 s to come within 5 %, against 0.18 s.
         if matches!(plan.load_mass, TeamMass::Estimated { .. })
             && hook.airborne
+            && !hook.sling.supported()
             && hook.set_down_s.is_none()
         {
             let sum: Option<f64> = plan
