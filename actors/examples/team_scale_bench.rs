@@ -37,7 +37,7 @@ use skyrelay::dynamics::{ActuatorCommand, Disturbance, QuadState, QuadrotorParam
 use skyrelay::mission::vehicle::HOOK_RAMP_S;
 use skyrelay::mission::vehicle::{HookedMember, TeamSling};
 use skyrelay::team::{AllocationPath, SeparatedAllocation, Share, Team, allocate};
-use skyrelay::trajectory::Trajectory;
+use skyrelay::trajectory::{ReferenceSample, Trajectory};
 use skyrelay::world::{Bounds, World};
 
 /// Physics and control step [s].
@@ -96,21 +96,18 @@ fn team(n: usize, params: &QuadrotorParams) -> anyhow::Result<Team> {
     )?)
 }
 
-/// Where member `i` hangs from the load in the hover formation, NED [m].
-fn slot(team: &Team, i: usize) -> DVec3 {
-    let m = &team.members()[i];
-    let (s, c) = CONE_DEG.to_radians().sin_cos();
-    m.cable_m * (s * m.direction_ned - c * DVec3::Z)
-}
-
 fn fly(n: usize, world: &World) -> anyhow::Result<Flight> {
     let params = QuadrotorParams::default();
     let team = team(n, &params)?;
     let rest_ned = DVec3::new(0.0, 0.0, -LOAD_RADIUS_M);
-    let mut states: Vec<QuadState> = (0..n)
-        .map(|i| {
+    // Each member's slot, where the split of the load's hover force puts it.
+    let hover =
+        team.shares(team.load_force_ned(&ReferenceSample::hold(rest_ned), rest_ned, DVec3::ZERO))?;
+    let mut states: Vec<QuadState> = hover
+        .iter()
+        .map(|share| {
             QuadState::hovering(
-                rest_ned + 0.95 * slot(&team, i),
+                rest_ned + 0.95 * share.offset_from_load_ned,
                 params.mass_kg,
                 params.gravity_m_s2,
             )

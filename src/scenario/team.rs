@@ -244,8 +244,8 @@ fn load_mass(task: &RawTask) -> Result<TeamMass> {
     }
 }
 
-/// A team that estimates the load sums its members' on-board estimates: each member needs an
-/// estimator (`uavs`: the assembled UAVs, `names` their names).
+/// A team that estimates the load sums its members' on-board estimates: each member of
+/// `roles`' team needs an estimator (`uavs`: the assembled UAVs, by index).
 pub(super) fn members_estimate(roles: &Roles, uavs: &[crate::mission::UavSetup]) -> Result<()> {
     let Some(team) = roles.teams().first() else {
         return Ok(());

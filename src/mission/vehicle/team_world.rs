@@ -67,21 +67,6 @@ pub struct TeamPlan {
     pub load_mass: TeamMass,
 }
 
-impl TeamPlan {
-    /// How fast an estimating team's flown mass may change [kg/s]: its guess over
-    /// [`HOOK_RAMP_S`], the rate at which the hook's ramp takes the guess on (infinite for a
-    /// known mass). Each member tilts into its share with a lag, and while it lags its taut
-    /// cable draws it in: the hook's 4 s ramp keeps `team-lift.toml`'s members 0.706 m apart,
-    /// while the members' summed estimates, flown as they come, rise 0.4 kg in about 1.5 s
-    /// after a lift-off from a 40 % low guess and drew two members to 0.450 m.
-    pub fn mass_rate_kg_s(&self) -> f64 {
-        match self.load_mass {
-            TeamMass::Known => f64::INFINITY,
-            TeamMass::Estimated { initial_kg } => initial_kg / HOOK_RAMP_S,
-        }
-    }
-}
-
 /// The team's load PD gains, proportional [1/s²] and derivative [1/s] (each NED axis): a
 /// load on 1 m cables swings at about 0.5 Hz (ω ≈ 3.1 rad/s), so its position loop is kept
 /// well below that (ω_n = 1 rad/s, ζ = 0.75), as in `vehicle::tests_team_world`.
@@ -154,6 +139,19 @@ impl TeamPlan {
             min_separation_m: task.min_separation_m,
             load_mass: task.load_mass,
         }))
+    }
+
+    /// How fast an estimating team's flown mass may change [kg/s]: its guess over
+    /// [`HOOK_RAMP_S`], the rate at which the hook's ramp takes the guess on (infinite for a
+    /// known mass). Each member tilts into its share with a lag, and while it lags its taut
+    /// cable draws it in: the hook's 4 s ramp keeps `team-lift.toml`'s members 0.706 m apart,
+    /// while the members' summed estimates, flown as they come, rise 0.4 kg in about 1.5 s
+    /// after a lift-off from a 40 % low guess and drew two members to 0.450 m.
+    pub fn mass_rate_kg_s(&self) -> f64 {
+        match self.load_mass {
+            TeamMass::Known => f64::INFINITY,
+            TeamMass::Estimated { initial_kg } => initial_kg / HOOK_RAMP_S,
+        }
     }
 
     /// The load's reference `tau_s` into its path [s].
@@ -398,8 +396,6 @@ impl PhysicalWorld {
         self.events.extend(self.load.take_events());
         if let Some(f) = self.team_figures.as_mut() {
             f.hooked_s = Some(t_s);
-        }
-        if let Some(f) = self.team_figures.as_mut() {
             f.flown_load_kg = Some(plan.team.load_kg());
         }
         self.team_hook = Some(TeamHook {
