@@ -78,6 +78,28 @@ fn three_uavs_carry_the_kilogram_together_deliver_it_and_land_with_no_contact() 
 }
 
 #[test]
+fn members_whose_first_paths_crossed_a_neighbours_descent_reach_their_slots_and_deliver() {
+    // Seeds 7 and 11 held to the time limit while each member's way to its slot was planned
+    // on its own: a member stood beside a neighbour's descent giving way to it, the neighbour
+    // could not pass it, and each held for the other. Planned clear of each other's verticals
+    // (`MissionPlanner::team_keep_out`), they hook, deliver and land.
+    for seed in ["7", "11"] {
+        let s = team_with(&[("seed", seed)]);
+        assert_eq!(
+            s.outcome,
+            OutcomeKind::Completed,
+            "seed {seed}: {}",
+            s.reason
+        );
+        assert!(
+            s.safety.contacts.is_empty(),
+            "seed {seed}: {:?}",
+            s.safety.contacts
+        );
+    }
+}
+
+#[test]
 fn a_team_asked_to_keep_further_apart_than_its_formation_allows_fails_its_safety() {
     // The members come 0.706 m apart while they take on their shares: asked to keep 0.75 m
     // (the formation's spacing is 0.866 m, so the file accepts it), the run is not completed

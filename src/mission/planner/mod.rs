@@ -365,7 +365,9 @@ impl MissionPlanner {
     /// * the giver's transport leg, around the receiver's final approach (down to its
     ///   standoff; its level move in ends at the giver's goal, so it cannot be kept out);
     /// * a relay giver's return leg, around where the receiver will be while the giver leaves:
-    ///   its standoff, its move in, and its climb from the handover point.
+    ///   its standoff, its move in, and its climb from the handover point;
+    /// * a team member's legs to its slot and home, around the other members' verticals
+    ///   there (columns, [`MissionPlanner::team_keep_out`]).
     fn keep_out(&self, id: LegId) -> Option<World> {
         let boxes = self.keep_out_boxes(id);
         if boxes.is_empty() {
@@ -411,6 +413,7 @@ impl MissionPlanner {
         boxes
             .into_iter()
             .map(|(name, a, b)| Obstacle::aabb(name, a.min(b) - r, a.max(b) + r))
+            .chain(self.team_keep_out(id))
             .collect()
     }
 

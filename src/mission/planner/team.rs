@@ -21,7 +21,8 @@
 //! clock that times the team's load reference), then from its slot above the drop home,
 //! climbing straight up first by `planner.approach_height_m` (as the first leg ends with the
 //! descent from that height onto the slot). The first and last are planned as any leg and
-//! flown at the trajectory's limits, like a transit's. Every member plans the load's path on the team's stream (its first seat's), so
+//! flown at the trajectory's limits, like a transit's, each clear of the other members'
+//! verticals there ([`MissionPlanner::team_keep_out`]). Every member plans the load's path on the team's stream (its first seat's), so
 //! every member's transport leg is the same path.
 
 use super::*;
@@ -131,6 +132,47 @@ impl MissionPlanner {
             plan.length_m += self.setup.planner.approach_height_m;
         }
         plan
+    }
+
+    /// The keep-out columns of a team member's leg to its slot or from it home: around each
+    /// other member's vertical there (its descent onto its slot above the resting load, or its
+    /// climb from its slot above the load set down), a cylinder of twice the UAV radius from
+    /// the ground to the vertical's top and as far above it. The legs are planned one by one,
+    /// so without them a member's path may cross the column a neighbour descends or climbs in
+    /// (and a member standing there giving way to the neighbour would block its vertical:
+    /// both hold for good, `traffic.rs`). Empty for any other leg.
+    pub(super) fn team_keep_out(&self, id: LegId) -> Vec<Obstacle> {
+        let Some((team, seat)) = self.team_of(id) else {
+            return Vec::new();
+        };
+        let (rest, verb) = match id.leg {
+            Leg::ToPickup => (
+                team_rest_ned(&self.setup, self.setup.pickup_ned),
+                "descent onto",
+            ),
+            Leg::Return => (
+                team_rest_ned(&self.setup, self.setup.drop_ned),
+                "climb from",
+            ),
+            _ => return Vec::new(),
+        };
+        let radius_m = 2.0 * self.setup.uav_radius_m;
+        (0..team.len())
+            .filter(|&other| other != seat)
+            .map(|other| {
+                let axis = rest + team.slot_offset_ned(other);
+                let top_up_m = -(axis.z - self.setup.planner.approach_height_m);
+                Obstacle::cylinder(
+                    format!(
+                        "{}'s {verb} its slot",
+                        self.setup.uavs[team.members[other]].name
+                    ),
+                    axis,
+                    radius_m,
+                    top_up_m + radius_m,
+                )
+            })
+            .collect()
     }
 
     /// A team member's transport leg: the load's path ([`Self::team_load_points`], planned
@@ -288,4 +330,64 @@ pub fn team_load_path(
         .map(|&p| p - leader_slot_ned)
         .collect();
     Trajectory::septic(&load, &team_durations_s(setup, &load), 0.0)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// How close `p` comes to a vertical cylinder standing on the ground at `axis` (x, y),
+    /// `radius_m` wide and `top_m` tall [m] (0 inside it).
+    fn distance_to_column(p: DVec3, axis: DVec3, radius_m: f64, top_m: f64) -> f64 {
+        let beside = (p.truncate() - axis.truncate()).length() - radius_m;
+        let above = -p.z - top_m;
+        beside.max(0.0).hypot(above.max(0.0))
+    }
+
+    #[test]
+    fn a_member_plans_its_way_to_its_slot_and_home_clear_of_its_neighbours_verticals() {
+        let path = concat!(env!("CARGO_MANIFEST_DIR"), "/scenarios/team-lift.toml");
+        let text = std::fs::read_to_string(path).expect("the bundled scenario");
+        // Seed 7's first legs crossed: uav3 stood 0.56 m beside uav1's descent, giving way
+        // to it, and uav1 could not pass it (both held to the time limit).
+        for seed in [1, 7, 11, 26] {
+            let seed = seed.to_string();
+            let setup =
+                crate::scenario::from_toml_with_overrides(&text, "team-lift", &[("seed", &seed)])
+                    .expect("loads");
+            let planner = MissionPlanner::new(&setup).expect("a valid team");
+            let team = &setup.roles.teams()[0];
+            let radius = 2.0 * setup.uav_radius_m;
+            let clearance = setup.planner.clearance_m;
+            for (leg, rest) in [
+                (Leg::ToPickup, team_rest_ned(&setup, setup.pickup_ned)),
+                (Leg::Return, team_rest_ned(&setup, setup.drop_ned)),
+            ] {
+                for seat in 0..team.len() {
+                    let id = LegId {
+                        uav: team.members[seat],
+                        leg,
+                    };
+                    let plan = planner.with_team_climb(id, planner.plan_leg(id).expect("plans"));
+                    for other in (0..team.len()).filter(|&o| o != seat) {
+                        let axis = rest + team.slot_offset_ned(other);
+                        let top = setup.planner.approach_height_m - axis.z + radius;
+                        let closest = plan
+                            .waypoints_ned
+                            .windows(2)
+                            .flat_map(|w| {
+                                (0..=200).map(move |k| w[0].lerp(w[1], f64::from(k) / 200.0))
+                            })
+                            .map(|p| distance_to_column(p, axis, radius, top))
+                            .fold(f64::INFINITY, f64::min);
+                        // The planner's clearance, to the sampling's half step.
+                        assert!(
+                            closest >= clearance - 0.01,
+                            "seed {seed}, {leg:?} of seat {seat}: {closest:.3} m from seat {other}'s column"
+                        );
+                    }
+                }
+            }
+        }
+    }
 }
