@@ -100,6 +100,53 @@ fn members_whose_first_paths_crossed_a_neighbours_descent_reach_their_slots_and_
 }
 
 #[test]
+fn the_cone_program_flies_the_closed_form_until_its_cones_bind_and_then_keeps_within_them() {
+    let min_norm = team_with(&[]);
+    let cone = team_with(&[("task.0.allocation", "cone")]);
+    let (m, c) = (min_norm.team.as_ref().unwrap(), cone.team.as_ref().unwrap());
+    assert_eq!((m.allocation, c.allocation), ("min-norm", "cone"));
+    assert_eq!(m.allocation_steps, None);
+    // At 0.6 m the cones (half-angle 8.2° around each cable's hover direction) never bind:
+    // every hooked step's split is the closed form's, and the flight is the same one.
+    let steps = c.allocation_steps.expect("the cone program's counts");
+    assert_eq!((steps.dual, steps.cone_program), (0, 0), "{steps:?}");
+    assert!(steps.closed_form > 80_000, "{steps:?}");
+    assert_eq!(cone.outcome, OutcomeKind::Completed, "{}", cone.reason);
+    assert_eq!(c.cables, m.cables);
+    assert_eq!(
+        (
+            c.rms_load_error_m,
+            c.max_load_error_m,
+            c.min_member_distance_m
+        ),
+        (
+            m.rms_load_error_m,
+            m.max_load_error_m,
+            m.min_member_distance_m
+        )
+    );
+    assert_eq!(cone.sim_time_s, min_norm.sim_time_s);
+    // At 0.7 m the cones narrow to 5.2°: the accelerations' splits leave them, the dual
+    // brings them back, and the load, pulled less sideways, strays further from its path
+    // (measured: 8.6 cm at most against 6.7 cm); the run still completes, no contact.
+    let tight = team_with(&[
+        ("task.0.allocation", "cone"),
+        ("task.0.min_separation_m", "0.7"),
+    ]);
+    let t = tight.team.as_ref().unwrap();
+    let steps = t.allocation_steps.expect("the cone program's counts");
+    assert!(steps.dual > 1000, "{steps:?}");
+    assert_eq!(t.allocation_refusals, 0);
+    assert!(t.max_load_error_m > m.max_load_error_m + 0.01, "{t:?}");
+    assert_eq!(tight.outcome, OutcomeKind::Completed, "{}", tight.reason);
+    assert!(
+        tight.safety.contacts.is_empty(),
+        "{:?}",
+        tight.safety.contacts
+    );
+}
+
+#[test]
 fn a_team_asked_to_keep_further_apart_than_its_formation_allows_fails_its_safety() {
     // The members come 0.706 m apart while they take on their shares: asked to keep 0.75 m
     // (the formation's spacing is 0.866 m, so the file accepts it), the run is not completed

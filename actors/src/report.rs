@@ -217,6 +217,20 @@ pub fn print_summary(out: &mut dyn Write, s: &MissionSummary) -> io::Result<()> 
             team.steps_below_separation,
             team.allocation_refusals
         )?;
+        if let Some(a) = &team.allocation_steps {
+            writeln!(
+                out,
+                "team:     cone allocation: {} steps by the closed form, {} by the dual, {} by clarabel",
+                a.closed_form, a.dual, a.cone_program
+            )?;
+        }
+        if let Some(w) = &s.wall.allocation_solves {
+            writeln!(
+                out,
+                "team:     allocation wall time per split: median {:.2} µs, p99 {:.2} µs, slowest {:.1} µs over {} splits",
+                w.median_us, w.p99_us, w.max_us, w.solves
+            )?;
+        }
         match team.load_mass {
             "estimated" => writeln!(
                 out,

@@ -348,12 +348,6 @@ impl MissionSetup {
                 "a team carry flies with no UAV outside the team yet (the team's traffic with other UAVs is not built): name every UAV in the team",
             );
         }
-        if team.allocation != super::roles::TeamAllocation::MinNorm {
-            return bad(
-                "task[0].allocation",
-                "the cone program's split (\"cone\") is checked but not flown yet: use \"min-norm\"",
-            );
-        }
         if !self.world.moving().is_empty() {
             return bad(
                 "moving",

@@ -101,6 +101,11 @@ pub struct WallTimes {
     /// and slowest [µs]. Absent from the JSON when empty (a PD run's, an untimed run's).
     #[serde(skip_serializing_if = "Vec::is_empty")]
     pub mpc_solves: Vec<crate::control::SolveTimeSummary>,
+    /// A team's splits of its load's force, timed with the same clock, each call alone (the
+    /// closed form, or the cone program's paths), its `uav` the team's leader: median, p99
+    /// and slowest [µs]. Absent without a team or a clock.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub allocation_solves: Option<crate::control::SolveTimeSummary>,
 }
 
 /// Figures of one UAV.
@@ -325,6 +330,18 @@ pub struct TeamCableSummary {
     pub max_tension_n: Option<f64>,
 }
 
+/// Which path of the cone program (`crate::team::SeparatedAllocation`) found the split, counted
+/// over the steps the hook held.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
+pub struct AllocationSteps {
+    /// The closed form met every constraint (and is then the optimum).
+    pub closed_form: u64,
+    /// The dual's Newton steps certified the optimum.
+    pub dual: u64,
+    /// clarabel solved the cone program.
+    pub cone_program: u64,
+}
+
 /// A team carry's figures.
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct TeamSummary {
@@ -352,6 +369,10 @@ pub struct TeamSummary {
     pub steps_below_separation: u64,
     /// Steps at which the allocation refused the load's force and the last split was flown.
     pub allocation_refusals: u64,
+    /// How the load's force was split: `min-norm` or `cone` (`task[0].allocation`).
+    pub allocation: &'static str,
+    /// The cone program's splits by the path that found each (`None`: `min-norm`).
+    pub allocation_steps: Option<AllocationSteps>,
     /// What load mass the team flew with: `known` or `estimated` (`task[0].load_mass`).
     pub load_mass: &'static str,
     /// The load mass the team flew with when the hook last held [kg] (the known mass, or the

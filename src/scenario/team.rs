@@ -214,6 +214,26 @@ fn team(task: &RawTask, cx: &TeamContext<'_>) -> Result<TeamTask> {
             ),
         );
     }
+    if team.allocation == TeamAllocation::Cone {
+        // The cone program keeps every pair apart by cones around the cables' hover
+        // directions, narrower the closer two cables hang (`crate::team::SeparatedAllocation`).
+        let directions: Vec<_> = (0..n)
+            .map(|s| team.slot_offset_ned(s).normalize())
+            .collect();
+        if let Err(crate::team::TeamError::Config(e)) = crate::team::separation_cone_rad(
+            &directions,
+            &team.cable_lengths_m,
+            team.min_separation_m,
+        ) {
+            return field(
+                key("min_separation_m"),
+                format!(
+                    "the cone program (allocation = \"cone\") cannot keep the members this far apart: {} (members by their place in task[0].uavs, from 0)",
+                    e.problem
+                ),
+            );
+        }
+    }
     slots_free(&team, cx)?;
     Ok(team)
 }

@@ -50,15 +50,23 @@ fn a_team_carry_gives_each_member_its_seat_the_cables_and_the_formation() {
 }
 
 #[test]
-fn a_loaded_team_carry_is_accepted_and_what_is_not_flown_yet_is_refused_naming_its_key() {
+fn a_loaded_team_carry_is_accepted_and_a_cone_program_that_cannot_keep_its_members_apart_is_refused()
+ {
     let setup = crate::scenario::from_toml_str(&file(TEAM), "t").expect("a team carry loads");
     assert_eq!(setup.roles.teams().len(), 1);
-    let e = crate::scenario::from_toml_str(&file(&format!("{TEAM}allocation = \"cone\"\n")), "t")
-        .unwrap_err()
-        .to_string();
+    let cone =
+        crate::scenario::from_toml_str(&file(&format!("{TEAM}allocation = \"cone\"\n")), "t")
+            .expect("the cone program's split loads");
+    assert_eq!(cone.roles.teams()[0].allocation, TeamAllocation::Cone);
+    // A short third cable: the formation keeps every pair 0.78 m apart, but the cones use a
+    // pair's shorter cable, and 0.6 m of it cannot keep seats 0 and 2 0.6 m apart. The same
+    // file with the closed form flies.
+    let short = format!("{TEAM}cable_length_m = [1.0, 1.0, 0.6]\n");
+    assert!(roles_of(&file(&short)).is_ok());
+    let e = error(&format!("{short}allocation = \"cone\"\n"));
     assert!(
         e.contains(
-            "task[0].allocation: the cone program's split (\"cone\") is checked but not flown yet"
+            "task[0].min_separation_m: the cone program (allocation = \"cone\") cannot keep the members this far apart: members 0 and 2 hang 51.3° apart on 0.6 m cables"
         ),
         "{e}"
     );

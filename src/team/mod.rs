@@ -47,8 +47,8 @@
 //! **A rigid load** ([`rigid`]): the wrench split at attach points and a team that flies it
 //! ([`rigid::RigidTeam`], on [`crate::physics::RigidSet`] in its tests).
 //!
-//! Flown in a mission by `mission::vehicle`'s team hook (`team_world.rs`: the min-norm
-//! split, the known mass or the members' estimates summed).
+//! Flown in a mission by `mission::vehicle`'s team hook (`team_world.rs`: the min-norm split
+//! or the cone program's, the known mass or the members' estimates summed).
 
 use glam::DVec3;
 
@@ -65,7 +65,7 @@ mod tests_dual;
 #[cfg(test)]
 mod tests_rigid;
 
-pub use qp::{Allocation, AllocationPath, SeparatedAllocation};
+pub use qp::{Allocation, AllocationPath, SeparatedAllocation, separation_cone_rad};
 
 /// One team member's place in the formation.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -302,11 +302,30 @@ impl Team {
     /// Each member's share of `force_ned`, checked against its thrust (a member at rest
     /// holding itself and pulling its share).
     pub fn shares(&self, force_ned: DVec3) -> Result<Vec<Share>, TeamError> {
+        self.check_pulls(force_ned)?;
+        self.shares_of(self.closed_form(force_ned))
+    }
+
+    /// The closed form's split of `force_ned` ([`allocate`] with the team's directions and
+    /// cone): the cables' forces on the load, one per member [N, NED].
+    pub fn closed_form(&self, force_ned: DVec3) -> Vec<DVec3> {
+        let directions: Vec<DVec3> = self.members.iter().map(|m| m.direction_ned).collect();
+        allocate(force_ned, &directions, self.cone_rad)
+    }
+
+    /// Refuses a load force that does not pull up (cables only pull; a load of no mass may
+    /// be asked nothing).
+    pub fn check_pulls(&self, force_ned: DVec3) -> Result<(), TeamError> {
         if force_ned.z >= 0.0 && self.load_kg > 0.0 {
             return Err(TeamError::NotPulling(-force_ned.z));
         }
-        let directions: Vec<DVec3> = self.members.iter().map(|m| m.direction_ned).collect();
-        allocate(force_ned, &directions, self.cone_rad)
+        Ok(())
+    }
+
+    /// The shares of a split `forces_on_load_ned` (one per member, [N, NED]: the closed
+    /// form's or the cone program's), each checked against its member's thrust.
+    pub fn shares_of(&self, forces_on_load_ned: Vec<DVec3>) -> Result<Vec<Share>, TeamError> {
+        forces_on_load_ned
             .into_iter()
             .zip(&self.members)
             .enumerate()

@@ -142,24 +142,9 @@ impl SeparatedAllocation {
                 .into_iter()
                 .map(|mu| mu / mu.length())
                 .collect();
-        // The largest α that keeps every pair apart: 2 L sin((θ − 2α)/2) ≥ d.
-        let mut alpha = std::f64::consts::FRAC_PI_2;
         let members = team.members();
-        for i in 0..members.len() {
-            for j in i + 1..members.len() {
-                let theta = hover_directions[i].angle_between(hover_directions[j]);
-                let l = members[i].cable_m.min(members[j].cable_m);
-                let ratio = min_separation_m / (2.0 * l);
-                if ratio >= 1.0 {
-                    return Err(too_tight(i, j, min_separation_m, theta, l));
-                }
-                let needed = 2.0 * ratio.asin();
-                if theta <= needed {
-                    return Err(too_tight(i, j, min_separation_m, theta, l));
-                }
-                alpha = alpha.min((theta - needed) / 2.0);
-            }
-        }
+        let cables_m: Vec<f64> = members.iter().map(|m| m.cable_m).collect();
+        let alpha = separation_cone_rad(&hover_directions, &cables_m, min_separation_m)?;
         let masses_kg: Vec<f64> = members.iter().map(|m| m.mass_kg).collect();
         let max_thrusts_n: Vec<f64> = members.iter().map(|m| m.max_thrust_n).collect();
         let (p, a, b, cones) = problem(&hover_directions, alpha, &masses_kg, &max_thrusts_n, g);
@@ -344,6 +329,35 @@ fn problem(
         cones.push(SecondOrderConeT(4));
     }
     (diagonal(vars, 2.0), a, b, cones)
+}
+
+/// The separation cones' half-angle `α` for members whose cables pull on the load along
+/// `hover_directions_ned` (unit) at hover, on cables of `cable_lengths_m`: the largest that
+/// keeps every pair `min_separation_m` apart, `2 L sin((θ_ij − 2α)/2) ≥ d` with `L` the
+/// shorter cable (module docs) [rad]. An error names the first pair it cannot keep apart.
+pub fn separation_cone_rad(
+    hover_directions_ned: &[DVec3],
+    cable_lengths_m: &[f64],
+    min_separation_m: f64,
+) -> Result<f64, TeamError> {
+    let mut alpha = std::f64::consts::FRAC_PI_2;
+    let n = hover_directions_ned.len();
+    for i in 0..n {
+        for j in i + 1..n {
+            let theta = hover_directions_ned[i].angle_between(hover_directions_ned[j]);
+            let l = cable_lengths_m[i].min(cable_lengths_m[j]);
+            let ratio = min_separation_m / (2.0 * l);
+            if ratio >= 1.0 {
+                return Err(too_tight(i, j, min_separation_m, theta, l));
+            }
+            let needed = 2.0 * ratio.asin();
+            if theta <= needed {
+                return Err(too_tight(i, j, min_separation_m, theta, l));
+            }
+            alpha = alpha.min((theta - needed) / 2.0);
+        }
+    }
+    Ok(alpha)
 }
 
 fn too_tight(i: usize, j: usize, d: f64, theta: f64, l: f64) -> TeamError {

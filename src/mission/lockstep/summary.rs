@@ -103,6 +103,12 @@ impl Lockstep {
                 planning_total_ms: planning.total_ms,
                 planning_max_ms: planning.max_ms,
                 mpc_solves,
+                allocation_solves: referee
+                    .team_summary()
+                    .and_then(|t| t.cables.first().map(|c| c.uav.clone()))
+                    .and_then(|leader| {
+                        SolveTimeSummary::of(&leader, world.allocation_solve_times_us())
+                    }),
             },
         }
     }

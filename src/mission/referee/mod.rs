@@ -368,6 +368,13 @@ impl Referee {
             min_separation_m: task.min_separation_m,
             steps_below_separation: f.steps_below_separation,
             allocation_refusals: f.allocation_refusals,
+            allocation: task.allocation.name(),
+            allocation_steps: (task.allocation == crate::mission::roles::TeamAllocation::Cone)
+                .then_some(super::summary::AllocationSteps {
+                    closed_form: f.allocation_paths.closed_form,
+                    dual: f.allocation_paths.dual,
+                    cone_program: f.allocation_paths.cone_program,
+                }),
             load_mass: task.load_mass.name(),
             flown_load_kg: f.flown_load_kg,
             estimate_settled_s: match task.load_mass {

@@ -59,7 +59,9 @@ pub use jerk::JerkMeter;
 pub use sling::{SlingSample, SlingTrace};
 pub use team::{HookedMember, TeamSling, TeamStep};
 
-pub use world::{HOOK_RAMP_S, PhysicalWorld, TeamFigures, TeamPlan, Wake};
+pub use world::{
+    AllocationPaths, ConeProgram, HOOK_RAMP_S, PhysicalWorld, TeamFigures, TeamPlan, Wake,
+};
 
 /// A landed UAV touches down on its pad (motors off: it is no longer integrated) once its
 /// centre is within this height of home's [m] ...

@@ -7,7 +7,9 @@
 //! all of it [`HOOK_RAMP_S`] later): the load's reference is the plan's load path at the
 //! time since the hook less `start_after_hook_s` (held at its ends before and after), the
 //! load force `m_L (a_d − k_p e − k_d ė − g e3)` from the load's true state is split by the
-//! team's minimum-norm allocation with its cone (`crate::team::allocate`), and each member's
+//! team's minimum-norm allocation with its cone (`crate::team::allocate`; or, with
+//! [`TeamPlan::cone`], the split nearest to it within each member's thrust and the separation
+//! cones, [`SeparatedAllocation`]), and each member's
 //! controller flies `p_L,d + L_i μ_i/|μ_i|` with the cable's pull `μ_i / m_i` fed forward in
 //! the reference's acceleration, with its own mass. The load's mass the team flies with is
 //! the known one, or the team's shared estimate ([`TeamMass::Estimated`]): the guess until
@@ -33,8 +35,8 @@ use super::super::{GRIP_MAX_RELATIVE_SPEED_M_S, HookedLoad};
 use super::PhysicalWorld;
 use crate::dynamics::{ActuatorCommand, Disturbance};
 use crate::mission::planner::Leg;
-use crate::mission::roles::TeamMass;
-use crate::team::{Share, Team};
+use crate::mission::roles::{TeamAllocation, TeamMass};
+use crate::team::{AllocationPath, SeparatedAllocation, Share, Team, TeamError};
 use crate::trajectory::{ReferenceSample, Trajectory};
 
 /// How a team carries the payload in the world: its members, their cables and slots, its
@@ -65,6 +67,10 @@ pub struct TeamPlan {
     pub min_separation_m: f64,
     /// The load mass the team flies with: `team`'s (known), or the shared estimate.
     pub load_mass: TeamMass,
+    /// The cone program that splits the load's force, keeping each member within its thrust
+    /// and every pair `min_separation_m` apart (`task.allocation = "cone"`); `None`: the
+    /// closed form alone (`"min-norm"`).
+    pub cone: Option<ConeProgram>,
 }
 
 /// The team's load PD gains, proportional [1/s²] and derivative [1/s] (each NED axis): a
@@ -128,6 +134,17 @@ impl TeamPlan {
             setup.uavs[leader].vehicle.gravity_m_s2,
         )
         .map_err(|e| bad(format!("the team's controller: {e}")))?;
+        let cone = match task.allocation {
+            TeamAllocation::MinNorm => None,
+            TeamAllocation::Cone => {
+                Some(ConeProgram::new(&team, task.min_separation_m).map_err(|e| {
+                    crate::mission::MissionError::InvalidConfig {
+                        field: "task[0].min_separation_m",
+                        problem: format!("the cone program cannot keep the members apart: {e}"),
+                    }
+                })?)
+            }
+        };
         Ok(Some(TeamPlan {
             members: task.members.clone(),
             cable_lengths_m: task.cable_lengths_m.clone(),
@@ -138,6 +155,7 @@ impl TeamPlan {
             load_radius_m: setup.payload_radius_m,
             min_separation_m: task.min_separation_m,
             load_mass: task.load_mass,
+            cone,
         }))
     }
 
@@ -188,8 +206,11 @@ pub struct TeamFigures {
     /// `min_separation_m` (a safety violation once a referee judges the team).
     pub steps_below_separation: u64,
     /// Steps at which the allocation refused the load force (a member short of thrust, or a
-    /// push asked of the cables) and the last split was flown again.
+    /// push asked of the cables, or the cone program found no split within the thrusts and
+    /// the separation cones) and the last split was flown again.
     pub allocation_refusals: u64,
+    /// Which path of the cone program found each hooked step's split (all zero without one).
+    pub allocation_paths: AllocationPaths,
     /// The load's mass the team flew with at the last step the hook held [kg] (the known
     /// mass, or the shared estimate: [`TeamPlan::load_mass`]; `None` before the hook).
     pub flown_load_kg: Option<f64>,
@@ -219,6 +240,7 @@ impl TeamFigures {
             min_member_distance_m: f64::INFINITY,
             steps_below_separation: 0,
             allocation_refusals: 0,
+            allocation_paths: AllocationPaths::default(),
             flown_load_kg: None,
             last_off_band_s: None,
             in_band: false,
@@ -277,10 +299,75 @@ pub(super) struct TeamHook {
     team: Team,
     /// The split flown at the last step (again when the allocation refuses one).
     shares: Vec<Share>,
+    /// The cone program, when the team splits by it.
+    cone: Option<ConeProgram>,
     airborne: bool,
     /// When the load was set down [s]: the cables' pull is then taken off over
     /// [`HOOK_RAMP_S`].
     set_down_s: Option<f64>,
+}
+
+/// The cone program of a team ([`SeparatedAllocation`]) with what it was built from, so that a
+/// copy of the world builds its own solver (clarabel's is not `Clone`; a solve depends only
+/// on the force and the preferred split, so the copy solves as the original would).
+#[derive(Debug)]
+pub struct ConeProgram {
+    team: Team,
+    min_separation_m: f64,
+    program: SeparatedAllocation,
+}
+
+impl ConeProgram {
+    /// The cone program of `team` keeping its members `min_separation_m` apart; an error when
+    /// the formation is too tight for that distance.
+    pub fn new(team: &Team, min_separation_m: f64) -> Result<ConeProgram, TeamError> {
+        Ok(ConeProgram {
+            team: team.clone(),
+            min_separation_m,
+            program: SeparatedAllocation::new(team, min_separation_m)?,
+        })
+    }
+}
+
+impl Clone for ConeProgram {
+    fn clone(&self) -> Self {
+        ConeProgram::new(&self.team, self.min_separation_m).expect("built from the same team once")
+    }
+}
+
+/// How many of the hooked steps' splits each path of the cone program found (all zero for
+/// the closed form alone).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub struct AllocationPaths {
+    /// The closed form met every constraint (it is then the program's optimum).
+    pub closed_form: u64,
+    /// The dual's Newton steps certified the optimum.
+    pub dual: u64,
+    /// clarabel solved the program.
+    pub cone_program: u64,
+}
+
+/// The split of `force_ned` for `team`: its closed form, or with a cone program the nearest
+/// split to it within the members' thrusts and separation cones (counted in `paths`).
+fn split(
+    team: &Team,
+    cone: Option<&mut ConeProgram>,
+    force_ned: DVec3,
+    paths: &mut AllocationPaths,
+) -> Result<Vec<Share>, TeamError> {
+    let Some(cone) = cone else {
+        return team.shares(force_ned);
+    };
+    team.check_pulls(force_ned)?;
+    let allocation = cone
+        .program
+        .solve(force_ned, &team.closed_form(force_ned))?;
+    match allocation.path {
+        AllocationPath::ClosedForm => paths.closed_form += 1,
+        AllocationPath::Dual => paths.dual += 1,
+        AllocationPath::ConeProgram => paths.cone_program += 1,
+    }
+    team.shares_of(allocation.forces_on_load_ned)
 }
 
 /// The least distance between two of `points` [m].
@@ -389,7 +476,9 @@ impl PhysicalWorld {
         let weight = plan
             .team
             .load_force_ned(&start, start.position_ned, DVec3::ZERO);
-        let Ok(shares) = plan.team.shares(weight) else {
+        let mut cone = plan.cone.clone();
+        let mut paths = AllocationPaths::default();
+        let Ok(shares) = split(&plan.team, cone.as_mut(), weight, &mut paths) else {
             return;
         };
         self.load.hook_team(t_s, &plan.members, &positions);
@@ -403,6 +492,7 @@ impl PhysicalWorld {
             sling,
             hooked_at_s: t_s,
             shares,
+            cone,
             airborne: false,
             set_down_s: None,
         });
@@ -485,7 +575,15 @@ impl PhysicalWorld {
             .load_force_ned(&reference, load.position_ned, load.velocity_ned);
         let figures = self.team_figures.get_or_insert_with(|| TeamFigures::new(0));
         figures.flown_load_kg = Some(hook.team.load_kg());
-        match hook.team.shares(force) {
+        let started = self.allocation_times.start();
+        let shares = split(
+            &hook.team,
+            hook.cone.as_mut(),
+            force,
+            &mut figures.allocation_paths,
+        );
+        self.allocation_times.stop(started);
+        match shares {
             Ok(shares) => hook.shares = shares,
             Err(_) => figures.allocation_refusals += 1,
         }

@@ -154,6 +154,7 @@ fn flight_apart(cone_deg: f64, cross_s: f64, min_separation_m: f64) -> Flight {
         load_radius_m: r,
         min_separation_m,
         load_mass: task.load_mass,
+        cone: None,
     });
     Flight {
         world,

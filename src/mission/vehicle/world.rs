@@ -38,7 +38,7 @@ use super::sling::{Sling, SlingSample, SlingTrace};
 use super::{CustodyEvent, Flown, LoadBody, PayloadContact, PayloadSnapshot, Vehicle};
 use crate::fault::Fault;
 use crate::mission::protocol::Phase;
-pub use team_world::{HOOK_RAMP_S, TeamFigures, TeamPlan};
+pub use team_world::{AllocationPaths, ConeProgram, HOOK_RAMP_S, TeamFigures, TeamPlan};
 
 /// What the software tells the world after a call: fly the vehicle on to `next_step`.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -82,6 +82,9 @@ pub struct PhysicalWorld {
     team_hook: Option<team_world::TeamHook>,
     team_unhooked: bool,
     team_figures: Option<TeamFigures>,
+    /// The wall time of each of the team's splits, when a clock was lent
+    /// ([`PhysicalWorld::set_solve_clock`]; never read by the simulation).
+    allocation_times: crate::control::SolveTimes,
     /// Custody events of the current tick.
     events: Vec<CustodyEvent>,
     /// Reused per step: the grippers the custody rules see, the holders' plant loads.
@@ -120,6 +123,7 @@ impl PhysicalWorld {
             team_hook: None,
             team_unhooked: false,
             team_figures: None,
+            allocation_times: crate::control::SolveTimes::default(),
             events: Vec::new(),
             grippers: Vec::with_capacity(n),
             plant_loads_kg: vec![0.0; n],
@@ -153,12 +157,20 @@ impl PhysicalWorld {
         self.vehicles[i].as_deref_mut().expect("vehicle not lent")
     }
 
-    /// Times every vehicle's controller solves with the caller's `clock` (the summary's
-    /// `wall.mpc_solves`; `None`: stops). Panics while a vehicle is lent.
+    /// Times every vehicle's controller solves and a team's splits of its load's force with
+    /// the caller's `clock` (the summary's `wall.mpc_solves` and `wall.allocation_solves`;
+    /// `None`: stops). Panics while a vehicle is lent.
     pub fn set_solve_clock(&mut self, clock: Option<crate::control::SolveClock>) {
         for i in 0..self.len() {
             self.vehicle_mut(i).set_solve_clock(clock);
         }
+        self.allocation_times.set_clock(clock);
+    }
+
+    /// The wall time of each timed split of a team's load force, in order [µs] (empty
+    /// without a clock or a team).
+    pub fn allocation_solve_times_us(&self) -> &[f32] {
+        self.allocation_times.solve_us()
     }
 
     /// The payload body and its couplings.
