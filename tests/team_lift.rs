@@ -71,6 +71,10 @@ fn three_uavs_carry_the_kilogram_together_deliver_it_and_land_with_no_contact() 
     assert!(t.min_member_distance_m.expect("hooked") > 0.65, "{t:?}");
     assert_eq!(t.steps_below_separation, 0);
     assert_eq!(t.allocation_refusals, 0);
+    // No member's rotors ever give all they have (about 6.2 N of 10 N at hover).
+    for c in &t.cables {
+        assert_eq!(c.saturated_s, 0.0, "{c:?}");
+    }
     // No member is said to be unable to lift: the team can.
     assert!(!s.reason.contains("lift"), "{}", s.reason);
     let closest = s.safety.min_separation_m.expect("three UAVs");
@@ -217,6 +221,79 @@ fn a_load_beyond_the_team_fails_and_names_the_member_short_of_thrust() {
         "{}",
         s.reason
     );
+}
+
+/// `team-lift.toml` with uav2's rotors losing `fraction` of their thrust from 70 s (the load in
+/// the air since 42 s) to the end, its split by `allocation`.
+fn losing_thrust(fraction: f64, allocation: &str) -> MissionSummary {
+    let fault =
+        format!(r#"[{{ kind = "thrust-loss", uav = "uav2", fraction = {fraction}, at_s = 70 }}]"#);
+    team_with(&[("faults", &fault), ("task.0.allocation", allocation)])
+}
+
+#[test]
+fn a_member_losing_thrust_is_relieved_by_the_cone_program_and_a_load_left_short_is_not_let_go() {
+    // At 40 % uav2's rotors give 6 N: its own weight (2.94 N) and its 3.78 N share at hover
+    // take more. The closed form still asks it for its share: it stays at its limit and its
+    // side of the load sags (measured: 0.35 m at most off the path, 56.5 s at the limit);
+    // the load touches the ground short of its path's end but within the put radius of the
+    // drop, and is set down there once the path ends.
+    let min_norm = losing_thrust(0.4, "min-norm");
+    assert_eq!(
+        min_norm.outcome,
+        OutcomeKind::Completed,
+        "{}",
+        min_norm.reason
+    );
+    let m = min_norm.team.as_ref().expect("figures");
+    // The cone program splits within the 6 N: the others take what uav2 cannot (measured:
+    // 7.7 cm at most off the path, 33.7 s at the limit, 61 500 steps split by the dual).
+    let cone = losing_thrust(0.4, "cone");
+    assert_eq!(cone.outcome, OutcomeKind::Completed, "{}", cone.reason);
+    assert!(
+        cone.safety.contacts.is_empty(),
+        "{:?}",
+        cone.safety.contacts
+    );
+    let c = cone.team.as_ref().expect("figures");
+    assert!(m.max_load_error_m > 0.3, "{m:?}");
+    assert!(c.max_load_error_m < 0.1, "{c:?}");
+    let limit = |t: &skyrelay::mission::summary::TeamSummary, uav: &str| {
+        t.cables
+            .iter()
+            .find(|c| c.uav == uav)
+            .expect("member")
+            .saturated_s
+    };
+    assert!(limit(m, "uav2") > 50.0, "{m:?}");
+    assert!(
+        limit(c, "uav2") > 20.0 && limit(c, "uav2") < 0.8 * limit(m, "uav2"),
+        "{c:?}"
+    );
+    for t in [m, c] {
+        assert_eq!((limit(t, "uav1"), limit(t, "uav3")), (0.0, 0.0), "{t:?}");
+    }
+    assert!(c.allocation_steps.expect("counts").dual > 10_000, "{c:?}");
+    // At 50 % the closed form's load sags 0.78 m and rests 0.66 m from the drop, beyond the
+    // put radius: the team does not let it go (unhooked there it would be dropped) and the
+    // time limit names the team, where the load rests and the member at its limit.
+    let short = losing_thrust(0.5, "min-norm");
+    assert_eq!(short.outcome, OutcomeKind::Failed);
+    assert!(!short.payload.delivered);
+    assert!(
+        short.reason.contains(
+            "the team (uav1, uav2, uav3) never set the load down at the drop point: the load rested 0.66 m from it (level); uav2's rotors gave all they had for"
+        ),
+        "{}",
+        short.reason
+    );
+    // On seed 2 the load rests 0.25 m off, within the put radius: uav2 and uav3 feel their
+    // cables slack and let go, uav1's still pulls (the team leaned on it); the team has let
+    // go, so uav1 opens its hook at its next decision and flies home.
+    let fault = r#"[{ kind = "thrust-loss", uav = "uav2", fraction = 0.5, at_s = 70 }]"#;
+    let seed2 = team_with(&[("faults", fault), ("seed", "2")]);
+    assert_eq!(seed2.outcome, OutcomeKind::Completed, "{}", seed2.reason);
+    assert!(seed2.payload.delivered);
 }
 
 /// `team-lift.toml` with a `mass_kg` load that the team estimates from a guess of `guess_kg`.

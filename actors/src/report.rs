@@ -197,12 +197,14 @@ pub fn print_summary(out: &mut dyn Write, s: &MissionSummary) -> io::Result<()> 
             "team member".to_owned(),
             "tension min [N]".into(),
             "tension max [N]".into(),
+            "at thrust limit [s]".into(),
         ]);
         for c in &team.cables {
             t.row([
                 c.uav.clone(),
                 opt(c.min_tension_n, 3),
                 opt(c.max_tension_n, 3),
+                format!("{:.2}", c.saturated_s),
             ]);
         }
         t.write(out)?;

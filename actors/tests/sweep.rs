@@ -759,3 +759,52 @@ fn drops_and_contacts_count_the_runs_that_have_them() {
     assert_eq!(bins[0]["payload_dropped"], 0, "two-phase never drops");
     assert!(bins[1]["payload_dropped"].as_u64() > Some(0), "{}", bins[1]);
 }
+
+#[test]
+fn a_team_sweeps_table_has_the_teams_figures_and_a_members_thrust_loss_moves_them() {
+    let out = temp("team-thrust-loss.jsonl");
+    let scenario = Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("../scenarios/team-lift.toml")
+        .display()
+        .to_string();
+    // uav2 loses 40 % of its thrust from 70 s (the load in the air), or never (1000 s).
+    sweep_ok(
+        &scenario,
+        &out,
+        &[
+            "--runs",
+            "6",
+            "--set",
+            r#"faults=[{ kind = "thrust-loss", uav = "uav2", fraction = 0.4, at_s = 70 }]"#,
+            "--vary",
+            "faults.0.at_s=70,1000",
+        ],
+    );
+    let o = skyrelay(&["sweep-report", &out.display().to_string(), "--json"]);
+    assert_eq!(code(&o), 0, "{}", stderr(&o));
+    let table: Value = serde_json::from_slice(&o.stdout).expect("JSON table");
+    let bins = table["by_key"][0]["bins"].as_array().expect("bins");
+    let (hit, spared) = (&bins[0], &bins[1]);
+    assert!(hit["runs"].as_u64() > Some(0) && spared["runs"].as_u64() > Some(0));
+    let p = |g: &Value, figure: &str, at: &str| g[figure][at].as_f64().expect(figure);
+    // Hit: uav2 at its limit for most of the carry (about 56 s on seed 1), its side of the
+    // load sagging (35 cm); spared: no member at its limit, the load within centimetres.
+    assert!(p(hit, "team_saturated_s", "p50") > 20.0, "{hit}");
+    assert!(p(hit, "team_max_load_error_m", "p50") > 0.2, "{hit}");
+    assert_eq!(p(spared, "team_saturated_s", "p99"), 0.0, "{spared}");
+    assert!(p(spared, "team_max_load_error_m", "p99") < 0.1, "{spared}");
+    let closest = table["overall"]["team_min_member_distance_m"]
+        .as_f64()
+        .expect("hooked");
+    assert!(closest > 0.6 && closest < 0.75, "{closest}");
+    let text = stdout(&skyrelay(&["sweep-report", &out.display().to_string()]));
+    assert!(
+        text.contains("at thrust limit p50 / p90 / p99 [s]") && text.contains("closest members"),
+        "{text}"
+    );
+    // A sweep without a team keeps its table as it was.
+    let plain = temp("no-team.jsonl");
+    sweep_ok(&short(), &plain, &["--runs", "2"]);
+    let text = stdout(&skyrelay(&["sweep-report", &plain.display().to_string()]));
+    assert!(!text.contains("closest members"), "{text}");
+}

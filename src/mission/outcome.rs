@@ -221,6 +221,18 @@ pub enum NoPickup {
 #[derive(Debug, Clone, PartialEq, Serialize)]
 #[serde(rename_all = "kebab-case", tag = "kind")]
 pub enum Stuck {
+    /// A team still hooked to its load: it never set the load down at the drop point.
+    TeamNeverSetDown {
+        /// The members, seat order.
+        members: Vec<String>,
+        /// The load's offset from the drop point, NED [m].
+        load_offset_ned: DVec3,
+        /// Whether the load rested on a surface at the end (else it hung from the cables).
+        resting: bool,
+        /// The member longest at its thrust limit while hooked, and for how long [s]
+        /// (`None`: none reached it).
+        saturated: Option<(String, f64)>,
+    },
     /// The carrier hovered at its put point without releasing.
     NeverReleased {
         /// The carrier.
@@ -367,6 +379,27 @@ impl PickupAt {
 impl std::fmt::Display for Stuck {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
         match self {
+            Stuck::TeamNeverSetDown {
+                members,
+                load_offset_ned,
+                resting,
+                saturated,
+            } => {
+                write!(
+                    f,
+                    "the team ({}) never set the load down at the drop point: the load {} {:.2} m from it (level)",
+                    members.join(", "),
+                    if *resting { "rested" } else { "hung" },
+                    load_offset_ned.truncate().length()
+                )?;
+                match saturated {
+                    Some((uav, s)) => write!(
+                        f,
+                        "; {uav}'s rotors gave all they had for {s:.2} s while hooked"
+                    ),
+                    None => Ok(()),
+                }
+            }
             Stuck::NeverReleased {
                 uav,
                 at,

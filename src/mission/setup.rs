@@ -354,11 +354,21 @@ impl MissionSetup {
                 "a team carry among moving obstacles is not flown yet (the team's load path does not wait for them)",
             );
         }
-        if !self.faults.is_empty() {
-            return bad(
-                "faults",
-                "faults on a team carry are not flown yet (a member's loss is not handled)",
-            );
+        // A thrust loss is flown (the cone program splits within what each member's rotors
+        // give); the radio's, the software's and the other physical faults are not yet.
+        if let Some((i, f)) = self
+            .faults
+            .iter()
+            .enumerate()
+            .find(|(_, f)| !matches!(f.kind, crate::fault::FaultKind::ThrustLoss { .. }))
+        {
+            return Err(MissionError::InvalidConfig {
+                field: "faults",
+                problem: format!(
+                    "a {} fault (faults[{i}]) on a team carry is not flown yet: only thrust-loss is",
+                    f.kind.name()
+                ),
+            });
         }
         if self.planner.kind.plans_in_time() {
             return bad(

@@ -328,6 +328,9 @@ pub struct TeamCableSummary {
     /// Its cable's least and greatest tension while the load flew [N] (`None`: it never flew).
     pub min_tension_n: Option<f64>,
     pub max_tension_n: Option<f64>,
+    /// How long the member's rotors gave all they had while the hook held (its thrust at its
+    /// largest, less any thrust loss) [s].
+    pub saturated_s: f64,
 }
 
 /// Which path of the cone program (`crate::team::SeparatedAllocation`) found the split, counted

@@ -280,6 +280,11 @@ impl Team {
         self.load_kg
     }
 
+    /// Sets member `i`'s largest thrust [N] (a thrust loss lowers it).
+    pub fn set_max_thrust_n(&mut self, i: usize, max_thrust_n: f64) {
+        self.members[i].max_thrust_n = max_thrust_n;
+    }
+
     /// Sets the load's mass the team flies with [kg] (an estimate as it improves).
     pub fn set_load_kg(&mut self, load_kg: f64) {
         self.load_kg = load_kg;

@@ -362,6 +362,7 @@ impl Referee {
                     max_tension_n: (f.airborne_steps > 0)
                         .then(|| f.max_tension_n.get(s).copied())
                         .flatten(),
+                    saturated_s: f.saturated_steps.get(s).copied().unwrap_or(0) as f64 * self.dt_s,
                 })
                 .collect(),
             min_member_distance_m: finite(f.min_member_distance_m),

@@ -95,6 +95,29 @@ impl Referee {
     }
 
     pub(super) fn stuck_at_time_limit(&self, reports: &[UavTickReport]) -> Stuck {
+        // A team still hooked: the load, not one carrier, is what never reached the drop.
+        if let (Some(f), Some(task)) = (&self.team, self.roles.teams().first())
+            && f.hooked_s.is_some()
+            && f.unhooked_s.is_none()
+        {
+            let saturated = task
+                .members
+                .iter()
+                .zip(&f.saturated_steps)
+                .filter(|(_, n)| **n > 0)
+                .max_by_key(|(_, n)| **n)
+                .map(|(&m, &n)| (self.names[m].clone(), n as f64 * self.dt_s));
+            return Stuck::TeamNeverSetDown {
+                members: task
+                    .members
+                    .iter()
+                    .map(|&m| self.names[m].clone())
+                    .collect(),
+                load_offset_ned: self.payload.position_ned - self.drop_ned,
+                resting: f.load_resting,
+                saturated,
+            };
+        }
         let bound = |i: usize| match self.roles.gives_at(i) {
             None => Bound::DropPoint,
             Some(_) => Bound::HandoverPoint,

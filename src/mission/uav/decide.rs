@@ -82,12 +82,16 @@ impl FlightSoftware {
                 }
             }
             Some(Leg::Transport) => {
-                if self.attached && !self.released {
+                // A team member still hooked when the team let go of the set-down load (another
+                // member's hook opened first) is no longer attached, but opens its own hook.
+                let holds = self.attached || (self.role.team_member && v.team_load_set_down());
+                if holds && !self.released {
                     let near_drop = v.sensed(t0).position_ned.distance(self.role.drop_ned)
                         <= self.role.attach_radius_m;
                     let may_release = match self.role.give {
-                        // A team's member, when its hook feels the load set down (every
-                        // member at the same decision: the world unhooks the team at once).
+                        // A team's member, when its hook feels the load set down, or the
+                        // team has let go of it there (the world unhooks the team at the first
+                        // hook that opens).
                         None if self.role.team_member => v.team_load_set_down(),
                         None | Some((HandoverMode::Relay, HandoverProtocol::TwoPhase)) => {
                             v.arrived(Leg::Transport) && near_drop

@@ -247,7 +247,7 @@ impl Vehicle {
         };
         let e = self.faults.effectiveness(t_s);
         let command = if e < 1.0 {
-            let c = self.params.clamp_command(&self.command);
+            let c = self.params.clamp_command(&self.command_under_loss(e));
             ActuatorCommand {
                 thrust_n: c.thrust_n * e,
                 torque_body_nm: c.torque_body_nm * e,
@@ -281,6 +281,33 @@ impl Vehicle {
         let elapsed_s = f64::from(i.saturating_sub(seg.start)) * self.clock.physics_dt_s;
         let tau = (self.leg_clock_s + self.speed.advance(seg.t0, elapsed_s)).clamp(0.0, seg.limit);
         Some((leg, tau))
+    }
+
+    /// What its software commands its rotors under a loss leaving them `e` of their
+    /// effectiveness: its controller's command, scaled up by `1 / e` when it knows of the loss
+    /// ([`Vehicle::compensates_thrust_loss`]; the rotors' limits still clamp it).
+    fn command_under_loss(&self, e: f64) -> ActuatorCommand {
+        if self.compensates_thrust_loss() && e > 0.0 {
+            ActuatorCommand {
+                thrust_n: self.command.thrust_n / e,
+                torque_body_nm: self.command.torque_body_nm / e,
+            }
+        } else {
+            self.command
+        }
+    }
+
+    /// Whether its commands make up for a thrust loss: a team member's, whose team is told
+    /// each member's available thrust (an ideal fault detection, as the team's controller
+    /// flies on the load's true state), for the whole mission.
+    pub(super) fn compensates_thrust_loss(&self) -> bool {
+        self.team_member
+    }
+
+    /// The largest thrust its rotors deliver at `t_s`: `max_thrust_n` less a thrust loss's
+    /// share [N].
+    pub(super) fn available_max_thrust_n(&self, t_s: f64) -> f64 {
+        self.params.max_thrust_n * self.faults.effectiveness(t_s)
     }
 
     /// The vehicle's physical parameters (a body set integrates its plant with them).
@@ -351,9 +378,10 @@ impl Vehicle {
             let mut weak = self.params.clone();
             weak.max_thrust_n *= e;
             weak.max_torque_nm = weak.max_torque_nm.map(|m| m * e);
+            let wanted = self.command_under_loss(e);
             let command = ActuatorCommand {
-                thrust_n: self.command.thrust_n * e,
-                torque_body_nm: self.command.torque_body_nm * e,
+                thrust_n: wanted.thrust_n * e,
+                torque_body_nm: wanted.torque_body_nm * e,
             };
             dynamics::step_carrying_trig(
                 &weak,

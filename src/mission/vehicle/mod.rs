@@ -405,7 +405,8 @@ impl Vehicle {
         self.team_load_set_down = set_down;
     }
 
-    /// Whether its team's load has been set down at the drop and its hook still holds it.
+    /// Whether its team's load has been set down at the drop and its hook feels it resting
+    /// (its cable slack, the pull off), or the team has let go of it there.
     pub fn team_load_set_down(&self) -> bool {
         self.team_load_set_down
     }
@@ -465,11 +466,11 @@ impl Vehicle {
     /// What the on-board estimator reads at `t_s`: the measured motion and the rotor outputs
     /// the flight software believes in. Under a thrust loss the rotors deliver less than the
     /// software thinks, so the estimator reads the undiminished outputs (and sees the
-    /// deficit as payload).
+    /// deficit as payload); a team member knows its loss and reads what its rotors deliver.
     pub fn estimator_input(&self, t_s: f64, measured: &QuadState) -> EstimatorInput {
         let mut input = EstimatorInput::from_state(measured);
         let e = self.faults.effectiveness(t_s);
-        if e < 1.0 && e > 0.0 {
+        if e < 1.0 && e > 0.0 && !self.compensates_thrust_loss() {
             input.thrust_n /= e;
             input.torque_body_nm /= e;
         }

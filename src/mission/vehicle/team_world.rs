@@ -211,6 +211,11 @@ pub struct TeamFigures {
     pub allocation_refusals: u64,
     /// Which path of the cone program found each hooked step's split (all zero without one).
     pub allocation_paths: AllocationPaths,
+    /// Per member (seat order), the hooked steps its rotors gave all they had: the thrust
+    /// delivered at least [`SATURATED`] of its largest at that instant (less a thrust loss).
+    pub saturated_steps: Vec<u64>,
+    /// Whether the load rested on a surface at the last hooked step's end.
+    pub load_resting: bool,
     /// The load's mass the team flew with at the last step the hook held [kg] (the known
     /// mass, or the shared estimate: [`TeamPlan::load_mass`]; `None` before the hook).
     pub flown_load_kg: Option<f64>,
@@ -241,6 +246,8 @@ impl TeamFigures {
             steps_below_separation: 0,
             allocation_refusals: 0,
             allocation_paths: AllocationPaths::default(),
+            saturated_steps: vec![0; n],
+            load_resting: true,
             flown_load_kg: None,
             last_off_band_s: None,
             in_band: false,
@@ -271,6 +278,10 @@ impl TeamFigures {
         }
     }
 }
+
+/// A member delivering this share of its largest thrust is at its limit (the controller's
+/// command clamped there).
+pub const SATURATED: f64 = 0.999;
 
 /// A load that lands with its reference this near its path's end has been set down [m].
 const SET_DOWN_REACH_M: f64 = 0.1;
@@ -326,6 +337,20 @@ impl ConeProgram {
             min_separation_m,
             program: SeparatedAllocation::new(team, min_separation_m)?,
         })
+    }
+}
+
+impl ConeProgram {
+    /// Member `i`'s largest thrust is now `max_thrust_n` [N] (a thrust loss, or its end): the
+    /// program is built again with it (only when it changes: at a loss's start and end).
+    fn set_max_thrust_n(&mut self, i: usize, max_thrust_n: f64) -> Result<(), TeamError> {
+        if self.team.members()[i].max_thrust_n == max_thrust_n {
+            return Ok(());
+        }
+        let mut team = self.team.clone();
+        team.set_max_thrust_n(i, max_thrust_n);
+        *self = ConeProgram::new(&team, self.min_separation_m)?;
+        Ok(())
     }
 }
 
@@ -504,6 +529,13 @@ impl PhysicalWorld {
             return;
         };
         let members = plan.members.clone();
+        // Set down, the load is off every hook once one opens: a member whose cable still
+        // pulled (a member short of thrust leans the others into theirs) lets go at its next
+        // decision too, instead of waiting for a slack cable that no longer holds anything.
+        let set_down = self
+            .team_hook
+            .as_ref()
+            .is_some_and(|h| h.set_down_s.is_some());
         self.team_hook = None;
         self.team_unhooked = true;
         let mut positions = Vec::with_capacity(members.len());
@@ -511,7 +543,7 @@ impl PhysicalWorld {
             if let Some(v) = self.vehicles[m].as_deref_mut() {
                 v.set_team_reference(None);
                 v.set_hooked_load(None);
-                v.set_team_load_set_down(false);
+                v.set_team_load_set_down(set_down);
                 positions.push(v.state().position_ned);
             }
         }
@@ -575,6 +607,18 @@ impl PhysicalWorld {
             .load_force_ned(&reference, load.position_ned, load.velocity_ned);
         let figures = self.team_figures.get_or_insert_with(|| TeamFigures::new(0));
         figures.flown_load_kg = Some(hook.team.load_kg());
+        // The cone program splits within each member's thrust as its rotors give it now: a
+        // thrust loss is known to the team's controller at once (an ideal fault detection,
+        // like the load's true state it flies on). The closed form has no limits to lower.
+        if let Some(cone) = hook.cone.as_mut() {
+            for (s, &m) in plan.members.iter().enumerate() {
+                let v = self.vehicles[m].as_deref().expect("vehicle not lent");
+                // Unchanged while the thrust is: the program is not rebuilt then. An error
+                // (none is possible: the program's checks are on the formation's geometry)
+                // would keep the program it had.
+                let _ = cone.set_max_thrust_n(s, v.available_max_thrust_n(t_s));
+            }
+        }
         let started = self.allocation_times.start();
         let shares = split(
             &hook.team,
@@ -619,6 +663,13 @@ impl PhysicalWorld {
                 Disturbance::default(),
             )));
         }
+        for (s, &m) in plan.members.iter().enumerate() {
+            let v = self.vehicles[m].as_deref().expect("vehicle not lent");
+            let at_limit = commands[s].0.thrust_n >= SATURATED * v.available_max_thrust_n(t_s);
+            if let Some(n) = figures.saturated_steps.get_mut(s) {
+                *n += u64::from(at_limit);
+            }
+        }
         let out = hook.sling.step(self.dt_s, &commands, self.load.world());
         for (s, &m) in plan.members.iter().enumerate() {
             let v = self.vehicles[m].as_deref_mut().expect("vehicle not lent");
@@ -630,6 +681,7 @@ impl PhysicalWorld {
             v.accept_plant_step(step, out.states[s], &mut self.flights[m].flown);
         }
         let resting = hook.sling.supported();
+        figures.load_resting = resting;
         self.load.follow_team(
             t_end_s,
             out.load_ned,
@@ -645,12 +697,16 @@ impl PhysicalWorld {
             hook.airborne = true;
             figures.lift_off_s.get_or_insert(t_end_s);
         }
-        // The set-down: the load lands within `SET_DOWN_REACH_M` of its path's end (a touch
-        // on the way is no more than that).
+        // The set-down: the load rests with its reference within `SET_DOWN_REACH_M` of its
+        // path's end (a touch on the way is no more than that; a load that sagged onto the
+        // ground before its reference got there is set down once the reference arrives) and
+        // the load itself within the put radius of it, level (one resting further off is not
+        // let go: unhooked there it would count as dropped).
         let end_ned = plan.load_reference(duration_s).position_ned;
         let end_reference = path_at(&self.vehicles, step + 1);
         let near_end = end_reference.position_ned.distance(end_ned) <= SET_DOWN_REACH_M;
-        if out.landed && hook.airborne && near_end {
+        let put_there = (out.load_ned - end_ned).truncate().length() <= self.load.attach_radius_m();
+        if resting && hook.airborne && near_end && put_there {
             hook.airborne = false;
             figures.set_down_s = Some(t_end_s);
             hook.set_down_s = Some(t_end_s);

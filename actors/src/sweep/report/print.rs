@@ -15,7 +15,7 @@ fn rate_text(g: &Group) -> String {
     }
 }
 
-fn group_row(t: &mut Table, label: String, g: &Group, mpc: bool) {
+fn group_row(t: &mut Table, label: String, g: &Group, mpc: bool, team: bool) {
     let mut cells = vec![
         label,
         g.runs.to_string(),
@@ -33,6 +33,15 @@ fn group_row(t: &mut Table, label: String, g: &Group, mpc: bool) {
             g.mpc_mean_iterations
                 .map_or_else(|| "-".to_owned(), |m| format!("{m:.2}")),
             g.mpc_fallbacks.to_string(),
+        ]);
+    }
+    if team {
+        cells.extend([
+            g.team_max_load_error_m.text(3),
+            g.team_min_member_distance_m
+                .map_or_else(|| "-".to_owned(), |m| format!("{m:.3}")),
+            g.team_saturated_s.text(2),
+            g.team_estimate_settled_s.text(2),
         ]);
     }
     t.row(cells);
@@ -64,6 +73,8 @@ pub fn print(out: &mut dyn Write, t: &SweepTable) -> io::Result<()> {
     writeln!(out)?;
     // The MPC's columns only when a run flew it (a PD sweep's table is what it was).
     let mpc = t.overall.mpc_solves > 0;
+    // The team's columns only when a run had a team that hooked its load.
+    let team = t.overall.team_saturated_s.n > 0;
     let mut header = vec![
         "group",
         "runs",
@@ -77,18 +88,26 @@ pub fn print(out: &mut dyn Write, t: &SweepTable) -> io::Result<()> {
     if mpc {
         header.extend(["beyond limits", "MPC solves", "mean iter", "fallbacks"]);
     }
+    if team {
+        header.extend([
+            "load err max p50 / p90 / p99 [m]",
+            "closest members [m]",
+            "at thrust limit p50 / p90 / p99 [s]",
+            "team estimate p50 / p90 / p99 [s]",
+        ]);
+    }
     let mut table = Table::new(header);
-    group_row(&mut table, "all".to_owned(), &t.overall, mpc);
+    group_row(&mut table, "all".to_owned(), &t.overall, mpc, team);
     for k in &t.by_key {
         for g in &k.bins {
-            group_row(&mut table, format!("{} = {}", k.key, g.label), g, mpc);
+            group_row(&mut table, format!("{} = {}", k.key, g.label), g, mpc, team);
         }
     }
     for g in &t.by_cause {
-        group_row(&mut table, format!("cause {}", g.label), g, mpc);
+        group_row(&mut table, format!("cause {}", g.label), g, mpc, team);
     }
     for g in &t.by_fault_kinds {
-        group_row(&mut table, format!("faults {}", g.label), g, mpc);
+        group_row(&mut table, format!("faults {}", g.label), g, mpc, team);
     }
     table.write(out)?;
     if let Some(h) = &t.heat_map {
@@ -120,6 +139,15 @@ pub fn print(out: &mut dyn Write, t: &SweepTable) -> io::Result<()> {
             "beyond limits: the MPC's commands with a clipped tilt set-point or a thrust over \
              the limit; MPC solves, iterations per solve and fallbacks (iteration cap or not \
              finite): all UAVs of the group's runs"
+        )?;
+    }
+    if team {
+        writeln!(
+            out,
+            "team: the load's largest distance from its path per run that flew it, the least \
+             distance two members came while hooked over the group, the longest a member's \
+             thrust was at its limit per run, the shared estimate's settling time per run \
+             where it settled"
         )?;
     }
     Ok(())

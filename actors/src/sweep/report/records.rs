@@ -30,7 +30,47 @@ struct SummaryFigures {
     safety: SafetyFigures,
     handovers: Vec<HandoverFigures>,
     uavs: Vec<UavFigures>,
+    /// A team carry's figures (absent without one).
+    #[serde(default)]
+    team: Option<TeamFigures>,
 }
+
+#[derive(Debug, Deserialize)]
+struct TeamFigures {
+    airborne_s: f64,
+    max_load_error_m: f64,
+    min_member_distance_m: Option<f64>,
+    cables: Vec<TeamCableFigures>,
+    estimate_settled_s: Option<f64>,
+}
+
+#[derive(Debug, Deserialize)]
+struct TeamCableFigures {
+    #[serde(default)]
+    saturated_s: f64,
+}
+
+impl TeamFigures {
+    /// The run's team figures in [`TEAM_FIGURES`] order, each where it has one: the load's
+    /// largest error (if it flew), the closest members (if hooked), the longest any member was
+    /// at its thrust limit, the shared estimate's settling time (if it settled).
+    fn values(&self) -> [Option<f64>; TEAM_FIGURES] {
+        let saturated = self
+            .cables
+            .iter()
+            .map(|c| c.saturated_s)
+            .fold(0.0, f64::max);
+        [
+            (self.airborne_s > 0.0).then_some(self.max_load_error_m),
+            self.min_member_distance_m,
+            Some(saturated),
+            self.estimate_settled_s,
+        ]
+    }
+}
+
+/// How many team figures a run keeps: see [`TeamFigures::values`].
+const TEAM_FIGURES: usize = 4;
 
 #[derive(Debug, Deserialize)]
 struct FaultFigures {
@@ -80,11 +120,13 @@ struct LoopFigures {
 const CHUNK: usize = 4096;
 
 /// One run, compact: 48 bytes, plus 2 bytes a varied key and 8 a sample (a grip error and a
-/// sync time per handover, a convergence per UAV), so about 70 bytes a run of two UAVs.
+/// sync time per handover, a convergence per UAV, up to four team figures), so about 70 bytes
+/// a run of two UAVs.
 #[derive(Debug, Clone, Copy)]
 pub(super) struct Record {
     pub(super) run: u64,
-    /// Where this run's samples start: grip errors, then sync times, then convergences.
+    /// Where this run's samples start: grip errors, then sync times, then convergences, then
+    /// the team's figures it has.
     samples_at: u32,
     /// Index of this run's first bin in [`Records::bins`] (one per key).
     bins_at: u32,
@@ -101,6 +143,8 @@ pub(super) struct Record {
     lens: [u8; 3],
     outcome: RunOutcome,
     dropped: bool,
+    /// Which team figures it has, bit `k` for figure `k` of [`TeamFigures::values`].
+    team: u8,
 }
 
 /// Every run of the files, compact.
@@ -123,14 +167,25 @@ impl Records {
         }
     }
 
-    /// Stores one run's samples in one chunk; returns where they start and how many of each.
-    fn store(&mut self, groups: [&[f64]; 3]) -> anyhow::Result<(u32, [u8; 3])> {
+    /// Stores one run's samples in one chunk; returns where they start, how many of each
+    /// group and which team figures it has.
+    fn store(
+        &mut self,
+        groups: [&[f64]; 3],
+        team: [Option<f64>; TEAM_FIGURES],
+    ) -> anyhow::Result<(u32, [u8; 3], u8)> {
         let mut lens = [0u8; 3];
         for (len, g) in lens.iter_mut().zip(groups) {
             *len = u8::try_from(g.len())
                 .map_err(|_| anyhow::anyhow!("{} values of one figure in one run", g.len()))?;
         }
-        let total: usize = groups.iter().map(|g| g.len()).sum();
+        let bits = team
+            .iter()
+            .enumerate()
+            .filter(|(_, v)| v.is_some())
+            .fold(0u8, |b, (k, _)| b | 1 << k);
+        let total: usize =
+            groups.iter().map(|g| g.len()).sum::<usize>() + bits.count_ones() as usize;
         if self.chunks.last().is_none_or(|c| c.len() + total > CHUNK) {
             self.chunks.push(Vec::with_capacity(CHUNK));
         }
@@ -141,7 +196,19 @@ impl Records {
         for g in groups {
             chunk.extend_from_slice(g);
         }
-        Ok((at, lens))
+        chunk.extend(team.iter().flatten());
+        Ok((at, lens, bits))
+    }
+
+    /// Run `r`'s team figure `k` ([`TeamFigures::values`]), if it has it.
+    fn team_sample(&self, r: &Record, k: usize) -> Option<f64> {
+        if r.team & (1 << k) == 0 {
+            return None;
+        }
+        let at = r.samples_at as usize;
+        let before = (r.team & ((1u8 << k) - 1)).count_ones() as usize;
+        let from = at % CHUNK + r.lens.iter().map(|&l| usize::from(l)).sum::<usize>() + before;
+        Some(self.chunks[at / CHUNK][from])
     }
 
     /// Run `r`'s values of figure `which` (0 grip, 1 sync, 2 convergence).
@@ -232,7 +299,12 @@ impl Records {
             }
         }
         let control = control.map(|v| u32::try_from(v).unwrap_or(u32::MAX));
-        let (samples_at, lens) = self.store([&grip, &sync, &conv])?;
+        let team = l
+            .summary
+            .as_ref()
+            .and_then(|s| s.team.as_ref())
+            .map_or([None; TEAM_FIGURES], TeamFigures::values);
+        let (samples_at, lens, team) = self.store([&grip, &sync, &conv], team)?;
         self.list.push(Record {
             run: l.run,
             samples_at,
@@ -245,6 +317,7 @@ impl Records {
             lens,
             outcome: l.outcome,
             dropped,
+            team,
         });
         Ok(())
     }
@@ -284,8 +357,12 @@ impl Records {
             RunOutcome::ALL.iter().map(|o| (o.name(), 0)).collect();
         let (mut runs, mut dropped, mut with_contact, mut contacts) = (0u64, 0u64, 0u64, 0u64);
         let (mut grip, mut sync, mut conv) = (Vec::new(), Vec::new(), Vec::new());
+        let mut team: [Vec<f64>; TEAM_FIGURES] = Default::default();
         let mut control = [0u64; 4];
         for r in members {
+            for (k, values) in team.iter_mut().enumerate() {
+                values.extend(self.team_sample(r, k));
+            }
             for (sum, v) in control.iter_mut().zip(r.control) {
                 *sum += u64::from(v);
             }
@@ -299,6 +376,7 @@ impl Records {
             conv.extend_from_slice(self.samples(r, 2));
         }
         let completed = outcomes["completed"];
+        let [load_error, closest, saturated, settled] = team;
         Group {
             label,
             runs,
@@ -316,6 +394,10 @@ impl Records {
             mpc_solves: control[1],
             mpc_mean_iterations: (control[1] > 0).then(|| control[2] as f64 / control[1] as f64),
             mpc_fallbacks: control[3],
+            team_max_load_error_m: Percentiles::of(load_error),
+            team_min_member_distance_m: closest.into_iter().reduce(f64::min),
+            team_saturated_s: Percentiles::of(saturated),
+            team_estimate_settled_s: Percentiles::of(settled),
         }
     }
 }
@@ -369,6 +451,76 @@ mod tests {
         assert_eq!(g.mpc_mean_iterations, Some(2.0));
         let pd = records.group("pd".to_owned(), records.list[1..].iter());
         assert_eq!((pd.mpc_solves, pd.mpc_mean_iterations), (0, None));
+    }
+
+    /// A run line with a team's figures (`team` the summary's `team` object's JSON).
+    fn team_line(run: u64, team: &str) -> LineFigures {
+        serde_json::from_str(&format!(
+            r#"{{"run": {run}, "set": [], "outcome": "completed", "cause": "delivered",
+                "summary": {{"faults": [], "payload": {{"dropped": false}},
+                "safety": {{"contacts": []}}, "handovers": [{{"grip_error_m": 0.5,
+                "sync_time_s": null}}], "uavs": [{{"mass_convergence_s": 2.0}}],
+                "team": {team}}}}}"#
+        ))
+        .expect("a line")
+    }
+
+    #[test]
+    fn a_group_keeps_each_team_figure_of_its_runs_and_a_run_without_one_adds_none() {
+        let team = |flew: f64, error: f64, closest: &str, saturated: [f64; 2], settled: &str| {
+            format!(
+                r#"{{"airborne_s": {flew}, "max_load_error_m": {error},
+                    "min_member_distance_m": {closest}, "estimate_settled_s": {settled},
+                    "cables": [{{"saturated_s": {}}}, {{"saturated_s": {}}}]}}"#,
+                saturated[0], saturated[1]
+            )
+        };
+        let mut records = Records::default();
+        records
+            .add(
+                team_line(0, &team(70.0, 0.07, "0.706", [0.0, 33.7], "1.35")),
+                0,
+                &[],
+            )
+            .expect("added");
+        // Never lifted (no load error), never settled: those two are not samples.
+        records
+            .add(
+                team_line(1, &team(0.0, 0.0, "0.65", [2.5, 1.0], "null")),
+                0,
+                &[],
+            )
+            .expect("added");
+        records
+            .add(line(2, r#"{"mass_convergence_s": 1.5}"#), 0, &[])
+            .expect("added");
+        let g = records.group("all".to_owned(), records.list.iter());
+        assert_eq!(g.runs, 3);
+        assert_eq!(
+            (g.team_max_load_error_m.n, g.team_max_load_error_m.p50),
+            (1, Some(0.07))
+        );
+        assert_eq!(g.team_min_member_distance_m, Some(0.65));
+        // Per run, the longest any member was at its limit.
+        assert_eq!(
+            (
+                g.team_saturated_s.n,
+                g.team_saturated_s.p50,
+                g.team_saturated_s.p99
+            ),
+            (2, Some(2.5), Some(33.7))
+        );
+        assert_eq!(
+            (g.team_estimate_settled_s.n, g.team_estimate_settled_s.p50),
+            (1, Some(1.35))
+        );
+        // The team's samples sit after the run's own: those are unchanged.
+        assert_eq!(g.grip_error_m.n, 2);
+        assert_eq!(g.mass_convergence_s.n, 3);
+        assert_eq!(g.mass_convergence_s.p99, Some(2.0));
+        let plain = records.group("plain".to_owned(), records.list[2..].iter());
+        assert_eq!(plain.team_saturated_s.n, 0);
+        assert_eq!(plain.team_min_member_distance_m, None);
     }
 
     #[test]

@@ -42,6 +42,18 @@ pub struct Group {
     pub mpc_mean_iterations: Option<f64>,
     /// MPC solves that fell back to the safe command.
     pub mpc_fallbacks: u64,
+    /// A team carry's load: its largest distance from its path, over the runs where it flew
+    /// [m] (`team.max_load_error_m`).
+    pub team_max_load_error_m: Percentiles,
+    /// The least distance two team members came while hooked, over the group's runs [m]
+    /// (`team.min_member_distance_m`; null without a hooked team).
+    pub team_min_member_distance_m: Option<f64>,
+    /// The longest any member's thrust was at its limit while hooked, per team run [s]
+    /// (the largest `team.cables[i].saturated_s`).
+    pub team_saturated_s: Percentiles,
+    /// An estimating team's settling time, over the runs where it settled [s]
+    /// (`team.estimate_settled_s`).
+    pub team_estimate_settled_s: Percentiles,
 }
 
 /// One varied key's breakdown.
