@@ -4,7 +4,9 @@
 //! `scenarios/team-lift.toml` carries it: its figures, each moved by its cause, its safety
 //! judged, and a load beyond it refused with the reason.
 
-use skyrelay::mission::{MissionSummary, OutcomeKind, run_plain};
+use glam::DVec3;
+use skyrelay::mission::planner::team_rest_ned;
+use skyrelay::mission::{Leg, LegId, MissionPlanner, MissionSummary, OutcomeKind, run_plain};
 use skyrelay::scenario::from_toml_with_overrides;
 
 fn relay_with(overrides: &[(&str, &str)]) -> MissionSummary {
@@ -378,4 +380,60 @@ fn a_team_that_estimates_the_load_finds_its_mass_in_flight_and_the_figures_follo
     let heavy_t = heavy.team.as_ref().expect("figures");
     let flown = heavy_t.flown_load_kg.expect("hooked");
     assert!((flown - 1.4).abs() <= 0.028, "{heavy_t:?}");
+}
+
+/// How close `p` comes to a vertical cylinder standing on the ground at `axis` (x, y),
+/// `radius_m` wide and `top_m` tall [m] (0 inside it).
+fn distance_to_column(p: DVec3, axis: DVec3, radius_m: f64, top_m: f64) -> f64 {
+    let beside = (p.truncate() - axis.truncate()).length() - radius_m;
+    let above = -p.z - top_m;
+    beside.max(0.0).hypot(above.max(0.0))
+}
+
+/// Each member's way to its slot and its way home keep the planner's clearance from the
+/// column (twice the UAV radius, from the ground to the top of the descent or climb) around
+/// every other member's vertical there (`MissionPlanner::team_keep_out`). Seed 7's first legs
+/// crossed: uav3 stood 0.56 m beside uav1's descent, giving way to it, and uav1 could not pass
+/// it (both held to the time limit).
+#[test]
+fn a_member_plans_its_way_to_its_slot_and_home_clear_of_its_neighbours_verticals() {
+    let path = concat!(env!("CARGO_MANIFEST_DIR"), "/scenarios/team-lift.toml");
+    let text = std::fs::read_to_string(path).expect("the bundled scenario");
+    for seed in [1, 7, 11, 26] {
+        let seed = seed.to_string();
+        let setup =
+            from_toml_with_overrides(&text, "team-lift", &[("seed", &seed)]).expect("loads");
+        let planner = MissionPlanner::new(&setup).expect("a valid team");
+        let team = &setup.roles.teams()[0];
+        let radius = 2.0 * setup.uav_radius_m;
+        let clearance = setup.planner.clearance_m;
+        for (leg, rest) in [
+            (Leg::ToPickup, team_rest_ned(&setup, setup.pickup_ned)),
+            (Leg::Return, team_rest_ned(&setup, setup.drop_ned)),
+        ] {
+            for seat in 0..team.len() {
+                let id = LegId {
+                    uav: team.members[seat],
+                    leg,
+                };
+                // The planned leg, with the climb from the slot in front on the way home.
+                let plan = planner.plan_leg(id).expect("plans");
+                for other in (0..team.len()).filter(|&o| o != seat) {
+                    let axis = rest + team.slot_offset_ned(other);
+                    let top = setup.planner.approach_height_m - axis.z + radius;
+                    let closest = plan
+                        .waypoints_ned
+                        .windows(2)
+                        .flat_map(|w| (0..=200).map(move |k| w[0].lerp(w[1], f64::from(k) / 200.0)))
+                        .map(|p| distance_to_column(p, axis, radius, top))
+                        .fold(f64::INFINITY, f64::min);
+                    // The planner's clearance, to the sampling's half step.
+                    assert!(
+                        closest >= clearance - 0.01,
+                        "seed {seed}, {leg:?} of seat {seat}: {closest:.3} m from seat {other}'s column"
+                    );
+                }
+            }
+        }
+    }
 }

@@ -1,6 +1,7 @@
 //! A payload's cable in the recording (`payload.attach = "cable"`): the cable as a line from
 //! its holder to the load at every frame, and its tension and swing angle as plots (only while
-//! a UAV holds the load on it). `layout.rs` has the paths.
+//! a UAV holds the load on it); a team's cables, one line and one series each, while the team
+//! is hooked. `layout.rs` has the paths.
 
 use rerun::{Color, LineStrips3D, RecordingStream, TimeColumn};
 
@@ -9,6 +10,7 @@ use super::display::enu;
 use super::error::RecorderError;
 use super::layout::Layout;
 use super::records::PayloadSample;
+use super::style::uav_color;
 
 /// A taut cable: dark, solid.
 fn taut_color() -> Color {
@@ -24,47 +26,75 @@ fn slack_color() -> Color {
 #[derive(Debug)]
 pub(super) struct CableChannels {
     path: String,
-    /// One strip per frame (holder → load, ENU [m]) and whether it was taut; a frame without
-    /// a hooked load draws a point at the load, so the last cable does not linger.
-    line: TimedRows<([[f32; 3]; 2], bool)>,
-    /// Tension [N], only at frames where a UAV holds the load on the cable.
+    /// One strip per cable per frame (holder → load, ENU [m]) and whether it was taut; a
+    /// frame without a hooked load draws a point at the load, so the last cable does not
+    /// linger.
+    line: TimedRows<Vec<([[f32; 3]; 2], bool)>>,
+    /// Tension per cable [N], only at frames where the load hangs on all of them.
     tension: Series,
-    /// Swing angle from the vertical [deg], at the same frames.
+    /// Swing angle from the vertical per cable [deg], at the same frames.
     swing: Series,
+    /// How many cables (1, or a team's members).
+    cables: usize,
 }
 
 impl CableChannels {
-    /// Empty buffers; sends the plots' styles.
-    pub(super) fn new(rec: &RecordingStream, layout: &Layout) -> Result<Self, RecorderError> {
-        let tension = Series::sparse(layout.cable_plot("tension"), 1);
-        tension.style(rec, &["cable tension [N]".into()], &[taut_color()], &[1.5])?;
-        let swing = Series::sparse(layout.cable_plot("swing"), 1);
-        swing.style(
-            rec,
-            &["swing angle [deg]".into()],
-            &[Color::from_rgb(240, 150, 30)],
-            &[1.5],
-        )?;
+    /// Empty buffers for the cables `names` (`["cable"]`, or a team's members in seat order);
+    /// sends the plots' styles.
+    pub(super) fn new(
+        rec: &RecordingStream,
+        layout: &Layout,
+        names: Vec<String>,
+    ) -> Result<Self, RecorderError> {
+        let n = names.len();
+        let tension = Series::sparse(layout.cable_plot("tension"), n);
+        let swing = Series::sparse(layout.cable_plot("swing"), n);
+        if n == 1 {
+            tension.style(rec, &["cable tension [N]".into()], &[taut_color()], &[1.5])?;
+            swing.style(
+                rec,
+                &["swing angle [deg]".into()],
+                &[Color::from_rgb(240, 150, 30)],
+                &[1.5],
+            )?;
+        } else {
+            // A team: each member's cable in its UAV's colour (seat i is the team's i-th).
+            let colors: Vec<Color> = (0..n).map(uav_color).collect();
+            let widths = vec![1.5; n];
+            let label = |what: &str| -> Vec<String> {
+                names.iter().map(|m| format!("{m} {what}")).collect()
+            };
+            tension.style(rec, &label("tension [N]"), &colors, &widths)?;
+            swing.style(rec, &label("swing angle [deg]"), &colors, &widths)?;
+        }
         Ok(Self {
             path: layout.payload_cable(),
             line: TimedRows::default(),
             tension,
             swing,
+            cables: n,
         })
     }
 
     /// The frame at `(step, time_s)` with the payload as `payload` shows it.
     pub(super) fn push(&mut self, step: u64, time_s: f64, payload: &PayloadSample) {
         let load = enu(payload.position_ned);
-        match payload.cable {
-            Some(cable) => {
-                self.line
-                    .push(step, time_s, ([enu(cable.holder_ned), load], cable.taut));
-                self.tension.push_at(step, time_s, &[cable.tension_n]);
-                self.swing
-                    .push_at(step, time_s, &[cable.swing_deg(payload.position_ned)]);
-            }
-            None => self.line.push(step, time_s, ([load, load], false)),
+        let cables = &payload.cables;
+        if cables.len() == self.cables {
+            let strips = cables
+                .iter()
+                .map(|c| ([enu(c.holder_ned), load], c.taut))
+                .collect();
+            self.line.push(step, time_s, strips);
+            let tensions: Vec<f64> = cables.iter().map(|c| c.tension_n).collect();
+            self.tension.push_at(step, time_s, &tensions);
+            let swings: Vec<f64> = cables
+                .iter()
+                .map(|c| c.swing_deg(payload.position_ned))
+                .collect();
+            self.swing.push_at(step, time_s, &swings);
+        } else {
+            self.line.push(step, time_s, vec![([load, load], false)]);
         }
     }
 
@@ -77,17 +107,18 @@ impl CableChannels {
         rows: usize,
     ) -> Result<(), RecorderError> {
         if let Some((times, rows)) = self.line.take() {
-            let n = rows.len();
-            let colors = rows
-                .iter()
+            let lengths: Vec<usize> = rows.iter().map(Vec::len).collect();
+            let all = rows.iter().flatten();
+            let colors = all
+                .clone()
                 .map(|&(_, taut)| if taut { taut_color() } else { slack_color() });
-            let radii = rows
-                .iter()
+            let radii = all
+                .clone()
                 .map(|&(_, taut)| rerun::Radius::new_ui_points(if taut { 2.0 } else { 1.0 }));
-            let columns = LineStrips3D::new(rows.iter().map(|(strip, _)| *strip))
+            let columns = LineStrips3D::new(all.map(|(strip, _)| *strip))
                 .with_colors(colors)
                 .with_radii(radii)
-                .columns(std::iter::repeat_n(1, n))?;
+                .columns(lengths)?;
             send_in_time_order(rec, self.path.as_str(), times, columns)?;
         }
         self.tension.send(rec, times, rows)?;

@@ -122,15 +122,17 @@ impl UavChannels {
 }
 
 impl PayloadChannels {
-    /// Empty buffers for the payload (and its cable, with `cable`).
-    fn new(rec: &RecordingStream, layout: &Layout, cable: bool) -> Result<Self, RecorderError> {
+    /// Empty buffers for the payload (and its cables, one per name of `cables`).
+    fn new(
+        rec: &RecordingStream,
+        layout: &Layout,
+        cables: Option<Vec<String>>,
+    ) -> Result<Self, RecorderError> {
         Ok(Self {
             translations: Vec::new(),
-            cable: if cable {
-                Some(CableChannels::new(rec, layout)?)
-            } else {
-                None
-            },
+            cable: cables
+                .map(|names| CableChannels::new(rec, layout, names))
+                .transpose()?,
             trail: Trail::new(layout.payload_trail(), Color::from_rgb(240, 150, 30), 1.5),
             holder: None,
             labels: TimedRows::default(),
@@ -189,7 +191,7 @@ impl Frames {
 
         let payload = scene
             .payload_half_extents_m
-            .map(|_| PayloadChannels::new(rec, layout, scene.cable_length_m.is_some()))
+            .map(|_| PayloadChannels::new(rec, layout, cable_names(scene)))
             .transpose()?;
         Ok(Self {
             steps: Vec::new(),
@@ -379,11 +381,11 @@ impl Frames {
                 dropped.values.push(l.dropped_total as f64);
             }
         }
-        if let (Some(ch), Some(p)) = (self.payload.as_mut(), frame.payload) {
+        if let (Some(ch), Some(p)) = (self.payload.as_mut(), frame.payload.as_ref()) {
             ch.translations.push(enu(p.position_ned));
             ch.trail.sample(step, t, enu(p.position_ned), options);
             if let Some(cable) = ch.cable.as_mut() {
-                cable.push(step, t, &p);
+                cable.push(step, t, p);
             }
             if ch.holder != Some(p.holder) {
                 ch.holder = Some(p.holder);
@@ -484,4 +486,25 @@ impl Frames {
         }
         Ok(())
     }
+}
+
+/// The payload's cables, one name per plotted series: `cable` for a load on one cable, the
+/// members' names for a team's; `None` without a cable.
+fn cable_names(scene: &SceneRecord) -> Option<Vec<String>> {
+    scene.cable_length_m?;
+    if scene.team_members.is_empty() {
+        return Some(vec!["cable".to_owned()]);
+    }
+    Some(
+        scene
+            .team_members
+            .iter()
+            .map(|&m| {
+                scene
+                    .uavs
+                    .get(m)
+                    .map_or_else(|| format!("#{m}"), |u| u.name.clone())
+            })
+            .collect(),
+    )
 }

@@ -142,6 +142,9 @@ pub struct SceneRecord {
     /// The payload's cable length [m], if it hangs on a cable (`payload.attach = "cable"`):
     /// the recording then has the cable as a line and its tension and swing angle plotted.
     pub cable_length_m: Option<f64>,
+    /// A team carry's members (UAV indices, seat order; empty without one): every member's
+    /// cable is drawn and each one's tension and swing plotted.
+    pub team_members: Vec<usize>,
     /// Radio links; [`FrameRecord::links`] follows this order.
     pub links: Vec<LinkInfo>,
 }
@@ -207,14 +210,15 @@ pub struct UavSample {
 }
 
 /// The payload at a frame.
-#[derive(Debug, Clone, Copy, PartialEq, Default)]
+#[derive(Debug, Clone, PartialEq, Default)]
 pub struct PayloadSample {
     /// Position, world NED [m].
     pub position_ned: DVec3,
     /// Index of the UAV holding it, if any.
     pub holder: Option<usize>,
-    /// The cable it hangs on from its holder, if it does.
-    pub cable: Option<CableSample>,
+    /// The cables it hangs on: its holder's, if it hangs on one; a hooked team's, one per
+    /// member in seat order ([`SceneRecord::team_members`]); none otherwise.
+    pub cables: Vec<CableSample>,
 }
 
 /// A payload's cable at a frame.

@@ -281,6 +281,7 @@ impl SyntheticMission {
             ],
             payload_half_extents_m: Some(p(0.15, 0.15, 0.1)),
             cable_length_m: None,
+            team_members: Vec::new(),
             links: vec![
                 LinkInfo {
                     name: "uav1->coordinator".into(),
@@ -398,7 +399,7 @@ impl SyntheticMission {
             payload: Some(PayloadSample {
                 position_ned: enu_to_ned(payload_enu),
                 holder,
-                cable: None,
+                cables: Vec::new(),
             }),
             moving_obstacles_ned: vec![enu_to_ned(mover)],
             links: (0..2)

@@ -453,3 +453,97 @@ fn a_cable_run_records_the_cable_its_tension_and_swing_with_the_load_below_its_h
         "longest strip {longest} m"
     );
 }
+
+#[test]
+fn a_team_run_records_every_members_cable_and_each_ones_tension() {
+    // team-lift up to 80 s: the team hooked the load at 42 s, lifted it at 51 s and carries
+    // it on three 1 m cables.
+    let file = TempFile::new("run-team");
+    let path = file.0.display().to_string();
+    let scenario = Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("../scenarios/team-lift.toml")
+        .display()
+        .to_string();
+    let o = skyrelay(
+        &[
+            "run",
+            &scenario,
+            "--set",
+            "sim.time_limit_s=80",
+            "--save",
+            &path,
+        ],
+        None,
+    );
+    assert_eq!(
+        o.status.code(),
+        Some(1),
+        "{}",
+        String::from_utf8_lossy(&o.stderr)
+    );
+    let decoded = decode(&file.0);
+    let scalars = cells(
+        &decoded.chunks,
+        rerun::Scalars::descriptor_scalars().component,
+    );
+    let rows = |entity: &str| -> Vec<Vec<f64>> {
+        scalars[entity]
+            .iter()
+            .map(|a| {
+                let p = a.as_primitive::<rerun::external::arrow::datatypes::Float64Type>();
+                (0..p.len()).map(|i| p.value(i)).collect()
+            })
+            .collect()
+    };
+    let tension = rows("/plots/cable/tension");
+    assert!(tension.len() > 100, "{} tension rows", tension.len());
+    assert!(
+        tension.iter().all(|r| r.len() == 3),
+        "a row without three cables"
+    );
+    // Each cable holds about m g / (3 cos 30°) = 3.78 N while the load flies (3.36 to 4.20 N
+    // over the whole carry on seed 1), nothing more.
+    for member in 0..3 {
+        let most = tension.iter().map(|r| r[member]).fold(0.0, f64::max);
+        assert!(
+            (3.6..4.4).contains(&most),
+            "cable {member}: {most} N at most"
+        );
+    }
+    // Each cable leans about 30° out while the load hangs.
+    let swing = rows("/plots/cable/swing");
+    assert_eq!(swing.len(), tension.len());
+    let last = swing.last().expect("rows");
+    assert!(last.iter().all(|d| (25.0..35.0).contains(d)), "{last:?}");
+    // Three strips a hooked frame, each ending at the load, 1 m long when taut.
+    let strips = cells(
+        &decoded.chunks,
+        rerun::LineStrips3D::descriptor_strips().component,
+    );
+    let frames = &strips["/world/payload_cable"];
+    let three = frames.iter().filter(|a| a.len() == 3).count();
+    assert!(three > 100, "{three} frames with three cables");
+    let longest = frames
+        .iter()
+        .flat_map(|a| {
+            let strips = a.as_list::<i32>();
+            (0..strips.len())
+                .map(|k| {
+                    let xyz = strips
+                        .value(k)
+                        .as_fixed_size_list()
+                        .values()
+                        .as_primitive::<rerun::external::arrow::datatypes::Float32Type>()
+                        .values()
+                        .to_vec();
+                    let d: Vec<f64> = (0..3).map(|j| f64::from(xyz[j + 3] - xyz[j])).collect();
+                    (d[0] * d[0] + d[1] * d[1] + d[2] * d[2]).sqrt()
+                })
+                .collect::<Vec<f64>>()
+        })
+        .fold(0.0, f64::max);
+    assert!(
+        (0.95..=1.0005).contains(&longest),
+        "longest strip {longest} m"
+    );
+}

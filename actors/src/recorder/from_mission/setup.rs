@@ -148,6 +148,7 @@ pub fn scene_record(setup: &MissionSetup) -> SceneRecord {
             .collect(),
         payload_half_extents_m: Some(DVec3::splat(PAYLOAD_DRAW_HALF_EXTENT_M)),
         cable_length_m: setup.attach.cable_length_m(),
+        team_members: team_members(setup),
         links: setup
             .uavs
             .iter()
@@ -233,6 +234,16 @@ pub fn start_event_records(setup: &MissionSetup, plan: &MissionPlan) -> Vec<Even
         });
     }
     out
+}
+
+/// The team carry's members (UAV indices, seat order), or none.
+pub fn team_members(setup: &MissionSetup) -> Vec<usize> {
+    setup
+        .roles
+        .teams()
+        .first()
+        .map(|t| t.members.clone())
+        .unwrap_or_default()
 }
 
 #[cfg(test)]

@@ -28,6 +28,8 @@ pub struct FrameContext {
     pub movers: Vec<MovingObstacle>,
     /// Lockstep tick [s] (times of link events).
     pub tick_s: f64,
+    /// A team carry's members (UAV indices, seat order; empty without one).
+    pub team_members: Vec<usize>,
 }
 
 impl FrameContext {
@@ -37,6 +39,7 @@ impl FrameContext {
             vehicle_mass_kg: setup.uavs.iter().map(|u| u.vehicle.mass_kg).collect(),
             movers: setup.world.moving().to_vec(),
             tick_s: setup.lockstep_s,
+            team_members: super::setup::team_members(setup),
         }
     }
 }
@@ -97,13 +100,29 @@ pub fn frame_record(
         s.hooked_load
             .map_or(s.state.position_ned, |hooked| hooked.load_ned)
     });
-    let cable = held.and_then(|(_, s)| {
+    let cable_of = |s: &RecordSample| {
         s.hooked_load.map(|hooked| CableSample {
             holder_ned: s.state.position_ned,
             tension_n: hooked.tension_n,
             taut: hooked.taut,
         })
-    });
+    };
+    let cables: Vec<CableSample> = if ctx.team_members.is_empty() {
+        held.and_then(|(_, s)| cable_of(s)).into_iter().collect()
+    } else {
+        // A hooked team: every member's cable, in seat order (none before the hook or after).
+        let hooked: Vec<CableSample> = ctx
+            .team_members
+            .iter()
+            .filter_map(|m| samples.iter().find(|(uav, _)| uav == m))
+            .filter_map(|(_, s)| cable_of(s))
+            .collect();
+        if hooked.len() == ctx.team_members.len() {
+            hooked
+        } else {
+            Vec::new()
+        }
+    };
     FrameRecord {
         step: k,
         time_s,
@@ -111,7 +130,7 @@ pub fn frame_record(
         payload: Some(PayloadSample {
             position_ned: payload_ned,
             holder,
-            cable,
+            cables,
         }),
         moving_obstacles_ned: ctx.movers.iter().map(|m| m.center_at(time_s)).collect(),
         links,
