@@ -9,7 +9,7 @@
 //! load force `m_L (a_d − k_p e − k_d ė − g e3)` from the load's true state is split by the
 //! team's minimum-norm allocation with its cone (`crate::team::allocate`; or, with
 //! [`TeamPlan::cone`], the split nearest to it within each member's thrust and the separation
-//! cones, [`SeparatedAllocation`]), and each member's
+//! cones, [`crate::team::SeparatedAllocation`]), and each member's
 //! controller flies `p_L,d + L_i μ_i/|μ_i|` with the cable's pull `μ_i / m_i` fed forward in
 //! the reference's acceleration, with its own mass. The load's mass the team flies with is
 //! the known one, or the team's shared estimate ([`TeamMass::Estimated`]): the guess until
@@ -27,6 +27,11 @@
 //! members' estimates: a centralised controller every member shares (as in RotorTM and
 //! col-trans), not radio-borne.
 
+#[path = "team_figures.rs"]
+mod team_figures;
+#[path = "team_plan.rs"]
+mod team_plan;
+
 use glam::DVec3;
 
 use super::super::sling::{SlingSample, SlingTrace};
@@ -35,253 +40,12 @@ use super::super::{GRIP_MAX_RELATIVE_SPEED_M_S, HookedLoad};
 use super::PhysicalWorld;
 use crate::dynamics::{ActuatorCommand, Disturbance};
 use crate::mission::planner::Leg;
-use crate::mission::roles::{TeamAllocation, TeamMass};
-use crate::team::{AllocationPath, SeparatedAllocation, Share, Team, TeamError};
-use crate::trajectory::{ReferenceSample, Trajectory};
-
-/// How a team carries the payload in the world: its members, their cables and slots, its
-/// controller and the load's one path.
-#[derive(Debug, Clone)]
-pub struct TeamPlan {
-    /// The members by vehicle index, in seat order.
-    pub members: Vec<usize>,
-    /// Each seat's cable length [m].
-    pub cable_lengths_m: Vec<f64>,
-    /// Each seat's slot from the load in the hover formation, NED [m]
-    /// ([`crate::mission::TeamTask::slot_offset_ned`]).
-    pub slots_ned: Vec<DVec3>,
-    /// The team's controller (load PD, allocation; the load's mass it flies with).
-    pub team: Team,
-    /// The load's reference from the pickup (resting) to the drop, timed by the leader's
-    /// (seat 0's) transport leg: its path is the leader's transport leg less the leader's
-    /// slot, and at each step the load's reference is the path at the leader's leg clock
-    /// ([`TeamPlan::load_reference`]; at its start before the leader's transport leg starts,
-    /// at its end once it is over).
-    pub load_path: Trajectory,
-    /// A member hooks within this level distance of its slot above the resting load [m].
-    pub hook_radius_m: f64,
-    /// The load's sphere [m].
-    pub load_radius_m: f64,
-    /// The least distance two members' centres may come to [m]
-    /// ([`crate::mission::TeamTask::min_separation_m`]).
-    pub min_separation_m: f64,
-    /// The load mass the team flies with: `team`'s (known), or the shared estimate.
-    pub load_mass: TeamMass,
-    /// The cone program that splits the load's force, keeping each member within its thrust
-    /// and every pair `min_separation_m` apart (`task.allocation = "cone"`); `None`: the
-    /// closed form alone (`"min-norm"`).
-    pub cone: Option<ConeProgram>,
-}
-
-/// The team's load PD gains, proportional [1/s²] and derivative [1/s] (each NED axis): a
-/// load on 1 m cables swings at about 0.5 Hz (ω ≈ 3.1 rad/s), so its position loop is kept
-/// well below that (ω_n = 1 rad/s, ζ = 0.75), as in `vehicle::tests_team_world`.
-pub const TEAM_LOAD_KP: f64 = 1.0;
-pub const TEAM_LOAD_KD: f64 = 1.5;
-
-impl TeamPlan {
-    /// The team of `setup` (its one team task; `None` without one) flying `legs` (every
-    /// UAV's, as planned): its load path is its leader's transport leg less the leader's
-    /// slot, its controller the control core's [`Team`] with the members' own masses and
-    /// thrusts, [`TEAM_LOAD_KP`] and [`TEAM_LOAD_KD`], and the load's true mass or, when the
-    /// team estimates it, its initial guess.
-    pub fn for_mission(
-        setup: &crate::mission::MissionSetup,
-        legs: &[Vec<crate::mission::planner::LegTrajectory>],
-    ) -> Result<Option<TeamPlan>, crate::mission::MissionError> {
-        let Some(task) = setup.roles.teams().first() else {
-            return Ok(None);
-        };
-        let bad = |problem: String| crate::mission::MissionError::InvalidConfig {
-            field: "task",
-            problem,
-        };
-        let leader = task.members[0];
-        let transport = legs
-            .get(leader)
-            .and_then(|l| l.get(Leg::Transport.index()))
-            .ok_or_else(|| bad("the team's leader has no transport leg".into()))?;
-        let load_path = crate::mission::planner::team_load_path(
-            setup,
-            &transport.plan.waypoints_ned,
-            task.slot_offset_ned(0),
-        )
-        .map_err(|e| bad(format!("the team's load path: {e}")))?;
-        let members = task
-            .members
-            .iter()
-            .enumerate()
-            .map(|(s, &m)| {
-                let v = &setup.uavs[m].vehicle;
-                crate::team::Member {
-                    direction_ned: task.direction_ned(s),
-                    cable_m: task.cable_lengths_m[s],
-                    mass_kg: v.mass_kg,
-                    max_thrust_n: v.max_thrust_n,
-                }
-            })
-            .collect();
-        let flown_kg = match task.load_mass {
-            TeamMass::Known => setup.payload_mass_kg,
-            TeamMass::Estimated { initial_kg } => initial_kg,
-        };
-        let team = Team::new(
-            members,
-            task.cone_rad,
-            flown_kg,
-            DVec3::splat(TEAM_LOAD_KP),
-            DVec3::splat(TEAM_LOAD_KD),
-            setup.uavs[leader].vehicle.gravity_m_s2,
-        )
-        .map_err(|e| bad(format!("the team's controller: {e}")))?;
-        let cone = match task.allocation {
-            TeamAllocation::MinNorm => None,
-            TeamAllocation::Cone => {
-                Some(ConeProgram::new(&team, task.min_separation_m).map_err(|e| {
-                    crate::mission::MissionError::InvalidConfig {
-                        field: "task[0].min_separation_m",
-                        problem: format!("the cone program cannot keep the members apart: {e}"),
-                    }
-                })?)
-            }
-        };
-        Ok(Some(TeamPlan {
-            members: task.members.clone(),
-            cable_lengths_m: task.cable_lengths_m.clone(),
-            slots_ned: (0..task.len()).map(|s| task.slot_offset_ned(s)).collect(),
-            team,
-            load_path,
-            hook_radius_m: setup.attach_radius_m,
-            load_radius_m: setup.payload_radius_m,
-            min_separation_m: task.min_separation_m,
-            load_mass: task.load_mass,
-            cone,
-        }))
-    }
-
-    /// How fast an estimating team's flown mass may change [kg/s]: its guess over
-    /// [`HOOK_RAMP_S`], the rate at which the hook's ramp takes the guess on (infinite for a
-    /// known mass). Each member tilts into its share with a lag, and while it lags its taut
-    /// cable draws it in: the hook's 4 s ramp keeps `team-lift.toml`'s members 0.706 m apart,
-    /// while the members' summed estimates, flown as they come, rise 0.4 kg in about 1.5 s
-    /// after a lift-off from a 40 % low guess and drew two members to 0.450 m.
-    pub fn mass_rate_kg_s(&self) -> f64 {
-        match self.load_mass {
-            TeamMass::Known => f64::INFINITY,
-            TeamMass::Estimated { initial_kg } => initial_kg / HOOK_RAMP_S,
-        }
-    }
-
-    /// The load's reference `tau_s` into its path [s].
-    pub fn load_reference(&self, tau_s: f64) -> ReferenceSample {
-        self.load_path.at(self.load_path.start_time_s() + tau_s)
-    }
-}
-
-/// The team's figures over a run (the world counts them at every physics step).
-#[derive(Debug, Clone, PartialEq)]
-pub struct TeamFigures {
-    /// When the team hooked the load and when it unhooked [s].
-    pub hooked_s: Option<f64>,
-    pub unhooked_s: Option<f64>,
-    /// When the load left the ground and when it was set down on a surface [s].
-    pub lift_off_s: Option<f64>,
-    pub set_down_s: Option<f64>,
-    /// Physics steps the load flew on the cables (off any surface, from its lift-off to its
-    /// set-down).
-    pub airborne_steps: u64,
-    /// Load tracking error: the distance from the load's centre to its reference (the load
-    /// path at that instant) after each airborne step (every figure below that says
-    /// airborne counts those steps); its square summed [m²] and its
-    /// largest [m] (the RMS: [`TeamFigures::rms_load_error_m`]).
-    pub sum_sq_load_error_m2: f64,
-    pub max_load_error_m: f64,
-    /// Each cable's least and greatest tension over the airborne steps, seat order [N].
-    pub min_tension_n: Vec<f64>,
-    pub max_tension_n: Vec<f64>,
-    /// The least distance between two members' centres after any step the hook held [m]
-    /// (infinite if it never held).
-    pub min_member_distance_m: f64,
-    /// Physics steps the hook held with two members' centres closer than the plan's
-    /// `min_separation_m` (a safety violation once a referee judges the team).
-    pub steps_below_separation: u64,
-    /// Steps at which the allocation refused the load force (a member short of thrust, or a
-    /// push asked of the cables, or the cone program found no split within the thrusts and
-    /// the separation cones) and the last split was flown again.
-    pub allocation_refusals: u64,
-    /// Which path of the cone program found each hooked step's split (all zero without one).
-    pub allocation_paths: AllocationPaths,
-    /// Per member (seat order), the hooked steps its rotors gave all they had: the thrust
-    /// delivered at least [`SATURATED`] of its largest at that instant (less a thrust loss).
-    pub saturated_steps: Vec<u64>,
-    /// Whether the load rested on a surface at the last hooked step's end.
-    pub load_resting: bool,
-    /// The load's mass the team flew with at the last step the hook held [kg] (the known
-    /// mass, or the shared estimate: [`TeamPlan::load_mass`]; `None` before the hook).
-    pub flown_load_kg: Option<f64>,
-    /// The last instant an airborne step ended with the flown mass more than
-    /// [`ESTIMATE_BAND`] of the true mass off [s] (`None`: never; the known mass never is).
-    pub last_off_band_s: Option<f64>,
-    /// Whether the last airborne step's flown mass was within [`ESTIMATE_BAND`].
-    pub in_band: bool,
-}
-
-/// How near the true mass the flown mass must stay for the team's estimate to have settled:
-/// 5 % of the load's mass (as a single UAV's figure, `estimate_settle_s`).
-pub const ESTIMATE_BAND: f64 = 0.05;
-
-impl TeamFigures {
-    fn new(n: usize) -> TeamFigures {
-        TeamFigures {
-            hooked_s: None,
-            unhooked_s: None,
-            lift_off_s: None,
-            set_down_s: None,
-            airborne_steps: 0,
-            sum_sq_load_error_m2: 0.0,
-            max_load_error_m: 0.0,
-            min_tension_n: vec![f64::INFINITY; n],
-            max_tension_n: vec![0.0; n],
-            min_member_distance_m: f64::INFINITY,
-            steps_below_separation: 0,
-            allocation_refusals: 0,
-            allocation_paths: AllocationPaths::default(),
-            saturated_steps: vec![0; n],
-            load_resting: true,
-            flown_load_kg: None,
-            last_off_band_s: None,
-            in_band: false,
-        }
-    }
-
-    /// How long after the lift-off the flown mass came within [`ESTIMATE_BAND`] of the true
-    /// mass for good [s]: the last airborne instant it was off the band less the lift-off (0
-    /// if it never was; `None` if the load never flew or the last airborne step was off).
-    pub fn estimate_settled_s(&self) -> Option<f64> {
-        let lift_off_s = self.lift_off_s?;
-        if self.airborne_steps == 0 || !self.in_band {
-            return None;
-        }
-        Some(
-            self.last_off_band_s
-                .map_or(0.0, |t| (t - lift_off_s).max(0.0)),
-        )
-    }
-
-    /// The load tracking error's root mean square over the airborne steps [m] (0 if it never
-    /// flew).
-    pub fn rms_load_error_m(&self) -> f64 {
-        if self.airborne_steps == 0 {
-            0.0
-        } else {
-            (self.sum_sq_load_error_m2 / self.airborne_steps as f64).sqrt()
-        }
-    }
-}
-
-/// A member delivering this share of its largest thrust is at its limit (the controller's
-/// command clamped there).
-pub const SATURATED: f64 = 0.999;
+use crate::mission::roles::TeamMass;
+use crate::team::{Share, Team};
+pub use team_figures::TeamFigures;
+use team_figures::{ESTIMATE_BAND, SATURATED};
+use team_plan::split;
+pub use team_plan::{AllocationPaths, ConeProgram, TeamPlan};
 
 /// A load that lands with its reference this near its path's end has been set down [m].
 const SET_DOWN_REACH_M: f64 = 0.1;
@@ -316,83 +80,6 @@ pub(super) struct TeamHook {
     /// When the load was set down [s]: the cables' pull is then taken off over
     /// [`HOOK_RAMP_S`].
     set_down_s: Option<f64>,
-}
-
-/// The cone program of a team ([`SeparatedAllocation`]) with what it was built from, so that a
-/// copy of the world builds its own solver (clarabel's is not `Clone`; a solve depends only
-/// on the force and the preferred split, so the copy solves as the original would).
-#[derive(Debug)]
-pub struct ConeProgram {
-    team: Team,
-    min_separation_m: f64,
-    program: SeparatedAllocation,
-}
-
-impl ConeProgram {
-    /// The cone program of `team` keeping its members `min_separation_m` apart; an error when
-    /// the formation is too tight for that distance.
-    pub fn new(team: &Team, min_separation_m: f64) -> Result<ConeProgram, TeamError> {
-        Ok(ConeProgram {
-            team: team.clone(),
-            min_separation_m,
-            program: SeparatedAllocation::new(team, min_separation_m)?,
-        })
-    }
-}
-
-impl ConeProgram {
-    /// Member `i`'s largest thrust is now `max_thrust_n` [N] (a thrust loss, or its end): the
-    /// program is built again with it (only when it changes: at a loss's start and end).
-    fn set_max_thrust_n(&mut self, i: usize, max_thrust_n: f64) -> Result<(), TeamError> {
-        if self.team.members()[i].max_thrust_n == max_thrust_n {
-            return Ok(());
-        }
-        let mut team = self.team.clone();
-        team.set_max_thrust_n(i, max_thrust_n);
-        *self = ConeProgram::new(&team, self.min_separation_m)?;
-        Ok(())
-    }
-}
-
-impl Clone for ConeProgram {
-    fn clone(&self) -> Self {
-        ConeProgram::new(&self.team, self.min_separation_m).expect("built from the same team once")
-    }
-}
-
-/// How many of the hooked steps' splits each path of the cone program found (all zero for
-/// the closed form alone).
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
-pub struct AllocationPaths {
-    /// The closed form met every constraint (it is then the program's optimum).
-    pub closed_form: u64,
-    /// The dual's Newton steps certified the optimum.
-    pub dual: u64,
-    /// clarabel solved the program.
-    pub cone_program: u64,
-}
-
-/// The split of `force_ned` for `team`: its closed form, or with a cone program the nearest
-/// split to it within the members' thrusts and separation cones (counted in `paths`).
-fn split(
-    team: &Team,
-    cone: Option<&mut ConeProgram>,
-    force_ned: DVec3,
-    paths: &mut AllocationPaths,
-) -> Result<Vec<Share>, TeamError> {
-    let Some(cone) = cone else {
-        return team.shares(force_ned);
-    };
-    team.check_pulls(force_ned)?;
-    let allocation = cone
-        .program
-        .solve(force_ned, &team.closed_form(force_ned))?;
-    match allocation.path {
-        AllocationPath::ClosedForm => paths.closed_form += 1,
-        AllocationPath::Dual => paths.dual += 1,
-        AllocationPath::ConeProgram => paths.cone_program += 1,
-    }
-    team.shares_of(allocation.forces_on_load_ned)
 }
 
 /// The least distance between two of `points` [m].
