@@ -320,3 +320,43 @@ fn comments_strings_and_a_files_own_tests_are_not_imports() {
     ]);
     assert_eq!(circles("x", &files), []);
 }
+
+/// Issue 29: no source file over 600 lines, no test file over 800 (a file under a `tests/`
+/// folder, or one whose name starts with `tests`), in either crate, its tests and examples.
+#[test]
+fn no_source_file_is_over_600_lines_nor_a_test_file_over_800() {
+    let mut over = Vec::new();
+    let dirs = [
+        "src",
+        "actors/src",
+        "tests",
+        "actors/tests",
+        "examples",
+        "actors/examples",
+        "benches",
+    ];
+    for dir in dirs {
+        let root = workspace().join(dir);
+        if !root.is_dir() {
+            continue;
+        }
+        for (path, text) in read_tree(&root) {
+            let named_tests = path
+                .file_name()
+                .is_some_and(|n| n.to_string_lossy().starts_with("tests"));
+            let limit = if dir.ends_with("tests") || named_tests {
+                800
+            } else {
+                600
+            };
+            let lines = text.lines().count();
+            if lines > limit {
+                over.push(format!(
+                    "{dir}/{}: {lines} lines, at most {limit}",
+                    path.display()
+                ));
+            }
+        }
+    }
+    assert!(over.is_empty(), "files too long:\n{}", over.join("\n"));
+}

@@ -763,23 +763,12 @@ fn drops_and_contacts_count_the_runs_that_have_them() {
 #[test]
 fn a_team_sweeps_table_has_the_teams_figures_and_a_members_thrust_loss_moves_them() {
     let out = temp("team-thrust-loss.jsonl");
-    let scenario = Path::new(env!("CARGO_MANIFEST_DIR"))
-        .join("../scenarios/team-lift.toml")
-        .display()
-        .to_string();
+    let scenario = relay().replace("relay.toml", "team-lift.toml");
     // uav2 loses 40 % of its thrust from 70 s (the load in the air), or never (1000 s).
-    sweep_ok(
-        &scenario,
-        &out,
-        &[
-            "--runs",
-            "6",
-            "--set",
-            r#"faults=[{ kind = "thrust-loss", uav = "uav2", fraction = 0.4, at_s = 70 }]"#,
-            "--vary",
-            "faults.0.at_s=70,1000",
-        ],
-    );
+    let fault = r#"faults=[{ kind = "thrust-loss", uav = "uav2", fraction = 0.4, at_s = 70 }]"#;
+    let mut args: Vec<&str> = "--runs 6 --vary faults.0.at_s=70,1000".split(' ').collect();
+    args.extend(["--set", fault]);
+    sweep_ok(&scenario, &out, &args);
     let o = skyrelay(&["sweep-report", &out.display().to_string(), "--json"]);
     assert_eq!(code(&o), 0, "{}", stderr(&o));
     let table: Value = serde_json::from_slice(&o.stdout).expect("JSON table");
@@ -787,21 +776,22 @@ fn a_team_sweeps_table_has_the_teams_figures_and_a_members_thrust_loss_moves_the
     let (hit, spared) = (&bins[0], &bins[1]);
     assert!(hit["runs"].as_u64() > Some(0) && spared["runs"].as_u64() > Some(0));
     let p = |g: &Value, figure: &str, at: &str| g[figure][at].as_f64().expect(figure);
-    // Hit: uav2 at its limit for most of the carry (about 56 s on seed 1), its side of the
-    // load sagging (35 cm); spared: no member at its limit, the load within centimetres.
+    // Hit: uav2 at its limit (56 s on seed 1), the load sagging; spared: neither.
     assert!(p(hit, "team_saturated_s", "p50") > 20.0, "{hit}");
     assert!(p(hit, "team_max_load_error_m", "p50") > 0.2, "{hit}");
     assert_eq!(p(spared, "team_saturated_s", "p99"), 0.0, "{spared}");
     assert!(p(spared, "team_max_load_error_m", "p99") < 0.1, "{spared}");
-    let closest = table["overall"]["team_min_member_distance_m"]
-        .as_f64()
-        .expect("hooked");
-    assert!(closest > 0.6 && closest < 0.75, "{closest}");
+    let closest = &table["overall"]["team_min_member_distance_m"];
+    assert!(
+        closest.as_f64().is_some_and(|c| c > 0.6 && c < 0.75),
+        "{closest}"
+    );
     let text = stdout(&skyrelay(&["sweep-report", &out.display().to_string()]));
     assert!(
-        text.contains("at thrust limit p50 / p90 / p99 [s]") && text.contains("closest members"),
+        text.contains("at thrust limit p50 / p90 / p99 [s]"),
         "{text}"
     );
+    assert!(text.contains("closest members"), "{text}");
     // A sweep without a team keeps its table as it was.
     let plain = temp("no-team.jsonl");
     sweep_ok(&short(), &plain, &["--runs", "2"]);

@@ -51,6 +51,9 @@ use super::setup::{
     worst_round_trip_s,
 };
 
+mod view;
+pub use view::{CoordinatorView, HandoverState, HeardUav, OutstandingSend};
+
 /// Smallest resend period [s].
 const MIN_RESEND_S: f64 = 0.5;
 
@@ -80,52 +83,6 @@ pub struct CoordinatorOutput {
     /// What the coordinator decided and heard at this tick, in order (for logs and the
     /// recording; nothing in the mission reads it).
     pub events: Vec<CoordinatorEvent>,
-}
-
-/// What the coordinator knows of the mission, for a test to read ([`Coordinator::view`]):
-/// its picture, built only from the radio traffic it received.
-#[derive(Debug, Clone, PartialEq, Serialize)]
-pub struct CoordinatorView {
-    /// By UAV, relay order.
-    pub uavs: Vec<HeardUav>,
-    /// By handover (its giver and receiver: [`super::Roles::handover`]).
-    pub handovers: Vec<HandoverState>,
-    /// Commands and inheritances resent until their effect is seen, in order.
-    pub outstanding: Vec<OutstandingSend>,
-}
-
-/// What the coordinator heard of one UAV.
-#[derive(Debug, Clone, PartialEq, Serialize)]
-pub struct HeardUav {
-    /// The last telemetry received (`None`: none yet).
-    pub telemetry: Option<Telemetry>,
-    /// The tick at whose end that telemetry was sent (the newest heard so far).
-    pub telemetry_sent_tick: Option<u64>,
-    /// Its progress, merged from its events and every telemetry's copy.
-    pub progress: Progress,
-}
-
-/// The coordinator's state of one handover.
-#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
-pub struct HandoverState {
-    /// Start time of the last `Depart` sent to the receiver [s].
-    pub depart_start_s: Option<f64>,
-    /// The handover's trigger fired (distance-trigger: `Release`/`Grip` sent; two-phase:
-    /// the step that hands the payload over was decided).
-    pub triggered: bool,
-    /// The giver's estimate was sent to the receiver's estimator.
-    pub inherit_sent: bool,
-}
-
-/// A message the coordinator keeps resending.
-#[derive(Debug, Clone, PartialEq, Serialize)]
-pub struct OutstandingSend {
-    /// Receiver.
-    pub to: Endpoint,
-    /// What.
-    pub body: RadioBody,
-    /// Times sent so far.
-    pub sends: u32,
 }
 
 #[derive(Debug, Clone, Default)]
@@ -261,39 +218,6 @@ impl Coordinator {
     /// The mid-air meeting points (handover points in relay mode), world NED [m].
     pub fn meeting_points_ned(&self) -> &[DVec3] {
         &self.meets
-    }
-
-    /// What the coordinator knows now (for tests; its decisions never read this copy).
-    pub fn view(&self) -> CoordinatorView {
-        CoordinatorView {
-            uavs: self
-                .views
-                .iter()
-                .map(|v| HeardUav {
-                    telemetry: v.telemetry,
-                    telemetry_sent_tick: v.telemetry.as_ref().map(|_| v.telemetry_tick),
-                    progress: v.progress,
-                })
-                .collect(),
-            handovers: self
-                .handovers
-                .iter()
-                .map(|h| HandoverState {
-                    depart_start_s: h.depart_start_s,
-                    triggered: h.triggered,
-                    inherit_sent: h.inherit_sent,
-                })
-                .collect(),
-            outstanding: self
-                .outstanding
-                .iter()
-                .map(|o| OutstandingSend {
-                    to: o.to,
-                    body: o.body.clone(),
-                    sends: o.sends,
-                })
-                .collect(),
-        }
     }
 
     /// End of tick `k`: decisions from `delivered` (radio messages for the coordinator, in
