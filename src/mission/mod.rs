@@ -70,7 +70,8 @@ pub use traffic::{TrafficRules, TrafficSignal};
 pub use uav::{FlightSoftware, PayloadContact, RecordSample, UavTickInput, UavTickReport};
 pub use vehicle::{
     CableHook, Coupling, CustodyEvent, Flown, HookedLoad, JerkMeter, LeftTo, LoadBody,
-    PhysicalWorld, RigidGrip, SlingSample, SlingTrace, TeamFigures, TeamPlan, Vehicle, Wake,
+    PhysicalWorld, RigidGrip, SlingSample, SlingTrace, TeamFigures, TeamLoadSample, TeamPlan,
+    Vehicle, Wake,
 };
 
 /// Why a mission could not be set up.

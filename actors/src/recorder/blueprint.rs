@@ -357,13 +357,24 @@ fn build(scene: &SceneRecord, tabs: &[EventTab], views: &mut Views) -> Blueprint
     ];
     if scene.cable_length_m.is_some() {
         // A load on a cable: how hard it pulls and how far it swings, while a UAV holds it.
-        let cable = vec![
+        let mut cable = vec![
             views.series("Cable tension [N]", [layout.cable_plot("tension")]),
             views.series(
                 "Swing angle from the vertical [deg]",
                 [layout.cable_plot("swing")],
             ),
         ];
+        if !scene.team_members.is_empty() {
+            // A team's load: how far it strays from its path, and the mass the team flies.
+            cable.push(views.series(
+                "Team: load from its path [m]",
+                [layout.team_plot("load_error")],
+            ));
+            cable.push(views.series(
+                "Team: load mass flown [kg]",
+                [layout.team_plot("load_mass")],
+            ));
+        }
         right.push(Vertical::new(cable).with_name("Cable").into());
     }
     for tab in tabs {

@@ -36,6 +36,8 @@ pub(super) struct CableChannels {
     swing: Series,
     /// How many cables (1, or a team's members).
     cables: usize,
+    /// A team's load error [m] and flown mass [kg], at frames where it is hooked.
+    team: Option<(Series, Series)>,
 }
 
 impl CableChannels {
@@ -67,12 +69,32 @@ impl CableChannels {
             tension.style(rec, &label("tension [N]"), &colors, &widths)?;
             swing.style(rec, &label("swing angle [deg]"), &colors, &widths)?;
         }
+        let team = if n > 1 {
+            let error = Series::sparse(layout.team_plot("load_error"), 1);
+            error.style(
+                rec,
+                &["load from its path [m]".into()],
+                &[taut_color()],
+                &[1.5],
+            )?;
+            let mass = Series::sparse(layout.team_plot("load_mass"), 1);
+            mass.style(
+                rec,
+                &["load mass flown [kg]".into()],
+                &[Color::from_rgb(240, 150, 30)],
+                &[1.5],
+            )?;
+            Some((error, mass))
+        } else {
+            None
+        };
         Ok(Self {
             path: layout.payload_cable(),
             line: TimedRows::default(),
             tension,
             swing,
             cables: n,
+            team,
         })
     }
 
@@ -95,6 +117,10 @@ impl CableChannels {
             self.swing.push_at(step, time_s, &swings);
         } else {
             self.line.push(step, time_s, vec![([load, load], false)]);
+        }
+        if let (Some((error, mass)), Some(t)) = (self.team.as_mut(), payload.team) {
+            error.push_at(step, time_s, &[t.load_error_m]);
+            mass.push_at(step, time_s, &[t.flown_load_kg]);
         }
     }
 
@@ -123,6 +149,10 @@ impl CableChannels {
         }
         self.tension.send(rec, times, rows)?;
         self.swing.send(rec, times, rows)?;
+        if let Some((error, mass)) = self.team.as_mut() {
+            error.send(rec, times, rows)?;
+            mass.send(rec, times, rows)?;
+        }
         Ok(())
     }
 }

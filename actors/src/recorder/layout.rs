@@ -30,6 +30,8 @@
 //! plots/distance             one series per UAV pair [m]
 //! plots/cable/tension        the cable's tension [N] (a cable mission)
 //! plots/cable/swing          its angle from the vertical [deg]
+//! plots/team/load_error      a hooked team's load from its path [m] (a team carry)
+//! plots/team/load_mass       the load's mass the team flies [kg]
 //! plots/links/latency        one series per link [ms], from the first message on every link
 //! plots/links/dropped        one series per link
 //! events/<source>             TextLog: the story (info and above)
@@ -158,6 +160,11 @@ impl Layout {
     /// `plots/cable/<what>`: the cable's `tension` [N] or `swing` angle [deg].
     pub fn cable_plot(&self, what: &str) -> String {
         format!("{PLOTS}/cable/{what}")
+    }
+
+    /// `plots/team/<what>`: a hooked team's `load_error` [m] or `load_mass` [kg].
+    pub fn team_plot(&self, what: &str) -> String {
+        format!("{PLOTS}/team/{what}")
     }
 
     /// `plots/distance`: one series per UAV pair.

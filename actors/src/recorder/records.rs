@@ -219,6 +219,17 @@ pub struct PayloadSample {
     /// The cables it hangs on: its holder's, if it hangs on one; a hooked team's, one per
     /// member in seat order ([`SceneRecord::team_members`]); none otherwise.
     pub cables: Vec<CableSample>,
+    /// A hooked team's load: how far it is from its path and the mass the team flies.
+    pub team: Option<TeamLoadFrame>,
+}
+
+/// A hooked team's load at a frame.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct TeamLoadFrame {
+    /// The load's distance from its reference (its path at that instant) [m].
+    pub load_error_m: f64,
+    /// The load's mass the team flies with (known, or its shared estimate) [kg].
+    pub flown_load_kg: f64,
 }
 
 /// A payload's cable at a frame.

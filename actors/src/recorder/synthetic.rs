@@ -400,6 +400,7 @@ impl SyntheticMission {
                 position_ned: enu_to_ned(payload_enu),
                 holder,
                 cables: Vec::new(),
+                team: None,
             }),
             moving_obstacles_ned: vec![enu_to_ned(mover)],
             links: (0..2)

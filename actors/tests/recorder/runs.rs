@@ -515,6 +515,17 @@ fn a_team_run_records_every_members_cable_and_each_ones_tension() {
     assert_eq!(swing.len(), tension.len());
     let last = swing.last().expect("rows");
     assert!(last.iter().all(|d| (25.0..35.0).contains(d)), "{last:?}");
+    // The load within centimetres of its path (6.7 cm at most on seed 1 over the whole
+    // carry), flown with its known 1 kg.
+    let error = rows("/plots/team/load_error");
+    assert_eq!(error.len(), tension.len());
+    let worst = error.iter().map(|r| r[0]).fold(0.0, f64::max);
+    assert!(
+        worst > 0.001 && worst < 0.1,
+        "load {worst} m from its path at most"
+    );
+    let mass = rows("/plots/team/load_mass");
+    assert!(mass.iter().all(|r| r == &[1.0]), "{:?}", mass.first());
     // Three strips a hooked frame, each ending at the load, 1 m long when taut.
     let strips = cells(
         &decoded.chunks,

@@ -105,6 +105,18 @@ pub struct HookedLoad {
     pub tension_n: f64,
     /// The cable is taut.
     pub taut: bool,
+    /// A hooked team's load: its reference and the mass the team flies (`None` on one UAV's
+    /// cable).
+    pub team: Option<TeamLoadSample>,
+}
+
+/// A hooked team's load at one instant, for the recorder.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct TeamLoadSample {
+    /// The load's reference (its path at that instant), world NED [m].
+    pub reference_ned: DVec3,
+    /// The load's mass the team flies with (known, or its shared estimate) [kg].
+    pub flown_load_kg: f64,
 }
 
 /// What flying a span of physics steps gave besides the new state.

@@ -36,7 +36,7 @@ use glam::DVec3;
 
 use super::super::sling::{SlingSample, SlingTrace};
 use super::super::team::{HookedMember, TeamSling};
-use super::super::{GRIP_MAX_RELATIVE_SPEED_M_S, HookedLoad};
+use super::super::{GRIP_MAX_RELATIVE_SPEED_M_S, HookedLoad, TeamLoadSample};
 use super::PhysicalWorld;
 use crate::dynamics::{ActuatorCommand, Disturbance};
 use crate::mission::planner::Leg;
@@ -358,12 +358,19 @@ impl PhysicalWorld {
             }
         }
         let out = hook.sling.step(self.dt_s, &commands, self.load.world());
+        // For the recorder (a sample taken at this step's end carries it): the load's
+        // reference at the step's end and the mass the team flies.
+        let team_sample = TeamLoadSample {
+            reference_ned: path_at(&self.vehicles, step + 1).position_ned,
+            flown_load_kg: hook.team.load_kg(),
+        };
         for (s, &m) in plan.members.iter().enumerate() {
             let v = self.vehicles[m].as_deref_mut().expect("vehicle not lent");
             v.set_hooked_load(Some(HookedLoad {
                 load_ned: out.load_ned,
                 tension_n: out.tensions_n[s],
                 taut: out.taut[s],
+                team: Some(team_sample),
             }));
             v.accept_plant_step(step, out.states[s], &mut self.flights[m].flown);
         }

@@ -356,6 +356,7 @@ impl PhysicalWorld {
                         load_ned: out.load_ned,
                         tension_n: out.tension_n,
                         taut: out.taut,
+                        team: None,
                     }));
                     v.accept_plant_step(step, out.state, &mut f.flown);
                     self.sling_trace.holder = Some(i);

@@ -12,7 +12,7 @@ use skyrelay::world::MovingObstacle;
 
 use crate::recorder::records::{
     CableSample, EventKind, EventLevel, EventRecord, FrameRecord, LinkSample, PayloadSample,
-    UavSample,
+    TeamLoadFrame, UavSample,
 };
 use crate::story::{
     COORDINATOR_SOURCE, describe_coordinator_event, describe_fault_event, describe_link_event,
@@ -123,6 +123,15 @@ pub fn frame_record(
             Vec::new()
         }
     };
+    // A hooked team's load, as its leader's cable carries it.
+    let team = ctx.team_members.first().and_then(|leader| {
+        let (_, s) = samples.iter().find(|(uav, _)| uav == leader)?;
+        let hooked = s.hooked_load?;
+        hooked.team.map(|t| TeamLoadFrame {
+            load_error_m: hooked.load_ned.distance(t.reference_ned),
+            flown_load_kg: t.flown_load_kg,
+        })
+    });
     FrameRecord {
         step: k,
         time_s,
@@ -131,6 +140,7 @@ pub fn frame_record(
             position_ned: payload_ned,
             holder,
             cables,
+            team,
         }),
         moving_obstacles_ned: ctx.movers.iter().map(|m| m.center_at(time_s)).collect(),
         links,
