@@ -313,11 +313,6 @@ impl LoadBody {
     }
 
     /// The world's surfaces.
-    /// A payload let go this near a put point (level) is put down there [m].
-    pub(super) fn attach_radius_m(&self) -> f64 {
-        self.attach_radius_m
-    }
-
     pub(super) fn world(&self) -> &World {
         &self.world
     }

@@ -11,22 +11,8 @@ impl LoadBody {
     /// put point is put down there; one resting elsewhere, or hanging (it falls), is dropped.
     pub(super) fn unhook(&mut self, uav: usize, t_s: f64) {
         let p = self.payload.position_ned;
-        let level = |q: &DVec3| (*q - p).truncate().length() <= self.attach_radius_m;
-        let mut points = self.put_points_ned.iter().chain([&self.drop_ned]);
-        let near = points.find(|q| level(q)).copied();
-        match near {
-            Some(q) if self.sling_resting => {
-                self.payload.put_down(p);
-                if q == self.drop_ned && Some(uav) == self.final_carrier {
-                    self.delivered = true;
-                }
-                self.events.push(CustodyEvent::PutDown {
-                    uav,
-                    time_s: t_s,
-                    point_ned: q,
-                    position_ned: p,
-                });
-            }
+        match self.put_point_level_with(p) {
+            Some(q) if self.sling_resting => self.put_down_at(uav, t_s, q, p),
             _ => {
                 self.events.push(CustodyEvent::Dropped {
                     uav,
@@ -57,18 +43,7 @@ impl LoadBody {
             .copied()
             .find(|q| q.distance(g.position_ned) <= self.attach_radius_m);
         match near {
-            Some(q) => {
-                self.payload.put_down(g.position_ned);
-                if q == self.drop_ned && Some(uav) == self.final_carrier {
-                    self.delivered = true;
-                }
-                self.events.push(CustodyEvent::PutDown {
-                    uav,
-                    time_s: t_s,
-                    point_ned: q,
-                    position_ned: g.position_ned,
-                });
-            }
+            Some(q) => self.put_down_at(uav, t_s, q, g.position_ned),
             None => {
                 self.payload.drop_here();
                 self.events.push(CustodyEvent::Dropped {
@@ -78,5 +53,28 @@ impl LoadBody {
                 });
             }
         }
+    }
+
+    /// The put point (a handover point or the drop) within `attach_radius_m` of `p`, level:
+    /// where a load resting at `p` is put down when its hook opens.
+    pub(in crate::mission::vehicle) fn put_point_level_with(&self, p: DVec3) -> Option<DVec3> {
+        let level = |q: &DVec3| (*q - p).truncate().length() <= self.attach_radius_m;
+        let mut points = self.put_points_ned.iter().chain([&self.drop_ned]);
+        points.find(|q| level(q)).copied()
+    }
+
+    /// `uav` puts the payload down at `p` at `t_s`, at put point `q` (delivered, if that is the
+    /// drop and `uav` the final carrier).
+    fn put_down_at(&mut self, uav: usize, t_s: f64, q: DVec3, p: DVec3) {
+        self.payload.put_down(p);
+        if q == self.drop_ned && Some(uav) == self.final_carrier {
+            self.delivered = true;
+        }
+        self.events.push(CustodyEvent::PutDown {
+            uav,
+            time_s: t_s,
+            point_ned: q,
+            position_ned: p,
+        });
     }
 }

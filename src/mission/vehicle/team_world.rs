@@ -358,10 +358,12 @@ impl PhysicalWorld {
             }
         }
         let out = hook.sling.step(self.dt_s, &commands, self.load.world());
-        // For the recorder (a sample taken at this step's end carries it): the load's
-        // reference at the step's end and the mass the team flies.
+        // The load's reference at the step's end (the leader's leg clock is the segment's, not
+        // its state's: the same before and after the members' plants take the step). For the
+        // recorder (a sample taken at this step's end carries it), with the mass flown.
+        let end_reference = path_at(&self.vehicles, step + 1);
         let team_sample = TeamLoadSample {
-            reference_ned: path_at(&self.vehicles, step + 1).position_ned,
+            reference_ned: end_reference.position_ned,
             flown_load_kg: hook.team.load_kg(),
         };
         for (s, &m) in plan.members.iter().enumerate() {
@@ -394,12 +396,12 @@ impl PhysicalWorld {
         // The set-down: the load rests with its reference within `SET_DOWN_REACH_M` of its
         // path's end (a touch on the way is no more than that; a load that sagged onto the
         // ground before its reference got there is set down once the reference arrives) and
-        // the load itself within the put radius of it, level (one resting further off is not
-        // let go: unhooked there it would count as dropped).
+        // the load itself within the put radius of a put point, level (one resting further off
+        // is not let go: unhooked there it would count as dropped).
         let end_ned = plan.load_reference(duration_s).position_ned;
-        let end_reference = path_at(&self.vehicles, step + 1);
         let near_end = end_reference.position_ned.distance(end_ned) <= SET_DOWN_REACH_M;
-        let put_there = (out.load_ned - end_ned).truncate().length() <= self.load.attach_radius_m();
+        // The same rule the unhook puts it down by (`LoadBody::put_point_level_with`).
+        let put_there = self.load.put_point_level_with(out.load_ned).is_some();
         if resting && hook.airborne && near_end && put_there {
             hook.airborne = false;
             figures.set_down_s = Some(t_end_s);
