@@ -4,6 +4,8 @@
 //! `scenarios/team-lift.toml` carries it: its figures, each moved by its cause, its safety
 //! judged, and a load beyond it refused with the reason.
 
+mod common;
+
 use glam::DVec3;
 use skyrelay::mission::planner::team_rest_ned;
 use skyrelay::mission::{Leg, LegId, MissionPlanner, MissionSummary, OutcomeKind, run_plain};
@@ -34,10 +36,7 @@ fn the_relay_given_a_kilogram_no_default_uav_can_lift_does_not_deliver_it_and_sa
 
 /// `scenarios/team-lift.toml` with `overrides`, flown in the plain loop.
 fn team_with(overrides: &[(&str, &str)]) -> MissionSummary {
-    let path = concat!(env!("CARGO_MANIFEST_DIR"), "/scenarios/team-lift.toml");
-    let text = std::fs::read_to_string(path).expect("the bundled scenario");
-    let setup = from_toml_with_overrides(&text, "team-lift", overrides).expect("loads");
-    run_plain(&setup).expect("runs")
+    run_plain(&common::scenario("team-lift", overrides)).expect("runs")
 }
 
 #[test]
@@ -397,12 +396,9 @@ fn distance_to_column(p: DVec3, axis: DVec3, radius_m: f64, top_m: f64) -> f64 {
 /// it (both held to the time limit).
 #[test]
 fn a_member_plans_its_way_to_its_slot_and_home_clear_of_its_neighbours_verticals() {
-    let path = concat!(env!("CARGO_MANIFEST_DIR"), "/scenarios/team-lift.toml");
-    let text = std::fs::read_to_string(path).expect("the bundled scenario");
     for seed in [1, 7, 11, 26] {
         let seed = seed.to_string();
-        let setup =
-            from_toml_with_overrides(&text, "team-lift", &[("seed", &seed)]).expect("loads");
+        let setup = common::scenario("team-lift", &[("seed", &seed)]);
         let planner = MissionPlanner::new(&setup).expect("a valid team");
         let team = &setup.roles.teams()[0];
         let radius = 2.0 * setup.uav_radius_m;

@@ -430,24 +430,10 @@ fn a_cable_run_records_the_cable_its_tension_and_swing_with_the_load_below_its_h
         &decoded.chunks,
         rerun::LineStrips3D::descriptor_strips().component,
     );
-    let strips = &strips["/world/payload_cable"];
-    let lengths: Vec<f64> = strips
+    let longest = strips["/world/payload_cable"]
         .iter()
-        .filter_map(|a| {
-            let points = a.as_list::<i32>().value(0);
-            let xyz = points
-                .as_fixed_size_list()
-                .values()
-                .as_primitive::<rerun::external::arrow::datatypes::Float32Type>()
-                .values()
-                .to_vec();
-            (xyz.len() == 6).then(|| {
-                let d: Vec<f64> = (0..3).map(|k| f64::from(xyz[k + 3] - xyz[k])).collect();
-                (d[0] * d[0] + d[1] * d[1] + d[2] * d[2]).sqrt()
-            })
-        })
-        .collect();
-    let longest = lengths.iter().copied().fold(0.0, f64::max);
+        .flat_map(|row| two_point_strip_lengths_m(row.as_ref()))
+        .fold(0.0, f64::max);
     assert!(
         (0.95..=1.0005).contains(&longest),
         "longest strip {longest} m"
@@ -536,25 +522,31 @@ fn a_team_run_records_every_members_cable_and_each_ones_tension() {
     assert!(three > 100, "{three} frames with three cables");
     let longest = frames
         .iter()
-        .flat_map(|a| {
-            let strips = a.as_list::<i32>();
-            (0..strips.len())
-                .map(|k| {
-                    let xyz = strips
-                        .value(k)
-                        .as_fixed_size_list()
-                        .values()
-                        .as_primitive::<rerun::external::arrow::datatypes::Float32Type>()
-                        .values()
-                        .to_vec();
-                    let d: Vec<f64> = (0..3).map(|j| f64::from(xyz[j + 3] - xyz[j])).collect();
-                    (d[0] * d[0] + d[1] * d[1] + d[2] * d[2]).sqrt()
-                })
-                .collect::<Vec<f64>>()
-        })
+        .flat_map(|row| two_point_strip_lengths_m(row.as_ref()))
         .fold(0.0, f64::max);
     assert!(
         (0.95..=1.0005).contains(&longest),
         "longest strip {longest} m"
     );
+}
+
+/// The length of each two-point strip in one row of a `LineStrips3D` column (a point, drawn
+/// as a strip from the load to itself, has length 0) [m].
+fn two_point_strip_lengths_m(row: &dyn rerun::external::arrow::array::Array) -> Vec<f64> {
+    let strips = row.as_list::<i32>();
+    (0..strips.len())
+        .filter_map(|k| {
+            let xyz = strips
+                .value(k)
+                .as_fixed_size_list()
+                .values()
+                .as_primitive::<rerun::external::arrow::datatypes::Float32Type>()
+                .values()
+                .to_vec();
+            (xyz.len() == 6).then(|| {
+                let d: Vec<f64> = (0..3).map(|j| f64::from(xyz[j + 3] - xyz[j])).collect();
+                (d[0] * d[0] + d[1] * d[1] + d[2] * d[2]).sqrt()
+            })
+        })
+        .collect()
 }
