@@ -7,8 +7,11 @@
 mod common;
 
 use glam::DVec3;
+use skyrelay::mission::outcome::{Cause, TeamEnd};
 use skyrelay::mission::planner::team_rest_ned;
-use skyrelay::mission::{Leg, LegId, MissionPlanner, MissionSummary, OutcomeKind, run_plain};
+use skyrelay::mission::{
+    Leg, LegId, MissionPlanner, MissionSummary, OutcomeKind, SHORT_PERSIST_S, STOP_S, run_plain,
+};
 use skyrelay::scenario::from_toml_with_overrides;
 
 fn relay_with(overrides: &[(&str, &str)]) -> MissionSummary {
@@ -232,23 +235,78 @@ fn losing_thrust(fraction: f64, allocation: &str) -> MissionSummary {
     team_with(&[("faults", &fault), ("task.0.allocation", allocation)])
 }
 
-#[test]
-fn a_member_losing_thrust_is_relieved_by_the_cone_program_and_a_load_left_short_is_not_let_go() {
-    // At 40 % uav2's rotors give 6 N: its own weight (2.94 N) and its 3.78 N share at hover
-    // take more. The closed form still asks it for its share: it stays at its limit and its
-    // side of the load sags (measured: 0.35 m at most off the path, 56.5 s at the limit);
-    // the load touches the ground short of its path's end but within the put radius of the
-    // drop, and is set down there once the path ends.
-    let min_norm = losing_thrust(0.4, "min-norm");
+/// The team of `s` gave its carry up: the member it names, when the load went beyond the
+/// margin and when the team gave up [s], the load's error then [m], where it was landed and how
+/// far from the drop [m] (the run failed, with no contact and the members kept apart).
+fn gave_up(s: &MissionSummary) -> (String, f64, f64, f64, DVec3, f64) {
+    assert_eq!(s.outcome, OutcomeKind::Failed, "{}", s.reason);
+    assert!(!s.payload.delivered, "{:?}", s.payload);
+    assert!(s.safety.contacts.is_empty(), "{:?}", s.safety.contacts);
+    let Cause::TeamShortOfShare {
+        member,
+        since_s,
+        at_s,
+        load_error_m,
+        margin_m,
+        ended: TeamEnd::Landed {
+            at_enu,
+            from_drop_m,
+        },
+        ..
+    } = &s.cause
+    else {
+        panic!("not a team that landed its load: {}", s.reason);
+    };
     assert_eq!(
-        min_norm.outcome,
-        OutcomeKind::Completed,
+        *margin_m, 0.2,
+        "planner.clearance_m 0.4 less sim.uav_radius_m 0.2"
+    );
+    assert!(*load_error_m > *margin_m);
+    // Landed where it rests on the ground (its centre its radius up), where the team let go.
+    assert!((at_enu.z - 0.05).abs() < 1e-6, "{at_enu:?}");
+    let t = s.team.as_ref().expect("figures");
+    assert!(t.set_down_s.expect("set down") > at_s + STOP_S);
+    assert!(t.unhooked_s.expect("let go") >= t.set_down_s.expect("set down"));
+    assert_eq!(t.steps_below_separation, 0, "{t:?}");
+    (
+        member.clone(),
+        *since_s,
+        *at_s,
+        *load_error_m,
+        *at_enu,
+        *from_drop_m,
+    )
+}
+
+#[test]
+fn a_member_losing_thrust_is_relieved_by_the_cone_program_or_the_team_lands_the_load() {
+    // At 40 % uav2's rotors give 6 N: its own weight (2.94 N) and its 3.78 N share at hover
+    // take more. The closed form still asks it for its share: it stays at its limit, its side
+    // of the load sags, and 2.2 s after the loss the load is beyond the 0.2 m margin its path
+    // was planned with: the team gives up 0.5 s later, stops on its path and lowers the load
+    // onto the ground below (measured: 72.70 s, landed 13.24 m from the drop). Before the
+    // team gave up on that, it flew on, 35 cm off its path at most, and delivered it.
+    let min_norm = losing_thrust(0.4, "min-norm");
+    let (member, since_s, at_s, error_m, _, from_drop_m) = gave_up(&min_norm);
+    assert_eq!(member, "uav2");
+    assert!(since_s > 70.0 && since_s < 75.0, "{since_s}");
+    assert!(
+        (at_s - since_s - SHORT_PERSIST_S).abs() < 2e-3,
+        "{at_s} {since_s}"
+    );
+    assert!(error_m < 0.25, "{error_m}");
+    assert!(from_drop_m > 5.0, "{from_drop_m}");
+    assert!(
+        min_norm
+            .reason
+            .starts_with("uav2 could not give its share of the team's load: at its thrust limit"),
         "{}",
         min_norm.reason
     );
     let m = min_norm.team.as_ref().expect("figures");
     // The cone program splits within the 6 N: the others take what uav2 cannot (measured:
-    // 7.7 cm at most off the path, 33.7 s at the limit, 61 500 steps split by the dual).
+    // 7.7 cm at most off the path, 33.7 s at the limit, 61 500 steps split by the dual), so
+    // the load stays within the margin and the team carries on.
     let cone = losing_thrust(0.4, "cone");
     assert_eq!(cone.outcome, OutcomeKind::Completed, "{}", cone.reason);
     assert!(
@@ -257,7 +315,6 @@ fn a_member_losing_thrust_is_relieved_by_the_cone_program_and_a_load_left_short_
         cone.safety.contacts
     );
     let c = cone.team.as_ref().expect("figures");
-    assert!(m.max_load_error_m > 0.3, "{m:?}");
     assert!(c.max_load_error_m < 0.1, "{c:?}");
     let limit = |t: &skyrelay::mission::summary::TeamSummary, uav: &str| {
         t.cables
@@ -266,35 +323,52 @@ fn a_member_losing_thrust_is_relieved_by_the_cone_program_and_a_load_left_short_
             .expect("member")
             .saturated_s
     };
-    assert!(limit(m, "uav2") > 50.0, "{m:?}");
-    assert!(
-        limit(c, "uav2") > 20.0 && limit(c, "uav2") < 0.8 * limit(m, "uav2"),
-        "{c:?}"
-    );
+    assert!(limit(c, "uav2") > 20.0, "{c:?}");
     for t in [m, c] {
         assert_eq!((limit(t, "uav1"), limit(t, "uav3")), (0.0, 0.0), "{t:?}");
     }
     assert!(c.allocation_steps.expect("counts").dual > 10_000, "{c:?}");
-    // At 50 % the closed form's load sags 0.78 m and rests 0.66 m from the drop, beyond the
-    // put radius: the team does not let it go (unhooked there it would be dropped) and the
-    // time limit names the team, where the load rests and the member at its limit.
+    // At 30 % uav2 touches its limit for 0.8 s on a climb with the load well within the
+    // margin: the team carries on and delivers it.
+    let mild = losing_thrust(0.3, "min-norm");
+    assert_eq!(mild.outcome, OutcomeKind::Completed, "{}", mild.reason);
+    assert!(limit(mild.team.as_ref().expect("figures"), "uav2") > 0.0);
+    // At 50 % the load is beyond the margin sooner and further (before the team gave up, it
+    // sagged 0.78 m and came to rest 0.66 m from the drop, where it was never let go: the run
+    // hung to the time limit); seed 2 too.
     let short = losing_thrust(0.5, "min-norm");
-    assert_eq!(short.outcome, OutcomeKind::Failed);
-    assert!(!short.payload.delivered);
-    assert!(
-        short.reason.contains(
-            "the team (uav1, uav2, uav3) never set the load down at the drop point: the load rested 0.66 m from it (level); uav2's rotors gave all they had for"
-        ),
-        "{}",
-        short.reason
-    );
-    // On seed 2 the load rests 0.25 m off, within the put radius: uav2 and uav3 feel their
-    // cables slack and let go, uav1's still pulls (the team leaned on it); the team has let
-    // go, so uav1 opens its hook at its next decision and flies home.
+    let (member, since_50_s, _, error_50_m, _, _) = gave_up(&short);
+    assert_eq!(member, "uav2");
+    assert!(since_50_s < since_s, "{since_50_s} against {since_s}");
+    assert!(error_50_m > error_m, "{error_50_m} against {error_m}");
     let fault = r#"[{ kind = "thrust-loss", uav = "uav2", fraction = 0.5, at_s = 70 }]"#;
     let seed2 = team_with(&[("faults", fault), ("seed", "2")]);
-    assert_eq!(seed2.outcome, OutcomeKind::Completed, "{}", seed2.reason);
-    assert!(seed2.payload.delivered);
+    assert_eq!(gave_up(&seed2).0, "uav2");
+}
+
+#[test]
+fn a_team_still_carrying_at_the_time_limit_is_named_with_its_load_and_its_member_at_the_limit() {
+    // Hooked from 42 s, with uav2 at 40 % from 70 s under the cone program (it carries on):
+    // at a 90 s limit the load still hangs on its way.
+    let fault = r#"[{ kind = "thrust-loss", uav = "uav2", fraction = 0.4, at_s = 70 }]"#;
+    let s = team_with(&[
+        ("faults", fault),
+        ("task.0.allocation", "cone"),
+        ("sim.time_limit_s", "90"),
+    ]);
+    assert_eq!(s.outcome, OutcomeKind::Failed, "{}", s.reason);
+    assert!(
+        s.reason.starts_with(
+            "time limit (90 s) reached: the team (uav1, uav2, uav3) never set the load down at the drop point: the load hung"
+        ),
+        "{}",
+        s.reason
+    );
+    assert!(
+        s.reason.contains("; uav2's rotors gave all they had for"),
+        "{}",
+        s.reason
+    );
 }
 
 /// `team-lift.toml` with a `mass_kg` load that the team estimates from a guess of `guess_kg`.

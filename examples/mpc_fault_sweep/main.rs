@@ -71,6 +71,7 @@ fn cause_class(cause: &Cause) -> String {
         Cause::Delivered { .. } => "delivered".to_owned(),
         Cause::TasksDone { .. } => "tasks done".to_owned(),
         Cause::TeamTooClose { .. } => "team members too close".to_owned(),
+        Cause::TeamShortOfShare { member, .. } => format!("team: {member} short of its share"),
         Cause::Stopped => "stopped".to_owned(),
     }
 }

@@ -69,9 +69,9 @@ pub use summary::{MissionSummary, Outcome, OutcomeKind, WallTimes};
 pub use traffic::{TrafficRules, TrafficSignal};
 pub use uav::{FlightSoftware, PayloadContact, RecordSample, UavTickInput, UavTickReport};
 pub use vehicle::{
-    CableHook, Coupling, CustodyEvent, Flown, HookedLoad, JerkMeter, LeftTo, LoadBody,
-    PhysicalWorld, RigidGrip, SlingSample, SlingTrace, TeamFigures, TeamLoadSample, TeamPlan,
-    Vehicle, Wake,
+    AbortResponse, CableHook, Coupling, CustodyEvent, Flown, HookedLoad, JerkMeter, LeftTo,
+    LoadBody, PhysicalWorld, RigidGrip, SHORT_PERSIST_S, STOP_S, SlingSample, SlingTrace,
+    TeamAbort, TeamFigures, TeamLoadSample, TeamPlan, Vehicle, Wake,
 };
 
 /// Why a mission could not be set up.

@@ -75,8 +75,48 @@ pub enum Cause {
         /// The mission's end apart from it.
         otherwise: Box<Cause>,
     },
+    /// A member of the carrying team could not give its share of the load, and the team
+    /// gave its carry up (`vehicle::team_abort`: the load beyond the plan's margin from its
+    /// path with the member at its thrust limit, for `SHORT_PERSIST_S`): it stopped on its path
+    /// and landed the load below, or holds it there.
+    TeamShortOfShare {
+        /// The member short of its share.
+        member: String,
+        /// How long its rotors gave all they had while the team was hooked [s].
+        saturated_s: f64,
+        /// Since when the load was beyond the margin with a member at its limit [s].
+        since_s: f64,
+        /// When the team gave up [s].
+        at_s: f64,
+        /// The load's distance from its path then [m].
+        load_error_m: f64,
+        /// The plan's margin [m].
+        margin_m: f64,
+        /// How the team ended it.
+        ended: TeamEnd,
+    },
     /// The run was stopped before the mission ended (no outcome).
     Stopped,
+}
+
+/// How a team that gave its carry up ended it.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+#[serde(rename_all = "kebab-case", tag = "kind")]
+pub enum TeamEnd {
+    /// It landed the load and let go of it.
+    Landed {
+        /// Where the load rests, ENU [m].
+        at_enu: DVec3,
+        /// Its distance from the drop point [m].
+        from_drop_m: f64,
+    },
+    /// It holds the load where it stopped.
+    Held {
+        /// Where the load's reference stopped, ENU [m].
+        at_enu: DVec3,
+        /// Why it could not lower it.
+        why: String,
+    },
 }
 
 /// What diverged in a UAV's state.
@@ -184,25 +224,64 @@ impl std::fmt::Display for Cause {
                 if *more > 0 {
                     write!(f, " and {more} more contacts (summary: safety.contacts)")?;
                 }
-                match **otherwise {
-                    Cause::Delivered { .. } | Cause::TasksDone { carriers: 1.., .. } => {
-                        write!(f, "; otherwise the {otherwise}")
-                    }
-                    Cause::TasksDone { .. } => write!(f, "; otherwise {otherwise}"),
-                    _ => write!(f, "; {otherwise}"),
-                }
+                write_otherwise(f, otherwise)
             }
             Cause::TeamTooClose {
                 closest_m,
                 min_separation_m,
                 steps,
                 otherwise,
-            } => write!(
-                f,
-                "two team members came {closest_m:.3} m apart while carrying, closer than the task's min_separation_m ({min_separation_m} m), for {steps} physics steps; otherwise the {otherwise}"
-            ),
+            } => {
+                write!(
+                    f,
+                    "two team members came {closest_m:.3} m apart while carrying, closer than the task's min_separation_m ({min_separation_m} m), for {steps} physics steps"
+                )?;
+                write_otherwise(f, otherwise)
+            }
+            Cause::TeamShortOfShare {
+                member,
+                saturated_s,
+                since_s,
+                at_s,
+                load_error_m,
+                margin_m,
+                ended,
+            } => {
+                write!(
+                    f,
+                    "{member} could not give its share of the team's load: at its thrust limit with the load {load_error_m:.2} m off its path (beyond the plan's {margin_m:.2} m margin) from t = {since_s:.2} s ({saturated_s:.2} s at its limit while hooked); the team gave its carry up at t = {at_s:.2} s, stopped on its path and "
+                )?;
+                match ended {
+                    TeamEnd::Landed {
+                        at_enu,
+                        from_drop_m,
+                    } => write!(
+                        f,
+                        "landed the load at ENU [{:.2}, {:.2}, {:.2}], {from_drop_m:.2} m from the drop point",
+                        at_enu.x, at_enu.y, at_enu.z
+                    ),
+                    TeamEnd::Held { at_enu, why } => write!(
+                        f,
+                        "holds the load at ENU [{:.2}, {:.2}, {:.2}]: it cannot lower it there ({why})",
+                        at_enu.x, at_enu.y, at_enu.z
+                    ),
+                }
+            }
             Cause::Stopped => write!(f, "the run was stopped before the mission ended"),
         }
+    }
+}
+
+/// How the mission would have ended without a safety violation, after the violation's
+/// sentence: "; otherwise the payload delivered …" for a mission that met its tasks, "; …"
+/// for one that failed anyway.
+fn write_otherwise(f: &mut std::fmt::Formatter<'_>, otherwise: &Cause) -> std::fmt::Result {
+    match otherwise {
+        Cause::Delivered { .. } | Cause::TasksDone { carriers: 1.., .. } => {
+            write!(f, "; otherwise the {otherwise}")
+        }
+        Cause::TasksDone { .. } => write!(f, "; otherwise {otherwise}"),
+        _ => write!(f, "; {otherwise}"),
     }
 }
 
@@ -247,6 +326,56 @@ mod tests {
         let json = serde_json::to_value(&c).expect("json");
         assert_eq!(json["kind"], "contact");
         assert_eq!(json["otherwise"]["kind"], "delivered");
+    }
+
+    #[test]
+    fn a_team_that_gave_up_says_who_was_short_and_where_the_load_is() {
+        let short = |ended| Cause::TeamShortOfShare {
+            member: "uav2".into(),
+            saturated_s: 9.46,
+            since_s: 72.2,
+            at_s: 72.7,
+            load_error_m: 0.214,
+            margin_m: 0.2,
+            ended,
+        };
+        let head = "uav2 could not give its share of the team's load: at its thrust limit with the load 0.21 m off its path (beyond the plan's 0.20 m margin) from t = 72.20 s (9.46 s at its limit while hooked); the team gave its carry up at t = 72.70 s, stopped on its path and ";
+        let landed = short(TeamEnd::Landed {
+            at_enu: DVec3::new(6.36, 14.17, 0.05),
+            from_drop_m: 13.24,
+        });
+        assert_eq!(
+            landed.to_string(),
+            format!(
+                "{head}landed the load at ENU [6.36, 14.17, 0.05], 13.24 m from the drop point"
+            )
+        );
+        let held = short(TeamEnd::Held {
+            at_enu: DVec3::new(6.0, 14.0, 2.6),
+            why: "an obstacle is within the planner's clearance below uav3".into(),
+        });
+        assert_eq!(
+            held.to_string(),
+            format!(
+                "{head}holds the load at ENU [6.00, 14.00, 2.60]: it cannot lower it there (an obstacle is within the planner's clearance below uav3)"
+            )
+        );
+        let json = serde_json::to_value(&held).expect("json");
+        assert_eq!(json["kind"], "team-short-of-share");
+        assert_eq!(json["ended"]["kind"], "held");
+        // Behind a safety violation it is told as the run's end, not as a success.
+        let too_close = Cause::TeamTooClose {
+            closest_m: 0.593,
+            min_separation_m: 0.6,
+            steps: 148,
+            otherwise: Box::new(landed),
+        };
+        assert_eq!(
+            too_close.to_string(),
+            format!(
+                "two team members came 0.593 m apart while carrying, closer than the task's min_separation_m (0.6 m), for 148 physics steps; {head}landed the load at ENU [6.36, 14.17, 0.05], 13.24 m from the drop point"
+            )
+        );
     }
 
     #[test]

@@ -47,7 +47,8 @@ pub use in_time::LegConflict;
 pub use leg::{Leg, LegId, LegPlan, LegTrajectory};
 pub use team::{
     HOOK_RAMP_S, LIFT_DEPTH_M, SET_DOWN_DEPTH_M, TEAM_MAX_ACCELERATION_M_S2, TEAM_MAX_SPEED_M_S,
-    team_durations_s, team_limits, team_load_path, team_rest_ned,
+    VerticalBlock, team_durations_s, team_limits, team_load_margin_m, team_load_path,
+    team_member_clearance_m, team_rest_ned, team_vertical_blocked,
 };
 
 /// All legs of all UAVs.

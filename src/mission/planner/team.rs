@@ -84,6 +84,64 @@ pub fn team_rest_ned(setup: &MissionSetup, point_ned: DVec3) -> DVec3 {
     resting_load_below(&setup.world, point_ned, r).unwrap_or(point_ned)
 }
 
+/// The planner's margin beyond a UAV's sphere, kept around the team's footprint too when its
+/// load's path is planned (`planner.clearance_m − sim.uav_radius_m`, at least 0) [m].
+pub fn team_load_margin_m(setup: &MissionSetup) -> f64 {
+    (setup.planner.clearance_m - setup.uav_radius_m).max(0.0)
+}
+
+/// How near an obstacle a team member may come on the lift's and the set-down's verticals
+/// [m]: the planner's clearance, at least a UAV's radius.
+pub fn team_member_clearance_m(setup: &MissionSetup) -> f64 {
+    setup.planner.clearance_m.max(setup.uav_radius_m)
+}
+
+/// What stands in the way of a team lowering (or lifting) its load straight between `rest`
+/// and `up`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum VerticalBlock {
+    /// An obstacle is in the load's way.
+    Load,
+    /// Within `member_clearance_m` of the member of this seat.
+    Member(usize),
+    /// An obstacle touches the cable of this seat.
+    Cable(usize),
+}
+
+/// What blocks the vertical from `rest` (where the load rests, touching its support) to `up`
+/// for a team with `slots_ned` (each member's offset from the load, seat order): the load's
+/// sphere (`load_radius_m`), each member's sphere at its slot (`member_clearance_m`) and points
+/// along each cable ([`CABLE_CHECK_POINTS`]); `None`: clear. Near the ground the footprint's
+/// sphere would reach below it, so the verticals are checked body by body. The planner checks
+/// the lift and the set-down with it; the world a team's emergency landing
+/// (`vehicle::team_world`).
+pub fn team_vertical_blocked(
+    world: &World,
+    slots_ned: &[DVec3],
+    load_radius_m: f64,
+    member_clearance_m: f64,
+    rest: DVec3,
+    up: DVec3,
+) -> Option<VerticalBlock> {
+    // From just above where the load rests (it touches its support there).
+    let lifted = rest - DVec3::Z * 1e-3;
+    if !world.is_segment_free(lifted, up, load_radius_m * 0.99) {
+        return Some(VerticalBlock::Load);
+    }
+    for (seat, &slot) in slots_ned.iter().enumerate() {
+        if !world.is_segment_free(rest + slot, up + slot, member_clearance_m) {
+            return Some(VerticalBlock::Member(seat));
+        }
+        for k in 1..=CABLE_CHECK_POINTS {
+            let along = slot * (k as f64 / (CABLE_CHECK_POINTS + 1) as f64);
+            if !world.is_segment_free(rest + along, up + along, 0.01) {
+                return Some(VerticalBlock::Cable(seat));
+            }
+        }
+    }
+    None
+}
+
 impl MissionPlanner {
     /// The team and seat of leg `id`'s UAV (`None`: no team member).
     pub(super) fn team_of(&self, id: LegId) -> Option<(&TeamTask, usize)> {
@@ -214,9 +272,7 @@ impl MissionPlanner {
         let s = &self.setup;
         let r_load = s.payload_radius_m;
         let (c, radius) = team.footprint_m(s.uav_radius_m, r_load);
-        // The planner's margin beyond a UAV's sphere, kept around the footprint too.
-        let margin = (s.planner.clearance_m - s.uav_radius_m).max(0.0);
-        let clearance = radius + margin;
+        let clearance = radius + team_load_margin_m(s);
         let rest = team_rest_ned(s, s.pickup_ned);
         let down = team_rest_ned(s, s.drop_ned);
         // The lift: the footprint's centre (c above the load) `clearance` above the ground.
@@ -261,8 +317,7 @@ impl MissionPlanner {
     }
 
     /// Whether the team can lift its load straight up from `rest` to `up` (or lower it):
-    /// the load's sphere, each member's at its slot and points along each cable clear of
-    /// every obstacle on the way.
+    /// [`team_vertical_blocked`] with the team's slots, named for the file.
     fn check_team_vertical(
         &self,
         team: &TeamTask,
@@ -271,36 +326,23 @@ impl MissionPlanner {
         at: &str,
     ) -> Result<(), String> {
         let s = &self.setup;
-        let world = &s.world;
-        let r_load = s.payload_radius_m;
-        // From just above where the load rests (it touches its support there).
-        let lifted = rest - DVec3::Z * 1e-3;
-        if !world.is_segment_free(lifted, up, r_load * 0.99) {
-            return Err(format!(
+        let slots: Vec<DVec3> = (0..team.len()).map(|k| team.slot_offset_ned(k)).collect();
+        let clear = team_member_clearance_m(s);
+        let name = |seat: usize| &s.uavs[team.members[seat]].name;
+        match team_vertical_blocked(&s.world, &slots, s.payload_radius_m, clear, rest, up) {
+            None => Ok(()),
+            Some(VerticalBlock::Load) => Err(format!(
                 "the team cannot lift its load straight up from where it rests below the {at}: an obstacle is in the way"
-            ));
+            )),
+            Some(VerticalBlock::Member(seat)) => Err(format!(
+                "member {} cannot rise with the load from its slot above the {at}: an obstacle is within the planner's clearance ({clear} m)",
+                name(seat)
+            )),
+            Some(VerticalBlock::Cable(seat)) => Err(format!(
+                "the cable of member {} would touch an obstacle as the load rises from the {at}",
+                name(seat)
+            )),
         }
-        for seat in 0..team.len() {
-            let slot = team.slot_offset_ned(seat);
-            let clear = s.planner.clearance_m.max(s.uav_radius_m);
-            if !world.is_segment_free(rest + slot, up + slot, clear) {
-                return Err(format!(
-                    "member {} cannot rise with the load from its slot above the {at}: an obstacle is within the planner's clearance ({clear} m)",
-                    s.uavs[team.members[seat]].name
-                ));
-            }
-            for k in 1..=CABLE_CHECK_POINTS {
-                let f = k as f64 / (CABLE_CHECK_POINTS + 1) as f64;
-                let along = slot * f;
-                if !world.is_segment_free(rest + along, up + along, 0.01) {
-                    return Err(format!(
-                        "the cable of member {} would touch an obstacle as the load rises from the {at}",
-                        s.uavs[team.members[seat]].name
-                    ));
-                }
-            }
-        }
-        Ok(())
     }
 
     /// A team member's transport leg timed: the load's path at the team's limits

@@ -34,9 +34,9 @@ use crate::frames::ned_to_enu;
 
 use super::clock::TickClock;
 use super::outcome::{
-    AbortNote, Bound, Cause, EstimateNote, Fall, HoldNote, NoPickup, PickupAt, Stuck,
+    AbortNote, Bound, Cause, EstimateNote, Fall, HoldNote, NoPickup, PickupAt, Stuck, TeamEnd,
 };
-use super::planner::{MissionPlan, NoPlanner};
+use super::planner::{MissionPlan, NoPlanner, VerticalBlock};
 use super::protocol::{HoldCause, Phase, UavEvent};
 use super::roles::Roles;
 use super::safety::{SafetyMonitor, TickPath};
@@ -48,8 +48,8 @@ use super::summary::{
     UavSummary,
 };
 use super::uav::UavTickReport;
+use super::vehicle::{AbortResponse, SlingTrace, TeamFigures};
 use super::vehicle::{CustodyEvent, LeftTo};
-use super::vehicle::{SlingTrace, TeamFigures};
 use cable::CableFigures;
 
 pub use super::vehicle::{PayloadPhase, PayloadSnapshot};

@@ -15,6 +15,8 @@ impl Referee {
         let delivered = self.delivered || !self.roles.carries_payload();
         let (kind, cause) = if self.landed_after_drop {
             (OutcomeKind::Failed, self.fall_cause())
+        } else if let Some(cause) = self.team_gave_up() {
+            (OutcomeKind::Failed, cause)
         } else if delivered && all_done && transits == 0 {
             (
                 OutcomeKind::Completed,
@@ -65,6 +67,46 @@ impl Referee {
             ),
         };
         self.outcome = Some(outcome);
+    }
+
+    /// A team that gave its carry up, once it has let go of the landed load or holds it
+    /// (`None`: it carries on, or is still stopping or landing).
+    fn team_gave_up(&self) -> Option<Cause> {
+        let (f, task) = (self.team.as_ref()?, self.roles.teams().first()?);
+        let a = f.abort.as_ref().filter(|a| a.ended_s.is_some())?;
+        let name = |seat: usize| self.names[task.members[seat]].clone();
+        let ended = match a.response? {
+            AbortResponse::Landing { to_ned, .. } => TeamEnd::Landed {
+                at_enu: ned_to_enu(to_ned),
+                from_drop_m: to_ned.distance(self.drop_ned),
+            },
+            AbortResponse::Holding {
+                stopped_ned,
+                blocked,
+            } => TeamEnd::Held {
+                at_enu: ned_to_enu(stopped_ned),
+                why: match blocked {
+                    None => "no surface below".to_owned(),
+                    Some(VerticalBlock::Load) => "an obstacle is below the load".to_owned(),
+                    Some(VerticalBlock::Member(s)) => format!(
+                        "an obstacle is within the planner's clearance below {}",
+                        name(s)
+                    ),
+                    Some(VerticalBlock::Cable(s)) => {
+                        format!("{}'s cable would touch an obstacle", name(s))
+                    }
+                },
+            },
+        };
+        Some(Cause::TeamShortOfShare {
+            member: name(a.seat),
+            saturated_s: f.saturated_steps.get(a.seat).copied().unwrap_or(0) as f64 * self.dt_s,
+            since_s: a.since_s,
+            at_s: a.at_s,
+            load_error_m: a.load_error_m,
+            margin_m: a.margin_m,
+            ended,
+        })
     }
 
     pub(super) fn fall_cause(&self) -> Cause {

@@ -45,12 +45,15 @@ impl LoadBody {
 
     /// The team's hook opened at `t_s` (`uav`'s gripper first): each member's
     /// [`CustodyEvent::Released`], then the load put down near the drop, or dropped
-    /// (`unhook`'s rules). The team is the final carrier.
+    /// (`unhook`'s rules). The team is the final carrier. A team that gave its carry up and
+    /// `landed` the load puts it down where it rests (a [`CustodyEvent::PutDown`] there: not
+    /// delivered, even near the drop).
     pub(in crate::mission::vehicle) fn unhook_team(
         &mut self,
         t_s: f64,
         uav: usize,
         positions_ned: &[DVec3],
+        landed: bool,
     ) {
         let members = std::mem::take(&mut self.team);
         // Still `Resting` only if it never lifted off (a set-down leaves it held until now).
@@ -73,6 +76,17 @@ impl LoadBody {
             return;
         }
         self.final_carrier = Some(uav);
+        if landed && self.sling_resting {
+            let p = self.payload.position_ned;
+            self.payload.put_down(p);
+            self.events.push(CustodyEvent::PutDown {
+                uav,
+                time_s: t_s,
+                point_ned: p,
+                position_ned: p,
+            });
+            return;
+        }
         self.unhook(uav, t_s);
     }
 

@@ -60,7 +60,8 @@ pub use sling::{SlingSample, SlingTrace};
 pub use team::{HookedMember, TeamSling, TeamStep};
 
 pub use world::{
-    AllocationPaths, ConeProgram, HOOK_RAMP_S, PhysicalWorld, TeamFigures, TeamPlan, Wake,
+    AbortResponse, AllocationPaths, ConeProgram, HOOK_RAMP_S, PhysicalWorld, SHORT_PERSIST_S,
+    STOP_S, TeamAbort, TeamFigures, TeamPlan, Wake,
 };
 
 /// A landed UAV touches down on its pad (motors off: it is no longer integrated) once its

@@ -1,6 +1,7 @@
 //! The team's figures over a run (issue 31), counted by the hook at every physics step
 //! (`team_world.rs`) and judged by the referee.
 
+use super::team_abort::TeamAbort;
 use super::team_plan::AllocationPaths;
 
 /// The team's figures over a run (the world counts them at every physics step).
@@ -49,6 +50,8 @@ pub struct TeamFigures {
     pub last_off_band_s: Option<f64>,
     /// Whether the last airborne step's flown mass was within [`ESTIMATE_BAND`].
     pub in_band: bool,
+    /// The team gave its carry up, a member short of its share (`None`: it carried on).
+    pub abort: Option<TeamAbort>,
 }
 
 /// How near the true mass the flown mass must stay for the team's estimate to have settled:
@@ -76,6 +79,7 @@ impl TeamFigures {
             flown_load_kg: None,
             last_off_band_s: None,
             in_band: false,
+            abort: None,
         }
     }
 

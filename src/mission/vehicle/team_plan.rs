@@ -9,6 +9,7 @@ use super::HOOK_RAMP_S;
 use crate::mission::planner::Leg;
 use crate::mission::roles::{TeamAllocation, TeamMass};
 use crate::team::{AllocationPath, SeparatedAllocation, Share, Team, TeamError};
+use crate::trajectory::timing::MotionLimits;
 use crate::trajectory::{ReferenceSample, Trajectory};
 
 /// How a team carries the payload in the world: its members, their cables and slots, its
@@ -43,6 +44,16 @@ pub struct TeamPlan {
     /// and every pair `min_separation_m` apart (`task.allocation = "cone"`); `None`: the
     /// closed form alone (`"min-norm"`).
     pub cone: Option<ConeProgram>,
+    /// The margin the load's path was planned with around the team's footprint
+    /// ([`crate::mission::planner::team_load_margin_m`]) [m]:
+    /// a load further than this from its reference may leave the space planned clear
+    /// (`team_abort.rs`).
+    pub load_margin_m: f64,
+    /// How near an obstacle a member may come on a vertical the team lowers its load on
+    /// ([`crate::mission::planner::team_member_clearance_m`]) [m].
+    pub member_clearance_m: f64,
+    /// The team's motion limits ([`crate::mission::planner::team_limits`]).
+    pub limits: MotionLimits,
 }
 
 /// The team's load PD gains, proportional [1/s²] and derivative [1/s] (each NED axis): a
@@ -128,6 +139,9 @@ impl TeamPlan {
             min_separation_m: task.min_separation_m,
             load_mass: task.load_mass,
             cone,
+            load_margin_m: crate::mission::planner::team_load_margin_m(setup),
+            member_clearance_m: crate::mission::planner::team_member_clearance_m(setup),
+            limits: crate::mission::planner::team_limits(setup),
         }))
     }
 

@@ -27,6 +27,8 @@
 //! members' estimates: a centralised controller every member shares (as in RotorTM and
 //! col-trans), not radio-borne.
 
+#[path = "team_abort.rs"]
+mod team_abort;
 #[path = "team_figures.rs"]
 mod team_figures;
 #[path = "team_plan.rs"]
@@ -42,6 +44,8 @@ use crate::dynamics::{ActuatorCommand, Disturbance};
 use crate::mission::planner::Leg;
 use crate::mission::roles::TeamMass;
 use crate::team::{Share, Team};
+use team_abort::AbortFlight;
+pub use team_abort::{AbortResponse, SHORT_PERSIST_S, STOP_S, TeamAbort};
 pub use team_figures::TeamFigures;
 use team_figures::{ESTIMATE_BAND, SATURATED};
 use team_plan::split;
@@ -80,6 +84,11 @@ pub(super) struct TeamHook {
     /// When the load was set down [s]: the cables' pull is then taken off over
     /// [`HOOK_RAMP_S`].
     set_down_s: Option<f64>,
+    /// Since when the load has been beyond the plan's margin with a member at its thrust
+    /// limit, without a break [s] (`team_abort.rs`).
+    short_since_s: Option<f64>,
+    /// The load's reference once the team has given its carry up (`None`: it carries on).
+    abort: Option<AbortFlight>,
 }
 
 /// The least distance between two of `points` [m].
@@ -207,6 +216,8 @@ impl PhysicalWorld {
             cone,
             airborne: false,
             set_down_s: None,
+            short_since_s: None,
+            abort: None,
         });
     }
 
@@ -223,6 +234,11 @@ impl PhysicalWorld {
             .team_hook
             .as_ref()
             .is_some_and(|h| h.set_down_s.is_some());
+        // A team that gave its carry up puts the load down where it landed it (not delivered).
+        let landed = self
+            .team_hook
+            .as_ref()
+            .is_some_and(|h| h.abort.is_some() && h.set_down_s.is_some());
         self.team_hook = None;
         self.team_unhooked = true;
         let mut positions = Vec::with_capacity(members.len());
@@ -234,10 +250,13 @@ impl PhysicalWorld {
                 positions.push(v.state().position_ned);
             }
         }
-        self.load.unhook_team(t_s, uav, &positions);
+        self.load.unhook_team(t_s, uav, &positions, landed);
         self.events.extend(self.load.take_events());
         if let Some(f) = self.team_figures.as_mut() {
             f.unhooked_s = Some(t_s);
+            if let Some(a) = f.abort.as_mut() {
+                a.ended_s.get_or_insert(t_s);
+            }
         }
     }
 
@@ -249,20 +268,37 @@ impl PhysicalWorld {
         };
         let load = *self.load.payload();
         let duration_s = plan.load_path.duration_s();
-        // The load's path at the leader's leg clock after physics step `i`.
+        // How far along its path the load's reference is at the leader's leg clock after
+        // physics step `i` [s].
         let leader = plan.members[0];
-        let path_at = |vehicles: &[Option<Box<super::Vehicle>>], i: u32| {
-            let tau = match vehicles[leader]
-                .as_deref()
-                .and_then(|v| v.leg_clock_at_step(i))
-            {
-                Some((Leg::Transport, tau)) => tau.clamp(0.0, duration_s),
-                Some((Leg::Return, _)) => duration_s,
-                _ => 0.0,
-            };
-            plan.load_reference(tau)
+        let tau_at = |vehicles: &[Option<Box<super::Vehicle>>], i: u32| match vehicles[leader]
+            .as_deref()
+            .and_then(|v| v.leg_clock_at_step(i))
+        {
+            Some((Leg::Transport, tau)) => tau.clamp(0.0, duration_s),
+            Some((Leg::Return, _)) => duration_s,
+            _ => 0.0,
         };
-        let reference = path_at(&self.vehicles, step);
+        let figures = self.team_figures.get_or_insert_with(|| TeamFigures::new(0));
+        // A team that gave its carry up and has stopped on its path lands the load, or holds
+        // it (`team_abort.rs`).
+        if let Some(abort) = hook.abort.as_mut()
+            && let Some(response) = abort.decide(plan, self.load.world(), t_s)
+            && let Some(a) = figures.abort.as_mut()
+        {
+            a.response = Some(response);
+            if matches!(response, AbortResponse::Holding { .. }) {
+                a.ended_s = Some(t_s);
+            }
+        }
+        // The load's reference after physics step `i` (at `t`): its path at the leader's leg
+        // clock, or the team's stop and landing once it has given up.
+        let reference_at =
+            |hook: &TeamHook, vehicles: &[Option<Box<super::Vehicle>>], i, t| match &hook.abort {
+                Some(abort) => abort.reference(plan, t),
+                None => plan.load_reference(tau_at(vehicles, i)),
+            };
+        let reference = reference_at(hook, &self.vehicles, step, t_s);
         // The shared estimate, once the load has flown and until it is set down, while it
         // hangs: the members' shares summed (module docs). Resting again on the ground after
         // its lift-off (a guess too high lifts it during the hook's hold, its path still 2 cm
@@ -292,7 +328,6 @@ impl PhysicalWorld {
         let force = hook
             .team
             .load_force_ned(&reference, load.position_ned, load.velocity_ned);
-        let figures = self.team_figures.get_or_insert_with(|| TeamFigures::new(0));
         figures.flown_load_kg = Some(hook.team.load_kg());
         // The cone program splits within each member's thrust as its rotors give it now: a
         // thrust loss is known to the team's controller at once (an ideal fault detection,
@@ -350,18 +385,20 @@ impl PhysicalWorld {
                 Disturbance::default(),
             )));
         }
+        let mut at_limit = Vec::with_capacity(plan.members.len());
         for (s, &m) in plan.members.iter().enumerate() {
             let v = self.vehicles[m].as_deref().expect("vehicle not lent");
-            let at_limit = commands[s].0.thrust_n >= SATURATED * v.available_max_thrust_n(t_s);
+            let limited = commands[s].0.thrust_n >= SATURATED * v.available_max_thrust_n(t_s);
             if let Some(n) = figures.saturated_steps.get_mut(s) {
-                *n += u64::from(at_limit);
+                *n += u64::from(limited);
             }
+            at_limit.push(limited);
         }
         let out = hook.sling.step(self.dt_s, &commands, self.load.world());
         // The load's reference at the step's end (the leader's leg clock is the segment's, not
         // its state's: the same before and after the members' plants take the step). For the
         // recorder (a sample taken at this step's end carries it), with the mass flown.
-        let end_reference = path_at(&self.vehicles, step + 1);
+        let end_reference = reference_at(hook, &self.vehicles, step + 1, t_end_s);
         let team_sample = TeamLoadSample {
             reference_ned: end_reference.position_ned,
             flown_load_kg: hook.team.load_kg(),
@@ -398,10 +435,18 @@ impl PhysicalWorld {
         // ground before its reference got there is set down once the reference arrives) and
         // the load itself within the put radius of a put point, level (one resting further off
         // is not let go: unhooked there it would count as dropped).
-        let end_ned = plan.load_reference(duration_s).position_ned;
-        let near_end = end_reference.position_ned.distance(end_ned) <= SET_DOWN_REACH_M;
-        // The same rule the unhook puts it down by (`LoadBody::put_point_level_with`).
-        let put_there = self.load.put_point_level_with(out.load_ned).is_some();
+        // A team that gave its carry up sets the load down at its landing's end, wherever
+        // that is.
+        let (end_ned, put_there) = match hook.abort.as_ref() {
+            Some(abort) => (abort.landing_end_ned(), true),
+            // The same rule the unhook puts it down by (`LoadBody::put_point_level_with`).
+            None => (
+                Some(plan.load_reference(duration_s).position_ned),
+                self.load.put_point_level_with(out.load_ned).is_some(),
+            ),
+        };
+        let near_end =
+            end_ned.is_some_and(|e| end_reference.position_ned.distance(e) <= SET_DOWN_REACH_M);
         if resting && hook.airborne && near_end && put_there {
             hook.airborne = false;
             figures.set_down_s = Some(t_end_s);
@@ -445,6 +490,33 @@ impl PhysicalWorld {
         }
         if hook.airborne && !resting {
             let error = out.load_ned.distance(end_reference.position_ned);
+            // A member short of its share (`team_abort.rs`): the load beyond the plan's
+            // margin with a member at its limit, at every step for `SHORT_PERSIST_S`.
+            let short = error > plan.load_margin_m && at_limit.contains(&true);
+            let carrying = hook.abort.is_none() && hook.set_down_s.is_none();
+            hook.short_since_s = if short && carrying {
+                Some(hook.short_since_s.unwrap_or(t_s))
+            } else {
+                None
+            };
+            if let Some(since_s) = hook.short_since_s
+                && t_end_s - since_s >= SHORT_PERSIST_S - 1e-9
+            {
+                let seat = (0..plan.members.len())
+                    .filter(|&s| at_limit[s])
+                    .max_by_key(|&s| (figures.saturated_steps[s], std::cmp::Reverse(s)))
+                    .expect("a member at its limit");
+                hook.abort = Some(AbortFlight::new(t_end_s, tau_at(&self.vehicles, step + 1)));
+                figures.abort = Some(TeamAbort {
+                    seat,
+                    since_s,
+                    at_s: t_end_s,
+                    load_error_m: error,
+                    margin_m: plan.load_margin_m,
+                    response: None,
+                    ended_s: None,
+                });
+            }
             figures.airborne_steps += 1;
             figures.sum_sq_load_error_m2 += error * error;
             figures.max_load_error_m = figures.max_load_error_m.max(error);

@@ -155,6 +155,9 @@ fn flight_apart(cone_deg: f64, cross_s: f64, min_separation_m: f64) -> Flight {
         min_separation_m,
         load_mass: task.load_mass,
         cone: None,
+        load_margin_m: crate::mission::planner::team_load_margin_m(&setup),
+        member_clearance_m: crate::mission::planner::team_member_clearance_m(&setup),
+        limits: crate::mission::planner::team_limits(&setup),
     });
     Flight {
         world,

@@ -38,7 +38,10 @@ use super::sling::{Sling, SlingSample, SlingTrace};
 use super::{CustodyEvent, Flown, LoadBody, PayloadContact, PayloadSnapshot, Vehicle};
 use crate::fault::Fault;
 use crate::mission::protocol::Phase;
-pub use team_world::{AllocationPaths, ConeProgram, HOOK_RAMP_S, TeamFigures, TeamPlan};
+pub use team_world::{
+    AbortResponse, AllocationPaths, ConeProgram, HOOK_RAMP_S, SHORT_PERSIST_S, STOP_S, TeamAbort,
+    TeamFigures, TeamPlan,
+};
 
 /// What the software tells the world after a call: fly the vehicle on to `next_step`.
 #[derive(Debug, Clone, Copy, PartialEq)]
