@@ -128,21 +128,58 @@ mod determinism {
 
     /// A team carry (issue 31: the world's team hook, the leader's clock timing the load, the
     /// members' software letting go together) gives the same ticks through the actors, on both
-    /// runtimes, as through the plain loop.
+    /// runtimes, as through the plain loop: `team-lift.toml`'s three, two and four members, and
+    /// the three giving their carry up when uav2 loses half its thrust (the stop on the path,
+    /// the landing, the run's end).
     #[test]
     fn a_team_carry_gives_the_ticks_of_the_plain_loop() {
-        let s = setup("team-lift.toml");
-        let plain = plain_digests(&s);
-        assert!(plain.len() > 500, "team-lift: {} ticks", plain.len());
-        for flavor in [RuntimeFlavor::CurrentThread, RuntimeFlavor::MultiThread] {
-            let actors = actor_digests(&s, flavor);
-            assert_eq!(
-                first_difference(&plain, &actors),
-                None,
-                "team-lift ({flavor:?}): plain and actor runs differ at that tick (of {} and {})",
-                plain.len(),
-                actors.len()
+        let homes = [
+            "{ name = \"uav1\", home = [1.5, 11.0, 0.5] }",
+            "{ name = \"uav2\", home = [0.8, 5.0, 0.5] }",
+            "{ name = \"uav3\", home = [4.0, 6.0, 0.5] }",
+            "{ name = \"uav4\", home = [4.0, 10.0, 0.5] }",
+        ];
+        let team_of = |n: usize| {
+            let names: Vec<String> = (1..=n).map(|i| format!("\"uav{i}\"")).collect();
+            vec![
+                ("uav".to_string(), format!("[{}]", homes[..n].join(", "))),
+                (
+                    "task".to_string(),
+                    format!(
+                        "[{{ kind = \"team-carry\", uavs = [{}], cone_deg = 30.0, min_separation_m = 0.6 }}]",
+                        names.join(", ")
+                    ),
+                ),
+            ]
+        };
+        let loss = vec![(
+            "faults".to_string(),
+            r#"[{ kind = "thrust-loss", uav = "uav2", fraction = 0.5, at_s = 70 }]"#.to_string(),
+        )];
+        for (what, members, overrides) in [
+            ("three", 3, vec![]),
+            ("two", 2, team_of(2)),
+            ("four", 4, team_of(4)),
+            ("three, uav2 at half thrust", 3, loss),
+        ] {
+            let s = load_setup(&scenario_path("team-lift.toml"), None, &overrides).expect("loads");
+            assert_eq!(s.roles.teams()[0].len(), members, "{what}");
+            let plain = plain_digests(&s);
+            assert!(
+                plain.len() > 500,
+                "team-lift, {what}: {} ticks",
+                plain.len()
             );
+            for flavor in [RuntimeFlavor::CurrentThread, RuntimeFlavor::MultiThread] {
+                let actors = actor_digests(&s, flavor);
+                assert_eq!(
+                    first_difference(&plain, &actors),
+                    None,
+                    "team-lift, {what} ({flavor:?}): plain and actor runs differ at that tick (of {} and {})",
+                    plain.len(),
+                    actors.len()
+                );
+            }
         }
     }
 

@@ -53,6 +53,9 @@ pub const TEAM_MAX_ACCELERATION_M_S2: f64 = 1.0;
 /// Points checked along each cable on the lift's and the set-down's verticals (besides its
 /// ends, which the load's and the member's spheres cover).
 const CABLE_CHECK_POINTS: usize = 3;
+/// Points around a landing load's rest at which the surface below is checked
+/// ([`team_vertical_blocked`]).
+const LEDGE_CHECK_POINTS: usize = 8;
 /// How far above the least height at which the footprint's sphere clears the ground the
 /// lift ends [m].
 const LIFT_MARGIN_M: f64 = 0.1;
@@ -102,6 +105,9 @@ pub fn team_member_clearance_m(setup: &MissionSetup) -> f64 {
 pub enum VerticalBlock {
     /// An obstacle is in the load's way.
     Load,
+    /// The surface below the load does not reach as far around where it would rest as the
+    /// load may be off (it might come down on an edge).
+    Ledge,
     /// Within `member_clearance_m` of the member of this seat.
     Member(usize),
     /// An obstacle touches the cable of this seat.
@@ -111,7 +117,12 @@ pub enum VerticalBlock {
 /// What blocks the vertical from `rest` (where the load rests, touching its support) to `up`
 /// for a team with `slots_ned` (each member's offset from the load, seat order): the load's
 /// sphere (`load_radius_m`), each member's sphere at its slot (`member_clearance_m`) and points
-/// along each cable ([`CABLE_CHECK_POINTS`]); `None`: clear. Near the ground the footprint's
+/// along each cable ([`CABLE_CHECK_POINTS`]); `None`: clear. `off_m` is how far the load and
+/// the members may be from those places (0 for a plan; for a landing, a sagging load's
+/// distance from its reference): the members' spheres are grown by it, and the load's (its
+/// check starting as much higher, clear of its own support), and the surface below must reach
+/// that far around the load's rest, level ([`VerticalBlock::Ledge`]). The cables' points are
+/// not grown: near the load they would reach into the ground. Near the ground the footprint's
 /// sphere would reach below it, so the verticals are checked body by body. The planner checks
 /// the lift and the set-down with it; the world a team's emergency landing
 /// (`vehicle::team_world`).
@@ -120,16 +131,31 @@ pub fn team_vertical_blocked(
     slots_ned: &[DVec3],
     load_radius_m: f64,
     member_clearance_m: f64,
+    off_m: f64,
     rest: DVec3,
     up: DVec3,
 ) -> Option<VerticalBlock> {
     // From just above where the load rests (it touches its support there).
-    let lifted = rest - DVec3::Z * 1e-3;
-    if !world.is_segment_free(lifted, up, load_radius_m * 0.99) {
+    let lifted = rest - DVec3::Z * (1e-3 + off_m);
+    if !world.is_segment_free(lifted, up, load_radius_m * 0.99 + off_m) {
         return Some(VerticalBlock::Load);
     }
+    if off_m > 0.0 {
+        let top = world.support_height_below(rest);
+        let level = (0..LEDGE_CHECK_POINTS).all(|k| {
+            let a = std::f64::consts::TAU * k as f64 / LEDGE_CHECK_POINTS as f64;
+            let around = rest + DVec3::new(a.cos(), a.sin(), 0.0) * off_m;
+            match (world.support_height_below(around), top) {
+                (Some(h), Some(top)) => (h - top).abs() <= 1e-6,
+                _ => false,
+            }
+        });
+        if !level {
+            return Some(VerticalBlock::Ledge);
+        }
+    }
     for (seat, &slot) in slots_ned.iter().enumerate() {
-        if !world.is_segment_free(rest + slot, up + slot, member_clearance_m) {
+        if !world.is_segment_free(rest + slot, up + slot, member_clearance_m + off_m) {
             return Some(VerticalBlock::Member(seat));
         }
         for k in 1..=CABLE_CHECK_POINTS {
@@ -329,9 +355,10 @@ impl MissionPlanner {
         let slots: Vec<DVec3> = (0..team.len()).map(|k| team.slot_offset_ned(k)).collect();
         let clear = team_member_clearance_m(s);
         let name = |seat: usize| &s.uavs[team.members[seat]].name;
-        match team_vertical_blocked(&s.world, &slots, s.payload_radius_m, clear, rest, up) {
+        match team_vertical_blocked(&s.world, &slots, s.payload_radius_m, clear, 0.0, rest, up) {
             None => Ok(()),
-            Some(VerticalBlock::Load) => Err(format!(
+            // No ledge without an offset (`off_m` 0).
+            Some(VerticalBlock::Load | VerticalBlock::Ledge) => Err(format!(
                 "the team cannot lift its load straight up from where it rests below the {at}: an obstacle is in the way"
             )),
             Some(VerticalBlock::Member(seat)) => Err(format!(

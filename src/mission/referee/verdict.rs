@@ -88,6 +88,9 @@ impl Referee {
                 why: match blocked {
                     None => "no surface below".to_owned(),
                     Some(VerticalBlock::Load) => "an obstacle is below the load".to_owned(),
+                    Some(VerticalBlock::Ledge) => {
+                        "the surface below is narrower than the load's sag".to_owned()
+                    }
                     Some(VerticalBlock::Member(s)) => format!(
                         "an obstacle is within the planner's clearance below {}",
                         name(s)

@@ -141,18 +141,24 @@ impl AbortFlight {
         scale_reference(&plan.load_reference(tau), self.speed.sample(t_s))
     }
 
-    /// At `t_s`, once stopped: lands the load, or holds it (module docs). Returns what it
-    /// decided, once, at the step it does.
+    /// At `t_s`, once stopped, with the load at `load_ned` and `given_up_off_m` from its
+    /// reference when the team gave up: lands the load, or holds it (module docs; the
+    /// vertical is checked with every body grown by the larger of the two distances, as far as
+    /// the sagging load may be from where it should). Returns what it decided, once, at the
+    /// step it does.
     pub(super) fn decide(
         &mut self,
         plan: &TeamPlan,
         world: &World,
         t_s: f64,
+        load_ned: DVec3,
+        given_up_off_m: f64,
     ) -> Option<AbortResponse> {
         if self.decided() || t_s < self.at_s + STOP_S {
             return None;
         }
         let stopped_ned = self.reference(plan, t_s).position_ned;
+        let off_m = given_up_off_m.max(load_ned.distance(stopped_ned));
         let rest = resting_load_below(world, stopped_ned, plan.load_radius_m);
         let blocked = rest.map_or(Some(None), |rest| {
             team_vertical_blocked(
@@ -160,6 +166,7 @@ impl AbortFlight {
                 &plan.slots_ned,
                 plan.load_radius_m,
                 plan.member_clearance_m,
+                off_m,
                 rest,
                 stopped_ned,
             )
@@ -313,7 +320,7 @@ mod tests {
         let mut flight = AbortFlight::new(GIVE_UP_S, GIVE_UP_S);
         // Not before it has stopped.
         assert_eq!(
-            flight.decide(&plan, &world, GIVE_UP_S + STOP_S - 1e-3),
+            flight.decide(&plan, &world, GIVE_UP_S + STOP_S - 1e-3, DVec3::ZERO, 0.0),
             None
         );
         let t_stop = GIVE_UP_S + STOP_S;
@@ -321,7 +328,7 @@ mod tests {
         let Some(AbortResponse::Landing {
             stopped_ned,
             to_ned,
-        }) = flight.decide(&plan, &world, t_stop)
+        }) = flight.decide(&plan, &world, t_stop, stopped, 0.0)
         else {
             panic!("a landing");
         };
@@ -331,7 +338,10 @@ mod tests {
         let end = flight.landing_end_ned().expect("landing");
         assert!(end.distance(to_ned + DVec3::Z * SET_DOWN_DEPTH_M) < 1e-12);
         // Decided once.
-        assert_eq!(flight.decide(&plan, &world, t_stop + 1.0), None);
+        assert_eq!(
+            flight.decide(&plan, &world, t_stop + 1.0, stopped, 0.0),
+            None
+        );
         // Straight down within the landing's limits (the septic law's peak speed at its
         // stretched duration reaches the speed limit or the acceleration limit).
         let (mut top_speed, mut top_accel) = (0.0f64, 0.0f64);
@@ -354,7 +364,7 @@ mod tests {
     }
 
     #[test]
-    fn stopped_over_a_low_block_the_team_lands_the_load_on_its_top() {
+    fn stopped_over_a_low_block_the_team_lands_the_load_on_its_top_unless_it_sags_past_an_edge() {
         let plan = plan();
         let t_stop = GIVE_UP_S + STOP_S;
         let mut flight = AbortFlight::new(GIVE_UP_S, GIVE_UP_S);
@@ -367,11 +377,47 @@ mod tests {
             DVec3::new(stopped.x + 1.5, 1.5, 0.0),
         );
         let Some(AbortResponse::Landing { to_ned, .. }) =
-            flight.decide(&plan, &world(vec![low]), t_stop)
+            flight
+                .clone()
+                .decide(&plan, &world(vec![low.clone()]), t_stop, stopped, 0.0)
         else {
             panic!("a landing");
         };
         assert_eq!(to_ned, DVec3::new(stopped.x, stopped.y, -1.0 - R_LOAD_M));
+        // On a 0.4 m square post's top it lands too; sagging 0.3 m from its reference (at the
+        // give-up, or now), it might come down on the post's edge: it is held.
+        let post = Obstacle::aabb(
+            "post",
+            DVec3::new(stopped.x - 0.2, -0.2, -1.0),
+            DVec3::new(stopped.x + 0.2, 0.2, 0.0),
+        );
+        assert!(matches!(
+            flight
+                .clone()
+                .decide(&plan, &world(vec![post.clone()]), t_stop, stopped, 0.0),
+            Some(AbortResponse::Landing { .. })
+        ));
+        let sagging = stopped + DVec3::new(0.0, 0.3, 0.0);
+        for (load_ned, given_up_off_m) in [(stopped, 0.3), (sagging, 0.0)] {
+            assert_eq!(
+                flight.clone().decide(
+                    &plan,
+                    &world(vec![post.clone()]),
+                    t_stop,
+                    load_ned,
+                    given_up_off_m
+                ),
+                Some(AbortResponse::Holding {
+                    stopped_ned: stopped,
+                    blocked: Some(VerticalBlock::Ledge),
+                })
+            );
+        }
+        // On open ground the same sag still lands.
+        assert!(matches!(
+            flight.decide(&plan, &world(Vec::new()), t_stop, sagging, 0.3),
+            Some(AbortResponse::Landing { .. })
+        ));
     }
 
     #[test]
@@ -383,7 +429,7 @@ mod tests {
             .position_ned;
         let holds = |obstacle: Obstacle| {
             let mut flight = AbortFlight::new(GIVE_UP_S, GIVE_UP_S);
-            let response = flight.decide(&plan, &world(vec![obstacle]), t_stop);
+            let response = flight.decide(&plan, &world(vec![obstacle]), t_stop, stopped, 0.0);
             // Held where it stopped, at rest.
             let r = flight.reference(&plan, t_stop + 5.0);
             assert_eq!(r.position_ned, stopped);

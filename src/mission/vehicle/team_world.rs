@@ -283,8 +283,14 @@ impl PhysicalWorld {
         // A team that gave its carry up and has stopped on its path lands the load, or holds
         // it (`team_abort.rs`).
         if let Some(abort) = hook.abort.as_mut()
-            && let Some(response) = abort.decide(plan, self.load.world(), t_s)
             && let Some(a) = figures.abort.as_mut()
+            && let Some(response) = abort.decide(
+                plan,
+                self.load.world(),
+                t_s,
+                load.position_ned,
+                a.load_error_m,
+            )
         {
             a.response = Some(response);
             if matches!(response, AbortResponse::Holding { .. }) {
