@@ -702,24 +702,9 @@ fn drops_and_contacts_count_the_runs_that_have_them() {
     let (_, runs) = read(&out);
     for (bin, value) in bins.iter().zip(["0", "0.05"]) {
         let mine: Vec<&Value> = runs.iter().filter(|r| r["set"][0][1] == value).collect();
-        let with: u64 = mine
-            .iter()
-            .filter(|r| {
-                !r["summary"]["safety"]["contacts"]
-                    .as_array()
-                    .expect("list")
-                    .is_empty()
-            })
-            .count() as u64;
-        let episodes: u64 = mine
-            .iter()
-            .map(|r| {
-                r["summary"]["safety"]["contacts"]
-                    .as_array()
-                    .expect("list")
-                    .len() as u64
-            })
-            .sum();
+        let contacts = |r: &&Value| r["summary"]["safety"]["contacts"].as_array().map(Vec::len);
+        let with = mine.iter().filter(|r| contacts(r) > Some(0)).count() as u64;
+        let episodes: u64 = mine.iter().map(|r| contacts(r).expect("list") as u64).sum();
         assert_eq!(bin["runs"].as_u64(), Some(mine.len() as u64));
         assert_eq!(bin["with_contact"].as_u64(), Some(with), "{bin}");
         assert_eq!(bin["contacts"].as_u64(), Some(episodes), "{bin}");
@@ -776,16 +761,20 @@ fn a_team_sweeps_table_has_the_teams_figures_and_a_members_thrust_loss_moves_the
     let (hit, spared) = (&bins[0], &bins[1]);
     assert!(hit["runs"].as_u64() > Some(0) && spared["runs"].as_u64() > Some(0));
     let p = |g: &Value, figure: &str, at: &str| g[figure][at].as_f64().expect(figure);
-    // Hit: uav2 at its limit (56 s on seed 1), the load sagging; spared: neither.
-    assert!(p(hit, "team_saturated_s", "p50") > 20.0, "{hit}");
+    // Hit: uav2 at its limit, the load beyond its path's 0.2 m margin: the team gives its carry
+    // up and lands it (uav2 19.8 s at its limit on seed 1); spared: neither, and they deliver.
+    assert!(p(hit, "team_saturated_s", "p50") > 5.0, "{hit}");
     assert!(p(hit, "team_max_load_error_m", "p50") > 0.2, "{hit}");
     assert_eq!(p(spared, "team_saturated_s", "p99"), 0.0, "{spared}");
     assert!(p(spared, "team_max_load_error_m", "p99") < 0.1, "{spared}");
-    let closest = &table["overall"]["team_min_member_distance_m"];
-    assert!(
-        closest.as_f64().is_some_and(|c| c > 0.6 && c < 0.75),
-        "{closest}"
-    );
+    let rates = (&hit["completion_rate"], &spared["completion_rate"]);
+    assert_eq!(rates, (&0.0.into(), &1.0.into()), "{table}");
+    let gave_up = table["by_cause"]
+        .as_array()
+        .and_then(|c| c.iter().find(|g| g["label"] == "team-short-of-share"));
+    assert_eq!(gave_up.map(|g| &g["runs"]), Some(&hit["runs"]), "{table}");
+    let closest = table["overall"]["team_min_member_distance_m"].as_f64();
+    assert!(closest.is_some_and(|c| c > 0.6 && c < 0.75), "{table}");
     let text = stdout(&skyrelay(&["sweep-report", &out.display().to_string()]));
     assert!(
         text.contains("at thrust limit p50 / p90 / p99 [s]"),

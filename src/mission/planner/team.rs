@@ -53,9 +53,9 @@ pub const TEAM_MAX_ACCELERATION_M_S2: f64 = 1.0;
 /// Points checked along each cable on the lift's and the set-down's verticals (besides its
 /// ends, which the load's and the member's spheres cover).
 const CABLE_CHECK_POINTS: usize = 3;
-/// Points around a landing load's rest at which the surface below is checked
-/// ([`team_vertical_blocked`]).
-const LEDGE_CHECK_POINTS: usize = 8;
+/// In how many level directions a landing's vertical is checked again, shifted by the load's
+/// sag ([`team_vertical_blocked`]).
+const OFF_CHECK_DIRECTIONS: usize = 8;
 /// How far above the least height at which the footprint's sphere clears the ground the
 /// lift ends [m].
 const LIFT_MARGIN_M: f64 = 0.1;
@@ -117,14 +117,15 @@ pub enum VerticalBlock {
 /// What blocks the vertical from `rest` (where the load rests, touching its support) to `up`
 /// for a team with `slots_ned` (each member's offset from the load, seat order): the load's
 /// sphere (`load_radius_m`), each member's sphere at its slot (`member_clearance_m`) and points
-/// along each cable ([`CABLE_CHECK_POINTS`]); `None`: clear. `off_m` is how far the load and
-/// the members may be from those places (0 for a plan; for a landing, a sagging load's
-/// distance from its reference): the members' spheres are grown by it, and the load's (its
-/// check starting as much higher, clear of its own support), and the surface below must reach
-/// that far around the load's rest, level ([`VerticalBlock::Ledge`]). The cables' points are
-/// not grown: near the load they would reach into the ground. Near the ground the footprint's
-/// sphere would reach below it, so the verticals are checked body by body. The planner checks
-/// the lift and the set-down with it; the world a team's emergency landing
+/// along each cable ([`CABLE_CHECK_POINTS`]); `None`: clear. Near the ground the footprint's
+/// sphere would reach below it, so the verticals are checked body by body. `off_m` is how far
+/// level the load may be from its place (0 for a plan; for a landing, a sagging load's
+/// distance from its reference, while the members fly their slots about the reference): the
+/// load's vertical is checked again shifted that far level in each of
+/// [`OFF_CHECK_DIRECTIONS`] directions, each cable's points by as much near the load and less
+/// towards its member, and the surface below must reach that far around the load's rest,
+/// level with it ([`VerticalBlock::Ledge`]). The
+/// planner checks the lift and the set-down with it; the world a team's emergency landing
 /// (`vehicle::team_world`).
 pub fn team_vertical_blocked(
     world: &World,
@@ -135,33 +136,44 @@ pub fn team_vertical_blocked(
     rest: DVec3,
     up: DVec3,
 ) -> Option<VerticalBlock> {
-    // From just above where the load rests (it touches its support there).
-    let lifted = rest - DVec3::Z * (1e-3 + off_m);
-    if !world.is_segment_free(lifted, up, load_radius_m * 0.99 + off_m) {
-        return Some(VerticalBlock::Load);
-    }
-    if off_m > 0.0 {
-        let top = world.support_height_below(rest);
-        let level = (0..LEDGE_CHECK_POINTS).all(|k| {
-            let a = std::f64::consts::TAU * k as f64 / LEDGE_CHECK_POINTS as f64;
-            let around = rest + DVec3::new(a.cos(), a.sin(), 0.0) * off_m;
-            match (world.support_height_below(around), top) {
-                (Some(h), Some(top)) => (h - top).abs() <= 1e-6,
-                _ => false,
-            }
-        });
-        if !level {
-            return Some(VerticalBlock::Ledge);
+    let shifts = if off_m > 0.0 { OFF_CHECK_DIRECTIONS } else { 0 };
+    let shift = |k: usize| {
+        let a = std::f64::consts::TAU * k as f64 / OFF_CHECK_DIRECTIONS as f64;
+        DVec3::new(a.cos(), a.sin(), 0.0) * off_m
+    };
+    let shifted = std::iter::once(DVec3::ZERO).chain((0..shifts).map(shift));
+    for d in shifted.clone() {
+        let (rest, up) = (rest + d, up + d);
+        // From just above where the load rests (it touches its support there).
+        let lifted = rest - DVec3::Z * 1e-3;
+        if !world.is_segment_free(lifted, up, load_radius_m * 0.99) {
+            return Some(VerticalBlock::Load);
         }
     }
+    let top = world.support_height_below(rest);
+    let level = shifted
+        .clone()
+        .all(|d| match (world.support_height_below(rest + d), top) {
+            (Some(h), Some(top)) => (h - top).abs() <= 1e-6,
+            _ => false,
+        });
+    if !level {
+        return Some(VerticalBlock::Ledge);
+    }
     for (seat, &slot) in slots_ned.iter().enumerate() {
-        if !world.is_segment_free(rest + slot, up + slot, member_clearance_m + off_m) {
+        if !world.is_segment_free(rest + slot, up + slot, member_clearance_m) {
             return Some(VerticalBlock::Member(seat));
         }
         for k in 1..=CABLE_CHECK_POINTS {
-            let along = slot * (k as f64 / (CABLE_CHECK_POINTS + 1) as f64);
-            if !world.is_segment_free(rest + along, up + along, 0.01) {
-                return Some(VerticalBlock::Cable(seat));
+            let f = k as f64 / (CABLE_CHECK_POINTS + 1) as f64;
+            let along = slot * f;
+            // A cable runs from the (shifted) load to its member: shifted as much near the
+            // load, not at all at the member.
+            for d in shifted.clone() {
+                let (a, b) = (rest + along + d * (1.0 - f), up + along + d * (1.0 - f));
+                if !world.is_segment_free(a, b, 0.01) {
+                    return Some(VerticalBlock::Cable(seat));
+                }
             }
         }
     }

@@ -143,9 +143,9 @@ impl AbortFlight {
 
     /// At `t_s`, once stopped, with the load at `load_ned` and `given_up_off_m` from its
     /// reference when the team gave up: lands the load, or holds it (module docs; the
-    /// vertical is checked with every body grown by the larger of the two distances, as far as
-    /// the sagging load may be from where it should). Returns what it decided, once, at the
-    /// step it does.
+    /// vertical is checked shifted level by the larger of the two distances, as far as the
+    /// sagging load may be from where it should). Returns what it decided, once, at the step
+    /// it does.
     pub(super) fn decide(
         &mut self,
         plan: &TeamPlan,
