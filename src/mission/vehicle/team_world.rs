@@ -21,7 +21,9 @@
 //! set-down on. The load lifts off when the taut cables' upward
 //! pull reaches its weight and lands on the surface below it when lowered ([`super::sling`]'s
 //! support); opening any member's hook unhooks the whole team: the load is put down where it
-//! rests (delivered near the drop), or dropped.
+//! rests (delivered near the drop), or dropped. A member short of its share (the load beyond
+//! its path's planning margin with a member at its thrust limit) ends the carry: the team
+//! stops on its path and lands the load below, or holds it (`team_abort.rs`).
 //!
 //! The team's controller runs here, beside the plants, with the load's true state and the
 //! members' estimates: a centralised controller every member shares (as in RotorTM and
@@ -493,6 +495,10 @@ impl PhysicalWorld {
                 taut: out.taut[s],
                 resting,
             });
+        }
+        // A streak of steps short of the share is broken by a step the load rests.
+        if !hook.airborne || resting {
+            hook.short_since_s = None;
         }
         if hook.airborne && !resting {
             let error = out.load_ned.distance(end_reference.position_ned);
