@@ -29,8 +29,7 @@ fn run(overrides: &[(&str, &str)]) -> MissionSummary {
 fn the_cable_relay_delivers_and_each_carrier_estimates_the_load_through_its_cable_within_5_percent()
 {
     let s = run(&[]);
-    assert_eq!(s.outcome, OutcomeKind::Completed, "{}", s.reason);
-    assert!(s.safety.contacts.is_empty(), "{:?}", s.safety.contacts);
+    common::assert_completed_safely(&s);
     for u in &s.uavs {
         let est = u.mass_estimate_kg.expect("carried");
         assert!((est - LOAD_KG).abs() <= 0.05 * LOAD_KG, "{}: {est}", u.id);
@@ -192,8 +191,7 @@ fn rotortm_s_point_mass_case_is_flown_by_the_report_s_controller_and_estimated_t
     assert_eq!(setup.payload_mass_kg, 0.07);
     assert_eq!(setup.attach.cable_length_m(), Some(0.5));
     let s = run_plain(&setup).expect("runs");
-    assert_eq!(s.outcome, OutcomeKind::Completed, "{}", s.reason);
-    assert!(s.safety.contacts.is_empty(), "{:?}", s.safety.contacts);
+    common::assert_completed_safely(&s);
     for u in &s.uavs {
         let est = u.mass_estimate_kg.expect("carried");
         assert!((est - 0.07).abs() <= 0.05 * 0.07, "{}: {est}", u.id);

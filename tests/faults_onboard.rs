@@ -514,8 +514,7 @@ fn disturbance_feedforward_keeps_a_gusted_uav_inside_the_bounds_over_its_corner_
     assert!(pd.reason.contains("uav1 left the bounds"), "{}", pd.reason);
 
     let fed = run("true", "momentum");
-    assert_eq!(fed.outcome, OutcomeKind::Completed, "{}", fed.reason);
-    assert!(fed.safety.contacts.is_empty(), "{:?}", fed.safety.contacts);
+    common::assert_completed_safely(&fed);
 
     let ekf_pd = run("false", "ekf");
     let ekf_fed = run("true", "ekf");

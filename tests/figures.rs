@@ -4,6 +4,8 @@
 //! radio, a slower observer, the report's instantaneous mass switch) and checks that the
 //! figure follows it by the amount the cause explains. Run with `--release`.
 
+mod common;
+
 use glam::DVec3;
 use skyrelay::mission::{
     MissionParts, MissionPlanner, MissionSetup, MissionSummary, OutcomeKind, run_plain,
@@ -140,8 +142,7 @@ fn the_reports_instantaneous_mass_switch_sags_uav1_into_its_platform_and_fails()
     // With the platform carrying the weight until the lift-off (the default), no contact,
     // and the pickup transient is still there and measured.
     let ok = run("relay", &[]);
-    assert_eq!(ok.outcome, OutcomeKind::Completed, "{}", ok.reason);
-    assert!(ok.safety.contacts.is_empty());
+    common::assert_completed_safely(&ok);
     let peak = ok.uavs[0].peak_error_after_pickup_m.expect("picked up");
     assert!(peak > 0.2, "pickup transient {peak} m");
 }
@@ -149,8 +150,7 @@ fn the_reports_instantaneous_mass_switch_sags_uav1_into_its_platform_and_fails()
 #[test]
 fn a_completed_mission_has_no_contact_and_a_contact_fails_a_delivered_one() {
     let s = run("relay", &[]);
-    assert_eq!(s.outcome, OutcomeKind::Completed, "{}", s.reason);
-    assert!(s.safety.contacts.is_empty(), "{:?}", s.safety.contacts);
+    common::assert_completed_safely(&s);
     // Seed 113 without deconfliction: UAV2's path meets UAV1's in the air, and the mission
     // that delivers the payload fails with that contact as its reason (with deconfliction
     // the same seed completes: tests/traffic.rs).

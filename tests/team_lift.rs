@@ -146,12 +146,7 @@ fn the_cone_program_flies_the_closed_form_until_its_cones_bind_and_then_keeps_wi
     assert!(steps.dual > 1000, "{steps:?}");
     assert_eq!(t.allocation_refusals, 0);
     assert!(t.max_load_error_m > m.max_load_error_m + 0.01, "{t:?}");
-    assert_eq!(tight.outcome, OutcomeKind::Completed, "{}", tight.reason);
-    assert!(
-        tight.safety.contacts.is_empty(),
-        "{:?}",
-        tight.safety.contacts
-    );
+    common::assert_completed_safely(&tight);
 }
 
 #[test]
@@ -308,12 +303,7 @@ fn a_member_losing_thrust_is_relieved_by_the_cone_program_or_the_team_lands_the_
     // 7.7 cm at most off the path, 33.7 s at the limit, 61 500 steps split by the dual), so
     // the load stays within the margin and the team carries on.
     let cone = losing_thrust(0.4, "cone");
-    assert_eq!(cone.outcome, OutcomeKind::Completed, "{}", cone.reason);
-    assert!(
-        cone.safety.contacts.is_empty(),
-        "{:?}",
-        cone.safety.contacts
-    );
+    common::assert_completed_safely(&cone);
     let c = cone.team.as_ref().expect("figures");
     assert!(c.max_load_error_m < 0.1, "{c:?}");
     let limit = |t: &skyrelay::mission::summary::TeamSummary, uav: &str| {
@@ -392,12 +382,7 @@ fn a_team_that_estimates_the_load_finds_its_mass_in_flight_and_the_figures_follo
     // Estimated from the right guess: the members' summed estimates hold it within 5 % from
     // the lift-off on, and the carry is the known one's (measured: RMS 3.6 cm against 3.5).
     let right = estimating("1.0", "1.0");
-    assert_eq!(right.outcome, OutcomeKind::Completed, "{}", right.reason);
-    assert!(
-        right.safety.contacts.is_empty(),
-        "{:?}",
-        right.safety.contacts
-    );
+    common::assert_completed_safely(&right);
     let right_t = right.team.as_ref().expect("figures");
     assert_eq!(right_t.load_mass, "estimated");
     let flown = right_t.flown_load_kg.expect("hooked");
@@ -411,8 +396,7 @@ fn a_team_that_estimates_the_load_finds_its_mass_in_flight_and_the_figures_follo
     // 5 % 1.35 s after the lift-off) and delivers it with no contact; the wrong guess shows
     // as a lag at the lift-off (21 cm at most against 6.7).
     let low = estimating("1.0", "0.8");
-    assert_eq!(low.outcome, OutcomeKind::Completed, "{}", low.reason);
-    assert!(low.safety.contacts.is_empty(), "{:?}", low.safety.contacts);
+    common::assert_completed_safely(&low);
     let low_t = low.team.as_ref().expect("figures");
     let flown = low_t.flown_load_kg.expect("hooked");
     assert!((flown - 1.0).abs() <= 0.02, "{low_t:?}");

@@ -76,3 +76,20 @@ pub fn release_time_s(name: &str) -> f64 {
         })
         .expect("the giver releases")
 }
+
+/// Asserts that the run of `s` completed with no contact (a run with a contact never
+/// completes: both are checked, and the message says which failed and why).
+#[track_caller]
+pub fn assert_completed_safely(s: &MissionSummary) {
+    assert_eq!(
+        s.outcome,
+        skyrelay::mission::OutcomeKind::Completed,
+        "{}",
+        s.reason
+    );
+    assert!(
+        s.safety.contacts.is_empty(),
+        "completed with contacts: {:?}",
+        s.safety.contacts
+    );
+}
