@@ -83,6 +83,17 @@ pub fn describe_uav_event(names: &[String], event: &UavEvent) -> (f64, EventLeve
                 fmt_enu(position_ned)
             ),
         ),
+        UavEvent::TeamGaveUp {
+            time_s,
+            load_error_m,
+            margin_m,
+        } => (
+            time_s,
+            EventLevel::Warn,
+            format!(
+                "short of its share of the team's load (at its thrust limit, the load {load_error_m:.2} m off its path, beyond the plan's {margin_m:.2} m margin): the team gives its carry up, stops on its path and lands the load or holds it"
+            ),
+        ),
         UavEvent::SoftwareRestarted { time_s, down_s } => (
             time_s,
             EventLevel::Warn,
@@ -181,6 +192,7 @@ fn uav_event_name(e: &UavEvent) -> &'static str {
         UavEvent::Released { .. } => "released",
         UavEvent::HandoverAborted { .. } => "handover-aborted",
         UavEvent::SoftwareRestarted { .. } => "software-restarted",
+        UavEvent::TeamGaveUp { .. } => "team-gave-up",
         UavEvent::HoldStarted { .. } => "hold-started",
         UavEvent::HoldEnded { .. } => "hold-ended",
         UavEvent::Replanned { .. } => "replanned",

@@ -389,3 +389,47 @@ proptest! {
         })?;
     }
 }
+
+/// A team member short of its share (uav2 of `team-lift.toml` at 40 % thrust from 70 s under
+/// the closed form) tells it once, at the instant its team gave its carry up, with the load's
+/// error beyond the margin; no other member does, and a team without the fault never does.
+#[test]
+fn the_member_a_team_gives_its_carry_up_for_says_so_once_at_that_instant() {
+    let gave_up = |fault: bool| {
+        let mut b = SimBuilder::from_file(scenario("team-lift.toml"));
+        if fault {
+            b = b.set(
+                "faults",
+                r#"[{ kind = "thrust-loss", uav = "uav2", fraction = 0.4, at_s = 70 }]"#,
+            );
+        }
+        let mut sim = b.build().expect("team-lift.toml loads");
+        while sim.step().expect("a tick") {}
+        // The run's whole event log.
+        let mut told = Vec::new();
+        for e in sim.events() {
+            for uav in 0..3 {
+                if let Some(UavEvent::TeamGaveUp {
+                    time_s,
+                    load_error_m,
+                    margin_m,
+                }) = e.uav_event(uav)
+                {
+                    told.push((uav, *time_s, *load_error_m, *margin_m));
+                }
+            }
+        }
+        told
+    };
+    let told = gave_up(true);
+    assert_eq!(told.len(), 1, "{told:?}");
+    let (uav, time_s, error_m, margin_m) = told[0];
+    // Measured: the team gave up at 72.70 s, the load 0.21 m off its path (tests/team_lift.rs).
+    assert_eq!(uav, 1, "uav2");
+    assert!((time_s - 72.7).abs() < 0.01, "{time_s}");
+    assert!(
+        error_m > margin_m && margin_m == 0.2,
+        "{error_m} {margin_m}"
+    );
+    assert!(gave_up(false).is_empty());
+}

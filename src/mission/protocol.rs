@@ -254,6 +254,17 @@ pub enum UavEvent {
         /// How long the two had held it together [s].
         shared_s: f64,
     },
+    /// A team member short of its share: its team gave its carry up for it (at its thrust
+    /// limit with the load beyond its path's planning margin; `vehicle::team_abort`) and will
+    /// land the load below or hold it.
+    TeamGaveUp {
+        /// When the team gave up [s].
+        time_s: f64,
+        /// The load's distance from its path then [m].
+        load_error_m: f64,
+        /// The plan's margin it was beyond [m].
+        margin_m: f64,
+    },
     /// The UAV's mission software is back after a crash (a `crash` fault with `actor =
     /// "uav"`): it decides, hears and sends again, from its flight log.
     SoftwareRestarted {

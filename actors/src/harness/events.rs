@@ -74,6 +74,7 @@ pub fn uav_event_time_s(event: &UavEvent) -> f64 {
         | UavEvent::Released { time_s, .. }
         | UavEvent::HandoverAborted { time_s, .. }
         | UavEvent::SoftwareRestarted { time_s, .. }
+        | UavEvent::TeamGaveUp { time_s, .. }
         | UavEvent::HoldStarted { time_s, .. }
         | UavEvent::HoldEnded { time_s }
         | UavEvent::Replanned { time_s, .. }

@@ -82,6 +82,15 @@ impl FlightSoftware {
                 }
             }
             Some(Leg::Transport) => {
+                // A member its team gave its carry up for, short of its share, says so once.
+                if let Some(g) = v.team_gave_up().filter(|_| !self.told_team_gave_up) {
+                    self.told_team_gave_up = true;
+                    events.push(UavEvent::TeamGaveUp {
+                        time_s: g.time_s,
+                        load_error_m: g.load_error_m,
+                        margin_m: g.margin_m,
+                    });
+                }
                 // A team member still hooked when the team let go of the set-down load (another
                 // member's hook opened first) is no longer attached, but opens its own hook.
                 let holds = self.attached || (self.role.team_member && v.team_load_set_down());

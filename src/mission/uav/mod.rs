@@ -162,6 +162,8 @@ pub struct FlightSoftware {
     /// Shared holds this UAV let go of as a receiver.
     aborted_holds: u32,
     released: bool,
+    /// It has told that its team gave its carry up for it ([`UavEvent::TeamGaveUp`]).
+    told_team_gave_up: bool,
     pause_until_s: f64,
     /// Every event so far, for telemetry (the coordinator recovers lost events from it).
     progress: Progress,
@@ -228,6 +230,7 @@ impl FlightSoftware {
             shared_since_s: None,
             regrip_at_s: 0.0,
             aborted_holds: 0,
+            told_team_gave_up: false,
             released: false,
             pause_until_s: 0.0,
             progress: Progress::default(),

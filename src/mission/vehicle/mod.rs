@@ -120,6 +120,17 @@ pub struct TeamLoadSample {
     pub flown_load_kg: f64,
 }
 
+/// A team gave its carry up for the member told so: it could not give its share
+/// (`team_abort.rs`).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct TeamGaveUp {
+    /// When the team gave up [s].
+    pub time_s: f64,
+    /// The load's distance from its path then [m], and the plan's margin it was beyond [m].
+    pub load_error_m: f64,
+    pub margin_m: f64,
+}
+
 /// What flying a span of physics steps gave besides the new state.
 #[derive(Debug, Clone, Default)]
 pub struct Flown {
@@ -196,6 +207,9 @@ pub struct Vehicle {
     /// Its team's load has been set down at the drop and its hook still holds it (its cable
     /// slack, the load resting: what a member's software opens its hook on).
     team_load_set_down: bool,
+    /// It is the member short of its share for which its team gave its carry up
+    /// (`team_abort.rs`), as the team's controller told it.
+    team_gave_up: Option<TeamGaveUp>,
     /// It carries in a team: it flies with its own mass always (the team's controller feeds
     /// the cable's pull forward while hooked; before and after, it carries nothing), not with
     /// its estimator's payload estimate.
@@ -250,6 +264,7 @@ impl Vehicle {
             hooked_load: None,
             team_reference: None,
             team_load_set_down: false,
+            team_gave_up: None,
             team_member: setup.roles.team_seat(index).is_some(),
         })
     }
@@ -422,6 +437,16 @@ impl Vehicle {
     /// (its cable slack, the pull off), or the team has let go of it there.
     pub fn team_load_set_down(&self) -> bool {
         self.team_load_set_down
+    }
+
+    /// Its team gave its carry up for it, short of its share (the team's controller tells it).
+    pub(super) fn set_team_gave_up(&mut self, gave_up: TeamGaveUp) {
+        self.team_gave_up = Some(gave_up);
+    }
+
+    /// Whether its team gave its carry up because it was short of its share, and when.
+    pub fn team_gave_up(&self) -> Option<TeamGaveUp> {
+        self.team_gave_up
     }
 
     /// Whether it flies a team's member reference.

@@ -519,6 +519,13 @@ impl PhysicalWorld {
                     .max_by_key(|&s| (figures.saturated_steps[s], std::cmp::Reverse(s)))
                     .expect("a member at its limit");
                 hook.abort = Some(AbortFlight::new(t_end_s, tau_at(&self.vehicles, step + 1)));
+                if let Some(v) = self.vehicles[plan.members[seat]].as_deref_mut() {
+                    v.set_team_gave_up(super::super::TeamGaveUp {
+                        time_s: t_end_s,
+                        load_error_m: error,
+                        margin_m: plan.load_margin_m,
+                    });
+                }
                 figures.abort = Some(TeamAbort {
                     seat,
                     since_s,

@@ -157,7 +157,8 @@ pub fn event_record(k: u64, uav: usize, names: &[String], event: &UavEvent) -> O
         UavEvent::HoldStarted { .. } | UavEvent::HoldEnded { .. } => EventKind::Hold,
         UavEvent::ReplanFailed { .. }
         | UavEvent::HandoverAborted { .. }
-        | UavEvent::SoftwareRestarted { .. } => EventKind::Fault,
+        | UavEvent::SoftwareRestarted { .. }
+        | UavEvent::TeamGaveUp { .. } => EventKind::Fault,
         _ => EventKind::Other,
     };
     if matches!(event, UavEvent::PhaseChanged { .. }) {
