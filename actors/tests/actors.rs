@@ -141,45 +141,42 @@ mod determinism {
         ];
         let team_of = |n: usize| {
             let names: Vec<String> = (1..=n).map(|i| format!("\"uav{i}\"")).collect();
-            vec![
-                ("uav".to_string(), format!("[{}]", homes[..n].join(", "))),
-                (
-                    "task".to_string(),
-                    format!(
-                        "[{{ kind = \"team-carry\", uavs = [{}], cone_deg = 30.0, min_separation_m = 0.6 }}]",
-                        names.join(", ")
-                    ),
+            (
+                format!("[{}]", homes[..n].join(", ")),
+                format!(
+                    "[{{ kind = \"team-carry\", uavs = [{}], cone_deg = 30.0, min_separation_m = 0.6 }}]",
+                    names.join(", ")
                 ),
-            ]
+            )
         };
-        let loss = vec![(
-            "faults".to_string(),
-            r#"[{ kind = "thrust-loss", uav = "uav2", fraction = 0.5, at_s = 70 }]"#.to_string(),
-        )];
+        let ((uav2, task2), (uav4, task4)) = (team_of(2), team_of(4));
+        let loss = r#"[{ kind = "thrust-loss", uav = "uav2", fraction = 0.5, at_s = 70 }]"#;
         for (what, members, overrides) in [
             ("three", 3, vec![]),
-            ("two", 2, team_of(2)),
-            ("four", 4, team_of(4)),
-            ("three, uav2 at half thrust", 3, loss),
+            (
+                "two",
+                2,
+                vec![("uav", uav2.as_str()), ("task", task2.as_str())],
+            ),
+            (
+                "four",
+                4,
+                vec![("uav", uav4.as_str()), ("task", task4.as_str())],
+            ),
+            ("three, uav2 at half thrust", 3, vec![("faults", loss)]),
         ] {
-            let s = load_setup(&scenario_path("team-lift.toml"), None, &overrides).expect("loads");
-            assert_eq!(s.roles.teams()[0].len(), members, "{what}");
-            let plain = plain_digests(&s);
+            let plain = with_overrides_on_every_runtime("team-lift.toml", None, &overrides);
             assert!(
                 plain.len() > 500,
                 "team-lift, {what}: {} ticks",
                 plain.len()
             );
-            for flavor in [RuntimeFlavor::CurrentThread, RuntimeFlavor::MultiThread] {
-                let actors = actor_digests(&s, flavor);
-                assert_eq!(
-                    first_difference(&plain, &actors),
-                    None,
-                    "team-lift, {what} ({flavor:?}): plain and actor runs differ at that tick (of {} and {})",
-                    plain.len(),
-                    actors.len()
-                );
-            }
+            let owned: Vec<(String, String)> = overrides
+                .iter()
+                .map(|(k, v)| (k.to_string(), v.to_string()))
+                .collect();
+            let s = load_setup(&scenario_path("team-lift.toml"), None, &owned).expect("loads");
+            assert_eq!(s.roles.teams()[0].len(), members, "{what}");
         }
     }
 

@@ -94,10 +94,19 @@ pub(super) struct AbortFlight {
     tau_s: f64,
     /// The load clock's rate, ramping from 1 to rest over [`STOP_S`].
     speed: SpeedProfile,
-    /// Once stopped: the landing's trajectory (starting when it was planned), or the point
-    /// held.
-    landing: Option<Trajectory>,
-    hold_ned: Option<DVec3>,
+    /// Stopping, then landing or holding.
+    end: AbortEnd,
+}
+
+/// What an [`AbortFlight`] flies once it has stopped on its path.
+#[derive(Debug, Clone)]
+enum AbortEnd {
+    /// Not stopped yet.
+    Stopping,
+    /// The landing's trajectory (starting when it was planned).
+    Landing(Trajectory),
+    /// The point held, NED [m].
+    Holding(DVec3),
 }
 
 impl AbortFlight {
@@ -109,36 +118,32 @@ impl AbortFlight {
             at_s: t_s,
             tau_s,
             speed,
-            landing: None,
-            hold_ned: None,
+            end: AbortEnd::Stopping,
         }
-    }
-
-    /// Whether the team is done stopping and has decided how to end (landing or holding).
-    pub(super) fn decided(&self) -> bool {
-        self.landing.is_some() || self.hold_ned.is_some()
     }
 
     /// The landing's end (where the load's reference comes to rest, into the surface), if it
     /// lands.
     pub(super) fn landing_end_ned(&self) -> Option<DVec3> {
-        self.landing
-            .as_ref()
-            .map(|l| l.at(l.end_time_s()).position_ned)
+        match &self.end {
+            AbortEnd::Landing(l) => Some(l.at(l.end_time_s()).position_ned),
+            _ => None,
+        }
     }
 
     /// The load's reference at `t_s`.
     pub(super) fn reference(&self, plan: &TeamPlan, t_s: f64) -> ReferenceSample {
-        if let Some(landing) = &self.landing {
-            return landing.at(t_s);
+        match &self.end {
+            AbortEnd::Landing(landing) => landing.at(t_s),
+            AbortEnd::Holding(p) => ReferenceSample::hold(*p),
+            AbortEnd::Stopping => {
+                let duration_s = plan.load_path.duration_s();
+                let elapsed_s = (t_s - self.at_s).max(0.0);
+                let tau =
+                    (self.tau_s + self.speed.advance(self.at_s, elapsed_s)).clamp(0.0, duration_s);
+                scale_reference(&plan.load_reference(tau), self.speed.sample(t_s))
+            }
         }
-        if let Some(p) = self.hold_ned {
-            return ReferenceSample::hold(p);
-        }
-        let duration_s = plan.load_path.duration_s();
-        let elapsed_s = (t_s - self.at_s).max(0.0);
-        let tau = (self.tau_s + self.speed.advance(self.at_s, elapsed_s)).clamp(0.0, duration_s);
-        scale_reference(&plan.load_reference(tau), self.speed.sample(t_s))
     }
 
     /// At `t_s`, once stopped, with the load at `load_ned` and `given_up_off_m` from its
@@ -154,55 +159,51 @@ impl AbortFlight {
         load_ned: DVec3,
         given_up_off_m: f64,
     ) -> Option<AbortResponse> {
-        if self.decided() || t_s < self.at_s + STOP_S {
+        if !matches!(self.end, AbortEnd::Stopping) || t_s < self.at_s + STOP_S {
             return None;
         }
         let stopped_ned = self.reference(plan, t_s).position_ned;
         let off_m = given_up_off_m.max(load_ned.distance(stopped_ned));
-        let rest = resting_load_below(world, stopped_ned, plan.load_radius_m);
-        let blocked = rest.map_or(Some(None), |rest| {
-            team_vertical_blocked(
-                world,
-                &plan.slots_ned,
-                plan.load_radius_m,
-                plan.member_clearance_m,
-                off_m,
-                rest,
+        let mut hold = |blocked| {
+            self.end = AbortEnd::Holding(stopped_ned);
+            Some(AbortResponse::Holding {
                 stopped_ned,
-            )
-            .map(Some)
-        });
-        let landing = match (rest, blocked) {
-            (Some(rest), None) => {
-                let points = [stopped_ned, rest + DVec3::Z * SET_DOWN_DEPTH_M];
-                let slow = MotionLimits {
-                    max_speed_m_s: plan.limits.max_speed_m_s.min(LANDING_MAX_SPEED_M_S),
-                    max_acceleration_m_s2: plan
-                        .limits
-                        .max_acceleration_m_s2
-                        .min(LANDING_MAX_ACCELERATION_M_S2),
-                };
-                let durations = stretch_septic_durations(&points, &[0.0], &slow);
-                Trajectory::septic(&points, &durations, t_s).ok()
-            }
-            _ => None,
+                blocked,
+            })
         };
-        match landing {
-            Some(landing) => {
-                self.landing = Some(landing);
-                Some(AbortResponse::Landing {
-                    stopped_ned,
-                    to_ned: rest.expect("a landing has a surface"),
-                })
-            }
-            None => {
-                self.hold_ned = Some(stopped_ned);
-                Some(AbortResponse::Holding {
-                    stopped_ned,
-                    blocked: blocked.flatten(),
-                })
-            }
+        let Some(rest) = resting_load_below(world, stopped_ned, plan.load_radius_m) else {
+            return hold(None);
+        };
+        let blocked = team_vertical_blocked(
+            world,
+            &plan.slots_ned,
+            plan.load_radius_m,
+            plan.member_clearance_m,
+            off_m,
+            rest,
+            stopped_ned,
+        );
+        if blocked.is_some() {
+            return hold(blocked);
         }
+        let points = [stopped_ned, rest + DVec3::Z * SET_DOWN_DEPTH_M];
+        let slow = MotionLimits {
+            max_speed_m_s: plan.limits.max_speed_m_s.min(LANDING_MAX_SPEED_M_S),
+            max_acceleration_m_s2: plan
+                .limits
+                .max_acceleration_m_s2
+                .min(LANDING_MAX_ACCELERATION_M_S2),
+        };
+        let durations = stretch_septic_durations(&points, &[0.0], &slow);
+        // Two distinct points and a positive duration: the septic law takes them.
+        let Ok(landing) = Trajectory::septic(&points, &durations, t_s) else {
+            return hold(None);
+        };
+        self.end = AbortEnd::Landing(landing);
+        Some(AbortResponse::Landing {
+            stopped_ned,
+            to_ned: rest,
+        })
     }
 }
 

@@ -237,10 +237,7 @@ impl PhysicalWorld {
             .as_ref()
             .is_some_and(|h| h.set_down_s.is_some());
         // A team that gave its carry up puts the load down where it landed it (not delivered).
-        let landed = self
-            .team_hook
-            .as_ref()
-            .is_some_and(|h| h.abort.is_some() && h.set_down_s.is_some());
+        let landed = set_down && self.team_hook.as_ref().is_some_and(|h| h.abort.is_some());
         self.team_hook = None;
         self.team_unhooked = true;
         let mut positions = Vec::with_capacity(members.len());
@@ -496,10 +493,6 @@ impl PhysicalWorld {
                 resting,
             });
         }
-        // A streak of steps short of the share is broken by a step the load rests.
-        if !hook.airborne || resting {
-            hook.short_since_s = None;
-        }
         if hook.airborne && !resting {
             let error = out.load_ned.distance(end_reference.position_ned);
             // A member short of its share (`team_abort.rs`): the load beyond the plan's
@@ -548,6 +541,10 @@ impl PhysicalWorld {
             if off {
                 figures.last_off_band_s = Some(t_end_s);
             }
+        } else {
+            // A step the load rests (or before it first flew) breaks a streak short of the
+            // share.
+            hook.short_since_s = None;
         }
     }
 }
