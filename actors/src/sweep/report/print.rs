@@ -15,7 +15,16 @@ fn rate_text(g: &Group) -> String {
     }
 }
 
-fn group_row(t: &mut Table, label: String, g: &Group, mpc: bool, team: bool) {
+/// Which optional column sets a table shows.
+#[derive(Clone, Copy)]
+struct Columns {
+    mpc: bool,
+    team: bool,
+    cable: bool,
+}
+
+fn group_row(t: &mut Table, label: String, g: &Group, c: Columns) {
+    let Columns { mpc, team, cable } = c;
     let mut cells = vec![
         label,
         g.runs.to_string(),
@@ -42,6 +51,20 @@ fn group_row(t: &mut Table, label: String, g: &Group, mpc: bool, team: bool) {
                 .map_or_else(|| "-".to_owned(), |m| format!("{m:.3}")),
             g.team_saturated_s.text(2),
             g.team_estimate_settled_s.text(2),
+        ]);
+    }
+    if cable {
+        let newtons = |n: Option<f64>| n.map_or_else(|| "-".to_owned(), |n| format!("{n:.3}"));
+        cells.extend([
+            g.cable_max_swing_deg.text(2),
+            format!(
+                "{} – {}",
+                newtons(g.cable_min_tension_n),
+                newtons(g.cable_max_tension_n)
+            ),
+            g.cable_slack_episodes.text(0),
+            g.cable_settling_s.text(2),
+            g.cable_legs_still_swinging.to_string(),
         ]);
     }
     t.row(cells);
@@ -75,6 +98,9 @@ pub fn print(out: &mut dyn Write, t: &SweepTable) -> io::Result<()> {
     let mpc = t.overall.mpc_solves > 0;
     // The team's columns only when a run had a team that hooked its load.
     let team = t.overall.team_saturated_s.n > 0;
+    // The cable's columns only when a run hung a load on one UAV's cable in the air.
+    let cable = t.overall.cable_max_swing_deg.n > 0;
+    let columns = Columns { mpc, team, cable };
     let mut header = vec![
         "group",
         "runs",
@@ -96,18 +122,27 @@ pub fn print(out: &mut dyn Write, t: &SweepTable) -> io::Result<()> {
             "team estimate p50 / p90 / p99 [s]",
         ]);
     }
+    if cable {
+        header.extend([
+            "swing max p50 / p90 / p99 [deg]",
+            "tension min – max [N]",
+            "slack p50 / p90 / p99",
+            "swing settling p50 / p90 / p99 [s]",
+            "still swinging",
+        ]);
+    }
     let mut table = Table::new(header);
-    group_row(&mut table, "all".to_owned(), &t.overall, mpc, team);
+    group_row(&mut table, "all".to_owned(), &t.overall, columns);
     for k in &t.by_key {
         for g in &k.bins {
-            group_row(&mut table, format!("{} = {}", k.key, g.label), g, mpc, team);
+            group_row(&mut table, format!("{} = {}", k.key, g.label), g, columns);
         }
     }
     for g in &t.by_cause {
-        group_row(&mut table, format!("cause {}", g.label), g, mpc, team);
+        group_row(&mut table, format!("cause {}", g.label), g, columns);
     }
     for g in &t.by_fault_kinds {
-        group_row(&mut table, format!("faults {}", g.label), g, mpc, team);
+        group_row(&mut table, format!("faults {}", g.label), g, columns);
     }
     table.write(out)?;
     if let Some(h) = &t.heat_map {
@@ -148,6 +183,15 @@ pub fn print(out: &mut dyn Write, t: &SweepTable) -> io::Result<()> {
              distance two members came while hooked over the group, the longest a member's \
              thrust was at its limit per run, the shared estimate's settling time per run \
              where it settled"
+        )?;
+    }
+    if cable {
+        writeln!(
+            out,
+            "cable: per run over its legs with the load in the air, the largest swing from the \
+             vertical, the least and the greatest tension over the group, the taut-to-slack \
+             switches summed, the longest swing settling among the legs that settled, and the \
+             legs still swinging at their set-down (all runs of the group)"
         )?;
     }
     Ok(())

@@ -33,6 +33,9 @@ struct SummaryFigures {
     /// A team carry's figures (absent without one).
     #[serde(default)]
     team: Option<TeamFigures>,
+    /// A slung load's figures per carrying UAV (absent for a rigid grip).
+    #[serde(default)]
+    cable: Option<CableFigures>,
 }
 
 #[derive(Debug, Deserialize)]
@@ -71,6 +74,51 @@ impl TeamFigures {
 
 /// How many team figures a run keeps: see [`TeamFigures::values`].
 const TEAM_FIGURES: usize = 4;
+
+#[derive(Debug, Deserialize)]
+struct CableFigures {
+    legs: Vec<CableLegFigures>,
+}
+
+#[derive(Debug, Deserialize)]
+struct CableLegFigures {
+    carried_s: f64,
+    max_swing_deg: f64,
+    min_tension_n: f64,
+    max_tension_n: f64,
+    slack_episodes: u32,
+    settling_s: Option<f64>,
+}
+
+impl CableFigures {
+    /// The run's cable figures in [`CABLE_FIGURES`] order, over its legs that carried the load
+    /// in the air (none: no figure): the largest swing [deg], the least and the greatest
+    /// tension [N], the slack episodes summed, the longest settling among the legs that
+    /// settled [s], and the legs still swinging at their set-down.
+    fn values(&self) -> [Option<f64>; CABLE_FIGURES] {
+        let flown: Vec<&CableLegFigures> = self.legs.iter().filter(|l| l.carried_s > 0.0).collect();
+        if flown.is_empty() {
+            return [None; CABLE_FIGURES];
+        }
+        let fold = |f: fn(&CableLegFigures) -> f64, start: f64, pick: fn(f64, f64) -> f64| {
+            Some(flown.iter().map(|l| f(l)).fold(start, pick))
+        };
+        [
+            fold(|l| l.max_swing_deg, f64::NEG_INFINITY, f64::max),
+            fold(|l| l.min_tension_n, f64::INFINITY, f64::min),
+            fold(|l| l.max_tension_n, f64::NEG_INFINITY, f64::max),
+            Some(flown.iter().map(|l| f64::from(l.slack_episodes)).sum()),
+            flown.iter().filter_map(|l| l.settling_s).reduce(f64::max),
+            Some(flown.iter().filter(|l| l.settling_s.is_none()).count() as f64),
+        ]
+    }
+}
+
+/// How many cable figures a run keeps: see [`CableFigures::values`].
+const CABLE_FIGURES: usize = 6;
+
+/// A run's optional figures: the team's, then the cable's.
+const OPTIONAL_FIGURES: usize = TEAM_FIGURES + CABLE_FIGURES;
 
 #[derive(Debug, Deserialize)]
 struct FaultFigures {
@@ -120,17 +168,18 @@ struct LoopFigures {
 const CHUNK: usize = 4096;
 
 /// One run, compact: 48 bytes, plus 2 bytes a varied key and 8 a sample (a grip error and a
-/// sync time per handover, a convergence per UAV, up to four team figures), so about 70 bytes
-/// a run of two UAVs.
+/// sync time per handover, a convergence per UAV, up to four team and six cable figures), so
+/// about 70 bytes a run of two UAVs.
 #[derive(Debug, Clone, Copy)]
 pub(super) struct Record {
     pub(super) run: u64,
     /// Where this run's samples start: grip errors, then sync times, then convergences, then
-    /// the team's figures it has.
+    /// the optional figures it has.
     samples_at: u32,
     /// Index of this run's first bin in [`Records::bins`] (one per key).
     bins_at: u32,
-    contacts: u32,
+    /// Contact episodes (saturating).
+    contacts: u16,
     /// The MPC's counters summed over the UAVs (saturating): commands beyond the limits,
     /// solves, iterations, fallbacks.
     control: [u32; 4],
@@ -143,8 +192,9 @@ pub(super) struct Record {
     lens: [u8; 3],
     outcome: RunOutcome,
     dropped: bool,
-    /// Which team figures it has, bit `k` for figure `k` of [`TeamFigures::values`].
-    team: u8,
+    /// Which optional figures it has, bit `k` for figure `k` of [`TeamFigures::values`]
+    /// followed by [`CableFigures::values`].
+    optional: u16,
 }
 
 /// Every run of the files, compact.
@@ -168,22 +218,22 @@ impl Records {
     }
 
     /// Stores one run's samples in one chunk; returns where they start, how many of each
-    /// group and which team figures it has.
+    /// group and which optional figures it has.
     fn store(
         &mut self,
         groups: [&[f64]; 3],
-        team: [Option<f64>; TEAM_FIGURES],
-    ) -> anyhow::Result<(u32, [u8; 3], u8)> {
+        optional: [Option<f64>; OPTIONAL_FIGURES],
+    ) -> anyhow::Result<(u32, [u8; 3], u16)> {
         let mut lens = [0u8; 3];
         for (len, g) in lens.iter_mut().zip(groups) {
             *len = u8::try_from(g.len())
                 .map_err(|_| anyhow::anyhow!("{} values of one figure in one run", g.len()))?;
         }
-        let bits = team
+        let bits = optional
             .iter()
             .enumerate()
             .filter(|(_, v)| v.is_some())
-            .fold(0u8, |b, (k, _)| b | 1 << k);
+            .fold(0u16, |b, (k, _)| b | 1 << k);
         let total: usize =
             groups.iter().map(|g| g.len()).sum::<usize>() + bits.count_ones() as usize;
         if self.chunks.last().is_none_or(|c| c.len() + total > CHUNK) {
@@ -196,17 +246,17 @@ impl Records {
         for g in groups {
             chunk.extend_from_slice(g);
         }
-        chunk.extend(team.iter().flatten());
+        chunk.extend(optional.iter().flatten());
         Ok((at, lens, bits))
     }
 
-    /// Run `r`'s team figure `k` ([`TeamFigures::values`]), if it has it.
-    fn team_sample(&self, r: &Record, k: usize) -> Option<f64> {
-        if r.team & (1 << k) == 0 {
+    /// Run `r`'s optional figure `k` (the team's, then the cable's), if it has it.
+    fn optional_sample(&self, r: &Record, k: usize) -> Option<f64> {
+        if r.optional & (1 << k) == 0 {
             return None;
         }
         let at = r.samples_at as usize;
-        let before = (r.team & ((1u8 << k) - 1)).count_ones() as usize;
+        let before = (r.optional & ((1u16 << k) - 1)).count_ones() as usize;
         let from = at % CHUNK + r.lens.iter().map(|&l| usize::from(l)).sum::<usize>() + before;
         Some(self.chunks[at / CHUNK][from])
     }
@@ -271,11 +321,11 @@ impl Records {
             None => "-".to_owned(),
         };
         let fault_kinds = index_of(&mut self.fault_kinds, &kinds)?;
-        let (dropped, contacts, grip, sync, conv): (bool, u32, Vec<f64>, Vec<f64>, Vec<f64>) =
+        let (dropped, contacts, grip, sync, conv): (bool, u16, Vec<f64>, Vec<f64>, Vec<f64>) =
             match &l.summary {
                 Some(s) => (
                     s.payload.dropped,
-                    s.safety.contacts.len() as u32,
+                    u16::try_from(s.safety.contacts.len()).unwrap_or(u16::MAX),
                     s.handovers.iter().filter_map(|h| h.grip_error_m).collect(),
                     s.handovers.iter().filter_map(|h| h.sync_time_s).collect(),
                     s.uavs.iter().filter_map(|u| u.mass_convergence_s).collect(),
@@ -304,7 +354,15 @@ impl Records {
             .as_ref()
             .and_then(|s| s.team.as_ref())
             .map_or([None; TEAM_FIGURES], TeamFigures::values);
-        let (samples_at, lens, team) = self.store([&grip, &sync, &conv], team)?;
+        let cable = l
+            .summary
+            .as_ref()
+            .and_then(|s| s.cable.as_ref())
+            .map_or([None; CABLE_FIGURES], CableFigures::values);
+        let mut optional = [None; OPTIONAL_FIGURES];
+        optional[..TEAM_FIGURES].copy_from_slice(&team);
+        optional[TEAM_FIGURES..].copy_from_slice(&cable);
+        let (samples_at, lens, optional) = self.store([&grip, &sync, &conv], optional)?;
         self.list.push(Record {
             run: l.run,
             samples_at,
@@ -317,7 +375,7 @@ impl Records {
             lens,
             outcome: l.outcome,
             dropped,
-            team,
+            optional,
         });
         Ok(())
     }
@@ -357,11 +415,11 @@ impl Records {
             RunOutcome::ALL.iter().map(|o| (o.name(), 0)).collect();
         let (mut runs, mut dropped, mut with_contact, mut contacts) = (0u64, 0u64, 0u64, 0u64);
         let (mut grip, mut sync, mut conv) = (Vec::new(), Vec::new(), Vec::new());
-        let mut team: [Vec<f64>; TEAM_FIGURES] = Default::default();
+        let mut optional: [Vec<f64>; OPTIONAL_FIGURES] = Default::default();
         let mut control = [0u64; 4];
         for r in members {
-            for (k, values) in team.iter_mut().enumerate() {
-                values.extend(self.team_sample(r, k));
+            for (k, values) in optional.iter_mut().enumerate() {
+                values.extend(self.optional_sample(r, k));
             }
             for (sum, v) in control.iter_mut().zip(r.control) {
                 *sum += u64::from(v);
@@ -376,7 +434,18 @@ impl Records {
             conv.extend_from_slice(self.samples(r, 2));
         }
         let completed = outcomes["completed"];
-        let [load_error, closest, saturated, settled] = team;
+        let [
+            load_error,
+            closest,
+            saturated,
+            settled,
+            swing,
+            least_tension,
+            greatest_tension,
+            slack,
+            swing_settling,
+            still_swinging,
+        ] = optional;
         Group {
             label,
             runs,
@@ -398,6 +467,12 @@ impl Records {
             team_min_member_distance_m: closest.into_iter().reduce(f64::min),
             team_saturated_s: Percentiles::of(saturated),
             team_estimate_settled_s: Percentiles::of(settled),
+            cable_max_swing_deg: Percentiles::of(swing),
+            cable_min_tension_n: least_tension.into_iter().reduce(f64::min),
+            cable_max_tension_n: greatest_tension.into_iter().reduce(f64::max),
+            cable_slack_episodes: Percentiles::of(slack),
+            cable_settling_s: Percentiles::of(swing_settling),
+            cable_legs_still_swinging: still_swinging.iter().sum::<f64>() as u64,
         }
     }
 }
@@ -521,6 +596,74 @@ mod tests {
         let plain = records.group("plain".to_owned(), records.list[2..].iter());
         assert_eq!(plain.team_saturated_s.n, 0);
         assert_eq!(plain.team_min_member_distance_m, None);
+    }
+
+    #[test]
+    fn a_group_keeps_each_cable_figure_of_its_runs_over_the_legs_that_flew_the_load() {
+        let leg = |carried: f64, swing: f64, tension: [f64; 2], slack: u32, settling: &str| {
+            format!(
+                r#"{{"carried_s": {carried}, "max_swing_deg": {swing},
+                    "min_tension_n": {}, "max_tension_n": {}, "slack_episodes": {slack},
+                    "settling_s": {settling}}}"#,
+                tension[0], tension[1]
+            )
+        };
+        let cable_line = |run: u64, legs: &[String]| -> LineFigures {
+            serde_json::from_str(&format!(
+                r#"{{"run": {run}, "set": [], "outcome": "completed", "cause": "delivered",
+                    "summary": {{"faults": [], "payload": {{"dropped": false}},
+                    "safety": {{"contacts": []}}, "handovers": [],
+                    "uavs": [{{"mass_convergence_s": 2.0}}],
+                    "cable": {{"length_m": 1.0, "legs": [{}]}}}}}}"#,
+                legs.join(", ")
+            ))
+            .expect("a line")
+        };
+        let mut records = Records::default();
+        // Two legs: the largest swing and tension, the least tension, the slack summed, the
+        // longer settling; a third leg that never flew the load counts for nothing.
+        let first = [
+            leg(30.0, 12.8, [0.82, 1.20], 1, "0.4"),
+            leg(28.0, 14.4, [0.80, 1.19], 2, "0.78"),
+            leg(0.0, 0.0, [0.0, 0.0], 0, "null"),
+        ];
+        records.add(cable_line(0, &first), 0, &[]).expect("added");
+        // Still swinging at its set-down: no settling, one leg counted as swinging.
+        let second = [leg(30.0, 40.0, [0.5, 3.0], 0, "null")];
+        records.add(cable_line(1, &second), 0, &[]).expect("added");
+        records
+            .add(line(2, r#"{"mass_convergence_s": 1.5}"#), 0, &[])
+            .expect("added");
+        let g = records.group("all".to_owned(), records.list.iter());
+        assert_eq!(
+            (
+                g.cable_max_swing_deg.n,
+                g.cable_max_swing_deg.p50,
+                g.cable_max_swing_deg.p99
+            ),
+            (2, Some(14.4), Some(40.0))
+        );
+        assert_eq!(
+            (g.cable_min_tension_n, g.cable_max_tension_n),
+            (Some(0.5), Some(3.0))
+        );
+        assert_eq!(
+            (g.cable_slack_episodes.n, g.cable_slack_episodes.p99),
+            (2, Some(3.0))
+        );
+        assert_eq!(
+            (g.cable_settling_s.n, g.cable_settling_s.p50),
+            (1, Some(0.78))
+        );
+        assert_eq!(g.cable_legs_still_swinging, 1);
+        // The run's own samples are unchanged, and a rigid run adds no cable figure.
+        assert_eq!(g.mass_convergence_s.n, 3);
+        let rigid = records.group("rigid".to_owned(), records.list[2..].iter());
+        assert_eq!(
+            (rigid.cable_max_swing_deg.n, rigid.cable_min_tension_n),
+            (0, None)
+        );
+        assert_eq!(rigid.team_saturated_s.n, 0);
     }
 
     #[test]

@@ -54,6 +54,20 @@ pub struct Group {
     /// An estimating team's settling time, over the runs where it settled [s]
     /// (`team.estimate_settled_s`).
     pub team_estimate_settled_s: Percentiles,
+    /// A slung load's largest swing from the vertical per run, over its legs in the air
+    /// [deg] (the largest `cable.legs[i].max_swing_deg`).
+    pub cable_max_swing_deg: Percentiles,
+    /// The least and the greatest cable tension while a load hung in the air, over the
+    /// group's runs [N] (null without a slung load).
+    pub cable_min_tension_n: Option<f64>,
+    pub cable_max_tension_n: Option<f64>,
+    /// Taut → slack switches per run, its legs summed (`cable.legs[i].slack_episodes`).
+    pub cable_slack_episodes: Percentiles,
+    /// The longest swing settling time per run among its legs that settled [s]
+    /// (`cable.legs[i].settling_s`).
+    pub cable_settling_s: Percentiles,
+    /// Legs still swinging at their set-down (`settling_s` null), all runs together.
+    pub cable_legs_still_swinging: u64,
 }
 
 /// One varied key's breakdown.

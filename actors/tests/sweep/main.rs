@@ -7,6 +7,8 @@ use std::process::{Command, Output};
 
 use serde_json::Value;
 
+mod figures;
+
 fn skyrelay(args: &[&str]) -> Output {
     Command::new(env!("CARGO_BIN_EXE_skyrelay"))
         .args(args)
@@ -617,7 +619,10 @@ fn a_panicking_run_is_a_line_and_the_sweep_goes_on() {
                 } else {
                     "injected panic in a task"
                 };
-                assert!(msg.contains(want) && msg.contains("sweep.rs:"), "{msg}");
+                assert!(
+                    msg.contains(want) && msg.contains("sweep/main.rs:"),
+                    "{msg}"
+                );
             }
             _ => assert_eq!(r["outcome"], "completed", "{r}"),
         }
@@ -743,47 +748,4 @@ fn drops_and_contacts_count_the_runs_that_have_them() {
     }
     assert_eq!(bins[0]["payload_dropped"], 0, "two-phase never drops");
     assert!(bins[1]["payload_dropped"].as_u64() > Some(0), "{}", bins[1]);
-}
-
-#[test]
-fn a_team_sweeps_table_has_the_teams_figures_and_a_members_thrust_loss_moves_them() {
-    let out = temp("team-thrust-loss.jsonl");
-    let scenario = relay().replace("relay.toml", "team-lift.toml");
-    // uav2 loses 40 % of its thrust from 70 s (the load in the air), or never (1000 s).
-    let fault = r#"faults=[{ kind = "thrust-loss", uav = "uav2", fraction = 0.4, at_s = 70 }]"#;
-    let mut args: Vec<&str> = "--runs 6 --vary faults.0.at_s=70,1000".split(' ').collect();
-    args.extend(["--set", fault]);
-    sweep_ok(&scenario, &out, &args);
-    let o = skyrelay(&["sweep-report", &out.display().to_string(), "--json"]);
-    assert_eq!(code(&o), 0, "{}", stderr(&o));
-    let table: Value = serde_json::from_slice(&o.stdout).expect("JSON table");
-    let bins = table["by_key"][0]["bins"].as_array().expect("bins");
-    let (hit, spared) = (&bins[0], &bins[1]);
-    assert!(hit["runs"].as_u64() > Some(0) && spared["runs"].as_u64() > Some(0));
-    let p = |g: &Value, figure: &str, at: &str| g[figure][at].as_f64().expect(figure);
-    // Hit: uav2 at its limit, the load beyond its path's 0.2 m margin: the team gives its carry
-    // up and lands it (uav2 19.8 s at its limit on seed 1); spared: neither, and they deliver.
-    assert!(p(hit, "team_saturated_s", "p50") > 5.0, "{hit}");
-    assert!(p(hit, "team_max_load_error_m", "p50") > 0.2, "{hit}");
-    assert_eq!(p(spared, "team_saturated_s", "p99"), 0.0, "{spared}");
-    assert!(p(spared, "team_max_load_error_m", "p99") < 0.1, "{spared}");
-    let rates = (&hit["completion_rate"], &spared["completion_rate"]);
-    assert_eq!(rates, (&0.0.into(), &1.0.into()), "{table}");
-    let gave_up = table["by_cause"]
-        .as_array()
-        .and_then(|c| c.iter().find(|g| g["label"] == "team-short-of-share"));
-    assert_eq!(gave_up.map(|g| &g["runs"]), Some(&hit["runs"]), "{table}");
-    let closest = table["overall"]["team_min_member_distance_m"].as_f64();
-    assert!(closest.is_some_and(|c| c > 0.6 && c < 0.75), "{table}");
-    let text = stdout(&skyrelay(&["sweep-report", &out.display().to_string()]));
-    assert!(
-        text.contains("at thrust limit p50 / p90 / p99 [s]"),
-        "{text}"
-    );
-    assert!(text.contains("closest members"), "{text}");
-    // A sweep without a team keeps its table as it was.
-    let plain = temp("no-team.jsonl");
-    sweep_ok(&short(), &plain, &["--runs", "2"]);
-    let text = stdout(&skyrelay(&["sweep-report", &plain.display().to_string()]));
-    assert!(!text.contains("closest members"), "{text}");
 }
