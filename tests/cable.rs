@@ -206,3 +206,88 @@ fn rotortm_s_point_mass_case_is_flown_by_the_report_s_controller_and_estimated_t
         );
     }
 }
+
+#[test]
+fn a_wind_on_the_carriers_drags_their_load_more_the_larger_its_drag() {
+    // 6 m/s from the south (ENU [0, 6, 0]) on both UAVs for the whole run.
+    let wind = ("faults", r#"[{ kind = "wind", velocity = [0, 6, 0] }]"#);
+    let swings = |drag: &str| -> Vec<f64> {
+        let s = run(&[wind, ("payload.drag_kg_m", drag)]);
+        common::assert_completed_safely(&s);
+        s.cable
+            .expect("cable")
+            .legs
+            .iter()
+            .map(|l| l.max_swing_deg)
+            .collect()
+    };
+    // The default: a 5 cm sphere's ½ ρ C_D π r² = 0.00226 kg/m, 0.081 N at 6 m/s, a 4.7°
+    // lean on the 0.981 N load (seed 1: 12.6° and 14.2° → 14.7° and 19.4° at most).
+    let (none, sphere, more) = (swings("0"), swings("0.00226"), swings("0.004"));
+    for leg in 0..2 {
+        assert!(sphere[leg] > none[leg] + 1.0, "{none:?} {sphere:?}");
+        assert!(more[leg] > sphere[leg] + 1.0, "{sphere:?} {more:?}");
+    }
+    // At 0.005 kg/m (0.18 N, a 10.4° lean) the giver sets the load down 0.34 m downwind of
+    // the handover point, beyond the 0.3 m reach of a put: it is not put down there, and the
+    // run fails with the payload lost.
+    let blown = run(&[wind, ("payload.drag_kg_m", "0.005")]);
+    assert_eq!(blown.outcome, OutcomeKind::Failed, "{}", blown.reason);
+    assert!(
+        blown.reason.contains("the payload fell: uav1 let go"),
+        "{}",
+        blown.reason
+    );
+    // Without a wind the load's drag changes nothing (drag is a wind fault's, as on the UAVs).
+    let calm = |drag: &str| {
+        let s = run(&[("payload.drag_kg_m", drag)]).without_wall_times();
+        serde_json::to_string(&s).expect("json")
+    };
+    assert_eq!(calm("0"), calm("0.5"));
+}
+
+#[test]
+fn swing_damping_acts_at_every_control_step_the_load_hangs_in_the_air_and_only_then() {
+    let on = |when: &str| -> MissionSummary {
+        let set = format!("{{ enabled = true, when = \"{when}\" }}");
+        let s = run(&[("control.swing_damping", set.as_str())]);
+        common::assert_completed_safely(&s);
+        s
+    };
+    let carrying = on("carrying");
+    let cable = carrying.cable.as_ref().expect("cable");
+    for (u, leg) in carrying.uavs.iter().zip(&cable.legs) {
+        let d = u.control.swing_damping.expect("on");
+        // At 1 kHz, one control step per millisecond the load hung in the air.
+        assert_eq!(
+            d.acted_steps,
+            (leg.carried_s * 1000.0).round() as u64,
+            "{u:?}"
+        );
+        // Tuned again as the estimate converged from nothing, a few times, not every step.
+        assert!(d.tunings >= 2 && d.tunings <= 30, "{d:?}");
+    }
+    // At a hold only: fewer steps (never on the leg's travel), still some (the stops).
+    let holding = on("holding");
+    for (h, c) in holding.uavs.iter().zip(&carrying.uavs) {
+        let (h, c) = (
+            h.control.swing_damping.expect("on"),
+            c.control.swing_damping.expect("on"),
+        );
+        assert!(
+            h.acted_steps > 0 && h.acted_steps < c.acted_steps / 2,
+            "{h:?} {c:?}"
+        );
+    }
+    // It moves the UAV: the swing differs from the plain controller's; off, the summary has
+    // no counters.
+    let plain = run(&[]);
+    let swing = |s: &MissionSummary| s.cable.as_ref().expect("cable").legs[1].max_swing_deg;
+    assert!(
+        (swing(&carrying) - swing(&plain)).abs() > 0.1,
+        "{} {}",
+        swing(&carrying),
+        swing(&plain)
+    );
+    assert!(plain.uavs.iter().all(|u| u.control.swing_damping.is_none()));
+}

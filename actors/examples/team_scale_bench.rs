@@ -33,9 +33,9 @@ use anyhow::{Context as _, bail};
 use plotters::prelude::*;
 use skyrelay::DVec3;
 use skyrelay::control::{ControllerConfig, HierarchicalController};
-use skyrelay::dynamics::{ActuatorCommand, Disturbance, QuadState, QuadrotorParams};
+use skyrelay::dynamics::{QuadState, QuadrotorParams};
 use skyrelay::mission::vehicle::HOOK_RAMP_S;
-use skyrelay::mission::vehicle::{HookedMember, TeamSling};
+use skyrelay::mission::vehicle::{HookedMember, PlantInput, TeamSling};
 use skyrelay::team::{AllocationPath, SeparatedAllocation, Share, Team, allocate};
 use skyrelay::trajectory::{ReferenceSample, Trajectory};
 use skyrelay::world::{Bounds, World};
@@ -129,6 +129,7 @@ fn fly(n: usize, world: &World) -> anyhow::Result<Flight> {
         DVec3::ZERO,
         true,
         LOAD_RADIUS_M,
+        0.0,
     )?;
     let mut controllers = states
         .iter()
@@ -148,7 +149,7 @@ fn fly(n: usize, world: &World) -> anyhow::Result<Flight> {
     let (mut load_ned, mut load_velocity_ned) = (rest_ned, DVec3::ZERO);
     let steps = (FLIGHT_S / DT).round() as usize;
     let mut forces = Vec::with_capacity(steps);
-    let mut commands: Vec<(ActuatorCommand, Disturbance)> = Vec::with_capacity(n);
+    let mut commands: Vec<PlantInput> = Vec::with_capacity(n);
     let (mut lifted, mut max_load_error_m) = (false, 0.0_f64);
     let began = Instant::now();
     for k in 0..steps {
@@ -169,7 +170,7 @@ fn fly(n: usize, world: &World) -> anyhow::Result<Flight> {
             };
             let member = team.member_reference(i, &reference, &share);
             let command = c.update(&member, &states[i], params.mass_kg, DT);
-            commands.push((command, Disturbance::default()));
+            commands.push(PlantInput::calm(command));
         }
         let out = sling.step(DT, &commands, world);
         lifted |= out.lifted_off;

@@ -59,8 +59,8 @@ use crate::trajectory::ReferenceSample;
 use filter::SecondOrderFilter;
 pub use mpc::{CaseSolution, ClarabelMpc, MpcConfig, MpcPosition, QpCase};
 pub use position::{
-    CustomPosition, PdPosition, PositionFigures, PositionKind, PositionLoop, PreviewRequest,
-    ReferencePreview, UserPosition,
+    ControlFigures, CustomPosition, PdPosition, PositionFigures, PositionKind, PositionLoop,
+    PreviewRequest, ReferencePreview, UserPosition,
 };
 pub use position_choice::PositionController;
 pub use solve_timing::{SolveClock, SolveTimeSummary, SolveTimes};
@@ -158,10 +158,9 @@ pub struct ControllerConfig {
     pub yaw: YawReference,
     /// Largest roll/pitch set-point [rad].
     pub max_tilt_rad: f64,
-    /// Integral gain of the position loop, axes x, y, z (NED) [1/s³]: the loop's demanded
-    /// acceleration gains `− k_i ∫ e_p dt`. Not in the report (0, its PD, by default). A
-    /// steady force `F` (a wind's mean drag) leaves the PD an offset of `F / (m k_p)`; the
-    /// integral takes it out.
+    /// Integral gain of the position loop, axes x, y, z (NED) [1/s³]: the demanded acceleration
+    /// gains `− k_i ∫ e_p dt`. Not in the report (0, its PD, by default). A steady force `F`
+    /// (a wind's mean drag) leaves the PD an offset of `F / (m k_p)`; the integral removes it.
     pub position_ki: [f64; 3],
     /// Largest acceleration the integral term may demand on each axis [m/s²] (anti-windup:
     /// the integral stops growing there).
@@ -183,6 +182,8 @@ pub struct ControllerConfig {
     pub position: PositionKind,
     /// The MPC's settings (read with `position = "mpc"`).
     pub mpc: MpcConfig,
+    /// Damping a slung load's swing (off by default).
+    pub swing_damping: swing::SwingDampingConfig,
 }
 
 impl Default for ControllerConfig {
@@ -199,6 +200,7 @@ impl Default for ControllerConfig {
             disturbance_lowpass_rad_s: 3.0,
             position: PositionKind::Pd,
             mpc: MpcConfig::default(),
+            swing_damping: swing::SwingDampingConfig::default(),
         }
     }
 }
@@ -246,6 +248,7 @@ impl ControllerConfig {
                 format!("must be in (0, π/2), got {}", self.max_tilt_rad),
             ));
         }
+        self.swing_damping.validate()?;
         self.mpc.validate()
     }
 }
@@ -306,27 +309,6 @@ pub struct HierarchicalController {
     /// Updates run.
     updates: u64,
     telemetry: ControllerTelemetry,
-}
-
-/// What the controller counted since it was built (deterministic).
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize)]
-pub struct ControlFigures {
-    /// Which position loop (`None`: a user's own).
-    pub position: Option<PositionKind>,
-    /// Controller updates.
-    pub commands: u64,
-    /// Commands the extraction had to clip: a tilt set-point beyond `max_tilt_rad`, or a
-    /// thrust beyond `max_thrust_n` (the plant clamps it).
-    pub beyond_limits: u64,
-    /// The position loop's own counters.
-    pub loop_figures: PositionFigures,
-}
-
-impl ControlFigures {
-    /// Whether these are the PD's (kept out of the summary's JSON).
-    pub fn is_pd(&self) -> bool {
-        self.position == Some(PositionKind::Pd)
-    }
 }
 
 impl HierarchicalController {
@@ -394,6 +376,8 @@ impl HierarchicalController {
             commands: self.updates,
             beyond_limits: self.beyond_limits,
             loop_figures: self.position.figures(),
+            // The vehicle's, not the controller's (`mission/vehicle/swing_damping.rs`).
+            swing_damping: None,
         }
     }
 

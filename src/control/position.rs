@@ -344,3 +344,34 @@ impl Clone for CustomPosition {
         CustomPosition(self.0.box_clone())
     }
 }
+
+/// What the controller counted since it was built (deterministic).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize)]
+pub struct ControlFigures {
+    /// Which position loop (`None`: a user's own).
+    pub position: Option<PositionKind>,
+    /// Controller updates.
+    pub commands: u64,
+    /// Commands the extraction had to clip: a tilt set-point beyond `max_tilt_rad`, or a
+    /// thrust beyond `max_thrust_n` (the plant clamps it).
+    pub beyond_limits: u64,
+    /// The position loop's own counters.
+    pub loop_figures: PositionFigures,
+    /// Swing damping's counters, when it is on (`control.swing_damping`, a UAV carrying on a
+    /// cable: `mission/vehicle/swing_damping.rs`).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub swing_damping: Option<crate::control::swing::SwingDampingFigures>,
+}
+
+impl ControlFigures {
+    /// Whether these are the PD's.
+    pub fn is_pd(&self) -> bool {
+        self.position == Some(PositionKind::Pd)
+    }
+
+    /// Whether these are the plain PD's, without swing damping (kept out of the summary's
+    /// JSON).
+    pub fn is_plain_pd(&self) -> bool {
+        self.is_pd() && self.swing_damping.is_none()
+    }
+}

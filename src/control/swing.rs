@@ -54,13 +54,15 @@ use crate::trajectory::ReferenceSample;
 
 use super::ControlGains;
 
-/// Swing damping's tuning (`[control.swing_damping]` once a scenario can hang a load on a
-/// cable).
+/// Swing damping's tuning (`[control.swing_damping]`, for a load on a cable: in a mission the
+/// UAV holding it flies it, `mission/vehicle/swing_damping.rs`).
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct SwingDampingConfig {
     /// Off by default: the plain controller.
     pub enabled: bool,
+    /// When it acts while the load hangs in the air.
+    pub when: SwingDampingWhen,
     /// `[k_s, k_d]` per horizontal axis (north, east): the added acceleration per unit of the
     /// load's swing rate [1/s] and of its swing offset [1/s²]. `None` (the default): tuned
     /// from the linear model for the vehicle, its load and its cable
@@ -73,11 +75,55 @@ impl Default for SwingDampingConfig {
     fn default() -> Self {
         Self {
             enabled: false,
+            when: SwingDampingWhen::Carrying,
             gains: None,
         }
     }
 }
 
+impl SwingDampingConfig {
+    /// Checks the fixed gains (finite); the error names the bad one.
+    pub fn validate(&self) -> Result<(), ConfigError> {
+        for (axis, pair) in self.gains.iter().flatten().enumerate() {
+            for (i, g) in pair.iter().enumerate() {
+                if !g.is_finite() {
+                    return Err(ConfigError::new(
+                        format!("swing_damping.gains[{axis}][{i}]"),
+                        format!("must be finite, got {g}"),
+                    ));
+                }
+            }
+        }
+        Ok(())
+    }
+}
+
+/// What swing damping did on board one UAV (deterministic counters).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
+pub struct SwingDampingFigures {
+    /// When it acts.
+    pub when: SwingDampingWhen,
+    /// Control steps at which it shaped the reference (the load in the air).
+    pub acted_steps: u64,
+    /// Times its gains were tuned for a new payload estimate (0 with fixed gains).
+    pub tunings: u64,
+}
+
+/// When swing damping acts on a load that hangs in the air.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum SwingDampingWhen {
+    /// At every control step (the default).
+    Carrying,
+    /// Only while the UAV's reference stands still level (slower than
+    /// [`HOLDING_MAX_SPEED_M_S`]): at a hold, after a leg's stop, never during a leg's travel
+    /// (where the damper feeds the leg's own swing back: module docs).
+    Holding,
+}
+
+/// The level speed of the reference below which it stands still for
+/// [`SwingDampingWhen::Holding`] [m/s] (the swing settling time's start uses the same, 1 cm/s).
+pub const HOLDING_MAX_SPEED_M_S: f64 = 0.01;
 /// What the tuning needs to know of the vehicle it flies: its PD (the loop the damping sits
 /// beside), its own mass, the controller's mass estimate and the cable.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -369,7 +415,10 @@ mod tests {
         let nan = SwingDampingConfig {
             enabled: true,
             gains: Some([[f64::NAN, 0.0], [0.0, 0.0]]),
+            ..SwingDampingConfig::default()
         };
+        let e = nan.validate().expect_err("NaN");
+        assert!(e.to_string().contains("swing_damping.gains[0][0]"), "{e}");
         let e = SwingDamper::new(&nan, &p).expect_err("NaN");
         assert!(e.to_string().contains("gains[0][0]"), "{e}");
         let e = SwingDamper::tuned(&SwingPlant { cable_m: 0.0, ..p }).expect_err("no cable");

@@ -65,14 +65,27 @@ impl OnboardFaults {
     /// The wind's drag force on a UAV moving at `velocity_ned` over the physics step that
     /// starts at `t_s` (advancing the turbulence by `dt_s`) [N].
     pub fn wind_force_ned(&mut self, t_s: f64, dt_s: f64, velocity_ned: DVec3) -> DVec3 {
-        let mut force = DVec3::ZERO;
+        self.wind_force_and_air_ned(t_s, dt_s, velocity_ned).0
+    }
+
+    /// [`OnboardFaults::wind_force_ned`] and the air's velocity there, the winds that act
+    /// summed, world NED [N], [m/s] (what a load hanging from the UAV flies in; `None` when
+    /// no wind acts: drag is a wind fault's, as on the UAV's airframe).
+    pub fn wind_force_and_air_ned(
+        &mut self,
+        t_s: f64,
+        dt_s: f64,
+        velocity_ned: DVec3,
+    ) -> (DVec3, Option<DVec3>) {
+        let (mut force, mut air) = (DVec3::ZERO, None);
         for (w, model) in &mut self.winds {
             if w.contains(t_s) {
                 let wind = model.velocity_ned(t_s, dt_s);
                 force += model.drag_force_ned(wind, velocity_ned);
+                air = Some(air.unwrap_or(DVec3::ZERO) + wind);
             }
         }
-        force
+        (force, air)
     }
 
     /// Share of the commanded thrust and torque the rotors deliver at `t_s`, in `[0, 1]`.

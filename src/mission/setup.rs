@@ -237,6 +237,11 @@ pub struct MissionSetup {
     /// Radius of the sphere that stands for a hanging load in contact checks, and of its
     /// resting height above a surface (`payload.radius_m`; a cable's load only) [m].
     pub payload_radius_m: f64,
+    /// Parasitic drag coefficient of a hanging load, `c_D = ½ ρ C_D A` [kg/m]: the wind's
+    /// drag `c_D |w − v| (w − v)` on it, `w` the air where its holder flies
+    /// (`payload.drag_kg_m`; by default a smooth sphere of `payload.radius_m`,
+    /// [`crate::physics::sphere_drag_kg_m`]).
+    pub payload_drag_kg_m: f64,
     /// The UAVs, in the scenario's `[[uav]]` order (their index everywhere).
     pub uavs: Vec<UavSetup>,
     /// Who takes the payload where and hands it to whom ([`super::roles`]).
@@ -489,6 +494,12 @@ impl MissionSetup {
             return bad(
                 "payload.cable_length_m",
                 format!("must be finite and > 0, got {l}"),
+            );
+        }
+        if !(self.payload_drag_kg_m.is_finite() && self.payload_drag_kg_m >= 0.0) {
+            return bad(
+                "payload.drag_kg_m",
+                format!("must be finite and >= 0, got {}", self.payload_drag_kg_m),
             );
         }
         if !(self.payload_radius_m.is_finite() && self.payload_radius_m > 0.0) {

@@ -155,7 +155,7 @@ pub struct UavSummary {
     /// What its controller counted: commands, commands beyond the limits, and the MPC's
     /// solves, iterations, fallbacks and constrained commands. In the JSON only when the
     /// position loop is not the PD (a PD run's summary is what it always was).
-    #[serde(skip_serializing_if = "crate::control::ControlFigures::is_pd")]
+    #[serde(skip_serializing_if = "crate::control::ControlFigures::is_plain_pd")]
     pub control: crate::control::ControlFigures,
     /// A transit UAV's task and how it went (absent for a carrier, so a relay's JSON is as
     /// before).

@@ -95,6 +95,17 @@ pub struct PointLoad {
     pub velocity_ned: DVec3,
 }
 
+/// Sea-level air density [kg/m³] and a smooth sphere's drag coefficient [-] (subcritical
+/// Reynolds numbers): a hanging load's default drag.
+pub const AIR_DENSITY_KG_M3: f64 = 1.225;
+pub const SPHERE_DRAG_COEFFICIENT: f64 = 0.47;
+
+/// The parasitic drag coefficient `½ ρ C_D π r²` of a sphere of `radius_m` [kg/m]
+/// (0.002 26 kg/m for the default 5 cm load).
+pub fn sphere_drag_kg_m(radius_m: f64) -> f64 {
+    0.5 * AIR_DENSITY_KG_M3 * SPHERE_DRAG_COEFFICIENT * std::f64::consts::PI * radius_m * radius_m
+}
+
 /// What acts on a load besides gravity and its cables, held over a step.
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
 pub struct LoadForcing {

@@ -38,6 +38,8 @@ pub(crate) struct RawPayload {
     pub attach: RawAttach,
     pub cable_length_m: f64,
     pub radius_m: f64,
+    /// `None`: a sphere of `radius_m`'s.
+    pub drag_kg_m: Option<f64>,
 }
 
 impl Default for RawPayload {
@@ -51,6 +53,7 @@ impl Default for RawPayload {
             attach: RawAttach::Rigid,
             cable_length_m: 1.0,
             radius_m: 0.05,
+            drag_kg_m: None,
         }
     }
 }
@@ -113,6 +116,16 @@ pub(super) fn payload(p: &RawPayload, world: &World, clearance_m: f64) -> Result
         " m",
         "the hanging load's sphere",
     )?;
+    if let Some(c) = p.drag_kg_m {
+        closed(
+            "payload.drag_kg_m",
+            c,
+            0.0,
+            1.0,
+            " kg/m",
+            "½ ρ C_D A of a load of up to about 1.5 m²",
+        )?;
+    }
     let points = PayloadPoints {
         pickup_ned: point("payload.pickup", p.pickup)?,
         drop_ned: point("payload.drop", p.drop)?,

@@ -132,13 +132,51 @@ pub(super) fn assemble(
         lift_m: raw.payload.lift_m,
         attach: payload.attach,
         payload_radius_m: raw.payload.radius_m,
+        payload_drag_kg_m: raw
+            .payload
+            .drag_kg_m
+            .unwrap_or_else(|| crate::physics::sphere_drag_kg_m(raw.payload.radius_m)),
         roles,
         uavs,
         handover,
         links,
         faults,
     };
+    swing_damping_carries_alone_on_a_cable(&setup, raw.control.swing_damping.enabled)?;
     Ok(setup)
+}
+
+/// Swing damping (`control.swing_damping`) damps a load one UAV holds on a cable: refused for
+/// a rigid grip, and for a team's member (it flies its team's reference). `global`: the file's
+/// `[control]` switched it on (else a UAV's own `[uav.control]` did).
+fn swing_damping_carries_alone_on_a_cable(setup: &MissionSetup, global: bool) -> Result<()> {
+    for (i, u) in setup.uavs.iter().enumerate() {
+        if !u.control.swing_damping.enabled {
+            continue;
+        }
+        let key = if global {
+            "control.swing_damping.enabled".to_owned()
+        } else {
+            format!("uav[{i}].control.swing_damping.enabled")
+        };
+        if setup.attach.cable_length_m().is_none() {
+            return super::checks::field(
+                key,
+                "needs payload.attach = \"cable\" (it damps a slung load's swing)",
+            );
+        }
+        if setup.roles.team_seat(i).is_some() {
+            return super::checks::field(
+                key,
+                format!(
+                    "{} carries in a team, which flies the team's reference: swing damping is \
+                     for a UAV carrying alone",
+                    u.name
+                ),
+            );
+        }
+    }
+    Ok(())
 }
 
 /// The mission's error as a scenario key's; the first UAV's estimator sample time (the one

@@ -191,6 +191,8 @@ pub struct LoadBody {
     /// hooked load rests on a surface (the world's body set says so each step).
     cable: Option<(f64, f64)>,
     sling_resting: bool,
+    /// A hanging load's drag coefficient `½ ρ C_D A` [kg/m].
+    drag_kg_m: f64,
     /// A team's members (vehicle indices, seat order) while the world's team hook holds the
     /// load (`team_world.rs`): custody by the team, outside the couplings.
     team: Vec<usize>,
@@ -234,6 +236,7 @@ impl LoadBody {
             delivered: false,
             cable,
             sling_resting: true,
+            drag_kg_m: setup.payload_drag_kg_m,
             team: Vec::new(),
             events: Vec::new(),
         }
@@ -242,6 +245,11 @@ impl LoadBody {
     /// `payload.attach = "cable"`: the cable's length and the load's radius [m].
     pub fn cable(&self) -> Option<(f64, f64)> {
         self.cable
+    }
+
+    /// A hanging load's drag coefficient `½ ρ C_D A` [kg/m] (`payload.drag_kg_m`).
+    pub fn drag_kg_m(&self) -> f64 {
+        self.drag_kg_m
     }
 
     /// The vehicle that holds it by a cable, if one does.

@@ -169,10 +169,15 @@ impl Vehicle {
                     } else {
                         seg.payload_estimate_kg
                     };
-                    (
-                        self.reference_at(tau, t0 + elapsed_s),
-                        self.params.mass_kg + payload_kg,
-                    )
+                    let reference = self.reference_at(tau, t0 + elapsed_s);
+                    // Its slung load's swing damped, while it hangs in the air.
+                    let reference = match (&mut self.swing_damping, &self.hooked_load) {
+                        (Some(damping), Some(load)) => {
+                            damping.shape(reference, &self.state, load, payload_kg)
+                        }
+                        _ => reference,
+                    };
+                    (reference, self.params.mass_kg + payload_kg)
                 }
             };
             let request = self.controller.preview_request();
@@ -224,25 +229,24 @@ impl Vehicle {
     }
 
     /// Physics step `i` of a vehicle whose plant the world integrates with others (a cable's
-    /// holder, in a [`crate::physics::BodySet`]): the controller at its rate; returns the
-    /// rotor command and the airframe's external wrench to hold over the step (its faults'
+    /// holder, in a [`crate::physics::BodySet`]): the controller at its rate; returns what to
+    /// hold over the step (the rotor command, the airframe's external wrench: its faults'
     /// wind drag, and rotors delivering only their effectiveness' share of the clamped
-    /// command), `None` when parked (nothing to integrate). [`Vehicle::accept_plant_step`]
-    /// then takes the integrated state.
-    pub(super) fn control_for_plant(
-        &mut self,
-        i: u32,
-        flown: &mut Flown,
-    ) -> Option<(ActuatorCommand, Disturbance)> {
+    /// command; the air its load flies in), `None` when parked (nothing to integrate).
+    /// [`Vehicle::accept_plant_step`] then takes the integrated state.
+    pub(super) fn control_for_plant(&mut self, i: u32, flown: &mut Flown) -> Option<PlantInput> {
         let seg = self.control_step(i, flown)?;
         let dt = self.clock.physics_dt_s;
         let t_s = seg.t0 + f64::from(i - seg.start) * dt;
         self.segment = Some(seg);
         if self.faults.is_empty() {
-            return Some((self.command, Disturbance::default()));
+            return Some(PlantInput::calm(self.command));
         }
+        let (wind_force_ned, air_ned) =
+            self.faults
+                .wind_force_and_air_ned(t_s, dt, self.state.velocity_ned);
         let disturbance = Disturbance {
-            force_ned_n: self.faults.wind_force_ned(t_s, dt, self.state.velocity_ned),
+            force_ned_n: wind_force_ned,
             torque_body_nm: DVec3::ZERO,
         };
         let e = self.faults.effectiveness(t_s);
@@ -255,7 +259,11 @@ impl Vehicle {
         } else {
             self.command
         };
-        Some((command, disturbance))
+        Some(PlantInput {
+            command,
+            disturbance,
+            air_ned,
+        })
     }
 
     /// Ends physics step `i` of [`Vehicle::control_for_plant`] with the plant's `state` at

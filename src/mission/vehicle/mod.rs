@@ -41,9 +41,12 @@ mod custody;
 mod fly;
 mod jerk;
 mod sling;
+mod swing_damping;
 mod team;
 #[cfg(test)]
 mod tests_custody;
+#[cfg(test)]
+mod tests_sling;
 #[cfg(test)]
 mod tests_team;
 #[cfg(test)]
@@ -97,11 +100,39 @@ pub struct RecordSample {
     pub hooked_load: Option<HookedLoad>,
 }
 
+/// What a vehicle integrated with others holds over one physics step
+/// ([`Vehicle::control_for_plant`]).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct PlantInput {
+    /// Its rotors' command (what they deliver).
+    pub command: ActuatorCommand,
+    /// The external wrench on its airframe (its wind's drag).
+    pub disturbance: crate::dynamics::Disturbance,
+    /// The air's velocity where it flies, world NED [m/s], while a wind fault acts on it: a
+    /// load hanging from it flies in it (`None`: no drag, as on its airframe).
+    pub air_ned: Option<DVec3>,
+}
+
+impl PlantInput {
+    /// `command` in still air.
+    pub fn calm(command: ActuatorCommand) -> PlantInput {
+        PlantInput {
+            command,
+            disturbance: crate::dynamics::Disturbance::default(),
+            air_ned: None,
+        }
+    }
+}
+
 /// A load on a vehicle's cable at one instant, for the recorder.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct HookedLoad {
     /// The load's centre, world NED [m].
     pub load_ned: DVec3,
+    /// The load's velocity, world NED [m/s].
+    pub load_velocity_ned: DVec3,
+    /// The load rests on a surface (before its lift-off, after its set-down).
+    pub resting: bool,
     /// The cable's tension [N] (zero when slack).
     pub tension_n: f64,
     /// The cable is taut.
@@ -214,6 +245,8 @@ pub struct Vehicle {
     /// the cable's pull forward while hooked; before and after, it carries nothing), not with
     /// its estimator's payload estimate.
     team_member: bool,
+    /// Damping its slung load's swing (`control.swing_damping`; `None`: off or rigid).
+    swing_damping: Option<swing_damping::OnboardSwingDamping>,
 }
 
 impl Vehicle {
@@ -266,6 +299,11 @@ impl Vehicle {
             team_load_set_down: false,
             team_gave_up: None,
             team_member: setup.roles.team_seat(index).is_some(),
+            swing_damping: swing_damping::OnboardSwingDamping::new(
+                &u.control,
+                &u.vehicle,
+                setup.attach.cable_length_m(),
+            ),
         })
     }
 
@@ -406,7 +444,10 @@ impl Vehicle {
 
     /// What its controller counted so far.
     pub fn control_figures(&self) -> ControlFigures {
-        self.controller.figures()
+        ControlFigures {
+            swing_damping: self.swing_damping.as_ref().map(|d| d.figures()),
+            ..self.controller.figures()
+        }
     }
 
     /// The load on its cable, as the world integrated it (`None`: it holds none); the

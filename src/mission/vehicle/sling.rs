@@ -13,8 +13,9 @@
 
 use glam::DVec3;
 
-use crate::dynamics::{ActuatorCommand, ConfigError, Disturbance, QuadState, QuadrotorParams};
-use crate::physics::{BodySet, Cable, CableMode, Motion, PointLoad, Vehicle as Body};
+use super::PlantInput;
+use crate::dynamics::{ConfigError, QuadState, QuadrotorParams};
+use crate::physics::{BodySet, Cable, CableMode, LoadForcing, Motion, PointLoad, Vehicle as Body};
 use crate::world::World;
 
 /// What became of the load over one step.
@@ -73,6 +74,8 @@ pub(super) struct Sling {
     /// The holding vehicle (relay order).
     pub holder: usize,
     support: Support,
+    /// The load's drag coefficient `½ ρ C_D A` [kg/m].
+    drag_kg_m: f64,
 }
 
 /// The load's support, judged at each step's end around a body set of one load (load 0) on
@@ -161,7 +164,7 @@ const SURFACE_CACHE_M: f64 = 0.02;
 impl Sling {
     /// `holder` (its plant `params`, `state`) hooked on a load of `mass_kg` at `load_ned`
     /// (moving at `load_velocity_ned`; `supported`: resting on a surface) by a cable of
-    /// `length_m`; `radius_m` the load's sphere.
+    /// `length_m`; `radius_m` the load's sphere, `drag_kg_m` its drag coefficient.
     #[allow(clippy::too_many_arguments)]
     pub fn hook(
         holder: usize,
@@ -173,6 +176,7 @@ impl Sling {
         supported: bool,
         length_m: f64,
         radius_m: f64,
+        drag_kg_m: f64,
     ) -> Result<Sling, ConfigError> {
         let g = params.gravity_m_s2;
         let mut set = BodySet::new(
@@ -200,6 +204,7 @@ impl Sling {
             set,
             holder,
             support: Support::new(mass_kg * g, radius_m),
+            drag_kg_m,
         })
     }
 
@@ -213,17 +218,14 @@ impl Sling {
         self.set.load_supported(0)
     }
 
-    /// One physics step of `dt_s` with the holder's rotors commanded `command` and its
-    /// airframe pushed by `disturbance`; the load's support judged at its end on `world`.
-    pub fn step(
-        &mut self,
-        dt_s: f64,
-        command: ActuatorCommand,
-        disturbance: Disturbance,
-        world: &World,
-    ) -> SlingStep {
+    /// One physics step of `dt_s` with the holder's rotors and airframe driven by `input`,
+    /// the load dragged by the air it flies in; the load's support judged at its end on
+    /// `world`.
+    pub fn step(&mut self, dt_s: f64, input: &PlantInput, world: &World) -> SlingStep {
         let before = self.set.loads()[0].position_ned;
-        self.set.set_command(0, command, disturbance);
+        self.set.set_command(0, input.command, input.disturbance);
+        self.set
+            .set_load_forcing(0, load_forcing(input.air_ned, self.drag_kg_m));
         self.set.step(dt_s);
         let (lifted_off, landed) = self.support.judge(&mut self.set, before, world);
         let load = self.set.loads()[0];
@@ -237,5 +239,18 @@ impl Sling {
             lifted_off,
             landed,
         }
+    }
+}
+
+/// What acts on a hanging load in the air `air_ned` [m/s] of a wind fault: the drag of a
+/// coefficient `drag_kg_m` [kg/m]; nothing without a wind (as on the UAVs' airframes).
+pub(super) fn load_forcing(air_ned: Option<DVec3>, drag_kg_m: f64) -> LoadForcing {
+    match air_ned {
+        Some(air) => LoadForcing {
+            force_ned_n: DVec3::ZERO,
+            wind_ned_m_s: air,
+            drag_kg_m,
+        },
+        None => LoadForcing::default(),
     }
 }

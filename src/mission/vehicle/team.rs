@@ -9,8 +9,9 @@
 
 use glam::DVec3;
 
-use super::sling::Support;
-use crate::dynamics::{ActuatorCommand, ConfigError, Disturbance, QuadState, QuadrotorParams};
+use super::PlantInput;
+use super::sling::{Support, load_forcing};
+use crate::dynamics::{ConfigError, QuadState, QuadrotorParams};
 use crate::physics::{BodySet, Cable, CableMode, Motion, PointLoad, Vehicle as Body};
 use crate::world::World;
 
@@ -50,12 +51,15 @@ pub struct TeamSling {
     /// The members by vehicle index, in seat order.
     pub members: Vec<usize>,
     support: Support,
+    /// The load's drag coefficient `½ ρ C_D A` [kg/m].
+    drag_kg_m: f64,
 }
 
 impl TeamSling {
     /// `members` (vehicle indices, seat order) hooked as `hooked` on a load of `mass_kg` at
     /// `load_ned` moving at `load_velocity_ned` (`supported`: resting on a surface), its sphere
-    /// `radius_m`. Every member's gravity must be the first's.
+    /// `radius_m` and drag coefficient `drag_kg_m` [kg/m]. Every member's gravity must be the
+    /// first's.
     #[allow(clippy::too_many_arguments)]
     pub fn hook(
         members: Vec<usize>,
@@ -65,6 +69,7 @@ impl TeamSling {
         load_velocity_ned: DVec3,
         supported: bool,
         radius_m: f64,
+        drag_kg_m: f64,
     ) -> Result<TeamSling, ConfigError> {
         let Some(first) = hooked.first() else {
             return Err(ConfigError::new("members", "a team needs a member"));
@@ -106,6 +111,7 @@ impl TeamSling {
             set,
             members,
             support: Support::new(mass_kg * g, radius_m),
+            drag_kg_m,
         })
     }
 
@@ -114,19 +120,19 @@ impl TeamSling {
         self.set.load_supported(0)
     }
 
-    /// One physics step of `dt_s` with member `i`'s rotors commanded `commands[i]` (and its
-    /// airframe pushed by its disturbance); the load's support judged at its end on `world`.
-    pub fn step(
-        &mut self,
-        dt_s: f64,
-        commands: &[(ActuatorCommand, Disturbance)],
-        world: &World,
-    ) -> TeamStep {
-        debug_assert_eq!(commands.len(), self.members.len());
+    /// One physics step of `dt_s` with member `i`'s rotors and airframe driven by
+    /// `inputs[i]`, the load dragged by the mean of the air its members fly in (those a wind
+    /// acts on); the load's support judged at its end on `world`.
+    pub fn step(&mut self, dt_s: f64, inputs: &[PlantInput], world: &World) -> TeamStep {
+        debug_assert_eq!(inputs.len(), self.members.len());
         let before = self.set.loads()[0].position_ned;
-        for (i, &(command, disturbance)) in commands.iter().enumerate() {
-            self.set.set_command(i, command, disturbance);
+        for (i, input) in inputs.iter().enumerate() {
+            self.set.set_command(i, input.command, input.disturbance);
         }
+        let winds: Vec<DVec3> = inputs.iter().filter_map(|i| i.air_ned).collect();
+        let air = (!winds.is_empty()).then(|| winds.iter().sum::<DVec3>() / winds.len() as f64);
+        self.set
+            .set_load_forcing(0, load_forcing(air, self.drag_kg_m));
         self.set.step(dt_s);
         let (lifted_off, landed) = self.support.judge(&mut self.set, before, world);
         let load = self.set.loads()[0];

@@ -255,6 +255,7 @@ mod tests {
             load_path: Trajectory::septic(&points, &[4.0, 4.0, 8.0, 4.0], 0.0).expect("a path"),
             hook_radius_m: 0.2,
             load_radius_m: R_LOAD_M,
+            load_drag_kg_m: 0.0,
             min_separation_m: 0.6,
             load_mass: TeamMass::Known,
             cone: None,

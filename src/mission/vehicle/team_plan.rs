@@ -35,6 +35,8 @@ pub struct TeamPlan {
     pub hook_radius_m: f64,
     /// The load's sphere [m].
     pub load_radius_m: f64,
+    /// The load's drag coefficient `½ ρ C_D A` [kg/m].
+    pub load_drag_kg_m: f64,
     /// The least distance two members' centres may come to [m]
     /// ([`crate::mission::TeamTask::min_separation_m`]).
     pub min_separation_m: f64,
@@ -136,6 +138,7 @@ impl TeamPlan {
             load_path,
             hook_radius_m: setup.attach_radius_m,
             load_radius_m: setup.payload_radius_m,
+            load_drag_kg_m: setup.payload_drag_kg_m,
             min_separation_m: task.min_separation_m,
             load_mass: task.load_mass,
             cone,

@@ -38,11 +38,12 @@ mod team_plan;
 
 use glam::DVec3;
 
+use super::super::PlantInput;
 use super::super::sling::{SlingSample, SlingTrace};
 use super::super::team::{HookedMember, TeamSling};
 use super::super::{GRIP_MAX_RELATIVE_SPEED_M_S, HookedLoad, TeamLoadSample};
 use super::PhysicalWorld;
-use crate::dynamics::{ActuatorCommand, Disturbance};
+use crate::dynamics::ActuatorCommand;
 use crate::mission::planner::Leg;
 use crate::mission::roles::TeamMass;
 use crate::team::{Share, Team};
@@ -192,6 +193,7 @@ impl PhysicalWorld {
             load.velocity_ned,
             true,
             plan.load_radius_m,
+            plan.load_drag_kg_m,
         ) else {
             return;
         };
@@ -382,18 +384,17 @@ impl PhysicalWorld {
             v.set_team_reference(Some(member));
             let flown = &mut self.flights[m].flown;
             // A member is never parked while hooked (it hooks in flight, lands after).
-            commands.push(v.control_for_plant(step, flown).unwrap_or((
+            commands.push(v.control_for_plant(step, flown).unwrap_or(PlantInput::calm(
                 ActuatorCommand {
                     thrust_n: v.state().thrust_n,
                     torque_body_nm: DVec3::ZERO,
                 },
-                Disturbance::default(),
             )));
         }
         let mut at_limit = Vec::with_capacity(plan.members.len());
         for (s, &m) in plan.members.iter().enumerate() {
             let v = self.vehicles[m].as_deref().expect("vehicle not lent");
-            let limited = commands[s].0.thrust_n >= SATURATED * v.available_max_thrust_n(t_s);
+            let limited = commands[s].command.thrust_n >= SATURATED * v.available_max_thrust_n(t_s);
             if let Some(n) = figures.saturated_steps.get_mut(s) {
                 *n += u64::from(limited);
             }
@@ -412,6 +413,8 @@ impl PhysicalWorld {
             let v = self.vehicles[m].as_deref_mut().expect("vehicle not lent");
             v.set_hooked_load(Some(HookedLoad {
                 load_ned: out.load_ned,
+                load_velocity_ned: out.load_velocity_ned,
+                resting: hook.sling.supported(),
                 tension_n: out.tensions_n[s],
                 taut: out.taut[s],
                 team: Some(team_sample),

@@ -4,9 +4,10 @@
 
 use glam::DVec3;
 
+use super::PlantInput;
 use super::team::{HookedMember, TeamSling};
 use crate::control::{ControllerConfig, HierarchicalController};
-use crate::dynamics::{ActuatorCommand, Disturbance, QuadState, QuadrotorParams};
+use crate::dynamics::{ActuatorCommand, QuadState, QuadrotorParams};
 use crate::mission::roles::{TeamAllocation, TeamTask};
 use crate::team::{Member, Team};
 use crate::trajectory::{ReferenceSample, Trajectory};
@@ -79,6 +80,7 @@ fn hooked(task: &TeamTask) -> TeamSling {
         DVec3::ZERO,
         true,
         RADIUS_M,
+        0.0,
     )
     .expect("a valid set")
 }
@@ -127,13 +129,13 @@ fn fly(
         let r = reference(t);
         let force = team.load_force_ned(&r, load.0, load.1);
         let shares = team.shares(force).expect("liftable");
-        let commands: Vec<(ActuatorCommand, Disturbance)> = controllers
+        let commands: Vec<PlantInput> = controllers
             .iter_mut()
             .enumerate()
             .map(|(i, c)| {
                 let mr = team.member_reference(i, &r, &shares[i]);
                 let cmd = c.update(&mr, &states[i], params().mass_kg, DT);
-                (cmd, Disturbance::default())
+                PlantInput::calm(cmd)
             })
             .collect();
         let out = sling.step(DT, &commands, world);
@@ -245,13 +247,13 @@ fn three_members_lift_a_kilogram_off_the_ground_hold_it_at_m_g_over_three_cos_be
         .collect();
     let mut last = landed;
     for _ in 0..3000 {
-        let commands: Vec<(ActuatorCommand, Disturbance)> = controllers
+        let commands: Vec<PlantInput> = controllers
             .iter_mut()
             .zip(&holds)
             .zip(&states)
             .map(|((c, &at), st)| {
                 let cmd = c.update(&ReferenceSample::hold(at), st, params().mass_kg, DT);
-                (cmd, Disturbance::default())
+                PlantInput::calm(cmd)
             })
             .collect();
         last = sling.step(DT, &commands, &world);
@@ -281,6 +283,7 @@ fn one_default_uav_at_full_thrust_cannot_lift_the_kilogram() {
         DVec3::ZERO,
         true,
         RADIUS_M,
+        0.0,
     )
     .expect("a valid set");
     let full = ActuatorCommand {
@@ -289,7 +292,7 @@ fn one_default_uav_at_full_thrust_cannot_lift_the_kilogram() {
     };
     let mut top = 0.0f64;
     for _ in 0..3000 {
-        let out = sling.step(DT, &[(full, Disturbance::default())], &world);
+        let out = sling.step(DT, &[PlantInput::calm(full)], &world);
         assert!(!out.lifted_off);
         top = top.max(out.tensions_n[0]);
     }

@@ -152,6 +152,7 @@ fn flight_apart(cone_deg: f64, cross_s: f64, min_separation_m: f64) -> Flight {
         load_path,
         hook_radius_m: setup.attach_radius_m,
         load_radius_m: r,
+        load_drag_kg_m: 0.0,
         min_separation_m,
         load_mass: task.load_mass,
         cone: None,

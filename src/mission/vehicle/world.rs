@@ -353,10 +353,12 @@ impl PhysicalWorld {
                     continue;
                 };
                 // Parked (not integrated): the load waits with it.
-                if let Some((command, disturbance)) = v.control_for_plant(step, &mut f.flown) {
-                    let out = sling.step(self.dt_s, command, disturbance, self.load.world());
+                if let Some(input) = v.control_for_plant(step, &mut f.flown) {
+                    let out = sling.step(self.dt_s, &input, self.load.world());
                     v.set_hooked_load(Some(HookedLoad {
                         load_ned: out.load_ned,
+                        load_velocity_ned: out.load_velocity_ned,
+                        resting: sling.supported(),
                         tension_n: out.tension_n,
                         taut: out.taut,
                         team: None,
@@ -453,6 +455,7 @@ impl PhysicalWorld {
             supported,
             length_m,
             radius_m,
+            self.load.drag_kg_m(),
         );
         // The hook closes only within the cable's length (custody.rs), so the set is valid.
         debug_assert!(hooked.is_ok(), "{hooked:?}");
