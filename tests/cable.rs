@@ -36,6 +36,10 @@ fn the_cable_relay_delivers_and_each_carrier_estimates_the_load_through_its_cabl
         let t = u.mass_convergence_s.expect("converged");
         assert!(t < 10.0, "{}: {t} s", u.id);
     }
+    // The giver hands on its estimate while the load hung (0.0833 kg when it was taken at the
+    // hook's opening, the load already set down and the observer's force decaying).
+    let inherited = s.handovers[0].inherited_mass_kg.expect("inherited");
+    assert!((inherited - LOAD_KG).abs() <= 0.01 * LOAD_KG, "{inherited}");
     let cable = s.cable.expect("cable figures");
     assert_eq!(cable.length_m, 1.0);
     assert_eq!(cable.legs.len(), 2);

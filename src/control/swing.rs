@@ -41,6 +41,11 @@
 //! swing-free transport; shaping the leg (input shaping) or a controller that models the load
 //! (Sreenath et al.'s geometric one) is what a leg needs.
 //!
+//! **In the missions** (`mission/vehicle/swing_damping.rs`) the swing fed back is the one about
+//! the lean the reference's own acceleration explains (`d − d*`, `d* = −L a_ref/g`), so the
+//! damper does not fight a leg's motion; on the bundled cable relay it still leaves the figures
+//! about where the plain controller does (README, "Swing damping in the missions").
+//!
 //! **What it needs.** A measurement of the load relative to the UAV (a cable-angle sensor, or
 //! the load tracked): [`SwingMeasurement`]. It acts through the reference's acceleration, so it
 //! is for the PD position loop; the MPC plans over a preview and does not model the load.

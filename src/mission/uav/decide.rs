@@ -50,6 +50,9 @@ impl FlightSoftware {
         payload_estimate_kg: f64,
         events: &mut Vec<UavEvent>,
     ) {
+        if v.own_hooked_load_resting() == Some(false) {
+            self.estimate_in_air_kg = Some(payload_estimate_kg);
+        }
         match v.leg() {
             None => {
                 if self.phase == Phase::Idle && self.depart_at_s.is_some_and(|s| t0 >= s - 1e-9) {
@@ -128,6 +131,11 @@ impl FlightSoftware {
                         // out. Only the final drop keeps the report's pause at put.
                         let handover = self.role.give.is_some();
                         self.pause_until_s = if handover { t0 } else { t0 + self.role.pause_s };
+                        // A slung load set down before the hook opens: its estimate while it hung.
+                        let payload_estimate_kg = match v.own_hooked_load_resting() {
+                            Some(true) => self.estimate_in_air_kg.unwrap_or(payload_estimate_kg),
+                            _ => payload_estimate_kg,
+                        };
                         events.push(UavEvent::Released {
                             time_s: t0,
                             position_ned: v.state().position_ned,

@@ -162,6 +162,10 @@ pub struct FlightSoftware {
     /// Shared holds this UAV let go of as a receiver.
     aborted_holds: u32,
     released: bool,
+    /// Its payload estimate at the last decision with its own slung load in the air [kg]: what
+    /// it hands on when it lets go of a load it has set down (the estimate then, with nothing
+    /// hanging, has decayed towards zero).
+    estimate_in_air_kg: Option<f64>,
     /// It has told that its team gave its carry up for it ([`UavEvent::TeamGaveUp`]).
     told_team_gave_up: bool,
     pause_until_s: f64,
@@ -232,6 +236,7 @@ impl FlightSoftware {
             aborted_holds: 0,
             told_team_gave_up: false,
             released: false,
+            estimate_in_air_kg: None,
             pause_until_s: 0.0,
             progress: Progress::default(),
             silenced: false,

@@ -474,6 +474,15 @@ impl Vehicle {
         self.team_load_set_down = set_down;
     }
 
+    /// Whether the load on its own cable rests on a surface (`None`: its hook holds no load of
+    /// its own; a team's is the team's): what a load cell at the hook tells, the cable slack
+    /// and the pull off.
+    pub fn own_hooked_load_resting(&self) -> Option<bool> {
+        self.hooked_load
+            .filter(|l| l.team.is_none())
+            .map(|l| l.resting)
+    }
+
     /// Whether its team's load has been set down at the drop and its hook feels it resting
     /// (its cable slack, the pull off), or the team has let go of it there.
     pub fn team_load_set_down(&self) -> bool {
