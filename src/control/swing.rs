@@ -245,20 +245,9 @@ impl SwingDamper {
         if !config.enabled {
             return Ok(None);
         }
+        config.validate()?;
         match config.gains {
-            Some(gains) => {
-                for (axis, pair) in gains.iter().enumerate() {
-                    for (i, g) in pair.iter().enumerate() {
-                        if !g.is_finite() {
-                            return Err(ConfigError::new(
-                                format!("gains[{axis}][{i}]"),
-                                format!("must be finite, got {g}"),
-                            ));
-                        }
-                    }
-                }
-                Ok(Some(Self { gains }))
-            }
+            Some(gains) => Ok(Some(Self { gains })),
             None => Self::tuned(plant).map(Some),
         }
     }

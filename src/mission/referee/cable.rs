@@ -20,8 +20,9 @@ use crate::mission::vehicle::SlingTrace;
 
 /// The swing has settled below this angle [deg].
 pub const SETTLED_DEG: f64 = 2.0;
-/// The leg's travel is over once its reference moves level slower than this [m/s].
-pub const TRAVEL_SPEED_M_S: f64 = 0.01;
+/// The leg's travel is over once its reference moves level slower than this [m/s] (the speed
+/// below which swing damping's `when = "holding"` takes the reference to stand still).
+pub const TRAVEL_SPEED_M_S: f64 = crate::control::swing::HOLDING_MAX_SPEED_M_S;
 
 /// Accumulates [`CableLegSummary`] per UAV.
 #[derive(Debug, Clone, Default)]

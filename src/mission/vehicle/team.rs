@@ -129,8 +129,11 @@ impl TeamSling {
         for (i, input) in inputs.iter().enumerate() {
             self.set.set_command(i, input.command, input.disturbance);
         }
-        let winds: Vec<DVec3> = inputs.iter().filter_map(|i| i.air_ned).collect();
-        let air = (!winds.is_empty()).then(|| winds.iter().sum::<DVec3>() / winds.len() as f64);
+        let (sum, n) = inputs
+            .iter()
+            .filter_map(|i| i.air_ned)
+            .fold((DVec3::ZERO, 0u32), |(sum, n), w| (sum + w, n + 1));
+        let air = (n > 0).then(|| sum / f64::from(n));
         self.set
             .set_load_forcing(0, load_forcing(air, self.drag_kg_m));
         self.set.step(dt_s);

@@ -2,13 +2,24 @@
 
 use super::*;
 
-fn line(run: u64, uavs: &str) -> LineFigures {
+/// A completed run's line with `handovers` and `uavs` (each a JSON list's items) and `more`
+/// (further fields of the summary, each `"key": value`, or nothing).
+fn line_with(run: u64, handovers: &str, uavs: &str, more: &str) -> LineFigures {
+    let more = if more.is_empty() {
+        String::new()
+    } else {
+        format!(", {more}")
+    };
     serde_json::from_str(&format!(
         r#"{{"run": {run}, "set": [], "outcome": "completed", "cause": "delivered",
             "summary": {{"faults": [], "payload": {{"dropped": false}},
-            "safety": {{"contacts": []}}, "handovers": [], "uavs": [{uavs}]}}}}"#
+            "safety": {{"contacts": []}}, "handovers": [{handovers}], "uavs": [{uavs}]{more}}}}}"#
     ))
     .expect("a line")
+}
+
+fn line(run: u64, uavs: &str) -> LineFigures {
+    line_with(run, "", uavs, "")
 }
 
 #[test]
@@ -39,14 +50,12 @@ fn a_group_sums_the_mpc_counters_of_its_runs_and_a_pd_run_adds_none() {
 
 /// A run line with a team's figures (`team` the summary's `team` object's JSON).
 fn team_line(run: u64, team: &str) -> LineFigures {
-    serde_json::from_str(&format!(
-        r#"{{"run": {run}, "set": [], "outcome": "completed", "cause": "delivered",
-            "summary": {{"faults": [], "payload": {{"dropped": false}},
-            "safety": {{"contacts": []}}, "handovers": [{{"grip_error_m": 0.5,
-            "sync_time_s": null}}], "uavs": [{{"mass_convergence_s": 2.0}}],
-            "team": {team}}}}}"#
-    ))
-    .expect("a line")
+    line_with(
+        run,
+        r#"{"grip_error_m": 0.5, "sync_time_s": null}"#,
+        r#"{"mass_convergence_s": 2.0}"#,
+        &format!(r#""team": {team}"#),
+    )
 }
 
 #[test]
@@ -118,15 +127,11 @@ fn a_group_keeps_each_cable_figure_of_its_runs_over_the_legs_that_flew_the_load(
         )
     };
     let cable_line = |run: u64, legs: &[String]| -> LineFigures {
-        serde_json::from_str(&format!(
-            r#"{{"run": {run}, "set": [], "outcome": "completed", "cause": "delivered",
-                "summary": {{"faults": [], "payload": {{"dropped": false}},
-                "safety": {{"contacts": []}}, "handovers": [],
-                "uavs": [{{"mass_convergence_s": 2.0}}],
-                "cable": {{"length_m": 1.0, "legs": [{}]}}}}}}"#,
+        let cable = format!(
+            r#""cable": {{"length_m": 1.0, "legs": [{}]}}"#,
             legs.join(", ")
-        ))
-        .expect("a line")
+        );
+        line_with(run, "", r#"{"mass_convergence_s": 2.0}"#, &cable)
     };
     let mut records = Records::default();
     // Two legs: the largest swing and tension, the least tension, the slack summed, the
